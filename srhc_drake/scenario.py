@@ -1,0 +1,417 @@
+"""Scenarios: the robot's world, its stochastic dynamics and the settings of every stage.
+
+A scenario is a dataclass tree loaded from YAML with Drake's typed loader
+(``pydrake.common.yaml.yaml_load_typed``), which rejects unknown keys and wrong types. After
+loading, :meth:`Scenario.validate` checks the geometry and the numbers and raises
+:class:`~srhc_drake.errors.InputError` naming the field.
+
+The dynamics are the Itô SDE of the paper, eq. (1),
+
+    dx = b(x) dt + u dt + σ dW,        a = σ σᵀ,
+
+with a drift model ``b`` (``zero``; ``constant``: b = velocity; ``linear``: b = matrix · x + velocity)
+and a constant diffusion ``σ`` (``scalar``: σ = scale · I_n; ``diagonal``: σ = diag(diagonal);
+``full``: σ = matrix, n × m). The free workspace is P = W \\ O, W = B(workspace.center,
+workspace.radius) and O the union of the closed obstacle balls (paper Section II).
+
+Shipped scenarios live in ``srhc_drake/scenarios/NAME.yaml`` and are found by name.
+"""
+
+# No `from __future__ import annotations`: Drake's typed YAML loader reads the field types.
+import dataclasses
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from srhc_drake.errors import InputError
+
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+
+DRIFT_KINDS = ("zero", "constant", "linear")
+DIFFUSION_KINDS = ("scalar", "diagonal", "full")
+CONTROLLER_VARIANTS = ("exact", "paper", "bounded", "numerical")
+
+
+@dataclass
+class Ball:
+    """A ball B(center, radius): the workspace or a spherical obstacle."""
+
+    center: list[float] = field(default_factory=list)
+    radius: float = 1.0
+
+
+@dataclass
+class DriftModel:
+    """Drift b(x): ``zero``, ``constant`` (b = velocity) or ``linear`` (b = matrix · x + velocity)."""
+
+    kind: str = "zero"
+    velocity: list[float] = field(default_factory=list)
+    matrix: list[list[float]] = field(default_factory=list)
+
+
+@dataclass
+class DiffusionModel:
+    """Constant diffusion σ: ``scalar`` (scale · I), ``diagonal`` (diag) or ``full`` (n × m)."""
+
+    kind: str = "scalar"
+    scale: float = 1.0
+    diagonal: list[float] = field(default_factory=list)
+    matrix: list[list[float]] = field(default_factory=list)
+
+
+@dataclass
+class PlannerSettings:
+    """Settings of the deterministic planner and of the waypoint/domain construction.
+
+    spacing: d, the largest distance between consecutive waypoints (paper Section II).
+    horizon: number of waypoints planned ahead at each receding-horizon step (Section IV).
+    samples: candidate trajectories per randomized planning step ([16]).
+    horizon_time, dt: length and time step of each sampled candidate trajectory.
+    k: navigation-function exponent; 0 chooses the smallest admissible k automatically.
+    gamma_slope: class-K function γ(r) = gamma_slope · r of condition (19).
+    eps_max, R_max: upper bounds on ε_i and R_i (Section V: "an arbitrary upper bound").
+    clearance_margin: distance kept between the ball B(x_i, R_i) and every obstacle (14).
+    """
+
+    spacing: float = 1.0
+    horizon: int = 3
+    samples: int = 64
+    horizon_time: float = 1.0
+    dt: float = 0.05
+    k: int = 0
+    gamma_slope: float = 1e-3
+    eps_max: float = 0.25
+    R_max: float = 3.0
+    clearance_margin: float = 0.02
+
+
+@dataclass
+class ControllerSettings:
+    """The exit-time controller: ``variant`` (exact | paper | bounded | numerical), penalty ``M``
+    of the bounded variant (Section VI), and the grid of the numerical exit-problem solver."""
+
+    variant: str = "exact"
+    M: float = 5.0
+    grid_r: int = 48
+    grid_theta: int = 96
+
+
+@dataclass
+class SimulationSettings:
+    """Simulation settings shared by the Drake diagram and the batch engine.
+
+    t_max: time limit of one run [s]. accuracy: integrator accuracy of the Drake diagram.
+    noise_period: h, the hold time of Drake's RandomSource (white noise is w/√h, DESIGN.md §3).
+    dt_max: largest step of the batch engine.
+    """
+
+    t_max: float = 200.0
+    accuracy: float = 1e-8
+    noise_period: float = 1e-3
+    dt_max: float = 1e-2
+
+
+@dataclass
+class Scenario:
+    """A complete navigation problem (paper Section II) with the settings of every stage."""
+
+    name: str = ""
+    n: int = 2
+    workspace: Ball = field(default_factory=Ball)
+    obstacles: list[Ball] = field(default_factory=list)
+    start: list[float] = field(default_factory=list)
+    goal: list[float] = field(default_factory=list)
+    goal_tolerance: float = 0.1
+    drift: DriftModel = field(default_factory=DriftModel)
+    diffusion: DiffusionModel = field(default_factory=DiffusionModel)
+    planner: PlannerSettings = field(default_factory=PlannerSettings)
+    controller: ControllerSettings = field(default_factory=ControllerSettings)
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
+    seed: int = 0
+
+    # ----------------------------------------------------------------- arrays
+    @property
+    def start_array(self) -> np.ndarray:
+        return np.asarray(self.start, dtype=float)
+
+    @property
+    def goal_array(self) -> np.ndarray:
+        return np.asarray(self.goal, dtype=float)
+
+    @property
+    def workspace_center(self) -> np.ndarray:
+        return np.asarray(self.workspace.center, dtype=float)
+
+    @property
+    def obstacle_centers(self) -> np.ndarray:
+        """Obstacle centres as an (n_obstacles, n) array."""
+        return np.asarray([o.center for o in self.obstacles], dtype=float).reshape(-1, self.n)
+
+    @property
+    def obstacle_radii(self) -> np.ndarray:
+        return np.asarray([o.radius for o in self.obstacles], dtype=float)
+
+    # --------------------------------------------------------------- dynamics
+    def sigma_matrix(self) -> np.ndarray:
+        """σ as an (n, m) array."""
+        d = self.diffusion
+        if d.kind == "scalar":
+            return d.scale * np.eye(self.n)
+        if d.kind == "diagonal":
+            return np.diag(np.asarray(d.diagonal, dtype=float))
+        return np.asarray(d.matrix, dtype=float)
+
+    def a_matrix(self) -> np.ndarray:
+        """a = σ σᵀ (paper Section II), an (n, n) positive definite array."""
+        s = self.sigma_matrix()
+        return s @ s.T
+
+    def isotropic_scale(self) -> float | None:
+        """s if σσᵀ = s² I (the closed-form laws apply), else None."""
+        a = self.a_matrix()
+        s2 = a[0, 0]
+        if np.allclose(a, s2 * np.eye(self.n), rtol=1e-12, atol=1e-14):
+            return math.sqrt(s2)
+        return None
+
+    def drift_matrix(self) -> np.ndarray:
+        """A of b(x) = A x + c, an (n, n) array (zero for the zero and constant models)."""
+        if self.drift.kind == "linear":
+            return np.asarray(self.drift.matrix, dtype=float)
+        return np.zeros((self.n, self.n))
+
+    def drift_offset(self) -> np.ndarray:
+        """c of b(x) = A x + c, an (n,) array."""
+        if self.drift.kind in ("constant", "linear") and self.drift.velocity:
+            return np.asarray(self.drift.velocity, dtype=float)
+        return np.zeros(self.n)
+
+    def has_drift(self) -> bool:
+        return bool(np.any(self.drift_matrix()) or np.any(self.drift_offset()))
+
+    def drift_function(self, x: np.ndarray) -> np.ndarray:
+        """b(x) = A x + c, vectorized over points in the last axis: (..., n) -> (..., n)."""
+        x = np.asarray(x, dtype=float)
+        return x @ self.drift_matrix().T + self.drift_offset()
+
+    def closed_form_available(self) -> bool:
+        """True when b = 0 and σ = s·I, the case of the closed-form exit laws (DESIGN.md §3)."""
+        return not self.has_drift() and self.isotropic_scale() is not None
+
+    def check_controller(self, variant: str | None = None) -> str:
+        """Return the controller variant to use, or raise InputError when the scenario can't use it.
+
+        The closed-form variants (exact, paper, bounded) need b = 0 and σ = s·I; ``numerical``
+        solves the exit problem in 2-D only.
+        """
+        variant = self.controller.variant if variant is None else variant
+        if variant not in CONTROLLER_VARIANTS:
+            raise InputError(
+                "controller.variant", f"unknown variant {variant!r}; use one of {CONTROLLER_VARIANTS}"
+            )
+        if variant != "numerical" and not self.closed_form_available():
+            raise InputError(
+                "controller.variant",
+                f"{variant!r} needs zero drift and σ = s·I; this scenario has "
+                f"{'a drift' if self.has_drift() else 'an anisotropic σ'}: use 'numerical'",
+            )
+        if variant == "numerical" and self.n != 2:
+            raise InputError("controller.variant", "'numerical' solves the exit problem in 2-D only")
+        return variant
+
+    def clearance(self, x: np.ndarray) -> np.ndarray:
+        """Signed distance from x to the complement of the free workspace, (..., n) -> (...).
+
+        min( R_W − ‖x − c_W‖ , min_j ‖x − c_j‖ − r_j ); positive in P = W \\ O.
+        """
+        x = np.asarray(x, dtype=float)
+        d = self.workspace.radius - np.linalg.norm(x - self.workspace_center, axis=-1)
+        if self.obstacles:
+            diff = x[..., None, :] - self.obstacle_centers
+            dobs = np.linalg.norm(diff, axis=-1) - self.obstacle_radii
+            d = np.minimum(d, dobs.min(axis=-1))
+        return d
+
+    # ------------------------------------------------------------- validation
+    def validate(self) -> "Scenario":
+        """Check every field; raise InputError naming the first bad one. Returns self."""
+        n = self.n
+        if not isinstance(n, int) or n < 1:
+            raise InputError("n", f"dimension must be a positive integer, got {n!r}")
+
+        def vec(name: str, value, length: int = n) -> np.ndarray:
+            arr = np.asarray(value, dtype=float)
+            if arr.shape != (length,):
+                raise InputError(name, f"must have {length} numbers, got {len(value)}")
+            if not np.all(np.isfinite(arr)):
+                raise InputError(name, "must be finite numbers (no NaN or infinity)")
+            return arr
+
+        def positive(name: str, value: float) -> None:
+            if not math.isfinite(value):
+                raise InputError(name, "must be a finite number")
+            if value <= 0:
+                raise InputError(name, f"must be positive, got {value}")
+
+        def matrix(name: str, value, shape: tuple[int, int] | None) -> np.ndarray:
+            try:
+                arr = np.asarray(value, dtype=float)
+            except ValueError:
+                raise InputError(name, "rows must all have the same length") from None
+            if arr.ndim != 2 or (shape is not None and arr.shape != shape):
+                want = f"{shape[0]}×{shape[1]}" if shape else "a matrix"
+                raise InputError(name, f"must be {want}, got shape {arr.shape}")
+            if not np.all(np.isfinite(arr)):
+                raise InputError(name, "must be finite numbers (no NaN or infinity)")
+            return arr
+
+        wc = vec("workspace.center", self.workspace.center)
+        positive("workspace.radius", self.workspace.radius)
+        wr = self.workspace.radius
+        for j, o in enumerate(self.obstacles):
+            c = vec(f"obstacles[{j}].center", o.center)
+            positive(f"obstacles[{j}].radius", o.radius)
+            if np.linalg.norm(c - wc) + o.radius >= wr:
+                raise InputError(f"obstacles[{j}]", "obstacle is not inside the workspace")
+        positive("goal_tolerance", self.goal_tolerance)
+        for name in ("start", "goal"):
+            p = vec(name, getattr(self, name))
+            if np.linalg.norm(p - wc) >= wr:
+                raise InputError(name, "is outside the workspace")
+            for j, o in enumerate(self.obstacles):
+                if np.linalg.norm(p - np.asarray(o.center)) <= o.radius:
+                    raise InputError(name, f"is inside obstacle {j}")
+
+        d = self.drift
+        if d.kind not in DRIFT_KINDS:
+            raise InputError("drift.kind", f"unknown drift model {d.kind!r}; use one of {DRIFT_KINDS}")
+        if d.kind == "zero" and (d.velocity or d.matrix):
+            raise InputError("drift", "the zero drift model takes no velocity or matrix")
+        if d.kind in ("constant", "linear") and d.velocity:
+            vec("drift.velocity", d.velocity)
+        if d.kind == "constant" and not d.velocity:
+            raise InputError("drift.velocity", "the constant drift model needs a velocity")
+        if d.kind == "constant" and d.matrix:
+            raise InputError("drift.matrix", "the constant drift model takes no matrix")
+        if d.kind == "linear":
+            if not d.matrix:
+                raise InputError("drift.matrix", "the linear drift model needs a matrix")
+            matrix("drift.matrix", d.matrix, (n, n))
+
+        s = self.diffusion
+        if s.kind not in DIFFUSION_KINDS:
+            raise InputError(
+                "diffusion.kind", f"unknown diffusion model {s.kind!r}; use one of {DIFFUSION_KINDS}"
+            )
+        if s.kind == "scalar":
+            positive("diffusion.scale", s.scale)
+        elif s.kind == "diagonal":
+            diag = vec("diffusion.diagonal", s.diagonal)
+            if np.any(diag == 0):
+                raise InputError("diffusion.diagonal", "σσᵀ is singular (a zero entry)")
+        else:
+            if not s.matrix:
+                raise InputError("diffusion.matrix", "the full diffusion model needs a matrix")
+            m = matrix("diffusion.matrix", s.matrix, None)
+            if m.shape[0] != n:
+                raise InputError("diffusion.matrix", f"must have {n} rows, got {m.shape[0]}")
+        a = self.a_matrix()
+        eig = np.linalg.eigvalsh(a)
+        if eig.min() <= 1e-12 * max(1.0, eig.max()):
+            raise InputError("diffusion", "σσᵀ is singular (the exit problem needs it elliptic)")
+
+        p = self.planner
+        for name in ("spacing", "horizon_time", "dt", "eps_max", "R_max"):
+            positive(f"planner.{name}", float(getattr(p, name)))
+        if p.horizon < 1:
+            raise InputError("planner.horizon", f"must be at least 1, got {p.horizon}")
+        if p.samples < 1:
+            raise InputError("planner.samples", f"must be at least 1, got {p.samples}")
+        if p.k < 0:
+            raise InputError("planner.k", f"must be 0 (automatic) or positive, got {p.k}")
+        if not (math.isfinite(p.gamma_slope) and p.gamma_slope >= 0):
+            raise InputError("planner.gamma_slope", "must be a finite non-negative number")
+        if not (math.isfinite(p.clearance_margin) and p.clearance_margin >= 0):
+            raise InputError("planner.clearance_margin", "must be a finite non-negative number")
+        if self.goal_tolerance >= p.R_max:
+            raise InputError("goal_tolerance", "must be smaller than planner.R_max")
+
+        c = self.controller
+        if c.variant not in CONTROLLER_VARIANTS:
+            raise InputError(
+                "controller.variant", f"unknown variant {c.variant!r}; use one of {CONTROLLER_VARIANTS}"
+            )
+        positive("controller.M", c.M)
+        if c.grid_r < 8 or c.grid_theta < 8:
+            raise InputError("controller.grid_r", "numerical grid needs at least 8 points per axis")
+        self.check_controller(c.variant)
+
+        sim = self.simulation
+        for name in ("t_max", "accuracy", "noise_period", "dt_max"):
+            positive(f"simulation.{name}", float(getattr(sim, name)))
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise InputError("seed", f"must be a non-negative integer, got {self.seed!r}")
+        return self
+
+    def replace(self, **changes) -> "Scenario":
+        """A validated copy with top-level fields replaced."""
+        return dataclasses.replace(self, **changes).validate()
+
+
+# ------------------------------------------------------------------ loading
+def list_scenarios() -> list[str]:
+    """Names of the shipped scenarios."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scenario:
+    import yaml
+    from pydrake.common.yaml import yaml_load_typed
+
+    try:
+        if filename is not None:
+            return yaml_load_typed(schema=Scenario, filename=filename)
+        return yaml_load_typed(schema=Scenario, data=data)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or "invalid YAML"
+        raise InputError("scenario", f"YAML syntax error{where}: {problem}") from None
+    except RuntimeError as exc:  # Drake's loader reports unknown keys and wrong types
+        msg = " ".join(str(exc).split())
+        unknown = re.search(r"The fields \[(.*?)\] were unknown", msg)
+        if unknown:
+            raise InputError(unknown.group(1).replace("'", ""), "unknown key") from None
+        raise InputError("scenario", msg) from None
+    except (TypeError, ValueError, AssertionError, KeyError) as exc:
+        raise InputError("scenario", " ".join(str(exc).split())) from None
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load and validate a scenario by shipped name (``paper_fig2``) or by YAML path."""
+    text = str(name_or_path)
+    path = Path(text)
+    if path.suffix in (".yaml", ".yml") or path.exists():
+        if not path.is_file():
+            raise InputError("scenario", f"file not found: {text}")
+        scenario = _load_typed(filename=str(path))
+        if not scenario.name:
+            scenario.name = path.stem
+    else:
+        shipped = SCENARIO_DIR / f"{text}.yaml"
+        if not shipped.is_file():
+            raise InputError(
+                "scenario", f"unknown scenario {text!r}; shipped: {', '.join(list_scenarios())}"
+            )
+        scenario = _load_typed(filename=str(shipped))
+        if not scenario.name:
+            scenario.name = text
+    return scenario.validate()
+
+
+def scenario_from_yaml(text: str) -> Scenario:
+    """Load and validate a scenario from YAML text."""
+    return _load_typed(data=text).validate()
