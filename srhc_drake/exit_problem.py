@@ -1,0 +1,382 @@
+"""Closed-form exit problem of an annulus domain and the exit-time optimal control law.
+
+For the auxiliary (uncontrolled) process dζ = σ dW with σ = s·I and b = 0 (paper Section III) in the
+annulus D = {ε < r < R}, r = ‖x − c‖, the generator is L = (s²/2) Δ and the probability of exiting
+through the inner sphere N = {r = ε} before the outer sphere N^c = {r = R},
+
+    g(x) = P^x[ζ(τ_D) ∈ N],        L g = 0 in D,  g = 1 on N,  g = 0 on N^c      (paper (10), (12))
+
+is the radial harmonic function (DESIGN.md §3)
+
+    n = 1:   g(r) = (R − r) / (R − ε)
+    n = 2:   g(r) = log(R/r) / log(R/ε)
+    n ≥ 3:   g(r) = (r^(2−n) − R^(2−n)) / (ε^(2−n) − R^(2−n)).
+
+Fleming's logarithmic transform (paper (9)–(11), refs [9], [10]) gives the optimal cost
+I = −log g and the optimal feedback
+
+    u(x) = −a ∇I(x) = a ∇ log g(x) = s² (d log g/dr) (x − c)/r,        a = σσᵀ = s² I,
+
+which is the Doob h-transform with h = g: the controlled process exits through N with probability
+one and E^x[∫ ½ uᵀ a⁻¹ u dt] = I(x).
+
+Variants, selected by name (``VARIANTS``):
+
+``exact``   the harmonic g above (the default).
+``paper``   the expression printed in the paper's Section V, g = (R − r)/(R − ε) in every dimension,
+            with its law (18), u = −a (x − c)/((R − r) r). It is harmonic only for n = 1; in 2-D it is
+            not the exit probability and (18) is not optimal (DESIGN.md §3). Kept to reproduce the
+            paper and measure the difference.
+``bounded`` Section VI: a finite penalty Φ = M on N^c, g_M = e^(−M) + (1 − e^(−M)) g, which is still
+            L-harmonic, so u_M = a ∇ log g_M is the optimal law for that penalty. It is bounded
+            (:func:`bounded_input_bound`) and exits through N^c with probability
+            :func:`bounded_outer_exit_probability`,
+                p_out(x) = e^(−M) (1 − g(x)) / g_M(x),
+            from the h-transform with h = g_M: P_h^x[exit in B] = E^x[h(ζ_τ); B] / h(x).
+
+Every public function validates its arguments and raises :class:`~srhc_drake.errors.InputError`
+(a ``ValueError``) naming the argument. The numba kernels (``radial_terms``, ``radial_dlogg``, ``control_row``, ``control_point``) are
+the single home of these formulas: the Drake controller, the batch engine and the analysis all call
+them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from srhc_drake.errors import InputError
+
+EXACT = 0
+PAPER = 1
+BOUNDED = 2
+VARIANTS = {"exact": EXACT, "paper": PAPER, "bounded": BOUNDED}
+
+
+# ---------------------------------------------------------------- kernels
+@njit(cache=True, error_model="numpy")
+def radial_terms(r, eps, R, n, variant, M):
+    """(log g, d log g/dr, g, dg/dr) at radius r for the chosen variant.
+
+    Valid for 0 < r < R (and r ≥ R for ``bounded`` while g_M > 0); inside the ε-ball the harmonic
+    expression is continued (g > 1 there). Returns NaNs where g ≤ 0.
+    """
+    if variant == PAPER or n == 1:
+        d = R - r
+        g = d / (R - eps)
+        dg = -1.0 / (R - eps)
+        dl = -1.0 / d
+    elif n == 2:
+        big_l = math.log(R / eps)
+        lr = math.log1p((R - r) / r)  # log(R/r), accurate near r = R
+        g = lr / big_l
+        dg = -1.0 / (r * big_l)
+        dl = -1.0 / (r * lr)
+    else:
+        p = n - 2.0
+        num = -math.expm1(p * math.log(r / R)) * r ** (-p)  # r^(2−n) − R^(2−n)
+        den = -math.expm1(p * math.log(eps / R)) * eps ** (-p)  # ε^(2−n) − R^(2−n)
+        g = num / den
+        dg = -p * r ** (-p - 1.0) / den
+        dl = -p / (r * (-math.expm1(p * math.log(r / R))))
+    if variant == BOUNDED:
+        em = math.exp(-M)
+        g = em + (1.0 - em) * g
+        dg = (1.0 - em) * dg
+        dl = dg / g
+    if g <= 0.0:
+        return math.nan, math.nan, g, dg
+    return math.log(g), dl, g, dg
+
+
+@njit(cache=True, error_model="numpy")
+def radial_dlogg(r, eps, R, n, variant, M):
+    """d log g/dr at radius r, the only radial quantity the control law needs.
+
+    exact: n = 1: −1/(R − r); n = 2: −1/(r log(R/r)); n ≥ 3: −(n−2)/(r (1 − (r/R)^(n−2))).
+    paper: −1/(R − r) in every dimension. bounded: (1 − e^(−M)) g'(r) / g_M(r).
+    """
+    if variant == PAPER or (n == 1 and variant == EXACT):
+        return -1.0 / (R - r)
+    if variant == EXACT:
+        if n == 2:
+            return -1.0 / (r * math.log1p((R - r) / r))
+        p = n - 2.0
+        return -p / (r * (-math.expm1(p * math.log(r / R))))
+    return radial_terms(r, eps, R, n, variant, M)[1]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def control_row(X, i, c, eps, R, s2, variant, M, U):
+    """Write u = s² (d log g/dr)(x − c)/r for x = X[i] into U[i]; return d log g/dr.
+
+    At the centre (r = 0) the direction is undefined and u = 0 (returns 0). Outside the outer
+    sphere, where the law is undefined, U[i] is NaN and the return value is NaN.
+    """
+    n = X.shape[1]
+    r2 = 0.0
+    for k in range(n):
+        d = X[i, k] - c[k]
+        r2 += d * d
+    r = math.sqrt(r2)
+    if r == 0.0:
+        for k in range(n):
+            U[i, k] = 0.0
+        return 0.0
+    if r >= R and not (variant == BOUNDED and r == R):
+        for k in range(n):
+            U[i, k] = math.nan
+        return math.nan
+    dl = radial_dlogg(r, eps, R, n, variant, M)
+    scale = s2 * dl / r
+    for k in range(n):
+        U[i, k] = scale * (X[i, k] - c[k])
+    return dl
+
+
+@njit(cache=True, error_model="numpy")
+def control_point(x, c, eps, R, s2, variant, M):
+    """u(x) for one point x (a contiguous length-n array); returns (u, d log g/dr)."""
+    n = x.shape[0]
+    U = np.empty((1, n))
+    dl = control_row(x.reshape((1, n)), 0, c, eps, R, s2, variant, M, U)
+    return U[0], dl
+
+
+@njit(cache=True, error_model="numpy")
+def _batch_radial(r, eps, R, n, variant, M, out_logg, out_dl, out_g):
+    for i in range(r.shape[0]):
+        lg, dl, g, _ = radial_terms(r[i], eps, R, n, variant, M)
+        out_logg[i] = lg
+        out_dl[i] = dl
+        out_g[i] = g
+
+
+@njit(cache=True, error_model="numpy")
+def _batch_control(X, c, eps, R, s2, variant, M, U):
+    for i in range(X.shape[0]):
+        control_row(X, i, c, eps, R, s2, variant, M, U)
+
+
+# ------------------------------------------------------------- validation
+def _finite(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(name, f"must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise InputError(name, f"must be finite, got {v}")
+    return v
+
+
+def check_radii(eps, R) -> tuple[float, float]:
+    """Validate 0 < ε < R (finite) and return them as floats."""
+    eps = _finite("eps", eps)
+    R = _finite("R", R)
+    if eps <= 0:
+        raise InputError("eps", f"must be positive, got {eps}")
+    if not eps < R:
+        raise InputError("eps", f"must be smaller than R = {R}, got {eps}")
+    return eps, R
+
+
+def check_variant(variant: str, M) -> tuple[int, float]:
+    """Validate the variant name and, for ``bounded``, the penalty M > 0."""
+    if variant not in VARIANTS:
+        raise InputError("variant", f"unknown variant {variant!r}; use one of {sorted(VARIANTS)}")
+    code = VARIANTS[variant]
+    if code == BOUNDED:
+        if M is None:
+            raise InputError("M", "the bounded variant needs a penalty M")
+        M = _finite("M", M)
+        if M <= 0:
+            raise InputError("M", f"must be positive, got {M}")
+        return code, M
+    return code, 0.0
+
+
+def check_dimension(n) -> int:
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+        raise InputError("n", f"must be a positive integer, got {n!r}")
+    return int(n)
+
+
+def check_noise(s=None, a=None, n: int | None = None) -> float:
+    """Return s² from a scale ``s`` > 0 or from a = s² I (positive definite, isotropic)."""
+    if a is None:
+        s = _finite("s", 1.0 if s is None else s)
+        if s <= 0:
+            raise InputError("s", f"must be positive, got {s}")
+        return s * s
+    a = np.asarray(a, dtype=float)
+    if a.ndim == 0:
+        a = a * np.eye(n or 1)
+    if a.ndim != 2 or a.shape[0] != a.shape[1] or (n is not None and a.shape[0] != n):
+        raise InputError("a", f"must be an {n}×{n} matrix, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise InputError("a", "must be finite")
+    if not np.allclose(a, a.T):
+        raise InputError("a", "must be symmetric")
+    eig = np.linalg.eigvalsh(a)
+    if eig.min() <= 0:
+        raise InputError("a", "must be positive definite")
+    s2 = float(a[0, 0])
+    if not np.allclose(a, s2 * np.eye(a.shape[0]), rtol=1e-12, atol=1e-14):
+        raise InputError("a", "closed-form laws need a = s²·I; use srhc_drake.numerical_exit")
+    return s2
+
+
+def _points(x, center, n_name: str = "x") -> tuple[np.ndarray, np.ndarray]:
+    x = np.asarray(x, dtype=float)
+    c = np.asarray(center, dtype=float)
+    if c.ndim != 1 or c.size < 1:
+        raise InputError("center", f"must be a vector, got shape {c.shape}")
+    if not np.all(np.isfinite(c)):
+        raise InputError("center", "must be finite")
+    if x.shape[-1:] != c.shape:
+        raise InputError(n_name, f"must have {c.size} coordinates in its last axis, got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise InputError(n_name, "must be finite")
+    return x, c
+
+
+def _check_inside(r: np.ndarray, eps: float, R: float, inner: bool, closed: bool) -> None:
+    if np.any(r > R) or (not closed and np.any(r >= R)):
+        raise InputError("x", f"lies outside the domain: ‖x − center‖ ≥ R = {R}")
+    if not inner and np.any(r < eps * (1 - 1e-12)):
+        raise InputError("x", f"lies inside the ε-ball (‖x − center‖ < ε = {eps})")
+
+
+# ------------------------------------------------------------- public API
+def radial_hitting_probability(r, eps, R, n, *, variant="exact", M=None) -> np.ndarray:
+    """g(r) for ε ≤ r ≤ R (see the module docstring for the formulas)."""
+    eps, R = check_radii(eps, R)
+    n = check_dimension(n)
+    code, M = check_variant(variant, M)
+    r = np.atleast_1d(np.asarray(r, dtype=float))
+    if not np.all(np.isfinite(r)):
+        raise InputError("r", "must be finite")
+    if np.any(r < eps * (1 - 1e-12)) or np.any(r > R):
+        raise InputError("r", f"must lie in [ε, R] = [{eps}, {R}]")
+    flat = r.ravel()
+    lg, dl, g = (np.empty_like(flat) for _ in range(3))
+    _batch_radial(flat, eps, R, n, code, M, lg, dl, g)
+    g = np.where(flat >= R, (math.exp(-M) if code == BOUNDED else 0.0), g)
+    return g.reshape(r.shape)
+
+
+def hitting_probability(x, center, eps, R, *, variant="exact", M=None) -> np.ndarray:
+    """g(x) = P^x[ζ exits D through the inner sphere] (or g_M for ``bounded``); x: (..., n)."""
+    x, c = _points(x, center)
+    r = np.linalg.norm(x - c, axis=-1)
+    return radial_hitting_probability(r, eps, R, c.size, variant=variant, M=M)
+
+
+def cost_to_go(x, center, eps, R, *, variant="exact", M=None) -> np.ndarray:
+    """Fleming's optimal cost I(x) = −log g(x) (paper, after (12)); x: (..., n)."""
+    with np.errstate(divide="ignore"):
+        return -np.log(hitting_probability(x, center, eps, R, variant=variant, M=M))
+
+
+def grad_log_g(x, center, eps, R, *, variant="exact", M=None, inner=False) -> np.ndarray:
+    """∇ log g(x) = (d log g/dr)(x − c)/r for ε ≤ r < R; x: (..., n).
+
+    With ``inner=True`` points inside the ε-ball are allowed (harmonic continuation).
+    """
+    return control(x, center, eps, R, s=1.0, variant=variant, M=M, inner=inner)
+
+
+def control(x, center, eps, R, *, s=None, a=None, variant="exact", M=None, inner=False):
+    """Exit-time optimal control u = a ∇ log g = −a ∇I (paper (11); (18) for ``paper``); x: (..., n).
+
+    The noise is given by its scale ``s`` (σ = s·I) or by ``a`` = σσᵀ = s²·I.
+    """
+    x, c = _points(x, center)
+    eps, R = check_radii(eps, R)
+    code, M = check_variant(variant, M)
+    s2 = check_noise(s, a, c.size)
+    flat = np.ascontiguousarray(x.reshape(-1, c.size))
+    r = np.linalg.norm(flat - c, axis=-1)
+    _check_inside(r, eps, R, inner, closed=code == BOUNDED)
+    u = np.empty_like(flat)
+    _batch_control(flat, c, eps, R, s2, code, M, u)
+    return u.reshape(x.shape)
+
+
+def bounded_outer_exit_probability(x, center, eps, R, M) -> np.ndarray:
+    """Probability that the ``bounded`` law exits through the outer sphere (paper Section VI).
+
+    p_out(x) = e^(−M)(1 − g(x)) / (e^(−M) + (1 − e^(−M)) g(x)), with g the exact g; x: (..., n).
+    """
+    g = hitting_probability(x, center, eps, R, variant="exact")
+    _, M = check_variant("bounded", M)
+    em = math.exp(-M)
+    return em * (1.0 - g) / (em + (1.0 - em) * g)
+
+
+def bounded_input_bound(eps, R, n, *, s=None, a=None, M) -> float:
+    """sup over the closed annulus of ‖u_M‖ = s² (1 − e^(−M)) |g'(r)| / g_M(r) (Section VI).
+
+    Computed by a bounded scalar search on [ε, R] and compared with both end points.
+    """
+    from scipy.optimize import minimize_scalar
+
+    eps, R = check_radii(eps, R)
+    n = check_dimension(n)
+    _, M = check_variant("bounded", M)
+    s2 = check_noise(s, a, n)
+
+    def norm_u(r: float) -> float:
+        _, _, gm, dgm = radial_terms(min(max(r, eps), R), eps, R, n, BOUNDED, M)
+        return s2 * abs(dgm) / gm
+
+    res = minimize_scalar(lambda r: -norm_u(r), bounds=(eps, R), method="bounded")
+    return float(max(norm_u(eps), norm_u(R), -res.fun))
+
+
+def mission_failure_probability(per_domain) -> float:
+    """1 − Π (1 − p_i): the probability that at least one domain is left through its outer sphere,
+    given per-domain outer-exit probabilities p_i (independent by the strong Markov property)."""
+    p = np.asarray(per_domain, dtype=float)
+    if np.any(~np.isfinite(p)) or np.any((p < 0) | (p > 1)):
+        raise InputError("per_domain", "probabilities must lie in [0, 1]")
+    return float(-np.expm1(np.sum(np.log1p(-p))))
+
+
+class ExitLaw:
+    """The exit-time law of one annulus domain, validated once, fast to evaluate.
+
+    ``law.control(x)`` evaluates u for one point (a length-n array) in about a microsecond; it
+    is what the Drake controller calls. ``law.g``, ``law.cost`` are the vectorized functions above.
+    """
+
+    def __init__(self, center, eps, R, *, s=None, a=None, variant="exact", M=None):
+        c = np.asarray(center, dtype=float)
+        if c.ndim != 1 or not np.all(np.isfinite(c)):
+            raise InputError("center", "must be a finite vector")
+        self.center = np.ascontiguousarray(c)
+        self.eps, self.R = check_radii(eps, R)
+        self.variant = variant
+        self.code, self.M = check_variant(variant, M)
+        self.s2 = check_noise(s, a, c.size)
+
+    @property
+    def n(self) -> int:
+        return self.center.size
+
+    def control(self, x: np.ndarray) -> np.ndarray:
+        """u(x) for one point; raises InputError if x lies on or outside the outer sphere."""
+        u, dl = control_point(x, self.center, self.eps, self.R, self.s2, self.code, self.M)
+        if dl != dl:
+            raise InputError("x", f"lies outside the domain: ‖x − center‖ ≥ R = {self.R}")
+        return u
+
+    def g(self, x) -> np.ndarray:
+        return hitting_probability(
+            x, self.center, self.eps, self.R, variant=self.variant, M=self.M or None
+        )
+
+    def cost(self, x) -> np.ndarray:
+        return cost_to_go(x, self.center, self.eps, self.R, variant=self.variant, M=self.M or None)
