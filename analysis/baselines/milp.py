@@ -1,0 +1,811 @@
+r"""Chance-constrained MILP path planner: the baseline of the paper's reference [6].
+
+Blackmore, Ono and Williams, "Chance-constrained optimal path planning with obstacles", IEEE T-RO
+27(6), 2011. The paper (Section V.A) reports for this method on the ``paper_fig2`` scene: an
+8-waypoint path in 1.19 s, a 20-waypoint path in 70.0 s, "that path intersected with obstacles".
+This module rebuilds the method so that the comparison can be measured on this machine.
+
+Model (open loop, linear Gaussian, discrete time)
+--------------------------------------------------
+The continuous-time model ``dx = (A_c x + B_c u + c_c) dt + G dW`` is discretized exactly for inputs
+held over ``[tΔt, (t+1)Δt)`` (zero-order hold, Van Loan):
+
+    x_{t+1} = A x_t + B u_t + c + w_t,     w_t ~ N(0, Q),
+    A = e^{A_c Δt},  [B c] = ∫_0^Δt e^{A_c s} ds [B_c c_c],  Q = ∫_0^Δt e^{A_c s} G Gᵀ e^{A_cᵀ s} ds.
+
+* ``model="point"``: the paper's robot (13) with the scenario's drift ``b(x) = F x + f`` (zero for
+  ``paper_fig2``): state = position p ∈ R^n, ``A_c = F``, ``B_c = I``, ``c_c = f``, ``G = σ``.
+  Without drift this is ``x_{t+1} = x_t + u_t Δt + w_t`` with ``Q = σσᵀ Δt``.
+* ``model="double_integrator"``: state (p, v) ∈ R^{2n}, ``ṗ = v``, ``dv = u dt + σ dW`` (noise on
+  the acceleration), so ``A = [[I, Δt I], [0, I]]``, ``B = [[Δt²/2 I], [Δt I]]`` and
+  ``Q = σσᵀ ⊗ [[Δt³/3, Δt²/2], [Δt²/2, Δt]]``; starts at rest.
+
+The inputs are open loop (a fixed sequence, no feedback), so the state is Gaussian with mean
+``μ_t`` (affine in the inputs, a decision variable) and a covariance computed offline,
+
+    Σ_0 = 0,    Σ_{t+1} = A Σ_t Aᵀ + Q          (point robot: Σ_t = t Δt σσᵀ),
+
+and the position covariance is ``P_t = C Σ_t Cᵀ`` with ``C`` the position selector.
+
+Obstacles: circumscribing polygons and tightened faces
+-------------------------------------------------------
+Obstacle o, the closed disk ``B̄(c_o, r_o)`` (2-D), is replaced by the regular K-gon that contains
+it, with outward unit normals ``a_j = (cos 2πj/K, sin 2πj/K)`` and tangent faces,
+
+    Π_o = {p : a_jᵀ p ≤ b_{o,j}, j = 1..K},   b_{o,j} = a_jᵀ c_o + r_o,   B̄(c_o, r_o) ⊂ Π_o.
+
+Since {p_t ∈ B̄_o} ⊂ {p_t ∈ Π_o} ⊂ {a_jᵀ p_t ≤ b_{o,j}} for every face j, and a_jᵀ p_t is Gaussian,
+
+    P(p_t ∈ B̄_o) ≤ δ_{t,o}   ⇐   ∃ j:  a_jᵀ μ_t ≥ b_{o,j} + m_{t,o,j},
+    m_{t,o,j} = Φ⁻¹(1 − δ_{t,o}) · sqrt(a_jᵀ P_t a_j)                  (tightened margin)
+
+(Blackmore et al., eqs. (14)-(18)). The disjunction "at least one face" is written with binaries
+``z_{t,o,j}`` and a big-M that is exact for the position box (below):
+
+    a_jᵀ μ_t + M_{t,o,j} z_{t,o,j} ≥ b_{o,j} + m_{t,o,j},     Σ_j z_{t,o,j} ≤ K − 1.
+
+Joint risk bound and its allocation
+-----------------------------------
+By Boole's inequality the probability that any waypoint p_t (t = 1..N) lies in any obstacle is at
+most ``Σ_{t,o} δ_{t,o}``; the planner keeps ``Σ_{t,o} δ_{t,o} = Δ`` (default Δ = 0.05):
+
+* ``risk_allocation="uniform"`` (fixed): ``δ_{t,o} = Δ / (N · n_obstacles)``.
+* ``risk_allocation="iterative"``: iterative risk allocation (Ono and Williams, 2008). After each
+  solve, for each (t, o) the risk actually taken is ``ρ_{t,o} = min_j Φ(−(a_jᵀμ_t − b_{o,j}) /
+  sqrt(a_jᵀP_t a_j))``. Inactive constraints (best-face slack > 0) are shrunk to
+  ``δ ← α δ + (1 − α) ρ`` and the freed risk ``Δ − Σ δ`` is shared equally by the active ones; the
+  previous plan stays feasible, so the cost does not increase. Stops when nothing is active, all
+  are active, the relative cost decrease is below ``ira_tol``, or after ``ira_iterations`` solves.
+
+This bound is on the *waypoints only*, as in [6]: the segments between waypoints and the
+continuous path between sampling times are not constrained, which is why such a plan can cut
+obstacle corners (checked by :func:`segment_intersects_obstacles` and, for the executed
+stochastic path, by :func:`open_loop_collision_rate`).
+
+Cost, goal and bounds
+---------------------
+L1 input cost ``J = Δt Σ_t ‖u_t‖_1`` with auxiliary ``s_t ≥ ±u_t``, ``J = Δt Σ_t 1ᵀ s_t``;
+terminal goal ``μ_N[p] = goal`` (equality, default) or ``‖μ_N[p] − goal‖_∞ ≤ goal_tolerance``
+(box), and ``μ_N[v] = 0`` for the double integrator; input bounds ``‖u_t‖_∞ ≤ u_max``; mean
+positions in the box around the workspace ball and in the regular 16-gon inscribed in it (a
+deterministic constraint on the mean; the risk of leaving the workspace B(0, 10) of ``paper_fig2``
+is negligible, the largest position standard deviation being sqrt(T)).
+
+Time grid
+---------
+The horizon T is fixed and ``Δt = T / n_steps``; the waypoints are μ_0 = start, μ_1..μ_N = goal.
+Default ``T = 0.5`` s: with σ = I the terminal constraint and the tightened face of the obstacle
+at (−2, −2) (2.63 from the goal) are compatible only for ``Φ⁻¹(1−δ) sqrt(T) < 2.63``, i.e.
+T < 0.93 s (N = 8) and T < 0.76 s (N = 20) with the uniform allocation of Δ = 0.05; T = 0.5 leaves
+room for both, and ``u_max = 30`` lets the robot cover the ~5 m detour in that time.
+
+Solver
+------
+``scipy.optimize.milp`` (HiGHS branch and cut) with ``time_limit`` and ``mip_rel_gap`` options. A
+time limit with an incumbent returns that plan (status ``"time_limit"``); without one, or when the
+problem is infeasible, :class:`~srhc_drake.errors.PlanningError` is raised.
+
+Open-loop execution
+-------------------
+:func:`open_loop_collision_rate` executes the planned inputs (held over each Δt) on the
+continuous-time SDE with ``substeps`` exact sub-steps per Δt (vectorized numpy, fixed seed), and
+counts a run as colliding when the straight segment between any two consecutive sub-step positions
+meets a closed obstacle (path-wise, continuous check). It also reports the waypoint-time collision
+frequency, which the chance constraints bound by Δ, and per (t, o) the frequency of
+``a_{j*}ᵀ p_t ≤ b_{o,j*}`` for the best face j*, whose exact value is ``Φ(−slack/std) ≤ δ_{t,o}``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+from scipy.optimize import Bounds, LinearConstraint, milp
+from scipy.stats import norm
+
+from analysis.baselines.geometry import as_disks, segment_intersects_obstacles
+from srhc_drake.errors import InputError, PlanningError
+
+__all__ = [
+    "MODELS",
+    "CcMilpProblem",
+    "LinearGaussianModel",
+    "MilpResult",
+    "OpenLoopStats",
+    "circumscribing_polygon",
+    "discretize",
+    "from_scenario",
+    "linear_model",
+    "open_loop_collision_rate",
+    "propagate_covariance",
+    "solve_cc_milp",
+    "segment_intersects_obstacles",
+]
+
+MODELS = ("point", "double_integrator")
+RISK_ALLOCATIONS = ("uniform", "iterative")
+_WORKSPACE_FACES = 16
+
+
+# ---------------------------------------------------------------------------------------- problem
+@dataclass(frozen=True)
+class CcMilpProblem:
+    """A chance-constrained planning problem in plain arrays (2-D positions).
+
+    start, goal: (n,) positions. obstacle_centers (k, n), obstacle_radii (k,): closed disks.
+    sigma: (n, m) diffusion σ of ``dx = ... dt + σ dW``. workspace_center (n,), workspace_radius.
+    horizon: T [s]. model: ``"point"`` or ``"double_integrator"``. risk_bound: Δ. n_faces: K.
+    u_max: bound on ‖u_t‖_∞ (speed for the point robot, acceleration for the double integrator);
+    None leaves the inputs unbounded. goal_tolerance: None for the equality terminal constraint,
+    else the half-width of the terminal box. drift_matrix (n, n), drift_offset (n,): linear drift
+    ``b(x) = F x + f`` of the point robot (None = zero).
+    """
+
+    start: np.ndarray
+    goal: np.ndarray
+    obstacle_centers: np.ndarray
+    obstacle_radii: np.ndarray
+    sigma: np.ndarray
+    workspace_center: np.ndarray
+    workspace_radius: float
+    horizon: float = 0.5
+    model: str = "point"
+    risk_bound: float = 0.05
+    n_faces: int = 8
+    u_max: float | None = 30.0
+    goal_tolerance: float | None = None
+    drift_matrix: np.ndarray | None = None
+    drift_offset: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        def arr(name: str, shape_ndim: int) -> np.ndarray:
+            a = np.array(getattr(self, name), dtype=float)
+            if a.ndim != shape_ndim or not np.all(np.isfinite(a)):
+                raise InputError(name, f"must be a finite {shape_ndim}-D array, got {a.shape}")
+            object.__setattr__(self, name, a)
+            return a
+
+        start = arr("start", 1)
+        n = start.shape[0]
+        if n != 2:
+            raise InputError("start", f"the polygonal obstacle model is 2-D, got n = {n}")
+        if arr("goal", 1).shape != (n,):
+            raise InputError("goal", f"must have {n} numbers")
+        centers, radii = as_disks(self.obstacle_centers, self.obstacle_radii)
+        if centers.shape[1] != n:
+            raise InputError("obstacle_centers", f"must be (k, {n})")
+        object.__setattr__(self, "obstacle_centers", centers)
+        object.__setattr__(self, "obstacle_radii", radii)
+        if np.any(radii <= 0):
+            raise InputError("obstacle_radii", "must be positive")
+        sigma = arr("sigma", 2)
+        if sigma.shape[0] != n:
+            raise InputError("sigma", f"must have {n} rows, got {sigma.shape}")
+        if arr("workspace_center", 1).shape != (n,):
+            raise InputError("workspace_center", f"must have {n} numbers")
+        for name in ("workspace_radius", "horizon"):
+            v = float(getattr(self, name))
+            if not (math.isfinite(v) and v > 0):
+                raise InputError(name, f"must be positive, got {v}")
+            object.__setattr__(self, name, v)
+        if self.model not in MODELS:
+            raise InputError("model", f"unknown model {self.model!r}; use one of {MODELS}")
+        if not (0.0 < float(self.risk_bound) < 1.0):
+            raise InputError("risk_bound", f"must be in (0, 1), got {self.risk_bound}")
+        if int(self.n_faces) != self.n_faces or self.n_faces < 3:
+            raise InputError("n_faces", f"must be an integer ≥ 3, got {self.n_faces}")
+        if self.u_max is not None and not (math.isfinite(self.u_max) and self.u_max > 0):
+            raise InputError("u_max", f"must be positive or None, got {self.u_max}")
+        if self.goal_tolerance is not None and not self.goal_tolerance >= 0:
+            raise InputError("goal_tolerance", f"must be ≥ 0 or None, got {self.goal_tolerance}")
+        for name, shape in (("drift_matrix", (n, n)), ("drift_offset", (n,))):
+            v = getattr(self, name)
+            if v is not None:
+                a = np.array(v, dtype=float)
+                if a.shape != shape or not np.all(np.isfinite(a)):
+                    raise InputError(name, f"must be a finite array of shape {shape}")
+                object.__setattr__(self, name, a)
+                if np.any(a) and self.model != "point":
+                    raise InputError(name, "drift is only modelled for the point robot")
+        for name in ("start", "goal"):
+            p = getattr(self, name)
+            if np.linalg.norm(p - self.workspace_center) >= self.workspace_radius:
+                raise InputError(name, "is outside the workspace")
+            if np.any(np.linalg.norm(centers - p, axis=1) <= radii):
+                raise InputError(name, "is inside an obstacle")
+
+    @property
+    def n(self) -> int:
+        return self.start.shape[0]
+
+    @property
+    def obstacles(self) -> list[tuple[np.ndarray, float]]:
+        """The obstacles as (center, radius) pairs (for the geometry functions)."""
+        return [(c, float(r)) for c, r in zip(self.obstacle_centers, self.obstacle_radii)]
+
+
+def from_scenario(scenario: Any, **options: Any) -> CcMilpProblem:
+    """The :class:`CcMilpProblem` of a loaded scenario (``srhc_drake.scenario.Scenario``).
+
+    Takes start, goal, obstacles, workspace, σ (``scenario.sigma_matrix()``) and, for the point
+    robot, the linear drift of the scenario; ``options`` set the remaining fields (horizon, model,
+    risk_bound, n_faces, u_max, goal_tolerance).
+    """
+    if isinstance(scenario, str):
+        from srhc_drake.scenario import load_scenario
+
+        scenario = load_scenario(scenario)
+    centers, radii = as_disks(scenario.obstacles)
+    drift = {}
+    if hasattr(scenario, "drift_matrix"):
+        F, f = np.asarray(scenario.drift_matrix()), np.asarray(scenario.drift_offset())
+        if np.any(F) or np.any(f):
+            drift = {"drift_matrix": F, "drift_offset": f}
+    return CcMilpProblem(
+        start=np.asarray(scenario.start, dtype=float),
+        goal=np.asarray(scenario.goal, dtype=float),
+        obstacle_centers=centers,
+        obstacle_radii=radii,
+        sigma=np.asarray(scenario.sigma_matrix(), dtype=float),
+        workspace_center=np.asarray(scenario.workspace.center, dtype=float),
+        workspace_radius=float(scenario.workspace.radius),
+        **drift,
+        **options,
+    )
+
+
+# ------------------------------------------------------------------------------------------ model
+@dataclass(frozen=True)
+class LinearGaussianModel:
+    """``x_{t+1} = A x_t + B u_t + c + w_t``, ``w_t ~ N(0, Q)``, position ``p = C x``; step dt.
+
+    ``continuous`` keeps ``(A_c, B_c, c_c, G)`` so that the model can be re-discretized at a finer
+    step for simulation.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    c: np.ndarray
+    Q: np.ndarray
+    C: np.ndarray
+    dt: float
+    continuous: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+    @property
+    def nx(self) -> int:
+        return self.A.shape[0]
+
+    @property
+    def nu(self) -> int:
+        return self.B.shape[1]
+
+    def refine(self, h: float) -> LinearGaussianModel:
+        """The same continuous model discretized with step h."""
+        return discretize(*self.continuous, self.C, h)
+
+
+def discretize(
+    Ac: np.ndarray, Bc: np.ndarray, cc: np.ndarray, G: np.ndarray, C: np.ndarray, h: float
+) -> LinearGaussianModel:
+    """Exact zero-order-hold discretization of ``dx = (A_c x + B_c u + c_c) dt + G dW`` (step h).
+
+    ``[A, B, c]`` from ``expm([[A_c, B_c, c_c], [0, 0, 0]] h)``; ``Q`` by Van Loan:
+    ``expm([[−A_c, G Gᵀ], [0, A_cᵀ]] h) = [[·, F12], [0, F22]]``, ``A = F22ᵀ``, ``Q = A F12``.
+    """
+    nx, nu = Bc.shape
+    M = np.zeros((nx + nu + 1, nx + nu + 1))
+    M[:nx, :nx] = Ac
+    M[:nx, nx : nx + nu] = Bc
+    M[:nx, -1] = cc
+    E = scipy.linalg.expm(M * h)
+    A, B, c = E[:nx, :nx], E[:nx, nx : nx + nu], E[:nx, -1]
+    V = np.zeros((2 * nx, 2 * nx))
+    V[:nx, :nx] = -Ac
+    V[:nx, nx:] = G @ G.T
+    V[nx:, nx:] = Ac.T
+    F = scipy.linalg.expm(V * h)
+    Q = A @ F[:nx, nx:]
+    Q = 0.5 * (Q + Q.T)
+    return LinearGaussianModel(A, B, c, Q, np.asarray(C, float), float(h), (Ac, Bc, cc, G))
+
+
+def linear_model(problem: CcMilpProblem, dt: float) -> LinearGaussianModel:
+    """The discrete model of ``problem.model`` with step dt (formulas in the module docstring)."""
+    n = problem.n
+    sigma = problem.sigma
+    I, Z = np.eye(n), np.zeros((n, n))
+    if problem.model == "point":
+        Ac = np.zeros((n, n)) if problem.drift_matrix is None else problem.drift_matrix
+        cc = np.zeros(n) if problem.drift_offset is None else problem.drift_offset
+        return discretize(Ac, I, cc, sigma, I, dt)
+    Ac = np.block([[Z, I], [Z, Z]])
+    Bc = np.vstack([Z, I])
+    G = np.vstack([np.zeros_like(sigma), sigma])
+    return discretize(Ac, Bc, np.zeros(2 * n), G, np.hstack([I, Z]), dt)
+
+
+def propagate_covariance(model: LinearGaussianModel, n_steps: int) -> np.ndarray:
+    """State covariances Σ_0..Σ_N (N+1, nx, nx): ``Σ_0 = 0``, ``Σ_{t+1} = A Σ_t Aᵀ + Q``."""
+    S = np.zeros((n_steps + 1, model.nx, model.nx))
+    for t in range(n_steps):
+        S[t + 1] = model.A @ S[t] @ model.A.T + model.Q
+    return S
+
+
+def circumscribing_polygon(
+    center: np.ndarray, radius: float, n_faces: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Regular K-gon containing the disk: normals ``a_j`` (K, 2), offsets ``b_j = a_jᵀc + r`` (K,).
+
+    The polygon is ``{p : a_j · p ≤ b_j for all j}``; every face is tangent to the circle.
+    """
+    theta = 2.0 * np.pi * np.arange(n_faces) / n_faces
+    a = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+    return a, a @ np.asarray(center, float) + float(radius)
+
+
+# ----------------------------------------------------------------------------------------- result
+@dataclass
+class MilpResult:
+    """A plan of :func:`solve_cc_milp`.
+
+    waypoints (N+1, n): mean positions μ_0 = start .. μ_N. inputs (N, nu). states (N+1, nx) means.
+    times (N+1,). dt. solve_seconds: HiGHS wall time summed over all solves (``solve_history``
+    per solve). status: ``"optimal"`` or ``"time_limit"`` (incumbent, gap ``mip_gap``).
+    objective: J = Δt Σ‖u_t‖_1. risk_allocation (N, k): δ_{t,o}, Σ = Δ. margins (N, k, K): the
+    tightened margins m_{t,o,j}. face_normals (K, 2), face_offsets (k, K). position_std (N, k, K):
+    sqrt(a_jᵀ P_t a_j). chosen_faces (N, k): the face of largest normalized slack. slack (N, k):
+    its normalized slack ``(a_jᵀ μ_t − b_j) / std`` (≥ Φ⁻¹(1−δ)). achieved_risk (N, k): Φ(−slack).
+    covariances (N+1, nx, nx). model: the :class:`LinearGaussianModel`.
+    """
+
+    problem: CcMilpProblem
+    n_steps: int
+    dt: float
+    waypoints: np.ndarray
+    inputs: np.ndarray
+    states: np.ndarray
+    times: np.ndarray
+    solve_seconds: float
+    build_seconds: float
+    status: str
+    objective: float
+    mip_gap: float
+    risk_allocation: np.ndarray
+    margins: np.ndarray
+    face_normals: np.ndarray
+    face_offsets: np.ndarray
+    position_std: np.ndarray
+    chosen_faces: np.ndarray
+    slack: np.ndarray
+    achieved_risk: np.ndarray
+    covariances: np.ndarray
+    model: LinearGaussianModel
+    risk_method: str = "uniform"
+    solve_history: list[dict] = field(default_factory=list)
+
+    @property
+    def segments_intersect(self) -> bool:
+        """Whether a straight segment between consecutive waypoints meets a closed obstacle."""
+        return segment_intersects_obstacles(self.waypoints, self.problem.obstacles)
+
+    def summary(self) -> dict:
+        """JSON-ready figures of the plan."""
+        return {
+            "n_steps": self.n_steps,
+            "dt": self.dt,
+            "horizon": self.problem.horizon,
+            "model": self.problem.model,
+            "status": self.status,
+            "objective": self.objective,
+            "mip_gap": self.mip_gap,
+            "solve_seconds": self.solve_seconds,
+            "build_seconds": self.build_seconds,
+            "n_solves": len(self.solve_history),
+            "risk_method": self.risk_method,
+            "risk_bound": self.problem.risk_bound,
+            "risk_used": float(self.risk_allocation.sum()),
+            "risk_achieved_bound": float(self.achieved_risk.sum()),
+            "segments_intersect": self.segments_intersect,
+            "waypoints": self.waypoints.tolist(),
+        }
+
+
+# ------------------------------------------------------------------------------------------ solve
+def _build_and_solve(
+    problem: CcMilpProblem,
+    model: LinearGaussianModel,
+    n_steps: int,
+    delta: np.ndarray,
+    normals: np.ndarray,
+    offsets: np.ndarray,
+    pos_std: np.ndarray,
+    time_limit: float,
+    mip_rel_gap: float,
+    presolve: bool,
+) -> dict:
+    """One MILP solve for a fixed risk allocation δ (N, k). Returns the raw solution."""
+    t0 = time.perf_counter()
+    N, nx, nu, n = n_steps, model.nx, model.nu, problem.n
+    k, K = offsets.shape
+    C = model.C
+    # variable layout: x_0..x_N | u_0..u_{N-1} | s_0..s_{N-1} | z_{t=1..N, o, j}
+    ix = 0
+    iu = ix + (N + 1) * nx
+    i_s = iu + N * nu
+    iz = i_s + N * nu
+    nvar = iz + N * k * K
+
+    def xi(t: int) -> int:
+        return ix + t * nx
+
+    rows, cols, vals, lo, hi = [], [], [], [], []
+    r = 0
+
+    def add(entries: list[tuple[int, float]], lb: float, ub: float) -> None:
+        nonlocal r
+        for c_, v_ in entries:
+            rows.append(r)
+            cols.append(c_)
+            vals.append(v_)
+        lo.append(lb)
+        hi.append(ub)
+        r += 1
+
+    # dynamics: x_{t+1} − A x_t − B u_t = c
+    for t in range(N):
+        for i in range(nx):
+            e = [(xi(t + 1) + i, 1.0)]
+            e += [(xi(t) + j, -model.A[i, j]) for j in range(nx) if model.A[i, j] != 0.0]
+            e += [(iu + t * nu + j, -model.B[i, j]) for j in range(nu) if model.B[i, j] != 0.0]
+            add(e, model.c[i], model.c[i])
+    # |u| ≤ s
+    for t in range(N):
+        for j in range(nu):
+            add([(i_s + t * nu + j, 1.0), (iu + t * nu + j, -1.0)], 0.0, np.inf)
+            add([(i_s + t * nu + j, 1.0), (iu + t * nu + j, 1.0)], 0.0, np.inf)
+    # position box (bounds below) and inscribed workspace polygon on the mean
+    wc, wr = problem.workspace_center, problem.workspace_radius
+    plo, phi = wc - wr, wc + wr
+    th = 2.0 * np.pi * (np.arange(_WORKSPACE_FACES) + 0.5) / _WORKSPACE_FACES
+    wa = np.stack([np.cos(th), np.sin(th)], axis=1)
+    wb = wa @ wc + wr * math.cos(math.pi / _WORKSPACE_FACES)
+    pos_rows = [C[i] for i in range(n)]
+    for t in range(1, N + 1):
+        for f in range(_WORKSPACE_FACES):
+            coef = wa[f] @ C
+            add([(xi(t) + j, coef[j]) for j in range(nx) if coef[j] != 0.0], -np.inf, wb[f])
+    # obstacle disjunctions with exact big-M over the position box
+    margins = norm.ppf(1.0 - delta)[:, :, None] * pos_std  # (N, k, K)
+    for t in range(1, N + 1):
+        for o in range(k):
+            zs = []
+            for j in range(K):
+                a = normals[j]
+                coef = a @ C
+                rhs = offsets[o, j] + margins[t - 1, o, j]
+                amin = float(np.sum(np.minimum(a * plo, a * phi)))
+                big_m = max(rhs - amin, 0.0) + 1.0
+                zcol = iz + ((t - 1) * k + o) * K + j
+                zs.append(zcol)
+                e = [(xi(t) + q, coef[q]) for q in range(nx) if coef[q] != 0.0]
+                add(e + [(zcol, big_m)], rhs, np.inf)
+            add([(zc, 1.0) for zc in zs], -np.inf, K - 1)
+    A = sp.csr_array((vals, (rows, cols)), shape=(r, nvar))
+
+    lb = np.full(nvar, -np.inf)
+    ub = np.full(nvar, np.inf)
+    x0 = np.zeros(nx)
+    x0[:n] = problem.start
+    lb[xi(0) : xi(0) + nx] = x0
+    ub[xi(0) : xi(0) + nx] = x0
+    for t in range(1, N + 1):
+        for i, row in enumerate(pos_rows):
+            q = int(np.argmax(row))  # C selects coordinates
+            lb[xi(t) + q], ub[xi(t) + q] = plo[i], phi[i]
+    tol = 0.0 if problem.goal_tolerance is None else float(problem.goal_tolerance)
+    for i, row in enumerate(pos_rows):
+        q = int(np.argmax(row))
+        lb[xi(N) + q] = max(problem.goal[i] - tol, plo[i])
+        ub[xi(N) + q] = min(problem.goal[i] + tol, phi[i])
+    if problem.model == "double_integrator":  # terminal rest
+        lb[xi(N) + n : xi(N) + 2 * n] = 0.0
+        ub[xi(N) + n : xi(N) + 2 * n] = 0.0
+    if problem.u_max is not None:
+        lb[iu:i_s] = -problem.u_max
+        ub[iu:i_s] = problem.u_max
+    lb[i_s:iz] = 0.0
+    lb[iz:] = 0.0
+    ub[iz:] = 1.0
+    cost = np.zeros(nvar)
+    cost[i_s:iz] = model.dt
+    integrality = np.zeros(nvar, dtype=np.uint8)
+    integrality[iz:] = 1
+    build = time.perf_counter() - t0
+
+    options = {"time_limit": float(time_limit), "mip_rel_gap": float(mip_rel_gap)}
+    if not presolve:
+        options["presolve"] = False
+    t1 = time.perf_counter()
+    res = milp(
+        cost,
+        integrality=integrality,
+        bounds=Bounds(lb, ub),
+        constraints=LinearConstraint(A, np.asarray(lo), np.asarray(hi)),
+        options=options,
+    )
+    seconds = time.perf_counter() - t1
+    out = {
+        "seconds": seconds,
+        "build_seconds": build,
+        "status_code": int(res.status),
+        "message": str(res.message),
+        "x": None if res.x is None else np.asarray(res.x),
+        "objective": None if res.x is None else float(res.fun),
+        "mip_gap": float(getattr(res, "mip_gap", np.nan) or 0.0),
+        "n_variables": nvar,
+        "n_binaries": N * k * K,
+        "n_constraints": r,
+        "margins": margins,
+    }
+    if res.x is not None:
+        x = np.asarray(res.x)
+        out["states"] = x[ix:iu].reshape(N + 1, nx)
+        out["inputs"] = x[iu:i_s].reshape(N, nu)
+    return out
+
+
+def _achieved(states, C, normals, offsets, pos_std):
+    """Best face per (t, o): index, normalized slack, Φ(−slack)."""
+    mu = states[1:] @ C.T  # (N, n)
+    s = (mu @ normals.T)[:, None, :] - offsets[None, :, :]  # (N, k, K)
+    z = s / pos_std
+    j = np.argmax(z, axis=2)
+    zbest = np.take_along_axis(z, j[..., None], axis=2)[..., 0]
+    return j, zbest, norm.sf(zbest)
+
+
+def solve_cc_milp(
+    problem: CcMilpProblem,
+    n_steps: int = 8,
+    *,
+    risk_allocation: str = "uniform",
+    time_limit: float = 120.0,
+    mip_rel_gap: float = 1e-4,
+    ira_iterations: int = 5,
+    ira_alpha: float = 0.7,
+    ira_tol: float = 1e-3,
+    presolve: bool = True,
+) -> MilpResult:
+    """Solve the chance-constrained MILP of [6] with ``n_steps`` waypoints after the start.
+
+    Δt = problem.horizon / n_steps. Formulation in the module docstring. ``time_limit`` [s] and
+    ``mip_rel_gap`` go to HiGHS (per solve; the iterative allocation does up to ``ira_iterations``
+    solves). Raises PlanningError when HiGHS proves infeasibility or finds no plan in time.
+    """
+    if int(n_steps) != n_steps or n_steps < 1:
+        raise InputError("n_steps", f"must be a positive integer, got {n_steps}")
+    if risk_allocation not in RISK_ALLOCATIONS:
+        raise InputError("risk_allocation", f"use one of {RISK_ALLOCATIONS}")
+    if not (time_limit > 0):
+        raise InputError("time_limit", f"must be positive, got {time_limit}")
+    if not (0 < ira_alpha < 1):
+        raise InputError("ira_alpha", f"must be in (0, 1), got {ira_alpha}")
+    N = int(n_steps)
+    dt = problem.horizon / N
+    model = linear_model(problem, dt)
+    cov = propagate_covariance(model, N)
+    P = np.einsum("ij,tjk,lk->til", model.C, cov, model.C)  # (N+1, n, n)
+    normals, _ = circumscribing_polygon(np.zeros(2), 0.0, problem.n_faces)
+    offsets = np.stack(
+        [circumscribing_polygon(c, r, problem.n_faces)[1] for c, r in problem.obstacles]
+    ).reshape(len(problem.obstacles), problem.n_faces)
+    k = offsets.shape[0]
+    pos_std = np.sqrt(np.einsum("ji,tik,jk->tj", normals, P[1:], normals))  # (N, K)
+    pos_std = np.broadcast_to(pos_std[:, None, :], (N, k, problem.n_faces)).copy()
+    pos_std = np.maximum(pos_std, 1e-300)
+
+    delta = np.full((N, k), problem.risk_bound / max(N * k, 1))
+    history: list[dict] = []
+    best = None
+    best_delta = delta
+    n_solves = ira_iterations if risk_allocation == "iterative" else 1
+    for it in range(n_solves):
+        sol = _build_and_solve(
+            problem, model, N, delta, normals, offsets, pos_std, time_limit, mip_rel_gap, presolve
+        )
+        history.append(
+            {
+                key: sol[key]
+                for key in (
+                    "seconds",
+                    "build_seconds",
+                    "status_code",
+                    "message",
+                    "objective",
+                    "mip_gap",
+                    "n_variables",
+                    "n_binaries",
+                    "n_constraints",
+                )
+            }
+        )
+        if sol["x"] is None:
+            if best is not None:
+                break
+            what = "infeasible" if sol["status_code"] == 2 else "no plan found"
+            raise PlanningError(
+                f"chance-constrained MILP ({N} steps): {what} after {sol['seconds']:.2f} s "
+                f"(HiGHS: {sol['message']})",
+                condition="chance constraints",
+            )
+        improved = best is None or sol["objective"] < best["objective"] * (1 - ira_tol)
+        if best is None or sol["objective"] <= best["objective"]:
+            best, best_delta = sol, delta.copy()
+        if it > 0 and not improved:
+            break
+        if it == n_solves - 1 or k == 0:
+            break
+        # iterative risk allocation (Ono & Williams 2008)
+        _, zbest, rho = _achieved(sol["states"], model.C, normals, offsets, pos_std)
+        active = zbest <= norm.isf(delta) + 1e-5
+        if not active.any() or active.all():
+            break
+        new = delta.copy()
+        new[~active] = ira_alpha * delta[~active] + (1 - ira_alpha) * rho[~active]
+        residual = problem.risk_bound - new.sum()
+        new[active] += residual / active.sum()
+        delta = new
+
+    states = best["states"]
+    j, zbest, rho = _achieved(states, model.C, normals, offsets, pos_std)
+    status = "optimal" if best["status_code"] == 0 else "time_limit"
+    return MilpResult(
+        problem=problem,
+        n_steps=N,
+        dt=dt,
+        waypoints=states @ model.C.T,
+        inputs=best["inputs"],
+        states=states,
+        times=dt * np.arange(N + 1),
+        solve_seconds=float(sum(h["seconds"] for h in history)),
+        build_seconds=float(sum(h["build_seconds"] for h in history)),
+        status=status,
+        objective=float(best["objective"]),
+        mip_gap=float(best["mip_gap"]),
+        risk_allocation=best_delta,
+        margins=norm.ppf(1.0 - best_delta)[:, :, None] * pos_std,
+        face_normals=normals,
+        face_offsets=offsets,
+        position_std=pos_std,
+        chosen_faces=j,
+        slack=zbest,
+        achieved_risk=rho,
+        covariances=cov,
+        model=model,
+        risk_method=risk_allocation,
+        solve_history=history,
+    )
+
+
+# ------------------------------------------------------------------------------ open-loop Monte Carlo
+@dataclass
+class OpenLoopStats:
+    """Open-loop execution statistics of a plan (see :func:`open_loop_collision_rate`).
+
+    collision_rate: fraction of runs whose continuous (sub-stepped) path meets an obstacle;
+    collision_se its standard error sqrt(p(1−p)/n). waypoint_collision_rate: fraction with some
+    waypoint-time position p_t (t = 1..N) inside an obstacle (bounded by Δ). face_violation (N, k):
+    frequency of ``a_{j*}ᵀ p_t ≤ b_{o,j*}``; predicted (N, k): its exact value Φ(−slack).
+    workspace_exit_rate: runs that leave the workspace ball. final_error_mean: E‖p_N − goal‖.
+    """
+
+    n_runs: int
+    seed: int
+    substeps: int
+    collision_rate: float
+    collision_se: float
+    waypoint_collision_rate: float
+    waypoint_collision_se: float
+    per_obstacle_rate: np.ndarray
+    face_violation: np.ndarray
+    predicted: np.ndarray
+    workspace_exit_rate: float
+    final_error_mean: float
+    seconds: float
+
+    def summary(self) -> dict:
+        return {
+            "n_runs": self.n_runs,
+            "seed": self.seed,
+            "substeps": self.substeps,
+            "collision_rate": self.collision_rate,
+            "collision_se": self.collision_se,
+            "waypoint_collision_rate": self.waypoint_collision_rate,
+            "waypoint_collision_se": self.waypoint_collision_se,
+            "per_obstacle_rate": self.per_obstacle_rate.tolist(),
+            "workspace_exit_rate": self.workspace_exit_rate,
+            "final_error_mean": self.final_error_mean,
+            "seconds": self.seconds,
+        }
+
+
+def _sqrtm_psd(Q: np.ndarray) -> np.ndarray:
+    w, V = np.linalg.eigh(0.5 * (Q + Q.T))
+    return V * np.sqrt(np.clip(w, 0.0, None))
+
+
+def open_loop_collision_rate(
+    result: MilpResult, n_runs: int = 2000, seed: int = 0, *, substeps: int = 50
+) -> OpenLoopStats:
+    """Execute ``result.inputs`` open loop on the SDE and estimate the collision rate.
+
+    Each Δt is split into ``substeps`` exact steps of ``h = Δt / substeps`` of the model of
+    :func:`discretize` (``x ← A_h x + B_h u_t + c_h + L_h ξ``, ``L_h L_hᵀ = Q_h``, ξ ~ N(0, I) from
+    ``numpy.random.default_rng(seed)``). A run collides when a segment between consecutive
+    sub-step positions meets a closed obstacle (:mod:`analysis.baselines.geometry`).
+    """
+    if int(n_runs) != n_runs or n_runs < 1:
+        raise InputError("n_runs", f"must be a positive integer, got {n_runs}")
+    if int(substeps) != substeps or substeps < 1:
+        raise InputError("substeps", f"must be a positive integer, got {substeps}")
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    prob = result.problem
+    fine = result.model.refine(result.dt / substeps)
+    L = _sqrtm_psd(fine.Q)
+    C = fine.C
+    centers, radii = prob.obstacle_centers, prob.obstacle_radii
+    r2 = radii**2
+    k = len(radii)
+    x = np.tile(result.states[0], (n_runs, 1))
+    p = x @ C.T
+    hit = np.zeros((n_runs, k), dtype=bool)
+    wp_hit = np.zeros(n_runs, dtype=bool)
+    exited = np.zeros(n_runs, dtype=bool)
+    N = result.n_steps
+    face_viol = np.zeros((N, k))
+    nrm = result.face_normals[result.chosen_faces]  # (N, k, 2)
+    off = np.take_along_axis(result.face_offsets[None], result.chosen_faces[..., None], axis=2)[
+        ..., 0
+    ]
+    for t in range(N):
+        drive = fine.B @ result.inputs[t] + fine.c
+        for _ in range(substeps):
+            x = x @ fine.A.T + drive + rng.standard_normal((n_runs, fine.nx)) @ L.T
+            q = x @ C.T
+            # segment [p, q] vs each disk: squared distance from the centre to the segment
+            d = q - p
+            dd = np.einsum("ri,ri->r", d, d)[:, None]
+            w = centers[None, :, :] - p[:, None, :]
+            s = np.clip(np.einsum("rki,ri->rk", w, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+            close = w - s[..., None] * d[:, None, :]
+            hit |= np.einsum("rki,rki->rk", close, close) <= r2
+            exited |= np.linalg.norm(q - prob.workspace_center, axis=1) >= prob.workspace_radius
+            p = q
+        inside = np.sum((p[:, None, :] - centers[None]) ** 2, axis=2) <= r2
+        wp_hit |= inside.any(axis=1)
+        face_viol[t] = np.mean(np.einsum("ki,ri->rk", nrm[t], p) <= off[t][None, :], axis=0)
+    coll = hit.any(axis=1)
+    rate = float(coll.mean())
+    wrate = float(wp_hit.mean())
+    return OpenLoopStats(
+        n_runs=int(n_runs),
+        seed=int(seed),
+        substeps=int(substeps),
+        collision_rate=rate,
+        collision_se=math.sqrt(rate * (1 - rate) / n_runs),
+        waypoint_collision_rate=wrate,
+        waypoint_collision_se=math.sqrt(wrate * (1 - wrate) / n_runs),
+        per_obstacle_rate=hit.mean(axis=0),
+        face_violation=face_viol,
+        predicted=result.achieved_risk.copy(),
+        workspace_exit_rate=float(exited.mean()),
+        final_error_mean=float(np.mean(np.linalg.norm(p - prob.goal, axis=1))),
+        seconds=time.perf_counter() - t0,
+    )
