@@ -137,12 +137,19 @@ def control_row(X, i, c, eps, R, s2, variant, M, U):
 
 
 @njit(cache=True, error_model="numpy")
-def control_point(x, c, eps, R, s2, variant, M):
-    """u(x) for one point x (a contiguous length-n array); returns (u, d log g/dr)."""
+def control_point(x, params, u_out):
+    """Write u(x) for one point x (a contiguous length-n array) into ``u_out``; return
+    d log g/dr (NaN outside the outer sphere).
+
+    ``params`` packs (c_1..c_n, ε, R, s², variant code, M) in one array (see
+    :attr:`ExitLaw.params`). Writing into a caller's buffer avoids numba's slow boxing of a new
+    array, which costs more than the law itself.
+    """
     n = x.shape[0]
-    U = np.empty((1, n))
-    dl = control_row(x.reshape((1, n)), 0, c, eps, R, s2, variant, M, U)
-    return U[0], dl
+    q = params[n:]
+    return control_row(
+        x.reshape((1, n)), 0, params[:n], q[0], q[1], q[2], int(q[3]), q[4], u_out.reshape((1, n))
+    )
 
 
 @njit(cache=True, error_model="numpy")
@@ -156,8 +163,20 @@ def _batch_radial(r, eps, R, n, variant, M, out_logg, out_dl, out_g):
 
 @njit(cache=True, error_model="numpy")
 def _batch_control(X, c, eps, R, s2, variant, M, U):
+    """Fill U; return the number of points outside the domain (NaN rows) and inside the ε-ball."""
+    outside = 0
+    inside = 0
     for i in range(X.shape[0]):
-        control_row(X, i, c, eps, R, s2, variant, M, U)
+        dl = control_row(X, i, c, eps, R, s2, variant, M, U)
+        if dl != dl:
+            outside += 1
+        else:
+            r2 = 0.0
+            for k in range(X.shape[1]):
+                r2 += (X[i, k] - c[k]) ** 2
+            if r2 < eps * eps * (1.0 - 1e-12):
+                inside += 1
+    return outside, inside
 
 
 # ------------------------------------------------------------- validation
@@ -242,13 +261,6 @@ def _points(x, center, n_name: str = "x") -> tuple[np.ndarray, np.ndarray]:
     return x, c
 
 
-def _check_inside(r: np.ndarray, eps: float, R: float, inner: bool, closed: bool) -> None:
-    if np.any(r > R) or (not closed and np.any(r >= R)):
-        raise InputError("x", f"lies outside the domain: ‖x − center‖ ≥ R = {R}")
-    if not inner and np.any(r < eps * (1 - 1e-12)):
-        raise InputError("x", f"lies inside the ε-ball (‖x − center‖ < ε = {eps})")
-
-
 # ------------------------------------------------------------- public API
 def radial_hitting_probability(r, eps, R, n, *, variant="exact", M=None) -> np.ndarray:
     """g(r) for ε ≤ r ≤ R (see the module docstring for the formulas)."""
@@ -298,10 +310,12 @@ def control(x, center, eps, R, *, s=None, a=None, variant="exact", M=None, inner
     code, M = check_variant(variant, M)
     s2 = check_noise(s, a, c.size)
     flat = np.ascontiguousarray(x.reshape(-1, c.size))
-    r = np.linalg.norm(flat - c, axis=-1)
-    _check_inside(r, eps, R, inner, closed=code == BOUNDED)
     u = np.empty_like(flat)
-    _batch_control(flat, c, eps, R, s2, code, M, u)
+    outside, inside = _batch_control(flat, c, eps, R, s2, code, M, u)
+    if outside:
+        raise InputError("x", f"lies outside the domain: ‖x − center‖ ≥ R = {R}")
+    if inside and not inner:
+        raise InputError("x", f"lies inside the ε-ball (‖x − center‖ < ε = {eps})")
     return u.reshape(x.shape)
 
 
@@ -361,14 +375,21 @@ class ExitLaw:
         self.variant = variant
         self.code, self.M = check_variant(variant, M)
         self.s2 = check_noise(s, a, c.size)
+        self.params = np.concatenate(
+            [self.center, [self.eps, self.R, self.s2, float(self.code), self.M]]
+        )
 
     @property
     def n(self) -> int:
         return self.center.size
 
-    def control(self, x: np.ndarray) -> np.ndarray:
-        """u(x) for one point; raises InputError if x lies on or outside the outer sphere."""
-        u, dl = control_point(x, self.center, self.eps, self.R, self.s2, self.code, self.M)
+    def control(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """u(x) for one point (contiguous float array); written into ``out`` when given.
+
+        Raises InputError if x lies on or outside the outer sphere.
+        """
+        u = np.empty(self.center.size) if out is None else out
+        dl = control_point(x, self.params, u)
         if dl != dl:
             raise InputError("x", f"lies outside the domain: ‖x − center‖ ≥ R = {self.R}")
         return u
