@@ -1,0 +1,196 @@
+"""Benchmark: the chance-constrained MILP of the paper's reference [6] on ``paper_fig2``.
+
+The paper (Section V.A) reports for that method: 8 waypoints in 1.19 s, 20 waypoints in 70.0 s, and
+"that path intersected with obstacles". This script measures on this machine, with the formulation
+of :mod:`analysis.baselines.milp` (point robot, T = 0.5 s, Δ = 0.05, 8-face circumscribing
+polygons, uniform risk allocation, HiGHS through ``scipy.optimize.milp``):
+
+* HiGHS solve time, median of ``repeats`` solves (8 waypoints) and of ``repeats_20`` solves
+  (20 waypoints), each under ``time_limit`` seconds (a hit is reported as status ``time_limit``);
+* whether a straight segment between consecutive waypoints meets an obstacle (exact geometry);
+* the open-loop collision rate of the plan executed on the SDE of the scenario (σ = I), path-wise
+  with ``substeps`` sub-steps per Δt, and the waypoint-time collision rate that [6] bounds by Δ;
+* the same with iterative risk allocation, and with the noise scaled down to σ = 0.01 I (a nearly
+  deterministic plan, where the waypoints are free to hop over the obstacles).
+
+``run() -> dict``: ``rows`` (name, measured, unit, paper, ratio) for the project's bench table and
+``details`` (everything measured). ``python benchmarks/bench_milp.py [--json PATH]`` prints it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import platform
+import statistics
+import sys
+import time
+
+import numpy as np
+import scipy
+
+from analysis.baselines.milp import from_scenario, open_loop_collision_rate, solve_cc_milp
+from srhc_drake.errors import PlanningError
+from srhc_drake.scenario import load_scenario
+
+PAPER = {8: 1.19, 20: 70.0}
+
+
+def _plan_and_execute(problem, n_steps, *, repeats, time_limit, n_runs, seed, substeps, **kw):
+    times, res, status = [], None, None
+    for _ in range(repeats):
+        try:
+            res = solve_cc_milp(problem, n_steps, time_limit=time_limit, **kw)
+        except PlanningError as exc:
+            return {"n_steps": n_steps, "status": "no_plan", "message": str(exc)}
+        times.append(res.solve_seconds)
+        status = res.status
+        if status != "optimal":  # hit the time limit: do not repeat
+            break
+    out = res.summary()
+    out.update(
+        solve_seconds=statistics.median(times),
+        solve_seconds_all=times,
+        status=status,
+        n_binaries=res.solve_history[0]["n_binaries"],
+        n_constraints=res.solve_history[0]["n_constraints"],
+    )
+    mc = open_loop_collision_rate(res, n_runs=n_runs, seed=seed, substeps=substeps)
+    out["open_loop"] = mc.summary()
+    return out
+
+
+def run(
+    *,
+    repeats: int = 5,
+    repeats_20: int = 3,
+    time_limit: float = 120.0,
+    n_runs: int = 2000,
+    substeps: int = 200,
+    seed: int = 0,
+) -> dict:
+    """Measure the MILP baseline on paper_fig2 (see the module docstring)."""
+    t0 = time.perf_counter()
+    scen = load_scenario("paper_fig2")
+    problem = from_scenario(scen)
+    common = dict(time_limit=time_limit, n_runs=n_runs, seed=seed, substeps=substeps)
+    details: dict = {
+        "machine": {
+            "platform": platform.platform(),
+            "processor": platform.processor() or platform.machine(),
+            "python": sys.version.split()[0],
+            "scipy": scipy.__version__,
+            "numpy": np.__version__,
+        },
+        "settings": {
+            "scenario": "paper_fig2",
+            "model": problem.model,
+            "horizon": problem.horizon,
+            "risk_bound": problem.risk_bound,
+            "n_faces": problem.n_faces,
+            "u_max": problem.u_max,
+            "time_limit": time_limit,
+            "n_runs": n_runs,
+            "substeps": substeps,
+            "seed": seed,
+        },
+        "uniform": {},
+        "iterative": {},
+        "sigma_0.01": {},
+    }
+    for n_steps in (8, 20):
+        reps = repeats if n_steps == 8 else repeats_20
+        details["uniform"][n_steps] = _plan_and_execute(problem, n_steps, repeats=reps, **common)
+        details["iterative"][n_steps] = _plan_and_execute(
+            problem, n_steps, repeats=1, risk_allocation="iterative", **common
+        )
+        quiet = dataclasses.replace(problem, sigma=0.01 * np.asarray(problem.sigma))
+        details["sigma_0.01"][n_steps] = _plan_and_execute(quiet, n_steps, repeats=1, **common)
+
+    rows = []
+    for n_steps in (8, 20):
+        d = details["uniform"][n_steps]
+        if d.get("status") == "no_plan":
+            rows.append({"name": f"MILP [6] {n_steps} waypoints", "measured": None, "unit": "s"})
+            continue
+        sec = d["solve_seconds"]
+        rows.append(
+            {
+                "name": f"MILP [6] {n_steps} waypoints: solve time ({d['status']})",
+                "measured": sec,
+                "unit": "s",
+                "paper": PAPER[n_steps],
+                "ratio": sec / PAPER[n_steps],
+            }
+        )
+        rows.append(
+            {
+                "name": f"MILP [6] {n_steps} waypoints: segments intersect obstacles",
+                "measured": d["segments_intersect"],
+                "unit": "bool",
+                "paper": True,
+                "ratio": None,
+            }
+        )
+        ol = d["open_loop"]
+        rows.append(
+            {
+                "name": f"MILP [6] {n_steps} waypoints: open-loop collision rate "
+                f"({ol['n_runs']} runs, ±{ol['collision_se']:.4f})",
+                "measured": ol["collision_rate"],
+                "unit": "fraction",
+                "paper": None,
+                "ratio": None,
+            }
+        )
+    return {
+        "name": "milp",
+        "rows": rows,
+        "details": details,
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def _print(result: dict) -> None:
+    print(f"{'benchmark':<72} {'here':>10} {'paper':>8} {'ratio':>7}")
+    for r in result["rows"]:
+        m, p, q = r["measured"], r.get("paper"), r.get("ratio")
+        fm = "—" if m is None else (str(m) if isinstance(m, bool) else f"{m:.4g}")
+        fp = "—" if p is None else str(p)
+        fq = "—" if q is None else f"{q:.3g}"
+        print(f"{r['name']:<72} {fm:>10} {fp:>8} {fq:>7}")
+    d = result["details"]
+    for variant in ("uniform", "iterative", "sigma_0.01"):
+        for n_steps, v in d[variant].items():
+            if v.get("status") == "no_plan":
+                print(f"  {variant:<10} N={n_steps:<3} no plan: {v['message']}")
+                continue
+            ol = v["open_loop"]
+            print(
+                f"  {variant:<10} N={n_steps:<3} solve {v['solve_seconds']:.3f} s ({v['status']}, "
+                f"{v['n_solves']} solve(s)), J = {v['objective']:.4f}, "
+                f"segments intersect: {v['segments_intersect']}, "
+                f"collision {ol['collision_rate']:.4f} ± {ol['collision_se']:.4f} "
+                f"(waypoints {ol['waypoint_collision_rate']:.4f}, Δ = {v['risk_bound']})"
+            )
+    print(f"  total {result['seconds']:.1f} s on {d['machine']['platform']}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", help="write the result as JSON to this path")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--time-limit", type=float, default=120.0)
+    ap.add_argument("--runs", type=int, default=2000)
+    args = ap.parse_args(argv)
+    result = run(seed=args.seed, time_limit=args.time_limit, n_runs=args.runs)
+    _print(result)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(result, fh, indent=2, default=str)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
