@@ -267,12 +267,12 @@ def radial_hitting_probability(r, eps, R, n, *, variant="exact", M=None) -> np.n
     eps, R = check_radii(eps, R)
     n = check_dimension(n)
     code, M = check_variant(variant, M)
-    r = np.atleast_1d(np.asarray(r, dtype=float))
+    r = np.asarray(r, dtype=float)
     if not np.all(np.isfinite(r)):
         raise InputError("r", "must be finite")
     if np.any(r < eps * (1 - 1e-12)) or np.any(r > R):
         raise InputError("r", f"must lie in [ε, R] = [{eps}, {R}]")
-    flat = r.ravel()
+    flat = np.ascontiguousarray(r.reshape(-1))
     lg, dl, g = (np.empty_like(flat) for _ in range(3))
     _batch_radial(flat, eps, R, n, code, M, lg, dl, g)
     g = np.where(flat >= R, (math.exp(-M) if code == BOUNDED else 0.0), g)
