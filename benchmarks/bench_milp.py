@@ -10,8 +10,11 @@ polygons, uniform risk allocation, HiGHS through ``scipy.optimize.milp``):
 * whether a straight segment between consecutive waypoints meets an obstacle (exact geometry);
 * the open-loop collision rate of the plan executed on the SDE of the scenario (σ = I), path-wise
   with ``substeps`` sub-steps per Δt, and the waypoint-time collision rate that [6] bounds by Δ;
-* the same with iterative risk allocation, and with the noise scaled down to σ = 0.01 I (a nearly
-  deterministic plan, where the waypoints are free to hop over the obstacles).
+* the same with iterative risk allocation, with the noise scaled down to σ = 0.01 I (a nearly
+  deterministic plan, where the waypoints are free to hop over the obstacles), and for the double
+  integrator (T = 1 s, acceleration noise σ);
+* the path-wise rate of the 8-waypoint plan again with ``substeps // 4`` sub-steps (how far the
+  sub-stepped estimate is from converged: a coarser check misses crossings).
 
 ``run() -> dict``: ``rows`` (name, measured, unit, paper, ratio) for the project's bench table and
 ``details`` (everything measured). ``python benchmarks/bench_milp.py [--json PATH]`` prints it.
@@ -98,6 +101,7 @@ def run(
         "uniform": {},
         "iterative": {},
         "sigma_0.01": {},
+        "double_integrator": {},
     }
     for n_steps in (8, 20):
         reps = repeats if n_steps == 8 else repeats_20
@@ -107,6 +111,12 @@ def run(
         )
         quiet = dataclasses.replace(problem, sigma=0.01 * np.asarray(problem.sigma))
         details["sigma_0.01"][n_steps] = _plan_and_execute(quiet, n_steps, repeats=1, **common)
+        di = from_scenario(scen, model="double_integrator")
+        details["double_integrator"][n_steps] = _plan_and_execute(di, n_steps, repeats=1, **common)
+    # discretization check of the path-wise rate: the same 8-waypoint plan with 4x fewer sub-steps
+    plan8 = solve_cc_milp(problem, 8, time_limit=time_limit)
+    coarse = open_loop_collision_rate(plan8, n_runs=n_runs, seed=seed, substeps=substeps // 4)
+    details["uniform"][8]["open_loop_coarse"] = coarse.summary()
 
     rows = []
     for n_steps in (8, 20):
@@ -161,7 +171,7 @@ def _print(result: dict) -> None:
         fq = "—" if q is None else f"{q:.3g}"
         print(f"{r['name']:<72} {fm:>10} {fp:>8} {fq:>7}")
     d = result["details"]
-    for variant in ("uniform", "iterative", "sigma_0.01"):
+    for variant in ("uniform", "iterative", "sigma_0.01", "double_integrator"):
         for n_steps, v in d[variant].items():
             if v.get("status") == "no_plan":
                 print(f"  {variant:<10} N={n_steps:<3} no plan: {v['message']}")
@@ -174,6 +184,12 @@ def _print(result: dict) -> None:
                 f"collision {ol['collision_rate']:.4f} ± {ol['collision_se']:.4f} "
                 f"(waypoints {ol['waypoint_collision_rate']:.4f}, Δ = {v['risk_bound']})"
             )
+    c, f = d["uniform"][8].get("open_loop_coarse"), d["uniform"][8].get("open_loop")
+    if c and f:
+        print(
+            f"  N=8 path-wise rate with {c['substeps']} sub-steps {c['collision_rate']:.4f}, "
+            f"with {f['substeps']} {f['collision_rate']:.4f}"
+        )
     print(f"  total {result['seconds']:.1f} s on {d['machine']['platform']}")
 
 

@@ -243,3 +243,18 @@ def test_geometry_inputs():
         segment_intersects_obstacles([[0.0, 0.0], [1.0, 1.0]], [((0, 0, 0), 1.0)])
     with pytest.raises(InputError):
         segment_intersects_obstacles([[0.0, 0.0]], [((0, 0), -1.0)])
+
+
+@pytest.mark.parametrize("model", ["point", "double_integrator"])
+def test_simulator_terminal_moments(model, point_plan, di_plan):
+    """The open-loop simulator's p_N has mean μ_N and covariance σ²·(T or T³/3)·I (closed form)."""
+    res = point_plan if model == "point" else di_plan
+    T = res.problem.horizon
+    var = SIGMA**2 * (T if model == "point" else T**3 / 3)
+    n = 4000
+    stats = open_loop_collision_rate(res, n_runs=n, seed=7, substeps=4)
+    se_mean = math.sqrt(var / n)
+    assert np.all(np.abs(stats.final_mean - res.waypoints[-1]) <= 4 * se_mean)
+    se_var = var * math.sqrt(2 / (n - 1))
+    assert np.all(np.abs(np.diag(stats.final_cov) - var) <= 4 * se_var)
+    assert abs(stats.final_cov[0, 1]) <= 4 * var / math.sqrt(n - 1)

@@ -71,13 +71,20 @@ positions in the box around the workspace ball and in the regular 16-gon inscrib
 deterministic constraint on the mean; the risk of leaving the workspace B(0, 10) of ``paper_fig2``
 is negligible, the largest position standard deviation being sqrt(T)).
 
+For the point robot without drift ``J = Σ_t ‖μ_{t+1} − μ_t‖_1 ≥ ‖goal − start‖_1`` (= 6 on
+``paper_fig2``), with equality for every path that is monotone in each coordinate: the optimum is
+degenerate and equals the LP-relaxation bound, so HiGHS stops at the first such feasible path and
+which of them it returns is arbitrary. (The double integrator's cost is not degenerate.)
+
 Time grid
 ---------
 The horizon T is fixed and ``Δt = T / n_steps``; the waypoints are μ_0 = start, μ_1..μ_N = goal.
 Default ``T = 0.5`` s: with σ = I the terminal constraint and the tightened face of the obstacle
 at (−2, −2) (2.63 from the goal) are compatible only for ``Φ⁻¹(1−δ) sqrt(T) < 2.63``, i.e.
 T < 0.93 s (N = 8) and T < 0.76 s (N = 20) with the uniform allocation of Δ = 0.05; T = 0.5 leaves
-room for both, and ``u_max = 30`` lets the robot cover the ~5 m detour in that time.
+room for both, and ``u_max = 30`` lets the robot cover the ~5 m detour in that time. For the
+double integrator the position standard deviation is ``sqrt(T³/3)`` and the default is T = 1 s
+(rest to rest over ~5 m needs an acceleration of about 4 d / T² ≈ 20 < u_max).
 
 Solver
 ------
@@ -129,6 +136,7 @@ __all__ = [
 
 MODELS = ("point", "double_integrator")
 RISK_ALLOCATIONS = ("uniform", "iterative")
+DEFAULT_HORIZON = {"point": 0.5, "double_integrator": 1.0}
 _WORKSPACE_FACES = 16
 
 
@@ -139,7 +147,8 @@ class CcMilpProblem:
 
     start, goal: (n,) positions. obstacle_centers (k, n), obstacle_radii (k,): closed disks.
     sigma: (n, m) diffusion σ of ``dx = ... dt + σ dW``. workspace_center (n,), workspace_radius.
-    horizon: T [s]. model: ``"point"`` or ``"double_integrator"``. risk_bound: Δ. n_faces: K.
+    horizon: T [s] (None: ``DEFAULT_HORIZON[model]``). model: ``"point"`` or
+    ``"double_integrator"``. risk_bound: Δ. n_faces: K.
     u_max: bound on ‖u_t‖_∞ (speed for the point robot, acceleration for the double integrator);
     None leaves the inputs unbounded. goal_tolerance: None for the equality terminal constraint,
     else the half-width of the terminal box. drift_matrix (n, n), drift_offset (n,): linear drift
@@ -153,7 +162,7 @@ class CcMilpProblem:
     sigma: np.ndarray
     workspace_center: np.ndarray
     workspace_radius: float
-    horizon: float = 0.5
+    horizon: float | None = None
     model: str = "point"
     risk_bound: float = 0.05
     n_faces: int = 8
@@ -188,13 +197,15 @@ class CcMilpProblem:
             raise InputError("sigma", f"must have {n} rows, got {sigma.shape}")
         if arr("workspace_center", 1).shape != (n,):
             raise InputError("workspace_center", f"must have {n} numbers")
+        if self.model not in MODELS:
+            raise InputError("model", f"unknown model {self.model!r}; use one of {MODELS}")
+        if self.horizon is None:
+            object.__setattr__(self, "horizon", DEFAULT_HORIZON[self.model])
         for name in ("workspace_radius", "horizon"):
             v = float(getattr(self, name))
             if not (math.isfinite(v) and v > 0):
                 raise InputError(name, f"must be positive, got {v}")
             object.__setattr__(self, name, v)
-        if self.model not in MODELS:
-            raise InputError("model", f"unknown model {self.model!r}; use one of {MODELS}")
         if not (0.0 < float(self.risk_bound) < 1.0):
             raise InputError("risk_bound", f"must be in (0, 1), got {self.risk_bound}")
         if int(self.n_faces) != self.n_faces or self.n_faces < 3:
@@ -703,6 +714,7 @@ class OpenLoopStats:
     waypoint-time position p_t (t = 1..N) inside an obstacle (bounded by Δ). face_violation (N, k):
     frequency of ``a_{j*}ᵀ p_t ≤ b_{o,j*}``; predicted (N, k): its exact value Φ(−slack).
     workspace_exit_rate: runs that leave the workspace ball. final_error_mean: E‖p_N − goal‖.
+    final_mean (n,), final_cov (n, n): sample mean and covariance of p_N (exact: μ_N, C Σ_N Cᵀ).
     """
 
     n_runs: int
@@ -717,6 +729,8 @@ class OpenLoopStats:
     predicted: np.ndarray
     workspace_exit_rate: float
     final_error_mean: float
+    final_mean: np.ndarray
+    final_cov: np.ndarray
     seconds: float
 
     def summary(self) -> dict:
@@ -807,5 +821,7 @@ def open_loop_collision_rate(
         predicted=result.achieved_risk.copy(),
         workspace_exit_rate=float(exited.mean()),
         final_error_mean=float(np.mean(np.linalg.norm(p - prob.goal, axis=1))),
+        final_mean=p.mean(axis=0),
+        final_cov=np.cov(p, rowvar=False).reshape(p.shape[1], p.shape[1]),
         seconds=time.perf_counter() - t0,
     )
