@@ -115,7 +115,11 @@ import scipy.sparse as sp
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.stats import norm
 
-from analysis.baselines.geometry import as_disks, segment_intersects_obstacles
+from analysis.baselines.geometry import (
+    as_disks,
+    segment_intersects_obstacles,
+    segment_point_distance,
+)
 from srhc_drake.errors import InputError, PlanningError
 
 __all__ = [
@@ -793,13 +797,8 @@ def open_loop_collision_rate(
         for _ in range(substeps):
             x = x @ fine.A.T + drive + rng.standard_normal((n_runs, fine.nx)) @ L.T
             q = x @ C.T
-            # segment [p, q] vs each disk: squared distance from the centre to the segment
-            d = q - p
-            dd = np.einsum("ri,ri->r", d, d)[:, None]
-            w = centers[None, :, :] - p[:, None, :]
-            s = np.clip(np.einsum("rki,ri->rk", w, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-            close = w - s[..., None] * d[:, None, :]
-            hit |= np.einsum("rki,rki->rk", close, close) <= r2
+            # segment [p, q] vs each closed disk (exact, analysis.baselines.geometry)
+            hit |= segment_point_distance(p[:, None, :], q[:, None, :], centers[None]) <= radii
             exited |= np.linalg.norm(q - prob.workspace_center, axis=1) >= prob.workspace_radius
             p = q
         inside = np.sum((p[:, None, :] - centers[None]) ** 2, axis=2) <= r2
