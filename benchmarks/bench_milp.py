@@ -16,7 +16,7 @@ polygons, uniform risk allocation, HiGHS through ``scipy.optimize.milp``):
 * the path-wise rate of the 8-waypoint plan again with ``substeps // 4`` sub-steps (how far the
   sub-stepped estimate is from converged: a coarser check misses crossings).
 
-``run() -> dict``: ``rows`` (name, measured, unit, paper, ratio) for the project's bench table and
+``run() -> dict``: ``rows`` (name, value, unit, paper, goal, better) for ``srhc bench`` and
 ``details`` (everything measured). ``python benchmarks/bench_milp.py [--json PATH]`` prints it.
 """
 
@@ -121,39 +121,50 @@ def run(
     rows = []
     for n_steps in (8, 20):
         d = details["uniform"][n_steps]
+        head = f"MILP [6], {n_steps} waypoints"
         if d.get("status") == "no_plan":
-            rows.append({"name": f"MILP [6] {n_steps} waypoints", "measured": None, "unit": "s"})
+            rows.append({"name": f"{head}: no plan ({d['message']})", "value": None, "unit": ""})
             continue
-        sec = d["solve_seconds"]
         rows.append(
             {
-                "name": f"MILP [6] {n_steps} waypoints: solve time ({d['status']})",
-                "measured": sec,
+                "name": f"{head}: HiGHS solve time ({d['status']}, median of "
+                f"{len(d['solve_seconds_all'])})",
+                "value": d["solve_seconds"],
                 "unit": "s",
                 "paper": PAPER[n_steps],
-                "ratio": sec / PAPER[n_steps],
+                "better": "lower",
             }
         )
         rows.append(
             {
-                "name": f"MILP [6] {n_steps} waypoints: segments intersect obstacles",
-                "measured": d["segments_intersect"],
-                "unit": "bool",
-                "paper": True,
-                "ratio": None,
+                "name": f"{head}: a segment meets an obstacle (paper: yes)",
+                "value": bool(d["segments_intersect"]),
+                "unit": "",
             }
         )
         ol = d["open_loop"]
         rows.append(
             {
-                "name": f"MILP [6] {n_steps} waypoints: open-loop collision rate "
-                f"({ol['n_runs']} runs, ±{ol['collision_se']:.4f})",
-                "measured": ol["collision_rate"],
+                "name": f"{head}: open-loop path-wise collision rate ({ol['n_runs']} runs, "
+                f"SE {ol['collision_se']:.2g}; goal = risk bound Δ)",
+                "value": ol["collision_rate"],
                 "unit": "fraction",
-                "paper": None,
-                "ratio": None,
+                "goal": d["risk_bound"],
+                "better": "lower",
             }
         )
+    for n_steps in (8, 20):
+        q = details["sigma_0.01"][n_steps]
+        if q.get("status") != "no_plan":
+            rows.append(
+                {
+                    "name": f"MILP [6], {n_steps} waypoints, σ = 0.01 I: a segment meets an "
+                    f"obstacle (paper: yes); open-loop collision rate "
+                    f"{q['open_loop']['collision_rate']:.3g}",
+                    "value": bool(q["segments_intersect"]),
+                    "unit": "",
+                }
+            )
     return {
         "name": "milp",
         "rows": rows,
@@ -163,13 +174,11 @@ def run(
 
 
 def _print(result: dict) -> None:
-    print(f"{'benchmark':<72} {'here':>10} {'paper':>8} {'ratio':>7}")
+    print(f"{'benchmark':<96} {'value':>8} {'paper':>6} {'goal':>5}")
     for r in result["rows"]:
-        m, p, q = r["measured"], r.get("paper"), r.get("ratio")
-        fm = "—" if m is None else (str(m) if isinstance(m, bool) else f"{m:.4g}")
-        fp = "—" if p is None else str(p)
-        fq = "—" if q is None else f"{q:.3g}"
-        print(f"{r['name']:<72} {fm:>10} {fp:>8} {fq:>7}")
+        v, p, g = r.get("value"), r.get("paper"), r.get("goal")
+        fv = "—" if v is None else (str(v) if isinstance(v, bool) else f"{v:.4g}")
+        print(f"{r['name']:<96} {fv:>8} {'—' if p is None else p:>6} {'—' if g is None else g:>5}")
     d = result["details"]
     for variant in ("uniform", "iterative", "sigma_0.01", "double_integrator"):
         for n_steps, v in d[variant].items():
