@@ -1,0 +1,959 @@
+"""Numerical exit problem on a 2-D annulus with a general drift and diffusion.
+
+What is computed
+----------------
+For the uncontrolled process ``dζ = b(ζ) dt + σ(ζ) dW`` in the annulus
+``D = {ε < ‖x − c‖ < R} ⊂ R²`` this module computes the probability of leaving ``D`` through the
+inner sphere,
+
+    g(x) = P^x[ζ(τ_D) ∈ {‖x − c‖ = ε}],
+
+as the solution of the Dirichlet problem of the paper, eq. (3) with the data of eq. (10)/(12):
+
+    L g = b·∇g + ½ Σ_ik a_ik ∂²g/∂x_i∂x_k = 0   in D,        a = σσᵀ   (paper eq. (2)),
+    g = 1 on ‖x − c‖ = ε,                       g = 0 on ‖x − c‖ = R,
+
+and from it the exit-time optimal control of the paper's eq. (11), ``u = −a∇I = a ∇log g``, which
+the controller evaluates in real time. When ``b = 0`` and ``σ = s·I`` the solution is the harmonic
+``g = log(R/r) / log(R/ε)`` of ``srhc_drake.exit_problem`` (DESIGN.md §3); this module exists for
+the cases without a closed form (DESIGN.md §3, "General drift and diffusion").
+
+Discretisation
+--------------
+*Grid.* Polar coordinates ``x = c + r (cos θ, sin θ)`` with ``θ`` periodic on ``n_theta`` uniform
+nodes and a graded radial coordinate ``ξ ∈ [0, 1]`` on ``n_r`` uniform nodes (both spheres are grid
+lines). With ``t = log(r/ε) / log(R/ε)`` (log-spacing) the map is
+
+    ξ(t) = t + κ sin(2πt) / (2π),     0 ≤ κ < 1  (``grading``, default 0.5),
+
+so ``dξ/dt = 1 + κ cos 2πt`` is largest at both spheres: the radial spacing is log-graded and,
+relative to plain log-spacing, a further factor ``(1 − κ)/(1 + κ)`` finer at both boundaries than in
+the middle. ``ξ(r)`` is explicit, so the evaluator needs no root finding.
+
+*Operator.* With the polar frame ``e_r, e_θ``, ``A = Qᵀ a Q`` and ``B = Qᵀ b`` (``Q = [e_r e_θ]``),
+the Hessian in the polar frame is ``H_rr = g_rr``, ``H_rθ = g_rθ/r − g_θ/r²``,
+``H_θθ = g_r/r + g_θθ/r²``, so ``L g = B_r g_r + B_θ g_θ/r + ½(A_rr H_rr + 2A_rθ H_rθ + A_θθ H_θθ)``.
+With ``p = dξ/dr`` and ``p₂ = d²ξ/dr²`` (``g_r = p g_ξ``, ``g_rr = p² g_ξξ + p₂ g_ξ``) it reads
+
+    L g = ½A_rr p² g_ξξ + (A_rθ p / r) g_ξθ + (A_θθ / (2r²)) g_θθ
+          + (B_r p + ½A_rr p₂ + ½A_θθ p / r) g_ξ + (B_θ / r − A_rθ / r²) g_θ,
+
+the full operator including the mixed derivative of a general ``a(x)``. All derivatives are
+second-order central differences on the uniform ``(ξ, θ)`` grid (9-point stencil), so the scheme is
+second-order accurate, ``O(h_ξ² + h_θ²)``; the sparse system is solved with
+``scipy.sparse.linalg.spsolve`` (SuperLU). Central differences of the first-order terms are free of
+oscillations when the cell Péclet numbers ``|c_ξ| h_ξ / c_ξξ`` and ``|c_θ| h_θ / c_θθ`` are below 2;
+the largest is reported as ``NumericalExitSolution.max_cell_peclet`` and a ``RuntimeWarning`` is
+issued above 2 (refine the grid). A discrete solution that is not positive inside ``D`` is rejected.
+
+What is interpolated, and why
+-----------------------------
+The control ``u = a ∇g / g`` blows up like ``1/(R − r)`` at the outer sphere, where ``g`` vanishes
+linearly; interpolating ``g`` and dividing would destroy the relative accuracy of ``∇log g`` near
+``R``. We factor the known singular behaviour out and tabulate the smooth, strictly positive
+(Hopf's lemma) function
+
+    q(x) = g(x) / (R − r),          ℓ = log q,
+
+so that ``log g = ℓ + log(R − r)`` and ``∇log g = ∇ℓ − e_r / (R − r)`` — the singular term is
+exact and only the smooth ``ℓ`` is interpolated. Nodal ``q`` is ``g/(R − r)`` inside, ``1/(R − ε)``
+on the inner sphere and ``−∂g/∂r`` (second-order one-sided difference) on the outer one. ``ℓ`` is
+interpolated by the tensor-product cubic spline in ``(ξ, θ)`` (not-a-knot in ``ξ``, periodic in
+``θ``), stored as one bicubic patch per cell, so ``ℓ`` is ``C²`` and its gradient is the exact
+derivative of the interpolant (interpolation error ``O(h⁴)``, below the ``O(h²)`` of the PDE
+solution). Then ``g = e^ℓ (R − r)`` and ``∇g = e^ℓ((R − r)∇ℓ − e_r)``.
+
+*Inside the ε-ball* (an integrator step may overshoot the switching sphere) ``ℓ`` is continued by its
+first-order Taylor expansion along the ray, ``ℓ(r, θ) = ℓ(ε, θ) + (r − ε) ∂_rℓ(ε, θ)``, which is
+``C¹`` across ``r = ε``; the returned gradient is the exact gradient of this continuation. It is meant
+for overshoots ``r ≥ ε/2``; for ``r < ε/2`` the continuation is frozen at ``r = ε/2`` along the ray
+(values and polar gradient components of radius ``ε/2``), so everything stays bounded up to the
+centre (where ``θ = 0`` is used). The factor ``log(R − r)`` always uses the true ``r``, so ``g`` may
+slightly exceed 1 there, like the harmonic continuation of the closed form.
+
+*Outside* (``r ≥ R``) ``g = 0`` and ``log g = −∞``; the Python methods raise ``InputError`` (``x``)
+for ``log_g``, ``grad_log_g`` and ``control`` there and for ``g``, ``grad_g`` beyond ``R``; the
+numba kernels return ``−inf`` and write ``nan`` (they never raise).
+
+*Diffusion in the controller.* ``u = a(x)∇log g`` needs ``a(x)``. A constant ``σ`` is packed into the
+kernel arguments. A state-dependent ``σ(x)`` is tabulated: ``a₁₁, a₁₂, a₂₂`` at the grid nodes are
+interpolated with the same bicubic splines (radius clamped to ``[ε, R]``), so the numba kernel and
+the Python methods support it too and agree exactly; ``NumericalExitSolution.diffusion(x)`` returns
+this ``a``. The exact ``σ`` callable is kept as ``solution.sigma`` for callers who need it.
+
+Real-time evaluation
+--------------------
+``NumericalExitSolution.kernel_args()`` returns ``(params, ell_coef, a_coef)`` (float64 arrays), and
+the module-level ``@njit`` kernels ``numerical_control_kernel(x, params, ell_coef, a_coef, u_out)``
+(writes ``u``, returns ``log g``) and ``numerical_log_g_kernel(x, params, ell_coef, a_coef,
+grad_out)`` (writes ``∇log g``, returns ``log g``) can be called from other ``@njit`` code, e.g.
+``numerical_control_kernel(x, *args, u_out)``. A single-point Python call costs a few microseconds
+(``benchmarks/bench_numerical_exit.py``).
+
+References
+----------
+The paper (``../shared/paper``), Section III (eq. (2), (3)) and Section IV (eq. (10)–(12));
+B. Øksendal, *Stochastic Differential Equations*, Ch. 9 (Dirichlet problem and exit distributions);
+W. H. Fleming, "Exit probabilities and optimal stochastic control", Appl. Math. Optim. 4 (1978);
+R. J. LeVeque, *Finite Difference Methods for ODEs and PDEs*, SIAM 2007, Ch. 2–3 (central
+differences, 9-point stencils, second-order convergence); C. de Boor, *A Practical Guide to
+Splines* (tensor-product cubic splines).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numba import njit
+from scipy.interpolate import CubicSpline
+
+from srhc_drake.errors import InputError
+
+__all__ = [
+    "NumericalExitSolution",
+    "solve_annulus_exit_problem",
+    "numerical_control_kernel",
+    "numerical_log_g_kernel",
+    "DEFAULT_N_R",
+    "DEFAULT_N_THETA",
+    "DEFAULT_GRADING",
+]
+
+DEFAULT_N_R = 65
+DEFAULT_N_THETA = 128
+DEFAULT_GRADING = 0.3
+_TWO_PI = 2.0 * math.pi
+
+# Layout of the ``params`` kernel argument.
+_P_CX, _P_CY, _P_EPS, _P_R, _P_LOGEPS, _P_INVD, _P_KAPPA, _P_HXI, _P_HTH = range(9)
+_P_ACONST, _P_A11, _P_A12, _P_A22 = 9, 10, 11, 12
+_N_PARAMS = 13
+
+
+# --------------------------------------------------------------------------------------------
+# numba kernels
+# --------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _xi_of_t(t, kappa):
+    """ξ(t) = t + κ sin(2πt)/(2π) and dξ/dt = 1 + κ cos(2πt)."""
+    w = _TWO_PI * t
+    return t + kappa * math.sin(w) / _TWO_PI, 1.0 + kappa * math.cos(w)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _patch(coef, i, j, u, v):
+    """Bicubic patch ``p(u, v) = Σ c_ab u^a v^b`` of cell (i, j): returns (p, p_u, p_v, p_uv)."""
+    p = 0.0
+    pu = 0.0
+    pv = 0.0
+    puv = 0.0
+    for a in range(3, -1, -1):
+        c0 = coef[i, j, a, 0]
+        c1 = coef[i, j, a, 1]
+        c2 = coef[i, j, a, 2]
+        c3 = coef[i, j, a, 3]
+        s = c0 + v * (c1 + v * (c2 + v * c3))
+        sv = c1 + v * (2.0 * c2 + 3.0 * v * c3)
+        # Horner in u for the value and the v-derivative; the u-derivatives alongside.
+        pu = pu * u + p
+        puv = puv * u + pv
+        p = p * u + s
+        pv = pv * u + sv
+    return p, pu, pv, puv
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _cell(t, h, n):
+    """Cell index and local coordinate of t ∈ [0, n h] on n cells of size h."""
+    ut = t / h
+    i = int(ut)
+    if i >= n:
+        i = n - 1
+    elif i < 0:
+        i = 0
+    return i, ut - i
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _ell_eval(x0, x1, params, coef):
+    """ℓ = log(g/(R − r)) and its Cartesian gradient at (x0, x1).
+
+    Returns ``(ℓ, ∂ℓ/∂x, ∂ℓ/∂y, r, e_r,x, e_r,y, ξ, θ)``. Inside the ε-ball: the C¹ Taylor
+    continuation along the ray (frozen below ε/2); beyond R: clamped to the outer sphere.
+    """
+    dx = x0 - params[_P_CX]
+    dy = x1 - params[_P_CY]
+    r = math.sqrt(dx * dx + dy * dy)
+    eps = params[_P_EPS]
+    R = params[_P_R]
+    if r > 0.0:
+        c = dx / r
+        s = dy / r
+    else:
+        c = 1.0
+        s = 0.0
+    theta = math.atan2(s, c)
+    if theta < 0.0:
+        theta += _TWO_PI
+    hxi = params[_P_HXI]
+    hth = params[_P_HTH]
+    j, v = _cell(theta, hth, coef.shape[1])
+    kappa = params[_P_KAPPA]
+    invd = params[_P_INVD]
+    inner = r < eps
+    if inner:
+        t = 0.0
+        r_eval = eps
+    elif r >= R:
+        t = 1.0
+        r_eval = R
+    else:
+        t = (math.log(r) - params[_P_LOGEPS]) * invd
+        r_eval = r
+    w = _TWO_PI * t
+    xi = t + kappa * math.sin(w) / _TWO_PI
+    p_r = (1.0 + kappa * math.cos(w)) * invd / r_eval  # dξ/dr
+    i, u = _cell(xi, hxi, coef.shape[0])
+    ell, lu, lv, luv = _patch(coef, i, j, u, v)
+    ell_r = lu / hxi * p_r
+    ell_th = lv / hth
+    if inner:
+        rho = r
+        if rho < 0.5 * eps:
+            rho = 0.5 * eps
+        ell = ell + (rho - eps) * ell_r
+        ell_th = ell_th + (rho - eps) * (luv / (hxi * hth) * p_r)
+        r_eval = rho
+    gt = ell_th / r_eval
+    return ell, ell_r * c - gt * s, ell_r * s + gt * c, r, c, s, xi, theta
+
+
+@njit(cache=True, error_model="numpy")
+def _a_eval(params, a_coef, xi, theta):
+    """a = σσᵀ at (ξ, θ) as (a11, a12, a22): the packed constant, or the bicubic tables."""
+    if params[_P_ACONST] != 0.0:
+        return params[_P_A11], params[_P_A12], params[_P_A22]
+    xi = min(max(xi, 0.0), 1.0)
+    i, u = _cell(xi, params[_P_HXI], a_coef.shape[1])
+    j, v = _cell(theta, params[_P_HTH], a_coef.shape[2])
+    a11 = _patch(a_coef[0], i, j, u, v)[0]
+    a12 = _patch(a_coef[1], i, j, u, v)[0]
+    a22 = _patch(a_coef[2], i, j, u, v)[0]
+    return a11, a12, a22
+
+
+@njit(cache=True, error_model="numpy")
+def numerical_log_g_kernel(x, params, ell_coef, a_coef, grad_out):
+    """log g(x); writes ∇log g(x) = ∇ℓ − e_r/(R − r) into ``grad_out`` (shape (2,)).
+
+    Returns −inf and writes nan for ‖x − c‖ ≥ R; nan everywhere for a non-finite x.
+    ``a_coef`` is unused (same argument list as ``numerical_control_kernel``).
+    """
+    x0 = x[0]
+    x1 = x[1]
+    if not (math.isfinite(x0) and math.isfinite(x1)):
+        grad_out[0] = math.nan
+        grad_out[1] = math.nan
+        return math.nan
+    ell, lx, ly, r, c, s, xi, theta = _ell_eval(x0, x1, params, ell_coef)
+    d = params[_P_R] - r
+    if d <= 0.0:
+        grad_out[0] = math.nan
+        grad_out[1] = math.nan
+        return -math.inf
+    grad_out[0] = lx - c / d
+    grad_out[1] = ly - s / d
+    return ell + math.log(d)
+
+
+@njit(cache=True, error_model="numpy")
+def numerical_control_kernel(x, params, ell_coef, a_coef, u_out):
+    """Exit-time optimal control u = a(x) ∇log g(x) (paper eq. (11)) written into ``u_out``.
+
+    ``params, ell_coef, a_coef`` are ``NumericalExitSolution.kernel_args()``. Returns log g(x).
+    For ‖x − c‖ ≥ R returns −inf and writes nan; for non-finite x returns and writes nan.
+    """
+    x0 = x[0]
+    x1 = x[1]
+    if not (math.isfinite(x0) and math.isfinite(x1)):
+        u_out[0] = math.nan
+        u_out[1] = math.nan
+        return math.nan
+    ell, lx, ly, r, c, s, xi, theta = _ell_eval(x0, x1, params, ell_coef)
+    d = params[_P_R] - r
+    if d <= 0.0:
+        u_out[0] = math.nan
+        u_out[1] = math.nan
+        return -math.inf
+    g0 = lx - c / d
+    g1 = ly - s / d
+    a11, a12, a22 = _a_eval(params, a_coef, xi, theta)
+    u_out[0] = a11 * g0 + a12 * g1
+    u_out[1] = a12 * g0 + a22 * g1
+    return ell + math.log(d)
+
+
+@njit(cache=True, error_model="numpy")
+def _batch_eval(X, params, ell_coef, a_coef, with_a, res):
+    """Rows of ``res``: [ℓ, ∂ℓ/∂x, ∂ℓ/∂y, r, e_rx, e_ry, (a11, a12, a22 if with_a)]."""
+    for n in range(X.shape[0]):
+        ell, lx, ly, r, c, s, xi, theta = _ell_eval(X[n, 0], X[n, 1], params, ell_coef)
+        res[n, 0] = ell
+        res[n, 1] = lx
+        res[n, 2] = ly
+        res[n, 3] = r
+        res[n, 4] = c
+        res[n, 5] = s
+        if with_a:
+            a11, a12, a22 = _a_eval(params, a_coef, xi, theta)
+            res[n, 6] = a11
+            res[n, 7] = a12
+            res[n, 8] = a22
+
+
+@njit(cache=True, error_model="numpy")
+def _point_eval(x, params, ell_coef, a_coef, what, res):
+    """Single point: what = 0 g, 1 ∇g, 2 log g, 3 ∇log g, 4 u = a∇log g (into res). Returns r."""
+    ell, lx, ly, r, c, s, xi, theta = _ell_eval(x[0], x[1], params, ell_coef)
+    d = params[_P_R] - r
+    if what == 0:
+        res[0] = math.exp(ell) * d
+    elif what == 1:
+        q = math.exp(ell)
+        res[0] = q * (d * lx - c)
+        res[1] = q * (d * ly - s)
+    elif what == 2:
+        res[0] = ell + math.log(d)
+    else:
+        g0 = lx - c / d
+        g1 = ly - s / d
+        if what == 3:
+            res[0] = g0
+            res[1] = g1
+        else:
+            a11, a12, a22 = _a_eval(params, a_coef, xi, theta)
+            res[0] = a11 * g0 + a12 * g1
+            res[1] = a12 * g0 + a22 * g1
+    return r
+
+
+# --------------------------------------------------------------------------------------------
+# validation
+# --------------------------------------------------------------------------------------------
+
+
+def _finite_scalar(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(name, f"must be a real number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise InputError(name, f"must be finite, got {v}")
+    return v
+
+
+def _check_center(center) -> np.ndarray:
+    try:
+        c = np.asarray(center, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("center", f"must be a 2-vector of numbers, got {center!r}") from None
+    if c.shape != (2,):
+        raise InputError("center", f"must have shape (2,), got {c.shape}")
+    if not np.all(np.isfinite(c)):
+        raise InputError("center", f"must be finite, got {c.tolist()}")
+    return c
+
+
+def _check_radii(eps, R) -> tuple[float, float]:
+    e = _finite_scalar("eps", eps)
+    r = _finite_scalar("R", R)
+    if e <= 0.0:
+        raise InputError("eps", f"must be positive, got {e}")
+    if r <= e:
+        raise InputError("R", f"must exceed eps = {e}, got {r}")
+    return e, r
+
+
+def _check_int(name: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise InputError(name, f"must be an integer, got {value!r}")
+    if value < minimum:
+        raise InputError(name, f"must be at least {minimum}, got {value}")
+    return int(value)
+
+
+def _check_grading(grading) -> float:
+    k = _finite_scalar("grading", grading)
+    if not 0.0 <= k < 1.0:
+        raise InputError("grading", f"must lie in [0, 1), got {k}")
+    return k
+
+
+def _drift_values(drift, X: np.ndarray) -> np.ndarray:
+    """b at the points X (N, 2): drift may be None (b = 0), a constant 2-vector or b(X) -> (N, 2)."""
+    if drift is None:
+        return np.zeros_like(X)
+    if callable(drift):
+        try:
+            B = np.asarray(drift(X), dtype=float)
+        except InputError:
+            raise
+        except Exception as exc:  # the user's callable failed on the grid
+            raise InputError("drift", f"b(X) failed on an (N, 2) array: {exc}") from exc
+        if B.shape != X.shape:
+            raise InputError("drift", f"b(X) must return shape {X.shape}, got {B.shape}")
+    else:
+        try:
+            b = np.asarray(drift, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(
+                "drift", f"must be None, a 2-vector or a callable, got {drift!r}"
+            ) from None
+        if b.shape != (2,):
+            raise InputError("drift", f"a constant drift must have shape (2,), got {b.shape}")
+        B = np.broadcast_to(b, X.shape).copy()
+    if not np.all(np.isfinite(B)):
+        raise InputError("drift", "b(x) must be finite on the annulus")
+    return B
+
+
+def _sigma_spec(sigma):
+    """Returns (constant a (2, 2) or None, callable or None, constant σ or None)."""
+    if callable(sigma):
+        return None, sigma, None
+    try:
+        S = np.asarray(sigma, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(
+            "sigma", f"must be a number, a (2, m) matrix or a callable, got {sigma!r}"
+        ) from None
+    if S.ndim == 0:
+        S = float(S) * np.eye(2)
+    if S.ndim != 2 or S.shape[0] != 2 or S.shape[1] < 1:
+        raise InputError("sigma", f"a constant sigma must have shape (2, m), got {S.shape}")
+    if not np.all(np.isfinite(S)):
+        raise InputError("sigma", "must be finite")
+    return S @ S.T, None, S
+
+
+def _diffusion_values(sigma_fn, X: np.ndarray) -> np.ndarray:
+    try:
+        S = np.asarray(sigma_fn(X), dtype=float)
+    except InputError:
+        raise
+    except Exception as exc:
+        raise InputError("sigma", f"sigma(X) failed on an (N, 2) array: {exc}") from exc
+    if S.ndim != 3 or S.shape[0] != X.shape[0] or S.shape[1] != 2 or S.shape[2] < 1:
+        raise InputError("sigma", f"sigma(X) must return shape (N, 2, m), got {S.shape}")
+    if not np.all(np.isfinite(S)):
+        raise InputError("sigma", "sigma(x) must be finite on the annulus")
+    return np.einsum("nik,njk->nij", S, S)
+
+
+def _check_positive_definite(A: np.ndarray) -> None:
+    """A (N, 2, 2) symmetric: smallest eigenvalue must be positive (relative to the trace)."""
+    a11, a12, a22 = A[:, 0, 0], 0.5 * (A[:, 0, 1] + A[:, 1, 0]), A[:, 1, 1]
+    half_tr = 0.5 * (a11 + a22)
+    lam_min = half_tr - np.hypot(0.5 * (a11 - a22), a12)
+    bad = ~(lam_min > 1e-12 * np.maximum(np.abs(half_tr), 1e-300))
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise InputError(
+            "sigma",
+            f"a = sigma sigma^T must be positive definite on the annulus; smallest eigenvalue "
+            f"{lam_min[k]:.3g} at a grid node",
+        )
+
+
+# --------------------------------------------------------------------------------------------
+# grid, assembly, solve
+# --------------------------------------------------------------------------------------------
+
+
+def _t_of_xi(xi: np.ndarray, kappa: float) -> np.ndarray:
+    """Inverse of ξ(t) = t + κ sin(2πt)/(2π) by Newton's method (ξ' ≥ 1 − κ > 0)."""
+    t = xi.copy()
+    for _ in range(60):
+        w = _TWO_PI * t
+        f = t + kappa * np.sin(w) / _TWO_PI - xi
+        t = t - f / (1.0 + kappa * np.cos(w))
+        if np.max(np.abs(f)) < 1e-15:
+            break
+    t[0], t[-1] = 0.0, 1.0
+    return t
+
+
+@dataclass
+class _Grid:
+    eps: float
+    R: float
+    kappa: float
+    n_r: int
+    n_theta: int
+    xi: np.ndarray = field(init=False)
+    theta: np.ndarray = field(init=False)
+    r: np.ndarray = field(init=False)
+    p: np.ndarray = field(init=False)  # dξ/dr at the radial nodes
+    p2: np.ndarray = field(init=False)  # d²ξ/dr²
+
+    def __post_init__(self):
+        self.xi = np.linspace(0.0, 1.0, self.n_r)
+        self.theta = _TWO_PI * np.arange(self.n_theta) / self.n_theta
+        t = _t_of_xi(self.xi, self.kappa)
+        delta = math.log(self.R / self.eps)
+        self.r = self.eps * np.exp(delta * t)
+        self.r[0], self.r[-1] = self.eps, self.R
+        w = _TWO_PI * t
+        xt = 1.0 + self.kappa * np.cos(w)
+        xtt = -_TWO_PI * self.kappa * np.sin(w)
+        tr = 1.0 / (self.r * delta)
+        trr = -1.0 / (self.r**2 * delta)
+        self.p = xt * tr
+        self.p2 = xtt * tr**2 + xt * trr
+
+    @property
+    def h_xi(self) -> float:
+        return 1.0 / (self.n_r - 1)
+
+    @property
+    def h_theta(self) -> float:
+        return _TWO_PI / self.n_theta
+
+    def points(self, center: np.ndarray) -> np.ndarray:
+        """Cartesian nodes, shape (n_r, n_theta, 2)."""
+        c, s = np.cos(self.theta), np.sin(self.theta)
+        return center + np.stack(
+            [self.r[:, None] * c[None, :], self.r[:, None] * s[None, :]], axis=-1
+        )
+
+
+def _coefficients(grid: _Grid, B: np.ndarray, A: np.ndarray):
+    """Coefficients of g_ξξ, g_ξθ, g_θθ, g_ξ, g_θ at all nodes (see module docstring)."""
+    c, s = np.cos(grid.theta)[None, :], np.sin(grid.theta)[None, :]
+    a11, a12, a22 = A[..., 0, 0], 0.5 * (A[..., 0, 1] + A[..., 1, 0]), A[..., 1, 1]
+    A_rr = a11 * c * c + 2 * a12 * c * s + a22 * s * s
+    A_rt = (a22 - a11) * c * s + a12 * (c * c - s * s)
+    A_tt = a11 * s * s - 2 * a12 * c * s + a22 * c * c
+    B_r = B[..., 0] * c + B[..., 1] * s
+    B_t = -B[..., 0] * s + B[..., 1] * c
+    r = grid.r[:, None]
+    p = grid.p[:, None]
+    p2 = grid.p2[:, None]
+    c_xx = 0.5 * A_rr * p * p
+    c_xt = A_rt * p / r
+    c_tt = 0.5 * A_tt / (r * r)
+    c_x = B_r * p + 0.5 * A_rr * p2 + 0.5 * A_tt * p / r
+    c_t = B_t / r - A_rt / (r * r)
+    return c_xx, c_xt, c_tt, c_x, c_t
+
+
+def _assemble_and_solve(grid: _Grid, coeffs, inner: np.ndarray, outer: np.ndarray):
+    """Solve the 9-point discretisation of L g = 0 with g = inner at ξ=0, g = outer at ξ=1.
+
+    Returns the nodal solution (n_r, n_theta) and the largest cell Péclet number.
+    """
+    c_xx, c_xt, c_tt, c_x, c_t = (cf[1:-1] for cf in coeffs)
+    nr, nt = grid.n_r, grid.n_theta
+    h, k = grid.h_xi, grid.h_theta
+    ni = nr - 2
+    I, J = np.meshgrid(np.arange(1, nr - 1), np.arange(nt), indexing="ij")
+    row = ((I - 1) * nt + J).ravel()
+    w_c = -2 * c_xx / h**2 - 2 * c_tt / k**2
+    w_ip = c_xx / h**2 + c_x / (2 * h)
+    w_im = c_xx / h**2 - c_x / (2 * h)
+    w_jp = c_tt / k**2 + c_t / (2 * k)
+    w_jm = c_tt / k**2 - c_t / (2 * k)
+    w_x = c_xt / (4 * h * k)
+    stencil = [
+        (0, 0, w_c),
+        (1, 0, w_ip),
+        (-1, 0, w_im),
+        (0, 1, w_jp),
+        (0, -1, w_jm),
+        (1, 1, w_x),
+        (-1, -1, w_x),
+        (1, -1, -w_x),
+        (-1, 1, -w_x),
+    ]
+    rows, cols, vals = [], [], []
+    rhs = np.zeros(ni * nt)
+    for di, dj, w in stencil:
+        Ii = I + di
+        Jj = (J + dj) % nt
+        wf = w.ravel()
+        Iif = Ii.ravel()
+        Jjf = Jj.ravel()
+        interior = (Iif >= 1) & (Iif <= nr - 2)
+        rows.append(row[interior])
+        cols.append((Iif[interior] - 1) * nt + Jjf[interior])
+        vals.append(wf[interior])
+        at_in = Iif == 0
+        at_out = Iif == nr - 1
+        np.subtract.at(rhs, row[at_in], wf[at_in] * inner[Jjf[at_in]])
+        np.subtract.at(rhs, row[at_out], wf[at_out] * outer[Jjf[at_out]])
+    M = sp.csc_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(ni * nt,) * 2
+    )
+    sol = spla.spsolve(M, rhs)
+    G = np.empty((nr, nt))
+    G[0] = inner
+    G[-1] = outer
+    G[1:-1] = sol.reshape(ni, nt)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pe_x = np.abs(c_x) * h / c_xx
+        pe_t = np.abs(c_t) * k / c_tt
+    peclet = float(max(np.max(pe_x), np.max(pe_t)))
+    return G, peclet
+
+
+def _prepare(center, eps, R, drift, sigma, n_r, n_theta, grading):
+    c = _check_center(center)
+    eps, R = _check_radii(eps, R)
+    n_r = _check_int("n_r", n_r, 5)
+    n_theta = _check_int("n_theta", n_theta, 8)
+    kappa = _check_grading(grading)
+    if drift is not None and not callable(drift):
+        _drift_values(drift, np.zeros((1, 2)))  # validates shape early
+    a_const, sigma_fn, sigma_const = _sigma_spec(sigma)
+    grid = _Grid(eps, R, kappa, n_r, n_theta)
+    X = grid.points(c).reshape(-1, 2)
+    B = _drift_values(drift, X).reshape(n_r, n_theta, 2)
+    if a_const is not None:
+        A = np.broadcast_to(a_const, (n_r * n_theta, 2, 2))
+        _check_positive_definite(a_const[None])
+    else:
+        A = _diffusion_values(sigma_fn, X)
+        _check_positive_definite(A)
+    A = np.ascontiguousarray(A).reshape(n_r, n_theta, 2, 2)
+    return c, eps, R, grid, B, A, a_const, sigma_fn, sigma_const
+
+
+def _solve_dirichlet(center, eps, R, drift, sigma, inner, outer, *, n_r, n_theta, grading):
+    """General Dirichlet data (arrays of shape (n_theta,) on the grid's θ nodes) — for tests.
+
+    Returns (grid, nodal solution (n_r, n_theta), max cell Péclet number).
+    """
+    c, eps, R, grid, B, A, *_ = _prepare(center, eps, R, drift, sigma, n_r, n_theta, grading)
+    coeffs = _coefficients(grid, B, A)
+    G, pe = _assemble_and_solve(
+        grid, coeffs, np.asarray(inner, dtype=float), np.asarray(outer, dtype=float)
+    )
+    return grid, G, pe
+
+
+# --------------------------------------------------------------------------------------------
+# interpolation tables
+# --------------------------------------------------------------------------------------------
+
+_HERMITE = np.array([[1.0, 0, 0, 0], [0, 0, 1, 0], [-3, 3, -2, -1], [2, -2, 1, 1]])
+
+
+def _bicubic_coefficients(F: np.ndarray, grid: _Grid) -> np.ndarray:
+    """Tensor cubic spline of nodal F (n_r, n_theta) as bicubic patches (n_r-1, n_theta, 4, 4).
+
+    Not-a-knot in ξ, periodic in θ; patch (i, j) is ``Σ c_ab u^a v^b`` with ``u = ξ/h_ξ − i``,
+    ``v = θ/h_θ − j``.
+    """
+    h, k = grid.h_xi, grid.h_theta
+    nt = grid.n_theta
+    Fx = CubicSpline(grid.xi, F, axis=0, bc_type="not-a-knot")(grid.xi, 1)
+    th_ext = np.append(grid.theta, _TWO_PI)
+
+    def d_theta(Z):
+        Z_ext = np.concatenate([Z, Z[:, :1]], axis=1)
+        return CubicSpline(th_ext, Z_ext, axis=1, bc_type="periodic")(grid.theta, 1)
+
+    Fy = d_theta(F)
+    Fxy = d_theta(Fx)
+    jp = (np.arange(nt) + 1) % nt
+
+    def corners(Z):
+        # (cells_i, cells_j, 2 (u=0/1), 2 (v=0/1))
+        z00, z01 = Z[:-1, :], Z[:-1, jp]
+        z10, z11 = Z[1:, :], Z[1:, jp]
+        return np.stack([np.stack([z00, z01], -1), np.stack([z10, z11], -1)], -2)
+
+    f, fu, fv, fuv = corners(F), corners(Fx) * h, corners(Fy) * k, corners(Fxy) * h * k
+    Fm = np.empty(f.shape[:2] + (4, 4))
+    Fm[..., :2, :2] = f
+    Fm[..., :2, 2:] = fv
+    Fm[..., 2:, :2] = fu
+    Fm[..., 2:, 2:] = fuv
+    return np.ascontiguousarray(np.einsum("ab,ijbc,dc->ijad", _HERMITE, Fm, _HERMITE))
+
+
+# --------------------------------------------------------------------------------------------
+# public API
+# --------------------------------------------------------------------------------------------
+
+
+class NumericalExitSolution:
+    """Tabulated solution of the annulus exit problem (see module docstring).
+
+    Methods ``g``, ``grad_g``, ``log_g``, ``grad_log_g``, ``control`` and ``diffusion`` take one
+    point (shape (2,)) or a batch (shape (N, 2)). Attributes: ``center``, ``eps``, ``R``,
+    ``n_r``, ``n_theta``, ``grading``, ``r_nodes``, ``theta_nodes``, ``g_nodes`` (nodal solution),
+    ``max_cell_peclet``, ``solve_seconds``, ``drift``, ``sigma`` (as given), ``a_constant``
+    ((2, 2) or None).
+    """
+
+    def __init__(
+        self,
+        *,
+        center,
+        grid: _Grid,
+        G,
+        ell_coef,
+        a_coef,
+        a_constant,
+        drift,
+        sigma,
+        peclet,
+        solve_seconds,
+    ):
+        self.center = center
+        self.eps = grid.eps
+        self.R = grid.R
+        self.n_r = grid.n_r
+        self.n_theta = grid.n_theta
+        self.grading = grid.kappa
+        self.r_nodes = grid.r
+        self.theta_nodes = grid.theta
+        self.g_nodes = G
+        self.max_cell_peclet = peclet
+        self.solve_seconds = solve_seconds
+        self.drift = drift
+        self.sigma = sigma
+        self.a_constant = a_constant
+        params = np.zeros(_N_PARAMS)
+        params[_P_CX], params[_P_CY] = center
+        params[_P_EPS], params[_P_R] = grid.eps, grid.R
+        params[_P_LOGEPS] = math.log(grid.eps)
+        params[_P_INVD] = 1.0 / math.log(grid.R / grid.eps)
+        params[_P_KAPPA] = grid.kappa
+        params[_P_HXI], params[_P_HTH] = grid.h_xi, grid.h_theta
+        if a_constant is not None:
+            params[_P_ACONST] = 1.0
+            params[_P_A11] = a_constant[0, 0]
+            params[_P_A12] = 0.5 * (a_constant[0, 1] + a_constant[1, 0])
+            params[_P_A22] = a_constant[1, 1]
+        self._params = params
+        self._ell = ell_coef
+        self._a = a_coef
+        self._res = np.empty(2)
+
+    def __repr__(self) -> str:
+        return (
+            f"NumericalExitSolution(center={self.center.tolist()}, eps={self.eps}, R={self.R}, "
+            f"n_r={self.n_r}, n_theta={self.n_theta})"
+        )
+
+    def kernel_args(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(params, ell_coef, a_coef)`` for ``numerical_control_kernel(x, *args, u_out)``.
+
+        ``params`` (13,) holds the centre, radii, radial map, cell sizes and the constant ``a``
+        (with a flag); ``ell_coef`` (n_r−1, n_theta, 4, 4) the bicubic patches of ℓ = log(g/(R−r));
+        ``a_coef`` (3, n_r−1, n_theta, 4, 4) those of a₁₁, a₁₂, a₂₂ for a state-dependent σ
+        (a (3, 1, 1, 4, 4) zero placeholder when σ is constant).
+        """
+        return self._params, self._ell, self._a
+
+    # -- argument handling ------------------------------------------------------------------
+    def _points(self, x, open_outer: bool):
+        if type(x) is np.ndarray and x.dtype == np.float64:
+            X = x
+        else:
+            try:
+                X = np.asarray(x, dtype=float)
+            except (TypeError, ValueError):
+                raise InputError("x", f"must be an array of numbers, got {x!r}") from None
+        if X.shape == (2,):
+            return X, True
+        if X.ndim != 2 or X.shape[1] != 2:
+            raise InputError("x", f"must have shape (2,) or (N, 2), got {X.shape}")
+        if not np.all(np.isfinite(X)):
+            raise InputError("x", "must be finite")
+        r = np.hypot(X[:, 0] - self.center[0], X[:, 1] - self.center[1])
+        self._check_r(r, open_outer)
+        return np.ascontiguousarray(X), False
+
+    def _check_r(self, r, open_outer: bool):
+        if open_outer:
+            if np.any(r >= self.R):
+                raise InputError(
+                    "x", f"lies on or outside the outer sphere: ‖x − center‖ ≥ R = {self.R}"
+                )
+        elif np.any(r > self.R):
+            raise InputError("x", f"lies outside the domain: ‖x − center‖ > R = {self.R}")
+
+    def _single(self, X, what: int, open_outer: bool):
+        res = self._res
+        r = _point_eval(X, self._params, self._ell, self._a, what, res)
+        if not (r < self.R if open_outer else r <= self.R):
+            if r != r:
+                raise InputError("x", "must be finite")
+            self._check_r(np.array([r]), open_outer)
+        return res
+
+    def _batch(self, X, with_a: bool = False):
+        res = np.empty((X.shape[0], 9 if with_a else 6))
+        _batch_eval(X, self._params, self._ell, self._a, with_a, res)
+        return res
+
+    # -- evaluation -------------------------------------------------------------------------
+    def g(self, x):
+        """g(x) = P^x[exit through the inner sphere] = e^ℓ (R − r); float or (N,)."""
+        X, single = self._points(x, open_outer=False)
+        if single:
+            return float(self._single(X, 0, False)[0])
+        res = self._batch(X)
+        return np.exp(res[:, 0]) * (self.R - res[:, 3])
+
+    def grad_g(self, x):
+        """∇g(x) = e^ℓ((R − r)∇ℓ − e_r); shape (2,) or (N, 2)."""
+        X, single = self._points(x, open_outer=False)
+        if single:
+            return self._single(X, 1, False).copy()
+        res = self._batch(X)
+        q = np.exp(res[:, 0])[:, None]
+        return q * ((self.R - res[:, 3])[:, None] * res[:, 1:3] - res[:, 4:6])
+
+    def log_g(self, x):
+        """log g(x) = ℓ + log(R − r) = −I(x); float or (N,). Requires ‖x − c‖ < R."""
+        X, single = self._points(x, open_outer=True)
+        if single:
+            return float(self._single(X, 2, True)[0])
+        res = self._batch(X)
+        return res[:, 0] + np.log(self.R - res[:, 3])
+
+    def grad_log_g(self, x):
+        """∇log g(x) = ∇ℓ − e_r/(R − r); shape (2,) or (N, 2). Requires ‖x − c‖ < R."""
+        X, single = self._points(x, open_outer=True)
+        if single:
+            return self._single(X, 3, True).copy()
+        res = self._batch(X)
+        return res[:, 1:3] - res[:, 4:6] / (self.R - res[:, 3])[:, None]
+
+    def control(self, x):
+        """u(x) = a(x)∇log g(x) (paper eq. (11)); shape (2,) or (N, 2). Requires ‖x − c‖ < R.
+
+        ``a`` is the packed constant or, for a state-dependent σ, its bicubic table (as in the
+        numba kernel, so both agree exactly).
+        """
+        X, single = self._points(x, open_outer=True)
+        if single:
+            return self._single(X, 4, True).copy()
+        res = self._batch(X, with_a=True)
+        gl = res[:, 1:3] - res[:, 4:6] / (self.R - res[:, 3])[:, None]
+        return np.stack(
+            [
+                res[:, 6] * gl[:, 0] + res[:, 7] * gl[:, 1],
+                res[:, 7] * gl[:, 0] + res[:, 8] * gl[:, 1],
+            ],
+            axis=1,
+        )
+
+    def diffusion(self, x):
+        """a(x) used by ``control``: shape (2, 2) or (N, 2, 2)."""
+        X, single = self._points(x, open_outer=False)
+        res = self._batch(X[None] if single else X, with_a=True)
+        a = np.empty((res.shape[0], 2, 2))
+        a[:, 0, 0], a[:, 0, 1], a[:, 1, 0], a[:, 1, 1] = res[:, 6], res[:, 7], res[:, 7], res[:, 8]
+        return a[0] if single else a
+
+
+def solve_annulus_exit_problem(
+    center,
+    eps,
+    R,
+    drift: Callable[[np.ndarray], np.ndarray] | np.ndarray | None,
+    sigma,
+    *,
+    n_r: int = DEFAULT_N_R,
+    n_theta: int = DEFAULT_N_THETA,
+    grading: float = DEFAULT_GRADING,
+) -> NumericalExitSolution:
+    """Solve ``L g = 0`` in ``{ε < ‖x − center‖ < R}``, ``g = 1`` at ``ε``, ``g = 0`` at ``R``.
+
+    ``g(x)`` is the probability that ``dζ = b dt + σ dW`` started at ``x`` leaves the annulus
+    through the inner sphere (paper eq. (3), (10), (12)); second-order finite differences on a
+    graded polar grid (module docstring).
+
+    Parameters
+    ----------
+    center : (2,) centre ``x_i`` of the annulus.
+    eps, R : radii, ``0 < eps < R``.
+    drift : ``b(X) -> (N, 2)`` vectorized over ``X`` of shape (N, 2), a constant (2,) vector, or
+        ``None`` for ``b = 0``.
+    sigma : a number ``s`` (``σ = s·I``), a constant (2, m) matrix, or a callable
+        ``σ(X) -> (N, 2, m)``; ``a = σσᵀ`` must be positive definite on the grid.
+    n_r, n_theta : radial nodes (both spheres included, ≥ 5) and angular nodes (≥ 8).
+    grading : κ in ``[0, 1)`` of the radial map (0: plain log-spacing).
+
+    Raises
+    ------
+    InputError
+        naming the argument, for invalid input, or ``n_r`` when the grid is too coarse for the
+        drift (discrete solution not positive).
+    """
+    t0 = time.perf_counter()
+    c, eps, R, grid, B, A, a_const, sigma_fn, _ = _prepare(
+        center, eps, R, drift, sigma, n_r, n_theta, grading
+    )
+    coeffs = _coefficients(grid, B, A)
+    nt = grid.n_theta
+    G, peclet = _assemble_and_solve(grid, coeffs, np.ones(nt), np.zeros(nt))
+    if not np.all(np.isfinite(G)):
+        raise InputError("n_r", "the discrete system is singular or ill-conditioned")
+    if peclet > 2.0:
+        warnings.warn(
+            f"largest cell Péclet number {peclet:.3g} > 2: central differences may oscillate; "
+            "refine the grid (n_r, n_theta)",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    interior = G[1:-1]
+    if np.any(interior <= 0.0) or np.any(interior >= 1.0):
+        raise InputError(
+            "n_r",
+            f"grid ({grid.n_r} x {grid.n_theta}) too coarse for the drift: the discrete solution "
+            f"leaves (0, 1) (min {interior.min():.3g}, max {interior.max():.3g}, cell Péclet "
+            f"{peclet:.3g})",
+        )
+    # q = g / (R − r): inner 1/(R − ε), interior g/(R − r), outer −∂g/∂r (one-sided, 2nd order).
+    Q = np.empty_like(G)
+    Q[:-1] = G[:-1] / (R - grid.r[:-1, None])
+    h = grid.h_xi
+    g_xi_R = (3 * G[-1] - 4 * G[-2] + G[-3]) / (2 * h)
+    Q[-1] = -grid.p[-1] * g_xi_R
+    if np.any(Q[-1] <= 0.0):
+        raise InputError("n_r", "grid too coarse: outward derivative of g at R is not negative")
+    ell_coef = _bicubic_coefficients(np.log(Q), grid)
+    if a_const is not None:
+        a_coef = np.zeros((3, 1, 1, 4, 4))
+    else:
+        a12 = 0.5 * (A[..., 0, 1] + A[..., 1, 0])
+        a_coef = np.ascontiguousarray(
+            np.stack([_bicubic_coefficients(Z, grid) for Z in (A[..., 0, 0], a12, A[..., 1, 1])])
+        )
+    return NumericalExitSolution(
+        center=c,
+        grid=grid,
+        G=G,
+        ell_coef=ell_coef,
+        a_coef=a_coef,
+        a_constant=a_const,
+        drift=drift,
+        sigma=sigma,
+        peclet=peclet,
+        solve_seconds=time.perf_counter() - t0,
+    )
