@@ -24,7 +24,7 @@ Discretisation
 nodes and a graded radial coordinate ``ξ ∈ [0, 1]`` on ``n_r`` uniform nodes (both spheres are grid
 lines). With ``t = log(r/ε) / log(R/ε)`` (log-spacing) the map is
 
-    ξ(t) = t + κ sin(2πt) / (2π),     0 ≤ κ < 1  (``grading``, default 0.5),
+    ξ(t) = t + κ sin(2πt) / (2π),     0 ≤ κ < 1  (``grading``, default 0.3),
 
 so ``dξ/dt = 1 + κ cos 2πt`` is largest at both spheres: the radial spacing is log-graded and,
 relative to plain log-spacing, a further factor ``(1 − κ)/(1 + κ)`` finer at both boundaries than in
@@ -80,6 +80,17 @@ kernel arguments. A state-dependent ``σ(x)`` is tabulated: ``a₁₁, a₁₂, 
 interpolated with the same bicubic splines (radius clamped to ``[ε, R]``), so the numba kernel and
 the Python methods support it too and agree exactly; ``NumericalExitSolution.diffusion(x)`` returns
 this ``a``. The exact ``σ`` callable is kept as ``solution.sigma`` for callers who need it.
+
+Accuracy (measured, ``tests/test_numerical_exit.py``)
+----------------------------------------------------
+``b = 0, σ = I``, ``ε = 0.1, R = 1``: max |g − log(R/r)/log(R/ε)| = 9.7e-4 (17 x 16 grid),
+2.4e-4 (33 x 32), 5.9e-5 (65 x 64), at the nodes and for the interpolant alike; max relative error
+of ∇log g 2.9e-3 (33 x 32), 7e-4 (65 x 64), not growing at the outer sphere. (With ``grading = 0``
+the harmonic g is linear in ξ and is reproduced to round-off.) Radial drift ``β(x − c)/r²`` and a
+state-dependent diffusion, both with closed forms, and manufactured non-radial solutions with an
+anisotropic ``a`` (mixed derivative) and a constant drift converge at second order (error ratio ≈ 4
+per halving of the cells). Hitting frequencies of a bridge-corrected Euler–Maruyama Monte Carlo with
+a constant drift, and with an anisotropic σ plus drift, agree with g within 1.3 standard errors.
 
 Real-time evaluation
 --------------------
@@ -749,7 +760,6 @@ class NumericalExitSolution:
         self._params = params
         self._ell = ell_coef
         self._a = a_coef
-        self._res = np.empty(2)
 
     def __repr__(self) -> str:
         return (
@@ -796,7 +806,7 @@ class NumericalExitSolution:
             raise InputError("x", f"lies outside the domain: ‖x − center‖ > R = {self.R}")
 
     def _single(self, X, what: int, open_outer: bool):
-        res = self._res
+        res = np.empty(2)
         r = _point_eval(X, self._params, self._ell, self._a, what, res)
         if not (r < self.R if open_outer else r <= self.R):
             if r != r:
@@ -822,7 +832,7 @@ class NumericalExitSolution:
         """∇g(x) = e^ℓ((R − r)∇ℓ − e_r); shape (2,) or (N, 2)."""
         X, single = self._points(x, open_outer=False)
         if single:
-            return self._single(X, 1, False).copy()
+            return self._single(X, 1, False)
         res = self._batch(X)
         q = np.exp(res[:, 0])[:, None]
         return q * ((self.R - res[:, 3])[:, None] * res[:, 1:3] - res[:, 4:6])
@@ -839,7 +849,7 @@ class NumericalExitSolution:
         """∇log g(x) = ∇ℓ − e_r/(R − r); shape (2,) or (N, 2). Requires ‖x − c‖ < R."""
         X, single = self._points(x, open_outer=True)
         if single:
-            return self._single(X, 3, True).copy()
+            return self._single(X, 3, True)
         res = self._batch(X)
         return res[:, 1:3] - res[:, 4:6] / (self.R - res[:, 3])[:, None]
 
@@ -851,7 +861,7 @@ class NumericalExitSolution:
         """
         X, single = self._points(x, open_outer=True)
         if single:
-            return self._single(X, 4, True).copy()
+            return self._single(X, 4, True)
         res = self._batch(X, with_a=True)
         gl = res[:, 1:3] - res[:, 4:6] / (self.R - res[:, 3])[:, None]
         return np.stack(
@@ -922,7 +932,9 @@ def solve_annulus_exit_problem(
             stacklevel=2,
         )
     interior = G[1:-1]
-    if np.any(interior <= 0.0) or np.any(interior >= 1.0):
+    # The exact g lies in (0, 1); a discrete maximum-principle violation beyond round-off means
+    # the grid does not resolve the drift (oscillating central differences).
+    if np.any(interior <= 0.0) or np.any(interior > 1.0 + 1e-9):
         raise InputError(
             "n_r",
             f"grid ({grid.n_r} x {grid.n_theta}) too coarse for the drift: the discrete solution "
