@@ -1,0 +1,327 @@
+"""Per-run analysis: the verdicts of one run, computed from its Markov string.
+
+A run of the switched system (paper (1), (4)) is recorded as a
+:class:`~srhc_drake.markov.MarkovString`: one segment per domain ``D_i`` visited, with entry and
+exit times ``t_{i−1}``, ``t_i``, entry and exit states, the boundary left through, the energy and the
+largest distance ``r_max`` from the domain centre. The Drake diagram and the batch engine write the
+same record, so :func:`check_run` checks both. The checks, and what each one reads:
+
+``switches_finite``   Section VI (Markov string, no Zeno): the number of switches (segments that
+                      ended on their inner sphere) is finite and equals the number of domains
+                      traversed, the domain indices increase strictly, and the string is continuous
+                      (Dirac renewal kernel, no state reset): ``t_entry`` of a segment is the
+                      ``t_exit`` of the previous one and ``x_entry`` its ``x_exit``.
+``inner_exits``       (7): every segment ended on its inner sphere ``N_i`` (no outer exit, no
+                      time-out), and its exit state lies on ``N_i`` (``| ‖x − x_i‖ − ε_i | ≤
+                      sphere_tol``; the largest deviation is reported).
+``dwell_positive``    (6) and Section VI: every dwell time ``τ_i = t_i − t_{i−1}`` is positive and
+                      finite; the smallest is reported.
+``v_decrease``        Proposition 1, from (19): ``V(x(t_i)) − V(x(t_{i−1})) ≤ −γ(‖x_{i−1} − goal‖)``
+                      at consecutive switch states (``x(t_0)`` the start, ``x_{i−1}`` the previous
+                      waypoint, the start for ``i = 1``; ``γ(r) = gamma_slope · r``). Since
+                      ``x(t_i) ∈ N_i`` and ``x(t_{i−1}) ∈ N_{i−1}``, (19) implies it. The smallest
+                      margin ``−γ − ΔV`` and the switch where it occurs are reported; the sequence
+                      must also be strictly decreasing (``strictly_decreasing``).
+``reached_goal``      the run ended in the goal ball: termination ``goal`` and
+                      ``‖x(t_end) − goal‖ ≤ goal_tolerance + sphere_tol``.
+``collision_free``    the path never entered an obstacle or left the workspace. Two numbers are
+                      reported: ``measured`` = the Markov string's ``min_clearance`` (measured along
+                      the simulated path, NaN when the simulator did not measure it) and ``bound``
+                      = ``min over segments of (clearance(x_i) − r_i)`` where ``r_i`` is the
+                      segment's ``r_max`` (the path stays in ``B̄(x_i, r_max)``; the clearance is
+                      1-Lipschitz), or ``R_i`` when ``r_max`` was not recorded. The verdict uses
+                      ``measured > 0`` when it exists, else ``bound > 0`` (``bound ≥ 0`` with the
+                      ``R_i`` fallback: the open ball ``B(x_i, R_i)`` misses the obstacles by
+                      (14)); ``source`` says which.
+
+A check that cannot be evaluated (no ``V`` for ``v_decrease``, no scenario for the clearance
+bound and nothing measured) has ``holds = None``; :attr:`RunVerdicts.all_hold` is True only when
+every check was evaluated and holds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from srhc_drake.errors import InputError
+from srhc_drake.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString
+
+__all__ = ["Check", "RunVerdicts", "check_run", "CHECKS"]
+
+CHECKS = (
+    "switches_finite",
+    "inner_exits",
+    "dwell_positive",
+    "v_decrease",
+    "strictly_decreasing",
+    "reached_goal",
+    "collision_free",
+)
+
+
+@dataclass
+class Check:
+    """One verdict: ``holds`` (True, False, or None when not evaluated), the measured ``value``
+    and the numbers behind it in ``info``."""
+
+    holds: bool | None
+    value: float | int | None = None
+    info: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {
+            "holds": self.holds,
+            "value": _json(self.value),
+            **{k: _json(v) for k, v in self.info.items()},
+        }
+
+
+def _json(v):
+    if isinstance(v, float | np.floating):
+        v = float(v)
+        return v if math.isfinite(v) else (None if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.ndarray):
+        return [_json(x) for x in v.tolist()]
+    if isinstance(v, list | tuple):
+        return [_json(x) for x in v]
+    return v
+
+
+@dataclass
+class RunVerdicts:
+    """The per-run verdicts (see the module docstring), one :class:`Check` per name in ``CHECKS``."""
+
+    checks: dict[str, Check]
+    switches: int
+    segments: int
+    termination: str
+    arrival_time: float
+    energy: float
+
+    def __getattr__(self, name):
+        checks = self.__dict__.get("checks", {})
+        if name in checks:
+            return checks[name]
+        raise AttributeError(name)
+
+    @property
+    def all_hold(self) -> bool:
+        return all(c.holds is True for c in self.checks.values())
+
+    @property
+    def failed(self) -> list[str]:
+        return [k for k, c in self.checks.items() if c.holds is False]
+
+    @property
+    def unchecked(self) -> list[str]:
+        return [k for k, c in self.checks.items() if c.holds is None]
+
+    def to_dict(self) -> dict:
+        return {
+            "all_hold": self.all_hold,
+            "failed": self.failed,
+            "unchecked": self.unchecked,
+            "switches": self.switches,
+            "segments": self.segments,
+            "termination": self.termination,
+            "arrival_time": _json(self.arrival_time),
+            "energy": _json(self.energy),
+            "checks": {k: c.to_dict() for k, c in self.checks.items()},
+        }
+
+    def table(self) -> str:
+        lines = [f"{'check':<20} {'holds':<6} value"]
+        for k, c in self.checks.items():
+            h = "n/a" if c.holds is None else ("yes" if c.holds else "NO")
+            v = c.value
+            vs = f"{v:.6g}" if isinstance(v, float) else str(v)
+            lines.append(f"{k:<20} {h:<6} {vs}")
+        return "\n".join(lines)
+
+
+def _value_function(V, scenario, k):
+    """A vectorized x (m, n) -> V(x) (m,) from a NavigationFunction, a callable, or the scenario."""
+    if V is None:
+        if scenario is None:
+            return None
+        from srhc_drake.navigation import NavigationFunction, SphereWorld, navigation_for_scenario
+
+        if k is not None and k > 0:
+            V = NavigationFunction(SphereWorld.from_scenario(scenario), k)
+        else:
+            V = navigation_for_scenario(scenario)[0]
+    f = V.value if hasattr(V, "value") else V
+    return lambda x: np.asarray(f(np.atleast_2d(np.asarray(x, float))), float).reshape(-1)
+
+
+def check_run(
+    markov_string: MarkovString | dict,
+    *,
+    scenario=None,
+    V=None,
+    k: float | None = None,
+    gamma_slope: float | None = None,
+    goal=None,
+    goal_tolerance: float | None = None,
+    sphere_tol: float = 1e-6,
+) -> RunVerdicts:
+    """The verdicts of one run (module docstring) from its Markov string (or its ``to_dict()``).
+
+    ``scenario`` supplies the goal, goal tolerance, γ slope (``planner.gamma_slope``), the obstacles
+    for the clearance bound and, when ``V`` is not given, the navigation function (exponent ``k``,
+    default the scenario's automatic choice). ``V`` is a ``NavigationFunction`` or a callable
+    ``(m, n) -> (m,)``. Explicit ``goal``/``goal_tolerance``/``gamma_slope`` override the scenario;
+    without a goal, the last segment's centre and ε are used. ``sphere_tol`` is the accuracy to
+    which a simulator puts switch states on their sphere (the Drake diagram: 1e-6).
+    """
+    ms = MarkovString.from_dict(markov_string) if isinstance(markov_string, dict) else markov_string
+    if not isinstance(ms, MarkovString):
+        raise InputError("markov_string", "must be a MarkovString or its dict form")
+    if not (math.isfinite(sphere_tol) and sphere_tol >= 0):
+        raise InputError("sphere_tol", f"must be a finite non-negative number, got {sphere_tol}")
+    segs = ms.segments
+    S = len(segs)
+    checks: dict[str, Check] = {}
+
+    if scenario is not None:
+        goal = scenario.goal_array if goal is None else goal
+        goal_tolerance = scenario.goal_tolerance if goal_tolerance is None else goal_tolerance
+        gamma_slope = scenario.planner.gamma_slope if gamma_slope is None else gamma_slope
+    if goal is None and S:
+        goal = segs[-1].center
+    if goal_tolerance is None and S:
+        goal_tolerance = segs[-1].eps
+    goal = None if goal is None else np.asarray(goal, float)
+    gamma_slope = 0.0 if gamma_slope is None else float(gamma_slope)
+    if not (math.isfinite(gamma_slope) and gamma_slope >= 0):
+        raise InputError("gamma_slope", f"must be a finite non-negative number, got {gamma_slope}")
+
+    # -- switches finite, equal to the domains traversed, string continuous ---------------
+    switches = sum(1 for s in segs if s.exit == INNER)
+    domains = [s.domain for s in segs]
+    traversed = len(set(domains))
+    increasing = all(b > a for a, b in zip(domains, domains[1:]))
+    times = [v for s in segs for v in (s.t_entry, s.t_exit)]
+    finite_times = all(math.isfinite(t) for t in times)
+    gap_t = max((abs(b.t_entry - a.t_exit) for a, b in zip(segs, segs[1:])), default=0.0)
+    gap_x = max(
+        (float(np.linalg.norm(b.x_entry - a.x_exit)) for a, b in zip(segs, segs[1:])), default=0.0
+    )
+    continuous = gap_t <= 1e-12 * max(1.0, abs(segs[-1].t_exit)) and gap_x <= 1e-9 if S else True
+    checks["switches_finite"] = Check(
+        holds=bool(S > 0 and finite_times and switches == traversed and increasing and continuous),
+        value=switches,
+        info={
+            "domains_traversed": traversed,
+            "indices_increasing": increasing,
+            "finite_times": finite_times,
+            "continuous": bool(continuous),
+            "largest_time_gap": gap_t,
+            "largest_state_gap": gap_x,
+        },
+    )
+
+    # -- inner exits on the sphere -------------------------------------------------------------
+    outer = sum(1 for s in segs if s.exit == OUTER)
+    timeouts = sum(1 for s in segs if s.exit == TIMEOUT)
+    dev = [abs(float(np.linalg.norm(s.x_exit - s.center)) - s.eps) for s in segs if s.exit == INNER]
+    max_dev = max(dev, default=0.0)
+    checks["inner_exits"] = Check(
+        holds=bool(
+            S > 0 and outer == 0 and timeouts == 0 and switches == S and max_dev <= sphere_tol
+        ),
+        value=switches,
+        info={"outer_exits": outer, "timeouts": timeouts, "max_switch_deviation": max_dev},
+    )
+
+    # -- dwell times ----------------------------------------------------------------------------
+    dwells = np.array([s.dwell for s in segs], float)
+    min_dwell = float(np.min(dwells)) if S else math.nan
+    ok_dwell = bool(S > 0 and np.all(np.isfinite(dwells)) and np.all(dwells > 0))
+    checks["dwell_positive"] = Check(
+        holds=ok_dwell,
+        value=min_dwell,
+        info={"shortest_segment": int(np.argmin(dwells)) if S else None},
+    )
+
+    # -- V decrease at the switch states ----------------------------------------------------
+    Vf = _value_function(V, scenario, k)
+    inner_prefix = []
+    for s in segs:
+        if s.exit != INNER:
+            break
+        inner_prefix.append(s)
+    if Vf is None or goal is None or not S:
+        checks["v_decrease"] = Check(None, None, {"reason": "no V or goal given"})
+        checks["strictly_decreasing"] = Check(None, None, {"reason": "no V given"})
+    else:
+        states = np.array([segs[0].x_entry] + [s.x_exit for s in inner_prefix])
+        v = Vf(states)
+        wps = np.array([segs[0].x_entry] + [s.center for s in inner_prefix[:-1]])
+        gam = gamma_slope * np.linalg.norm(wps - goal, axis=1) if len(inner_prefix) else np.zeros(0)
+        dv = np.diff(v)
+        margins = -gam - dv
+        if margins.size:
+            j = int(np.argmin(margins))
+            checks["v_decrease"] = Check(
+                holds=bool(np.all(margins >= 0)),
+                value=float(margins[j]),
+                info={"worst_switch": j + 1, "V": v.tolist(), "switches_checked": int(dv.size)},
+            )
+            checks["strictly_decreasing"] = Check(
+                holds=bool(np.all(dv < 0)),
+                value=float(np.max(dv)),
+                info={"largest_increment": float(np.max(dv))},
+            )
+        else:
+            checks["v_decrease"] = Check(False, None, {"reason": "no switch happened"})
+            checks["strictly_decreasing"] = Check(False, None, {"reason": "no switch happened"})
+
+    # -- goal -------------------------------------------------------------------------------------
+    if S and goal is not None and goal_tolerance is not None:
+        dist = float(np.linalg.norm(segs[-1].x_exit - goal))
+        holds = bool(ms.termination == GOAL and dist <= float(goal_tolerance) + sphere_tol)
+        checks["reached_goal"] = Check(
+            holds, dist, {"termination": ms.termination, "goal_tolerance": float(goal_tolerance)}
+        )
+    else:
+        checks["reached_goal"] = Check(
+            False if not S else None, None, {"termination": ms.termination}
+        )
+
+    # -- clearance ---------------------------------------------------------------------------
+    measured = float(ms.min_clearance)
+    bound, bound_kind = math.nan, None
+    if scenario is not None and S:
+        C = np.array([s.center for s in segs])
+        rmax = np.array([s.r_max for s in segs], float)
+        use_R = ~np.isfinite(rmax)
+        r = np.where(use_R, [s.R for s in segs], rmax)
+        bound = float(np.min(scenario.clearance(C) - r))
+        bound_kind = "R_i" if np.any(use_R) else "r_max"
+    if math.isfinite(measured):
+        holds, value, source = measured > 0, measured, "measured"
+    elif math.isfinite(bound):
+        value, source = bound, f"bound ({bound_kind})"
+        holds = (bound >= 0 and outer == 0) if bound_kind == "R_i" else bound > 0
+    else:
+        holds, value, source = None, None, "none"
+    checks["collision_free"] = Check(
+        None if holds is None else bool(holds),
+        value,
+        {"source": source, "measured": measured, "bound": bound},
+    )
+
+    return RunVerdicts(
+        checks=checks,
+        switches=switches,
+        segments=S,
+        termination=ms.termination,
+        arrival_time=ms.arrival_time,
+        energy=ms.energy,
+    )

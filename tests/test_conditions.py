@@ -1,0 +1,248 @@
+"""Tests of the plan conditions (analysis.conditions): each condition on a hand-built domain list
+built to violate it, the certified sphere extrema against dense independent samples, the
+rigorous gradient bound against sampled gradients, and the shipped scenarios' plans."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis.conditions import (
+    analyze_domains,
+    analyze_plan,
+    navigation_gradient_bound,
+    sphere_extremum,
+)
+from srhc_drake.errors import InputError
+from srhc_drake.navigation import NavigationFunction, SphereWorld
+from srhc_drake.scenario import load_scenario, scenario_from_yaml
+
+SCENE = """
+name: line
+n: 2
+workspace: {{center: [0.0, 0.0], radius: 10.0}}
+obstacles:
+  - {{center: {obstacle}, radius: {radius}}}
+start: [-3.0, 0.0]
+goal: [0.0, 0.0]
+goal_tolerance: 0.2
+drift: {{kind: zero}}
+diffusion: {{kind: scalar, scale: 0.5}}
+planner: {{gamma_slope: 0.001, spacing: 1.0}}
+"""
+
+
+def scene(obstacle="[0.0, 4.0]", radius=0.5):
+    return scenario_from_yaml(SCENE.format(obstacle=obstacle, radius=radius))
+
+
+def line_domains(changes=None):
+    """Waypoints (−2.25, 0), (−1.5, 0), (−0.75, 0), (0, 0); R = 1, ε = 0.1 (0.2 at the goal)."""
+    doms = [
+        {"center": [-2.25, 0.0], "R": 1.0, "eps": 0.1},
+        {"center": [-1.5, 0.0], "R": 1.0, "eps": 0.1},
+        {"center": [-0.75, 0.0], "R": 1.0, "eps": 0.1},
+        {"center": [0.0, 0.0], "R": 1.0, "eps": 0.2},
+    ]
+    for (i, key), value in (changes or {}).items():
+        doms[i][key] = value
+    return doms
+
+
+def report(sc, doms, k=2):
+    return analyze_domains(sc, doms, k=k)
+
+
+def test_valid_line_plan_holds():
+    rep = report(scene(), line_domains())
+    assert rep.holds, rep.table()
+    # exact ball geometry of the first domain: (15) margin min(R − d − 0, d − 0 − ε), d = 0.75
+    assert rep["(15)"].margins[0] == pytest.approx(0.25)
+    assert rep["(15)"].details[1] == pytest.approx({"outer": 1 - 0.75 - 0.1, "inner": 0.75 - 0.2})
+    # (14) at the goal domain: obstacle at distance 4, radius 0.5: 4 − 0.5 − 1
+    assert rep["(14)"].margins[3] == pytest.approx(2.5)
+    assert all(d["status"] == "proven" for d in rep["(19)"].details)
+    d = rep.to_dict()
+    assert set(d) == {"(5)", "(14)", "(15)", "(16)", "(19)", "spacing"}
+    assert all(v["holds"] for v in d.values())
+    assert "(19)" in rep.table() and "NO" not in rep.table()
+
+
+def test_14_obstacle_in_the_ball():
+    # obstacle surface 0.9 from the second waypoint: B(x_2, 1) hits it, (14) and (5) fail there
+    rep = report(scene("[-1.5, 1.0]", 0.1), line_domains())
+    assert not rep["(14)"].holds and rep["(14)"].worst_waypoint == 2
+    assert rep["(14)"].margin == pytest.approx(1.0 - 0.1 - 1.0)
+    assert not rep["(5)"].holds and rep["(5)"].worst_waypoint == 2
+    assert rep["(15)"].holds and rep["(16)"].holds
+    assert "(14) fails at waypoint(s) [2]" in rep.table()
+
+
+def test_14_touching_holds_but_5_reads_the_annulus():
+    # an obstacle wholly inside the ε-ball of waypoint 2: (14) fails, the annulus D_2 misses it
+    rep = report(scene("[-1.5, 0.0]", 0.05), line_domains())
+    assert not rep["(14)"].holds and rep["(14)"].worst_waypoint == 2
+    assert rep["(5)"].details[1]["annulus_obstacles"] == pytest.approx(0.1 - 0.0 - 0.05)
+    # workspace containment is part of (14)
+    doms = line_domains({(3, "R"): 10.5})
+    rep = report(scene(), doms)
+    assert rep["(14)"].details[3]["workspace"] == pytest.approx(10.0 - 10.5)
+    assert not rep["(14)"].holds
+
+
+def test_15_outer_part():
+    # R_3 = 0.8 < d + ε_2 = 0.85: the previous ε-ball sticks out of B(x_3, R_3)
+    rep = report(scene(), line_domains({(2, "R"): 0.8}))
+    assert not rep["(15)"].holds and rep["(15)"].worst_waypoint == 3
+    assert rep["(15)"].margin == pytest.approx(0.8 - 0.75 - 0.1)
+    assert not rep["(16)"].holds and not rep["(5)"].holds
+    assert rep["(14)"].holds
+
+
+def test_15_inner_part():
+    # ε_2 = 0.7: d − ε_1 − ε_2 = 0.75 − 0.1 − 0.7 < 0, the ε-balls overlap
+    rep = report(scene(), line_domains({(1, "eps"): 0.7}))
+    # waypoint 2 (inner part) and waypoint 3 (outer part: 1 − 0.75 − 0.7 < 0)
+    assert not rep["(15)"].holds and rep["(15)"].failing_waypoints == [2, 3]
+    assert rep["(15)"].details[1]["inner"] == pytest.approx(-0.05)
+    assert rep["(15)"].details[2]["outer"] == pytest.approx(-0.45)
+    assert not rep["(16)"].holds
+    assert rep["(5)"].details[1]["spheres_disjoint"] == pytest.approx(-0.05)
+
+
+def test_16_reads_the_sphere_not_the_ball():
+    """x_2 inside the previous ε-ball: (15) fails, but the sphere N_1 lies in D_2 ((5), (16))."""
+    doms = line_domains({(0, "eps"): 0.5, (1, "center"): [-2.0, 0.0], (1, "eps"): 0.1})
+    rep = report(scene(), doms)
+    # d = 0.25 < ε_1 = 0.5: distances from x_2 to N_1 fill [0.25, 0.75] ⊂ (0.1, 1)
+    assert rep["(16)"].margins[1] == pytest.approx(min(0.25 - 0.1, 1.0 - 0.75))
+    assert rep["(16)"].margins[1] > 0
+    assert rep["(15)"].margins[1] == pytest.approx(0.25 - 0.5 - 0.1)
+    assert not rep["(15)"].holds
+
+
+def test_16_start_outside_the_first_domain():
+    doms = line_domains({(0, "center"): [-2.0, 0.0], (0, "R"): 0.9})  # ‖x_0 − x_1‖ = 1 > 0.9
+    rep = report(scene(), doms)
+    assert not rep["(16)"].holds and rep["(16)"].worst_waypoint == 1
+
+
+def test_spacing():
+    rep = analyze_domains(scene(), line_domains(), k=2, spacing=0.7)
+    assert not rep["spacing"].holds and rep["spacing"].margin == pytest.approx(0.7 - 0.75)
+
+
+def test_19_violated_with_witnesses():
+    # waypoint 2 moved away from the goal: V on N_2 exceeds V on N_1
+    doms = line_domains({(1, "center"): [-2.3, 0.6], (1, "R"): 1.5})
+    sc = scene()
+    rep = report(sc, doms)
+    c19 = rep["(19)"]
+    assert not c19.holds and 2 in c19.failing_waypoints
+    det = c19.details[1]
+    assert det["status"] == "violated" and det["margin_attained"] < 0
+    # the witnesses are points of the spheres and reproduce the attained margin
+    nav = NavigationFunction(SphereWorld.from_scenario(sc), 2)
+    y = np.array(det["max_V_N_i"]["point"])
+    z = np.array(det["min_V_N_prev"]["point"])
+    assert np.linalg.norm(y - [-2.3, 0.6]) == pytest.approx(0.1)
+    assert np.linalg.norm(z - [-2.25, 0.0]) == pytest.approx(0.1)
+    gam = 0.001 * np.linalg.norm([-2.25, 0.0])
+    assert det["margin_attained"] == pytest.approx(-gam - (nav.value(y) - nav.value(z)), abs=1e-12)
+
+
+def test_19_gamma_makes_it_fail():
+    """A large γ slope turns a decrease of V into a violation of (19)."""
+    rep = analyze_domains(scene(), line_domains(), k=2, gamma_slope=10.0)
+    assert not rep["(19)"].holds
+    assert all(d["status"] == "violated" for d in rep["(19)"].details)
+
+
+@pytest.mark.parametrize("kind", ["max", "min"])
+def test_sphere_extremum_2d_brackets_dense_samples(kind):
+    sc = load_scenario("paper_fig2")
+    nav = NavigationFunction(SphereWorld.from_scenario(sc), 3)
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        c = rng.uniform(-4, 2, 2)
+        eps = rng.uniform(0.05, 0.3)
+        if sc.clearance(c) < eps + 0.05:
+            continue
+        ex = sphere_extremum(nav, c, eps, kind, tau=1e-7)
+        t = np.linspace(0, 2 * np.pi, 200_001)
+        v = nav.value(c + eps * np.stack([np.cos(t), np.sin(t)], 1))
+        dense = v.max() if kind == "max" else v.min()
+        assert ex.proven
+        assert np.linalg.norm(ex.point - c) == pytest.approx(eps)
+        assert float(nav.value(ex.point[None])[0]) == pytest.approx(ex.found, abs=1e-15)
+        if kind == "max":
+            assert ex.found <= ex.bound and dense <= ex.bound
+            assert ex.found >= dense - 1e-9
+        else:
+            assert ex.found >= ex.bound and dense >= ex.bound
+            assert ex.found <= dense + 1e-9
+        assert ex.gap <= 1e-7 + 1e-11
+
+
+def test_sphere_extremum_3d_brackets_dense_samples():
+    sc = load_scenario("sphere_world_3d")
+    nav = NavigationFunction(SphereWorld.from_scenario(sc), 3)
+    c, eps = np.array([-1.0, 0.5, -1.5]), 0.25
+    m = 200_000
+    i = np.arange(m) + 0.5
+    z = 1 - 2 * i / m
+    r = np.sqrt(1 - z * z)
+    t = np.pi * (1 + 5**0.5) * i
+    v = nav.value(c + eps * np.stack([r * np.cos(t), r * np.sin(t), z], 1))
+    for kind, dense in (("max", v.max()), ("min", v.min())):
+        ex = sphere_extremum(nav, c, eps, kind, tau=1e-4)
+        assert ex.proven
+        if kind == "max":
+            assert dense <= ex.bound and ex.found >= dense - 1e-8
+        else:
+            assert dense >= ex.bound and ex.found <= dense + 1e-8
+        assert ex.gap <= 1e-4 + 1e-11
+
+
+def test_gradient_bound_covers_sampled_gradients():
+    for name, k in (("cluttered_2d", 4), ("sphere_world_3d", 3)):
+        sc = load_scenario(name)
+        nav = NavigationFunction(SphereWorld.from_scenario(sc), k)
+        rng = np.random.default_rng(1)
+        n = sc.n
+        c = rng.uniform(-7, 7, (400, n))
+        h = rng.uniform(1e-3, 0.5, 400)
+        L = navigation_gradient_bound(nav, c, h)
+        fin = np.isfinite(L)
+        # infinite exactly where the ball leaves the free space
+        assert np.array_equal(fin, sc.clearance(c) > h)
+        u = rng.standard_normal((400, 200, n))
+        u *= (rng.uniform(0, 1, (400, 200, 1)) ** (1 / n)) / np.linalg.norm(
+            u, axis=2, keepdims=True
+        )
+        X = c[:, None, :] + h[:, None, None] * u
+        G = np.linalg.norm(nav.gradient(X.reshape(-1, n)), axis=1).reshape(400, 200).max(axis=1)
+        assert np.all(G[fin] <= L[fin])
+
+
+def test_bad_domains():
+    with pytest.raises(InputError, match=r"domains\[1\]"):
+        report(scene(), line_domains({(1, "eps"): 2.0}))
+    with pytest.raises(InputError, match="domains"):
+        report(scene(), [])
+    with pytest.raises(InputError, match="kind"):
+        sphere_extremum(None, [0.0, 0.0], 1.0, "mean")
+
+
+@pytest.mark.parametrize("name", ["paper_fig2", "cluttered_2d", "sphere_world_3d", "wind_2d"])
+def test_shipped_scenario_plans_hold(name):
+    from srhc_drake.domains import plan_scenario
+
+    sc = load_scenario(name)
+    plan = plan_scenario(sc)
+    rep = analyze_plan(sc, plan)
+    assert rep.holds, rep.table()
+    assert rep.n_waypoints == len(plan.domains)
+    assert math.isfinite(rep["(19)"].margin) and rep["(19)"].margin >= 0
