@@ -1,0 +1,772 @@
+"""Waypoints, annulus domains, the paper's conditions (5), (14)–(16), (19), and the receding horizon.
+
+Domains (paper Section V)
+-------------------------
+Around each waypoint ``x_i`` the annulus ``D_i = {ε_i < ‖x − x_i‖ < R_i}`` with inner sphere
+``N_i = ∂B(x_i, ε_i)`` (the target) and outer sphere ``N_i^c = ∂B(x_i, R_i)`` (forbidden). The plan
+is ``x_0 = start, x_1, …, x_N = goal``; the start carries no domain (``ε_0 = 0``, ``N_0 = {start}``)
+and ``D_N`` is the goal domain with ``ε_N = goal_tolerance``. ``Plan.waypoints[0]`` is the start and
+``Plan.domains[i − 1]`` is ``D_i``. The conditions, for ``i = 1..N`` with ``d_i = ‖x_i − x_{i−1}‖``
+and the clearance ``c(x)`` (distance to the nearest obstacle or to the workspace boundary):
+
+* (14) ``B(x_i, R_i) ∩ O = ∅`` and ``B(x_i, R_i) ⊂ W``  ⇔  ``R_i ≤ c(x_i)``; margin ``c(x_i) − R_i``;
+* (15) ``B(x_{i−1}, ε_{i−1}) ⊂ B(x_i, R_i) \\ B̄(x_i, ε_i)``  ⇔  ``d_i + ε_{i−1} ≤ R_i`` and
+  ``d_i − ε_{i−1} ≥ ε_i``; margin ``min(R_i − d_i − ε_{i−1}, d_i − ε_{i−1} − ε_i)``;
+* (16) the segment of the run that uses ``u_i`` starts on ``N_{i−1}`` inside ``D_i``:
+  ``ε_i < ‖x − x_i‖ < R_i`` on ``N_{i−1}``, the strict form of (15) (same margin, must be > 0);
+* (5) ``D_i ∩ O = ∅``, ``N_{i−1} ⊂ D_i``, ``N_{i−1} ∩ N_i = ∅``; margin the smallest of
+  ``c(x_i) − R_i`` (≥ 0) and the (15) numbers (> 0);
+* (19) ``max_{N_i} V − min_{N_{i−1}} V ≤ −γ(‖x_{i−1} − x_goal‖)`` with ``V = φ`` (the navigation
+  function) and ``γ(r) = gamma_slope · r``; margin ``−(max − min + γ)``.
+
+Also, every straight segment ``[x_{i−1}, x_i]`` is collision-free (it lies in ``B(x_i, R_i)``).
+
+The extrema of ``V`` on a sphere are bounded by sampling ``m`` directions and adding
+``1.5 · G · h``, where ``G`` is the largest sampled ``‖∇V‖`` and ``h`` the measured covering radius
+of the sample directions times ``ε`` (:func:`sphere_bounds`). The rigorous interval check is in the
+analysis layer; this one is what the planner needs to build a plan that passes it.
+
+Waypoint placement
+------------------
+Greedy along the reference path of :mod:`srhc_drake.planner`: from ``x_{i−1}`` the next waypoint
+is the farthest path point ``x`` (within arc length ``2 d`` ahead, ``d = planner.spacing``) with
+
+* ``‖x − x_{i−1}‖ ≤ d`` and ``[x_{i−1}, x]`` clear of obstacles by ``m = planner.clearance_margin``;
+* ``R = min(R_max, c(x) − m)`` and ``ε = min(eps_max, f d_i, f R)`` (``f = eps_fraction``), or
+  ``ε = goal_tolerance`` for the goal, satisfying (15) with an extra ``inclusion_margin``;
+* (19) with the sampled bounds.
+
+If no point qualifies, ``ε`` is halved (twice); if still none, ``ε_{i−1}`` of the previous (not yet
+handed out) waypoint is halved and the step retried (twice). Because the farthest admissible
+point is taken, waypoints are automatically denser where the corridor is narrow (that is where
+waypoints get inserted). When nothing works a ``PlanningError`` names the waypoint and the
+condition that failed for every candidate.
+
+Receding horizon (paper Section IV)
+-----------------------------------
+:class:`RecedingHorizon` keeps ``horizon`` waypoints planned ahead of the robot. ``start(x0)``
+plans the first window; ``replan(x, index)`` is called when the robot reaches ``N_index`` (0-based
+into the current domain list) and returns the next window ``domains[index+1 : index+1+horizon]``,
+after extending the reference path with the randomized planner just far enough to place the
+waypoints of the new window (plus two of lookahead, so that the backtracking above never changes a
+domain already handed out). Already planned waypoints stay: conditions (5)–(19) only couple
+consecutive domains, so the tail of a valid window remains valid, and the nominal flow therefore
+reproduces :func:`plan_scenario` exactly (same seed, same computations in the same order).
+If ``x`` is not on (or within ``inclusion_margin`` of) ``N_index`` — e.g. after an exit through an
+outer sphere with the bounded controller — ``replan`` calls ``recover(x)``, which plans a fresh path
+from ``x`` to the goal (new random stream) and restarts the domain indices at 0
+(``first_index`` and ``generation`` tell the caller).
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from srhc_drake import navigation as _nv
+from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.navigation import (
+    NavigationFunction,
+    SphereWorld,
+    _sphere_directions,
+    beta_scale_for,
+    choose_k,
+    nav_point,
+    navigation_for_scenario,
+)
+from srhc_drake.planner import PathPlanner
+
+__all__ = [
+    "Domain",
+    "Plan",
+    "RecedingHorizon",
+    "plan_scenario",
+    "select_navigation",
+    "condition_margins",
+    "sphere_bounds",
+    "CONDITIONS",
+]
+
+CONDITIONS = ("(5)", "(14)", "(15)", "(16)", "(19)")
+
+
+@dataclass(frozen=True)
+class Domain:
+    """Annulus ``D = {eps < ‖x − center‖ < R}``; ``N = ∂B(center, eps)`` is its target sphere."""
+
+    center: np.ndarray
+    R: float
+    eps: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "center", np.asarray(self.center, float).copy())
+        object.__setattr__(self, "R", float(self.R))
+        object.__setattr__(self, "eps", float(self.eps))
+        self.center.setflags(write=False)
+
+    def to_dict(self) -> dict:
+        return {"center": self.center.tolist(), "R": self.R, "eps": self.eps}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Domain:
+        return cls(center=np.asarray(d["center"], float), R=float(d["R"]), eps=float(d["eps"]))
+
+    def __eq__(self, other):
+        if not isinstance(other, Domain):
+            return NotImplemented
+        return (
+            self.R == other.R
+            and self.eps == other.eps
+            and np.array_equal(self.center, other.center)
+        )
+
+    def __hash__(self):
+        return hash((tuple(self.center.tolist()), self.R, self.eps))
+
+
+# ---------------------------------------------------------------------------------------------
+# Extrema of V on spheres
+# ---------------------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=16)
+def _directions(n: int, m: int) -> tuple[np.ndarray, float]:
+    """Sample directions on the unit sphere and their measured covering radius."""
+    D = np.ascontiguousarray(_sphere_directions(m, n))
+    if n == 1:
+        return D, 0.0
+    if n == 2:
+        return D, float(2 * np.sin(np.pi / (2 * D.shape[0])))
+    test = np.random.default_rng(7).standard_normal((20000, n))
+    test /= np.linalg.norm(test, axis=1, keepdims=True)
+    dist = np.sqrt(np.maximum(0, 2 - 2 * np.max(test @ D.T, axis=1)))
+    return D, float(1.1 * dist.max())
+
+
+def default_sphere_samples(n: int) -> int:
+    return {1: 2, 2: 48, 3: 160}.get(n, 400)
+
+
+@njit(cache=True, error_model="numpy")
+def _sphere_bounds_kernel(C, eps, D, h, goal, Q, r2, sign, k, logc, lo, hi):
+    n = C.shape[1]
+    x = np.empty(n)
+    g = np.empty(n)
+    for p in range(C.shape[0]):
+        if eps[p] <= 0.0:
+            _, ph = nav_point(C[p], goal, Q, r2, sign, k, logc, g, False)
+            lo[p] = ph
+            hi[p] = ph
+            continue
+        vmin = np.inf
+        vmax = -np.inf
+        gmax = 0.0
+        for j in range(D.shape[0]):
+            for i in range(n):
+                x[i] = C[p, i] + eps[p] * D[j, i]
+            _, ph = nav_point(x, goal, Q, r2, sign, k, logc, g, False)
+            gn = 0.0
+            for i in range(n):
+                gn += g[i] * g[i]
+            gn = np.sqrt(gn)
+            vmin = min(vmin, ph)
+            vmax = max(vmax, ph)
+            gmax = max(gmax, gn)
+        delta = 1.5 * gmax * h * eps[p]
+        lo[p] = vmin - delta
+        hi[p] = vmax + delta
+
+
+def sphere_bounds(nav: NavigationFunction, centers, eps, m: int | None = None):
+    """Lower and upper bounds of ``V = φ`` on the spheres ``∂B(centers[p], eps[p])``.
+
+    Sampled extrema over ``m`` directions, widened by ``1.5 G h ε`` (``G`` the largest sampled
+    ``‖∇φ‖``, ``h`` the covering radius of the directions). ``eps = 0`` gives ``φ(center)``.
+    """
+    C = np.ascontiguousarray(np.atleast_2d(np.asarray(centers, float)))
+    e = np.ascontiguousarray(np.broadcast_to(np.asarray(eps, float), (C.shape[0],)))
+    n = C.shape[1]
+    D, h = _directions(n, default_sphere_samples(n) if m is None else int(m))
+    lo = np.empty(C.shape[0])
+    hi = np.empty(C.shape[0])
+    _sphere_bounds_kernel(C, e, D, h, *nav.params, lo, hi)
+    return lo, hi
+
+
+# ---------------------------------------------------------------------------------------------
+# Conditions
+# ---------------------------------------------------------------------------------------------
+def condition_margins(
+    nav: NavigationFunction,
+    waypoints: np.ndarray,
+    domains: list[Domain],
+    gamma_slope: float,
+    *,
+    m: int | None = None,
+) -> dict:
+    """Per-domain margins of (5), (14), (15), (16), (19) and of the segment clearance.
+
+    ``waypoints[0]`` is the start (``ε_0 = 0``); ``domains[i−1]`` belongs to ``waypoints[i]``.
+    Returns ``{"(14)": array, ..., "segments": array}``, each of length ``len(domains)``; a
+    condition holds when its margins are ≥ 0 ((14), (15), (19), segments) or > 0 ((5), (16)).
+    """
+    world = nav.world
+    W = np.asarray(waypoints, float)
+    N = len(domains)
+    if N == 0:
+        z = np.zeros(0)
+        return {c: z for c in (*CONDITIONS, "segments")}
+    C = np.array([d.center for d in domains])
+    R = np.array([d.R for d in domains])
+    E = np.array([d.eps for d in domains])
+    Eprev = np.concatenate([[0.0], E[:-1]])
+    P = W[:N]
+    dist = np.linalg.norm(C - P, axis=1)
+    m14 = world.clearance(C) - R
+    m15 = np.minimum(R - dist - Eprev, dist - Eprev - E)
+    lo_prev, _ = sphere_bounds(nav, P, Eprev, m)
+    _, hi = sphere_bounds(nav, C, E, m)
+    gam = gamma_slope * np.linalg.norm(P - world.goal, axis=1)
+    m19 = -(hi - lo_prev + gam)
+    m5 = np.minimum(m14, m15)
+    seg = world.segment_clearance(P, C)
+    return {"(5)": m5, "(14)": m14, "(15)": m15, "(16)": m15.copy(), "(19)": m19, "segments": seg}
+
+
+def conditions_summary(margins: dict) -> dict:
+    """``{cond: {"holds": bool, "margin": smallest margin}}`` from :func:`condition_margins`."""
+    out = {}
+    for c, v in margins.items():
+        v = np.asarray(v)
+        mn = float(v.min()) if v.size else float("inf")
+        strict = c in ("(5)", "(16)")
+        holds = bool(mn > 0) if strict else bool(mn >= 0)
+        out[c] = {"holds": holds, "margin": mn if np.isfinite(mn) else None}
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Plan
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class Plan:
+    """A complete plan: waypoints (``waypoints[0]`` = start), one domain per later waypoint.
+
+    ``navigation`` is the evidence of the choice of k (:func:`srhc_drake.navigation.choose_k`).
+    ``plan_seconds`` is the wall time of :func:`plan_scenario` (with the choice of k, which is
+    cached per geometry, when ``k_cached`` is False); ``replan_seconds_median`` the median time of
+    one receding-horizon step (placing one waypoint, extending the path as needed).
+    """
+
+    scenario_name: str
+    start: np.ndarray
+    goal: np.ndarray
+    goal_tolerance: float
+    waypoints: np.ndarray
+    domains: list[Domain]
+    reference_path: np.ndarray
+    k: float
+    navigation: dict
+    gamma_slope: float
+    workspace: dict
+    obstacles: list[dict]
+    seed: int
+    plan_seconds: float = float("nan")
+    replan_seconds_median: float = float("nan")
+    k_cached: bool = False
+    stats: dict = field(default_factory=dict)
+    nav: NavigationFunction | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def n(self) -> int:
+        return int(self.start.size)
+
+    def navigation_function(self) -> NavigationFunction:
+        """The ``V = φ`` of this plan."""
+        if self.nav is None:
+            from srhc_drake.navigation import SphereWorld
+
+            world = SphereWorld(
+                self.goal,
+                np.asarray(self.workspace["center"]),
+                self.workspace["radius"],
+                np.array([o["center"] for o in self.obstacles]).reshape(-1, self.n),
+                np.array([o["radius"] for o in self.obstacles]),
+            )
+            self.nav = NavigationFunction(world, self.k)
+        return self.nav
+
+    def margins(self, m: int | None = None) -> dict:
+        """Per-domain condition margins (see :func:`condition_margins`)."""
+        return condition_margins(
+            self.navigation_function(), self.waypoints, self.domains, self.gamma_slope, m=m
+        )
+
+    def conditions(self, m: int | None = None) -> dict:
+        """``{cond: {"holds", "margin"}}`` for (5), (14), (15), (16), (19) and the segments."""
+        return conditions_summary(self.margins(m))
+
+    def to_json_dict(self, *, conditions: dict | None = None) -> dict:
+        """The ``srhc plan --json`` document."""
+        if conditions is None:
+            conditions = self.conditions(m=4 * default_sphere_samples(self.n))
+
+        def num(x):
+            x = float(x)
+            return x if np.isfinite(x) else None
+
+        return {
+            "scenario": self.scenario_name,
+            "n": self.n,
+            "start": self.start.tolist(),
+            "goal": self.goal.tolist(),
+            "goal_tolerance": self.goal_tolerance,
+            "workspace": self.workspace,
+            "obstacles": self.obstacles,
+            "waypoints": self.waypoints.tolist(),
+            "domains": [d.to_dict() for d in self.domains],
+            "k": self.k,
+            "gamma_slope": self.gamma_slope,
+            "conditions": conditions,
+            "plan_seconds": num(self.plan_seconds),
+            "replan_seconds_median": num(self.replan_seconds_median),
+            "k_cached": self.k_cached,
+            "navigation": self.navigation,
+            "reference_path": self.reference_path.tolist(),
+            "seed": self.seed,
+            "stats": self.stats,
+        }
+
+
+# ---------------------------------------------------------------------------------------------
+# Waypoint construction and receding horizon
+# ---------------------------------------------------------------------------------------------
+class _Builder:
+    """Lazily extends the reference path and places waypoints/domains one at a time."""
+
+    def __init__(self, rh: RecedingHorizon, x0: np.ndarray, rng: np.random.Generator):
+        self.rh = rh
+        nav = rh.nav
+        s = rh.settings
+        self.path = PathPlanner(
+            nav,
+            x0,
+            rng,
+            drift_matrix=rh.drift_matrix,
+            drift_offset=rh.drift_offset,
+            samples=s.samples,
+            horizon_time=s.horizon_time,
+            dt=s.dt,
+            spacing=s.spacing,
+            clearance_margin=s.clearance_margin,
+            **rh.path_options,
+        )
+        self.x0 = np.asarray(x0, float)
+        self.waypoints = [self.x0]
+        self.path_index = [0]
+        self.domains: list[Domain] = []
+        self.frozen = 0  # domains[:frozen] were handed out and never change
+        self.reached_goal = bool(np.linalg.norm(self.x0 - nav.world.goal) <= rh.goal_tolerance)
+        self.lo_prev = float(nav.value(self.x0[None])[0])  # min of V on N_{i-1} (a point for i=1)
+        self.place_seconds: list[float] = []
+
+    @property
+    def eps_prev(self) -> float:
+        return self.domains[-1].eps if self.domains else 0.0
+
+    def _candidates(self, i0: int):
+        rh = self.rh
+        d = rh.settings.spacing
+        path = self.path
+        path.extend_to(path.arc[i0] + 2 * d)
+        pts, arc = path.points, path.arc
+        j1 = int(np.searchsorted(arc, arc[i0] + 2 * d, side="right"))
+        idx = np.arange(i0 + 1, min(j1, pts.shape[0]))
+        return idx, pts[idx]
+
+    def _evaluate(self, xprev, eps_prev, lo_prev, X, is_goal, eps_scale):
+        """Margins of the placement tests for candidates X; returns (ok, eps, R, fail codes)."""
+        rh = self.rh
+        s = rh.settings
+        world = rh.nav.world
+        dist = np.linalg.norm(X - xprev, axis=1)
+        R = np.minimum(s.R_max, world.clearance(X) - s.clearance_margin)
+        eps = np.minimum.reduce(
+            [np.full(len(X), s.eps_max), rh.eps_fraction * dist, rh.eps_fraction * R]
+        )
+        eps = eps * eps_scale
+        eps = np.where(is_goal, rh.goal_tolerance, eps)
+        im = rh.inclusion_margin
+        ok_d = dist <= s.spacing * (1 + 1e-12)
+        ok_15 = (R - dist - eps_prev >= im) & (dist - eps_prev - eps >= im) & (eps > 0)
+        ok_seg = world.segment_clearance(np.broadcast_to(xprev, X.shape), X) >= s.clearance_margin
+        # keep the goal domain reachable: a waypoint's ε-ball must stay clear of the goal ball
+        far_goal = np.linalg.norm(X - world.goal, axis=1) - eps - rh.goal_tolerance >= im
+        ok_goalsep = is_goal | far_goal
+        pre = ok_d & ok_15 & ok_seg & ok_goalsep
+        ok19 = np.zeros(len(X), bool)
+        gam = s.gamma_slope * np.linalg.norm(xprev - world.goal)
+        cand = np.nonzero(pre)[0][::-1]  # farthest first
+        for b0 in range(0, cand.size, 8):
+            sel = cand[b0 : b0 + 8]
+            _, hi = sphere_bounds(rh.nav, X[sel], eps[sel], rh.sphere_samples)
+            good = hi - lo_prev + gam <= -rh.v_margin
+            ok19[sel] = good
+            if np.any(good):
+                break
+        codes = {
+            "spacing": ~(ok_d & ok_goalsep),
+            "(15)": ~ok_15,
+            "segment": ~ok_seg,
+            "(19)": ~ok19,
+        }
+        return pre & ok19, eps, R, codes
+
+    def place_next(self) -> bool:
+        """Place the next waypoint; returns False when the goal domain has already been placed."""
+        if self.reached_goal:
+            return False
+        t0 = time.perf_counter()
+        rh = self.rh
+        i = len(self.waypoints)  # index of the waypoint to place
+        for back in range(3):
+            xprev = self.waypoints[-1]
+            i0 = self.path_index[-1]
+            idx, X = self._candidates(i0)
+            if idx.size:
+                is_goal = self.path.done & (idx == self.path.points.shape[0] - 1)
+                for eps_scale in (1.0, 0.5, 0.25):
+                    ok, eps, R, codes = self._evaluate(
+                        xprev, self.eps_prev, self.lo_prev, X, is_goal, eps_scale
+                    )
+                    if np.any(ok):
+                        j = int(np.nonzero(ok)[0][-1])
+                        dom = Domain(X[j].copy(), float(R[j]), float(eps[j]))
+                        self.waypoints.append(dom.center)
+                        self.path_index.append(int(idx[j]))
+                        self.domains.append(dom)
+                        lo, _ = sphere_bounds(rh.nav, dom.center, dom.eps, rh.sphere_samples)
+                        self.lo_prev = float(lo[0])
+                        self.reached_goal = bool(is_goal[j])
+                        self.place_seconds.append(time.perf_counter() - t0)
+                        return True
+            # backtrack: shrink the previous ε (only if that domain was not handed out yet)
+            if back == 2 or len(self.domains) <= self.frozen or not self._shrink_previous():
+                break
+        # report the first test that no candidate passes, in the order (15), segment, (19)
+        if idx.size == 0:
+            cond, msg = "path", "the reference path has no point ahead"
+        else:
+            alive = np.ones(idx.size, bool)
+            cond = "(19)"
+            for c in ("spacing", "(15)", "segment", "(19)"):
+                alive &= ~codes[c]
+                if not np.any(alive):
+                    cond = c
+                    break
+            msg = f"no admissible point on the reference path within spacing {rh.settings.spacing}"
+        raise PlanningError(
+            f"waypoint {i} near {np.round(self.waypoints[-1], 3).tolist()}: {msg} "
+            f"(condition {cond} fails)",
+            waypoint=i,
+            condition={"segment": "(14)", "spacing": "(15)"}.get(cond, cond),
+        )
+
+    def _shrink_previous(self) -> bool:
+        """Halve ε of the last domain if (15) and (19) still hold for it; True on success."""
+        rh = self.rh
+        last = self.domains[-1]
+        new_eps = 0.5 * last.eps
+        if len(self.domains) >= 1 and self.reached_goal:
+            return False
+        xprev2 = self.waypoints[-2]
+        eps_prev2 = self.domains[-2].eps if len(self.domains) >= 2 else 0.0
+        lo_prev2, _ = sphere_bounds(rh.nav, xprev2, eps_prev2, rh.sphere_samples)
+        _, hi = sphere_bounds(rh.nav, last.center, new_eps, rh.sphere_samples)
+        gam = rh.settings.gamma_slope * np.linalg.norm(xprev2 - rh.nav.world.goal)
+        if not hi[0] - lo_prev2[0] + gam <= -rh.v_margin:
+            return False
+        dom = Domain(last.center, last.R, new_eps)
+        self.domains[-1] = dom
+        lo, _ = sphere_bounds(rh.nav, dom.center, dom.eps, rh.sphere_samples)
+        self.lo_prev = float(lo[0])
+        return True
+
+
+class RecedingHorizon:
+    """Receding-horizon waypoint/domain planner (paper Section IV; see module docstring).
+
+    Parameters
+    ----------
+    scenario: a :class:`srhc_drake.scenario.Scenario`.
+    seed: seed of the randomized planner (default ``scenario.seed``).
+    nav: a navigation function to use (default: from the scenario, k chosen automatically).
+    eps_fraction: ``f`` in ``ε_i = min(eps_max, f d_i, f R_i)``.
+    inclusion_margin: extra margin in (15)/(16) and in the test of ``replan``.
+    v_margin: extra margin required in (19) (in units of V).
+    sphere_samples: directions used to bound V on the ε-spheres.
+    path_options: keyword arguments of :class:`srhc_drake.planner.PathPlanner`.
+    """
+
+    def __init__(
+        self,
+        scenario,
+        *,
+        seed: int | None = None,
+        nav: NavigationFunction | None = None,
+        nav_evidence: dict | None = None,
+        eps_fraction: float = 0.25,
+        inclusion_margin: float = 0.01,
+        v_margin: float = 0.0,
+        sphere_samples: int | None = None,
+        **path_options,
+    ):
+        self.scenario = scenario
+        self.settings = scenario.planner
+        self.seed = int(scenario.seed if seed is None else seed)
+        if nav is None:
+            nav, nav_evidence = select_navigation(
+                scenario,
+                seed=self.seed,
+                eps_fraction=eps_fraction,
+                inclusion_margin=inclusion_margin,
+                v_margin=v_margin,
+                sphere_samples=sphere_samples,
+                **path_options,
+            )
+        self.nav = nav
+        self.nav_evidence = nav_evidence or {}
+        self.horizon = int(self.settings.horizon)
+        self.goal_tolerance = float(scenario.goal_tolerance)
+        self.drift_matrix = np.asarray(scenario.drift_matrix(), float)
+        self.drift_offset = np.asarray(scenario.drift_offset(), float)
+        if not 0 < eps_fraction < 0.5:
+            raise InputError("eps_fraction", f"must be in (0, 0.5), got {eps_fraction}")
+        self.eps_fraction = float(eps_fraction)
+        self.inclusion_margin = float(inclusion_margin)
+        self.v_margin = float(v_margin)
+        self.sphere_samples = sphere_samples
+        self.path_options = path_options
+        self.generation = 0
+        self.first_index = 0
+        self._b: _Builder | None = None
+
+    # -- state --------------------------------------------------------------------------------
+    @property
+    def domains(self) -> list[Domain]:
+        """All domains planned so far in the current generation."""
+        return list(self._b.domains) if self._b else []
+
+    @property
+    def waypoints(self) -> np.ndarray:
+        return np.array(self._b.waypoints) if self._b else np.zeros((0, self.nav.world.n))
+
+    @property
+    def complete(self) -> bool:
+        """True once the goal domain is planned."""
+        return bool(self._b and self._b.reached_goal)
+
+    def _ensure(self, count: int) -> None:
+        b = self._b
+        while len(b.domains) < count and b.place_next():
+            pass
+
+    def _window(self, first: int) -> list[Domain]:
+        self._ensure(first + self.horizon + 2)
+        self._b.frozen = max(self._b.frozen, min(first + self.horizon, len(self._b.domains)))
+        self.first_index = first
+        return list(self._b.domains[first : first + self.horizon])
+
+    def _new(self, x0) -> None:
+        x0 = np.asarray(x0, float).reshape(self.nav.world.n)
+        if self.nav.world.clearance(x0) <= 0:
+            raise PlanningError(
+                f"cannot plan from {np.round(x0, 4).tolist()}: not in the free space",
+                waypoint=0,
+                condition="(14)",
+            )
+        rng = np.random.default_rng([self.seed, self.generation])
+        self._b = _Builder(self, x0, rng)
+
+    # -- API ----------------------------------------------------------------------------------
+    def start(self, x0=None) -> list[Domain]:
+        """Plan the first window from ``x0`` (default: the scenario's start); returns it."""
+        self.generation = 0
+        self._new(self.scenario.start_array if x0 is None else x0)
+        return self._window(0)
+
+    def replan(self, x, index: int | None) -> list[Domain]:
+        """The robot reached ``N_index`` at ``x``: return ``domains[index+1 : index+1+horizon]``.
+
+        With ``index=None``, or when ``x`` is not within ``inclusion_margin`` of ``N_index``, a
+        fresh plan is made from ``x`` (:meth:`recover`).
+        """
+        if self._b is None:
+            raise PlanningError("replan before start", condition="path")
+        x = np.asarray(x, float).reshape(self.nav.world.n)
+        if index is None or not (0 <= index < len(self._b.domains)):
+            return self.recover(x)
+        dom = self._b.domains[index]
+        if np.linalg.norm(x - dom.center) > dom.eps + self.inclusion_margin:
+            return self.recover(x)
+        return self._window(index + 1)
+
+    def recover(self, x) -> list[Domain]:
+        """Plan a fresh path and domains from an arbitrary free state ``x``; indices restart at 0."""
+        self.generation += 1
+        self._new(x)
+        return self._window(0)
+
+    def finish(self) -> None:
+        """Plan the remaining waypoints up to the goal."""
+        while self._b.place_next():
+            pass
+
+    def plan(self, *, plan_seconds: float = float("nan"), k_cached: bool = False) -> Plan:
+        """The current plan as a :class:`Plan` (the reference path computed so far)."""
+        b = self._b
+        sc = self.scenario
+        times = b.place_seconds
+        return Plan(
+            scenario_name=str(getattr(sc, "name", "")),
+            start=np.asarray(b.x0, float),
+            goal=self.nav.world.goal.copy(),
+            goal_tolerance=self.goal_tolerance,
+            waypoints=np.array(b.waypoints),
+            domains=list(b.domains),
+            reference_path=b.path.points.copy(),
+            k=self.nav.k,
+            navigation=self.nav_evidence,
+            gamma_slope=float(self.settings.gamma_slope),
+            workspace={
+                "center": self.nav.world.workspace_center.tolist(),
+                "radius": self.nav.world.workspace_radius,
+            },
+            obstacles=[
+                {"center": c.tolist(), "radius": float(r)}
+                for c, r in zip(self.nav.world.obstacle_centers, self.nav.world.obstacle_radii)
+            ],
+            seed=self.seed,
+            plan_seconds=plan_seconds,
+            replan_seconds_median=float(np.median(times)) if times else float("nan"),
+            k_cached=k_cached,
+            stats={
+                "path_iterations": b.path.iterations,
+                "gradient_fallbacks": b.path.fallbacks,
+                "path_length": b.path.arc_length,
+                "generation": self.generation,
+            },
+            nav=self.nav,
+        )
+
+
+def k_ladder(k0: int, k_max: int = 100) -> list[int]:
+    """``k0, ⌈1.5 k0⌉, …`` up to ``k_max``: the exponents tried by :func:`select_navigation`."""
+    out = [int(k0)]
+    while out[-1] < k_max:
+        out.append(min(k_max, int(np.ceil(1.5 * out[-1]))))
+    return out
+
+
+_SELECT_CACHE: dict = {}
+
+
+def _scenario_key(scenario, seed, options) -> tuple:
+    p = scenario.planner
+    settings = tuple(getattr(p, f) for f in p.__dataclass_fields__)
+    return (
+        SphereWorld.from_scenario(scenario).key,
+        tuple(np.asarray(scenario.start, float).tolist()),
+        float(scenario.goal_tolerance),
+        settings,
+        tuple(np.asarray(scenario.drift_matrix(), float).ravel().tolist()),
+        tuple(np.asarray(scenario.drift_offset(), float).tolist()),
+        int(seed),
+        tuple(sorted(options.items())),
+    )
+
+
+def _select(scenario, seed, options):
+    """(nav, evidence, RecedingHorizon of the successful trial or None if cached)."""
+    seed = int(scenario.seed if seed is None else seed)
+    if float(getattr(scenario.planner, "k", 0) or 0) > 0:
+        nav, ev = navigation_for_scenario(scenario)
+        return nav, ev, None
+    key = _scenario_key(scenario, seed, options)
+    if key in _SELECT_CACHE:
+        k, c, ev = _SELECT_CACHE[key]
+        return NavigationFunction(SphereWorld.from_scenario(scenario), k, beta_scale=c), ev, None
+    world = SphereWorld.from_scenario(scenario)
+    k0, ev0 = choose_k(world)
+    trials = []
+    last_error = None
+    for k in k_ladder(k0):
+        search = _nv._cached_search(world.key, float(k)) if k != k0 else ev0["tried"][-1]
+        if search["minima"] or search["unresolved"]:
+            trials.append({"k": k, "result": "spurious minimum found", "minima": search["minima"]})
+            continue
+        c = beta_scale_for(world, k, scenario.start)
+        nav = NavigationFunction(world, k, beta_scale=c)
+        rh = RecedingHorizon(scenario, seed=seed, nav=nav, nav_evidence={}, **options)
+        try:
+            rh.start()
+            rh.finish()
+        except PlanningError as exc:
+            last_error = exc
+            trials.append(
+                {"k": k, "result": str(exc), "waypoint": exc.waypoint, "condition": exc.condition}
+            )
+            continue
+        trials.append({"k": k, "result": "plan satisfies (5), (14)-(16), (19)"})
+        ev = {
+            **ev0,
+            "k_admissible": k0,
+            "k": k,
+            "beta_scale": c,
+            "search_at_k": {kk: search[kk] for kk in ("starts", "reached_goal", "minima")},
+            "selection": trials,
+            "rule": "smallest k on the ladder k_admissible * 1.5^j (k_admissible: smallest k "
+            "without a spurious minimum) whose plan satisfies every condition",
+        }
+        rh.nav_evidence = ev
+        _SELECT_CACHE[key] = (k, c, ev)
+        return nav, ev, rh
+    raise PlanningError(
+        f"no navigation-function exponent k in {k_ladder(k0)} admits a plan; last: {last_error}",
+        waypoint=getattr(last_error, "waypoint", None),
+        condition=getattr(last_error, "condition", None),
+    )
+
+
+def select_navigation(scenario, *, seed: int | None = None, **options):
+    """``(NavigationFunction, evidence)`` used by the plans of ``scenario`` (k = 0: automatic).
+
+    Automatic k: ``k_admissible`` is the smallest k for which :func:`choose_k` finds no spurious
+    minimum (Rimon–Koditschek's condition). A small k gives a valid navigation function whose
+    gradient field is dominated by the obstacles' repulsion ``∇β/(kβ)`` far from them, so the
+    reference path wanders away from the goal and the decrease of V required by (19) is not
+    available; the exponent used is therefore the smallest ``k`` on the ladder
+    ``k_admissible · 1.5^j`` (integers, see :func:`k_ladder`) for which no spurious minimum is found
+    either and the whole receding-horizon plan satisfies every condition. The result is cached per
+    scenario geometry, settings and seed; the evidence lists every trial.
+    """
+    nav, ev, _ = _select(scenario, seed, options)
+    return nav, ev
+
+
+def plan_scenario(scenario, *, seed: int | None = None, **options) -> Plan:
+    """The full plan: the receding horizon of :class:`RecedingHorizon` run to the goal.
+
+    Identical to calling ``start()`` and then ``replan`` at every nominal switch. The choice of k
+    (:func:`select_navigation`) is cached; ``Plan.k_cached`` says whether this call found it so.
+    """
+    t0 = time.perf_counter()
+    nav, ev, rh = _select(scenario, seed, options)
+    k_cached = rh is None
+    if rh is None:
+        rh = RecedingHorizon(scenario, seed=seed, nav=nav, nav_evidence=ev, **options)
+        rh.start()
+        rh.finish()
+    return rh.plan(plan_seconds=time.perf_counter() - t0, k_cached=k_cached)
