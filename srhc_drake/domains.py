@@ -254,7 +254,8 @@ def conditions_summary(margins: dict) -> dict:
 class Plan:
     """A complete plan: waypoints (``waypoints[0]`` = start), one domain per later waypoint.
 
-    ``navigation`` is the evidence of the choice of k (:func:`srhc_drake.navigation.choose_k`).
+    ``navigation`` is the evidence of the choice of k (:func:`select_navigation`); ``V = φ`` uses
+    ``k`` and the normalization ``beta_scale`` of β (:mod:`srhc_drake.navigation`).
     ``plan_seconds`` is the wall time of :func:`plan_scenario` (with the choice of k, which is
     cached per geometry, when ``k_cached`` is False); ``replan_seconds_median`` the median time of
     one receding-horizon step (placing one waypoint, extending the path as needed).
@@ -273,6 +274,7 @@ class Plan:
     workspace: dict
     obstacles: list[dict]
     seed: int
+    beta_scale: float = 1.0
     plan_seconds: float = float("nan")
     replan_seconds_median: float = float("nan")
     k_cached: bool = False
@@ -295,7 +297,7 @@ class Plan:
                 np.array([o["center"] for o in self.obstacles]).reshape(-1, self.n),
                 np.array([o["radius"] for o in self.obstacles]),
             )
-            self.nav = NavigationFunction(world, self.k)
+            self.nav = NavigationFunction(world, self.k, beta_scale=self.beta_scale)
         return self.nav
 
     def margins(self, m: int | None = None) -> dict:
@@ -328,6 +330,7 @@ class Plan:
             "waypoints": self.waypoints.tolist(),
             "domains": [d.to_dict() for d in self.domains],
             "k": self.k,
+            "beta_scale": self.beta_scale,
             "gamma_slope": self.gamma_slope,
             "conditions": conditions,
             "plan_seconds": num(self.plan_seconds),
@@ -519,7 +522,7 @@ class RecedingHorizon:
         nav_evidence: dict | None = None,
         eps_fraction: float = 0.25,
         inclusion_margin: float = 0.01,
-        v_margin: float = 0.0,
+        v_margin: float = 1e-5,
         sphere_samples: int | None = None,
         **path_options,
     ):
@@ -649,6 +652,7 @@ class RecedingHorizon:
                 for c, r in zip(self.nav.world.obstacle_centers, self.nav.world.obstacle_radii)
             ],
             seed=self.seed,
+            beta_scale=self.nav.beta_scale,
             plan_seconds=plan_seconds,
             replan_seconds_median=float(np.median(times)) if times else float("nan"),
             k_cached=k_cached,

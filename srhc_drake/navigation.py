@@ -198,6 +198,46 @@ def clearance_point(x, q0, rho0, Qo, ro):
     return c
 
 
+@njit(cache=True, error_model="numpy")
+def segment_clearance_batch(A, B, q0, rho0, Qo, ro, out):
+    """Smallest signed distance of the segments ``[A_p, B_p]`` to the obstacles and the boundary.
+
+    Obstacle ball: ``dist(q_j, [a, b]) − ρ_j``; workspace ball (convex): ``ρ_0 − max ‖end − q_0‖``.
+    """
+    n = A.shape[1]
+    for p in range(A.shape[0]):
+        da = 0.0
+        db = 0.0
+        for i in range(n):
+            da += (A[p, i] - q0[i]) ** 2
+            db += (B[p, i] - q0[i]) ** 2
+        c = rho0 - np.sqrt(max(da, db))
+        L2 = 0.0
+        for i in range(n):
+            L2 += (B[p, i] - A[p, i]) ** 2
+        for j in range(Qo.shape[0]):
+            t = 0.0
+            if L2 > 0:
+                for i in range(n):
+                    t += (Qo[j, i] - A[p, i]) * (B[p, i] - A[p, i])
+                t = min(1.0, max(0.0, t / L2))
+            dd = 0.0
+            for i in range(n):
+                d = A[p, i] + t * (B[p, i] - A[p, i]) - Qo[j, i]
+                dd += d * d
+            cj = np.sqrt(dd) - ro[j]
+            if cj < c:
+                c = cj
+        out[p] = c
+
+
+@njit(cache=True, error_model="numpy")
+def clearance_batch(X, q0, rho0, Qo, ro, out):
+    """:func:`clearance_point` over the rows of X."""
+    for p in range(X.shape[0]):
+        out[p] = clearance_point(X[p], q0, rho0, Qo, ro)
+
+
 @dataclass(frozen=True)
 class SphereWorld:
     """Workspace ball, obstacle balls and goal: the geometry of a sphere world.
@@ -207,6 +247,9 @@ class SphereWorld:
     goal: (n,) goal point ``x_d``.
     workspace_center, workspace_radius: the workspace ball ``B(q_0, ρ_0)``.
     obstacle_centers: (M, n) obstacle centres ``q_j``; obstacle_radii: (M,) radii ``ρ_j``.
+    reference: optional point (the scenario's start) where :class:`NavigationFunction` puts
+        ``w = 1/2`` by default (normalization of β, see the module docstring); it does not enter
+        :attr:`key` (the critical points do not depend on it).
     """
 
     goal: np.ndarray
@@ -214,6 +257,7 @@ class SphereWorld:
     workspace_radius: float
     obstacle_centers: np.ndarray
     obstacle_radii: np.ndarray
+    reference: np.ndarray | None = None
     _key: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -234,6 +278,8 @@ class SphereWorld:
         object.__setattr__(self, "workspace_radius", float(self.workspace_radius))
         object.__setattr__(self, "obstacle_centers", qc)
         object.__setattr__(self, "obstacle_radii", qr)
+        if self.reference is not None:
+            object.__setattr__(self, "reference", np.asarray(self.reference, float).reshape(n))
         key = (
             tuple(goal.tolist()),
             tuple(q0.tolist()),
@@ -265,6 +311,7 @@ class SphereWorld:
             workspace_radius=float(scenario.workspace.radius),
             obstacle_centers=centers,
             obstacle_radii=radii,
+            reference=np.asarray(scenario.start, float),
         )
 
     def clearance(self, x) -> np.ndarray:
@@ -274,11 +321,14 @@ class SphereWorld:
         ball ``B(x, R)`` lies in the free space iff ``R ≤ c(x)`` (condition (14)).
         """
         x = np.asarray(x, float)
-        c = self.workspace_radius - np.linalg.norm(x - self.workspace_center, axis=-1)
-        if self.obstacle_radii.size:
-            d = np.linalg.norm(x[..., None, :] - self.obstacle_centers, axis=-1)
-            c = np.minimum(c, np.min(d - self.obstacle_radii, axis=-1))
-        return c
+        shape = x.shape[:-1]
+        X = np.ascontiguousarray(x.reshape(-1, self.n))
+        out = np.empty(X.shape[0])
+        clearance_batch(
+            X, self.workspace_center, self.workspace_radius, self.obstacle_centers,
+            self.obstacle_radii, out,
+        )  # fmt: skip
+        return out.reshape(shape)
 
     def segment_clearance(self, a, b) -> np.ndarray:
         """Smallest signed distance from the segments ``[a, b]`` (..., n) to the obstacles/boundary.
@@ -286,21 +336,16 @@ class SphereWorld:
         For an obstacle ball it is ``dist(q_j, [a, b]) − ρ_j``; for the (convex) workspace ball the
         segment is inside iff both ends are, so the end points give ``ρ_0 − max ‖end − q_0‖``.
         """
-        a = np.asarray(a, float)
-        b = np.asarray(b, float)
-        c = np.minimum(self.clearance_workspace(a), self.clearance_workspace(b))
-        if self.obstacle_radii.size:
-            ab = b - a
-            L2 = np.sum(ab * ab, axis=-1)[..., None]
-            aq = self.obstacle_centers - a[..., None, :]
-            t = np.where(
-                L2 > 0, np.sum(aq * ab[..., None, :], axis=-1) / np.where(L2 > 0, L2, 1), 0
-            )
-            t = np.clip(t, 0.0, 1.0)
-            p = a[..., None, :] + t[..., None] * ab[..., None, :]
-            d = np.linalg.norm(p - self.obstacle_centers, axis=-1) - self.obstacle_radii
-            c = np.minimum(c, np.min(d, axis=-1))
-        return c
+        a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
+        shape = a.shape[:-1]
+        A = np.ascontiguousarray(a.reshape(-1, self.n))
+        B = np.ascontiguousarray(b.reshape(-1, self.n))
+        out = np.empty(A.shape[0])
+        segment_clearance_batch(
+            A, B, self.workspace_center, self.workspace_radius, self.obstacle_centers,
+            self.obstacle_radii, out,
+        )  # fmt: skip
+        return out.reshape(shape)
 
     def clearance_workspace(self, x) -> np.ndarray:
         """``ρ_0 − ‖x − q_0‖``: distance to the workspace boundary."""
@@ -310,14 +355,19 @@ class SphereWorld:
 
 
 class NavigationFunction:
-    """``φ = γ / (γ^k + β)^(1/k)`` on a :class:`SphereWorld`, evaluated in log space.
+    """``φ = γ / (γ^k + c β)^(1/k)`` on a :class:`SphereWorld`, evaluated in log space.
 
-    All methods are vectorized over points ``x`` of shape (N, n) (or a single point (n,)).
+    ``c = beta_scale``; by default :func:`beta_scale_for` at ``world.reference`` (the scenario's
+    start when the world comes from :meth:`SphereWorld.from_scenario`), else 1. All methods are
+    vectorized over points ``x`` of shape (N, n) (or a single point (n,)).
     """
 
-    def __init__(self, world: SphereWorld, k: float, beta_scale: float = 1.0):
+    def __init__(self, world: SphereWorld, k: float, beta_scale: float | None = None):
         if not (np.isfinite(k) and k > 0):
             raise InputError("planner.k", f"must be positive, got {k}")
+        if beta_scale is None:
+            ref = world.reference
+            beta_scale = 1.0 if ref is None else beta_scale_for(world, k, ref)
         if not (np.isfinite(beta_scale) and beta_scale > 0):
             raise InputError("beta_scale", f"must be positive, got {beta_scale}")
         self.world = world
@@ -637,9 +687,9 @@ def navigation_for_scenario(scenario, k: float | None = None, goal=None, *, norm
         ev = {"method": "fixed", "tried": [{"k": k, **_cached_search(world.key, float(k))}]}
     else:
         k, ev = choose_k(world)
-    c = beta_scale_for(world, k, scenario.start) if normalize else 1.0
-    ev = {**ev, "beta_scale": c}
-    return NavigationFunction(world, k, beta_scale=c), ev
+    nav = NavigationFunction(world, k, beta_scale=None if normalize else 1.0)
+    ev = {**ev, "beta_scale": nav.beta_scale}
+    return nav, ev
 
 
 @functools.lru_cache(maxsize=64)

@@ -48,11 +48,39 @@ from srhc_drake.navigation import NavigationFunction, clearance_point, nav_point
 __all__ = ["PathPlanner"]
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _control(Z, speeds, g, s_, piece, n, u):
+    """Control of candidate s_ in a piece: direction built from the normals Z (see docstring)."""
+    # piece 0: g + 0.6 z (first half of the candidates) or z (second half); then d + 0.5 z
+    S = Z.shape[0]
+    for i in range(n):
+        u[i] = (g[i] + 0.6 * Z[s_, 0, i]) if s_ < S // 2 else Z[s_, 0, i]
+    nu = 0.0
+    for i in range(n):
+        nu += u[i] * u[i]
+    nu = np.sqrt(nu)
+    for i in range(n):
+        u[i] = u[i] / nu if nu > 0 else 0.0
+    for q in range(1, piece + 1):
+        for i in range(n):
+            u[i] += 0.5 * Z[s_, q, i]
+        nu = 0.0
+        for i in range(n):
+            nu += u[i] * u[i]
+        nu = np.sqrt(nu)
+        for i in range(n):
+            u[i] = u[i] / nu if nu > 0 else 0.0
+    for i in range(n):
+        u[i] *= speeds[s_]
+
+
 @njit(cache=True, error_model="numpy")
-def evaluate_candidates(
+def plan_step(
     p,
     logphi_p,
-    U,
+    Z,
+    speeds,
+    K,
     A,
     c,
     dt,
@@ -70,52 +98,91 @@ def evaluate_candidates(
     n_exec,
     lam,
     speed,
-    X,
-    LP,
+    Xbest,
+    LPbest,
 ):
-    """Roll out, check and score the candidates U (S, K, n) from p; returns the best index or −1.
+    """One iteration of the randomized planner from p; returns the best candidate or −1.
 
-    ``x_{j+1} = x_j + dt (A x_j + c + u_j)``; a candidate is admissible when every point has
-    clearance > ``point_margin``, ``log φ`` decreases strictly over the first ``n_exec`` points and
-    ``log φ(x_K) < log φ(p)``; its score is ``exp(log φ(x_K) − log φ(p)) + lam Σ‖u‖² dt/(v² K dt)``.
-    Writes the rollouts into X (S, K, n) and ``log φ`` into LP (S, K).
+    Candidate s has ``P = Z.shape[1]`` constant pieces over ``K`` steps (piece of step j:
+    ``⌊j P / K⌋``); the direction of piece 0 is ``normalize(−∇log φ(p)/‖·‖ + 0.6 z)`` for the
+    first half of the candidates and ``normalize(z)`` for the others, piece q turns it to
+    ``normalize(d_{q−1} + 0.5 z)``; the speed is ``speeds[s]``. Rollout
+    ``x_{j+1} = x_j + dt (A x_j + c + u_j)``; admissible when every point has clearance
+    > ``point_margin``, ``log φ`` decreases strictly over the first ``n_exec`` points and
+    ``log φ(x_K) < log φ(p)``; score ``exp(log φ(x_K) − log φ(p)) + lam Σ‖u‖² / (v² K)``. The
+    executed part of the best candidate is written into Xbest (n_exec, n), LPbest (n_exec,).
     """
-    S, K, n = U.shape
+    S, P, n = Z.shape
+    g = np.empty(n)
+    nav_point(p, goal, Q, r2, sign, k, logc, g, True)
+    gn = 0.0
+    for i in range(n):
+        gn += g[i] * g[i]
+    gn = np.sqrt(gn)
+    for i in range(n):
+        g[i] = -g[i] / gn if gn > 0 else 0.0
     empty = np.empty(0)
     best = -1
     best_J = np.inf
     x = np.empty(n)
+    xn = np.empty(n)
+    u = np.empty(n)
     for s_ in range(S):
         for i in range(n):
             x[i] = p[i]
         prev = logphi_p
         ok = True
         energy = 0.0
+        piece = -1
+        lp = logphi_p
         for j in range(K):
+            q = (j * P) // K
+            if q != piece:
+                piece = q
+                _control(Z, speeds, g, s_, piece, n, u)
             for i in range(n):
                 bi = c[i]
                 for m in range(n):
                     bi += A[i, m] * x[m]
-                X[s_, j, i] = x[i] + dt * (bi + U[s_, j, i])
+                xn[i] = x[i] + dt * (bi + u[i])
+                energy += u[i] * u[i]
             for i in range(n):
-                x[i] = X[s_, j, i]
-                energy += U[s_, j, i] * U[s_, j, i]
+                x[i] = xn[i]
             if clearance_point(x, q0, rho0, Qo, ro) <= point_margin:
                 ok = False
                 break
-            lp, _ = nav_point(x, goal, Q, r2, sign, k, logc, empty, False)
-            LP[s_, j] = lp
-            if j < n_exec:
-                if not lp < prev:
-                    ok = False
-                    break
-                prev = lp
-        if not ok or not LP[s_, K - 1] < logphi_p:
+            if j < n_exec or j == K - 1:  # φ is needed on the executed part and at the end only
+                lp, _ = nav_point(x, goal, Q, r2, sign, k, logc, empty, False)
+                if j < n_exec:
+                    if not lp < prev:
+                        ok = False
+                        break
+                    prev = lp
+        if not ok or not lp < logphi_p:
             continue
-        J = np.exp(LP[s_, K - 1] - logphi_p) + lam * energy / (speed * speed * K)
+        J = np.exp(lp - logphi_p) + lam * energy / (speed * speed * K)
         if J < best_J:
             best_J = J
             best = s_
+    if best >= 0:  # replay the executed part of the best candidate
+        for i in range(n):
+            x[i] = p[i]
+        piece = -1
+        for j in range(n_exec):
+            q = (j * P) // K
+            if q != piece:
+                piece = q
+                _control(Z, speeds, g, best, piece, n, u)
+            for i in range(n):
+                bi = c[i]
+                for m in range(n):
+                    bi += A[i, m] * x[m]
+                xn[i] = x[i] + dt * (bi + u[i])
+            for i in range(n):
+                x[i] = xn[i]
+                Xbest[j, i] = x[i]
+            lp, _ = nav_point(x, goal, Q, r2, sign, k, logc, empty, False)
+            LPbest[j] = lp
     return best
 
 
@@ -238,27 +305,6 @@ class PathPlanner:
         self._cache = None
 
     # -- one planning iteration -------------------------------------------------------------
-    def _sample_controls(self, p: np.ndarray) -> np.ndarray:
-        n = self.world.n
-        S, P = self.samples, self.pieces
-        rng = self.rng
-        _, g = self.nav.log_value_and_gradient(p[None, :])
-        g = -g[0]
-        gn = np.linalg.norm(g)
-        g = g / gn if gn > 0 else np.zeros(n)
-        half = S // 2
-        d0 = np.empty((S, n))
-        d0[:half] = g + 0.6 * rng.standard_normal((half, n))
-        d0[half:] = rng.standard_normal((S - half, n))
-        dirs = [d0 / np.maximum(np.linalg.norm(d0, axis=1, keepdims=True), 1e-300)]
-        for _ in range(1, P):
-            d = dirs[-1] + 0.5 * rng.standard_normal((S, n))
-            dirs.append(d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300))
-        speed = self.speed * rng.uniform(0.5, 1.0, size=(S, 1))
-        D = np.stack(dirs, axis=1) * speed[:, None, :]  # (S, P, n)
-        reps = np.diff(np.linspace(0, self.steps, P + 1).round().astype(int))
-        return np.ascontiguousarray(np.repeat(D, reps, axis=1))  # (S, steps, n)
-
     def _try_goal(self, p: np.ndarray, lp_p: float) -> bool:
         goal = self.world.goal
         dist = float(np.linalg.norm(goal - p))
@@ -323,19 +369,20 @@ class PathPlanner:
         lp_p = float(self._lp[-1][-1])
         if self._try_goal(p, lp_p):
             return
-        U = self._sample_controls(p)
-        S, K, n = U.shape
-        X = np.empty_like(U)
-        LP = np.empty((S, K))
+        rng = self.rng
+        Z = rng.standard_normal((self.samples, self.pieces, self.world.n))
+        speeds = self.speed * rng.uniform(0.5, 1.0, size=self.samples)
+        e = self.exec_steps
+        Xb = np.empty((e, self.world.n))
+        LPb = np.empty(e)
         w = self.world
-        best = evaluate_candidates(
-            p, lp_p, U, self._A, self._c, self.dt, *self.nav.params,
+        best = plan_step(
+            p, lp_p, Z, speeds, self.steps, self._A, self._c, self.dt, *self.nav.params,
             w.workspace_center, w.workspace_radius, w.obstacle_centers, w.obstacle_radii,
-            self.point_margin, self.exec_steps, self.path_weight, self.speed, X, LP,
+            self.point_margin, e, self.path_weight, self.speed, Xb, LPb,
         )  # fmt: skip
         if best >= 0:
-            e = self.exec_steps
-            self._append(X[best, :e].copy(), LP[best, :e].copy())
+            self._append(Xb, LPb)
             return
         self.fallbacks += 1
         self._gradient_flow(p, lp_p)

@@ -1,0 +1,117 @@
+"""``srhc plan SCENARIO``: plan waypoints and annulus domains and report every condition.
+
+Runs :func:`srhc_drake.domains.plan_scenario` (navigation function with automatic k, randomized
+receding-horizon path, waypoints and radii), then replays the receding horizon
+(:class:`~srhc_drake.domains.RecedingHorizon`: ``start`` and one ``replan`` per nominal switch,
+from a point on each reached ε-sphere) to time the replans and to check that they reproduce the
+full plan. Prints the waypoints, radii and the smallest margin of each condition (5), (14), (15),
+(16), (19) per domain; ``--json PATH`` writes the plan document (``waypoints``, ``domains``,
+``goal``, ``obstacles``, ``k``, ``conditions``, ``plan_seconds``, ``replan_seconds_median`` and
+more), ``--png PATH`` the figure (:func:`srhc_drake.plotting.plot_plan`).
+
+The margins here are computed by the planner's own sampled bounds
+(:func:`srhc_drake.domains.condition_margins`, with 4x the planner's sphere samples); the rigorous
+certificate is in ``analysis.conditions``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from srhc_drake.errors import PlanningError
+
+CONDS = ("(5)", "(14)", "(15)", "(16)", "(19)")
+
+
+def configure(parser) -> None:
+    parser.add_argument("scenario", help="shipped scenario name (e.g. paper_fig2) or YAML path")
+    parser.add_argument("--json", metavar="PATH", help="write the plan as JSON")
+    parser.add_argument("--png", metavar="PATH", help="draw the scene and the plan")
+    parser.add_argument("--seed", type=int, default=None, help="planner seed (default: scenario)")
+
+
+def replay_receding_horizon(scenario, plan, *, seed=None):
+    """Replay start/replan at every nominal switch; returns (replan seconds list, domains).
+
+    The state passed to ``replan`` is a point on the reached ε-sphere (not its centre).
+    """
+    from srhc_drake.domains import RecedingHorizon
+
+    rh = RecedingHorizon(
+        scenario,
+        seed=plan.seed if seed is None else seed,
+        nav=plan.navigation_function(),
+        nav_evidence=plan.navigation,
+    )
+    domains = list(rh.start(plan.start))
+    times = []
+    n = plan.n
+    e = np.zeros(n)
+    e[0] = 1.0
+    got = list(domains[:1])
+    index = 0
+    while index < len(plan.domains) - 1:
+        d = rh.domains[index]
+        x = d.center + d.eps * e
+        t0 = time.perf_counter()
+        window = rh.replan(x, index)
+        times.append(time.perf_counter() - t0)
+        if not window:
+            break
+        got.append(window[0])
+        index += 1
+    return times, got
+
+
+def run(args) -> int:
+    from srhc_drake.domains import conditions_summary, default_sphere_samples, plan_scenario
+    from srhc_drake.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    plan = plan_scenario(scenario, seed=args.seed)
+    times, replayed = replay_receding_horizon(scenario, plan, seed=args.seed)
+    if replayed != list(plan.domains):
+        raise PlanningError(
+            "replanning at the switches did not reproduce the full plan", condition="horizon"
+        )
+    if times:
+        plan.replan_seconds_median = float(np.median(times))
+    margins = plan.margins(m=4 * default_sphere_samples(plan.n))
+    summary = conditions_summary(margins)
+
+    print(
+        f"scenario {plan.scenario_name}: {len(plan.domains)} domains, k = {plan.k:g} "
+        f"(beta scale {plan.beta_scale:.3g}), seed {plan.seed}, path length "
+        f"{plan.stats.get('path_length', float('nan')):.3f}"
+    )
+    print(
+        f"plan {plan.plan_seconds * 1e3:.2f} ms"
+        + (" (k cached)" if plan.k_cached else " (including the choice of k)")
+        + (f", replan median {plan.replan_seconds_median * 1e3:.3f} ms" if times else "")
+    )
+    head = f"{'i':>3} {'waypoint':>24} {'R':>7} {'eps':>7} " + " ".join(f"{c:>9}" for c in CONDS)
+    print(head)
+    s = np.asarray(plan.start)
+    print(f"{0:>3} {np.array2string(s, precision=3, separator=', '):>24} {'start':>7}")
+    for i, d in enumerate(plan.domains):
+        cells = " ".join(f"{margins[c][i]:>9.4f}" for c in CONDS)
+        ctr = np.array2string(d.center, precision=3, separator=", ")
+        print(f"{i + 1:>3} {ctr:>24} {d.R:>7.3f} {d.eps:>7.3f} {cells}")
+    for c in (*CONDS, "segments"):
+        v = summary[c]
+        print(f"  {c:<9} {'holds' if v['holds'] else 'FAILS'}  smallest margin {v['margin']:.6g}")
+
+    if args.json:
+        doc = plan.to_json_dict(conditions=summary)
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(doc, indent=1))
+    if args.png:
+        from srhc_drake.plotting import plot_plan
+
+        Path(args.png).parent.mkdir(parents=True, exist_ok=True)
+        plot_plan(scenario, plan, args.png)
+    return 0 if all(summary[c]["holds"] for c in summary) else 1
