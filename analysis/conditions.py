@@ -63,8 +63,11 @@ Nelder–Mead in tangent coordinates), which can only improve ``found``.
 (19) is *proven* at waypoint ``i`` when the certified margin
 ``−γ − (bound_max(N_i) − bound_min(N_{i−1}))`` is ``≥ 0``, *violated* when the margin computed from
 attained values is ``< 0`` (the witnesses are points of ``N_i`` and ``N_{i−1}``), and *undecided*
-otherwise (the true margin lies between the two; ``τ`` is shrunk until one of the first two
-happens or the budget runs out). ``holds`` means proven at every waypoint.
+otherwise (the true margin lies between the two). ``τ`` starts at ``1e-3`` and is shrunk,
+``τ ← max(TAU_MIN, min(τ/2, |attained margin|/20))``, until the status is decided *and* the
+certified margin is within 20 % of the attained one, or ``τ`` reaches ``TAU_MIN`` or the cell
+budget runs out. ``holds`` means proven at every waypoint. The cost grows like ``L/√τ`` cells per
+circle in 2-D and ``L²/τ`` per sphere in 3-D (first-order bound).
 
 What is proven and what is assumed: the bound on ``‖∇φ‖`` and the cover are exact mathematics; the
 floating-point evaluation of ``φ`` (numba, log space) is *assumed* accurate to ``FP_SLACK`` in
@@ -118,7 +121,8 @@ def navigation_gradient_bound(nav, centers, h) -> np.ndarray:
     """Upper bound of ``sup_{x ∈ B̄(s, h)} ‖∇φ(x)‖`` for each ball ``B̄(s, h)``; ``+inf`` where the
     ball leaves the free space.
 
-    With ``γ = ‖x − x_d‖²``, ``β = Π_j β_j`` (``β_0 = ρ_0² − ‖x − q_0‖²``, ``β_j = ‖x − q_j‖² − ρ_j²``),
+    With ``γ = ‖x − x_d‖²``, ``β = c Π_j β_j`` (``β_0 = ρ_0² − ‖x − q_0‖²``, ``β_j = ‖x − q_j‖² − ρ_j²``,
+    ``c = nav.beta_scale``, which leaves ``∇β/β`` unchanged),
     ``s = (γ^k + β)^(−1/k)``, ``φ = γ s``, ``1 − w = β/(γ^k + β)``:
 
         ‖∇φ‖ ≤ (1 − w) ( 2 s ‖x − x_d‖ + (φ/k) Σ_j 2 ‖x − q_j‖ / β_j ).
@@ -131,6 +135,7 @@ def navigation_gradient_bound(nav, centers, h) -> np.ndarray:
     """
     w = nav.world
     k = float(nav.k)
+    logc = math.log(float(getattr(nav, "beta_scale", 1.0)))
     s = np.atleast_2d(np.asarray(centers, float))
     h = np.broadcast_to(np.asarray(h, float), s.shape[:1])
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -143,8 +148,8 @@ def navigation_gradient_bound(nav, centers, h) -> np.ndarray:
         b0_lo = w.workspace_radius**2 - d0_hi**2
         b0_hi = w.workspace_radius**2 - d0_lo**2
         valid = b0_lo > 0
-        logb_lo = np.log(np.where(valid, b0_lo, 1.0))
-        logb_hi = np.log(np.where(valid, b0_hi, 1.0))
+        logb_lo = np.log(np.where(valid, b0_lo, 1.0)) + logc
+        logb_hi = np.log(np.where(valid, b0_hi, 1.0)) + logc
         S = 2.0 * d0_hi / np.where(valid, b0_lo, 1.0)
         if w.obstacle_radii.size:
             dj = np.linalg.norm(s[:, None, :] - w.obstacle_centers[None, :, :], axis=2)
@@ -620,7 +625,7 @@ def _condition19(V, x0, C, E, goal, gs, max_cells):
     centers = np.vstack([x0[None, :], C])
     radii = np.concatenate([[0.0], E])
     gam = gs * np.linalg.norm(centers[:-1] - goal, axis=1)  # γ(‖x_{i−1} − goal‖), i = 1..N
-    tau0 = 1e-5
+    tau0 = 1e-3
     mx = [None] + [sphere_extremum(V, centers[i], radii[i], "max", tau=tau0, max_cells=max_cells) for i in range(1, N + 1)]  # fmt: skip
     mn = [sphere_extremum(V, centers[i], radii[i], "min", tau=tau0, max_cells=max_cells) for i in range(N)]  # fmt: skip
     margins, details, proven = [], [], []
@@ -630,10 +635,11 @@ def _condition19(V, x0, C, E, goal, gs, max_cells):
         while True:
             cert = -gam[i - 1] - (a.bound - b.bound)
             est = -gam[i - 1] - (a.found - b.found)
-            decided = cert >= 0 or est < 0
+            # decided, with the certified margin within 20 % of the attained one
+            decided = (cert >= 0 or est < 0) and est - cert <= 0.2 * abs(est)
             if decided or tau <= TAU_MIN or not (a.proven and b.proven):
                 break
-            tau = max(TAU_MIN, min(tau / 8, est / 4))
+            tau = max(TAU_MIN, min(tau / 2, 0.05 * abs(est)))
             a = sphere_extremum(V, centers[i], radii[i], "max", tau=tau, max_cells=max_cells)
             b = sphere_extremum(
                 V, centers[i - 1], radii[i - 1], "min", tau=tau, max_cells=max_cells
@@ -662,11 +668,15 @@ def _condition19(V, x0, C, E, goal, gs, max_cells):
 def analyze_plan(scenario, plan, *, V=None, max_cells: int = MAX_CELLS) -> PlanReport:
     """Check the plan's conditions (see the module docstring): a :class:`PlanReport`.
 
-    ``plan`` is a :class:`srhc_drake.domains.Plan` (uses ``plan.domains`` and ``plan.k``; the start
-    is the scenario's start, or ``plan.start`` when the plan has one); ``V`` overrides the
-    navigation function.
+    ``plan`` is a :class:`srhc_drake.domains.Plan` (uses ``plan.domains``, its navigation function
+    ``plan.nav`` / ``plan.navigation_function()`` (k and β normalization of the plan) and
+    ``plan.start``); ``V`` overrides the navigation function.
     """
     domains = list(plan.domains)
     start = getattr(plan, "start", None)
     k = getattr(plan, "k", None)
+    if V is None:
+        V = getattr(plan, "nav", None)
+    if V is None and hasattr(plan, "navigation_function"):
+        V = plan.navigation_function()
     return analyze_domains(scenario, domains, k=k, V=V, start=start, max_cells=max_cells)
