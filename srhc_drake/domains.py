@@ -590,8 +590,25 @@ class RecedingHorizon:
                 waypoint=0,
                 condition="(14)",
             )
+        self._check_goal_domain(x0)
         rng = np.random.default_rng([self.seed, self.generation])
         self._b = _Builder(self, x0, rng)
+
+    def _check_goal_domain(self, x0) -> None:
+        """The goal domain needs ``R_N ≥ d_N + ε_{N−1} > goal_tolerance`` ((15)); fail early."""
+        world = self.nav.world
+        if np.linalg.norm(x0 - world.goal) <= self.goal_tolerance:
+            return
+        s = self.settings
+        R_goal = min(s.R_max, float(world.clearance(world.goal)) - s.clearance_margin)
+        if R_goal < self.goal_tolerance + 2 * self.inclusion_margin:
+            raise PlanningError(
+                f"the goal domain cannot contain the previous ε-ball: the goal's clearance allows "
+                f"R ≤ {R_goal:.4g}, but (15) needs R > goal_tolerance = {self.goal_tolerance:g} "
+                f"(+ 2 × inclusion margin {self.inclusion_margin:g})",
+                waypoint=None,
+                condition="(15)",
+            )
 
     # -- API ----------------------------------------------------------------------------------
     def start(self, x0=None) -> list[Domain]:

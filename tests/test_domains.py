@@ -1,0 +1,133 @@
+"""Waypoints and domains: receding horizon = full plan, recovery, inserted waypoints, errors."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from srhc_drake.domains import (
+    Domain,
+    RecedingHorizon,
+    condition_margins,
+    conditions_summary,
+    plan_scenario,
+    select_navigation,
+)
+from srhc_drake.errors import PlanningError
+from srhc_drake.scenario import Ball, load_scenario
+
+
+def _all_hold(plan):
+    summary = plan.conditions()
+    return all(v["holds"] for v in summary.values()), summary
+
+
+def test_domain_dict_roundtrip_and_equality():
+    d = Domain(np.array([1.0, 2.0]), 1.5, 0.2)
+    assert Domain.from_dict(d.to_dict()) == d
+    assert d != Domain(np.array([1.0, 2.0]), 1.5, 0.1)
+    with pytest.raises(ValueError):
+        d.center[0] = 3.0  # frozen
+
+
+def _replay(scenario, plan, horizon, seed=0):
+    sc = dataclasses.replace(
+        scenario, planner=dataclasses.replace(scenario.planner, horizon=horizon)
+    )
+    rh = RecedingHorizon(sc, seed=plan.seed, nav=plan.navigation_function())
+    window = rh.start()
+    assert len(window) == min(horizon, len(plan.domains))
+    got = [window[0]]
+    rng = np.random.default_rng(seed)
+    index = 0
+    while index < len(plan.domains) - 1:
+        d = rh.domains[index]
+        u = rng.standard_normal(plan.n)
+        x = d.center + d.eps * u / np.linalg.norm(u)  # the switch state: a point on N_index
+        window = rh.replan(x, index)
+        assert rh.first_index == index + 1 and rh.generation == 0
+        assert len(window) == min(horizon, len(plan.domains) - index - 1)
+        got.append(window[0])
+        index += 1
+    return got
+
+
+@pytest.mark.parametrize("name", ["paper_fig2", "cluttered_2d", "sphere_world_3d"])
+@pytest.mark.parametrize("horizon", [1, 3])
+def test_replanning_at_switches_reproduces_full_plan(name, horizon):
+    sc = load_scenario(name)
+    plan = plan_scenario(sc)
+    got = _replay(sc, plan, horizon)
+    assert got == plan.domains
+    # and the default construction (k selected from the scenario) gives the same first window
+    rh = RecedingHorizon(sc)
+    assert rh.start()[0] == plan.domains[0]
+
+
+def test_plan_structure():
+    sc = load_scenario("paper_fig2")
+    plan = plan_scenario(sc)
+    assert np.array_equal(plan.waypoints[0], sc.start_array)
+    assert len(plan.waypoints) == len(plan.domains) + 1
+    assert np.array_equal(plan.domains[-1].center, sc.goal_array)
+    assert plan.domains[-1].eps == sc.goal_tolerance
+    for w, d in zip(plan.waypoints[1:], plan.domains):
+        assert np.array_equal(w, d.center)
+    ok, summary = _all_hold(plan)
+    assert ok, summary
+    assert plan.plan_seconds > 0 and plan.replan_seconds_median > 0
+    doc = plan.to_json_dict()
+    assert set(doc["conditions"]) >= {"(5)", "(14)", "(15)", "(16)", "(19)"}
+    nav, ev = select_navigation(sc)
+    assert nav.k == plan.k and ev["k_admissible"] <= plan.k
+
+
+def test_recovery_from_an_arbitrary_state():
+    sc = load_scenario("paper_fig2")
+    rh = RecedingHorizon(sc)
+    rh.start()
+    x = np.array([2.0, -5.0])  # e.g. after an exit through an outer sphere
+    window = rh.replan(x, None)
+    assert rh.generation == 1 and rh.first_index == 0
+    d = window[0]
+    assert d.eps < np.linalg.norm(x - d.center) < d.R
+    # a state far from the reached ε-sphere also triggers recovery
+    rh.replan(np.array([-2.0, 4.0]), 0)
+    assert rh.generation == 2
+    rh.finish()
+    plan = rh.plan()
+    assert np.array_equal(plan.waypoints[0], [-2.0, 4.0])
+    assert np.array_equal(plan.domains[-1].center, sc.goal_array)
+    margins = condition_margins(plan.navigation_function(), plan.waypoints, plan.domains, 1e-3)
+    assert all(v["holds"] for v in conditions_summary(margins).values())
+
+
+def test_narrow_gap_gets_denser_waypoints():
+    """A corridor narrower than the spacing: the waypoints near it are inserted closer together."""
+    sc = load_scenario("paper_fig2")
+    sc = sc.replace(
+        obstacles=[Ball(center=[0.0, 1.3], radius=0.8), Ball(center=[0.0, -1.3], radius=0.8)],
+        start=[-4.0, 0.0],
+        goal=[4.0, 0.0],
+        planner=dataclasses.replace(sc.planner, spacing=1.2),
+    )
+    plan = plan_scenario(sc)
+    ok, summary = _all_hold(plan)
+    assert ok, summary
+    W = plan.waypoints
+    steps = np.linalg.norm(np.diff(W, axis=0), axis=1)
+    path = plan.reference_path
+    assert np.abs(path[np.argmin(np.abs(path[:, 0])), 1]) < 0.5  # the path takes the gap
+    near = np.abs(W[1:, 0]) < 0.5
+    assert near.sum() >= 2
+    assert steps[near].max() < 0.5 < 1.0 < steps.max() <= 1.2 + 1e-12
+
+
+def test_impossible_goal_domain_names_condition():
+    sc = load_scenario("paper_fig2").replace(goal=[-3.0, -0.7], goal_tolerance=0.2)
+    with pytest.raises(PlanningError) as err:
+        plan_scenario(sc)
+    assert err.value.condition == "(15)"
+    assert "goal" in str(err.value)
