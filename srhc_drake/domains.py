@@ -54,8 +54,13 @@ consecutive domains, so the tail of a valid window remains valid, and the nomina
 reproduces :func:`plan_scenario` exactly (same seed, same computations in the same order).
 If ``x`` is not on (or within ``inclusion_margin`` of) ``N_index`` — e.g. after an exit through an
 outer sphere with the bounded controller — ``replan`` calls ``recover(x)``, which plans a fresh path
-from ``x`` to the goal (new random stream) and restarts the domain indices at 0
-(``first_index`` and ``generation`` tell the caller).
+and all domains from ``x`` to the goal (new random stream ``(seed, generation)``) and restarts the
+domain indices at 0 (``first_index`` and ``generation`` tell the caller). ``replan`` at the goal
+domain returns an empty window.
+
+Choice of k for a plan: :func:`select_navigation` (the smallest admissible k of
+:func:`srhc_drake.navigation.choose_k`, raised along :func:`k_ladder` until the plan satisfies every
+condition), cached per scenario geometry, settings and seed.
 """
 
 from __future__ import annotations
@@ -634,10 +639,39 @@ class RecedingHorizon:
         return self._window(index + 1)
 
     def recover(self, x) -> list[Domain]:
-        """Plan a fresh path and domains from an arbitrary free state ``x``; indices restart at 0."""
+        """Plan a fresh path and domains from an arbitrary free state ``x``; indices restart at 0.
+
+        The new plan is completed to the goal at once (a recovery is rare, and a complete plan
+        means later replans cannot fail). It first uses the current ``V``; if that admits no plan
+        from ``x``, the next exponents of :func:`k_ladder` with β normalized at ``x`` are tried
+        (``self.nav`` then changes; the evidence records it under ``"recoveries"``).
+        """
         self.generation += 1
-        self._new(x)
-        return self._window(0)
+        x = np.asarray(x, float).reshape(self.nav.world.n)
+        world = self.nav.world
+        candidates = [self.nav] + [
+            NavigationFunction(world, k, beta_scale=beta_scale_for(world, k, x))
+            for k in k_ladder(int(np.ceil(self.nav.k)))[1:]
+        ]
+        error = None
+        for nav in candidates:
+            old = self.nav
+            self.nav = nav
+            try:
+                self._new(x)
+                self.finish()
+            except PlanningError as exc:
+                error = exc
+                self.nav = old
+                continue
+            if nav is not old:
+                rec = {"generation": self.generation, "k": nav.k, "beta_scale": nav.beta_scale}
+                self.nav_evidence = {
+                    **self.nav_evidence,
+                    "recoveries": [*self.nav_evidence.get("recoveries", []), rec],
+                }
+            return self._window(0)
+        raise error
 
     def finish(self) -> None:
         """Plan the remaining waypoints up to the goal."""

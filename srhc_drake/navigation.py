@@ -66,7 +66,12 @@ than the goal. The search, for each k:
    critical point (an unresolved seed counts against k).
 
 The evidence (seeds, seeds that reached the goal, spurious minima per tried k, and the saddles
-found for the chosen k) is returned with k and is part of the plan output. The search is numerical
+found for the chosen k) is returned with k and is part of the plan output. This smallest
+admissible k is where the automatic choice of a plan starts: a small k yields a valid navigation
+function whose gradient far from the obstacles is dominated by their repulsion ``∇β/(kβ)``
+(``∇β_j/β_j ≈ 2/‖x − q_j‖`` whatever the obstacle's size), so that the path wanders and condition
+(19) cannot be met; :func:`srhc_drake.domains.select_navigation` therefore climbs the ladder
+``k, ⌈1.5 k⌉, …`` to the first exponent whose plan satisfies every condition. The search is numerical
 evidence, not a proof; the analysis layer holds the rigorous checks.
 """
 
