@@ -315,6 +315,31 @@ class Plan:
         """``{cond: {"holds", "margin"}}`` for (5), (14), (15), (16), (19) and the segments."""
         return conditions_summary(self.margins(m))
 
+    @classmethod
+    def from_json_dict(cls, doc: dict) -> Plan:
+        """Rebuild a plan from :meth:`to_json_dict` output (e.g. ``srhc plan --json``)."""
+        nan = float("nan")
+        return cls(
+            scenario_name=doc.get("scenario", ""),
+            start=np.asarray(doc["start"], float),
+            goal=np.asarray(doc["goal"], float),
+            goal_tolerance=float(doc["goal_tolerance"]),
+            waypoints=np.asarray(doc["waypoints"], float),
+            domains=[Domain.from_dict(d) for d in doc["domains"]],
+            reference_path=np.asarray(doc.get("reference_path", []), float),
+            k=float(doc["k"]),
+            navigation=doc.get("navigation", {}),
+            gamma_slope=float(doc["gamma_slope"]),
+            workspace=doc["workspace"],
+            obstacles=doc["obstacles"],
+            seed=int(doc.get("seed", 0)),
+            beta_scale=float(doc.get("beta_scale", 1.0)),
+            plan_seconds=doc.get("plan_seconds") or nan,
+            replan_seconds_median=doc.get("replan_seconds_median") or nan,
+            k_cached=bool(doc.get("k_cached", False)),
+            stats=doc.get("stats", {}),
+        )
+
     def to_json_dict(self, *, conditions: dict | None = None) -> dict:
         """The ``srhc plan --json`` document."""
         if conditions is None:

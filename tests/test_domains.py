@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
 
 from srhc_drake.domains import (
     Domain,
+    Plan,
     RecedingHorizon,
     condition_margins,
     conditions_summary,
@@ -80,6 +82,10 @@ def test_plan_structure():
     assert plan.plan_seconds > 0 and plan.replan_seconds_median > 0
     doc = plan.to_json_dict()
     assert set(doc["conditions"]) >= {"(5)", "(14)", "(15)", "(16)", "(19)"}
+    back = Plan.from_json_dict(json.loads(json.dumps(doc)))
+    assert back.domains == plan.domains and np.array_equal(back.waypoints, plan.waypoints)
+    x = plan.reference_path[::7]
+    assert np.array_equal(back.navigation_function().value(x), plan.navigation_function().value(x))
     nav, ev = select_navigation(sc)
     assert nav.k == plan.k and ev["k_admissible"] <= plan.k
 

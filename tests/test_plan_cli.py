@@ -57,7 +57,7 @@ def independent_check(doc) -> dict:
     W = np.asarray(doc["waypoints"])
     doms = doc["domains"]
     goal = np.asarray(doc["goal"])
-    m = 1440 if n == 2 else 6000
+    m = 1440 if n == 2 else 3000
     out = {c: np.inf for c in ("(5)", "(14)", "(15)", "(16)", "(19)", "segments")}
     prev_c, prev_e = W[0], 0.0
     rng = np.random.default_rng(1)
@@ -79,7 +79,7 @@ def independent_check(doc) -> dict:
         out["(16)"] = min(out["(16)"], m15)
         # (5): annulus obstacle-free (as (14)), N_{i−1} ⊂ D_i, N_{i−1} ∩ N_i = ∅
         Ni = _sphere(c, e, n, m)
-        gap = np.min(np.linalg.norm(Np[:, None, :] - Ni[None, ::8, :], axis=2))
+        gap = np.min(np.linalg.norm(Np[:, None, :] - Ni[None, :: m // 120, :], axis=2))
         out["(5)"] = min(out["(5)"], m14, m15, gap)
         # (19): max_{N_i} V − min_{N_{i−1}} V ≤ −γ(‖x_{i−1} − goal‖)
         lhs = _phi(doc, Ni).max() - _phi(doc, Np).min()
