@@ -1,0 +1,78 @@
+"""``srhc diagram SCENARIO --svg PATH``: the Drake navigation diagram as a Graphviz picture.
+
+Builds :func:`diagrams.navigation.build_navigation_diagram` for the scenario, takes
+``Diagram.GetGraphvizString()`` (systems as boxes with their named ports, connections as edges)
+and renders it with the ``dot`` program of Graphviz (Debian package ``graphviz``). ``--dot PATH``
+also writes the Graphviz source. A missing ``dot`` is bad input: one line naming it, exit 2.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+from srhc_drake.errors import InputError
+
+VARIANTS = ("exact", "paper", "bounded", "numerical")
+
+
+def configure(parser) -> None:
+    parser.add_argument("scenario", help="shipped scenario name or YAML path")
+    parser.add_argument("--svg", required=True, help="write the rendered diagram here")
+    parser.add_argument("--dot", default=None, help="also write the Graphviz source here")
+    parser.add_argument("--controller", choices=VARIANTS, default=None, help="controller variant")
+    parser.add_argument("--meshcat", action="store_true", help="include the Meshcat visualizer")
+    parser.add_argument("--seed", type=int, default=0, help="unused (the diagram has no noise)")
+    parser.add_argument("--json", default=None, help="write {svg, dot, systems} here")
+
+
+def graphviz_source(scenario, *, controller=None, meshcat=None) -> str:
+    """``GetGraphvizString()`` of the navigation diagram of ``scenario``."""
+    from diagrams.navigation import build_navigation_diagram
+
+    nav = build_navigation_diagram(scenario, controller=controller, meshcat=meshcat)
+    return nav.diagram.GetGraphvizString()
+
+
+def render_svg(dot_source: str, path) -> Path:
+    """Render Graphviz source to an SVG file with ``dot -Tsvg``."""
+    exe = shutil.which("dot")
+    if exe is None:
+        raise InputError(
+            "dot", "Graphviz `dot` is not installed (Debian: apt-get install graphviz)"
+        )
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    proc = subprocess.run(
+        [exe, "-Tsvg", "-o", str(path)], input=dot_source.encode(), capture_output=True
+    )
+    if proc.returncode != 0:
+        raise InputError("dot", f"dot failed: {proc.stderr.decode(errors='replace').strip()}")
+    return path
+
+
+def run(args) -> int:
+    import json
+
+    from srhc_drake.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    variant = scenario.check_controller(args.controller)
+    if shutil.which("dot") is None:  # fail before the (slow) build
+        render_svg("", args.svg)
+    meshcat = None
+    if args.meshcat:
+        from pydrake.geometry import Meshcat, MeshcatParams
+
+        meshcat = Meshcat(MeshcatParams(host="localhost"))
+    src = graphviz_source(scenario, controller=variant, meshcat=meshcat)
+    svg = render_svg(src, args.svg)
+    if args.dot:
+        Path(args.dot).write_text(src, encoding="utf-8")
+    print(f"wrote {svg}")
+    if args.json:
+        Path(args.json).write_text(
+            json.dumps({"svg": str(svg), "dot": args.dot, "scenario": scenario.name}, indent=2)
+        )
+    return 0

@@ -1,0 +1,293 @@
+"""The navigation diagram: white noise → plant ↔ exit-time controller ↔ receding-horizon planner.
+
+Wiring only (the systems are in :mod:`srhc_drake.systems`, the mathematics in
+:mod:`srhc_drake.exit_problem`, :mod:`srhc_drake.numerical_exit` and :mod:`srhc_drake.domains`)::
+
+    RandomSource(kGaussian, m, h) ─► Gain(1/√h) ─► plant.w
+    plant.x ─► controller.x, planner.x, loggers, visualizer
+    planner.plan ─► controller.plan, visualizer
+    controller.u ─► plant.u, energy integrator (ė = ½ uᵀ a⁻¹ u) ─► controller.energy, logger
+
+The noise source holds N(0, 1) samples for h = ``scenario.simulation.noise_period`` seconds, so
+``w = ξ/√h`` is white noise of unit intensity (DESIGN.md §3). :func:`simulate` runs one seeded
+run (``diagram.SetRandomContext(context, RandomGenerator(seed))``) with the default RK3
+error-controlled integrator and ``context.SetAccuracy(scenario.simulation.accuracy)``: the accuracy
+also sets the witness isolation window (0.01 · accuracy seconds, DESIGN.md §4), so every recorded
+switch state lies on its ε-sphere to within |ẋ| · 0.01 · accuracy.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common import RandomDistribution, RandomGenerator
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Gain, LogVectorOutput, RandomSource
+
+from srhc_drake.errors import InputError
+from srhc_drake.markov import INNER, MarkovString
+from srhc_drake.systems import (
+    ExitTimeController,
+    FixedPlanSource,
+    RecedingHorizonPlanner,
+    RecedingHorizonSource,
+    StochasticPlant,
+    finalize_markov_string,
+    make_energy_integrator,
+)
+
+__all__ = [
+    "NavigationDiagram",
+    "SimulationResult",
+    "add_white_noise",
+    "build_navigation_diagram",
+    "make_plan_source",
+    "simulate",
+]
+
+
+def add_white_noise(builder: DiagramBuilder, m: int, h: float, name: str = "noise"):
+    """Add RandomSource(kGaussian, m, h) followed by Gain(1/√h): unit-intensity white noise.
+
+    Returns (source, gain); the gain's output port is the noise w.
+    """
+    if not (math.isfinite(h) and h > 0):
+        raise InputError("noise_period", f"must be positive, got {h}")
+    src = builder.AddNamedSystem(name, RandomSource(RandomDistribution.kGaussian, m, h))
+    gain = builder.AddNamedSystem(name + "_scale", Gain(1.0 / math.sqrt(h), m))
+    builder.Connect(src.get_output_port(0), gain.get_input_port())
+    return src, gain
+
+
+def make_plan_source(scenario, plan=None, seed: int | None = None):
+    """The planner system's horizon source.
+
+    ``plan=None``: the receding horizon of :mod:`srhc_drake.domains` for the scenario (replans at
+    every switch). A ``RecedingHorizon``-like object (``start``/``replan``): that one. A ``Plan``
+    (``.domains``) or a list of domains: the fixed sequence, no replanning.
+    """
+    goal, tol = scenario.goal_array, scenario.goal_tolerance
+    if plan is None:
+        from srhc_drake import domains as _domains
+
+        rh = _domains.RecedingHorizon(scenario, seed=seed)
+        return RecedingHorizonSource(rh, goal, tol)
+    if hasattr(plan, "start") and hasattr(plan, "replan"):
+        return RecedingHorizonSource(plan, goal, tol)
+    doms = getattr(plan, "domains", plan)
+    return FixedPlanSource(list(doms), goal, tol, horizon=scenario.planner.horizon)
+
+
+@dataclass
+class NavigationDiagram:
+    """The built diagram and its named subsystems."""
+
+    diagram: object
+    plant: StochasticPlant
+    controller: ExitTimeController
+    planner: RecedingHorizonPlanner
+    energy: object
+    noise: object
+    noise_gain: object
+    x_logger: object
+    u_logger: object
+    visualizer: object | None
+    scenario: object
+    variant: str
+    noise_period: float
+
+
+def build_navigation_diagram(
+    scenario,
+    *,
+    controller: str | None = "exact",
+    M: float | None = None,
+    meshcat=None,
+    plan=None,
+    noise_period: float | None = None,
+    plan_seed: int | None = None,
+) -> NavigationDiagram:
+    """Wire noise → plant ↔ controller ↔ planner (+ loggers of x and u, + Meshcat visualizer).
+
+    ``controller``: exact | paper | bounded | numerical (None: the scenario's own);
+    ``M``: the bounded penalty (default ``scenario.controller.M``); ``meshcat``: a
+    ``pydrake.geometry.Meshcat`` to draw on (None: no visualizer); ``plan``: see
+    :func:`make_plan_source`; ``noise_period``: h (default ``scenario.simulation.noise_period``).
+    """
+    variant = scenario.check_controller(controller)
+    h = float(scenario.simulation.noise_period if noise_period is None else noise_period)
+    builder = DiagramBuilder()
+    plant = builder.AddNamedSystem("plant", StochasticPlant.from_scenario(scenario))
+    ctrl = builder.AddNamedSystem(
+        "controller", ExitTimeController.from_scenario(scenario, variant, M)
+    )
+    source = make_plan_source(scenario, plan, plan_seed)
+    planner = builder.AddNamedSystem(
+        "planner",
+        RecedingHorizonPlanner(
+            scenario.n, source, scenario.start_array, recover=(variant == "bounded")
+        ),
+    )
+    ctrl.prepare(planner.initial_horizon)
+    energy = builder.AddNamedSystem("energy", make_energy_integrator(scenario.a_matrix()))
+    builder.Connect(ctrl.u_port, energy.get_input_port())
+    builder.Connect(energy.get_output_port(), ctrl.energy_port)
+    noise, gain = add_white_noise(builder, plant.m, h)
+    builder.Connect(gain.get_output_port(), plant.w_port)
+    builder.Connect(ctrl.u_port, plant.u_port)
+    builder.Connect(plant.x_port, ctrl.x_port)
+    builder.Connect(plant.x_port, planner.x_port)
+    builder.Connect(planner.plan_port, ctrl.plan_port)
+    x_log = LogVectorOutput(plant.x_port, builder)
+    x_log.set_name("x_logger")
+    u_log = LogVectorOutput(ctrl.u_port, builder)
+    u_log.set_name("u_logger")
+    vis = None
+    if meshcat is not None:
+        from srhc_drake.visualization import NavigationVisualizer
+
+        vis = builder.AddNamedSystem("visualizer", NavigationVisualizer(scenario, meshcat))
+        builder.Connect(plant.x_port, vis.x_port)
+        builder.Connect(planner.plan_port, vis.plan_port)
+    diagram = builder.Build()
+    diagram.set_name(f"srhc_navigation_{scenario.name or 'scenario'}")
+    return NavigationDiagram(
+        diagram, plant, ctrl, planner, energy, noise, gain, x_log, u_log, vis, scenario, variant, h
+    )
+
+
+@dataclass
+class SimulationResult:
+    """One run: logged samples, the Markov string and how it ended.
+
+    ``t`` (N,), ``x`` (N, n), ``u`` (N, n): the logged samples (one per integrator step);
+    ``markov``: the Markov string (r_max and min_clearance filled from the log);
+    ``termination``: goal | outer | timeout; ``max_switch_deviation``: the largest
+    |‖x_switch − x_i‖ − ε_i| over the recorded inner exits; ``wall_time``: seconds of
+    ``AdvanceTo``; ``sim_time``: simulated seconds; ``replans``, ``recoveries``: planner counts;
+    ``waypoints``: centres of every domain that was active; ``failure``: why a recovery replan
+    was impossible (bounded inputs), else empty.
+    """
+
+    seed: int
+    variant: str
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    markov: MarkovString
+    termination: str
+    max_switch_deviation: float
+    wall_time: float
+    sim_time: float
+    replans: int = 0
+    recoveries: int = 0
+    waypoints: list = field(default_factory=list)
+    failure: str = ""
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
+
+
+def switch_deviation(markov: MarkovString) -> float:
+    """max over inner exits of |‖x_exit − center‖ − ε| (0 when there are none)."""
+    devs = [
+        abs(float(np.linalg.norm(s.x_exit - s.center)) - s.eps)
+        for s in markov.segments
+        if s.exit == INNER
+    ]
+    return max(devs) if devs else 0.0
+
+
+def simulate(
+    scenario,
+    seed: int,
+    *,
+    controller: str | None = None,
+    M: float | None = None,
+    plan=None,
+    meshcat=None,
+    t_max: float | None = None,
+    progress: bool = False,
+    accuracy: float | None = None,
+    noise_period: float | None = None,
+    nav: NavigationDiagram | None = None,
+    record: bool = False,
+) -> SimulationResult:
+    """Simulate one seeded run of the navigation diagram until the goal, an outer exit with
+    unbounded inputs, or ``t_max`` (default ``scenario.simulation.t_max``).
+
+    ``nav``: reuse an already built diagram (its plan source is restarted). ``progress``: a tqdm
+    bar of simulated time. ``record``: with Meshcat, record the animation for a replay.
+    """
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError("seed", f"must be a non-negative integer, got {seed!r}")
+    if nav is None:
+        nav = build_navigation_diagram(
+            scenario,
+            controller=controller,
+            M=M,
+            meshcat=meshcat,
+            plan=plan,
+            noise_period=noise_period,
+        )
+    t_max = float(scenario.simulation.t_max if t_max is None else t_max)
+    if not (math.isfinite(t_max) and t_max > 0):
+        raise InputError("t_max", f"must be positive, got {t_max}")
+    acc = float(scenario.simulation.accuracy if accuracy is None else accuracy)
+    sim = Simulator(nav.diagram)
+    context = sim.get_mutable_context()
+    context.SetAccuracy(acc)
+    nav.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
+    if nav.visualizer is not None and record:
+        nav.visualizer.start_recording()
+    sim.Initialize()
+    t0 = time.perf_counter()
+    if progress:
+        from tqdm import tqdm
+
+        chunk = max(t_max / 200.0, 0.05)
+        with tqdm(total=t_max, unit="sim-s", desc="simulating", leave=False) as bar:
+            while context.get_time() < t_max:
+                before = context.get_time()
+                status = sim.AdvanceTo(min(t_max, before + chunk))
+                bar.update(context.get_time() - before)
+                if status.reason() == status.ReturnReason.kReachedTerminationCondition:
+                    break
+    else:
+        sim.AdvanceTo(t_max)
+    wall = time.perf_counter() - t0
+    h = nav.planner.horizon(nav.planner.GetMyContextFromRoot(context))
+    ms = nav.controller.final_markov_string(
+        nav.controller.GetMyContextFromRoot(context), failed=bool(h.failure)
+    )
+    xl = nav.x_logger.FindLog(context)
+    ul = nav.u_logger.FindLog(context)
+    t = xl.sample_times().copy()
+    X = xl.data().T.copy()
+    U = ul.data().T.copy()
+    if nav.visualizer is not None and record:
+        nav.visualizer.stop_recording(X)
+    ms = finalize_markov_string(ms, t, X, scenario.clearance)
+    ms.recoveries = h.recoveries
+    return SimulationResult(
+        seed=int(seed),
+        variant=nav.variant,
+        t=t,
+        x=X,
+        u=U,
+        markov=ms,
+        termination=ms.termination,
+        max_switch_deviation=switch_deviation(ms),
+        wall_time=wall,
+        sim_time=float(context.get_time()),
+        replans=h.replans,
+        recoveries=h.recoveries,
+        waypoints=[d.center.copy() for d in h.history],
+        failure=h.failure,
+    )

@@ -1,0 +1,221 @@
+"""``srhc run SCENARIO``: one run of the Drake navigation diagram, with its report and pictures.
+
+Simulates one seeded run of :func:`diagrams.navigation.simulate` (plant, exit-time controller,
+receding-horizon planner, Meshcat visualizer) and writes into ``--out DIR``:
+
+``report.json``
+    ``reached_goal``, ``collided`` (the logged path left the free space: smallest clearance ≤ 0),
+    ``outer_exits``, ``recoveries``, ``switches``, ``arrival_time``, ``control_energy``
+    (∫ ½ uᵀ a⁻¹ u dt over the run), ``min_clearance``, ``max_switch_deviation`` (largest
+    |‖x_switch − x_i‖ − ε_i|), the Markov string, the simulation figures (simulated and wall
+    seconds, real-time factor) and, when the analysis layer is installed, the per-run verdicts of
+    ``analysis.runs.check_run``;
+``trajectory.png``
+    the paper's Fig. 2 look: contours of V, obstacles, the ε (red) and R (dashed) circles of the
+    domains used, waypoints, the noisy trajectory, start and goal;
+``replay.html``
+    the Meshcat animation as a self-contained page (``Meshcat.StaticHtml()``).
+
+``--meshcat`` prints the URL of the live Meshcat page (bound to localhost) and keeps it updated
+while the run goes. ``--summary`` prints a few lines with the outcome and the paths of the files
+(``make demo``). ``--json PATH`` writes the report there too.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from srhc_drake.errors import InputError
+
+VARIANTS = ("exact", "paper", "bounded", "numerical")
+
+
+def configure(parser) -> None:
+    parser.add_argument("scenario", help="shipped scenario name or YAML path")
+    parser.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    parser.add_argument("--out", default="out/run", help="output directory (default out/run)")
+    parser.add_argument("--controller", choices=VARIANTS, default=None, help="controller variant")
+    parser.add_argument("--M", type=float, default=None, help="penalty M of the bounded variant")
+    parser.add_argument("--t-max", type=float, default=None, help="time limit [s]")
+    parser.add_argument("--meshcat", action="store_true", help="live Meshcat view (localhost)")
+    parser.add_argument("--json", default=None, help="also write the report to this path")
+    parser.add_argument("--summary", action="store_true", help="print a short summary")
+    parser.add_argument(
+        "--progress",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="progress bar of simulated time (auto: when stderr is a terminal)",
+    )
+
+
+def _num(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def build_report(result, scenario, plan_nav=None) -> dict:
+    """The report dictionary of one :class:`~diagrams.navigation.SimulationResult`."""
+    ms = result.markov
+    outer = sum(1 for s in ms.segments if s.exit == "outer")
+    report = {
+        "scenario": scenario.name,
+        "seed": result.seed,
+        "controller": result.variant,
+        "reached_goal": ms.termination == "goal",
+        "collided": bool(ms.min_clearance <= 0.0),
+        "termination": ms.termination,
+        "outer_exits": outer,
+        "recoveries": int(result.recoveries),
+        "switches": int(ms.switches),
+        "arrival_time": _num(ms.arrival_time),
+        "control_energy": _num(ms.energy),
+        "min_clearance": _num(ms.min_clearance),
+        "max_switch_deviation": _num(result.max_switch_deviation),
+        "replans": int(result.replans),
+        "sim_seconds": _num(result.sim_time),
+        "wall_seconds": _num(result.wall_time),
+        "real_time_factor": _num(result.real_time_factor),
+        "samples": len(result.t),
+        "markov_string": ms.to_dict(),
+    }
+    verdicts = _verdicts(ms, scenario, plan_nav)
+    if verdicts is not None:
+        report["verdicts"] = verdicts
+    return report
+
+
+def _verdicts(ms, scenario, nav):
+    """analysis.runs.check_run verdicts, when the analysis layer is importable (lazy: analysis is
+    a higher layer than diagrams)."""
+    try:
+        from analysis.runs import check_run
+    except ImportError:
+        return None
+    v = check_run(ms, scenario=scenario, V=nav)
+    return v.to_dict()
+
+
+def draw_trajectory_png(path, scenario, result, plan=None) -> Path:
+    """Fig. 2 of the paper: ``srhc_drake.plotting.draw_scene`` (V contours, obstacles, ε and R
+    circles, waypoints, start, goal) with the noisy trajectory on top, zoomed to the run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from srhc_drake.plotting import draw_scene
+
+    fig, ax = plt.subplots(figsize=(6.4, 6.0), dpi=120)
+    draw_scene(ax, scenario, plan)
+    X = result.x
+    ax.plot(X[:, 0], X[:, 1], "-", color="tab:blue", lw=0.6, label="trajectory", zorder=4)
+    # domains of the Markov string that the plan does not show (after a recovery)
+    shown = {(tuple(np.round(d.center, 9)), d.eps, d.R) for d in getattr(plan, "domains", [])}
+    th = np.linspace(0.0, 2.0 * np.pi, 181)
+    for c, eps, R in _domains_used(result):
+        if (tuple(np.round(c, 9)), eps, R) not in shown:
+            ax.plot(c[0] + R * np.cos(th), c[1] + R * np.sin(th), "--", color="0.4", lw=0.7)
+            ax.plot(c[0] + eps * np.cos(th), c[1] + eps * np.sin(th), color="m", lw=1.0)
+    doms = _domains_used(result)
+    C = np.array([c[:2] for c, _, _ in doms] + [scenario.start_array[:2]])
+    R = np.array([r for _, _, r in doms] + [0.0])
+    lo = np.minimum(np.min(C - R[:, None], axis=0), X[:, :2].min(axis=0))
+    hi = np.maximum(np.max(C + R[:, None], axis=0), X[:, :2].max(axis=0))
+    pad = 0.05 * float(np.max(hi - lo))
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_title(
+        f"{scenario.name}: {result.variant} controller, seed {result.seed}, "
+        f"{result.markov.termination} at t = {result.sim_time:.2f} s",
+        fontsize=9,
+    )
+    ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def _domains_used(result):
+    seen, out = set(), []
+    for s in result.markov.segments:
+        key = (tuple(np.round(s.center, 12)), s.eps, s.R)
+        if key not in seen:
+            seen.add(key)
+            out.append((np.asarray(s.center), s.eps, s.R))
+    return out
+
+
+def run(args) -> int:
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    from diagrams.navigation import build_navigation_diagram, simulate
+    from srhc_drake.scenario import load_scenario
+
+    if args.seed < 0:
+        raise InputError("--seed", f"must be non-negative, got {args.seed}")
+    if args.M is not None and not (math.isfinite(args.M) and args.M > 0):
+        raise InputError("--M", f"must be positive, got {args.M}")
+    scenario = load_scenario(args.scenario)
+    variant = scenario.check_controller(args.controller)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    meshcat = Meshcat(MeshcatParams(host="localhost"))
+    if args.meshcat:
+        print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    t0 = time.perf_counter()
+    nav = build_navigation_diagram(scenario, controller=variant, M=args.M, meshcat=meshcat)
+    build_seconds = time.perf_counter() - t0
+    progress = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
+    result = simulate(
+        scenario, args.seed, nav=nav, t_max=args.t_max, progress=progress, record=True
+    )
+    rh = getattr(nav.planner.source, "rh", None)
+    vnav = getattr(rh, "nav", None)
+    report = build_report(result, scenario, vnav)
+    report["build_seconds"] = build_seconds
+    plan = rh.plan() if rh is not None else None
+    png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan)
+    html = nav.visualizer.save_html(out / "replay.html")
+    report_path = out / "report.json"
+    report["files"] = {"report": str(report_path), "trajectory": str(png), "replay": str(html)}
+    text = json.dumps(report, indent=2, allow_nan=False)
+    report_path.write_text(text + "\n", encoding="utf-8")
+    if args.json:
+        jp = Path(args.json)
+        jp.parent.mkdir(parents=True, exist_ok=True)
+        jp.write_text(text + "\n", encoding="utf-8")
+    if args.summary:
+        print(_summary(report))
+    return 0
+
+
+def _summary(r: dict) -> str:
+    v = r.get("verdicts")
+    lines = [
+        f"srhc run {r['scenario']} (controller {r['controller']}, seed {r['seed']}):",
+        f"  outcome        {r['termination']}"
+        + (f" at t = {r['arrival_time']:.3f} s" if r["arrival_time"] is not None else ""),
+        f"  switches       {r['switches']}   outer exits {r['outer_exits']}   "
+        f"recoveries {r['recoveries']}",
+        f"  energy         {r['control_energy']:.4g}   min clearance {r['min_clearance']:.4g}",
+        f"  switch error   {r['max_switch_deviation']:.3g} (largest |‖x − x_i‖ − ε_i| at a switch)",
+        f"  speed          {r['real_time_factor']:.2f} simulated s per wall s",
+    ]
+    if v is not None:
+        verdict = "all hold" if v["all_hold"] else f"failed: {', '.join(v['failed']) or '-'}"
+        lines.append(f"  verdicts       {verdict}")
+    f = r["files"]
+    lines += [
+        f"  report         {f['report']}",
+        f"  trajectory     {f['trajectory']}",
+        f"  replay         {f['replay']}",
+    ]
+    return "\n".join(lines)

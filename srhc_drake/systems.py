@@ -1,0 +1,880 @@
+"""Drake leaf systems of the switched closed loop: plant, exit-time controller, planner.
+
+The closed loop of the paper, eq. (1)/(4),
+
+    dx = b(x) dt + u_i(x) dt + σ(x) dW,        u_i = a ∇ log g_i  (eq. (11)),  a = σσᵀ,
+
+is split into three ``LeafSystem`` s that ``diagrams/navigation.py`` wires together:
+
+:class:`StochasticPlant`
+    continuous state x ∈ Rⁿ, input ports ``u`` (n) and ``w`` (m, unit-intensity white noise),
+    output port ``x``; derivatives ẋ = b(x) + u + σ(x) w + c(x). Drake's white noise is a
+    ``RandomSource(kGaussian, m, h)`` that holds an N(0, 1) sample for h seconds; w = ξ/√h has
+    unit intensity (∫ w dt over one hold is N(0, h)). The 1/√h gain sits between the source and
+    the plant (``diagrams.navigation.add_white_noise``). An ODE integrator driven by such held noise
+    converges, as h → 0, to the *Stratonovich* SDE (Wong–Zakai). For a state-dependent σ the plant
+    therefore adds the Itô–Stratonovich correction (DESIGN.md §3)
+
+        c_i(x) = −½ Σ_k Σ_j (∂σ_ik/∂x_j) σ_jk       (−½ Σ_k (Dσ_k) σ_k,  σ_k the k-th column),
+
+    so that the simulated process is the Itô SDE (1). For a constant σ, c = 0.
+
+:class:`ExitTimeController`
+    the hybrid switched system. Its abstract state holds the mode: the Markov string being
+    recorded (closed :class:`~srhc_drake.markov.Segment` s, entry time/state/energy of the open
+    one, the run status) — the active domain index is the one the ``plan`` input names; its
+    continuous state is the control energy ∫ ½ uᵀ a⁻¹ u dt (paper's incremental cost L(x, u),
+    after (11)). It reads ``x`` and ``plan`` and outputs ``u`` from the variant ``exact`` |
+    ``paper`` | ``bounded`` (penalty M) through :mod:`srhc_drake.exit_problem` (``control_point``
+    on ``ExitLaw.params``, written into a buffer), or ``numerical`` through
+    :mod:`srhc_drake.numerical_exit` (one tabulated solution per domain). Three witness
+    functions (``kPositiveThenNonPositive``, unrestricted-update callbacks):
+
+    * ``inner``: ‖x − x_i‖ − ε_i, entering the active ε-ball: the segment closes with exit
+      ``inner`` and the next one opens (the forced transition of Section VI);
+    * ``outer``: R_i − ‖x − x_i‖, reaching the outer sphere N_i^c: the segment closes with exit
+      ``outer``. With unbounded inputs (exact, paper, numerical) the h-transformed process never
+      gets there; if the simulation does, the run ends (``ReachedTermination``) as a failure.
+      With ``bounded`` inputs (Section VI) it is a recovery: the run goes on in the domain that
+      the planner replans from the exit state;
+    * ``goal``: ‖x − goal‖ − goal_tolerance, entering the goal ball while the goal domain (the
+      last one, whose ε-ball is the goal ball) is active: the run ends (``ReachedTermination``).
+      Crossing the goal ball earlier does not end the run: the Markov string goes domain by
+      domain, exactly as in the batch engine (``srhc_drake.engine``).
+
+    Only the witnesses of the active domain's kind are returned by ``DoGetWitnessFunctions``
+    (inner + outer, or outer + goal in the goal domain), to keep the Python work per step small.
+
+    The Markov string so far is on the abstract output port ``markov_string``.
+
+:class:`RecedingHorizonPlanner`
+    holds the current horizon (abstract state, a :class:`Horizon`) and replans it at every switch
+    from the state at the switch (paper Section IV: plan n waypoints ahead, execute to the first,
+    replan), through :class:`srhc_drake.domains.RecedingHorizon`; with ``recover=True`` (bounded
+    inputs) an outer exit triggers a replan from the exit state — the recovery strategy — and the
+    count of recoveries. Output ports ``plan`` (the :class:`Horizon`) and ``active_domain`` (a
+    vector [x_i, ε_i, R_i, i]). It declares the same ``inner``/``outer`` witness functions as the
+    controller (the same code, :func:`inner_witness_value`, :func:`outer_witness_value`), so both
+    systems update in the same event: the controller closes the segment of the domain that the
+    pre-event plan names, the planner publishes the next horizon. "Advance past every ball
+    already reached" (DESIGN.md §4): a directional witness cannot fire when the state is already
+    inside the next ε-ball, so the planner advances until the state is outside the ε-ball of the
+    new active domain.
+
+Abstract values are immutable (``Horizon``, ``ControllerMode``), so Drake's clone of an abstract
+state is a reference copy.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import (
+    BasicVector,
+    ContinuousStateIndex,
+    EventStatus,
+    LeafSystem,
+    UnrestrictedUpdateEvent,
+    WitnessFunctionDirection,
+)
+
+from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.exit_problem import BOUNDED, ExitLaw, control_point
+from srhc_drake.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString, Segment
+
+__all__ = [
+    "ControllerMode",
+    "ExitTimeController",
+    "Horizon",
+    "HorizonDomain",
+    "RecedingHorizonPlanner",
+    "StochasticPlant",
+    "ito_correction",
+    "finalize_markov_string",
+]
+
+_GOAL_MATCH = 1e-9
+
+
+# ============================================================================ the plant
+def ito_correction(sigma: Callable[[np.ndarray], np.ndarray], x: np.ndarray, jacobian=None):
+    """c(x) = −½ Σ_k (Dσ_k) σ_k, i.e. c_i = −½ Σ_jk (∂σ_ik/∂x_j) σ_jk (DESIGN.md §3).
+
+    Adding c to the drift of the Stratonovich SDE dx = b dt + σ ∘ dW gives the Itô SDE
+    dx = b dt + σ dW. ``jacobian(x)`` returns J[i, k, j] = ∂σ_ik/∂x_j; without it J is taken by
+    central differences with step 1e-6 · max(1, |x_j|).
+    """
+    x = np.asarray(x, dtype=float)
+    s = np.asarray(sigma(x), dtype=float)
+    if jacobian is not None:
+        J = np.asarray(jacobian(x), dtype=float)
+    else:
+        n = x.size
+        J = np.empty(s.shape + (n,))
+        for j in range(n):
+            h = 1e-6 * max(1.0, abs(x[j]))
+            xp = x.copy()
+            xm = x.copy()
+            xp[j] += h
+            xm[j] -= h
+            J[:, :, j] = (np.asarray(sigma(xp)) - np.asarray(sigma(xm))) / (2.0 * h)
+    return -0.5 * np.einsum("ikj,jk->i", J, s)
+
+
+class StochasticPlant(LeafSystem):
+    """ẋ = b(x) + u + σ(x) w (+ the Itô correction for a state-dependent σ); see the module doc.
+
+    Parameters
+    ----------
+    n, m : state and noise dimensions.
+    sigma : a constant (n, m) array (or a number s for σ = s·I with m = n), or a callable
+        σ(x) -> (n, m) for a state-dependent diffusion.
+    drift : None (b = 0), a pair (A, c) for b(x) = A x + c, or a callable b(x) -> (n,).
+    sigma_jacobian : for a callable σ, J(x)[i, k, j] = ∂σ_ik/∂x_j (else finite differences).
+    ito : add the Itô–Stratonovich correction (default True; False integrates the Stratonovich
+        SDE, kept to show the difference).
+    x0 : default initial state.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        m: int,
+        *,
+        sigma,
+        drift=None,
+        sigma_jacobian=None,
+        ito: bool = True,
+        x0=None,
+    ):
+        super().__init__()
+        if not (isinstance(n, int) and n >= 1):
+            raise InputError("n", f"must be a positive integer, got {n!r}")
+        if not (isinstance(m, int) and m >= 1):
+            raise InputError("m", f"must be a positive integer, got {m!r}")
+        self.n, self.m = n, m
+        self._sigma_fn = None
+        self._sigma_jac = sigma_jacobian
+        if callable(sigma):
+            self._sigma_fn = sigma
+            self._sigma = None
+        else:
+            s = np.asarray(sigma, dtype=float)
+            if s.ndim == 0:
+                if m != n:
+                    raise InputError("sigma", "a scalar σ needs m = n")
+                s = float(s) * np.eye(n)
+            if s.shape != (n, m) or not np.all(np.isfinite(s)):
+                raise InputError("sigma", f"must be a finite {n}×{m} matrix, got shape {s.shape}")
+            self._sigma = s
+        self.ito = bool(ito)
+        self._A = None
+        self._c = None
+        self._drift_fn = None
+        if drift is None:
+            pass
+        elif callable(drift):
+            self._drift_fn = drift
+        else:
+            A, c = drift
+            self._A = np.asarray(A, dtype=float).reshape(n, n)
+            self._c = np.asarray(c, dtype=float).reshape(n)
+            if not np.any(self._A):
+                self._A = None
+            if not np.any(self._c):
+                self._c = None
+        x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float)
+        if x0.shape != (n,):
+            raise InputError("x0", f"must have {n} numbers")
+        self.DeclareContinuousState(BasicVector(x0), 0, 0, n)
+        self.u_port = self.DeclareVectorInputPort("u", n)
+        self.w_port = self.DeclareVectorInputPort("w", m)
+        self.x_port = self.DeclareStateOutputPort("x", ContinuousStateIndex(0))
+
+    @classmethod
+    def from_scenario(cls, scenario, *, ito: bool = True) -> StochasticPlant:
+        """The plant of a :class:`~srhc_drake.scenario.Scenario`: b(x) = A x + c, constant σ."""
+        sigma = scenario.sigma_matrix()
+        drift = (scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None
+        return cls(
+            scenario.n, sigma.shape[1], sigma=sigma, drift=drift, ito=ito, x0=scenario.start_array
+        )
+
+    def sigma(self, x: np.ndarray) -> np.ndarray:
+        """σ(x), an (n, m) array."""
+        return self._sigma if self._sigma_fn is None else np.asarray(self._sigma_fn(x), dtype=float)
+
+    def drift(self, x: np.ndarray) -> np.ndarray:
+        """The drift actually integrated: b(x) plus, if ``ito``, the Itô correction c(x)."""
+        b = np.zeros(self.n)
+        if self._drift_fn is not None:
+            b = b + np.asarray(self._drift_fn(x), dtype=float)
+        if self._A is not None:
+            b = b + self._A @ x
+        if self._c is not None:
+            b = b + self._c
+        if self._sigma_fn is not None and self.ito:
+            b = b + ito_correction(self._sigma_fn, x, self._sigma_jac)
+        return b
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        u = self.u_port.Eval(context)
+        w = self.w_port.Eval(context)
+        if self._sigma_fn is None:
+            xdot = u + self._sigma @ w
+            if self._A is not None:
+                xdot += self._A @ context.get_continuous_state_vector().CopyToVector()
+            if self._c is not None:
+                xdot += self._c
+            if self._drift_fn is not None:
+                x = context.get_continuous_state_vector().CopyToVector()
+                xdot += np.asarray(self._drift_fn(x), dtype=float)
+        else:
+            x = context.get_continuous_state_vector().CopyToVector()
+            xdot = u + self.sigma(x) @ w + self.drift(x)
+        derivatives.get_mutable_vector().SetFromVector(xdot)
+
+
+# ========================================================================== the horizon
+@dataclass(frozen=True)
+class HorizonDomain:
+    """One annulus domain D_i = {ε < ‖x − center‖ < R} with its global index i in the run."""
+
+    index: int
+    center: np.ndarray
+    eps: float
+    R: float
+    is_goal: bool = False
+
+    def __deepcopy__(self, memo):
+        return self
+
+
+def make_domain(index: int, d, goal: np.ndarray, goal_tolerance: float) -> HorizonDomain:
+    """A :class:`HorizonDomain` from any object with ``center``, ``eps``, ``R``; ``is_goal`` when
+    it is the goal domain (centred at the goal with ε = goal_tolerance)."""
+    c = np.ascontiguousarray(np.asarray(d.center, dtype=float))
+    eps, R = float(d.eps), float(d.R)
+    if not (0.0 < eps < R) or not np.all(np.isfinite(c)):
+        raise InputError("plan", f"domain {index}: needs 0 < ε < R and a finite centre")
+    is_goal = bool(
+        abs(eps - goal_tolerance) <= _GOAL_MATCH and np.max(np.abs(c - goal)) <= _GOAL_MATCH
+    )
+    return HorizonDomain(int(index), c, eps, R, is_goal)
+
+
+@dataclass(frozen=True)
+class Horizon:
+    """What the planner system publishes on its ``plan`` port.
+
+    ``domains``: the current horizon, the active domain first; ``goal``, ``goal_tolerance``: the
+    goal ball (the ε-ball of the last domain); ``replans``: number of (re)plans so far;
+    ``recoveries``: outer exits after which the planner replanned (bounded inputs);
+    ``waypoints``: every waypoint centre used so far (for drawing); ``payload``: the receding-
+    horizon planner's own state (opaque here).
+    """
+
+    domains: tuple[HorizonDomain, ...]
+    goal: np.ndarray
+    goal_tolerance: float
+    replans: int = 0
+    recoveries: int = 0
+    history: tuple[HorizonDomain, ...] = ()
+    skipped: tuple[HorizonDomain, ...] = ()
+    payload: object = None
+    failure: str = ""
+
+    def __deepcopy__(self, memo):
+        return self
+
+    @property
+    def active(self) -> HorizonDomain:
+        return self.domains[0]
+
+    @property
+    def active_is_goal(self) -> bool:
+        return self.domains[0].is_goal
+
+
+def _norm(x: np.ndarray) -> float:
+    return math.sqrt(x.dot(x))
+
+
+def inner_witness_value(h: Horizon, x: np.ndarray) -> float:
+    """‖x − x_i‖ − ε_i for the active domain; +1 (disabled) when it is the goal domain, whose
+    ε-ball is the goal ball of the ``goal`` witness."""
+    d = h.domains[0]
+    if d.is_goal:
+        return 1.0
+    return _norm(x - d.center) - d.eps
+
+
+def outer_witness_value(h: Horizon, x: np.ndarray) -> float:
+    """R_i − ‖x − x_i‖ for the active domain."""
+    d = h.domains[0]
+    return d.R - _norm(x - d.center)
+
+
+def goal_witness_value(h: Horizon, x: np.ndarray) -> float:
+    """‖x − goal‖ − goal_tolerance."""
+    return _norm(x - h.goal) - h.goal_tolerance
+
+
+# ====================================================================== the controller
+@dataclass(frozen=True)
+class ControllerMode:
+    """The controller's discrete (abstract) state: the Markov string being recorded.
+
+    ``segments``: closed segments; ``t_entry``, ``x_entry``, ``e_entry``: entry time, state and
+    energy of the open segment; ``status``: ``running`` | ``goal`` | ``outer``;
+    ``outer_exits``: outer-sphere exits so far; ``recoveries``: those after which the run went on.
+    """
+
+    segments: tuple[Segment, ...] = ()
+    t_entry: float = 0.0
+    x_entry: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    e_entry: float = 0.0
+    status: str = "running"
+    outer_exits: int = 0
+    recoveries: int = 0
+
+    def __deepcopy__(self, memo):
+        return self
+
+
+class _ClosedFormLaw:
+    """u = a ∇ log g of one domain via exit_problem.control_point (writes into a buffer)."""
+
+    def __init__(self, law: ExitLaw):
+        self.params = law.params
+        self.bounded = law.code == BOUNDED
+        self.center = law.center
+        self.R = law.R
+
+    def __call__(self, x: np.ndarray, out: np.ndarray) -> None:
+        dl = control_point(x, self.params, out)
+        if dl != dl and self.bounded:
+            # Beyond the outer sphere (only while the integrator isolates the outer-exit event)
+            # the bounded law is continued radially by its value on the sphere r = R.
+            d = x - self.center
+            r = _norm(d)
+            control_point(self.center + d * (self.R * (1.0 - 1e-12) / r), self.params, out)
+
+
+class _NumericalLaw:
+    """u = a ∇ log g of one domain from a tabulated srhc_drake.numerical_exit solution."""
+
+    def __init__(self, solution):
+        from srhc_drake.numerical_exit import numerical_control_kernel
+
+        self.kernel = numerical_control_kernel
+        self.args = solution.kernel_args()
+
+    def __call__(self, x: np.ndarray, out: np.ndarray) -> None:
+        self.kernel(x, *self.args, out)
+
+
+class ExitTimeController(LeafSystem):
+    """The hybrid exit-time optimal controller (see the module docstring).
+
+    Parameters
+    ----------
+    n : dimension.
+    a : a = σσᵀ, an (n, n) positive definite array (the energy is ∫ ½ uᵀ a⁻¹ u dt).
+    variant : ``exact`` | ``paper`` | ``bounded`` | ``numerical``.
+    M : the penalty of ``bounded`` (Section VI).
+    drift, sigma : for ``numerical``: b (None, a constant vector or b(X) -> (N, 2)) and σ as
+        accepted by ``numerical_exit.solve_annulus_exit_problem``.
+    grid : (n_r, n_theta) of the numerical solver.
+    x0 : the initial state (entry state of the first segment).
+    """
+
+    def __init__(
+        self,
+        n: int,
+        a,
+        *,
+        variant: str = "exact",
+        M: float | None = None,
+        drift=None,
+        sigma=None,
+        grid: tuple[int, int] = (48, 96),
+        x0=None,
+    ):
+        super().__init__()
+        a = np.asarray(a, dtype=float)
+        if a.shape != (n, n):
+            raise InputError("a", f"must be {n}×{n}")
+        self.n = n
+        self.variant = variant
+        if variant not in ("exact", "paper", "bounded", "numerical"):
+            raise InputError("controller", f"unknown variant {variant!r}")
+        self.M = M
+        self.bounded = variant == "bounded"
+        self._a = a
+        self._a_inv = np.linalg.inv(a)
+        self._s2 = None
+        if variant != "numerical":
+            s2 = float(a[0, 0])
+            if not np.allclose(a, s2 * np.eye(n), rtol=1e-12, atol=1e-14):
+                raise InputError("controller", f"{variant!r} needs a = s²·I; use 'numerical'")
+            self._s2 = s2
+        elif n != 2:
+            raise InputError("controller", "'numerical' solves the exit problem in 2-D only")
+        self._drift = drift
+        self._sigma = sigma
+        self._grid = grid
+        self._laws: dict[int, tuple[HorizonDomain, object]] = {}
+        self._u = np.zeros(n)
+        self._last_domain = None
+        self._last_law = None
+        self._x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).copy()
+
+        self.x_port = self.DeclareVectorInputPort("x", n)
+        self.plan_port = self.DeclareAbstractInputPort("plan", AbstractValue.Make(None))
+        self.energy_port = self.DeclareVectorInputPort("energy", 1)
+        self._mode_index = self.DeclareAbstractState(
+            AbstractValue.Make(ControllerMode(x_entry=self._x0.copy()))
+        )
+        self.u_port = self.DeclareVectorOutputPort("u", n, self._calc_u)
+        self.markov_port = self.DeclareAbstractOutputPort(
+            "markov_string",
+            lambda: AbstractValue.Make(MarkovString()),
+            self._calc_markov,
+            prerequisites_of_calc={self.abstract_state_ticket(self._mode_index)},
+        )
+
+        self.inner_witness = self.MakeWitnessFunction(
+            "inner ε-sphere",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
+            self._inner_value,
+            UnrestrictedUpdateEvent(self._on_inner),
+        )
+        self.outer_witness = self.MakeWitnessFunction(
+            "outer sphere",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
+            self._outer_value,
+            UnrestrictedUpdateEvent(self._on_outer),
+        )
+        self.goal_witness = self.MakeWitnessFunction(
+            "goal ball",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
+            self._goal_value,
+            UnrestrictedUpdateEvent(self._on_goal),
+        )
+        self._witness_sets = {
+            False: [self.inner_witness, self.outer_witness],
+            True: [self.outer_witness, self.goal_witness],
+        }
+
+    @classmethod
+    def from_scenario(cls, scenario, variant: str | None = None, M: float | None = None):
+        variant = scenario.check_controller(variant)
+        if M is None:
+            M = scenario.controller.M
+        drift = None
+        if scenario.has_drift():
+
+            def drift(X, _s=scenario):
+                return _s.drift_function(X)
+
+        return cls(
+            scenario.n,
+            scenario.a_matrix(),
+            variant=variant,
+            M=M if variant == "bounded" else None,
+            drift=drift,
+            sigma=scenario.sigma_matrix(),
+            grid=(scenario.controller.grid_r, scenario.controller.grid_theta),
+            x0=scenario.start_array,
+        )
+
+    # ---------------------------------------------------------------- laws
+    def law(self, domain: HorizonDomain):
+        """The control law of one domain, built once and cached (numerical: solved once)."""
+        hit = self._laws.get(id(domain))
+        if hit is not None and hit[0] is domain:
+            return hit[1]
+        if self.variant == "numerical":
+            from srhc_drake.numerical_exit import solve_annulus_exit_problem
+
+            sol = solve_annulus_exit_problem(
+                domain.center,
+                domain.eps,
+                domain.R,
+                self._drift,
+                self._sigma,
+                n_r=self._grid[0],
+                n_theta=self._grid[1],
+            )
+            law = _NumericalLaw(sol)
+        else:
+            law = _ClosedFormLaw(
+                ExitLaw(
+                    domain.center,
+                    domain.eps,
+                    domain.R,
+                    a=self._a,
+                    variant=self.variant,
+                    M=self.M,
+                )
+            )
+        self._laws[id(domain)] = (domain, law)
+        return law
+
+    def prepare(self, horizon: Horizon) -> None:
+        """Build the laws of every domain in a horizon ahead of time (numerical: solve them)."""
+        for d in horizon.domains:
+            self.law(d)
+
+    # ---------------------------------------------------------------- calcs
+    def _calc_u(self, context, output):
+        d = self.plan_port.Eval(context).domains[0]
+        if d is not self._last_domain:
+            self._last_law = self.law(d)
+            self._last_domain = d
+        self._last_law(self.x_port.Eval(context), self._u)
+        output.SetFromVector(self._u)
+
+    def _calc_markov(self, context, output):
+        mode = context.get_abstract_state(self._mode_index).get_value()
+        output.set_value(self.markov_string(mode))
+
+    def markov_string(self, mode: ControllerMode) -> MarkovString:
+        term = {"goal": GOAL, "outer": OUTER}.get(mode.status, TIMEOUT)
+        return MarkovString(
+            segments=list(mode.segments), termination=term, recoveries=mode.recoveries
+        )
+
+    # ------------------------------------------------------------- witnesses
+    def DoGetWitnessFunctions(self, context):
+        # The goal ball is the ε-ball of the goal domain: in the goal domain the goal witness
+        # replaces the inner one; before it, entering the goal ball does not end the run (the
+        # Markov string goes domain by domain, as in the batch engine).
+        return self._witness_sets[self.plan_port.Eval(context).domains[0].is_goal]
+
+    def _x(self, context) -> np.ndarray:
+        return self.x_port.Eval(context)
+
+    def _inner_value(self, context) -> float:
+        return inner_witness_value(self.plan_port.Eval(context), self._x(context))
+
+    def _outer_value(self, context) -> float:
+        return outer_witness_value(self.plan_port.Eval(context), self._x(context))
+
+    def _goal_value(self, context) -> float:
+        return goal_witness_value(self.plan_port.Eval(context), self._x(context))
+
+    def _close(self, context, exit_kind: str):
+        """(mode with the open segment closed by ``exit_kind``, t, x, energy).
+
+        Domains that the planner passed at once when it made the current horizon (the state was
+        already inside their ε-balls) come first, as zero-dwell segments, like the batch engine.
+        """
+        mode = context.get_abstract_state(self._mode_index).get_value()
+        h = self.plan_port.Eval(context)
+        d = h.domains[0]
+        t = context.get_time()
+        x = np.array(self._x(context))
+        e = float(self.energy_port.Eval(context)[0])
+        zero = tuple(
+            Segment(
+                domain=k.index,
+                center=k.center.copy(),
+                R=k.R,
+                eps=k.eps,
+                t_entry=mode.t_entry,
+                t_exit=mode.t_entry,
+                x_entry=mode.x_entry,
+                x_exit=mode.x_entry,
+                exit=INNER,
+                energy=0.0,
+            )
+            for k in h.skipped
+        )
+        seg = Segment(
+            domain=d.index,
+            center=d.center.copy(),
+            R=d.R,
+            eps=d.eps,
+            t_entry=mode.t_entry,
+            t_exit=t,
+            x_entry=mode.x_entry,
+            x_exit=x,
+            exit=exit_kind,
+            energy=e - mode.e_entry,
+        )
+        return replace(mode, segments=mode.segments + zero + (seg,)), t, x, e
+
+    def _set(self, state, mode: ControllerMode) -> None:
+        state.get_mutable_abstract_state(self._mode_index).set_value(mode)
+
+    def _on_inner(self, context, event, state):
+        mode, t, x, e = self._close(context, INNER)
+        self._set(state, replace(mode, t_entry=t, x_entry=x, e_entry=e))
+        return EventStatus.Succeeded()
+
+    def _on_outer(self, context, event, state):
+        mode, t, x, e = self._close(context, OUTER)
+        if self.bounded:
+            mode = replace(
+                mode,
+                t_entry=t,
+                x_entry=x,
+                e_entry=e,
+                outer_exits=mode.outer_exits + 1,
+                recoveries=mode.recoveries + 1,
+            )
+            self._set(state, mode)
+            return EventStatus.Succeeded()
+        self._set(state, replace(mode, status="outer", outer_exits=mode.outer_exits + 1))
+        return EventStatus.ReachedTermination(self, "outer sphere reached (unbounded inputs)")
+
+    def _on_goal(self, context, event, state):
+        mode, t, x, e = self._close(context, INNER)
+        self._set(state, replace(mode, status="goal"))
+        return EventStatus.ReachedTermination(self, "goal ball reached")
+
+    # ---------------------------------------------------------------- access
+    def mode(self, context) -> ControllerMode:
+        """The controller's mode in (its own or the diagram's) context."""
+        return context.get_abstract_state(self._mode_index).get_value()
+
+    def final_markov_string(self, context, *, failed: bool = False) -> MarkovString:
+        """The Markov string at the end of a simulation: if the run is still going (time limit),
+        the open segment is closed with exit ``timeout``. ``failed``: the planner could not
+        recover from the last outer exit; the run ended there (termination ``outer``)."""
+        mode = self.mode(context)
+        if failed:
+            return self.markov_string(replace(mode, status="outer"))
+        if mode.status == "running":
+            mode, *_ = self._close(context, TIMEOUT)
+        return self.markov_string(mode)
+
+
+def make_energy_integrator(a) -> LeafSystem:
+    """A (C++) system with state e and ė = ½ uᵀ a⁻¹ u: the control energy of the paper's cost
+    L(x, u) = ½ uᵀ a⁻¹ u (after eq. (11)). Input ``u``, output e. Built as a
+    ``SymbolicVectorSystem`` so that it adds no Python call per integrator stage."""
+    from pydrake.symbolic import MakeVectorVariable, Variable
+    from pydrake.systems.primitives import SymbolicVectorSystem
+
+    a_inv = np.linalg.inv(np.asarray(a, dtype=float))
+    n = a_inv.shape[0]
+    u = MakeVectorVariable(n, "u")
+    e = Variable("e")
+    rate = sum(
+        0.5 * float(a_inv[i, j]) * u[i] * u[j] for i in range(n) for j in range(n) if a_inv[i, j]
+    )
+    sys = SymbolicVectorSystem(state=[e], input=u, dynamics=[rate], output=[e])
+    sys.set_name("energy")
+    return sys
+
+
+# ========================================================================= the planner
+class FixedPlanSource:
+    """A horizon source over a fixed sequence of domains (no replanning).
+
+    ``domains``: objects with ``center``, ``eps``, ``R`` (e.g. ``srhc_drake.domains.Domain``); the
+    last must be the goal domain. ``horizon``: how many are published ahead.
+    """
+
+    def __init__(self, domains: Sequence, goal, goal_tolerance: float, horizon: int = 3):
+        self.goal = np.asarray(goal, dtype=float)
+        self.goal_tolerance = float(goal_tolerance)
+        self.domains = tuple(
+            make_domain(i, d, self.goal, self.goal_tolerance) for i, d in enumerate(domains)
+        )
+        if not self.domains:
+            raise InputError("plan", "has no domains")
+        if not self.domains[-1].is_goal:
+            raise InputError(
+                "plan", "the last domain must be centred at the goal with ε = goal_tolerance"
+            )
+        self.horizon = max(1, int(horizon))
+
+    def _at(self, i: int, prev: Horizon | None, recoveries: int = 0) -> Horizon:
+        i = min(i, len(self.domains) - 1)
+        doms = self.domains[i : i + self.horizon]
+        hist = (prev.history if prev is not None else ()) + (doms[0],)
+        return Horizon(
+            doms,
+            self.goal,
+            self.goal_tolerance,
+            replans=(prev.replans + 1) if prev is not None else 1,
+            recoveries=recoveries,
+            history=hist,
+        )
+
+    def start(self, x0) -> Horizon:
+        return self._at(0, None)
+
+    def next(self, h: Horizon, x) -> Horizon:
+        return self._at(h.active.index + 1, h, h.recoveries)
+
+    def recover(self, h: Horizon, x) -> Horizon:
+        raise InputError("plan", "a fixed plan cannot recover from an outer exit; use a planner")
+
+
+class RecedingHorizonSource:
+    """A horizon source over :class:`srhc_drake.domains.RecedingHorizon`.
+
+    ``start(x0)`` plans the first window; at a switch on N_i, ``replan(x, i)`` returns the next
+    window D_{i+1..i+H} (paper Section IV); at an outer exit ``recover(x)`` plans a fresh path
+    from x (a new generation, indices restart at 0). Domain indices in the :class:`Horizon` are
+    those of the receding horizon's current generation (``first_index`` after each call).
+    """
+
+    def __init__(self, receding_horizon, goal, goal_tolerance: float):
+        self.rh = receding_horizon
+        self.goal = np.asarray(goal, dtype=float)
+        self.goal_tolerance = float(goal_tolerance)
+
+    def _wrap(self, window, prev: Horizon | None, recoveries: int) -> Horizon:
+        first = int(getattr(self.rh, "first_index", 0))
+        doms = tuple(
+            make_domain(first + k, d, self.goal, self.goal_tolerance) for k, d in enumerate(window)
+        )
+        if not doms:
+            raise InputError("plan", "the receding horizon returned no domains")
+        hist = (prev.history if prev is not None else ()) + (doms[0],)
+        return Horizon(
+            doms,
+            self.goal,
+            self.goal_tolerance,
+            replans=(prev.replans + 1) if prev is not None else 1,
+            recoveries=recoveries,
+            history=hist,
+            payload=int(getattr(self.rh, "generation", 0)),
+        )
+
+    def start(self, x0) -> Horizon:
+        return self._wrap(self.rh.start(np.asarray(x0, dtype=float)), None, 0)
+
+    def next(self, h: Horizon, x) -> Horizon:
+        window = self.rh.replan(np.asarray(x, dtype=float), h.active.index)
+        return self._wrap(window, h, h.recoveries)
+
+    def recover(self, h: Horizon, x) -> Horizon:
+        window = self.rh.recover(np.asarray(x, dtype=float))
+        return self._wrap(window, h, h.recoveries + 1)
+
+
+class RecedingHorizonPlanner(LeafSystem):
+    """The planner system (see the module docstring).
+
+    ``source``: a :class:`FixedPlanSource` or :class:`RecedingHorizonSource` (anything with
+    ``start(x0)``, ``next(horizon, x)``, ``recover(horizon, x)`` returning a :class:`Horizon`).
+    ``recover``: replan from the exit state at an outer exit (bounded inputs).
+    """
+
+    def __init__(self, n: int, source, x0, *, recover: bool = False):
+        super().__init__()
+        self.n = n
+        self.source = source
+        self.recover = bool(recover)
+        x0 = np.asarray(x0, dtype=float)
+        self.initial_horizon = source.start(x0)
+        self.x_port = self.DeclareVectorInputPort("x", n)
+        self._h_index = self.DeclareAbstractState(AbstractValue.Make(self.initial_horizon))
+        self.plan_port = self.DeclareStateOutputPort("plan", self._h_index)
+        self.active_port = self.DeclareVectorOutputPort(
+            "active_domain",
+            n + 3,
+            self._calc_active,
+            prerequisites_of_calc={self.abstract_state_ticket(self._h_index)},
+        )
+        self.inner_witness = self.MakeWitnessFunction(
+            "inner ε-sphere (replan)",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
+            self._inner_value,
+            UnrestrictedUpdateEvent(self._on_inner),
+        )
+        self.outer_witness = self.MakeWitnessFunction(
+            "outer sphere (recovery replan)",
+            WitnessFunctionDirection.kPositiveThenNonPositive,
+            self._outer_value,
+            UnrestrictedUpdateEvent(self._on_outer),
+        )
+        self._witnesses = {
+            (False, False): [self.inner_witness],
+            (False, True): [self.inner_witness, self.outer_witness],
+            (True, False): [],
+            (True, True): [self.outer_witness],
+        }
+
+    def horizon(self, context) -> Horizon:
+        return context.get_abstract_state(self._h_index).get_value()
+
+    def _calc_active(self, context, output):
+        d = self.horizon(context).active
+        output.SetFromVector(np.concatenate([d.center, [d.eps, d.R, float(d.index)]]))
+
+    def DoGetWitnessFunctions(self, context):
+        return self._witnesses[(self.horizon(context).active_is_goal, self.recover)]
+
+    def _inner_value(self, context) -> float:
+        return inner_witness_value(self.horizon(context), self.x_port.Eval(context))
+
+    def _outer_value(self, context) -> float:
+        return outer_witness_value(self.horizon(context), self.x_port.Eval(context))
+
+    def _advance(self, h: Horizon, x: np.ndarray) -> Horizon:
+        """Advance past every ε-ball the state is already in (DESIGN.md §4); the domains passed
+        are listed in ``Horizon.skipped`` (the controller records them as zero-dwell segments).
+        A plan that satisfies (15)–(16) never needs this (the switch state lies in D_{i+1}); it
+        guards hand-made plans. (A switch state already inside the goal ball is not detected
+        until the goal ball is entered again: the goal witness is directional.)"""
+        skipped: list[HorizonDomain] = []
+        for _ in range(10_000):
+            if h.active_is_goal or inner_witness_value(h, x) > 0.0:
+                return replace(h, skipped=tuple(skipped))
+            skipped.append(h.active)
+            h = self.source.next(h, x)
+        raise RuntimeError("the planner did not leave the ε-balls")
+
+    def _on_inner(self, context, event, state):
+        h = self.horizon(context)
+        x = np.array(self.x_port.Eval(context))
+        h = self._advance(self.source.next(h, x), x)
+        state.get_mutable_abstract_state(self._h_index).set_value(h)
+        return EventStatus.Succeeded()
+
+    def _on_outer(self, context, event, state):
+        if not self.recover:
+            return EventStatus.DidNothing()
+        h = self.horizon(context)
+        x = np.array(self.x_port.Eval(context))
+        try:
+            new = self._advance(self.source.recover(h, x), x)
+        except PlanningError as exc:
+            state.get_mutable_abstract_state(self._h_index).set_value(
+                replace(h, failure=f"recovery replan failed: {exc}")
+            )
+            return EventStatus.ReachedTermination(self, f"recovery replan failed: {exc}")
+        state.get_mutable_abstract_state(self._h_index).set_value(new)
+        return EventStatus.Succeeded()
+
+
+# ====================================================================== post-processing
+def finalize_markov_string(
+    ms: MarkovString, t: np.ndarray, X: np.ndarray, clearance
+) -> MarkovString:
+    """Fill r_max of every segment (largest ‖x − x_i‖ over the logged samples in
+    [t_entry, t_exit], and the entry/exit states) and ``min_clearance`` (smallest
+    ``clearance(x)`` over the logged path) from the logged trajectory ``t`` (N,), ``X`` (N, n)."""
+    ms = copy.copy(ms)
+    segs = []
+    for s in ms.segments:
+        sel = (t >= s.t_entry) & (t <= s.t_exit)
+        pts = np.vstack([X[sel], s.x_entry[None, :], s.x_exit[None, :]])
+        r = np.linalg.norm(pts - s.center, axis=1)
+        segs.append(replace(s, r_max=float(r.max())))
+    ms.segments = segs
+    ms.min_clearance = float(np.min(clearance(X))) if len(X) else math.nan
+    return ms

@@ -1,0 +1,217 @@
+"""Tests of the Drake leaf systems (srhc_drake/systems.py): the plant's Itô correction, the
+controller's law against srhc_drake.exit_problem, the hybrid switching with its witness functions,
+advancing past ε-balls, bounded inputs with recovery, and the numerical variant."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from types import SimpleNamespace as NS
+
+import numpy as np
+import pytest
+from pydrake.common import RandomGenerator
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from diagrams.navigation import add_white_noise, build_navigation_diagram, simulate
+from srhc_drake import exit_problem as ep
+from srhc_drake.errors import InputError
+from srhc_drake.markov import GOAL, INNER, OUTER
+from srhc_drake.scenario import load_scenario
+from srhc_drake.systems import StochasticPlant, ito_correction
+
+
+# ------------------------------------------------------------------------------ the plant
+def _sigma(x):
+    return np.array([[x[0] * x[1], math.sin(x[0])], [x[1] ** 2, 2.0 + x[0]]])
+
+
+def _sigma_jac(x):
+    J = np.zeros((2, 2, 2))  # J[i, k, j] = dσ_ik/dx_j
+    J[0, 0] = [x[1], x[0]]
+    J[0, 1] = [math.cos(x[0]), 0.0]
+    J[1, 0] = [0.0, 2 * x[1]]
+    J[1, 1] = [1.0, 0.0]
+    return J
+
+
+def test_ito_correction_fd_matches_analytic_jacobian():
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        x = rng.normal(size=2)
+        a = ito_correction(_sigma, x, _sigma_jac)
+        b = ito_correction(_sigma, x)
+        np.testing.assert_allclose(b, a, rtol=1e-6, atol=1e-8)
+        # c_i = −½ Σ_k Σ_j ∂σ_ik/∂x_j σ_jk written out for i = 0 by hand
+        s = _sigma(x)
+        c0 = -0.5 * (x[1] * s[0, 0] + x[0] * s[1, 0] + math.cos(x[0]) * s[0, 1])
+        assert a[0] == pytest.approx(c0, rel=1e-12)
+
+
+def test_ito_correction_vanishes_for_constant_sigma():
+    c = ito_correction(lambda x: np.array([[1.0, 0.3], [0.0, 2.0]]), np.array([0.4, -1.0]))
+    np.testing.assert_allclose(c, 0.0, atol=1e-9)
+
+
+def _gbm_final_states(ito: bool, seeds: range, n: int = 50, h: float = 0.01, T: float = 1.0):
+    """Final states of n independent 1-D paths of dx = x dW (Itô) or dx = x ∘ dW (Stratonovich),
+    simulated as one n-dimensional plant with σ(x) = diag(x), x(0) = 1."""
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(
+        StochasticPlant(
+            n,
+            n,
+            sigma=lambda x: np.diag(x),
+            sigma_jacobian=lambda x: np.einsum("ik,ij->ikj", np.eye(n), np.eye(n)),
+            ito=ito,
+            x0=np.ones(n),
+        )
+    )
+    zero = builder.AddSystem(ConstantVectorSource(np.zeros(n)))
+    builder.Connect(zero.get_output_port(), plant.u_port)
+    _, gain = add_white_noise(builder, n, h)
+    builder.Connect(gain.get_output_port(), plant.w_port)
+    diagram = builder.Build()
+    out = []
+    for seed in seeds:
+        sim = Simulator(diagram)
+        ctx = sim.get_mutable_context()
+        ctx.SetAccuracy(1e-8)
+        diagram.SetRandomContext(ctx, RandomGenerator(seed))
+        sim.Initialize()
+        sim.AdvanceTo(T)
+        out.append(plant.GetMyContextFromRoot(ctx).get_continuous_state_vector().CopyToVector())
+    return np.concatenate(out)
+
+
+def test_plant_realizes_ito_not_stratonovich():
+    """dx = x dW, x0 = 1: the Itô mean is E[x(1)] = 1; the Stratonovich solution x0·e^{W}
+    has mean e^{1/2} ≈ 1.649. Held noise integrated by an ODE solver gives Stratonovich; the
+    plant's correction −½ x must give Itô. Tolerances: 3 standard errors of the sample mean."""
+    ito = _gbm_final_states(True, range(10))
+    strat = _gbm_final_states(False, range(10, 20))
+    for sample, mean in ((ito, 1.0), (strat, math.exp(0.5))):
+        se = sample.std(ddof=1) / math.sqrt(sample.size)
+        assert abs(sample.mean() - mean) < 3 * se, (sample.mean(), mean, se)
+    se = math.hypot(
+        ito.std(ddof=1) / math.sqrt(ito.size), strat.std(ddof=1) / math.sqrt(strat.size)
+    )
+    assert strat.mean() - ito.mean() > 3 * se
+
+
+def test_plant_validates_arguments():
+    with pytest.raises(InputError, match="sigma"):
+        StochasticPlant(2, 2, sigma=np.ones((3, 2)))
+    with pytest.raises(InputError, match="sigma"):
+        StochasticPlant(2, 3, sigma=1.0)
+    with pytest.raises(InputError, match="n"):
+        StochasticPlant(0, 1, sigma=1.0)
+
+
+# ----------------------------------------------------------------------- hand-made scenes
+@pytest.fixture(scope="module")
+def free_scene():
+    """paper_fig2 without obstacles and a straight 4-domain plan to the goal."""
+    sc = dataclasses.replace(load_scenario("paper_fig2"), obstacles=[])
+    s, g = sc.start_array, sc.goal_array
+    pts = [s + (g - s) * j / 4 for j in range(1, 5)]
+    doms = [NS(center=p, eps=0.2, R=1.5) for p in pts]
+    return sc, doms
+
+
+def test_controller_output_is_the_exit_law(free_scene):
+    sc, doms = free_scene
+    for variant, M in (("exact", None), ("paper", None), ("bounded", 3.0)):
+        nav = build_navigation_diagram(sc, controller=variant, M=M, plan=doms)
+        ctx = nav.diagram.CreateDefaultContext()
+        pctx = nav.plant.GetMyContextFromRoot(ctx)
+        cctx = nav.controller.GetMyContextFromRoot(ctx)
+        d = doms[0]
+        for x in ([-2.9, -2.1], [-1.5, -2.8], [-2.0, -2.2]):
+            pctx.SetContinuousState(np.array(x))
+            u = nav.controller.u_port.Eval(cctx)
+            want = ep.control(np.array(x), d.center, d.eps, d.R, s=1.0, variant=variant, M=M)
+            np.testing.assert_allclose(u, want, rtol=1e-12, atol=1e-14)
+
+
+def test_exact_run_switches_on_every_sphere(free_scene):
+    sc, doms = free_scene
+    r = simulate(sc, 4, controller="exact", plan=doms, t_max=60.0)
+    ms = r.markov
+    assert r.termination == GOAL
+    assert [s.domain for s in ms.segments] == [0, 1, 2, 3]
+    assert all(s.exit == INNER for s in ms.segments)
+    assert r.max_switch_deviation < 1e-6
+    for s in ms.segments:  # every exit state on its ε-sphere, inside the domain throughout
+        assert abs(np.linalg.norm(s.x_exit - s.center) - s.eps) < 1e-6
+        assert s.r_max < s.R
+        assert s.energy > 0 and s.dwell > 0
+    for a, b in zip(ms.segments, ms.segments[1:]):  # Dirac renewal kernel: no jump
+        assert b.t_entry == a.t_exit
+        np.testing.assert_array_equal(b.x_entry, a.x_exit)
+    np.testing.assert_allclose(ms.segments[0].x_entry, sc.start_array)
+    # the energy of the run is the integral of ½ uᵀ a⁻¹ u along the logged controls (a = I);
+    # trapezoid over integrator steps, so a loose relative tolerance
+    rate = 0.5 * np.sum(r.u**2, axis=1)
+    approx = float(np.sum(0.5 * (rate[1:] + rate[:-1]) * np.diff(r.t)))
+    assert ms.energy == pytest.approx(approx, rel=0.05)
+    assert ms.arrival_time == pytest.approx(r.t[-1])
+
+
+def test_same_seed_same_run_and_seeds_differ(free_scene):
+    sc, doms = free_scene
+    a = simulate(sc, 11, plan=doms, t_max=2.0)
+    b = simulate(sc, 11, plan=doms, t_max=2.0)
+    c = simulate(sc, 12, plan=doms, t_max=2.0)
+    np.testing.assert_array_equal(a.x, b.x)
+    assert a.markov.to_dict() == b.markov.to_dict()
+    assert not np.array_equal(a.x[-1], c.x[-1])
+
+
+def test_advances_past_balls_already_reached():
+    """Domain 1's ε-ball contains domain 0's whole ε-sphere: at the switch on N_0 the state is
+    already inside it, so the planner passes it at once (a zero-dwell segment, as the batch
+    engine records it) and the run goes on in domain 2."""
+    sc = dataclasses.replace(load_scenario("paper_fig2"), obstacles=[])
+    sc = dataclasses.replace(sc, start=[-1.2, 0.0], goal=[0.0, 0.0])
+    doms = [
+        NS(center=np.array([-0.8, 0.0]), eps=0.1, R=1.0),
+        NS(center=np.array([-0.75, 0.0]), eps=0.3, R=1.2),
+        NS(center=np.array([0.0, 0.0]), eps=sc.goal_tolerance, R=1.5),
+    ]
+    r = simulate(sc, 2, plan=doms, t_max=60.0)
+    segs = r.markov.segments
+    assert r.termination == GOAL
+    assert [s.domain for s in segs] == [0, 1, 2]
+    assert segs[1].dwell == 0.0 and segs[1].energy == 0.0
+    assert np.linalg.norm(segs[1].x_exit - segs[1].center) < segs[1].eps
+    assert segs[2].t_entry == segs[0].t_exit
+
+
+def test_bounded_inputs_recover_after_outer_exits():
+    """With a small penalty M the bounded law leaves through outer spheres (Section VI); each
+    outer exit is recorded on its R-sphere, the planner replans from the exit state (recovery)
+    and the run goes on. If a recovery replan is impossible (the exit state too close to an
+    obstacle for the planner) the run ends there as an outer exit, with the reason."""
+    sc = load_scenario("paper_fig2")
+    r = simulate(sc, 0, controller="bounded", M=1.0, t_max=60.0)
+    ms = r.markov
+    outer = [i for i, s in enumerate(ms.segments) if ms.segments[i].exit == OUTER]
+    assert r.recoveries >= 1 and ms.recoveries == r.recoveries
+    assert len(outer) == r.recoveries + (1 if r.failure else 0)
+    assert outer[0] < len(ms.segments) - 1  # the run went on after the first outer exit
+    for i in outer:
+        s = ms.segments[i]
+        assert abs(np.linalg.norm(s.x_exit - s.center) - s.R) < 1e-6
+    assert (r.termination == OUTER) == bool(r.failure)
+    assert ms.min_clearance > 0  # an outer exit is not a collision: every R_i is below clearance
+
+
+def test_numerical_variant_runs_on_wind_2d():
+    sc = load_scenario("wind_2d")
+    r = simulate(sc, 0, t_max=1.5)
+    assert np.all(np.isfinite(r.u))
+    assert r.max_switch_deviation < 1e-6
+    assert r.markov.segments and r.markov.segments[0].domain == 0
