@@ -19,10 +19,12 @@ J. L. Piovesan, "Randomized receding horizon navigation", IEEE Trans. Automatic 
    at every step of the part that will be executed, or if ``φ(x_T) ≥ φ(p)``;
 4. score the rest by path cost plus terminal navigation function,
 
-       J = φ(x_T) / φ(p) + λ ∫_0^T ‖u‖² dt / (v² T),        λ = ``path_weight``,
+       J = φ(x_T) / φ(p) + λ ∫_0^T ‖u‖² dt / (v² T) + λ_x mean_j ‖x_j − x_d‖ / ‖p − x_d‖,
 
-   (the paper's ``Σ L(x_k) + V(x_n)`` with ``V = φ`` scaled by its current value, so that the
-   trade-off does not vanish near the goal where ``φ → 0``);
+   ``λ = path_weight`` (default 0.05), ``λ_x = goal_weight`` (default 0): the paper's
+   ``Σ L(x_k) + V(x_n)`` with a control-energy (and optionally a distance-to-goal) running cost
+   and ``V = φ`` scaled by its current value, so that the trade-off does not vanish near the goal
+   where ``φ → 0``;
 5. append the first ``execute_fraction · T`` of the best candidate to the path and repeat from
    its end. When no candidate survives step 3 the planner falls back to the normalized
    negative-gradient flow ``ẋ = −v ∇φ / ‖∇φ‖`` (control ``u = −b + ẋ``) for the same time, with
@@ -97,6 +99,7 @@ def plan_step(
     point_margin,
     n_exec,
     lam,
+    lam_x,
     speed,
     Xbest,
     LPbest,
@@ -109,12 +112,17 @@ def plan_step(
     ``normalize(d_{q−1} + 0.5 z)``; the speed is ``speeds[s]``. Rollout
     ``x_{j+1} = x_j + dt (A x_j + c + u_j)``; admissible when every point has clearance
     > ``point_margin``, ``log φ`` decreases strictly over the first ``n_exec`` points and
-    ``log φ(x_K) < log φ(p)``; score ``exp(log φ(x_K) − log φ(p)) + lam Σ‖u‖² / (v² K)``. The
+    ``log φ(x_K) < log φ(p)``; score ``exp(log φ(x_K) − log φ(p)) + lam Σ‖u‖² / (v² K)
+    + lam_x Σ‖x_j − goal‖ / (K ‖p − goal‖)``. The
     executed part of the best candidate is written into Xbest (n_exec, n), LPbest (n_exec,).
     """
     S, P, n = Z.shape
     g = np.empty(n)
     nav_point(p, goal, Q, r2, sign, k, logc, g, True)
+    dist_p = 0.0
+    for i in range(n):
+        dist_p += (p[i] - goal[i]) ** 2
+    dist_p = max(np.sqrt(dist_p), 1e-300)
     gn = 0.0
     for i in range(n):
         gn += g[i] * g[i]
@@ -133,6 +141,7 @@ def plan_step(
         prev = logphi_p
         ok = True
         energy = 0.0
+        dist_sum = 0.0
         piece = -1
         lp = logphi_p
         for j in range(K):
@@ -146,6 +155,10 @@ def plan_step(
                     bi += A[i, m] * x[m]
                 xn[i] = x[i] + dt * (bi + u[i])
                 energy += u[i] * u[i]
+            dg = 0.0
+            for i in range(n):
+                dg += (x[i] - goal[i]) ** 2
+            dist_sum += np.sqrt(dg)
             for i in range(n):
                 x[i] = xn[i]
             if clearance_point(x, q0, rho0, Qo, ro) <= point_margin:
@@ -160,7 +173,11 @@ def plan_step(
                     prev = lp
         if not ok or not lp < logphi_p:
             continue
-        J = np.exp(lp - logphi_p) + lam * energy / (speed * speed * K)
+        J = (
+            np.exp(lp - logphi_p)
+            + lam * energy / (speed * speed * K)
+            + lam_x * dist_sum / (K * dist_p)
+        )
         if J < best_J:
             best_J = J
             best = s_
@@ -199,7 +216,7 @@ class PathPlanner:
     speed: ``v``; default ``spacing / horizon_time``.
     pieces: number of constant pieces of each candidate control.
     execute_fraction: part of the horizon executed per iteration.
-    path_weight: ``λ`` of the score.
+    path_weight, goal_weight: ``λ`` and ``λ_x`` of the score.
     max_iterations: raises ``PlanningError`` when the goal is not reached within this many steps.
     """
 
@@ -221,6 +238,7 @@ class PathPlanner:
         pieces: int = 2,
         execute_fraction: float = 0.25,
         path_weight: float = 0.05,
+        goal_weight: float = 0.0,
         max_iterations: int | None = None,
     ):
         self.nav = nav
@@ -236,6 +254,7 @@ class PathPlanner:
         self.speed = float(spacing / horizon_time if speed is None else speed)
         self.exec_steps = max(1, min(self.steps, int(round(execute_fraction * self.steps))))
         self.path_weight = float(path_weight)
+        self.goal_weight = float(goal_weight)
         self.margin = float(clearance_margin)
         # a point with clearance > margin + ℓ/2 makes the pieces of length ℓ next to it clear by
         # margin; ℓ ≤ dt (v + ‖b‖) on the path (bounded here by the drift at the start point)
@@ -379,7 +398,7 @@ class PathPlanner:
         best = plan_step(
             p, lp_p, Z, speeds, self.steps, self._A, self._c, self.dt, *self.nav.params,
             w.workspace_center, w.workspace_radius, w.obstacle_centers, w.obstacle_radii,
-            self.point_margin, e, self.path_weight, self.speed, Xb, LPb,
+            self.point_margin, e, self.path_weight, self.goal_weight, self.speed, Xb, LPb,
         )  # fmt: skip
         if best >= 0:
             self._append(Xb, LPb)
