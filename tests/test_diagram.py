@@ -1,0 +1,78 @@
+"""Tests of the navigation diagram (diagrams/navigation.py, diagrams/diagram_cli.py): wiring and
+names, the Graphviz picture, and one paper_fig2 run with the default settings — every recorded
+switch state on its ε-sphere to within 1e-6 and the per-run verdicts of analysis.runs."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from diagrams.diagram_cli import render_svg
+from diagrams.navigation import build_navigation_diagram, simulate
+from srhc_drake.markov import GOAL, INNER
+from srhc_drake.scenario import load_scenario
+
+REPO = Path(__file__).resolve().parents[1]
+NAMES = ("plant", "controller", "planner", "energy", "noise", "noise_scale")
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario("paper_fig2")
+
+
+@pytest.fixture(scope="module")
+def run0(scenario):
+    return simulate(scenario, 0)
+
+
+def test_diagram_names_and_ports(scenario):
+    nav = build_navigation_diagram(scenario)
+    for name in NAMES:
+        assert nav.diagram.GetSubsystemByName(name) is not None
+    assert nav.plant.get_name() == "plant" and nav.controller.get_name() == "controller"
+    dot = nav.diagram.GetGraphvizString()
+    for name in NAMES:
+        assert name in dot
+    for port in ("plan", "markov_string", "active_domain", "energy"):
+        assert port in dot
+    assert nav.visualizer is None and nav.variant == "exact"
+    assert nav.noise_period == scenario.simulation.noise_period
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz `dot` is not installed")
+def test_graphviz_svg(tmp_path, scenario):
+    nav = build_navigation_diagram(scenario)
+    out = render_svg(nav.diagram.GetGraphvizString(), tmp_path / "d.svg")
+    text = out.read_text()
+    assert "<svg" in text and "controller" in text and "planner" in text
+
+
+def test_committed_svg_shows_the_diagram():
+    text = (REPO / "diagrams" / "paper_fig2.svg").read_text()
+    assert "<svg" in text
+    for name in ("plant", "controller", "planner", "energy", "noise"):
+        assert name in text
+
+
+def test_paper_fig2_default_run_switches_on_the_spheres(run0, scenario):
+    """The accuracy item: with the default integrator settings (RK3, context accuracy from the
+    scenario) every recorded switch state lies within 1e-6 of the ε-sphere it crossed."""
+    ms = run0.markov
+    assert run0.termination == GOAL
+    inner = [s for s in ms.segments if s.exit == INNER]
+    assert len(inner) == len(ms.segments) >= 2
+    devs = [abs(np.linalg.norm(s.x_exit - s.center) - s.eps) for s in inner]
+    assert max(devs) == run0.max_switch_deviation < 1e-6
+    assert np.linalg.norm(run0.x[-1] - scenario.goal_array) <= scenario.goal_tolerance + 1e-6
+    assert ms.min_clearance > 0
+    assert run0.x.shape == run0.u.shape == (run0.t.size, 2)
+
+
+def test_paper_fig2_run_passes_the_per_run_checks(run0, scenario):
+    runs = pytest.importorskip("analysis.runs")
+    v = runs.check_run(run0.markov, scenario=scenario)
+    assert v.all_hold, v.table()

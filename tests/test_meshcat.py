@@ -1,0 +1,110 @@
+"""Meshcat tests (srhc_drake/visualization.py): the live scene through Meshcat's own websocket
+interface, and the standalone HTML replay rendered by headless Chromium."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from pydrake.geometry import Meshcat, MeshcatParams
+
+from diagrams.navigation import simulate
+from srhc_drake.scenario import load_scenario
+from srhc_drake.visualization import ROOT
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario("paper_fig2")
+
+
+def _scene_messages(port: int) -> list[dict]:
+    """Connect as a browser would (ws://localhost:PORT) and collect the msgpack'd commands that
+    Meshcat sends to bring a new client up to date with the scene."""
+    msgpack = pytest.importorskip("msgpack")
+    websocket = pytest.importorskip("websocket")
+    ws = websocket.create_connection(f"ws://localhost:{port}", timeout=10)
+    ws.settimeout(1.5)
+    msgs = []
+    try:
+        while True:
+            m = ws.recv()
+            if isinstance(m, bytes):
+                msgs.append(msgpack.unpackb(m, raw=False, strict_map_key=False))
+    except websocket.WebSocketTimeoutException:
+        pass
+    finally:
+        ws.close()
+    return msgs
+
+
+def test_live_scene_has_robot_circles_and_robot_moved(scenario):
+    mc = Meshcat(MeshcatParams(host="localhost"))
+    r = simulate(scenario, 3, meshcat=mc, t_max=1.0)
+    msgs = _scene_messages(mc.port())
+    objects = {m["path"] for m in msgs if m.get("type") == "set_object"}
+    assert f"{ROOT}/robot" in objects
+    assert f"{ROOT}/workspace" in objects
+    assert {f"{ROOT}/obstacles/0", f"{ROOT}/obstacles/1"} <= objects
+    for k in range(scenario.planner.horizon):  # ε and R circles of the planned horizon
+        assert f"{ROOT}/domains/{k}/eps" in objects and f"{ROOT}/domains/{k}/R" in objects
+    assert f"{ROOT}/trajectory" in objects
+    tf = [m for m in msgs if m.get("type") == "set_transform" and m["path"] == f"{ROOT}/robot"]
+    assert tf
+    p = np.asarray(tf[-1]["matrix"], dtype=float).reshape(4, 4).T[:3, 3]  # column-major
+    shown = np.array([p[0], p[2]])  # 2-D scenes lie in the x–z plane
+    start = scenario.start_array
+    assert np.linalg.norm(shown - start) > 1e-3  # the robot moved
+    # it is drawn at the last published state (periodic publish at 30 Hz)
+    i = np.searchsorted(r.t, np.floor(r.t[-1] * 30) / 30 - 1e-9)
+    assert np.min(np.linalg.norm(r.x[max(0, i - 2) :] - shown, axis=1)) < 1e-9
+    # the active domain's highlight is visible
+    vis = [m for m in msgs if m.get("type") == "set_property" and m.get("property") == "visible"]
+    assert any(m["path"].endswith("/active") and m["value"] is True for m in vis)
+
+
+def test_html_replay_renders_in_headless_chromium(scenario, tmp_path):
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    if exe is None:
+        pytest.skip("chromium is not installed (Debian package `chromium`)")
+    PIL = pytest.importorskip("PIL.Image")
+    mc = Meshcat(MeshcatParams(host="localhost"))
+    from diagrams.navigation import build_navigation_diagram
+
+    nav = build_navigation_diagram(scenario, meshcat=mc)
+    simulate(scenario, 5, nav=nav, t_max=1.0, record=True)
+    page = nav.visualizer.save_html(tmp_path / "replay.html")
+    png = tmp_path / "shot.png"
+    cmd = [
+        exe,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={tmp_path / 'profile'}",
+        "--enable-unsafe-swiftshader",
+        "--use-angle=swiftshader",
+        "--window-size=800,600",
+        "--virtual-time-budget=8000",
+        f"--screenshot={png}",
+        f"file://{page}",
+    ]
+    try:
+        subprocess.run(cmd, capture_output=True, timeout=90, check=False)
+    except subprocess.TimeoutExpired:
+        pytest.skip("chromium did not finish within 90 s")
+    if not png.is_file():
+        pytest.skip("chromium produced no screenshot here")
+    img = np.asarray(PIL.open(png).convert("RGB"), dtype=int)
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    red = (r > 150) & (g < 90) & (b < 90)  # ε circles
+    blue = (b > 150) & (r < 120)  # robot, trajectory, goal, active domain
+    dark = (r < 90) & (g < 90) & (b < 90)  # obstacles and workspace boundary
+    assert red.sum() > 50 and blue.sum() > 50 and dark.sum() > 50
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 20  # not a blank page

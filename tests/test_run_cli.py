@@ -1,0 +1,82 @@
+"""Tests of `srhc run` and `srhc diagram` (diagrams/run_cli.py, diagrams/diagram_cli.py)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+from srhc_drake.cli import main
+
+
+def test_run_writes_report_png_and_replay(tmp_path, capsys):
+    out = tmp_path / "demo"
+    rc = main(
+        [
+            "run",
+            "paper_fig2",
+            "--seed",
+            "1",
+            "--out",
+            str(out),
+            "--summary",
+            "--json",
+            str(tmp_path / "r.json"),
+            "--progress",
+            "off",
+        ]
+    )
+    assert rc == 0
+    text = capsys.readouterr().out
+    for name in ("report.json", "trajectory.png", "replay.html"):
+        assert (out / name).is_file() and (out / name).stat().st_size > 1000
+        assert str(out / name) in text
+    r = json.loads((out / "report.json").read_text())
+    assert r == json.loads((tmp_path / "r.json").read_text())
+    assert r["reached_goal"] is True and r["collided"] is False
+    assert r["outer_exits"] == 0 and r["recoveries"] == 0
+    assert r["switches"] == len(r["markov_string"]["segments"]) >= 2
+    assert r["max_switch_deviation"] < 1e-6
+    segs = r["markov_string"]["segments"]
+    assert r["arrival_time"] == pytest.approx(segs[-1]["t_exit"])
+    assert r["control_energy"] == pytest.approx(sum(s["energy"] for s in segs))
+    assert r["min_clearance"] > 0
+    if "verdicts" in r:
+        assert r["verdicts"]["all_hold"] is True
+    assert (out / "trajectory.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "meshcat" in (out / "replay.html").read_text().lower()
+
+
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["run", "wind_2d", "--controller", "exact"], "controller.variant"),
+        (["run", "paper_fig2", "--seed", "-1"], "--seed"),
+        (["run", "paper_fig2", "--controller", "bounded", "--M", "-2"], "--M"),
+        (["run", "no_such_scenario"], "scenario"),
+        (["run", "paper_fig2", "--t-max", "0"], "t_max"),
+    ],
+)
+def test_run_bad_input_is_one_line_and_status_2(tmp_path, capsys, argv, field):
+    rc = main(argv + ["--out", str(tmp_path / "o"), "--progress", "off"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert len(err.splitlines()) == 1 and field in err and "Traceback" not in err
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz `dot` is not installed")
+def test_diagram_command_renders_svg(tmp_path):
+    svg = tmp_path / "d.svg"
+    assert main(["diagram", "paper_fig2", "--svg", str(svg), "--dot", str(tmp_path / "d.dot")]) == 0
+    assert "<svg" in svg.read_text()
+    assert "digraph" in (tmp_path / "d.dot").read_text()
+
+
+def test_diagram_command_without_dot(tmp_path, capsys, monkeypatch):
+    import diagrams.diagram_cli as dc
+
+    monkeypatch.setattr(dc.shutil, "which", lambda name: None)
+    rc = main(["diagram", "paper_fig2", "--svg", str(tmp_path / "d.svg")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "dot" in err and "graphviz" in err.lower()
