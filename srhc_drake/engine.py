@@ -1,0 +1,1031 @@
+"""Batch Monte Carlo engine: many independent runs of the switched closed-loop SDE (numba).
+
+What is simulated
+-----------------
+Each path follows the Itô SDE of the paper, eq. (1), in closed loop with the exit-time optimal
+controller of domain ``D_k = {ε_k < ‖x − x_k‖ < R_k}`` (paper (11); (18) for ``paper``):
+
+    dx = (b(x) + u_k(x)) dt + σ dW,        b(x) = A x + c,  a = σσᵀ (constant, n × m σ),
+
+with its own mode index k. When the path reaches the ε_k-sphere the controller switches to
+``u_{k+1}`` (the forced transition of the Markov string, paper Section VI); if the state is then
+already inside later ε-balls, every such domain is passed at once (a zero-dwell segment each).
+A path stops at the goal (the inner exit of the last domain), at an outer-sphere hit, or at the
+time limit ``t_max``. The laws are the kernels of :mod:`srhc_drake.exit_problem`
+(``control_row``, the same function the Drake controller calls) for ``exact``, ``paper`` and
+``bounded``; the ``numerical`` variant calls ``numerical_exit.numerical_control_kernel`` on
+per-domain tables; ``none`` sets u = 0 (the uncontrolled process ζ of paper (10), used to check
+the hitting probability g by Monte Carlo).
+
+Scheme (DESIGN.md §3, "Discretisation near the outer sphere")
+--------------------------------------------------------------
+Heun's predictor–corrector for the drift (Euler–Maruyama predictor x̃ = x + f(x)h + σΔW, then
+x₁ = x + ½(f(x) + f(x̃))h + σΔW; weak order 2 for additive noise, Kloeden & Platen §15.1; the
+Euler step is kept when x̃ leaves the domain; ``StepControl(scheme="euler")`` for plain
+Euler–Maruyama), with a state-dependent step. With r = ‖x − x_k‖, d_in = r − ε, d_out = R − r,
+s̄² the largest eigenvalue of a, f = b + u the drift and δ = ``floor`` · ε,
+
+    h = min( dt_max,  c_diff · max(d_in, δ)² / s̄²,  c_drift · max(d_in, δ) / |f|,
+             c_out · d_out² / s̄²,  c_drift · d_out / |f|,  t_max − t ),
+
+where, for the laws that repel from the outer sphere (exact, paper, numerical: |u| ~ s²/d_out), the
+outer terms have no floor: one step then moves d_out by the factor 1 + c_out + √c_out·Z, so a jump
+across needs Z < −(1 + c_out)/√c_out (≈ −7.2 for c_out = 0.02). For ``bounded`` and ``none``, where
+the outer sphere is reachable, d_out is floored at δ (with c_diff) like the inner distance, so the
+step stays positive. Crossings between grid points are detected without bias: besides an end point
+beyond a sphere, a crossing of the radial distance y = r − ρ (ρ = ε or R) between two points with
+y₀, y₁ of the same sign is drawn with the Brownian-bridge probability
+
+    P[cross | y₀, y₁] = exp(−2 y₀ y₁ / (σ_r² h)),        σ_r² = e_rᵀ a e_r.
+
+At a crossing the exit time is t + θh with θ = |y₀| / (|y₀| + |y₁|) and the exit state is the
+point x₀ + θ(x₁ − x₀) projected radially onto the sphere; the run continues from there.
+
+The control energy ∫ ½ uᵀ a⁻¹ u dt (Fleming's cost, paper (9)–(11)) is integrated by the
+trapezoid rule over each step (over θh at an exit), which removes the O(h) bias of the left-point
+rule where the rate ½ s² (d log g/dr)² varies fastest, at the outer sphere.
+
+Random numbers
+--------------
+Each path has its own xoshiro256** generator, seeded by splitmix64 from (seed, path index), with
+normals from the Box–Muller transform. A path therefore depends only on (seed, path index): the
+same whatever the batch size, the ``first_path`` offset or the number of threads, so chunks of a
+study can be run apart and concatenated bit for bit (:meth:`BatchResult.concatenate`).
+
+Output
+------
+:class:`BatchResult`: per path the termination (goal / outer / timeout), end time, number of
+segments and steps, the smallest clearance to the obstacles and the workspace boundary measured at
+every grid point (when obstacles are given), and per segment (shape (paths, segments, ...)) the
+domain index, entry/exit times and states, the boundary exited through, the energy and r_max, the
+largest ‖x − x_k‖ reached. :meth:`BatchResult.markov_string` converts one path into the
+:class:`~srhc_drake.markov.MarkovString` that the Drake diagram also produces.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from srhc_drake import exit_problem as ep
+from srhc_drake.errors import InputError
+from srhc_drake.markov import EXITS, GOAL, MarkovString, Segment
+
+__all__ = [
+    "BatchResult",
+    "StepControl",
+    "simulate_batch",
+    "simulate_scenario",
+    "ENGINE_VARIANTS",
+]
+
+NONE = -1
+NUMERICAL = 3
+ENGINE_VARIANTS = {"none": NONE, **ep.VARIANTS, "numerical": NUMERICAL}
+
+#: segment exit / path termination codes (index into markov.EXITS: inner, outer, timeout)
+EXIT_INNER, EXIT_OUTER, EXIT_TIMEOUT = 0, 1, 2
+TERMINATION_NAMES = (GOAL, "outer", "timeout")
+
+_U64 = np.uint64
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+_S30 = np.uint64(30)
+_S27 = np.uint64(27)
+_S31 = np.uint64(31)
+_S11 = np.uint64(11)
+_S17 = np.uint64(17)
+_R7 = np.uint64(7)
+_R45 = np.uint64(45)
+_K5 = np.uint64(5)
+_K9 = np.uint64(9)
+_S64 = np.uint64(64)
+_INV53 = 1.0 / 9007199254740992.0  # 2^-53
+
+
+# ------------------------------------------------------------------------ RNG
+@njit(cache=True, inline="always")
+def _mix64(z):
+    """The splitmix64 finaliser (Steele, Lea, Flood 2014) of a uint64."""
+    z = (z ^ (z >> _S30)) * _MIX1
+    z = (z ^ (z >> _S27)) * _MIX2
+    return z ^ (z >> _S31)
+
+
+@njit(cache=True, inline="always")
+def _rotl(x, k):
+    return (x << k) | (x >> (_S64 - k))
+
+
+@njit(cache=True)
+def _seed_state(seed, path, st):
+    """xoshiro256** state of one path: splitmix64 stream keyed by mix(seed) and the path index."""
+    key = _mix64(seed + _GOLDEN) ^ _mix64(path * _MIX2 + _MIX1)
+    z = key
+    for j in range(4):
+        z = z + _GOLDEN
+        st[j] = _mix64(z)
+
+
+@njit(cache=True, inline="always")
+def _next_u64(st):
+    """xoshiro256** (Blackman & Vigna 2018)."""
+    s0 = st[0]
+    s1 = st[1]
+    s2 = st[2]
+    s3 = st[3]
+    result = _rotl(s1 * _K5, _R7) * _K9
+    t = s1 << _S17
+    s2 ^= s0
+    s3 ^= s1
+    s1 ^= s2
+    s0 ^= s3
+    s2 ^= t
+    s3 = _rotl(s3, _R45)
+    st[0] = s0
+    st[1] = s1
+    st[2] = s2
+    st[3] = s3
+    return result
+
+
+@njit(cache=True, inline="always")
+def _uniform(st):
+    """A uniform number in (0, 1): 53 random bits plus half an ulp (never 0 or 1)."""
+    return (float(_next_u64(st) >> _S11) + 0.5) * _INV53
+
+
+@njit(cache=True, inline="always")
+def _normals(st, spare, out):
+    """Fill ``out`` with N(0, 1) samples: Marsaglia's polar form of Box–Muller (pairs from a
+    uniform point in the unit disc, v·√(−2 log q / q)); ``spare`` = [has_spare, value]."""
+    for j in range(out.shape[0]):
+        if spare[0] != 0.0:
+            out[j] = spare[1]
+            spare[0] = 0.0
+        else:
+            while True:
+                v1 = 2.0 * _uniform(st) - 1.0
+                v2 = 2.0 * _uniform(st) - 1.0
+                q = v1 * v1 + v2 * v2
+                if q < 1.0 and q > 0.0:
+                    break
+            fac = math.sqrt(-2.0 * math.log(q) / q)
+            out[j] = v1 * fac
+            spare[1] = v2 * fac
+            spare[0] = 1.0
+
+
+@njit(cache=True)
+def _uniform_stream(seed, path, k):
+    """First k uniforms of a path's stream (for tests of the generator)."""
+    st = np.empty(4, dtype=np.uint64)
+    _seed_state(seed, path, st)
+    out = np.empty(k)
+    for j in range(k):
+        out[j] = _uniform(st)
+    return out
+
+
+@njit(cache=True)
+def _normal_stream(seed, path, k):
+    st = np.empty(4, dtype=np.uint64)
+    _seed_state(seed, path, st)
+    spare = np.zeros(2)
+    out = np.empty(k)
+    _normals(st, spare, out)
+    return out
+
+
+# ---------------------------------------------------------------- the kernel
+try:  # the numerical exit problem (issue 2), written alongside this module
+    from srhc_drake.numerical_exit import numerical_control_kernel as _numerical_control_kernel
+except ImportError:  # pragma: no cover - only while numerical_exit.py is missing
+
+    @njit(cache=True)
+    def _numerical_control_kernel(x, params, ell, a, u):
+        for j in range(u.shape[0]):
+            u[j] = math.nan
+        return math.nan
+
+
+@njit(cache=True, error_model="numpy")
+def _law_numerical(x, u, k, ainv, nparams, nell, na):
+    """u = a ∇log g from the tabulated solution of domain k; returns ½ uᵀ a⁻¹ u."""
+    _numerical_control_kernel(x, nparams[k], nell[k], na[k], u)
+    n = x.shape[0]
+    q = 0.0
+    for i in range(n):
+        ai = 0.0
+        for j in range(n):
+            ai += ainv[i, j] * u[j]
+        q += u[i] * ai
+    return 0.5 * q
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _law(x, u, cb, r, k, eps, R, variant, M, s2, ainv, nparams, nell, na):
+    """Write u_k(x) into u; return the energy rate ½ uᵀ a⁻¹ u (NaN outside the outer sphere).
+
+    Closed forms: u = s² (d log g/dr)(x − c)/r with d log g/dr from ``exit_problem.radial_dlogg``
+    (the kernel behind ``control_row``, the law of the Drake controller), rate ½ s² (d log g/dr)²;
+    u = 0 at the centre. ``none``: u = 0.
+    """
+    n = x.shape[0]
+    if variant == NONE or r == 0.0:
+        for j in range(n):
+            u[j] = 0.0
+        return 0.0
+    if variant == NUMERICAL:
+        return _law_numerical(x, u, k, ainv, nparams, nell, na)
+    if r >= R and not (variant == ep.BOUNDED and r == R):
+        for j in range(n):
+            u[j] = math.nan
+        return math.nan
+    dl = ep.radial_dlogg(r, eps, R, n, variant, M)
+    scale = s2 * dl / r
+    for j in range(n):
+        u[j] = scale * (x[j] - cb[j])
+    return 0.5 * s2 * dl * dl
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _dist(x, c):
+    r2 = 0.0
+    for j in range(x.shape[0]):
+        d = x[j] - c[j]
+        r2 += d * d
+    return math.sqrt(r2)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _radial_variance(x, c, r, a, iso, s2):
+    """σ_r² = e_rᵀ a e_r at x (e_r the unit vector from c); s² when a = s² I."""
+    if iso or r == 0.0:
+        return s2 if iso else a[0, 0]
+    n = x.shape[0]
+    q = 0.0
+    for i in range(n):
+        ai = 0.0
+        for j in range(n):
+            ai += a[i, j] * (x[j] - c[j])
+        q += (x[i] - c[i]) * ai
+    return q / (r * r)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _clearance(x, obs_c, obs_r, ws_c, ws_r):
+    """min(R_W − ‖x − c_W‖, min_j ‖x − c_j‖ − r_j) (ws_r ≤ 0: no workspace term)."""
+    n = x.shape[0]
+    best = math.inf
+    if ws_r > 0.0:
+        best = ws_r - _dist(x, ws_c)
+    for j in range(obs_r.shape[0]):
+        d2 = 0.0
+        for i in range(n):
+            d = x[i] - obs_c[j, i]
+            d2 += d * d
+        v = math.sqrt(d2) - obs_r[j]
+        if v < best:
+            best = v
+    return best
+
+
+@njit(cache=True, error_model="numpy")
+def _run_path(
+    gidx, row, seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv, A, bc,
+    has_drift, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
+    max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
+    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+):  # fmt: skip
+    """Simulate path ``gidx`` (global index) and write its record into row ``row`` of the outputs.
+
+    The hot loop touches only per-path buffers (no array views or calls with shared arrays,
+    whose reference counts would be contended between threads).
+    """
+    n = x0.shape[0]
+    m = sig.shape[1]
+    D = Rs.shape[0]
+    st = np.empty(4, dtype=np.uint64)
+    _seed_state(seed, np.uint64(gidx), st)
+    spare = np.zeros(2)
+    z = np.empty(m)
+    x = np.empty(n)
+    x1 = np.empty(n)
+    u = np.empty(n)
+    f = np.empty(n)
+    cb = np.empty(n)
+    up = np.empty(n)
+    dw = np.empty(n)
+    for j in range(n):
+        x[j] = x0[j]
+    t = 0.0
+    k = 0
+    seg = 0
+    steps = 0
+    cmin = _clearance(x, obs_c, obs_r, ws_c, ws_r) if do_clear else math.nan
+    status = -1
+    entering = True
+    rate0 = 0.0
+    energy = 0.0
+    rmax = 0.0
+    eps = 0.0
+    R = 0.0
+    while True:
+        if entering:  # enter domain k; pass at once every ε-ball the state is already in
+            entering = False
+            for j in range(n):
+                cb[j] = centers[k, j]
+            eps = epss[k]
+            R = Rs[k]
+            s_dom[row, seg] = k
+            s_t0[row, seg] = t
+            for j in range(n):
+                s_x0[row, seg, j] = x[j]
+            energy = 0.0
+            r = _dist(x, cb)
+            rmax = r
+            if r <= eps or r >= R:
+                code = EXIT_INNER if r <= eps else EXIT_OUTER
+                s_t1[row, seg] = t
+                for j in range(n):
+                    s_x1[row, seg, j] = x[j]
+                s_exit[row, seg] = code
+                s_en[row, seg] = 0.0
+                s_rmax[row, seg] = r
+                seg += 1
+                if code == EXIT_OUTER:
+                    status = 1
+                    break
+                if k == D - 1:
+                    status = 0
+                    break
+                k += 1
+                entering = True
+                continue
+            rate0 = _law(x, u, cb, r, k, eps, R, variant, M, s2, ainv, nparams, nell, na)
+        r = _dist(x, cb)
+        din = r - eps
+        dout = R - r
+        # drift f = b + u and the step size (module docstring)
+        fn2 = 0.0
+        for i in range(n):
+            v = u[i]
+            if has_drift:
+                v += bc[i]
+                for j in range(n):
+                    v += A[i, j] * x[j]
+            f[i] = v
+            fn2 += v * v
+        fn = math.sqrt(fn2)
+        delta = floor * eps
+        di = din if din > delta else delta
+        h = dt_max
+        hh = c_diff * di * di / s2max
+        if hh < h:
+            h = hh
+        if repel:
+            do = dout
+            hh = c_out * do * do / s2max
+        else:
+            do = dout if dout > delta else delta
+            hh = c_diff * do * do / s2max
+        if hh < h:
+            h = hh
+        if fn > 0.0:
+            hh = c_drift * (di if di < do else do) / fn
+            if hh < h:
+                h = hh
+        last = False
+        if t + h >= t_max:
+            h = t_max - t
+            last = True
+        # Euler–Maruyama predictor; Heun corrector of the drift (weak order 2 for additive noise)
+        _normals(st, spare, z)
+        sh = math.sqrt(h)
+        for i in range(n):
+            v = 0.0
+            for j in range(m):
+                v += sig[i, j] * z[j]
+            dw[i] = v * sh
+            x1[i] = x[i] + f[i] * h + dw[i]
+        steps += 1
+        if heun and (fn > 0.0 or has_drift):
+            rp = _dist(x1, cb)
+            if rp < R and rp > 0.0:
+                _law(x1, up, cb, rp, k, eps, R, variant, M, s2, ainv, nparams, nell, na)
+                for i in range(n):
+                    v = up[i]
+                    if has_drift:
+                        v += bc[i]
+                        for j in range(n):
+                            v += A[i, j] * x1[j]
+                    up[i] = v
+                for i in range(n):
+                    x1[i] = x[i] + 0.5 * (f[i] + up[i]) * h + dw[i]
+        r1 = _dist(x1, cb)
+        y1 = r1 - eps
+        w1 = R - r1
+        hit = -1
+        if y1 <= 0.0:
+            hit = EXIT_INNER
+        elif w1 <= 0.0:
+            hit = EXIT_OUTER
+        else:  # Brownian-bridge crossing between the two grid points
+            sr2h = _radial_variance(x, cb, r, a, iso, s2) * h
+            q = 2.0 * din * y1 / sr2h
+            if q < 40.0 and _uniform(st) < math.exp(-q):
+                hit = EXIT_INNER
+            else:
+                q = 2.0 * dout * w1 / sr2h
+                if q < 40.0 and _uniform(st) < math.exp(-q):
+                    hit = EXIT_OUTER
+        if hit >= 0:
+            if hit == EXIT_INNER:
+                theta = din / (din + abs(y1))
+                rho = eps
+            else:
+                theta = dout / (dout + abs(w1))
+                rho = R
+            for i in range(n):
+                x1[i] = x[i] + theta * (x1[i] - x[i])
+            re = _dist(x1, cb)
+            for i in range(n):
+                x1[i] = cb[i] + (x1[i] - cb[i]) * (rho / re)
+            if hit == EXIT_INNER or not repel:
+                rate1 = _law(x1, u, cb, rho, k, eps, R, variant, M, s2, ainv, nparams, nell, na)
+                if rate1 != rate1:  # undefined on the sphere: left-point rule
+                    rate1 = rate0
+                energy += 0.5 * theta * h * (rate0 + rate1)
+            else:  # the law is infinite on the outer sphere: left-point rule
+                energy += theta * h * rate0
+            t += theta * h
+            for i in range(n):
+                x[i] = x1[i]
+            if rho > rmax:
+                rmax = rho
+            if do_clear:
+                cc = _clearance(x, obs_c, obs_r, ws_c, ws_r)
+                if cc < cmin:
+                    cmin = cc
+            s_t1[row, seg] = t
+            for j in range(n):
+                s_x1[row, seg, j] = x[j]
+            s_exit[row, seg] = hit
+            s_en[row, seg] = energy
+            s_rmax[row, seg] = rmax
+            seg += 1
+            if hit == EXIT_OUTER:
+                status = 1
+                break
+            if k == D - 1:
+                status = 0
+                break
+            k += 1
+            entering = True
+            continue
+        # no crossing: accept the step (trapezoid rule for the energy)
+        rate1 = _law(x1, u, cb, r1, k, eps, R, variant, M, s2, ainv, nparams, nell, na)
+        energy += 0.5 * h * (rate0 + rate1)
+        rate0 = rate1
+        t = t_max if last else t + h
+        for i in range(n):
+            x[i] = x1[i]
+        if r1 > rmax:
+            rmax = r1
+        if do_clear:
+            cc = _clearance(x, obs_c, obs_r, ws_c, ws_r)
+            if cc < cmin:
+                cmin = cc
+        if last or steps >= max_steps:
+            s_t1[row, seg] = t
+            for j in range(n):
+                s_x1[row, seg, j] = x[j]
+            s_exit[row, seg] = EXIT_TIMEOUT
+            s_en[row, seg] = energy
+            s_rmax[row, seg] = rmax
+            seg += 1
+            status = 2
+            break
+    term[row] = status
+    t_end[row] = t
+    nseg[row] = seg
+    nsteps[row] = steps
+    clear[row] = cmin
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def _run_batch(
+    first, n_paths, seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv, A, bc,
+    has_drift, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
+    max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
+    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+):  # fmt: skip
+    for i in prange(n_paths):
+        _run_path(
+            first + i, i, seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv,
+            A, bc, has_drift, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor,
+            repel, heun, max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
+            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+        )  # fmt: skip
+
+
+# ------------------------------------------------------------------ results
+@dataclass
+class StepControl:
+    """Constants of the step-size rule (module docstring).
+
+    c_diff: diffusive step near a sphere, h ≤ c_diff · d² / s̄²; c_out: the same at the outer sphere
+    for laws that repel from it (no floor there); c_drift: h ≤ c_drift · d / |b + u|;
+    floor: δ = floor · ε, the distance below which the step stops shrinking (Brownian-bridge
+    crossing handles the rest); max_steps: a safety limit per path (reported as a timeout).
+    """
+
+    c_diff: float = 0.05
+    c_out: float = 0.02
+    c_drift: float = 0.1
+    floor: float = 0.1
+    scheme: str = "heun"
+    max_steps: int = 50_000_000
+
+    def validate(self) -> StepControl:
+        for name in ("c_diff", "c_out", "c_drift", "floor"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and 0 < v <= 1):
+                raise InputError(f"step.{name}", f"must be a number in (0, 1], got {v!r}")
+        if self.scheme not in ("heun", "euler"):
+            raise InputError("step.scheme", f"must be 'heun' or 'euler', got {self.scheme!r}")
+        if not isinstance(self.max_steps, int | np.integer) or self.max_steps < 1:
+            raise InputError(
+                "step.max_steps", f"must be a positive integer, got {self.max_steps!r}"
+            )
+        return self
+
+
+@dataclass
+class BatchResult:
+    """Records of ``n_paths`` runs (paths ``first_path`` … ``first_path + n_paths − 1``).
+
+    Per path (shape (P,)): ``termination`` (0 goal, 1 outer, 2 timeout; names in
+    ``TERMINATION_NAMES``), ``t_end``, ``n_segments``, ``n_steps``, ``min_clearance`` (NaN when no
+    obstacles were given). Per segment (shape (P, S) or (P, S, n), S = number of domains, valid for
+    segment index < n_segments): ``seg_domain``, ``seg_t_entry``, ``seg_t_exit``, ``seg_x_entry``,
+    ``seg_x_exit``, ``seg_exit`` (0 inner, 1 outer, 2 timeout), ``seg_energy``, ``seg_r_max``.
+    """
+
+    first_path: int
+    seed: int
+    variant: str
+    centers: np.ndarray
+    R: np.ndarray
+    eps: np.ndarray
+    termination: np.ndarray
+    t_end: np.ndarray
+    n_segments: np.ndarray
+    n_steps: np.ndarray
+    min_clearance: np.ndarray
+    seg_domain: np.ndarray
+    seg_t_entry: np.ndarray
+    seg_t_exit: np.ndarray
+    seg_x_entry: np.ndarray
+    seg_x_exit: np.ndarray
+    seg_exit: np.ndarray
+    seg_energy: np.ndarray
+    seg_r_max: np.ndarray
+    wall_seconds: float = math.nan
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def n_paths(self) -> int:
+        return int(self.termination.shape[0])
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self.termination == 0
+
+    @property
+    def outer(self) -> np.ndarray:
+        return self.termination == 1
+
+    @property
+    def timeout(self) -> np.ndarray:
+        return self.termination == 2
+
+    @property
+    def arrival_time(self) -> np.ndarray:
+        """t at which the goal ball was entered; NaN for runs that did not reach it."""
+        return np.where(self.goal, self.t_end, np.nan)
+
+    def valid(self) -> np.ndarray:
+        """(P, S) mask of the recorded segments."""
+        return np.arange(self.seg_domain.shape[1])[None, :] < self.n_segments[:, None]
+
+    @property
+    def energy(self) -> np.ndarray:
+        """Total control energy of each run, Σ over its segments."""
+        return np.where(self.valid(), self.seg_energy, 0.0).sum(axis=1)
+
+    def markov_string(self, i: int) -> MarkovString:
+        """Path ``i`` (0-based row of this batch) as a :class:`~srhc_drake.markov.MarkovString`."""
+        if not isinstance(i, int | np.integer) or not 0 <= i < self.n_paths:
+            raise InputError("i", f"must be a path row in [0, {self.n_paths}), got {i!r}")
+        segs = []
+        for s in range(int(self.n_segments[i])):
+            d = int(self.seg_domain[i, s])
+            segs.append(
+                Segment(
+                    domain=d,
+                    center=self.centers[d].copy(),
+                    R=float(self.R[d]),
+                    eps=float(self.eps[d]),
+                    t_entry=float(self.seg_t_entry[i, s]),
+                    t_exit=float(self.seg_t_exit[i, s]),
+                    x_entry=self.seg_x_entry[i, s].copy(),
+                    x_exit=self.seg_x_exit[i, s].copy(),
+                    exit=EXITS[int(self.seg_exit[i, s])],
+                    energy=float(self.seg_energy[i, s]),
+                    r_max=float(self.seg_r_max[i, s]),
+                )
+            )
+        return MarkovString(
+            segments=segs,
+            termination=TERMINATION_NAMES[int(self.termination[i])],
+            min_clearance=float(self.min_clearance[i]),
+        )
+
+    def clearance_bound(self, obstacle_centers, obstacle_radii) -> np.ndarray:
+        """Per path, a lower bound on the clearance that holds for the continuous path too:
+        min over its segments of min_j (‖x_k − c_j‖ − r_j) − r_max (the path stays in the ball
+        B(x_k, r_max) while in segment k)."""
+        oc = np.asarray(obstacle_centers, dtype=float).reshape(-1, self.centers.shape[1])
+        orad = np.asarray(obstacle_radii, dtype=float).reshape(-1)
+        if orad.size == 0:
+            return np.full(self.n_paths, np.inf)
+        dc = np.linalg.norm(self.centers[:, None, :] - oc[None], axis=-1) - orad  # (D, J)
+        per_dom = dc.min(axis=1)  # (D,)
+        b = per_dom[self.seg_domain] - self.seg_r_max
+        return np.where(self.valid(), b, np.inf).min(axis=1)
+
+    @classmethod
+    def concatenate(cls, parts: Sequence[BatchResult]) -> BatchResult:
+        """Join consecutive chunks (``first_path`` contiguous, same seed and domains)."""
+        parts = list(parts)
+        if not parts:
+            raise InputError("parts", "needs at least one BatchResult")
+        p0 = parts[0]
+        nxt = p0.first_path
+        for p in parts:
+            if p.first_path != nxt or p.seed != p0.seed or p.variant != p0.variant:
+                raise InputError("parts", "chunks must be consecutive, with one seed and variant")
+            if not (np.array_equal(p.centers, p0.centers) and np.array_equal(p.R, p0.R)):
+                raise InputError("parts", "chunks must share the domains")
+            nxt += p.n_paths
+        arrays = {}
+        for name in cls.__dataclass_fields__:
+            v = getattr(p0, name)
+            if isinstance(v, np.ndarray) and name not in ("centers", "R", "eps"):
+                arrays[name] = np.concatenate([getattr(p, name) for p in parts])
+        return cls(
+            first_path=p0.first_path,
+            seed=p0.seed,
+            variant=p0.variant,
+            centers=p0.centers,
+            R=p0.R,
+            eps=p0.eps,
+            wall_seconds=float(sum(p.wall_seconds for p in parts)),
+            meta=dict(p0.meta),
+            **arrays,
+        )
+
+
+# --------------------------------------------------------------- validation
+def _vector(name, value, n=None) -> np.ndarray:
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(name, f"must be an array of numbers, got {value!r}") from None
+    if v.ndim != 1 or (n is not None and v.shape[0] != n):
+        raise InputError(name, f"must be a vector of length {n}, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise InputError(name, "must be finite")
+    return v
+
+
+def _positive(name, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(name, f"must be a number, got {value!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise InputError(name, f"must be a positive finite number, got {value!r}")
+    return v
+
+
+def _domains_arrays(domains):
+    if domains is None or isinstance(domains, str | bytes):
+        raise InputError("domains", "must be a sequence of domains with .center, .R, .eps")
+    try:
+        items = list(domains)
+    except TypeError:
+        raise InputError(
+            "domains", "must be a sequence of domains with .center, .R, .eps"
+        ) from None
+    if not items:
+        raise InputError("domains", "must contain at least one domain")
+    centers, R, eps = [], [], []
+    for i, d in enumerate(items):
+        try:
+            c, r_, e_ = d.center, d.R, d.eps
+        except AttributeError:
+            raise InputError(f"domains[{i}]", "needs attributes center, R and eps") from None
+        centers.append(_vector(f"domains[{i}].center", c))
+        e_, r_ = _positive(f"domains[{i}].eps", e_), _positive(f"domains[{i}].R", r_)
+        if not e_ < r_:
+            raise InputError(f"domains[{i}].eps", f"must be smaller than R = {r_}, got {e_}")
+        R.append(r_)
+        eps.append(e_)
+    n = centers[0].shape[0]
+    for i, c in enumerate(centers):
+        if c.shape[0] != n:
+            raise InputError(f"domains[{i}].center", f"must have {n} coordinates like domain 0")
+    return np.ascontiguousarray(np.array(centers)), np.array(R), np.array(eps)
+
+
+@dataclass
+class _Domain:
+    center: np.ndarray
+    R: float
+    eps: float
+
+
+def _noise(s, sigma, n):
+    if s is not None and sigma is not None:
+        raise InputError("sigma", "give either s or sigma, not both")
+    if sigma is None:
+        s = 1.0 if s is None else _positive("s", s)
+        return s * np.eye(n)
+    sig = np.asarray(sigma, dtype=float)
+    if sig.ndim == 0:
+        return _positive("sigma", float(sig)) * np.eye(n)
+    if sig.ndim == 1:
+        sig = np.diag(sig)
+    if sig.ndim != 2 or sig.shape[0] != n:
+        raise InputError("sigma", f"must be an {n} × m matrix, got shape {sig.shape}")
+    if not np.all(np.isfinite(sig)):
+        raise InputError("sigma", "must be finite")
+    a = sig @ sig.T
+    eig = np.linalg.eigvalsh(a)
+    if eig.min() <= 1e-12 * max(1.0, eig.max()):
+        raise InputError("sigma", "σσᵀ must be positive definite")
+    return sig
+
+
+def _drift(drift, n):
+    if drift is None:
+        return np.zeros((n, n)), np.zeros(n), False
+    try:
+        A, c = drift
+    except (TypeError, ValueError):
+        raise InputError("drift", "must be a pair (A, c) for b(x) = A x + c, or None") from None
+    A = np.zeros((n, n)) if A is None else np.asarray(A, dtype=float)
+    if A.shape != (n, n) or not np.all(np.isfinite(A)):
+        raise InputError("drift", f"A must be a finite {n} × {n} matrix, got shape {A.shape}")
+    c = np.zeros(n) if c is None else _vector("drift", c, n)
+    return np.ascontiguousarray(A), c, bool(np.any(A) or np.any(c))
+
+
+def _numerical_tables(tables, centers, R, eps, drift_fn, sig, grid):
+    try:
+        from srhc_drake import numerical_exit as ne
+    except ImportError:  # pragma: no cover
+        raise InputError("variant", "'numerical' needs srhc_drake.numerical_exit") from None
+    D, n = centers.shape
+    if n != 2:
+        raise InputError("variant", "'numerical' solves the exit problem in 2-D only")
+    if tables is None:
+        n_r, n_theta = grid if grid is not None else (ne.DEFAULT_N_R, ne.DEFAULT_N_THETA)
+        tables = [
+            ne.solve_annulus_exit_problem(
+                centers[k], eps[k], R[k], drift_fn, sig, n_r=n_r, n_theta=n_theta
+            )
+            for k in range(D)
+        ]
+    tables = list(tables)
+    if len(tables) != D:
+        raise InputError("tables", f"needs one table per domain ({D}), got {len(tables)}")
+    args = [t.kernel_args() for t in tables]
+    for k, t in enumerate(tables):
+        if not (np.allclose(t.center, centers[k]) and np.isclose(t.R, R[k])):
+            raise InputError(f"tables[{k}]", "was solved for another domain")
+        if t.a_constant is None:
+            raise InputError(f"tables[{k}]", "the engine needs a table with a constant σ")
+    shapes = {a[1].shape for a in args}
+    if len(shapes) != 1:
+        raise InputError("tables", "all tables must use the same grid (n_r, n_theta)")
+    nparams = np.ascontiguousarray(np.stack([a[0] for a in args]))
+    nell = np.ascontiguousarray(np.stack([a[1] for a in args]))
+    na = np.ascontiguousarray(np.stack([a[2] for a in args]))
+    return nparams, nell, na
+
+
+# ------------------------------------------------------------------ public API
+def simulate_batch(
+    domains,
+    x0,
+    *,
+    n_paths: int,
+    seed: int = 0,
+    variant: str = "exact",
+    M: float | None = None,
+    s: float | None = None,
+    sigma=None,
+    drift=None,
+    t_max: float = 200.0,
+    dt_max: float = 1e-2,
+    first_path: int = 0,
+    obstacles=None,
+    workspace=None,
+    tables=None,
+    grid: tuple[int, int] | None = None,
+    step: StepControl | None = None,
+) -> BatchResult:
+    """Simulate ``n_paths`` runs of the switched closed-loop SDE from ``x0`` over ``domains``.
+
+    Parameters
+    ----------
+    domains : sequence of objects with ``.center`` (n,), ``.R``, ``.eps`` (e.g. ``domains.Domain``);
+        the last one is the goal domain (its ε-ball is the goal ball).
+    x0 : (n,) start, inside the first domain (or inside its ε-ball: then it is passed at once).
+    n_paths, seed, first_path : paths ``first_path … first_path + n_paths − 1`` of the study keyed
+        by ``seed`` (0 ≤ seed < 2⁶⁴); each path depends only on (seed, path index).
+    variant : ``exact`` | ``paper`` | ``bounded`` (needs ``M``) | ``numerical`` | ``none`` (u = 0).
+    s, sigma : σ = s·I, or a constant σ (n × m; a scalar or a diagonal vector also accepted).
+        Closed-form variants need a = σσᵀ = s²·I.
+    drift : (A, c) for b(x) = A x + c, or None (b = 0).
+    t_max, dt_max : time limit of a run and largest step.
+    obstacles : (centers (J, n), radii (J,)) to measure the clearance along each path; with
+        ``workspace`` = (center, radius) the distance to the workspace boundary is included.
+    tables : for ``numerical``, one ``NumericalExitSolution`` per domain (solved here when None,
+        on ``grid`` = (n_r, n_theta)).
+    step : :class:`StepControl` constants.
+    """
+    centers, R, eps = _domains_arrays(domains)
+    D, n = centers.shape
+    x0 = _vector("x0", x0, n)
+    if variant not in ENGINE_VARIANTS:
+        raise InputError(
+            "variant", f"unknown variant {variant!r}; use one of {sorted(ENGINE_VARIANTS)}"
+        )
+    code = ENGINE_VARIANTS[variant]
+    if code == ep.BOUNDED:
+        _, Mv = ep.check_variant("bounded", M)
+    else:
+        Mv = 0.0
+    if isinstance(n_paths, bool) or not isinstance(n_paths, int | np.integer) or n_paths < 1:
+        raise InputError("n_paths", f"must be a positive integer, got {n_paths!r}")
+    if (
+        isinstance(first_path, bool)
+        or not isinstance(first_path, int | np.integer)
+        or first_path < 0
+    ):
+        raise InputError("first_path", f"must be a non-negative integer, got {first_path!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
+        raise InputError("seed", f"must be an integer in [0, 2^64), got {seed!r}")
+    t_max = _positive("t_max", t_max)
+    dt_max = _positive("dt_max", dt_max)
+    step = (step or StepControl()).validate()
+    sig = np.ascontiguousarray(_noise(s, sigma, n))
+    a = sig @ sig.T
+    ainv = np.linalg.inv(a)
+    s2max = float(np.linalg.eigvalsh(a).max())
+    s2 = float(a[0, 0])
+    iso = bool(np.allclose(a, s2 * np.eye(n), rtol=1e-12, atol=1e-14))
+    if code in (ep.EXACT, ep.PAPER, ep.BOUNDED) and not iso:
+        raise InputError("sigma", f"the {variant!r} law needs σσᵀ = s²·I; use 'numerical'")
+    A, bc, has_drift = _drift(drift, n)
+    if code == NUMERICAL:
+
+        def drift_fn(X):
+            return X @ A.T + bc
+
+        nparams, nell, na = _numerical_tables(
+            tables, centers, R, eps, drift_fn if has_drift else None, sig, grid
+        )
+    else:
+        nparams = np.zeros((1, 13))
+        nell = np.zeros((1, 1, 1, 4, 4))
+        na = np.zeros((1, 3, 1, 1, 4, 4))
+    if obstacles is not None:
+        try:
+            oc, orad = obstacles
+        except (TypeError, ValueError):
+            raise InputError("obstacles", "must be a pair (centers, radii)") from None
+        oc = np.ascontiguousarray(np.asarray(oc, dtype=float).reshape(-1, n))
+        orad = np.asarray(orad, dtype=float).reshape(-1)
+        if oc.shape[0] != orad.shape[0] or not (np.all(np.isfinite(oc)) and np.all(orad >= 0)):
+            raise InputError("obstacles", "needs J finite centres and J non-negative radii")
+        do_clear = True
+    else:
+        oc, orad, do_clear = np.zeros((0, n)), np.zeros(0), False
+    if workspace is not None:
+        try:
+            wc, wr = workspace
+        except (TypeError, ValueError):
+            raise InputError("workspace", "must be a pair (center, radius)") from None
+        wc, wr = _vector("workspace", wc, n), _positive("workspace", wr)
+        do_clear = True
+    else:
+        wc, wr = np.zeros(n), 0.0
+
+    P, S = int(n_paths), D
+    term = np.empty(P, dtype=np.int8)
+    t_end = np.empty(P)
+    nseg = np.empty(P, dtype=np.int32)
+    nsteps = np.empty(P, dtype=np.int64)
+    clear = np.empty(P)
+    s_dom = np.full((P, S), -1, dtype=np.int32)
+    s_t0 = np.full((P, S), np.nan)
+    s_t1 = np.full((P, S), np.nan)
+    s_x0 = np.full((P, S, n), np.nan)
+    s_x1 = np.full((P, S, n), np.nan)
+    s_exit = np.full((P, S), -1, dtype=np.int8)
+    s_en = np.full((P, S), np.nan)
+    s_rmax = np.full((P, S), np.nan)
+    import time
+
+    t0 = time.perf_counter()
+    _run_batch(
+        np.int64(first_path), np.int64(P), np.uint64(seed), x0, centers, eps, R, np.int64(code),
+        float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, nparams, nell, na, t_max, dt_max,
+        float(step.c_diff), float(step.c_out), float(step.c_drift), float(step.floor),
+        code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
+        wc, float(wr),
+        term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+    )  # fmt: skip
+    wall = time.perf_counter() - t0
+    return BatchResult(
+        first_path=int(first_path),
+        seed=int(seed),
+        variant=variant,
+        centers=centers,
+        R=R,
+        eps=eps,
+        termination=term,
+        t_end=t_end,
+        n_segments=nseg,
+        n_steps=nsteps,
+        min_clearance=clear if do_clear else np.full(P, np.nan),
+        seg_domain=s_dom,
+        seg_t_entry=s_t0,
+        seg_t_exit=s_t1,
+        seg_x_entry=s_x0,
+        seg_x_exit=s_x1,
+        seg_exit=s_exit,
+        seg_energy=s_en,
+        seg_r_max=s_rmax,
+        wall_seconds=wall,
+        meta={
+            "M": Mv,
+            "t_max": t_max,
+            "dt_max": dt_max,
+            "threads": numba.get_num_threads(),
+            "step": step.__dict__.copy(),
+        },
+    )
+
+
+def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | None = None, **kw):
+    """:func:`simulate_batch` with everything taken from a Scenario and a Plan.
+
+    Uses ``plan.domains`` (or ``plan`` itself if it is a sequence of domains), the scenario's start,
+    drift b = A x + c, σ, controller variant (checked by ``Scenario.check_controller``) and penalty
+    M, ``simulation.t_max`` / ``dt_max``, the numerical grid, and its obstacles and workspace for
+    the clearance. Keyword arguments override these.
+    """
+    variant = scenario.check_controller(variant)
+    doms = getattr(plan, "domains", plan)
+    opts = dict(
+        variant=variant,
+        M=scenario.controller.M if variant == "bounded" else None,
+        sigma=scenario.sigma_matrix(),
+        drift=(scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None,
+        t_max=scenario.simulation.t_max,
+        dt_max=scenario.simulation.dt_max,
+        obstacles=(scenario.obstacle_centers, scenario.obstacle_radii),
+        workspace=(scenario.workspace_center, scenario.workspace.radius),
+        grid=(scenario.controller.grid_r, scenario.controller.grid_theta),
+    )
+    opts.update(kw)
+    x0 = opts.pop("x0", scenario.start_array)
+    return simulate_batch(doms, x0, n_paths=n_paths, seed=seed, **opts)
+
+
+def make_domain(center, R, eps) -> _Domain:
+    """A plain (center, R, eps) record for callers without ``srhc_drake.domains``."""
+    return _Domain(np.asarray(center, dtype=float), float(R), float(eps))
