@@ -404,6 +404,7 @@ class _Builder:
         self.reached_goal = bool(np.linalg.norm(self.x0 - nav.world.goal) <= rh.goal_tolerance)
         self.lo_prev = float(nav.value(self.x0[None])[0])  # min of V on N_{i-1} (a point for i=1)
         self.place_seconds: list[float] = []
+        self._goal_cache = None
 
     @property
     def eps_prev(self) -> float:
@@ -432,6 +433,9 @@ class _Builder:
         eps = eps * eps_scale
         eps = np.where(is_goal, rh.goal_tolerance, eps)
         im = rh.inclusion_margin
+        if eps_prev == 0.0:  # the first domain around a point start (possibly near an obstacle)
+            c0 = float(world.clearance(xprev)) - s.clearance_margin
+            im = min(im, 0.5 * max(c0, 0.0))
         ok_d = dist <= s.spacing * (1 + 1e-12)
         ok_15 = (R - dist - eps_prev >= im) & (dist - eps_prev - eps >= im) & (eps > 0)
         ok_seg = world.segment_clearance(np.broadcast_to(xprev, X.shape), X) >= s.clearance_margin
@@ -442,10 +446,28 @@ class _Builder:
         ok19 = np.zeros(len(X), bool)
         gam = s.gamma_slope * np.linalg.norm(xprev - world.goal)
         cand = np.nonzero(pre)[0][::-1]  # farthest first
+        goal = world.goal
         for b0 in range(0, cand.size, 8):
             sel = cand[b0 : b0 + 8]
-            _, hi = sphere_bounds(rh.nav, X[sel], eps[sel], rh.sphere_samples)
+            lo_x, hi = sphere_bounds(rh.nav, X[sel], eps[sel], rh.sphere_samples)
             good = hi - lo_prev + gam <= -rh.v_margin
+            # lookahead near the goal: a waypoint within spacing of the goal must be able to
+            # reach the goal domain directly ((15), (19) and the segment for the last step)
+            dg = np.linalg.norm(X[sel] - goal, axis=1)
+            near = ~is_goal[sel] & (dg <= s.spacing)
+            if np.any(near):
+                Rg, hig = self._goal_domain()
+                e = eps[sel]
+                step = (
+                    (Rg - dg - e >= im)
+                    & (dg - e - rh.goal_tolerance >= im)
+                    & (hig - lo_x + s.gamma_slope * dg <= -rh.v_margin)
+                    & (
+                        world.segment_clearance(X[sel], np.broadcast_to(goal, X[sel].shape))
+                        >= s.clearance_margin
+                    )
+                )
+                good &= ~near | step
             ok19[sel] = good
             if np.any(good):
                 break
@@ -456,6 +478,17 @@ class _Builder:
             "(19)": ~ok19,
         }
         return pre & ok19, eps, R, codes
+
+    def _goal_domain(self):
+        """``(R_N, upper bound of V on N_N)`` of the goal domain."""
+        if self._goal_cache is None:
+            rh = self.rh
+            s = rh.settings
+            world = rh.nav.world
+            Rg = min(s.R_max, float(world.clearance(world.goal)) - s.clearance_margin)
+            _, hig = sphere_bounds(rh.nav, world.goal, rh.goal_tolerance, rh.sphere_samples)
+            self._goal_cache = (Rg, float(hig[0]))
+        return self._goal_cache
 
     def place_next(self) -> bool:
         """Place the next waypoint; returns False when the goal domain has already been placed."""

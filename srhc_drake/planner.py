@@ -357,8 +357,15 @@ class PathPlanner:
             for _ in range(40):
                 xn = x - h * g / gn
                 fn = float(self.nav.log_value(xn[None, :])[0])
-                c = self.world.clearance(xn)
-                if fn < fx and c > min(self.path_clearance, self.world.clearance(x)) + 0.5 * h:
+                # collision-free step, and no closer to the obstacles than the path clearance or
+                # (when already closer than that, e.g. at a recovery) than now
+                c = float(self.world.clearance(xn))
+                c_now = float(self.world.clearance(x))
+                if (
+                    fn < fx
+                    and c > self.margin + 0.5 * h
+                    and c >= min(self.path_clearance, c_now) - 0.25 * h
+                ):
                     break
                 h *= 0.5
             else:
@@ -374,6 +381,35 @@ class PathPlanner:
             )
         self._append(np.array(pts), np.array(lps))
 
+    def _escape(self, p: np.ndarray, lp_p: float) -> bool:
+        """From a start closer than the path clearance to an obstacle (a recovery), move straight
+        away from the nearest obstacle (or the boundary) while ``φ`` decreases, up to the path
+        clearance; the first annulus domain can then contain the start. True if it moved."""
+        w = self.world
+        x = p.copy()
+        h = self.speed * self.dt
+        d0 = np.linalg.norm(x - w.obstacle_centers, axis=1) - w.obstacle_radii
+        j = int(np.argmin(d0)) if d0.size else -1
+        if j >= 0 and d0[j] <= w.clearance_workspace(x):
+            n = x - w.obstacle_centers[j]
+        else:
+            n = w.workspace_center - x
+        nn = np.linalg.norm(n)
+        if nn == 0:
+            return False
+        n = n / nn
+        c0 = float(w.clearance(x))
+        steps = int(np.ceil(max(self.path_clearance - c0, 0.0) / h)) + 1
+        pts = x + h * np.arange(1, steps + 1)[:, None] * n
+        lp = self.nav.log_value(pts)
+        dec = np.diff(np.concatenate([[lp_p], lp])) < 0
+        good = np.cumprod(dec & (w.clearance(pts) > c0)).astype(bool)
+        m = int(good.sum())
+        if m == 0:
+            return False
+        self._append(pts[:m].copy(), lp[:m].copy())
+        return True
+
     def step(self) -> None:
         """One receding-horizon iteration (see module docstring)."""
         if self.done:
@@ -388,6 +424,9 @@ class PathPlanner:
         lp_p = float(self._lp[-1][-1])
         if self._try_goal(p, lp_p):
             return
+        if self.iterations == 1 and self.world.clearance(p) < self.path_clearance:
+            if self._escape(p, lp_p):
+                return
         rng = self.rng
         Z = rng.standard_normal((self.samples, self.pieces, self.world.n))
         speeds = self.speed * rng.uniform(0.5, 1.0, size=self.samples)
@@ -395,10 +434,13 @@ class PathPlanner:
         Xb = np.empty((e, self.world.n))
         LPb = np.empty(e)
         w = self.world
+        # below the path clearance (a recovery next to an obstacle): do not get any closer
+        h = 0.5 * (self.point_margin - self.path_clearance)
+        pm = min(self.point_margin, max(float(w.clearance(p)) - 1e-9, self.margin + h))
         best = plan_step(
             p, lp_p, Z, speeds, self.steps, self._A, self._c, self.dt, *self.nav.params,
             w.workspace_center, w.workspace_radius, w.obstacle_centers, w.obstacle_radii,
-            self.point_margin, e, self.path_weight, self.goal_weight, self.speed, Xb, LPb,
+            pm, e, self.path_weight, self.goal_weight, self.speed, Xb, LPb,
         )  # fmt: skip
         if best >= 0:
             self._append(Xb, LPb)

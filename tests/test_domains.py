@@ -137,3 +137,25 @@ def test_impossible_goal_domain_names_condition():
         plan_scenario(sc)
     assert err.value.condition == "(15)"
     assert "goal" in str(err.value)
+
+
+def test_recovery_from_outer_spheres_and_next_to_an_obstacle():
+    """States where an outer exit leaves the robot: on ∂B(x_i, R_i), and 0.03 from an obstacle."""
+    sc = load_scenario("paper_fig2")
+    plan = plan_scenario(sc)
+    rng = np.random.default_rng(2)
+    states = []
+    for d in plan.domains[::2]:
+        u = rng.standard_normal(2)
+        states.append(d.center + d.R * u / np.linalg.norm(u))
+    q, r = sc.obstacle_centers[1], sc.obstacle_radii[1]
+    states.append(q + (r + 0.03) * np.array([-1.0, 0.0]))
+    rh = RecedingHorizon(sc)
+    rh.start()
+    for x in states:
+        window = rh.recover(x)
+        assert window[0].eps < np.linalg.norm(x - window[0].center) < window[0].R
+        p = rh.plan()
+        assert np.array_equal(p.domains[-1].center, sc.goal_array)
+        margins = condition_margins(p.navigation_function(), p.waypoints, p.domains, 1e-3)
+        assert all(v["holds"] for v in conditions_summary(margins).values())
