@@ -1,0 +1,223 @@
+"""Figures of the Monte Carlo certification (matplotlib, Agg backend when saving).
+
+* :func:`fan_figure` — the scene (:func:`srhc_drake.plotting.draw_scene`: V contours, obstacles,
+  ε- and R-circles, waypoints) with a fan of runs per variant: the logged trajectories when the
+  study has them (Drake engine), otherwise the switch states ``x(t_i)`` of each run (the batch
+  engine records only the Markov string), joined by thin straight lines — the label says which.
+* :func:`histogram_figure` — histograms of the arrival time and of the control energy per variant.
+* :func:`domain_energy_figure` — per domain: mean energy (± 2 SE) against the mean of Fleming's
+  ``I(x_entry)`` over the same segments, and the exit-time mean.
+* :func:`bounded_figure` — the M trade-off of Section VI: measured outer exits against the exact
+  expectation, the mission failure frequency (95 % Clopper–Pearson interval) against the
+  theoretical interval, and the input bound sup‖u_M‖ on a second axis.
+* :func:`save_all` — all of the above into a folder; returns the paths.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "fan_figure",
+    "histogram_figure",
+    "domain_energy_figure",
+    "bounded_figure",
+    "save_all",
+]
+
+COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+
+
+def _plt():
+    import matplotlib
+
+    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+        try:
+            matplotlib.use("Agg")
+        except Exception:  # noqa: BLE001 - an interactive backend already in use is fine
+            pass
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def fan_figure(scenario, plan, studies, *, max_runs: int = 40):
+    """One panel per study: the scene and up to ``max_runs`` runs on top."""
+    from srhc_drake.plotting import draw_scene
+
+    plt = _plt()
+    k = len(studies)
+    ncol = min(3, k)
+    nrow = -(-k // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5.0 * ncol, 4.8 * nrow), squeeze=False)
+    for ax in axes.ravel()[k:]:
+        ax.set_visible(False)
+    C = np.array([d.center for d in plan.domains] + [np.asarray(plan.start)])
+    R = np.array([d.R for d in plan.domains] + [0.0])
+    lo = np.min(C[:, :2] - R[:, None], axis=0)
+    hi = np.max(C[:, :2] + R[:, None], axis=0)
+    pad = 0.05 * float(np.max(hi - lo))
+    for ax, s, col in zip(axes.ravel(), studies, COLORS * 4):
+        draw_scene(ax, scenario, plan, contours=True)
+        traj = s.samples.get("trajectories") or []
+        if traj:
+            for X in traj[:max_runs]:
+                ax.plot(X[:, 0], X[:, 1], "-", color=col, lw=0.4, alpha=0.5)
+            what = "trajectories"
+        else:
+            for P in s.samples.get("switch_states", [])[:max_runs]:
+                ax.plot(P[:, 0], P[:, 1], "-", color=col, lw=0.4, alpha=0.35)
+                ax.plot(P[1:, 0], P[1:, 1], ".", color=col, ms=2.5, alpha=0.6)
+            what = "switch states x(t_i)"
+        ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax.set_ylim(lo[1] - pad, hi[1] + pad)
+        ax.set_title(
+            f"{s.label}: {min(max_runs, s.runs)} of {s.runs} runs ({what})\n"
+            f"success {s.success_probability:.4f}, collisions {s.collisions}, "
+            f"outer exits {s.outer_exits}",
+            fontsize=8,
+        )
+    fig.tight_layout()
+    return fig
+
+
+def histogram_figure(studies):
+    """Histograms of arrival time and energy (successful runs) per variant."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for key, ax, xl in (
+        ("arrival_time", axes[0], "arrival time [s]"),
+        ("energy", axes[1], "control energy ∫ ½ uᵀa⁻¹u dt"),
+    ):
+        data = [np.asarray(s.samples.get(key, []), float) for s in studies]
+        allv = np.concatenate([d for d in data if d.size]) if any(d.size for d in data) else None
+        if allv is None:
+            continue
+        bins = np.linspace(np.quantile(allv, 0.0), np.quantile(allv, 0.995), 60)
+        for s, d, col in zip(studies, data, COLORS):
+            if d.size:
+                m = s.__dict__[key]
+                ax.hist(
+                    d,
+                    bins=bins,
+                    histtype="step",
+                    density=True,
+                    color=col,
+                    label=f"{s.label}: mean {m['mean']:.3f} ± {m['se']:.3f}",
+                )
+        ax.set_xlabel(xl)
+        ax.set_ylabel("density")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def domain_energy_figure(studies):
+    """Per-domain mean energy (cost for bounded) ± 2 SE against the theory, and E[τ_i]."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    w = 0.8 / max(1, len(studies))
+    for j, (s, col) in enumerate(zip(studies, COLORS)):
+        rows = [r for r in s.per_domain if r["entries"] and "cost" in r]
+        if not rows:
+            continue
+        i = np.array([r["domain"] for r in rows], float) + (j - (len(studies) - 1) / 2) * w
+        c = np.array([r["cost"]["mean"] for r in rows])
+        se = np.array([r["cost"]["se"] for r in rows])
+        th = np.array([r["theory_I"]["mean"] for r in rows])
+        axes[0].errorbar(i, c, yerr=2 * se, fmt="o", ms=3, color=col, label=f"{s.label}: measured")
+        axes[0].plot(i, th, "_", ms=10, mew=2, color=col, label=f"{s.label}: theory")
+        et = np.array([r["exit_time"]["mean"] for r in rows])
+        ets = np.array([r["exit_time"]["se"] for r in rows])
+        axes[1].errorbar(i, et, yerr=2 * ets, fmt="o", ms=3, color=col, label=s.label)
+    axes[0].set_xlabel("domain i")
+    axes[0].set_ylabel("mean energy (+ M·1{outer} for bounded)")
+    axes[0].set_title("per-domain energy vs Fleming's I(x_entry) (bars: ± 2 SE)", fontsize=9)
+    axes[0].legend(fontsize=6, ncol=2)
+    axes[1].set_xlabel("domain i")
+    axes[1].set_ylabel("mean exit time E[τ_i] [s]")
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def bounded_figure(rows):
+    """The M trade-off from :func:`analysis.montecarlo.sweep_table` rows."""
+    plt = _plt()
+    M = np.array([r["M"] for r in rows], float)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    ax = axes[0]
+    meas = np.array([r["mission_failure"] for r in rows])
+    ci = np.array([r["mission_failure_ci"] for r in rows])
+    th = np.array([r["mission_failure_theory"] for r in rows])
+    ax.fill_between(M, th[:, 0], th[:, 1], color="0.8", label="theory interval")
+    ax.errorbar(
+        M,
+        meas,
+        yerr=[meas - ci[:, 0], ci[:, 1] - meas],
+        fmt="o-",
+        color="tab:red",
+        ms=4,
+        label="measured (95% CI)",
+    )
+    ax.set_yscale("log")
+    ax.set_xlabel("penalty M")
+    ax.set_ylabel("mission failure probability")
+    ax2 = ax.twinx()
+    ax2.plot(M, [r["input_bound"] for r in rows], "s--", color="tab:blue", ms=4)
+    ax2.set_ylabel("input bound sup‖u_M‖", color="tab:blue")
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title("Section VI trade-off: failure vs input bound", fontsize=9)
+    ax = axes[1]
+    for r, col in zip(rows, COLORS * 4):
+        p = np.array(
+            [
+                (a if a is not None else np.nan, b if b is not None else np.nan)
+                for a, b, _ in r["per_domain_p_out"]
+            ]
+        )
+        if p.size:
+            ax.plot(p[:, 1], p[:, 0], "o", color=col, ms=3, label=f"M = {r['M']:g}")
+    vals = [
+        v
+        for r in rows
+        for a, b, _ in r["per_domain_p_out"]
+        for v in (a, b)
+        if v is not None and v > 0
+    ]
+    lo = 0.5 * min(vals) if vals else 1e-4
+    ax.plot([lo, 1], [lo, 1], "k:", lw=0.8, label="measured = exact")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlim(lo, 1)
+    ax.set_ylim(lo, 1)
+    ax.set_title("per-domain outer-exit frequency vs exact probability", fontsize=9)
+    ax.set_xlabel("exact per-domain outer-exit probability (mean over entries)")
+    ax.set_ylabel("measured frequency")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def save_all(folder, scenario, plan, studies, sweep_rows=None) -> list[str]:
+    """Write fan.png, histograms.png, domain_energy.png (and bounded.png) into ``folder``."""
+    plt = _plt()
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, fig in (
+        ("fan.png", fan_figure(scenario, plan, studies)),
+        ("histograms.png", histogram_figure(studies)),
+        ("domain_energy.png", domain_energy_figure(studies)),
+    ):
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+        paths.append(str(out / name))
+    if sweep_rows:
+        fig = bounded_figure(sweep_rows)
+        fig.savefig(out / "bounded.png", dpi=110)
+        plt.close(fig)
+        paths.append(str(out / "bounded.png"))
+    return paths

@@ -1,0 +1,759 @@
+"""Monte Carlo certification of a scenario: many runs of the closed loop per controller variant.
+
+For one scenario and its plan (:func:`srhc_drake.domains.plan_scenario`) and each controller
+variant (``exact``, ``paper``, ``bounded`` with penalty M, ``numerical``), :func:`run_study`
+simulates ``runs`` independent runs — with the batch engine (:mod:`srhc_drake.engine`, in chunks,
+each path reproducible from (seed, path index)) or run by run with the Drake diagram
+(:func:`diagrams.navigation.simulate`, run ``i`` seeded with ``seed + i``) — and reports:
+
+* counts: runs, successes (goal reached), collisions (a measured clearance ≤ 0 along the path),
+  outer exits, time-outs, recoveries (Drake only: replans after an outer exit);
+* the success probability with the Clopper–Pearson interval
+  ``[B(α/2; k, n − k + 1), B(1 − α/2; k + 1, n − k)]`` (``B`` the beta quantile, α = 0.05);
+* arrival time and total control energy ``∫ ½ uᵀ a⁻¹ u dt`` of the successful runs: mean,
+  standard error ``s/√n``, quantiles;
+* per domain ``D_i``: entries, mean exit time ``E[τ_i]``, mean energy against Fleming's optimal
+  cost ``I(x_entry) = −log g(x_entry)`` (paper (9)–(12)) evaluated at each segment's entry state,
+  as a paired difference ``energy − I(x_entry)`` with its standard error and z-score. By the
+  logarithmic transform, for the ``exact`` law ``E[energy | x_entry] = I(x_entry)``; for
+  ``bounded`` the cost is ``energy + M·1{outer exit}`` and the theory ``I_M = −log g_M``; for
+  ``paper`` the energy is compared with the exact (optimal) ``I``, which it cannot beat, and with
+  the paper's own ``−log g_paper``; for ``numerical`` with ``−log g`` of the numerical solution;
+* for ``bounded``: per domain the measured outer-exit frequency against
+  :func:`srhc_drake.exit_problem.bounded_outer_exit_probability` at the entry states
+  (z = (outer − Σp)/√Σp(1 − p)), the mission failure frequency with its Clopper–Pearson interval
+  against the theoretical interval ``[1 − Π(1 − p_i(r_i^min)), 1 − Π(1 − p_i(r_i^max))]`` (p_i is
+  increasing in the entry radius, which lies in ``[|d_i − ε_{i−1}|, d_i + ε_{i−1}]``), and the
+  input bound :func:`srhc_drake.exit_problem.bounded_input_bound` (largest over the domains);
+* the per-run verdicts of :func:`analysis.runs.check_run`, counted over all runs.
+
+Segments that ended in a time-out are left out of the per-domain energy statistics (their
+energy is truncated) and counted. :func:`bounded_sweep` runs the bounded variant over several M.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from srhc_drake import exit_problem as ep
+from srhc_drake.errors import InputError
+
+__all__ = [
+    "VariantStudy",
+    "clopper_pearson",
+    "summary",
+    "run_study",
+    "bounded_sweep",
+    "compare",
+    "variants_for",
+    "ENGINES",
+]
+
+ENGINES = ("batch", "drake")
+GOAL, OUTER, TIMEOUT = 0, 1, 2
+TERMINATION_CODES = {"goal": GOAL, "outer": OUTER, "timeout": TIMEOUT}
+EXIT_CODES = {"inner": 0, "outer": 1, "timeout": 2}
+
+
+# ------------------------------------------------------------------ statistics
+def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Exact binomial confidence interval for p from k successes in n trials (Clopper–Pearson)."""
+    from scipy.stats import beta
+
+    if n <= 0 or not 0 <= k <= n:
+        raise InputError("k", f"needs 0 ≤ k ≤ n and n > 0, got k={k}, n={n}")
+    a = 1.0 - level
+    lo = 0.0 if k == 0 else float(beta.ppf(a / 2, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - a / 2, k + 1, n - k))
+    return lo, hi
+
+
+QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
+
+
+def summary(x) -> dict:
+    """n, mean, standard error s/√n, standard deviation, min, max and quantiles of finite x."""
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    n = int(x.size)
+    if n == 0:
+        return {"n": 0, "mean": math.nan, "se": math.nan, "std": math.nan}
+    sd = float(np.std(x, ddof=1)) if n > 1 else math.nan
+    q = np.quantile(x, QUANTILES)
+    return {
+        "n": n,
+        "mean": float(np.mean(x)),
+        "se": sd / math.sqrt(n) if n > 1 else math.nan,
+        "std": sd,
+        "min": float(np.min(x)),
+        "max": float(np.max(x)),
+        "quantiles": {f"q{int(round(100 * p)):02d}": float(v) for p, v in zip(QUANTILES, q)},
+    }
+
+
+def _json(v):
+    if isinstance(v, dict):
+        return {str(k): _json(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_json(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _json(v.tolist())
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, float | np.floating):
+        v = float(v)
+        return v if math.isfinite(v) else (None if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v
+
+
+# ------------------------------------------------------------------ columnar records
+@dataclass
+class _Records:
+    """Runs and segments of a study in columns (appended chunk by chunk)."""
+
+    termination: list = field(default_factory=list)  # per run
+    t_end: list = field(default_factory=list)
+    energy: list = field(default_factory=list)
+    min_clearance: list = field(default_factory=list)
+    clearance_bound: list = field(default_factory=list)
+    switches: list = field(default_factory=list)
+    recoveries: list = field(default_factory=list)
+    seg_run: list = field(default_factory=list)  # per segment
+    seg_domain: list = field(default_factory=list)
+    seg_dwell: list = field(default_factory=list)
+    seg_x_entry: list = field(default_factory=list)
+    seg_exit: list = field(default_factory=list)
+    seg_energy: list = field(default_factory=list)
+
+    def arrays(self) -> dict:
+        out = {}
+        for k, v in self.__dict__.items():
+            out[k] = np.concatenate(v) if v else np.zeros(0)
+        return out
+
+
+def _domain_key(plan_domains) -> dict:
+    return {
+        (tuple(np.round(np.asarray(d.center, float), 12).tolist()), round(float(d.R), 12)): i
+        for i, d in enumerate(plan_domains)
+    }
+
+
+def _records_from_batch(rec: _Records, res, offset: int, scenario) -> None:
+    """Append the runs of one BatchResult chunk (row p is run offset + p)."""
+    P = res.n_paths
+    valid = res.valid()
+    rec.termination.append(res.termination.astype(np.int8))
+    rec.t_end.append(res.t_end)
+    rec.energy.append(res.energy)
+    rec.min_clearance.append(res.min_clearance)
+    clear_c = scenario.clearance(res.centers)  # (D,)
+    b = np.where(valid, clear_c[np.maximum(res.seg_domain, 0)] - res.seg_r_max, np.inf)
+    rec.clearance_bound.append(b.min(axis=1))
+    rec.switches.append(np.sum(valid & (res.seg_exit == 0), axis=1))
+    rec.recoveries.append(np.zeros(P, int))
+    rows, cols = np.nonzero(valid)
+    rec.seg_run.append(rows + offset)
+    rec.seg_domain.append(res.seg_domain[rows, cols])
+    rec.seg_dwell.append(res.seg_t_exit[rows, cols] - res.seg_t_entry[rows, cols])
+    rec.seg_x_entry.append(res.seg_x_entry[rows, cols])
+    rec.seg_exit.append(res.seg_exit[rows, cols].astype(np.int8))
+    rec.seg_energy.append(res.seg_energy[rows, cols])
+
+
+def _records_from_strings(rec: _Records, strings, offset: int, scenario, keys: dict) -> None:
+    """Append runs given as MarkovStrings (Drake); domains matched to the plan by geometry."""
+    n = int(scenario.n)
+    term, tend, en, mc, cb, sw, recv = [], [], [], [], [], [], []
+    sr, sd, sdw, sx, se, sen = [], [], [], [], [], []
+    for j, ms in enumerate(strings):
+        segs = ms.segments
+        term.append(TERMINATION_CODES.get(ms.termination, TIMEOUT))
+        tend.append(segs[-1].t_exit if segs else math.nan)
+        en.append(ms.energy)
+        mc.append(ms.min_clearance)
+        if segs:
+            C = np.array([s.center for s in segs])
+            r = np.array([s.r_max if math.isfinite(s.r_max) else s.R for s in segs])
+            cb.append(float(np.min(scenario.clearance(C) - r)))
+        else:
+            cb.append(math.nan)
+        sw.append(ms.switches)
+        recv.append(ms.recoveries)
+        for s in segs:
+            key = (tuple(np.round(np.asarray(s.center, float), 12).tolist()), round(float(s.R), 12))
+            sr.append(offset + j)
+            sd.append(keys.get(key, -1))
+            sdw.append(s.dwell)
+            sx.append(np.asarray(s.x_entry, float))
+            se.append(EXIT_CODES.get(s.exit, 2))
+            sen.append(s.energy)
+    rec.termination.append(np.array(term, np.int8))
+    rec.t_end.append(np.array(tend, float))
+    rec.energy.append(np.array(en, float))
+    rec.min_clearance.append(np.array(mc, float))
+    rec.clearance_bound.append(np.array(cb, float))
+    rec.switches.append(np.array(sw, int))
+    rec.recoveries.append(np.array(recv, int))
+    rec.seg_run.append(np.array(sr, int))
+    rec.seg_domain.append(np.array(sd, int))
+    rec.seg_dwell.append(np.array(sdw, float))
+    rec.seg_x_entry.append(np.array(sx, float).reshape(-1, n))
+    rec.seg_exit.append(np.array(se, np.int8))
+    rec.seg_energy.append(np.array(sen, float))
+
+
+# ------------------------------------------------------------------ the study
+@dataclass
+class VariantStudy:
+    """The Monte Carlo study of one controller variant (see the module docstring)."""
+
+    scenario: str
+    variant: str
+    M: float | None
+    engine: str
+    seed: int
+    runs: int
+    successes: int
+    collisions: int
+    outer_exits: int
+    timeouts: int
+    recoveries: int
+    success_probability: float
+    success_ci: tuple[float, float]
+    arrival_time: dict
+    energy: dict
+    switches: dict
+    min_clearance: float
+    clearance_bound: float
+    per_domain: list[dict]
+    fleming: dict
+    verdicts: dict
+    wall_seconds: float
+    engine_seconds: float
+    bounded: dict | None = None
+    samples: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def label(self) -> str:
+        return f"bounded(M={self.M:g})" if self.variant == "bounded" else self.variant
+
+    def to_dict(self) -> dict:
+        d = {k: v for k, v in self.__dict__.items() if k != "samples"}
+        d["label"] = self.label
+        return _json(d)
+
+    def row(self) -> dict:
+        """The headline numbers (one table row)."""
+        return {
+            "variant": self.label,
+            "runs": self.runs,
+            "successes": self.successes,
+            "p_success": self.success_probability,
+            "ci95": self.success_ci,
+            "collisions": self.collisions,
+            "outer_exits": self.outer_exits,
+            "timeouts": self.timeouts,
+            "arrival_mean": self.arrival_time.get("mean"),
+            "arrival_se": self.arrival_time.get("se"),
+            "energy_mean": self.energy.get("mean"),
+            "energy_se": self.energy.get("se"),
+            "energy_over_I": self.fleming.get("ratio"),
+            "all_verdicts_hold": self.verdicts.get("all_hold"),
+        }
+
+
+def variants_for(scenario) -> list[str]:
+    """The controller variants a scenario admits (``Scenario.check_controller``)."""
+    out = []
+    for v in ("exact", "paper", "bounded", "numerical"):
+        try:
+            scenario.check_controller(v)
+        except InputError:
+            continue
+        out.append(v)
+    return out
+
+
+def _theory(variant: str, M, x, center, eps, R, table=None):
+    """(theory cost at the entry states, cost of the exact law) for one domain's segments."""
+    exact = ep.cost_to_go(x, center, eps, R, variant="exact")
+    if variant == "exact":
+        return exact, exact
+    if variant == "paper":
+        return ep.cost_to_go(x, center, eps, R, variant="paper"), exact
+    if variant == "bounded":
+        return ep.cost_to_go(x, center, eps, R, variant="bounded", M=M), exact
+    if variant == "numerical" and table is not None:
+        return -np.asarray(table.log_g(x), float), exact
+    return np.full(len(x), math.nan), exact
+
+
+def _entry_radius_range(scenario, domains) -> tuple[np.ndarray, np.ndarray]:
+    """Range of the entry radius ‖x(t_{i−1}) − x_i‖ over N_{i−1}: [|d_i − ε_{i−1}|, d_i + ε_{i−1}]."""
+    C = np.array([d.center for d in domains])
+    E = np.array([d.eps for d in domains])
+    prev = np.vstack([scenario.start_array[None], C[:-1]])
+    eprev = np.concatenate([[0.0], E[:-1]])
+    dist = np.linalg.norm(C - prev, axis=1)
+    return np.abs(dist - eprev), dist + eprev
+
+
+def bounded_theory(scenario, domains, M: float) -> dict:
+    """Per-domain outer-exit probability range, mission failure interval and input bound for M."""
+    rmin, rmax = _entry_radius_range(scenario, domains)
+    s = scenario.isotropic_scale()
+    pmin, pmax, ub = [], [], []
+    for d, a, b in zip(domains, rmin, rmax):
+        ctr = np.asarray(d.center, float)
+        e1 = np.zeros_like(ctr)
+        e1[0] = 1.0
+        ra, rb = min(max(a, d.eps), d.R), min(max(b, d.eps), d.R)
+        pmin.append(float(ep.bounded_outer_exit_probability(ctr + ra * e1, ctr, d.eps, d.R, M)))
+        pmax.append(float(ep.bounded_outer_exit_probability(ctr + rb * e1, ctr, d.eps, d.R, M)))
+        ub.append(ep.bounded_input_bound(d.eps, d.R, int(scenario.n), s=s, M=M))
+    return {
+        "M": float(M),
+        "p_out_min": pmin,
+        "p_out_max": pmax,
+        "mission_failure_interval": (
+            ep.mission_failure_probability(pmin),
+            ep.mission_failure_probability(pmax),
+        ),
+        "input_bound_per_domain": ub,
+        "input_bound": float(max(ub)),
+    }
+
+
+def _numerical_tables(scenario, domains):
+    from srhc_drake import numerical_exit as ne
+
+    drift = None
+    if scenario.has_drift():
+        A, c = scenario.drift_matrix(), scenario.drift_offset()
+
+        def drift(X):
+            return X @ A.T + c
+
+    grid = dict(n_r=scenario.controller.grid_r, n_theta=scenario.controller.grid_theta)
+    sig = scenario.sigma_matrix()
+    return [
+        ne.solve_annulus_exit_problem(d.center, d.eps, d.R, drift, sig, **grid) for d in domains
+    ]
+
+
+def run_study(
+    scenario,
+    plan,
+    variant: str,
+    *,
+    runs: int,
+    seed: int = 0,
+    engine: str = "batch",
+    M: float | None = None,
+    chunk: int = 2000,
+    progress: bool = False,
+    verdicts: bool = True,
+    fan: int = 40,
+    nav=None,
+    engine_options: dict | None = None,
+) -> VariantStudy:
+    """Simulate ``runs`` runs of ``variant`` over ``plan`` and return their :class:`VariantStudy`.
+
+    ``engine``: ``batch`` (numba engine, chunks of ``chunk`` paths) or ``drake`` (the Drake
+    diagram, run by run, the receding horizon replanning and recovering). ``M``: penalty of the
+    bounded variant (default ``scenario.controller.M``). ``verdicts``: count the per-run verdicts
+    of :func:`analysis.runs.check_run`. ``fan``: how many runs keep their switch states (and, with
+    Drake, their logged trajectory) for the plots. ``engine_options``: extra keyword arguments of
+    :func:`srhc_drake.engine.simulate_scenario`.
+    """
+    from analysis.runs import CHECKS, check_run
+
+    if engine not in ENGINES:
+        raise InputError("engine", f"unknown engine {engine!r}; use one of {ENGINES}")
+    variant = scenario.check_controller(variant)
+    if isinstance(runs, bool) or not isinstance(runs, int | np.integer) or runs < 1:
+        raise InputError("runs", f"must be a positive integer, got {runs!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError("seed", f"must be a non-negative integer, got {seed!r}")
+    if not isinstance(chunk, int | np.integer) or chunk < 1:
+        raise InputError("chunk", f"must be a positive integer, got {chunk!r}")
+    if variant == "bounded":
+        M = float(scenario.controller.M if M is None else M)
+        if not (math.isfinite(M) and M > 0):
+            raise InputError("M", f"must be positive, got {M}")
+    else:
+        M = None
+    domains = list(plan.domains)
+    if nav is None and verdicts:
+        nav = plan.navigation_function() if hasattr(plan, "navigation_function") else None
+    tables = _numerical_tables(scenario, domains) if variant == "numerical" else None
+    keys = _domain_key(domains)
+
+    rec = _Records()
+    counts = {c: {"holds": 0, "fails": 0, "unchecked": 0} for c in CHECKS}
+    all_hold = 0
+    failed_examples: list[dict] = []
+    fan_paths: list[np.ndarray] = []
+    fan_traj: list[np.ndarray] = []
+    t0 = time.perf_counter()
+    engine_seconds = 0.0
+
+    def tally(ms, run_index):
+        nonlocal all_hold
+        v = check_run(ms, scenario=scenario, V=nav)
+        for c, ch in v.checks.items():
+            counts[c]["holds" if ch.holds else ("unchecked" if ch.holds is None else "fails")] += 1
+        if v.all_hold:
+            all_hold += 1
+        elif len(failed_examples) < 5:
+            failed_examples.append({"run": run_index, "failed": v.failed})
+
+    def keep_fan(ms):
+        if len(fan_paths) < fan and ms.segments:
+            pts = [ms.segments[0].x_entry] + [s.x_exit for s in ms.segments]
+            fan_paths.append(np.array(pts))
+
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=runs, unit="run", desc=f"{engine} {variant}", disable=not progress, leave=False
+    )
+    try:
+        if engine == "batch":
+            from srhc_drake.engine import simulate_scenario
+
+            kw = dict(engine_options or {})
+            if variant == "bounded":
+                kw["M"] = M
+            if tables is not None:
+                kw["tables"] = tables
+            done = 0
+            while done < runs:
+                m = min(chunk, runs - done)
+                te = time.perf_counter()
+                res = simulate_scenario(
+                    scenario, domains, m, seed=seed, variant=variant, first_path=done, **kw
+                )
+                engine_seconds += time.perf_counter() - te
+                _records_from_batch(rec, res, done, scenario)
+                if verdicts or len(fan_paths) < fan:
+                    for p in range(m):
+                        if not verdicts and len(fan_paths) >= fan:
+                            break
+                        ms = res.markov_string(p)
+                        keep_fan(ms)
+                        if verdicts:
+                            tally(ms, done + p)
+                done += m
+                bar.update(m)
+        else:
+            from diagrams.navigation import build_navigation_diagram, simulate
+            from srhc_drake.domains import RecedingHorizon
+
+            rh = RecedingHorizon(scenario, seed=getattr(plan, "seed", None))
+            diagram = build_navigation_diagram(scenario, controller=variant, M=M, plan=rh)
+            for i in range(runs):
+                te = time.perf_counter()
+                r = simulate(scenario, int(seed) + i, controller=variant, M=M, nav=diagram)
+                engine_seconds += time.perf_counter() - te
+                _records_from_strings(rec, [r.markov], i, scenario, keys)
+                keep_fan(r.markov)
+                if len(fan_traj) < fan:
+                    step = max(1, r.x.shape[0] // 2000)
+                    fan_traj.append(r.x[::step].copy())
+                if verdicts:
+                    tally(r.markov, i)
+                bar.update(1)
+    finally:
+        bar.close()
+    A = rec.arrays()
+    return _assemble(
+        scenario, plan, domains, variant, M, engine, seed, runs, A, counts, all_hold,
+        failed_examples, verdicts, tables, fan_paths, fan_traj,
+        time.perf_counter() - t0, engine_seconds,
+    )  # fmt: skip
+
+
+def _assemble(
+    scenario, plan, domains, variant, M, engine, seed, runs, A, counts, all_hold,
+    failed_examples, verdicts, tables, fan_paths, fan_traj, wall, engine_seconds,
+) -> VariantStudy:  # fmt: skip
+    term = A["termination"]
+    goal = term == GOAL
+    successes = int(goal.sum())
+    mc = A["min_clearance"]
+    collisions = int(np.sum(np.isfinite(mc) & (mc <= 0)))
+    outer = int(np.sum(term == OUTER))
+    timeouts = int(np.sum(term == TIMEOUT))
+    arrival = np.where(goal, A["t_end"], np.nan)
+    energy_ok = np.where(goal, A["energy"], np.nan)
+
+    # per domain
+    per_domain = []
+    sd, sx, sexit, sen, sdw, srun = (
+        A["seg_domain"], A["seg_x_entry"], A["seg_exit"], A["seg_energy"], A["seg_dwell"],
+        A["seg_run"],
+    )  # fmt: skip
+    run_theory = np.zeros(runs)
+    run_exact = np.zeros(runs)
+    for i, d in enumerate(domains):
+        m = sd == i
+        entries = int(m.sum())
+        row = {
+            "domain": i + 1,
+            "center": np.asarray(d.center, float).tolist(),
+            "R": float(d.R),
+            "eps": float(d.eps),
+            "entries": entries,
+            "inner": int(np.sum(m & (sexit == 0))),
+            "outer": int(np.sum(m & (sexit == 1))),
+            "timeouts": int(np.sum(m & (sexit == 2))),
+        }
+        if entries:
+            done = m & (sexit != 2)
+            x = sx[done]
+            th, ex = _theory(variant, M, x, d.center, d.eps, d.R, tables[i] if tables else None)
+            cost = sen[done] + (M * (sexit[done] == 1) if variant == "bounded" else 0.0)
+            np.add.at(run_theory, srun[done], th)
+            np.add.at(run_exact, srun[done], ex)
+            diff = summary(cost - th)
+            es = summary(sen[done])
+            row.update(
+                exit_time=summary(sdw[done]),
+                energy=es,
+                cost=summary(cost),
+                theory_I=summary(th),
+                exact_I=summary(ex),
+                difference=diff,
+                z=diff["mean"] / diff["se"] if diff.get("se") and diff["se"] > 0 else math.nan,
+                relative_error=(
+                    float(np.mean(cost) / np.mean(th) - 1) if np.mean(th) > 0 else math.nan
+                ),
+                energy_over_exact_I=(
+                    float(np.mean(sen[done]) / np.mean(ex)) if np.mean(ex) > 0 else math.nan
+                ),
+            )
+            if variant == "bounded":
+                p = ep.bounded_outer_exit_probability(sx[m], d.center, d.eps, d.R, M)
+                sp, vp = float(np.sum(p)), float(np.sum(p * (1 - p)))
+                row.update(
+                    p_out_measured=row["outer"] / entries,
+                    p_out_theory=sp / entries,
+                    z_out=(row["outer"] - sp) / math.sqrt(vp) if vp > 0 else math.nan,
+                )
+        per_domain.append(row)
+    unmatched = int(np.sum(sd < 0))
+
+    # run-level Fleming comparison: Σ over the run's segments of cost vs Σ theory, goal runs
+    cost_run = A["energy"] + (
+        M * np.bincount(srun[sexit == 1], minlength=runs) if variant == "bounded" else 0.0
+    )
+    full = goal if variant != "bounded" else (term != TIMEOUT)
+    if unmatched:
+        full = full & ~np.isin(np.arange(runs), srun[sd < 0])
+    diff = summary((cost_run - run_theory)[full])
+    dex = summary((A["energy"] - run_exact)[full])
+    ratio_den = float(np.mean(run_theory[full])) if np.any(full) else math.nan
+    fleming = {
+        "runs": int(np.sum(full)),
+        "cost_mean": float(np.mean(cost_run[full])) if np.any(full) else math.nan,
+        "theory_mean": ratio_den,
+        "exact_I_mean": float(np.mean(run_exact[full])) if np.any(full) else math.nan,
+        "difference": diff,
+        "z": diff["mean"] / diff["se"] if diff.get("se") and diff["se"] > 0 else math.nan,
+        "ratio": (float(np.mean(cost_run[full])) / ratio_den) if ratio_den > 0 else math.nan,
+        # energy against the optimal (exact-law) cost at the same entry states: ≥ 0 in mean
+        "difference_to_exact_I": dex,
+        "z_to_exact_I": dex["mean"] / dex["se"] if dex.get("se") and dex["se"] > 0 else math.nan,
+        "max_abs_relative_error_per_domain": max(
+            (abs(r["relative_error"]) for r in per_domain if "relative_error" in r),
+            default=math.nan,
+        ),
+        "theory": {
+            "exact": "I = −log g (harmonic g)",
+            "paper": "−log g_paper, g_paper = (R − r)/(R − ε)",
+            "bounded": "I_M = −log g_M (cost = energy + M·1{outer})",
+            "numerical": "−log g of the numerical solution",
+        }[variant],
+    }
+
+    vd = {"checked": bool(verdicts)}
+    if verdicts:
+        vd.update(counts=counts, all_hold=int(all_hold), examples=failed_examples)
+    bounded = None
+    if variant == "bounded":
+        bounded = bounded_theory(scenario, domains, M)
+        k_fail = outer
+        bounded.update(
+            mission_failures=k_fail,
+            mission_failure_frequency=k_fail / runs,
+            mission_failure_ci=clopper_pearson(k_fail, runs),
+            recovery=(
+                "the batch engine has no recovery: an outer exit ends the run"
+                if engine == "batch"
+                else "the Drake planner replans after an outer exit"
+            ),
+            outer_exits_total=int(np.sum(sexit == 1)),
+            p_out_theory_total=float(
+                sum(r.get("p_out_theory", 0) * r["entries"] for r in per_domain)
+            ),
+        )
+    ci = clopper_pearson(successes, runs)
+    finite_cb = A["clearance_bound"][np.isfinite(A["clearance_bound"])]
+    return VariantStudy(
+        scenario=str(getattr(scenario, "name", "")),
+        variant=variant,
+        M=M,
+        engine=engine,
+        seed=int(seed),
+        runs=int(runs),
+        successes=successes,
+        collisions=collisions,
+        outer_exits=outer,
+        timeouts=timeouts,
+        recoveries=int(np.sum(A["recoveries"])),
+        success_probability=successes / runs,
+        success_ci=ci,
+        arrival_time=summary(arrival),
+        energy=summary(energy_ok),
+        switches=summary(A["switches"].astype(float)),
+        min_clearance=float(np.nanmin(mc)) if np.any(np.isfinite(mc)) else math.nan,
+        clearance_bound=float(finite_cb.min()) if finite_cb.size else math.nan,
+        per_domain=per_domain,
+        fleming=fleming,
+        verdicts=vd,
+        wall_seconds=float(wall),
+        engine_seconds=float(engine_seconds),
+        bounded=bounded,
+        samples={
+            "arrival_time": arrival[np.isfinite(arrival)],
+            "energy": energy_ok[np.isfinite(energy_ok)],
+            "switch_states": fan_paths,
+            "trajectories": fan_traj,
+            "unmatched_segments": unmatched,
+        },
+    )
+
+
+def bounded_sweep(scenario, plan, Ms, *, runs: int, seed: int = 0, **kw) -> list[VariantStudy]:
+    """:func:`run_study` of the bounded variant for each penalty M in ``Ms``."""
+    Ms = [float(m) for m in Ms]
+    if not Ms:
+        raise InputError("M", "needs at least one penalty")
+    return [run_study(scenario, plan, "bounded", runs=runs, seed=seed, M=m, **kw) for m in Ms]
+
+
+def sweep_table(studies: list[VariantStudy]) -> list[dict]:
+    """Rows of the M trade-off (paper Section VI): measured vs exact outer-exit numbers, mission
+    failure with its interval, input bound, arrival time and energy."""
+    rows = []
+    for s in studies:
+        b = s.bounded
+        rows.append(
+            {
+                "M": s.M,
+                "outer_exits": b["outer_exits_total"],
+                "outer_exits_theory": b["p_out_theory_total"],
+                "mission_failure": b["mission_failure_frequency"],
+                "mission_failure_ci": b["mission_failure_ci"],
+                "mission_failure_theory": b["mission_failure_interval"],
+                "input_bound": b["input_bound"],
+                "recoveries": s.recoveries,
+                "collisions": s.collisions,
+                "arrival_mean": s.arrival_time.get("mean"),
+                "energy_mean": s.energy.get("mean"),
+                "per_domain_p_out": [
+                    (r.get("p_out_measured"), r.get("p_out_theory"), r.get("z_out"))
+                    for r in s.per_domain
+                ],
+            }
+        )
+    return _json(rows)
+
+
+def compare(a: VariantStudy, b: VariantStudy) -> dict:
+    """Difference b − a of the mean arrival time and energy, with SE √(se_a² + se_b²)."""
+    out = {"a": a.label, "b": b.label}
+    for key in ("arrival_time", "energy"):
+        ma, mb = a.__dict__[key], b.__dict__[key]
+        d = mb["mean"] - ma["mean"]
+        se = math.sqrt(ma["se"] ** 2 + mb["se"] ** 2)
+        out[key] = {
+            "difference": d,
+            "se": se,
+            "z": d / se if se > 0 else math.nan,
+            "ratio": mb["mean"] / ma["mean"],
+        }
+    return _json(out)
+
+
+def format_table(studies: list[VariantStudy]) -> str:
+    """Headline table of a list of studies."""
+    head = (
+        f"{'variant':<14} {'runs':>7} {'success':>8} {'95% CI':>17} {'coll':>5} {'outer':>6} "
+        f"{'t/o':>5} {'arrival ± SE':>16} {'energy ± SE':>16} {'E/I':>7} {'verdicts':>9}"
+    )
+    lines = [head, "-" * len(head)]
+    for s in studies:
+        ci = f"[{s.success_ci[0]:.4f},{s.success_ci[1]:.4f}]"
+        arr = f"{s.arrival_time.get('mean', math.nan):.3f}±{s.arrival_time.get('se', math.nan):.3f}"
+        en = f"{s.energy.get('mean', math.nan):.3f}±{s.energy.get('se', math.nan):.3f}"
+        vh = s.verdicts.get("all_hold")
+        vs = "n/a" if vh is None else f"{vh}/{s.runs}"
+        lines.append(
+            f"{s.label:<14} {s.runs:>7} {s.success_probability:>8.4f} {ci:>17} {s.collisions:>5} "
+            f"{s.outer_exits:>6} {s.timeouts:>5} {arr:>16} {en:>16} "
+            f"{s.fleming.get('ratio', math.nan):>7.4f} {vs:>9}"
+        )
+    return "\n".join(lines)
+
+
+def format_domains(s: VariantStudy) -> str:
+    """Per-domain table: entries, mean exit time, energy vs theory (paired z), outer exits."""
+    lines = [
+        f"{s.label}: per domain (energy vs {s.fleming['theory']})",
+        f"{'D_i':>4} {'entries':>8} {'E[τ]':>8} {'cost' if s.variant == 'bounded' else 'energy':>9} "
+        f"{'theory':>9} {'diff ± SE':>20} "
+        f"{'z':>6} {'outer':>6}"
+        + (f" {'p_out':>9} {'theory':>9} {'z_out':>6}" if s.variant == "bounded" else ""),
+    ]
+    for r in s.per_domain:
+        if not r["entries"]:
+            lines.append(f"{r['domain']:>4} {0:>8}")
+            continue
+        d = r["difference"]
+        extra = (
+            f" {r['p_out_measured']:>9.2e} {r['p_out_theory']:>9.2e} {r['z_out']:>6.2f}"
+            if s.variant == "bounded"
+            else ""
+        )
+        lines.append(
+            f"{r['domain']:>4} {r['entries']:>8} {r['exit_time']['mean']:>8.4f} "
+            f"{r['cost']['mean']:>9.4f} {r['theory_I']['mean']:>9.4f} "
+            f"{d['mean']:>+10.4f}±{d['se']:<9.4f} {r['z']:>6.2f} {r['outer']:>6}{extra}"
+        )
+    return "\n".join(lines)
+
+
+def format_sweep(rows: list[dict]) -> str:
+    head = (
+        f"{'M':>6} {'outer':>7} {'theory':>9} {'mission fail':>13} {'95% CI':>19} "
+        f"{'theory interval':>21} {'sup|u|':>9} {'arrival':>8} {'energy':>8}"
+    )
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        ci, th = r["mission_failure_ci"], r["mission_failure_theory"]
+        lines.append(
+            f"{r['M']:>6g} {r['outer_exits']:>7} {r['outer_exits_theory']:>9.2f} "
+            f"{r['mission_failure']:>13.5f} {f'[{ci[0]:.5f},{ci[1]:.5f}]':>19} "
+            f"{f'[{th[0]:.5f},{th[1]:.5f}]':>21} {r['input_bound']:>9.3f} "
+            f"{(r['arrival_mean'] or math.nan):>8.3f} {(r['energy_mean'] or math.nan):>8.3f}"
+        )
+    return "\n".join(lines)
