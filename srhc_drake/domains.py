@@ -431,6 +431,13 @@ class _Builder:
             [np.full(len(X), s.eps_max), rh.eps_fraction * dist, rh.eps_fraction * R]
         )
         eps = eps * eps_scale
+        # shrink ε so that (19) can hold to first order: max_N V ≈ V(x) + ‖∇V(x)‖ ε
+        gam = s.gamma_slope * np.linalg.norm(xprev - world.goal)
+        V, G = rh.nav.value_and_gradient(X)
+        e19 = (
+            0.8 * (lo_prev - gam - rh.v_margin - V) / np.maximum(np.linalg.norm(G, axis=1), 1e-300)
+        )
+        eps = np.where(e19 >= 0.25 * eps, np.minimum(eps, e19), eps)
         eps = np.where(is_goal, rh.goal_tolerance, eps)
         im = rh.inclusion_margin
         if eps_prev == 0.0:  # the first domain around a point start (possibly near an obstacle)
@@ -444,7 +451,6 @@ class _Builder:
         ok_goalsep = is_goal | far_goal
         pre = ok_d & ok_15 & ok_seg & ok_goalsep
         ok19 = np.zeros(len(X), bool)
-        gam = s.gamma_slope * np.linalg.norm(xprev - world.goal)
         cand = np.nonzero(pre)[0][::-1]  # farthest first
         goal = world.goal
         for b0 in range(0, cand.size, 8):
