@@ -302,7 +302,7 @@ def _run_path(
     gidx, row, seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv, A, bc,
     has_drift, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
     max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
-    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
 ):  # fmt: skip
     """Simulate path ``gidx`` (global index) and write its record into row ``row`` of the outputs.
 
@@ -334,6 +334,7 @@ def _run_path(
     entering = True
     rate0 = 0.0
     energy = 0.0
+    mart = 0.0
     rmax = 0.0
     eps = 0.0
     R = 0.0
@@ -349,6 +350,7 @@ def _run_path(
             for j in range(n):
                 s_x0[row, seg, j] = x[j]
             energy = 0.0
+            mart = 0.0
             r = _dist(x, cb)
             rmax = r
             if r <= eps or r >= R:
@@ -359,6 +361,7 @@ def _run_path(
                 s_exit[row, seg] = code
                 s_en[row, seg] = 0.0
                 s_rmax[row, seg] = r
+                s_mg[row, seg] = 0.0
                 seg += 1
                 if code == EXIT_OUTER:
                     status = 1
@@ -416,6 +419,15 @@ def _run_path(
             dw[i] = v * sh
             x1[i] = x[i] + f[i] * h + dw[i]
         steps += 1
+        if variant != NONE:  # Σ ∇log g(x)·σΔW = Σ (a⁻¹u)·ΔW: zero-mean control variate
+            for i in range(n):
+                if iso:
+                    mart += u[i] * dw[i] / s2
+                else:
+                    v = 0.0
+                    for j in range(n):
+                        v += ainv[i, j] * u[j]
+                    mart += v * dw[i]
         if heun and (fn > 0.0 or has_drift):
             rp = _dist(x1, cb)
             if rp < R and rp > 0.0:
@@ -480,6 +492,7 @@ def _run_path(
             s_exit[row, seg] = hit
             s_en[row, seg] = energy
             s_rmax[row, seg] = rmax
+            s_mg[row, seg] = mart
             seg += 1
             if hit == EXIT_OUTER:
                 status = 1
@@ -510,6 +523,7 @@ def _run_path(
             s_exit[row, seg] = EXIT_TIMEOUT
             s_en[row, seg] = energy
             s_rmax[row, seg] = rmax
+            s_mg[row, seg] = mart
             seg += 1
             status = 2
             break
@@ -525,14 +539,14 @@ def _run_batch(
     first, n_paths, seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv, A, bc,
     has_drift, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
     max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
-    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
 ):  # fmt: skip
     for i in prange(n_paths):
         _run_path(
             first + i, i, seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv,
             A, bc, has_drift, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor,
             repel, heun, max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
-            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
         )  # fmt: skip
 
 
@@ -576,7 +590,16 @@ class BatchResult:
     ``TERMINATION_NAMES``), ``t_end``, ``n_segments``, ``n_steps``, ``min_clearance`` (NaN when no
     obstacles were given). Per segment (shape (P, S) or (P, S, n), S = number of domains, valid for
     segment index < n_segments): ``seg_domain``, ``seg_t_entry``, ``seg_t_exit``, ``seg_x_entry``,
-    ``seg_x_exit``, ``seg_exit`` (0 inner, 1 outer, 2 timeout), ``seg_energy``, ``seg_r_max``.
+    ``seg_x_exit``, ``seg_exit`` (0 inner, 1 outer, 2 timeout), ``seg_energy``, ``seg_r_max``,
+    ``seg_martingale``.
+
+    ``seg_martingale`` is Σ_steps ∇log g(x_j)·σΔW_j = Σ (a⁻¹u(x_j))·σΔW_j over the segment's steps,
+    with ∇log g at the left point and the full increment of the step that ends the segment: a
+    stopped discrete martingale with mean exactly zero whatever the law (optional stopping; ΔW_j
+    is independent of x_j). ``seg_energy + seg_martingale`` is therefore an estimator of the mean
+    energy with the same expectation and, for the optimal law, a much smaller variance (Itô:
+    d log g(x) = ½|σᵀ∇log g|² dt + ∇log g·σ dW along the controlled path, so energy + martingale ≈
+    I(x_entry) − I(x_exit) path by path). Zero for ``none``.
     """
 
     first_path: int
@@ -598,6 +621,7 @@ class BatchResult:
     seg_exit: np.ndarray
     seg_energy: np.ndarray
     seg_r_max: np.ndarray
+    seg_martingale: np.ndarray
     wall_seconds: float = math.nan
     meta: dict = field(default_factory=dict)
 
@@ -957,6 +981,7 @@ def simulate_batch(
     s_exit = np.full((P, S), -1, dtype=np.int8)
     s_en = np.full((P, S), np.nan)
     s_rmax = np.full((P, S), np.nan)
+    s_mg = np.full((P, S), np.nan)
     import time
 
     t0 = time.perf_counter()
@@ -966,7 +991,7 @@ def simulate_batch(
         float(step.c_diff), float(step.c_out), float(step.c_drift), float(step.floor),
         code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
         wc, float(wr),
-        term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+        term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
     )  # fmt: skip
     wall = time.perf_counter() - t0
     return BatchResult(
@@ -989,6 +1014,7 @@ def simulate_batch(
         seg_exit=s_exit,
         seg_energy=s_en,
         seg_r_max=s_rmax,
+        seg_martingale=s_mg,
         wall_seconds=wall,
         meta={
             "M": Mv,

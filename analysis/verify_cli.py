@@ -1,0 +1,48 @@
+"""``srhc verify``: the checks that need no trust (exit problem against Monte Carlo).
+
+Runs :func:`analysis.verify.run_all` — uncontrolled inner-exit frequency against g in 2-D and 3-D,
+zero outer exits of the exact law in ≥ 10⁴ paths, Fleming's identity E[energy] = −log g(x0), the
+exact law's mean exit time, the paper law's energy and exit time beside the exact one, and the
+bounded law's outer-exit frequency against the exact probability for M = 2 and 5 — and prints the
+table (check, theory, Monte Carlo estimate, standard error, holds). ``--json PATH`` writes the same
+rows. Exit status 0 when every check holds, 1 otherwise, 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from srhc_drake.errors import InputError
+
+
+def configure(parser) -> None:
+    parser.add_argument("--paths", type=int, default=10_000, help="paths per check (default 10000)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
+    parser.add_argument("--json", metavar="PATH", help="write the rows as JSON")
+
+
+def run(args) -> int:
+    from analysis.verify import format_table, run_all
+
+    if args.paths < 100:
+        raise InputError("--paths", f"must be at least 100, got {args.paths}")
+    if args.seed < 0:
+        raise InputError("--seed", f"must be non-negative, got {args.seed}")
+    out = run_all(n_paths=args.paths, seed=args.seed)
+    print(format_table(out["rows"]))
+    for r in out["rows"]:
+        d = r["detail"]
+        if "control_variate_estimate" in d:
+            print(
+                f"  {r['check']}: control-variate estimate {d['control_variate_estimate']:.5g} "
+                f"± {d['control_variate_se']:.2g} (relative error "
+                f"{d['control_variate_relative_error']:+.2%})"
+            )
+    print(
+        f"{'all checks hold' if out['all_hold'] else 'SOME CHECKS FAIL'} "
+        f"({out['seconds']:.1f} s, tolerance {out['tolerance_se']:g} SE, seed {args.seed})"
+    )
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=2))
+    return 0 if out["all_hold"] else 1
