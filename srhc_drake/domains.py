@@ -36,6 +36,8 @@ is the farthest path point ``x`` (within arc length ``2 d`` ahead, ``d = planner
   ``ε = goal_tolerance`` for the goal, satisfying (15) with an extra ``inclusion_margin``;
 * (19) with the sampled bounds.
 
+``ε`` is first reduced to the first-order bound of (19),
+``0.9 (min_{N_{i−1}} V − γ − V(x)) / ((1 + 1.5 h) ‖∇V(x)‖)``, when that is not below ``ε/16``.
 If no point qualifies, ``ε`` is halved (twice); if still none, ``ε_{i−1}`` of the previous (not yet
 handed out) waypoint is halved and the step retried (twice). Because the farthest admissible
 point is taken, waypoints are automatically denser where the corridor is narrow (that is where
@@ -437,7 +439,7 @@ class _Builder:
         e19 = (
             0.8 * (lo_prev - gam - rh.v_margin - V) / np.maximum(np.linalg.norm(G, axis=1), 1e-300)
         )
-        eps = np.where(e19 >= 0.25 * eps, np.minimum(eps, e19), eps)
+        eps = np.where(e19 >= 0.0625 * eps, np.minimum(eps, e19), eps)
         eps = np.where(is_goal, rh.goal_tolerance, eps)
         im = rh.inclusion_margin
         if eps_prev == 0.0:  # the first domain around a point start (possibly near an obstacle)
