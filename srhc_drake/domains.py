@@ -581,6 +581,7 @@ class RecedingHorizon:
     inclusion_margin: extra margin in (15)/(16) and in the test of ``replan``.
     v_margin: extra margin required in (19) (in units of V).
     sphere_samples: directions used to bound V on the ε-spheres.
+    k_rule: rule of :func:`select_navigation` when ``nav`` is not given.
     path_options: keyword arguments of :class:`srhc_drake.planner.PathPlanner`.
     """
 
@@ -595,6 +596,7 @@ class RecedingHorizon:
         inclusion_margin: float = 0.01,
         v_margin: float = 1e-5,
         sphere_samples: int | None = None,
+        k_rule: str | None = None,
         **path_options,
     ):
         self.scenario = scenario
@@ -608,6 +610,7 @@ class RecedingHorizon:
                 inclusion_margin=inclusion_margin,
                 v_margin=v_margin,
                 sphere_samples=sphere_samples,
+                k_rule=k_rule,
                 **path_options,
             )
         self.nav = nav
@@ -809,13 +812,20 @@ def _scenario_key(scenario, seed, options) -> tuple:
     )
 
 
+K_RULES = ("smallest", "fewest_domains")
+
+
 def _select(scenario, seed, options):
-    """(nav, evidence, RecedingHorizon of the successful trial or None if cached)."""
+    """(nav, evidence, RecedingHorizon of the chosen trial or None if cached)."""
     seed = int(scenario.seed if seed is None else seed)
+    options = dict(options)
+    rule = options.pop("k_rule", None) or getattr(scenario.planner, "k_rule", None) or "smallest"
+    if rule not in K_RULES:
+        raise InputError("planner.k_rule", f"unknown rule {rule!r}; use one of {K_RULES}")
     if float(getattr(scenario.planner, "k", 0) or 0) > 0:
         nav, ev = navigation_for_scenario(scenario)
         return nav, ev, None
-    key = _scenario_key(scenario, seed, options)
+    key = _scenario_key(scenario, seed, {**options, "k_rule": rule})
     if key in _SELECT_CACHE:
         k, c, ev = _SELECT_CACHE[key]
         return NavigationFunction(SphereWorld.from_scenario(scenario), k, beta_scale=c), ev, None
@@ -823,6 +833,7 @@ def _select(scenario, seed, options):
     k0, ev0 = choose_k(world)
     trials = []
     last_error = None
+    best = None  # (domains, k, c, nav, rh, search)
     for k in k_ladder(k0):
         search = _nv._cached_search(world.key, float(k)) if k != k0 else ev0["tried"][-1]
         if search["minima"] or search["unresolved"]:
@@ -840,25 +851,39 @@ def _select(scenario, seed, options):
                 {"k": k, "result": str(exc), "waypoint": exc.waypoint, "condition": exc.condition}
             )
             continue
-        trials.append({"k": k, "result": "plan satisfies (5), (14)-(16), (19)"})
-        ev = {
-            **ev0,
-            "k_admissible": k0,
-            "k": k,
-            "beta_scale": c,
-            "search_at_k": {kk: search[kk] for kk in ("starts", "reached_goal", "minima")},
-            "selection": trials,
-            "rule": "smallest k on the ladder k_admissible * 1.5^j (k_admissible: smallest k "
-            "without a spurious minimum) whose plan satisfies every condition",
-        }
-        rh.nav_evidence = ev
-        _SELECT_CACHE[key] = (k, c, ev)
-        return nav, ev, rh
-    raise PlanningError(
-        f"no navigation-function exponent k in {k_ladder(k0)} admits a plan; last: {last_error}",
-        waypoint=getattr(last_error, "waypoint", None),
-        condition=getattr(last_error, "condition", None),
-    )
+        nd = len(rh.domains)
+        trials.append({"k": k, "result": "plan satisfies (5), (14)-(16), (19)", "domains": nd})
+        if best is None or nd < best[0]:
+            best = (nd, k, c, nav, rh, search)
+        if rule == "smallest":
+            break
+    if best is None:
+        raise PlanningError(
+            f"no navigation-function exponent k in {k_ladder(k0)} admits a plan; "
+            f"last: {last_error}",
+            waypoint=getattr(last_error, "waypoint", None),
+            condition=getattr(last_error, "condition", None),
+        )
+    _, k, c, nav, rh, search = best
+    ev = {
+        **ev0,
+        "k_admissible": k0,
+        "k": k,
+        "beta_scale": c,
+        "search_at_k": {kk: search[kk] for kk in ("starts", "reached_goal", "minima")},
+        "selection": trials,
+        "k_rule": rule,
+        "rule": (
+            "smallest k on the ladder k_admissible * 1.5^j (k_admissible: smallest k without a "
+            "spurious minimum) whose plan satisfies every condition"
+            if rule == "smallest"
+            else "k on the ladder k_admissible * 1.5^j with the fewest domains among those whose "
+            "plan satisfies every condition (ties: smaller k)"
+        ),
+    }
+    rh.nav_evidence = ev
+    _SELECT_CACHE[key] = (k, c, ev)
+    return nav, ev, rh
 
 
 def select_navigation(scenario, *, seed: int | None = None, **options):
@@ -870,8 +895,11 @@ def select_navigation(scenario, *, seed: int | None = None, **options):
     reference path wanders away from the goal and the decrease of V required by (19) is not
     available; the exponent used is therefore the smallest ``k`` on the ladder
     ``k_admissible · 1.5^j`` (integers, see :func:`k_ladder`) for which no spurious minimum is found
-    either and the whole receding-horizon plan satisfies every condition. The result is cached per
-    scenario geometry, settings and seed; the evidence lists every trial.
+    either and the whole receding-horizon plan satisfies every condition. With
+    ``k_rule="fewest_domains"`` (keyword, or a ``planner.k_rule`` setting if the scenario has one)
+    the whole ladder is tried and the k whose plan has the fewest domains is used (shorter,
+    straighter paths; costs one plan per ladder step when not cached). The result is cached per
+    scenario geometry, settings, rule and seed; the evidence lists every trial.
     """
     nav, ev, _ = _select(scenario, seed, options)
     return nav, ev
@@ -885,6 +913,7 @@ def plan_scenario(scenario, *, seed: int | None = None, **options) -> Plan:
     """
     t0 = time.perf_counter()
     nav, ev, rh = _select(scenario, seed, options)
+    options.pop("k_rule", None)
     k_cached = rh is None
     if rh is None:
         rh = RecedingHorizon(scenario, seed=seed, nav=nav, nav_evidence=ev, **options)

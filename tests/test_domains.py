@@ -159,3 +159,16 @@ def test_recovery_from_outer_spheres_and_next_to_an_obstacle():
         assert np.array_equal(p.domains[-1].center, sc.goal_array)
         margins = condition_margins(p.navigation_function(), p.waypoints, p.domains, 1e-3)
         assert all(v["holds"] for v in conditions_summary(margins).values())
+
+
+def test_k_rule_fewest_domains():
+    sc = load_scenario("paper_fig2")
+    a = plan_scenario(sc)
+    b = plan_scenario(sc, k_rule="fewest_domains")
+    assert a.navigation["k_rule"] == "smallest" and b.navigation["k_rule"] == "fewest_domains"
+    ok = [t for t in b.navigation["selection"] if "domains" in t]
+    assert len(b.domains) == min(t["domains"] for t in ok) <= len(a.domains)
+    assert b.k >= a.k == ok[0]["k"]
+    assert _all_hold(b)[0]
+    with pytest.raises(ValueError):
+        plan_scenario(sc, k_rule="largest")
