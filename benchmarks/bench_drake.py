@@ -1,0 +1,96 @@
+"""Benchmark: speed of the Drake navigation diagram (diagrams/navigation.py) on ``paper_fig2``.
+
+One run = :func:`diagrams.navigation.simulate` of ``paper_fig2`` with the default settings (exact
+controller, receding-horizon planner system, RK3 with ``context.SetAccuracy(1e-8)``, white noise
+held for h = ``simulation.noise_period`` = 1 ms, no Meshcat), to the goal. Figures, medians over
+``runs`` seeds:
+
+* real-time factor: simulated seconds per wall-clock second of ``AdvanceTo`` (goal ≥ 5);
+* integrator steps per wall second and wall microseconds per step (the noise hold bounds the step
+  by h, so the factor is about (steps per wall second) · h);
+* the largest switch deviation |‖x_switch − x_i‖ − ε_i| seen (accuracy, goal ≤ 1e-6);
+* the build time of the diagram (planner included; the navigation-function choice is cached).
+
+``run(runs=3) -> dict`` with ``rows`` for ``srhc bench``; ``python benchmarks/bench_drake.py``
+prints it (``--json PATH`` writes it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+
+
+def run(*, runs: int = 3, scenario: str = "paper_fig2", first_seed: int = 0) -> dict:
+    from diagrams.navigation import build_navigation_diagram, simulate
+    from srhc_drake.scenario import load_scenario
+
+    sc = load_scenario(scenario)
+    simulate(sc, first_seed, t_max=0.2)  # warm-up: numba and planner caches
+    rtf, steps_per_s, us_per_step, dev, builds, sims = [], [], [], [], [], []
+    for seed in range(first_seed, first_seed + runs):
+        t0 = time.perf_counter()
+        nav = build_navigation_diagram(sc)
+        builds.append(time.perf_counter() - t0)
+        r = simulate(sc, seed, nav=nav)
+        rtf.append(r.real_time_factor)
+        n = max(1, r.t.size - 1)
+        steps_per_s.append(n / r.wall_time)
+        us_per_step.append(1e6 * r.wall_time / n)
+        dev.append(r.max_switch_deviation)
+        sims.append(r.sim_time)
+    med = statistics.median
+    return {
+        "rows": [
+            {
+                "name": f"Drake diagram real-time factor ({scenario}, default settings)",
+                "value": med(rtf),
+                "unit": "sim-s/s",
+                "goal": 5.0,
+                "better": "higher",
+            },
+            {
+                "name": "Drake diagram integrator steps per wall second",
+                "value": med(steps_per_s),
+                "unit": "1/s",
+            },
+            {
+                "name": "Drake diagram largest switch deviation |‖x − x_i‖ − ε_i|",
+                "value": max(dev),
+                "unit": "m",
+                "goal": 1e-6,
+                "better": "lower",
+            },
+        ],
+        "real_time_factor": rtf,
+        "us_per_step": us_per_step,
+        "sim_seconds": sims,
+        "build_seconds": builds,
+        "noise_period": sc.simulation.noise_period,
+        "accuracy": sc.simulation.accuracy,
+        "runs": runs,
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    r = run(runs=args.runs)
+    for row in r["rows"]:
+        print(f"{row['name']:<72} {row['value']:>10.4g} {row['unit']}")
+    print(
+        f"  per run: RTF {[round(v, 2) for v in r['real_time_factor']]}, "
+        f"µs/step {[round(v) for v in r['us_per_step']]}, sim s {[round(v, 1) for v in r['sim_seconds']]}"
+    )
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(r, fh, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
