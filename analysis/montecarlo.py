@@ -33,7 +33,10 @@ energy is truncated) and counted. :func:`bounded_sweep` runs the bounded variant
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -47,6 +50,10 @@ __all__ = [
     "clopper_pearson",
     "summary",
     "run_study",
+    "prepare_study",
+    "compute_chunk",
+    "assemble_study",
+    "StudyContext",
     "bounded_sweep",
     "compare",
     "variants_for",
@@ -76,17 +83,21 @@ QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 
 
 def summary(x) -> dict:
-    """n, mean, standard error s/√n, standard deviation, min, max and quantiles of finite x."""
+    """n, mean, standard error s/√n, standard deviation, min, max and quantiles of finite x.
+
+    The mean Σx/n and s² = Σ(x − mean)²/(n − 1) use correctly rounded sums (math.fsum).
+    """
     x = np.asarray(x, float)
     x = x[np.isfinite(x)]
     n = int(x.size)
     if n == 0:
         return {"n": 0, "mean": math.nan, "se": math.nan, "std": math.nan}
-    sd = float(np.std(x, ddof=1)) if n > 1 else math.nan
+    mean = math.fsum(x.tolist()) / n  # correctly rounded: independent of the order of x
+    sd = math.sqrt(math.fsum(((x - mean) ** 2).tolist()) / (n - 1)) if n > 1 else math.nan
     q = np.quantile(x, QUANTILES)
     return {
         "n": n,
-        "mean": float(np.mean(x)),
+        "mean": mean,
         "se": sd / math.sqrt(n) if n > 1 else math.nan,
         "std": sd,
         "min": float(np.min(x)),
@@ -112,30 +123,17 @@ def _json(v):
     return v
 
 
-# ------------------------------------------------------------------ columnar records
-@dataclass
-class _Records:
-    """Runs and segments of a study in columns (appended chunk by chunk)."""
-
-    termination: list = field(default_factory=list)  # per run
-    t_end: list = field(default_factory=list)
-    energy: list = field(default_factory=list)
-    min_clearance: list = field(default_factory=list)
-    clearance_bound: list = field(default_factory=list)
-    switches: list = field(default_factory=list)
-    recoveries: list = field(default_factory=list)
-    seg_run: list = field(default_factory=list)  # per segment
-    seg_domain: list = field(default_factory=list)
-    seg_dwell: list = field(default_factory=list)
-    seg_x_entry: list = field(default_factory=list)
-    seg_exit: list = field(default_factory=list)
-    seg_energy: list = field(default_factory=list)
-
-    def arrays(self) -> dict:
-        out = {}
-        for k, v in self.__dict__.items():
-            out[k] = np.concatenate(v) if v else np.zeros(0)
-        return out
+# ------------------------------------------------------------------ per-chunk records
+#: per-run columns of a chunk of runs ``[first, first + count)`` (row p is run ``first + p``)
+RUN_COLUMNS = (
+    "termination", "t_end", "energy", "min_clearance", "clearance_bound", "switches",
+    "recoveries", "run_theory", "run_exact", "run_outer", "run_unmatched",
+)  # fmt: skip
+#: per-segment columns of a chunk: its runs' segments in path order (``seg_run`` local to the chunk)
+SEGMENT_COLUMNS = (
+    "seg_run", "seg_domain", "seg_dwell", "seg_x_entry", "seg_exit", "seg_energy", "seg_theory",
+    "seg_exact", "seg_p_out",
+)  # fmt: skip
 
 
 def _domain_key(plan_domains) -> dict:
@@ -145,30 +143,32 @@ def _domain_key(plan_domains) -> dict:
     }
 
 
-def _records_from_batch(rec: _Records, res, offset: int, scenario) -> None:
-    """Append the runs of one BatchResult chunk (row p is run offset + p)."""
+def _batch_columns(res, scenario) -> dict:
+    """Per-run and per-segment columns of one BatchResult (row p is chunk run p)."""
     P = res.n_paths
     valid = res.valid()
-    rec.termination.append(res.termination.astype(np.int8))
-    rec.t_end.append(res.t_end)
-    rec.energy.append(res.energy)
-    rec.min_clearance.append(res.min_clearance)
     clear_c = scenario.clearance(res.centers)  # (D,)
     b = np.where(valid, clear_c[np.maximum(res.seg_domain, 0)] - res.seg_r_max, np.inf)
-    rec.clearance_bound.append(b.min(axis=1))
-    rec.switches.append(np.sum(valid & (res.seg_exit == 0), axis=1))
-    rec.recoveries.append(np.zeros(P, int))
     rows, cols = np.nonzero(valid)
-    rec.seg_run.append(rows + offset)
-    rec.seg_domain.append(res.seg_domain[rows, cols])
-    rec.seg_dwell.append(res.seg_t_exit[rows, cols] - res.seg_t_entry[rows, cols])
-    rec.seg_x_entry.append(res.seg_x_entry[rows, cols])
-    rec.seg_exit.append(res.seg_exit[rows, cols].astype(np.int8))
-    rec.seg_energy.append(res.seg_energy[rows, cols])
+    return {
+        "termination": res.termination.astype(np.int8),
+        "t_end": np.asarray(res.t_end, float),
+        "energy": np.asarray(res.energy, float),
+        "min_clearance": np.asarray(res.min_clearance, float),
+        "clearance_bound": b.min(axis=1),
+        "switches": np.sum(valid & (res.seg_exit == 0), axis=1).astype(np.int64),
+        "recoveries": np.zeros(P, np.int64),
+        "seg_run": rows.astype(np.int64),
+        "seg_domain": res.seg_domain[rows, cols].astype(np.int64),
+        "seg_dwell": res.seg_t_exit[rows, cols] - res.seg_t_entry[rows, cols],
+        "seg_x_entry": np.ascontiguousarray(res.seg_x_entry[rows, cols]),
+        "seg_exit": res.seg_exit[rows, cols].astype(np.int8),
+        "seg_energy": res.seg_energy[rows, cols],
+    }
 
 
-def _records_from_strings(rec: _Records, strings, offset: int, scenario, keys: dict) -> None:
-    """Append runs given as MarkovStrings (Drake); domains matched to the plan by geometry."""
+def _string_columns(strings, scenario, keys: dict) -> dict:
+    """Columns of runs given as MarkovStrings (Drake); domains matched to the plan by geometry."""
     n = int(scenario.n)
     term, tend, en, mc, cb, sw, recv = [], [], [], [], [], [], []
     sr, sd, sdw, sx, se, sen = [], [], [], [], [], []
@@ -188,25 +188,63 @@ def _records_from_strings(rec: _Records, strings, offset: int, scenario, keys: d
         recv.append(ms.recoveries)
         for s in segs:
             key = (tuple(np.round(np.asarray(s.center, float), 12).tolist()), round(float(s.R), 12))
-            sr.append(offset + j)
+            sr.append(j)
             sd.append(keys.get(key, -1))
             sdw.append(s.dwell)
             sx.append(np.asarray(s.x_entry, float))
             se.append(EXIT_CODES.get(s.exit, 2))
             sen.append(s.energy)
-    rec.termination.append(np.array(term, np.int8))
-    rec.t_end.append(np.array(tend, float))
-    rec.energy.append(np.array(en, float))
-    rec.min_clearance.append(np.array(mc, float))
-    rec.clearance_bound.append(np.array(cb, float))
-    rec.switches.append(np.array(sw, int))
-    rec.recoveries.append(np.array(recv, int))
-    rec.seg_run.append(np.array(sr, int))
-    rec.seg_domain.append(np.array(sd, int))
-    rec.seg_dwell.append(np.array(sdw, float))
-    rec.seg_x_entry.append(np.array(sx, float).reshape(-1, n))
-    rec.seg_exit.append(np.array(se, np.int8))
-    rec.seg_energy.append(np.array(sen, float))
+    return {
+        "termination": np.array(term, np.int8),
+        "t_end": np.array(tend, float),
+        "energy": np.array(en, float),
+        "min_clearance": np.array(mc, float),
+        "clearance_bound": np.array(cb, float),
+        "switches": np.array(sw, np.int64),
+        "recoveries": np.array(recv, np.int64),
+        "seg_run": np.array(sr, np.int64),
+        "seg_domain": np.array(sd, np.int64),
+        "seg_dwell": np.array(sdw, float),
+        "seg_x_entry": np.array(sx, float).reshape(-1, n),
+        "seg_exit": np.array(se, np.int8),
+        "seg_energy": np.array(sen, float),
+    }
+
+
+def _derive(cols: dict, P: int, domains, variant: str, M, tables) -> dict:
+    """Add the theory columns: per segment (not timed out) the theory cost and the exact-law cost
+    at the entry state (:func:`_theory`), for ``bounded`` the outer-exit probability at the entry;
+    per run Σ theory, Σ exact cost (summed domain by domain, in segment order), the number of outer
+    exits and whether a segment matched no plan domain. Each run's values depend on that run only,
+    so a chunk's columns do not depend on how the study is cut into chunks."""
+    sd, sx, sexit, srun = cols["seg_domain"], cols["seg_x_entry"], cols["seg_exit"], cols["seg_run"]
+    K = sd.size
+    th_all, ex_all, p_all = np.full(K, math.nan), np.full(K, math.nan), np.full(K, math.nan)
+    run_theory, run_exact = np.zeros(P), np.zeros(P)
+    for i, d in enumerate(domains):
+        m = sd == i
+        if not m.any():
+            continue
+        done = m & (sexit != 2)
+        if done.any():
+            th, ex = _theory(
+                variant, M, sx[done], d.center, d.eps, d.R, tables[i] if tables else None
+            )
+            th_all[done], ex_all[done] = th, ex
+            np.add.at(run_theory, srun[done], th)
+            np.add.at(run_exact, srun[done], ex)
+        if variant == "bounded":
+            p_all[m] = ep.bounded_outer_exit_probability(sx[m], d.center, d.eps, d.R, M)
+    cols.update(
+        seg_theory=th_all,
+        seg_exact=ex_all,
+        seg_p_out=p_all,
+        run_theory=run_theory,
+        run_exact=run_exact,
+        run_outer=np.bincount(srun[sexit == 1], minlength=P).astype(np.int64),
+        run_unmatched=np.bincount(srun[sd < 0], minlength=P) > 0,
+    )
+    return cols
 
 
 # ------------------------------------------------------------------ the study
@@ -348,6 +386,184 @@ def _numerical_tables(scenario, domains):
     ]
 
 
+@dataclass
+class StudyContext:
+    """Everything a chunk of a study needs: the validated arguments of :func:`run_study`, the plan's
+    domains, the numerical tables (``numerical``) and the navigation function of the verdicts.
+
+    A chunk of runs ``[first, first + count)`` is a pure function of (context, first, count)
+    (:func:`compute_chunk`); the context pickles without its caches (the Drake diagram, the
+    navigation function, which a worker process rebuilds from the plan), so that it can be sent to
+    other processes (:mod:`analysis.studies`)."""
+
+    scenario: object
+    plan: object
+    domains: list
+    variant: str
+    M: float | None
+    engine: str
+    seed: int
+    runs: int
+    verdicts: bool
+    fan: int
+    engine_options: dict
+    tables: list | None = None
+    nav: object = None
+    cache: dict = field(default_factory=dict, repr=False)
+
+    def __getstate__(self):
+        d = dict(self.__dict__)
+        d["cache"] = {}
+        plan = d["plan"]
+        if dataclasses.is_dataclass(plan) and hasattr(plan, "navigation_function"):
+            d["plan"] = dataclasses.replace(plan, nav=None)
+            d["nav"] = None
+        return d
+
+    def navigation(self):
+        if self.nav is None and self.verdicts and hasattr(self.plan, "navigation_function"):
+            self.nav = self.plan.navigation_function()
+        return self.nav
+
+
+def prepare_study(
+    scenario,
+    plan,
+    variant: str,
+    *,
+    runs: int,
+    seed: int = 0,
+    engine: str = "batch",
+    M: float | None = None,
+    verdicts: bool = True,
+    fan: int = 40,
+    nav=None,
+    engine_options: dict | None = None,
+) -> StudyContext:
+    """Validate the arguments of :func:`run_study` and build its :class:`StudyContext`."""
+    if engine not in ENGINES:
+        raise InputError("engine", f"unknown engine {engine!r}; use one of {ENGINES}")
+    variant = scenario.check_controller(variant)
+    if isinstance(runs, bool) or not isinstance(runs, int | np.integer) or runs < 1:
+        raise InputError("runs", f"must be a positive integer, got {runs!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError("seed", f"must be a non-negative integer, got {seed!r}")
+    if isinstance(fan, bool) or not isinstance(fan, int | np.integer) or fan < 0:
+        raise InputError("fan", f"must be a non-negative integer, got {fan!r}")
+    if variant == "bounded":
+        M = float(scenario.controller.M if M is None else M)
+        if not (math.isfinite(M) and M > 0):
+            raise InputError("M", f"must be positive, got {M}")
+    else:
+        M = None
+    domains = list(plan.domains)
+    if not domains:
+        raise InputError("plan.domains", "the plan has no domains")
+    tables = _numerical_tables(scenario, domains) if variant == "numerical" else None
+    return StudyContext(
+        scenario=scenario, plan=plan, domains=domains, variant=variant, M=M, engine=engine,
+        seed=int(seed), runs=int(runs), verdicts=bool(verdicts), fan=int(fan),
+        engine_options=dict(engine_options or {}), tables=tables, nav=nav,
+    )  # fmt: skip
+
+
+def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, float]:
+    """Simulate runs ``[first, first + count)`` of the study and return their columns
+    (:data:`RUN_COLUMNS`, :data:`SEGMENT_COLUMNS`, per-run verdict counts, the switch states of
+    the chunk's first ``fan`` runs) and the engine's wall seconds. Batch run ``i`` is path ``i`` of
+    the noise stream ``seed``; Drake run ``i`` is seeded with ``seed + i``. The columns depend only
+    on (context, first, count)."""
+    from analysis.runs import CHECKS, check_run
+
+    first, count = int(first), int(count)
+    if first < 0 or count < 1 or first + count > ctx.runs:
+        raise InputError("chunk", f"runs [{first}, {first + count}) not inside [0, {ctx.runs})")
+    scenario = ctx.scenario
+    counts = np.zeros((len(CHECKS), 3), np.int64)  # holds, fails, unchecked
+    all_hold = 0
+    ex_run, ex_failed = [], []
+    fan_run, fan_pts, traj = [], [], []
+    nav = ctx.navigation() if ctx.verdicts else None
+
+    def tally(ms, run_index):
+        nonlocal all_hold
+        v = check_run(ms, scenario=scenario, V=nav)
+        for j, c in enumerate(CHECKS):
+            ch = v.checks[c]
+            counts[j, 0 if ch.holds else (2 if ch.holds is None else 1)] += 1
+        if v.all_hold:
+            all_hold += 1
+        elif len(ex_run) < 5:
+            ex_run.append(run_index)
+            ex_failed.append(list(v.failed))
+
+    te = time.perf_counter()
+    if ctx.engine == "batch":
+        from srhc_drake.engine import simulate_scenario
+
+        kw = dict(ctx.engine_options)
+        if ctx.variant == "bounded":
+            kw["M"] = ctx.M
+        if ctx.tables is not None:
+            kw["tables"] = ctx.tables
+        res = simulate_scenario(
+            scenario, ctx.domains, count, seed=ctx.seed, variant=ctx.variant, first_path=first,
+            **kw,
+        )  # fmt: skip
+        engine_seconds = time.perf_counter() - te
+        cols = _batch_columns(res, scenario)
+        for p in range(count):
+            ns = int(res.n_segments[p])
+            if len(fan_run) < ctx.fan and ns:
+                fan_run.append(first + p)
+                fan_pts.append(np.vstack([res.seg_x_entry[p, :1], res.seg_x_exit[p, :ns]]))
+            if ctx.verdicts:
+                tally(res.markov_string(p), first + p)
+            elif len(fan_run) >= ctx.fan:
+                break
+    else:
+        from diagrams.navigation import build_navigation_diagram, simulate
+        from srhc_drake.domains import RecedingHorizon
+
+        diagram = ctx.cache.get("diagram")
+        if diagram is None:
+            rh = RecedingHorizon(scenario, seed=getattr(ctx.plan, "seed", None))
+            diagram = build_navigation_diagram(scenario, controller=ctx.variant, M=ctx.M, plan=rh)
+            ctx.cache["diagram"] = diagram
+        strings, engine_seconds = [], 0.0
+        for i in range(first, first + count):
+            te = time.perf_counter()
+            r = simulate(scenario, ctx.seed + i, controller=ctx.variant, M=ctx.M, nav=diagram)
+            engine_seconds += time.perf_counter() - te
+            ms = r.markov
+            strings.append(ms)
+            if len(fan_run) < ctx.fan and ms.segments:
+                fan_run.append(i)
+                fan_pts.append(np.array([ms.segments[0].x_entry] + [s.x_exit for s in ms.segments]))
+            if len(traj) < ctx.fan:
+                step = max(1, r.x.shape[0] // 2000)
+                traj.append(np.ascontiguousarray(r.x[::step]))
+            if ctx.verdicts:
+                tally(ms, i)
+        cols = _string_columns(strings, scenario, _domain_key(ctx.domains))
+    _derive(cols, count, ctx.domains, ctx.variant, ctx.M, ctx.tables)
+    n = int(scenario.n)
+    cols.update(
+        first=np.int64(first),
+        count=np.int64(count),
+        verdict_counts=counts,
+        verdict_all_hold=np.int64(all_hold),
+        example_run=np.array(ex_run, np.int64),
+        example_failed=np.array(json.dumps(ex_failed)),
+        fan_run=np.array(fan_run, np.int64),
+        fan_len=np.array([len(p) for p in fan_pts], np.int64),
+        fan_pts=np.concatenate(fan_pts) if fan_pts else np.zeros((0, n)),
+        traj_len=np.array([len(t) for t in traj], np.int64),
+        traj_pts=np.concatenate(traj) if traj else np.zeros((0, n + 1)),
+    )
+    return cols, engine_seconds
+
+
 def run_study(
     scenario,
     plan,
@@ -372,119 +588,112 @@ def run_study(
     of :func:`analysis.runs.check_run`. ``fan``: how many runs keep their switch states (and, with
     Drake, their logged trajectory) for the plots. ``engine_options``: extra keyword arguments of
     :func:`srhc_drake.engine.simulate_scenario`.
+
+    The runs are simulated in chunks (:func:`compute_chunk`) and the statistics assembled from the
+    chunks in path order (:func:`assemble_study`) with correctly rounded sums, so the result does
+    not depend on ``chunk``; :mod:`analysis.studies` runs the same chunks durably (to disk, with
+    resume) or on Dask workers.
     """
-    from analysis.runs import CHECKS, check_run
-
-    if engine not in ENGINES:
-        raise InputError("engine", f"unknown engine {engine!r}; use one of {ENGINES}")
-    variant = scenario.check_controller(variant)
-    if isinstance(runs, bool) or not isinstance(runs, int | np.integer) or runs < 1:
-        raise InputError("runs", f"must be a positive integer, got {runs!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise InputError("seed", f"must be a non-negative integer, got {seed!r}")
-    if not isinstance(chunk, int | np.integer) or chunk < 1:
+    ctx = prepare_study(
+        scenario, plan, variant, runs=runs, seed=seed, engine=engine, M=M, verdicts=verdicts,
+        fan=fan, nav=nav, engine_options=engine_options,
+    )  # fmt: skip
+    if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
         raise InputError("chunk", f"must be a positive integer, got {chunk!r}")
-    if variant == "bounded":
-        M = float(scenario.controller.M if M is None else M)
-        if not (math.isfinite(M) and M > 0):
-            raise InputError("M", f"must be positive, got {M}")
-    else:
-        M = None
-    domains = list(plan.domains)
-    if nav is None and verdicts:
-        nav = plan.navigation_function() if hasattr(plan, "navigation_function") else None
-    tables = _numerical_tables(scenario, domains) if variant == "numerical" else None
-    keys = _domain_key(domains)
+    from tqdm import tqdm
 
-    rec = _Records()
-    counts = {c: {"holds": 0, "fails": 0, "unchecked": 0} for c in CHECKS}
+    t0 = time.perf_counter()
+    engine_seconds = 0.0
+    chunks = []
+    bar = tqdm(
+        total=runs, unit="run", desc=f"{engine} {ctx.variant}", disable=not progress, leave=False
+    )
+    try:
+        for first in range(0, runs, int(chunk)):
+            m = min(int(chunk), runs - first)
+            cols, es = compute_chunk(ctx, first, m)
+            engine_seconds += es
+            chunks.append(cols)
+            bar.update(m)
+    finally:
+        bar.close()
+    return assemble_study(ctx, chunks, wall=time.perf_counter() - t0, engine_seconds=engine_seconds)
+
+
+def _open_chunks(chunks):
+    """Yield each chunk's columns (a dict, or an ``.npz`` path opened lazily) in the given order."""
+    for c in chunks:
+        if isinstance(c, str | os.PathLike):
+            with np.load(c, allow_pickle=False) as z:
+                yield z
+        else:
+            yield c
+
+
+def _fsum_mean(v) -> float:
+    """Correctly rounded mean of v (math.fsum): the same whatever order the values came in."""
+    v = np.asarray(v, float)
+    if v.size == 0:
+        return math.nan
+    try:
+        return math.fsum(v.tolist()) / v.size
+    except ValueError:  # inf − inf
+        return math.nan
+
+
+def assemble_study(ctx: StudyContext, chunks, *, wall: float, engine_seconds: float):
+    """The :class:`VariantStudy` of chunks covering runs ``[0, ctx.runs)`` in path order.
+
+    ``chunks``: the columns of :func:`compute_chunk` (dicts) or paths of ``.npz`` files holding
+    them. Streams: one pass keeps the per-run columns (a few float64 per run) and the integer
+    tallies, then one pass per domain gathers that domain's segments; per-segment arrays of the
+    whole study are never held at once. Sums are correctly rounded (math.fsum), counts exact,
+    quantiles from the gathered arrays, so the result depends on the runs only, not on the chunks.
+    """
+    from analysis.runs import CHECKS
+
+    scenario, domains, variant, M, runs = ctx.scenario, ctx.domains, ctx.variant, ctx.M, ctx.runs
+    D = len(domains)
+    cols = {k: [] for k in RUN_COLUMNS}
+    vcounts = np.zeros((len(CHECKS), 3), np.int64)
     all_hold = 0
     failed_examples: list[dict] = []
     fan_paths: list[np.ndarray] = []
     fan_traj: list[np.ndarray] = []
-    t0 = time.perf_counter()
-    engine_seconds = 0.0
-
-    def tally(ms, run_index):
-        nonlocal all_hold
-        v = check_run(ms, scenario=scenario, V=nav)
-        for c, ch in v.checks.items():
-            counts[c]["holds" if ch.holds else ("unchecked" if ch.holds is None else "fails")] += 1
-        if v.all_hold:
-            all_hold += 1
-        elif len(failed_examples) < 5:
-            failed_examples.append({"run": run_index, "failed": v.failed})
-
-    def keep_fan(ms):
-        if len(fan_paths) < fan and ms.segments:
-            pts = [ms.segments[0].x_entry] + [s.x_exit for s in ms.segments]
-            fan_paths.append(np.array(pts))
-
-    from tqdm import tqdm
-
-    bar = tqdm(
-        total=runs, unit="run", desc=f"{engine} {variant}", disable=not progress, leave=False
-    )
-    try:
-        if engine == "batch":
-            from srhc_drake.engine import simulate_scenario
-
-            kw = dict(engine_options or {})
-            if variant == "bounded":
-                kw["M"] = M
-            if tables is not None:
-                kw["tables"] = tables
-            done = 0
-            while done < runs:
-                m = min(chunk, runs - done)
-                te = time.perf_counter()
-                res = simulate_scenario(
-                    scenario, domains, m, seed=seed, variant=variant, first_path=done, **kw
-                )
-                engine_seconds += time.perf_counter() - te
-                _records_from_batch(rec, res, done, scenario)
-                if verdicts or len(fan_paths) < fan:
-                    for p in range(m):
-                        if not verdicts and len(fan_paths) >= fan:
-                            break
-                        ms = res.markov_string(p)
-                        keep_fan(ms)
-                        if verdicts:
-                            tally(ms, done + p)
-                done += m
-                bar.update(m)
-        else:
-            from diagrams.navigation import build_navigation_diagram, simulate
-            from srhc_drake.domains import RecedingHorizon
-
-            rh = RecedingHorizon(scenario, seed=getattr(plan, "seed", None))
-            diagram = build_navigation_diagram(scenario, controller=variant, M=M, plan=rh)
-            for i in range(runs):
-                te = time.perf_counter()
-                r = simulate(scenario, int(seed) + i, controller=variant, M=M, nav=diagram)
-                engine_seconds += time.perf_counter() - te
-                _records_from_strings(rec, [r.markov], i, scenario, keys)
-                keep_fan(r.markov)
-                if len(fan_traj) < fan:
-                    step = max(1, r.x.shape[0] // 2000)
-                    fan_traj.append(r.x[::step].copy())
-                if verdicts:
-                    tally(r.markov, i)
-                bar.update(1)
-    finally:
-        bar.close()
-    A = rec.arrays()
-    return _assemble(
-        scenario, plan, domains, variant, M, engine, seed, runs, A, counts, all_hold,
-        failed_examples, verdicts, tables, fan_paths, fan_traj,
-        time.perf_counter() - t0, engine_seconds,
-    )  # fmt: skip
-
-
-def _assemble(
-    scenario, plan, domains, variant, M, engine, seed, runs, A, counts, all_hold,
-    failed_examples, verdicts, tables, fan_paths, fan_traj, wall, engine_seconds,
-) -> VariantStudy:  # fmt: skip
+    tallies = np.zeros((D, 3), np.int64)  # per domain: inner, outer, timeout exits
+    outer_total = unmatched = 0
+    nxt = 0
+    for z in _open_chunks(chunks):
+        first, count = int(z["first"]), int(z["count"])
+        if first != nxt:
+            raise InputError("chunks", f"runs [{nxt}, {first}) are missing or overlap")
+        nxt = first + count
+        for k in RUN_COLUMNS:
+            cols[k].append(np.asarray(z[k]))
+        sd, sexit = np.asarray(z["seg_domain"]), np.asarray(z["seg_exit"])
+        ok = sd >= 0
+        for e in range(3):
+            tallies[:, e] += np.bincount(sd[ok & (sexit == e)], minlength=D)[:D]
+        outer_total += int(np.sum(sexit == 1))
+        unmatched += int(np.sum(~ok))
+        vcounts += np.asarray(z["verdict_counts"])
+        all_hold += int(z["verdict_all_hold"])
+        for r, f in zip(
+            np.asarray(z["example_run"]).tolist(), json.loads(str(z["example_failed"]))
+        ):
+            if len(failed_examples) < 5:
+                failed_examples.append({"run": int(r), "failed": f})
+        pts, lens = np.asarray(z["fan_pts"]), np.asarray(z["fan_len"])
+        for a, b in zip(np.cumsum(lens) - lens, np.cumsum(lens)):
+            if len(fan_paths) < ctx.fan:
+                fan_paths.append(pts[a:b])
+        pts, lens = np.asarray(z["traj_pts"]), np.asarray(z["traj_len"])
+        for a, b in zip(np.cumsum(lens) - lens, np.cumsum(lens)):
+            if len(fan_traj) < ctx.fan:
+                fan_traj.append(pts[a:b])
+    if nxt != runs:
+        raise InputError("chunks", f"cover runs [0, {nxt}), the study has {runs}")
+    A = {k: np.concatenate(v) for k, v in cols.items()}
     term = A["termination"]
     goal = term == GOAL
     successes = int(goal.sum())
@@ -495,80 +704,78 @@ def _assemble(
     arrival = np.where(goal, A["t_end"], np.nan)
     energy_ok = np.where(goal, A["energy"], np.nan)
 
-    # per domain
+    # per domain: one streaming pass over the chunks for each domain
     per_domain = []
-    sd, sx, sexit, sen, sdw, srun = (
-        A["seg_domain"], A["seg_x_entry"], A["seg_exit"], A["seg_energy"], A["seg_dwell"],
-        A["seg_run"],
-    )  # fmt: skip
-    run_theory = np.zeros(runs)
-    run_exact = np.zeros(runs)
     for i, d in enumerate(domains):
-        m = sd == i
-        entries = int(m.sum())
+        inner_i, outer_i, to_i = (int(v) for v in tallies[i])
+        entries = inner_i + outer_i + to_i
         row = {
             "domain": i + 1,
             "center": np.asarray(d.center, float).tolist(),
             "R": float(d.R),
             "eps": float(d.eps),
             "entries": entries,
-            "inner": int(np.sum(m & (sexit == 0))),
-            "outer": int(np.sum(m & (sexit == 1))),
-            "timeouts": int(np.sum(m & (sexit == 2))),
+            "inner": inner_i,
+            "outer": outer_i,
+            "timeouts": to_i,
         }
         if entries:
-            done = m & (sexit != 2)
-            x = sx[done]
-            th, ex = _theory(variant, M, x, d.center, d.eps, d.R, tables[i] if tables else None)
-            cost = sen[done] + (M * (sexit[done] == 1) if variant == "bounded" else 0.0)
-            np.add.at(run_theory, srun[done], th)
-            np.add.at(run_exact, srun[done], ex)
+            g = {k: [] for k in ("dwell", "energy", "exit", "theory", "exact", "p")}
+            for z in _open_chunks(chunks):
+                sd, sexit = np.asarray(z["seg_domain"]), np.asarray(z["seg_exit"])
+                m = sd == i
+                done = m & (sexit != 2)
+                g["dwell"].append(np.asarray(z["seg_dwell"])[done])
+                g["energy"].append(np.asarray(z["seg_energy"])[done])
+                g["exit"].append(sexit[done])
+                g["theory"].append(np.asarray(z["seg_theory"])[done])
+                g["exact"].append(np.asarray(z["seg_exact"])[done])
+                if variant == "bounded":
+                    g["p"].append(np.asarray(z["seg_p_out"])[m])
+            g = {k: np.concatenate(v) if v else np.zeros(0) for k, v in g.items()}
+            th, ex, en = g["theory"], g["exact"], g["energy"]
+            cost = en + (M * (g["exit"] == 1) if variant == "bounded" else 0.0)
             diff = summary(cost - th)
-            es = summary(sen[done])
+            mean_cost, mean_th, mean_ex = _fsum_mean(cost), _fsum_mean(th), _fsum_mean(ex)
             row.update(
-                exit_time=summary(sdw[done]),
-                energy=es,
+                exit_time=summary(g["dwell"]),
+                energy=summary(en),
                 cost=summary(cost),
                 theory_I=summary(th),
                 exact_I=summary(ex),
                 difference=diff,
                 z=diff["mean"] / diff["se"] if diff.get("se") and diff["se"] > 0 else math.nan,
-                relative_error=(
-                    float(np.mean(cost) / np.mean(th) - 1) if np.mean(th) > 0 else math.nan
-                ),
-                energy_over_exact_I=(
-                    float(np.mean(sen[done]) / np.mean(ex)) if np.mean(ex) > 0 else math.nan
-                ),
+                relative_error=(mean_cost / mean_th - 1) if mean_th > 0 else math.nan,
+                energy_over_exact_I=(_fsum_mean(en) / mean_ex) if mean_ex > 0 else math.nan,
             )
             if variant == "bounded":
-                p = ep.bounded_outer_exit_probability(sx[m], d.center, d.eps, d.R, M)
-                sp, vp = float(np.sum(p)), float(np.sum(p * (1 - p)))
+                p = g["p"]
+                sp, vp = math.fsum(p.tolist()), math.fsum((p * (1 - p)).tolist())
                 row.update(
                     p_out_measured=row["outer"] / entries,
                     p_out_theory=sp / entries,
                     z_out=(row["outer"] - sp) / math.sqrt(vp) if vp > 0 else math.nan,
                 )
         per_domain.append(row)
-    unmatched = int(np.sum(sd < 0))
 
     # run-level Fleming comparison: Σ over the run's segments of cost vs Σ theory, goal runs
-    cost_run = A["energy"] + (
-        M * np.bincount(srun[sexit == 1], minlength=runs) if variant == "bounded" else 0.0
-    )
+    cost_run = A["energy"] + (M * A["run_outer"] if variant == "bounded" else 0.0)
     full = goal if variant != "bounded" else (term != TIMEOUT)
     if unmatched:
-        full = full & ~np.isin(np.arange(runs), srun[sd < 0])
+        full = full & ~A["run_unmatched"].astype(bool)
+    run_theory, run_exact = A["run_theory"], A["run_exact"]
     diff = summary((cost_run - run_theory)[full])
     dex = summary((A["energy"] - run_exact)[full])
-    ratio_den = float(np.mean(run_theory[full])) if np.any(full) else math.nan
+    ratio_den = _fsum_mean(run_theory[full])
+    cost_mean = _fsum_mean(cost_run[full])
     fleming = {
         "runs": int(np.sum(full)),
-        "cost_mean": float(np.mean(cost_run[full])) if np.any(full) else math.nan,
+        "cost_mean": cost_mean,
         "theory_mean": ratio_den,
-        "exact_I_mean": float(np.mean(run_exact[full])) if np.any(full) else math.nan,
+        "exact_I_mean": _fsum_mean(run_exact[full]),
         "difference": diff,
         "z": diff["mean"] / diff["se"] if diff.get("se") and diff["se"] > 0 else math.nan,
-        "ratio": (float(np.mean(cost_run[full])) / ratio_den) if ratio_den > 0 else math.nan,
+        "ratio": (cost_mean / ratio_den) if ratio_den > 0 else math.nan,
         # energy against the optimal (exact-law) cost at the same entry states: ≥ 0 in mean
         "difference_to_exact_I": dex,
         "z_to_exact_I": dex["mean"] / dex["se"] if dex.get("se") and dex["se"] > 0 else math.nan,
@@ -584,8 +791,13 @@ def _assemble(
         }[variant],
     }
 
-    vd = {"checked": bool(verdicts)}
-    if verdicts:
+    vd = {"checked": bool(ctx.verdicts)}
+    if ctx.verdicts:
+        counts = {
+            c: {"holds": int(vcounts[j, 0]), "fails": int(vcounts[j, 1]),
+                "unchecked": int(vcounts[j, 2])}
+            for j, c in enumerate(CHECKS)
+        }  # fmt: skip
         vd.update(counts=counts, all_hold=int(all_hold), examples=failed_examples)
     bounded = None
     if variant == "bounded":
@@ -597,12 +809,12 @@ def _assemble(
             mission_failure_ci=clopper_pearson(k_fail, runs),
             recovery=(
                 "the batch engine has no recovery: an outer exit ends the run"
-                if engine == "batch"
+                if ctx.engine == "batch"
                 else "the Drake planner replans after an outer exit"
             ),
-            outer_exits_total=int(np.sum(sexit == 1)),
-            p_out_theory_total=float(
-                sum(r.get("p_out_theory", 0) * r["entries"] for r in per_domain)
+            outer_exits_total=int(outer_total),
+            p_out_theory_total=math.fsum(
+                r.get("p_out_theory", 0) * r["entries"] for r in per_domain
             ),
         )
     ci = clopper_pearson(successes, runs)
@@ -611,8 +823,8 @@ def _assemble(
         scenario=str(getattr(scenario, "name", "")),
         variant=variant,
         M=M,
-        engine=engine,
-        seed=int(seed),
+        engine=ctx.engine,
+        seed=int(ctx.seed),
         runs=int(runs),
         successes=successes,
         collisions=collisions,
