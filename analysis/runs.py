@@ -10,7 +10,11 @@ same record, so :func:`check_run` checks both. The checks, and what each one rea
                       ended on their inner sphere) is finite and equals the number of domains
                       traversed, the domain indices increase strictly, and the string is continuous
                       (Dirac renewal kernel, no state reset): ``t_entry`` of a segment is the
-                      ``t_exit`` of the previous one and ``x_entry`` its ``x_exit``.
+                      ``t_exit`` of the previous one and ``x_entry`` its ``x_exit``. With
+                      recoveries (bounded law in the Drake diagram: an outer exit followed by a
+                      replan, the indices restarting), each recovery counts as a transition and
+                      starts a new generation of indices; a run that ends with an outer exit or a
+                      time-out has traversed its last domain without a switch and fails.
 ``inner_exits``       (7): every segment ended on its inner sphere ``N_i`` (no outer exit, no
                       time-out), and its exit state lies on ``N_i`` (``| ‖x − x_i‖ − ε_i | ≤
                       sphere_tol``; the largest deviation is reported).
@@ -202,10 +206,19 @@ def check_run(
         raise InputError("gamma_slope", f"must be a finite non-negative number, got {gamma_slope}")
 
     # -- switches finite, equal to the domains traversed, string continuous ---------------
+    # a segment that ends on its outer sphere and is followed by another one was recovered
+    # (Drake, bounded law): the planner replanned and the domain indices restart; each such
+    # recovery is a transition of the string and starts a new generation of indices.
     switches = sum(1 for s in segs if s.exit == INNER)
-    domains = [s.domain for s in segs]
-    traversed = len(set(domains))
-    increasing = all(b > a for a, b in zip(domains, domains[1:]))
+    recovered = sum(1 for s in segs[:-1] if s.exit == OUTER)
+    gen, keys, increasing = 0, [], True
+    for j, s in enumerate(segs):
+        if j and segs[j - 1].exit == OUTER:
+            gen += 1
+        elif j and s.domain <= segs[j - 1].domain:
+            increasing = False
+        keys.append((gen, s.domain))
+    traversed = len(set(keys))
     times = [v for s in segs for v in (s.t_entry, s.t_exit)]
     finite_times = all(math.isfinite(t) for t in times)
     gap_t = max((abs(b.t_entry - a.t_exit) for a, b in zip(segs, segs[1:])), default=0.0)
@@ -214,10 +227,17 @@ def check_run(
     )
     continuous = gap_t <= 1e-12 * max(1.0, abs(segs[-1].t_exit)) and gap_x <= 1e-9 if S else True
     checks["switches_finite"] = Check(
-        holds=bool(S > 0 and finite_times and switches == traversed and increasing and continuous),
+        holds=bool(
+            S > 0
+            and finite_times
+            and switches + recovered == traversed
+            and increasing
+            and continuous
+        ),
         value=switches,
         info={
             "domains_traversed": traversed,
+            "recovered_outer_exits": recovered,
             "indices_increasing": increasing,
             "finite_times": finite_times,
             "continuous": bool(continuous),
@@ -251,27 +271,47 @@ def check_run(
 
     # -- V decrease at the switch states ----------------------------------------------------
     Vf = _value_function(V, scenario, k)
-    inner_prefix = []
-    for s in segs:
-        if s.exit != INNER:
-            break
-        inner_prefix.append(s)
+    # per generation (a new one after each recovered outer exit): its run of inner exits
+    chains, cur = [], []
+    for j, sg in enumerate(segs):
+        if j and segs[j - 1].exit == OUTER:
+            chains.append(cur)
+            cur = []
+        cur.append(sg)
+    chains.append(cur)
     if Vf is None or goal is None or not S:
         checks["v_decrease"] = Check(None, None, {"reason": "no V or goal given"})
         checks["strictly_decreasing"] = Check(None, None, {"reason": "no V given"})
     else:
-        states = np.array([segs[0].x_entry] + [s.x_exit for s in inner_prefix])
-        v = Vf(states)
-        wps = np.array([segs[0].x_entry] + [s.center for s in inner_prefix[:-1]])
-        gam = gamma_slope * np.linalg.norm(wps - goal, axis=1) if len(inner_prefix) else np.zeros(0)
-        dv = np.diff(v)
-        margins = -gam - dv
-        if margins.size:
-            j = int(np.argmin(margins))
+        margins, dvs, vals = [], [], []
+        for chain in chains:
+            inner = []
+            for sg in chain:
+                if sg.exit != INNER:
+                    break
+                inner.append(sg)
+            if not inner:
+                continue
+            states = np.array([chain[0].x_entry] + [sg.x_exit for sg in inner])
+            v = Vf(states)
+            wps = np.array([chain[0].x_entry] + [sg.center for sg in inner[:-1]])
+            gam = gamma_slope * np.linalg.norm(wps - goal, axis=1)
+            dv = np.diff(v)
+            margins.append(-gam - dv)
+            dvs.append(dv)
+            vals.append(v.tolist())
+        if margins:
+            m = np.concatenate(margins)
+            dv = np.concatenate(dvs)
+            j = int(np.argmin(m))
             checks["v_decrease"] = Check(
-                holds=bool(np.all(margins >= 0)),
-                value=float(margins[j]),
-                info={"worst_switch": j + 1, "V": v.tolist(), "switches_checked": int(dv.size)},
+                holds=bool(np.all(m >= 0)),
+                value=float(m[j]),
+                info={
+                    "worst_switch": j + 1,
+                    "V": vals[0] if len(vals) == 1 else vals,
+                    "switches_checked": int(m.size),
+                },
             )
             checks["strictly_decreasing"] = Check(
                 holds=bool(np.all(dv < 0)),

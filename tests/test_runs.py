@@ -220,3 +220,30 @@ def test_engine_runs_pass_on_a_valid_plan():
     for i in range(res.n_paths):
         v = check_run(res.markov_string(i), scenario=sc, V=nav)
         assert v.all_hold, (i, v.table())
+
+
+def test_recovered_run():
+    """Bounded law with recovery: an outer exit, a replan (indices restart), then the goal."""
+    ms = good_string()
+    s = ms.segments[1]
+    x_out = s.center + np.array([0.0, R])  # left D_2 through its outer sphere
+    ms.segments[1] = Segment(s.domain, s.center, s.R, s.eps, s.t_entry, s.t_exit, s.x_entry,
+                             x_out, OUTER, s.energy, R)  # fmt: skip
+    # new plan from x_out: two domains, indices 0, 1, the last one at the goal
+    c0 = np.array([-1.0, 0.6])
+    x1 = c0 + 0.1 * (-c0 / np.linalg.norm(c0))
+    ms.segments[2:] = [
+        Segment(0, c0, 1.0, 0.1, 2.0, 3.0, x_out, x1, INNER, 0.5, 0.9),
+        Segment(1, GOAL_X, 1.5, 0.2, 3.0, 4.0, x1, np.array([-0.2, 0.0]), INNER, 0.5, 1.2),
+    ]
+    ms.recoveries = 1
+    v = verdicts(ms)
+    assert v.switches_finite.holds is True, v.switches_finite
+    assert v.switches_finite.info["recovered_outer_exits"] == 1
+    assert v.inner_exits.holds is False and v.inner_exits.info["outer_exits"] == 1
+    assert v.reached_goal.holds is True
+    assert v.v_decrease.holds is True and v.v_decrease.info["switches_checked"] == 3
+    # without the recovery the restart of the indices breaks the string
+    ms.segments[1].exit = INNER
+    ms.segments[1].x_exit = s.x_exit
+    assert verdicts(ms).switches_finite.holds is False
