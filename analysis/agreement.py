@@ -87,20 +87,16 @@ def compare_samples(a, b, *, alpha: float = ALPHA, z_max: float = Z_MAX) -> dict
 # ------------------------------------------------------------------------- Drake side
 def _drake_chunk(args) -> list[dict]:
     scenario_ref, seeds, controller, plan_domains, t_max, noise_period = args
-    from diagrams.navigation import simulate
+    from diagrams.navigation import build_navigation_diagram, simulate
     from srhc_drake.scenario import load_scenario
 
     scenario = load_scenario(scenario_ref) if isinstance(scenario_ref, str) else scenario_ref
+    nav = build_navigation_diagram(
+        scenario, controller=controller, plan=plan_domains, noise_period=noise_period
+    )
     out = []
     for seed in seeds:
-        r = simulate(
-            scenario,
-            int(seed),
-            controller=controller,
-            plan=plan_domains,
-            t_max=t_max,
-            noise_period=noise_period,
-        )
+        r = simulate(scenario, int(seed), nav=nav, t_max=t_max)
         ms = r.markov
         doms = [(tuple(np.round(s.center, 12)), s.eps, s.R) for s in ms.segments]
         out.append(

@@ -227,7 +227,9 @@ def simulate(
     """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise InputError("seed", f"must be a non-negative integer, got {seed!r}")
-    if nav is None:
+    if nav is not None:
+        nav.planner.reset()
+    else:
         nav = build_navigation_diagram(
             scenario,
             controller=controller,

@@ -22,9 +22,10 @@ is split into three ``LeafSystem`` s that ``diagrams/navigation.py`` wires toget
 :class:`ExitTimeController`
     the hybrid switched system. Its abstract state holds the mode: the Markov string being
     recorded (closed :class:`~srhc_drake.markov.Segment` s, entry time/state/energy of the open
-    one, the run status) — the active domain index is the one the ``plan`` input names; its
-    continuous state is the control energy ∫ ½ uᵀ a⁻¹ u dt (paper's incremental cost L(x, u),
-    after (11)). It reads ``x`` and ``plan`` and outputs ``u`` from the variant ``exact`` |
+    one, the run status) — the active domain index is the one the ``plan`` input names. The
+    control energy ∫ ½ uᵀ a⁻¹ u dt (the paper's incremental cost L(x, u), after (11)) is the
+    state of a small C++ integrator (:func:`make_energy_integrator`, ė = ½ uᵀ a⁻¹ u) read on the
+    ``energy`` input at each switch. It reads ``x`` and ``plan`` and outputs ``u`` from the variant ``exact`` |
     ``paper`` | ``bounded`` (penalty M) through :mod:`srhc_drake.exit_problem` (``control_point``
     on ``ExitLaw.params``, written into a buffer), or ``numerical`` through
     :mod:`srhc_drake.numerical_exit` (one tabulated solution per domain). Three witness
@@ -63,6 +64,18 @@ is split into three ``LeafSystem`` s that ``diagrams/navigation.py`` wires toget
 
 Abstract values are immutable (``Horizon``, ``ControllerMode``), so Drake's clone of an abstract
 state is a reference copy.
+
+Accuracy of the switching (what the witnesses do and do not do). The witness functions locate
+the crossing of the *simulated* path with a sphere to within the isolation window 0.01 · accuracy
+seconds (DESIGN.md §4), so every recorded switch state lies on its sphere to ~|ẋ| · 1e-10 m
+with the default accuracy 1e-8. The simulated path, however, is the Wong–Zakai path: between two
+noise samples it is smooth, while a Brownian path would wander by O(σ√h). Crossings that the
+Brownian bridge would make between samples are missed, so the first passage to an ε-sphere is
+detected late, as for a discretely monitored barrier: to first order the sphere is effectively
+shrunk by β σ_r √h with β = −ζ(½)/√(2π) ≈ 0.5826 (Broadie, Glasserman & Kou 1997). With
+h = 1 ms and σ = 1 that is 0.018 m, a delay of a few per cent of the mean dwell time; the batch
+engine (:mod:`srhc_drake.engine`) corrects for it with the Brownian-bridge crossing probability.
+``analysis/agreement.py`` measures the resulting difference between the two simulators.
 """
 
 from __future__ import annotations
@@ -779,6 +792,7 @@ class RecedingHorizonPlanner(LeafSystem):
         self.source = source
         self.recover = bool(recover)
         x0 = np.asarray(x0, dtype=float)
+        self._x0 = x0.copy()
         self.initial_horizon = source.start(x0)
         self.x_port = self.DeclareVectorInputPort("x", n)
         self._h_index = self.DeclareAbstractState(AbstractValue.Make(self.initial_horizon))
@@ -810,6 +824,12 @@ class RecedingHorizonPlanner(LeafSystem):
 
     def horizon(self, context) -> Horizon:
         return context.get_abstract_state(self._h_index).get_value()
+
+    def reset(self) -> None:
+        """Restart the horizon source before reusing the diagram for another run (a stateful
+        receding horizon replays its deterministic first window; the context's initial
+        :class:`Horizon` is unchanged)."""
+        self.source.start(self._x0)
 
     def _calc_active(self, context, output):
         d = self.horizon(context).active

@@ -76,3 +76,14 @@ def test_paper_fig2_run_passes_the_per_run_checks(run0, scenario):
     runs = pytest.importorskip("analysis.runs")
     v = runs.check_run(run0.markov, scenario=scenario)
     assert v.all_hold, v.table()
+
+
+def test_reused_diagram_gives_the_same_run(scenario):
+    """A diagram reused for a second run (its receding-horizon source restarted) reproduces the
+    run of a freshly built one."""
+    nav = build_navigation_diagram(scenario)
+    simulate(scenario, 8, nav=nav, t_max=1.5)
+    again = simulate(scenario, 9, nav=nav, t_max=1.5)
+    fresh = simulate(scenario, 9, t_max=1.5)
+    np.testing.assert_array_equal(again.x, fresh.x)
+    assert again.markov.to_dict() == fresh.markov.to_dict()
