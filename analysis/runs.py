@@ -219,12 +219,14 @@ def check_run(
             increasing = False
         keys.append((gen, s.domain))
     traversed = len(set(keys))
+    dim = len(segs[0].x_entry) if S else 1
+    Xin = np.array([sg.x_entry for sg in segs], float).reshape(S, dim)
+    Xout = np.array([sg.x_exit for sg in segs], float).reshape(S, dim)
+    Cs = np.array([sg.center for sg in segs], float).reshape(S, dim)
     times = [v for s in segs for v in (s.t_entry, s.t_exit)]
     finite_times = all(math.isfinite(t) for t in times)
     gap_t = max((abs(b.t_entry - a.t_exit) for a, b in zip(segs, segs[1:])), default=0.0)
-    gap_x = max(
-        (float(np.linalg.norm(b.x_entry - a.x_exit)) for a, b in zip(segs, segs[1:])), default=0.0
-    )
+    gap_x = float(np.sqrt(np.max(np.sum((Xin[1:] - Xout[:-1]) ** 2, axis=1)))) if S > 1 else 0.0
     continuous = gap_t <= 1e-12 * max(1.0, abs(segs[-1].t_exit)) and gap_x <= 1e-9 if S else True
     checks["switches_finite"] = Check(
         holds=bool(
@@ -249,8 +251,9 @@ def check_run(
     # -- inner exits on the sphere -------------------------------------------------------------
     outer = sum(1 for s in segs if s.exit == OUTER)
     timeouts = sum(1 for s in segs if s.exit == TIMEOUT)
-    dev = [abs(float(np.linalg.norm(s.x_exit - s.center)) - s.eps) for s in segs if s.exit == INNER]
-    max_dev = max(dev, default=0.0)
+    is_inner = np.array([sg.exit == INNER for sg in segs], bool)
+    dev = np.abs(np.sqrt(np.sum((Xout - Cs) ** 2, axis=1)) - np.array([sg.eps for sg in segs]))
+    max_dev = float(np.max(dev[is_inner])) if np.any(is_inner) else 0.0
     checks["inner_exits"] = Check(
         holds=bool(
             S > 0 and outer == 0 and timeouts == 0 and switches == S and max_dev <= sphere_tol
@@ -338,7 +341,7 @@ def check_run(
     measured = float(ms.min_clearance)
     bound, bound_kind = math.nan, None
     if scenario is not None and S:
-        C = np.array([s.center for s in segs])
+        C = Cs
         rmax = np.array([s.r_max for s in segs], float)
         use_R = ~np.isfinite(rmax)
         r = np.where(use_R, [s.R for s in segs], rmax)
