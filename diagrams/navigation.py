@@ -253,11 +253,17 @@ def simulate(
     if progress:
         from tqdm import tqdm
 
-        chunk = max(t_max / 200.0, 0.05)
-        with tqdm(total=t_max, unit="sim-s", desc="simulating", leave=False) as bar:
+        # chunks of a whole number of noise periods, so that the chunk ends fall on the noise
+        # update times where the integrator stops anyway (the run is the same without the bar)
+        h = nav.noise_period
+        chunk = h * max(1, math.ceil(max(t_max / 100.0, 0.5) / h))
+        fmt = "{l_bar}{bar}| {n:.1f}/{total:.1f} sim-s [{elapsed}<{remaining}]"
+        with tqdm(total=t_max, desc="simulating", leave=False, bar_format=fmt) as bar:
+            k = 0
             while context.get_time() < t_max:
+                k += 1
                 before = context.get_time()
-                status = sim.AdvanceTo(min(t_max, before + chunk))
+                status = sim.AdvanceTo(min(t_max, k * chunk))
                 bar.update(context.get_time() - before)
                 if status.reason() == status.ReturnReason.kReachedTerminationCondition:
                     break
