@@ -166,7 +166,7 @@ def bounded_figure(rows):
     ax.set_xlabel("penalty M")
     ax.set_ylabel("mission failure probability")
     ax2 = ax.twinx()
-    ax2.plot(M, [r["input_bound"] for r in rows], "s--", color="tab:blue", ms=4)
+    ax2.semilogy(M, [r["input_bound"] for r in rows], "s--", color="tab:blue", ms=4)
     ax2.set_ylabel("input bound sup‖u_M‖", color="tab:blue")
     ax.legend(fontsize=7, loc="lower left")
     ax.set_title("Section VI trade-off: failure vs input bound", fontsize=9)
