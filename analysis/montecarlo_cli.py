@@ -10,6 +10,15 @@ paper-vs-exact difference and, with ``bounded``, the sweep over ``--M``. ``--jso
 everything; ``--png DIR`` the figures of :mod:`analysis.figures`. ``--seed`` keys the noise: run
 ``i`` of the batch engine is path ``i`` of the stream ``seed``; Drake run ``i`` uses ``seed + i``.
 
+``--out DIR`` streams each variant's runs to ``DIR/<variant>`` in chunks of ``--chunk`` runs as
+they finish (atomic files, a manifest of the study; :mod:`analysis.studies`): a killed study
+loses at most the chunks in flight and ``--resume`` continues it, with statistics equal bit for
+bit to an uninterrupted run (the chunk size and the number of workers do not matter).
+``--scheduler ADDRESS`` runs the chunks on a Dask distributed cluster (``local``: a local cluster,
+one worker process per core); ``--workers N`` a local cluster of N processes. ``--plan PLAN.json``
+uses a given plan (``srhc plan --json``, or hand-written ``{"domains": [{center, R, eps}, ...]}``)
+instead of planning.
+
 Exit status 0 when every variant with unbounded inputs (exact, paper, numerical) had no collision,
 no outer exit and all verdicts holding, 1 otherwise, 2 on bad input.
 """
@@ -48,6 +57,26 @@ def configure(parser) -> None:
     parser.add_argument("--domains", action="store_true", help="print the per-domain tables")
     parser.add_argument("--no-verdicts", action="store_true", help="skip the per-run checks")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--plan", metavar="PLAN.json", help="use this plan (srhc plan --json, or hand-written)"
+    )
+    parser.add_argument(
+        "--out",
+        metavar="DIR",
+        help="stream the runs to DIR in chunks as they finish (durable; see --resume)",
+    )
+    parser.add_argument(
+        "--resume", action="store_true", help="continue the interrupted study in --out DIR"
+    )
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the chunks on Dask distributed: a scheduler address (tcp://host:8786) or "
+        "'local' (a local cluster, one worker process per core)",
+    )
+    parser.add_argument(
+        "--workers", type=int, default=None, help="local Dask cluster of N worker processes"
+    )
 
 
 def _controllers(text, scenario) -> list[str]:
@@ -82,6 +111,52 @@ def _penalties(text, scenario) -> list[float]:
     return out
 
 
+def _open_out(args, scenario, plan, variants, Ms) -> None:
+    """Create (or, with --resume, check) the manifest of the whole study in --out DIR."""
+    from analysis import studies as st
+
+    st.ChunkStore(
+        args.out,
+        {
+            "format": st.FORMAT,
+            "scenario": scenario.name,
+            "scenario_hash": st.scenario_hash(scenario),
+            "plan_hash": st.plan_hash(plan),
+            "controllers": variants,
+            "M": Ms if "bounded" in variants else None,
+            "seed": args.seed,
+            "runs": args.runs,
+            "engine": args.engine,
+            "verdicts": not args.no_verdicts,
+        },
+        resume=args.resume,
+    )
+
+
+def _durable(args, scenario, plan, variants, Ms, kw):
+    """The studies through analysis.studies: chunks streamed to ``--out DIR/<variant>`` (with
+    ``--resume``), on a Dask cluster with ``--scheduler`` / ``--workers``."""
+    from analysis import studies as st
+
+    jobs = [("bounded", m) for m in Ms] if "bounded" in variants else []
+    jobs = [(v, None) for v in variants if v != "bounded"] + jobs
+    jobs.sort(key=lambda j: variants.index(j[0]))
+    out = Path(args.out) if args.out else None
+    studies, sweep = [], []
+    with st.make_executor(args.scheduler, args.workers) as ex:
+        for v, m in jobs:
+            label = v if m is None else f"bounded-M{m:g}"
+            s = st.run_durable_study(
+                scenario, plan, v, out=None if out is None else out / label,
+                resume=args.resume and out is not None and (out / label / st.MANIFEST).exists(),
+                executor=ex, M=m, **kw,
+            )  # fmt: skip
+            studies.append(s)
+            if v == "bounded":
+                sweep.append(s)
+    return studies, sweep
+
+
 def run(args) -> int:
     from analysis import montecarlo as mc
     from analysis.conditions import analyze_plan
@@ -94,10 +169,24 @@ def run(args) -> int:
         raise InputError("--seed", f"must be a non-negative integer, got {args.seed}")
     if args.chunk < 1:
         raise InputError("--chunk", f"must be a positive integer, got {args.chunk}")
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", f"must be a positive integer, got {args.workers}")
+    if args.resume and not args.out:
+        raise InputError("--resume", "needs --out DIR, the directory of the study to continue")
+    distributed = args.scheduler is not None or args.workers is not None
+    if distributed and args.engine != "batch":
+        raise InputError("--scheduler", "distributed studies use the batch engine")
     scenario = load_scenario(args.scenario)
     variants = _controllers(args.controller, scenario)
     Ms = _penalties(args.M, scenario)
-    plan = plan_scenario(scenario)
+    if args.plan:
+        from analysis.studies import load_plan
+
+        plan = load_plan(args.plan, scenario)
+    else:
+        plan = plan_scenario(scenario)
+    if args.out:
+        _open_out(args, scenario, plan, variants, Ms)
     report = analyze_plan(scenario, plan)
     print(
         f"scenario {scenario.name}: {len(plan.domains)} domains, k = {plan.k:g}; "
@@ -114,12 +203,15 @@ def run(args) -> int:
         verdicts=not args.no_verdicts,
     )
     studies, sweep = [], []
-    for v in variants:
-        if v == "bounded":
-            sweep = mc.bounded_sweep(scenario, plan, Ms, **kw)
-            studies += sweep
-        else:
-            studies.append(mc.run_study(scenario, plan, v, **kw))
+    if args.out or distributed:
+        studies, sweep = _durable(args, scenario, plan, variants, Ms, kw)
+    else:
+        for v in variants:
+            if v == "bounded":
+                sweep = mc.bounded_sweep(scenario, plan, Ms, **kw)
+                studies += sweep
+            else:
+                studies.append(mc.run_study(scenario, plan, v, **kw))
     print(mc.format_table(studies))
     if args.domains:
         for s in studies:

@@ -1,0 +1,547 @@
+"""Durable and distributed Monte Carlo studies: chunk store, manifest, resume, executors (issue 7).
+
+A study (:func:`analysis.montecarlo.run_study`: ``runs`` runs of one controller variant over a
+plan) is cut into chunks, each a contiguous block of run indices ``[first, first + count)``.
+A chunk is a pure function of (study, first, count) (:func:`analysis.montecarlo.compute_chunk`:
+batch run ``i`` is path ``i`` of the noise stream ``seed``, whatever the chunk), and the
+statistics are assembled from the chunks in path order with correctly rounded sums
+(:func:`analysis.montecarlo.assemble_study`), so the result is the same, bit for bit, whatever
+the chunk size, the order in which chunks finish, the number of workers, or how many times the
+study was interrupted and resumed.
+
+Chunk store (``--out DIR``)
+    ``DIR/manifest.json`` holds the study's identity (:func:`study_identity`: scenario hash, plan
+    hash, variant, M, seed, runs, engine, verdicts, fan, engine options — not the chunk size) and
+    each finished chunk is one file ``chunk-FFFFFFFFFFFF-CCCCCCCCC.npz`` (first run, count) with
+    its per-run and per-segment columns, written atomically: to a temporary file in DIR, flushed
+    and fsync'ed, then ``os.replace`` d into place. A kill (SIGINT, SIGKILL, a lost worker) loses
+    at most the chunks in flight; a stale temporary file is ignored and removed on resume.
+    ``resume=True`` checks the manifest against the new request (a different study is refused
+    with an ``InputError`` naming the field) and computes only the runs no chunk file covers, cut
+    into chunks of the current size. The chunk files are byte-for-byte reproducible
+    (:func:`encode_chunk`: a stored zip with fixed member order and dates), so a chunk recomputed
+    elsewhere — a task of a killed Dask worker re-run on another — gives the same bytes.
+
+Executors
+    :class:`LocalExecutor` runs the chunks in this process (numba uses every core for the paths of
+    a chunk). :class:`DaskExecutor` submits one task per chunk to Dask distributed: a scheduler
+    address (``tcp://host:8786``) or, by default, a ``LocalCluster`` of processes (one per core,
+    ``threads_per_worker=1``, ``NUMBA_NUM_THREADS=1`` in the workers so that N workers use N
+    cores). The tasks return the chunk bytes to this process, which writes them: the workers need
+    no shared file system. A worker that dies mid-task (its Nanny restarts it) has its task re-run
+    by the scheduler; the chunk is written once, under its deterministic name.
+
+Memory: the assembly keeps a few float64 per run and one domain's segments at a time; the
+executors never hold more than the chunks in flight. A 10⁶-run study stays well under 1 GiB
+(``benchmarks/bench_scaling.py``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import io
+import json
+import math
+import os
+import re
+import time
+import uuid
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from srhc_drake.errors import InputError
+
+__all__ = [
+    "ChunkStore",
+    "LocalExecutor",
+    "DaskExecutor",
+    "make_executor",
+    "encode_chunk",
+    "decode_chunk",
+    "study_identity",
+    "scenario_hash",
+    "plan_hash",
+    "run_durable_study",
+    "chunk_ranges",
+    "load_plan",
+]
+
+MANIFEST = "manifest.json"
+FORMAT = 1
+CHUNK_RE = re.compile(r"^chunk-(\d{12})-(\d{9})\.npz$")
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+# ------------------------------------------------------------------ identity
+def _canonical(v):
+    """JSON-able canonical form; floats as their exact hex so that equal means bit-equal."""
+    if dataclasses.is_dataclass(v) and not isinstance(v, type):
+        return {f.name: _canonical(getattr(v, f.name)) for f in dataclasses.fields(v)}
+    if isinstance(v, dict):
+        return {str(k): _canonical(x) for k, x in sorted(v.items(), key=lambda kv: str(kv[0]))}
+    if isinstance(v, list | tuple):
+        return [_canonical(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return _canonical(v.tolist())
+    if isinstance(v, bool | np.bool_):
+        return bool(v)
+    if isinstance(v, int | np.integer):
+        return int(v)
+    if isinstance(v, float | np.floating):
+        return float(v).hex()
+    return v if v is None or isinstance(v, str) else repr(v)
+
+
+def _sha(doc) -> str:
+    return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+
+
+def scenario_hash(scenario) -> str:
+    """SHA-256 of every field of the scenario except its name (exact float bits)."""
+    doc = _canonical(scenario)
+    if isinstance(doc, dict):
+        doc.pop("name", None)
+    return _sha(doc)
+
+
+def plan_hash(plan) -> str:
+    """SHA-256 of the plan's domains (centre, R, ε; exact float bits) and start."""
+    doms = [(d.center, d.R, d.eps) for d in plan.domains]
+    return _sha(_canonical({"domains": doms, "start": getattr(plan, "start", None)}))
+
+
+def study_identity(ctx) -> dict:
+    """What makes two studies the same (a resume must match it): not the chunk size."""
+    return {
+        "format": FORMAT,
+        "scenario": str(getattr(ctx.scenario, "name", "")),
+        "scenario_hash": scenario_hash(ctx.scenario),
+        "plan_hash": plan_hash(ctx.plan),
+        "variant": ctx.variant,
+        "M": ctx.M,
+        "seed": int(ctx.seed),
+        "runs": int(ctx.runs),
+        "engine": ctx.engine,
+        "verdicts": bool(ctx.verdicts),
+        "fan": int(ctx.fan),
+        "engine_options": _canonical(ctx.engine_options),
+    }
+
+
+# ------------------------------------------------------------------ chunk files
+def encode_chunk(cols: dict) -> bytes:
+    """The ``.npz`` bytes of a chunk's columns: a stored zip, members in name order, fixed dates
+    (numpy's own savez stamps the current time), so equal columns give equal bytes."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_STORED) as zf:
+        for name in sorted(cols):
+            arr = np.asarray(cols[name])
+            if arr.dtype == object:
+                raise InputError(f"chunk.{name}", "object arrays cannot be stored")
+            member = io.BytesIO()
+            np.lib.format.write_array(member, arr, allow_pickle=False)
+            info = zipfile.ZipInfo(name + ".npy", date_time=_ZIP_DATE)
+            info.external_attr = 0o600 << 16
+            zf.writestr(info, member.getvalue())
+    return buf.getvalue()
+
+
+def decode_chunk(data: bytes) -> dict:
+    """The columns of :func:`encode_chunk` bytes."""
+    with np.load(io.BytesIO(data), allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically: temporary file, flush, fsync, os.replace."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    try:  # make the rename itself durable
+        fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+    except OSError:  # pragma: no cover - platforms without directory fsync
+        pass
+
+
+def chunk_ranges(start: int, stop: int, chunk: int) -> list[tuple[int, int]]:
+    """``[start, stop)`` cut into (first, count) blocks of at most ``chunk`` runs."""
+    return [(f, min(chunk, stop - f)) for f in range(start, stop, chunk)]
+
+
+class ChunkStore:
+    """A study's directory: the manifest and one atomically written file per finished chunk."""
+
+    def __init__(self, directory, identity: dict, *, resume: bool = False, field: str = "--out"):
+        self.dir = Path(directory)
+        self.identity = dict(identity)
+        self.field = field
+        man = self.dir / MANIFEST
+        if self.dir.exists() and not self.dir.is_dir():
+            raise InputError(field, f"{self.dir} exists and is not a directory")
+        if man.exists():
+            if not resume:
+                raise InputError(
+                    field,
+                    f"{self.dir} already holds a study; continue it with --resume "
+                    "or choose another directory",
+                )
+            try:
+                old = json.loads(man.read_text())
+            except (OSError, ValueError) as exc:
+                raise InputError("--resume", f"cannot read {man}: {exc}") from None
+            for key in sorted(set(old) | set(self.identity)):
+                if old.get(key) != self.identity.get(key):
+                    raise InputError(
+                        "--resume",
+                        f"the study in {self.dir} differs in {key}: it has {old.get(key)!r}, "
+                        f"this run asks for {self.identity.get(key)!r}",
+                    )
+        else:
+            if resume:
+                raise InputError("--resume", f"no study to resume in {self.dir}")
+            self.dir.mkdir(parents=True, exist_ok=True)
+            _atomic_write(man, json.dumps(self.identity, indent=1, sort_keys=True).encode())
+        for stale in self.dir.glob(".chunk-*.tmp-*"):  # left by a killed writer
+            stale.unlink(missing_ok=True)
+
+    @property
+    def runs(self) -> int:
+        return int(self.identity["runs"])
+
+    def chunks(self) -> list[tuple[int, int, Path]]:
+        """The finished chunks (first, count, path) in path order; overlaps are refused."""
+        out = []
+        for p in self.dir.iterdir():
+            m = CHUNK_RE.match(p.name)
+            if m:
+                out.append((int(m.group(1)), int(m.group(2)), p))
+        out.sort()
+        end = 0
+        for first, count, p in out:
+            if first < end or first + count > self.runs or count < 1:
+                raise InputError(self.field, f"chunk file {p.name} overlaps another or the end")
+            end = first + count
+        return out
+
+    def missing(self, chunk: int) -> list[tuple[int, int]]:
+        """The runs no chunk file covers, as (first, count) blocks of at most ``chunk`` runs."""
+        gaps, pos = [], 0
+        for first, count, _ in self.chunks():
+            gaps += chunk_ranges(pos, first, chunk)
+            pos = first + count
+        return gaps + chunk_ranges(pos, self.runs, chunk)
+
+    def done(self) -> int:
+        return sum(c for _, c, _ in self.chunks())
+
+    def path(self, first: int, count: int) -> Path:
+        return self.dir / f"chunk-{int(first):012d}-{int(count):09d}.npz"
+
+    def write(self, first: int, count: int, data: bytes) -> Path:
+        """Write one chunk atomically (idempotent: the same chunk gives the same bytes)."""
+        p = self.path(first, count)
+        _atomic_write(p, data)
+        return p
+
+    def paths(self) -> list[Path]:
+        return [p for _, _, p in self.chunks()]
+
+
+# ------------------------------------------------------------------ executors
+def _chunk_task(ctx, first: int, count: int) -> tuple[bytes, float]:
+    """One chunk on a worker: its bytes and the engine seconds."""
+    from analysis.montecarlo import compute_chunk
+
+    cols, seconds = compute_chunk(ctx, first, count)
+    return encode_chunk(cols), seconds
+
+
+def _identity_task(x):
+    return x
+
+
+class LocalExecutor:
+    """Runs the chunks one after another in this process."""
+
+    workers = 1
+
+    def chunks(self, ctx, ranges):
+        """Yield (first, count, bytes, engine seconds) for each (first, count) in ``ranges``."""
+        for first, count in ranges:
+            data, seconds = _chunk_task(ctx, first, count)
+            yield first, count, data, seconds
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class DaskExecutor:
+    """Runs the chunks as tasks on Dask distributed.
+
+    ``scheduler``: the address of a running scheduler (``tcp://host:8786``), or ``None`` /
+    ``"local"`` for a ``LocalCluster`` of ``workers`` processes (default: one per core),
+    ``threads_per_worker=1``, ``NUMBA_NUM_THREADS=1``. ``client``: an existing
+    ``distributed.Client`` to use instead (not closed here).
+    """
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None, client=None):
+        from distributed import Client, LocalCluster
+
+        self.cluster = None
+        self._own_client = client is None
+        if client is not None:
+            self.client = client
+        elif scheduler in (None, "local"):
+            n = int(workers or os.cpu_count() or 1)
+            import logging
+
+            self.cluster = LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+                env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+            )
+            self.client = Client(self.cluster)
+        else:
+            try:
+                self.client = Client(scheduler, timeout=30)
+            except OSError as exc:
+                raise InputError("--scheduler", f"cannot reach {scheduler}: {exc}") from None
+        self.workers = len(self.client.scheduler_info().get("workers", {})) or int(workers or 1)
+
+    def chunks(self, ctx, ranges):
+        """Submit one task per range; yield (first, count, bytes, seconds) as they finish."""
+        from distributed import as_completed
+
+        ranges = list(ranges)
+        if not ranges:
+            return
+        tag = uuid.uuid4().hex[:10]
+        # the context as a task (not scattered data): the scheduler can recompute it if the
+        # worker holding it dies
+        ctx_f = self.client.submit(_identity_task, ctx, key=f"srhc-context-{tag}", pure=False)
+        futs = {
+            self.client.submit(
+                _chunk_task, ctx_f, first, count, key=f"srhc-chunk-{tag}-{first}-{count}",
+                retries=3, pure=False,
+            ): (first, count)
+            for first, count in ranges
+        }  # fmt: skip
+        try:
+            for fut, (data, seconds) in as_completed(list(futs), with_results=True):
+                first, count = futs.pop(fut)
+                fut.release()
+                yield first, count, data, seconds
+        finally:
+            for fut in futs:
+                fut.cancel()
+            ctx_f.release()
+
+    def close(self) -> None:
+        if self._own_client:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def make_executor(scheduler: str | None = None, workers: int | None = None):
+    """:class:`LocalExecutor` without scheduler and workers, else a :class:`DaskExecutor`."""
+    if workers is not None:
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise InputError("--workers", f"must be a positive integer, got {workers!r}")
+    if scheduler is None and workers is None:
+        return LocalExecutor()
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise InputError("--scheduler", f"must be an address or 'local', got {scheduler!r}")
+    return DaskExecutor(scheduler, workers)
+
+
+# ------------------------------------------------------------------ the study
+def run_durable_study(
+    scenario,
+    plan,
+    variant: str,
+    *,
+    runs: int,
+    out=None,
+    resume: bool = False,
+    executor=None,
+    seed: int = 0,
+    engine: str = "batch",
+    M: float | None = None,
+    chunk: int = 2000,
+    verdicts: bool = True,
+    fan: int = 40,
+    engine_options: dict | None = None,
+    progress: bool = False,
+    on_chunk=None,
+):
+    """:func:`analysis.montecarlo.run_study` in chunks on ``executor`` (default in this process),
+    streamed to the chunk store ``out`` (a directory; None keeps the chunks in memory).
+
+    ``resume``: continue the study already in ``out`` (refused if it is a different study).
+    ``on_chunk(first, count)``: called after each chunk is stored. Returns the
+    :class:`~analysis.montecarlo.VariantStudy`, equal (timings aside) to an uninterrupted
+    ``run_study`` with the same arguments.
+    """
+    from analysis import montecarlo as mc
+
+    if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
+        raise InputError("chunk", f"must be a positive integer, got {chunk!r}")
+    ctx = mc.prepare_study(
+        scenario, plan, variant, runs=runs, seed=seed, engine=engine, M=M, verdicts=verdicts,
+        fan=fan, engine_options=engine_options,
+    )  # fmt: skip
+    ident = study_identity(ctx)
+    store = ChunkStore(out, ident, resume=resume) if out is not None else None
+    ranges = store.missing(int(chunk)) if store else chunk_ranges(0, ctx.runs, int(chunk))
+    memory: dict[int, dict] = {}
+    own = executor is None
+    executor = executor or LocalExecutor()
+    from tqdm import tqdm
+
+    t0 = time.perf_counter()
+    engine_seconds = 0.0
+    todo = sum(c for _, c in ranges)
+    bar = tqdm(
+        total=ctx.runs, initial=ctx.runs - todo, unit="run", desc=f"{engine} {ctx.variant}",
+        disable=not progress, leave=False,
+    )  # fmt: skip
+    try:
+        for first, count, data, seconds in executor.chunks(ctx, ranges):
+            engine_seconds += seconds
+            if store is not None:
+                store.write(first, count, data)
+            else:
+                memory[first] = decode_chunk(data)
+            bar.update(count)
+            if on_chunk is not None:
+                on_chunk(first, count)
+    finally:
+        bar.close()
+        if own:
+            executor.close()
+    chunks = store.paths() if store is not None else [memory[k] for k in sorted(memory)]
+    study = mc.assemble_study(
+        ctx, chunks, wall=time.perf_counter() - t0, engine_seconds=engine_seconds
+    )
+    if store is not None:
+        doc = study.to_dict()
+        doc["identity"] = ident
+        _atomic_write(store.dir / "study.json", json.dumps(doc, indent=1).encode())
+    return study
+
+
+# ------------------------------------------------------------------ hand-written plans
+def _plan_number(field: str, v, *, positive: bool) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise InputError(field, f"must be a number, got {v!r}")
+    v = float(v)
+    if not math.isfinite(v):
+        raise InputError(field, "must be finite (no NaN or infinity)")
+    if positive and v <= 0:
+        raise InputError(field, f"must be positive, got {v:g}")
+    return v
+
+
+def load_plan(path, scenario):
+    """A plan from a JSON file: the ``srhc plan --json`` document or a hand-written one with at
+    least ``{"domains": [{"center": [...], "R": ..., "eps": ...}, ...]}`` (the last domain is the
+    goal domain). Each domain is checked — n finite coordinates, 0 < ε < R finite — with an
+    :class:`InputError` naming it (``plan.domains[3].eps``); the scenario fills in what a
+    hand-written plan leaves out (start, goal, workspace, obstacles, the navigation function's k
+    for the per-run verdicts)."""
+    from srhc_drake.domains import Plan
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("--plan", f"file not found: {path}")
+    try:
+        doc = json.loads(p.read_text())
+    except ValueError as exc:
+        raise InputError("--plan", f"not valid JSON: {exc}") from None
+    if not isinstance(doc, dict):
+        raise InputError("plan", "must be a JSON object with a 'domains' list")
+    doms = doc.get("domains")
+    if not isinstance(doms, list) or not doms:
+        raise InputError("plan.domains", "must be a non-empty list of {center, R, eps}")
+    n = int(scenario.n)
+    for i, d in enumerate(doms):
+        f = f"plan.domains[{i}]"
+        if not isinstance(d, dict):
+            raise InputError(f, "must be an object {center, R, eps}")
+        unknown = sorted(set(d) - {"center", "R", "eps"})
+        if unknown:
+            raise InputError(f"{f}.{unknown[0]}", "unknown key")
+        for key in ("center", "R", "eps"):
+            if key not in d:
+                raise InputError(f"{f}.{key}", "is missing")
+        c = d["center"]
+        if not isinstance(c, list) or len(c) != n:
+            raise InputError(f"{f}.center", f"must have {n} numbers, got {c!r}")
+        for j, x in enumerate(c):
+            _plan_number(f"{f}.center[{j}]", x, positive=False)
+        R = _plan_number(f"{f}.R", d["R"], positive=True)
+        eps = _plan_number(f"{f}.eps", d["eps"], positive=True)
+        if not eps < R:
+            raise InputError(f"{f}.eps", f"must be smaller than R = {R:g}, got {eps:g}")
+    full = {"start", "goal", "goal_tolerance", "waypoints", "k", "gamma_slope", "workspace"}
+    if full <= set(doc):
+        try:
+            return Plan.from_json_dict(doc)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError("plan", f"cannot read the plan document: {exc}") from None
+    if "k" in doc:
+        k, beta = doc["k"], doc.get("beta_scale", 1.0)
+        _plan_number("plan.k", k, positive=True)
+        _plan_number("plan.beta_scale", beta, positive=True)
+    else:
+        from srhc_drake.domains import select_navigation
+
+        nav, _ = select_navigation(scenario)
+        k, beta = nav.k, nav.beta_scale
+    centers = [d["center"] for d in doms]
+    return Plan.from_json_dict(
+        {
+            "scenario": scenario.name,
+            "start": scenario.start,
+            "goal": scenario.goal,
+            "goal_tolerance": scenario.goal_tolerance,
+            "waypoints": [scenario.start, *centers],
+            "domains": doms,
+            "k": k,
+            "beta_scale": beta,
+            "gamma_slope": scenario.planner.gamma_slope,
+            "workspace": {"center": scenario.workspace.center, "radius": scenario.workspace.radius},
+            "obstacles": [{"center": o.center, "radius": o.radius} for o in scenario.obstacles],
+            "seed": scenario.seed,
+        }
+    )
