@@ -39,6 +39,10 @@ length (of ``V`` for (19)). The reading of each condition, as checked here:
 
 ``spacing`` ``‖x_{i−1} − x_i‖ ≤ d`` (Section V, beside (19)): ``margin_i = d − d_i ≥ 0``.
 
+``segments`` Section IV: the straight segments between consecutive waypoints do not meet ``O``
+      and stay in ``W``: ``margin_i = min( min_j dist(q_j, [x_{i−1}, x_i]) − r_j ,
+      R_W − max(‖x_{i−1} − c_W‖, ‖x_i − c_W‖) ) > 0`` (the ball ``W`` is convex).
+
 How (19) is proven
 ------------------
 The extrema of ``V`` over a sphere are bounded by branch and bound over a cover of the sphere by
@@ -104,7 +108,7 @@ MAX_CELLS = 400_000
 #: smallest tolerance the (19) refinement goes down to
 TAU_MIN = 1e-11
 
-CONDITION_NAMES = ("(5)", "(14)", "(15)", "(16)", "(19)", "spacing")
+CONDITION_NAMES = ("(5)", "(14)", "(15)", "(16)", "(19)", "spacing", "segments")
 
 STATEMENTS = {
     "(5)": "D_i ∩ O = ∅, D_i ⊂ W, N_{i−1} ⊂ D_i, N_{i−1} ∩ N_i = ∅",
@@ -113,6 +117,7 @@ STATEMENTS = {
     "(16)": "every switch state x(t_{i−1}) ∈ N_{i−1} lies in D_i (x_0 ∈ D_1)",
     "(19)": "max_{N_i} V − min_{N_{i−1}} V ≤ −γ(‖x_{i−1} − goal‖)",
     "spacing": "‖x_{i−1} − x_i‖ ≤ d",
+    "segments": "[x_{i−1}, x_i] ∩ O = ∅ and [x_{i−1}, x_i] ⊂ W",
 }
 
 
@@ -605,6 +610,22 @@ def analyze_domains(
     # spacing
     msp = dmax - d
 
+    # segments: dist(q_j, [x_{i−1}, x_i]) − r_j and R_W − max of the end points' ‖x − c_W‖
+    wc = scenario.workspace_center
+    mseg_ws = scenario.workspace.radius - np.maximum(
+        np.linalg.norm(prev_c - wc, axis=1), np.linalg.norm(C - wc, axis=1)
+    )
+    if qr.size:
+        ab = C - prev_c
+        L2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
+        t = np.clip(np.einsum("ijk,ik->ij", qc[None] - prev_c[:, None, :], ab) / L2[:, None], 0, 1)
+        foot = prev_c[:, None, :] + t[..., None] * ab[:, None, :]
+        mseg_obs = np.min(np.linalg.norm(foot - qc[None], axis=2) - qr, axis=1)
+    else:
+        mseg_obs = np.full(N, np.inf)
+    mseg = np.minimum(mseg_ws, mseg_obs)
+    detseg = [{"obstacles": float(mseg_obs[i]), "workspace": float(mseg_ws[i])} for i in range(N)]
+
     # (19)
     m19, det19, proven19 = _condition19(V, x0, C, E, goal, gs, max_cells)
 
@@ -615,6 +636,9 @@ def analyze_domains(
         "(16)": ConditionResult("(16)", STATEMENTS["(16)"], True, list(map(float, m16)), det16),
         "(19)": ConditionResult("(19)", STATEMENTS["(19)"], False, m19, det19, proven19),
         "spacing": ConditionResult("spacing", STATEMENTS["spacing"], False, list(map(float, msp))),
+        "segments": ConditionResult(
+            "segments", STATEMENTS["segments"], True, list(map(float, mseg)), detseg
+        ),
     }
     return PlanReport(conds, N, time.perf_counter() - t0)
 

@@ -65,7 +65,7 @@ def test_valid_line_plan_holds():
     assert rep["(14)"].margins[3] == pytest.approx(2.5)
     assert all(d["status"] == "proven" for d in rep["(19)"].details)
     d = rep.to_dict()
-    assert set(d) == {"(5)", "(14)", "(15)", "(16)", "(19)", "spacing"}
+    assert set(d) == {"(5)", "(14)", "(15)", "(16)", "(19)", "spacing", "segments"}
     assert all(v["holds"] for v in d.values())
     assert "(19)" in rep.table() and "NO" not in rep.table()
 
@@ -132,6 +132,21 @@ def test_16_start_outside_the_first_domain():
 def test_spacing():
     rep = analyze_domains(scene(), line_domains(), k=2, spacing=0.7)
     assert not rep["spacing"].holds and rep["spacing"].margin == pytest.approx(0.7 - 0.75)
+
+
+def test_segments():
+    # a small obstacle across the segment [x_1, x_2]; the margin is the exact point–segment
+    # distance minus the radius ((14) fails here as well: the segment lies in B(x_2, R_2))
+    doms = [
+        {"center": [-2.0, 0.0], "R": 1.05, "eps": 0.05},
+        {"center": [-1.0, 0.0], "R": 1.05, "eps": 0.05},
+        {"center": [0.0, 0.0], "R": 1.05, "eps": 0.2},
+    ]
+    rep = report(scene("[-1.5, 0.01]", 0.02), doms)
+    assert not rep["segments"].holds and rep["segments"].worst_waypoint == 2
+    assert rep["segments"].margin == pytest.approx(0.01 - 0.02)
+    rep = report(scene("[-1.5, 0.2]", 0.02), doms)
+    assert rep["segments"].margins[1] == pytest.approx(0.2 - 0.02)
 
 
 def test_19_violated_with_witnesses():
