@@ -1,0 +1,187 @@
+"""Durable Monte Carlo studies (analysis.studies, ``srhc montecarlo --out/--resume``, issue 7).
+
+The reference is always an uninterrupted in-process :func:`analysis.montecarlo.run_study` with
+the same seed and a different chunk size; interrupted studies (SIGKILL, SIGINT of a real
+``srhc`` subprocess) are resumed and must give the same statistics bit for bit (the JSON of every
+field but the timings), with every run stored exactly once.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from analysis import montecarlo as mc
+from analysis import studies as st
+from srhc_drake.domains import plan_scenario
+from srhc_drake.errors import InputError
+from srhc_drake.scenario import scenario_from_yaml
+
+SCENE = """
+name: small
+n: 2
+workspace: {center: [0.0, 0.0], radius: 10.0}
+obstacles:
+  - {center: [-1.5, 1.6], radius: 0.5}
+start: [-3.0, 0.0]
+goal: [0.0, 0.0]
+goal_tolerance: 0.2
+drift: {kind: zero}
+diffusion: {kind: scalar, scale: 0.5}
+controller: {variant: exact, M: 2.0}
+simulation: {t_max: 100.0}
+"""
+SRHC = [sys.executable, "-m", "srhc_drake.cli"]
+RUNS, CHUNK = 600, 20
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    path = tmp_path_factory.mktemp("scene") / "small.yaml"
+    path.write_text(SCENE)
+    sc = scenario_from_yaml(SCENE)
+    return path, sc, plan_scenario(sc)
+
+
+def _stats(doc: dict) -> str:
+    """A study's JSON without the timings (everything else must be equal bit for bit)."""
+    doc = {k: v for k, v in doc.items() if k not in ("wall_seconds", "engine_seconds")}
+    return json.dumps(doc, sort_keys=True)
+
+
+@pytest.fixture(scope="module")
+def reference(small):
+    _, sc, plan = small
+    s = mc.run_study(sc, plan, "exact", runs=RUNS, seed=5, chunk=250, verdicts=False)
+    return _stats(json.loads(json.dumps(s.to_dict())))
+
+
+def _coverage(directory: Path) -> list[tuple[int, int]]:
+    out = []
+    for p in sorted(directory.glob("chunk-*.npz")):
+        with np.load(p) as z:
+            out.append((int(z["first"]), int(z["count"])))
+            assert z["termination"].shape == (int(z["count"]),)
+    return out
+
+
+def _exactly_once(directory: Path, runs: int) -> None:
+    cov = _coverage(directory)
+    ends = [0] + [f + c for f, c in cov]
+    assert [f for f, _ in cov] == ends[:-1], "chunks must tile the runs without gaps or overlaps"
+    assert ends[-1] == runs
+
+
+def _start(small, out: Path, *extra):
+    path, _, _ = small
+    cmd = [*SRHC, "montecarlo", str(path), "--runs", str(RUNS), "--seed", "5", "--chunk",
+           str(CHUNK), "--no-verdicts", "--quiet", "--out", str(out), *extra]  # fmt: skip
+    return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_chunk(proc, directory: Path, timeout=120.0) -> int:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        n = len(list(directory.glob("chunk-*.npz"))) if directory.is_dir() else 0
+        if n:
+            return n
+        if proc.poll() is not None:
+            pytest.fail(f"srhc exited early: {proc.stderr.read()}")
+        time.sleep(0.01)
+    proc.kill()
+    pytest.fail("no chunk file appeared")
+
+
+def _resume(small, out: Path, json_path: Path, chunk: int):
+    path, _, _ = small
+    cmd = [*SRHC, "montecarlo", str(path), "--runs", str(RUNS), "--seed", "5", "--chunk",
+           str(chunk), "--no-verdicts", "--quiet", "--out", str(out), "--resume", "--json",
+           str(json_path)]  # fmt: skip
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return json.loads(json_path.read_text())
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+def test_killed_study_resumes_bit_for_bit(small, reference, tmp_path, sig):
+    out = tmp_path / "study"
+    proc = _start(small, out)
+    _wait_for_chunk(proc, out / "exact")
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    if sig == signal.SIGKILL:
+        assert proc.returncode == -signal.SIGKILL
+    else:
+        assert proc.returncode == 130
+        assert "Traceback" not in err and err.strip().splitlines() == [
+            "srhc montecarlo: interrupted"
+        ]
+    done = _coverage(out / "exact")
+    assert 0 < sum(c for _, c in done) < RUNS, "the kill must land part way through the study"
+    assert not list((out / "exact").glob(".*tmp*")) or sig == signal.SIGKILL
+    # resume with another chunk size: only the missing runs are simulated
+    doc = _resume(small, out, tmp_path / "resumed.json", chunk=35)
+    assert _stats(doc["studies"]["exact"]) == reference
+    _exactly_once(out / "exact", RUNS)
+    assert set(done) <= set(_coverage(out / "exact")), "finished chunks are kept, not redone"
+
+
+def test_chunks_do_not_matter_and_files_are_reproducible(small, tmp_path):
+    _, sc, plan = small
+    kw = dict(runs=90, seed=11, verdicts=True, M=1.5)
+    a = mc.run_study(sc, plan, "bounded", chunk=90, **kw)
+    b = st.run_durable_study(sc, plan, "bounded", chunk=13, out=tmp_path / "b", **kw)
+    assert _stats(a.to_dict()) == _stats(b.to_dict())
+    assert a.outer_exits > 0 and a.verdicts["checked"]  # the bounded/verdict columns are used
+    ctx = mc.prepare_study(sc, plan, "bounded", runs=90, seed=11, M=1.5, verdicts=True)
+    data1 = st.encode_chunk(mc.compute_chunk(ctx, 13, 13)[0])
+    data2 = st.encode_chunk(mc.compute_chunk(ctx, 13, 13)[0])
+    assert data1 == data2 == (tmp_path / "b" / "chunk-000000000013-000000013.npz").read_bytes()
+    cols = st.decode_chunk(data1)
+    assert int(cols["first"]) == 13 and cols["termination"].shape == (13,)
+
+
+def test_resume_refuses_another_study(small, tmp_path):
+    _, sc, plan = small
+    st.run_durable_study(sc, plan, "exact", runs=20, seed=1, chunk=10, out=tmp_path, verdicts=False)
+    with pytest.raises(InputError) as e:  # not asked to resume
+        st.run_durable_study(sc, plan, "exact", runs=20, seed=1, out=tmp_path, verdicts=False)
+    assert e.value.field == "--out"
+    for change in (dict(runs=30), dict(seed=2), dict(verdicts=True)):
+        kw = dict(runs=20, seed=1, verdicts=False) | change
+        with pytest.raises(InputError, match=next(iter(change))) as e:
+            st.run_durable_study(sc, plan, "exact", out=tmp_path, resume=True, **kw)
+        assert e.value.field == "--resume"
+    with pytest.raises(InputError, match="M"):
+        st.run_durable_study(
+            sc, plan, "bounded", runs=20, seed=1, out=tmp_path, resume=True, verdicts=False
+        )
+    with pytest.raises(InputError) as e:
+        st.run_durable_study(sc, plan, "exact", runs=20, out=tmp_path / "none", resume=True)
+    assert e.value.field == "--resume"
+    # a stale temporary file of a killed writer is ignored and removed
+    stale = tmp_path / ".chunk-000000000000-000000010.npz.tmp-1-abc"
+    stale.write_bytes(b"partial")
+    s = st.run_durable_study(
+        sc, plan, "exact", runs=20, seed=1, out=tmp_path, resume=True, verdicts=False
+    )
+    assert s.runs == 20 and not stale.exists()
+
+
+def test_overlapping_chunk_files_are_refused(small, tmp_path):
+    _, sc, plan = small
+    st.run_durable_study(sc, plan, "exact", runs=20, seed=1, chunk=10, out=tmp_path, verdicts=False)
+    src = tmp_path / "chunk-000000000010-000000010.npz"
+    os.link(src, tmp_path / "chunk-000000000005-000000010.npz")
+    with pytest.raises(InputError, match="overlaps"):
+        st.run_durable_study(
+            sc, plan, "exact", runs=20, seed=1, out=tmp_path, resume=True, verdicts=False
+        )
