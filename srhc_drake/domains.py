@@ -86,6 +86,7 @@ from srhc_drake.navigation import (
     navigation_for_scenario,
 )
 from srhc_drake.planner import PathPlanner
+from srhc_drake.scenario import K_RULES
 
 __all__ = [
     "Domain",
@@ -810,9 +811,6 @@ def _scenario_key(scenario, seed, options) -> tuple:
         int(seed),
         tuple(sorted(options.items())),
     )
-
-
-K_RULES = ("smallest", "fewest_domains")
 
 
 def _select(scenario, seed, options):

@@ -33,6 +33,7 @@ SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 DRIFT_KINDS = ("zero", "constant", "linear")
 DIFFUSION_KINDS = ("scalar", "diagonal", "full")
 CONTROLLER_VARIANTS = ("exact", "paper", "bounded", "numerical")
+K_RULES = ("smallest", "fewest_domains")
 
 
 @dataclass
@@ -70,7 +71,10 @@ class PlannerSettings:
     horizon: number of waypoints planned ahead at each receding-horizon step (Section IV).
     samples: candidate trajectories per randomized planning step ([16]).
     horizon_time, dt: length and time step of each sampled candidate trajectory.
-    k: navigation-function exponent; 0 chooses the smallest admissible k automatically.
+    k: navigation-function exponent; 0 chooses it automatically: the smallest k for which a
+        numerical search finds no spurious minimum, then, along the ladder k, ⌈1.5k⌉, ..., the
+        first k whose plan meets every condition (``k_rule: smallest``) or the one whose plan
+        has the fewest domains (``k_rule: fewest_domains``); see srhc_drake.domains.
     gamma_slope: class-K function γ(r) = gamma_slope · r of condition (19).
     eps_max, R_max: upper bounds on ε_i and R_i (Section V: "an arbitrary upper bound").
     clearance_margin: distance kept between the ball B(x_i, R_i) and every obstacle (14).
@@ -82,6 +86,7 @@ class PlannerSettings:
     horizon_time: float = 1.0
     dt: float = 0.05
     k: int = 0
+    k_rule: str = "smallest"
     gamma_slope: float = 1e-3
     eps_max: float = 0.25
     R_max: float = 3.0
@@ -210,7 +215,8 @@ class Scenario:
         variant = self.controller.variant if variant is None else variant
         if variant not in CONTROLLER_VARIANTS:
             raise InputError(
-                "controller.variant", f"unknown variant {variant!r}; use one of {CONTROLLER_VARIANTS}"
+                "controller.variant",
+                f"unknown variant {variant!r}; use one of {CONTROLLER_VARIANTS}",
             )
         if variant != "numerical" and not self.closed_form_available():
             raise InputError(
@@ -219,7 +225,9 @@ class Scenario:
                 f"{'a drift' if self.has_drift() else 'an anisotropic σ'}: use 'numerical'",
             )
         if variant == "numerical" and self.n != 2:
-            raise InputError("controller.variant", "'numerical' solves the exit problem in 2-D only")
+            raise InputError(
+                "controller.variant", "'numerical' solves the exit problem in 2-D only"
+            )
         return variant
 
     def clearance(self, x: np.ndarray) -> np.ndarray:
@@ -287,7 +295,9 @@ class Scenario:
 
         d = self.drift
         if d.kind not in DRIFT_KINDS:
-            raise InputError("drift.kind", f"unknown drift model {d.kind!r}; use one of {DRIFT_KINDS}")
+            raise InputError(
+                "drift.kind", f"unknown drift model {d.kind!r}; use one of {DRIFT_KINDS}"
+            )
         if d.kind == "zero" and (d.velocity or d.matrix):
             raise InputError("drift", "the zero drift model takes no velocity or matrix")
         if d.kind in ("constant", "linear") and d.velocity:
@@ -304,7 +314,8 @@ class Scenario:
         s = self.diffusion
         if s.kind not in DIFFUSION_KINDS:
             raise InputError(
-                "diffusion.kind", f"unknown diffusion model {s.kind!r}; use one of {DIFFUSION_KINDS}"
+                "diffusion.kind",
+                f"unknown diffusion model {s.kind!r}; use one of {DIFFUSION_KINDS}",
             )
         if s.kind == "scalar":
             positive("diffusion.scale", s.scale)
@@ -330,6 +341,8 @@ class Scenario:
             raise InputError("planner.horizon", f"must be at least 1, got {p.horizon}")
         if p.samples < 1:
             raise InputError("planner.samples", f"must be at least 1, got {p.samples}")
+        if p.k_rule not in K_RULES:
+            raise InputError("planner.k_rule", f"unknown rule {p.k_rule!r}; use one of {K_RULES}")
         if p.k < 0:
             raise InputError("planner.k", f"must be 0 (automatic) or positive, got {p.k}")
         if not (math.isfinite(p.gamma_slope) and p.gamma_slope >= 0):
@@ -342,7 +355,8 @@ class Scenario:
         c = self.controller
         if c.variant not in CONTROLLER_VARIANTS:
             raise InputError(
-                "controller.variant", f"unknown variant {c.variant!r}; use one of {CONTROLLER_VARIANTS}"
+                "controller.variant",
+                f"unknown variant {c.variant!r}; use one of {CONTROLLER_VARIANTS}",
             )
         positive("controller.M", c.M)
         if c.grid_r < 8 or c.grid_theta < 8:

@@ -163,8 +163,10 @@ def test_recovery_from_outer_spheres_and_next_to_an_obstacle():
 
 def test_k_rule_fewest_domains():
     sc = load_scenario("paper_fig2")
-    a = plan_scenario(sc)
+    a = plan_scenario(sc, k_rule="smallest")
     b = plan_scenario(sc, k_rule="fewest_domains")
+    assert sc.planner.k_rule == "fewest_domains"  # the shipped setting
+    assert plan_scenario(sc).k == b.k
     assert a.navigation["k_rule"] == "smallest" and b.navigation["k_rule"] == "fewest_domains"
     ok = [t for t in b.navigation["selection"] if "domains" in t]
     assert len(b.domains) == min(t["domains"] for t in ok) <= len(a.domains)

@@ -11,5 +11,6 @@ goal: [0.0, 0.0]
 goal_tolerance: 0.2
 drift: {kind: zero}
 diffusion: {kind: scalar, scale: 1.0}
+planner: {k_rule: fewest_domains}
 controller: {variant: exact, M: 5.0}
 seed: 0

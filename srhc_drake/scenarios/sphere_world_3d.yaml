@@ -13,5 +13,6 @@ goal: [3.0, 3.0, 2.0]
 goal_tolerance: 0.2
 drift: {kind: zero}
 diffusion: {kind: scalar, scale: 0.7}
+planner: {k_rule: fewest_domains}
 controller: {variant: exact, M: 5.0}
 seed: 3

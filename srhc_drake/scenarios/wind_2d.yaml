@@ -12,5 +12,6 @@ goal: [2.5, 2.0]
 goal_tolerance: 0.2
 drift: {kind: constant, velocity: [0.3, 0.15]}
 diffusion: {kind: diagonal, diagonal: [1.0, 0.5]}
+planner: {k_rule: fewest_domains}
 controller: {variant: numerical, grid_r: 48, grid_theta: 96}
 seed: 2
