@@ -1,0 +1,81 @@
+"""Distributed Monte Carlo on Dask (analysis.studies.DaskExecutor, issue 7).
+
+A local cluster of two worker processes (Nanny-managed) runs a durable study; after the first
+chunk is stored, one worker process is killed with SIGKILL while the others' tasks run. The
+Nanny restarts it, the scheduler re-runs its lost task, and the study must hold every run exactly
+once with statistics equal, bit for bit, to a single-process run with the same seed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from analysis import montecarlo as mc
+from analysis import studies as st
+from srhc_drake.domains import plan_scenario
+from srhc_drake.scenario import scenario_from_yaml
+
+pytest.importorskip("distributed")
+
+SCENE = """
+name: small
+n: 2
+workspace: {center: [0.0, 0.0], radius: 10.0}
+obstacles:
+  - {center: [-1.5, 1.6], radius: 0.5}
+start: [-3.0, 0.0]
+goal: [0.0, 0.0]
+goal_tolerance: 0.2
+drift: {kind: zero}
+diffusion: {kind: scalar, scale: 0.5}
+controller: {variant: exact, M: 2.0}
+simulation: {t_max: 100.0}
+"""
+RUNS, CHUNK = 480, 30
+
+
+def _stats(study) -> str:
+    d = {k: v for k, v in study.to_dict().items() if k not in ("wall_seconds", "engine_seconds")}
+    return json.dumps(d, sort_keys=True)
+
+
+def test_worker_killed_mid_study(tmp_path):
+    sc = scenario_from_yaml(SCENE)
+    plan = plan_scenario(sc)
+    ref = mc.run_study(sc, plan, "exact", runs=RUNS, seed=3, chunk=RUNS, verdicts=True)
+    killed = {}
+    with st.DaskExecutor(workers=2) as ex:
+        pids = ex.client.run(os.getpid)
+        assert len(pids) == 2
+        threads = ex.client.run(lambda: int(os.environ.get("NUMBA_NUM_THREADS", "0")))
+        assert set(threads.values()) == {1}
+
+        def on_chunk(first, count):
+            if not killed:  # the other worker is busy with its chunk, more are queued
+                addr, pid = sorted(pids.items())[0]
+                busy = [k for k in ex.client.processing([addr])[addr] if "chunk" in str(k)]
+                os.kill(pid, signal.SIGKILL)
+                killed.update(addr=addr, pid=pid, busy=busy, at=time.monotonic())
+
+        study = st.run_durable_study(
+            sc, plan, "exact", runs=RUNS, seed=3, chunk=CHUNK, out=tmp_path, verdicts=True,
+            executor=ex, on_chunk=on_chunk,
+        )  # fmt: skip
+        after = ex.client.run(os.getpid)
+    assert killed and killed["pid"] not in after.values(), "the killed worker must be gone"
+    assert killed["busy"], "the worker must be killed while it runs a chunk task"
+    # every run present exactly once
+    spans = []
+    for p in sorted(tmp_path.glob("chunk-*.npz")):
+        with np.load(p) as z:
+            spans.append((int(z["first"]), int(z["count"])))
+    assert [f for f, _ in spans] == [0] + list(np.cumsum([c for _, c in spans])[:-1])
+    assert sum(c for _, c in spans) == RUNS == study.runs
+    assert study.verdicts["all_hold"] == ref.verdicts["all_hold"]
+    assert _stats(study) == _stats(ref)
