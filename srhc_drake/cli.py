@@ -20,7 +20,7 @@ from srhc_drake.errors import InputError, PlanningError
 #: sub-command name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "verify": ("analysis.verify_cli", "checks that need no trust: exit problem vs Monte Carlo"),
-    "plan": ("srhc_drake.plan_cli", "plan waypoints and annulus domains for a scenario"),
+    "plan": ("analysis.plan_cli", "plan waypoints and annulus domains for a scenario"),
     "run": ("diagrams.run_cli", "simulate one run in the Drake diagram"),
     "diagram": ("diagrams.diagram_cli", "render the Drake diagram with Graphviz"),
     "montecarlo": ("analysis.montecarlo_cli", "Monte Carlo certification of a scenario"),

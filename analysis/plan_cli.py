@@ -9,9 +9,10 @@ full plan. Prints the waypoints, radii and the smallest margin of each condition
 ``goal``, ``obstacles``, ``k``, ``conditions``, ``plan_seconds``, ``replan_seconds_median`` and
 more), ``--png PATH`` the figure (:func:`srhc_drake.plotting.plot_plan`).
 
-The margins here are computed by the planner's own sampled bounds
-(:func:`srhc_drake.domains.condition_margins`, with 4x the planner's sphere samples); the rigorous
-certificate is in ``analysis.conditions``.
+The per-waypoint margins and the ``conditions`` of the JSON are the certificate of
+:func:`analysis.conditions.analyze_plan` (exact ball geometry for (5), (14)–(16); a proven bound
+over the whole ε-spheres for (19)), not the planner's own sampled estimate. The command lives in
+``analysis/`` because it shows that report; it exits 1 when a condition fails.
 """
 
 from __future__ import annotations
@@ -68,7 +69,8 @@ def replay_receding_horizon(scenario, plan, *, seed=None):
 
 
 def run(args) -> int:
-    from srhc_drake.domains import conditions_summary, default_sphere_samples, plan_scenario
+    from analysis.conditions import analyze_plan
+    from srhc_drake.domains import plan_scenario
     from srhc_drake.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
@@ -80,8 +82,8 @@ def run(args) -> int:
         )
     if times:
         plan.replan_seconds_median = float(np.median(times))
-    margins = plan.margins(m=4 * default_sphere_samples(plan.n))
-    summary = conditions_summary(margins)
+    report = analyze_plan(scenario, plan)
+    summary = report.to_dict()
 
     print(
         f"scenario {plan.scenario_name}: {len(plan.domains)} domains, k = {plan.k:g} "
@@ -98,12 +100,10 @@ def run(args) -> int:
     s = np.asarray(plan.start)
     print(f"{0:>3} {np.array2string(s, precision=3, separator=', '):>24} {'start':>7}")
     for i, d in enumerate(plan.domains):
-        cells = " ".join(f"{margins[c][i]:>9.4f}" for c in CONDS)
+        cells = " ".join(f"{report.conditions[c].margins[i]:>9.4f}" for c in CONDS)
         ctr = np.array2string(d.center, precision=3, separator=", ")
         print(f"{i + 1:>3} {ctr:>24} {d.R:>7.3f} {d.eps:>7.3f} {cells}")
-    for c in (*CONDS, "segments"):
-        v = summary[c]
-        print(f"  {c:<9} {'holds' if v['holds'] else 'FAILS'}  smallest margin {v['margin']:.6g}")
+    print(report.table())
 
     if args.json:
         doc = plan.to_json_dict(conditions=summary)
