@@ -95,11 +95,14 @@ problem is infeasible, :class:`~srhc_drake.errors.PlanningError` is raised.
 Open-loop execution
 -------------------
 :func:`open_loop_collision_rate` executes the planned inputs (held over each Δt) on the
-continuous-time SDE with ``substeps`` exact sub-steps per Δt (vectorized numpy, fixed seed), and
-counts a run as colliding when the straight segment between any two consecutive sub-step positions
-meets a closed obstacle (path-wise, continuous check). It also reports the waypoint-time collision
-frequency, which the chance constraints bound by Δ, and per (t, o) the frequency of
-``a_{j*}ᵀ p_t ≤ b_{o,j*}`` for the best face j*, whose exact value is ``Φ(−slack/std) ≤ δ_{t,o}``.
+continuous-time SDE with ``substeps`` exact sub-steps per Δt, through the simulator of the
+tracking baseline (:func:`analysis.baselines.tracking.simulate_linear` with feedback K = 0; run i
+uses the batch engine's random stream of path i), and counts a run as colliding when the path
+meets a closed obstacle: a sub-step end point inside, the straight chord between two sub-step
+positions meeting it (exact geometry), or a Brownian-bridge crossing drawn between them. It also
+reports the waypoint-time collision frequency, which the chance constraints bound by Δ, per (t, o)
+the frequency of ``a_{j*}ᵀ p_t ≤ b_{o,j*}`` for the best face j*, whose exact value is
+``Φ(−slack/std) ≤ δ_{t,o}``, and the runs that enter the goal ball within the horizon.
 """
 
 from __future__ import annotations
@@ -118,7 +121,6 @@ from scipy.stats import norm
 from analysis.baselines.geometry import (
     as_disks,
     segment_intersects_obstacles,
-    segment_point_distance,
 )
 from srhc_drake.errors import InputError, PlanningError
 
@@ -713,12 +715,15 @@ def solve_cc_milp(
 class OpenLoopStats:
     """Open-loop execution statistics of a plan (see :func:`open_loop_collision_rate`).
 
-    collision_rate: fraction of runs whose continuous (sub-stepped) path meets an obstacle;
-    collision_se its standard error sqrt(p(1−p)/n). waypoint_collision_rate: fraction with some
-    waypoint-time position p_t (t = 1..N) inside an obstacle (bounded by Δ). face_violation (N, k):
-    frequency of ``a_{j*}ᵀ p_t ≤ b_{o,j*}``; predicted (N, k): its exact value Φ(−slack).
-    workspace_exit_rate: runs that leave the workspace ball. final_error_mean: E‖p_N − goal‖.
-    final_mean (n,), final_cov (n, n): sample mean and covariance of p_N (exact: μ_N, C Σ_N Cᵀ).
+    collisions / collision_rate: runs whose continuous path meets an obstacle (end points, chords
+    and Brownian-bridge crossings between sub-steps); collision_se sqrt(p(1−p)/n).
+    waypoint_collision_rate: fraction with some waypoint-time position p_t (t = 1..N) inside an
+    obstacle (bounded by Δ). face_violation (N, k): frequency of ``a_{j*}ᵀ p_t ≤ b_{o,j*}``;
+    predicted (N, k): its exact value Φ(−slack). workspace_exit_rate: runs that leave the workspace
+    ball. arrivals: runs that enter the goal ball (radius ``goal_tolerance``) within the horizon
+    without a collision before, arrival_time their entry times (:func:`analysis.montecarlo.
+    summary`). final_error_mean: E‖p_N − goal‖. final_mean (n,), final_cov (n, n): sample mean and
+    covariance of p_N (exact: μ_N, C Σ_N Cᵀ).
     """
 
     n_runs: int
@@ -736,77 +741,98 @@ class OpenLoopStats:
     final_mean: np.ndarray
     final_cov: np.ndarray
     seconds: float
+    collisions: int = 0
+    arrivals: int = 0
+    goal_tolerance: float = math.nan
+    arrival_time: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
         return {
             "n_runs": self.n_runs,
             "seed": self.seed,
             "substeps": self.substeps,
+            "collisions": self.collisions,
             "collision_rate": self.collision_rate,
             "collision_se": self.collision_se,
             "waypoint_collision_rate": self.waypoint_collision_rate,
             "waypoint_collision_se": self.waypoint_collision_se,
             "per_obstacle_rate": self.per_obstacle_rate.tolist(),
             "workspace_exit_rate": self.workspace_exit_rate,
+            "arrivals": self.arrivals,
+            "goal_tolerance": self.goal_tolerance,
+            "arrival_time": self.arrival_time,
             "final_error_mean": self.final_error_mean,
             "seconds": self.seconds,
         }
 
 
-def _sqrtm_psd(Q: np.ndarray) -> np.ndarray:
-    w, V = np.linalg.eigh(0.5 * (Q + Q.T))
-    return V * np.sqrt(np.clip(w, 0.0, None))
-
-
 def open_loop_collision_rate(
-    result: MilpResult, n_runs: int = 2000, seed: int = 0, *, substeps: int = 50
+    result: MilpResult,
+    n_runs: int = 2000,
+    seed: int = 0,
+    *,
+    substeps: int = 50,
+    goal_tolerance: float | None = None,
+    first_path: int = 0,
 ) -> OpenLoopStats:
     """Execute ``result.inputs`` open loop on the SDE and estimate the collision rate.
 
     Each Δt is split into ``substeps`` exact steps of ``h = Δt / substeps`` of the model of
-    :func:`discretize` (``x ← A_h x + B_h u_t + c_h + L_h ξ``, ``L_h L_hᵀ = Q_h``, ξ ~ N(0, I) from
-    ``numpy.random.default_rng(seed)``). A run collides when a segment between consecutive
-    sub-step positions meets a closed obstacle (:mod:`analysis.baselines.geometry`).
+    :func:`discretize` (``x ← A_h x + B_h u_t + c_h + L_h ξ``, ``L_h L_hᵀ = Q_h``), simulated by
+    :func:`analysis.baselines.tracking.simulate_linear` with no feedback (K = 0): run i draws ξ
+    from the batch engine's stream of path ``first_path + i`` keyed by ``seed``. A run collides
+    when a sub-step end point lies in a closed obstacle, the chord between consecutive sub-step
+    positions meets one (exact geometry, :mod:`analysis.baselines.geometry`), or a Brownian-bridge
+    crossing is drawn between them (the tracking module's docstring); the run goes on to the end
+    of the horizon so that the waypoint and terminal statistics use every run. ``goal_tolerance``
+    (default: the problem's, else 0.2) is the radius of the goal ball for the arrival count.
     """
+    from analysis.baselines.tracking import simulate_linear
+
     if int(n_runs) != n_runs or n_runs < 1:
         raise InputError("n_runs", f"must be a positive integer, got {n_runs}")
     if int(substeps) != substeps or substeps < 1:
         raise InputError("substeps", f"must be a positive integer, got {substeps}")
     t0 = time.perf_counter()
-    rng = np.random.default_rng(seed)
     prob = result.problem
     fine = result.model.refine(result.dt / substeps)
-    L = _sqrtm_psd(fine.Q)
-    C = fine.C
-    centers, radii = prob.obstacle_centers, prob.obstacle_radii
-    r2 = radii**2
-    k = len(radii)
-    x = np.tile(result.states[0], (n_runs, 1))
-    p = x @ C.T
-    hit = np.zeros((n_runs, k), dtype=bool)
-    wp_hit = np.zeros(n_runs, dtype=bool)
-    exited = np.zeros(n_runs, dtype=bool)
     N = result.n_steps
-    face_viol = np.zeros((N, k))
+    tol = goal_tolerance if goal_tolerance is not None else prob.goal_tolerance
+    tol = 0.2 if tol is None else float(tol)
+    sim = simulate_linear(
+        fine,
+        result.states[0],
+        np.repeat(np.asarray(result.inputs, float), int(substeps), axis=0),
+        n_runs=int(n_runs),
+        n_steps=N * int(substeps),
+        seed=int(seed),
+        first_path=int(first_path),
+        obstacles=(prob.obstacle_centers, prob.obstacle_radii),
+        workspace=(prob.workspace_center, prob.workspace_radius),
+        goal=prob.goal,
+        goal_tolerance=tol,
+        stop_at_goal=False,
+        stop_on_collision=False,
+        record_steps=int(substeps) * np.arange(1, N + 1),
+    )
+    from analysis.montecarlo import summary as _summary
+
+    hit = sim.obstacle_hit
+    wp = sim.recorded  # (n_runs, N, n): p_1 .. p_N
+    inside = np.sum((wp[:, :, None, :] - prob.obstacle_centers[None, None]) ** 2, axis=3) <= (
+        prob.obstacle_radii**2
+    )
+    wp_hit = inside.any(axis=(1, 2))
     nrm = result.face_normals[result.chosen_faces]  # (N, k, 2)
     off = np.take_along_axis(result.face_offsets[None], result.chosen_faces[..., None], axis=2)[
         ..., 0
     ]
-    for t in range(N):
-        drive = fine.B @ result.inputs[t] + fine.c
-        for _ in range(substeps):
-            x = x @ fine.A.T + drive + rng.standard_normal((n_runs, fine.nx)) @ L.T
-            q = x @ C.T
-            # segment [p, q] vs each closed disk (exact, analysis.baselines.geometry)
-            hit |= segment_point_distance(p[:, None, :], q[:, None, :], centers[None]) <= radii
-            exited |= np.linalg.norm(q - prob.workspace_center, axis=1) >= prob.workspace_radius
-            p = q
-        inside = np.sum((p[:, None, :] - centers[None]) ** 2, axis=2) <= r2
-        wp_hit |= inside.any(axis=1)
-        face_viol[t] = np.mean(np.einsum("ki,ri->rk", nrm[t], p) <= off[t][None, :], axis=0)
+    face_viol = np.mean(np.einsum("tki,rti->rtk", nrm, wp) <= off[None], axis=0)
     coll = hit.any(axis=1)
     rate = float(coll.mean())
     wrate = float(wp_hit.mean())
+    arrived = np.isfinite(sim.t_goal) & ~(coll & (sim.t_collision <= sim.t_goal))
+    p = sim.x_end @ fine.C.T
     return OpenLoopStats(
         n_runs=int(n_runs),
         seed=int(seed),
@@ -818,9 +844,13 @@ def open_loop_collision_rate(
         per_obstacle_rate=hit.mean(axis=0),
         face_violation=face_viol,
         predicted=result.achieved_risk.copy(),
-        workspace_exit_rate=float(exited.mean()),
+        workspace_exit_rate=float(sim.workspace_exit.mean()),
         final_error_mean=float(np.mean(np.linalg.norm(p - prob.goal, axis=1))),
         final_mean=p.mean(axis=0),
         final_cov=np.cov(p, rowvar=False).reshape(p.shape[1], p.shape[1]),
         seconds=time.perf_counter() - t0,
+        collisions=int(coll.sum()),
+        arrivals=int(arrived.sum()),
+        goal_tolerance=tol,
+        arrival_time=_summary(np.where(arrived, sim.t_goal, np.nan)),
     )
