@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from srhc_drake.errors import PlanningError
+from srhc_drake.errors import InputError, PlanningError
 
 CONDS = ("(5)", "(14)", "(15)", "(16)", "(19)")
 
@@ -73,6 +73,8 @@ def run(args) -> int:
     from srhc_drake.domains import plan_scenario
     from srhc_drake.scenario import load_scenario
 
+    if args.seed is not None and args.seed < 0:
+        raise InputError("--seed", f"must be a non-negative integer, got {args.seed}")
     scenario = load_scenario(args.scenario)
     plan = plan_scenario(scenario, seed=args.seed)
     times, replayed = replay_receding_horizon(scenario, plan, seed=args.seed)

@@ -326,7 +326,7 @@ class DaskExecutor:
             self.client = Client(self.cluster)
         else:
             try:
-                self.client = Client(scheduler, timeout=30)
+                self.client = Client(scheduler, timeout=10)
             except OSError as exc:
                 raise InputError("--scheduler", f"cannot reach {scheduler}: {exc}") from None
         self.workers = len(self.client.scheduler_info().get("workers", {})) or int(workers or 1)
