@@ -4,7 +4,8 @@
 ``plan`` (the planner's :class:`~srhc_drake.systems.Horizon`). It draws, on a
 ``pydrake.geometry.Meshcat``:
 
-* the workspace boundary ∂W and the obstacles O (paper Section II),
+* the workspace boundary ∂W (a circle; three great circles in 3-D) and the obstacles O (paper
+  Section II),
 * every waypoint x_i with its ε_i circle (red, the target N_i) and R_i circle (grey, N_i^c), as
   they are planned by the receding horizon (paper Fig. 1),
 * the active domain highlighted (thick blue ε and R circles),
@@ -130,16 +131,26 @@ class NavigationVisualizer(LeafSystem):
             goal_ring = circle_vertices(sc.goal_array, sc.goal_tolerance)
             mc.SetLine(f"{ROOT}/goal", goal_ring, 3.0, _GOAL)
         else:
-            mc.SetObject(
-                f"{ROOT}/workspace", Sphere(sc.workspace.radius), Rgba(0.6, 0.6, 0.6, 0.05)
-            )
-            mc.SetTransform(f"{ROOT}/workspace", RigidTransform(sc.workspace_center))
+            # the workspace sphere as three great circles (a translucent sphere around the
+            # camera would veil the scene)
+            th = np.linspace(0.0, 2.0 * math.pi, 4 * CIRCLE_POINTS + 1)
+            c, r = sc.workspace_center, sc.workspace.radius
+            ring = np.vstack([np.cos(th), np.sin(th), np.zeros_like(th)]) * r
+            for k, perm in enumerate(([0, 1, 2], [0, 2, 1], [2, 0, 1])):
+                mc.SetLine(f"{ROOT}/workspace/{k}", ring[perm] + c[:, None], 2.0, _WORKSPACE)
             for j, o in enumerate(sc.obstacles):
                 p = f"{ROOT}/obstacles/{j}"
                 mc.SetObject(p, Sphere(o.radius), _OBSTACLE)
                 mc.SetTransform(p, RigidTransform(np.asarray(o.center, dtype=float)))
             mc.SetObject(f"{ROOT}/goal", Sphere(sc.goal_tolerance), Rgba(0.1, 0.3, 0.95, 0.4))
             mc.SetTransform(f"{ROOT}/goal", RigidTransform(sc.goal_array))
+            # look at the middle of start and goal from a distance that shows both
+            mid = 0.5 * (sc.start_array + sc.goal_array)
+            span = float(np.linalg.norm(sc.goal_array - sc.start_array)) + 2.0 * sc.planner.R_max
+            eye = mid + 0.6 * span * np.array([0.35, -0.9, 0.55])
+            mc.SetCameraPose(eye, mid)
+            mc.SetProperty("/Grid", "visible", False)
+            mc.SetProperty("/Axes", "visible", False)
         mc.SetObject(f"{ROOT}/start", Sphere(0.8 * self.robot_radius), Rgba(0.05, 0.25, 0.85, 1))
         mc.SetTransform(f"{ROOT}/start", RigidTransform(_embed(sc.start_array)))
         mc.SetObject(f"{ROOT}/robot", Sphere(self.robot_radius), _ROBOT)
