@@ -1,0 +1,149 @@
+"""Bad input through the command line (issue 7): every sub-command answers a bad scenario or a
+bad flag with exactly one line on stderr that names the problem and the field, exit status 2,
+and no traceback. Most cases go through ``srhc_drake.cli.main`` in-process; a few through a real
+``srhc`` subprocess, which also shows that nothing else reaches stderr."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from srhc_drake.cli import main
+
+BASE = """name: base
+n: 2
+workspace: {center: [0.0, 0.0], radius: 10.0}
+obstacles:
+  - {center: [-1.5, 1.6], radius: 0.5}
+start: [-3.0, 0.0]
+goal: [0.0, 0.0]
+goal_tolerance: 0.2
+diffusion: {kind: scalar, scale: 0.5}
+"""
+
+
+def _edit(old: str, new: str) -> str:
+    assert old in BASE
+    return BASE.replace(old, new)
+
+
+#: name -> (scenario text or None, argv with {scen} / {file}, file text or None, expected field)
+CASES = {
+    "yaml syntax error": ("name: x\nn: [2\n", ["plan", "{scen}"], None, "YAML syntax error"),
+    "unknown key": (BASE + "colour: red\n", ["plan", "{scen}"], None, "colour: unknown key"),
+    "unknown nested key": (
+        _edit("radius: 0.5}", "radius: 0.5, mass: 1}"), ["run", "{scen}"], None, "mass"),
+    "start inside obstacle": (
+        _edit("start: [-3.0, 0.0]", "start: [-1.5, 1.6]"), ["plan", "{scen}"], None,
+        "start: is inside obstacle 0"),
+    "goal outside workspace": (
+        _edit("goal: [0.0, 0.0]", "goal: [20.0, 0.0]"), ["montecarlo", "{scen}"], None,
+        "goal: is outside the workspace"),
+    "obstacle outside workspace": (
+        _edit("center: [-1.5, 1.6]", "center: [9.8, 0.0]"), ["diagram", "{scen}", "--svg",
+        "x.svg"], None, "obstacles[0]"),
+    "negative radius": (
+        _edit("radius: 0.5", "radius: -0.5"), ["plan", "{scen}"], None, "obstacles[0].radius"),
+    "zero workspace radius": (
+        _edit("radius: 10.0", "radius: 0"), ["plan", "{scen}"], None, "workspace.radius"),
+    "NaN start": (
+        _edit("start: [-3.0, 0.0]", "start: [.nan, 0.0]"), ["montecarlo", "{scen}"], None,
+        "start: must be finite"),
+    "infinite goal tolerance": (
+        _edit("goal_tolerance: 0.2", "goal_tolerance: .inf"), ["plan", "{scen}"], None,
+        "goal_tolerance"),
+    "wrong vector length": (
+        _edit("start: [-3.0, 0.0]", "start: [-3.0, 0.0, 1.0]"), ["plan", "{scen}"], None,
+        "start: must have 2 numbers"),
+    "singular sigma (full)": (
+        _edit("{kind: scalar, scale: 0.5}", "{kind: full, matrix: [[1.0, 1.0], [1.0, 1.0]]}"),
+        ["plan", "{scen}"], None, "diffusion: σσᵀ is singular"),
+    "singular sigma (diagonal)": (
+        _edit("{kind: scalar, scale: 0.5}", "{kind: diagonal, diagonal: [1.0, 0.0]}"),
+        ["montecarlo", "{scen}"], None, "diffusion.diagonal"),
+    "empty scenario file": ("", ["plan", "{scen}"], None, "scenario"),
+    "missing file": (None, ["plan", "no/such/file.yaml"], None, "file not found"),
+    "missing file (run)": (None, ["run", "nope.yaml"], None, "file not found"),
+    "unknown scenario name": (None, ["plan", "no_such_scenario"], None, "unknown scenario"),
+    "negative runs": (None, ["montecarlo", "paper_fig2", "--runs", "-5"], None, "--runs"),
+    "zero chunk": (None, ["montecarlo", "paper_fig2", "--chunk", "0"], None, "--chunk"),
+    "negative seed (plan)": (None, ["plan", "paper_fig2", "--seed", "-1"], None, "--seed"),
+    "negative seed (run)": (None, ["run", "paper_fig2", "--seed", "-1"], None, "--seed"),
+    "non-positive t-max": (None, ["run", "paper_fig2", "--t-max", "-1"], None, "--t-max"),
+    "NaN penalty": (None, ["run", "paper_fig2", "--M", "nan"], None, "--M"),
+    "negative penalty": (None, ["montecarlo", "paper_fig2", "--M", "-1"], None, "--M"),
+    "exact with a drift": (
+        None, ["montecarlo", "wind_2d", "--controller", "exact"], None, "controller.variant"),
+    "exact with a drift (diagram)": (
+        None, ["diagram", "wind_2d", "--controller", "exact", "--svg", "x.svg"], None,
+        "controller.variant"),
+    "unknown controller": (
+        None, ["montecarlo", "paper_fig2", "--controller", "fast"], None, "--controller"),
+    "zero workers": (None, ["montecarlo", "paper_fig2", "--workers", "0"], None, "--workers"),
+    "resume without out": (None, ["montecarlo", "paper_fig2", "--resume"], None, "--resume"),
+    "verify paths": (None, ["verify", "--paths", "-1"], None, "--paths"),
+    "bench unknown": (None, ["bench", "--only", "nonexistent"], None, "--only"),
+    "runs not an integer": (None, ["montecarlo", "paper_fig2", "--runs", "abc"], None, "--runs"),
+    "plan file missing": (BASE, ["montecarlo", "{scen}", "--plan", "nope.json"], None, "--plan"),
+    "plan not JSON": (BASE, ["montecarlo", "{scen}", "--plan", "{file}"], "{domains:", "--plan"),
+    "plan eps not below R": (
+        BASE, ["montecarlo", "{scen}", "--plan", "{file}"],
+        '{"k": 2, "domains": [{"center": [-2, 0], "R": 1.0, "eps": 0.1},'
+        ' {"center": [0, 0], "R": 1.0, "eps": 1.5}]}',
+        "plan.domains[1].eps: must be smaller than R"),
+    "plan centre length": (
+        BASE, ["montecarlo", "{scen}", "--plan", "{file}"],
+        '{"k": 2, "domains": [{"center": [-2, 0, 1], "R": 1.0, "eps": 0.1}]}',
+        "plan.domains[0].center"),
+    "plan negative R": (
+        BASE, ["montecarlo", "{scen}", "--plan", "{file}"],
+        '{"k": 2, "domains": [{"center": [0, 0], "R": -1.0, "eps": 0.1}]}', "plan.domains[0].R"),
+}  # fmt: skip
+
+
+def _argv(case, tmp_path):
+    text, argv, file_text, _ = case
+    scen = tmp_path / "scenario.yaml"
+    if text is not None:
+        scen.write_text(text)
+    plan = tmp_path / "plan.json"
+    if file_text is not None:
+        plan.write_text(file_text)
+    return [a.format(scen=scen, file=plan) for a in argv]
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_bad_input_one_line_exit_2(name, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    case = CASES[name]
+    try:
+        rc = main(_argv(case, tmp_path))
+    except SystemExit as exc:  # argparse usage errors
+        rc = exc.code
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert rc == 2, err
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    assert case[3] in lines[0], lines[0]
+    assert lines[0].startswith(f"srhc {case[1][0]}: error: ")
+
+
+@pytest.mark.parametrize(
+    "name", ["yaml syntax error", "negative runs", "plan eps not below R", "exact with a drift"]
+)
+def test_bad_input_subprocess(name, tmp_path):
+    case = CASES[name]
+    r = subprocess.run(
+        [sys.executable, "-m", "srhc_drake.cli", *_argv(case, tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and case[3] in lines[0], r.stderr
