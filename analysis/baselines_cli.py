@@ -1,0 +1,71 @@
+"""``srhc baselines SCENARIO``: what the exit-time controller buys, against the baselines (issue 6).
+
+Plans the scenario (:func:`srhc_drake.domains.plan_scenario`, the scenario's seed) and runs
+``--runs`` runs of each controller with the noise keyed by ``--seed`` (run i = path i of the
+batch engine's stream), by :func:`analysis.baselines.tracking.compare_on_scenario`:
+
+* the exit-time controller (the scenario's variant, batch engine);
+* the deterministic tracking baseline: the same reference path, u = ẋ_ref + K (x_ref − x)
+  (``--gain`` K, ``--speed`` v, step ``--dt``);
+* the chance-constrained MILP of [6] (``--milp-waypoints``, 0 to skip; 2-D only) executed open
+  loop over its horizon.
+
+Prints the table: collisions, collision rate with its Clopper–Pearson 95 % interval, arrival rate,
+arrival time (mean ± SE, quantiles) and control energy ∫ ½ uᵀ a⁻¹ u dt of the arrived runs.
+``--json PATH`` writes the table and every detail.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from srhc_drake.errors import InputError
+
+
+def configure(parser) -> None:
+    from analysis.baselines.tracking import DEFAULT_DT, DEFAULT_GAIN, DEFAULT_SPEED
+
+    parser.add_argument("scenario", help="shipped scenario name or YAML path")
+    parser.add_argument("--runs", type=int, default=1000, help="runs per controller (1000)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
+    parser.add_argument("--json", metavar="PATH", help="write the comparison as JSON")
+    parser.add_argument("--controller", default=None, help="exit-time variant (scenario's)")
+    parser.add_argument("--gain", type=float, default=DEFAULT_GAIN, help="tracking gain K [1/s]")
+    parser.add_argument("--speed", type=float, default=DEFAULT_SPEED, help="reference speed v")
+    parser.add_argument("--dt", type=float, default=DEFAULT_DT, help="tracking step h [s]")
+    parser.add_argument(
+        "--milp-waypoints", type=int, default=8, help="MILP waypoints (0: no MILP; default 8)"
+    )
+
+
+def run(args) -> int:
+    from analysis.baselines.tracking import compare_on_scenario, format_comparison
+    from analysis.montecarlo import _json
+    from srhc_drake.scenario import load_scenario
+
+    if args.runs < 1:
+        raise InputError("--runs", f"must be a positive integer, got {args.runs}")
+    if args.seed < 0:
+        raise InputError("--seed", f"must be a non-negative integer, got {args.seed}")
+    if args.milp_waypoints < 0:
+        raise InputError("--milp-waypoints", f"must be ≥ 0, got {args.milp_waypoints}")
+    sc = load_scenario(args.scenario)
+    result = compare_on_scenario(
+        sc,
+        runs=args.runs,
+        seed=args.seed,
+        variant=args.controller,
+        speed=args.speed,
+        gain=args.gain,
+        dt=args.dt,
+        milp_waypoints=args.milp_waypoints or None,
+    )
+    print(format_comparison(result))
+    milp = result["details"].get("milp", {})
+    if "skipped" in milp or "error" in milp:
+        print(f"MILP [6]: {milp.get('skipped') or milp.get('error')}")
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(_json(result), indent=2))
+    return 0
