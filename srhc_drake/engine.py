@@ -48,7 +48,7 @@ rule where the rate ½ s² (d log g/dr)² varies fastest, at the outer sphere.
 Random numbers
 --------------
 Each path has its own xoshiro256** generator, seeded by splitmix64 from (seed, path index), with
-normals from the Box–Muller transform. A path therefore depends only on (seed, path index): the
+normals from the 256-layer ziggurat (Marsaglia & Tsang 2000). A path therefore depends only on (seed, path index): the
 same whatever the batch size, the ``first_path`` offset or the number of threads, so chunks of a
 study can be run apart and concatenated bit for bit (:meth:`BatchResult.concatenate`).
 
@@ -161,25 +161,76 @@ def _uniform(st):
     return (float(_next_u64(st) >> _S11) + 0.5) * _INV53
 
 
+def _ziggurat_tables(layers: int = 256):
+    """Tables of the 256-layer ziggurat for N(0, 1) (Marsaglia & Tsang 2000, r = 3.6541528853610088,
+    v = 4.92867323399e-3) in the 52-bit form used by NumPy's legacy generator."""
+    m1 = 2.0**52
+    dn = 3.6541528853610088
+    tn = dn
+    vn = 4.92867323399e-3
+    ki = np.zeros(layers, dtype=np.uint64)
+    wi = np.zeros(layers)
+    fi = np.zeros(layers)
+    q = vn / math.exp(-0.5 * dn * dn)
+    ki[0] = np.uint64(int((dn / q) * m1))
+    ki[1] = np.uint64(0)
+    wi[0] = q / m1
+    wi[layers - 1] = dn / m1
+    fi[0] = 1.0
+    fi[layers - 1] = math.exp(-0.5 * dn * dn)
+    for i in range(layers - 2, 0, -1):
+        dn = math.sqrt(-2.0 * math.log(vn / dn + math.exp(-0.5 * dn * dn)))
+        ki[i + 1] = np.uint64(int((dn / tn) * m1))
+        tn = dn
+        fi[i] = math.exp(-0.5 * dn * dn)
+        wi[i] = dn / m1
+    return ki, wi, fi
+
+
+_ZIG_K, _ZIG_W, _ZIG_F = _ziggurat_tables()
+_ZIG_R = 3.6541528853610088
+_ZIG_INV_R = 1.0 / _ZIG_R
+_MASK8 = np.uint64(0xFF)
+_MASK52 = np.uint64(0x000FFFFFFFFFFFFF)
+_S8 = np.uint64(8)
+_S1 = np.uint64(1)
+_ONE = np.uint64(1)
+
+
 @njit(cache=True, inline="always")
-def _normals(st, spare, out):
-    """Fill ``out`` with N(0, 1) samples: Marsaglia's polar form of Box–Muller (pairs from a
-    uniform point in the unit disc, v·√(−2 log q / q)); ``spare`` = [has_spare, value]."""
-    for j in range(out.shape[0]):
-        if spare[0] != 0.0:
-            out[j] = spare[1]
-            spare[0] = 0.0
-        else:
+def _normal(st):
+    """One N(0, 1) sample by the ziggurat method (Marsaglia & Tsang 2000): one 64-bit draw
+    (8 bits layer, 1 bit sign, 52 bits abscissa) in ~99 % of the calls; exact wedge and tail
+    rejection otherwise."""
+    while True:
+        r = _next_u64(st)
+        idx = r & _MASK8
+        r = r >> _S8
+        sign = r & _ONE
+        rabs = (r >> _S1) & _MASK52
+        x = float(rabs) * _ZIG_W[idx]
+        if sign == _ONE:
+            x = -x
+        if rabs < _ZIG_K[idx]:
+            return x
+        if idx == 0:
             while True:
-                v1 = 2.0 * _uniform(st) - 1.0
-                v2 = 2.0 * _uniform(st) - 1.0
-                q = v1 * v1 + v2 * v2
-                if q < 1.0 and q > 0.0:
-                    break
-            fac = math.sqrt(-2.0 * math.log(q) / q)
-            out[j] = v1 * fac
-            spare[1] = v2 * fac
-            spare[0] = 1.0
+                xx = -_ZIG_INV_R * math.log(_uniform(st))
+                yy = -math.log(_uniform(st))
+                if yy + yy > xx * xx:
+                    return -(_ZIG_R + xx) if ((rabs >> _S8) & _ONE) == _ONE else _ZIG_R + xx
+        else:
+            fl = _ZIG_F[idx - 1]
+            fh = _ZIG_F[idx]
+            if (fl - fh) * _uniform(st) + fh < math.exp(-0.5 * x * x):
+                return x
+
+
+@njit(cache=True, inline="always")
+def _normals(st, out):
+    """Fill ``out`` with independent N(0, 1) samples (:func:`_normal`)."""
+    for j in range(out.shape[0]):
+        out[j] = _normal(st)
 
 
 @njit(cache=True)
@@ -197,9 +248,8 @@ def _uniform_stream(seed, path, k):
 def _normal_stream(seed, path, k):
     st = np.empty(4, dtype=np.uint64)
     _seed_state(seed, path, st)
-    spare = np.zeros(2)
     out = np.empty(k)
-    _normals(st, spare, out)
+    _normals(st, out)
     return out
 
 
@@ -230,20 +280,19 @@ def _law_numerical(x, u, k, ainv, nparams, nell, na):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _law(x, u, cb, r, k, eps, R, variant, M, s2, ainv, nparams, nell, na):
-    """Write u_k(x) into u; return the energy rate ½ uᵀ a⁻¹ u (NaN outside the outer sphere).
+def _law(x, u, cb, r, eps, R, variant, M, s2):
+    """Write the closed-form u_k(x) into u; return the energy rate ½ uᵀ a⁻¹ u (NaN outside).
 
-    Closed forms: u = s² (d log g/dr)(x − c)/r with d log g/dr from ``exit_problem.radial_dlogg``
-    (the kernel behind ``control_row``, the law of the Drake controller), rate ½ s² (d log g/dr)²;
-    u = 0 at the centre. ``none``: u = 0.
+    u = s² (d log g/dr)(x − c)/r with d log g/dr from ``exit_problem.radial_dlogg`` (the kernel
+    behind ``control_row``, the law of the Drake controller), rate ½ s² (d log g/dr)²; u = 0 at the
+    centre and for ``none``. (Only per-path buffers and scalars are passed: shared arrays would
+    have their reference counts updated atomically at every call, contended between threads.)
     """
     n = x.shape[0]
     if variant == NONE or r == 0.0:
         for j in range(n):
             u[j] = 0.0
         return 0.0
-    if variant == NUMERICAL:
-        return _law_numerical(x, u, k, ainv, nparams, nell, na)
     if r >= R and not (variant == ep.BOUNDED and r == R):
         for j in range(n):
             u[j] = math.nan
@@ -314,7 +363,6 @@ def _run_path(
     D = Rs.shape[0]
     st = np.empty(4, dtype=np.uint64)
     _seed_state(seed, np.uint64(gidx), st)
-    spare = np.zeros(2)
     z = np.empty(m)
     x = np.empty(n)
     x1 = np.empty(n)
@@ -338,6 +386,10 @@ def _run_path(
     rmax = 0.0
     eps = 0.0
     R = 0.0
+    rc = 0.0
+    inv_s2 = 1.0 / s2
+    cd = c_diff / s2max
+    co = c_out / s2max
     while True:
         if entering:  # enter domain k; pass at once every ε-ball the state is already in
             entering = False
@@ -372,8 +424,12 @@ def _run_path(
                 k += 1
                 entering = True
                 continue
-            rate0 = _law(x, u, cb, r, k, eps, R, variant, M, s2, ainv, nparams, nell, na)
-        r = _dist(x, cb)
+            if variant == NUMERICAL:
+                rate0 = _law_numerical(x, u, k, ainv, nparams, nell, na)
+            else:
+                rate0 = _law(x, u, cb, r, eps, R, variant, M, s2)
+            rc = r
+        r = rc
         din = r - eps
         dout = R - r
         # drift f = b + u and the step size (module docstring)
@@ -390,27 +446,26 @@ def _run_path(
         delta = floor * eps
         di = din if din > delta else delta
         h = dt_max
-        hh = c_diff * di * di / s2max
+        hh = cd * di * di
         if hh < h:
             h = hh
         if repel:
             do = dout
-            hh = c_out * do * do / s2max
+            hh = co * do * do
         else:
             do = dout if dout > delta else delta
-            hh = c_diff * do * do / s2max
+            hh = cd * do * do
         if hh < h:
             h = hh
-        if fn > 0.0:
-            hh = c_drift * (di if di < do else do) / fn
-            if hh < h:
-                h = hh
+        dd = c_drift * (di if di < do else do)
+        if h * fn > dd:
+            h = dd / fn
         last = False
         if t + h >= t_max:
             h = t_max - t
             last = True
         # Euler–Maruyama predictor; Heun corrector of the drift (weak order 2 for additive noise)
-        _normals(st, spare, z)
+        _normals(st, z)
         sh = math.sqrt(h)
         for i in range(n):
             v = 0.0
@@ -422,7 +477,7 @@ def _run_path(
         if variant != NONE:  # Σ ∇log g(x)·σΔW = Σ (a⁻¹u)·ΔW: zero-mean control variate
             for i in range(n):
                 if iso:
-                    mart += u[i] * dw[i] / s2
+                    mart += u[i] * dw[i] * inv_s2
                 else:
                     v = 0.0
                     for j in range(n):
@@ -431,7 +486,10 @@ def _run_path(
         if heun and (fn > 0.0 or has_drift):
             rp = _dist(x1, cb)
             if rp < R and rp > 0.0:
-                _law(x1, up, cb, rp, k, eps, R, variant, M, s2, ainv, nparams, nell, na)
+                if variant == NUMERICAL:
+                    _law_numerical(x1, up, k, ainv, nparams, nell, na)
+                else:
+                    _law(x1, up, cb, rp, eps, R, variant, M, s2)
                 for i in range(n):
                     v = up[i]
                     if has_drift:
@@ -451,12 +509,12 @@ def _run_path(
             hit = EXIT_OUTER
         else:  # Brownian-bridge crossing between the two grid points
             sr2h = _radial_variance(x, cb, r, a, iso, s2) * h
-            q = 2.0 * din * y1 / sr2h
-            if q < 40.0 and _uniform(st) < math.exp(-q):
+            q = 2.0 * din * y1
+            if q < 40.0 * sr2h and _uniform(st) < math.exp(-q / sr2h):
                 hit = EXIT_INNER
             else:
-                q = 2.0 * dout * w1 / sr2h
-                if q < 40.0 and _uniform(st) < math.exp(-q):
+                q = 2.0 * dout * w1
+                if q < 40.0 * sr2h and _uniform(st) < math.exp(-q / sr2h):
                     hit = EXIT_OUTER
         if hit >= 0:
             if hit == EXIT_INNER:
@@ -471,7 +529,10 @@ def _run_path(
             for i in range(n):
                 x1[i] = cb[i] + (x1[i] - cb[i]) * (rho / re)
             if hit == EXIT_INNER or not repel:
-                rate1 = _law(x1, u, cb, rho, k, eps, R, variant, M, s2, ainv, nparams, nell, na)
+                if variant == NUMERICAL:
+                    rate1 = _law_numerical(x1, u, k, ainv, nparams, nell, na)
+                else:
+                    rate1 = _law(x1, u, cb, rho, eps, R, variant, M, s2)
                 if rate1 != rate1:  # undefined on the sphere: left-point rule
                     rate1 = rate0
                 energy += 0.5 * theta * h * (rate0 + rate1)
@@ -504,10 +565,14 @@ def _run_path(
             entering = True
             continue
         # no crossing: accept the step (trapezoid rule for the energy)
-        rate1 = _law(x1, u, cb, r1, k, eps, R, variant, M, s2, ainv, nparams, nell, na)
+        if variant == NUMERICAL:
+            rate1 = _law_numerical(x1, u, k, ainv, nparams, nell, na)
+        else:
+            rate1 = _law(x1, u, cb, r1, eps, R, variant, M, s2)
         energy += 0.5 * h * (rate0 + rate1)
         rate0 = rate1
         t = t_max if last else t + h
+        rc = r1
         for i in range(n):
             x[i] = x1[i]
         if r1 > rmax:

@@ -48,6 +48,13 @@ def test_generator_streams_are_uniform_normal_and_distinct():
     assert abs(z.mean()) < 3 / math.sqrt(z.size)
     assert abs(z.var() - 1) < 3 * math.sqrt(2 / z.size)
     assert abs(np.mean(z**4) - 3) < 3 * math.sqrt(96 / z.size)
+    # the ziggurat's wedges and tail: Kolmogorov–Smirnov, and the tail beyond its base r
+    from scipy import stats
+
+    assert stats.kstest(z, "norm").pvalue > 1e-3
+    p_tail = 2 * stats.norm.sf(3.6541528853610088)
+    f_tail = np.mean(np.abs(z) > 3.6541528853610088)
+    assert abs(f_tail - p_tail) < 3 * math.sqrt(p_tail / z.size)
     # neighbouring paths and seeds give unrelated streams
     a = _uniform_stream(np.uint64(5), np.uint64(1), 10_000)
     b = _uniform_stream(np.uint64(6), np.uint64(0), 10_000)
