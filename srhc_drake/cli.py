@@ -25,6 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "diagram": ("diagrams.diagram_cli", "render the Drake diagram with Graphviz"),
     "montecarlo": ("analysis.montecarlo_cli", "Monte Carlo certification of a scenario"),
     "bench": ("analysis.bench_cli", "run every benchmark and write a table"),
+    "baselines": ("analysis.baselines_cli", "exit-time controller vs tracking and MILP baselines"),
 }
 
 
