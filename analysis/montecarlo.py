@@ -171,7 +171,7 @@ def _string_columns(strings, scenario, keys: dict) -> dict:
     """Columns of runs given as MarkovStrings (Drake); domains matched to the plan by geometry."""
     n = int(scenario.n)
     term, tend, en, mc, cb, sw, recv = [], [], [], [], [], [], []
-    sr, sd, sdw, sx, se, sen = [], [], [], [], [], []
+    sr, sd, sdw, sx, se, sen, sgeo = [], [], [], [], [], [], []
     for j, ms in enumerate(strings):
         segs = ms.segments
         term.append(TERMINATION_CODES.get(ms.termination, TIMEOUT))
@@ -194,6 +194,7 @@ def _string_columns(strings, scenario, keys: dict) -> dict:
             sx.append(np.asarray(s.x_entry, float))
             se.append(EXIT_CODES.get(s.exit, 2))
             sen.append(s.energy)
+            sgeo.append([*np.asarray(s.center, float), float(s.eps), float(s.R)])
     return {
         "termination": np.array(term, np.int8),
         "t_end": np.array(tend, float),
@@ -208,6 +209,9 @@ def _string_columns(strings, scenario, keys: dict) -> dict:
         "seg_x_entry": np.array(sx, float).reshape(-1, n),
         "seg_exit": np.array(se, np.int8),
         "seg_energy": np.array(sen, float),
+        # (center, ε, R) of each segment's own domain: the theory of segments whose domain is not
+        # in the plan (after a recovery the Drake planner plans new domains)
+        "seg_geometry": np.array(sgeo, float).reshape(-1, n + 2),
     }
 
 
@@ -235,6 +239,18 @@ def _derive(cols: dict, P: int, domains, variant: str, M, tables) -> dict:
             np.add.at(run_exact, srun[done], ex)
         if variant == "bounded":
             p_all[m] = ep.bounded_outer_exit_probability(sx[m], d.center, d.eps, d.R, M)
+    geo = cols.get("seg_geometry")
+    if geo is not None and variant != "numerical":
+        n = sx.shape[1]
+        for j in np.nonzero(sd < 0)[0]:  # segments of recovery domains: their own (center, ε, R)
+            c, e, r = geo[j, :n], float(geo[j, n]), float(geo[j, n + 1])
+            if sexit[j] != 2:
+                th, ex = _theory(variant, M, sx[j : j + 1], c, e, r)
+                th_all[j], ex_all[j] = th[0], ex[0]
+                run_theory[srun[j]] += th[0]
+                run_exact[srun[j]] += ex[0]
+            if variant == "bounded":
+                p_all[j] = ep.bounded_outer_exit_probability(sx[j : j + 1], c, e, r, M)[0]
     cols.update(
         seg_theory=th_all,
         seg_exact=ex_all,
@@ -761,8 +777,7 @@ def assemble_study(ctx: StudyContext, chunks, *, wall: float, engine_seconds: fl
     # run-level Fleming comparison: Σ over the run's segments of cost vs Σ theory, goal runs
     cost_run = A["energy"] + (M * A["run_outer"] if variant == "bounded" else 0.0)
     full = goal if variant != "bounded" else (term != TIMEOUT)
-    if unmatched:
-        full = full & ~A["run_unmatched"].astype(bool)
+    full = full & np.isfinite(A["run_theory"])  # recovery domains carry their own theory
     run_theory, run_exact = A["run_theory"], A["run_exact"]
     diff = summary((cost_run - run_theory)[full])
     dex = summary((A["energy"] - run_exact)[full])
@@ -813,10 +828,18 @@ def assemble_study(ctx: StudyContext, chunks, *, wall: float, engine_seconds: fl
                 else "the Drake planner replans after an outer exit"
             ),
             outer_exits_total=int(outer_total),
+            # Σ p_out(x_entry) over every segment (recovery domains with their own geometry)
             p_out_theory_total=math.fsum(
-                r.get("p_out_theory", 0) * r["entries"] for r in per_domain
+                v
+                for z in _open_chunks(chunks)
+                for v in np.asarray(z["seg_p_out"]).tolist()
+                if v == v
             ),
         )
+        if unmatched:
+            bounded["mission_failure_interval_note"] = (
+                "the theoretical interval assumes no recovery (an outer exit ends the run)"
+            )
     ci = clopper_pearson(successes, runs)
     finite_cb = A["clearance_bound"][np.isfinite(A["clearance_bound"])]
     return VariantStudy(
