@@ -608,7 +608,7 @@ def _run_batch(
 ):  # fmt: skip
     for i in prange(n_paths):
         _run_path(
-            first + i, i, seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv,
+            first + np.int64(i), np.int64(i), seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv,
             A, bc, has_drift, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor,
             repel, heun, max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
             term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
