@@ -530,13 +530,23 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
         cols = _batch_columns(res, scenario)
         for p in range(count):
             ns = int(res.n_segments[p])
-            if len(fan_run) < ctx.fan and ns:
+            if len(fan_run) >= ctx.fan:
+                break
+            if ns:
                 fan_run.append(first + p)
                 fan_pts.append(np.vstack([res.seg_x_entry[p, :1], res.seg_x_exit[p, :ns]]))
-            if ctx.verdicts:
-                tally(res.markov_string(p), first + p)
-            elif len(fan_run) >= ctx.fan:
-                break
+        if ctx.verdicts:  # the verdicts of check_run, vectorized over the chunk (check_batch)
+            from analysis.runs import check_batch
+
+            bv = check_batch(res, scenario=scenario, V=nav)
+            for j, c in enumerate(CHECKS):
+                h = bv.holds[c]
+                counts[j] += (int(np.sum(h == 1)), int(np.sum(h == 0)), int(np.sum(h == -1)))
+            ok = bv.all_hold
+            all_hold = int(np.sum(ok))
+            for p in np.nonzero(~ok)[0][:5]:
+                ex_run.append(first + int(p))
+                ex_failed.append(bv.failed(int(p)))
     else:
         from diagrams.navigation import build_navigation_diagram, simulate
         from srhc_drake.domains import RecedingHorizon

@@ -368,3 +368,176 @@ def check_run(
         arrival_time=ms.arrival_time,
         energy=ms.energy,
     )
+
+
+# ------------------------------------------------------------------ vectorized over a batch
+@dataclass
+class BatchVerdicts:
+    """The verdicts of :func:`check_run` for every path of a batch-engine result, as arrays.
+
+    ``holds[name]`` is an int8 array over the paths: 1 holds, 0 fails, −1 not evaluated (the
+    ``None`` of :class:`Check`); ``all_hold`` a bool array; ``values[name]`` the value of each
+    check (float arrays, NaN where :func:`check_run` gives None).
+    """
+
+    holds: dict[str, np.ndarray]
+    values: dict[str, np.ndarray]
+
+    @property
+    def all_hold(self) -> np.ndarray:
+        return np.all(np.stack([h == 1 for h in self.holds.values()]), axis=0)
+
+    def counts(self) -> dict:
+        return {
+            c: {
+                "holds": int(np.sum(h == 1)),
+                "fails": int(np.sum(h == 0)),
+                "unchecked": int(np.sum(h == -1)),
+            }
+            for c, h in self.holds.items()
+        }
+
+    def failed(self, i: int) -> list[str]:
+        return [c for c, h in self.holds.items() if h[i] == 0]
+
+
+def check_batch(
+    result,
+    *,
+    scenario=None,
+    V=None,
+    k: float | None = None,
+    gamma_slope: float | None = None,
+    goal=None,
+    goal_tolerance: float | None = None,
+    sphere_tol: float = 1e-6,
+) -> BatchVerdicts:
+    """:func:`check_run` for every path of a :class:`srhc_drake.engine.BatchResult`, vectorized.
+
+    The same checks with the same numbers as ``check_run(result.markov_string(i), ...)`` for each
+    path ``i`` (tests/test_runs.py compares the two path by path). The batch engine has no
+    recovery (an outer exit ends the path), so every path is one generation of domain indices.
+    """
+    if not (math.isfinite(sphere_tol) and sphere_tol >= 0):
+        raise InputError("sphere_tol", f"must be a finite non-negative number, got {sphere_tol}")
+    P, Smax = result.seg_domain.shape
+    nseg = result.n_segments.astype(np.int64)
+    valid = result.valid()
+    has = nseg > 0
+    last = np.maximum(nseg - 1, 0)
+    rows = np.arange(P)
+    dom = np.where(valid, result.seg_domain, 0)
+    C = result.centers[dom]  # (P, S, n)
+    E = result.eps[dom]
+    Rd = result.R[dom]
+    ex = np.where(valid, result.seg_exit, -1)
+    t0, t1 = result.seg_t_entry, result.seg_t_exit
+    X0, X1 = result.seg_x_entry, result.seg_x_exit
+
+    if scenario is not None:
+        goal = scenario.goal_array if goal is None else goal
+        goal_tolerance = scenario.goal_tolerance if goal_tolerance is None else goal_tolerance
+        gamma_slope = scenario.planner.gamma_slope if gamma_slope is None else gamma_slope
+    G = (
+        np.broadcast_to(np.asarray(goal, float), (P, C.shape[2]))
+        if goal is not None
+        else C[rows, last]
+    )
+    tol = np.full(P, float(goal_tolerance)) if goal_tolerance is not None else E[rows, last]
+    gamma_slope = 0.0 if gamma_slope is None else float(gamma_slope)
+    if not (math.isfinite(gamma_slope) and gamma_slope >= 0):
+        raise InputError("gamma_slope", f"must be a finite non-negative number, got {gamma_slope}")
+    holds, values = {}, {}
+
+    def tri(ok, evaluated=None):
+        h = np.where(ok, 1, 0).astype(np.int8)
+        return h if evaluated is None else np.where(evaluated, h, -1).astype(np.int8)
+
+    # switches finite, equal to the domains traversed, indices increasing, continuous
+    inner = valid & (ex == 0)
+    switches = inner.sum(axis=1)
+    d_next = np.diff(result.seg_domain, axis=1)
+    pair = valid[:, 1:]
+    increasing = np.all(~pair | (d_next > 0), axis=1)
+    traversed = nseg  # indices increase strictly: all distinct
+    with np.errstate(invalid="ignore"):
+        fin = np.all(~valid | (np.isfinite(t0) & np.isfinite(t1)), axis=1)
+        gap_t = np.max(np.where(pair, np.abs(t0[:, 1:] - t1[:, :-1]), 0.0), axis=1, initial=0.0)
+        gap_x = np.max(
+            np.where(pair, np.sqrt(np.sum((X0[:, 1:] - X1[:, :-1]) ** 2, axis=2)), 0.0),
+            axis=1,
+            initial=0.0,
+        )
+    t_last = np.abs(t1[rows, last])
+    continuous = (gap_t <= 1e-12 * np.maximum(1.0, t_last)) & (gap_x <= 1e-9)
+    holds["switches_finite"] = tri(has & fin & (switches == traversed) & increasing & continuous)
+    values["switches_finite"] = switches.astype(float)
+
+    # inner exits on their sphere
+    outer = np.sum(valid & (ex == 1), axis=1)
+    touts = np.sum(valid & (ex == 2), axis=1)
+    dev = np.abs(np.sqrt(np.sum((X1 - C) ** 2, axis=2)) - E)
+    max_dev = np.max(np.where(inner, dev, 0.0), axis=1, initial=0.0)
+    holds["inner_exits"] = tri(
+        has & (outer == 0) & (touts == 0) & (switches == nseg) & (max_dev <= sphere_tol)
+    )
+    values["inner_exits"] = switches.astype(float)
+
+    # dwell times
+    with np.errstate(invalid="ignore"):
+        dw = t1 - t0
+        ok_dw = np.all(~valid | (np.isfinite(dw) & (dw > 0)), axis=1)
+    holds["dwell_positive"] = tri(has & ok_dw)
+    values["dwell_positive"] = np.where(has, np.min(np.where(valid, dw, np.inf), axis=1), np.nan)
+
+    # V decrease over the leading run of inner exits
+    Vf = _value_function(V, scenario, k)
+    if Vf is None or not np.any(has):
+        holds["v_decrease"] = np.full(P, -1, np.int8)
+        holds["strictly_decreasing"] = np.full(P, -1, np.int8)
+        values["v_decrease"] = values["strictly_decreasing"] = np.full(P, np.nan)
+    else:
+        lead = np.cumprod(inner, axis=1).astype(bool)  # inner exits before the first other exit
+        nlead = lead.sum(axis=1)
+        v0 = Vf(X0[:, 0])  # (P,)
+        vx = np.full((P, Smax), np.nan)
+        vx[lead] = Vf(X1[lead])
+        V = np.concatenate([v0[:, None], vx], axis=1)  # V(x(t_0)), V(x(t_1)), ...
+        W = np.concatenate([X0[:, :1], C[:, :-1]], axis=1)  # x_0 (start), x_1, ... waypoints
+        gam = gamma_slope * np.sqrt(np.sum((W - G[:, None, :]) ** 2, axis=2))
+        dv = np.diff(V, axis=1)
+        m = -gam - dv
+        with np.errstate(invalid="ignore"):
+            worst = np.min(np.where(lead, m, np.inf), axis=1)
+            big = np.max(np.where(lead, dv, -np.inf), axis=1)
+        any_sw = nlead > 0
+        holds["v_decrease"] = tri(any_sw & (worst >= 0), has)
+        holds["strictly_decreasing"] = tri(any_sw & (big < 0), has)
+        values["v_decrease"] = np.where(any_sw, worst, np.nan)
+        values["strictly_decreasing"] = np.where(any_sw, big, np.nan)
+
+    # goal
+    dist = np.sqrt(np.sum((X1[rows, last] - G) ** 2, axis=1))
+    holds["reached_goal"] = tri(has & (result.termination == 0) & (dist <= tol + sphere_tol))
+    values["reached_goal"] = np.where(has, dist, np.nan)
+
+    # clearance
+    measured = np.asarray(result.min_clearance, float)
+    bound = np.full(P, np.nan)
+    use_R_any = np.zeros(P, bool)
+    if scenario is not None:
+        cc = scenario.clearance(result.centers)[dom]  # (P, S)
+        rmax = result.seg_r_max
+        use_R = valid & ~np.isfinite(rmax)
+        r = np.where(use_R, Rd, rmax)
+        bound = np.where(has, np.min(np.where(valid, cc - r, np.inf), axis=1), np.nan)
+        use_R_any = np.any(use_R, axis=1)
+    m_ok = np.isfinite(measured)
+    b_ok = np.isfinite(bound)
+    with np.errstate(invalid="ignore"):
+        b_hold = np.where(use_R_any, (bound >= 0) & (outer == 0), bound > 0)
+        h = np.where(m_ok, measured > 0, b_hold)
+    holds["collision_free"] = tri(h, m_ok | b_ok)
+    values["collision_free"] = np.where(m_ok, measured, np.where(b_ok, bound, np.nan))
+    holds = {c: holds[c] for c in CHECKS}
+    return BatchVerdicts(holds=holds, values={c: values[c] for c in CHECKS})

@@ -247,3 +247,42 @@ def test_recovered_run():
     ms.segments[1].exit = INNER
     ms.segments[1].x_exit = s.x_exit
     assert verdicts(ms).switches_finite.holds is False
+
+
+@pytest.mark.parametrize(
+    "case",
+    ["exact", "bounded", "timeout", "bad_plan"],
+)
+def test_check_batch_agrees_with_check_run(case):
+    """The vectorized verdicts equal check_run on every path (holds and values)."""
+    from analysis.runs import check_batch
+    from srhc_drake.engine import make_domain, simulate_scenario
+    from srhc_drake.navigation import NavigationFunction, SphereWorld
+    from srhc_drake.scenario import scenario_from_yaml
+
+    sc = scenario_from_yaml(SCENE.format(obstacle="[-1.5, 1.6]", radius=0.5))
+    centers, eps = list(CENTERS), list(EPS)
+    if case == "bad_plan":  # ε-balls overlapping the next sphere: pass-through, zero dwells
+        eps = [0.1, 0.7, 0.1, 0.2]
+    doms = [make_domain(c, R, e) for c, e in zip(centers, eps)]
+    kw = {"exact": {}, "bad_plan": {}, "timeout": {"t_max": 0.8}}.get(case, {})
+    variant = "bounded" if case == "bounded" else "exact"
+    if case == "bounded":
+        kw["M"] = 1.0
+    nav = NavigationFunction(SphereWorld.from_scenario(sc), 2)
+    res = simulate_scenario(sc, doms, 60, seed=9, variant=variant, **kw)
+    bv = check_batch(res, scenario=sc, V=nav)
+    seen = set()
+    for i in range(res.n_paths):
+        v = check_run(res.markov_string(i), scenario=sc, V=nav)
+        for c, ch in v.checks.items():
+            want = -1 if ch.holds is None else int(ch.holds)
+            assert bv.holds[c][i] == want, (case, i, c, ch)
+            seen.add((c, want))
+            if isinstance(ch.value, float) and math.isfinite(ch.value):
+                assert bv.values[c][i] == pytest.approx(ch.value, rel=1e-12, abs=1e-15), (i, c)
+        assert bool(bv.all_hold[i]) == v.all_hold
+    if case == "exact":
+        assert bv.all_hold.all()
+    else:  # the case breaks something in some path
+        assert not bv.all_hold.all() and (bv.counts()["inner_exits"]["fails"] or case == "bad_plan")
