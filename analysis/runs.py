@@ -41,6 +41,9 @@ same record, so :func:`check_run` checks both. The checks, and what each one rea
 A check that cannot be evaluated (no ``V`` for ``v_decrease``, no scenario for the clearance
 bound and nothing measured) has ``holds = None``; :attr:`RunVerdicts.all_hold` is True only when
 every check was evaluated and holds.
+
+:func:`check_batch` computes the same verdicts for every path of a batch-engine result at once
+(arrays instead of objects); the tests compare it with :func:`check_run` path by path.
 """
 
 from __future__ import annotations
@@ -53,7 +56,7 @@ import numpy as np
 from srhc_drake.errors import InputError
 from srhc_drake.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString
 
-__all__ = ["Check", "RunVerdicts", "check_run", "CHECKS"]
+__all__ = ["Check", "RunVerdicts", "BatchVerdicts", "check_run", "check_batch", "CHECKS"]
 
 CHECKS = (
     "switches_finite",
