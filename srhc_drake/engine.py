@@ -32,8 +32,12 @@ where, for the laws that repel from the outer sphere (exact, paper, numerical: |
 outer terms have no floor: one step then moves d_out by the factor 1 + c_out + √c_out·Z, so a jump
 across needs Z < −(1 + c_out)/√c_out (≈ −7.2 for c_out = 0.02). For ``bounded`` and ``none``, where
 the outer sphere is reachable, d_out is floored at δ (with c_diff) like the inner distance, so the
-step stays positive. Crossings between grid points are detected without bias: besides an end point
-beyond a sphere, a crossing of the radial distance y = r − ρ (ρ = ε or R) between two points with
+step stays positive; for ``bounded`` the floor is min(δ, d*), d* = e^(−M)/|g'(R)| the distance
+from R inside which g < e^(−M): farther in, u_M ≈ s² g'/g repels like the exact law
+(|u| ~ s²/d_out) and is resolved as for it (a floor δ > d* stepped over that drift and the
+driftless Brownian bridge then overestimated the outer exits: 19 in 4000 paths for M = 20 and for
+M = 200, against an exact expectation of 3·10⁻⁴ and 10⁻⁸²). Crossings between grid points are
+detected without bias: besides an end point beyond a sphere, a crossing of the radial distance y = r − ρ (ρ = ε or R) between two points with
 y₀, y₁ of the same sign is drawn with the Brownian-bridge probability
 
     P[cross | y₀, y₁] = exp(−2 y₀ y₁ / (σ_r² h)),        σ_r² = e_rᵀ a e_r.
@@ -56,7 +60,9 @@ Output
 ------
 :class:`BatchResult`: per path the termination (goal / outer / timeout), end time, number of
 segments and steps, the smallest clearance to the obstacles and the workspace boundary measured at
-every grid point (when obstacles are given), and per segment (shape (paths, segments, ...)) the
+every grid point (when obstacles are given; a sample of the path, which may come O(√h) closer
+between grid points — :meth:`BatchResult.clearance_bound` gives bounds from r_max, or from R_k for
+the continuous path, and the clearance of each domain centre), and per segment (shape (paths, segments, ...)) the
 domain index, entry/exit times and states, the boundary exited through, the energy and r_max, the
 largest ‖x − x_k‖ reached. :meth:`BatchResult.markov_string` converts one path into the
 :class:`~srhc_drake.markov.MarkovString` that the Drake diagram also produces.
@@ -453,7 +459,20 @@ def _run_path(
             do = dout
             hh = co * do * do
         else:
-            do = dout if dout > delta else delta
+            # bounded: floor no larger than d* = e^(−M)/|g'(R)| (module docstring)
+            dlo = delta
+            if variant == ep.BOUNDED:
+                if n == 2:
+                    gp = 1.0 / (R * math.log(R / eps))
+                elif n == 1:
+                    gp = 1.0 / (R - eps)
+                else:
+                    pp = n - 2.0
+                    gp = pp / (R ** (pp + 1.0) * (eps ** (-pp) - R ** (-pp)))
+                dstar = math.exp(-M) / gp
+                if dstar < dlo:
+                    dlo = dstar
+            do = dout if dout > dlo else dlo
             hh = cd * do * do
         if hh < h:
             h = hh
@@ -748,17 +767,25 @@ class BatchResult:
             min_clearance=float(self.min_clearance[i]),
         )
 
-    def clearance_bound(self, obstacle_centers, obstacle_radii) -> np.ndarray:
-        """Per path, a lower bound on the clearance that holds for the continuous path too:
-        min over its segments of min_j (‖x_k − c_j‖ − r_j) − r_max (the path stays in the ball
-        B(x_k, r_max) while in segment k)."""
+    def clearance_bound(
+        self, obstacle_centers, obstacle_radii, *, use_R: bool = False
+    ) -> np.ndarray:
+        """Per path, min over its segments of min_j (‖x_k − c_j‖ − r_j) − ρ_k, the clearance of the
+        ball B(x_k, ρ_k) around each visited domain centre.
+
+        ρ_k = r_max (the largest distance reached at the grid points, so a bound for the sampled
+        path), or with ``use_R`` ρ_k = R_k, a bound for the continuous path of every segment that
+        did not exit through its outer sphere (the path stays in B(x_k, R_k) until it exits).
+        """
         oc = np.asarray(obstacle_centers, dtype=float).reshape(-1, self.centers.shape[1])
         orad = np.asarray(obstacle_radii, dtype=float).reshape(-1)
         if orad.size == 0:
             return np.full(self.n_paths, np.inf)
         dc = np.linalg.norm(self.centers[:, None, :] - oc[None], axis=-1) - orad  # (D, J)
         per_dom = dc.min(axis=1)  # (D,)
-        b = per_dom[self.seg_domain] - self.seg_r_max
+        dom = np.maximum(self.seg_domain, 0)
+        rho = self.R[dom] if use_R else self.seg_r_max
+        b = per_dom[dom] - rho
         return np.where(self.valid(), b, np.inf).min(axis=1)
 
     @classmethod

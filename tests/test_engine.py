@@ -200,8 +200,14 @@ def test_markov_strings_are_consistent():
         for s in segs:
             assert np.linalg.norm(s.x_entry - s.center) <= s.r_max < s.R
     # measured clearance vs the bound from r_max (the bound is a lower bound)
-    bound = res.clearance_bound(np.array([[5.0, 5.0]]), np.array([0.5]))
-    assert np.all(res.min_clearance >= bound - 1e-12)
+    oc, orad = np.array([[5.0, 5.0]]), np.array([0.5])
+    bound = res.clearance_bound(oc, orad)
+    bound_R = res.clearance_bound(oc, orad, use_R=True)
+    obst = np.array([res.seg_x_exit[i, : res.n_segments[i]] for i in range(res.n_paths)])
+    d_exit = (np.linalg.norm(obst - oc[0], axis=-1) - orad[0]).min(axis=1)
+    assert np.all(bound_R <= bound) and np.all(bound <= d_exit + 1e-12)
+    assert np.all(res.min_clearance >= bound - 1e-12)  # every grid point is within r_max
+    assert np.all(res.min_clearance <= d_exit + 1e-12)  # the exit states are grid points too
 
 
 def test_balls_already_inside_are_passed_at_once():
