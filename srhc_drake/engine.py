@@ -37,8 +37,8 @@ from R inside which g < e^(−M): farther in, u_M ≈ s² g'/g repels like the e
 (|u| ~ s²/d_out) and is resolved as for it (a floor δ > d* stepped over that drift and the
 driftless Brownian bridge then overestimated the outer exits: 19 in 4000 paths for M = 20 and for
 M = 200, against an exact expectation of 3·10⁻⁴ and 10⁻⁸²). Crossings between grid points are
-detected without bias: besides an end point beyond a sphere, a crossing of the radial distance y = r − ρ (ρ = ε or R) between two points with
-y₀, y₁ of the same sign is drawn with the Brownian-bridge probability
+detected without bias: besides an end point beyond a sphere, a crossing of the radial distance
+y = r − ρ (ρ = ε or R) between two points with y₀, y₁ of the same sign is drawn with the Brownian-bridge probability
 
     P[cross | y₀, y₁] = exp(−2 y₀ y₁ / (σ_r² h)),        σ_r² = e_rᵀ a e_r.
 
