@@ -6,7 +6,8 @@ Wiring only (the systems are in :mod:`srhc_drake.systems`, the mathematics in
     RandomSource(kGaussian, m, h) ─► Gain(1/√h) ─► plant.w
     plant.x ─► controller.x, planner.x, loggers, visualizer
     planner.plan ─► controller.plan, visualizer
-    controller.u ─► plant.u, energy integrator (ė = ½ uᵀ a⁻¹ u) ─► controller.energy, logger
+    controller.command = [u, ½ uᵀ a⁻¹ u] ─► Demultiplexer ─► u: plant.u, logger
+                                                      └► Integrator (energy) ─► controller.energy
 
 The noise source holds N(0, 1) samples for h = ``scenario.simulation.noise_period`` seconds, so
 ``w = ξ/√h`` is white noise of unit intensity (DESIGN.md §3). :func:`simulate` runs one seeded
@@ -26,7 +27,13 @@ import numpy as np
 from pydrake.common import RandomDistribution, RandomGenerator
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Gain, LogVectorOutput, RandomSource
+from pydrake.systems.primitives import (
+    Demultiplexer,
+    Gain,
+    Integrator,
+    LogVectorOutput,
+    RandomSource,
+)
 
 from srhc_drake.errors import InputError
 from srhc_drake.markov import INNER, MarkovString
@@ -37,7 +44,6 @@ from srhc_drake.systems import (
     RecedingHorizonSource,
     StochasticPlant,
     finalize_markov_string,
-    make_energy_integrator,
 )
 
 __all__ = [
@@ -133,18 +139,21 @@ def build_navigation_diagram(
         ),
     )
     ctrl.prepare(planner.initial_horizon)
-    energy = builder.AddNamedSystem("energy", make_energy_integrator(scenario.a_matrix()))
-    builder.Connect(ctrl.u_port, energy.get_input_port())
+    split = builder.AddNamedSystem("command_split", Demultiplexer([scenario.n, 1]))
+    builder.Connect(ctrl.command_port, split.get_input_port())
+    u_out = split.get_output_port(0)
+    energy = builder.AddNamedSystem("energy", Integrator(1))
+    builder.Connect(split.get_output_port(1), energy.get_input_port())
     builder.Connect(energy.get_output_port(), ctrl.energy_port)
     noise, gain = add_white_noise(builder, plant.m, h)
     builder.Connect(gain.get_output_port(), plant.w_port)
-    builder.Connect(ctrl.u_port, plant.u_port)
+    builder.Connect(u_out, plant.u_port)
     builder.Connect(plant.x_port, ctrl.x_port)
     builder.Connect(plant.x_port, planner.x_port)
     builder.Connect(planner.plan_port, ctrl.plan_port)
     x_log = LogVectorOutput(plant.x_port, builder)
     x_log.set_name("x_logger")
-    u_log = LogVectorOutput(ctrl.u_port, builder)
+    u_log = LogVectorOutput(u_out, builder)
     u_log.set_name("u_logger")
     vis = None
     if meshcat is not None:

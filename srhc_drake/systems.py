@@ -24,8 +24,9 @@ is split into three ``LeafSystem`` s that ``diagrams/navigation.py`` wires toget
     recorded (closed :class:`~srhc_drake.markov.Segment` s, entry time/state/energy of the open
     one, the run status) — the active domain index is the one the ``plan`` input names. The
     control energy ∫ ½ uᵀ a⁻¹ u dt (the paper's incremental cost L(x, u), after (11)) is the
-    state of a small C++ integrator (:func:`make_energy_integrator`, ė = ½ uᵀ a⁻¹ u) read on the
-    ``energy`` input at each switch. It reads ``x`` and ``plan`` and outputs ``u`` from the variant ``exact`` |
+    state of a small C++ ``Integrator`` fed by the cost rate, read on the ``energy`` input at each
+    switch: the ``command`` output is [u, ½ uᵀ a⁻¹ u] from one Python call, split by a
+    ``Demultiplexer`` in the diagram (``u`` alone is also an output port). It reads ``x`` and ``plan`` and outputs ``u`` from the variant ``exact`` |
     ``paper`` | ``bounded`` (penalty M) through :mod:`srhc_drake.exit_problem` (``control_point``
     on ``ExitLaw.params``, written into a buffer), or ``numerical`` through
     :mod:`srhc_drake.numerical_exit` (one tabulated solution per domain). Three witness
@@ -443,7 +444,8 @@ class ExitTimeController(LeafSystem):
         self._sigma = sigma
         self._grid = grid
         self._laws: dict[int, tuple[HorizonDomain, object]] = {}
-        self._u = np.zeros(n)
+        self._cmd = np.zeros(n + 1)
+        self._inv_s2 = None if self._s2 is None else 1.0 / self._s2
         self._last_domain = None
         self._last_law = None
         self._x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).copy()
@@ -454,6 +456,9 @@ class ExitTimeController(LeafSystem):
         self._mode_index = self.DeclareAbstractState(
             AbstractValue.Make(ControllerMode(x_entry=self._x0.copy()))
         )
+        # [u, ½ uᵀ a⁻¹ u] in one Python call per evaluation; the diagram splits it with a
+        # Demultiplexer and integrates the cost rate with a (C++) Integrator
+        self.command_port = self.DeclareVectorOutputPort("command", n + 1, self._calc_command)
         self.u_port = self.DeclareVectorOutputPort("u", n, self._calc_u)
         self.markov_port = self.DeclareAbstractOutputPort(
             "markov_string",
@@ -546,13 +551,21 @@ class ExitTimeController(LeafSystem):
             self.law(d)
 
     # ---------------------------------------------------------------- calcs
-    def _calc_u(self, context, output):
+    def _calc_command(self, context, output):
         d = self.plan_port.Eval(context).domains[0]
         if d is not self._last_domain:
             self._last_law = self.law(d)
             self._last_domain = d
-        self._last_law(self.x_port.Eval(context), self._u)
-        output.SetFromVector(self._u)
+        u = self._cmd[: self.n]
+        self._last_law(self.x_port.Eval(context), u)
+        if self._inv_s2 is not None:
+            self._cmd[self.n] = 0.5 * self._inv_s2 * u.dot(u)
+        else:
+            self._cmd[self.n] = 0.5 * u.dot(self._a_inv @ u)
+        output.SetFromVector(self._cmd)
+
+    def _calc_u(self, context, output):
+        output.SetFromVector(self.command_port.Eval(context)[: self.n])
 
     def _calc_markov(self, context, output):
         mode = context.get_abstract_state(self._mode_index).get_value()
@@ -668,25 +681,6 @@ class ExitTimeController(LeafSystem):
         if mode.status == "running":
             mode, *_ = self._close(context, TIMEOUT)
         return self.markov_string(mode)
-
-
-def make_energy_integrator(a) -> LeafSystem:
-    """A (C++) system with state e and ė = ½ uᵀ a⁻¹ u: the control energy of the paper's cost
-    L(x, u) = ½ uᵀ a⁻¹ u (after eq. (11)). Input ``u``, output e. Built as a
-    ``SymbolicVectorSystem`` so that it adds no Python call per integrator stage."""
-    from pydrake.symbolic import MakeVectorVariable, Variable
-    from pydrake.systems.primitives import SymbolicVectorSystem
-
-    a_inv = np.linalg.inv(np.asarray(a, dtype=float))
-    n = a_inv.shape[0]
-    u = MakeVectorVariable(n, "u")
-    e = Variable("e")
-    rate = sum(
-        0.5 * float(a_inv[i, j]) * u[i] * u[j] for i in range(n) for j in range(n) if a_inv[i, j]
-    )
-    sys = SymbolicVectorSystem(state=[e], input=u, dynamics=[rate], output=[e])
-    sys.set_name("energy")
-    return sys
 
 
 # ========================================================================= the planner

@@ -16,7 +16,7 @@ from srhc_drake.markov import GOAL, INNER
 from srhc_drake.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
-NAMES = ("plant", "controller", "planner", "energy", "noise", "noise_scale")
+NAMES = ("plant", "controller", "planner", "energy", "command_split", "noise", "noise_scale")
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +37,7 @@ def test_diagram_names_and_ports(scenario):
     dot = nav.diagram.GetGraphvizString()
     for name in NAMES:
         assert name in dot
-    for port in ("plan", "markov_string", "active_domain", "energy"):
+    for port in ("plan", "markov_string", "active_domain", "energy", "command"):
         assert port in dot
     assert nav.visualizer is None and nav.variant == "exact"
     assert nav.noise_period == scenario.simulation.noise_period

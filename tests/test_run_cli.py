@@ -55,7 +55,7 @@ def test_run_writes_report_png_and_replay(tmp_path, capsys):
         (["run", "paper_fig2", "--seed", "-1"], "--seed"),
         (["run", "paper_fig2", "--controller", "bounded", "--M", "-2"], "--M"),
         (["run", "no_such_scenario"], "scenario"),
-        (["run", "paper_fig2", "--t-max", "0"], "t_max"),
+        (["run", "paper_fig2", "--t-max", "0"], "--t-max"),
     ],
 )
 def test_run_bad_input_is_one_line_and_status_2(tmp_path, capsys, argv, field):
