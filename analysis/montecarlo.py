@@ -553,8 +553,17 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
 
         diagram = ctx.cache.get("diagram")
         if diagram is None:
-            rh = RecedingHorizon(scenario, seed=getattr(ctx.plan, "seed", None))
-            diagram = build_navigation_diagram(scenario, controller=ctx.variant, M=ctx.M, plan=rh)
+            from srhc_drake.domains import Plan
+
+            # a planned Plan: the receding horizon that reproduces it (and recovers after an
+            # outer exit); any other domain list: that fixed sequence
+            if isinstance(ctx.plan, Plan):
+                source = RecedingHorizon(scenario, seed=ctx.plan.seed)
+            else:
+                source = list(ctx.domains)
+            diagram = build_navigation_diagram(
+                scenario, controller=ctx.variant, M=ctx.M, plan=source
+            )
             ctx.cache["diagram"] = diagram
         strings, engine_seconds = [], 0.0
         for i in range(first, first + count):

@@ -206,7 +206,11 @@ def test_cli_bad_input(args, capsys):
 def test_drake_engine_one_run(line):
     pytest.importorskip("diagrams.navigation")
     sc, plan = line
+    sc = scenario_from_yaml(SCENE.replace("scale: 0.5", "scale: 1.0"))  # 4× faster runs
     s = mc.run_study(sc, plan, "exact", runs=1, seed=2, engine="drake")
     assert s.runs == 1 and s.successes == 1 and s.outer_exits == 0
     assert s.verdicts["all_hold"] == 1
     assert len(s.samples["trajectories"]) == 1
+    # the fixed hand-built plan was followed: every segment matched a plan domain
+    assert s.samples["unmatched_segments"] == 0
+    assert [r["entries"] for r in s.per_domain] == [1, 1, 1, 1]
