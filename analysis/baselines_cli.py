@@ -6,7 +6,7 @@ batch engine's stream), by :func:`analysis.baselines.tracking.compare_on_scenari
 
 * the exit-time controller (the scenario's variant, batch engine);
 * the deterministic tracking baseline: the same reference path, u = ẋ_ref + K (x_ref − x)
-  (``--gain`` K, ``--speed`` v, step ``--dt``);
+  (``--gain`` K, ``--speed`` v, step ``--dt``; ``--compensate-drift`` adds −b(x));
 * the chance-constrained MILP of [6] (``--milp-waypoints``, 0 to skip; 2-D only) executed open
   loop over its horizon.
 
@@ -35,6 +35,9 @@ def configure(parser) -> None:
     parser.add_argument("--speed", type=float, default=DEFAULT_SPEED, help="reference speed v")
     parser.add_argument("--dt", type=float, default=DEFAULT_DT, help="tracking step h [s]")
     parser.add_argument(
+        "--compensate-drift", action="store_true", help="tracking law also cancels b(x)"
+    )
+    parser.add_argument(
         "--milp-waypoints", type=int, default=8, help="MILP waypoints (0: no MILP; default 8)"
     )
 
@@ -59,6 +62,7 @@ def run(args) -> int:
         speed=args.speed,
         gain=args.gain,
         dt=args.dt,
+        compensate_drift=args.compensate_drift,
         milp_waypoints=args.milp_waypoints or None,
     )
     print(format_comparison(result))

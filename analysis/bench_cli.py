@@ -37,6 +37,8 @@ BENCH_SIZES: dict[str, dict] = {
     "planning": {"repeats": 10, "cold_repeats": 2},
     "drake": {"runs": 2},
     "tracking": {"runs": 1000},
+    "agreement": {"n_drake": 10, "n_batch": 2000},
+    "control": {"calls": 5000, "repeats": 7, "points": 200_000},
 }
 
 _UNITS = (
@@ -100,7 +102,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="PATH", help="write all figures as JSON")
     parser.add_argument("--markdown", metavar="PATH", help="write the table as markdown")
     parser.add_argument("--only", metavar="NAME", action="append", help="run only bench_NAME")
-    parser.add_argument("--seed", type=int, default=0, help="seed for randomized benchmarks")
+    parser.add_argument(
+        "--seed", type=int, default=None, help="seed passed to the benchmarks that take one"
+    )
     parser.add_argument(
         "--full", action="store_true", help="each benchmark's own (larger) default sizes"
     )
@@ -185,7 +189,7 @@ def run(args: argparse.Namespace) -> int:
             kw = sizes_for(name, fn, getattr(args, "full", False))
             import inspect
 
-            if "seed" in inspect.signature(fn).parameters:
+            if args.seed is not None and "seed" in inspect.signature(fn).parameters:
                 kw["seed"] = args.seed
             out = fn(**kw)
             if not isinstance(out, dict):

@@ -7,6 +7,7 @@ batch engine's stream), :func:`analysis.baselines.tracking.compare_on_scenario` 
   plan's reference path, K = 1/s, v = 1; :mod:`analysis.baselines.tracking`) with its
   Clopper–Pearson 95 % interval, and that of the exit-time controller (exact law, batch engine);
 * the mean arrival time and control energy of both (arrived runs);
+* the same for a stiffer gain (``stiff_gain`` = 4/s): fewer collisions for more energy;
 * the tracking simulator's speed: simulated path-steps per wall second.
 
 ``run(runs=...) -> dict``: ``rows`` for ``srhc bench`` plus ``comparison`` (the full result).
@@ -20,8 +21,12 @@ import json
 import time
 
 
-def run(runs: int = 2000, seed: int = 0) -> dict:
-    from analysis.baselines.tracking import compare_on_scenario, simulate_tracking
+def run(runs: int = 2000, seed: int = 0, stiff_gain: float = 4.0) -> dict:
+    from analysis.baselines.tracking import (
+        compare_on_scenario,
+        simulate_tracking,
+        tracking_summary,
+    )
     from analysis.montecarlo import _json
     from srhc_drake.domains import plan_scenario
     from srhc_drake.scenario import load_scenario
@@ -37,6 +42,7 @@ def run(runs: int = 2000, seed: int = 0) -> dict:
     sim = simulate_tracking(sc, plan, runs=runs, seed=seed + 1).sim
     sim_s = time.perf_counter() - t1
     steps = float(sim.n_steps.sum())
+    stiff = tracking_summary(simulate_tracking(sc, plan, runs=runs, seed=seed, gain=stiff_gain))
 
     def ci(d):
         lo, hi = d["collision_ci"]
@@ -57,6 +63,11 @@ def run(runs: int = 2000, seed: int = 0) -> dict:
          "value": tr["energy"]["mean"], "unit": "", "better": "lower"},
         {"name": "paper_fig2 exit-time controller: mean energy ∫ ½uᵀa⁻¹u dt",
          "value": et["energy"]["mean"], "unit": "", "better": "lower"},
+        {"name": f"paper_fig2 P tracking, stiffer K = {stiff_gain:g}/s: collision rate, same "
+         f"{runs} runs, {ci(stiff)}", "value": stiff["collision_rate"], "unit": "fraction",
+         "better": "lower"},
+        {"name": f"paper_fig2 P tracking, K = {stiff_gain:g}/s: mean energy (arrived runs)",
+         "value": stiff["energy"]["mean"], "unit": "", "better": "lower"},
         {"name": f"tracking simulator: path-steps per second (h = {tr['dt']:g} s)",
          "value": steps / sim_s, "unit": "1/s", "better": "higher"},
     ]  # fmt: skip
@@ -66,6 +77,7 @@ def run(runs: int = 2000, seed: int = 0) -> dict:
         "comparison": _json(cmp),
         "comparison_seconds": wall,
         "tracking_seconds": sim_s,
+        "stiff": stiff,
     }
 
 

@@ -7,6 +7,7 @@ own normal stream (``srhc_drake.engine._normal_stream``) and hand-computed polyl
 
 from __future__ import annotations
 
+import json
 import math
 from types import SimpleNamespace
 
@@ -158,3 +159,24 @@ def test_bad_input(fig2):
         simulate_tracking(sc, plan, runs=2, gain=-1.0)
     with pytest.raises(InputError):
         simulate_tracking(sc, plan, runs=2, dt=0.0)
+
+
+def test_srhc_baselines_cli(tmp_path, capsys):
+    from srhc_drake.cli import main
+
+    path = tmp_path / "baselines.json"
+    assert (
+        main(["baselines", "paper_fig2", "--runs", "40", "--seed", "3", "--json", str(path)]) == 0
+    )
+    doc = json.loads(path.read_text())
+    assert doc["runs"] == 40 and doc["seed"] == 3
+    names = [r["controller"] for r in doc["rows"]]
+    assert len(names) == 3 and names[0].startswith("exit-time") and "tracking" in names[1]
+    assert names[2].startswith("MILP")
+    for r in doc["rows"]:
+        assert r["runs"] == 40 and 0 <= r["collisions"] <= 40
+        lo, hi = r["collision_ci"]
+        assert lo <= r["collision_rate"] <= hi
+    out = capsys.readouterr().out
+    assert "P tracking" in out and "95% CI" in out
+    assert main(["baselines", "paper_fig2", "--runs", "0"]) == 2

@@ -9,8 +9,8 @@ controller buys (collision rate, arrival time, control energy; :func:`compare_on
 Reference
 ---------
 The polyline ``q_0 .. q_K`` (length ``L = Σ ‖q_{k+1} − q_k‖``) is parameterized by arc length at
-the constant nominal speed ``v`` (default ``DEFAULT_SPEED`` = 1, in workspace units per second,
-close to the mean speed of the exit-time controller on ``paper_fig2``, ≈ 0.87):
+the constant nominal speed ``v`` (default ``DEFAULT_SPEED`` = 1, in workspace units per second: a
+user's first try, of the order of the exit-time controller's mean speed on ``paper_fig2``)
 
     x_ref(t) = q_k + (v t − s_k) (q_{k+1} − q_k)/‖q_{k+1} − q_k‖   for s_k ≤ v t ≤ s_{k+1},
     ẋ_ref(t) = v (q_{k+1} − q_k)/‖q_{k+1} − q_k‖,                  x_ref(t) = goal, ẋ_ref = 0 for t ≥ L/v.
@@ -20,10 +20,10 @@ Controller and plant
 The plant is the scenario's SDE, paper (1) with (13): ``dx = (F x + f + u) dt + σ dW`` (drift
 ``b(x) = F x + f``, zero on ``paper_fig2``). The tracking law is
 
-    u(t) = ẋ_ref(t) + K (x_ref(t) − x(t))                       (gain K = ``DEFAULT_GAIN`` = 2 s⁻¹),
+    u(t) = ẋ_ref(t) + K (x_ref(t) − x(t))       (gain K = ``DEFAULT_GAIN`` = 1 s⁻¹, time constant 1 s),
 
 optionally ``− b(x)`` (``compensate_drift``). It is a digital controller: u is sampled at
-``t_j = j h`` and held over ``[t_j, t_j + h)`` (default ``h = DEFAULT_DT`` = 10⁻³ s, K h = 0.002),
+``t_j = j h`` and held over ``[t_j, t_j + h)`` (default ``h = DEFAULT_DT`` = 10⁻³ s, K h = 0.001),
 and the plant is integrated exactly for held inputs (zero-order hold, Van Loan,
 :func:`analysis.baselines.milp.discretize`),
 
@@ -763,6 +763,7 @@ def compare_on_scenario(
     speed: float = DEFAULT_SPEED,
     gain: float = DEFAULT_GAIN,
     dt: float = DEFAULT_DT,
+    compensate_drift: bool = False,
     milp_waypoints: int | None = 8,
     milp_substeps: int = 50,
     milp_time_limit: float = 60.0,
@@ -776,7 +777,7 @@ def compare_on_scenario(
       the scenario's); a collision is a measured clearance ≤ 0 at the engine's grid points;
       ``clearance_bound`` > 0 (each segment stays in B(x_k, r_max)) certifies every run's
       continuous path;
-    * tracking: :func:`simulate_tracking`;
+    * tracking: :func:`simulate_tracking` (``speed``, ``gain``, ``dt``, ``compensate_drift``);
     * MILP: :func:`analysis.baselines.milp.solve_cc_milp` with ``milp_waypoints`` waypoints
       (2-D only; None skips it), executed open loop by :func:`~analysis.baselines.milp.
       open_loop_collision_rate` over its horizon T; arrival = entering the goal ball within T.
@@ -817,7 +818,10 @@ def compare_on_scenario(
     details["exit_time"] = et
 
     t0 = time.perf_counter()
-    tr = simulate_tracking(sc, plan, runs=runs, seed=seed, speed=speed, gain=gain, dt=dt)
+    tr = simulate_tracking(
+        sc, plan, runs=runs, seed=seed, speed=speed, gain=gain, dt=dt,
+        compensate_drift=compensate_drift,
+    )  # fmt: skip
     ts = tracking_summary(tr, level)
     ts["seconds"] = time.perf_counter() - t0
     rows.append(_row(ts))
