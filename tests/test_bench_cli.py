@@ -130,7 +130,7 @@ def test_srhc_bench_only_tracking_json(tmp_path, monkeypatch):
         assert isinstance(r["value"], int | float)
         assert r.get("better", "lower") in ("lower", "higher")
     rates = [r["value"] for r in rows if "collision rate" in r["name"]]
-    assert len(rates) == 2 and all(0.0 <= v <= 1.0 for v in rates)
+    assert len(rates) == 3 and all(0.0 <= v <= 1.0 for v in rates)  # K = 1, exit-time, K = 4
 
 
 @pytest.mark.parametrize("name", sorted(bench_cli.BENCH_SIZES))
