@@ -17,6 +17,12 @@ sample (size n₂) by
 A statistic that is constant in both samples (every run traverses every domain, so the number of
 switches equals the number of domains) agrees when the constants are equal; the record says so.
 
+Known difference, modelled: the Drake diagram detects first passages on a path that is smooth
+between noise samples (held noise, period h), so it sees an ε-sphere late, like a discretely
+monitored barrier; to first order the sphere is shrunk by 0.5826 σ √h (Broadie, Glasserman & Kou
+1997). :func:`discrete_monitoring_model` runs the batch engine on such shrunk spheres: an
+independent prediction of the Drake means, reported beside the verdict.
+
 Plans: the batch engine runs over ``plan_scenario(scenario).domains``; the Drake diagram uses its
 receding-horizon planner system, which on the nominal flow reproduces that plan exactly (same seed,
 :mod:`srhc_drake.domains`) — the study checks it per run (``drake_plan_identical``).
@@ -169,6 +175,34 @@ def batch_samples(scenario, plan, n_paths: int, seed: int, *, controller=None, t
     }
 
 
+def discrete_monitoring_model(scenario, plan, n_paths, seed, h, variant, t_max=None) -> dict:
+    """The batch engine with every ε-sphere shrunk by β σ_r √h, β = −ζ(½)/√(2π) ≈ 0.5826:
+    the first-order model (Broadie, Glasserman & Kou 1997) of a first passage detected only on a
+    path that is smooth between noise samples h apart — the Drake diagram's Wong–Zakai path
+    (srhc_drake/systems.py). Its mean arrival time predicts the Drake diagram's delay; it is
+    independent of the Drake runs. σ_r is taken as √(largest eigenvalue of a)."""
+    from types import SimpleNamespace
+
+    beta = 0.5825971579390106
+    s_r = math.sqrt(float(np.linalg.eigvalsh(scenario.a_matrix()).max()))
+    shift = beta * s_r * math.sqrt(h)
+    doms = [
+        SimpleNamespace(center=d.center, R=d.R, eps=max(d.eps - shift, 0.5 * d.eps))
+        for d in plan.domains
+    ]
+    m = batch_samples(scenario, doms, n_paths, seed, controller=variant, t_max=t_max)
+    a = m["arrival_time"][m["termination"] == "goal"]
+    return {
+        "sphere_shift": shift,
+        "noise_period": h,
+        "runs": int(n_paths),
+        "seed": int(seed),
+        "arrival_time_mean": float(a.mean()),
+        "arrival_time_se": float(a.std(ddof=1) / math.sqrt(a.size)),
+        "_arrival": a,
+    }
+
+
 # ------------------------------------------------------------------------------ study
 def agreement_study(
     scenario="paper_fig2",
@@ -219,6 +253,9 @@ def agreement_study(
         "switches": compare_samples(d_sw, b["switches"]),
     }
     energy = compare_samples(d_en[d_goal], b["energy"][b["termination"] == "goal"])
+    h = float(sc.simulation.noise_period if noise_period is None else noise_period)
+    bias = discrete_monitoring_model(sc, plan, n_batch, batch_seed + 1, h, variant, t_max)
+    bias["arrival_time_drake_vs_model"] = compare_samples(d_arr[d_goal], bias.pop("_arrival"))
     sim = sum(r["sim_seconds"] for r in runs)
     wall = sum(r["wall_seconds"] for r in runs)
     return {
@@ -254,6 +291,11 @@ def agreement_study(
             "dt_max": float(sc.simulation.dt_max),
             "seconds": t1 - t0,
         },
+        "discrete_monitoring_model": bias,
+        "drake_runs": [
+            {k: r[k] for k in ("seed", "termination", "arrival_time", "switches", "energy")}
+            for r in runs
+        ],
         "domains": len(plan.domains),
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
         "date": time.strftime("%Y-%m-%d %H:%M"),
@@ -280,6 +322,14 @@ def format_report(r: dict) -> str:
         f"{d['real_time_factor_mean']:.2f}, {d['seconds']:.0f} s on {d['workers']} workers"
     )
     lines.append("(* energy is reported, not part of the verdict)")
+    m = r.get("discrete_monitoring_model")
+    if m:
+        c = m["arrival_time_drake_vs_model"]
+        lines.append(
+            f"discrete-monitoring model (batch engine, ε shrunk by {m['sphere_shift']:.4f} m): "
+            f"arrival mean {m['arrival_time_mean']:.4f}; Drake vs model z = {c['z']:.2f}, "
+            f"KS p = {c['ks_pvalue']:.3g}"
+        )
     return "\n".join(lines)
 
 
