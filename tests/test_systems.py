@@ -215,3 +215,24 @@ def test_numerical_variant_runs_on_wind_2d():
     assert np.all(np.isfinite(r.u))
     assert r.max_switch_deviation < 1e-6
     assert r.markov.segments and r.markov.segments[0].domain == 0
+
+
+def test_outer_exit_with_unbounded_inputs_ends_the_run(free_scene):
+    """The h-transformed process never reaches the outer sphere, so the event cannot be provoked
+    by simulation; its callback is called directly on a state on the outer sphere: the segment
+    closes as an outer exit and the run ends (ReachedTermination)."""
+    from pydrake.systems.framework import EventStatus
+
+    sc, doms = free_scene
+    nav = build_navigation_diagram(sc, controller="exact", plan=doms)
+    ctx = nav.diagram.CreateDefaultContext()
+    d = doms[0]
+    x = d.center + np.array([d.R, 0.0])
+    nav.plant.GetMyContextFromRoot(ctx).SetContinuousState(x)
+    cctx = nav.controller.GetMyContextFromRoot(ctx)
+    assert nav.controller._outer_value(cctx) == pytest.approx(0.0, abs=1e-12)
+    status = nav.controller._on_outer(cctx, None, cctx.get_mutable_state())
+    assert status.severity() == EventStatus.Severity.kReachedTermination
+    ms = nav.controller.final_markov_string(cctx)
+    assert ms.termination == OUTER and ms.segments[-1].exit == OUTER
+    np.testing.assert_allclose(ms.segments[-1].x_exit, x)
