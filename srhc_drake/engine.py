@@ -34,9 +34,10 @@ across needs Z < −(1 + c_out)/√c_out (≈ −7.2 for c_out = 0.02). For ``bo
 the outer sphere is reachable, d_out is floored at δ (with c_diff) like the inner distance, so the
 step stays positive; for ``bounded`` the floor is min(δ, d*), d* = e^(−M)/|g'(R)| the distance
 from R inside which g < e^(−M): farther in, u_M ≈ s² g'/g repels like the exact law
-(|u| ~ s²/d_out) and is resolved as for it (a floor δ > d* stepped over that drift and the
-driftless Brownian bridge then overestimated the outer exits: 19 in 4000 paths for M = 20 and for
-M = 200, against an exact expectation of 3·10⁻⁴ and 10⁻⁸²). Crossings between grid points are
+(|u| ~ s²/d_out) and is resolved as for it, with c_out (a floor δ > d* and c_diff stepped over
+that drift and the driftless Brownian bridge then overestimated the outer exits: 19 in 4000 paths
+for M = 20 and for M = 200, against an exact expectation of 3·10⁻⁴ and 10⁻⁸²; in 3-D a residual
+of 1 in 2000 paths remains for M = 20 with c_out = 0.02, none with c_out = 0.005). Crossings between grid points are
 detected without bias: besides an end point beyond a sphere, a crossing of the radial distance
 y = r − ρ (ρ = ε or R) between two points with y₀, y₁ of the same sign is drawn with the Brownian-bridge probability
 
@@ -473,7 +474,7 @@ def _run_path(
                 if dstar < dlo:
                     dlo = dstar
             do = dout if dout > dlo else dlo
-            hh = cd * do * do
+            hh = (co if variant == ep.BOUNDED else cd) * do * do
         if hh < h:
             h = hh
         dd = c_drift * (di if di < do else do)
