@@ -52,7 +52,7 @@ def run(runs: int = 2000, seed: int = 0, stiff_gain: float = 4.0) -> dict:
         {"name": f"paper_fig2 P tracking (K = {tr['gain']:g}/s, v = {tr['speed']:g}): collision "
          f"rate, {runs} runs, {ci(tr)}", "value": tr["collision_rate"], "unit": "fraction",
          "better": "lower"},
-        {"name": f"paper_fig2 exit-time controller ({et['controller']}): collision rate, same "
+        {"name": f"paper_fig2 {et['controller']} controller: collision rate, same "
          f"{runs} runs, {ci(et)}", "value": et["collision_rate"], "unit": "fraction",
          "goal": 0.0, "better": "lower"},
         {"name": "paper_fig2 P tracking: mean arrival time (arrived runs)",
