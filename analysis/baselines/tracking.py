@@ -190,7 +190,9 @@ def _radial_var(p, c, d, Pq):
 
 @njit(cache=True, error_model="numpy")
 def _seg_dist(p, q, c):
-    """Distance from c to the segment [p, q]."""
+    """Distance from c to the segment [p, q]: the formula of
+    :func:`analysis.baselines.geometry.segment_point_distance`, one point in a numba kernel
+    (tested equal)."""
     n = p.shape[0]
     dd = 0.0
     num = 0.0
