@@ -1,0 +1,191 @@
+"""Benchmark: scaling of Monte Carlo studies (issue 7).
+
+* Speed-up from 1 to 2 local Dask workers: the same durable study (``paper_fig2``, ``exact``,
+  ``runs`` runs in chunks of ``chunk``, no per-run verdicts) through
+  :func:`analysis.studies.run_durable_study` on a ``LocalCluster`` of 1 and of 2 worker processes
+  (``threads_per_worker=1``, ``NUMBA_NUM_THREADS=1``); wall time of the study after a warm-up
+  study on the same cluster (workers started, kernels loaded), median of ``repeats``; speed-up =
+  median(1 worker) / median(2 workers), goal ≥ 1.7. The two results are checked to be equal.
+* Peak resident memory of a ``big``-run study (default 10⁶) streamed to a chunk store: a fresh
+  Python subprocess runs the study (a one-domain plan, so that every run's segments fall in the
+  domain whose segments the assembly gathers) and reports ``getrusage(RUSAGE_SELF).ru_maxrss``;
+  goal ≤ 1 GiB. The baseline (the same process after importing everything, before the study) is
+  reported beside it.
+
+``run(runs=..., chunk=..., repeats=..., big=...) -> dict`` (``rows`` for ``srhc bench``);
+``python benchmarks/bench_scaling.py [--runs N] [--big N] [--json PATH]`` prints the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+
+_MEMORY_SCRIPT = textwrap.dedent(
+    """
+    import json, resource, sys, time
+    from analysis import studies as st
+    from analysis import montecarlo as mc  # noqa: F401
+    from srhc_drake.scenario import scenario_from_yaml
+    from srhc_drake.engine import simulate_batch  # noqa: F401
+    runs, chunk, out, plan_path = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3], sys.argv[4]
+    sc = scenario_from_yaml('''
+    name: one_domain
+    n: 2
+    workspace: {center: [0.0, 0.0], radius: 10.0}
+    start: [-0.6, 0.0]
+    goal: [0.0, 0.0]
+    goal_tolerance: 0.1
+    diffusion: {kind: scalar, scale: 1.0}
+    ''')
+    plan = st.load_plan(plan_path, sc)
+    st.run_durable_study(sc, plan, "exact", runs=100, chunk=100, out=out + "/warm", verdicts=False)
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    t0 = time.perf_counter()
+    s = st.run_durable_study(sc, plan, "exact", runs=runs, chunk=chunk, out=out + "/big",
+                             verdicts=False, fan=0)
+    print(json.dumps({"seconds": time.perf_counter() - t0, "runs": s.runs,
+                      "successes": s.successes, "baseline_kib": base,
+                      "peak_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
+    """
+)
+
+
+def _warm_worker() -> None:
+    import analysis.montecarlo  # noqa: F401
+    import srhc_drake.domains  # noqa: F401
+    from srhc_drake.engine import make_domain, simulate_batch
+
+    simulate_batch([make_domain((0.0, 0.0), 1.0, 0.1)], (0.5, 0.0), n_paths=2)
+
+
+def _speedup(runs: int, chunk: int, repeats: int, seed: int) -> dict:
+    from analysis import studies as st
+    from srhc_drake.domains import plan_scenario
+    from srhc_drake.scenario import load_scenario
+
+    sc = load_scenario("paper_fig2")
+    plan = plan_scenario(sc)
+    kw = dict(runs=runs, chunk=chunk, seed=seed, verdicts=False)
+    times, stats = {}, {}
+    for workers in (1, 2):
+        with st.DaskExecutor(workers=workers) as ex:
+            ex.client.run(_warm_worker)  # every worker: modules imported, kernels loaded
+            st.run_durable_study(
+                sc, plan, "exact", executor=ex, **(kw | dict(runs=4 * workers, chunk=1))
+            )
+            ts = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                s = st.run_durable_study(sc, plan, "exact", executor=ex, **kw)
+                ts.append(time.perf_counter() - t0)
+            times[workers] = ts
+            d = s.to_dict()
+            stats[workers] = json.dumps(
+                {k: v for k, v in d.items() if k not in ("wall_seconds", "engine_seconds")},
+                sort_keys=True,
+            )
+    m1, m2 = statistics.median(times[1]), statistics.median(times[2])
+    return {
+        "runs": runs,
+        "chunk": chunk,
+        "seconds_1_worker": times[1],
+        "seconds_2_workers": times[2],
+        "median_1_worker": m1,
+        "median_2_workers": m2,
+        "speedup": m1 / m2,
+        "results_equal": stats[1] == stats[2],
+        "cpu_count": os.cpu_count(),
+    }
+
+
+def _memory(big: int, chunk: int) -> dict:
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    with tempfile.TemporaryDirectory() as tmp:
+        plan = os.path.join(tmp, "plan.json")
+        with open(plan, "w") as f:
+            json.dump({"k": 1, "domains": [{"center": [0.0, 0.0], "R": 1.0, "eps": 0.1}]}, f)
+        r = subprocess.run(
+            [sys.executable, "-c", _MEMORY_SCRIPT, str(big), str(chunk), tmp, plan],
+            capture_output=True,
+            text=True,
+            cwd=root,
+        )
+        if r.returncode != 0:
+            raise RuntimeError(r.stderr.strip().splitlines()[-1] if r.stderr else "failed")
+        out = json.loads(r.stdout.strip().splitlines()[-1])
+        chunks = len(os.listdir(os.path.join(tmp, "big"))) - 2  # manifest, study.json
+    out.update(
+        peak_mib=out["peak_kib"] / 1024,
+        baseline_mib=out["baseline_kib"] / 1024,
+        chunks=chunks,
+        runs_per_second=out["runs"] / out["seconds"],
+    )
+    return out
+
+
+def run(
+    runs: int = 6000, chunk: int = 500, repeats: int = 3, big: int = 1_000_000, seed: int = 0
+) -> dict:
+    sp = _speedup(runs, chunk, repeats, seed)
+    mem = _memory(big, max(chunk, big // 50))
+    return {
+        "rows": [
+            {
+                "name": "speed-up 1 → 2 local Dask workers (same study, medians)",
+                "value": sp["speedup"],
+                "unit": "×",
+                "paper": None,
+                "goal": 1.7,
+                "better": "higher",
+            },
+            {
+                "name": f"study wall time, 1 worker ({runs} runs)",
+                "value": sp["median_1_worker"],
+                "unit": "s",
+                "paper": None,
+                "goal": None,
+                "better": "lower",
+            },
+            {
+                "name": f"study wall time, 2 workers ({runs} runs)",
+                "value": sp["median_2_workers"],
+                "unit": "s",
+                "paper": None,
+                "goal": None,
+                "better": "lower",
+            },
+            {
+                "name": f"peak resident memory, {big:.0e}-run streamed study",
+                "value": mem["peak_mib"],
+                "unit": "MiB",
+                "paper": None,
+                "goal": 1024.0,
+                "better": "lower",
+            },
+        ],
+        "speedup": sp,
+        "memory": mem,
+    }
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=6000)
+    ap.add_argument("--chunk", type=int, default=500)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--big", type=int, default=1_000_000)
+    ap.add_argument("--json", metavar="PATH")
+    a = ap.parse_args()
+    res = run(runs=a.runs, chunk=a.chunk, repeats=a.repeats, big=a.big)
+    print(json.dumps(res, indent=1))
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(res, f, indent=1)
