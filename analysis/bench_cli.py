@@ -37,8 +37,9 @@ BENCH_SIZES: dict[str, dict] = {
     "planning": {"repeats": 10, "cold_repeats": 2},
     "drake": {"runs": 2},
     "tracking": {"runs": 1000},
-    "agreement": {"n_drake": 10, "n_batch": 2000},
+    "agreement": {"n_drake": 6, "n_batch": 2000},
     "control": {"calls": 5000, "repeats": 7, "points": 200_000},
+    "scaling": {"repeats": 1, "big": 200_000},  # 6000 runs: smaller hides the speed-up
 }
 
 _UNITS = (
