@@ -599,6 +599,10 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
     return cols, engine_seconds
 
 
+#: above this many (runs × domains) run_study keeps its chunks on disk while it runs
+SPILL_SEGMENTS = 2_000_000
+
+
 def run_study(
     scenario,
     plan,
@@ -640,6 +644,14 @@ def run_study(
     t0 = time.perf_counter()
     engine_seconds = 0.0
     chunks = []
+    # large studies keep their chunks in a temporary directory, not in memory (bounded RSS)
+    spill = None
+    if runs * len(ctx.domains) > SPILL_SEGMENTS:
+        import tempfile
+
+        from analysis.studies import encode_chunk
+
+        spill = tempfile.TemporaryDirectory(prefix="srhc-study-")
     bar = tqdm(
         total=runs, unit="run", desc=f"{engine} {ctx.variant}", disable=not progress, leave=False
     )
@@ -648,11 +660,22 @@ def run_study(
             m = min(int(chunk), runs - first)
             cols, es = compute_chunk(ctx, first, m)
             engine_seconds += es
-            chunks.append(cols)
+            if spill is not None:
+                path = os.path.join(spill.name, f"chunk-{first:012d}.npz")
+                with open(path, "wb") as f:
+                    f.write(encode_chunk(cols))
+                chunks.append(path)
+            else:
+                chunks.append(cols)
             bar.update(m)
+        bar.close()
+        return assemble_study(
+            ctx, chunks, wall=time.perf_counter() - t0, engine_seconds=engine_seconds
+        )
     finally:
         bar.close()
-    return assemble_study(ctx, chunks, wall=time.perf_counter() - t0, engine_seconds=engine_seconds)
+        if spill is not None:
+            spill.cleanup()
 
 
 def _open_chunks(chunks):

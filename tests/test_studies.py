@@ -134,12 +134,15 @@ def test_killed_study_resumes_bit_for_bit(small, reference, tmp_path, sig):
     assert set(done) <= set(_coverage(out / "exact")), "finished chunks are kept, not redone"
 
 
-def test_chunks_do_not_matter_and_files_are_reproducible(small, tmp_path):
+def test_chunks_do_not_matter_and_files_are_reproducible(small, tmp_path, monkeypatch):
     _, sc, plan = small
     kw = dict(runs=90, seed=11, verdicts=True, M=1.5)
     a = mc.run_study(sc, plan, "bounded", chunk=90, **kw)
     b = st.run_durable_study(sc, plan, "bounded", chunk=13, out=tmp_path / "b", **kw)
     assert _stats(a.to_dict()) == _stats(b.to_dict())
+    monkeypatch.setattr(mc, "SPILL_SEGMENTS", 1)  # run_study with its chunks on disk
+    c = mc.run_study(sc, plan, "bounded", chunk=40, **kw)
+    assert _stats(a.to_dict()) == _stats(c.to_dict())
     assert a.outer_exits > 0 and a.verdicts["checked"]  # the bounded/verdict columns are used
     ctx = mc.prepare_study(sc, plan, "bounded", runs=90, seed=11, M=1.5, verdicts=True)
     data1 = st.encode_chunk(mc.compute_chunk(ctx, 13, 13)[0])
