@@ -25,7 +25,8 @@ each path reproducible from (seed, path index)) or run by run with the Drake dia
   against the theoretical interval ``[1 − Π(1 − p_i(r_i^min)), 1 − Π(1 − p_i(r_i^max))]`` (p_i is
   increasing in the entry radius, which lies in ``[|d_i − ε_{i−1}|, d_i + ε_{i−1}]``), and the
   input bound :func:`srhc_drake.exit_problem.bounded_input_bound` (largest over the domains);
-* the per-run verdicts of :func:`analysis.runs.check_run`, counted over all runs.
+* the per-run verdicts of :func:`analysis.runs.check_run`, counted over all runs (for the batch
+  engine computed by :func:`analysis.runs.check_batch`, the same checks vectorized over a chunk).
 
 Segments that ended in a time-out are left out of the per-domain energy statistics (their
 energy is truncated) and counted. :func:`bounded_sweep` runs the bounded variant over several M.

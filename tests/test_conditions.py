@@ -4,6 +4,7 @@ rigorous gradient bound against sampled gradients, and the shipped scenarios' pl
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -67,6 +68,8 @@ def test_valid_line_plan_holds():
     d = rep.to_dict()
     assert set(d) == {"(5)", "(14)", "(15)", "(16)", "(19)", "spacing", "segments"}
     assert all(v["holds"] for v in d.values())
+    full = json.loads(json.dumps(rep.to_dict(per_waypoint=True)))
+    assert len(full["(19)"]["margins"]) == 4 and full["(19)"]["details"][0]["status"] == "proven"
     assert "(19)" in rep.table() and "NO" not in rep.table()
 
 
