@@ -262,10 +262,22 @@ class ChunkStore:
 
 
 # ------------------------------------------------------------------ executors
+def _limit_numba_threads() -> None:
+    """Apply NUMBA_NUM_THREADS of the worker's environment even if numba was imported before the
+    Nanny set it (numba reads it at import): N single-threaded workers then use N cores."""
+    want = os.environ.get("NUMBA_NUM_THREADS")
+    if want and want.isdigit() and int(want) >= 1:
+        import numba
+
+        if numba.get_num_threads() > int(want):
+            numba.set_num_threads(int(want))
+
+
 def _chunk_task(ctx, first: int, count: int) -> tuple[bytes, float]:
     """One chunk on a worker: its bytes and the engine seconds."""
     from analysis.montecarlo import compute_chunk
 
+    _limit_numba_threads()
     cols, seconds = compute_chunk(ctx, first, count)
     return encode_chunk(cols), seconds
 

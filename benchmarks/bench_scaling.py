@@ -6,6 +6,8 @@
   (``threads_per_worker=1``, ``NUMBA_NUM_THREADS=1``); wall time of the study after a warm-up
   study on the same cluster (workers started, kernels loaded), median of ``repeats``; speed-up =
   median(1 worker) / median(2 workers), goal ≥ 1.7. The two results are checked to be equal.
+  The machine's load average is recorded beside it: on a shared machine other processes take
+  cores away and the speed-up measures what was left.
 * Peak resident memory of a ``big``-run study (default 10⁶) streamed to a chunk store: a fresh
   Python subprocess runs the study (a one-domain plan, so that every run's segments fall in the
   domain whose segments the assembly gathers) and reports ``getrusage(RUSAGE_SELF).ru_maxrss``;
@@ -75,6 +77,7 @@ def _speedup(runs: int, chunk: int, repeats: int, seed: int) -> dict:
     plan = plan_scenario(sc)
     kw = dict(runs=runs, chunk=chunk, seed=seed, verdicts=False)
     times, stats = {}, {}
+    load = [os.getloadavg()[0]]
     for workers in (1, 2):
         with st.DaskExecutor(workers=workers) as ex:
             ex.client.run(_warm_worker)  # every worker: modules imported, kernels loaded
@@ -92,6 +95,7 @@ def _speedup(runs: int, chunk: int, repeats: int, seed: int) -> dict:
                 {k: v for k, v in d.items() if k not in ("wall_seconds", "engine_seconds")},
                 sort_keys=True,
             )
+    load.append(os.getloadavg()[0])
     m1, m2 = statistics.median(times[1]), statistics.median(times[2])
     return {
         "runs": runs,
@@ -103,6 +107,8 @@ def _speedup(runs: int, chunk: int, repeats: int, seed: int) -> dict:
         "speedup": m1 / m2,
         "results_equal": stats[1] == stats[2],
         "cpu_count": os.cpu_count(),
+        # other processes' load during the measurement (1-minute load average before and after)
+        "load_average": load,
     }
 
 
