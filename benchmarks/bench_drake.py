@@ -5,7 +5,8 @@ controller, receding-horizon planner system, RK3 with ``context.SetAccuracy(1e-8
 held for h = ``simulation.noise_period`` = 1 ms, no Meshcat), to the goal. Figures, medians over
 ``runs`` seeds:
 
-* real-time factor: simulated seconds per wall-clock second of ``AdvanceTo`` (goal ≥ 5);
+* real-time factor: simulated seconds per wall-clock second of ``AdvanceTo`` (goal ≥ 5), and
+  the same per CPU second of the process (less sensitive to other load on a shared machine);
 * integrator steps per wall second and wall microseconds per step (the noise hold bounds the step
   by h, so the factor is about (steps per wall second) · h);
 * the largest switch deviation |‖x_switch − x_i‖ − ε_i| seen (accuracy, goal ≤ 1e-6);
@@ -29,12 +30,14 @@ def run(*, runs: int = 3, scenario: str = "paper_fig2", first_seed: int = 0) -> 
 
     sc = load_scenario(scenario)
     simulate(sc, first_seed, t_max=0.2)  # warm-up: numba and planner caches
-    rtf, steps_per_s, us_per_step, dev, builds, sims = [], [], [], [], [], []
+    rtf, cpu, steps_per_s, us_per_step, dev, builds, sims = [], [], [], [], [], [], []
     for seed in range(first_seed, first_seed + runs):
         t0 = time.perf_counter()
         nav = build_navigation_diagram(sc)
         builds.append(time.perf_counter() - t0)
+        c0 = time.process_time()
         r = simulate(sc, seed, nav=nav)
+        cpu.append(r.sim_time / (time.process_time() - c0))
         rtf.append(r.real_time_factor)
         n = max(1, r.t.size - 1)
         steps_per_s.append(n / r.wall_time)
@@ -52,6 +55,11 @@ def run(*, runs: int = 3, scenario: str = "paper_fig2", first_seed: int = 0) -> 
                 "better": "higher",
             },
             {
+                "name": "Drake diagram simulated s per CPU s of the process (shared machine)",
+                "value": med(cpu),
+                "unit": "sim-s/s",
+            },
+            {
                 "name": "Drake diagram integrator steps per wall second",
                 "value": med(steps_per_s),
                 "unit": "1/s",
@@ -65,6 +73,7 @@ def run(*, runs: int = 3, scenario: str = "paper_fig2", first_seed: int = 0) -> 
             },
         ],
         "real_time_factor": rtf,
+        "sim_seconds_per_cpu_second": cpu,
         "us_per_step": us_per_step,
         "sim_seconds": sims,
         "build_seconds": builds,
