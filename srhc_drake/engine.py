@@ -287,11 +287,12 @@ def _law_numerical(x, u, k, ainv, nparams, nell, na):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _law(x, u, cb, r, eps, R, variant, M, s2):
+def _law(x, u, cb, r, R, variant, kappa, s2):
     """Write the closed-form u_k(x) into u; return the energy rate ½ uᵀ a⁻¹ u (NaN outside).
 
-    u = s² (d log g/dr)(x − c)/r with d log g/dr from ``exit_problem.radial_dlogg`` (the kernel
-    behind ``control_row``, the law of the Drake controller), rate ½ s² (d log g/dr)²; u = 0 at the
+    u = s² w (x − c) with w = (1/r) d log g/dr from ``exit_problem.radial_w`` (κ =
+    ``exit_problem.law_offset`` of the domain; the kernel behind ``control_row``, the law of the
+    Drake controller), rate ½ s² (w r)²; u = 0 at the
     centre and for ``none``. (Only per-path buffers and scalars are passed: shared arrays would
     have their reference counts updated atomically at every call, contended between threads.)
     """
@@ -304,11 +305,29 @@ def _law(x, u, cb, r, eps, R, variant, M, s2):
         for j in range(n):
             u[j] = math.nan
         return math.nan
-    dl = ep.radial_dlogg(r, eps, R, n, variant, M)
-    scale = s2 * dl / r
+    w = ep.radial_w(r, R, n, variant, kappa)
+    scale = s2 * w
     for j in range(n):
         u[j] = scale * (x[j] - cb[j])
+    dl = w * r
     return 0.5 * s2 * dl * dl
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _domain_constants(eps, R, n, variant, M, floor):
+    """Per-domain constants of the step loop: κ = ``exit_problem.law_offset``, the floor
+    δ = floor·ε of the distances, and the floor of the outer distance, min(δ, d*) for ``bounded``
+    with d* = e^(−M)/|g'(R)| (g' of the exact g, ``exit_problem.radial_terms`` at r = R; module
+    docstring), δ otherwise."""
+    kappa = ep.law_offset(eps, R, n, variant, M)
+    delta = floor * eps
+    dlo = delta
+    if variant == ep.BOUNDED:
+        gp = -ep.radial_terms(R, eps, R, n, ep.EXACT, 0.0)[3]
+        dstar = math.exp(-M) / gp
+        if dstar < dlo:
+            dlo = dstar
+    return kappa, delta, dlo
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -394,6 +413,9 @@ def _run_path(
     eps = 0.0
     R = 0.0
     rc = 0.0
+    kappa = 0.0
+    delta = 0.0
+    dlo = 0.0
     inv_s2 = 1.0 / s2
     cd = c_diff / s2max
     co = c_out / s2max
@@ -404,6 +426,7 @@ def _run_path(
                 cb[j] = centers[k, j]
             eps = epss[k]
             R = Rs[k]
+            kappa, delta, dlo = _domain_constants(eps, R, n, variant, M, floor)
             s_dom[row, seg] = k
             s_t0[row, seg] = t
             for j in range(n):
@@ -434,7 +457,7 @@ def _run_path(
             if variant == NUMERICAL:
                 rate0 = _law_numerical(x, u, k, ainv, nparams, nell, na)
             else:
-                rate0 = _law(x, u, cb, r, eps, R, variant, M, s2)
+                rate0 = _law(x, u, cb, r, R, variant, kappa, s2)
             rc = r
         r = rc
         din = r - eps
@@ -450,7 +473,6 @@ def _run_path(
             f[i] = v
             fn2 += v * v
         fn = math.sqrt(fn2)
-        delta = floor * eps
         di = din if din > delta else delta
         h = dt_max
         hh = cd * di * di
@@ -460,19 +482,6 @@ def _run_path(
             do = dout
             hh = co * do * do
         else:
-            # bounded: floor no larger than d* = e^(−M)/|g'(R)| (module docstring)
-            dlo = delta
-            if variant == ep.BOUNDED:
-                if n == 2:
-                    gp = 1.0 / (R * math.log(R / eps))
-                elif n == 1:
-                    gp = 1.0 / (R - eps)
-                else:
-                    pp = n - 2.0
-                    gp = pp / (R ** (pp + 1.0) * (eps ** (-pp) - R ** (-pp)))
-                dstar = math.exp(-M) / gp
-                if dstar < dlo:
-                    dlo = dstar
             do = dout if dout > dlo else dlo
             hh = (co if variant == ep.BOUNDED else cd) * do * do
         if hh < h:
@@ -509,7 +518,7 @@ def _run_path(
                 if variant == NUMERICAL:
                     _law_numerical(x1, up, k, ainv, nparams, nell, na)
                 else:
-                    _law(x1, up, cb, rp, eps, R, variant, M, s2)
+                    _law(x1, up, cb, rp, R, variant, kappa, s2)
                 for i in range(n):
                     v = up[i]
                     if has_drift:
@@ -552,7 +561,7 @@ def _run_path(
                 if variant == NUMERICAL:
                     rate1 = _law_numerical(x1, u, k, ainv, nparams, nell, na)
                 else:
-                    rate1 = _law(x1, u, cb, rho, eps, R, variant, M, s2)
+                    rate1 = _law(x1, u, cb, rho, R, variant, kappa, s2)
                 if rate1 != rate1:  # undefined on the sphere: left-point rule
                     rate1 = rate0
                 energy += 0.5 * theta * h * (rate0 + rate1)
@@ -588,7 +597,7 @@ def _run_path(
         if variant == NUMERICAL:
             rate1 = _law_numerical(x1, u, k, ainv, nparams, nell, na)
         else:
-            rate1 = _law(x1, u, cb, r1, eps, R, variant, M, s2)
+            rate1 = _law(x1, u, cb, r1, R, variant, kappa, s2)
         energy += 0.5 * h * (rate0 + rate1)
         rate0 = rate1
         t = t_max if last else t + h
@@ -631,6 +640,319 @@ def _run_batch(
             first + np.int64(i), np.int64(i), seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv,
             A, bc, has_drift, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor,
             repel, heun, max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
+            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
+        )  # fmt: skip
+
+
+# ------------------------------------------------ the kernel, scalar form for n = 2, 3
+@njit(cache=True, error_model="numpy", inline="always")
+def _law3(x0, x1, x2, c0, c1, c2, r, R, n, variant, kappa, s2):
+    """:func:`_law` on scalar coordinates (x2 = c2 = 0 in 2-D): (u0, u1, u2, rate)."""
+    if variant == NONE or r == 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    if r >= R and not (variant == ep.BOUNDED and r == R):
+        return math.nan, math.nan, math.nan, math.nan
+    w = ep.radial_w(r, R, n, variant, kappa)
+    scale = s2 * w
+    dl = w * r
+    return scale * (x0 - c0), scale * (x1 - c1), scale * (x2 - c2), 0.5 * s2 * dl * dl
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _dist3(x0, x1, x2, c0, c1, c2):
+    d0 = x0 - c0
+    d1 = x1 - c1
+    d2 = x2 - c2
+    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _clearance3(x0, x1, x2, obs_c, obs_r, ws_c, ws_r):
+    """:func:`_clearance` on scalar coordinates (obs_c, ws_c padded to 3 columns)."""
+    best = math.inf
+    if ws_r > 0.0:
+        best = ws_r - _dist3(x0, x1, x2, ws_c[0], ws_c[1], ws_c[2])
+    for j in range(obs_r.shape[0]):
+        v = _dist3(x0, x1, x2, obs_c[j, 0], obs_c[j, 1], obs_c[j, 2]) - obs_r[j]
+        if v < best:
+            best = v
+    return best
+
+
+@njit(cache=True, error_model="numpy")
+def _run_path3(
+    gidx, row, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
+    has_drift, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
+    max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
+    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
+):  # fmt: skip
+    """:func:`_run_path` for n = 2 or 3 with a = s² I, a square σ and a closed-form law (or
+    none), the state in scalar locals (x2 = 0 in 2-D; the arrays are padded to 3 columns).
+
+    The arithmetic is that of :func:`_run_path` operation for operation (the third coordinate
+    adds exact zeros in 2-D), so the two give the same paths bit for bit (tested).
+    """
+    D = Rs.shape[0]
+    n3 = n == 3
+    st = np.empty(4, dtype=np.uint64)
+    _seed_state(seed, np.uint64(gidx), st)
+    s00, s01, s02 = sig[0, 0], sig[0, 1], sig[0, 2]
+    s10, s11, s12 = sig[1, 0], sig[1, 1], sig[1, 2]
+    s20, s21, s22 = sig[2, 0], sig[2, 1], sig[2, 2]
+    a00, a01, a02 = A[0, 0], A[0, 1], A[0, 2]
+    a10, a11, a12 = A[1, 0], A[1, 1], A[1, 2]
+    a20, a21, a22 = A[2, 0], A[2, 1], A[2, 2]
+    b0, b1, b2 = bc[0], bc[1], bc[2]
+    xa, xb, xc = x0[0], x0[1], x0[2]
+    c0 = c1 = c2 = 0.0
+    u0 = u1 = u2 = 0.0
+    t = 0.0
+    k = 0
+    seg = 0
+    steps = 0
+    cmin = _clearance3(xa, xb, xc, obs_c, obs_r, ws_c, ws_r) if do_clear else math.nan
+    status = -1
+    entering = True
+    rate0 = 0.0
+    energy = 0.0
+    mart = 0.0
+    rmax = 0.0
+    eps = 0.0
+    R = 0.0
+    rc = 0.0
+    kappa = 0.0
+    delta = 0.0
+    dlo = 0.0
+    inv_s2 = 1.0 / s2
+    cd = c_diff / s2max
+    co = c_out / s2max
+    z2 = 0.0
+    while True:
+        if entering:  # enter domain k; pass at once every ε-ball the state is already in
+            entering = False
+            c0, c1, c2 = centers[k, 0], centers[k, 1], centers[k, 2]
+            eps = epss[k]
+            R = Rs[k]
+            kappa, delta, dlo = _domain_constants(eps, R, n, variant, M, floor)
+            s_dom[row, seg] = k
+            s_t0[row, seg] = t
+            s_x0[row, seg, 0] = xa
+            s_x0[row, seg, 1] = xb
+            if n3:
+                s_x0[row, seg, 2] = xc
+            energy = 0.0
+            mart = 0.0
+            r = _dist3(xa, xb, xc, c0, c1, c2)
+            rmax = r
+            if r <= eps or r >= R:
+                code = EXIT_INNER if r <= eps else EXIT_OUTER
+                s_t1[row, seg] = t
+                s_x1[row, seg, 0] = xa
+                s_x1[row, seg, 1] = xb
+                if n3:
+                    s_x1[row, seg, 2] = xc
+                s_exit[row, seg] = code
+                s_en[row, seg] = 0.0
+                s_rmax[row, seg] = r
+                s_mg[row, seg] = 0.0
+                seg += 1
+                if code == EXIT_OUTER:
+                    status = 1
+                    break
+                if k == D - 1:
+                    status = 0
+                    break
+                k += 1
+                entering = True
+                continue
+            u0, u1, u2, rate0 = _law3(xa, xb, xc, c0, c1, c2, r, R, n, variant, kappa, s2)
+            rc = r
+        r = rc
+        din = r - eps
+        dout = R - r
+        # drift f = b + u and the step size (module docstring)
+        f0, f1, f2 = u0, u1, u2
+        if has_drift:
+            f0 = f0 + b0
+            f0 = f0 + a00 * xa
+            f0 = f0 + a01 * xb
+            f0 = f0 + a02 * xc
+            f1 = f1 + b1
+            f1 = f1 + a10 * xa
+            f1 = f1 + a11 * xb
+            f1 = f1 + a12 * xc
+            f2 = f2 + b2
+            f2 = f2 + a20 * xa
+            f2 = f2 + a21 * xb
+            f2 = f2 + a22 * xc
+        fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+        di = din if din > delta else delta
+        h = dt_max
+        hh = cd * di * di
+        if hh < h:
+            h = hh
+        if repel:
+            do = dout
+            hh = co * do * do
+        else:
+            do = dout if dout > dlo else dlo
+            hh = (co if variant == ep.BOUNDED else cd) * do * do
+        if hh < h:
+            h = hh
+        dd = c_drift * (di if di < do else do)
+        if h * fn > dd:
+            h = dd / fn
+        last = False
+        if t + h >= t_max:
+            h = t_max - t
+            last = True
+        # Euler–Maruyama predictor; Heun corrector of the drift (weak order 2 for additive noise)
+        z0 = _normal(st)
+        z1 = _normal(st)
+        if n3:
+            z2 = _normal(st)
+        sh = math.sqrt(h)
+        w0 = (s00 * z0 + s01 * z1 + s02 * z2) * sh
+        w1 = (s10 * z0 + s11 * z1 + s12 * z2) * sh
+        w2 = (s20 * z0 + s21 * z1 + s22 * z2) * sh
+        ya = xa + f0 * h + w0
+        yb = xb + f1 * h + w1
+        yc = xc + f2 * h + w2
+        steps += 1
+        if variant != NONE:  # Σ ∇log g(x)·σΔW = Σ (a⁻¹u)·ΔW: zero-mean control variate
+            mart += u0 * w0 * inv_s2
+            mart += u1 * w1 * inv_s2
+            mart += u2 * w2 * inv_s2
+        if heun and (fn > 0.0 or has_drift):
+            rp = _dist3(ya, yb, yc, c0, c1, c2)
+            if rp < R and rp > 0.0:
+                p0, p1, p2, _ = _law3(ya, yb, yc, c0, c1, c2, rp, R, n, variant, kappa, s2)
+                if has_drift:
+                    p0 = p0 + b0
+                    p0 = p0 + a00 * ya
+                    p0 = p0 + a01 * yb
+                    p0 = p0 + a02 * yc
+                    p1 = p1 + b1
+                    p1 = p1 + a10 * ya
+                    p1 = p1 + a11 * yb
+                    p1 = p1 + a12 * yc
+                    p2 = p2 + b2
+                    p2 = p2 + a20 * ya
+                    p2 = p2 + a21 * yb
+                    p2 = p2 + a22 * yc
+                ya = xa + 0.5 * (f0 + p0) * h + w0
+                yb = xb + 0.5 * (f1 + p1) * h + w1
+                yc = xc + 0.5 * (f2 + p2) * h + w2
+        r1 = _dist3(ya, yb, yc, c0, c1, c2)
+        y1 = r1 - eps
+        w1_ = R - r1
+        hit = -1
+        if y1 <= 0.0:
+            hit = EXIT_INNER
+        elif w1_ <= 0.0:
+            hit = EXIT_OUTER
+        else:  # Brownian-bridge crossing between the two grid points
+            sr2h = s2 * h
+            q = 2.0 * din * y1
+            if q < 40.0 * sr2h and _uniform(st) < math.exp(-q / sr2h):
+                hit = EXIT_INNER
+            else:
+                q = 2.0 * dout * w1_
+                if q < 40.0 * sr2h and _uniform(st) < math.exp(-q / sr2h):
+                    hit = EXIT_OUTER
+        if hit >= 0:
+            if hit == EXIT_INNER:
+                theta = din / (din + abs(y1))
+                rho = eps
+            else:
+                theta = dout / (dout + abs(w1_))
+                rho = R
+            ya = xa + theta * (ya - xa)
+            yb = xb + theta * (yb - xb)
+            yc = xc + theta * (yc - xc)
+            re = _dist3(ya, yb, yc, c0, c1, c2)
+            ya = c0 + (ya - c0) * (rho / re)
+            yb = c1 + (yb - c1) * (rho / re)
+            yc = c2 + (yc - c2) * (rho / re)
+            if hit == EXIT_INNER or not repel:
+                u0, u1, u2, rate1 = _law3(ya, yb, yc, c0, c1, c2, rho, R, n, variant, kappa, s2)
+                if rate1 != rate1:  # undefined on the sphere: left-point rule
+                    rate1 = rate0
+                energy += 0.5 * theta * h * (rate0 + rate1)
+            else:  # the law is infinite on the outer sphere: left-point rule
+                energy += theta * h * rate0
+            t += theta * h
+            xa, xb, xc = ya, yb, yc
+            if rho > rmax:
+                rmax = rho
+            if do_clear:
+                cc = _clearance3(xa, xb, xc, obs_c, obs_r, ws_c, ws_r)
+                if cc < cmin:
+                    cmin = cc
+            s_t1[row, seg] = t
+            s_x1[row, seg, 0] = xa
+            s_x1[row, seg, 1] = xb
+            if n3:
+                s_x1[row, seg, 2] = xc
+            s_exit[row, seg] = hit
+            s_en[row, seg] = energy
+            s_rmax[row, seg] = rmax
+            s_mg[row, seg] = mart
+            seg += 1
+            if hit == EXIT_OUTER:
+                status = 1
+                break
+            if k == D - 1:
+                status = 0
+                break
+            k += 1
+            entering = True
+            continue
+        # no crossing: accept the step (trapezoid rule for the energy)
+        u0, u1, u2, rate1 = _law3(ya, yb, yc, c0, c1, c2, r1, R, n, variant, kappa, s2)
+        energy += 0.5 * h * (rate0 + rate1)
+        rate0 = rate1
+        t = t_max if last else t + h
+        rc = r1
+        xa, xb, xc = ya, yb, yc
+        if r1 > rmax:
+            rmax = r1
+        if do_clear:
+            cc = _clearance3(xa, xb, xc, obs_c, obs_r, ws_c, ws_r)
+            if cc < cmin:
+                cmin = cc
+        if last or steps >= max_steps:
+            s_t1[row, seg] = t
+            s_x1[row, seg, 0] = xa
+            s_x1[row, seg, 1] = xb
+            if n3:
+                s_x1[row, seg, 2] = xc
+            s_exit[row, seg] = EXIT_TIMEOUT
+            s_en[row, seg] = energy
+            s_rmax[row, seg] = rmax
+            s_mg[row, seg] = mart
+            seg += 1
+            status = 2
+            break
+    term[row] = status
+    t_end[row] = t
+    nseg[row] = seg
+    nsteps[row] = steps
+    clear[row] = cmin
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def _run_batch3(
+    first, n_paths, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
+    has_drift, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
+    max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
+    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
+):  # fmt: skip
+    for i in prange(n_paths):
+        _run_path3(
+            first + np.int64(i), np.int64(i), seed, n, x0, centers, epss, Rs, variant, M, s2,
+            s2max, sig, A, bc, has_drift, t_max, dt_max, c_diff, c_out, c_drift, floor, repel,
+            heun, max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
             term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
         )  # fmt: skip
 
@@ -971,6 +1293,7 @@ def simulate_batch(
     tables=None,
     grid: tuple[int, int] | None = None,
     step: StepControl | None = None,
+    kernel: str = "auto",
 ) -> BatchResult:
     """Simulate ``n_paths`` runs of the switched closed-loop SDE from ``x0`` over ``domains``.
 
@@ -991,6 +1314,9 @@ def simulate_batch(
     tables : for ``numerical``, one ``NumericalExitSolution`` per domain (solved here when None,
         on ``grid`` = (n_r, n_theta)).
     step : :class:`StepControl` constants.
+    kernel : ``auto`` (the scalar kernel for n = 2, 3 with a = s² I, a square σ and a closed-form
+        law or none; the general one otherwise) or ``general`` (always the general one; the two
+        give the same paths bit for bit, a check of the scalar one).
     """
     centers, R, eps = _domains_arrays(domains)
     D, n = centers.shape
@@ -1017,6 +1343,8 @@ def simulate_batch(
     t_max = _positive("t_max", t_max)
     dt_max = _positive("dt_max", dt_max)
     step = (step or StepControl()).validate()
+    if kernel not in ("auto", "general"):
+        raise InputError("kernel", f"must be 'auto' or 'general', got {kernel!r}")
     sig = np.ascontiguousarray(_noise(s, sigma, n))
     a = sig @ sig.T
     ainv = np.linalg.inv(a)
@@ -1078,14 +1406,40 @@ def simulate_batch(
     import time
 
     t0 = time.perf_counter()
-    _run_batch(
-        np.int64(first_path), np.int64(P), np.uint64(seed), x0, centers, eps, R, np.int64(code),
-        float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, nparams, nell, na, t_max, dt_max,
-        float(step.c_diff), float(step.c_out), float(step.c_drift), float(step.floor),
-        code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
-        wc, float(wr),
-        term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
+    scalar = (
+        kernel != "general" and n in (2, 3) and sig.shape[1] == n and iso
+        and code in (NONE, ep.EXACT, ep.PAPER, ep.BOUNDED)
     )  # fmt: skip
+    if scalar:
+
+        def pad(v):  # the last axis padded with zeros to 3
+            v = np.asarray(v, dtype=float)
+            out = np.zeros(v.shape[:-1] + (3,))
+            out[..., :n] = v
+            return np.ascontiguousarray(out)
+
+        sig3 = np.zeros((3, 3))
+        sig3[:n, :n] = sig
+        A3 = np.zeros((3, 3))
+        A3[:n, :n] = A
+        _run_batch3(
+            np.int64(first_path), np.int64(P), np.uint64(seed), np.int64(n), pad(x0), pad(centers),
+            eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, pad(bc), has_drift, t_max,
+            dt_max, float(step.c_diff), float(step.c_out), float(step.c_drift), float(step.floor),
+            code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),
+            do_clear, pad(oc), orad, pad(wc), float(wr),
+            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+            s_mg,
+        )  # fmt: skip
+    else:
+        _run_batch(
+            np.int64(first_path), np.int64(P), np.uint64(seed), x0, centers, eps, R, np.int64(code),
+            float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, nparams, nell, na, t_max, dt_max,
+            float(step.c_diff), float(step.c_out), float(step.c_drift), float(step.floor),
+            code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
+            wc, float(wr),
+            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
+        )  # fmt: skip
     wall = time.perf_counter() - t0
     return BatchResult(
         first_path=int(first_path),

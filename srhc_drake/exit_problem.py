@@ -35,9 +35,10 @@ Variants, selected by name (``VARIANTS``):
             from the h-transform with h = g_M: P_h^x[exit in B] = E^x[h(ζ_τ); B] / h(x).
 
 Every public function validates its arguments and raises :class:`~srhc_drake.errors.InputError`
-(a ``ValueError``) naming the argument. The numba kernels (``radial_terms``, ``radial_dlogg``, ``control_row``, ``control_point``) are
-the single home of these formulas: the Drake controller, the batch engine and the analysis all call
-them.
+(a ``ValueError``) naming the argument. The numba kernels (``radial_terms``, ``radial_dlogg``, ``law_offset`` with ``radial_w`` (the
+cheap scalar form of the law: one division and at most one logarithm), ``control_row``,
+``control_point``) are the single home of these formulas: the Drake controller, the batch
+engine and the analysis all call them.
 """
 
 from __future__ import annotations
@@ -109,8 +110,59 @@ def radial_dlogg(r, eps, R, n, variant, M):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def law_offset(eps, R, n, variant, M):
+    """The per-domain constant κ of :func:`radial_w`: 0 for ``exact`` and ``paper``; for
+    ``bounded`` (g_M = e^(−M) + (1 − e^(−M)) g, so d log g_M/dr = g'/(g + 1/(e^M − 1)))
+
+        n = 1: κ = (R − ε)/expm1(M);   n = 2: κ = log(R/ε)/expm1(M);
+        n ≥ 3: κ = (ε^(2−n) − R^(2−n)) R^(n−2)/expm1(M) = ((R/ε)^(n−2) − 1)/expm1(M),
+
+    i.e. the denominator of g (in the normalisation used by :func:`radial_w`) over e^M − 1.
+    """
+    if variant != BOUNDED:
+        return 0.0
+    if n == 1:
+        return (R - eps) / math.expm1(M)
+    if n == 2:
+        return math.log(R / eps) / math.expm1(M)
+    p = n - 2.0
+    return math.expm1(p * math.log(R / eps)) / math.expm1(M)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def radial_w(r, R, n, variant, kappa):
+    """w = (1/r) d log g/dr, so that ∇ log g(x) = w (x − c) and u = s² w (x − c); for 0 < r < R
+    (and r = R for ``bounded``), κ = :func:`law_offset` (ε enters only through κ).
+
+    The cheap form of :func:`radial_dlogg` (same values to rounding; tested against it), with
+    one division and at most one logarithm per call:
+
+        paper, and n = 1:   w = −1/(r (R − r + κ))
+        n = 2:              w = −1/(r² (log(R/r) + κ)),   log(R/r) by log1p((R − r)/r) for r > R/2
+        n = 3:              w = −R/(r² (R − r + κ r))
+        n ≥ 4:              w = −(n−2)/(r² (1 − (r/R)^(n−2) + κ (r/R)^(n−2)))
+
+    (for ``bounded``, g_M' / g_M = g'/(g + 1/(e^M − 1)); κ = 0 gives the exact law.)
+    """
+    if variant == PAPER or n == 1:
+        return -1.0 / (r * ((R - r) + kappa))
+    if n == 2:
+        if r + r < R:
+            lr = math.log(R / r)
+        else:
+            lr = math.log1p((R - r) / r)
+        return -1.0 / ((r * r) * (lr + kappa))
+    if n == 3:
+        return -R / ((r * r) * ((R - r) + kappa * r))
+    p = n - 2.0
+    q = p * math.log(r / R)
+    return -p / ((r * r) * (-math.expm1(q) + kappa * math.exp(q)))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def control_row(X, i, c, eps, R, s2, variant, M, U):
-    """Write u = s² (d log g/dr)(x − c)/r for x = X[i] into U[i]; return d log g/dr.
+    """Write u = s² (d log g/dr)(x − c)/r = s² w (x − c) (w from :func:`radial_w`) for x = X[i]
+    into U[i]; return d log g/dr = w r.
 
     At the centre (r = 0) the direction is undefined and u = 0 (returns 0). Outside the outer
     sphere, where the law is undefined, U[i] is NaN and the return value is NaN.
@@ -129,11 +181,11 @@ def control_row(X, i, c, eps, R, s2, variant, M, U):
         for k in range(n):
             U[i, k] = math.nan
         return math.nan
-    dl = radial_dlogg(r, eps, R, n, variant, M)
-    scale = s2 * dl / r
+    w = radial_w(r, R, n, variant, law_offset(eps, R, n, variant, M))
+    scale = s2 * w
     for k in range(n):
         U[i, k] = scale * (X[i, k] - c[k])
-    return dl
+    return w * r
 
 
 @njit(cache=True, error_model="numpy")

@@ -295,3 +295,30 @@ def test_numerical_variant_matches_closed_form_energy():
     I = float(ep.cost_to_go(x0, [0, 0], EPS, R))
     e = res.seg_energy[:, 0]
     assert abs(e.mean() - I) <= 3 * e.std(ddof=1) / math.sqrt(e.size)
+
+
+# ------------------------------------------------- scalar kernel (n = 2, 3)
+C3 = [make_domain([1.0, 0.0, 0.2], 1.5, 0.2), make_domain([2.0, 0.5, 0.0], 1.5, 0.2)]
+
+
+@pytest.mark.parametrize(
+    "doms, x0, kw",
+    [
+        (CHAIN, [0.0, 0.0], dict(variant="exact", s=0.7, obstacles=(
+            np.array([[1.5, 1.0], [0.5, -0.5]]), np.array([0.1, 0.2])), workspace=([0, 0], 20.0))),
+        (CHAIN, [0.0, 0.0], dict(variant="bounded", M=3.0)),
+        (CHAIN, [0.0, 0.0], dict(variant="paper")),
+        (CHAIN, [0.0, 0.0], dict(variant="none", t_max=5.0, sigma=[[0.8, 0.3], [-0.3, 0.8]],
+                                 drift=(np.array([[-0.1, 0.05], [0.0, -0.1]]), [0.3, 0.1]))),
+        (C3, [0.0, 0.0, 0.0], dict(variant="exact")),
+        (C3, [0.0, 0.0, 0.0], dict(variant="bounded", M=2.0, step=StepControl(scheme="euler"))),
+    ],
+)  # fmt: skip
+def test_scalar_kernel_gives_the_general_kernels_paths_bit_for_bit(doms, x0, kw):
+    """The n = 2, 3 scalar kernel repeats the general kernel's arithmetic operation for operation."""
+    fast = simulate_batch(doms, x0, n_paths=150, seed=7, **kw)
+    gen = simulate_batch(doms, x0, n_paths=150, seed=7, kernel="general", **kw)
+    _same(_fields(fast), _fields(gen))
+    assert fast.n_steps.sum() > 150 * 10  # the runs did something
+    with pytest.raises(InputError, match="kernel"):
+        simulate_batch(doms, x0, n_paths=2, seed=0, kernel="fast")

@@ -170,3 +170,23 @@ def test_exit_law_rejects_points_outside():
     law = ep.ExitLaw([0.0, 0.0], EPS, R)
     with pytest.raises(InputError, match="outside"):
         law.control(np.array([3.0, 0.0]))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
+@pytest.mark.parametrize("variant", ["exact", "paper", "bounded"])
+def test_radial_w_is_dlogg_over_r(n, variant):
+    """The cheap kernel w = (1/r) d log g/dr (with its per-domain κ) against radial_dlogg, from
+    ε/4 to the outer sphere (down to 10⁻¹² below R, and at R for bounded), M small to large."""
+    code = ep.VARIANTS[variant]
+    r = np.concatenate([np.linspace(EPS / 4, R, 500)[:-1], R - np.logspace(-12, -1, 40)])
+    for M in (0.01, 2.0, 50.0):
+        kappa = ep.law_offset(EPS, R, n, code, M)
+        if variant != "bounded":
+            assert kappa == 0.0
+        w = np.array([ep.radial_w(x, R, n, code, kappa) for x in r])
+        dl = np.array([ep.radial_dlogg(x, EPS, R, n, code, M) for x in r])
+        np.testing.assert_allclose(w * r, dl, rtol=1e-12)
+        if variant == "bounded":  # finite at r = R: d log g_M/dr = (1 − e^−M) g'(R) / e^−M
+            gp = ep.radial_terms(R, EPS, R, n, ep.EXACT, 0.0)[3]
+            expect = -math.expm1(-M) * gp / math.exp(-M)
+            assert ep.radial_w(R, R, n, code, kappa) * R == pytest.approx(expect, rel=1e-12)
