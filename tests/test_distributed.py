@@ -45,6 +45,13 @@ def _stats(study) -> str:
     return json.dumps(d, sort_keys=True)
 
 
+def _task_threads(_):
+    import numba
+
+    st._limit_numba_threads()
+    return numba.get_num_threads()
+
+
 def test_worker_killed_mid_study(tmp_path):
     sc = scenario_from_yaml(SCENE)
     plan = plan_scenario(sc)
@@ -55,6 +62,9 @@ def test_worker_killed_mid_study(tmp_path):
         assert len(pids) == 2
         threads = ex.client.run(lambda: int(os.environ.get("NUMBA_NUM_THREADS", "0")))
         assert set(threads.values()) == {1}
+        # in the thread that runs the chunk tasks, numba uses one thread
+        futs = [ex.client.submit(_task_threads, i, pure=False) for i in range(4)]
+        assert {f.result() for f in futs} == {1}
 
         def on_chunk(first, count):
             if not killed:  # the other worker is busy with its chunk, more are queued
