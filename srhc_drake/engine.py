@@ -472,7 +472,6 @@ def _run_path(
                     v += A[i, j] * x[j]
             f[i] = v
             fn2 += v * v
-        fn = math.sqrt(fn2)
         di = din if din > delta else delta
         h = dt_max
         hh = cd * di * di
@@ -487,8 +486,8 @@ def _run_path(
         if hh < h:
             h = hh
         dd = c_drift * (di if di < do else do)
-        if h * fn > dd:
-            h = dd / fn
+        if h * h * fn2 > dd * dd:  # h |f| > dd without a square root on the common path
+            h = dd / math.sqrt(fn2)
         last = False
         if t + h >= t_max:
             h = t_max - t
@@ -512,7 +511,7 @@ def _run_path(
                     for j in range(n):
                         v += ainv[i, j] * u[j]
                     mart += v * dw[i]
-        if heun and (fn > 0.0 or has_drift):
+        if heun and (fn2 > 0.0 or has_drift):
             rp = _dist(x1, cb)
             if rp < R and rp > 0.0:
                 if variant == NUMERICAL:
@@ -785,7 +784,7 @@ def _run_path3(
             f2 = f2 + a20 * xa
             f2 = f2 + a21 * xb
             f2 = f2 + a22 * xc
-        fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+        fn2 = f0 * f0 + f1 * f1 + f2 * f2
         di = din if din > delta else delta
         h = dt_max
         hh = cd * di * di
@@ -800,8 +799,8 @@ def _run_path3(
         if hh < h:
             h = hh
         dd = c_drift * (di if di < do else do)
-        if h * fn > dd:
-            h = dd / fn
+        if h * h * fn2 > dd * dd:  # h |f| > dd without a square root on the common path
+            h = dd / math.sqrt(fn2)
         last = False
         if t + h >= t_max:
             h = t_max - t
@@ -823,7 +822,7 @@ def _run_path3(
             mart += u0 * w0 * inv_s2
             mart += u1 * w1 * inv_s2
             mart += u2 * w2 * inv_s2
-        if heun and (fn > 0.0 or has_drift):
+        if heun and (fn2 > 0.0 or has_drift):
             rp = _dist3(ya, yb, yc, c0, c1, c2)
             if rp < R and rp > 0.0:
                 p0, p1, p2, _ = _law3(ya, yb, yc, c0, c1, c2, rp, R, n, variant, kappa, s2)

@@ -138,7 +138,7 @@ def radial_w(r, R, n, variant, kappa):
     one division and at most one logarithm per call:
 
         paper, and n = 1:   w = −1/(r (R − r + κ))
-        n = 2:              w = −1/(r² (log(R/r) + κ)),   log(R/r) by log1p((R − r)/r) for r > R/2
+        n = 2:              w = −1/(r² (log(R/r) + κ)),   log(R/r) by log1p((R − r)/r) for r ≥ 7R/8
         n = 3:              w = −R/(r² (R − r + κ r))
         n ≥ 4:              w = −(n−2)/(r² (1 − (r/R)^(n−2) + κ (r/R)^(n−2)))
 
@@ -147,7 +147,7 @@ def radial_w(r, R, n, variant, kappa):
     if variant == PAPER or n == 1:
         return -1.0 / (r * ((R - r) + kappa))
     if n == 2:
-        if r + r < R:
+        if r < 0.875 * R:  # log(R/r) ≥ 0.13: relative rounding error ≤ 1e-15
             lr = math.log(R / r)
         else:
             lr = math.log1p((R - r) / r)
