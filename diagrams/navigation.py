@@ -237,6 +237,10 @@ def simulate(
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise InputError("seed", f"must be a non-negative integer, got {seed!r}")
     if nav is not None:
+        if controller is not None and scenario.check_controller(controller) != nav.variant:
+            raise InputError(
+                "controller", f"{controller!r} differs from the reused diagram's {nav.variant!r}"
+            )
         nav.planner.reset()
     else:
         nav = build_navigation_diagram(
