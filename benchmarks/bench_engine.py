@@ -3,10 +3,12 @@
 Measures, on this machine (numba threads = cores):
 
 * **throughput** — path-steps per second of the exact law in one annulus (ε = 0.25, R = 3, σ = I,
-  x0 at r = 1), ``paths`` paths, median of ``repeats`` batches (compilation excluded: one warm-up
-  call first). Reported per second of wall time, per core (wall figure / threads) and per
-  CPU-second (``time.process_time`` over all threads, which is what a core delivers when other
-  processes share the machine). Goal: ≥ 1·10⁷ path-steps per second per core (issue 2).
+  x0 at r = 1), in 2-D and in 3-D, ``paths`` paths, median of ``repeats`` batches (compilation
+  excluded: one warm-up call first). Reported per CPU-second (``time.process_time`` over all
+  threads: what one core delivers, whatever else shares the machine; the row "path-steps per
+  second per core (exact, n=2)"), per second of wall time, and per core as wall figure / threads
+  (which drops when other processes take the cores). Goal: ≥ 1·10⁷ path-steps per second per core
+  (issue 2).
 * **paper_fig2** — ``runs`` runs of the exact law on the paper's Section V example (plan from
   :func:`srhc_drake.domains.plan_scenario`), median wall time of ``repeats`` studies (goal ≤ 20 s for
   10⁴ runs, issue 5), with the accuracy figure from the same runs: per domain k, the mean energy
@@ -37,14 +39,15 @@ from srhc_drake.engine import make_domain, simulate_batch, simulate_scenario
 from srhc_drake.scenario import load_scenario
 
 
-def _throughput(paths: int, repeats: int, seed: int) -> dict:
-    dom = [make_domain([0.0, 0.0], 3.0, 0.25)]
-    x0 = np.array([1.0, 0.0])
-    simulate_batch(dom, x0, n_paths=16, seed=seed)  # compile / load the cache
+def _throughput(paths: int, repeats: int, seed: int, n: int = 2, variant: str = "exact") -> dict:
+    dom = [make_domain(np.zeros(n), 3.0, 0.25)]
+    x0 = np.zeros(n)
+    x0[0] = 1.0
+    simulate_batch(dom, x0, n_paths=16, seed=seed, variant=variant)  # compile / load the cache
     walls, cpus, steps = [], [], []
     for k in range(repeats):
         c0, t0 = time.process_time(), time.perf_counter()
-        res = simulate_batch(dom, x0, n_paths=paths, seed=seed + k)
+        res = simulate_batch(dom, x0, n_paths=paths, seed=seed + k, variant=variant)
         walls.append(time.perf_counter() - t0)
         cpus.append(time.process_time() - c0)
         steps.append(int(res.n_steps.sum()))
@@ -52,6 +55,8 @@ def _throughput(paths: int, repeats: int, seed: int) -> dict:
     per_wall = statistics.median(s / w for s, w in zip(steps, walls))
     per_cpu = statistics.median(s / c for s, c in zip(steps, cpus))
     return {
+        "n": n,
+        "variant": variant,
         "paths": paths,
         "threads": threads,
         "steps_per_path": statistics.median(s / paths for s in steps),
@@ -107,11 +112,12 @@ def _fig2(runs: int, repeats: int, seed: int) -> dict:
     sc = load_scenario("paper_fig2")
     domains, source = _plan(sc)
     simulate_scenario(sc, domains, 16, seed=seed)  # compile / load the cache
-    walls, res = [], None
+    walls, cpus, res = [], [], None
     for k in range(repeats):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         res = simulate_scenario(sc, domains, runs, seed=seed + k, variant="exact")
         walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
     acc = per_domain_accuracy(res, domains)
     worst = max(abs(a["relative_error"]) for a in acc)
     worst_cv = max(abs(a["cv_relative_error"]) for a in acc)
@@ -121,6 +127,8 @@ def _fig2(runs: int, repeats: int, seed: int) -> dict:
         "plan": source,
         "wall_seconds": statistics.median(walls),
         "wall_seconds_all": walls,
+        "cpu_seconds": statistics.median(cpus),
+        "threads": numba.get_num_threads(),
         "path_steps": int(res.n_steps.sum()),
         "goal": int(res.goal.sum()),
         "outer_exits": int(res.outer.sum()),
@@ -137,16 +145,21 @@ def _fig2(runs: int, repeats: int, seed: int) -> dict:
 
 def run(paths: int = 20_000, runs: int = 10_000, repeats: int = 3, seed: int = 0) -> dict:
     tp = _throughput(paths, repeats, seed)
+    tp3 = _throughput(paths, repeats, seed, n=3)
     f2 = _fig2(runs, repeats, seed)
     rows = [
-        {"name": "engine path-steps/s (wall, all cores)", "value": tp["path_steps_per_s"],
-         "unit": "1/s", "better": "higher"},
-        {"name": "engine path-steps/s per core (wall / threads)",
+        {"name": "path-steps per second per core (exact, n=2)",
+         "value": tp["path_steps_per_cpu_s"], "unit": "1/s", "goal": 1e7, "better": "higher"},
+        {"name": "path-steps per second per core (exact, n=3)",
+         "value": tp3["path_steps_per_cpu_s"], "unit": "1/s", "goal": 1e7, "better": "higher"},
+        {"name": "engine path-steps/s (wall, all cores, exact, n=2)",
+         "value": tp["path_steps_per_s"], "unit": "1/s", "better": "higher"},
+        {"name": "engine path-steps/s per core (wall / threads, exact, n=2)",
          "value": tp["path_steps_per_s_per_core"], "unit": "1/s", "goal": 1e7, "better": "higher"},
-        {"name": "engine path-steps per CPU-second", "value": tp["path_steps_per_cpu_s"],
-         "unit": "1/s", "goal": 1e7, "better": "higher"},
-        {"name": f"paper_fig2: {runs} runs, exact law", "value": f2["wall_seconds"], "unit": "s",
-         "goal": 20.0 * runs / 10_000, "better": "lower"},
+        {"name": f"paper_fig2: {runs} runs, exact law (wall)", "value": f2["wall_seconds"],
+         "unit": "s", "goal": 20.0 * runs / 10_000, "better": "lower"},
+        {"name": f"paper_fig2: {runs} runs, exact law (CPU, all threads)",
+         "value": f2["cpu_seconds"], "unit": "s", "better": "lower"},
         {"name": "paper_fig2: max per-domain |energy/I − 1|",
          "value": f2["max_abs_relative_error"], "unit": "", "goal": 0.02, "better": "lower"},
         {"name": "paper_fig2: same, control-variate estimate",
@@ -154,7 +167,7 @@ def run(paths: int = 20_000, runs: int = 10_000, repeats: int = 3, seed: int = 0
         {"name": "paper_fig2: outer exits", "value": f2["outer_exits"], "unit": "", "goal": 0,
          "better": "lower"},
     ]  # fmt: skip
-    return {"rows": rows, "throughput": tp, "paper_fig2": f2}
+    return {"rows": rows, "throughput": tp, "throughput_3d": tp3, "paper_fig2": f2}
 
 
 def main() -> None:
