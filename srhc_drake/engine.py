@@ -287,12 +287,13 @@ def _law_numerical(x, u, k, ainv, nparams, nell, na):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _law(x, u, cb, r, R, variant, kappa, s2):
+def _law(x, u, cb, r, r2, R, variant, kappa, lam, s2):
     """Write the closed-form u_k(x) into u; return the energy rate ½ uᵀ a⁻¹ u (NaN outside).
 
-    u = s² w (x − c) with w = (1/r) d log g/dr from ``exit_problem.radial_w`` (κ =
-    ``exit_problem.law_offset`` of the domain; the kernel behind ``control_row``, the law of the
-    Drake controller), rate ½ s² (w r)²; u = 0 at the
+    u = s² w (x − c) with w = (1/r) d log g/dr from ``exit_problem.radial_w_sq`` (r and r² given,
+    κ and λ from ``exit_problem.law_offset`` / ``law_log_offset`` of the domain; equal to rounding
+    to ``radial_w``, the kernel behind ``control_row``, the law of the Drake controller), rate
+    ½ s² (w r)²; u = 0 at the
     centre and for ``none``. (Only per-path buffers and scalars are passed: shared arrays would
     have their reference counts updated atomically at every call, contended between threads.)
     """
@@ -305,7 +306,7 @@ def _law(x, u, cb, r, R, variant, kappa, s2):
         for j in range(n):
             u[j] = math.nan
         return math.nan
-    w = ep.radial_w(r, R, n, variant, kappa)
+    w = ep.radial_w_sq(r, r2, R, n, variant, kappa, lam)
     scale = s2 * w
     for j in range(n):
         u[j] = scale * (x[j] - cb[j])
@@ -315,11 +316,13 @@ def _law(x, u, cb, r, R, variant, kappa, s2):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _domain_constants(eps, R, n, variant, M, floor):
-    """Per-domain constants of the step loop: κ = ``exit_problem.law_offset``, the floor
+    """Per-domain constants of the step loop: κ = ``exit_problem.law_offset``, λ =
+    ``exit_problem.law_log_offset``, the floor
     δ = floor·ε of the distances, and the floor of the outer distance, min(δ, d*) for ``bounded``
     with d* = e^(−M)/|g'(R)| (g' of the exact g, ``exit_problem.radial_terms`` at r = R; module
     docstring), δ otherwise."""
     kappa = ep.law_offset(eps, R, n, variant, M)
+    lam = ep.law_log_offset(R, n, variant, kappa)
     delta = floor * eps
     dlo = delta
     if variant == ep.BOUNDED:
@@ -327,16 +330,21 @@ def _domain_constants(eps, R, n, variant, M, floor):
         dstar = math.exp(-M) / gp
         if dstar < dlo:
             dlo = dstar
-    return kappa, delta, dlo
+    return kappa, lam, delta, dlo
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _dist(x, c):
+def _dist2(x, c):
     r2 = 0.0
     for j in range(x.shape[0]):
         d = x[j] - c[j]
         r2 += d * d
-    return math.sqrt(r2)
+    return r2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _dist(x, c):
+    return math.sqrt(_dist2(x, c))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -414,6 +422,7 @@ def _run_path(
     R = 0.0
     rc = 0.0
     kappa = 0.0
+    lam = 0.0
     delta = 0.0
     dlo = 0.0
     inv_s2 = 1.0 / s2
@@ -426,14 +435,15 @@ def _run_path(
                 cb[j] = centers[k, j]
             eps = epss[k]
             R = Rs[k]
-            kappa, delta, dlo = _domain_constants(eps, R, n, variant, M, floor)
+            kappa, lam, delta, dlo = _domain_constants(eps, R, n, variant, M, floor)
             s_dom[row, seg] = k
             s_t0[row, seg] = t
             for j in range(n):
                 s_x0[row, seg, j] = x[j]
             energy = 0.0
             mart = 0.0
-            r = _dist(x, cb)
+            r2 = _dist2(x, cb)
+            r = math.sqrt(r2)
             rmax = r
             if r <= eps or r >= R:
                 code = EXIT_INNER if r <= eps else EXIT_OUTER
@@ -457,7 +467,7 @@ def _run_path(
             if variant == NUMERICAL:
                 rate0 = _law_numerical(x, u, k, ainv, nparams, nell, na)
             else:
-                rate0 = _law(x, u, cb, r, R, variant, kappa, s2)
+                rate0 = _law(x, u, cb, r, r2, R, variant, kappa, lam, s2)
             rc = r
         r = rc
         din = r - eps
@@ -512,12 +522,13 @@ def _run_path(
                         v += ainv[i, j] * u[j]
                     mart += v * dw[i]
         if heun and (fn2 > 0.0 or has_drift):
-            rp = _dist(x1, cb)
+            rp2 = _dist2(x1, cb)
+            rp = math.sqrt(rp2)
             if rp < R and rp > 0.0:
                 if variant == NUMERICAL:
                     _law_numerical(x1, up, k, ainv, nparams, nell, na)
                 else:
-                    _law(x1, up, cb, rp, R, variant, kappa, s2)
+                    _law(x1, up, cb, rp, rp2, R, variant, kappa, lam, s2)
                 for i in range(n):
                     v = up[i]
                     if has_drift:
@@ -527,7 +538,8 @@ def _run_path(
                     up[i] = v
                 for i in range(n):
                     x1[i] = x[i] + 0.5 * (f[i] + up[i]) * h + dw[i]
-        r1 = _dist(x1, cb)
+        r12 = _dist2(x1, cb)
+        r1 = math.sqrt(r12)
         y1 = r1 - eps
         w1 = R - r1
         hit = -1
@@ -560,7 +572,7 @@ def _run_path(
                 if variant == NUMERICAL:
                     rate1 = _law_numerical(x1, u, k, ainv, nparams, nell, na)
                 else:
-                    rate1 = _law(x1, u, cb, rho, R, variant, kappa, s2)
+                    rate1 = _law(x1, u, cb, rho, rho * rho, R, variant, kappa, lam, s2)
                 if rate1 != rate1:  # undefined on the sphere: left-point rule
                     rate1 = rate0
                 energy += 0.5 * theta * h * (rate0 + rate1)
@@ -596,7 +608,7 @@ def _run_path(
         if variant == NUMERICAL:
             rate1 = _law_numerical(x1, u, k, ainv, nparams, nell, na)
         else:
-            rate1 = _law(x1, u, cb, r1, R, variant, kappa, s2)
+            rate1 = _law(x1, u, cb, r1, r12, R, variant, kappa, lam, s2)
         energy += 0.5 * h * (rate0 + rate1)
         rate0 = rate1
         t = t_max if last else t + h
@@ -645,24 +657,29 @@ def _run_batch(
 
 # ------------------------------------------------ the kernel, scalar form for n = 2, 3
 @njit(cache=True, error_model="numpy", inline="always")
-def _law3(x0, x1, x2, c0, c1, c2, r, R, n, variant, kappa, s2):
+def _law3(x0, x1, x2, c0, c1, c2, r, r2, R, n, variant, kappa, lam, s2):
     """:func:`_law` on scalar coordinates (x2 = c2 = 0 in 2-D): (u0, u1, u2, rate)."""
     if variant == NONE or r == 0.0:
         return 0.0, 0.0, 0.0, 0.0
     if r >= R and not (variant == ep.BOUNDED and r == R):
         return math.nan, math.nan, math.nan, math.nan
-    w = ep.radial_w(r, R, n, variant, kappa)
+    w = ep.radial_w_sq(r, r2, R, n, variant, kappa, lam)
     scale = s2 * w
     dl = w * r
     return scale * (x0 - c0), scale * (x1 - c1), scale * (x2 - c2), 0.5 * s2 * dl * dl
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _dist3(x0, x1, x2, c0, c1, c2):
+def _dist3sq(x0, x1, x2, c0, c1, c2):
     d0 = x0 - c0
     d1 = x1 - c1
     d2 = x2 - c2
-    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    return d0 * d0 + d1 * d1 + d2 * d2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _dist3(x0, x1, x2, c0, c1, c2):
+    return math.sqrt(_dist3sq(x0, x1, x2, c0, c1, c2))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -720,6 +737,7 @@ def _run_path3(
     R = 0.0
     rc = 0.0
     kappa = 0.0
+    lam = 0.0
     delta = 0.0
     dlo = 0.0
     inv_s2 = 1.0 / s2
@@ -732,7 +750,7 @@ def _run_path3(
             c0, c1, c2 = centers[k, 0], centers[k, 1], centers[k, 2]
             eps = epss[k]
             R = Rs[k]
-            kappa, delta, dlo = _domain_constants(eps, R, n, variant, M, floor)
+            kappa, lam, delta, dlo = _domain_constants(eps, R, n, variant, M, floor)
             s_dom[row, seg] = k
             s_t0[row, seg] = t
             s_x0[row, seg, 0] = xa
@@ -741,7 +759,8 @@ def _run_path3(
                 s_x0[row, seg, 2] = xc
             energy = 0.0
             mart = 0.0
-            r = _dist3(xa, xb, xc, c0, c1, c2)
+            r2 = _dist3sq(xa, xb, xc, c0, c1, c2)
+            r = math.sqrt(r2)
             rmax = r
             if r <= eps or r >= R:
                 code = EXIT_INNER if r <= eps else EXIT_OUTER
@@ -764,7 +783,7 @@ def _run_path3(
                 k += 1
                 entering = True
                 continue
-            u0, u1, u2, rate0 = _law3(xa, xb, xc, c0, c1, c2, r, R, n, variant, kappa, s2)
+            u0, u1, u2, rate0 = _law3(xa, xb, xc, c0, c1, c2, r, r2, R, n, variant, kappa, lam, s2)
             rc = r
         r = rc
         din = r - eps
@@ -823,9 +842,12 @@ def _run_path3(
             mart += u1 * w1 * inv_s2
             mart += u2 * w2 * inv_s2
         if heun and (fn2 > 0.0 or has_drift):
-            rp = _dist3(ya, yb, yc, c0, c1, c2)
+            rp2 = _dist3sq(ya, yb, yc, c0, c1, c2)
+            rp = math.sqrt(rp2)
             if rp < R and rp > 0.0:
-                p0, p1, p2, _ = _law3(ya, yb, yc, c0, c1, c2, rp, R, n, variant, kappa, s2)
+                p0, p1, p2, _ = _law3(
+                    ya, yb, yc, c0, c1, c2, rp, rp2, R, n, variant, kappa, lam, s2
+                )
                 if has_drift:
                     p0 = p0 + b0
                     p0 = p0 + a00 * ya
@@ -842,7 +864,8 @@ def _run_path3(
                 ya = xa + 0.5 * (f0 + p0) * h + w0
                 yb = xb + 0.5 * (f1 + p1) * h + w1
                 yc = xc + 0.5 * (f2 + p2) * h + w2
-        r1 = _dist3(ya, yb, yc, c0, c1, c2)
+        r12 = _dist3sq(ya, yb, yc, c0, c1, c2)
+        r1 = math.sqrt(r12)
         y1 = r1 - eps
         w1_ = R - r1
         hit = -1
@@ -874,7 +897,9 @@ def _run_path3(
             yb = c1 + (yb - c1) * (rho / re)
             yc = c2 + (yc - c2) * (rho / re)
             if hit == EXIT_INNER or not repel:
-                u0, u1, u2, rate1 = _law3(ya, yb, yc, c0, c1, c2, rho, R, n, variant, kappa, s2)
+                u0, u1, u2, rate1 = _law3(
+                    ya, yb, yc, c0, c1, c2, rho, rho * rho, R, n, variant, kappa, lam, s2
+                )
                 if rate1 != rate1:  # undefined on the sphere: left-point rule
                     rate1 = rate0
                 energy += 0.5 * theta * h * (rate0 + rate1)
@@ -908,7 +933,7 @@ def _run_path3(
             entering = True
             continue
         # no crossing: accept the step (trapezoid rule for the energy)
-        u0, u1, u2, rate1 = _law3(ya, yb, yc, c0, c1, c2, r1, R, n, variant, kappa, s2)
+        u0, u1, u2, rate1 = _law3(ya, yb, yc, c0, c1, c2, r1, r12, R, n, variant, kappa, lam, s2)
         energy += 0.5 * h * (rate0 + rate1)
         rate0 = rate1
         t = t_max if last else t + h

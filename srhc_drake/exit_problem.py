@@ -35,10 +35,11 @@ Variants, selected by name (``VARIANTS``):
             from the h-transform with h = g_M: P_h^x[exit in B] = E^x[h(ζ_τ); B] / h(x).
 
 Every public function validates its arguments and raises :class:`~srhc_drake.errors.InputError`
-(a ``ValueError``) naming the argument. The numba kernels (``radial_terms``, ``radial_dlogg``, ``law_offset`` with ``radial_w`` (the
-cheap scalar form of the law: one division and at most one logarithm), ``control_row``,
-``control_point``) are the single home of these formulas: the Drake controller, the batch
-engine and the analysis all call them.
+(a ``ValueError``) naming the argument. The numba kernels (``radial_terms``, ``radial_dlogg``,
+``law_offset`` with ``radial_w`` (the cheap scalar form of the law: one division and at most one
+logarithm), ``law_log_offset`` with ``radial_w_sq`` (its form from r², used by the batch engine),
+``control_row``, ``control_point``) are the single home of these formulas: the Drake controller,
+the batch engine and the analysis all call them.
 """
 
 from __future__ import annotations
@@ -157,6 +158,32 @@ def radial_w(r, R, n, variant, kappa):
     p = n - 2.0
     q = p * math.log(r / R)
     return -p / ((r * r) * (-math.expm1(q) + kappa * math.exp(q)))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def law_log_offset(R, n, variant, kappa):
+    """λ = log R + κ, the second per-domain constant of :func:`radial_w_sq` (n = 2, exact and
+    bounded; 0 otherwise)."""
+    if n == 2 and variant != PAPER:
+        return math.log(R) + kappa
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def radial_w_sq(r, r2, R, n, variant, kappa, lam):
+    """:func:`radial_w` given r and r² (= r·r, computed apart), with λ = :func:`law_log_offset`:
+    for n = 2 (exact, bounded) its value needs r² only,
+
+        w = −1/(r² (λ − ½ log r²))                        for r < 7R/8,
+        w = −1/(r² (½ log1p((R² − r²)/r²) + κ))           for r ≥ 7R/8,
+
+    without the division R/r (and without waiting for the square root r = √r²: r only selects
+    the branch). Other cases are :func:`radial_w`. Same values to rounding (tested)."""
+    if n == 2 and variant != PAPER:
+        if r < 0.875 * R:
+            return -1.0 / (r2 * (lam - 0.5 * math.log(r2)))
+        return -1.0 / (r2 * (0.5 * math.log1p((R * R - r2) / r2) + kappa))
+    return radial_w(r, R, n, variant, kappa)
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -190,3 +190,22 @@ def test_radial_w_is_dlogg_over_r(n, variant):
             gp = ep.radial_terms(R, EPS, R, n, ep.EXACT, 0.0)[3]
             expect = -math.expm1(-M) * gp / math.exp(-M)
             assert ep.radial_w(R, R, n, code, kappa) * R == pytest.approx(expect, rel=1e-12)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+@pytest.mark.parametrize("variant", ["exact", "paper", "bounded"])
+def test_radial_w_sq_is_radial_w(n, variant):
+    """The engine's form from r² against radial_dlogg/r: to 1e-12 where R − r ≥ 10⁻⁴; closer to R
+    within the conditioning of R² − r² (the rounding of r², 2⁻⁵³ R²/(R² − r²) relative, which r =
+    √r² carries into R − r too)."""
+    code = ep.VARIANTS[variant]
+    r = np.concatenate([np.linspace(EPS / 4, R, 500)[:-1], R - np.logspace(-12, -1, 40)])
+    for M in (0.01, 2.0, 50.0):
+        kappa = ep.law_offset(EPS, R, n, code, M)
+        lam = ep.law_log_offset(R, n, code, kappa)
+        w = np.array([ep.radial_w_sq(x, x * x, R, n, code, kappa, lam) for x in r])
+        dl = np.array([ep.radial_dlogg(x, EPS, R, n, code, M) for x in r])
+        tol = np.maximum(1e-12, 8 * 2.0**-53 * R * R / (R * R - r * r))
+        assert np.all(np.abs(w * r / dl - 1) <= tol)
+        if variant == "bounded":
+            assert math.isfinite(ep.radial_w_sq(R, R * R, R, n, code, kappa, lam))
