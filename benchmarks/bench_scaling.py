@@ -138,7 +138,7 @@ def _memory(big: int, chunk: int) -> dict:
 
 
 def run(
-    runs: int = 6000, chunk: int = 500, repeats: int = 3, big: int = 1_000_000, seed: int = 0
+    runs: int = 12000, chunk: int = 500, repeats: int = 3, big: int = 1_000_000, seed: int = 0
 ) -> dict:
     sp = _speedup(runs, chunk, repeats, seed)
     mem = _memory(big, max(chunk, big // 50))
@@ -184,7 +184,7 @@ def run(
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=6000)
+    ap.add_argument("--runs", type=int, default=12000)
     ap.add_argument("--chunk", type=int, default=500)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--big", type=int, default=1_000_000)
