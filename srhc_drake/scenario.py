@@ -21,6 +21,7 @@ Shipped scenarios live in ``srhc_drake/scenarios/NAME.yaml`` and are found by na
 import dataclasses
 import math
 import re
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -381,14 +382,60 @@ def list_scenarios() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
 
+def _is_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _check_types(raw, schema, prefix: str = "") -> None:
+    """Check the raw YAML mapping against the dataclass ``schema`` before Drake's loader builds it,
+    so that an unknown key or a wrongly typed value is reported with its full dotted field name
+    (Drake's own error names neither)."""
+    where = prefix.rstrip(".") or "scenario"
+    if not isinstance(raw, dict):
+        raise InputError(where, f"must be a mapping, got {type(raw).__name__}")
+    hints = typing.get_type_hints(schema)
+    for key, value in raw.items():
+        name = f"{prefix}{key}"
+        if key not in hints:
+            raise InputError(name, "unknown key")
+        t = hints[key]
+        if dataclasses.is_dataclass(t):
+            _check_types(value, t, name + ".")
+        elif t is float:
+            if not _is_number(value):
+                raise InputError(name, f"must be a number, got {value!r}")
+        elif t is int:
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise InputError(name, f"must be an integer, got {value!r}")
+        elif t is str:
+            if not isinstance(value, str):
+                raise InputError(name, f"must be a string, got {value!r}")
+        elif typing.get_origin(t) is list:
+            if not isinstance(value, list):
+                raise InputError(name, f"must be a list, got {value!r}")
+            (item,) = typing.get_args(t)
+            for j, v in enumerate(value):
+                if dataclasses.is_dataclass(item):
+                    _check_types(v, item, f"{name}[{j}].")
+                elif item is float and not _is_number(v):
+                    raise InputError(f"{name}[{j}]", f"must be a number, got {v!r}")
+                elif typing.get_origin(item) is list:
+                    if not isinstance(v, list) or not all(_is_number(e) for e in v):
+                        raise InputError(f"{name}[{j}]", f"must be a list of numbers, got {v!r}")
+
+
 def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scenario:
     import yaml
     from pydrake.common.yaml import yaml_load_typed
 
     try:
+        raw = yaml.safe_load(Path(filename).read_text() if filename is not None else data)
+        _check_types({} if raw is None else raw, Scenario)
         if filename is not None:
             return yaml_load_typed(schema=Scenario, filename=filename)
         return yaml_load_typed(schema=Scenario, data=data)
+    except InputError:
+        raise
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
