@@ -127,6 +127,10 @@ def build_navigation_diagram(
     variant = scenario.check_controller(controller)
     h = float(scenario.simulation.noise_period if noise_period is None else noise_period)
     builder = DiagramBuilder()
+    # the noise first: Diagram.SetRandomContext seeds the subsystems in the order they were added,
+    # and the plant's C++ AffineSystem draws its (zero-covariance) random initial state from the
+    # same generator; a source added after it would get another stream for the same seed
+    noise, gain = add_white_noise(builder, scenario.sigma_matrix().shape[1], h)
     plant = builder.AddNamedSystem("plant", StochasticPlant.from_scenario(scenario))
     ctrl = builder.AddNamedSystem(
         "controller", ExitTimeController.from_scenario(scenario, variant, M)
@@ -145,7 +149,6 @@ def build_navigation_diagram(
     energy = builder.AddNamedSystem("energy", Integrator(1))
     builder.Connect(split.get_output_port(1), energy.get_input_port())
     builder.Connect(energy.get_output_port(), ctrl.energy_port)
-    noise, gain = add_white_noise(builder, plant.m, h)
     builder.Connect(gain.get_output_port(), plant.w_port)
     builder.Connect(u_out, plant.u_port)
     builder.Connect(plant.x_port, ctrl.x_port)

@@ -4,7 +4,7 @@ The closed loop of the paper, eq. (1)/(4),
 
     dx = b(x) dt + u_i(x) dt + σ(x) dW,        u_i = a ∇ log g_i  (eq. (11)),  a = σσᵀ,
 
-is split into three ``LeafSystem`` s that ``diagrams/navigation.py`` wires together:
+is split into three systems that ``diagrams/navigation.py`` wires together:
 
 :class:`StochasticPlant`
     continuous state x ∈ Rⁿ, input ports ``u`` (n) and ``w`` (m, unit-intensity white noise),
@@ -18,6 +18,13 @@ is split into three ``LeafSystem`` s that ``diagrams/navigation.py`` wires toget
         c_i(x) = −½ Σ_k Σ_j (∂σ_ik/∂x_j) σ_jk       (−½ Σ_k (Dσ_k) σ_k,  σ_k the k-th column),
 
     so that the simulated process is the Itô SDE (1). For a constant σ, c = 0.
+
+    The plant is a small ``Diagram``: for constant σ and affine drift b(x) = A x + c (every
+    shipped scenario) a C++ ``AffineSystem`` ẋ = A x + [I σ] [u; w] + c behind a ``Multiplexer``,
+    so that the integrator's derivative evaluations make no Python call; otherwise the Python
+    ``LeafSystem`` :class:`ItoPlant` with the correction. (The ``AffineSystem`` draws its
+    zero-covariance random initial state from the diagram's generator in ``SetRandomContext``:
+    a diagram keeps the noise stream of a seed by adding its noise source before the plant.)
 
 :class:`ExitTimeController`
     the hybrid switched system. Its abstract state holds the mode: the Markov string being
@@ -91,11 +98,14 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import (
     BasicVector,
     ContinuousStateIndex,
+    Diagram,
+    DiagramBuilder,
     EventStatus,
     LeafSystem,
     UnrestrictedUpdateEvent,
     WitnessFunctionDirection,
 )
+from pydrake.systems.primitives import AffineSystem, Multiplexer
 
 from srhc_drake.errors import InputError, PlanningError
 from srhc_drake.exit_problem import BOUNDED, ExitLaw, control_point
@@ -106,6 +116,7 @@ __all__ = [
     "ExitTimeController",
     "Horizon",
     "HorizonDomain",
+    "ItoPlant",
     "RecedingHorizonPlanner",
     "StochasticPlant",
     "ito_correction",
@@ -140,8 +151,17 @@ def ito_correction(sigma: Callable[[np.ndarray], np.ndarray], x: np.ndarray, jac
     return -0.5 * np.einsum("ikj,jk->i", J, s)
 
 
-class StochasticPlant(LeafSystem):
+class StochasticPlant(Diagram):
     """ẋ = b(x) + u + σ(x) w (+ the Itô correction for a state-dependent σ); see the module doc.
+
+    Input ports ``u`` (n) and ``w`` (m), output port ``x`` (n, the state). A ``Diagram`` that
+    wraps one of two realizations of the same derivatives:
+
+    * constant σ and affine (or no) drift b(x) = A x + c — every shipped scenario — a C++
+      ``AffineSystem`` ẋ = A x + [I σ] [u; w] + c fed by a ``Multiplexer`` of u and w, so the
+      integrator evaluates the derivatives without a Python call (the Itô correction is 0);
+    * a callable σ(x) or b(x): the Python ``LeafSystem`` :class:`ItoPlant`, which adds the
+      Itô–Stratonovich correction c(x) (module doc).
 
     Parameters
     ----------
@@ -154,6 +174,79 @@ class StochasticPlant(LeafSystem):
         SDE, kept to show the difference).
     x0 : default initial state.
     """
+
+    def __init__(
+        self,
+        n: int,
+        m: int,
+        *,
+        sigma,
+        drift=None,
+        sigma_jacobian=None,
+        ito: bool = True,
+        x0=None,
+    ):
+        super().__init__()
+        self.core = ItoPlant(
+            n, m, sigma=sigma, drift=drift, sigma_jacobian=sigma_jacobian, ito=ito, x0=x0
+        )
+        self.n, self.m = n, m
+        self.ito = self.core.ito
+        builder = DiagramBuilder()
+        if self.core.is_affine:
+            core = self.core
+            A = np.zeros((n, n)) if core._A is None else core._A
+            c = np.zeros(n) if core._c is None else core._c
+            B = np.hstack([np.eye(n), core._sigma])
+            dyn = builder.AddNamedSystem(
+                "dynamics", AffineSystem(A, B, c, np.eye(n), np.zeros((n, n + m)), np.zeros(n))
+            )
+            dyn.configure_default_state(core.x0)
+            mux = builder.AddNamedSystem("u_w", Multiplexer([n, m]))
+            builder.Connect(mux.get_output_port(0), dyn.get_input_port())
+            builder.ExportInput(mux.get_input_port(0), "u")
+            builder.ExportInput(mux.get_input_port(1), "w")
+            builder.ExportOutput(dyn.get_output_port(), "x")
+            self.dynamics = dyn
+        else:
+            leaf = builder.AddNamedSystem("dynamics", self.core)
+            builder.ExportInput(leaf.u_port, "u")
+            builder.ExportInput(leaf.w_port, "w")
+            builder.ExportOutput(leaf.x_port, "x")
+            self.dynamics = leaf
+        builder.BuildInto(self)
+        self.u_port = self.GetInputPort("u")
+        self.w_port = self.GetInputPort("w")
+        self.x_port = self.GetOutputPort("x")
+
+    @classmethod
+    def from_scenario(cls, scenario, *, ito: bool = True) -> StochasticPlant:
+        """The plant of a :class:`~srhc_drake.scenario.Scenario`: b(x) = A x + c, constant σ."""
+        sigma = scenario.sigma_matrix()
+        drift = (scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None
+        return cls(
+            scenario.n, sigma.shape[1], sigma=sigma, drift=drift, ito=ito, x0=scenario.start_array
+        )
+
+    @property
+    def is_affine(self) -> bool:
+        """True when the derivatives are the C++ ``AffineSystem`` (constant σ, affine drift)."""
+        return self.core.is_affine
+
+    def sigma(self, x: np.ndarray) -> np.ndarray:
+        """σ(x), an (n, m) array."""
+        return self.core.sigma(x)
+
+    def drift(self, x: np.ndarray) -> np.ndarray:
+        """The drift actually integrated: b(x) plus, if ``ito``, the Itô correction c(x)."""
+        return self.core.drift(x)
+
+
+class ItoPlant(LeafSystem):
+    """The Python realization of :class:`StochasticPlant` (same parameters, ports ``u``, ``w``,
+    ``x``): ẋ = b(x) + u + σ(x) w + c(x), c the Itô–Stratonovich correction of a state-dependent
+    σ (module doc), evaluated in ``DoCalcTimeDerivatives``. :class:`StochasticPlant` uses it for
+    a callable σ or b; for constant σ and affine b it only holds the validated parameters."""
 
     def __init__(
         self,
@@ -205,19 +298,16 @@ class StochasticPlant(LeafSystem):
         x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float)
         if x0.shape != (n,):
             raise InputError("x0", f"must have {n} numbers")
+        self.x0 = x0.copy()
         self.DeclareContinuousState(BasicVector(x0), 0, 0, n)
         self.u_port = self.DeclareVectorInputPort("u", n)
         self.w_port = self.DeclareVectorInputPort("w", m)
         self.x_port = self.DeclareStateOutputPort("x", ContinuousStateIndex(0))
 
-    @classmethod
-    def from_scenario(cls, scenario, *, ito: bool = True) -> StochasticPlant:
-        """The plant of a :class:`~srhc_drake.scenario.Scenario`: b(x) = A x + c, constant σ."""
-        sigma = scenario.sigma_matrix()
-        drift = (scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None
-        return cls(
-            scenario.n, sigma.shape[1], sigma=sigma, drift=drift, ito=ito, x0=scenario.start_array
-        )
+    @property
+    def is_affine(self) -> bool:
+        """Constant σ and b(x) = A x + c (or none): the derivatives are affine in (x, u, w)."""
+        return self._sigma_fn is None and self._drift_fn is None
 
     def sigma(self, x: np.ndarray) -> np.ndarray:
         """σ(x), an (n, m) array."""

@@ -101,6 +101,33 @@ def test_plant_realizes_ito_not_stratonovich():
     assert strat.mean() - ito.mean() > 3 * se
 
 
+def test_affine_plant_has_the_derivatives_of_the_python_plant():
+    """Constant σ and b(x) = A x + c go to the C++ AffineSystem; its ẋ must equal the Python
+    realization's b(x) + u + σ w at random states and inputs (non-diagonal σ, m ≠ n)."""
+    rng = np.random.default_rng(5)
+    n, m = 3, 2
+    A, c, s = rng.normal(size=(n, n)), rng.normal(size=n), rng.normal(size=(n, m))
+    x0 = rng.normal(size=n)
+    plants = [
+        StochasticPlant(n, m, sigma=s, drift=(A, c), x0=x0),
+        StochasticPlant(n, m, sigma=s, drift=lambda x: A @ x + c, x0=x0),
+    ]
+    assert plants[0].is_affine and not plants[1].is_affine
+    for _ in range(3):
+        x, u, w = rng.normal(size=n), rng.normal(size=n), rng.normal(size=m)
+        xdots = []
+        for plant in plants:
+            ctx = plant.CreateDefaultContext()
+            np.testing.assert_array_equal(ctx.get_continuous_state_vector().CopyToVector(), x0)
+            ctx.SetContinuousState(x)
+            plant.u_port.FixValue(ctx, u)
+            plant.w_port.FixValue(ctx, w)
+            np.testing.assert_array_equal(plant.x_port.Eval(ctx), x)
+            xdots.append(plant.EvalTimeDerivatives(ctx).CopyToVector())
+        np.testing.assert_allclose(xdots[0], A @ x + c + u + s @ w, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(xdots[1], xdots[0], rtol=1e-12, atol=1e-12)
+
+
 def test_plant_validates_arguments():
     with pytest.raises(InputError, match="sigma"):
         StochasticPlant(2, 2, sigma=np.ones((3, 2)))
