@@ -50,6 +50,19 @@ The control energy ∫ ½ uᵀ a⁻¹ u dt (Fleming's cost, paper (9)–(11)) is
 trapezoid rule over each step (over θh at an exit), which removes the O(h) bias of the left-point
 rule where the rate ½ s² (d log g/dr)² varies fastest, at the outer sphere.
 
+Kernels
+-------
+Two compiled kernels run the same scheme: a scalar one for n = 2 and 3 with a = s² I, a square σ
+and a closed-form law (or none), which keeps the state in local variables (the arrays padded to
+three coordinates, the third adding exact zeros in 2-D), and the general one (any n, any σ, the
+numerical law). They perform the same floating-point operations in the same order, so they give
+the same paths bit for bit (``kernel="general"`` forces the general one; tested). The law is
+``exit_problem.radial_w_sq`` (u = s² w (x − c), w = (1/r) d log g/dr; in 2-D from r² and the
+per-domain λ = log R + κ, one logarithm and one division per evaluation); the per-domain constants
+(κ, λ, the distance floors) are computed once at each domain entry. The clearance is evaluated
+only where its 1-Lipschitz bound c(x_ref) − ‖x − x_ref‖ does not already exceed the running
+minimum (scalar kernel), which leaves the minimum unchanged.
+
 Random numbers
 --------------
 Each path has its own xoshiro256** generator, seeded by splitmix64 from (seed, path index), with
@@ -727,6 +740,11 @@ def _run_path3(
     seg = 0
     steps = 0
     cmin = _clearance3(xa, xb, xc, obs_c, obs_r, ws_c, ws_r) if do_clear else math.nan
+    # the clearance is 1-Lipschitz: at x it is ≥ c_ref − ‖x − x_ref‖ (x_ref the last point where it
+    # was evaluated); points where that bound exceeds the running minimum are skipped (the
+    # minimum is the same bit for bit; a margin of 10⁻⁶ relative + 10⁻⁹ covers the rounding)
+    xra, xrb, xrc = xa, xb, xc
+    cref = cmin
     status = -1
     entering = True
     rate0 = 0.0
@@ -911,6 +929,7 @@ def _run_path3(
                 rmax = rho
             if do_clear:
                 cc = _clearance3(xa, xb, xc, obs_c, obs_r, ws_c, ws_r)
+                xra, xrb, xrc, cref = xa, xb, xc, cc
                 if cc < cmin:
                     cmin = cc
             s_t1[row, seg] = t
@@ -942,9 +961,12 @@ def _run_path3(
         if r1 > rmax:
             rmax = r1
         if do_clear:
-            cc = _clearance3(xa, xb, xc, obs_c, obs_r, ws_c, ws_r)
-            if cc < cmin:
-                cmin = cc
+            gap = (cref - cmin) * (1.0 - 1e-6) - 1e-9
+            if gap <= 0.0 or _dist3sq(xa, xb, xc, xra, xrb, xrc) >= gap * gap:
+                cc = _clearance3(xa, xb, xc, obs_c, obs_r, ws_c, ws_r)
+                xra, xrb, xrc, cref = xa, xb, xc, cc
+                if cc < cmin:
+                    cmin = cc
         if last or steps >= max_steps:
             s_t1[row, seg] = t
             s_x1[row, seg, 0] = xa
