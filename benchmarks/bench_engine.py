@@ -14,7 +14,9 @@ Measures, on this machine (numba threads = cores):
   10⁴ runs, issue 5), with the accuracy figure from the same runs: per domain k, the mean energy
   ∫ ½ uᵀ a⁻¹ u dt integrated along the simulated paths against the mean of Fleming's
   I_k(x_entry) = −log g_k(x_entry) (paper (9)–(11)) over the same entries, relative error and its
-  SE (paired differences); the largest |relative error| over the domains must be ≤ 2 %. The same
+  SE (paired differences), pooled over the ``repeats`` studies (with 10⁴ runs the SE per domain
+  is ~1–1.6 %, so the plain figure of one study is mostly noise: its largest |relative error| is
+  also given in SEs); the largest |relative error| over the domains must be ≤ 2 %. The same
   with the martingale control variate (energy + Σ ∇log g·σΔW, zero mean; see
   :class:`srhc_drake.engine.BatchResult`), whose SE is ~10× smaller and so resolves the scheme's
   bias. Outer exits, time-outs, the smallest clearance and the mean arrival time are reported too.
@@ -82,14 +84,18 @@ def _hand_chain(scenario):  # pragma: no cover - fallback only
 
 
 def per_domain_accuracy(res, domains) -> list[dict]:
-    """Per domain: mean energy vs mean I(x_entry) over the segments run in it (module docstring)."""
+    """Per domain: mean energy vs mean I(x_entry) over the segments run in it (module docstring);
+    ``res`` is one BatchResult or a list of them (pooled)."""
+    parts = res if isinstance(res, list | tuple) else [res]
     out = []
-    valid = res.valid()
     for k, d in enumerate(domains):
-        m = valid & (res.seg_domain == k) & (res.seg_exit == 0)
-        if not m.any():
+        sel = []
+        for r in parts:
+            m = r.valid() & (r.seg_domain == k) & (r.seg_exit == 0)
+            sel.append((r.seg_x_entry[m], r.seg_energy[m], r.seg_martingale[m]))
+        xe, e, mg = (np.concatenate([s_[j] for s_ in sel]) for j in range(3))
+        if e.size < 2:
             continue
-        xe, e, mg = res.seg_x_entry[m], res.seg_energy[m], res.seg_martingale[m]
         I = ep.cost_to_go(xe, d.center, d.eps, d.R)
         diff, cv = e - I, e + mg - I
         n = diff.size
@@ -112,14 +118,16 @@ def _fig2(runs: int, repeats: int, seed: int) -> dict:
     sc = load_scenario("paper_fig2")
     domains, source = _plan(sc)
     simulate_scenario(sc, domains, 16, seed=seed)  # compile / load the cache
-    walls, cpus, res = [], [], None
+    walls, cpus, results = [], [], []
     for k in range(repeats):
         c0, t0 = time.process_time(), time.perf_counter()
         res = simulate_scenario(sc, domains, runs, seed=seed + k, variant="exact")
         walls.append(time.perf_counter() - t0)
         cpus.append(time.process_time() - c0)
-    acc = per_domain_accuracy(res, domains)
+        results.append(res)
+    acc = per_domain_accuracy(results, domains)  # all repeats pooled
     worst = max(abs(a["relative_error"]) for a in acc)
+    worst_z = max(abs(a["relative_error"]) / a["relative_se"] for a in acc)
     worst_cv = max(abs(a["cv_relative_error"]) for a in acc)
     return {
         "runs": runs,
@@ -138,6 +146,8 @@ def _fig2(runs: int, repeats: int, seed: int) -> dict:
         "energy_mean": float(res.energy.mean()),
         "per_domain": acc,
         "max_abs_relative_error": worst,
+        "max_abs_relative_error_in_se": worst_z,
+        "accuracy_runs": runs * repeats,
         "max_abs_cv_relative_error": worst_cv,
         "accuracy_holds": bool(worst <= 0.02),
     }
@@ -162,6 +172,8 @@ def run(paths: int = 20_000, runs: int = 10_000, repeats: int = 3, seed: int = 0
          "value": f2["cpu_seconds"], "unit": "s", "better": "lower"},
         {"name": "paper_fig2: max per-domain |energy/I − 1|",
          "value": f2["max_abs_relative_error"], "unit": "", "goal": 0.02, "better": "lower"},
+        {"name": "paper_fig2: max per-domain |energy/I − 1| in SE",
+         "value": f2["max_abs_relative_error_in_se"], "unit": "SE", "better": "lower"},
         {"name": "paper_fig2: same, control-variate estimate",
          "value": f2["max_abs_cv_relative_error"], "unit": "", "goal": 0.02, "better": "lower"},
         {"name": "paper_fig2: outer exits", "value": f2["outer_exits"], "unit": "", "goal": 0,
