@@ -33,26 +33,29 @@ is split into three systems that ``diagrams/navigation.py`` wires together:
     control energy ∫ ½ uᵀ a⁻¹ u dt (the paper's incremental cost L(x, u), after (11)) is the
     state of a small C++ ``Integrator`` fed by the cost rate, read on the ``energy`` input at each
     switch: the ``command`` output is [u, ½ uᵀ a⁻¹ u] from one Python call, split by a
-    ``Demultiplexer`` in the diagram (``u`` alone is also an output port). It reads ``x`` and ``plan`` and outputs ``u`` from the variant ``exact`` |
-    ``paper`` | ``bounded`` (penalty M) through :mod:`srhc_drake.exit_problem` (``control_point``
-    on ``ExitLaw.params``, written into a buffer), or ``numerical`` through
-    :mod:`srhc_drake.numerical_exit` (one tabulated solution per domain). Three witness
-    functions (``kPositiveThenNonPositive``, unrestricted-update callbacks):
+    ``Demultiplexer`` in the diagram (``u`` alone is also an output port). It reads ``x`` and
+    ``plan`` and outputs ``u`` from the variant ``exact`` | ``paper`` | ``bounded`` (penalty M)
+    through :mod:`srhc_drake.exit_problem` (``control_row`` on ``ExitLaw.params``, written into
+    a buffer), or ``numerical`` through :mod:`srhc_drake.numerical_exit` (one tabulated
+    solution per domain). The switching is driven by one witness function
+    (``kPositiveThenNonPositive``, unrestricted-update callback), min(w_in, w_out) of the
+    active domain (:func:`switch_witness_values`, one Python call per evaluation instead of one
+    per sphere); at the event the sphere crossed is the one whose value is ≈ 0:
 
-    * ``inner``: ‖x − x_i‖ − ε_i, entering the active ε-ball: the segment closes with exit
+    * w_in = ‖x − x_i‖ − ε_i, entering the active ε-ball: the segment closes with exit
       ``inner`` and the next one opens (the forced transition of Section VI);
-    * ``outer``: R_i − ‖x − x_i‖, reaching the outer sphere N_i^c: the segment closes with exit
+    * w_out = R_i − ‖x − x_i‖, reaching the outer sphere N_i^c: the segment closes with exit
       ``outer``. With unbounded inputs (exact, paper, numerical) the h-transformed process never
       gets there; if the simulation does, the run ends (``ReachedTermination``) as a failure.
       With ``bounded`` inputs (Section VI) it is a recovery: the run goes on in the domain that
       the planner replans from the exit state;
-    * ``goal``: ‖x − goal‖ − goal_tolerance, entering the goal ball while the goal domain (the
-      last one, whose ε-ball is the goal ball) is active: the run ends (``ReachedTermination``).
+    * in the goal domain (the last one, whose ε-ball is the goal ball) w_in is
+      ‖x − goal‖ − goal_tolerance: entering the goal ball ends the run (``ReachedTermination``).
       Crossing the goal ball earlier does not end the run: the Markov string goes domain by
       domain, exactly as in the batch engine (``srhc_drake.engine``).
 
-    Only the witnesses of the active domain's kind are returned by ``DoGetWitnessFunctions``
-    (inner + outer, or outer + goal in the goal domain), to keep the Python work per step small.
+    The ``command`` output is cached on the ``x`` and ``plan`` inputs only, and is computed by
+    one compiled call (:func:`closed_form_command`) into a preallocated buffer.
 
     The Markov string so far is on the abstract output port ``markov_string``.
 
@@ -62,9 +65,9 @@ is split into three systems that ``diagrams/navigation.py`` wires together:
     replan), through :class:`srhc_drake.domains.RecedingHorizon`; with ``recover=True`` (bounded
     inputs) an outer exit triggers a replan from the exit state — the recovery strategy — and the
     count of recoveries. Output ports ``plan`` (the :class:`Horizon`) and ``active_domain`` (a
-    vector [x_i, ε_i, R_i, i]). It declares the same ``inner``/``outer`` witness functions as the
-    controller (the same code, :func:`inner_witness_value`, :func:`outer_witness_value`), so both
-    systems update in the same event: the controller closes the segment of the domain that the
+    vector [x_i, ε_i, R_i, i]). It declares the same witness function as the controller (the
+    same code, :func:`switch_witness_values`; w_in disabled in the goal domain, w_out only with
+    ``recover``), so both systems update in the same event: the controller closes the segment of the domain that the
     pre-event plan names, the planner publishes the next horizon. "Advance past every ball
     already reached" (DESIGN.md §4): a directional witness cannot fire when the state is already
     inside the next ε-ball, so the planner advances until the state is outside the ε-ball of the
@@ -94,6 +97,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import (
     BasicVector,
@@ -108,7 +112,7 @@ from pydrake.systems.framework import (
 from pydrake.systems.primitives import AffineSystem, Multiplexer
 
 from srhc_drake.errors import InputError, PlanningError
-from srhc_drake.exit_problem import BOUNDED, ExitLaw, control_point
+from srhc_drake.exit_problem import BOUNDED, ExitLaw, control_point, control_row
 from srhc_drake.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString, Segment
 
 __all__ = [
@@ -120,6 +124,7 @@ __all__ = [
     "RecedingHorizonPlanner",
     "StochasticPlant",
     "ito_correction",
+    "switch_witness_values",
     "finalize_markov_string",
 ]
 
@@ -409,6 +414,17 @@ def _norm(x: np.ndarray) -> float:
     return math.sqrt(x.dot(x))
 
 
+@njit(cache=True)
+def _distance(x, c):
+    """‖x − c‖ = √(Σ_k (x_k − c_k)²) (the same arithmetic as √(d·d) with d = x − c, without
+    allocating d: the witness functions call it at every integrator step)."""
+    s = 0.0
+    for k in range(x.shape[0]):
+        d = x[k] - c[k]
+        s += d * d
+    return math.sqrt(s)
+
+
 def inner_witness_value(h: Horizon, x: np.ndarray) -> float:
     """‖x − x_i‖ − ε_i for the active domain; +1 (disabled) when it is the goal domain, whose
     ε-ball is the goal ball of the ``goal`` witness."""
@@ -427,6 +443,21 @@ def outer_witness_value(h: Horizon, x: np.ndarray) -> float:
 def goal_witness_value(h: Horizon, x: np.ndarray) -> float:
     """‖x − goal‖ − goal_tolerance."""
     return _norm(x - h.goal) - h.goal_tolerance
+
+
+def switch_witness_values(h: Horizon, x: np.ndarray) -> tuple[float, float]:
+    """(w_in, w_out) of the active domain D_i from one distance r = ‖x − x_i‖: w_in = r − ε_i
+    (in the goal domain the goal witness ‖x − goal‖ − goal_tolerance), w_out = R_i − r.
+
+    The controller's and the planner's witness function is min(w_in, w_out) (one Python call per
+    evaluation instead of one per sphere): it changes sign from positive to non-positive exactly
+    when the path enters the ε-ball (goal ball) or reaches the outer sphere, and at the event the
+    crossed sphere is the one with the smaller value (≈ 0; the other is ≥ R_i − ε_i − |that|).
+    """
+    d = h.domains[0]
+    r = _distance(x, d.center)
+    w_in = _distance(x, h.goal) - h.goal_tolerance if d.is_goal else r - d.eps
+    return w_in, d.R - r
 
 
 # ====================================================================== the controller
@@ -451,14 +482,45 @@ class ControllerMode:
         return self
 
 
+@njit(cache=True, error_model="numpy")
+def closed_form_command(x, params, bounded, inv_s2, cmd):
+    """cmd = [u(x), ½ uᵀ a⁻¹ u] for a = s² I, in one call: u = s² (d log g/dr)(x − c)/r from
+    ``exit_problem.control_row`` on ``ExitLaw.params`` (c_1..c_n, ε, R, s², variant code, M), and
+    ½ uᵀ a⁻¹ u = ½ |u|²/s² (the incremental cost L(x, u) after eq. (11)); ``inv_s2`` = 1/s².
+
+    Beyond the outer sphere (only while the integrator isolates the outer-exit event) the bounded
+    law is continued radially by its value at r = R (1 − 10⁻¹²); the unbounded laws are NaN there.
+    """
+    n = x.shape[0]
+    c = params[:n]
+    eps, R, s2, code, M = params[n], params[n + 1], params[n + 2], int(params[n + 3]), params[n + 4]
+    u = cmd[:n].reshape((1, n))
+    dl = control_row(x.reshape((1, n)), 0, c, eps, R, s2, code, M, u)
+    if dl != dl and bounded:
+        y = np.empty((1, n))
+        f = R * (1.0 - 1e-12) / _distance(x, c)
+        for k in range(n):
+            y[0, k] = c[k] + (x[k] - c[k]) * f
+        control_row(y, 0, c, eps, R, s2, code, M, u)
+    e = 0.0
+    for k in range(n):
+        e += cmd[k] * cmd[k]
+    cmd[n] = 0.5 * inv_s2 * e
+
+
 class _ClosedFormLaw:
-    """u = a ∇ log g of one domain via exit_problem.control_point (writes into a buffer)."""
+    """u = a ∇ log g of one domain via exit_problem.control_point (writes into a buffer);
+    ``command(x, cmd)`` writes [u, ½ uᵀ a⁻¹ u] (:func:`closed_form_command`)."""
 
     def __init__(self, law: ExitLaw):
         self.params = law.params
         self.bounded = law.code == BOUNDED
         self.center = law.center
         self.R = law.R
+        self.inv_s2 = 1.0 / float(law.params[law.center.size + 2])
+
+    def command(self, x: np.ndarray, cmd: np.ndarray) -> None:
+        closed_form_command(x, self.params, self.bounded, self.inv_s2, cmd)
 
     def __call__(self, x: np.ndarray, out: np.ndarray) -> None:
         dl = control_point(x, self.params, out)
@@ -471,16 +533,23 @@ class _ClosedFormLaw:
 
 
 class _NumericalLaw:
-    """u = a ∇ log g of one domain from a tabulated srhc_drake.numerical_exit solution."""
+    """u = a ∇ log g of one domain from a tabulated srhc_drake.numerical_exit solution;
+    ``command(x, cmd)`` writes [u, ½ uᵀ a⁻¹ u]."""
 
-    def __init__(self, solution):
+    def __init__(self, solution, a_inv: np.ndarray):
         from srhc_drake.numerical_exit import numerical_control_kernel
 
         self.kernel = numerical_control_kernel
         self.args = solution.kernel_args()
+        self.a_inv = a_inv
 
     def __call__(self, x: np.ndarray, out: np.ndarray) -> None:
         self.kernel(x, *self.args, out)
+
+    def command(self, x: np.ndarray, cmd: np.ndarray) -> None:
+        u = cmd[:-1]
+        self.kernel(x, *self.args, u)
+        cmd[-1] = 0.5 * u.dot(self.a_inv @ u)
 
 
 class ExitTimeController(LeafSystem):
@@ -548,8 +617,19 @@ class ExitTimeController(LeafSystem):
         )
         # [u, ½ uᵀ a⁻¹ u] in one Python call per evaluation; the diagram splits it with a
         # Demultiplexer and integrates the cost rate with a (C++) Integrator
-        self.command_port = self.DeclareVectorOutputPort("command", n + 1, self._calc_command)
-        self.u_port = self.DeclareVectorOutputPort("u", n, self._calc_u)
+        # prerequisites x and plan only (not the default "all sources", which includes the
+        # noise source's discrete state and time): the integrator's first stage after a noise
+        # update and the u logger reuse the cached value instead of calling Python again
+        sources = {
+            self.input_port_ticket(self.x_port.get_index()),
+            self.input_port_ticket(self.plan_port.get_index()),
+        }
+        self.command_port = self.DeclareVectorOutputPort(
+            "command", n + 1, self._calc_command, prerequisites_of_calc=sources
+        )
+        self.u_port = self.DeclareVectorOutputPort(
+            "u", n, self._calc_u, prerequisites_of_calc=sources
+        )
         self.markov_port = self.DeclareAbstractOutputPort(
             "markov_string",
             lambda: AbstractValue.Make(MarkovString()),
@@ -557,28 +637,13 @@ class ExitTimeController(LeafSystem):
             prerequisites_of_calc={self.abstract_state_ticket(self._mode_index)},
         )
 
-        self.inner_witness = self.MakeWitnessFunction(
-            "inner ε-sphere",
+        self.switch_witness = self.MakeWitnessFunction(
+            "ε-sphere (goal ball in the goal domain) or outer sphere",
             WitnessFunctionDirection.kPositiveThenNonPositive,
-            self._inner_value,
-            UnrestrictedUpdateEvent(self._on_inner),
+            self._switch_value,
+            UnrestrictedUpdateEvent(self._on_switch),
         )
-        self.outer_witness = self.MakeWitnessFunction(
-            "outer sphere",
-            WitnessFunctionDirection.kPositiveThenNonPositive,
-            self._outer_value,
-            UnrestrictedUpdateEvent(self._on_outer),
-        )
-        self.goal_witness = self.MakeWitnessFunction(
-            "goal ball",
-            WitnessFunctionDirection.kPositiveThenNonPositive,
-            self._goal_value,
-            UnrestrictedUpdateEvent(self._on_goal),
-        )
-        self._witness_sets = {
-            False: [self.inner_witness, self.outer_witness],
-            True: [self.outer_witness, self.goal_witness],
-        }
+        self._witnesses = [self.switch_witness]
 
     @classmethod
     def from_scenario(cls, scenario, variant: str | None = None, M: float | None = None):
@@ -620,7 +685,7 @@ class ExitTimeController(LeafSystem):
                 n_r=self._grid[0],
                 n_theta=self._grid[1],
             )
-            law = _NumericalLaw(sol)
+            law = _NumericalLaw(sol, self._a_inv)
         else:
             law = _ClosedFormLaw(
                 ExitLaw(
@@ -642,16 +707,13 @@ class ExitTimeController(LeafSystem):
 
     # ---------------------------------------------------------------- calcs
     def _calc_command(self, context, output):
+        # one Python call per evaluation (the integrator's stages and the u logger): read the
+        # inputs once, one compiled call for [u, cost] into a preallocated buffer
         d = self.plan_port.Eval(context).domains[0]
         if d is not self._last_domain:
-            self._last_law = self.law(d)
+            self._last_law = self.law(d).command
             self._last_domain = d
-        u = self._cmd[: self.n]
-        self._last_law(self.x_port.Eval(context), u)
-        if self._inv_s2 is not None:
-            self._cmd[self.n] = 0.5 * self._inv_s2 * u.dot(u)
-        else:
-            self._cmd[self.n] = 0.5 * u.dot(self._a_inv @ u)
+        self._last_law(self.x_port.Eval(context), self._cmd)
         output.SetFromVector(self._cmd)
 
     def _calc_u(self, context, output):
@@ -669,22 +731,28 @@ class ExitTimeController(LeafSystem):
 
     # ------------------------------------------------------------- witnesses
     def DoGetWitnessFunctions(self, context):
-        # The goal ball is the ε-ball of the goal domain: in the goal domain the goal witness
-        # replaces the inner one; before it, entering the goal ball does not end the run (the
-        # Markov string goes domain by domain, as in the batch engine).
-        return self._witness_sets[self.plan_port.Eval(context).domains[0].is_goal]
+        # One witness, min(w_in, w_out) of the active domain (switch_witness_values): the goal
+        # ball is the ε-ball of the goal domain, so in the goal domain w_in is the goal witness;
+        # before it, entering the goal ball does not end the run (the Markov string goes domain
+        # by domain, as in the batch engine).
+        return self._witnesses
 
     def _x(self, context) -> np.ndarray:
         return self.x_port.Eval(context)
 
-    def _inner_value(self, context) -> float:
-        return inner_witness_value(self.plan_port.Eval(context), self._x(context))
+    def _switch_value(self, context) -> float:
+        return min(switch_witness_values(self.plan_port.Eval(context), self._x(context)))
 
-    def _outer_value(self, context) -> float:
-        return outer_witness_value(self.plan_port.Eval(context), self._x(context))
-
-    def _goal_value(self, context) -> float:
-        return goal_witness_value(self.plan_port.Eval(context), self._x(context))
+    def _on_switch(self, context, event, state):
+        """The merged witness fired: the sphere crossed is the one whose value is the smaller
+        (≈ 0; the other is ≥ R_i − ε_i − |that| > 0)."""
+        h = self.plan_port.Eval(context)
+        w_in, w_out = switch_witness_values(h, self._x(context))
+        if w_out < w_in:
+            return self._on_outer(context, event, state)
+        if h.active_is_goal:
+            return self._on_goal(context, event, state)
+        return self._on_inner(context, event, state)
 
     def _close(self, context, exit_kind: str):
         """(mode with the open segment closed by ``exit_kind``, t, x, energy).
@@ -887,23 +955,19 @@ class RecedingHorizonPlanner(LeafSystem):
             self._calc_active,
             prerequisites_of_calc={self.abstract_state_ticket(self._h_index)},
         )
-        self.inner_witness = self.MakeWitnessFunction(
-            "inner ε-sphere (replan)",
+        self.switch_witness = self.MakeWitnessFunction(
+            "ε-sphere (replan) or, with recover, outer sphere (recovery replan)",
             WitnessFunctionDirection.kPositiveThenNonPositive,
-            self._inner_value,
-            UnrestrictedUpdateEvent(self._on_inner),
+            self._switch_value,
+            UnrestrictedUpdateEvent(self._on_switch),
         )
-        self.outer_witness = self.MakeWitnessFunction(
-            "outer sphere (recovery replan)",
-            WitnessFunctionDirection.kPositiveThenNonPositive,
-            self._outer_value,
-            UnrestrictedUpdateEvent(self._on_outer),
-        )
+        # goal domain: nothing to replan at the goal ball (the controller ends the run), so only
+        # the outer sphere, and only with recover
         self._witnesses = {
-            (False, False): [self.inner_witness],
-            (False, True): [self.inner_witness, self.outer_witness],
+            (False, False): [self.switch_witness],
+            (False, True): [self.switch_witness],
             (True, False): [],
-            (True, True): [self.outer_witness],
+            (True, True): [self.switch_witness],
         }
 
     def horizon(self, context) -> Horizon:
@@ -922,11 +986,22 @@ class RecedingHorizonPlanner(LeafSystem):
     def DoGetWitnessFunctions(self, context):
         return self._witnesses[(self.horizon(context).active_is_goal, self.recover)]
 
-    def _inner_value(self, context) -> float:
-        return inner_witness_value(self.horizon(context), self.x_port.Eval(context))
+    def _planner_values(self, context) -> tuple[float, float]:
+        """(w_in, w_out) as the planner sees them: w_in disabled (+1) in the goal domain, w_out
+        disabled (+1) without ``recover``."""
+        h = self.horizon(context)
+        w_in, w_out = switch_witness_values(h, self.x_port.Eval(context))
+        return (1.0 if h.active_is_goal else w_in), (w_out if self.recover else 1.0)
 
-    def _outer_value(self, context) -> float:
-        return outer_witness_value(self.horizon(context), self.x_port.Eval(context))
+    def _switch_value(self, context) -> float:
+        return min(self._planner_values(context))
+
+    def _on_switch(self, context, event, state):
+        """The merged witness fired: replan after the sphere with the smaller value (≈ 0)."""
+        w_in, w_out = self._planner_values(context)
+        if w_out < w_in:
+            return self._on_outer(context, event, state)
+        return self._on_inner(context, event, state)
 
     def _advance(self, h: Horizon, x: np.ndarray) -> Horizon:
         """Advance past every ε-ball the state is already in (DESIGN.md §4); the domains passed

@@ -161,6 +161,20 @@ def test_controller_output_is_the_exit_law(free_scene):
             u = nav.controller.u_port.Eval(cctx)
             want = ep.control(np.array(x), d.center, d.eps, d.R, s=1.0, variant=variant, M=M)
             np.testing.assert_allclose(u, want, rtol=1e-12, atol=1e-14)
+            cmd = nav.controller.command_port.Eval(cctx)  # [u, ½ uᵀ a⁻¹ u], a = I
+            np.testing.assert_array_equal(cmd[:2], u)
+            assert cmd[2] == pytest.approx(0.5 * want.dot(want), rel=1e-12)
+        # beyond the outer sphere (met only while the outer exit is isolated) the bounded law
+        # is its value on the sphere, continued radially; the unbounded laws are undefined (NaN)
+        x = d.center + np.array([0.6, 0.8]) * d.R * (1 + 1e-6)
+        pctx.SetContinuousState(x)
+        u = nav.controller.u_port.Eval(cctx)
+        if variant == "bounded":
+            y = d.center + np.array([0.6, 0.8]) * d.R * (1 - 1e-12)
+            want = ep.control(y, d.center, d.eps, d.R, s=1.0, variant=variant, M=M)
+            np.testing.assert_allclose(u, want, rtol=1e-9)
+        else:
+            assert np.all(np.isnan(u))
 
 
 def test_exact_run_switches_on_every_sphere(free_scene):
@@ -257,8 +271,9 @@ def test_outer_exit_with_unbounded_inputs_ends_the_run(free_scene):
     x = d.center + np.array([d.R, 0.0])
     nav.plant.GetMyContextFromRoot(ctx).SetContinuousState(x)
     cctx = nav.controller.GetMyContextFromRoot(ctx)
-    assert nav.controller._outer_value(cctx) == pytest.approx(0.0, abs=1e-12)
-    status = nav.controller._on_outer(cctx, None, cctx.get_mutable_state())
+    # the merged witness min(w_in, w_out) is 0 there and its event dispatches to the outer exit
+    assert nav.controller._switch_value(cctx) == pytest.approx(0.0, abs=1e-12)
+    status = nav.controller._on_switch(cctx, None, cctx.get_mutable_state())
     assert status.severity() == EventStatus.Severity.kReachedTermination
     ms = nav.controller.final_markov_string(cctx)
     assert ms.termination == OUTER and ms.segments[-1].exit == OUTER
