@@ -37,7 +37,7 @@ from R inside which g < e^(−M): farther in, u_M ≈ s² g'/g repels like the e
 (|u| ~ s²/d_out) and is resolved as for it, with c_out (a floor δ > d* and c_diff stepped over
 that drift and the driftless Brownian bridge then overestimated the outer exits: 19 in 4000 paths
 for M = 20 and for M = 200, against an exact expectation of 3·10⁻⁴ and 10⁻⁸²; in 3-D a residual
-of 1 in 2000 paths remains for M = 20 with c_out = 0.02, none with c_out = 0.005). Crossings between grid points are
+of 1 in 2000 paths remained for M = 20 with c_out = 0.02, so ``bounded`` uses c_out = 0.01). Crossings between grid points are
 detected without bias: besides an end point beyond a sphere, a crossing of the radial distance
 y = r − ρ (ρ = ε or R) between two points with y₀, y₁ of the same sign is drawn with the Brownian-bridge probability
 
@@ -1009,20 +1009,23 @@ class StepControl:
     """Constants of the step-size rule (module docstring).
 
     c_diff: diffusive step near a sphere, h ≤ c_diff · d² / s̄²; c_out: the same at the outer sphere
-    for laws that repel from it (no floor there); c_drift: h ≤ c_drift · d / |b + u|;
+    for laws that repel from it (no floor there); c_out_bounded: c_out for the ``bounded`` law,
+    finer because its repelling zone next to R ends at d* (3-D, M = 20, 8000 paths: 1 spurious
+    outer exit with 0.02, none with 0.01); c_drift: h ≤ c_drift · d / |b + u|;
     floor: δ = floor · ε, the distance below which the step stops shrinking (Brownian-bridge
     crossing handles the rest); max_steps: a safety limit per path (reported as a timeout).
     """
 
     c_diff: float = 0.05
     c_out: float = 0.02
+    c_out_bounded: float = 0.01
     c_drift: float = 0.1
     floor: float = 0.1
     scheme: str = "heun"
     max_steps: int = 50_000_000
 
     def validate(self) -> StepControl:
-        for name in ("c_diff", "c_out", "c_drift", "floor"):
+        for name in ("c_diff", "c_out", "c_out_bounded", "c_drift", "floor"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and 0 < v <= 1):
                 raise InputError(f"step.{name}", f"must be a number in (0, 1], got {v!r}")
@@ -1451,6 +1454,7 @@ def simulate_batch(
     s_mg = np.full((P, S), np.nan)
     import time
 
+    c_out = float(step.c_out_bounded if code == ep.BOUNDED else step.c_out)
     t0 = time.perf_counter()
     scalar = (
         kernel != "general" and n in (2, 3) and sig.shape[1] == n and iso
@@ -1471,7 +1475,7 @@ def simulate_batch(
         _run_batch3(
             np.int64(first_path), np.int64(P), np.uint64(seed), np.int64(n), pad(x0), pad(centers),
             eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, pad(bc), has_drift, t_max,
-            dt_max, float(step.c_diff), float(step.c_out), float(step.c_drift), float(step.floor),
+            dt_max, float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
             code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),
             do_clear, pad(oc), orad, pad(wc), float(wr),
             term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
@@ -1481,7 +1485,7 @@ def simulate_batch(
         _run_batch(
             np.int64(first_path), np.int64(P), np.uint64(seed), x0, centers, eps, R, np.int64(code),
             float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, nparams, nell, na, t_max, dt_max,
-            float(step.c_diff), float(step.c_out), float(step.c_drift), float(step.floor),
+            float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
             code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
             wc, float(wr),
             term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,

@@ -165,13 +165,6 @@ def test_random_sphere_worlds(seed, n, k, log_s):
     assert not bad, sorted(bad)
 
 
-RESIDUAL = pytest.mark.xfail(
-    strict=False,
-    reason="3-D, M = 20: a residual discretisation bias of ~1 outer exit in 2000 paths remains with "
-    "c_out = 0.02 (none with 0.005; 0 in 20000 paths of another seed); see srhc_drake/engine.py",
-)
-
-
 @pytest.mark.parametrize(
     ("n", "M"),
     [
@@ -179,7 +172,7 @@ RESIDUAL = pytest.mark.xfail(
         (2, 20.0),
         (2, 200.0),
         (3, 10.0),
-        pytest.param(3, 20.0, marks=RESIDUAL),
+        (3, 20.0),
         (3, 200.0),
     ],
 )
