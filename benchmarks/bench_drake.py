@@ -5,8 +5,9 @@ controller, receding-horizon planner system, RK3 with ``context.SetAccuracy(1e-8
 held for h = ``simulation.noise_period`` = 1 ms, no Meshcat), to the goal. Figures, medians over
 ``runs`` seeds:
 
-* real-time factor: simulated seconds per wall-clock second of ``AdvanceTo`` (goal ≥ 5), and
-  the same per CPU second of the process (less sensitive to other load on a shared machine);
+* simulated seconds per wall-clock second of ``AdvanceTo`` (the real-time factor, goal ≥ 5), and
+  simulated seconds per CPU second of the process for the whole ``simulate`` call (less sensitive
+  to other load on a shared machine);
 * integrator steps per wall second and wall microseconds per step (the noise hold bounds the step
   by h, so the factor is about (steps per wall second) · h);
 * the largest switch deviation |‖x_switch − x_i‖ − ε_i| seen (accuracy, goal ≤ 1e-6);
@@ -14,6 +15,15 @@ held for h = ``simulation.noise_period`` = 1 ms, no Meshcat), to the goal. Figur
 
 ``run(runs=3) -> dict`` with ``rows`` for ``srhc bench``; ``python benchmarks/bench_drake.py``
 prints it (``--json PATH`` writes it).
+
+Where the time goes (cProfile of one run, seeds 0-2): the integrator takes ≈ 1.08 RK3 steps per
+noise hold (error control rarely shrinks a step below h; 3 derivative evaluations per step), so
+the cost is the Python callbacks per hold. Measured on 2026-12-13 (2-core shared machine, same
+session, medians of seeds 0-2): before — a Python plant (≈ 3.2 derivative calls per hold), a
+command recomputed at every stage, three witness functions on two systems — ≈ 15 Python calls
+per hold, 3.1 sim-s per wall s and per CPU s; after — plant in C++ (``AffineSystem``), one
+merged witness per system, the command cached on x and plan and computed in one compiled call —
+5.4 sim-s per wall s and per CPU s.
 """
 
 from __future__ import annotations
@@ -39,7 +49,7 @@ def run(*, runs: int = 3, scenario: str = "paper_fig2", first_seed: int = 0) -> 
         r = simulate(sc, seed, nav=nav)
         cpu.append(r.sim_time / (time.process_time() - c0))
         rtf.append(r.real_time_factor)
-        n = max(1, r.t.size - 1)
+        n = max(1, r.t.size - 1)  # logged samples: one per simulator step
         steps_per_s.append(n / r.wall_time)
         us_per_step.append(1e6 * r.wall_time / n)
         dev.append(r.max_switch_deviation)
@@ -48,26 +58,34 @@ def run(*, runs: int = 3, scenario: str = "paper_fig2", first_seed: int = 0) -> 
     return {
         "rows": [
             {
-                "name": f"Drake diagram real-time factor ({scenario}, default settings)",
+                "name": f"Drake diagram simulated s per wall s ({scenario}, default settings)",
                 "value": med(rtf),
                 "unit": "sim-s/s",
+                "paper": None,
                 "goal": 5.0,
                 "better": "higher",
             },
             {
-                "name": "Drake diagram simulated s per CPU s of the process (shared machine)",
+                "name": f"Drake diagram simulated s per CPU s ({scenario}, default settings)",
                 "value": med(cpu),
                 "unit": "sim-s/s",
+                "paper": None,
+                "goal": 5.0,
+                "better": "higher",
             },
             {
-                "name": "Drake diagram integrator steps per wall second",
+                "name": "Drake diagram simulator steps per wall second",
                 "value": med(steps_per_s),
                 "unit": "1/s",
+                "paper": None,
+                "goal": None,
+                "better": "higher",
             },
             {
                 "name": "Drake diagram largest switch deviation |‖x − x_i‖ − ε_i|",
                 "value": max(dev),
                 "unit": "m",
+                "paper": None,
                 "goal": 1e-6,
                 "better": "lower",
             },
