@@ -6,7 +6,7 @@ Wiring only (the systems are in :mod:`srhc_drake.systems`, the mathematics in
     RandomSource(kGaussian, m, h) ─► Gain(1/√h) ─► plant.w
     plant.x ─► controller.x, planner.x, loggers, visualizer
     planner.plan ─► controller.plan, visualizer
-    controller.command = [u, ½ uᵀ a⁻¹ u] ─► Demultiplexer ─► u: plant.u, logger
+    controller.command = [u, ½ uᵀ a⁻¹ u] ─► Demultiplexer ─► u: plant.u (, logger)
                                                       └► Integrator (energy) ─► controller.energy
 
 The noise source holds N(0, 1) samples for h = ``scenario.simulation.noise_period`` seconds, so
@@ -100,7 +100,7 @@ class NavigationDiagram:
     noise: object
     noise_gain: object
     x_logger: object
-    u_logger: object
+    u_logger: object | None
     visualizer: object | None
     scenario: object
     variant: str
@@ -116,13 +116,18 @@ def build_navigation_diagram(
     plan=None,
     noise_period: float | None = None,
     plan_seed: int | None = None,
+    log_controls: bool = False,
 ) -> NavigationDiagram:
-    """Wire noise → plant ↔ controller ↔ planner (+ loggers of x and u, + Meshcat visualizer).
+    """Wire noise → plant ↔ controller ↔ planner (+ logger of x, + Meshcat visualizer).
 
     ``controller``: exact | paper | bounded | numerical (None: the scenario's own);
     ``M``: the bounded penalty (default ``scenario.controller.M``); ``meshcat``: a
     ``pydrake.geometry.Meshcat`` to draw on (None: no visualizer); ``plan``: see
-    :func:`make_plan_source`; ``noise_period``: h (default ``scenario.simulation.noise_period``).
+    :func:`make_plan_source`; ``noise_period``: h (default ``scenario.simulation.noise_period``);
+    ``log_controls``: also log u at every step (``u_logger``). Without it :func:`simulate`
+    evaluates u at the logged states after the run (:meth:`ExitTimeController.controls`, the
+    same values): a logger of u costs one more Python call of the controller per step, since
+    the noise update between two steps invalidates the cached command.
     """
     variant = scenario.check_controller(controller)
     h = float(scenario.simulation.noise_period if noise_period is None else noise_period)
@@ -156,8 +161,10 @@ def build_navigation_diagram(
     builder.Connect(planner.plan_port, ctrl.plan_port)
     x_log = LogVectorOutput(plant.x_port, builder)
     x_log.set_name("x_logger")
-    u_log = LogVectorOutput(u_out, builder)
-    u_log.set_name("u_logger")
+    u_log = None
+    if log_controls:
+        u_log = LogVectorOutput(u_out, builder)
+        u_log.set_name("u_logger")
     vis = None
     if meshcat is not None:
         from srhc_drake.visualization import NavigationVisualizer
@@ -176,7 +183,8 @@ def build_navigation_diagram(
 class SimulationResult:
     """One run: logged samples, the Markov string and how it ended.
 
-    ``t`` (N,), ``x`` (N, n), ``u`` (N, n): the logged samples (one per integrator step);
+    ``t`` (N,), ``x`` (N, n): the logged samples (one per simulator step); ``u`` (N, n): the
+    control at them (logged, or evaluated after the run with the laws the controller used);
     ``markov``: the Markov string (r_max and min_clearance filled from the log);
     ``termination``: goal | outer | timeout; ``max_switch_deviation``: the largest
     |‖x_switch − x_i‖ − ε_i| over the recorded inner exits; ``wall_time``: seconds of
@@ -230,12 +238,15 @@ def simulate(
     noise_period: float | None = None,
     nav: NavigationDiagram | None = None,
     record: bool = False,
+    log_controls: bool = False,
 ) -> SimulationResult:
     """Simulate one seeded run of the navigation diagram until the goal, an outer exit with
     unbounded inputs, or ``t_max`` (default ``scenario.simulation.t_max``).
 
     ``nav``: reuse an already built diagram (its plan source is restarted). ``progress``: a tqdm
     bar of simulated time. ``record``: with Meshcat, record the animation for a replay.
+    ``log_controls``: see :func:`build_navigation_diagram` (ignored with ``nav``).
+    ``wall_time`` covers ``AdvanceTo`` and reading the logs (u included).
     """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise InputError("seed", f"must be a non-negative integer, got {seed!r}")
@@ -253,6 +264,7 @@ def simulate(
             meshcat=meshcat,
             plan=plan,
             noise_period=noise_period,
+            log_controls=log_controls,
         )
     t_max = float(scenario.simulation.t_max if t_max is None else t_max)
     if not (math.isfinite(t_max) and t_max > 0):
@@ -285,16 +297,18 @@ def simulate(
                     break
     else:
         sim.AdvanceTo(t_max)
-    wall = time.perf_counter() - t0
     h = nav.planner.horizon(nav.planner.GetMyContextFromRoot(context))
     ms = nav.controller.final_markov_string(
         nav.controller.GetMyContextFromRoot(context), failed=bool(h.failure)
     )
     xl = nav.x_logger.FindLog(context)
-    ul = nav.u_logger.FindLog(context)
     t = xl.sample_times().copy()
     X = xl.data().T.copy()
-    U = ul.data().T.copy()
+    if nav.u_logger is not None:
+        U = nav.u_logger.FindLog(context).data().T.copy()
+    else:
+        U = nav.controller.controls(ms.segments, t, X)
+    wall = time.perf_counter() - t0
     if nav.visualizer is not None and record:
         nav.visualizer.stop_recording(X)
     ms = finalize_markov_string(ms, t, X, scenario.clearance)

@@ -552,6 +552,10 @@ class _NumericalLaw:
         cmd[-1] = 0.5 * u.dot(self.a_inv @ u)
 
 
+def _law_key(center, eps: float, R: float) -> tuple:
+    return (np.asarray(center, dtype=float).tobytes(), float(eps), float(R))
+
+
 class ExitTimeController(LeafSystem):
     """The hybrid exit-time optimal controller (see the module docstring).
 
@@ -603,6 +607,7 @@ class ExitTimeController(LeafSystem):
         self._sigma = sigma
         self._grid = grid
         self._laws: dict[int, tuple[HorizonDomain, object]] = {}
+        self._laws_by_key: dict[tuple, object] = {}
         self._cmd = np.zeros(n + 1)
         self._inv_s2 = None if self._s2 is None else 1.0 / self._s2
         self._last_domain = None
@@ -698,6 +703,38 @@ class ExitTimeController(LeafSystem):
                 )
             )
         self._laws[id(domain)] = (domain, law)
+        self._laws_by_key[_law_key(domain.center, domain.eps, domain.R)] = law
+        return law
+
+    def controls(self, segments: Sequence[Segment], t: np.ndarray, X: np.ndarray) -> np.ndarray:
+        """u at logged samples (t_k, x_k) of a run, (N, n): the law of the segment active at t_k
+        — the first segment with t_k ≤ t_exit, since a sample at a switch time is taken before
+        the switch is applied — evaluated by the code of the ``command`` output (the laws this
+        controller used, so the values are those it output at these states)."""
+        X = np.ascontiguousarray(X, dtype=float)
+        U = np.empty_like(X)
+        if not len(segments) or not len(t):
+            U[:] = np.nan
+            return U
+        t_exit = np.array([s.t_exit for s in segments])
+        seg_of = np.minimum(np.searchsorted(t_exit, t, side="left"), len(segments) - 1)
+        cmd = np.empty(self.n + 1)
+        laws = {}
+        for k, j in enumerate(seg_of):
+            law = laws.get(j)
+            if law is None:
+                s = segments[j]
+                law = laws[j] = self.law_at(s.center, s.eps, s.R).command
+            law(X[k], cmd)
+            U[k] = cmd[: self.n]
+        return U
+
+    def law_at(self, center, eps: float, R: float):
+        """The law of the domain (center, ε, R): the one already built for it, else a new one."""
+        law = self._laws_by_key.get(_law_key(center, eps, R))
+        if law is None:
+            c = np.ascontiguousarray(np.asarray(center, dtype=float))
+            law = self.law(HorizonDomain(-1, c, float(eps), float(R)))
         return law
 
     def prepare(self, horizon: Horizon) -> None:

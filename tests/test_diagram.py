@@ -78,6 +78,15 @@ def test_paper_fig2_run_passes_the_per_run_checks(run0, scenario):
     assert v.all_hold, v.table()
 
 
+def test_controls_evaluated_after_the_run_equal_the_logged_ones(run0, scenario):
+    """Without a u logger simulate evaluates u at the logged states with the law of the segment
+    active at each sample; a run with the logger must give the same path and the same u."""
+    logged = simulate(scenario, 0, log_controls=True)
+    np.testing.assert_array_equal(logged.x, run0.x)
+    np.testing.assert_array_equal(logged.u, run0.u)
+    assert np.all(np.isfinite(run0.u))
+
+
 def test_reused_diagram_gives_the_same_run(scenario):
     """A diagram reused for a second run (its receding-horizon source restarted) reproduces the
     run of a freshly built one."""

@@ -237,8 +237,12 @@ def test_bounded_inputs_recover_after_outer_exits():
     and the run goes on. If a recovery replan is impossible (the exit state too close to an
     obstacle for the planner) the run ends there as an outer exit, with the reason."""
     sc = load_scenario("paper_fig2")
-    r = simulate(sc, 0, controller="bounded", M=1.0, t_max=60.0)
+    nav = build_navigation_diagram(sc, controller="bounded", M=1.0, log_controls=True)
+    r = simulate(sc, 0, nav=nav, t_max=60.0)
     ms = r.markov
+    # u logged at every step equals u evaluated after the run from the Markov string's segments
+    # (what simulate does without a u logger), across the recoveries
+    np.testing.assert_array_equal(r.u, nav.controller.controls(ms.segments, r.t, r.x))
     outer = [i for i, s in enumerate(ms.segments) if ms.segments[i].exit == OUTER]
     assert r.recoveries >= 1 and ms.recoveries == r.recoveries
     assert len(outer) == r.recoveries + (1 if r.failure else 0)
