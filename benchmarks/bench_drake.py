@@ -5,25 +5,31 @@ controller, receding-horizon planner system, RK3 with ``context.SetAccuracy(1e-8
 held for h = ``simulation.noise_period`` = 1 ms, no Meshcat), to the goal. Figures, medians over
 ``runs`` seeds:
 
-* simulated seconds per wall-clock second of ``AdvanceTo`` (the real-time factor, goal ≥ 5), and
+* simulated seconds per wall-clock second of ``AdvanceTo`` plus reading the logs (the real-time
+  factor, ``SimulationResult.real_time_factor``, goal ≥ 5), and
   simulated seconds per CPU second of the process for the whole ``simulate`` call (less sensitive
   to other load on a shared machine);
-* integrator steps per wall second and wall microseconds per step (the noise hold bounds the step
-  by h, so the factor is about (steps per wall second) · h);
+* simulator steps (logged samples) per wall second and wall microseconds per step (the noise
+  hold bounds the step by h, so the factor is about (steps per wall second) · h);
 * the largest switch deviation |‖x_switch − x_i‖ − ε_i| seen (accuracy, goal ≤ 1e-6);
 * the build time of the diagram (planner included; the navigation-function choice is cached).
 
 ``run(runs=3) -> dict`` with ``rows`` for ``srhc bench``; ``python benchmarks/bench_drake.py``
 prints it (``--json PATH`` writes it).
 
-Where the time goes (cProfile of one run, seeds 0-2): the integrator takes ≈ 1.08 RK3 steps per
-noise hold (error control rarely shrinks a step below h; 3 derivative evaluations per step), so
-the cost is the Python callbacks per hold. Measured on 2026-12-13 (2-core shared machine, same
-session, medians of seeds 0-2): before — a Python plant (≈ 3.2 derivative calls per hold), a
-command recomputed at every stage, three witness functions on two systems — ≈ 15 Python calls
-per hold, 3.1 sim-s per wall s and per CPU s; after — plant in C++ (``AffineSystem``), one
-merged witness per system, the command cached on x and plan and computed in one compiled call —
-5.4 sim-s per wall s and per CPU s.
+Where the time goes (cProfile and call counts of one run, seeds 0-2): the integrator takes
+≈ 1.08 RK3 steps per noise hold h (error control rarely shrinks a step below h; 3 derivative
+evaluations per step), so the cost is the number of Python callbacks per hold, each ≈ 5 µs of
+pybind11 dispatch on top of its body. Measured on 2026-12-13 (2-core shared machine, the same
+session, medians of 3 × seeds 0-2):
+
+* before: Python plant (3.2 derivative calls per hold), the command recomputed on every
+  evaluation and once more for the u logger, three witness functions on two systems ≈ 15 Python
+  calls per hold: 3.1 sim-s per wall s, 3.1 per CPU s;
+* after: plant in C++ (``AffineSystem``), command cached on x and plan and computed in one
+  compiled call, one merged witness per system, u evaluated after the run instead of logged
+  ≈ 8 calls per hold (3.2 command, 3 witness, 2 ``DoGetWitnessFunctions``): 6.2 sim-s per wall s
+  (6.0-7.6 over the seeds), 6.1 per CPU s. Markov strings bit-identical.
 """
 
 from __future__ import annotations

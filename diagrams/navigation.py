@@ -4,7 +4,7 @@ Wiring only (the systems are in :mod:`srhc_drake.systems`, the mathematics in
 :mod:`srhc_drake.exit_problem`, :mod:`srhc_drake.numerical_exit` and :mod:`srhc_drake.domains`)::
 
     RandomSource(kGaussian, m, h) ─► Gain(1/√h) ─► plant.w
-    plant.x ─► controller.x, planner.x, loggers, visualizer
+    plant.x ─► controller.x, planner.x, x logger, visualizer
     planner.plan ─► controller.plan, visualizer
     controller.command = [u, ½ uᵀ a⁻¹ u] ─► Demultiplexer ─► u: plant.u (, logger)
                                                       └► Integrator (energy) ─► controller.energy
@@ -188,7 +188,7 @@ class SimulationResult:
     ``markov``: the Markov string (r_max and min_clearance filled from the log);
     ``termination``: goal | outer | timeout; ``max_switch_deviation``: the largest
     |‖x_switch − x_i‖ − ε_i| over the recorded inner exits; ``wall_time``: seconds of
-    ``AdvanceTo``; ``sim_time``: simulated seconds; ``replans``, ``recoveries``: planner counts;
+    ``AdvanceTo`` and reading the logs; ``sim_time``: simulated seconds; ``replans``, ``recoveries``: planner counts;
     ``waypoints``: centres of every domain that was active; ``failure``: why a recovery replan
     was impossible (bounded inputs), else empty.
     """
