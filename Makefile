@@ -34,7 +34,7 @@ test: venv system-deps lint
 	$(BIN)/python -m pytest -q
 
 bench: venv
-	$(BIN)/srhc bench --json out/bench/bench.json --markdown out/bench/bench.md
+	$(BIN)/srhc bench --full --json out/bench/bench.json --markdown out/bench/bench.md
 
 clean:
 	rm -rf $(VENV) out build *.egg-info
