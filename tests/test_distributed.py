@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 import pytest
+from scenes import SMALL_SCENE
 
 from analysis import montecarlo as mc
 from analysis import studies as st
@@ -23,20 +24,7 @@ from srhc_drake.scenario import scenario_from_yaml
 
 pytest.importorskip("distributed")
 
-SCENE = """
-name: small
-n: 2
-workspace: {center: [0.0, 0.0], radius: 10.0}
-obstacles:
-  - {center: [-1.5, 1.6], radius: 0.5}
-start: [-3.0, 0.0]
-goal: [0.0, 0.0]
-goal_tolerance: 0.2
-drift: {kind: zero}
-diffusion: {kind: scalar, scale: 0.5}
-controller: {variant: exact, M: 2.0}
-simulation: {t_max: 100.0}
-"""
+SCENE = SMALL_SCENE
 RUNS, CHUNK = 480, 30
 
 

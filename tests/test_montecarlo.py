@@ -13,6 +13,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from scenes import SMALL_SCENE
 from scipy.stats import binom
 
 from analysis import montecarlo as mc
@@ -22,21 +23,7 @@ from srhc_drake.errors import InputError
 from srhc_drake.navigation import NavigationFunction, SphereWorld
 from srhc_drake.scenario import scenario_from_yaml
 
-SCENE = """
-name: line
-n: 2
-workspace: {center: [0.0, 0.0], radius: 10.0}
-obstacles:
-  - {center: [-1.5, 1.6], radius: 0.5}
-start: [-3.0, 0.0]
-goal: [0.0, 0.0]
-goal_tolerance: 0.2
-drift: {kind: zero}
-diffusion: {kind: scalar, scale: 0.5}
-planner: {gamma_slope: 0.001}
-controller: {variant: exact, M: 2.0}
-simulation: {t_max: 100.0}
-"""
+SCENE = SMALL_SCENE
 
 
 @pytest.fixture(scope="module")

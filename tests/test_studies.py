@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scenes import SMALL_SCENE
 
 from analysis import montecarlo as mc
 from analysis import studies as st
@@ -25,20 +26,7 @@ from srhc_drake.domains import plan_scenario
 from srhc_drake.errors import InputError
 from srhc_drake.scenario import scenario_from_yaml
 
-SCENE = """
-name: small
-n: 2
-workspace: {center: [0.0, 0.0], radius: 10.0}
-obstacles:
-  - {center: [-1.5, 1.6], radius: 0.5}
-start: [-3.0, 0.0]
-goal: [0.0, 0.0]
-goal_tolerance: 0.2
-drift: {kind: zero}
-diffusion: {kind: scalar, scale: 0.5}
-controller: {variant: exact, M: 2.0}
-simulation: {t_max: 100.0}
-"""
+SCENE = SMALL_SCENE
 SRHC = [sys.executable, "-m", "srhc_drake.cli"]
 RUNS, CHUNK = 600, 20
 
