@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from scenes import LINE_SCENE_TEMPLATE
 
 from analysis.conditions import (
     analyze_domains,
@@ -20,19 +21,7 @@ from srhc_drake.errors import InputError
 from srhc_drake.navigation import NavigationFunction, SphereWorld
 from srhc_drake.scenario import load_scenario, scenario_from_yaml
 
-SCENE = """
-name: line
-n: 2
-workspace: {{center: [0.0, 0.0], radius: 10.0}}
-obstacles:
-  - {{center: {obstacle}, radius: {radius}}}
-start: [-3.0, 0.0]
-goal: [0.0, 0.0]
-goal_tolerance: 0.2
-drift: {{kind: zero}}
-diffusion: {{kind: scalar, scale: 0.5}}
-planner: {{gamma_slope: 0.001, spacing: 1.0}}
-"""
+SCENE = LINE_SCENE_TEMPLATE
 
 
 def scene(obstacle="[0.0, 4.0]", radius=0.5):

@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from scenes import LINE_SCENE_TEMPLATE
 
 from analysis.runs import CHECKS, check_run
 from srhc_drake.errors import InputError
@@ -192,19 +193,7 @@ def test_bad_arguments():
         check_run(good_string(), gamma_slope=-1.0)
 
 
-SCENE = """
-name: line
-n: 2
-workspace: {{center: [0.0, 0.0], radius: 10.0}}
-obstacles:
-  - {{center: {obstacle}, radius: {radius}}}
-start: [-3.0, 0.0]
-goal: [0.0, 0.0]
-goal_tolerance: 0.2
-drift: {{kind: zero}}
-diffusion: {{kind: scalar, scale: 0.5}}
-planner: {{gamma_slope: 0.001}}
-"""
+SCENE = LINE_SCENE_TEMPLATE
 
 
 def test_engine_runs_pass_on_a_valid_plan():
