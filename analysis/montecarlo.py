@@ -30,10 +30,20 @@ each path reproducible from (seed, path index)) or run by run with the Drake dia
 
 Segments that ended in a time-out are left out of the per-domain energy statistics (their
 energy is truncated) and counted. :func:`bounded_sweep` runs the bounded variant over several M.
+
+Assembly: the runs are simulated in chunks (:func:`compute_chunk`); each chunk is reduced where
+it was computed to its digest (:func:`digest_chunk`) and a :class:`StudyAssembler` takes the
+digests in any order and computes the statistics at the end. Every statistic depends only on the
+multiset of runs: sums are correctly rounded (:func:`fsum`, equal to ``math.fsum`` bit for bit),
+counts exact, quantiles, minima and maxima order statistics. So a study is the same, bit for bit,
+whatever its chunk size, the order in which the chunks arrive, or where they were computed
+(:mod:`analysis.studies`: durable and distributed studies).
 """
 
 from __future__ import annotations
 
+import bisect
+import copy
 import dataclasses
 import json
 import math
@@ -42,6 +52,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from srhc_drake import exit_problem as ep
 from srhc_drake.errors import InputError
@@ -50,10 +61,13 @@ __all__ = [
     "VariantStudy",
     "clopper_pearson",
     "summary",
+    "fsum",
     "run_study",
     "prepare_study",
     "compute_chunk",
     "assemble_study",
+    "digest_chunk",
+    "StudyAssembler",
     "StudyContext",
     "bounded_sweep",
     "compare",
@@ -68,6 +82,103 @@ EXIT_CODES = {"inner": 0, "outer": 1, "timeout": 2}
 
 
 # ------------------------------------------------------------------ statistics
+#: exponent bins of the exact accumulator: 2047 biased exponents, room above for the carries
+_EXACT_BINS = 2048 + 128
+#: a biased exponent from which on a value (|x| ≥ 2^907) is left to math.fsum: below it no
+#: partial sum of fewer than 2^60 values can overflow, in math.fsum or here
+_EXACT_MAX_EXPONENT = 1982
+
+
+@njit(cache=True)
+def _exact_bins(bits):
+    """Σx exactly, for the float64 x whose bit patterns are ``bits`` (int64): ``acc[e]`` holds an
+    integer with Σx = Σ_e acc[e]·2^(e − 1075), e the biased exponent (1 for subnormals) and each
+    x = ±m·2^(e − 1075) with its 53-bit significand m. Every 1000 values the bins are carried
+    (acc[e] = q·2^53 + r → acc[e] = r, acc[e + 53] += q), so no int64 overflows. Returns
+    (acc, False) at a NaN, an infinity or |x| ≥ 2^907 (left to math.fsum)."""
+    acc = np.zeros(_EXACT_BINS, np.int64)
+    c = 0
+    for k in range(bits.size):
+        v = bits[k]
+        e = (v >> 52) & 0x7FF
+        if e >= _EXACT_MAX_EXPONENT:
+            return acc, False
+        m = v & 0xFFFFFFFFFFFFF
+        if e == 0:
+            e = 1
+        else:
+            m |= 1 << 52
+        acc[e] += -m if v < 0 else m
+        c += 1
+        if c == 1000:
+            for j in range(acc.size - 53):
+                q = acc[j] >> 53
+                if q != 0:
+                    acc[j] -= q << 53
+                    acc[j + 53] += q
+            c = 0
+    return acc, True
+
+
+def _exact_scaled(a: np.ndarray) -> int | None:
+    """Σa·2^1074 as an exact integer (every float64 is an integer multiple of 2^−1074), or None
+    when ``a`` holds a value :func:`_exact_bins` leaves to math.fsum."""
+    acc, ok = _exact_bins(np.ascontiguousarray(a, dtype=np.float64).reshape(-1).view(np.int64))
+    if not ok:
+        return None
+    nz = np.nonzero(acc)[0]
+    return sum(v << (e - 1) for e, v in zip(nz.tolist(), acc[nz].tolist()))
+
+
+def _scaled_to_float(s: int) -> float:
+    """The float nearest to s·2^−1074 (ties to even: Python's int / int is correctly rounded)."""
+    return s / (1 << 1074) if s else 0.0
+
+
+def fsum(x) -> float:
+    """Correctly rounded Σx of a float array, equal bit for bit to ``math.fsum(x.tolist())``
+    (round to nearest, ties to even; an exact zero is +0.0) and about 20× faster: the exact sum
+    is accumulated in integer exponent bins (:func:`_exact_bins`) and rounded once. Arrays with a
+    NaN, an infinity or a huge value (|x| ≥ 2^907) go to math.fsum itself, for its special
+    values and its errors (``-inf + inf``, intermediate overflow)."""
+    a = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
+    s = _exact_scaled(a)
+    return math.fsum(a.tolist()) if s is None else _scaled_to_float(s)
+
+
+class _ExactSum:
+    """Σ of the values of several arrays, correctly rounded once at the end (the fsum of all
+    of them, whatever the order in which the arrays come)."""
+
+    def __init__(self):
+        self.scaled = 0
+        self.special: list[np.ndarray] = []  # arrays left to math.fsum
+
+    def add(self, a) -> None:
+        a = np.asarray(a, float)
+        s = _exact_scaled(a)
+        if s is None:
+            self.special.append(a.reshape(-1).copy())
+        else:
+            self.scaled += s
+
+    def merge(self, other: _ExactSum) -> None:
+        self.scaled += other.scaled
+        self.special += other.special
+
+    def value(self) -> float:
+        if not self.special:
+            return _scaled_to_float(self.scaled)
+        # math.fsum of the special arrays and of floats that add up exactly to the rest
+        parts, s = [], self.scaled
+        while s:
+            f = _scaled_to_float(s)
+            parts.append(f)
+            num, den = f.as_integer_ratio()  # den a power of two ≤ 2^1074
+            s -= num * ((1 << 1074) // den)
+        return math.fsum([*parts, *(v for a in self.special for v in a.tolist())])
+
+
 def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
     """Exact binomial confidence interval for p from k successes in n trials (Clopper–Pearson)."""
     from scipy.stats import beta
@@ -86,15 +197,16 @@ QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 def summary(x) -> dict:
     """n, mean, standard error s/√n, standard deviation, min, max and quantiles of finite x.
 
-    The mean Σx/n and s² = Σ(x − mean)²/(n − 1) use correctly rounded sums (math.fsum).
+    The mean Σx/n and s² = Σ(x − mean)²/(n − 1) use correctly rounded sums (:func:`fsum`, equal
+    to math.fsum), so the result does not depend on the order of x.
     """
     x = np.asarray(x, float)
     x = x[np.isfinite(x)]
     n = int(x.size)
     if n == 0:
         return {"n": 0, "mean": math.nan, "se": math.nan, "std": math.nan}
-    mean = math.fsum(x.tolist()) / n  # correctly rounded: independent of the order of x
-    sd = math.sqrt(math.fsum(((x - mean) ** 2).tolist()) / (n - 1)) if n > 1 else math.nan
+    mean = fsum(x) / n
+    sd = math.sqrt(fsum((x - mean) ** 2) / (n - 1)) if n > 1 else math.nan
     q = np.quantile(x, QUANTILES)
     return {
         "n": n,
@@ -600,7 +712,8 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
     return cols, engine_seconds
 
 
-#: above this many (runs × domains) run_study keeps its chunks on disk while it runs
+#: the assembly holds at most this many segments' values in memory; beyond, it spills them to
+#: files in a temporary directory (bounded memory for any number of runs)
 SPILL_SEGMENTS = 2_000_000
 
 
@@ -629,10 +742,10 @@ def run_study(
     Drake, their logged trajectory) for the plots. ``engine_options``: extra keyword arguments of
     :func:`srhc_drake.engine.simulate_scenario`.
 
-    The runs are simulated in chunks (:func:`compute_chunk`) and the statistics assembled from the
-    chunks in path order (:func:`assemble_study`) with correctly rounded sums, so the result does
-    not depend on ``chunk``; :mod:`analysis.studies` runs the same chunks durably (to disk, with
-    resume) or on Dask workers.
+    The runs are simulated in chunks (:func:`compute_chunk`), each reduced at once to its digest
+    (:func:`digest_chunk`) and fed to a :class:`StudyAssembler`, whose statistics use correctly
+    rounded sums, so the result does not depend on ``chunk``; :mod:`analysis.studies` runs the
+    same chunks durably (to disk, with resume) or on Dask workers.
     """
     ctx = prepare_study(
         scenario, plan, variant, runs=runs, seed=seed, engine=engine, M=M, verdicts=verdicts,
@@ -644,39 +757,20 @@ def run_study(
 
     t0 = time.perf_counter()
     engine_seconds = 0.0
-    chunks = []
-    # large studies keep their chunks in a temporary directory, not in memory (bounded RSS)
-    spill = None
-    if runs * len(ctx.domains) > SPILL_SEGMENTS:
-        import tempfile
-
-        from analysis.studies import encode_chunk
-
-        spill = tempfile.TemporaryDirectory(prefix="srhc-study-")
     bar = tqdm(
         total=runs, unit="run", desc=f"{engine} {ctx.variant}", disable=not progress, leave=False
     )
-    try:
-        for first in range(0, runs, int(chunk)):
-            m = min(int(chunk), runs - first)
-            cols, es = compute_chunk(ctx, first, m)
-            engine_seconds += es
-            if spill is not None:
-                path = os.path.join(spill.name, f"chunk-{first:012d}.npz")
-                with open(path, "wb") as f:
-                    f.write(encode_chunk(cols))
-                chunks.append(path)
-            else:
-                chunks.append(cols)
-            bar.update(m)
-        bar.close()
-        return assemble_study(
-            ctx, chunks, wall=time.perf_counter() - t0, engine_seconds=engine_seconds
-        )
-    finally:
-        bar.close()
-        if spill is not None:
-            spill.cleanup()
+    with StudyAssembler(ctx) as asm:
+        try:
+            for first in range(0, runs, int(chunk)):
+                m = min(int(chunk), runs - first)
+                cols, es = compute_chunk(ctx, first, m)
+                engine_seconds += es
+                asm.add(digest_chunk(ctx, cols))
+                bar.update(m)
+        finally:
+            bar.close()
+        return asm.finish(wall=time.perf_counter() - t0, engine_seconds=engine_seconds)
 
 
 def _open_chunks(chunks):
@@ -690,234 +784,442 @@ def _open_chunks(chunks):
 
 
 def _fsum_mean(v) -> float:
-    """Correctly rounded mean of v (math.fsum): the same whatever order the values came in."""
+    """Correctly rounded mean of v (:func:`fsum`): the same whatever order the values came in."""
     v = np.asarray(v, float)
     if v.size == 0:
         return math.nan
     try:
-        return math.fsum(v.tolist()) / v.size
+        return fsum(v) / v.size
     except ValueError:  # inf − inf
         return math.nan
 
 
+#: the per-run columns the assembly keeps (a few per run), with their dtypes
+RUN_KEEP = {
+    "termination": np.int8, "t_end": np.float64, "energy": np.float64,
+    "min_clearance": np.float64, "clearance_bound": np.float64, "switches": np.int64,
+    "recoveries": np.int64, "run_theory": np.float64, "run_exact": np.float64,
+    "run_outer": np.int64,
+}  # fmt: skip
+#: per domain, the values of its segments that did not time out (``outer``: exit was outer)
+SEG_KEEP = {
+    "dwell": np.float64, "energy": np.float64, "outer": np.bool_, "theory": np.float64,
+    "exact": np.float64,
+}  # fmt: skip
+
+
+def digest_chunk(ctx: StudyContext, cols) -> dict:
+    """The compact reduction of one chunk's columns (:func:`compute_chunk`) that
+    :class:`StudyAssembler` needs — computed where the chunk is (a Dask worker), so the process
+    that assembles the study does little per chunk.
+
+    Holds: ``first``, ``count``; the per-run columns :data:`RUN_KEEP`; the segments grouped by plan
+    domain (stable: in path order within a domain), those that did not time out with their
+    :data:`SEG_KEEP` values (``seg_*``, domain i at ``seg_offsets[i]:seg_offsets[i + 1]``) and, for
+    ``bounded``, every segment's outer-exit probability ``p_out`` (at ``p_offsets``); the
+    non-NaN ``p_out`` of segments outside the plan's domains (``p_extra``: Drake recoveries); per
+    domain the inner/outer/time-out exit counts (``tallies``), the outer exits and unmatched
+    segments; the verdict counts, failed examples, switch states and trajectories of the chunk.
+    ``cols``: a dict or an open ``.npz`` file (each member is read once)."""
+    D = len(ctx.domains)
+    first, count = int(cols["first"]), int(cols["count"])
+    out = {"first": first, "count": count}
+    for k, dt in RUN_KEEP.items():
+        v = np.asarray(cols[k])
+        if v.shape != (count,):
+            raise InputError("chunks", f"column {k} of the chunk at {first} has shape {v.shape}")
+        out[k] = v.astype(dt, copy=False)
+    sd, sexit = np.asarray(cols["seg_domain"]), np.asarray(cols["seg_exit"])
+    ok = (sd >= 0) & (sd < D)
+    idx = np.nonzero(ok)[0]
+    idx = idx[np.argsort(sd[idx], kind="stable")]
+    bounds = np.arange(D + 1)
+    done = idx[sexit[idx] != 2]
+    out["seg_offsets"] = np.searchsorted(sd[done], bounds).astype(np.int64)
+    out["seg_dwell"] = np.asarray(cols["seg_dwell"], float)[done]
+    out["seg_energy"] = np.asarray(cols["seg_energy"], float)[done]
+    out["seg_outer"] = sexit[done] == 1
+    out["seg_theory"] = np.asarray(cols["seg_theory"], float)[done]
+    out["seg_exact"] = np.asarray(cols["seg_exact"], float)[done]
+    if ctx.variant == "bounded":
+        p = np.asarray(cols["seg_p_out"], float)
+        out["p_offsets"] = np.searchsorted(sd[idx], bounds).astype(np.int64)
+        out["p_out"] = p[idx]
+        extra = p[~ok]
+        out["p_extra"] = extra[~np.isnan(extra)]
+    tallies = np.zeros((D, 3), np.int64)
+    for e in range(3):
+        tallies[:, e] = np.bincount(sd[ok & (sexit == e)], minlength=D)[:D]
+    out.update(
+        tallies=tallies,
+        outer_total=int(np.sum(sexit == 1)),
+        unmatched=int(np.sum(sd < 0)),
+        verdict_counts=np.asarray(cols["verdict_counts"], np.int64),
+        verdict_all_hold=int(cols["verdict_all_hold"]),
+        example_run=np.asarray(cols["example_run"], np.int64),
+        example_failed=str(cols["example_failed"]),
+    )
+    for k in ("fan_len", "fan_pts", "traj_len", "traj_pts"):
+        out[k] = np.asarray(cols[k])
+    return out
+
+
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two float64 arrays hold the same values bit for bit (−0.0 ≠ 0.0)."""
+    a, b = np.ascontiguousarray(a, np.float64), np.ascontiguousarray(b, np.float64)
+    return a.shape == b.shape and bool(np.array_equal(a.view(np.int64), b.view(np.int64)))
+
+
+def _split(pts: np.ndarray, lens: np.ndarray) -> list[np.ndarray]:
+    ends = np.cumsum(lens)
+    return [pts[a:b] for a, b in zip((ends - lens).tolist(), ends.tolist())]
+
+
+def _keep_leading(items: dict, limit: int) -> None:
+    """Of per-chunk lists keyed by first run, drop those that cannot be among the first ``limit``
+    items in path order: the chunks already present before them hold ``limit`` items."""
+    held = 0
+    for k in sorted(items):
+        if held >= limit:
+            del items[k]
+        else:
+            held += len(items[k])
+
+
+class StudyAssembler:
+    """Incremental assembly of a :class:`VariantStudy` from chunk digests (:func:`digest_chunk`)
+    that arrive in any order, each chunk once (an overlap is refused).
+
+    Each :meth:`add` writes the chunk's per-run columns into arrays of the study's length at their
+    run indices, adds its integer tallies, keeps what can still be among the first ``fan`` switch
+    states / trajectories and 5 failed examples in path order, and stores its per-domain segment
+    values: in memory while at most :data:`SPILL_SEGMENTS` segments are held, otherwise appended
+    to one file per (domain, column) in a temporary directory. :meth:`finish` computes the
+    statistics of the module docstring domain by domain (one domain's values in memory at a
+    time). Every statistic depends only on the multiset of runs — sums are correctly rounded
+    (:func:`fsum`), counts exact, quantiles, minima and maxima order statistics — so the study is
+    the same, bit for bit, whatever the chunk size, the arrival order, memory or spill."""
+
+    def __init__(self, ctx: StudyContext, *, spill_segments: int | None = None):
+        self.ctx = ctx
+        R, D = int(ctx.runs), len(ctx.domains)
+        self.run = {k: np.empty(R, dt) for k, dt in RUN_KEEP.items()}
+        self.spans: list[tuple[int, int]] = []  # (first, count), sorted
+        self.done_runs = 0
+        self.tallies = np.zeros((D, 3), np.int64)
+        self.outer_total = self.unmatched = self.all_hold = 0
+        self.vcounts = None
+        self.examples: dict[int, list] = {}
+        self.fan: dict[int, list] = {}
+        self.traj: dict[int, list] = {}
+        self.p_extra = _ExactSum()
+        self.limit = SPILL_SEGMENTS if spill_segments is None else int(spill_segments)
+        self.held: dict[int, dict] = {}  # first -> the chunk's segment arrays, in memory
+        self.held_segments = 0
+        self.spill = None  # TemporaryDirectory once the segments go to files
+
+    # -------------------------------------------------------------- feeding
+    def _claim(self, first: int, count: int) -> None:
+        if first < 0 or count < 1 or first + count > self.ctx.runs:
+            raise InputError(
+                "chunks", f"runs [{first}, {first + count}) not inside [0, {self.ctx.runs})"
+            )
+        j = bisect.bisect_left(self.spans, (first, count))
+        prev_end = self.spans[j - 1][0] + self.spans[j - 1][1] if j else 0
+        next_first = self.spans[j][0] if j < len(self.spans) else self.ctx.runs
+        if first < prev_end or first + count > next_first:
+            raise InputError("chunks", f"runs [{first}, {first + count}) overlap another chunk")
+        self.spans.insert(j, (first, count))
+        self.done_runs += count
+
+    def add(self, dig: dict) -> None:
+        """Take one chunk's digest (see the class docstring)."""
+        first, count = int(dig["first"]), int(dig["count"])
+        self._claim(first, count)
+        for k in RUN_KEEP:
+            self.run[k][first : first + count] = dig[k]
+        self.tallies += dig["tallies"]
+        self.outer_total += int(dig["outer_total"])
+        self.unmatched += int(dig["unmatched"])
+        vc = np.asarray(dig["verdict_counts"], np.int64)
+        self.vcounts = vc.copy() if self.vcounts is None else self.vcounts + vc
+        self.all_hold += int(dig["verdict_all_hold"])
+        runs_failed = np.asarray(dig["example_run"]).tolist()
+        if runs_failed:
+            failed = json.loads(dig["example_failed"])
+            self.examples[first] = [
+                {"run": int(r), "failed": f} for r, f in zip(runs_failed, failed)
+            ]
+            _keep_leading(self.examples, 5)
+        for key, store in (("fan", self.fan), ("traj", self.traj)):
+            lens = np.asarray(dig[f"{key}_len"])
+            if lens.size:
+                store[first] = [a.copy() for a in _split(np.asarray(dig[f"{key}_pts"]), lens)]
+                _keep_leading(store, self.ctx.fan)
+        if "p_extra" in dig:
+            self.p_extra.add(dig["p_extra"])
+        seg = {f"seg_{k}": np.asarray(dig[f"seg_{k}"]) for k in SEG_KEEP}
+        seg["seg_offsets"] = np.asarray(dig["seg_offsets"])
+        if "p_offsets" in dig:
+            seg["p_offsets"], seg["p_out"] = np.asarray(dig["p_offsets"]), np.asarray(dig["p_out"])
+        self.held[first] = seg
+        self.held_segments += int(seg["seg_offsets"][-1])
+        if self.held_segments > self.limit:
+            self._spill_held()
+
+    def add_chunk(self, cols) -> None:
+        """:meth:`add` of the digest of a chunk's columns (a dict or an open ``.npz``)."""
+        self.add(digest_chunk(self.ctx, cols))
+
+    # -------------------------------------------------------------- segments
+    def _spill_path(self, i: int, key: str) -> str:
+        return os.path.join(self.spill.name, f"d{i:06d}-{key}.bin")
+
+    def _spill_held(self) -> None:
+        """Append the held chunks' segment values to the per-(domain, column) files."""
+        if self.spill is None:
+            import tempfile
+
+            self.spill = tempfile.TemporaryDirectory(prefix="srhc-assembly-")
+        for first in sorted(self.held):
+            seg = self.held.pop(first)
+            for i in range(len(self.ctx.domains)):
+                for off, keys in self._groups(seg):
+                    a, b = int(off[i]), int(off[i + 1])
+                    if a == b:
+                        continue
+                    for k in keys:
+                        with open(self._spill_path(i, k), "ab") as f:
+                            f.write(np.ascontiguousarray(seg[k][a:b]).tobytes())
+        self.held_segments = 0
+
+    @staticmethod
+    def _groups(seg: dict):
+        yield seg["seg_offsets"], [f"seg_{k}" for k in SEG_KEEP]
+        if "p_offsets" in seg:
+            yield seg["p_offsets"], ["p_out"]
+
+    def _domain(self, i: int) -> dict:
+        """Domain i's segment values of all chunks: ``dwell``, ``energy``, ``outer``, ``theory``,
+        ``exact`` (segments that did not time out) and, for ``bounded``, ``p`` (all segments)."""
+        dtypes = {f"seg_{k}": dt for k, dt in SEG_KEEP.items()} | {"p_out": np.float64}
+        got: dict[str, list] = {k: [] for k in dtypes}
+        for first in sorted(self.held):
+            seg = self.held[first]
+            for off, keys in self._groups(seg):
+                a, b = int(off[i]), int(off[i + 1])
+                for k in keys:
+                    got[k].append(seg[k][a:b])
+        if self.spill is not None:
+            for k, dt in dtypes.items():
+                path = self._spill_path(i, k)
+                if os.path.exists(path):
+                    got[k].append(np.fromfile(path, dtype=dt))
+        out = {k: np.concatenate(v) if v else np.zeros(0, dtypes[k]) for k, v in got.items()}
+        res = {k: out[f"seg_{k}"] for k in SEG_KEEP}
+        res["p"] = out["p_out"]
+        return res
+
+    def close(self) -> None:
+        self.held.clear()
+        if self.spill is not None:
+            self.spill.cleanup()
+            self.spill = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -------------------------------------------------------------- statistics
+    def finish(self, *, wall: float, engine_seconds: float) -> VariantStudy:
+        """The :class:`VariantStudy` of the chunks added, which must cover runs ``[0, runs)``."""
+        from analysis.runs import CHECKS
+
+        ctx = self.ctx
+        scenario, domains, variant, M, runs = (
+            ctx.scenario, ctx.domains, ctx.variant, ctx.M, ctx.runs
+        )  # fmt: skip
+        if self.done_runs != runs:
+            raise InputError(
+                "chunks",
+                f"{len(self.spans)} chunks cover {self.done_runs} runs, the study has {runs}",
+            )
+        A = self.run
+        term = A["termination"]
+        goal = term == GOAL
+        successes = int(goal.sum())
+        mc = A["min_clearance"]
+        collisions = int(np.sum(np.isfinite(mc) & (mc <= 0)))
+        outer = int(np.sum(term == OUTER))
+        timeouts = int(np.sum(term == TIMEOUT))
+        arrival = np.where(goal, A["t_end"], np.nan)
+        energy_ok = np.where(goal, A["energy"], np.nan)
+
+        # per domain: that domain's segment values, one domain at a time
+        per_domain = []
+        p_total = _ExactSum()
+        for i, d in enumerate(domains):
+            inner_i, outer_i, to_i = (int(v) for v in self.tallies[i])
+            entries = inner_i + outer_i + to_i
+            row = {
+                "domain": i + 1,
+                "center": np.asarray(d.center, float).tolist(),
+                "R": float(d.R),
+                "eps": float(d.eps),
+                "entries": entries,
+                "inner": inner_i,
+                "outer": outer_i,
+                "timeouts": to_i,
+            }
+            if entries:
+                g = self._domain(i)
+                th, ex, en = g["theory"], g["exact"], g["energy"]
+                cost = en + (M * g["outer"] if variant == "bounded" else 0.0)
+                diff = summary(cost - th)
+                mean_cost, mean_th, mean_ex = _fsum_mean(cost), _fsum_mean(th), _fsum_mean(ex)
+                s_en, s_th = summary(en), summary(th)
+                row.update(
+                    exit_time=summary(g["dwell"]),
+                    energy=s_en,
+                    # the same bits give the same summary (cost = energy unless bounded; the
+                    # theory is the exact cost for the exact law)
+                    cost=copy.deepcopy(s_en) if _same_bits(cost, en) else summary(cost),
+                    theory_I=s_th,
+                    exact_I=copy.deepcopy(s_th) if _same_bits(ex, th) else summary(ex),
+                    difference=diff,
+                    z=diff["mean"] / diff["se"] if diff.get("se") and diff["se"] > 0 else math.nan,
+                    relative_error=(mean_cost / mean_th - 1) if mean_th > 0 else math.nan,
+                    energy_over_exact_I=(_fsum_mean(en) / mean_ex) if mean_ex > 0 else math.nan,
+                )
+                if variant == "bounded":
+                    p = g["p"]
+                    p_total.add(p[~np.isnan(p)])
+                    sp, vp = fsum(p), fsum(p * (1 - p))
+                    row.update(
+                        p_out_measured=row["outer"] / entries,
+                        p_out_theory=sp / entries,
+                        z_out=(row["outer"] - sp) / math.sqrt(vp) if vp > 0 else math.nan,
+                    )
+                del g
+            per_domain.append(row)
+
+        # run-level Fleming comparison: Σ over the run's segments of cost vs Σ theory, goal runs
+        cost_run = A["energy"] + (M * A["run_outer"] if variant == "bounded" else 0.0)
+        full = goal if variant != "bounded" else (term != TIMEOUT)
+        full = full & np.isfinite(A["run_theory"])  # recovery domains carry their own theory
+        run_theory, run_exact = A["run_theory"], A["run_exact"]
+        diff = summary((cost_run - run_theory)[full])
+        dex = summary((A["energy"] - run_exact)[full])
+        ratio_den = _fsum_mean(run_theory[full])
+        cost_mean = _fsum_mean(cost_run[full])
+        fleming = {
+            "runs": int(np.sum(full)),
+            "cost_mean": cost_mean,
+            "theory_mean": ratio_den,
+            "exact_I_mean": _fsum_mean(run_exact[full]),
+            "difference": diff,
+            "z": diff["mean"] / diff["se"] if diff.get("se") and diff["se"] > 0 else math.nan,
+            "ratio": (cost_mean / ratio_den) if ratio_den > 0 else math.nan,
+            # energy against the optimal (exact-law) cost at the same entry states: ≥ 0 in mean
+            "difference_to_exact_I": dex,
+            "z_to_exact_I": dex["mean"] / dex["se"]
+            if dex.get("se") and dex["se"] > 0
+            else math.nan,
+            "max_abs_relative_error_per_domain": max(
+                (abs(r["relative_error"]) for r in per_domain if "relative_error" in r),
+                default=math.nan,
+            ),
+            "theory": {
+                "exact": "I = −log g (harmonic g)",
+                "paper": "−log g_paper, g_paper = (R − r)/(R − ε)",
+                "bounded": "I_M = −log g_M (cost = energy + M·1{outer})",
+                "numerical": "−log g of the numerical solution",
+            }[variant],
+        }
+
+        vd = {"checked": bool(ctx.verdicts)}
+        if ctx.verdicts:
+            vc = self.vcounts if self.vcounts is not None else np.zeros((len(CHECKS), 3), int)
+            counts = {
+                c: {"holds": int(vc[j, 0]), "fails": int(vc[j, 1]), "unchecked": int(vc[j, 2])}
+                for j, c in enumerate(CHECKS)
+            }
+            examples = [e for k in sorted(self.examples) for e in self.examples[k]][:5]
+            vd.update(counts=counts, all_hold=int(self.all_hold), examples=examples)
+        bounded = None
+        if variant == "bounded":
+            bounded = bounded_theory(scenario, domains, M)
+            k_fail = outer
+            p_total.merge(self.p_extra)
+            bounded.update(
+                mission_failures=k_fail,
+                mission_failure_frequency=k_fail / runs,
+                mission_failure_ci=clopper_pearson(k_fail, runs),
+                recovery=(
+                    "the batch engine has no recovery: an outer exit ends the run"
+                    if ctx.engine == "batch"
+                    else "the Drake planner replans after an outer exit"
+                ),
+                outer_exits_total=int(self.outer_total),
+                # Σ p_out(x_entry) over every segment (recovery domains with their own geometry)
+                p_out_theory_total=p_total.value(),
+            )
+            if self.unmatched:
+                bounded["mission_failure_interval_note"] = (
+                    "the theoretical interval assumes no recovery (an outer exit ends the run)"
+                )
+        ci = clopper_pearson(successes, runs)
+        finite_cb = A["clearance_bound"][np.isfinite(A["clearance_bound"])]
+        fan_paths = [a for k in sorted(self.fan) for a in self.fan[k]][: ctx.fan]
+        fan_traj = [a for k in sorted(self.traj) for a in self.traj[k]][: ctx.fan]
+        return VariantStudy(
+            scenario=str(getattr(scenario, "name", "")),
+            variant=variant,
+            M=M,
+            engine=ctx.engine,
+            seed=int(ctx.seed),
+            runs=int(runs),
+            successes=successes,
+            collisions=collisions,
+            outer_exits=outer,
+            timeouts=timeouts,
+            recoveries=int(np.sum(A["recoveries"])),
+            success_probability=successes / runs,
+            success_ci=ci,
+            arrival_time=summary(arrival),
+            energy=summary(energy_ok),
+            switches=summary(A["switches"].astype(float)),
+            min_clearance=float(np.nanmin(mc)) if np.any(np.isfinite(mc)) else math.nan,
+            clearance_bound=float(finite_cb.min()) if finite_cb.size else math.nan,
+            per_domain=per_domain,
+            fleming=fleming,
+            verdicts=vd,
+            wall_seconds=float(wall),
+            engine_seconds=float(engine_seconds),
+            bounded=bounded,
+            samples={
+                "arrival_time": arrival[np.isfinite(arrival)],
+                "energy": energy_ok[np.isfinite(energy_ok)],
+                "switch_states": fan_paths,
+                "trajectories": fan_traj,
+                "unmatched_segments": self.unmatched,
+            },
+        )
+
+
 def assemble_study(ctx: StudyContext, chunks, *, wall: float, engine_seconds: float):
-    """The :class:`VariantStudy` of chunks covering runs ``[0, ctx.runs)`` in path order.
+    """The :class:`VariantStudy` of chunks covering runs ``[0, ctx.runs)``, each once, in any order.
 
     ``chunks``: the columns of :func:`compute_chunk` (dicts) or paths of ``.npz`` files holding
-    them. Streams: one pass keeps the per-run columns (a few float64 per run) and the integer
-    tallies, then one pass per domain gathers that domain's segments; per-segment arrays of the
-    whole study are never held at once. Sums are correctly rounded (math.fsum), counts exact,
-    quantiles from the gathered arrays, so the result depends on the runs only, not on the chunks.
+    them, each read once and reduced to its digest (:func:`digest_chunk`) for a
+    :class:`StudyAssembler`; the result depends on the runs only, not on the chunks or their order.
     """
-    from analysis.runs import CHECKS
-
-    scenario, domains, variant, M, runs = ctx.scenario, ctx.domains, ctx.variant, ctx.M, ctx.runs
-    D = len(domains)
-    cols = {k: [] for k in RUN_COLUMNS}
-    vcounts = np.zeros((len(CHECKS), 3), np.int64)
-    all_hold = 0
-    failed_examples: list[dict] = []
-    fan_paths: list[np.ndarray] = []
-    fan_traj: list[np.ndarray] = []
-    tallies = np.zeros((D, 3), np.int64)  # per domain: inner, outer, timeout exits
-    outer_total = unmatched = 0
-    nxt = 0
-    for z in _open_chunks(chunks):
-        first, count = int(z["first"]), int(z["count"])
-        if first != nxt:
-            raise InputError("chunks", f"runs [{nxt}, {first}) are missing or overlap")
-        nxt = first + count
-        for k in RUN_COLUMNS:
-            cols[k].append(np.asarray(z[k]))
-        sd, sexit = np.asarray(z["seg_domain"]), np.asarray(z["seg_exit"])
-        ok = sd >= 0
-        for e in range(3):
-            tallies[:, e] += np.bincount(sd[ok & (sexit == e)], minlength=D)[:D]
-        outer_total += int(np.sum(sexit == 1))
-        unmatched += int(np.sum(~ok))
-        vcounts += np.asarray(z["verdict_counts"])
-        all_hold += int(z["verdict_all_hold"])
-        for r, f in zip(
-            np.asarray(z["example_run"]).tolist(), json.loads(str(z["example_failed"]))
-        ):
-            if len(failed_examples) < 5:
-                failed_examples.append({"run": int(r), "failed": f})
-        pts, lens = np.asarray(z["fan_pts"]), np.asarray(z["fan_len"])
-        for a, b in zip(np.cumsum(lens) - lens, np.cumsum(lens)):
-            if len(fan_paths) < ctx.fan:
-                fan_paths.append(pts[a:b])
-        pts, lens = np.asarray(z["traj_pts"]), np.asarray(z["traj_len"])
-        for a, b in zip(np.cumsum(lens) - lens, np.cumsum(lens)):
-            if len(fan_traj) < ctx.fan:
-                fan_traj.append(pts[a:b])
-    if nxt != runs:
-        raise InputError("chunks", f"cover runs [0, {nxt}), the study has {runs}")
-    A = {k: np.concatenate(v) for k, v in cols.items()}
-    term = A["termination"]
-    goal = term == GOAL
-    successes = int(goal.sum())
-    mc = A["min_clearance"]
-    collisions = int(np.sum(np.isfinite(mc) & (mc <= 0)))
-    outer = int(np.sum(term == OUTER))
-    timeouts = int(np.sum(term == TIMEOUT))
-    arrival = np.where(goal, A["t_end"], np.nan)
-    energy_ok = np.where(goal, A["energy"], np.nan)
-
-    # per domain: one streaming pass over the chunks for each domain
-    per_domain = []
-    for i, d in enumerate(domains):
-        inner_i, outer_i, to_i = (int(v) for v in tallies[i])
-        entries = inner_i + outer_i + to_i
-        row = {
-            "domain": i + 1,
-            "center": np.asarray(d.center, float).tolist(),
-            "R": float(d.R),
-            "eps": float(d.eps),
-            "entries": entries,
-            "inner": inner_i,
-            "outer": outer_i,
-            "timeouts": to_i,
-        }
-        if entries:
-            g = {k: [] for k in ("dwell", "energy", "exit", "theory", "exact", "p")}
-            for z in _open_chunks(chunks):
-                sd, sexit = np.asarray(z["seg_domain"]), np.asarray(z["seg_exit"])
-                m = sd == i
-                done = m & (sexit != 2)
-                g["dwell"].append(np.asarray(z["seg_dwell"])[done])
-                g["energy"].append(np.asarray(z["seg_energy"])[done])
-                g["exit"].append(sexit[done])
-                g["theory"].append(np.asarray(z["seg_theory"])[done])
-                g["exact"].append(np.asarray(z["seg_exact"])[done])
-                if variant == "bounded":
-                    g["p"].append(np.asarray(z["seg_p_out"])[m])
-            g = {k: np.concatenate(v) if v else np.zeros(0) for k, v in g.items()}
-            th, ex, en = g["theory"], g["exact"], g["energy"]
-            cost = en + (M * (g["exit"] == 1) if variant == "bounded" else 0.0)
-            diff = summary(cost - th)
-            mean_cost, mean_th, mean_ex = _fsum_mean(cost), _fsum_mean(th), _fsum_mean(ex)
-            row.update(
-                exit_time=summary(g["dwell"]),
-                energy=summary(en),
-                cost=summary(cost),
-                theory_I=summary(th),
-                exact_I=summary(ex),
-                difference=diff,
-                z=diff["mean"] / diff["se"] if diff.get("se") and diff["se"] > 0 else math.nan,
-                relative_error=(mean_cost / mean_th - 1) if mean_th > 0 else math.nan,
-                energy_over_exact_I=(_fsum_mean(en) / mean_ex) if mean_ex > 0 else math.nan,
-            )
-            if variant == "bounded":
-                p = g["p"]
-                sp, vp = math.fsum(p.tolist()), math.fsum((p * (1 - p)).tolist())
-                row.update(
-                    p_out_measured=row["outer"] / entries,
-                    p_out_theory=sp / entries,
-                    z_out=(row["outer"] - sp) / math.sqrt(vp) if vp > 0 else math.nan,
-                )
-        per_domain.append(row)
-
-    # run-level Fleming comparison: Σ over the run's segments of cost vs Σ theory, goal runs
-    cost_run = A["energy"] + (M * A["run_outer"] if variant == "bounded" else 0.0)
-    full = goal if variant != "bounded" else (term != TIMEOUT)
-    full = full & np.isfinite(A["run_theory"])  # recovery domains carry their own theory
-    run_theory, run_exact = A["run_theory"], A["run_exact"]
-    diff = summary((cost_run - run_theory)[full])
-    dex = summary((A["energy"] - run_exact)[full])
-    ratio_den = _fsum_mean(run_theory[full])
-    cost_mean = _fsum_mean(cost_run[full])
-    fleming = {
-        "runs": int(np.sum(full)),
-        "cost_mean": cost_mean,
-        "theory_mean": ratio_den,
-        "exact_I_mean": _fsum_mean(run_exact[full]),
-        "difference": diff,
-        "z": diff["mean"] / diff["se"] if diff.get("se") and diff["se"] > 0 else math.nan,
-        "ratio": (cost_mean / ratio_den) if ratio_den > 0 else math.nan,
-        # energy against the optimal (exact-law) cost at the same entry states: ≥ 0 in mean
-        "difference_to_exact_I": dex,
-        "z_to_exact_I": dex["mean"] / dex["se"] if dex.get("se") and dex["se"] > 0 else math.nan,
-        "max_abs_relative_error_per_domain": max(
-            (abs(r["relative_error"]) for r in per_domain if "relative_error" in r),
-            default=math.nan,
-        ),
-        "theory": {
-            "exact": "I = −log g (harmonic g)",
-            "paper": "−log g_paper, g_paper = (R − r)/(R − ε)",
-            "bounded": "I_M = −log g_M (cost = energy + M·1{outer})",
-            "numerical": "−log g of the numerical solution",
-        }[variant],
-    }
-
-    vd = {"checked": bool(ctx.verdicts)}
-    if ctx.verdicts:
-        counts = {
-            c: {"holds": int(vcounts[j, 0]), "fails": int(vcounts[j, 1]),
-                "unchecked": int(vcounts[j, 2])}
-            for j, c in enumerate(CHECKS)
-        }  # fmt: skip
-        vd.update(counts=counts, all_hold=int(all_hold), examples=failed_examples)
-    bounded = None
-    if variant == "bounded":
-        bounded = bounded_theory(scenario, domains, M)
-        k_fail = outer
-        bounded.update(
-            mission_failures=k_fail,
-            mission_failure_frequency=k_fail / runs,
-            mission_failure_ci=clopper_pearson(k_fail, runs),
-            recovery=(
-                "the batch engine has no recovery: an outer exit ends the run"
-                if ctx.engine == "batch"
-                else "the Drake planner replans after an outer exit"
-            ),
-            outer_exits_total=int(outer_total),
-            # Σ p_out(x_entry) over every segment (recovery domains with their own geometry)
-            p_out_theory_total=math.fsum(
-                v
-                for z in _open_chunks(chunks)
-                for v in np.asarray(z["seg_p_out"]).tolist()
-                if v == v
-            ),
-        )
-        if unmatched:
-            bounded["mission_failure_interval_note"] = (
-                "the theoretical interval assumes no recovery (an outer exit ends the run)"
-            )
-    ci = clopper_pearson(successes, runs)
-    finite_cb = A["clearance_bound"][np.isfinite(A["clearance_bound"])]
-    return VariantStudy(
-        scenario=str(getattr(scenario, "name", "")),
-        variant=variant,
-        M=M,
-        engine=ctx.engine,
-        seed=int(ctx.seed),
-        runs=int(runs),
-        successes=successes,
-        collisions=collisions,
-        outer_exits=outer,
-        timeouts=timeouts,
-        recoveries=int(np.sum(A["recoveries"])),
-        success_probability=successes / runs,
-        success_ci=ci,
-        arrival_time=summary(arrival),
-        energy=summary(energy_ok),
-        switches=summary(A["switches"].astype(float)),
-        min_clearance=float(np.nanmin(mc)) if np.any(np.isfinite(mc)) else math.nan,
-        clearance_bound=float(finite_cb.min()) if finite_cb.size else math.nan,
-        per_domain=per_domain,
-        fleming=fleming,
-        verdicts=vd,
-        wall_seconds=float(wall),
-        engine_seconds=float(engine_seconds),
-        bounded=bounded,
-        samples={
-            "arrival_time": arrival[np.isfinite(arrival)],
-            "energy": energy_ok[np.isfinite(energy_ok)],
-            "switch_states": fan_paths,
-            "trajectories": fan_traj,
-            "unmatched_segments": unmatched,
-        },
-    )
+    with StudyAssembler(ctx) as asm:
+        for z in _open_chunks(chunks):
+            asm.add_chunk(z)
+        return asm.finish(wall=wall, engine_seconds=engine_seconds)
 
 
 def bounded_sweep(scenario, plan, Ms, *, runs: int, seed: int = 0, **kw) -> list[VariantStudy]:

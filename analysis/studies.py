@@ -3,11 +3,14 @@
 A study (:func:`analysis.montecarlo.run_study`: ``runs`` runs of one controller variant over a
 plan) is cut into chunks, each a contiguous block of run indices ``[first, first + count)``.
 A chunk is a pure function of (study, first, count) (:func:`analysis.montecarlo.compute_chunk`:
-batch run ``i`` is path ``i`` of the noise stream ``seed``, whatever the chunk), and the
-statistics are assembled from the chunks in path order with correctly rounded sums
-(:func:`analysis.montecarlo.assemble_study`), so the result is the same, bit for bit, whatever
-the chunk size, the order in which chunks finish, the number of workers, or how many times the
-study was interrupted and resumed.
+batch run ``i`` is path ``i`` of the noise stream ``seed``, whatever the chunk). Where the chunk
+is computed it is also reduced to its digest (:func:`analysis.montecarlo.digest_chunk`: per-run
+columns, per-domain segment values, tallies), and the digests are assembled as they arrive, in
+any order (:class:`analysis.montecarlo.StudyAssembler`: every statistic depends only on the
+multiset of runs — correctly rounded sums, exact counts, order statistics), so the result is the
+same, bit for bit, whatever the chunk size, the order in which chunks finish, the number of
+workers, or how many times the study was interrupted and resumed. When the last chunk arrives
+only the final statistics are left to compute (about 0.1 s for 48000 runs of ``paper_fig2``).
 
 Chunk store (``--out DIR``)
     ``DIR/manifest.json`` holds the study's identity (:func:`study_identity`: scenario hash, plan
@@ -18,21 +21,28 @@ Chunk store (``--out DIR``)
     at most the chunks in flight; a stale temporary file is ignored and removed on resume.
     ``resume=True`` checks the manifest against the new request (a different study is refused
     with an ``InputError`` naming the field) and computes only the runs no chunk file covers, cut
-    into chunks of the current size. The chunk files are byte-for-byte reproducible
+    into chunks of the current size; the chunk files already there are read and digested while
+    the executor computes the missing ones. The chunk files are byte-for-byte reproducible
     (:func:`encode_chunk`: a stored zip with fixed member order and dates), so a chunk recomputed
     elsewhere — a task of a killed Dask worker re-run on another — gives the same bytes.
 
 Executors
+    ``executor.chunks(ctx, ranges, encode)`` yields ``(first, count, bytes, digest, seconds)`` per
+    chunk as it finishes (the bytes only with ``encode``, that is with a chunk store).
     :class:`LocalExecutor` runs the chunks in this process (numba uses every core for the paths of
     a chunk). :class:`DaskExecutor` submits one task per chunk to Dask distributed: a scheduler
     address (``tcp://host:8786``) or, by default, a ``LocalCluster`` of processes (one per core,
     ``threads_per_worker=1``, ``NUMBA_NUM_THREADS=1`` in the workers so that N workers use N
-    cores). The tasks return the chunk bytes to this process, which writes them: the workers need
-    no shared file system. A worker that dies mid-task (its Nanny restarts it) has its task re-run
+    cores; no dashboard, so the workers' statistical profiler is off). The tasks return the chunk
+    bytes and the digest to this process, which writes the bytes and adds the digest: the workers
+    need no shared file system, and this process — which shares the cores with local workers —
+    does little per chunk. A worker that dies mid-task (its Nanny restarts it) has its task re-run
     by the scheduler; the chunk is written once, under its deterministic name.
 
-Memory: the assembly keeps a few float64 per run and one domain's segments at a time; the
-executors never hold more than the chunks in flight. A 10⁶-run study stays well under 1 GiB
+Memory: the assembly keeps a few numbers per run (arrays of the study's length) and the
+segments' values per domain — in memory up to :data:`analysis.montecarlo.SPILL_SEGMENTS`
+segments, beyond that in temporary files, read back one domain at a time; the executors never
+hold more than the chunks in flight. A 10⁶-run study stays well under 1 GiB
 (``benchmarks/bench_scaling.py``).
 """
 
@@ -273,13 +283,16 @@ def _limit_numba_threads() -> None:
             numba.set_num_threads(int(want))
 
 
-def _chunk_task(ctx, first: int, count: int) -> tuple[bytes, float]:
-    """One chunk on a worker: its bytes and the engine seconds."""
-    from analysis.montecarlo import compute_chunk
+def _chunk_task(ctx, first: int, count: int, encode: bool = True):
+    """One chunk where it runs (a Dask worker, or this process): ``(bytes, digest, seconds)`` —
+    its chunk-file bytes (:func:`encode_chunk`; None unless ``encode``), its digest for the
+    assembly (:func:`analysis.montecarlo.digest_chunk`, reduced here so that the process that
+    assembles the study does little per chunk) and the engine seconds."""
+    from analysis.montecarlo import compute_chunk, digest_chunk
 
     _limit_numba_threads()
     cols, seconds = compute_chunk(ctx, first, count)
-    return encode_chunk(cols), seconds
+    return (encode_chunk(cols) if encode else None), digest_chunk(ctx, cols), seconds
 
 
 def _identity_task(x):
@@ -291,11 +304,12 @@ class LocalExecutor:
 
     workers = 1
 
-    def chunks(self, ctx, ranges):
-        """Yield (first, count, bytes, engine seconds) for each (first, count) in ``ranges``."""
+    def chunks(self, ctx, ranges, encode: bool = True):
+        """An iterator of (first, count, bytes, digest, engine seconds) for each (first, count)
+        in ``ranges`` (see :func:`_chunk_task`), computed as it is iterated."""
         for first, count in ranges:
-            data, seconds = _chunk_task(ctx, first, count)
-            yield first, count, data, seconds
+            data, digest, seconds = _chunk_task(ctx, first, count, encode)
+            yield first, count, data, digest, seconds
 
     def close(self) -> None:
         pass
@@ -305,6 +319,52 @@ class LocalExecutor:
 
     def __exit__(self, *exc):
         self.close()
+
+
+class _TaskStream:
+    """The chunk tasks of one study on Dask, submitted when it is made; iterating yields
+    (first, count, bytes, digest, seconds) as tasks finish, ``close()`` cancels the rest."""
+
+    def __init__(self, client, ctx, ranges, encode: bool):
+        from distributed import as_completed
+
+        self.futs, self.ctx_f, self._it = {}, None, iter(())
+        ranges = list(ranges)
+        if not ranges:
+            return
+        tag = uuid.uuid4().hex[:10]
+        # the context as a task (not scattered data): the scheduler can recompute it if the
+        # worker holding it dies
+        self.ctx_f = client.submit(_identity_task, ctx, key=f"srhc-context-{tag}", pure=False)
+        self.futs = {
+            client.submit(
+                _chunk_task, self.ctx_f, first, count, encode,
+                key=f"srhc-chunk-{tag}-{first}-{count}", retries=3, pure=False,
+            ): (first, count)
+            for first, count in ranges
+        }  # fmt: skip
+        self._it = as_completed(list(self.futs), with_results=True)
+
+    def __iter__(self):
+        return self
+
+    def __next__(self):
+        try:
+            fut, (data, digest, seconds) = next(self._it)
+        except StopIteration:
+            self.close()
+            raise
+        first, count = self.futs.pop(fut)
+        fut.release()
+        return first, count, data, digest, seconds
+
+    def close(self) -> None:
+        for fut in self.futs:
+            fut.cancel()
+        self.futs = {}
+        if self.ctx_f is not None:
+            self.ctx_f.release()
+            self.ctx_f = None
 
 
 class DaskExecutor:
@@ -327,14 +387,19 @@ class DaskExecutor:
             n = int(workers or os.cpu_count() or 1)
             import logging
 
-            self.cluster = LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-                env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
-            )
+            import dask
+
+            # no dashboard, so no use for the workers' statistical profiler: it would take the
+            # GIL every 10 ms from the chunk in flight (about 1 % of each worker's core)
+            with dask.config.set({"distributed.worker.profile.enabled": False}):
+                self.cluster = LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                    env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+                )
             self.client = Client(self.cluster)
         else:
             try:
@@ -343,33 +408,10 @@ class DaskExecutor:
                 raise InputError("--scheduler", f"cannot reach {scheduler}: {exc}") from None
         self.workers = len(self.client.scheduler_info().get("workers", {})) or int(workers or 1)
 
-    def chunks(self, ctx, ranges):
-        """Submit one task per range; yield (first, count, bytes, seconds) as they finish."""
-        from distributed import as_completed
-
-        ranges = list(ranges)
-        if not ranges:
-            return
-        tag = uuid.uuid4().hex[:10]
-        # the context as a task (not scattered data): the scheduler can recompute it if the
-        # worker holding it dies
-        ctx_f = self.client.submit(_identity_task, ctx, key=f"srhc-context-{tag}", pure=False)
-        futs = {
-            self.client.submit(
-                _chunk_task, ctx_f, first, count, key=f"srhc-chunk-{tag}-{first}-{count}",
-                retries=3, pure=False,
-            ): (first, count)
-            for first, count in ranges
-        }  # fmt: skip
-        try:
-            for fut, (data, seconds) in as_completed(list(futs), with_results=True):
-                first, count = futs.pop(fut)
-                fut.release()
-                yield first, count, data, seconds
-        finally:
-            for fut in futs:
-                fut.cancel()
-            ctx_f.release()
+    def chunks(self, ctx, ranges, encode: bool = True) -> _TaskStream:
+        """Submit one task per range now; the returned iterator yields (first, count, bytes,
+        digest, seconds) as they finish (see :func:`_chunk_task`)."""
+        return _TaskStream(self.client, ctx, ranges, encode)
 
     def close(self) -> None:
         if self._own_client:
@@ -417,7 +459,7 @@ def run_durable_study(
     on_chunk=None,
 ):
     """:func:`analysis.montecarlo.run_study` in chunks on ``executor`` (default in this process),
-    streamed to the chunk store ``out`` (a directory; None keeps the chunks in memory).
+    streamed to the chunk store ``out`` (a directory; None: no store, only the digests are kept).
 
     ``resume``: continue the study already in ``out`` (refused if it is a different study).
     ``on_chunk(first, count)``: called after each chunk is stored. Returns the
@@ -434,8 +476,8 @@ def run_durable_study(
     )  # fmt: skip
     ident = study_identity(ctx)
     store = ChunkStore(out, ident, resume=resume) if out is not None else None
+    stored = store.chunks() if store is not None else []
     ranges = store.missing(int(chunk)) if store else chunk_ranges(0, ctx.runs, int(chunk))
-    memory: dict[int, dict] = {}
     own = executor is None
     executor = executor or LocalExecutor()
     from tqdm import tqdm
@@ -447,24 +489,30 @@ def run_durable_study(
         total=ctx.runs, initial=ctx.runs - todo, unit="run", desc=f"{engine} {ctx.variant}",
         disable=not progress, leave=False,
     )  # fmt: skip
-    try:
-        for first, count, data, seconds in executor.chunks(ctx, ranges):
-            engine_seconds += seconds
-            if store is not None:
-                store.write(first, count, data)
-            else:
-                memory[first] = decode_chunk(data)
-            bar.update(count)
-            if on_chunk is not None:
-                on_chunk(first, count)
-    finally:
-        bar.close()
-        if own:
-            executor.close()
-    chunks = store.paths() if store is not None else [memory[k] for k in sorted(memory)]
-    study = mc.assemble_study(
-        ctx, chunks, wall=time.perf_counter() - t0, engine_seconds=engine_seconds
-    )
+    stream = None
+    with mc.StudyAssembler(ctx) as asm:
+        try:
+            # submitted first (Dask), so that the workers compute while the chunks already
+            # stored by an interrupted run are read here
+            stream = executor.chunks(ctx, ranges, encode=store is not None)
+            for _, _, path in stored:
+                with np.load(path, allow_pickle=False) as z:
+                    asm.add_chunk(z)
+            for first, count, data, digest, seconds in stream:
+                engine_seconds += seconds
+                if store is not None:
+                    store.write(first, count, data)
+                asm.add(digest)
+                bar.update(count)
+                if on_chunk is not None:
+                    on_chunk(first, count)
+        finally:
+            if stream is not None:
+                stream.close()
+            bar.close()
+            if own:
+                executor.close()
+        study = asm.finish(wall=time.perf_counter() - t0, engine_seconds=engine_seconds)
     if store is not None:
         doc = study.to_dict()
         doc["identity"] = ident

@@ -40,6 +40,12 @@ def _task_threads(_):
     return numba.get_num_threads()
 
 
+def _profiler_enabled():
+    import dask
+
+    return dask.config.get("distributed.worker.profile.enabled")
+
+
 def test_worker_killed_mid_study(tmp_path):
     sc = scenario_from_yaml(SCENE)
     plan = plan_scenario(sc)
@@ -50,6 +56,9 @@ def test_worker_killed_mid_study(tmp_path):
         assert len(pids) == 2
         threads = ex.client.run(lambda: int(os.environ.get("NUMBA_NUM_THREADS", "0")))
         assert set(threads.values()) == {1}
+        # no dashboard, so no statistical profiler taking the GIL from the chunks
+        profiling = ex.client.run(_profiler_enabled)
+        assert set(profiling.values()) == {False}
         # in the thread that runs the chunk tasks, numba uses one thread
         futs = [ex.client.submit(_task_threads, i, pure=False) for i in range(4)]
         assert {f.result() for f in futs} == {1}
