@@ -53,15 +53,20 @@ rule where the rate ½ s² (d log g/dr)² varies fastest, at the outer sphere.
 Kernels
 -------
 Two compiled kernels run the same scheme: a scalar one for n = 2 and 3 with a = s² I, a square σ
-and a closed-form law (or none), which keeps the state in local variables (the arrays padded to
-three coordinates, the third adding exact zeros in 2-D), and the general one (any n, any σ, the
+and a closed-form law (or none), which keeps the state in scalars (the arrays padded to three
+coordinates, the third adding exact zeros in 2-D), and the general one (any n, any σ, the
 numerical law). They perform the same floating-point operations in the same order, so they give
-the same paths bit for bit (``kernel="general"`` forces the general one; tested). The law is
+the same paths bit for bit (``kernel="general"`` forces the general one; tested). A step is a
+chain of dependent square roots, logarithms and divisions, so the scalar kernel advances four
+independent paths side by side (lanes) through each phase of the step, which lets the processor
+overlap their chains; a lane whose path ends takes the next one of its block. The law is
 ``exit_problem.radial_w_sq`` (u = s² w (x − c), w = (1/r) d log g/dr; in 2-D from r² and the
 per-domain λ = log R + κ, one logarithm and one division per evaluation); the per-domain constants
-(κ, λ, the distance floors) are computed once at each domain entry. The clearance is evaluated
-only where its 1-Lipschitz bound c(x_ref) − ‖x − x_ref‖ does not already exceed the running
-minimum (scalar kernel), which leaves the minimum unchanged.
+(κ, λ, the distance floors) are computed once at each domain entry. The Brownian-bridge test
+U < exp(−q) skips the exponential where U·(1 + q + q²/2) > 1 + 10⁻¹² (the same decision; most
+tested steps). The clearance is evaluated only where its 1-Lipschitz bound
+c(x_ref) − ‖x − x_ref‖ does not already exceed the running minimum (scalar kernel), which leaves
+the minimum unchanged.
 
 Random numbers
 --------------
@@ -143,23 +148,30 @@ def _rotl(x, k):
     return (x << k) | (x >> (_S64 - k))
 
 
-@njit(cache=True)
-def _seed_state(seed, path, st):
-    """xoshiro256** state of one path: splitmix64 stream keyed by mix(seed) and the path index."""
+@njit(cache=True, inline="always")
+def _seed_state_at(seed, path, st, o):
+    """xoshiro256** state of one path in st[o : o + 4]: splitmix64 stream keyed by mix(seed) and
+    the path index."""
     key = _mix64(seed + _GOLDEN) ^ _mix64(path * _MIX2 + _MIX1)
     z = key
     for j in range(4):
         z = z + _GOLDEN
-        st[j] = _mix64(z)
+        st[o + j] = _mix64(z)
+
+
+@njit(cache=True)
+def _seed_state(seed, path, st):
+    """:func:`_seed_state_at` into st[0 : 4]."""
+    _seed_state_at(seed, path, st, 0)
 
 
 @njit(cache=True, inline="always")
-def _next_u64(st):
-    """xoshiro256** (Blackman & Vigna 2018)."""
-    s0 = st[0]
-    s1 = st[1]
-    s2 = st[2]
-    s3 = st[3]
+def _next_u64_at(st, o):
+    """xoshiro256** (Blackman & Vigna 2018) on the state st[o : o + 4]."""
+    s0 = st[o]
+    s1 = st[o + 1]
+    s2 = st[o + 2]
+    s3 = st[o + 3]
     result = _rotl(s1 * _K5, _R7) * _K9
     t = s1 << _S17
     s2 ^= s0
@@ -168,17 +180,23 @@ def _next_u64(st):
     s0 ^= s3
     s2 ^= t
     s3 = _rotl(s3, _R45)
-    st[0] = s0
-    st[1] = s1
-    st[2] = s2
-    st[3] = s3
+    st[o] = s0
+    st[o + 1] = s1
+    st[o + 2] = s2
+    st[o + 3] = s3
     return result
 
 
 @njit(cache=True, inline="always")
-def _uniform(st):
+def _uniform_at(st, o):
     """A uniform number in (0, 1): 53 random bits plus half an ulp (never 0 or 1)."""
-    return (float(_next_u64(st) >> _S11) + 0.5) * _INV53
+    return (float(_next_u64_at(st, o) >> _S11) + 0.5) * _INV53
+
+
+@njit(cache=True, inline="always")
+def _uniform(st):
+    """:func:`_uniform_at` of the generator st[0 : 4]."""
+    return _uniform_at(st, 0)
 
 
 def _ziggurat_tables(layers: int = 256):
@@ -218,12 +236,12 @@ _ONE = np.uint64(1)
 
 
 @njit(cache=True, inline="always")
-def _normal(st):
-    """One N(0, 1) sample by the ziggurat method (Marsaglia & Tsang 2000): one 64-bit draw
-    (8 bits layer, 1 bit sign, 52 bits abscissa) in ~99 % of the calls; exact wedge and tail
-    rejection otherwise."""
+def _normal_at(st, o):
+    """One N(0, 1) sample from the generator st[o : o + 4] by the ziggurat method (Marsaglia &
+    Tsang 2000): one 64-bit draw (8 bits layer, 1 bit sign, 52 bits abscissa) in ~99 % of the
+    calls; exact wedge and tail rejection otherwise."""
     while True:
-        r = _next_u64(st)
+        r = _next_u64_at(st, o)
         idx = r & _MASK8
         r = r >> _S8
         sign = r & _ONE
@@ -235,15 +253,21 @@ def _normal(st):
             return x
         if idx == 0:
             while True:
-                xx = -_ZIG_INV_R * math.log(_uniform(st))
-                yy = -math.log(_uniform(st))
+                xx = -_ZIG_INV_R * math.log(_uniform_at(st, o))
+                yy = -math.log(_uniform_at(st, o))
                 if yy + yy > xx * xx:
                     return -(_ZIG_R + xx) if ((rabs >> _S8) & _ONE) == _ONE else _ZIG_R + xx
         else:
             fl = _ZIG_F[idx - 1]
             fh = _ZIG_F[idx]
-            if (fl - fh) * _uniform(st) + fh < math.exp(-0.5 * x * x):
+            if (fl - fh) * _uniform_at(st, o) + fh < math.exp(-0.5 * x * x):
                 return x
+
+
+@njit(cache=True, inline="always")
+def _normal(st):
+    """:func:`_normal_at` of the generator st[0 : 4]."""
+    return _normal_at(st, 0)
 
 
 @njit(cache=True, inline="always")
@@ -358,6 +382,16 @@ def _dist2(x, c):
 @njit(cache=True, error_model="numpy", inline="always")
 def _dist(x, c):
     return math.sqrt(_dist2(x, c))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _below_exp(U, x):
+    """U < exp(−x) for x > 0 (the Brownian-bridge crossing test), the same decision bit for bit
+    but without the exponential where U·(1 + x + x²/2) > 1 + 10⁻¹²: as e^x ≥ 1 + x + x²/2, U then
+    exceeds e^(−x) by more than the rounding of either side (a few 10⁻¹⁶ relative)."""
+    if U * (1.0 + x * (1.0 + 0.5 * x)) > 1.0 + 1e-12:
+        return False
+    return U < math.exp(-x)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -563,11 +597,11 @@ def _run_path(
         else:  # Brownian-bridge crossing between the two grid points
             sr2h = _radial_variance(x, cb, r, a, iso, s2) * h
             q = 2.0 * din * y1
-            if q < 40.0 * sr2h and _uniform(st) < math.exp(-q / sr2h):
+            if q < 40.0 * sr2h and _below_exp(_uniform(st), q / sr2h):
                 hit = EXIT_INNER
             else:
                 q = 2.0 * dout * w1
-                if q < 40.0 * sr2h and _uniform(st) < math.exp(-q / sr2h):
+                if q < 40.0 * sr2h and _below_exp(_uniform(st), q / sr2h):
                     hit = EXIT_OUTER
         if hit >= 0:
             if hit == EXIT_INNER:
@@ -708,23 +742,37 @@ def _clearance3(x0, x1, x2, obs_c, obs_r, ws_c, ws_r):
     return best
 
 
+#: paths advanced side by side by one thread of the scalar kernel (module docstring, "Kernels")
+_LANES = 4
+# rows of the lane state: floats F[_F*, lane], integers I[_I*, lane]
+(_FXA, _FXB, _FXC, _FC0, _FC1, _FC2, _FU0, _FU1, _FU2, _FT, _FCMIN, _FXRA, _FXRB, _FXRC, _FCREF,
+ _FRATE0, _FEN, _FMART, _FRMAX, _FEPS, _FR, _FRC, _FKAPPA, _FLAM, _FDELTA, _FDLO,
+ _FF0, _FF1, _FF2, _FFN2, _FH, _FW0, _FW1, _FW2, _FYA, _FYB, _FYC) = range(37)  # fmt: skip
+(_IROW, _IK, _ISEG, _ISTEPS, _ISTATUS, _IENTER, _IHIT, _ICLEAR, _ILAST) = range(9)
+
+
 @njit(cache=True, error_model="numpy")
-def _run_path3(
-    gidx, row, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
+def _run_lanes3(
+    first, lo, hi, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
     has_drift, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
     max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
     term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
 ):  # fmt: skip
-    """:func:`_run_path` for n = 2 or 3 with a = s² I, a square σ and a closed-form law (or
-    none), the state in scalar locals (x2 = 0 in 2-D; the arrays are padded to 3 columns).
+    """Rows ``lo … hi − 1`` (paths ``first + row``) for n = 2 or 3 with a = s² I, a square σ and a
+    closed-form law (or none), ``_LANES`` paths at a time (x2 = 0 in 2-D; the arrays are padded
+    to 3 columns).
 
-    The arithmetic is that of :func:`_run_path` operation for operation (the third coordinate
-    adds exact zeros in 2-D), so the two give the same paths bit for bit (tested).
+    A step of one path is a chain of dependent square roots, logarithms and divisions; the lanes
+    are independent paths (each its own generator) that go through each phase of the step
+    together — step size, noise and predictor, corrector, crossing test, acceptance — so that the
+    processor overlaps their chains. A lane whose path ends takes the next row. The arithmetic
+    of each path is that of :func:`_run_path` operation for operation (the third coordinate adds
+    exact zeros in 2-D), so the paths are the same bit for bit whatever the lane or the block
+    (tested against the general kernel).
     """
+    L = _LANES
     D = Rs.shape[0]
     n3 = n == 3
-    st = np.empty(4, dtype=np.uint64)
-    _seed_state(seed, np.uint64(gidx), st)
     s00, s01, s02 = sig[0, 0], sig[0, 1], sig[0, 2]
     s10, s11, s12 = sig[1, 0], sig[1, 1], sig[1, 2]
     s20, s21, s22 = sig[2, 0], sig[2, 1], sig[2, 2]
@@ -732,273 +780,339 @@ def _run_path3(
     a10, a11, a12 = A[1, 0], A[1, 1], A[1, 2]
     a20, a21, a22 = A[2, 0], A[2, 1], A[2, 2]
     b0, b1, b2 = bc[0], bc[1], bc[2]
-    xa, xb, xc = x0[0], x0[1], x0[2]
-    c0 = c1 = c2 = 0.0
-    u0 = u1 = u2 = 0.0
-    t = 0.0
-    k = 0
-    seg = 0
-    steps = 0
-    cmin = _clearance3(xa, xb, xc, obs_c, obs_r, ws_c, ws_r) if do_clear else math.nan
-    # the clearance is 1-Lipschitz: at x it is ≥ c_ref − ‖x − x_ref‖ (x_ref the last point where it
-    # was evaluated); points where that bound exceeds the running minimum are skipped (the
-    # minimum is the same bit for bit; a margin of 10⁻⁶ relative + 10⁻⁹ covers the rounding)
-    xra, xrb, xrc = xa, xb, xc
-    cref = cmin
-    status = -1
-    entering = True
-    rate0 = 0.0
-    energy = 0.0
-    mart = 0.0
-    rmax = 0.0
-    eps = 0.0
-    R = 0.0
-    rc = 0.0
-    kappa = 0.0
-    lam = 0.0
-    delta = 0.0
-    dlo = 0.0
     inv_s2 = 1.0 / s2
     cd = c_diff / s2max
     co = c_out / s2max
-    z2 = 0.0
+    st = np.empty(4 * L, dtype=np.uint64)
+    F = np.zeros((37, L))
+    I = np.zeros((9, L), dtype=np.int64)
+    xa, xb, xc, c0, c1, c2 = F[_FXA], F[_FXB], F[_FXC], F[_FC0], F[_FC1], F[_FC2]
+    u0, u1, u2, t, rate0, energy = F[_FU0], F[_FU1], F[_FU2], F[_FT], F[_FRATE0], F[_FEN]
+    mart, rmax, eps, R, rc = F[_FMART], F[_FRMAX], F[_FEPS], F[_FR], F[_FRC]
+    kappa, lam, delta, dlo = F[_FKAPPA], F[_FLAM], F[_FDELTA], F[_FDLO]
+    cmin, xra, xrb, xrc, cref = F[_FCMIN], F[_FXRA], F[_FXRB], F[_FXRC], F[_FCREF]
+    f0, f1, f2, fn2, h = F[_FF0], F[_FF1], F[_FF2], F[_FFN2], F[_FH]
+    w0, w1, w2, ya, yb, yc = F[_FW0], F[_FW1], F[_FW2], F[_FYA], F[_FYB], F[_FYC]
+    row, k, seg, steps, status = I[_IROW], I[_IK], I[_ISEG], I[_ISTEPS], I[_ISTATUS]
+    entering, hit, clr, last = I[_IENTER], I[_IHIT], I[_ICLEAR], I[_ILAST]
+    nxt = lo
+    live = 0
+    for j in range(L):
+        row[j] = -1
+        status[j] = 0
+        hit[j] = -1
+    events = True  # lanes to serve: fill every lane first
     while True:
-        if entering:  # enter domain k; pass at once every ε-ball the state is already in
-            entering = False
-            c0, c1, c2 = centers[k, 0], centers[k, 1], centers[k, 2]
-            eps = epss[k]
-            R = Rs[k]
-            kappa, lam, delta, dlo = _domain_constants(eps, R, n, variant, M, floor)
-            s_dom[row, seg] = k
-            s_t0[row, seg] = t
-            s_x0[row, seg, 0] = xa
-            s_x0[row, seg, 1] = xb
-            if n3:
-                s_x0[row, seg, 2] = xc
-            energy = 0.0
-            mart = 0.0
-            r2 = _dist3sq(xa, xb, xc, c0, c1, c2)
-            r = math.sqrt(r2)
-            rmax = r
-            if r <= eps or r >= R:
-                code = EXIT_INNER if r <= eps else EXIT_OUTER
-                s_t1[row, seg] = t
-                s_x1[row, seg, 0] = xa
-                s_x1[row, seg, 1] = xb
-                if n3:
-                    s_x1[row, seg, 2] = xc
-                s_exit[row, seg] = code
-                s_en[row, seg] = 0.0
-                s_rmax[row, seg] = r
-                s_mg[row, seg] = 0.0
-                seg += 1
-                if code == EXIT_OUTER:
-                    status = 1
+        if events:  # segment records, terminations, new paths, domain entries
+            for j in range(L):
+                if clr[j] == 1:
+                    clr[j] = 0
+                    cc = _clearance3(xa[j], xb[j], xc[j], obs_c, obs_r, ws_c, ws_r)
+                    xra[j], xrb[j], xrc[j], cref[j] = xa[j], xb[j], xc[j], cc
+                    if cc < cmin[j]:
+                        cmin[j] = cc
+                code = hit[j]
+                if code >= 0:  # the segment ended through ``code``
+                    hit[j] = -1
+                    i, sg = row[j], seg[j]
+                    s_t1[i, sg] = t[j]
+                    s_x1[i, sg, 0] = xa[j]
+                    s_x1[i, sg, 1] = xb[j]
+                    if n3:
+                        s_x1[i, sg, 2] = xc[j]
+                    s_exit[i, sg] = code
+                    s_en[i, sg] = energy[j]
+                    s_rmax[i, sg] = rmax[j]
+                    s_mg[i, sg] = mart[j]
+                    seg[j] = sg + 1
+                    if code == EXIT_OUTER:
+                        status[j] = 1
+                    elif code == EXIT_TIMEOUT:
+                        status[j] = 2
+                    elif k[j] == D - 1:
+                        status[j] = 0
+                    else:
+                        k[j] += 1
+                        entering[j] = 1
+                while True:
+                    if status[j] >= 0:  # the lane's path is over (or the lane is empty)
+                        i = row[j]
+                        if i >= 0:
+                            term[i] = status[j]
+                            t_end[i] = t[j]
+                            nseg[i] = seg[j]
+                            nsteps[i] = steps[j]
+                            clear[i] = cmin[j]
+                            live -= 1
+                        if nxt >= hi:
+                            row[j] = -1
+                            break
+                        row[j] = nxt  # a new path starts in this lane at x0, t = 0, domain 0
+                        nxt += 1
+                        live += 1
+                        _seed_state_at(seed, np.uint64(first + row[j]), st, 4 * j)
+                        xa[j], xb[j], xc[j] = x0[0], x0[1], x0[2]
+                        cc = (
+                            _clearance3(xa[j], xb[j], xc[j], obs_c, obs_r, ws_c, ws_r)
+                            if do_clear
+                            else math.nan
+                        )
+                        cmin[j] = cc
+                        xra[j], xrb[j], xrc[j], cref[j] = xa[j], xb[j], xc[j], cc
+                        t[j] = 0.0
+                        k[j] = 0
+                        seg[j] = 0
+                        steps[j] = 0
+                        status[j] = -1
+                        entering[j] = 1
+                    if entering[j] == 1:  # enter domain k; pass every ε-ball it is already in
+                        entering[j] = 0
+                        i, kk, sg = row[j], k[j], seg[j]
+                        c0[j], c1[j], c2[j] = centers[kk, 0], centers[kk, 1], centers[kk, 2]
+                        eps[j] = epss[kk]
+                        R[j] = Rs[kk]
+                        kappa[j], lam[j], delta[j], dlo[j] = _domain_constants(
+                            eps[j], R[j], n, variant, M, floor
+                        )
+                        s_dom[i, sg] = kk
+                        s_t0[i, sg] = t[j]
+                        s_x0[i, sg, 0] = xa[j]
+                        s_x0[i, sg, 1] = xb[j]
+                        if n3:
+                            s_x0[i, sg, 2] = xc[j]
+                        energy[j] = 0.0
+                        mart[j] = 0.0
+                        r2 = _dist3sq(xa[j], xb[j], xc[j], c0[j], c1[j], c2[j])
+                        r = math.sqrt(r2)
+                        rmax[j] = r
+                        if r <= eps[j] or r >= R[j]:
+                            zd = EXIT_INNER if r <= eps[j] else EXIT_OUTER
+                            s_t1[i, sg] = t[j]
+                            s_x1[i, sg, 0] = xa[j]
+                            s_x1[i, sg, 1] = xb[j]
+                            if n3:
+                                s_x1[i, sg, 2] = xc[j]
+                            s_exit[i, sg] = zd
+                            s_en[i, sg] = 0.0
+                            s_rmax[i, sg] = r
+                            s_mg[i, sg] = 0.0
+                            seg[j] = sg + 1
+                            if zd == EXIT_OUTER:
+                                status[j] = 1
+                            elif kk == D - 1:
+                                status[j] = 0
+                            else:
+                                k[j] = kk + 1
+                                entering[j] = 1
+                            continue
+                        u0[j], u1[j], u2[j], rate0[j] = _law3(
+                            xa[j], xb[j], xc[j], c0[j], c1[j], c2[j], r, r2, R[j], n, variant,
+                            kappa[j], lam[j], s2,
+                        )  # fmt: skip
+                        rc[j] = r
                     break
-                if k == D - 1:
-                    status = 0
-                    break
-                k += 1
-                entering = True
-                continue
-            u0, u1, u2, rate0 = _law3(xa, xb, xc, c0, c1, c2, r, r2, R, n, variant, kappa, lam, s2)
-            rc = r
-        r = rc
-        din = r - eps
-        dout = R - r
+            events = False
+            if live == 0:
+                break
         # drift f = b + u and the step size (module docstring)
-        f0, f1, f2 = u0, u1, u2
-        if has_drift:
-            f0 = f0 + b0
-            f0 = f0 + a00 * xa
-            f0 = f0 + a01 * xb
-            f0 = f0 + a02 * xc
-            f1 = f1 + b1
-            f1 = f1 + a10 * xa
-            f1 = f1 + a11 * xb
-            f1 = f1 + a12 * xc
-            f2 = f2 + b2
-            f2 = f2 + a20 * xa
-            f2 = f2 + a21 * xb
-            f2 = f2 + a22 * xc
-        fn2 = f0 * f0 + f1 * f1 + f2 * f2
-        di = din if din > delta else delta
-        h = dt_max
-        hh = cd * di * di
-        if hh < h:
-            h = hh
-        if repel:
-            do = dout
-            hh = co * do * do
-        else:
-            do = dout if dout > dlo else dlo
-            hh = (co if variant == ep.BOUNDED else cd) * do * do
-        if hh < h:
-            h = hh
-        dd = c_drift * (di if di < do else do)
-        if h * h * fn2 > dd * dd:  # h |f| > dd without a square root on the common path
-            h = dd / math.sqrt(fn2)
-        last = False
-        if t + h >= t_max:
-            h = t_max - t
-            last = True
-        # Euler–Maruyama predictor; Heun corrector of the drift (weak order 2 for additive noise)
-        z0 = _normal(st)
-        z1 = _normal(st)
-        if n3:
-            z2 = _normal(st)
-        sh = math.sqrt(h)
-        w0 = (s00 * z0 + s01 * z1 + s02 * z2) * sh
-        w1 = (s10 * z0 + s11 * z1 + s12 * z2) * sh
-        w2 = (s20 * z0 + s21 * z1 + s22 * z2) * sh
-        ya = xa + f0 * h + w0
-        yb = xb + f1 * h + w1
-        yc = xc + f2 * h + w2
-        steps += 1
-        if variant != NONE:  # Σ ∇log g(x)·σΔW = Σ (a⁻¹u)·ΔW: zero-mean control variate
-            mart += u0 * w0 * inv_s2
-            mart += u1 * w1 * inv_s2
-            mart += u2 * w2 * inv_s2
-        if heun and (fn2 > 0.0 or has_drift):
-            rp2 = _dist3sq(ya, yb, yc, c0, c1, c2)
-            rp = math.sqrt(rp2)
-            if rp < R and rp > 0.0:
-                p0, p1, p2, _ = _law3(
-                    ya, yb, yc, c0, c1, c2, rp, rp2, R, n, variant, kappa, lam, s2
-                )
-                if has_drift:
-                    p0 = p0 + b0
-                    p0 = p0 + a00 * ya
-                    p0 = p0 + a01 * yb
-                    p0 = p0 + a02 * yc
-                    p1 = p1 + b1
-                    p1 = p1 + a10 * ya
-                    p1 = p1 + a11 * yb
-                    p1 = p1 + a12 * yc
-                    p2 = p2 + b2
-                    p2 = p2 + a20 * ya
-                    p2 = p2 + a21 * yb
-                    p2 = p2 + a22 * yc
-                ya = xa + 0.5 * (f0 + p0) * h + w0
-                yb = xb + 0.5 * (f1 + p1) * h + w1
-                yc = xc + 0.5 * (f2 + p2) * h + w2
-        r12 = _dist3sq(ya, yb, yc, c0, c1, c2)
-        r1 = math.sqrt(r12)
-        y1 = r1 - eps
-        w1_ = R - r1
-        hit = -1
-        if y1 <= 0.0:
-            hit = EXIT_INNER
-        elif w1_ <= 0.0:
-            hit = EXIT_OUTER
-        else:  # Brownian-bridge crossing between the two grid points
-            sr2h = s2 * h
-            q = 2.0 * din * y1
-            if q < 40.0 * sr2h and _uniform(st) < math.exp(-q / sr2h):
-                hit = EXIT_INNER
+        for j in range(L):
+            if row[j] < 0:
+                continue
+            r = rc[j]
+            din = r - eps[j]
+            dout = R[j] - r
+            g0, g1, g2 = u0[j], u1[j], u2[j]
+            if has_drift:
+                x_0, x_1, x_2 = xa[j], xb[j], xc[j]
+                g0 = g0 + b0
+                g0 = g0 + a00 * x_0
+                g0 = g0 + a01 * x_1
+                g0 = g0 + a02 * x_2
+                g1 = g1 + b1
+                g1 = g1 + a10 * x_0
+                g1 = g1 + a11 * x_1
+                g1 = g1 + a12 * x_2
+                g2 = g2 + b2
+                g2 = g2 + a20 * x_0
+                g2 = g2 + a21 * x_1
+                g2 = g2 + a22 * x_2
+            f0[j], f1[j], f2[j] = g0, g1, g2
+            gn2 = g0 * g0 + g1 * g1 + g2 * g2
+            fn2[j] = gn2
+            di = din if din > delta[j] else delta[j]
+            hj = dt_max
+            hh = cd * di * di
+            if hh < hj:
+                hj = hh
+            if repel:
+                do = dout
+                hh = co * do * do
             else:
-                q = 2.0 * dout * w1_
-                if q < 40.0 * sr2h and _uniform(st) < math.exp(-q / sr2h):
-                    hit = EXIT_OUTER
-        if hit >= 0:
-            if hit == EXIT_INNER:
+                do = dout if dout > dlo[j] else dlo[j]
+                hh = (co if variant == ep.BOUNDED else cd) * do * do
+            if hh < hj:
+                hj = hh
+            dd = c_drift * (di if di < do else do)
+            if hj * hj * gn2 > dd * dd:  # h |f| > dd without a square root on the common path
+                hj = dd / math.sqrt(gn2)
+            last[j] = 0
+            if t[j] + hj >= t_max:
+                hj = t_max - t[j]
+                last[j] = 1
+            h[j] = hj
+        # Euler–Maruyama predictor; Heun corrector of the drift (weak order 2, additive noise)
+        for j in range(L):
+            if row[j] < 0:
+                continue
+            o = 4 * j
+            z0 = _normal_at(st, o)
+            z1 = _normal_at(st, o)
+            z2 = _normal_at(st, o) if n3 else 0.0
+            hj = h[j]
+            sh = math.sqrt(hj)
+            v0 = (s00 * z0 + s01 * z1 + s02 * z2) * sh
+            v1 = (s10 * z0 + s11 * z1 + s12 * z2) * sh
+            v2 = (s20 * z0 + s21 * z1 + s22 * z2) * sh
+            w0[j], w1[j], w2[j] = v0, v1, v2
+            ya[j] = xa[j] + f0[j] * hj + v0
+            yb[j] = xb[j] + f1[j] * hj + v1
+            yc[j] = xc[j] + f2[j] * hj + v2
+            steps[j] += 1
+            if variant != NONE:  # Σ ∇log g(x)·σΔW = Σ (a⁻¹u)·ΔW: zero-mean control variate
+                m = mart[j]
+                m += u0[j] * v0 * inv_s2
+                m += u1[j] * v1 * inv_s2
+                m += u2[j] * v2 * inv_s2
+                mart[j] = m
+        if heun:
+            for j in range(L):
+                if row[j] < 0 or not (fn2[j] > 0.0 or has_drift):
+                    continue
+                p_0, p_1, p_2 = ya[j], yb[j], yc[j]
+                rp2 = _dist3sq(p_0, p_1, p_2, c0[j], c1[j], c2[j])
+                rp = math.sqrt(rp2)
+                if rp < R[j] and rp > 0.0:
+                    p0, p1, p2, _ = _law3(
+                        p_0, p_1, p_2, c0[j], c1[j], c2[j], rp, rp2, R[j], n, variant,
+                        kappa[j], lam[j], s2,
+                    )  # fmt: skip
+                    if has_drift:
+                        p0 = p0 + b0
+                        p0 = p0 + a00 * p_0
+                        p0 = p0 + a01 * p_1
+                        p0 = p0 + a02 * p_2
+                        p1 = p1 + b1
+                        p1 = p1 + a10 * p_0
+                        p1 = p1 + a11 * p_1
+                        p1 = p1 + a12 * p_2
+                        p2 = p2 + b2
+                        p2 = p2 + a20 * p_0
+                        p2 = p2 + a21 * p_1
+                        p2 = p2 + a22 * p_2
+                    hj = h[j]
+                    ya[j] = xa[j] + 0.5 * (f0[j] + p0) * hj + w0[j]
+                    yb[j] = xb[j] + 0.5 * (f1[j] + p1) * hj + w1[j]
+                    yc[j] = xc[j] + 0.5 * (f2[j] + p2) * hj + w2[j]
+        # the end point: a crossing, or the accepted step (trapezoid rule for the energy)
+        for j in range(L):
+            if row[j] < 0:
+                continue
+            y_0, y_1, y_2 = ya[j], yb[j], yc[j]
+            ej, Rj, hj = eps[j], R[j], h[j]
+            r12 = _dist3sq(y_0, y_1, y_2, c0[j], c1[j], c2[j])
+            r1 = math.sqrt(r12)
+            y1 = r1 - ej
+            w1_ = Rj - r1
+            din = rc[j] - ej
+            dout = Rj - rc[j]
+            hj_ = -1
+            if y1 <= 0.0:
+                hj_ = EXIT_INNER
+            elif w1_ <= 0.0:
+                hj_ = EXIT_OUTER
+            else:  # Brownian-bridge crossing between the two grid points
+                sr2h = s2 * hj
+                q = 2.0 * din * y1
+                if q < 40.0 * sr2h and _below_exp(_uniform_at(st, 4 * j), q / sr2h):
+                    hj_ = EXIT_INNER
+                else:
+                    q = 2.0 * dout * w1_
+                    if q < 40.0 * sr2h and _below_exp(_uniform_at(st, 4 * j), q / sr2h):
+                        hj_ = EXIT_OUTER
+            if hj_ < 0:
+                v0, v1, v2, rate1 = _law3(
+                    y_0, y_1, y_2, c0[j], c1[j], c2[j], r1, r12, Rj, n, variant, kappa[j],
+                    lam[j], s2,
+                )  # fmt: skip
+                u0[j], u1[j], u2[j] = v0, v1, v2
+                energy[j] += 0.5 * hj * (rate0[j] + rate1)
+                rate0[j] = rate1
+                t[j] = t_max if last[j] == 1 else t[j] + hj
+                rc[j] = r1
+                xa[j], xb[j], xc[j] = y_0, y_1, y_2
+                if r1 > rmax[j]:
+                    rmax[j] = r1
+                if do_clear:
+                    gap = (cref[j] - cmin[j]) * (1.0 - 1e-6) - 1e-9
+                    if gap <= 0.0 or (_dist3sq(y_0, y_1, y_2, xra[j], xrb[j], xrc[j]) >= gap * gap):
+                        clr[j] = 1
+                        events = True
+                if last[j] == 1 or steps[j] >= max_steps:
+                    hit[j] = EXIT_TIMEOUT
+                    events = True
+                continue
+            # a crossing: exit time t + θh, exit state projected radially onto the sphere
+            if hj_ == EXIT_INNER:
                 theta = din / (din + abs(y1))
-                rho = eps
+                rho = ej
             else:
                 theta = dout / (dout + abs(w1_))
-                rho = R
-            ya = xa + theta * (ya - xa)
-            yb = xb + theta * (yb - xb)
-            yc = xc + theta * (yc - xc)
-            re = _dist3(ya, yb, yc, c0, c1, c2)
-            ya = c0 + (ya - c0) * (rho / re)
-            yb = c1 + (yb - c1) * (rho / re)
-            yc = c2 + (yc - c2) * (rho / re)
-            if hit == EXIT_INNER or not repel:
-                u0, u1, u2, rate1 = _law3(
-                    ya, yb, yc, c0, c1, c2, rho, rho * rho, R, n, variant, kappa, lam, s2
-                )
+                rho = Rj
+            x_0, x_1, x_2 = xa[j], xb[j], xc[j]
+            y_0 = x_0 + theta * (y_0 - x_0)
+            y_1 = x_1 + theta * (y_1 - x_1)
+            y_2 = x_2 + theta * (y_2 - x_2)
+            re = _dist3(y_0, y_1, y_2, c0[j], c1[j], c2[j])
+            y_0 = c0[j] + (y_0 - c0[j]) * (rho / re)
+            y_1 = c1[j] + (y_1 - c1[j]) * (rho / re)
+            y_2 = c2[j] + (y_2 - c2[j]) * (rho / re)
+            if hj_ == EXIT_INNER or not repel:
+                v0, v1, v2, rate1 = _law3(
+                    y_0, y_1, y_2, c0[j], c1[j], c2[j], rho, rho * rho, Rj, n, variant,
+                    kappa[j], lam[j], s2,
+                )  # fmt: skip
+                u0[j], u1[j], u2[j] = v0, v1, v2
                 if rate1 != rate1:  # undefined on the sphere: left-point rule
-                    rate1 = rate0
-                energy += 0.5 * theta * h * (rate0 + rate1)
+                    rate1 = rate0[j]
+                energy[j] += 0.5 * theta * hj * (rate0[j] + rate1)
             else:  # the law is infinite on the outer sphere: left-point rule
-                energy += theta * h * rate0
-            t += theta * h
-            xa, xb, xc = ya, yb, yc
-            if rho > rmax:
-                rmax = rho
+                energy[j] += theta * hj * rate0[j]
+            t[j] += theta * hj
+            xa[j], xb[j], xc[j] = y_0, y_1, y_2
+            if rho > rmax[j]:
+                rmax[j] = rho
             if do_clear:
-                cc = _clearance3(xa, xb, xc, obs_c, obs_r, ws_c, ws_r)
-                xra, xrb, xrc, cref = xa, xb, xc, cc
-                if cc < cmin:
-                    cmin = cc
-            s_t1[row, seg] = t
-            s_x1[row, seg, 0] = xa
-            s_x1[row, seg, 1] = xb
-            if n3:
-                s_x1[row, seg, 2] = xc
-            s_exit[row, seg] = hit
-            s_en[row, seg] = energy
-            s_rmax[row, seg] = rmax
-            s_mg[row, seg] = mart
-            seg += 1
-            if hit == EXIT_OUTER:
-                status = 1
-                break
-            if k == D - 1:
-                status = 0
-                break
-            k += 1
-            entering = True
-            continue
-        # no crossing: accept the step (trapezoid rule for the energy)
-        u0, u1, u2, rate1 = _law3(ya, yb, yc, c0, c1, c2, r1, r12, R, n, variant, kappa, lam, s2)
-        energy += 0.5 * h * (rate0 + rate1)
-        rate0 = rate1
-        t = t_max if last else t + h
-        rc = r1
-        xa, xb, xc = ya, yb, yc
-        if r1 > rmax:
-            rmax = r1
-        if do_clear:
-            gap = (cref - cmin) * (1.0 - 1e-6) - 1e-9
-            if gap <= 0.0 or _dist3sq(xa, xb, xc, xra, xrb, xrc) >= gap * gap:
-                cc = _clearance3(xa, xb, xc, obs_c, obs_r, ws_c, ws_r)
-                xra, xrb, xrc, cref = xa, xb, xc, cc
-                if cc < cmin:
-                    cmin = cc
-        if last or steps >= max_steps:
-            s_t1[row, seg] = t
-            s_x1[row, seg, 0] = xa
-            s_x1[row, seg, 1] = xb
-            if n3:
-                s_x1[row, seg, 2] = xc
-            s_exit[row, seg] = EXIT_TIMEOUT
-            s_en[row, seg] = energy
-            s_rmax[row, seg] = rmax
-            s_mg[row, seg] = mart
-            seg += 1
-            status = 2
-            break
-    term[row] = status
-    t_end[row] = t
-    nseg[row] = seg
-    nsteps[row] = steps
-    clear[row] = cmin
+                clr[j] = 1
+            hit[j] = hj_
+            events = True
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
 def _run_batch3(
-    first, n_paths, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
+    first, n_paths, block, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
     has_drift, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
     max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
     term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
 ):  # fmt: skip
-    for i in prange(n_paths):
-        _run_path3(
-            first + np.int64(i), np.int64(i), seed, n, x0, centers, epss, Rs, variant, M, s2,
-            s2max, sig, A, bc, has_drift, t_max, dt_max, c_diff, c_out, c_drift, floor, repel,
-            heun, max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
+    """All paths in blocks of ``block`` rows (:func:`_run_lanes3`), the blocks spread over the
+    threads."""
+    for b in prange((n_paths + block - 1) // block):
+        lo = np.int64(b) * block
+        hi = min(lo + block, n_paths)
+        _run_lanes3(
+            first, lo, hi, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
+            has_drift, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
+            max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
             term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
         )  # fmt: skip
 
@@ -1472,8 +1586,9 @@ def simulate_batch(
         sig3[:n, :n] = sig
         A3 = np.zeros((3, 3))
         A3[:n, :n] = A
+        block = max(_LANES, min(256, -(-P // (4 * numba.get_num_threads()))))
         _run_batch3(
-            np.int64(first_path), np.int64(P), np.uint64(seed), np.int64(n), pad(x0), pad(centers),
+            np.int64(first_path), np.int64(P), np.int64(block), np.uint64(seed), np.int64(n), pad(x0), pad(centers),
             eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, pad(bc), has_drift, t_max,
             dt_max, float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
             code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),

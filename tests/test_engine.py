@@ -17,6 +17,7 @@ from srhc_drake import exit_problem as ep
 from srhc_drake.engine import (
     BatchResult,
     StepControl,
+    _below_exp,
     _normal_stream,
     _uniform_stream,
     make_domain,
@@ -95,6 +96,35 @@ def test_paths_depend_only_on_seed_and_index():
     # another seed gives other paths
     other = simulate_batch(CHAIN, [0.0, 0.0], n_paths=40, **{**kw, "seed": 1})
     assert not np.array_equal(other.t_end, full.t_end)
+
+
+def test_lanes_and_blocks_do_not_change_a_path():
+    """The scalar kernel runs four paths side by side in blocks (their size follows the batch
+    size and the threads): path i of a 1001-path batch equals path i run in batches of other
+    sizes and offsets, and the general kernel's, with zero-dwell entries (x0 inside the first
+    ε-ball) and time-outs among them."""
+    kw = dict(seed=11, variant="exact", t_max=1.5)
+    x0 = [1.1, 0.1]  # inside domain 0's ε-ball: its segment ends at once
+    full = simulate_batch(CHAIN, x0, n_paths=1001, **kw)
+    assert full.timeout.any() and full.goal.any()  # both endings among the lanes
+    assert np.all(full.seg_t_exit[:, 0] == 0.0)  # the zero-dwell segment of every path
+    parts = [simulate_batch(CHAIN, x0, n_paths=c, first_path=f, **kw)
+             for f, c in ((0, 3), (3, 500), (503, 1), (504, 497))]  # fmt: skip
+    _same(_fields(full), _fields(BatchResult.concatenate(parts)))
+    gen = simulate_batch(CHAIN, x0, n_paths=61, first_path=940, kernel="general", **kw)
+    _same(_fields(full, slice(940, 1001)), _fields(gen))
+
+
+def test_bridge_test_without_exponential_decides_as_with_it():
+    """_below_exp(U, x) is U < exp(−x), also where the two sides are within an ulp."""
+    rng = np.random.default_rng(3)
+    x = np.concatenate([rng.uniform(0, 40, 20000), 10.0 ** rng.uniform(-17, 1, 20000)])
+    e = np.exp(-x)
+    for U in (rng.uniform(0, 1, x.size), e, np.nextafter(e, 0), np.nextafter(e, 1),
+              e * (1 + 1e-12), e * (1 - 1e-13)):  # fmt: skip
+        U = np.clip(U, 1e-300, 1 - 1e-16)
+        got = np.array([_below_exp(float(u), float(v)) for u, v in zip(U, x)])
+        np.testing.assert_array_equal(got, U < e)
 
 
 def test_concatenate_rejects_gaps():
