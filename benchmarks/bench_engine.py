@@ -7,8 +7,11 @@ Measures, on this machine (numba threads = cores):
   excluded: one warm-up call first). Reported per CPU-second (``time.process_time`` over all
   threads: what one core delivers, whatever else shares the machine; the row "path-steps per
   second per core (exact, n=2)"), per second of wall time, and per core as wall figure / threads
-  (which drops when other processes take the cores). Goal: ≥ 1·10⁷ path-steps per second per core
-  (issue 2).
+  (which drops when other processes take the cores); and on one thread with the other cores idle
+  (numba set to one thread, half the paths). Goal: ≥ 1·10⁷ path-steps per second per core
+  (issue 2). On this shared host a core is slower while the other is busy too: the row
+  "machine: …" times a chain of dependent square roots in registers (no memory, nothing shared)
+  on one thread and on every core at once and gives the ratio of the speeds.
 * **paper_fig2** — ``runs`` runs of the exact law on the paper's Section V example (plan from
   :func:`srhc_drake.domains.plan_scenario`), median wall time of ``repeats`` studies (goal ≤ 20 s for
   10⁴ runs, issue 5), with the accuracy figure from the same runs: per domain k, the mean energy
@@ -41,7 +44,40 @@ from srhc_drake.engine import make_domain, simulate_batch, simulate_scenario
 from srhc_drake.scenario import load_scenario
 
 
+@numba.njit(error_model="numpy")
+def _sqrt_chain(x, k):
+    for _ in range(k):
+        x = math.sqrt(x) + 3.0
+    return x
+
+
+@numba.njit(error_model="numpy", parallel=True)
+def _sqrt_chains(out, k):
+    for i in numba.prange(out.shape[0]):
+        out[i] = _sqrt_chain(2.0 + i, k)
+
+
+def _core_speed(repeats: int, k: int = 50_000_000) -> dict:
+    """Seconds per link of a chain of dependent square roots (registers only, no memory), on one
+    thread with the other cores idle and on every core at once: what the machine gives a core
+    when all are busy (a shared host lowers the clock or shares the physical cores)."""
+    threads = numba.get_num_threads()
+    _sqrt_chains(np.empty(threads), 10)
+    out = {}
+    for busy in (1, threads):
+        ts = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            _sqrt_chains(np.empty(busy), k)
+            ts.append(time.perf_counter() - t0)
+        out[busy] = statistics.median(ts) / k
+    return {"ns_one_busy": out[1] * 1e9, "ns_all_busy": out[threads] * 1e9,
+            "slowdown_all_busy": out[threads] / out[1], "threads": threads}  # fmt: skip
+
+
 def _throughput(paths: int, repeats: int, seed: int, n: int = 2, variant: str = "exact") -> dict:
+    """Path-steps per second (module docstring), with numba's threads on every core and, apart,
+    on one thread (the other cores idle)."""
     dom = [make_domain(np.zeros(n), 3.0, 0.25)]
     x0 = np.zeros(n)
     x0[0] = 1.0
@@ -56,7 +92,17 @@ def _throughput(paths: int, repeats: int, seed: int, n: int = 2, variant: str = 
     threads = numba.get_num_threads()
     per_wall = statistics.median(s / w for s, w in zip(steps, walls))
     per_cpu = statistics.median(s / c for s, c in zip(steps, cpus))
+    one = []
+    try:
+        numba.set_num_threads(1)
+        for k in range(repeats):
+            t0 = time.perf_counter()
+            res = simulate_batch(dom, x0, n_paths=paths // 2, seed=seed + k, variant=variant)
+            one.append(int(res.n_steps.sum()) / (time.perf_counter() - t0))
+    finally:
+        numba.set_num_threads(threads)
     return {
+        "path_steps_per_s_one_thread": statistics.median(one),
         "n": n,
         "variant": variant,
         "paths": paths,
@@ -157,11 +203,21 @@ def run(paths: int = 20_000, runs: int = 10_000, repeats: int = 3, seed: int = 0
     tp = _throughput(paths, repeats, seed)
     tp3 = _throughput(paths, repeats, seed, n=3)
     f2 = _fig2(runs, repeats, seed)
+    core = _core_speed(repeats)
     rows = [
-        {"name": "path-steps per second per core (exact, n=2)",
+        {"name": "path-steps per second per core, all cores busy (exact, n=2)",
          "value": tp["path_steps_per_cpu_s"], "unit": "1/s", "goal": 1e7, "better": "higher"},
-        {"name": "path-steps per second per core (exact, n=3)",
+        {"name": "path-steps per second per core, all cores busy (exact, n=3)",
          "value": tp3["path_steps_per_cpu_s"], "unit": "1/s", "goal": 1e7, "better": "higher"},
+        {"name": "path-steps per second, one thread, other cores idle (exact, n=2)",
+         "value": tp["path_steps_per_s_one_thread"], "unit": "1/s", "goal": 1e7,
+         "better": "higher"},
+        {"name": "path-steps per second, one thread, other cores idle (exact, n=3)",
+         "value": tp3["path_steps_per_s_one_thread"], "unit": "1/s", "goal": 1e7,
+         "better": "higher"},
+        {"name": "machine: a core's speed with all cores busy / with one busy (register-only "
+                 "sqrt chain)", "value": 1.0 / core["slowdown_all_busy"], "unit": "",
+         "better": "higher"},
         {"name": "engine path-steps/s (wall, all cores, exact, n=2)",
          "value": tp["path_steps_per_s"], "unit": "1/s", "better": "higher"},
         {"name": "engine path-steps/s per core (wall / threads, exact, n=2)",
@@ -179,7 +235,8 @@ def run(paths: int = 20_000, runs: int = 10_000, repeats: int = 3, seed: int = 0
         {"name": "paper_fig2: outer exits", "value": f2["outer_exits"], "unit": "", "goal": 0,
          "better": "lower"},
     ]  # fmt: skip
-    return {"rows": rows, "throughput": tp, "throughput_3d": tp3, "paper_fig2": f2}
+    return {"rows": rows, "throughput": tp, "throughput_3d": tp3, "paper_fig2": f2,
+            "core_speed": core}  # fmt: skip
 
 
 def main() -> None:
