@@ -336,13 +336,15 @@ class _TaskStream:
         # the context as a task (not scattered data): the scheduler can recompute it if the
         # worker holding it dies
         self.ctx_f = client.submit(_identity_task, ctx, key=f"srhc-context-{tag}", pure=False)
-        self.futs = {
-            client.submit(
-                _chunk_task, self.ctx_f, first, count, encode,
-                key=f"srhc-chunk-{tag}-{first}-{count}", retries=3, pure=False,
-            ): (first, count)
-            for first, count in ranges
-        }  # fmt: skip
+        # one map (one graph update for the scheduler) rather than a submit per chunk: less of
+        # the client's and scheduler's CPU, which local workers share
+        n = len(ranges)
+        futs = client.map(
+            _chunk_task, [self.ctx_f] * n, [f for f, _ in ranges], [c for _, c in ranges],
+            [encode] * n, key=[f"srhc-chunk-{tag}-{f}-{c}" for f, c in ranges], retries=3,
+            pure=False,
+        )  # fmt: skip
+        self.futs = dict(zip(futs, ranges))
         self._it = as_completed(list(self.futs), with_results=True)
 
     def __iter__(self):
