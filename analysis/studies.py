@@ -36,7 +36,8 @@ Executors
     cores; no dashboard, so the workers' statistical profiler is off). The tasks return the chunk
     bytes and the digest to this process, which writes the bytes and adds the digest: the workers
     need no shared file system, and this process — which shares the cores with local workers —
-    does little per chunk. A worker that dies mid-task (its Nanny restarts it) has its task re-run
+    does little per chunk. The chunks are submitted with one ``client.map``; on several workers
+    the last ones are cut smaller (:func:`taper_ranges`) so that the workers finish together. A worker that dies mid-task (its Nanny restarts it) has its task re-run
     by the scheduler; the chunk is written once, under its deterministic name.
 
 Memory: the assembly keeps a few numbers per run (arrays of the study's length) and the
@@ -76,6 +77,7 @@ __all__ = [
     "plan_hash",
     "run_durable_study",
     "chunk_ranges",
+    "taper_ranges",
     "load_plan",
 ]
 
@@ -190,6 +192,24 @@ def _atomic_write(path: Path, data: bytes) -> None:
 def chunk_ranges(start: int, stop: int, chunk: int) -> list[tuple[int, int]]:
     """``[start, stop)`` cut into (first, count) blocks of at most ``chunk`` runs."""
     return [(f, min(chunk, stop - f)) for f in range(start, stop, chunk)]
+
+
+#: the last chunks of a study on several workers are cut into this many pieces
+TAPER = 4
+
+
+def taper_ranges(ranges: list[tuple[int, int]], workers: int) -> list[tuple[int, int]]:
+    """``ranges`` with each of its last ``workers`` blocks cut into :data:`TAPER` pieces, so that
+    several workers finish at nearly the same time: otherwise at the end one worker idles while
+    the other finishes its last chunk (on average half a chunk's time). The study does not
+    depend on how it is cut."""
+    if workers < 2 or not ranges:
+        return list(ranges)
+    k = min(len(ranges), int(workers))
+    out = list(ranges[:-k])
+    for first, count in ranges[-k:]:
+        out += chunk_ranges(first, first + count, -(-count // TAPER))
+    return out
 
 
 class ChunkStore:
@@ -482,6 +502,7 @@ def run_durable_study(
     ranges = store.missing(int(chunk)) if store else chunk_ranges(0, ctx.runs, int(chunk))
     own = executor is None
     executor = executor or LocalExecutor()
+    ranges = taper_ranges(ranges, int(getattr(executor, "workers", 1)))
     from tqdm import tqdm
 
     t0 = time.perf_counter()

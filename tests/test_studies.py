@@ -176,3 +176,17 @@ def test_overlapping_chunk_files_are_refused(small, tmp_path):
         st.run_durable_study(
             sc, plan, "exact", runs=20, seed=1, out=tmp_path, resume=True, verdicts=False
         )
+
+
+def test_taper_cuts_only_the_last_chunks_and_keeps_the_runs():
+    ranges = st.chunk_ranges(0, 10_003, 1000)
+    assert st.taper_ranges(ranges, 1) == ranges  # one worker: nothing to balance
+    for workers in (2, 3, 20):
+        out = st.taper_ranges(ranges, workers)
+        ends = [f + c for f, c in out]
+        assert [f for f, _ in out] == [0, *ends[:-1]] and ends[-1] == 10_003  # tiles the runs
+        k = min(workers, len(ranges))
+        assert out[: len(ranges) - k] == ranges[: len(ranges) - k]  # the others untouched
+        tail = out[len(ranges) - k :]
+        assert max(c for _, c in tail) <= -(-1000 // st.TAPER)
+    assert st.taper_ranges([], 2) == []
