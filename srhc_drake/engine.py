@@ -725,6 +725,17 @@ def _dist3sq(x0, x1, x2, c0, c1, c2):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _dist_sq(n3, x0, x1, x2, c0, c1, c2):
+    """:func:`_dist3sq`, without the third coordinate in 2-D (where it adds an exact zero)."""
+    d0 = x0 - c0
+    d1 = x1 - c1
+    if n3:
+        d2 = x2 - c2
+        return d0 * d0 + d1 * d1 + d2 * d2
+    return d0 * d0 + d1 * d1
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _dist3(x0, x1, x2, c0, c1, c2):
     return math.sqrt(_dist3sq(x0, x1, x2, c0, c1, c2))
 
@@ -937,7 +948,7 @@ def _run_lanes3(
                 g2 = g2 + a21 * x_1
                 g2 = g2 + a22 * x_2
             f0[j], f1[j], f2[j] = g0, g1, g2
-            gn2 = g0 * g0 + g1 * g1 + g2 * g2
+            gn2 = g0 * g0 + g1 * g1 + g2 * g2 if n3 else g0 * g0 + g1 * g1
             fn2[j] = gn2
             di = din if din > delta[j] else delta[j]
             hj = dt_max
@@ -970,26 +981,32 @@ def _run_lanes3(
             z2 = _normal_at(st, o) if n3 else 0.0
             hj = h[j]
             sh = math.sqrt(hj)
-            v0 = (s00 * z0 + s01 * z1 + s02 * z2) * sh
-            v1 = (s10 * z0 + s11 * z1 + s12 * z2) * sh
-            v2 = (s20 * z0 + s21 * z1 + s22 * z2) * sh
+            if n3:
+                v0 = (s00 * z0 + s01 * z1 + s02 * z2) * sh
+                v1 = (s10 * z0 + s11 * z1 + s12 * z2) * sh
+                v2 = (s20 * z0 + s21 * z1 + s22 * z2) * sh
+                yc[j] = xc[j] + f2[j] * hj + v2
+            else:  # the third coordinate stays an exact zero
+                v0 = (s00 * z0 + s01 * z1) * sh
+                v1 = (s10 * z0 + s11 * z1) * sh
+                v2 = 0.0
             w0[j], w1[j], w2[j] = v0, v1, v2
             ya[j] = xa[j] + f0[j] * hj + v0
             yb[j] = xb[j] + f1[j] * hj + v1
-            yc[j] = xc[j] + f2[j] * hj + v2
             steps[j] += 1
             if variant != NONE:  # Σ ∇log g(x)·σΔW = Σ (a⁻¹u)·ΔW: zero-mean control variate
                 m = mart[j]
                 m += u0[j] * v0 * inv_s2
                 m += u1[j] * v1 * inv_s2
-                m += u2[j] * v2 * inv_s2
+                if n3:
+                    m += u2[j] * v2 * inv_s2
                 mart[j] = m
         if heun:
             for j in range(L):
                 if row[j] < 0 or not (fn2[j] > 0.0 or has_drift):
                     continue
                 p_0, p_1, p_2 = ya[j], yb[j], yc[j]
-                rp2 = _dist3sq(p_0, p_1, p_2, c0[j], c1[j], c2[j])
+                rp2 = _dist_sq(n3, p_0, p_1, p_2, c0[j], c1[j], c2[j])
                 rp = math.sqrt(rp2)
                 if rp < R[j] and rp > 0.0:
                     p0, p1, p2, _ = _law3(
@@ -1012,14 +1029,15 @@ def _run_lanes3(
                     hj = h[j]
                     ya[j] = xa[j] + 0.5 * (f0[j] + p0) * hj + w0[j]
                     yb[j] = xb[j] + 0.5 * (f1[j] + p1) * hj + w1[j]
-                    yc[j] = xc[j] + 0.5 * (f2[j] + p2) * hj + w2[j]
+                    if n3:
+                        yc[j] = xc[j] + 0.5 * (f2[j] + p2) * hj + w2[j]
         # the end point: a crossing, or the accepted step (trapezoid rule for the energy)
         for j in range(L):
             if row[j] < 0:
                 continue
             y_0, y_1, y_2 = ya[j], yb[j], yc[j]
             ej, Rj, hj = eps[j], R[j], h[j]
-            r12 = _dist3sq(y_0, y_1, y_2, c0[j], c1[j], c2[j])
+            r12 = _dist_sq(n3, y_0, y_1, y_2, c0[j], c1[j], c2[j])
             r1 = math.sqrt(r12)
             y1 = r1 - ej
             w1_ = Rj - r1
