@@ -971,10 +971,7 @@ def _run_lanes3(
                 hj = t_max - t[j]
                 last[j] = 1
             h[j] = hj
-        # Euler–Maruyama predictor; Heun corrector of the drift (weak order 2, additive noise)
-        for j in range(L):
-            if row[j] < 0:
-                continue
+            # Euler–Maruyama predictor; Heun corrector of the drift (weak order 2, additive noise)
             o = 4 * j
             z0 = _normal_at(st, o)
             z1 = _normal_at(st, o)
