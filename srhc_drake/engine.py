@@ -54,7 +54,7 @@ Kernels
 -------
 Two compiled kernels run the same scheme: a scalar one for n = 2 and 3 with a = s² I, a square σ
 and a closed-form law (or none), which keeps the state in scalars (the arrays padded to three
-coordinates, the third adding exact zeros in 2-D), and the general one (any n, any σ, the
+coordinates; in 2-D the third, which would add exact zeros, is left out), and the general one (any n, any σ, the
 numerical law). They perform the same floating-point operations in the same order, so they give
 the same paths bit for bit (``kernel="general"`` forces the general one; tested). A step is a
 chain of dependent square roots, logarithms and divisions, so the scalar kernel advances four
@@ -775,11 +775,11 @@ def _run_lanes3(
 
     A step of one path is a chain of dependent square roots, logarithms and divisions; the lanes
     are independent paths (each its own generator) that go through each phase of the step
-    together — step size, noise and predictor, corrector, crossing test, acceptance — so that the
+    together — step size, noise and predictor; corrector; crossing test and acceptance — so that the
     processor overlaps their chains. A lane whose path ends takes the next row. The arithmetic
-    of each path is that of :func:`_run_path` operation for operation (the third coordinate adds
-    exact zeros in 2-D), so the paths are the same bit for bit whatever the lane or the block
-    (tested against the general kernel).
+    of each path is that of :func:`_run_path` operation for operation (in 2-D without the third
+    coordinate's terms, exact zeros), so the paths are the same bit for bit whatever the lane or
+    the block (tested against the general kernel).
     """
     L = _LANES
     D = Rs.shape[0]
