@@ -753,6 +753,31 @@ def _clearance3(x0, x1, x2, obs_c, obs_r, ws_c, ws_r):
     return best
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _close_segment3(rec, i, sg, n3, x0, x1, x2, t, code, energy, rmax, mart, k, D):
+    """Record the end of segment ``sg`` of row ``i`` (``rec`` = the exit-time, exit-state, exit,
+    energy, r_max and control-variate arrays) through exit ``code`` in domain ``k`` of ``D``;
+    return what follows, (status, k, entering): the outer sphere ends the run (1), so does the
+    time limit (2) and the last domain's ε-ball (0, the goal); otherwise the next domain."""
+    s_t1, s_x1, s_exit, s_en, s_rmax, s_mg = rec
+    s_t1[i, sg] = t
+    s_x1[i, sg, 0] = x0
+    s_x1[i, sg, 1] = x1
+    if n3:
+        s_x1[i, sg, 2] = x2
+    s_exit[i, sg] = code
+    s_en[i, sg] = energy
+    s_rmax[i, sg] = rmax
+    s_mg[i, sg] = mart
+    if code == EXIT_OUTER:
+        return 1, k, 0
+    if code == EXIT_TIMEOUT:
+        return 2, k, 0
+    if k == D - 1:
+        return 0, k, 0
+    return -1, k + 1, 1
+
+
 #: paths advanced side by side by one thread of the scalar kernel (module docstring, "Kernels")
 _LANES = 4
 # rows of the lane state: floats F[_F*, lane], integers I[_I*, lane]
@@ -806,6 +831,7 @@ def _run_lanes3(
     w0, w1, w2, ya, yb, yc = F[_FW0], F[_FW1], F[_FW2], F[_FYA], F[_FYB], F[_FYC]
     row, k, seg, steps, status = I[_IROW], I[_IK], I[_ISEG], I[_ISTEPS], I[_ISTATUS]
     entering, hit, clr, last = I[_IENTER], I[_IHIT], I[_ICLEAR], I[_ILAST]
+    rec = (s_t1, s_x1, s_exit, s_en, s_rmax, s_mg)
     nxt = lo
     live = 0
     for j in range(L):
@@ -825,26 +851,11 @@ def _run_lanes3(
                 code = hit[j]
                 if code >= 0:  # the segment ended through ``code``
                     hit[j] = -1
-                    i, sg = row[j], seg[j]
-                    s_t1[i, sg] = t[j]
-                    s_x1[i, sg, 0] = xa[j]
-                    s_x1[i, sg, 1] = xb[j]
-                    if n3:
-                        s_x1[i, sg, 2] = xc[j]
-                    s_exit[i, sg] = code
-                    s_en[i, sg] = energy[j]
-                    s_rmax[i, sg] = rmax[j]
-                    s_mg[i, sg] = mart[j]
-                    seg[j] = sg + 1
-                    if code == EXIT_OUTER:
-                        status[j] = 1
-                    elif code == EXIT_TIMEOUT:
-                        status[j] = 2
-                    elif k[j] == D - 1:
-                        status[j] = 0
-                    else:
-                        k[j] += 1
-                        entering[j] = 1
+                    status[j], k[j], entering[j] = _close_segment3(
+                        rec, row[j], seg[j], n3, xa[j], xb[j], xc[j], t[j], code, energy[j],
+                        rmax[j], mart[j], k[j], D,
+                    )  # fmt: skip
+                    seg[j] += 1
                 while True:
                     if status[j] >= 0:  # the lane's path is over (or the lane is empty)
                         i = row[j]
@@ -898,23 +909,11 @@ def _run_lanes3(
                         rmax[j] = r
                         if r <= eps[j] or r >= R[j]:
                             zd = EXIT_INNER if r <= eps[j] else EXIT_OUTER
-                            s_t1[i, sg] = t[j]
-                            s_x1[i, sg, 0] = xa[j]
-                            s_x1[i, sg, 1] = xb[j]
-                            if n3:
-                                s_x1[i, sg, 2] = xc[j]
-                            s_exit[i, sg] = zd
-                            s_en[i, sg] = 0.0
-                            s_rmax[i, sg] = r
-                            s_mg[i, sg] = 0.0
+                            status[j], k[j], entering[j] = _close_segment3(
+                                rec, i, sg, n3, xa[j], xb[j], xc[j], t[j], zd, 0.0, r, 0.0, kk,
+                                D,
+                            )  # fmt: skip
                             seg[j] = sg + 1
-                            if zd == EXIT_OUTER:
-                                status[j] = 1
-                            elif kk == D - 1:
-                                status[j] = 0
-                            else:
-                                k[j] = kk + 1
-                                entering[j] = 1
                             continue
                         u0[j], u1[j], u2[j], rate0[j] = _law3(
                             xa[j], xb[j], xc[j], c0[j], c1[j], c2[j], r, r2, R[j], n, variant,
