@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test lint format bench clean system-deps
+.PHONY: venv demo test test-restricted lint format bench clean system-deps
 
 venv: $(STAMP)
 
@@ -30,8 +30,22 @@ format: venv
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
+# The numerical tests once more with the host's vector code restricted: NumPy's AVX-512 loops off
+# (those of the dispatch list this CPU has) and numba compiling for a generic x86-64. No test may
+# depend on the last bit of a libm function (DEVELOPING.md, "Hosts"); this run shows it on the host.
+NUMERICS := tests/test_engine.py tests/test_exit_problem.py tests/test_numerical_exit.py \
+	tests/test_domains.py tests/test_navigation.py tests/test_conditions.py
+AVX512 = $(shell $(BIN)/python -c 'from numpy._core._multiarray_umath import __cpu_features__ as f; \
+	print(" ".join(k for k in ("X86_V4", "AVX512_ICL", "AVX512_SPR") if f.get(k)))')
+
+RESTRICTED = NPY_DISABLE_CPU_FEATURES="$(AVX512)" NUMBA_CPU_NAME=generic
+
 test: venv system-deps lint
 	$(BIN)/python -m pytest -q
+	$(RESTRICTED) $(BIN)/python -m pytest -q $(NUMERICS)
+
+test-restricted: venv
+	$(RESTRICTED) $(BIN)/python -m pytest -q $(NUMERICS)
 
 bench: venv
 	$(BIN)/srhc bench --full --json out/bench/bench.json --markdown out/bench/bench.md

@@ -31,7 +31,11 @@ TERMINATIONS = (GOAL, OUTER, TIMEOUT)
 
 @dataclass
 class Segment:
-    """One truncated process of the Markov string: the run inside domain D_i."""
+    """One truncated process of the Markov string: the run inside domain D_i.
+
+    ``r_max`` is the largest ‖x − x_i‖ at the recorded states, in the recorder's own arithmetic: a
+    norm of ``x_entry − center`` evaluated elsewhere agrees with it to the relative tolerance
+    :func:`srhc_drake.geometry.radius_rtol` (n), not bit for bit."""
 
     domain: int
     center: np.ndarray

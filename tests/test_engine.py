@@ -25,6 +25,7 @@ from srhc_drake.engine import (
     simulate_scenario,
 )
 from srhc_drake.errors import InputError
+from srhc_drake.geometry import radius_rtol
 from srhc_drake.markov import GOAL, INNER, TIMEOUT
 
 EPS, R = 0.25, 3.0
@@ -115,16 +116,33 @@ def test_lanes_and_blocks_do_not_change_a_path():
     _same(_fields(full, slice(940, 1001)), _fields(gen))
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _below_exp_reference(U, x):
+    """The decision without the shortcut, compiled like the engine (the same ``math.exp``)."""
+    return U < math.exp(-x)
+
+
+#: two exponentials that are each faithful (error < 1 ulp, as glibc's and NumPy's SIMD ones are)
+#: differ by at most 2 ulps; decisions are compared with an independent exp only beyond this margin
+EXP_ULPS = 4
+
+
 def test_bridge_test_without_exponential_decides_as_with_it():
-    """_below_exp(U, x) is U < exp(−x), also where the two sides are within an ulp."""
+    """_below_exp(U, x) is U < exp(−x): bit for bit against the same exp the engine compiles
+    (also where the two sides are within an ulp), and against NumPy's exp wherever U is farther
+    than EXP_ULPS ulps from it (NumPy's exp follows the host's SIMD code; its last bit may differ)."""
     rng = np.random.default_rng(3)
     x = np.concatenate([rng.uniform(0, 40, 20000), 10.0 ** rng.uniform(-17, 1, 20000)])
-    e = np.exp(-x)
+    e = np.array([math.exp(-v) for v in x])
+    e_np = np.exp(-x)
     for U in (rng.uniform(0, 1, x.size), e, np.nextafter(e, 0), np.nextafter(e, 1),
-              e * (1 + 1e-12), e * (1 - 1e-13)):  # fmt: skip
+              e * (1 + 1e-12), e * (1 - 1e-13), e_np, np.nextafter(e_np, 1)):  # fmt: skip
         U = np.clip(U, 1e-300, 1 - 1e-16)
         got = np.array([_below_exp(float(u), float(v)) for u, v in zip(U, x)])
-        np.testing.assert_array_equal(got, U < e)
+        ref = np.array([_below_exp_reference(float(u), float(v)) for u, v in zip(U, x)])
+        np.testing.assert_array_equal(got, ref)
+        far = np.abs(U - e_np) > EXP_ULPS * np.spacing(e_np)
+        np.testing.assert_array_equal(got[far], (U < e_np)[far])
 
 
 def test_concatenate_rejects_gaps():
@@ -227,8 +245,10 @@ def test_markov_strings_are_consistent():
         assert math.isclose(np.linalg.norm(last.x_exit - CHAIN[-1].center), CHAIN[-1].eps)
         assert ms.arrival_time == last.t_exit == res.t_end[i]
         assert math.isclose(ms.energy, res.energy[i])
+        # r_max is the kernel's own ‖x − c‖; another evaluation agrees to radius_rtol(n)
         for s in segs:
-            assert np.linalg.norm(s.x_entry - s.center) <= s.r_max < s.R
+            r_entry = np.linalg.norm(s.x_entry - s.center)
+            assert r_entry <= s.r_max * (1 + radius_rtol(s.x_entry.size)) and s.r_max < s.R
     # measured clearance vs the bound from r_max (the bound is a lower bound)
     oc, orad = np.array([[5.0, 5.0]]), np.array([0.5])
     bound = res.clearance_bound(oc, orad)
