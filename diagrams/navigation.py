@@ -50,6 +50,7 @@ __all__ = [
     "NavigationDiagram",
     "SimulationResult",
     "add_white_noise",
+    "advance",
     "build_navigation_diagram",
     "make_plan_source",
     "simulate",
@@ -224,6 +225,30 @@ def switch_deviation(markov: MarkovString) -> float:
     return max(devs) if devs else 0.0
 
 
+def advance(sim, t_max: float, h: float, progress: bool = False) -> None:
+    """``sim.AdvanceTo(t_max)``, or with ``progress`` a tqdm bar of simulated time over chunks
+    of a whole number of noise periods ``h`` (so that the chunk ends fall on the noise update
+    times where the integrator stops anyway: the run is the same without the bar); stops at a
+    termination event."""
+    if not progress:
+        sim.AdvanceTo(t_max)
+        return
+    from tqdm import tqdm
+
+    context = sim.get_context()
+    chunk = h * max(1, math.ceil(max(t_max / 100.0, 0.5) / h))
+    fmt = "{l_bar}{bar}| {n:.1f}/{total:.1f} sim-s [{elapsed}<{remaining}]"
+    with tqdm(total=t_max, desc="simulating", leave=False, bar_format=fmt) as bar:
+        k = 0
+        while context.get_time() < t_max:
+            k += 1
+            before = context.get_time()
+            status = sim.AdvanceTo(min(t_max, k * chunk))
+            bar.update(context.get_time() - before)
+            if status.reason() == status.ReturnReason.kReachedTerminationCondition:
+                break
+
+
 def simulate(
     scenario,
     seed: int,
@@ -278,25 +303,7 @@ def simulate(
         nav.visualizer.start_recording()
     sim.Initialize()
     t0 = time.perf_counter()
-    if progress:
-        from tqdm import tqdm
-
-        # chunks of a whole number of noise periods, so that the chunk ends fall on the noise
-        # update times where the integrator stops anyway (the run is the same without the bar)
-        h = nav.noise_period
-        chunk = h * max(1, math.ceil(max(t_max / 100.0, 0.5) / h))
-        fmt = "{l_bar}{bar}| {n:.1f}/{total:.1f} sim-s [{elapsed}<{remaining}]"
-        with tqdm(total=t_max, desc="simulating", leave=False, bar_format=fmt) as bar:
-            k = 0
-            while context.get_time() < t_max:
-                k += 1
-                before = context.get_time()
-                status = sim.AdvanceTo(min(t_max, k * chunk))
-                bar.update(context.get_time() - before)
-                if status.reason() == status.ReturnReason.kReachedTerminationCondition:
-                    break
-    else:
-        sim.AdvanceTo(t_max)
+    advance(sim, t_max, nav.noise_period, progress)
     h = nav.planner.horizon(nav.planner.GetMyContextFromRoot(context))
     ms = nav.controller.final_markov_string(
         nav.controller.GetMyContextFromRoot(context), failed=bool(h.failure)

@@ -123,6 +123,7 @@ __all__ = [
     "ItoPlant",
     "RecedingHorizonPlanner",
     "StochasticPlant",
+    "advance_horizon",
     "ito_correction",
     "switch_witness_values",
     "finalize_markov_string",
@@ -1041,18 +1042,8 @@ class RecedingHorizonPlanner(LeafSystem):
         return self._on_inner(context, event, state)
 
     def _advance(self, h: Horizon, x: np.ndarray) -> Horizon:
-        """Advance past every ε-ball the state is already in (DESIGN.md §4); the domains passed
-        are listed in ``Horizon.skipped`` (the controller records them as zero-dwell segments).
-        A plan that satisfies (15)–(16) never needs this (the switch state lies in D_{i+1}); it
-        guards hand-made plans. (A switch state already inside the goal ball is not detected
-        until the goal ball is entered again: the goal witness is directional.)"""
-        skipped: list[HorizonDomain] = []
-        for _ in range(10_000):
-            if h.active_is_goal or inner_witness_value(h, x) > 0.0:
-                return replace(h, skipped=tuple(skipped))
-            skipped.append(h.active)
-            h = self.source.next(h, x)
-        raise RuntimeError("the planner did not leave the ε-balls")
+        """:func:`advance_horizon` with this planner's source."""
+        return advance_horizon(self.source, h, x)
 
     def _on_inner(self, context, event, state):
         h = self.horizon(context)
@@ -1075,6 +1066,23 @@ class RecedingHorizonPlanner(LeafSystem):
             return EventStatus.ReachedTermination(self, f"recovery replan failed: {exc}")
         state.get_mutable_abstract_state(self._h_index).set_value(new)
         return EventStatus.Succeeded()
+
+
+def advance_horizon(source, h: Horizon, x: np.ndarray) -> Horizon:
+    """Advance past every ε-ball the state is already in (DESIGN.md §4); the domains passed are
+    listed in ``Horizon.skipped`` (the controllers record them as zero-dwell segments).
+
+    ``source`` is the horizon source (``next(h, x)``). A plan that satisfies (15)–(16) never
+    needs this (the switch state lies in D_{i+1}); it guards hand-made plans and sampled
+    execution, where a sample can land inside the next ε-ball. The goal domain stops the advance
+    (reaching the goal ball is the controller's decision)."""
+    skipped: list[HorizonDomain] = []
+    for _ in range(10_000):
+        if h.active_is_goal or inner_witness_value(h, x) > 0.0:
+            return replace(h, skipped=tuple(skipped))
+        skipped.append(h.active)
+        h = source.next(h, x)
+    raise RuntimeError("the planner did not leave the ε-balls")
 
 
 # ====================================================================== post-processing

@@ -50,6 +50,7 @@ _ACTIVE = Rgba(0.1, 0.35, 0.95, 1.0)
 _GOAL = Rgba(0.1, 0.3, 0.95, 1.0)
 _ROBOT = Rgba(0.05, 0.25, 0.85, 1.0)
 _TRAJ = Rgba(0.1, 0.4, 0.95, 1.0)
+_SAMPLES = Rgba(0.95, 0.55, 0.05, 1.0)
 
 
 def circle_vertices(center, radius: float, n: int = CIRCLE_POINTS) -> np.ndarray:
@@ -226,6 +227,23 @@ class NavigationVisualizer(LeafSystem):
             self.meshcat.SetLine(
                 f"{ROOT}/trajectory", np.asarray(self._trajectory).T.copy(), 2.0, _TRAJ
             )
+
+    def draw_points(self, name: str, X, *, size: float | None = None, rgba=None) -> None:
+        """Draw the points ``X`` (N, n) as a point cloud at ``/srhc/<name>`` (e.g. the sampled
+        states of a run at a control rate); they appear in the live view and in the replay."""
+        from pydrake.perception import BaseField, Fields, PointCloud
+
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if X.size == 0:
+            return
+        cloud = PointCloud(X.shape[0], Fields(BaseField.kXYZs))
+        cloud.mutable_xyzs()[:] = np.array([_embed(p) for p in X]).T
+        self.meshcat.SetObject(
+            f"{ROOT}/{name}",
+            cloud,
+            float(size or 1.2 * self.robot_radius),
+            _SAMPLES if rgba is None else rgba,
+        )
 
     # ---------------------------------------------------------------- recording
     def start_recording(self, t0: float = 0.0, frames_per_second: float = 30.0) -> None:

@@ -1,0 +1,281 @@
+"""The sampled-data navigation diagram: the plant under a controller that runs at a fixed rate.
+
+Wiring only (the controller is :class:`srhc_drake.sampled_controller.SampledExitTimeController`,
+the plant, noise and plan sources those of the continuous diagram, :mod:`diagrams.navigation`)::
+
+    RandomSource(kGaussian, m, h) ─► Gain(1/√h) ─► plant.w
+    plant.x ─► controller.x, x logger (every step), sample logger (period Δ), visualizer
+    controller.u (held command, discrete state) ─► plant.u, u logger
+    controller.plan ─► visualizer
+
+The controller replaces both the continuous exit-time controller and the planner system: it
+decides at the samples, so it holds the horizon itself (in its discrete state) and calls the same
+horizon source (:func:`diagrams.navigation.make_plan_source`). There is no energy integrator: with
+a held command the energy is a sum over the periods, kept by the controller.
+
+The noise period h is the scenario's ``simulation.noise_period`` shortened, if needed, to
+Δ / ⌈Δ / h⌉ so that it divides the control period Δ = 1/rate: then the command and the noise are
+constant on every noise hold, the affine plant advances by exactly u h + σ ξ √h over each, and the
+sampled states have the law of the zero-order-hold SDE (DESIGN.md §6: the path over one period is
+Brownian motion with drift). Between samples the path is the Wong–Zakai path of the held noise;
+collisions are measured on it at every integrator step (at most h apart).
+
+:func:`simulate_sampled` runs one seeded run and returns a :class:`SampledSimulationResult`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common import RandomGenerator
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from diagrams.navigation import (
+    SimulationResult,
+    add_white_noise,
+    advance,
+    make_plan_source,
+    switch_deviation,
+)
+from srhc_drake.errors import InputError
+from srhc_drake.sampled_controller import SampledExitTimeController
+from srhc_drake.systems import StochasticPlant, finalize_markov_string
+
+__all__ = [
+    "SampledDiagram",
+    "SampledSimulationResult",
+    "build_sampled_diagram",
+    "sampled_noise_period",
+    "simulate_sampled",
+]
+
+
+def sampled_noise_period(period: float, h: float) -> float:
+    """The largest h' ≤ h that divides the control period Δ: Δ / ⌈Δ/h⌉ (module docstring)."""
+    if not (math.isfinite(h) and h > 0):
+        raise InputError("noise_period", f"must be positive, got {h}")
+    return period / max(1, math.ceil(period / h - 1e-9))
+
+
+@dataclass
+class SampledDiagram:
+    """The built sampled-data diagram and its named subsystems."""
+
+    diagram: object
+    plant: StochasticPlant
+    controller: SampledExitTimeController
+    noise: object
+    noise_gain: object
+    x_logger: object
+    u_logger: object
+    sample_logger: object
+    visualizer: object | None
+    scenario: object
+    variant: str
+    noise_period: float
+    rate_hz: float
+    u_max: float
+
+
+def build_sampled_diagram(
+    scenario,
+    *,
+    rate_hz: float | None = None,
+    u_max: float | None = None,
+    controller: str | None = None,
+    penalty=None,
+    recover: bool | None = None,
+    meshcat=None,
+    plan=None,
+    source=None,
+    noise_period: float | None = None,
+    plan_seed: int | None = None,
+    capacity: int = 64,
+) -> SampledDiagram:
+    """Wire noise → plant ↔ sampled controller (+ loggers, + Meshcat visualizer).
+
+    ``rate_hz``, ``u_max``: the control rate and input bound (default the scenario's
+    ``controller.rate_hz`` / ``controller.u_max``; a rate is required); ``controller``: exact |
+    paper | bounded (None: the scenario's variant); ``penalty``: M of ``bounded``, a number or a
+    function of the domain (default ``scenario.controller.M``); ``recover``: replan after a sample
+    outside the active domain (default for ``bounded``); ``plan``: see
+    :func:`diagrams.navigation.make_plan_source`, or ``source``: a horizon source to use as is;
+    ``noise_period``: h before it is fitted to Δ (:func:`sampled_noise_period`).
+    """
+    rate_hz = _scenario_setting(scenario, "rate_hz", rate_hz)
+    if rate_hz is None:
+        raise InputError("rate_hz", "a sampled diagram needs a control rate")
+    u_max = _scenario_setting(scenario, "u_max", u_max)
+    variant = scenario.check_controller(controller)
+    period = 1.0 / float(rate_hz)
+    h0 = float(scenario.simulation.noise_period if noise_period is None else noise_period)
+    h = sampled_noise_period(period, h0)
+    builder = DiagramBuilder()
+    # the noise first, as in the continuous diagram (same noise stream for a seed)
+    noise, gain = add_white_noise(builder, scenario.sigma_matrix().shape[1], h)
+    plant = builder.AddNamedSystem("plant", StochasticPlant.from_scenario(scenario))
+    if source is None:
+        source = make_plan_source(scenario, plan, plan_seed)
+    ctrl = builder.AddNamedSystem(
+        "controller",
+        SampledExitTimeController.from_scenario(
+            scenario,
+            source,
+            rate_hz=rate_hz,
+            u_max=u_max,
+            variant=variant,
+            penalty=penalty,
+            recover=recover,
+            capacity=capacity,
+        ),
+    )
+    builder.Connect(gain.get_output_port(), plant.w_port)
+    builder.Connect(ctrl.u_port, plant.u_port)
+    builder.Connect(plant.x_port, ctrl.x_port)
+    x_log = LogVectorOutput(plant.x_port, builder)
+    x_log.set_name("x_logger")
+    u_log = LogVectorOutput(ctrl.u_port, builder)
+    u_log.set_name("u_logger")
+    s_log = LogVectorOutput(plant.x_port, builder, publish_period=period)
+    s_log.set_name("sample_logger")
+    vis = None
+    if meshcat is not None:
+        from srhc_drake.visualization import NavigationVisualizer
+
+        vis = builder.AddNamedSystem("visualizer", NavigationVisualizer(scenario, meshcat))
+        builder.Connect(plant.x_port, vis.x_port)
+        builder.Connect(ctrl.plan_port, vis.plan_port)
+    diagram = builder.Build()
+    diagram.set_name(f"srhc_sampled_{scenario.name or 'scenario'}")
+    return SampledDiagram(
+        diagram,
+        plant,
+        ctrl,
+        noise,
+        gain,
+        x_log,
+        u_log,
+        s_log,
+        vis,
+        scenario,
+        variant,
+        h,
+        float(rate_hz),
+        ctrl.u_max,
+    )
+
+
+def _scenario_setting(scenario, name: str, value):
+    """``value``, else the scenario's ``controller.<name>`` when it sets one (> 0)."""
+    if value is not None:
+        return value
+    v = getattr(scenario.controller, name, None)
+    return float(v) if v is not None and float(v) > 0 else None
+
+
+@dataclass
+class SampledSimulationResult(SimulationResult):
+    """A :class:`~diagrams.navigation.SimulationResult` of a sampled run (``u[j]`` is the held
+    command applied over the step (t[j−1], t[j]], as logged at the step's end), plus the sampled
+    states (``sample_t`` (K,), ``sample_x`` (K, n): the state at every control sample), the
+    controller's counters (``samples``, ``saturated``: samples whose command was saturated,
+    ``outer_exits``), ``rate_hz``, ``u_max`` and ``max_u`` (largest ‖u‖ applied)."""
+
+    rate_hz: float = math.nan
+    u_max: float = math.inf
+    sample_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    sample_x: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    samples: int = 0
+    saturated: int = 0
+    outer_exits: int = 0
+    max_u: float = 0.0
+
+
+def simulate_sampled(
+    scenario,
+    seed: int,
+    *,
+    nav: SampledDiagram | None = None,
+    t_max: float | None = None,
+    progress: bool = False,
+    record: bool = False,
+    **build,
+) -> SampledSimulationResult:
+    """One seeded run of the sampled diagram until the goal, a terminal outer exit or ``t_max``
+    (default ``scenario.simulation.t_max``).
+
+    ``nav``: reuse a built diagram (its horizon source is restarted); otherwise ``build`` holds
+    the arguments of :func:`build_sampled_diagram`. ``record``: with Meshcat, record the run for
+    the HTML replay (the sampled states are drawn as points). ``wall_time`` covers ``AdvanceTo``
+    and reading the logs.
+    """
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError("seed", f"must be a non-negative integer, got {seed!r}")
+    if nav is not None:
+        if build:
+            raise InputError("nav", f"a reused diagram takes no build arguments {sorted(build)}")
+        nav.controller.reset()
+    else:
+        nav = build_sampled_diagram(scenario, **build)
+    t_max = float(scenario.simulation.t_max if t_max is None else t_max)
+    if not (math.isfinite(t_max) and t_max > 0):
+        raise InputError("t_max", f"must be positive, got {t_max}")
+    sim = Simulator(nav.diagram)
+    context = sim.get_mutable_context()
+    context.SetAccuracy(float(scenario.simulation.accuracy))
+    nav.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
+    if nav.visualizer is not None and record:
+        nav.visualizer.start_recording()
+    sim.Initialize()
+    t0 = time.perf_counter()
+    advance(sim, t_max, nav.noise_period, progress)
+    cctx = nav.controller.GetMyContextFromRoot(context)
+    xl = nav.x_logger.FindLog(context)
+    t = xl.sample_times().copy()
+    X = xl.data().T.copy()
+    U = nav.u_logger.FindLog(context).data().T.copy()
+    sl = nav.sample_logger.FindLog(context)
+    st, SX = sl.sample_times().copy(), sl.data().T.copy()
+    ms = nav.controller.final_markov_string(cctx, X[-1])
+    counters = nav.controller.mode(cctx)
+    wall = time.perf_counter() - t0
+    if nav.visualizer is not None:
+        nav.visualizer.draw_points("samples", SX)
+        if record:
+            nav.visualizer.stop_recording(X)
+    ms = finalize_markov_string(ms, t, X, scenario.clearance)
+    waypoints, seen = [], set()
+    for s in ms.segments:
+        key = (s.center.tobytes(), s.eps, s.R)
+        if key not in seen:
+            seen.add(key)
+            waypoints.append(s.center.copy())
+    return SampledSimulationResult(
+        seed=int(seed),
+        variant=nav.variant,
+        t=t,
+        x=X,
+        u=U,
+        markov=ms,
+        termination=ms.termination,
+        max_switch_deviation=switch_deviation(ms),
+        wall_time=wall,
+        sim_time=float(context.get_time()),
+        replans=counters["replans"],
+        recoveries=counters["recoveries"],
+        waypoints=waypoints,
+        failure="" if ms.termination != "outer" or not nav.controller.recover else "recovery",
+        rate_hz=nav.rate_hz,
+        u_max=nav.u_max,
+        sample_t=st,
+        sample_x=SX,
+        samples=counters["samples"],
+        saturated=counters["saturated"],
+        outer_exits=counters["outer_exits"],
+        max_u=float(np.max(np.linalg.norm(U, axis=1))) if len(U) else 0.0,
+    )
