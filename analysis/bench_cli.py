@@ -34,7 +34,7 @@ BENCH_SIZES: dict[str, dict] = {
     "montecarlo": {"runs": 2000, "repeats": 1},
     "milp": {"repeats": 3, "repeats_20": 1, "n_runs": 1000, "substeps": 100},
     "numerical_exit": {"repeats": 3, "calls": 5000, "batch": 200_000},
-    "planning": {"repeats": 10, "cold_repeats": 2},
+    "planning": {"repeats": 10, "cold_repeats": 2, "worlds": 6},
     "drake": {"runs": 2},
     "tracking": {"runs": 1000},
     "agreement": {"n_drake": 6, "n_batch": 2000},

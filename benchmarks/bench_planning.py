@@ -10,7 +10,13 @@ Measures, on this machine, in one process after a warm-up (numba kernels loaded)
 * one receding-horizon replan (:meth:`srhc_drake.domains.RecedingHorizon.replan` at a nominal
   switch, from a point on the reached ε-sphere), median over all switches of ``repeats`` replays;
   goal ≤ 2 ms;
-* for information, the cached full plan and the replan of the other shipped scenarios.
+* for information, the cached full plan and the replan of the other shipped scenarios;
+* planning a world seen for the first time (every cache cleared before each plan, so the choice
+  of k is included): ``paper_fig2`` (goal ≤ 20 ms), ``cluttered_2d`` (≤ 60 ms), and random worlds
+  of :func:`srhc_drake.worlds.random_scenario` with 24 obstacles in 2-D and 15 spheres in 3-D
+  (one world per seed, seeds ``1..worlds``; goal ≤ 150 ms), median and p99; beside them, in the
+  same run, the spurious-minimum search (:func:`srhc_drake.navigation.choose_k`) that the previous
+  rule ran before its ladder of plans, for the ratio.
 
 Wall-clock medians (``time.perf_counter``) are the figures; process CPU-time medians are kept as
 details (they are less sensitive to other load on a shared machine).
@@ -34,6 +40,7 @@ from srhc_drake.domains import RecedingHorizon, plan_scenario
 from srhc_drake.scenario import load_scenario
 
 OTHERS = ("cluttered_2d", "wind_2d", "sphere_world_3d")
+RANDOM = ((2, 24), (3, 15))
 
 
 def _clear_caches():
@@ -55,6 +62,105 @@ def _time_plans(scenario, repeats, cold=False):
     return plan, statistics.median(wall), statistics.median(cpu)
 
 
+def _quantiles(values):
+    v = np.asarray(values, float)
+    return float(np.median(v)), float(np.quantile(v, 0.99))
+
+
+def _time_new_world(scenario):
+    """Wall and CPU seconds of one plan with every cache cleared; (plan or None if none exists)."""
+    from srhc_drake.errors import PlanningError
+
+    _clear_caches()
+    t0, c0 = time.perf_counter(), time.process_time()
+    try:
+        plan = plan_scenario(scenario)
+    except PlanningError:
+        plan = None
+    return time.perf_counter() - t0, time.process_time() - c0, plan
+
+
+def _time_search(scenario, repeats):
+    """Median wall seconds of the spurious-minimum search of the previous rule (choose_k)."""
+    wall = []
+    for _ in range(repeats):
+        _clear_caches()
+        t0 = time.perf_counter()
+        _nav.choose_k(_nav.SphereWorld.from_scenario(scenario))
+        wall.append(time.perf_counter() - t0)
+    return statistics.median(wall)
+
+
+def new_world(repeats: int = 11, worlds: int = 12) -> tuple[dict, list]:
+    """Plans of worlds seen for the first time (module docstring): details and rows."""
+    from srhc_drake.worlds import random_scenario
+
+    out, rows = {}, []
+    goals = {"paper_fig2": 20.0, "cluttered_2d": 60.0}
+    for name, goal in goals.items():
+        sc = load_scenario(name)
+        t = [_time_new_world(sc) for _ in range(repeats)]
+        med, p99 = _quantiles([w for w, _, _ in t])
+        search = _time_search(sc, max(1, repeats // 4))
+        out[f"{name}_new_world"] = {
+            "plan_ms": med * 1e3,
+            "plan_p99_ms": p99 * 1e3,
+            "plan_cpu_ms": statistics.median(c for _, c, _ in t) * 1e3,
+            "k": t[-1][2].k,
+            "trials": len(t[-1][2].navigation["selection"]),
+            "previous_rule_search_ms": search * 1e3,
+            "search_over_plan": search / med,
+        }
+        rows.append(
+            {
+                "name": f"{name} plan in a new world, incl. k (median)",
+                "value": med * 1e3,
+                "unit": "ms",
+                "paper": 790.0 if name == "paper_fig2" else None,
+                "goal": goal,
+                "better": "lower",
+            }
+        )
+        rows.append(
+            {
+                "name": f"{name} previous rule's search for k alone / new plan (same run)",
+                "value": search / med,
+                "unit": "x",
+                "better": "higher",
+            }
+        )
+    for n, count in RANDOM:
+        t, failed, ks = [], 0, []
+        for seed in range(1, worlds + 1):
+            w, c, plan = _time_new_world(random_scenario(seed, n, count))
+            t.append((w, c))
+            failed += plan is None
+            if plan is not None:
+                ks.append(plan.k)
+        med, p99 = _quantiles([w for w, _ in t])
+        key = f"random_{n}d_{count}"
+        out[key] = {
+            "plan_ms": med * 1e3,
+            "plan_p99_ms": p99 * 1e3,
+            "plan_cpu_ms": statistics.median(c for _, c in t) * 1e3,
+            "worlds": worlds,
+            "no_plan": failed,
+            "k": ks,
+        }
+        label = f"{count} {'obstacles, 2-D' if n == 2 else 'spheres, 3-D'}"
+        for q, v in (("median", med), ("p99", p99)):
+            rows.append(
+                {
+                    "name": f"random world ({label}) plan incl. k ({q})",
+                    "value": v * 1e3,
+                    "unit": "ms",
+                    "goal": 150.0 if q == "median" else None,
+                    "better": "lower",
+                }
+            )
+    return out, rows
+
+
 def _time_replans(scenario, plan, repeats):
     wall, cpu = [], []
     e = np.zeros(plan.n)
@@ -73,7 +179,7 @@ def _time_replans(scenario, plan, repeats):
     return statistics.median(wall), statistics.median(cpu)
 
 
-def run(repeats: int = 30, cold_repeats: int = 5, others: bool = True) -> dict:
+def run(repeats: int = 30, cold_repeats: int = 5, others: bool = True, worlds: int = 12) -> dict:
     sc = load_scenario("paper_fig2")
     plan_scenario(sc)  # warm-up: numba kernels, caches
     cold_plan, cold_wall, cold_cpu = _time_plans(sc, cold_repeats, cold=True)
@@ -142,6 +248,9 @@ def run(repeats: int = 30, cold_repeats: int = 5, others: bool = True) -> dict:
                     "better": "lower",
                 }
             )
+    nw, nw_rows = new_world(repeats=max(3, repeats // 3), worlds=worlds)
+    out.update(nw)
+    rows.extend(nw_rows)
     out["rows"] = rows
     return out
 

@@ -60,9 +60,9 @@ and all domains from ``x`` to the goal (new random stream ``(seed, generation)``
 domain indices at 0 (``first_index`` and ``generation`` tell the caller). ``replan`` at the goal
 domain returns an empty window.
 
-Choice of k for a plan: :func:`select_navigation` (the smallest admissible k of
-:func:`srhc_drake.navigation.choose_k`, raised along :func:`k_ladder` until the plan satisfies every
-condition), cached per scenario geometry, settings and seed.
+Choice of k for a plan: :func:`select_navigation` (from the goal-dominance estimate
+:func:`srhc_drake.navigation.k_start` along the exponents :data:`srhc_drake.navigation.K_LADDER`
+until the plan satisfies every condition), cached per scenario geometry, settings and seed.
 """
 
 from __future__ import annotations
@@ -81,7 +81,6 @@ from srhc_drake.navigation import (
     SphereWorld,
     _sphere_directions,
     beta_scale_for,
-    choose_k,
     nav_point,
     navigation_for_scenario,
 )
@@ -813,6 +812,41 @@ def _scenario_key(scenario, seed, options) -> tuple:
     )
 
 
+class _Bounded(PlanningError):
+    """A trial plan of :func:`_select` grew past the best domain count so far (not an error)."""
+
+
+def _trial(scenario, seed, world, k, options, bound):
+    """One trial of :func:`_select`: the whole plan with exponent k, or ``_Bounded`` as soon as it
+    must end with more than ``bound`` domains: consecutive waypoints are at most ``spacing`` apart,
+    so a plan with ``j`` domains whose last waypoint is at distance ``r`` from the goal ends with
+    at least ``j + ⌈r / spacing⌉`` domains."""
+    c = beta_scale_for(world, k, scenario.start)
+    nav = NavigationFunction(world, k, beta_scale=c)
+    rh = RecedingHorizon(scenario, seed=seed, nav=nav, nav_evidence={}, **options)
+    spacing = float(scenario.planner.spacing)
+
+    def check():
+        b = rh._b
+        r = float(np.linalg.norm(b.waypoints[-1] - world.goal))
+        if bound is not None and len(b.domains) + np.ceil(r / spacing - 1e-9) > bound:
+            raise _Bounded(f"more than {bound} domains", condition="bound")
+
+    rh.start()  # the first window (as in the receding horizon: freezes the domains handed out)
+    check()
+    while rh._b.place_next():
+        check()
+    return rh, c
+
+
+def _trial_order(k0: int):
+    """Exponents of :data:`K_LADDER` in the order :func:`_select` tries them: ``k0``, then up,
+    then down (each direction a generator, so that the caller can stop it)."""
+    up = [k for k in _nv.K_LADDER if k > k0]
+    down = [k for k in reversed(_nv.K_LADDER) if k < k0]
+    return [k0], up, down
+
+
 def _select(scenario, seed, options):
     """(nav, evidence, RecedingHorizon of the chosen trial or None if cached)."""
     seed = int(scenario.seed if seed is None else seed)
@@ -828,55 +862,75 @@ def _select(scenario, seed, options):
         k, c, ev = _SELECT_CACHE[key]
         return NavigationFunction(SphereWorld.from_scenario(scenario), k, beta_scale=c), ev, None
     world = SphereWorld.from_scenario(scenario)
-    k0, ev0 = choose_k(world)
+    s = scenario.planner
+    clearance = options.get("path_clearance")
+    if clearance is None:
+        clearance = s.clearance_margin + 0.25 * s.spacing
+    k0, kappa_max = _nv.k_start(world, scenario.start, clearance)
     trials = []
     last_error = None
-    best = None  # (domains, k, c, nav, rh, search)
-    for k in k_ladder(k0):
-        search = _nv._cached_search(world.key, float(k)) if k != k0 else ev0["tried"][-1]
-        if search["minima"] or search["unresolved"]:
-            trials.append({"k": k, "result": "spurious minimum found", "minima": search["minima"]})
-            continue
-        c = beta_scale_for(world, k, scenario.start)
-        nav = NavigationFunction(world, k, beta_scale=c)
-        rh = RecedingHorizon(scenario, seed=seed, nav=nav, nav_evidence={}, **options)
-        try:
-            rh.start()
-            rh.finish()
-        except PlanningError as exc:
-            last_error = exc
-            trials.append(
-                {"k": k, "result": str(exc), "waypoint": exc.waypoint, "condition": exc.condition}
-            )
-            continue
-        nd = len(rh.domains)
-        trials.append({"k": k, "result": "plan satisfies (5), (14)-(16), (19)", "domains": nd})
-        if best is None or nd < best[0]:
-            best = (nd, k, c, nav, rh, search)
-        if rule == "smallest":
+    best = None  # (domains, k, c, rh)
+    for direction in _trial_order(k0):
+        misses = 0
+        for k in direction:
+            bound = best[0] if (best is not None and rule == "fewest_domains") else None
+            try:
+                rh, c = _trial(scenario, seed, world, k, options, bound)
+            except _Bounded:
+                trials.append({"k": k, "result": f"stopped: more than {bound} domains"})
+                misses += 1
+            except PlanningError as exc:
+                last_error = exc
+                trials.append(
+                    {
+                        "k": k,
+                        "result": str(exc),
+                        "waypoint": exc.waypoint,
+                        "condition": exc.condition,
+                    }
+                )
+                misses += 1
+            else:
+                nd = len(rh.domains)
+                trials.append(
+                    {"k": k, "result": "plan satisfies (5), (14)-(16), (19)", "domains": nd}
+                )
+                if best is None or nd < best[0] or (nd == best[0] and k < best[1]):
+                    misses = misses + 1 if best is not None and nd == best[0] else 0
+                    best = (nd, k, c, rh)
+                else:
+                    misses += 1
+                if rule == "smallest":
+                    break
+            if rule == "fewest_domains" and best is not None and misses >= 1:
+                break
+        if rule == "smallest" and best is not None:
             break
     if best is None:
         raise PlanningError(
-            f"no navigation-function exponent k in {k_ladder(k0)} admits a plan; "
+            f"no navigation-function exponent k in {list(_nv.K_LADDER)} admits a plan; "
             f"last: {last_error}",
             waypoint=getattr(last_error, "waypoint", None),
             condition=getattr(last_error, "condition", None),
         )
-    _, k, c, nav, rh, search = best
+    _, k, c, rh = best
+    nav = rh.nav
     ev = {
-        **ev0,
-        "k_admissible": k0,
+        "method": "goal dominance (srhc_drake.navigation.k_start), then the ladder",
+        "k_start": k0,
+        "kappa_max": kappa_max,
         "k": k,
         "beta_scale": c,
-        "search_at_k": {kk: search[kk] for kk in ("starts", "reached_goal", "minima")},
         "selection": trials,
         "k_rule": rule,
         "rule": (
-            "smallest k on the ladder k_admissible * 1.5^j (k_admissible: smallest k without a "
-            "spurious minimum) whose plan satisfies every condition"
+            "first k with a plan that satisfies every condition, trying k_start (largest ladder "
+            "exponent not above the goal dominance max kappa on the start-goal segment), then "
+            "the ladder upwards, then downwards"
             if rule == "smallest"
-            else "k on the ladder k_admissible * 1.5^j with the fewest domains among those whose "
-            "plan satisfies every condition (ties: smaller k)"
+            else "k with the fewest domains among the ladder exponents tried from k_start "
+            "upwards and downwards (each direction stops at the first trial without fewer domains; "
+            "a trial stops once it has more domains than the best; ties: smaller k)"
         ),
     }
     rh.nav_evidence = ev
@@ -887,17 +941,21 @@ def _select(scenario, seed, options):
 def select_navigation(scenario, *, seed: int | None = None, **options):
     """``(NavigationFunction, evidence)`` used by the plans of ``scenario`` (k = 0: automatic).
 
-    Automatic k: ``k_admissible`` is the smallest k for which :func:`choose_k` finds no spurious
-    minimum (Rimon–Koditschek's condition). A small k gives a valid navigation function whose
-    gradient field is dominated by the obstacles' repulsion ``∇β/(kβ)`` far from them, so the
-    reference path wanders away from the goal and the decrease of V required by (19) is not
-    available; the exponent used is therefore the smallest ``k`` on the ladder
-    ``k_admissible · 1.5^j`` (integers, see :func:`k_ladder`) for which no spurious minimum is found
-    either and the whole receding-horizon plan satisfies every condition. With
-    ``k_rule="fewest_domains"`` (keyword, or a ``planner.k_rule`` setting if the scenario has one)
-    the whole ladder is tried and the k whose plan has the fewest domains is used (shorter,
-    straighter paths; costs one plan per ladder step when not cached). The result is cached per
-    scenario geometry, settings, rule and seed; the evidence lists every trial.
+    Automatic k. ``k_start`` (:func:`srhc_drake.navigation.k_start`) is the largest exponent of
+    the ladder ``1, 2, 3, 5, 8, 12, …, 100`` not above the goal dominance ``max κ`` on the segment
+    from the start to the goal: beyond it the direction to the goal is a descent direction of
+    ``φ`` along that segment (away from the obstacles), so the reference path does not wander. A
+    smaller k lets the obstacles' repulsion ``∇β/(kβ)`` dominate and the decrease of V that (19)
+    needs is lost; a much larger k makes ``φ`` flat near the start, with the same effect. Rule
+    ``smallest`` (the default name, kept for the scenario files): the first exponent, in the
+    order ``k_start``, then up the ladder, then down, whose whole receding-horizon plan satisfies
+    every condition. Rule ``fewest_domains`` (keyword, or ``planner.k_rule``): from ``k_start``
+    up and then down, each direction stopping at the first trial that does not give fewer domains; a
+    trial is abandoned as soon as it has more domains than the best so far (branch and bound);
+    ties go to the smaller k. No spurious-minimum search is run: the plan's conditions are the
+    certificate, whatever the critical points of ``φ`` (the search, :func:`choose_k`, remains
+    available as evidence). The result is cached per scenario geometry, settings, rule and seed;
+    the evidence lists every trial.
     """
     nav, ev, _ = _select(scenario, seed, options)
     return nav, ev

@@ -50,9 +50,27 @@ the goal. ``c`` is part of the plan output (``beta_scale``).
 Choice of k
 -----------
 Rimon and Koditschek prove that a finite k exists beyond which ``φ`` is a navigation function, but
-their bound is far too large in practice. :func:`choose_k` returns the smallest integer
-``k ≥ k_min`` for which a numerical search finds no local minimum of ``φ`` in the free space other
-than the goal. The search, for each k:
+their bound is far too large in practice. Two tools are provided here.
+
+*Goal dominance* (:func:`goal_dominance`, the rule used by the planner). At a free point ``x``,
+with ``κ(x) = ‖x − x_d‖ ‖∇β(x)/β(x)‖ / 2``,
+
+    ⟨∇ log φ(x), x − x_d⟩ = (1 − w) (2 − ⟨∇β/β, x − x_d⟩ / k) ≥ 2 (1 − w) (1 − κ(x)/k),
+
+so wherever ``k > κ(x)`` the straight direction to the goal is a strict descent direction of
+``φ`` and ``x`` is not a critical point: every critical point other than the goal lies on the set
+``κ = k`` (which shrinks onto the obstacle boundaries as k grows, Rimon–Koditschek's mechanism).
+:func:`k_start` is the largest exponent of the ladder ``1, 2, 3, 5, 8, …`` not above
+``max κ`` over the straight segment from the start to the goal, leaving out the points closer than
+the path clearance to an obstacle (there ``κ → ∞``). It costs one vectorized evaluation.
+:func:`srhc_drake.domains.select_navigation` starts there and moves along the ladder until the
+receding-horizon plan satisfies every condition. That plan is then certified by (5), (14)–(16),
+(19) with this k whatever the critical points of ``φ`` are: the choice of k affects whether a plan
+is found, never the proof.
+
+*Spurious-minimum search* (:func:`choose_k`, evidence only, not on the planning path): the
+smallest integer ``k ≥ k_min`` for which a numerical search finds no local minimum of ``φ`` in the
+free space other than the goal. The search, for each k:
 
 1. seeds: a stratified (Halton) sample of the free space plus, around every obstacle, rings of
    points at distances ``ρ_j (1 + s)`` (spurious minima appear just behind obstacles, on the side
@@ -65,14 +83,11 @@ than the goal. The search, for each k:
    accepted only if no spurious minimum is found *and* every stalled seed was resolved into a
    critical point (an unresolved seed counts against k).
 
-The evidence (seeds, seeds that reached the goal, spurious minima per tried k, and the saddles
-found for the chosen k) is returned with k and is part of the plan output. This smallest
-admissible k is where the automatic choice of a plan starts: a small k yields a valid navigation
-function whose gradient far from the obstacles is dominated by their repulsion ``∇β/(kβ)``
-(``∇β_j/β_j ≈ 2/‖x − q_j‖`` whatever the obstacle's size), so that the path wanders and condition
-(19) cannot be met; :func:`srhc_drake.domains.select_navigation` therefore climbs the ladder
-``k, ⌈1.5 k⌉, …`` to the first exponent whose plan satisfies every condition. The search is numerical
-evidence, not a proof; the analysis layer holds the rigorous checks.
+The search takes 10 ms to 1 s per k (measured in ``benchmarks/bench_planning.py``), which is why
+the planner no longer runs it. A small k yields a valid navigation function whose gradient far
+from the obstacles is dominated by their repulsion ``∇β/(kβ)`` (``∇β_j/β_j ≈ 2/‖x − q_j‖``
+whatever the obstacle's size), so that the path wanders and condition (19) cannot be met; a very
+large k makes ``φ`` flat near the start, with the same effect: hence the ladder.
 """
 
 from __future__ import annotations
@@ -85,7 +100,18 @@ from numba import njit
 
 from srhc_drake.errors import InputError
 
-__all__ = ["SphereWorld", "NavigationFunction", "choose_k", "navigation_for_scenario"]
+__all__ = [
+    "SphereWorld",
+    "NavigationFunction",
+    "K_LADDER",
+    "choose_k",
+    "goal_dominance",
+    "k_start",
+    "navigation_for_scenario",
+]
+
+#: Exponents tried for k: 1, then ⌈1.5 k⌉ up to 100.
+K_LADDER = (1, 2, 3, 5, 8, 12, 18, 27, 41, 62, 93, 100)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -702,3 +728,42 @@ def _cached_search(key: tuple, k: float) -> dict:
     goal, q0, r0, qc, qr = key
     world = SphereWorld(np.array(goal), np.array(q0), r0, np.array(qc).reshape(-1, len(goal)), qr)
     return find_spurious_minima(NavigationFunction(world, k))
+
+
+def goal_dominance(world: SphereWorld, x) -> np.ndarray:
+    """``κ(x) = ‖x − x_d‖ ‖∇β(x)/β(x)‖ / 2`` at free points ``x`` (..., n) (module docstring).
+
+    ``∇β/β = Σ_j ∇β_j/β_j`` with ``∇β_0/β_0 = −2 (x − q_0)/β_0`` and ``∇β_j/β_j = 2 (x − q_j)/β_j``;
+    for ``k > κ(x)`` the direction to the goal strictly decreases ``φ`` at ``x``. ``inf`` outside
+    the free space.
+    """
+    x = np.asarray(x, float)
+    shape = x.shape[:-1]
+    X = x.reshape(-1, world.n)
+    Q = np.vstack([world.workspace_center[None, :], world.obstacle_centers])
+    r2 = np.concatenate([[world.workspace_radius**2], world.obstacle_radii**2])
+    sign = np.concatenate([[-1.0], np.ones(world.obstacle_radii.size)])
+    diff = X[:, None, :] - Q[None, :, :]
+    beta = sign * (np.einsum("pjn,pjn->pj", diff, diff) - r2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gb = np.einsum("pj,pjn->pn", 2.0 * sign / beta, diff)
+        kap = 0.5 * np.linalg.norm(X - world.goal, axis=1) * np.linalg.norm(gb, axis=1)
+    kap = np.where(np.all(beta > 0, axis=1), kap, np.inf)
+    return kap.reshape(shape)
+
+
+def k_start(world: SphereWorld, start, clearance: float, *, points: int = 256) -> tuple[int, float]:
+    """``(k, κ_max)``: the largest exponent of :data:`K_LADDER` not above ``max(κ_max, 1)``.
+
+    ``κ_max`` is the largest :func:`goal_dominance` over ``points`` points of the segment from
+    ``start`` to the goal whose clearance is at least ``clearance`` (1 if there are none).
+    """
+    a = np.asarray(start, float).reshape(world.n)
+    t = np.linspace(0.0, 1.0, int(points))[:, None]
+    X = a + t * (world.goal - a)
+    keep = world.clearance(X) >= clearance
+    kap = goal_dominance(world, X[keep]) if np.any(keep) else np.zeros(0)
+    kap = kap[np.isfinite(kap)]
+    kmax = float(kap.max()) if kap.size else 1.0
+    k = max([k for k in K_LADDER if k <= max(kmax, 1.0)])
+    return int(k), kmax

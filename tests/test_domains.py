@@ -18,6 +18,7 @@ from srhc_drake.domains import (
     select_navigation,
 )
 from srhc_drake.errors import PlanningError
+from srhc_drake.navigation import K_LADDER
 from srhc_drake.scenario import Ball, load_scenario
 
 
@@ -87,7 +88,7 @@ def test_plan_structure():
     x = plan.reference_path[::7]
     assert np.array_equal(back.navigation_function().value(x), plan.navigation_function().value(x))
     nav, ev = select_navigation(sc)
-    assert nav.k == plan.k and ev["k_admissible"] <= plan.k
+    assert nav.k == plan.k and ev["k"] == plan.k and ev["k_start"] in K_LADDER
 
 
 def test_recovery_from_an_arbitrary_state():
@@ -170,7 +171,23 @@ def test_k_rule_fewest_domains():
     assert a.navigation["k_rule"] == "smallest" and b.navigation["k_rule"] == "fewest_domains"
     ok = [t for t in b.navigation["selection"] if "domains" in t]
     assert len(b.domains) == min(t["domains"] for t in ok) <= len(a.domains)
-    assert b.k >= a.k == ok[0]["k"]
+    assert a.k == ok[0]["k"] == b.navigation["k_start"]  # both start at the goal-dominance k
     assert _all_hold(b)[0]
     with pytest.raises(ValueError):
         plan_scenario(sc, k_rule="largest")
+
+
+@pytest.mark.parametrize("n, count, seed", [(2, 24, 1), (3, 15, 2)])
+def test_plan_in_a_random_world_is_certified(n, count, seed):
+    """A world no cache has seen (srhc_drake.worlds): the automatic k gives a certified plan, the
+    first trial is k_start, and the evidence records the goal dominance it came from."""
+    from srhc_drake.worlds import random_scenario
+
+    sc = random_scenario(seed, n, count)
+    assert len(sc.obstacles) == count
+    plan = plan_scenario(sc)
+    ok, summary = _all_hold(plan)
+    assert ok, summary
+    ev = plan.navigation
+    assert ev["selection"][0]["k"] == ev["k_start"] <= max(ev["kappa_max"], 1.0)
+    assert plan.k in K_LADDER

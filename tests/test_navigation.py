@@ -155,3 +155,37 @@ def test_saddles_one_per_obstacle_paper_fig2():
     k, _ = choose_k(world)
     saddles = find_saddles(NavigationFunction(world, k))
     assert len(saddles) == world.obstacle_radii.size
+
+
+def test_goal_dominance_bounds_the_descent_towards_the_goal():
+    """Where k > κ(x) the direction to the goal strictly decreases φ: ⟨∇log φ, x − x_d⟩ > 0, and
+    the inequality ⟨∇log φ, x − x_d⟩ ≥ 2 (1 − w)(1 − κ/k) of the module docstring holds."""
+    from srhc_drake.navigation import goal_dominance
+    from srhc_drake.worlds import random_scenario
+
+    sc = random_scenario(4, 2, 12)
+    world = SphereWorld.from_scenario(sc)
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-9.5, 9.5, (4000, 2))
+    X = X[world.clearance(X) > 0.05]
+    kap = goal_dominance(world, X)
+    assert np.all(np.isfinite(kap)) and np.all(kap >= 0)
+    assert np.isinf(goal_dominance(world, world.obstacle_centers[:1]))[0]
+    for k in (3.0, 20.0):
+        nav = NavigationFunction(world, k, beta_scale=1.0)
+        _, g = nav.log_value_and_gradient(X)
+        inner = np.sum(g * (X - world.goal), axis=1)
+        sel = kap < k
+        assert sel.sum() > 50
+        assert np.all(inner[sel] > 0)
+        # the bound with 1 − w = β/(γ^k + β) computed independently
+        gam = np.sum((X - world.goal) ** 2, axis=1)
+        logb = np.log(world.workspace_radius**2 - np.sum(X**2, axis=1)) + np.sum(
+            np.log(
+                np.sum((X[:, None] - world.obstacle_centers) ** 2, axis=2) - world.obstacle_radii**2
+            ),
+            axis=1,
+        )
+        omw = 1.0 / (1.0 + np.exp(k * np.log(gam) - logb))
+        lower = 2 * omw * (1 - kap / k)
+        assert np.all(inner[sel] >= lower[sel] * (1 - 1e-9) - 1e-300)
