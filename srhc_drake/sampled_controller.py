@@ -70,18 +70,20 @@ from srhc_drake.systems import Horizon, HorizonDomain, advance_horizon
 __all__ = ["SampledExitTimeController", "sample_step", "hold_command", "saturate"]
 
 # sample outcomes (sample_step)
-HOLD, SWITCH, OUTSIDE, GOAL_REACHED = 0, 1, 2, 3
+HOLD, SWITCH, OUTSIDE, GOAL_REACHED, DONE = 0, 1, 2, 3, 4
 # run status (mode[STATUS])
 RUNNING, STATUS_GOAL, STATUS_OUTER = 0.0, 1.0, 2.0
 # exit codes of a recorded segment
 _EXIT_CODES = {INNER: 0.0, OUTER: 1.0, TIMEOUT: 2.0}
 _EXIT_NAMES = {0: INNER, 1: OUTER, 2: TIMEOUT}
 
-# layout of the mode group (scalars, then x_entry (n), then the law params (n + 5))
+# layout of the mode group: scalars, the run's constants, then the goal (n), the entry state of
+# the open segment x_entry (n) and the law params of the active domain (n + 5)
 T_ENTRY, E_ENTRY, ENERGY, LAST_T = 0, 1, 2, 3
 SAMPLES, SWITCHES, OUTER_EXITS, RECOVERIES, SATURATED = 4, 5, 6, 7, 8
 STATUS, ROWS, IS_GOAL, REPLANS = 9, 10, 11, 12
-_SCALARS = 13
+GOAL_TOL, U_MAX, INV_S2 = 13, 14, 15
+_SCALARS = 16  # goal at [_SCALARS, _SCALARS + n), x_entry next, then the law params
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -102,38 +104,44 @@ def saturate(u, u_max):
 
 
 @njit(cache=True, error_model="numpy")
-def hold_command(x, cmd, mode, u_max):
-    """cmd ← sat(u(x)) for the active domain's law (``ExitLaw.params`` at the end of ``mode``):
+def hold_command(x, cmd, mode):
+    """cmd ← sat(u(x)) for the active domain's law (``ExitLaw.params`` at the end of ``mode``,
+    u_max in ``mode``):
     u = s² (d log g/dr)(x − c)/r by ``exit_problem.control_row``, then :func:`saturate`; counts a
     saturated sample in ``mode``. Returns d log g/dr (NaN outside the outer sphere)."""
     n = x.shape[0]
-    p = mode[_SCALARS + n :]
+    p = mode[_SCALARS + 2 * n :]
     dl = control_row(
         x.reshape((1, n)), 0, p[:n], p[n], p[n + 1], p[n + 2], int(p[n + 3]), p[n + 4],
         cmd.reshape((1, n)),
     )  # fmt: skip
-    if saturate(cmd, u_max):
+    if saturate(cmd, mode[U_MAX]):
         mode[SATURATED] += 1.0
     return dl
 
 
 @njit(cache=True, error_model="numpy")
-def sample_step(x, t, cmd, mode, goal, goal_tol, u_max, inv_s2):
+def sample_step(x, t, cmd, mode):
     """One sample at time t with sampled state x (module docstring), in place on the ``u``
     group ``cmd`` and the ``mode`` group:
 
     adds the energy ½ ‖u‖²/s² (t − t_last) of the command held since the last sample, counts the
     sample, and returns GOAL_REACHED (goal domain, x in the goal ball), SWITCH (x in the active
     ε-ball), OUTSIDE (‖x − x_i‖ ≥ R_i) or HOLD, in which case ``cmd`` is the new held command
-    (:func:`hold_command`). The three events are handled by the caller."""
+    (:func:`hold_command`). The three events are handled by the caller; a run that has ended
+    returns DONE. The goal, its tolerance, u_max and 1/s² are constants in ``mode`` (a call with
+    four arguments: numba's dispatch from Python costs per argument)."""
+    if mode[STATUS] != RUNNING:
+        return DONE
     n = x.shape[0]
     e = 0.0
     for k in range(n):
         e += cmd[k] * cmd[k]
-    mode[ENERGY] += 0.5 * inv_s2 * e * (t - mode[LAST_T])
+    mode[ENERGY] += 0.5 * mode[INV_S2] * e * (t - mode[LAST_T])
     mode[LAST_T] = t
     mode[SAMPLES] += 1.0
-    p = mode[_SCALARS + n :]
+    goal = mode[_SCALARS : _SCALARS + n]
+    p = mode[_SCALARS + 2 * n :]
     r2 = 0.0
     for k in range(n):
         d = x[k] - p[k]
@@ -144,13 +152,13 @@ def sample_step(x, t, cmd, mode, goal, goal_tol, u_max, inv_s2):
         for k in range(n):
             d = x[k] - goal[k]
             g2 += d * d
-        if math.sqrt(g2) <= goal_tol:
+        if math.sqrt(g2) <= mode[GOAL_TOL]:
             return GOAL_REACHED
     elif r <= p[n]:
         return SWITCH
     if r >= p[n + 1]:
         return OUTSIDE
-    hold_command(x, cmd, mode, u_max)
+    hold_command(x, cmd, mode)
     return HOLD
 
 
@@ -244,8 +252,13 @@ class SampledExitTimeController(LeafSystem):
         self._row = 2 * n + 6  # domain, centre (n), ε, R, t_exit, x_exit (n), exit, energy
         self._slot = n + 4  # index, centre (n), ε, R, is_goal
 
-        mode0 = np.zeros(_SCALARS + 2 * n + 5)
-        mode0[_SCALARS : _SCALARS + n] = self._x0
+        mode0 = np.zeros(_SCALARS + 3 * n + 5)
+        mode0[GOAL_TOL] = self.goal_tolerance
+        mode0[U_MAX] = u_max
+        mode0[INV_S2] = self._inv_s2
+        mode0[_SCALARS : _SCALARS + n] = self.goal
+        self._xe = slice(_SCALARS + n, _SCALARS + 2 * n)  # x_entry in the mode group
+        mode0[self._xe] = self._x0
         mode0[REPLANS] = float(h0.replans)
         self._set_active(mode0, h0.active)
         window0 = np.zeros(self.slots * self._slot)
@@ -334,7 +347,7 @@ class SampledExitTimeController(LeafSystem):
 
     def _set_active(self, mode: np.ndarray, d: HorizonDomain) -> None:
         n = self.n
-        mode[_SCALARS + n :] = self.law_params(d)
+        mode[_SCALARS + 2 * n :] = self.law_params(d)
         mode[IS_GOAL] = 1.0 if d.is_goal else 0.0
 
     # --------------------------------------------------------------- encoding
@@ -421,16 +434,13 @@ class SampledExitTimeController(LeafSystem):
     def _on_sample(self, context, discrete_state):
         # the fast path: one input evaluation, two state views, one compiled call
         x = self.x_port.Eval(context)
-        cmd = discrete_state.get_mutable_vector(self._u_index).get_mutable_value()
-        mode = discrete_state.get_mutable_vector(self._mode_index).get_mutable_value()
-        if mode[STATUS] != RUNNING:
-            return EventStatus.DidNothing()
-        code = sample_step(
-            x, context.get_time(), cmd, mode, self.goal, self.goal_tolerance, self.u_max,
-            self._inv_s2,
-        )  # fmt: skip
+        cmd = discrete_state.get_mutable_value(self._u_index)
+        mode = discrete_state.get_mutable_value(self._mode_index)
+        code = sample_step(x, context.get_time(), cmd, mode)
         if code == HOLD:
             return None
+        if code == DONE:
+            return EventStatus.DidNothing()
         return self._on_event(code, context.get_time(), x, cmd, mode, discrete_state)
 
     def _close(self, mode, record, h: Horizon, t, x, exit_kind: str) -> None:
@@ -439,11 +449,11 @@ class SampledExitTimeController(LeafSystem):
         self._append(record, mode, h.active, t, x, exit_kind, e - mode[E_ENTRY])
         mode[T_ENTRY] = t
         mode[E_ENTRY] = e
-        mode[_SCALARS : _SCALARS + self.n] = x
+        mode[self._xe] = x
 
     def _on_event(self, code, t, x, cmd, mode, discrete_state):
-        window = discrete_state.get_mutable_vector(self._window_index).get_mutable_value()
-        record = discrete_state.get_mutable_vector(self._record_index).get_mutable_value()
+        window = discrete_state.get_mutable_value(self._window_index)
+        record = discrete_state.get_mutable_value(self._record_index)
         x = np.array(x)
         h = self._horizon(window, mode)
         if code == GOAL_REACHED:
@@ -490,7 +500,7 @@ class SampledExitTimeController(LeafSystem):
             return EventStatus.ReachedTermination(
                 self, "the new domain does not contain the sample"
             )
-        hold_command(x, cmd, mode, self.u_max)
+        hold_command(x, cmd, mode)
         return EventStatus.Succeeded()
 
     # ----------------------------------------------------------------- output
@@ -556,7 +566,7 @@ class SampledExitTimeController(LeafSystem):
                 eps=d.eps,
                 t_entry=float(mode[T_ENTRY]),
                 t_exit=float(t),
-                x_entry=np.array(mode[_SCALARS : _SCALARS + self.n]),
+                x_entry=np.array(mode[self._xe]),
                 x_exit=np.asarray(x_end, dtype=float).copy(),
                 exit=TIMEOUT,
                 energy=e - float(mode[E_ENTRY]),

@@ -97,12 +97,16 @@ class PlannerSettings:
 @dataclass
 class ControllerSettings:
     """The exit-time controller: ``variant`` (exact | paper | bounded | numerical), penalty ``M``
-    of the bounded variant (Section VI), and the grid of the numerical exit-problem solver."""
+    of the bounded variant (Section VI), the grid of the numerical exit-problem solver, and the
+    execution: ``rate_hz`` the control rate of a sampled-data controller (zero-order hold; 0 =
+    continuous time) and ``u_max`` its input bound ‖u‖ ≤ u_max (0 = none)."""
 
     variant: str = "exact"
     M: float = 5.0
     grid_r: int = 48
     grid_theta: int = 96
+    rate_hz: float = 0.0
+    u_max: float = 0.0
 
 
 @dataclass
@@ -360,6 +364,12 @@ class Scenario:
                 f"unknown variant {c.variant!r}; use one of {CONTROLLER_VARIANTS}",
             )
         positive("controller.M", c.M)
+        for name in ("rate_hz", "u_max"):
+            v = float(getattr(c, name))
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"controller.{name}", f"must be 0 (none) or positive, got {v}")
+        if c.u_max > 0 and not c.rate_hz > 0:
+            raise InputError("controller.u_max", "an input bound needs a control rate (rate_hz)")
         if c.grid_r < 8 or c.grid_theta < 8:
             raise InputError("controller.grid_r", "numerical grid needs at least 8 points per axis")
         self.check_controller(c.variant)

@@ -91,6 +91,10 @@ BAD = [
     ("planner: {horizon: 0}", "planner.horizon", "at least 1"),
     ("controller: {variant: optimal}", "controller.variant", "unknown variant"),
     ("seed: -4", "seed", "non-negative"),
+    ("controller: {rate_hz: -100.0}", "controller.rate_hz", "0 (none) or positive"),
+    ("controller: {rate_hz: .inf}", "controller.rate_hz", "0 (none) or positive"),
+    ("controller: {u_max: 10.0}", "controller.u_max", "needs a control rate"),
+    ("controller: {rate_hz: 100.0, u_max: -1.0}", "controller.u_max", "0 (none) or positive"),
 ]
 
 
@@ -105,6 +109,13 @@ def test_invalid_scenarios_name_the_field(override, field, words):
         scenario_from_yaml(text)
     assert info.value.field == field, str(info.value)
     assert words in str(info.value)
+
+
+def test_control_rate_fields_default_to_continuous_time():
+    s = scenario_from_yaml(BASE)
+    assert s.controller.rate_hz == 0.0 and s.controller.u_max == 0.0
+    s = scenario_from_yaml(BASE + "controller: {rate_hz: 100.0, u_max: 10.0}\n")
+    assert s.controller.rate_hz == 100.0 and s.controller.u_max == 10.0
 
 
 def test_yaml_syntax_error_and_missing_and_unknown_names(tmp_path):

@@ -1,0 +1,151 @@
+"""Benchmark: the sampled-data exit-time controller per control sample (issue 12).
+
+Measures, on this machine:
+
+* **cost per sample in the simulator** — the controller
+  (:class:`srhc_drake.sampled_controller.SampledExitTimeController`) alone in a ``Simulator``
+  with its ``x`` input fixed at a point of its active domain, advanced over ``samples`` control
+  periods: every step is one periodic discrete update (read x, the compiled law, saturation,
+  write the held command; the ``u`` output is the discrete state, so reading it costs no Python
+  call). The simulator's own cost of a step with a periodic discrete update is measured in the
+  same run with a C++ ``ZeroOrderHold`` at the same period and subtracted: the row is the
+  controller's cost per sample (update + output), goal ≤ 5 µs (issue 12). Medians of
+  ``repeats`` alternated blocks.
+* **compiled sample step** — ``sample_step`` (energy, decision, law, saturation) called from
+  Python with the same arguments: the compiled part of the update.
+* **switch** — the cost of a sample that switches domains (horizon source, record, new law),
+  per switch (rare: once per domain).
+* **paper_fig2 at 100 Hz** — the whole sampled diagram (noise, plant, controller, loggers):
+  simulated seconds per wall second over ``runs`` seeded runs.
+
+``run(**sizes) -> dict``: ``rows`` for ``srhc bench`` and the details.
+``python benchmarks/bench_sampled_control.py [--json PATH]`` prints them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.primitives import ZeroOrderHold
+
+from srhc_drake.domains import Domain
+from srhc_drake.sampled_controller import SampledExitTimeController, sample_step
+from srhc_drake.systems import FixedPlanSource
+
+RATE = 100.0
+DOMS = [Domain(center=[1.0, 0.0], R=1.5, eps=0.2), Domain(center=[2.0, 0.0], R=1.5, eps=0.1)]
+X_HOLD = np.array([1.8, 0.3])
+
+
+def _controller() -> SampledExitTimeController:
+    src = FixedPlanSource(DOMS, [2.0, 0.0], 0.1, horizon=2)
+    return SampledExitTimeController(
+        2, np.eye(2), src, [0.0, 0.0], rate_hz=RATE, u_max=10.0, variant="bounded", penalty=5.0
+    )
+
+
+def _per_step_us(system, fix, samples: int) -> float:
+    """µs per periodic step of ``system`` alone in a Simulator (input fixed by ``fix``)."""
+    sim = Simulator(system)
+    ctx = sim.get_mutable_context()
+    fix(ctx)
+    sim.Initialize()
+    sim.AdvanceTo(10 / RATE)  # warm up
+    t0 = time.perf_counter()
+    sim.AdvanceTo((10 + samples) / RATE)
+    return (time.perf_counter() - t0) / samples * 1e6
+
+
+def run(samples: int = 20_000, repeats: int = 7, switches: int = 2_000, runs: int = 3) -> dict:
+    ctrl = _controller()
+    zoh = ZeroOrderHold(1.0 / RATE, 2)
+    ctrl_us, base_us = [], []
+    for _ in range(repeats):
+        ctrl_us.append(_per_step_us(ctrl, lambda c: ctrl.x_port.FixValue(c, X_HOLD), samples))
+        base_us.append(
+            _per_step_us(zoh, lambda c: zoh.get_input_port().FixValue(c, X_HOLD), samples)
+        )
+    per_sample = statistics.median(np.subtract(ctrl_us, base_us))
+
+    # the compiled part, called from Python
+    ctx = ctrl.CreateDefaultContext()
+    mode = ctx.get_discrete_state(1).get_value().copy()
+    cmd = np.zeros(2)
+    blocks = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for k in range(samples):
+            sample_step(X_HOLD, k * 0.01, cmd, mode)
+        blocks.append((time.perf_counter() - t0) / samples * 1e6)
+    kernel = statistics.median(blocks)
+
+    # a switching sample: D_1 -> D_2 (the goal domain), from a fresh context each time
+    c2 = _controller()
+    ctx2 = c2.CreateDefaultContext()
+    c2.x_port.FixValue(ctx2, np.array([1.1, 0.0]))
+    t0 = time.perf_counter()
+    for k in range(switches):
+        ctx2.SetTime(k * 1e-3)  # a new time: the cached update is recomputed
+        c2.EvalUniquePeriodicDiscreteUpdate(ctx2)
+    switch_us = (time.perf_counter() - t0) / switches * 1e6
+
+    # the whole sampled diagram on paper_fig2
+    from diagrams.sampled import build_sampled_diagram, simulate_sampled
+    from srhc_drake.scenario import load_scenario
+
+    sc = load_scenario("paper_fig2")
+    nav = build_sampled_diagram(sc, rate_hz=RATE, u_max=10.0, controller="bounded")
+    simulate_sampled(sc, 0, nav=nav, t_max=1.0)
+    sim_s = wall_s = 0.0
+    for seed in range(runs):
+        r = simulate_sampled(sc, seed, nav=nav, t_max=30.0)
+        sim_s += r.sim_time
+        wall_s += r.wall_time
+    rtf = sim_s / wall_s
+    rows = [
+        {"name": "sampled controller per sample in the simulator (update + output)",
+         "value": per_sample, "unit": "µs", "paper": None, "goal": 5.0, "better": "lower"},
+        {"name": "  simulator step with a periodic update (C++ ZeroOrderHold, subtracted)",
+         "value": statistics.median(base_us), "unit": "µs", "paper": None, "goal": None,
+         "better": "lower"},
+        {"name": "  compiled sample_step from Python", "value": kernel, "unit": "µs",
+         "paper": None, "goal": None, "better": "lower"},
+        {"name": "sampled controller, a switching sample (EvalUniquePeriodicDiscreteUpdate)",
+         "value": switch_us, "unit": "µs", "paper": None, "goal": None, "better": "lower"},
+        {"name": "sampled diagram paper_fig2 at 100 Hz, real-time factor", "value": rtf,
+         "unit": "sim-s/s", "paper": None, "goal": None, "better": "higher"},
+    ]  # fmt: skip
+    return {
+        "rows": rows,
+        "rate_hz": RATE,
+        "samples": samples,
+        "controller_step_us": ctrl_us,
+        "baseline_step_us": base_us,
+        "per_sample_us": per_sample,
+        "kernel_us": kernel,
+        "switch_us": switch_us,
+        "real_time_factor": rtf,
+    }
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--samples", type=int, default=20_000)
+    p.add_argument("--repeats", type=int, default=7)
+    p.add_argument("--json", metavar="PATH")
+    a = p.parse_args()
+    out = run(samples=a.samples, repeats=a.repeats)
+    for r in out["rows"]:
+        print(f"{r['name']:<74} {r['value']:>10.4g} {r['unit']:<7} goal {r.get('goal') or ''}")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(out, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()
