@@ -1,0 +1,592 @@
+"""Design for execution at a control rate: bounded input, buffer, recovery shell, risk bound.
+
+A robot samples its state every Δ = 1/rate seconds, holds the command until the next sample
+(zero-order hold) and saturates it at ``u_max``. This module turns a scenario, a rate and an input
+bound into a :class:`SampledDesign` whose every number is derived in ``docs/sampled_data.md``:
+
+* the law of each domain is the bounded law of Section VI (``exit_problem``, variant ``bounded``)
+  with the penalty ``M_i`` chosen so that sup‖u_M‖ over the closed annulus equals ``u_max``
+  (:func:`penalty_for_input_bound` inverts ``exit_problem.bounded_input_bound``);
+* beyond the outer sphere (a sample in the *recovery shell* R_i < ‖x − x_i‖ ≤ R_i + w) the command
+  is the continuation of that law at r = R_i: u = −‖u_M(R_i)‖ (x − x_i)/‖x − x_i‖, the strongest
+  pull back toward the domain's centre that the bound allows (:func:`recovery_domain`);
+* every outer sphere keeps ``buffer + shell`` from every obstacle and ``buffer_workspace + shell``
+  from the workspace boundary: the plan is made in the world whose obstacles are inflated and whose
+  workspace is shrunk by those amounts (``plan.obstacles`` lists the inflated radii). A sample
+  anywhere in the closed recovery ball B(x_i, R_i + w) is therefore at least ``buffer`` from every
+  obstacle and ``buffer_workspace`` from the workspace boundary;
+* :func:`period_risk` bounds the probability that the continuous path hits an obstacle or leaves
+  the workspace within one period from such a sample, for any held command with ‖u‖ ≤ u_max and
+  constant drift b (exact Gaussian path): per convex (ball) obstacle the first passage of a 1-D
+  Brownian motion with drift over the separating half-plane (:func:`halfspace_passage`, the
+  Bachelier–Lévy formula), for the workspace boundary Doob's maximal inequality on
+  exp(θ‖W‖²/2) (:func:`ball_exit_bound`);
+* the per-run bound is the union over the at most K = ⌈t_max/Δ⌉ periods of a run:
+  ``risk_bound = min(1, K · step_risk)``. It bounds P(collision and no sample lost), where a
+  sample is *lost* when it lies outside the active recovery ball; ``lost`` is reported beside it
+  by the studies (measured, with its Clopper–Pearson interval). :func:`sample_risk` is the
+  per-period bound at a sample's actual distances; its sum over a run's samples (the *ledger*)
+  has an expectation that bounds P(collision) with no condition (docs/sampled_data.md §5).
+
+Public API (stable; used by the Drake sampled-data controller and the batch engine):
+
+``SampledDesign``                      the frozen design (fields below)
+``design_for_rate(scenario, rate_hz, u_max, *, plan=None, risk=1e-3, t_max=None, shell=None)``
+``saturate(u, u_max)``                 radial projection onto ‖u‖ ≤ u_max (the one home of it)
+``recovery_domain(design, index, x)``  the recovery annulus of domain ``index`` if x lies in it
+``advance(design, index, x)``          domain index after switching at a sample (past every ball)
+``command(design, index, x, out=None)`` the held command at a sample (law or recovery, saturated)
+``design.law_params``                  (D, n + 6) array for :func:`sampled_control_point` (numba)
+``period_risk``, ``sample_risk``, ``halfspace_passage``, ``ball_exit_bound``, ``penalty_for_input_bound``
+
+The numba kernels :func:`sampled_control_row` / :func:`sampled_control_point` are the single home
+of the sampled command; the Drake controller and the batch engine both call them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from srhc_drake import exit_problem as ep
+from srhc_drake.errors import InputError, PlanningError
+
+__all__ = [
+    "SampledDesign",
+    "design_for_rate",
+    "saturate",
+    "recovery_domain",
+    "advance",
+    "command",
+    "period_risk",
+    "sample_risk",
+    "halfspace_passage",
+    "ball_exit_bound",
+    "penalty_for_input_bound",
+    "sampled_control_point",
+    "sampled_control_row",
+]
+
+#: the largest penalty used (e^(−M) is then below the rounding of g_M)
+M_CAP = 700.0
+
+
+# ------------------------------------------------------------------------------- kernels
+@njit(cache=True, error_model="numpy", inline="always")
+def _saturate_row(U, i, u_max):
+    n = U.shape[1]
+    q = 0.0
+    for k in range(n):
+        q += U[i, k] * U[i, k]
+    if q > u_max * u_max:
+        f = u_max / math.sqrt(q)
+        for k in range(n):
+            U[i, k] *= f
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
+    """Write the sampled-data command for x = X[i] in domain (c, ε, R) with penalty M into U[i];
+    return 0 inside the closed outer ball, 1 in the recovery continuation (r > R).
+
+    r ≤ R:  u = u_M(x) = s² w(r) (x − c)  (the bounded law, ``exit_problem.radial_w``);
+    r > R:  u = s² w(R) R (x − c)/r       (its value at the outer sphere, pointing to c);
+    then ‖u‖ ≤ u_max by radial projection (only rounding can make it act: M is chosen so that
+    sup‖u_M‖ ≤ u_max). r = 0 gives u = 0.
+    """
+    n = X.shape[1]
+    r2 = 0.0
+    for k in range(n):
+        d = X[i, k] - c[k]
+        r2 += d * d
+    r = math.sqrt(r2)
+    if r == 0.0:
+        for k in range(n):
+            U[i, k] = 0.0
+        return 0
+    kappa = ep.law_offset(eps, R, n, ep.BOUNDED, M)
+    out = 0
+    if r <= R:
+        scale = s2 * ep.radial_w(r, R, n, ep.BOUNDED, kappa)
+    else:
+        scale = s2 * ep.radial_w(R, R, n, ep.BOUNDED, kappa) * R / r
+        out = 1
+    for k in range(n):
+        U[i, k] = scale * (X[i, k] - c[k])
+    _saturate_row(U, i, u_max)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def sampled_control_point(x, params, u_out):
+    """The command of :func:`sampled_control_row` for one point x (contiguous, length n) written
+    into ``u_out``; ``params`` = (c_1..c_n, ε, R, s², M, u_max, R + w) (one row of
+    :attr:`SampledDesign.law_params`). Returns 0 (inside), 1 (recovery shell) or 2 (lost: beyond
+    the recovery ball; the recovery command is still written)."""
+    n = x.shape[0]
+    q = params[n:]
+    code = sampled_control_row(
+        x.reshape((1, n)), 0, params[:n], q[0], q[1], q[2], q[3], q[4], u_out.reshape((1, n))
+    )
+    if code == 1:
+        r2 = 0.0
+        for k in range(n):
+            r2 += (x[k] - params[k]) ** 2
+        if r2 > q[5] * q[5]:
+            return 2
+    return code
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _log_upper_normal(z):
+    """log Φ̄(z) = log P(N(0,1) ≥ z), accurate in both tails (z up to ~37 before erfc underflows,
+    asymptotic series beyond)."""
+    if z < 30.0:
+        return math.log(0.5 * math.erfc(z / math.sqrt(2.0)))
+    z2 = z * z
+    return -0.5 * z2 - math.log(z) - 0.5 * math.log(2.0 * math.pi) + math.log1p(-1.0 / z2)
+
+
+@njit(cache=True, error_model="numpy")
+def halfspace_passage_kernel(D, v, s2, dt):
+    """P(sup_{0≤t≤Δ} (v t + s B_t) ≥ D) for a standard 1-D Brownian motion B (Bachelier–Lévy):
+
+        Φ̄((D − vΔ)/(s√Δ)) + exp(2vD/s²) Φ̄((D + vΔ)/(s√Δ)),      D > 0;   1 for D ≤ 0.
+
+    Increasing in v, so v = an upper bound of the drift along the normal gives an upper bound.
+    """
+    if D <= 0.0:
+        return 1.0
+    sd = math.sqrt(s2 * dt)
+    a = _log_upper_normal((D - v * dt) / sd)
+    b = 2.0 * v * D / s2 + _log_upper_normal((D + v * dt) / sd)
+    p = math.exp(a) + math.exp(b)
+    return min(1.0, p)
+
+
+@njit(cache=True, error_model="numpy")
+def ball_exit_kernel(d, v, s2, dt, n):
+    """Upper bound of P(sup_{0≤t≤Δ} ‖v t + s W_t‖ ≥ d), ‖v‖ ≤ v, W standard n-dimensional:
+    with z = (d − vΔ)/(s√Δ) and z² > n, (e z²/n)^(n/2) exp(−z²/2) (Doob's inequality for the
+    submartingale exp(θ‖W_t‖²/2) at the optimal θ = (1 − n/z²)/Δ); 1 otherwise."""
+    a = d - v * dt
+    if a <= 0.0:
+        return 1.0
+    z2 = a * a / (s2 * dt)
+    if z2 <= n:
+        return 1.0
+    return min(1.0, math.exp(0.5 * n * (1.0 + math.log(z2 / n)) - 0.5 * z2))
+
+
+@njit(cache=True, error_model="numpy")
+def sample_risk_kernel(x, obs_c, obs_r, ws_c, ws_r, v, s2, dt):
+    """:func:`period_risk` at the actual distances of the sample x: Σ_j halfspace(‖x − o_j‖ − ρ_j)
+    + ball_exit(R_W − ‖x − c_W‖) (ws_r ≤ 0: no workspace), at most 1."""
+    n = x.shape[0]
+    p = 0.0
+    for j in range(obs_c.shape[0]):
+        q = 0.0
+        for k in range(n):
+            q += (x[k] - obs_c[j, k]) ** 2
+        p += halfspace_passage_kernel(math.sqrt(q) - obs_r[j], v, s2, dt)
+    if ws_r > 0.0:
+        q = 0.0
+        for k in range(n):
+            q += (x[k] - ws_c[k]) ** 2
+        p += ball_exit_kernel(ws_r - math.sqrt(q), v, s2, dt, n)
+    return min(1.0, p)
+
+
+# ------------------------------------------------------------------------------ public math
+def _pos(name, v) -> float:
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        raise InputError(name, f"must be a number, got {v!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise InputError(name, f"must be a positive finite number, got {v}")
+    return v
+
+
+def saturate(u, u_max) -> np.ndarray:
+    """u scaled onto the ball ‖u‖ ≤ u_max (radial projection, direction kept); u: (..., n)."""
+    u_max = _pos("u_max", u_max)
+    u = np.asarray(u, dtype=float)
+    norm = np.linalg.norm(u, axis=-1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.where(norm > u_max, u_max / norm, 1.0)
+    return u * f
+
+
+def halfspace_passage(D, v, s2, dt) -> float:
+    """P(a 1-D Brownian motion with drift v and variance s² per unit time, started at 0, reaches D
+    within Δ) — the Bachelier–Lévy first-passage law (see :func:`halfspace_passage_kernel`)."""
+    return float(halfspace_passage_kernel(float(D), float(v), float(s2), float(dt)))
+
+
+def ball_exit_bound(d, v, s2, dt, n) -> float:
+    """Doob bound on P(sup_{t≤Δ} ‖vt + sW_t‖ ≥ d) in n dimensions (see :func:`ball_exit_kernel`)."""
+    return float(ball_exit_kernel(float(d), float(v), float(s2), float(dt), int(n)))
+
+
+def period_risk(obstacle_gaps, workspace_gap, *, v, s2, dt, n) -> float:
+    """Bound on P(collision within one period) from a sample whose distance to obstacle j is at
+    least ``obstacle_gaps[j]`` and to the workspace boundary at least ``workspace_gap``
+    (``None``: no workspace), for a held command and constant drift with ‖b + u‖ ≤ v:
+
+        p = Σ_j halfspace_passage(gap_j) + ball_exit_bound(workspace_gap),   at most 1.
+    """
+    p = sum(halfspace_passage(g, v, s2, dt) for g in np.atleast_1d(obstacle_gaps))
+    if workspace_gap is not None:
+        p += ball_exit_bound(workspace_gap, v, s2, dt, n)
+    return float(min(1.0, p))
+
+
+def sample_risk(design, x) -> float:
+    """:func:`period_risk` at the actual distances of the sample x in ``design``'s scenario."""
+    x = np.ascontiguousarray(np.asarray(x, float).reshape(design.n))
+    g = design.geometry
+    return float(
+        sample_risk_kernel(x, g[0], g[1], g[2], g[3], design.speed, design.s2, design.period)
+    )
+
+
+def penalty_for_input_bound(eps, R, n, *, s, u_max) -> float:
+    """The penalty M with sup‖u_M‖ = u_max over the closed annulus (Section VI), by bisection on
+    ``exit_problem.bounded_input_bound``, which increases with M (‖u_M(r)‖ = s²|g'|/(g + 1/expm1(M))).
+
+    Returns the largest M on the bisection grid whose bound is ≤ u_max (so the bound holds), or
+    :data:`M_CAP` when even that penalty stays below u_max.
+    """
+    u_max = _pos("u_max", u_max)
+    if ep.bounded_input_bound(eps, R, n, s=s, M=M_CAP) <= u_max:
+        return M_CAP
+    lo, hi = 0.0, M_CAP
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if mid <= 0.0:
+            break
+        if ep.bounded_input_bound(eps, R, n, s=s, M=mid) <= u_max:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-10 * max(1.0, hi):
+            break
+    if lo <= 0.0:
+        raise InputError("u_max", f"too small for the domain (ε = {eps:g}, R = {R:g})")
+    return lo
+
+
+def _inverse_risk(target, fn, hi=100.0) -> float:
+    """The smallest d ≥ 0 with fn(d) ≤ target (fn decreasing), by bisection."""
+    lo = 0.0
+    if fn(hi) > target:
+        return math.inf
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if fn(mid) <= target:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+# ------------------------------------------------------------------------------ the design
+@dataclass(frozen=True)
+class SampledDesign:
+    """Everything a sampled-data controller needs, with the numbers that certify it.
+
+    rate_hz, period: the control rate and Δ = 1/rate. u_max: the input bound, ‖u‖ ≤ u_max.
+    buffer: δ, the smallest distance from any point of a recovery ball B(x_i, R_i + shell) to any
+    obstacle (the outer sphere keeps buffer + shell + clearance_margin). buffer_workspace: the same
+    to the workspace boundary. shell: w, the width of the recovery shell outside each outer sphere.
+    M: the bounded law's penalty per domain (sup‖u_M‖ ≤ u_max). plan: the domains (planned in the
+    inflated world). step_risk: proven bound on P(collision within one period) from any sample in a
+    recovery ball. risk_bound: min(1, periods · step_risk), the proven per-run bound on
+    P(collision and no sample lost). periods: K = ⌈t_max/Δ⌉. t_max: the run's time limit.
+    outer_exit: the bounded law's exact continuous-time probability of leaving each domain through
+    its outer sphere from its entry point (Section VI; a recovery, not a collision).
+    risk_target: the per-run bound asked for; feasible: whether the design meets it.
+    """
+
+    scenario_name: str
+    rate_hz: float
+    period: float
+    u_max: float
+    buffer: float
+    buffer_workspace: float
+    shell: float
+    M: tuple[float, ...]
+    plan: object
+    step_risk: float
+    risk_bound: float
+    periods: int
+    t_max: float
+    s2: float
+    drift_speed: float
+    outer_exit: tuple[float, ...]
+    risk_target: float
+    feasible: bool
+    geometry: tuple = dataclasses.field(repr=False, compare=False, default=())
+    law_params: np.ndarray = dataclasses.field(repr=False, compare=False, default=None)
+
+    @property
+    def n(self) -> int:
+        return int(self.plan.n)
+
+    @property
+    def domains(self) -> list:
+        return list(self.plan.domains)
+
+    @property
+    def speed(self) -> float:
+        """v = ‖b‖ + u_max, the largest drift of the held dynamics."""
+        return self.drift_speed + self.u_max
+
+    def to_dict(self) -> dict:
+        """The design as JSON-ready numbers (``srhc plan --rate``, the studies)."""
+        return {
+            "rate_hz": self.rate_hz,
+            "period": self.period,
+            "u_max": self.u_max,
+            "buffer": self.buffer,
+            "buffer_workspace": self.buffer_workspace,
+            "shell": self.shell,
+            "M": list(self.M),
+            "step_risk": self.step_risk,
+            "risk_bound": self.risk_bound,
+            "periods": self.periods,
+            "t_max": self.t_max,
+            "outer_exit_continuous": list(self.outer_exit),
+            "risk_target": self.risk_target,
+            "feasible": self.feasible,
+            "domains": [d.to_dict() for d in self.plan.domains],
+        }
+
+
+def _inflated(scenario, obstacle_pad, workspace_pad):
+    from srhc_drake.scenario import Ball
+
+    obs = [
+        Ball(center=list(o.center), radius=float(o.radius) + obstacle_pad)
+        for o in scenario.obstacles
+    ]
+    ws = Ball(
+        center=list(scenario.workspace.center),
+        radius=float(scenario.workspace.radius) - workspace_pad,
+    )
+    return dataclasses.replace(scenario, obstacles=obs, workspace=ws)
+
+
+def design_for_rate(
+    scenario,
+    rate_hz: float,
+    u_max: float,
+    *,
+    plan=None,
+    risk: float = 1e-3,
+    t_max: float | None = None,
+    shell: float | None = None,
+    seed: int | None = None,
+) -> SampledDesign:
+    """The sampled-data design of ``scenario`` at ``rate_hz`` with ‖u‖ ≤ ``u_max``.
+
+    Steps (docs/sampled_data.md): Δ = 1/rate, v = ‖b‖ + u_max, K = ⌈t_max/Δ⌉ (t_max defaults to
+    ``scenario.simulation.t_max``); the shell w defaults to v Δ + 2 s √(nΔ) (about the reach of
+    one period); the buffers are the smallest δ, δ_W with J · halfspace_passage(δ) ≤ ½ risk/K and
+    ball_exit_bound(δ_W) ≤ ½ risk/K (J obstacles). When the start or the goal cannot keep those
+    buffers, the buffers are scaled down to what fits (``feasible`` is then False and the bound is
+    the one of the smaller buffers). The plan is :func:`srhc_drake.domains.plan_scenario` in the
+    world with obstacles inflated by δ + w and the workspace shrunk by δ_W + w (or ``plan`` when
+    given: its domains are checked against the buffers). M_i from
+    :func:`penalty_for_input_bound`.
+    """
+    from srhc_drake.domains import plan_scenario
+
+    rate_hz = _pos("rate_hz", rate_hz)
+    u_max = _pos("u_max", u_max)
+    risk = _pos("risk", risk)
+    if scenario.isotropic_scale() is None or scenario.has_drift():
+        raise InputError(
+            "controller.rate_hz",
+            "the sampled-data design uses the bounded closed-form law: it needs zero drift and σ = s·I",
+        )
+    dt = 1.0 / rate_hz
+    T = _pos("t_max", scenario.simulation.t_max if t_max is None else t_max)
+    K = int(math.ceil(T / dt - 1e-9))
+    n = int(scenario.n)
+    s = float(scenario.isotropic_scale())
+    s2 = s * s
+    b = float(np.linalg.norm(scenario.drift_offset()))
+    v = b + u_max
+    J = len(scenario.obstacles)
+    w = float(v * dt + 2.0 * s * math.sqrt(n * dt)) if shell is None else float(shell)
+    if not (math.isfinite(w) and w >= 0):
+        raise InputError("shell", f"must be a non-negative number, got {shell}")
+    share = 0.5 * risk / K
+    delta = _inverse_risk(share, lambda d: J * halfspace_passage(d, v, s2, dt)) if J else 0.0
+    delta_w = _inverse_risk(share, lambda d: ball_exit_bound(d, v, s2, dt, n))
+    m = float(scenario.planner.clearance_margin)
+    feasible = True
+    # room at the start (a point the first domain must contain) and at the goal (its domain must
+    # contain the previous ε-ball: R_N > goal_tolerance + 2 × inclusion margin)
+    c_start_obs, c_start_ws = _gaps(scenario, scenario.start_array)
+    c_goal_obs, c_goal_ws = _gaps(scenario, scenario.goal_array)
+    need_goal = float(scenario.goal_tolerance) + 0.05 + m
+    room_obs = min(c_start_obs - m - 0.02, c_goal_obs - need_goal) - w
+    room_ws = min(c_start_ws - m - 0.02, c_goal_ws - need_goal) - w
+    if plan is None and (delta > room_obs or delta_w > room_ws):
+        feasible = False
+        if room_obs <= 0 or room_ws <= 0:
+            raise PlanningError(
+                f"at {rate_hz:g} Hz the recovery shell w = {w:.3g} leaves no room for a buffer "
+                f"at the start or the goal",
+                condition="(14)",
+            )
+        delta = min(delta, 0.9 * room_obs) if J else 0.0
+        delta_w = min(delta_w, 0.9 * room_ws)
+    if plan is None:
+        world = _inflated(scenario, delta + w, delta_w + w)
+        plan = plan_scenario(world.validate(), seed=seed)
+    else:
+        _check_plan_buffers(scenario, plan, delta + w, delta_w + w)
+    step = (
+        period_risk([delta] * J, delta_w, v=v, s2=s2, dt=dt, n=n)
+        if J
+        else period_risk([], delta_w, v=v, s2=s2, dt=dt, n=n)
+    )
+    bound = float(min(1.0, K * step))
+    feasible = feasible and bound <= risk * (1 + 1e-9)
+    Ms, pout, rows = [], [], []
+    prev = np.asarray(plan.start, float)
+    for d in plan.domains:
+        Mi = penalty_for_input_bound(d.eps, d.R, n, s=s, u_max=u_max)
+        Ms.append(float(Mi))
+        e1 = np.r_[1.0, np.zeros(n - 1)]
+        x_entry = prev if np.linalg.norm(prev - d.center) > d.eps else d.center + d.eps * e1
+        pout.append(
+            float(
+                ep.bounded_outer_exit_probability(np.atleast_1d(x_entry), d.center, d.eps, d.R, Mi)
+            )
+        )
+        rows.append([*d.center.tolist(), d.eps, d.R, s2, Mi, u_max, d.R + w])
+        prev = d.center + d.eps * e1
+    geometry = (
+        np.ascontiguousarray(scenario.obstacle_centers.reshape(-1, n)),
+        np.ascontiguousarray(scenario.obstacle_radii),
+        np.ascontiguousarray(scenario.workspace_center),
+        float(scenario.workspace.radius),
+    )
+    return SampledDesign(
+        scenario_name=str(scenario.name),
+        rate_hz=rate_hz,
+        period=dt,
+        u_max=u_max,
+        buffer=float(delta),
+        buffer_workspace=float(delta_w),
+        shell=w,
+        M=tuple(Ms),
+        plan=plan,
+        step_risk=float(step),
+        risk_bound=bound,
+        periods=K,
+        t_max=T,
+        s2=s2,
+        drift_speed=b,
+        outer_exit=tuple(pout),
+        risk_target=risk,
+        feasible=bool(feasible),
+        geometry=geometry,
+        law_params=np.ascontiguousarray(np.array(rows, float)),
+    )
+
+
+def _gaps(scenario, x) -> tuple[float, float]:
+    """(distance to the nearest obstacle, distance to the workspace boundary) of the point x."""
+    x = np.asarray(x, float)
+    ws = float(scenario.workspace.radius - np.linalg.norm(x - scenario.workspace_center))
+    if not scenario.obstacles:
+        return math.inf, ws
+    d = np.linalg.norm(scenario.obstacle_centers - x, axis=1) - scenario.obstacle_radii
+    return float(d.min()), ws
+
+
+def _check_plan_buffers(scenario, plan, pad_obs, pad_ws) -> None:
+    for i, d in enumerate(plan.domains):
+        go, gw = _gaps(scenario, d.center)
+        if go - d.R < pad_obs - 1e-12 or gw - d.R < pad_ws - 1e-12:
+            raise InputError(
+                "plan",
+                f"domain {i + 1} keeps {min(go, gw) - d.R:.4g} from the obstacles/workspace; the "
+                f"design needs {pad_obs:.4g} (buffer + shell) — plan with design_for_rate(plan=None)",
+            )
+
+
+# ------------------------------------------------------------------------- per-sample rules
+def _point(design, x) -> np.ndarray:
+    x = np.ascontiguousarray(np.asarray(x, dtype=float).reshape(-1))
+    if x.shape != (design.n,) or not np.all(np.isfinite(x)):
+        raise InputError("x", f"must be a finite vector of length {design.n}")
+    return x
+
+
+def _index(design, index) -> int:
+    D = len(design.plan.domains)
+    if isinstance(index, bool) or not isinstance(index, int | np.integer) or not 0 <= index < D:
+        raise InputError("index", f"must be a domain index in [0, {D}), got {index!r}")
+    return int(index)
+
+
+def advance(design, index: int, x) -> int:
+    """The active domain after the sample x: while x lies in the closed ε-ball of the active domain
+    (and that is not the goal domain), move to the next one, so every ball already reached is
+    passed at this sample (zero-dwell segments). Returns the new index (D − 1 and x in the goal
+    ball means the goal is reached: check with ``reached_goal``)."""
+    index = _index(design, index)
+    x = _point(design, x)
+    doms = design.plan.domains
+    while index < len(doms) - 1 and np.linalg.norm(x - doms[index].center) <= doms[index].eps:
+        index += 1
+    return index
+
+
+def reached_goal(design, x) -> bool:
+    """True when the sample x lies in the goal ball (the last domain's closed ε-ball)."""
+    d = design.plan.domains[-1]
+    return bool(np.linalg.norm(_point(design, x) - d.center) <= d.eps)
+
+
+def recovery_domain(design, index: int, x):
+    """The recovery rule for a sample x outside the active domain's closed outer ball.
+
+    Returns the recovery annulus ``Domain(center_i, R_i + shell, eps_i)`` — same centre and
+    target, outer sphere moved out by the shell; it keeps ``design.buffer`` from every obstacle —
+    when x lies in its closed ball, else ``None`` (the sample is *lost*: outside every certified
+    ball; the command stays the recovery command, and the studies count the run as lost). While
+    the sample is in the shell the command is the continuation of the domain's law at its outer
+    sphere (:func:`command`), the strongest pull toward the centre within u_max; back inside
+    ‖x − x_i‖ ≤ R_i the domain's own law applies again (no replanning, the domain sequence of
+    the plan is kept).
+    """
+    from srhc_drake.domains import Domain
+
+    index = _index(design, index)
+    x = _point(design, x)
+    d = design.plan.domains[index]
+    r = float(np.linalg.norm(x - d.center))
+    Rr = d.R + design.shell
+    return Domain(d.center, Rr, d.eps) if r <= Rr else None
+
+
+def command(design, index: int, x, out: np.ndarray | None = None) -> np.ndarray:
+    """The command held over the period that starts at sample x in domain ``index``
+    (:func:`sampled_control_point` with that domain's row of ``law_params``)."""
+    index = _index(design, index)
+    x = _point(design, x)
+    u = np.empty(design.n) if out is None else out
+    sampled_control_point(x, design.law_params[index], u)
+    return u
