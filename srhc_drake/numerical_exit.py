@@ -394,6 +394,13 @@ def _check_radii(eps, R) -> tuple[float, float]:
     return e, r
 
 
+def _check_time_penalty(q) -> float:
+    q = _finite_scalar("time_penalty", q)
+    if q < 0:
+        raise InputError("time_penalty", f"must be non-negative, got {q}")
+    return q
+
+
 def _check_int(name: str, value, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InputError(name, f"must be an integer, got {value!r}")
@@ -567,8 +574,9 @@ def _coefficients(grid: _Grid, B: np.ndarray, A: np.ndarray):
     return c_xx, c_xt, c_tt, c_x, c_t
 
 
-def _assemble_and_solve(grid: _Grid, coeffs, inner: np.ndarray, outer: np.ndarray):
-    """Solve the 9-point discretisation of L g = 0 with g = inner at ξ=0, g = outer at ξ=1.
+def _assemble_and_solve(grid: _Grid, coeffs, inner: np.ndarray, outer: np.ndarray, q: float = 0.0):
+    """Solve the 9-point discretisation of (L − q) g = 0 with g = inner at ξ=0, g = outer at ξ=1
+    (q ≥ 0, the time penalty: −q on the diagonal).
 
     Returns the nodal solution (n_r, n_theta) and the largest cell Péclet number.
     """
@@ -579,6 +587,8 @@ def _assemble_and_solve(grid: _Grid, coeffs, inner: np.ndarray, outer: np.ndarra
     I, J = np.meshgrid(np.arange(1, nr - 1), np.arange(nt), indexing="ij")
     row = ((I - 1) * nt + J).ravel()
     w_c = -2 * c_xx / h**2 - 2 * c_tt / k**2
+    if q > 0:
+        w_c = w_c - q
     w_ip = c_xx / h**2 + c_x / (2 * h)
     w_im = c_xx / h**2 - c_x / (2 * h)
     w_jp = c_tt / k**2 + c_t / (2 * k)
@@ -648,7 +658,9 @@ def _prepare(center, eps, R, drift, sigma, n_r, n_theta, grading):
     return c, eps, R, grid, B, A, a_const, sigma_fn, sigma_const
 
 
-def _solve_dirichlet(center, eps, R, drift, sigma, inner, outer, *, n_r, n_theta, grading):
+def _solve_dirichlet(
+    center, eps, R, drift, sigma, inner, outer, *, n_r, n_theta, grading, time_penalty=0.0
+):
     """General Dirichlet data (arrays of shape (n_theta,) on the grid's θ nodes) — for tests.
 
     Returns (grid, nodal solution (n_r, n_theta), max cell Péclet number).
@@ -656,7 +668,11 @@ def _solve_dirichlet(center, eps, R, drift, sigma, inner, outer, *, n_r, n_theta
     c, eps, R, grid, B, A, *_ = _prepare(center, eps, R, drift, sigma, n_r, n_theta, grading)
     coeffs = _coefficients(grid, B, A)
     G, pe = _assemble_and_solve(
-        grid, coeffs, np.asarray(inner, dtype=float), np.asarray(outer, dtype=float)
+        grid,
+        coeffs,
+        np.asarray(inner, dtype=float),
+        np.asarray(outer, dtype=float),
+        _check_time_penalty(time_penalty),
     )
     return grid, G, pe
 
@@ -714,7 +730,7 @@ class NumericalExitSolution:
     point (shape (2,)) or a batch (shape (N, 2)). Attributes: ``center``, ``eps``, ``R``,
     ``n_r``, ``n_theta``, ``grading``, ``r_nodes``, ``theta_nodes``, ``g_nodes`` (nodal solution),
     ``max_cell_peclet``, ``solve_seconds``, ``drift``, ``sigma`` (as given), ``a_constant``
-    ((2, 2) or None).
+    ((2, 2) or None), ``time_penalty`` (q of ``(L − q) ψ = 0``; 0 for the exit probability).
     """
 
     def __init__(
@@ -760,6 +776,7 @@ class NumericalExitSolution:
         self._params = params
         self._ell = ell_coef
         self._a = a_coef
+        self.time_penalty = 0.0
 
     def __repr__(self) -> str:
         return (
@@ -891,12 +908,16 @@ def solve_annulus_exit_problem(
     n_r: int = DEFAULT_N_R,
     n_theta: int = DEFAULT_N_THETA,
     grading: float = DEFAULT_GRADING,
+    time_penalty: float = 0.0,
 ) -> NumericalExitSolution:
     """Solve ``L g = 0`` in ``{ε < ‖x − center‖ < R}``, ``g = 1`` at ``ε``, ``g = 0`` at ``R``.
 
     ``g(x)`` is the probability that ``dζ = b dt + σ dW`` started at ``x`` leaves the annulus
     through the inner sphere (paper eq. (3), (10), (12)); second-order finite differences on a
-    graded polar grid (module docstring).
+    graded polar grid (module docstring). With a time penalty ``q`` = ``time_penalty`` > 0 it
+    solves ``(L − q) ψ = 0`` with the same data: ``ψ(x) = E^x[e^(−qτ) 1{inner exit}]``, and the law
+    ``u = a ∇log ψ`` minimises ``E[∫ (q + ½ uᵀa⁻¹u) dt]`` (docs/time_penalty.md); the factor
+    ``ψ/(R − r)`` stays smooth and positive, so the tables and kernels are unchanged.
 
     Parameters
     ----------
@@ -921,7 +942,8 @@ def solve_annulus_exit_problem(
     )
     coeffs = _coefficients(grid, B, A)
     nt = grid.n_theta
-    G, peclet = _assemble_and_solve(grid, coeffs, np.ones(nt), np.zeros(nt))
+    q = _check_time_penalty(time_penalty)
+    G, peclet = _assemble_and_solve(grid, coeffs, np.ones(nt), np.zeros(nt), q)
     if not np.all(np.isfinite(G)):
         raise InputError("n_r", "the discrete system is singular or ill-conditioned")
     if peclet > 2.0:
@@ -957,7 +979,7 @@ def solve_annulus_exit_problem(
         a_coef = np.ascontiguousarray(
             np.stack([_bicubic_coefficients(Z, grid) for Z in (A[..., 0, 0], a12, A[..., 1, 1])])
         )
-    return NumericalExitSolution(
+    sol = NumericalExitSolution(
         center=c,
         grid=grid,
         G=G,
@@ -969,3 +991,5 @@ def solve_annulus_exit_problem(
         peclet=peclet,
         solve_seconds=time.perf_counter() - t0,
     )
+    sol.time_penalty = q
+    return sol

@@ -533,3 +533,76 @@ def test_solution_repr_and_types(harmonic):
     assert harmonic.control(CENTER + np.array([0.5, 0.0])).shape == (2,)
     assert harmonic.diffusion(CENTER + np.array([0.5, 0.0])).shape == (2, 2)
     assert harmonic.max_cell_peclet < 2.0
+
+
+# ----------------------------------------------------------------------------------------------
+# time penalty: (L − q) ψ = 0 (issue 17)
+# ----------------------------------------------------------------------------------------------
+
+
+def _penalised_case(q, n_r, *, beta=0.0, s=1.0, n_theta=16):
+    """b = β(x − c)/r², σ = s·I: ½s²(ψ″ + ψ′/r) + βψ′/r = qψ is the Bessel equation of the
+    radial law in dimension n′ = 2 + 2β/s², so exit_problem.penalised_terms(n = n′) is exact."""
+    from srhc_drake.exit_problem import penalised_terms
+
+    drift = None
+    if beta:
+
+        def drift(X):
+            return beta * (X - CENTER) / np.sum((X - CENTER) ** 2, axis=1)[:, None]
+
+    sol = solve_annulus_exit_problem(
+        CENTER, EPS, R, drift, s, n_r=n_r, n_theta=n_theta, time_penalty=q
+    )
+    r = sol.r_nodes[1:-1]
+    exact = np.exp(penalised_terms(r, EPS, R, 2 + 2 * beta / s**2, s * s, q)[0])
+    return np.max(np.abs(sol.g_nodes[1:-1] - exact[:, None])), sol
+
+
+@pytest.mark.parametrize("beta", [0.0, 1.5])
+def test_time_penalty_converges_to_the_bessel_closed_form(beta):
+    errs = [_penalised_case(2.0, n, beta=beta)[0] for n in (17, 33, 65)]
+    ratios = [errs[0] / errs[1], errs[1] / errs[2]]
+    assert errs[-1] < 1e-3, errs
+    assert all(3.0 < q < 5.5 for q in ratios), (errs, ratios)
+
+
+def test_time_penalty_control_against_the_closed_form():
+    """u = a∇log ψ of the tables (kernel) against exit_problem.control with q (b = 0, σ = s·I)."""
+    from srhc_drake.exit_problem import control
+
+    s, q = 0.5, 3.0
+    _, sol = _penalised_case(q, 65, s=s, n_theta=64)
+    X, _, _ = _ring_points(CENTER, EPS, R, 200, 7, r_min=EPS * 1.05, r_max=R * 0.999)
+    U = sol.control(X)
+    Ue = control(X, CENTER, EPS, R, s=s, q=q)
+    rel = np.linalg.norm(U - Ue, axis=1) / np.linalg.norm(Ue, axis=1)
+    assert sol.time_penalty == q
+    assert rel.max() < 1e-2, rel.max()
+
+
+def test_time_penalty_with_anisotropic_sigma_manufactured():
+    """ψ = exp(kᵀ(x − c)) solves (L − q)ψ = 0 for b = 0 when ½ kᵀ a k = q; general Dirichlet data
+    on both spheres, a with a12 ≠ 0 (mixed derivative): second-order convergence."""
+    sig = np.array([[0.8, 0.3], [-0.1, 0.6]])
+    a = sig @ sig.T
+    k = np.array([1.2, -0.7])
+    q = 0.5 * k @ a @ k
+    errs = []
+    for n in (17, 33, 65):
+        th = 2 * np.pi * np.arange(2 * n) / (2 * n)
+        e = np.stack([np.cos(th), np.sin(th)], 1)
+        inner, outer = np.exp(EPS * e @ k), np.exp(R * e @ k)
+        grid, G, _ = _solve_dirichlet(
+            CENTER, EPS, R, None, sig, inner, outer, n_r=n, n_theta=2 * n, grading=0.3,
+            time_penalty=q,
+        )  # fmt: skip
+        P = grid.points(CENTER) - CENTER
+        errs.append(np.max(np.abs(G - np.exp(P @ k))))
+    assert errs[-1] < 1e-3, errs
+    assert 3.0 < errs[1] / errs[2] < 5.5, errs
+
+
+def test_time_penalty_validation():
+    with pytest.raises(InputError, match="time_penalty"):
+        solve_annulus_exit_problem(CENTER, EPS, R, None, 1.0, n_r=9, n_theta=8, time_penalty=-1)
