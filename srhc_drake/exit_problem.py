@@ -356,7 +356,9 @@ def _coth_minus_inv(x):
     x = np.asarray(x, dtype=float)
     x2 = x * x
     series = x * (
-        1 / 3 + x2 * (-1 / 45 + x2 * (2 / 945 + x2 * (-1 / 4725 + x2 * (2 / 93555 - x2 * 1382 / 638512875))))
+        1 / 3
+        + x2
+        * (-1 / 45 + x2 * (2 / 945 + x2 * (-1 / 4725 + x2 * (2 / 93555 - x2 * 1382 / 638512875))))
     )
     with np.errstate(divide="ignore", invalid="ignore"):
         direct = 1.0 / np.tanh(x) - 1.0 / x
@@ -373,9 +375,9 @@ def _sphere_series(rho, n, kap, sign, z, terms=64):
     k2 = kap * kap
     for j in range(terms - 1):
         prev = a[j - 1] if j >= 1 else 0.0
-        a[j + 2] = (-sign * (j + 1) * (j + n - 1) * a[j + 1] + k2 * rho * a[j] + sign * k2 * prev) / (
-            rho * (j + 2) * (j + 1)
-        )
+        a[j + 2] = (
+            -sign * (j + 1) * (j + n - 1) * a[j + 1] + k2 * rho * a[j] + sign * k2 * prev
+        ) / (rho * (j + 2) * (j + 1))
     sv = np.zeros_like(z)
     dv = np.zeros_like(z)
     for k in range(terms, 0, -1):  # S = Σ a_k z^(k−1), S′ = Σ (k−1) a_k z^(k−2)
@@ -623,7 +625,9 @@ def _penalised_radial(r, eps, R, n, s2, q, code, M):
         a_in, a_out = pp * shd - kap * chd, kap * che + qp * she
         y = np.exp(np.minimum(lam, 0.0))
         z = np.exp(-np.maximum(lam, 0.0))
-        dl = np.where(lam <= 0, (a_in + y * a_out) / (shd + y * she), (z * a_in + a_out) / (z * shd + she))
+        dl = np.where(
+            lam <= 0, (a_in + y * a_out) / (shd + y * she), (z * a_in + a_out) / (z * shd + she)
+        )
         log_m = np.logaddexp(log_in, -M + log_out)
         w_in = np.exp(log_in - log_m)
         w_out = np.exp(-M + log_out - log_m)

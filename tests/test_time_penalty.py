@@ -9,7 +9,12 @@ import pytest
 from srhc_drake import exit_problem as ep
 from srhc_drake.errors import InputError
 
-CASES = [(0.05, 0.5, 0.1, 10.0), (0.2, 2.0, 1.0, 1.0), (0.05, 0.5, 0.1, 100.0), (0.2, 2.0, 1.0, 0.01)]
+CASES = [
+    (0.05, 0.5, 0.1, 10.0),
+    (0.2, 2.0, 1.0, 1.0),
+    (0.05, 0.5, 0.1, 100.0),
+    (0.2, 2.0, 1.0, 0.01),
+]
 
 
 def _psi(x, c, eps, R, s, q, variant="exact", M=None):
@@ -30,12 +35,15 @@ def test_psi_solves_the_penalised_equation_with_its_boundary_values(n, variant):
         p0 = _psi(x, c, eps, R, s, q, variant, M)
 
         def lap(h, x=x, p0=p0):
-            return sum(
-                _psi(x + h * e, c, eps, R, s, q, variant, M)
-                - 2 * p0
-                + _psi(x - h * e, c, eps, R, s, q, variant, M)
-                for e in np.eye(n)
-            ) / h**2
+            return (
+                sum(
+                    _psi(x + h * e, c, eps, R, s, q, variant, M)
+                    - 2 * p0
+                    + _psi(x - h * e, c, eps, R, s, q, variant, M)
+                    for e in np.eye(n)
+                )
+                / h**2
+            )
 
         lap_x = (4 * lap(1e-3) - lap(2e-3)) / 3  # Richardson: O(h⁴) truncation
         assert abs(0.5 * s * s * lap_x - q * p0) < 1e-6 * q * p0
@@ -138,7 +146,11 @@ def test_law_table_kernel_matches_the_closed_form(n, variant, eps, R, s, q):
     d = rng.normal(size=(300, n))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     rr = np.concatenate(
-        [rng.uniform(eps, R, 150), R - (R - eps) * np.logspace(-9, -1, 100), rng.uniform(0.5, 1, 50) * eps]
+        [
+            rng.uniform(eps, R, 150),
+            R - (R - eps) * np.logspace(-9, -1, 100),
+            rng.uniform(0.5, 1, 50) * eps,
+        ]
     )
     X = c + d * rr[:, None]
     U = ep.control(X, c, eps, R, s=s, variant=variant, M=M, q=q, inner=True)
