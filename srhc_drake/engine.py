@@ -47,8 +47,18 @@ At a crossing the exit time is t + θh with θ = |y₀| / (|y₀| + |y₁|) and 
 point x₀ + θ(x₁ − x₀) projected radially onto the sphere; the run continues from there.
 
 The control energy ∫ ½ uᵀ a⁻¹ u dt (Fleming's cost, paper (9)–(11)) is integrated by the
-trapezoid rule over each step (over θh at an exit), which removes the O(h) bias of the left-point
-rule where the rate ½ s² (d log g/dr)² varies fastest, at the outer sphere.
+trapezoid rule over each accepted step, which removes the O(h) bias of the left-point rule where
+the rate ½ s² (d log g/dr)² varies fastest, at the outer sphere. The partial step θh that ends on
+the ε-sphere uses the rate at its start (left-point rule): the rate on the ε-sphere grows like
+1/(ε² log²(R/ε)) in 2-D and 1/ε² in 3-D, while a crossing found by the Brownian-bridge test can
+start far from the sphere (the radial bridge is a one-dimensional approximation; near the centre
+of a small ε-ball its crossing probability exceeds the true one), so the trapezoid rule there added
+θh·rate(ε)/2, which made the mean energy diverge as ε/R → 0 (one annulus R = 1, r₀ = 0.5: 1401
+against −log g = 2.99 at ε/R = 10⁻⁶). With the rate at the start the mean energy of the exact law
+matches −log g(x₀) at ε/R = 10⁻², 10⁻⁴, 10⁻⁶ (tests/test_engine.py). A partial step that ends on
+the outer sphere uses the trapezoid rule where the law is finite there (``bounded``, ``none``), the
+left-point rule where it is infinite. Only the energy depends on this rule: paths, times and
+exits do not.
 
 Kernels
 -------
@@ -622,7 +632,10 @@ def _run_path(
                     rate1 = _law(x1, u, cb, rho, rho * rho, R, variant, kappa, lam, s2)
                 if rate1 != rate1:  # undefined on the sphere: left-point rule
                     rate1 = rate0
-                energy += 0.5 * theta * h * (rate0 + rate1)
+                if hit == EXIT_INNER:  # left-point rule into the ε-sphere (module docstring)
+                    energy += theta * h * rate0
+                else:
+                    energy += 0.5 * theta * h * (rate0 + rate1)
             else:  # the law is infinite on the outer sphere: left-point rule
                 energy += theta * h * rate0
             t += theta * h
@@ -1098,7 +1111,10 @@ def _run_lanes3(
                 u0[j], u1[j], u2[j] = v0, v1, v2
                 if rate1 != rate1:  # undefined on the sphere: left-point rule
                     rate1 = rate0[j]
-                energy[j] += 0.5 * theta * hj * (rate0[j] + rate1)
+                if hj_ == EXIT_INNER:  # left-point rule into the ε-sphere (module docstring)
+                    energy[j] += theta * hj * rate0[j]
+                else:
+                    energy[j] += 0.5 * theta * hj * (rate0[j] + rate1)
             else:  # the law is infinite on the outer sphere: left-point rule
                 energy[j] += theta * hj * rate0[j]
             t[j] += theta * hj

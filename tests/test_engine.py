@@ -172,6 +172,30 @@ def test_exact_law_never_exits_outer_and_matches_fleming():
     assert np.all(res.seg_r_max[:, 0] < R)
 
 
+@pytest.mark.parametrize("n", [2, 3])
+@pytest.mark.parametrize("ratio", [1e-2, 1e-4, 1e-6])
+def test_energy_is_unbiased_at_small_eps_over_R(n, ratio):
+    """E[∫ ½ uᵀa⁻¹u dt] = −log g(x0) (Fleming, paper (11)) for the exact law on one annulus
+    (R = 1, r0 = 0.5, 2·10⁴ paths) at ε/R = 10⁻², 10⁻⁴, 10⁻⁶, within 3 SE, and the per-path
+    energy keeps the spread of a finite-variance estimator (sample std < 10; 2–6 measured). The
+    trapezoid rule with the rate on the ε-sphere across the partial last step gave 2.87 ± 0.05
+    against 2.59 at 10⁻⁴ and single paths of 10⁶ at 10⁻⁶ (a sample std in the thousands, which
+    also made 3 SE meaningless). In 3-D the default step leaves an interior discretization bias
+    of about +1 % at ε/R ≤ 10⁻⁴ (z = 2.9 and 5.9 at 10⁻⁴ and 10⁻⁶, set by c_drift: it vanishes
+    at c_drift = 0.025), unrelated to the last step, so 3-D runs with c_drift = 0.025."""
+    c, x0 = np.zeros(n), np.zeros(n)
+    x0[0] = 0.5
+    step = StepControl(c_drift=0.025) if n == 3 else None
+    res = simulate_batch(
+        [make_domain(c, 1.0, ratio)], x0, n_paths=20_000, seed=11, variant="exact", step=step
+    )
+    assert res.goal.all()
+    e = res.seg_energy[:, 0]
+    I = float(ep.cost_to_go(x0, c, ratio, 1.0))
+    assert e.std(ddof=1) < 10.0, (e.std(ddof=1), e.max())
+    assert abs(e.mean() - I) <= 3 * e.std(ddof=1) / math.sqrt(e.size), (e.mean(), I)
+
+
 @pytest.mark.parametrize("n, r0", [(2, 1.0), (3, 0.6)])
 def test_uncontrolled_inner_exit_frequency_is_g(n, r0):
     c = np.zeros(n)
