@@ -106,6 +106,7 @@ class NavigationDiagram:
     scenario: object
     variant: str
     noise_period: float
+    pose_logger: object | None = None
 
 
 def build_navigation_diagram(
@@ -118,6 +119,8 @@ def build_navigation_diagram(
     noise_period: float | None = None,
     plan_seed: int | None = None,
     log_controls: bool = False,
+    plant=None,
+    body=None,
 ) -> NavigationDiagram:
     """Wire noise → plant ↔ controller ↔ planner (+ logger of x, + Meshcat visualizer).
 
@@ -129,6 +132,13 @@ def build_navigation_diagram(
     evaluates u at the logged states after the run (:meth:`ExitTimeController.controls`, the
     same values): a logger of u costs one more Python call of the controller per step, since
     the noise update between two steps invalidates the cached command.
+
+    ``plant``: a vehicle in place of the point plant, any system with input ports ``u`` (n, the
+    velocity command of the steered point) and ``w`` (m, unit white noise) and output port ``x``
+    (n, the steered point) kept as ``.u_port``, ``.w_port``, ``.x_port`` (docs/robots.md §3,
+    e.g. :class:`srhc_drake.unicycle.UnicycleVehicle`). If it also has ``.q_port`` (the
+    vehicle's full state or pose) that port is logged (``pose_logger``) and, with Meshcat and a
+    ``body`` (a :mod:`srhc_drake.robot_bodies` drawing), drives the drawn body.
     """
     variant = scenario.check_controller(controller)
     h = float(scenario.simulation.noise_period if noise_period is None else noise_period)
@@ -137,7 +147,9 @@ def build_navigation_diagram(
     # and the plant's C++ AffineSystem draws its (zero-covariance) random initial state from the
     # same generator; a source added after it would get another stream for the same seed
     noise, gain = add_white_noise(builder, scenario.sigma_matrix().shape[1], h)
-    plant = builder.AddNamedSystem("plant", StochasticPlant.from_scenario(scenario))
+    if plant is None:
+        plant = StochasticPlant.from_scenario(scenario)
+    plant = builder.AddNamedSystem("plant", plant)
     ctrl = builder.AddNamedSystem(
         "controller", ExitTimeController.from_scenario(scenario, variant, M)
     )
@@ -166,18 +178,53 @@ def build_navigation_diagram(
     if log_controls:
         u_log = LogVectorOutput(u_out, builder)
         u_log.set_name("u_logger")
+    q_log = add_pose_logger(builder, plant)
     vis = None
     if meshcat is not None:
-        from srhc_drake.visualization import NavigationVisualizer
-
-        vis = builder.AddNamedSystem("visualizer", NavigationVisualizer(scenario, meshcat))
-        builder.Connect(plant.x_port, vis.x_port)
-        builder.Connect(planner.plan_port, vis.plan_port)
+        vis = add_visualizer(builder, scenario, meshcat, plant, planner.plan_port, body)
     diagram = builder.Build()
     diagram.set_name(f"srhc_navigation_{scenario.name or 'scenario'}")
     return NavigationDiagram(
-        diagram, plant, ctrl, planner, energy, noise, gain, x_log, u_log, vis, scenario, variant, h
+        diagram,
+        plant,
+        ctrl,
+        planner,
+        energy,
+        noise,
+        gain,
+        x_log,
+        u_log,
+        vis,
+        scenario,
+        variant,
+        h,
+        pose_logger=q_log,
     )
+
+
+def add_pose_logger(builder: DiagramBuilder, plant):
+    """A logger of the vehicle's ``q`` port (every step) when the plant has one, else None."""
+    q_port = getattr(plant, "q_port", None)
+    if q_port is None:
+        return None
+    q_log = LogVectorOutput(q_port, builder)
+    q_log.set_name("pose_logger")
+    return q_log
+
+
+def add_visualizer(builder: DiagramBuilder, scenario, meshcat, plant, plan_port, body=None):
+    """The Meshcat visualizer fed by the steered point ``plant.x``, the ``plan`` and, with a
+    ``body`` drawing and a plant that has ``q_port``, the vehicle's pose."""
+    from srhc_drake.visualization import NavigationVisualizer
+
+    q_port = getattr(plant, "q_port", None)
+    body = body if q_port is not None else None
+    vis = builder.AddNamedSystem("visualizer", NavigationVisualizer(scenario, meshcat, body=body))
+    builder.Connect(plant.x_port, vis.x_port)
+    builder.Connect(plan_port, vis.plan_port)
+    if body is not None:
+        builder.Connect(q_port, vis.pose_port)
+    return vis
 
 
 @dataclass
@@ -191,7 +238,8 @@ class SimulationResult:
     |‖x_switch − x_i‖ − ε_i| over the recorded inner exits; ``wall_time``: seconds of
     ``AdvanceTo`` and reading the logs; ``sim_time``: simulated seconds; ``replans``, ``recoveries``: planner counts;
     ``waypoints``: centres of every domain that was active; ``failure``: why a recovery replan
-    was impossible (bounded inputs), else empty.
+    was impossible (bounded inputs), else empty; ``pose`` (N, k): the vehicle's logged ``q``
+    at the same steps (None for the point plant).
     """
 
     seed: int
@@ -208,6 +256,7 @@ class SimulationResult:
     recoveries: int = 0
     waypoints: list = field(default_factory=list)
     failure: str = ""
+    pose: np.ndarray | None = None
 
     @property
     def real_time_factor(self) -> float:
@@ -315,6 +364,7 @@ def simulate(
         U = nav.u_logger.FindLog(context).data().T.copy()
     else:
         U = nav.controller.controls(ms.segments, t, X)
+    Q = None if nav.pose_logger is None else nav.pose_logger.FindLog(context).data().T.copy()
     wall = time.perf_counter() - t0
     if nav.visualizer is not None and record:
         nav.visualizer.stop_recording(X)
@@ -335,4 +385,5 @@ def simulate(
         recoveries=h.recoveries,
         waypoints=[d.center.copy() for d in h.history],
         failure=h.failure,
+        pose=Q,
     )

@@ -381,6 +381,26 @@ class Scenario:
             raise InputError("seed", f"must be a non-negative integer, got {self.seed!r}")
         return self
 
+    def inflated(self, obstacle_pad: float, workspace_pad: float | None = None) -> "Scenario":
+        """The world of a point that stands for a body: every obstacle radius grown by
+        ``obstacle_pad`` and the workspace radius shrunk by ``workspace_pad`` (default the same).
+
+        A body contained in B(p, ρ) is in the free space of this scenario's world whenever p is
+        in the free space of ``inflated(ρ)`` (clearance(p) ≥ 0 there ⇒ B(p, ρ) ∩ O = ∅ and
+        B(p, ρ) ⊂ W here). Validated (raises InputError if start or goal are no longer free)."""
+        wpad = obstacle_pad if workspace_pad is None else workspace_pad
+        for name, v in (("obstacle_pad", obstacle_pad), ("workspace_pad", wpad)):
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(name, f"must be a finite non-negative number, got {v}")
+        obs = [
+            Ball(center=list(o.center), radius=float(o.radius) + obstacle_pad)
+            for o in self.obstacles
+        ]
+        ws = Ball(center=list(self.workspace.center), radius=float(self.workspace.radius) - wpad)
+        if ws.radius <= 0:
+            raise InputError("workspace_pad", "the shrunk workspace is empty")
+        return dataclasses.replace(self, obstacles=obs, workspace=ws).validate()
+
     def replace(self, **changes) -> "Scenario":
         """A validated copy with top-level fields replaced."""
         return dataclasses.replace(self, **changes).validate()

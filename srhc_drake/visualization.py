@@ -9,7 +9,9 @@
 * every waypoint x_i with its ε_i circle (red, the target N_i) and R_i circle (grey, N_i^c), as
   they are planned by the receding horizon (paper Fig. 1),
 * the active domain highlighted (thick blue ε and R circles),
-* the robot (a sphere) and the trajectory so far (a polyline),
+* the robot (a sphere at the steered point) and the trajectory so far (a polyline),
+* with a ``body`` (a vehicle drawing of :mod:`srhc_drake.robot_bodies`), the vehicle itself at the
+  pose read on the extra input port ``pose`` (e.g. the unicycle's disc and heading),
 
 and updates them ``update_rate`` times per simulated second (a periodic publish event, plus a
 forced publish at initialization). Meshcat has no circle primitive: in 2-D circles are
@@ -78,9 +80,20 @@ class NavigationVisualizer(LeafSystem):
     meshcat : a ``pydrake.geometry.Meshcat``.
     update_rate : publishes per simulated second.
     robot_radius : drawn radius of the robot [m].
+    body : a vehicle drawing (``.size``: length of the pose vector; ``.draw(meshcat, path)``;
+        ``.transform(pose) -> RigidTransform``), drawn at ``/srhc/vehicle``; adds the input port
+        ``pose``.
     """
 
-    def __init__(self, scenario, meshcat: Meshcat, *, update_rate: float = 30.0, robot_radius=None):
+    def __init__(
+        self,
+        scenario,
+        meshcat: Meshcat,
+        *,
+        update_rate: float = 30.0,
+        robot_radius=None,
+        body=None,
+    ):
         super().__init__()
         if scenario.n not in (2, 3):
             raise InputError("n", "Meshcat drawing supports 2-D and 3-D scenes")
@@ -93,6 +106,10 @@ class NavigationVisualizer(LeafSystem):
         self.robot_radius = float(robot_radius or 0.012 * scale)
         self.x_port = self.DeclareVectorInputPort("x", self.n)
         self.plan_port = self.DeclareAbstractInputPort("plan", AbstractValue.Make(None))
+        self.body = body
+        self.pose_port = None
+        if body is not None:
+            self.pose_port = self.DeclareVectorInputPort("pose", int(body.size))
         self.DeclarePeriodicPublishEvent(1.0 / update_rate, 0.0, self._publish)
         self.DeclareForcedPublishEvent(self._publish)
         self._drawn: dict[tuple, str] = {}
@@ -156,6 +173,8 @@ class NavigationVisualizer(LeafSystem):
         mc.SetTransform(f"{ROOT}/start", RigidTransform(_embed(sc.start_array)))
         mc.SetObject(f"{ROOT}/robot", Sphere(self.robot_radius), _ROBOT)
         mc.SetTransform(f"{ROOT}/robot", RigidTransform(_embed(sc.start_array)))
+        if self.body is not None:
+            self.body.draw(mc, f"{ROOT}/vehicle")
         self._drawn.clear()
         self._active_path = None
         self._trajectory = []
@@ -218,10 +237,15 @@ class NavigationVisualizer(LeafSystem):
                 self._set_visible(f"{active}/active", True, t)
                 self._active_path = active
         X = RigidTransform(_embed(x))
-        if self._recording:
-            self.meshcat.SetTransform(f"{ROOT}/robot", X, t - self._record_t0)
-        else:
-            self.meshcat.SetTransform(f"{ROOT}/robot", X)
+        moves = [(f"{ROOT}/robot", X)]
+        if self.body is not None:
+            pose = np.array(self.pose_port.Eval(context))
+            moves.append((f"{ROOT}/vehicle", self.body.transform(pose)))
+        for path, X in moves:
+            if self._recording:
+                self.meshcat.SetTransform(path, X, t - self._record_t0)
+            else:
+                self.meshcat.SetTransform(path, X)
         self._trajectory.append(_embed(x))
         if len(self._trajectory) >= 2:
             self.meshcat.SetLine(
