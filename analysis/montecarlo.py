@@ -6,12 +6,15 @@ simulates ``runs`` independent runs — with the batch engine (:mod:`srhc_drake.
 each path reproducible from (seed, path index)) or run by run with the Drake diagram
 (:func:`diagrams.navigation.simulate`, run ``i`` seeded with ``seed + i``) — and reports:
 
-* counts: runs, successes (goal reached), collisions (a measured clearance ≤ 0 along the path),
-  outer exits, time-outs, recoveries (Drake only: replans after an outer exit);
+* counts: runs, successes, collisions (a measured clearance ≤ 0 along the path), outer exits
+  (runs that ended at an outer sphere), time-outs, recoveries (Drake only: replans after an outer
+  exit). A run is a success when it reached the goal with no collision and no outer exit (a run
+  that recovered from one is not); ``outcomes`` partitions the runs into ``success``,
+  ``goal_with_collision``, ``goal_after_outer_exit``, ``outer_exit`` and ``timeout``;
 * the success probability with the Clopper–Pearson interval
   ``[B(α/2; k, n − k + 1), B(1 − α/2; k + 1, n − k)]`` (``B`` the beta quantile, α = 0.05);
-* arrival time and total control energy ``∫ ½ uᵀ a⁻¹ u dt`` of the successful runs: mean,
-  standard error ``s/√n``, quantiles;
+* arrival time and total control energy ``∫ ½ uᵀ a⁻¹ u dt`` of the successful runs (their number
+  is the summaries' ``n``): mean, standard error ``s/√n``, quantiles;
 * per domain ``D_i``: entries, mean exit time ``E[τ_i]``, mean energy against Fleming's optimal
   cost ``I(x_entry) = −log g(x_entry)`` (paper (9)–(12)) evaluated at each segment's entry state,
   as a paired difference ``energy − I(x_entry)`` with its standard error and z-score. By the
@@ -55,7 +58,7 @@ import numpy as np
 from numba import njit
 
 from srhc_drake import exit_problem as ep
-from srhc_drake.errors import InputError
+from srhc_drake.errors import InputError, PlanningError
 
 __all__ = [
     "VariantStudy",
@@ -394,6 +397,7 @@ class VariantStudy:
     recoveries: int
     success_probability: float
     success_ci: tuple[float, float]
+    outcomes: dict
     arrival_time: dict
     energy: dict
     switches: dict
@@ -427,6 +431,8 @@ class VariantStudy:
             "collisions": self.collisions,
             "outer_exits": self.outer_exits,
             "timeouts": self.timeouts,
+            "outcomes": self.outcomes,
+            "statistics_over": self.arrival_time.get("n"),
             "arrival_mean": self.arrival_time.get("mean"),
             "arrival_se": self.arrival_time.get("se"),
             "energy_mean": self.energy.get("mean"),
@@ -596,6 +602,21 @@ def prepare_study(
     )  # fmt: skip
 
 
+def _is_own_plan(scenario, plan) -> bool:
+    """True when the scenario's planner, with the plan's seed, plans exactly ``plan.domains``
+    (then the Drake diagram's receding horizon reproduces them); False for any other plan, such
+    as one given with ``--plan``, which the diagram must then follow as a fixed sequence."""
+    from srhc_drake.domains import plan_scenario
+
+    try:
+        own = plan_scenario(scenario, seed=plan.seed)
+    except PlanningError:
+        return False
+    return len(own.domains) == len(plan.domains) and all(
+        a.to_dict() == b.to_dict() for a, b in zip(own.domains, plan.domains)
+    )
+
+
 def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, float]:
     """Simulate runs ``[first, first + count)`` of the study and return their columns
     (:data:`RUN_COLUMNS`, :data:`SEGMENT_COLUMNS`, per-run verdict counts, the switch states of
@@ -668,9 +689,9 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
         if diagram is None:
             from srhc_drake.domains import Plan
 
-            # a planned Plan: the receding horizon that reproduces it (and recovers after an
-            # outer exit); any other domain list: that fixed sequence
-            if isinstance(ctx.plan, Plan):
+            # the scenario's own plan: the receding horizon that reproduces it (and recovers
+            # after an outer exit); any other plan (--plan P, hand-built): that fixed sequence
+            if isinstance(ctx.plan, Plan) and _is_own_plan(scenario, ctx.plan):
                 source = RecedingHorizon(scenario, seed=ctx.plan.seed)
             else:
                 source = list(ctx.domains)
@@ -1049,13 +1070,24 @@ class StudyAssembler:
         A = self.run
         term = A["termination"]
         goal = term == GOAL
-        successes = int(goal.sum())
         mc = A["min_clearance"]
-        collisions = int(np.sum(np.isfinite(mc) & (mc <= 0)))
+        collided = np.isfinite(mc) & (mc <= 0)
+        exited = A["run_outer"] > 0
+        # success: reached the goal with no collision and no outer exit (a recovered one included)
+        ok = goal & ~collided & ~exited
+        successes = int(ok.sum())
+        collisions = int(np.sum(collided))
         outer = int(np.sum(term == OUTER))
         timeouts = int(np.sum(term == TIMEOUT))
-        arrival = np.where(goal, A["t_end"], np.nan)
-        energy_ok = np.where(goal, A["energy"], np.nan)
+        outcomes = {
+            "success": successes,
+            "goal_with_collision": int(np.sum(goal & collided)),
+            "goal_after_outer_exit": int(np.sum(goal & ~collided & exited)),
+            "outer_exit": outer,
+            "timeout": timeouts,
+        }
+        arrival = np.where(ok, A["t_end"], np.nan)
+        energy_ok = np.where(ok, A["energy"], np.nan)
 
         # per domain: that domain's segment values, one domain at a time
         per_domain = []
@@ -1188,6 +1220,7 @@ class StudyAssembler:
             recoveries=int(np.sum(A["recoveries"])),
             success_probability=successes / runs,
             success_ci=ci,
+            outcomes=outcomes,
             arrival_time=summary(arrival),
             energy=summary(energy_ok),
             switches=summary(A["switches"].astype(float)),
@@ -1278,7 +1311,8 @@ def format_table(studies: list[VariantStudy]) -> str:
     """Headline table of a list of studies."""
     head = (
         f"{'variant':<14} {'runs':>7} {'success':>8} {'95% CI':>17} {'coll':>5} {'outer':>6} "
-        f"{'t/o':>5} {'arrival ± SE':>16} {'energy ± SE':>16} {'E/I':>7} {'verdicts':>9}"
+        f"{'t/o':>5} {'arrival ± SE':>16} {'energy ± SE':>16} {'over':>7} {'E/I':>7} "
+        f"{'verdicts':>9}"
     )
     lines = [head, "-" * len(head)]
     for s in studies:
@@ -1290,7 +1324,19 @@ def format_table(studies: list[VariantStudy]) -> str:
         lines.append(
             f"{s.label:<14} {s.runs:>7} {s.success_probability:>8.4f} {ci:>17} {s.collisions:>5} "
             f"{s.outer_exits:>6} {s.timeouts:>5} {arr:>16} {en:>16} "
-            f"{s.fleming.get('ratio', math.nan):>7.4f} {vs:>9}"
+            f"{s.arrival_time.get('n', 0):>7} {s.fleming.get('ratio', math.nan):>7.4f} {vs:>9}"
+        )
+    lines.append(
+        "success: reached the goal with no collision and no outer exit; arrival time and energy "
+        "over the successful runs ('over' of them)"
+    )
+    odd = [s for s in studies if s.outcomes["success"] < s.runs]
+    for s in odd:
+        o = s.outcomes
+        lines.append(
+            f"{s.label}: {o['success']} successes, {o['goal_with_collision']} reached the goal "
+            f"after a collision, {o['goal_after_outer_exit']} after an outer exit, "
+            f"{o['outer_exit']} ended at an outer sphere, {o['timeout']} timed out"
         )
     return "\n".join(lines)
 

@@ -19,8 +19,9 @@ one worker process per core); ``--workers N`` a local cluster of N processes. ``
 uses a given plan (``srhc plan --json``, or hand-written ``{"domains": [{center, R, eps}, ...]}``)
 instead of planning.
 
-Exit status 0 when every variant with unbounded inputs (exact, paper, numerical) had no collision,
-no outer exit and all verdicts holding, 1 otherwise, 2 on bad input.
+Exit status 0 when the plan's conditions all hold and every variant with unbounded inputs (exact,
+paper, numerical) had no collision, no outer exit and all verdicts holding, 1 otherwise, 2 on bad
+input.
 """
 
 from __future__ import annotations
@@ -260,7 +261,7 @@ def run(args) -> int:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(doc, indent=1))
         print(f"wrote {args.json}")
-    ok = all(
+    ok = report.holds and all(
         s.collisions == 0
         and s.outer_exits == 0
         and (s.verdicts.get("all_hold") in (None, s.runs) or not s.verdicts["checked"])

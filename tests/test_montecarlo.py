@@ -13,7 +13,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from scenes import SMALL_SCENE
+from scenes import LINE_SCENE_TEMPLATE, SMALL_SCENE
 from scipy.stats import binom
 
 from analysis import montecarlo as mc
@@ -199,5 +199,51 @@ def test_drake_engine_one_run(line):
     assert s.verdicts["all_hold"] == 1
     assert len(s.samples["trajectories"]) == 1
     # the fixed hand-built plan was followed: every segment matched a plan domain
+    assert s.samples["unmatched_segments"] == 0
+    assert [r["entries"] for r in s.per_domain] == [1, 1, 1, 1]
+
+
+def test_success_excludes_collisions_and_statistics_are_over_successes():
+    """A plan whose annuli cross an obstacle: some runs collide on their way to the goal. A
+    success is a goal reached with no collision and no outer exit; arrival time and energy are
+    summarised over the successes only, and the outcomes partition the runs."""
+    sc = scenario_from_yaml(LINE_SCENE_TEMPLATE.format(obstacle="[-1.5, 0.45]", radius=0.2))
+    doms = [
+        make_domain(c, 1.0, e)
+        for c, e in zip([(-2.25, 0.0), (-1.5, 0.0), (-0.75, 0.0), (0.0, 0.0)], [0.1, 0.1, 0.1, 0.2])
+    ]
+    nav = NavigationFunction(SphereWorld.from_scenario(sc), 2)
+    plan = SimpleNamespace(
+        domains=doms, seed=0, navigation_function=lambda: nav, start=sc.start_array
+    )
+    s = mc.run_study(sc, plan, "exact", runs=300, seed=4, verdicts=False)
+    o = s.outcomes
+    assert s.collisions > 0 and s.outer_exits == 0 and s.timeouts == 0
+    assert o["goal_with_collision"] == s.collisions  # the exact law reaches the goal
+    assert s.successes == o["success"] == s.runs - s.collisions
+    assert sum(o.values()) == s.runs
+    assert s.success_probability == s.successes / s.runs < 1.0
+    assert s.arrival_time["n"] == s.energy["n"] == s.successes
+    assert s.row()["statistics_over"] == s.successes
+    assert "reached the goal after a collision" in mc.format_table([s])
+
+
+def test_drake_engine_follows_a_given_plan(tmp_path):
+    """``--plan P`` with the Drake engine: the diagram follows P's domains (every segment matched
+    one of them), not the scenario's own receding-horizon plan."""
+    pytest.importorskip("diagrams.navigation")
+    from analysis.studies import load_plan
+
+    sc = scenario_from_yaml(SCENE.replace("scale: 0.5", "scale: 1.0"))
+    centers = [(-2.25, 0.0), (-1.5, 0.0), (-0.75, 0.0), (0.0, 0.0)]
+    doc = {
+        "domains": [
+            {"center": list(c), "R": 1.0, "eps": e} for c, e in zip(centers, [0.1, 0.1, 0.1, 0.2])
+        ]
+    }
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(doc))
+    plan = load_plan(path, sc)
+    s = mc.run_study(sc, plan, "exact", runs=1, seed=2, engine="drake", verdicts=False)
     assert s.samples["unmatched_segments"] == 0
     assert [r["entries"] for r in s.per_domain] == [1, 1, 1, 1]
