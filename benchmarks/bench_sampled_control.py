@@ -4,15 +4,16 @@ Measures, on this machine:
 
 * **cost per sample in the simulator** — the controller
   (:class:`srhc_drake.sampled_controller.SampledExitTimeController`) alone in a ``Simulator``
-  with its ``x`` input fixed at a point of its active domain, advanced over ``samples`` control
-  periods: every step is one periodic discrete update (read x, the compiled law, saturation,
-  write the held command; the ``u`` output is the discrete state, so reading it costs no Python
+  of the sampled-data design (u_max = 10, two domains) with its ``x`` input fixed at a point of
+  its active domain, advanced over ``samples`` control periods: every step is one periodic
+  discrete update (read x, the compiled law with its bound, write the held command; the ``u`` output is the discrete state, so reading it costs no Python
   call). The simulator's own cost of a step with a periodic discrete update is measured in the
   same run with a C++ ``ZeroOrderHold`` at the same period and subtracted: the row is the
   controller's cost per sample (update + output), goal ≤ 5 µs (issue 12). Medians of
   ``repeats`` alternated blocks.
-* **compiled sample step** — ``sample_step`` (energy, decision, law, saturation) called from
-  Python with the same arguments: the compiled part of the update.
+* **compiled sample step** — ``sample_step`` (energy, decision, the design's command
+  ``sampled_design.sampled_control_point``) called from Python with the same arguments: the
+  compiled part of the update.
 * **switch** — the cost of a sample that switches domains (horizon source, record, new law),
   per switch (rare: once per domain).
 * **paper_fig2 at 100 Hz** — the whole sampled diagram (noise, plant, controller, loggers):
@@ -25,9 +26,11 @@ Measures, on this machine:
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import statistics
 import time
+from types import SimpleNamespace
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -35,18 +38,34 @@ from pydrake.systems.primitives import ZeroOrderHold
 
 from srhc_drake.domains import Domain
 from srhc_drake.sampled_controller import SampledExitTimeController, sample_step
-from srhc_drake.systems import FixedPlanSource
+from srhc_drake.sampled_design import design_for_rate
+from srhc_drake.scenario import scenario_from_yaml
 
 RATE = 100.0
 DOMS = [Domain(center=[1.0, 0.0], R=1.5, eps=0.2), Domain(center=[2.0, 0.0], R=1.5, eps=0.1)]
 X_HOLD = np.array([1.8, 0.3])
 
 
+SCENE = """
+name: two_domains
+n: 2
+workspace: {center: [0.0, 0.0], radius: 10.0}
+start: [0.0, 0.0]
+goal: [2.0, 0.0]
+goal_tolerance: 0.1
+diffusion: {kind: scalar, scale: 1.0}
+"""
+
+
+@functools.lru_cache(maxsize=1)
+def _design():
+    plan = SimpleNamespace(domains=DOMS, start=np.zeros(2), n=2)
+    return design_for_rate(scenario_from_yaml(SCENE), RATE, 10.0, plan=plan)
+
+
 def _controller() -> SampledExitTimeController:
-    src = FixedPlanSource(DOMS, [2.0, 0.0], 0.1, horizon=2)
-    return SampledExitTimeController(
-        2, np.eye(2), src, [0.0, 0.0], rate_hz=RATE, u_max=10.0, variant="bounded", penalty=5.0
-    )
+    """The controller of the sampled-data design (u_max = 10) over two domains."""
+    return SampledExitTimeController(2, np.eye(2), None, [0.0, 0.0], rate_hz=RATE, design=_design())
 
 
 def _per_step_us(system, fix, samples: int) -> float:
@@ -99,7 +118,7 @@ def run(samples: int = 20_000, repeats: int = 7, switches: int = 2_000, runs: in
     from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")
-    nav = build_sampled_diagram(sc, rate_hz=RATE, u_max=10.0, controller="bounded")
+    nav = build_sampled_diagram(sc, rate_hz=RATE, u_max=10.0)
     simulate_sampled(sc, 0, nav=nav, t_max=1.0)
     sim_s = wall_s = 0.0
     for seed in range(runs):

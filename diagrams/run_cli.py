@@ -16,6 +16,16 @@ receding-horizon planner, Meshcat visualizer) and writes into ``--out DIR``:
 ``replay.html``
     the Meshcat animation as a self-contained page (``Meshcat.StaticHtml()``).
 
+``--rate HZ`` runs the controller at a control rate instead (zero-order hold, the sampled-data
+diagram of :mod:`diagrams.sampled`): with ``--u-max U`` the sampled-data design of
+:mod:`srhc_drake.sampled_design` for that rate and bound (buffered plan, bounded law per domain,
+recovery shell), without it the scenario's continuous-time law sampled as it is. The report then
+adds ``rate_hz``, ``u_max``, ``samples``, ``lost`` (samples beyond the recovery ball),
+``max_u`` and, with a design, ``risk_bound`` (the proven per-run collision bound) and the design
+(``design``); ``outer_exits`` and ``recoveries`` count the excursions of the samples beyond an
+outer sphere and those that came back. The replay shows the sampled states as points. The
+scenario's ``controller.rate_hz`` / ``controller.u_max`` are the defaults of the two flags.
+
 ``--meshcat`` prints the URL of the live Meshcat page (bound to localhost) and keeps it updated
 while the run goes. ``--summary`` prints a few lines with the outcome and the paths of the files
 (``make demo``). ``--json PATH`` writes the report there too.
@@ -43,6 +53,12 @@ def configure(parser) -> None:
     parser.add_argument("--controller", choices=VARIANTS, default=None, help="controller variant")
     parser.add_argument("--M", type=float, default=None, help="penalty M of the bounded variant")
     parser.add_argument("--t-max", type=float, default=None, help="time limit [s]")
+    parser.add_argument(
+        "--rate", type=float, default=None, help="control rate [Hz] (zero-order hold)"
+    )
+    parser.add_argument(
+        "--u-max", type=float, default=None, help="input bound ‖u‖ ≤ U (with --rate: the design)"
+    )
     parser.add_argument("--meshcat", action="store_true", help="live Meshcat view (localhost)")
     parser.add_argument("--json", default=None, help="also write the report to this path")
     parser.add_argument("--summary", action="store_true", help="print a short summary")
@@ -59,10 +75,13 @@ def _num(x):
     return x if math.isfinite(x) else None
 
 
-def build_report(result, scenario, plan_nav=None) -> dict:
-    """The report dictionary of one :class:`~diagrams.navigation.SimulationResult`."""
+def build_report(result, scenario, plan_nav=None, sphere_tol: float = 1e-6) -> dict:
+    """The report dictionary of one :class:`~diagrams.navigation.SimulationResult`
+    (``sphere_tol``: see ``analysis.runs.check_run``)."""
     ms = result.markov
-    outer = sum(1 for s in ms.segments if s.exit == "outer")
+    outer = getattr(result, "outer_exits", None)
+    if outer is None:
+        outer = sum(1 for s in ms.segments if s.exit == "outer")
     report = {
         "scenario": scenario.name,
         "seed": result.seed,
@@ -84,20 +103,20 @@ def build_report(result, scenario, plan_nav=None) -> dict:
         "samples": len(result.t),
         "markov_string": ms.to_dict(),
     }
-    verdicts = _verdicts(ms, scenario, plan_nav)
+    verdicts = _verdicts(ms, scenario, plan_nav, sphere_tol)
     if verdicts is not None:
         report["verdicts"] = verdicts
     return report
 
 
-def _verdicts(ms, scenario, nav):
+def _verdicts(ms, scenario, nav, sphere_tol: float = 1e-6):
     """analysis.runs.check_run verdicts, when the analysis layer is importable (lazy: analysis is
     a higher layer than diagrams)."""
     try:
         from analysis.runs import check_run
     except ImportError:
         return None
-    v = check_run(ms, scenario=scenario, V=nav)
+    v = check_run(ms, scenario=scenario, V=nav, sphere_tol=sphere_tol)
     return v.to_dict()
 
 
@@ -166,6 +185,15 @@ def run(args) -> int:
     if args.t_max is not None and not (math.isfinite(args.t_max) and args.t_max > 0):
         raise InputError("--t-max", f"must be a positive number of seconds, got {args.t_max}")
     scenario = load_scenario(args.scenario)
+    rate = args.rate if args.rate is not None else (scenario.controller.rate_hz or None)
+    u_max = args.u_max if args.u_max is not None else (scenario.controller.u_max or None)
+    for flag, v in (("--rate", args.rate), ("--u-max", args.u_max)):
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise InputError(flag, f"must be a positive number, got {v}")
+    if u_max is not None and rate is None:
+        raise InputError("--u-max", "an input bound needs a control rate (--rate)")
+    if rate is not None:
+        return _run_sampled(args, scenario, rate, u_max)
     variant = scenario.check_controller(args.controller)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -199,10 +227,75 @@ def run(args) -> int:
     return 0
 
 
+def _run_sampled(args, scenario, rate: float, u_max: float | None) -> int:
+    """``srhc run --rate``: one run of the sampled-data diagram (module docstring)."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    from diagrams.sampled import build_sampled_diagram, simulate_sampled
+
+    if u_max is not None and args.controller not in (None, "bounded"):
+        raise InputError("--controller", "with --u-max the controller is the sampled design's")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    meshcat = Meshcat(MeshcatParams(host="localhost"))
+    if args.meshcat:
+        print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    t0 = time.perf_counter()
+    nav = build_sampled_diagram(
+        scenario,
+        rate_hz=rate,
+        u_max=u_max,
+        controller=None if u_max is not None else args.controller,
+        M=args.M,
+        meshcat=meshcat,
+    )
+    build_seconds = time.perf_counter() - t0
+    progress = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
+    result = simulate_sampled(
+        scenario, args.seed, nav=nav, t_max=args.t_max, progress=progress, record=True
+    )
+    design, plan = nav.design, nav.plan
+    plan = plan if hasattr(plan, "navigation_function") else None
+    # a sampled switch state lies in the closed ε-ball: the string's switch states are checked
+    # to lie within ε of their spheres
+    tol = max((s.eps for s in result.markov.segments), default=1e-6)
+    report = build_report(result, scenario, getattr(plan, "nav", None), sphere_tol=tol)
+    report["build_seconds"] = build_seconds
+    report.update(
+        rate_hz=float(rate),
+        u_max=_num(result.u_max) if math.isfinite(result.u_max) else None,
+        samples=int(result.samples),
+        lost=int(result.lost),
+        max_u=_num(result.max_u),
+        noise_period=float(nav.noise_period),
+        switch_tolerance=tol,
+    )
+    if design is not None:
+        report["risk_bound"] = float(design.risk_bound)
+        report["design"] = {k: v for k, v in design.to_dict().items() if k != "domains"}
+    png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan)
+    html = nav.visualizer.save_html(out / "replay.html")
+    report_path = out / "report.json"
+    report["files"] = {"report": str(report_path), "trajectory": str(png), "replay": str(html)}
+    text = json.dumps(report, indent=2, allow_nan=False)
+    report_path.write_text(text + "\n", encoding="utf-8")
+    if args.json:
+        jp = Path(args.json)
+        jp.parent.mkdir(parents=True, exist_ok=True)
+        jp.write_text(text + "\n", encoding="utf-8")
+    if args.summary:
+        print(_summary(report))
+    return 0
+
+
 def _summary(r: dict) -> str:
     v = r.get("verdicts")
+    rate = ""
+    if "rate_hz" in r:
+        bound = f", ‖u‖ ≤ {r['u_max']:g}" if r.get("u_max") else ", no input bound"
+        rate = f" at {r['rate_hz']:g} Hz{bound}"
     lines = [
-        f"srhc run {r['scenario']} (controller {r['controller']}, seed {r['seed']}):",
+        f"srhc run {r['scenario']} (controller {r['controller']}{rate}, seed {r['seed']}):",
         f"  outcome        {r['termination']}"
         + (f" at t = {r['arrival_time']:.3f} s" if r["arrival_time"] is not None else ""),
         f"  switches       {r['switches']}   outer exits {r['outer_exits']}   "
@@ -211,6 +304,12 @@ def _summary(r: dict) -> str:
         f"  switch error   {r['max_switch_deviation']:.3g} (largest |‖x − x_i‖ − ε_i| at a switch)",
         f"  speed          {r['real_time_factor']:.2f} simulated s per wall s",
     ]
+    if "rate_hz" in r:
+        lines.insert(
+            3,
+            f"  samples        {r['samples']}   lost {r['lost']}   largest ‖u‖ {r['max_u']:.4g}"
+            + (f"   proven risk bound {r['risk_bound']:.3g}" if "risk_bound" in r else ""),
+        )
     if v is not None:
         verdict = "all hold" if v["all_hold"] else f"failed: {', '.join(v['failed']) or '-'}"
         lines.append(f"  verdicts       {verdict}")

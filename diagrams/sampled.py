@@ -10,8 +10,11 @@ the plant, noise and plan sources those of the continuous diagram, :mod:`diagram
 
 The controller replaces both the continuous exit-time controller and the planner system: it
 decides at the samples, so it holds the horizon itself (in its discrete state) and calls the same
-horizon source (:func:`diagrams.navigation.make_plan_source`). There is no energy integrator: with
-a held command the energy is a sum over the periods, kept by the controller.
+horizon source (:func:`diagrams.navigation.make_plan_source`) over a fixed plan — the design's
+(with an input bound) or ``plan_scenario``'s (the naive reference). (The receding horizon replans
+from switch states on the ε-spheres; sampled switch states lie inside the balls.) There is no
+energy integrator: with a held command the energy is a sum over the periods, kept by the
+controller.
 
 The noise period h is the scenario's ``simulation.noise_period`` shortened, if needed, to
 Δ / ⌈Δ / h⌉ so that it divides the control period Δ = 1/rate: then the command and the noise are
@@ -64,7 +67,8 @@ def sampled_noise_period(period: float, h: float) -> float:
 
 @dataclass
 class SampledDiagram:
-    """The built sampled-data diagram and its named subsystems."""
+    """The built sampled-data diagram and its named subsystems; ``design``: the sampled-data
+    design (None for the naive law), ``plan``: the plan the controller runs over."""
 
     diagram: object
     plant: StochasticPlant
@@ -80,6 +84,8 @@ class SampledDiagram:
     noise_period: float
     rate_hz: float
     u_max: float
+    design: object = None
+    plan: object = None
 
 
 def build_sampled_diagram(
@@ -87,31 +93,49 @@ def build_sampled_diagram(
     *,
     rate_hz: float | None = None,
     u_max: float | None = None,
+    design=None,
     controller: str | None = None,
-    penalty=None,
-    recover: bool | None = None,
+    M: float | None = None,
     meshcat=None,
     plan=None,
-    source=None,
     noise_period: float | None = None,
-    plan_seed: int | None = None,
     capacity: int = 64,
 ) -> SampledDiagram:
     """Wire noise → plant ↔ sampled controller (+ loggers, + Meshcat visualizer).
 
     ``rate_hz``, ``u_max``: the control rate and input bound (default the scenario's
-    ``controller.rate_hz`` / ``controller.u_max``; a rate is required); ``controller``: exact |
-    paper | bounded (None: the scenario's variant); ``penalty``: M of ``bounded``, a number or a
-    function of the domain (default ``scenario.controller.M``); ``recover``: replan after a sample
-    outside the active domain (default for ``bounded``); ``plan``: see
-    :func:`diagrams.navigation.make_plan_source`, or ``source``: a horizon source to use as is;
-    ``noise_period``: h before it is fitted to Δ (:func:`sampled_noise_period`).
+    ``controller.rate_hz`` / ``controller.u_max``; a rate is required). With an input bound the
+    controller runs the sampled-data design ``design`` (default
+    ``sampled_design.design_for_rate(scenario, rate_hz, u_max, plan=plan)``) over the design's
+    plan; without one, the continuous-time law ``controller`` (exact | paper | bounded with
+    ``M``; None: the scenario's variant) sampled as it is over ``plan`` (default
+    ``domains.plan_scenario(scenario)``): the naive reference. ``noise_period``: h before it is
+    fitted to Δ (:func:`sampled_noise_period`).
     """
     rate_hz = _scenario_setting(scenario, "rate_hz", rate_hz)
+    if design is not None:
+        rate_hz = design.rate_hz if rate_hz is None else rate_hz
+        u_max = design.u_max if u_max is None else u_max
     if rate_hz is None:
         raise InputError("rate_hz", "a sampled diagram needs a control rate")
     u_max = _scenario_setting(scenario, "u_max", u_max)
-    variant = scenario.check_controller(controller)
+    if u_max is not None and design is None:
+        from srhc_drake.sampled_design import design_for_rate
+
+        design = design_for_rate(scenario, rate_hz, u_max, plan=plan)
+    if design is not None:
+        if abs(float(u_max) - design.u_max) > 1e-12 * design.u_max:
+            raise InputError("u_max", f"{u_max} differs from the design's {design.u_max}")
+        plan = design.plan
+        source = make_plan_source(scenario, plan)
+        variant = "bounded"
+    else:
+        variant = scenario.check_controller(controller)
+        if plan is None:
+            from srhc_drake.domains import plan_scenario
+
+            plan = plan_scenario(scenario)
+        source = make_plan_source(scenario, plan)
     period = 1.0 / float(rate_hz)
     h0 = float(scenario.simulation.noise_period if noise_period is None else noise_period)
     h = sampled_noise_period(period, h0)
@@ -119,18 +143,15 @@ def build_sampled_diagram(
     # the noise first, as in the continuous diagram (same noise stream for a seed)
     noise, gain = add_white_noise(builder, scenario.sigma_matrix().shape[1], h)
     plant = builder.AddNamedSystem("plant", StochasticPlant.from_scenario(scenario))
-    if source is None:
-        source = make_plan_source(scenario, plan, plan_seed)
     ctrl = builder.AddNamedSystem(
         "controller",
         SampledExitTimeController.from_scenario(
             scenario,
             source,
             rate_hz=rate_hz,
-            u_max=u_max,
+            design=design,
             variant=variant,
-            penalty=penalty,
-            recover=recover,
+            M=M,
             capacity=capacity,
         ),
     )
@@ -167,6 +188,8 @@ def build_sampled_diagram(
         h,
         float(rate_hz),
         ctrl.u_max,
+        design,
+        plan,
     )
 
 
@@ -183,16 +206,19 @@ class SampledSimulationResult(SimulationResult):
     """A :class:`~diagrams.navigation.SimulationResult` of a sampled run (``u[j]`` is the held
     command applied over the step (t[j−1], t[j]], as logged at the step's end), plus the sampled
     states (``sample_t`` (K,), ``sample_x`` (K, n): the state at every control sample), the
-    controller's counters (``samples``, ``saturated``: samples whose command was saturated,
-    ``outer_exits``), ``rate_hz``, ``u_max`` and ``max_u`` (largest ‖u‖ applied)."""
+    controller's counters (``samples``, ``outer_exits``: excursions beyond the outer sphere,
+    ``recoveries`` (inherited): those that came back, ``lost``: samples beyond the recovery
+    ball, ``at_bound``: samples with ‖u‖ = u_max), ``rate_hz``, ``u_max`` and ``max_u``
+    (largest ‖u‖ applied)."""
 
     rate_hz: float = math.nan
     u_max: float = math.inf
     sample_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
     sample_x: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     samples: int = 0
-    saturated: int = 0
     outer_exits: int = 0
+    lost: int = 0
+    at_bound: int = 0
     max_u: float = 0.0
 
 
@@ -266,16 +292,16 @@ def simulate_sampled(
         max_switch_deviation=switch_deviation(ms),
         wall_time=wall,
         sim_time=float(context.get_time()),
-        replans=counters["replans"],
+        replans=1,
         recoveries=counters["recoveries"],
         waypoints=waypoints,
-        failure="" if ms.termination != "outer" or not nav.controller.recover else "recovery",
         rate_hz=nav.rate_hz,
         u_max=nav.u_max,
         sample_t=st,
         sample_x=SX,
         samples=counters["samples"],
-        saturated=counters["saturated"],
         outer_exits=counters["outer_exits"],
+        lost=counters["lost"],
+        at_bound=counters["at_bound"],
         max_u=float(np.max(np.linalg.norm(U, axis=1))) if len(U) else 0.0,
     )

@@ -8,23 +8,30 @@ with D_i = {ε_i < ‖x − x_i‖ < R_i} the active domain:
 
 * goal: in the goal domain (the last one, whose ε-ball is the goal ball), ‖x_k − goal‖ ≤
   goal_tolerance ends the run (``ReachedTermination``); the segment closes with exit ``inner``;
-* switch: otherwise ‖x_k − x_i‖ ≤ ε_i (the sample lies in the active ε-ball) closes the segment
-  with exit ``inner`` and makes D_{i+1} active, advancing past every ε-ball the sample already
-  lies in (:func:`srhc_drake.systems.advance_horizon`, the planner system's rule; the domains
-  passed are zero-dwell segments, as in the continuous controller and the batch engine);
-* recovery: ‖x_k − x_i‖ ≥ R_i (the sample lies outside the active domain) closes the segment
-  with exit ``outer``; with ``recover`` (bounded inputs) the horizon source replans from x_k
-  (``source.recover``, a new generation of domain indices) and the run goes on; without it (the
-  unbounded laws, whose continuous-time run can never get there) the run ends with termination
-  ``outer``;
-* command: u_k = sat(u_i(x_k)), the law of the (new) active domain at the sample, with the
-  saturation ‖u_k‖ ≤ u_max (:func:`saturate`), held over [t_k, t_{k+1}).
+* switch: otherwise ‖x_k − x_i‖ ≤ ε_i (the sample lies in the closed active ε-ball) closes the
+  segment with exit ``inner`` and makes D_{i+1} active, advancing past every ε-ball the sample
+  already lies in (:func:`srhc_drake.systems.advance_horizon`, the planner system's rule; the
+  domains passed are zero-dwell segments, as in the continuous controller and the batch engine);
+* command: u_k, held over [t_k, t_{k+1}), from the law of the (new) active domain at x_k.
 
-The law is the closed-form u = a ∇ log g of :mod:`srhc_drake.exit_problem` (``control_row`` on
-``ExitLaw.params``: exact | paper | bounded with penalty M, the latter per domain when ``penalty``
-is a function of the domain), a = s² I. The control energy ∫ ½ uᵀ a⁻¹ u dt (the incremental cost
-after eq. (11)) is exact for a held command: each period adds ½ ‖u_k‖²/s² · (t_{k+1} − t_k), added
-at the next sample (and for the last, partial period when the run ends).
+With a sampled-data design (:mod:`srhc_drake.sampled_design`, ``design_for_rate``) the law is the
+design's: the bounded law of Section VI with the domain's penalty M_i (sup‖u_M‖ ≤ u_max), and ‖u‖
+≤ u_max; a sample beyond the outer sphere, in the recovery shell R_i < ‖x − x_i‖ ≤ R_i + w, gets
+the recovery command (the law's continuation at r = R_i, pointing to x_i) and the run stays in
+D_i — the design's recovery rule (``sampled_design.recovery_domain``): the excursion is counted
+as an outer exit, and as a recovery when a later sample is back in the outer ball; a sample
+beyond the recovery ball is *lost* (counted; the command is still the recovery command). All of
+it is ``sampled_design.sampled_control_point``, the single home of the sampled command, which the
+batch engine's sampled mode calls too.
+
+Without a design the continuous-time law of :mod:`srhc_drake.exit_problem` (``control_row`` on
+``ExitLaw.params``, the code of the continuous controller) is sampled as it is — no bound, no
+buffer, no recovery: a sample on or beyond the outer sphere, where the law is undefined, ends the
+run with termination ``outer``. That is the naive reference the design is measured against.
+
+The control energy ∫ ½ uᵀ a⁻¹ u dt (the incremental cost after eq. (11), a = s² I) is exact for a
+held command: each period adds ½ ‖u_k‖²/s² · (t_{k+1} − t_k), added at the next sample (and for
+the last, partial period when the run ends).
 
 State (all discrete, so that a sample is one Python call with no copy of Python objects):
 
@@ -32,9 +39,10 @@ State (all discrete, so that a sample is one Python call with no copy of Python 
     the held command u_k; the ``u`` output port is this state (no Python call to read it).
 ``mode`` group
     entry time, entry energy and entry state of the open segment, the cumulative energy, the time
-    of the last sample, counters (samples, switches, outer exits, recoveries, saturated samples),
-    the run status, the number of recorded segments and ``ExitLaw.params`` of the active domain
-    (the precompiled law evaluation: one compiled call per sample, :func:`sample_step`).
+    of the last sample, counters (samples, switches, outer exits, recoveries, lost samples,
+    samples at the input bound), the run status, the number of recorded segments, the run's
+    constants (goal, tolerance, u_max, 1/s², kind of law) and the law parameters of the active
+    domain (the precompiled law evaluation: one compiled call per sample, :func:`sample_step`).
 ``window`` group
     the current horizon, the active domain first: per slot (index, centre, ε, R, is_goal).
 ``record`` group
@@ -46,7 +54,7 @@ Output ports: ``u`` (held command), ``plan`` (a :class:`~srhc_drake.systems.Hori
 the window, for the visualizer) and ``markov_string`` (a :class:`~srhc_drake.markov.MarkovString`
 decoded from the record: the same format as the continuous controller's, so
 ``analysis.runs.check_run`` checks it unchanged; its switch times and states are sample times and
-sampled states).
+sampled states, so a switch state lies in the closed ε-ball rather than on its sphere).
 
 The plant between samples is the diagram's (``diagrams/sampled.py``): with a held command and
 held noise the affine plant's increment over one noise period is exactly u h + σ ξ √h, so the
@@ -62,62 +70,74 @@ from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.errors import InputError
 from srhc_drake.exit_problem import ExitLaw, control_row
 from srhc_drake.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString, Segment
-from srhc_drake.systems import Horizon, HorizonDomain, advance_horizon
+from srhc_drake.sampled_design import sampled_control_point
+from srhc_drake.systems import FixedPlanSource, Horizon, HorizonDomain, advance_horizon
 
-__all__ = ["SampledExitTimeController", "sample_step", "hold_command", "saturate"]
+__all__ = ["SampledExitTimeController", "sample_step", "hold_command"]
 
 # sample outcomes (sample_step)
 HOLD, SWITCH, OUTSIDE, GOAL_REACHED, DONE = 0, 1, 2, 3, 4
 # run status (mode[STATUS])
 RUNNING, STATUS_GOAL, STATUS_OUTER = 0.0, 1.0, 2.0
+# the law of the mode group: the sampled design's (bounded, recovery shell, saturated) or a
+# continuous-time law of exit_problem sampled as it is (the naive reference)
+DESIGN, NAIVE = 0.0, 1.0
 # exit codes of a recorded segment
 _EXIT_CODES = {INNER: 0.0, OUTER: 1.0, TIMEOUT: 2.0}
 _EXIT_NAMES = {0: INNER, 1: OUTER, 2: TIMEOUT}
 
 # layout of the mode group: scalars, the run's constants, then the goal (n), the entry state of
-# the open segment x_entry (n) and the law params of the active domain (n + 5)
+# the open segment x_entry (n) and the law params of the active domain (n + 6)
 T_ENTRY, E_ENTRY, ENERGY, LAST_T = 0, 1, 2, 3
-SAMPLES, SWITCHES, OUTER_EXITS, RECOVERIES, SATURATED = 4, 5, 6, 7, 8
-STATUS, ROWS, IS_GOAL, REPLANS = 9, 10, 11, 12
-GOAL_TOL, U_MAX, INV_S2 = 13, 14, 15
-_SCALARS = 16  # goal at [_SCALARS, _SCALARS + n), x_entry next, then the law params
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def saturate(u, u_max):
-    """u ← u · min(1, u_max/‖u‖) in place (the radial projection onto ‖u‖ ≤ u_max; u_max ≤ 0
-    or infinite: no bound); returns True when u was scaled."""
-    if not (u_max > 0.0) or u_max == math.inf:
-        return False
-    s = 0.0
-    for k in range(u.shape[0]):
-        s += u[k] * u[k]
-    if s <= u_max * u_max:
-        return False
-    f = u_max / math.sqrt(s)
-    for k in range(u.shape[0]):
-        u[k] *= f
-    return True
+SAMPLES, SWITCHES, OUTER_EXITS, RECOVERIES, AT_BOUND = 4, 5, 6, 7, 8
+STATUS, ROWS, IS_GOAL, IN_SHELL, LOST = 9, 10, 11, 12, 13
+GOAL_TOL, U_MAX, INV_S2, KIND = 14, 15, 16, 17
+_SCALARS = 18  # goal at [_SCALARS, _SCALARS + n), x_entry next, then the law params
 
 
 @njit(cache=True, error_model="numpy")
 def hold_command(x, cmd, mode):
-    """cmd ← sat(u(x)) for the active domain's law (``ExitLaw.params`` at the end of ``mode``,
-    u_max in ``mode``):
-    u = s² (d log g/dr)(x − c)/r by ``exit_problem.control_row``, then :func:`saturate`; counts a
-    saturated sample in ``mode``. Returns d log g/dr (NaN outside the outer sphere)."""
+    """cmd ← the command held from the sample x, for the active domain's law (its params at the
+    end of ``mode``). Returns 0 (x in the closed outer ball), 1 (x in the recovery shell) or 2
+    (x beyond the recovery ball: lost; the recovery command is still written); with the naive
+    law 0, or 2 where the law is undefined (‖x − x_i‖ ≥ R_i, cmd NaN).
+
+    ``DESIGN``: ``sampled_design.sampled_control_point`` (the bounded law with the domain's M,
+    its continuation at the outer sphere in the shell, ‖u‖ ≤ u_max). A sample in the shell opens
+    an excursion (an outer exit); the first sample back in the outer ball closes it (a
+    recovery); lost samples are counted. ``NAIVE``: ``exit_problem.control_row`` on
+    ``ExitLaw.params`` (the continuous-time law, unbounded). Samples whose command is at the
+    bound (‖u‖ ≥ u_max (1 − 10⁻⁹)) are counted."""
     n = x.shape[0]
     p = mode[_SCALARS + 2 * n :]
-    dl = control_row(
-        x.reshape((1, n)), 0, p[:n], p[n], p[n + 1], p[n + 2], int(p[n + 3]), p[n + 4],
-        cmd.reshape((1, n)),
-    )  # fmt: skip
-    if saturate(cmd, mode[U_MAX]):
-        mode[SATURATED] += 1.0
-    return dl
+    if mode[KIND] == DESIGN:
+        code = sampled_control_point(x, p, cmd)
+        if code == 0:
+            if mode[IN_SHELL] != 0.0:
+                mode[IN_SHELL] = 0.0
+                mode[RECOVERIES] += 1.0
+        else:
+            if mode[IN_SHELL] == 0.0:
+                mode[IN_SHELL] = 1.0
+                mode[OUTER_EXITS] += 1.0
+            if code == 2:
+                mode[LOST] += 1.0
+    else:
+        dl = control_row(
+            x.reshape((1, n)), 0, p[:n], p[n], p[n + 1], p[n + 2], int(p[n + 3]), p[n + 4],
+            cmd.reshape((1, n)),
+        )  # fmt: skip
+        code = 2 if dl != dl else 0
+    q = 0.0
+    for k in range(n):
+        q += cmd[k] * cmd[k]
+    um = mode[U_MAX]
+    if q >= um * um * (1.0 - 1e-9):
+        mode[AT_BOUND] += 1.0
+    return code
 
 
 @njit(cache=True, error_model="numpy")
@@ -126,11 +146,12 @@ def sample_step(x, t, cmd, mode):
     group ``cmd`` and the ``mode`` group:
 
     adds the energy ½ ‖u‖²/s² (t − t_last) of the command held since the last sample, counts the
-    sample, and returns GOAL_REACHED (goal domain, x in the goal ball), SWITCH (x in the active
-    ε-ball), OUTSIDE (‖x − x_i‖ ≥ R_i) or HOLD, in which case ``cmd`` is the new held command
-    (:func:`hold_command`). The three events are handled by the caller; a run that has ended
-    returns DONE. The goal, its tolerance, u_max and 1/s² are constants in ``mode`` (a call with
-    four arguments: numba's dispatch from Python costs per argument)."""
+    sample, and returns GOAL_REACHED (goal domain, x in the closed goal ball), SWITCH (x in the
+    closed active ε-ball), OUTSIDE (naive law only: ‖x − x_i‖ ≥ R_i) or HOLD, in which case
+    ``cmd`` is the new held command (:func:`hold_command`). The events are handled by the
+    caller; a run that has ended returns DONE. The goal, its tolerance, u_max, 1/s² and the kind
+    of law are constants in ``mode`` (a call with four arguments: numba's dispatch from Python
+    costs per argument)."""
     if mode[STATUS] != RUNNING:
         return DONE
     n = x.shape[0]
@@ -156,7 +177,7 @@ def sample_step(x, t, cmd, mode):
             return GOAL_REACHED
     elif r <= p[n]:
         return SWITCH
-    if r >= p[n + 1]:
+    if mode[KIND] == NAIVE and r >= p[n + 1]:
         return OUTSIDE
     hold_command(x, cmd, mode)
     return HOLD
@@ -175,19 +196,25 @@ class SampledExitTimeController(LeafSystem):
         - plan
         - markov_string
 
+    Two ways to build it:
+
+    ``design`` (a :class:`srhc_drake.sampled_design.SampledDesign`)
+        the design for the rate: its plan (a fixed sequence of domains, the goal domain last),
+        the bounded law with its M_i per domain, the recovery shell and ‖u‖ ≤ u_max, all through
+        ``sampled_design.sampled_control_point``; ``source`` defaults to the design's plan.
+    ``variant`` (exact | paper | bounded with ``M``), no design
+        the continuous-time law of :mod:`srhc_drake.exit_problem` sampled as it is: no bound, no
+        buffer, no recovery — a sample outside the active domain ends the run (termination
+        ``outer``). The reference that shows what the design buys.
+
     Parameters
     ----------
     n : dimension.
     a : a = σσᵀ = s² I (the closed-form laws; ``numerical`` is not offered at a sample rate).
-    source : the horizon source (``start(x0)``, ``next(h, x)``, ``recover(h, x)`` returning a
-        :class:`~srhc_drake.systems.Horizon`): ``FixedPlanSource`` or ``RecedingHorizonSource``.
+    source : the horizon source (``start(x0)``, ``next(h, x)`` returning a
+        :class:`~srhc_drake.systems.Horizon`), e.g. ``FixedPlanSource`` over a plan.
     x0 : the initial state.
-    rate_hz : the control rate; Δ = 1/rate_hz.
-    u_max : the input bound ‖u‖ ≤ u_max (None or inf: no bound).
-    variant : ``exact`` | ``paper`` | ``bounded``.
-    penalty : M of ``bounded``: a number, or a function of a domain (``center``, ``eps``, ``R``)
-        returning its M (a design that picks M per domain from u_max).
-    recover : replan from a sample outside the active domain (default: ``variant == 'bounded'``).
+    rate_hz : the control rate; Δ = 1/rate_hz (must be the design's rate).
     capacity : most segments a run can record (the record is preallocated state).
     """
 
@@ -195,14 +222,13 @@ class SampledExitTimeController(LeafSystem):
         self,
         n: int,
         a,
-        source,
-        x0,
+        source=None,
+        x0=None,
         *,
         rate_hz: float,
-        u_max: float | None = None,
-        variant: str = "bounded",
-        penalty=None,
-        recover: bool | None = None,
+        design=None,
+        variant: str = "exact",
+        M: float | None = None,
         capacity: int = 64,
     ):
         super().__init__()
@@ -212,37 +238,52 @@ class SampledExitTimeController(LeafSystem):
         s2 = float(a[0, 0])
         if not np.allclose(a, s2 * np.eye(n), rtol=1e-12, atol=1e-14):
             raise InputError("controller", "a sampled controller needs a = s²·I (closed form)")
-        if variant not in ("exact", "paper", "bounded"):
-            raise InputError(
-                "controller", f"a sampled controller runs exact | paper | bounded, not {variant!r}"
-            )
         rate_hz = _positive("rate_hz", rate_hz)
-        if u_max is None:
-            u_max = math.inf
-        u_max = float(u_max)
-        if not u_max > 0:
-            raise InputError("u_max", f"must be positive, got {u_max}")
-        if variant == "bounded" and penalty is None:
-            raise InputError("M", "the bounded variant needs a penalty M")
         if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 2:
             raise InputError("capacity", f"must be an integer ≥ 2, got {capacity!r}")
+        if x0 is None:
+            raise InputError("x0", "the initial state is required")
         self.n = n
-        self.variant = variant
         self.rate_hz = rate_hz
         self.period = 1.0 / rate_hz
-        self.u_max = u_max
-        self.bounded = variant == "bounded"
-        self.recover = self.bounded if recover is None else bool(recover)
-        self.source = source
+        self.design = design
         self.capacity = capacity
         self._a = a
         self._s2 = s2
         self._inv_s2 = 1.0 / s2
-        self._penalty = penalty
         self._x0 = np.asarray(x0, dtype=float).copy()
         if self._x0.shape != (n,):
             raise InputError("x0", f"must have {n} numbers")
         self._params: dict[tuple, np.ndarray] = {}
+        if design is not None:
+            if abs(design.rate_hz - rate_hz) > 1e-9 * rate_hz:
+                raise InputError("rate_hz", f"{rate_hz} differs from the design's {design.rate_hz}")
+            if abs(design.s2 - s2) > 1e-12 * s2:
+                raise InputError("a", "differs from the design's s²")
+            self.variant = "bounded"
+            self.u_max = float(design.u_max)
+            self._M = None
+            self._design_rows = {
+                (np.asarray(d.center, float).tobytes(), float(d.eps), float(d.R)): row
+                for d, row in zip(design.plan.domains, design.law_params)
+            }
+            if source is None:
+                last = design.plan.domains[-1]
+                source = FixedPlanSource(list(design.plan.domains), last.center, last.eps)
+        else:
+            if variant not in ("exact", "paper", "bounded"):
+                raise InputError(
+                    "controller",
+                    f"a sampled controller runs exact | paper | bounded, not {variant!r}",
+                )
+            if variant == "bounded" and M is None:
+                raise InputError("M", "the bounded variant needs a penalty M")
+            if source is None:
+                raise InputError("source", "a controller without a design needs a plan source")
+            self.variant = variant
+            self.u_max = math.inf
+            self._M = M
+        self.source = source
 
         h0 = source.start(self._x0)
         self.initial_horizon = h0
@@ -252,14 +293,14 @@ class SampledExitTimeController(LeafSystem):
         self._row = 2 * n + 6  # domain, centre (n), ε, R, t_exit, x_exit (n), exit, energy
         self._slot = n + 4  # index, centre (n), ε, R, is_goal
 
-        mode0 = np.zeros(_SCALARS + 3 * n + 5)
+        mode0 = np.zeros(_SCALARS + 3 * n + 6)
         mode0[GOAL_TOL] = self.goal_tolerance
-        mode0[U_MAX] = u_max
+        mode0[U_MAX] = self.u_max
         mode0[INV_S2] = self._inv_s2
+        mode0[KIND] = DESIGN if design is not None else NAIVE
         mode0[_SCALARS : _SCALARS + n] = self.goal
         self._xe = slice(_SCALARS + n, _SCALARS + 2 * n)  # x_entry in the mode group
         mode0[self._xe] = self._x0
-        mode0[REPLANS] = float(h0.replans)
         self._set_active(mode0, h0.active)
         window0 = np.zeros(self.slots * self._slot)
         self._write_window(window0, h0)
@@ -294,55 +335,57 @@ class SampledExitTimeController(LeafSystem):
     def from_scenario(
         cls,
         scenario,
-        source,
+        source=None,
         *,
         rate_hz: float,
-        u_max: float | None = None,
-        variant: str = "bounded",
-        penalty=None,
-        recover: bool | None = None,
+        design=None,
+        variant: str | None = None,
+        M: float | None = None,
         capacity: int = 64,
     ) -> SampledExitTimeController:
-        """The controller for a scenario (a = σσᵀ, x0 = start); ``penalty`` defaults to the
-        scenario's ``controller.M``."""
-        variant = scenario.check_controller(variant)
-        if variant == "bounded" and penalty is None:
-            penalty = scenario.controller.M
+        """The controller for a scenario (a = σσᵀ, x0 = start). Without a ``design``: the
+        scenario's variant (or ``variant``) sampled as it is, M defaulting to
+        ``controller.M``."""
+        if design is None:
+            variant = scenario.check_controller(variant)
+            if variant == "bounded" and M is None:
+                M = scenario.controller.M
         return cls(
             scenario.n,
             scenario.a_matrix(),
             source,
             scenario.start_array,
             rate_hz=rate_hz,
-            u_max=u_max,
-            variant=variant,
-            penalty=penalty if variant == "bounded" else None,
-            recover=recover,
+            design=design,
+            variant=variant or "bounded",
+            M=M if variant == "bounded" else None,
             capacity=capacity,
         )
 
     # ------------------------------------------------------------------ laws
-    def penalty_of(self, domain) -> float | None:
-        """M of the bounded law in ``domain`` (None for the unbounded variants)."""
-        if not self.bounded:
-            return None
-        p = self._penalty
-        return float(p(domain)) if callable(p) else float(p)
-
     def law_params(self, domain) -> np.ndarray:
-        """``ExitLaw.params`` (c, ε, R, s², variant code, M) of a domain, built once per domain."""
+        """The law parameters of a domain as the compiled step reads them (n + 6 numbers): with a
+        design its row of ``design.law_params`` (c, ε, R, s², M_i, u_max, R + w); else
+        ``ExitLaw.params`` (c, ε, R, s², variant code, M) and a 0."""
         key = (np.asarray(domain.center, float).tobytes(), float(domain.eps), float(domain.R))
         p = self._params.get(key)
         if p is None:
-            law = ExitLaw(
-                domain.center,
-                domain.eps,
-                domain.R,
-                a=self._a,
-                variant=self.variant,
-                M=self.penalty_of(domain),
-            )
-            p = self._params[key] = law.params
+            if self.design is not None:
+                row = self._design_rows.get(key)
+                if row is None:
+                    raise InputError("plan", f"domain {domain.index} is not one of the design's")
+                p = np.asarray(row, dtype=float)
+            else:
+                law = ExitLaw(
+                    domain.center,
+                    domain.eps,
+                    domain.R,
+                    a=self._a,
+                    variant=self.variant,
+                    M=self._M if self.variant == "bounded" else None,
+                )
+                p = np.concatenate([law.params, [0.0]])
+            self._params[key] = p
         return p
 
     def _set_active(self, mode: np.ndarray, d: HorizonDomain) -> None:
@@ -380,11 +423,7 @@ class SampledExitTimeController(LeafSystem):
                 )
             )
         return Horizon(
-            tuple(doms),
-            self.goal,
-            self.goal_tolerance,
-            replans=int(mode[REPLANS]),
-            recoveries=int(mode[RECOVERIES]),
+            tuple(doms), self.goal, self.goal_tolerance, recoveries=int(mode[RECOVERIES])
         )
 
     def _append(self, record, mode, d: HorizonDomain, t, x, exit_kind: str, energy) -> None:
@@ -456,34 +495,18 @@ class SampledExitTimeController(LeafSystem):
         record = discrete_state.get_mutable_value(self._record_index)
         x = np.array(x)
         h = self._horizon(window, mode)
-        if code == GOAL_REACHED:
-            self._close(mode, record, h, t, x, INNER)
-            mode[SWITCHES] += 1
-            mode[STATUS] = STATUS_GOAL
-            cmd[:] = 0.0
-            return EventStatus.ReachedTermination(self, "goal ball reached at a sample")
-        if code == SWITCH:
-            self._close(mode, record, h, t, x, INNER)
-            mode[SWITCHES] += 1
-            new = advance_horizon(self.source, self.source.next(h, x), x)
-        else:  # OUTSIDE
+        if code == OUTSIDE:  # the naive law only: the run ends
             self._close(mode, record, h, t, x, OUTER)
             mode[OUTER_EXITS] += 1
-            if not self.recover:
-                mode[STATUS] = STATUS_OUTER
-                cmd[:] = 0.0
-                return EventStatus.ReachedTermination(self, "a sample left the active domain")
-            try:
-                new = advance_horizon(self.source, self.source.recover(h, x), x)
-            except PlanningError as exc:
-                mode[STATUS] = STATUS_OUTER
-                cmd[:] = 0.0
-                return EventStatus.ReachedTermination(self, f"recovery replan failed: {exc}")
-            mode[RECOVERIES] += 1
+            return self._end(mode, cmd, STATUS_OUTER, "a sample left the active domain")
+        self._close(mode, record, h, t, x, INNER)
+        mode[SWITCHES] += 1
+        if code == GOAL_REACHED:
+            return self._end(mode, cmd, STATUS_GOAL, "goal ball reached at a sample")
+        new = advance_horizon(self.source, self.source.next(h, x), x)
         for k in new.skipped:  # zero-dwell segments of the ε-balls the sample already lies in
             self._append(record, mode, k, t, x, INNER, 0.0)
             mode[SWITCHES] += 1
-        mode[REPLANS] += new.replans - h.replans
         self._write_window(window, new)
         self._set_active(mode, new.active)
         d = new.active
@@ -491,17 +514,17 @@ class SampledExitTimeController(LeafSystem):
             # the sample lies in the goal ball when the goal domain becomes active
             self._append(record, mode, d, t, x, INNER, 0.0)
             mode[SWITCHES] += 1
-            mode[STATUS] = STATUS_GOAL
-            cmd[:] = 0.0
-            return EventStatus.ReachedTermination(self, "goal ball reached at a sample")
-        if float(np.linalg.norm(x - d.center)) >= d.R:
-            mode[STATUS] = STATUS_OUTER
-            cmd[:] = 0.0
-            return EventStatus.ReachedTermination(
-                self, "the new domain does not contain the sample"
-            )
-        hold_command(x, cmd, mode)
+            return self._end(mode, cmd, STATUS_GOAL, "goal ball reached at a sample")
+        if hold_command(x, cmd, mode) == 2 and mode[KIND] == NAIVE:
+            self._close(mode, record, new, t, x, OUTER)
+            mode[OUTER_EXITS] += 1
+            return self._end(mode, cmd, STATUS_OUTER, "the new domain does not contain the sample")
         return EventStatus.Succeeded()
+
+    def _end(self, mode, cmd, status: float, why: str):
+        mode[STATUS] = status
+        cmd[:] = 0.0
+        return EventStatus.ReachedTermination(self, why)
 
     # ----------------------------------------------------------------- output
     def _calc_plan(self, context, output):
@@ -515,8 +538,9 @@ class SampledExitTimeController(LeafSystem):
     # ----------------------------------------------------------------- access
     def mode(self, context) -> dict:
         """The counters of a run in (this system's or the diagram's) context: samples, switches,
-        outer_exits, recoveries, saturated (samples whose command was saturated), status,
-        energy, replans."""
+        outer_exits (excursions of the samples beyond the active outer sphere), recoveries
+        (excursions that came back into the outer ball), lost (samples beyond the recovery
+        ball), at_bound (samples whose command has ‖u‖ = u_max), status, energy."""
         mode = context.get_discrete_state(self._mode_index).get_value()
         status = {RUNNING: "running", STATUS_GOAL: "goal", STATUS_OUTER: "outer"}[mode[STATUS]]
         return {
@@ -524,10 +548,10 @@ class SampledExitTimeController(LeafSystem):
             "switches": int(mode[SWITCHES]),
             "outer_exits": int(mode[OUTER_EXITS]),
             "recoveries": int(mode[RECOVERIES]),
-            "saturated": int(mode[SATURATED]),
+            "lost": int(mode[LOST]),
+            "at_bound": int(mode[AT_BOUND]),
             "status": status,
             "energy": float(mode[ENERGY]),
-            "replans": int(mode[REPLANS]),
         }
 
     def horizon(self, context) -> Horizon:

@@ -65,6 +65,25 @@ def test_live_scene_has_robot_circles_and_robot_moved(scenario):
     assert any(m["path"].endswith("/active") and m["value"] is True for m in vis)
 
 
+def test_sampled_run_at_100hz_is_live_with_its_samples(scenario):
+    """The sampled-data diagram at 100 Hz (the design for u_max = 10) on Meshcat: the robot
+    moves, the design's domains are drawn as they become active, and the sampled states are a
+    point cloud at /srhc/samples (also in the replay: the recording is published)."""
+    from diagrams.sampled import simulate_sampled
+
+    mc = Meshcat(MeshcatParams(host="localhost"))
+    r = simulate_sampled(scenario, 0, rate_hz=100.0, u_max=10.0, meshcat=mc, t_max=1.0, record=True)
+    msgs = _scene_messages(mc.port())
+    objects = {m["path"] for m in msgs if m.get("type") == "set_object"}
+    assert {f"{ROOT}/robot", f"{ROOT}/samples", f"{ROOT}/domains/0/eps"} <= objects
+    cloud = [m for m in msgs if m.get("type") == "set_object" and m["path"] == f"{ROOT}/samples"]
+    assert r.sample_x.shape[0] == 101  # t = 0, 0.01, ..., 1.0
+    pos = cloud[-1]["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]
+    xyz = np.frombuffer(pos.data, dtype=np.float32).reshape(-1, 3)  # (x₁, 0, x₂) per sample
+    assert np.allclose(xyz[:, [0, 2]], r.sample_x, atol=1e-5) and np.all(xyz[:, 1] == 0)
+    assert len(mc.StaticHtml()) > 10_000
+
+
 def test_html_replay_renders_in_headless_chromium(scenario, tmp_path):
     exe = shutil.which("chromium") or shutil.which("chromium-browser")
     if exe is None:

@@ -56,6 +56,13 @@ def test_run_writes_report_png_and_replay(tmp_path, capsys):
         (["run", "paper_fig2", "--controller", "bounded", "--M", "-2"], "--M"),
         (["run", "no_such_scenario"], "scenario"),
         (["run", "paper_fig2", "--t-max", "0"], "--t-max"),
+        (["run", "paper_fig2", "--rate", "0"], "--rate"),
+        (["run", "paper_fig2", "--rate", "100", "--u-max", "-1"], "--u-max"),
+        (["run", "paper_fig2", "--u-max", "10"], "--u-max"),
+        (
+            ["run", "paper_fig2", "--rate", "100", "--u-max", "10", "--controller", "exact"],
+            "--controller",
+        ),
     ],
 )
 def test_run_bad_input_is_one_line_and_status_2(tmp_path, capsys, argv, field):
@@ -63,6 +70,28 @@ def test_run_bad_input_is_one_line_and_status_2(tmp_path, capsys, argv, field):
     err = capsys.readouterr().err.strip()
     assert rc == 2
     assert len(err.splitlines()) == 1 and field in err and "Traceback" not in err
+
+
+def test_run_at_a_control_rate_with_an_input_bound(tmp_path, capsys):
+    """``srhc run --rate 100 --u-max 10``: the sampled-data design's run, with its report, the
+    Meshcat replay (sampled states as points) and the proven risk bound."""
+    out = tmp_path / "rate"
+    argv = ["run", "paper_fig2", "--rate", "100", "--u-max", "10", "--out", str(out)]
+    assert main(argv + ["--summary", "--progress", "off"]) == 0
+    text = capsys.readouterr().out
+    assert "100 Hz" in text and "risk bound" in text
+    r = json.loads((out / "report.json").read_text())
+    assert r["rate_hz"] == 100.0 and r["u_max"] == 10.0 and r["max_u"] <= 10.0 * (1 + 1e-12)
+    assert r["reached_goal"] is True and r["collided"] is False
+    assert 0 < r["risk_bound"] <= 1e-3 and r["design"]["u_max"] == 10.0
+    assert r["samples"] >= 100 and r["lost"] == 0
+    segs = r["markov_string"]["segments"]
+    assert r["arrival_time"] == pytest.approx(segs[-1]["t_exit"])
+    k = r["arrival_time"] * 100.0
+    assert k == pytest.approx(round(k), abs=1e-9)  # the goal is reached at a sample
+    if "verdicts" in r:
+        assert r["verdicts"]["all_hold"] is True
+    assert "meshcat" in (out / "replay.html").read_text().lower()
 
 
 @pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz `dot` is not installed")

@@ -6,44 +6,53 @@ at 100 Hz whose Markov strings pass analysis.runs."""
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+from srhc_drake import sampled_design as sd
 from srhc_drake.domains import Domain
 from srhc_drake.errors import InputError
 from srhc_drake.exit_problem import ExitLaw
 from srhc_drake.markov import GOAL, INNER, OUTER
 from srhc_drake.sampled_controller import SampledExitTimeController
+from srhc_drake.scenario import scenario_from_yaml
 from srhc_drake.systems import FixedPlanSource
 
-# two annuli on the x-axis: D_1 around (1, 0), the goal domain D_2 around (2, 0)
+# two annuli on the x-axis in an empty workspace: D_1 around (1, 0), the goal domain D_2
 DOMS = [Domain(center=[1.0, 0.0], R=1.5, eps=0.2), Domain(center=[2.0, 0.0], R=1.5, eps=0.1)]
 GOAL_XY, TOL = [2.0, 0.0], 0.1
-RECOVERY = [Domain(center=[0.0, 1.0], R=2.5, eps=0.3), Domain(center=[2.0, 0.0], R=2.5, eps=0.1)]
+SCENE = """
+name: two_domains
+n: 2
+workspace: {center: [0.0, 0.0], radius: 10.0}
+start: [0.0, 0.0]
+goal: [2.0, 0.0]
+goal_tolerance: 0.1
+diffusion: {kind: scalar, scale: 1.0}
+"""
+U_MAX = 5.0
 
 
-class RecoveringSource(FixedPlanSource):
-    """The fixed plan DOMS; ``recover`` hands out the plan RECOVERY (a new generation)."""
-
-    def __init__(self):
-        super().__init__(DOMS, GOAL_XY, TOL, horizon=2)
-        self.recovery = FixedPlanSource(RECOVERY, GOAL_XY, TOL, horizon=2)
-        self.calls = []
-
-    def recover(self, h, x):
-        self.calls.append(np.array(x))
-        return replace(self.recovery.start(x), recoveries=h.recoveries + 1)
+@pytest.fixture(scope="module")
+def design():
+    sc = scenario_from_yaml(SCENE)
+    plan = SimpleNamespace(domains=DOMS, start=np.zeros(2), n=2)
+    return sd.design_for_rate(sc, 100.0, U_MAX, plan=plan)
 
 
-def controller(variant="bounded", u_max=None, source=None, **kw):
-    src = source or FixedPlanSource(DOMS, GOAL_XY, TOL, horizon=2)
+def designed(design, domains=None):
+    src = None if domains is None else FixedPlanSource(domains, GOAL_XY, TOL, horizon=3)
+    return SampledExitTimeController(2, np.eye(2), src, [0.0, 0.0], rate_hz=100.0, design=design)
+
+
+def naive(variant="exact", domains=DOMS):
+    src = FixedPlanSource(domains, GOAL_XY, TOL, horizon=2)
     M = 5.0 if variant == "bounded" else None
     return SampledExitTimeController(
-        2, np.eye(2), src, [0.0, 0.0], rate_hz=100.0, u_max=u_max, variant=variant,
-        penalty=M, **kw,
-    )  # fmt: skip
+        2, np.eye(2), src, [0.0, 0.0], rate_hz=100.0, variant=variant, M=M
+    )
 
 
 def sample(ctrl, x, ctx=None, t=0.0):
@@ -60,32 +69,31 @@ def held(ctrl, ctx):
 
 
 # ---------------------------------------------------------------------------------- switching
-def test_sample_inside_the_eps_ball_switches():
-    c = controller()
+def test_sample_inside_the_eps_ball_switches(design):
+    c = designed(design)
     ctx = sample(c, [1.0 + 0.19, 0.0])  # r = 0.19 < ε = 0.2
     ms = c.markov_string(ctx)
     assert c.horizon(ctx).active.index == 1 and c.mode(ctx)["switches"] == 1
     assert [s.exit for s in ms.segments] == [INNER]
     assert np.allclose(ms.segments[0].x_exit, [1.19, 0.0]) and ms.segments[0].t_exit == 0.0
-    # the command held after the switch is the law of D_2 at the sample
-    u = ExitLaw(DOMS[1].center, DOMS[1].eps, DOMS[1].R, s=1.0, variant="bounded", M=5.0)
-    assert np.allclose(held(c, ctx), u.control(np.array([1.19, 0.0])), rtol=1e-12)
+    # the command held after the switch is the design's command of D_2 at the sample
+    assert np.array_equal(held(c, ctx), sd.command(design, 1, [1.19, 0.0]))
 
 
-def test_sample_outside_the_eps_ball_does_not_switch():
-    c = controller()
-    ctx = sample(c, [1.0 + 0.2 + 1e-9, 0.0])  # r just above ε
+def test_sample_outside_the_eps_ball_does_not_switch(design):
+    c = designed(design)
+    x = [1.0 + 0.2 + 1e-9, 0.0]  # r just above ε
+    ctx = sample(c, x)
     assert c.horizon(ctx).active.index == 0 and c.mode(ctx)["switches"] == 0
     assert c.markov_string(ctx).segments == []
-    u = ExitLaw(DOMS[0].center, DOMS[0].eps, DOMS[0].R, s=1.0, variant="bounded", M=5.0)
-    assert np.allclose(held(c, ctx), u.control(np.array([1.2 + 1e-9, 0.0])), rtol=1e-12)
+    assert np.array_equal(held(c, ctx), sd.command(design, 0, x))
 
 
 def test_sample_in_several_balls_advances_past_all_of_them():
     # a hand-made plan whose second ε-ball contains the first: a sample in both passes both
     doms = [Domain(center=[1.0, 0.0], R=1.5, eps=0.2), Domain(center=[1.1, 0.0], R=1.4, eps=0.3),
             Domain(center=[2.0, 0.0], R=1.5, eps=0.1)]  # fmt: skip
-    c = controller(source=FixedPlanSource(doms, GOAL_XY, TOL, horizon=3))
+    c = naive(domains=doms)
     ctx = sample(c, [1.05, 0.0], t=0.5)
     ms = c.markov_string(ctx)
     assert [s.domain for s in ms.segments] == [0, 1]
@@ -93,8 +101,8 @@ def test_sample_in_several_balls_advances_past_all_of_them():
     assert c.horizon(ctx).active.index == 2
 
 
-def test_goal_ball_ends_the_run_only_in_the_goal_domain():
-    c = controller()
+def test_goal_ball_ends_the_run_only_in_the_goal_domain(design):
+    c = designed(design)
     ctx = sample(c, [1.15, 0.0])  # into D_2 (the goal domain)
     assert c.mode(ctx)["status"] == "running"
     ctx = sample(c, [2.0 + 0.11, 0.0], ctx, t=0.01)  # just outside the goal ball
@@ -104,77 +112,91 @@ def test_goal_ball_ends_the_run_only_in_the_goal_domain():
     assert c.mode(ctx)["status"] == "goal" and ms.termination == GOAL
     assert ms.arrival_time == 0.02 and ms.switches == 2
     # a sample in the goal ball while D_1 is active does not end the run (domain by domain)
-    c2 = controller(source=FixedPlanSource(
-        [Domain(center=[1.0, 0.0], R=1.5, eps=0.05), DOMS[1]], GOAL_XY, TOL, horizon=2))  # fmt: skip
+    c2 = naive(domains=[Domain(center=[1.0, 0.0], R=1.5, eps=0.05), DOMS[1]])
     ctx2 = sample(c2, [2.05, 0.0])
     assert c2.mode(ctx2)["status"] == "running" and c2.horizon(ctx2).active.index == 0
 
 
 # ----------------------------------------------------------------------------------- recovery
-def test_sample_outside_the_domain_triggers_recovery():
-    src = RecoveringSource()
-    c = controller(source=src)
-    x = [1.0 - 1.5 - 1e-6, 0.0]  # r = R + 1e-6
+def test_sample_in_the_recovery_shell_gets_the_recovery_command(design):
+    c = designed(design)
+    d = DOMS[0]
+    x = np.array([1.0 - d.R - 0.5 * design.shell, 0.0])  # R < r < R + w
     ctx = sample(c, x, t=0.3)
-    ms = c.markov_string(ctx)
-    assert len(src.calls) == 1 and np.allclose(src.calls[0], x)
-    assert [s.exit for s in ms.segments] == [OUTER] and ms.segments[0].t_exit == 0.3
     m = c.mode(ctx)
-    assert m["recoveries"] == 1 == m["outer_exits"] and m["status"] == "running"
-    assert np.allclose(c.horizon(ctx).active.center, RECOVERY[0].center)
-    u = ExitLaw(RECOVERY[0].center, RECOVERY[0].eps, RECOVERY[0].R, s=1.0, variant="bounded", M=5.0)
-    assert np.allclose(held(c, ctx), u.control(np.array(x)), rtol=1e-12)
+    assert m["outer_exits"] == 1 and m["recoveries"] == 0 and m["lost"] == 0
+    assert m["status"] == "running" and c.horizon(ctx).active.index == 0  # same domain
+    assert c.markov_string(ctx).segments == []  # the segment goes on
+    u = held(c, ctx)
+    assert np.array_equal(u, sd.command(design, 0, x))
+    assert u[0] > 0 and abs(u[1]) < 1e-12 and np.linalg.norm(u) <= U_MAX  # toward the centre
+    # the next sample back in the outer ball closes the excursion: one recovery
+    ctx = sample(c, [1.0 - d.R + 0.01, 0.0], ctx, t=0.31)
+    m = c.mode(ctx)
+    assert m["outer_exits"] == 1 and m["recoveries"] == 1
+    assert c.markov_string(ctx).recoveries == 1
 
 
-def test_sample_inside_the_domain_does_not_recover():
-    src = RecoveringSource()
-    c = controller(source=src)
-    ctx = sample(c, [1.0 - 1.5 + 1e-6, 0.0])  # r = R − 1e-6
-    assert src.calls == [] and c.mode(ctx)["recoveries"] == 0
-    assert c.markov_string(ctx).segments == []
+def test_sample_inside_the_outer_ball_is_no_excursion(design):
+    c = designed(design)
+    ctx = sample(c, [1.0 - DOMS[0].R, 0.0])  # r = R: the closed outer ball
+    m = c.mode(ctx)
+    assert m["outer_exits"] == 0 == m["recoveries"] and m["lost"] == 0
 
 
-def test_unbounded_law_ends_the_run_at_a_sample_outside_the_domain():
-    c = controller("exact", source=RecoveringSource())
-    ctx = sample(c, [1.0 + 1.6, 0.0])
+def test_sample_beyond_the_recovery_ball_is_lost(design):
+    c = designed(design)
+    ctx = sample(c, [1.0 - DOMS[0].R - 1.01 * design.shell, 0.0])
+    m = c.mode(ctx)
+    assert m["lost"] == 1 and m["outer_exits"] == 1 and m["status"] == "running"
+
+
+def test_naive_law_ends_the_run_at_a_sample_outside_the_domain():
+    c = naive("exact")
+    ctx = sample(c, [1.0 + 1.5, 0.0])  # r = R: the law is undefined there
     ms = c.markov_string(ctx)
     assert c.mode(ctx)["status"] == "outer" and ms.termination == OUTER
-    assert c.mode(ctx)["recoveries"] == 0 and np.all(held(c, ctx) == 0.0)
+    assert [s.exit for s in ms.segments] == [OUTER] and np.all(held(c, ctx) == 0.0)
+    c2 = naive("exact")
+    assert c2.mode(sample(c2, [1.0 + 1.5 - 1e-9, 0.0]))["status"] == "running"
 
 
 # --------------------------------------------------------------------------------- saturation
-def test_command_is_saturated_at_u_max():
-    x = [1.0 + 1.45, 0.0]  # near the outer sphere of D_1: the exact law is large there
-    free = controller("exact")
-    u_free = held(free, sample(free, x))
-    assert np.linalg.norm(u_free) > 10.0  # an unsaturated law would exceed the bound
-    c = controller("exact", u_max=2.0)
-    ctx = sample(c, x)
-    u = held(c, ctx)
-    assert math.isclose(np.linalg.norm(u), 2.0, rel_tol=1e-12)
-    assert np.allclose(u / np.linalg.norm(u), u_free / np.linalg.norm(u_free), rtol=1e-12)
-    assert c.mode(ctx)["saturated"] == 1
+def test_command_never_exceeds_u_max_where_the_unbounded_law_does(design):
+    d = DOMS[0]
+    r = np.linspace(d.eps * 1.001, d.R + 2 * design.shell, 400)
+    X = np.stack([1.0 + r * np.cos(0.3), r * np.sin(0.3)], axis=1)
+    exact = ExitLaw(d.center, d.eps, d.R, s=1.0)
+    free = np.array([np.linalg.norm(exact.control(x)) for x in X[r < d.R]])
+    assert free.max() > 10 * U_MAX  # the exact law near the outer sphere
+    norms = []
+    for x in X:
+        c = designed(design)
+        ctx = sample(c, x)
+        norms.append(np.linalg.norm(held(c, ctx)))
+    norms = np.array(norms)
+    assert norms.max() <= U_MAX * (1 + 1e-12)
+    assert norms.max() >= 0.99 * U_MAX  # the bound is reached (at r = R and in the shell)
 
 
-def test_command_below_u_max_is_not_changed():
-    x = [1.0 + 0.8, 0.3]
-    free = controller("exact")
-    u_free = held(free, sample(free, x))
-    c = controller("exact", u_max=1.01 * np.linalg.norm(u_free))
-    ctx = sample(c, x)
-    assert np.array_equal(held(c, ctx), u_free) and c.mode(ctx)["saturated"] == 0
+def test_naive_command_is_the_continuous_law():
+    x = np.array([1.0 + 1.45, 0.0])
+    c = naive("exact")
+    u = held(c, sample(c, x))
+    exact = ExitLaw(DOMS[0].center, DOMS[0].eps, DOMS[0].R, s=1.0)
+    assert np.array_equal(u, exact.control(x)) and np.linalg.norm(u) > 2 * U_MAX
 
 
-def test_bad_arguments_name_the_field():
+def test_bad_arguments_name_the_field(design):
+    src = FixedPlanSource(DOMS, GOAL_XY, TOL)
     with pytest.raises(InputError, match="rate_hz"):
-        SampledExitTimeController(
-            2, np.eye(2), FixedPlanSource(DOMS, GOAL_XY, TOL), [0.0, 0.0], rate_hz=0.0,
-            variant="exact",
-        )  # fmt: skip
-    with pytest.raises(InputError, match="u_max"):
-        controller(u_max=-1.0)
+        SampledExitTimeController(2, np.eye(2), src, [0.0, 0.0], rate_hz=0.0)
+    with pytest.raises(InputError, match="rate_hz"):
+        SampledExitTimeController(2, np.eye(2), None, [0.0, 0.0], rate_hz=50.0, design=design)
     with pytest.raises(InputError, match="controller"):
-        controller("numerical")
+        SampledExitTimeController(2, np.eye(2), src, [0.0, 0.0], rate_hz=100.0, variant="numerical")
+    with pytest.raises(InputError, match="plan"):
+        designed(design, [Domain(center=[1.0, 0.1], R=1.5, eps=0.2), DOMS[1]])
 
 
 # ------------------------------------------------------------------------ the sampled diagram
@@ -186,10 +208,15 @@ def fig2():
 
 
 @pytest.fixture(scope="module")
-def run100(fig2):
+def fig2_design(fig2):
+    return sd.design_for_rate(fig2, 100.0, 10.0)
+
+
+@pytest.fixture(scope="module")
+def run100(fig2, fig2_design):
     from diagrams.sampled import simulate_sampled
 
-    return simulate_sampled(fig2, 0, rate_hz=100.0, u_max=10.0, controller="bounded", t_max=30.0)
+    return simulate_sampled(fig2, 0, design=fig2_design, t_max=30.0)
 
 
 def test_diagram_holds_the_command_between_samples(run100):
@@ -226,17 +253,16 @@ def test_paper_fig2_100hz_run_passes_the_per_run_checks(run100, fig2):
     assert not runs.check_run(ms, scenario=fig2).inner_exits.holds
 
 
-def test_recovered_run_passes_the_string_checks(fig2):
-    """Seed 1 of paper_fig2 at 100 Hz, u_max = 10, bounded M = 5: one sample leaves its
-    domain and the planner recovers; the string stays continuous with a new generation."""
+def test_naive_run_at_100hz_can_leave_its_domain(fig2):
+    """The exact law sampled at 100 Hz without a design: seed 1 of paper_fig2 leaves a domain
+    (a sample beyond an outer sphere ends the run); the string records the outer exit."""
     runs = pytest.importorskip("analysis.runs")
     from diagrams.sampled import simulate_sampled
 
-    r = simulate_sampled(fig2, 1, rate_hz=100.0, u_max=10.0, controller="bounded", t_max=30.0)
-    assert r.recoveries >= 1 and r.termination == GOAL
+    r = simulate_sampled(fig2, 1, rate_hz=100.0, controller="exact", t_max=30.0)
+    assert r.termination == OUTER and r.outer_exits == 1
     v = runs.check_run(r.markov, scenario=fig2, sphere_tol=1.0)
-    assert v.switches_finite.holds and v.switches_finite.info["recovered_outer_exits"] >= 1
-    assert v.reached_goal.holds and not v.inner_exits.holds
+    assert not v.reached_goal.holds and not v.inner_exits.holds
 
 
 def test_noise_period_divides_the_control_period():
