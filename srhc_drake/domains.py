@@ -212,10 +212,12 @@ def condition_margins(
     gamma_slope: float,
     *,
     m: int | None = None,
+    eps0: float = 0.0,
 ) -> dict:
     """Per-domain margins of (5), (14), (15), (16), (19) and of the segment clearance.
 
-    ``waypoints[0]`` is the start (``ε_0 = 0``); ``domains[i−1]`` belongs to ``waypoints[i]``.
+    ``waypoints[0]`` is the start (``ε_0 = eps0``: 0 for a point start, the reached ε-ball's
+    radius for a plan made at a switch); ``domains[i−1]`` belongs to ``waypoints[i]``.
     Returns ``{"(14)": array, ..., "segments": array}``, each of length ``len(domains)``; a
     condition holds when its margins are ≥ 0 ((14), (15), (19), segments) or > 0 ((5), (16)).
     """
@@ -228,7 +230,7 @@ def condition_margins(
     C = np.array([d.center for d in domains])
     R = np.array([d.R for d in domains])
     E = np.array([d.eps for d in domains])
-    Eprev = np.concatenate([[0.0], E[:-1]])
+    Eprev = np.concatenate([[float(eps0)], E[:-1]])
     P = W[:N]
     dist = np.linalg.norm(C - P, axis=1)
     m14 = world.clearance(C) - R
@@ -381,8 +383,11 @@ class Plan:
 class _Builder:
     """Lazily extends the reference path and places waypoints/domains one at a time."""
 
-    def __init__(self, rh: RecedingHorizon, x0: np.ndarray, rng: np.random.Generator):
+    def __init__(
+        self, rh: RecedingHorizon, x0: np.ndarray, rng: np.random.Generator, eps0: float = 0.0
+    ):
         self.rh = rh
+        self.eps0 = float(eps0)  # ε of the start's ball N_0 (0: a point start)
         nav = rh.nav
         s = rh.settings
         self.path = PathPlanner(
@@ -404,13 +409,17 @@ class _Builder:
         self.domains: list[Domain] = []
         self.frozen = 0  # domains[:frozen] were handed out and never change
         self.reached_goal = bool(np.linalg.norm(self.x0 - nav.world.goal) <= rh.goal_tolerance)
-        self.lo_prev = float(nav.value(self.x0[None])[0])  # min of V on N_{i-1} (a point for i=1)
+        # min of V on N_{i-1} (for i = 1 the start point, or the ball N_0 of a replan)
+        if self.eps0 > 0:
+            self.lo_prev = float(sphere_bounds(nav, self.x0, self.eps0, rh.sphere_samples)[0][0])
+        else:
+            self.lo_prev = float(nav.value(self.x0[None])[0])
         self.place_seconds: list[float] = []
         self._goal_cache = None
 
     @property
     def eps_prev(self) -> float:
-        return self.domains[-1].eps if self.domains else 0.0
+        return self.domains[-1].eps if self.domains else self.eps0
 
     def _candidates(self, i0: int):
         rh = self.rh
@@ -428,7 +437,7 @@ class _Builder:
         s = rh.settings
         world = rh.nav.world
         dist = np.linalg.norm(X - xprev, axis=1)
-        R = np.minimum(s.R_max, world.clearance(X) - s.clearance_margin)
+        R = np.minimum(s.R_max, rh.domain_clearance(X) - s.clearance_margin)
         eps = np.minimum.reduce(
             [np.full(len(X), s.eps_max), rh.eps_fraction * dist, rh.eps_fraction * R]
         )
@@ -489,14 +498,15 @@ class _Builder:
 
     def _goal_domain(self):
         """``(R_N, upper bound of V on N_N)`` of the goal domain."""
-        if self._goal_cache is None:
-            rh = self.rh
+        rh = self.rh
+        version = rh.knowledge_version
+        if self._goal_cache is None or self._goal_cache[0] != version:
             s = rh.settings
             world = rh.nav.world
-            Rg = min(s.R_max, float(world.clearance(world.goal)) - s.clearance_margin)
+            Rg = min(s.R_max, float(rh.domain_clearance(world.goal)) - s.clearance_margin)
             _, hig = sphere_bounds(rh.nav, world.goal, rh.goal_tolerance, rh.sphere_samples)
-            self._goal_cache = (Rg, float(hig[0]))
-        return self._goal_cache
+            self._goal_cache = (version, Rg, float(hig[0]))
+        return self._goal_cache[1:]
 
     def place_next(self) -> bool:
         """Place the next waypoint; returns False when the goal domain has already been placed."""
@@ -556,7 +566,7 @@ class _Builder:
         if len(self.domains) >= 1 and self.reached_goal:
             return False
         xprev2 = self.waypoints[-2]
-        eps_prev2 = self.domains[-2].eps if len(self.domains) >= 2 else 0.0
+        eps_prev2 = self.domains[-2].eps if len(self.domains) >= 2 else self.eps0
         lo_prev2, _ = sphere_bounds(rh.nav, xprev2, eps_prev2, rh.sphere_samples)
         _, hi = sphere_bounds(rh.nav, last.center, new_eps, rh.sphere_samples)
         gam = rh.settings.gamma_slope * np.linalg.norm(xprev2 - rh.nav.world.goal)
@@ -629,6 +639,10 @@ class RecedingHorizon:
         self.generation = 0
         self.first_index = 0
         self._b: _Builder | None = None
+        #: a window may end before ``horizon`` domains when no further domain can be placed yet
+        #: (sensing: the known region ends); the error that stopped it is kept here
+        self.partial_windows = False
+        self.window_stop: str = ""
 
     # -- state --------------------------------------------------------------------------------
     @property
@@ -650,13 +664,33 @@ class RecedingHorizon:
         while len(b.domains) < count and b.place_next():
             pass
 
-    def _window(self, first: int) -> list[Domain]:
-        self._ensure(first + self.horizon + 2)
+    #: changes whenever :meth:`domain_clearance` may change (sensing); 0 for a known world
+    knowledge_version = 0
+    #: domains placed beyond each window (so that backtracking never changes a handed-out one)
+    lookahead = 2
+
+    def domain_clearance(self, X) -> np.ndarray:
+        """Largest radius of a ball around ``X`` free of every obstacle: the clearance ``c(x)`` of
+        condition (14) in the known world (a sensing planner also bounds it by the sensed region,
+        :mod:`srhc_drake.sensing`)."""
+        return self.nav.world.clearance(X)
+
+    def _window(self, first: int, count: int | None = None) -> list[Domain]:
+        """``domains[first : first + horizon]``, placing up to ``count`` (default ``horizon``)
+        plus :attr:`lookahead` domains from ``first`` on first."""
+        self.window_stop = ""
+        count = self.horizon if count is None else int(count)
+        try:
+            self._ensure(first + count + self.lookahead)
+        except PlanningError as exc:
+            if not self.partial_windows or len(self._b.domains) <= first:
+                raise
+            self.window_stop = str(exc)
         self._b.frozen = max(self._b.frozen, min(first + self.horizon, len(self._b.domains)))
         self.first_index = first
         return list(self._b.domains[first : first + self.horizon])
 
-    def _new(self, x0) -> None:
+    def _new(self, x0, eps0: float = 0.0) -> None:
         x0 = np.asarray(x0, float).reshape(self.nav.world.n)
         if self.nav.world.clearance(x0) <= 0:
             raise PlanningError(
@@ -666,7 +700,7 @@ class RecedingHorizon:
             )
         self._check_goal_domain(x0)
         rng = np.random.default_rng([self.seed, self.generation])
-        self._b = _Builder(self, x0, rng)
+        self._b = _Builder(self, x0, rng, eps0)
 
     def _check_goal_domain(self, x0) -> None:
         """The goal domain needs ``R_N ≥ d_N + ε_{N−1} > goal_tolerance`` ((15)); fail early."""

@@ -41,6 +41,8 @@ chunked.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -258,9 +260,9 @@ class PathPlanner:
         self.margin = float(clearance_margin)
         # a point with clearance > margin + ℓ/2 makes the pieces of length ℓ next to it clear by
         # margin; ℓ ≤ dt (v + ‖b‖) on the path (bounded here by the drift at the start point)
-        bmax = float(np.linalg.norm(self._c)) + 2 * self.world.workspace_radius * float(
-            np.linalg.norm(self._A, 2)
-        )
+        bmax = float(np.linalg.norm(self._c))
+        if np.any(self._A):
+            bmax += 2 * self.world.workspace_radius * float(np.linalg.norm(self._A, 2))
         if path_clearance is None:
             path_clearance = self.margin + 0.25 * float(spacing)
         self.path_clearance = float(path_clearance)
@@ -317,7 +319,10 @@ class PathPlanner:
 
     def _append(self, pts: np.ndarray, lp: np.ndarray):
         last = self._pts[-1][-1]
-        seg = np.linalg.norm(np.diff(np.vstack([last[None], pts]), axis=0), axis=1)
+        d = np.empty_like(pts)
+        d[0] = pts[0] - last
+        d[1:] = pts[1:] - pts[:-1]
+        seg = np.sqrt(np.add.reduce(d * d, axis=1))  # as np.linalg.norm(d, axis=1)
         self._pts.append(pts)
         self._lp.append(lp)
         self._arc.append(self.arc_length + np.cumsum(seg))
@@ -326,7 +331,8 @@ class PathPlanner:
     # -- one planning iteration -------------------------------------------------------------
     def _try_goal(self, p: np.ndarray, lp_p: float) -> bool:
         goal = self.world.goal
-        dist = float(np.linalg.norm(goal - p))
+        dg = goal - p
+        dist = math.sqrt(float(dg.dot(dg)))
         if dist > self.speed * self.steps * self.dt:
             return False
         if self.world.segment_clearance(p, goal) < min(

@@ -110,6 +110,19 @@ class ControllerSettings:
 
 
 @dataclass
+class SensingSettings:
+    """What the robot knows of the obstacles (srhc_drake/sensing.py, docs/sensing.md).
+
+    radius: ρ. 0 (the default, or no ``sensing`` key) = every obstacle is known from the start;
+        ρ > 0 = an obstacle becomes known once part of it lies within ρ of the robot at a switch
+        (the planner uses the ball of radius ρ − ε_i around the reached ε-ball's centre, which
+        every switch point of that ball senses), and every domain is kept inside a sensed ball.
+    """
+
+    radius: float = 0.0
+
+
+@dataclass
 class SimulationSettings:
     """Simulation settings shared by the Drake diagram and the batch engine.
 
@@ -140,6 +153,7 @@ class Scenario:
     planner: PlannerSettings = field(default_factory=PlannerSettings)
     controller: ControllerSettings = field(default_factory=ControllerSettings)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
+    sensing: SensingSettings = field(default_factory=SensingSettings)
     seed: int = 0
 
     # ----------------------------------------------------------------- arrays
@@ -374,6 +388,13 @@ class Scenario:
             raise InputError("controller.grid_r", "numerical grid needs at least 8 points per axis")
         self.check_controller(c.variant)
 
+        rho = self.sensing.radius
+        if not (math.isfinite(rho) and rho >= 0):
+            raise InputError(
+                "sensing.radius", "must be a finite non-negative number (0: all known)"
+            )
+        if 0 < rho <= self.goal_tolerance:
+            raise InputError("sensing.radius", "must exceed goal_tolerance (or be 0: all known)")
         sim = self.simulation
         for name in ("t_max", "accuracy", "noise_period", "dt_max"):
             positive(f"simulation.{name}", float(getattr(sim, name)))

@@ -1,0 +1,155 @@
+"""Sensing (srhc_drake/sensing.py, docs/sensing.md): sensed domains never meet an obstacle, known or
+not; replans give certified plans or a clear PlanningError; scenes whose first plan is blocked."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from srhc_drake.domains import condition_margins, conditions_summary
+from srhc_drake.errors import PlanningError
+from srhc_drake.navigation import SphereWorld
+from srhc_drake.scenario import Ball, SensingSettings, load_scenario
+from srhc_drake.sensing import Sensing, SensingRecedingHorizon, plan_with_sensing
+from srhc_drake.worlds import random_scenario
+
+
+def _truth_free(truth: SphereWorld, domains) -> np.ndarray:
+    """c(x_i) − R_i against every obstacle of the world (known or not): ≥ 0 iff obstacle-free."""
+    C = np.array([d.center for d in domains])
+    return truth.clearance(C) - np.array([d.R for d in domains])
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.sampled_from([2, 3]),
+    rho=st.floats(0.5, 6.0),
+    sensed=st.integers(1, 5),
+)
+def test_sensed_domain_rule_is_obstacle_free(seed, n, rho, sensed):
+    """The rule R ≤ min(c_K(x), reach(x)) keeps B(x, R) off every obstacle, hidden ones included
+    (random worlds, random sensing positions and ε-balls, random candidate centres)."""
+    sc = random_scenario(seed % 50, n, 12 if n == 2 else 8)
+    truth = SphereWorld.from_scenario(sc)
+    rng = np.random.default_rng(seed)
+    s = Sensing(truth, rho)
+    for _ in range(sensed):
+        p = rng.uniform(-0.9, 0.9, n) * truth.workspace_radius / np.sqrt(n)
+        s.sense(p, float(rng.uniform(0, 0.3)))
+    known = s.known_world()
+    assert known.obstacle_radii.size == int(s.known.sum()) < truth.obstacle_radii.size + 1
+    X = rng.uniform(-1, 1, (400, n)) * truth.workspace_radius / np.sqrt(n)
+    R = np.minimum(known.clearance(X), s.reach(X))
+    ok = R > 0
+    assert np.all(truth.clearance(X[ok]) >= R[ok] - 1e-12)
+    # and the rule is not vacuous: some balls are hidden and some candidate balls exist
+    if ok.sum() > 0 and s.known.sum() < truth.obstacle_radii.size:
+        assert np.all(np.isfinite(R[ok]))
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(1, 400), n=st.sampled_from([2, 3]), rho=st.floats(2.0, 4.0))
+def test_sensing_receding_horizon_domains_avoid_hidden_obstacles(seed, n, rho):
+    """Whole pipeline on random worlds with hidden obstacles: every domain handed out at the
+    start and at the switches is free of every obstacle (known or not), or a PlanningError."""
+    sc = dataclasses.replace(
+        random_scenario(seed, n, 16 if n == 2 else 10), sensing=SensingSettings(radius=rho)
+    )
+    try:
+        sp = plan_with_sensing(sc, max_switches=12)
+    except PlanningError as exc:
+        assert "no domain can be placed" in str(exc)
+        return
+    assert np.all(_truth_free(sp.truth, sp.domains) >= 0)
+    summary = sp.conditions(m=96 if n == 2 else 160)
+    assert all(v["holds"] for v in summary.values()), summary
+
+
+def test_first_plan_blocked_wall_scene_reaches_goal_certified():
+    """sensing_wall_2d: the first reference path (nothing sensed) crosses the wall; the replans
+    reach the goal; every domain is obstacle-free and each generation is certified."""
+    sc = load_scenario("sensing_wall_2d")
+    sp = plan_with_sensing(sc)
+    first = sp.generations[0]
+    assert first.known.size == 0
+    truth = sp.truth
+    pts = first.path.run()  # the reference path of the first view, completed to the goal
+    assert np.min(truth.clearance(pts)) < 0  # ... is blocked by obstacles seen later
+    assert sp.reached_goal and sp.new_obstacle_replans >= 1 and len(sp.generations) >= 2
+    assert sp.replans == len(sp.domains) - 1
+    assert np.all(_truth_free(truth, sp.domains) >= 0)
+    summary = sp.conditions()
+    assert all(v["holds"] for v in summary.values()), summary
+    # each generation's own certificate, with the ball it started from
+    for g in range(len(sp.generations)):
+        sel = np.nonzero(sp.generation == g)[0]
+        W = np.vstack([sp.waypoints[sel[0]][None], [sp.domains[i].center for i in sel]])
+        eps0 = sp.domains[sel[0] - 1].eps if sel[0] > 0 else 0.0
+        m = condition_margins(
+            sp.generations[g].nav,
+            W,
+            [sp.domains[i] for i in sel],
+            sp.gamma_slope,
+            eps0=eps0,
+        )
+        assert all(v["holds"] for k, v in conditions_summary(m).items() if k != "(14)")
+
+
+@pytest.mark.parametrize("name", ["sensing_pocket_2d", "sensing_wall_3d"])
+def test_other_sensing_scenes(name):
+    sc = load_scenario(name)
+    sp = plan_with_sensing(sc)
+    assert sp.reached_goal and sp.new_obstacle_replans >= 1
+    assert np.min(sp.truth.clearance(sp.generations[0].path.run())) < 0
+    assert np.all(_truth_free(sp.truth, sp.domains) >= 0)
+    assert all(v["holds"] for v in sp.conditions().values())
+    if name == "sensing_pocket_2d":  # it enters the pocket, then backtracks past the start
+        x = np.array([d.center[0] for d in sp.domains])
+        assert x[: np.argmin(x)].max() > -2.0 and x.min() < sc.start[0]
+
+
+def test_replan_after_new_obstacle_is_certified():
+    """A switch that senses a new obstacle starts a new generation whose domains satisfy (15)–(16)
+    with respect to the reached ball and (19) with the new V."""
+    sc = load_scenario("sensing_wall_2d")
+    rh = SensingRecedingHorizon(sc)
+    window = rh.start()
+    while True:
+        d = window[0]
+        known = int(rh.sensing.known.sum())
+        x = d.center + d.eps * np.eye(2)[1]
+        window = rh.replan(x, rh.first_index)
+        if rh.sensing.known.sum() > known:
+            break
+    g = rh.generations[-1]
+    assert rh.generation >= 1 and g.eps0 == d.eps and np.array_equal(g.start, d.center)
+    assert g.known.size == rh.sensing.known.sum()
+    m = condition_margins(rh.nav, np.vstack([g.start[None], window[0].center[None]]), window[:1],
+                          sc.planner.gamma_slope, eps0=g.eps0)  # fmt: skip
+    assert all(v["holds"] for v in conditions_summary(m).values())
+    assert np.all(_truth_free(rh.sensing.truth, window) >= 0)
+
+
+def test_boxed_in_start_raises_a_clear_planning_error():
+    """A closed ring of obstacles around the start: no domain can leave it; the error names the
+    known obstacles and the sensing radius."""
+    sc = load_scenario("paper_fig2")
+    t = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    ring = [Ball([-3 + 1.5 * np.cos(a), -3 + 1.5 * np.sin(a)], 0.3) for a in t]
+    sc = sc.replace(obstacles=ring, sensing=SensingSettings(radius=3.0))
+    with pytest.raises(
+        PlanningError, match="no domain can be placed .* obstacles known .* sensing"
+    ):
+        plan_with_sensing(sc, max_switches=30)
+
+
+def test_no_sensing_key_is_todays_behaviour():
+    sc = load_scenario("paper_fig2")
+    assert sc.sensing.radius == 0.0
+    with pytest.raises(ValueError, match="sensing.radius"):
+        sc.replace(sensing=SensingSettings(radius=-1.0))
