@@ -23,8 +23,11 @@ length (of ``V`` for (19)). The reading of each condition, as checked here:
       sphere ``N_{i−1}`` fill ``[|d_i − ε_{i−1}|, d_i + ε_{i−1}]``, so ``N_{i−1} ⊂ D_i`` iff
       ``ε_i < |d_i − ε_{i−1}|`` and ``d_i + ε_{i−1} < R_i`` (strict: ``D_i`` is open); two spheres are
       disjoint iff ``d_i > ε_{i−1} + ε_i`` or ``d_i < |ε_{i−1} − ε_i|``; the annulus misses the closed
-      ball ``B̄(q_j, r_j)`` iff ``‖x_i − q_j‖ ≥ R_i + r_j`` or ``‖x_i − q_j‖ + r_j < ε_i``. The margin is
-      the smallest of the four parts (each reported), and the condition is strict.
+      ball ``B̄(q_j, r_j)`` iff ``‖x_i − q_j‖ ≥ R_i + r_j`` or ``‖x_i − q_j‖ + r_j ≤ ε_i``, and lies in the
+      open workspace iff ``‖x_i − c_W‖ + R_i ≤ R_W``. The margin is the smallest of the four parts
+      (each reported); the two parts of the annulus against O and W hold at ``≥ 0`` (an open
+      annulus tangent to a closed obstacle is disjoint from it: ``clearance_margin: 0``), the two
+      parts of the spheres at ``> 0``.
 
 (16)  ``ε_i < ‖x_i − x(t)‖ < R_i`` for ``t ∈ [t_{i−1}, t_i)`` is a statement about the run (checked
       per run in :mod:`analysis.runs`). Read as a plan condition, it is the nesting that makes it
@@ -403,13 +406,17 @@ class ConditionResult:
     margins: list[float]
     details: list[dict] = field(default_factory=list)
     proven: list[bool] | None = None
+    #: per waypoint, whether it holds, where the condition mixes strict and non-strict parts (5)
+    holds_at: list[bool] | None = None
 
-    def _ok(self, m: float) -> bool:
+    def _ok(self, m: float, i: int | None = None) -> bool:
+        if self.holds_at is not None and i is not None:
+            return bool(self.holds_at[i])
         return bool(m > 0) if self.strict else bool(m >= 0)
 
     @property
     def holds(self) -> bool:
-        ok = all(self._ok(m) for m in self.margins)
+        ok = all(self._ok(m, i) for i, m in enumerate(self.margins))
         if self.proven is not None:
             ok = ok and all(self.proven)
         return ok
@@ -426,7 +433,7 @@ class ConditionResult:
     def failing_waypoints(self) -> list[int]:
         out = []
         for i, m in enumerate(self.margins):
-            bad = not self._ok(m) or (self.proven is not None and not self.proven[i])
+            bad = not self._ok(m, i) or (self.proven is not None and not self.proven[i])
             if bad:
                 out.append(i + 1)
         return out
@@ -596,6 +603,9 @@ def analyze_domains(
     m16 = np.minimum(in_inner, in_outer)
     disjoint = np.maximum(d - prev_e - E, np.abs(prev_e - E) - d)
     m5 = np.minimum.reduce([obs5, ws, m16, disjoint])
+    # the open annulus may touch a closed obstacle or the workspace boundary (≥ 0); the closed
+    # sphere N_{i−1} must lie strictly inside it and miss N_i (> 0)
+    holds5 = (obs5 >= 0) & (ws >= 0) & (m16 > 0) & (disjoint > 0)
     det5 = [
         {
             "annulus_obstacles": float(obs5[i]),
@@ -630,7 +640,14 @@ def analyze_domains(
     m19, det19, proven19 = _condition19(V, x0, C, E, goal, gs, max_cells)
 
     conds = {
-        "(5)": ConditionResult("(5)", STATEMENTS["(5)"], True, list(map(float, m5)), det5),
+        "(5)": ConditionResult(
+            "(5)",
+            STATEMENTS["(5)"],
+            True,
+            list(map(float, m5)),
+            det5,
+            holds_at=[bool(h) for h in holds5],
+        ),  # fmt: skip
         "(14)": ConditionResult("(14)", STATEMENTS["(14)"], False, list(map(float, m14)), det14),
         "(15)": ConditionResult("(15)", STATEMENTS["(15)"], False, list(map(float, m15)), det15),
         "(16)": ConditionResult("(16)", STATEMENTS["(16)"], True, list(map(float, m16)), det16),

@@ -235,12 +235,12 @@ class Scenario:
         if variant not in CONTROLLER_VARIANTS:
             raise InputError(
                 "controller.variant",
-                f"unknown variant {variant!r}; use one of {CONTROLLER_VARIANTS}",
+                f"unknown variant {_show(variant)}; use one of {CONTROLLER_VARIANTS}",
             )
         if variant != "numerical" and not self.closed_form_available():
             raise InputError(
                 "controller.variant",
-                f"{variant!r} needs zero drift and σ = s·I; this scenario has "
+                f"{_show(variant)} needs zero drift and σ = s·I; this scenario has "
                 f"{'a drift' if self.has_drift() else 'an anisotropic σ'}: use 'numerical'",
             )
         if variant == "numerical" and self.n != 2:
@@ -267,7 +267,7 @@ class Scenario:
         """Check every field; raise InputError naming the first bad one. Returns self."""
         n = self.n
         if not isinstance(n, int) or n < 1:
-            raise InputError("n", f"dimension must be a positive integer, got {n!r}")
+            raise InputError("n", f"dimension must be a positive integer, got {_show(n)}")
 
         def vec(name: str, value, length: int = n) -> np.ndarray:
             arr = np.asarray(value, dtype=float)
@@ -315,7 +315,7 @@ class Scenario:
         d = self.drift
         if d.kind not in DRIFT_KINDS:
             raise InputError(
-                "drift.kind", f"unknown drift model {d.kind!r}; use one of {DRIFT_KINDS}"
+                "drift.kind", f"unknown drift model {_show(d.kind)}; use one of {DRIFT_KINDS}"
             )
         if d.kind == "zero" and (d.velocity or d.matrix):
             raise InputError("drift", "the zero drift model takes no velocity or matrix")
@@ -334,7 +334,7 @@ class Scenario:
         if s.kind not in DIFFUSION_KINDS:
             raise InputError(
                 "diffusion.kind",
-                f"unknown diffusion model {s.kind!r}; use one of {DIFFUSION_KINDS}",
+                f"unknown diffusion model {_show(s.kind)}; use one of {DIFFUSION_KINDS}",
             )
         if s.kind == "scalar":
             positive("diffusion.scale", s.scale)
@@ -361,7 +361,9 @@ class Scenario:
         if p.samples < 1:
             raise InputError("planner.samples", f"must be at least 1, got {p.samples}")
         if p.k_rule not in K_RULES:
-            raise InputError("planner.k_rule", f"unknown rule {p.k_rule!r}; use one of {K_RULES}")
+            raise InputError(
+                "planner.k_rule", f"unknown rule {_show(p.k_rule)}; use one of {K_RULES}"
+            )
         if p.k < 0:
             raise InputError("planner.k", f"must be 0 (automatic) or positive, got {p.k}")
         if not (math.isfinite(p.gamma_slope) and p.gamma_slope >= 0):
@@ -375,7 +377,7 @@ class Scenario:
         if c.variant not in CONTROLLER_VARIANTS:
             raise InputError(
                 "controller.variant",
-                f"unknown variant {c.variant!r}; use one of {CONTROLLER_VARIANTS}",
+                f"unknown variant {_show(c.variant)}; use one of {CONTROLLER_VARIANTS}",
             )
         positive("controller.M", c.M)
         for name in ("rate_hz", "u_max"):
@@ -399,7 +401,7 @@ class Scenario:
         for name in ("t_max", "accuracy", "noise_period", "dt_max"):
             positive(f"simulation.{name}", float(getattr(sim, name)))
         if not isinstance(self.seed, int) or self.seed < 0:
-            raise InputError("seed", f"must be a non-negative integer, got {self.seed!r}")
+            raise InputError("seed", f"must be a non-negative integer, got {_show(self.seed)}")
         return self
 
     def inflated(self, obstacle_pad: float, workspace_pad: float | None = None) -> "Scenario":
@@ -454,36 +456,116 @@ def _check_types(raw, schema, prefix: str = "") -> None:
             _check_types(value, t, name + ".")
         elif t is float:
             if not _is_number(value):
-                raise InputError(name, f"must be a number, got {value!r}")
+                raise InputError(name, f"must be a number, got {_show(value)}")
         elif t is int:
             if isinstance(value, bool) or not isinstance(value, int):
-                raise InputError(name, f"must be an integer, got {value!r}")
+                raise InputError(name, f"must be an integer, got {_show(value)}")
         elif t is str:
             if not isinstance(value, str):
-                raise InputError(name, f"must be a string, got {value!r}")
+                raise InputError(name, f"must be a string, got {_show(value)}")
         elif typing.get_origin(t) is list:
             if not isinstance(value, list):
-                raise InputError(name, f"must be a list, got {value!r}")
+                raise InputError(name, f"must be a list, got {_show(value)}")
             (item,) = typing.get_args(t)
             for j, v in enumerate(value):
                 if dataclasses.is_dataclass(item):
                     _check_types(v, item, f"{name}[{j}].")
                 elif item is float and not _is_number(v):
-                    raise InputError(f"{name}[{j}]", f"must be a number, got {v!r}")
+                    raise InputError(f"{name}[{j}]", f"must be a number, got {_show(v)}")
                 elif typing.get_origin(item) is list:
                     if not isinstance(v, list) or not all(_is_number(e) for e in v):
-                        raise InputError(f"{name}[{j}]", f"must be a list of numbers, got {v!r}")
+                        raise InputError(
+                            f"{name}[{j}]", f"must be a list of numbers, got {_show(v)}"
+                        )
+
+
+#: the largest scenario file or text read (a scenario is a few hundred bytes; 10⁴ obstacles fit)
+MAX_SCENARIO_BYTES = 4 * 2**20
+
+
+def _show(value, limit: int = 60) -> str:
+    """``repr(value)`` cut to ``limit`` characters (an error message never prints a huge value)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _strict_yaml(text: str):
+    """Parse YAML with ``yaml.SafeLoader`` (no code-execution tags), refusing what makes a scenario
+    ambiguous or unbounded: a duplicate key (the last one would silently win), an anchor, an
+    alias or a merge key ``<<`` (an alias bomb expands a few hundred bytes into gigabytes; the
+    refusal comes at the first anchor, before anything is expanded)."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        def compose_node(self, parent, index):
+            event = self.peek_event()
+            if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None):
+                line = event.start_mark.line + 1
+                raise InputError(
+                    "scenario", f"YAML anchors and aliases are not accepted (line {line})"
+                )
+            return super().compose_node(parent, index)
+
+        def construct_mapping(self, node, deep=False):
+            seen = set()
+            for key_node, _ in node.value:
+                line = key_node.start_mark.line + 1
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    raise InputError(
+                        "scenario", f"YAML merge keys '<<' are not accepted (line {line})"
+                    )
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    dup = key in seen
+                    seen.add(key)
+                except TypeError:
+                    raise InputError(
+                        "scenario", f"a mapping key must be a name (line {line})"
+                    ) from None
+                if dup:
+                    raise InputError(str(key), f"duplicate key (line {line})")
+            return super().construct_mapping(node, deep=deep)
+
+    return yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
+
+
+def _read_scenario_file(path: Path, text: str) -> str:
+    """The text of a scenario file, with one-line answers for what is not a readable YAML file."""
+    import stat
+
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise InputError("scenario", f"file not found: {_show(text)}") from None
+    except OSError as exc:
+        raise InputError("scenario", f"cannot read {_show(text)}: {exc.strerror}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError("scenario", f"{_show(text)} is a directory, not a scenario file")
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError("scenario", f"{_show(text)} is not a regular file (a FIFO or device)")
+    if st.st_size > MAX_SCENARIO_BYTES:
+        raise InputError(
+            "scenario", f"file is {st.st_size} bytes, more than the limit {MAX_SCENARIO_BYTES}"
+        )
+    try:
+        return path.read_text()
+    except UnicodeDecodeError:
+        raise InputError("scenario", f"{_show(text)} is not UTF-8 text") from None
+    except OSError as exc:
+        raise InputError("scenario", f"cannot read {_show(text)}: {exc.strerror}") from None
 
 
 def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scenario:
     import yaml
     from pydrake.common.yaml import yaml_load_typed
 
+    if filename is not None:
+        data = _read_scenario_file(Path(filename), filename)
+    if len(data) > MAX_SCENARIO_BYTES:
+        raise InputError("scenario", f"more than {MAX_SCENARIO_BYTES} bytes of YAML")
     try:
-        raw = yaml.safe_load(Path(filename).read_text() if filename is not None else data)
+        raw = _strict_yaml(data)
         _check_types({} if raw is None else raw, Scenario)
-        if filename is not None:
-            return yaml_load_typed(schema=Scenario, filename=filename)
         return yaml_load_typed(schema=Scenario, data=data)
     except InputError:
         raise
@@ -502,23 +584,30 @@ def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scen
         raise InputError("scenario", " ".join(str(exc).split())) from None
 
 
+def is_scenario_path(text: str) -> bool:
+    """True when ``text`` names a file: it contains a path separator or ends in .yaml / .yml.
+    Anything else is a scenario name (one of :func:`list_scenarios`), never a path."""
+    return "/" in text or "\\" in text or text.endswith((".yaml", ".yml"))
+
+
 def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Load and validate a scenario by shipped name (``paper_fig2``) or by YAML path."""
+    """Load and validate a scenario by shipped name (``paper_fig2``, one of
+    :func:`list_scenarios`) or by an explicit YAML path (with a ``/`` or a ``.yaml`` / ``.yml``
+    suffix); a name is never resolved as a path."""
     text = str(name_or_path)
-    path = Path(text)
-    if path.suffix in (".yaml", ".yml") or path.exists():
-        if not path.is_file():
-            raise InputError("scenario", f"file not found: {text}")
+    if isinstance(name_or_path, Path) or is_scenario_path(text):
+        path = Path(text)
         scenario = _load_typed(filename=str(path))
         if not scenario.name:
             scenario.name = path.stem
     else:
-        shipped = SCENARIO_DIR / f"{text}.yaml"
-        if not shipped.is_file():
+        if text not in list_scenarios():
             raise InputError(
-                "scenario", f"unknown scenario {text!r}; shipped: {', '.join(list_scenarios())}"
+                "scenario",
+                f"unknown scenario {_show(text)}; shipped: {', '.join(list_scenarios())} "
+                "(a file needs a path with '/' or a .yaml suffix)",
             )
-        scenario = _load_typed(filename=str(shipped))
+        scenario = _load_typed(filename=str(SCENARIO_DIR / f"{text}.yaml"))
         if not scenario.name:
             scenario.name = text
     return scenario.validate()

@@ -100,6 +100,27 @@ CASES = {
     "plan negative R": (
         BASE, ["montecarlo", "{scen}", "--plan", "{file}"],
         '{"k": 2, "domains": [{"center": [0, 0], "R": -1.0, "eps": 0.1}]}', "plan.domains[0].R"),
+    # YAML that is ambiguous or unbounded (issue 14)
+    "duplicate key": (BASE + "start: [-2.0, 0.0]\n", ["plan", "{scen}"], None, "start: duplicate key"),
+    "duplicate nested key": (
+        _edit("radius: 0.5}", "radius: 0.5, radius: 0.7}"), ["plan", "{scen}"], None,
+        "radius: duplicate key"),
+    "alias": (BASE.replace("start: [-3.0, 0.0]", "start: &s [-3.0, 0.0]\nxx: *s"),
+              ["plan", "{scen}"], None, "anchors and aliases are not accepted"),
+    "merge key": (BASE + "planner:\n  <<: {spacing: 1.0}\n", ["plan", "{scen}"], None,
+                  "merge keys"),
+    "alias bomb": (
+        "a: &a [x, x, x, x, x, x, x, x, x]\nb: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a]\n"
+        "c: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b]\nd: [*c, *c, *c, *c, *c, *c, *c, *c, *c]\n",
+        ["montecarlo", "{scen}"], None, "anchors and aliases are not accepted"),
+    "list as a key": (BASE + "[1, 2]: 3\n", ["plan", "{scen}"], None, "mapping key"),
+    "huge list value": (_edit("goal_tolerance: 0.2", "goal_tolerance: [" + "1, " * 5000 + "1]"),
+                        ["plan", "{scen}"], None, "goal_tolerance: must be a number, got [1, 1"),
+    "name is not a path": (None, ["plan", "..%2F..%2Fetc"], None, "unknown scenario"),
+    "relative path outside": (None, ["plan", "../../../../tmp/no_such_x"], None, "file not found"),
+    "directory as scenario": (None, ["plan", "{dir}"], None, "is a directory"),
+    "/dev/null as scenario": (None, ["plan", "/dev/null"], None, "not a regular file"),
+    "very long path": (None, ["plan", "/" + "a" * 5000 + ".yaml"], None, "File name too long"),
 }  # fmt: skip
 
 
@@ -111,7 +132,8 @@ def _argv(case, tmp_path):
     plan = tmp_path / "plan.json"
     if file_text is not None:
         plan.write_text(file_text)
-    return [a.format(scen=scen, file=plan) for a in argv]
+    (tmp_path / "adir.yaml").mkdir(exist_ok=True)
+    return [a.format(scen=scen, file=plan, dir=tmp_path / "adir.yaml") for a in argv]
 
 
 @pytest.mark.parametrize("name", list(CASES))
@@ -129,6 +151,7 @@ def test_bad_input_one_line_exit_2(name, tmp_path, capsys, monkeypatch):
     assert "Traceback" not in err
     assert case[3] in lines[0], lines[0]
     assert lines[0].startswith(f"srhc {case[1][0]}: error: ")
+    assert len(lines[0]) < 400, lines[0]  # never a huge value repeated back
 
 
 @pytest.mark.parametrize(

@@ -84,6 +84,36 @@ def test_14_touching_holds_but_5_reads_the_annulus():
     assert not rep["(14)"].holds
 
 
+def test_5_open_annulus_tangent_to_a_closed_obstacle_holds():
+    """D_i is open, the obstacle closed: tangent (‖x_i − q‖ = R_i + r) they are disjoint and (5)
+    holds with margin 0; closer by one ulp it fails. The previous sphere touching the outer
+    sphere of D_i is not inside the open annulus: (5) fails at margin 0 there."""
+    # obstacle centre (−1.5, 1.5), radius 0.5: tangent to B(x_2, R_2 = 1) (R_i + r = 1.5 exactly)
+    rep = report(scene("[-1.5, 1.5]", 0.5), line_domains())
+    assert rep["(5)"].details[1]["annulus_obstacles"] == 0.0
+    assert rep["(5)"].margins[1] == 0.0 and rep["(5)"].holds, rep.table()
+    assert rep["(14)"].holds
+    rep = report(scene(f"[-1.5, {float(np.nextafter(1.5, 0.0))!r}]", 0.5), line_domains())
+    assert rep["(5)"].details[1]["annulus_obstacles"] < 0 and not rep["(5)"].holds
+    # N_1 (centre −2.25, ε 0.25) reaches the outer sphere of D_2 (d + ε = 0.75 + 0.25 = R_2)
+    rep = report(scene(), line_domains({(0, "eps"): 0.25}))
+    assert rep["(5)"].details[1]["previous_sphere_in_domain"] == 0.0
+    assert not rep["(5)"].holds and 2 in rep["(5)"].failing_waypoints
+
+
+def test_zero_clearance_margin_plans_pass_their_certificate():
+    """``clearance_margin: 0`` builds domains tangent to the obstacles; they are certified."""
+    from srhc_drake.domains import plan_scenario
+
+    text = SCENE.format(obstacle="[-1.5, 0.9]", radius=0.5)
+    sc = scenario_from_yaml(text.replace("spacing: 1.0}", "spacing: 1.0, clearance_margin: 0.0}"))
+    assert sc.planner.clearance_margin == 0.0
+
+    rep = analyze_plan(sc, plan_scenario(sc))
+    assert rep["(14)"].margin == 0.0  # tangent somewhere
+    assert rep.holds, rep.table()
+
+
 def test_15_outer_part():
     # R_3 = 0.8 < d + ε_2 = 0.85: the previous ε-ball sticks out of B(x_3, R_3)
     rep = report(scene(), line_domains({(2, "R"): 0.8}))
