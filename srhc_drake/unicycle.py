@@ -46,15 +46,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import (
-    BasicVector,
-    ContinuousStateIndex,
-    Diagram,
-    DiagramBuilder,
-    LeafSystem,
-)
+from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem
 
 from srhc_drake.errors import InputError
+from srhc_drake.vehicles import AdaptedVehicle
 
 __all__ = [
     "LookAheadAdapter",
@@ -160,7 +155,7 @@ class UnicyclePlant(LeafSystem):
 
     Continuous state q = (x, y, θ). Input ports ``vw`` (2: the commanded v, ω; saturated to the
     limits of ``params``, as actuators do) and ``w`` (2: unit-intensity white noise). Output
-    ports ``q`` (the pose) and ``p`` (the look-ahead point). Derivatives
+    ports ``q`` (the pose) and ``x`` (the look-ahead point p, kept as ``p_port``). Derivatives
 
         (v, ω) = sat(v_c, ω_c) + J(θ)⁻¹ σ w,   q̇ = (v cos θ, v sin θ, ω),
 
@@ -190,7 +185,7 @@ class UnicyclePlant(LeafSystem):
         self.vw_port = self.DeclareVectorInputPort("vw", 2)
         self.w_port = self.DeclareVectorInputPort("w", 2)
         self.q_port = self.DeclareStateOutputPort("q", ContinuousStateIndex(0))
-        self.p_port = self.DeclareVectorOutputPort("p", 2, self._calc_p, {self.all_state_ticket()})
+        self.p_port = self.DeclareVectorOutputPort("x", 2, self._calc_p, {self.all_state_ticket()})
 
     def saturate(self, v: float, omega: float) -> tuple[float, float]:
         """The actuators' (v, ω): each speed clipped to its limit, then both scaled by one factor
@@ -236,35 +231,23 @@ class LookAheadAdapter(LeafSystem):
         output.SetFromVector(look_ahead_inverse(theta, self._ell, u))
 
 
-class UnicycleVehicle(Diagram):
-    """The unicycle and its look-ahead adapter behind the point plant's ports: input ports ``u``
-    (2, velocity command of p) and ``w`` (2, unit white noise), output port ``x`` (2, the
-    look-ahead point p, what the exit-time controller steers), plus ``q`` (3, the pose, for the
-    footprint and the drawing). Any system with ports ``u``, ``w`` → ``x`` takes the place of
-    :class:`~srhc_drake.systems.StochasticPlant` in the navigation diagram (docs/robots.md §3).
+class UnicycleVehicle(AdaptedVehicle):
+    """The unicycle and its look-ahead adapter behind the point plant's ports
+    (:class:`~srhc_drake.vehicles.AdaptedVehicle`): input ports ``u`` (2, velocity command of p)
+    and ``w`` (2, unit white noise), output ports ``x`` (2, the look-ahead point p, what the
+    exit-time controller steers) and ``q`` (3, the pose, for the footprint and the drawing).
 
     ``p0``: the initial look-ahead point (the scenario's start); ``theta0``: the initial heading.
     """
 
     def __init__(self, params: UnicycleParams, sigma, p0, theta0: float = 0.0):
-        super().__init__()
+        q0 = axle_from_look_ahead(p0, theta0, params.look_ahead)
+        super().__init__(
+            UnicyclePlant(params, sigma, q0), LookAheadAdapter(params.look_ahead), "unicycle"
+        )
         self.params = params
         self.n, self.m = 2, 2
-        q0 = axle_from_look_ahead(p0, theta0, params.look_ahead)
-        builder = DiagramBuilder()
-        self.plant = builder.AddNamedSystem("unicycle", UnicyclePlant(params, sigma, q0))
-        self.adapter = builder.AddNamedSystem("look_ahead", LookAheadAdapter(params.look_ahead))
-        builder.Connect(self.plant.q_port, self.adapter.q_port)
-        builder.Connect(self.adapter.vw_port, self.plant.vw_port)
-        builder.ExportInput(self.adapter.u_port, "u")
-        builder.ExportInput(self.plant.w_port, "w")
-        builder.ExportOutput(self.plant.p_port, "x")
-        builder.ExportOutput(self.plant.q_port, "q")
-        builder.BuildInto(self)
-        self.u_port = self.GetInputPort("u")
-        self.w_port = self.GetInputPort("w")
-        self.x_port = self.GetOutputPort("x")
-        self.q_port = self.GetOutputPort("q")
+        self.plant = self.vehicle
 
     @classmethod
     def from_scenario(cls, scenario, params: UnicycleParams | None = None, theta0=None):

@@ -1,0 +1,28 @@
+"""The ground-robot study at a reduced size (analysis/robots.py; the full one is
+results/robots_unicycle_paper_fig2.json): no footprint collision, arrival within 1.3× the point
+robot, the Drake vehicle's body clear of the obstacles, the figure and the JSON record."""
+
+from __future__ import annotations
+
+import json
+
+from analysis.robots import ground_robot_study, plot_study, public
+from srhc_drake.scenario import load_scenario
+from srhc_drake.unicycle import UnicycleParams
+
+
+def test_reduced_ground_robot_study(tmp_path):
+    sc = load_scenario("paper_fig2")
+    st = ground_robot_study(sc, UnicycleParams(), runs=600, seed=3, drake_runs=2)
+    v, p = st["batch_vehicle"], st["batch_point"]
+    assert v["runs"] == p["runs"] == 600
+    assert v["collisions"] == 0 and v["outer_exits"] == 0 and v["goal"] == 600
+    assert 0.0 <= v["collision_ci"][0] <= v["collision_ci"][1] < 0.01
+    assert st["arrival_ratio"] <= 1.3
+    d = st["drake_vehicle"]
+    assert d["runs"] == 2 and d["goal"] == 2 and d["body_collisions"] == 0
+    assert d["body_min_clearance"] > 0
+    png = plot_study(st, tmp_path / "robots.png")
+    assert png.stat().st_size > 1000
+    rec = json.loads(json.dumps(public(st), allow_nan=False))
+    assert "_arrival" not in rec["batch_vehicle"] and rec["params"]["speed_bound"] is None
