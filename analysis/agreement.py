@@ -27,6 +27,18 @@ Plans: the batch engine runs over ``plan_scenario(scenario).domains``; the Drake
 receding-horizon planner system, which on the nominal flow reproduces that plan exactly (same seed,
 :mod:`srhc_drake.domains`) — the study checks it per run (``drake_plan_identical``).
 
+At a control rate (``rate_hz``, issue 12) the two simulators are the sampled-data diagram
+(:mod:`diagrams.sampled`: :class:`~srhc_drake.sampled_controller.SampledExitTimeController`, a
+periodic discrete update with the held command, over the affine plant with held noise whose period
+divides Δ) and the batch engine's sampled mode (``srhc_drake.sampled_engine.simulate_design``:
+exact Gaussian increments over each period, Brownian-bridge crossings between samples). Both
+decide at the samples with the same rules and the same compiled command
+(``sampled_design.sampled_control_point`` with an input bound, the design; the continuous law
+sampled as it is without one, the naive reference), over the same plan, so the arrival time (a
+sample time) and the number of switches must agree in distribution with no model of a bias: for
+b = 0 the Drake samples have exactly the law of the zero-order-hold SDE. The outer exits
+(excursions of the samples into the recovery shell) are compared too.
+
 ``agreement_study(...)`` returns a JSON-ready dict; ``python -m analysis.agreement --out PATH``
 writes it. Drake runs are spread over ``workers`` processes (seeds 0 … n₁ − 1, one Drake
 ``RandomGenerator(seed)`` each); the batch engine uses ``batch_seed``.
@@ -42,12 +54,20 @@ import platform
 import time
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
+from types import SimpleNamespace
 
 import numpy as np
 
 from srhc_drake.errors import InputError
 
-__all__ = ["compare_samples", "drake_samples", "batch_samples", "agreement_study"]
+__all__ = [
+    "compare_samples",
+    "drake_samples",
+    "batch_samples",
+    "agreement_study",
+    "sampled_batch_samples",
+    "sampled_agreement_study",
+]
 
 ALPHA = 0.01
 Z_MAX = 3.0
@@ -92,32 +112,62 @@ def compare_samples(a, b, *, alpha: float = ALPHA, z_max: float = Z_MAX) -> dict
 
 # ------------------------------------------------------------------------- Drake side
 def _drake_chunk(args) -> list[dict]:
-    scenario_ref, seeds, controller, plan_domains, t_max, noise_period = args
-    from diagrams.navigation import build_navigation_diagram, simulate
+    scenario_ref, seeds, controller, plan_domains, t_max, noise_period, *rest = args
+    rate = rest[0] if rest else None
     from srhc_drake.scenario import load_scenario
 
     scenario = load_scenario(scenario_ref) if isinstance(scenario_ref, str) else scenario_ref
-    nav = build_navigation_diagram(
-        scenario, controller=controller, plan=plan_domains, noise_period=noise_period
-    )
+    if rate is not None:
+        from diagrams.sampled import build_sampled_diagram, simulate_sampled
+
+        rate_hz, u_max = rate
+        nav = build_sampled_diagram(
+            scenario,
+            rate_hz=rate_hz,
+            u_max=u_max,
+            controller=None if u_max is not None else controller,
+            plan=plan_domains,
+            noise_period=noise_period,
+        )
+
+        def one(seed):
+            return simulate_sampled(scenario, int(seed), nav=nav, t_max=t_max)
+
+    else:
+        from diagrams.navigation import build_navigation_diagram, simulate
+
+        nav = build_navigation_diagram(
+            scenario, controller=controller, plan=plan_domains, noise_period=noise_period
+        )
+
+        def one(seed):
+            return simulate(scenario, int(seed), nav=nav, t_max=t_max)
+
     out = []
     for seed in seeds:
-        r = simulate(scenario, int(seed), nav=nav, t_max=t_max)
+        r = one(seed)
         ms = r.markov
         doms = [(tuple(np.round(s.center, 12)), s.eps, s.R) for s in ms.segments]
-        out.append(
-            {
-                "seed": int(seed),
-                "termination": ms.termination,
-                "arrival_time": float(ms.arrival_time),
-                "switches": int(ms.switches),
-                "energy": float(ms.energy),
-                "max_switch_deviation": float(r.max_switch_deviation),
-                "sim_seconds": float(r.sim_time),
-                "wall_seconds": float(r.wall_time),
-                "domains": doms,
-            }
-        )
+        rec = {
+            "seed": int(seed),
+            "termination": ms.termination,
+            "arrival_time": float(ms.arrival_time),
+            "switches": int(ms.switches),
+            "energy": float(ms.energy),
+            "max_switch_deviation": float(r.max_switch_deviation),
+            "sim_seconds": float(r.sim_time),
+            "wall_seconds": float(r.wall_time),
+            "domains": doms,
+        }
+        if rate is not None:
+            rec.update(
+                outer_exits=int(r.outer_exits),
+                recoveries=int(r.recoveries),
+                lost=int(r.lost),
+                max_u=float(r.max_u),
+                min_clearance=float(ms.min_clearance),
+            )
+        out.append(rec)
     return out
 
 
@@ -131,25 +181,34 @@ def drake_samples(
     t_max: float | None = None,
     noise_period: float | None = None,
     first_seed: int = 0,
+    rate_hz: float | None = None,
+    u_max: float | None = None,
 ) -> list[dict]:
     """``n_runs`` seeded Drake runs (seeds ``first_seed`` …), spread over ``workers`` processes.
 
     ``scenario``: a Scenario or a shipped name / path (passed to the workers as such).
     ``plan``: a list of domains for a fixed plan, or None for the receding-horizon planner.
+    ``rate_hz``: run the sampled-data diagram at that rate instead (``diagrams.sampled``; with
+    ``u_max`` the design for that bound, each worker computing it; ``plan`` None: the design's
+    plan, or ``plan_scenario``'s for the naive law); the records add outer exits, recoveries,
+    lost samples, the largest ‖u‖ and the smallest clearance.
     """
     if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
         raise InputError("n_runs", f"must be a positive integer, got {n_runs!r}")
     seeds = list(range(first_seed, first_seed + n_runs))
     doms = None if plan is None else list(getattr(plan, "domains", plan))
+    if rate_hz is not None and doms is not None:
+        doms = plan if hasattr(plan, "domains") else SimpleNamespace(domains=doms)
+    rate = None if rate_hz is None else (float(rate_hz), u_max)
     workers = max(1, min(int(workers), n_runs))
     if workers == 1:
-        return _drake_chunk((scenario, seeds, controller, doms, t_max, noise_period))
+        return _drake_chunk((scenario, seeds, controller, doms, t_max, noise_period, rate))
     chunks = [seeds[i::workers] for i in range(workers)]
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as ex:
         parts = list(
             ex.map(
                 _drake_chunk,
-                [(scenario, c, controller, doms, t_max, noise_period) for c in chunks],
+                [(scenario, c, controller, doms, t_max, noise_period, rate) for c in chunks],
             )
         )
     runs = [r for p in parts for r in p]
@@ -173,6 +232,185 @@ def batch_samples(scenario, plan, n_paths: int, seed: int, *, controller=None, t
         "termination": np.array([TERMINATION_NAMES[int(t)] for t in res.termination]),
         "wall_seconds": float(res.wall_seconds),
     }
+
+
+def sampled_batch_samples(scenario, n_paths: int, seed: int, *, design=None, plan=None, rate_hz=None,
+                          controller=None, t_max=None) -> dict:  # fmt: skip
+    """``n_paths`` runs of the batch engine's sampled mode: the ``design`` (its plan, law,
+    shell), or without one the naive law ``controller`` over ``plan`` at ``rate_hz``. Arrays of
+    arrival time (the sample time in the goal ball), switches, energy, termination names, outer
+    exits (entries of the samples into a recovery shell), lost runs, and the wall time."""
+    from srhc_drake import sampled_engine as se
+
+    kw = {} if t_max is None else {"t_max": float(t_max)}
+    if design is not None:
+        res = se.simulate_design(scenario, design, n_paths, seed, **kw)
+        n_dom = len(design.plan.domains)
+    else:
+        # the naive mode takes the rate and the time limit of a design object; only those
+        stub = SimpleNamespace(
+            rate_hz=float(rate_hz),
+            t_max=float(scenario.simulation.t_max if t_max is None else t_max),
+        )
+        res = se.simulate_design(
+            scenario, stub, n_paths, seed, mode="naive", plan=plan,
+            variant=scenario.check_controller(controller), **kw,
+        )  # fmt: skip
+        n_dom = len(plan.domains)
+    seg_ok = np.arange(res.seg_exit.shape[1])[None, :] < res.n_segments[:, None]
+    switches = np.where(seg_ok, res.seg_exit == 0, False).sum(axis=1)
+    return {
+        "arrival_time": res.arrival_time,
+        "switches": switches.astype(float),
+        "energy": res.energy,
+        "termination": np.array([se.TERMINATIONS[int(t)] for t in res.termination]),
+        "outer_exits": res.recovery_episodes.astype(float),
+        "lost": res.lost.astype(bool),
+        "wall_seconds": float(res.wall_seconds),
+        "domains": n_dom,
+    }
+
+
+def sampled_agreement_study(
+    scenario="paper_fig2",
+    *,
+    rate_hz: float = 100.0,
+    u_max: float | None = 10.0,
+    n_drake: int = 200,
+    n_batch: int = 10_000,
+    batch_seed: int = 2026,
+    controller: str | None = None,
+    workers: int = 2,
+    plan=None,
+    t_max: float | None = None,
+    keep_samples: bool = False,
+) -> dict:
+    """Drake's sampled-data diagram vs the batch engine's sampled mode (module docstring) at
+    ``rate_hz``: with ``u_max`` the design ``design_for_rate(scenario, rate_hz, u_max,
+    plan=plan)``, without it the naive law over ``plan`` (default ``plan_scenario``). Arrival
+    time and switches are the verdict (KS p > ``ALPHA``, |z| ≤ ``Z_MAX``); energy and outer exits
+    are reported beside it. Returns the JSON-ready record (``keep_samples``: with the two
+    arrival-time samples under ``samples``)."""
+    from srhc_drake.scenario import load_scenario
+
+    sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    design = None
+    td = time.perf_counter()
+    if u_max is not None:
+        from srhc_drake.sampled_design import design_for_rate
+
+        design = design_for_rate(sc, rate_hz, u_max, plan=plan)
+        plan_used = design.plan
+        variant = "design"
+    else:
+        from srhc_drake.domains import plan_scenario
+
+        plan_used = plan_scenario(sc) if plan is None else plan
+        variant = sc.check_controller(controller)
+    t0 = time.perf_counter()
+    b = sampled_batch_samples(
+        sc, n_batch, batch_seed, design=design, plan=plan_used, rate_hz=rate_hz,
+        controller=None if design is not None else variant, t_max=t_max,
+    )  # fmt: skip
+    t1 = time.perf_counter()
+    runs = drake_samples(
+        scenario if isinstance(scenario, str) else sc,
+        n_drake,
+        controller=None if design is not None else variant,
+        plan=plan,
+        workers=workers,
+        t_max=t_max,
+        rate_hz=rate_hz,
+        u_max=u_max,
+    )
+    t2 = time.perf_counter()
+    plan_key = [(tuple(np.round(d.center, 12)), d.eps, d.R) for d in plan_used.domains]
+    identical = [r["domains"] == plan_key[: len(r["domains"])] for r in runs]
+    d_arr = np.array([r["arrival_time"] for r in runs])
+    d_goal = np.array([r["termination"] == "goal" for r in runs])
+    b_goal = b["termination"] == "goal"
+    stats = {
+        "arrival_time": compare_samples(d_arr[d_goal], b["arrival_time"][b_goal]),
+        "switches": compare_samples(
+            np.array([r["switches"] for r in runs], float)[d_goal], b["switches"][b_goal]
+        ),
+    }
+    reported = {
+        "energy": compare_samples(
+            np.array([r["energy"] for r in runs])[d_goal], b["energy"][b_goal]
+        ),
+    }
+    if design is not None:  # excursions of the samples into a recovery shell, per run
+        reported["outer_exits"] = compare_samples(
+            np.array([r["outer_exits"] for r in runs], float), b["outer_exits"]
+        )
+    else:  # the naive law: the fraction of runs that a sample beyond an outer sphere ended
+        reported["outer_fraction"] = compare_samples(
+            np.array([r["termination"] == "outer" for r in runs], float),
+            (b["termination"] == "outer").astype(float),
+        )
+    sim = sum(r["sim_seconds"] for r in runs)
+    wall = sum(r["wall_seconds"] for r in runs)
+
+    def counts(terms) -> dict:
+        terms = np.asarray(terms)
+        return {k: int((terms == k).sum()) for k in ("goal", "outer", "timeout", "collision")}
+
+    record = {
+        "scenario": sc.name,
+        "controller": variant,
+        "rate_hz": float(rate_hz),
+        "u_max": None if u_max is None else float(u_max),
+        "risk_bound": None if design is None else float(design.risk_bound),
+        "alpha": ALPHA,
+        "z_max": Z_MAX,
+        "agrees": all(v["agrees"] for v in stats.values()),
+        "statistics": stats,
+        "reported": reported,
+        "drake": {
+            "runs": len(runs),
+            **counts([r["termination"] for r in runs]),
+            "collided": int(sum(r["min_clearance"] <= 0 for r in runs)),
+            "lost": int(sum(r["lost"] > 0 for r in runs)),
+            "largest_u": float(max(r["max_u"] for r in runs)),
+            "plan_followed": int(sum(identical)),
+            "real_time_factor_mean": sim / wall if wall > 0 else math.nan,
+            "seconds": t2 - t1,
+            "workers": workers,
+        },
+        "batch": {
+            "runs": int(n_batch),
+            "seed": int(batch_seed),
+            **counts(b["termination"]),
+            "lost": int(b["lost"].sum()),
+            "seconds": t1 - t0,
+            "engine_seconds": b["wall_seconds"],
+        },
+        "design_seconds": t0 - td,
+        "drake_runs": [
+            {
+                k: r[k]
+                for k in (
+                    "seed",
+                    "termination",
+                    "arrival_time",
+                    "switches",
+                    "energy",
+                    "outer_exits",
+                )
+            }
+            for r in runs
+        ],  # fmt: skip
+        "domains": len(plan_used.domains),
+        "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
+        "date": time.strftime("%Y-%m-%d %H:%M"),
+    }
+    if keep_samples:
+        record["samples"] = {
+            "drake_arrival_time": d_arr[d_goal].tolist(),
+            "batch_arrival_time": b["arrival_time"][b_goal].tolist(),
+        }
+    return record
 
 
 def discrete_monitoring_model(scenario, plan, n_paths, seed, h, variant, t_max=None) -> dict:
@@ -303,6 +541,8 @@ def agreement_study(
 
 
 def format_report(r: dict) -> str:
+    if "rate_hz" in r:
+        return _format_sampled(r)
     lines = [
         f"Drake vs batch engine on {r['scenario']} ({r['controller']}): "
         f"{r['drake']['runs']} Drake runs, {r['batch']['runs']} batch runs — "
@@ -333,6 +573,35 @@ def format_report(r: dict) -> str:
     return "\n".join(lines)
 
 
+def _format_sampled(r: dict) -> str:
+    bound = f"u_max = {r['u_max']:g}, proven risk bound {r['risk_bound']:.3g}" if r["u_max"] else (
+        "no input bound (naive law)")  # fmt: skip
+    d, b = r["drake"], r["batch"]
+    lines = [
+        f"Drake vs batch engine at {r['rate_hz']:g} Hz on {r['scenario']} ({r['controller']}, "
+        f"{bound}): {d['runs']} Drake runs, {b['runs']} batch runs — "
+        f"{'AGREE' if r['agrees'] else 'DISAGREE'}",
+        f"{'statistic':<14} {'Drake mean':>11} {'batch mean':>11} {'z (SE)':>8} {'KS p':>8}  agrees",
+    ]
+    rows = list(r["statistics"].items()) + [(k + "*", v) for k, v in r["reported"].items()]
+    for name, s in rows:
+        lines.append(
+            f"{name:<14} {s['mean_drake']:>11.4f} {s['mean_batch']:>11.4f} {s['z']:>8.2f} "
+            f"{s['ks_pvalue']:>8.3g}  {s['agrees']}"
+        )
+    lines.append(
+        f"Drake: {d['goal']} goal / {d['outer']} outer / {d['timeout']} timeout, {d['collided']} "
+        f"collided, {d['lost']} lost, largest ‖u‖ {d['largest_u']:.4g}, real-time factor "
+        f"{d['real_time_factor_mean']:.2f}, {d['seconds']:.0f} s on {d['workers']} workers"
+    )
+    lines.append(
+        f"batch: {b['goal']} goal / {b['outer']} outer / {b['timeout']} timeout / "
+        f"{b['collision']} collision, {b['lost']} lost, {b['seconds']:.1f} s"
+    )
+    lines.append("(* reported, not part of the verdict)")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="paper_fig2")
@@ -341,16 +610,29 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=2026, help="batch-engine seed")
     ap.add_argument("--fixed-plan", action="store_true")
+    ap.add_argument("--rate", type=float, default=None, help="control rate [Hz]: sampled-data")
+    ap.add_argument("--u-max", type=float, default=None, help="with --rate: the design's bound")
     ap.add_argument("--out", default="out/agreement/paper_fig2.json")
     args = ap.parse_args(argv)
-    r = agreement_study(
-        args.scenario,
-        n_drake=args.drake_runs,
-        n_batch=args.batch_runs,
-        batch_seed=args.seed,
-        workers=args.workers,
-        fixed_plan=args.fixed_plan,
-    )
+    if args.rate is not None:
+        r = sampled_agreement_study(
+            args.scenario,
+            rate_hz=args.rate,
+            u_max=args.u_max,
+            n_drake=args.drake_runs,
+            n_batch=args.batch_runs,
+            batch_seed=args.seed,
+            workers=args.workers,
+        )
+    else:
+        r = agreement_study(
+            args.scenario,
+            n_drake=args.drake_runs,
+            n_batch=args.batch_runs,
+            batch_seed=args.seed,
+            workers=args.workers,
+            fixed_plan=args.fixed_plan,
+        )
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as fh:
         json.dump(r, fh, indent=2)

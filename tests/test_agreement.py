@@ -55,3 +55,46 @@ def test_comparison_detects_a_shift(samples):
     a = np.array([r["arrival_time"] for r in drake])
     c = compare_samples(a + 2.0 * np.std(batch["arrival_time"]), batch["arrival_time"])
     assert not c["agrees"]
+
+
+# ------------------------------------------------------------------ at a control rate (issue 12)
+@pytest.fixture(scope="module")
+def sampled_study():
+    """paper_fig2 at 100 Hz, the sampled-data design for u_max = 10: 60 runs of the Drake
+    sampled-data diagram against 2000 runs of the batch engine's sampled mode."""
+    pytest.importorskip("srhc_drake.sampled_engine")
+    from analysis.agreement import sampled_agreement_study
+
+    return sampled_agreement_study(
+        "paper_fig2", rate_hz=100.0, u_max=10.0, n_drake=60, n_batch=2000, workers=1,
+        keep_samples=True,
+    )  # fmt: skip
+
+
+def test_sampled_drake_and_batch_engine_agree(sampled_study):
+    r = sampled_study
+    d = r["drake"]
+    assert d["runs"] == 60 and d["goal"] == 60 and d["collided"] == 0
+    assert d["plan_followed"] == 60  # every run went through the design's domains in order
+    assert d["largest_u"] <= 10.0 * (1 + 1e-12)
+    a = r["statistics"]["arrival_time"]
+    assert a["ks_pvalue"] > 0.01 and abs(a["z"]) <= 3.0, a
+    s = r["statistics"]["switches"]
+    assert s["constant"] and s["agrees"] and s["mean_drake"] == r["domains"]
+    # arrival times are sample times in both simulators
+    t = np.array([x["arrival_time"] for x in r["drake_runs"]]) * 100.0
+    assert np.allclose(t, np.round(t), atol=1e-9)
+    assert r["agrees"]
+
+
+def test_sampled_comparison_detects_a_delay(sampled_study):
+    """The same Drake arrival times delayed by 4 standard errors of the difference of means must
+    fail the comparison against the batch sample (the test can fail)."""
+    from analysis.agreement import compare_samples
+
+    r = sampled_study
+    a, b = (np.array(r["samples"][k]) for k in ("drake_arrival_time", "batch_arrival_time"))
+    assert a.size == 60 and b.size == 2000
+    shift = 4.0 * r["statistics"]["arrival_time"]["se_difference"]
+    assert compare_samples(a, b)["agrees"]
+    assert not compare_samples(a + shift, b)["agrees"]

@@ -19,6 +19,7 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.i
 def test_notebooks_exist():
     names = {p.stem for p in NOTEBOOKS}
     assert {"exit_problem", "monte_carlo", "bounded_inputs", "paper_example"} <= names
+    assert "sampled_control" in names
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
@@ -33,6 +34,8 @@ def test_committed_without_outputs(path):
 def test_notebook_runs_small(path, monkeypatch, tmp_path):
     if path.stem == "paper_example":
         pytest.importorskip("diagrams.navigation")
+    if path.stem == "sampled_control":
+        pytest.importorskip("srhc_drake.sampled_engine")
     monkeypatch.setenv("SRHC_NOTEBOOK_SMALL", "1")
     monkeypatch.setenv("MPLBACKEND", "Agg")
     book = nbformat.read(path, as_version=4)
