@@ -74,10 +74,14 @@ def make_plan_source(scenario, plan=None, seed: int | None = None):
     """The planner system's horizon source.
 
     ``plan=None``: the receding horizon of :mod:`srhc_drake.domains` for the scenario (replans at
-    every switch). A ``RecedingHorizon``-like object (``start``/``replan``): that one. A ``Plan``
+    every switch); with ``sensing.radius > 0`` the sensing one of :mod:`srhc_drake.sensing`. A ``RecedingHorizon``-like object (``start``/``replan``): that one. A ``Plan``
     (``.domains``) or a list of domains: the fixed sequence, no replanning.
     """
     goal, tol = scenario.goal_array, scenario.goal_tolerance
+    if plan is None and scenario.sensing.radius > 0:  # unknown obstacles (docs/sensing.md)
+        from srhc_drake.sensing import SensingRecedingHorizon
+
+        return RecedingHorizonSource(SensingRecedingHorizon(scenario, seed=seed), goal, tol)
     if plan is None:
         from srhc_drake import domains as _domains
 

@@ -1048,8 +1048,14 @@ class RecedingHorizonPlanner(LeafSystem):
     def _on_inner(self, context, event, state):
         h = self.horizon(context)
         x = np.array(self.x_port.Eval(context))
-        h = self._advance(self.source.next(h, x), x)
-        state.get_mutable_abstract_state(self._h_index).set_value(h)
+        try:
+            new = self._advance(self.source.next(h, x), x)
+        except PlanningError as exc:  # e.g. sensing: no domain ahead with what is known
+            state.get_mutable_abstract_state(self._h_index).set_value(
+                replace(h, failure=f"replan failed: {exc}")
+            )
+            return EventStatus.ReachedTermination(self, f"replan failed: {exc}")
+        state.get_mutable_abstract_state(self._h_index).set_value(new)
         return EventStatus.Succeeded()
 
     def _on_outer(self, context, event, state):

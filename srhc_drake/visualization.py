@@ -12,6 +12,11 @@
 * the robot (a sphere at the steered point) and the trajectory so far (a polyline),
 * with a ``body`` (a vehicle drawing of :mod:`srhc_drake.robot_bodies`), the vehicle itself at the
   pose read on the extra input port ``pose`` (e.g. the unicycle's disc and heading),
+* with sensing (``sensing.radius`` ρ > 0, docs/sensing.md): unknown obstacles faint and known
+  ones solid (the known set is recomputed from the reached ε-balls of the published horizon by
+  :class:`srhc_drake.sensing.Sensing`, the planner's own rule), the sensing circle (sphere in
+  3-D) of radius ρ around the robot, and the plan changing live: domains of a window that a
+  replan dropped before they became active are hidden,
 
 and updates them ``update_rate`` times per simulated second (a periodic publish event, plus a
 forced publish at initialization). Meshcat has no circle primitive: in 2-D circles are
@@ -53,6 +58,8 @@ _GOAL = Rgba(0.1, 0.3, 0.95, 1.0)
 _ROBOT = Rgba(0.05, 0.25, 0.85, 1.0)
 _TRAJ = Rgba(0.1, 0.4, 0.95, 1.0)
 _SAMPLES = Rgba(0.95, 0.55, 0.05, 1.0)
+_UNKNOWN = Rgba(0.35, 0.35, 0.38, 0.15)
+_SENSING = Rgba(0.1, 0.6, 0.3, 1.0)
 
 
 def circle_vertices(center, radius: float, n: int = CIRCLE_POINTS) -> np.ndarray:
@@ -117,6 +124,12 @@ class NavigationVisualizer(LeafSystem):
         self._trajectory: list[np.ndarray] = []
         self._recording = False
         self._record_t0 = 0.0
+        self.sensing = None
+        if float(getattr(getattr(scenario, "sensing", None), "radius", 0.0) or 0.0) > 0:
+            from srhc_drake.navigation import SphereWorld
+            from srhc_drake.sensing import Sensing
+
+            self.sensing = Sensing(SphereWorld.from_scenario(scenario), scenario.sensing.radius)
         self.draw_scene()
 
     # -------------------------------------------------------------- static scene
@@ -142,10 +155,15 @@ class NavigationVisualizer(LeafSystem):
             disk = RollPitchYaw(math.pi / 2, 0.0, 0.0)
             for j, o in enumerate(sc.obstacles):
                 p = f"{ROOT}/obstacles/{j}"
+                X = RigidTransform(disk, _embed(np.asarray(o.center)) + [0, 0.05, 0])
+                if self.sensing is not None:
+                    mc.SetObject(f"{ROOT}/unknown/{j}", Cylinder(o.radius, 0.01), _UNKNOWN)
+                    mc.SetTransform(f"{ROOT}/unknown/{j}", X)
                 mc.SetObject(p, Cylinder(o.radius, 0.01), _OBSTACLE)
-                mc.SetTransform(
-                    p, RigidTransform(disk, _embed(np.asarray(o.center)) + [0, 0.05, 0])
-                )
+                mc.SetTransform(p, X)
+            if self.sensing is not None:
+                ring = circle_vertices(np.zeros(2), self.sensing.radius)
+                mc.SetLine(f"{ROOT}/sensing", ring, 2.0, _SENSING)
             goal_ring = circle_vertices(sc.goal_array, sc.goal_tolerance)
             mc.SetLine(f"{ROOT}/goal", goal_ring, 3.0, _GOAL)
         else:
@@ -158,8 +176,16 @@ class NavigationVisualizer(LeafSystem):
                 mc.SetLine(f"{ROOT}/workspace/{k}", ring[perm] + c[:, None], 2.0, _WORKSPACE)
             for j, o in enumerate(sc.obstacles):
                 p = f"{ROOT}/obstacles/{j}"
+                X = RigidTransform(np.asarray(o.center, dtype=float))
+                if self.sensing is not None:
+                    mc.SetObject(f"{ROOT}/unknown/{j}", Sphere(o.radius), _UNKNOWN)
+                    mc.SetTransform(f"{ROOT}/unknown/{j}", X)
                 mc.SetObject(p, Sphere(o.radius), _OBSTACLE)
-                mc.SetTransform(p, RigidTransform(np.asarray(o.center, dtype=float)))
+                mc.SetTransform(p, X)
+            if self.sensing is not None:
+                mc.SetObject(
+                    f"{ROOT}/sensing", Sphere(self.sensing.radius), Rgba(0.1, 0.6, 0.3, 0.06)
+                )
             mc.SetObject(f"{ROOT}/goal", Sphere(sc.goal_tolerance), Rgba(0.1, 0.3, 0.95, 0.4))
             mc.SetTransform(f"{ROOT}/goal", RigidTransform(sc.goal_array))
             # look at the middle of start and goal from a distance that shows both
@@ -178,6 +204,15 @@ class NavigationVisualizer(LeafSystem):
         self._drawn.clear()
         self._active_path = None
         self._trajectory = []
+        self._window: list[str] = []
+        self._reached: set[str] = set()
+        if self.sensing is not None:
+            self.sensing.reset()
+            self._sensed = 0  # reached ε-balls sensed so far
+            self.sensing.sense(sc.start_array, 0.0)
+            for j in range(len(sc.obstacles)):
+                self._set_visible(f"{ROOT}/obstacles/{j}", bool(self.sensing.known[j]), 0.0)
+            mc.SetTransform(f"{ROOT}/sensing", RigidTransform(_embed(sc.start_array)))
 
     def _bounds(self):
         """Centre (x, z) and half height of the 2-D view: start, goal and obstacles, with a
@@ -236,8 +271,20 @@ class NavigationVisualizer(LeafSystem):
                     self._set_visible(f"{self._active_path}/active", False, t)
                 self._set_visible(f"{active}/active", True, t)
                 self._active_path = active
+            self._reached.add(active)
+            for p in self._window:  # dropped by a replan before it became active
+                if p not in paths and p not in self._reached:
+                    self._set_visible(p, False, t)
+            for p in paths:
+                if p not in self._window:
+                    self._set_visible(p, True, t)
+            self._window = paths
+            if self.sensing is not None:
+                self._sense(h, t)
         X = RigidTransform(_embed(x))
         moves = [(f"{ROOT}/robot", X)]
+        if self.sensing is not None:
+            moves.append((f"{ROOT}/sensing", X))
         if self.body is not None:
             pose = np.array(self.pose_port.Eval(context))
             moves.append((f"{ROOT}/vehicle", self.body.transform(pose)))
@@ -251,6 +298,21 @@ class NavigationVisualizer(LeafSystem):
             self.meshcat.SetLine(
                 f"{ROOT}/trajectory", np.asarray(self._trajectory).T.copy(), 2.0, _TRAJ
             )
+
+    def _sense(self, h, t: float) -> None:
+        """Sense with the ε-balls reached so far (every active domain of the history but the
+        current one) and show the obstacles that became known."""
+        reached = list(h.history[:-1])
+        if len(reached) < self._sensed:  # a new run (the planner restarted)
+            self.sensing.reset()
+            self.sensing.sense(self.scenario.start_array, 0.0)
+            self._sensed = 0
+            for j in range(self.sensing.known.size):
+                self._set_visible(f"{ROOT}/obstacles/{j}", bool(self.sensing.known[j]), t)
+        for d in reached[self._sensed :]:
+            for j in self.sensing.sense(d.center, d.eps):
+                self._set_visible(f"{ROOT}/obstacles/{j}", True, t)
+        self._sensed = len(reached)
 
     def draw_points(self, name: str, X, *, size: float | None = None, rgba=None) -> None:
         """Draw the points ``X`` (N, n) as a point cloud at ``/srhc/<name>`` (e.g. the sampled

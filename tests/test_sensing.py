@@ -153,3 +153,57 @@ def test_no_sensing_key_is_todays_behaviour():
     assert sc.sensing.radius == 0.0
     with pytest.raises(ValueError, match="sensing.radius"):
         sc.replace(sensing=SensingSettings(radius=-1.0))
+
+
+def _small_blocked_scene():
+    """paper_fig2's workspace with a short wall across the line from start to goal, sensed from
+    1.8: the first reference path runs into the wall (checked below)."""
+    sc = load_scenario("paper_fig2")
+    wall = [Ball([-1.0 + 0.7 * t, -2.0 - 0.7 * t], 0.45) for t in (-1.5, -0.75, 0, 0.75, 1.5)]
+    return sc.replace(obstacles=wall, sensing=SensingSettings(radius=1.8))
+
+
+def test_drake_run_whose_first_plan_is_blocked_reaches_the_goal():
+    """Drake's RecedingHorizonPlanner replans live with sensing: the run reaches the goal without
+    collision through the domains that plan_with_sensing predicts (the same at every run)."""
+    from diagrams.navigation import simulate
+
+    sc = _small_blocked_scene()
+    sp = plan_with_sensing(sc)
+    assert np.min(sp.truth.clearance(sp.generations[0].path.run())) < 0
+    assert sp.new_obstacle_replans >= 1
+    for seed in (1, 2):
+        r = simulate(sc, seed, t_max=60.0)
+        assert r.termination == "goal" and r.markov.min_clearance > 0
+        assert r.replans == len(sp.domains)
+        assert np.array_equal(np.array(r.waypoints), np.array([d.center for d in sp.domains]))
+
+
+def test_meshcat_draws_unknown_faint_known_solid_and_the_sensing_circle():
+    pytest.importorskip("msgpack")
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    from diagrams.navigation import simulate
+    from srhc_drake.visualization import ROOT
+    from tests.test_meshcat import _scene_messages
+
+    sc = _small_blocked_scene()
+    mc = Meshcat(MeshcatParams(host="localhost"))
+    simulate(sc, 1, meshcat=mc, t_max=60.0, record=True)
+    msgs = _scene_messages(mc.port())
+    objects = {m["path"] for m in msgs if m.get("type") == "set_object"}
+    assert {f"{ROOT}/sensing", f"{ROOT}/unknown/0", f"{ROOT}/obstacles/0"} <= objects
+    vis = {}
+    for m in msgs:
+        if m.get("type") == "set_property" and m.get("property") == "visible":
+            vis[m["path"]] = m["value"]
+    sp = plan_with_sensing(sc)
+    known = np.zeros(len(sc.obstacles), bool)
+    for g in sp.generations:
+        known[g.known] = True
+    for j in range(len(sc.obstacles)):  # the solid drawing is shown exactly for known ones
+        assert vis.get(f"{ROOT}/obstacles/{j}", True) == bool(known[j])
+    first = np.zeros(len(sc.obstacles), bool)
+    first[sp.generations[0].known] = True
+    assert known.any() and (known & ~first).any()  # some became known during the run
+    assert len(mc.StaticHtml()) > 10_000  # the replay page (visibility changes are recorded)
