@@ -399,8 +399,9 @@ def design_for_rate(
     ``scenario.simulation.t_max``); the shell w defaults to v Δ + 2 s √(nΔ) (about the reach of
     one period); the buffers are the smallest δ, δ_W with J · halfspace_passage(δ) ≤ ½ risk/K and
     ball_exit_bound(δ_W) ≤ ½ risk/K (J obstacles). When the start or the goal cannot keep those
-    buffers, the buffers are scaled down to what fits (``feasible`` is then False and the bound is
-    the one of the smaller buffers). The plan is :func:`srhc_drake.domains.plan_scenario` in the
+    buffers (their distance to the obstacles, less the clearance margin and the shell), the shell
+    first shrinks down to vΔ + s√(nΔ), then the buffers are cut to what fits (``feasible`` is then
+    False and the bound is the one of the smaller buffers). The plan is :func:`srhc_drake.domains.plan_scenario` in the
     world with obstacles inflated by δ + w and the workspace shrunk by δ_W + w (or ``plan`` when
     given: its domains are checked against the buffers). M_i from
     :func:`penalty_for_input_bound`.
@@ -439,6 +440,13 @@ def design_for_rate(
     need_goal = float(scenario.goal_tolerance) + 0.05 + m
     room_obs = min(c_start_obs - m - 0.02, c_goal_obs - need_goal) - w
     room_ws = min(c_start_ws - m - 0.02, c_goal_ws - need_goal) - w
+    if plan is None and shell is None and (delta > room_obs or delta_w > room_ws):
+        # not enough room: the shell shrinks first, down to w_min = vΔ + s√(nΔ)
+        w_min = float(v * dt + s * math.sqrt(n * dt))
+        w_new = max(w_min, w - max(delta - room_obs, delta_w - room_ws, 0.0))
+        room_obs += w - w_new
+        room_ws += w - w_new
+        w = w_new
     if plan is None and (delta > room_obs or delta_w > room_ws):
         feasible = False
         if room_obs <= 0 or room_ws <= 0:
@@ -447,8 +455,8 @@ def design_for_rate(
                 f"at the start or the goal",
                 condition="(14)",
             )
-        delta = min(delta, 0.9 * room_obs) if J else 0.0
-        delta_w = min(delta_w, 0.9 * room_ws)
+        delta = min(delta, room_obs) if J else 0.0
+        delta_w = min(delta_w, room_ws)
     if plan is None:
         world = _inflated(scenario, delta + w, delta_w + w)
         plan = plan_scenario(world.validate(), seed=seed)
