@@ -64,11 +64,18 @@ class DiffusionModel:
     matrix: list[list[float]] = field(default_factory=list)
 
 
+def default_spacing(workspace_radius: float) -> float:
+    """The waypoint spacing d used when ``planner.spacing`` is 0: min(1, R_W/10), so that a
+    small workspace gets waypoints (and domains) in proportion (1 in the 10-unit scenes)."""
+    return min(1.0, 0.1 * float(workspace_radius))
+
+
 @dataclass
 class PlannerSettings:
     """Settings of the deterministic planner and of the waypoint/domain construction.
 
-    spacing: d, the largest distance between consecutive waypoints (paper Section II).
+    spacing: d, the largest distance between consecutive waypoints (paper Section II); 0 (the
+        default) scales it with the workspace, d = min(1, R_W/10) (R_W the workspace radius).
     horizon: number of waypoints planned ahead at each receding-horizon step (Section IV).
     samples: candidate trajectories per randomized planning step ([16]).
     horizon_time, dt: length and time step of each sampled candidate trajectory.
@@ -81,7 +88,7 @@ class PlannerSettings:
     clearance_margin: distance kept between the ball B(x_i, R_i) and every obstacle (14).
     """
 
-    spacing: float = 1.0
+    spacing: float = 0.0
     horizon: int = 3
     samples: int = 64
     horizon_time: float = 1.0
@@ -99,7 +106,9 @@ class ControllerSettings:
     """The exit-time controller: ``variant`` (exact | paper | bounded | numerical), penalty ``M``
     of the bounded variant (Section VI), the grid of the numerical exit-problem solver, and the
     execution: ``rate_hz`` the control rate of a sampled-data controller (zero-order hold; 0 =
-    continuous time) and ``u_max`` its input bound ‖u‖ ≤ u_max (0 = none)."""
+    continuous time) and ``u_max`` its input bound ‖u‖ ≤ u_max (0 = none). ``time_penalty`` is the
+    running cost q ≥ 0 per second of the time-penalised law (docs/time_penalty.md): the law
+    minimises E[∫ (q + ½ uᵀa⁻¹u) dt] (0: energy alone, the paper's exit-time law)."""
 
     variant: str = "exact"
     M: float = 5.0
@@ -107,6 +116,7 @@ class ControllerSettings:
     grid_theta: int = 96
     rate_hz: float = 0.0
     u_max: float = 0.0
+    time_penalty: float = 0.0
 
 
 @dataclass
@@ -354,6 +364,8 @@ class Scenario:
             raise InputError("diffusion", "σσᵀ is singular (the exit problem needs it elliptic)")
 
         p = self.planner
+        if isinstance(p.spacing, int | float) and p.spacing == 0:  # scale with the workspace
+            p.spacing = default_spacing(self.workspace.radius)
         for name in ("spacing", "horizon_time", "dt", "eps_max", "R_max"):
             positive(f"planner.{name}", float(getattr(p, name)))
         if p.horizon < 1:
@@ -386,6 +398,13 @@ class Scenario:
                 raise InputError(f"controller.{name}", f"must be 0 (none) or positive, got {v}")
         if c.u_max > 0 and not c.rate_hz > 0:
             raise InputError("controller.u_max", "an input bound needs a control rate (rate_hz)")
+        q = float(c.time_penalty)
+        if not (math.isfinite(q) and q >= 0):
+            raise InputError("controller.time_penalty", f"must be 0 (none) or positive, got {q}")
+        if q > 0 and c.variant == "paper":
+            raise InputError(
+                "controller.time_penalty", "applies to the exact, bounded and numerical laws"
+            )
         if c.grid_r < 8 or c.grid_theta < 8:
             raise InputError("controller.grid_r", "numerical grid needs at least 8 points per axis")
         self.check_controller(c.variant)

@@ -35,7 +35,7 @@ is split into three systems that ``diagrams/navigation.py`` wires together:
     switch: the ``command`` output is [u, ½ uᵀ a⁻¹ u] from one Python call, split by a
     ``Demultiplexer`` in the diagram (``u`` alone is also an output port). It reads ``x`` and
     ``plan`` and outputs ``u`` from the variant ``exact`` | ``paper`` | ``bounded`` (penalty M)
-    through :mod:`srhc_drake.exit_problem` (``control_row`` on ``ExitLaw.params``, written into
+    through :mod:`srhc_drake.exit_problem` (``control_params`` on ``ExitLaw.params``, written into
     a buffer), or ``numerical`` through :mod:`srhc_drake.numerical_exit` (one tabulated
     solution per domain). The switching is driven by one witness function
     (``kPositiveThenNonPositive``, unrestricted-update callback), min(w_in, w_out) of the
@@ -112,7 +112,13 @@ from pydrake.systems.framework import (
 from pydrake.systems.primitives import AffineSystem, Multiplexer
 
 from srhc_drake.errors import InputError, PlanningError
-from srhc_drake.exit_problem import BOUNDED, ExitLaw, control_point, control_row
+from srhc_drake.exit_problem import (
+    BOUNDED,
+    ExitLaw,
+    check_time_penalty,
+    control_params,
+    control_point,
+)
 from srhc_drake.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString, Segment
 
 __all__ = [
@@ -486,7 +492,8 @@ class ControllerMode:
 @njit(cache=True, error_model="numpy")
 def closed_form_command(x, params, bounded, inv_s2, cmd):
     """cmd = [u(x), ½ uᵀ a⁻¹ u] for a = s² I, in one call: u = s² (d log g/dr)(x − c)/r from
-    ``exit_problem.control_row`` on ``ExitLaw.params`` (c_1..c_n, ε, R, s², variant code, M), and
+    ``exit_problem.control_params`` on ``ExitLaw.params`` (c_1..c_n, ε, R, s², variant code, M [, the
+    law table of a time penalty]), and
     ½ uᵀ a⁻¹ u = ½ |u|²/s² (the incremental cost L(x, u) after eq. (11)); ``inv_s2`` = 1/s².
 
     Beyond the outer sphere (only while the integrator isolates the outer-exit event) the bounded
@@ -494,15 +501,15 @@ def closed_form_command(x, params, bounded, inv_s2, cmd):
     """
     n = x.shape[0]
     c = params[:n]
-    eps, R, s2, code, M = params[n], params[n + 1], params[n + 2], int(params[n + 3]), params[n + 4]
+    R = params[n + 1]
     u = cmd[:n].reshape((1, n))
-    dl = control_row(x.reshape((1, n)), 0, c, eps, R, s2, code, M, u)
+    dl = control_params(x.reshape((1, n)), 0, params, u)
     if dl != dl and bounded:
         y = np.empty((1, n))
         f = R * (1.0 - 1e-12) / _distance(x, c)
         for k in range(n):
             y[0, k] = c[k] + (x[k] - c[k]) * f
-        control_row(y, 0, c, eps, R, s2, code, M, u)
+        control_params(y, 0, params, u)
     e = 0.0
     for k in range(n):
         e += cmd[k] * cmd[k]
@@ -570,6 +577,8 @@ class ExitTimeController(LeafSystem):
         accepted by ``numerical_exit.solve_annulus_exit_problem``.
     grid : (n_r, n_theta) of the numerical solver.
     x0 : the initial state (entry state of the first segment).
+    time_penalty : the running cost q ≥ 0 of the time-penalised law u = a ∇log ψ,
+        (L − q)ψ = 0 (``exit_problem``, ``numerical_exit``; docs/time_penalty.md); 0: today's law.
     """
 
     def __init__(
@@ -583,6 +592,7 @@ class ExitTimeController(LeafSystem):
         sigma=None,
         grid: tuple[int, int] = (48, 96),
         x0=None,
+        time_penalty: float = 0.0,
     ):
         super().__init__()
         a = np.asarray(a, dtype=float)
@@ -594,6 +604,9 @@ class ExitTimeController(LeafSystem):
             raise InputError("controller", f"unknown variant {variant!r}")
         self.M = M
         self.bounded = variant == "bounded"
+        self.time_penalty = check_time_penalty(time_penalty)
+        if self.time_penalty > 0 and variant == "paper":
+            raise InputError("time_penalty", "applies to the exact, bounded and numerical laws")
         self._a = a
         self._a_inv = np.linalg.inv(a)
         self._s2 = None
@@ -652,7 +665,13 @@ class ExitTimeController(LeafSystem):
         self._witnesses = [self.switch_witness]
 
     @classmethod
-    def from_scenario(cls, scenario, variant: str | None = None, M: float | None = None):
+    def from_scenario(
+        cls,
+        scenario,
+        variant: str | None = None,
+        M: float | None = None,
+        time_penalty: float | None = None,
+    ):
         variant = scenario.check_controller(variant)
         if M is None:
             M = scenario.controller.M
@@ -671,6 +690,7 @@ class ExitTimeController(LeafSystem):
             sigma=scenario.sigma_matrix(),
             grid=(scenario.controller.grid_r, scenario.controller.grid_theta),
             x0=scenario.start_array,
+            time_penalty=scenario.controller.time_penalty if time_penalty is None else time_penalty,
         )
 
     # ---------------------------------------------------------------- laws
@@ -690,6 +710,7 @@ class ExitTimeController(LeafSystem):
                 self._sigma,
                 n_r=self._grid[0],
                 n_theta=self._grid[1],
+                time_penalty=self.time_penalty,
             )
             law = _NumericalLaw(sol, self._a_inv)
         else:
@@ -701,6 +722,7 @@ class ExitTimeController(LeafSystem):
                     a=self._a,
                     variant=self.variant,
                     M=self.M,
+                    q=self.time_penalty,
                 )
             )
         self._laws[id(domain)] = (domain, law)

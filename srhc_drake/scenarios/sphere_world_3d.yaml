@@ -13,6 +13,6 @@ goal: [3.0, 3.0, 2.0]
 goal_tolerance: 0.2
 drift: {kind: zero}
 diffusion: {kind: scalar, scale: 0.7}
-planner: {k_rule: fewest_domains}
+planner: {k_rule: fewest_domains, spacing: 1.0}
 controller: {variant: exact, M: 5.0}
 seed: 3
