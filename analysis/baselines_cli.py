@@ -18,7 +18,6 @@ arrival time (mean ± SE, quantiles) and control energy ∫ ½ uᵀ a⁻¹ u dt 
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 from srhc_drake.errors import InputError
 
@@ -70,6 +69,7 @@ def run(args) -> int:
     if "skipped" in milp or "error" in milp:
         print(f"MILP [6]: {milp.get('skipped') or milp.get('error')}")
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(_json(result), indent=2))
+        from srhc_drake.outputs import write_text
+
+        write_text(args.json, json.dumps(_json(result), indent=2), "--json")
     return 0

@@ -214,9 +214,11 @@ def run(args: argparse.Namespace) -> int:
         "results": results,
     }
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(doc, indent=2, default=float))
+        from srhc_drake.outputs import write_text
+
+        write_text(args.json, json.dumps(doc, indent=2, default=float), "--json")
     if args.markdown:
-        Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.markdown).write_text(header + "\n\n" + table + "\n")
+        from srhc_drake.outputs import write_text
+
+        write_text(args.markdown, header + "\n\n" + table + "\n", "--markdown")
     return 0

@@ -203,21 +203,22 @@ def bounded_figure(rows):
 
 def save_all(folder, scenario, plan, studies, sweep_rows=None) -> list[str]:
     """Write fan.png, histograms.png, domain_energy.png (and bounded.png) into ``folder``."""
+    from srhc_drake.outputs import save_figure
+
     plt = _plt()
     out = Path(folder)
-    out.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, fig in (
         ("fan.png", fan_figure(scenario, plan, studies)),
         ("histograms.png", histogram_figure(studies)),
         ("domain_energy.png", domain_energy_figure(studies)),
     ):
-        fig.savefig(out / name, dpi=110)
+        save_figure(fig, out / name, "--png", dpi=110)
         plt.close(fig)
         paths.append(str(out / name))
     if sweep_rows:
         fig = bounded_figure(sweep_rows)
-        fig.savefig(out / "bounded.png", dpi=110)
+        save_figure(fig, out / "bounded.png", "--png", dpi=110)
         plt.close(fig)
         paths.append(str(out / "bounded.png"))
     return paths

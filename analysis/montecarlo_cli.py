@@ -35,6 +35,9 @@ from srhc_drake.errors import InputError
 
 CONTROLLERS = ("exact", "paper", "bounded", "numerical", "all")
 
+#: output flags checked by srhc_drake.cli before the study (--png is a directory of figures)
+OUTPUTS = {"png": ("dir", None)}
+
 
 def configure(parser) -> None:
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
@@ -258,8 +261,9 @@ def run(args) -> int:
             "bounded_sweep": rows,
             "figures": figures,
         }
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(doc, indent=1))
+        from srhc_drake.outputs import write_text
+
+        write_text(args.json, json.dumps(doc, indent=1), "--json")
         print(f"wrote {args.json}")
     ok = report.holds and all(
         s.collisions == 0

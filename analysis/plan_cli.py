@@ -19,13 +19,16 @@ from __future__ import annotations
 
 import json
 import time
-from pathlib import Path
 
 import numpy as np
 
 from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.outputs import FIGURE_SUFFIXES
 
 CONDS = ("(5)", "(14)", "(15)", "(16)", "(19)")
+
+#: output flags checked by srhc_drake.cli before planning (--png: a figure format)
+OUTPUTS = {"png": ("file", FIGURE_SUFFIXES)}
 
 
 def configure(parser) -> None:
@@ -109,11 +112,11 @@ def run(args) -> int:
 
     if args.json:
         doc = plan.to_json_dict(conditions=summary)
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(doc, indent=1))
+        from srhc_drake.outputs import write_text
+
+        write_text(args.json, json.dumps(doc, indent=1), "--json")
     if args.png:
         from srhc_drake.plotting import plot_plan
 
-        Path(args.png).parent.mkdir(parents=True, exist_ok=True)
         plot_plan(scenario, plan, args.png)
     return 0 if all(summary[c]["holds"] for c in summary) else 1

@@ -11,7 +11,6 @@ rows. Exit status 0 when every check holds, 1 otherwise, 2 on bad input.
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 from srhc_drake.errors import InputError
 
@@ -44,5 +43,7 @@ def run(args) -> int:
         f"({out['seconds']:.1f} s, tolerance {out['tolerance_se']:g} SE, seed {args.seed})"
     )
     if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=2))
+        from srhc_drake.outputs import write_text
+
+        write_text(args.json, json.dumps(out, indent=2), "--json")
     return 0 if out["all_hold"] else 1

@@ -42,19 +42,21 @@ def render_svg(dot_source: str, path) -> Path:
         raise InputError(
             "dot", "Graphviz `dot` is not installed (Debian: apt-get install graphviz)"
         )
+    from srhc_drake.outputs import write_bytes
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    proc = subprocess.run(
-        [exe, "-Tsvg", "-o", str(path)], input=dot_source.encode(), capture_output=True
-    )
+    proc = subprocess.run([exe, "-Tsvg"], input=dot_source.encode(), capture_output=True)
     if proc.returncode != 0:
         raise InputError("dot", f"dot failed: {proc.stderr.decode(errors='replace').strip()}")
+    if dot_source:  # an empty source only checks that dot runs
+        write_bytes(path, proc.stdout, "--svg")
     return path
 
 
 def run(args) -> int:
     import json
 
+    from srhc_drake.outputs import write_text
     from srhc_drake.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
@@ -69,10 +71,12 @@ def run(args) -> int:
     src = graphviz_source(scenario, controller=variant, meshcat=meshcat)
     svg = render_svg(src, args.svg)
     if args.dot:
-        Path(args.dot).write_text(src, encoding="utf-8")
+        write_text(args.dot, src, "--dot")
     print(f"wrote {svg}")
     if args.json:
-        Path(args.json).write_text(
-            json.dumps({"svg": str(svg), "dot": args.dot, "scenario": scenario.name}, indent=2)
+        write_text(
+            args.json,
+            json.dumps({"svg": str(svg), "dot": args.dot, "scenario": scenario.name}, indent=2),
+            "--json",
         )
     return 0

@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from srhc_drake.errors import InputError
+from srhc_drake.outputs import write_text
 
 VARIANTS = ("exact", "paper", "bounded", "numerical")
 
@@ -156,8 +157,10 @@ def draw_trajectory_png(path, scenario, result, plan=None) -> Path:
     )
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
+    from srhc_drake.outputs import save_figure
+
     path = Path(path)
-    fig.savefig(path)
+    save_figure(fig, path, "--out")
     plt.close(fig)
     return path
 
@@ -196,7 +199,6 @@ def run(args) -> int:
         return _run_sampled(args, scenario, rate, u_max)
     variant = scenario.check_controller(args.controller)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     meshcat = Meshcat(MeshcatParams(host="localhost"))
     if args.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", flush=True)
@@ -212,16 +214,15 @@ def run(args) -> int:
     report = build_report(result, scenario, vnav)
     report["build_seconds"] = build_seconds
     plan = rh.plan() if rh is not None else None
+    out.mkdir(parents=True, exist_ok=True)  # only now: a refused run leaves nothing behind
     png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan)
     html = nav.visualizer.save_html(out / "replay.html")
     report_path = out / "report.json"
     report["files"] = {"report": str(report_path), "trajectory": str(png), "replay": str(html)}
     text = json.dumps(report, indent=2, allow_nan=False)
-    report_path.write_text(text + "\n", encoding="utf-8")
+    write_text(report_path, text + "\n", "--out")
     if args.json:
-        jp = Path(args.json)
-        jp.parent.mkdir(parents=True, exist_ok=True)
-        jp.write_text(text + "\n", encoding="utf-8")
+        write_text(args.json, text + "\n", "--json")
     if args.summary:
         print(_summary(report))
     return 0
@@ -236,7 +237,6 @@ def _run_sampled(args, scenario, rate: float, u_max: float | None) -> int:
     if u_max is not None and args.controller not in (None, "bounded"):
         raise InputError("--controller", "with --u-max the controller is the sampled design's")
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     meshcat = Meshcat(MeshcatParams(host="localhost"))
     if args.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", flush=True)
@@ -273,16 +273,15 @@ def _run_sampled(args, scenario, rate: float, u_max: float | None) -> int:
     if design is not None:
         report["risk_bound"] = float(design.risk_bound)
         report["design"] = {k: v for k, v in design.to_dict().items() if k != "domains"}
+    out.mkdir(parents=True, exist_ok=True)  # only now: a refused run leaves nothing behind
     png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan)
     html = nav.visualizer.save_html(out / "replay.html")
     report_path = out / "report.json"
     report["files"] = {"report": str(report_path), "trajectory": str(png), "replay": str(html)}
     text = json.dumps(report, indent=2, allow_nan=False)
-    report_path.write_text(text + "\n", encoding="utf-8")
+    write_text(report_path, text + "\n", "--out")
     if args.json:
-        jp = Path(args.json)
-        jp.parent.mkdir(parents=True, exist_ok=True)
-        jp.write_text(text + "\n", encoding="utf-8")
+        write_text(args.json, text + "\n", "--json")
     if args.summary:
         print(_summary(report))
     return 0

@@ -6,7 +6,12 @@ and imported lazily, so that ``srhc --help`` is fast and the core package never 
 
 A sub-command module provides ``configure(parser)`` (adds its arguments) and ``run(args) -> int``.
 Bad input (``InputError``, ``PlanningError``, a missing file) is answered with one line on stderr
-that names the problem and the field, and exit status 2; no traceback.
+that names the problem and the field, and exit status 2; no traceback. Output paths (``--json``,
+``--markdown``, ``--svg``, ``--dot``, ``--png``, ``--out``; a module's ``OUTPUTS`` says which are
+directories and which suffixes a figure takes) are checked before the sub-command runs
+(:func:`srhc_drake.outputs.check_output`). Exit statuses (``srhc_drake.errors.EXIT_*``, documented
+in docs/exit_status.md): 0 ok, 1 a study ran but its certification failed, 2 bad input, 3
+interrupted or a resource lost (a full disk, a lost scheduler; a durable study resumes).
 """
 
 from __future__ import annotations
@@ -15,7 +20,24 @@ import argparse
 import importlib
 import sys
 
-from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
+    InputError,
+    PlanningError,
+    ResourceError,
+)
+
+#: output flags checked before every sub-command: attribute -> (kind, accepted suffixes or None);
+#: a sub-command module's ``OUTPUTS`` (same form) overrides or extends it
+OUTPUT_FLAGS: dict[str, tuple[str, tuple[str, ...] | None]] = {
+    "json": ("file", None),
+    "markdown": ("file", None),
+    "svg": ("file", None),
+    "dot": ("file", None),
+    "png": ("file", None),
+    "out": ("dir", None),
+}
 
 #: sub-command name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -45,7 +67,9 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         if only == name:
             module = importlib.import_module(module_name)
             module.configure(p)
-            p.set_defaults(_run=module.run)
+            p.set_defaults(
+                _run=module.run, _outputs={**OUTPUT_FLAGS, **getattr(module, "OUTPUTS", {})}
+            )
     return parser
 
 
@@ -56,18 +80,82 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
-        return 2
+        return EXIT_BAD_INPUT
+    previous = _sigterm_interrupts()
     try:
+        check_outputs(args)
         return int(args._run(args) or 0)
     except (InputError, PlanningError) as exc:
         print(f"srhc {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
+    except ResourceError as exc:
+        print(f"srhc {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except FileNotFoundError as exc:
-        print(f"srhc {args.command}: error: file not found: {exc.filename}", file=sys.stderr)
-        return 2
+        print(
+            f"srhc {args.command}: error: file not found: {_short(exc.filename)}", file=sys.stderr
+        )
+        return EXIT_BAD_INPUT
+    except OSError as exc:  # a write that failed after the checks (disk full: resumable)
+        import errno
+
+        what = f"{exc.strerror or exc}" + (f": {_short(exc.filename)}" if exc.filename else "")
+        print(f"srhc {args.command}: error: {what}", file=sys.stderr)
+        full = exc.errno in (errno.ENOSPC, errno.EDQUOT)
+        return EXIT_INTERRUPTED if full else EXIT_BAD_INPUT
+    except RecursionError:
+        print(f"srhc {args.command}: error: input nested too deeply", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        print(
+            f"srhc {args.command}: error: out of memory (reduce the sizes asked for)",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f"srhc {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+    finally:
+        _restore_sigterm(previous)
+
+
+def _short(text) -> str:
+    text = str(text)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def check_outputs(args) -> None:
+    """Check every output path of ``args`` before the sub-command computes anything."""
+    from srhc_drake.outputs import check_output
+
+    for attr, (kind, suffixes) in getattr(args, "_outputs", {}).items():
+        value = getattr(args, attr, None)
+        if isinstance(value, str):
+            check_output(value, "--" + attr.replace("_", "-"), kind=kind, suffixes=suffixes)
+
+
+def _sigterm_interrupts():
+    """SIGTERM is answered like Ctrl-C (exit status 3, a durable study keeps its chunks)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        return signal.signal(signal.SIGTERM, handler)
+    except (ValueError, OSError):
+        return None
+
+
+def _restore_sigterm(previous) -> None:
+    if previous is not None:
+        import signal
+
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -7,9 +7,29 @@ can answer bad input with one line that names the problem and the field, and exi
 ``PlanningError`` is raised when a valid scenario admits no plan that satisfies the paper's
 conditions (for example a corridor too narrow for condition (14)); its message names the waypoint
 and the violated condition. The command line treats it like bad input.
+
+``ResourceError`` is raised when a resource is lost mid-way (a full disk, a lost Dask scheduler);
+the command line answers it with one line and exit status 3 (``EXIT_INTERRUPTED``): what was
+finished is kept, and a durable study continues with ``--resume``.
+
+The exit statuses of ``srhc`` are defined here once (``EXIT_*``) and documented in
+``docs/exit_status.md``.
 """
 
 from __future__ import annotations
+
+# ---------------------------------------------------------------- process exit status of ``srhc``
+#: the command did what was asked (a study: it ran and certified the plan)
+EXIT_OK = 0
+#: a study ran to the end but the certification failed (a plan condition, a collision, an outer
+#: exit or a per-run verdict)
+EXIT_CERTIFICATION_FAILED = 1
+#: bad input: a flag, a scenario field, a plan file or an output path (InputError, PlanningError);
+#: nothing was computed or written
+EXIT_BAD_INPUT = 2
+#: interrupted (Ctrl-C, SIGTERM) or a resource lost mid-way (a full disk, a lost Dask scheduler):
+#: a study run with ``--out DIR`` keeps its finished chunks and continues with ``--resume``
+EXIT_INTERRUPTED = 3
 
 
 class InputError(ValueError):
@@ -36,3 +56,20 @@ class PlanningError(RuntimeError):
         self.waypoint = waypoint
         self.condition = condition
         super().__init__(message)
+
+
+class ResourceError(RuntimeError):
+    """A resource was lost or ran out mid-way (disk full, Dask scheduler gone); resumable.
+
+    Parameters
+    ----------
+    field:
+        What was lost, e.g. ``"--out"`` or ``"--scheduler"``.
+    message:
+        What happened and what to do, e.g. ``"disk full; free space and rerun with --resume"``.
+    """
+
+    def __init__(self, field: str, message: str):
+        self.field = field
+        self.message = message
+        super().__init__(f"{field}: {message}")

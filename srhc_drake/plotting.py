@@ -108,5 +108,7 @@ def plot_plan(scenario, plan, path=None, *, zoom: bool = True, title: str | None
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     if path is not None:
-        fig.savefig(path, dpi=130)
+        from srhc_drake.outputs import save_figure
+
+        save_figure(fig, path, "--png", dpi=130)
     return fig

@@ -121,6 +121,38 @@ CASES = {
     "directory as scenario": (None, ["plan", "{dir}"], None, "is a directory"),
     "/dev/null as scenario": (None, ["plan", "/dev/null"], None, "not a regular file"),
     "very long path": (None, ["plan", "/" + "a" * 5000 + ".yaml"], None, "File name too long"),
+    # output paths, checked before anything is computed (issue 14)
+    "json at a directory": (None, ["plan", "paper_fig2", "--json", "{dir}"], None,
+                            "--json: {dir} is a directory"),
+    "json under a regular file": (None, ["plan", "paper_fig2", "--json", "{afile}/x.json"], None,
+                                  "which is a file"),
+    "json at /dev/full": (None, ["plan", "paper_fig2", "--json", "/dev/full"], None,
+                          "--json: /dev/full is not a regular file"),
+    "png at /dev/full": (None, ["plan", "paper_fig2", "--png", "/dev/full"], None,
+                         "--png: /dev/full is not a regular file"),
+    "png unknown type": (None, ["plan", "paper_fig2", "--png", "x.weird"], None,
+                         "--png: unknown file type '.weird'"),
+    "png without type": (None, ["plan", "paper_fig2", "--png", "figure"], None,
+                         "unknown file type '(none)'"),
+    "long output path": (None, ["plan", "paper_fig2", "--json", "x" * 300 + ".json"], None,
+                         "--json: path too long"),
+    "montecarlo png at a file": (None, ["montecarlo", "paper_fig2", "--png", "{afile}"], None,
+                                 "--png: {afile} exists and is not a directory"),
+    "montecarlo out under a file": (None, ["montecarlo", "paper_fig2", "--out", "{afile}/s"], None,
+                                    "--out"),
+    "montecarlo json at a directory": (None, ["montecarlo", "paper_fig2", "--json", "{dir}"], None,
+                                       "is a directory"),
+    "verify json at /dev/full": (None, ["verify", "--json", "/dev/full"], None, "--json"),
+    "baselines json under a file": (None, ["baselines", "paper_fig2", "--json", "{afile}/b.json"],
+                                    None, "--json"),
+    "bench markdown at a directory": (None, ["bench", "--markdown", "{dir}"], None, "--markdown"),
+    "diagram svg at a directory": (None, ["diagram", "paper_fig2", "--svg", "{dir}"], None,
+                                   "--svg"),
+    "diagram dot at /dev/full": (None, ["diagram", "paper_fig2", "--svg", "x.svg", "--dot",
+                                        "/dev/full"], None, "--dot"),
+    "run out at a file": (None, ["run", "paper_fig2", "--out", "{afile}"], None,
+                          "--out: {afile} exists and is not a directory"),
+    "run json at /dev/full": (None, ["run", "paper_fig2", "--json", "/dev/full"], None, "--json"),
 }  # fmt: skip
 
 
@@ -133,15 +165,29 @@ def _argv(case, tmp_path):
     if file_text is not None:
         plan.write_text(file_text)
     (tmp_path / "adir.yaml").mkdir(exist_ok=True)
-    return [a.format(scen=scen, file=plan, dir=tmp_path / "adir.yaml") for a in argv]
+    (tmp_path / "afile").write_text("x")
+    return [_fill(a, tmp_path) for a in argv]
+
+
+def _fill(text: str, tmp_path) -> str:
+    return text.format(
+        scen=tmp_path / "scenario.yaml", file=tmp_path / "plan.json", dir=tmp_path / "adir.yaml",
+        afile=tmp_path / "afile",
+    )  # fmt: skip
+
+
+def _tree(root) -> set:
+    return {str(p.relative_to(root)) for p in root.rglob("*")}
 
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_bad_input_one_line_exit_2(name, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     case = CASES[name]
+    argv = _argv(case, tmp_path)
+    before = _tree(tmp_path)
     try:
-        rc = main(_argv(case, tmp_path))
+        rc = main(argv)
     except SystemExit as exc:  # argparse usage errors
         rc = exc.code
     err = capsys.readouterr().err
@@ -149,7 +195,8 @@ def test_bad_input_one_line_exit_2(name, tmp_path, capsys, monkeypatch):
     assert rc == 2, err
     assert len(lines) == 1, err
     assert "Traceback" not in err
-    assert case[3] in lines[0], lines[0]
+    assert _fill(case[3], tmp_path) in lines[0], lines[0]
+    assert _tree(tmp_path) == before  # nothing left behind
     assert lines[0].startswith(f"srhc {case[1][0]}: error: ")
     assert len(lines[0]) < 400, lines[0]  # never a huge value repeated back
 
