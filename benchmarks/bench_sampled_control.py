@@ -9,8 +9,10 @@ Measures, on this machine:
   discrete update (read x, the compiled law with its bound, write the held command; the ``u`` output is the discrete state, so reading it costs no Python
   call). The simulator's own cost of a step with a periodic discrete update is measured in the
   same run with a C++ ``ZeroOrderHold`` at the same period and subtracted: the row is the
-  controller's cost per sample (update + output), goal ≤ 5 µs (issue 12). Medians of
-  ``repeats`` alternated blocks.
+  controller's cost per sample (update + output), goal ≤ 5 µs (issue 12). Beside it the floor
+  of any Python controller: an empty periodic update with the same state groups (pydrake's
+  call into Python and the copies of the discrete state). Medians of ``repeats`` alternated
+  blocks.
 * **compiled sample step** — ``sample_step`` (energy, decision, the design's command
   ``sampled_design.sampled_control_point``) called from Python with the same arguments: the
   compiled part of the update.
@@ -34,6 +36,7 @@ from types import SimpleNamespace
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import ZeroOrderHold
 
 from srhc_drake.domains import Domain
@@ -68,6 +71,22 @@ def _controller() -> SampledExitTimeController:
     return SampledExitTimeController(2, np.eye(2), None, [0.0, 0.0], rate_hz=RATE, design=_design())
 
 
+class _EmptyUpdate(LeafSystem):
+    """The floor of a Python controller: a periodic discrete update that reads nothing and
+    writes nothing, with the controller's input and state groups."""
+
+    def __init__(self, like: SampledExitTimeController):
+        super().__init__()
+        self.x_port = self.DeclareVectorInputPort("x", 2)
+        ctx = like.CreateDefaultContext()
+        for g in range(ctx.num_discrete_state_groups()):
+            self.DeclareDiscreteState(ctx.get_discrete_state(g).get_value().copy())
+        self.DeclarePeriodicDiscreteUpdateEvent(1.0 / RATE, 0.0, self._update)
+
+    def _update(self, context, discrete_state):
+        return None
+
+
 def _per_step_us(system, fix, samples: int) -> float:
     """µs per periodic step of ``system`` alone in a Simulator (input fixed by ``fix``)."""
     sim = Simulator(system)
@@ -83,13 +102,16 @@ def _per_step_us(system, fix, samples: int) -> float:
 def run(samples: int = 20_000, repeats: int = 7, switches: int = 2_000, runs: int = 3) -> dict:
     ctrl = _controller()
     zoh = ZeroOrderHold(1.0 / RATE, 2)
-    ctrl_us, base_us = [], []
+    empty = _EmptyUpdate(ctrl)
+    ctrl_us, base_us, empty_us = [], [], []
     for _ in range(repeats):
         ctrl_us.append(_per_step_us(ctrl, lambda c: ctrl.x_port.FixValue(c, X_HOLD), samples))
         base_us.append(
             _per_step_us(zoh, lambda c: zoh.get_input_port().FixValue(c, X_HOLD), samples)
         )
+        empty_us.append(_per_step_us(empty, lambda c: empty.x_port.FixValue(c, X_HOLD), samples))
     per_sample = statistics.median(np.subtract(ctrl_us, base_us))
+    floor = statistics.median(np.subtract(empty_us, base_us))
 
     # the compiled part, called from Python
     ctx = ctrl.CreateDefaultContext()
@@ -132,6 +154,8 @@ def run(samples: int = 20_000, repeats: int = 7, switches: int = 2_000, runs: in
         {"name": "  simulator step with a periodic update (C++ ZeroOrderHold, subtracted)",
          "value": statistics.median(base_us), "unit": "µs", "paper": None, "goal": None,
          "better": "lower"},
+        {"name": "  floor: an empty Python periodic update with the same state (subtracted ZOH)",
+         "value": floor, "unit": "µs", "paper": None, "goal": None, "better": "lower"},
         {"name": "  compiled sample_step from Python", "value": kernel, "unit": "µs",
          "paper": None, "goal": None, "better": "lower"},
         {"name": "sampled controller, a switching sample (EvalUniquePeriodicDiscreteUpdate)",
@@ -145,7 +169,9 @@ def run(samples: int = 20_000, repeats: int = 7, switches: int = 2_000, runs: in
         "samples": samples,
         "controller_step_us": ctrl_us,
         "baseline_step_us": base_us,
+        "empty_update_step_us": empty_us,
         "per_sample_us": per_sample,
+        "empty_update_us": floor,
         "kernel_us": kernel,
         "switch_us": switch_us,
         "real_time_factor": rtf,

@@ -310,6 +310,9 @@ class SampledExitTimeController(LeafSystem):
         self._record_index = self.DeclareDiscreteState(capacity * self._row)
 
         self.x_port = self.DeclareVectorInputPort("x", n)
+        # plain ints and a bound method for the fast path (no index conversion per call)
+        self._eval_x = self.x_port.Eval
+        self._u_group, self._mode_group = int(self._u_index), int(self._mode_index)
         self.u_port = self.DeclareStateOutputPort("u", self._u_index)
         self.plan_port = self.DeclareAbstractOutputPort(
             "plan",
@@ -472,9 +475,9 @@ class SampledExitTimeController(LeafSystem):
     # ----------------------------------------------------------------- sample
     def _on_sample(self, context, discrete_state):
         # the fast path: one input evaluation, two state views, one compiled call
-        x = self.x_port.Eval(context)
-        cmd = discrete_state.get_mutable_value(self._u_index)
-        mode = discrete_state.get_mutable_value(self._mode_index)
+        x = self._eval_x(context)
+        cmd = discrete_state.get_mutable_value(self._u_group)
+        mode = discrete_state.get_mutable_value(self._mode_group)
         code = sample_step(x, context.get_time(), cmd, mode)
         if code == HOLD:
             return None
