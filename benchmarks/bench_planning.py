@@ -16,7 +16,11 @@ Measures, on this machine, in one process after a warm-up (numba kernels loaded)
   of :func:`srhc_drake.worlds.random_scenario` with 24 obstacles in 2-D and 15 spheres in 3-D
   (one world per seed, seeds ``1..worlds``; goal ≤ 150 ms), median and p99; beside them, in the
   same run, the spurious-minimum search (:func:`srhc_drake.navigation.choose_k`) that the previous
-  rule ran before its ladder of plans, for the ratio.
+  rule ran before its ladder of plans, for the ratio;
+* replanning with sensing (:mod:`srhc_drake.sensing`): random 2-D worlds with 20 obstacles,
+  sensing radius 3, every switch of :func:`srhc_drake.sensing.plan_with_sensing` replayed; the
+  replans after a newly sensed obstacle (a new navigation function, path and first domain;
+  goal ≤ 5 ms median, ≤ 20 ms p99) and all replans, median and p99.
 
 Wall-clock medians (``time.perf_counter``) are the figures; process CPU-time medians are kept as
 details (they are less sensitive to other load on a shared machine).
@@ -161,6 +165,54 @@ def new_world(repeats: int = 11, worlds: int = 12) -> tuple[dict, list]:
     return out, rows
 
 
+def sensing_replans(worlds: int = 12) -> tuple[dict, list]:
+    """Replan times with sensing (module docstring): details and rows."""
+    import dataclasses
+
+    from srhc_drake.errors import PlanningError
+    from srhc_drake.scenario import SensingSettings
+    from srhc_drake.sensing import plan_with_sensing
+    from srhc_drake.worlds import random_scenario
+
+    new, every, arrived, failed = [], [], 0, 0
+    for seed in range(1, worlds + 1):
+        sc = dataclasses.replace(
+            random_scenario(seed, 2, 20), sensing=SensingSettings(radius=3.0)
+        ).validate()
+        try:
+            sp = plan_with_sensing(sc)
+        except PlanningError:
+            failed += 1
+            continue
+        arrived += sp.reached_goal
+        new += sp.new_obstacle_seconds
+        every += sp.replan_seconds
+    nm, n99 = _quantiles(new)
+    am, a99 = _quantiles(every)
+    out = {
+        "sensing_replans": {
+            "new_obstacle_replan_ms": nm * 1e3,
+            "new_obstacle_replan_p99_ms": n99 * 1e3,
+            "new_obstacle_replans": len(new),
+            "replan_ms": am * 1e3,
+            "replan_p99_ms": a99 * 1e3,
+            "replans": len(every),
+            "worlds": worlds,
+            "reached_goal": arrived,
+            "no_plan": failed,
+        }
+    }
+    rows = [
+        {"name": "replan after a newly sensed obstacle, 2-D, 20 obstacles (median)",
+         "value": nm * 1e3, "unit": "ms", "goal": 5.0, "better": "lower"},
+        {"name": "replan after a newly sensed obstacle, 2-D, 20 obstacles (p99)",
+         "value": n99 * 1e3, "unit": "ms", "goal": 20.0, "better": "lower"},
+        {"name": "any sensing replan, 2-D, 20 obstacles (median)",
+         "value": am * 1e3, "unit": "ms", "better": "lower"},
+    ]  # fmt: skip
+    return out, rows
+
+
 def _time_replans(scenario, plan, repeats):
     wall, cpu = [], []
     e = np.zeros(plan.n)
@@ -251,6 +303,9 @@ def run(repeats: int = 30, cold_repeats: int = 5, others: bool = True, worlds: i
     nw, nw_rows = new_world(repeats=max(3, repeats // 3), worlds=worlds)
     out.update(nw)
     rows.extend(nw_rows)
+    sr, sr_rows = sensing_replans(worlds=worlds)
+    out.update(sr)
+    rows.extend(sr_rows)
     out["rows"] = rows
     return out
 

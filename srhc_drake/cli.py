@@ -48,6 +48,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "montecarlo": ("analysis.montecarlo_cli", "Monte Carlo certification of a scenario"),
     "bench": ("analysis.bench_cli", "run every benchmark and write a table"),
     "baselines": ("analysis.baselines_cli", "exit-time controller vs tracking and MILP baselines"),
+    "sensing": ("analysis.sensing_cli", "Monte Carlo study of a scene with unknown obstacles"),
 }
 
 

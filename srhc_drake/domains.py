@@ -873,6 +873,43 @@ def _trial(scenario, seed, world, k, options, bound):
     return rh, c
 
 
+def _no_plan_error(scenario, trials, last_error) -> PlanningError:
+    """The error when no exponent admits a plan: the trial that placed the most waypoints, and,
+    when it failed next to the goal, the numbers of the goal domain that collide ((14)–(15))."""
+    failed = [t for t in trials if t.get("waypoint") is not None]
+    best = max(failed, key=lambda t: t["waypoint"]) if failed else None
+    msg = f"no navigation-function exponent k in {list(_nv.K_LADDER)} admits a plan; "
+    msg += (
+        f"the furthest attempt (k = {best['k']}): {best['result']}"
+        if best
+        else f"last: {last_error}"
+    )
+    s = scenario.planner
+    world = SphereWorld.from_scenario(scenario)
+    cg = float(world.clearance(world.goal))
+    tol = float(scenario.goal_tolerance)
+    Rg = min(s.R_max, cg - s.clearance_margin)
+    cp = s.clearance_margin + 0.25 * s.spacing
+    im = 0.01  # RecedingHorizon's default inclusion margin
+    # the last waypoint x_{N−1} is a reference-path point (clearance ≥ cp) within R_N − im of the
+    # goal, and (15) needs ε_{N−1} ≤ (R_N − tol)/2 − im
+    if cg < cp + s.spacing or (Rg - tol) / 2 - im < 0.25 * s.eps_max:
+        msg += (
+            f". Near the goal: its clearance is {cg:.4g}, so R_N ≤ min(R_max {s.R_max:g}, "
+            f"{cg:.4g} − clearance_margin {s.clearance_margin:g}) = {Rg:.4g}; (15) needs "
+            f"goal_tolerance {tol:g} + ε_(N−1) + {im:g} ≤ d_N ≤ {Rg:.4g} − ε_(N−1) − {im:g}, "
+            f"so ε_(N−1) ≤ {max((Rg - tol) / 2 - im, 0):.3g} and d_N ≤ {Rg - im:.4g}, while the "
+            f"reference path keeps {cp:.4g} (clearance_margin + spacing {s.spacing:g}/4) from "
+            "the obstacles: a goal this close to an obstacle leaves little room; move it, or "
+            "lower goal_tolerance, clearance_margin or spacing"
+        )
+    return PlanningError(
+        msg,
+        waypoint=(best or {}).get("waypoint", getattr(last_error, "waypoint", None)),
+        condition=(best or {}).get("condition", getattr(last_error, "condition", None)),
+    )
+
+
 def _trial_order(k0: int):
     """Exponents of :data:`K_LADDER` in the order :func:`_select` tries them: ``k0``, then up,
     then down (each direction a generator, so that the caller can stop it)."""
@@ -941,12 +978,7 @@ def _select(scenario, seed, options):
         if rule == "smallest" and best is not None:
             break
     if best is None:
-        raise PlanningError(
-            f"no navigation-function exponent k in {list(_nv.K_LADDER)} admits a plan; "
-            f"last: {last_error}",
-            waypoint=getattr(last_error, "waypoint", None),
-            condition=getattr(last_error, "condition", None),
-        )
+        raise _no_plan_error(scenario, trials, last_error)
     _, k, c, rh = best
     nav = rh.nav
     ev = {

@@ -380,9 +380,21 @@ class PathPlanner:
             lps.append(fn)
             x, fx = xn, fn
         if not pts:
+            _, g = self.nav.log_value_and_gradient(p[None, :])
+            gn = float(np.linalg.norm(g[0]))
+            c = float(self.world.clearance(p))
+            dg = float(np.linalg.norm(p - self.world.goal))
+            if gn * max(dg, 1e-12) < 1e-6:  # ∇log φ ≈ 0 on the scale of the distance to the goal
+                why = f"a critical point of the navigation function (‖∇log φ‖ = {gn:.3g})"
+            else:
+                why = (
+                    f"‖∇log φ‖ = {gn:.3g} is not small: every descent step of φ comes closer to an "
+                    f"obstacle or the boundary than the path clearance {self.path_clearance:.4g} "
+                    f"(clearance_margin {self.margin:g} + spacing/4) allows; the clearance here is "
+                    f"{c:.4g}, {dg:.4g} from the goal"
+                )
             raise PlanningError(
-                f"the reference path is stuck at {np.round(p, 4).tolist()} "
-                "(a critical point of the navigation function)",
+                f"the reference path is stuck at {np.round(p, 4).tolist()}: {why}",
                 condition="path",
             )
         self._append(np.array(pts), np.array(lps))

@@ -172,6 +172,7 @@ class SensingRecedingHorizon(RecedingHorizon):
         self.new_obstacle_replans = 0
         self.replan_seconds: list[float] = []
         self.fresh_seconds: list[float] = []  # the replans that made a new generation
+        self.new_obstacle_seconds: list[float] = []  # ... because a new obstacle was sensed
 
     @property
     def knowledge_version(self) -> int:
@@ -249,6 +250,7 @@ class SensingRecedingHorizon(RecedingHorizon):
         self.replans = self.new_obstacle_replans = 0
         self.replan_seconds = []
         self.fresh_seconds = []
+        self.new_obstacle_seconds = []
         self.generation = 0
         self.sensing.sense(x0, 0.0)
         return self._fresh(x0, 0.0)
@@ -277,6 +279,8 @@ class SensingRecedingHorizon(RecedingHorizon):
             self.generation += 1
             window = self._fresh(dom.center, dom.eps)
             self.fresh_seconds.append(time.perf_counter() - t0)
+            if new.size:
+                self.new_obstacle_seconds.append(time.perf_counter() - t0)
         self.replan_seconds.append(time.perf_counter() - t0)
         return window
 
@@ -319,6 +323,7 @@ class SensingPlan:
     new_obstacle_replans: int
     replan_seconds: list[float]
     fresh_seconds: list[float]
+    new_obstacle_seconds: list[float]
     sensed_centers: np.ndarray
     sensed_radii: np.ndarray
     reached_goal: bool
@@ -468,6 +473,7 @@ def plan_with_sensing(
         new_obstacle_replans=rh.new_obstacle_replans,
         replan_seconds=list(rh.replan_seconds),
         fresh_seconds=list(rh.fresh_seconds),
+        new_obstacle_seconds=list(rh.new_obstacle_seconds),
         sensed_centers=rh.sensing.centers.copy(),
         sensed_radii=rh.sensing.radii.copy(),
         reached_goal=is_goal(domains[-1]),

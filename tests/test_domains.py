@@ -191,3 +191,16 @@ def test_plan_in_a_random_world_is_certified(n, count, seed):
     ev = plan.navigation
     assert ev["selection"][0]["k"] == ev["k_start"] <= max(ev["kappa_max"], 1.0)
     assert plan.k in K_LADDER
+
+
+def test_goal_next_to_an_obstacle_names_the_numbers_that_collide():
+    """A goal 0.3 from an obstacle: no plan, and the error states the goal's clearance, the
+    bound it puts on R_N, the (15) window for d_N and the path clearance."""
+    sc = load_scenario("paper_fig2")
+    sc = sc.replace(obstacles=[Ball([0.0, 0.8], 0.5), *sc.obstacles])
+    with pytest.raises(PlanningError) as err:
+        plan_scenario(sc)
+    msg = str(err.value)
+    assert "furthest attempt" in msg and "its clearance is 0.3" in msg
+    assert "R_N ≤ min(R_max 3, 0.3 − clearance_margin 0.02) = 0.28" in msg
+    assert "d_N ≤ 0.27" in msg and "keeps 0.27" in msg

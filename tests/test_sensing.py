@@ -207,3 +207,31 @@ def test_meshcat_draws_unknown_faint_known_solid_and_the_sensing_circle():
     first[sp.generations[0].known] = True
     assert known.any() and (known & ~first).any()  # some became known during the run
     assert len(mc.StaticHtml()) > 10_000  # the replay page (visibility changes are recorded)
+
+
+def test_sensing_study_cli_small(tmp_path, capsys):
+    """``srhc sensing`` at a small size: the study beside the full-knowledge plan, JSON written;
+    a scenario without sensing is bad input (exit status 2)."""
+    import json
+
+    import yaml
+
+    from srhc_drake.cli import main
+
+    sc = _small_blocked_scene()
+    doc = dataclasses.asdict(sc)
+    path = tmp_path / "blocked.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    out = tmp_path / "study.json"
+    rc = main(["sensing", str(path), "--runs", "300", "--drake-runs", "1", "--json", str(out)])
+    assert rc == 0
+    res = json.loads(out.read_text())
+    sp = res["sensing_plan"]
+    assert sp["certified"] and sp["reached_goal"] and sp["new_obstacle_replans_per_run"] >= 1
+    for key in ("sensing_batch", "full_knowledge_batch", "drake"):
+        b = res[key]
+        assert b["collisions"]["count"] == 0 and b["outer_exits"]["count"] == 0
+        assert b["arrivals"]["count"] + b["timeouts"]["count"] == b["runs"]
+    assert res["drake"]["runs_through_predicted_domains"] == 1
+    assert "full" in capsys.readouterr().out
+    assert main(["sensing", "paper_fig2", "--runs", "10"]) == 2

@@ -46,7 +46,7 @@ start: [-6.0, 0.0, 0.0]
 goal: [6.0, 0.0, 0.0]
 goal_tolerance: 0.2
 drift: {kind: zero}
-diffusion: {kind: scalar, scale: 0.7}
+diffusion: {kind: scalar, scale: 1.0}
 planner: {spacing: 1.0}
 controller: {variant: exact, M: 5.0}
 sensing: {radius: 3.0}

@@ -1,0 +1,50 @@
+"""``srhc sensing SCENARIO``: Monte Carlo study of a scene with sensing (unknown obstacles).
+
+Runs :func:`analysis.sensing_study.sensing_study`: the domains of the sensing receding horizon
+(replayed switches, certified against every obstacle), ``--runs`` batch runs of the exact law over
+them beside the full-knowledge plan of the same scene (same seed), and ``--drake-runs`` runs of the
+Drake diagram that replans live. ``--json PATH`` writes the whole result. Exit status 0 when the
+sensing plan is certified and no batch or Drake run collides or leaves through an outer sphere,
+1 otherwise, 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from srhc_drake.errors import InputError
+
+
+def configure(parser) -> None:
+    parser.add_argument("scenario", help="shipped scenario name or YAML path (with sensing)")
+    parser.add_argument("--runs", type=int, default=10_000, help="batch runs (default 10000)")
+    parser.add_argument("--drake-runs", type=int, default=0, help="Drake runs (default 0)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
+    parser.add_argument("--json", metavar="PATH", help="write the study as JSON")
+
+
+def run(args) -> int:
+    from analysis.sensing_study import format_study, sensing_study
+    from srhc_drake.scenario import load_scenario
+
+    if args.runs < 1:
+        raise InputError("--runs", f"must be at least 1, got {args.runs}")
+    if args.drake_runs < 0:
+        raise InputError("--drake-runs", f"must be non-negative, got {args.drake_runs}")
+    if args.seed < 0:
+        raise InputError("--seed", f"must be non-negative, got {args.seed}")
+    sc = load_scenario(args.scenario)
+    if not sc.sensing.radius > 0:
+        raise InputError("sensing.radius", "the scenario has no sensing (radius 0: all known)")
+    out = sensing_study(sc, runs=args.runs, drake_runs=args.drake_runs, seed=args.seed)
+    print(format_study(out))
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(out, indent=2, default=float))
+    ok = out["sensing_plan"]["certified"] and out["sensing_batch"] is not None
+    for key in ("sensing_batch", "drake"):
+        b = out[key]
+        if b is not None:
+            ok &= b["collisions"]["count"] == 0 and b["outer_exits"]["count"] == 0
+    return 0 if ok else 1

@@ -1,0 +1,199 @@
+"""Monte Carlo study of a scene with sensing beside the full-knowledge plan of the same scene.
+
+:func:`sensing_study` (docs/sensing.md):
+
+1. :func:`srhc_drake.sensing.plan_with_sensing` replays the switches with sensing: the sequence of
+   domains every run of the exact law goes through (the planner senses with the reached ε-ball,
+   so the sequence does not depend on the run), with its replans and generations, and its
+   certificate ((14) against every obstacle, known or not; (5), (15), (16), segments; (19) per
+   generation; containment in the sensed balls);
+2. the batch engine runs ``runs`` paths of the exact law over that sequence, measuring each path's
+   clearance to **every** obstacle of the world: collisions (clearance < 0), outer exits,
+   time-outs (``t_max``), arrivals, arrival time and control energy of the arrivals;
+3. the same, in the same study (same seed), over the full-knowledge plan
+   (:func:`srhc_drake.domains.plan_scenario` of the scene with ``sensing.radius = 0``), or the
+   reason it has none;
+4. ``drake_runs`` runs of the Drake diagram, whose planner replans live at every switch with
+   :class:`srhc_drake.sensing.SensingRecedingHorizon`: collisions, outer exits, time-outs,
+   arrivals, arrival time, energy, replans, and whether each run went through the predicted
+   domains.
+
+Rates come with Clopper–Pearson 95 % intervals, means with standard errors.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from analysis.montecarlo import clopper_pearson, summary
+from srhc_drake.engine import simulate_batch
+from srhc_drake.errors import PlanningError
+from srhc_drake.scenario import SensingSettings
+from srhc_drake.sensing import plan_with_sensing
+
+__all__ = ["sensing_study", "format_study"]
+
+
+def _rate(k: int, n: int) -> dict:
+    lo, hi = clopper_pearson(int(k), int(n)) if n > 0 else (float("nan"), float("nan"))
+    return {"count": int(k), "n": int(n), "rate": k / n if n else float("nan"), "ci95": [lo, hi]}
+
+
+def _batch(scenario, domains, runs: int, seed: int) -> dict:
+    truth = (scenario.obstacle_centers, scenario.obstacle_radii)
+    s = scenario.isotropic_scale()
+    t0 = time.perf_counter()
+    res = simulate_batch(
+        domains,
+        scenario.start_array,
+        n_paths=int(runs),
+        seed=int(seed),
+        variant="exact",
+        s=s,
+        t_max=float(scenario.simulation.t_max),
+        dt_max=float(scenario.simulation.dt_max),
+        obstacles=truth,
+        workspace=(scenario.workspace_center, float(scenario.workspace.radius)),
+    )
+    goal = res.goal
+    collide = res.min_clearance < 0
+    return {
+        "runs": int(runs),
+        "domains": len(domains),
+        "collisions": _rate(int(collide.sum()), runs),
+        "outer_exits": _rate(int(res.outer.sum()), runs),
+        "timeouts": _rate(int(res.timeout.sum()), runs),
+        "arrivals": _rate(int(goal.sum()), runs),
+        "arrival_time": summary(res.arrival_time[goal]),
+        "energy": summary(res.energy[goal]),
+        "min_clearance": float(np.min(res.min_clearance)),
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def _drake(scenario, sp, runs: int, seed: int) -> dict:
+    from diagrams.navigation import build_navigation_diagram, simulate
+
+    nav = build_navigation_diagram(scenario, controller="exact")
+    predicted = np.array([d.center for d in sp.domains])
+    rows = []
+    t0 = time.perf_counter()
+    for i in range(int(runs)):
+        r = simulate(scenario, int(seed) + i, nav=nav)
+        W = np.array(r.waypoints)
+        energy = float(sum(s.energy for s in r.markov.segments))
+        rows.append(
+            (
+                r.termination,
+                r.markov.min_clearance,
+                r.sim_time,
+                energy,
+                r.replans,
+                W.shape == predicted.shape and np.array_equal(W, predicted),
+                r.failure,
+            )
+        )
+    term = np.array([t for t, *_ in rows])
+    clear = np.array([c for _, c, *_ in rows])
+    goal = term == "goal"
+    return {
+        "runs": int(runs),
+        "collisions": _rate(int((clear < 0).sum()), runs),
+        "outer_exits": _rate(int((term == "outer").sum()), runs),
+        "timeouts": _rate(int((term == "timeout").sum()), runs),
+        "arrivals": _rate(int(goal.sum()), runs),
+        "arrival_time": summary(np.array([r[2] for r in rows])[goal]),
+        "energy": summary(np.array([r[3] for r in rows])[goal]),
+        "replans_per_run": summary(np.array([r[4] for r in rows], float)),
+        "runs_through_predicted_domains": int(sum(r[5] for r in rows)),
+        "failures": sorted({r[6] for r in rows if r[6]}),
+        "min_clearance": float(np.min(clear)),
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def sensing_study(scenario, *, runs: int = 10_000, drake_runs: int = 0, seed: int = 0) -> dict:
+    """The study of the module docstring; ``scenario.sensing.radius`` must be positive."""
+    t0 = time.perf_counter()
+    sp = plan_with_sensing(scenario)
+    cond = sp.conditions()
+    out = {
+        "scenario": scenario.name,
+        "sensing_radius": sp.radius,
+        "seed": int(seed),
+        "sensing_plan": {
+            "domains": len(sp.domains),
+            "reached_goal": sp.reached_goal,
+            "stop": sp.stop,
+            "replans_per_run": sp.replans,
+            "new_obstacle_replans_per_run": sp.new_obstacle_replans,
+            "generations": len(sp.generations),
+            "k": [g.k for g in sp.generations],
+            "known_obstacles": int(sp.known_after[-1]),
+            "obstacles": len(scenario.obstacles),
+            "replan_ms_median": float(np.median(sp.replan_seconds) * 1e3),
+            "conditions": cond,
+            "certified": all(v["holds"] for v in cond.values()),
+        },
+    }
+    out["sensing_batch"] = _batch(scenario, sp.domains, runs, seed) if sp.reached_goal else None
+    full_sc = dataclasses.replace(scenario, sensing=SensingSettings(radius=0.0))
+    try:
+        from srhc_drake.domains import plan_scenario
+
+        plan = plan_scenario(full_sc)
+        fc = plan.conditions()
+        out["full_knowledge_plan"] = {
+            "domains": len(plan.domains),
+            "k": plan.k,
+            "certified": all(v["holds"] for v in fc.values()),
+        }
+        out["full_knowledge_batch"] = _batch(full_sc, plan.domains, runs, seed)
+    except PlanningError as exc:
+        out["full_knowledge_plan"] = {"no_plan": str(exc)}
+        out["full_knowledge_batch"] = None
+    out["drake"] = _drake(scenario, sp, drake_runs, seed) if drake_runs > 0 else None
+    out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+def _line(name: str, b: dict | None) -> str:
+    if b is None:
+        return f"{name:<24} (none)"
+    at, en = b["arrival_time"], b["energy"]
+    return (
+        f"{name:<24} runs {b['runs']:>6}  collisions {b['collisions']['count']}  "
+        f"outer {b['outer_exits']['count']}  timeouts {b['timeouts']['count']}  "
+        f"arrived {b['arrivals']['count']}  T {at['mean']:.3g} ± {at['se']:.2g}  "
+        f"energy {en['mean']:.3g} ± {en['se']:.2g}"
+    )
+
+
+def format_study(out: dict) -> str:
+    """A short text report of :func:`sensing_study`."""
+    sp = out["sensing_plan"]
+    lines = [
+        f"{out['scenario']}: sensing radius {out['sensing_radius']:g}; plan with sensing "
+        f"{sp['domains']} domains, {sp['replans_per_run']} replans per run "
+        f"({sp['new_obstacle_replans_per_run']} after a new obstacle, {sp['generations']} "
+        f"generations, k {sp['k']}), {sp['known_obstacles']}/{sp['obstacles']} obstacles known "
+        f"at the goal, certified: {sp['certified']}"
+        + ("" if sp["reached_goal"] else f" — {sp['stop']}"),
+        _line("batch, sensing", out["sensing_batch"]),
+    ]
+    fk = out["full_knowledge_plan"]
+    if "no_plan" in fk:
+        lines.append(f"{'full knowledge':<24} no plan: {fk['no_plan']}")
+    else:
+        lines.append(_line(f"batch, full ({fk['domains']} dom.)", out["full_knowledge_batch"]))
+    d = out["drake"]
+    if d is not None:
+        lines.append(_line("Drake, sensing", d))
+        lines.append(
+            f"{'':<24} replans per run {d['replans_per_run']['mean']:.3g}; runs through the "
+            f"predicted domains {d['runs_through_predicted_domains']}/{d['runs']}"
+        )
+    return "\n".join(lines)
