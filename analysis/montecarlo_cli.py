@@ -115,11 +115,12 @@ def _penalties(text, scenario) -> list[float]:
     return out
 
 
-def _open_out(args, scenario, plan, variants, Ms) -> None:
-    """Create (or, with --resume, check) the manifest of the whole study in --out DIR."""
+def _open_out(args, scenario, plan, variants, Ms):
+    """Create (or, with --resume, check) the manifest of the whole study in --out DIR; the
+    returned store holds the directory's lock until it is closed."""
     from analysis import studies as st
 
-    st.ChunkStore(
+    return st.ChunkStore(
         args.out,
         {
             "format": st.FORMAT,
@@ -162,8 +163,6 @@ def _durable(args, scenario, plan, variants, Ms, kw):
 
 
 def run(args) -> int:
-    from analysis import montecarlo as mc
-    from analysis.conditions import analyze_plan
     from srhc_drake.domains import plan_scenario
     from srhc_drake.scenario import load_scenario
 
@@ -189,8 +188,18 @@ def run(args) -> int:
         plan = load_plan(args.plan, scenario)
     else:
         plan = plan_scenario(scenario)
-    if args.out:
-        _open_out(args, scenario, plan, variants, Ms)
+    top = _open_out(args, scenario, plan, variants, Ms) if args.out else None
+    try:
+        return _study(args, scenario, plan, variants, Ms)
+    finally:
+        if top is not None:
+            top.close()
+
+
+def _study(args, scenario, plan, variants, Ms) -> int:
+    from analysis import montecarlo as mc
+    from analysis.conditions import analyze_plan
+
     report = analyze_plan(scenario, plan)
     print(
         f"scenario {scenario.name}: {len(plan.domains)} domains, k = {plan.k:g}; "
@@ -207,7 +216,7 @@ def run(args) -> int:
         verdicts=not args.no_verdicts,
     )
     studies, sweep = [], []
-    if args.out or distributed:
+    if args.out or args.scheduler is not None or args.workers is not None:
         studies, sweep = _durable(args, scenario, plan, variants, Ms, kw)
     else:
         for v in variants:

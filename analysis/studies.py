@@ -26,6 +26,18 @@ Chunk store (``--out DIR``)
     (:func:`encode_chunk`: a stored zip with fixed member order and dates), so a chunk recomputed
     elsewhere — a task of a killed Dask worker re-run on another — gives the same bytes.
 
+Chunk integrity and the writer's lock
+    Each chunk file also holds ``_identity`` (the study identity and the chunk's range, JSON) and
+    ``_sha256`` (the SHA-256 of every other member's name and bytes). On resume every chunk file is
+    checked (:func:`verify_chunk`): a truncated file, an edited value (even with the zip CRC
+    recomputed), a chunk of another study under the same name, one whose range is not its name's,
+    or one that overlaps another is named (one line on stderr), set aside as ``.bad-NAME`` and its
+    runs computed again. ``DIR/lock`` (:class:`StudyLock`, ``fcntl.flock``) keeps a second writer
+    out while a study runs; the kernel drops the lock when its holder dies, so a lock file left by
+    a killed writer is stale and taken over. A lost Dask scheduler ends the study with a
+    :class:`~srhc_drake.errors.ResourceError` (exit status 3): the chunks stored so far are kept
+    and ``--resume`` continues.
+
 Executors
     ``executor.chunks(ctx, ranges, encode)`` yields ``(first, count, bytes, digest, seconds)`` per
     chunk as it finishes (the bytes only with ``encode``, that is with a chunk store).
@@ -56,6 +68,7 @@ import json
 import math
 import os
 import re
+import sys
 import time
 import uuid
 import zipfile
@@ -63,7 +76,7 @@ from pathlib import Path
 
 import numpy as np
 
-from srhc_drake.errors import InputError
+from srhc_drake.errors import InputError, ResourceError
 
 __all__ = [
     "ChunkStore",
@@ -82,7 +95,10 @@ __all__ = [
 ]
 
 MANIFEST = "manifest.json"
-FORMAT = 1
+LOCK = "lock"
+#: 2: each chunk file holds its study identity and range (``_identity``) and a content hash
+#: (``_sha256``); format-1 studies are refused on resume (their chunks carry neither)
+FORMAT = 2
 CHUNK_RE = re.compile(r"^chunk-(\d{12})-(\d{9})\.npz$")
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
@@ -144,27 +160,98 @@ def study_identity(ctx) -> dict:
 
 
 # ------------------------------------------------------------------ chunk files
-def encode_chunk(cols: dict) -> bytes:
+#: members of a chunk file that are not columns: the study identity and range, the content hash
+CHUNK_META = ("_identity", "_sha256")
+
+
+def _chunk_identity(identity: dict, first: int, count: int) -> str:
+    return json.dumps({"study": identity, "first": int(first), "count": int(count)}, sort_keys=True)
+
+
+def _content_hash(members: list[tuple[str, bytes]]) -> str:
+    """SHA-256 over the (name, bytes) of every member but ``_sha256``, in name order."""
+    h = hashlib.sha256()
+    for name, data in sorted(members):
+        if name != "_sha256.npy":
+            h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+    return h.hexdigest()
+
+
+def encode_chunk(cols: dict, identity: dict | None = None) -> bytes:
     """The ``.npz`` bytes of a chunk's columns: a stored zip, members in name order, fixed dates
-    (numpy's own savez stamps the current time), so equal columns give equal bytes."""
+    (numpy's own savez stamps the current time), so equal columns give equal bytes. With
+    ``identity`` (:func:`study_identity`) the file also holds ``_identity`` (the identity and the
+    chunk's range, JSON) and ``_sha256`` (:func:`_content_hash` of every other member), which
+    :func:`verify_chunk` checks."""
+    members = []
+    cols = dict(cols)
+    if identity is not None:
+        cols["_identity"] = np.array(
+            _chunk_identity(identity, int(cols["first"]), int(cols["count"]))
+        )
+    for name in sorted(cols):
+        arr = np.asarray(cols[name])
+        if arr.dtype == object:
+            raise InputError(f"chunk.{name}", "object arrays cannot be stored")
+        member = io.BytesIO()
+        np.lib.format.write_array(member, arr, allow_pickle=False)
+        members.append((name + ".npy", member.getvalue()))
+    if identity is not None:
+        member = io.BytesIO()
+        np.lib.format.write_array(member, np.array(_content_hash(members)), allow_pickle=False)
+        members.append(("_sha256.npy", member.getvalue()))
+        members.sort()
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_STORED) as zf:
-        for name in sorted(cols):
-            arr = np.asarray(cols[name])
-            if arr.dtype == object:
-                raise InputError(f"chunk.{name}", "object arrays cannot be stored")
-            member = io.BytesIO()
-            np.lib.format.write_array(member, arr, allow_pickle=False)
-            info = zipfile.ZipInfo(name + ".npy", date_time=_ZIP_DATE)
+        for name, data in members:
+            info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
             info.external_attr = 0o600 << 16
-            zf.writestr(info, member.getvalue())
+            zf.writestr(info, data)
     return buf.getvalue()
 
 
+def verify_chunk(data: bytes, identity: dict, first: int, count: int) -> str | None:
+    """None when ``data`` is an intact chunk file of the study ``identity`` covering runs
+    ``[first, first + count)``; otherwise what is wrong with it (truncated, not a chunk file, no
+    content hash, content edited, another study, another range)."""
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            members = [(info.filename, zf.read(info)) for info in zf.infolist()]
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as exc:
+        return f"truncated or not a chunk file ({exc})"
+    except Exception as exc:  # noqa: BLE001 - any failure to read is a bad chunk
+        return f"unreadable ({type(exc).__name__}: {exc})"
+    names = dict(members)
+    if "_sha256.npy" not in names or "_identity.npy" not in names:
+        return "no study identity or content hash (not written by this study)"
+
+    def text(name):
+        return str(np.lib.format.read_array(io.BytesIO(names[name]), allow_pickle=False))
+
+    try:
+        stored, ident = text("_sha256.npy"), text("_identity.npy")
+    except Exception as exc:  # noqa: BLE001
+        return f"unreadable identity or hash ({type(exc).__name__})"
+    if _content_hash(members) != stored:
+        return "content hash mismatch (edited or damaged)"
+    try:
+        doc = json.loads(ident)
+    except ValueError:
+        return "unreadable identity"
+    want = json.loads(json.dumps(identity, sort_keys=True))
+    if doc.get("study") != want:
+        other = doc.get("study") if isinstance(doc.get("study"), dict) else {}
+        keys = sorted(k for k in set(other) | set(want) if other.get(k) != want.get(k))
+        return f"belongs to another study (differs in {', '.join(keys) or 'identity'})"
+    if (doc.get("first"), doc.get("count")) != (int(first), int(count)):
+        return f"holds runs [{doc.get('first')}, +{doc.get('count')}), not its file name's"
+    return None
+
+
 def decode_chunk(data: bytes) -> dict:
-    """The columns of :func:`encode_chunk` bytes."""
+    """The columns of :func:`encode_chunk` bytes (without the identity and hash members)."""
     with np.load(io.BytesIO(data), allow_pickle=False) as z:
-        return {k: z[k] for k in z.files}
+        return {k: z[k] for k in z.files if k not in CHUNK_META}
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
@@ -212,16 +299,73 @@ def taper_ranges(ranges: list[tuple[int, int]], workers: int) -> list[tuple[int,
     return out
 
 
+class StudyLock:
+    """The writer's lock of a study directory: ``DIR/lock``, held with ``fcntl.flock`` for as long
+    as the study runs, and holding the writer's host, pid and start time.
+
+    Stale-lock rule: the lock is the kernel's ``flock`` on the file, not the file's existence. The
+    kernel releases it when its holder exits, however it exits (SIGKILL included), so a lock file
+    left behind by a dead writer is stale by definition and is taken over silently; a live
+    writer's lock is refused with its host and pid named. (``flock`` does not reach across hosts
+    on every network file system: run one writer per study directory.)"""
+
+    def __init__(self, directory, field: str = "--out"):
+        import fcntl
+
+        self.path = Path(directory) / LOCK
+        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            try:
+                holder = os.pread(self.fd, 512, 0).decode(errors="replace").strip()
+            except OSError:
+                holder = ""
+            os.close(self.fd)
+            self.fd = None
+            raise InputError(
+                field,
+                f"{Path(directory)} is in use by another writer ({holder or 'unknown'}); "
+                "wait for it to finish",
+            ) from None
+        import socket
+
+        info = f"host {socket.gethostname()} pid {os.getpid()} since {time.strftime('%FT%TZ', time.gmtime())}"
+        os.ftruncate(self.fd, 0)
+        os.pwrite(self.fd, info.encode(), 0)
+
+    def release(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)  # closing the descriptor releases the flock
+            self.fd = None
+
+    def __del__(self):
+        self.release()
+
+
 class ChunkStore:
-    """A study's directory: the manifest and one atomically written file per finished chunk."""
+    """A study's directory: the manifest, the writer's :class:`StudyLock` and one atomically
+    written, self-verifying file per finished chunk (:func:`encode_chunk`, :func:`verify_chunk`).
+    """
 
     def __init__(self, directory, identity: dict, *, resume: bool = False, field: str = "--out"):
         self.dir = Path(directory)
         self.identity = dict(identity)
         self.field = field
+        self.lock = None
+        self.bad: list[tuple[str, str]] = []
         man = self.dir / MANIFEST
         if self.dir.exists() and not self.dir.is_dir():
             raise InputError(field, f"{self.dir} exists and is not a directory")
+        if self.dir.is_dir():
+            self.lock = StudyLock(self.dir, field)
+        try:
+            self._open(man, resume, field)
+        except BaseException:
+            self.close()
+            raise
+
+    def _open(self, man: Path, resume: bool, field: str) -> None:
         if man.exists():
             if not resume:
                 raise InputError(
@@ -244,9 +388,55 @@ class ChunkStore:
             if resume:
                 raise InputError("--resume", f"no study to resume in {self.dir}")
             self.dir.mkdir(parents=True, exist_ok=True)
+            if self.lock is None:
+                self.lock = StudyLock(self.dir, field)
             _atomic_write(man, json.dumps(self.identity, indent=1, sort_keys=True).encode())
         for stale in self.dir.glob(".chunk-*.tmp-*"):  # left by a killed writer
             stale.unlink(missing_ok=True)
+
+    def close(self) -> None:
+        """Release the writer's lock."""
+        if self.lock is not None:
+            self.lock.release()
+            self.lock = None
+
+    def _set_aside(self, path: Path, why: str) -> None:
+        """Move a bad or redundant chunk file out of the study (``.bad-NAME``, kept to inspect)."""
+        self.bad.append((path.name, why))
+        os.replace(path, path.with_name(f".bad-{path.name}"))
+
+    def verify(self, report=None) -> list[tuple[int, int, Path]]:
+        """Check every chunk file (:func:`verify_chunk` against this study's identity and the range
+        of its name); set aside each bad one — truncated, edited, foreign, mislabelled — naming it
+        through ``report(name, why)``, and, of chunks that overlap (two writers with different
+        chunk sizes), keep a non-overlapping set. Returns the good chunks; the runs of the others
+        are computed again (:meth:`missing`)."""
+        found = []
+        for p in self.dir.iterdir():
+            m = CHUNK_RE.match(p.name)
+            if m:
+                found.append((int(m.group(1)), int(m.group(2)), p))
+        found.sort(key=lambda c: (c[0], -c[1]))
+        good, end = [], 0
+        for first, count, p in found:
+            why = None
+            if count < 1 or first + count > self.runs:
+                why = f"runs [{first}, {first + count}) outside the study's [0, {self.runs})"
+            elif first < end:
+                why = "overlaps another chunk"
+            else:
+                try:
+                    why = verify_chunk(p.read_bytes(), self.identity, first, count)
+                except OSError as exc:
+                    why = f"unreadable ({exc.strerror})"
+            if why is None:
+                good.append((first, count, p))
+                end = first + count
+            else:
+                self._set_aside(p, why)
+                if report is not None:
+                    report(p.name, why)
+        return good
 
     @property
     def runs(self) -> int:
@@ -312,7 +502,8 @@ def _chunk_task(ctx, first: int, count: int, encode: bool = True):
 
     _limit_numba_threads()
     cols, seconds = compute_chunk(ctx, first, count)
-    return (encode_chunk(cols) if encode else None), digest_chunk(ctx, cols), seconds
+    data = encode_chunk(cols, study_identity(ctx)) if encode else None
+    return data, digest_chunk(ctx, cols), seconds
 
 
 def _identity_task(x):
@@ -372,10 +563,15 @@ class _TaskStream:
 
     def __next__(self):
         try:
-            fut, (data, digest, seconds) = next(self._it)
+            fut, result = next(self._it)
         except StopIteration:
             self.close()
             raise
+        except Exception as exc:  # noqa: BLE001 - the cluster went away under us
+            raise _lost(exc) from None
+        if not (isinstance(result, tuple) and len(result) == 3):  # a cancelled future's error
+            raise _lost(result)
+        data, digest, seconds = result
         first, count = self.futs.pop(fut)
         fut.release()
         return first, count, data, digest, seconds
@@ -387,6 +583,14 @@ class _TaskStream:
         if self.ctx_f is not None:
             self.ctx_f.release()
             self.ctx_f = None
+
+
+def _lost(what) -> ResourceError:
+    return ResourceError(
+        "--scheduler",
+        f"lost the Dask scheduler or its workers ({type(what).__name__}); the finished chunks "
+        "are kept: rerun with --resume",
+    )
 
 
 class DaskExecutor:
@@ -424,10 +628,15 @@ class DaskExecutor:
                 )
             self.client = Client(self.cluster)
         else:
+            if not re.match(r"^(tcp|tls|inproc|ws|wss|ucx)://[^\s]+$|^[\w.-]+:\d+$", scheduler):
+                raise InputError(
+                    "--scheduler",
+                    f"not a scheduler address: {scheduler[:80]!r} (tcp://host:8786 or 'local')",
+                )
             try:
                 self.client = Client(scheduler, timeout=10)
-            except OSError as exc:
-                raise InputError("--scheduler", f"cannot reach {scheduler}: {exc}") from None
+            except (OSError, ValueError, TypeError) as exc:
+                raise InputError("--scheduler", f"cannot reach {scheduler[:80]}: {exc}") from None
         self.workers = len(self.client.scheduler_info().get("workers", {})) or int(workers or 1)
 
     def chunks(self, ctx, ranges, encode: bool = True) -> _TaskStream:
@@ -479,11 +688,15 @@ def run_durable_study(
     engine_options: dict | None = None,
     progress: bool = False,
     on_chunk=None,
+    report=None,
 ):
     """:func:`analysis.montecarlo.run_study` in chunks on ``executor`` (default in this process),
     streamed to the chunk store ``out`` (a directory; None: no store, only the digests are kept).
 
-    ``resume``: continue the study already in ``out`` (refused if it is a different study).
+    ``resume``: continue the study already in ``out`` (refused if it is a different study); every
+    chunk file there is verified first (:meth:`ChunkStore.verify`) and a bad one is named through
+    ``report(name, why)`` (default: one line on stderr), set aside and computed again. The
+    directory is locked for the whole study (:class:`StudyLock`).
     ``on_chunk(first, count)``: called after each chunk is stored. Returns the
     :class:`~analysis.montecarlo.VariantStudy`, equal (timings aside) to an uninterrupted
     ``run_study`` with the same arguments.
@@ -498,7 +711,22 @@ def run_durable_study(
     )  # fmt: skip
     ident = study_identity(ctx)
     store = ChunkStore(out, ident, resume=resume) if out is not None else None
-    stored = store.chunks() if store is not None else []
+    try:
+        return _run_stored(ctx, ident, store, chunk, executor, engine, progress, on_chunk, report)
+    finally:
+        if store is not None:
+            store.close()
+
+
+def _bad_chunk_notice(name: str, why: str) -> None:
+    print(f"srhc: chunk {name}: {why}; set aside as .bad-{name}, its runs computed again",
+          file=sys.stderr)  # fmt: skip
+
+
+def _run_stored(ctx, ident, store, chunk, executor, engine, progress, on_chunk, report):
+    from analysis import montecarlo as mc
+
+    stored = store.verify(report or _bad_chunk_notice) if store is not None else []
     ranges = store.missing(int(chunk)) if store else chunk_ranges(0, ctx.runs, int(chunk))
     own = executor is None
     executor = executor or LocalExecutor()

@@ -153,6 +153,8 @@ CASES = {
     "run out at a file": (None, ["run", "paper_fig2", "--out", "{afile}"], None,
                           "--out: {afile} exists and is not a directory"),
     "run json at /dev/full": (None, ["run", "paper_fig2", "--json", "/dev/full"], None, "--json"),
+    "scheduler not an address": (None, ["montecarlo", "paper_fig2", "--scheduler", "not a url",
+                                        "--runs", "10"], None, "--scheduler: not a scheduler address"),
 }  # fmt: skip
 
 

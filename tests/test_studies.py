@@ -133,8 +133,9 @@ def test_chunks_do_not_matter_and_files_are_reproducible(small, tmp_path, monkey
     assert _stats(a.to_dict()) == _stats(c.to_dict())
     assert a.outer_exits > 0 and a.verdicts["checked"]  # the bounded/verdict columns are used
     ctx = mc.prepare_study(sc, plan, "bounded", runs=90, seed=11, M=1.5, verdicts=True)
-    data1 = st.encode_chunk(mc.compute_chunk(ctx, 13, 13)[0])
-    data2 = st.encode_chunk(mc.compute_chunk(ctx, 13, 13)[0])
+    ident = st.study_identity(ctx)
+    data1 = st.encode_chunk(mc.compute_chunk(ctx, 13, 13)[0], ident)
+    data2 = st.encode_chunk(mc.compute_chunk(ctx, 13, 13)[0], ident)
     assert data1 == data2 == (tmp_path / "b" / "chunk-000000000013-000000013.npz").read_bytes()
     cols = st.decode_chunk(data1)
     assert int(cols["first"]) == 13 and cols["termination"].shape == (13,)
@@ -167,15 +168,112 @@ def test_resume_refuses_another_study(small, tmp_path):
     assert s.runs == 20 and not stale.exists()
 
 
-def test_overlapping_chunk_files_are_refused(small, tmp_path):
+def test_overlapping_chunk_files_are_set_aside(small, tmp_path):
     _, sc, plan = small
-    st.run_durable_study(sc, plan, "exact", runs=20, seed=1, chunk=10, out=tmp_path, verdicts=False)
+    kw = dict(runs=20, seed=1, verdicts=False)
+    ref = st.run_durable_study(sc, plan, "exact", chunk=10, out=tmp_path, **kw)
     src = tmp_path / "chunk-000000000010-000000010.npz"
     os.link(src, tmp_path / "chunk-000000000005-000000010.npz")
-    with pytest.raises(InputError, match="overlaps"):
-        st.run_durable_study(
-            sc, plan, "exact", runs=20, seed=1, out=tmp_path, resume=True, verdicts=False
-        )
+    seen = []
+    s = st.run_durable_study(
+        sc, plan, "exact", out=tmp_path, resume=True, report=lambda *a: seen.append(a), **kw
+    )
+    assert [name for name, _ in seen] == ["chunk-000000000005-000000010.npz"]
+    assert "overlaps" in seen[0][1]
+    assert _stats(s.to_dict()) == _stats(ref.to_dict())
+
+
+def _rezip(path: Path, edit) -> None:
+    """Rewrite a chunk file with one member changed by ``edit(name, array) -> array`` (zipfile
+    recomputes the CRC; the chunk's own content hash is left as it was)."""
+    import io
+    import zipfile
+
+    with zipfile.ZipFile(path) as zf:
+        members = [(i.filename, zf.read(i)) for i in zf.infolist()]
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        for name, data in members:
+            arr = np.lib.format.read_array(io.BytesIO(data))
+            new = edit(name, arr)
+            out = io.BytesIO()
+            np.lib.format.write_array(out, new)
+            zf.writestr(name, out.getvalue())
+    path.write_bytes(buf.getvalue())
+
+
+def test_corrupt_and_foreign_chunks_are_named_and_recomputed(small, tmp_path):
+    """Every bad chunk is detected on resume — truncated, from another study (seed 8, same name),
+    an edited value with the zip CRC recomputed, one without identity — named, set aside and
+    recomputed: the study equals the uninterrupted one."""
+    _, sc, plan = small
+    kw = dict(runs=50, verdicts=False)
+    ref = mc.run_study(sc, plan, "exact", seed=1, chunk=50, **kw)
+    out, other = tmp_path / "s", tmp_path / "other"
+    st.run_durable_study(sc, plan, "exact", seed=1, chunk=10, out=out, **kw)
+    st.run_durable_study(sc, plan, "exact", seed=8, chunk=10, out=other, **kw)
+    name = "chunk-{:012d}-000000010.npz".format
+    p0 = out / name(0)
+    p0.write_bytes(p0.read_bytes()[: p0.stat().st_size // 2])  # truncated
+    os.replace(other / name(10), out / name(10))  # foreign: another seed
+
+    def edit(member, arr):
+        if member == "t_end.npy":
+            arr = arr.copy()
+            arr[3] += 1.0
+        return arr
+
+    _rezip(out / name(20), edit)  # edited, CRC recomputed
+    _rezip(out / name(30), lambda m, a: a if not m.startswith("_") else a)  # intact rezip: fine
+    ctx = mc.prepare_study(sc, plan, "exact", seed=1, **kw)
+    cols, _ = mc.compute_chunk(ctx, 40, 10)
+    (out / name(40)).write_bytes(st.encode_chunk(cols))  # no identity, no hash
+    seen = {}
+    s = st.run_durable_study(
+        sc, plan, "exact", seed=1, chunk=10, out=out, resume=True,
+        report=lambda n, why: seen.setdefault(n, why), **kw,
+    )  # fmt: skip
+    assert set(seen) == {name(0), name(10), name(20), name(40)}, seen
+    assert "truncated" in seen[name(0)]
+    assert "another study" in seen[name(10)] and "seed" in seen[name(10)]
+    assert "content hash" in seen[name(20)]
+    assert "identity" in seen[name(40)]
+    assert all((out / f".bad-{n}").exists() for n in seen)
+    assert _stats(s.to_dict()) == _stats(ref.to_dict())
+    # the directory is whole again: a second resume finds nothing bad and computes nothing
+    seen.clear()
+    s2 = st.run_durable_study(
+        sc, plan, "exact", seed=1, out=out, resume=True, report=lambda *a: seen.update(x=a), **kw
+    )
+    assert not seen and _stats(s2.to_dict()) == _stats(ref.to_dict())
+
+
+def test_one_writer_per_study_directory(small, tmp_path):
+    """The study directory's lock keeps a second writer out while the first runs, and a lock
+    left by a killed writer is stale and taken over."""
+    _, sc, plan = small
+    kw = dict(runs=20, seed=1, verdicts=False)
+    st.run_durable_study(sc, plan, "exact", chunk=10, out=tmp_path, **kw)
+    lock = st.StudyLock(tmp_path)
+    with pytest.raises(InputError, match="in use by another writer") as e:
+        st.run_durable_study(sc, plan, "exact", out=tmp_path, resume=True, **kw)
+    assert f"pid {os.getpid()}" in str(e.value)
+    lock.release()
+    code = (
+        "import sys, time; from analysis.studies import StudyLock; "
+        f"l = StudyLock({str(tmp_path)!r}); print('locked', flush=True); time.sleep(60)"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "locked"
+        with pytest.raises(InputError, match=f"pid {proc.pid}"):
+            st.run_durable_study(sc, plan, "exact", out=tmp_path, resume=True, **kw)
+    finally:
+        proc.kill()
+        proc.wait()
+    assert (tmp_path / st.LOCK).exists()  # the dead writer's lock file is left: stale
+    s = st.run_durable_study(sc, plan, "exact", out=tmp_path, resume=True, **kw)
+    assert s.runs == 20
 
 
 def test_taper_cuts_only_the_last_chunks_and_keeps_the_runs():
@@ -190,3 +288,28 @@ def test_taper_cuts_only_the_last_chunks_and_keeps_the_runs():
         tail = out[len(ranges) - k :]
         assert max(c for _, c in tail) <= -(-1000 // st.TAPER)
     assert st.taper_ranges([], 2) == []
+
+
+def test_lost_scheduler_is_a_resumable_error():
+    """A cancelled or failed chunk future (the scheduler killed mid-study) ends the study with a
+    ResourceError (exit status 3, resumable), not a TypeError from unpacking the error."""
+    from srhc_drake.errors import ResourceError
+
+    def stream(items):
+        s = st._TaskStream.__new__(st._TaskStream)
+        s.futs, s.ctx_f, s._it = {}, None, iter(items)
+        return s
+
+    class Cancelled(Exception):
+        pass
+
+    with pytest.raises(ResourceError, match="--resume") as e:
+        next(stream([("fut", Cancelled("FutureCancelledError"))]))
+    assert e.value.field == "--scheduler"
+
+    def failing():
+        raise OSError("connection closed")
+        yield  # pragma: no cover
+
+    with pytest.raises(ResourceError, match="lost the Dask scheduler"):
+        next(stream(failing()))
