@@ -1,11 +1,11 @@
-# Set-up is two commands: `make demo` and `make test`. Both build .venv themselves.
+# Set-up is two commands: `make demo` and `make test`. Both build .venv themselves, as does `make docs`.
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test test-restricted lint format bench clean system-deps
+.PHONY: venv demo test test-restricted docs lint format bench clean system-deps
 
 venv: $(STAMP)
 
@@ -47,8 +47,13 @@ test: venv system-deps lint
 test-restricted: venv
 	$(RESTRICTED) $(BIN)/python -m pytest -q $(NUMERICS)
 
+# Sphinx site into docs/_build/html, warnings as errors; the notebooks run at the small size (cached).
+docs: venv
+	$(BIN)/python -m sphinx -W --keep-going -b html docs docs/_build/html
+	@echo "open docs/_build/html/index.html"
+
 bench: venv
 	$(BIN)/srhc bench --full --json out/bench/bench.json --markdown out/bench/bench.md
 
 clean:
-	rm -rf $(VENV) out build *.egg-info
+	rm -rf $(VENV) out build *.egg-info docs/_build docs/api docs/notebooks

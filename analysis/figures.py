@@ -33,7 +33,8 @@ COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:b
 def _plt():
     import matplotlib
 
-    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+    backend = matplotlib.get_backend().lower()
+    if backend != "agg" and "inline" not in backend:  # Jupyter's is "inline" (matplotlib ≥ 3.9)
         try:
             matplotlib.use("Agg")
         except Exception:  # noqa: BLE001 - an interactive backend already in use is fine

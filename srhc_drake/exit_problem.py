@@ -6,7 +6,7 @@ through the inner sphere N = {r = ε} before the outer sphere N^c = {r = R},
 
     g(x) = P^x[ζ(τ_D) ∈ N],        L g = 0 in D,  g = 1 on N,  g = 0 on N^c      (paper (10), (12))
 
-is the radial harmonic function (DESIGN.md §3)
+is the radial harmonic function (docs/mathematics.md)
 
     n = 1:   g(r) = (R − r) / (R − ε)
     n = 2:   g(r) = log(R/r) / log(R/ε)
@@ -22,17 +22,22 @@ one and E^x[∫ ½ uᵀ a⁻¹ u dt] = I(x).
 
 Variants, selected by name (``VARIANTS``):
 
-``exact``   the harmonic g above (the default).
-``paper``   the expression printed in the paper's Section V, g = (R − r)/(R − ε) in every dimension,
-            with its law (18), u = −a (x − c)/((R − r) r). It is harmonic only for n = 1; in 2-D it is
-            not the exit probability and (18) is not optimal (DESIGN.md §3). Kept to reproduce the
-            paper and measure the difference.
-``bounded`` Section VI: a finite penalty Φ = M on N^c, g_M = e^(−M) + (1 − e^(−M)) g, which is still
-            L-harmonic, so u_M = a ∇ log g_M is the optimal law for that penalty. It is bounded
-            (:func:`bounded_input_bound`) and exits through N^c with probability
-            :func:`bounded_outer_exit_probability`,
-                p_out(x) = e^(−M) (1 − g(x)) / g_M(x),
-            from the h-transform with h = g_M: P_h^x[exit in B] = E^x[h(ζ_τ); B] / h(x).
+``exact``
+    the harmonic g above (the default).
+``paper``
+    the expression printed in the paper's Section V, g = (R − r)/(R − ε) in every dimension,
+    with its law (18), u = −a (x − c)/((R − r) r). It is harmonic only for n = 1; in 2-D it is
+    not the exit probability and (18) is not optimal (docs/paper_corrections.md). Kept to
+    reproduce the paper and measure the difference.
+``bounded``
+    Section VI: a finite penalty Φ = M on N^c, g_M = e^(−M) + (1 − e^(−M)) g, which is still
+    L-harmonic, so u_M = a ∇ log g_M is the optimal law for that penalty. It is bounded
+    (:func:`bounded_input_bound`) and exits through N^c with probability
+    :func:`bounded_outer_exit_probability`,
+
+        p_out(x) = e^(−M) (1 − g(x)) / g_M(x),
+
+    from the h-transform with h = g_M: P_h^x[exit in B] = E^x[h(ζ_τ); B] / h(x).
 
 Every public function validates its arguments and raises :class:`~srhc_drake.errors.InputError`
 (a ``ValueError``) naming the argument. The numba kernels (``radial_terms``, ``radial_dlogg``,

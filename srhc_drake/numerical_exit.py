@@ -15,8 +15,8 @@ as the solution of the Dirichlet problem of the paper, eq. (3) with the data of 
 
 and from it the exit-time optimal control of the paper's eq. (11), ``u = −a∇I = a ∇log g``, which
 the controller evaluates in real time. When ``b = 0`` and ``σ = s·I`` the solution is the harmonic
-``g = log(R/r) / log(R/ε)`` of ``srhc_drake.exit_problem`` (DESIGN.md §3); this module exists for
-the cases without a closed form (DESIGN.md §3, "General drift and diffusion").
+``g = log(R/r) / log(R/ε)`` of ``srhc_drake.exit_problem``; this module exists for the cases
+without a closed form (docs/mathematics.md, "General drift and diffusion").
 
 Discretisation
 --------------
@@ -82,7 +82,7 @@ the Python methods support it too and agree exactly; ``NumericalExitSolution.dif
 this ``a``. The exact ``σ`` callable is kept as ``solution.sigma`` for callers who need it.
 
 Accuracy (measured, ``tests/test_numerical_exit.py``)
-----------------------------------------------------
+-----------------------------------------------------
 ``b = 0, σ = I``, ``ε = 0.1, R = 1``: max |g − log(R/r)/log(R/ε)| = 9.7e-4 (17 x 16 grid),
 2.4e-4 (33 x 32), 5.9e-5 (65 x 64), at the nodes and for the interpolant alike; max relative error
 of ∇log g 2.9e-3 (33 x 32), 7e-4 (65 x 64), not growing at the outer sphere. (With ``grading = 0``
@@ -103,7 +103,8 @@ grad_out)`` (writes ``∇log g``, returns ``log g``) can be called from other ``
 
 References
 ----------
-The paper (``../shared/paper``), Section III (eq. (2), (3)) and Section IV (eq. (10)–(12));
+The paper (Shah, Pahlajani, Lacock and Tanner, *Stochastic receding horizon control for robots
+with probabilistic state constraints*), Section III (eq. (2), (3)) and Section IV (eq. (10)–(12));
 B. Øksendal, *Stochastic Differential Equations*, Ch. 9 (Dirichlet problem and exit distributions);
 W. H. Fleming, "Exit probabilities and optimal stochastic control", Appl. Math. Optim. 4 (1978);
 R. J. LeVeque, *Finite Difference Methods for ODEs and PDEs*, SIAM 2007, Ch. 2–3 (central

@@ -74,18 +74,30 @@ def default_spacing(workspace_radius: float) -> float:
 class PlannerSettings:
     """Settings of the deterministic planner and of the waypoint/domain construction.
 
-    spacing: d, the largest distance between consecutive waypoints (paper Section II); 0 (the
+    Attributes
+    ----------
+    spacing
+        d, the largest distance between consecutive waypoints (paper Section II); 0 (the
         default) scales it with the workspace, d = min(1, R_W/10) (R_W the workspace radius).
-    horizon: number of waypoints planned ahead at each receding-horizon step (Section IV).
-    samples: candidate trajectories per randomized planning step ([16]).
-    horizon_time, dt: length and time step of each sampled candidate trajectory.
-    k: navigation-function exponent; 0 chooses it automatically: the smallest k for which a
+    horizon
+        Number of waypoints planned ahead at each receding-horizon step (Section IV).
+    samples
+        Candidate trajectories per randomized planning step ([16]).
+    horizon_time, dt
+        Length and time step of each sampled candidate trajectory.
+    k
+        Navigation-function exponent; 0 chooses it automatically: the smallest k for which a
         numerical search finds no spurious minimum, then, along the ladder k, ⌈1.5k⌉, ..., the
         first k whose plan meets every condition (``k_rule: smallest``) or the one whose plan
         has the fewest domains (``k_rule: fewest_domains``); see srhc_drake.domains.
-    gamma_slope: class-K function γ(r) = gamma_slope · r of condition (19).
-    eps_max, R_max: upper bounds on ε_i and R_i (Section V: "an arbitrary upper bound").
-    clearance_margin: distance kept between the ball B(x_i, R_i) and every obstacle (14).
+    gamma_slope
+        Class-K function γ(r) = gamma_slope · r of condition (19).
+    eps_max, R_max
+        Upper bounds on ε_i and R_i (Section V: "an arbitrary upper bound").
+    clearance_margin
+        Distance kept between the ball B(x_i, R_i) and every obstacle (14).
+
+    The units, defaults and bounds of every field are in docs/scenario_reference.md.
     """
 
     spacing: float = 0.0
@@ -137,7 +149,7 @@ class SimulationSettings:
     """Simulation settings shared by the Drake diagram and the batch engine.
 
     t_max: time limit of one run [s]. accuracy: integrator accuracy of the Drake diagram.
-    noise_period: h, the hold time of Drake's RandomSource (white noise is w/√h, DESIGN.md §3).
+    noise_period: h, the hold time of Drake's RandomSource (white noise is w/√h, docs/drake.md).
     dt_max: largest step of the batch engine.
     """
 
@@ -232,7 +244,7 @@ class Scenario:
         return x @ self.drift_matrix().T + self.drift_offset()
 
     def closed_form_available(self) -> bool:
-        """True when b = 0 and σ = s·I, the case of the closed-form exit laws (DESIGN.md §3)."""
+        """True when b = 0 and σ = s·I, the case of the closed-form exit laws (docs/mathematics.md)."""
         return not self.has_drift() and self.isotropic_scale() is not None
 
     def check_controller(self, variant: str | None = None) -> str:
@@ -405,8 +417,9 @@ class Scenario:
             raise InputError(
                 "controller.time_penalty", "applies to the exact, bounded and numerical laws"
             )
-        if c.grid_r < 8 or c.grid_theta < 8:
-            raise InputError("controller.grid_r", "numerical grid needs at least 8 points per axis")
+        for name in ("grid_r", "grid_theta"):
+            if getattr(c, name) < 8:
+                raise InputError(f"controller.{name}", "numerical grid needs at least 8 points")
         self.check_controller(c.variant)
 
         rho = self.sensing.radius

@@ -1,19 +1,18 @@
 """Execute every notebook in notebooks/ at reduced size (SRHC_NOTEBOOK_SMALL=1) with nbclient.
 
 The notebooks are thin layers over the library; running them checks that the calls they make
-still exist and run. Outputs are kept out of git (the committed notebooks have none).
+still exist and run. The committed notebooks have no outputs; readers see them rendered with
+their figures in the documentation (``make docs``, ``tests/test_docs.py``).
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
+pytest.importorskip("nbclient")
 
-NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
+from notebook_runs import NOTEBOOKS, executed, missing_modules  # noqa: E402
 
 
 def test_notebooks_exist():
@@ -31,30 +30,14 @@ def test_committed_without_outputs(path):
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_notebook_runs_small(path, monkeypatch, tmp_path):
-    if path.stem == "paper_example":
-        pytest.importorskip("diagrams.navigation")
-    if path.stem == "sampled_control":
-        pytest.importorskip("srhc_drake.sampled_engine")
-    monkeypatch.setenv("SRHC_NOTEBOOK_SMALL", "1")
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-    book = nbformat.read(path, as_version=4)
-    client = nbclient.NotebookClient(
-        book,
-        timeout=300,
-        kernel_name="python3",
-        resources={"metadata": {"path": str(path.parent)}},
-    )
-    client.execute()
-    text = "".join(
-        o.get("text", "") for c in book.cells if c.cell_type == "code" for o in c.outputs
-    )
+def test_notebook_runs_small(path):
+    missing = missing_modules(path)
+    if missing:
+        pytest.skip(f"{path.name} needs {', '.join(missing)}, not in this tree yet")
+    book = executed(path)
+    outputs = [o for c in book.cells if c.cell_type == "code" for o in c.outputs]
+    text = "".join(o.get("text", "") for o in outputs)
     assert "size: small" in text
-    errors = [
-        o
-        for c in book.cells
-        if c.cell_type == "code"
-        for o in c.outputs
-        if o.output_type == "error"
-    ]
-    assert not errors
+    assert not [o for o in outputs if o.output_type == "error"]
+    # every notebook shows at least one figure to its reader
+    assert any("image/png" in o.get("data", {}) for o in outputs), f"{path.name} draws nothing"
