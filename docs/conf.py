@@ -25,6 +25,9 @@ import shutil
 import sys
 from pathlib import Path
 
+from docutils import nodes
+from docutils.parsers.rst import Directive
+
 SOURCE = Path(__file__).resolve().parent
 ROOT = Path(os.environ.get("SRHC_DOCS_ROOT", SOURCE.parent)).resolve()
 sys.path.insert(0, str(ROOT))
@@ -130,5 +133,16 @@ def _escape_bars(app, what, name, obj, options, lines):
         lines[i] = "".join(p if j % 2 else p.replace("|", "\\|") for j, p in enumerate(parts))
 
 
+class _PydrakeSystem(Directive):
+    """Drake's ``.. pydrake_system::`` block (a YAML list of a system's ports) as a literal block."""
+
+    has_content = True
+
+    def run(self):
+        text = "\n".join(self.content)
+        return [nodes.literal_block(text, text, language="yaml")]
+
+
 def setup(app):
     app.connect("autodoc-process-docstring", _escape_bars, priority=400)
+    app.add_directive("pydrake_system", _PydrakeSystem)

@@ -202,6 +202,18 @@ FIELD_DOCS: dict[str, FieldDoc] = {
     "controller.grid_theta": FieldDoc(
         "", "Angular grid points of the numerical exit-problem solver.", minimum=8
     ),
+    "controller.rate_hz": FieldDoc(
+        "Hz",
+        "Control rate of a sampled-data controller (the command is held between samples); "
+        "0 runs the law in continuous time.",
+        minimum=0,
+    ),
+    "controller.u_max": FieldDoc(
+        "m/s",
+        "Input bound ‖u‖ ≤ u_max of the sampled-data controller; 0 means no bound.",
+        minimum=0,
+        bounds="a positive bound needs `rate_hz` > 0",
+    ),
     "simulation": FieldDoc("", "Settings shared by the Drake diagram and the batch engine."),
     "simulation.t_max": FieldDoc(
         "s",
