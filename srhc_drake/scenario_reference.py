@@ -214,6 +214,15 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         minimum=0,
         bounds="a positive bound needs `rate_hz` > 0",
     ),
+    "sensing": FieldDoc("", "What the robot knows of the obstacles (docs/sensing.md)."),
+    "sensing.radius": FieldDoc(
+        "m",
+        "Sensing radius ρ: 0 means every obstacle is known from the start; ρ > 0 means an "
+        "obstacle becomes known once part of it lies within ρ of the robot at a switch, and "
+        "every domain is kept inside a sensed ball.",
+        minimum=0,
+        bounds="0, or greater than `goal_tolerance`",
+    ),
     "simulation": FieldDoc("", "Settings shared by the Drake diagram and the batch engine."),
     "simulation.t_max": FieldDoc(
         "s",

@@ -1,7 +1,7 @@
 """Unknown obstacles revealed by sensing, and the receding horizon that replans on what is known.
 
 Sensing model (scenario field ``sensing: {radius: ρ}``; docs/sensing.md has the proofs)
---------------------------------------------------------------------------------------
+-----------------------------------------------------------------------------------------
 The robot knows the workspace and the goal. It senses every obstacle that has a point within ρ of
 where it is. At the start ``x_0`` it senses ``B(x_0, ρ)``. At a switch it is somewhere on the
 reached ε-sphere ``N_i = ∂B(x_i, ε_i)``; whichever point that is, its ball ``B(x, ρ)`` contains
