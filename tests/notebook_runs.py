@@ -6,6 +6,8 @@ into the documentation, so each notebook runs once per session whichever test as
 
 from __future__ import annotations
 
+import importlib
+import importlib.machinery
 import importlib.util
 import os
 import re
@@ -44,7 +46,19 @@ def missing_modules(path: Path) -> list[str]:
     docs."""
     book = nbformat.read(path, as_version=4)
     names = {m for c in book.cells if c.cell_type == "code" for m in _IMPORT.findall(c.source)}
-    return sorted(n for n in names if importlib.util.find_spec(n) is None)
+    return sorted(n for n in names if not _exists(n))
+
+
+def _exists(name: str) -> bool:
+    # look in the package's own directory: an editable install of another checkout on sys.path
+    # would otherwise answer for a module this tree does not have
+    parent, _, last = name.rpartition(".")
+    if not parent:
+        return importlib.util.find_spec(name) is not None
+    if not _exists(parent):
+        return False
+    package = importlib.import_module(parent)
+    return importlib.machinery.PathFinder.find_spec(last, package.__path__) is not None
 
 
 def executed(path: Path) -> nbformat.NotebookNode:
