@@ -132,9 +132,9 @@ FIELD_DOCS: dict[str, FieldDoc] = {
     "planner": FieldDoc("", "The deterministic planner and the waypoint and domain construction."),
     "planner.spacing": FieldDoc(
         "m",
-        "d, the largest distance between consecutive waypoints (paper Section II).",
+        "d, the largest distance between consecutive waypoints (paper Section II); 0 scales it "
+        "with the workspace, d = min(1, R_W/10) with R_W the workspace radius.",
         minimum=0,
-        exclusive=True,
     ),
     "planner.horizon": FieldDoc(
         "",
@@ -213,6 +213,14 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         "Input bound ‖u‖ ≤ u_max of the sampled-data controller; 0 means no bound.",
         minimum=0,
         bounds="a positive bound needs `rate_hz` > 0",
+    ),
+    "controller.time_penalty": FieldDoc(
+        "1/s",
+        "Running cost q per second of the time-penalised law, which minimises "
+        "E[∫ (q + ½ uᵀa⁻¹u) dt] (docs/time_penalty.md): larger q, faster arrival at more "
+        "energy; 0 is the paper's exit-time law (energy alone).",
+        minimum=0,
+        bounds="not with the `paper` variant",
     ),
     "sensing": FieldDoc("", "What the robot knows of the obstacles (docs/sensing.md)."),
     "sensing.radius": FieldDoc(
