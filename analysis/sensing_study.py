@@ -34,7 +34,7 @@ from srhc_drake.errors import PlanningError
 from srhc_drake.scenario import SensingSettings
 from srhc_drake.sensing import plan_with_sensing
 
-__all__ = ["sensing_study", "format_study"]
+__all__ = ["sensing_study", "format_study", "check_sensing_run"]
 
 
 def _rate(k: int, n: int) -> dict:
@@ -197,3 +197,55 @@ def format_study(out: dict) -> str:
             f"predicted domains {d['runs_through_predicted_domains']}/{d['runs']}"
         )
     return "\n".join(lines)
+
+
+def check_sensing_run(ms, scenario, navs) -> dict:
+    """Per-run verdicts of a run with sensing (:func:`analysis.runs.check_run` per generation).
+
+    The Markov string is cut where the domain indices restart (a new generation, docs/sensing.md);
+    each piece is checked with its generation's ``V`` (``navs[j]``), since (19) holds within a
+    generation and not across. ``reached_goal`` is the last piece's, ``collision_free`` the whole
+    run's; every other check must hold in every piece. Returns ``to_dict()``-like verdicts plus
+    ``per_generation``.
+    """
+    import copy
+
+    from analysis.runs import CHECKS, check_run
+    from srhc_drake.markov import INNER
+
+    pieces, cur, last = [], [], None
+    for s in ms.segments:
+        if cur and s.domain <= last:
+            pieces.append(cur)
+            cur = []
+        cur.append(s)
+        last = s.domain
+    if cur:
+        pieces.append(cur)
+    whole = check_run(ms, scenario=scenario, V=None)
+    per = []
+    for j, seg in enumerate(pieces):
+        piece = copy.copy(ms)
+        piece.segments = list(seg)
+        final = j == len(pieces) - 1
+        if not final:  # the piece ended at a switch into the next generation
+            piece.termination = INNER
+        nav = navs[j] if j < len(navs) else None
+        per.append(check_run(piece, scenario=scenario, V=nav))
+    checks = {}
+    for c in CHECKS:
+        if c == "reached_goal":
+            checks[c] = per[-1].checks[c].holds if per else False
+        elif c == "collision_free":
+            checks[c] = whole.checks[c].holds
+        else:
+            checks[c] = all(p.checks[c].holds for p in per)
+    return {
+        "all_hold": all(v is True for v in checks.values()),
+        "failed": [k for k, v in checks.items() if v is False],
+        "unchecked": [k for k, v in checks.items() if v is None],
+        "generations": len(pieces),
+        "checks": checks,
+        "rule": "each check within every generation with that generation's V (docs/sensing.md)",
+        "per_generation": [p.to_dict() for p in per],
+    }

@@ -121,6 +121,25 @@ def _verdicts(ms, scenario, nav, sphere_tol: float = 1e-6):
     return v.to_dict()
 
 
+def _sensing_report(report: dict, result, scenario, rh) -> None:
+    """With sensing: replans, generations and known obstacles; the verdicts per generation
+    (``analysis.sensing_study.check_sensing_run``: V changes when a new obstacle is known)."""
+    report["sensing"] = {
+        "radius": rh.sensing.radius,
+        "replans": rh.replans,
+        "new_obstacle_replans": rh.new_obstacle_replans,
+        "generations": len(rh.generations),
+        "k": [g.k for g in rh.generations],
+        "known_obstacles": int(rh.sensing.known.sum()),
+        "obstacles": len(scenario.obstacles),
+    }
+    try:
+        from analysis.sensing_study import check_sensing_run
+    except ImportError:
+        return
+    report["verdicts"] = check_sensing_run(result.markov, scenario, [g.nav for g in rh.generations])
+
+
 def draw_trajectory_png(path, scenario, result, plan=None) -> Path:
     """Fig. 2 of the paper: ``srhc_drake.plotting.draw_scene`` (V contours, obstacles, ε and R
     circles, waypoints, start, goal) with the noisy trajectory on top, zoomed to the run."""
@@ -213,6 +232,8 @@ def run(args) -> int:
     vnav = getattr(rh, "nav", None)
     report = build_report(result, scenario, vnav)
     report["build_seconds"] = build_seconds
+    if getattr(rh, "generations", None) is not None:  # sensing (docs/sensing.md)
+        _sensing_report(report, result, scenario, rh)
     plan = rh.plan() if rh is not None else None
     out.mkdir(parents=True, exist_ok=True)  # only now: a refused run leaves nothing behind
     png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan)

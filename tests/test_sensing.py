@@ -235,3 +235,25 @@ def test_sensing_study_cli_small(tmp_path, capsys):
     assert res["drake"]["runs_through_predicted_domains"] == 1
     assert "full" in capsys.readouterr().out
     assert main(["sensing", "paper_fig2", "--runs", "10"]) == 2
+
+
+def test_srhc_run_with_sensing_reports_verdicts_per_generation(tmp_path):
+    """``srhc run`` on a sensing scene: the replay and report are written; the verdicts are
+    checked generation by generation (V changes across), and all hold for this run."""
+    import json
+
+    import yaml
+
+    from srhc_drake.cli import main
+
+    path = tmp_path / "blocked.yaml"
+    path.write_text(yaml.safe_dump(dataclasses.asdict(_small_blocked_scene())))
+    out = tmp_path / "run"
+    assert main(["run", str(path), "--seed", "1", "--out", str(out)]) == 0
+    rep = json.loads((out / "report.json").read_text())
+    assert (out / "replay.html").stat().st_size > 10_000
+    s = rep["sensing"]
+    assert s["new_obstacle_replans"] >= 1 and s["generations"] >= 2
+    v = rep["verdicts"]
+    assert v["generations"] == s["generations"] and v["all_hold"], v["failed"]
+    assert len(v["per_generation"]) == s["generations"]
