@@ -109,3 +109,24 @@ def test_diagram_command_without_dot(tmp_path, capsys, monkeypatch):
     rc = main(["diagram", "paper_fig2", "--svg", str(tmp_path / "d.svg")])
     err = capsys.readouterr().err
     assert rc == 2 and "dot" in err and "graphviz" in err.lower()
+
+
+def test_run_takes_the_rate_from_the_scenario(tmp_path):
+    """A scenario with ``controller.rate_hz`` runs at that rate without --rate (the naive law:
+    no ``u_max``), and the run's arrival or end is a sample time."""
+    from srhc_drake.scenario import SCENARIO_DIR
+
+    text = (SCENARIO_DIR / "paper_fig2.yaml").read_text()
+    text = text.replace(
+        "controller: {variant: exact, M: 5.0}", "controller: {variant: exact, rate_hz: 50.0}"
+    )
+    assert "rate_hz: 50.0" in text
+    path = tmp_path / "fig2_50hz.yaml"
+    path.write_text(text)
+    out = tmp_path / "o"
+    assert main(["run", str(path), "--out", str(out), "--t-max", "0.5", "--progress", "off"]) == 0
+    r = json.loads((out / "report.json").read_text())
+    assert r["rate_hz"] == 50.0 and r["u_max"] is None and "risk_bound" not in r
+    assert (
+        r["samples"] == 25
+    )  # t = 0, 0.02, ..., 0.48 (AdvanceTo(0.5) stops before the event at 0.5)
