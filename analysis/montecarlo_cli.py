@@ -43,7 +43,13 @@ def configure(parser) -> None:
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
     parser.add_argument("--runs", type=int, default=1000, help="runs per variant (default 1000)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
-    parser.add_argument("--engine", choices=("batch", "drake"), default="batch")
+    parser.add_argument(
+        "--engine",
+        choices=("batch", "drake"),
+        default="batch",
+        help="batch: the compiled batch engine (fast, for statistics); drake: one Drake "
+        "diagram run per sample, event-exact and slow (default batch)",
+    )
     parser.add_argument(
         "--controller",
         default=None,

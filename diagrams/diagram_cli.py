@@ -4,6 +4,7 @@ Builds :func:`diagrams.navigation.build_navigation_diagram` for the scenario, ta
 ``Diagram.GetGraphvizString()`` (systems as boxes with their named ports, connections as edges)
 and renders it with the ``dot`` program of Graphviz (Debian package ``graphviz``). ``--dot PATH``
 also writes the Graphviz source. A missing ``dot`` is bad input: one line naming it, exit 2.
+The diagram's structure does not depend on a noise seed, so this command takes no ``--seed``.
 """
 
 from __future__ import annotations
@@ -23,7 +24,6 @@ def configure(parser) -> None:
     parser.add_argument("--dot", default=None, help="also write the Graphviz source here")
     parser.add_argument("--controller", choices=VARIANTS, default=None, help="controller variant")
     parser.add_argument("--meshcat", action="store_true", help="include the Meshcat visualizer")
-    parser.add_argument("--seed", type=int, default=0, help="unused (the diagram has no noise)")
     parser.add_argument("--json", default=None, help="write {svg, dot, systems} here")
 
 

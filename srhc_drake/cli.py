@@ -52,6 +52,38 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+DESCRIPTION = (
+    "srhc: stochastic receding-horizon control of a robot dx = b dt + u dt + σ dW among "
+    "obstacles: certified plans, exit-time optimal control u = a ∇log g, one Drake run or "
+    "Monte Carlo studies."
+)
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("srhc-drake")
+    except PackageNotFoundError:  # a source tree on PYTHONPATH without an install
+        return "unknown (not installed)"
+
+
+def shipped_scenarios_text() -> str:
+    """The help paragraph that names the shipped scenarios (``srhc --help``, ``srhc plan --help``)."""
+    from srhc_drake.scenario import list_scenarios
+
+    return (
+        "shipped scenarios (give the name, or the path of your own YAML file; fields: "
+        "docs/scenario_reference.md): " + ", ".join(list_scenarios())
+    )
+
+
+EPILOG = (
+    "exit status: 0 ok, 1 the run or study finished but its certification failed, 2 bad input, "
+    "3 interrupted or a resource lost (resumable). 'srhc COMMAND --help' lists a command's flags."
+)
+
+
 class _Parser(argparse.ArgumentParser):
     """ArgumentParser whose usage errors are one line and exit status 2."""
 
@@ -61,13 +93,17 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """Build the parser; with ``only`` set, import just that sub-command's module."""
-    parser = _Parser(prog="srhc", description=__doc__.splitlines()[0])
+    shipped = shipped_scenarios_text()
+    parser = _Parser(prog="srhc", description=DESCRIPTION, epilog=f"{shipped}. {EPILOG}")
+    parser.add_argument("--version", action="version", version=f"srhc-drake {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, (module_name, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         if only == name:
             module = importlib.import_module(module_name)
             module.configure(p)
+            if any(a.dest == "scenario" for a in p._actions):
+                p.epilog = shipped
             p.set_defaults(
                 _run=module.run, _outputs={**OUTPUT_FLAGS, **getattr(module, "OUTPUTS", {})}
             )
