@@ -206,6 +206,7 @@ class NavigationVisualizer(LeafSystem):
         self._trajectory = []
         self._window: list[str] = []
         self._reached: set[str] = set()
+        self._shown: set[str] = set()
         if self.sensing is not None:
             self.sensing.reset()
             self._sensed = 0  # reached ε-balls sensed so far
@@ -277,7 +278,11 @@ class NavigationVisualizer(LeafSystem):
                     self._set_visible(p, False, t)
             for p in paths:
                 if p not in self._window:
+                    if self._recording and p not in self._shown:
+                        # hidden in the replay until it is handed out (a keyframe at the start)
+                        self._set_visible(p, False, self._record_t0)
                     self._set_visible(p, True, t)
+                    self._shown.add(p)
             self._window = paths
             if self.sensing is not None:
                 self._sense(h, t)
@@ -337,6 +342,9 @@ class NavigationVisualizer(LeafSystem):
         self.meshcat.StartRecording(frames_per_second, True)
         self._recording = True
         self._record_t0 = float(t0)
+        if self.sensing is not None:  # obstacles not yet known start hidden in the replay
+            for j in np.nonzero(~self.sensing.known)[0]:
+                self._set_visible(f"{ROOT}/obstacles/{j}", False, t0)
         if self._active_path is not None:
             self._set_visible(f"{self._active_path}/active", True, t0)
 
