@@ -214,17 +214,23 @@ def check_bounded(Ms=(2.0, 5.0), r0: float = 1.0, *, n_paths=10_000, seed=0) -> 
 
 
 def run_all(*, n_paths: int = 10_000, seed: int = 0) -> dict:
-    """Every check; returns {"rows": [...], "all_hold": bool, "seconds": float}."""
+    """Every check; returns {"rows": [...], "all_hold", "checks" (rows with a theory value, i.e.
+    that can fail), "held", "measured_only" (rows reported beside them without a theory value),
+    "seconds", ...}."""
     t0 = time.perf_counter()
     rows = []
     rows += check_hitting_probability(2, n_paths=n_paths, seed=seed)
     rows += check_hitting_probability(3, n_paths=n_paths, seed=seed)
     rows += check_controlled(n_paths=n_paths, seed=seed)
     rows += check_bounded(n_paths=n_paths, seed=seed)
-    all_hold = all(r["holds"] for r in rows if r["holds"] is not None)
+    checked = [r for r in rows if r["holds"] is not None]
+    all_hold = all(r["holds"] for r in checked)
     return {
         "rows": rows,
         "all_hold": bool(all_hold),
+        "checks": len(checked),
+        "held": sum(bool(r["holds"]) for r in checked),
+        "measured_only": len(rows) - len(checked),
         "seed": int(seed),
         "n_paths": int(n_paths),
         "domain": {"eps": EPS, "R": R, "sigma": 1.0, "drift": 0.0},
@@ -237,7 +243,7 @@ def format_table(rows) -> str:
     """A plain-text table: check, theory, Monte Carlo estimate, standard error, holds."""
 
     def f(v):
-        return "—" if v is None else f"{v:.5g}"
+        return "n/a" if v is None else f"{v:.5g}"
 
     head = ("check", "theory", "estimate", "SE", "holds")
     body = [
@@ -246,7 +252,7 @@ def format_table(rows) -> str:
             f(r["theory"]),
             f(r["estimate"]),
             f(r["se"]),
-            "—" if r["holds"] is None else ("yes" if r["holds"] else "NO"),
+            "n/a" if r["holds"] is None else ("yes" if r["holds"] else "NO"),
         )
         for r in rows
     ]

@@ -39,8 +39,11 @@ def run(args) -> int:
                 f"{d['control_variate_relative_error']:+.2%})"
             )
     print(
-        f"{'all checks hold' if out['all_hold'] else 'SOME CHECKS FAIL'} "
-        f"({out['seconds']:.1f} s, tolerance {out['tolerance_se']:g} SE, seed {args.seed})"
+        f"{out['held']} of {out['checks']} checks hold"
+        + ("" if out["all_hold"] else " (SOME CHECKS FAIL)")
+        + f" (|estimate − theory| ≤ {out['tolerance_se']:g} SE; {out['seconds']:.1f} s, seed "
+        f"{args.seed}); {out['measured_only']} rows without a theory value (n/a) are "
+        "measurements reported for comparison, not checks"
     )
     if args.json:
         from srhc_drake.outputs import write_text

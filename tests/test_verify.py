@@ -38,7 +38,12 @@ def test_verify_json_rows_exist_and_hold(tmp_path, capsys):
         if r["theory"] is not None and r["se"] is not None:
             assert abs(r["estimate"] - r["theory"]) <= 3 * r["se"]
     assert data["all_hold"] and rc == 0
-    assert "holds" in text and "all checks hold" in text
+    # the count says what was checked: rows with a theory value; the others are measurements
+    with_theory = [r for r in rows if r["holds"] is not None]
+    assert data["checks"] == len(with_theory) == data["held"]
+    assert data["measured_only"] == len(rows) - len(with_theory) == 2
+    assert f"{data['held']} of {data['checks']} checks hold" in text
+    assert "2 rows without a theory value" in text
 
 
 def test_verify_rejects_bad_paths(capsys):
