@@ -19,6 +19,13 @@ one worker process per core); ``--workers N`` a local cluster of N processes. ``
 uses a given plan (``srhc plan --json``, or hand-written ``{"domains": [{center, R, eps}, ...]}``)
 instead of planning.
 
+``--rate HZ [--u-max U] [--t-max T] [--risk P]`` (or ``controller.rate_hz`` / ``u_max`` in the
+scenario) runs the sampled-data study instead (:func:`analysis.sampled_study.rate_study`): the
+design for that rate (docs/sampled_data.md), its runs and the naive reference in the batch
+engine's sampled mode, and the continuous exact law; the JSON adds ``rate_hz``, ``u_max``,
+``collisions``, ``collision_ci``, ``outer_exits``, ``recoveries``, ``risk_bound`` (exit status 1
+when the design had a collision).
+
 Exit status 0 when the plan's conditions all hold and every variant with unbounded inputs (exact,
 paper, numerical) had no collision, no outer exit and all verdicts holding, 1 otherwise, 2 on bad
 input.
@@ -87,6 +94,78 @@ def configure(parser) -> None:
     parser.add_argument(
         "--workers", type=int, default=None, help="local Dask cluster of N worker processes"
     )
+    add_rate_arguments(parser)
+
+
+def add_rate_arguments(parser, *, rates: bool = False) -> None:
+    """``--rate`` (or ``--rates``), ``--u-max``, ``--t-max``, ``--risk`` of the sampled-data mode."""
+    if rates:
+        parser.add_argument("--rates", default="20,50,100,200,500,1000",
+                            help="comma list of control rates [Hz]")  # fmt: skip
+    else:
+        parser.add_argument(
+            "--rate", type=float, default=None,
+            help="control rate [Hz]: sampled-data execution (default: controller.rate_hz; "
+            "absent = continuous time)",
+        )  # fmt: skip
+    parser.add_argument("--u-max", type=float, default=None,
+                        help="input bound (default: controller.u_max, else 10)")  # fmt: skip
+    parser.add_argument("--t-max", type=float, default=20.0,
+                        help="time limit of a sampled run [s] (the bound's horizon; default 20)")  # fmt: skip
+    parser.add_argument("--risk", type=float, default=1e-3,
+                        help="per-run risk the design aims at (default 1e-3)")  # fmt: skip
+
+
+def rate_settings(args, scenario) -> tuple[float | None, float]:
+    """(rate or None, u_max) from the flags, else the scenario's controller.rate_hz / u_max."""
+    rate = getattr(args, "rate", None)
+    if rate is None and float(scenario.controller.rate_hz or 0) > 0:
+        rate = float(scenario.controller.rate_hz)
+    u_max = args.u_max
+    if u_max is None:
+        u_max = float(scenario.controller.u_max or 0) or 10.0
+    for name, v in (("--rate", rate), ("--u-max", u_max), ("--t-max", args.t_max),
+                    ("--risk", args.risk)):  # fmt: skip
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise InputError(name, f"must be a positive number, got {v}")
+    return rate, float(u_max)
+
+
+def _run_sampled(args, scenario, rate, u_max) -> int:
+    """``--rate``: the sampled-data study (analysis.sampled_study.rate_study)."""
+    from analysis.sampled_study import rate_study
+
+    doc = rate_study(scenario, rate, u_max, runs=args.runs, seed=args.seed, t_max=args.t_max,
+                     risk=args.risk)  # fmt: skip
+    s, d = doc["sampled"], doc["design"]
+    print(
+        f"scenario {scenario.name} at {rate:g} Hz, u_max = {u_max:g}: {len(d['domains'])} domains, "
+        f"buffer {d['buffer']:.3f}, shell {d['shell']:.3f}, proven bound {d['risk_bound']:.3g} "
+        f"per run ({d['periods']} periods × {d['step_risk']:.3g})"
+        + ("" if d["feasible"] else f" — the target {d['risk_target']:g} does not fit")
+    )
+    rows = [("design", s)] + ([("naive", doc["naive"])] if "naive" in doc else [])
+    print(f"{'':8} {'runs':>6} {'collisions':>10} {'CP upper':>9} {'outer':>7} {'recov.':>7} "
+          f"{'lost':>6} {'uncov.':>6} {'arrival [s]':>14} {'energy':>14} {'max |u|':>9}")  # fmt: skip
+    for name, r in rows:
+        print(
+            f"{name:8} {r['runs']:>6} {r['collisions']:>10} {r['collision_upper95']:>9.2g} "
+            f"{r['outer_exits']['p']:>7.3f} {r['recoveries']['p']:>7.3f} {r['lost']['p']:>6.3f} "
+            f"{r['uncovered']['p']:>6.3f} {r['arrival_time']['mean']:>8.3f} ± {r['arrival_time']['se']:.3f} "
+            f"{r['energy']['mean']:>8.3f} ± {r['energy']['se']:.3f} {r['u_peak']:>9.3g}"
+        )
+    ce = doc["continuous_exact"]
+    print(f"continuous exact law: arrival {ce['arrival_time']['mean']:.3f} ± "
+          f"{ce['arrival_time']['se']:.3f} s, energy {ce['energy']['mean']:.3f}")  # fmt: skip
+    print(
+        f"ledger (estimated proven bound, every run): {s['ledger']['mean']:.3g} ± {s['ledger']['se']:.2g}"
+    )
+    if args.json:
+        from srhc_drake.outputs import write_text
+
+        write_text(args.json, json.dumps(doc, indent=1), "--json")
+        print(f"wrote {args.json}")
+    return 0 if s["collisions"] == 0 else 1
 
 
 def _controllers(text, scenario) -> list[str]:
@@ -186,6 +265,13 @@ def run(args) -> int:
     if distributed and args.engine != "batch":
         raise InputError("--scheduler", "distributed studies use the batch engine")
     scenario = load_scenario(args.scenario)
+    rate, u_max = rate_settings(args, scenario)
+    if rate is not None:
+        if args.engine != "batch" or args.out or distributed or args.plan:
+            raise InputError(
+                "--rate", "the sampled-data study runs the batch engine, in one process"
+            )
+        return _run_sampled(args, scenario, rate, u_max)
     variants = _controllers(args.controller, scenario)
     Ms = _penalties(args.M, scenario)
     if args.plan:

@@ -7,7 +7,10 @@ from a point on each reached ε-sphere) to time the replans and to check that th
 full plan. Prints the waypoints, radii and the smallest margin of each condition (5), (14), (15),
 (16), (19) per domain; ``--json PATH`` writes the plan document (``waypoints``, ``domains``,
 ``goal``, ``obstacles``, ``k``, ``conditions``, ``plan_seconds``, ``replan_seconds_median`` and
-more), ``--png PATH`` the figure (:func:`srhc_drake.plotting.plot_plan`).
+more), ``--png PATH`` the figure (:func:`srhc_drake.plotting.plot_plan`). With ``--rate HZ [--u-max U]``
+(or ``controller.rate_hz`` in the scenario) it also prints the sampled-data design
+(:func:`srhc_drake.sampled_design.design_for_rate`: buffer, shell, M per domain) and its proven
+per-run collision bound; the JSON adds ``sampled_design``.
 
 The per-waypoint margins and the ``conditions`` of the JSON are the certificate of
 :func:`analysis.conditions.analyze_plan` (exact ball geometry for (5), (14)–(16); a proven bound
@@ -36,6 +39,28 @@ def configure(parser) -> None:
     parser.add_argument("--json", metavar="PATH", help="write the plan as JSON")
     parser.add_argument("--png", metavar="PATH", help="draw the scene and the plan")
     parser.add_argument("--seed", type=int, default=None, help="planner seed (default: scenario)")
+    from analysis.montecarlo_cli import add_rate_arguments
+
+    add_rate_arguments(parser)
+
+
+def print_design(design) -> None:
+    """The sampled-data design: buffers, shell, M per domain and the proven risk bound."""
+    d = design
+    print(
+        f"\nsampled-data design at {d.rate_hz:g} Hz (Δ = {d.period:g} s), ‖u‖ ≤ {d.u_max:g}: "
+        f"{len(d.plan.domains)} domains planned with buffer {d.buffer:.4f} (workspace "
+        f"{d.buffer_workspace:.4f}) + recovery shell {d.shell:.4f} outside every outer sphere"
+    )
+    print(f"{'i':>3} {'centre':>24} {'R':>7} {'eps':>7} {'M':>7} {'p_out':>7}")
+    for i, (dom, M, p) in enumerate(zip(d.plan.domains, d.M, d.outer_exit, strict=True)):
+        ctr = np.array2string(dom.center, precision=3, separator=", ")
+        print(f"{i + 1:>3} {ctr:>24} {dom.R:>7.3f} {dom.eps:>7.3f} {M:>7.3f} {p:>7.3f}")
+    print(
+        f"proven bound: P(collision within one period) ≤ {d.step_risk:.3g}; per run of at most "
+        f"{d.t_max:g} s ({d.periods} periods): P(collision, every sample covered) ≤ "
+        f"{d.risk_bound:.3g}" + ("" if d.feasible else f" (target {d.risk_target:g} does not fit)")
+    )
 
 
 def replay_receding_horizon(scenario, plan, *, seed=None):
@@ -79,6 +104,9 @@ def run(args) -> int:
     if args.seed is not None and args.seed < 0:
         raise InputError("--seed", f"must be a non-negative integer, got {args.seed}")
     scenario = load_scenario(args.scenario)
+    from analysis.montecarlo_cli import rate_settings
+
+    rate, u_max = rate_settings(args, scenario)
     plan = plan_scenario(scenario, seed=args.seed)
     times, replayed = replay_receding_horizon(scenario, plan, seed=args.seed)
     if replayed != list(plan.domains):
@@ -110,8 +138,17 @@ def run(args) -> int:
         print(f"{i + 1:>3} {ctr:>24} {d.R:>7.3f} {d.eps:>7.3f} {cells}")
     print(report.table())
 
+    design = None
+    if rate is not None:
+        from srhc_drake.sampled_design import design_for_rate
+
+        design = design_for_rate(scenario, rate, u_max, t_max=args.t_max, risk=args.risk,
+                                 seed=args.seed)  # fmt: skip
+        print_design(design)
     if args.json:
         doc = plan.to_json_dict(conditions=summary)
+        if design is not None:
+            doc["sampled_design"] = design.to_dict()
         from srhc_drake.outputs import write_text
 
         write_text(args.json, json.dumps(doc, indent=1), "--json")

@@ -46,6 +46,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("diagrams.run_cli", "simulate one run in the Drake diagram"),
     "diagram": ("diagrams.diagram_cli", "render the Drake diagram with Graphviz"),
     "montecarlo": ("analysis.montecarlo_cli", "Monte Carlo certification of a scenario"),
+    "risk": ("analysis.risk_cli", "collision risk vs control rate: the sampled-data design chart"),
     "bench": ("analysis.bench_cli", "run every benchmark and write a table"),
     "baselines": ("analysis.baselines_cli", "exit-time controller vs tracking and MILP baselines"),
     "sensing": ("analysis.sensing_cli", "Monte Carlo study of a scene with unknown obstacles"),

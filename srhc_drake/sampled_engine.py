@@ -159,6 +159,8 @@ def _dist(x, c):
 #: bridge refinement: a piece whose crossing probability (not certain) exceeds P_REFINE is
 #: split at a sampled bridge midpoint, down to REFINE_DEPTH halvings
 P_REFINE = 1e-3
+#: the same for the diagnostic crossings (outer sphere, ε-ball), which are frequent and need less
+P_REFINE_SPHERES = 0.05
 REFINE_DEPTH = 8
 _STACK = REFINE_DEPTH + 2
 
@@ -175,8 +177,9 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
     none), its object (obstacle j, −1 workspace), outer sphere (ci, Ri) crossed, ε-ball (ci, ei)
     touched, time of the first touch).
 
-    Depth-first over pieces in time order: a piece whose largest uncertain crossing probability
-    exceeds :data:`P_REFINE` is split at its midpoint, drawn exactly from the bridge law
+    Depth-first over pieces in time order: a piece whose largest uncertain collision probability
+    exceeds :data:`P_REFINE` (or outer-sphere/ε-ball crossing probability
+    :data:`P_REFINE_SPHERES`) is split at its midpoint, drawn exactly from the bridge law
     N((x_a + x_b)/2, (h/4) a), down to :data:`REFINE_DEPTH` levels; on the other pieces each
     crossing is drawn with its half-plane probability (module docstring). Splitting keeps the law
     of the path and shrinks the curvature error of the tangent planes (a factor ~2 per level)."""
@@ -212,14 +215,15 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
             if P < 1.0:
                 pmax = max(pmax, P)
         inside = _dist(xa, ci) < Ri
+        psph = 0.0
         if inside:
             P, th = _ball_exit(xa, xb, ci, Ri, a, iso, s2, hp)
             if P < 1.0:
-                pmax = max(pmax, P)
+                psph = max(psph, P)
         P, th = _ball_hit(xa, xb, ci, ei, a, iso, s2, hp)
         if not (_certain_hit(xa, ci, ei) or _certain_hit(xb, ci, ei)):
-            pmax = max(pmax, P)
-        if pmax > P_REFINE and dp < REFINE_DEPTH:
+            psph = max(psph, P)
+        if (pmax > P_REFINE or psph > P_REFINE_SPHERES) and dp < REFINE_DEPTH:
             # split at a bridge midpoint xm: the right piece (xm, xb) goes to slot `top`, the
             # left one (xa, xm) to `top + 1`, which is popped first
             sq = math.sqrt(0.25 * hp)

@@ -1,0 +1,75 @@
+"""``srhc risk SCENARIO --rates 20,50,100,200,500,1000 [--u-max U] --runs N --json P --png P``.
+
+The design chart of sampled-data execution (:func:`analysis.sampled_study.risk_study`): at each
+rate the design of :func:`srhc_drake.sampled_design.design_for_rate` and, in the same run and with
+the same seed, the naive reference (the continuous exact law held at the rate, no buffer, no
+bound), both in the batch engine's sampled mode; the continuous exact law once. Prints one row per
+rate and controller; ``--json`` writes every number, ``--png`` the chart
+(:func:`analysis.sampled_study.plot_risk`). Exit status 1 when a design run collided.
+"""
+
+from __future__ import annotations
+
+import json
+
+from srhc_drake.errors import InputError
+from srhc_drake.outputs import FIGURE_SUFFIXES
+
+OUTPUTS = {"png": ("file", FIGURE_SUFFIXES)}
+
+
+def configure(parser) -> None:
+    from analysis.montecarlo_cli import add_rate_arguments
+
+    parser.add_argument("scenario", help="shipped scenario name or YAML path")
+    parser.add_argument("--runs", type=int, default=1000, help="runs per rate and controller")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
+    parser.add_argument("--json", metavar="PATH", help="write the chart's numbers as JSON")
+    parser.add_argument("--png", metavar="PATH", help="draw the chart")
+    add_rate_arguments(parser, rates=True)
+
+
+def _line(name, r) -> str:
+    return (
+        f"{r['rate_hz']:>7g} {name:6} {r['collisions']:>6} {r['collision_upper95']:>9.2g} "
+        f"{r.get('risk_bound', float('nan')):>9.2g} {r['ledger']['mean']:>9.2g} "
+        f"{r['outer_exits']['p']:>6.3f} {r['recoveries']['p']:>6.3f} {r['lost']['p']:>6.3f} "
+        f"{r['arrival_time']['mean']:>7.3f} {r['energy']['mean']:>8.3f} {r['wall_seconds']:>6.2f}"
+    )
+
+
+def run(args) -> int:
+    from analysis.montecarlo_cli import rate_settings
+    from analysis.sampled_study import _rate_list, plot_risk, risk_study
+    from srhc_drake.scenario import load_scenario
+
+    if args.runs < 1:
+        raise InputError("--runs", f"must be a positive integer, got {args.runs}")
+    if args.seed < 0:
+        raise InputError("--seed", f"must be a non-negative integer, got {args.seed}")
+    rates = _rate_list(args.rates)
+    scenario = load_scenario(args.scenario)
+    _, u_max = rate_settings(args, scenario)
+    print(
+        f"{'rate':>7} {'':6} {'coll.':>6} {'CP upper':>9} {'bound':>9} {'ledger':>9} "
+        f"{'outer':>6} {'recov':>6} {'lost':>6} {'arrival':>7} {'energy':>8} {'wall':>6}"
+    )
+
+    def progress(row, naive):
+        print(_line("design", row))
+        print(_line("naive", naive), flush=True)
+
+    doc = risk_study(scenario, rates, u_max, runs=args.runs, seed=args.seed, t_max=args.t_max,
+                     risk=args.risk, progress=progress)  # fmt: skip
+    ce = doc["continuous_exact"]
+    print(f"continuous exact law: arrival {ce['arrival_time']['mean']:.3f} ± "
+          f"{ce['arrival_time']['se']:.3f} s, energy {ce['energy']['mean']:.3f}")  # fmt: skip
+    if args.json:
+        from srhc_drake.outputs import write_text
+
+        write_text(args.json, json.dumps(doc, indent=1), "--json")
+        print(f"wrote {args.json}")
+    if args.png:
+        plot_risk(doc, args.png)
+        print(f"wrote {args.png}")
+    return 0 if all(r["collisions"] == 0 for r in doc["sampled"]) else 1

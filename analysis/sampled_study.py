@@ -1,0 +1,248 @@
+"""Studies of sampled-data execution (issue 12): one rate (``srhc montecarlo --rate``) and the
+design chart over rates (``srhc risk``).
+
+For each rate the study builds :func:`srhc_drake.sampled_design.design_for_rate` and runs, in the
+same process and with the same seed, the batch engine's sampled mode
+(:mod:`srhc_drake.sampled_engine`) on
+
+* the design (bounded law with M from u_max, buffer, recovery shell), and
+* the naive reference: the continuous-time exact law over the continuous-time plan, evaluated at
+  the samples and held, with no buffer and no bound;
+
+and once per study the continuous-time exact law in the continuous engine
+(:func:`srhc_drake.engine.simulate_scenario`, same time limit), the arrival time to beat.
+
+Per row: collisions (events of the continuous path) with the two-sided 95 % Clopper–Pearson
+interval and the one-sided 95 % upper bound (``collision_upper95``), the proven ``risk_bound``
+(P(collision and every sample covered)), the runs with an uncovered sample (the condition of that
+bound) and the lost runs, the mean ledger (an estimate of a proven bound with no condition),
+outer exits (runs whose continuous path crossed an active outer sphere), recoveries (runs with a
+sample in a recovery shell; mean shell entries per run), arrival time and energy (mean ± SE over
+the runs that arrived), the largest command, and the wall time of the batch call.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from analysis.montecarlo import clopper_pearson, summary
+from srhc_drake.errors import InputError
+
+DEFAULT_RATES = (20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
+
+
+def _rate_list(text) -> list[float]:
+    try:
+        rates = [float(r) for r in str(text).split(",") if r.strip()]
+    except ValueError:
+        raise InputError("--rates", f"must be a comma list of numbers, got {text!r}") from None
+    if not rates or not all(math.isfinite(r) and r > 0 for r in rates):
+        raise InputError("--rates", f"must be positive numbers, got {text!r}")
+    return rates
+
+
+def _binomial(k: int, n: int) -> dict:
+    lo, hi = clopper_pearson(int(k), int(n))
+    return {
+        "count": int(k),
+        "p": k / n,
+        "ci95": [lo, hi],
+        "upper95_one_sided": clopper_pearson(int(k), int(n), level=0.90)[1],
+    }
+
+
+def _mean(x) -> dict:
+    s = summary(x)
+    return {"mean": s["mean"], "se": s["se"], "n": s["n"]}
+
+
+def row_of(res, design=None) -> dict:
+    """The statistics of one :class:`~srhc_drake.sampled_engine.SampledBatchResult`."""
+    n = res.n_paths
+    coll = res.collision
+    row = {
+        "mode": res.mode,
+        "rate_hz": res.rate_hz,
+        "runs": n,
+        "collisions": int(coll.sum()),
+        "collision_ci": list(clopper_pearson(int(coll.sum()), n)),
+        "collision_upper95": clopper_pearson(int(coll.sum()), n, level=0.90)[1],
+        "goal": _binomial(int(res.goal.sum()), n),
+        "timeouts": int(res.timeout.sum()),
+        "outer_terminations": int(res.outer.sum()),
+        "outer_exits": _binomial(int(res.outer_crossed.sum()), n),
+        "recoveries": _binomial(int((res.recovery_episodes > 0).sum()), n),
+        "recovery_entries_per_run": float(np.mean(res.recovery_episodes)),
+        "lost": _binomial(int(res.lost.sum()), n),
+        "uncovered": _binomial(int(res.uncovered.sum()), n),
+        "ledger": {
+            "mean": float(np.mean(res.ledger)),
+            "se": float(np.std(res.ledger) / math.sqrt(n)),
+        },
+        "arrival_time": _mean(res.arrival_time),
+        "energy": _mean(np.where(res.goal, res.energy, np.nan)),
+        "u_peak": float(np.max(res.u_peak)),
+        "wall_seconds": float(res.wall_seconds),
+    }
+    if design is not None:
+        row.update(
+            u_max=design.u_max,
+            risk_bound=design.risk_bound,
+            step_risk=design.step_risk,
+            periods=design.periods,
+            buffer=design.buffer,
+            buffer_workspace=design.buffer_workspace,
+            shell=design.shell,
+            feasible=design.feasible,
+            domains=len(design.plan.domains),
+            M=list(design.M),
+            collision_bound_covered=design.risk_bound,
+            collision_bound_total=min(1.0, design.risk_bound + row["uncovered"]["ci95"][1]),
+        )
+    return row
+
+
+def continuous_exact(scenario, plan, runs: int, seed: int, t_max: float) -> dict:
+    """The continuous-time exact law in the continuous engine: arrival, energy, outer exits."""
+    from srhc_drake.engine import simulate_scenario
+
+    res = simulate_scenario(scenario, plan, runs, seed, variant="exact", t_max=t_max)
+    return {
+        "mode": "continuous_exact",
+        "runs": runs,
+        "goal": _binomial(int(res.goal.sum()), runs),
+        "outer_terminations": int(res.outer.sum()),
+        "arrival_time": _mean(res.arrival_time),
+        "energy": _mean(np.where(res.goal, res.energy, np.nan)),
+        "wall_seconds": float(res.wall_seconds),
+    }
+
+
+def rate_study(scenario, rate_hz: float, u_max: float, *, runs: int, seed: int = 0,
+               t_max: float = 20.0, risk: float = 1e-3, naive: bool = True, plan=None,
+               continuous: bool = True) -> dict:  # fmt: skip
+    """Design, sampled runs of the design and of the naive law at one rate, and the continuous
+    exact law; returns the JSON document of ``srhc montecarlo --rate``."""
+    from srhc_drake.domains import plan_scenario
+    from srhc_drake.sampled_design import design_for_rate
+    from srhc_drake.sampled_engine import simulate_design
+
+    t0 = time.perf_counter()
+    plan = plan_scenario(scenario) if plan is None else plan
+    design = design_for_rate(scenario, rate_hz, u_max, t_max=t_max, risk=risk)
+    res = simulate_design(scenario, design, runs, seed)
+    doc = {
+        "scenario": scenario.name,
+        "rate_hz": design.rate_hz,
+        "u_max": design.u_max,
+        "t_max": t_max,
+        "seed": seed,
+        "design": design.to_dict(),
+        "sampled": row_of(res, design),
+    }
+    s = doc["sampled"]
+    doc.update(
+        collisions=s["collisions"],
+        collision_ci=s["collision_ci"],
+        collision_upper95=s["collision_upper95"],
+        outer_exits=s["outer_exits"]["count"],
+        recoveries=s["recoveries"]["count"],
+        risk_bound=design.risk_bound,
+    )
+    if naive:
+        doc["naive"] = row_of(
+            simulate_design(scenario, design, runs, seed, mode="naive", plan=plan)
+        )
+    if continuous:
+        doc["continuous_exact"] = continuous_exact(scenario, plan, runs, seed, t_max)
+    doc["wall_seconds"] = time.perf_counter() - t0
+    return doc
+
+
+def risk_study(scenario, rates, u_max: float, *, runs: int, seed: int = 0, t_max: float = 20.0,
+               risk: float = 1e-3, progress=None) -> dict:  # fmt: skip
+    """The design chart: :func:`rate_study` at every rate, the continuous exact law once."""
+    from srhc_drake.domains import plan_scenario
+
+    plan = plan_scenario(scenario)
+    rows, naive = [], []
+    for r in rates:
+        d = rate_study(scenario, r, u_max, runs=runs, seed=seed, t_max=t_max, risk=risk,
+                       plan=plan, continuous=False)  # fmt: skip
+        rows.append({"design": {k: v for k, v in d["design"].items() if k != "domains"},
+                     **d["sampled"]})  # fmt: skip
+        naive.append(d["naive"])
+        if progress:
+            progress(rows[-1], naive[-1])
+    return {
+        "scenario": scenario.name,
+        "u_max": float(u_max),
+        "t_max": t_max,
+        "runs": runs,
+        "seed": seed,
+        "risk_target": risk,
+        "rates": [float(r) for r in rates],
+        "sampled": rows,
+        "naive": naive,
+        "continuous_exact": continuous_exact(scenario, plan, runs, seed, t_max),
+    }
+
+
+def plot_risk(doc: dict, path) -> None:
+    """The design chart of :func:`risk_study`: collision probability (measured with its
+    one-sided 95 % upper bound, the proven bound, the mean ledger) vs rate; outer exits,
+    recoveries and lost runs; arrival time; energy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rates = np.array(doc["rates"])
+    S, N = doc["sampled"], doc["naive"]
+    fig, ax = plt.subplots(2, 2, figsize=(11, 8))
+    a = ax[0, 0]
+    floor = 1e-8
+    for rows, name, col in ((S, "design", "C0"), (N, "naive (exact law, hold)", "C3")):
+        p = np.array([r["collisions"] / r["runs"] for r in rows])
+        lo = np.array([r["collision_ci"][0] for r in rows])
+        up = np.array([r["collision_upper95"] for r in rows])
+        a.plot(rates, np.maximum(p, floor), "o-", color=col, label=f"{name}: measured")
+        a.fill_between(rates, np.maximum(lo, floor), up, color=col, alpha=0.2)
+        a.plot(rates, up, "v", color=col, ms=5)
+    a.plot(
+        rates, [max(r["risk_bound"], floor) for r in S], "k--", label="proven bound (covered runs)"
+    )
+    a.plot(
+        rates, [max(r["ledger"]["mean"], floor) for r in S], "k:", label="ledger mean (all runs)"
+    )
+    a.set(xscale="log", yscale="log", xlabel="control rate [Hz]", ylabel="P(collision) per run",
+          title=f"{doc['scenario']}, u_max = {doc['u_max']:g}, {doc['runs']} runs per point")  # fmt: skip
+    a.legend(fontsize=7)
+    a = ax[0, 1]
+    a.plot(rates, [r["outer_exits"]["p"] for r in S], "o-", label="design: outer sphere crossed")
+    a.plot(
+        rates, [r["recoveries"]["p"] for r in S], "s-", label="design: recovery (sample in shell)"
+    )
+    a.plot(rates, [max(r["lost"]["p"], floor) for r in S], "^-", label="design: lost")
+    a.plot(rates, [r["outer_terminations"] / r["runs"] for r in N], "o--", color="C3",
+           label="naive: sample outside its domain")  # fmt: skip
+    a.set(xscale="log", yscale="log", xlabel="control rate [Hz]", ylabel="fraction of runs")
+    a.legend(fontsize=7)
+    ce = doc["continuous_exact"]
+    for k, (key, lab) in enumerate((("arrival_time", "arrival time [s]"), ("energy", "energy"))):
+        a = ax[1, k]
+        for rows, name, col in ((S, "design", "C0"), (N, "naive", "C3")):
+            m = np.array([r[key]["mean"] for r in rows])
+            se = np.array([r[key]["se"] for r in rows])
+            a.errorbar(rates, m, yerr=2 * se, fmt="o-", color=col, label=name, capsize=3)
+        a.axhline(ce[key]["mean"], color="k", ls="--", label="continuous exact law")
+        a.set(xscale="log", xlabel="control rate [Hz]", ylabel=lab)
+        a.legend(fontsize=7)
+    fig.tight_layout()
+    from srhc_drake.outputs import save_figure
+
+    save_figure(fig, path, "--png", dpi=120)
+    plt.close(fig)

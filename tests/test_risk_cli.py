@@ -1,0 +1,64 @@
+"""``srhc risk``, ``srhc montecarlo --rate`` and ``srhc plan --rate`` (issue 12), at small sizes."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from srhc_drake.cli import main
+from tests.scenes import SMALL_SCENE
+
+
+@pytest.fixture(scope="module")
+def scene(tmp_path_factory):
+    p = tmp_path_factory.mktemp("risk") / "small.yaml"
+    p.write_text(SMALL_SCENE)
+    return str(p)
+
+
+def test_montecarlo_at_a_rate_writes_the_sampled_fields(scene, tmp_path, capsys):
+    out = tmp_path / "mc.json"
+    rc = main(["montecarlo", scene, "--rate", "50", "--u-max", "4", "--runs", "200",
+               "--json", str(out)])  # fmt: skip
+    doc = json.loads(out.read_text())
+    for key in ("rate_hz", "u_max", "collisions", "collision_ci", "outer_exits", "recoveries",
+                "risk_bound"):  # fmt: skip
+        assert key in doc
+    assert doc["rate_hz"] == 50.0 and doc["u_max"] == 4.0
+    assert rc == (0 if doc["collisions"] == 0 else 1)
+    assert doc["naive"]["u_peak"] > doc["sampled"]["u_peak"]
+    assert "proven bound" in capsys.readouterr().out
+
+
+def test_risk_chart(scene, tmp_path):
+    js, png = tmp_path / "risk.json", tmp_path / "risk.png"
+    main(["risk", scene, "--rates", "50,200", "--u-max", "4", "--runs", "100", "--json", str(js),
+          "--png", str(png)])  # fmt: skip
+    doc = json.loads(js.read_text())
+    assert doc["rates"] == [50.0, 200.0]
+    assert len(doc["sampled"]) == len(doc["naive"]) == 2
+    # a faster rate needs a smaller buffer for the same target
+    assert doc["sampled"][1]["buffer"] < doc["sampled"][0]["buffer"]
+    assert png.stat().st_size > 10_000
+
+
+def test_plan_prints_the_bound_at_a_rate(scene, capsys):
+    main(["plan", scene, "--rate", "100", "--u-max", "4"])
+    out = capsys.readouterr().out
+    assert "sampled-data design at 100 Hz" in out and "proven bound" in out
+
+
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["risk", "paper_fig2", "--rates", "a,b"], "--rates"),
+        (["risk", "paper_fig2", "--rates", "100", "--u-max", "-1"], "--u-max"),
+        (["montecarlo", "paper_fig2", "--rate", "0"], "--rate"),
+        (["plan", "paper_fig2", "--rate", "100", "--t-max", "nan"], "--t-max"),
+    ],
+)
+def test_bad_rate_input_is_one_line_and_status_2(argv, field, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and field in err[0]
