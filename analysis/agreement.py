@@ -1,6 +1,6 @@
 """Agreement of the two simulators: the Drake diagram against the batch Monte Carlo engine.
 
-The Drake diagram (:mod:`diagrams.navigation`: held white noise, RK3 with error control,
+The Drake diagram (:mod:`diagrams.builder`: held white noise, RK3 with error control,
 witness-isolated switches, the Itô plant) and the batch engine (:mod:`srhc_drake.engine`:
 Euler–Maruyama/Heun with a state-dependent step and Brownian-bridge crossing detection) simulate
 the same switched SDE (paper (1), (4)) with the same control laws (:mod:`srhc_drake.exit_problem`)
@@ -58,6 +58,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
 
 __all__ = [
@@ -134,7 +135,7 @@ def _drake_chunk(args) -> list[dict]:
             return simulate_sampled(scenario, int(seed), nav=nav, t_max=t_max)
 
     else:
-        from diagrams.navigation import build_navigation_diagram, simulate
+        from diagrams.builder import build_navigation_diagram, simulate
 
         nav = build_navigation_diagram(
             scenario, controller=controller, plan=plan_domains, noise_period=noise_period
@@ -193,8 +194,7 @@ def drake_samples(
     plan, or ``plan_scenario``'s for the naive law); the records add outer exits, recoveries,
     lost samples, the largest ‖u‖ and the smallest clearance.
     """
-    if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
-        raise InputError("n_runs", f"must be a positive integer, got {n_runs!r}")
+    integer("n_runs", n_runs)
     seeds = list(range(first_seed, first_seed + n_runs))
     doms = None if plan is None else list(getattr(plan, "domains", plan))
     if rate_hz is not None and doms is not None:

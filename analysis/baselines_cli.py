@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import json
 
-from srhc_drake.errors import InputError
+from srhc_drake.checks import integer
 
 
 def configure(parser) -> None:
@@ -46,12 +46,9 @@ def run(args) -> int:
     from analysis.montecarlo import _json
     from srhc_drake.scenario import load_scenario
 
-    if args.runs < 1:
-        raise InputError("--runs", f"must be a positive integer, got {args.runs}")
-    if args.seed < 0:
-        raise InputError("--seed", f"must be a non-negative integer, got {args.seed}")
-    if args.milp_waypoints < 0:
-        raise InputError("--milp-waypoints", f"must be ≥ 0, got {args.milp_waypoints}")
+    integer("--runs", args.runs)
+    integer("--seed", args.seed, minimum=0)
+    integer("--milp-waypoints", args.milp_waypoints, minimum=0)
     sc = load_scenario(args.scenario)
     result = compare_on_scenario(
         sc,

@@ -93,6 +93,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srhc_drake.errors import InputError
+from srhc_drake.geometry import segment_distance
 
 __all__ = [
     "ConditionResult",
@@ -626,11 +627,8 @@ def analyze_domains(
         np.linalg.norm(prev_c - wc, axis=1), np.linalg.norm(C - wc, axis=1)
     )
     if qr.size:
-        ab = C - prev_c
-        L2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
-        t = np.clip(np.einsum("ijk,ik->ij", qc[None] - prev_c[:, None, :], ab) / L2[:, None], 0, 1)
-        foot = prev_c[:, None, :] + t[..., None] * ab[:, None, :]
-        mseg_obs = np.min(np.linalg.norm(foot - qc[None], axis=2) - qr, axis=1)
+        dseg = segment_distance(prev_c[:, None, :], C[:, None, :], qc[None])
+        mseg_obs = np.min(dseg - qr, axis=1)
     else:
         mseg_obs = np.full(N, np.inf)
     mseg = np.minimum(mseg_ws, mseg_obs)

@@ -1,6 +1,6 @@
 """Figures of the Monte Carlo certification (matplotlib, Agg backend when saving).
 
-* :func:`fan_figure` — the scene (:func:`srhc_drake.plotting.draw_scene`: V contours, obstacles,
+* :func:`fan_figure` — the scene (:func:`srhc_drake.scene_figures.draw_scene`: V contours, obstacles,
   ε- and R-circles, waypoints) with a fan of runs per variant: the logged trajectories when the
   study has them (Drake engine), otherwise the switch states ``x(t_i)`` of each run (the batch
   engine records only the Markov string), joined by thin straight lines — the label says which.
@@ -46,7 +46,7 @@ def _plt():
 
 def fan_figure(scenario, plan, studies, *, max_runs: int = 40):
     """One panel per study: the scene and up to ``max_runs`` runs on top."""
-    from srhc_drake.plotting import draw_scene
+    from srhc_drake.scene_figures import draw_scene
 
     plt = _plt()
     k = len(studies)

@@ -4,7 +4,7 @@ For one scenario and its plan (:func:`srhc_drake.domains.plan_scenario`) and eac
 variant (``exact``, ``paper``, ``bounded`` with penalty M, ``numerical``), :func:`run_study`
 simulates ``runs`` independent runs — with the batch engine (:mod:`srhc_drake.engine`, in chunks,
 each path reproducible from (seed, path index)) or run by run with the Drake diagram
-(:func:`diagrams.navigation.simulate`, run ``i`` seeded with ``seed + i``) — and reports:
+(:func:`diagrams.builder.simulate`, run ``i`` seeded with ``seed + i``) — and reports:
 
 * counts: runs, successes, collisions (a measured clearance ≤ 0 along the path), outer exits
   (runs that ended at an outer sphere), time-outs, recoveries (Drake only: replans after an outer
@@ -55,10 +55,14 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
+from analysis.statistics import QUANTILES, ExactSum, clopper_pearson, fsum, summary  # noqa: F401
+from analysis.statistics import json_value as _json  # noqa: F401
 from srhc_drake import exit_problem as ep
+from srhc_drake.checks import integer
 from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.markov import EXITS, TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, TERMINATIONS
+from srhc_drake.variants import CONTROLLERS
 
 __all__ = [
     "VariantStudy",
@@ -79,164 +83,9 @@ __all__ = [
 ]
 
 ENGINES = ("batch", "drake")
-GOAL, OUTER, TIMEOUT = 0, 1, 2
-TERMINATION_CODES = {"goal": GOAL, "outer": OUTER, "timeout": TIMEOUT}
-EXIT_CODES = {"inner": 0, "outer": 1, "timeout": 2}
-
-
-# ------------------------------------------------------------------ statistics
-#: exponent bins of the exact accumulator: 2047 biased exponents, room above for the carries
-_EXACT_BINS = 2048 + 128
-#: a biased exponent from which on a value (|x| ≥ 2^907) is left to math.fsum: below it no
-#: partial sum of fewer than 2^60 values can overflow, in math.fsum or here
-_EXACT_MAX_EXPONENT = 1982
-
-
-@njit(cache=True)
-def _exact_bins(bits):
-    """Σx exactly, for the float64 x whose bit patterns are ``bits`` (int64): ``acc[e]`` holds an
-    integer with Σx = Σ_e acc[e]·2^(e − 1075), e the biased exponent (1 for subnormals) and each
-    x = ±m·2^(e − 1075) with its 53-bit significand m. Every 1000 values the bins are carried
-    (acc[e] = q·2^53 + r → acc[e] = r, acc[e + 53] += q), so no int64 overflows. Returns
-    (acc, False) at a NaN, an infinity or |x| ≥ 2^907 (left to math.fsum)."""
-    acc = np.zeros(_EXACT_BINS, np.int64)
-    c = 0
-    for k in range(bits.size):
-        v = bits[k]
-        e = (v >> 52) & 0x7FF
-        if e >= _EXACT_MAX_EXPONENT:
-            return acc, False
-        m = v & 0xFFFFFFFFFFFFF
-        if e == 0:
-            e = 1
-        else:
-            m |= 1 << 52
-        acc[e] += -m if v < 0 else m
-        c += 1
-        if c == 1000:
-            for j in range(acc.size - 53):
-                q = acc[j] >> 53
-                if q != 0:
-                    acc[j] -= q << 53
-                    acc[j + 53] += q
-            c = 0
-    return acc, True
-
-
-def _exact_scaled(a: np.ndarray) -> int | None:
-    """Σa·2^1074 as an exact integer (every float64 is an integer multiple of 2^−1074), or None
-    when ``a`` holds a value :func:`_exact_bins` leaves to math.fsum."""
-    acc, ok = _exact_bins(np.ascontiguousarray(a, dtype=np.float64).reshape(-1).view(np.int64))
-    if not ok:
-        return None
-    nz = np.nonzero(acc)[0]
-    return sum(v << (e - 1) for e, v in zip(nz.tolist(), acc[nz].tolist()))
-
-
-def _scaled_to_float(s: int) -> float:
-    """The float nearest to s·2^−1074 (ties to even: Python's int / int is correctly rounded)."""
-    return s / (1 << 1074) if s else 0.0
-
-
-def fsum(x) -> float:
-    """Correctly rounded Σx of a float array, equal bit for bit to ``math.fsum(x.tolist())``
-    (round to nearest, ties to even; an exact zero is +0.0) and about 20× faster: the exact sum
-    is accumulated in integer exponent bins (:func:`_exact_bins`) and rounded once. Arrays with a
-    NaN, an infinity or a huge value (|x| ≥ 2^907) go to math.fsum itself, for its special
-    values and its errors (``-inf + inf``, intermediate overflow)."""
-    a = np.ascontiguousarray(x, dtype=np.float64).reshape(-1)
-    s = _exact_scaled(a)
-    return math.fsum(a.tolist()) if s is None else _scaled_to_float(s)
-
-
-class _ExactSum:
-    """Σ of the values of several arrays, correctly rounded once at the end (the fsum of all
-    of them, whatever the order in which the arrays come)."""
-
-    def __init__(self):
-        self.scaled = 0
-        self.special: list[np.ndarray] = []  # arrays left to math.fsum
-
-    def add(self, a) -> None:
-        a = np.asarray(a, float)
-        s = _exact_scaled(a)
-        if s is None:
-            self.special.append(a.reshape(-1).copy())
-        else:
-            self.scaled += s
-
-    def merge(self, other: _ExactSum) -> None:
-        self.scaled += other.scaled
-        self.special += other.special
-
-    def value(self) -> float:
-        if not self.special:
-            return _scaled_to_float(self.scaled)
-        # math.fsum of the special arrays and of floats that add up exactly to the rest
-        parts, s = [], self.scaled
-        while s:
-            f = _scaled_to_float(s)
-            parts.append(f)
-            num, den = f.as_integer_ratio()  # den a power of two ≤ 2^1074
-            s -= num * ((1 << 1074) // den)
-        return math.fsum([*parts, *(v for a in self.special for v in a.tolist())])
-
-
-def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
-    """Exact binomial confidence interval for p from k successes in n trials (Clopper–Pearson)."""
-    from scipy.stats import beta
-
-    if n <= 0 or not 0 <= k <= n:
-        raise InputError("k", f"needs 0 ≤ k ≤ n and n > 0, got k={k}, n={n}")
-    a = 1.0 - level
-    lo = 0.0 if k == 0 else float(beta.ppf(a / 2, k, n - k + 1))
-    hi = 1.0 if k == n else float(beta.ppf(1 - a / 2, k + 1, n - k))
-    return lo, hi
-
-
-QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
-
-
-def summary(x) -> dict:
-    """n, mean, standard error s/√n, standard deviation, min, max and quantiles of finite x.
-
-    The mean Σx/n and s² = Σ(x − mean)²/(n − 1) use correctly rounded sums (:func:`fsum`, equal
-    to math.fsum), so the result does not depend on the order of x.
-    """
-    x = np.asarray(x, float)
-    x = x[np.isfinite(x)]
-    n = int(x.size)
-    if n == 0:
-        return {"n": 0, "mean": math.nan, "se": math.nan, "std": math.nan}
-    mean = fsum(x) / n
-    sd = math.sqrt(fsum((x - mean) ** 2) / (n - 1)) if n > 1 else math.nan
-    q = np.quantile(x, QUANTILES)
-    return {
-        "n": n,
-        "mean": mean,
-        "se": sd / math.sqrt(n) if n > 1 else math.nan,
-        "std": sd,
-        "min": float(np.min(x)),
-        "max": float(np.max(x)),
-        "quantiles": {f"q{int(round(100 * p)):02d}": float(v) for p, v in zip(QUANTILES, q)},
-    }
-
-
-def _json(v):
-    if isinstance(v, dict):
-        return {str(k): _json(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_json(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return _json(v.tolist())
-    if isinstance(v, np.integer):
-        return int(v)
-    if isinstance(v, float | np.floating):
-        v = float(v)
-        return v if math.isfinite(v) else (None if math.isnan(v) else ("inf" if v > 0 else "-inf"))
-    if isinstance(v, np.bool_):
-        return bool(v)
-    return v
+GOAL, OUTER, TIMEOUT = TERM_GOAL, TERM_OUTER, TERM_TIMEOUT
+TERMINATION_CODES = {name: code for code, name in enumerate(TERMINATIONS)}
+EXIT_CODES = {name: code for code, name in enumerate(EXITS)}
 
 
 # ------------------------------------------------------------------ per-chunk records
@@ -445,7 +294,7 @@ class VariantStudy:
 def variants_for(scenario) -> list[str]:
     """The controller variants a scenario admits (``Scenario.check_controller``)."""
     out = []
-    for v in ("exact", "paper", "bounded", "numerical"):
+    for v in CONTROLLERS:
         try:
             scenario.check_controller(v)
         except InputError:
@@ -579,12 +428,9 @@ def prepare_study(
     if engine not in ENGINES:
         raise InputError("engine", f"unknown engine {engine!r}; use one of {ENGINES}")
     variant = scenario.check_controller(variant)
-    if isinstance(runs, bool) or not isinstance(runs, int | np.integer) or runs < 1:
-        raise InputError("runs", f"must be a positive integer, got {runs!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise InputError("seed", f"must be a non-negative integer, got {seed!r}")
-    if isinstance(fan, bool) or not isinstance(fan, int | np.integer) or fan < 0:
-        raise InputError("fan", f"must be a non-negative integer, got {fan!r}")
+    integer("runs", runs)
+    integer("seed", seed, minimum=0)
+    integer("fan", fan, minimum=0)
     if variant == "bounded":
         M = float(scenario.controller.M if M is None else M)
         if not (math.isfinite(M) and M > 0):
@@ -682,7 +528,7 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
                 ex_run.append(first + int(p))
                 ex_failed.append(bv.failed(int(p)))
     else:
-        from diagrams.navigation import build_navigation_diagram, simulate
+        from diagrams.builder import build_navigation_diagram, simulate
         from srhc_drake.domains import RecedingHorizon
 
         diagram = ctx.cache.get("diagram")
@@ -772,8 +618,7 @@ def run_study(
         scenario, plan, variant, runs=runs, seed=seed, engine=engine, M=M, verdicts=verdicts,
         fan=fan, nav=nav, engine_options=engine_options,
     )  # fmt: skip
-    if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
-        raise InputError("chunk", f"must be a positive integer, got {chunk!r}")
+    integer("chunk", chunk)
     from tqdm import tqdm
 
     t0 = time.perf_counter()
@@ -933,7 +778,7 @@ class StudyAssembler:
         self.examples: dict[int, list] = {}
         self.fan: dict[int, list] = {}
         self.traj: dict[int, list] = {}
-        self.p_extra = _ExactSum()
+        self.p_extra = ExactSum()
         self.limit = SPILL_SEGMENTS if spill_segments is None else int(spill_segments)
         self.held: dict[int, dict] = {}  # first -> the chunk's segment arrays, in memory
         self.held_segments = 0
@@ -1091,7 +936,7 @@ class StudyAssembler:
 
         # per domain: that domain's segment values, one domain at a time
         per_domain = []
-        p_total = _ExactSum()
+        p_total = ExactSum()
         for i, d in enumerate(domains):
             inner_i, outer_i, to_i = (int(v) for v in self.tallies[i])
             entries = inner_i + outer_i + to_i

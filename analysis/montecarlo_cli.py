@@ -38,9 +38,11 @@ import math
 import sys
 from pathlib import Path
 
+from srhc_drake import variants
+from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
 
-CONTROLLERS = ("exact", "paper", "bounded", "numerical", "all")
+CONTROLLERS = (*variants.CONTROLLERS, "all")
 
 #: output flags checked by srhc_drake.cli before the study (--png is a directory of figures)
 OUTPUTS = {"png": ("dir", None)}
@@ -251,14 +253,11 @@ def run(args) -> int:
     from srhc_drake.domains import plan_scenario
     from srhc_drake.scenario import load_scenario
 
-    if args.runs < 1:
-        raise InputError("--runs", f"must be a positive integer, got {args.runs}")
-    if args.seed < 0:
-        raise InputError("--seed", f"must be a non-negative integer, got {args.seed}")
-    if args.chunk < 1:
-        raise InputError("--chunk", f"must be a positive integer, got {args.chunk}")
-    if args.workers is not None and args.workers < 1:
-        raise InputError("--workers", f"must be a positive integer, got {args.workers}")
+    integer("--runs", args.runs)
+    integer("--seed", args.seed, minimum=0)
+    integer("--chunk", args.chunk)
+    if args.workers is not None:
+        integer("--workers", args.workers)
     if args.resume and not args.out:
         raise InputError("--resume", "needs --out DIR, the directory of the study to continue")
     distributed = args.scheduler is not None or args.workers is not None

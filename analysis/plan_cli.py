@@ -7,7 +7,7 @@ from a point on each reached ε-sphere) to time the replans and to check that th
 full plan. Prints the waypoints, radii and the smallest margin of each condition (5), (14), (15),
 (16), (19) per domain; ``--json PATH`` writes the plan document (``waypoints``, ``domains``,
 ``goal``, ``obstacles``, ``k``, ``conditions``, ``plan_seconds``, ``replan_seconds_median`` and
-more), ``--png PATH`` the figure (:func:`srhc_drake.plotting.plot_plan`). With ``--rate HZ [--u-max U]``
+more), ``--png PATH`` the figure (:func:`srhc_drake.scene_figures.plot_plan`). With ``--rate HZ [--u-max U]``
 (or ``controller.rate_hz`` in the scenario) it also prints the sampled-data design
 (:func:`srhc_drake.sampled_design.design_for_rate`: buffer, shell, M per domain) and its proven
 per-run collision bound; the JSON adds ``sampled_design``.
@@ -25,7 +25,8 @@ import time
 
 import numpy as np
 
-from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.checks import integer
+from srhc_drake.errors import PlanningError
 from srhc_drake.outputs import FIGURE_SUFFIXES
 
 CONDS = ("(5)", "(14)", "(15)", "(16)", "(19)")
@@ -101,8 +102,8 @@ def run(args) -> int:
     from srhc_drake.domains import plan_scenario
     from srhc_drake.scenario import load_scenario
 
-    if args.seed is not None and args.seed < 0:
-        raise InputError("--seed", f"must be a non-negative integer, got {args.seed}")
+    if args.seed is not None:
+        integer("--seed", args.seed, minimum=0)
     scenario = load_scenario(args.scenario)
     from analysis.montecarlo_cli import rate_settings
 
@@ -153,7 +154,7 @@ def run(args) -> int:
 
         write_text(args.json, json.dumps(doc, indent=1), "--json")
     if args.png:
-        from srhc_drake.plotting import plot_plan
+        from srhc_drake.scene_figures import plot_plan
 
         plot_plan(scenario, plan, args.png)
     return 0 if all(summary[c]["holds"] for c in summary) else 1

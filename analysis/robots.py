@@ -66,7 +66,7 @@ def _batch_summary(res, scenario_for_clearance=None) -> dict:
 
 def _drake_chunk(args) -> list[dict]:
     scenario, params, domains, seeds, t_max = args
-    from diagrams.navigation import build_navigation_diagram, simulate
+    from diagrams.builder import build_navigation_diagram, simulate
     from srhc_drake.unicycle import UnicycleVehicle, footprint_clearance
 
     world = scenario.inflated(params.footprint_margin)

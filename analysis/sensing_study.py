@@ -75,7 +75,7 @@ def _batch(scenario, domains, runs: int, seed: int) -> dict:
 
 
 def _drake(scenario, sp, runs: int, seed: int) -> dict:
-    from diagrams.navigation import build_navigation_diagram, simulate
+    from diagrams.builder import build_navigation_diagram, simulate
 
     nav = build_navigation_diagram(scenario, controller="exact")
     predicted = np.array([d.center for d in sp.domains])

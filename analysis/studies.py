@@ -76,6 +76,7 @@ from pathlib import Path
 
 import numpy as np
 
+from srhc_drake.checks import integer
 from srhc_drake.errors import InputError, ResourceError
 
 __all__ = [
@@ -660,8 +661,7 @@ class DaskExecutor:
 def make_executor(scheduler: str | None = None, workers: int | None = None):
     """:class:`LocalExecutor` without scheduler and workers, else a :class:`DaskExecutor`."""
     if workers is not None:
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise InputError("--workers", f"must be a positive integer, got {workers!r}")
+        integer("--workers", workers)
     if scheduler is None and workers is None:
         return LocalExecutor()
     if scheduler is not None and not isinstance(scheduler, str):
@@ -703,8 +703,7 @@ def run_durable_study(
     """
     from analysis import montecarlo as mc
 
-    if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
-        raise InputError("chunk", f"must be a positive integer, got {chunk!r}")
+    integer("chunk", chunk)
     ctx = mc.prepare_study(
         scenario, plan, variant, runs=runs, seed=seed, engine=engine, M=M, verdicts=verdicts,
         fan=fan, engine_options=engine_options,

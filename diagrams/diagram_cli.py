@@ -1,6 +1,6 @@
 """``srhc diagram SCENARIO --svg PATH``: the Drake navigation diagram as a Graphviz picture.
 
-Builds :func:`diagrams.navigation.build_navigation_diagram` for the scenario, takes
+Builds :func:`diagrams.builder.build_navigation_diagram` for the scenario, takes
 ``Diagram.GetGraphvizString()`` (systems as boxes with their named ports, connections as edges)
 and renders it with the ``dot`` program of Graphviz (Debian package ``graphviz``). ``--dot PATH``
 also writes the Graphviz source. A missing ``dot`` is bad input: one line naming it, exit 2.
@@ -14,8 +14,9 @@ import subprocess
 from pathlib import Path
 
 from srhc_drake.errors import InputError
+from srhc_drake.variants import CONTROLLERS
 
-VARIANTS = ("exact", "paper", "bounded", "numerical")
+VARIANTS = CONTROLLERS
 
 
 def configure(parser) -> None:
@@ -29,7 +30,7 @@ def configure(parser) -> None:
 
 def graphviz_source(scenario, *, controller=None, meshcat=None) -> str:
     """``GetGraphvizString()`` of the navigation diagram of ``scenario``."""
-    from diagrams.navigation import build_navigation_diagram
+    from diagrams.builder import build_navigation_diagram
 
     nav = build_navigation_diagram(scenario, controller=controller, meshcat=meshcat)
     return nav.diagram.GetGraphvizString()

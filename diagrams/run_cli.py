@@ -1,6 +1,6 @@
 """``srhc run SCENARIO``: one run of the Drake navigation diagram, with its report and pictures.
 
-Simulates one seeded run of :func:`diagrams.navigation.simulate` (plant, exit-time controller,
+Simulates one seeded run of :func:`diagrams.builder.simulate` (plant, exit-time controller,
 receding-horizon planner, Meshcat visualizer) and writes into ``--out DIR``:
 
 ``report.json``
@@ -8,8 +8,8 @@ receding-horizon planner, Meshcat visualizer) and writes into ``--out DIR``:
     ``outer_exits``, ``recoveries``, ``switches``, ``arrival_time``, ``control_energy``
     (∫ ½ uᵀ a⁻¹ u dt over the run), ``min_clearance``, ``max_switch_deviation`` (largest
     |‖x_switch − x_i‖ − ε_i|), the Markov string, the simulation figures (simulated and wall
-    seconds, real-time factor) and, when the analysis layer is installed, the per-run verdicts of
-    ``analysis.runs.check_run``;
+    seconds, real-time factor) and, run from ``srhc``, the per-run verdicts of
+    ``analysis.runs.check_run`` (handed down by the CLI layer, ``srhc_drake.cli.HOOKS``);
 ``trajectory.png``
     the paper's Fig. 2 look: contours of V, obstacles, the ε (red) and R (dashed) circles of the
     domains used, waypoints, the noisy trajectory, start and goal;
@@ -43,8 +43,9 @@ import numpy as np
 
 from srhc_drake.errors import InputError
 from srhc_drake.outputs import write_text
+from srhc_drake.variants import CONTROLLERS
 
-VARIANTS = ("exact", "paper", "bounded", "numerical")
+VARIANTS = CONTROLLERS
 
 
 def configure(parser) -> None:
@@ -76,9 +77,11 @@ def _num(x):
     return x if math.isfinite(x) else None
 
 
-def build_report(result, scenario, plan_nav=None, sphere_tol: float = 1e-6) -> dict:
-    """The report dictionary of one :class:`~diagrams.navigation.SimulationResult`
-    (``sphere_tol``: see ``analysis.runs.check_run``)."""
+def build_report(result, scenario, plan_nav=None, verdicts=None, sphere_tol: float = 1e-6) -> dict:
+    """The report dictionary of one :class:`~diagrams.builder.SimulationResult`; with
+    ``verdicts(markov_string, scenario, nav, sphere_tol) -> dict`` (the per-run verdicts, handed
+    down by the CLI layer: ``analysis.runs.check_run``; ``sphere_tol``: see there) their result
+    under ``"verdicts"``."""
     ms = result.markov
     outer = getattr(result, "outer_exits", None)
     if outer is None:
@@ -104,26 +107,15 @@ def build_report(result, scenario, plan_nav=None, sphere_tol: float = 1e-6) -> d
         "samples": len(result.t),
         "markov_string": ms.to_dict(),
     }
-    verdicts = _verdicts(ms, scenario, plan_nav, sphere_tol)
     if verdicts is not None:
-        report["verdicts"] = verdicts
+        report["verdicts"] = verdicts(ms, scenario, plan_nav, sphere_tol)
     return report
 
 
-def _verdicts(ms, scenario, nav, sphere_tol: float = 1e-6):
-    """analysis.runs.check_run verdicts, when the analysis layer is importable (lazy: analysis is
-    a higher layer than diagrams)."""
-    try:
-        from analysis.runs import check_run
-    except ImportError:
-        return None
-    v = check_run(ms, scenario=scenario, V=nav, sphere_tol=sphere_tol)
-    return v.to_dict()
-
-
-def _sensing_report(report: dict, result, scenario, rh) -> None:
+def _sensing_report(report: dict, result, scenario, rh, check=None) -> None:
     """With sensing: replans, generations and known obstacles; the verdicts per generation
-    (``analysis.sensing_study.check_sensing_run``: V changes when a new obstacle is known)."""
+    (``check(markov_string, scenario, navs)``, handed down by the CLI layer:
+    ``analysis.sensing_study.check_sensing_run``; V changes when a new obstacle is known)."""
     report["sensing"] = {
         "radius": rh.sensing.radius,
         "replans": rh.replans,
@@ -133,22 +125,19 @@ def _sensing_report(report: dict, result, scenario, rh) -> None:
         "known_obstacles": int(rh.sensing.known.sum()),
         "obstacles": len(scenario.obstacles),
     }
-    try:
-        from analysis.sensing_study import check_sensing_run
-    except ImportError:
-        return
-    report["verdicts"] = check_sensing_run(result.markov, scenario, [g.nav for g in rh.generations])
+    if check is not None:
+        report["verdicts"] = check(result.markov, scenario, [g.nav for g in rh.generations])
 
 
 def draw_trajectory_png(path, scenario, result, plan=None) -> Path:
-    """Fig. 2 of the paper: ``srhc_drake.plotting.draw_scene`` (V contours, obstacles, ε and R
+    """Fig. 2 of the paper: ``srhc_drake.scene_figures.draw_scene`` (V contours, obstacles, ε and R
     circles, waypoints, start, goal) with the noisy trajectory on top, zoomed to the run."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from srhc_drake.plotting import draw_scene
+    from srhc_drake.scene_figures import draw_scene
 
     fig, ax = plt.subplots(figsize=(6.4, 6.0), dpi=120)
     draw_scene(ax, scenario, plan)
@@ -197,7 +186,7 @@ def _domains_used(result):
 def run(args) -> int:
     from pydrake.geometry import Meshcat, MeshcatParams
 
-    from diagrams.navigation import build_navigation_diagram, simulate
+    from diagrams.builder import build_navigation_diagram, simulate
     from srhc_drake.scenario import load_scenario
 
     if args.seed < 0:
@@ -230,10 +219,10 @@ def run(args) -> int:
     )
     rh = getattr(nav.planner.source, "rh", None)
     vnav = getattr(rh, "nav", None)
-    report = build_report(result, scenario, vnav)
+    report = build_report(result, scenario, vnav, getattr(args, "verdicts", None))
     report["build_seconds"] = build_seconds
     if getattr(rh, "generations", None) is not None:  # sensing (docs/sensing.md)
-        _sensing_report(report, result, scenario, rh)
+        _sensing_report(report, result, scenario, rh, getattr(args, "sensing_verdicts", None))
     plan = rh.plan() if rh is not None else None
     out.mkdir(parents=True, exist_ok=True)  # only now: a refused run leaves nothing behind
     png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan)
@@ -280,7 +269,13 @@ def _run_sampled(args, scenario, rate: float, u_max: float | None) -> int:
     # a sampled switch state lies in the closed ε-ball: the string's switch states are checked
     # to lie within ε of their spheres
     tol = max((s.eps for s in result.markov.segments), default=1e-6)
-    report = build_report(result, scenario, getattr(plan, "nav", None), sphere_tol=tol)
+    report = build_report(
+        result,
+        scenario,
+        getattr(plan, "nav", None),
+        getattr(args, "verdicts", None),
+        sphere_tol=tol,
+    )
     report["build_seconds"] = build_seconds
     report.update(
         rate_hz=float(rate),

@@ -1,7 +1,7 @@
 """The sampled-data navigation diagram: the plant under a controller that runs at a fixed rate.
 
 Wiring only (the controller is :class:`srhc_drake.sampled_controller.SampledExitTimeController`,
-the plant, noise and plan sources those of the continuous diagram, :mod:`diagrams.navigation`)::
+the plant, noise and plan sources those of the continuous diagram, :mod:`diagrams.builder`)::
 
     RandomSource(kGaussian, m, h) ─► Gain(1/√h) ─► plant.w
     plant.x ─► controller.x, x logger (every step), sample logger (period Δ), visualizer
@@ -10,7 +10,7 @@ the plant, noise and plan sources those of the continuous diagram, :mod:`diagram
 
 The controller replaces both the continuous exit-time controller and the planner system: it
 decides at the samples, so it holds the horizon itself (in its discrete state) and calls the same
-horizon source (:func:`diagrams.navigation.make_plan_source`) over a fixed plan — the design's
+horizon source (:func:`diagrams.builder.make_plan_source`) over a fixed plan — the design's
 (with an input bound) or ``plan_scenario``'s (the naive reference). (The receding horizon replans
 from switch states on the ε-spheres; sampled switch states lie inside the balls.) There is no
 energy integrator: with a held command the energy is a sum over the periods, kept by the
@@ -38,7 +38,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from diagrams.navigation import (
+from diagrams.builder import (
     SimulationResult,
     add_white_noise,
     advance,
@@ -166,7 +166,7 @@ def build_sampled_diagram(
     s_log.set_name("sample_logger")
     vis = None
     if meshcat is not None:
-        from srhc_drake.visualization import NavigationVisualizer
+        from srhc_drake.meshcat_view import NavigationVisualizer
 
         vis = builder.AddNamedSystem("visualizer", NavigationVisualizer(scenario, meshcat))
         builder.Connect(plant.x_port, vis.x_port)
@@ -203,7 +203,7 @@ def _scenario_setting(scenario, name: str, value):
 
 @dataclass
 class SampledSimulationResult(SimulationResult):
-    """A :class:`~diagrams.navigation.SimulationResult` of a sampled run (``u[j]`` is the held
+    """A :class:`~diagrams.builder.SimulationResult` of a sampled run (``u[j]`` is the held
     command applied over the step (t[j−1], t[j]], as logged at the step's end), plus the sampled
     states (``sample_t`` (K,), ``sample_x`` (K, n): the state at every control sample), the
     controller's counters (``samples``, ``outer_exits``: excursions beyond the outer sphere,

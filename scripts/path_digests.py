@@ -63,9 +63,9 @@ def digests(n_paths: int = 64, drake: bool = True) -> dict:
                 )  # fmt: skip
                 out[f"{name}/{v}/engine-{kern}"] = _batch(res)
             if drake:
-                from diagrams.navigation import simulate
+                from diagrams.builder import simulate
 
-                r = simulate(sc, 3, controller=v, plan=plan, t_max=min(sc.simulation.t_max, 20.0))
+                r = simulate(sc, 3, controller=v, t_max=min(sc.simulation.t_max, 20.0))
                 ms = r.markov
                 out[f"{name}/{v}/drake"] = _digest(
                     r.t, r.x, r.u, [s.t_exit for s in ms.segments],

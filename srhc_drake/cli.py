@@ -85,6 +85,26 @@ EPILOG = (
 )
 
 
+def _run_verdicts(markov_string, scenario, nav, sphere_tol: float = 1e-6) -> dict:
+    """The per-run verdicts of ``analysis.runs.check_run`` for ``srhc run`` (a ``diagrams``
+    command, which may not import ``analysis``: the verdicts reach it through here)."""
+    from analysis.runs import check_run
+
+    return check_run(markov_string, scenario=scenario, V=nav, sphere_tol=sphere_tol).to_dict()
+
+
+def _sensing_verdicts(markov_string, scenario, navs) -> dict:
+    """The verdicts of a run with sensing, per generation of the plan
+    (``analysis.sensing_study.check_sensing_run``), for ``srhc run``."""
+    from analysis.sensing_study import check_sensing_run
+
+    return check_sensing_run(markov_string, scenario, navs)
+
+
+#: functions of a higher layer handed to a sub-command as argument defaults: name -> {dest: fn}
+HOOKS: dict[str, dict] = {"run": {"verdicts": _run_verdicts, "sensing_verdicts": _sensing_verdicts}}
+
+
 class _Parser(argparse.ArgumentParser):
     """ArgumentParser whose usage errors are one line and exit status 2."""
 
@@ -106,7 +126,9 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
             if any(a.dest == "scenario" for a in p._actions):
                 p.epilog = shipped
             p.set_defaults(
-                _run=module.run, _outputs={**OUTPUT_FLAGS, **getattr(module, "OUTPUTS", {})}
+                _run=module.run,
+                _outputs={**OUTPUT_FLAGS, **getattr(module, "OUTPUTS", {})},
+                **HOOKS.get(name, {}),
             )
     return parser
 

@@ -72,10 +72,11 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from srhc_drake import navigation as _nv
 from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.geometry import Domain
+from srhc_drake.jit import kernel
 from srhc_drake.navigation import (
     NavigationFunction,
     SphereWorld,
@@ -101,40 +102,6 @@ __all__ = [
 CONDITIONS = ("(5)", "(14)", "(15)", "(16)", "(19)")
 
 
-@dataclass(frozen=True)
-class Domain:
-    """Annulus ``D = {eps < ‖x − center‖ < R}``; ``N = ∂B(center, eps)`` is its target sphere."""
-
-    center: np.ndarray
-    R: float
-    eps: float
-
-    def __post_init__(self):
-        object.__setattr__(self, "center", np.asarray(self.center, float).copy())
-        object.__setattr__(self, "R", float(self.R))
-        object.__setattr__(self, "eps", float(self.eps))
-        self.center.setflags(write=False)
-
-    def to_dict(self) -> dict:
-        return {"center": self.center.tolist(), "R": self.R, "eps": self.eps}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> Domain:
-        return cls(center=np.asarray(d["center"], float), R=float(d["R"]), eps=float(d["eps"]))
-
-    def __eq__(self, other):
-        if not isinstance(other, Domain):
-            return NotImplemented
-        return (
-            self.R == other.R
-            and self.eps == other.eps
-            and np.array_equal(self.center, other.center)
-        )
-
-    def __hash__(self):
-        return hash((tuple(self.center.tolist()), self.R, self.eps))
-
-
 # ---------------------------------------------------------------------------------------------
 # Extrema of V on spheres
 # ---------------------------------------------------------------------------------------------
@@ -156,7 +123,7 @@ def default_sphere_samples(n: int) -> int:
     return {1: 2, 2: 48, 3: 160}.get(n, 400)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _sphere_bounds_kernel(C, eps, D, h, goal, Q, r2, sign, k, logc, lo, hi):
     n = C.shape[1]
     x = np.empty(n)

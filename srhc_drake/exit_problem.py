@@ -52,18 +52,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
-
-EXACT = 0
-PAPER = 1
-BOUNDED = 2
-VARIANTS = {"exact": EXACT, "paper": PAPER, "bounded": BOUNDED}
+from srhc_drake.jit import kernel
+from srhc_drake.variants import BOUNDED, EXACT, PAPER, isotropic_variance
+from srhc_drake.variants import CLOSED_FORM as VARIANTS
 
 
 # ---------------------------------------------------------------- kernels
-@njit(cache=True, error_model="numpy")
+@kernel
 def radial_terms(r, eps, R, n, variant, M):
     """(log g, d log g/dr, g, dg/dr) at radius r for the chosen variant.
 
@@ -98,7 +96,7 @@ def radial_terms(r, eps, R, n, variant, M):
     return math.log(g), dl, g, dg
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def radial_dlogg(r, eps, R, n, variant, M):
     """d log g/dr at radius r, the only radial quantity the control law needs.
 
@@ -115,7 +113,7 @@ def radial_dlogg(r, eps, R, n, variant, M):
     return radial_terms(r, eps, R, n, variant, M)[1]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def law_offset(eps, R, n, variant, M):
     """The per-domain constant κ of :func:`radial_w`: 0 for ``exact`` and ``paper``; for
     ``bounded`` (g_M = e^(−M) + (1 − e^(−M)) g, so d log g_M/dr = g'/(g + 1/(e^M − 1)))
@@ -135,7 +133,7 @@ def law_offset(eps, R, n, variant, M):
     return math.expm1(p * math.log(R / eps)) / math.expm1(M)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def radial_w(r, R, n, variant, kappa):
     """w = (1/r) d log g/dr, so that ∇ log g(x) = w (x − c) and u = s² w (x − c); for 0 < r < R
     (and r = R for ``bounded``), κ = :func:`law_offset` (ε enters only through κ).
@@ -165,7 +163,7 @@ def radial_w(r, R, n, variant, kappa):
     return -p / ((r * r) * (-math.expm1(q) + kappa * math.exp(q)))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def law_log_offset(R, n, variant, kappa):
     """λ = log R + κ, the second per-domain constant of :func:`radial_w_sq` (n = 2, exact and
     bounded; 0 otherwise)."""
@@ -174,7 +172,7 @@ def law_log_offset(R, n, variant, kappa):
     return 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def radial_w_sq(r, r2, R, n, variant, kappa, lam):
     """:func:`radial_w` given r and r² (= r·r, computed apart), with λ = :func:`law_log_offset`:
     for n = 2 (exact, bounded) its value needs r² only,
@@ -191,7 +189,7 @@ def radial_w_sq(r, r2, R, n, variant, kappa, lam):
     return radial_w(r, R, n, variant, kappa)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def control_row(X, i, c, eps, R, s2, variant, M, U):
     """Write u = s² (d log g/dr)(x − c)/r = s² w (x − c) (w from :func:`radial_w`) for x = X[i]
     into U[i]; return d log g/dr = w r.
@@ -220,7 +218,7 @@ def control_row(X, i, c, eps, R, s2, variant, M, U):
     return w * r
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def control_point(x, params, u_out):
     """Write u(x) for one point x (a contiguous length-n array) into ``u_out``; return
     d log g/dr (NaN outside the outer sphere).
@@ -241,7 +239,7 @@ def control_point(x, params, u_out):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _batch_radial(r, eps, R, n, variant, M, out_logg, out_dl, out_g):
     for i in range(r.shape[0]):
         lg, dl, g, _ = radial_terms(r[i], eps, R, n, variant, M)
@@ -250,7 +248,7 @@ def _batch_radial(r, eps, R, n, variant, M, out_logg, out_dl, out_g):
         out_g[i] = g
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _batch_control(X, c, eps, R, s2, variant, M, U):
     """Fill U; return the number of points outside the domain (NaN rows) and inside the ε-ball."""
     outside = 0
@@ -496,7 +494,7 @@ def penalised_table(eps, R, n, s2, q, M=None) -> np.ndarray:
     return np.concatenate([head, *blocks])
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _table_value(tab, block, r):
     """The cubic spline ``block`` (0: P′, 1: Q′, 2: Q − P) of a law table at r (frozen below the
     first node)."""
@@ -514,7 +512,7 @@ def _table_value(tab, block, r):
     return ((tab[o] * dx + tab[o + 1]) * dx + tab[o + 2]) * dx + tab[o + 3]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _smooth_at(r, tab, block):
     """P′ (block 0), Q′ (1) or Q − P (2) at r: elementary for n = 1, 3, else the spline."""
     form = tab[QT_FORM]
@@ -527,7 +525,7 @@ def _smooth_at(r, tab, block):
     return 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def penalised_w(r, eps, R, tab):
     """w = (1/r) d log ψ/dr of the time-penalised law (q > 0) from its table row ``tab``.
 
@@ -569,7 +567,7 @@ def penalised_w(r, eps, R, tab):
     return (z * a_in + a_out) / ((z * shd + she) * r)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def control_row_q(X, i, c, eps, R, s2, tab, U):
     """:func:`control_row` for the time-penalised law of table row ``tab`` (q > 0): u = s² w (x − c)
     with w from :func:`penalised_w`; returns d log ψ/dr (0 at the centre, NaN outside; the bounded
@@ -595,7 +593,7 @@ def control_row_q(X, i, c, eps, R, s2, tab, U):
     return w * r
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def control_params(X, i, params, U):
     """u at X[i] into U[i] from an :attr:`ExitLaw.params` array: (c_1..c_n, ε, R, s², variant
     code, M) for q = 0 (:func:`control_row`), followed by a flag 1 and the law-table row for a
@@ -678,8 +676,7 @@ def check_variant(variant: str, M) -> tuple[int, float]:
 
 
 def check_dimension(n) -> int:
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-        raise InputError("n", f"must be a positive integer, got {n!r}")
+    integer("n", n)
     return int(n)
 
 
@@ -702,8 +699,8 @@ def check_noise(s=None, a=None, n: int | None = None) -> float:
     eig = np.linalg.eigvalsh(a)
     if eig.min() <= 0:
         raise InputError("a", "must be positive definite")
-    s2 = float(a[0, 0])
-    if not np.allclose(a, s2 * np.eye(a.shape[0]), rtol=1e-12, atol=1e-14):
+    s2 = isotropic_variance(a)
+    if s2 is None:
         raise InputError("a", "closed-form laws need a = s²·I; use srhc_drake.numerical_exit")
     return s2
 

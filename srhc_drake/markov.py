@@ -23,10 +23,14 @@ INNER = "inner"  # reached the ε-sphere N_i: the nominal switch
 OUTER = "outer"  # reached the outer sphere N_i^c (impossible with unbounded inputs)
 TIMEOUT = "timeout"  # the run's time limit expired inside this domain
 EXITS = (INNER, OUTER, TIMEOUT)
+#: the integer codes of the exits in arrays (batch engine, study columns): index into EXITS
+EXIT_INNER, EXIT_OUTER, EXIT_TIMEOUT = 0, 1, 2
 
 #: how a run ended
 GOAL = "goal"  # entered the goal ball (the last domain's ε-ball)
 TERMINATIONS = (GOAL, OUTER, TIMEOUT)
+#: the integer codes of the terminations in arrays: index into TERMINATIONS
+TERM_GOAL, TERM_OUTER, TERM_TIMEOUT = 0, 1, 2
 
 
 @dataclass

@@ -96,9 +96,10 @@ import functools
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from srhc_drake.errors import InputError
+from srhc_drake.geometry import ball_clearance, clearance, dist2, point_segment_distance
+from srhc_drake.jit import kernel
 
 __all__ = [
     "SphereWorld",
@@ -117,7 +118,7 @@ K_LADDER = (1, 2, 3, 5, 8, 12, 18, 27, 41, 62, 93, 100)
 # ---------------------------------------------------------------------------------------------
 # numba kernels (one point at a time; the classes below vectorize over points)
 # ---------------------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _logaddexp(a, b):
     m = max(a, b)
     if m == -np.inf:
@@ -125,7 +126,7 @@ def _logaddexp(a, b):
     return m + np.log1p(np.exp(-abs(a - b)))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def nav_point(x, goal, Q, r2, sign, k, logc, grad, log_grad):
     """``(log φ, φ)`` at one point (n,).
 
@@ -195,7 +196,7 @@ def nav_point(x, goal, Q, r2, sign, k, logc, grad, log_grad):
     return logphi, phi
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def nav_batch(X, goal, Q, r2, sign, k, logc, logphi, phi, grad, log_grad):
     """Vectorized :func:`nav_point` over the rows of X (N, n); ``grad`` (N, n) or (0, n)."""
     empty = np.empty(0)
@@ -209,64 +210,29 @@ def nav_batch(X, goal, Q, r2, sign, k, logc, logphi, phi, grad, log_grad):
         phi[p] = ph
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def clearance_point(x, q0, rho0, Qo, ro):
-    """Signed distance to the boundary of the free space at one point."""
-    n = x.shape[0]
-    dd = 0.0
-    for i in range(n):
-        d = x[i] - q0[i]
-        dd += d * d
-    c = rho0 - np.sqrt(dd)
-    for j in range(Qo.shape[0]):
-        dd = 0.0
-        for i in range(n):
-            d = x[i] - Qo[j, i]
-            dd += d * d
-        cj = np.sqrt(dd) - ro[j]
-        if cj < c:
-            c = cj
-    return c
+    """Signed distance to the boundary of the free space at one point:
+    :func:`srhc_drake.geometry.ball_clearance` with the workspace ball (q0, ρ0)."""
+    return ball_clearance(x, Qo, ro, q0, rho0)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def segment_clearance_batch(A, B, q0, rho0, Qo, ro, out):
     """Smallest signed distance of the segments ``[A_p, B_p]`` to the obstacles and the boundary.
 
-    Obstacle ball: ``dist(q_j, [a, b]) − ρ_j``; workspace ball (convex): ``ρ_0 − max ‖end − q_0‖``.
+    Obstacle ball: ``dist(q_j, [a, b]) − ρ_j`` (:func:`srhc_drake.geometry.point_segment_distance`);
+    workspace ball (convex): ``ρ_0 − max ‖end − q_0‖``.
     """
-    n = A.shape[1]
     for p in range(A.shape[0]):
-        da = 0.0
-        db = 0.0
-        for i in range(n):
-            da += (A[p, i] - q0[i]) ** 2
-            db += (B[p, i] - q0[i]) ** 2
-        c = rho0 - np.sqrt(max(da, db))
-        L2 = 0.0
-        for i in range(n):
-            L2 += (B[p, i] - A[p, i]) ** 2
+        a = A[p]
+        b = B[p]
+        c = rho0 - np.sqrt(max(dist2(a, q0), dist2(b, q0)))
         for j in range(Qo.shape[0]):
-            t = 0.0
-            if L2 > 0:
-                for i in range(n):
-                    t += (Qo[j, i] - A[p, i]) * (B[p, i] - A[p, i])
-                t = min(1.0, max(0.0, t / L2))
-            dd = 0.0
-            for i in range(n):
-                d = A[p, i] + t * (B[p, i] - A[p, i]) - Qo[j, i]
-                dd += d * d
-            cj = np.sqrt(dd) - ro[j]
+            cj = point_segment_distance(a, b, Qo[j]) - ro[j]
             if cj < c:
                 c = cj
         out[p] = c
-
-
-@njit(cache=True, error_model="numpy")
-def clearance_batch(X, q0, rho0, Qo, ro, out):
-    """:func:`clearance_point` over the rows of X."""
-    for p in range(X.shape[0]):
-        out[p] = clearance_point(X[p], q0, rho0, Qo, ro)
 
 
 @dataclass(frozen=True)
@@ -352,14 +318,10 @@ class SphereWorld:
         ball ``B(x, R)`` lies in the free space iff ``R ≤ c(x)`` (condition (14)).
         """
         x = np.asarray(x, float)
-        shape = x.shape[:-1]
-        X = np.ascontiguousarray(x.reshape(-1, self.n))
-        out = np.empty(X.shape[0])
-        clearance_batch(
-            X, self.workspace_center, self.workspace_radius, self.obstacle_centers,
-            self.obstacle_radii, out,
+        return clearance(
+            x, self.obstacle_centers, self.obstacle_radii, self.workspace_center,
+            self.workspace_radius,
         )  # fmt: skip
-        return out.reshape(shape)
 
     def segment_clearance(self, a, b) -> np.ndarray:
         """Smallest signed distance from the segments ``[a, b]`` (..., n) to the obstacles/boundary.

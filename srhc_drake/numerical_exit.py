@@ -95,9 +95,9 @@ a constant drift, and with an anisotropic σ plus drift, agree with g within 1.3
 Real-time evaluation
 --------------------
 ``NumericalExitSolution.kernel_args()`` returns ``(params, ell_coef, a_coef)`` (float64 arrays), and
-the module-level ``@njit`` kernels ``numerical_control_kernel(x, params, ell_coef, a_coef, u_out)``
+the module-level numba kernels (``@kernel``) ``numerical_control_kernel(x, params, ell_coef, a_coef, u_out)``
 (writes ``u``, returns ``log g``) and ``numerical_log_g_kernel(x, params, ell_coef, a_coef,
-grad_out)`` (writes ``∇log g``, returns ``log g``) can be called from other ``@njit`` code, e.g.
+grad_out)`` (writes ``∇log g``, returns ``log g``) can be called from other numba code, e.g.
 ``numerical_control_kernel(x, *args, u_out)``. A single-point Python call costs a few microseconds
 (``benchmarks/bench_numerical_exit.py``).
 
@@ -123,10 +123,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-from numba import njit
 from scipy.interpolate import CubicSpline
 
 from srhc_drake.errors import InputError
+from srhc_drake.jit import kernel
 
 __all__ = [
     "NumericalExitSolution",
@@ -154,14 +154,14 @@ _N_PARAMS = 13
 # --------------------------------------------------------------------------------------------
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True)
 def _xi_of_t(t, kappa):
     """ξ(t) = t + κ sin(2πt)/(2π) and dξ/dt = 1 + κ cos(2πt)."""
     w = _TWO_PI * t
     return t + kappa * math.sin(w) / _TWO_PI, 1.0 + kappa * math.cos(w)
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True)
 def _patch(coef, i, j, u, v):
     """Bicubic patch ``p(u, v) = Σ c_ab u^a v^b`` of cell (i, j): returns (p, p_u, p_v, p_uv)."""
     p = 0.0
@@ -183,7 +183,7 @@ def _patch(coef, i, j, u, v):
     return p, pu, pv, puv
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True)
 def _cell(t, h, n):
     """Cell index and local coordinate of t ∈ [0, n h] on n cells of size h."""
     ut = t / h
@@ -195,7 +195,7 @@ def _cell(t, h, n):
     return i, ut - i
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@kernel(inline=True)
 def _ell_eval(x0, x1, params, coef):
     """ℓ = log(g/(R − r)) and its Cartesian gradient at (x0, x1).
 
@@ -249,7 +249,7 @@ def _ell_eval(x0, x1, params, coef):
     return ell, ell_r * c - gt * s, ell_r * s + gt * c, r, c, s, xi, theta
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _a_eval(params, a_coef, xi, theta):
     """a = σσᵀ at (ξ, θ) as (a11, a12, a22): the packed constant, or the bicubic tables."""
     if params[_P_ACONST] != 0.0:
@@ -263,7 +263,7 @@ def _a_eval(params, a_coef, xi, theta):
     return a11, a12, a22
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def numerical_log_g_kernel(x, params, ell_coef, a_coef, grad_out):
     """log g(x); writes ∇log g(x) = ∇ℓ − e_r/(R − r) into ``grad_out`` (shape (2,)).
 
@@ -287,7 +287,7 @@ def numerical_log_g_kernel(x, params, ell_coef, a_coef, grad_out):
     return ell + math.log(d)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def numerical_control_kernel(x, params, ell_coef, a_coef, u_out):
     """Exit-time optimal control u = a(x) ∇log g(x) (paper eq. (11)) written into ``u_out``.
 
@@ -314,7 +314,7 @@ def numerical_control_kernel(x, params, ell_coef, a_coef, u_out):
     return ell + math.log(d)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _batch_eval(X, params, ell_coef, a_coef, with_a, res):
     """Rows of ``res``: [ℓ, ∂ℓ/∂x, ∂ℓ/∂y, r, e_rx, e_ry, (a11, a12, a22 if with_a)]."""
     for n in range(X.shape[0]):
@@ -332,7 +332,7 @@ def _batch_eval(X, params, ell_coef, a_coef, with_a, res):
             res[n, 8] = a22
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _point_eval(x, params, ell_coef, a_coef, what, res):
     """Single point: what = 0 g, 1 ∇g, 2 log g, 3 ∇log g, 4 u = a∇log g (into res). Returns r."""
     ell, lx, ly, r, c, s, xi, theta = _ell_eval(x[0], x[1], params, ell_coef)

@@ -44,15 +44,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from srhc_drake.errors import PlanningError
+from srhc_drake.jit import kernel
 from srhc_drake.navigation import NavigationFunction, clearance_point, nav_point
 
 __all__ = ["PathPlanner"]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _control(Z, speeds, g, s_, piece, n, u):
     """Control of candidate s_ in a piece: direction built from the normals Z (see docstring)."""
     # piece 0: g + 0.6 z (first half of the candidates) or z (second half); then d + 0.5 z
@@ -78,7 +78,7 @@ def _control(Z, speeds, g, s_, piece, n, u):
         u[i] *= speeds[s_]
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def plan_step(
     p,
     logphi_p,

@@ -1,4 +1,4 @@
-"""Meshcat drawings of the vehicles, for :class:`srhc_drake.visualization.NavigationVisualizer`.
+"""Meshcat drawings of the vehicles, for :class:`srhc_drake.meshcat_view.NavigationVisualizer`.
 
 A drawing has ``size`` (the length of the pose vector it reads), ``draw(meshcat, path)`` (sets the
 geometry once, under ``path``, in the vehicle's frame) and ``transform(pose)`` (the

@@ -50,7 +50,7 @@ State (all discrete, so that a sample is one Python call with no copy of Python 
     exit state, exit kind, energy); a segment's entry is the previous one's exit (no state
     reset: the Dirac renewal kernel of Section VI), the first one's the start.
 
-Output ports: ``u`` (held command), ``plan`` (a :class:`~srhc_drake.systems.Horizon` decoded from
+Output ports: ``u`` (held command), ``plan`` (a :class:`~srhc_drake.plan_sources.Horizon` decoded from
 the window, for the visualizer) and ``markov_string`` (a :class:`~srhc_drake.markov.MarkovString`
 decoded from the record: the same format as the continuous controller's, so
 ``analysis.runs.check_run`` checks it unchanged; its switch times and states are sample times and
@@ -66,15 +66,17 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from srhc_drake.errors import InputError
 from srhc_drake.exit_problem import ExitLaw, control_row
+from srhc_drake.geometry import Domain
+from srhc_drake.jit import kernel
 from srhc_drake.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString, Segment
+from srhc_drake.plan_sources import FixedPlanSource, Horizon
 from srhc_drake.sampled_design import sampled_control_point
-from srhc_drake.systems import FixedPlanSource, Horizon, HorizonDomain, advance_horizon
+from srhc_drake.systems import advance_horizon
 
 __all__ = ["SampledExitTimeController", "sample_step", "hold_command"]
 
@@ -98,7 +100,7 @@ GOAL_TOL, U_MAX, INV_S2, KIND = 14, 15, 16, 17
 _SCALARS = 18  # goal at [_SCALARS, _SCALARS + n), x_entry next, then the law params
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def hold_command(x, cmd, mode):
     """cmd ← the command held from the sample x, for the active domain's law (its params at the
     end of ``mode``). Returns 0 (x in the closed outer ball), 1 (x in the recovery shell) or 2
@@ -140,7 +142,7 @@ def hold_command(x, cmd, mode):
     return code
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def sample_step(x, t, cmd, mode):
     """One sample at time t with sampled state x (module docstring), in place on the ``u``
     group ``cmd`` and the ``mode`` group:
@@ -212,7 +214,7 @@ class SampledExitTimeController(LeafSystem):
     n : dimension.
     a : a = σσᵀ = s² I (the closed-form laws; ``numerical`` is not offered at a sample rate).
     source : the horizon source (``start(x0)``, ``next(h, x)`` returning a
-        :class:`~srhc_drake.systems.Horizon`), e.g. ``FixedPlanSource`` over a plan.
+        :class:`~srhc_drake.plan_sources.Horizon`), e.g. ``FixedPlanSource`` over a plan.
     x0 : the initial state.
     rate_hz : the control rate; Δ = 1/rate_hz (must be the design's rate).
     capacity : most segments a run can record (the record is preallocated state).
@@ -391,7 +393,7 @@ class SampledExitTimeController(LeafSystem):
             self._params[key] = p
         return p
 
-    def _set_active(self, mode: np.ndarray, d: HorizonDomain) -> None:
+    def _set_active(self, mode: np.ndarray, d: Domain) -> None:
         n = self.n
         mode[_SCALARS + 2 * n :] = self.law_params(d)
         mode[IS_GOAL] = 1.0 if d.is_goal else 0.0
@@ -417,19 +419,19 @@ class SampledExitTimeController(LeafSystem):
             if row[0] < 0:
                 break
             doms.append(
-                HorizonDomain(
-                    int(row[0]),
-                    np.ascontiguousarray(row[1 : 1 + n]),
-                    float(row[1 + n]),
+                Domain(
+                    row[1 : 1 + n],
                     float(row[2 + n]),
-                    bool(row[3 + n]),
+                    float(row[1 + n]),
+                    index=int(row[0]),
+                    is_goal=bool(row[3 + n]),
                 )
             )
         return Horizon(
             tuple(doms), self.goal, self.goal_tolerance, recoveries=int(mode[RECOVERIES])
         )
 
-    def _append(self, record, mode, d: HorizonDomain, t, x, exit_kind: str, energy) -> None:
+    def _append(self, record, mode, d: Domain, t, x, exit_kind: str, energy) -> None:
         k = int(mode[ROWS])
         if k >= self.capacity:
             raise RuntimeError(

@@ -50,10 +50,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from srhc_drake import exit_problem as ep
 from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.jit import kernel
 
 __all__ = [
     "SampledDesign",
@@ -76,7 +76,7 @@ M_CAP = 700.0
 
 
 # ------------------------------------------------------------------------------- kernels
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _saturate_row(U, i, u_max):
     n = U.shape[1]
     q = 0.0
@@ -88,7 +88,7 @@ def _saturate_row(U, i, u_max):
             U[i, k] *= f
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     """Write the sampled-data command for x = X[i] in domain (c, ε, R) with penalty M into U[i];
     return 0 inside the closed outer ball, 1 in the recovery continuation (r > R).
@@ -121,7 +121,7 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def sampled_control_point(x, params, u_out):
     """The command of :func:`sampled_control_row` for one point x (contiguous, length n) written
     into ``u_out``; ``params`` = (c_1..c_n, ε, R, s², M, u_max, R + w) (one row of
@@ -141,7 +141,7 @@ def sampled_control_point(x, params, u_out):
     return code
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _log_upper_normal(z):
     """log Φ̄(z) = log P(N(0,1) ≥ z), accurate in both tails (z up to ~37 before erfc underflows,
     asymptotic series beyond)."""
@@ -151,7 +151,7 @@ def _log_upper_normal(z):
     return -0.5 * z2 - math.log(z) - 0.5 * math.log(2.0 * math.pi) + math.log1p(-1.0 / z2)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def halfspace_passage_kernel(D, v, s2, dt):
     """P(sup_{0≤t≤Δ} (v t + s B_t) ≥ D) for a standard 1-D Brownian motion B (Bachelier–Lévy):
 
@@ -168,7 +168,7 @@ def halfspace_passage_kernel(D, v, s2, dt):
     return min(1.0, p)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def ball_exit_kernel(d, v, s2, dt, n):
     """Upper bound of P(sup_{0≤t≤Δ} ‖v t + s W_t‖ ≥ d), ‖v‖ ≤ v, W standard n-dimensional:
     with z = (d − vΔ)/(s√Δ) and z² > n, (e z²/n)^(n/2) exp(−z²/2) (Doob's inequality for the
@@ -182,7 +182,7 @@ def ball_exit_kernel(d, v, s2, dt, n):
     return min(1.0, math.exp(0.5 * n * (1.0 + math.log(z2 / n)) - 0.5 * z2))
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def sample_risk_kernel(x, obs_c, obs_r, ws_c, ws_r, v, s2, dt):
     """:func:`period_risk` at the actual distances of the sample x: Σ_j halfspace(‖x − o_j‖ − ρ_j)
     + ball_exit(R_W − ‖x − c_W‖) (ws_r ≤ 0: no workspace), at most 1."""

@@ -52,12 +52,13 @@ from dataclasses import dataclass, field
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from srhc_drake import exit_problem as ep
 from srhc_drake import sampled_design as sd
-from srhc_drake.engine import _normal, _seed_state, _uniform
 from srhc_drake.errors import InputError
+from srhc_drake.jit import kernel
+from srhc_drake.rng import normal, seed_state, uniform
 
 __all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "TERMINATIONS"]
 
@@ -67,7 +68,7 @@ DESIGN, NAIVE = 0, 1
 MODES = {"design": DESIGN, "naive": NAIVE}
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _ball_hit(x, x1, o, rho, a, iso, s2, h):
     """(probability that the bridge from x to x1 over h enters the ball B(o, ρ), θ of the entry):
     the half-plane tangent at the ball's point nearest to the chord; a chord meeting the ball: 1."""
@@ -120,7 +121,7 @@ def _ball_hit(x, x1, o, rho, a, iso, s2, h):
     return math.exp(-2.0 * d0 * d1 / (var * h)), d0 / (d0 + d1)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _ball_exit(x, x1, c, R, a, iso, s2, h):
     """(probability that the bridge from x (inside B(c, R)) to x1 over h leaves the ball, θ):
     radial distances, tangent-plane approximation; x1 outside: 1."""
@@ -148,7 +149,7 @@ def _ball_exit(x, x1, c, R, a, iso, s2, h):
     return math.exp(-2.0 * y0 * y1 / (var * h)), y0 / (y0 + y1)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _dist(x, c):
     s = 0.0
     for k in range(x.shape[0]):
@@ -165,12 +166,12 @@ REFINE_DEPTH = 8
 _STACK = REFINE_DEPTH + 2
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _certain_hit(x, o, rho):
     return _dist(x, o) <= rho
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig, sa, sb, sh, st0,
             sdp, zb, ev):  # fmt: skip
     """Events of the Brownian bridge from x to x1 over h: ev = (time of the first collision (inf if
@@ -228,7 +229,7 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
             # left one (xa, xm) to `top + 1`, which is popped first
             sq = math.sqrt(0.25 * hp)
             for p in range(m):
-                zb[p] = _normal(st)
+                zb[p] = normal(st)
             for q in range(n):
                 w = 0.0
                 for p in range(m):
@@ -249,22 +250,22 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
         th_c = 2.0
         for j in range(J):
             P, th = _ball_hit(xa, xb, obs_c[j], obs_r[j], a, iso, s2, hp)
-            if P >= 1.0 or (P > 0.0 and _uniform(st) < P):
+            if P >= 1.0 or (P > 0.0 and uniform(st) < P):
                 if th < th_c:
                     th_c = th
                     ev[1] = j
         if ws_r > 0.0:
             P, th = _ball_exit(xa, xb, ws_c, ws_r, a, iso, s2, hp)
-            if P >= 1.0 or (P > 0.0 and _uniform(st) < P):
+            if P >= 1.0 or (P > 0.0 and uniform(st) < P):
                 if th < th_c:
                     th_c = th
                     ev[1] = -1.0
         if inside:
             P, th = _ball_exit(xa, xb, ci, Ri, a, iso, s2, hp)
-            if P >= 1.0 or (P > 0.0 and _uniform(st) < P):
+            if P >= 1.0 or (P > 0.0 and uniform(st) < P):
                 ev[2] = 1.0
         P, th = _ball_hit(xa, xb, ci, ei, a, iso, s2, hp)
-        if P >= 1.0 or (P > 0.0 and _uniform(st) < P):
+        if P >= 1.0 or (P > 0.0 and uniform(st) < P):
             if ev[3] == 0.0:
                 ev[4] = tp + th * hp
             ev[3] = 1.0
@@ -273,7 +274,7 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
             return
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _run_path(
     path, seed, mode, x0, C, E, R, law, shell, s2, iso, sig, a, ainv, A, bc, has_drift, dt, sub,
     t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws,
@@ -286,7 +287,7 @@ def _run_path(
     D = C.shape[0]
     m = sig.shape[1]
     st = np.empty(4, dtype=np.uint64)
-    _seed_state(seed, path, st)
+    seed_state(seed, path, st)
     x = x0.copy()
     x1 = np.empty(n)
     u = np.empty(n)
@@ -409,7 +410,7 @@ def _run_path(
                         bq += A[q, p] * x[p]
                 bv[q] = bq
             for p in range(m):
-                z[p] = _normal(st)
+                z[p] = normal(st)
             for q in range(n):
                 w = 0.0
                 for p in range(m):
@@ -468,7 +469,7 @@ def _run_path(
     nseg[0] = ns + 1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@kernel(inline=True)
 def _quad(u, ainv, iso, s2):
     """uᵀ a⁻¹ u."""
     n = u.shape[0]
@@ -484,7 +485,7 @@ def _quad(u, ainv, iso, s2):
     return s
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
+@kernel(parallel=True)
 def _run_batch(
     first, P, seed, mode, x0, C, E, R, law, shell, s2, iso, sig, a, ainv, A, bc, has_drift, dt, sub,
     t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws,

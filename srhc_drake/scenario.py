@@ -27,13 +27,16 @@ from pathlib import Path
 
 import numpy as np
 
+from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
+from srhc_drake.geometry import clearance
+from srhc_drake.variants import CONTROLLERS, isotropic_variance
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
 DRIFT_KINDS = ("zero", "constant", "linear")
 DIFFUSION_KINDS = ("scalar", "diagonal", "full")
-CONTROLLER_VARIANTS = ("exact", "paper", "bounded", "numerical")
+CONTROLLER_VARIANTS = CONTROLLERS
 K_RULES = ("smallest", "fewest_domains")
 
 
@@ -217,11 +220,8 @@ class Scenario:
 
     def isotropic_scale(self) -> float | None:
         """s if σσᵀ = s² I (the closed-form laws apply), else None."""
-        a = self.a_matrix()
-        s2 = a[0, 0]
-        if np.allclose(a, s2 * np.eye(self.n), rtol=1e-12, atol=1e-14):
-            return math.sqrt(s2)
-        return None
+        s2 = isotropic_variance(self.a_matrix())
+        return None if s2 is None else math.sqrt(s2)
 
     def drift_matrix(self) -> np.ndarray:
         """A of b(x) = A x + c, an (n, n) array (zero for the zero and constant models)."""
@@ -276,20 +276,16 @@ class Scenario:
 
         min( R_W − ‖x − c_W‖ , min_j ‖x − c_j‖ − r_j ); positive in P = W \\ O.
         """
-        x = np.asarray(x, dtype=float)
-        d = self.workspace.radius - np.linalg.norm(x - self.workspace_center, axis=-1)
-        if self.obstacles:
-            diff = x[..., None, :] - self.obstacle_centers
-            dobs = np.linalg.norm(diff, axis=-1) - self.obstacle_radii
-            d = np.minimum(d, dobs.min(axis=-1))
-        return d
+        return clearance(
+            x, self.obstacle_centers, self.obstacle_radii, self.workspace_center,
+            self.workspace.radius,
+        )  # fmt: skip
 
     # ------------------------------------------------------------- validation
     def validate(self) -> "Scenario":
         """Check every field; raise InputError naming the first bad one. Returns self."""
         n = self.n
-        if not isinstance(n, int) or n < 1:
-            raise InputError("n", f"dimension must be a positive integer, got {_show(n)}")
+        integer("n", n)
 
         def vec(name: str, value, length: int = n) -> np.ndarray:
             arr = np.asarray(value, dtype=float)
@@ -432,8 +428,7 @@ class Scenario:
         sim = self.simulation
         for name in ("t_max", "accuracy", "noise_period", "dt_max"):
             positive(f"simulation.{name}", float(getattr(sim, name)))
-        if not isinstance(self.seed, int) or self.seed < 0:
-            raise InputError("seed", f"must be a non-negative integer, got {_show(self.seed)}")
+        integer("seed", self.seed, minimum=0)
         return self
 
     def inflated(self, obstacle_pad: float, workspace_pad: float | None = None) -> "Scenario":

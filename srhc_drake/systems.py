@@ -4,14 +4,14 @@ The closed loop of the paper, eq. (1)/(4),
 
     dx = b(x) dt + u_i(x) dt + σ(x) dW,        u_i = a ∇ log g_i  (eq. (11)),  a = σσᵀ,
 
-is split into three systems that ``diagrams/navigation.py`` wires together:
+is split into three systems that ``diagrams/builder.py`` wires together:
 
 :class:`StochasticPlant`
     continuous state x ∈ Rⁿ, input ports ``u`` (n) and ``w`` (m, unit-intensity white noise),
     output port ``x``; derivatives ẋ = b(x) + u + σ(x) w + c(x). Drake's white noise is a
     ``RandomSource(kGaussian, m, h)`` that holds an N(0, 1) sample for h seconds; w = ξ/√h has
     unit intensity (∫ w dt over one hold is N(0, h)). The 1/√h gain sits between the source and
-    the plant (``diagrams.navigation.add_white_noise``). An ODE integrator driven by such held noise
+    the plant (``diagrams.builder.add_white_noise``). An ODE integrator driven by such held noise
     converges, as h → 0, to the *Stratonovich* SDE (Wong–Zakai). For a state-dependent σ the plant
     therefore adds the Itô–Stratonovich correction (DESIGN.md §3)
 
@@ -97,7 +97,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import (
     BasicVector,
@@ -111,6 +110,7 @@ from pydrake.systems.framework import (
 )
 from pydrake.systems.primitives import AffineSystem, Multiplexer
 
+from srhc_drake.checks import integer
 from srhc_drake.errors import InputError, PlanningError
 from srhc_drake.exit_problem import (
     BOUNDED,
@@ -119,13 +119,21 @@ from srhc_drake.exit_problem import (
     control_params,
     control_point,
 )
+from srhc_drake.geometry import Domain, dist
+from srhc_drake.jit import kernel
 from srhc_drake.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString, Segment
+from srhc_drake.plan_sources import (  # noqa: F401  (re-exported: the plan sources of the planner)
+    FixedPlanSource,
+    Horizon,
+    RecedingHorizonSource,
+    horizon_domain,
+)
+from srhc_drake.variants import CONTROLLERS, isotropic_variance
 
 __all__ = [
     "ControllerMode",
     "ExitTimeController",
     "Horizon",
-    "HorizonDomain",
     "ItoPlant",
     "RecedingHorizonPlanner",
     "StochasticPlant",
@@ -134,8 +142,6 @@ __all__ = [
     "switch_witness_values",
     "finalize_markov_string",
 ]
-
-_GOAL_MATCH = 1e-9
 
 
 # ============================================================================ the plant
@@ -272,10 +278,8 @@ class ItoPlant(LeafSystem):
         x0=None,
     ):
         super().__init__()
-        if not (isinstance(n, int) and n >= 1):
-            raise InputError("n", f"must be a positive integer, got {n!r}")
-        if not (isinstance(m, int) and m >= 1):
-            raise InputError("m", f"must be a positive integer, got {m!r}")
+        integer("n", n)
+        integer("m", m)
         self.n, self.m = n, m
         self._sigma_fn = None
         self._sigma_jac = sigma_jacobian
@@ -357,79 +361,8 @@ class ItoPlant(LeafSystem):
 
 
 # ========================================================================== the horizon
-@dataclass(frozen=True)
-class HorizonDomain:
-    """One annulus domain D_i = {ε < ‖x − center‖ < R} with its global index i in the run."""
-
-    index: int
-    center: np.ndarray
-    eps: float
-    R: float
-    is_goal: bool = False
-
-    def __deepcopy__(self, memo):
-        return self
-
-
-def make_domain(index: int, d, goal: np.ndarray, goal_tolerance: float) -> HorizonDomain:
-    """A :class:`HorizonDomain` from any object with ``center``, ``eps``, ``R``; ``is_goal`` when
-    it is the goal domain (centred at the goal with ε = goal_tolerance)."""
-    c = np.ascontiguousarray(np.asarray(d.center, dtype=float))
-    eps, R = float(d.eps), float(d.R)
-    if not (0.0 < eps < R) or not np.all(np.isfinite(c)):
-        raise InputError("plan", f"domain {index}: needs 0 < ε < R and a finite centre")
-    is_goal = bool(
-        abs(eps - goal_tolerance) <= _GOAL_MATCH and np.max(np.abs(c - goal)) <= _GOAL_MATCH
-    )
-    return HorizonDomain(int(index), c, eps, R, is_goal)
-
-
-@dataclass(frozen=True)
-class Horizon:
-    """What the planner system publishes on its ``plan`` port.
-
-    ``domains``: the current horizon, the active domain first; ``goal``, ``goal_tolerance``: the
-    goal ball (the ε-ball of the last domain); ``replans``: number of (re)plans so far;
-    ``recoveries``: outer exits after which the planner replanned (bounded inputs);
-    ``waypoints``: every waypoint centre used so far (for drawing); ``payload``: the receding-
-    horizon planner's own state (opaque here).
-    """
-
-    domains: tuple[HorizonDomain, ...]
-    goal: np.ndarray
-    goal_tolerance: float
-    replans: int = 0
-    recoveries: int = 0
-    history: tuple[HorizonDomain, ...] = ()
-    skipped: tuple[HorizonDomain, ...] = ()
-    payload: object = None
-    failure: str = ""
-
-    def __deepcopy__(self, memo):
-        return self
-
-    @property
-    def active(self) -> HorizonDomain:
-        return self.domains[0]
-
-    @property
-    def active_is_goal(self) -> bool:
-        return self.domains[0].is_goal
-
-
 def _norm(x: np.ndarray) -> float:
     return math.sqrt(x.dot(x))
-
-
-@njit(cache=True)
-def _distance(x, c):
-    """‖x − c‖ = √(Σ_k (x_k − c_k)²) (the same arithmetic as √(d·d) with d = x − c, without
-    allocating d: the witness functions call it at every integrator step)."""
-    s = 0.0
-    for k in range(x.shape[0]):
-        d = x[k] - c[k]
-        s += d * d
-    return math.sqrt(s)
 
 
 def inner_witness_value(h: Horizon, x: np.ndarray) -> float:
@@ -439,17 +372,6 @@ def inner_witness_value(h: Horizon, x: np.ndarray) -> float:
     if d.is_goal:
         return 1.0
     return _norm(x - d.center) - d.eps
-
-
-def outer_witness_value(h: Horizon, x: np.ndarray) -> float:
-    """R_i − ‖x − x_i‖ for the active domain."""
-    d = h.domains[0]
-    return d.R - _norm(x - d.center)
-
-
-def goal_witness_value(h: Horizon, x: np.ndarray) -> float:
-    """‖x − goal‖ − goal_tolerance."""
-    return _norm(x - h.goal) - h.goal_tolerance
 
 
 def switch_witness_values(h: Horizon, x: np.ndarray) -> tuple[float, float]:
@@ -462,8 +384,8 @@ def switch_witness_values(h: Horizon, x: np.ndarray) -> tuple[float, float]:
     crossed sphere is the one with the smaller value (≈ 0; the other is ≥ R_i − ε_i − |that|).
     """
     d = h.domains[0]
-    r = _distance(x, d.center)
-    w_in = _distance(x, h.goal) - h.goal_tolerance if d.is_goal else r - d.eps
+    r = dist(x, d.center)
+    w_in = dist(x, h.goal) - h.goal_tolerance if d.is_goal else r - d.eps
     return w_in, d.R - r
 
 
@@ -489,7 +411,7 @@ class ControllerMode:
         return self
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def closed_form_command(x, params, bounded, inv_s2, cmd):
     """cmd = [u(x), ½ uᵀ a⁻¹ u] for a = s² I, in one call: u = s² (d log g/dr)(x − c)/r from
     ``exit_problem.control_params`` on ``ExitLaw.params`` (c_1..c_n, ε, R, s², variant code, M [, the
@@ -506,7 +428,7 @@ def closed_form_command(x, params, bounded, inv_s2, cmd):
     dl = control_params(x.reshape((1, n)), 0, params, u)
     if dl != dl and bounded:
         y = np.empty((1, n))
-        f = R * (1.0 - 1e-12) / _distance(x, c)
+        f = R * (1.0 - 1e-12) / dist(x, c)
         for k in range(n):
             y[0, k] = c[k] + (x[k] - c[k]) * f
         control_params(y, 0, params, u)
@@ -600,7 +522,7 @@ class ExitTimeController(LeafSystem):
             raise InputError("a", f"must be {n}×{n}")
         self.n = n
         self.variant = variant
-        if variant not in ("exact", "paper", "bounded", "numerical"):
+        if variant not in CONTROLLERS:
             raise InputError("controller", f"unknown variant {variant!r}")
         self.M = M
         self.bounded = variant == "bounded"
@@ -611,8 +533,8 @@ class ExitTimeController(LeafSystem):
         self._a_inv = np.linalg.inv(a)
         self._s2 = None
         if variant != "numerical":
-            s2 = float(a[0, 0])
-            if not np.allclose(a, s2 * np.eye(n), rtol=1e-12, atol=1e-14):
+            s2 = isotropic_variance(a)
+            if s2 is None:
                 raise InputError("controller", f"{variant!r} needs a = s²·I; use 'numerical'")
             self._s2 = s2
         elif n != 2:
@@ -620,7 +542,7 @@ class ExitTimeController(LeafSystem):
         self._drift = drift
         self._sigma = sigma
         self._grid = grid
-        self._laws: dict[int, tuple[HorizonDomain, object]] = {}
+        self._laws: dict[int, tuple[Domain, object]] = {}
         self._laws_by_key: dict[tuple, object] = {}
         self._cmd = np.zeros(n + 1)
         self._inv_s2 = None if self._s2 is None else 1.0 / self._s2
@@ -694,7 +616,7 @@ class ExitTimeController(LeafSystem):
         )
 
     # ---------------------------------------------------------------- laws
-    def law(self, domain: HorizonDomain):
+    def law(self, domain: Domain):
         """The control law of one domain, built once and cached (numerical: solved once)."""
         hit = self._laws.get(id(domain))
         if hit is not None and hit[0] is domain:
@@ -757,7 +679,7 @@ class ExitTimeController(LeafSystem):
         law = self._laws_by_key.get(_law_key(center, eps, R))
         if law is None:
             c = np.ascontiguousarray(np.asarray(center, dtype=float))
-            law = self.law(HorizonDomain(-1, c, float(eps), float(R)))
+            law = self.law(Domain(c, float(R), float(eps)))
         return law
 
     def prepare(self, horizon: Horizon) -> None:
@@ -902,94 +824,6 @@ class ExitTimeController(LeafSystem):
 
 
 # ========================================================================= the planner
-class FixedPlanSource:
-    """A horizon source over a fixed sequence of domains (no replanning).
-
-    ``domains``: objects with ``center``, ``eps``, ``R`` (e.g. ``srhc_drake.domains.Domain``); the
-    last must be the goal domain. ``horizon``: how many are published ahead.
-    """
-
-    def __init__(self, domains: Sequence, goal, goal_tolerance: float, horizon: int = 3):
-        self.goal = np.asarray(goal, dtype=float)
-        self.goal_tolerance = float(goal_tolerance)
-        self.domains = tuple(
-            make_domain(i, d, self.goal, self.goal_tolerance) for i, d in enumerate(domains)
-        )
-        if not self.domains:
-            raise InputError("plan", "has no domains")
-        if not self.domains[-1].is_goal:
-            raise InputError(
-                "plan", "the last domain must be centred at the goal with ε = goal_tolerance"
-            )
-        self.horizon = max(1, int(horizon))
-
-    def _at(self, i: int, prev: Horizon | None, recoveries: int = 0) -> Horizon:
-        i = min(i, len(self.domains) - 1)
-        doms = self.domains[i : i + self.horizon]
-        hist = (prev.history if prev is not None else ()) + (doms[0],)
-        return Horizon(
-            doms,
-            self.goal,
-            self.goal_tolerance,
-            replans=(prev.replans + 1) if prev is not None else 1,
-            recoveries=recoveries,
-            history=hist,
-        )
-
-    def start(self, x0) -> Horizon:
-        return self._at(0, None)
-
-    def next(self, h: Horizon, x) -> Horizon:
-        return self._at(h.active.index + 1, h, h.recoveries)
-
-    def recover(self, h: Horizon, x) -> Horizon:
-        raise InputError("plan", "a fixed plan cannot recover from an outer exit; use a planner")
-
-
-class RecedingHorizonSource:
-    """A horizon source over :class:`srhc_drake.domains.RecedingHorizon`.
-
-    ``start(x0)`` plans the first window; at a switch on N_i, ``replan(x, i)`` returns the next
-    window D_{i+1..i+H} (paper Section IV); at an outer exit ``recover(x)`` plans a fresh path
-    from x (a new generation, indices restart at 0). Domain indices in the :class:`Horizon` are
-    those of the receding horizon's current generation (``first_index`` after each call).
-    """
-
-    def __init__(self, receding_horizon, goal, goal_tolerance: float):
-        self.rh = receding_horizon
-        self.goal = np.asarray(goal, dtype=float)
-        self.goal_tolerance = float(goal_tolerance)
-
-    def _wrap(self, window, prev: Horizon | None, recoveries: int) -> Horizon:
-        first = int(getattr(self.rh, "first_index", 0))
-        doms = tuple(
-            make_domain(first + k, d, self.goal, self.goal_tolerance) for k, d in enumerate(window)
-        )
-        if not doms:
-            raise InputError("plan", "the receding horizon returned no domains")
-        hist = (prev.history if prev is not None else ()) + (doms[0],)
-        return Horizon(
-            doms,
-            self.goal,
-            self.goal_tolerance,
-            replans=(prev.replans + 1) if prev is not None else 1,
-            recoveries=recoveries,
-            history=hist,
-            payload=int(getattr(self.rh, "generation", 0)),
-        )
-
-    def start(self, x0) -> Horizon:
-        return self._wrap(self.rh.start(np.asarray(x0, dtype=float)), None, 0)
-
-    def next(self, h: Horizon, x) -> Horizon:
-        window = self.rh.replan(np.asarray(x, dtype=float), h.active.index)
-        return self._wrap(window, h, h.recoveries)
-
-    def recover(self, h: Horizon, x) -> Horizon:
-        window = self.rh.recover(np.asarray(x, dtype=float))
-        return self._wrap(window, h, h.recoveries + 1)
-
-
 class RecedingHorizonPlanner(LeafSystem):
     """The planner system (see the module docstring).
 
@@ -1104,7 +938,7 @@ def advance_horizon(source, h: Horizon, x: np.ndarray) -> Horizon:
     needs this (the switch state lies in D_{i+1}); it guards hand-made plans and sampled
     execution, where a sample can land inside the next ε-ball. The goal domain stops the advance
     (reaching the goal ball is the controller's decision)."""
-    skipped: list[HorizonDomain] = []
+    skipped: list[Domain] = []
     for _ in range(10_000):
         if h.active_is_goal or inner_witness_value(h, x) > 0.0:
             return replace(h, skipped=tuple(skipped))

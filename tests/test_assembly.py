@@ -92,7 +92,7 @@ def test_exact_sum_of_parts_is_the_fsum_of_all():
         parts = [np.ldexp(rng.normal(size=50), rng.integers(-60, 60, size=50)) for _ in range(7)]
         if special is not None:
             parts.insert(3, np.array(special))
-        acc = mc._ExactSum()
+        acc = mc.ExactSum()
         for p in parts:
             acc.add(p)
         want = math.fsum(np.concatenate(parts).tolist())

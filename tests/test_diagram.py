@@ -1,4 +1,4 @@
-"""Tests of the navigation diagram (diagrams/navigation.py, diagrams/diagram_cli.py): wiring and
+"""Tests of the navigation diagram (diagrams/builder.py, diagrams/diagram_cli.py): wiring and
 names, the Graphviz picture, and one paper_fig2 run with the default settings — every recorded
 switch state on its ε-sphere to within 1e-6 and the per-run verdicts of analysis.runs."""
 
@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from diagrams.builder import build_navigation_diagram, simulate
 from diagrams.diagram_cli import render_svg
-from diagrams.navigation import build_navigation_diagram, simulate
 from srhc_drake.markov import GOAL, INNER
 from srhc_drake.scenario import load_scenario
 

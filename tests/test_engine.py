@@ -17,16 +17,16 @@ from srhc_drake import exit_problem as ep
 from srhc_drake.engine import (
     BatchResult,
     StepControl,
-    _below_exp,
-    _normal_stream,
-    _uniform_stream,
     make_domain,
     simulate_batch,
     simulate_scenario,
 )
+from srhc_drake.engine_kernels import _below_exp
 from srhc_drake.errors import InputError
 from srhc_drake.geometry import radius_rtol
+from srhc_drake.jit import kernel
 from srhc_drake.markov import GOAL, INNER, TIMEOUT
+from srhc_drake.rng import normal_stream, uniform_stream
 
 EPS, R = 0.25, 3.0
 ONE = [make_domain([0.0, 0.0], R, EPS)]
@@ -43,10 +43,10 @@ def _se(p, n):
 
 # ------------------------------------------------------------------- RNG
 def test_generator_streams_are_uniform_normal_and_distinct():
-    u = _uniform_stream(np.uint64(5), np.uint64(0), 200_000)
+    u = uniform_stream(np.uint64(5), np.uint64(0), 200_000)
     assert 0 < u.min() and u.max() < 1
     assert abs(u.mean() - 0.5) < 3 * math.sqrt(1 / 12 / u.size)
-    z = _normal_stream(np.uint64(5), np.uint64(0), 200_000)
+    z = normal_stream(np.uint64(5), np.uint64(0), 200_000)
     assert abs(z.mean()) < 3 / math.sqrt(z.size)
     assert abs(z.var() - 1) < 3 * math.sqrt(2 / z.size)
     assert abs(np.mean(z**4) - 3) < 3 * math.sqrt(96 / z.size)
@@ -58,8 +58,8 @@ def test_generator_streams_are_uniform_normal_and_distinct():
     f_tail = np.mean(np.abs(z) > 3.6541528853610088)
     assert abs(f_tail - p_tail) < 3 * math.sqrt(p_tail / z.size)
     # neighbouring paths and seeds give unrelated streams
-    a = _uniform_stream(np.uint64(5), np.uint64(1), 10_000)
-    b = _uniform_stream(np.uint64(6), np.uint64(0), 10_000)
+    a = uniform_stream(np.uint64(5), np.uint64(1), 10_000)
+    b = uniform_stream(np.uint64(6), np.uint64(0), 10_000)
     for other in (a, b):
         assert abs(np.corrcoef(u[:10_000], other)[0, 1]) < 3 / math.sqrt(10_000)
 
@@ -116,7 +116,7 @@ def test_lanes_and_blocks_do_not_change_a_path():
     _same(_fields(full, slice(940, 1001)), _fields(gen))
 
 
-@numba.njit(cache=True, error_model="numpy")
+@kernel
 def _below_exp_reference(U, x):
     """The decision without the shortcut, compiled like the engine (the same ``math.exp``)."""
     return U < math.exp(-x)

@@ -1,4 +1,4 @@
-"""Meshcat tests (srhc_drake/visualization.py): the live scene through Meshcat's own websocket
+"""Meshcat tests (srhc_drake/meshcat_view.py): the live scene through Meshcat's own websocket
 interface, and the standalone HTML replay rendered by headless Chromium."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from pydrake.geometry import Meshcat, MeshcatParams
 
-from diagrams.navigation import simulate
+from diagrams.builder import simulate
+from srhc_drake.meshcat_view import ROOT
 from srhc_drake.scenario import load_scenario
-from srhc_drake.visualization import ROOT
 
 
 @pytest.fixture(scope="module")
@@ -90,7 +90,7 @@ def test_html_replay_renders_in_headless_chromium(scenario, tmp_path):
         pytest.skip("chromium is not installed (Debian package `chromium`)")
     PIL = pytest.importorskip("PIL.Image")
     mc = Meshcat(MeshcatParams(host="localhost"))
-    from diagrams.navigation import build_navigation_diagram
+    from diagrams.builder import build_navigation_diagram
 
     nav = build_navigation_diagram(scenario, meshcat=mc)
     simulate(scenario, 5, nav=nav, t_max=1.0, record=True)

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from pydrake.systems.framework import LeafSystem
 
-from diagrams.navigation import simulate
+from diagrams.builder import simulate
 from srhc_drake.errors import InputError
 from srhc_drake.scenario import load_scenario
 from srhc_drake.unicycle import LookAheadAdapter, UnicycleParams, UnicyclePlant

@@ -16,9 +16,9 @@ from srhc_drake.domains import Domain
 from srhc_drake.errors import InputError
 from srhc_drake.exit_problem import ExitLaw
 from srhc_drake.markov import GOAL, INNER, OUTER
+from srhc_drake.plan_sources import FixedPlanSource
 from srhc_drake.sampled_controller import SampledExitTimeController
 from srhc_drake.scenario import scenario_from_yaml
-from srhc_drake.systems import FixedPlanSource
 
 # two annuli on the x-axis in an empty workspace: D_1 around (1, 0), the goal domain D_2
 DOMS = [Domain(center=[1.0, 0.0], R=1.5, eps=0.2), Domain(center=[2.0, 0.0], R=1.5, eps=0.1)]

@@ -166,7 +166,7 @@ def _small_blocked_scene():
 def test_drake_run_whose_first_plan_is_blocked_reaches_the_goal():
     """Drake's RecedingHorizonPlanner replans live with sensing: the run reaches the goal without
     collision through the domains that plan_with_sensing predicts (the same at every run)."""
-    from diagrams.navigation import simulate
+    from diagrams.builder import simulate
 
     sc = _small_blocked_scene()
     sp = plan_with_sensing(sc)
@@ -183,8 +183,8 @@ def test_meshcat_draws_unknown_faint_known_solid_and_the_sensing_circle():
     pytest.importorskip("msgpack")
     from pydrake.geometry import Meshcat, MeshcatParams
 
-    from diagrams.navigation import simulate
-    from srhc_drake.visualization import ROOT
+    from diagrams.builder import simulate
+    from srhc_drake.meshcat_view import ROOT
     from tests.test_meshcat import _scene_messages
 
     sc = _small_blocked_scene()

@@ -15,7 +15,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from diagrams.navigation import add_white_noise, build_navigation_diagram, simulate
+from diagrams.builder import add_white_noise, build_navigation_diagram, simulate
 from srhc_drake import exit_problem as ep
 from srhc_drake.errors import InputError
 from srhc_drake.markov import GOAL, INNER, OUTER

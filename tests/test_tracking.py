@@ -2,7 +2,7 @@
 
 Theory used here is independent of the module: the reflection principle for the first passage of
 Brownian motion across a line, the AR(1) variance of a sampled proportional loop, the engine's
-own normal stream (``srhc_drake.engine._normal_stream``) and hand-computed polylines.
+own normal stream (``srhc_drake.rng.normal_stream``) and hand-computed polylines.
 """
 
 from __future__ import annotations
@@ -53,13 +53,13 @@ def test_time_parameterization_by_hand():
 
 
 def test_run_i_uses_path_i_of_the_engine_stream():
-    from srhc_drake.engine import _normal_stream
+    from srhc_drake.rng import normal_stream
 
     m = _model(h=1.0)  # one step from 0 with no checks: x_end = L ξ = ξ
     res = simulate_linear(m, np.zeros(2), np.zeros((1, 2)), n_runs=5, n_steps=1, seed=11,
                           first_path=3)  # fmt: skip
     for i in range(5):
-        assert np.array_equal(res.x_end[i], _normal_stream(np.uint64(11), np.uint64(3 + i), 2))
+        assert np.array_equal(res.x_end[i], normal_stream(np.uint64(11), np.uint64(3 + i), 2))
 
 
 def test_sampled_proportional_loop_variance():

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.navigation import build_navigation_diagram, simulate
+from diagrams.builder import build_navigation_diagram, simulate
 from srhc_drake.errors import InputError
 from srhc_drake.scenario import load_scenario
 from srhc_drake.unicycle import (

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from srhc_drake.errors import InputError
+from srhc_drake.geometry import segment_distance
 
 __all__ = [
     "as_disks",
@@ -73,19 +74,10 @@ def segment_point_distance(p: np.ndarray, q: np.ndarray, c: np.ndarray) -> np.nd
     """Distance from point(s) ``c`` to the segment(s) ``[p, q]``, broadcast over leading axes.
 
     ``p``, ``q``, ``c`` have shape ``(..., n)`` (broadcastable); the result has the broadcast
-    shape without the last axis. Formula in the module docstring.
+    shape without the last axis. Formula in the module docstring
+    (:func:`srhc_drake.geometry.segment_distance`).
     """
-    p = np.asarray(p, dtype=float)
-    q = np.asarray(q, dtype=float)
-    c = np.asarray(c, dtype=float)
-    d = q - p
-    dd = np.sum(d * d, axis=-1)
-    num = np.sum((c - p) * d, axis=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        s = np.where(dd > 0.0, num / np.where(dd > 0.0, dd, 1.0), 0.0)
-    s = np.clip(s, 0.0, 1.0)
-    closest = p + s[..., None] * d
-    return np.linalg.norm(closest - c, axis=-1)
+    return segment_distance(p, q, c)
 
 
 def _waypoints(waypoints: Any) -> np.ndarray:

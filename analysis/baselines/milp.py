@@ -96,7 +96,7 @@ Open-loop execution
 -------------------
 :func:`open_loop_collision_rate` executes the planned inputs (held over each Δt) on the
 continuous-time SDE with ``substeps`` exact sub-steps per Δt, through the simulator of the
-tracking baseline (:func:`analysis.baselines.tracking.simulate_linear` with feedback K = 0; run i
+tracking baseline (:func:`analysis.baselines.linear_gaussian.simulate_linear` with feedback K = 0; run i
 uses the batch engine's random stream of path i), and counts a run as colliding when the path
 meets a closed obstacle: a sub-step end point inside, the straight chord between two sub-step
 positions meeting it (exact geometry), or a Brownian-bridge crossing drawn between them. It also
@@ -113,7 +113,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import scipy.linalg
 import scipy.sparse as sp
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.stats import norm
@@ -122,6 +121,13 @@ from analysis.baselines.geometry import (
     as_disks,
     segment_intersects_obstacles,
 )
+from analysis.baselines.linear_gaussian import (  # noqa: F401  (the model, re-exported)
+    LinearGaussianModel,
+    discretize,
+    propagate_covariance,
+    simulate_linear,
+)
+from srhc_drake.checks import integer
 from srhc_drake.errors import InputError, PlanningError
 
 __all__ = [
@@ -276,61 +282,6 @@ def from_scenario(scenario: Any, **options: Any) -> CcMilpProblem:
     )
 
 
-# ------------------------------------------------------------------------------------------ model
-@dataclass(frozen=True)
-class LinearGaussianModel:
-    """``x_{t+1} = A x_t + B u_t + c + w_t``, ``w_t ~ N(0, Q)``, position ``p = C x``; step dt.
-
-    ``continuous`` keeps ``(A_c, B_c, c_c, G)`` so that the model can be re-discretized at a finer
-    step for simulation.
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    c: np.ndarray
-    Q: np.ndarray
-    C: np.ndarray
-    dt: float
-    continuous: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-
-    @property
-    def nx(self) -> int:
-        return self.A.shape[0]
-
-    @property
-    def nu(self) -> int:
-        return self.B.shape[1]
-
-    def refine(self, h: float) -> LinearGaussianModel:
-        """The same continuous model discretized with step h."""
-        return discretize(*self.continuous, self.C, h)
-
-
-def discretize(
-    Ac: np.ndarray, Bc: np.ndarray, cc: np.ndarray, G: np.ndarray, C: np.ndarray, h: float
-) -> LinearGaussianModel:
-    """Exact zero-order-hold discretization of ``dx = (A_c x + B_c u + c_c) dt + G dW`` (step h).
-
-    ``[A, B, c]`` from ``expm([[A_c, B_c, c_c], [0, 0, 0]] h)``; ``Q`` by Van Loan:
-    ``expm([[−A_c, G Gᵀ], [0, A_cᵀ]] h) = [[·, F12], [0, F22]]``, ``A = F22ᵀ``, ``Q = A F12``.
-    """
-    nx, nu = Bc.shape
-    M = np.zeros((nx + nu + 1, nx + nu + 1))
-    M[:nx, :nx] = Ac
-    M[:nx, nx : nx + nu] = Bc
-    M[:nx, -1] = cc
-    E = scipy.linalg.expm(M * h)
-    A, B, c = E[:nx, :nx], E[:nx, nx : nx + nu], E[:nx, -1]
-    V = np.zeros((2 * nx, 2 * nx))
-    V[:nx, :nx] = -Ac
-    V[:nx, nx:] = G @ G.T
-    V[nx:, nx:] = Ac.T
-    F = scipy.linalg.expm(V * h)
-    Q = A @ F[:nx, nx:]
-    Q = 0.5 * (Q + Q.T)
-    return LinearGaussianModel(A, B, c, Q, np.asarray(C, float), float(h), (Ac, Bc, cc, G))
-
-
 def linear_model(problem: CcMilpProblem, dt: float) -> LinearGaussianModel:
     """The discrete model of ``problem.model`` with step dt (formulas in the module docstring)."""
     n = problem.n
@@ -344,14 +295,6 @@ def linear_model(problem: CcMilpProblem, dt: float) -> LinearGaussianModel:
     Bc = np.vstack([Z, I])
     G = np.vstack([np.zeros_like(sigma), sigma])
     return discretize(Ac, Bc, np.zeros(2 * n), G, np.hstack([I, Z]), dt)
-
-
-def propagate_covariance(model: LinearGaussianModel, n_steps: int) -> np.ndarray:
-    """State covariances Σ_0..Σ_N (N+1, nx, nx): ``Σ_0 = 0``, ``Σ_{t+1} = A Σ_t Aᵀ + Q``."""
-    S = np.zeros((n_steps + 1, model.nx, model.nx))
-    for t in range(n_steps):
-        S[t + 1] = model.A @ S[t] @ model.A.T + model.Q
-    return S
 
 
 def circumscribing_polygon(
@@ -605,8 +548,7 @@ def solve_cc_milp(
     ``mip_rel_gap`` go to HiGHS (per solve; the iterative allocation does up to ``ira_iterations``
     solves). Raises PlanningError when HiGHS proves infeasibility or finds no plan in time.
     """
-    if int(n_steps) != n_steps or n_steps < 1:
-        raise InputError("n_steps", f"must be a positive integer, got {n_steps}")
+    integer("n_steps", n_steps)
     if risk_allocation not in RISK_ALLOCATIONS:
         raise InputError("risk_allocation", f"use one of {RISK_ALLOCATIONS}")
     if not (time_limit > 0):
@@ -779,7 +721,7 @@ def open_loop_collision_rate(
 
     Each Δt is split into ``substeps`` exact steps of ``h = Δt / substeps`` of the model of
     :func:`discretize` (``x ← A_h x + B_h u_t + c_h + L_h ξ``, ``L_h L_hᵀ = Q_h``), simulated by
-    :func:`analysis.baselines.tracking.simulate_linear` with no feedback (K = 0): run i draws ξ
+    :func:`analysis.baselines.linear_gaussian.simulate_linear` with no feedback (K = 0): run i draws ξ
     from the batch engine's stream of path ``first_path + i`` keyed by ``seed``. A run collides
     when a sub-step end point lies in a closed obstacle, the chord between consecutive sub-step
     positions meets one (exact geometry, :mod:`analysis.baselines.geometry`), or a Brownian-bridge
@@ -787,12 +729,8 @@ def open_loop_collision_rate(
     of the horizon so that the waypoint and terminal statistics use every run. ``goal_tolerance``
     (default: the problem's, else 0.2) is the radius of the goal ball for the arrival count.
     """
-    from analysis.baselines.tracking import simulate_linear
-
-    if int(n_runs) != n_runs or n_runs < 1:
-        raise InputError("n_runs", f"must be a positive integer, got {n_runs}")
-    if int(substeps) != substeps or substeps < 1:
-        raise InputError("substeps", f"must be a positive integer, got {substeps}")
+    integer("n_runs", n_runs)
+    integer("substeps", substeps)
     t0 = time.perf_counter()
     prob = result.problem
     fine = result.model.refine(result.dt / substeps)

@@ -35,13 +35,13 @@ from pydrake.systems.primitives import (
     RandomSource,
 )
 
+from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
 from srhc_drake.markov import INNER, MarkovString
+from srhc_drake.plan_sources import FixedPlanSource, RecedingHorizonSource
 from srhc_drake.systems import (
     ExitTimeController,
-    FixedPlanSource,
     RecedingHorizonPlanner,
-    RecedingHorizonSource,
     StochasticPlant,
     finalize_markov_string,
 )
@@ -219,7 +219,7 @@ def add_pose_logger(builder: DiagramBuilder, plant):
 def add_visualizer(builder: DiagramBuilder, scenario, meshcat, plant, plan_port, body=None):
     """The Meshcat visualizer fed by the steered point ``plant.x``, the ``plan`` and, with a
     ``body`` drawing and a plant that has ``q_port``, the vehicle's pose."""
-    from srhc_drake.visualization import NavigationVisualizer
+    from srhc_drake.meshcat_view import NavigationVisualizer
 
     q_port = getattr(plant, "q_port", None)
     body = body if q_port is not None else None
@@ -326,8 +326,7 @@ def simulate(
     ``log_controls``: see :func:`build_navigation_diagram` (ignored with ``nav``).
     ``wall_time`` covers ``AdvanceTo`` and reading the logs (u included).
     """
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise InputError("seed", f"must be a non-negative integer, got {seed!r}")
+    integer("seed", seed, minimum=0)
     if nav is not None:
         if controller is not None and scenario.check_controller(controller) != nav.variant:
             raise InputError(
