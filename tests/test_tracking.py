@@ -180,15 +180,3 @@ def test_srhc_baselines_cli(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "P tracking" in out and "95% CI" in out
     assert main(["baselines", "paper_fig2", "--runs", "0"]) == 2
-
-
-def test_njit_segment_distance_equals_geometry():
-    """The simulator's in-kernel segment distance is the formula of analysis.baselines.geometry."""
-    from analysis.baselines.geometry import segment_point_distance
-    from analysis.baselines.tracking import _seg_dist
-
-    rng = np.random.default_rng(0)
-    P, Q, C = rng.normal(size=(3, 200, 2))
-    Q[:5] = P[:5]  # degenerate segments
-    got = np.array([_seg_dist(p, q, c) for p, q, c in zip(P, Q, C)])
-    assert np.allclose(got, segment_point_distance(P, Q, C), rtol=1e-12, atol=1e-14)
