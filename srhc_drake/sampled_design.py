@@ -396,8 +396,9 @@ def design_for_rate(
     """The sampled-data design of ``scenario`` at ``rate_hz`` with ‖u‖ ≤ ``u_max``.
 
     Steps (docs/sampled_data.md): Δ = 1/rate, v = ‖b‖ + u_max, K = ⌈t_max/Δ⌉ (t_max defaults to
-    ``scenario.simulation.t_max``); the shell w defaults to v Δ + 2 s √(nΔ) (about the reach of
-    one period); the buffers are the smallest δ, δ_W with J · halfspace_passage(δ) ≤ ½ risk/K and
+    ``scenario.simulation.t_max``); the shell w defaults to vΔ + max(2s√(nΔ), s² ln(10²)/(2 u_max))
+    (the reach of one period, or the depth past the outer sphere that a path pulled back at u_max
+    exceeds with probability 10⁻², the larger); the buffers are the smallest δ, δ_W with J · halfspace_passage(δ) ≤ ½ risk/K and
     ball_exit_bound(δ_W) ≤ ½ risk/K (J obstacles). When the start or the goal cannot keep those
     buffers (their distance to the obstacles, less the clearance margin and the shell), the shell
     first shrinks down to vΔ + s√(nΔ), then the buffers are cut to what fits (``feasible`` is then
@@ -425,7 +426,11 @@ def design_for_rate(
     b = float(np.linalg.norm(scenario.drift_offset()))
     v = b + u_max
     J = len(scenario.obstacles)
-    w = float(v * dt + 2.0 * s * math.sqrt(n * dt)) if shell is None else float(shell)
+    # the reach of one period, or (at high rates, where the samples follow the path) the held
+    # displacement plus the depth past the outer sphere that a path pulled back at u_max exceeds
+    # with probability 10⁻² (exp(−2 u_max y/s²) for a drifted Brownian motion), the larger
+    w_default = v * dt + max(2.0 * s * math.sqrt(n * dt), s2 * math.log(1e2) / (2.0 * u_max))
+    w = float(w_default) if shell is None else float(shell)
     if not (math.isfinite(w) and w >= 0):
         raise InputError("shell", f"must be a non-negative number, got {shell}")
     share = 0.5 * risk / K
