@@ -46,34 +46,33 @@ def _plt():
 
 def fan_figure(scenario, plan, studies, *, max_runs: int = 40):
     """One panel per study: the scene and up to ``max_runs`` runs on top."""
+    from srhc_drake import scene_figures as plotting
     from srhc_drake.scene_figures import draw_scene
 
     plt = _plt()
     k = len(studies)
     ncol = min(3, k)
     nrow = -(-k // ncol)
-    fig, axes = plt.subplots(nrow, ncol, figsize=(5.0 * ncol, 4.8 * nrow), squeeze=False)
-    for ax in axes.ravel()[k:]:
-        ax.set_visible(False)
-    C = np.array([d.center for d in plan.domains] + [np.asarray(plan.start)])
+    fig = plt.figure(figsize=(6.0 * ncol, 6.4 * nrow))
+    n = min(int(scenario.n), 3)
+    C = np.array([d.center[:n] for d in plan.domains] + [np.asarray(plan.start)[:n]])
     R = np.array([d.R for d in plan.domains] + [0.0])
-    lo = np.min(C[:, :2] - R[:, None], axis=0)
-    hi = np.max(C[:, :2] + R[:, None], axis=0)
-    pad = 0.05 * float(np.max(hi - lo))
-    for ax, s, col in zip(axes.ravel(), studies, COLORS * 4):
-        draw_scene(ax, scenario, plan, contours=True)
+    for idx, (s, col) in enumerate(zip(studies, COLORS * 4)):
+        _, ax = plotting.scene_axes(scenario, fig=fig, position=(nrow, ncol, idx + 1))
+        draw_scene(ax, scenario, plan, contours=True, colorbar=idx == k - 1)
         traj = s.samples.get("trajectories") or []
         if traj:
-            for X in traj[:max_runs]:
-                ax.plot(X[:, 0], X[:, 1], "-", color=col, lw=0.4, alpha=0.5)
+            for r, X in enumerate(traj[:max_runs]):
+                lab = {"label": f"runs ({s.label})"} if r == 0 else {}
+                plotting.plot_path(ax, X, color=col, lw=0.4, alpha=0.5, **lab)
             what = "trajectories"
         else:
-            for P in s.samples.get("switch_states", [])[:max_runs]:
-                ax.plot(P[:, 0], P[:, 1], "-", color=col, lw=0.4, alpha=0.35)
-                ax.plot(P[1:, 0], P[1:, 1], ".", color=col, ms=2.5, alpha=0.6)
+            for r, P in enumerate(s.samples.get("switch_states", [])[:max_runs]):
+                lab = {"label": f"switch states x(t_i) of a run ({s.label})"} if r == 0 else {}
+                plotting.plot_path(ax, P, color=col, lw=0.4, alpha=0.35, marker=".", ms=2.5, **lab)
             what = "switch states x(t_i)"
-        ax.set_xlim(lo[0] - pad, hi[0] + pad)
-        ax.set_ylim(lo[1] - pad, hi[1] + pad)
+        plotting.set_view(ax, C, R)
+        plotting.finish_legend(ax, fontsize=6)
         ax.set_title(
             f"{s.label}: {min(max_runs, s.runs)} of {s.runs} runs ({what})\n"
             f"success {s.success_probability:.4f}, collisions {s.collisions}, "
@@ -89,8 +88,8 @@ def histogram_figure(studies):
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     for key, ax, xl in (
-        ("arrival_time", axes[0], "arrival time [s]"),
-        ("energy", axes[1], "control energy ∫ ½ uᵀa⁻¹u dt"),
+        ("arrival_time", axes[0], "time to reach the goal [s]"),
+        ("energy", axes[1], "control energy of a run, ∫ ½ uᵀa⁻¹u dt"),
     ):
         data = [np.asarray(s.samples.get(key, []), float) for s in studies]
         allv = np.concatenate([d for d in data if d.size]) if any(d.size for d in data) else None
@@ -109,7 +108,7 @@ def histogram_figure(studies):
                     label=f"{s.label}: mean {m['mean']:.3f} ± {m['se']:.3f}",
                 )
         ax.set_xlabel(xl)
-        ax.set_ylabel("density")
+        ax.set_ylabel("share of runs (density)")
         ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
@@ -120,6 +119,7 @@ def domain_energy_figure(studies):
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     w = 0.8 / max(1, len(studies))
+    bounded_note = False
     for j, (s, col) in enumerate(zip(studies, COLORS)):
         rows = [r for r in s.per_domain if r["entries"] and "cost" in r]
         if not rows:
@@ -129,16 +129,21 @@ def domain_energy_figure(studies):
         se = np.array([r["cost"]["se"] for r in rows])
         th = np.array([r["theory_I"]["mean"] for r in rows])
         axes[0].errorbar(i, c, yerr=2 * se, fmt="o", ms=3, color=col, label=f"{s.label}: measured")
-        axes[0].plot(i, th, "_", ms=10, mew=2, color=col, label=f"{s.label}: theory")
+        axes[0].plot(i, th, "_", ms=10, mew=2, color=col, label=f"{s.label}: theory −log g")
+        if any("bounded" in str(s.label) for s in studies):
+            bounded_note = True
         et = np.array([r["exit_time"]["mean"] for r in rows])
         ets = np.array([r["exit_time"]["se"] for r in rows])
         axes[1].errorbar(i, et, yerr=2 * ets, fmt="o", ms=3, color=col, label=s.label)
-    axes[0].set_xlabel("domain i")
-    axes[0].set_ylabel("mean energy (+ M·1{outer} for bounded)")
-    axes[0].set_title("per-domain energy vs Fleming's I(x_entry) (bars: ± 2 SE)", fontsize=9)
+    axes[0].set_xlabel("domain i (in the order the robot visits them)")
+    axes[0].set_ylabel("mean control energy spent in the domain")
+    title = "energy per domain against the optimal cost −log g at entry (bars: ± 2 SE)"
+    if bounded_note:
+        title += "\nbounded law: a run that leaves through the outer circle also pays M"
+    axes[0].set_title(title, fontsize=9)
     axes[0].legend(fontsize=6, ncol=2)
-    axes[1].set_xlabel("domain i")
-    axes[1].set_ylabel("mean exit time E[τ_i] [s]")
+    axes[1].set_xlabel("domain i (in the order the robot visits them)")
+    axes[1].set_ylabel("mean time spent in the domain [s]")
     axes[1].legend(fontsize=7)
     fig.tight_layout()
     return fig
@@ -148,29 +153,54 @@ def bounded_figure(rows):
     """The M trade-off from :func:`analysis.montecarlo.sweep_table` rows."""
     plt = _plt()
     M = np.array([r["M"] for r in rows], float)
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
     ax = axes[0]
     meas = np.array([r["mission_failure"] for r in rows])
     ci = np.array([r["mission_failure_ci"] for r in rows])
     th = np.array([r["mission_failure_theory"] for r in rows])
-    ax.fill_between(M, th[:, 0], th[:, 1], color="0.8", label="theory interval")
+    if len(M) > 1:
+        ax.fill_between(M, th[:, 0], th[:, 1], color="0.85")
+    # the theory interval at each M as a grey bar: visible with one M as with many
+    ax.vlines(
+        M, th[:, 0], th[:, 1], color="0.55", lw=6, label="theory (interval over entry points)"
+    )
     ax.errorbar(
         M,
         meas,
         yerr=[meas - ci[:, 0], ci[:, 1] - meas],
-        fmt="o-",
+        fmt="o-" if len(M) > 1 else "o",
         color="tab:red",
         ms=4,
+        capsize=3,
         label="measured (95% CI)",
     )
     ax.set_yscale("log")
-    ax.set_xlabel("penalty M")
-    ax.set_ylabel("mission failure probability")
+    ax.set_xlabel("penalty M for reaching an outer circle")
+    ax.set_ylabel("probability that a run fails (leaves a domain)")
     ax2 = ax.twinx()
-    ax2.semilogy(M, [r["input_bound"] for r in rows], "s--", color="tab:blue", ms=4)
-    ax2.set_ylabel("input bound sup‖u_M‖", color="tab:blue")
-    ax.legend(fontsize=7, loc="lower left")
-    ax.set_title("Section VI trade-off: failure vs input bound", fontsize=9)
+    ax2.semilogy(
+        M,
+        [r["input_bound"] for r in rows],
+        "s--" if len(M) > 1 else "s",
+        color="tab:blue",
+        ms=5,
+        label="input bound: largest ‖u‖ the law asks for (right axis)",
+    )
+    ax2.set_ylabel("largest control input sup‖u_M‖", color="tab:blue")
+    if len(M) == 1:  # a readable axis around a single M
+        ax.set_xlim(max(0.0, M[0] - 2.0), M[0] + 2.0)
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(
+        h1 + h2,
+        l1 + l2,
+        fontsize=7,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.16),
+        ncol=1,
+        frameon=False,
+    )
+    ax.set_title("Section VI trade-off: failure probability against input bound", fontsize=9)
     ax = axes[1]
     for r, col in zip(rows, COLORS * 4):
         p = np.array(
@@ -194,9 +224,9 @@ def bounded_figure(rows):
     ax.set_yscale("log")
     ax.set_xlim(lo, 1)
     ax.set_ylim(lo, 1)
-    ax.set_title("per-domain outer-exit frequency vs exact probability", fontsize=9)
-    ax.set_xlabel("exact per-domain outer-exit probability (mean over entries)")
-    ax.set_ylabel("measured frequency")
+    ax.set_title("each domain: measured outer exits against the exact probability", fontsize=9)
+    ax.set_xlabel("exact probability of leaving the domain through its outer circle")
+    ax.set_ylabel("measured frequency of such exits")
     ax.legend(fontsize=7)
     fig.tight_layout()
     return fig

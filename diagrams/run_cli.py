@@ -137,33 +137,34 @@ def draw_trajectory_png(path, scenario, result, plan=None) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from srhc_drake import scene_figures as plotting
     from srhc_drake.scene_figures import draw_scene
 
-    fig, ax = plt.subplots(figsize=(6.4, 6.0), dpi=120)
+    fig, ax = plotting.scene_axes(scenario, figsize=(7.4, 7.4), dpi=120)
     draw_scene(ax, scenario, plan)
     X = result.x
-    ax.plot(X[:, 0], X[:, 1], "-", color="tab:blue", lw=0.6, label="trajectory", zorder=4)
+    plotting.plot_path(ax, X, color="tab:blue", lw=0.6, label="trajectory (one run)", zorder=4)
     # domains of the Markov string that the plan does not show (after a recovery)
     shown = {(tuple(np.round(d.center, 9)), d.eps, d.R) for d in getattr(plan, "domains", [])}
     th = np.linspace(0.0, 2.0 * np.pi, 181)
+    first = True
     for c, eps, R in _domains_used(result):
-        if (tuple(np.round(c, 9)), eps, R) not in shown:
+        if (tuple(np.round(c, 9)), eps, R) not in shown and scenario.n == 2:
+            lab = {"label": "domain of a replan (after a recovery)"} if first else {}
             ax.plot(c[0] + R * np.cos(th), c[1] + R * np.sin(th), "--", color="0.4", lw=0.7)
-            ax.plot(c[0] + eps * np.cos(th), c[1] + eps * np.sin(th), color="m", lw=1.0)
+            ax.plot(c[0] + eps * np.cos(th), c[1] + eps * np.sin(th), color="m", lw=1.0, **lab)
+            first = False
     doms = _domains_used(result)
-    C = np.array([c[:2] for c, _, _ in doms] + [scenario.start_array[:2]])
-    R = np.array([r for _, _, r in doms] + [0.0])
-    lo = np.minimum(np.min(C - R[:, None], axis=0), X[:, :2].min(axis=0))
-    hi = np.maximum(np.max(C + R[:, None], axis=0), X[:, :2].max(axis=0))
-    pad = 0.05 * float(np.max(hi - lo))
-    ax.set_xlim(lo[0] - pad, hi[0] + pad)
-    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    n = min(int(scenario.n), 3)
+    C = np.array([c[:n] for c, _, _ in doms] + [scenario.start_array[:n]] + list(X[:, :n]))
+    R = np.array([r for _, _, r in doms] + [0.0] * (1 + len(X)))
+    plotting.set_view(ax, C, R)
     ax.set_title(
         f"{scenario.name}: {result.variant} controller, seed {result.seed}, "
         f"{result.markov.termination} at t = {result.sim_time:.2f} s",
         fontsize=9,
     )
-    ax.legend(loc="upper left", fontsize=8)
+    plotting.finish_legend(ax)
     fig.tight_layout()
     from srhc_drake.outputs import save_figure
 
