@@ -46,7 +46,7 @@ def _plt():
 
 def fan_figure(scenario, plan, studies, *, max_runs: int = 40):
     """One panel per study: the scene and up to ``max_runs`` runs on top."""
-    from srhc_drake import scene_figures as plotting
+    from srhc_drake import scene_figures
     from srhc_drake.scene_figures import draw_scene
 
     plt = _plt()
@@ -58,21 +58,23 @@ def fan_figure(scenario, plan, studies, *, max_runs: int = 40):
     C = np.array([d.center[:n] for d in plan.domains] + [np.asarray(plan.start)[:n]])
     R = np.array([d.R for d in plan.domains] + [0.0])
     for idx, (s, col) in enumerate(zip(studies, COLORS * 4)):
-        _, ax = plotting.scene_axes(scenario, fig=fig, position=(nrow, ncol, idx + 1))
+        _, ax = scene_figures.scene_axes(scenario, fig=fig, position=(nrow, ncol, idx + 1))
         draw_scene(ax, scenario, plan, contours=True, colorbar=idx == k - 1)
         traj = s.samples.get("trajectories") or []
         if traj:
             for r, X in enumerate(traj[:max_runs]):
                 lab = {"label": f"runs ({s.label})"} if r == 0 else {}
-                plotting.plot_path(ax, X, color=col, lw=0.4, alpha=0.5, **lab)
+                scene_figures.plot_path(ax, X, color=col, lw=0.4, alpha=0.5, **lab)
             what = "trajectories"
         else:
             for r, P in enumerate(s.samples.get("switch_states", [])[:max_runs]):
                 lab = {"label": f"switch states x(t_i) of a run ({s.label})"} if r == 0 else {}
-                plotting.plot_path(ax, P, color=col, lw=0.4, alpha=0.35, marker=".", ms=2.5, **lab)
+                scene_figures.plot_path(
+                    ax, P, color=col, lw=0.4, alpha=0.35, marker=".", ms=2.5, **lab
+                )
             what = "switch states x(t_i)"
-        plotting.set_view(ax, C, R)
-        plotting.finish_legend(ax, fontsize=6)
+        scene_figures.set_view(ax, C, R)
+        scene_figures.finish_legend(ax, fontsize=6)
         ax.set_title(
             f"{s.label}: {min(max_runs, s.runs)} of {s.runs} runs ({what})\n"
             f"success {s.success_probability:.4f}, collisions {s.collisions}, "

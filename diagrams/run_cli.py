@@ -137,13 +137,13 @@ def draw_trajectory_png(path, scenario, result, plan=None) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from srhc_drake import scene_figures as plotting
+    from srhc_drake import scene_figures
     from srhc_drake.scene_figures import draw_scene
 
-    fig, ax = plotting.scene_axes(scenario, figsize=(7.4, 7.4), dpi=120)
+    fig, ax = scene_figures.scene_axes(scenario, figsize=(7.4, 7.4), dpi=120)
     draw_scene(ax, scenario, plan)
     X = result.x
-    plotting.plot_path(ax, X, color="tab:blue", lw=0.6, label="trajectory (one run)", zorder=4)
+    scene_figures.plot_path(ax, X, color="tab:blue", lw=0.6, label="trajectory (one run)", zorder=4)
     # domains of the Markov string that the plan does not show (after a recovery)
     shown = {(tuple(np.round(d.center, 9)), d.eps, d.R) for d in getattr(plan, "domains", [])}
     th = np.linspace(0.0, 2.0 * np.pi, 181)
@@ -158,13 +158,13 @@ def draw_trajectory_png(path, scenario, result, plan=None) -> Path:
     n = min(int(scenario.n), 3)
     C = np.array([c[:n] for c, _, _ in doms] + [scenario.start_array[:n]] + list(X[:, :n]))
     R = np.array([r for _, _, r in doms] + [0.0] * (1 + len(X)))
-    plotting.set_view(ax, C, R)
+    scene_figures.set_view(ax, C, R)
     ax.set_title(
         f"{scenario.name}: {result.variant} controller, seed {result.seed}, "
         f"{result.markov.termination} at t = {result.sim_time:.2f} s",
         fontsize=9,
     )
-    plotting.finish_legend(ax)
+    scene_figures.finish_legend(ax)
     fig.tight_layout()
     from srhc_drake.outputs import save_figure
 

@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.quiver import Quiver  # noqa: E402
 
-from srhc_drake import scene_figures as plotting  # noqa: E402
+from srhc_drake import scene_figures  # noqa: E402
 from srhc_drake.domains import plan_scenario  # noqa: E402
 from srhc_drake.scenario import load_scenario  # noqa: E402
 
@@ -31,7 +31,7 @@ def paper():
 
 def test_plan_figure_legend_and_colour_bar(paper):
     sc, plan = paper
-    fig = plotting.plot_plan(sc, plan)
+    fig = scene_figures.plot_plan(sc, plan)
     ax = fig.axes[0]
     texts = " | ".join(_legend_texts(ax))
     for what in (
@@ -53,14 +53,14 @@ def test_plan_figure_legend_and_colour_bar(paper):
 
 def test_wind_scene_draws_its_drift():
     sc = load_scenario("wind_2d")
-    fig, ax = plotting.scene_axes(sc)
-    plotting.draw_scene(ax, sc, contours=False)
+    fig, ax = scene_figures.scene_axes(sc)
+    scene_figures.draw_scene(ax, sc, contours=False)
     quivers = [c for c in ax.collections if isinstance(c, Quiver)]
     assert quivers and "drift b(x)" in quivers[0].get_label()
     plt.close(fig)
     sc = load_scenario("paper_fig2")  # no drift, no arrows
-    fig, ax = plotting.scene_axes(sc)
-    plotting.draw_scene(ax, sc, contours=False)
+    fig, ax = scene_figures.scene_axes(sc)
+    scene_figures.draw_scene(ax, sc, contours=False)
     assert not [c for c in ax.collections if isinstance(c, Quiver)]
     plt.close(fig)
 
@@ -68,7 +68,7 @@ def test_wind_scene_draws_its_drift():
 def test_three_d_scene_is_drawn_in_three_d():
     sc = load_scenario("sphere_world_3d")
     plan = plan_scenario(sc)
-    fig = plotting.plot_plan(sc, plan)
+    fig = scene_figures.plot_plan(sc, plan)
     ax = fig.axes[0]
     assert ax.name == "3d"
     texts = " | ".join(_legend_texts(ax))
