@@ -49,6 +49,16 @@ def run(args) -> int:
     integer("--runs", args.runs)
     integer("--seed", args.seed, minimum=0)
     integer("--milp-waypoints", args.milp_waypoints, minimum=0)
+    from srhc_drake import limits as L
+
+    # the MILP has O(waypoints × obstacles) binaries; beyond 64 waypoints no solver finishes
+    L.check_int("--milp-waypoints", args.milp_waypoints, 0, 64, "MILP size")
+    L.check_memory(
+        "--runs", L.STUDY_BYTES_PER_RUN * 4 * args.runs,
+        f"{args.runs} runs of each controller",
+    )  # fmt: skip
+    for flag, v in (("--dt", args.dt), ("--gain", args.gain), ("--speed", args.speed)):
+        L.check_float(flag, v, 1e-6, 1e6, "docs/limits.md")
     sc = load_scenario(args.scenario)
     result = compare_on_scenario(
         sc,

@@ -198,7 +198,11 @@ def _penalties(text, scenario) -> list[float]:
             raise InputError("--M", f"must be numbers separated by commas, got {text!r}") from None
         if not (math.isfinite(m) and m > 0):
             raise InputError("--M", f"penalties must be positive, got {m}")
+        if m > 700:
+            raise InputError("--M", f"penalties must be at most 700 (e^(−M) underflows), got {m:g}")
         out.append(m)
+    if len(out) > 100:
+        raise InputError("--M", f"at most 100 penalties in a sweep, got {len(out)}")
     return out
 
 
@@ -258,6 +262,20 @@ def run(args) -> int:
     integer("--chunk", args.chunk)
     if args.workers is not None:
         integer("--workers", args.workers)
+    from srhc_drake import limits as L
+
+    L.check_int("--runs", args.runs, 1, 10**12)
+    if args.workers is not None:
+        import os
+
+        cap = 4 * (os.cpu_count() or 1)
+        L.check_int("--workers", args.workers, 1, cap, "4 processes per core of this machine")
+    L.check_memory(
+        "--runs", L.STUDY_BYTES_PER_RUN * args.runs,
+        f"{args.runs} runs ({L.STUDY_BYTES_PER_RUN} B of records per run)",
+    )  # fmt: skip
+    if args.engine == "drake" and args.seed + args.runs - 1 > L.MAX_SEED:
+        raise InputError("--runs", f"Drake run i uses seed + i, which must stay ≤ {L.MAX_SEED}")
     if args.resume and not args.out:
         raise InputError("--resume", "needs --out DIR, the directory of the study to continue")
     distributed = args.scheduler is not None or args.workers is not None
@@ -273,6 +291,10 @@ def run(args) -> int:
         return _run_sampled(args, scenario, rate, u_max)
     variants = _controllers(args.controller, scenario)
     Ms = _penalties(args.M, scenario)
+    L.check_memory(
+        "--chunk", L.CHUNK_BYTES_PER_SEGMENT * min(args.chunk, args.runs) * 64,
+        f"chunks of {args.chunk} runs (of up to 64 segments, {L.CHUNK_BYTES_PER_SEGMENT} B each)",
+    )  # fmt: skip
     if args.plan:
         from analysis.studies import load_plan
 

@@ -26,6 +26,12 @@ def run(args) -> int:
 
     if args.paths < 100:
         raise InputError("--paths", f"must be at least 100, got {args.paths}")
+    from srhc_drake import limits as L
+
+    L.check_memory(
+        "--paths", L.VERIFY_BYTES_PER_PATH * args.paths,
+        f"{args.paths} paths per check ({L.VERIFY_BYTES_PER_PATH} B each)",
+    )  # fmt: skip
     if args.seed < 0:
         raise InputError("--seed", f"must be non-negative, got {args.seed}")
     out = run_all(n_paths=args.paths, seed=args.seed)

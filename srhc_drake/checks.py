@@ -13,14 +13,20 @@ from srhc_drake.errors import InputError
 __all__ = ["integer", "positive"]
 
 
-def integer(field: str, value, minimum: int = 1) -> int:
+def integer(field: str, value, minimum: int = 1, maximum: int | None = None, why: str = "") -> int:
     """``value`` as an int when it is an integer (Python or NumPy, not a bool) ≥ ``minimum``
-    (1: "a positive integer", 0: "a non-negative integer")."""
+    (1: "a positive integer", 0: "a non-negative integer") and, with ``maximum``, ≤ ``maximum``
+    (``why``: the reason of the bound, e.g. a limit of docs/limits.md)."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
         what = {1: "a positive integer", 0: "a non-negative integer"}.get(
             minimum, f"an integer ≥ {minimum}"
         )
         raise InputError(field, f"must be {what}, got {_show(value)}")
+    if maximum is not None and value > maximum:
+        text = str(value)
+        got = text if len(text) <= 30 else f"a {len(text)}-digit number"
+        reason = f" ({why})" if why else ""
+        raise InputError(field, f"must be in [{minimum}, {maximum}]{reason}, got {got}")
     return int(value)
 
 

@@ -185,9 +185,13 @@ def _short(text) -> str:
 
 
 def check_outputs(args) -> None:
-    """Check every output path of ``args`` before the sub-command computes anything."""
+    """Check every output path of ``args`` and its ``--seed`` (srhc_drake.limits.MAX_SEED)
+    before the sub-command computes anything."""
+    from srhc_drake.limits import check_seed
     from srhc_drake.outputs import check_output
 
+    if isinstance(getattr(args, "seed", None), int):
+        check_seed("--seed", args.seed)
     for attr, (kind, suffixes) in getattr(args, "_outputs", {}).items():
         value = getattr(args, attr, None)
         if isinstance(value, str):

@@ -286,6 +286,7 @@ class Scenario:
         """Check every field; raise InputError naming the first bad one. Returns self."""
         n = self.n
         integer("n", n)
+        self._check_limits()
 
         def vec(name: str, value, length: int = n) -> np.ndarray:
             arr = np.asarray(value, dtype=float)
@@ -431,6 +432,132 @@ class Scenario:
         integer("seed", self.seed, minimum=0)
         return self
 
+    def _check_limits(self) -> None:
+        """The documented bounds of srhc_drake.limits (docs/limits.md), checked before anything
+        else uses the numbers; a field that is not a number is left to the checks that follow."""
+        from srhc_drake import limits as L
+
+        def num(v) -> float | None:
+            return float(v) if _is_number(v) and math.isfinite(float(v)) else None
+
+        def nums(v) -> list[float]:
+            flat = []
+            for x in v if isinstance(v, list) else []:
+                flat += nums(x) if isinstance(x, list) else ([num(x)] if num(x) is not None else [])
+            return flat
+
+        def at_most(name, v, hi, why=""):
+            if v is not None and abs(v) > hi:
+                raise InputError(
+                    name,
+                    f"|value| must be at most {hi:g}{' (' + why + ')' if why else ''}, got {v:g}",
+                )
+
+        def at_least(name, v, lo, why=""):
+            if v is not None and 0 < v < lo:
+                raise InputError(
+                    name, f"must be at least {lo:.3g}{' (' + why + ')' if why else ''}, got {v:g}"
+                )
+
+        if self.n > L.MAX_DIMENSION:
+            raise InputError(
+                "n",
+                f"must be at most {L.MAX_DIMENSION}: the plan certificate proves (19) in n ≤ 3 "
+                f"only, got {self.n}",
+            )
+        length = "docs/limits.md: lengths up to 1e6"
+        W = num(self.workspace.radius)
+        at_most("workspace.radius", W, L.MAX_LENGTH, length)
+        for x in nums(self.workspace.center):
+            at_most("workspace.center", x, L.MAX_LENGTH, length)
+        if len(self.obstacles) > L.MAX_OBSTACLES:
+            raise InputError(
+                "obstacles", f"at most {L.MAX_OBSTACLES} obstacles, got {len(self.obstacles)}"
+            )
+        small = L.MIN_RELATIVE_LENGTH * W if W else 0.0
+        rel = "1e-6 × workspace.radius, docs/limits.md"
+        for j, o in enumerate(self.obstacles):
+            for x in nums(o.center):
+                at_most(f"obstacles[{j}].center", x, L.MAX_LENGTH, length)
+            at_most(f"obstacles[{j}].radius", num(o.radius), L.MAX_LENGTH, length)
+            at_least(f"obstacles[{j}].radius", num(o.radius), small, rel)
+        for name in ("start", "goal"):
+            for x in nums(getattr(self, name)):
+                at_most(name, x, L.MAX_LENGTH, length)
+        at_least("goal_tolerance", num(self.goal_tolerance), small, rel)
+        coef = "docs/limits.md: coefficients up to 1e6"
+        d, s = self.drift, self.diffusion
+        for x in nums(d.velocity) + nums(d.matrix):
+            at_most("drift", x, L.MAX_COEFFICIENT, coef)
+        at_most("diffusion.scale", num(s.scale), L.MAX_COEFFICIENT, coef)
+        at_least("diffusion.scale", num(s.scale), 1.0 / L.MAX_COEFFICIENT, coef)
+        for name in ("diagonal", "matrix"):
+            for x in nums(getattr(s, name)):
+                at_most(f"diffusion.{name}", x, L.MAX_COEFFICIENT, coef)
+        p = self.planner
+        for name in ("spacing", "eps_max", "R_max", "clearance_margin"):
+            at_most(f"planner.{name}", num(getattr(p, name)), L.MAX_LENGTH, length)
+        at_least("planner.eps_max", num(p.eps_max), small, rel)
+        at_least("planner.spacing", num(p.spacing), small, rel)
+        at_most("planner.gamma_slope", num(p.gamma_slope), L.MAX_COEFFICIENT, coef)
+        if isinstance(p.samples, int) and p.samples > L.MAX_PLANNER_SAMPLES:
+            raise InputError(
+                "planner.samples",
+                f"must be at most {L.MAX_PLANNER_SAMPLES}, got {_show(p.samples)}",
+            )
+        if isinstance(p.horizon, int) and p.horizon > L.MAX_HORIZON:
+            raise InputError(
+                "planner.horizon", f"must be at most {L.MAX_HORIZON}, got {_show(p.horizon)}"
+            )
+        if isinstance(p.k, int) and p.k > L.MAX_K:
+            raise InputError(
+                "planner.k",
+                f"must be at most {L.MAX_K} (the top of the automatic ladder), got {_show(p.k)}",
+            )
+        T, dt = num(p.horizon_time), num(p.dt)
+        if T and dt and T > 0 and dt > 0:
+            steps = T / dt
+            if steps > L.MAX_PLANNER_STEPS:
+                raise InputError(
+                    "planner.dt",
+                    f"horizon_time / dt = {steps:.3g} steps per candidate, more than "
+                    f"{L.MAX_PLANNER_STEPS}",
+                )
+            if isinstance(p.samples, int) and p.samples > 0:
+                L.check_memory(
+                    "planner.samples", 32.0 * p.samples * steps * self.n,
+                    f"{p.samples} candidates of {steps:.0f} steps",
+                )  # fmt: skip
+        c = self.controller
+        M = num(c.M)
+        if M is not None and M > L.MAX_PENALTY:
+            raise InputError(
+                "controller.M",
+                f"must be at most {L.MAX_PENALTY:g} (e^(−M) underflows near 745), got {M:g}",
+            )
+        if isinstance(c.grid_r, int) and isinstance(c.grid_theta, int):
+            if c.grid_r * c.grid_theta > L.MAX_GRID_NODES:
+                raise InputError(
+                    "controller.grid_theta",
+                    f"grid_r × grid_theta = {c.grid_r * c.grid_theta} nodes, more than "
+                    f"{L.MAX_GRID_NODES}",
+                )
+        sim = self.simulation
+        t_max = num(sim.t_max)
+        for name in ("dt_max", "noise_period"):
+            h = num(getattr(sim, name))
+            if t_max and h and t_max > 0 and h > 0 and t_max / h > L.MAX_STEPS_PER_RUN:
+                raise InputError(
+                    f"simulation.{name}",
+                    f"t_max / {name} = {t_max / h:.3g} steps per run, more than "
+                    f"{L.MAX_STEPS_PER_RUN:.0e}",
+                )
+        acc = num(sim.accuracy)
+        if acc is not None and acc > 0 and not (L.MIN_ACCURACY <= acc <= 1.0):
+            raise InputError("simulation.accuracy", f"must be in [1e-14, 1], got {acc:g}")
+        if isinstance(self.seed, int) and self.seed > L.MAX_SEED:
+            L.check_seed("seed", self.seed)
+
     def inflated(self, obstacle_pad: float, workspace_pad: float | None = None) -> "Scenario":
         """The world of a point that stands for a body: every obstacle radius grown by
         ``obstacle_pad`` and the workspace radius shrunk by ``workspace_pad`` (default the same).
@@ -516,6 +643,16 @@ def _show(value, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+_YAML12_FLOAT = re.compile(
+    r"""^(?:[-+]?[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+
+    |[-+]?\.[0-9][0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""",
+    re.X,
+)
+
+
 def _strict_yaml(text: str):
     """Parse YAML with ``yaml.SafeLoader`` (no code-execution tags), refusing what makes a scenario
     ambiguous or unbounded: a duplicate key (the last one would silently win), an anchor, an
@@ -553,6 +690,12 @@ def _strict_yaml(text: str):
                     raise InputError(str(key), f"duplicate key (line {line})")
             return super().construct_mapping(node, deep=deep)
 
+    # floats as YAML 1.2 writes them (Drake's loader): 1.0e308 and 1e5 too, not only 1.0e+308
+    Loader.yaml_implicit_resolvers = {
+        k: [r for r in v if r[0] != "tag:yaml.org,2002:float"]
+        for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    }
+    Loader.add_implicit_resolver("tag:yaml.org,2002:float", _YAML12_FLOAT, list("-+0123456789."))
     return yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
 
 
