@@ -16,6 +16,10 @@ The per-waypoint margins and the ``conditions`` of the JSON are the certificate 
 :func:`analysis.conditions.analyze_plan` (exact ball geometry for (5), (14)–(16); a proven bound
 over the whole ε-spheres for (19)), not the planner's own sampled estimate. The command lives in
 ``analysis/`` because it shows that report; it exits 1 when a condition fails.
+
+With ``sensing.radius > 0`` (docs/sensing.md) it prints the plan of the sensing receding horizon
+instead (the domains every run of the exact law goes through, certified against every obstacle,
+known or not) and the full-knowledge plan's size beside it.
 """
 
 from __future__ import annotations
@@ -97,6 +101,51 @@ def replay_receding_horizon(scenario, plan, *, seed=None):
     return times, got
 
 
+def _run_sensing(args, scenario) -> int:
+    """A scene with sensing (docs/sensing.md): the domains of the sensing receding horizon
+    (switches replayed), their certificate against every obstacle, and the full-knowledge plan's
+    size for comparison (or why it has none). Exit 1 when a condition fails."""
+    import dataclasses
+
+    from srhc_drake.domains import plan_scenario
+    from srhc_drake.scenario import SensingSettings
+    from srhc_drake.sensing import plan_with_sensing
+
+    sc = scenario if args.seed is None else dataclasses.replace(scenario, seed=args.seed)
+    sp = plan_with_sensing(sc)
+    doc = sp.to_json_dict()
+    print(
+        f"scenario {scenario.name}: sensing radius {sp.radius:g}; {len(sp.domains)} domains, "
+        f"{sp.replans} replans ({sp.new_obstacle_replans} after a new obstacle), "
+        f"{len(sp.generations)} plans, k {[g.k for g in sp.generations]}, "
+        f"{int(sp.known_after[-1])}/{len(scenario.obstacles)} obstacles known at the end"
+        + ("" if sp.reached_goal else f"; {sp.stop}")
+    )
+    if sp.replan_seconds:
+        print(f"replan median {np.median(sp.replan_seconds) * 1e3:.3f} ms")
+    from analysis.sensing_study import certify_sensing_plan
+
+    cert = certify_sensing_plan(sc, sp)
+    doc["conditions"] = cert
+    conds = {c: v for c, v in cert.items() if c != "all_hold"}
+    print("certificate (proven bounds; (14) against every obstacle; (19) per plan):")
+    for c, v in conds.items():
+        print(f"  {c:<9} {'holds' if v['holds'] else 'FAILS'}  smallest margin {v['margin']:.4g}")
+    try:
+        full = plan_scenario(dataclasses.replace(sc, sensing=SensingSettings(radius=0.0)))
+        doc["full_knowledge"] = {"domains": len(full.domains), "k": full.k}
+        print(f"with full knowledge: {len(full.domains)} domains, k = {full.k:g}")
+    except PlanningError as exc:
+        doc["full_knowledge"] = {"no_plan": str(exc)}
+        print(f"with full knowledge: no plan ({exc})")
+    if args.json:
+        from srhc_drake.outputs import write_text
+
+        write_text(args.json, json.dumps(doc, indent=1, default=float), "--json")
+    ok = sp.reached_goal and all(v["holds"] for v in conds.values())
+    return 0 if ok else 1
+
+
 def run(args) -> int:
     from analysis.conditions import analyze_plan
     from srhc_drake.domains import plan_scenario
@@ -105,6 +154,8 @@ def run(args) -> int:
     if args.seed is not None:
         integer("--seed", args.seed, minimum=0)
     scenario = load_scenario(args.scenario)
+    if scenario.sensing.radius > 0:
+        return _run_sensing(args, scenario)
     from analysis.montecarlo_cli import rate_settings
 
     rate, u_max = rate_settings(args, scenario)

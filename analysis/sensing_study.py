@@ -5,8 +5,8 @@
 1. :func:`srhc_drake.sensing.plan_with_sensing` replays the switches with sensing: the sequence of
    domains every run of the exact law goes through (the planner senses with the reached ε-ball,
    so the sequence does not depend on the run), with its replans and generations, and its
-   certificate ((14) against every obstacle, known or not; (5), (15), (16), segments; (19) per
-   generation; containment in the sensed balls);
+   certificate (:func:`certify_sensing_plan`: proven bounds; (14) against every obstacle, known
+   or not; (19) per generation; containment in the sensed balls);
 2. the batch engine runs ``runs`` paths of the exact law over that sequence, measuring each path's
    clearance to **every** obstacle of the world: collisions (clearance < 0), outer exits,
    time-outs (``t_max``), arrivals, arrival time and control energy of the arrivals;
@@ -34,7 +34,7 @@ from srhc_drake.errors import PlanningError
 from srhc_drake.scenario import SensingSettings
 from srhc_drake.sensing import plan_with_sensing
 
-__all__ = ["sensing_study", "format_study", "check_sensing_run"]
+__all__ = ["sensing_study", "format_study", "check_sensing_run", "certify_sensing_plan"]
 
 
 def _rate(k: int, n: int) -> dict:
@@ -119,7 +119,7 @@ def sensing_study(scenario, *, runs: int = 10_000, drake_runs: int = 0, seed: in
     """The study of the module docstring; ``scenario.sensing.radius`` must be positive."""
     t0 = time.perf_counter()
     sp = plan_with_sensing(scenario)
-    cond = sp.conditions()
+    cond = certify_sensing_plan(scenario, sp)
     out = {
         "scenario": scenario.name,
         "sensing_radius": sp.radius,
@@ -135,8 +135,8 @@ def sensing_study(scenario, *, runs: int = 10_000, drake_runs: int = 0, seed: in
             "known_obstacles": int(sp.known_after[-1]),
             "obstacles": len(scenario.obstacles),
             "replan_ms_median": float(np.median(sp.replan_seconds) * 1e3),
-            "conditions": cond,
-            "certified": all(v["holds"] for v in cond.values()),
+            "certificate": cond,
+            "certified": cond["all_hold"],
         },
     }
     out["sensing_batch"] = _batch(scenario, sp.domains, runs, seed) if sp.reached_goal else None
@@ -249,3 +249,46 @@ def check_sensing_run(ms, scenario, navs) -> dict:
         "rule": "each check within every generation with that generation's V (docs/sensing.md)",
         "per_generation": [p.to_dict() for p in per],
     }
+
+
+def certify_sensing_plan(scenario, sp) -> dict:
+    """The certificate of a :class:`srhc_drake.sensing.SensingPlan` with the proven bounds of
+    :func:`analysis.conditions.analyze_domains` (exact ball geometry for (5), (14)–(16); a proven
+    bound over the whole ε-spheres for (19)).
+
+    Every domain is checked against **every** obstacle of ``scenario`` (known or not). (19) of a
+    domain uses the ``V`` of the generation that placed it: a generation ``g ≥ 1`` is checked
+    together with the domain before it (so that its first domain is paired with the reached
+    ε-ball it starts from), and that leading domain's margins are dropped. Returns
+    ``{cond: {"holds", "margin", "proven"}}`` plus ``sensed`` (containment, from
+    :meth:`SensingPlan.margins`) and ``all_hold``.
+    """
+    from analysis.conditions import analyze_domains
+
+    N = len(sp.domains)
+    W = sp.waypoints
+    margins: dict[str, np.ndarray] = {}
+    proven = np.ones(N, bool)
+    for g in range(len(sp.generations)):
+        sel = np.nonzero(sp.generation == g)[0]
+        lead = 1 if sel[0] > 0 else 0
+        first = sel[0] - lead
+        doms = [sp.domains[i] for i in range(first, sel[-1] + 1)]
+        rep = analyze_domains(scenario, doms, V=sp.generations[g].nav, start=W[first])
+        for c, res in rep.conditions.items():
+            m = np.asarray(res.margins, float)[lead:]
+            margins.setdefault(c, np.full(N, np.nan))[sel] = m
+            if res.proven is not None:
+                proven[sel] &= np.asarray(res.proven, bool)[lead:]
+    strict = {"(5)", "(16)"}
+    out = {}
+    for c, m in margins.items():
+        mn = float(np.nanmin(m))
+        holds = bool(np.all(m > 0)) if c in strict else bool(np.all(m >= 0))
+        if c == "(19)":
+            holds &= bool(proven.all())
+        out[c] = {"holds": holds, "margin": mn}
+    sensed = sp.margins()["sensed"]
+    out["sensed"] = {"holds": bool(np.all(sensed >= 0)), "margin": float(sensed.min())}
+    out["all_hold"] = all(v["holds"] for v in out.values())
+    return out

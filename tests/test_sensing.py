@@ -257,3 +257,17 @@ def test_srhc_run_with_sensing_reports_verdicts_per_generation(tmp_path):
     v = rep["verdicts"]
     assert v["generations"] == s["generations"] and v["all_hold"], v["failed"]
     assert len(v["per_generation"]) == s["generations"]
+
+
+def test_plan_cli_with_sensing_prints_the_proven_certificate(tmp_path, capsys):
+    import json
+
+    from srhc_drake.cli import main
+
+    out = tmp_path / "plan.json"
+    assert main(["plan", "sensing_wall_2d", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "sensing radius 3" in text and "with full knowledge: 24 domains" in text
+    doc = json.loads(out.read_text())
+    assert doc["conditions"]["all_hold"] and doc["conditions"]["(19)"]["holds"]
+    assert doc["new_obstacle_replans"] >= 1 and doc["full_knowledge"]["domains"] == 24
