@@ -74,45 +74,62 @@ def _batch(scenario, domains, runs: int, seed: int) -> dict:
     }
 
 
-def _drake(scenario, sp, runs: int, seed: int) -> dict:
+def drake_records(scenario, sp, seeds, nav=None) -> list[dict]:
+    """One record per Drake run (seeds ``seeds``) of the diagram that replans live with sensing:
+    termination, measured clearance to every obstacle, arrival time, energy, replans, whether it
+    went through the domains of ``sp`` (the :class:`~srhc_drake.sensing.SensingPlan`)."""
     from diagrams.builder import build_navigation_diagram, simulate
 
-    nav = build_navigation_diagram(scenario, controller="exact")
+    if nav is None:
+        nav = build_navigation_diagram(scenario, controller="exact")
     predicted = np.array([d.center for d in sp.domains])
-    rows = []
-    t0 = time.perf_counter()
-    for i in range(int(runs)):
-        r = simulate(scenario, int(seed) + i, nav=nav)
+    out = []
+    for seed in seeds:
+        r = simulate(scenario, int(seed), nav=nav)
         W = np.array(r.waypoints)
-        energy = float(sum(s.energy for s in r.markov.segments))
-        rows.append(
-            (
-                r.termination,
-                r.markov.min_clearance,
-                r.sim_time,
-                energy,
-                r.replans,
-                W.shape == predicted.shape and np.array_equal(W, predicted),
-                r.failure,
-            )
+        out.append(
+            {
+                "seed": int(seed),
+                "termination": r.termination,
+                "min_clearance": float(r.markov.min_clearance),
+                "time": float(r.sim_time),
+                "energy": float(sum(s.energy for s in r.markov.segments)),
+                "replans": int(r.replans),
+                "predicted_domains": bool(
+                    W.shape == predicted.shape and np.array_equal(W, predicted)
+                ),
+                "failure": r.failure,
+            }
         )
-    term = np.array([t for t, *_ in rows])
-    clear = np.array([c for _, c, *_ in rows])
+    return out
+
+
+def drake_summary(records: list[dict]) -> dict:
+    """Counts (Clopper–Pearson), arrival time and energy of the arrivals, replans per run."""
+    runs = len(records)
+    term = np.array([r["termination"] for r in records])
+    clear = np.array([r["min_clearance"] for r in records])
     goal = term == "goal"
     return {
-        "runs": int(runs),
+        "runs": runs,
         "collisions": _rate(int((clear < 0).sum()), runs),
         "outer_exits": _rate(int((term == "outer").sum()), runs),
         "timeouts": _rate(int((term == "timeout").sum()), runs),
         "arrivals": _rate(int(goal.sum()), runs),
-        "arrival_time": summary(np.array([r[2] for r in rows])[goal]),
-        "energy": summary(np.array([r[3] for r in rows])[goal]),
-        "replans_per_run": summary(np.array([r[4] for r in rows], float)),
-        "runs_through_predicted_domains": int(sum(r[5] for r in rows)),
-        "failures": sorted({r[6] for r in rows if r[6]}),
-        "min_clearance": float(np.min(clear)),
-        "seconds": time.perf_counter() - t0,
+        "arrival_time": summary(np.array([r["time"] for r in records])[goal]),
+        "energy": summary(np.array([r["energy"] for r in records])[goal]),
+        "replans_per_run": summary(np.array([r["replans"] for r in records], float)),
+        "runs_through_predicted_domains": int(sum(r["predicted_domains"] for r in records)),
+        "failures": sorted({r["failure"] for r in records if r["failure"]}),
+        "min_clearance": float(np.min(clear)) if runs else float("nan"),
     }
+
+
+def _drake(scenario, sp, runs: int, seed: int) -> dict:
+    t0 = time.perf_counter()
+    out = drake_summary(drake_records(scenario, sp, range(int(seed), int(seed) + int(runs))))
+    out["seconds"] = time.perf_counter() - t0
+    return out
 
 
 def sensing_study(scenario, *, runs: int = 10_000, drake_runs: int = 0, seed: int = 0) -> dict:
