@@ -11,7 +11,6 @@ sensing plan is certified and no batch or Drake run collides or leaves through a
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 from srhc_drake.errors import InputError
 
@@ -32,6 +31,15 @@ def run(args) -> int:
         raise InputError("--runs", f"must be at least 1, got {args.runs}")
     if args.drake_runs < 0:
         raise InputError("--drake-runs", f"must be non-negative, got {args.drake_runs}")
+    from srhc_drake import limits as L
+
+    L.check_memory(
+        "--runs", L.STUDY_BYTES_PER_RUN * 2 * args.runs, f"{args.runs} runs (two studies)"
+    )
+    if args.seed + args.drake_runs > L.MAX_SEED:
+        raise InputError(
+            "--drake-runs", f"Drake run i uses seed + i, which must stay ≤ {L.MAX_SEED}"
+        )
     if args.seed < 0:
         raise InputError("--seed", f"must be non-negative, got {args.seed}")
     sc = load_scenario(args.scenario)
@@ -40,8 +48,9 @@ def run(args) -> int:
     out = sensing_study(sc, runs=args.runs, drake_runs=args.drake_runs, seed=args.seed)
     print(format_study(out))
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(out, indent=2, default=float))
+        from srhc_drake.outputs import write_text
+
+        write_text(args.json, json.dumps(out, indent=2, default=float), "--json")
     ok = out["sensing_plan"]["certified"] and out["sensing_batch"] is not None
     for key in ("sensing_batch", "drake"):
         b = out[key]

@@ -207,6 +207,12 @@ CASES = {
                      * 1001), ["plan", "{scen}"], None, "obstacles: at most 1000"),
     "accuracy 1e-30": (BASE + "simulation: {accuracy: 1.0e-30}\n", ["run", "{scen}"], None,
                        "simulation.accuracy"),
+    "sensing runs 10**12": (None, ["sensing", "paper_fig2", "--runs", str(10**12)], None,
+                            "--runs"),
+    "sensing json at a directory": (None, ["sensing", "paper_fig2", "--json", "{dir}"], None,
+                                    "--json"),
+    "risk png unknown type": (None, ["risk", "paper_fig2", "--png", "chart.weird"], None,
+                              "--png: unknown file type"),
     "scheduler not an address": (None, ["montecarlo", "paper_fig2", "--scheduler", "not a url",
                                         "--runs", "10"], None, "--scheduler: not a scheduler address"),
 }  # fmt: skip
