@@ -13,7 +13,7 @@ more), ``--png PATH`` the figure (:func:`srhc_drake.scene_figures.plot_plan`). W
 per-run collision bound; the JSON adds ``sampled_design``.
 
 The per-waypoint margins and the ``conditions`` of the JSON are the certificate of
-:func:`analysis.conditions.analyze_plan` (exact ball geometry for (5), (14)–(16); a proven bound
+:func:`srhc_drake.certificate.certify_plan` (through ``analysis.conditions``; exact ball geometry for (5), (14)–(16); a proven bound
 over the whole ε-spheres for (19)), not the planner's own sampled estimate. The command lives in
 ``analysis/`` because it shows that report; it exits 1 when a condition fails.
 

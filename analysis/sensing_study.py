@@ -162,7 +162,7 @@ def sensing_study(scenario, *, runs: int = 10_000, drake_runs: int = 0, seed: in
         from srhc_drake.domains import plan_scenario
 
         plan = plan_scenario(full_sc)
-        fc = plan.conditions()
+        fc = plan.conditions(full_sc)
         out["full_knowledge_plan"] = {
             "domains": len(plan.domains),
             "k": plan.k,

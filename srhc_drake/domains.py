@@ -6,25 +6,14 @@ Around each waypoint ``x_i`` the annulus ``D_i = {ε_i < ‖x − x_i‖ < R_i}`
 ``N_i = ∂B(x_i, ε_i)`` (the target) and outer sphere ``N_i^c = ∂B(x_i, R_i)`` (forbidden). The plan
 is ``x_0 = start, x_1, …, x_N = goal``; the start carries no domain (``ε_0 = 0``, ``N_0 = {start}``)
 and ``D_N`` is the goal domain with ``ε_N = goal_tolerance``. ``Plan.waypoints[0]`` is the start and
-``Plan.domains[i − 1]`` is ``D_i``. The conditions, for ``i = 1..N`` with ``d_i = ‖x_i − x_{i−1}‖``
-and the clearance ``c(x)`` (distance to the nearest obstacle or to the workspace boundary):
+``Plan.domains[i − 1]`` is ``D_i``. The plan must satisfy the paper's conditions (5), (14)–(16),
+(19) and have straight segments clear of the obstacles; their definitions and the one function that
+certifies a plan are in :mod:`srhc_drake.certificate` (:meth:`Plan.conditions` calls it).
 
-* (14) ``B(x_i, R_i) ∩ O = ∅`` and ``B(x_i, R_i) ⊂ W``  ⇔  ``R_i ≤ c(x_i)``; margin ``c(x_i) − R_i``;
-* (15) ``B(x_{i−1}, ε_{i−1}) ⊂ B(x_i, R_i) \\ B̄(x_i, ε_i)``  ⇔  ``d_i + ε_{i−1} ≤ R_i`` and
-  ``d_i − ε_{i−1} ≥ ε_i``; margin ``min(R_i − d_i − ε_{i−1}, d_i − ε_{i−1} − ε_i)``;
-* (16) the segment of the run that uses ``u_i`` starts on ``N_{i−1}`` inside ``D_i``:
-  ``ε_i < ‖x − x_i‖ < R_i`` on ``N_{i−1}``, the strict form of (15) (same margin, must be > 0);
-* (5) ``D_i ∩ O = ∅``, ``N_{i−1} ⊂ D_i``, ``N_{i−1} ∩ N_i = ∅``; margin the smallest of
-  ``c(x_i) − R_i`` (≥ 0) and the (15) numbers (> 0);
-* (19) ``max_{N_i} V − min_{N_{i−1}} V ≤ −γ(‖x_{i−1} − x_goal‖)`` with ``V = φ`` (the navigation
-  function) and ``γ(r) = gamma_slope · r``; margin ``−(max − min + γ)``.
-
-Also, every straight segment ``[x_{i−1}, x_i]`` is collision-free (it lies in ``B(x_i, R_i)``).
-
-The extrema of ``V`` on a sphere are bounded by sampling ``m`` directions and adding
-``1.5 · G · h``, where ``G`` is the largest sampled ``‖∇V‖`` and ``h`` the measured covering radius
-of the sample directions times ``ε`` (:func:`sphere_bounds`). The rigorous interval check is in the
-analysis layer; this one is what the planner needs to build a plan that passes it.
+While placing waypoints the planner checks the ball conditions (14), (15) in closed form and
+estimates the extrema of ``V`` on a sphere by sampling ``m`` directions and adding ``1.5 · G · h``
+(``G`` the largest sampled ``‖∇V‖``, ``h`` the measured covering radius of the directions times
+``ε``; :func:`sphere_bounds`): what it needs to build a plan that the certificate then proves.
 
 Waypoint placement
 ------------------
@@ -74,6 +63,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srhc_drake import navigation as _nv
+from srhc_drake.certificate import ball_conditions
 from srhc_drake.errors import InputError, PlanningError
 from srhc_drake.geometry import Domain
 from srhc_drake.jit import kernel
@@ -94,7 +84,6 @@ __all__ = [
     "RecedingHorizon",
     "plan_scenario",
     "select_navigation",
-    "condition_margins",
     "sphere_bounds",
     "CONDITIONS",
 ]
@@ -170,8 +159,6 @@ def sphere_bounds(nav: NavigationFunction, centers, eps, m: int | None = None):
 
 
 # ---------------------------------------------------------------------------------------------
-# Conditions
-# ---------------------------------------------------------------------------------------------
 def condition_margins(
     nav: NavigationFunction,
     waypoints: np.ndarray,
@@ -181,7 +168,9 @@ def condition_margins(
     m: int | None = None,
     eps0: float = 0.0,
 ) -> dict:
-    """Per-domain margins of (5), (14), (15), (16), (19) and of the segment clearance.
+    """Per-domain margins of (5), (14), (15), (16), (19) and of the segment clearance: the
+    planner's own check of a plan on the world of ``nav`` — the ball conditions of the certificate
+    (:func:`srhc_drake.certificate.ball_conditions`) and the sampled estimate of (19).
 
     ``waypoints[0]`` is the start (``ε_0 = eps0``: 0 for a point start, the reached ε-ball's
     radius for a plan made at a switch); ``domains[i−1]`` belongs to ``waypoints[i]``.
@@ -199,16 +188,18 @@ def condition_margins(
     E = np.array([d.eps for d in domains])
     Eprev = np.concatenate([[float(eps0)], E[:-1]])
     P = W[:N]
-    dist = np.linalg.norm(C - P, axis=1)
-    m14 = world.clearance(C) - R
-    m15 = np.minimum(R - dist - Eprev, dist - Eprev - E)
+    b = ball_conditions(
+        C, R, E, P, Eprev, world.obstacle_centers, world.obstacle_radii,
+        world.workspace_center, world.workspace_radius,
+    )  # fmt: skip
     lo_prev, _ = sphere_bounds(nav, P, Eprev, m)
     _, hi = sphere_bounds(nav, C, E, m)
     gam = gamma_slope * np.linalg.norm(P - world.goal, axis=1)
     m19 = -(hi - lo_prev + gam)
-    m5 = np.minimum(m14, m15)
-    seg = world.segment_clearance(P, C)
-    return {"(5)": m5, "(14)": m14, "(15)": m15, "(16)": m15.copy(), "(19)": m19, "segments": seg}
+    return {c: b[c] for c in ("(5)", "(14)", "(15)", "(16)")} | {
+        "(19)": m19,
+        "segments": b["segments"],
+    }
 
 
 def conditions_summary(margins: dict) -> dict:
@@ -276,15 +267,17 @@ class Plan:
             self.nav = NavigationFunction(world, self.k, beta_scale=self.beta_scale)
         return self.nav
 
-    def margins(self, m: int | None = None) -> dict:
-        """Per-domain condition margins (see :func:`condition_margins`)."""
-        return condition_margins(
-            self.navigation_function(), self.waypoints, self.domains, self.gamma_slope, m=m
-        )
+    def certificate(self, scenario):
+        """The certificate of this plan for ``scenario``
+        (:func:`srhc_drake.certificate.certify_plan`, a ``PlanReport``)."""
+        from srhc_drake.certificate import certify_plan
 
-    def conditions(self, m: int | None = None) -> dict:
-        """``{cond: {"holds", "margin"}}`` for (5), (14), (15), (16), (19) and the segments."""
-        return conditions_summary(self.margins(m))
+        return certify_plan(scenario, self)
+
+    def conditions(self, scenario) -> dict:
+        """``{cond: {"holds", "margin", "worst_waypoint", ...}}`` for (5), (14), (15), (16), (19),
+        the spacing and the segments: :meth:`certificate` as a dict."""
+        return self.certificate(scenario).to_dict()
 
     @classmethod
     def from_json_dict(cls, doc: dict) -> Plan:
@@ -311,10 +304,13 @@ class Plan:
             stats=doc.get("stats", {}),
         )
 
-    def to_json_dict(self, *, conditions: dict | None = None) -> dict:
-        """The ``srhc plan --json`` document."""
+    def to_json_dict(self, scenario=None, *, conditions: dict | None = None) -> dict:
+        """The ``srhc plan --json`` document, with the ``conditions`` given or certified for
+        ``scenario`` (:meth:`conditions`)."""
         if conditions is None:
-            conditions = self.conditions(m=4 * default_sphere_samples(self.n))
+            if scenario is None:
+                raise InputError("conditions", "give the conditions or the scenario to certify")
+            conditions = self.conditions(scenario)
 
         def num(x):
             x = float(x)

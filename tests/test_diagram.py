@@ -32,7 +32,7 @@ def run0(scenario):
 def test_diagram_names_and_ports(scenario):
     nav = build_navigation_diagram(scenario)
     for name in NAMES:
-        assert nav.diagram.GetSubsystemByName(name) is not None
+        assert nav.diagram.GetSubsystemByName(name).get_name() == name  # throws if absent
     assert nav.plant.get_name() == "plant" and nav.controller.get_name() == "controller"
     dot = nav.diagram.GetGraphvizString()
     for name in NAMES:

@@ -22,8 +22,8 @@ from srhc_drake.navigation import K_LADDER
 from srhc_drake.scenario import Ball, load_scenario
 
 
-def _all_hold(plan):
-    summary = plan.conditions()
+def _all_hold(plan, scenario):
+    summary = plan.conditions(scenario)
     return all(v["holds"] for v in summary.values()), summary
 
 
@@ -78,10 +78,10 @@ def test_plan_structure():
     assert plan.domains[-1].eps == sc.goal_tolerance
     for w, d in zip(plan.waypoints[1:], plan.domains):
         assert np.array_equal(w, d.center)
-    ok, summary = _all_hold(plan)
+    ok, summary = _all_hold(plan, sc)
     assert ok, summary
     assert plan.plan_seconds > 0 and plan.replan_seconds_median > 0
-    doc = plan.to_json_dict()
+    doc = plan.to_json_dict(sc)
     assert set(doc["conditions"]) >= {"(5)", "(14)", "(15)", "(16)", "(19)"}
     back = Plan.from_json_dict(json.loads(json.dumps(doc)))
     assert back.domains == plan.domains and np.array_equal(back.waypoints, plan.waypoints)
@@ -121,7 +121,7 @@ def test_narrow_gap_gets_denser_waypoints():
         planner=dataclasses.replace(sc.planner, spacing=1.2),
     )
     plan = plan_scenario(sc)
-    ok, summary = _all_hold(plan)
+    ok, summary = _all_hold(plan, sc)
     assert ok, summary
     W = plan.waypoints
     steps = np.linalg.norm(np.diff(W, axis=0), axis=1)
@@ -172,7 +172,7 @@ def test_k_rule_fewest_domains():
     ok = [t for t in b.navigation["selection"] if "domains" in t]
     assert len(b.domains) == min(t["domains"] for t in ok) <= len(a.domains)
     assert a.k == ok[0]["k"] == b.navigation["k_start"]  # both start at the goal-dominance k
-    assert _all_hold(b)[0]
+    assert _all_hold(b, sc)[0]
     with pytest.raises(ValueError):
         plan_scenario(sc, k_rule="largest")
 
@@ -186,7 +186,7 @@ def test_plan_in_a_random_world_is_certified(n, count, seed):
     sc = random_scenario(seed, n, count)
     assert len(sc.obstacles) == count
     plan = plan_scenario(sc)
-    ok, summary = _all_hold(plan)
+    ok, summary = _all_hold(plan, sc)
     assert ok, summary
     ev = plan.navigation
     assert ev["selection"][0]["k"] == ev["k_start"] <= max(ev["kappa_max"], 1.0)

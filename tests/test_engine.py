@@ -346,12 +346,9 @@ def test_simulate_scenario_paper_fig2_reaches_goal_without_collision():
     from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")
-    try:
-        from srhc_drake.domains import plan_scenario
+    from srhc_drake.domains import plan_scenario
 
-        plan = plan_scenario(sc)
-    except ImportError:  # pragma: no cover - planner not available
-        pytest.skip("srhc_drake.domains not available")
+    plan = plan_scenario(sc)
     res = simulate_scenario(sc, plan, 200, seed=0)
     assert np.all(res.goal)
     assert np.all(res.min_clearance > 0)
@@ -362,7 +359,6 @@ def test_simulate_scenario_paper_fig2_reaches_goal_without_collision():
 
 def test_numerical_variant_matches_closed_form_energy():
     """b = 0, σ = I: the tabulated law (numerical_exit) must reproduce Fleming's I like the exact one."""
-    pytest.importorskip("srhc_drake.numerical_exit")
     x0 = np.array([1.0, 0.0])
     res = simulate_batch(ONE, x0, n_paths=3000, seed=5, variant="numerical", grid=(49, 64))
     assert res.outer.sum() == 0 and res.goal.all()

@@ -121,7 +121,12 @@ def test_double_integrator_plan(di_plan):
     assert np.allclose(p[-1], prob.goal, atol=1e-7)
     assert np.all(np.abs(res.inputs) <= prob.u_max + 1e-7)
     stats = open_loop_collision_rate(res, n_runs=200, seed=3, substeps=5)
-    assert 0.0 <= stats.collision_rate <= 1.0 and stats.n_runs == 200
+    assert stats.n_runs == 200 and stats.collisions == round(stats.collision_rate * 200)
+    # a waypoint-time position inside an obstacle is a point of the path: counted as a collision
+    assert stats.collision_rate >= stats.waypoint_collision_rate
+    # each face frequency against its exact value Φ(−slack/std), within 3 SE (+ one run)
+    p = stats.predicted
+    assert np.all(np.abs(stats.face_violation - p) <= 3 * np.sqrt(p * (1 - p) / 200) + 1 / 200)
 
 
 def test_iterative_risk_allocation_keeps_budget_and_does_not_raise_cost():
@@ -188,7 +193,15 @@ def test_paper_fig2_from_scenario_eight_waypoints():
     res = solve_cc_milp(prob, 8, time_limit=30)
     dt = prob.horizon / 8
     check_chance_constraints(res, lambda t: t * dt * np.eye(2))
-    assert isinstance(res.segments_intersect, bool)
+    # against a dense sampling of the straight segments (decisive: the margin is not ~0)
+    W = np.asarray(res.waypoints)
+    s_ = np.linspace(0.0, 1.0, 4001)[:, None]
+    pts = np.concatenate([W[i] + s_ * (W[i + 1] - W[i]) for i in range(len(W) - 1)])
+    gap = np.min(
+        np.linalg.norm(pts[:, None] - prob.obstacle_centers[None], axis=2) - prob.obstacle_radii
+    )
+    assert abs(gap) > 1e-3
+    assert res.segments_intersect == bool(gap <= 0)
     assert set(res.summary()) >= {"solve_seconds", "status", "segments_intersect", "objective"}
 
 
