@@ -209,7 +209,8 @@ def plot_risk(doc: dict, path) -> None:
         p = np.array([r["collisions"] / r["runs"] for r in rows])
         lo = np.array([r["collision_ci"][0] for r in rows])
         up = np.array([r["collision_upper95"] for r in rows])
-        a.plot(rates, np.maximum(p, floor), "o-", color=col, label=f"{name}: measured")
+        a.plot(rates, np.maximum(p, floor), "o-", color=col,
+               label=f"{name}: measured (0 drawn at 1e-8), 95% CI, ▼ one-sided upper")  # fmt: skip
         a.fill_between(rates, np.maximum(lo, floor), up, color=col, alpha=0.2)
         a.plot(rates, up, "v", color=col, ms=5)
     a.plot(
@@ -227,6 +228,8 @@ def plot_risk(doc: dict, path) -> None:
         rates, [r["recoveries"]["p"] for r in S], "s-", label="design: recovery (sample in shell)"
     )
     a.plot(rates, [max(r["lost"]["p"], floor) for r in S], "^-", label="design: lost")
+    a.plot(rates, [max(r["uncovered"]["p"], floor) for r in S], "v-",
+           label="design: uncovered (a sample closer than the buffer)")  # fmt: skip
     a.plot(rates, [r["outer_terminations"] / r["runs"] for r in N], "o--", color="C3",
            label="naive: sample outside its domain")  # fmt: skip
     a.set(xscale="log", yscale="log", xlabel="control rate [Hz]", ylabel="fraction of runs")

@@ -162,3 +162,27 @@ def test_recovery_shell_width_decides_lost(small):
     lost0 = simulate_design(sc, design, 300, 2, shell=0.0).lost.mean()
     lost1 = simulate_design(sc, design, 300, 2).lost.mean()
     assert lost0 > 0.3 and lost1 < lost0 / 5
+
+
+def test_state_dependent_drift_substeps_error():
+    """b(x) = −x (an Ornstein–Uhlenbeck plant), command ≈ 0 (saturated at 10⁻¹²), 5 Hz for 1 s:
+    one piece per period has the Euler mean (1 − Δ)^5 = 0.328, 8 SE off the exact e^(−1); 16 pieces
+    per period agree with the exact mean and variance (1 − e^(−2))/2 within 3 SE."""
+    far = Domain(np.array([50.0, 50.0]), 100.0, 0.01)
+    A = -np.eye(2)
+    N = 20000
+    means = {}
+    for sub in (1, 16):
+        r = simulate_sampled([far], np.array([1.0, 0.0]), rate_hz=5.0, n_paths=N, seed=7,
+                             mode="naive", u_max=1e-12, s=1.0, drift=(A, np.zeros(2)),
+                             substeps=sub, t_max=1.0)  # fmt: skip
+        assert r.timeout.all()
+        xT = r.seg_x_exit[:, 0]
+        means[sub] = (xT[:, 0].mean(), xT[:, 0].std() / math.sqrt(N), xT[:, 1].var())
+    exact, var = math.exp(-1.0), (1 - math.exp(-2.0)) / 2
+    m1, se1, _ = means[1]
+    assert abs(m1 - exact) > 3 * se1  # the frozen-drift error is visible at one piece ...
+    assert abs(m1 - 0.8**5) <= 3 * se1  # ... and is the Euler error of the mean
+    m16, se16, v16 = means[16]
+    assert abs(m16 - exact) <= 3 * se16
+    assert abs(v16 - var) <= 3 * var * math.sqrt(2 / N)
