@@ -18,8 +18,16 @@ the inflated world ``scenario.inflated(ℓ + r_b)``:
   (:func:`~srhc_drake.unicycle.footprint_clearance`); their arrival times are compared with the
   batch runs by :func:`analysis.agreement.compare_samples` (KS p > 0.01, |z| ≤ 3).
 
-``python -m analysis.robots --runs 10000 --drake-runs 200 --json P --png P`` writes the record and
-its figure (ECDF of arrival times: Drake vehicle, batch p, point robot).
+At a control rate (``rate_hz``) the same three rows run the sampled-data design of
+:mod:`srhc_drake.sampled_design` for the inflated world (and, for the point robot, its own design
+at the same rate and bound), the batch rows in the engine's sampled mode
+(:func:`srhc_drake.sampled_engine.simulate_design`: exact Gaussian periods, collisions of the
+continuous path by the Brownian bridge), the Drake row in the sampled diagram with the vehicle.
+The input bound is the robot's ``speed_bound()`` (or a smaller ``u_max``), so the wheel commands
+never saturate (docs/robots.md Claim 3); ``max_u`` of the Drake row shows it.
+
+``python -m analysis.robots --runs 10000 --drake-runs 200 [--rate 100 ...] --json P --png P``
+writes the record and its figure (ECDF of arrival times: Drake vehicle, batch p, point robot).
 """
 
 from __future__ import annotations
@@ -64,22 +72,66 @@ def _batch_summary(res, scenario_for_clearance=None) -> dict:
     }
 
 
+def _sampled_summary(res) -> dict:
+    """The batch engine's sampled mode (``sampled_engine.SampledBatchResult``): collisions of the
+    continuous path (Brownian bridge between samples), outer excursions, lost runs, arrival."""
+    from analysis.montecarlo import clopper_pearson
+
+    P = res.n_paths
+    coll = int(res.collision.sum())
+    goal = res.goal
+    arr = res.arrival_time[goal]
+    lo, hi = clopper_pearson(coll, P)
+    return {
+        "runs": int(P),
+        "goal": int(goal.sum()),
+        "outer_exits": int(res.recovery_episodes.sum()),
+        "runs_with_outer_exit": int(np.sum(res.recovery_episodes > 0)),
+        "lost": int(np.sum(res.lost > 0)),
+        "timeouts": int(res.timeout.sum()),
+        "collisions": coll,
+        "collision_ci": [lo, hi],
+        "min_clearance": float(np.nanmin(res.min_clearance)),
+        "u_peak": float(np.max(res.u_peak)),
+        "arrival_mean": float(arr.mean()),
+        "arrival_se": float(arr.std(ddof=1) / math.sqrt(arr.size)),
+        "energy_mean": float(res.energy[goal].mean()),
+        "_arrival": arr,
+    }
+
+
+def _design_record(d) -> dict:
+    keys = ("rate_hz", "u_max", "buffer", "buffer_workspace", "shell", "risk_bound", "t_max")
+    return {k: float(getattr(d, k)) for k in keys} | {
+        "feasible": bool(d.feasible),
+        "domains": len(d.plan.domains),
+    }
+
+
 def _drake_chunk(args) -> list[dict]:
-    scenario, params, domains, seeds, t_max = args
-    from diagrams.builder import build_navigation_diagram, simulate
+    scenario, params, plan, seeds, t_max = args
     from srhc_drake.unicycle import UnicycleVehicle, footprint_clearance
 
     world = scenario.inflated(params.footprint_margin)
-    nav = build_navigation_diagram(
-        world, plan=domains, plant=UnicycleVehicle.from_scenario(world, params)
-    )
+    vehicle = UnicycleVehicle.from_scenario(world, params)
+    if hasattr(plan, "rate_hz"):  # a sampled-data design
+        from diagrams.sampled import build_sampled_diagram, simulate_sampled
+
+        nav = build_sampled_diagram(world, design=plan, plant=vehicle)
+        run = simulate_sampled
+    else:
+        from diagrams.builder import build_navigation_diagram, simulate
+
+        nav = build_navigation_diagram(world, plan=list(plan), plant=vehicle)
+        run = simulate
     out = []
     for seed in seeds:
-        r = simulate(world, int(seed), nav=nav, t_max=t_max)
+        r = run(world, int(seed), nav=nav, t_max=t_max)
         body = footprint_clearance(scenario, r.pose, params.body_radius)
         out.append(
             {
                 "seed": int(seed),
+                "max_u": float(getattr(r, "max_u", math.nan)),
                 "termination": r.termination,
                 "arrival_time": float(r.markov.arrival_time),
                 "energy": float(r.markov.energy),
@@ -93,20 +145,19 @@ def _drake_chunk(args) -> list[dict]:
     return out
 
 
-def vehicle_drake_runs(scenario, params, domains, n_runs: int, *, workers=1, t_max=None):
-    """``n_runs`` seeded Drake runs (seeds 0 …) of the unicycle over the fixed ``domains`` of the
-    inflated world, on ``workers`` processes."""
+def vehicle_drake_runs(scenario, params, plan, n_runs: int, *, workers=1, t_max=None):
+    """``n_runs`` seeded Drake runs (seeds 0 …) of the unicycle in the inflated world: over the
+    fixed domains ``plan`` (continuous time), or under the sampled-data design ``plan``
+    (``sampled_design.SampledDesign``: the sampled diagram), on ``workers`` processes."""
     if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
         raise InputError("drake_runs", f"must be a positive integer, got {n_runs!r}")
     seeds = list(range(n_runs))
     workers = max(1, min(int(workers), n_runs))
     if workers == 1:
-        return _drake_chunk((scenario, params, list(domains), seeds, t_max))
+        return _drake_chunk((scenario, params, plan, seeds, t_max))
     chunks = [seeds[i::workers] for i in range(workers)]
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as ex:
-        parts = list(
-            ex.map(_drake_chunk, [(scenario, params, list(domains), c, t_max) for c in chunks])
-        )
+        parts = list(ex.map(_drake_chunk, [(scenario, params, plan, c, t_max) for c in chunks]))
     return sorted((r for p in parts for r in p), key=lambda r: r["seed"])
 
 
@@ -119,9 +170,17 @@ def ground_robot_study(
     drake_runs: int = 0,
     workers: int = 1,
     t_max: float | None = None,
+    rate_hz: float | None = None,
+    u_max: float | None = None,
 ) -> dict:
     """The study of the module docstring; returns a JSON-ready dict (private ``_`` keys hold the
-    arrival samples for :func:`plot_study`)."""
+    arrival samples for :func:`plot_study`).
+
+    ``rate_hz``: the sampled-data version: the design ``design_for_rate(world, rate_hz, u_max,
+    t_max=t_max)`` with u_max = ``params.speed_bound()`` (or ``u_max`` when smaller: the
+    actuators then never saturate, docs/robots.md Claim 3), run by the batch engine's sampled
+    mode (collisions of the continuous path between samples) and by the sampled Drake diagram
+    with the vehicle; the point robot gets its own design at the same rate and bound."""
     from analysis.agreement import compare_samples
     from analysis.montecarlo import clopper_pearson
     from srhc_drake.domains import plan_scenario
@@ -132,15 +191,34 @@ def ground_robot_study(
     world = scenario.inflated(params.footprint_margin)
     kw = {} if t_max is None else {"t_max": float(t_max)}
     t0 = time.perf_counter()
-    plan_v = plan_scenario(world)
-    plan_p = plan_scenario(scenario)
-    vehicle = _batch_summary(simulate_scenario(world, plan_v, runs, seed, **kw))
-    point = _batch_summary(simulate_scenario(scenario, plan_p, runs, seed + 1, **kw))
+    designs = {}
+    if rate_hz is None:
+        plan_v = plan_scenario(world)
+        plan_p = plan_scenario(scenario)
+        vehicle = _batch_summary(simulate_scenario(world, plan_v, runs, seed, **kw))
+        point = _batch_summary(simulate_scenario(scenario, plan_p, runs, seed + 1, **kw))
+        drake_plan = plan_v.domains
+    else:
+        from srhc_drake import sampled_engine as se
+        from srhc_drake.sampled_design import design_for_rate
+
+        bound = params.speed_bound()
+        u = bound if u_max is None else min(float(u_max), bound)
+        if not math.isfinite(u):
+            raise InputError("u_max", "a sampled design needs a finite bound (or robot limits)")
+        dv = design_for_rate(world, rate_hz, u, t_max=t_max)
+        dp = design_for_rate(scenario, rate_hz, u, t_max=t_max)
+        designs = {"design_vehicle": _design_record(dv), "design_point": _design_record(dp)}
+        plan_v, plan_p = dv.plan, dp.plan
+        vehicle = _sampled_summary(se.simulate_design(world, dv, runs, seed))
+        point = _sampled_summary(se.simulate_design(scenario, dp, runs, seed + 1))
+        drake_plan = dv
     t1 = time.perf_counter()
     out = {
         "scenario": scenario.name,
         "robot": "unicycle",
-        "controller": scenario.controller.variant,
+        "controller": scenario.controller.variant if rate_hz is None else "sampled design",
+        "rate_hz": None if rate_hz is None else float(rate_hz),
         "params": {
             "look_ahead": params.look_ahead,
             "body_radius": params.body_radius,
@@ -151,6 +229,7 @@ def ground_robot_study(
             "workspace_radius": world.workspace.radius,
             "obstacle_radii": world.obstacle_radii.tolist(),
         },
+        **designs,
         "domains_vehicle": len(plan_v.domains),
         "domains_point": len(plan_p.domains),
         "batch_vehicle": vehicle,
@@ -162,7 +241,7 @@ def ground_robot_study(
     }
     if drake_runs:
         rs = vehicle_drake_runs(
-            scenario, params, plan_v.domains, drake_runs, workers=workers, t_max=t_max
+            scenario, params, drake_plan, drake_runs, workers=workers, t_max=t_max
         )
         goal = np.array([r["termination"] == "goal" for r in rs])
         arr = np.array([r["arrival_time"] for r in rs])[goal]
@@ -175,13 +254,15 @@ def ground_robot_study(
             "body_collisions": coll,
             "body_collision_ci": [lo, hi],
             "body_min_clearance": float(min(r["body_min_clearance"] for r in rs)),
+            "max_u": float(max(r["max_u"] for r in rs)),
             "arrival_mean": float(arr.mean()),
             "real_time_factor_mean": sum(r["sim_seconds"] for r in rs) / wall,
             "seconds": time.perf_counter() - t1,
             "workers": workers,
             "_arrival": arr,
         }
-        out["agreement_arrival"] = compare_samples(arr, vehicle["_arrival"])
+        if arr.size >= 2:
+            out["agreement_arrival"] = compare_samples(arr, vehicle["_arrival"])
         out["drake_runs"] = [
             {k: r[k] for k in ("seed", "termination", "arrival_time", "body_min_clearance")}
             for r in rs
@@ -248,14 +329,22 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--look-ahead", type=float, default=UnicycleParams.look_ahead)
     ap.add_argument("--body-radius", type=float, default=UnicycleParams.body_radius)
+    ap.add_argument("--rate", type=float, default=None, help="control rate [Hz]")
+    ap.add_argument("--u-max", type=float, default=None)
+    ap.add_argument("--t-max", type=float, default=None)
+    ap.add_argument("--v-max", type=float, default=math.inf)
+    ap.add_argument("--omega-max", type=float, default=math.inf)
     ap.add_argument("--json", default=None)
     ap.add_argument("--png", default=None)
     a = ap.parse_args(argv)
     sc = load_scenario(a.scenario)
-    params = UnicycleParams(look_ahead=a.look_ahead, body_radius=a.body_radius)
-    st = ground_robot_study(
-        sc, params, runs=a.runs, seed=a.seed, drake_runs=a.drake_runs, workers=a.workers
+    params = UnicycleParams(
+        look_ahead=a.look_ahead, body_radius=a.body_radius, v_max=a.v_max, omega_max=a.omega_max
     )
+    st = ground_robot_study(
+        sc, params, runs=a.runs, seed=a.seed, drake_runs=a.drake_runs, workers=a.workers,
+        t_max=a.t_max, rate_hz=a.rate, u_max=a.u_max,
+    )  # fmt: skip
     if a.png:
         plot_study(st, a.png)
     text = json.dumps(public(st), indent=2, allow_nan=False)

@@ -26,6 +26,14 @@ adds ``rate_hz``, ``u_max``, ``samples``, ``lost`` (samples beyond the recovery 
 outer sphere and those that came back. The replay shows the sampled states as points. The
 scenario's ``controller.rate_hz`` / ``controller.u_max`` are the defaults of the two flags.
 
+``--robot unicycle`` puts the ground robot of docs/robots.md in place of the point
+(:mod:`diagrams.robots`): the controller steers its look-ahead point in the world inflated by
+ℓ + r_b (``--look-ahead``, ``--body-radius``; ``--v-max``, ``--omega-max`` its limits, which fix
+the largest ``--u-max`` and, with ``--rate`` and no ``--u-max``, the design's bound); the replay
+draws the body with its heading, the figure shows the inflated world, and the report adds
+``robot``, ``body_min_clearance`` (the body's clearance in the original world, on the logged
+poses), ``body_collided`` and ``final_pose``.
+
 ``--meshcat`` prints the URL of the live Meshcat page (bound to localhost) and keeps it updated
 while the run goes. ``--summary`` prints a few lines with the outcome and the paths of the files
 (``make demo``). ``--json PATH`` writes the report there too.
@@ -41,6 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
+from diagrams.robots import ROBOTS, make_robot
 from srhc_drake.errors import InputError
 from srhc_drake.outputs import write_text
 from srhc_drake.variants import CONTROLLERS
@@ -61,6 +70,13 @@ def configure(parser) -> None:
     parser.add_argument(
         "--u-max", type=float, default=None, help="input bound ‖u‖ ≤ U (with --rate: the design)"
     )
+    parser.add_argument(
+        "--robot", choices=ROBOTS, default="point", help="the vehicle (default point)"
+    )
+    parser.add_argument("--look-ahead", type=float, default=None, help="unicycle: ℓ [m]")
+    parser.add_argument("--body-radius", type=float, default=None, help="unicycle: r_b [m]")
+    parser.add_argument("--v-max", type=float, default=None, help="unicycle: |v| limit [m/s]")
+    parser.add_argument("--omega-max", type=float, default=None, help="unicycle: |ω| limit [rad/s]")
     parser.add_argument("--meshcat", action="store_true", help="live Meshcat view (localhost)")
     parser.add_argument("--json", default=None, help="also write the report to this path")
     parser.add_argument("--summary", action="store_true", help="print a short summary")
@@ -196,7 +212,15 @@ def run(args) -> int:
         raise InputError("--M", f"must be positive, got {args.M}")
     if args.t_max is not None and not (math.isfinite(args.t_max) and args.t_max > 0):
         raise InputError("--t-max", f"must be a positive number of seconds, got {args.t_max}")
-    scenario = load_scenario(args.scenario)
+    robot = make_robot(
+        load_scenario(args.scenario),
+        args.robot,
+        look_ahead=args.look_ahead,
+        body_radius=args.body_radius,
+        v_max=args.v_max,
+        omega_max=args.omega_max,
+    )
+    scenario = robot.world
     rate = args.rate if args.rate is not None else (scenario.controller.rate_hz or None)
     u_max = args.u_max if args.u_max is not None else (scenario.controller.u_max or None)
     for flag, v in (("--rate", args.rate), ("--u-max", args.u_max)):
@@ -205,14 +229,21 @@ def run(args) -> int:
     if u_max is not None and rate is None:
         raise InputError("--u-max", "an input bound needs a control rate (--rate)")
     if rate is not None:
-        return _run_sampled(args, scenario, rate, u_max)
+        return _run_sampled(args, robot, rate, robot.input_bound(u_max))
     variant = scenario.check_controller(args.controller)
     out = Path(args.out)
     meshcat = Meshcat(MeshcatParams(host="localhost"))
     if args.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", flush=True)
     t0 = time.perf_counter()
-    nav = build_navigation_diagram(scenario, controller=variant, M=args.M, meshcat=meshcat)
+    nav = build_navigation_diagram(
+        scenario,
+        controller=variant,
+        M=args.M,
+        meshcat=meshcat,
+        plant=robot.plant(),
+        body=robot.body,
+    )
     build_seconds = time.perf_counter() - t0
     progress = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
     result = simulate(
@@ -224,6 +255,7 @@ def run(args) -> int:
     report["build_seconds"] = build_seconds
     if getattr(rh, "generations", None) is not None:  # sensing (docs/sensing.md)
         _sensing_report(report, result, scenario, rh, getattr(args, "sensing_verdicts", None))
+    report.update(robot.report(result))
     plan = rh.plan() if rh is not None else None
     out.mkdir(parents=True, exist_ok=True)  # only now: a refused run leaves nothing behind
     png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan)
@@ -239,12 +271,13 @@ def run(args) -> int:
     return 0
 
 
-def _run_sampled(args, scenario, rate: float, u_max: float | None) -> int:
+def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
     """``srhc run --rate``: one run of the sampled-data diagram (module docstring)."""
     from pydrake.geometry import Meshcat, MeshcatParams
 
     from diagrams.sampled import build_sampled_diagram, simulate_sampled
 
+    scenario = robot.world
     if u_max is not None and args.controller not in (None, "bounded"):
         raise InputError("--controller", "with --u-max the controller is the sampled design's")
     out = Path(args.out)
@@ -259,6 +292,8 @@ def _run_sampled(args, scenario, rate: float, u_max: float | None) -> int:
         controller=None if u_max is not None else args.controller,
         M=args.M,
         meshcat=meshcat,
+        plant=robot.plant(),
+        body=robot.body,
     )
     build_seconds = time.perf_counter() - t0
     progress = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
@@ -278,6 +313,7 @@ def _run_sampled(args, scenario, rate: float, u_max: float | None) -> int:
         sphere_tol=tol,
     )
     report["build_seconds"] = build_seconds
+    report.update(robot.report(result))
     report.update(
         rate_hz=float(rate),
         u_max=_num(result.u_max) if math.isfinite(result.u_max) else None,
@@ -325,6 +361,12 @@ def _summary(r: dict) -> str:
             3,
             f"  samples        {r['samples']}   lost {r['lost']}   largest ‖u‖ {r['max_u']:.4g}"
             + (f"   proven risk bound {r['risk_bound']:.3g}" if "risk_bound" in r else ""),
+        )
+    if "body_min_clearance" in r:
+        lines.append(
+            f"  {r['robot']:<14} body clearance {r['body_min_clearance']:.4g} m "
+            f"(footprint ℓ + r_b = {r['footprint_margin']:g} m), final pose "
+            + ", ".join(f"{v:.3g}" for v in r["final_pose"])
         )
     if v is not None:
         verdict = "all hold" if v["all_hold"] else f"failed: {', '.join(v['failed']) or '-'}"

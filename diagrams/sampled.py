@@ -40,6 +40,8 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from diagrams.builder import (
     SimulationResult,
+    add_pose_logger,
+    add_visualizer,
     add_white_noise,
     advance,
     make_plan_source,
@@ -86,6 +88,7 @@ class SampledDiagram:
     u_max: float
     design: object = None
     plan: object = None
+    pose_logger: object | None = None
 
 
 def build_sampled_diagram(
@@ -100,6 +103,8 @@ def build_sampled_diagram(
     plan=None,
     noise_period: float | None = None,
     capacity: int = 64,
+    plant=None,
+    body=None,
 ) -> SampledDiagram:
     """Wire noise → plant ↔ sampled controller (+ loggers, + Meshcat visualizer).
 
@@ -110,7 +115,9 @@ def build_sampled_diagram(
     plan; without one, the continuous-time law ``controller`` (exact | paper | bounded with
     ``M``; None: the scenario's variant) sampled as it is over ``plan`` (default
     ``domains.plan_scenario(scenario)``): the naive reference. ``noise_period``: h before it is
-    fitted to Δ (:func:`sampled_noise_period`).
+    fitted to Δ (:func:`sampled_noise_period`). ``plant``, ``body``: a vehicle in place of the
+    point plant and its Meshcat drawing, as in :func:`diagrams.builder.build_navigation_diagram`
+    (the vehicle's adapter runs continuously between samples; its pose is logged).
     """
     rate_hz = _scenario_setting(scenario, "rate_hz", rate_hz)
     if design is not None:
@@ -142,7 +149,9 @@ def build_sampled_diagram(
     builder = DiagramBuilder()
     # the noise first, as in the continuous diagram (same noise stream for a seed)
     noise, gain = add_white_noise(builder, scenario.sigma_matrix().shape[1], h)
-    plant = builder.AddNamedSystem("plant", StochasticPlant.from_scenario(scenario))
+    if plant is None:
+        plant = StochasticPlant.from_scenario(scenario)
+    plant = builder.AddNamedSystem("plant", plant)
     ctrl = builder.AddNamedSystem(
         "controller",
         SampledExitTimeController.from_scenario(
@@ -164,13 +173,10 @@ def build_sampled_diagram(
     u_log.set_name("u_logger")
     s_log = LogVectorOutput(plant.x_port, builder, publish_period=period)
     s_log.set_name("sample_logger")
+    q_log = add_pose_logger(builder, plant)
     vis = None
     if meshcat is not None:
-        from srhc_drake.meshcat_view import NavigationVisualizer
-
-        vis = builder.AddNamedSystem("visualizer", NavigationVisualizer(scenario, meshcat))
-        builder.Connect(plant.x_port, vis.x_port)
-        builder.Connect(ctrl.plan_port, vis.plan_port)
+        vis = add_visualizer(builder, scenario, meshcat, plant, ctrl.plan_port, body)
     diagram = builder.Build()
     diagram.set_name(f"srhc_sampled_{scenario.name or 'scenario'}")
     return SampledDiagram(
@@ -190,6 +196,7 @@ def build_sampled_diagram(
         ctrl.u_max,
         design,
         plan,
+        pose_logger=q_log,
     )
 
 
@@ -269,6 +276,7 @@ def simulate_sampled(
     st, SX = sl.sample_times().copy(), sl.data().T.copy()
     ms = nav.controller.final_markov_string(cctx, X[-1])
     counters = nav.controller.mode(cctx)
+    Q = None if nav.pose_logger is None else nav.pose_logger.FindLog(context).data().T.copy()
     wall = time.perf_counter() - t0
     if nav.visualizer is not None:
         nav.visualizer.draw_points("samples", SX)
@@ -304,4 +312,5 @@ def simulate_sampled(
         lost=counters["lost"],
         at_bound=counters["at_bound"],
         max_u=float(np.max(np.linalg.norm(U, axis=1))) if len(U) else 0.0,
+        pose=Q,
     )

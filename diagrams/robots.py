@@ -1,0 +1,120 @@
+"""The robots the command line can put into the navigation diagrams (``--robot``).
+
+:func:`make_robot` returns a :class:`Robot`: the world the controller plans in (the scenario
+itself for the point; for the unicycle ``scenario.inflated(ℓ + r_b)``, docs/robots.md §1), a fresh
+vehicle system for each diagram (``plant()``: None for the point, whose plant the builders make),
+its Meshcat drawing (``body``) and :meth:`Robot.report`, the vehicle's own figures for a run (the
+body's clearance in the original world, measured on the logged poses).
+
+A robot with actuator limits fixes the input bound of a sampled design: :meth:`Robot.input_bound`
+is ``UnicycleParams.speed_bound()`` (the largest ‖u‖ whose wheel command meets the limits at every
+heading, Claim 3), and a larger ``--u-max`` is refused (the actuators would saturate).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from srhc_drake.errors import InputError
+
+__all__ = ["ROBOTS", "Robot", "make_robot"]
+
+ROBOTS = ("point", "unicycle")
+
+
+@dataclass
+class Robot:
+    """A robot for the diagrams (module docstring)."""
+
+    name: str
+    scenario: object
+    world: object
+    params: object = None
+
+    @property
+    def body(self):
+        if self.name == "unicycle":
+            from srhc_drake.robot_bodies import UnicycleBody
+
+            return UnicycleBody(self.params)
+        return None
+
+    def plant(self):
+        """A new vehicle system for one diagram (None: the point plant)."""
+        if self.name == "unicycle":
+            from srhc_drake.unicycle import UnicycleVehicle
+
+            return UnicycleVehicle.from_scenario(self.world, self.params)
+        return None
+
+    def input_bound(self, u_max: float | None) -> float | None:
+        """The design's input bound: ``u_max`` checked against the robot's limits, or the
+        robot's bound when ``u_max`` is None (None: no bound)."""
+        if self.name != "unicycle":
+            return u_max
+        bound = self.params.speed_bound()
+        if u_max is None:
+            return bound if math.isfinite(bound) else None
+        if u_max > bound * (1 + 1e-12):
+            raise InputError(
+                "--u-max",
+                f"{u_max:g} exceeds the unicycle's speed bound {bound:g} "
+                "(min(v_max, ℓ ω_max, wheel bound)): its actuators would saturate",
+            )
+        return u_max
+
+    def report(self, result) -> dict:
+        """The robot's figures of one run (empty for the point)."""
+        if self.name != "unicycle":
+            return {"robot": "point"}
+        from srhc_drake.unicycle import footprint_clearance
+
+        body = footprint_clearance(self.scenario, result.pose, self.params.body_radius)
+        P = self.params
+        return {
+            "robot": "unicycle",
+            "robot_params": {
+                "look_ahead": P.look_ahead,
+                "body_radius": P.body_radius,
+                "v_max": P.v_max if math.isfinite(P.v_max) else None,
+                "omega_max": P.omega_max if math.isfinite(P.omega_max) else None,
+                "speed_bound": P.speed_bound() if math.isfinite(P.speed_bound()) else None,
+            },
+            "footprint_margin": P.footprint_margin,
+            "body_min_clearance": float(body.min()),
+            "body_collided": bool(body.min() <= 0.0),
+            "final_pose": [float(v) for v in result.pose[-1]],
+        }
+
+
+def make_robot(
+    scenario,
+    name: str = "point",
+    *,
+    look_ahead: float | None = None,
+    body_radius: float | None = None,
+    v_max: float | None = None,
+    omega_max: float | None = None,
+) -> Robot:
+    """The robot ``name`` (``point`` | ``unicycle``) in ``scenario``; the unicycle's parameters
+    default to :class:`~srhc_drake.unicycle.UnicycleParams`' (no limits)."""
+    if name not in ROBOTS:
+        raise InputError("--robot", f"unknown robot {name!r}; use one of {ROBOTS}")
+    if name == "point":
+        given = [v for v in (look_ahead, body_radius, v_max, omega_max) if v is not None]
+        if given:
+            raise InputError("--robot", "the vehicle parameters need --robot unicycle")
+        return Robot("point", scenario, scenario)
+    from srhc_drake.unicycle import UnicycleParams
+
+    if scenario.n != 2:
+        raise InputError("--robot", "the unicycle drives in a 2-D scenario (n = 2)")
+    d = UnicycleParams()
+    params = UnicycleParams(
+        look_ahead=d.look_ahead if look_ahead is None else float(look_ahead),
+        body_radius=d.body_radius if body_radius is None else float(body_radius),
+        v_max=d.v_max if v_max is None else float(v_max),
+        omega_max=d.omega_max if omega_max is None else float(omega_max),
+    )
+    return Robot("unicycle", scenario, scenario.inflated(params.footprint_margin), params)

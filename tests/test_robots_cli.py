@@ -1,0 +1,68 @@
+"""`srhc run --robot unicycle` (diagrams/robots.py, diagrams/run_cli.py): the report's body figures,
+the Meshcat body, the sampled design bounded by the robot's limits, and bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from pydrake.geometry import Meshcat, MeshcatParams
+
+from diagrams.builder import build_navigation_diagram, simulate
+from diagrams.robots import make_robot
+from srhc_drake.cli import main
+from srhc_drake.errors import InputError
+from srhc_drake.scenario import load_scenario
+
+
+def test_run_unicycle_report(tmp_path):
+    out = tmp_path / "u"
+    rc = main(["run", "paper_fig2", "--robot", "unicycle", "--out", str(out), "--progress", "off"])
+    assert rc == 0
+    r = json.loads((out / "report.json").read_text())
+    assert r["robot"] == "unicycle" and r["reached_goal"] is True
+    assert r["footprint_margin"] == pytest.approx(0.45)
+    # the body keeps at least the clearance p keeps in the inflated world
+    assert r["body_min_clearance"] >= r["min_clearance"] > 0 and r["body_collided"] is False
+    assert len(r["final_pose"]) == 3
+
+
+def test_run_unicycle_sampled_uses_the_speed_bound(tmp_path):
+    out = tmp_path / "s"
+    args = ["run", "paper_fig2", "--robot", "unicycle", "--rate", "100", "--look-ahead", "0.1"]
+    args += ["--body-radius", "0.1", "--v-max", "5", "--omega-max", "50", "--out", str(out)]
+    assert main(args + ["--progress", "off", "--t-max", "20"]) == 0
+    r = json.loads((out / "report.json").read_text())
+    assert r["u_max"] == pytest.approx(5.0) and r["max_u"] <= 5.0 * (1 + 1e-9)
+    assert r["body_collided"] is False and r["rate_hz"] == 100.0
+
+
+@pytest.mark.parametrize(
+    "extra, field",
+    [
+        (["--robot", "unicycle", "--rate", "100", "--v-max", "5", "--u-max", "6"], "--u-max"),
+        (["--look-ahead", "0.3"], "--robot"),
+        (["--robot", "unicycle", "--body-radius", "1.5"], "start"),
+    ],
+)
+def test_bad_robot_input_is_one_line_and_status_2(tmp_path, capsys, extra, field):
+    rc = main(["run", "paper_fig2", "--out", str(tmp_path / "x"), *extra])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and field in err[0]
+
+
+def test_meshcat_draws_the_body_with_its_heading():
+    sc = load_scenario("paper_fig2")
+    robot = make_robot(sc, "unicycle")
+    mc = Meshcat(MeshcatParams(host="localhost"))
+    nav = build_navigation_diagram(robot.world, meshcat=mc, plant=robot.plant(), body=robot.body)
+    r = simulate(robot.world, 0, nav=nav, t_max=0.5, record=True)
+    for part in ("body", "heading", "look_ahead"):
+        assert mc.HasPath(f"/srhc/vehicle/{part}")
+    X = robot.body.transform(r.pose[-1])
+    # the heading bar points along (cos θ, sin θ) in the scene's x–z plane
+    th = r.pose[-1, 2]
+    np.testing.assert_allclose(X.rotation().matrix()[:, 0], [np.cos(th), 0, np.sin(th)], atol=1e-12)
+    with pytest.raises(InputError):
+        make_robot(sc, "tank")
