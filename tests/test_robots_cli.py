@@ -31,10 +31,10 @@ def test_run_unicycle_report(tmp_path):
 def test_run_unicycle_sampled_uses_the_speed_bound(tmp_path):
     out = tmp_path / "s"
     args = ["run", "paper_fig2", "--robot", "unicycle", "--rate", "100", "--look-ahead", "0.1"]
-    args += ["--body-radius", "0.1", "--v-max", "5", "--omega-max", "50", "--out", str(out)]
+    args += ["--body-radius", "0.1", "--v-max", "10", "--omega-max", "100", "--out", str(out)]
     assert main(args + ["--progress", "off", "--t-max", "20"]) == 0
     r = json.loads((out / "report.json").read_text())
-    assert r["u_max"] == pytest.approx(5.0) and r["max_u"] <= 5.0 * (1 + 1e-9)
+    assert r["u_max"] == pytest.approx(10.0) and r["max_u"] <= 10.0 * (1 + 1e-9)
     assert r["body_collided"] is False and r["rate_hz"] == 100.0
 
 

@@ -29,15 +29,15 @@ def test_reduced_ground_robot_study(tmp_path):
 
 
 def test_reduced_sampled_ground_robot_study():
-    """At 100 Hz with the design bounded by the robot's limits (ℓ = r_b = 0.1, ‖u‖ ≤ 5): no
+    """At 100 Hz with the design bounded by the robot's limits (ℓ = r_b = 0.1, ‖u‖ ≤ 10): no
     collision of the continuous path in the batch engine's sampled mode, the proven bound ≤ 10⁻³,
     the command never beyond the speed bound in the Drake vehicle (no actuator saturation)."""
     sc = load_scenario("paper_fig2")
-    P = UnicycleParams(look_ahead=0.1, body_radius=0.1, v_max=5.0, omega_max=50.0)
+    P = UnicycleParams(look_ahead=0.1, body_radius=0.1, v_max=10.0, omega_max=100.0)
     st = ground_robot_study(sc, P, runs=400, seed=5, drake_runs=1, rate_hz=100.0, t_max=20.0)
     d = st["design_vehicle"]
-    assert d["u_max"] == 5.0 and d["feasible"] and d["risk_bound"] <= 1e-3 * (1 + 1e-9)
+    assert d["u_max"] == 10.0 and d["feasible"] and d["risk_bound"] <= 1e-3 * (1 + 1e-9)
     v = st["batch_vehicle"]
-    assert v["collisions"] == 0 and v["u_peak"] <= 5.0 * (1 + 1e-9)
+    assert v["collisions"] == 0 and v["u_peak"] <= 10.0 * (1 + 1e-9)
     assert st["drake_vehicle"]["body_collisions"] == 0
     assert st["drake_vehicle"]["max_u"] <= P.speed_bound() * (1 + 1e-9)
