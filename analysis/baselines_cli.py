@@ -60,6 +60,9 @@ def run(args) -> int:
     for flag, v in (("--dt", args.dt), ("--gain", args.gain), ("--speed", args.speed)):
         L.check_float(flag, v, 1e-6, 1e6, "docs/limits.md")
     sc = load_scenario(args.scenario)
+    from srhc_drake.sensing import refuse_sensing
+
+    refuse_sensing(sc, "srhc baselines")
     result = compare_on_scenario(
         sc,
         runs=args.runs,

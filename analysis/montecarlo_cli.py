@@ -282,6 +282,9 @@ def run(args) -> int:
     if distributed and args.engine != "batch":
         raise InputError("--scheduler", "distributed studies use the batch engine")
     scenario = load_scenario(args.scenario)
+    from srhc_drake.sensing import refuse_sensing
+
+    refuse_sensing(scenario, "srhc montecarlo")
     rate, u_max = rate_settings(args, scenario)
     if rate is not None:
         if args.engine != "batch" or args.out or distributed or args.plan:

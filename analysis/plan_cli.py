@@ -155,6 +155,10 @@ def run(args) -> int:
         integer("--seed", args.seed, minimum=0)
     scenario = load_scenario(args.scenario)
     if scenario.sensing.radius > 0:
+        if getattr(args, "rate", None):
+            from srhc_drake.sensing import refuse_sensing
+
+            refuse_sensing(scenario, "srhc plan --rate (the sampled-data design)")
         return _run_sensing(args, scenario)
     from analysis.montecarlo_cli import rate_settings
 

@@ -49,6 +49,9 @@ def run(args) -> int:
         raise InputError("--seed", f"must be a non-negative integer, got {args.seed}")
     rates = _rate_list(args.rates)
     scenario = load_scenario(args.scenario)
+    from srhc_drake.sensing import refuse_sensing
+
+    refuse_sensing(scenario, "srhc risk (the sampled-data design)")
     _, u_max = rate_settings(args, scenario)
     print(
         f"{'rate':>7} {'':6} {'coll.':>6} {'CP upper':>9} {'bound':>9} {'ledger':>9} "

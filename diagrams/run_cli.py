@@ -229,6 +229,9 @@ def run(args) -> int:
     if u_max is not None and rate is None:
         raise InputError("--u-max", "an input bound needs a control rate (--rate)")
     if rate is not None:
+        from srhc_drake.sensing import refuse_sensing
+
+        refuse_sensing(scenario, "a run at a control rate (the sampled-data design)")
         return _run_sampled(args, robot, rate, robot.input_bound(u_max))
     variant = scenario.check_controller(args.controller)
     out = Path(args.out)

@@ -426,6 +426,12 @@ class Scenario:
             )
         if 0 < rho <= self.goal_tolerance:
             raise InputError("sensing.radius", "must exceed goal_tolerance (or be 0: all known)")
+        if rho > 0 and self.controller.rate_hz > 0:
+            raise InputError(
+                "sensing.radius",
+                "sensing with a control rate (controller.rate_hz) is not supported: the "
+                "sampled-data design plans with every obstacle known",
+            )
         sim = self.simulation
         for name in ("t_max", "accuracy", "noise_period", "dt_max"):
             positive(f"simulation.{name}", float(getattr(sim, name)))

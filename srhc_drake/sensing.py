@@ -64,7 +64,24 @@ from srhc_drake.domains import (
 from srhc_drake.errors import InputError, PlanningError
 from srhc_drake.navigation import NavigationFunction, SphereWorld, beta_scale_for
 
-__all__ = ["Sensing", "SensingRecedingHorizon", "SensingPlan", "plan_with_sensing"]
+__all__ = [
+    "Sensing",
+    "SensingRecedingHorizon",
+    "SensingPlan",
+    "plan_with_sensing",
+    "refuse_sensing",
+]
+
+
+def refuse_sensing(scenario, what: str) -> None:
+    """Raise ``InputError`` naming ``sensing.radius`` when ``scenario`` has sensing: ``what`` (a
+    command or mode) plans with every obstacle known, which would silently ignore it."""
+    if float(scenario.sensing.radius) > 0:
+        raise InputError(
+            "sensing.radius",
+            f"{what} plans with every obstacle known; for a scene with sensing use "
+            "`srhc sensing` (studies), `srhc run` or `srhc plan` (continuous time)",
+        )
 
 
 class Sensing:

@@ -271,3 +271,28 @@ def test_plan_cli_with_sensing_prints_the_proven_certificate(tmp_path, capsys):
     doc = json.loads(out.read_text())
     assert doc["conditions"]["all_hold"] and doc["conditions"]["(19)"]["holds"]
     assert doc["new_obstacle_replans"] >= 1 and doc["full_knowledge"]["domains"] == 24
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["montecarlo", "sensing_wall_2d", "--runs", "10"],
+        ["baselines", "sensing_wall_2d", "--runs", "10"],
+        ["run", "sensing_wall_2d", "--rate", "100"],
+    ],
+)
+def test_commands_that_plan_with_full_knowledge_refuse_a_sensing_scene(argv, capsys, tmp_path):
+    """A command that would silently ignore sensing answers bad input naming sensing.radius."""
+    from srhc_drake.cli import main
+
+    if argv[0] == "run":
+        argv = [*argv, "--out", str(tmp_path / "run")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "sensing.radius" in err and "srhc sensing" in err
+
+
+def test_sensing_with_a_control_rate_is_bad_input():
+    sc = load_scenario("sensing_wall_2d")
+    with pytest.raises(ValueError, match="sensing.radius.*control rate"):
+        sc.replace(controller=dataclasses.replace(sc.controller, rate_hz=100.0))
