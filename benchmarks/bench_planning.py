@@ -15,8 +15,8 @@ Measures, on this machine, in one process after a warm-up (numba kernels loaded)
   of k is included): ``paper_fig2`` (goal ≤ 20 ms), ``cluttered_2d`` (≤ 60 ms), and random worlds
   of :func:`srhc_drake.worlds.random_scenario` with 24 obstacles in 2-D and 15 spheres in 3-D
   (one world per seed, seeds ``1..worlds``; goal ≤ 150 ms), median and p99; beside them, in the
-  same run, the spurious-minimum search (:func:`srhc_drake.navigation.choose_k`) that the previous
-  rule ran before its ladder of plans, for the ratio;
+  same run, the previous rule's choice of k (spurious-minimum search, then a ladder of whole
+  plans: :func:`_previous_rule`), for the ratio;
 * replanning with sensing (:mod:`srhc_drake.sensing`): random 2-D worlds with 20 obstacles,
   sensing radius 3, every switch of :func:`srhc_drake.sensing.plan_with_sensing` replayed; the
   replans after a newly sensed obstacle (a new navigation function, path and first domain;
@@ -84,13 +84,41 @@ def _time_new_world(scenario):
     return time.perf_counter() - t0, time.process_time() - c0, plan
 
 
+def _previous_rule(scenario):
+    """The choice of k before the goal-dominance rule, for the same-run ratio: the spurious-minimum
+    search (:func:`srhc_drake.navigation.choose_k`) gives k0, then whole plans along
+    ``k0, ⌈1.5 k0⌉, …`` (skipping exponents whose search finds a minimum): the first certified
+    one (``smallest``) or all of them (``fewest_domains``)."""
+    from srhc_drake.domains import k_ladder
+    from srhc_drake.errors import PlanningError
+    from srhc_drake.navigation import NavigationFunction, SphereWorld, beta_scale_for
+
+    world = SphereWorld.from_scenario(scenario)
+    k0, _ = _nav.choose_k(world)
+    rule = scenario.planner.k_rule
+    for k in k_ladder(k0):
+        if k != k0:
+            res = _nav._cached_search(world.key, float(k))
+            if res["minima"] or res["unresolved"]:
+                continue
+        nav = NavigationFunction(world, k, beta_scale=beta_scale_for(world, k, scenario.start))
+        rh = RecedingHorizon(scenario, nav=nav, nav_evidence={})
+        try:
+            rh.start()
+            rh.finish()
+        except PlanningError:
+            continue
+        if rule == "smallest":
+            break
+
+
 def _time_search(scenario, repeats):
-    """Median wall seconds of the spurious-minimum search of the previous rule (choose_k)."""
+    """Median wall seconds of the previous rule's choice of k (:func:`_previous_rule`)."""
     wall = []
     for _ in range(repeats):
         _clear_caches()
         t0 = time.perf_counter()
-        _nav.choose_k(_nav.SphereWorld.from_scenario(scenario))
+        _previous_rule(scenario)
         wall.append(time.perf_counter() - t0)
     return statistics.median(wall)
 
@@ -112,8 +140,8 @@ def new_world(repeats: int = 11, worlds: int = 12) -> tuple[dict, list]:
             "plan_cpu_ms": statistics.median(c for _, c, _ in t) * 1e3,
             "k": t[-1][2].k,
             "trials": len(t[-1][2].navigation["selection"]),
-            "previous_rule_search_ms": search * 1e3,
-            "search_over_plan": search / med,
+            "previous_rule_ms": search * 1e3,
+            "previous_over_new": search / med,
         }
         rows.append(
             {
@@ -127,7 +155,7 @@ def new_world(repeats: int = 11, worlds: int = 12) -> tuple[dict, list]:
         )
         rows.append(
             {
-                "name": f"{name} previous rule's search for k alone / new plan (same run)",
+                "name": f"{name} previous rule's choice of k / new plan incl. k (same run)",
                 "value": search / med,
                 "unit": "x",
                 "better": "higher",
