@@ -97,6 +97,9 @@ def configure(parser) -> None:
         "--workers", type=int, default=None, help="local Dask cluster of N worker processes"
     )
     add_rate_arguments(parser)
+    from diagrams.robots import add_robot_arguments
+
+    add_robot_arguments(parser)
 
 
 def add_rate_arguments(parser, *, rates: bool = False) -> None:
@@ -285,6 +288,8 @@ def run(args) -> int:
     from srhc_drake.sensing import refuse_sensing
 
     refuse_sensing(scenario, "srhc montecarlo")
+    if getattr(args, "robot", "point") != "point":
+        return _run_robot(args, scenario)
     rate, u_max = rate_settings(args, scenario)
     if rate is not None:
         if args.engine != "batch" or args.out or distributed or args.plan:
@@ -398,3 +403,48 @@ def _study(args, scenario, plan, variants, Ms) -> int:
         if s.variant != "bounded"
     )
     return 0 if ok else 1
+
+
+def _run_robot(args, scenario) -> int:
+    """``srhc montecarlo --robot unicycle``: :func:`analysis.robots.ground_robot_study` — the
+    batch engine on the look-ahead point in the inflated world (``--engine batch``, ``--runs``
+    paths) beside the point robot, and with ``--engine drake`` also ``--runs`` Drake runs of the
+    full vehicle (against 10 × as many batch paths, at most 10⁴) with the KS comparison. With
+    ``--rate`` the sampled-data design bounded by the robot's speed bound (``--u-max`` caps it)."""
+    import json
+    from pathlib import Path
+
+    from analysis.robots import ground_robot_study, plot_study, public
+    from diagrams.robots import robot_from_args
+
+    robot = robot_from_args(scenario, args)
+    if args.out or args.plan or args.scheduler is not None or args.workers is not None:
+        raise InputError("--robot", "the vehicle study runs in one process, without --out/--plan")
+    rate = args.rate if args.rate is not None else (scenario.controller.rate_hz or None)
+    u_max = None if args.u_max is None else robot.input_bound(float(args.u_max))
+    drake = args.runs if args.engine == "drake" else 0
+    batch = min(10 * args.runs, 10_000) if drake else args.runs
+    st = ground_robot_study(
+        scenario, robot.params, runs=batch, seed=args.seed, drake_runs=drake,
+        rate_hz=rate, u_max=u_max, t_max=args.t_max if rate is not None else None,
+    )  # fmt: skip
+    v, p = st["batch_vehicle"], st["batch_point"]
+    print(f"unicycle on {scenario.name} (ℓ + r_b = {st['params']['footprint_margin']:g} m)"
+          + (f" at {rate:g} Hz, ‖u‖ ≤ {st['design_vehicle']['u_max']:g}" if rate else ""))  # fmt: skip
+    for name, r in (("look-ahead point, batch", v), ("point robot, batch", p)):
+        lo, hi = r["collision_ci"]
+        print(f"  {name:<26} {r['runs']} runs, collisions {r['collisions']} [{lo:.2g}, {hi:.2g}],"
+              f" outer exits {r['outer_exits']}, arrival {r['arrival_mean']:.3f} s")  # fmt: skip
+    print(f"  arrival ratio {st['arrival_ratio']:.3f}")
+    if "drake_vehicle" in st:
+        d = st["drake_vehicle"]
+        ag = st.get("agreement_arrival") or {}
+        print(f"  Drake vehicle {d['runs']} runs, body collisions {d['body_collisions']}, arrival "
+              f"{d['arrival_mean']:.3f} s, KS p = {ag.get('ks_pvalue', float('nan')):.3g}")  # fmt: skip
+    if args.png:
+        plot_study(st, Path(args.png) / "robots.png")
+    if args.json:
+        from srhc_drake.outputs import write_text
+
+        write_text(args.json, json.dumps(public(st), indent=2, allow_nan=False) + "\n", "--json")
+    return 0

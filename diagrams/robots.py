@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 from srhc_drake.errors import InputError
 
-__all__ = ["ROBOTS", "Robot", "make_robot"]
+__all__ = ["ROBOTS", "Robot", "add_robot_arguments", "make_robot", "robot_from_args"]
 
 ROBOTS = ("point", "unicycle")
 
@@ -118,3 +118,27 @@ def make_robot(
         omega_max=d.omega_max if omega_max is None else float(omega_max),
     )
     return Robot("unicycle", scenario, scenario.inflated(params.footprint_margin), params)
+
+
+def add_robot_arguments(parser) -> None:
+    """``--robot`` and the unicycle's ``--look-ahead``, ``--body-radius``, ``--v-max``,
+    ``--omega-max`` (``srhc run``, ``srhc montecarlo``)."""
+    parser.add_argument(
+        "--robot", choices=ROBOTS, default="point", help="the vehicle (default point)"
+    )
+    parser.add_argument("--look-ahead", type=float, default=None, help="unicycle: ℓ [m]")
+    parser.add_argument("--body-radius", type=float, default=None, help="unicycle: r_b [m]")
+    parser.add_argument("--v-max", type=float, default=None, help="unicycle: |v| limit [m/s]")
+    parser.add_argument("--omega-max", type=float, default=None, help="unicycle: |ω| limit [rad/s]")
+
+
+def robot_from_args(scenario, args) -> Robot:
+    """:func:`make_robot` from the flags of :func:`add_robot_arguments`."""
+    return make_robot(
+        scenario,
+        args.robot,
+        look_ahead=args.look_ahead,
+        body_radius=args.body_radius,
+        v_max=args.v_max,
+        omega_max=args.omega_max,
+    )

@@ -49,7 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
-from diagrams.robots import ROBOTS, make_robot
+from diagrams.robots import add_robot_arguments, robot_from_args
 from srhc_drake.errors import InputError
 from srhc_drake.outputs import write_text
 from srhc_drake.variants import CONTROLLERS
@@ -70,13 +70,7 @@ def configure(parser) -> None:
     parser.add_argument(
         "--u-max", type=float, default=None, help="input bound ‖u‖ ≤ U (with --rate: the design)"
     )
-    parser.add_argument(
-        "--robot", choices=ROBOTS, default="point", help="the vehicle (default point)"
-    )
-    parser.add_argument("--look-ahead", type=float, default=None, help="unicycle: ℓ [m]")
-    parser.add_argument("--body-radius", type=float, default=None, help="unicycle: r_b [m]")
-    parser.add_argument("--v-max", type=float, default=None, help="unicycle: |v| limit [m/s]")
-    parser.add_argument("--omega-max", type=float, default=None, help="unicycle: |ω| limit [rad/s]")
+    add_robot_arguments(parser)
     parser.add_argument("--meshcat", action="store_true", help="live Meshcat view (localhost)")
     parser.add_argument("--json", default=None, help="also write the report to this path")
     parser.add_argument("--summary", action="store_true", help="print a short summary")
@@ -212,14 +206,7 @@ def run(args) -> int:
         raise InputError("--M", f"must be positive, got {args.M}")
     if args.t_max is not None and not (math.isfinite(args.t_max) and args.t_max > 0):
         raise InputError("--t-max", f"must be a positive number of seconds, got {args.t_max}")
-    robot = make_robot(
-        load_scenario(args.scenario),
-        args.robot,
-        look_ahead=args.look_ahead,
-        body_radius=args.body_radius,
-        v_max=args.v_max,
-        omega_max=args.omega_max,
-    )
+    robot = robot_from_args(load_scenario(args.scenario), args)
     scenario = robot.world
     rate = args.rate if args.rate is not None else (scenario.controller.rate_hz or None)
     u_max = args.u_max if args.u_max is not None else (scenario.controller.u_max or None)

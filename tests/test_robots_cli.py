@@ -66,3 +66,15 @@ def test_meshcat_draws_the_body_with_its_heading():
     np.testing.assert_allclose(X.rotation().matrix()[:, 0], [np.cos(th), 0, np.sin(th)], atol=1e-12)
     with pytest.raises(InputError):
         make_robot(sc, "tank")
+
+
+def test_montecarlo_robot_unicycle(tmp_path, capsys):
+    js = tmp_path / "mc.json"
+    rc = main(["montecarlo", "paper_fig2", "--robot", "unicycle", "--runs", "2", "--engine",
+               "drake", "--json", str(js)])  # fmt: skip
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert "Drake vehicle 2 runs" in out and "arrival ratio" in out
+    r = json.loads(js.read_text())
+    assert r["batch_vehicle"]["runs"] == 20 and r["drake_vehicle"]["runs"] == 2
+    assert r["batch_vehicle"]["collisions"] == 0 and r["drake_vehicle"]["body_collisions"] == 0
