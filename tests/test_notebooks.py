@@ -18,7 +18,7 @@ from notebook_runs import NOTEBOOKS, executed, missing_modules  # noqa: E402
 def test_notebooks_exist():
     names = {p.stem for p in NOTEBOOKS}
     assert {"exit_problem", "monte_carlo", "bounded_inputs", "paper_example"} <= names
-    assert "sampled_control" in names
+    assert "sampled_control" in names and "robots" in names
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
