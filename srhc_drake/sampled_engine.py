@@ -41,7 +41,7 @@ Per path the kernel also accumulates the *ledger* Σ_k sample_risk(x_k) (the per
 mean estimates a proven bound on P(collision) (docs/sampled_data.md §5), and the control energy
 Σ ½ ‖u_k‖²/s² Δ (exact for a held command; for an anisotropic a, ½ uᵀa⁻¹u).
 
-Random numbers: the engine's per-path streams (a path depends only on (seed, path index)).
+Random numbers: the per-path streams of :mod:`srhc_drake.rng` (a path depends only on (seed, path index)).
 """
 
 from __future__ import annotations
@@ -57,6 +57,7 @@ from numba import prange
 from srhc_drake import exit_problem as ep
 from srhc_drake import sampled_design as sd
 from srhc_drake.errors import InputError
+from srhc_drake.geometry import dist as _dist
 from srhc_drake.jit import kernel
 from srhc_drake.rng import normal, seed_state, uniform
 
@@ -147,14 +148,6 @@ def _ball_exit(x, x1, c, R, a, iso, s2, h):
                 var += (x[k] - c[k]) * a[k, m] * (x[m] - c[m])
         var /= r0 * r0
     return math.exp(-2.0 * y0 * y1 / (var * h)), y0 / (y0 + y1)
-
-
-@kernel(inline=True)
-def _dist(x, c):
-    s = 0.0
-    for k in range(x.shape[0]):
-        s += (x[k] - c[k]) ** 2
-    return math.sqrt(s)
 
 
 #: bridge refinement: a piece whose crossing probability (not certain) exceeds P_REFINE is
