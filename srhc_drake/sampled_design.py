@@ -22,9 +22,11 @@ bound into a :class:`SampledDesign` whose every number is derived in ``docs/samp
   Bachelier–Lévy formula), for the workspace boundary Doob's maximal inequality on
   exp(θ‖W‖²/2) (:func:`ball_exit_bound`);
 * the per-run bound is the union over the at most K = ⌈t_max/Δ⌉ periods of a run:
-  ``risk_bound = min(1, K · step_risk)``. It bounds P(collision and no sample lost), where a
-  sample is *lost* when it lies outside the active recovery ball; ``lost`` is reported beside it
-  by the studies (measured, with its Clopper–Pearson interval). :func:`sample_risk` is the
+  ``risk_bound = min(1, K · step_risk)``. It bounds P(collision and every sample covered), where
+  a sample is *covered* when it keeps ``buffer`` from every obstacle and ``buffer_workspace``
+  from the workspace boundary (every sample in a recovery ball is); the runs with an uncovered
+  sample (``uncovered``) and those with a sample outside its recovery ball (``lost``) are reported
+  beside it by the studies (measured, with their Clopper–Pearson intervals). :func:`sample_risk` is the
   per-period bound at a sample's actual distances; its sum over a run's samples (the *ledger*)
   has an expectation that bounds P(collision) with no condition (docs/sampled_data.md §5).
 
@@ -307,7 +309,7 @@ class SampledDesign:
     M: the bounded law's penalty per domain (sup‖u_M‖ ≤ u_max). plan: the domains (planned in the
     inflated world). step_risk: proven bound on P(collision within one period) from any sample in a
     recovery ball. risk_bound: min(1, periods · step_risk), the proven per-run bound on
-    P(collision and no sample lost). periods: K = ⌈t_max/Δ⌉. t_max: the run's time limit.
+    P(collision and every sample covered). periods: K = ⌈t_max/Δ⌉. t_max: the run's time limit.
     outer_exit: the bounded law's exact continuous-time probability of leaving each domain through
     its outer sphere from its entry point (Section VI; a recovery, not a collision).
     risk_target: the per-run bound asked for; feasible: whether the design meets it.
@@ -578,8 +580,9 @@ def recovery_domain(design, index: int, x):
 
     Returns the recovery annulus ``Domain(center_i, R_i + shell, eps_i)`` — same centre and
     target, outer sphere moved out by the shell; it keeps ``design.buffer`` from every obstacle —
-    when x lies in its closed ball, else ``None`` (the sample is *lost*: outside every certified
-    ball; the command stays the recovery command, and the studies count the run as lost). While
+    when x lies in its closed ball, else ``None`` (the sample is *lost*: outside its recovery
+    ball; the command stays the recovery command, and the studies count the run as lost; it is
+    still covered by the proof while it keeps the buffer from the obstacles). While
     the sample is in the shell the command is the continuation of the domain's law at its outer
     sphere (:func:`command`), the strongest pull toward the centre within u_max; back inside
     ‖x − x_i‖ ≤ R_i the domain's own law applies again (no replanning, the domain sequence of
