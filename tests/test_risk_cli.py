@@ -62,3 +62,14 @@ def test_bad_rate_input_is_one_line_and_status_2(argv, field, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and field in err[0]
+
+
+def test_scenario_rate_selects_the_sampled_study(tmp_path):
+    """controller.rate_hz / u_max in the YAML: montecarlo runs the sampled study without flags."""
+    p = tmp_path / "rated.yaml"
+    p.write_text(SMALL_SCENE.replace("controller: {variant: exact, M: 2.0}",
+                                     "controller: {variant: exact, M: 2.0, rate_hz: 50.0, u_max: 4.0}"))  # fmt: skip
+    out = tmp_path / "mc.json"
+    main(["montecarlo", str(p), "--runs", "50", "--json", str(out)])
+    doc = json.loads(out.read_text())
+    assert doc["rate_hz"] == 50.0 and doc["u_max"] == 4.0
