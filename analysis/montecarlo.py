@@ -180,7 +180,7 @@ def _string_columns(strings, scenario, keys: dict) -> dict:
     }
 
 
-def _derive(cols: dict, P: int, domains, variant: str, M, tables) -> dict:
+def _derive(cols: dict, P: int, domains, variant: str, M, tables, q=0.0, s=None) -> dict:
     """Add the theory columns: per segment (not timed out) the theory cost and the exact-law cost
     at the entry state (:func:`_theory`), for ``bounded`` the outer-exit probability at the entry;
     per run Σ theory, Σ exact cost (summed domain by domain, in segment order), the number of outer
@@ -197,25 +197,25 @@ def _derive(cols: dict, P: int, domains, variant: str, M, tables) -> dict:
         done = m & (sexit != 2)
         if done.any():
             th, ex = _theory(
-                variant, M, sx[done], d.center, d.eps, d.R, tables[i] if tables else None
+                variant, M, sx[done], d.center, d.eps, d.R, tables[i] if tables else None, q, s
             )
             th_all[done], ex_all[done] = th, ex
             np.add.at(run_theory, srun[done], th)
             np.add.at(run_exact, srun[done], ex)
         if variant == "bounded":
-            p_all[m] = ep.bounded_outer_exit_probability(sx[m], d.center, d.eps, d.R, M)
+            p_all[m] = ep.bounded_outer_exit_probability(sx[m], d.center, d.eps, d.R, M, q=q, s=s)
     geo = cols.get("seg_geometry")
     if geo is not None and variant != "numerical":
         n = sx.shape[1]
         for j in np.nonzero(sd < 0)[0]:  # segments of recovery domains: their own (center, ε, R)
             c, e, r = geo[j, :n], float(geo[j, n]), float(geo[j, n + 1])
             if sexit[j] != 2:
-                th, ex = _theory(variant, M, sx[j : j + 1], c, e, r)
+                th, ex = _theory(variant, M, sx[j : j + 1], c, e, r, q=q, s=s)
                 th_all[j], ex_all[j] = th[0], ex[0]
                 run_theory[srun[j]] += th[0]
                 run_exact[srun[j]] += ex[0]
             if variant == "bounded":
-                p_all[j] = ep.bounded_outer_exit_probability(sx[j : j + 1], c, e, r, M)[0]
+                p_all[j] = ep.bounded_outer_exit_probability(sx[j : j + 1], c, e, r, M, q=q, s=s)[0]
     cols.update(
         seg_theory=th_all,
         seg_exact=ex_all,
@@ -303,8 +303,19 @@ def variants_for(scenario) -> list[str]:
     return out
 
 
-def _theory(variant: str, M, x, center, eps, R, table=None):
-    """(theory cost at the entry states, cost of the exact law) for one domain's segments."""
+def _theory(variant: str, M, x, center, eps, R, table=None, q=0.0, s=None):
+    """(theory cost at the entry states, cost of the exact law) for one domain's segments; with a
+    time penalty q > 0 the costs are J* = −log ψ of the time-penalised laws (their Monte Carlo
+    counterpart is E[qτ + energy], docs/time_penalty.md)."""
+    if q > 0:
+        exact = ep.cost_to_go(x, center, eps, R, variant="exact", q=q, s=s)
+        if variant == "exact":
+            return exact, exact
+        if variant == "bounded":
+            return ep.cost_to_go(x, center, eps, R, variant="bounded", M=M, q=q, s=s), exact
+        if variant == "numerical" and table is not None:
+            return -np.asarray(table.log_g(x), float), exact
+        return np.full(len(x), math.nan), exact
     exact = ep.cost_to_go(x, center, eps, R, variant="exact")
     if variant == "exact":
         return exact, exact
@@ -331,15 +342,18 @@ def bounded_theory(scenario, domains, M: float) -> dict:
     """Per-domain outer-exit probability range, mission failure interval and input bound for M."""
     rmin, rmax = _entry_radius_range(scenario, domains)
     s = scenario.isotropic_scale()
+    q = float(getattr(scenario.controller, "time_penalty", 0.0))  # the time-penalised ψ_M
     pmin, pmax, ub = [], [], []
     for d, a, b in zip(domains, rmin, rmax):
         ctr = np.asarray(d.center, float)
         e1 = np.zeros_like(ctr)
         e1[0] = 1.0
         ra, rb = min(max(a, d.eps), d.R), min(max(b, d.eps), d.R)
-        pmin.append(float(ep.bounded_outer_exit_probability(ctr + ra * e1, ctr, d.eps, d.R, M)))
-        pmax.append(float(ep.bounded_outer_exit_probability(ctr + rb * e1, ctr, d.eps, d.R, M)))
-        ub.append(ep.bounded_input_bound(d.eps, d.R, int(scenario.n), s=s, M=M))
+        pa = ep.bounded_outer_exit_probability(ctr + ra * e1, ctr, d.eps, d.R, M, q=q, s=s)
+        pb = ep.bounded_outer_exit_probability(ctr + rb * e1, ctr, d.eps, d.R, M, q=q, s=s)
+        pmin.append(float(min(pa, pb)))  # p_out grows with r for q = 0; with q take both ends
+        pmax.append(float(max(pa, pb)))
+        ub.append(ep.bounded_input_bound(d.eps, d.R, int(scenario.n), s=s, M=M, q=q))
     return {
         "M": float(M),
         "p_out_min": pmin,
@@ -366,7 +380,16 @@ def _numerical_tables(scenario, domains):
     grid = dict(n_r=scenario.controller.grid_r, n_theta=scenario.controller.grid_theta)
     sig = scenario.sigma_matrix()
     return [
-        ne.solve_annulus_exit_problem(d.center, d.eps, d.R, drift, sig, **grid) for d in domains
+        ne.solve_annulus_exit_problem(
+            d.center,
+            d.eps,
+            d.R,
+            drift,
+            sig,
+            **grid,
+            time_penalty=float(getattr(scenario.controller, "time_penalty", 0.0)),
+        )  # fmt: skip
+        for d in domains
     ]
 
 
@@ -561,7 +584,9 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
             if ctx.verdicts:
                 tally(ms, i)
         cols = _string_columns(strings, scenario, _domain_key(ctx.domains))
-    _derive(cols, count, ctx.domains, ctx.variant, ctx.M, ctx.tables)
+    q = float(getattr(ctx.scenario.controller, "time_penalty", 0.0))
+    s = ctx.scenario.isotropic_scale() if q > 0 else None
+    _derive(cols, count, ctx.domains, ctx.variant, ctx.M, ctx.tables, q, s)
     n = int(scenario.n)
     cols.update(
         first=np.int64(first),
@@ -907,6 +932,7 @@ class StudyAssembler:
         scenario, domains, variant, M, runs = (
             ctx.scenario, ctx.domains, ctx.variant, ctx.M, ctx.runs
         )  # fmt: skip
+        q = float(getattr(scenario.controller, "time_penalty", 0.0))
         if self.done_runs != runs:
             raise InputError(
                 "chunks",
@@ -954,6 +980,8 @@ class StudyAssembler:
                 g = self._domain(i)
                 th, ex, en = g["theory"], g["exact"], g["energy"]
                 cost = en + (M * g["outer"] if variant == "bounded" else 0.0)
+                if q > 0:  # the running cost of the time-penalised law
+                    cost = cost + q * g["dwell"]
                 diff = summary(cost - th)
                 mean_cost, mean_th, mean_ex = _fsum_mean(cost), _fsum_mean(th), _fsum_mean(ex)
                 s_en, s_th = summary(en), summary(th)
@@ -984,11 +1012,14 @@ class StudyAssembler:
 
         # run-level Fleming comparison: Σ over the run's segments of cost vs Σ theory, goal runs
         cost_run = A["energy"] + (M * A["run_outer"] if variant == "bounded" else 0.0)
+        if q > 0:
+            cost_run = cost_run + q * A["t_end"]
         full = goal if variant != "bounded" else (term != TIMEOUT)
         full = full & np.isfinite(A["run_theory"])  # recovery domains carry their own theory
         run_theory, run_exact = A["run_theory"], A["run_exact"]
         diff = summary((cost_run - run_theory)[full])
-        dex = summary((A["energy"] - run_exact)[full])
+        cost_exact = A["energy"] + q * A["t_end"] if q > 0 else A["energy"]
+        dex = summary((cost_exact - run_exact)[full])
         ratio_den = _fsum_mean(run_theory[full])
         cost_mean = _fsum_mean(cost_run[full])
         fleming = {

@@ -41,6 +41,7 @@ from pathlib import Path
 from srhc_drake import variants
 from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
+from srhc_drake.variants import check_time_penalty_law
 
 CONTROLLERS = (*variants.CONTROLLERS, "all")
 
@@ -69,6 +70,14 @@ def configure(parser) -> None:
         "--M",
         default=None,
         help="penalty of the bounded variant; a comma list sweeps it (default: the scenario's M)",
+    )
+    parser.add_argument(
+        "--time-penalty",
+        type=float,
+        default=None,
+        metavar="Q",
+        help="running cost q ≥ 0 per second of the time-penalised law (default: the scenario's); "
+        "the paper's law has none and is left out of 'all'",
     )
     parser.add_argument("--chunk", type=int, default=2000, help="paths per batch-engine call")
     parser.add_argument("--json", metavar="PATH", help="write the results as JSON")
@@ -285,6 +294,8 @@ def run(args) -> int:
     if distributed and args.engine != "batch":
         raise InputError("--scheduler", "distributed studies use the batch engine")
     scenario = load_scenario(args.scenario)
+    if args.time_penalty is not None:
+        scenario = scenario.with_time_penalty(args.time_penalty, "--time-penalty")
     from srhc_drake.sensing import refuse_sensing
 
     refuse_sensing(scenario, "srhc montecarlo")
@@ -292,12 +303,21 @@ def run(args) -> int:
         return _run_robot(args, scenario)
     rate, u_max = rate_settings(args, scenario)
     if rate is not None:
+        if scenario.controller.time_penalty > 0:
+            raise InputError(
+                "--time-penalty",
+                "the sampled-data design does not take a time penalty yet (docs/time_penalty.md)",
+            )
         if args.engine != "batch" or args.out or distributed or args.plan:
             raise InputError(
                 "--rate", "the sampled-data study runs the batch engine, in one process"
             )
         return _run_sampled(args, scenario, rate, u_max)
     variants = _controllers(args.controller, scenario)
+    if scenario.controller.time_penalty > 0 and "paper" in variants:
+        if args.controller is not None and "all" not in str(args.controller):
+            check_time_penalty_law("paper", scenario.controller.time_penalty, "--time-penalty")
+        variants = [v for v in variants if v != "paper"]
     Ms = _penalties(args.M, scenario)
     L.check_memory(
         "--chunk", L.CHUNK_BYTES_PER_SEGMENT * min(args.chunk, args.runs) * 64,

@@ -21,6 +21,10 @@ Every check simulates one annulus domain D = {ε < ‖x − c‖ < R} (ε = 0.25
   the difference).
 * **bounded inputs** (Section VI) — the frequency of outer exits with u_M against
   ``exit_problem.bounded_outer_exit_probability`` = e^(−M)(1 − g)/g_M, for M = 2 and M = 5.
+* **time penalty** (docs/time_penalty.md) — for n = 2, 3 and q = 1, 10 the law u = a∇log ψ,
+  (L − q)ψ = 0: no outer exit in ≥ 10⁴ paths, E[qτ + ∫½uᵀa⁻¹u dt] = −log ψ(x0) (3 SE and 2 %),
+  E[τ] = −∂_q log ψ(x0), and the bounded ψ_M = ψ_in + e^(−M)ψ_out (M = 2): outer-exit frequency
+  against e^(−M)ψ_out/ψ_M.
 
 Each check returns rows ``{"check", "theory", "estimate", "se", "holds", "n_paths", "detail"}``;
 ``holds`` is |estimate − theory| ≤ 3·SE (or the exact count for the outer exits), ``None`` where
@@ -213,6 +217,91 @@ def check_bounded(Ms=(2.0, 5.0), r0: float = 1.0, *, n_paths=10_000, seed=0) -> 
     return rows
 
 
+REL_TOL = 0.02  # the generalised Fleming identity per domain within 2 % (issue 17)
+TIME_PENALTIES = (1.0, 10.0)
+M_PENALISED = 2.0
+
+
+def check_time_penalty(qs=TIME_PENALTIES, ns=(2, 3), r0: float = 1.0, *, n_paths=10_000, seed=0):
+    """The time-penalised law u = a∇log ψ, (L − q)ψ = 0 (docs/time_penalty.md), for n = 2, 3 and
+    each q: zero outer exits in ≥ 10⁴ paths; the generalised Fleming identity
+    E[qτ + ∫½uᵀa⁻¹u dt] = −log ψ(x0) (within 3 SE and 2 %); the mean exit time of the h-transform
+    with killing, E_h[τ] = −∂_q log ψ(x0) (closed form, ``exit_problem.mean_exit_time``); and the
+    bounded version ψ_M = ψ_in + e^(−M) ψ_out: its outer-exit frequency against
+    e^(−M) ψ_out(x0)/ψ_M(x0), its input bound in the detail."""
+    rows = []
+    for n in ns:
+        c, x0 = _start(n, r0)
+        dom = [make_domain(c, R, EPS)]
+        for j, q in enumerate(qs):
+            n_outer = max(n_paths, 10_000)
+            res = simulate_batch(
+                dom, x0, n_paths=n_outer, seed=seed + 41 + 10 * n + j, variant="exact",
+                t_max=T_MAX, time_penalty=q,
+            )  # fmt: skip
+            rows.append(
+                _row(
+                    f"outer exits, exact law q={q:g}, n={n}, r0={r0:g}",
+                    0.0,
+                    float(res.outer.sum()),
+                    None,
+                    n_outer,
+                    holds=bool(res.outer.sum() == 0 and n_outer >= 10_000),
+                    timeouts=int(res.timeout.sum()),
+                )  # fmt: skip
+            )
+            J = float(ep.cost_to_go(x0, c, EPS, R, q=q, s=1.0))
+            cost = q * res.seg_t_exit[:, 0] + res.seg_energy[:, 0]
+            cv = cost + res.seg_martingale[:, 0]
+            m, se = float(cost.mean()), float(cost.std(ddof=1) / math.sqrt(cost.size))
+            rel = (m - J) / J
+            rows.append(
+                _row(
+                    f"E[q tau + energy] = -log psi(x0), q={q:g}, n={n}, r0={r0:g}",
+                    J,
+                    m,
+                    se,
+                    cost.size,
+                    holds=bool(abs(m - J) <= Z * se and abs(rel) <= REL_TOL),
+                    relative_error=rel,
+                    relative_tolerance=REL_TOL,
+                    control_variate_estimate=float(cv.mean()),
+                    control_variate_se=float(cv.std(ddof=1) / math.sqrt(cv.size)),
+                    control_variate_relative_error=float(cv.mean() / J - 1),
+                    energy=float(res.seg_energy[:, 0].mean()),
+                )  # fmt: skip
+            )
+            t = res.t_end[res.goal]
+            rows.append(
+                _row(
+                    f"E[exit time] = -d/dq log psi(x0), q={q:g}, n={n}, r0={r0:g}",
+                    float(ep.mean_exit_time(x0, c, EPS, R, q=q, s=1.0)),
+                    float(t.mean()),
+                    float(t.std(ddof=1) / math.sqrt(t.size)),
+                    t.size,
+                )  # fmt: skip
+            )
+            M = M_PENALISED
+            bres = simulate_batch(
+                dom, x0, n_paths=n_paths, seed=seed + 61 + 10 * n + j, variant="bounded", M=M,
+                t_max=T_MAX, time_penalty=q,
+            )  # fmt: skip
+            p = float(np.mean(bres.outer))
+            th = float(ep.bounded_outer_exit_probability(x0, c, EPS, R, M, q=q, s=1.0))
+            rows.append(
+                _row(
+                    f"P[outer exit], bounded M={M:g} q={q:g}, n={n}, r0={r0:g}",
+                    th,
+                    p,
+                    math.sqrt(max(p * (1 - p), 1.0 / n_paths) / n_paths),
+                    n_paths,
+                    input_bound=ep.bounded_input_bound(EPS, R, n, s=1.0, M=M, q=q),
+                    timeouts=int(bres.timeout.sum()),
+                )  # fmt: skip
+            )
+    return rows
+
+
 def run_all(*, n_paths: int = 10_000, seed: int = 0) -> dict:
     """Every check; returns {"rows": [...], "all_hold", "checks" (rows with a theory value, i.e.
     that can fail), "held", "measured_only" (rows reported beside them without a theory value),
@@ -223,6 +312,7 @@ def run_all(*, n_paths: int = 10_000, seed: int = 0) -> dict:
     rows += check_hitting_probability(3, n_paths=n_paths, seed=seed)
     rows += check_controlled(n_paths=n_paths, seed=seed)
     rows += check_bounded(n_paths=n_paths, seed=seed)
+    rows += check_time_penalty(n_paths=n_paths, seed=seed)
     checked = [r for r in rows if r["holds"] is not None]
     all_hold = all(r["holds"] for r in checked)
     return {

@@ -52,7 +52,7 @@ import numpy as np
 from diagrams.robots import add_robot_arguments, robot_from_args
 from srhc_drake.errors import InputError
 from srhc_drake.outputs import write_text
-from srhc_drake.variants import CONTROLLERS
+from srhc_drake.variants import CONTROLLERS, check_time_penalty_law
 
 VARIANTS = CONTROLLERS
 
@@ -63,6 +63,13 @@ def configure(parser) -> None:
     parser.add_argument("--out", default="out/run", help="output directory (default out/run)")
     parser.add_argument("--controller", choices=VARIANTS, default=None, help="controller variant")
     parser.add_argument("--M", type=float, default=None, help="penalty M of the bounded variant")
+    parser.add_argument(
+        "--time-penalty",
+        type=float,
+        default=None,
+        metavar="Q",
+        help="running cost q ≥ 0 per second of the time-penalised law (default: the scenario's)",
+    )
     parser.add_argument("--t-max", type=float, default=None, help="time limit [s]")
     parser.add_argument(
         "--rate", type=float, default=None, help="control rate [Hz] (zero-order hold)"
@@ -206,7 +213,10 @@ def run(args) -> int:
         raise InputError("--M", f"must be positive, got {args.M}")
     if args.t_max is not None and not (math.isfinite(args.t_max) and args.t_max > 0):
         raise InputError("--t-max", f"must be a positive number of seconds, got {args.t_max}")
-    robot = robot_from_args(load_scenario(args.scenario), args)
+    world = load_scenario(args.scenario)
+    if args.time_penalty is not None:
+        world = world.with_time_penalty(args.time_penalty, "--time-penalty")
+    robot = robot_from_args(world, args)
     scenario = robot.world
     rate = args.rate if args.rate is not None else (scenario.controller.rate_hz or None)
     u_max = args.u_max if args.u_max is not None else (scenario.controller.u_max or None)
@@ -219,8 +229,14 @@ def run(args) -> int:
         from srhc_drake.sensing import refuse_sensing
 
         refuse_sensing(scenario, "a run at a control rate (the sampled-data design)")
+        if scenario.controller.time_penalty > 0:
+            raise InputError(
+                "--time-penalty",
+                "the sampled-data design does not take a time penalty yet (docs/time_penalty.md)",
+            )
         return _run_sampled(args, robot, rate, robot.input_bound(u_max))
     variant = scenario.check_controller(args.controller)
+    check_time_penalty_law(variant, scenario.controller.time_penalty, "--time-penalty")
     out = Path(args.out)
     meshcat = Meshcat(MeshcatParams(host="localhost"))
     if args.meshcat:

@@ -50,6 +50,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("analysis.bench_cli", "run every benchmark and write a table"),
     "baselines": ("analysis.baselines_cli", "exit-time controller vs tracking and MILP baselines"),
     "sensing": ("analysis.sensing_cli", "Monte Carlo study of a scene with unknown obstacles"),
+    "tradeoff": ("analysis.tradeoff_cli", "energy vs arrival time of the time-penalised law"),
 }
 
 

@@ -110,7 +110,13 @@ from srhc_drake.checks import integer, positive
 from srhc_drake.engine_kernels import _LANES, _run_batch, _run_batch3
 from srhc_drake.errors import InputError
 from srhc_drake.geometry import Domain
-from srhc_drake.variants import ENGINE_VARIANTS, NONE, NUMERICAL, isotropic_variance
+from srhc_drake.variants import (
+    ENGINE_VARIANTS,
+    NONE,
+    NUMERICAL,
+    check_time_penalty_law,
+    isotropic_variance,
+)
 
 __all__ = [
     "BatchResult",
@@ -201,7 +207,7 @@ def _drift(drift, n):
     return np.ascontiguousarray(A), c, bool(np.any(A) or np.any(c))
 
 
-def _numerical_tables(tables, centers, R, eps, drift_fn, sig, grid):
+def _numerical_tables(tables, centers, R, eps, drift_fn, sig, grid, q=0.0):
     try:
         from srhc_drake import numerical_exit as ne
     except ImportError:  # pragma: no cover
@@ -213,7 +219,14 @@ def _numerical_tables(tables, centers, R, eps, drift_fn, sig, grid):
         n_r, n_theta = grid if grid is not None else (ne.DEFAULT_N_R, ne.DEFAULT_N_THETA)
         tables = [
             ne.solve_annulus_exit_problem(
-                centers[k], eps[k], R[k], drift_fn, sig, n_r=n_r, n_theta=n_theta
+                centers[k],
+                eps[k],
+                R[k],
+                drift_fn,
+                sig,
+                n_r=n_r,
+                n_theta=n_theta,
+                time_penalty=q,
             )
             for k in range(D)
         ]
@@ -226,6 +239,8 @@ def _numerical_tables(tables, centers, R, eps, drift_fn, sig, grid):
             raise InputError(f"tables[{k}]", "was solved for another domain")
         if t.a_constant is None:
             raise InputError(f"tables[{k}]", "the engine needs a table with a constant σ")
+        if getattr(t, "time_penalty", 0.0) != q:
+            raise InputError(f"tables[{k}]", f"was solved for another time penalty (q = {q})")
     shapes = {a[1].shape for a in args}
     if len(shapes) != 1:
         raise InputError("tables", "all tables must use the same grid (n_r, n_theta)")
@@ -256,6 +271,7 @@ def simulate_batch(
     grid: tuple[int, int] | None = None,
     step: StepControl | None = None,
     kernel: str = "auto",
+    time_penalty: float = 0.0,
 ) -> BatchResult:
     """Simulate ``n_paths`` runs of the switched closed-loop SDE from ``x0`` over ``domains``.
 
@@ -276,6 +292,9 @@ def simulate_batch(
     tables : for ``numerical``, one ``NumericalExitSolution`` per domain (solved here when None,
         on ``grid`` = (n_r, n_theta)).
     step : :class:`StepControl` constants.
+    time_penalty : the running cost q ≥ 0 of the time-penalised law (``exact``, ``bounded``,
+        ``numerical``): u = a ∇log ψ with (L − q)ψ = 0 (``exit_problem.penalised_table``, one law
+        table per domain; ``numerical_exit`` with ``time_penalty``); 0 is today's law, bit for bit.
     kernel : ``auto`` (the scalar kernel for n = 2, 3 with a = s² I, a square σ and a closed-form
         law or none; the general one otherwise) or ``general`` (always the general one; the two
         give the same paths bit for bit, a check of the scalar one).
@@ -310,13 +329,20 @@ def simulate_batch(
     if code in (ep.EXACT, ep.PAPER, ep.BOUNDED) and not iso:
         raise InputError("sigma", f"the {variant!r} law needs σσᵀ = s²·I; use 'numerical'")
     A, bc, has_drift = _drift(drift, n)
+    q = ep.check_time_penalty(time_penalty)
+    check_time_penalty_law(variant, q, "time_penalty")
+    qon = q > 0 and code in (ep.EXACT, ep.BOUNDED)
+    if qon:
+        qtab = ep.penalised_tables(eps, R, n, s2, q, Mv if code == ep.BOUNDED else None)
+    else:
+        qtab = np.zeros((1, ep.QT_HEAD))
     if code == NUMERICAL:
 
         def drift_fn(X):
             return X @ A.T + bc
 
         nparams, nell, na = _numerical_tables(
-            tables, centers, R, eps, drift_fn if has_drift else None, sig, grid
+            tables, centers, R, eps, drift_fn if has_drift else None, sig, grid, q
         )
     else:
         nparams = np.zeros((1, 13))
@@ -381,7 +407,7 @@ def simulate_batch(
         block = max(_LANES, min(256, -(-P // (4 * numba.get_num_threads()))))
         _run_batch3(
             np.int64(first_path), np.int64(P), np.int64(block), np.uint64(seed), np.int64(n), pad(x0), pad(centers),
-            eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, pad(bc), has_drift, t_max,
+            eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, pad(bc), has_drift, qon, qtab, t_max,
             dt_max, float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
             code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),
             do_clear, pad(oc), orad, pad(wc), float(wr),
@@ -391,7 +417,7 @@ def simulate_batch(
     else:
         _run_batch(
             np.int64(first_path), np.int64(P), np.uint64(seed), x0, centers, eps, R, np.int64(code),
-            float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, nparams, nell, na, t_max, dt_max,
+            float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, qon, qtab, nparams, nell, na, t_max, dt_max,
             float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
             code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
             wc, float(wr),
@@ -422,6 +448,7 @@ def simulate_batch(
         wall_seconds=wall,
         meta={
             "M": Mv,
+            "time_penalty": q,
             "t_max": t_max,
             "dt_max": dt_max,
             "threads": numba.get_num_threads(),
@@ -434,8 +461,8 @@ def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | No
     """:func:`simulate_batch` with everything taken from a Scenario and a Plan.
 
     Uses ``plan.domains`` (or ``plan`` itself if it is a sequence of domains), the scenario's start,
-    drift b = A x + c, σ, controller variant (checked by ``Scenario.check_controller``) and penalty
-    M, ``simulation.t_max`` / ``dt_max``, the numerical grid, and its obstacles and workspace for
+    drift b = A x + c, σ, controller variant (checked by ``Scenario.check_controller``), penalty
+    M and time penalty q (``controller.time_penalty``), ``simulation.t_max`` / ``dt_max``, the numerical grid, and its obstacles and workspace for
     the clearance. Keyword arguments override these.
     """
     variant = scenario.check_controller(variant)
@@ -450,6 +477,7 @@ def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | No
         obstacles=(scenario.obstacle_centers, scenario.obstacle_radii),
         workspace=(scenario.workspace_center, scenario.workspace.radius),
         grid=(scenario.controller.grid_r, scenario.controller.grid_theta),
+        time_penalty=float(getattr(scenario.controller, "time_penalty", 0.0)),
     )
     opts.update(kw)
     x0 = opts.pop("x0", scenario.start_array)

@@ -52,13 +52,14 @@ def _law_numerical(x, u, k, ainv, nparams, nell, na):
 
 
 @kernel(inline=True)
-def _law(x, u, cb, r, r2, R, variant, kappa, lam, s2):
+def _law(x, u, cb, r, r2, R, variant, kappa, lam, s2, qon, qtab, k, eps):
     """Write the closed-form u_k(x) into u; return the energy rate ½ uᵀ a⁻¹ u (NaN outside).
 
     u = s² w (x − c) with w = (1/r) d log g/dr from ``exit_problem.radial_w_sq`` (r and r² given,
     κ and λ from ``exit_problem.law_offset`` / ``law_log_offset`` of the domain; equal to rounding
     to ``radial_w``, the kernel behind ``control_row``, the law of the Drake controller), rate
-    ½ s² (w r)²; u = 0 at the
+    ½ s² (w r)²; with a time penalty (``qon``) w = ``exit_problem.penalised_w`` of row k of the
+    law tables ``qtab``; u = 0 at the
     centre and for ``none``. (Only per-path buffers and scalars are passed: shared arrays would
     have their reference counts updated atomically at every call, contended between threads.)
     """
@@ -71,7 +72,10 @@ def _law(x, u, cb, r, r2, R, variant, kappa, lam, s2):
         for j in range(n):
             u[j] = math.nan
         return math.nan
-    w = ep.radial_w_sq(r, r2, R, n, variant, kappa, lam)
+    if qon:  # time penalty q > 0: the law table of domain k (exit_problem.penalised_w)
+        w = ep.penalised_w(r, eps, R, qtab, k)
+    else:
+        w = ep.radial_w_sq(r, r2, R, n, variant, kappa, lam)
     scale = s2 * w
     for j in range(n):
         u[j] = scale * (x[j] - cb[j])
@@ -80,18 +84,21 @@ def _law(x, u, cb, r, r2, R, variant, kappa, lam, s2):
 
 
 @kernel(inline=True)
-def _domain_constants(eps, R, n, variant, M, floor):
+def _domain_constants(eps, R, n, variant, M, floor, qon, qtab, k):
     """Per-domain constants of the step loop: κ = ``exit_problem.law_offset``, λ =
     ``exit_problem.law_log_offset``, the floor
     δ = floor·ε of the distances, and the floor of the outer distance, min(δ, d*) for ``bounded``
     with d* = e^(−M)/|g'(R)| (g' of the exact g, ``exit_problem.radial_terms`` at r = R; module
-    docstring), δ otherwise."""
+    docstring; |ψ′_in(R)| from the law table with a time penalty), δ otherwise."""
     kappa = ep.law_offset(eps, R, n, variant, M)
     lam = ep.law_log_offset(R, n, variant, kappa)
     delta = floor * eps
     dlo = delta
     if variant == ep.BOUNDED:
-        gp = -ep.radial_terms(R, eps, R, n, ep.EXACT, 0.0)[3]
+        if qon:  # |ψ′_in(R)| of the time-penalised law, from its table
+            gp = qtab[k, ep.QT_DPSI_R]
+        else:
+            gp = -ep.radial_terms(R, eps, R, n, ep.EXACT, 0.0)[3]
         dstar = math.exp(-M) / gp
         if dstar < dlo:
             dlo = dstar
@@ -111,7 +118,7 @@ def _below_exp(U, x):
 @kernel
 def _run_path(
     gidx, row, seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv, A, bc,
-    has_drift, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
+    has_drift, qon, qtab, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
     max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
     term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
 ):  # fmt: skip
@@ -164,7 +171,7 @@ def _run_path(
                 cb[j] = centers[k, j]
             eps = epss[k]
             R = Rs[k]
-            kappa, lam, delta, dlo = _domain_constants(eps, R, n, variant, M, floor)
+            kappa, lam, delta, dlo = _domain_constants(eps, R, n, variant, M, floor, qon, qtab, k)
             s_dom[row, seg] = k
             s_t0[row, seg] = t
             for j in range(n):
@@ -187,7 +194,7 @@ def _run_path(
             if variant == NUMERICAL:
                 rate0 = _law_numerical(x, u, k, ainv, nparams, nell, na)
             else:
-                rate0 = _law(x, u, cb, r, r2, R, variant, kappa, lam, s2)
+                rate0 = _law(x, u, cb, r, r2, R, variant, kappa, lam, s2, qon, qtab, k, eps)
             rc = r
         r = rc
         din = r - eps
@@ -248,7 +255,7 @@ def _run_path(
                 if variant == NUMERICAL:
                     _law_numerical(x1, up, k, ainv, nparams, nell, na)
                 else:
-                    _law(x1, up, cb, rp, rp2, R, variant, kappa, lam, s2)
+                    _law(x1, up, cb, rp, rp2, R, variant, kappa, lam, s2, qon, qtab, k, eps)
                 for i in range(n):
                     v = up[i]
                     if has_drift:
@@ -292,7 +299,9 @@ def _run_path(
                 if variant == NUMERICAL:
                     rate1 = _law_numerical(x1, u, k, ainv, nparams, nell, na)
                 else:
-                    rate1 = _law(x1, u, cb, rho, rho * rho, R, variant, kappa, lam, s2)
+                    rate1 = _law(
+                        x1, u, cb, rho, rho * rho, R, variant, kappa, lam, s2, qon, qtab, k, eps
+                    )
                 if rate1 != rate1:  # undefined on the sphere: left-point rule
                     rate1 = rate0
                 if hit == EXIT_INNER:  # left-point rule into the ε-sphere (module docstring)
@@ -322,7 +331,7 @@ def _run_path(
         if variant == NUMERICAL:
             rate1 = _law_numerical(x1, u, k, ainv, nparams, nell, na)
         else:
-            rate1 = _law(x1, u, cb, r1, r12, R, variant, kappa, lam, s2)
+            rate1 = _law(x1, u, cb, r1, r12, R, variant, kappa, lam, s2, qon, qtab, k, eps)
         energy += 0.5 * h * (rate0 + rate1)
         rate0 = rate1
         t = t_max if last else t + h
@@ -353,14 +362,14 @@ def _run_path(
 @kernel(parallel=True)
 def _run_batch(
     first, n_paths, seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv, A, bc,
-    has_drift, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
+    has_drift, qon, qtab, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
     max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
     term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
 ):  # fmt: skip
     for i in prange(n_paths):
         _run_path(
             first + np.int64(i), np.int64(i), seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv,
-            A, bc, has_drift, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor,
+            A, bc, has_drift, qon, qtab, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor,
             repel, heun, max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
             term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
         )  # fmt: skip
@@ -368,13 +377,16 @@ def _run_batch(
 
 # ------------------------------------------------ the kernel, scalar form for n = 2, 3
 @kernel(inline=True)
-def _law3(x0, x1, x2, c0, c1, c2, r, r2, R, n, variant, kappa, lam, s2):
+def _law3(x0, x1, x2, c0, c1, c2, r, r2, R, n, variant, kappa, lam, s2, qon, qtab, k, eps):
     """:func:`_law` on scalar coordinates (x2 = c2 = 0 in 2-D): (u0, u1, u2, rate)."""
     if variant == NONE or r == 0.0:
         return 0.0, 0.0, 0.0, 0.0
     if r >= R and not (variant == ep.BOUNDED and r == R):
         return math.nan, math.nan, math.nan, math.nan
-    w = ep.radial_w_sq(r, r2, R, n, variant, kappa, lam)
+    if qon:  # time penalty q > 0: the law table of domain k (exit_problem.penalised_w)
+        w = ep.penalised_w(r, eps, R, qtab, k)
+    else:
+        w = ep.radial_w_sq(r, r2, R, n, variant, kappa, lam)
     scale = s2 * w
     dl = w * r
     return scale * (x0 - c0), scale * (x1 - c1), scale * (x2 - c2), 0.5 * s2 * dl * dl
@@ -425,7 +437,7 @@ _LANES = 4
 @kernel
 def _run_lanes3(
     first, lo, hi, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
-    has_drift, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
+    has_drift, qon, qtab, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
     max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
     term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
 ):  # fmt: skip
@@ -529,7 +541,7 @@ def _run_lanes3(
                         eps[j] = epss[kk]
                         R[j] = Rs[kk]
                         kappa[j], lam[j], delta[j], dlo[j] = _domain_constants(
-                            eps[j], R[j], n, variant, M, floor
+                            eps[j], R[j], n, variant, M, floor, qon, qtab, kk
                         )
                         s_dom[i, sg] = kk
                         s_t0[i, sg] = t[j]
@@ -552,7 +564,7 @@ def _run_lanes3(
                             continue
                         u0[j], u1[j], u2[j], rate0[j] = _law3(
                             xa[j], xb[j], xc[j], c0[j], c1[j], c2[j], r, r2, R[j], n, variant,
-                            kappa[j], lam[j], s2,
+                            kappa[j], lam[j], s2, qon, qtab, k[j], eps[j],
                         )  # fmt: skip
                         rc[j] = r
                     break
@@ -642,7 +654,7 @@ def _run_lanes3(
                 if rp < R[j] and rp > 0.0:
                     p0, p1, p2, _ = _law3(
                         p_0, p_1, p_2, c0[j], c1[j], c2[j], rp, rp2, R[j], n, variant,
-                        kappa[j], lam[j], s2,
+                        kappa[j], lam[j], s2, qon, qtab, k[j], eps[j],
                     )  # fmt: skip
                     if has_drift:
                         p0 = p0 + b0
@@ -691,7 +703,7 @@ def _run_lanes3(
             if hj_ < 0:
                 v0, v1, v2, rate1 = _law3(
                     y_0, y_1, y_2, c0[j], c1[j], c2[j], r1, r12, Rj, n, variant, kappa[j],
-                    lam[j], s2,
+                    lam[j], s2, qon, qtab, k[j], eps[j],
                 )  # fmt: skip
                 u0[j], u1[j], u2[j] = v0, v1, v2
                 energy[j] += 0.5 * hj * (rate0[j] + rate1)
@@ -728,7 +740,7 @@ def _run_lanes3(
             if hj_ == EXIT_INNER or not repel:
                 v0, v1, v2, rate1 = _law3(
                     y_0, y_1, y_2, c0[j], c1[j], c2[j], rho, rho * rho, Rj, n, variant,
-                    kappa[j], lam[j], s2,
+                    kappa[j], lam[j], s2, qon, qtab, k[j], eps[j],
                 )  # fmt: skip
                 u0[j], u1[j], u2[j] = v0, v1, v2
                 if rate1 != rate1:  # undefined on the sphere: left-point rule
@@ -752,7 +764,7 @@ def _run_lanes3(
 @kernel(parallel=True)
 def _run_batch3(
     first, n_paths, block, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
-    has_drift, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
+    has_drift, qon, qtab, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
     max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
     term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
 ):  # fmt: skip
@@ -763,7 +775,7 @@ def _run_batch3(
         hi = min(lo + block, n_paths)
         _run_lanes3(
             first, lo, hi, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
-            has_drift, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
+            has_drift, qon, qtab, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
             max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
             term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
         )  # fmt: skip

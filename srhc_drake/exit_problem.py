@@ -49,6 +49,7 @@ the batch engine and the analysis all call them.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -231,8 +232,17 @@ def control_point(x, params, u_out):
     n = x.shape[0]
     q = params[n:]
     if q.shape[0] > 5 and q[5] > 0.0:  # time penalty: the law-table row follows (ExitLaw)
+        tab = q[6:]
         return control_row_q(
-            x.reshape((1, n)), 0, params[:n], q[0], q[1], q[2], q[6:], u_out.reshape((1, n))
+            x.reshape((1, n)),
+            0,
+            params[:n],
+            q[0],
+            q[1],
+            q[2],
+            tab.reshape((1, tab.size)),
+            0,
+            u_out.reshape((1, n)),
         )
     return control_row(
         x.reshape((1, n)), 0, params[:n], q[0], q[1], q[2], int(q[3]), q[4], u_out.reshape((1, n))
@@ -347,9 +357,9 @@ def _log_abs_sinh(x):
 
 
 # layout of a law-table row (``penalised_table``), read by the numba kernels below
-QT_KAPPA, QT_FORM, QT_M, QT_R0, QT_INVDR, QT_DR, QT_NCELL, QT_DPSI_R, QT_QMP = range(9)
-QT_HEAD = 9
-FORM_N1, FORM_TABLE, FORM_N3 = 1.0, 2.0, 3.0
+QT_KAPPA, QT_FORM, QT_M, QT_R0, QT_INVDR, QT_DR, QT_NCELL, QT_DPSI_R = range(8)
+QT_HEAD = 9  # (one spare)
+FORM_TABLE = 2.0
 #: largest relative error of the law-table splines at their cell midpoints (checked on build)
 TABLE_TOLERANCE = 1e-9
 
@@ -439,17 +449,28 @@ def _log_x_over_sinh(x):
     return np.where(x < 1.0, small, large)
 
 
-def penalised_table(eps, R, n, s2, q, M=None) -> np.ndarray:
-    """The law-table row of one domain for the numba kernels (:func:`penalised_dlog`), q > 0.
+def _table_parts(r, eps, R, n, s2, q, bounded: bool):
+    """The tabulated functions: F = d log ψ_in/dr + 1/(R − r) = P′ − κ (coth κd − 1/(κd)) for the
+    exact law; P′, Q′, Q − P for the bounded one (:func:`_smooth_parts`)."""
+    pp, qp, qmp = _smooth_parts(r, eps, R, n, s2, q)
+    if bounded:
+        return pp, qp, qmp
+    kap = penalty_rate(q, s2)
+    return (pp - kap * _coth_minus_inv(kap * (R - np.asarray(r, dtype=float))),)
 
-    Header (``QT_*``): κ, the form (n = 1 and n = 3 are elementary: P′ = Q′ = 0, Q − P = 0 and
-    P′ = Q′ = −1/r, Q − P = log(R/ε); otherwise cubic splines), M (0 for the exact law), the
-    spline grid (first node, 1/Δ, Δ, cells), |dψ_in/dr| at R and, for the elementary forms, Q − P.
-    For splines three blocks of 4 coefficients per cell follow (P′, Q′, Q − P; not-a-knot cubic
-    splines on a uniform grid from ε/4 to R + 2Δ with ε and R half-way between nodes, refined
-    until the error at 0.3 and 0.7 of every cell in [ε/2, R + Δ] is below ``TABLE_TOLERANCE``
-    relative to the scale κ + n/r; below ε/4 the values are frozen, where only a predictor of the
-    integrator can land, as in :mod:`srhc_drake.numerical_exit`).
+
+def penalised_table(eps, R, n, s2, q, M=None) -> np.ndarray:
+    """The law-table row of one domain for the numba kernels (:func:`penalised_w`), q > 0.
+
+    Header (``QT_*``): κ, the form (splines), M (0 for the exact law), the spline grid (first
+    node, 1/Δ, Δ, cells) and |dψ_in/dr| at R. Blocks of 4 polynomial coefficients per cell follow:
+    for the exact law one, F = d log ψ_in/dr + 1/(R − r) (smooth through R: the singular −1/(R − r)
+    is exact in the kernel, the boundary layer of width 1/κ is resolved by the grid); for the
+    bounded law three, P′, Q′ and Q − P of :func:`_smooth_parts`. Not-a-knot cubic splines on a
+    uniform grid from ε/4 to R + 2Δ with ε and R half-way between nodes, refined until the error at
+    0.3 and 0.7 of every cell in [ε/2, R + Δ] is below ``TABLE_TOLERANCE`` relative to the scale
+    κ + n/r; below ε/4 the values are frozen, where only a predictor of the integrator can land
+    (as in :mod:`srhc_drake.numerical_exit`).
     """
     from scipy.interpolate import CubicSpline
 
@@ -458,6 +479,7 @@ def penalised_table(eps, R, n, s2, q, M=None) -> np.ndarray:
         raise InputError("q", "a law table is for q > 0 (q = 0 is the harmonic law)")
     kap = penalty_rate(q, s2)
     em = 0.0 if M is None else float(M)
+    bounded = em > 0
     # |ψ_in′(R)| = (R/ε)^(−ν) |∂_r N(R; R)|/|N(ε; R)| with ∂_r N(R; R) = κ W(κR) = 1/R
     # (Wronskian I_ν K_ν′ − I_ν′ K_ν = −1/x)
     nu = n / 2.0 - 1.0
@@ -465,25 +487,22 @@ def penalised_table(eps, R, n, s2, q, M=None) -> np.ndarray:
     dpsi_r = float(np.exp(-nu * math.log(R / eps) - math.log(R) - le))
     head = np.zeros(QT_HEAD)
     head[QT_KAPPA], head[QT_M], head[QT_DPSI_R] = kap, em, dpsi_r
-    if n in (1, 3):
-        head[QT_FORM] = FORM_N1 if n == 1 else FORM_N3
-        head[QT_QMP] = 0.0 if n == 1 else math.log(R / eps)
-        return head
     head[QT_FORM] = FORM_TABLE
-    cells = 256
+    # Δ ≤ ε/8 (the first node lies in [ε/4, ε/2)) and Δ ≤ 1/(2κ) (the boundary layer)
+    cells = max(256, math.ceil(8 * (R - eps) / eps), math.ceil(2 * kap * (R - eps)))
     while True:
         dr = (R - eps) / cells
-        j0 = math.ceil(0.75 * eps / dr + 0.5)
+        j0 = math.floor(0.75 * eps / dr + 0.5)
         j1 = cells + 3
         nodes = eps + (np.arange(-j0, j1) + 0.5) * dr
-        vals = _smooth_parts(nodes, eps, R, n, s2, q)
+        vals = _table_parts(nodes, eps, R, n, s2, q, bounded)
         splines = [CubicSpline(nodes, v, bc_type="not-a-knot") for v in vals]
         mids = np.concatenate([nodes[:-1] + 0.3 * dr, nodes[:-1] + 0.7 * dr])
         mids = mids[(mids >= 0.5 * eps) & (mids <= R + dr)]
-        exact = _smooth_parts(mids, eps, R, n, s2, q)
+        exact = _table_parts(mids, eps, R, n, s2, q, bounded)
         scale = kap + n / mids
         err = max(float(np.max(np.abs(sp(mids) - ex) / scale)) for sp, ex in zip(splines, exact))
-        if err <= TABLE_TOLERANCE or cells >= 1 << 16:
+        if err <= TABLE_TOLERANCE or cells >= 1 << 18:
             break
         cells *= 2
     if not err <= TABLE_TOLERANCE:
@@ -495,11 +514,10 @@ def penalised_table(eps, R, n, s2, q, M=None) -> np.ndarray:
 
 
 @kernel(inline=True)
-def _table_value(tab, block, r):
-    """The cubic spline ``block`` (0: P′, 1: Q′, 2: Q − P) of a law table at r (frozen below the
-    first node)."""
-    x = (r - tab[QT_R0]) * tab[QT_INVDR]
-    nc = int(tab[QT_NCELL])
+def _table_value(tab, k, block, r):
+    """The cubic spline ``block`` of law table ``tab[k]`` at r (frozen below the first node)."""
+    x = (r - tab[k, QT_R0]) * tab[k, QT_INVDR]
+    nc = int(tab[k, QT_NCELL])
     if x <= 0.0:
         i = 0
         dx = 0.0
@@ -507,47 +525,34 @@ def _table_value(tab, block, r):
         i = int(x)
         if i >= nc:
             i = nc - 1
-        dx = r - (tab[QT_R0] + i * tab[QT_DR])
+        dx = r - (tab[k, QT_R0] + i * tab[k, QT_DR])
     o = QT_HEAD + 4 * (block * nc + i)
-    return ((tab[o] * dx + tab[o + 1]) * dx + tab[o + 2]) * dx + tab[o + 3]
+    return ((tab[k, o] * dx + tab[k, o + 1]) * dx + tab[k, o + 2]) * dx + tab[k, o + 3]
 
 
 @kernel(inline=True)
-def _smooth_at(r, tab, block):
-    """P′ (block 0), Q′ (1) or Q − P (2) at r: elementary for n = 1, 3, else the spline."""
-    form = tab[QT_FORM]
-    if form == FORM_TABLE:
-        return _table_value(tab, block, r)
-    if block == 2:
-        return tab[QT_QMP]
-    if form == FORM_N3:
-        return -1.0 / r
-    return 0.0
+def penalised_w(r, eps, R, tab, k):
+    """w = (1/r) d log ψ/dr of the time-penalised law (q > 0) from row k of the law tables
+    ``tab`` (2-D: one :func:`penalised_table` row per domain, padded; indexed, never sliced, so
+    that the engine's threads share it without reference counting).
 
-
-@kernel(inline=True)
-def penalised_w(r, eps, R, tab):
-    """w = (1/r) d log ψ/dr of the time-penalised law (q > 0) from its table row ``tab``.
-
-    exact (tab[QT_M] = 0): d log ψ_in/dr = P′ − κ coth(κd), d = R − r; with e₁ = expm1(−2κd),
-    coth(κd) = −(2 + e₁)/e₁, so w = (P′ e₁ + κ (2 + e₁))/(e₁ r) (n = 3: P′ = −1/r). One expm1
-    and one division (plus the spline for n ≠ 1, 3).
+    exact (tab[QT_M] = 0): d log ψ_in/dr = F(r) − 1/d, d = R − r, F the spline, so
+    w = (F d − 1)/(d r): one spline and one division (no transcendental function).
 
     bounded (M > 0): ψ_M = ψ_in + e^(−M) ψ_out = e^(κd + P) sh_d + e^(−M) e^(κ|e| + Q) sh_e with
     e = r − ε, sh_x = sinh(κx) e^(−κ|x|), ch_x = cosh(κx) e^(−κ|x|), so with
     λ = κ(|e| − d) + (Q − P) − M (one of the two terms factored out, whichever is larger)
 
-        d log ψ_M/dr = (−κ ch_d + P′ sh_d + e^λ (κ ch_e + Q′ sh_e)) / (sh_d + e^λ sh_e).
+        d log ψ_M/dr = (−κ ch_d + P′ sh_d + e^λ (κ ch_e + Q′ sh_e)) / (sh_d + e^λ sh_e)
+
+    (splines P′, Q′, Q − P; two expm1 and one exp).
     """
-    kap = tab[QT_KAPPA]
     d = R - r
-    pp = _smooth_at(r, tab, 0)
-    M = tab[QT_M]
+    M = tab[k, QT_M]
     if M == 0.0:
-        e1 = math.expm1(-2.0 * kap * d)
-        if tab[QT_FORM] == FORM_N3:
-            return (kap * r * (2.0 + e1) - e1) / (e1 * (r * r))
-        return (pp * e1 + kap * (2.0 + e1)) / (e1 * r)
+        return (_table_value(tab, k, 0, r) * d - 1.0) / (d * r)
+    kap = tab[k, QT_KAPPA]
+    pp = _table_value(tab, k, 0, r)
     e = r - eps
     ae = abs(e)
     e1 = math.expm1(-2.0 * kap * d)
@@ -556,8 +561,8 @@ def penalised_w(r, eps, R, tab):
     e2 = math.expm1(-2.0 * kap * ae)
     she = -0.5 * e2 if e >= 0.0 else 0.5 * e2
     che = 1.0 + 0.5 * e2
-    qp = _smooth_at(r, tab, 1)
-    lam = kap * (ae - d) + _smooth_at(r, tab, 2) - M
+    qp = _table_value(tab, k, 1, r)
+    lam = kap * (ae - d) + _table_value(tab, k, 2, r) - M
     a_in = pp * shd - kap * chd
     a_out = kap * che + qp * she
     if lam <= 0.0:
@@ -568,28 +573,29 @@ def penalised_w(r, eps, R, tab):
 
 
 @kernel(inline=True)
-def control_row_q(X, i, c, eps, R, s2, tab, U):
-    """:func:`control_row` for the time-penalised law of table row ``tab`` (q > 0): u = s² w (x − c)
+def control_row_q(X, i, c, eps, R, s2, tab, k, U):
+    """:func:`control_row` for the time-penalised law of row k of the law tables ``tab`` (q > 0):
+    u = s² w (x − c)
     with w from :func:`penalised_w`; returns d log ψ/dr (0 at the centre, NaN outside; the bounded
     law is defined on r = R)."""
     n = X.shape[1]
     r2 = 0.0
-    for k in range(n):
-        d = X[i, k] - c[k]
+    for j in range(n):
+        d = X[i, j] - c[j]
         r2 += d * d
     r = math.sqrt(r2)
     if r == 0.0:
-        for k in range(n):
-            U[i, k] = 0.0
+        for j in range(n):
+            U[i, j] = 0.0
         return 0.0
-    if r >= R and not (tab[QT_M] > 0.0 and r == R):
-        for k in range(n):
-            U[i, k] = math.nan
+    if r >= R and not (tab[k, QT_M] > 0.0 and r == R):
+        for j in range(n):
+            U[i, j] = math.nan
         return math.nan
-    w = penalised_w(r, eps, R, tab)
+    w = penalised_w(r, eps, R, tab, k)
     scale = s2 * w
-    for k in range(n):
-        U[i, k] = scale * (X[i, k] - c[k])
+    for j in range(n):
+        U[i, j] = scale * (X[i, j] - c[j])
     return w * r
 
 
@@ -601,7 +607,8 @@ def control_params(X, i, params, U):
     n = X.shape[1]
     p = params[n:]
     if p.shape[0] > 5 and p[5] > 0.0:
-        return control_row_q(X, i, params[:n], p[0], p[1], p[2], p[6:], U)
+        tab = p[6:]
+        return control_row_q(X, i, params[:n], p[0], p[1], p[2], tab.reshape((1, tab.size)), 0, U)
     return control_row(X, i, params[:n], p[0], p[1], p[2], int(p[3]), p[4], U)
 
 
@@ -974,3 +981,26 @@ class ExitLaw:
         if self.q > 0:
             return cost_to_go(x, self.center, self.eps, self.R, **self._kw())
         return cost_to_go(x, self.center, self.eps, self.R, variant=self.variant, M=self.M or None)
+
+
+@functools.lru_cache(maxsize=256)
+def _cached_table(eps, R, n, s2, q, M) -> np.ndarray:
+    t = penalised_table(eps, R, n, s2, q, M)
+    t.setflags(write=False)
+    return t
+
+
+def penalised_tables(eps, R, n, s2, q, M=None) -> np.ndarray:
+    """The law tables of several domains (radii ``eps``, ``R``), one :func:`penalised_table` row
+    each, zero-padded to one 2-D array for the kernels (each row is read through its own header);
+    tables are cached per (ε, R, n, s², q, M)."""
+    rows = [
+        _cached_table(
+            float(e), float(r), int(n), float(s2), float(q), None if M is None else float(M)
+        )
+        for e, r in zip(np.atleast_1d(eps), np.atleast_1d(R))
+    ]
+    out = np.zeros((len(rows), max(r.size for r in rows)))
+    for i, r in enumerate(rows):
+        out[i, : r.size] = r
+    return out

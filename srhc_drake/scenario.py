@@ -30,7 +30,7 @@ import numpy as np
 from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
 from srhc_drake.geometry import clearance
-from srhc_drake.variants import CONTROLLERS, isotropic_variance
+from srhc_drake.variants import CONTROLLERS, check_time_penalty_law, isotropic_variance
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
@@ -410,10 +410,7 @@ class Scenario:
         q = float(c.time_penalty)
         if not (math.isfinite(q) and q >= 0):
             raise InputError("controller.time_penalty", f"must be 0 (none) or positive, got {q}")
-        if q > 0 and c.variant == "paper":
-            raise InputError(
-                "controller.time_penalty", "applies to the exact, bounded and numerical laws"
-            )
+        check_time_penalty_law(c.variant, q, "controller.time_penalty")
         for name in ("grid_r", "grid_theta"):
             if getattr(c, name) < 8:
                 raise InputError(f"controller.{name}", "numerical grid needs at least 8 points")
@@ -587,6 +584,18 @@ class Scenario:
     def replace(self, **changes) -> "Scenario":
         """A validated copy with top-level fields replaced."""
         return dataclasses.replace(self, **changes).validate()
+
+    def with_time_penalty(self, q, field: str = "controller.time_penalty") -> "Scenario":
+        """A validated copy whose controller has the time penalty q ≥ 0 (InputError naming
+        ``field``, e.g. a command-line flag, otherwise)."""
+        try:
+            q = float(q)
+        except (TypeError, ValueError):
+            raise InputError(field, f"must be a number, got {q!r}") from None
+        if not (math.isfinite(q) and q >= 0):
+            raise InputError(field, f"must be 0 (none) or positive, got {q}")
+        check_time_penalty_law(self.controller.variant, q, field)
+        return self.replace(controller=dataclasses.replace(self.controller, time_penalty=q))
 
 
 # ------------------------------------------------------------------ loading

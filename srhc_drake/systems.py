@@ -128,7 +128,7 @@ from srhc_drake.plan_sources import (  # noqa: F401  (re-exported: the plan sour
     RecedingHorizonSource,
     horizon_domain,
 )
-from srhc_drake.variants import CONTROLLERS, isotropic_variance
+from srhc_drake.variants import CONTROLLERS, check_time_penalty_law, isotropic_variance
 
 __all__ = [
     "ControllerMode",
@@ -527,8 +527,7 @@ class ExitTimeController(LeafSystem):
         self.M = M
         self.bounded = variant == "bounded"
         self.time_penalty = check_time_penalty(time_penalty)
-        if self.time_penalty > 0 and variant == "paper":
-            raise InputError("time_penalty", "applies to the exact, bounded and numerical laws")
+        check_time_penalty_law(variant, self.time_penalty, "time_penalty")
         self._a = a
         self._a_inv = np.linalg.inv(a)
         self._s2 = None

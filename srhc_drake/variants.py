@@ -11,6 +11,11 @@ bounded     2     u_M = a ∇log g_M, g_M = (1 − e^(−M)) g + e^(−M): bound
 numerical   3     u = a ∇log g from the numerical exit problem (:mod:`srhc_drake.numerical_exit`)
 ========== ====== ==================================================================================
 
+Options of the laws: the **time penalty** q ≥ 0 (``controller.time_penalty``, docs/time_penalty.md)
+turns the exit problem into (L − q)ψ = 0 and the law into u = a ∇log ψ; it is an option of the
+laws in :data:`TIME_PENALTY_LAWS` (the closed form of ``exact`` and ``bounded`` in the Bessel basis,
+``numerical`` by the finite-difference solver), q = 0 being the law above.
+
 The closed forms (exact, paper, bounded) need a = σσᵀ = s² I (:func:`isotropic_variance`); a new
 variant is registered here (its name in :data:`CONTROLLERS`, its code in :data:`ENGINE_VARIANTS`)
 and every list of choices (scenario validation, the Drake controller, the CLIs) follows.
@@ -28,6 +33,8 @@ __all__ = [
     "NUMERICAL",
     "CLOSED_FORM",
     "CONTROLLERS",
+    "TIME_PENALTY_LAWS",
+    "check_time_penalty_law",
     "ENGINE_VARIANTS",
     "isotropic_variance",
 ]
@@ -40,6 +47,20 @@ CLOSED_FORM = {"exact": EXACT, "paper": PAPER, "bounded": BOUNDED}
 CONTROLLERS = ("exact", "paper", "bounded", "numerical")
 #: every variant of the batch engine, with the code its kernels switch on
 ENGINE_VARIANTS = {"none": NONE, **CLOSED_FORM, "numerical": NUMERICAL}
+
+
+#: the laws that take a time penalty q > 0 (option ``time_penalty``)
+TIME_PENALTY_LAWS = ("exact", "bounded", "numerical")
+
+
+def check_time_penalty_law(variant: str, q: float, field: str) -> None:
+    """Raise InputError naming ``field`` when a time penalty q > 0 is asked of a law that has none."""
+    if q > 0 and variant not in TIME_PENALTY_LAWS:
+        from srhc_drake.errors import InputError
+
+        raise InputError(
+            field, f"applies to the {', '.join(TIME_PENALTY_LAWS)} laws, not {variant!r}"
+        )
 
 
 def isotropic_variance(a) -> float | None:

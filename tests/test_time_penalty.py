@@ -237,3 +237,28 @@ def test_bad_time_penalty_is_an_input_error():
         ep.control(np.array([1.0, 0]), np.zeros(2), 0.2, 2.0, s=1.0, variant="paper", q=1.0)
     with pytest.raises(InputError, match="q"):
         ep.mean_exit_time(np.array([1.0, 0]), np.zeros(2), 0.2, 2.0, s=1.0, q=0.0)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_mean_exit_time_solves_the_h_transform_ode(n):
+    """E_h[τ] = T with w = ψ T solving (L − q) w = −ψ, w(ε) = w(R) = 0 (the h-transform's
+    L_h T = −1 multiplied by ψ): second-order finite differences on 4001 nodes, independent of
+    the closed form −∂_q log ψ."""
+    from scipy.sparse import diags
+    from scipy.sparse.linalg import spsolve
+
+    eps, R, s, q = 0.25, 3.0, 1.0, 2.0
+    r = np.linspace(eps, R, 4001)
+    h = r[1] - r[0]
+    ri = r[1:-1]
+    psi = np.exp(ep.penalised_terms(ri, eps, R, n, s * s, q)[0])
+    a = 0.5 * s * s
+    lo = a * (1 / h**2 - (n - 1) / (2 * h * ri[1:]))
+    di = a * (-2 / h**2) - q + 0 * ri
+    up = a * (1 / h**2 + (n - 1) / (2 * h * ri[:-1]))
+    w = spsolve(diags([lo, di, up], [-1, 0, 1], format="csc"), -psi)
+    sel = (ri > 0.5) & (ri < 2.8)
+    x = np.zeros((sel.sum(), n))
+    x[:, 0] = ri[sel]
+    t = ep.mean_exit_time(x, np.zeros(n), eps, R, s=s, q=q)
+    np.testing.assert_allclose(w[sel] / psi[sel], t, rtol=1e-4)

@@ -27,6 +27,12 @@ def test_verify_json_rows_exist_and_hold(tmp_path, capsys):
         "E[exit time], paper law (18)",
         "P[outer exit], bounded M=2",
         "P[outer exit], bounded M=5",
+        "outer exits, exact law q=1, n=2",
+        "outer exits, exact law q=10, n=3",
+        "E[q tau + energy] = -log psi(x0), q=1, n=2",
+        "E[q tau + energy] = -log psi(x0), q=10, n=3",
+        "E[exit time] = -d/dq log psi(x0), q=10, n=2",
+        "P[outer exit], bounded M=2 q=1, n=3",
     ):
         assert any(c.startswith(needle) for c in checks), needle
     assert sum(c.startswith("P[inner exit] uncontrolled") for c in checks) == 6
