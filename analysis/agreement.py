@@ -238,8 +238,9 @@ def sampled_batch_samples(scenario, n_paths: int, seed: int, *, design=None, pla
                           controller=None, t_max=None) -> dict:  # fmt: skip
     """``n_paths`` runs of the batch engine's sampled mode: the ``design`` (its plan, law,
     shell), or without one the naive law ``controller`` over ``plan`` at ``rate_hz``. Arrays of
-    arrival time (the sample time in the goal ball), switches, energy, termination names, outer
-    exits (entries of the samples into a recovery shell), lost runs, and the wall time."""
+    arrival time (the sample time in the goal ball), switches, energy, termination names,
+    recoveries (entries of the samples into a recovery shell), outer_crossed (the path crossed an
+    active outer sphere), lost runs, and the wall time."""
     from srhc_drake import sampled_engine as se
 
     kw = {} if t_max is None else {"t_max": float(t_max)}
@@ -264,7 +265,8 @@ def sampled_batch_samples(scenario, n_paths: int, seed: int, *, design=None, pla
         "switches": switches.astype(float),
         "energy": res.energy,
         "termination": np.array([se.TERMINATIONS[int(t)] for t in res.termination]),
-        "outer_exits": res.recovery_episodes.astype(float),
+        "recoveries": res.recovery_episodes.astype(float),
+        "outer_crossed": res.outer_crossed.astype(float),
         "lost": res.lost.astype(bool),
         "wall_seconds": float(res.wall_seconds),
         "domains": n_dom,
@@ -340,9 +342,14 @@ def sampled_agreement_study(
             np.array([r["energy"] for r in runs])[d_goal], b["energy"][b_goal]
         ),
     }
-    if design is not None:  # excursions of the samples into a recovery shell, per run
-        reported["outer_exits"] = compare_samples(
-            np.array([r["outer_exits"] for r in runs], float), b["outer_exits"]
+    if design is not None:  # entries of the samples into a recovery shell, per run
+        reported["recoveries"] = compare_samples(
+            np.array([r["recoveries"] for r in runs], float), b["recoveries"]
+        )
+        # runs whose path crossed an outer sphere: Drake sees it at its integrator steps only,
+        # the batch engine on the bridge between samples too (so Drake's fraction is lower)
+        reported["outer_crossed"] = compare_samples(
+            np.array([r["outer_exits"] > 0 for r in runs], float), b["outer_crossed"]
         )
     else:  # the naive law: the fraction of runs that a sample beyond an outer sphere ended
         reported["outer_fraction"] = compare_samples(
@@ -397,6 +404,7 @@ def sampled_agreement_study(
                     "switches",
                     "energy",
                     "outer_exits",
+                    "recoveries",
                 )
             }
             for r in runs

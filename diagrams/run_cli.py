@@ -22,8 +22,8 @@ diagram of :mod:`diagrams.sampled`): with ``--u-max U`` the sampled-data design 
 recovery shell), without it the scenario's continuous-time law sampled as it is. The report then
 adds ``rate_hz``, ``u_max``, ``samples``, ``lost`` (samples beyond the recovery ball),
 ``max_u`` and, with a design, ``risk_bound`` (the proven per-run collision bound) and the design
-(``design``); ``outer_exits`` and ``recoveries`` count the excursions of the samples beyond an
-outer sphere and those that came back. The replay shows the sampled states as points. The
+(``design``); ``outer_exits`` counts the domains whose outer sphere the logged path crossed and
+``recoveries`` the entries of the samples into a recovery shell. The replay shows the sampled states as points. The
 scenario's ``controller.rate_hz`` / ``controller.u_max`` are the defaults of the two flags.
 
 ``--robot unicycle`` puts the ground robot of docs/robots.md in place of the point

@@ -213,10 +213,12 @@ class SampledSimulationResult(SimulationResult):
     """A :class:`~diagrams.builder.SimulationResult` of a sampled run (``u[j]`` is the held
     command applied over the step (t[j−1], t[j]], as logged at the step's end), plus the sampled
     states (``sample_t`` (K,), ``sample_x`` (K, n): the state at every control sample), the
-    controller's counters (``samples``, ``outer_exits``: excursions beyond the outer sphere,
-    ``recoveries`` (inherited): those that came back, ``lost``: samples beyond the recovery
-    ball, ``at_bound``: samples with ‖u‖ = u_max), ``rate_hz``, ``u_max`` and ``max_u``
-    (largest ‖u‖ applied)."""
+    controller's counters (``samples``, ``recoveries`` (inherited): entries of the samples into a
+    recovery shell, ``lost``: samples beyond the recovery ball, ``at_bound``: samples with
+    ‖u‖ = u_max), ``outer_exits``: the domains whose outer sphere the logged continuous path
+    crossed (a segment's r_max > R, at the integrator steps: the batch engine's
+    ``outer_crossed`` counts the bridge between samples too), ``rate_hz``, ``u_max`` and
+    ``max_u`` (largest ‖u‖ applied)."""
 
     rate_hz: float = math.nan
     u_max: float = math.inf
@@ -308,7 +310,7 @@ def simulate_sampled(
         sample_t=st,
         sample_x=SX,
         samples=counters["samples"],
-        outer_exits=counters["outer_exits"],
+        outer_exits=sum(1 for s in ms.segments if s.r_max > s.R),
         lost=counters["lost"],
         at_bound=counters["at_bound"],
         max_u=float(np.max(np.linalg.norm(U, axis=1))) if len(U) else 0.0,

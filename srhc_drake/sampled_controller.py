@@ -18,9 +18,9 @@ With a sampled-data design (:mod:`srhc_drake.sampled_design`, ``design_for_rate`
 design's: the bounded law of Section VI with the domain's penalty M_i (sup‖u_M‖ ≤ u_max), and ‖u‖
 ≤ u_max; a sample beyond the outer sphere, in the recovery shell R_i < ‖x − x_i‖ ≤ R_i + w, gets
 the recovery command (the law's continuation at r = R_i, pointing to x_i) and the run stays in
-D_i — the design's recovery rule (``sampled_design.recovery_domain``): the excursion is counted
-as an outer exit, and as a recovery when a later sample is back in the outer ball; a sample
-beyond the recovery ball is *lost* (counted; the command is still the recovery command). All of
+D_i — the design's recovery rule (``sampled_design.recovery_domain``): each entry of the
+samples into the shell is counted as a recovery (the batch engine's ``recovery_episodes``); a
+sample beyond the recovery ball is *lost* (counted; the command is still the recovery command). All of
 it is ``sampled_design.sampled_control_point``, the single home of the sampled command, which the
 batch engine's sampled mode calls too.
 
@@ -39,7 +39,7 @@ State (all discrete, so that a sample is one Python call with no copy of Python 
     the held command u_k; the ``u`` output port is this state (no Python call to read it).
 ``mode`` group
     entry time, entry energy and entry state of the open segment, the cumulative energy, the time
-    of the last sample, counters (samples, switches, outer exits, recoveries, lost samples,
+    of the last sample, counters (samples, switches, terminal outer exits, shell entries, lost samples,
     samples at the input bound), the run status, the number of recorded segments, the run's
     constants (goal, tolerance, u_max, 1/s², kind of law) and the law parameters of the active
     domain (the precompiled law evaluation: one compiled call per sample, :func:`sample_step`).
@@ -108,9 +108,9 @@ def hold_command(x, cmd, mode):
     law 0, or 2 where the law is undefined (‖x − x_i‖ ≥ R_i, cmd NaN).
 
     ``DESIGN``: ``sampled_design.sampled_control_point`` (the bounded law with the domain's M,
-    its continuation at the outer sphere in the shell, ‖u‖ ≤ u_max). A sample in the shell opens
-    an excursion (an outer exit); the first sample back in the outer ball closes it (a
-    recovery); lost samples are counted. ``NAIVE``: ``exit_problem.control_row`` on
+    its continuation at the outer sphere in the shell, ‖u‖ ≤ u_max). A sample in the shell after
+    one in the outer ball is an entry into the shell (a recovery: the recovery command is
+    applied); lost samples are counted. ``NAIVE``: ``exit_problem.control_row`` on
     ``ExitLaw.params`` (the continuous-time law, unbounded). Samples whose command is at the
     bound (‖u‖ ≥ u_max (1 − 10⁻⁹)) are counted."""
     n = x.shape[0]
@@ -118,13 +118,11 @@ def hold_command(x, cmd, mode):
     if mode[KIND] == DESIGN:
         code = sampled_control_point(x, p, cmd)
         if code == 0:
-            if mode[IN_SHELL] != 0.0:
-                mode[IN_SHELL] = 0.0
-                mode[RECOVERIES] += 1.0
+            mode[IN_SHELL] = 0.0
         else:
             if mode[IN_SHELL] == 0.0:
                 mode[IN_SHELL] = 1.0
-                mode[OUTER_EXITS] += 1.0
+                mode[RECOVERIES] += 1.0
             if code == 2:
                 mode[LOST] += 1.0
     else:
@@ -543,9 +541,9 @@ class SampledExitTimeController(LeafSystem):
     # ----------------------------------------------------------------- access
     def mode(self, context) -> dict:
         """The counters of a run in (this system's or the diagram's) context: samples, switches,
-        outer_exits (excursions of the samples beyond the active outer sphere), recoveries
-        (excursions that came back into the outer ball), lost (samples beyond the recovery
-        ball), at_bound (samples whose command has ‖u‖ = u_max), status, energy."""
+        outer_exits (naive law: the sample outside its domain that ended the run), recoveries
+        (design: entries of the samples into a recovery shell), lost (samples beyond the
+        recovery ball), at_bound (samples whose command has ‖u‖ = u_max), status, energy."""
         mode = context.get_discrete_state(self._mode_index).get_value()
         status = {RUNNING: "running", STATUS_GOAL: "goal", STATUS_OUTER: "outer"}[mode[STATUS]]
         return {

@@ -124,31 +124,34 @@ def test_sample_in_the_recovery_shell_gets_the_recovery_command(design):
     x = np.array([1.0 - d.R - 0.5 * design.shell, 0.0])  # R < r < R + w
     ctx = sample(c, x, t=0.3)
     m = c.mode(ctx)
-    assert m["outer_exits"] == 1 and m["recoveries"] == 0 and m["lost"] == 0
+    assert m["recoveries"] == 1 and m["outer_exits"] == 0 and m["lost"] == 0
     assert m["status"] == "running" and c.horizon(ctx).active.index == 0  # same domain
     assert c.markov_string(ctx).segments == []  # the segment goes on
     u = held(c, ctx)
     assert np.array_equal(u, sd.command(design, 0, x))
     assert u[0] > 0 and abs(u[1]) < 1e-12 and np.linalg.norm(u) <= U_MAX  # toward the centre
-    # the next sample back in the outer ball closes the excursion: one recovery
-    ctx = sample(c, [1.0 - d.R + 0.01, 0.0], ctx, t=0.31)
-    m = c.mode(ctx)
-    assert m["outer_exits"] == 1 and m["recoveries"] == 1
-    assert c.markov_string(ctx).recoveries == 1
+    # a second sample in the shell is the same entry; back in the outer ball and out again is
+    # a second one
+    ctx = sample(c, x, ctx, t=0.31)
+    assert c.mode(ctx)["recoveries"] == 1
+    ctx = sample(c, [1.0 - d.R + 0.01, 0.0], ctx, t=0.32)
+    assert c.mode(ctx)["recoveries"] == 1
+    ctx = sample(c, x, ctx, t=0.33)
+    assert c.mode(ctx)["recoveries"] == 2 and c.markov_string(ctx).recoveries == 2
 
 
 def test_sample_inside_the_outer_ball_is_no_excursion(design):
     c = designed(design)
     ctx = sample(c, [1.0 - DOMS[0].R, 0.0])  # r = R: the closed outer ball
     m = c.mode(ctx)
-    assert m["outer_exits"] == 0 == m["recoveries"] and m["lost"] == 0
+    assert m["recoveries"] == 0 and m["lost"] == 0
 
 
 def test_sample_beyond_the_recovery_ball_is_lost(design):
     c = designed(design)
     ctx = sample(c, [1.0 - DOMS[0].R - 1.01 * design.shell, 0.0])
     m = c.mode(ctx)
-    assert m["lost"] == 1 and m["outer_exits"] == 1 and m["status"] == "running"
+    assert m["lost"] == 1 and m["recoveries"] == 1 and m["status"] == "running"
 
 
 def test_naive_law_ends_the_run_at_a_sample_outside_the_domain():
@@ -260,7 +263,7 @@ def test_naive_run_at_100hz_can_leave_its_domain(fig2):
     from diagrams.sampled import simulate_sampled
 
     r = simulate_sampled(fig2, 1, rate_hz=100.0, controller="exact", t_max=30.0)
-    assert r.termination == OUTER and r.outer_exits == 1
+    assert r.termination == OUTER and r.outer_exits >= 1
     v = runs.check_run(r.markov, scenario=fig2, sphere_tol=1.0)
     assert not v.reached_goal.holds and not v.inner_exits.holds
 
