@@ -790,14 +790,21 @@ def load_plan(path, scenario):
     hand-written plan leaves out (start, goal, workspace, obstacles, the navigation function's k
     for the per-run verdicts)."""
     from srhc_drake.domains import Plan
+    from srhc_drake.scenario import read_text_file
 
-    p = Path(path)
-    if not p.is_file():
-        raise InputError("--plan", f"file not found: {path}")
+    text = read_text_file(path, "--plan", limit=64 * 2**20)
     try:
-        doc = json.loads(p.read_text())
+        doc = json.loads(text)
     except ValueError as exc:
         raise InputError("--plan", f"not valid JSON: {exc}") from None
+    except RecursionError:
+        raise InputError("--plan", "JSON nested too deeply") from None
+    if (
+        isinstance(doc, dict)
+        and isinstance(doc.get("domains"), list)
+        and len(doc["domains"]) > 10**5
+    ):
+        raise InputError("plan.domains", f"at most 100000 domains, got {len(doc['domains'])}")
     if not isinstance(doc, dict):
         raise InputError("plan", "must be a JSON object with a 'domains' list")
     doms = doc.get("domains")

@@ -714,30 +714,37 @@ def _strict_yaml(text: str):
     return yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
 
 
-def _read_scenario_file(path: Path, text: str) -> str:
-    """The text of a scenario file, with one-line answers for what is not a readable YAML file."""
+def read_text_file(path, field: str, limit: int = MAX_SCENARIO_BYTES) -> str:
+    """The UTF-8 text of an input file (a scenario, a ``--plan``), with one-line answers naming
+    ``field`` for what is not a readable regular file of at most ``limit`` bytes (a directory, a
+    FIFO or device such as /dev/null, a missing file, a path too long, unreadable bytes)."""
     import stat
 
+    text = str(path)
+    path = Path(text)
     try:
         st = path.stat()
     except FileNotFoundError:
-        raise InputError("scenario", f"file not found: {_show(text)}") from None
+        raise InputError(field, f"file not found: {_show(text)}") from None
     except OSError as exc:
-        raise InputError("scenario", f"cannot read {_show(text)}: {exc.strerror}") from None
+        raise InputError(field, f"cannot read {_show(text)}: {exc.strerror}") from None
     if stat.S_ISDIR(st.st_mode):
-        raise InputError("scenario", f"{_show(text)} is a directory, not a scenario file")
+        raise InputError(field, f"{_show(text)} is a directory, not a file")
     if not stat.S_ISREG(st.st_mode):
-        raise InputError("scenario", f"{_show(text)} is not a regular file (a FIFO or device)")
-    if st.st_size > MAX_SCENARIO_BYTES:
-        raise InputError(
-            "scenario", f"file is {st.st_size} bytes, more than the limit {MAX_SCENARIO_BYTES}"
-        )
+        raise InputError(field, f"{_show(text)} is not a regular file (a FIFO or device)")
+    if st.st_size > limit:
+        raise InputError(field, f"file is {st.st_size} bytes, more than the limit {limit}")
     try:
         return path.read_text()
     except UnicodeDecodeError:
-        raise InputError("scenario", f"{_show(text)} is not UTF-8 text") from None
+        raise InputError(field, f"{_show(text)} is not UTF-8 text") from None
     except OSError as exc:
-        raise InputError("scenario", f"cannot read {_show(text)}: {exc.strerror}") from None
+        raise InputError(field, f"cannot read {_show(text)}: {exc.strerror}") from None
+
+
+def _read_scenario_file(path: Path, text: str) -> str:
+    """The text of a scenario file (:func:`read_text_file`, field ``scenario``)."""
+    return read_text_file(text, "scenario")
 
 
 def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scenario:

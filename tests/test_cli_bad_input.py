@@ -213,6 +213,12 @@ CASES = {
                                     "--json"),
     "risk png unknown type": (None, ["risk", "paper_fig2", "--png", "chart.weird"], None,
                               "--png: unknown file type"),
+    "plan is a directory": (None, ["montecarlo", "paper_fig2", "--plan", "{dir}"], None,
+                            "is a directory, not a file"),
+    "plan is /dev/null": (None, ["montecarlo", "paper_fig2", "--plan", "/dev/null"], None,
+                          "--plan: '/dev/null' is not a regular file"),
+    "plan nested too deeply": (BASE, ["montecarlo", "{scen}", "--plan", "{file}"],
+                               "[" * 100000 + "]" * 100000, "--plan: JSON nested too deeply"),
     "scheduler not an address": (None, ["montecarlo", "paper_fig2", "--scheduler", "not a url",
                                         "--runs", "10"], None, "--scheduler: not a scheduler address"),
 }  # fmt: skip
