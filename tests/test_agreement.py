@@ -71,6 +71,7 @@ def sampled_study():
     )  # fmt: skip
 
 
+@pytest.mark.slow
 def test_sampled_drake_and_batch_engine_agree(sampled_study):
     r = sampled_study
     d = r["drake"]
@@ -87,6 +88,7 @@ def test_sampled_drake_and_batch_engine_agree(sampled_study):
     assert r["agrees"]
 
 
+@pytest.mark.slow
 def test_sampled_comparison_detects_a_delay(sampled_study):
     """The same Drake arrival times delayed by 4 standard errors of the difference of means must
     fail the comparison against the batch sample (the test can fail)."""
