@@ -12,9 +12,17 @@ import numpy as np
 
 from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
-from srhc_drake.markov import EXITS, TERMINATIONS, MarkovString, Segment
+from srhc_drake.markov import (
+    EXITS,
+    TERM_GOAL,
+    TERM_OUTER,
+    TERM_TIMEOUT,
+    TERMINATIONS,
+    MarkovString,
+    Segment,
+)
 
-__all__ = ["BatchResult", "StepControl", "TERMINATION_NAMES"]
+__all__ = ["BatchResult", "PathEnds", "StepControl", "TERMINATION_NAMES"]
 
 #: names of the path termination codes (0 goal, 1 outer, 2 timeout): ``markov.TERMINATIONS``
 TERMINATION_NAMES = TERMINATIONS
@@ -52,8 +60,34 @@ class StepControl:
         return self
 
 
+class PathEnds:
+    """How each path of a batch ended, from its ``termination`` codes (``markov.TERM_*``) and
+    ``t_end``: shared by the continuous-time and the sampled-data batch results."""
+
+    @property
+    def n_paths(self) -> int:
+        return int(self.termination.shape[0])
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self.termination == TERM_GOAL
+
+    @property
+    def outer(self) -> np.ndarray:
+        return self.termination == TERM_OUTER
+
+    @property
+    def timeout(self) -> np.ndarray:
+        return self.termination == TERM_TIMEOUT
+
+    @property
+    def arrival_time(self) -> np.ndarray:
+        """t at which the goal ball was entered; NaN for runs that did not reach it."""
+        return np.where(self.goal, self.t_end, np.nan)
+
+
 @dataclass
-class BatchResult:
+class BatchResult(PathEnds):
     """Records of ``n_paths`` runs (paths ``first_path`` … ``first_path + n_paths − 1``).
 
     Per path (shape (P,)): ``termination`` (0 goal, 1 outer, 2 timeout; names in
@@ -94,27 +128,6 @@ class BatchResult:
     seg_martingale: np.ndarray
     wall_seconds: float = math.nan
     meta: dict = field(default_factory=dict)
-
-    @property
-    def n_paths(self) -> int:
-        return int(self.termination.shape[0])
-
-    @property
-    def goal(self) -> np.ndarray:
-        return self.termination == 0
-
-    @property
-    def outer(self) -> np.ndarray:
-        return self.termination == 1
-
-    @property
-    def timeout(self) -> np.ndarray:
-        return self.termination == 2
-
-    @property
-    def arrival_time(self) -> np.ndarray:
-        """t at which the goal ball was entered; NaN for runs that did not reach it."""
-        return np.where(self.goal, self.t_end, np.nan)
 
     def valid(self) -> np.ndarray:
         """(P, S) mask of the recorded segments."""

@@ -56,6 +56,7 @@ import numpy as np
 
 from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
+from srhc_drake.geometry import dist
 from srhc_drake.jit import kernel
 from srhc_drake.variants import BOUNDED, EXACT, PAPER, isotropic_variance
 from srhc_drake.variants import CLOSED_FORM as VARIANTS
@@ -199,11 +200,7 @@ def control_row(X, i, c, eps, R, s2, variant, M, U):
     sphere, where the law is undefined, U[i] is NaN and the return value is NaN.
     """
     n = X.shape[1]
-    r2 = 0.0
-    for k in range(n):
-        d = X[i, k] - c[k]
-        r2 += d * d
-    r = math.sqrt(r2)
+    r = dist(X[i], c)
     if r == 0.0:
         for k in range(n):
             U[i, k] = 0.0
@@ -579,11 +576,7 @@ def control_row_q(X, i, c, eps, R, s2, tab, k, U):
     with w from :func:`penalised_w`; returns d log ψ/dr (0 at the centre, NaN outside; the bounded
     law is defined on r = R)."""
     n = X.shape[1]
-    r2 = 0.0
-    for j in range(n):
-        d = X[i, j] - c[j]
-        r2 += d * d
-    r = math.sqrt(r2)
+    r = dist(X[i], c)
     if r == 0.0:
         for j in range(n):
             U[i, j] = 0.0

@@ -69,6 +69,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
+from srhc_drake.checks import positive
 from srhc_drake.errors import InputError
 from srhc_drake.exit_problem import ExitLaw, control_row
 from srhc_drake.geometry import Domain
@@ -238,7 +239,7 @@ class SampledExitTimeController(LeafSystem):
         s2 = float(a[0, 0])
         if not np.allclose(a, s2 * np.eye(n), rtol=1e-12, atol=1e-14):
             raise InputError("controller", "a sampled controller needs a = s²·I (closed form)")
-        rate_hz = _positive("rate_hz", rate_hz)
+        rate_hz = positive("rate_hz", rate_hz)
         if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 2:
             raise InputError("capacity", f"must be an integer ≥ 2, got {capacity!r}")
         if x0 is None:
@@ -605,13 +606,3 @@ class SampledExitTimeController(LeafSystem):
         """Restart the horizon source before reusing the diagram for another run (a stateful
         receding horizon replays its deterministic first window)."""
         self.source.start(self._x0)
-
-
-def _positive(name: str, v) -> float:
-    try:
-        v = float(v)
-    except (TypeError, ValueError):
-        raise InputError(name, f"must be a number, got {v!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise InputError(name, f"must be a positive finite number, got {v}")
-    return v

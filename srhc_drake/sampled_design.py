@@ -54,7 +54,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from srhc_drake import exit_problem as ep
+from srhc_drake.checks import positive
 from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.geometry import dist
 from srhc_drake.jit import kernel
 
 __all__ = [
@@ -101,11 +103,7 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     sup‖u_M‖ ≤ u_max). r = 0 gives u = 0.
     """
     n = X.shape[1]
-    r2 = 0.0
-    for k in range(n):
-        d = X[i, k] - c[k]
-        r2 += d * d
-    r = math.sqrt(r2)
+    r = dist(X[i], c)
     if r == 0.0:
         for k in range(n):
             U[i, k] = 0.0
@@ -204,19 +202,9 @@ def sample_risk_kernel(x, obs_c, obs_r, ws_c, ws_r, v, s2, dt):
 
 
 # ------------------------------------------------------------------------------ public math
-def _pos(name, v) -> float:
-    try:
-        v = float(v)
-    except (TypeError, ValueError):
-        raise InputError(name, f"must be a number, got {v!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise InputError(name, f"must be a positive finite number, got {v}")
-    return v
-
-
 def saturate(u, u_max) -> np.ndarray:
     """u scaled onto the ball ‖u‖ ≤ u_max (radial projection, direction kept); u: (..., n)."""
-    u_max = _pos("u_max", u_max)
+    u_max = positive("u_max", u_max)
     u = np.asarray(u, dtype=float)
     norm = np.linalg.norm(u, axis=-1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -264,7 +252,7 @@ def penalty_for_input_bound(eps, R, n, *, s, u_max) -> float:
     Returns the largest M on the bisection grid whose bound is ≤ u_max (so the bound holds), or
     :data:`M_CAP` when even that penalty stays below u_max.
     """
-    u_max = _pos("u_max", u_max)
+    u_max = positive("u_max", u_max)
     if ep.bounded_input_bound(eps, R, n, s=s, M=M_CAP) <= u_max:
         return M_CAP
     lo, hi = 0.0, M_CAP
@@ -411,16 +399,16 @@ def design_for_rate(
     """
     from srhc_drake.domains import plan_scenario
 
-    rate_hz = _pos("rate_hz", rate_hz)
-    u_max = _pos("u_max", u_max)
-    risk = _pos("risk", risk)
+    rate_hz = positive("rate_hz", rate_hz)
+    u_max = positive("u_max", u_max)
+    risk = positive("risk", risk)
     if scenario.isotropic_scale() is None or scenario.has_drift():
         raise InputError(
             "controller.rate_hz",
             "the sampled-data design uses the bounded closed-form law: it needs zero drift and σ = s·I",
         )
     dt = 1.0 / rate_hz
-    T = _pos("t_max", scenario.simulation.t_max if t_max is None else t_max)
+    T = positive("t_max", scenario.simulation.t_max if t_max is None else t_max)
     K = int(math.ceil(T / dt - 1e-9))
     n = int(scenario.n)
     s = float(scenario.isotropic_scale())

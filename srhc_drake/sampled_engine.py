@@ -56,15 +56,20 @@ from numba import prange
 
 from srhc_drake import exit_problem as ep
 from srhc_drake import sampled_design as sd
+from srhc_drake.batch_result import PathEnds
+from srhc_drake.checks import integer, positive
 from srhc_drake.errors import InputError
 from srhc_drake.geometry import dist as _dist
 from srhc_drake.jit import kernel
+from srhc_drake.markov import TERM_GOAL, TERM_OUTER, TERM_TIMEOUT
+from srhc_drake.markov import TERMINATIONS as MARKOV_TERMINATIONS
 from srhc_drake.rng import normal, seed_state, uniform
 
 __all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "TERMINATIONS"]
 
-GOAL, OUTER, TIMEOUT, COLLISION = 0, 1, 2, 3
-TERMINATIONS = ("goal", "outer", "timeout", "collision")
+GOAL, OUTER, TIMEOUT, COLLISION = TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, 3
+#: the terminations of markov.TERMINATIONS (same codes) and a collision
+TERMINATIONS = (*MARKOV_TERMINATIONS, "collision")
 DESIGN, NAIVE = 0, 1
 MODES = {"design": DESIGN, "naive": NAIVE}
 
@@ -499,7 +504,7 @@ def _run_batch(
 
 
 @dataclass
-class SampledBatchResult:
+class SampledBatchResult(PathEnds):
     """Records of ``n_paths`` sampled-data runs (module docstring). Per path: ``termination``
     (index into ``TERMINATIONS``), ``t_end`` (arrival: the sample time in the goal ball),
     ``energy``, ``n_samples``, ``recovery_samples`` (samples in a recovery shell),
@@ -540,34 +545,8 @@ class SampledBatchResult:
     meta: dict = field(default_factory=dict)
 
     @property
-    def n_paths(self) -> int:
-        return int(self.termination.shape[0])
-
-    @property
-    def goal(self) -> np.ndarray:
-        return self.termination == GOAL
-
-    @property
     def collision(self) -> np.ndarray:
         return self.termination == COLLISION
-
-    @property
-    def outer(self) -> np.ndarray:
-        return self.termination == OUTER
-
-    @property
-    def timeout(self) -> np.ndarray:
-        return self.termination == TIMEOUT
-
-    @property
-    def arrival_time(self) -> np.ndarray:
-        return np.where(self.goal, self.t_end, np.nan)
-
-
-def _pos_int(name, v) -> int:
-    if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
-        raise InputError(name, f"must be a positive integer, got {v!r}")
-    return int(v)
 
 
 def simulate_sampled(
@@ -606,10 +585,10 @@ def simulate_sampled(
     C, R, E = _domains_arrays(domains)
     D, n = C.shape
     x0 = _vector("x0", x0, n)
-    rate_hz = sd._pos("rate_hz", rate_hz)
-    t_max = sd._pos("t_max", t_max)
-    n_paths = _pos_int("n_paths", n_paths)
-    substeps = _pos_int("substeps", substeps)
+    rate_hz = positive("rate_hz", rate_hz)
+    t_max = positive("t_max", t_max)
+    n_paths = integer("n_paths", n_paths)
+    substeps = integer("substeps", substeps)
     if mode not in MODES:
         raise InputError("mode", f"must be one of {sorted(MODES)}, got {mode!r}")
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
@@ -653,7 +632,7 @@ def simulate_sampled(
         oc, orad = np.zeros((0, n)), np.zeros(0)
     if workspace is not None:
         wc, wr = workspace
-        wc, wr = _vector("workspace", wc, n), sd._pos("workspace", wr)
+        wc, wr = _vector("workspace", wc, n), positive("workspace", wr)
     else:
         wc, wr = np.zeros(n), 0.0
     dt = 1.0 / rate_hz

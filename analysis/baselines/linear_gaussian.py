@@ -22,7 +22,7 @@ from numba import prange
 
 from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
-from srhc_drake.geometry import dist, point_segment_distance
+from srhc_drake.geometry import dist, point_segment_distance, radial_variance
 from srhc_drake.jit import kernel
 from srhc_drake.rng import normals, seed_state, uniform
 
@@ -114,19 +114,6 @@ def _draw_normals(st, z):
 def _draw_uniform(st):
     """The engine's uniform in (0, 1), compiled once here."""
     return uniform(st)
-
-
-@kernel
-def _radial_var(p, c, d, Pq):
-    """e_rᵀ P_h e_r with e_r = (p − c)/d."""
-    n = p.shape[0]
-    q = 0.0
-    for i in range(n):
-        ai = 0.0
-        for j in range(n):
-            ai += Pq[i, j] * (p[j] - c[j])
-        q += (p[i] - c[i]) * ai
-    return q / (d * d)
 
 
 @kernel
@@ -248,7 +235,7 @@ def _sim_path(
             if not inside:
                 inside = point_segment_distance(p, p1, cj) <= r
             if not inside:
-                inside = _bridge(st, y0, y1, _radial_var(p, cj, d0, Pq))
+                inside = _bridge(st, y0, y1, radial_variance(p, cj, d0, Pq, False, 0.0))
             if inside:
                 hit[row, o] = True
                 th = y0 / (y0 + abs(y1)) if y0 + abs(y1) > 0.0 else 0.0
@@ -262,7 +249,7 @@ def _sim_path(
                 cmin = y1
             out = y1 <= 0.0
             if not out and d0 > 0.0:
-                out = _bridge(st, y0, y1, _radial_var(p, ws_c, d0, Pq))
+                out = _bridge(st, y0, y1, radial_variance(p, ws_c, d0, Pq, False, 0.0))
             if out:
                 exited = True
                 th = y0 / (y0 + abs(y1)) if y0 + abs(y1) > 0.0 else 0.0
@@ -277,7 +264,7 @@ def _sim_path(
             y1 = dist(p1, goal) - goal_tol
             reach = y1 <= 0.0
             if not reach and d0 > 0.0:
-                reach = _bridge(st, y0, y1, _radial_var(p, goal, d0, Pq))
+                reach = _bridge(st, y0, y1, radial_variance(p, goal, d0, Pq, False, 0.0))
             if reach:
                 arrived = True
                 th = y0 / (y0 + abs(y1)) if y0 + abs(y1) > 0.0 else 0.0
