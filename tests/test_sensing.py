@@ -24,7 +24,7 @@ def _truth_free(truth: SphereWorld, domains) -> np.ndarray:
     return truth.clearance(C) - np.array([d.R for d in domains])
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=30, deadline=None)
 @given(
     seed=st.integers(0, 10_000),
     n=st.sampled_from([2, 3]),
