@@ -19,7 +19,7 @@ def _drake_derivatives(plant, s, u):
 
 def test_zero_wind_matches_quadrotor_plant():
     ref = QuadrotorPlant()
-    ours = WindQuadrotorPlant(ref)
+    ours = WindQuadrotorPlant(ref, wind_sigma=1.0)
     rng = np.random.default_rng(4)
     for _ in range(40):
         s = rng.normal(size=12)
@@ -44,3 +44,28 @@ def test_wind_is_a_force_on_the_centre_of_mass():
     np.testing.assert_allclose(np.delete(d, [6, 7, 8]), 0.0, atol=1e-12)
     hover = p.derivatives(np.zeros(12), np.full(4, p.hover_thrust), np.zeros(3))
     np.testing.assert_allclose(hover, 0.0, atol=1e-12)
+
+
+def test_velocity_loop_tracks_a_command_and_its_bandwidth_grows_with_q_v():
+    from pydrake.systems.analysis import Simulator
+
+    from srhc_drake.quadrotor import QuadrotorVehicle, VelocityLQR
+
+    p = WindQuadrotorPlant()
+    bw = [VelocityLQR(p, q_v=q).bandwidth() for q in (1.0, 10.0, 100.0)]
+    assert bw[0] < bw[1] < bw[2]
+
+    class _Start:  # a 3-D start for the factory
+        n = 3
+        start_array = np.array([0.0, 0.0, 1.0])
+
+    v = QuadrotorVehicle(q_v=10.0, wind_sigma=0.0).build(_Start())
+    ctx = v.CreateDefaultContext()
+    v_c = np.array([0.5, -0.3, 0.2])
+    v.u_port.FixValue(ctx, v_c)
+    v.w_port.FixValue(ctx, np.zeros(3))
+    sim = Simulator(v, ctx)
+    sim.AdvanceTo(3.0)
+    s = v.q_port.Eval(ctx)
+    np.testing.assert_allclose(s[6:9], v_c, atol=1e-2)  # ṗ → v_c within a few time constants
+    assert np.all(np.abs(s[3:6]) < 0.05)  # level again once the velocity is reached
