@@ -663,7 +663,16 @@ def beta_scale_for(world: SphereWorld, k: float, x_ref) -> float:
     b0 = world.workspace_radius**2 - float(np.sum((x - world.workspace_center) ** 2))
     bj = np.sum((x - world.obstacle_centers) ** 2, axis=1) - world.obstacle_radii**2
     logb = np.log(b0) + float(np.sum(np.log(bj)))
-    return float(np.exp(k * np.log(gam) - logb))
+    logc = k * np.log(gam) - logb
+    if not -700.0 < logc < 700.0:  # c = e^(log c) is not a positive finite float
+        raise InputError(
+            "obstacles",
+            f"the navigation function's normalization c = γ^k/β at the start is e^{logc:.4g}, "
+            f"outside the floating-point range: {world.obstacle_radii.size} obstacles in a "
+            f"workspace of radius {world.workspace_radius:g} (k = {k:g}) are too many or too "
+            "spread out; use fewer obstacles or a smaller scale",
+        )
+    return float(np.exp(logc))
 
 
 def navigation_for_scenario(scenario, k: float | None = None, goal=None, *, normalize=True):

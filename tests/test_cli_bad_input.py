@@ -219,6 +219,12 @@ CASES = {
                           "--plan: '/dev/null' is not a regular file"),
     "plan nested too deeply": (BASE, ["montecarlo", "{scen}", "--plan", "{file}"],
                                "[" * 100000 + "]" * 100000, "--plan: JSON nested too deeply"),
+    "navigation normalization out of range": (
+        "name: wide\nn: 2\nworkspace: {center: [0.0, 0.0], radius: 100.0}\nobstacles:\n"
+        + "".join(f"  - {{center: [{-80.0 + 4.0 * i}, 30.0], radius: 0.5}}\n" for i in range(40))
+        + "".join(f"  - {{center: [{-80.0 + 4.0 * i}, -30.0], radius: 0.5}}\n" for i in range(40))
+        + "start: [-90.0, 0.0]\ngoal: [90.0, 0.0]\ngoal_tolerance: 0.5\n",
+        ["plan", "{scen}"], None, "obstacles: the navigation function's normalization"),
     "scheduler not an address": (None, ["montecarlo", "paper_fig2", "--scheduler", "not a url",
                                         "--runs", "10"], None, "--scheduler: not a scheduler address"),
 }  # fmt: skip
