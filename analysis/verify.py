@@ -2,7 +2,7 @@
 
 Every check simulates one annulus domain D = {ε < ‖x − c‖ < R} (ε = 0.25, R = 3, σ = I, b = 0) with
 :func:`srhc_drake.engine.simulate_batch` and compares a Monte Carlo estimate with a number from
-:mod:`srhc_drake.exit_problem` that the simulation does not use (DESIGN.md §3):
+:mod:`srhc_drake.exit_problem` that the simulation does not use (docs/mathematics.md):
 
 * **hitting probability** — the uncontrolled process dζ = σ dW (paper (10)) leaves D through the
   inner sphere with probability g(x0) (paper (12); log(R/r)/log(R/ε) in 2-D, the r^(2−n) law in

@@ -34,8 +34,13 @@ draws the body with its heading, the figure shows the inflated world, and the re
 ``robot``, ``body_min_clearance`` (the body's clearance in the original world, on the logged
 poses), ``body_collided`` and ``final_pose``.
 
-``--meshcat`` prints the URL of the live Meshcat page (bound to localhost) and keeps it updated
-while the run goes. ``--summary`` prints a few lines with the outcome and the paths of the files
+``--meshcat`` prints the URL of the live Meshcat page (bound to localhost), keeps it updated while
+the run goes, and after the run keeps serving it until Ctrl-C, or for ``--wait SECONDS``. Without
+``--meshcat`` no server runs during the run: the drawing is recorded by a
+:class:`~srhc_drake.meshcat_view.DeferredMeshcat` and replayed into a Meshcat made only to write
+``replay.html`` (no INFO line). Exit status 0 when the run reached the goal without a collision and
+every per-run verdict holds; 1 otherwise (a time-out, an outer exit, a failed verdict), with a line
+on stderr saying why; 2 on bad input. ``--summary`` prints a few lines with the outcome and the paths of the files
 (``make demo``). ``--json PATH`` writes the report there too.
 """
 
@@ -78,7 +83,20 @@ def configure(parser) -> None:
         "--u-max", type=float, default=None, help="input bound ‖u‖ ≤ U (with --rate: the design)"
     )
     add_robot_arguments(parser)
-    parser.add_argument("--meshcat", action="store_true", help="live Meshcat view (localhost)")
+    parser.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="live Meshcat view on localhost (prints its URL); after the run it keeps serving "
+        "until Ctrl-C, or for --wait seconds",
+    )
+    parser.add_argument(
+        "--wait",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="with --meshcat: keep serving this many seconds after the run, then exit "
+        "(default: until Ctrl-C)",
+    )
     parser.add_argument("--json", default=None, help="also write the report to this path")
     parser.add_argument("--summary", action="store_true", help="print a short summary")
     parser.add_argument(
@@ -202,8 +220,6 @@ def _domains_used(result):
 
 
 def run(args) -> int:
-    from pydrake.geometry import Meshcat, MeshcatParams
-
     from diagrams.builder import build_navigation_diagram, simulate
     from srhc_drake.scenario import load_scenario
 
@@ -213,6 +229,11 @@ def run(args) -> int:
         raise InputError("--M", f"must be positive, got {args.M}")
     if args.t_max is not None and not (math.isfinite(args.t_max) and args.t_max > 0):
         raise InputError("--t-max", f"must be a positive number of seconds, got {args.t_max}")
+    if args.wait is not None:
+        if not args.meshcat:
+            raise InputError("--wait", "keeps the live Meshcat view: use it with --meshcat")
+        if not (math.isfinite(args.wait) and 0 <= args.wait <= 86400):
+            raise InputError("--wait", f"must be between 0 and 86400 seconds, got {args.wait}")
     world = load_scenario(args.scenario)
     if args.time_penalty is not None:
         world = world.with_time_penalty(args.time_penalty, "--time-penalty")
@@ -238,9 +259,7 @@ def run(args) -> int:
     variant = scenario.check_controller(args.controller)
     check_time_penalty_law(variant, scenario.controller.time_penalty, "--time-penalty")
     out = Path(args.out)
-    meshcat = Meshcat(MeshcatParams(host="localhost"))
-    if args.meshcat:
-        print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    meshcat = _meshcat(args)
     t0 = time.perf_counter()
     nav = build_navigation_diagram(
         scenario,
@@ -274,22 +293,18 @@ def run(args) -> int:
         write_text(args.json, text + "\n", "--json")
     if args.summary:
         print(_summary(report))
-    return 0
+    return _finish(args, report, meshcat)
 
 
 def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
     """``srhc run --rate``: one run of the sampled-data diagram (module docstring)."""
-    from pydrake.geometry import Meshcat, MeshcatParams
-
     from diagrams.sampled import build_sampled_diagram, simulate_sampled
 
     scenario = robot.world
     if u_max is not None and args.controller not in (None, "bounded"):
         raise InputError("--controller", "with --u-max the controller is the sampled design's")
     out = Path(args.out)
-    meshcat = Meshcat(MeshcatParams(host="localhost"))
-    if args.meshcat:
-        print(f"Meshcat: {meshcat.web_url()}", flush=True)
+    meshcat = _meshcat(args)
     t0 = time.perf_counter()
     nav = build_sampled_diagram(
         scenario,
@@ -343,7 +358,65 @@ def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
         write_text(args.json, text + "\n", "--json")
     if args.summary:
         print(_summary(report))
-    return 0
+    return _finish(args, report, meshcat)
+
+
+def _meshcat(args):
+    """The live Meshcat (``--meshcat``: localhost, its URL printed), else a
+    :class:`~srhc_drake.meshcat_view.DeferredMeshcat` that starts no server while the run goes
+    and renders the HTML replay at the end."""
+    from srhc_drake.meshcat_view import DeferredMeshcat, quiet_meshcat
+
+    if not args.meshcat:
+        return DeferredMeshcat()
+    meshcat = quiet_meshcat()
+    print(f"Meshcat: {meshcat.web_url()} (live view of the run)", flush=True)
+    return meshcat
+
+
+def run_status(report: dict) -> tuple[int, str]:
+    """Exit status of a finished run and, when it is not 0, why: 1 (certification failed) unless
+    the run reached the goal without a collision and, where they were checked, every per-run
+    verdict holds."""
+    from srhc_drake.errors import EXIT_CERTIFICATION_FAILED, EXIT_OK
+
+    why = []
+    if not report["reached_goal"]:
+        why.append(f"the run ended by {report['termination']}, not at the goal")
+    if report["collided"]:
+        why.append("the path left the free space")
+    if report.get("body_collided"):
+        why.append("the robot's body touched an obstacle")
+    v = report.get("verdicts")
+    if v is not None and not v.get("all_hold", True):
+        why.append(f"verdicts failed: {', '.join(v.get('failed') or []) or '-'}")
+    return (EXIT_CERTIFICATION_FAILED, "; ".join(why)) if why else (EXIT_OK, "")
+
+
+def _finish(args, report: dict, meshcat) -> int:
+    """Say why a run failed (exit status 1), then keep the live Meshcat serving if asked."""
+    status, why = run_status(report)
+    if status:
+        print(
+            f"srhc run: certification failed: {why} (report: {report['files']['report']})",
+            file=sys.stderr,
+        )
+    if args.meshcat:
+        url = meshcat.web_url()
+        try:
+            if args.wait is None:
+                print(f"Meshcat keeps serving the run at {url}; press Ctrl-C to stop.", flush=True)
+                while True:
+                    time.sleep(3600)
+            elif args.wait > 0:
+                print(
+                    f"Meshcat keeps serving the run at {url} for {args.wait:g} s (--wait).",
+                    flush=True,
+                )
+                time.sleep(args.wait)
+        except KeyboardInterrupt:
+            print("Meshcat stopped.", flush=True)
+    return status
 
 
 def _summary(r: dict) -> str:

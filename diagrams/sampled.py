@@ -19,7 +19,7 @@ controller.
 The noise period h is the scenario's ``simulation.noise_period`` shortened, if needed, to
 Δ / ⌈Δ / h⌉ so that it divides the control period Δ = 1/rate: then the command and the noise are
 constant on every noise hold, the affine plant advances by exactly u h + σ ξ √h over each, and the
-sampled states have the law of the zero-order-hold SDE (DESIGN.md §6: the path over one period is
+sampled states have the law of the zero-order-hold SDE (docs/sampled_data.md: the path over one period is
 Brownian motion with drift). Between samples the path is the Wong–Zakai path of the held noise;
 collisions are measured on it at every integrator step (at most h apart).
 

@@ -17,8 +17,8 @@ time limit ``t_max``. The laws are the kernels of :mod:`srhc_drake.exit_problem`
 per-domain tables; ``none`` sets u = 0 (the uncontrolled process ζ of paper (10), used to check
 the hitting probability g by Monte Carlo).
 
-Scheme (DESIGN.md §3, "Discretisation near the outer sphere")
---------------------------------------------------------------
+Scheme (docs/mathematics.md, "Discretisation near the outer sphere")
+--------------------------------------------------------------------
 Heun's predictor–corrector for the drift (Euler–Maruyama predictor x̃ = x + f(x)h + σΔW, then
 x₁ = x + ½(f(x) + f(x̃))h + σΔW; weak order 2 for additive noise, Kloeden & Platen §15.1; the
 Euler step is kept when x̃ leaves the domain; ``StepControl(scheme="euler")`` for plain

@@ -44,7 +44,7 @@ from pydrake.systems.framework import LeafSystem
 
 from srhc_drake.errors import InputError
 
-__all__ = ["NavigationVisualizer", "circle_vertices", "ROOT"]
+__all__ = ["DeferredMeshcat", "NavigationVisualizer", "circle_vertices", "quiet_meshcat", "ROOT"]
 
 ROOT = "/srhc"
 CIRCLE_POINTS = 96
@@ -60,6 +60,56 @@ _TRAJ = Rgba(0.1, 0.4, 0.95, 1.0)
 _SAMPLES = Rgba(0.95, 0.55, 0.05, 1.0)
 _UNKNOWN = Rgba(0.35, 0.35, 0.38, 0.15)
 _SENSING = Rgba(0.1, 0.6, 0.3, 1.0)
+
+
+def quiet_meshcat() -> Meshcat:
+    """A ``Meshcat`` bound to localhost without Drake's "Meshcat listening" INFO line."""
+    import logging
+
+    from pydrake.geometry import MeshcatParams
+
+    logger = logging.getLogger("drake")
+    level = logger.level
+    logger.setLevel(max(level, logging.WARNING))
+    try:
+        return Meshcat(MeshcatParams(host="localhost"))
+    finally:
+        logger.setLevel(level)
+
+
+class DeferredMeshcat:
+    """Stands in for a ``pydrake.geometry.Meshcat`` and starts no server while a run goes.
+
+    Every call (``SetObject``, ``SetLine``, ``SetTransform``, ``SetProperty``, ``StartRecording``,
+    ...) is recorded with copies of its array arguments; :meth:`StaticHtml` replays the calls, in
+    order, into a Meshcat made for that moment (:func:`quiet_meshcat`, localhost, no INFO line),
+    returns its self-contained page and lets it go. ``srhc run`` without ``--meshcat`` uses it,
+    so the HTML replay is written without a live server during the run.
+    """
+
+    def __init__(self):
+        self._calls: list[tuple[str, tuple, dict]] = []
+
+    def __getattr__(self, name: str):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        if name in ("web_url", "port"):
+            raise AttributeError(f"a DeferredMeshcat serves nothing (no {name})")
+
+        def record(*args, **kwargs):
+            args = tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args)
+            self._calls.append((name, args, kwargs))
+
+        return record
+
+    def StaticHtml(self) -> str:  # noqa: N802 - Meshcat's API
+        meshcat = quiet_meshcat()
+        try:
+            for name, args, kwargs in self._calls:
+                getattr(meshcat, name)(*args, **kwargs)
+            return meshcat.StaticHtml()
+        finally:
+            del meshcat
 
 
 def circle_vertices(center, radius: float, n: int = CIRCLE_POINTS) -> np.ndarray:
@@ -120,6 +170,8 @@ class NavigationVisualizer(LeafSystem):
         self.DeclarePeriodicPublishEvent(1.0 / update_rate, 0.0, self._publish)
         self.DeclareForcedPublishEvent(self._publish)
         self._drawn: dict[tuple, str] = {}
+        self._balls: list[tuple[np.ndarray, float]] = []  # outer balls of the drawn domains
+        self.view = None  # what fit_camera framed last
         self._active_path: str | None = None
         self._trajectory: list[np.ndarray] = []
         self._recording = False
@@ -138,14 +190,7 @@ class NavigationVisualizer(LeafSystem):
         mc, sc = self.meshcat, self.scenario
         mc.Delete(ROOT)
         if self.n == 2:
-            cx, cz, half = self._bounds()
-            mc.Set2dRenderMode(
-                X_WC=RigidTransform([cx, -10.0 * sc.workspace.radius, cz]),
-                xmin=-half * 4 / 3,
-                xmax=half * 4 / 3,
-                ymin=-half,
-                ymax=half,
-            )
+            self.fit_camera(*self._scene_balls(initial=True))
             mc.SetLine(
                 f"{ROOT}/workspace",
                 circle_vertices(sc.workspace_center, sc.workspace.radius, 4 * CIRCLE_POINTS),
@@ -167,13 +212,10 @@ class NavigationVisualizer(LeafSystem):
             goal_ring = circle_vertices(sc.goal_array, sc.goal_tolerance)
             mc.SetLine(f"{ROOT}/goal", goal_ring, 3.0, _GOAL)
         else:
-            # the workspace sphere as three great circles (a translucent sphere around the
-            # camera would veil the scene)
-            th = np.linspace(0.0, 2.0 * math.pi, 4 * CIRCLE_POINTS + 1)
-            c, r = sc.workspace_center, sc.workspace.radius
-            ring = np.vstack([np.cos(th), np.sin(th), np.zeros_like(th)]) * r
-            for k, perm in enumerate(([0, 1, 2], [0, 2, 1], [2, 0, 1])):
-                mc.SetLine(f"{ROOT}/workspace/{k}", ring[perm] + c[:, None], 2.0, _WORKSPACE)
+            # no workspace sphere: it surrounds the camera, and drawn as great circles it only
+            # crosses the view with arcs; Meshcat's grid, axes and background box are hidden
+            for hidden in ("/Grid", "/Axes", "/Background"):
+                mc.SetProperty(hidden, "visible", False)
             for j, o in enumerate(sc.obstacles):
                 p = f"{ROOT}/obstacles/{j}"
                 X = RigidTransform(np.asarray(o.center, dtype=float))
@@ -188,13 +230,7 @@ class NavigationVisualizer(LeafSystem):
                 )
             mc.SetObject(f"{ROOT}/goal", Sphere(sc.goal_tolerance), Rgba(0.1, 0.3, 0.95, 0.4))
             mc.SetTransform(f"{ROOT}/goal", RigidTransform(sc.goal_array))
-            # look at the middle of start and goal from a distance that shows both
-            mid = 0.5 * (sc.start_array + sc.goal_array)
-            span = float(np.linalg.norm(sc.goal_array - sc.start_array)) + 2.0 * sc.planner.R_max
-            eye = mid + 0.6 * span * np.array([0.35, -0.9, 0.55])
-            mc.SetCameraPose(eye, mid)
-            mc.SetProperty("/Grid", "visible", False)
-            mc.SetProperty("/Axes", "visible", False)
+            self.fit_camera(*self._scene_balls(initial=True))
         mc.SetObject(f"{ROOT}/start", Sphere(0.8 * self.robot_radius), Rgba(0.05, 0.25, 0.85, 1))
         mc.SetTransform(f"{ROOT}/start", RigidTransform(_embed(sc.start_array)))
         mc.SetObject(f"{ROOT}/robot", Sphere(self.robot_radius), _ROBOT)
@@ -202,6 +238,7 @@ class NavigationVisualizer(LeafSystem):
         if self.body is not None:
             self.body.draw(mc, f"{ROOT}/vehicle")
         self._drawn.clear()
+        self._balls.clear()
         self._active_path = None
         self._trajectory = []
         self._window: list[str] = []
@@ -215,17 +252,68 @@ class NavigationVisualizer(LeafSystem):
                 self._set_visible(f"{ROOT}/obstacles/{j}", bool(self.sensing.known[j]), 0.0)
             mc.SetTransform(f"{ROOT}/sensing", RigidTransform(_embed(sc.start_array)))
 
-    def _bounds(self):
-        """Centre (x, z) and half height of the 2-D view: start, goal and obstacles, with a
-        margin of planner.R_max, clipped to the workspace."""
+    def _scene_balls(self, extra=(), *, initial: bool = False):
+        """Centres and radii of what the view must show: start, goal ball, the obstacles near
+        the start–goal corridor (within planner.R_max of its box), every domain drawn so far
+        (its outer ball) and the points ``extra`` (a trajectory)."""
         sc = self.scenario
-        pts = [sc.start_array, sc.goal_array] + [np.asarray(o.center) for o in sc.obstacles]
-        P = np.vstack(pts)
-        m = float(sc.planner.R_max)
-        lo = np.maximum(P.min(axis=0) - m, sc.workspace_center - sc.workspace.radius)
-        hi = np.minimum(P.max(axis=0) + m, sc.workspace_center + sc.workspace.radius)
-        cx, cz = (lo + hi) / 2
-        return float(cx), float(cz), float(max(hi - lo) / 2)
+        P = [sc.start_array, sc.goal_array]
+        # before any domain is drawn, room for the domains around start and goal
+        r = [float(sc.planner.R_max)] * 2 if initial else [0.0, float(sc.goal_tolerance)]
+        for c, R in self._balls:
+            P.append(c)
+            r.append(R)
+        lo = np.min(np.vstack(P) - np.array(r)[:, None], axis=0) - sc.planner.R_max
+        hi = np.max(np.vstack(P) + np.array(r)[:, None], axis=0) + sc.planner.R_max
+        for o in sc.obstacles:
+            c = np.asarray(o.center, dtype=float)
+            if np.all(c + o.radius >= lo) and np.all(c - o.radius <= hi):
+                P.append(c)
+                r.append(float(o.radius))
+        for x in extra:
+            P.append(np.asarray(x, dtype=float)[: self.n])
+            r.append(0.0)
+        return np.vstack(P), np.asarray(r)
+
+    def fit_camera(self, centers, radii, margin: float = 0.06, aspect: float = 4 / 3) -> None:
+        """Frame the balls B(centers[k], radii[k]): in 2-D Meshcat's orthographic top-down view
+        (``Set2dRenderMode``, whose extents are world coordinates) of the bounding box, widened
+        to the page's aspect ratio (width/height, 4:3 by default) plus a margin; in 3-D a
+        perspective camera aimed at the centre of the bounding box from a fixed direction, at
+        the smallest distance at which every ball lies inside Meshcat's 75° (vertical) field of
+        view, plus the margin."""
+        C = np.asarray(centers, dtype=float).reshape(-1, self.n)
+        r = np.asarray(radii, dtype=float).reshape(-1)
+        lo = np.min(C - r[:, None], axis=0)
+        hi = np.max(C + r[:, None], axis=0)
+        mid = 0.5 * (lo + hi)
+        if self.n == 2:
+            w, h = (hi - lo) * (1.0 + 2.0 * margin)
+            w, h = max(w, h * aspect), max(h, w / aspect)
+            self.meshcat.Set2dRenderMode(
+                X_WC=RigidTransform([mid[0], -10.0 * self.scenario.workspace.radius, mid[1]]),
+                xmin=float(mid[0] - w / 2),
+                xmax=float(mid[0] + w / 2),
+                ymin=float(mid[1] - h / 2),
+                ymax=float(mid[1] + h / 2),
+            )
+            self.view = (mid[0] - w / 2, mid[0] + w / 2, mid[1] - h / 2, mid[1] + h / 2)
+            return
+        direction = np.array([0.45, -0.75, 0.5])
+        direction /= np.linalg.norm(direction)  # from the target towards the camera
+        right = np.cross(-direction, [0.0, 0.0, 1.0])
+        right /= np.linalg.norm(right)
+        up = np.cross(right, -direction)
+        tan_v = math.tan(math.radians(75.0) / 2)  # Meshcat's vertical field of view
+        tan_h = tan_v * aspect
+        P = C - mid
+        depth = P @ direction + r  # nearest point of each ball towards the camera
+        need = np.maximum(
+            depth + (np.abs(P @ right) + r) / tan_h, depth + (np.abs(P @ up) + r) / tan_v
+        )
+        distance = (1.0 + 2.0 * margin) * float(np.max(need))
+        self.meshcat.SetCameraPose(mid + distance * direction, mid)
+        self.view = (mid, distance)
 
     def _draw_domain(self, d) -> str:
         """Draw the ε and R circles (spheres in 3-D) of a domain once; returns its path."""
@@ -247,6 +335,7 @@ class NavigationVisualizer(LeafSystem):
             mc.SetObject(f"{path}/active/R", Sphere(d.R * 1.001), Rgba(0.1, 0.35, 0.95, 0.12))
             for p in ("eps", "R", "active"):
                 mc.SetTransform(f"{path}/{p}", X)
+        self._balls.append((np.asarray(d.center, dtype=float)[: self.n].copy(), float(d.R)))
         mc.SetObject(f"{path}/waypoint", Sphere(0.5 * self.robot_radius), _EPS)
         mc.SetTransform(f"{path}/waypoint", RigidTransform(_embed(np.asarray(d.center))))
         self._set_visible(f"{path}/active", False, 0.0)
@@ -356,6 +445,12 @@ class NavigationVisualizer(LeafSystem):
         if trajectory is not None and len(trajectory) >= 2:
             pts = np.array([_embed(np.asarray(p)) for p in trajectory]).T.copy()
             self.meshcat.SetLine(f"{ROOT}/trajectory", pts, 2.0, _TRAJ)
+        # frame what the run showed: the workspace part around the plan and the trajectory
+        if trajectory is not None:
+            path = [np.asarray(p, dtype=float)[: self.n] for p in trajectory]
+        else:  # the published samples, stored as world points
+            path = [p[[0, 2]] if self.n == 2 else p for p in self._trajectory]
+        self.fit_camera(*self._scene_balls(path))
         self.meshcat.PublishRecording()
 
     def save_html(self, path) -> Path:

@@ -15,7 +15,7 @@ t_k = kΔ and held over [t_k, t_k + Δ) (zero-order hold), Δ = 1/rate. Two cont
             no buffer and no bound: the reference a new user gets. A sample on or outside the
             active outer sphere, where the law is undefined, ends the run (termination ``outer``).
 
-Between samples (DESIGN.md §6): for constant b the increment over the period is exactly
+Between samples (docs/sampled_data.md): for constant b the increment over the period is exactly
 N((b + u)Δ, aΔ) and the path is a Brownian bridge between the two samples. For b(x) = A x + c
 with A ≠ 0 the period is cut into ``substeps`` pieces, each an exact Gaussian increment with b
 frozen at the start of the piece (Euler for the drift, exact for the noise and the held command;

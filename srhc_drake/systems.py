@@ -13,7 +13,7 @@ is split into three systems that ``diagrams/builder.py`` wires together:
     unit intensity (∫ w dt over one hold is N(0, h)). The 1/√h gain sits between the source and
     the plant (``diagrams.builder.add_white_noise``). An ODE integrator driven by such held noise
     converges, as h → 0, to the *Stratonovich* SDE (Wong–Zakai). For a state-dependent σ the plant
-    therefore adds the Itô–Stratonovich correction (DESIGN.md §3)
+    therefore adds the Itô–Stratonovich correction (docs/mathematics.md)
 
         c_i(x) = −½ Σ_k Σ_j (∂σ_ik/∂x_j) σ_jk       (−½ Σ_k (Dσ_k) σ_k,  σ_k the k-th column),
 
@@ -69,7 +69,7 @@ is split into three systems that ``diagrams/builder.py`` wires together:
     same code, :func:`switch_witness_values`; w_in disabled in the goal domain, w_out only with
     ``recover``), so both systems update in the same event: the controller closes the segment of the domain that the
     pre-event plan names, the planner publishes the next horizon. "Advance past every ball
-    already reached" (DESIGN.md §4): a directional witness cannot fire when the state is already
+    already reached" (docs/drake.md): a directional witness cannot fire when the state is already
     inside the next ε-ball, so the planner advances until the state is outside the ε-ball of the
     new active domain.
 
@@ -78,7 +78,7 @@ state is a reference copy.
 
 Accuracy of the switching (what the witnesses do and do not do). The witness functions locate
 the crossing of the *simulated* path with a sphere to within the isolation window 0.01 · accuracy
-seconds (DESIGN.md §4), so every recorded switch state lies on its sphere to ~|ẋ| · 1e-10 m
+seconds (docs/drake.md), so every recorded switch state lies on its sphere to ~|ẋ| · 1e-10 m
 with the default accuracy 1e-8. The simulated path, however, is the Wong–Zakai path: between two
 noise samples it is smooth, while a Brownian path would wander by O(σ√h). Crossings that the
 Brownian bridge would make between samples are missed, so the first passage to an ε-sphere is
@@ -146,7 +146,7 @@ __all__ = [
 
 # ============================================================================ the plant
 def ito_correction(sigma: Callable[[np.ndarray], np.ndarray], x: np.ndarray, jacobian=None):
-    """c(x) = −½ Σ_k (Dσ_k) σ_k, i.e. c_i = −½ Σ_jk (∂σ_ik/∂x_j) σ_jk (DESIGN.md §3).
+    """c(x) = −½ Σ_k (Dσ_k) σ_k, i.e. c_i = −½ Σ_jk (∂σ_ik/∂x_j) σ_jk (docs/mathematics.md).
 
     Adding c to the drift of the Stratonovich SDE dx = b dt + σ ∘ dW gives the Itô SDE
     dx = b dt + σ dW. ``jacobian(x)`` returns J[i, k, j] = ∂σ_ik/∂x_j; without it J is taken by
@@ -746,7 +746,12 @@ class ExitTimeController(LeafSystem):
         d = h.domains[0]
         t = context.get_time()
         x = np.array(self._x(context))
-        e = float(self.energy_port.Eval(context)[0])
+        # the energy input is optional: a hand-wired diagram may leave it out (energies NaN)
+        e = (
+            float(self.energy_port.Eval(context)[0])
+            if self.energy_port.HasValue(context)
+            else math.nan
+        )
         zero = tuple(
             Segment(
                 domain=k.index,
@@ -930,7 +935,7 @@ class RecedingHorizonPlanner(LeafSystem):
 
 
 def advance_horizon(source, h: Horizon, x: np.ndarray) -> Horizon:
-    """Advance past every ε-ball the state is already in (DESIGN.md §4); the domains passed are
+    """Advance past every ε-ball the state is already in (docs/drake.md); the domains passed are
     listed in ``Horizon.skipped`` (the controllers record them as zero-dwell segments).
 
     ``source`` is the horizon source (``next(h, x)``). A plan that satisfies (15)–(16) never

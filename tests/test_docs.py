@@ -91,7 +91,7 @@ def test_no_reference_outside_the_repository():
         if path.suffix in (".png", ".svg", ".json", ".html") or not path.is_file():
             continue
         text = path.read_text(errors="replace")
-        for needle in ("../" + "shared",):
+        for needle in ("../" + "shared", "DESIGN" + ".md"):
             if needle in text:
                 bad.append(f"{name}: {needle}")
     assert not bad, bad

@@ -40,7 +40,7 @@ def test_exact_g_is_harmonic_with_dirichlet_data(n):
 
 
 def test_paper_expression_is_not_harmonic_in_2d():
-    """DESIGN.md §3: ½Δ of (R − r)/(R − ε) is −1/(2 r (R − ε)) in 2-D, not zero."""
+    """docs/mathematics.md: ½Δ of (R − r)/(R − ε) is −1/(2 r (R − ε)) in 2-D, not zero."""
     c = np.zeros(2)
     x = np.array([0.7, -0.4])
     r = np.linalg.norm(x)

@@ -84,17 +84,12 @@ def test_sampled_run_at_100hz_is_live_with_its_samples(scenario):
     assert len(mc.StaticHtml()) > 10_000
 
 
-def test_html_replay_renders_in_headless_chromium(scenario, tmp_path):
+def _screenshot(page, tmp_path):
+    """Headless Chromium's 800 × 600 screenshot of an HTML page as an (H, W, 3) int array."""
     exe = shutil.which("chromium") or shutil.which("chromium-browser")
     if exe is None:
         pytest.skip("chromium is not installed (Debian package `chromium`)")
     PIL = pytest.importorskip("PIL.Image")
-    mc = Meshcat(MeshcatParams(host="localhost"))
-    from diagrams.builder import build_navigation_diagram
-
-    nav = build_navigation_diagram(scenario, meshcat=mc)
-    simulate(scenario, 5, nav=nav, t_max=1.0, record=True)
-    page = nav.visualizer.save_html(tmp_path / "replay.html")
     png = tmp_path / "shot.png"
     cmd = [
         exe,
@@ -120,10 +115,60 @@ def test_html_replay_renders_in_headless_chromium(scenario, tmp_path):
         pytest.skip("chromium did not finish within 90 s")
     if not png.is_file():
         pytest.skip("chromium produced no screenshot here")
-    img = np.asarray(PIL.open(png).convert("RGB"), dtype=int)
+    return np.asarray(PIL.open(png).convert("RGB"), dtype=int)
+
+
+def _scene_box(img):
+    """Rows and columns of the drawn scene: the pixels that are not the white page (the
+    "Open Controls" bar at the top right is Meshcat's, not the scene's)."""
+    drawn = np.any(img < 235, axis=-1)
+    drawn[:30, 540:] = False
+    rows, cols = np.nonzero(drawn)
+    return rows.min(), rows.max(), cols.min(), cols.max()
+
+
+def _assert_framed(img):
+    """The scene lies inside the screenshot (it touches no edge, so nothing is clipped), it is
+    centred, and it fills a good part of the page (not a corner, not a dot)."""
+    h, w = img.shape[:2]
+    r0, r1, c0, c1 = _scene_box(img)
+    assert r0 > 2 and c0 > 2 and r1 < h - 3 and c1 < w - 3, (r0, r1, c0, c1)
+    assert abs((r0 + r1) / 2 - h / 2) < 0.15 * h and abs((c0 + c1) / 2 - w / 2) < 0.15 * w
+    assert max((r1 - r0) / h, (c1 - c0) / w) > 0.5
+
+
+def test_html_replay_renders_in_headless_chromium(scenario, tmp_path):
+    from diagrams.builder import build_navigation_diagram
+
+    mc = Meshcat(MeshcatParams(host="localhost"))
+    nav = build_navigation_diagram(scenario, meshcat=mc)
+    simulate(scenario, 5, nav=nav, t_max=1.0, record=True)
+    page = nav.visualizer.save_html(tmp_path / "replay.html")
+    img = _screenshot(page, tmp_path)
     r, g, b = img[..., 0], img[..., 1], img[..., 2]
     red = (r > 150) & (g < 90) & (b < 90)  # ε circles
     blue = (b > 150) & (r < 120)  # robot, trajectory, goal, active domain
     dark = (r < 90) & (g < 90) & (b < 90)  # obstacles and workspace boundary
     assert red.sum() > 50 and blue.sum() > 50 and dark.sum() > 50
     assert len(np.unique(img.reshape(-1, 3), axis=0)) > 20  # not a blank page
+    _assert_framed(img)
+
+
+def test_replay_of_a_whole_run_is_framed_in_2d_and_3d(tmp_path):
+    """``srhc run``'s replay (recorded without a live server) frames the plan and the path:
+    top-down in 2-D, a clean perspective in 3-D (no grey background planes)."""
+    from srhc_drake.cli import main
+
+    for name in ("paper_fig2", "sphere_world_3d"):
+        out = tmp_path / name
+        assert main(["run", name, "--seed", "0", "--out", str(out), "--progress", "off"]) == 0
+        img = _screenshot(out / "replay.html", tmp_path)
+        _assert_framed(img)
+        if name == "sphere_world_3d":  # the page around the scene is white, not Meshcat's grey box
+            h, w = img.shape[:2]
+            corners = [
+                img[5:40, 5:40],
+                img[h - 40 : h - 5, 5:40],
+                img[h - 40 : h - 5, w - 40 : w - 5],
+            ]
+            assert all(c.mean() > 240 for c in corners)

@@ -1,6 +1,6 @@
 """Tests of the numerical exit-problem solver (srhc_drake/numerical_exit.py).
 
-Exact references: the harmonic g = log(R/r)/log(R/ε) for b = 0, σ = s·I (DESIGN.md §3); radial
+Exact references: the harmonic g = log(R/r)/log(R/ε) for b = 0, σ = s·I (docs/mathematics.md); radial
 closed forms with a radial drift b = β(x − c)/r² and with a state-dependent polar-diagonal
 diffusion; manufactured L-harmonic functions (exp(−2bᵀa⁻¹x) for constant b, a; quadratic and
 log-quadratic ones for b = 0) through the general-Dirichlet-data solver. Monte Carlo: a

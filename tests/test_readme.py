@@ -28,7 +28,7 @@ def _env() -> dict:
 
 def test_python_examples_run(tmp_path):
     blocks = _python_blocks()
-    assert blocks
+    assert any("DiagramBuilder()" in b for b in blocks), "the hand-wired example is there"
     for code in blocks:
         proc = subprocess.run(
             [sys.executable, "-c", code],
@@ -40,6 +40,8 @@ def test_python_examples_run(tmp_path):
         )
         assert proc.returncode == 0, proc.stderr[-3000:]
         assert proc.stdout.strip(), "the example prints what it did"
+        if "DiagramBuilder()" in code:  # the hand-wired diagram reaches the goal
+            assert proc.stdout.split()[0] == "goal", proc.stdout
 
 
 def test_python_versions_are_the_packages():

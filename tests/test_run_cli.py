@@ -123,9 +123,61 @@ def test_run_takes_the_rate_from_the_scenario(tmp_path):
     path = tmp_path / "fig2_50hz.yaml"
     path.write_text(text)
     out = tmp_path / "o"
-    assert main(["run", str(path), "--out", str(out), "--t-max", "0.5", "--progress", "off"]) == 0
+    # 0.5 s ends in a time-out, a failed run (exit status 1); the report is written all the same
+    assert main(["run", str(path), "--out", str(out), "--t-max", "0.5", "--progress", "off"]) == 1
     r = json.loads((out / "report.json").read_text())
+    assert r["termination"] == "timeout"
     assert r["rate_hz"] == 50.0 and r["u_max"] is None and "risk_bound" not in r
     assert (
         r["samples"] == 25
     )  # t = 0, 0.02, ..., 0.48 (AdvanceTo(0.5) stops before the event at 0.5)
+
+
+def _srhc(*argv, timeout=300):
+    """``srhc`` in a child process (Drake's log lines go to the real stderr, not capsys)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    env = dict(
+        os.environ, PYTHONPATH=os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])
+    )
+    return subprocess.run(
+        [sys.executable, "-m", "srhc_drake.cli", *argv],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+    )
+
+
+def test_run_without_meshcat_starts_no_server_and_a_timeout_exits_1(tmp_path):
+    """A time-out is a failed run: exit status 1 with the reason; no Meshcat INFO line, though
+    the replay is written."""
+    proc = _srhc("run", "paper_fig2", "--t-max", "0.5", "--out", str(tmp_path / "o"))
+    assert proc.returncode == 1, proc.stderr
+    assert "Meshcat listening" not in proc.stdout + proc.stderr
+    assert "certification failed" in proc.stderr and "timeout" in proc.stderr
+    assert (tmp_path / "o" / "replay.html").stat().st_size > 1000
+    report = json.loads((tmp_path / "o" / "report.json").read_text())
+    assert report["termination"] == "timeout" and not report["verdicts"]["all_hold"]
+
+
+def test_run_meshcat_keeps_serving_for_wait_seconds(tmp_path):
+    import time
+
+    t0 = time.perf_counter()
+    proc = _srhc(
+        "run", "paper_fig2", "--t-max", "0.3", "--meshcat", "--wait", "2", "--out", str(tmp_path)
+    )
+    assert proc.returncode == 1  # the short run times out
+    assert "Meshcat: http://localhost:" in proc.stdout
+    assert "keeps serving" in proc.stdout and "for 2 s" in proc.stdout
+    assert time.perf_counter() - t0 >= 2.0
+
+
+def test_run_wait_needs_meshcat(capsys):
+    assert main(["run", "paper_fig2", "--wait", "3"]) == 2
+    assert "--wait" in capsys.readouterr().err
