@@ -41,6 +41,7 @@ BENCH_SIZES: dict[str, dict] = {
     "control": {"calls": 5000, "repeats": 7, "points": 200_000},
     "scaling": {"repeats": 1, "big": 200_000},  # 6000 runs: smaller hides the speed-up
     "sampled_control": {"samples": 10_000, "repeats": 5, "switches": 500, "runs": 2},
+    "time_penalty": {"paths": 2000, "repeats": 3, "runs": 10_000},
 }
 
 _UNITS = (

@@ -154,9 +154,6 @@ def format_table(study: dict) -> str:
 def tradeoff_figure(study: dict, path=None):
     """Mean arrival time against mean control energy, with 95 % error bars (1.96 SE), one point
     per q (labelled), the paper's law as a reference; written to ``path`` when given."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.4, 4.4))

@@ -65,19 +65,23 @@ def _fleming(runs: int, seed: int, q: float) -> dict:
     wall = time.perf_counter() - t0
     s = sc.isotropic_scale()
     valid = res.valid() & (res.seg_exit == 0)
-    rel = []
+    rel, rel_cv = [], []
     for k, d in enumerate(plan.domains):
         m = valid & (res.seg_domain == k)
         x = res.seg_x_entry[m]
         cost = q * (res.seg_t_exit[m] - res.seg_t_entry[m]) + res.seg_energy[m]
         J = ep.cost_to_go(x, d.center, d.eps, d.R, q=q, s=s)
         rel.append(float(cost.mean() / J.mean() - 1))
+        # with the zero-mean martingale Σ ∇log ψ·σΔW added: the same mean, ~10× smaller SE
+        rel_cv.append(float((cost + res.seg_martingale[m]).mean() / J.mean() - 1))
     return {
         "runs": runs,
         "q": q,
         "wall_seconds": wall,
         "relative_error_per_domain": rel,
         "max_abs_relative_error": max(abs(r) for r in rel),
+        "relative_error_per_domain_control_variate": rel_cv,
+        "max_abs_relative_error_control_variate": max(abs(r) for r in rel_cv),
         "outer_exits": int(res.outer.sum()),
         "mean_arrival": float(np.nanmean(res.arrival_time)),
     }
@@ -105,6 +109,9 @@ def run(paths: int = 4000, repeats: int = 5, runs: int = 10_000, seed: int = 0, 
     rows += [
         dict(name=f"paper_fig2 q={q:g}: max per-domain |E[qτ+energy]/(−log ψ) − 1| ({runs} runs)",
              value=f["max_abs_relative_error"], unit="", paper=None, goal=0.02, better="lower"),
+        dict(name=f"paper_fig2 q={q:g}: same, control-variate estimate ({runs} runs)",
+             value=f["max_abs_relative_error_control_variate"], unit="", paper=None, goal=0.02,
+             better="lower"),
         dict(name=f"paper_fig2 q={q:g}: outer exits ({runs} runs)", value=f["outer_exits"],
              unit="", paper=None, goal=0, better="lower"),
         dict(name=f"paper_fig2 q={q:g}: mean arrival ({runs} runs)", value=f["mean_arrival"],

@@ -19,6 +19,7 @@ def test_notebooks_exist():
     names = {p.stem for p in NOTEBOOKS}
     assert {"exit_problem", "monte_carlo", "bounded_inputs", "paper_example"} <= names
     assert "sampled_control" in names and "robots" in names
+    assert "tradeoff" in names
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])

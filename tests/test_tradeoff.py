@@ -1,0 +1,46 @@
+"""``srhc tradeoff`` (analysis.tradeoff, analysis.tradeoff_cli): the energy–time trade-off."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from analysis.tradeoff import parse_penalties
+from srhc_drake.cli import main
+from srhc_drake.errors import InputError
+
+
+def test_tradeoff_json_png_and_verdict(tmp_path, capsys):
+    out, png = tmp_path / "t.json", tmp_path / "t.png"
+    rc = main(
+        ["tradeoff", "keep_in_disc", "--q", "0,10", "--runs", "200", "--json", str(out),
+         "--png", str(png)]
+    )  # fmt: skip
+    text = capsys.readouterr().out
+    data = json.loads(out.read_text())
+    assert png.stat().st_size > 0
+    pts = data["points"]
+    assert [p["q"] for p in pts] == [0.0, 10.0] and data["reference"]["variant"] == "paper"
+    for p in pts:
+        assert p["runs"] == 200 and p["collisions"] == 0 and p["outer_exits"] == 0
+        assert p["arrival"]["n"] == p["goal"]
+    # a time penalty buys arrival time with energy (far beyond the standard errors here)
+    a0, a1 = pts[0]["arrival"], pts[1]["arrival"]
+    e0, e1 = pts[0]["energy"], pts[1]["energy"]
+    assert a1["mean"] + 5 * a1["se"] < a0["mean"] - 5 * a0["se"]
+    assert e1["mean"] - 5 * e1["se"] > e0["mean"] + 5 * e0["se"]
+    assert data["all_zero_collisions"] and rc == 0
+    assert "0 collisions and 0 outer exits at every q" in text
+
+
+def test_parse_penalties():
+    assert parse_penalties("0, 0.1,1") == [0.0, 0.1, 1.0]
+    for bad in ("", "a", "-1", "nan"):
+        with pytest.raises(InputError, match="--q"):
+            parse_penalties(bad)
+
+
+def test_tradeoff_bad_input_exits_2(capsys):
+    assert main(["tradeoff", "keep_in_disc", "--q", "-1", "--runs", "10"]) == 2
+    assert "--q" in capsys.readouterr().err
