@@ -262,3 +262,35 @@ def test_mean_exit_time_solves_the_h_transform_ode(n):
     x[:, 0] = ri[sel]
     t = ep.mean_exit_time(x, np.zeros(n), eps, R, s=s, q=q)
     np.testing.assert_allclose(w[sel] / psi[sel], t, rtol=1e-4)
+
+
+def test_drake_controller_command_uses_the_time_penalised_law():
+    """The Drake controller's command kernel (systems.closed_form_command on ExitLaw.params)
+    gives u = a ∇log ψ and the rate ½ uᵀa⁻¹u of the law with q."""
+    from srhc_drake.systems import ExitTimeController, closed_form_command
+
+    s, q = 0.1, 10.0
+    ctrl = ExitTimeController(2, s * s * np.eye(2), time_penalty=q)
+    assert ctrl.time_penalty == q
+    law = ep.ExitLaw(np.zeros(2), 0.05, 0.5, a=s * s * np.eye(2), q=q)
+    cmd = np.zeros(3)
+    for x in (np.array([0.3, 0.1]), np.array([0.499, 0.0])):
+        closed_form_command(x, law.params, False, 1.0 / (s * s), cmd)
+        u = ep.control(x, np.zeros(2), 0.05, 0.5, s=s, q=q)
+        np.testing.assert_allclose(cmd[:2], u, rtol=1e-8)
+        assert cmd[2] == pytest.approx(0.5 * u @ u / (s * s), rel=1e-8)
+    with pytest.raises(InputError, match="time_penalty"):
+        ExitTimeController(2, np.eye(2), variant="paper", time_penalty=1.0)
+
+
+def test_cli_time_penalty_flags(capsys):
+    from srhc_drake.cli import main
+
+    assert main(["run", "keep_in_disc", "--time-penalty", "-1"]) == 2
+    assert "--time-penalty" in capsys.readouterr().err
+    rc = main(
+        ["montecarlo", "keep_in_disc", "--time-penalty", "10", "--runs", "200", "--controller",
+         "exact", "--quiet", "--no-verdicts"]
+    )  # fmt: skip
+    out = capsys.readouterr().out
+    assert rc == 0 and "exact" in out
