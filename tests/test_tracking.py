@@ -180,3 +180,33 @@ def test_srhc_baselines_cli(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "P tracking" in out and "95% CI" in out
     assert main(["baselines", "paper_fig2", "--runs", "0"]) == 2
+
+
+def test_comparison_table_explains_its_columns_and_says_n_a():
+    """The baselines table has a legend line per column group, and a missing value (the MILP's
+    energy) is "n/a", never "—±—"."""
+    import math
+
+    from analysis.baselines.tracking import COLUMNS_LEGEND, format_comparison
+
+    row = {
+        "controller": "MILP [6] open loop (8 wp, T = 0.5 s)",
+        "runs": 10,
+        "collisions": 1,
+        "collision_rate": 0.1,
+        "collision_ci": (0.0025, 0.445),
+        "arrival_rate": 0.3,
+        "arrival_mean": 0.37,
+        "arrival_se": 0.004,
+        "arrival_q05": 0.34,
+        "arrival_q50": 0.36,
+        "arrival_q95": 0.44,
+        "energy_mean": math.nan,
+        "energy_se": math.nan,
+    }
+    text = format_comparison({"scenario": "s", "runs": 10, "seed": 0, "rows": [row]})
+    assert "—" not in text and "n/a" in text
+    for line in COLUMNS_LEGEND:
+        assert line in text
+    for column in ("coll", "arrived", "arrival", "energy"):
+        assert any(line.startswith(column) or f", {column}" in line for line in COLUMNS_LEGEND)

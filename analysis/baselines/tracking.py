@@ -476,10 +476,16 @@ def _row(d: dict) -> dict:
 def format_comparison(result: dict) -> str:
     """The comparison of :func:`compare_on_scenario` as a fixed-width text table."""
 
+    def missing(v) -> bool:
+        return v is None or (isinstance(v, float) and not math.isfinite(v))
+
     def f(v, spec):
-        return (
-            "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, spec)
-        )
+        return "n/a" if missing(v) else format(v, spec)
+
+    def pm(mean, se, spec):
+        if missing(mean):
+            return "n/a"
+        return f(mean, spec) + ("" if missing(se) else "±" + f(se, spec))
 
     head = (
         f"{'controller':<44} {'runs':>6} {'coll':>6} {'rate':>8} {'95% CI':>17} {'arrived':>8} "
@@ -492,9 +498,24 @@ def format_comparison(result: dict) -> str:
         lines.append(
             f"{r['controller']:<44} {r['runs']:>6} {r['collisions']:>6} "
             f"{r['collision_rate']:>8.4f} {f'[{lo:.4f},{hi:.4f}]':>17} {r['arrival_rate']:>8.4f} "
-            f"{f(r['arrival_mean'], '.3f') + '±' + f(r['arrival_se'], '.3f'):>15} "
+            f"{pm(r['arrival_mean'], r['arrival_se'], '.3f'):>15} "
             f"{f(r['arrival_q05'], '.2f'):>6} {f(r['arrival_q50'], '.2f'):>6} "
             f"{f(r['arrival_q95'], '.2f'):>6} "
-            f"{f(r['energy_mean'], '.3f') + '±' + f(r['energy_se'], '.3f'):>15}"
+            f"{pm(r['energy_mean'], r['energy_se'], '.3f'):>15}"
         )
+    lines += ["", *COLUMNS_LEGEND]
     return "\n".join(lines)
+
+
+#: What the columns of :func:`format_comparison` mean (printed under the table).
+COLUMNS_LEGEND = (
+    "coll: runs that touched an obstacle; rate, 95% CI: their fraction with its Clopper–Pearson "
+    "interval.",
+    "arrived: fraction of runs that entered the goal ball without a collision before; the MILP "
+    "plan is executed open loop for its horizon T only, so a run arrives only if the plan's "
+    "path and its noise pass through the goal ball by then.",
+    "arrival ± SE, q05 q50 q95: time to the goal ball [s] over the arrived runs (mean ± standard "
+    "error, quantiles).",
+    "energy ± SE: control energy ∫ ½ uᵀa⁻¹u dt over the arrived runs; n/a for the MILP, whose "
+    "cost is the L1 norm of its planned inputs, not this energy.",
+)
