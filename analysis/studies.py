@@ -53,7 +53,7 @@ Executors
     by the scheduler; the chunk is written once, under its deterministic name.
 
 Memory: the assembly keeps a few numbers per run (arrays of the study's length) and the
-segments' values per domain — in memory up to :data:`analysis.montecarlo.SPILL_SEGMENTS`
+segments' values per domain — in memory up to :data:`analysis.assembly.SPILL_SEGMENTS`
 segments, beyond that in temporary files, read back one domain at a time; the executors never
 hold more than the chunks in flight. A 10⁶-run study stays well under 1 GiB
 (``benchmarks/bench_scaling.py``).

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from scenes import SMALL_SCENE
 
+from analysis import assembly
 from analysis import montecarlo as mc
 from analysis import studies as st
 from srhc_drake.domains import plan_scenario
@@ -128,7 +129,7 @@ def test_chunks_do_not_matter_and_files_are_reproducible(small, tmp_path, monkey
     a = mc.run_study(sc, plan, "bounded", chunk=90, **kw)
     b = st.run_durable_study(sc, plan, "bounded", chunk=13, out=tmp_path / "b", **kw)
     assert _stats(a.to_dict()) == _stats(b.to_dict())
-    monkeypatch.setattr(mc, "SPILL_SEGMENTS", 1)  # run_study with its chunks on disk
+    monkeypatch.setattr(assembly, "SPILL_SEGMENTS", 1)  # run_study with its chunks on disk
     c = mc.run_study(sc, plan, "bounded", chunk=40, **kw)
     assert _stats(a.to_dict()) == _stats(c.to_dict())
     assert a.outer_exits > 0 and a.verdicts["checked"]  # the bounded/verdict columns are used
