@@ -50,7 +50,7 @@ __all__ = ["ground_robot_study", "vehicle_drake_runs", "plot_study"]
 
 
 def _batch_summary(res, scenario_for_clearance=None) -> dict:
-    from analysis.montecarlo import clopper_pearson
+    from analysis.statistics import clopper_pearson
 
     P = res.n_paths
     coll = int(np.sum(res.min_clearance <= 0.0))
@@ -75,7 +75,7 @@ def _batch_summary(res, scenario_for_clearance=None) -> dict:
 def _sampled_summary(res) -> dict:
     """The batch engine's sampled mode (``sampled_engine.SampledBatchResult``): collisions of the
     continuous path (Brownian bridge between samples), outer excursions, lost runs, arrival."""
-    from analysis.montecarlo import clopper_pearson
+    from analysis.statistics import clopper_pearson
 
     P = res.n_paths
     coll = int(res.collision.sum())
@@ -182,7 +182,7 @@ def ground_robot_study(
     mode (collisions of the continuous path between samples) and by the sampled Drake diagram
     with the vehicle; the point robot gets its own design at the same rate and bound."""
     from analysis.agreement import compare_samples
-    from analysis.montecarlo import clopper_pearson
+    from analysis.statistics import clopper_pearson
     from srhc_drake.domains import plan_scenario
     from srhc_drake.engine import simulate_scenario
     from srhc_drake.unicycle import UnicycleParams
