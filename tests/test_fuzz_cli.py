@@ -5,8 +5,8 @@ strings, lists, nulls, booleans, nested mappings), extra, duplicate or aliased k
 command lines with one flag given a hostile value (sizes, seeds, penalties, controller names,
 plan files with hostile JSON, output paths at directories, devices, under files, with odd
 suffixes) go through ``srhc_drake.cli.main`` in-process. Each must end with exit status 0, 1 or 2
-(never a traceback, never another status), a status other than 0 with exactly one line on
-stderr, and, on exit 2, nothing left behind in the working directory. The sizes the fuzzer does
+(never a traceback, never another status); exit 2 with exactly one line on stderr and nothing
+left behind in the working directory (exit 1, a certification that failed, reports on stdout). The sizes the fuzzer does
 not touch are kept small so that a valid example stays quick. A few hostile inputs go through a
 real ``srhc`` subprocess too.
 """
@@ -85,9 +85,8 @@ def _call(argv, cwd: Path, keep: set):
     lines = text.strip().splitlines()
     assert "Traceback" not in text, text
     assert rc in (0, 1, 2), (rc, argv, text)
-    if rc != 0:
-        assert len(lines) == 1, (argv, text)
     if rc == 2:
+        assert len(lines) == 1, (argv, text)
         assert _tree(cwd) - keep == before - keep, (argv, _tree(cwd) - before)
     return rc, lines
 
