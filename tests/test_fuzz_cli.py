@@ -6,9 +6,9 @@ command lines with one flag given a hostile value (sizes, seeds, penalties, cont
 plan files with hostile JSON, output paths at directories, devices, under files, with odd
 suffixes) go through ``srhc_drake.cli.main`` in-process. Each must end with exit status 0, 1 or 2
 (never a traceback, never another status); exit 2 with exactly one line on stderr and nothing
-left behind in the working directory (exit 1, a certification that failed, reports on stdout). The sizes the fuzzer does
-not touch are kept small so that a valid example stays quick. A few hostile inputs go through a
-real ``srhc`` subprocess too.
+left behind in the working directory (exit 1, a certification that failed, reports on stdout).
+The sizes the fuzzer does not touch are kept small so that a valid example stays quick. A few
+hostile inputs go through a real ``srhc`` subprocess too.
 """
 
 from __future__ import annotations
