@@ -438,6 +438,10 @@ def _run_robot(args, scenario) -> int:
     from diagrams.robots import robot_from_args
 
     robot = robot_from_args(scenario, args)
+    if robot.name != "unicycle":
+        raise InputError(
+            "--robot", "the Monte Carlo study of the quadrotor is not built; use srhc run"
+        )
     if args.out or args.plan or args.scheduler is not None or args.workers is not None:
         raise InputError("--robot", "the vehicle study runs in one process, without --out/--plan")
     rate = args.rate if args.rate is not None else (scenario.controller.rate_hz or None)

@@ -1,5 +1,9 @@
 """The robots the command line can put into the navigation diagrams (``--robot``).
 
+``quadrotor`` (3-D scenes): :class:`srhc_drake.quadrotor.QuadrotorVehicle` (LQR velocity loop
+of weight ``--q-v``, wind σ_w ``--wind-sigma``) in the world inflated by ``QUADROTOR_MARGIN``;
+its guarantee is measured, not proven (docs/robots.md §2).
+
 :func:`make_robot` returns a :class:`Robot`: the world the controller plans in (the scenario
 itself for the point; for the unicycle ``scenario.inflated(ℓ + r_b)``, docs/robots.md §1), a fresh
 vehicle system for each diagram (``plant()``: None for the point, whose plant the builders make),
@@ -20,7 +24,10 @@ from srhc_drake.errors import InputError
 
 __all__ = ["ROBOTS", "Robot", "add_robot_arguments", "make_robot", "robot_from_args"]
 
-ROBOTS = ("point", "unicycle")
+ROBOTS = ("point", "unicycle", "quadrotor")
+
+#: the quadrotor's footprint: arm length of Drake's QuadrotorPlant (0.15 m) plus a rotor radius
+QUADROTOR_MARGIN = 0.25
 
 
 @dataclass
@@ -38,6 +45,10 @@ class Robot:
             from srhc_drake.robot_bodies import UnicycleBody
 
             return UnicycleBody(self.params)
+        if self.name == "quadrotor":
+            from srhc_drake.robot_bodies import QuadrotorBody
+
+            return QuadrotorBody()
         return None
 
     def plant(self):
@@ -46,13 +57,15 @@ class Robot:
             from srhc_drake.unicycle import UnicycleVehicle
 
             return UnicycleVehicle.from_scenario(self.world, self.params)
+        if self.name == "quadrotor":
+            return self.params.build(self.world)
         return None
 
     def input_bound(self, u_max: float | None) -> float | None:
         """The design's input bound: ``u_max`` checked against the robot's limits, or the
         robot's bound when ``u_max`` is None (None: no bound)."""
         if self.name != "unicycle":
-            return u_max
+            return u_max  # the quadrotor's loop takes any velocity command (measured, not proven)
         bound = self.params.speed_bound()
         if u_max is None:
             return bound if math.isfinite(bound) else None
@@ -66,8 +79,18 @@ class Robot:
 
     def report(self, result) -> dict:
         """The robot's figures of one run (empty for the point)."""
-        if self.name != "unicycle":
+        if self.name == "point":
             return {"robot": "point"}
+        if self.name == "quadrotor":
+            body = self.scenario.clearance(result.x) - QUADROTOR_MARGIN
+            return {
+                "robot": "quadrotor",
+                "robot_params": {"q_v": self.params.q_v, "wind_sigma": self.params.wind_sigma},
+                "footprint_margin": QUADROTOR_MARGIN,
+                "body_min_clearance": float(body.min()),
+                "body_collided": bool(body.min() <= 0.0),
+                "final_pose": [float(v) for v in result.pose[-1][:6]],
+            }
         from srhc_drake.unicycle import footprint_clearance
 
         body = footprint_clearance(self.scenario, result.pose, self.params.body_radius)
@@ -96,16 +119,35 @@ def make_robot(
     body_radius: float | None = None,
     v_max: float | None = None,
     omega_max: float | None = None,
+    q_v: float | None = None,
+    wind_sigma: float | None = None,
 ) -> Robot:
     """The robot ``name`` (``point`` | ``unicycle``) in ``scenario``; the unicycle's parameters
     default to :class:`~srhc_drake.unicycle.UnicycleParams`' (no limits)."""
     if name not in ROBOTS:
         raise InputError("--robot", f"unknown robot {name!r}; use one of {ROBOTS}")
+    wheel = [v for v in (look_ahead, body_radius, v_max, omega_max) if v is not None]
+    air = [v for v in (q_v, wind_sigma) if v is not None]
+    if name == "point" and (wheel or air):
+        raise InputError("--robot", "the vehicle parameters need --robot unicycle or quadrotor")
     if name == "point":
-        given = [v for v in (look_ahead, body_radius, v_max, omega_max) if v is not None]
-        if given:
-            raise InputError("--robot", "the vehicle parameters need --robot unicycle")
         return Robot("point", scenario, scenario)
+    if name == "quadrotor":
+        from srhc_drake.quadrotor import QuadrotorVehicle
+
+        if wheel:
+            raise InputError(
+                "--robot", "--look-ahead, --body-radius, --v-max, --omega-max: unicycle"
+            )
+        if scenario.n != 3:
+            raise InputError("--robot", "the quadrotor flies in a 3-D scenario (n = 3)")
+        params = QuadrotorVehicle(
+            q_v=10.0 if q_v is None else float(q_v),
+            wind_sigma=1.0 if wind_sigma is None else float(wind_sigma),
+        )
+        return Robot("quadrotor", scenario, scenario.inflated(QUADROTOR_MARGIN), params)
+    if air:
+        raise InputError("--robot", "--q-v and --wind-sigma are the quadrotor's")
     from srhc_drake.unicycle import UnicycleParams
 
     if scenario.n != 2:
@@ -130,6 +172,8 @@ def add_robot_arguments(parser) -> None:
     parser.add_argument("--body-radius", type=float, default=None, help="unicycle: r_b [m]")
     parser.add_argument("--v-max", type=float, default=None, help="unicycle: |v| limit [m/s]")
     parser.add_argument("--omega-max", type=float, default=None, help="unicycle: |ω| limit [rad/s]")
+    parser.add_argument("--q-v", type=float, default=None, help="quadrotor: velocity-loop weight")
+    parser.add_argument("--wind-sigma", type=float, default=None, help="quadrotor: wind σ_w")
 
 
 def robot_from_args(scenario, args) -> Robot:
@@ -141,4 +185,6 @@ def robot_from_args(scenario, args) -> Robot:
         body_radius=args.body_radius,
         v_max=args.v_max,
         omega_max=args.omega_max,
+        q_v=args.q_v,
+        wind_sigma=args.wind_sigma,
     )

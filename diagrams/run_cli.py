@@ -444,7 +444,7 @@ def _summary(r: dict) -> str:
     if "body_min_clearance" in r:
         lines.append(
             f"  {r['robot']:<14} body clearance {r['body_min_clearance']:.4g} m "
-            f"(footprint ℓ + r_b = {r['footprint_margin']:g} m), final pose "
+            f"(footprint margin {r['footprint_margin']:g} m), final pose "
             + ", ".join(f"{v:.3g}" for v in r["final_pose"])
         )
     if v is not None:

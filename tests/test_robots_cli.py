@@ -78,3 +78,40 @@ def test_montecarlo_robot_unicycle(tmp_path, capsys):
     r = json.loads(js.read_text())
     assert r["batch_vehicle"]["runs"] == 20 and r["drake_vehicle"]["runs"] == 2
     assert r["batch_vehicle"]["collisions"] == 0 and r["drake_vehicle"]["body_collisions"] == 0
+
+
+def test_run_quadrotor_reports_its_body(tmp_path):
+    out = tmp_path / "q"
+    rc = main(["run", "sphere_world_3d", "--robot", "quadrotor", "--controller", "bounded",
+               "--t-max", "1", "--out", str(out), "--progress", "off"])  # fmt: skip
+    assert rc in (0, 1)  # 1: stopped by --t-max before the goal (certification not reached)
+    r = json.loads((out / "report.json").read_text())
+    assert r["robot"] == "quadrotor" and r["robot_params"]["q_v"] == 10.0
+    assert r["body_min_clearance"] > 0 and len(r["final_pose"]) == 6
+
+
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["run", "paper_fig2", "--robot", "quadrotor"], "--robot"),
+        (["run", "sphere_world_3d", "--robot", "quadrotor", "--v-max", "3"], "--robot"),
+        (["montecarlo", "sphere_world_3d", "--robot", "quadrotor"], "--robot"),
+    ],
+)
+def test_bad_quadrotor_input(tmp_path, capsys, argv, field):
+    rc = main([*argv, *(["--out", str(tmp_path / "x")] if argv[0] == "run" else [])])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and field in err[0]
+
+
+def test_meshcat_draws_the_quadrotor():
+    robot = make_robot(load_scenario("sphere_world_3d"), "quadrotor", wind_sigma=0.5)
+    mc = Meshcat(MeshcatParams(host="localhost"))
+    nav = build_navigation_diagram(
+        robot.world, controller="bounded", meshcat=mc, plant=robot.plant(), body=robot.body
+    )
+    r = simulate(robot.world, 0, nav=nav, t_max=0.2, record=True)
+    for part in ("arm_x", "arm_y", "rotor0", "rotor3"):
+        assert mc.HasPath(f"/srhc/vehicle/{part}")
+    X = robot.body.transform(r.pose[-1])
+    np.testing.assert_allclose(X.translation(), r.x[-1], atol=1e-12)
