@@ -34,7 +34,8 @@ format: venv
 # (those of the dispatch list this CPU has) and numba compiling for a generic x86-64. No test may
 # depend on the last bit of a libm function (DEVELOPING.md, "Hosts"); this run shows it on the host.
 NUMERICS := tests/test_engine.py tests/test_exit_problem.py tests/test_numerical_exit.py \
-	tests/test_domains.py tests/test_navigation.py tests/test_conditions.py
+	tests/test_domains.py tests/test_navigation.py tests/test_conditions.py tests/test_certificate.py \
+	tests/test_geometry.py
 AVX512 = $(shell $(BIN)/python -c 'from numpy._core._multiarray_umath import __cpu_features__ as f; \
 	print(" ".join(k for k in ("X86_V4", "AVX512_ICL", "AVX512_SPR") if f.get(k)))')
 

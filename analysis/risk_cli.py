@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 
-from srhc_drake.errors import InputError
+from srhc_drake.checks import integer
 from srhc_drake.outputs import FIGURE_SUFFIXES
 
 OUTPUTS = {"png": ("file", FIGURE_SUFFIXES)}
@@ -43,10 +43,8 @@ def run(args) -> int:
     from analysis.sampled_study import _rate_list, plot_risk, risk_study
     from srhc_drake.scenario import load_scenario
 
-    if args.runs < 1:
-        raise InputError("--runs", f"must be a positive integer, got {args.runs}")
-    if args.seed < 0:
-        raise InputError("--seed", f"must be a non-negative integer, got {args.seed}")
+    integer("--runs", args.runs)
+    integer("--seed", args.seed, minimum=0)
     rates = _rate_list(args.rates)
     scenario = load_scenario(args.scenario)
     from srhc_drake.sensing import refuse_sensing

@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
 
 __all__ = ["ground_robot_study", "vehicle_drake_runs", "plot_study"]
@@ -149,8 +150,7 @@ def vehicle_drake_runs(scenario, params, plan, n_runs: int, *, workers=1, t_max=
     """``n_runs`` seeded Drake runs (seeds 0 …) of the unicycle in the inflated world: over the
     fixed domains ``plan`` (continuous time), or under the sampled-data design ``plan``
     (``sampled_design.SampledDesign``: the sampled diagram), on ``workers`` processes."""
-    if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 1:
-        raise InputError("drake_runs", f"must be a positive integer, got {n_runs!r}")
+    integer("drake_runs", n_runs)
     seeds = list(range(n_runs))
     workers = max(1, min(int(workers), n_runs))
     if workers == 1:

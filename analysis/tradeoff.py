@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 from analysis.statistics import clopper_pearson, summary
+from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
 
 
@@ -101,8 +102,7 @@ def tradeoff_study(
 ) -> dict:
     """The trade-off points for each q in ``qs`` and, with ``reference``, the paper's law (18)
     (q = 0) when the scenario admits it."""
-    if isinstance(runs, bool) or not isinstance(runs, int | np.integer) or runs < 1:
-        raise InputError("--runs", f"must be a positive integer, got {runs!r}")
+    integer("--runs", runs)
     qs = [float(q) for q in qs]
     variant = scenario.check_controller(variant)
     if variant not in ("exact", "bounded"):

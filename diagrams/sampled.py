@@ -47,6 +47,7 @@ from diagrams.builder import (
     make_plan_source,
     switch_deviation,
 )
+from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
 from srhc_drake.sampled_controller import SampledExitTimeController
 from srhc_drake.systems import StochasticPlant, finalize_markov_string
@@ -249,8 +250,7 @@ def simulate_sampled(
     the HTML replay (the sampled states are drawn as points). ``wall_time`` covers ``AdvanceTo``
     and reading the logs.
     """
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise InputError("seed", f"must be a non-negative integer, got {seed!r}")
+    integer("seed", seed, minimum=0)
     if nav is not None:
         if build:
             raise InputError("nav", f"a reused diagram takes no build arguments {sorted(build)}")

@@ -593,12 +593,7 @@ def simulate_sampled(
         raise InputError("mode", f"must be one of {sorted(MODES)}, got {mode!r}")
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
         raise InputError("seed", f"must be an integer in [0, 2^64), got {seed!r}")
-    if (
-        isinstance(first_path, bool)
-        or not isinstance(first_path, int | np.integer)
-        or first_path < 0
-    ):
-        raise InputError("first_path", f"must be a non-negative integer, got {first_path!r}")
+    integer("first_path", first_path, minimum=0)
     sig = np.ascontiguousarray(_noise(s, sigma, n))
     a = sig @ sig.T
     s2 = float(a[0, 0])
