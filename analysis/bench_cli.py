@@ -42,6 +42,7 @@ BENCH_SIZES: dict[str, dict] = {
     "scaling": {"repeats": 1, "big": 200_000},  # 6000 runs: smaller hides the speed-up
     "sampled_control": {"samples": 10_000, "repeats": 5, "switches": 500, "runs": 2},
     "time_penalty": {"paths": 2000, "repeats": 3, "runs": 10_000},
+    "robots": {"runs": 1, "t_max": 3.0},
 }
 
 _UNITS = (
