@@ -68,6 +68,7 @@ from srhc_drake import exit_problem as ep
 from srhc_drake.checks import integer
 from srhc_drake.errors import InputError, PlanningError
 from srhc_drake.markov import EXITS, TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, TERMINATIONS
+from srhc_drake.progress import progress_bar
 from srhc_drake.variants import CONTROLLERS
 
 __all__ = [
@@ -544,13 +545,9 @@ def run_study(
         fan=fan, nav=nav, engine_options=engine_options,
     )  # fmt: skip
     integer("chunk", chunk)
-    from tqdm import tqdm
-
     t0 = time.perf_counter()
     engine_seconds = 0.0
-    bar = tqdm(
-        total=runs, unit="run", desc=f"{engine} {ctx.variant}", disable=not progress, leave=False
-    )
+    bar = progress_bar(runs, unit="runs", desc=f"{engine} {ctx.variant}", enabled=progress)
     with StudyAssembler(ctx) as asm:
         try:
             for first in range(0, runs, int(chunk)):

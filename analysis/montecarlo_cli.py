@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
 from srhc_drake import variants
@@ -84,7 +83,11 @@ def configure(parser) -> None:
     parser.add_argument("--png", metavar="DIR", help="write the figures into DIR")
     parser.add_argument("--domains", action="store_true", help="print the per-domain tables")
     parser.add_argument("--no-verdicts", action="store_true", help="skip the per-run checks")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--quiet",
+        action="store_true",
+        help="no progress (a bar on a terminal, else a line every 30 s of a long study)",
+    )
     parser.add_argument(
         "--plan", metavar="PLAN.json", help="use this plan (srhc plan --json, or hand-written)"
     )
@@ -353,7 +356,7 @@ def _study(args, scenario, plan, variants, Ms) -> int:
         seed=args.seed,
         engine=args.engine,
         chunk=args.chunk,
-        progress=not args.quiet and sys.stderr.isatty(),
+        progress=not args.quiet,
         verdicts=not args.no_verdicts,
     )
     studies, sweep = [], []

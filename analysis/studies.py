@@ -78,6 +78,7 @@ import numpy as np
 
 from srhc_drake.checks import integer
 from srhc_drake.errors import InputError, ResourceError
+from srhc_drake.progress import progress_bar
 
 __all__ = [
     "ChunkStore",
@@ -730,14 +731,12 @@ def _run_stored(ctx, ident, store, chunk, executor, engine, progress, on_chunk, 
     own = executor is None
     executor = executor or LocalExecutor()
     ranges = taper_ranges(ranges, int(getattr(executor, "workers", 1)))
-    from tqdm import tqdm
-
     t0 = time.perf_counter()
     engine_seconds = 0.0
     todo = sum(c for _, c in ranges)
-    bar = tqdm(
-        total=ctx.runs, initial=ctx.runs - todo, unit="run", desc=f"{engine} {ctx.variant}",
-        disable=not progress, leave=False,
+    bar = progress_bar(
+        ctx.runs, initial=ctx.runs - todo, unit="runs", desc=f"{engine} {ctx.variant}",
+        enabled=progress,
     )  # fmt: skip
     stream = None
     with mc.StudyAssembler(ctx) as asm:

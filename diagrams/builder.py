@@ -39,6 +39,7 @@ from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
 from srhc_drake.markov import INNER, MarkovString
 from srhc_drake.plan_sources import FixedPlanSource, RecedingHorizonSource
+from srhc_drake.progress import progress_bar
 from srhc_drake.systems import (
     ExitTimeController,
     RecedingHorizonPlanner,
@@ -278,20 +279,22 @@ def switch_deviation(markov: MarkovString) -> float:
     return max(devs) if devs else 0.0
 
 
-def advance(sim, t_max: float, h: float, progress: bool = False) -> None:
-    """``sim.AdvanceTo(t_max)``, or with ``progress`` a tqdm bar of simulated time over chunks
-    of a whole number of noise periods ``h`` (so that the chunk ends fall on the noise update
-    times where the integrator stops anyway: the run is the same without the bar); stops at a
-    termination event."""
+def advance(sim, t_max: float, h: float, progress: bool | str = False) -> None:
+    """``sim.AdvanceTo(t_max)``, or with ``progress`` the progress of simulated time
+    (:func:`srhc_drake.progress.progress_bar`: a tqdm bar on a terminal or with ``"bar"``, a
+    heartbeat line otherwise) over chunks of a whole number of noise periods ``h`` (so that the
+    chunk ends fall on the noise update times where the integrator stops anyway: the run is the
+    same without it); stops at a termination event."""
     if not progress:
         sim.AdvanceTo(t_max)
         return
-    from tqdm import tqdm
-
     context = sim.get_context()
     chunk = h * max(1, math.ceil(max(t_max / 100.0, 0.5) / h))
     fmt = "{l_bar}{bar}| {n:.1f}/{total:.1f} sim-s [{elapsed}<{remaining}]"
-    with tqdm(total=t_max, desc="simulating", leave=False, bar_format=fmt) as bar:
+    with progress_bar(
+        t_max, desc="simulating", unit="sim-s", enabled=True, force_bar=progress == "bar",
+        bar_format=fmt,
+    ) as bar:  # fmt: skip
         k = 0
         while context.get_time() < t_max:
             k += 1

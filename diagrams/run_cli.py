@@ -103,7 +103,7 @@ def configure(parser) -> None:
         "--progress",
         choices=("auto", "on", "off"),
         default="auto",
-        help="progress bar of simulated time (auto: when stderr is a terminal)",
+        help="progress of simulated time (auto: a bar on a terminal, else a line every 30 s of a long run; on: always a bar)",
     )
 
 
@@ -270,7 +270,7 @@ def run(args) -> int:
         body=robot.body,
     )
     build_seconds = time.perf_counter() - t0
-    progress = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
+    progress = {"on": "bar", "auto": True}.get(args.progress, False)
     result = simulate(
         scenario, args.seed, nav=nav, t_max=args.t_max, progress=progress, record=True
     )
@@ -317,7 +317,7 @@ def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
         body=robot.body,
     )
     build_seconds = time.perf_counter() - t0
-    progress = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
+    progress = {"on": "bar", "auto": True}.get(args.progress, False)
     result = simulate_sampled(
         scenario, args.seed, nav=nav, t_max=args.t_max, progress=progress, record=True
     )
