@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.robots import public
+
 __all__ = ["aerial_study", "plot_aerial"]
 
 
@@ -153,16 +155,6 @@ def plot_aerial(study: dict, path) -> Path:
     return path
 
 
-def _clean(v):
-    if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_clean(x) for x in v]
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
-
-
 def main(argv=None) -> int:
     from srhc_drake.scenario import load_scenario
 
@@ -176,7 +168,7 @@ def main(argv=None) -> int:
     st = aerial_study(load_scenario(a.scenario), runs=a.runs, t_max=a.t_max)
     if a.png:
         plot_aerial(st, a.png)
-    text = json.dumps(_clean(st), indent=1, allow_nan=False)
+    text = json.dumps(public(st), indent=1, allow_nan=False)
     if a.json:
         Path(a.json).write_text(text + "\n", encoding="utf-8")
     for c in st["cells"]:
