@@ -224,15 +224,15 @@ def _penalties(text, scenario) -> list[float]:
 def _open_out(args, scenario, plan, variants, Ms):
     """Create (or, with --resume, check) the manifest of the whole study in --out DIR; the
     returned store holds the directory's lock until it is closed."""
-    from analysis import studies as st
+    from analysis import chunk_store as cs
 
-    return st.ChunkStore(
+    return cs.ChunkStore(
         args.out,
         {
-            "format": st.FORMAT,
+            "format": cs.FORMAT,
             "scenario": scenario.name,
-            "scenario_hash": st.scenario_hash(scenario),
-            "plan_hash": st.plan_hash(plan),
+            "scenario_hash": cs.scenario_hash(scenario),
+            "plan_hash": cs.plan_hash(plan),
             "controllers": variants,
             "M": Ms if "bounded" in variants else None,
             "seed": args.seed,
@@ -247,6 +247,8 @@ def _open_out(args, scenario, plan, variants, Ms):
 def _durable(args, scenario, plan, variants, Ms, kw):
     """The studies through analysis.studies: chunks streamed to ``--out DIR/<variant>`` (with
     ``--resume``), on a Dask cluster with ``--scheduler`` / ``--workers``."""
+    from analysis import chunk_store as cs
+    from analysis import executors
     from analysis import studies as st
 
     jobs = [("bounded", m) for m in Ms] if "bounded" in variants else []
@@ -254,12 +256,12 @@ def _durable(args, scenario, plan, variants, Ms, kw):
     jobs.sort(key=lambda j: variants.index(j[0]))
     out = Path(args.out) if args.out else None
     studies, sweep = [], []
-    with st.make_executor(args.scheduler, args.workers) as ex:
+    with executors.make_executor(args.scheduler, args.workers) as ex:
         for v, m in jobs:
             label = v if m is None else f"bounded-M{m:g}"
             s = st.run_durable_study(
                 scenario, plan, v, out=None if out is None else out / label,
-                resume=args.resume and out is not None and (out / label / st.MANIFEST).exists(),
+                resume=args.resume and out is not None and (out / label / cs.MANIFEST).exists(),
                 executor=ex, M=m, **kw,
             )  # fmt: skip
             studies.append(s)
@@ -327,7 +329,7 @@ def run(args) -> int:
         f"chunks of {args.chunk} runs (of up to 64 segments, {L.CHUNK_BYTES_PER_SEGMENT} B each)",
     )  # fmt: skip
     if args.plan:
-        from analysis.studies import load_plan
+        from analysis.plan_file import load_plan
 
         plan = load_plan(args.plan, scenario)
     else:

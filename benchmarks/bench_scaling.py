@@ -43,6 +43,7 @@ _MEMORY_SCRIPT = textwrap.dedent(
     """
     import json, resource, sys, time
     from analysis import studies as st
+    from analysis.plan_file import load_plan
     from analysis import montecarlo as mc  # noqa: F401
     from srhc_drake.scenario import scenario_from_yaml
     from srhc_drake.engine import simulate_batch  # noqa: F401
@@ -56,7 +57,7 @@ _MEMORY_SCRIPT = textwrap.dedent(
     goal_tolerance: 0.1
     diffusion: {kind: scalar, scale: 1.0}
     ''')
-    plan = st.load_plan(plan_path, sc)
+    plan = load_plan(plan_path, sc)
     st.run_durable_study(sc, plan, "exact", runs=100, chunk=100, out=out + "/warm", verdicts=False)
     base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     t0 = time.perf_counter()
@@ -79,10 +80,10 @@ def _warm_worker() -> None:
 
 def _raw_chunks(ctx, ranges) -> float:
     """Wall seconds of computing ``ranges`` in this process (a worker, outside any Dask task)."""
+    from analysis import executors
     from analysis import montecarlo as mc
-    from analysis import studies as st
 
-    st._limit_numba_threads()
+    executors._limit_numba_threads()
     t0 = time.perf_counter()
     for first, count in ranges:
         mc.compute_chunk(ctx, first, count)
@@ -90,6 +91,8 @@ def _raw_chunks(ctx, ranges) -> float:
 
 
 def _speedup(runs: int, chunk: int, repeats: int, seed: int, raw_chunks: int = 6) -> dict:
+    from analysis import chunk_store as cs
+    from analysis import executors
     from analysis import montecarlo as mc
     from analysis import studies as st
     from srhc_drake.domains import plan_scenario
@@ -99,11 +102,11 @@ def _speedup(runs: int, chunk: int, repeats: int, seed: int, raw_chunks: int = 6
     plan = plan_scenario(sc)
     kw = dict(runs=runs, chunk=chunk, seed=seed, verdicts=False)
     ctx = mc.prepare_study(sc, plan, "exact", runs=runs, seed=seed, verdicts=False)
-    raw_ranges = st.chunk_ranges(0, min(runs, raw_chunks * chunk), chunk)
+    raw_ranges = cs.chunk_ranges(0, min(runs, raw_chunks * chunk), chunk)
     times, raw, engine, stats = {}, {}, {}, {}
     load = [os.getloadavg()[0]]
     for workers in (1, 2):
-        with st.DaskExecutor(workers=workers) as ex:
+        with executors.DaskExecutor(workers=workers) as ex:
             ex.client.run(_warm_worker)  # every worker: modules imported, kernels loaded
             st.run_durable_study(
                 sc, plan, "exact", executor=ex, **(kw | dict(runs=4 * workers, chunk=1))

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from scenes import SMALL_SCENE
 
+from analysis import chunk_store as cs
 from analysis import montecarlo as mc
-from analysis import studies as st
 from srhc_drake.domains import plan_scenario
 from srhc_drake.errors import InputError
 from srhc_drake.scenario import scenario_from_yaml
@@ -156,7 +156,7 @@ def test_incremental_equals_batch_assembly_of_chunk_files(chunks, tmp_path):
     paths = []
     for c in cols:
         p = tmp_path / f"chunk-{int(c['first']):012d}-{int(c['count']):09d}.npz"
-        p.write_bytes(st.encode_chunk(c))
+        p.write_bytes(cs.encode_chunk(c))
         paths.append(p)
     shuffled = [paths[j] for j in (4, 0, 6, 2, 1, 5, 3)]
     from_files = mc.assemble_study(ctx, shuffled, wall=0.0, engine_seconds=0.0)
@@ -164,7 +164,7 @@ def test_incremental_equals_batch_assembly_of_chunk_files(chunks, tmp_path):
     # a digest read back from a chunk file equals the digest of the in-memory columns
     with np.load(paths[2]) as z:
         a = mc.digest_chunk(ctx, z)
-    b = mc.digest_chunk(ctx, st.decode_chunk(st.encode_chunk(cols[2])))
+    b = mc.digest_chunk(ctx, cs.decode_chunk(cs.encode_chunk(cols[2])))
     assert a.keys() == b.keys()
     for k in a:
         assert np.array_equal(np.asarray(a[k]), np.asarray(b[k])), k

@@ -1,4 +1,4 @@
-"""Distributed Monte Carlo on Dask (analysis.studies.DaskExecutor, issue 7).
+"""Distributed Monte Carlo on Dask (analysis.executors.DaskExecutor, issue 7).
 
 A local cluster of two worker processes (Nanny-managed) runs a durable study; after the first
 chunk is stored, one worker process is killed with SIGKILL while the others' tasks run. The
@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from scenes import SMALL_SCENE
 
+from analysis import executors
 from analysis import montecarlo as mc
 from analysis import studies as st
 from srhc_drake.domains import plan_scenario
@@ -36,7 +37,7 @@ def _stats(study) -> str:
 def _task_threads(_):
     import numba
 
-    st._limit_numba_threads()
+    executors._limit_numba_threads()
     return numba.get_num_threads()
 
 
@@ -51,7 +52,7 @@ def test_worker_killed_mid_study(tmp_path):
     plan = plan_scenario(sc)
     ref = mc.run_study(sc, plan, "exact", runs=RUNS, seed=3, chunk=RUNS, verdicts=True)
     killed = {}
-    with st.DaskExecutor(workers=2) as ex:
+    with executors.DaskExecutor(workers=2) as ex:
         pids = ex.client.run(os.getpid)
         assert len(pids) == 2
         threads = ex.client.run(lambda: int(os.environ.get("NUMBA_NUM_THREADS", "0")))

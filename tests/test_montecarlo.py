@@ -232,7 +232,7 @@ def test_drake_engine_follows_a_given_plan(tmp_path):
     """``--plan P`` with the Drake engine: the diagram follows P's domains (every segment matched
     one of them), not the scenario's own receding-horizon plan."""
     pytest.importorskip("diagrams.builder")
-    from analysis.studies import load_plan
+    from analysis.plan_file import load_plan
 
     sc = scenario_from_yaml(SCENE.replace("scale: 0.5", "scale: 1.0"))
     centers = [(-2.25, 0.0), (-1.5, 0.0), (-0.75, 0.0), (0.0, 0.0)]

@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 from scenes import SMALL_SCENE
 
-from analysis import assembly
+from analysis import assembly, executors
+from analysis import chunk_store as cs
 from analysis import montecarlo as mc
 from analysis import studies as st
 from srhc_drake.domains import plan_scenario
@@ -134,11 +135,11 @@ def test_chunks_do_not_matter_and_files_are_reproducible(small, tmp_path, monkey
     assert _stats(a.to_dict()) == _stats(c.to_dict())
     assert a.outer_exits > 0 and a.verdicts["checked"]  # the bounded/verdict columns are used
     ctx = mc.prepare_study(sc, plan, "bounded", runs=90, seed=11, M=1.5, verdicts=True)
-    ident = st.study_identity(ctx)
-    data1 = st.encode_chunk(mc.compute_chunk(ctx, 13, 13)[0], ident)
-    data2 = st.encode_chunk(mc.compute_chunk(ctx, 13, 13)[0], ident)
+    ident = cs.study_identity(ctx)
+    data1 = cs.encode_chunk(mc.compute_chunk(ctx, 13, 13)[0], ident)
+    data2 = cs.encode_chunk(mc.compute_chunk(ctx, 13, 13)[0], ident)
     assert data1 == data2 == (tmp_path / "b" / "chunk-000000000013-000000013.npz").read_bytes()
-    cols = st.decode_chunk(data1)
+    cols = cs.decode_chunk(data1)
     assert int(cols["first"]) == 13 and cols["termination"].shape == (13,)
 
 
@@ -228,7 +229,7 @@ def test_corrupt_and_foreign_chunks_are_named_and_recomputed(small, tmp_path):
     _rezip(out / name(30), lambda m, a: a if not m.startswith("_") else a)  # intact rezip: fine
     ctx = mc.prepare_study(sc, plan, "exact", seed=1, **kw)
     cols, _ = mc.compute_chunk(ctx, 40, 10)
-    (out / name(40)).write_bytes(st.encode_chunk(cols))  # no identity, no hash
+    (out / name(40)).write_bytes(cs.encode_chunk(cols))  # no identity, no hash
     seen = {}
     s = st.run_durable_study(
         sc, plan, "exact", seed=1, chunk=10, out=out, resume=True,
@@ -255,13 +256,13 @@ def test_one_writer_per_study_directory(small, tmp_path):
     _, sc, plan = small
     kw = dict(runs=20, seed=1, verdicts=False)
     st.run_durable_study(sc, plan, "exact", chunk=10, out=tmp_path, **kw)
-    lock = st.StudyLock(tmp_path)
+    lock = cs.StudyLock(tmp_path)
     with pytest.raises(InputError, match="in use by another writer") as e:
         st.run_durable_study(sc, plan, "exact", out=tmp_path, resume=True, **kw)
     assert f"pid {os.getpid()}" in str(e.value)
     lock.release()
     code = (
-        "import sys, time; from analysis.studies import StudyLock; "
+        "import sys, time; from analysis.chunk_store import StudyLock; "
         f"l = StudyLock({str(tmp_path)!r}); print('locked', flush=True); time.sleep(60)"
     )
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
@@ -272,23 +273,23 @@ def test_one_writer_per_study_directory(small, tmp_path):
     finally:
         proc.kill()
         proc.wait()
-    assert (tmp_path / st.LOCK).exists()  # the dead writer's lock file is left: stale
+    assert (tmp_path / cs.LOCK).exists()  # the dead writer's lock file is left: stale
     s = st.run_durable_study(sc, plan, "exact", out=tmp_path, resume=True, **kw)
     assert s.runs == 20
 
 
 def test_taper_cuts_only_the_last_chunks_and_keeps_the_runs():
-    ranges = st.chunk_ranges(0, 10_003, 1000)
-    assert st.taper_ranges(ranges, 1) == ranges  # one worker: nothing to balance
+    ranges = cs.chunk_ranges(0, 10_003, 1000)
+    assert cs.taper_ranges(ranges, 1) == ranges  # one worker: nothing to balance
     for workers in (2, 3, 20):
-        out = st.taper_ranges(ranges, workers)
+        out = cs.taper_ranges(ranges, workers)
         ends = [f + c for f, c in out]
         assert [f for f, _ in out] == [0, *ends[:-1]] and ends[-1] == 10_003  # tiles the runs
         k = min(workers, len(ranges))
         assert out[: len(ranges) - k] == ranges[: len(ranges) - k]  # the others untouched
         tail = out[len(ranges) - k :]
-        assert max(c for _, c in tail) <= -(-1000 // st.TAPER)
-    assert st.taper_ranges([], 2) == []
+        assert max(c for _, c in tail) <= -(-1000 // cs.TAPER)
+    assert cs.taper_ranges([], 2) == []
 
 
 def test_lost_scheduler_is_a_resumable_error():
@@ -297,7 +298,7 @@ def test_lost_scheduler_is_a_resumable_error():
     from srhc_drake.errors import ResourceError
 
     def stream(items):
-        s = st._TaskStream.__new__(st._TaskStream)
+        s = executors._TaskStream.__new__(executors._TaskStream)
         s.futs, s.ctx_f, s._it = {}, None, iter(items)
         return s
 
