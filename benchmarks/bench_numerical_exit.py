@@ -28,9 +28,9 @@ from numba import njit
 from srhc_drake.numerical_exit import (
     DEFAULT_N_R,
     DEFAULT_N_THETA,
-    numerical_control_kernel,
     solve_annulus_exit_problem,
 )
+from srhc_drake.numerical_exit_kernels import numerical_control_kernel
 
 CENTER = np.array([1.0, -0.5])
 EPS, R = 0.1, 1.0

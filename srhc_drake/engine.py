@@ -13,7 +13,7 @@ already inside later ε-balls, every such domain is passed at once (a zero-dwell
 A path stops at the goal (the inner exit of the last domain), at an outer-sphere hit, or at the
 time limit ``t_max``. The laws are the kernels of :mod:`srhc_drake.exit_problem`
 (``control_row``, the same function the Drake controller calls) for ``exact``, ``paper`` and
-``bounded``; the ``numerical`` variant calls ``numerical_exit.numerical_control_kernel`` on
+``bounded``; the ``numerical`` variant calls ``numerical_exit_kernels.numerical_control_kernel`` on
 per-domain tables; ``none`` sets u = 0 (the uncontrolled process ζ of paper (10), used to check
 the hitting probability g by Monte Carlo).
 

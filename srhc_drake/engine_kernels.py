@@ -30,7 +30,7 @@ from srhc_drake.markov import (
     TERM_OUTER,
     TERM_TIMEOUT,
 )
-from srhc_drake.numerical_exit import numerical_control_kernel
+from srhc_drake.numerical_exit_kernels import numerical_control_kernel
 from srhc_drake.rng import normal_at, normals, seed_state, seed_state_at, uniform, uniform_at
 from srhc_drake.variants import NONE, NUMERICAL
 

@@ -467,7 +467,7 @@ class _NumericalLaw:
     ``command(x, cmd)`` writes [u, ½ uᵀ a⁻¹ u]."""
 
     def __init__(self, solution, a_inv: np.ndarray):
-        from srhc_drake.numerical_exit import numerical_control_kernel
+        from srhc_drake.numerical_exit_kernels import numerical_control_kernel
 
         self.kernel = numerical_control_kernel
         self.args = solution.kernel_args()

@@ -21,10 +21,9 @@ from srhc_drake.errors import InputError
 from srhc_drake.numerical_exit import (
     NumericalExitSolution,
     _solve_dirichlet,
-    numerical_control_kernel,
-    numerical_log_g_kernel,
     solve_annulus_exit_problem,
 )
+from srhc_drake.numerical_exit_kernels import numerical_control_kernel, numerical_log_g_kernel
 
 CENTER = np.array([0.3, -0.2])
 EPS, R = 0.1, 1.0
