@@ -282,18 +282,7 @@ def run(args) -> int:
         _sensing_report(report, result, scenario, rh, getattr(args, "sensing_verdicts", None))
     report.update(robot.report(result))
     plan = rh.plan() if rh is not None else None
-    out.mkdir(parents=True, exist_ok=True)  # only now: a refused run leaves nothing behind
-    png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan)
-    html = nav.visualizer.save_html(out / "replay.html")
-    report_path = out / "report.json"
-    report["files"] = {"report": str(report_path), "trajectory": str(png), "replay": str(html)}
-    text = json.dumps(report, indent=2, allow_nan=False)
-    write_text(report_path, text + "\n", "--out")
-    if args.json:
-        write_text(args.json, text + "\n", "--json")
-    if args.summary:
-        print(_summary(report))
-    return _finish(args, report, meshcat)
+    return _write_outputs(args, out, report, scenario, result, plan, nav, meshcat)
 
 
 def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
@@ -347,7 +336,14 @@ def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
     if design is not None:
         report["risk_bound"] = float(design.risk_bound)
         report["design"] = {k: v for k, v in design.to_dict().items() if k != "domains"}
-    out.mkdir(parents=True, exist_ok=True)  # only now: a refused run leaves nothing behind
+    return _write_outputs(args, out, report, scenario, result, plan, nav, meshcat)
+
+
+def _write_outputs(args, out, report, scenario, result, plan, nav, meshcat) -> int:
+    """Write a run's ``trajectory.png``, ``replay.html`` and ``report.json`` under ``out`` (made
+    only now, so that a refused run leaves nothing behind) and ``--json``; print ``--summary``;
+    then :func:`_finish` (the exit status)."""
+    out.mkdir(parents=True, exist_ok=True)
     png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan)
     html = nav.visualizer.save_html(out / "replay.html")
     report_path = out / "report.json"
