@@ -36,8 +36,8 @@ def aerial_study(scenario, *, q_vs=(1.0, 10.0, 100.0), winds=(0.5, 2.0), runs=5,
     from analysis.statistics import clopper_pearson
     from diagrams.builder import build_navigation_diagram, simulate
     from diagrams.robots import QUADROTOR_MARGIN
-    from srhc_drake.domains import plan_scenario
     from srhc_drake.engine import simulate_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.quadrotor import QuadrotorVehicle
 
     world = scenario.inflated(QUADROTOR_MARGIN)

@@ -305,7 +305,7 @@ def sampled_agreement_study(
         plan_used = design.plan
         variant = "design"
     else:
-        from srhc_drake.domains import plan_scenario
+        from srhc_drake.plan_selection import plan_scenario
 
         plan_used = plan_scenario(sc) if plan is None else plan
         variant = sc.check_controller(controller)
@@ -467,7 +467,7 @@ def agreement_study(
     ``fixed_plan``: give the Drake diagram the batch plan's domains (no replanning) instead of its
     receding-horizon planner system.
     """
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.scenario import load_scenario
 
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario

@@ -1,6 +1,6 @@
 """``srhc baselines SCENARIO``: what the exit-time controller buys, against the baselines (issue 6).
 
-Plans the scenario (:func:`srhc_drake.domains.plan_scenario`, the scenario's seed) and runs
+Plans the scenario (:func:`srhc_drake.plan_selection.plan_scenario`, the scenario's seed) and runs
 ``--runs`` runs of each controller with the noise keyed by ``--seed`` (run i = path i of the
 batch engine's stream), by :func:`analysis.baselines.tracking.compare_on_scenario`:
 

@@ -1,6 +1,6 @@
 """Monte Carlo certification of a scenario: many runs of the closed loop per controller variant.
 
-For one scenario and its plan (:func:`srhc_drake.domains.plan_scenario`) and each controller
+For one scenario and its plan (:func:`srhc_drake.plan_selection.plan_scenario`) and each controller
 variant (``exact``, ``paper``, ``bounded`` with penalty M, ``numerical``), :func:`run_study`
 simulates ``runs`` independent runs — with the batch engine (:mod:`srhc_drake.engine`, in chunks,
 each path reproducible from (seed, path index)) or run by run with the Drake diagram
@@ -381,7 +381,7 @@ def _is_own_plan(scenario, plan) -> bool:
     """True when the scenario's planner, with the plan's seed, plans exactly ``plan.domains``
     (then the Drake diagram's receding horizon reproduces them); False for any other plan, such
     as one given with ``--plan``, which the diagram must then follow as a fixed sequence."""
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
 
     try:
         own = plan_scenario(scenario, seed=plan.seed)

@@ -1,6 +1,6 @@
 """``srhc montecarlo SCENARIO``: Monte Carlo certification of a scenario (issue 5).
 
-Plans the scenario (:func:`srhc_drake.domains.plan_scenario` with the scenario's seed), checks the
+Plans the scenario (:func:`srhc_drake.plan_selection.plan_scenario` with the scenario's seed), checks the
 plan's conditions (:func:`analysis.conditions.analyze_plan`), then runs ``--runs`` runs per
 controller variant (:func:`analysis.montecarlo.run_study`) with the batch engine or the Drake
 diagram, and prints the headline table (success probability with its Clopper–Pearson interval,
@@ -271,7 +271,7 @@ def _durable(args, scenario, plan, variants, Ms, kw):
 
 
 def run(args) -> int:
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.scenario import load_scenario
 
     integer("--runs", args.runs)

@@ -1,6 +1,6 @@
 """``srhc plan SCENARIO``: plan waypoints and annulus domains and report every condition.
 
-Runs :func:`srhc_drake.domains.plan_scenario` (navigation function with automatic k, randomized
+Runs :func:`srhc_drake.plan_selection.plan_scenario` (navigation function with automatic k, randomized
 receding-horizon path, waypoints and radii), then replays the receding horizon
 (:class:`~srhc_drake.domains.RecedingHorizon`: ``start`` and one ``replan`` per nominal switch,
 from a point on each reached ε-sphere) to time the replans and to check that they reproduce the
@@ -107,7 +107,7 @@ def _run_sensing(args, scenario) -> int:
     size for comparison (or why it has none). Exit 1 when a condition fails."""
     import dataclasses
 
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.scenario import SensingSettings
     from srhc_drake.sensing import plan_with_sensing
 
@@ -148,7 +148,7 @@ def _run_sensing(args, scenario) -> int:
 
 def run(args) -> int:
     from analysis.conditions import analyze_plan
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.scenario import load_scenario
 
     if args.seed is not None:

@@ -84,7 +84,7 @@ def load_plan(path, scenario):
         _plan_number("plan.k", k, positive=True)
         _plan_number("plan.beta_scale", beta, positive=True)
     else:
-        from srhc_drake.domains import select_navigation
+        from srhc_drake.plan_selection import select_navigation
 
         nav, _ = select_navigation(scenario)
         k, beta = nav.k, nav.beta_scale

@@ -183,8 +183,8 @@ def ground_robot_study(
     with the vehicle; the point robot gets its own design at the same rate and bound."""
     from analysis.agreement import compare_samples
     from analysis.statistics import clopper_pearson
-    from srhc_drake.domains import plan_scenario
     from srhc_drake.engine import simulate_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.unicycle import UnicycleParams
 
     params = UnicycleParams() if params is None else params

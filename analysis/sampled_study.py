@@ -126,7 +126,7 @@ def rate_study(scenario, rate_hz: float, u_max: float, *, runs: int, seed: int =
                continuous: bool = True) -> dict:  # fmt: skip
     """Design, sampled runs of the design and of the naive law at one rate, and the continuous
     exact law; returns the JSON document of ``srhc montecarlo --rate``."""
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.sampled_design import design_for_rate
     from srhc_drake.sampled_engine import simulate_design
 
@@ -165,7 +165,7 @@ def rate_study(scenario, rate_hz: float, u_max: float, *, runs: int, seed: int =
 def risk_study(scenario, rates, u_max: float, *, runs: int, seed: int = 0, t_max: float = 20.0,
                risk: float = 1e-3, progress=None) -> dict:  # fmt: skip
     """The design chart: :func:`rate_study` at every rate, the continuous exact law once."""
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
 
     plan = plan_scenario(scenario)
     rows, naive = [], []

@@ -11,7 +11,7 @@
    clearance to **every** obstacle of the world: collisions (clearance < 0), outer exits,
    time-outs (``t_max``), arrivals, arrival time and control energy of the arrivals;
 3. the same, in the same study (same seed), over the full-knowledge plan
-   (:func:`srhc_drake.domains.plan_scenario` of the scene with ``sensing.radius = 0``), or the
+   (:func:`srhc_drake.plan_selection.plan_scenario` of the scene with ``sensing.radius = 0``), or the
    reason it has none;
 4. ``drake_runs`` runs of the Drake diagram, whose planner replans live at every switch with
    :class:`srhc_drake.sensing.SensingRecedingHorizon`: collisions, outer exits, time-outs,
@@ -159,7 +159,7 @@ def sensing_study(scenario, *, runs: int = 10_000, drake_runs: int = 0, seed: in
     out["sensing_batch"] = _batch(scenario, sp.domains, runs, seed) if sp.reached_goal else None
     full_sc = dataclasses.replace(scenario, sensing=SensingSettings(radius=0.0))
     try:
-        from srhc_drake.domains import plan_scenario
+        from srhc_drake.plan_selection import plan_scenario
 
         plan = plan_scenario(full_sc)
         fc = plan.conditions(full_sc)

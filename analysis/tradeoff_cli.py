@@ -38,7 +38,7 @@ def configure(parser) -> None:
 def run(args) -> int:
     from analysis.statistics import json_value as _json
     from analysis.tradeoff import format_table, parse_penalties, tradeoff_figure, tradeoff_study
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.scenario import load_scenario
 
     qs = parse_penalties(args.q)

@@ -13,7 +13,7 @@ Measures, on this machine (numba threads = cores):
   "machine: …" times a chain of dependent square roots in registers (no memory, nothing shared)
   on one thread and on every core at once and gives the ratio of the speeds.
 * **paper_fig2** — ``runs`` runs of the exact law on the paper's Section V example (plan from
-  :func:`srhc_drake.domains.plan_scenario`), median wall time of ``repeats`` studies (goal ≤ 20 s for
+  :func:`srhc_drake.plan_selection.plan_scenario`), median wall time of ``repeats`` studies (goal ≤ 20 s for
   10⁴ runs, issue 5), with the accuracy figure from the same runs: per domain k, the mean energy
   ∫ ½ uᵀ a⁻¹ u dt integrated along the simulated paths against the mean of Fleming's
   I_k(x_entry) = −log g_k(x_entry) (paper (9)–(11)) over the same entries, relative error and its
@@ -117,7 +117,7 @@ def _throughput(paths: int, repeats: int, seed: int, n: int = 2, variant: str = 
 
 def _plan(scenario):
     try:
-        from srhc_drake.domains import plan_scenario
+        from srhc_drake.plan_selection import plan_scenario
     except ImportError:  # pragma: no cover - before the planner existed
         return _hand_chain(scenario), "hand-made chain"
     return plan_scenario(scenario).domains, "domains.plan_scenario"

@@ -25,8 +25,8 @@ import time
 
 def run(runs: int = 10_000, repeats: int = 3, seed: int = 0) -> dict:
     from analysis import montecarlo as mc
-    from srhc_drake.domains import plan_scenario
     from srhc_drake.engine import simulate_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")

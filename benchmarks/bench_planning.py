@@ -2,7 +2,7 @@
 
 Measures, on this machine, in one process after a warm-up (numba kernels loaded):
 
-* the full plan of ``paper_fig2`` (:func:`srhc_drake.domains.plan_scenario`) with the choice of the
+* the full plan of ``paper_fig2`` (:func:`srhc_drake.plan_selection.plan_scenario`) with the choice of the
   navigation-function exponent k cached (it is cached per scenario geometry and settings), median
   of ``repeats`` plans; goal ≤ 20 ms, the paper's planner needed 0.79 s;
 * the same with the caches cleared before every plan ("cold": the critical-point search for k and
@@ -38,9 +38,10 @@ import time
 
 import numpy as np
 
-from srhc_drake import domains as _dom
 from srhc_drake import navigation as _nav
-from srhc_drake.domains import RecedingHorizon, plan_scenario
+from srhc_drake import plan_selection as _sel
+from srhc_drake.domains import RecedingHorizon
+from srhc_drake.plan_selection import plan_scenario
 from srhc_drake.scenario import load_scenario
 
 OTHERS = ("cluttered_2d", "wind_2d", "sphere_world_3d")
@@ -50,7 +51,7 @@ RANDOM = ((2, 24), (3, 15))
 def _clear_caches():
     _nav._choose_k_cached.cache_clear()
     _nav._cached_search.cache_clear()
-    _dom._SELECT_CACHE.clear()
+    _sel._SELECT_CACHE.clear()
 
 
 def _time_plans(scenario, repeats, cold=False):

@@ -17,7 +17,7 @@ import argparse
 import json
 import statistics
 
-from srhc_drake.domains import plan_scenario
+from srhc_drake.plan_selection import plan_scenario
 from srhc_drake.sampled_design import design_for_rate
 from srhc_drake.sampled_engine import simulate_design
 from srhc_drake.scenario import load_scenario

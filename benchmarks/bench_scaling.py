@@ -72,7 +72,7 @@ _MEMORY_SCRIPT = textwrap.dedent(
 
 def _warm_worker() -> None:
     import analysis.montecarlo  # noqa: F401
-    import srhc_drake.domains  # noqa: F401
+    import srhc_drake.plan_selection  # noqa: F401
     from srhc_drake.engine import make_domain, simulate_batch
 
     simulate_batch([make_domain((0.0, 0.0), 1.0, 0.1)], (0.5, 0.0), n_paths=2)
@@ -95,7 +95,7 @@ def _speedup(runs: int, chunk: int, repeats: int, seed: int, raw_chunks: int = 6
     from analysis import executors
     from analysis import montecarlo as mc
     from analysis import studies as st
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")

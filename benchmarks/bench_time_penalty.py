@@ -56,7 +56,7 @@ def _ab(paths: int, repeats: int, seed: int, n: int, q: float) -> dict:
 
 
 def _fleming(runs: int, seed: int, q: float) -> dict:
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
 
     sc = load_scenario("paper_fig2").with_time_penalty(q)
     plan = plan_scenario(sc)

@@ -28,7 +28,7 @@ def run(runs: int = 2000, seed: int = 0, stiff_gain: float = 4.0) -> dict:
         tracking_summary,
     )
     from analysis.montecarlo import _json
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")

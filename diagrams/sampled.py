@@ -115,7 +115,7 @@ def build_sampled_diagram(
     ``sampled_design.design_for_rate(scenario, rate_hz, u_max, plan=plan)``) over the design's
     plan; without one, the continuous-time law ``controller`` (exact | paper | bounded with
     ``M``; None: the scenario's variant) sampled as it is over ``plan`` (default
-    ``domains.plan_scenario(scenario)``): the naive reference. ``noise_period``: h before it is
+    ``plan_selection.plan_scenario(scenario)``): the naive reference. ``noise_period``: h before it is
     fitted to Δ (:func:`sampled_noise_period`). ``plant``, ``body``: a vehicle in place of the
     point plant and its Meshcat drawing, as in :func:`diagrams.builder.build_navigation_diagram`
     (the vehicle's adapter runs continuously between samples; its pose is logged).
@@ -140,7 +140,7 @@ def build_sampled_diagram(
     else:
         variant = scenario.check_controller(controller)
         if plan is None:
-            from srhc_drake.domains import plan_scenario
+            from srhc_drake.plan_selection import plan_scenario
 
             plan = plan_scenario(scenario)
         source = make_plan_source(scenario, plan)

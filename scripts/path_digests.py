@@ -43,8 +43,8 @@ def _batch(res) -> dict:
 
 
 def digests(n_paths: int = 64, drake: bool = True) -> dict:
-    from srhc_drake.domains import plan_scenario
     from srhc_drake.engine import simulate_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.scenario import load_scenario
 
     out = {}

@@ -63,7 +63,7 @@ so wherever ``k > κ(x)`` the straight direction to the goal is a strict descent
 :func:`k_start` is the largest exponent of the ladder ``1, 2, 3, 5, 8, …`` not above
 ``max κ`` over the straight segment from the start to the goal, leaving out the points closer than
 the path clearance to an obstacle (there ``κ → ∞``). It costs one vectorized evaluation.
-:func:`srhc_drake.domains.select_navigation` starts there and moves along the ladder until the
+:func:`srhc_drake.plan_selection.select_navigation` starts there and moves along the ladder until the
 receding-horizon plan satisfies every condition. That plan is then certified by (5), (14)–(16),
 (19) with this k whatever the critical points of ``φ`` are: the choice of k affects whether a plan
 is found, never the proof.

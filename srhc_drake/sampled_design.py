@@ -392,12 +392,12 @@ def design_for_rate(
     ball_exit_bound(δ_W) ≤ ½ risk/K (J obstacles). When the start or the goal cannot keep those
     buffers (their distance to the obstacles, less the clearance margin and the shell), the shell
     first shrinks down to vΔ + s√(nΔ), then the buffers are cut to what fits (``feasible`` is then
-    False and the bound is the one of the smaller buffers). The plan is :func:`srhc_drake.domains.plan_scenario` in the
-    world with obstacles inflated by δ + w and the workspace shrunk by δ_W + w (or ``plan`` when
+    False and the bound is the one of the smaller buffers). The plan is
+    :func:`srhc_drake.plan_selection.plan_scenario` in the world with obstacles inflated by δ + w and the workspace shrunk by δ_W + w (or ``plan`` when
     given: its domains are checked against the buffers). M_i from
     :func:`penalty_for_input_bound`.
     """
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
 
     rate_hz = positive("rate_hz", rate_hz)
     u_max = positive("u_max", u_max)

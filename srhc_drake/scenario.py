@@ -92,7 +92,7 @@ class PlannerSettings:
         Navigation-function exponent; 0 chooses it automatically: the smallest k for which a
         numerical search finds no spurious minimum, then, along the ladder k, ⌈1.5k⌉, ..., the
         first k whose plan meets every condition (``k_rule: smallest``) or the one whose plan
-        has the fewest domains (``k_rule: fewest_domains``); see srhc_drake.domains.
+        has the fewest domains (``k_rule: fewest_domains``); see srhc_drake.plan_selection.
     gamma_slope
         Class-K function γ(r) = gamma_slope · r of condition (19).
     eps_max, R_max

@@ -18,8 +18,8 @@ from scenes import SMALL_SCENE
 
 from analysis import chunk_store as cs
 from analysis import montecarlo as mc
-from srhc_drake.domains import plan_scenario
 from srhc_drake.errors import InputError
+from srhc_drake.plan_selection import plan_scenario
 from srhc_drake.scenario import scenario_from_yaml
 
 

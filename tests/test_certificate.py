@@ -13,9 +13,10 @@ from scenes import LINE_SCENE_TEMPLATE
 
 from analysis.conditions import analyze_plan
 from srhc_drake.certificate import certify_domains, certify_plan, value_error_bound
-from srhc_drake.domains import Plan, condition_margins, plan_scenario
+from srhc_drake.domains import Plan, condition_margins
 from srhc_drake.geometry import Domain
 from srhc_drake.navigation import NavigationFunction, SphereWorld
+from srhc_drake.plan_selection import plan_scenario
 from srhc_drake.scenario import load_scenario, scenario_from_yaml
 
 

@@ -103,7 +103,7 @@ def test_5_open_annulus_tangent_to_a_closed_obstacle_holds():
 
 def test_zero_clearance_margin_plans_pass_their_certificate():
     """``clearance_margin: 0`` builds domains tangent to the obstacles; they are certified."""
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
 
     text = SCENE.format(obstacle="[-1.5, 0.9]", radius=0.5)
     sc = scenario_from_yaml(text.replace("spacing: 1.0}", "spacing: 1.0, clearance_margin: 0.0}"))
@@ -275,7 +275,7 @@ def test_bad_domains():
 
 @pytest.mark.parametrize("name", ["paper_fig2", "cluttered_2d", "sphere_world_3d", "wind_2d"])
 def test_shipped_scenario_plans_hold(name):
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
 
     sc = load_scenario(name)
     plan = plan_scenario(sc)

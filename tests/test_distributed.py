@@ -20,7 +20,7 @@ from scenes import SMALL_SCENE
 from analysis import executors
 from analysis import montecarlo as mc
 from analysis import studies as st
-from srhc_drake.domains import plan_scenario
+from srhc_drake.plan_selection import plan_scenario
 from srhc_drake.scenario import scenario_from_yaml
 
 pytest.importorskip("distributed")

@@ -14,11 +14,10 @@ from srhc_drake.domains import (
     RecedingHorizon,
     condition_margins,
     conditions_summary,
-    plan_scenario,
-    select_navigation,
 )
 from srhc_drake.errors import PlanningError
 from srhc_drake.navigation import K_LADDER
+from srhc_drake.plan_selection import plan_scenario, select_navigation
 from srhc_drake.scenario import Ball, load_scenario
 
 

@@ -346,7 +346,7 @@ def test_simulate_scenario_paper_fig2_reaches_goal_without_collision():
     from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
 
     plan = plan_scenario(sc)
     res = simulate_scenario(sc, plan, 200, seed=0)

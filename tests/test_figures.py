@@ -13,7 +13,7 @@ import pytest  # noqa: E402
 from matplotlib.quiver import Quiver  # noqa: E402
 
 from srhc_drake import scene_figures  # noqa: E402
-from srhc_drake.domains import plan_scenario  # noqa: E402
+from srhc_drake.plan_selection import plan_scenario  # noqa: E402
 from srhc_drake.scenario import load_scenario  # noqa: E402
 
 

@@ -44,7 +44,7 @@ def test_a_study_off_a_terminal_reports_progress(monkeypatch, capsys):
     with progress off."""
     from analysis.montecarlo import run_study
     from srhc_drake import progress
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.scenario import load_scenario
 
     scenario = load_scenario("paper_fig2")

@@ -24,9 +24,9 @@ from hypothesis import strategies as st
 from analysis import montecarlo as mc
 from analysis.conditions import analyze_plan
 from srhc_drake import exit_problem as ep
-from srhc_drake.domains import plan_scenario
 from srhc_drake.engine import make_domain, simulate_batch
 from srhc_drake.errors import PlanningError
+from srhc_drake.plan_selection import plan_scenario
 from srhc_drake.scenario import scenario_from_yaml
 
 LAWS = [("exact", None), ("paper", None), ("bounded", 1e-3), ("bounded", 5.0), ("bounded", 1e3)]

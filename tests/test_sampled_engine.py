@@ -144,7 +144,7 @@ def test_design_mode_switches_at_samples_and_saturates(small):
 def test_naive_row_breaks_the_bound_and_leaves_its_domains(small):
     """Failing case of saturation and recovery: the exact law held at the rate exceeds u_max by
     orders of magnitude and ends runs outside their domains; the design does neither."""
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
 
     sc, design = small
     naive = simulate_design(sc, design, 400, 1, mode="naive", plan=plan_scenario(sc))

@@ -144,7 +144,7 @@ def _paths(raw, prefix=""):
 
 def test_new_scenario_from_the_documented_fields_only(tmp_path):
     from analysis.conditions import analyze_plan
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
 
     documented = _documented_fields()
     required = [p for p, d in documented.items() if d == "required"]

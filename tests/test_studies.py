@@ -24,8 +24,8 @@ from analysis import assembly, executors
 from analysis import chunk_store as cs
 from analysis import montecarlo as mc
 from analysis import studies as st
-from srhc_drake.domains import plan_scenario
 from srhc_drake.errors import InputError
+from srhc_drake.plan_selection import plan_scenario
 from srhc_drake.scenario import scenario_from_yaml
 
 SCENE = SMALL_SCENE

@@ -138,7 +138,7 @@ def test_vehicle_look_ahead_point_follows_the_point_robot(fig2):
     seed the vehicle's p and the point plant switch at the same times and states, up to the
     integrators' error control (accuracy 1e-8). The body keeps the clearance that p keeps in the
     inflated world."""
-    from srhc_drake.domains import plan_scenario
+    from srhc_drake.plan_selection import plan_scenario
 
     P = UnicycleParams()
     inf = fig2.inflated(P.footprint_margin)

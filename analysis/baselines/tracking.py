@@ -1,7 +1,7 @@
 r"""Deterministic tracking baseline: the planned path followed by a proportional controller.
 
 What a user tries first: take the same reference path as the exit-time controller
-(``Plan.reference_path`` of :func:`srhc_drake.domains.plan_scenario`, the path of the randomized
+(``Plan.reference_path`` of :func:`srhc_drake.plan_selection.plan_scenario`, the path of the randomized
 receding-horizon planner through the waypoints) and track it with a proportional law, with no
 exit-time law and no domains. Run under the scenario's noise, it shows what the exit-time
 controller buys (collision rate, arrival time, control energy; :func:`compare_on_scenario`).
@@ -226,7 +226,7 @@ def simulate_tracking(
     n = int(sc.n)
     if reference is None:
         if plan is None:
-            from srhc_drake.domains import plan_scenario
+            from srhc_drake.plan_selection import plan_scenario
 
             plan = plan_scenario(sc, seed=sc.seed)
         reference = plan.reference_path
@@ -368,7 +368,7 @@ def compare_on_scenario(
     sc = _scenario(scenario)
     runs = integer("runs", runs)
     if plan is None:
-        from srhc_drake.domains import plan_scenario
+        from srhc_drake.plan_selection import plan_scenario
 
         plan = plan_scenario(sc, seed=sc.seed)
     variant = sc.check_controller(variant)
