@@ -2,7 +2,7 @@
 
 Measures, in one process and alternating the laws batch by batch (A/B: the same host load for
 both), path-steps per CPU-second of the exact law with q = 0 (today's law) and with a time
-penalty q (the law table of :func:`srhc_drake.exit_problem.penalised_table`, elementary in 3-D),
+penalty q (the law table of :func:`srhc_drake.time_penalty.penalised_table`, elementary in 3-D),
 in one annulus (ε = 0.25, R = 3, σ = I, x0 at r = 1) in 2-D and 3-D, and of the bounded law with
 q (M = 5); medians of ``repeats`` batches of ``paths`` paths (compilation excluded). Goal: ≥ 10⁷
 path-steps per second per core for the law with q, reported beside the ratio to q = 0 measured in

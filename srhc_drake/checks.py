@@ -10,7 +10,7 @@ import numpy as np
 
 from srhc_drake.errors import InputError
 
-__all__ = ["integer", "positive"]
+__all__ = ["finite", "integer", "positive"]
 
 
 def integer(field: str, value, minimum: int = 1, maximum: int | None = None, why: str = "") -> int:
@@ -44,4 +44,15 @@ def positive(field: str, value) -> float:
         raise InputError(field, f"must be a number, got {_show(value)}") from None
     if not (math.isfinite(v) and v > 0):
         raise InputError(field, f"must be a positive finite number, got {_show(value)}")
+    return v
+
+
+def finite(field: str, value) -> float:
+    """``value`` as a float when it is a finite number."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(field, f"must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise InputError(field, f"must be finite, got {v}")
     return v

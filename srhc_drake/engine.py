@@ -105,6 +105,7 @@ import numba
 import numpy as np
 
 from srhc_drake import exit_problem as ep
+from srhc_drake import time_penalty as tp
 from srhc_drake.batch_result import TERMINATION_NAMES, BatchResult, StepControl
 from srhc_drake.checks import integer, positive
 from srhc_drake.engine_kernels import _LANES, _run_batch, _run_batch3
@@ -293,7 +294,7 @@ def simulate_batch(
         on ``grid`` = (n_r, n_theta)).
     step : :class:`StepControl` constants.
     time_penalty : the running cost q ≥ 0 of the time-penalised law (``exact``, ``bounded``,
-        ``numerical``): u = a ∇log ψ with (L − q)ψ = 0 (``exit_problem.penalised_table``, one law
+        ``numerical``): u = a ∇log ψ with (L − q)ψ = 0 (``time_penalty.penalised_table``, one law
         table per domain; ``numerical_exit`` with ``time_penalty``); 0 is today's law, bit for bit.
     kernel : ``auto`` (the scalar kernel for n = 2, 3 with a = s² I, a square σ and a closed-form
         law or none; the general one otherwise) or ``general`` (always the general one; the two
@@ -329,13 +330,13 @@ def simulate_batch(
     if code in (ep.EXACT, ep.PAPER, ep.BOUNDED) and not iso:
         raise InputError("sigma", f"the {variant!r} law needs σσᵀ = s²·I; use 'numerical'")
     A, bc, has_drift = _drift(drift, n)
-    q = ep.check_time_penalty(time_penalty)
+    q = tp.check_time_penalty(time_penalty)
     check_time_penalty_law(variant, q, "time_penalty")
     qon = q > 0 and code in (ep.EXACT, ep.BOUNDED)
     if qon:
-        qtab = ep.penalised_tables(eps, R, n, s2, q, Mv if code == ep.BOUNDED else None)
+        qtab = tp.penalised_tables(eps, R, n, s2, q, Mv if code == ep.BOUNDED else None)
     else:
-        qtab = np.zeros((1, ep.QT_HEAD))
+        qtab = np.zeros((1, tp.QT_HEAD))
     if code == NUMERICAL:
 
         def drift_fn(X):

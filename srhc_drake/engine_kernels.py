@@ -11,6 +11,7 @@ import numpy as np
 from numba import prange
 
 from srhc_drake import exit_problem as ep
+from srhc_drake import time_penalty as tp
 from srhc_drake.geometry import (
     ball_clearance,
     ball_clearance3,
@@ -58,7 +59,7 @@ def _law(x, u, cb, r, r2, R, variant, kappa, lam, s2, qon, qtab, k, eps):
     u = s² w (x − c) with w = (1/r) d log g/dr from ``exit_problem.radial_w_sq`` (r and r² given,
     κ and λ from ``exit_problem.law_offset`` / ``law_log_offset`` of the domain; equal to rounding
     to ``radial_w``, the kernel behind ``control_row``, the law of the Drake controller), rate
-    ½ s² (w r)²; with a time penalty (``qon``) w = ``exit_problem.penalised_w`` of row k of the
+    ½ s² (w r)²; with a time penalty (``qon``) w = ``time_penalty.penalised_w`` of row k of the
     law tables ``qtab``; u = 0 at the
     centre and for ``none``. (Only per-path buffers and scalars are passed: shared arrays would
     have their reference counts updated atomically at every call, contended between threads.)
@@ -72,8 +73,8 @@ def _law(x, u, cb, r, r2, R, variant, kappa, lam, s2, qon, qtab, k, eps):
         for j in range(n):
             u[j] = math.nan
         return math.nan
-    if qon:  # time penalty q > 0: the law table of domain k (exit_problem.penalised_w)
-        w = ep.penalised_w(r, eps, R, qtab, k)
+    if qon:  # time penalty q > 0: the law table of domain k (time_penalty.penalised_w)
+        w = tp.penalised_w(r, eps, R, qtab, k)
     else:
         w = ep.radial_w_sq(r, r2, R, n, variant, kappa, lam)
     scale = s2 * w
@@ -96,7 +97,7 @@ def _domain_constants(eps, R, n, variant, M, floor, qon, qtab, k):
     dlo = delta
     if variant == ep.BOUNDED:
         if qon:  # |ψ′_in(R)| of the time-penalised law, from its table
-            gp = qtab[k, ep.QT_DPSI_R]
+            gp = qtab[k, tp.QT_DPSI_R]
         else:
             gp = -ep.radial_terms(R, eps, R, n, ep.EXACT, 0.0)[3]
         dstar = math.exp(-M) / gp
@@ -383,8 +384,8 @@ def _law3(x0, x1, x2, c0, c1, c2, r, r2, R, n, variant, kappa, lam, s2, qon, qta
         return 0.0, 0.0, 0.0, 0.0
     if r >= R and not (variant == ep.BOUNDED and r == R):
         return math.nan, math.nan, math.nan, math.nan
-    if qon:  # time penalty q > 0: the law table of domain k (exit_problem.penalised_w)
-        w = ep.penalised_w(r, eps, R, qtab, k)
+    if qon:  # time penalty q > 0: the law table of domain k (time_penalty.penalised_w)
+        w = tp.penalised_w(r, eps, R, qtab, k)
     else:
         w = ep.radial_w_sq(r, r2, R, n, variant, kappa, lam)
     scale = s2 * w

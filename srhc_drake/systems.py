@@ -115,7 +115,6 @@ from srhc_drake.errors import InputError, PlanningError
 from srhc_drake.exit_problem import (
     BOUNDED,
     ExitLaw,
-    check_time_penalty,
     control_params,
     control_point,
 )
@@ -128,6 +127,7 @@ from srhc_drake.plan_sources import (  # noqa: F401  (re-exported: the plan sour
     RecedingHorizonSource,
     horizon_domain,
 )
+from srhc_drake.time_penalty import check_time_penalty
 from srhc_drake.variants import CONTROLLERS, check_time_penalty_law, isotropic_variance
 
 __all__ = [

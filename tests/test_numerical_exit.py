@@ -541,8 +541,8 @@ def test_solution_repr_and_types(harmonic):
 
 def _penalised_case(q, n_r, *, beta=0.0, s=1.0, n_theta=16):
     """b = β(x − c)/r², σ = s·I: ½s²(ψ″ + ψ′/r) + βψ′/r = qψ is the Bessel equation of the
-    radial law in dimension n′ = 2 + 2β/s², so exit_problem.penalised_terms(n = n′) is exact."""
-    from srhc_drake.exit_problem import penalised_terms
+    radial law in dimension n′ = 2 + 2β/s², so time_penalty.penalised_terms(n = n′) is exact."""
+    from srhc_drake.time_penalty import penalised_terms
 
     drift = None
     if beta:

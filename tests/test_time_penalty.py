@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from srhc_drake import exit_problem as ep
+from srhc_drake import time_penalty as tp
 from srhc_drake.errors import InputError
 
 CASES = [
@@ -60,8 +61,8 @@ def test_bessel_form_in_3d_equals_the_elementary_one(eps, R, s, q):
     s2 = s * s
     kap = math.sqrt(2 * q) / s
     r = np.linspace(eps, R, 41)[1:-1]
-    log_in, dl_in, dq_in = ep.penalised_terms(r, eps, R, 3, s2, q)[:3]
-    lsh = ep._log_abs_sinh
+    log_in, dl_in, dq_in = tp.penalised_terms(r, eps, R, 3, s2, q)[:3]
+    lsh = tp._log_abs_sinh
     log_ex = math.log(eps) - np.log(r) + lsh(kap * (R - r)) - lsh(kap * (R - eps))
     np.testing.assert_allclose(log_in, log_ex, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(dl_in, -1 / r - kap / np.tanh(kap * (R - r)), rtol=1e-9)
@@ -123,13 +124,13 @@ def test_series_next_to_the_spheres_matches_the_bessel_form():
     kap = math.sqrt(2 * q)
     for n in (2, 4):
         for z in (0.02, 0.05):
-            ds, _ = ep._sphere_series(R, n, kap, -1.0, np.array([z]))
-            p1 = ep._smooth_parts(np.array([R - z]), eps, R, n, s2, q)[0]
+            ds, _ = tp._sphere_series(R, n, kap, -1.0, np.array([z]))
+            p1 = tp._smooth_parts(np.array([R - z]), eps, R, n, s2, q)[0]
             # _smooth_parts uses Bessel here (z above its cut-over); compare with the series
-            assert -ds[0] + kap * ep._coth_minus_inv(kap * z) == pytest.approx(p1[0], rel=1e-9)
-            ds, _ = ep._sphere_series(eps, n, kap, 1.0, np.array([z / 10]))
-            q1 = ep._smooth_parts(np.array([eps + z / 10]), eps, R, n, s2, q)[1]
-            assert ds[0] - kap * ep._coth_minus_inv(kap * z / 10) == pytest.approx(q1[0], rel=1e-8)
+            assert -ds[0] + kap * tp._coth_minus_inv(kap * z) == pytest.approx(p1[0], rel=1e-9)
+            ds, _ = tp._sphere_series(eps, n, kap, 1.0, np.array([z / 10]))
+            q1 = tp._smooth_parts(np.array([eps + z / 10]), eps, R, n, s2, q)[1]
+            assert ds[0] - kap * tp._coth_minus_inv(kap * z / 10) == pytest.approx(q1[0], rel=1e-8)
 
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4])
@@ -251,7 +252,7 @@ def test_mean_exit_time_solves_the_h_transform_ode(n):
     r = np.linspace(eps, R, 4001)
     h = r[1] - r[0]
     ri = r[1:-1]
-    psi = np.exp(ep.penalised_terms(ri, eps, R, n, s * s, q)[0])
+    psi = np.exp(tp.penalised_terms(ri, eps, R, n, s * s, q)[0])
     a = 0.5 * s * s
     lo = a * (1 / h**2 - (n - 1) / (2 * h * ri[1:]))
     di = a * (-2 / h**2) - q + 0 * ri
