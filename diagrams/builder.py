@@ -39,11 +39,11 @@ from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
 from srhc_drake.markov import INNER, MarkovString
 from srhc_drake.plan_sources import FixedPlanSource, RecedingHorizonSource
+from srhc_drake.plant import StochasticPlant
 from srhc_drake.progress import progress_bar
 from srhc_drake.systems import (
     ExitTimeController,
     RecedingHorizonPlanner,
-    StochasticPlant,
     finalize_markov_string,
 )
 

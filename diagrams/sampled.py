@@ -49,8 +49,9 @@ from diagrams.builder import (
 )
 from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
+from srhc_drake.plant import StochasticPlant
 from srhc_drake.sampled_controller import SampledExitTimeController
-from srhc_drake.systems import StochasticPlant, finalize_markov_string
+from srhc_drake.systems import finalize_markov_string
 
 __all__ = [
     "SampledDiagram",

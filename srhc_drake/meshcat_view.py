@@ -1,7 +1,7 @@
 """Meshcat visualization of a navigation run: scene, domains, robot, trajectory, HTML replay.
 
 :class:`NavigationVisualizer` is a ``LeafSystem`` with input ports ``x`` (the robot state) and
-``plan`` (the planner's :class:`~srhc_drake.systems.Horizon`). It draws, on a
+``plan`` (the planner's :class:`~srhc_drake.plan_sources.Horizon`). It draws, on a
 ``pydrake.geometry.Meshcat``:
 
 * the workspace boundary ∂W (a circle; three great circles in 3-D) and the obstacles O (paper

@@ -19,8 +19,8 @@ from diagrams.builder import add_white_noise, build_navigation_diagram, simulate
 from srhc_drake import exit_problem as ep
 from srhc_drake.errors import InputError
 from srhc_drake.markov import GOAL, INNER, OUTER
+from srhc_drake.plant import StochasticPlant, ito_correction
 from srhc_drake.scenario import load_scenario
-from srhc_drake.systems import StochasticPlant, ito_correction
 
 
 # ------------------------------------------------------------------------------ the plant
