@@ -112,6 +112,11 @@ def configure(parser) -> None:
     from diagrams.robots import add_robot_arguments
 
     add_robot_arguments(parser)
+    parser.add_argument(
+        "--batch-runs", type=int, default=None, metavar="N",
+        help="--robot unicycle --engine drake: batch paths the Drake runs are compared with "
+        "(default 10 × --runs, at most 10⁴)",
+    )  # fmt: skip
 
 
 def add_rate_arguments(parser, *, rates: bool = False) -> None:
@@ -434,8 +439,10 @@ def _run_robot(args, scenario) -> int:
     """``srhc montecarlo --robot unicycle``: :func:`analysis.robots.ground_robot_study` — the
     batch engine on the look-ahead point in the inflated world (``--engine batch``, ``--runs``
     paths) beside the point robot, and with ``--engine drake`` also ``--runs`` Drake runs of the
-    full vehicle (against 10 × as many batch paths, at most 10⁴) with the KS comparison. With
-    ``--rate`` the sampled-data design bounded by the robot's speed bound (``--u-max`` caps it)."""
+    full vehicle (against ``--batch-runs`` batch paths, default 10 × as many, at most 10⁴) with
+    the KS comparison. With ``--rate`` the sampled-data design bounded by the robot's speed bound
+    (``--u-max`` caps it); the batch lines then split the collisions by coverage (the design's
+    bound is about the covered runs) and give the ledger bound (docs/sampled_data.md §5)."""
     import json
     from pathlib import Path
 
@@ -453,6 +460,10 @@ def _run_robot(args, scenario) -> int:
     u_max = None if args.u_max is None else robot.input_bound(float(args.u_max))
     drake = args.runs if args.engine == "drake" else 0
     batch = min(10 * args.runs, 10_000) if drake else args.runs
+    if args.batch_runs is not None:
+        if not drake:
+            raise InputError("--batch-runs", "only with --engine drake (else --runs is the batch)")
+        batch = integer("--batch-runs", args.batch_runs)
     st = ground_robot_study(
         scenario, robot.params, runs=batch, seed=args.seed, drake_runs=drake,
         rate_hz=rate, u_max=u_max, t_max=args.t_max if rate is not None else None,
@@ -460,10 +471,18 @@ def _run_robot(args, scenario) -> int:
     v, p = st["batch_vehicle"], st["batch_point"]
     print(f"unicycle on {scenario.name} (ℓ + r_b = {st['params']['footprint_margin']:g} m)"
           + (f" at {rate:g} Hz, ‖u‖ ≤ {st['design_vehicle']['u_max']:g}" if rate else ""))  # fmt: skip
-    for name, r in (("look-ahead point, batch", v), ("point robot, batch", p)):
+    rows = (
+        ("look-ahead point, batch", v, "design_vehicle"),
+        ("point robot, batch", p, "design_point"),
+    )
+    for name, r, design in rows:
         lo, hi = r["collision_ci"]
         print(f"  {name:<26} {r['runs']} runs, collisions {r['collisions']} [{lo:.2g}, {hi:.2g}],"
               f" outer exits {r['outer_exits']}, arrival {r['arrival_mean']:.3f} s")  # fmt: skip
+        if "ledger_mean" in r:
+            print(f"  {'':<26} runs with an uncovered sample {r['uncovered']}, collisions in "
+                  f"covered runs {r['collisions_covered']} (bound {st[design]['risk_bound']:.2g} per run), "
+                  f"ledger bound {r['ledger_mean']:.2g} ± {r['ledger_se']:.1g}")  # fmt: skip
     print(f"  arrival ratio {st['arrival_ratio']:.3f}")
     if "drake_vehicle" in st:
         d = st["drake_vehicle"]

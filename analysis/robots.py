@@ -75,11 +75,22 @@ def _batch_summary(res, scenario_for_clearance=None) -> dict:
 
 def _sampled_summary(res) -> dict:
     """The batch engine's sampled mode (``sampled_engine.SampledBatchResult``): collisions of the
-    continuous path (Brownian bridge between samples), outer excursions, lost runs, arrival."""
+    continuous path (Brownian bridge between samples), outer excursions, lost runs, arrival.
+
+    The design's ``risk_bound`` bounds P(collision and every sample covered) only
+    (docs/sampled_data.md §5), so the collisions are split by coverage: ``collisions_covered``
+    (no sample of the run came closer than the buffers: the event the bound is about; its
+    Clopper–Pearson interval must reach below risk_bound) and the rest, in runs with an
+    ``uncovered`` sample. ``ledger_mean`` ± ``ledger_se``: the Monte Carlo mean of the per-run
+    ledger Σ_k sample_risk(x_k), which estimates a proven bound on P(collision) with no
+    coverage condition (§5)."""
     from analysis.statistics import clopper_pearson
 
     P = res.n_paths
-    coll = int(res.collision.sum())
+    collided = np.asarray(res.collision, bool)
+    uncovered = np.asarray(res.uncovered, bool)
+    coll = int(collided.sum())
+    covered = int(np.sum(collided & ~uncovered))
     goal = res.goal
     arr = res.arrival_time[goal]
     lo, hi = clopper_pearson(coll, P)
@@ -89,9 +100,16 @@ def _sampled_summary(res) -> dict:
         "outer_exits": int(res.recovery_episodes.sum()),
         "runs_with_outer_exit": int(np.sum(res.recovery_episodes > 0)),
         "lost": int(np.sum(res.lost > 0)),
+        "uncovered": int(uncovered.sum()),
+        "uncovered_ci": list(clopper_pearson(int(uncovered.sum()), P)),
         "timeouts": int(res.timeout.sum()),
         "collisions": coll,
         "collision_ci": [lo, hi],
+        "collisions_covered": covered,
+        "collisions_covered_ci": list(clopper_pearson(covered, P)),
+        "collisions_uncovered": coll - covered,
+        "ledger_mean": float(res.ledger.mean()),
+        "ledger_se": float(res.ledger.std(ddof=1) / math.sqrt(P)) if P > 1 else math.nan,
         "min_clearance": float(np.nanmin(res.min_clearance)),
         "u_peak": float(np.max(res.u_peak)),
         "arrival_mean": float(arr.mean()),
@@ -102,8 +120,9 @@ def _sampled_summary(res) -> dict:
 
 
 def _design_record(d) -> dict:
-    keys = ("rate_hz", "u_max", "buffer", "buffer_workspace", "shell", "risk_bound", "t_max")
-    return {k: float(getattr(d, k)) for k in keys} | {
+    keys = ("rate_hz", "u_max", "buffer", "buffer_workspace", "shell", "shell_default")
+    return {k: float(getattr(d, k)) for k in (*keys, "risk_bound", "t_max")} | {
+        "shell_shrunk": d.shell_shrunk,
         "feasible": bool(d.feasible),
         "domains": len(d.plan.domains),
     }

@@ -12,9 +12,10 @@ Wiring only (the systems are in :mod:`srhc_drake.systems`, the mathematics in
 The noise source holds N(0, 1) samples for h = ``scenario.simulation.noise_period`` seconds, so
 ``w = ξ/√h`` is white noise of unit intensity (docs/mathematics.md). :func:`simulate` runs one seeded
 run (``diagram.SetRandomContext(context, RandomGenerator(seed))``) with the default RK3
-error-controlled integrator and ``context.SetAccuracy(scenario.simulation.accuracy)``: the accuracy
-also sets the witness isolation window (0.01 · accuracy seconds, docs/drake.md), so every recorded
-switch state lies on its ε-sphere to within |ẋ| · 0.01 · accuracy.
+error-controlled integrator (at its target accuracy 10⁻⁴) and
+``context.SetAccuracy(scenario.simulation.accuracy)``: the context's accuracy sets the witness
+isolation window (0.01 · accuracy seconds, docs/drake.md), so every recorded switch state lies on
+its ε-sphere to within |ẋ| · 0.01 · accuracy; it does not reach the integrator's error control.
 """
 
 from __future__ import annotations

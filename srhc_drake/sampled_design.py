@@ -301,6 +301,10 @@ class SampledDesign:
     outer_exit: the bounded law's exact continuous-time probability of leaving each domain through
     its outer sphere from its entry point (Section VI; a recovery, not a collision).
     risk_target: the per-run bound asked for; feasible: whether the design meets it.
+    shell_default: the shell the design asks for, vΔ + max(2s√(nΔ), s² ln(10²)/(2 u_max)) (or the
+    ``shell`` given); ``shell`` is smaller when the start or the goal left no room for it
+    (docs/sampled_data.md §7): more samples then fall beyond the recovery ball (lost), where
+    the proven bound does not reach (§5). ``shell_shrunk`` says so.
     """
 
     scenario_name: str
@@ -323,6 +327,12 @@ class SampledDesign:
     feasible: bool
     geometry: tuple = dataclasses.field(repr=False, compare=False, default=())
     law_params: np.ndarray = dataclasses.field(repr=False, compare=False, default=None)
+    shell_default: float = math.nan
+
+    @property
+    def shell_shrunk(self) -> bool:
+        """True when the shell was cut below :attr:`shell_default` for lack of room."""
+        return bool(self.shell < self.shell_default * (1 - 1e-12))
 
     @property
     def n(self) -> int:
@@ -346,6 +356,8 @@ class SampledDesign:
             "buffer": self.buffer,
             "buffer_workspace": self.buffer_workspace,
             "shell": self.shell,
+            "shell_default": self.shell_default,
+            "shell_shrunk": self.shell_shrunk,
             "M": list(self.M),
             "step_risk": self.step_risk,
             "risk_bound": self.risk_bound,
@@ -421,6 +433,7 @@ def design_for_rate(
     # with probability 10⁻² (exp(−2 u_max y/s²) for a drifted Brownian motion), the larger
     w_default = v * dt + max(2.0 * s * math.sqrt(n * dt), s2 * math.log(1e2) / (2.0 * u_max))
     w = float(w_default) if shell is None else float(shell)
+    w_asked = w
     if not (math.isfinite(w) and w >= 0):
         raise InputError("shell", f"must be a non-negative number, got {shell}")
     share = 0.5 * risk / K
@@ -505,6 +518,7 @@ def design_for_rate(
         feasible=bool(feasible),
         geometry=geometry,
         law_params=np.ascontiguousarray(np.array(rows, float)),
+        shell_default=w_asked,
     )
 
 

@@ -151,7 +151,8 @@ class SensingSettings:
 class SimulationSettings:
     """Simulation settings shared by the Drake diagram and the batch engine.
 
-    t_max: time limit of one run [s]. accuracy: integrator accuracy of the Drake diagram.
+    t_max: time limit of one run [s]. accuracy: set on the Drake diagram's context, where it
+    sets the witness isolation window (the RK3 integrator keeps its target accuracy 1e-4).
     noise_period: h, the hold time of Drake's RandomSource (white noise is w/√h, docs/drake.md).
     dt_max: largest step of the batch engine.
     """

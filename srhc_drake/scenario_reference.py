@@ -240,8 +240,9 @@ FIELD_DOCS: dict[str, FieldDoc] = {
     ),
     "simulation.accuracy": FieldDoc(
         "",
-        "Integrator accuracy of the Drake diagram; it also sets how precisely a switch is "
-        "located (within 0.01 · accuracy seconds).",
+        "Accuracy set on the Drake diagram's context: it sets how precisely a switch is "
+        "located (within 0.01 · accuracy seconds); the RK3 integrator keeps its own error "
+        "control (target accuracy 1e-4).",
         minimum=0,
         exclusive=True,
     ),

@@ -68,6 +68,32 @@ def test_meshcat_draws_the_body_with_its_heading():
         make_robot(sc, "tank")
 
 
+def test_replay_animates_the_body_with_its_heading():
+    """The HTML replay (what ``srhc run`` writes through a DeferredMeshcat, whose calls the page
+    replays) moves the vehicle at the recording's frame times to the logged pose: position
+    (x, y) and heading θ, a rotation about the scene's normal."""
+    from srhc_drake.meshcat_view import DeferredMeshcat
+
+    sc = load_scenario("paper_fig2")
+    robot = make_robot(sc, "unicycle")
+    mc = DeferredMeshcat()
+    nav = build_navigation_diagram(robot.world, meshcat=mc, plant=robot.plant(), body=robot.body)
+    r = simulate(robot.world, 0, nav=nav, t_max=0.5, record=True)
+    frames = [a[1:] for name, a, _ in mc._calls
+              if name == "SetTransform" and a[0] == "/srhc/vehicle" and len(a) == 3]  # fmt: skip
+    assert len(frames) >= 15  # 30 frames per second over 0.5 s
+    headings = []
+    for X, t in frames:
+        j = int(np.argmin(np.abs(r.t - t)))
+        assert abs(r.t[j] - t) < 1e-9
+        R = X.rotation().matrix()
+        th = np.arctan2(R[2, 0], R[0, 0])
+        assert abs(np.angle(np.exp(1j * (th - r.pose[j, 2])))) < 1e-9
+        np.testing.assert_allclose(X.translation()[[0, 2]], r.pose[j, :2], atol=1e-12)
+        headings.append(th)
+    assert np.ptp(headings) > 0.5  # the body turns in the replay
+
+
 def test_montecarlo_robot_unicycle(tmp_path, capsys):
     js = tmp_path / "mc.json"
     rc = main(["montecarlo", "paper_fig2", "--robot", "unicycle", "--runs", "2", "--engine",
@@ -115,3 +141,10 @@ def test_meshcat_draws_the_quadrotor():
         assert mc.HasPath(f"/srhc/vehicle/{part}")
     X = robot.body.transform(r.pose[-1])
     np.testing.assert_allclose(X.translation(), r.x[-1], atol=1e-12)
+
+
+def test_montecarlo_batch_runs_needs_the_drake_engine(tmp_path, capsys):
+    rc = main(["montecarlo", "paper_fig2", "--robot", "unicycle", "--runs", "5",
+               "--batch-runs", "50"])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "--batch-runs" in err[0]

@@ -158,3 +158,42 @@ def test_vehicle_look_ahead_point_follows_the_point_robot(fig2):
     body = footprint_clearance(fig2, a.pose, P.body_radius)
     assert np.all(body >= inf.clearance(a.x) - 1e-9)
     assert body.min() > 0
+
+
+def test_sampled_vehicle_look_ahead_point_is_the_held_point_robot(fig2):
+    """At 100 Hz the command u_k is held over each period and the adapter keeps evaluating
+    J(θ(t))⁻¹u_k between samples, so ṗ = u_k + σw holds path by path (docs/robots.md,
+    § Sampled): the vehicle's samples are the point plant's for the same seed (the model the
+    batch engine's sampled mode simulates), up to the integrator's error alone: the gap shrinks
+    in proportion to the integrator's target accuracy (the point plant is affine between noise
+    updates, so its own steps are exact). Commands stay within the speed bound (no saturation)."""
+    from pydrake.common import RandomGenerator
+    from pydrake.systems.analysis import Simulator
+
+    from diagrams.sampled import build_sampled_diagram, simulate_sampled
+    from srhc_drake.sampled_design import design_for_rate
+
+    P = UnicycleParams(look_ahead=0.1, body_radius=0.1, v_max=10.0, omega_max=100.0)
+    inf = fig2.inflated(P.footprint_margin)
+    d = design_for_rate(inf, 100.0, P.speed_bound(), t_max=20.0)
+    veh = build_sampled_diagram(inf, design=d, plant=UnicycleVehicle.from_scenario(inf, P))
+    pt = build_sampled_diagram(inf, design=d)
+    a, b = simulate_sampled(inf, 0, nav=veh), simulate_sampled(inf, 0, nav=pt)
+    assert a.termination == b.termination == "goal"
+    assert a.samples == b.samples and abs(a.markov.arrival_time - b.markov.arrival_time) < 1e-9
+    np.testing.assert_allclose(a.sample_x, b.sample_x, atol=1e-3)
+    assert a.max_u <= P.speed_bound() * (1 + 1e-9)
+    np.testing.assert_allclose(look_ahead_point(a.pose, P.look_ahead), a.x, atol=1e-9)
+
+    def samples(nav, target):  # 0.2 s (20 periods) with the integrator at ``target``
+        nav.controller.reset()
+        sim = Simulator(nav.diagram)
+        nav.diagram.SetRandomContext(sim.get_mutable_context(), RandomGenerator(0))
+        sim.get_mutable_integrator().set_target_accuracy(target)
+        sim.Initialize()
+        sim.AdvanceTo(0.2)
+        return nav.sample_logger.FindLog(sim.get_context()).data().T
+
+    ref = samples(pt, 1e-6)
+    gap = [np.abs(samples(veh, tol) - ref).max() for tol in (1e-4, 1e-6)]
+    assert 0 < gap[1] < gap[0] / 20  # the integrator's error, not a different model
