@@ -23,8 +23,13 @@ instead of planning.
 scenario) runs the sampled-data study instead (:func:`analysis.sampled_study.rate_study`): the
 design for that rate (docs/sampled_data.md), its runs and the naive reference in the batch
 engine's sampled mode, and the continuous exact law; the JSON adds ``rate_hz``, ``u_max``,
-``collisions``, ``collision_ci``, ``outer_exits``, ``recoveries``, ``risk_bound`` (exit status 1
-when the design had a collision).
+``collisions``, ``collision_ci``, ``outer_exits``, ``recoveries``, ``risk_bound`` and, because
+``risk_bound`` alone only bounds P(collision and every sample covered), ``risk_statement``
+(:func:`analysis.sampled_study.risk_statement`: the uncovered runs with their Clopper–Pearson
+interval and the total, the ledger's unconditional bound with its upper confidence limit, the
+stated upper limit on P(collision)); ``certificate`` (the design's plan with (19s)) and the
+per-run checks of every sampled run (``sampled.verdicts``). Exit status 1 when the design had a
+collision or its certificate fails.
 
 Exit status 0 when the plan's conditions all hold and every variant with unbounded inputs (exact,
 paper, numerical) had no collision, no outer exit and all verdicts holding, 1 otherwise, 2 on bad
@@ -179,15 +184,23 @@ def _run_sampled(args, scenario, rate, u_max) -> int:
     ce = doc["continuous_exact"]
     print(f"continuous exact law: arrival {ce['arrival_time']['mean']:.3f} ± "
           f"{ce['arrival_time']['se']:.3f} s, energy {ce['energy']['mean']:.3f}")  # fmt: skip
+    from analysis.sampled_study import risk_lines
+
+    for line in risk_lines(s["risk_statement"]):
+        print(line)
+    c19 = doc["certificate"]["conditions"].get("(19s)", {})
+    v = s["verdicts"]
     print(
-        f"ledger (estimated proven bound, every run): {s['ledger']['mean']:.3g} ± {s['ledger']['se']:.2g}"
+        f"certificate of the design's plan: {'holds' if doc['certificate']['holds'] else 'FAILS'} "
+        f"((19s) margin {c19.get('margin')}); per-run checks (sampled): {v['all_hold']}/{v['runs']} "
+        "runs pass all" + "".join(f", {k} fails in {m}" for k, m in v["fails"].items() if m)
     )
     if args.json:
         from srhc_drake.outputs import write_text
 
         write_text(args.json, json.dumps(doc, indent=1), "--json")
         print(f"wrote {args.json}")
-    return 0 if s["collisions"] == 0 else 1
+    return 0 if s["collisions"] == 0 and doc["certificate"]["holds"] else 1
 
 
 def _controllers(text, scenario) -> list[str]:

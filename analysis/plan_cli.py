@@ -9,8 +9,11 @@ full plan. Prints the waypoints, radii and the smallest margin of each condition
 ``goal``, ``obstacles``, ``k``, ``conditions``, ``plan_seconds``, ``replan_seconds_median`` and
 more), ``--png PATH`` the figure (:func:`srhc_drake.scene_figures.plot_plan`). With ``--rate HZ [--u-max U]``
 (or ``controller.rate_hz`` in the scenario) it also prints the sampled-data design
-(:func:`srhc_drake.sampled_design.design_for_rate`: buffer, shell, M per domain) and its proven
-per-run collision bound; the JSON adds ``sampled_design``.
+(:func:`srhc_drake.sampled_design.design_for_rate`: buffer, shell, M per domain), its proven
+bound on P(collision and every sample covered) — said to be conditional, beside where the
+unconditional statement is measured — and the certificate of the design's plan against the real
+scene with (19s), the sampled form of (19) (``SampledDesign.certificate``); the JSON adds
+``sampled_design`` (with its ``conditions``); exit status 1 when either certificate fails.
 
 The per-waypoint margins and the ``conditions`` of the JSON are the certificate of
 :func:`srhc_drake.certificate.certify_plan` (through ``analysis.conditions``; exact ball geometry for (5), (14)–(16); a proven bound
@@ -65,6 +68,11 @@ def print_design(design) -> None:
         f"proven bound: P(collision within one period) ≤ {d.step_risk:.3g}; per run of at most "
         f"{d.t_max:g} s ({d.periods} periods): P(collision, every sample covered) ≤ "
         f"{d.risk_bound:.3g}" + ("" if d.feasible else f" (target {d.risk_target:g} does not fit)")
+    )
+    print(
+        "this is not P(collision): P(collision) ≤ that bound + P(a sample uncovered), and the "
+        "unconditional ledger bound E[Σ sample_risk] — both measured by "
+        "'srhc montecarlo SCENARIO --rate HZ' (docs/sampled_data.md §5)"
     )
 
 
@@ -201,10 +209,14 @@ def run(args) -> int:
         design = design_for_rate(scenario, rate, u_max, t_max=args.t_max, risk=args.risk,
                                  seed=args.seed)  # fmt: skip
         print_design(design)
+        dcert = design.certificate(scenario)
+        print("certificate of the design's plan (the real scene; (19s): the closed ε-balls):")
+        print(dcert.table())
+        summary_design = dcert.to_dict()
     if args.json:
         doc = plan.to_json_dict(conditions=summary)
         if design is not None:
-            doc["sampled_design"] = design.to_dict()
+            doc["sampled_design"] = design.to_dict() | {"conditions": summary_design}
         from srhc_drake.outputs import write_text
 
         write_text(args.json, json.dumps(doc, indent=1), "--json")
@@ -212,4 +224,7 @@ def run(args) -> int:
         from srhc_drake.scene_figures import plot_plan
 
         plot_plan(scenario, plan, args.png)
-    return 0 if all(summary[c]["holds"] for c in summary) else 1
+    ok = all(summary[c]["holds"] for c in summary)
+    if design is not None:
+        ok = ok and all(summary_design[c]["holds"] for c in summary_design)
+    return 0 if ok else 1

@@ -17,13 +17,20 @@ same record, so :func:`check_run` checks both. The checks, and what each one rea
                       time-out has traversed its last domain without a switch and fails.
 ``inner_exits``       (7): every segment ended on its inner sphere ``N_i`` (no outer exit, no
                       time-out), and its exit state lies on ``N_i`` (``| ‖x − x_i‖ − ε_i | ≤
-                      sphere_tol``; the largest deviation is reported).
+                      sphere_tol``; the largest deviation is reported). For a *sampled* run
+                      (``sampled=True``: a sampled-data controller switches at the first sample
+                      in the closed ε-ball, docs/sampled_data.md §3) the exit state must lie in
+                      the closed ball instead: ``‖x − x_i‖ ≤ ε_i + sphere_tol`` (the largest
+                      excess ``‖x − x_i‖ − ε_i`` is reported, ≤ 0 when it holds).
 ``dwell_positive``    (6) and Section VI: every dwell time ``τ_i = t_i − t_{i−1}`` is positive and
                       finite; the smallest is reported.
 ``v_decrease``        Proposition 1, from (19): ``V(x(t_i)) − V(x(t_{i−1})) ≤ −γ(‖x_{i−1} − goal‖)``
                       at consecutive switch states (``x(t_0)`` the start, ``x_{i−1}`` the previous
                       waypoint, the start for ``i = 1``; ``γ(r) = gamma_slope · r``). Since
-                      ``x(t_i) ∈ N_i`` and ``x(t_{i−1}) ∈ N_{i−1}``, (19) implies it. The smallest
+                      ``x(t_i) ∈ N_i`` and ``x(t_{i−1}) ∈ N_{i−1}``, (19) implies it; for a
+                      sampled run ``x(t_i) ∈ B̄(x_i, ε_i)`` and the certificate's (19s) (the
+                      extrema over the closed balls) implies it — with ``V`` the certificate's
+                      (``srhc_drake.certificate.plan_value_function``). The smallest
                       margin ``−γ − ΔV`` and the switch where it occurs are reported; the sequence
                       must also be strictly decreasing (``strictly_decreasing``).
 ``reached_goal``      the run ended in the goal ball: termination ``goal`` and
@@ -36,7 +43,11 @@ same record, so :func:`check_run` checks both. The checks, and what each one rea
                       1-Lipschitz), or ``R_i`` when ``r_max`` was not recorded. The verdict uses
                       ``measured > 0`` when it exists, else ``bound > 0`` (``bound ≥ 0`` with the
                       ``R_i`` fallback: the open ball ``B(x_i, R_i)`` misses the obstacles by
-                      (14)); ``source`` says which.
+                      (14)); ``source`` says which. Between the measurement and the bound: the
+                      string's own ``collision_free`` (the sampled batch engine's verdict from
+                      its Brownian-bridge crossing tests, ``source = "events"``). A sampled run
+                      may leave ``B(x_i, R_i)`` between samples (its recovery shell), so with
+                      ``sampled=True`` the ``R_i`` fallback proves nothing and is not used.
 
 A check that cannot be evaluated (no ``V`` for ``v_decrease``, no scenario for the clearance
 bound and nothing measured) has ``holds = None``; :attr:`RunVerdicts.all_hold` is True only when
@@ -176,6 +187,7 @@ def check_run(
     goal=None,
     goal_tolerance: float | None = None,
     sphere_tol: float = 1e-6,
+    sampled: bool = False,
 ) -> RunVerdicts:
     """The verdicts of one run (module docstring) from its Markov string (or its ``to_dict()``).
 
@@ -184,7 +196,9 @@ def check_run(
     default the scenario's automatic choice). ``V`` is a ``NavigationFunction`` or a callable
     ``(m, n) -> (m,)``. Explicit ``goal``/``goal_tolerance``/``gamma_slope`` override the scenario;
     without a goal, the last segment's centre and ε are used. ``sphere_tol`` is the accuracy to
-    which a simulator puts switch states on their sphere (the Drake diagram: 1e-6).
+    which a simulator puts switch states on their sphere (the Drake diagram: 1e-6); ``sampled``:
+    the run of a sampled-data controller (switch states in the closed ε-balls, no ``R_i``
+    clearance fallback).
     """
     ms = MarkovString.from_dict(markov_string) if isinstance(markov_string, dict) else markov_string
     if not isinstance(ms, MarkovString):
@@ -255,14 +269,20 @@ def check_run(
     outer = sum(1 for s in segs if s.exit == OUTER)
     timeouts = sum(1 for s in segs if s.exit == TIMEOUT)
     is_inner = np.array([sg.exit == INNER for sg in segs], bool)
-    dev = np.abs(np.sqrt(np.sum((Xout - Cs) ** 2, axis=1)) - np.array([sg.eps for sg in segs]))
+    dev = _switch_deviation(Xout, Cs, np.array([sg.eps for sg in segs]), sampled)
     max_dev = float(np.max(dev[is_inner])) if np.any(is_inner) else 0.0
+    other = S - switches - outer - timeouts  # e.g. a collision that ended a sampled run
     checks["inner_exits"] = Check(
         holds=bool(
             S > 0 and outer == 0 and timeouts == 0 and switches == S and max_dev <= sphere_tol
         ),
         value=switches,
-        info={"outer_exits": outer, "timeouts": timeouts, "max_switch_deviation": max_dev},
+        info={
+            "outer_exits": outer,
+            "timeouts": timeouts,
+            "other_exits": other,
+            ("max_switch_excess" if sampled else "max_switch_deviation"): max_dev,
+        },
     )
 
     # -- dwell times ----------------------------------------------------------------------------
@@ -342,6 +362,7 @@ def check_run(
 
     # -- clearance ---------------------------------------------------------------------------
     measured = float(ms.min_clearance)
+    events = getattr(ms, "collision_free", None)
     bound, bound_kind = math.nan, None
     if scenario is not None and S:
         C = Cs
@@ -350,8 +371,12 @@ def check_run(
         r = np.where(use_R, [s.R for s in segs], rmax)
         bound = float(np.min(scenario.clearance(C) - r))
         bound_kind = "R_i" if np.any(use_R) else "r_max"
+    if sampled and bound_kind == "R_i":
+        bound, bound_kind = math.nan, None  # a sampled path may leave B(x_i, R_i)
     if math.isfinite(measured):
         holds, value, source = measured > 0, measured, "measured"
+    elif events is not None:
+        holds, value, source = bool(events), None, "events"
     elif math.isfinite(bound):
         value, source = bound, f"bound ({bound_kind})"
         holds = (bound >= 0 and outer == 0) if bound_kind == "R_i" else bound > 0
@@ -371,6 +396,13 @@ def check_run(
         arrival_time=ms.arrival_time,
         energy=ms.energy,
     )
+
+
+def _switch_deviation(X, C, E, sampled: bool) -> np.ndarray:
+    """Per switch: ``| ‖x − x_i‖ − ε_i |`` (on the sphere N_i), or for a sampled run the excess
+    ``‖x − x_i‖ − ε_i`` over the closed ball (≤ 0 inside). X, C: (..., n); E: (...)."""
+    r = np.sqrt(np.sum((X - C) ** 2, axis=-1))
+    return r - E if sampled else np.abs(r - E)
 
 
 # ------------------------------------------------------------------ vectorized over a batch
@@ -479,7 +511,7 @@ def check_batch(
     # inner exits on their sphere
     outer = np.sum(valid & (ex == 1), axis=1)
     touts = np.sum(valid & (ex == 2), axis=1)
-    dev = np.abs(np.sqrt(np.sum((X1 - C) ** 2, axis=2)) - E)
+    dev = _switch_deviation(X1, C, E, False)
     max_dev = np.max(np.where(inner, dev, 0.0), axis=1, initial=0.0)
     holds["inner_exits"] = tri(
         has & (outer == 0) & (touts == 0) & (switches == nseg) & (max_dev <= sphere_tol)

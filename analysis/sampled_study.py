@@ -59,6 +59,86 @@ def _mean(x) -> dict:
     return {"mean": s["mean"], "se": s["se"], "n": s["n"]}
 
 
+#: the one-sided 95 % normal quantile of the ledger's upper confidence limit (mean + Z · SE)
+LEDGER_Z = 1.6448536269514722
+
+
+def risk_statement(design, row: dict) -> dict:
+    """The risk statement of one design row (docs/sampled_data.md §5), every number a user sees
+    beside ``risk_bound``:
+
+    * ``covered``: ``risk_bound`` = K · p_step, proven, bounds P(collision *and every sample
+      covered*) only;
+    * ``uncovered``: the runs with an uncovered sample (count, p, the two-sided 95 % and the
+      one-sided 95 % Clopper–Pearson upper limit);
+    * ``total_upper``: min(1, risk_bound + that one-sided upper limit): P(collision) ≤ it with
+      confidence ≥ 95 % (P(collision) ≤ risk_bound + P(uncovered));
+    * ``ledger``: E[Σ_k sample_risk(x_k)] ≥ P(collision) is proven with no condition; its Monte
+      Carlo mean, SE, ``z`` = 1.645 and ``upper`` = mean + z·SE (one-sided ≈ 95 %, normal
+      approximation for the mean);
+    * ``collision_upper``: min(total_upper, ledger upper), an upper limit on P(collision) with
+      confidence ≥ 90 % (Bonferroni over the two);
+    * ``measured``: the collisions with the one-sided 95 % Clopper–Pearson upper limit.
+    """
+    unc = row["uncovered"]
+    total = min(1.0, design.risk_bound + unc["upper95_one_sided"])
+    led = row["ledger"]
+    led_up = min(1.0, led["mean"] + LEDGER_Z * led["se"])
+    return {
+        "covered": {
+            "risk_bound": design.risk_bound,
+            "bounds": "P(collision and every sample covered), proven",
+        },
+        "uncovered": unc,
+        "total_upper": total,
+        "ledger": {"mean": led["mean"], "se": led["se"], "z": LEDGER_Z, "upper": led_up},
+        "collision_upper": min(total, led_up),
+        "collision_upper_confidence": 0.90,
+        "measured": {
+            "collisions": row["collisions"],
+            "runs": row["runs"],
+            "upper95_one_sided": row["collision_upper95"],
+        },
+    }
+
+
+def risk_lines(st: dict) -> list[str]:
+    """The risk statement of :func:`risk_statement` as printed lines (``srhc montecarlo
+    --rate``, ``srhc risk``)."""
+    u, led = st["uncovered"], st["ledger"]
+    return [
+        f"proven: P(collision and every sample covered) ≤ {st['covered']['risk_bound']:.3g}",
+        f"uncovered runs: {u['count']}/{st['measured']['runs']} (p = {u['p']:.3g}, Clopper–Pearson "
+        f"95% [{u['ci95'][0]:.2g}, {u['ci95'][1]:.2g}], one-sided upper {u['upper95_one_sided']:.3g})"
+        f" → P(collision) ≤ {st['total_upper']:.3g} (95%)",
+        f"ledger (proven E[Σ sample_risk] ≥ P(collision), every run): {led['mean']:.3g} ± "
+        f"{led['se']:.2g}, upper {led['upper']:.3g} (mean + {led['z']:.3f}·SE)",
+        f"stated: P(collision) ≤ {st['collision_upper']:.3g} (confidence ≥ 90%); measured "
+        f"{st['measured']['collisions']}/{st['measured']['runs']} (one-sided 95% upper "
+        f"{st['measured']['upper95_one_sided']:.3g})",
+    ]
+
+
+def sampled_verdicts(res, scenario, V) -> dict:
+    """The per-run verdicts of ``analysis.runs.check_run(..., sampled=True)`` on every path of a
+    :class:`~srhc_drake.sampled_engine.SampledBatchResult` (its Markov strings), with ``V`` the
+    certificate's (``SampledDesign.value_function``): how many runs pass all, and per check how
+    many fail or are not evaluated."""
+    from analysis.runs import CHECKS, check_run
+
+    fails = dict.fromkeys(CHECKS, 0)
+    unchecked = dict.fromkeys(CHECKS, 0)
+    ok = 0
+    for i in range(res.n_paths):
+        v = check_run(res.markov_string(i), scenario=scenario, V=V, sampled=True)
+        ok += v.all_hold
+        for c in v.failed:
+            fails[c] += 1
+        for c in v.unchecked:
+            unchecked[c] += 1
+    return {"runs": res.n_paths, "all_hold": int(ok), "fails": fails, "unchecked": unchecked}
+
+
 def row_of(res, design=None) -> dict:
     """The statistics of one :class:`~srhc_drake.sampled_engine.SampledBatchResult`."""
     n = res.n_paths
@@ -99,9 +179,8 @@ def row_of(res, design=None) -> dict:
             feasible=design.feasible,
             domains=len(design.plan.domains),
             M=list(design.M),
-            collision_bound_covered=design.risk_bound,
-            collision_bound_total=min(1.0, design.risk_bound + row["uncovered"]["ci95"][1]),
         )
+        row["risk_statement"] = risk_statement(design, row)
     return row
 
 
@@ -134,6 +213,7 @@ def rate_study(scenario, rate_hz: float, u_max: float, *, runs: int, seed: int =
     plan = plan_scenario(scenario) if plan is None else plan
     design = design_for_rate(scenario, rate_hz, u_max, t_max=t_max, risk=risk)
     res = simulate_design(scenario, design, runs, seed)
+    cert = design.certificate(scenario)
     doc = {
         "scenario": scenario.name,
         "rate_hz": design.rate_hz,
@@ -142,8 +222,10 @@ def rate_study(scenario, rate_hz: float, u_max: float, *, runs: int, seed: int =
         "seed": seed,
         "design": design.to_dict(),
         "sampled": row_of(res, design),
+        "certificate": {"holds": cert.holds, "conditions": cert.to_dict()},
     }
     s = doc["sampled"]
+    s["verdicts"] = sampled_verdicts(res, scenario, design.value_function(scenario))
     doc.update(
         collisions=s["collisions"],
         collision_ci=s["collision_ci"],
@@ -151,6 +233,7 @@ def rate_study(scenario, rate_hz: float, u_max: float, *, runs: int, seed: int =
         outer_exits=s["outer_exits"]["count"],
         recoveries=s["recoveries"]["count"],
         risk_bound=design.risk_bound,
+        risk_statement=s["risk_statement"],
     )
     if naive:
         doc["naive"] = row_of(

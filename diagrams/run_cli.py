@@ -112,11 +112,13 @@ def _num(x):
     return x if math.isfinite(x) else None
 
 
-def build_report(result, scenario, plan_nav=None, verdicts=None, sphere_tol: float = 1e-6) -> dict:
+def build_report(
+    result, scenario, plan_nav=None, verdicts=None, sphere_tol: float = 1e-6, sampled: bool = False
+) -> dict:
     """The report dictionary of one :class:`~diagrams.builder.SimulationResult`; with
-    ``verdicts(markov_string, scenario, nav, sphere_tol) -> dict`` (the per-run verdicts, handed
-    down by the CLI layer: ``analysis.runs.check_run``; ``sphere_tol``: see there) their result
-    under ``"verdicts"``."""
+    ``verdicts(markov_string, scenario, nav, sphere_tol, sampled) -> dict`` (the per-run
+    verdicts, handed down by the CLI layer: ``analysis.runs.check_run``; ``sphere_tol``,
+    ``sampled``: see there) their result under ``"verdicts"``."""
     ms = result.markov
     outer = getattr(result, "outer_exits", None)
     if outer is None:
@@ -143,7 +145,7 @@ def build_report(result, scenario, plan_nav=None, verdicts=None, sphere_tol: flo
         "markov_string": ms.to_dict(),
     }
     if verdicts is not None:
-        report["verdicts"] = verdicts(ms, scenario, plan_nav, sphere_tol)
+        report["verdicts"] = verdicts(ms, scenario, plan_nav, sphere_tol, sampled)
     return report
 
 
@@ -312,16 +314,12 @@ def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
     )
     design, plan = nav.design, nav.plan
     plan = plan if hasattr(plan, "navigation_function") else None
-    # a sampled switch state lies in the closed ε-ball: the string's switch states are checked
-    # to lie within ε of their spheres
-    tol = max((s.eps for s in result.markov.segments), default=1e-6)
-    report = build_report(
-        result,
-        scenario,
-        getattr(plan, "nav", None),
-        getattr(args, "verdicts", None),
-        sphere_tol=tol,
-    )
+    # a sampled switch state lies in the closed ε-ball (checked with sampled=True), and the V of
+    # the check is the certificate's, for which (19s) is proven (docs/sampled_data.md §3)
+    from srhc_drake.certificate import plan_value_function
+
+    V = plan_value_function(scenario, plan) if plan is not None else None
+    report = build_report(result, scenario, V, getattr(args, "verdicts", None), sampled=True)
     report["build_seconds"] = build_seconds
     report.update(robot.report(result))
     report.update(
@@ -331,10 +329,13 @@ def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
         lost=int(result.lost),
         max_u=_num(result.max_u),
         noise_period=float(nav.noise_period),
-        switch_tolerance=tol,
     )
     if design is not None:
         report["risk_bound"] = float(design.risk_bound)
+        report["risk_bound_meaning"] = (
+            "P(collision and every sample covered); P(collision) ≤ risk_bound + P(uncovered) and "
+            "≤ E[ledger]: measured by 'srhc montecarlo SCENARIO --rate HZ'"
+        )
         report["design"] = {k: v for k, v in design.to_dict().items() if k != "domains"}
     return _write_outputs(args, out, report, scenario, result, plan, nav, meshcat)
 

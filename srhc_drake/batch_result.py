@@ -85,6 +85,31 @@ class PathEnds:
         """t at which the goal ball was entered; NaN for runs that did not reach it."""
         return np.where(self.goal, self.t_end, np.nan)
 
+    def _check_row(self, i) -> int:
+        if not isinstance(i, int | np.integer) or not 0 <= i < self.n_paths:
+            raise InputError("i", f"must be a path row in [0, {self.n_paths}), got {i!r}")
+        return int(i)
+
+    def _segment(self, i, s, t_entry, x_entry, exit_names, r_max=math.nan) -> Segment:
+        """Segment ``s`` of path ``i`` from the per-segment arrays (``seg_domain``,
+        ``seg_t_exit``, ``seg_x_exit``, ``seg_exit`` read through ``exit_names``,
+        ``seg_energy``) and the domains (``centers``, ``R``, ``eps``), entered at
+        (``t_entry``, ``x_entry``)."""
+        d = int(self.seg_domain[i, s])
+        return Segment(
+            domain=d,
+            center=self.centers[d].copy(),
+            R=float(self.R[d]),
+            eps=float(self.eps[d]),
+            t_entry=float(t_entry),
+            t_exit=float(self.seg_t_exit[i, s]),
+            x_entry=np.array(x_entry, float),
+            x_exit=self.seg_x_exit[i, s].copy(),
+            exit=exit_names[int(self.seg_exit[i, s])],
+            energy=float(self.seg_energy[i, s]),
+            r_max=float(r_max),
+        )
+
 
 @dataclass
 class BatchResult(PathEnds):
@@ -140,26 +165,13 @@ class BatchResult(PathEnds):
 
     def markov_string(self, i: int) -> MarkovString:
         """Path ``i`` (0-based row of this batch) as a :class:`~srhc_drake.markov.MarkovString`."""
-        if not isinstance(i, int | np.integer) or not 0 <= i < self.n_paths:
-            raise InputError("i", f"must be a path row in [0, {self.n_paths}), got {i!r}")
-        segs = []
-        for s in range(int(self.n_segments[i])):
-            d = int(self.seg_domain[i, s])
-            segs.append(
-                Segment(
-                    domain=d,
-                    center=self.centers[d].copy(),
-                    R=float(self.R[d]),
-                    eps=float(self.eps[d]),
-                    t_entry=float(self.seg_t_entry[i, s]),
-                    t_exit=float(self.seg_t_exit[i, s]),
-                    x_entry=self.seg_x_entry[i, s].copy(),
-                    x_exit=self.seg_x_exit[i, s].copy(),
-                    exit=EXITS[int(self.seg_exit[i, s])],
-                    energy=float(self.seg_energy[i, s]),
-                    r_max=float(self.seg_r_max[i, s]),
-                )
+        i = self._check_row(i)
+        segs = [
+            self._segment(
+                i, s, self.seg_t_entry[i, s], self.seg_x_entry[i, s], EXITS, self.seg_r_max[i, s]
             )
+            for s in range(int(self.n_segments[i]))
+        ]
         return MarkovString(
             segments=segs,
             termination=TERMINATION_NAMES[int(self.termination[i])],

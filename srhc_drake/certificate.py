@@ -45,6 +45,17 @@ length (of ``V`` for (19)). The reading of each condition, as checked here:
       ``γ(r) = gamma_slope · r`` (``x_{i−1}`` is the previous waypoint, ``x_0`` the start; the paper's
       origin is the goal). ``margin_i = −γ(‖x_{i−1} − x_goal‖) − (max_{N_i} V − min_{N_{i−1}} V)``.
 
+(19s)  the same with the closed ε-balls in place of the spheres, for sampled execution
+      (``certify_domains(sampled=True)``; ``srhc plan --rate``):
+      ``max_{B̄(x_i, ε_i)} V − min_{B̄(x_{i−1}, ε_{i−1})} V ≤ −γ(‖x_{i−1} − x_goal‖)``
+      (``B̄(x_0, 0) = {x_0}``). A sampled-data controller switches at the first *sample* that lies
+      in the closed ball B̄(x_i, ε_i) of its active domain (``sampled_design.advance``), so its
+      switch states lie in those balls, not on N_i; (19s) is what makes
+      ``V(x(t_i)) − V(x(t_{i−1})) ≤ −γ(‖x_{i−1} − x_goal‖)`` true at consecutive sampled switches
+      (docs/sampled_data.md §3). It implies (19) (the spheres lie in the balls) and, with γ > 0,
+      that consecutive closed balls are disjoint (a common point y would give
+      ``V(y) − V(y) = 0 > −γ``), so one sample never passes two consecutive balls.
+
 ``spacing`` ``‖x_{i−1} − x_i‖ ≤ d`` (Section V, beside (19)): ``margin_i = d − d_i ≥ 0``.
 
 ``segments`` Section IV: the straight segments between consecutive waypoints do not meet ``O``
@@ -80,6 +91,19 @@ otherwise (the true margin lies between the two). ``τ`` starts at ``1e-3`` and 
 certified margin is within 20 % of the attained one, or ``τ`` reaches ``TAU_MIN`` or the cell
 budget runs out. ``holds`` means proven at every waypoint. The cost grows like ``L/√τ`` cells per
 circle in 2-D and ``L²/τ`` per sphere in 3-D (first-order bound).
+
+How (19s) is proven: the extrema over a closed ball B̄(c, ε) (:func:`ball_extremum`) by the same
+branch and bound over *polar* cells ``{c + ρ v : ρ ∈ [a, b], v ∈ A}`` (A an arc of half-angle δ in
+2-D, a spherical triangle in 3-D; 1-D: sub-intervals of [c − ε, c + ε]), with the same gradient
+bound ``L`` and the same rounding allowance. The sample point of a cell is
+``s = c + ρ_m u`` (ρ_m = (a + b)/2, u the centre direction of A); for a point ``y = c + ρ v`` of the
+cell, ``‖y − s‖² = (ρ_m − ρ)² + ρ_m ρ ‖u − v‖²`` (law of cosines), convex in ρ and increasing in
+``‖u − v‖`` ≤ q (2-D: ``q = 2 sin(δ/2)``; 3-D: the largest chord from u to the triangle's
+vertices, by the cap argument above), so the cell lies in ``B̄(s, h)`` with
+``h = max_{ρ ∈ {a, b}} √((ρ_m − ρ)² + ρ_m ρ q²)`` (inflated by a relative 1e-12; the form has no
+cancellation). A cell is split across its longer side (radially in two, or angularly). The best
+value starts at the polished extremum over the sphere ∂B(c, ε) (a point of the ball), which is
+where the extremum of a navigation function over a ball away from the goal lies.
 
 What is proven and what is assumed: the bound on ``‖∇φ‖`` and the cover are exact mathematics; the
 bound ``L`` is inflated by a relative ``1e-9`` for its own rounding. The floating-point value of
@@ -129,10 +153,13 @@ __all__ = [
     "ConditionResult",
     "PlanReport",
     "SphereExtremum",
+    "SAMPLED_CONDITIONS",
     "ball_conditions",
+    "ball_extremum",
     "certify_domains",
     "certify_plan",
     "navigation_gradient_bound",
+    "plan_value_function",
     "sphere_extremum",
     "value_error_bound",
 ]
@@ -144,6 +171,8 @@ MAX_CELLS = 400_000
 TAU_MIN = 1e-11
 
 CONDITION_NAMES = ("(5)", "(14)", "(15)", "(16)", "(19)", "spacing", "segments")
+#: the condition a plan for sampled execution adds (``certify_domains(sampled=True)``)
+SAMPLED_CONDITIONS = ("(19s)",)
 
 STATEMENTS = {
     "(5)": "D_i ∩ O = ∅, D_i ⊂ W, N_{i−1} ⊂ D_i, N_{i−1} ∩ N_i = ∅",
@@ -151,6 +180,7 @@ STATEMENTS = {
     "(15)": "B(x_{i−1}, ε_{i−1}) ⊂ B(x_i, R_i) \\ B̄(x_i, ε_i)",
     "(16)": "every switch state x(t_{i−1}) ∈ N_{i−1} lies in D_i (x_0 ∈ D_1)",
     "(19)": "max_{N_i} V − min_{N_{i−1}} V ≤ −γ(‖x_{i−1} − goal‖)",
+    "(19s)": "max_{B̄(x_i, ε_i)} V − min_{B̄(x_{i−1}, ε_{i−1})} V ≤ −γ(‖x_{i−1} − goal‖)",
     "spacing": "‖x_{i−1} − x_i‖ ≤ d",
     "segments": "[x_{i−1}, x_i] ∩ O = ∅ and [x_{i−1}, x_i] ⊂ W",
 }
@@ -325,30 +355,52 @@ class SphereExtremum:
         return abs(self.bound - self.found)
 
 
-def _bnb_circle(V, Lfun, Efun, center, radius, sign, tau, max_cells):
-    """Branch and bound of max(sign · V) over a circle; returns (found, bound, point, cells)."""
-    m = 64
-    theta = (np.arange(m) + 0.5) * (2 * np.pi / m)
-    half = np.full(m, np.pi / m)
-    best, best_pt, frozen, cells = -np.inf, None, -np.inf, 0
-    while theta.size:
-        pts = center + radius * np.stack([np.cos(theta), np.sin(theta)], 1)
-        h = 2.0 * radius * np.sin(half / 2.0) * (1 + 1e-12)
+def _bnb_loop(V, Lfun, Efun, sign, tau, max_cells, cells, geometry, refine, fan,
+              best=-np.inf, best_pt=None, count=0):  # fmt: skip
+    """The branch-and-bound loop shared by every cover (module docstring): ``geometry(cells)``
+    gives the sample points and covering radii of the cells, each cell's bound is
+    ``sign · V(s) + L(s, h) · h + rounding``; cells whose bound exceeds the best value by more
+    than ``tau`` are refined (``refine(cells, split)``, at most ``fan`` children each) until none
+    is left or the budget ``max_cells`` would be passed (the bounds of the cells not refined are
+    then kept: ``frozen``). Returns (best, best point, frozen, cells evaluated)."""
+    frozen = -np.inf
+    while True:
+        pts, h = geometry(cells)
+        if not pts.shape[0]:
+            break
         f = sign * V(pts)
         ub = f + Lfun(pts, h) * h + Efun(pts)
-        cells += theta.size
+        count += pts.shape[0]
         j = int(np.argmax(f))
         if f[j] > best:
             best, best_pt = float(f[j]), pts[j].copy()
         split = ub > best + tau
-        if cells + 2 * int(split.sum()) > max_cells:
+        if count + fan * int(split.sum()) > max_cells:
             frozen = max(frozen, float(np.max(ub)))
             break
         if np.any(~split):
             frozen = max(frozen, float(np.max(ub[~split])))
-        theta, half = theta[split], half[split] / 2.0
-        theta = np.concatenate([theta - half, theta + half])
-        half = np.concatenate([half, half])
+        cells = refine(cells, split)
+    return best, best_pt, frozen, count
+
+
+def _bnb_circle(V, Lfun, Efun, center, radius, sign, tau, max_cells):
+    """Branch and bound of max(sign · V) over a circle; returns (found, bound, point, cells)."""
+    m = 64
+    arcs = ((np.arange(m) + 0.5) * (2 * np.pi / m), np.full(m, np.pi / m))
+
+    def geometry(arcs):
+        theta, half = arcs
+        pts = center + radius * np.stack([np.cos(theta), np.sin(theta)], 1)
+        return pts, 2.0 * radius * np.sin(half / 2.0) * (1 + 1e-12)
+
+    def refine(arcs, split):
+        theta, half = arcs[0][split], arcs[1][split] / 2.0
+        return np.concatenate([theta - half, theta + half]), np.concatenate([half, half])
+
+    best, best_pt, frozen, cells = _bnb_loop(
+        V, Lfun, Efun, sign, tau, max_cells, arcs, geometry, refine, 2
+    )
     # polish: bounded scalar search in the angle around the best sample
     from scipy.optimize import minimize_scalar
 
@@ -372,23 +424,10 @@ def _bnb_sphere3(V, Lfun, Efun, center, radius, sign, tau, max_cells):
     """Branch and bound of max(sign · V) over a 2-sphere in R^3."""
     if 2 not in _ICO_CACHE:
         _ICO_CACHE[2] = _split_triangles(_split_triangles(_icosahedron()))  # 320 cells
-    T = _ICO_CACHE[2]
-    best, best_pt, frozen, cells = -np.inf, None, -np.inf, 0
-    while T.shape[0]:
-        pts, h = _triangle_cells(T, center, radius)
-        f = sign * V(pts)
-        ub = f + Lfun(pts, h) * h + Efun(pts)
-        cells += T.shape[0]
-        j = int(np.argmax(f))
-        if f[j] > best:
-            best, best_pt = float(f[j]), pts[j].copy()
-        split = ub > best + tau
-        if cells + 4 * int(split.sum()) > max_cells:
-            frozen = max(frozen, float(np.max(ub)))
-            break
-        if np.any(~split):
-            frozen = max(frozen, float(np.max(ub[~split])))
-        T = _split_triangles(T[split])
+    best, best_pt, frozen, cells = _bnb_loop(
+        V, Lfun, Efun, sign, tau, max_cells, _ICO_CACHE[2],
+        lambda T: _triangle_cells(T, center, radius), lambda T, split: _split_triangles(T[split]), 4,
+    )  # fmt: skip
     # polish: Nelder–Mead in tangent coordinates at the best point
     from scipy.optimize import minimize
 
@@ -466,6 +505,164 @@ def sphere_extremum(
         point=np.asarray(pt, float),
         cells=int(cells),
         proven=bool(proven),
+    )
+
+
+def _ball_cells(center, rm, ang, n):
+    """Sample points and covering radii of the polar cells {ρ u : ρ ∈ [a, b], u ∈ cell} of a ball.
+
+    ``rm`` = (a, b) arrays; ``ang`` the angular cells (2-D: (θ, half-angle); 3-D: (m, 3, 3)
+    spherical triangles). The sample point is s = c + ρ_m u_c (ρ_m = (a + b)/2, u_c the cell's
+    centre direction); every point y = c + ρ v of the cell has
+    ‖y − s‖² = (ρ_m − ρ)² + ρ_m ρ ‖u_c − v‖², convex in ρ (largest at ρ ∈ {a, b}) and increasing
+    in ‖u_c − v‖, which is at most q = the largest chord from u_c to the cell's vertices (2-D:
+    2 sin(half/2); 3-D: the cap argument of the sphere cells). So h = max_{ρ ∈ {a, b}}
+    √((ρ_m − ρ)² + ρ_m ρ q²), written without the cancellation of the law of cosines."""
+    a, b = rm
+    if n == 2:
+        theta, half = ang
+        u = np.stack([np.cos(theta), np.sin(theta)], 1)
+        q = 2.0 * np.sin(half / 2.0)
+    else:
+        u = ang.sum(axis=1)
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        q = np.max(np.linalg.norm(ang - u[:, None, :], axis=2), axis=1)
+    r = 0.5 * (a + b)
+    h = np.sqrt(np.maximum((r - a) ** 2 + r * a * q**2, (b - r) ** 2 + r * b * q**2))
+    return center + r[:, None] * u, h * (1 + 1e-12), q
+
+
+def _bnb_interval(V, Lfun, Efun, center, radius, sign, tau, max_cells):
+    """Branch and bound of max(sign · V) over the interval [c − r, c + r] (1-D closed ball):
+    cells [a, b] with sample point (a + b)/2 and covering radius (b − a)/2, split in halves."""
+    ends = center[None, :] + np.array([[-radius], [radius]])
+    f = sign * V(ends)
+    j = int(np.argmax(f))
+    a = center[0] + radius * (np.arange(64) / 32.0 - 1.0)
+
+    def refine(ab, split):
+        a, b = ab[0][split], ab[1][split]
+        mid = 0.5 * (a + b)
+        return np.concatenate([a, mid]), np.concatenate([mid, b])
+
+    best, best_pt, frozen, cells = _bnb_loop(
+        V, Lfun, Efun, sign, tau, max_cells, (a, a + radius / 32.0),
+        lambda ab: ((0.5 * (ab[0] + ab[1]))[:, None], 0.5 * (ab[1] - ab[0]) * (1 + 1e-12)),
+        refine, 2, float(f[j]), ends[j].copy(), 2,
+    )  # fmt: skip
+    bound = max(frozen, best + float(Efun(best_pt[None, :])[0]))
+    return best, bound, best_pt, cells
+
+
+def _bnb_ball(V, Lfun, Efun, center, radius, sign, tau, max_cells, start=None):
+    """Branch and bound of max(sign · V) over the closed ball B̄(center, radius) in R² or R³,
+    over polar cells (:func:`_ball_cells`); a cell is split across its longer side (radially in
+    two, or angularly: 2-D in two arcs, 3-D in four triangles). Returns (found, bound, point,
+    cells); ``found`` is attained at ``point`` (a point of the ball). ``start`` = (sign · V(p), p)
+    for a point p of the ball already known."""
+    n = center.size
+    if n == 1:
+        return _bnb_interval(V, Lfun, Efun, center, radius, sign, tau, max_cells)
+    if n == 2:
+        m = 64
+        ang = ((np.arange(m) + 0.5) * (2 * np.pi / m), np.full(m, np.pi / m))
+        boundary = center + radius * np.stack([np.cos(ang[0]), np.sin(ang[0])], 1)
+    else:
+        if 2 not in _ICO_CACHE:
+            _ICO_CACHE[2] = _split_triangles(_split_triangles(_icosahedron()))
+        ang = _ICO_CACHE[2]
+        m = ang.shape[0]
+        boundary = _triangle_cells(ang, center, radius)[0]
+    # the sphere's sample points (and the polished extremum on the sphere, ``start``) start the
+    # best value: the extremum of V over a ball usually lies on its sphere
+    f = sign * V(boundary)
+    j = int(np.argmax(f))
+    best, best_pt, cells = float(f[j]), boundary[j].copy(), m
+    if start is not None and start[0] > best:
+        best, best_pt = float(start[0]), np.asarray(start[1], float).copy()
+    shells = 4
+    a = np.repeat(np.arange(shells) / shells * radius, m)
+    b = np.repeat((np.arange(shells) + 1) / shells * radius, m)
+    b[-m:] = radius
+    if n == 2:
+        ang = (np.tile(ang[0], shells), np.tile(ang[1], shells))
+    else:
+        ang = np.tile(ang, (shells, 1, 1))
+
+    def geometry(cells):
+        pts, h, _ = _ball_cells(center, cells[:2], cells[2], n)
+        return pts, h
+
+    def refine(cells, split):
+        a, b = cells[0][split], cells[1][split]
+        ang = (cells[2][0][split], cells[2][1][split]) if n == 2 else cells[2][split]
+        q = _ball_cells(center, (a, b), ang, n)[2]
+        ra = (b - a) >= b * q  # radial split: [a, mid], [mid, b] with the same angular cell
+        rb = ~ra
+        mid = 0.5 * (a + b)
+        na, nb = [a[ra], mid[ra]], [mid[ra], b[ra]]
+        if n == 2:
+            th, hf = ang
+            nth = [th[ra], th[ra], th[rb] - hf[rb] / 2, th[rb] + hf[rb] / 2]
+            nhf = [hf[ra], hf[ra], hf[rb] / 2, hf[rb] / 2]
+            na += [a[rb], a[rb]]
+            nb += [b[rb], b[rb]]
+            ang = (np.concatenate(nth), np.concatenate(nhf))
+        else:
+            na.append(np.repeat(a[rb], 4))
+            nb.append(np.repeat(b[rb], 4))
+            ang = np.concatenate([ang[ra], ang[ra], _split_triangles(ang[rb])])
+        return np.concatenate(na), np.concatenate(nb), ang
+
+    best, best_pt, frozen, cells = _bnb_loop(
+        V, Lfun, Efun, sign, tau, max_cells, (a, b, ang), geometry, refine, 4, best, best_pt, cells
+    )
+    bound = max(frozen, best + float(Efun(best_pt[None, :])[0]))
+    return best, bound, best_pt, cells
+
+
+def ball_extremum(
+    nav, center, radius, kind: str = "max", *, tau: float = 1e-6, max_cells: int = MAX_CELLS
+) -> SphereExtremum:
+    """Certified extremum of ``V = nav.value`` over the closed ball ``B̄(center, radius)`` (the
+    set a sampled switch state lies in): branch and bound over polar cells with the same
+    gradient bound and rounding allowance as :func:`sphere_extremum` (module docstring,
+    "How (19s) is proven"). ``radius = 0`` is the point itself; 1-D: the interval, by the same
+    branch and bound over sub-intervals (sample point the midpoint, covering radius the
+    half-width); n ≥ 4: sampled only, not proven."""
+    if kind not in ("max", "min"):
+        raise InputError("kind", f"must be 'max' or 'min', got {kind!r}")
+    c = np.asarray(center, float).reshape(-1)
+    radius = float(radius)
+    if not (math.isfinite(radius) and radius >= 0):
+        raise InputError("radius", f"must be a finite non-negative number, got {radius}")
+    n = c.size
+    if radius == 0.0:
+        return sphere_extremum(nav, c, 0.0, kind, tau=tau, max_cells=max_cells)
+    if n > 3:
+        g = np.random.default_rng(0).standard_normal((20000, n))
+        rr = radius * np.random.default_rng(1).uniform(0, 1, 20000) ** (1 / n)
+        pts = c + rr[:, None] * g / np.linalg.norm(g, axis=1, keepdims=True)
+        sign = 1.0 if kind == "max" else -1.0
+        f = sign * np.asarray(nav.value(pts), float).reshape(-1)
+        j = int(np.argmax(f))
+        return SphereExtremum(kind, sign * float(f[j]), sign * math.inf, pts[j], 20000, False)
+    sign = 1.0 if kind == "max" else -1.0
+    on_sphere = sphere_extremum(nav, c, radius, kind, tau=tau, max_cells=max_cells)
+    found, bound, pt, cells = _bnb_ball(
+        lambda x: np.asarray(nav.value(x), float).reshape(-1),
+        lambda x, h: navigation_gradient_bound(nav, x, h),
+        lambda x: value_error_bound(nav, x),
+        c, radius, sign, tau, max_cells, start=(sign * on_sphere.found, on_sphere.point),
+    )  # fmt: skip
+    cells += on_sphere.cells
+    return SphereExtremum(
+        kind=kind,
+        found=sign * found,
+        bound=sign * bound,
+        point=np.asarray(pt, float),
+        cells=int(cells),
+        proven=bool(math.isfinite(bound)),
     )
 
 
@@ -685,6 +882,7 @@ def certify_domains(
     spacing: float | None = None,
     start_eps: float = 0.0,
     max_cells: int = MAX_CELLS,
+    sampled: bool = False,
 ) -> PlanReport:
     """Check (5), (14), (15), (16), (19), the spacing and the segments for a list of domains
     (``Domain`` objects or dicts with ``center``, ``R``, ``eps``) against ``scenario``'s obstacles
@@ -693,10 +891,9 @@ def certify_domains(
     world with exponent ``k`` and normalization ``beta_scale``). γ(r) = ``gamma_slope`` · r,
     d = ``spacing`` (defaults from ``scenario.planner``). ``start_eps``: ε_0, the radius of the
     sphere N_0 the run starts on (0: the point start; a plan made at a switch starts on the
-    reached ε-sphere)."""
+    reached ε-sphere). ``sampled``: also (19s), the condition of sampled execution (its switch
+    states lie in the closed ε-balls, module docstring)."""
     import time
-
-    from srhc_drake.navigation import NavigationFunction, SphereWorld
 
     t0 = time.perf_counter()
     n = int(scenario.n)
@@ -704,9 +901,7 @@ def certify_domains(
     x0 = scenario.start_array if start is None else np.asarray(start, float).reshape(n)
     goal = scenario.goal_array
     if V is None:
-        if k is None or not k > 0:
-            raise InputError("k", "the navigation-function exponent k of the plan is needed")
-        V = NavigationFunction(SphereWorld.from_scenario(scenario), k, beta_scale=beta_scale)
+        V = value_function(scenario, k, beta_scale)
     gs = float(scenario.planner.gamma_slope if gamma_slope is None else gamma_slope)
     dmax = float(scenario.planner.spacing if spacing is None else spacing)
     N = C.shape[0]
@@ -777,18 +972,27 @@ def certify_domains(
             "segments", STATEMENTS["segments"], True, list(map(float, mseg)), detseg
         ),
     }
+    if sampled:
+        m19s, det19s, proven19s = _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls=True)
+        conds["(19s)"] = ConditionResult(
+            "(19s)", STATEMENTS["(19s)"], False, m19s, det19s, proven19s
+        )
     return PlanReport(conds, N, time.perf_counter() - t0)
 
 
-def _condition19(V, x0, C, E, goal, gs, max_cells):
-    """Per-waypoint certified margins of (19) with the attained-value estimates in the details."""
+def _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls: bool = False):
+    """Per-waypoint certified margins of (19) with the attained-value estimates in the details;
+    ``closed_balls``: of (19s), the extrema over the closed ε-balls (:func:`ball_extremum`)
+    instead of the spheres N_i."""
+    extremum = ball_extremum if closed_balls else sphere_extremum
+    what = "ball_" if closed_balls else "N_"
     N = C.shape[0]
     centers = np.vstack([x0[None, :], C])
     radii = np.concatenate([[0.0], E])
     gam = gs * np.linalg.norm(centers[:-1] - goal, axis=1)  # γ(‖x_{i−1} − goal‖), i = 1..N
     tau0 = 1e-3
-    mx = [None] + [sphere_extremum(V, centers[i], radii[i], "max", tau=tau0, max_cells=max_cells) for i in range(1, N + 1)]  # fmt: skip
-    mn = [sphere_extremum(V, centers[i], radii[i], "min", tau=tau0, max_cells=max_cells) for i in range(N)]  # fmt: skip
+    mx = [None] + [extremum(V, centers[i], radii[i], "max", tau=tau0, max_cells=max_cells) for i in range(1, N + 1)]  # fmt: skip
+    mn = [extremum(V, centers[i], radii[i], "min", tau=tau0, max_cells=max_cells) for i in range(N)]  # fmt: skip
     margins, details, proven = [], [], []
     for i in range(1, N + 1):
         a, b = mx[i], mn[i - 1]
@@ -801,10 +1005,8 @@ def _condition19(V, x0, C, E, goal, gs, max_cells):
             if decided or tau <= TAU_MIN or not (a.proven and b.proven):
                 break
             tau = max(TAU_MIN, min(tau / 2, 0.05 * abs(est)))
-            a = sphere_extremum(V, centers[i], radii[i], "max", tau=tau, max_cells=max_cells)
-            b = sphere_extremum(
-                V, centers[i - 1], radii[i - 1], "min", tau=tau, max_cells=max_cells
-            )
+            a = extremum(V, centers[i], radii[i], "max", tau=tau, max_cells=max_cells)
+            b = extremum(V, centers[i - 1], radii[i - 1], "min", tau=tau, max_cells=max_cells)
         status = (
             "proven"
             if cert >= 0 and a.proven and b.proven
@@ -818,20 +1020,44 @@ def _condition19(V, x0, C, E, goal, gs, max_cells):
                 "margin_certified": float(cert),
                 "margin_attained": float(est),
                 "gamma": float(gam[i - 1]),
-                "max_V_N_i": {"found": a.found, "bound": a.bound, "point": a.point.tolist()},
-                "min_V_N_prev": {"found": b.found, "bound": b.bound, "point": b.point.tolist()},
+                f"max_V_{what}i": {"found": a.found, "bound": a.bound, "point": a.point.tolist()},
+                f"min_V_{what}prev": {
+                    "found": b.found,
+                    "bound": b.bound,
+                    "point": b.point.tolist(),
+                },
                 "cells": a.cells + b.cells,
             }
         )
     return margins, details, proven
 
 
-def certify_plan(scenario, plan, *, V=None, max_cells: int = MAX_CELLS) -> PlanReport:
+def value_function(scenario, k, beta_scale=None):
+    """The V the certificate proves (19)/(19s) for: the navigation function of ``scenario``'s
+    sphere world with exponent ``k`` and normalization ``beta_scale``."""
+    from srhc_drake.navigation import NavigationFunction, SphereWorld
+
+    if k is None or not k > 0:
+        raise InputError("k", "the navigation-function exponent k of the plan is needed")
+    return NavigationFunction(SphereWorld.from_scenario(scenario), k, beta_scale=beta_scale)
+
+
+def plan_value_function(scenario, plan):
+    """:func:`value_function` with the plan's ``k`` and ``beta_scale``: the V of
+    :func:`certify_plan`, which the per-run checks of a run over ``plan`` must use
+    (``analysis.runs.check_run(V=...)``) for its verdict to rest on (19)/(19s)."""
+    return value_function(scenario, getattr(plan, "k", None), getattr(plan, "beta_scale", None))
+
+
+def certify_plan(
+    scenario, plan, *, V=None, max_cells: int = MAX_CELLS, sampled: bool = False
+) -> PlanReport:
     """The certificate of ``plan`` (a :class:`srhc_drake.domains.Plan`, also one read from a plan
     file) for ``scenario`` (module docstring): its domains and start, checked against the
     scenario's obstacles and workspace; ``V`` = the navigation function of the scenario's sphere
     world with the plan's ``k`` and ``beta_scale`` (``V`` overrides it); γ(r) = the plan's
-    ``gamma_slope`` · r; the spacing d of ``scenario.planner``."""
+    ``gamma_slope`` · r; the spacing d of ``scenario.planner``; ``sampled``: add (19s) (a plan
+    executed at a control rate: :func:`srhc_drake.sampled_design.design_for_rate`)."""
     return certify_domains(
         scenario,
         list(plan.domains),
@@ -841,4 +1067,5 @@ def certify_plan(scenario, plan, *, V=None, max_cells: int = MAX_CELLS) -> PlanR
         start=getattr(plan, "start", None),
         gamma_slope=getattr(plan, "gamma_slope", None),
         max_cells=max_cells,
+        sampled=sampled,
     )

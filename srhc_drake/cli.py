@@ -86,12 +86,17 @@ EPILOG = (
 )
 
 
-def _run_verdicts(markov_string, scenario, nav, sphere_tol: float = 1e-6) -> dict:
+def _run_verdicts(
+    markov_string, scenario, nav, sphere_tol: float = 1e-6, sampled: bool = False
+) -> dict:
     """The per-run verdicts of ``analysis.runs.check_run`` for ``srhc run`` (a ``diagrams``
-    command, which may not import ``analysis``: the verdicts reach it through here)."""
+    command, which may not import ``analysis``: the verdicts reach it through here);
+    ``sampled``: a run of the sampled-data controller."""
     from analysis.runs import check_run
 
-    return check_run(markov_string, scenario=scenario, V=nav, sphere_tol=sphere_tol).to_dict()
+    return check_run(
+        markov_string, scenario=scenario, V=nav, sphere_tol=sphere_tol, sampled=sampled
+    ).to_dict()
 
 
 def _sensing_verdicts(markov_string, scenario, navs) -> dict:

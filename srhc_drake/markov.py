@@ -23,6 +23,8 @@ INNER = "inner"  # reached the ε-sphere N_i: the nominal switch
 OUTER = "outer"  # reached the outer sphere N_i^c (impossible with unbounded inputs)
 TIMEOUT = "timeout"  # the run's time limit expired inside this domain
 EXITS = (INNER, OUTER, TIMEOUT)
+#: a segment (and run) ended by a collision of the path: the sampled batch engine stops there
+COLLISION = "collision"
 #: the integer codes of the exits in arrays (batch engine, study columns): index into EXITS
 EXIT_INNER, EXIT_OUTER, EXIT_TIMEOUT = 0, 1, 2
 
@@ -95,13 +97,17 @@ class MarkovString:
 
     ``recoveries`` counts outer exits after which the planner replanned and the run went on
     (bounded inputs, Section VI); ``min_clearance`` is the smallest distance to an obstacle or the
-    workspace boundary measured along the simulated path (NaN when not measured).
+    workspace boundary measured along the simulated path (NaN when not measured);
+    ``collision_free`` the simulator's verdict on the continuous path when it decides collisions
+    by events instead of measuring a clearance (the sampled batch engine: Brownian-bridge
+    crossing tests between samples), None when it gives none.
     """
 
     segments: list[Segment] = field(default_factory=list)
     termination: str = TIMEOUT
     recoveries: int = 0
     min_clearance: float = math.nan
+    collision_free: bool | None = None
 
     @property
     def switches(self) -> int:
@@ -118,12 +124,15 @@ class MarkovString:
         return float(sum(s.energy for s in self.segments))
 
     def to_dict(self) -> dict:
-        return {
+        d = {
             "termination": self.termination,
             "recoveries": int(self.recoveries),
             "min_clearance": float(self.min_clearance),
             "segments": [s.to_dict() for s in self.segments],
         }
+        if self.collision_free is not None:
+            d["collision_free"] = bool(self.collision_free)
+        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> MarkovString:
@@ -132,4 +141,5 @@ class MarkovString:
             termination=str(d["termination"]),
             recoveries=int(d.get("recoveries", 0)),
             min_clearance=float(d.get("min_clearance", math.nan)),
+            collision_free=None if d.get("collision_free") is None else bool(d["collision_free"]),
         )

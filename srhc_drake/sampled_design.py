@@ -347,6 +347,22 @@ class SampledDesign:
         """v = ‖b‖ + u_max, the largest drift of the held dynamics."""
         return self.drift_speed + self.u_max
 
+    def certificate(self, scenario):
+        """The certificate of the design's plan against ``scenario`` (its real obstacles and
+        workspace): :func:`srhc_drake.certificate.certify_plan` with ``sampled=True``, so (19s),
+        the sampled form of (19) over the closed ε-balls the switch samples lie in, is proven
+        beside (5), (14)–(16), (19) (docs/sampled_data.md §3). A ``PlanReport``."""
+        from srhc_drake.certificate import certify_plan
+
+        return certify_plan(scenario, self.plan, sampled=True)
+
+    def value_function(self, scenario):
+        """The V of :meth:`certificate` (``certificate.plan_value_function``): the one the
+        per-run check ``v_decrease`` of a run of this design must use."""
+        from srhc_drake.certificate import plan_value_function
+
+        return plan_value_function(scenario, self.plan)
+
     def to_dict(self) -> dict:
         """The design as JSON-ready numbers (``srhc plan --rate``, the studies)."""
         return {

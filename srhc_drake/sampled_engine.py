@@ -61,7 +61,8 @@ from srhc_drake.checks import integer, positive
 from srhc_drake.errors import InputError
 from srhc_drake.geometry import dist as _dist
 from srhc_drake.jit import kernel
-from srhc_drake.markov import TERM_GOAL, TERM_OUTER, TERM_TIMEOUT
+from srhc_drake.markov import COLLISION as MARKOV_COLLISION
+from srhc_drake.markov import EXITS, TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, MarkovString
 from srhc_drake.markov import TERMINATIONS as MARKOV_TERMINATIONS
 from srhc_drake.rng import normal, seed_state, uniform
 
@@ -69,7 +70,7 @@ __all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "TERMINA
 
 GOAL, OUTER, TIMEOUT, COLLISION = TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, 3
 #: the terminations of markov.TERMINATIONS (same codes) and a collision
-TERMINATIONS = (*MARKOV_TERMINATIONS, "collision")
+TERMINATIONS = (*MARKOV_TERMINATIONS, MARKOV_COLLISION)
 DESIGN, NAIVE = 0, 1
 MODES = {"design": DESIGN, "naive": NAIVE}
 
@@ -278,7 +279,7 @@ def _run_path(
     t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws,
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
-    seg_exit,
+    seg_exit, seg_en,
 ):  # fmt: skip
     """One path (module docstring); writes row ``path − first`` of the outputs (caller indexes)."""
     n = x0.shape[0]
@@ -297,6 +298,7 @@ def _run_path(
     t = 0.0
     k = 0
     en = 0.0
+    e_entry = 0.0
     led = 0.0
     peak = 0.0
     mc = math.inf
@@ -337,6 +339,8 @@ def _run_path(
                 for q in range(n):
                     seg_x[ns, q] = x[q]
                 seg_exit[ns] = 0
+                seg_en[ns] = en - e_entry
+                e_entry = en
                 ns += 1
                 i += 1
                 continue
@@ -464,6 +468,7 @@ def _run_path(
     seg_exit[ns] = (
         0 if result == GOAL else (1 if result == OUTER else (2 if result == TIMEOUT else 3))
     )
+    seg_en[ns] = en - e_entry
     nseg[0] = ns + 1
 
 
@@ -489,7 +494,7 @@ def _run_batch(
     t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws,
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
-    seg_exit,
+    seg_exit, seg_en,
 ):  # fmt: skip
     for p in prange(P):
         _run_path(
@@ -499,7 +504,7 @@ def _run_batch(
             rec_samples[p:p + 1], rec_episodes[p:p + 1], lost[p:p + 1], outer_crossed[p:p + 1],
             outer_first[p:p + 1], ledger[p:p + 1], u_peak[p:p + 1], min_clear[p:p + 1],
             eps_touch[p:p + 1], goal_touch[p:p + 1], coll_obj[p:p + 1], uncovered[p:p + 1], nseg[p:p + 1], seg_dom[p],
-            seg_t[p], seg_x[p], seg_exit[p],
+            seg_t[p], seg_x[p], seg_exit[p], seg_en[p],
         )  # fmt: skip
 
 
@@ -514,7 +519,8 @@ class SampledBatchResult(PathEnds):
     ``eps_touches`` (periods whose path touched the active ε-ball), ``goal_touch`` (first entry of
     the continuous path into the goal ball while the goal domain was active; NaN if none),
     ``collision_object`` (obstacle index, −1 workspace, −2 none); per segment (P, S): the domain,
-    exit time and state, exit code (0 inner, 1 outer, 2 timeout, 3 collision)."""
+    exit time and state, exit code (0 inner, 1 outer, 2 timeout, 3 collision), energy
+    (``seg_energy``); the domains (``centers``, ``R``, ``eps``) and the start ``x0``."""
 
     mode: str
     rate_hz: float
@@ -541,12 +547,39 @@ class SampledBatchResult(PathEnds):
     seg_t_exit: np.ndarray
     seg_x_exit: np.ndarray
     seg_exit: np.ndarray
+    seg_energy: np.ndarray = None
+    centers: np.ndarray = None
+    R: np.ndarray = None
+    eps: np.ndarray = None
+    x0: np.ndarray = None
     wall_seconds: float = math.nan
     meta: dict = field(default_factory=dict)
 
     @property
     def collision(self) -> np.ndarray:
         return self.termination == COLLISION
+
+    def markov_string(self, i: int) -> MarkovString:
+        """Path ``i`` (0-based row) as a :class:`~srhc_drake.markov.MarkovString`, the record
+        ``analysis.runs.check_run(..., sampled=True)`` checks: one segment per domain visited
+        (entry = the previous switch sample, the start for the first; exit = the switch sample,
+        in the closed ε-ball, or the end of the run: ``timeout``, ``outer`` (naive law) or
+        ``collision`` at the crossing time), its energy; ``r_max`` is not recorded (NaN: the
+        path between samples is not stored) and ``min_clearance`` neither; ``collision_free`` is
+        the engine's verdict from its bridge crossing tests (termination ``collision``: the path
+        hit an obstacle or left the workspace)."""
+        i = self._check_row(i)
+        names = (*EXITS, MARKOV_COLLISION)
+        segs, t, x = [], 0.0, self.x0
+        for s in range(int(self.n_segments[i])):
+            segs.append(self._segment(i, s, t, x, names))
+            t, x = segs[-1].t_exit, segs[-1].x_exit
+        return MarkovString(
+            segments=segs,
+            termination=TERMINATIONS[int(self.termination[i])],
+            recoveries=int(self.recovery_episodes[i]),
+            collision_free=not bool(self.collision[i]),
+        )
 
 
 def simulate_sampled(
@@ -642,7 +675,7 @@ def simulate_sampled(
         uncovered=np.empty(P, np.bool_),
         nseg=np.empty(P, np.int32), seg_dom=np.full((P, S), -1, np.int32),
         seg_t=np.full((P, S), np.nan), seg_x=np.full((P, S, n), np.nan),
-        seg_exit=np.full((P, S), -1, np.int8),
+        seg_exit=np.full((P, S), -1, np.int8), seg_en=np.full((P, S), np.nan),
     )  # fmt: skip
     t0 = time.perf_counter()
     _run_batch(
@@ -677,6 +710,11 @@ def simulate_sampled(
         seg_t_exit=out["seg_t"],
         seg_x_exit=out["seg_x"],
         seg_exit=out["seg_exit"],
+        seg_energy=out["seg_en"],
+        centers=C,
+        R=R,
+        eps=E,
+        x0=x0,
         wall_seconds=wall,
         meta={"threads": numba.get_num_threads(), "substeps": substeps, "t_max": t_max},
     )

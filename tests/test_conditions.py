@@ -17,6 +17,7 @@ from analysis.conditions import (
     navigation_gradient_bound,
     sphere_extremum,
 )
+from srhc_drake.certificate import ball_extremum
 from srhc_drake.errors import InputError
 from srhc_drake.navigation import NavigationFunction, SphereWorld
 from srhc_drake.scenario import load_scenario, scenario_from_yaml
@@ -241,6 +242,69 @@ def test_sphere_extremum_3d_brackets_dense_samples():
         else:
             assert dense >= ex.bound and ex.found <= dense + 1e-8
         assert ex.gap <= 1e-4 + 1e-11
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_ball_extremum_brackets_dense_samples_of_the_closed_ball(n):
+    """The certified extrema over a closed ball bracket dense uniform samples of the ball; around
+    the goal the minimum over the ball is V(goal) = 0 while the one over its sphere is not."""
+    name = {1: None, 2: "paper_fig2", 3: "sphere_world_3d"}[n]
+    if n == 1:
+        world = SphereWorld(np.zeros(1), np.zeros(1), 5.0, np.array([[2.0]]), np.array([0.5]))
+        nav, c, eps, goal = NavigationFunction(world, 2), np.array([-1.0]), 0.4, np.zeros(1)
+    else:
+        sc = load_scenario(name)
+        nav, goal = NavigationFunction(SphereWorld.from_scenario(sc), 3), sc.goal_array
+        c, eps = (np.array([-1.0, 0.5, -1.5]), 0.25) if n == 3 else (np.array([2.0, 1.0]), 0.3)
+    rng = np.random.default_rng(2)
+    u = rng.standard_normal((200_000, n))
+    u *= (rng.uniform(0, 1, (200_000, 1)) ** (1 / n)) / np.linalg.norm(u, axis=1, keepdims=True)
+    tau = 1e-6 if n < 3 else 1e-4
+    for center in (c, goal):
+        v = nav.value(center + eps * u)
+        for kind, dense in (("max", v.max()), ("min", v.min())):
+            ex = ball_extremum(nav, center, eps, kind, tau=tau)
+            assert ex.proven and np.linalg.norm(ex.point - center) <= eps * (1 + 1e-12)
+            assert float(nav.value(ex.point[None])[0]) == pytest.approx(ex.found, abs=1e-15)
+            # found is attained in the ball, bound is certified, and they are τ apart
+            assert (dense <= ex.bound) if kind == "max" else (dense >= ex.bound)
+            assert ex.gap <= tau + 1e-11
+    lo_ball = ball_extremum(nav, goal, eps, "min", tau=tau)
+    lo_sphere = sphere_extremum(nav, goal, eps, "min", tau=tau)
+    assert lo_ball.bound <= 0.0 <= lo_ball.found <= tau + 1e-11 < 2 * tau < lo_sphere.bound
+
+
+def _goal_ball_domains():
+    """paper_fig2: a waypoint whose ε-ball holds the goal, then the goal domain."""
+    sc = load_scenario("paper_fig2")
+    g = sc.goal_array
+    doms = [
+        {"center": (g + [0.3, 0.0]).tolist(), "R": 0.9, "eps": 0.5},
+        {"center": g.tolist(), "R": 1.0, "eps": 0.1},
+    ]
+    return sc, doms
+
+
+def test_19s_fails_where_a_switch_sample_can_lie_next_to_the_goal():
+    """(19) on the spheres holds but (19s) fails: the closed ε-ball of waypoint 1 holds the goal,
+    so a sample that switches there can have V ≈ 0, below every V of the goal ball's sphere."""
+    sc, doms = _goal_ball_domains()
+    rep = analyze_domains(sc, doms, k=3, sampled=True)
+    assert rep["(19)"].margins[1] >= 0 and rep["(19)"].proven[1]
+    c = rep["(19s)"]
+    assert not c.holds and c.failing_waypoints == [2]
+    assert c.details[1]["status"] == "violated"
+    on_ball = c.details[1]["min_V_ball_prev"]["found"]
+    assert on_ball < 0.01 * rep["(19)"].details[1]["min_V_N_prev"]["bound"]
+    # without sampled=True the certificate has no (19s)
+    assert "(19s)" not in analyze_domains(sc, doms, k=3).conditions
+
+
+def test_19s_holds_on_the_line_plan():
+    rep = analyze_domains(scene(), line_domains(), k=2, sampled=True)
+    assert rep["(19s)"].holds and all(rep["(19s)"].proven)
+    # the ball's extrema are at least as wide as the sphere's
+    assert min(rep["(19s)"].margins) <= min(rep["(19)"].margins) + 1e-3
 
 
 def test_gradient_bound_covers_sampled_gradients():

@@ -145,6 +145,56 @@ def test_exit_state_off_its_sphere_fails():
     assert verdicts(ms, sphere_tol=2e-3).inner_exits.holds is True
 
 
+def _sampled_string(frac: float) -> MarkovString:
+    """good_string with every switch state moved inside its ε-ball, at ``frac`` · ε from the
+    centre (frac > 1: outside the closed ball)."""
+    ms = good_string()
+    for j, s in enumerate(ms.segments):
+        s.x_exit = s.center + np.array([-frac * s.eps, 0.0])
+        if j + 1 < len(ms.segments):
+            ms.segments[j + 1].x_entry = s.x_exit
+    return ms
+
+
+def test_sampled_switch_states_lie_in_the_closed_ball():
+    """A sampled run switches at a sample inside the ε-ball: off the sphere (fails the sphere
+    reading), inside the closed ball (holds with sampled=True); a switch state beyond the ball
+    fails the sampled reading."""
+    ms = _sampled_string(0.5)
+    assert verdicts(ms).inner_exits.holds is False
+    v = verdicts(ms, sampled=True)
+    assert v.inner_exits.holds is True and v.all_hold, v.table()
+    assert v.inner_exits.info["max_switch_excess"] == pytest.approx(-0.05)
+    v = verdicts(_sampled_string(1.2), sampled=True)
+    assert v.inner_exits.holds is False
+    assert v.inner_exits.info["max_switch_excess"] == pytest.approx(0.2 * 0.2)  # goal: ε = 0.2
+
+
+def test_collision_events_decide_when_nothing_is_measured():
+    """The sampled batch engine's bridge verdict (collision_free on the string) is used when no
+    clearance was measured; with sampled=True the R_i fallback (path in B(x_i, R_i)) is not."""
+    from srhc_drake.scenario import scenario_from_yaml
+
+    sc = scenario_from_yaml(SCENE.format(obstacle="[-1.5, 2.0]", radius=0.05))
+    ms = _sampled_string(0.5)
+    ms.min_clearance = math.nan
+    for s in ms.segments:
+        s.r_max = math.nan
+    assert check_run(ms, scenario=sc, V=V).collision_free.info["source"] == "bound (R_i)"
+    v = check_run(ms, scenario=sc, V=V, sampled=True)
+    assert v.collision_free.holds is None and v.collision_free.info["source"] == "none"
+    ms.collision_free = False
+    v = check_run(ms, scenario=sc, V=V, sampled=True)
+    assert v.collision_free.holds is False and v.collision_free.info["source"] == "events"
+    ms.collision_free = True
+    again = MarkovString.from_dict(ms.to_dict())
+    assert again.collision_free is True
+    assert check_run(again, scenario=sc, V=V, sampled=True).collision_free.holds is True
+    # a measured clearance still decides first
+    ms.min_clearance = -0.01
+    assert check_run(ms, scenario=sc, V=V, sampled=True).collision_free.holds is False
+
+
 def test_state_reset_breaks_the_string():
     ms = good_string()
     ms.segments[2].x_entry = ms.segments[2].x_entry + np.array([0.0, 0.05])

@@ -243,17 +243,19 @@ def test_diagram_energy_is_the_integral_of_the_held_command(run100):
     assert math.isclose(r.markov.energy, e, rel_tol=1e-9)
 
 
-def test_paper_fig2_100hz_run_passes_the_per_run_checks(run100, fig2):
+def test_paper_fig2_100hz_run_passes_the_per_run_checks(run100, fig2, fig2_design):
     runs = pytest.importorskip("analysis.runs")
     ms = run100.markov
     assert ms.termination == GOAL and ms.min_clearance > 0
-    # a sampled switch state lies in the closed ε-ball (not on the sphere): |r − ε| ≤ ε
+    # a sampled switch state lies in the closed ε-ball (not on the sphere)
     for s in ms.segments:
         assert np.linalg.norm(s.x_exit - s.center) <= s.eps
-    v = runs.check_run(ms, scenario=fig2, sphere_tol=max(s.eps for s in ms.segments))
+    V = fig2_design.value_function(fig2)  # the V the certificate proves (19s) for
+    v = runs.check_run(ms, scenario=fig2, V=V, sampled=True)
     assert v.all_hold, v.table()
+    assert v.inner_exits.info["max_switch_excess"] <= 0.0
     # the same string fails the check that its switch states lie on the spheres to 1e-6
-    assert not runs.check_run(ms, scenario=fig2).inner_exits.holds
+    assert not runs.check_run(ms, scenario=fig2, V=V).inner_exits.holds
 
 
 def test_naive_run_at_100hz_can_leave_its_domain(fig2):

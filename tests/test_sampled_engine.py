@@ -141,6 +141,35 @@ def test_design_mode_switches_at_samples_and_saturates(small):
     assert res.u_peak.max() <= design.u_max * (1 + 1e-12)
 
 
+def test_sampled_markov_strings_pass_the_per_run_checks(small):
+    """The engine's Markov strings of the design (switch samples in the closed ε-balls, the
+    bridge verdict on collisions) pass every check of analysis.runs with sampled=True and the
+    certificate's V; read on the spheres they fail; a collided run fails collision_free."""
+    from analysis.runs import check_run
+
+    sc, design = small
+    res = simulate_design(sc, design, 60, 1)
+    V = design.value_function(sc)
+    assert design.certificate(sc)["(19s)"].holds
+    for i in range(res.n_paths):
+        ms = res.markov_string(i)
+        assert ms.energy == pytest.approx(res.energy[i], rel=1e-12)
+        v = check_run(ms, scenario=sc, V=V, sampled=True)
+        assert v.all_hold == bool(res.goal[i]), v.table()
+    assert not check_run(res.markov_string(0), scenario=sc, V=V).inner_exits.holds
+    # a run of the weak law next to an obstacle collides: its string says so
+    M = sd.penalty_for_input_bound(DOM.eps, DOM.R, 2, s=S, u_max=1.0)
+    law = np.array([[*CENTER, DOM.eps, DOM.R, S * S, M, 1.0, DOM.R]])
+    obst = (np.array([[0.0, DOM.R + 0.35 + 0.9]]), np.array([0.9]))
+    hit = simulate_sampled([DOM], np.array([0.0, 0.95]), rate_hz=RATE, n_paths=200, seed=5,
+                           law=law, s=S, t_max=0.6, obstacles=obst)  # fmt: skip
+    i = int(np.flatnonzero(hit.termination == COLLISION)[0])
+    ms = hit.markov_string(i)
+    assert ms.termination == "collision" and ms.segments[-1].exit == "collision"
+    v = check_run(ms, V=V, goal=CENTER, goal_tolerance=DOM.eps, sampled=True)
+    assert v.collision_free.holds is False and v.collision_free.info["source"] == "events"
+
+
 def test_naive_row_breaks_the_bound_and_leaves_its_domains(small):
     """Failing case of saturation and recovery: the exact law held at the rate exceeds u_max by
     orders of magnitude and ends runs outside their domains; the design does neither."""
