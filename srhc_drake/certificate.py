@@ -453,6 +453,24 @@ def _bnb_sphere3(V, Lfun, Efun, center, radius, sign, tau, max_cells):
     return best, bound, best_pt, cells
 
 
+def _extremum_problem(nav, center, radius, kind):
+    """(sign, centre, radius, (V, L, rounding)) of an extremum of ``nav.value`` over a sphere or
+    ball, the arguments checked: sign = +1 for ``"max"``, −1 for ``"min"``; V(x) the values,
+    L(x, h) :func:`navigation_gradient_bound`, rounding(x) :func:`value_error_bound`."""
+    if kind not in ("max", "min"):
+        raise InputError("kind", f"must be 'max' or 'min', got {kind!r}")
+    c = np.asarray(center, float).reshape(-1)
+    radius = float(radius)
+    if not (math.isfinite(radius) and radius >= 0):
+        raise InputError("radius", f"must be a finite non-negative number, got {radius}")
+    fns = (
+        lambda x: np.asarray(nav.value(x), float).reshape(-1),
+        lambda x, h: navigation_gradient_bound(nav, x, h),
+        lambda x: value_error_bound(nav, x),
+    )
+    return (1.0 if kind == "max" else -1.0), c, radius, fns
+
+
 def sphere_extremum(
     nav, center, radius, kind: str = "max", *, tau: float = 1e-6, max_cells: int = MAX_CELLS
 ) -> SphereExtremum:
@@ -461,24 +479,8 @@ def sphere_extremum(
     ``kind`` is ``"max"`` or ``"min"``; ``tau`` the target gap between the certified bound and the
     attained value (see the module docstring for the method). ``radius = 0`` is the point itself.
     """
-    if kind not in ("max", "min"):
-        raise InputError("kind", f"must be 'max' or 'min', got {kind!r}")
-    c = np.asarray(center, float).reshape(-1)
-    radius = float(radius)
-    if not (math.isfinite(radius) and radius >= 0):
-        raise InputError("radius", f"must be a finite non-negative number, got {radius}")
-    sign = 1.0 if kind == "max" else -1.0
+    sign, c, radius, (V, Lfun, Efun) = _extremum_problem(nav, center, radius, kind)
     n = c.size
-
-    def V(x):
-        return np.asarray(nav.value(x), float).reshape(-1)
-
-    def Lfun(x, h):
-        return navigation_gradient_bound(nav, x, h)
-
-    def Efun(x):
-        return value_error_bound(nav, x)
-
     if radius == 0.0 or n == 1:
         pts = c[None, :] if radius == 0.0 else np.array([c - radius, c + radius])
         f = sign * V(pts)
@@ -630,12 +632,7 @@ def ball_extremum(
     "How (19s) is proven"). ``radius = 0`` is the point itself; 1-D: the interval, by the same
     branch and bound over sub-intervals (sample point the midpoint, covering radius the
     half-width); n ≥ 4: sampled only, not proven."""
-    if kind not in ("max", "min"):
-        raise InputError("kind", f"must be 'max' or 'min', got {kind!r}")
-    c = np.asarray(center, float).reshape(-1)
-    radius = float(radius)
-    if not (math.isfinite(radius) and radius >= 0):
-        raise InputError("radius", f"must be a finite non-negative number, got {radius}")
+    sign, c, radius, (V, Lfun, Efun) = _extremum_problem(nav, center, radius, kind)
     n = c.size
     if radius == 0.0:
         return sphere_extremum(nav, c, 0.0, kind, tau=tau, max_cells=max_cells)
@@ -643,27 +640,17 @@ def ball_extremum(
         g = np.random.default_rng(0).standard_normal((20000, n))
         rr = radius * np.random.default_rng(1).uniform(0, 1, 20000) ** (1 / n)
         pts = c + rr[:, None] * g / np.linalg.norm(g, axis=1, keepdims=True)
-        sign = 1.0 if kind == "max" else -1.0
-        f = sign * np.asarray(nav.value(pts), float).reshape(-1)
+        f = sign * V(pts)
         j = int(np.argmax(f))
         return SphereExtremum(kind, sign * float(f[j]), sign * math.inf, pts[j], 20000, False)
-    sign = 1.0 if kind == "max" else -1.0
     on_sphere = sphere_extremum(nav, c, radius, kind, tau=tau, max_cells=max_cells)
     found, bound, pt, cells = _bnb_ball(
-        lambda x: np.asarray(nav.value(x), float).reshape(-1),
-        lambda x, h: navigation_gradient_bound(nav, x, h),
-        lambda x: value_error_bound(nav, x),
-        c, radius, sign, tau, max_cells, start=(sign * on_sphere.found, on_sphere.point),
+        V, Lfun, Efun, c, radius, sign, tau, max_cells,
+        start=(sign * on_sphere.found, on_sphere.point),
     )  # fmt: skip
     cells += on_sphere.cells
-    return SphereExtremum(
-        kind=kind,
-        found=sign * found,
-        bound=sign * bound,
-        point=np.asarray(pt, float),
-        cells=int(cells),
-        proven=bool(math.isfinite(bound)),
-    )
+    proven = bool(math.isfinite(bound))
+    return SphereExtremum(kind, sign * found, sign * bound, np.asarray(pt, float), cells, proven)
 
 
 # ------------------------------------------------------------------ report objects
