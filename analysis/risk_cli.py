@@ -4,7 +4,10 @@ The design chart of sampled-data execution (:func:`analysis.sampled_study.risk_s
 rate the design of :func:`srhc_drake.sampled_design.design_for_rate` and, in the same run and with
 the same seed, the naive reference (the continuous exact law held at the rate, no buffer, no
 bound), both in the batch engine's sampled mode; the continuous exact law once. Prints one row per
-rate and controller; ``--json`` writes every number, ``--png`` the chart
+rate and controller — beside the proven ``risk_bound`` (which bounds P(collision and every sample
+covered) only) the one-sided upper limit of P(uncovered), their total, the ledger's upper limit
+and the stated upper limit on P(collision) (:func:`analysis.sampled_study.risk_statement`);
+``--json`` writes every number, ``--png`` the chart
 (:func:`analysis.sampled_study.plot_risk`). Exit status 1 when a design run collided.
 """
 
@@ -30,12 +33,30 @@ def configure(parser) -> None:
 
 
 def _line(name, r) -> str:
+    st = r.get("risk_statement")
+    nan = float("nan")
     return (
         f"{r['rate_hz']:>7g} {name:6} {r['collisions']:>6} {r['collision_upper95']:>9.2g} "
-        f"{r.get('risk_bound', float('nan')):>9.2g} {r['ledger']['mean']:>9.2g} "
+        f"{r.get('risk_bound', nan):>9.2g} {r['uncovered']['upper95_one_sided']:>9.2g} "
+        f"{st['total_upper'] if st else nan:>9.2g} "
+        f"{st['ledger']['upper'] if st else r['ledger']['mean']:>9.2g} "
+        f"{st['collision_upper'] if st else nan:>9.2g} "
         f"{r['outer_exits']['p']:>6.3f} {r['recoveries']['p']:>6.3f} {r['lost']['p']:>6.3f} "
         f"{r['arrival_time']['mean']:>7.3f} {r['energy']['mean']:>8.3f} {r['wall_seconds']:>6.2f}"
     )
+
+
+HEADER = (
+    f"{'rate':>7} {'':6} {'coll.':>6} {'CP upper':>9} {'covered':>9} {'uncov.up':>9} "
+    f"{'total':>9} {'ledger up':>9} {'stated':>9} {'outer':>6} {'recov':>6} {'lost':>6} "
+    f"{'arrival':>7} {'energy':>8} {'wall':>6}"
+)
+LEGEND = (
+    "covered: proven bound on P(collision and every sample covered); uncov.up: one-sided 95% "
+    "Clopper–Pearson upper limit of P(uncovered); total = covered + uncov.up (P(collision), "
+    "95%); ledger up: the ledger's mean + 1.645 SE (its mean is a proven bound on P(collision), "
+    "no condition); stated = min(total, ledger up) (confidence ≥ 90%); naive rows: no bound"
+)
 
 
 def run(args) -> int:
@@ -51,10 +72,8 @@ def run(args) -> int:
 
     refuse_sensing(scenario, "srhc risk (the sampled-data design)")
     _, u_max = rate_settings(args, scenario)
-    print(
-        f"{'rate':>7} {'':6} {'coll.':>6} {'CP upper':>9} {'bound':>9} {'ledger':>9} "
-        f"{'outer':>6} {'recov':>6} {'lost':>6} {'arrival':>7} {'energy':>8} {'wall':>6}"
-    )
+    print(LEGEND)
+    print(HEADER)
 
     def progress(row, naive):
         print(_line("design", row))

@@ -276,8 +276,9 @@ def risk_study(scenario, rates, u_max: float, *, runs: int, seed: int = 0, t_max
 
 def plot_risk(doc: dict, path) -> None:
     """The design chart of :func:`risk_study`: collision probability (measured with its
-    one-sided 95 % upper bound, the proven bound, the mean ledger) vs rate; outer exits,
-    recoveries and lost runs; arrival time; energy."""
+    one-sided 95 % upper bound; the proven bound on covered runs, the total with P(uncovered),
+    the ledger's upper limit and the stated upper limit of :func:`risk_statement`) vs rate; outer
+    exits, recoveries and lost runs; arrival time; energy."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -296,12 +297,15 @@ def plot_risk(doc: dict, path) -> None:
                label=f"{name}: measured (0 drawn at 1e-8), 95% CI, ▼ one-sided upper")  # fmt: skip
         a.fill_between(rates, np.maximum(lo, floor), up, color=col, alpha=0.2)
         a.plot(rates, up, "v", color=col, ms=5)
-    a.plot(
-        rates, [max(r["risk_bound"], floor) for r in S], "k--", label="proven bound (covered runs)"
-    )
-    a.plot(
-        rates, [max(r["ledger"]["mean"], floor) for r in S], "k:", label="ledger mean (all runs)"
-    )
+    st = [r["risk_statement"] for r in S]
+    a.plot(rates, [max(r["risk_bound"], floor) for r in S], "k--",
+           label="proven: P(collision, every sample covered)")  # fmt: skip
+    a.plot(rates, [max(s["total_upper"], floor) for s in st], "--", color="C2",
+           label="+ P(uncovered) one-sided 95% CP upper = total")  # fmt: skip
+    a.plot(rates, [max(s["ledger"]["upper"], floor) for s in st], ":", color="k",
+           label="ledger mean + 1.645 SE (proven E[ledger] ≥ P(collision))")  # fmt: skip
+    a.plot(rates, [max(s["collision_upper"], floor) for s in st], "-", color="k", lw=2.5,
+           alpha=0.5, label="stated: min(total, ledger upper), ≥ 90%")  # fmt: skip
     a.set(xscale="log", yscale="log", xlabel="control rate [Hz]", ylabel="P(collision) per run",
           title=f"{doc['scenario']}, u_max = {doc['u_max']:g}, {doc['runs']} runs per point")  # fmt: skip
     a.legend(fontsize=7)

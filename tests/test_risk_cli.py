@@ -28,7 +28,44 @@ def test_montecarlo_at_a_rate_writes_the_sampled_fields(scene, tmp_path, capsys)
     assert doc["rate_hz"] == 50.0 and doc["u_max"] == 4.0
     assert rc == (0 if doc["collisions"] == 0 else 1)
     assert doc["naive"]["u_peak"] > doc["sampled"]["u_peak"]
-    assert "proven bound" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "proven bound" in out and "stated: P(collision) ≤" in out
+    # the risk statement beside risk_bound, its numbers consistent with the row
+    st, s = doc["risk_statement"], doc["sampled"]
+    assert st["covered"]["risk_bound"] == doc["risk_bound"]
+    assert st["total_upper"] == pytest.approx(
+        min(1.0, doc["risk_bound"] + s["uncovered"]["upper95_one_sided"])
+    )
+    assert st["ledger"]["upper"] == pytest.approx(s["ledger"]["mean"] + 1.6449 * s["ledger"]["se"],
+                                                  rel=1e-4)  # fmt: skip
+    assert st["collision_upper"] == min(st["total_upper"], st["ledger"]["upper"])
+    # the design's plan is certified with (19s), and every run that arrived passes every check
+    assert doc["certificate"]["holds"] and doc["certificate"]["conditions"]["(19s)"]["holds"]
+    assert s["verdicts"]["all_hold"] == s["goal"]["count"] > 0
+
+
+def test_risk_statement_adds_what_the_conditional_bound_leaves_out():
+    """With lost/uncovered runs (the u_max = 5 look-ahead robot: 22 % uncovered, 17 collisions
+    in 10⁴ under a risk_bound of 1e-3) the stated limit is the total or the ledger, not
+    risk_bound; with no uncovered run it is risk_bound + the Clopper–Pearson allowance."""
+    from types import SimpleNamespace
+
+    from analysis.sampled_study import _binomial, risk_statement
+
+    design = SimpleNamespace(risk_bound=1e-3)
+
+    def row(uncovered, ledger_mean, collisions):
+        return {"uncovered": _binomial(uncovered, 10_000), "collisions": collisions,
+                "runs": 10_000, "collision_upper95": _binomial(collisions, 10_000)["upper95_one_sided"],
+                "ledger": {"mean": ledger_mean, "se": 1e-4}}  # fmt: skip
+
+    bad = risk_statement(design, row(2200, 4e-3, 17))
+    assert bad["total_upper"] > 0.2 and bad["collision_upper"] == bad["ledger"]["upper"]
+    assert bad["measured"]["collisions"] / 1e4 > design.risk_bound  # risk_bound alone misleads
+    assert bad["collision_upper"] >= bad["measured"]["collisions"] / 1e4
+    good = risk_statement(design, row(0, 0.05, 0))
+    assert good["collision_upper"] == good["total_upper"]
+    assert 1e-3 < good["total_upper"] < 1e-3 + 3.1e-4  # CP one-sided 95 % of 0/10⁴ ≈ 3.0e-4
 
 
 def test_risk_chart(scene, tmp_path):
@@ -47,6 +84,7 @@ def test_plan_prints_the_bound_at_a_rate(scene, capsys):
     main(["plan", scene, "--rate", "100", "--u-max", "4"])
     out = capsys.readouterr().out
     assert "sampled-data design at 100 Hz" in out and "proven bound" in out
+    assert "this is not P(collision)" in out and "(19s)" in out
 
 
 @pytest.mark.parametrize(
