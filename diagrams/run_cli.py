@@ -315,10 +315,13 @@ def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
     design, plan = nav.design, nav.plan
     plan = plan if hasattr(plan, "navigation_function") else None
     # a sampled switch state lies in the closed ε-ball (checked with sampled=True), and the V of
-    # the check is the certificate's, for which (19s) is proven (docs/sampled_data.md §3)
+    # the check is the design's, for which its certificate proves (19s) (docs/sampled_data.md §3)
     from srhc_drake.certificate import plan_value_function
 
-    V = plan_value_function(scenario, plan) if plan is not None else None
+    if design is not None:
+        V = design.value_function(scenario)
+    else:
+        V = plan_value_function(scenario, plan) if plan is not None else None
     report = build_report(result, scenario, V, getattr(args, "verdicts", None), sampled=True)
     report["build_seconds"] = build_seconds
     report.update(robot.report(result))

@@ -347,21 +347,31 @@ class SampledDesign:
         """v = ‖b‖ + u_max, the largest drift of the held dynamics."""
         return self.drift_speed + self.u_max
 
-    def certificate(self, scenario):
-        """The certificate of the design's plan against ``scenario`` (its real obstacles and
-        workspace): :func:`srhc_drake.certificate.certify_plan` with ``sampled=True``, so (19s),
-        the sampled form of (19) over the closed ε-balls the switch samples lie in, is proven
-        beside (5), (14)–(16), (19) (docs/sampled_data.md §3). A ``PlanReport``."""
-        from srhc_drake.certificate import certify_plan
-
-        return certify_plan(scenario, self.plan, sampled=True)
+    def world(self, scenario):
+        """The world the design plans in: ``scenario`` with every obstacle inflated by
+        buffer + shell and the workspace shrunk by buffer_workspace + shell."""
+        return _inflated(
+            scenario, self.buffer + self.shell, self.buffer_workspace + self.shell
+        ).validate()
 
     def value_function(self, scenario):
-        """The V of :meth:`certificate` (``certificate.plan_value_function``): the one the
-        per-run check ``v_decrease`` of a run of this design must use."""
+        """The V of the design's plan: the navigation function of :meth:`world` with the plan's
+        k and normalization (``certificate.plan_value_function`` there), the function the planner
+        placed the waypoints for. Every ε-ball and the start lie in that world's free space. The
+        per-run check ``v_decrease`` of a run of this design must use it."""
         from srhc_drake.certificate import plan_value_function
 
-        return plan_value_function(scenario, self.plan)
+        return plan_value_function(self.world(scenario), self.plan)
+
+    def certificate(self, scenario):
+        """The certificate of the design's plan: :func:`srhc_drake.certificate.certify_plan`
+        against ``scenario`` (its real obstacles and workspace for (5), (14)–(16), the segments)
+        with ``V`` = :meth:`value_function` and ``sampled=True``, so (19s), the sampled form of
+        (19) over the closed ε-balls the switch samples lie in, is proven beside (19)
+        (docs/sampled_data.md §3). A ``PlanReport``."""
+        from srhc_drake.certificate import certify_plan
+
+        return certify_plan(scenario, self.plan, V=self.value_function(scenario), sampled=True)
 
     def to_dict(self) -> dict:
         """The design as JSON-ready numbers (``srhc plan --rate``, the studies)."""
