@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from analysis.robots import public
+from srhc_drake.outputs import save_figure, write_text
 
 __all__ = ["aerial_study", "plot_aerial"]
 
@@ -148,9 +149,7 @@ def plot_aerial(study: dict, path) -> Path:
     n = study["cells"][0]["runs"]
     fig.suptitle(f"quadrotor on {study['scenario']}, {n} Drake runs per point", fontsize=9)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    path = save_figure(fig, path)
     plt.close(fig)
     return path
 
@@ -170,7 +169,7 @@ def main(argv=None) -> int:
         plot_aerial(st, a.png)
     text = json.dumps(public(st), indent=1, allow_nan=False)
     if a.json:
-        Path(a.json).write_text(text + "\n", encoding="utf-8")
+        write_text(a.json, text + "\n", "--json")
     for c in st["cells"]:
         print({k: v for k, v in c.items() if k != "runs_detail"})
     print(st["point_robot_batch"])

@@ -46,6 +46,7 @@ import numpy as np
 
 from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
+from srhc_drake.outputs import save_figure, write_text
 
 __all__ = ["ground_robot_study", "vehicle_drake_runs", "plot_study"]
 
@@ -318,9 +319,7 @@ def plot_study(study: dict, path) -> Path:
     ax.legend(fontsize=7, loc="lower right")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    path = save_figure(fig, path)
     plt.close(fig)
     return path
 
@@ -368,8 +367,7 @@ def main(argv=None) -> int:
         plot_study(st, a.png)
     text = json.dumps(public(st), indent=2, allow_nan=False)
     if a.json:
-        Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(a.json).write_text(text + "\n", encoding="utf-8")
+        write_text(a.json, text + "\n", "--json")
     print(json.dumps({k: v for k, v in public(st).items() if k != "drake_runs"}, indent=1))
     return 0
 

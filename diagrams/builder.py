@@ -55,6 +55,9 @@ __all__ = [
     "advance",
     "build_navigation_diagram",
     "make_plan_source",
+    "read_state_logs",
+    "run_fields",
+    "run_simulator",
     "simulate",
 ]
 
@@ -306,6 +309,53 @@ def advance(sim, t_max: float, h: float, progress: bool | str = False) -> None:
                 break
 
 
+def run_simulator(nav, scenario, seed: int, t_max, accuracy: float, progress: bool, record: bool):
+    """Run the diagram ``nav.diagram`` (a continuous or a sampled one) for one seeded run:
+    ``t_max`` checked (default ``scenario.simulation.t_max``), a ``Simulator`` at ``accuracy``
+    with the random context of ``seed``, Meshcat recording started with ``record``, then
+    :func:`advance` until ``t_max`` or a termination. Returns ``(simulator, context, t0)``,
+    ``t0`` the ``perf_counter`` before the advance (the start of the run's wall time)."""
+    t_max = float(scenario.simulation.t_max if t_max is None else t_max)
+    if not (math.isfinite(t_max) and t_max > 0):
+        raise InputError("t_max", f"must be positive, got {t_max}")
+    sim = Simulator(nav.diagram)
+    context = sim.get_mutable_context()
+    context.SetAccuracy(accuracy)
+    nav.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
+    if nav.visualizer is not None and record:
+        nav.visualizer.start_recording()
+    sim.Initialize()
+    t0 = time.perf_counter()
+    advance(sim, t_max, nav.noise_period, progress)
+    return sim, context, t0
+
+
+def read_state_logs(nav, context):
+    """``(t, X, Q)`` of a finished run: the logged times (N,) and states (N, n), and the logged
+    vehicle poses (None without a pose logger)."""
+    xl = nav.x_logger.FindLog(context)
+    t = xl.sample_times().copy()
+    X = xl.data().T.copy()
+    Q = None if nav.pose_logger is None else nav.pose_logger.FindLog(context).data().T.copy()
+    return t, X, Q
+
+
+def run_fields(nav, context, seed: int, t, X, U, ms, wall: float) -> dict:
+    """The fields of :class:`SimulationResult` that every run fills the same way."""
+    return dict(
+        seed=int(seed),
+        variant=nav.variant,
+        t=t,
+        x=X,
+        u=U,
+        markov=ms,
+        termination=ms.termination,
+        max_switch_deviation=switch_deviation(ms),
+        wall_time=wall,
+        sim_time=float(context.get_time()),
+    )
+
+
 def simulate(
     scenario,
     seed: int,
@@ -347,47 +397,24 @@ def simulate(
             noise_period=noise_period,
             log_controls=log_controls,
         )
-    t_max = float(scenario.simulation.t_max if t_max is None else t_max)
-    if not (math.isfinite(t_max) and t_max > 0):
-        raise InputError("t_max", f"must be positive, got {t_max}")
     acc = float(scenario.simulation.accuracy if accuracy is None else accuracy)
-    sim = Simulator(nav.diagram)
-    context = sim.get_mutable_context()
-    context.SetAccuracy(acc)
-    nav.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
-    if nav.visualizer is not None and record:
-        nav.visualizer.start_recording()
-    sim.Initialize()
-    t0 = time.perf_counter()
-    advance(sim, t_max, nav.noise_period, progress)
+    sim, context, t0 = run_simulator(nav, scenario, seed, t_max, acc, progress, record)
     h = nav.planner.horizon(nav.planner.GetMyContextFromRoot(context))
     ms = nav.controller.final_markov_string(
         nav.controller.GetMyContextFromRoot(context), failed=bool(h.failure)
     )
-    xl = nav.x_logger.FindLog(context)
-    t = xl.sample_times().copy()
-    X = xl.data().T.copy()
+    t, X, Q = read_state_logs(nav, context)
     if nav.u_logger is not None:
         U = nav.u_logger.FindLog(context).data().T.copy()
     else:
         U = nav.controller.controls(ms.segments, t, X)
-    Q = None if nav.pose_logger is None else nav.pose_logger.FindLog(context).data().T.copy()
     wall = time.perf_counter() - t0
     if nav.visualizer is not None and record:
         nav.visualizer.stop_recording(X)
     ms = finalize_markov_string(ms, t, X, scenario.clearance)
     ms.recoveries = h.recoveries
     return SimulationResult(
-        seed=int(seed),
-        variant=nav.variant,
-        t=t,
-        x=X,
-        u=U,
-        markov=ms,
-        termination=ms.termination,
-        max_switch_deviation=switch_deviation(ms),
-        wall_time=wall,
-        sim_time=float(context.get_time()),
+        **run_fields(nav, context, seed, t, X, U, ms, wall),
         replans=h.replans,
         recoveries=h.recoveries,
         waypoints=[d.center.copy() for d in h.history],

@@ -33,8 +33,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.common import RandomGenerator
-from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
@@ -43,9 +41,10 @@ from diagrams.builder import (
     add_pose_logger,
     add_visualizer,
     add_white_noise,
-    advance,
     make_plan_source,
-    switch_deviation,
+    read_state_logs,
+    run_fields,
+    run_simulator,
 )
 from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
@@ -258,28 +257,15 @@ def simulate_sampled(
         nav.controller.reset()
     else:
         nav = build_sampled_diagram(scenario, **build)
-    t_max = float(scenario.simulation.t_max if t_max is None else t_max)
-    if not (math.isfinite(t_max) and t_max > 0):
-        raise InputError("t_max", f"must be positive, got {t_max}")
-    sim = Simulator(nav.diagram)
-    context = sim.get_mutable_context()
-    context.SetAccuracy(float(scenario.simulation.accuracy))
-    nav.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
-    if nav.visualizer is not None and record:
-        nav.visualizer.start_recording()
-    sim.Initialize()
-    t0 = time.perf_counter()
-    advance(sim, t_max, nav.noise_period, progress)
+    acc = float(scenario.simulation.accuracy)
+    sim, context, t0 = run_simulator(nav, scenario, seed, t_max, acc, progress, record)
     cctx = nav.controller.GetMyContextFromRoot(context)
-    xl = nav.x_logger.FindLog(context)
-    t = xl.sample_times().copy()
-    X = xl.data().T.copy()
+    t, X, Q = read_state_logs(nav, context)
     U = nav.u_logger.FindLog(context).data().T.copy()
     sl = nav.sample_logger.FindLog(context)
     st, SX = sl.sample_times().copy(), sl.data().T.copy()
     ms = nav.controller.final_markov_string(cctx, X[-1])
     counters = nav.controller.mode(cctx)
-    Q = None if nav.pose_logger is None else nav.pose_logger.FindLog(context).data().T.copy()
     wall = time.perf_counter() - t0
     if nav.visualizer is not None:
         nav.visualizer.draw_points("samples", SX)
@@ -293,16 +279,7 @@ def simulate_sampled(
             seen.add(key)
             waypoints.append(s.center.copy())
     return SampledSimulationResult(
-        seed=int(seed),
-        variant=nav.variant,
-        t=t,
-        x=X,
-        u=U,
-        markov=ms,
-        termination=ms.termination,
-        max_switch_deviation=switch_deviation(ms),
-        wall_time=wall,
-        sim_time=float(context.get_time()),
+        **run_fields(nav, context, seed, t, X, U, ms, wall),
         replans=1,
         recoveries=counters["recoveries"],
         waypoints=waypoints,

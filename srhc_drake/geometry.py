@@ -32,6 +32,7 @@ __all__ = [
     "ball_clearance3",
     "radial_variance",
     "point_segment_distance",
+    "segment_nearest",
     "clearance",
     "segment_distance",
 ]
@@ -181,9 +182,10 @@ def ball_clearance3(x0, x1, x2, obs_c, obs_r, ws_c, ws_r):
 
 
 @kernel(inline=True)
-def point_segment_distance(p, q, c):
-    """Distance from the point c to the segment [p, q]: ‖p + s(q − p) − c‖ with
-    s = clip(⟨c − p, q − p⟩ / ‖q − p‖², 0, 1) (s = 0 for a degenerate segment)."""
+def segment_nearest(p, q, c):
+    """``(s, ‖q − p‖², ⟨c − p, q − p⟩, ‖p + s(q − p) − c‖²)``: the point p + s(q − p) of the
+    segment [p, q] nearest to the point c, s = clip(⟨c − p, q − p⟩ / ‖q − p‖², 0, 1) (s = 0 for
+    a degenerate segment), and its squared distance to c."""
     n = p.shape[0]
     dd = 0.0
     num = 0.0
@@ -200,7 +202,15 @@ def point_segment_distance(p, q, c):
     for i in range(n):
         e = p[i] + s * (q[i] - p[i]) - c[i]
         r2 += e * e
-    return math.sqrt(r2)
+    return s, dd, num, r2
+
+
+@kernel(inline=True)
+def point_segment_distance(p, q, c):
+    """Distance from the point c to the segment [p, q]: ‖p + s(q − p) − c‖ with
+    s = clip(⟨c − p, q − p⟩ / ‖q − p‖², 0, 1) (s = 0 for a degenerate segment;
+    :func:`segment_nearest`)."""
+    return math.sqrt(segment_nearest(p, q, c)[3])
 
 
 @kernel

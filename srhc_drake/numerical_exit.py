@@ -119,6 +119,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.interpolate import CubicSpline
 
+from srhc_drake.checks import finite
 from srhc_drake.errors import InputError
 from srhc_drake.numerical_exit_kernels import (
     _N_PARAMS,
@@ -139,6 +140,7 @@ from srhc_drake.numerical_exit_kernels import (
     _batch_eval,
     _point_eval,
 )
+from srhc_drake.time_penalty import check_time_penalty
 
 __all__ = [
     "NumericalExitSolution",
@@ -159,16 +161,6 @@ DEFAULT_GRADING = 0.3
 # --------------------------------------------------------------------------------------------
 
 
-def _finite_scalar(name: str, value) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InputError(name, f"must be a real number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise InputError(name, f"must be finite, got {v}")
-    return v
-
-
 def _check_center(center) -> np.ndarray:
     try:
         c = np.asarray(center, dtype=float)
@@ -182,20 +174,13 @@ def _check_center(center) -> np.ndarray:
 
 
 def _check_radii(eps, R) -> tuple[float, float]:
-    e = _finite_scalar("eps", eps)
-    r = _finite_scalar("R", R)
+    e = finite("eps", eps)
+    r = finite("R", R)
     if e <= 0.0:
         raise InputError("eps", f"must be positive, got {e}")
     if r <= e:
         raise InputError("R", f"must exceed eps = {e}, got {r}")
     return e, r
-
-
-def _check_time_penalty(q) -> float:
-    q = _finite_scalar("time_penalty", q)
-    if q < 0:
-        raise InputError("time_penalty", f"must be non-negative, got {q}")
-    return q
 
 
 def _check_int(name: str, value, minimum: int) -> int:
@@ -207,7 +192,7 @@ def _check_int(name: str, value, minimum: int) -> int:
 
 
 def _check_grading(grading) -> float:
-    k = _finite_scalar("grading", grading)
+    k = finite("grading", grading)
     if not 0.0 <= k < 1.0:
         raise InputError("grading", f"must lie in [0, 1), got {k}")
     return k
@@ -469,7 +454,7 @@ def _solve_dirichlet(
         coeffs,
         np.asarray(inner, dtype=float),
         np.asarray(outer, dtype=float),
-        _check_time_penalty(time_penalty),
+        check_time_penalty(time_penalty, "time_penalty"),
     )
     return grid, G, pe
 
@@ -739,7 +724,7 @@ def solve_annulus_exit_problem(
     )
     coeffs = _coefficients(grid, B, A)
     nt = grid.n_theta
-    q = _check_time_penalty(time_penalty)
+    q = check_time_penalty(time_penalty, "time_penalty")
     G, peclet = _assemble_and_solve(grid, coeffs, np.ones(nt), np.zeros(nt), q)
     if not np.all(np.isfinite(G)):
         raise InputError("n_r", "the discrete system is singular or ill-conditioned")

@@ -60,6 +60,7 @@ from srhc_drake.batch_result import PathEnds
 from srhc_drake.checks import integer, positive
 from srhc_drake.errors import InputError
 from srhc_drake.geometry import dist as _dist
+from srhc_drake.geometry import segment_nearest
 from srhc_drake.jit import kernel
 from srhc_drake.markov import COLLISION as MARKOV_COLLISION
 from srhc_drake.markov import EXITS, TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, MarkovString
@@ -80,19 +81,7 @@ def _ball_hit(x, x1, o, rho, a, iso, s2, h):
     """(probability that the bridge from x to x1 over h enters the ball B(o, ρ), θ of the entry):
     the half-plane tangent at the ball's point nearest to the chord; a chord meeting the ball: 1."""
     n = x.shape[0]
-    dd = 0.0
-    od = 0.0
-    for k in range(n):
-        dk = x1[k] - x[k]
-        dd += dk * dk
-        od += (o[k] - x[k]) * dk
-    ts = 0.0
-    if dd > 0.0:
-        ts = min(1.0, max(0.0, od / dd))
-    q2 = 0.0
-    for k in range(n):
-        pk = x[k] + ts * (x1[k] - x[k]) - o[k]
-        q2 += pk * pk
+    ts, dd, od, q2 = segment_nearest(x, x1, o)
     q = math.sqrt(q2)
     if q <= rho:
         # first entry: smallest θ in [0, ts] with ‖x + θ(x1 − x) − o‖ = ρ

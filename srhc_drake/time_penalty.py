@@ -54,11 +54,11 @@ def _scaled_n(nu, x, y):
         return m + np.log(np.abs(nt)), nt, s1, s2
 
 
-def check_time_penalty(q) -> float:
-    """Validate the running cost q ≥ 0 (finite) and return it as a float."""
-    q = finite("q", q)
+def check_time_penalty(q, field: str = "q") -> float:
+    """Validate the running cost q ≥ 0 (finite) and return it as a float (errors name ``field``)."""
+    q = finite(field, q)
     if q < 0:
-        raise InputError("q", f"must be non-negative, got {q}")
+        raise InputError(field, f"must be non-negative, got {q}")
     return q
 
 
