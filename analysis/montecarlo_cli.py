@@ -135,8 +135,13 @@ def add_rate_arguments(parser, *, rates: bool = False) -> None:
             help="control rate [Hz]: sampled-data execution (default: controller.rate_hz; "
             "absent = continuous time)",
         )  # fmt: skip
-    parser.add_argument("--u-max", type=float, default=None,
-                        help="input bound (default: controller.u_max, else 10)")  # fmt: skip
+    if rates:
+        parser.add_argument("--u-max", default=None,
+                            help="input bound, or one per rate as a comma list (default: "
+                            "controller.u_max, else 10)")  # fmt: skip
+    else:
+        parser.add_argument("--u-max", type=float, default=None,
+                            help="input bound (default: controller.u_max, else 10)")  # fmt: skip
     parser.add_argument("--t-max", type=float, default=20.0,
                         help="time limit of a sampled run [s] (the bound's horizon; default 20)")  # fmt: skip
     parser.add_argument("--risk", type=float, default=1e-3,

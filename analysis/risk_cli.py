@@ -1,4 +1,5 @@
-"""``srhc risk SCENARIO --rates 20,50,100,200,500,1000 [--u-max U] --runs N --json P --png P``.
+"""``srhc risk SCENARIO --rates 20,50,100,200,500,1000 [--u-max U | --u-max U1,…,U6] --runs N
+--json P --png P`` (one input bound, or one per rate).
 
 The design chart of sampled-data execution (:func:`analysis.sampled_study.risk_study`): at each
 rate the design of :func:`srhc_drake.sampled_design.design_for_rate` and, in the same run and with
@@ -14,6 +15,7 @@ and the stated upper limit on P(collision) (:func:`analysis.sampled_study.risk_s
 from __future__ import annotations
 
 import json
+import math
 
 from srhc_drake.checks import integer
 from srhc_drake.outputs import FIGURE_SUFFIXES
@@ -59,8 +61,30 @@ LEGEND = (
 )
 
 
-def run(args) -> int:
+def _u_max_list(args, scenario, count: int):
+    """``--u-max``: one bound, or one per rate (a comma list of ``count`` positive numbers);
+    without it the scenario's ``controller.u_max``, else 10 (``rate_settings``)."""
+    import argparse
+
     from analysis.montecarlo_cli import rate_settings
+    from srhc_drake.errors import InputError
+
+    text = args.u_max
+    _, default = rate_settings(argparse.Namespace(**{**vars(args), "u_max": None}), scenario)
+    if text is None:
+        return default
+    try:
+        vals = [float(v) for v in str(text).split(",") if v.strip()]
+    except ValueError:
+        raise InputError("--u-max", f"must be a number or a comma list, got {text!r}") from None
+    if len(vals) not in (1, count) or not all(math.isfinite(v) and v > 0 for v in vals):
+        raise InputError(
+            "--u-max", f"must be one positive number or {count} (one per rate), got {text!r}"
+        )
+    return vals[0] if len(vals) == 1 else vals
+
+
+def run(args) -> int:
     from analysis.sampled_study import _rate_list, plot_risk, risk_study
     from srhc_drake.scenario import load_scenario
 
@@ -71,7 +95,7 @@ def run(args) -> int:
     from srhc_drake.sensing import refuse_sensing
 
     refuse_sensing(scenario, "srhc risk (the sampled-data design)")
-    _, u_max = rate_settings(args, scenario)
+    u_max = _u_max_list(args, scenario, len(rates))
     print(LEGEND)
     print(HEADER)
 

@@ -245,24 +245,29 @@ def rate_study(scenario, rate_hz: float, u_max: float, *, runs: int, seed: int =
     return doc
 
 
-def risk_study(scenario, rates, u_max: float, *, runs: int, seed: int = 0, t_max: float = 20.0,
+def risk_study(scenario, rates, u_max, *, runs: int, seed: int = 0, t_max: float = 20.0,
                risk: float = 1e-3, progress=None) -> dict:  # fmt: skip
-    """The design chart: :func:`rate_study` at every rate, the continuous exact law once."""
+    """The design chart: :func:`rate_study` at every rate, the continuous exact law once.
+    ``u_max``: one input bound, or one per rate (a low rate may do better with its own:
+    docs/sampled_data.md §7); the document's ``u_max`` is the number when all agree, else the
+    list, and ``u_max_per_rate`` always the list."""
     from srhc_drake.plan_selection import plan_scenario
 
+    bounds = [float(u) for u in np.broadcast_to(np.asarray(u_max, float), (len(rates),))]
     plan = plan_scenario(scenario)
     rows, naive = [], []
-    for r in rates:
-        d = rate_study(scenario, r, u_max, runs=runs, seed=seed, t_max=t_max, risk=risk,
+    for r, u in zip(rates, bounds, strict=True):
+        d = rate_study(scenario, r, u, runs=runs, seed=seed, t_max=t_max, risk=risk,
                        plan=plan, continuous=False)  # fmt: skip
         rows.append({"design": {k: v for k, v in d["design"].items() if k != "domains"},
-                     **d["sampled"]})  # fmt: skip
+                     "certificate_holds": d["certificate"]["holds"], **d["sampled"]})  # fmt: skip
         naive.append(d["naive"])
         if progress:
             progress(rows[-1], naive[-1])
     return {
         "scenario": scenario.name,
-        "u_max": float(u_max),
+        "u_max": bounds[0] if len(set(bounds)) == 1 else bounds,
+        "u_max_per_rate": bounds,
         "t_max": t_max,
         "runs": runs,
         "seed": seed,
@@ -272,6 +277,11 @@ def risk_study(scenario, rates, u_max: float, *, runs: int, seed: int = 0, t_max
         "naive": naive,
         "continuous_exact": continuous_exact(scenario, plan, runs, seed, t_max),
     }
+
+
+def _u_max_text(doc) -> str:
+    u = doc["u_max"]
+    return f"{u:g}" if not isinstance(u, list) else ", ".join(f"{v:g}" for v in u) + " (per rate)"
 
 
 def plot_risk(doc: dict, path) -> None:
@@ -307,7 +317,7 @@ def plot_risk(doc: dict, path) -> None:
     a.plot(rates, [max(s["collision_upper"], floor) for s in st], "-", color="k", lw=2.5,
            alpha=0.5, label="stated: min(total, ledger upper), ≥ 90%")  # fmt: skip
     a.set(xscale="log", yscale="log", xlabel="control rate [Hz]", ylabel="P(collision) per run",
-          title=f"{doc['scenario']}, u_max = {doc['u_max']:g}, {doc['runs']} runs per point")  # fmt: skip
+          title=f"{doc['scenario']}, u_max = {_u_max_text(doc)}, {doc['runs']} runs per point")  # fmt: skip
     a.legend(fontsize=7)
     a = ax[0, 1]
     a.plot(rates, [r["outer_exits"]["p"] for r in S], "o-", label="design: outer sphere crossed")

@@ -40,6 +40,7 @@ Public API (stable; used by the Drake sampled-data controller and the batch engi
 ``command(design, index, x, out=None)`` the held command at a sample (law or recovery, saturated)
 ``design.law_params``                  (D, n + 6) array for :func:`sampled_control_point` (numba)
 ``period_risk``, ``sample_risk``, ``halfspace_passage``, ``ball_exit_bound``, ``penalty_for_input_bound``
+``shell_drift_rate``, ``visit_escape_bound``  the recovery shell's per-visit escape bound
 
 The numba kernels :func:`sampled_control_row` / :func:`sampled_control_point` are the single home
 of the sampled command; the Drake controller and the batch engine both call them.
@@ -71,6 +72,8 @@ __all__ = [
     "halfspace_passage",
     "ball_exit_bound",
     "penalty_for_input_bound",
+    "shell_drift_rate",
+    "visit_escape_bound",
     "sampled_control_point",
     "sampled_control_row",
 ]
@@ -271,6 +274,44 @@ def penalty_for_input_bound(eps, R, n, *, s, u_max) -> float:
     return lo
 
 
+def shell_drift_rate(R, u_R, *, s2, dt, n) -> float:
+    """λ of the exponential supermartingale exp(λ r_k) of the sampled radial chain in the
+    recovery shell (docs/sampled_data.md §6): the largest λ ≥ 0 with
+
+        −λ u_R Δ + λ² s²Δ / (2(1 − 2β)) − (n/2) log(1 − 2β) ≤ 0,   β = λ s²Δ / (2(R − u_R Δ)),
+
+    the log of a bound on E[exp(λ(r_{k+1} − r_k))] for every sample in the shell r_k > R with the
+    held pull u = −u_R (x − c)/r (b = 0), from r' ≤ ρ + Z_∥ + ‖Z‖²/(2ρ), ρ = r − u_RΔ ≥ R − u_RΔ,
+    Z ~ N(0, s²Δ I). Bisection; 0 when no λ > 0 qualifies (R ≤ u_RΔ or no pull)."""
+    rho = float(R) - float(u_R) * dt
+    sig2 = float(s2) * dt
+    if rho <= 0 or u_R <= 0:
+        return 0.0
+
+    def ell(lam):
+        beta = lam * sig2 / (2.0 * rho)
+        if 2.0 * beta >= 1.0:
+            return math.inf
+        return (-lam * u_R * dt + lam * lam * sig2 / (2.0 * (1.0 - 2.0 * beta))
+                - 0.5 * n * math.log1p(-2.0 * beta))  # fmt: skip
+
+    lo, hi = 0.0, rho / sig2  # β < ½ needs λ < ρ/(s²Δ)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if ell(mid) <= 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def visit_escape_bound(lam, w, r0_minus_R=0.0) -> float:
+    """P(a visit to the recovery shell that starts at a sample r_0 = R + r0_minus_R ends beyond
+    the recovery ball R + w) ≤ exp(−λ (w − r0_minus_R)) (optional stopping of exp(λ r_k) at the
+    first sample back inside or beyond the ball; docs/sampled_data.md §6), at most 1."""
+    return float(min(1.0, math.exp(-float(lam) * (float(w) - float(r0_minus_R)))))
+
+
 def _inverse_risk(target, fn, hi=100.0) -> float:
     """The smallest d ≥ 0 with fn(d) ≤ target (fn decreasing), by bisection."""
     lo = 0.0
@@ -305,6 +346,9 @@ class SampledDesign:
     ``shell`` given); ``shell`` is smaller when the start or the goal left no room for it
     (docs/sampled_data.md §7): more samples then fall beyond the recovery ball (lost), where
     the proven bound does not reach (§5). ``shell_shrunk`` says so.
+    shell_rate: λ_i per domain (:func:`shell_drift_rate`), so that a visit to the shell of domain
+    i entered at the outer sphere ends beyond the recovery ball with probability ≤ e^(−λ_i w)
+    (``to_dict()["visit_escape"]``, :func:`visit_escape_bound`).
     """
 
     scenario_name: str
@@ -325,6 +369,7 @@ class SampledDesign:
     outer_exit: tuple[float, ...]
     risk_target: float
     feasible: bool
+    shell_rate: tuple[float, ...] = ()
     geometry: tuple = dataclasses.field(repr=False, compare=False, default=())
     law_params: np.ndarray = dataclasses.field(repr=False, compare=False, default=None)
     shell_default: float = math.nan
@@ -390,6 +435,8 @@ class SampledDesign:
             "periods": self.periods,
             "t_max": self.t_max,
             "outer_exit_continuous": list(self.outer_exit),
+            "shell_rate": list(self.shell_rate),
+            "visit_escape": [visit_escape_bound(lam, self.shell) for lam in self.shell_rate],
             "risk_target": self.risk_target,
             "feasible": self.feasible,
             "domains": [d.to_dict() for d in self.plan.domains],
@@ -503,7 +550,7 @@ def design_for_rate(
     )
     bound = float(min(1.0, K * step))
     feasible = feasible and bound <= risk * (1 + 1e-9)
-    Ms, pout, rows = [], [], []
+    Ms, pout, rows, lams = [], [], [], []
     prev = np.asarray(plan.start, float)
     for d in plan.domains:
         Mi = penalty_for_input_bound(d.eps, d.R, n, s=s, u_max=u_max)
@@ -516,6 +563,9 @@ def design_for_rate(
             )
         )
         rows.append([*d.center.tolist(), d.eps, d.R, s2, Mi, u_max, d.R + w])
+        u_R = np.empty(n)
+        sampled_control_point(d.center + d.R * (1 + 1e-12) * e1, np.array(rows[-1]), u_R)
+        lams.append(shell_drift_rate(d.R, float(np.linalg.norm(u_R)), s2=s2, dt=dt, n=n))
         prev = d.center + d.eps * e1
     geometry = (
         np.ascontiguousarray(scenario.obstacle_centers.reshape(-1, n)),
@@ -540,6 +590,7 @@ def design_for_rate(
         s2=s2,
         drift_speed=b,
         outer_exit=tuple(pout),
+        shell_rate=tuple(lams),
         risk_target=risk,
         feasible=bool(feasible),
         geometry=geometry,

@@ -80,6 +80,15 @@ def test_risk_chart(scene, tmp_path):
     assert png.stat().st_size > 10_000
 
 
+def test_risk_chart_with_one_input_bound_per_rate(scene, tmp_path):
+    js = tmp_path / "risk.json"
+    main(["risk", scene, "--rates", "50,200", "--u-max", "3,4", "--runs", "30", "--json", str(js)])
+    doc = json.loads(js.read_text())
+    assert doc["u_max"] == doc["u_max_per_rate"] == [3.0, 4.0]
+    assert [r["design"]["u_max"] for r in doc["sampled"]] == [3.0, 4.0]
+    assert all(r["certificate_holds"] for r in doc["sampled"])
+
+
 def test_plan_prints_the_bound_at_a_rate(scene, capsys):
     main(["plan", scene, "--rate", "100", "--u-max", "4"])
     out = capsys.readouterr().out
@@ -92,6 +101,8 @@ def test_plan_prints_the_bound_at_a_rate(scene, capsys):
     [
         (["risk", "paper_fig2", "--rates", "a,b"], "--rates"),
         (["risk", "paper_fig2", "--rates", "100", "--u-max", "-1"], "--u-max"),
+        (["risk", "paper_fig2", "--rates", "100,200", "--u-max", "1,2,3"], "--u-max"),
+        (["risk", "paper_fig2", "--rates", "100", "--u-max", "x"], "--u-max"),
         (["montecarlo", "paper_fig2", "--rate", "0"], "--rate"),
         (["plan", "paper_fig2", "--rate", "100", "--t-max", "nan"], "--t-max"),
     ],

@@ -164,3 +164,30 @@ def test_bad_input_names_the_field():
         sd.design_for_rate(sc, 0.0, 4.0)
     with pytest.raises(InputError, match="u_max"):
         sd.design_for_rate(sc, 50.0, float("nan"))
+
+
+def test_visit_escape_bound_holds_against_the_sampled_chain():
+    """The per-visit escape bound e^(−λ w) of the recovery shell (docs/sampled_data.md §6) against
+    the sampled radial chain with the held pull (2-D, 100 Hz, u_R = 10, s = 1, R = 1): a visit
+    entered at the outer sphere ends beyond R + w no more often than the bound (within 3 SE),
+    which is not vacuous; with 2.5 λ (not a supermartingale rate) the 'bound' is broken."""
+    R, u_R, dt, w, N = 1.0, 10.0, 0.01, 0.1, 40_000
+    lam = sd.shell_drift_rate(R, u_R, s2=1.0, dt=dt, n=2)
+    assert 10.0 < lam < 2 * u_R  # below the continuous-time rate 2u_R/s² − (n − 1)/R
+    rng = np.random.default_rng(7)
+    X = np.tile([R * (1 + 1e-12), 0.0], (N, 1))
+    up = np.zeros(N, bool)
+    alive = np.ones(N, bool)
+    while alive.any():
+        r = np.linalg.norm(X, axis=1)
+        X[alive] += -u_R * dt * X[alive] / r[alive, None] + math.sqrt(dt) * rng.standard_normal(
+            (int(alive.sum()), 2)
+        )
+        r = np.linalg.norm(X, axis=1)
+        up |= alive & (r > R + w)
+        alive &= (r > R) & (r <= R + w)
+    p = up.mean()
+    se = math.sqrt(p * (1 - p) / N)
+    bound = sd.visit_escape_bound(lam, w)
+    assert 0.01 < p <= bound + 3 * se and bound < 0.5
+    assert p > sd.visit_escape_bound(2.5 * lam, w) + 3 * se
