@@ -59,7 +59,7 @@ import numpy as np
 
 from srhc_drake.checks import finite, integer
 from srhc_drake.errors import InputError
-from srhc_drake.geometry import dist
+from srhc_drake.geometry import law_row_radius, radial_row
 from srhc_drake.jit import kernel
 from srhc_drake.time_penalty import (
     check_time_penalty,
@@ -209,20 +209,12 @@ def control_row(X, i, c, eps, R, s2, variant, M, U):
     At the centre (r = 0) the direction is undefined and u = 0 (returns 0). Outside the outer
     sphere, where the law is undefined, U[i] is NaN and the return value is NaN.
     """
+    r = law_row_radius(X, i, c, R, variant == BOUNDED, U)
+    if not r > 0.0:  # the centre (0) or outside (NaN): U[i] written
+        return r
     n = X.shape[1]
-    r = dist(X[i], c)
-    if r == 0.0:
-        for k in range(n):
-            U[i, k] = 0.0
-        return 0.0
-    if r >= R and not (variant == BOUNDED and r == R):
-        for k in range(n):
-            U[i, k] = math.nan
-        return math.nan
     w = radial_w(r, R, n, variant, law_offset(eps, R, n, variant, M))
-    scale = s2 * w
-    for k in range(n):
-        U[i, k] = scale * (X[i, k] - c[k])
+    radial_row(X, i, c, s2 * w, U)
     return w * r
 
 

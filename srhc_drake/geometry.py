@@ -33,6 +33,8 @@ __all__ = [
     "radial_variance",
     "point_segment_distance",
     "segment_nearest",
+    "law_row_radius",
+    "radial_row",
     "clearance",
     "segment_distance",
 ]
@@ -179,6 +181,32 @@ def ball_clearance3(x0, x1, x2, obs_c, obs_r, ws_c, ws_r):
         if v < best:
             best = v
     return best
+
+
+@kernel(inline=True)
+def law_row_radius(X, i, c, R, closed, U):
+    """r = ‖X[i] − c‖ for a radial law u = scale (x − c) written into row i of U: at the centre
+    (r = 0, no direction) U[i] = 0 and 0 is returned; outside the ball of radius R (r ≥ R, or
+    r > R when ``closed``, where the law is undefined) and for a NaN point U[i] = NaN and NaN is
+    returned. Otherwise U[i] is left to the caller (:func:`radial_row`): ``not r > 0`` says it is
+    written."""
+    r = dist(X[i], c)
+    if r == 0.0:
+        for k in range(X.shape[1]):
+            U[i, k] = 0.0
+        return 0.0
+    if not (r < R or (closed and r == R)):
+        for k in range(X.shape[1]):
+            U[i, k] = math.nan
+        return math.nan
+    return r
+
+
+@kernel(inline=True)
+def radial_row(X, i, c, scale, U):
+    """U[i] = scale (X[i] − c): a radial field about c at the point X[i]."""
+    for k in range(X.shape[1]):
+        U[i, k] = scale * (X[i, k] - c[k])
 
 
 @kernel(inline=True)

@@ -57,7 +57,7 @@ import numpy as np
 from srhc_drake import exit_problem as ep
 from srhc_drake.checks import positive
 from srhc_drake.errors import InputError, PlanningError
-from srhc_drake.geometry import dist
+from srhc_drake.geometry import law_row_radius, radial_row
 from srhc_drake.jit import kernel
 
 __all__ = [
@@ -105,12 +105,10 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     then ‖u‖ ≤ u_max by radial projection (only rounding can make it act: M is chosen so that
     sup‖u_M‖ ≤ u_max). r = 0 gives u = 0.
     """
-    n = X.shape[1]
-    r = dist(X[i], c)
-    if r == 0.0:
-        for k in range(n):
-            U[i, k] = 0.0
+    r = law_row_radius(X, i, c, math.inf, True, U)
+    if r == 0.0:  # the centre: U[i] = 0
         return 0
+    n = X.shape[1]
     kappa = ep.law_offset(eps, R, n, ep.BOUNDED, M)
     out = 0
     if r <= R:
@@ -118,8 +116,7 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     else:
         scale = s2 * ep.radial_w(R, R, n, ep.BOUNDED, kappa) * R / r
         out = 1
-    for k in range(n):
-        U[i, k] = scale * (X[i, k] - c[k])
+    radial_row(X, i, c, scale, U)
     _saturate_row(U, i, u_max)
     return out
 
@@ -395,9 +392,7 @@ class SampledDesign:
     def world(self, scenario):
         """The world the design plans in: ``scenario`` with every obstacle inflated by
         buffer + shell and the workspace shrunk by buffer_workspace + shell."""
-        return _inflated(
-            scenario, self.buffer + self.shell, self.buffer_workspace + self.shell
-        ).validate()
+        return scenario.inflated(self.buffer + self.shell, self.buffer_workspace + self.shell)
 
     def value_function(self, scenario):
         """The V of the design's plan: the navigation function of :meth:`world` with the plan's
@@ -441,20 +436,6 @@ class SampledDesign:
             "feasible": self.feasible,
             "domains": [d.to_dict() for d in self.plan.domains],
         }
-
-
-def _inflated(scenario, obstacle_pad, workspace_pad):
-    from srhc_drake.scenario import Ball
-
-    obs = [
-        Ball(center=list(o.center), radius=float(o.radius) + obstacle_pad)
-        for o in scenario.obstacles
-    ]
-    ws = Ball(
-        center=list(scenario.workspace.center),
-        radius=float(scenario.workspace.radius) - workspace_pad,
-    )
-    return dataclasses.replace(scenario, obstacles=obs, workspace=ws)
 
 
 def design_for_rate(
@@ -539,8 +520,7 @@ def design_for_rate(
         delta = min(delta, room_obs) if J else 0.0
         delta_w = min(delta_w, room_ws)
     if plan is None:
-        world = _inflated(scenario, delta + w, delta_w + w)
-        plan = plan_scenario(world.validate(), seed=seed)
+        plan = plan_scenario(scenario.inflated(delta + w, delta_w + w), seed=seed)
     else:
         _check_plan_buffers(scenario, plan, delta + w, delta_w + w)
     step = (

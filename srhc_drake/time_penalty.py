@@ -20,7 +20,7 @@ import numpy as np
 
 from srhc_drake.checks import finite
 from srhc_drake.errors import InputError
-from srhc_drake.geometry import dist
+from srhc_drake.geometry import law_row_radius, radial_row
 from srhc_drake.jit import kernel
 from srhc_drake.variants import BOUNDED
 
@@ -327,20 +327,11 @@ def control_row_q(X, i, c, eps, R, s2, tab, k, U):
     u = s² w (x − c)
     with w from :func:`penalised_w`; returns d log ψ/dr (0 at the centre, NaN outside; the bounded
     law is defined on r = R)."""
-    n = X.shape[1]
-    r = dist(X[i], c)
-    if r == 0.0:
-        for j in range(n):
-            U[i, j] = 0.0
-        return 0.0
-    if r >= R and not (tab[k, QT_M] > 0.0 and r == R):
-        for j in range(n):
-            U[i, j] = math.nan
-        return math.nan
+    r = law_row_radius(X, i, c, R, tab[k, QT_M] > 0.0, U)
+    if not r > 0.0:  # the centre (0) or outside (NaN): U[i] written
+        return r
     w = penalised_w(r, eps, R, tab, k)
-    scale = s2 * w
-    for j in range(n):
-        U[i, j] = scale * (X[i, j] - c[j])
+    radial_row(X, i, c, s2 * w, U)
     return w * r
 
 
