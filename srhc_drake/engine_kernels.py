@@ -107,6 +107,65 @@ def _domain_constants(eps, R, n, variant, M, floor, qon, qtab, k):
 
 
 @kernel(inline=True)
+def _drift(u, x, A, bc, has_drift, out):
+    """out = u + b(x) with b(x) = A x + bc when ``has_drift`` (else out = u), summed in that order
+    (``out`` may be ``u``); returns ‖out‖²."""
+    n = u.shape[0]
+    fn2 = 0.0
+    for i in range(n):
+        v = u[i]
+        if has_drift:
+            v += bc[i]
+            for j in range(n):
+                v += A[i, j] * x[j]
+        out[i] = v
+        fn2 += v * v
+    return fn2
+
+
+@kernel(inline=True)
+def _affine3(g0, g1, g2, x0, x1, x2, b0, b1, b2, a00, a01, a02, a10, a11, a12, a20, a21, a22):
+    """:func:`_drift` on scalar coordinates: g + bc + A x, term by term in the same order."""
+    g0 = g0 + b0
+    g0 = g0 + a00 * x0
+    g0 = g0 + a01 * x1
+    g0 = g0 + a02 * x2
+    g1 = g1 + b1
+    g1 = g1 + a10 * x0
+    g1 = g1 + a11 * x1
+    g1 = g1 + a12 * x2
+    g2 = g2 + b2
+    g2 = g2 + a20 * x0
+    g2 = g2 + a21 * x1
+    g2 = g2 + a22 * x2
+    return g0, g1, g2
+
+
+@kernel(inline=True)
+def _step_size(din, dout, delta, dlo, dt_max, cd, co, variant, repel, c_drift, fn2):
+    """The step h of the module docstring at inner/outer distances ``din``, ``dout``:
+    min(dt_max, cd max(din, δ)², c_out′ max(dout, d_lo)², c_drift min(…)/|f|), ``fn2`` = |f|²
+    (c_out′ = co for the bounded law or a repelling outer sphere, cd otherwise)."""
+    di = din if din > delta else delta
+    h = dt_max
+    hh = cd * di * di
+    if hh < h:
+        h = hh
+    if repel:
+        do = dout
+        hh = co * do * do
+    else:
+        do = dout if dout > dlo else dlo
+        hh = (co if variant == ep.BOUNDED else cd) * do * do
+    if hh < h:
+        h = hh
+    dd = c_drift * (di if di < do else do)
+    if h * h * fn2 > dd * dd:  # h |f| > dd without a square root on the common path
+        h = dd / math.sqrt(fn2)
+    return h
+
+
+@kernel(inline=True)
 def _below_exp(U, x):
     """U < exp(−x) for x > 0 (the Brownian-bridge crossing test), the same decision bit for bit
     but without the exponential where U·(1 + x + x²/2) > 1 + 10⁻¹²: as e^x ≥ 1 + x + x²/2, U then
@@ -201,31 +260,8 @@ def _run_path(
         din = r - eps
         dout = R - r
         # drift f = b + u and the step size (module docstring)
-        fn2 = 0.0
-        for i in range(n):
-            v = u[i]
-            if has_drift:
-                v += bc[i]
-                for j in range(n):
-                    v += A[i, j] * x[j]
-            f[i] = v
-            fn2 += v * v
-        di = din if din > delta else delta
-        h = dt_max
-        hh = cd * di * di
-        if hh < h:
-            h = hh
-        if repel:
-            do = dout
-            hh = co * do * do
-        else:
-            do = dout if dout > dlo else dlo
-            hh = (co if variant == ep.BOUNDED else cd) * do * do
-        if hh < h:
-            h = hh
-        dd = c_drift * (di if di < do else do)
-        if h * h * fn2 > dd * dd:  # h |f| > dd without a square root on the common path
-            h = dd / math.sqrt(fn2)
+        fn2 = _drift(u, x, A, bc, has_drift, f)
+        h = _step_size(din, dout, delta, dlo, dt_max, cd, co, variant, repel, c_drift, fn2)
         last = False
         if t + h >= t_max:
             h = t_max - t
@@ -257,13 +293,7 @@ def _run_path(
                     _law_numerical(x1, up, k, ainv, nparams, nell, na)
                 else:
                     _law(x1, up, cb, rp, rp2, R, variant, kappa, lam, s2, qon, qtab, k, eps)
-                for i in range(n):
-                    v = up[i]
-                    if has_drift:
-                        v += bc[i]
-                        for j in range(n):
-                            v += A[i, j] * x1[j]
-                    up[i] = v
+                _drift(up, x1, A, bc, has_drift, up)
                 for i in range(n):
                     x1[i] = x[i] + 0.5 * (f[i] + up[i]) * h + dw[i]
         r12 = dist2(x1, cb)
@@ -581,38 +611,16 @@ def _run_lanes3(
             dout = R[j] - r
             g0, g1, g2 = u0[j], u1[j], u2[j]
             if has_drift:
-                x_0, x_1, x_2 = xa[j], xb[j], xc[j]
-                g0 = g0 + b0
-                g0 = g0 + a00 * x_0
-                g0 = g0 + a01 * x_1
-                g0 = g0 + a02 * x_2
-                g1 = g1 + b1
-                g1 = g1 + a10 * x_0
-                g1 = g1 + a11 * x_1
-                g1 = g1 + a12 * x_2
-                g2 = g2 + b2
-                g2 = g2 + a20 * x_0
-                g2 = g2 + a21 * x_1
-                g2 = g2 + a22 * x_2
+                g0, g1, g2 = _affine3(
+                    g0, g1, g2, xa[j], xb[j], xc[j], b0, b1, b2,
+                    a00, a01, a02, a10, a11, a12, a20, a21, a22,
+                )  # fmt: skip
             f0[j], f1[j], f2[j] = g0, g1, g2
             gn2 = g0 * g0 + g1 * g1 + g2 * g2 if n3 else g0 * g0 + g1 * g1
             fn2[j] = gn2
-            di = din if din > delta[j] else delta[j]
-            hj = dt_max
-            hh = cd * di * di
-            if hh < hj:
-                hj = hh
-            if repel:
-                do = dout
-                hh = co * do * do
-            else:
-                do = dout if dout > dlo[j] else dlo[j]
-                hh = (co if variant == ep.BOUNDED else cd) * do * do
-            if hh < hj:
-                hj = hh
-            dd = c_drift * (di if di < do else do)
-            if hj * hj * gn2 > dd * dd:  # h |f| > dd without a square root on the common path
-                hj = dd / math.sqrt(gn2)
+            hj = _step_size(
+                din, dout, delta[j], dlo[j], dt_max, cd, co, variant, repel, c_drift, gn2
+            )
             last[j] = 0
             if t[j] + hj >= t_max:
                 hj = t_max - t[j]
@@ -658,18 +666,10 @@ def _run_lanes3(
                         kappa[j], lam[j], s2, qon, qtab, k[j], eps[j],
                     )  # fmt: skip
                     if has_drift:
-                        p0 = p0 + b0
-                        p0 = p0 + a00 * p_0
-                        p0 = p0 + a01 * p_1
-                        p0 = p0 + a02 * p_2
-                        p1 = p1 + b1
-                        p1 = p1 + a10 * p_0
-                        p1 = p1 + a11 * p_1
-                        p1 = p1 + a12 * p_2
-                        p2 = p2 + b2
-                        p2 = p2 + a20 * p_0
-                        p2 = p2 + a21 * p_1
-                        p2 = p2 + a22 * p_2
+                        p0, p1, p2 = _affine3(
+                            p0, p1, p2, p_0, p_1, p_2, b0, b1, b2,
+                            a00, a01, a02, a10, a11, a12, a20, a21, a22,
+                        )  # fmt: skip
                     hj = h[j]
                     ya[j] = xa[j] + 0.5 * (f0[j] + p0) * hj + w0[j]
                     yb[j] = xb[j] + 0.5 * (f1[j] + p1) * hj + w1[j]

@@ -146,6 +146,26 @@ def _a_eval(params, a_coef, xi, theta):
     return a11, a12, a22
 
 
+@kernel(inline=True)
+def _log_g_gradient(x, params, ell_coef, out):
+    """(ok, log g, ∂₁ log g, ∂₂ log g, ξ, θ) at x, with ∇log g = ∇ℓ − e_r/(R − r) and log g =
+    ℓ + log(R − r). For a non-finite x (log g NaN) or ‖x − c‖ ≥ R (log g = −inf) ok is False and
+    NaN is written into out[0], out[1]."""
+    x0 = x[0]
+    x1 = x[1]
+    if not (math.isfinite(x0) and math.isfinite(x1)):
+        out[0] = math.nan
+        out[1] = math.nan
+        return False, math.nan, 0.0, 0.0, 0.0, 0.0
+    ell, lx, ly, r, c, s, xi, theta = _ell_eval(x0, x1, params, ell_coef)
+    d = params[_P_R] - r
+    if d <= 0.0:
+        out[0] = math.nan
+        out[1] = math.nan
+        return False, -math.inf, 0.0, 0.0, 0.0, 0.0
+    return True, ell + math.log(d), lx - c / d, ly - s / d, xi, theta
+
+
 @kernel
 def numerical_log_g_kernel(x, params, ell_coef, a_coef, grad_out):
     """log g(x); writes ∇log g(x) = ∇ℓ − e_r/(R − r) into ``grad_out`` (shape (2,)).
@@ -153,21 +173,11 @@ def numerical_log_g_kernel(x, params, ell_coef, a_coef, grad_out):
     Returns −inf and writes nan for ‖x − c‖ ≥ R; nan everywhere for a non-finite x.
     ``a_coef`` is unused (same argument list as ``numerical_control_kernel``).
     """
-    x0 = x[0]
-    x1 = x[1]
-    if not (math.isfinite(x0) and math.isfinite(x1)):
-        grad_out[0] = math.nan
-        grad_out[1] = math.nan
-        return math.nan
-    ell, lx, ly, r, c, s, xi, theta = _ell_eval(x0, x1, params, ell_coef)
-    d = params[_P_R] - r
-    if d <= 0.0:
-        grad_out[0] = math.nan
-        grad_out[1] = math.nan
-        return -math.inf
-    grad_out[0] = lx - c / d
-    grad_out[1] = ly - s / d
-    return ell + math.log(d)
+    ok, lg, g0, g1, _, _ = _log_g_gradient(x, params, ell_coef, grad_out)
+    if ok:
+        grad_out[0] = g0
+        grad_out[1] = g1
+    return lg
 
 
 @kernel
@@ -177,24 +187,12 @@ def numerical_control_kernel(x, params, ell_coef, a_coef, u_out):
     ``params, ell_coef, a_coef`` are ``NumericalExitSolution.kernel_args()``. Returns log g(x).
     For ‖x − c‖ ≥ R returns −inf and writes nan; for non-finite x returns and writes nan.
     """
-    x0 = x[0]
-    x1 = x[1]
-    if not (math.isfinite(x0) and math.isfinite(x1)):
-        u_out[0] = math.nan
-        u_out[1] = math.nan
-        return math.nan
-    ell, lx, ly, r, c, s, xi, theta = _ell_eval(x0, x1, params, ell_coef)
-    d = params[_P_R] - r
-    if d <= 0.0:
-        u_out[0] = math.nan
-        u_out[1] = math.nan
-        return -math.inf
-    g0 = lx - c / d
-    g1 = ly - s / d
-    a11, a12, a22 = _a_eval(params, a_coef, xi, theta)
-    u_out[0] = a11 * g0 + a12 * g1
-    u_out[1] = a12 * g0 + a22 * g1
-    return ell + math.log(d)
+    ok, lg, g0, g1, xi, theta = _log_g_gradient(x, params, ell_coef, u_out)
+    if ok:
+        a11, a12, a22 = _a_eval(params, a_coef, xi, theta)
+        u_out[0] = a11 * g0 + a12 * g1
+        u_out[1] = a12 * g0 + a22 * g1
+    return lg
 
 
 @kernel

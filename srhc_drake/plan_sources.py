@@ -72,6 +72,21 @@ class Horizon:
         return self.domains[0].is_goal
 
 
+def _following(prev: Horizon | None, doms, goal, goal_tolerance, recoveries, payload=None):
+    """The horizon over ``doms`` that follows ``prev`` (None: the first): one more replan, the
+    active domain appended to the history."""
+    hist = (prev.history if prev is not None else ()) + (doms[0],)
+    return Horizon(
+        doms,
+        goal,
+        goal_tolerance,
+        replans=(prev.replans + 1) if prev is not None else 1,
+        recoveries=recoveries,
+        history=hist,
+        payload=payload,
+    )
+
+
 class FixedPlanSource:
     """A horizon source over a fixed sequence of domains (no replanning).
 
@@ -96,15 +111,7 @@ class FixedPlanSource:
     def _at(self, i: int, prev: Horizon | None, recoveries: int = 0) -> Horizon:
         i = min(i, len(self.domains) - 1)
         doms = self.domains[i : i + self.horizon]
-        hist = (prev.history if prev is not None else ()) + (doms[0],)
-        return Horizon(
-            doms,
-            self.goal,
-            self.goal_tolerance,
-            replans=(prev.replans + 1) if prev is not None else 1,
-            recoveries=recoveries,
-            history=hist,
-        )
+        return _following(prev, doms, self.goal, self.goal_tolerance, recoveries)
 
     def start(self, x0) -> Horizon:
         return self._at(0, None)
@@ -138,16 +145,8 @@ class RecedingHorizonSource:
         )
         if not doms:
             raise InputError("plan", "the receding horizon returned no domains")
-        hist = (prev.history if prev is not None else ()) + (doms[0],)
-        return Horizon(
-            doms,
-            self.goal,
-            self.goal_tolerance,
-            replans=(prev.replans + 1) if prev is not None else 1,
-            recoveries=recoveries,
-            history=hist,
-            payload=int(getattr(self.rh, "generation", 0)),
-        )
+        generation = int(getattr(self.rh, "generation", 0))
+        return _following(prev, doms, self.goal, self.goal_tolerance, recoveries, generation)
 
     def start(self, x0) -> Horizon:
         return self._wrap(self.rh.start(np.asarray(x0, dtype=float)), None, 0)

@@ -78,6 +78,23 @@ def _control(Z, speeds, g, s_, piece, n, u):
         u[i] *= speeds[s_]
 
 
+@kernel(inline=True)
+def _rollout_step(Z, speeds, g, s_, j, P, K, piece, A, c, dt, x, u, xn):
+    """Step j of candidate s_: its control u of piece ⌊j P / K⌋ (recomputed when the piece
+    changes; returns the piece) and xn = x + dt (A x + c + u)."""
+    n = x.shape[0]
+    q = (j * P) // K
+    if q != piece:
+        piece = q
+        _control(Z, speeds, g, s_, piece, n, u)
+    for i in range(n):
+        bi = c[i]
+        for m in range(n):
+            bi += A[i, m] * x[m]
+        xn[i] = x[i] + dt * (bi + u[i])
+    return piece
+
+
 @kernel
 def plan_step(
     p,
@@ -147,15 +164,8 @@ def plan_step(
         piece = -1
         lp = logphi_p
         for j in range(K):
-            q = (j * P) // K
-            if q != piece:
-                piece = q
-                _control(Z, speeds, g, s_, piece, n, u)
+            piece = _rollout_step(Z, speeds, g, s_, j, P, K, piece, A, c, dt, x, u, xn)
             for i in range(n):
-                bi = c[i]
-                for m in range(n):
-                    bi += A[i, m] * x[m]
-                xn[i] = x[i] + dt * (bi + u[i])
                 energy += u[i] * u[i]
             dg = 0.0
             for i in range(n):
@@ -188,15 +198,7 @@ def plan_step(
             x[i] = p[i]
         piece = -1
         for j in range(n_exec):
-            q = (j * P) // K
-            if q != piece:
-                piece = q
-                _control(Z, speeds, g, best, piece, n, u)
-            for i in range(n):
-                bi = c[i]
-                for m in range(n):
-                    bi += A[i, m] * x[m]
-                xn[i] = x[i] + dt * (bi + u[i])
+            piece = _rollout_step(Z, speeds, g, best, j, P, K, piece, A, c, dt, x, u, xn)
             for i in range(n):
                 x[i] = xn[i]
                 Xbest[j, i] = x[i]
