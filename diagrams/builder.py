@@ -3,15 +3,18 @@
 Wiring only (the systems are in :mod:`srhc_drake.systems`, the mathematics in
 :mod:`srhc_drake.exit_problem`, :mod:`srhc_drake.numerical_exit` and :mod:`srhc_drake.domains`)::
 
-    RandomSource(kGaussian, m, h) ─► Gain(1/√h) ─► plant.w
-    plant.x ─► controller.x, planner.x, x logger, visualizer
-    planner.plan ─► controller.plan, visualizer
+    SwitchRestartedNoise(m, h) ─► plant.w      (or RandomSource(kGaussian, m, h) ─► Gain(1/√h))
+    plant.x ─► controller.x, planner.x, noise.x, x logger, visualizer
+    planner.plan ─► controller.plan, noise.plan, visualizer
     controller.command = [u, ½ uᵀ a⁻¹ u] ─► Demultiplexer ─► u: plant.u (, logger)
                                                       └► Integrator (energy) ─► controller.energy
 
-The noise source holds N(0, 1) samples for h = ``scenario.simulation.noise_period`` seconds, so
-``w = ξ/√h`` is white noise of unit intensity (docs/mathematics.md). :func:`simulate` runs one seeded
-run (``diagram.SetRandomContext(context, RandomGenerator(seed))``) with the default RK3
+The noise holds N(0, 1) samples η on intervals of at most h = ``scenario.simulation.noise_period``
+seconds, w = η/√δ on a hold of length δ, white noise of unit intensity (docs/mathematics.md); by
+default (:class:`srhc_drake.white_noise.SwitchRestartedNoise`) a fresh hold starts at every switch,
+so that the noise after a switch is independent of the crossing (docs/drake.md). :func:`simulate`
+runs one seeded run (``diagram.SetRandomContext(context, RandomGenerator(seed))`` and the noise
+system's seed) with the default RK3
 error-controlled integrator (at its target accuracy 10⁻⁴) and
 ``context.SetAccuracy(scenario.simulation.accuracy)``: the context's accuracy sets the witness
 isolation window (0.01 · accuracy seconds, docs/drake.md), so every recorded switch state lies on
@@ -47,6 +50,7 @@ from srhc_drake.systems import (
     RecedingHorizonPlanner,
     finalize_markov_string,
 )
+from srhc_drake.white_noise import SwitchRestartedNoise
 
 __all__ = [
     "NavigationDiagram",
@@ -130,6 +134,7 @@ def build_navigation_diagram(
     log_controls: bool = False,
     plant=None,
     body=None,
+    restart_noise: bool = True,
 ) -> NavigationDiagram:
     """Wire noise → plant ↔ controller ↔ planner (+ logger of x, + Meshcat visualizer).
 
@@ -148,6 +153,12 @@ def build_navigation_diagram(
     e.g. :class:`srhc_drake.unicycle.UnicycleVehicle`). If it also has ``.q_port`` (the
     vehicle's full state or pose) that port is logged (``pose_logger``) and, with Meshcat and a
     ``body`` (a :mod:`srhc_drake.robot_bodies` drawing), drives the drawn body.
+
+    ``restart_noise``: the noise is :class:`srhc_drake.white_noise.SwitchRestartedNoise`, whose
+    hold restarts with a fresh sample at every switch (default; docs/drake.md, "White noise"); False:
+    Drake's ``RandomSource`` held on the fixed grid of period h (:func:`add_white_noise`), whose
+    sample at a switch carries the correlation of the crossing into the next domain (kept to show
+    the difference).
     """
     variant = scenario.check_controller(controller)
     h = float(scenario.simulation.noise_period if noise_period is None else noise_period)
@@ -155,7 +166,11 @@ def build_navigation_diagram(
     # the noise first: Diagram.SetRandomContext seeds the subsystems in the order they were added,
     # and the plant's C++ AffineSystem draws its (zero-covariance) random initial state from the
     # same generator; a source added after it would get another stream for the same seed
-    noise, gain = add_white_noise(builder, scenario.sigma_matrix().shape[1], h)
+    m = scenario.sigma_matrix().shape[1]
+    if restart_noise:
+        noise = gain = builder.AddNamedSystem("noise", SwitchRestartedNoise(m, h, scenario.n))
+    else:
+        noise, gain = add_white_noise(builder, m, h)
     if plant is None:
         plant = StochasticPlant.from_scenario(scenario)
     plant = builder.AddNamedSystem("plant", plant)
@@ -176,11 +191,14 @@ def build_navigation_diagram(
     energy = builder.AddNamedSystem("energy", Integrator(1))
     builder.Connect(split.get_output_port(1), energy.get_input_port())
     builder.Connect(energy.get_output_port(), ctrl.energy_port)
-    builder.Connect(gain.get_output_port(), plant.w_port)
+    builder.Connect(gain.get_output_port(0), plant.w_port)
     builder.Connect(u_out, plant.u_port)
     builder.Connect(plant.x_port, ctrl.x_port)
     builder.Connect(plant.x_port, planner.x_port)
     builder.Connect(planner.plan_port, ctrl.plan_port)
+    if restart_noise:
+        builder.Connect(plant.x_port, noise.x_port)
+        builder.Connect(planner.plan_port, noise.plan_port)
     x_log = LogVectorOutput(plant.x_port, builder)
     x_log.set_name("x_logger")
     u_log = None
@@ -245,7 +263,8 @@ class SimulationResult:
     ``markov``: the Markov string (r_max and min_clearance filled from the log);
     ``termination``: goal | outer | timeout; ``max_switch_deviation``: the largest
     |‖x_switch − x_i‖ − ε_i| over the recorded inner exits; ``wall_time``: seconds of
-    ``AdvanceTo`` and reading the logs; ``sim_time``: simulated seconds; ``replans``, ``recoveries``: planner counts;
+    ``AdvanceTo`` and reading the logs; ``sim_time``: simulated seconds; ``replans``: the plans after the first one (one per switch,
+    one per recovery); ``recoveries``: outer exits the planner recovered from;
     ``waypoints``: centres of every domain that was active; ``failure``: why a recovery replan
     was impossible (bounded inputs), else empty; ``pose`` (N, k): the vehicle's logged ``q``
     at the same steps (None for the point plant).
@@ -322,6 +341,8 @@ def run_simulator(nav, scenario, seed: int, t_max, accuracy: float, progress: bo
     context = sim.get_mutable_context()
     context.SetAccuracy(accuracy)
     nav.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
+    if isinstance(nav.noise, SwitchRestartedNoise):
+        nav.noise.set_seed(nav.noise.GetMyMutableContextFromRoot(context), int(seed))
     if nav.visualizer is not None and record:
         nav.visualizer.start_recording()
     sim.Initialize()

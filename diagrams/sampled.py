@@ -280,7 +280,7 @@ def simulate_sampled(
             waypoints.append(s.center.copy())
     return SampledSimulationResult(
         **run_fields(nav, context, seed, t, X, U, ms, wall),
-        replans=1,
+        replans=0,
         recoveries=counters["recoveries"],
         waypoints=waypoints,
         rate_hz=nav.rate_hz,

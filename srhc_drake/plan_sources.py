@@ -42,7 +42,9 @@ class Horizon:
     """What the planner system publishes on its ``plan`` port.
 
     ``domains``: the current horizon, the active domain first; ``goal``, ``goal_tolerance``: the
-    goal ball (the ε-ball of the last domain); ``replans``: number of (re)plans so far;
+    goal ball (the ε-ball of the last domain); ``replans``: the plans made after the first one
+    (one at every switch, one at every recovery; the plan at the start is not counted — the one
+    count of replans of the project, docs/sensing.md);
     ``recoveries``: outer exits after which the planner replanned (bounded inputs);
     ``history``: every domain made active so far (for drawing); ``skipped``: domains whose ε-ball
     the state was already in when they became active (passed at once, recorded by the controller
@@ -80,7 +82,7 @@ def _following(prev: Horizon | None, doms, goal, goal_tolerance, recoveries, pay
         doms,
         goal,
         goal_tolerance,
-        replans=(prev.replans + 1) if prev is not None else 1,
+        replans=(prev.replans + 1) if prev is not None else 0,
         recoveries=recoveries,
         history=hist,
         payload=payload,

@@ -166,7 +166,8 @@ class SensingRecedingHorizon(RecedingHorizon):
     ``radius``: ρ (default ``scenario.sensing.radius``, which must then be positive). Same
     interface: ``start(x0)``, ``replan(x, index)``, ``recover(x)`` return windows of domains;
     ``generation`` and ``first_index`` say which plan the indices refer to. ``replans`` counts
-    the switches at which it sensed, ``new_obstacle_replans`` those that found a new obstacle,
+    the plans after the first (one per switch, one per recovery: the count of
+    :class:`srhc_drake.plan_sources.Horizon`), ``new_obstacle_replans`` those that found a new obstacle,
     ``replan_seconds`` the wall time of each replan.
     """
 
@@ -282,10 +283,10 @@ class SensingRecedingHorizon(RecedingHorizon):
         dom = self._b.domains[index]
         if np.linalg.norm(x - dom.center) > dom.eps + self.inclusion_margin:
             return self.recover(x)
-        t0 = time.perf_counter()
-        self.replans += 1
         if self._b.reached_goal and index == len(self._b.domains) - 1:
             return []
+        t0 = time.perf_counter()
+        self.replans += 1
         new = self.sensing.sense(dom.center, dom.eps)
         try:
             if new.size:
@@ -304,6 +305,7 @@ class SensingRecedingHorizon(RecedingHorizon):
     def recover(self, x) -> list[Domain]:
         """From an arbitrary free state (e.g. after an outer exit): sense there, plan afresh."""
         x = np.asarray(x, float).reshape(self.sensing.truth.n)
+        self.replans += 1
         self.generation += 1
         new = self.sensing.sense(x, 0.0)
         self.new_obstacle_replans += bool(new.size)

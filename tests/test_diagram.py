@@ -16,7 +16,7 @@ from srhc_drake.markov import GOAL, INNER
 from srhc_drake.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
-NAMES = ("plant", "controller", "planner", "energy", "command_split", "noise", "noise_scale")
+NAMES = ("plant", "controller", "planner", "energy", "command_split", "noise")
 
 
 @pytest.fixture(scope="module")

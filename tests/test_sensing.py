@@ -175,7 +175,7 @@ def test_drake_run_whose_first_plan_is_blocked_reaches_the_goal():
     for seed in (1, 2):
         r = simulate(sc, seed, t_max=60.0)
         assert r.termination == "goal" and r.markov.min_clearance > 0
-        assert r.replans == len(sp.domains)
+        assert r.replans == sp.replans == len(sp.domains) - 1  # the first plan is no replan
         assert np.array_equal(np.array(r.waypoints), np.array([d.center for d in sp.domains]))
 
 
@@ -296,3 +296,17 @@ def test_sensing_with_a_control_rate_is_bad_input():
     sc = load_scenario("sensing_wall_2d")
     with pytest.raises(ValueError, match="sensing.radius.*control rate"):
         sc.replace(controller=dataclasses.replace(sc.controller, rate_hz=100.0))
+
+
+def test_replans_count_the_plans_after_the_first():
+    """One count of replans (docs/sensing.md): the plan at the start is not a replan; every
+    switch adds one (Drake's Horizon and the sensing receding horizon count the same)."""
+    from srhc_drake.geometry import Domain
+    from srhc_drake.plan_sources import FixedPlanSource
+
+    goal = np.zeros(2)
+    doms = [Domain(np.array([-1.0, 0.0]), 1.5, 0.3), Domain(goal, 1.5, 0.2)]
+    src = FixedPlanSource(doms, goal, 0.2)
+    h = src.start(np.array([-2.0, 0.0]))
+    assert h.replans == 0
+    assert src.next(h, np.array([-0.7, 0.0])).replans == 1
