@@ -58,6 +58,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from analysis.statistics import standard_error
 from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
 
@@ -444,7 +445,7 @@ def discrete_monitoring_model(scenario, plan, n_paths, seed, h, variant, t_max=N
         "runs": int(n_paths),
         "seed": int(seed),
         "arrival_time_mean": float(a.mean()),
-        "arrival_time_se": float(a.std(ddof=1) / math.sqrt(a.size)),
+        "arrival_time_se": standard_error(a),
         "_arrival": a,
     }
 

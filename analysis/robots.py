@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from analysis.statistics import standard_error
 from srhc_drake.checks import integer
 from srhc_drake.errors import InputError
 from srhc_drake.outputs import save_figure, write_text
@@ -68,7 +69,7 @@ def _batch_summary(res, scenario_for_clearance=None) -> dict:
         "collision_ci": [lo, hi],
         "min_clearance": float(np.nanmin(res.min_clearance)),
         "arrival_mean": float(arr.mean()),
-        "arrival_se": float(arr.std(ddof=1) / math.sqrt(arr.size)),
+        "arrival_se": standard_error(arr),
         "energy_mean": float(res.energy[goal].mean()),
         "_arrival": arr,
     }
@@ -110,11 +111,11 @@ def _sampled_summary(res) -> dict:
         "collisions_covered_ci": list(clopper_pearson(covered, P)),
         "collisions_uncovered": coll - covered,
         "ledger_mean": float(res.ledger.mean()),
-        "ledger_se": float(res.ledger.std(ddof=1) / math.sqrt(P)) if P > 1 else math.nan,
+        "ledger_se": standard_error(res.ledger),
         "min_clearance": float(np.nanmin(res.min_clearance)),
         "u_peak": float(np.max(res.u_peak)),
         "arrival_mean": float(arr.mean()),
-        "arrival_se": float(arr.std(ddof=1) / math.sqrt(arr.size)),
+        "arrival_se": standard_error(arr),
         "energy_mean": float(res.energy[goal].mean()),
         "_arrival": arr,
     }

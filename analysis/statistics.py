@@ -17,7 +17,15 @@ import numpy as np
 from srhc_drake.errors import InputError
 from srhc_drake.jit import kernel
 
-__all__ = ["ExactSum", "QUANTILES", "clopper_pearson", "fsum", "json_value", "summary"]
+__all__ = [
+    "ExactSum",
+    "QUANTILES",
+    "clopper_pearson",
+    "fsum",
+    "json_value",
+    "standard_error",
+    "summary",
+]
 
 #: exponent bins of the exact accumulator: 2047 biased exponents, room above for the carries
 _EXACT_BINS = 2048 + 128
@@ -138,6 +146,17 @@ def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
 
 
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
+
+
+def standard_error(x) -> float:
+    """The standard error s/√n of the mean of the sample x (n values, s² = Σ(x − mean)²/(n − 1),
+    NumPy's sum); NaN for fewer than two values.
+
+    >>> standard_error([1.0, 3.0]), standard_error([5.0])
+    (1.0, nan)
+    """
+    x = np.asarray(x, float)
+    return float(x.std(ddof=1) / math.sqrt(x.size)) if x.size > 1 else math.nan
 
 
 def summary(x) -> dict:

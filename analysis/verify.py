@@ -38,6 +38,7 @@ import time
 
 import numpy as np
 
+from analysis.statistics import standard_error
 from srhc_drake import exit_problem as ep
 from srhc_drake.engine import make_domain, simulate_batch
 
@@ -45,6 +46,15 @@ EPS = 0.25
 R = 3.0
 Z = 3.0  # tolerance in standard errors
 T_MAX = 200.0
+
+
+def _outer_row(check, res, n_paths) -> dict:
+    """The row of a law that must never leave through the outer sphere: 0 outer exits in
+    ``n_paths`` ≥ 10⁴ paths (the timeouts are reported beside)."""
+    return _row(
+        check, 0.0, float(res.outer.sum()), None, n_paths,
+        holds=bool(res.outer.sum() == 0 and n_paths >= 10_000), timeouts=int(res.timeout.sum()),
+    )  # fmt: skip
 
 
 def _row(check, theory, estimate, se, n_paths, holds=None, **detail) -> dict:
@@ -110,12 +120,11 @@ def exact_mean_exit_time_2d(r0: float, eps: float = EPS, R_: float = R, s: float
 def _energy_stats(res):
     e = res.seg_energy[:, 0]
     cv = e + res.seg_martingale[:, 0]
-    n = e.size
     return (
         float(e.mean()),
-        float(e.std(ddof=1) / math.sqrt(n)),
+        standard_error(e),
         float(cv.mean()),
-        float(cv.std(ddof=1) / math.sqrt(n)),
+        standard_error(cv),
     )
 
 
@@ -127,17 +136,7 @@ def check_controlled(r0: float = 1.0, *, n_paths=10_000, seed=0) -> list:
     I = float(ep.cost_to_go(x0, c, EPS, R))
     n_outer = max(n_paths, 10_000)
     res = simulate_batch(dom, x0, n_paths=n_outer, seed=seed + 7, variant="exact", t_max=T_MAX)
-    rows = [
-        _row(
-            f"outer exits, exact law, n=2, r0={r0:g}",
-            0.0,
-            float(res.outer.sum()),
-            None,
-            n_outer,
-            holds=bool(res.outer.sum() == 0 and n_outer >= 10_000),
-            timeouts=int(res.timeout.sum()),
-        )  # fmt: skip
-    ]
+    rows = [_outer_row(f"outer exits, exact law, n=2, r0={r0:g}", res, n_outer)]
     m, se, mcv, secv = _energy_stats(res)
     rows.append(
         _row(
@@ -159,7 +158,7 @@ def check_controlled(r0: float = 1.0, *, n_paths=10_000, seed=0) -> list:
             f"E[exit time], exact, r0={r0:g}",
             t_th,
             float(t.mean()),
-            float(t.std(ddof=1) / math.sqrt(t.size)),
+            standard_error(t),
             t.size,
         )  # fmt: skip
     )
@@ -183,7 +182,7 @@ def check_controlled(r0: float = 1.0, *, n_paths=10_000, seed=0) -> list:
             f"E[exit time], paper law (18), r0={r0:g} (exact: {t.mean():.4f})",
             None,
             float(pt.mean()),
-            float(pt.std(ddof=1) / math.sqrt(max(pt.size, 2))),
+            standard_error(pt),
             pt.size,
             exact_estimate=float(t.mean()),
         )  # fmt: skip
@@ -240,20 +239,12 @@ def check_time_penalty(qs=TIME_PENALTIES, ns=(2, 3), r0: float = 1.0, *, n_paths
                 t_max=T_MAX, time_penalty=q,
             )  # fmt: skip
             rows.append(
-                _row(
-                    f"outer exits, exact law q={q:g}, n={n}, r0={r0:g}",
-                    0.0,
-                    float(res.outer.sum()),
-                    None,
-                    n_outer,
-                    holds=bool(res.outer.sum() == 0 and n_outer >= 10_000),
-                    timeouts=int(res.timeout.sum()),
-                )  # fmt: skip
+                _outer_row(f"outer exits, exact law q={q:g}, n={n}, r0={r0:g}", res, n_outer)
             )
             J = float(ep.cost_to_go(x0, c, EPS, R, q=q, s=1.0))
             cost = q * res.seg_t_exit[:, 0] + res.seg_energy[:, 0]
             cv = cost + res.seg_martingale[:, 0]
-            m, se = float(cost.mean()), float(cost.std(ddof=1) / math.sqrt(cost.size))
+            m, se = float(cost.mean()), standard_error(cost)
             rel = (m - J) / J
             rows.append(
                 _row(
@@ -266,7 +257,7 @@ def check_time_penalty(qs=TIME_PENALTIES, ns=(2, 3), r0: float = 1.0, *, n_paths
                     relative_error=rel,
                     relative_tolerance=REL_TOL,
                     control_variate_estimate=float(cv.mean()),
-                    control_variate_se=float(cv.std(ddof=1) / math.sqrt(cv.size)),
+                    control_variate_se=standard_error(cv),
                     control_variate_relative_error=float(cv.mean() / J - 1),
                     energy=float(res.seg_energy[:, 0].mean()),
                 )  # fmt: skip
@@ -277,7 +268,7 @@ def check_time_penalty(qs=TIME_PENALTIES, ns=(2, 3), r0: float = 1.0, *, n_paths
                     f"E[exit time] = -d/dq log psi(x0), q={q:g}, n={n}, r0={r0:g}",
                     float(ep.mean_exit_time(x0, c, EPS, R, q=q, s=1.0)),
                     float(t.mean()),
-                    float(t.std(ddof=1) / math.sqrt(t.size)),
+                    standard_error(t),
                     t.size,
                 )  # fmt: skip
             )

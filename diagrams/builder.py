@@ -58,6 +58,7 @@ __all__ = [
     "add_white_noise",
     "advance",
     "build_navigation_diagram",
+    "finish_diagram",
     "make_plan_source",
     "read_state_logs",
     "run_fields",
@@ -205,12 +206,9 @@ def build_navigation_diagram(
     if log_controls:
         u_log = LogVectorOutput(u_out, builder)
         u_log.set_name("u_logger")
-    q_log = add_pose_logger(builder, plant)
-    vis = None
-    if meshcat is not None:
-        vis = add_visualizer(builder, scenario, meshcat, plant, planner.plan_port, body)
-    diagram = builder.Build()
-    diagram.set_name(f"srhc_navigation_{scenario.name or 'scenario'}")
+    q_log, vis, diagram = finish_diagram(
+        builder, scenario, plant, planner.plan_port, meshcat, body, "navigation"
+    )
     return NavigationDiagram(
         diagram,
         plant,
@@ -252,6 +250,20 @@ def add_visualizer(builder: DiagramBuilder, scenario, meshcat, plant, plan_port,
     if body is not None:
         builder.Connect(q_port, vis.pose_port)
     return vis
+
+
+def finish_diagram(builder: DiagramBuilder, scenario, plant, plan_port, meshcat, body, kind: str):
+    """The common end of a run diagram: the pose logger (:func:`add_pose_logger`), the Meshcat
+    visualizer when ``meshcat`` is given (:func:`add_visualizer`), then ``Build()``, named
+    ``srhc_{kind}_{scenario name}``. Returns ``(pose logger or None, visualizer or None,
+    diagram)``."""
+    q_log = add_pose_logger(builder, plant)
+    vis = None
+    if meshcat is not None:
+        vis = add_visualizer(builder, scenario, meshcat, plant, plan_port, body)
+    diagram = builder.Build()
+    diagram.set_name(f"srhc_{kind}_{scenario.name or 'scenario'}")
+    return q_log, vis, diagram
 
 
 @dataclass

@@ -261,21 +261,10 @@ def run(args) -> int:
     variant = scenario.check_controller(args.controller)
     check_time_penalty_law(variant, scenario.controller.time_penalty, "--time-penalty")
     out = Path(args.out)
-    meshcat = _meshcat(args)
-    t0 = time.perf_counter()
-    nav = build_navigation_diagram(
-        scenario,
-        controller=variant,
-        M=args.M,
-        meshcat=meshcat,
-        plant=robot.plant(),
-        body=robot.body,
-    )
-    build_seconds = time.perf_counter() - t0
-    progress = {"on": "bar", "auto": True}.get(args.progress, False)
-    result = simulate(
-        scenario, args.seed, nav=nav, t_max=args.t_max, progress=progress, record=True
-    )
+    nav, result, build_seconds, meshcat = _build_and_simulate(
+        args, scenario, build_navigation_diagram, simulate,
+        controller=variant, M=args.M, plant=robot.plant(), body=robot.body,
+    )  # fmt: skip
     rh = getattr(nav.planner.source, "rh", None)
     vnav = getattr(rh, "nav", None)
     report = build_report(result, scenario, vnav, getattr(args, "verdicts", None))
@@ -287,6 +276,22 @@ def run(args) -> int:
     return _write_outputs(args, out, report, scenario, result, plan, nav, meshcat)
 
 
+def _build_and_simulate(args, scenario, build, simulate, **build_args):
+    """Build the run's diagram, ``build(scenario, meshcat=…, **build_args)`` (Meshcat from
+    ``--meshcat``), and simulate it once with ``simulate`` (``--seed``, ``--t-max``,
+    ``--progress``, recorded for the replay). Returns ``(diagram, result, build seconds,
+    meshcat)``."""
+    meshcat = _meshcat(args)
+    t0 = time.perf_counter()
+    nav = build(scenario, meshcat=meshcat, **build_args)
+    build_seconds = time.perf_counter() - t0
+    progress = {"on": "bar", "auto": True}.get(args.progress, False)
+    result = simulate(
+        scenario, args.seed, nav=nav, t_max=args.t_max, progress=progress, record=True
+    )
+    return nav, result, build_seconds, meshcat
+
+
 def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
     """``srhc run --rate``: one run of the sampled-data diagram (module docstring)."""
     from diagrams.sampled import build_sampled_diagram, simulate_sampled
@@ -295,23 +300,11 @@ def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
     if u_max is not None and args.controller not in (None, "bounded"):
         raise InputError("--controller", "with --u-max the controller is the sampled design's")
     out = Path(args.out)
-    meshcat = _meshcat(args)
-    t0 = time.perf_counter()
-    nav = build_sampled_diagram(
-        scenario,
-        rate_hz=rate,
-        u_max=u_max,
-        controller=None if u_max is not None else args.controller,
-        M=args.M,
-        meshcat=meshcat,
-        plant=robot.plant(),
-        body=robot.body,
-    )
-    build_seconds = time.perf_counter() - t0
-    progress = {"on": "bar", "auto": True}.get(args.progress, False)
-    result = simulate_sampled(
-        scenario, args.seed, nav=nav, t_max=args.t_max, progress=progress, record=True
-    )
+    nav, result, build_seconds, meshcat = _build_and_simulate(
+        args, scenario, build_sampled_diagram, simulate_sampled,
+        rate_hz=rate, u_max=u_max, controller=None if u_max is not None else args.controller,
+        M=args.M, plant=robot.plant(), body=robot.body,
+    )  # fmt: skip
     design, plan = nav.design, nav.plan
     plan = plan if hasattr(plan, "navigation_function") else None
     # a sampled switch state lies in the closed ε-ball (checked with sampled=True), and the V of

@@ -38,9 +38,8 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from diagrams.builder import (
     SimulationResult,
-    add_pose_logger,
-    add_visualizer,
     add_white_noise,
+    finish_diagram,
     make_plan_source,
     read_state_logs,
     run_fields,
@@ -174,12 +173,9 @@ def build_sampled_diagram(
     u_log.set_name("u_logger")
     s_log = LogVectorOutput(plant.x_port, builder, publish_period=period)
     s_log.set_name("sample_logger")
-    q_log = add_pose_logger(builder, plant)
-    vis = None
-    if meshcat is not None:
-        vis = add_visualizer(builder, scenario, meshcat, plant, ctrl.plan_port, body)
-    diagram = builder.Build()
-    diagram.set_name(f"srhc_sampled_{scenario.name or 'scenario'}")
+    q_log, vis, diagram = finish_diagram(
+        builder, scenario, plant, ctrl.plan_port, meshcat, body, "sampled"
+    )
     return SampledDiagram(
         diagram,
         plant,
