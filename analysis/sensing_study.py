@@ -16,7 +16,11 @@
 4. ``drake_runs`` runs of the Drake diagram, whose planner replans live at every switch with
    :class:`srhc_drake.sensing.SensingRecedingHorizon`: collisions, outer exits, time-outs,
    arrivals, arrival time, energy, replans, and whether each run went through the predicted
-   domains.
+   domains;
+5. the agreement of the two simulators (:func:`drake_vs_batch`: KS test and difference of means
+   of the arrival time and the energy), and in each simulator the energy minus its exact mean
+   given the entry states, Σ_i −log g_i(x_entry,i) (:func:`entry_cost`), a check of the energy
+   integration that needs no second simulator (docs/sensing.md, "Drake and the batch engine").
 
 Rates come with Clopper–Pearson 95 % intervals, means with standard errors.
 """
@@ -31,10 +35,18 @@ import numpy as np
 from analysis.montecarlo import clopper_pearson, summary
 from srhc_drake.engine import simulate_batch
 from srhc_drake.errors import PlanningError
+from srhc_drake.exit_problem import radial_hitting_probability
 from srhc_drake.scenario import SensingSettings
 from srhc_drake.sensing import plan_with_sensing
 
-__all__ = ["sensing_study", "format_study", "check_sensing_run", "certify_sensing_plan"]
+__all__ = [
+    "sensing_study",
+    "format_study",
+    "check_sensing_run",
+    "certify_sensing_plan",
+    "drake_vs_batch",
+    "entry_cost",
+]
 
 
 def _rate(k: int, n: int) -> dict:
@@ -42,7 +54,31 @@ def _rate(k: int, n: int) -> dict:
     return {"count": int(k), "n": int(n), "rate": k / n if n else float("nan"), "ci95": [lo, hi]}
 
 
-def _batch(scenario, domains, runs: int, seed: int) -> dict:
+def entry_cost(center, eps: float, R: float, x_entry) -> np.ndarray:
+    """I(x_entry) = −log g(x_entry) of the domain (center, ε, R) for entry states (..., n): the
+    exact mean control energy of the segment given its entry (Doob h-transform: E[∫ ½ uᵀa⁻¹u dt]
+    = KL = −log g(x_0) for the exact law, docs/sensing.md "Drake and the batch engine"). The radius
+    is clipped to [ε, R] (an entry is on the previous ε-sphere, inside the domain by (15))."""
+    x = np.asarray(x_entry, float)
+    r = np.clip(np.linalg.norm(x - np.asarray(center, float), axis=-1), eps, R)
+    with np.errstate(divide="ignore"):
+        return -np.log(radial_hitting_probability(r, eps, R, x.shape[-1]))
+
+
+def _batch_expected_energy(res) -> np.ndarray:
+    """Per path, Σ over its segments of :func:`entry_cost` (the energy it should have on average
+    given where it entered each domain)."""
+    out = np.zeros(res.n_paths)
+    valid = res.valid()
+    for s in range(res.seg_domain.shape[1]):
+        rows = np.nonzero(valid[:, s])[0]
+        for d in np.unique(res.seg_domain[rows, s]):
+            sel = rows[res.seg_domain[rows, s] == d]
+            out[sel] += entry_cost(res.centers[d], res.eps[d], res.R[d], res.seg_x_entry[sel, s])
+    return out
+
+
+def _batch(scenario, domains, runs: int, seed: int, samples: dict | None = None) -> dict:
     truth = (scenario.obstacle_centers, scenario.obstacle_radii)
     s = scenario.isotropic_scale()
     t0 = time.perf_counter()
@@ -60,6 +96,8 @@ def _batch(scenario, domains, runs: int, seed: int) -> dict:
     )
     goal = res.goal
     collide = res.min_clearance < 0
+    if samples is not None:  # the arrivals' times and energies, for the Drake comparison
+        samples.update(arrival_time=res.arrival_time[goal], energy=res.energy[goal])
     return {
         "runs": int(runs),
         "domains": len(domains),
@@ -69,6 +107,7 @@ def _batch(scenario, domains, runs: int, seed: int) -> dict:
         "arrivals": _rate(int(goal.sum()), runs),
         "arrival_time": summary(res.arrival_time[goal]),
         "energy": summary(res.energy[goal]),
+        "energy_minus_expected": summary((res.energy - _batch_expected_energy(res))[goal]),
         "min_clearance": float(np.min(res.min_clearance)),
         "seconds": time.perf_counter() - t0,
     }
@@ -87,13 +126,17 @@ def drake_records(scenario, sp, seeds, nav=None) -> list[dict]:
     for seed in seeds:
         r = simulate(scenario, int(seed), nav=nav)
         W = np.array(r.waypoints)
+        segs = r.markov.segments
         out.append(
             {
                 "seed": int(seed),
                 "termination": r.termination,
                 "min_clearance": float(r.markov.min_clearance),
                 "time": float(r.sim_time),
-                "energy": float(sum(s.energy for s in r.markov.segments)),
+                "energy": float(sum(s.energy for s in segs)),
+                "expected_energy": float(
+                    sum(entry_cost(s.center, s.eps, s.R, s.x_entry) for s in segs)
+                ),
                 "replans": int(r.replans),
                 "predicted_domains": bool(
                     W.shape == predicted.shape and np.array_equal(W, predicted)
@@ -118,6 +161,9 @@ def drake_summary(records: list[dict]) -> dict:
         "arrivals": _rate(int(goal.sum()), runs),
         "arrival_time": summary(np.array([r["time"] for r in records])[goal]),
         "energy": summary(np.array([r["energy"] for r in records])[goal]),
+        "energy_minus_expected": summary(
+            np.array([r["energy"] - r["expected_energy"] for r in records])[goal]
+        ),
         "replans_per_run": summary(np.array([r["replans"] for r in records], float)),
         "runs_through_predicted_domains": int(sum(r["predicted_domains"] for r in records)),
         "failures": sorted({r["failure"] for r in records if r["failure"]}),
@@ -125,10 +171,28 @@ def drake_summary(records: list[dict]) -> dict:
     }
 
 
-def _drake(scenario, sp, runs: int, seed: int) -> dict:
+def _drake(scenario, sp, runs: int, seed: int, records: list) -> dict:
     t0 = time.perf_counter()
-    out = drake_summary(drake_records(scenario, sp, range(int(seed), int(seed) + int(runs))))
+    records.extend(drake_records(scenario, sp, range(int(seed), int(seed) + int(runs))))
+    out = drake_summary(records)
     out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+def drake_vs_batch(records: list[dict], batch: dict) -> dict:
+    """The two simulators on the same domains: arrival time and energy of the arrivals, Drake
+    against the batch engine, by :func:`analysis.agreement.compare_samples` (two-sample KS test,
+    p > 0.01, and the difference of means within 3 standard errors)."""
+    from analysis.agreement import compare_samples
+
+    goal = np.array([r["termination"] == "goal" for r in records], bool)
+    if goal.sum() < 2 or batch["energy"].size < 2:
+        return {"arrival_time": None, "energy": None, "agrees": None}  # too few to compare
+    out = {}
+    for key, col in (("arrival_time", "time"), ("energy", "energy")):
+        a = np.array([r[col] for r in records], float)[goal]
+        out[key] = compare_samples(a, batch[key])
+    out["agrees"] = all(v["agrees"] for v in out.values())
     return out
 
 
@@ -156,7 +220,10 @@ def sensing_study(scenario, *, runs: int = 10_000, drake_runs: int = 0, seed: in
             "certified": cond["all_hold"],
         },
     }
-    out["sensing_batch"] = _batch(scenario, sp.domains, runs, seed) if sp.reached_goal else None
+    batch_samples: dict = {}
+    out["sensing_batch"] = (
+        _batch(scenario, sp.domains, runs, seed, batch_samples) if sp.reached_goal else None
+    )
     full_sc = dataclasses.replace(scenario, sensing=SensingSettings(radius=0.0))
     try:
         from srhc_drake.plan_selection import plan_scenario
@@ -172,7 +239,13 @@ def sensing_study(scenario, *, runs: int = 10_000, drake_runs: int = 0, seed: in
     except PlanningError as exc:
         out["full_knowledge_plan"] = {"no_plan": str(exc)}
         out["full_knowledge_batch"] = None
-    out["drake"] = _drake(scenario, sp, drake_runs, seed) if drake_runs > 0 else None
+    out["drake"] = None
+    out["drake_vs_batch"] = None
+    if drake_runs > 0:
+        records: list[dict] = []
+        out["drake"] = _drake(scenario, sp, drake_runs, seed, records)
+        if batch_samples:
+            out["drake_vs_batch"] = drake_vs_batch(records, batch_samples)
     out["seconds"] = time.perf_counter() - t0
     return out
 
@@ -212,6 +285,22 @@ def format_study(out: dict) -> str:
         lines.append(
             f"{'':<24} replans per run {d['replans_per_run']['mean']:.3g}; runs through the "
             f"predicted domains {d['runs_through_predicted_domains']}/{d['runs']}"
+        )
+    for name, b in (("batch", out["sensing_batch"]), ("Drake", d)):
+        if b is not None and b["energy_minus_expected"]["n"]:
+            m = b["energy_minus_expected"]
+            lines.append(
+                f"{name + ', energy − Σ −log g(entry)':<24} {m['mean']:.3g} ± {m['se']:.2g}"
+            )
+    ag = out.get("drake_vs_batch")
+    if ag is not None and ag["agrees"] is not None:
+        lines.append(
+            "Drake vs batch: "
+            + "; ".join(
+                f"{k} KS p {ag[k]['ks_pvalue']:.3g}, z {ag[k]['z']:.2f}"
+                for k in ("arrival_time", "energy")
+            )
+            + f" — {'agree' if ag['agrees'] else 'DISAGREE'}"
         )
     return "\n".join(lines)
 

@@ -4,6 +4,7 @@ not; replans give certified plans or a clear PlanningError; scenes whose first p
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -223,7 +224,7 @@ def test_sensing_study_cli_small(tmp_path, capsys):
     path = tmp_path / "blocked.yaml"
     path.write_text(yaml.safe_dump(doc))
     out = tmp_path / "study.json"
-    rc = main(["sensing", str(path), "--runs", "300", "--drake-runs", "1", "--json", str(out)])
+    rc = main(["sensing", str(path), "--runs", "300", "--drake-runs", "2", "--json", str(out)])
     assert rc == 0
     res = json.loads(out.read_text())
     sp = res["sensing_plan"]
@@ -232,7 +233,9 @@ def test_sensing_study_cli_small(tmp_path, capsys):
         b = res[key]
         assert b["collisions"]["count"] == 0 and b["outer_exits"]["count"] == 0
         assert b["arrivals"]["count"] + b["timeouts"]["count"] == b["runs"]
-    assert res["drake"]["runs_through_predicted_domains"] == 1
+    assert res["drake"]["runs_through_predicted_domains"] == 2
+    assert set(res["drake_vs_batch"]) == {"arrival_time", "energy", "agrees"}
+    assert res["drake_vs_batch"]["energy"]["n_drake"] == 2
     assert "full" in capsys.readouterr().out
     assert main(["sensing", "paper_fig2", "--runs", "10"]) == 2
 
@@ -310,3 +313,18 @@ def test_replans_count_the_plans_after_the_first():
     h = src.start(np.array([-2.0, 0.0]))
     assert h.replans == 0
     assert src.next(h, np.array([-0.7, 0.0])).replans == 1
+
+
+def test_batch_energy_matches_its_exact_mean_given_the_entries():
+    """E[energy of a segment | entry] = −log g(x_entry) for the exact law (Doob h-transform): the
+    batch engine's energy minus Σ entry_cost over two domains has mean 0 within 3 SE."""
+    from analysis.sensing_study import _batch_expected_energy, entry_cost
+    from srhc_drake.engine import simulate_batch
+    from srhc_drake.geometry import Domain
+
+    doms = [Domain(np.zeros(2), 1.0, 0.16), Domain(np.array([0.6, 0.0]), 0.871, 0.16)]
+    res = simulate_batch(doms, np.array([-0.5, 0.0]), n_paths=4000, seed=3, s=1.0)
+    assert res.goal.all()
+    d = res.energy - _batch_expected_energy(res)
+    assert abs(d.mean()) < 3 * d.std() / math.sqrt(d.size)
+    assert np.isclose(entry_cost(np.zeros(2), 0.16, 1.0, np.array([0.16, 0.0])), 0.0, atol=1e-12)
