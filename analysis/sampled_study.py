@@ -63,6 +63,18 @@ def _mean(x) -> dict:
 LEDGER_Z = 1.6448536269514722
 
 
+def ledger_bounded(ledger) -> dict:
+    """ℓ = min(L, 1) + 1{L ≥ 1} per run from the ledgers L (docs/sampled_data.md §5:
+    P(collision) ≤ E[ℓ], ℓ ∈ [0, 2]): its mean and the empirical-Bernstein one-sided 95 % upper
+    limit of E[ℓ] (``upper``, at most 1)."""
+    from analysis.statistics import empirical_bernstein_upper
+
+    L = np.asarray(ledger, float)
+    ell = np.minimum(L, 1.0) + (L >= 1.0)
+    up = empirical_bernstein_upper(ell, 2.0, 0.05) if ell.size > 1 else 1.0
+    return {"mean": float(np.mean(ell)), "upper": min(1.0, up), "bound": 2.0, "delta": 0.05}
+
+
 def risk_statement(design, row: dict) -> dict:
     """The risk statement of one design row (docs/sampled_data.md §5), every number a user sees
     beside ``risk_bound``:
@@ -73,17 +85,22 @@ def risk_statement(design, row: dict) -> dict:
       one-sided 95 % Clopper–Pearson upper limit);
     * ``total_upper``: min(1, risk_bound + that one-sided upper limit): P(collision) ≤ it with
       confidence ≥ 95 % (P(collision) ≤ risk_bound + P(uncovered));
-    * ``ledger``: E[Σ_k sample_risk(x_k)] ≥ P(collision) is proven with no condition; its Monte
-      Carlo mean, SE, ``z`` = 1.645 and ``upper`` = mean + z·SE (one-sided ≈ 95 %, normal
-      approximation for the mean);
-    * ``collision_upper``: min(total_upper, ledger upper), an upper limit on P(collision) with
-      confidence ≥ 90 % (Bonferroni over the two);
+    * ``ledger``: E[L] ≥ P(collision), L = Σ_k sample_risk(x_k), is proven with no condition; its
+      Monte Carlo mean, SE, ``z`` = 1.645 and ``upper`` = mean + z·SE (one-sided ≈ 95 % by the
+      normal approximation, which a heavy tail — rare runs with a sample next to an obstacle —
+      can make overclaim: reported, not stated);
+    * ``ledger_bounded``: P(collision) ≤ E[ℓ], ℓ = min(L, 1) + 1{L ≥ 1} ∈ [0, 2] (stopping the
+      sum where it reaches 1; docs/sampled_data.md §5), with its distribution-free one-sided
+      95 % upper limit (empirical Bernstein, :func:`analysis.statistics.empirical_bernstein_upper`);
+    * ``collision_upper``: min(total_upper, ledger_bounded upper), an upper limit on P(collision)
+      with confidence ≥ 90 % (Bonferroni over the two);
     * ``measured``: the collisions with the one-sided 95 % Clopper–Pearson upper limit.
     """
     unc = row["uncovered"]
     total = min(1.0, design.risk_bound + unc["upper95_one_sided"])
     led = row["ledger"]
     led_up = min(1.0, led["mean"] + LEDGER_Z * led["se"])
+    capped = row["ledger_bounded"]
     return {
         "covered": {
             "risk_bound": design.risk_bound,
@@ -92,7 +109,8 @@ def risk_statement(design, row: dict) -> dict:
         "uncovered": unc,
         "total_upper": total,
         "ledger": {"mean": led["mean"], "se": led["se"], "z": LEDGER_Z, "upper": led_up},
-        "collision_upper": min(total, led_up),
+        "ledger_bounded": capped,
+        "collision_upper": min(total, capped["upper"]),
         "collision_upper_confidence": 0.90,
         "measured": {
             "collisions": row["collisions"],
@@ -112,7 +130,8 @@ def risk_lines(st: dict) -> list[str]:
         f"95% [{u['ci95'][0]:.2g}, {u['ci95'][1]:.2g}], one-sided upper {u['upper95_one_sided']:.3g})"
         f" → P(collision) ≤ {st['total_upper']:.3g} (95%)",
         f"ledger (proven E[Σ sample_risk] ≥ P(collision), every run): {led['mean']:.3g} ± "
-        f"{led['se']:.2g}, upper {led['upper']:.3g} (mean + {led['z']:.3f}·SE)",
+        f"{led['se']:.2g}, upper {led['upper']:.3g} (mean + {led['z']:.3f}·SE, normal approx.); "
+        f"stopped at 1: E[ℓ] ≤ {st['ledger_bounded']['upper']:.3g} (empirical Bernstein, 95%)",
         f"stated: P(collision) ≤ {st['collision_upper']:.3g} (confidence ≥ 90%); measured "
         f"{st['measured']['collisions']}/{st['measured']['runs']} (one-sided 95% upper "
         f"{st['measured']['upper95_one_sided']:.3g})",
@@ -162,6 +181,7 @@ def row_of(res, design=None) -> dict:
             "mean": float(np.mean(res.ledger)),
             "se": float(np.std(res.ledger) / math.sqrt(n)),
         },
+        "ledger_bounded": ledger_bounded(res.ledger),
         "arrival_time": _mean(res.arrival_time),
         "energy": _mean(np.where(res.goal, res.energy, np.nan)),
         "u_peak": float(np.max(res.u_peak)),
@@ -312,10 +332,12 @@ def plot_risk(doc: dict, path) -> None:
            label="proven: P(collision, every sample covered)")  # fmt: skip
     a.plot(rates, [max(s["total_upper"], floor) for s in st], "--", color="C2",
            label="+ P(uncovered) one-sided 95% CP upper = total")  # fmt: skip
-    a.plot(rates, [max(s["ledger"]["upper"], floor) for s in st], ":", color="k",
-           label="ledger mean + 1.645 SE (proven E[ledger] ≥ P(collision))")  # fmt: skip
+    a.plot(rates, [max(s["ledger"]["mean"], floor) for s in st], ":", color="k",
+           label="ledger mean (E[ledger] ≥ P(collision), proven)")  # fmt: skip
+    a.plot(rates, [max(s["ledger_bounded"]["upper"], floor) for s in st], ":", color="C4",
+           label="ledger stopped at 1: empirical-Bernstein 95% upper")  # fmt: skip
     a.plot(rates, [max(s["collision_upper"], floor) for s in st], "-", color="k", lw=2.5,
-           alpha=0.5, label="stated: min(total, ledger upper), ≥ 90%")  # fmt: skip
+           alpha=0.5, label="stated: min(total, stopped-ledger upper), ≥ 90%")  # fmt: skip
     a.set(xscale="log", yscale="log", xlabel="control rate [Hz]", ylabel="P(collision) per run",
           title=f"{doc['scenario']}, u_max = {_u_max_text(doc)}, {doc['runs']} runs per point")  # fmt: skip
     a.legend(fontsize=7)

@@ -145,6 +145,30 @@ def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
     return lo, hi
 
 
+def empirical_bernstein_upper(x, bound: float, delta: float = 0.05) -> float:
+    """One-sided upper confidence limit of E[X] for i.i.d. X ∈ [0, bound] (Maurer & Pontil 2009,
+    Theorem 4, scaled by ``bound``): with probability ≥ 1 − δ,
+
+        E[X] ≤ x̄ + √(2 V ln(2/δ) / n) + 7 · bound · ln(2/δ) / (3 (n − 1)),
+
+    V the sample variance (ddof = 1). Distribution-free: no normal approximation, so a rare
+    large value that the sample missed cannot make it overclaim; the last term is its price
+    (≈ 1.7·10⁻³ · bound/2 at n = 10⁴, δ = 0.05).
+
+    >>> round(empirical_bernstein_upper([0.0] * 10_000, 2.0), 6)
+    0.001722
+    """
+    x = np.asarray(x, float).reshape(-1)
+    n = x.size
+    if n < 2 or not np.all(np.isfinite(x)) or np.any(x < 0) or np.any(x > bound):
+        raise InputError("x", f"needs at least 2 finite values in [0, {bound}]")
+    if not 0 < delta < 1:
+        raise InputError("delta", f"must lie in (0, 1), got {delta}")
+    log = math.log(2.0 / delta)
+    var = float(np.var(x, ddof=1))
+    return float(np.mean(x) + math.sqrt(2.0 * var * log / n) + 7.0 * bound * log / (3.0 * (n - 1)))
+
+
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 
 

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from srhc_drake.cli import main
+from srhc_drake.errors import InputError
 from tests.scenes import SMALL_SCENE
 
 
@@ -38,7 +40,8 @@ def test_montecarlo_at_a_rate_writes_the_sampled_fields(scene, tmp_path, capsys)
     )
     assert st["ledger"]["upper"] == pytest.approx(s["ledger"]["mean"] + 1.6449 * s["ledger"]["se"],
                                                   rel=1e-4)  # fmt: skip
-    assert st["collision_upper"] == min(st["total_upper"], st["ledger"]["upper"])
+    assert st["collision_upper"] == min(st["total_upper"], st["ledger_bounded"]["upper"])
+    assert st["ledger_bounded"]["upper"] >= st["ledger_bounded"]["mean"] + 7 * 2 * 3.6 / (3 * 200)
     # the design's plan is certified with (19s), and every run that arrived passes every check
     assert doc["certificate"]["holds"] and doc["certificate"]["conditions"]["(19s)"]["holds"]
     assert s["verdicts"]["all_hold"] == s["goal"]["count"] > 0
@@ -50,22 +53,41 @@ def test_risk_statement_adds_what_the_conditional_bound_leaves_out():
     risk_bound; with no uncovered run it is risk_bound + the Clopper–Pearson allowance."""
     from types import SimpleNamespace
 
-    from analysis.sampled_study import _binomial, risk_statement
+    from analysis.sampled_study import _binomial, ledger_bounded, risk_statement
 
     design = SimpleNamespace(risk_bound=1e-3)
+    rng = np.random.default_rng(0)
 
-    def row(uncovered, ledger_mean, collisions):
+    def row(uncovered, ledger, collisions):
         return {"uncovered": _binomial(uncovered, 10_000), "collisions": collisions,
                 "runs": 10_000, "collision_upper95": _binomial(collisions, 10_000)["upper95_one_sided"],
-                "ledger": {"mean": ledger_mean, "se": 1e-4}}  # fmt: skip
+                "ledger": {"mean": float(ledger.mean()), "se": float(ledger.std() / 100)},
+                "ledger_bounded": ledger_bounded(ledger)}  # fmt: skip
 
-    bad = risk_statement(design, row(2200, 4e-3, 17))
-    assert bad["total_upper"] > 0.2 and bad["collision_upper"] == bad["ledger"]["upper"]
+    bad = risk_statement(design, row(2200, rng.exponential(4e-3, 10_000), 17))
+    assert bad["total_upper"] > 0.2
+    assert bad["collision_upper"] == bad["ledger_bounded"]["upper"] < 0.01
     assert bad["measured"]["collisions"] / 1e4 > design.risk_bound  # risk_bound alone misleads
     assert bad["collision_upper"] >= bad["measured"]["collisions"] / 1e4
-    good = risk_statement(design, row(0, 0.05, 0))
+    good = risk_statement(design, row(0, np.full(10_000, 0.05), 0))
     assert good["collision_upper"] == good["total_upper"]
     assert 1e-3 < good["total_upper"] < 1e-3 + 3.1e-4  # CP one-sided 95 % of 0/10⁴ ≈ 3.0e-4
+
+
+def test_the_stopped_ledger_limit_does_not_overclaim_on_a_missed_tail():
+    """Ledgers of 10⁴ runs from a heavy-tailed law, P(L = 1) = 10⁻⁴, else 10⁻¹³, in a sample that
+    drew no tail value: mean + 1.645 SE (normal approximation) claims ≈ 10⁻¹³, below the true
+    E[L] ≈ 10⁻⁴ — it fails; the empirical-Bernstein limit of the stopped ledger holds."""
+    from analysis.sampled_study import ledger_bounded
+    from analysis.statistics import empirical_bernstein_upper
+
+    L = np.full(10_000, 1e-13)
+    true_mean = 1e-4 * 1.0 + (1 - 1e-4) * 1e-13
+    assert L.mean() + 1.645 * L.std() / 100 < true_mean
+    up = ledger_bounded(L)["upper"]
+    assert up >= 2 * true_mean and up == pytest.approx(empirical_bernstein_upper(L, 2.0), rel=1e-9)
+    with pytest.raises(InputError, match="x"):
+        empirical_bernstein_upper([0.5, 3.0], 2.0)
 
 
 def test_risk_chart(scene, tmp_path):

@@ -111,6 +111,9 @@ def test_risk_bound_holds_where_it_is_not_vacuous():
     assert coll.mean() <= bound
     se = res.ledger.std() / math.sqrt(N)
     assert coll.mean() <= res.ledger.mean() - 3 * se  # the ledger bound holds, with room
+    # the ledger stopped at 1 (docs/sampled_data.md §5) still bounds it
+    ell = np.minimum(res.ledger, 1.0) + (res.ledger >= 1.0)
+    assert coll.mean() <= ell.mean() - 3 * ell.std() / math.sqrt(N) and ell.mean() < bound
     assert res.uncovered.any()  # no shell: samples do get closer than the buffer
 
 
