@@ -39,7 +39,7 @@ def _line(name, r) -> str:
     nan = float("nan")
     return (
         f"{r['rate_hz']:>7g} {name:6} {r['collisions']:>6} {r['collision_upper95']:>9.2g} "
-        f"{r.get('risk_bound', nan):>9.2g} {r['uncovered']['upper95_one_sided']:>9.2g} "
+        f"{r.get('risk_bound', nan):>9.2g} {st['uncovered']['upper95_one_sided'] if st else nan:>9.2g} "
         f"{st['total_upper'] if st else nan:>9.2g} "
         f"{st['ledger']['upper'] if st else r['ledger']['mean']:>9.2g} "
         f"{st['ledger_bounded']['upper'] if st else nan:>9.2g} "

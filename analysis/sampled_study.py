@@ -340,7 +340,8 @@ def plot_risk(doc: dict, path) -> None:
            alpha=0.5, label="stated: min(total, stopped-ledger upper), ≥ 90%")  # fmt: skip
     a.set(xscale="log", yscale="log", xlabel="control rate [Hz]", ylabel="P(collision) per run",
           title=f"{doc['scenario']}, u_max = {_u_max_text(doc)}, {doc['runs']} runs per point")  # fmt: skip
-    a.legend(fontsize=7)
+    a.set_ylim(floor / 3, 3.0)
+    a.legend(fontsize=6, loc="lower left", framealpha=0.85)
     a = ax[0, 1]
     a.plot(rates, [r["outer_exits"]["p"] for r in S], "o-", label="design: outer sphere crossed")
     a.plot(
