@@ -179,6 +179,21 @@ def _drake(scenario, sp, runs: int, seed: int, records: list) -> dict:
     return out
 
 
+def _monitoring_model(scenario, sp, runs: int, seed: int, records: list[dict]) -> dict:
+    """The batch engine over the sensing domains with every ε-sphere shrunk by 0.5826 σ √h
+    (:func:`analysis.agreement.discrete_monitoring_model`: a first passage seen late on a path
+    that is smooth between noise samples), seed ``seed + 1``; its arrival time beside Drake's."""
+    from analysis.agreement import compare_samples, discrete_monitoring_model
+
+    h = float(scenario.simulation.noise_period)
+    m = discrete_monitoring_model(scenario, sp, runs, int(seed) + 1, h, "exact")
+    a = np.array([r["time"] for r in records if r["termination"] == "goal"], float)
+    model = m.pop("_arrival")
+    if a.size >= 2 and model.size >= 2:
+        m["arrival_time_drake_vs_model"] = compare_samples(a, model)
+    return m
+
+
 def drake_vs_batch(records: list[dict], batch: dict) -> dict:
     """The two simulators on the same domains: arrival time and energy of the arrivals, Drake
     against the batch engine, by :func:`analysis.agreement.compare_samples` (two-sample KS test,
@@ -246,6 +261,7 @@ def sensing_study(scenario, *, runs: int = 10_000, drake_runs: int = 0, seed: in
         out["drake"] = _drake(scenario, sp, drake_runs, seed, records)
         if batch_samples:
             out["drake_vs_batch"] = drake_vs_batch(records, batch_samples)
+            out["discrete_monitoring_model"] = _monitoring_model(scenario, sp, runs, seed, records)
     out["seconds"] = time.perf_counter() - t0
     return out
 
@@ -301,6 +317,14 @@ def format_study(out: dict) -> str:
                 for k in ("arrival_time", "energy")
             )
             + f" — {'agree' if ag['agrees'] else 'DISAGREE'}"
+        )
+    dm = out.get("discrete_monitoring_model")
+    if dm is not None and "arrival_time_drake_vs_model" in dm:
+        c = dm["arrival_time_drake_vs_model"]
+        lines.append(
+            f"late-crossing model (ε-spheres − {dm['sphere_shift']:.3g}): arrival "
+            f"{dm['arrival_time_mean']:.4g} ± {dm['arrival_time_se']:.2g}; Drake vs model KS p "
+            f"{c['ks_pvalue']:.3g}, z {c['z']:.2f}"
         )
     return "\n".join(lines)
 

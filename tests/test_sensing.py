@@ -236,6 +236,7 @@ def test_sensing_study_cli_small(tmp_path, capsys):
     assert res["drake"]["runs_through_predicted_domains"] == 2
     assert set(res["drake_vs_batch"]) == {"arrival_time", "energy", "agrees"}
     assert res["drake_vs_batch"]["energy"]["n_drake"] == 2
+    assert res["discrete_monitoring_model"]["arrival_time_drake_vs_model"]["n_drake"] == 2
     assert "full" in capsys.readouterr().out
     assert main(["sensing", "paper_fig2", "--runs", "10"]) == 2
 
