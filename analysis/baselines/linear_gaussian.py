@@ -125,6 +125,16 @@ def _bridge(st, y0, y1, var):
     return q < 40.0 and _draw_uniform(st) < math.exp(-q)
 
 
+@kernel(inline=True)
+def _observe(C, x, p):
+    """p = C x (the position of state x), summed over j in order."""
+    for i in range(C.shape[0]):
+        v = 0.0
+        for j in range(C.shape[1]):
+            v += C[i, j] * x[j]
+        p[i] = v
+
+
 @kernel
 def _sim_path(
     gidx, row, seed, x0, Ad, Bd, cd, Ld, C, Pq, uff, Kx, W, h, n_steps, goal, goal_tol,
@@ -149,11 +159,7 @@ def _sim_path(
     cj = np.empty(n)
     for i in range(nx):
         x[i] = x0[i]
-    for i in range(n):
-        v = 0.0
-        for j in range(nx):
-            v += C[i, j] * x[j]
-        p[i] = v
+    _observe(C, x, p)
     t = 0.0
     en = 0.0
     tg = math.nan
@@ -213,11 +219,7 @@ def _sim_path(
             for j in range(m):
                 v += Ld[i, j] * z[j]
             x1[i] = v
-        for i in range(n):
-            v = 0.0
-            for j in range(nx):
-                v += C[i, j] * x1[j]
-            p1[i] = v
+        _observe(C, x1, p1)
         # events between p and p1
         theta_c = 2.0
         for o in range(J):
