@@ -17,7 +17,7 @@ with D_i = {ε_i < ‖x − x_i‖ < R_i} the active domain:
 With a sampled-data design (:mod:`srhc_drake.sampled_design`, ``design_for_rate``) the law is the
 design's: the bounded law of Section VI with the domain's penalty M_i (sup‖u_M‖ ≤ u_max), and ‖u‖
 ≤ u_max; a sample beyond the outer sphere, in the recovery shell R_i < ‖x − x_i‖ ≤ R_i + w, gets
-the recovery command (the law's continuation at r = R_i, pointing to x_i) and the run stays in
+the recovery command (the pull u_max toward x_i) and the run stays in
 D_i — the design's recovery rule (``sampled_design.recovery_domain``): each entry of the
 samples into the shell is counted as a recovery (the batch engine's ``recovery_episodes``); a
 sample beyond the recovery ball is *lost* (counted; the command is still the recovery command). All of
@@ -109,7 +109,7 @@ def hold_command(x, cmd, mode):
     law 0, or 2 where the law is undefined (‖x − x_i‖ ≥ R_i, cmd NaN).
 
     ``DESIGN``: ``sampled_design.sampled_control_point`` (the bounded law with the domain's M,
-    its continuation at the outer sphere in the shell, ‖u‖ ≤ u_max). A sample in the shell after
+    the pull u_max toward the centre beyond the outer sphere). A sample in the shell after
     one in the outer ball is an entry into the shell (a recovery: the recovery command is
     applied); lost samples are counted. ``NAIVE``: ``exit_problem.control_row`` on
     ``ExitLaw.params`` (the continuous-time law, unbounded). Samples whose command is at the

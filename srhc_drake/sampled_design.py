@@ -8,8 +8,9 @@ bound into a :class:`SampledDesign` whose every number is derived in ``docs/samp
   with the penalty ``M_i`` chosen so that sup‖u_M‖ over the closed annulus equals ``u_max``
   (:func:`penalty_for_input_bound` inverts ``exit_problem.bounded_input_bound``);
 * beyond the outer sphere (a sample in the *recovery shell* R_i < ‖x − x_i‖ ≤ R_i + w) the command
-  is the continuation of that law at r = R_i: u = −‖u_M(R_i)‖ (x − x_i)/‖x − x_i‖, the strongest
-  pull back toward the domain's centre that the bound allows (:func:`recovery_domain`);
+  is the strongest pull back toward the domain's centre that the bound allows,
+  u = −u_max (x − x_i)/‖x − x_i‖ (:func:`recovery_domain`; not the law's value at r = R_i, which
+  is smaller where sup‖u_M‖ lies near ε, in small domains);
 * every outer sphere keeps ``buffer + shell`` from every obstacle and ``buffer_workspace + shell``
   from the workspace boundary: the plan is made in the world whose obstacles are inflated and whose
   workspace is shrunk by those amounts (``plan.obstacles`` lists the inflated radii). A sample
@@ -98,23 +99,29 @@ def _saturate_row(U, i, u_max):
 @kernel(inline=True)
 def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     """Write the sampled-data command for x = X[i] in domain (c, ε, R) with penalty M into U[i];
-    return 0 inside the closed outer ball, 1 in the recovery continuation (r > R).
+    return 0 inside the closed outer ball, 1 beyond it (r > R: the recovery pull).
 
     r ≤ R:  u = u_M(x) = s² w(r) (x − c)  (the bounded law, ``exit_problem.radial_w``);
-    r > R:  u = s² w(R) R (x − c)/r       (its value at the outer sphere, pointing to c);
+    r > R:  u = −u_max (x − c)/r           (the strongest pull toward c the bound allows);
     then ‖u‖ ≤ u_max by radial projection (only rounding can make it act: M is chosen so that
     sup‖u_M‖ ≤ u_max). r = 0 gives u = 0.
+
+    The shell's pull is u_max, not the law's value at the outer sphere ‖u_M(R)‖: the two agree
+    when sup‖u_M‖ is attained at R, but in a small domain the supremum lies near ε and
+    ‖u_M(R)‖ < u_max (on the inflated ``paper_fig2`` at u_max = 5 the first domain pulled at
+    3.5), while the shell w is sized for a path pulled back at u_max (s² ln(10²)/(2 u_max),
+    :func:`design_for_rate`).
     """
     r = law_row_radius(X, i, c, math.inf, True, U)
     if r == 0.0:  # the centre: U[i] = 0
         return 0
     n = X.shape[1]
-    kappa = ep.law_offset(eps, R, n, ep.BOUNDED, M)
     out = 0
     if r <= R:
+        kappa = ep.law_offset(eps, R, n, ep.BOUNDED, M)
         scale = s2 * ep.radial_w(r, R, n, ep.BOUNDED, kappa)
     else:
-        scale = s2 * ep.radial_w(R, R, n, ep.BOUNDED, kappa) * R / r
+        scale = -u_max / r
         out = 1
     radial_row(X, i, c, scale, U)
     _saturate_row(U, i, u_max)
@@ -642,8 +649,8 @@ def recovery_domain(design, index: int, x):
     when x lies in its closed ball, else ``None`` (the sample is *lost*: outside its recovery
     ball; the command stays the recovery command, and the studies count the run as lost; it is
     still covered by the proof while it keeps the buffer from the obstacles). While
-    the sample is in the shell the command is the continuation of the domain's law at its outer
-    sphere (:func:`command`), the strongest pull toward the centre within u_max; back inside
+    the sample is in the shell the command is the strongest pull toward the centre within u_max,
+    −u_max (x − x_i)/‖x − x_i‖ (:func:`command`); back inside
     ‖x − x_i‖ ≤ R_i the domain's own law applies again (no replanning, the domain sequence of
     the plan is kept).
     """

@@ -8,8 +8,8 @@ t_k = kΔ and held over [t_k, t_k + Δ) (zero-order hold), Δ = 1/rate. Two cont
 ``design``  the sampled-data design of :mod:`srhc_drake.sampled_design`: at each sample the
             switching rule (``advance``: past every ε-ball the sample lies in; a sample in the
             goal ball ends the run), then the command of ``sampled_control_row`` (the bounded law
-            with the domain's M inside the closed outer ball, its continuation at the outer
-            sphere in the recovery shell, ‖u‖ ≤ u_max). A sample in the shell is a recovery
+            with the domain's M inside the closed outer ball, the pull u_max toward the centre
+            beyond it, ‖u‖ ≤ u_max). A sample in the shell is a recovery
             sample; a sample outside the recovery ball marks the run *lost* (it goes on).
 ``naive``   the continuous-time law (``exact`` by default) evaluated at the sample and held, with
             no buffer and no bound: the reference a new user gets. A sample on or outside the
@@ -40,6 +40,10 @@ Per path the kernel also accumulates the *ledger* Σ_k sample_risk(x_k) (the per
 ``sampled_design.sample_risk_kernel`` at the sample's distances, with v = ‖b(x_k) + u_k‖), whose
 mean estimates a proven bound on P(collision) (docs/sampled_data.md §5), and the control energy
 Σ ½ ‖u_k‖²/s² Δ (exact for a held command; for an anisotropic a, ½ uᵀa⁻¹u).
+
+Numba caches a kernel's machine code keyed by its own source file: ``_run_path`` inlines
+``sampled_design.sampled_control_row``, so a change of that kernel needs a change here (or the
+``__pycache__`` entries of this module removed) before the engine runs it.
 
 Random numbers: the per-path streams of :mod:`srhc_drake.rng` (a path depends only on (seed, path index)).
 """

@@ -144,18 +144,31 @@ def test_recovery_rule_in_the_shell_and_lost_beyond(design):
     rec = sd.recovery_domain(design, 1, shell)
     assert rec is not None and rec.R == pytest.approx(d.R + design.shell) and rec.eps == d.eps
     assert sd.recovery_domain(design, 1, lost) is None
-    # in the shell the command is the law's value at the outer sphere, pointing to the centre
+    # in the shell the command is the strongest pull toward the centre within the bound
     u = sd.command(design, 1, shell)
-    u_R = ep.control(d.center + d.R * e, d.center, d.eps, d.R, s=1.0 * math.sqrt(design.s2),
-                     variant="bounded", M=design.M[1])  # fmt: skip
-    np.testing.assert_allclose(u, u_R, rtol=1e-12)
-    assert np.dot(u, e) < 0
+    np.testing.assert_allclose(u, -design.u_max * e, rtol=1e-12)
     # inside, it is the bounded law itself
     u_in = ep.control(inside, d.center, d.eps, d.R, s=math.sqrt(design.s2), variant="bounded",
                       M=design.M[1])  # fmt: skip
     np.testing.assert_allclose(sd.command(design, 1, inside), u_in, rtol=1e-12)
     code = sd.sampled_control_point(lost, design.law_params[1], np.empty(2))
     assert code == 2
+
+
+def test_shell_pulls_at_u_max_also_where_the_law_peaks_near_eps():
+    """The shell w is sized for a path pulled back at u_max; in a small domain sup‖u_M‖ = u_max is
+    attained near ε and the law's own value at R is smaller (the first domain of paper_fig2 with
+    obstacles grown by 0.2 m at u_max = 5: ε = 0.092, R = 0.383, ‖u_M(R)‖ = 3.5). The shell's
+    command is still −u_max (x − c)/r."""
+    c, eps, R, u_max = np.zeros(2), 0.092, 0.383, 5.0
+    M = sd.penalty_for_input_bound(eps, R, 2, s=1.0, u_max=u_max)
+    u_R = ep.control(np.array([R, 0.0]), c, eps, R, s=1.0, variant="bounded", M=M)
+    assert np.linalg.norm(u_R) < 0.8 * u_max  # the law pulls weakly at its outer sphere
+    X = np.array([[R * 1.1, 0.0], [0.0, -R * 1.5]])
+    U = np.empty_like(X)
+    for i in range(2):
+        assert sd.sampled_control_row(X, i, c, eps, R, 1.0, M, u_max, U) == 1
+    np.testing.assert_allclose(U, -u_max * X / np.linalg.norm(X, axis=1)[:, None], rtol=1e-12)
 
 
 def test_bad_input_names_the_field():
