@@ -497,10 +497,12 @@ def _run_robot(args, scenario) -> int:
         lo, hi = r["collision_ci"]
         print(f"  {name:<26} {r['runs']} runs, collisions {r['collisions']} [{lo:.2g}, {hi:.2g}],"
               f" outer exits {r['outer_exits']}, arrival {r['arrival_mean']:.3f} s")  # fmt: skip
-        if "ledger_mean" in r:
+        if "risk_statement" in r:
+            led = r["risk_statement"]["ledger"]
             print(f"  {'':<26} runs with an uncovered sample {r['uncovered']}, collisions in "
-                  f"covered runs {r['collisions_covered']} (bound {st[design]['risk_bound']:.2g} per run), "
-                  f"ledger bound {r['ledger_mean']:.2g} ± {r['ledger_se']:.1g}")  # fmt: skip
+                  f"covered runs {r['collisions_covered']} (bound {st[design]['risk_bound']:.2g} "
+                  f"per run), ledger {led['mean']:.2g} ± {led['se']:.1g}, stated P(collision) ≤ "
+                  f"{r['risk_statement']['collision_upper']:.2g}")  # fmt: skip
     print(f"  arrival ratio {st['arrival_ratio']:.3f}")
     if "drake_vehicle" in st:
         d = st["drake_vehicle"]

@@ -75,43 +75,41 @@ def _batch_summary(res, scenario_for_clearance=None) -> dict:
     }
 
 
-def _sampled_summary(res) -> dict:
-    """The batch engine's sampled mode (``sampled_engine.SampledBatchResult``): collisions of the
-    continuous path (Brownian bridge between samples), outer excursions, lost runs, arrival.
+def _sampled_summary(res, design) -> dict:
+    """The batch engine's sampled mode (``sampled_engine.SampledBatchResult``) under ``design``:
+    collisions of the continuous path (Brownian bridge between samples), outer excursions, lost
+    runs, arrival, and the design's risk statement (``analysis.sampled_study.risk_statement``).
 
     The design's ``risk_bound`` bounds P(collision and every sample covered) only
-    (docs/sampled_data.md §5), so the collisions are split by coverage: ``collisions_covered``
-    (no sample of the run came closer than the buffers: the event the bound is about; its
-    Clopper–Pearson interval must reach below risk_bound) and the rest, in runs with an
-    ``uncovered`` sample. ``ledger_mean`` ± ``ledger_se``: the Monte Carlo mean of the per-run
-    ledger Σ_k sample_risk(x_k), which estimates a proven bound on P(collision) with no
-    coverage condition (§5)."""
+    (docs/sampled_data.md §5), so the collisions are also split by coverage:
+    ``collisions_covered`` (no sample of the run came closer than the buffers: the event the
+    bound is about, with its Clopper–Pearson interval) and ``collisions_uncovered`` (in the
+    ``uncovered`` runs, which only the ledger of the risk statement covers)."""
+    from analysis.sampled_study import row_of
     from analysis.statistics import clopper_pearson
 
     P = res.n_paths
     collided = np.asarray(res.collision, bool)
-    uncovered = np.asarray(res.uncovered, bool)
     coll = int(collided.sum())
-    covered = int(np.sum(collided & ~uncovered))
+    covered = int(np.sum(collided & ~np.asarray(res.uncovered, bool)))
     goal = res.goal
     arr = res.arrival_time[goal]
     lo, hi = clopper_pearson(coll, P)
+    row = row_of(res, design)
     return {
         "runs": int(P),
         "goal": int(goal.sum()),
         "outer_exits": int(res.recovery_episodes.sum()),
         "runs_with_outer_exit": int(np.sum(res.recovery_episodes > 0)),
-        "lost": int(np.sum(res.lost > 0)),
-        "uncovered": int(uncovered.sum()),
-        "uncovered_ci": list(clopper_pearson(int(uncovered.sum()), P)),
+        "lost": row["lost"]["count"],
+        "uncovered": row["uncovered"]["count"],
         "timeouts": int(res.timeout.sum()),
         "collisions": coll,
         "collision_ci": [lo, hi],
         "collisions_covered": covered,
         "collisions_covered_ci": list(clopper_pearson(covered, P)),
         "collisions_uncovered": coll - covered,
-        "ledger_mean": float(res.ledger.mean()),
-        "ledger_se": standard_error(res.ledger),
+        "risk_statement": row["risk_statement"],
         "min_clearance": float(np.nanmin(res.min_clearance)),
         "u_peak": float(np.max(res.u_peak)),
         "arrival_mean": float(arr.mean()),
@@ -231,8 +229,8 @@ def ground_robot_study(
         dp = design_for_rate(scenario, rate_hz, u, t_max=t_max)
         designs = {"design_vehicle": _design_record(dv), "design_point": _design_record(dp)}
         plan_v, plan_p = dv.plan, dp.plan
-        vehicle = _sampled_summary(se.simulate_design(world, dv, runs, seed))
-        point = _sampled_summary(se.simulate_design(scenario, dp, runs, seed + 1))
+        vehicle = _sampled_summary(se.simulate_design(world, dv, runs, seed), dv)
+        point = _sampled_summary(se.simulate_design(scenario, dp, runs, seed + 1), dp)
         drake_plan = dv
     t1 = time.perf_counter()
     out = {

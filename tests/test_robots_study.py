@@ -49,6 +49,9 @@ def test_reduced_sampled_ground_robot_study():
     for row in (v, st["batch_point"]):
         assert row["collisions"] == row["collisions_covered"] + row["collisions_uncovered"]
         assert row["collisions_covered_ci"][0] <= d["risk_bound"]
-        assert 0 <= row["uncovered"] <= row["lost"] and 0 < row["ledger_mean"] < 1
+        assert 0 <= row["uncovered"] <= row["lost"]
+        rs = row["risk_statement"]
+        assert 0 < rs["ledger"]["mean"] < 1 and rs["uncovered"]["count"] == row["uncovered"]
+        assert rs["collision_upper"] >= row["collisions"] / row["runs"]
     assert st["drake_vehicle"]["body_collisions"] == 0
     assert st["drake_vehicle"]["max_u"] <= P.speed_bound() * (1 + 1e-9)
