@@ -37,11 +37,13 @@ velocity (docs/robots.md §2 says what is measured).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem
 
 from srhc_drake.errors import InputError
+from srhc_drake.quadrotor_kernels import pack_params, quadrotor_derivatives, velocity_loop
 
 __all__ = ["QuadrotorVehicle", "VelocityLQR", "WindQuadrotorPlant"]
 
@@ -66,7 +68,7 @@ class WindQuadrotorPlant(LeafSystem):
         self.kF = float(reference.force_constant())
         self.kM = float(reference.moment_constant())
         self.I = np.asarray(reference.inertia(), dtype=float)
-        self._I_inv = np.linalg.inv(self.I)
+        self.params = pack_params(self.m, self.g, self.L, self.kF, self.kM, self.I)
         s0 = np.zeros(12) if s0 is None else np.asarray(s0, dtype=float)
         if s0.shape != (12,) or not np.all(np.isfinite(s0)):
             raise InputError("s0", "must be 12 finite numbers")
@@ -89,22 +91,17 @@ class WindQuadrotorPlant(LeafSystem):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:3])
 
     def derivatives(self, s, u, wind) -> np.ndarray:
-        """ṡ for state s (12), rotor commands u (4) and wind force (3) (module docstring)."""
-        s = np.asarray(s, dtype=float)
-        uF = self.kF * np.asarray(u, dtype=float)
-        uM = self.kM * np.asarray(u, dtype=float)
-        F_B = np.array([0.0, 0.0, uF.sum()])
-        tau_B = np.array(
-            [self.L * (uF[1] - uF[3]), self.L * (uF[2] - uF[0]), uM[0] - uM[1] + uM[2] - uM[3]]
+        """ṡ for state s (12), rotor commands u (4) and wind force (3) (module docstring; the
+        kernel :func:`srhc_drake.quadrotor_kernels.quadrotor_derivatives`)."""
+        out = np.empty(12)
+        quadrotor_derivatives(
+            np.ascontiguousarray(s, dtype=float),
+            np.ascontiguousarray(u, dtype=float),
+            np.asarray(wind, dtype=float) / self.m,
+            self.params,
+            out,
         )
-        rpy = RollPitchYaw(s[3:6])
-        R = RotationMatrix(rpy).matrix()
-        acc = (R @ F_B + np.array([0.0, 0.0, -self.m * self.g]) + np.asarray(wind)) / self.m
-        rpy_dt = s[9:12]
-        w_B = rpy.CalcAngularVelocityInChildFromRpyDt(rpy_dt)
-        alpha_B = self._I_inv @ (tau_B - np.cross(w_B, self.I @ w_B))
-        rpy_ddt = rpy.CalcRpyDDtFromRpyDtAndAngularAccelInParent(rpy_dt, R @ alpha_B)
-        return np.concatenate([s[6:9], rpy_dt, acc, rpy_ddt])
+        return out
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         s = context.get_continuous_state_vector().CopyToVector()
@@ -121,7 +118,7 @@ class VelocityLQR(LeafSystem):
     bandwidth knob); ``thrust_max``: the largest rotor command (default 4 × hover)."""
 
     def __init__(self, plant, *, q_v: float = 10.0, q_a: float = 1.0, q_r: float = 0.1,
-                 thrust_max: float | None = None):  # fmt: skip
+                 thrust_max: float | None = None, v_error_max: float = math.inf):  # fmt: skip
         super().__init__()
         from pydrake.examples import QuadrotorPlant
         from pydrake.systems.controllers import LinearQuadraticRegulator
@@ -137,10 +134,13 @@ class VelocityLQR(LeafSystem):
         lin = Linearize(ref, ctx)
         Q = np.diag([1e-6] * 3 + [q_a] * 3 + [q_v] * 3 + [q_r] * 3)
         K, _ = LinearQuadraticRegulator(lin.A(), lin.B(), Q, np.eye(4))
-        self.K = np.asarray(K)
+        self.K = np.ascontiguousarray(K, dtype=float)
         self.A, self.B = np.asarray(lin.A()), np.asarray(lin.B())
         self.thrust_max = 4.0 * plant.hover_thrust if thrust_max is None else float(thrust_max)
         self.q_v = float(q_v)
+        if not (v_error_max > 0):
+            raise InputError("v_error_max", f"must be positive, got {v_error_max}")
+        self.v_error_max = float(v_error_max)
         self.v_port = self.DeclareVectorInputPort("u", 3)
         self.q_port = self.DeclareVectorInputPort("q", 12)
         self.DeclareVectorOutputPort("rotors", 4, self._calc)
@@ -156,23 +156,33 @@ class VelocityLQR(LeafSystem):
         return float(np.min(np.abs(lam.real[w > 0.2])))
 
     def command(self, s, v_c) -> np.ndarray:
-        """rotors = clip(u_hover − K (s − (p, 0, v_c, 0)), 0, thrust_max)."""
-        e = np.array(s, dtype=float)
-        e[:3] = 0.0
-        e[6:9] -= v_c
-        return np.clip(self.u_hover - self.K @ e, 0.0, self.thrust_max)
+        """rotors = clip(u_hover − K (s − (p, 0, v_c, 0)), 0, thrust_max), the velocity error
+        saturated at ``v_error_max`` (:func:`srhc_drake.quadrotor_kernels.velocity_loop`)."""
+        out = np.empty(4)
+        velocity_loop(
+            np.ascontiguousarray(s, dtype=float), np.ascontiguousarray(v_c, dtype=float),
+            self.K, float(self.u_hover[0]), self.thrust_max, self.v_error_max, out,
+        )  # fmt: skip
+        return out
 
     def _calc(self, context, output):
         output.SetFromVector(self.command(self.q_port.Eval(context), self.v_port.Eval(context)))
 
 
+#: the velocity-loop's default velocity-error limit [m/s] (the tilt limit, docs/robots.md §2)
+V_ERROR_MAX = 0.5
+
+
 class QuadrotorVehicle:
     """Factory of the aerial robot behind the point plant's ports: ``build(scenario)`` returns an
     :class:`~srhc_drake.vehicles.AdaptedVehicle` of a :class:`WindQuadrotorPlant` (hovering at the
-    start, wind σ_w = ``wind_sigma``) and its :class:`VelocityLQR` (``q_v``)."""
+    start, wind σ_w = ``wind_sigma``) and its :class:`VelocityLQR` (``q_v``, velocity-error limit
+    ``v_error_max``, default :data:`V_ERROR_MAX`; ``math.inf``: the loop without the limit)."""
 
-    def __init__(self, *, q_v: float = 10.0, wind_sigma: float = 1.0, thrust_max=None):
+    def __init__(self, *, q_v: float = 10.0, wind_sigma: float = 1.0, thrust_max=None,
+                 v_error_max: float = V_ERROR_MAX):  # fmt: skip
         self.q_v, self.wind_sigma, self.thrust_max = float(q_v), float(wind_sigma), thrust_max
+        self.v_error_max = float(v_error_max)
 
     def build(self, scenario):
         from srhc_drake.vehicles import AdaptedVehicle
@@ -182,7 +192,9 @@ class QuadrotorVehicle:
         s0 = np.zeros(12)
         s0[:3] = scenario.start_array
         plant = WindQuadrotorPlant(s0=s0, wind_sigma=self.wind_sigma)
-        loop = VelocityLQR(plant, q_v=self.q_v, thrust_max=self.thrust_max)
+        loop = VelocityLQR(
+            plant, q_v=self.q_v, thrust_max=self.thrust_max, v_error_max=self.v_error_max
+        )
         v = AdaptedVehicle(plant, loop, "quadrotor")
         v.loop = loop
         return v
