@@ -89,6 +89,7 @@ def batch_summary(b) -> dict:
         "tilt_p99_deg": float(np.degrees(np.quantile(b.tilt_max, 0.99))),
         "wall_seconds": float(b.wall_seconds),
         "sim_seconds": float(b.t_end.sum()),
+        "arrival_times": [round(float(t), 5) for t in arr],
         "_arrival": arr,
     }
 
@@ -174,8 +175,10 @@ def _per_run(batch, runs: list[dict]) -> list[dict]:
 
 def aerial_study(scenario, *, q_vs=QS, winds=WINDS, runs=1000, seed=0, t_max=60.0,
                  drake_runs=3, validate_runs=0, validate_cell=(10.0, 1.0),
-                 v_error_max=None) -> dict:  # fmt: skip
-    """The study of the module docstring; a JSON-ready dict (``_`` keys: samples for the chart)."""
+                 v_error_max=None, on_cell=None) -> dict:  # fmt: skip
+    """The study of the module docstring; a JSON-ready dict (``_`` keys: samples for the chart).
+    The cells run in the order of ``q_vs`` × ``winds``; ``on_cell(study so far)`` is called after
+    each (a partial record: a long study keeps what it has measured)."""
     from analysis.agreement import compare_samples
     from diagrams.robots import QUADROTOR_MARGIN
     from srhc_drake.domains import RecedingHorizon
@@ -191,6 +194,24 @@ def aerial_study(scenario, *, q_vs=QS, winds=WINDS, runs=1000, seed=0, t_max=60.
     pb = simulate_aerial_batch(world, runs, seed, vehicle="point", t_max=t_max, planner=rh)
     point = batch_summary(pb)
     cells = []
+    study = {
+        "scenario": scenario.name,
+        "margin": QUADROTOR_MARGIN,
+        "controller": "bounded",
+        "M": float(world.controller.M),
+        "sigma": sigma,
+        "noise_period": float(world.simulation.noise_period),
+        "t_max": float(t_max),
+        "seed": int(seed),
+        "noise_correspondence": (
+            "batch path p of every cell and of the point robot is the Drake run of seed seed + p: "
+            "the same holds w_j = eta_j/sqrt(delta_j) (SwitchRestartedNoise, cut at each run's own "
+            "switches); quadrotor wind acceleration sigma_w*w, point velocity noise sigma*w; "
+            "wind_over_equivalent = sigma_w/(bandwidth*sigma)"
+        ),
+        "point_robot": point,
+        "cells": cells,
+    }
     for q_v in q_vs:
         for w in winds:
             print(f"aerial: cell q_v = {q_v:g}, σ_w = {w:g}", flush=True)
@@ -234,22 +255,10 @@ def aerial_study(scenario, *, q_vs=QS, winds=WINDS, runs=1000, seed=0, t_max=60.
                     "drake_sim_seconds": float(sum(d.get("sim_seconds", 0.0) for d in dv)),
                 }
             cells.append(cell)
-    return {
-        "scenario": scenario.name,
-        "margin": QUADROTOR_MARGIN,
-        "controller": "bounded",
-        "M": float(world.controller.M),
-        "sigma": sigma,
-        "noise_period": float(world.simulation.noise_period),
-        "t_max": float(t_max),
-        "seed": int(seed),
-        "noise_correspondence": (
-            "path i of every cell and of the point robot uses the same N(0,1) samples xi_k held "
-            "over [kh,(k+1)h): quadrotor wind acceleration sigma_w*xi_k/sqrt(h), point velocity "
-            "noise sigma*xi_k/sqrt(h); wind_over_equivalent = sigma_w/(bandwidth*sigma)"
-        ),
-        "point_robot": point,
-        "cells": cells,
+            study["seconds"] = time.perf_counter() - t0
+            if on_cell is not None:
+                on_cell(study)
+    return study | {
         "seconds": time.perf_counter() - t0,
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
         "date": time.strftime("%Y-%m-%d %H:%M"),
@@ -312,11 +321,22 @@ def main(argv=None) -> int:
     ap.add_argument("--validate-runs", type=int, default=0)
     ap.add_argument("--t-max", type=float, default=60.0)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--q-v", default=",".join(f"{q:g}" for q in QS), help="comma list")
+    ap.add_argument("--winds", default=",".join(f"{w:g}" for w in WINDS), help="comma list")
     ap.add_argument("--json", default=None)
     ap.add_argument("--png", default=None)
     a = ap.parse_args(argv)
+
+    def partial(study):  # the record so far, after every cell
+        if a.json:
+            write_text(a.json, json.dumps(public(study), indent=1, allow_nan=False) + "\n")
+
+    q_vs = [float(v) for v in a.q_v.split(",")]
+    winds = [float(v) for v in a.winds.split(",")]
     st = aerial_study(load_scenario(a.scenario), runs=a.runs, t_max=a.t_max, seed=a.seed,
-                      drake_runs=a.drake_runs, validate_runs=a.validate_runs)  # fmt: skip
+                      q_vs=q_vs, winds=winds, drake_runs=a.drake_runs,
+                      validate_runs=a.validate_runs, validate_cell=(q_vs[0], winds[0]),
+                      on_cell=partial)  # fmt: skip
     if a.png:
         plot_aerial(st, a.png)
     text = json.dumps(public(st), indent=1, allow_nan=False)

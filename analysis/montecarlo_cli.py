@@ -453,6 +453,87 @@ def _study(args, scenario, plan, variants, Ms) -> int:
     return 0 if ok else 1
 
 
+def _run_quadrotor(args, robot) -> int:
+    """``srhc montecarlo SCENE --robot quadrotor``: ``--runs`` paths of the batch simulator
+    (:func:`srhc_drake.quadrotor_batch.simulate_aerial_batch`: the Drake diagram's quadrotor,
+    velocity loop ``--q-v``, wind ``--wind-sigma``, in the world inflated by the footprint margin;
+    law ``--controller``, default bounded, whose outer exits are recovered by a replan) until the
+    goal or ``--t-max``, and the point robot through the same simulator on the same noise. The
+    figures of each (``analysis.aerial.batch_summary``): collisions with the Clopper–Pearson
+    interval, outer exits, recoveries, failed recoveries, losses of control, arrival, energy."""
+    import json
+
+    from analysis.aerial import batch_summary
+    from analysis.robots import public
+    from srhc_drake.domains import RecedingHorizon
+    from srhc_drake.quadrotor_batch import simulate_aerial_batch
+
+    if args.engine != "batch":
+        raise InputError(
+            "--engine", "the quadrotor's study runs on the batch simulator (python -m "
+            "analysis.aerial for Drake runs beside it)"
+        )  # fmt: skip
+    for flag, value in (("--rate", args.rate), ("--u-max", args.u_max),
+                        ("--batch-runs", args.batch_runs)):  # fmt: skip
+        if value is not None:
+            raise InputError(flag, "not a quadrotor option (its law runs in continuous time)")
+    veh = robot.params
+    if not (math.isfinite(veh.q_v) and veh.q_v > 0):
+        raise InputError("--q-v", f"must be a positive number, got {veh.q_v:g}")
+    if not (math.isfinite(veh.wind_sigma) and veh.wind_sigma >= 0):
+        raise InputError("--wind-sigma", f"must be a non-negative number, got {veh.wind_sigma:g}")
+    from srhc_drake import limits as L
+    from srhc_drake.checks import positive
+
+    runs = integer("--runs", args.runs)
+    # two simulations of the runs' records (events 64 × 9 B, state and counters): ≤ 2 kB a run
+    L.check_memory("--runs", 4096 * runs, f"{runs} quadrotor and point runs (≤ 4 kB each)")
+    t_max = positive("--t-max", args.t_max)
+    M = None if args.M is None else positive("--M", args.M)
+    world = robot.world
+    variant = args.controller or "bounded"
+    if variant not in ("exact", "paper", "bounded"):
+        raise InputError(
+            "--controller", f"the quadrotor flies exact, paper or bounded, not {variant!r}"
+        )
+    rh = RecedingHorizon(world)
+    kw = dict(variant=variant, M=M, t_max=t_max, planner=rh)
+    b = simulate_aerial_batch(world, runs, args.seed, q_v=veh.q_v, wind_sigma=veh.wind_sigma,
+                              **kw)  # fmt: skip
+    pb = simulate_aerial_batch(world, runs, args.seed, vehicle="point", **kw)
+    doc = {
+        "scenario": robot.scenario.name,
+        "robot": "quadrotor",
+        "robot_params": {
+            "q_v": veh.q_v,
+            "wind_sigma": veh.wind_sigma,
+            "v_error_max": b.meta["v_error_max"],
+            "bandwidth": b.meta["bandwidth"],
+        },  # fmt: skip
+        "footprint_margin": robot.scenario.workspace.radius - world.workspace.radius,
+        "controller": variant,
+        "M": b.meta["M"],
+        "seed": int(args.seed),
+        "t_max": t_max,
+        "quadrotor": batch_summary(b),
+        "point_robot": batch_summary(pb),
+    }
+    print(f"quadrotor on {doc['scenario']} ({variant} law, q_v = {veh.q_v:g}: bandwidth "
+          f"{b.meta['bandwidth']:.3g} 1/s, σ_w = {veh.wind_sigma:g}), t_max = {t_max:g} s")  # fmt: skip
+    for name in ("quadrotor", "point_robot"):
+        r = doc[name]
+        lo, hi = r["collision_ci"]
+        print(f"  {name:<12} {r['runs']} runs, collisions {r['collisions']} [{lo:.2g}, {hi:.2g}], "
+              f"outer exits {r['outer_exits']} ({r['recoveries_per_run']:.2f} recoveries per run, "
+              f"{r['failed_recoveries']} failed), lost {r['lost_control']}, goal {r['goal']}, "
+              f"arrival {r['arrival_mean']:.3f} s, energy {r['energy_mean']:.3g}")  # fmt: skip
+    if args.json:
+        from srhc_drake.outputs import write_text
+
+        write_text(args.json, json.dumps(public(doc), indent=2, allow_nan=False) + "\n", "--json")
+    return 0
+
+
 def _run_robot(args, scenario) -> int:
     """``srhc montecarlo --robot unicycle``: :func:`analysis.robots.ground_robot_study` — the
     batch engine on the look-ahead point in the inflated world (``--engine batch``, ``--runs``
@@ -468,12 +549,10 @@ def _run_robot(args, scenario) -> int:
     from diagrams.robots import robot_from_args
 
     robot = robot_from_args(scenario, args)
-    if robot.name != "unicycle":
-        raise InputError(
-            "--robot", "the Monte Carlo study of the quadrotor is not built; use srhc run"
-        )
     if args.out or args.plan or args.scheduler is not None or args.workers is not None:
         raise InputError("--robot", "the vehicle study runs in one process, without --out/--plan")
+    if robot.name == "quadrotor":
+        return _run_quadrotor(args, robot)
     rate = args.rate if args.rate is not None else (scenario.controller.rate_hz or None)
     u_max = None if args.u_max is None else robot.input_bound(float(args.u_max))
     drake = args.runs if args.engine == "drake" else 0

@@ -6,11 +6,16 @@
 * quadrotor: ``sphere_world_3d`` inflated by 0.25 m, bounded law, receding horizon,
   :class:`srhc_drake.quadrotor.QuadrotorVehicle` (q_v = 10, σ_w = 1: Python plant with
   QuadrotorPlant's dynamics and the LQR velocity loop), for ``t_max`` simulated seconds or until
-  the run ends. Goal: ≥ 1 simulated s per wall s (issue 15).
+  the run ends. Goal: ≥ 1 simulated s per wall s (issue 15);
+* quadrotor, batch: :func:`srhc_drake.quadrotor_batch.simulate_aerial_batch`, the same vehicle,
+  law and plan with recoveries, ``batch_runs`` runs of ``batch_t_max`` s (after a warm-up call
+  that compiles): runs per wall second and simulated s per wall second (numba threads; the
+  recovery replans run in Python).
 
 Figures: simulated seconds per wall second of ``AdvanceTo`` plus reading the logs (median over
 ``runs`` seeds), and per CPU second of the process (less sensitive to a shared machine).
-``run(runs=2, t_max=5.0) -> dict`` with ``rows`` for ``srhc bench``.
+``run(runs=2, t_max=5.0, batch_runs=200, batch_t_max=20.0) -> dict`` with ``rows`` for
+``srhc bench``.
 """
 
 from __future__ import annotations
@@ -30,7 +35,32 @@ def _one(robot, seed: int, t_max: float, controller=None):
     return r.real_time_factor, r.sim_time / max(time.process_time() - c0, 1e-9), r.sim_time
 
 
-def run(*, runs: int = 2, t_max: float = 5.0) -> dict:
+def _batch(batch_runs: int, batch_t_max: float) -> tuple[list[dict], dict]:
+    from diagrams.robots import QUADROTOR_MARGIN
+    from srhc_drake.domains import RecedingHorizon
+    from srhc_drake.quadrotor_batch import simulate_aerial_batch
+    from srhc_drake.scenario import load_scenario
+
+    world = load_scenario("sphere_world_3d").inflated(QUADROTOR_MARGIN)
+    rh = RecedingHorizon(world)
+    simulate_aerial_batch(world, 2, 0, t_max=0.05, planner=rh)  # warm-up: compiles the kernels
+    t0 = time.perf_counter()
+    b = simulate_aerial_batch(world, batch_runs, 0, t_max=batch_t_max, planner=rh)
+    wall = time.perf_counter() - t0
+    rows = [
+        {"name": "quadrotor, batch: runs per wall s", "value": batch_runs / wall,
+         "unit": "runs/s", "paper": None, "goal": None, "better": "higher"},
+        {"name": "quadrotor, batch: simulated s per wall s", "value": float(b.t_end.sum()) / wall,
+         "unit": "sim-s/s", "paper": None, "goal": None, "better": "higher"},
+    ]  # fmt: skip
+    detail = {"runs": batch_runs, "t_max": batch_t_max, "wall_seconds": wall,
+              "recoveries": int(b.recoveries.sum()), "goal": int(b.goal.sum()),
+              "threads": b.meta["threads"]}  # fmt: skip
+    return rows, detail
+
+
+def run(*, runs: int = 2, t_max: float = 5.0, batch_runs: int = 200,
+        batch_t_max: float = 20.0) -> dict:  # fmt: skip
     from diagrams.robots import make_robot
     from srhc_drake.scenario import load_scenario
 
@@ -56,6 +86,8 @@ def run(*, runs: int = 2, t_max: float = 5.0) -> dict:
                     "better": "higher",
                 }
             )
+    batch_rows, detail["quadrotor_batch"] = _batch(batch_runs, batch_t_max)
+    rows += batch_rows
     return {"rows": rows, "runs": runs, "t_max": t_max, **detail}
 
 

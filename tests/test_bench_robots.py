@@ -12,9 +12,10 @@ def test_bench_robots_rows():
     spec = importlib.util.spec_from_file_location("bench_robots", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    out = mod.run(runs=1, t_max=0.3)
+    out = mod.run(runs=1, t_max=0.3, batch_runs=4, batch_t_max=0.3)
     names = [r["name"] for r in out["rows"]]
-    assert len(names) == 4 and any("quadrotor" in n for n in names)
+    assert len(names) == 6 and any("quadrotor, batch" in n for n in names)
     for r in out["rows"]:
-        assert r["value"] > 0 and r["unit"] == "sim-s/s" and r["better"] == "higher"
+        assert r["value"] > 0 and r["unit"] in ("sim-s/s", "runs/s") and r["better"] == "higher"
+    assert out["quadrotor_batch"]["runs"] == 4
     assert out["quadrotor"]["sim_seconds"][0] > 0

@@ -106,6 +106,21 @@ def test_montecarlo_robot_unicycle(tmp_path, capsys):
     assert r["batch_vehicle"]["collisions"] == 0 and r["drake_vehicle"]["body_collisions"] == 0
 
 
+def test_montecarlo_robot_quadrotor(tmp_path, capsys):
+    js = tmp_path / "mc.json"
+    rc = main(["montecarlo", "sphere_world_3d", "--robot", "quadrotor", "--runs", "3",
+               "--t-max", "0.5", "--json", str(js)])  # fmt: skip
+    assert rc == 0
+    assert "quadrotor " in capsys.readouterr().out
+    r = json.loads(js.read_text())
+    for who in ("quadrotor", "point_robot"):
+        s = r[who]
+        assert s["runs"] == 3 and s["timeouts"] + s["goal"] + s["outer_ended"] == 3
+        assert {"collisions", "collision_ci", "outer_exits", "recoveries_per_run",
+                "arrival_mean", "energy_mean"} <= set(s)  # fmt: skip
+    assert r["robot_params"]["q_v"] == 10.0 and r["controller"] == "bounded"
+
+
 def test_run_quadrotor_reports_its_body(tmp_path):
     out = tmp_path / "q"
     rc = main(["run", "sphere_world_3d", "--robot", "quadrotor", "--controller", "bounded",
@@ -121,7 +136,21 @@ def test_run_quadrotor_reports_its_body(tmp_path):
     [
         (["run", "paper_fig2", "--robot", "quadrotor"], "--robot"),
         (["run", "sphere_world_3d", "--robot", "quadrotor", "--v-max", "3"], "--robot"),
-        (["montecarlo", "sphere_world_3d", "--robot", "quadrotor"], "--robot"),
+        (["montecarlo", "sphere_world_3d", "--robot", "quadrotor", "--q-v", "-1"], "--q-v"),
+        (
+            ["montecarlo", "sphere_world_3d", "--robot", "quadrotor", "--wind-sigma", "-1"],
+            "--wind-sigma",
+        ),
+        (
+            ["montecarlo", "sphere_world_3d", "--robot", "quadrotor", "--engine", "drake"],
+            "--engine",
+        ),
+        (["montecarlo", "sphere_world_3d", "--robot", "quadrotor", "--rate", "100"], "--rate"),
+        (
+            ["montecarlo", "sphere_world_3d", "--robot", "quadrotor", "--controller", "numerical"],
+            "--controller",
+        ),
+        (["montecarlo", "paper_fig2", "--robot", "quadrotor"], "--robot"),
     ],
 )
 def test_bad_quadrotor_input(tmp_path, capsys, argv, field):
