@@ -261,25 +261,9 @@ def _run_path(
                 entering = ent == 1
                 continue
             rate0 = _law_any(
-                x,
-                u,
-                cb,
-                r,
-                r2,
-                R,
-                k,
-                ainv,
-                nparams,
-                nell,
-                na,
-                variant,
-                kappa,
-                lam,
-                s2,
-                qon,
-                qtab,
-                eps,
-            )
+                x, u, cb, r, r2, R,
+                k, ainv, nparams, nell, na, variant, kappa, lam, s2, qon, qtab, eps,
+            )  # fmt: skip
             rc = r
         r = rc
         din = r - eps
@@ -315,25 +299,9 @@ def _run_path(
             rp = math.sqrt(rp2)
             if rp < R and rp > 0.0:
                 _law_any(
-                    x1,
-                    up,
-                    cb,
-                    rp,
-                    rp2,
-                    R,
-                    k,
-                    ainv,
-                    nparams,
-                    nell,
-                    na,
-                    variant,
-                    kappa,
-                    lam,
-                    s2,
-                    qon,
-                    qtab,
-                    eps,
-                )
+                    x1, up, cb, rp, rp2, R,
+                    k, ainv, nparams, nell, na, variant, kappa, lam, s2, qon, qtab, eps,
+                )  # fmt: skip
                 _drift(up, x1, A, bc, has_drift, up)
                 for i in range(n):
                     x1[i] = x[i] + 0.5 * (f[i] + up[i]) * h + dw[i]
@@ -369,25 +337,9 @@ def _run_path(
                 x1[i] = cb[i] + (x1[i] - cb[i]) * (rho / re)
             if hit == EXIT_INNER or not repel:
                 rate1 = _law_any(
-                    x1,
-                    u,
-                    cb,
-                    rho,
-                    rho * rho,
-                    R,
-                    k,
-                    ainv,
-                    nparams,
-                    nell,
-                    na,
-                    variant,
-                    kappa,
-                    lam,
-                    s2,
-                    qon,
-                    qtab,
-                    eps,
-                )
+                    x1, u, cb, rho, rho * rho, R,
+                    k, ainv, nparams, nell, na, variant, kappa, lam, s2, qon, qtab, eps,
+                )  # fmt: skip
                 if rate1 != rate1:  # undefined on the sphere: left-point rule
                     rate1 = rate0
                 if hit == EXIT_INNER:  # left-point rule into the ε-sphere (module docstring)
@@ -413,25 +365,9 @@ def _run_path(
             continue
         # no crossing: accept the step (trapezoid rule for the energy)
         rate1 = _law_any(
-            x1,
-            u,
-            cb,
-            r1,
-            r12,
-            R,
-            k,
-            ainv,
-            nparams,
-            nell,
-            na,
-            variant,
-            kappa,
-            lam,
-            s2,
-            qon,
-            qtab,
-            eps,
-        )
+            x1, u, cb, r1, r12, R,
+            k, ainv, nparams, nell, na, variant, kappa, lam, s2, qon, qtab, eps,
+        )  # fmt: skip
         energy += 0.5 * h * (rate0 + rate1)
         rate0 = rate1
         t = t_max if last else t + h
