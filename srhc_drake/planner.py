@@ -53,27 +53,28 @@ __all__ = ["PathPlanner"]
 
 
 @kernel(inline=True)
-def _control(Z, speeds, g, s_, piece, n, u):
-    """Control of candidate s_ in a piece: direction built from the normals Z (see docstring)."""
-    # piece 0: g + 0.6 z (first half of the candidates) or z (second half); then d + 0.5 z
-    S = Z.shape[0]
-    for i in range(n):
-        u[i] = (g[i] + 0.6 * Z[s_, 0, i]) if s_ < S // 2 else Z[s_, 0, i]
+def _normalize(u, n):
+    """u ← u/‖u‖ (0 when u = 0)."""
     nu = 0.0
     for i in range(n):
         nu += u[i] * u[i]
     nu = np.sqrt(nu)
     for i in range(n):
         u[i] = u[i] / nu if nu > 0 else 0.0
+
+
+@kernel(inline=True)
+def _control(Z, speeds, g, s_, piece, n, u):
+    """Control of candidate s_ in a piece: direction built from the normals Z (see docstring)."""
+    # piece 0: g + 0.6 z (first half of the candidates) or z (second half); then d + 0.5 z
+    S = Z.shape[0]
+    for i in range(n):
+        u[i] = (g[i] + 0.6 * Z[s_, 0, i]) if s_ < S // 2 else Z[s_, 0, i]
+    _normalize(u, n)
     for q in range(1, piece + 1):
         for i in range(n):
             u[i] += 0.5 * Z[s_, q, i]
-        nu = 0.0
-        for i in range(n):
-            nu += u[i] * u[i]
-        nu = np.sqrt(nu)
-        for i in range(n):
-            u[i] = u[i] / nu if nu > 0 else 0.0
+        _normalize(u, n)
     for i in range(n):
         u[i] *= speeds[s_]
 
