@@ -583,7 +583,7 @@ def format_report(r: dict) -> str:
 
 
 def _format_sampled(r: dict) -> str:
-    bound = f"u_max = {r['u_max']:g}, proven risk bound {r['risk_bound']:.3g}" if r["u_max"] else (
+    bound = f"u_max = {r['u_max']:g}, P(collision, every sample covered) ≤ {r['risk_bound']:.3g}" if r["u_max"] else (
         "no input bound (naive law)")  # fmt: skip
     d, b = r["drake"], r["batch"]
     lines = [

@@ -432,7 +432,12 @@ def _summary(r: dict) -> str:
         lines.insert(
             3,
             f"  samples        {r['samples']}   lost {r['lost']}   largest ‖u‖ {r['max_u']:.4g}"
-            + (f"   proven risk bound {r['risk_bound']:.3g}" if "risk_bound" in r else ""),
+            + (
+                f"   P(collision, every sample covered) ≤ {r['risk_bound']:.3g} (proven; "
+                "P(collision) itself: srhc montecarlo --rate)"
+                if "risk_bound" in r
+                else ""
+            ),
         )
     if "body_min_clearance" in r:
         lines.append(

@@ -73,16 +73,21 @@ def test_run_bad_input_is_one_line_and_status_2(tmp_path, capsys, argv, field):
 
 def test_run_at_a_control_rate_with_an_input_bound(tmp_path, capsys):
     """``srhc run --rate 100 --u-max 10``: the sampled-data design's run, with its report, the
-    Meshcat replay (sampled states as points) and the proven risk bound."""
+    Meshcat replay (sampled states as points), the proven bound said to cover the runs whose
+    samples are all covered, and the per-run checks read for a sampled run."""
     out = tmp_path / "rate"
     argv = ["run", "paper_fig2", "--rate", "100", "--u-max", "10", "--out", str(out)]
     assert main(argv + ["--summary", "--progress", "off"]) == 0
     text = capsys.readouterr().out
-    assert "100 Hz" in text and "risk bound" in text
+    assert "100 Hz" in text and "P(collision, every sample covered) ≤" in text
     r = json.loads((out / "report.json").read_text())
     assert r["rate_hz"] == 100.0 and r["u_max"] == 10.0 and r["max_u"] <= 10.0 * (1 + 1e-12)
     assert r["reached_goal"] is True and r["collided"] is False
     assert 0 < r["risk_bound"] <= 1e-3 and r["design"]["u_max"] == 10.0
+    assert "every sample covered" in r["risk_bound_meaning"]
+    v = r["verdicts"]
+    assert v["all_hold"], v["failed"]
+    assert v["checks"]["inner_exits"]["max_switch_excess"] <= 0.0  # switches inside the balls
     assert r["samples"] >= 100 and r["lost"] == 0
     segs = r["markov_string"]["segments"]
     assert r["arrival_time"] == pytest.approx(segs[-1]["t_exit"])
