@@ -47,6 +47,7 @@ import numpy as np
 
 from analysis.robots import public
 from srhc_drake.checks import integer
+from srhc_drake.errors import InputError
 from srhc_drake.outputs import save_figure, write_text
 
 __all__ = ["aerial_study", "batch_summary", "drake_aerial_runs", "plot_aerial"]
@@ -126,6 +127,11 @@ def drake_aerial_runs(world, q_v, wind, seeds, *, t_max, v_error_max=None) -> li
             out.append({"seed": int(s), "termination": "lost", "error": str(exc)[:160],
                         "wall_seconds": time.perf_counter() - t0})  # fmt: skip
             continue
+        except InputError as exc:  # an outer exit inside the goal ball: the planner has nothing
+            # left to plan and the diagram stops (the batch counts it as the goal, at that time)
+            out.append({"seed": int(s), "termination": "goal ball at a recovery",
+                        "error": str(exc)[:160], "wall_seconds": time.perf_counter() - t0})  # fmt: skip
+            continue
         segs = r.markov.segments
         cos_tilt = np.cos(r.pose[:, 3]) * np.cos(r.pose[:, 4])
         out.append(
@@ -173,13 +179,60 @@ def _per_run(batch, runs: list[dict]) -> list[dict]:
     return rows
 
 
+def validate_cell_runs(world, cell: dict, n: int, *, seed: int, t_max: float,
+                       v_error_max=None) -> dict:  # fmt: skip
+    """``n`` Drake runs of the cell's vehicle on the paths after its batch sample (seeds
+    ``drake_seed(seed, cell["runs"] + i)``: independent of it), against the batch cell: arrival
+    times (:func:`analysis.agreement.compare_samples`: KS p > 0.01, |z| ≤ 3), the fraction reaching
+    the goal (two-proportion z), outer exits per run, losses of control, collisions."""
+    from analysis.agreement import compare_samples
+    from srhc_drake.quadrotor_batch import drake_seed
+
+    seeds = [drake_seed(seed, cell["runs"] + i) for i in range(n)]
+    dv = drake_aerial_runs(world, cell["q_v"], cell["wind_sigma"], seeds, t_max=t_max,
+                           v_error_max=v_error_max)  # fmt: skip
+    arr = np.array([d["arrival"] for d in dv if d.get("arrival") is not None])
+    batch_arr = np.asarray(cell["arrival_times"], dtype=float)
+    k_d, n_d = int(arr.size), len(dv)
+    p_d, p_b = k_d / n_d, cell["goal"] / cell["runs"]
+    pool = (k_d + cell["goal"]) / (n_d + cell["runs"])
+    se = math.sqrt(max(pool * (1 - pool), 1e-300) * (1 / n_d + 1 / cell["runs"]))
+    out_d = np.array([d.get("outer_exits", 0) for d in dv], dtype=float)
+    return {
+        "drake_runs": n_d,
+        "drake_seeds": [seeds[0], seeds[-1]],
+        "goal_drake": k_d,
+        "goal_fraction_z": (p_d - p_b) / se,
+        "outer_exits_per_run_drake": float(out_d.mean()),
+        "outer_exits_per_run_drake_se": float(out_d.std(ddof=1) / math.sqrt(n_d))
+        if n_d > 1
+        else None,
+        "failed_recoveries_drake": int(sum(bool(d.get("failed_recovery")) for d in dv)),
+        "lost_drake": int(sum(d["termination"] == "lost" for d in dv)),
+        "goal_ball_at_recovery_drake": int(
+            sum(d["termination"] == "goal ball at a recovery" for d in dv)
+        ),
+        "collisions_drake": int(sum(d.get("min_clearance", 1.0) <= 0 for d in dv)),
+        "tilt_max_deg_drake": float(max(d.get("tilt_max_deg", 0.0) for d in dv)),
+        "arrival": compare_samples(arr, batch_arr) if arr.size >= 2 else None,
+        "drake_wall_seconds": float(sum(d["wall_seconds"] for d in dv)),
+        "drake_sim_seconds": float(sum(d.get("sim_seconds", 0.0) for d in dv)),
+        "runs_detail": [
+            {
+                k: d.get(k)
+                for k in ("seed", "termination", "arrival", "outer_exits", "recoveries", "energy")
+            }
+            for d in dv
+        ],  # fmt: skip
+    }
+
+
 def aerial_study(scenario, *, q_vs=QS, winds=WINDS, runs=1000, seed=0, t_max=60.0,
                  drake_runs=3, validate_runs=0, validate_cell=(10.0, 1.0),
                  v_error_max=None, on_cell=None) -> dict:  # fmt: skip
     """The study of the module docstring; a JSON-ready dict (``_`` keys: samples for the chart).
     The cells run in the order of ``q_vs`` × ``winds``; ``on_cell(study so far)`` is called after
     each (a partial record: a long study keeps what it has measured)."""
-    from analysis.agreement import compare_samples
     from diagrams.robots import QUADROTOR_MARGIN
     from srhc_drake.domains import RecedingHorizon
     from srhc_drake.quadrotor_batch import drake_seed, equivalent_wind, simulate_aerial_batch
@@ -232,28 +285,8 @@ def aerial_study(scenario, *, q_vs=QS, winds=WINDS, runs=1000, seed=0, t_max=60.
                 dr = drake_aerial_runs(world, q_v, w, seeds, t_max=t_max, v_error_max=v_error_max)
                 cell["drake_same_noise"] = _per_run(b, dr)
             if validate_runs and (float(q_v), float(w)) == tuple(map(float, validate_cell)):
-                # paths outside the batch sample: an independent sample of the same process
-                seeds = [drake_seed(seed, runs + p) for p in range(validate_runs)]
-                dv = drake_aerial_runs(world, q_v, w, seeds, t_max=t_max, v_error_max=v_error_max)
-                arr = np.array([d["arrival"] for d in dv if d.get("arrival") is not None])
-                k_d, n_d = int(arr.size), len(dv)
-                p_d, p_b = k_d / n_d, cell["goal"] / cell["runs"]
-                pool = (k_d + cell["goal"]) / (n_d + cell["runs"])
-                se = math.sqrt(max(pool * (1 - pool), 1e-300) * (1 / n_d + 1 / cell["runs"]))
-                cell["validation"] = {
-                    "drake_runs": n_d,
-                    "drake_seeds": [seeds[0], seeds[-1]],
-                    "goal_drake": k_d,
-                    "goal_fraction_z": (p_d - p_b) / se,
-                    "outer_exits_per_run_drake": float(
-                        np.mean([d.get("outer_exits", 0) for d in dv])
-                    ),
-                    "lost_drake": int(sum(d["termination"] == "lost" for d in dv)),
-                    "collisions_drake": int(sum(d.get("min_clearance", 1.0) <= 0 for d in dv)),
-                    "arrival": compare_samples(arr, cell["_arrival"]) if arr.size >= 2 else None,
-                    "drake_wall_seconds": float(sum(d["wall_seconds"] for d in dv)),
-                    "drake_sim_seconds": float(sum(d.get("sim_seconds", 0.0) for d in dv)),
-                }
+                cell["validation"] = validate_cell_runs(world, cell, validate_runs, seed=seed,
+                                                        t_max=t_max, v_error_max=v_error_max)  # fmt: skip
             cells.append(cell)
             study["seconds"] = time.perf_counter() - t0
             if on_cell is not None:
@@ -323,9 +356,27 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--q-v", default=",".join(f"{q:g}" for q in QS), help="comma list")
     ap.add_argument("--winds", default=",".join(f"{w:g}" for w in WINDS), help="comma list")
+    ap.add_argument(
+        "--validate-from",
+        default=None,
+        metavar="JSON",
+        help="add --validate-runs Drake runs to the first cell of a saved record",
+    )
     ap.add_argument("--json", default=None)
     ap.add_argument("--png", default=None)
     a = ap.parse_args(argv)
+
+    if a.validate_from:
+        from diagrams.robots import QUADROTOR_MARGIN
+
+        rec = json.loads(Path(a.validate_from).read_text(encoding="utf-8"))
+        world = load_scenario(rec["scenario"]).inflated(QUADROTOR_MARGIN)
+        cell = rec["cells"][0]
+        cell["validation"] = validate_cell_runs(world, cell, integer("--validate-runs", a.validate_runs),
+                                                seed=rec["seed"], t_max=rec["t_max"])  # fmt: skip
+        write_text(a.json or a.validate_from, json.dumps(rec, indent=1, allow_nan=False) + "\n")
+        print({k: v for k, v in cell["validation"].items() if k != "runs_detail"})
+        return 0
 
     def partial(study):  # the record so far, after every cell
         if a.json:

@@ -85,7 +85,11 @@ class Robot:
             body = self.scenario.clearance(result.x) - QUADROTOR_MARGIN
             return {
                 "robot": "quadrotor",
-                "robot_params": {"q_v": self.params.q_v, "wind_sigma": self.params.wind_sigma},
+                "robot_params": {
+                    "q_v": self.params.q_v,
+                    "wind_sigma": self.params.wind_sigma,
+                    "v_error_max": self.params.v_error_max,
+                },
                 "footprint_margin": QUADROTOR_MARGIN,
                 "body_min_clearance": float(body.min()),
                 "body_collided": bool(body.min() <= 0.0),
