@@ -92,6 +92,8 @@ def risk_statement(design, row: dict) -> dict:
     * ``ledger_bounded``: P(collision) ≤ E[ℓ], ℓ = min(L, 1) + 1{L ≥ 1} ∈ [0, 2] (stopping the
       sum where it reaches 1; docs/sampled_data.md §5), with its distribution-free one-sided
       95 % upper limit (empirical Bernstein, :func:`analysis.statistics.empirical_bernstein_upper`);
+    * ``lost``: the runs with a sample beyond its recovery ball, with ``proven_mean_bound`` the
+      mean ± SE of the visit ledger, whose expectation bounds P(lost) (docs §6);
     * ``collision_upper``: min(total_upper, ledger_bounded upper), an upper limit on P(collision)
       with confidence ≥ 90 % (Bonferroni over the two);
     * ``measured``: the collisions with the one-sided 95 % Clopper–Pearson upper limit.
@@ -110,6 +112,7 @@ def risk_statement(design, row: dict) -> dict:
         "total_upper": total,
         "ledger": {"mean": led["mean"], "se": led["se"], "z": LEDGER_Z, "upper": led_up},
         "ledger_bounded": capped,
+        "lost": {**row["lost"], "proven_mean_bound": row["visit_ledger"]},
         "collision_upper": min(total, capped["upper"]),
         "collision_upper_confidence": 0.90,
         "measured": {
@@ -132,6 +135,9 @@ def risk_lines(st: dict) -> list[str]:
         f"ledger (proven E[Σ sample_risk] ≥ P(collision), every run): {led['mean']:.3g} ± "
         f"{led['se']:.2g}, upper {led['upper']:.3g} (mean + {led['z']:.3f}·SE, normal approx.); "
         f"stopped at 1: E[ℓ] ≤ {st['ledger_bounded']['upper']:.3g} (empirical Bernstein, 95%)",
+        f"lost runs {st['lost']['count']}/{st['measured']['runs']}; E[visit ledger] ≥ P(lost) "
+        f"(per-visit escape bound, docs §6): {st['lost']['proven_mean_bound']['mean']:.3g} ± "
+        f"{st['lost']['proven_mean_bound']['se']:.2g}",
         f"stated: P(collision) ≤ {st['collision_upper']:.3g} (confidence ≥ 90%); measured "
         f"{st['measured']['collisions']}/{st['measured']['runs']} (one-sided 95% upper "
         f"{st['measured']['upper95_one_sided']:.3g})",
@@ -182,6 +188,11 @@ def row_of(res, design=None) -> dict:
             "se": float(np.std(res.ledger) / math.sqrt(n)),
         },
         "ledger_bounded": ledger_bounded(res.ledger),
+        # Σ over the shell entries of the per-visit escape bound: E ≥ P(lost) (docs §6)
+        "visit_ledger": {
+            "mean": float(np.mean(res.visit_ledger)),
+            "se": float(np.std(res.visit_ledger) / math.sqrt(n)),
+        },
         "arrival_time": _mean(res.arrival_time),
         "energy": _mean(np.where(res.goal, res.energy, np.nan)),
         "u_peak": float(np.max(res.u_peak)),

@@ -269,10 +269,10 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
 @kernel
 def _run_path(
     path, seed, mode, x0, C, E, R, law, shell, s2, iso, sig, a, ainv, A, bc, has_drift, dt, sub,
-    t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws,
+    t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
-    seg_exit, seg_en,
+    seg_exit, seg_en, visit_led,
 ):  # fmt: skip
     """One path (module docstring); writes row ``path − first`` of the outputs (caller indexes)."""
     n = x0.shape[0]
@@ -293,6 +293,7 @@ def _run_path(
     en = 0.0
     e_entry = 0.0
     led = 0.0
+    vis = 0.0
     peak = 0.0
     mc = math.inf
     prev_code = 0
@@ -353,6 +354,10 @@ def _run_path(
                 nrs += 1
                 if prev_code == 0:
                     nre += 1
+                    # the per-visit escape bound from the entry sample (sampled_design
+                    # .visit_escape_bound): e^(−λ_i (R_i + w − r)), 1 beyond the ball or for λ = 0
+                    gap = R[i] + shell - r
+                    vis += math.exp(-lam[i] * gap) if (gap > 0.0 and lam[i] > 0.0) else 1.0
                 if r > R[i] + shell:
                     is_lost = True
             prev_code = code
@@ -447,6 +452,7 @@ def _run_path(
     outer_crossed[0] = crossed
     outer_first[0] = first_cross
     ledger[0] = led
+    visit_led[0] = vis
     u_peak[0] = peak
     min_clear[0] = mc
     eps_touch[0] = touches
@@ -484,20 +490,20 @@ def _quad(u, ainv, iso, s2):
 @kernel(parallel=True)
 def _run_batch(
     first, P, seed, mode, x0, C, E, R, law, shell, s2, iso, sig, a, ainv, A, bc, has_drift, dt, sub,
-    t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws,
+    t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
-    seg_exit, seg_en,
+    seg_exit, seg_en, visit_led,
 ):  # fmt: skip
     for p in prange(P):
         _run_path(
             np.uint64(first + p), seed, mode, x0, C, E, R, law, shell, s2, iso, sig, a, ainv, A, bc,
-            has_drift, dt, sub, t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws,
+            has_drift, dt, sub, t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
             term[p:p + 1], t_end[p:p + 1], energy[p:p + 1], n_samples[p:p + 1],
             rec_samples[p:p + 1], rec_episodes[p:p + 1], lost[p:p + 1], outer_crossed[p:p + 1],
             outer_first[p:p + 1], ledger[p:p + 1], u_peak[p:p + 1], min_clear[p:p + 1],
             eps_touch[p:p + 1], goal_touch[p:p + 1], coll_obj[p:p + 1], uncovered[p:p + 1], nseg[p:p + 1], seg_dom[p],
-            seg_t[p], seg_x[p], seg_exit[p], seg_en[p],
+            seg_t[p], seg_x[p], seg_exit[p], seg_en[p], visit_led[p:p + 1],
         )  # fmt: skip
 
 
@@ -508,7 +514,10 @@ class SampledBatchResult(PathEnds):
     ``energy``, ``n_samples``, ``recovery_samples`` (samples in a recovery shell),
     ``recovery_episodes`` (entries into a shell), ``lost`` (a sample outside the recovery ball),
     ``outer_crossed`` (the continuous path crossed an active outer sphere), ``ledger``
-    (Σ per-period risk bounds), ``u_peak`` (largest ‖u_k‖), ``min_clearance`` (at the samples),
+    (Σ per-period risk bounds), ``visit_ledger`` (Σ over the run's entries into a recovery shell
+    of the per-visit escape bound e^(−λ_i (R_i + w − r_entry)), 1 for an entry beyond the ball:
+    its mean bounds P(lost), docs/sampled_data.md §6; 1 per entry without ``shell_rate``),
+    ``u_peak`` (largest ‖u_k‖), ``min_clearance`` (at the samples),
     ``eps_touches`` (periods whose path touched the active ε-ball), ``goal_touch`` (first entry of
     the continuous path into the goal ball while the goal domain was active; NaN if none),
     ``collision_object`` (obstacle index, −1 workspace, −2 none); per segment (P, S): the domain,
@@ -541,6 +550,7 @@ class SampledBatchResult(PathEnds):
     seg_x_exit: np.ndarray
     seg_exit: np.ndarray
     seg_energy: np.ndarray = None
+    visit_ledger: np.ndarray = None
     centers: np.ndarray = None
     R: np.ndarray = None
     eps: np.ndarray = None
@@ -596,11 +606,13 @@ def simulate_sampled(
     u_max: float | None = None,
     cover: tuple[float, float] = (0.0, 0.0),
     first_path: int = 0,
+    shell_rate=None,
 ) -> SampledBatchResult:
     """Simulate ``n_paths`` sampled-data runs over ``domains`` from ``x0`` at ``rate_hz``.
 
     mode ``design``: ``law`` is ``SampledDesign.law_params`` (per domain (c, ε, R, s², M, u_max,
-    R + w)) and ``shell`` its w. mode ``naive``: the continuous law ``variant`` (exact | paper |
+    R + w)), ``shell`` its w and ``shell_rate`` its λ_i (``SampledDesign.shell_rate``, for the
+    ``visit_ledger``). mode ``naive``: the continuous law ``variant`` (exact | paper |
     bounded with the M column of ``law`` when given) held, optionally saturated at ``u_max``.
     σ = s·I or ``sigma`` (n × m); ``drift`` = (A, c) for b = A x + c (``substeps`` pieces per period
     when A ≠ 0); ``obstacles`` = (centers, radii) and ``workspace`` = (center, radius) define the
@@ -657,6 +669,9 @@ def simulate_sampled(
     else:
         wc, wr = np.zeros(n), 0.0
     dt = 1.0 / rate_hz
+    lam = np.zeros(D) if shell_rate is None else np.ascontiguousarray(shell_rate, dtype=float)
+    if lam.shape != (D,) or not np.all(np.isfinite(lam)) or np.any(lam < 0):
+        raise InputError("shell_rate", f"must be {D} finite numbers ≥ 0 (one λ per domain)")
     P, S = n_paths, D + 1
     out = dict(
         term=np.empty(P, np.int8), t_end=np.empty(P), energy=np.empty(P),
@@ -669,12 +684,14 @@ def simulate_sampled(
         nseg=np.empty(P, np.int32), seg_dom=np.full((P, S), -1, np.int32),
         seg_t=np.full((P, S), np.nan), seg_x=np.full((P, S, n), np.nan),
         seg_exit=np.full((P, S), -1, np.int8), seg_en=np.full((P, S), np.nan),
+        visit_led=np.zeros(P),
     )  # fmt: skip
     t0 = time.perf_counter()
     _run_batch(
         np.int64(first_path), np.int64(P), np.uint64(seed), np.int64(code), x0, C, E, R, law,
         float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps), t_max, oc,
-        orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]), *out.values(),
+        orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]), lam,
+        *out.values(),
     )  # fmt: skip
     wall = time.perf_counter() - t0
     return SampledBatchResult(
@@ -704,6 +721,7 @@ def simulate_sampled(
         seg_x_exit=out["seg_x"],
         seg_exit=out["seg_exit"],
         seg_energy=out["seg_en"],
+        visit_ledger=out["visit_led"],
         centers=C,
         R=R,
         eps=E,
@@ -733,6 +751,7 @@ def simulate_design(scenario, design, n_paths: int, seed: int, *, mode: str = "d
             law=design.law_params,
             shell=design.shell,
             cover=(design.buffer, design.buffer_workspace),
+            shell_rate=design.shell_rate or None,
         )
         doms = design.plan.domains
     else:

@@ -62,7 +62,8 @@ def test_risk_statement_adds_what_the_conditional_bound_leaves_out():
         return {"uncovered": _binomial(uncovered, 10_000), "collisions": collisions,
                 "runs": 10_000, "collision_upper95": _binomial(collisions, 10_000)["upper95_one_sided"],
                 "ledger": {"mean": float(ledger.mean()), "se": float(ledger.std() / 100)},
-                "ledger_bounded": ledger_bounded(ledger)}  # fmt: skip
+                "ledger_bounded": ledger_bounded(ledger), "lost": _binomial(uncovered, 10_000),
+                "visit_ledger": {"mean": 0.5, "se": 0.01}}  # fmt: skip
 
     bad = risk_statement(design, row(2200, rng.exponential(4e-3, 10_000), 17))
     assert bad["total_upper"] > 0.2

@@ -218,3 +218,22 @@ def test_state_dependent_drift_substeps_error():
     m16, se16, v16 = means[16]
     assert abs(m16 - exact) <= 3 * se16
     assert abs(v16 - var) <= 3 * var * math.sqrt(2 / N)
+
+
+def test_visit_ledger_bounds_the_lost_runs(small):
+    """P(lost) ≤ E[Σ over the shell entries of e^(−λ_i (R_i + w − r_entry))] (docs/sampled_data.md
+    §6), on the small scene with a narrow shell (w = 0.15, lost ≈ 1 %): the mean visit ledger
+    lies above the lost fraction by more than 3 SE; with λ taken 6 × too large (no
+    supermartingale) the same paths (the ledger draws no random numbers) break it."""
+    sc, design = small
+    N = 1500
+    lam = np.array(design.shell_rate)
+    res = simulate_design(sc, design, N, 2, shell=0.15)
+    fake = simulate_design(sc, design, N, 2, shell=0.15, shell_rate=6 * lam)
+    assert np.array_equal(res.lost, fake.lost) and res.recovery_episodes.sum() > N
+    p = res.lost.mean()
+    se = math.sqrt(p * (1 - p) / N)
+    v, se_v = res.visit_ledger.mean(), res.visit_ledger.std() / math.sqrt(N)
+    assert 0.002 < p and p + 3 * math.hypot(se, se_v) < v < 1
+    vf, se_f = fake.visit_ledger.mean(), fake.visit_ledger.std() / math.sqrt(N)
+    assert vf + 3 * math.hypot(se, se_f) < p
