@@ -22,7 +22,7 @@ MEMORY_CAP = 2 * 2**30
 #: command line and of a scenario lies in [0, 2³² − 1] (a Drake study's seed + runs − 1 too)
 MAX_SEED = 2**32 - 1
 #: dimensions: the plan certificate proves (19) by branch and bound for n ≤ 3 only
-#: (analysis.conditions.sphere_extremum); in n ≥ 4 it could only sample, so nothing is certified
+#: (srhc_drake.certified_extrema.sphere_extremum); in n ≥ 4 it could only sample, so nothing is certified
 MAX_DIMENSION = 3
 #: the largest coordinate or length (|x|, radii): far below the float range, so that squares and
 #: the navigation function's products of squared distances stay finite

@@ -12,7 +12,8 @@ import pytest
 from scenes import LINE_SCENE_TEMPLATE
 
 from analysis.conditions import analyze_plan
-from srhc_drake.certificate import certify_domains, certify_plan, value_error_bound
+from srhc_drake.certificate import certify_domains, certify_plan
+from srhc_drake.certified_extrema import value_error_bound
 from srhc_drake.domains import Plan, condition_margins
 from srhc_drake.geometry import Domain
 from srhc_drake.navigation import NavigationFunction, SphereWorld

@@ -11,13 +11,8 @@ import numpy as np
 import pytest
 from scenes import LINE_SCENE_TEMPLATE
 
-from analysis.conditions import (
-    analyze_domains,
-    analyze_plan,
-    navigation_gradient_bound,
-    sphere_extremum,
-)
-from srhc_drake.certificate import ball_extremum
+from analysis.conditions import analyze_domains, analyze_plan
+from srhc_drake.certified_extrema import ball_extremum, navigation_gradient_bound, sphere_extremum
 from srhc_drake.errors import InputError
 from srhc_drake.navigation import NavigationFunction, SphereWorld
 from srhc_drake.scenario import load_scenario, scenario_from_yaml
