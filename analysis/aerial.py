@@ -117,9 +117,11 @@ def drake_aerial_runs(world, q_v, wind, seeds, *, t_max, v_error_max=None) -> li
 
     e = V_ERROR_MAX if v_error_max is None else v_error_max
     veh = QuadrotorVehicle(q_v=q_v, wind_sigma=wind, v_error_max=e)
-    nav = build_navigation_diagram(world, controller="bounded", plant=veh.build(world))
     out = []
     for s in seeds:
+        # a fresh diagram per run: a recovery that moved up the k ladder changes the planner's
+        # navigation function, which a reused diagram would keep for the next run's start
+        nav = build_navigation_diagram(world, controller="bounded", plant=veh.build(world))
         t0 = time.perf_counter()
         try:
             r = simulate(world, int(s), nav=nav, t_max=t_max)
@@ -220,7 +222,15 @@ def validate_cell_runs(world, cell: dict, n: int, *, seed: int, t_max: float,
         "runs_detail": [
             {
                 k: d.get(k)
-                for k in ("seed", "termination", "arrival", "outer_exits", "recoveries", "energy")
+                for k in (
+                    "seed",
+                    "termination",
+                    "arrival",
+                    "outer_exits",
+                    "recoveries",
+                    "energy",
+                    "error",
+                )
             }
             for d in dv
         ],  # fmt: skip
@@ -310,7 +320,9 @@ def plot_aerial(study: dict, path) -> Path:
     fig, axes = plt.subplots(1, 4, figsize=(14, 3.6), dpi=110)
     p = study["point_robot"]
     for w in sorted({c["wind_sigma"] for c in study["cells"]}):
-        cs = [c for c in study["cells"] if c["wind_sigma"] == w]
+        cs = sorted(
+            (c for c in study["cells"] if c["wind_sigma"] == w), key=lambda c: c["bandwidth"]
+        )
         bw = [c["bandwidth"] for c in cs]
         rate = [c["collisions"] / c["runs"] for c in cs]
         err = [[r - c["collision_ci"][0] for r, c in zip(rate, cs, strict=True)],
@@ -330,6 +342,8 @@ def plot_aerial(study: dict, path) -> Path:
             a.axhline(ref, color="0.4", ls="--", label=f"point robot (σ = {study['sigma']:g})")
         a.set_xscale("log")
         a.set_xlim(min(bws) / 1.5, max(bws) * 1.5)
+        a.minorticks_off()
+        a.set_xticks(sorted(set(bws)), [f"{b:.3g}" for b in sorted(set(bws))])
         a.set_xlabel("velocity-loop bandwidth [1/s]")
         a.set_title(t, fontsize=9)
         a.grid(alpha=0.3)
