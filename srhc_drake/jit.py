@@ -1,18 +1,72 @@
 """The one decorator for the project's numba kernels: ``@kernel``, ``@kernel(inline=True)``,
-``@kernel(parallel=True)``.
+``@kernel(parallel=True)``, and the place their compiled code is cached.
 
 Every kernel is compiled ahead of its first call with the same flags: ``cache=True`` (the machine
-code is kept in ``__pycache__``, keyed by the host CPU), ``error_model="numpy"`` (a float division
-by zero gives ±inf or NaN as in NumPy, without a Python exception check in the loop);
-``inline=True`` inlines the function into its numba callers at the IR level
-(``inline="always"``: the small helpers of the hot loops), ``parallel=True`` enables ``prange``.
+code is kept on disk, keyed by the host CPU), ``error_model="numpy"`` (a float division by zero
+gives ±inf or NaN as in NumPy, without a Python exception check in the loop); ``inline=True``
+inlines the function into its numba callers at the IR level (``inline="always"``: the small helpers
+of the hot loops), ``parallel=True`` enables ``prange``.
+
+**Cache directory.** Numba keys a kernel's cached machine code on the hash of the kernel's *own*
+source file only, so an edit of a helper inlined from another module would leave callers running
+stale code. Importing this module therefore points numba's cache (``numba.config.CACHE_DIR``) at a
+directory named after :func:`source_digest` of every project module that defines kernels: any
+edit of any kernel source gives a fresh directory and a recompilation. The base is
+``$NUMBA_CACHE_DIR`` when set, else ``srhc_drake/__pycache__/numba``.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+from pathlib import Path
+
+import numba
 from numba import njit
 
-__all__ = ["kernel"]
+__all__ = ["kernel", "kernel_sources", "source_digest", "CACHE_DIR"]
+
+_MARK = b"@kernel"
+
+
+def kernel_sources(roots) -> list[Path]:
+    """The ``.py`` files below ``roots`` whose text contains ``@kernel`` (the modules that
+    define numba kernels), sorted by path."""
+    files = []
+    for root in roots:
+        root = Path(root)
+        if root.is_dir():
+            files.extend(p for p in root.rglob("*.py") if _MARK in p.read_bytes())
+    return sorted(files)
+
+
+def source_digest(paths, relative_to=None) -> str:
+    """SHA-256 (hex, first 16 digits) over the names (relative to ``relative_to``) and contents
+    of ``paths`` in the given order: it changes whenever any of the files changes."""
+    h = hashlib.sha256()
+    for p in paths:
+        p = Path(p)
+        name = p.relative_to(relative_to) if relative_to is not None else p
+        h.update(str(name).encode())
+        h.update(b"\0")
+        h.update(p.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()[:16]
+
+
+def _cache_dir() -> str:
+    package = Path(__file__).resolve().parent
+    top = package.parent
+    roots = [package] + [
+        top / d for d in ("analysis", "diagrams") if (top / d / "__init__.py").exists()
+    ]
+    digest = source_digest(kernel_sources(roots), relative_to=top)
+    base = os.environ.get("NUMBA_CACHE_DIR") or str(package / "__pycache__" / "numba")
+    return os.path.join(base, digest)
+
+
+CACHE_DIR = _cache_dir()
+numba.config.CACHE_DIR = CACHE_DIR
 
 
 def kernel(fn=None, *, inline: bool = False, parallel: bool = False):

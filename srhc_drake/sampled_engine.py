@@ -41,9 +41,8 @@ Per path the kernel also accumulates the *ledger* Σ_k sample_risk(x_k) (the per
 mean estimates a proven bound on P(collision) (docs/sampled_data.md §5), and the control energy
 Σ ½ ‖u_k‖²/s² Δ (exact for a held command; for an anisotropic a, ½ uᵀa⁻¹u).
 
-Numba caches a kernel's machine code keyed by its own source file: ``_run_path`` inlines
-``sampled_design.sampled_control_row``, so a change of that kernel needs a change here (or the
-``__pycache__`` entries of this module removed) before the engine runs it.
+Numba's cache follows every kernel source (:mod:`srhc_drake.jit`), so the inlined
+``sampled_design.sampled_control_row`` is never stale here.
 
 Random numbers: the per-path streams of :mod:`srhc_drake.rng` (a path depends only on (seed, path index)).
 """
