@@ -587,6 +587,8 @@ class RecedingHorizon:
             )
         self.nav = nav
         self.nav_evidence = nav_evidence or {}
+        # what start() restores: a recovery may move self.nav up the k ladder during a run
+        self._nav_at_start = (self.nav, self.nav_evidence)
         self.horizon = int(self.settings.horizon)
         self.goal_tolerance = float(scenario.goal_tolerance)
         self.drift_matrix = np.asarray(scenario.drift_matrix(), float)
@@ -682,7 +684,12 @@ class RecedingHorizon:
 
     # -- API ----------------------------------------------------------------------------------
     def start(self, x0=None) -> list[Domain]:
-        """Plan the first window from ``x0`` (default: the scenario's start); returns it."""
+        """Plan the first window from ``x0`` (default: the scenario's start); returns it.
+
+        A new run: the navigation function and its evidence are those given at construction again
+        (a :meth:`recover` of the previous run may have changed them), so a reused planner plans
+        as a fresh one."""
+        self.nav, self.nav_evidence = self._nav_at_start
         self.generation = 0
         self._new(self.scenario.start_array if x0 is None else x0)
         return self._window(0)

@@ -29,7 +29,9 @@ is split into three systems that ``diagrams/builder.py`` wires together: the pla
       ``outer``. With unbounded inputs (exact, paper, numerical) the h-transformed process never
       gets there; if the simulation does, the run ends (``ReachedTermination``) as a failure.
       With ``bounded`` inputs (Section VI) it is a recovery: the run goes on in the domain that
-      the planner replans from the exit state;
+      the planner replans from the exit state; an exit state already in the goal ball ends the
+      run at the goal (termination ``goal``, the last segment's exit ``outer``; counted as a
+      recovery, as in the batch engines), since there is nothing left to plan;
     * in the goal domain (the last one, whose ε-ball is the goal ball) w_in is
       ‖x − goal‖ − goal_tolerance: entering the goal ball ends the run (``ReachedTermination``).
       Crossing the goal ball earlier does not end the run: the Markov string goes domain by
@@ -137,6 +139,12 @@ def switch_witness_values(h: Horizon, x: np.ndarray) -> tuple[float, float]:
     r = dist(x, d.center)
     w_in = dist(x, h.goal) - h.goal_tolerance if d.is_goal else r - d.eps
     return w_in, d.R - r
+
+
+def in_goal_ball(h: Horizon, x: np.ndarray) -> bool:
+    """‖x − goal‖ ≤ goal_tolerance: an outer exit (a recovery) from such a state ends the run at
+    the goal, as in the batch engines (there is nothing left to plan)."""
+    return dist(x, h.goal) <= h.goal_tolerance
 
 
 # ====================================================================== the controller
@@ -542,15 +550,13 @@ class ExitTimeController(LeafSystem):
     def _on_outer(self, context, event, state):
         mode, t, x, e = self._close(context, OUTER)
         if self.bounded:
-            mode = replace(
-                mode,
-                t_entry=t,
-                x_entry=x,
-                e_entry=e,
-                outer_exits=mode.outer_exits + 1,
-                recoveries=mode.recoveries + 1,
-            )
-            self._set(state, mode)
+            mode = replace(mode, outer_exits=mode.outer_exits + 1, recoveries=mode.recoveries + 1)
+            if in_goal_ball(self.plan_port.Eval(context), x):
+                # the recovery would start in the goal ball: the run has arrived (the batch
+                # engines count the exit as a recovery, then the goal, at this time)
+                self._set(state, replace(mode, status="goal"))
+                return EventStatus.ReachedTermination(self, "goal ball reached at an outer exit")
+            self._set(state, replace(mode, t_entry=t, x_entry=x, e_entry=e))
             return EventStatus.Succeeded()
         self._set(state, replace(mode, status="outer", outer_exits=mode.outer_exits + 1))
         return EventStatus.ReachedTermination(self, "outer sphere reached (unbounded inputs)")
@@ -674,6 +680,11 @@ class RecedingHorizonPlanner(LeafSystem):
             return EventStatus.DidNothing()
         h = self.horizon(context)
         x = np.array(self.x_port.Eval(context))
+        if in_goal_ball(h, x):  # nothing to plan: the controller ends the run at the goal
+            state.get_mutable_abstract_state(self._h_index).set_value(
+                replace(h, recoveries=h.recoveries + 1)
+            )
+            return EventStatus.ReachedTermination(self, "goal ball reached at an outer exit")
         try:
             new = self._advance(self.source.recover(h, x), x)
         except PlanningError as exc:

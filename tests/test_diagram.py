@@ -96,3 +96,30 @@ def test_reused_diagram_gives_the_same_run(scenario):
     fresh = simulate(scenario, 9, t_max=1.5)
     np.testing.assert_array_equal(again.x, fresh.x)
     assert again.markov.to_dict() == fresh.markov.to_dict()
+
+
+def test_reused_diagram_with_recoveries_repeats_fresh_runs():
+    """A recovery that moves the receding horizon up the k ladder (``RecedingHorizon.recover``)
+    replaces its navigation function; the next run of a reused diagram must start from the one
+    it was built with (``RecedingHorizon.start``), or its runs differ from the same seeds on a
+    fresh diagram. k = 1 on paper_fig2 (bounded law, M = 1): seed 3's recoveries climb to k = 2."""
+    from srhc_drake.domains import RecedingHorizon
+    from srhc_drake.navigation import NavigationFunction
+
+    sc = load_scenario("paper_fig2")
+    world = RecedingHorizon(sc).nav.world
+
+    def planner():
+        return RecedingHorizon(sc, nav=NavigationFunction(world, 1.0), nav_evidence={})
+
+    nav = build_navigation_diagram(sc, controller="bounded", M=1.0, plan=planner())
+    rh = nav.planner.source.rh
+    climbed = []
+    for seed in (3, 4, 3):
+        a = simulate(sc, seed, nav=nav, t_max=8.0)
+        climbed.append(rh.nav.k > 1.0)
+        b = simulate(sc, seed, controller="bounded", M=1.0, plan=planner(), t_max=8.0)
+        np.testing.assert_array_equal(a.x, b.x)
+        assert a.markov.to_dict() == b.markov.to_dict()
+        assert (a.recoveries, a.replans, a.failure) == (b.recoveries, b.replans, b.failure)
+    assert climbed[0]  # the case the test is about happened

@@ -282,3 +282,42 @@ def test_outer_exit_with_unbounded_inputs_ends_the_run(free_scene):
     ms = nav.controller.final_markov_string(cctx)
     assert ms.termination == OUTER and ms.segments[-1].exit == OUTER
     np.testing.assert_allclose(ms.segments[-1].x_exit, x)
+
+
+def test_outer_exit_in_the_goal_ball_ends_the_run_at_the_goal():
+    """An outer exit (bounded law, recoveries) at a state already in the goal ball: the run has
+    arrived (the batch engines count a recovery, then the goal). Hand-made: the active domain's
+    outer sphere passes through the goal ball and the state lies there, on that sphere. Both
+    systems' witness handlers end the run, the controller with termination goal (the segment
+    closed on the outer sphere), not the planner's error "the receding horizon returned no
+    domains" (a recovery from the goal ball has nothing to plan)."""
+    from pydrake.systems.framework import EventStatus
+
+    from srhc_drake.geometry import Domain
+    from srhc_drake.plan_sources import Horizon
+
+    sc = load_scenario("paper_fig2")
+    nav = build_navigation_diagram(sc, controller="bounded", M=1.0)
+    g, tol = sc.goal_array, sc.goal_tolerance
+    x = g + np.array([0.5 * tol, 0.0])
+    d0 = Domain(x + np.array([0.3, 0.0]), 0.3, 0.05, index=0)
+    goal = Domain(g.copy(), 0.4, tol, index=1, is_goal=True)
+    ctx = nav.diagram.CreateDefaultContext()
+    nav.plant.GetMyContextFromRoot(ctx).SetContinuousState(x)
+    pctx = nav.planner.GetMyMutableContextFromRoot(ctx)
+    pctx.get_mutable_abstract_state(0).set_value(Horizon((d0, goal), g, tol))
+    cctx = nav.controller.GetMyContextFromRoot(ctx)
+    terminated = EventStatus.Severity.kReachedTermination
+    after = {}
+    for system, sctx in ((nav.planner, pctx), (nav.controller, cctx)):
+        assert system._switch_value(sctx) == pytest.approx(0.0, abs=1e-12)  # on the R-sphere
+        root = ctx.Clone()  # the handler writes the state after the event here
+        state = system.GetMyMutableContextFromRoot(root).get_mutable_state()
+        assert system._on_switch(sctx, None, state).severity() == terminated
+        after[system] = state.get_abstract_state(0).get_value()
+    assert after[nav.planner].recoveries == 1
+    mode = after[nav.controller]
+    ms = nav.controller.markov_string(mode)
+    assert ms.termination == GOAL and ms.recoveries == 1 and mode.outer_exits == 1
+    assert [s.exit for s in ms.segments] == [OUTER]
+    assert ms.arrival_time == ms.segments[-1].t_exit
