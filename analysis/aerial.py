@@ -47,7 +47,6 @@ import numpy as np
 
 from analysis.robots import public
 from srhc_drake.checks import integer
-from srhc_drake.errors import InputError
 from srhc_drake.outputs import save_figure, write_text
 
 __all__ = ["aerial_study", "batch_summary", "drake_aerial_runs", "plot_aerial"]
@@ -118,21 +117,17 @@ def drake_aerial_runs(world, q_v, wind, seeds, *, t_max, v_error_max=None) -> li
     e = V_ERROR_MAX if v_error_max is None else v_error_max
     veh = QuadrotorVehicle(q_v=q_v, wind_sigma=wind, v_error_max=e)
     out = []
+    # one diagram for all runs: each run starts the receding horizon afresh (its navigation
+    # function included, which a recovery may move up the k ladder), so run s is the run of a
+    # fresh diagram with seed s (tests/test_diagram.py)
+    nav = build_navigation_diagram(world, controller="bounded", plant=veh.build(world))
     for s in seeds:
-        # a fresh diagram per run: a recovery that moved up the k ladder changes the planner's
-        # navigation function, which a reused diagram would keep for the next run's start
-        nav = build_navigation_diagram(world, controller="bounded", plant=veh.build(world))
         t0 = time.perf_counter()
         try:
             r = simulate(world, int(s), nav=nav, t_max=t_max)
         except RuntimeError as exc:  # the integrator gave up (RPY singularity: the vehicle flipped)
             out.append({"seed": int(s), "termination": "lost", "error": str(exc)[:160],
                         "wall_seconds": time.perf_counter() - t0})  # fmt: skip
-            continue
-        except InputError as exc:  # an outer exit inside the goal ball: the planner has nothing
-            # left to plan and the diagram stops (the batch counts it as the goal, at that time)
-            out.append({"seed": int(s), "termination": "goal ball at a recovery",
-                        "error": str(exc)[:160], "wall_seconds": time.perf_counter() - t0})  # fmt: skip
             continue
         segs = r.markov.segments
         cos_tilt = np.cos(r.pose[:, 3]) * np.cos(r.pose[:, 4])
