@@ -41,12 +41,17 @@ AVX512 = $(shell $(BIN)/python -c 'from numpy._core._multiarray_umath import __c
 
 RESTRICTED = NPY_DISABLE_CPU_FEATURES="$(AVX512)" NUMBA_CPU_NAME=generic
 
+# The suite runs on every core (pytest-xdist; a test module stays on one worker, so its
+# module-scoped fixtures are built once). JOBS=1 runs it in one process.
+JOBS ?= auto
+XDIST = $(if $(filter 1,$(JOBS)),,-n $(JOBS) --dist loadfile)
+
 test: venv system-deps lint
-	$(BIN)/python -m pytest -q
-	$(RESTRICTED) $(BIN)/python -m pytest -q $(NUMERICS)
+	$(BIN)/python -m pytest -q $(XDIST)
+	$(RESTRICTED) $(BIN)/python -m pytest -q $(XDIST) $(NUMERICS)
 
 test-restricted: venv
-	$(RESTRICTED) $(BIN)/python -m pytest -q $(NUMERICS)
+	$(RESTRICTED) $(BIN)/python -m pytest -q $(XDIST) $(NUMERICS)
 
 # Sphinx site into docs/_build/html, warnings as errors; the notebooks run at the small size (cached).
 docs: venv

@@ -30,9 +30,11 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpe
                    ".tiff", ".webp", ".pgf", ".raw", ".rgba")  # fmt: skip
 
 
-def _short(path) -> str:
+def _short(path, limit: int = 240) -> str:
+    """The path as given, or its last ``limit − 3`` characters after "..." when longer (the end
+    names the file)."""
     text = str(path)
-    return text if len(text) <= 80 else text[:77] + "..."
+    return text if len(text) <= limit else "..." + text[-(limit - 3) :]
 
 
 def check_output(path, field: str, *, kind: str = "file", suffixes=None) -> Path:
