@@ -85,17 +85,6 @@ def _law(x, u, cb, r, r2, R, variant, kappa, lam, s2, qon, qtab, k, eps):
 
 
 @kernel(inline=True)
-def _law_any(
-    x, u, cb, r, r2, R, k, ainv, nparams, nell, na, variant, kappa, lam, s2, qon, qtab, eps
-):
-    """u at x into ``u`` and the cost rate ½ uᵀ a⁻¹ u: the tabulated law of domain k
-    (:func:`_law_numerical`) or the closed form (:func:`_law`)."""
-    if variant == NUMERICAL:
-        return _law_numerical(x, u, k, ainv, nparams, nell, na)
-    return _law(x, u, cb, r, r2, R, variant, kappa, lam, s2, qon, qtab, k, eps)
-
-
-@kernel(inline=True)
 def _domain_constants(eps, R, n, variant, M, floor, qon, qtab, k):
     """Per-domain constants of the step loop: κ = ``exit_problem.law_offset``, λ =
     ``exit_problem.law_log_offset``, the floor
@@ -254,16 +243,18 @@ def _run_path(
             rmax = r
             if r <= eps or r >= R:
                 code = EXIT_INNER if r <= eps else EXIT_OUTER
-                status, k, ent = _close_segment_at(rec, row, seg, x, t, code, 0.0, r, 0.0, k, D)
+                for j in range(n):
+                    s_x1[row, seg, j] = x[j]
+                status, k, ent = _close_segment(rec, row, seg, t, code, 0.0, r, 0.0, k, D)
                 seg += 1
                 if status >= 0:
                     break
                 entering = ent == 1
                 continue
-            rate0 = _law_any(
-                x, u, cb, r, r2, R,
-                k, ainv, nparams, nell, na, variant, kappa, lam, s2, qon, qtab, eps,
-            )  # fmt: skip
+            if variant == NUMERICAL:
+                rate0 = _law_numerical(x, u, k, ainv, nparams, nell, na)
+            else:
+                rate0 = _law(x, u, cb, r, r2, R, variant, kappa, lam, s2, qon, qtab, k, eps)
             rc = r
         r = rc
         din = r - eps
@@ -298,10 +289,10 @@ def _run_path(
             rp2 = dist2(x1, cb)
             rp = math.sqrt(rp2)
             if rp < R and rp > 0.0:
-                _law_any(
-                    x1, up, cb, rp, rp2, R,
-                    k, ainv, nparams, nell, na, variant, kappa, lam, s2, qon, qtab, eps,
-                )  # fmt: skip
+                if variant == NUMERICAL:
+                    _law_numerical(x1, up, k, ainv, nparams, nell, na)
+                else:
+                    _law(x1, up, cb, rp, rp2, R, variant, kappa, lam, s2, qon, qtab, k, eps)
                 _drift(up, x1, A, bc, has_drift, up)
                 for i in range(n):
                     x1[i] = x[i] + 0.5 * (f[i] + up[i]) * h + dw[i]
@@ -336,10 +327,12 @@ def _run_path(
             for i in range(n):
                 x1[i] = cb[i] + (x1[i] - cb[i]) * (rho / re)
             if hit == EXIT_INNER or not repel:
-                rate1 = _law_any(
-                    x1, u, cb, rho, rho * rho, R,
-                    k, ainv, nparams, nell, na, variant, kappa, lam, s2, qon, qtab, eps,
-                )  # fmt: skip
+                if variant == NUMERICAL:
+                    rate1 = _law_numerical(x1, u, k, ainv, nparams, nell, na)
+                else:
+                    rate1 = _law(
+                        x1, u, cb, rho, rho * rho, R, variant, kappa, lam, s2, qon, qtab, k, eps
+                    )
                 if rate1 != rate1:  # undefined on the sphere: left-point rule
                     rate1 = rate0
                 if hit == EXIT_INNER:  # left-point rule into the ε-sphere (module docstring)
@@ -357,17 +350,19 @@ def _run_path(
                 cc = ball_clearance(x, obs_c, obs_r, ws_c, ws_r)
                 if cc < cmin:
                     cmin = cc
-            status, k, ent = _close_segment_at(rec, row, seg, x, t, hit, energy, rmax, mart, k, D)
+            for j in range(n):
+                s_x1[row, seg, j] = x[j]
+            status, k, ent = _close_segment(rec, row, seg, t, hit, energy, rmax, mart, k, D)
             seg += 1
             if status >= 0:
                 break
             entering = ent == 1
             continue
         # no crossing: accept the step (trapezoid rule for the energy)
-        rate1 = _law_any(
-            x1, u, cb, r1, r12, R,
-            k, ainv, nparams, nell, na, variant, kappa, lam, s2, qon, qtab, eps,
-        )  # fmt: skip
+        if variant == NUMERICAL:
+            rate1 = _law_numerical(x1, u, k, ainv, nparams, nell, na)
+        else:
+            rate1 = _law(x1, u, cb, r1, r12, R, variant, kappa, lam, s2, qon, qtab, k, eps)
         energy += 0.5 * h * (rate0 + rate1)
         rate0 = rate1
         t = t_max if last else t + h
@@ -381,8 +376,10 @@ def _run_path(
             if cc < cmin:
                 cmin = cc
         if last or steps >= max_steps:
-            status, k, ent = _close_segment_at(
-                rec, row, seg, x, t, EXIT_TIMEOUT, energy, rmax, mart, k, D
+            for j in range(n):
+                s_x1[row, seg, j] = x[j]
+            status, k, ent = _close_segment(
+                rec, row, seg, t, EXIT_TIMEOUT, energy, rmax, mart, k, D
             )
             seg += 1
             break
@@ -446,15 +443,6 @@ def _close_segment(rec, i, sg, t, code, energy, rmax, mart, k, D):
     if k == D - 1:
         return TERM_GOAL, k, 0
     return -1, k + 1, 1
-
-
-@kernel(inline=True)
-def _close_segment_at(rec, i, sg, x, t, code, energy, rmax, mart, k, D):
-    """:func:`_close_segment` with the exit state x written."""
-    s_x1 = rec[1]
-    for j in range(x.shape[0]):
-        s_x1[i, sg, j] = x[j]
-    return _close_segment(rec, i, sg, t, code, energy, rmax, mart, k, D)
 
 
 @kernel(inline=True)
