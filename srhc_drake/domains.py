@@ -22,8 +22,21 @@ is the farthest path point ``x`` (within arc length ``2 d`` ahead, ``d = planner
 
 * ``‖x − x_{i−1}‖ ≤ d`` and ``[x_{i−1}, x]`` clear of obstacles by ``m = planner.clearance_margin``;
 * ``R = min(R_max, c(x) − m)`` and ``ε = min(eps_max, f d_i, f R)`` (``f = eps_fraction``), or
-  ``ε = goal_tolerance`` for the goal, satisfying (15) with an extra ``inclusion_margin``;
+  ``ε = goal_tolerance`` for the goal, satisfying (15)/(16) with the inclusion margin
+  ``μ = planner.inclusion_margin`` (the *entry rule*, below);
 * (19) with the sampled bounds.
+
+The entry rule. With ``d_i = ‖x_i − x_{i−1}‖`` every placed domain satisfies
+
+    ε_{i−1} + d_i ≤ R_i − μ        and        d_i − ε_{i−1} − ε_i ≥ μ,
+
+i.e. every entry point into ``D_i`` (a point of ``N_{i−1}``, or the start) lies at least ``μ``
+inside the outer sphere ``N_i^c`` and at least ``μ`` outside the inner sphere ``N_i``. The one
+exception is the first domain around a point start ``x_0`` whose clearance is small: there
+``μ_1 = min(μ, c_0/2)`` with ``c_0 = c(x_0) − clearance_margin``, so that a start near an obstacle
+still gets a domain. The certificate checks (15)/(16) with margin 0; ``μ`` is the planner's
+choice: a simulation that holds the noise over a step ``h`` resolves the law near an outer sphere
+only beyond a few ``σ√h`` (docs/sensing.md, "Drake and the batch engine").
 
 ``ε`` is first reduced to the first-order bound of (19),
 ``0.9 (min_{N_{i−1}} V − γ − V(x)) / ((1 + 1.5 h) ‖∇V(x)‖)``, when that is not below ``ε/16``.
@@ -547,7 +560,6 @@ class RecedingHorizon:
     seed: seed of the randomized planner (default ``scenario.seed``).
     nav: a navigation function to use (default: from the scenario, k chosen automatically).
     eps_fraction: ``f`` in ``ε_i = min(eps_max, f d_i, f R_i)``.
-    inclusion_margin: extra margin in (15)/(16) and in the test of ``replan``.
     v_margin: extra margin required in (19) (in units of V).
     sphere_samples: directions used to bound V on the ε-spheres.
     k_rule: rule of :func:`srhc_drake.plan_selection.select_navigation` when ``nav`` is not
@@ -563,7 +575,6 @@ class RecedingHorizon:
         nav: NavigationFunction | None = None,
         nav_evidence: dict | None = None,
         eps_fraction: float = 0.25,
-        inclusion_margin: float = 0.01,
         v_margin: float = 1e-5,
         sphere_samples: int | None = None,
         k_rule: str | None = None,
@@ -579,7 +590,6 @@ class RecedingHorizon:
                 scenario,
                 seed=self.seed,
                 eps_fraction=eps_fraction,
-                inclusion_margin=inclusion_margin,
                 v_margin=v_margin,
                 sphere_samples=sphere_samples,
                 k_rule=k_rule,
@@ -596,7 +606,8 @@ class RecedingHorizon:
         if not 0 < eps_fraction < 0.5:
             raise InputError("eps_fraction", f"must be in (0, 0.5), got {eps_fraction}")
         self.eps_fraction = float(eps_fraction)
-        self.inclusion_margin = float(inclusion_margin)
+        #: m of (15)/(16) (``planner.inclusion_margin``) and the tolerance of the test of ``replan``
+        self.inclusion_margin = float(self.settings.inclusion_margin)
         self.v_margin = float(v_margin)
         self.sphere_samples = sphere_samples
         self.path_options = path_options

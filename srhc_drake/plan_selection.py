@@ -91,7 +91,7 @@ def _no_plan_error(scenario, trials, last_error) -> PlanningError:
     tol = float(scenario.goal_tolerance)
     Rg = min(s.R_max, cg - s.clearance_margin)
     cp = s.clearance_margin + 0.25 * s.spacing
-    im = 0.01  # RecedingHorizon's default inclusion margin
+    im = float(s.inclusion_margin)
     # the last waypoint x_{N−1} is a reference-path point (clearance ≥ cp) within R_N − im of the
     # goal, and (15) needs ε_{N−1} ≤ (R_N − tol)/2 − im
     if cg < cp + s.spacing or (Rg - tol) / 2 - im < 0.25 * s.eps_max:

@@ -99,6 +99,13 @@ class PlannerSettings:
         Upper bounds on ε_i and R_i (Section V: "an arbitrary upper bound").
     clearance_margin
         Distance kept between the ball B(x_i, R_i) and every obstacle (14).
+    inclusion_margin
+        m, the extra margin of the inclusions (15)/(16): every entry point into D_{i+1} (a point
+        of N_i) is at least m from its outer sphere, ε_i + ‖x_i − x_{i+1}‖ ≤ R_{i+1} − m, and
+        the ε-ball stays m inside the inner sphere of D_{i+1}, ‖x_i − x_{i+1}‖ − ε_i − ε_{i+1}
+        ≥ m (srhc_drake.domains; the first domain around a point start with little clearance
+        c_0 uses min(m, c_0/2), c_0 its clearance less clearance_margin). docs/sensing.md says
+        why a sampled simulation wants m of a few σ√h.
 
     The units, defaults and bounds of every field are in docs/scenario_reference.md.
     """
@@ -114,6 +121,7 @@ class PlannerSettings:
     eps_max: float = 0.25
     R_max: float = 3.0
     clearance_margin: float = 0.02
+    inclusion_margin: float = 0.01
 
 
 @dataclass
@@ -392,6 +400,7 @@ class Scenario:
             raise InputError("planner.gamma_slope", "must be a finite non-negative number")
         if not (math.isfinite(p.clearance_margin) and p.clearance_margin >= 0):
             raise InputError("planner.clearance_margin", "must be a finite non-negative number")
+        positive("planner.inclusion_margin", float(p.inclusion_margin))
         if self.goal_tolerance >= p.R_max:
             raise InputError("goal_tolerance", "must be smaller than planner.R_max")
 
@@ -499,7 +508,7 @@ class Scenario:
             for x in nums(getattr(s, name)):
                 at_most(f"diffusion.{name}", x, L.MAX_COEFFICIENT, coef)
         p = self.planner
-        for name in ("spacing", "eps_max", "R_max", "clearance_margin"):
+        for name in ("spacing", "eps_max", "R_max", "clearance_margin", "inclusion_margin"):
             at_most(f"planner.{name}", num(getattr(p, name)), L.MAX_LENGTH, length)
         at_least("planner.eps_max", num(p.eps_max), small, rel)
         at_least("planner.spacing", num(p.spacing), small, rel)

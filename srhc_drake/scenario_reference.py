@@ -179,6 +179,15 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         "Distance kept between each outer ball B(x_i, R_i) and every obstacle (condition (14)).",
         minimum=0,
     ),
+    "planner.inclusion_margin": FieldDoc(
+        "m",
+        "m, the margin of the inclusions (15)/(16): every entry point into D_(i+1) (a point of "
+        "N_i) lies at least m inside its outer sphere, ε_i + ‖x_i − x_(i+1)‖ ≤ R_(i+1) − m, and "
+        "m outside its inner sphere. A sampled simulation (Drake's held noise, step h) resolves "
+        "the law near the outer sphere only from about 3 σ√h on (docs/sensing.md).",
+        minimum=0,
+        exclusive=True,
+    ),
     "controller": FieldDoc("", "The exit-time controller u = a ∇log g."),
     "controller.variant": FieldDoc(
         "",

@@ -95,6 +95,10 @@ BAD = [
     ("controller: {rate_hz: .inf}", "controller.rate_hz", "0 (none) or positive"),
     ("controller: {u_max: 10.0}", "controller.u_max", "needs a control rate"),
     ("controller: {rate_hz: 100.0, u_max: -1.0}", "controller.u_max", "0 (none) or positive"),
+    ("planner: {inclusion_margin: 0.0}", "planner.inclusion_margin", "must be positive"),
+    ("planner: {inclusion_margin: -0.1}", "planner.inclusion_margin", "must be positive"),
+    ("planner: {inclusion_margin: .nan}", "planner.inclusion_margin", "finite"),
+    ("planner: {inclusion_margin: far}", "planner.inclusion_margin", "must be a number"),
 ]
 
 
@@ -109,6 +113,18 @@ def test_invalid_scenarios_name_the_field(override, field, words):
         scenario_from_yaml(text)
     assert info.value.field == field, str(info.value)
     assert words in str(info.value)
+
+
+def test_inclusion_margin_defaults_to_one_centimetre_and_reaches_the_planner():
+    s = scenario_from_yaml(BASE)
+    assert s.planner.inclusion_margin == 0.01
+    s = scenario_from_yaml(BASE + "planner: {inclusion_margin: 0.1}\n")
+    assert s.planner.inclusion_margin == 0.1
+    from srhc_drake.domains import RecedingHorizon
+    from srhc_drake.navigation import NavigationFunction, SphereWorld
+
+    nav = NavigationFunction(SphereWorld.from_scenario(s), 3.0, beta_scale=1.0)
+    assert RecedingHorizon(s, nav=nav, nav_evidence={}).inclusion_margin == 0.1
 
 
 def test_control_rate_fields_default_to_continuous_time():
