@@ -79,23 +79,6 @@ def _control(Z, speeds, g, s_, piece, n, u):
         u[i] *= speeds[s_]
 
 
-@kernel(inline=True)
-def _rollout_step(Z, speeds, g, s_, j, P, K, piece, A, c, dt, x, u, xn):
-    """Step j of candidate s_: its control u of piece ⌊j P / K⌋ (recomputed when the piece
-    changes; returns the piece) and xn = x + dt (A x + c + u)."""
-    n = x.shape[0]
-    q = (j * P) // K
-    if q != piece:
-        piece = q
-        _control(Z, speeds, g, s_, piece, n, u)
-    for i in range(n):
-        bi = c[i]
-        for m in range(n):
-            bi += A[i, m] * x[m]
-        xn[i] = x[i] + dt * (bi + u[i])
-    return piece
-
-
 @kernel
 def plan_step(
     p,
@@ -134,7 +117,8 @@ def plan_step(
     > ``point_margin``, ``log φ`` decreases strictly over the first ``n_exec`` points and
     ``log φ(x_K) < log φ(p)``; score ``exp(log φ(x_K) − log φ(p)) + lam Σ‖u‖² / (v² K)
     + lam_x Σ‖x_j − goal‖ / (K ‖p − goal‖)``. The
-    executed part of the best candidate is written into Xbest (n_exec, n), LPbest (n_exec,).
+    executed part of the best candidate (its first ``n_exec`` points and their ``log φ``, kept
+    while the candidates are rolled out) is written into Xbest (n_exec, n), LPbest (n_exec,).
     """
     S, P, n = Z.shape
     g = np.empty(n)
@@ -155,6 +139,8 @@ def plan_step(
     x = np.empty(n)
     xn = np.empty(n)
     u = np.empty(n)
+    Xs = np.empty((n_exec, n))  # the executed part of candidate s_ and its log φ
+    LPs = np.empty(n_exec)
     for s_ in range(S):
         for i in range(n):
             x[i] = p[i]
@@ -164,9 +150,18 @@ def plan_step(
         dist_sum = 0.0
         piece = -1
         lp = logphi_p
+        # the step is written out, not an inline helper: numba's IR inlining increfs and decrefs
+        # every array argument at each call, which doubled this kernel's time (DEVELOPING.md)
         for j in range(K):
-            piece = _rollout_step(Z, speeds, g, s_, j, P, K, piece, A, c, dt, x, u, xn)
-            for i in range(n):
+            q = (j * P) // K
+            if q != piece:
+                piece = q
+                _control(Z, speeds, g, s_, piece, n, u)
+            for i in range(n):  # xn = x + dt (A x + c + u)
+                bi = c[i]
+                for m in range(n):
+                    bi += A[i, m] * x[m]
+                xn[i] = x[i] + dt * (bi + u[i])
                 energy += u[i] * u[i]
             dg = 0.0
             for i in range(n):
@@ -184,6 +179,9 @@ def plan_step(
                         ok = False
                         break
                     prev = lp
+                    for i in range(n):
+                        Xs[j, i] = x[i]
+                    LPs[j] = lp
         if not ok or not lp < logphi_p:
             continue
         J = (
@@ -191,20 +189,13 @@ def plan_step(
             + lam * energy / (speed * speed * K)
             + lam_x * dist_sum / (K * dist_p)
         )
-        if J < best_J:
+        if J < best_J:  # keep its executed part
             best_J = J
             best = s_
-    if best >= 0:  # replay the executed part of the best candidate
-        for i in range(n):
-            x[i] = p[i]
-        piece = -1
-        for j in range(n_exec):
-            piece = _rollout_step(Z, speeds, g, best, j, P, K, piece, A, c, dt, x, u, xn)
-            for i in range(n):
-                x[i] = xn[i]
-                Xbest[j, i] = x[i]
-            lp, _ = nav_point(x, goal, Q, r2, sign, k, logc, empty, False)
-            LPbest[j] = lp
+            for j in range(n_exec):
+                for i in range(n):
+                    Xbest[j, i] = Xs[j, i]
+                LPbest[j] = LPs[j]
     return best
 
 
