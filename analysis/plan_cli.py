@@ -22,7 +22,12 @@ over the whole ε-spheres for (19)), not the planner's own sampled estimate. The
 
 With ``sensing.radius > 0`` (docs/sensing.md) it prints the plan of the sensing receding horizon
 instead (the domains every run of the exact law goes through, certified against every obstacle,
-known or not) and the full-knowledge plan's size beside it.
+known or not) and the full-knowledge plan's size beside it. With sensing and a rate (``--rate``
+or ``controller.rate_hz``, with ``--u-max`` or ``controller.u_max``) it prints the sampled-data
+design with sensing (buffers and shell; domains of the sensing receding horizon in the known world
+padded by δ + w, inside the sensed balls), its certificate with (19s) and the buffers of every
+recovery ball, and the full-knowledge sampled design beside it; the design's horizon is then the
+scenario's ``simulation.t_max`` (the time limit ``srhc sensing`` and ``srhc run`` use).
 """
 
 from __future__ import annotations
@@ -72,7 +77,8 @@ def print_design(design) -> None:
     print(
         "this is not P(collision): P(collision) ≤ that bound + P(a sample uncovered), and the "
         "unconditional ledger bound E[Σ sample_risk] — both measured by "
-        "'srhc montecarlo SCENARIO --rate HZ' (docs/sampled_data.md §5)"
+        + ("'srhc sensing SCENARIO'" if d.sensing else "'srhc montecarlo SCENARIO --rate HZ'")
+        + " (docs/sampled_data.md §5)"
     )
 
 
@@ -120,7 +126,19 @@ def _run_sensing(args, scenario) -> int:
     from srhc_drake.sensing import plan_with_sensing
 
     sc = scenario if args.seed is None else dataclasses.replace(scenario, seed=args.seed)
-    sp = plan_with_sensing(sc)
+    from analysis.montecarlo_cli import rate_settings
+
+    rate, u_max = rate_settings(args, sc)
+    design = None
+    if rate is not None:  # the sampled-data design with sensing (docs/sensing.md)
+        from srhc_drake.sampled_design import design_for_rate
+
+        design = design_for_rate(sc, rate, u_max, risk=args.risk)
+        sp = design.plan
+        print_design(design)
+        print()
+    else:
+        sp = plan_with_sensing(sc)
     doc = sp.to_json_dict()
     print(
         f"scenario {scenario.name}: sensing radius {sp.radius:g}; {len(sp.domains)} domains, "
@@ -133,16 +151,36 @@ def _run_sensing(args, scenario) -> int:
         print(f"replan median {np.median(sp.replan_seconds) * 1e3:.3f} ms")
     from analysis.sensing_study import certify_sensing_plan
 
-    cert = certify_sensing_plan(sc, sp)
+    cert = certify_sensing_plan(sc, sp, sampled=design is not None)
     doc["conditions"] = cert
     conds = {c: v for c, v in cert.items() if c != "all_hold"}
-    print("certificate (proven bounds; (14) against every obstacle; (19) per plan):")
+    print(
+        "certificate (proven bounds; (14) against every obstacle; (19)"
+        + (", (19s)" if design is not None else "")
+        + " per plan"
+        + ("; buffers: every recovery ball keeps δ, δ_W" if design is not None else "")
+        + "):"
+    )
     for c, v in conds.items():
         print(f"  {c:<9} {'holds' if v['holds'] else 'FAILS'}  smallest margin {v['margin']:.4g}")
+    full_sc = dataclasses.replace(sc, sensing=SensingSettings(radius=0.0))
     try:
-        full = plan_scenario(dataclasses.replace(sc, sensing=SensingSettings(radius=0.0)))
+        if design is not None:
+            from srhc_drake.sampled_design import design_for_rate
+
+            fd = design_for_rate(full_sc, rate, u_max, risk=args.risk)
+            full = fd.plan
+            doc["sampled_design"] = {k: v for k, v in design.to_dict().items() if k != "domains"}
+            doc["full_knowledge_sampled_design"] = fd.to_dict() | {
+                "certified": fd.certificate(full_sc).holds
+            }
+        else:
+            full = plan_scenario(full_sc)
         doc["full_knowledge"] = {"domains": len(full.domains), "k": full.k}
-        print(f"with full knowledge: {len(full.domains)} domains, k = {full.k:g}")
+        print(
+            f"with full knowledge{' (sampled-data design)' if design is not None else ''}: "
+            f"{len(full.domains)} domains, k = {full.k:g}"
+        )
     except PlanningError as exc:
         doc["full_knowledge"] = {"no_plan": str(exc)}
         print(f"with full knowledge: no plan ({exc})")
@@ -163,10 +201,6 @@ def run(args) -> int:
         integer("--seed", args.seed, minimum=0)
     scenario = load_scenario(args.scenario)
     if scenario.sensing.radius > 0:
-        if getattr(args, "rate", None):
-            from srhc_drake.sensing import refuse_sensing
-
-            refuse_sensing(scenario, "srhc plan --rate (the sampled-data design)")
         return _run_sensing(args, scenario)
     from analysis.montecarlo_cli import rate_settings
 

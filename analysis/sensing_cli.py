@@ -6,6 +6,13 @@ them beside the full-knowledge plan of the same scene (same seed), and ``--drake
 Drake diagram that replans live. ``--json PATH`` writes the whole result. Exit status 0 when the
 sensing plan is certified and no batch or Drake run collides or leaves through an outer sphere,
 1 otherwise, 2 on bad input.
+
+A scene with ``controller.rate_hz`` (and ``controller.u_max``) runs the study at that rate
+instead (:func:`analysis.sensing_rate.sampled_sensing_study`: the sampled-data design with
+sensing, the batch engine's sampled mode beside the full-knowledge sampled design, the Drake
+sampled-data diagram replanning at switch samples, the risk statement of docs/sampled_data.md).
+There an outer sphere crossed is a recovery, not a failure: exit status 0 when the plan is
+certified (with (19s) and the buffers) and no batch or Drake run collides.
 """
 
 from __future__ import annotations
@@ -45,8 +52,15 @@ def run(args) -> int:
     sc = load_scenario(args.scenario)
     if not sc.sensing.radius > 0:
         raise InputError("sensing.radius", "the scenario has no sensing (radius 0: all known)")
-    out = sensing_study(sc, runs=args.runs, drake_runs=args.drake_runs, seed=args.seed)
-    print(format_study(out))
+    sampled = sc.controller.rate_hz > 0
+    if sampled:
+        from analysis.sensing_rate import format_sampled_study, sampled_sensing_study
+
+        out = sampled_sensing_study(sc, runs=args.runs, drake_runs=args.drake_runs, seed=args.seed)
+        print(format_sampled_study(out))
+    else:
+        out = sensing_study(sc, runs=args.runs, drake_runs=args.drake_runs, seed=args.seed)
+        print(format_study(out))
     if args.json:
         from srhc_drake.outputs import write_text
 
@@ -54,6 +68,10 @@ def run(args) -> int:
     ok = out["sensing_plan"]["certified"] and out["sensing_batch"] is not None
     for key in ("sensing_batch", "drake"):
         b = out[key]
-        if b is not None:
-            ok &= b["collisions"]["count"] == 0 and b["outer_exits"]["count"] == 0
+        if b is None:
+            continue
+        coll = b["collisions"]
+        ok &= (coll["count"] if isinstance(coll, dict) else coll) == 0
+        if not sampled:
+            ok &= b["outer_exits"]["count"] == 0
     return 0 if ok else 1

@@ -278,6 +278,21 @@ def _line(name: str, b: dict | None) -> str:
     )
 
 
+def agreement_line(ag: dict | None) -> str | None:
+    """The line of :func:`drake_vs_batch` (KS p and z of the arrival time and the energy), or
+    None when there was nothing to compare."""
+    if ag is None or ag["agrees"] is None:
+        return None
+    return (
+        "Drake vs batch: "
+        + "; ".join(
+            f"{k} KS p {ag[k]['ks_pvalue']:.3g}, z {ag[k]['z']:.2f}"
+            for k in ("arrival_time", "energy")
+        )
+        + f" — {'agree' if ag['agrees'] else 'DISAGREE'}"
+    )
+
+
 def format_study(out: dict) -> str:
     """A short text report of :func:`sensing_study`."""
     sp = out["sensing_plan"]
@@ -308,16 +323,8 @@ def format_study(out: dict) -> str:
             lines.append(
                 f"{name + ', energy − Σ −log g(entry)':<24} {m['mean']:.3g} ± {m['se']:.2g}"
             )
-    ag = out.get("drake_vs_batch")
-    if ag is not None and ag["agrees"] is not None:
-        lines.append(
-            "Drake vs batch: "
-            + "; ".join(
-                f"{k} KS p {ag[k]['ks_pvalue']:.3g}, z {ag[k]['z']:.2f}"
-                for k in ("arrival_time", "energy")
-            )
-            + f" — {'agree' if ag['agrees'] else 'DISAGREE'}"
-        )
+    if (line := agreement_line(out.get("drake_vs_batch"))) is not None:
+        lines.append(line)
     dm = out.get("discrete_monitoring_model")
     if dm is not None and "arrival_time_drake_vs_model" in dm:
         c = dm["arrival_time_drake_vs_model"]
@@ -329,30 +336,42 @@ def format_study(out: dict) -> str:
     return "\n".join(lines)
 
 
-def check_sensing_run(ms, scenario, navs) -> dict:
+def check_sensing_run(ms, scenario, navs, *, sampled: bool = False, generation=None) -> dict:
     """Per-run verdicts of a run with sensing (:func:`analysis.runs.check_run` per generation).
 
-    The Markov string is cut where the domain indices restart (a new generation, docs/sensing.md);
-    each piece is checked with its generation's ``V`` (``navs[j]``), since (19) holds within a
-    generation and not across. ``reached_goal`` is the last piece's, ``collision_free`` the whole
-    run's; every other check must hold in every piece. Returns ``to_dict()``-like verdicts plus
-    ``per_generation``.
+    The Markov string is cut where a new generation starts (docs/sensing.md): where the domain
+    indices restart (the live planner's indices, per generation), or, with ``generation`` (the
+    generation of each domain index: ``SensingPlan.generation``, for a batch run whose indices
+    run over the replayed sequence), where that changes. Each piece is checked with its
+    generation's ``V`` (``navs[j]``), since (19) holds within a generation and not across.
+    ``reached_goal`` is the last piece's, ``collision_free`` the whole run's; every other check
+    must hold in every piece. ``sampled``: a run of the sampled-data controller (switch states in
+    the closed ε-balls, (19s); ``check_run(sampled=True)``). Returns ``to_dict()``-like verdicts
+    plus ``per_generation``.
     """
     import copy
 
     from analysis.runs import CHECKS, check_run
     from srhc_drake.markov import INNER
 
-    pieces, cur, last = [], [], None
+    pieces, cur, last, gens = [], [], None, []
     for s in ms.segments:
-        if cur and s.domain <= last:
+        if generation is not None:
+            g = int(generation[s.domain])
+            new = bool(cur) and g != gens[-1]
+        else:
+            g = None
+            new = bool(cur) and s.domain <= last
+        if new:
             pieces.append(cur)
             cur = []
+        if not cur:
+            gens.append(g if g is not None else len(gens))
         cur.append(s)
         last = s.domain
     if cur:
         pieces.append(cur)
-    whole = check_run(ms, scenario=scenario, V=None)
+    whole = check_run(ms, scenario=scenario, V=None, sampled=sampled)
     per = []
     for j, seg in enumerate(pieces):
         piece = copy.copy(ms)
@@ -360,8 +379,9 @@ def check_sensing_run(ms, scenario, navs) -> dict:
         final = j == len(pieces) - 1
         if not final:  # the piece ended at a switch into the next generation
             piece.termination = INNER
-        nav = navs[j] if j < len(navs) else None
-        per.append(check_run(piece, scenario=scenario, V=nav))
+        gj = gens[j]
+        nav = navs[gj] if gj < len(navs) else None
+        per.append(check_run(piece, scenario=scenario, V=nav, sampled=sampled))
     checks = {}
     for c in CHECKS:
         if c == "reached_goal":
@@ -381,7 +401,7 @@ def check_sensing_run(ms, scenario, navs) -> dict:
     }
 
 
-def certify_sensing_plan(scenario, sp) -> dict:
+def certify_sensing_plan(scenario, sp, *, sampled: bool = False) -> dict:
     """The certificate of a :class:`srhc_drake.sensing.SensingPlan` with the proven bounds of
     :func:`analysis.conditions.analyze_domains` (exact ball geometry for (5), (14)–(16); a proven
     bound over the whole ε-spheres for (19)).
@@ -391,34 +411,41 @@ def certify_sensing_plan(scenario, sp) -> dict:
     together with the domain before it (so that its first domain is paired with the reached
     ε-ball it starts from), and that leading domain's margins are dropped. Returns
     ``{cond: {"holds", "margin", "proven"}}`` plus ``sensed`` (containment, from
-    :meth:`SensingPlan.margins`) and ``all_hold``.
+    :meth:`SensingPlan.margins`) and ``all_hold``. ``sampled``: also (19s) per generation (a
+    plan executed at a control rate); a plan with pads (a sampled-data design) adds ``buffers``
+    (:meth:`SensingPlan.buffer_margins`: every recovery ball keeps δ from every obstacle, known or
+    not, and δ_W from ∂W).
     """
     from analysis.conditions import analyze_domains
 
     N = len(sp.domains)
     W = sp.waypoints
     margins: dict[str, np.ndarray] = {}
-    proven = np.ones(N, bool)
+    proven: dict[str, np.ndarray] = {}
     for g in range(len(sp.generations)):
         sel = np.nonzero(sp.generation == g)[0]
         lead = 1 if sel[0] > 0 else 0
         first = sel[0] - lead
         doms = [sp.domains[i] for i in range(first, sel[-1] + 1)]
-        rep = analyze_domains(scenario, doms, V=sp.generations[g].nav, start=W[first])
+        rep = analyze_domains(
+            scenario, doms, V=sp.generations[g].nav, start=W[first], sampled=sampled
+        )
         for c, res in rep.conditions.items():
             m = np.asarray(res.margins, float)[lead:]
             margins.setdefault(c, np.full(N, np.nan))[sel] = m
             if res.proven is not None:
-                proven[sel] &= np.asarray(res.proven, bool)[lead:]
+                proven.setdefault(c, np.ones(N, bool))[sel] &= np.asarray(res.proven, bool)[lead:]
     strict = {"(5)", "(16)"}
     out = {}
     for c, m in margins.items():
         mn = float(np.nanmin(m))
         holds = bool(np.all(m > 0)) if c in strict else bool(np.all(m >= 0))
-        if c == "(19)":
-            holds &= bool(proven.all())
+        if c in proven:
+            holds &= bool(proven[c].all())
         out[c] = {"holds": holds, "margin": mn}
-    sensed = sp.margins()["sensed"]
-    out["sensed"] = {"holds": bool(np.all(sensed >= 0)), "margin": float(sensed.min())}
+    pm = sp.margins()
+    for key in ("sensed", "buffers"):
+        if key in pm:
+            out[key] = {"holds": bool(np.all(pm[key] >= 0)), "margin": float(pm[key].min())}
     out["all_hold"] = all(v["holds"] for v in out.values())
     return out

@@ -249,9 +249,17 @@ def run(args) -> int:
     if u_max is not None and rate is None:
         raise InputError("--u-max", "an input bound needs a control rate (--rate)")
     if rate is not None:
-        from srhc_drake.sensing import refuse_sensing
-
-        refuse_sensing(scenario, "a run at a control rate (the sampled-data design)")
+        if scenario.sensing.radius > 0:  # the sampled-data design with sensing (docs/sensing.md)
+            if u_max is None:
+                raise InputError(
+                    "--u-max",
+                    "sensing at a control rate runs the sampled-data design, which needs an "
+                    "input bound (the continuous law sampled as it is is not offered with sensing)",
+                )
+            if args.robot != "point":
+                raise InputError(
+                    "--robot", "sensing at a control rate is offered for the point robot only"
+                )
         if scenario.controller.time_penalty > 0:
             raise InputError(
                 "--time-penalty",
@@ -311,11 +319,23 @@ def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
     # the check is the design's, for which its certificate proves (19s) (docs/sampled_data.md §3)
     from srhc_drake.certificate import plan_value_function
 
-    if design is not None:
-        V = design.value_function(scenario)
+    rh = getattr(nav.controller.source, "rh", None)
+    if design is not None and design.sensing:  # verdicts per generation (docs/sensing.md)
+        report = build_report(result, scenario, None, None, sampled=True)
+        check = getattr(args, "sensing_verdicts", None)
+        _sensing_report(
+            report,
+            result,
+            scenario,
+            rh,
+            None if check is None else lambda ms, sc, navs: check(ms, sc, navs, sampled=True),
+        )
     else:
-        V = plan_value_function(scenario, plan) if plan is not None else None
-    report = build_report(result, scenario, V, getattr(args, "verdicts", None), sampled=True)
+        if design is not None:
+            V = design.value_function(scenario)
+        else:
+            V = plan_value_function(scenario, plan) if plan is not None else None
+        report = build_report(result, scenario, V, getattr(args, "verdicts", None), sampled=True)
     report["build_seconds"] = build_seconds
     report.update(robot.report(result))
     report.update(
@@ -330,8 +350,14 @@ def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
         report["risk_bound"] = float(design.risk_bound)
         report["risk_bound_meaning"] = (
             "P(collision and every sample covered); P(collision) ≤ risk_bound + P(uncovered) and "
-            "≤ E[ledger]: measured by 'srhc montecarlo SCENARIO --rate HZ'"
+            "≤ E[ledger]: measured by "
+            + (
+                "'srhc sensing SCENARIO'"
+                if design.sensing
+                else "'srhc montecarlo SCENARIO --rate HZ'"
+            )
         )
+        report["risk_study"] = "srhc sensing" if design.sensing else "srhc montecarlo --rate"
         report["design"] = {k: v for k, v in design.to_dict().items() if k != "domains"}
     return _write_outputs(args, out, report, scenario, result, plan, nav, meshcat)
 
@@ -434,7 +460,7 @@ def _summary(r: dict) -> str:
             f"  samples        {r['samples']}   lost {r['lost']}   largest ‖u‖ {r['max_u']:.4g}"
             + (
                 f"   P(collision, every sample covered) ≤ {r['risk_bound']:.3g} (proven; "
-                "P(collision) itself: srhc montecarlo --rate)"
+                f"P(collision) itself: {r.get('risk_study', 'srhc montecarlo --rate')})"
                 if "risk_bound" in r
                 else ""
             ),

@@ -134,8 +134,9 @@ def build_sampled_diagram(
         if abs(float(u_max) - design.u_max) > 1e-12 * design.u_max:
             raise InputError("u_max", f"{u_max} differs from the design's {design.u_max}")
         plan = design.plan
-        source = make_plan_source(scenario, plan)
+        source = make_plan_source(scenario, _design_horizon(scenario, design))
         variant = "bounded"
+        capacity = max(capacity, 2 * len(design.plan.domains) + 8)
     else:
         variant = scenario.check_controller(controller)
         if plan is None:
@@ -195,6 +196,19 @@ def build_sampled_diagram(
         plan,
         pose_logger=q_log,
     )
+
+
+def _design_horizon(scenario, design):
+    """What the controller's horizon source runs over: the design's plan, or, for a design with
+    sensing, the sensing receding horizon with the design's pads (δ + w, δ_W + w), which senses
+    and replans live at every switch sample (docs/sensing.md, "At a control rate"; it makes the
+    design's replayed domains, which the controller's law rows are looked up by)."""
+    if not design.sensing:
+        return design.plan
+    from srhc_drake.sensing import SensingRecedingHorizon
+
+    sp = design.plan
+    return SensingRecedingHorizon(scenario, radius=sp.radius, pad=(sp.pad, sp.pad_workspace))
 
 
 def _scenario_setting(scenario, name: str, value):
@@ -276,7 +290,7 @@ def simulate_sampled(
             waypoints.append(s.center.copy())
     return SampledSimulationResult(
         **run_fields(nav, context, seed, t, X, U, ms, wall),
-        replans=0,
+        replans=int(getattr(getattr(nav.controller.source, "rh", None), "replans", 0)),
         recoveries=counters["recoveries"],
         waypoints=waypoints,
         rate_hz=nav.rate_hz,

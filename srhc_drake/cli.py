@@ -99,12 +99,13 @@ def _run_verdicts(
     ).to_dict()
 
 
-def _sensing_verdicts(markov_string, scenario, navs) -> dict:
+def _sensing_verdicts(markov_string, scenario, navs, sampled: bool = False) -> dict:
     """The verdicts of a run with sensing, per generation of the plan
-    (``analysis.sensing_study.check_sensing_run``), for ``srhc run``."""
+    (``analysis.sensing_study.check_sensing_run``), for ``srhc run``; ``sampled``: a run of the
+    sampled-data controller."""
     from analysis.sensing_study import check_sensing_run
 
-    return check_sensing_run(markov_string, scenario, navs)
+    return check_sensing_run(markov_string, scenario, navs, sampled=sampled)
 
 
 #: functions of a higher layer handed to a sub-command as argument defaults: name -> {dest: fn}

@@ -396,6 +396,20 @@ class SampledDesign:
         """v = ‖b‖ + u_max, the largest drift of the held dynamics."""
         return self.drift_speed + self.u_max
 
+    @property
+    def sensing(self) -> bool:
+        """True when the plan is a sensing plan (:class:`srhc_drake.sensing.SensingPlan`: unknown
+        obstacles, one ``V`` per generation; docs/sensing.md, "At a control rate")."""
+        return hasattr(self.plan, "generations")
+
+    def _single_v(self, what: str) -> None:
+        if self.sensing:
+            raise InputError(
+                "sensing.radius",
+                f"{what}: a design with sensing has one V per generation; use "
+                "analysis.sensing_study.certify_sensing_plan(..., sampled=True)",
+            )
+
     def world(self, scenario):
         """The world the design plans in: ``scenario`` with every obstacle inflated by
         buffer + shell and the workspace shrunk by buffer_workspace + shell."""
@@ -408,6 +422,7 @@ class SampledDesign:
         per-run check ``v_decrease`` of a run of this design must use it."""
         from srhc_drake.certificate import plan_value_function
 
+        self._single_v("value_function")
         return plan_value_function(self.world(scenario), self.plan)
 
     def certificate(self, scenario):
@@ -418,6 +433,7 @@ class SampledDesign:
         (docs/sampled_data.md §3). A ``PlanReport``."""
         from srhc_drake.certificate import certify_plan
 
+        self._single_v("certificate")
         return certify_plan(scenario, self.plan, V=self.value_function(scenario), sampled=True)
 
     def to_dict(self) -> dict:
@@ -441,6 +457,7 @@ class SampledDesign:
             "visit_escape": [visit_escape_bound(lam, self.shell) for lam in self.shell_rate],
             "risk_target": self.risk_target,
             "feasible": self.feasible,
+            "sensing": self.sensing,
             "domains": [d.to_dict() for d in self.plan.domains],
         }
 
@@ -466,9 +483,12 @@ def design_for_rate(
     buffers (their distance to the obstacles, less the clearance margin and the shell), the shell
     first shrinks down to vΔ + s√(nΔ), then the buffers are cut to what fits (``feasible`` is then
     False and the bound is the one of the smaller buffers). The plan is
-    :func:`srhc_drake.plan_selection.plan_scenario` in the world with obstacles inflated by δ + w and the workspace shrunk by δ_W + w (or ``plan`` when
-    given: its domains are checked against the buffers). M_i from
-    :func:`penalty_for_input_bound`.
+    :func:`srhc_drake.plan_selection.plan_scenario` in the world with obstacles inflated by δ + w
+    and the workspace shrunk by δ_W + w (or ``plan`` when given: its domains are checked against
+    the buffers). With sensing (``scenario.sensing.radius > 0``) it is the sensing receding
+    horizon replayed with those pads, every ``B(x_i, R_i + w + δ)`` inside a sensed ball
+    (:func:`_sensing_plan`, docs/sensing.md Proposition 2); J counts every obstacle of the
+    world, known or not. M_i from :func:`penalty_for_input_bound`.
     """
     from srhc_drake.plan_selection import plan_scenario
 
@@ -526,8 +546,19 @@ def design_for_rate(
             )
         delta = min(delta, room_obs) if J else 0.0
         delta_w = min(delta_w, room_ws)
-    if plan is None:
-        plan = plan_scenario(scenario.inflated(delta + w, delta_w + w), seed=seed)
+    if plan is None and float(scenario.sensing.radius) > 0:
+        plan = _sensing_plan(scenario, delta + w, delta_w + w)
+    elif plan is None:
+        try:
+            world = scenario.inflated(delta + w, delta_w + w)
+        except InputError as exc:  # e.g. a grown obstacle no longer inside the shrunk workspace
+            raise PlanningError(
+                f"at {rate_hz:g} Hz with ‖u‖ ≤ {u_max:g} the design's world (obstacles grown by "
+                f"δ + w = {delta + w:.3g}, workspace shrunk by δ_W + w = {delta_w + w:.3g}) is "
+                f"not a valid scene: {exc}",
+                condition="(14)",
+            ) from None
+        plan = plan_scenario(world, seed=seed)
     else:
         _check_plan_buffers(scenario, plan, delta + w, delta_w + w)
     step = (
@@ -584,6 +615,30 @@ def design_for_rate(
         law_params=np.ascontiguousarray(np.array(rows, float)),
         shell_default=w_asked,
     )
+
+
+def _sensing_plan(scenario, pad_obs: float, pad_ws: float):
+    """The domains of a design with sensing (docs/sensing.md, "At a control rate"): the sensing
+    receding horizon replayed (:func:`srhc_drake.sensing.plan_with_sensing`) in the known world
+    with the obstacles inflated by ``pad_obs`` = δ + w and the workspace shrunk by ``pad_ws`` =
+    δ_W + w, every ``B(x_i, R_i + pad_obs)`` inside a sensed ball. The recovery ball
+    ``B̄(x_i, R_i + w)`` then keeps δ from every obstacle, known or not, and δ_W from ∂W. A
+    :class:`~srhc_drake.sensing.SensingPlan`; PlanningError if it does not reach the goal."""
+    from srhc_drake.sensing import plan_with_sensing
+
+    what = (
+        f"the sampled-data design with sensing (obstacles padded by δ + w = {pad_obs:.3g}, "
+        f"workspace by δ_W + w = {pad_ws:.3g})"
+    )
+    try:
+        sp = plan_with_sensing(scenario, pad=(pad_obs, pad_ws))
+    except PlanningError as exc:
+        raise PlanningError(
+            f"{what}: {exc}", waypoint=exc.waypoint, condition=exc.condition
+        ) from None
+    if not sp.reached_goal:
+        raise PlanningError(f"{what}: {sp.stop}", condition="sensing")
+    return sp
 
 
 def _gaps(scenario, x) -> tuple[float, float]:

@@ -433,11 +433,11 @@ class Scenario:
             )
         if 0 < rho <= self.goal_tolerance:
             raise InputError("sensing.radius", "must exceed goal_tolerance (or be 0: all known)")
-        if rho > 0 and self.controller.rate_hz > 0:
+        if rho > 0 and self.controller.rate_hz > 0 and not self.controller.u_max > 0:
             raise InputError(
-                "sensing.radius",
-                "sensing with a control rate (controller.rate_hz) is not supported: the "
-                "sampled-data design plans with every obstacle known",
+                "controller.u_max",
+                "sensing at a control rate runs the sampled-data design, which needs an input "
+                "bound (the continuous law sampled as it is is not offered with sensing)",
             )
         sim = self.simulation
         for name in ("t_max", "accuracy", "noise_period", "dt_max"):

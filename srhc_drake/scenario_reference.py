@@ -221,7 +221,7 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         "m/s",
         "Input bound ‖u‖ ≤ u_max of the sampled-data controller; 0 means no bound.",
         minimum=0,
-        bounds="a positive bound needs `rate_hz` > 0",
+        bounds="a positive bound needs `rate_hz` > 0; sensing at a rate needs one",
     ),
     "controller.time_penalty": FieldDoc(
         "1/s",
@@ -235,8 +235,9 @@ FIELD_DOCS: dict[str, FieldDoc] = {
     "sensing.radius": FieldDoc(
         "m",
         "Sensing radius ρ: 0 means every obstacle is known from the start; ρ > 0 means an "
-        "obstacle becomes known once part of it lies within ρ of the robot at a switch, and "
-        "every domain is kept inside a sensed ball.",
+        "obstacle becomes known once part of it lies within ρ of the robot at a switch (at a "
+        "control rate: at a switch sample), and every domain (at a rate: every recovery ball "
+        "with its buffer) is kept inside a sensed ball.",
         minimum=0,
         bounds="0, or greater than `goal_tolerance`",
     ),

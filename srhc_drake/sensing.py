@@ -44,6 +44,20 @@ and (19) with its own ``V``, and the switch between generations satisfies (15)�
 not: ``V`` changes at a generation change, so the decrease (19) does not chain across
 generations and a world can make the planner replan forever (livelock) or find no plan
 (``PlanningError``); :func:`plan_with_sensing` stops after ``max_switches`` and says so.
+
+At a control rate (``pad``)
+---------------------------
+The sampled-data design (:func:`srhc_drake.sampled_design.design_for_rate`) needs every recovery
+ball ``B̄(x_i, R_i + w)`` to keep its buffer δ from every obstacle and δ_W from ∂W. With
+``pad = (δ + w, δ_W + w)`` the planner plans in the known world with every obstacle grown by
+``δ + w`` and the workspace shrunk by ``δ_W + w``, and the rule becomes
+
+    R_i ≤ min( c_K^pad(x_i), max_S (r_S − ‖x_i − p_S‖) − (δ + w) ) − clearance_margin,
+
+so that ``B(x_i, R_i + w + δ)`` lies in one sensed ball (docs/sensing.md, Proposition 2). The
+switch sample lies anywhere in the closed ε-ball; the sensed ball ``B(x_i, ρ − ε_i)`` is inside
+what every point of that ball senses, so the sequence of domains is again the same for every run
+(a recovery keeps its domain: the design's rule).
 """
 
 from __future__ import annotations
@@ -69,6 +83,7 @@ __all__ = [
     "SensingRecedingHorizon",
     "SensingPlan",
     "plan_with_sensing",
+    "padded_world",
     "refuse_sensing",
 ]
 
@@ -80,8 +95,24 @@ def refuse_sensing(scenario, what: str) -> None:
         raise InputError(
             "sensing.radius",
             f"{what} plans with every obstacle known; for a scene with sensing use "
-            "`srhc sensing` (studies), `srhc run` or `srhc plan` (continuous time)",
+            "`srhc sensing` (studies), `srhc run` or `srhc plan` (in continuous time, or at a "
+            "control rate with an input bound)",
         )
+
+
+def padded_world(world: SphereWorld, obstacle_pad: float, workspace_pad: float) -> SphereWorld:
+    """``world`` with every obstacle radius grown by ``obstacle_pad`` and the workspace radius
+    shrunk by ``workspace_pad`` (same obstacles in the same order, not validated: grown balls
+    may overlap or leave the workspace): the planning world of a sampled-data design with
+    sensing (module docstring, "At a control rate")."""
+    return SphereWorld(
+        goal=world.goal,
+        workspace_center=world.workspace_center,
+        workspace_radius=world.workspace_radius - float(workspace_pad),
+        obstacle_centers=world.obstacle_centers,
+        obstacle_radii=world.obstacle_radii + float(obstacle_pad),
+        reference=world.reference,
+    )
 
 
 class Sensing:
@@ -90,10 +121,13 @@ class Sensing:
     ``truth``: the whole :class:`SphereWorld` (every obstacle); ``radius``: ρ.
     """
 
-    def __init__(self, truth: SphereWorld, radius: float):
+    def __init__(self, truth: SphereWorld, radius: float, plan_world: SphereWorld | None = None):
         if not (np.isfinite(radius) and radius > 0):
             raise InputError("sensing.radius", f"must be positive, got {radius}")
         self.truth = truth
+        #: the world the planner plans in (the same obstacles, in the same order, possibly
+        #: inflated and with a shrunk workspace: the sampled-data design's buffers)
+        self.plan_world = truth if plan_world is None else plan_world
         self.radius = float(radius)
         self.reset()
 
@@ -132,8 +166,9 @@ class Sensing:
         return np.max(self.radii[None, :] - d, axis=1).reshape(shape)
 
     def known_world(self, reference=None) -> SphereWorld:
-        """The sphere world of the known obstacles (same goal and workspace)."""
-        w = self.truth
+        """The sphere world of the known obstacles (same goal and workspace) as the planner sees
+        it (``plan_world``: the obstacles known in the real world, with the planning radii)."""
+        w = self.plan_world
         return SphereWorld(
             goal=w.goal,
             workspace_center=w.workspace_center,
@@ -175,10 +210,25 @@ class SensingRecedingHorizon(RecedingHorizon):
     #: at the next switches, when more is sensed): keeps the wait at a switch short
     fresh_ahead = 1
 
-    def __init__(self, scenario, *, radius: float | None = None, **options):
+    def __init__(
+        self,
+        scenario,
+        *,
+        radius: float | None = None,
+        pad: tuple[float, float] = (0.0, 0.0),
+        **options,
+    ):
         rho = float(scenario.sensing.radius if radius is None else radius)
         truth = SphereWorld.from_scenario(scenario)
-        self.sensing = Sensing(truth, rho)
+        po, pw = (float(p) for p in pad)
+        if not all(np.isfinite(p) and p >= 0 for p in (po, pw)):
+            raise InputError("pad", f"must be two finite non-negative numbers, got {pad}")
+        if pw >= truth.workspace_radius:
+            raise InputError("pad", f"the workspace pad {pw:g} leaves no workspace")
+        #: (obstacle pad, workspace pad): the sampled-data design's buffer + shell (module doc)
+        self.pad = (po, pw)
+        plan_world = padded_world(truth, po, pw) if po or pw else None
+        self.sensing = Sensing(truth, rho, plan_world)
         placeholder = NavigationFunction(self.sensing.known_world(), 1.0, beta_scale=1.0)
         super().__init__(scenario, nav=placeholder, nav_evidence={}, **options)
         self.partial_windows = True
@@ -197,8 +247,11 @@ class SensingRecedingHorizon(RecedingHorizon):
         return self.sensing.version
 
     def domain_clearance(self, X) -> np.ndarray:
-        """``min(c_K(x), reach(x))``: the sensed domain rule (module docstring)."""
-        return np.minimum(self.nav.world.clearance(X), self.sensing.reach(X))
+        """``min(c_K(x), reach(x) − pad)``: the sensed domain rule (module docstring); ``c_K`` in
+        the known world with the planning radii, ``pad`` the obstacle pad (0 in continuous time;
+        the buffer + shell of a sampled-data design, so that the recovery ball and its buffer lie
+        in a sensed ball too)."""
+        return np.minimum(self.nav.world.clearance(X), self.sensing.reach(X) - self.pad[0])
 
     # -- planning -----------------------------------------------------------------------------
     def _exponents(self, world: SphereWorld, start):
@@ -347,6 +400,14 @@ class SensingPlan:
     sensed_radii: np.ndarray
     reached_goal: bool
     stop: str = ""
+    #: the obstacle pad of the sensed rule and the workspace pad of the planning world (a
+    #: sampled-data design's δ + w and δ_W + w; 0 in continuous time)
+    pad: float = 0.0
+    pad_workspace: float = 0.0
+
+    @property
+    def n(self) -> int:
+        return int(self.start.size)
 
     @property
     def waypoints(self) -> np.ndarray:
@@ -355,8 +416,8 @@ class SensingPlan:
     def margins(self, m: int | None = None) -> dict:
         """Per-domain margins: (5), (15), (16) and the segments for consecutive domains; (14)
         against **every** obstacle (known or not); (19) with the ``V`` of the generation that
-        placed the domain; ``sensed`` the containment ``reach − R`` in the balls sensed before
-        the domain was used (≥ 0 by the sensed domain rule)."""
+        placed the domain; ``sensed`` the containment ``reach − R − pad`` in the balls sensed
+        before the domain was used (≥ 0 by the sensed domain rule)."""
         if m is None:
             m = 4 * default_sphere_samples(self.truth.n)
         W = self.waypoints
@@ -381,9 +442,9 @@ class SensingPlan:
         for i in range(N):
             b = min(i + 1, self.sensed_radii.size)  # balls S_0 .. S_i sensed before D_{i+1}
             d = np.linalg.norm(C[i] - self.sensed_centers[:b], axis=1)
-            sensed[i] = np.max(self.sensed_radii[:b] - d) - R[i]
+            sensed[i] = np.max(self.sensed_radii[:b] - d) - R[i] - self.pad
         seg = self.truth.segment_clearance(W[:N], C)
-        return {
+        out = {
             "(5)": np.minimum(m14, m15),
             "(14)": m14,
             "(15)": m15,
@@ -392,6 +453,25 @@ class SensingPlan:
             "segments": seg,
             "sensed": sensed,
         }
+        if self.pad or self.pad_workspace:  # a sampled-data design: the pads (docs/sensing.md)
+            out["buffers"] = self.buffer_margins()
+        return out
+
+    def buffer_margins(self) -> np.ndarray:
+        """Per domain, ``min(gap_O(x_i) − R_i − pad, gap_W(x_i) − R_i − pad_workspace)`` with
+        ``gap_O`` the distance from the centre to the nearest obstacle of the **whole** world
+        (known or not) and ``gap_W`` to ∂W: ≥ 0 when every recovery ball ``B̄(x_i, R_i + w)``
+        keeps δ from every obstacle and δ_W from ∂W (Proposition 2 of docs/sensing.md)."""
+        C = np.array([d.center for d in self.domains]).reshape(len(self.domains), -1)
+        R = np.array([d.R for d in self.domains])
+        w = self.truth
+        gw = w.workspace_radius - np.linalg.norm(C - w.workspace_center, axis=1)
+        m = gw - R - self.pad_workspace
+        if w.obstacle_radii.size:
+            go = np.linalg.norm(C[:, None, :] - w.obstacle_centers[None], axis=2)
+            go = np.min(go - w.obstacle_radii[None, :], axis=1)
+            m = np.minimum(m, go - R - self.pad)
+        return m
 
     def conditions(self, m: int | None = None) -> dict:
         """``{cond: {"holds", "margin"}}`` (see :meth:`margins`)."""
@@ -401,6 +481,7 @@ class SensingPlan:
         return {
             "scenario": self.scenario_name,
             "sensing_radius": self.radius,
+            "pad": [self.pad, self.pad_workspace],
             "start": self.start.tolist(),
             "goal": self.goal.tolist(),
             "domains": [d.to_dict() for d in self.domains],
@@ -438,6 +519,11 @@ def plan_with_sensing(
     scenario, *, radius: float | None = None, max_switches: int | None = None, **options
 ) -> SensingPlan:
     """Replay the switches of a run of the exact law with sensing: the domains it goes through.
+
+    ``pad=(obstacle pad, workspace pad)`` (an option of :class:`SensingRecedingHorizon`) plans
+    in the known world with inflated obstacles and a shrunk workspace and keeps every ball
+    ``B(x_i, R_i + obstacle pad)`` inside a sensed ball: the sampled-data design with sensing
+    (:func:`srhc_drake.sampled_design.design_for_rate`; docs/sensing.md, "At a control rate").
 
     Each switch is made at a point of the reached ε-sphere (which point does not matter: the
     planner senses with the reached ball, module docstring). Raises ``PlanningError`` when a
@@ -497,4 +583,6 @@ def plan_with_sensing(
         sensed_radii=rh.sensing.radii.copy(),
         reached_goal=is_goal(domains[-1]),
         stop=stop,
+        pad=rh.pad[0],
+        pad_workspace=rh.pad[1],
     )

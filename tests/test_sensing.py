@@ -282,7 +282,6 @@ def test_plan_cli_with_sensing_prints_the_proven_certificate(tmp_path, capsys):
     [
         ["montecarlo", "sensing_wall_2d", "--runs", "10"],
         ["baselines", "sensing_wall_2d", "--runs", "10"],
-        ["run", "sensing_wall_2d", "--rate", "100"],
     ],
 )
 def test_commands_that_plan_with_full_knowledge_refuse_a_sensing_scene(argv, capsys, tmp_path):
@@ -296,9 +295,11 @@ def test_commands_that_plan_with_full_knowledge_refuse_a_sensing_scene(argv, cap
     assert "sensing.radius" in err and "srhc sensing" in err
 
 
-def test_sensing_with_a_control_rate_is_bad_input():
+def test_sensing_with_a_control_rate_and_no_input_bound_is_bad_input():
+    """Sensing at a rate runs the sampled-data design (tests/test_sensing_rate.py), which needs
+    controller.u_max; the naive sampled law is not offered with sensing."""
     sc = load_scenario("sensing_wall_2d")
-    with pytest.raises(ValueError, match="sensing.radius.*control rate"):
+    with pytest.raises(ValueError, match="controller.u_max.*control rate"):
         sc.replace(controller=dataclasses.replace(sc.controller, rate_hz=100.0))
 
 

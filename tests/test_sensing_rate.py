@@ -1,0 +1,219 @@
+"""Sensing at a control rate (docs/sensing.md, "At a control rate"; srhc_drake/sensing.py with
+``pad``, srhc_drake/sampled_design.py with sensing, analysis/sensing_rate.py): every recovery
+ball keeps its buffer from every obstacle, known or not; replanning at a rate gives a certified
+plan or a clear PlanningError; the Drake sampled-data diagram replans live through the predicted
+domains and reaches the goal; what stays refused is bad input."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from srhc_drake.errors import PlanningError
+from srhc_drake.navigation import SphereWorld
+from srhc_drake.scenario import SensingSettings, load_scenario
+from srhc_drake.sensing import Sensing, padded_world, plan_with_sensing
+from srhc_drake.worlds import random_scenario
+
+SCENE = "sensing_wall_rate_2d"
+
+
+def _gaps(truth: SphereWorld, X):
+    """(distance to the nearest obstacle of the whole world, distance to ∂W) of each row of X."""
+    d = np.linalg.norm(X[:, None, :] - truth.obstacle_centers[None], axis=2) - truth.obstacle_radii
+    ws = truth.workspace_radius - np.linalg.norm(X - truth.workspace_center, axis=1)
+    return d.min(axis=1), ws
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.sampled_from([2, 3]),
+    rho=st.floats(1.0, 6.0),
+    sensed=st.integers(1, 5),
+    po=st.floats(0.1, 1.5),
+    pw=st.floats(0.1, 1.5),
+    shell=st.floats(0.0, 1.0),
+)
+def test_sampled_sensed_rule_keeps_every_recovery_ball_buffered(
+    seed, n, rho, sensed, po, pw, shell
+):
+    """R ≤ min(c_K^pad(x), reach(x) − (δ + w)) (Proposition 2): the recovery ball B̄(x, R + w)
+    keeps δ from every obstacle, hidden ones included, and δ_W from ∂W (random worlds, sensing
+    positions, ε-balls, pads, shells and candidate centres)."""
+    sc = random_scenario(seed % 50, n, 12 if n == 2 else 8)
+    truth = SphereWorld.from_scenario(sc)
+    if pw >= truth.workspace_radius:
+        return
+    w = shell * min(po, pw)  # the shell is part of both pads: pad = δ + w, δ ≥ 0
+    delta, delta_w = po - w, pw - w
+    rng = np.random.default_rng(seed)
+    s = Sensing(truth, rho, padded_world(truth, po, pw))
+    for _ in range(sensed):
+        p = rng.uniform(-0.9, 0.9, n) * truth.workspace_radius / np.sqrt(n)
+        s.sense(p, float(rng.uniform(0, 0.3)))
+    X = rng.uniform(-1, 1, (400, n)) * truth.workspace_radius / np.sqrt(n)
+    R = np.minimum(s.known_world().clearance(X), s.reach(X) - po)
+    ok = R > 0
+    go, gw = _gaps(truth, X[ok])
+    assert np.all(go - (R[ok] + w) >= delta - 1e-12)
+    assert np.all(gw - (R[ok] + w) >= delta_w - 1e-12)
+
+
+def test_without_the_pad_in_the_sensed_rule_a_hidden_obstacle_breaks_the_buffer():
+    """The rule needs ``reach − (δ + w)``, not ``reach``: an obstacle just outside the sensed ball
+    is unknown, and a domain sized by the bare reach has its recovery ball within δ of it."""
+    truth = SphereWorld(
+        goal=np.array([5.0, 0.0]),
+        workspace_center=np.zeros(2),
+        workspace_radius=10.0,
+        obstacle_centers=np.array([[3.6, 0.0]]),
+        obstacle_radii=np.array([0.5]),
+        reference=np.zeros(2),
+    )
+    po = pw = 1.0
+    s = Sensing(truth, 3.0, padded_world(truth, po, pw))
+    s.sense(np.zeros(2), 0.0)
+    assert not s.known.any()  # the obstacle starts 3.1 from the sensing point: unknown
+    x = np.array([[0.5, 0.0]])
+    bare = np.minimum(s.known_world().clearance(x), s.reach(x))
+    padded = np.minimum(s.known_world().clearance(x), s.reach(x) - po)
+    go, _ = _gaps(truth, x)
+    assert go[0] - bare[0] < po  # broken by the bare rule (recovery ball + buffer meets it)
+    assert go[0] - padded[0] >= po  # kept by the padded one
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(1, 400),
+    n=st.sampled_from([2, 3]),
+    rho=st.floats(2.5, 5.0),
+    po=st.floats(0.2, 0.8),
+)
+def test_padded_sensing_pipeline_keeps_the_buffers_or_says_why(seed, n, rho, po):
+    """Whole pipeline with pads on random worlds with hidden obstacles: every domain handed out
+    keeps δ + w from every obstacle (known or not) and δ_W + w from ∂W, and stays in a sensed
+    ball with that pad; or a PlanningError that says where no domain fits."""
+    sc = dataclasses.replace(
+        random_scenario(seed, n, 14 if n == 2 else 8), sensing=SensingSettings(radius=rho)
+    )
+    try:
+        sp = plan_with_sensing(sc, max_switches=8, pad=(po, 0.5 * po))
+    except PlanningError as exc:
+        assert "no domain can be placed" in str(exc)
+        return
+    m = sp.margins(m=96 if n == 2 else 160)
+    assert np.all(m["buffers"] >= 0) and np.all(m["sensed"] >= 0)
+    assert np.all(m["(14)"] >= 0.5 * po)  # the smaller pad: (14) includes the workspace
+
+
+@pytest.fixture(scope="module")
+def design():
+    from srhc_drake.sampled_design import design_for_rate
+
+    sc = load_scenario(SCENE)
+    return sc, design_for_rate(sc, sc.controller.rate_hz, sc.controller.u_max)
+
+
+def test_scene_design_is_certified_and_its_first_plan_is_blocked(design):
+    """The shipped scene: the sampled design with sensing reaches the goal, its certificate holds
+    (with (19s) per generation and the buffers of every recovery ball), the first reference path
+    (nothing sensed) runs into the wall, and the full-knowledge sampled design exists too."""
+    from analysis.sensing_study import certify_sensing_plan
+    from srhc_drake.sampled_design import design_for_rate
+
+    sc, d = design
+    sp = d.plan
+    assert d.sensing and d.feasible and d.risk_bound <= 1e-3 * (1 + 1e-9)
+    assert sp.reached_goal and sp.new_obstacle_replans >= 1 and len(sp.generations) >= 2
+    assert np.isclose(sp.pad, d.buffer + d.shell) and np.isclose(
+        sp.pad_workspace, d.buffer_workspace + d.shell
+    )
+    first = sp.generations[0]
+    assert first.known.size == 0 and np.min(sp.truth.clearance(first.path.run())) < 0
+    cert = certify_sensing_plan(sc, sp, sampled=True)
+    assert cert["all_hold"] and {"(19s)", "buffers", "sensed"} <= set(cert), cert
+    full = dataclasses.replace(sc, sensing=SensingSettings(radius=0.0))
+    fd = design_for_rate(full, sc.controller.rate_hz, sc.controller.u_max)
+    assert fd.certificate(full).holds
+    with pytest.raises(ValueError, match="one V per generation"):
+        d.value_function(sc)
+
+
+def test_the_sequence_does_not_depend_on_where_in_the_ball_the_sample_switches(design):
+    """The planner senses with the reached ε-ball, not the sample: replanning live with switch
+    samples anywhere in the closed ε-balls (random points, the centre, the sphere) hands out the
+    design's replayed domains bit for bit, so every run of the design uses one sequence."""
+    from srhc_drake.sensing import SensingRecedingHorizon
+
+    sc, d = design
+    sp = d.plan
+    rng = np.random.default_rng(7)
+    for how in ("random", "centre"):
+        rh = SensingRecedingHorizon(sc, pad=(sp.pad, sp.pad_workspace))
+        got = [rh.start()[0]]
+        while len(got) < len(sp.domains):
+            dom = got[-1]
+            v = rng.normal(size=sc.n)
+            r = dom.eps * rng.uniform() ** (1 / sc.n) if how == "random" else 0.0
+            x = dom.center + r * v / np.linalg.norm(v)
+            got.append(rh.replan(x, rh.first_index)[0])
+        for a, b in zip(got, sp.domains, strict=True):
+            assert np.array_equal(a.center, b.center) and (a.eps, a.R) == (b.eps, b.R)
+        assert rh.replans == len(sp.domains) - 1
+
+
+def test_batch_runs_of_the_scene_go_through_the_replayed_domains(design):
+    """A small batch study of the scene: no collision, every run passes the per-run verdicts
+    (per generation, sampled), an arriving run makes D − 1 replans; outer exits are recoveries."""
+    from analysis.sensing_rate import _batch
+
+    sc, d = design
+    row = _batch(sc, d, 60, 1, None, d.plan)
+    assert row["collisions"] == 0 and row["timeouts"] == 0
+    assert row["verdicts"]["all_hold"] == row["runs"], row["verdicts"]
+    assert row["replans_per_run"]["mean"] == len(d.plan.domains) - 1
+    assert row["outer_exits"]["count"] > 0  # the bounded law crosses outer spheres (recoveries)
+
+
+def test_drake_run_at_the_rate_replans_live_and_reaches_the_goal(design):
+    """One Drake run of the sampled-data diagram of the scene: the controller asks the sensing
+    receding horizon for every window at the switch samples, goes through the predicted domains,
+    reaches the goal without collision, and its verdicts hold per generation."""
+    from analysis.sensing_rate import sampled_drake_records
+
+    sc, d = design
+    (rec,) = sampled_drake_records(sc, d, [3])
+    assert rec["termination"] == "goal" and rec["min_clearance"] > 0
+    assert rec["predicted_domains"] and rec["verdicts_hold"], rec
+    assert rec["replans"] == len(d.plan.domains) - 1
+
+
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["run", "sensing_wall_2d", "--rate", "100"], "--u-max"),
+        (["run", SCENE, "--robot", "unicycle"], "--robot"),
+        (["montecarlo", SCENE, "--runs", "10"], "sensing.radius"),
+        (["risk", SCENE, "--runs", "10"], "sensing.radius"),
+        (["baselines", SCENE, "--runs", "10"], "sensing.radius"),
+    ],
+)
+def test_what_stays_refused_is_one_line_of_bad_input(argv, field, capsys, tmp_path):
+    from srhc_drake.cli import main
+
+    if argv[0] == "run":
+        argv = [*argv, "--out", str(tmp_path / "run")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert field in err and "\n" not in err and "Traceback" not in err
+
+
+def test_a_scenario_with_sensing_and_a_rate_needs_an_input_bound():
+    sc = load_scenario(SCENE)
+    with pytest.raises(ValueError, match="controller.u_max"):
+        sc.replace(controller=dataclasses.replace(sc.controller, u_max=0.0))
