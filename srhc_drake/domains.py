@@ -79,7 +79,7 @@ import numpy as np
 from srhc_drake.certificate import ball_conditions
 from srhc_drake.errors import InputError, PlanningError
 from srhc_drake.geometry import Domain
-from srhc_drake.jit import kernel
+from srhc_drake.jit import kernel, kernel_array
 from srhc_drake.navigation import (
     NavigationFunction,
     _sphere_directions,
@@ -156,8 +156,8 @@ def sphere_bounds(nav: NavigationFunction, centers, eps, m: int | None = None):
     Sampled extrema over ``m`` directions, widened by ``1.5 G h ε`` (``G`` the largest sampled
     ``‖∇φ‖``, ``h`` the covering radius of the directions). ``eps = 0`` gives ``φ(center)``.
     """
-    C = np.ascontiguousarray(np.atleast_2d(np.asarray(centers, float)))
-    e = np.ascontiguousarray(np.broadcast_to(np.asarray(eps, float), (C.shape[0],)))
+    C = kernel_array(np.atleast_2d(np.asarray(centers, float)))
+    e = kernel_array(np.broadcast_to(np.asarray(eps, float), (C.shape[0],)))
     n = C.shape[1]
     D, h = _directions(n, default_sphere_samples(n) if m is None else int(m))
     lo = np.empty(C.shape[0])

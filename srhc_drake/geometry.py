@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from srhc_drake.jit import kernel
+from srhc_drake.jit import kernel, kernel_array
 
 __all__ = [
     "Domain",
@@ -259,10 +259,10 @@ def clearance(x, obs_c, obs_r, ws_c=None, ws_r: float = 0.0) -> np.ndarray:
     W \\ O; no workspace term when ``ws_r`` ≤ 0)."""
     x = np.asarray(x, dtype=float)
     n = x.shape[-1]
-    X = np.ascontiguousarray(x.reshape(-1, n))
-    oc = np.ascontiguousarray(np.asarray(obs_c, dtype=float).reshape(-1, n))
-    orad = np.ascontiguousarray(np.asarray(obs_r, dtype=float).reshape(-1))
-    wc = np.zeros(n) if ws_c is None else np.ascontiguousarray(np.asarray(ws_c, dtype=float))
+    X = kernel_array(x.reshape(-1, n))
+    oc = kernel_array(np.asarray(obs_c, dtype=float).reshape(-1, n))
+    orad = kernel_array(np.asarray(obs_r, dtype=float).reshape(-1))
+    wc = np.zeros(n) if ws_c is None else kernel_array(ws_c)
     out = np.empty(X.shape[0])
     _clearance_rows(X, oc, orad, wc, float(ws_r), out)
     return out.reshape(x.shape[:-1])

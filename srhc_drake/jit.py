@@ -22,9 +22,10 @@ import os
 from pathlib import Path
 
 import numba
+import numpy as np
 from numba import njit
 
-__all__ = ["kernel", "kernel_sources", "source_digest", "CACHE_DIR"]
+__all__ = ["kernel", "kernel_array", "kernel_sources", "source_digest", "CACHE_DIR"]
 
 _MARK = b"@kernel"
 
@@ -80,3 +81,17 @@ def kernel(fn=None, *, inline: bool = False, parallel: bool = False):
     if fn is None:
         return njit(**opts)
     return njit(**opts)(fn)
+
+
+def kernel_array(a) -> np.ndarray:
+    """``a`` as a C-contiguous, writable float64 array, copied only when it is not one.
+
+    Numba compiles a kernel once per argument type, and a read-only array (a ``Domain``'s centre,
+    a ``broadcast_to`` view) is another type than a writable one: handed to a kernel it makes a
+    second specialization, compiled (or loaded from the cache) at its first use. The first replan
+    after a newly sensed obstacle passed a domain centre this way and compiled ``nav_batch`` and
+    ``_clearance_rows`` inside the replan (1.4 s). The Python wrappers of the kernels pass their
+    point arrays through this function.
+    """
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    return a if a.flags.writeable else a.copy()

@@ -99,7 +99,7 @@ import numpy as np
 
 from srhc_drake.errors import InputError
 from srhc_drake.geometry import ball_clearance, clearance, dist2, point_segment_distance
-from srhc_drake.jit import kernel
+from srhc_drake.jit import kernel, kernel_array
 
 __all__ = [
     "SphereWorld",
@@ -331,8 +331,8 @@ class SphereWorld:
         """
         a, b = np.broadcast_arrays(np.asarray(a, float), np.asarray(b, float))
         shape = a.shape[:-1]
-        A = np.ascontiguousarray(a.reshape(-1, self.n))
-        B = np.ascontiguousarray(b.reshape(-1, self.n))
+        A = kernel_array(a.reshape(-1, self.n))
+        B = kernel_array(b.reshape(-1, self.n))
         out = np.empty(A.shape[0])
         segment_clearance_batch(
             A, B, self.workspace_center, self.workspace_radius, self.obstacle_centers,
@@ -380,7 +380,7 @@ class NavigationFunction:
     def _eval(self, x, want_grad: bool, log_grad: bool = False):
         x = np.asarray(x, float)
         shape = x.shape[:-1]
-        X = np.ascontiguousarray(x.reshape(-1, self.world.n))
+        X = kernel_array(x.reshape(-1, self.world.n))
         N = X.shape[0]
         lp = np.empty(N)
         ph = np.empty(N)

@@ -50,3 +50,29 @@ def test_numba_caches_under_the_digest_directory(tmp_path):
     assert cache_dir.parent == tmp_path
     assert cache_dir.name == Path(jit.CACHE_DIR).name
     assert list(cache_dir.rglob("*.nbi")), "no numba index written under the digest directory"
+
+
+def test_read_only_points_reuse_the_kernels_specialization():
+    """A read-only point array (a Domain's centre) goes through kernel_array: the wrappers hand
+    the kernels the same array type as for a writable one, so no second specialization is
+    compiled at its first use (the first replan after a newly sensed obstacle compiled two)."""
+    import numpy as np
+
+    from srhc_drake import geometry, navigation
+    from srhc_drake.geometry import Domain
+    from srhc_drake.navigation import NavigationFunction, SphereWorld
+    from srhc_drake.scenario import load_scenario
+
+    world = SphereWorld.from_scenario(load_scenario("paper_fig2"))
+    nav = NavigationFunction(world, 3.0)
+    x = np.array([0.5, 0.5])
+    nav.log_value(x[None, :])
+    world.clearance(x[None, :])
+    kernels = (navigation.nav_batch, geometry._clearance_rows)
+    before = [len(k.signatures) for k in kernels]
+    ro = Domain(center=x, R=1.0, eps=0.1).center
+    assert not ro.flags.writeable
+    assert jit.kernel_array(ro).flags.writeable and np.array_equal(jit.kernel_array(ro), x)
+    nav.log_value(ro[None, :])
+    world.clearance(ro[None, :])
+    assert [len(k.signatures) for k in kernels] == before
