@@ -39,6 +39,7 @@ BENCH_SIZES: dict[str, dict] = {
     "tracking": {"runs": 1000},
     "agreement": {"n_drake": 6, "n_batch": 2000},
     "control": {"calls": 5000, "repeats": 7, "points": 200_000},
+    "cold_start": {"repeats": 2, "first_run": False},
     "scaling": {"repeats": 1, "big": 200_000},  # 6000 runs: smaller hides the speed-up
     "sampled_control": {"samples": 10_000, "repeats": 5, "switches": 500, "runs": 2},
     "time_penalty": {"paths": 2000, "repeats": 3, "runs": 10_000},
