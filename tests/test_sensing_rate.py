@@ -217,3 +217,22 @@ def test_a_scenario_with_sensing_and_a_rate_needs_an_input_bound():
     sc = load_scenario(SCENE)
     with pytest.raises(ValueError, match="controller.u_max"):
         sc.replace(controller=dataclasses.replace(sc.controller, u_max=0.0))
+
+
+def test_srhc_sensing_runs_the_study_at_the_rate(tmp_path, capsys):
+    """``srhc sensing`` on the scene: the sampled study end to end at a small size (the design,
+    batch runs beside the full-knowledge design, Drake runs, their comparison, the risk
+    statement), exit status 0 (certified, no collision)."""
+    import json
+
+    from srhc_drake.cli import main
+
+    path = tmp_path / "s.json"
+    assert main(["sensing", SCENE, "--runs", "40", "--drake-runs", "2", "--json", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "stated: P(collision)" in out and "Drake vs batch" in out
+    doc = json.loads(path.read_text())
+    b = doc["sensing_batch"]
+    assert b["runs"] == 40 and b["risk_statement"]["covered"]["risk_bound"] <= 1e-3 * (1 + 1e-9)
+    assert doc["full_knowledge_batch"]["runs"] == 40 and doc["drake"]["runs"] == 2
+    assert doc["drake"]["runs_through_predicted_domains"] == 2
