@@ -26,6 +26,11 @@ adds ``rate_hz``, ``u_max``, ``samples``, ``lost`` (samples beyond the recovery 
 ``recoveries`` the entries of the samples into a recovery shell. The replay shows the sampled states as points. The
 scenario's ``controller.rate_hz`` / ``controller.u_max`` are the defaults of the two flags.
 
+With sensing (``sensing.radius > 0``) a run at a rate needs an input bound: the sampled-data
+design with sensing (docs/sensing.md, "At a control rate"), whose controller asks the sensing
+receding horizon for the next window at every switch sample; the report adds ``sensing`` and the
+per-generation verdicts (``sampled=True``).
+
 ``--robot unicycle`` puts the ground robot of docs/robots.md in place of the point
 (:mod:`diagrams.robots`): the controller steers its look-ahead point in the world inflated by
 ℓ + r_b (``--look-ahead``, ``--body-radius``; ``--v-max``, ``--omega-max`` its limits, which fix
@@ -187,7 +192,8 @@ def draw_trajectory_png(path, scenario, result, plan=None) -> Path:
     first = True
     for c, eps, R in _domains_used(result):
         if (tuple(np.round(c, 9)), eps, R) not in shown and scenario.n == 2:
-            lab = {"label": "domain of a replan (after a recovery)"} if first else {}
+            what = "domain of a replan (after a recovery)" if shown else "domain used"
+            lab = {"label": what} if first else {}
             ax.plot(c[0] + R * np.cos(th), c[1] + R * np.sin(th), "--", color="0.4", lw=0.7)
             ax.plot(c[0] + eps * np.cos(th), c[1] + eps * np.sin(th), color="m", lw=1.0, **lab)
             first = False
