@@ -109,6 +109,8 @@ def test_padded_sensing_pipeline_keeps_the_buffers_or_says_why(seed, n, rho, po)
     m = sp.margins(m=96 if n == 2 else 160)
     assert np.all(m["buffers"] >= 0) and np.all(m["sensed"] >= 0)
     assert np.all(m["(14)"] >= 0.5 * po)  # the smaller pad: (14) includes the workspace
+    summary = sp.conditions(m=96 if n == 2 else 160)  # (5), (15), (16), (19) per generation
+    assert all(v["holds"] for v in summary.values()), summary
 
 
 @pytest.fixture(scope="module")
