@@ -1,6 +1,7 @@
 """``srhc diagram SCENARIO --svg PATH``: the Drake navigation diagram as a Graphviz picture.
 
-Builds :func:`diagrams.builder.build_navigation_diagram` for the scenario, takes
+Builds :func:`diagrams.builder.build_navigation_diagram` for the scenario (at the scenario's
+``controller.rate_hz``: :func:`diagrams.sampled.build_sampled_diagram`), takes
 ``Diagram.GetGraphvizString()`` (systems as boxes with their named ports, connections as edges)
 and renders it with the ``dot`` program of Graphviz (Debian package ``graphviz``). ``--dot PATH``
 also writes the Graphviz source. A missing ``dot`` is bad input: one line naming it, exit 2.
@@ -29,7 +30,15 @@ def configure(parser) -> None:
 
 
 def graphviz_source(scenario, *, controller=None, meshcat=None) -> str:
-    """``GetGraphvizString()`` of the navigation diagram of ``scenario``."""
+    """``GetGraphvizString()`` of the navigation diagram of ``scenario``; a scenario with
+    ``controller.rate_hz`` gets its sampled-data diagram (:func:`diagrams.sampled.
+    build_sampled_diagram`: with ``controller.u_max`` the design, with sensing the one of
+    docs/sensing.md "At a control rate"), the diagram ``srhc run`` simulates for it."""
+    if float(scenario.controller.rate_hz) > 0:
+        from diagrams.sampled import build_sampled_diagram
+
+        nav = build_sampled_diagram(scenario, controller=controller, meshcat=meshcat)
+        return nav.diagram.GetGraphvizString()
     from diagrams.builder import build_navigation_diagram
 
     nav = build_navigation_diagram(scenario, controller=controller, meshcat=meshcat)

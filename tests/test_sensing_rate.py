@@ -238,3 +238,12 @@ def test_srhc_sensing_runs_the_study_at_the_rate(tmp_path, capsys):
     assert b["runs"] == 40 and b["risk_statement"]["covered"]["risk_bound"] <= 1e-3 * (1 + 1e-9)
     assert doc["full_knowledge_batch"]["runs"] == 40 and doc["drake"]["runs"] == 2
     assert doc["drake"]["runs_through_predicted_domains"] == 2
+
+
+def test_the_diagram_of_a_scene_at_a_rate_is_the_sampled_one():
+    """``srhc diagram`` draws what ``srhc run`` simulates: the sampled-data diagram (its sample
+    logger), not the continuous one, for a scene that sets controller.rate_hz."""
+    from diagrams.diagram_cli import graphviz_source
+
+    src = graphviz_source(load_scenario(SCENE))
+    assert "sample_logger" in src and "planner" not in src
