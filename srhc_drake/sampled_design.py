@@ -487,8 +487,11 @@ def design_for_rate(
     and the workspace shrunk by δ_W + w (or ``plan`` when given: its domains are checked against
     the buffers). With sensing (``scenario.sensing.radius > 0``) it is the sensing receding
     horizon replayed with those pads, every ``B(x_i, R_i + w + δ)`` inside a sensed ball
-    (:func:`_sensing_plan`, docs/sensing.md Proposition 2); J counts every obstacle of the
-    world, known or not. M_i from :func:`penalty_for_input_bound`.
+    (:func:`_sensing_plan`, docs/sensing.md Proposition 2), and nothing the robot does not know
+    enters the design: δ is the smallest with ball_exit_bound(δ) ≤ ½ risk/K (one term for all
+    obstacles, whose number is not known; the step bound is ball_exit_bound(δ) +
+    ball_exit_bound(δ_W)), and the room at the start counts only the obstacles sensed there
+    (none within ρ: ρ) and none at the goal. M_i from :func:`penalty_for_input_bound`.
     """
     from srhc_drake.plan_selection import plan_scenario
 
@@ -518,14 +521,25 @@ def design_for_rate(
     if not (math.isfinite(w) and w >= 0):
         raise InputError("shell", f"must be a non-negative number, got {shell}")
     share = 0.5 * risk / K
-    delta = _inverse_risk(share, lambda d: J * halfspace_passage(d, v, s2, dt)) if J else 0.0
+    rho = float(scenario.sensing.radius)
+    if rho > 0:
+        # sensing: the robot does not know how many obstacles there are, so one term covers
+        # them all (every obstacle lies beyond δ from a covered sample: reaching one needs
+        # ‖x(t) − x_k‖ ≥ δ, the ball-exit bound; docs/sensing.md, "At a control rate")
+        delta = _inverse_risk(share, lambda d: ball_exit_bound(d, v, s2, dt, n))
+    else:
+        delta = _inverse_risk(share, lambda d: J * halfspace_passage(d, v, s2, dt)) if J else 0.0
     delta_w = _inverse_risk(share, lambda d: ball_exit_bound(d, v, s2, dt, n))
     m = float(scenario.planner.clearance_margin)
     feasible = True
     # room at the start (a point the first domain must contain) and at the goal (its domain must
-    # contain the previous ε-ball: R_N > goal_tolerance + 2 × inclusion margin)
+    # contain the previous ε-ball: R_N > goal_tolerance + 2 × inclusion margin); with sensing only
+    # what is known before the run: the obstacles sensed at the start (none within ρ: room ρ), the
+    # workspace, and nothing of the obstacles near the goal (the planner finds out there)
     c_start_obs, c_start_ws = _gaps(scenario, scenario.start_array)
     c_goal_obs, c_goal_ws = _gaps(scenario, scenario.goal_array)
+    if rho > 0:
+        c_start_obs, c_goal_obs = min(c_start_obs, rho), math.inf
     need_goal = float(scenario.goal_tolerance) + 0.05 + m
     room_obs = min(c_start_obs - m - 0.02, c_goal_obs - need_goal) - w
     room_ws = min(c_start_ws - m - 0.02, c_goal_ws - need_goal) - w
@@ -544,7 +558,7 @@ def design_for_rate(
                 f"at the start or the goal",
                 condition="(14)",
             )
-        delta = min(delta, room_obs) if J else 0.0
+        delta = min(delta, room_obs) if J or rho > 0 else 0.0
         delta_w = min(delta_w, room_ws)
     if plan is None and float(scenario.sensing.radius) > 0:
         plan = _sensing_plan(scenario, delta + w, delta_w + w)
@@ -561,11 +575,16 @@ def design_for_rate(
         plan = plan_scenario(world, seed=seed)
     else:
         _check_plan_buffers(scenario, plan, delta + w, delta_w + w)
-    step = (
-        period_risk([delta] * J, delta_w, v=v, s2=s2, dt=dt, n=n)
-        if J
-        else period_risk([], delta_w, v=v, s2=s2, dt=dt, n=n)
-    )
+    if rho > 0:  # every obstacle, known or not, beyond δ; the workspace boundary beyond δ_W
+        step = min(
+            1.0, ball_exit_bound(delta, v, s2, dt, n) + ball_exit_bound(delta_w, v, s2, dt, n)
+        )
+    else:
+        step = (
+            period_risk([delta] * J, delta_w, v=v, s2=s2, dt=dt, n=n)
+            if J
+            else period_risk([], delta_w, v=v, s2=s2, dt=dt, n=n)
+        )
     bound = float(min(1.0, K * step))
     feasible = feasible and bound <= risk * (1 + 1e-9)
     Ms, pout, rows, lams = [], [], [], []

@@ -146,6 +146,32 @@ def test_scene_design_is_certified_and_its_first_plan_is_blocked(design):
         d.value_function(sc)
 
 
+def test_the_design_uses_nothing_the_robot_does_not_know(design):
+    """A hidden obstacle the run never senses (far from the path) changes nothing in the design
+    with sensing: δ, δ_W, w, the bound and the domains (δ does not count the obstacles; the room
+    at the start counts only what is sensed there). A J-counting δ would grow with it."""
+    from srhc_drake.sampled_design import design_for_rate
+    from srhc_drake.scenario import Ball
+
+    sc, d = design
+    far = sc.replace(obstacles=[*sc.obstacles, Ball(center=[6.0, -6.0], radius=0.5)])
+    d2 = design_for_rate(far, sc.controller.rate_hz, sc.controller.u_max)
+    assert int(d2.plan.known_after[-1]) == int(d.plan.known_after[-1])  # never sensed
+    assert (d2.buffer, d2.buffer_workspace, d2.shell, d2.risk_bound) == (
+        d.buffer,
+        d.buffer_workspace,
+        d.shell,
+        d.risk_bound,
+    )
+    for a, b in zip(d2.plan.domains, d.plan.domains, strict=True):
+        assert np.array_equal(a.center, b.center) and (a.eps, a.R) == (b.eps, b.R)
+    # the full-knowledge design does count its obstacles: one more grows δ
+    full = dataclasses.replace(sc, sensing=SensingSettings(radius=0.0))
+    full_far = dataclasses.replace(far, sensing=SensingSettings(radius=0.0))
+    u = (sc.controller.rate_hz, sc.controller.u_max)
+    assert design_for_rate(full_far, *u).buffer > design_for_rate(full, *u).buffer
+
+
 def test_the_sequence_does_not_depend_on_where_in_the_ball_the_sample_switches(design):
     """The planner senses with the reached ε-ball, not the sample: replanning live with switch
     samples anywhere in the closed ε-balls (random points, the centre, the sphere) hands out the

@@ -1,7 +1,7 @@
 # Sensing at a control rate (docs/sensing.md, "At a control rate"): a wall across the workspace
 # with one gap, unknown until sensed, executed by the sampled-data design at 100 Hz with ‖u‖ ≤ 10.
 # The design keeps every recovery ball B(x_i, R_i + w) at least δ from every obstacle (the pad
-# δ + w ≈ 1.06 m for these settings), so the gap (y from 1.1 to 6.4, 5.3 m) is wide enough for
+# δ + w ≈ 1.12 m for these settings), so the gap (y from 1.1 to 6.4, 5.3 m) is wide enough for
 # the pad on both sides and domains of R ≈ 1 m in between; the wall's ends leave 2.4 m to the
 # workspace boundary, which the pads close (δ + w and δ_W + w ≈ 1.12 m). From the start (sensing
 # radius 4) nothing is in sight: the first plan runs straight at the lower wall, and the robot
