@@ -120,7 +120,7 @@ def default_sphere_samples(n: int) -> int:
     return {1: 2, 2: 48, 3: 160}.get(n, 400)
 
 
-@kernel
+@kernel(propagate=True)
 def _sphere_bounds_kernel(C, eps, D, h, goal, Q, r2, sign, k, logc, lo, hi):
     n = C.shape[1]
     x = np.empty(n)

@@ -241,7 +241,7 @@ def point_segment_distance(p, q, c):
     return math.sqrt(segment_nearest(p, q, c)[3])
 
 
-@kernel
+@kernel(propagate=True)
 def _clearance_rows(X, obs_c, obs_r, ws_c, ws_r, out):
     for p in range(X.shape[0]):
         out[p] = ball_clearance(X[p], obs_c, obs_r, ws_c, ws_r)

@@ -196,7 +196,7 @@ def nav_point(x, goal, Q, r2, sign, k, logc, grad, log_grad):
     return logphi, phi
 
 
-@kernel
+@kernel(propagate=True)
 def nav_batch(X, goal, Q, r2, sign, k, logc, logphi, phi, grad, log_grad):
     """Vectorized :func:`nav_point` over the rows of X (N, n); ``grad`` (N, n) or (0, n)."""
     empty = np.empty(0)
@@ -217,7 +217,7 @@ def clearance_point(x, q0, rho0, Qo, ro):
     return ball_clearance(x, Qo, ro, q0, rho0)
 
 
-@kernel
+@kernel(propagate=True)
 def segment_clearance_batch(A, B, q0, rho0, Qo, ro, out):
     """Smallest signed distance of the segments ``[A_p, B_p]`` to the obstacles and the boundary.
 

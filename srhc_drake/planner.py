@@ -79,7 +79,7 @@ def _control(Z, speeds, g, s_, piece, n, u):
         u[i] *= speeds[s_]
 
 
-@kernel
+@kernel(propagate=True)
 def plan_step(
     p,
     logphi_p,
