@@ -10,9 +10,10 @@ around the child) and, as a detail, the median CPU time of the child (user + sys
 machine.
 
 With ``first_run`` (the default; ``srhc bench`` without ``--full`` leaves it out) also one run
-with an empty numba cache and no bytecode cache (``NUMBA_CACHE_DIR`` and ``PYTHONPYCACHEPREFIX``
-in a temporary directory): the first run of a fresh clone, which compiles every kernel the
-command uses (7–9 s on the 2-core development host; later runs load them from the cache).
+from a copy of the three packages in a temporary directory (no ``__pycache__``, so neither the
+project's bytecode nor numba's cache; ``NUMBA_CACHE_DIR`` unset): the first run of a fresh clone,
+which compiles every kernel the command uses (7–11 s on the 2-core development host; later runs
+load them from the cache).
 
 ``run(repeats=..., first_run=...) -> dict``: ``rows`` for ``srhc bench`` plus the figures as plain
 keys (``srhc bench --only cold_start``).
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import os
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -31,6 +33,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMAND = ("plan", "paper_fig2")
+PACKAGES = ("srhc_drake", "analysis", "diagrams")
 
 
 def _child_cpu() -> float:
@@ -38,18 +41,19 @@ def _child_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def time_command(env: dict | None = None) -> tuple[float, float]:
-    """Wall and CPU seconds of one ``srhc plan paper_fig2`` in a new process (``env``: extra
-    environment variables)."""
+def time_command(root: Path = ROOT) -> tuple[float, float]:
+    """Wall and CPU seconds of one ``srhc plan paper_fig2`` in a new process, with the packages
+    of ``root`` (a copy of them: numba's cache of that copy, ``NUMBA_CACHE_DIR`` unset)."""
     full = dict(os.environ)
     full["PYTHONPATH"] = os.pathsep.join(
-        [str(ROOT)] + [p for p in [os.environ.get("PYTHONPATH")] if p]
+        [str(root)] + [p for p in [os.environ.get("PYTHONPATH")] if p]
     )
-    full.update(env or {})
+    if root != ROOT:
+        full.pop("NUMBA_CACHE_DIR", None)
     c0, t0 = _child_cpu(), time.perf_counter()
     done = subprocess.run(
         [sys.executable, "-m", "srhc_drake.cli", *COMMAND],
-        cwd=ROOT,
+        cwd=root,
         env=full,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
@@ -94,8 +98,13 @@ def run(repeats: int = 5, first_run: bool = True) -> dict:
     ]
     if first_run:
         with tempfile.TemporaryDirectory() as tmp:
-            env = {"NUMBA_CACHE_DIR": str(Path(tmp) / "numba"), "PYTHONPYCACHEPREFIX": tmp}
-            w, c = time_command(env)
+            for package in PACKAGES:
+                shutil.copytree(
+                    ROOT / package,
+                    Path(tmp) / package,
+                    ignore=shutil.ignore_patterns("__pycache__"),
+                )
+            w, c = time_command(Path(tmp))
         out["cold_start"].update(first_run_wall_s=w, first_run_cpu_s=c)
         for what, v in (("wall", w), ("CPU", c)):
             rows.append(
