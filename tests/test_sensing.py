@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from srhc_drake.domains import condition_margins, conditions_summary
 from srhc_drake.errors import PlanningError
 from srhc_drake.navigation import SphereWorld
+from srhc_drake.plan_selection import plan_scenario
 from srhc_drake.scenario import Ball, SensingSettings, load_scenario
 from srhc_drake.sensing import Sensing, SensingRecedingHorizon, plan_with_sensing
 from srhc_drake.worlds import random_scenario
@@ -271,10 +272,13 @@ def test_plan_cli_with_sensing_prints_the_proven_certificate(tmp_path, capsys):
     out = tmp_path / "plan.json"
     assert main(["plan", "sensing_wall_2d", "--json", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "sensing radius 3" in text and "with full knowledge: 24 domains" in text
+    sc = load_scenario("sensing_wall_2d")
+    full = plan_scenario(dataclasses.replace(sc, sensing=SensingSettings(radius=0.0)))
+    nd = len(full.domains)
+    assert "sensing radius 3" in text and f"with full knowledge: {nd} domains" in text
     doc = json.loads(out.read_text())
     assert doc["conditions"]["all_hold"] and doc["conditions"]["(19)"]["holds"]
-    assert doc["new_obstacle_replans"] >= 1 and doc["full_knowledge"]["domains"] == 24
+    assert doc["new_obstacle_replans"] >= 1 and doc["full_knowledge"]["domains"] == nd
 
 
 @pytest.mark.parametrize(

@@ -31,7 +31,9 @@ goal: [6.0, 0.0]
 goal_tolerance: 0.2
 drift: {kind: zero}
 diffusion: {kind: scalar, scale: 1.0}
-planner: {spacing: 1.0}
+# inclusion_margin 0.07 = 2.2 σ√h (h = 1 ms): every entry into a domain lies at least that far
+# inside its outer sphere, where Drake's held noise resolves the law (docs/sensing.md, cause 2)
+planner: {spacing: 1.0, inclusion_margin: 0.07}
 controller: {variant: exact, M: 5.0}
 sensing: {radius: 3.0}
 seed: 0
