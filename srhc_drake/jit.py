@@ -16,8 +16,15 @@ the arithmetic. ``propagate=True`` compiles the kernel through numba's parallel 
 (``parallel=True``) although it has no ``prange``: that pipeline's copy propagation replaces the
 argument copies by the caller's arrays, and the pairs disappear (``planner.plan_step``: 5.5·10⁵
 increfs in one new-world ``paper_fig2`` plan before, 1.3·10³ after, 2.5 times faster, the same
-results bit for bit). Nothing is parallelised, so no thread is started; numba's warning that
-nothing could be is silenced for these kernels.
+results bit for bit). The pipeline runs with every conversion into a parfor turned off
+(:data:`PROPAGATE_ONLY`: array expressions, NumPy calls and reductions, allocations with setitem,
+comprehensions, in-place operators, stencils, ``prange``), so nothing in such a kernel can run on
+threads, whatever it is edited to contain (under plain ``parallel=True`` an added ``np.sum(x * y)``
+would, its summation order following the host's thread count), and no thread is started; the copy
+propagation is the same (``plan_step``: 1288 increfs over the 92 calls of that plan with either).
+Numba's warning that nothing could be parallelised is ignored while such a kernel compiles, and
+only then (:class:`PropagateCompiler`). ``tests/test_jit.py`` compiles every propagate kernel anew
+and checks that it has no parfor.
 
 **Cache directory.** Numba keys a kernel's cached machine code on the hash of the kernel's *own*
 source file only, so an edit of a helper inlined from another module would leave callers running
@@ -37,6 +44,8 @@ from pathlib import Path
 import numba
 import numpy as np
 from numba import njit
+from numba.core.compiler import Compiler
+from numba.core.cpu_options import ParallelOptions
 from numba.core.errors import NumbaPerformanceWarning
 
 __all__ = ["kernel", "kernel_array", "kernel_sources", "source_digest", "CACHE_DIR"]
@@ -84,23 +93,53 @@ CACHE_DIR = _cache_dir()
 numba.config.CACHE_DIR = CACHE_DIR
 
 
-#: numba's warning for a ``parallel=True`` kernel without anything to parallelise (``propagate``)
-warnings.filterwarnings(
-    "ignore",
-    message=r"\s*The keyword argument 'parallel=True' was specified but no transformation",
-    category=NumbaPerformanceWarning,
-)
+#: numba's ``ParallelOptions`` for ``propagate``: the parallel pipeline with every conversion into a
+#: parfor turned off (array expressions, NumPy calls and reductions, setitem, comprehensions,
+#: in-place operators, stencils, prange): nothing in such a kernel can run on threads
+PROPAGATE_ONLY = {
+    "comprehension": False,
+    "reduction": False,
+    "inplace_binop": False,
+    "setitem": False,
+    "numpy": False,
+    "stencil": False,
+    "fusion": False,
+    "prange": False,
+}
+
+
+#: the start of numba's warning for a ``parallel=True`` kernel with nothing parallelised
+NO_TRANSFORMATION = r"\s*The keyword argument 'parallel=True' was specified but no transformation"
+
+
+class PropagateCompiler(Compiler):
+    """numba's compiler with its warning that nothing could be parallelised ignored while it
+    compiles a ``propagate`` kernel (and nothing else: the filter is only in place during that
+    compilation, and pytest's per-test reset of the filters cannot undo it)."""
+
+    def compile_extra(self, func):
+        with warnings.catch_warnings():
+            warnings.filterwarnings(
+                "ignore", message=NO_TRANSFORMATION, category=NumbaPerformanceWarning
+            )
+            return super().compile_extra(func)
 
 
 def kernel(fn=None, *, inline: bool = False, parallel: bool = False, propagate: bool = False):
     """``njit(cache=True, error_model="numpy")`` with ``inline="always"`` and ``parallel=True``
-    when asked (``propagate``: ``parallel=True`` for its copy propagation, module docstring);
-    usable bare (``@kernel``) or with options (``@kernel(inline=True)``)."""
+    when asked (``propagate``: the parallel pipeline with no parfor conversion,
+    :data:`PROPAGATE_ONLY`, for its copy propagation, compiled by :class:`PropagateCompiler`;
+    module docstring); usable bare (``@kernel``) or with options (``@kernel(inline=True)``)."""
     opts = {"cache": True, "error_model": "numpy"}
     if inline:
         opts["inline"] = "always"
-    if parallel or propagate:
+    if parallel:
         opts["parallel"] = True
+    elif propagate:
+        # an instance: numba's ParallelOptions(dict) empties the dict it is given, and the next
+        # specialization compiled from the emptied dict would get every conversion turned on
+        opts["parallel"] = ParallelOptions(dict(PROPAGATE_ONLY))
+        opts["pipeline_class"] = PropagateCompiler
     if fn is None:
         return njit(**opts)
     return njit(**opts)(fn)

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import numba
+import numpy as np
 
 from srhc_drake import jit
 
@@ -76,3 +77,112 @@ def test_read_only_points_reuse_the_kernels_specialization():
     nav.log_value(ro[None, :])
     world.clearance(ro[None, :])
     assert [len(k.signatures) for k in kernels] == before
+
+
+def _fresh(dispatcher):
+    """``dispatcher``'s function compiled anew with its own options and compiler, without the
+    cache (numba keeps a compilation's parfor diagnostics only in memory, not in its cache)."""
+    options = {k: v for k, v in dispatcher.targetoptions.items() if k != "nopython"}
+    pipeline = dispatcher._compiler.pipeline_class
+    return numba.njit(cache=False, pipeline_class=pipeline, **options)(dispatcher.py_func)
+
+
+def _parfors(dispatcher, sig) -> int:
+    """The number of loops numba's parallel pipeline made into parfors (code that runs on
+    threads) in the compilation of ``dispatcher`` for ``sig``."""
+    return len(dispatcher.get_metadata(sig)["parfor_diagnostics"].initial_parfors)
+
+
+def _array_code(x, y):
+    """Each of the constructs numba's ParforPass turns into a parfor: allocation + setitem, an
+    array expression, a comprehension, a prange loop with a reduction, an in-place operator, a
+    NumPy reduction."""
+    a = np.empty(x.shape[0])
+    a[:] = 0.0
+    z = x * y + 1.0
+    b = np.array([x[i] for i in range(x.shape[0])])
+    s = 0.0
+    for i in numba.prange(x.shape[0]):
+        s += x[i]
+    a += z
+    return np.sum(x * y) + s + a[0] + b[0]
+
+
+def test_the_parfor_count_sees_numbas_parallel_conversions():
+    """The check below can fail: plain ``parallel=True`` makes parfors of ``_array_code``, whose
+    summation order then depends on the number of threads; ``propagate=True`` makes none, also
+    in a second specialization (numba's ParallelOptions empties a dict it is given, which would
+    turn every conversion on from the second compilation on), and agrees with plain code."""
+    x = np.arange(7.0)
+    parallel = numba.njit(parallel=True)(_array_code)
+    parallel(x, x)
+    assert _parfors(parallel, parallel.signatures[0]) > 0
+    propagate = _fresh(jit.kernel(propagate=True)(_array_code))
+    assert propagate(x, x) == _array_code(x, x)
+    propagate(x.astype(np.float32), x)
+    propagate(x[::2], x[::2])
+    assert len(propagate.signatures) == 3
+    assert [_parfors(propagate, s) for s in propagate.signatures] == [0, 0, 0]
+
+
+def test_the_no_transformation_warning_is_ignored_only_for_propagate_kernels():
+    """numba warns that nothing was parallelised for a ``parallel=True`` kernel without parfors;
+    the warning is ignored while a ``propagate`` kernel compiles, and only then."""
+    import warnings
+
+    x = np.arange(3.0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        _fresh(jit.kernel(propagate=True)(_first))(x)
+        numba.njit(parallel=True)(_first)(x)
+    found = [w for w in caught if "no transformation" in str(w.message)]
+    assert len(found) == 1 and "parallel=True" in str(found[0].message)
+
+
+def _first(x):
+    return x[0] + 1.0
+
+
+def _propagate_kernels():
+    """Every ``@kernel(propagate=True)`` dispatcher of the srhc_drake modules."""
+    import importlib
+    import pkgutil
+
+    import srhc_drake
+
+    found = {}
+    for info in pkgutil.iter_modules(srhc_drake.__path__):
+        module = importlib.import_module(f"srhc_drake.{info.name}")
+        for name, obj in vars(module).items():
+            compiler = getattr(getattr(obj, "_compiler", None), "pipeline_class", None)
+            if compiler is jit.PropagateCompiler and obj.__module__ == module.__name__:
+                found[f"{info.name}.{name}"] = obj
+    return found
+
+
+def test_propagate_kernels_run_nothing_on_threads():
+    """No ``propagate`` kernel contains a parfor: each compiled anew for the argument types of
+    a paper_fig2 plan, its parfor count is 0 (an edit adding e.g. ``np.sum(x * y)`` to a
+    planning kernel under plain ``parallel=True`` would run it on threads, the summation order
+    following the host's thread count)."""
+    from srhc_drake.plan_selection import plan_scenario
+    from srhc_drake.scenario import load_scenario
+
+    kernels = _propagate_kernels()
+    assert {
+        "planner.plan_step",
+        "domains._sphere_bounds_kernel",
+        "navigation.nav_batch",
+        "navigation.segment_clearance_batch",
+        "geometry._clearance_rows",
+    } <= set(kernels)
+    plan_scenario(load_scenario("paper_fig2"))
+    for name, k in kernels.items():
+        assert k.targetoptions["parallel"] == numba.core.cpu_options.ParallelOptions(
+            dict(jit.PROPAGATE_ONLY)
+        ), name
+        assert k.signatures, f"{name} not called by the plan"
+        fresh = _fresh(k)
+        for sig in k.signatures:
+            fresh.compile(sig)
+            assert _parfors(fresh, sig) == 0, name
