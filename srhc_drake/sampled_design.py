@@ -540,7 +540,8 @@ def design_for_rate(
     c_goal_obs, c_goal_ws = _gaps(scenario, scenario.goal_array)
     if rho > 0:
         c_start_obs, c_goal_obs = min(c_start_obs, rho), math.inf
-    need_goal = float(scenario.goal_tolerance) + 0.05 + m
+    im = float(scenario.planner.inclusion_margin)  # 0.05 at the default 0.01, as before
+    need_goal = float(scenario.goal_tolerance) + max(0.05, 2.0 * im + 0.03) + m
     room_obs = min(c_start_obs - m - 0.02, c_goal_obs - need_goal) - w
     room_ws = min(c_start_ws - m - 0.02, c_goal_ws - need_goal) - w
     if plan is None and shell is None and (delta > room_obs or delta_w > room_ws):
