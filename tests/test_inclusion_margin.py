@@ -47,6 +47,14 @@ def test_every_sensed_domain_is_entered_at_least_the_margin_inside_its_spheres()
     sp = plan_with_sensing(sc)
     outer, inner, R = _entry_margins(sc.start_array, sp.domains, sc.n)
     assert sp.reached_goal and _holds(outer, inner, R, m, sc.n)
+    # ... and still goes through the gap of the wall (balls of radius 0.6 at x = 0, y ≤ 3 and
+    # y ≥ 6): the waypoint polyline crosses x = 0 once, between the balls
+    W = sp.waypoints
+    k = np.nonzero(np.sign(W[:-1, 0]) != np.sign(W[1:, 0]))[0]
+    assert k.size == 1
+    a, b = W[k[0]], W[k[0] + 1]
+    y = a[1] + (b[1] - a[1]) * (0.0 - a[0]) / (b[0] - a[0])
+    assert 3.6 < y < 5.4
     # the test can fail: the plan made with the default margin enters closer than m
     sp0 = plan_with_sensing(_with_margin(sc, 0.01))
     outer0, inner0, R0 = _entry_margins(sc.start_array, sp0.domains, sc.n)
