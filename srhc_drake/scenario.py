@@ -512,6 +512,9 @@ class Scenario:
             at_most(f"planner.{name}", num(getattr(p, name)), L.MAX_LENGTH, length)
         at_least("planner.eps_max", num(p.eps_max), small, rel)
         at_least("planner.spacing", num(p.spacing), small, rel)
+        # the inclusion margin is also the tolerance of the planner's switch test ‖x − x_i‖ ≤ ε_i + m
+        # (RecedingHorizon.replan): at rounding size a switch point on N_i fails it and replans
+        at_least("planner.inclusion_margin", num(p.inclusion_margin), small, rel)
         at_most("planner.gamma_slope", num(p.gamma_slope), L.MAX_COEFFICIENT, coef)
         if isinstance(p.samples, int) and p.samples > L.MAX_PLANNER_SAMPLES:
             raise InputError(

@@ -184,7 +184,9 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         "m, the margin of the inclusions (15)/(16): every entry point into D_(i+1) (a point of "
         "N_i) lies at least m inside its outer sphere, ε_i + ‖x_i − x_(i+1)‖ ≤ R_(i+1) − m, and "
         "m outside its inner sphere. A sampled simulation (Drake's held noise, step h) resolves "
-        "the law near the outer sphere only from about 3 σ√h on (docs/sensing.md).",
+        "the law near the outer sphere only from about 3 σ√h on (docs/sensing.md). Also the "
+        "tolerance of the planner's switch test ‖x − x_i‖ ≤ ε_i + m, hence at least 10⁻⁶ × "
+        "workspace.radius (docs/limits.md).",
         minimum=0,
         exclusive=True,
     ),

@@ -198,6 +198,11 @@ CASES = {
     "inclusion margin 1e300": (BASE + "planner: {inclusion_margin: 1.0e300}\n",
                                ["sensing", "{scen}"], None,
                                "planner.inclusion_margin: |value| must be at most"),
+    # at rounding size the switch test ‖x − x_i‖ ≤ ε_i + m fails on the ε-sphere (was: a plan
+    # failing (15), (16), (19), exit 1)
+    "inclusion margin 1e-300": (BASE + "planner: {inclusion_margin: 1.0e-300}\n",
+                                ["plan", "{scen}"], None,
+                                "planner.inclusion_margin: must be at least"),
     "planner dt 1e-12": (BASE + "planner: {dt: 1.0e-12}\n", ["plan", "{scen}"], None,
                          "planner.dt"),
     "planner memory": (BASE + "planner: {samples: 100000, dt: 0.0001}\n", ["plan", "{scen}"],
