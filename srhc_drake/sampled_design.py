@@ -556,7 +556,10 @@ def design_for_rate(
         if room_obs <= 0 or room_ws <= 0:
             raise PlanningError(
                 f"at {rate_hz:g} Hz the recovery shell w = {w:.3g} leaves no room for a buffer "
-                f"at the start or the goal",
+                f"at the start or the goal (room to the obstacles {room_obs + w:.3g}, to the "
+                f"workspace boundary {room_ws + w:.3g}; the goal needs goal_tolerance + "
+                f"max(0.05, 2 × planner.inclusion_margin + 0.03) + clearance_margin = "
+                f"{need_goal:.3g} from both)",
                 condition="(14)",
             )
         delta = min(delta, room_obs) if J or rho > 0 else 0.0

@@ -200,6 +200,12 @@ CASES = {
                                "planner.inclusion_margin: |value| must be at most"),
     # at rounding size the switch test ‖x − x_i‖ ≤ ε_i + m fails on the ε-sphere (was: a plan
     # failing (15), (16), (19), exit 1)
+    # the room check of the sampled design with sensing names the inclusion margin it needs
+    "sensing rate inclusion margin 5": (BASE + "planner: {inclusion_margin: 5.0}\n"
+                                        "controller: {variant: bounded, rate_hz: 100.0, "
+                                        "u_max: 5.0}\nsensing: {radius: 3.0}\n",
+                                        ["plan", "{scen}"], None,
+                                        "2 × planner.inclusion_margin + 0.03"),
     "inclusion margin 1e-300": (BASE + "planner: {inclusion_margin: 1.0e-300}\n",
                                 ["plan", "{scen}"], None,
                                 "planner.inclusion_margin: must be at least"),
