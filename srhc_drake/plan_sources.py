@@ -139,6 +139,13 @@ class RecedingHorizonSource:
         self.goal = np.asarray(goal, dtype=float)
         self.goal_tolerance = float(goal_tolerance)
 
+    @property
+    def horizon(self) -> int:
+        """How many domains a window holds at most (the receding horizon's ``horizon``; 0 if it
+        has none): the sampled controller sizes its window group by it, so that the published
+        plan is the whole window, not its first domain only."""
+        return int(getattr(self.rh, "horizon", 0) or 0)
+
     def _wrap(self, window, prev: Horizon | None, recoveries: int) -> Horizon:
         first = int(getattr(self.rh, "first_index", 0))
         doms = tuple(

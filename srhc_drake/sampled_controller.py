@@ -51,7 +51,9 @@ State (all discrete, so that a sample is one Python call with no copy of Python 
     reset: the Dirac renewal kernel of Section VI), the first one's the start.
 
 Output ports: ``u`` (held command), ``plan`` (a :class:`~srhc_drake.plan_sources.Horizon` decoded from
-the window, for the visualizer) and ``markov_string`` (a :class:`~srhc_drake.markov.MarkovString`
+the window, for the visualizer; the window group holds as many domains as the source's
+``horizon``, and the ``history`` is decoded from the record: the domains made active so far, from
+whose reached ε-balls the visualizer senses as the planner did) and ``markov_string`` (a :class:`~srhc_drake.markov.MarkovString`
 decoded from the record: the same format as the continuous controller's, so
 ``analysis.runs.check_run`` checks it unchanged; its switch times and states are sample times and
 sampled states, so a switch state lies in the closed ε-ball rather than on its sphere).
@@ -64,6 +66,7 @@ sampled states have the law of the zero-order-hold SDE when the noise period div
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -75,7 +78,7 @@ from srhc_drake.exit_problem import ExitLaw, control_row
 from srhc_drake.geometry import Domain
 from srhc_drake.jit import kernel
 from srhc_drake.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString, Segment
-from srhc_drake.plan_sources import FixedPlanSource, Horizon
+from srhc_drake.plan_sources import FixedPlanSource, Horizon, horizon_domain
 from srhc_drake.sampled_design import sampled_control_point
 from srhc_drake.systems import advance_horizon
 
@@ -322,6 +325,7 @@ class SampledExitTimeController(LeafSystem):
             prerequisites_of_calc={
                 self.discrete_state_ticket(self._window_index),
                 self.discrete_state_ticket(self._mode_index),
+                self.discrete_state_ticket(self._record_index),
             },
         )
         self.markov_port = self.DeclareAbstractOutputPort(
@@ -532,9 +536,22 @@ class SampledExitTimeController(LeafSystem):
 
     # ----------------------------------------------------------------- output
     def _calc_plan(self, context, output):
+        """The horizon of the window group, with its ``history``: the domains of the recorded
+        segments (every domain made active and left, the zero-dwell ones included), then the
+        active one while the run goes (a finished run's last segment is its active domain). The
+        visualizer senses with the reached ε-balls of this history, as the planner did at the
+        switch samples (docs/sensing.md, "At a control rate")."""
         window = context.get_discrete_state(self._window_index).get_value()
         mode = context.get_discrete_state(self._mode_index).get_value()
-        output.set_value(self._horizon(window, mode))
+        record = context.get_discrete_state(self._record_index).get_value()
+        h = self._horizon(window, mode)
+        hist = [
+            horizon_domain(s.domain, s, self.goal, self.goal_tolerance)
+            for s in self._segments(record, int(mode[ROWS]))
+        ]
+        if mode[STATUS] == RUNNING:
+            hist.append(h.active)
+        output.set_value(replace(h, history=tuple(hist)))
 
     def _calc_markov(self, context, output):
         output.set_value(self.markov_string(context))

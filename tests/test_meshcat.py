@@ -40,6 +40,28 @@ def _scene_messages(port: int) -> list[dict]:
     return msgs
 
 
+def _html_messages(html: str) -> list[dict]:
+    """The msgpack'd commands that a ``Meshcat.StaticHtml()`` page replays into its viewer (each
+    embedded as ``fetch("data:application/octet-binary;base64,…")``), decoded."""
+    import base64
+    import re
+
+    msgpack = pytest.importorskip("msgpack")
+    blobs = re.findall(r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"\)', html)
+    return [msgpack.unpackb(base64.b64decode(b), raw=False, strict_map_key=False) for b in blobs]
+
+
+def _animation_tracks(msgs: list[dict]) -> dict:
+    """``{(path, track name): [(frame, value), …]}`` of the last ``set_animation`` command."""
+    anims = [m for m in msgs if m.get("type") == "set_animation"]
+    assert anims, "no animation recorded"
+    return {
+        (a["path"], t["name"]): [(k["time"], k["value"]) for k in t["keys"]]
+        for a in anims[-1]["animations"]
+        for t in a["clip"]["tracks"]
+    }
+
+
 def test_live_scene_has_robot_circles_and_robot_moved(scenario):
     mc = Meshcat(MeshcatParams(host="localhost"))
     r = simulate(scenario, 3, meshcat=mc, t_max=1.0)
@@ -172,3 +194,26 @@ def test_replay_of_a_whole_run_is_framed_in_2d_and_3d(tmp_path):
                 img[h - 40 : h - 5, w - 40 : w - 5],
             ]
             assert all(c.mean() > 240 for c in corners)
+
+
+def test_replay_at_a_rate_with_sensing_shows_unknown_faint_known_solid(tmp_path):
+    """``srhc run`` on the sampled-data design with sensing (``sensing_wall_rate_2d``, seed 0,
+    recorded without a live server): 8 s into the replay of the 10 s run, the four obstacles the
+    planner knows by then (sensed at 1.6–6.1 s) are solid dark discs, the rest of the wall is
+    faint grey, and the green sensing circle is drawn around the robot."""
+    import json
+
+    from srhc_drake.cli import main
+
+    out = tmp_path / "run"
+    argv = ["run", "sensing_wall_rate_2d", "--seed", "0", "--out", str(out), "--progress", "off"]
+    assert main(argv) == 0
+    assert json.loads((out / "report.json").read_text())["sensing"]["known_obstacles"] == 4
+    img = _screenshot(out / "replay.html", tmp_path)
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    dark = (r < 90) & (g < 90) & (b < 90)  # known obstacles (and the thin workspace arc)
+    dark[:30, 540:] = False  # Meshcat's black "Open Controls" bar
+    grey = (np.abs(r - g) < 12) & (np.abs(g - b) < 12) & (r > 160) & (r < 215)  # faint ones
+    green = (g - r > 50) & (g > 120) & (b < 150)  # the sensing circle
+    # four discs of about 1500 pixels each (a few hundred dark pixels with none known)
+    assert dark.sum() > 3000 and grey.sum() > 4000 and green.sum() > 200

@@ -273,3 +273,79 @@ def test_the_diagram_of_a_scene_at_a_rate_is_the_sampled_one():
 
     src = graphviz_source(load_scenario(SCENE))
     assert "sample_logger" in src and "planner" not in src
+
+
+def test_meshcat_at_the_rate_shows_what_the_planner_knows_when_it_knows_it(design):
+    """Meshcat on one run of the sampled-data diagram of the scene (a local server, its messages
+    and its StaticHtml replay decoded): every obstacle has a faint drawing, and the solid one is
+    hidden until the planner knows the obstacle; at the end exactly the planner's known obstacles
+    are solid, and in the replay each appears at the switch sample whose reached ε-ball sensed it
+    (within a frame of 1/30 s); the sensing circle moves with the robot; the plan's drawing
+    changes live (windows ahead are drawn, a domain that a replan dropped is hidden again)."""
+    pytest.importorskip("msgpack")
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    from diagrams.sampled import build_sampled_diagram, simulate_sampled
+    from srhc_drake.meshcat_view import ROOT
+    from tests.test_meshcat import _animation_tracks, _html_messages, _scene_messages
+
+    sc, d = design
+    mc = Meshcat(MeshcatParams(host="localhost"))
+    nav = build_sampled_diagram(sc, design=d, meshcat=mc)
+    r = simulate_sampled(sc, 3, nav=nav, record=True)
+    assert r.termination == "goal"
+    msgs = _scene_messages(mc.port())
+    J = len(sc.obstacles)
+    objects = {m["path"]: m["object"] for m in msgs if m.get("type") == "set_object"}
+    opacity = {
+        p: objects[p]["materials"][0]["opacity"]
+        for j in range(J)
+        for p in (f"{ROOT}/unknown/{j}", f"{ROOT}/obstacles/{j}")
+    }
+    for j in range(J):
+        assert opacity[f"{ROOT}/unknown/{j}"] < 0.5 and opacity[f"{ROOT}/obstacles/{j}"] == 1.0
+    shown = {}  # the last visibility the live page was sent
+    for m in msgs:
+        if m.get("type") == "set_property" and m.get("property") == "visible":
+            shown[m["path"]] = m["value"]
+    # what the planner knows, and when: the start's ball, then the reached ε-ball of every
+    # segment the run left at a switch sample (the goal segment senses nothing)
+    known = nav.controller.source.rh.sensing.known
+    replay = Sensing(SphereWorld.from_scenario(sc), sc.sensing.radius)
+    replay.sense(sc.start_array, 0.0)
+    initial = replay.known.copy()
+    when = {}
+    for s in r.markov.segments[:-1]:
+        for j in replay.sense(s.center, s.eps):
+            when[int(j)] = s.t_exit
+    assert np.array_equal(replay.known, known) and (known & ~initial).any()
+    for j in range(J):
+        assert shown.get(f"{ROOT}/obstacles/{j}", True) == bool(known[j]), j
+    fps = 30.0
+    live, html = _animation_tracks(msgs), _animation_tracks(_html_messages(mc.StaticHtml()))
+    for tracks in (live, html):
+        for j in range(J):
+            keys = tracks.get((f"{ROOT}/obstacles/{j}", ".visible"), [])
+            assert (keys[:1] == [(0, False)]) == (not initial[j]), (j, keys)
+            on = [f for f, v in keys if v]
+            if j in when:  # appears once, at the switch sample that sensed it
+                assert len(on) == 1 and abs(on[0] / fps - when[j]) <= 2 / fps, (j, on, when[j])
+            else:
+                assert not on, (j, keys)
+        # the sensing circle is where the robot is, at every frame, and it moves
+        ring = tracks[(f"{ROOT}/sensing", ".position")]
+        assert ring == tracks[(f"{ROOT}/robot", ".position")]
+        P = np.array([v for _, v in ring])
+        assert np.allclose(P[0], [sc.start_array[0], 0.0, sc.start_array[1]])
+        assert np.max(np.linalg.norm(P - P[0], axis=1)) > sc.sensing.radius
+        # the plan changes live: a domain shown ahead of the robot and dropped by a replan
+        dropped = [
+            p
+            for (p, name), keys in tracks.items()
+            if p.startswith(f"{ROOT}/domains/")
+            and p.count("/") == 3
+            and [v for _, v in keys][-3:] == [False, True, False]
+        ]
+        assert dropped and all(shown[p] is False for p in dropped)
+    drawn = {p.rsplit("/", 1)[0] for p in objects if p.startswith(f"{ROOT}/domains/")}
+    assert len(drawn) > len(r.waypoints)  # windows ahead of the active domain are drawn too
