@@ -26,6 +26,14 @@ Numba's warning that nothing could be parallelised is ignored while such a kerne
 only then (:class:`PropagateCompiler`). ``tests/test_jit.py`` compiles every propagate kernel anew
 and checks that it has no parfor.
 
+The parallel pipeline's dead-code removal tracks aliases of arrays through views and variables
+but not through tuples: in the engine's general kernel (``engine_kernels._run_path``, whose
+``_close_segment`` writes into arrays unpacked from a tuple of the output arrays) it dropped
+those writes under ``propagate=True`` (the segment exit times, exits, energies came back
+unwritten), so that kernel is not compiled this way. Give a propagate kernel and its inlined
+helpers their arrays as arguments, never packed in a tuple, and check a new one with
+``scripts/path_digests.py``.
+
 **Cache directory.** Numba keys a kernel's cached machine code on the hash of the kernel's *own*
 source file only, so an edit of a helper inlined from another module would leave callers running
 stale code. Importing this module therefore points numba's cache (``numba.config.CACHE_DIR``) at a

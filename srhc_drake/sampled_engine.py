@@ -162,7 +162,7 @@ def _certain_hit(x, o, rho):
     return _dist(x, o) <= rho
 
 
-@kernel
+@kernel(propagate=True)
 def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig, sa, sb, sh, st0,
             sdp, zb, ev):  # fmt: skip
     """Events of the Brownian bridge from x to x1 over h: ev = (time of the first collision (inf if
@@ -265,7 +265,7 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
             return
 
 
-@kernel
+@kernel(propagate=True)
 def _run_path(
     path, seed, mode, x0, C, E, R, law, shell, s2, iso, sig, a, ainv, A, bc, has_drift, dt, sub,
     t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
@@ -273,7 +273,11 @@ def _run_path(
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
     seg_exit, seg_en, visit_led,
 ):  # fmt: skip
-    """One path (module docstring); writes row ``path − first`` of the outputs (caller indexes)."""
+    """One path (module docstring); writes row ``path − first`` of the outputs (caller indexes).
+
+    This kernel and :func:`_events` are compiled with ``propagate=True`` (:mod:`srhc_drake.jit`),
+    which removes the ``NRT_incref``/``decref`` pairs of their inlined helpers' array arguments
+    (two thirds of the increfs of a design-mode batch)."""
     n = x0.shape[0]
     D = C.shape[0]
     m = sig.shape[1]

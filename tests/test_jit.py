@@ -161,10 +161,11 @@ def _propagate_kernels():
 
 
 def test_propagate_kernels_run_nothing_on_threads():
-    """No ``propagate`` kernel contains a parfor: each compiled anew for the argument types of
-    a paper_fig2 plan, its parfor count is 0 (an edit adding e.g. ``np.sum(x * y)`` to a
-    planning kernel under plain ``parallel=True`` would run it on threads, the summation order
-    following the host's thread count)."""
+    """No ``propagate`` kernel can contain a parfor: every one has numba's parallel options all
+    off, and the planning ones, compiled anew for the argument types of a paper_fig2 plan, have
+    a parfor count of 0 (an edit adding e.g. ``np.sum(x * y)`` to a planning kernel under plain
+    ``parallel=True`` would run it on threads, the summation order following the host's thread
+    count). The engines' propagate kernels are left uncompiled here (their compilation is long)."""
     from srhc_drake.plan_selection import plan_scenario
     from srhc_drake.scenario import load_scenario
 
@@ -175,12 +176,15 @@ def test_propagate_kernels_run_nothing_on_threads():
         "navigation.nav_batch",
         "navigation.segment_clearance_batch",
         "geometry._clearance_rows",
+        "sampled_engine._run_path",
+        "sampled_engine._events",
     } <= set(kernels)
+    off = numba.core.cpu_options.ParallelOptions(dict(jit.PROPAGATE_ONLY))
+    assert all(k.targetoptions["parallel"] == off for k in kernels.values())
     plan_scenario(load_scenario("paper_fig2"))
     for name, k in kernels.items():
-        assert k.targetoptions["parallel"] == numba.core.cpu_options.ParallelOptions(
-            dict(jit.PROPAGATE_ONLY)
-        ), name
+        if not name.startswith(("planner.", "domains.", "navigation.", "geometry.")):
+            continue
         assert k.signatures, f"{name} not called by the plan"
         fresh = _fresh(k)
         for sig in k.signatures:
