@@ -108,6 +108,7 @@ __all__ = [
     "PlanReport",
     "SAMPLED_CONDITIONS",
     "ball_conditions",
+    "goal_radius_needed",
     "certify_domains",
     "certify_plan",
     "plan_value_function",
@@ -271,6 +272,23 @@ def _domain_arrays(domains, n: int):
     if not C:
         raise InputError("domains", "the plan has no domains")
     return np.array(C), np.array(R), np.array(E)
+
+
+def goal_radius_needed(
+    goal_tolerance: float, inclusion_margin: float, eps: float = 0.0, floor: float = 0.0
+) -> float:
+    """The least radius ``R_N`` of the goal domain that condition (15) admits at the goal with
+    the inclusion margin m: the previous ball ``B(x_{N−1}, ε_{N−1})`` must lie, m inside, in the
+    annulus ``B(x_N, R_N) \\ B̄(x_N, goal_tolerance)``, whose width ``R_N − goal_tolerance`` must
+    hold its diameter and both margins:
+
+        R_N ≥ goal_tolerance + max(floor, 2 (ε_{N−1} + m)),
+
+    equivalently ``ε_{N−1} ≤ (R_N − goal_tolerance)/2 − m``. ``eps = 0`` (the default) is the
+    rule for any ε-ball at all (``RecedingHorizon``'s early failure); the sampled-data design asks
+    for room for ``ε_{N−1} = 0.015`` and at least ``floor = 0.05`` (``design_for_rate``); the
+    plan selection's diagnosis asks for ``ε_{N−1} = eps_max/4``."""
+    return goal_tolerance + max(floor, 2.0 * (eps + inclusion_margin))
 
 
 def ball_conditions(C, R, E, prev_c, prev_e, qc, qr, wc, wr) -> dict:

@@ -76,7 +76,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from srhc_drake.certificate import ball_conditions
+from srhc_drake.certificate import ball_conditions, goal_radius_needed
 from srhc_drake.errors import InputError, PlanningError
 from srhc_drake.geometry import Domain
 from srhc_drake.jit import kernel, kernel_array
@@ -684,7 +684,7 @@ class RecedingHorizon:
             return
         s = self.settings
         R_goal = min(s.R_max, float(world.clearance(world.goal)) - s.clearance_margin)
-        if R_goal < self.goal_tolerance + 2 * self.inclusion_margin:
+        if R_goal < goal_radius_needed(self.goal_tolerance, self.inclusion_margin):
             raise PlanningError(
                 f"the goal domain cannot contain the previous ε-ball: the goal's clearance allows "
                 f"R ≤ {R_goal:.4g}, but (15) needs R > goal_tolerance = {self.goal_tolerance:g} "

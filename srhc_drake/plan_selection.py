@@ -17,6 +17,7 @@ import time
 import numpy as np
 
 from srhc_drake import navigation as _nv
+from srhc_drake.certificate import goal_radius_needed
 from srhc_drake.domains import Plan, RecedingHorizon
 from srhc_drake.errors import InputError, PlanningError
 from srhc_drake.navigation import (
@@ -93,13 +94,13 @@ def _no_plan_error(scenario, trials, last_error) -> PlanningError:
     cp = s.clearance_margin + 0.25 * s.spacing
     im = float(s.inclusion_margin)
     # the last waypoint x_{N−1} is a reference-path point (clearance ≥ cp) within R_N − im of the
-    # goal, and (15) needs ε_{N−1} ≤ (R_N − tol)/2 − im
-    if cg < cp + s.spacing or (Rg - tol) / 2 - im < 0.25 * s.eps_max:
+    # goal, and (15) needs ε_{N−1} ≤ (R_N − tol)/2 − im, here for ε_{N−1} = eps_max/4
+    if cg < cp + s.spacing or Rg < goal_radius_needed(tol, im, eps=0.25 * s.eps_max):
         msg += (
             f". Near the goal: its clearance is {cg:.4g}, so R_N ≤ min(R_max {s.R_max:g}, "
             f"{cg:.4g} − clearance_margin {s.clearance_margin:g}) = {Rg:.4g}; (15) needs "
             f"goal_tolerance {tol:g} + ε_(N−1) + {im:g} ≤ d_N ≤ {Rg:.4g} − ε_(N−1) − {im:g}, "
-            f"so ε_(N−1) ≤ {max((Rg - tol) / 2 - im, 0):.3g} and d_N ≤ {Rg - im:.4g}, while the "
+            f"so ε_(N−1) ≤ {max((Rg - goal_radius_needed(tol, im)) / 2, 0):.3g} and d_N ≤ {Rg - im:.4g}, while the "
             f"reference path keeps {cp:.4g} (clearance_margin + spacing {s.spacing:g}/4) from "
             "the obstacles: a goal this close to an obstacle leaves little room; move it, or "
             "lower goal_tolerance, clearance_margin or spacing"

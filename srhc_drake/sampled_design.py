@@ -56,6 +56,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from srhc_drake import exit_problem as ep
+from srhc_drake.certificate import goal_radius_needed
 from srhc_drake.checks import positive
 from srhc_drake.errors import InputError, PlanningError
 from srhc_drake.geometry import law_row_radius, radial_row
@@ -541,7 +542,8 @@ def design_for_rate(
     if rho > 0:
         c_start_obs, c_goal_obs = min(c_start_obs, rho), math.inf
     im = float(scenario.planner.inclusion_margin)  # 0.05 at the default 0.01, as before
-    need_goal = float(scenario.goal_tolerance) + max(0.05, 2.0 * im + 0.03) + m
+    # (15) at the goal, with room for ε_{N−1} = 0.015 and at least 0.05 beyond the tolerance
+    need_goal = goal_radius_needed(float(scenario.goal_tolerance), im, eps=0.015, floor=0.05) + m
     room_obs = min(c_start_obs - m - 0.02, c_goal_obs - need_goal) - w
     room_ws = min(c_start_ws - m - 0.02, c_goal_ws - need_goal) - w
     if plan is None and shell is None and (delta > room_obs or delta_w > room_ws):

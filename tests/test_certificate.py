@@ -12,7 +12,7 @@ import pytest
 from scenes import LINE_SCENE_TEMPLATE
 
 from analysis.conditions import analyze_plan
-from srhc_drake.certificate import certify_domains, certify_plan
+from srhc_drake.certificate import certify_domains, certify_plan, goal_radius_needed
 from srhc_drake.certified_extrema import value_error_bound
 from srhc_drake.domains import Plan, condition_margins
 from srhc_drake.geometry import Domain
@@ -141,3 +141,15 @@ def test_rounding_bound_of_phi_next_to_obstacle_surfaces(k):
     print(f"k = {k}: largest error {err.max():.3g}, largest bound {bound.max():.3g}")
     assert bound.max() <= 1e3 * err.max()  # not vacuous where it matters
     assert np.all(bound[-keep[-10:].sum() :] < 1e-13)  # away from the obstacles it is small
+
+
+def test_goal_radius_needed_is_condition_15_at_the_goal():
+    """A previous ball of radius ε whose near side keeps m beyond the goal tolerance (centre at
+    tol + m + ε from the goal) ends, m inside, exactly at R_N = goal_radius_needed(tol, m, ε);
+    ``floor`` bounds 2(ε + m) from below."""
+    tol, m, eps = 0.3, 0.01, 0.2
+    d = tol + m + eps
+    assert goal_radius_needed(tol, m, eps) == pytest.approx(d + eps + m)
+    assert goal_radius_needed(tol, m) == pytest.approx(tol + 2 * m)
+    assert goal_radius_needed(tol, m, eps, floor=1.0) == pytest.approx(tol + 1.0)
+    assert goal_radius_needed(tol, m, eps, floor=0.1) == goal_radius_needed(tol, m, eps)
