@@ -36,6 +36,7 @@ __all__ = [
     "law_row_radius",
     "radial_row",
     "clearance",
+    "boundary_gaps",
     "segment_distance",
 ]
 
@@ -266,6 +267,25 @@ def clearance(x, obs_c, obs_r, ws_c=None, ws_r: float = 0.0) -> np.ndarray:
     out = np.empty(X.shape[0])
     _clearance_rows(X, oc, orad, wc, float(ws_r), out)
     return out.reshape(x.shape[:-1])
+
+
+def boundary_gaps(x, obs_c, obs_r, ws_c, ws_r: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(gap_O, gap_W)`` at the points ``x`` (..., n): ``gap_O = min_j ‖x − c_j‖ − r_j``, the
+    distance to the nearest obstacle (``inf`` when there is none), and ``gap_W = R_W − ‖x − c_W‖``,
+    the distance to the workspace boundary ∂W, taken apart (:func:`clearance` is their minimum).
+    The buffers of a sampled-data design keep different pads from each (docs/sensing.md,
+    Proposition 2)."""
+    x = np.asarray(x, dtype=float)
+    n = x.shape[-1]
+    X = x.reshape(-1, n)
+    gw = ws_r - np.linalg.norm(X - np.asarray(ws_c, dtype=float), axis=1)
+    oc = np.asarray(obs_c, dtype=float).reshape(-1, n)
+    if oc.shape[0]:
+        go = np.linalg.norm(X[:, None, :] - oc[None], axis=2)
+        go = np.min(go - np.asarray(obs_r, dtype=float).reshape(-1)[None, :], axis=1)
+    else:
+        go = np.full(X.shape[0], math.inf)
+    return go.reshape(x.shape[:-1]), gw.reshape(x.shape[:-1])
 
 
 def segment_distance(p, q, c) -> np.ndarray:

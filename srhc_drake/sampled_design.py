@@ -59,7 +59,7 @@ from srhc_drake import exit_problem as ep
 from srhc_drake.certificate import goal_radius_needed
 from srhc_drake.checks import positive
 from srhc_drake.errors import InputError, PlanningError
-from srhc_drake.geometry import law_row_radius, radial_row
+from srhc_drake.geometry import boundary_gaps, law_row_radius, radial_row
 from srhc_drake.jit import kernel
 
 __all__ = [
@@ -537,8 +537,8 @@ def design_for_rate(
     # contain the previous ε-ball: R_N > goal_tolerance + 2 × inclusion margin); with sensing only
     # what is known before the run: the obstacles sensed at the start (none within ρ: room ρ), the
     # workspace, and nothing of the obstacles near the goal (the planner finds out there)
-    c_start_obs, c_start_ws = _gaps(scenario, scenario.start_array)
-    c_goal_obs, c_goal_ws = _gaps(scenario, scenario.goal_array)
+    c_start_obs, c_start_ws = map(float, _gaps(scenario, scenario.start_array))
+    c_goal_obs, c_goal_ws = map(float, _gaps(scenario, scenario.goal_array))
     if rho > 0:
         c_start_obs, c_goal_obs = min(c_start_obs, rho), math.inf
     im = float(scenario.planner.inclusion_margin)  # 0.05 at the default 0.01, as before
@@ -666,19 +666,21 @@ def _sensing_plan(scenario, pad_obs: float, pad_ws: float):
     return sp
 
 
-def _gaps(scenario, x) -> tuple[float, float]:
-    """(distance to the nearest obstacle, distance to the workspace boundary) of the point x."""
-    x = np.asarray(x, float)
-    ws = float(scenario.workspace.radius - np.linalg.norm(x - scenario.workspace_center))
-    if not scenario.obstacles:
-        return math.inf, ws
-    d = np.linalg.norm(scenario.obstacle_centers - x, axis=1) - scenario.obstacle_radii
-    return float(d.min()), ws
+def _gaps(scenario, x):
+    """:func:`~srhc_drake.geometry.boundary_gaps` (to the obstacles, to ∂W) of the scenario at the
+    points x (..., n)."""
+    return boundary_gaps(
+        x,
+        scenario.obstacle_centers,
+        scenario.obstacle_radii,
+        scenario.workspace_center,
+        scenario.workspace.radius,
+    )
 
 
 def _check_plan_buffers(scenario, plan, pad_obs, pad_ws) -> None:
-    for i, d in enumerate(plan.domains):
-        go, gw = _gaps(scenario, d.center)
+    G = _gaps(scenario, np.array([d.center for d in plan.domains]))
+    for i, (d, go, gw) in enumerate(zip(plan.domains, *G, strict=True)):
         if go - d.R < pad_obs - 1e-12 or gw - d.R < pad_ws - 1e-12:
             raise InputError(
                 "plan",

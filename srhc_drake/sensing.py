@@ -76,6 +76,7 @@ from srhc_drake.domains import (
     default_sphere_samples,
 )
 from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.geometry import boundary_gaps
 from srhc_drake.navigation import NavigationFunction, SphereWorld, beta_scale_for
 
 __all__ = [
@@ -465,13 +466,10 @@ class SensingPlan:
         C = np.array([d.center for d in self.domains]).reshape(len(self.domains), -1)
         R = np.array([d.R for d in self.domains])
         w = self.truth
-        gw = w.workspace_radius - np.linalg.norm(C - w.workspace_center, axis=1)
-        m = gw - R - self.pad_workspace
-        if w.obstacle_radii.size:
-            go = np.linalg.norm(C[:, None, :] - w.obstacle_centers[None], axis=2)
-            go = np.min(go - w.obstacle_radii[None, :], axis=1)
-            m = np.minimum(m, go - R - self.pad)
-        return m
+        go, gw = boundary_gaps(
+            C, w.obstacle_centers, w.obstacle_radii, w.workspace_center, w.workspace_radius
+        )
+        return np.minimum(gw - R - self.pad_workspace, go - R - self.pad)
 
     def conditions(self, m: int | None = None) -> dict:
         """``{cond: {"holds", "margin"}}`` (see :meth:`margins`)."""

@@ -7,6 +7,7 @@ import pytest
 
 from srhc_drake.geometry import (
     Domain,
+    boundary_gaps,
     clearance,
     point_segment_distance,
     radius_rtol,
@@ -40,6 +41,18 @@ def test_clearance_of_the_ball_world():
     assert got == pytest.approx([1.5, -0.5, 0.5])
     assert clearance(x[0], oc, orad) == pytest.approx(1.5)  # no workspace term
     assert math.isinf(clearance(x[0], np.zeros((0, 2)), np.zeros(0)))
+
+
+def test_boundary_gaps_apart_at_hand_computed_points():
+    """gap_O = min_j ‖x − c_j‖ − r_j and gap_W = R_W − ‖x − c_W‖ apart; their minimum is the
+    clearance; no obstacle: gap_O = inf."""
+    oc, orad = np.array([[2.0, 0.0], [0.0, 3.0]]), np.array([0.5, 1.0])
+    x = np.array([[0.0, 0.0], [2.0, 0.0], [4.5, 0.0]])
+    go, gw = boundary_gaps(x, oc, orad, [0.0, 0.0], 5.0)
+    assert go == pytest.approx([1.5, -0.5, 2.0]) and gw == pytest.approx([5.0, 3.0, 0.5])
+    assert np.minimum(go, gw) == pytest.approx(clearance(x, oc, orad, [0.0, 0.0], 5.0))
+    go, gw = boundary_gaps(x[2], np.zeros((0, 2)), np.zeros(0), [0.0, 0.0], 5.0)
+    assert go.shape == () and math.isinf(go) and gw == pytest.approx(0.5)
 
 
 def test_domain_record_index_and_goal_flag():

@@ -14,6 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from srhc_drake.errors import PlanningError
+from srhc_drake.geometry import boundary_gaps
 from srhc_drake.navigation import SphereWorld
 from srhc_drake.scenario import SensingSettings, load_scenario
 from srhc_drake.sensing import Sensing, padded_world, plan_with_sensing
@@ -24,9 +25,8 @@ SCENE = "sensing_wall_rate_2d"
 
 def _gaps(truth: SphereWorld, X):
     """(distance to the nearest obstacle of the whole world, distance to ∂W) of each row of X."""
-    d = np.linalg.norm(X[:, None, :] - truth.obstacle_centers[None], axis=2) - truth.obstacle_radii
-    ws = truth.workspace_radius - np.linalg.norm(X - truth.workspace_center, axis=1)
-    return d.min(axis=1), ws
+    oc, orad = truth.obstacle_centers, truth.obstacle_radii
+    return boundary_gaps(X, oc, orad, truth.workspace_center, truth.workspace_radius)
 
 
 @settings(max_examples=30, deadline=None)
