@@ -35,8 +35,8 @@ import numpy as np
 
 from analysis.montecarlo import summary
 from analysis.sensing_study import (
-    _rate,
     agreement_line,
+    binomial_rate,
     certify_sensing_plan,
     check_sensing_run,
     drake_vs_batch,
@@ -148,13 +148,13 @@ def sampled_drake_summary(records: list[dict]) -> dict:
     failed = sorted({c for r in records for c in r["verdicts_failed"]})
     return {
         "runs": runs,
-        "collisions": _rate(int((clear < 0).sum()), runs),
-        "timeouts": _rate(int((term == "timeout").sum()), runs),
-        "arrivals": _rate(int(goal.sum()), runs),
-        "outer_exits": _rate(int((col("outer_exits") > 0).sum()), runs),
-        "recoveries": _rate(int((col("recoveries") > 0).sum()), runs),
+        "collisions": binomial_rate(int((clear < 0).sum()), runs),
+        "timeouts": binomial_rate(int((term == "timeout").sum()), runs),
+        "arrivals": binomial_rate(int(goal.sum()), runs),
+        "outer_exits": binomial_rate(int((col("outer_exits") > 0).sum()), runs),
+        "recoveries": binomial_rate(int((col("recoveries") > 0).sum()), runs),
         "recovery_entries_per_run": float(np.mean(col("recoveries"))) if runs else float("nan"),
-        "lost": _rate(int((col("lost") > 0).sum()), runs),
+        "lost": binomial_rate(int((col("lost") > 0).sum()), runs),
         "arrival_time": summary(col("time")[goal]),
         "energy": summary(col("energy")[goal]),
         "replans_per_run": summary(col("replans")),

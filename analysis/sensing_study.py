@@ -46,10 +46,13 @@ __all__ = [
     "certify_sensing_plan",
     "drake_vs_batch",
     "entry_cost",
+    "binomial_rate",
 ]
 
 
-def _rate(k: int, n: int) -> dict:
+def binomial_rate(k: int, n: int) -> dict:
+    """``{"count": k, "n": n, "rate": k/n, "ci95": [lo, hi]}``: an event seen in k of n runs, with
+    its two-sided 95 % Clopper–Pearson interval (nan for n = 0). The sensing studies' rate rows."""
     lo, hi = clopper_pearson(int(k), int(n)) if n > 0 else (float("nan"), float("nan"))
     return {"count": int(k), "n": int(n), "rate": k / n if n else float("nan"), "ci95": [lo, hi]}
 
@@ -101,10 +104,10 @@ def _batch(scenario, domains, runs: int, seed: int, samples: dict | None = None)
     return {
         "runs": int(runs),
         "domains": len(domains),
-        "collisions": _rate(int(collide.sum()), runs),
-        "outer_exits": _rate(int(res.outer.sum()), runs),
-        "timeouts": _rate(int(res.timeout.sum()), runs),
-        "arrivals": _rate(int(goal.sum()), runs),
+        "collisions": binomial_rate(int(collide.sum()), runs),
+        "outer_exits": binomial_rate(int(res.outer.sum()), runs),
+        "timeouts": binomial_rate(int(res.timeout.sum()), runs),
+        "arrivals": binomial_rate(int(goal.sum()), runs),
         "arrival_time": summary(res.arrival_time[goal]),
         "energy": summary(res.energy[goal]),
         "energy_minus_expected": summary((res.energy - _batch_expected_energy(res))[goal]),
@@ -155,10 +158,10 @@ def drake_summary(records: list[dict]) -> dict:
     goal = term == "goal"
     return {
         "runs": runs,
-        "collisions": _rate(int((clear < 0).sum()), runs),
-        "outer_exits": _rate(int((term == "outer").sum()), runs),
-        "timeouts": _rate(int((term == "timeout").sum()), runs),
-        "arrivals": _rate(int(goal.sum()), runs),
+        "collisions": binomial_rate(int((clear < 0).sum()), runs),
+        "outer_exits": binomial_rate(int((term == "outer").sum()), runs),
+        "timeouts": binomial_rate(int((term == "timeout").sum()), runs),
+        "arrivals": binomial_rate(int(goal.sum()), runs),
         "arrival_time": summary(np.array([r["time"] for r in records])[goal]),
         "energy": summary(np.array([r["energy"] for r in records])[goal]),
         "energy_minus_expected": summary(

@@ -62,6 +62,7 @@ import numpy as np
 from diagrams.robots import add_robot_arguments, robot_from_args
 from srhc_drake.errors import InputError
 from srhc_drake.outputs import write_text
+from srhc_drake.scenario import SENSING_NEEDS_U_MAX
 from srhc_drake.variants import CONTROLLERS, check_time_penalty_law
 
 VARIANTS = CONTROLLERS
@@ -257,11 +258,7 @@ def run(args) -> int:
     if rate is not None:
         if scenario.sensing.radius > 0:  # the sampled-data design with sensing (docs/sensing.md)
             if u_max is None:
-                raise InputError(
-                    "--u-max",
-                    "sensing at a control rate runs the sampled-data design, which needs an "
-                    "input bound (the continuous law sampled as it is is not offered with sensing)",
-                )
+                raise InputError("--u-max", SENSING_NEEDS_U_MAX)
             if args.robot != "point":
                 raise InputError(
                     "--robot", "sensing at a control rate is offered for the point robot only"

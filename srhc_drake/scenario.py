@@ -38,6 +38,11 @@ DRIFT_KINDS = ("zero", "constant", "linear")
 DIFFUSION_KINDS = ("scalar", "diagonal", "full")
 CONTROLLER_VARIANTS = CONTROLLERS
 K_RULES = ("smallest", "fewest_domains")
+#: the refusal of sensing at a control rate without an input bound (scenario field and CLI flag)
+SENSING_NEEDS_U_MAX = (
+    "sensing at a control rate runs the sampled-data design, which needs an input bound (the "
+    "continuous law sampled as it is is not offered with sensing)"
+)
 
 
 @dataclass
@@ -434,11 +439,7 @@ class Scenario:
         if 0 < rho <= self.goal_tolerance:
             raise InputError("sensing.radius", "must exceed goal_tolerance (or be 0: all known)")
         if rho > 0 and self.controller.rate_hz > 0 and not self.controller.u_max > 0:
-            raise InputError(
-                "controller.u_max",
-                "sensing at a control rate runs the sampled-data design, which needs an input "
-                "bound (the continuous law sampled as it is is not offered with sensing)",
-            )
+            raise InputError("controller.u_max", SENSING_NEEDS_U_MAX)
         sim = self.simulation
         for name in ("t_max", "accuracy", "noise_period", "dt_max"):
             positive(f"simulation.{name}", float(getattr(sim, name)))
