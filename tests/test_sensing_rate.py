@@ -37,20 +37,17 @@ def _gaps(truth: SphereWorld, X):
     sensed=st.integers(1, 5),
     po=st.floats(0.1, 1.5),
     pw=st.floats(0.1, 1.5),
-    shell=st.floats(0.0, 1.0),
 )
-def test_sampled_sensed_rule_keeps_every_recovery_ball_buffered(
-    seed, n, rho, sensed, po, pw, shell
-):
-    """R ≤ min(c_K^pad(x), reach(x) − (δ + w)) (Proposition 2): the recovery ball B̄(x, R + w)
-    keeps δ from every obstacle, hidden ones included, and δ_W from ∂W (random worlds, sensing
-    positions, ε-balls, pads, shells and candidate centres)."""
+def test_sampled_sensed_rule_keeps_every_recovery_ball_buffered(seed, n, rho, sensed, po, pw):
+    """R ≤ min(c_K^pad(x), reach(x) − pad) (Proposition 2) keeps the pad from every obstacle,
+    hidden ones included, and the workspace pad from ∂W (random worlds, sensing positions,
+    ε-balls, pads and candidate centres). The rule sees only the pads, pad = δ + w: for every
+    split into buffer δ and shell w the recovery ball B̄(x, R + w) keeps δ (δ_W), so no shell is
+    drawn."""
     sc = random_scenario(seed % 50, n, 12 if n == 2 else 8)
     truth = SphereWorld.from_scenario(sc)
     if pw >= truth.workspace_radius:
         return
-    w = shell * min(po, pw)  # the shell is part of both pads: pad = δ + w, δ ≥ 0
-    delta, delta_w = po - w, pw - w
     rng = np.random.default_rng(seed)
     s = Sensing(truth, rho, padded_world(truth, po, pw))
     for _ in range(sensed):
@@ -60,8 +57,8 @@ def test_sampled_sensed_rule_keeps_every_recovery_ball_buffered(
     R = np.minimum(s.known_world().clearance(X), s.reach(X) - po)
     ok = R > 0
     go, gw = _gaps(truth, X[ok])
-    assert np.all(go - (R[ok] + w) >= delta - 1e-12)
-    assert np.all(gw - (R[ok] + w) >= delta_w - 1e-12)
+    assert np.all(go - R[ok] >= po - 1e-12)
+    assert np.all(gw - R[ok] >= pw - 1e-12)
 
 
 def test_without_the_pad_in_the_sensed_rule_a_hidden_obstacle_breaks_the_buffer():
@@ -181,13 +178,13 @@ def test_the_sequence_does_not_depend_on_where_in_the_ball_the_sample_switches(d
     sc, d = design
     sp = d.plan
     rng = np.random.default_rng(7)
-    for how in ("random", "centre"):
+    for how in ("random", "centre", "sphere"):
         rh = SensingRecedingHorizon(sc, pad=(sp.pad, sp.pad_workspace))
         got = [rh.start()[0]]
         while len(got) < len(sp.domains):
             dom = got[-1]
             v = rng.normal(size=sc.n)
-            r = dom.eps * rng.uniform() ** (1 / sc.n) if how == "random" else 0.0
+            r = {"random": dom.eps * rng.uniform() ** (1 / sc.n), "centre": 0.0}.get(how, dom.eps)
             x = dom.center + r * v / np.linalg.norm(v)
             got.append(rh.replan(x, rh.first_index)[0])
         for a, b in zip(got, sp.domains, strict=True):
