@@ -27,12 +27,12 @@ only then (:class:`PropagateCompiler`). ``tests/test_jit.py`` compiles every pro
 and checks that it has no parfor.
 
 The parallel pipeline's dead-code removal tracks aliases of arrays through views and variables
-but not through tuples: in the engine's general kernel (``engine_kernels._run_path``, whose
-``_close_segment`` writes into arrays unpacked from a tuple of the output arrays) it dropped
-those writes under ``propagate=True`` (the segment exit times, exits, energies came back
-unwritten), so that kernel is not compiled this way. Give a propagate kernel and its inlined
-helpers their arrays as arguments, never packed in a tuple, and check a new one with
-``scripts/path_digests.py``.
+but not through tuples (``build_tuple``, ``exhaust_iter``): in the engine's general kernel
+(``engine_kernels._run_path``), whose ``_close_segment`` wrote into arrays unpacked from a tuple
+of the output arrays, it dropped those writes under ``propagate=True`` (the segment exit times,
+exits, energies came back unwritten); ``_close_segment`` now takes the arrays one by one. Give a
+propagate kernel and its inlined helpers their arrays as arguments, never packed in a tuple, and
+check a new one with ``scripts/path_digests.py``.
 
 **Cache directory.** Numba keys a kernel's cached machine code on the hash of the kernel's *own*
 source file only, so an edit of a helper inlined from another module would leave callers running

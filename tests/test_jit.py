@@ -176,6 +176,7 @@ def test_propagate_kernels_run_nothing_on_threads():
         "navigation.nav_batch",
         "navigation.segment_clearance_batch",
         "geometry._clearance_rows",
+        "engine_kernels._run_path",
         "sampled_engine._run_path",
         "sampled_engine._events",
     } <= set(kernels)
