@@ -127,12 +127,11 @@ def _run_sensing(args, scenario) -> int:
 
     sc = scenario if args.seed is None else dataclasses.replace(scenario, seed=args.seed)
     from analysis.montecarlo_cli import rate_settings
+    from srhc_drake.sampled_design import design_for_rate
 
     rate, u_max = rate_settings(args, sc)
     design = None
     if rate is not None:  # the sampled-data design with sensing (docs/sensing.md)
-        from srhc_drake.sampled_design import design_for_rate
-
         design = design_for_rate(sc, rate, u_max, risk=args.risk)
         sp = design.plan
         print_design(design)
@@ -166,8 +165,6 @@ def _run_sensing(args, scenario) -> int:
     full_sc = dataclasses.replace(sc, sensing=SensingSettings(radius=0.0))
     try:
         if design is not None:
-            from srhc_drake.sampled_design import design_for_rate
-
             fd = design_for_rate(full_sc, rate, u_max, risk=args.risk)
             full = fd.plan
             doc["sampled_design"] = {k: v for k, v in design.to_dict().items() if k != "domains"}

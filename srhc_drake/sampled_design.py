@@ -566,7 +566,7 @@ def design_for_rate(
             )
         delta = min(delta, room_obs) if J or rho > 0 else 0.0
         delta_w = min(delta_w, room_ws)
-    if plan is None and float(scenario.sensing.radius) > 0:
+    if plan is None and rho > 0:
         plan = _sensing_plan(scenario, delta + w, delta_w + w)
     elif plan is None:
         try:
