@@ -1,6 +1,6 @@
 """Figures of the Monte Carlo certification (matplotlib, Agg backend when saving).
 
-* :func:`fan_figure` — the scene (:func:`srhc_drake.scene_figures.draw_scene`: V contours, obstacles,
+* :func:`fan_figure` — the scene (:func:`srhc_drake.viz.scene_figures.draw_scene`: V contours, obstacles,
   ε- and R-circles, waypoints) with a fan of runs per variant: the logged trajectories when the
   study has them (Drake engine), otherwise the switch states ``x(t_i)`` of each run (the batch
   engine records only the Markov string), joined by thin straight lines — the label says which.
@@ -46,8 +46,8 @@ def _plt():
 
 def fan_figure(scenario, plan, studies, *, max_runs: int = 40):
     """One panel per study: the scene and up to ``max_runs`` runs on top."""
-    from srhc_drake import scene_figures
-    from srhc_drake.scene_figures import draw_scene
+    from srhc_drake.viz import scene_figures
+    from srhc_drake.viz.scene_figures import draw_scene
 
     plt = _plt()
     k = len(studies)
@@ -152,7 +152,7 @@ def domain_energy_figure(studies):
 
 
 def bounded_figure(rows):
-    """The M trade-off from :func:`analysis.montecarlo.sweep_table` rows."""
+    """The M trade-off from :func:`srhc_drake.analysis.studies.montecarlo.sweep_table` rows."""
     plt = _plt()
     M = np.array([r["M"] for r in rows], float)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
@@ -236,7 +236,7 @@ def bounded_figure(rows):
 
 def save_all(folder, scenario, plan, studies, sweep_rows=None) -> list[str]:
     """Write fan.png, histograms.png, domain_energy.png (and bounded.png) into ``folder``."""
-    from srhc_drake.outputs import save_figure
+    from srhc_drake.core.outputs import save_figure
 
     plt = _plt()
     out = Path(folder)

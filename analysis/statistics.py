@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
-from srhc_drake.errors import InputError
-from srhc_drake.jit import kernel
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.jit import kernel
 
 __all__ = [
     "ExactSum",

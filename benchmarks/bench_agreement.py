@@ -1,6 +1,6 @@
 """Benchmark/study: the Drake diagram against the batch engine on ``paper_fig2``.
 
-Runs :func:`analysis.agreement.agreement_study`: ``n_drake`` seeded Drake runs (receding-horizon
+Runs :func:`srhc_drake.analysis.studies.agreement.agreement_study`: ``n_drake`` seeded Drake runs (receding-horizon
 planner system, default settings) against ``n_batch`` batch-engine runs over the same plan, and
 compares arrival time and number of switches by the two-sample Kolmogorov–Smirnov test (p > 0.01)
 and the difference of means in standard errors (|z| ≤ 3); the control energy is reported beside.
@@ -18,7 +18,7 @@ import json
 
 
 def run(*, n_drake: int = 200, n_batch: int = 10_000, workers: int = 2, seed: int = 2026) -> dict:
-    from analysis.agreement import agreement_study
+    from srhc_drake.analysis.studies.agreement import agreement_study
 
     r = agreement_study(
         "paper_fig2", n_drake=n_drake, n_batch=n_batch, batch_seed=seed, workers=workers
@@ -48,7 +48,7 @@ def run(*, n_drake: int = 200, n_batch: int = 10_000, workers: int = 2, seed: in
 
 
 def main(argv=None) -> int:
-    from analysis.agreement import format_report
+    from srhc_drake.analysis.studies.agreement import format_report
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--drake-runs", type=int, default=200)

@@ -1,8 +1,8 @@
 """Benchmark: cold start, ``srhc plan paper_fig2`` in a fresh process (issue 13: ≤ 3 s wall).
 
-Runs ``python -m srhc_drake.cli plan paper_fig2`` (this interpreter, this source tree first on
+Runs ``python -m srhc_drake.cli.main plan paper_fig2`` (this interpreter, this source tree first on
 ``PYTHONPATH``) in a new process ``repeats`` times, after one untimed run that fills numba's
-on-disk cache (:mod:`srhc_drake.jit`) where it is missing; each run imports the package, plans
+on-disk cache (:mod:`srhc_drake.core.jit`) where it is missing; each run imports the package, plans
 (the choice of k included: nothing is cached across processes but numba's machine code), replays
 the receding horizon and prints the certificate. Figures: the median wall time (``perf_counter``
 around the child) and, as a detail, the median CPU time of the child (user + system, from
@@ -52,7 +52,7 @@ def time_command(root: Path = ROOT) -> tuple[float, float]:
         full.pop("NUMBA_CACHE_DIR", None)
     c0, t0 = _child_cpu(), time.perf_counter()
     done = subprocess.run(
-        [sys.executable, "-m", "srhc_drake.cli", *COMMAND],
+        [sys.executable, "-m", "srhc_drake.cli.main", *COMMAND],
         cwd=root,
         env=full,
         stdout=subprocess.DEVNULL,

@@ -10,7 +10,7 @@ Measures, on this machine:
 * **closed form, batched** — ``exit_problem.control(X, ...)`` for ``points`` points (argument
   validation included), points per second, median of ``repeats``; goal ≥ 10⁷ points/s.
 * **numerical table, one point from Python** — ``NumericalExitSolution.control(x)`` of
-  :mod:`srhc_drake.numerical_exit` (b = 0, σ = I on the default grid), median per call; goal
+  :mod:`srhc_drake.exitlaw.numerical` (b = 0, σ = I on the default grid), median per call; goal
   ≤ 5 µs (issue 2). Skipped if that module is missing.
 
 ``run(**sizes) -> dict``: ``rows`` (name, value, unit, goal, better) for ``srhc bench`` and the
@@ -27,7 +27,7 @@ import time
 import numpy as np
 from numba import njit
 
-from srhc_drake import exit_problem as ep
+from srhc_drake.exitlaw import closed_form as ep
 
 CENTER = np.array([0.5, -0.25])
 EPS, R = 0.25, 3.0
@@ -87,9 +87,9 @@ def run(calls: int = 20_000, repeats: int = 15, points: int = 1_000_000, seed: i
         "points": points,
     }
     try:
-        from srhc_drake.numerical_exit import solve_annulus_exit_problem
+        from srhc_drake.exitlaw.numerical import solve_annulus_exit_problem
     except ImportError:  # pragma: no cover
-        out_d["numerical"] = "srhc_drake.numerical_exit not available"
+        out_d["numerical"] = "srhc_drake.exitlaw.numerical not available"
     else:
         sol = solve_annulus_exit_problem(CENTER, EPS, R, None, 1.0)
         num = _per_call_us(sol.control, pts, calls, repeats)

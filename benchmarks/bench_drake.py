@@ -1,6 +1,6 @@
 """Benchmark: speed of the Drake navigation diagram (diagrams/builder.py) on ``paper_fig2``.
 
-One run = :func:`diagrams.builder.simulate` of ``paper_fig2`` with the default settings (exact
+One run = :func:`srhc_drake.diagrams.builder.simulate` of ``paper_fig2`` with the default settings (exact
 controller, receding-horizon planner system, RK3 with ``context.SetAccuracy(1e-8)``, white noise
 held for h = ``simulation.noise_period`` = 1 ms, no Meshcat), to the goal. Figures, medians over
 ``runs`` seeds:
@@ -41,8 +41,8 @@ import time
 
 
 def run(*, runs: int = 3, scenario: str = "paper_fig2", first_seed: int = 0) -> dict:
-    from diagrams.builder import build_navigation_diagram, simulate
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
+    from srhc_drake.scenario.model import load_scenario
 
     sc = load_scenario(scenario)
     simulate(sc, first_seed, t_max=0.2)  # warm-up: numba and planner caches

@@ -1,4 +1,4 @@
-"""Benchmark: the batch Monte Carlo engine (:mod:`srhc_drake.engine`).
+"""Benchmark: the batch Monte Carlo engine (:mod:`srhc_drake.engine.api`).
 
 Measures, on this machine (numba threads = cores):
 
@@ -13,7 +13,7 @@ Measures, on this machine (numba threads = cores):
   "machine: …" times a chain of dependent square roots in registers (no memory, nothing shared)
   on one thread and on every core at once and gives the ratio of the speeds.
 * **paper_fig2** — ``runs`` runs of the exact law on the paper's Section V example (plan from
-  :func:`srhc_drake.plan_selection.plan_scenario`), median wall time of ``repeats`` studies (goal ≤ 20 s for
+  :func:`srhc_drake.planning.plan_selection.plan_scenario`), median wall time of ``repeats`` studies (goal ≤ 20 s for
   10⁴ runs, issue 5), with the accuracy figure from the same runs: per domain k, the mean energy
   ∫ ½ uᵀ a⁻¹ u dt integrated along the simulated paths against the mean of Fleming's
   I_k(x_entry) = −log g_k(x_entry) (paper (9)–(11)) over the same entries, relative error and its
@@ -21,7 +21,7 @@ Measures, on this machine (numba threads = cores):
   is ~1–1.6 %, so the plain figure of one study is mostly noise: its largest |relative error| is
   also given in SEs); the largest |relative error| over the domains must be ≤ 2 %. The same
   with the martingale control variate (energy + Σ ∇log g·σΔW, zero mean; see
-  :class:`srhc_drake.engine.BatchResult`), whose SE is ~10× smaller and so resolves the scheme's
+  :class:`srhc_drake.engine.api.BatchResult`), whose SE is ~10× smaller and so resolves the scheme's
   bias. Outer exits, time-outs, the smallest clearance and the mean arrival time are reported too.
 
 ``run(**sizes) -> dict``: ``rows`` (name, value, unit, goal, better) for ``srhc bench`` and the
@@ -39,9 +39,9 @@ import time
 import numba
 import numpy as np
 
-from srhc_drake import exit_problem as ep
-from srhc_drake.engine import make_domain, simulate_batch, simulate_scenario
-from srhc_drake.scenario import load_scenario
+from srhc_drake.engine.api import make_domain, simulate_batch, simulate_scenario
+from srhc_drake.exitlaw import closed_form as ep
+from srhc_drake.scenario.model import load_scenario
 
 
 @numba.njit(error_model="numpy")
@@ -117,7 +117,7 @@ def _throughput(paths: int, repeats: int, seed: int, n: int = 2, variant: str = 
 
 def _plan(scenario):
     try:
-        from srhc_drake.plan_selection import plan_scenario
+        from srhc_drake.planning.plan_selection import plan_scenario
     except ImportError:  # pragma: no cover - before the planner existed
         return _hand_chain(scenario), "hand-made chain"
     return plan_scenario(scenario).domains, "domains.plan_scenario"

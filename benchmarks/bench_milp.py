@@ -2,7 +2,7 @@
 
 The paper (Section V.A) reports for that method: 8 waypoints in 1.19 s, 20 waypoints in 70.0 s, and
 "that path intersected with obstacles". This script measures on this machine, with the formulation
-of :mod:`analysis.baselines.milp` (point robot, T = 0.5 s, Δ = 0.05, 8-face circumscribing
+of :mod:`srhc_drake.analysis.baselines.milp` (point robot, T = 0.5 s, Δ = 0.05, 8-face circumscribing
 polygons, uniform risk allocation, HiGHS through ``scipy.optimize.milp``):
 
 * HiGHS solve time, median of ``repeats`` solves (8 waypoints) and of ``repeats_20`` solves
@@ -33,9 +33,13 @@ import time
 import numpy as np
 import scipy
 
-from analysis.baselines.milp import from_scenario, open_loop_collision_rate, solve_cc_milp
-from srhc_drake.errors import PlanningError
-from srhc_drake.scenario import load_scenario
+from srhc_drake.analysis.baselines.milp import (
+    from_scenario,
+    open_loop_collision_rate,
+    solve_cc_milp,
+)
+from srhc_drake.core.errors import PlanningError
+from srhc_drake.scenario.model import load_scenario
 
 PAPER = {8: 1.19, 20: 70.0}
 

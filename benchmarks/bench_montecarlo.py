@@ -2,9 +2,9 @@
 
 On ``paper_fig2`` with its plan, ``runs`` (default 10⁴) batch-engine runs of the ``exact`` law:
 
-* the wall time of the engine alone (:func:`srhc_drake.engine.simulate_scenario`, one call),
+* the wall time of the engine alone (:func:`srhc_drake.engine.api.simulate_scenario`, one call),
   median of ``repeats``; goal ≤ 20 s;
-* the wall time of the whole study (:func:`analysis.montecarlo.run_study`: engine in chunks,
+* the wall time of the whole study (:func:`srhc_drake.analysis.studies.montecarlo.run_study`: engine in chunks,
   per-domain statistics and the per-run verdicts of every run);
 * accuracy measured together with the speed (a faster, biased scheme does not count): the largest
   per-domain relative error |mean energy / mean I(x_entry) − 1| against Fleming's I = −log g at
@@ -24,10 +24,10 @@ import time
 
 
 def run(runs: int = 10_000, repeats: int = 3, seed: int = 0) -> dict:
-    from analysis import montecarlo as mc
-    from srhc_drake.engine import simulate_scenario
-    from srhc_drake.plan_selection import plan_scenario
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.analysis.studies import montecarlo as mc
+    from srhc_drake.engine.api import simulate_scenario
+    from srhc_drake.planning.plan_selection import plan_scenario
+    from srhc_drake.scenario.model import load_scenario
 
     sc = load_scenario("paper_fig2")
     plan = plan_scenario(sc)

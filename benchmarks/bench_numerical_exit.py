@@ -1,4 +1,4 @@
-"""Benchmark: the numerical exit-problem table of :mod:`srhc_drake.numerical_exit`.
+"""Benchmark: the numerical exit-problem table of :mod:`srhc_drake.exitlaw.numerical`.
 
 Measures, on this machine:
 
@@ -25,12 +25,12 @@ import time
 import numpy as np
 from numba import njit
 
-from srhc_drake.numerical_exit import (
+from srhc_drake.exitlaw.numerical import (
     DEFAULT_N_R,
     DEFAULT_N_THETA,
     solve_annulus_exit_problem,
 )
-from srhc_drake.numerical_exit_kernels import numerical_control_kernel
+from srhc_drake.exitlaw.numerical_kernels import numerical_control_kernel
 
 CENTER = np.array([1.0, -0.5])
 EPS, R = 0.1, 1.0

@@ -2,23 +2,23 @@
 
 Measures, on this machine, in one process after a warm-up (numba kernels loaded):
 
-* the full plan of ``paper_fig2`` (:func:`srhc_drake.plan_selection.plan_scenario`) with the choice of the
+* the full plan of ``paper_fig2`` (:func:`srhc_drake.planning.plan_selection.plan_scenario`) with the choice of the
   navigation-function exponent k cached (it is cached per scenario geometry and settings), median
   of ``repeats`` plans; goal ≤ 20 ms, the paper's planner needed 0.79 s;
 * the same with the caches cleared before every plan ("cold": the critical-point search for k and
   the k-ladder trials are included), median of ``cold_repeats``;
-* one receding-horizon replan (:meth:`srhc_drake.domains.RecedingHorizon.replan` at a nominal
+* one receding-horizon replan (:meth:`srhc_drake.planning.domains.RecedingHorizon.replan` at a nominal
   switch, from a point on the reached ε-sphere), median over all switches of ``repeats`` replays;
   goal ≤ 2 ms;
 * for information, the cached full plan and the replan of the other shipped scenarios;
 * planning a world seen for the first time (every cache cleared before each plan, so the choice
   of k is included): ``paper_fig2`` (goal ≤ 20 ms), ``cluttered_2d`` (≤ 60 ms), and random worlds
-  of :func:`srhc_drake.worlds.random_scenario` with 24 obstacles in 2-D and 15 spheres in 3-D
+  of :func:`srhc_drake.planning.random_worlds.random_scenario` with 24 obstacles in 2-D and 15 spheres in 3-D
   (one world per seed, seeds ``1..worlds``; goal ≤ 150 ms), median and p99; beside them, in the
   same run, the previous rule's choice of k (spurious-minimum search, then a ladder of whole
   plans: :func:`_previous_rule`), for the ratio;
-* replanning with sensing (:mod:`srhc_drake.sensing`): random 2-D worlds with 20 obstacles,
-  sensing radius 3, every switch of :func:`srhc_drake.sensing.plan_with_sensing` replayed; the
+* replanning with sensing (:mod:`srhc_drake.planning.sensing`): random 2-D worlds with 20 obstacles,
+  sensing radius 3, every switch of :func:`srhc_drake.planning.sensing.plan_with_sensing` replayed; the
   replans after a newly sensed obstacle (a new navigation function, path and first domain;
   goal ≤ 5 ms median, ≤ 20 ms p99) and all replans, median and p99.
 
@@ -38,11 +38,11 @@ import time
 
 import numpy as np
 
-from srhc_drake import navigation as _nav
-from srhc_drake import plan_selection as _sel
-from srhc_drake.domains import RecedingHorizon
-from srhc_drake.plan_selection import plan_scenario
-from srhc_drake.scenario import load_scenario
+from srhc_drake.planning import navigation as _nav
+from srhc_drake.planning import plan_selection as _sel
+from srhc_drake.planning.domains import RecedingHorizon
+from srhc_drake.planning.plan_selection import plan_scenario
+from srhc_drake.scenario.model import load_scenario
 
 OTHERS = ("cluttered_2d", "wind_2d", "sphere_world_3d")
 RANDOM = ((2, 24), (3, 15))
@@ -74,7 +74,7 @@ def _quantiles(values):
 
 def _time_new_world(scenario):
     """Wall and CPU seconds of one plan with every cache cleared; (plan or None if none exists)."""
-    from srhc_drake.errors import PlanningError
+    from srhc_drake.core.errors import PlanningError
 
     _clear_caches()
     t0, c0 = time.perf_counter(), time.process_time()
@@ -87,12 +87,12 @@ def _time_new_world(scenario):
 
 def _previous_rule(scenario):
     """The choice of k before the goal-dominance rule, for the same-run ratio: the spurious-minimum
-    search (:func:`srhc_drake.navigation.choose_k`) gives k0, then whole plans along
+    search (:func:`srhc_drake.planning.navigation.choose_k`) gives k0, then whole plans along
     ``k0, ⌈1.5 k0⌉, …`` (skipping exponents whose search finds a minimum): the first certified
     one (``smallest``) or all of them (``fewest_domains``)."""
-    from srhc_drake.domains import k_ladder
-    from srhc_drake.errors import PlanningError
-    from srhc_drake.navigation import NavigationFunction, SphereWorld, beta_scale_for
+    from srhc_drake.core.errors import PlanningError
+    from srhc_drake.planning.domains import k_ladder
+    from srhc_drake.planning.navigation import NavigationFunction, SphereWorld, beta_scale_for
 
     world = SphereWorld.from_scenario(scenario)
     k0, _ = _nav.choose_k(world)
@@ -126,7 +126,7 @@ def _time_search(scenario, repeats):
 
 def new_world(repeats: int = 11, worlds: int = 12) -> tuple[dict, list]:
     """Plans of worlds seen for the first time (module docstring): details and rows."""
-    from srhc_drake.worlds import random_scenario
+    from srhc_drake.planning.random_worlds import random_scenario
 
     out, rows = {}, []
     goals = {"paper_fig2": 20.0, "cluttered_2d": 60.0}
@@ -198,10 +198,10 @@ def sensing_replans(worlds: int = 12) -> tuple[dict, list]:
     """Replan times with sensing (module docstring): details and rows."""
     import dataclasses
 
-    from srhc_drake.errors import PlanningError
-    from srhc_drake.scenario import SensingSettings
-    from srhc_drake.sensing import plan_with_sensing
-    from srhc_drake.worlds import random_scenario
+    from srhc_drake.core.errors import PlanningError
+    from srhc_drake.planning.random_worlds import random_scenario
+    from srhc_drake.planning.sensing import plan_with_sensing
+    from srhc_drake.scenario.model import SensingSettings
 
     new, every, arrived, failed = [], [], 0, 0
     for seed in range(1, worlds + 1):

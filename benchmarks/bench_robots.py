@@ -1,13 +1,13 @@
 """Benchmark: speed of one Drake run of each vehicle (docs/robots.md).
 
 * unicycle: ``paper_fig2`` inflated by ℓ + r_b = 0.45 m, exact law, receding-horizon planner,
-  :class:`srhc_drake.unicycle.UnicycleVehicle` (Python plant and adapter), to the goal or
+  :class:`srhc_drake.robots.unicycle.UnicycleVehicle` (Python plant and adapter), to the goal or
   ``t_max``;
 * quadrotor: ``sphere_world_3d`` inflated by 0.25 m, bounded law, receding horizon,
-  :class:`srhc_drake.quadrotor.QuadrotorVehicle` (q_v = 10, σ_w = 1: Python plant with
+  :class:`srhc_drake.robots.quadrotor.QuadrotorVehicle` (q_v = 10, σ_w = 1: Python plant with
   QuadrotorPlant's dynamics and the LQR velocity loop), for ``t_max`` simulated seconds or until
   the run ends. Goal: ≥ 1 simulated s per wall s (issue 15);
-* quadrotor, batch: :func:`srhc_drake.quadrotor_batch.simulate_aerial_batch`, the same vehicle,
+* quadrotor, batch: :func:`srhc_drake.engine.aerial.simulate_aerial_batch`, the same vehicle,
   law and plan with recoveries, ``batch_runs`` runs of ``batch_t_max`` s (after a warm-up call
   that compiles): runs per wall second and simulated s per wall second (numba threads; the
   recovery replans run in Python).
@@ -25,7 +25,7 @@ import time
 
 
 def _one(robot, seed: int, t_max: float, controller=None):
-    from diagrams.builder import build_navigation_diagram, simulate
+    from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
 
     nav = build_navigation_diagram(
         robot.world, controller=controller, plant=robot.plant(), body=None
@@ -36,10 +36,10 @@ def _one(robot, seed: int, t_max: float, controller=None):
 
 
 def _batch(batch_runs: int, batch_t_max: float) -> tuple[list[dict], dict]:
-    from diagrams.robots import QUADROTOR_MARGIN
-    from srhc_drake.domains import RecedingHorizon
-    from srhc_drake.quadrotor_batch import simulate_aerial_batch
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.diagrams.robots import QUADROTOR_MARGIN
+    from srhc_drake.engine.aerial import simulate_aerial_batch
+    from srhc_drake.planning.domains import RecedingHorizon
+    from srhc_drake.scenario.model import load_scenario
 
     world = load_scenario("sphere_world_3d").inflated(QUADROTOR_MARGIN)
     rh = RecedingHorizon(world)
@@ -61,8 +61,8 @@ def _batch(batch_runs: int, batch_t_max: float) -> tuple[list[dict], dict]:
 
 def run(*, runs: int = 2, t_max: float = 5.0, batch_runs: int = 200,
         batch_t_max: float = 20.0) -> dict:  # fmt: skip
-    from diagrams.robots import make_robot
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.diagrams.robots import make_robot
+    from srhc_drake.scenario.model import load_scenario
 
     cases = [
         ("unicycle", make_robot(load_scenario("paper_fig2"), "unicycle"), None, None),

@@ -3,7 +3,7 @@
 Measures, on this machine:
 
 * **cost per sample in the simulator** — the controller
-  (:class:`srhc_drake.sampled_controller.SampledExitTimeController`) alone in a ``Simulator``
+  (:class:`srhc_drake.systems.sampled_controller.SampledExitTimeController`) alone in a ``Simulator``
   of the sampled-data design (u_max = 10, two domains) with its ``x`` input fixed at a point of
   its active domain, advanced over ``samples`` control periods: every step is one periodic
   discrete update (read x, the compiled law with its bound, write the held command; the ``u`` output is the discrete state, so reading it costs no Python
@@ -39,10 +39,10 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import ZeroOrderHold
 
-from srhc_drake.domains import Domain
-from srhc_drake.sampled_controller import SampledExitTimeController, sample_step
-from srhc_drake.sampled_design import design_for_rate
-from srhc_drake.scenario import scenario_from_yaml
+from srhc_drake.planning.domains import Domain
+from srhc_drake.sampled.design import design_for_rate
+from srhc_drake.scenario.model import scenario_from_yaml
+from srhc_drake.systems.sampled_controller import SampledExitTimeController, sample_step
 
 RATE = 100.0
 DOMS = [Domain(center=[1.0, 0.0], R=1.5, eps=0.2), Domain(center=[2.0, 0.0], R=1.5, eps=0.1)]
@@ -136,8 +136,8 @@ def run(samples: int = 20_000, repeats: int = 7, switches: int = 2_000, runs: in
     switch_us = (time.perf_counter() - t0) / switches * 1e6
 
     # the whole sampled diagram on paper_fig2
-    from diagrams.sampled import build_sampled_diagram, simulate_sampled
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.diagrams.sampled import build_sampled_diagram, simulate_sampled
+    from srhc_drake.scenario.model import load_scenario
 
     sc = load_scenario("paper_fig2")
     nav = build_sampled_diagram(sc, rate_hz=RATE, u_max=10.0)

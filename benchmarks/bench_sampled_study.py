@@ -1,7 +1,7 @@
 """Benchmark: the 10⁴-run sampled-data study of ``paper_fig2`` at 100 Hz (issue 12).
 
-Measures the batch engine's sampled mode (:func:`srhc_drake.sampled_engine.simulate_design`) on
-the design of :func:`srhc_drake.sampled_design.design_for_rate` (100 Hz, u_max = 10, t_max =
+Measures the batch engine's sampled mode (:func:`srhc_drake.engine.sampled.simulate_design`) on
+the design of :func:`srhc_drake.sampled.design.design_for_rate` (100 Hz, u_max = 10, t_max =
 20 s): wall seconds of ``runs`` runs (goal ≤ 20 s for 10⁴ runs, issue 12), median of ``repeats``
 calls after one warm-up call (compilation, loading), and, in the same run, the naive reference
 (the exact law held, no bound) with the same number of runs. Planning and the design are not
@@ -17,10 +17,10 @@ import argparse
 import json
 import statistics
 
-from srhc_drake.plan_selection import plan_scenario
-from srhc_drake.sampled_design import design_for_rate
-from srhc_drake.sampled_engine import simulate_design
-from srhc_drake.scenario import load_scenario
+from srhc_drake.engine.sampled import simulate_design
+from srhc_drake.planning.plan_selection import plan_scenario
+from srhc_drake.sampled.design import design_for_rate
+from srhc_drake.scenario.model import load_scenario
 
 
 def run(runs: int = 10_000, repeats: int = 3, rate_hz: float = 100.0, u_max: float = 10.0) -> dict:

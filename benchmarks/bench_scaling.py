@@ -2,7 +2,7 @@
 
 * Speed-up from 1 to 2 local Dask workers: the same study (``paper_fig2``, ``exact``, ``runs``
   runs in chunks of ``chunk``, no per-run verdicts, no chunk store) through
-  :func:`analysis.studies.run_durable_study` on a ``LocalCluster`` of 1 and of 2 worker processes
+  :func:`srhc_drake.analysis.studies.durable.run_durable_study` on a ``LocalCluster`` of 1 and of 2 worker processes
   (``threads_per_worker=1``, ``NUMBA_NUM_THREADS=1``); wall time of the study after a warm-up
   study on the same cluster (workers started, kernels loaded), median of ``repeats``; speed-up =
   median(1 worker) / median(2 workers), goal ≥ 1.7. The two results are checked to be equal.
@@ -15,7 +15,7 @@
   speed-up / ceiling (goal 0.95) is what the study's own overheads leave of it. The client
   (Dask's scheduler and client, writing chunk files, assembling) shares the cores with the
   workers, so the workers reduce each chunk to its digest and the client assembles the digests as
-  they arrive (:class:`analysis.montecarlo.StudyAssembler`); the engine seconds summed over the
+  they arrive (:class:`srhc_drake.analysis.studies.montecarlo.StudyAssembler`); the engine seconds summed over the
   chunks are reported for 1 and 2 workers. The machine's load average is recorded beside it.
 * Peak resident memory of a ``big``-run study (default 10⁶) streamed to a chunk store: a fresh
   Python subprocess runs the study (a one-domain plan, so that every run's segments fall in the
@@ -42,11 +42,11 @@ import time
 _MEMORY_SCRIPT = textwrap.dedent(
     """
     import json, resource, sys, time
-    from analysis import studies as st
-    from analysis.plan_file import load_plan
-    from analysis import montecarlo as mc  # noqa: F401
-    from srhc_drake.scenario import scenario_from_yaml
-    from srhc_drake.engine import simulate_batch  # noqa: F401
+    from srhc_drake.analysis.studies import durable as st
+    from srhc_drake.analysis.studies.plan_file import load_plan
+    from srhc_drake.analysis.studies import montecarlo as mc  # noqa: F401
+    from srhc_drake.scenario.model import scenario_from_yaml
+    from srhc_drake.engine.api import simulate_batch  # noqa: F401
     runs, chunk, out, plan_path = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3], sys.argv[4]
     sc = scenario_from_yaml('''
     name: one_domain
@@ -71,17 +71,17 @@ _MEMORY_SCRIPT = textwrap.dedent(
 
 
 def _warm_worker() -> None:
-    import analysis.montecarlo  # noqa: F401
-    import srhc_drake.plan_selection  # noqa: F401
-    from srhc_drake.engine import make_domain, simulate_batch
+    import srhc_drake.analysis.studies.montecarlo  # noqa: F401
+    import srhc_drake.planning.plan_selection  # noqa: F401
+    from srhc_drake.engine.api import make_domain, simulate_batch
 
     simulate_batch([make_domain((0.0, 0.0), 1.0, 0.1)], (0.5, 0.0), n_paths=2)
 
 
 def _raw_chunks(ctx, ranges) -> float:
     """Wall seconds of computing ``ranges`` in this process (a worker, outside any Dask task)."""
-    from analysis import executors
-    from analysis import montecarlo as mc
+    from srhc_drake.analysis.studies import executors
+    from srhc_drake.analysis.studies import montecarlo as mc
 
     executors._limit_numba_threads()
     t0 = time.perf_counter()
@@ -91,12 +91,12 @@ def _raw_chunks(ctx, ranges) -> float:
 
 
 def _speedup(runs: int, chunk: int, repeats: int, seed: int, raw_chunks: int = 6) -> dict:
-    from analysis import chunk_store as cs
-    from analysis import executors
-    from analysis import montecarlo as mc
-    from analysis import studies as st
-    from srhc_drake.plan_selection import plan_scenario
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.analysis.studies import chunk_store as cs
+    from srhc_drake.analysis.studies import durable as st
+    from srhc_drake.analysis.studies import executors
+    from srhc_drake.analysis.studies import montecarlo as mc
+    from srhc_drake.planning.plan_selection import plan_scenario
+    from srhc_drake.scenario.model import load_scenario
 
     sc = load_scenario("paper_fig2")
     plan = plan_scenario(sc)

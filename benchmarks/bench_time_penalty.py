@@ -2,7 +2,7 @@
 
 Measures, in one process and alternating the laws batch by batch (A/B: the same host load for
 both), path-steps per CPU-second of the exact law with q = 0 (today's law) and with a time
-penalty q (the law table of :func:`srhc_drake.time_penalty.penalised_table`, elementary in 3-D),
+penalty q (the law table of :func:`srhc_drake.exitlaw.time_penalty.penalised_table`, elementary in 3-D),
 in one annulus (ε = 0.25, R = 3, σ = I, x0 at r = 1) in 2-D and 3-D, and of the bounded law with
 q (M = 5); medians of ``repeats`` batches of ``paths`` paths (compilation excluded). Goal: ≥ 10⁷
 path-steps per second per core for the law with q, reported beside the ratio to q = 0 measured in
@@ -22,9 +22,9 @@ import time
 
 import numpy as np
 
-from srhc_drake import exit_problem as ep
-from srhc_drake.engine import make_domain, simulate_batch, simulate_scenario
-from srhc_drake.scenario import load_scenario
+from srhc_drake.engine.api import make_domain, simulate_batch, simulate_scenario
+from srhc_drake.exitlaw import closed_form as ep
+from srhc_drake.scenario.model import load_scenario
 
 LAWS = (("exact", 0.0), ("exact", "q"), ("bounded", "q"))
 
@@ -56,7 +56,7 @@ def _ab(paths: int, repeats: int, seed: int, n: int, q: float) -> dict:
 
 
 def _fleming(runs: int, seed: int, q: float) -> dict:
-    from srhc_drake.plan_selection import plan_scenario
+    from srhc_drake.planning.plan_selection import plan_scenario
 
     sc = load_scenario("paper_fig2").with_time_penalty(q)
     plan = plan_scenario(sc)

@@ -1,10 +1,10 @@
 """Benchmark: what the exit-time controller buys over deterministic tracking on ``paper_fig2``.
 
 In one run, with the same plan, the same number of runs and the same seed (run i = path i of the
-batch engine's stream), :func:`analysis.baselines.tracking.compare_on_scenario` measures:
+batch engine's stream), :func:`srhc_drake.analysis.baselines.tracking.compare_on_scenario` measures:
 
 * the collision rate of the proportional tracking baseline (u = ẋ_ref + K (x_ref − x) along the
-  plan's reference path, K = 1/s, v = 1; :mod:`analysis.baselines.tracking`) with its
+  plan's reference path, K = 1/s, v = 1; :mod:`srhc_drake.analysis.baselines.tracking`) with its
   Clopper–Pearson 95 % interval, and that of the exit-time controller (exact law, batch engine);
 * the mean arrival time and control energy of both (arrived runs);
 * the same for a stiffer gain (``stiff_gain`` = 4/s): fewer collisions for more energy;
@@ -22,14 +22,14 @@ import time
 
 
 def run(runs: int = 2000, seed: int = 0, stiff_gain: float = 4.0) -> dict:
-    from analysis.baselines.tracking import (
+    from srhc_drake.analysis.baselines.tracking import (
         compare_on_scenario,
         simulate_tracking,
         tracking_summary,
     )
-    from analysis.montecarlo import _json
-    from srhc_drake.plan_selection import plan_scenario
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.analysis.studies.montecarlo import _json
+    from srhc_drake.planning.plan_selection import plan_scenario
+    from srhc_drake.scenario.model import load_scenario
 
     sc = load_scenario("paper_fig2")
     plan = plan_scenario(sc, seed=sc.seed)
@@ -82,7 +82,7 @@ def run(runs: int = 2000, seed: int = 0, stiff_gain: float = 4.0) -> dict:
 
 
 def main(argv=None) -> int:
-    from analysis.baselines.tracking import format_comparison
+    from srhc_drake.analysis.baselines.tracking import format_comparison
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=2000)

@@ -1,7 +1,7 @@
 """The navigation diagram: white noise → plant ↔ exit-time controller ↔ receding-horizon planner.
 
-Wiring only (the systems are in :mod:`srhc_drake.systems`, the mathematics in
-:mod:`srhc_drake.exit_problem`, :mod:`srhc_drake.numerical_exit` and :mod:`srhc_drake.domains`)::
+Wiring only (the systems are in :mod:`srhc_drake.systems.controller`, the mathematics in
+:mod:`srhc_drake.exitlaw.closed_form`, :mod:`srhc_drake.exitlaw.numerical` and :mod:`srhc_drake.planning.domains`)::
 
     SwitchRestartedNoise(m, h) ─► plant.w      (or RandomSource(kGaussian, m, h) ─► Gain(1/√h))
     plant.x ─► controller.x, planner.x, noise.x, x logger, visualizer
@@ -11,7 +11,7 @@ Wiring only (the systems are in :mod:`srhc_drake.systems`, the mathematics in
 
 The noise holds N(0, 1) samples η on intervals of at most h = ``scenario.simulation.noise_period``
 seconds, w = η/√δ on a hold of length δ, white noise of unit intensity (docs/mathematics.md); by
-default (:class:`srhc_drake.white_noise.SwitchRestartedNoise`) a fresh hold starts at every switch,
+default (:class:`srhc_drake.systems.white_noise.SwitchRestartedNoise`) a fresh hold starts at every switch,
 so that the noise after a switch is independent of the crossing (docs/drake.md). :func:`simulate`
 runs one seeded run (``diagram.SetRandomContext(context, RandomGenerator(seed))`` and the noise
 system's seed) with the default RK3
@@ -39,18 +39,18 @@ from pydrake.systems.primitives import (
     RandomSource,
 )
 
-from srhc_drake.checks import integer
-from srhc_drake.errors import InputError
-from srhc_drake.markov import INNER, MarkovString
-from srhc_drake.plan_sources import FixedPlanSource, RecedingHorizonSource
-from srhc_drake.plant import StochasticPlant
-from srhc_drake.progress import progress_bar
-from srhc_drake.systems import (
+from srhc_drake.core.checks import integer
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.markov import INNER, MarkovString
+from srhc_drake.core.progress import progress_bar
+from srhc_drake.planning.plan_sources import FixedPlanSource, RecedingHorizonSource
+from srhc_drake.systems.controller import (
     ExitTimeController,
     RecedingHorizonPlanner,
     finalize_markov_string,
 )
-from srhc_drake.white_noise import SwitchRestartedNoise
+from srhc_drake.systems.plant import StochasticPlant
+from srhc_drake.systems.white_noise import SwitchRestartedNoise
 
 __all__ = [
     "NavigationDiagram",
@@ -83,17 +83,17 @@ def add_white_noise(builder: DiagramBuilder, m: int, h: float, name: str = "nois
 def make_plan_source(scenario, plan=None, seed: int | None = None):
     """The planner system's horizon source.
 
-    ``plan=None``: the receding horizon of :mod:`srhc_drake.domains` for the scenario (replans at
-    every switch); with ``sensing.radius > 0`` the sensing one of :mod:`srhc_drake.sensing`. A ``RecedingHorizon``-like object (``start``/``replan``): that one. A ``Plan``
+    ``plan=None``: the receding horizon of :mod:`srhc_drake.planning.domains` for the scenario (replans at
+    every switch); with ``sensing.radius > 0`` the sensing one of :mod:`srhc_drake.planning.sensing`. A ``RecedingHorizon``-like object (``start``/``replan``): that one. A ``Plan``
     (``.domains``) or a list of domains: the fixed sequence, no replanning.
     """
     goal, tol = scenario.goal_array, scenario.goal_tolerance
     if plan is None and scenario.sensing.radius > 0:  # unknown obstacles (docs/sensing.md)
-        from srhc_drake.sensing import SensingRecedingHorizon
+        from srhc_drake.planning.sensing import SensingRecedingHorizon
 
         return RecedingHorizonSource(SensingRecedingHorizon(scenario, seed=seed), goal, tol)
     if plan is None:
-        from srhc_drake import domains as _domains
+        from srhc_drake.planning import domains as _domains
 
         rh = _domains.RecedingHorizon(scenario, seed=seed)
         return RecedingHorizonSource(rh, goal, tol)
@@ -151,11 +151,11 @@ def build_navigation_diagram(
     ``plant``: a vehicle in place of the point plant, any system with input ports ``u`` (n, the
     velocity command of the steered point) and ``w`` (m, unit white noise) and output port ``x``
     (n, the steered point) kept as ``.u_port``, ``.w_port``, ``.x_port`` (docs/robots.md §3,
-    e.g. :class:`srhc_drake.unicycle.UnicycleVehicle`). If it also has ``.q_port`` (the
+    e.g. :class:`srhc_drake.robots.unicycle.UnicycleVehicle`). If it also has ``.q_port`` (the
     vehicle's full state or pose) that port is logged (``pose_logger``) and, with Meshcat and a
-    ``body`` (a :mod:`srhc_drake.robot_bodies` drawing), drives the drawn body.
+    ``body`` (a :mod:`srhc_drake.robots.bodies` drawing), drives the drawn body.
 
-    ``restart_noise``: the noise is :class:`srhc_drake.white_noise.SwitchRestartedNoise`, whose
+    ``restart_noise``: the noise is :class:`srhc_drake.systems.white_noise.SwitchRestartedNoise`, whose
     hold restarts with a fresh sample at every switch (default; docs/drake.md, "White noise"); False:
     Drake's ``RandomSource`` held on the fixed grid of period h (:func:`add_white_noise`), whose
     sample at a switch carries the correlation of the crossing into the next domain (kept to show
@@ -240,7 +240,7 @@ def add_pose_logger(builder: DiagramBuilder, plant):
 def add_visualizer(builder: DiagramBuilder, scenario, meshcat, plant, plan_port, body=None):
     """The Meshcat visualizer fed by the steered point ``plant.x``, the ``plan`` and, with a
     ``body`` drawing and a plant that has ``q_port``, the vehicle's pose."""
-    from srhc_drake.meshcat_view import NavigationVisualizer
+    from srhc_drake.viz.meshcat_view import NavigationVisualizer
 
     q_port = getattr(plant, "q_port", None)
     body = body if q_port is not None else None
@@ -316,7 +316,7 @@ def switch_deviation(markov: MarkovString) -> float:
 
 def advance(sim, t_max: float, h: float, progress: bool | str = False) -> None:
     """``sim.AdvanceTo(t_max)``, or with ``progress`` the progress of simulated time
-    (:func:`srhc_drake.progress.progress_bar`: a tqdm bar on a terminal or with ``"bar"``, a
+    (:func:`srhc_drake.core.progress.progress_bar`: a tqdm bar on a terminal or with ``"bar"``, a
     heartbeat line otherwise) over chunks of a whole number of noise periods ``h`` (so that the
     chunk ends fall on the noise update times where the integrator stops anyway: the run is the
     same without it); stops at a termination event."""

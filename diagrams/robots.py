@@ -1,6 +1,6 @@
 """The robots the command line can put into the navigation diagrams (``--robot``).
 
-``quadrotor`` (3-D scenes): :class:`srhc_drake.quadrotor.QuadrotorVehicle` (LQR velocity loop
+``quadrotor`` (3-D scenes): :class:`srhc_drake.robots.quadrotor.QuadrotorVehicle` (LQR velocity loop
 of weight ``--q-v``, wind σ_w ``--wind-sigma``) in the world inflated by ``QUADROTOR_MARGIN``;
 its guarantee is measured, not proven (docs/robots.md §2).
 
@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from srhc_drake.errors import InputError
+from srhc_drake.core.errors import InputError
 
 __all__ = ["ROBOTS", "Robot", "add_robot_arguments", "make_robot", "robot_from_args"]
 
@@ -42,11 +42,11 @@ class Robot:
     @property
     def body(self):
         if self.name == "unicycle":
-            from srhc_drake.robot_bodies import UnicycleBody
+            from srhc_drake.robots.bodies import UnicycleBody
 
             return UnicycleBody(self.params)
         if self.name == "quadrotor":
-            from srhc_drake.robot_bodies import QuadrotorBody
+            from srhc_drake.robots.bodies import QuadrotorBody
 
             return QuadrotorBody()
         return None
@@ -54,7 +54,7 @@ class Robot:
     def plant(self):
         """A new vehicle system for one diagram (None: the point plant)."""
         if self.name == "unicycle":
-            from srhc_drake.unicycle import UnicycleVehicle
+            from srhc_drake.robots.unicycle import UnicycleVehicle
 
             return UnicycleVehicle.from_scenario(self.world, self.params)
         if self.name == "quadrotor":
@@ -95,7 +95,7 @@ class Robot:
                 "body_collided": bool(body.min() <= 0.0),
                 "final_pose": [float(v) for v in result.pose[-1][:6]],
             }
-        from srhc_drake.unicycle import footprint_clearance
+        from srhc_drake.robots.unicycle import footprint_clearance
 
         body = footprint_clearance(self.scenario, result.pose, self.params.body_radius)
         P = self.params
@@ -127,7 +127,7 @@ def make_robot(
     wind_sigma: float | None = None,
 ) -> Robot:
     """The robot ``name`` (``point`` | ``unicycle``) in ``scenario``; the unicycle's parameters
-    default to :class:`~srhc_drake.unicycle.UnicycleParams`' (no limits)."""
+    default to :class:`~srhc_drake.robots.unicycle.UnicycleParams`' (no limits)."""
     if name not in ROBOTS:
         raise InputError("--robot", f"unknown robot {name!r}; use one of {ROBOTS}")
     wheel = [v for v in (look_ahead, body_radius, v_max, omega_max) if v is not None]
@@ -137,7 +137,7 @@ def make_robot(
     if name == "point":
         return Robot("point", scenario, scenario)
     if name == "quadrotor":
-        from srhc_drake.quadrotor import QuadrotorVehicle
+        from srhc_drake.robots.quadrotor import QuadrotorVehicle
 
         if wheel:
             raise InputError(
@@ -152,7 +152,7 @@ def make_robot(
         return Robot("quadrotor", scenario, scenario.inflated(QUADROTOR_MARGIN), params)
     if air:
         raise InputError("--robot", "--q-v and --wind-sigma are the quadrotor's")
-    from srhc_drake.unicycle import UnicycleParams
+    from srhc_drake.robots.unicycle import UnicycleParams
 
     if scenario.n != 2:
         raise InputError("--robot", "the unicycle drives in a 2-D scenario (n = 2)")

@@ -1,7 +1,7 @@
 """The sampled-data navigation diagram: the plant under a controller that runs at a fixed rate.
 
-Wiring only (the controller is :class:`srhc_drake.sampled_controller.SampledExitTimeController`,
-the plant, noise and plan sources those of the continuous diagram, :mod:`diagrams.builder`)::
+Wiring only (the controller is :class:`srhc_drake.systems.sampled_controller.SampledExitTimeController`,
+the plant, noise and plan sources those of the continuous diagram, :mod:`srhc_drake.diagrams.builder`)::
 
     RandomSource(kGaussian, m, h) ─► Gain(1/√h) ─► plant.w
     plant.x ─► controller.x, x logger (every step), sample logger (period Δ), visualizer
@@ -10,7 +10,7 @@ the plant, noise and plan sources those of the continuous diagram, :mod:`diagram
 
 The controller replaces both the continuous exit-time controller and the planner system: it
 decides at the samples, so it holds the horizon itself (in its discrete state) and calls the same
-horizon source (:func:`diagrams.builder.make_plan_source`) over a fixed plan — the design's
+horizon source (:func:`srhc_drake.diagrams.builder.make_plan_source`) over a fixed plan — the design's
 (with an input bound) or ``plan_scenario``'s (the naive reference). (The receding horizon replans
 from switch states on the ε-spheres; sampled switch states lie inside the balls.) There is no
 energy integrator: with a held command the energy is a sum over the periods, kept by the
@@ -36,7 +36,9 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from diagrams.builder import (
+from srhc_drake.core.checks import integer
+from srhc_drake.core.errors import InputError
+from srhc_drake.diagrams.builder import (
     SimulationResult,
     add_white_noise,
     finish_diagram,
@@ -45,11 +47,9 @@ from diagrams.builder import (
     run_fields,
     run_simulator,
 )
-from srhc_drake.checks import integer
-from srhc_drake.errors import InputError
-from srhc_drake.plant import StochasticPlant
-from srhc_drake.sampled_controller import SampledExitTimeController
-from srhc_drake.systems import finalize_markov_string
+from srhc_drake.systems.controller import finalize_markov_string
+from srhc_drake.systems.plant import StochasticPlant
+from srhc_drake.systems.sampled_controller import SampledExitTimeController
 
 __all__ = [
     "SampledDiagram",
@@ -116,7 +116,7 @@ def build_sampled_diagram(
     ``M``; None: the scenario's variant) sampled as it is over ``plan`` (default
     ``plan_selection.plan_scenario(scenario)``): the naive reference. ``noise_period``: h before it is
     fitted to Δ (:func:`sampled_noise_period`). ``plant``, ``body``: a vehicle in place of the
-    point plant and its Meshcat drawing, as in :func:`diagrams.builder.build_navigation_diagram`
+    point plant and its Meshcat drawing, as in :func:`srhc_drake.diagrams.builder.build_navigation_diagram`
     (the vehicle's adapter runs continuously between samples; its pose is logged).
     """
     rate_hz = _scenario_setting(scenario, "rate_hz", rate_hz)
@@ -127,7 +127,7 @@ def build_sampled_diagram(
         raise InputError("rate_hz", "a sampled diagram needs a control rate")
     u_max = _scenario_setting(scenario, "u_max", u_max)
     if u_max is not None and design is None:
-        from srhc_drake.sampled_design import design_for_rate
+        from srhc_drake.sampled.design import design_for_rate
 
         design = design_for_rate(scenario, rate_hz, u_max, plan=plan)
     if design is not None:
@@ -140,7 +140,7 @@ def build_sampled_diagram(
     else:
         variant = scenario.check_controller(controller)
         if plan is None:
-            from srhc_drake.plan_selection import plan_scenario
+            from srhc_drake.planning.plan_selection import plan_scenario
 
             plan = plan_scenario(scenario)
         source = make_plan_source(scenario, plan)
@@ -205,7 +205,7 @@ def _design_horizon(scenario, design):
     design's replayed domains, which the controller's law rows are looked up by)."""
     if not design.sensing:
         return design.plan
-    from srhc_drake.sensing import SensingRecedingHorizon
+    from srhc_drake.planning.sensing import SensingRecedingHorizon
 
     sp = design.plan
     return SensingRecedingHorizon(scenario, radius=sp.radius, pad=(sp.pad, sp.pad_workspace))
@@ -221,7 +221,7 @@ def _scenario_setting(scenario, name: str, value):
 
 @dataclass
 class SampledSimulationResult(SimulationResult):
-    """A :class:`~diagrams.builder.SimulationResult` of a sampled run (``u[j]`` is the held
+    """A :class:`~srhc_drake.diagrams.builder.SimulationResult` of a sampled run (``u[j]`` is the held
     command applied over the step (t[j−1], t[j]], as logged at the step's end), plus the sampled
     states (``sample_t`` (K,), ``sample_x`` (K, n): the state at every control sample), the
     controller's counters (``samples``, ``recoveries`` (inherited): entries of the samples into a

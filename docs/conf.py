@@ -3,7 +3,7 @@
 At configuration time this file writes three generated pages into the source directory (all
 listed in ``.gitignore`` except the committed scenario reference):
 
-* ``scenario_reference.md`` from the scenario dataclasses (:mod:`srhc_drake.scenario_reference`);
+* ``scenario_reference.md`` from the scenario dataclasses (:mod:`srhc_drake.scenario.reference`);
 * ``api/``, one page with an ``automodule`` per module of the three packages, so a new module is
   documented without editing anything here;
 * ``notebooks/*.ipynb``, copies of the repository's notebooks (those whose project imports all
@@ -51,7 +51,22 @@ exclude_patterns = ["_build", "jupyter_execute", ".jupyter_cache"]
 suppress_warnings = ["mystnb.unknown_mime_type"]
 
 # ------------------------------------------------------------------ generated pages
-PACKAGES = ("srhc_drake", "diagrams", "analysis")
+#: the sub-packages of srhc_drake, bottom layer first (DEVELOPING.md); analysis, diagrams and cli
+#: are the repository's top-level folders, installed as srhc_drake.analysis, .diagrams, .cli
+PACKAGES = (
+    "core",
+    "scenario",
+    "exitlaw",
+    "planning",
+    "sampled",
+    "robots",
+    "engine",
+    "systems",
+    "viz",
+    "diagrams",
+    "analysis",
+    "cli",
+)
 
 
 def _write_if_changed(path: Path, text: str) -> None:
@@ -65,18 +80,21 @@ def _api_pages() -> dict[str, str]:
     index = [
         "# API reference",
         "",
-        "Every module of the three layers, `srhc_drake` (core) ← `diagrams` (Drake wiring) ←",
-        "`analysis` (checks, studies, figures); imports only look down.",
+        "Every module of `srhc_drake`, one section per sub-package, bottom layer first: the",
+        "method (core … viz) ← `diagrams` (Drake wiring) ← `analysis` (checks, studies, figures)",
+        "← `cli`; imports only look down (DEVELOPING.md).",
         "",
     ]
     pages = {}
     for package in PACKAGES:
         modules = [
             info.name
-            for info in pkgutil.walk_packages([str(ROOT / package)], package + ".")
+            for info in pkgutil.walk_packages(
+                [str(ROOT / "srhc_drake" / package)], f"srhc_drake.{package}."
+            )
             if not info.ispkg and not info.name.rsplit(".", 1)[-1].startswith("_")
         ]
-        index += [f"## `{package}`", "", "```{toctree}", ":maxdepth: 1", ""]
+        index += [f"## `srhc_drake.{package}`", "", "```{toctree}", ":maxdepth: 1", ""]
         index += sorted(modules)
         index += ["```", ""]
         for name in modules:
@@ -86,7 +104,7 @@ def _api_pages() -> dict[str, str]:
     return pages
 
 
-from srhc_drake.scenario_reference import reference_markdown  # noqa: E402
+from srhc_drake.scenario.reference import reference_markdown  # noqa: E402
 
 _write_if_changed(SOURCE / "scenario_reference.md", reference_markdown())
 _api_dir = SOURCE / "api"

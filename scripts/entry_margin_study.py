@@ -44,7 +44,7 @@ D_AB, EPS_B = 0.6, 0.16
 
 
 def _scenario(n: int, start, goal, tol: float, h: float):
-    from srhc_drake.scenario import scenario_from_yaml
+    from srhc_drake.scenario.model import scenario_from_yaml
 
     vec = lambda v: "[" + ", ".join(f"{float(a)!r}" for a in v) + "]"  # noqa: E731
     text = (
@@ -61,10 +61,10 @@ def _mean_se(v) -> tuple[float, float]:
 
 
 def case(n: int, kind: str, f: float, drake_runs: int, batch_paths: int, h: float) -> dict:
-    from analysis.sensing_study import entry_cost
-    from diagrams.builder import build_navigation_diagram, simulate
-    from srhc_drake.engine import simulate_batch
-    from srhc_drake.geometry import Domain
+    from srhc_drake.analysis.studies.sensing import entry_cost
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
+    from srhc_drake.engine.api import simulate_batch
 
     u = math.sqrt(h)  # σ = 1
     d = f * u
@@ -133,8 +133,8 @@ def case(n: int, kind: str, f: float, drake_runs: int, batch_paths: int, h: floa
 
 def grad_I(r, eps: float, R: float, n: int) -> np.ndarray:
     """``|∇I|`` at radius ``r`` of the domain ``(ε, R)``, ``I = −log g`` (radial: ``|g'(r)| / g(r)``,
-    by a central difference of :func:`analysis.sensing_study.entry_cost` along the radius)."""
-    from analysis.sensing_study import entry_cost
+    by a central difference of :func:`srhc_drake.analysis.studies.sensing.entry_cost` along the radius)."""
+    from srhc_drake.analysis.studies.sensing import entry_cost
 
     r = np.asarray(r, float)
     dr = 1e-7 * R
@@ -163,9 +163,9 @@ def plan_prediction(name: str, c: float, paths: int, margins) -> list[dict]:
     """The model ``energy error ≈ −c σ√h Σ_i E|∇I_i(x_entry,i)|`` (the single-domain fit,
     ``c`` per entry) for a sensing scene, from the entries of ``paths`` batch paths (seed 0) over
     its replayed domains, for each inclusion margin in ``margins`` (None: the scene's own)."""
-    from srhc_drake.engine import simulate_batch
-    from srhc_drake.scenario import load_scenario
-    from srhc_drake.sensing import plan_with_sensing
+    from srhc_drake.engine.api import simulate_batch
+    from srhc_drake.planning.sensing import plan_with_sensing
+    from srhc_drake.scenario.model import load_scenario
 
     out = []
     for m in margins:

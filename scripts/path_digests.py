@@ -8,7 +8,7 @@ and after a change on the same host and compare the two outputs, e.g.
 
 For ``paper_fig2`` and ``sphere_world_3d`` with the ``exact``, ``paper`` and ``bounded`` laws it
 hashes (SHA-256 of the raw bytes) the receding-horizon plan (centres, radii, k), every array of a
-seeded :func:`srhc_drake.engine.simulate_scenario` batch with both kernels, and one seeded run of
+seeded :func:`srhc_drake.engine.api.simulate_scenario` batch with both kernels, and one seeded run of
 the Drake diagram (states, controls and Markov string).
 """
 
@@ -43,9 +43,9 @@ def _batch(res) -> dict:
 
 
 def digests(n_paths: int = 64, drake: bool = True) -> dict:
-    from srhc_drake.engine import simulate_scenario
-    from srhc_drake.plan_selection import plan_scenario
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.engine.api import simulate_scenario
+    from srhc_drake.planning.plan_selection import plan_scenario
+    from srhc_drake.scenario.model import load_scenario
 
     out = {}
     for name in SCENARIOS:
@@ -63,7 +63,7 @@ def digests(n_paths: int = 64, drake: bool = True) -> dict:
                 )  # fmt: skip
                 out[f"{name}/{v}/engine-{kern}"] = _batch(res)
             if drake:
-                from diagrams.builder import simulate
+                from srhc_drake.diagrams.builder import simulate
 
                 r = simulate(sc, 3, controller=v, t_max=min(sc.simulation.t_max, 20.0))
                 ms = r.markov

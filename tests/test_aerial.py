@@ -1,11 +1,11 @@
-"""The aerial study at a tiny size (analysis/aerial.py; the committed one is
+"""The aerial study at a tiny size (analysis/studies/aerial.py; the committed one is
 results/robots_quadrotor_sphere_world_3d.json): its cells, the Clopper–Pearson interval, the
 point-robot reference on the same noise, the Drake run on the same noise, and the chart."""
 
 from __future__ import annotations
 
-from analysis.aerial import aerial_study, plot_aerial
-from srhc_drake.scenario import load_scenario
+from srhc_drake.analysis.studies.aerial import aerial_study, plot_aerial
+from srhc_drake.scenario.model import load_scenario
 
 
 def test_tiny_aerial_study(tmp_path):

@@ -1,4 +1,4 @@
-"""Small version of the Drake vs batch-engine agreement study (analysis/agreement.py): a
+"""Small version of the Drake vs batch-engine agreement study (analysis/studies/agreement.py): a
 two-domain plan in an obstacle-free scene, 40 Drake runs against 4000 batch-engine runs; the
 arrival-time distributions must agree (two-sample KS p > 0.01, means within 3 standard errors),
 and the study's comparison must reject a sample that is shifted."""
@@ -11,8 +11,8 @@ from types import SimpleNamespace as NS
 import numpy as np
 import pytest
 
-from analysis.agreement import batch_samples, compare_samples, drake_samples
-from srhc_drake.scenario import load_scenario
+from srhc_drake.analysis.studies.agreement import batch_samples, compare_samples, drake_samples
+from srhc_drake.scenario.model import load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -62,8 +62,8 @@ def test_comparison_detects_a_shift(samples):
 def sampled_study():
     """paper_fig2 at 100 Hz, the sampled-data design for u_max = 10: 60 runs of the Drake
     sampled-data diagram against 2000 runs of the batch engine's sampled mode."""
-    pytest.importorskip("srhc_drake.sampled_engine")
-    from analysis.agreement import sampled_agreement_study
+    pytest.importorskip("srhc_drake.engine.sampled")
+    from srhc_drake.analysis.studies.agreement import sampled_agreement_study
 
     return sampled_agreement_study(
         "paper_fig2", rate_hz=100.0, u_max=10.0, n_drake=60, n_batch=2000, workers=1,
@@ -92,7 +92,7 @@ def test_sampled_drake_and_batch_engine_agree(sampled_study):
 def test_sampled_comparison_detects_a_delay(sampled_study):
     """The same Drake arrival times delayed by 4 standard errors of the difference of means must
     fail the comparison against the batch sample (the test can fail)."""
-    from analysis.agreement import compare_samples
+    from srhc_drake.analysis.studies.agreement import compare_samples
 
     r = sampled_study
     a, b = (np.array(r["samples"][k]) for k in ("drake_arrival_time", "batch_arrival_time"))

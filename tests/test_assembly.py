@@ -1,4 +1,4 @@
-"""Incremental assembly of Monte Carlo studies (analysis.montecarlo: fsum, digest_chunk,
+"""Incremental assembly of Monte Carlo studies (srhc_drake.analysis.studies.montecarlo: fsum, digest_chunk,
 StudyAssembler; issue 7).
 
 The assembly must give the same study, bit for bit, whatever the order in which the chunks
@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 from scenes import SMALL_SCENE
 
-from analysis import chunk_store as cs
-from analysis import montecarlo as mc
-from srhc_drake.errors import InputError
-from srhc_drake.plan_selection import plan_scenario
-from srhc_drake.scenario import scenario_from_yaml
+from srhc_drake.analysis.studies import chunk_store as cs
+from srhc_drake.analysis.studies import montecarlo as mc
+from srhc_drake.core.errors import InputError
+from srhc_drake.planning.plan_selection import plan_scenario
+from srhc_drake.scenario.model import scenario_from_yaml
 
 
 # ------------------------------------------------------------------ fsum

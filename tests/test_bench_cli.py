@@ -1,4 +1,4 @@
-"""Tests of ``srhc bench`` (analysis/bench_cli.py): table and JSON structure, row adapters, sizes."""
+"""Tests of ``srhc bench`` (cli/bench.py): table and JSON structure, row adapters, sizes."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from analysis import bench_cli
-from srhc_drake.cli import main
+from srhc_drake.cli import bench as bench_cli
+from srhc_drake.cli.main import main
 
 COLUMNS = ["benchmark", "figure", "measured", "unit", "paper", "goal", "ratio", "meets goal"]
 

@@ -1,5 +1,5 @@
-"""The one plan certificate (srhc_drake.certificate): the planner's own check, ``Plan.conditions``
-and ``analysis.conditions`` agree with the paper's definitions on hand-made plans where the
+"""The one plan certificate (srhc_drake.planning.certificate): the planner's own check, ``Plan.conditions``
+and ``srhc_drake.analysis.checks.conditions`` agree with the paper's definitions on hand-made plans where the
 earlier planner check did not, a plan file is checked against the scenario, the plan's γ is used,
 and the rounding bound of φ holds against 80-digit arithmetic next to obstacle surfaces."""
 
@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 from scenes import LINE_SCENE_TEMPLATE
 
-from analysis.conditions import analyze_plan
-from srhc_drake.certificate import certify_domains, certify_plan, goal_radius_needed
-from srhc_drake.certified_extrema import value_error_bound
-from srhc_drake.domains import Plan, condition_margins
-from srhc_drake.geometry import Domain
-from srhc_drake.navigation import NavigationFunction, SphereWorld
-from srhc_drake.plan_selection import plan_scenario
-from srhc_drake.scenario import load_scenario, scenario_from_yaml
+from srhc_drake.analysis.checks.conditions import analyze_plan
+from srhc_drake.core.geometry import Domain
+from srhc_drake.planning.certificate import certify_domains, certify_plan, goal_radius_needed
+from srhc_drake.planning.certified_extrema import value_error_bound
+from srhc_drake.planning.domains import Plan, condition_margins
+from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
+from srhc_drake.planning.plan_selection import plan_scenario
+from srhc_drake.scenario.model import load_scenario, scenario_from_yaml
 
 
 def scene(obstacle="[0.0, 4.0]", radius=0.5):

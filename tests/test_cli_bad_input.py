@@ -1,6 +1,6 @@
 """Bad input through the command line (issue 7): every sub-command answers a bad scenario or a
 bad flag with exactly one line on stderr that names the problem and the field, exit status 2,
-and no traceback. Most cases go through ``srhc_drake.cli.main`` in-process; a few through a real
+and no traceback. Most cases go through ``srhc_drake.cli.main.main`` in-process; a few through a real
 ``srhc`` subprocess, which also shows that nothing else reaches stderr."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import sys
 
 import pytest
 
-from srhc_drake.cli import main
+from srhc_drake.cli.main import main
 
 BASE = """name: base
 n: 2
@@ -297,7 +297,7 @@ def test_bad_input_one_line_exit_2(name, tmp_path, capsys, monkeypatch):
 def test_bad_input_subprocess(name, tmp_path):
     case = CASES[name]
     r = subprocess.run(
-        [sys.executable, "-m", "srhc_drake.cli", *_argv(case, tmp_path)],
+        [sys.executable, "-m", "srhc_drake.cli.main", *_argv(case, tmp_path)],
         capture_output=True,
         text=True,
         timeout=120,

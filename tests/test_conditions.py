@@ -1,4 +1,4 @@
-"""Tests of the plan conditions (analysis.conditions): each condition on a hand-built domain list
+"""Tests of the plan conditions (srhc_drake.analysis.checks.conditions): each condition on a hand-built domain list
 built to violate it, the certified sphere extrema against dense independent samples, the
 rigorous gradient bound against sampled gradients, and the shipped scenarios' plans."""
 
@@ -11,11 +11,15 @@ import numpy as np
 import pytest
 from scenes import LINE_SCENE_TEMPLATE
 
-from analysis.conditions import analyze_domains, analyze_plan
-from srhc_drake.certified_extrema import ball_extremum, navigation_gradient_bound, sphere_extremum
-from srhc_drake.errors import InputError
-from srhc_drake.navigation import NavigationFunction, SphereWorld
-from srhc_drake.scenario import load_scenario, scenario_from_yaml
+from srhc_drake.analysis.checks.conditions import analyze_domains, analyze_plan
+from srhc_drake.core.errors import InputError
+from srhc_drake.planning.certified_extrema import (
+    ball_extremum,
+    navigation_gradient_bound,
+    sphere_extremum,
+)
+from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
+from srhc_drake.scenario.model import load_scenario, scenario_from_yaml
 
 SCENE = LINE_SCENE_TEMPLATE
 
@@ -99,7 +103,7 @@ def test_5_open_annulus_tangent_to_a_closed_obstacle_holds():
 
 def test_zero_clearance_margin_plans_pass_their_certificate():
     """``clearance_margin: 0`` builds domains tangent to the obstacles; they are certified."""
-    from srhc_drake.plan_selection import plan_scenario
+    from srhc_drake.planning.plan_selection import plan_scenario
 
     text = SCENE.format(obstacle="[-1.5, 0.9]", radius=0.5)
     sc = scenario_from_yaml(text.replace("spacing: 1.0}", "spacing: 1.0, clearance_margin: 0.0}"))
@@ -334,7 +338,7 @@ def test_bad_domains():
 
 @pytest.mark.parametrize("name", ["paper_fig2", "cluttered_2d", "sphere_world_3d", "wind_2d"])
 def test_shipped_scenario_plans_hold(name):
-    from srhc_drake.plan_selection import plan_scenario
+    from srhc_drake.planning.plan_selection import plan_scenario
 
     sc = load_scenario(name)
     plan = plan_scenario(sc)

@@ -1,6 +1,6 @@
-"""Tests of the navigation diagram (diagrams/builder.py, diagrams/diagram_cli.py): wiring and
+"""Tests of the navigation diagram (diagrams/builder.py, cli/diagram.py): wiring and
 names, the Graphviz picture, and one paper_fig2 run with the default settings — every recorded
-switch state on its ε-sphere to within 1e-6 and the per-run verdicts of analysis.runs."""
+switch state on its ε-sphere to within 1e-6 and the per-run verdicts of srhc_drake.planning.verdicts."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from diagrams.builder import build_navigation_diagram, simulate
-from diagrams.diagram_cli import render_svg
-from srhc_drake.markov import GOAL, INNER
-from srhc_drake.scenario import load_scenario
+from srhc_drake.cli.diagram import render_svg
+from srhc_drake.core.markov import GOAL, INNER
+from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
+from srhc_drake.scenario.model import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 NAMES = ("plant", "controller", "planner", "energy", "command_split", "noise")
@@ -73,7 +73,7 @@ def test_paper_fig2_default_run_switches_on_the_spheres(run0, scenario):
 
 
 def test_paper_fig2_run_passes_the_per_run_checks(run0, scenario):
-    runs = pytest.importorskip("analysis.runs")
+    runs = pytest.importorskip("srhc_drake.planning.verdicts")
     v = runs.check_run(run0.markov, scenario=scenario)
     assert v.all_hold, v.table()
 
@@ -103,8 +103,8 @@ def test_reused_diagram_with_recoveries_repeats_fresh_runs():
     replaces its navigation function; the next run of a reused diagram must start from the one
     it was built with (``RecedingHorizon.start``), or its runs differ from the same seeds on a
     fresh diagram. k = 1 on paper_fig2 (bounded law, M = 1): seed 3's recoveries climb to k = 2."""
-    from srhc_drake.domains import RecedingHorizon
-    from srhc_drake.navigation import NavigationFunction
+    from srhc_drake.planning.domains import RecedingHorizon
+    from srhc_drake.planning.navigation import NavigationFunction
 
     sc = load_scenario("paper_fig2")
     world = RecedingHorizon(sc).nav.world

@@ -1,4 +1,4 @@
-"""Distributed Monte Carlo on Dask (analysis.executors.DaskExecutor, issue 7).
+"""Distributed Monte Carlo on Dask (srhc_drake.analysis.studies.executors.DaskExecutor, issue 7).
 
 A local cluster of two worker processes (Nanny-managed) runs a durable study; after the first
 chunk is stored, one worker process is killed with SIGKILL while the others' tasks run. The
@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 from scenes import SMALL_SCENE
 
-from analysis import executors
-from analysis import montecarlo as mc
-from analysis import studies as st
-from srhc_drake.plan_selection import plan_scenario
-from srhc_drake.scenario import scenario_from_yaml
+from srhc_drake.analysis.studies import durable as st
+from srhc_drake.analysis.studies import executors
+from srhc_drake.analysis.studies import montecarlo as mc
+from srhc_drake.planning.plan_selection import plan_scenario
+from srhc_drake.scenario.model import scenario_from_yaml
 
 pytest.importorskip("distributed")
 

@@ -74,10 +74,14 @@ def test_docs_pages(built):
         page = (html / "notebooks" / f"{path.stem}.html").read_text()
         assert "<img" in page, path.stem
     # the API reference has a page per module of the three packages, with its docstring
-    for module in ("srhc_drake.exit_problem", "srhc_drake.scenario", "analysis.conditions"):
+    for module in (
+        "srhc_drake.exitlaw.closed_form",
+        "srhc_drake.scenario.model",
+        "srhc_drake.analysis.checks.conditions",
+    ):
         page = (html / "api" / f"{module}.html").read_text()
         assert "Returns" in page or "def" in page or module in page
-    assert "Fleming" in (html / "api" / "srhc_drake.exit_problem.html").read_text()
+    assert "Fleming" in (html / "api" / "srhc_drake.exitlaw.closed_form.html").read_text()
 
 
 def test_no_reference_outside_the_repository():

@@ -8,17 +8,17 @@ import json
 import numpy as np
 import pytest
 
-from srhc_drake.domains import (
+from srhc_drake.core.errors import PlanningError
+from srhc_drake.planning.domains import (
     Domain,
     Plan,
     RecedingHorizon,
     condition_margins,
     conditions_summary,
 )
-from srhc_drake.errors import PlanningError
-from srhc_drake.navigation import K_LADDER
-from srhc_drake.plan_selection import plan_scenario, select_navigation
-from srhc_drake.scenario import Ball, load_scenario
+from srhc_drake.planning.navigation import K_LADDER
+from srhc_drake.planning.plan_selection import plan_scenario, select_navigation
+from srhc_drake.scenario.model import Ball, load_scenario
 
 
 def _all_hold(plan, scenario):
@@ -178,9 +178,9 @@ def test_k_rule_fewest_domains():
 
 @pytest.mark.parametrize("n, count, seed", [(2, 24, 1), (3, 15, 2)])
 def test_plan_in_a_random_world_is_certified(n, count, seed):
-    """A world no cache has seen (srhc_drake.worlds): the automatic k gives a certified plan, the
+    """A world no cache has seen (srhc_drake.planning.random_worlds): the automatic k gives a certified plan, the
     first trial is k_start, and the evidence records the goal dominance it came from."""
-    from srhc_drake.worlds import random_scenario
+    from srhc_drake.planning.random_worlds import random_scenario
 
     sc = random_scenario(seed, n, count)
     assert len(sc.obstacles) == count

@@ -1,7 +1,7 @@
-"""Tests of the batch Monte Carlo engine (srhc_drake.engine).
+"""Tests of the batch Monte Carlo engine (srhc_drake.engine.api).
 
 Statistical tests use fixed seeds and a tolerance of 3 standard errors (SE from the sample);
-the theory values come from srhc_drake.exit_problem, which the engine's variant ``none`` does not
+the theory values come from srhc_drake.exitlaw.closed_form, which the engine's variant ``none`` does not
 use at all and the controlled variants use only for the drift.
 """
 
@@ -13,20 +13,20 @@ import numba
 import numpy as np
 import pytest
 
-from srhc_drake import exit_problem as ep
-from srhc_drake.engine import (
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.geometry import radius_rtol
+from srhc_drake.core.jit import kernel
+from srhc_drake.core.markov import GOAL, INNER, TIMEOUT
+from srhc_drake.core.rng import normal_stream, uniform_stream
+from srhc_drake.engine.api import (
     BatchResult,
     StepControl,
     make_domain,
     simulate_batch,
     simulate_scenario,
 )
-from srhc_drake.engine_kernels import _below_exp
-from srhc_drake.errors import InputError
-from srhc_drake.geometry import radius_rtol
-from srhc_drake.jit import kernel
-from srhc_drake.markov import GOAL, INNER, TIMEOUT
-from srhc_drake.rng import normal_stream, uniform_stream
+from srhc_drake.engine.kernels import _below_exp
+from srhc_drake.exitlaw import closed_form as ep
 
 EPS, R = 0.25, 3.0
 ONE = [make_domain([0.0, 0.0], R, EPS)]
@@ -343,10 +343,10 @@ def test_markov_string_index_is_validated():
 
 # ------------------------------------------------------------ scenarios
 def test_simulate_scenario_paper_fig2_reaches_goal_without_collision():
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.scenario.model import load_scenario
 
     sc = load_scenario("paper_fig2")
-    from srhc_drake.plan_selection import plan_scenario
+    from srhc_drake.planning.plan_selection import plan_scenario
 
     plan = plan_scenario(sc)
     res = simulate_scenario(sc, plan, 200, seed=0)

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from srhc_drake import engine as E
-from srhc_drake import exit_problem as ep
-from srhc_drake.errors import InputError
+from srhc_drake.core.errors import InputError
+from srhc_drake.engine import api as E
+from srhc_drake.exitlaw import closed_form as ep
 
 K_SE = 4.0  # statistical tolerance in standard errors (fixed seeds)
 

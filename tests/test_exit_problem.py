@@ -1,12 +1,12 @@
-"""Unit tests of the closed-form exit problem (srhc_drake.exit_problem)."""
+"""Unit tests of the closed-form exit problem (srhc_drake.exitlaw.closed_form)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from srhc_drake import exit_problem as ep
-from srhc_drake.errors import InputError
+from srhc_drake.core.errors import InputError
+from srhc_drake.exitlaw import closed_form as ep
 
 EPS, R = 0.2, 2.0
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from srhc_drake.cli import main
+from srhc_drake.cli.main import main
 
 SMALL = """name: small
 n: 2

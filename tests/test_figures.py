@@ -12,9 +12,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.quiver import Quiver  # noqa: E402
 
-from srhc_drake import scene_figures  # noqa: E402
-from srhc_drake.plan_selection import plan_scenario  # noqa: E402
-from srhc_drake.scenario import load_scenario  # noqa: E402
+from srhc_drake.planning.plan_selection import plan_scenario  # noqa: E402
+from srhc_drake.scenario.model import load_scenario  # noqa: E402
+from srhc_drake.viz import scene_figures  # noqa: E402
 
 
 def _legend_texts(ax) -> list[str]:
@@ -93,7 +93,7 @@ def _sweep_row(M):
 
 @pytest.mark.parametrize("Ms", [[5.0], [1.0, 3.0, 5.0]])
 def test_bounded_trade_off_readable_with_one_or_many_M(Ms):
-    from analysis.figures import bounded_figure
+    from srhc_drake.analysis.figures import bounded_figure
 
     fig = bounded_figure([_sweep_row(M) for M in Ms])
     ax = fig.axes[0]

@@ -4,7 +4,7 @@ Scenario YAML with one or two fields replaced by hostile values (huge, tiny, neg
 strings, lists, nulls, booleans, nested mappings), extra, duplicate or aliased keys, and
 command lines with one flag given a hostile value (sizes, seeds, penalties, controller names,
 plan files with hostile JSON, output paths at directories, devices, under files, with odd
-suffixes) go through ``srhc_drake.cli.main`` in-process. Each must end with exit status 0, 1 or 2
+suffixes) go through ``srhc_drake.cli.main.main`` in-process. Each must end with exit status 0, 1 or 2
 (never a traceback, never another status); exit 2 with exactly one line on stderr and nothing
 left behind in the working directory (exit 1, a certification that failed, reports on stdout).
 The sizes the fuzzer does not touch are kept small so that a valid example stays quick. A few
@@ -26,7 +26,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from srhc_drake.cli import main
+from srhc_drake.cli.main import main
 
 BASE = {
     "name": "fuzz",
@@ -193,7 +193,7 @@ def test_hostile_inputs_subprocess(argv, tmp_path):
     argv = [str(deep) if a == "DEEP" else a for a in argv]
     before = _tree(tmp_path)
     r = subprocess.run(
-        [sys.executable, "-m", "srhc_drake.cli", *argv],
+        [sys.executable, "-m", "srhc_drake.cli.main", *argv],
         capture_output=True, text=True, timeout=300, cwd=tmp_path,
         env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
     )  # fmt: skip

@@ -1,11 +1,11 @@
-"""Tests of srhc_drake.geometry: the point–segment distance, the ball clearance, the Domain record."""
+"""Tests of srhc_drake.core.geometry: the point–segment distance, the ball clearance, the Domain record."""
 
 import math
 
 import numpy as np
 import pytest
 
-from srhc_drake.geometry import (
+from srhc_drake.core.geometry import (
     Domain,
     boundary_gaps,
     clearance,

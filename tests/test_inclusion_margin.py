@@ -1,10 +1,10 @@
-"""The entry rule of ``planner.inclusion_margin`` (srhc_drake/domains.py, docs/sensing.md): with
+"""The entry rule of ``planner.inclusion_margin`` (srhc_drake/planning/domains.py, docs/sensing.md): with
 margin m every entry point into D_i (a point of N_(i−1), or the start) lies at least m inside the
 outer sphere of D_i and at least m outside its inner sphere,
 
     ε_(i−1) + d_i ≤ R_i − m,        d_i − ε_(i−1) − ε_i ≥ m,        d_i = ‖x_i − x_(i−1)‖,
 
-checked with the certificate's own ball geometry (srhc_drake.certificate.ball_conditions), and
+checked with the certificate's own ball geometry (srhc_drake.planning.certificate.ball_conditions), and
 shown to be able to fail: a plan made with a smaller margin violates the larger one."""
 
 from __future__ import annotations
@@ -13,11 +13,11 @@ import dataclasses
 
 import numpy as np
 
-from srhc_drake.certificate import ball_conditions
-from srhc_drake.geometry import radius_rtol
-from srhc_drake.plan_selection import plan_scenario
-from srhc_drake.scenario import load_scenario
-from srhc_drake.sensing import plan_with_sensing
+from srhc_drake.core.geometry import radius_rtol
+from srhc_drake.planning.certificate import ball_conditions
+from srhc_drake.planning.plan_selection import plan_scenario
+from srhc_drake.planning.sensing import plan_with_sensing
+from srhc_drake.scenario.model import load_scenario
 
 
 def _entry_margins(start, domains, n):

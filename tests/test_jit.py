@@ -1,4 +1,4 @@
-"""The numba cache directory follows every kernel source (srhc_drake.jit)."""
+"""The numba cache directory follows every kernel source (srhc_drake.core.jit)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from srhc_drake import jit
+from srhc_drake.core import jit
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -39,7 +39,7 @@ def test_numba_caches_under_the_digest_directory(tmp_path):
     assert numba.config.CACHE_DIR == jit.CACHE_DIR
     code = (
         "import numpy as np\n"
-        "from srhc_drake import jit, geometry\n"
+        "from srhc_drake.core import jit\nfrom srhc_drake.core import geometry\n"
         "geometry.ball_clearance(np.zeros(2), np.zeros((1, 2)) + 3.0, np.ones(1), np.zeros(2), 9.0)\n"
         "print(jit.CACHE_DIR)\n"
     )
@@ -59,10 +59,11 @@ def test_read_only_points_reuse_the_kernels_specialization():
     compiled at its first use (the first replan after a newly sensed obstacle compiled two)."""
     import numpy as np
 
-    from srhc_drake import geometry, navigation
-    from srhc_drake.geometry import Domain
-    from srhc_drake.navigation import NavigationFunction, SphereWorld
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.core import geometry
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning import navigation
+    from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
+    from srhc_drake.scenario.model import load_scenario
 
     world = SphereWorld.from_scenario(load_scenario("paper_fig2"))
     nav = NavigationFunction(world, 3.0)
@@ -151,12 +152,14 @@ def _propagate_kernels():
     import srhc_drake
 
     found = {}
-    for info in pkgutil.iter_modules(srhc_drake.__path__):
-        module = importlib.import_module(f"srhc_drake.{info.name}")
+    for info in pkgutil.walk_packages(srhc_drake.__path__, "srhc_drake."):
+        if info.ispkg or info.name.startswith(("srhc_drake.cli", "srhc_drake.analysis")):
+            continue
+        module = importlib.import_module(info.name)
         for name, obj in vars(module).items():
             compiler = getattr(getattr(obj, "_compiler", None), "pipeline_class", None)
             if compiler is jit.PropagateCompiler and obj.__module__ == module.__name__:
-                found[f"{info.name}.{name}"] = obj
+                found[f"{info.name.rsplit('.', 1)[-1]}.{name}"] = obj
     return found
 
 
@@ -166,8 +169,8 @@ def test_propagate_kernels_run_nothing_on_threads():
     a parfor count of 0 (an edit adding e.g. ``np.sum(x * y)`` to a planning kernel under plain
     ``parallel=True`` would run it on threads, the summation order following the host's thread
     count). The engines' propagate kernels are left uncompiled here (their compilation is long)."""
-    from srhc_drake.plan_selection import plan_scenario
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.planning.plan_selection import plan_scenario
+    from srhc_drake.scenario.model import load_scenario
 
     kernels = _propagate_kernels()
     assert {
@@ -176,9 +179,9 @@ def test_propagate_kernels_run_nothing_on_threads():
         "navigation.nav_batch",
         "navigation.segment_clearance_batch",
         "geometry._clearance_rows",
-        "engine_kernels._run_path",
-        "sampled_engine._run_path",
-        "sampled_engine._events",
+        "kernels._run_path",
+        "sampled._run_path",
+        "sampled._events",
     } <= set(kernels)
     off = numba.core.cpu_options.ParallelOptions(dict(jit.PROPAGATE_ONLY))
     assert all(k.targetoptions["parallel"] == off for k in kernels.values())

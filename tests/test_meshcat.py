@@ -1,4 +1,4 @@
-"""Meshcat tests (srhc_drake/meshcat_view.py): the live scene through Meshcat's own websocket
+"""Meshcat tests (srhc_drake/viz/meshcat_view.py): the live scene through Meshcat's own websocket
 interface, and the standalone HTML replay rendered by headless Chromium."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from pydrake.geometry import Meshcat, MeshcatParams
 
-from diagrams.builder import simulate
-from srhc_drake.meshcat_view import ROOT
-from srhc_drake.scenario import load_scenario
+from srhc_drake.diagrams.builder import simulate
+from srhc_drake.scenario.model import load_scenario
+from srhc_drake.viz.meshcat_view import ROOT
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +91,7 @@ def test_sampled_run_at_100hz_is_live_with_its_samples(scenario):
     """The sampled-data diagram at 100 Hz (the design for u_max = 10) on Meshcat: the robot
     moves, the design's domains are drawn as they become active, and the sampled states are a
     point cloud at /srhc/samples (also in the replay: the recording is published)."""
-    from diagrams.sampled import simulate_sampled
+    from srhc_drake.diagrams.sampled import simulate_sampled
 
     mc = Meshcat(MeshcatParams(host="localhost"))
     r = simulate_sampled(scenario, 0, rate_hz=100.0, u_max=10.0, meshcat=mc, t_max=1.0, record=True)
@@ -160,7 +160,7 @@ def _assert_framed(img):
 
 
 def test_html_replay_renders_in_headless_chromium(scenario, tmp_path):
-    from diagrams.builder import build_navigation_diagram
+    from srhc_drake.diagrams.builder import build_navigation_diagram
 
     mc = Meshcat(MeshcatParams(host="localhost"))
     nav = build_navigation_diagram(scenario, meshcat=mc)
@@ -179,7 +179,7 @@ def test_html_replay_renders_in_headless_chromium(scenario, tmp_path):
 def test_replay_of_a_whole_run_is_framed_in_2d_and_3d(tmp_path):
     """``srhc run``'s replay (recorded without a live server) frames the plan and the path:
     top-down in 2-D, a clean perspective in 3-D (no grey background planes)."""
-    from srhc_drake.cli import main
+    from srhc_drake.cli.main import main
 
     for name in ("paper_fig2", "sphere_world_3d"):
         out = tmp_path / name
@@ -203,7 +203,7 @@ def test_replay_at_a_rate_with_sensing_shows_unknown_faint_known_solid(tmp_path)
     faint grey, and the green sensing circle is drawn around the robot."""
     import json
 
-    from srhc_drake.cli import main
+    from srhc_drake.cli.main import main
 
     out = tmp_path / "run"
     argv = ["run", "sensing_wall_rate_2d", "--seed", "0", "--out", str(out), "--progress", "off"]

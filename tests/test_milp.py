@@ -13,19 +13,19 @@ import numpy as np
 import pytest
 from scipy.stats import binomtest, norm
 
-from analysis.baselines.geometry import (
+from srhc_drake.analysis.baselines.geometry import (
     as_disks,
     segment_intersects_obstacles,
     segment_obstacle_distances,
     segment_obstacle_hits,
 )
-from analysis.baselines.milp import (
+from srhc_drake.analysis.baselines.milp import (
     CcMilpProblem,
     from_scenario,
     open_loop_collision_rate,
     solve_cc_milp,
 )
-from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.core.errors import InputError, PlanningError
 
 SIGMA = 0.1
 
@@ -185,7 +185,7 @@ def test_open_loop_monte_carlo_consistent_with_chance_bound(point_plan):
 
 
 def test_paper_fig2_from_scenario_eight_waypoints():
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.scenario.model import load_scenario
 
     scen = load_scenario("paper_fig2")
     prob = from_scenario(scen)

@@ -1,8 +1,8 @@
-"""Tests of the Monte Carlo certification (analysis.montecarlo) and of ``srhc montecarlo``.
+"""Tests of the Monte Carlo certification (srhc_drake.analysis.studies.montecarlo) and of ``srhc montecarlo``.
 
 Statistical checks use fixed seeds and tolerances of 4 standard errors. The theory compared with
 (Fleming's I = −log g, the bounded law's outer-exit probability) comes from the closed forms of
-srhc_drake.exit_problem; the measured numbers from the batch engine.
+srhc_drake.exitlaw.closed_form; the measured numbers from the batch engine.
 """
 
 from __future__ import annotations
@@ -16,12 +16,12 @@ import pytest
 from scenes import LINE_SCENE_TEMPLATE, SMALL_SCENE
 from scipy.stats import binom
 
-from analysis import montecarlo as mc
-from srhc_drake.cli import main
-from srhc_drake.engine import make_domain
-from srhc_drake.errors import InputError
-from srhc_drake.navigation import NavigationFunction, SphereWorld
-from srhc_drake.scenario import scenario_from_yaml
+from srhc_drake.analysis.studies import montecarlo as mc
+from srhc_drake.cli.main import main
+from srhc_drake.core.errors import InputError
+from srhc_drake.engine.api import make_domain
+from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
+from srhc_drake.scenario.model import scenario_from_yaml
 
 SCENE = SMALL_SCENE
 
@@ -191,7 +191,7 @@ def test_cli_bad_input(args, capsys):
 
 
 def test_drake_engine_one_run(line):
-    pytest.importorskip("diagrams.builder")
+    pytest.importorskip("srhc_drake.diagrams.builder")
     sc, plan = line
     sc = scenario_from_yaml(SCENE.replace("scale: 0.5", "scale: 1.0"))  # 4× faster runs
     s = mc.run_study(sc, plan, "exact", runs=1, seed=2, engine="drake")
@@ -231,8 +231,8 @@ def test_success_excludes_collisions_and_statistics_are_over_successes():
 def test_drake_engine_follows_a_given_plan(tmp_path):
     """``--plan P`` with the Drake engine: the diagram follows P's domains (every segment matched
     one of them), not the scenario's own receding-horizon plan."""
-    pytest.importorskip("diagrams.builder")
-    from analysis.plan_file import load_plan
+    pytest.importorskip("srhc_drake.diagrams.builder")
+    from srhc_drake.analysis.studies.plan_file import load_plan
 
     sc = scenario_from_yaml(SCENE.replace("scale: 0.5", "scale: 1.0"))
     centers = [(-2.25, 0.0), (-1.5, 0.0), (-0.75, 0.0), (0.0, 0.0)]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from srhc_drake.navigation import (
+from srhc_drake.planning.navigation import (
     NavigationFunction,
     SphereWorld,
     beta_scale_for,
@@ -14,7 +14,7 @@ from srhc_drake.navigation import (
     find_spurious_minima,
     navigation_for_scenario,
 )
-from srhc_drake.scenario import load_scenario
+from srhc_drake.scenario.model import load_scenario
 
 
 def _world(name):
@@ -160,8 +160,8 @@ def test_saddles_one_per_obstacle_paper_fig2():
 def test_goal_dominance_bounds_the_descent_towards_the_goal():
     """Where k > κ(x) the direction to the goal strictly decreases φ: ⟨∇log φ, x − x_d⟩ > 0, and
     the inequality ⟨∇log φ, x − x_d⟩ ≥ 2 (1 − w)(1 − κ/k) of the module docstring holds."""
-    from srhc_drake.navigation import goal_dominance
-    from srhc_drake.worlds import random_scenario
+    from srhc_drake.planning.navigation import goal_dominance
+    from srhc_drake.planning.random_worlds import random_scenario
 
     sc = random_scenario(4, 2, 12)
     world = SphereWorld.from_scenario(sc)

@@ -1,4 +1,4 @@
-"""Tests of the numerical exit-problem solver (srhc_drake/numerical_exit.py).
+"""Tests of the numerical exit-problem solver (srhc_drake/exitlaw/numerical.py).
 
 Exact references: the harmonic g = log(R/r)/log(R/ε) for b = 0, σ = s·I (docs/mathematics.md); radial
 closed forms with a radial drift b = β(x − c)/r² and with a state-dependent polar-diagonal
@@ -17,13 +17,13 @@ import numpy as np
 import pytest
 from numba import njit
 
-from srhc_drake.errors import InputError
-from srhc_drake.numerical_exit import (
+from srhc_drake.core.errors import InputError
+from srhc_drake.exitlaw.numerical import (
     NumericalExitSolution,
     _solve_dirichlet,
     solve_annulus_exit_problem,
 )
-from srhc_drake.numerical_exit_kernels import numerical_control_kernel, numerical_log_g_kernel
+from srhc_drake.exitlaw.numerical_kernels import numerical_control_kernel, numerical_log_g_kernel
 
 CENTER = np.array([0.3, -0.2])
 EPS, R = 0.1, 1.0
@@ -542,7 +542,7 @@ def test_solution_repr_and_types(harmonic):
 def _penalised_case(q, n_r, *, beta=0.0, s=1.0, n_theta=16):
     """b = β(x − c)/r², σ = s·I: ½s²(ψ″ + ψ′/r) + βψ′/r = qψ is the Bessel equation of the
     radial law in dimension n′ = 2 + 2β/s², so time_penalty.penalised_terms(n = n′) is exact."""
-    from srhc_drake.time_penalty import penalised_terms
+    from srhc_drake.exitlaw.time_penalty import penalised_terms
 
     drift = None
     if beta:
@@ -568,7 +568,7 @@ def test_time_penalty_converges_to_the_bessel_closed_form(beta):
 
 def test_time_penalty_control_against_the_closed_form():
     """u = a∇log ψ of the tables (kernel) against exit_problem.control with q (b = 0, σ = s·I)."""
-    from srhc_drake.exit_problem import control
+    from srhc_drake.exitlaw.closed_form import control
 
     s, q = 0.5, 3.0
     _, sol = _penalised_case(q, 65, s=s, n_theta=64)

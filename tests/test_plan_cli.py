@@ -11,7 +11,7 @@ import json
 import numpy as np
 import pytest
 
-from srhc_drake.cli import main
+from srhc_drake.cli.main import main
 
 SHIPPED = ["paper_fig2", "cluttered_2d", "wind_2d", "sphere_world_3d"]
 

@@ -2,7 +2,7 @@
 
 import io
 
-from srhc_drake.progress import Heartbeat, progress_bar
+from srhc_drake.core.progress import Heartbeat, progress_bar
 
 
 class _Clock:
@@ -42,10 +42,10 @@ def test_progress_bar_off_a_terminal_is_a_heartbeat(monkeypatch):
 def test_a_study_off_a_terminal_reports_progress(monkeypatch, capsys):
     """run_study with stderr not a terminal prints heartbeat lines (interval 0 here), and none
     with progress off."""
-    from analysis.montecarlo import run_study
-    from srhc_drake import progress
-    from srhc_drake.plan_selection import plan_scenario
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.analysis.studies.montecarlo import run_study
+    from srhc_drake.core import progress
+    from srhc_drake.planning.plan_selection import plan_scenario
+    from srhc_drake.scenario.model import load_scenario
 
     scenario = load_scenario("paper_fig2")
     plan = plan_scenario(scenario)

@@ -1,4 +1,4 @@
-"""The aerial robot's plant (srhc_drake/quadrotor.py): with zero wind its derivatives are those of
+"""The aerial robot's plant (srhc_drake/robots/quadrotor.py): with zero wind its derivatives are those of
 Drake's QuadrotorPlant at random states and rotor commands; the wind enters as force / m on the
 acceleration of the centre of mass only; hover holds still."""
 
@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.examples import QuadrotorPlant
 
-from srhc_drake.quadrotor import WindQuadrotorPlant
+from srhc_drake.robots.quadrotor import WindQuadrotorPlant
 
 
 def _drake_derivatives(plant, s, u):
@@ -49,7 +49,7 @@ def test_wind_is_a_force_on_the_centre_of_mass():
 def test_velocity_loop_tracks_a_command_and_its_bandwidth_grows_with_q_v():
     from pydrake.systems.analysis import Simulator
 
-    from srhc_drake.quadrotor import QuadrotorVehicle, VelocityLQR
+    from srhc_drake.robots.quadrotor import QuadrotorVehicle, VelocityLQR
 
     p = WindQuadrotorPlant()
     bw = [VelocityLQR(p, q_v=q).bandwidth() for q in (1.0, 10.0, 100.0)]

@@ -1,4 +1,4 @@
-"""The batch simulator of the aerial robot (srhc_drake/quadrotor_batch.py): a batch path is the
+"""The batch simulator of the aerial robot (srhc_drake/engine/aerial.py): a batch path is the
 Drake diagram's run on the same noise (switch times, energy, termination), and so is the point
 robot through the same kernel (ẋ = u + σ ξ/√h) against the Drake point plant; the tilt limit keeps a large command from flipping the
 vehicle, and bad arguments name their field."""
@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from srhc_drake.errors import InputError
-from srhc_drake.scenario import load_scenario
+from srhc_drake.core.errors import InputError
+from srhc_drake.scenario.model import load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -21,9 +21,9 @@ def world():
 
 def _drake_and_batch(world, path, t_max, vehicle):
     """Batch path ``path`` of stream 5 and the Drake run of its seed; their switch times."""
-    from diagrams.builder import build_navigation_diagram, simulate
-    from srhc_drake.quadrotor import QuadrotorVehicle
-    from srhc_drake.quadrotor_batch import drake_seed, simulate_aerial_batch
+    from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
+    from srhc_drake.engine.aerial import drake_seed, simulate_aerial_batch
+    from srhc_drake.robots.quadrotor import QuadrotorVehicle
 
     b = simulate_aerial_batch(world, 1, 5, first_path=path, vehicle=vehicle, q_v=10.0,
                               wind_sigma=1.0, t_max=t_max)  # fmt: skip
@@ -54,8 +54,12 @@ def test_point_robot_is_the_drake_point_plant_on_the_same_noise(world):
 
 
 def test_tilt_limit_keeps_the_vehicle_upright_where_the_bare_loop_flips():
-    from srhc_drake.quadrotor import VelocityLQR, WindQuadrotorPlant
-    from srhc_drake.quadrotor_kernels import quadrotor_derivatives, tilt_cosine, velocity_loop
+    from srhc_drake.robots.quadrotor import VelocityLQR, WindQuadrotorPlant
+    from srhc_drake.robots.quadrotor_kernels import (
+        quadrotor_derivatives,
+        tilt_cosine,
+        velocity_loop,
+    )
 
     plant = WindQuadrotorPlant()
     v_c = np.array([3.0, 0.0, 0.0])
@@ -99,7 +103,7 @@ def test_tilt_limit_keeps_the_vehicle_upright_where_the_bare_loop_flips():
     ],
 )
 def test_bad_arguments_name_their_field(world, kw, field):
-    from srhc_drake.quadrotor_batch import simulate_aerial_batch
+    from srhc_drake.engine.aerial import simulate_aerial_batch
 
     args = {"n_paths": 1, "t_max": 0.01} | kw
     with pytest.raises(InputError) as e:
@@ -108,7 +112,7 @@ def test_bad_arguments_name_their_field(world, kw, field):
 
 
 def test_needs_a_3d_scenario():
-    from srhc_drake.quadrotor_batch import simulate_aerial_batch
+    from srhc_drake.engine.aerial import simulate_aerial_batch
 
     with pytest.raises(InputError) as e:
         simulate_aerial_batch(load_scenario("paper_fig2"), 1, 0)

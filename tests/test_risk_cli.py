@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from srhc_drake.cli import main
-from srhc_drake.errors import InputError
+from srhc_drake.cli.main import main
+from srhc_drake.core.errors import InputError
 from tests.scenes import SMALL_SCENE
 
 
@@ -53,7 +53,7 @@ def test_risk_statement_adds_what_the_conditional_bound_leaves_out():
     risk_bound; with no uncovered run it is risk_bound + the Clopper–Pearson allowance."""
     from types import SimpleNamespace
 
-    from analysis.sampled_study import _binomial, ledger_bounded, risk_statement
+    from srhc_drake.analysis.studies.sampled import _binomial, ledger_bounded, risk_statement
 
     design = SimpleNamespace(risk_bound=1e-3)
     rng = np.random.default_rng(0)
@@ -79,8 +79,8 @@ def test_the_stopped_ledger_limit_does_not_overclaim_on_a_missed_tail():
     """Ledgers of 10⁴ runs from a heavy-tailed law, P(L = 1) = 10⁻⁴, else 10⁻¹³, in a sample that
     drew no tail value: mean + 1.645 SE (normal approximation) claims ≈ 10⁻¹³, below the true
     E[L] ≈ 10⁻⁴ — it fails; the empirical-Bernstein limit of the stopped ledger holds."""
-    from analysis.sampled_study import ledger_bounded
-    from analysis.statistics import empirical_bernstein_upper
+    from srhc_drake.analysis.statistics import empirical_bernstein_upper
+    from srhc_drake.analysis.studies.sampled import ledger_bounded
 
     L = np.full(10_000, 1e-13)
     true_mean = 1e-4 * 1.0 + (1 - 1e-4) * 1e-13

@@ -1,4 +1,4 @@
-"""`srhc run --robot unicycle` (diagrams/robots.py, diagrams/run_cli.py): the report's body figures,
+"""`srhc run --robot unicycle` (diagrams/robots.py, cli/run.py): the report's body figures,
 the Meshcat body, the sampled design bounded by the robot's limits, and bad input."""
 
 from __future__ import annotations
@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from pydrake.geometry import Meshcat, MeshcatParams
 
-from diagrams.builder import build_navigation_diagram, simulate
-from diagrams.robots import make_robot
-from srhc_drake.cli import main
-from srhc_drake.errors import InputError
-from srhc_drake.scenario import load_scenario
+from srhc_drake.cli.main import main
+from srhc_drake.core.errors import InputError
+from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
+from srhc_drake.diagrams.robots import make_robot
+from srhc_drake.scenario.model import load_scenario
 
 
 def test_run_unicycle_report(tmp_path):
@@ -72,7 +72,7 @@ def test_replay_animates_the_body_with_its_heading():
     """The HTML replay (what ``srhc run`` writes through a DeferredMeshcat, whose calls the page
     replays) moves the vehicle at the recording's frame times to the logged pose: position
     (x, y) and heading θ, a rotation about the scene's normal."""
-    from srhc_drake.meshcat_view import DeferredMeshcat
+    from srhc_drake.viz.meshcat_view import DeferredMeshcat
 
     sc = load_scenario("paper_fig2")
     robot = make_robot(sc, "unicycle")

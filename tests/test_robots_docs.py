@@ -1,4 +1,4 @@
-"""The bring-your-own-plant example of docs/robots.md §3 runs as written (srhc_drake/vehicles.py):
+"""The bring-your-own-plant example of docs/robots.md §3 runs as written (srhc_drake/robots/vehicles.py):
 the spinning base reaches the goal, turned by ω₀ t, on the point robot's path for the same seed;
 and AdaptedVehicle names the missing port when the wiring rule cannot be met."""
 
@@ -10,11 +10,11 @@ from pathlib import Path
 import pytest
 from pydrake.systems.framework import LeafSystem
 
-from diagrams.builder import simulate
-from srhc_drake.errors import InputError
-from srhc_drake.scenario import load_scenario
-from srhc_drake.unicycle import LookAheadAdapter, UnicycleParams, UnicyclePlant
-from srhc_drake.vehicles import AdaptedVehicle
+from srhc_drake.core.errors import InputError
+from srhc_drake.diagrams.builder import simulate
+from srhc_drake.robots.unicycle import LookAheadAdapter, UnicycleParams, UnicyclePlant
+from srhc_drake.robots.vehicles import AdaptedVehicle
+from srhc_drake.scenario.model import load_scenario
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "robots.md"
 

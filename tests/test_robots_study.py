@@ -1,4 +1,4 @@
-"""The ground-robot study at a reduced size (analysis/robots.py; the full one is
+"""The ground-robot study at a reduced size (analysis/studies/robots.py; the full one is
 results/robots_unicycle_paper_fig2.json): no footprint collision, arrival within 1.3× the point
 robot, the Drake vehicle's body clear of the obstacles, the figure and the JSON record."""
 
@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import json
 
-from analysis.robots import ground_robot_study, plot_study, public
-from srhc_drake.scenario import load_scenario
-from srhc_drake.unicycle import UnicycleParams
+from srhc_drake.analysis.studies.robots import ground_robot_study, plot_study, public
+from srhc_drake.robots.unicycle import UnicycleParams
+from srhc_drake.scenario.model import load_scenario
 
 
 def test_reduced_ground_robot_study(tmp_path):

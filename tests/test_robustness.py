@@ -8,7 +8,7 @@
   up to 12 obstacles and σ log-uniform in [0.01, 10] (time limit and largest step scaled by 1/σ²,
   the time scale of the closed loop) are planned; the planner either raises its documented
   PlanningError or returns a plan whose conditions (5), (14)-(16), (19) all hold
-  (analysis.conditions.analyze_plan); the batch engine's study of that plan has no collision, no
+  (srhc_drake.analysis.checks.conditions.analyze_plan); the batch engine's study of that plan has no collision, no
   outer exit and no NaN or infinity in any field of its report.
 """
 
@@ -21,13 +21,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from analysis import montecarlo as mc
-from analysis.conditions import analyze_plan
-from srhc_drake import exit_problem as ep
-from srhc_drake.engine import make_domain, simulate_batch
-from srhc_drake.errors import PlanningError
-from srhc_drake.plan_selection import plan_scenario
-from srhc_drake.scenario import scenario_from_yaml
+from srhc_drake.analysis.checks.conditions import analyze_plan
+from srhc_drake.analysis.studies import montecarlo as mc
+from srhc_drake.core.errors import PlanningError
+from srhc_drake.engine.api import make_domain, simulate_batch
+from srhc_drake.exitlaw import closed_form as ep
+from srhc_drake.planning.plan_selection import plan_scenario
+from srhc_drake.scenario.model import scenario_from_yaml
 
 LAWS = [("exact", None), ("paper", None), ("bounded", 1e-3), ("bounded", 5.0), ("bounded", 1e3)]
 

@@ -1,4 +1,4 @@
-"""Tests of `srhc run` and `srhc diagram` (diagrams/run_cli.py, diagrams/diagram_cli.py)."""
+"""Tests of `srhc run` and `srhc diagram` (cli/run.py, cli/diagram.py)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import shutil
 
 import pytest
 
-from srhc_drake.cli import main
+from srhc_drake.cli.main import main
 
 
 def test_run_writes_report_png_and_replay(tmp_path, capsys):
@@ -107,7 +107,7 @@ def test_diagram_command_renders_svg(tmp_path):
 
 
 def test_diagram_command_without_dot(tmp_path, capsys, monkeypatch):
-    import diagrams.diagram_cli as dc
+    import srhc_drake.cli.diagram as dc
 
     monkeypatch.setattr(dc.shutil, "which", lambda name: None)
     rc = main(["diagram", "paper_fig2", "--svg", str(tmp_path / "d.svg")])
@@ -118,7 +118,7 @@ def test_diagram_command_without_dot(tmp_path, capsys, monkeypatch):
 def test_run_takes_the_rate_from_the_scenario(tmp_path):
     """A scenario with ``controller.rate_hz`` runs at that rate without --rate (the naive law:
     no ``u_max``), and the run's arrival or end is a sample time."""
-    from srhc_drake.scenario import SCENARIO_DIR
+    from srhc_drake.scenario.model import SCENARIO_DIR
 
     text = (SCENARIO_DIR / "paper_fig2.yaml").read_text()
     text = text.replace(
@@ -150,7 +150,7 @@ def _srhc(*argv, timeout=300):
         os.environ, PYTHONPATH=os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])
     )
     return subprocess.run(
-        [sys.executable, "-m", "srhc_drake.cli", *argv],
+        [sys.executable, "-m", "srhc_drake.cli.main", *argv],
         capture_output=True,
         text=True,
         timeout=timeout,

@@ -1,7 +1,7 @@
-"""Tests of the sampled-data controller (srhc_drake/sampled_controller.py) and its diagram
+"""Tests of the sampled-data controller (srhc_drake/systems/sampled_controller.py) and its diagram
 (diagrams/sampled.py): switching, recovery and saturation at a sample, each with the case where
 the rule acts and the case where it must not; the held command and its energy; and paper_fig2 runs
-at 100 Hz whose Markov strings pass analysis.runs."""
+at 100 Hz whose Markov strings pass srhc_drake.planning.verdicts."""
 
 from __future__ import annotations
 
@@ -11,14 +11,14 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from srhc_drake import sampled_design as sd
-from srhc_drake.domains import Domain
-from srhc_drake.errors import InputError
-from srhc_drake.exit_problem import ExitLaw
-from srhc_drake.markov import GOAL, INNER, OUTER
-from srhc_drake.plan_sources import FixedPlanSource
-from srhc_drake.sampled_controller import SampledExitTimeController
-from srhc_drake.scenario import scenario_from_yaml
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.markov import GOAL, INNER, OUTER
+from srhc_drake.exitlaw.closed_form import ExitLaw
+from srhc_drake.planning.domains import Domain
+from srhc_drake.planning.plan_sources import FixedPlanSource
+from srhc_drake.sampled import design as sd
+from srhc_drake.scenario.model import scenario_from_yaml
+from srhc_drake.systems.sampled_controller import SampledExitTimeController
 
 # two annuli on the x-axis in an empty workspace: D_1 around (1, 0), the goal domain D_2
 DOMS = [Domain(center=[1.0, 0.0], R=1.5, eps=0.2), Domain(center=[2.0, 0.0], R=1.5, eps=0.1)]
@@ -205,7 +205,7 @@ def test_bad_arguments_name_the_field(design):
 # ------------------------------------------------------------------------ the sampled diagram
 @pytest.fixture(scope="module")
 def fig2():
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.scenario.model import load_scenario
 
     return load_scenario("paper_fig2")
 
@@ -217,7 +217,7 @@ def fig2_design(fig2):
 
 @pytest.fixture(scope="module")
 def run100(fig2, fig2_design):
-    from diagrams.sampled import simulate_sampled
+    from srhc_drake.diagrams.sampled import simulate_sampled
 
     return simulate_sampled(fig2, 0, design=fig2_design, t_max=30.0)
 
@@ -244,7 +244,7 @@ def test_diagram_energy_is_the_integral_of_the_held_command(run100):
 
 
 def test_paper_fig2_100hz_run_passes_the_per_run_checks(run100, fig2, fig2_design):
-    runs = pytest.importorskip("analysis.runs")
+    runs = pytest.importorskip("srhc_drake.planning.verdicts")
     ms = run100.markov
     assert ms.termination == GOAL and ms.min_clearance > 0
     # a sampled switch state lies in the closed ε-ball (not on the sphere)
@@ -261,8 +261,8 @@ def test_paper_fig2_100hz_run_passes_the_per_run_checks(run100, fig2, fig2_desig
 def test_naive_run_at_100hz_can_leave_its_domain(fig2):
     """The exact law sampled at 100 Hz without a design: seed 1 of paper_fig2 leaves a domain
     (a sample beyond an outer sphere ends the run); the string records the outer exit."""
-    runs = pytest.importorskip("analysis.runs")
-    from diagrams.sampled import simulate_sampled
+    runs = pytest.importorskip("srhc_drake.planning.verdicts")
+    from srhc_drake.diagrams.sampled import simulate_sampled
 
     r = simulate_sampled(fig2, 1, rate_hz=100.0, controller="exact", t_max=30.0)
     assert r.termination == OUTER and r.outer_exits >= 1
@@ -271,7 +271,7 @@ def test_naive_run_at_100hz_can_leave_its_domain(fig2):
 
 
 def test_noise_period_divides_the_control_period():
-    from diagrams.sampled import sampled_noise_period
+    from srhc_drake.diagrams.sampled import sampled_noise_period
 
     assert sampled_noise_period(0.01, 1e-3) == pytest.approx(1e-3)
     h = sampled_noise_period(1 / 300, 1e-3)

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from srhc_drake import exit_problem as ep
-from srhc_drake import sampled_design as sd
-from srhc_drake.errors import InputError
-from srhc_drake.scenario import scenario_from_yaml
+from srhc_drake.core.errors import InputError
+from srhc_drake.exitlaw import closed_form as ep
+from srhc_drake.sampled import design as sd
+from srhc_drake.scenario.model import scenario_from_yaml
 from tests.scenes import SMALL_SCENE
 
 
@@ -123,7 +123,7 @@ def test_switching_at_samples_advances_past_every_ball_reached(design):
     # nested ε-balls (a synthetic plan): one sample passes every ball it lies in, in one call
     from types import SimpleNamespace
 
-    from srhc_drake.domains import Domain
+    from srhc_drake.planning.domains import Domain
 
     nested = [Domain([0.0, 0.0], 2.0, 0.5), Domain([0.2, 0.0], 2.0, 0.5), Domain([0.4, 0.0], 2.0, 0.3),
               Domain([3.0, 0.0], 2.0, 0.2)]  # fmt: skip

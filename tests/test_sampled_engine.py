@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from srhc_drake import sampled_design as sd
-from srhc_drake.domains import Domain
-from srhc_drake.sampled_engine import COLLISION, GOAL, OUTER, simulate_design, simulate_sampled
-from srhc_drake.scenario import scenario_from_yaml
+from srhc_drake.engine.sampled import COLLISION, GOAL, OUTER, simulate_design, simulate_sampled
+from srhc_drake.planning.domains import Domain
+from srhc_drake.sampled import design as sd
+from srhc_drake.scenario.model import scenario_from_yaml
 from tests.scenes import SMALL_SCENE
 
 # one goal domain beside a large obstacle; σ = 0.5 I
@@ -146,9 +146,9 @@ def test_design_mode_switches_at_samples_and_saturates(small):
 
 def test_sampled_markov_strings_pass_the_per_run_checks(small):
     """The engine's Markov strings of the design (switch samples in the closed ε-balls, the
-    bridge verdict on collisions) pass every check of analysis.runs with sampled=True and the
+    bridge verdict on collisions) pass every check of srhc_drake.planning.verdicts with sampled=True and the
     certificate's V; read on the spheres they fail; a collided run fails collision_free."""
-    from analysis.runs import check_run
+    from srhc_drake.planning.verdicts import check_run
 
     sc, design = small
     res = simulate_design(sc, design, 60, 1)
@@ -176,7 +176,7 @@ def test_sampled_markov_strings_pass_the_per_run_checks(small):
 def test_naive_row_breaks_the_bound_and_leaves_its_domains(small):
     """Failing case of saturation and recovery: the exact law held at the rate exceeds u_max by
     orders of magnitude and ends runs outside their domains; the design does neither."""
-    from srhc_drake.plan_selection import plan_scenario
+    from srhc_drake.planning.plan_selection import plan_scenario
 
     sc, design = small
     naive = simulate_design(sc, design, 400, 1, mode="naive", plan=plan_scenario(sc))

@@ -1,10 +1,10 @@
-"""Scenario loading and validation (srhc_drake.scenario)."""
+"""Scenario loading and validation (srhc_drake.scenario.model)."""
 
 import numpy as np
 import pytest
 
-from srhc_drake.errors import InputError
-from srhc_drake.scenario import list_scenarios, load_scenario, scenario_from_yaml
+from srhc_drake.core.errors import InputError
+from srhc_drake.scenario.model import list_scenarios, load_scenario, scenario_from_yaml
 
 BASE = """
 name: t
@@ -120,8 +120,8 @@ def test_inclusion_margin_defaults_to_one_centimetre_and_reaches_the_planner():
     assert s.planner.inclusion_margin == 0.01
     s = scenario_from_yaml(BASE + "planner: {inclusion_margin: 0.1}\n")
     assert s.planner.inclusion_margin == 0.1
-    from srhc_drake.domains import RecedingHorizon
-    from srhc_drake.navigation import NavigationFunction, SphereWorld
+    from srhc_drake.planning.domains import RecedingHorizon
+    from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
 
     nav = NavigationFunction(SphereWorld.from_scenario(s), 3.0, beta_scale=1.0)
     assert RecedingHorizon(s, nav=nav, nav_evidence={}).inclusion_margin == 0.1

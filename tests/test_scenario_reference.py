@@ -16,9 +16,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from srhc_drake import scenario_reference as ref
-from srhc_drake.errors import InputError
-from srhc_drake.scenario import SCENARIO_DIR, load_scenario, scenario_from_yaml
+from srhc_drake.core.errors import InputError
+from srhc_drake.scenario import reference as ref
+from srhc_drake.scenario.model import SCENARIO_DIR, load_scenario, scenario_from_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "scenario_reference.md"
@@ -60,7 +60,7 @@ def _reject(raw: dict, field: str) -> InputError:
 def test_committed_page_is_generated():
     assert PAGE.read_text() == ref.reference_markdown(), (
         "docs/scenario_reference.md is stale: run "
-        "`python -m srhc_drake.scenario_reference > docs/scenario_reference.md`"
+        "`python -m srhc_drake.scenario.reference > docs/scenario_reference.md`"
     )
 
 
@@ -143,8 +143,8 @@ def _paths(raw, prefix=""):
 
 
 def test_new_scenario_from_the_documented_fields_only(tmp_path):
-    from analysis.conditions import analyze_plan
-    from srhc_drake.plan_selection import plan_scenario
+    from srhc_drake.analysis.checks.conditions import analyze_plan
+    from srhc_drake.planning.plan_selection import plan_scenario
 
     documented = _documented_fields()
     required = [p for p, d in documented.items() if d == "required"]

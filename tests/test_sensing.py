@@ -1,4 +1,4 @@
-"""Sensing (srhc_drake/sensing.py, docs/sensing.md): sensed domains never meet an obstacle, known or
+"""Sensing (srhc_drake/planning/sensing.py, docs/sensing.md): sensed domains never meet an obstacle, known or
 not; replans give certified plans or a clear PlanningError; scenes whose first plan is blocked."""
 
 from __future__ import annotations
@@ -11,13 +11,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from srhc_drake.domains import condition_margins, conditions_summary
-from srhc_drake.errors import PlanningError
-from srhc_drake.navigation import SphereWorld
-from srhc_drake.plan_selection import plan_scenario
-from srhc_drake.scenario import Ball, SensingSettings, load_scenario
-from srhc_drake.sensing import Sensing, SensingRecedingHorizon, plan_with_sensing
-from srhc_drake.worlds import random_scenario
+from srhc_drake.core.errors import PlanningError
+from srhc_drake.planning.domains import condition_margins, conditions_summary
+from srhc_drake.planning.navigation import SphereWorld
+from srhc_drake.planning.plan_selection import plan_scenario
+from srhc_drake.planning.random_worlds import random_scenario
+from srhc_drake.planning.sensing import Sensing, SensingRecedingHorizon, plan_with_sensing
+from srhc_drake.scenario.model import Ball, SensingSettings, load_scenario
 
 
 def _truth_free(truth: SphereWorld, domains) -> np.ndarray:
@@ -168,7 +168,7 @@ def _small_blocked_scene():
 def test_drake_run_whose_first_plan_is_blocked_reaches_the_goal():
     """Drake's RecedingHorizonPlanner replans live with sensing: the run reaches the goal without
     collision through the domains that plan_with_sensing predicts (the same at every run)."""
-    from diagrams.builder import simulate
+    from srhc_drake.diagrams.builder import simulate
 
     sc = _small_blocked_scene()
     sp = plan_with_sensing(sc)
@@ -185,8 +185,8 @@ def test_meshcat_draws_unknown_faint_known_solid_and_the_sensing_circle():
     pytest.importorskip("msgpack")
     from pydrake.geometry import Meshcat, MeshcatParams
 
-    from diagrams.builder import simulate
-    from srhc_drake.meshcat_view import ROOT
+    from srhc_drake.diagrams.builder import simulate
+    from srhc_drake.viz.meshcat_view import ROOT
     from tests.test_meshcat import _scene_messages
 
     sc = _small_blocked_scene()
@@ -218,7 +218,7 @@ def test_sensing_study_cli_small(tmp_path, capsys):
 
     import yaml
 
-    from srhc_drake.cli import main
+    from srhc_drake.cli.main import main
 
     sc = _small_blocked_scene()
     doc = dataclasses.asdict(sc)
@@ -249,7 +249,7 @@ def test_srhc_run_with_sensing_reports_verdicts_per_generation(tmp_path):
 
     import yaml
 
-    from srhc_drake.cli import main
+    from srhc_drake.cli.main import main
 
     path = tmp_path / "blocked.yaml"
     path.write_text(yaml.safe_dump(dataclasses.asdict(_small_blocked_scene())))
@@ -267,7 +267,7 @@ def test_srhc_run_with_sensing_reports_verdicts_per_generation(tmp_path):
 def test_plan_cli_with_sensing_prints_the_proven_certificate(tmp_path, capsys):
     import json
 
-    from srhc_drake.cli import main
+    from srhc_drake.cli.main import main
 
     out = tmp_path / "plan.json"
     assert main(["plan", "sensing_wall_2d", "--json", str(out)]) == 0
@@ -290,7 +290,7 @@ def test_plan_cli_with_sensing_prints_the_proven_certificate(tmp_path, capsys):
 )
 def test_commands_that_plan_with_full_knowledge_refuse_a_sensing_scene(argv, capsys, tmp_path):
     """A command that would silently ignore sensing answers bad input naming sensing.radius."""
-    from srhc_drake.cli import main
+    from srhc_drake.cli.main import main
 
     if argv[0] == "run":
         argv = [*argv, "--out", str(tmp_path / "run")]
@@ -310,8 +310,8 @@ def test_sensing_with_a_control_rate_and_no_input_bound_is_bad_input():
 def test_replans_count_the_plans_after_the_first():
     """One count of replans (docs/sensing.md): the plan at the start is not a replan; every
     switch adds one (Drake's Horizon and the sensing receding horizon count the same)."""
-    from srhc_drake.geometry import Domain
-    from srhc_drake.plan_sources import FixedPlanSource
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.plan_sources import FixedPlanSource
 
     goal = np.zeros(2)
     doms = [Domain(np.array([-1.0, 0.0]), 1.5, 0.3), Domain(goal, 1.5, 0.2)]
@@ -324,9 +324,9 @@ def test_replans_count_the_plans_after_the_first():
 def test_batch_energy_matches_its_exact_mean_given_the_entries():
     """E[energy of a segment | entry] = −log g(x_entry) for the exact law (Doob h-transform): the
     batch engine's energy minus Σ entry_cost over two domains has mean 0 within 3 SE."""
-    from analysis.sensing_study import _batch_expected_energy, entry_cost
-    from srhc_drake.engine import simulate_batch
-    from srhc_drake.geometry import Domain
+    from srhc_drake.analysis.studies.sensing import _batch_expected_energy, entry_cost
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.engine.api import simulate_batch
 
     doms = [Domain(np.zeros(2), 1.0, 0.16), Domain(np.array([0.6, 0.0]), 0.871, 0.16)]
     res = simulate_batch(doms, np.array([-0.5, 0.0]), n_paths=4000, seed=3, s=1.0)

@@ -1,5 +1,5 @@
-"""Sensing at a control rate (docs/sensing.md, "At a control rate"; srhc_drake/sensing.py with
-``pad``, srhc_drake/sampled_design.py with sensing, analysis/sensing_rate.py): every recovery
+"""Sensing at a control rate (docs/sensing.md, "At a control rate"; srhc_drake/planning/sensing.py with
+``pad``, srhc_drake/sampled/design.py with sensing, analysis/studies/sensing_rate.py): every recovery
 ball keeps its buffer from every obstacle, known or not; replanning at a rate gives a certified
 plan or a clear PlanningError; the Drake sampled-data diagram replans live through the predicted
 domains and reaches the goal; what stays refused is bad input."""
@@ -13,12 +13,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from srhc_drake.errors import PlanningError
-from srhc_drake.geometry import boundary_gaps
-from srhc_drake.navigation import SphereWorld
-from srhc_drake.scenario import SensingSettings, load_scenario
-from srhc_drake.sensing import Sensing, padded_world, plan_with_sensing
-from srhc_drake.worlds import random_scenario
+from srhc_drake.core.errors import PlanningError
+from srhc_drake.core.geometry import boundary_gaps
+from srhc_drake.planning.navigation import SphereWorld
+from srhc_drake.planning.random_worlds import random_scenario
+from srhc_drake.planning.sensing import Sensing, padded_world, plan_with_sensing
+from srhc_drake.scenario.model import SensingSettings, load_scenario
 
 SCENE = "sensing_wall_rate_2d"
 
@@ -112,7 +112,7 @@ def test_padded_sensing_pipeline_keeps_the_buffers_or_says_why(seed, n, rho, po)
 
 @pytest.fixture(scope="module")
 def design():
-    from srhc_drake.sampled_design import design_for_rate
+    from srhc_drake.sampled.design import design_for_rate
 
     sc = load_scenario(SCENE)
     return sc, design_for_rate(sc, sc.controller.rate_hz, sc.controller.u_max)
@@ -122,8 +122,8 @@ def test_scene_design_is_certified_and_its_first_plan_is_blocked(design):
     """The shipped scene: the sampled design with sensing reaches the goal, its certificate holds
     (with (19s) per generation and the buffers of every recovery ball), the first reference path
     (nothing sensed) runs into the wall, and the full-knowledge sampled design exists too."""
-    from analysis.sensing_study import certify_sensing_plan
-    from srhc_drake.sampled_design import design_for_rate
+    from srhc_drake.analysis.studies.sensing import certify_sensing_plan
+    from srhc_drake.sampled.design import design_for_rate
 
     sc, d = design
     sp = d.plan
@@ -147,8 +147,8 @@ def test_the_design_uses_nothing_the_robot_does_not_know(design):
     """A hidden obstacle the run never senses (far from the path) changes nothing in the design
     with sensing: δ, δ_W, w, the bound and the domains (δ does not count the obstacles; the room
     at the start counts only what is sensed there). A J-counting δ would grow with it."""
-    from srhc_drake.sampled_design import design_for_rate
-    from srhc_drake.scenario import Ball
+    from srhc_drake.sampled.design import design_for_rate
+    from srhc_drake.scenario.model import Ball
 
     sc, d = design
     far = sc.replace(obstacles=[*sc.obstacles, Ball(center=[6.0, -6.0], radius=0.5)])
@@ -173,7 +173,7 @@ def test_the_sequence_does_not_depend_on_where_in_the_ball_the_sample_switches(d
     """The planner senses with the reached ε-ball, not the sample: replanning live with switch
     samples anywhere in the closed ε-balls (random points, the centre, the sphere) hands out the
     design's replayed domains bit for bit, so every run of the design uses one sequence."""
-    from srhc_drake.sensing import SensingRecedingHorizon
+    from srhc_drake.planning.sensing import SensingRecedingHorizon
 
     sc, d = design
     sp = d.plan
@@ -195,7 +195,7 @@ def test_the_sequence_does_not_depend_on_where_in_the_ball_the_sample_switches(d
 def test_batch_runs_of_the_scene_go_through_the_replayed_domains(design):
     """A small batch study of the scene: no collision, every run passes the per-run verdicts
     (per generation, sampled), an arriving run makes D − 1 replans; outer exits are recoveries."""
-    from analysis.sensing_rate import _batch
+    from srhc_drake.analysis.studies.sensing_rate import _batch
 
     sc, d = design
     row = _batch(sc, d, 60, 1, None, d.plan)
@@ -209,7 +209,7 @@ def test_drake_run_at_the_rate_replans_live_and_reaches_the_goal(design):
     """One Drake run of the sampled-data diagram of the scene: the controller asks the sensing
     receding horizon for every window at the switch samples, goes through the predicted domains,
     reaches the goal without collision, and its verdicts hold per generation."""
-    from analysis.sensing_rate import sampled_drake_records
+    from srhc_drake.analysis.studies.sensing_rate import sampled_drake_records
 
     sc, d = design
     (rec,) = sampled_drake_records(sc, d, [3])
@@ -229,7 +229,7 @@ def test_drake_run_at_the_rate_replans_live_and_reaches_the_goal(design):
     ],
 )
 def test_what_stays_refused_is_one_line_of_bad_input(argv, field, capsys, tmp_path):
-    from srhc_drake.cli import main
+    from srhc_drake.cli.main import main
 
     if argv[0] == "run":
         argv = [*argv, "--out", str(tmp_path / "run")]
@@ -250,7 +250,7 @@ def test_srhc_sensing_runs_the_study_at_the_rate(tmp_path, capsys):
     statement), exit status 0 (certified, no collision)."""
     import json
 
-    from srhc_drake.cli import main
+    from srhc_drake.cli.main import main
 
     path = tmp_path / "s.json"
     assert main(["sensing", SCENE, "--runs", "40", "--drake-runs", "2", "--json", str(path)]) == 0
@@ -266,7 +266,7 @@ def test_srhc_sensing_runs_the_study_at_the_rate(tmp_path, capsys):
 def test_the_diagram_of_a_scene_at_a_rate_is_the_sampled_one():
     """``srhc diagram`` draws what ``srhc run`` simulates: the sampled-data diagram (its sample
     logger), not the continuous one, for a scene that sets controller.rate_hz."""
-    from diagrams.diagram_cli import graphviz_source
+    from srhc_drake.cli.diagram import graphviz_source
 
     src = graphviz_source(load_scenario(SCENE))
     assert "sample_logger" in src and "planner" not in src
@@ -282,8 +282,8 @@ def test_meshcat_at_the_rate_shows_what_the_planner_knows_when_it_knows_it(desig
     pytest.importorskip("msgpack")
     from pydrake.geometry import Meshcat, MeshcatParams
 
-    from diagrams.sampled import build_sampled_diagram, simulate_sampled
-    from srhc_drake.meshcat_view import ROOT
+    from srhc_drake.diagrams.sampled import build_sampled_diagram, simulate_sampled
+    from srhc_drake.viz.meshcat_view import ROOT
     from tests.test_meshcat import _animation_tracks, _html_messages, _scene_messages
 
     sc, d = design

@@ -1,8 +1,8 @@
-"""The doctests of analysis.statistics (Clopper–Pearson, exact sums, summaries) run as tests."""
+"""The doctests of srhc_drake.analysis.statistics (Clopper–Pearson, exact sums, summaries) run as tests."""
 
 import doctest
 
-import analysis.statistics as st
+import srhc_drake.analysis.statistics as st
 
 
 def test_statistics_doctests():

@@ -1,6 +1,6 @@
-"""Durable Monte Carlo studies (analysis.studies, ``srhc montecarlo --out/--resume``, issue 7).
+"""Durable Monte Carlo studies (srhc_drake.analysis.studies.durable, ``srhc montecarlo --out/--resume``, issue 7).
 
-The reference is always an uninterrupted in-process :func:`analysis.montecarlo.run_study` with
+The reference is always an uninterrupted in-process :func:`srhc_drake.analysis.studies.montecarlo.run_study` with
 the same seed and a different chunk size; interrupted studies (SIGKILL, SIGINT of a real
 ``srhc`` subprocess) are resumed and must give the same statistics bit for bit (the JSON of every
 field but the timings), with every run stored exactly once.
@@ -20,16 +20,16 @@ import numpy as np
 import pytest
 from scenes import SMALL_SCENE
 
-from analysis import assembly, executors
-from analysis import chunk_store as cs
-from analysis import montecarlo as mc
-from analysis import studies as st
-from srhc_drake.errors import InputError
-from srhc_drake.plan_selection import plan_scenario
-from srhc_drake.scenario import scenario_from_yaml
+from srhc_drake.analysis.studies import assembly, executors
+from srhc_drake.analysis.studies import chunk_store as cs
+from srhc_drake.analysis.studies import durable as st
+from srhc_drake.analysis.studies import montecarlo as mc
+from srhc_drake.core.errors import InputError
+from srhc_drake.planning.plan_selection import plan_scenario
+from srhc_drake.scenario.model import scenario_from_yaml
 
 SCENE = SMALL_SCENE
-SRHC = [sys.executable, "-m", "srhc_drake.cli"]
+SRHC = [sys.executable, "-m", "srhc_drake.cli.main"]
 RUNS, CHUNK = 600, 20
 
 
@@ -262,7 +262,7 @@ def test_one_writer_per_study_directory(small, tmp_path):
     assert f"pid {os.getpid()}" in str(e.value)
     lock.release()
     code = (
-        "import sys, time; from analysis.chunk_store import StudyLock; "
+        "import sys, time; from srhc_drake.analysis.studies.chunk_store import StudyLock; "
         f"l = StudyLock({str(tmp_path)!r}); print('locked', flush=True); time.sleep(60)"
     )
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
@@ -295,7 +295,7 @@ def test_taper_cuts_only_the_last_chunks_and_keeps_the_runs():
 def test_lost_scheduler_is_a_resumable_error():
     """A cancelled or failed chunk future (the scheduler killed mid-study) ends the study with a
     ResourceError (exit status 3, resumable), not a TypeError from unpacking the error."""
-    from srhc_drake.errors import ResourceError
+    from srhc_drake.core.errors import ResourceError
 
     def stream(items):
         s = executors._TaskStream.__new__(executors._TaskStream)

@@ -1,5 +1,5 @@
-"""Tests of the Drake leaf systems (srhc_drake/systems.py): the plant's Itô correction, the
-controller's law against srhc_drake.exit_problem, the hybrid switching with its witness functions,
+"""Tests of the Drake leaf systems (srhc_drake/systems/controller.py): the plant's Itô correction, the
+controller's law against srhc_drake.exitlaw.closed_form, the hybrid switching with its witness functions,
 advancing past ε-balls, bounded inputs with recovery, and the numerical variant."""
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from diagrams.builder import add_white_noise, build_navigation_diagram, simulate
-from srhc_drake import exit_problem as ep
-from srhc_drake.errors import InputError
-from srhc_drake.markov import GOAL, INNER, OUTER
-from srhc_drake.plant import StochasticPlant, ito_correction
-from srhc_drake.scenario import load_scenario
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.markov import GOAL, INNER, OUTER
+from srhc_drake.diagrams.builder import add_white_noise, build_navigation_diagram, simulate
+from srhc_drake.exitlaw import closed_form as ep
+from srhc_drake.scenario.model import load_scenario
+from srhc_drake.systems.plant import StochasticPlant, ito_correction
 
 
 # ------------------------------------------------------------------------------ the plant
@@ -293,8 +293,8 @@ def test_outer_exit_in_the_goal_ball_ends_the_run_at_the_goal():
     domains" (a recovery from the goal ball has nothing to plan)."""
     from pydrake.systems.framework import EventStatus
 
-    from srhc_drake.geometry import Domain
-    from srhc_drake.plan_sources import Horizon
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.plan_sources import Horizon
 
     sc = load_scenario("paper_fig2")
     nav = build_navigation_diagram(sc, controller="bounded", M=1.0)

@@ -1,14 +1,14 @@
 """Time-penalised exit problem (issue 17): (L − q)ψ = 0, u = a ∇log ψ, J* = −log ψ
-(srhc_drake.exit_problem)."""
+(srhc_drake.exitlaw.closed_form)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from srhc_drake import exit_problem as ep
-from srhc_drake import time_penalty as tp
-from srhc_drake.errors import InputError
+from srhc_drake.core.errors import InputError
+from srhc_drake.exitlaw import closed_form as ep
+from srhc_drake.exitlaw import time_penalty as tp
 
 CASES = [
     (0.05, 0.5, 0.1, 10.0),
@@ -268,7 +268,8 @@ def test_mean_exit_time_solves_the_h_transform_ode(n):
 def test_drake_controller_command_uses_the_time_penalised_law():
     """The Drake controller's command kernel (systems.closed_form_command on ExitLaw.params)
     gives u = a ∇log ψ and the rate ½ uᵀa⁻¹u of the law with q."""
-    from srhc_drake.systems import ExitTimeController, closed_form_command
+    from srhc_drake.exitlaw.commands import closed_form_command
+    from srhc_drake.systems.controller import ExitTimeController
 
     s, q = 0.1, 10.0
     ctrl = ExitTimeController(2, s * s * np.eye(2), time_penalty=q)
@@ -285,7 +286,7 @@ def test_drake_controller_command_uses_the_time_penalised_law():
 
 
 def test_cli_time_penalty_flags(capsys):
-    from srhc_drake.cli import main
+    from srhc_drake.cli.main import main
 
     assert main(["run", "keep_in_disc", "--time-penalty", "-1"]) == 2
     assert "--time-penalty" in capsys.readouterr().err

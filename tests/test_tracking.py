@@ -2,7 +2,7 @@
 
 Theory used here is independent of the module: the reflection principle for the first passage of
 Brownian motion across a line, the AR(1) variance of a sampled proportional loop, the engine's
-own normal stream (``srhc_drake.rng.normal_stream``) and hand-computed polylines.
+own normal stream (``srhc_drake.core.rng.normal_stream``) and hand-computed polylines.
 """
 
 from __future__ import annotations
@@ -15,13 +15,13 @@ import numpy as np
 import pytest
 from scipy.stats import norm
 
-from analysis.baselines.tracking import (
+from srhc_drake.analysis.baselines.tracking import (
     simulate_linear,
     simulate_tracking,
     time_parameterize,
     tracking_summary,
 )
-from srhc_drake.errors import InputError
+from srhc_drake.core.errors import InputError
 
 RUNS = 400
 
@@ -34,8 +34,8 @@ def _model(nx=2, h=0.1, q=1.0):
 
 @pytest.fixture(scope="module")
 def fig2():
-    from srhc_drake.plan_selection import plan_scenario
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.planning.plan_selection import plan_scenario
+    from srhc_drake.scenario.model import load_scenario
 
     sc = load_scenario("paper_fig2")
     return sc, plan_scenario(sc, seed=sc.seed)
@@ -53,7 +53,7 @@ def test_time_parameterization_by_hand():
 
 
 def test_run_i_uses_path_i_of_the_engine_stream():
-    from srhc_drake.rng import normal_stream
+    from srhc_drake.core.rng import normal_stream
 
     m = _model(h=1.0)  # one step from 0 with no checks: x_end = L ξ = ξ
     res = simulate_linear(m, np.zeros(2), np.zeros((1, 2)), n_runs=5, n_steps=1, seed=11,
@@ -126,7 +126,7 @@ def test_zero_noise_follows_the_reference(fig2):
 def test_tracking_collides_where_the_exit_time_controller_does_not(fig2):
     """paper_fig2, the same run count: tracking's collision rate is > 0 with its exact CI, the
     exit-time controller's is 0 (and its clearance bound certifies every run)."""
-    from analysis.montecarlo import run_study
+    from srhc_drake.analysis.studies.montecarlo import run_study
 
     sc, plan = fig2
     tr = tracking_summary(simulate_tracking(sc, plan, runs=RUNS, seed=0))
@@ -162,7 +162,7 @@ def test_bad_input(fig2):
 
 
 def test_srhc_baselines_cli(tmp_path, capsys):
-    from srhc_drake.cli import main
+    from srhc_drake.cli.main import main
 
     path = tmp_path / "baselines.json"
     assert (
@@ -187,7 +187,7 @@ def test_comparison_table_explains_its_columns_and_says_n_a():
     energy) is "n/a", never "—±—"."""
     import math
 
-    from analysis.baselines.tracking import COLUMNS_LEGEND, format_comparison
+    from srhc_drake.analysis.baselines.tracking import COLUMNS_LEGEND, format_comparison
 
     row = {
         "controller": "MILP [6] open loop (8 wp, T = 0.5 s)",

@@ -1,4 +1,4 @@
-"""``srhc tradeoff`` (analysis.tradeoff, analysis.tradeoff_cli): the energy–time trade-off."""
+"""``srhc tradeoff`` (srhc_drake.analysis.studies.tradeoff, srhc_drake.cli.tradeoff): the energy–time trade-off."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from analysis.tradeoff import parse_penalties
-from srhc_drake.cli import main
-from srhc_drake.errors import InputError
+from srhc_drake.analysis.studies.tradeoff import parse_penalties
+from srhc_drake.cli.main import main
+from srhc_drake.core.errors import InputError
 
 
 def test_tradeoff_json_png_and_verdict(tmp_path, capsys):

@@ -1,4 +1,4 @@
-"""Tests of the ground robot (srhc_drake/unicycle.py, docs/robots.md §1): the look-ahead map and
+"""Tests of the ground robot (srhc_drake/robots/unicycle.py, docs/robots.md §1): the look-ahead map and
 its inverse, the actuator limits mapped to a bound on ‖u‖, the Itô form of the noise model, the
 footprint through the inflated world, and the Drake vehicle's look-ahead point following the
 point robot's path for the same noise."""
@@ -10,10 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from diagrams.builder import build_navigation_diagram, simulate
-from srhc_drake.errors import InputError
-from srhc_drake.scenario import load_scenario
-from srhc_drake.unicycle import (
+from srhc_drake.core.errors import InputError
+from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
+from srhc_drake.robots.unicycle import (
     UnicycleParams,
     UnicyclePlant,
     UnicycleVehicle,
@@ -23,6 +22,7 @@ from srhc_drake.unicycle import (
     look_ahead_jacobian,
     look_ahead_point,
 )
+from srhc_drake.scenario.model import load_scenario
 
 
 def test_inverse_map_and_jacobian():
@@ -138,7 +138,7 @@ def test_vehicle_look_ahead_point_follows_the_point_robot(fig2):
     seed the vehicle's p and the point plant switch at the same times and states, up to the
     integrators' error control (accuracy 1e-8). The body keeps the clearance that p keeps in the
     inflated world."""
-    from srhc_drake.plan_selection import plan_scenario
+    from srhc_drake.planning.plan_selection import plan_scenario
 
     P = UnicycleParams()
     inf = fig2.inflated(P.footprint_margin)
@@ -170,8 +170,8 @@ def test_sampled_vehicle_look_ahead_point_is_the_held_point_robot(fig2):
     from pydrake.common import RandomGenerator
     from pydrake.systems.analysis import Simulator
 
-    from diagrams.sampled import build_sampled_diagram, simulate_sampled
-    from srhc_drake.sampled_design import design_for_rate
+    from srhc_drake.diagrams.sampled import build_sampled_diagram, simulate_sampled
+    from srhc_drake.sampled.design import design_for_rate
 
     P = UnicycleParams(look_ahead=0.1, body_radius=0.1, v_max=10.0, omega_max=100.0)
     inf = fig2.inflated(P.footprint_margin)

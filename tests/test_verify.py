@@ -1,4 +1,4 @@
-"""Tests of ``srhc verify`` (analysis.verify, analysis.verify_cli) through the CLI entry point."""
+"""Tests of ``srhc verify`` (srhc_drake.analysis.checks.verify, srhc_drake.cli.verify) through the CLI entry point."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 
 import pytest
 
-from analysis.verify import exact_mean_exit_time_2d, format_table
-from srhc_drake.cli import main
+from srhc_drake.analysis.checks.verify import exact_mean_exit_time_2d, format_table
+from srhc_drake.cli.main import main
 
 
 def test_verify_json_rows_exist_and_hold(tmp_path, capsys):

@@ -1,4 +1,4 @@
-"""srhc_drake.white_noise: held white noise whose hold restarts at every switch."""
+"""srhc_drake.systems.white_noise: held white noise whose hold restarts at every switch."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from srhc_drake.white_noise import SwitchRestartedNoise
+from srhc_drake.systems.white_noise import SwitchRestartedNoise
 
 
 def test_holds_have_unit_intensity():
@@ -49,8 +49,8 @@ def test_a_switch_starts_a_fresh_hold_until_the_next_grid_time():
 def test_a_run_is_a_function_of_its_seed():
     """Two runs of the Drake diagram with the same seed give the same Markov string; another seed
     another one."""
-    from diagrams.builder import build_navigation_diagram, simulate
-    from srhc_drake.scenario import load_scenario
+    from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
+    from srhc_drake.scenario.model import load_scenario
 
     sc = load_scenario("paper_fig2")
     nav = build_navigation_diagram(sc)

@@ -12,7 +12,7 @@ So a segment that only touches the circle (tangent, or an endpoint on the circle
 closed obstacle, a segment with an endpoint inside intersects it, and a degenerate segment (p = q)
 is the point p. Everything is vectorized with numpy broadcasting and works in any dimension n.
 
-Used by the chance-constrained MILP baseline (:mod:`analysis.baselines.milp`) for the question the
+Used by the chance-constrained MILP baseline (:mod:`srhc_drake.analysis.baselines.milp`) for the question the
 paper asks of the path of its reference [6] ("that path intersected with obstacles", Section V.A),
 and by its open-loop Monte Carlo to check the continuous path between simulation sub-steps.
 """
@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from srhc_drake.errors import InputError
-from srhc_drake.geometry import segment_distance
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.geometry import segment_distance
 
 __all__ = [
     "as_disks",
@@ -75,7 +75,7 @@ def segment_point_distance(p: np.ndarray, q: np.ndarray, c: np.ndarray) -> np.nd
 
     ``p``, ``q``, ``c`` have shape ``(..., n)`` (broadcastable); the result has the broadcast
     shape without the last axis. Formula in the module docstring
-    (:func:`srhc_drake.geometry.segment_distance`).
+    (:func:`srhc_drake.core.geometry.segment_distance`).
     """
     return segment_distance(p, q, c)
 

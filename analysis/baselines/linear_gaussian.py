@@ -4,10 +4,10 @@
 ``p = C x``, from the exact zero-order-hold discretization (:func:`discretize`, Van Loan) of
 ``dx = (A_c x + B_c u + c_c) dt + G dW``. :func:`simulate_linear` runs it under the feedback
 ``u_j = u_ff,j + K (x_ref,j − x_j)`` (K = 0: open loop) with the event checks of
-:mod:`analysis.baselines.tracking` (end points, chords, Brownian-bridge crossings of obstacles,
+:mod:`srhc_drake.analysis.baselines.tracking` (end points, chords, Brownian-bridge crossings of obstacles,
 workspace and goal ball), each run drawing from the batch engine's random stream of its path
-(:mod:`srhc_drake.rng`). The tracking baseline and the chance-constrained MILP's open-loop Monte
-Carlo (:mod:`analysis.baselines.milp`) both simulate through it.
+(:mod:`srhc_drake.core.rng`). The tracking baseline and the chance-constrained MILP's open-loop Monte
+Carlo (:mod:`srhc_drake.analysis.baselines.milp`) both simulate through it.
 """
 
 from __future__ import annotations
@@ -20,11 +20,11 @@ import numpy as np
 import scipy.linalg
 from numba import prange
 
-from srhc_drake.checks import integer
-from srhc_drake.errors import InputError
-from srhc_drake.geometry import dist, point_segment_distance, radial_variance
-from srhc_drake.jit import kernel
-from srhc_drake.rng import normals, seed_state, uniform
+from srhc_drake.core.checks import integer
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.geometry import dist, point_segment_distance, radial_variance
+from srhc_drake.core.jit import kernel
+from srhc_drake.core.rng import normals, seed_state, uniform
 
 __all__ = [
     "LinearGaussianModel",
@@ -393,7 +393,7 @@ def simulate_linear(
 ) -> LinearSimResult:
     """Monte Carlo of ``x_{j+1} = A x_j + B u_j + c + L ξ_j`` with ``u_j = uff_j − K_x x_j``.
 
-    ``model``: a :class:`analysis.baselines.milp.LinearGaussianModel` at the simulation step h
+    ``model``: a :class:`srhc_drake.analysis.baselines.milp.LinearGaussianModel` at the simulation step h
     (``A, B, c, Q, C, dt``; L L ᵀ = Q). ``feedforward`` (S, nu): ``uff_j`` for step j (row
     ``min(j, S − 1)`` beyond the end). ``feedback`` (nu, nx): K_x (None: open loop). Events and
     random numbers as in the module docstring; ``goal`` None disables the arrival test.

@@ -90,13 +90,13 @@ Solver
 ------
 ``scipy.optimize.milp`` (HiGHS branch and cut) with ``time_limit`` and ``mip_rel_gap`` options. A
 time limit with an incumbent returns that plan (status ``"time_limit"``); without one, or when the
-problem is infeasible, :class:`~srhc_drake.errors.PlanningError` is raised.
+problem is infeasible, :class:`~srhc_drake.core.errors.PlanningError` is raised.
 
 Open-loop execution
 -------------------
 :func:`open_loop_collision_rate` executes the planned inputs (held over each Δt) on the
 continuous-time SDE with ``substeps`` exact sub-steps per Δt, through the simulator of the
-tracking baseline (:func:`analysis.baselines.linear_gaussian.simulate_linear` with feedback K = 0; run i
+tracking baseline (:func:`srhc_drake.analysis.baselines.linear_gaussian.simulate_linear` with feedback K = 0; run i
 uses the batch engine's random stream of path i), and counts a run as colliding when the path
 meets a closed obstacle: a sub-step end point inside, the straight chord between two sub-step
 positions meeting it (exact geometry), or a Brownian-bridge crossing drawn between them. It also
@@ -117,18 +117,18 @@ import scipy.sparse as sp
 from scipy.optimize import Bounds, LinearConstraint, milp
 from scipy.stats import norm
 
-from analysis.baselines.geometry import (
+from srhc_drake.analysis.baselines.geometry import (
     as_disks,
     segment_intersects_obstacles,
 )
-from analysis.baselines.linear_gaussian import (  # noqa: F401  (the model, re-exported)
+from srhc_drake.analysis.baselines.linear_gaussian import (  # noqa: F401  (the model, re-exported)
     LinearGaussianModel,
     discretize,
     propagate_covariance,
     simulate_linear,
 )
-from srhc_drake.checks import integer
-from srhc_drake.errors import InputError, PlanningError
+from srhc_drake.core.checks import integer
+from srhc_drake.core.errors import InputError, PlanningError
 
 __all__ = [
     "MODELS",
@@ -253,14 +253,14 @@ class CcMilpProblem:
 
 
 def from_scenario(scenario: Any, **options: Any) -> CcMilpProblem:
-    """The :class:`CcMilpProblem` of a loaded scenario (``srhc_drake.scenario.Scenario``).
+    """The :class:`CcMilpProblem` of a loaded scenario (``srhc_drake.scenario.model.Scenario``).
 
     Takes start, goal, obstacles, workspace, σ (``scenario.sigma_matrix()``) and, for the point
     robot, the linear drift of the scenario; ``options`` set the remaining fields (horizon, model,
     risk_bound, n_faces, u_max, goal_tolerance).
     """
     if isinstance(scenario, str):
-        from srhc_drake.scenario import load_scenario
+        from srhc_drake.scenario.model import load_scenario
 
         scenario = load_scenario(scenario)
     centers, radii = as_disks(scenario.obstacles)
@@ -663,7 +663,7 @@ class OpenLoopStats:
     obstacle (bounded by Δ). face_violation (N, k): frequency of ``a_{j*}ᵀ p_t ≤ b_{o,j*}``;
     predicted (N, k): its exact value Φ(−slack). workspace_exit_rate: runs that leave the workspace
     ball. arrivals: runs that enter the goal ball (radius ``goal_tolerance``) within the horizon
-    without a collision before, arrival_time their entry times (:func:`analysis.montecarlo.
+    without a collision before, arrival_time their entry times (:func:`srhc_drake.analysis.studies.montecarlo.
     summary`). final_error_mean: E‖p_N − goal‖. final_mean (n,), final_cov (n, n): sample mean and
     covariance of p_N (exact: μ_N, C Σ_N Cᵀ).
     """
@@ -721,10 +721,10 @@ def open_loop_collision_rate(
 
     Each Δt is split into ``substeps`` exact steps of ``h = Δt / substeps`` of the model of
     :func:`discretize` (``x ← A_h x + B_h u_t + c_h + L_h ξ``, ``L_h L_hᵀ = Q_h``), simulated by
-    :func:`analysis.baselines.linear_gaussian.simulate_linear` with no feedback (K = 0): run i draws ξ
+    :func:`srhc_drake.analysis.baselines.linear_gaussian.simulate_linear` with no feedback (K = 0): run i draws ξ
     from the batch engine's stream of path ``first_path + i`` keyed by ``seed``. A run collides
     when a sub-step end point lies in a closed obstacle, the chord between consecutive sub-step
-    positions meets one (exact geometry, :mod:`analysis.baselines.geometry`), or a Brownian-bridge
+    positions meets one (exact geometry, :mod:`srhc_drake.analysis.baselines.geometry`), or a Brownian-bridge
     crossing is drawn between them (the tracking module's docstring); the run goes on to the end
     of the horizon so that the waypoint and terminal statistics use every run. ``goal_tolerance``
     (default: the problem's, else 0.2) is the radius of the goal ball for the arrival count.
@@ -753,7 +753,7 @@ def open_loop_collision_rate(
         stop_on_collision=False,
         record_steps=int(substeps) * np.arange(1, N + 1),
     )
-    from analysis.montecarlo import summary as _summary
+    from srhc_drake.analysis.studies.montecarlo import summary as _summary
 
     hit = sim.obstacle_hit
     wp = sim.recorded  # (n_runs, N, n): p_1 .. p_N

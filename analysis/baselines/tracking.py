@@ -1,7 +1,7 @@
 r"""Deterministic tracking baseline: the planned path followed by a proportional controller.
 
 What a user tries first: take the same reference path as the exit-time controller
-(``Plan.reference_path`` of :func:`srhc_drake.plan_selection.plan_scenario`, the path of the randomized
+(``Plan.reference_path`` of :func:`srhc_drake.planning.plan_selection.plan_scenario`, the path of the randomized
 receding-horizon planner through the waypoints) and track it with a proportional law, with no
 exit-time law and no domains. Run under the scenario's noise, it shows what the exit-time
 controller buys (collision rate, arrival time, control energy; :func:`compare_on_scenario`).
@@ -25,7 +25,7 @@ The plant is the scenario's SDE, paper (1) with (13): ``dx = (F x + f + u) dt + 
 optionally ``− b(x)`` (``compensate_drift``). It is a digital controller: u is sampled at
 ``t_j = j h`` and held over ``[t_j, t_j + h)`` (default ``h = DEFAULT_DT`` = 10⁻³ s, K h = 0.001),
 and the plant is integrated exactly for held inputs (zero-order hold, Van Loan,
-:func:`analysis.baselines.linear_gaussian.discretize`),
+:func:`srhc_drake.analysis.baselines.linear_gaussian.discretize`),
 
     x_{j+1} = A_h x_j + B_h u_j + c_h + L_h ξ_j,    L_h L_hᵀ = Q_h = ∫_0^h e^{F s} σσᵀ e^{Fᵀ s} ds,
 
@@ -44,7 +44,7 @@ Checked on each step from ``p = C x_j`` to ``p' = C x_{j+1}`` (C selects the pos
 * the end point: ``p'`` in a closed obstacle ``‖p' − c_o‖ ≤ r_o``, outside the workspace
   ``‖p' − c_W‖ ≥ R_W``, in the goal ball ``‖p' − goal‖ ≤ goal_tolerance``;
 * the chord ``[p, p']`` meeting a closed obstacle (exact segment/disk geometry,
-  :mod:`analysis.baselines.geometry`: ``dist(c_o, [p, p']) ≤ r_o``);
+  :mod:`srhc_drake.analysis.baselines.geometry`: ``dist(c_o, [p, p']) ≤ r_o``);
 * between the points, the Brownian bridge: for each sphere of radius ρ (obstacle, workspace,
   goal) with signed distances ``y = ‖p − c‖ − ρ`` and ``y'`` of the same sign, a crossing is drawn
   with the probability
@@ -52,7 +52,7 @@ Checked on each step from ``p = C x_j`` to ``p' = C x_{j+1}`` (C selects the pos
       P[cross | y, y'] = exp(−2 y y' / (e_rᵀ P_h e_r)),    P_h = C Q_h Cᵀ,  e_r = (p − c)/‖p − c‖,
 
   the exact crossing probability of a half-plane by a Brownian bridge with the step's radial
-  variance (the same rule as the batch engine's sphere crossings, :mod:`srhc_drake.engine`);
+  variance (the same rule as the batch engine's sphere crossings, :mod:`srhc_drake.engine.api`);
   its error for a sphere is of higher order in h. For a double integrator (noise on the
   acceleration) the position is C¹, ``P_h = O(h³)`` and the chord test is what acts.
 
@@ -64,7 +64,7 @@ at the arrival (``stop_at_goal``) or after ``n_steps`` steps (time limit ``t_max
 Random numbers
 --------------
 Path i draws its normals ``ξ_j`` and the bridge uniforms from the batch engine's own
-generator, :func:`srhc_drake.rng.seed_state` (xoshiro256** keyed by
+generator, :func:`srhc_drake.core.rng.seed_state` (xoshiro256** keyed by
 splitmix64 of (seed, i)), ``normals`` and ``uniform``: run i of a baseline uses path i's
 stream like the batch engine, and depends only on (seed, i), whatever the batch size, the
 ``first_path`` offset or the number of threads (the same stream, not the same Brownian path:
@@ -81,7 +81,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from analysis.baselines.linear_gaussian import (  # noqa: F401  (the simulation, re-exported)
+from srhc_drake.analysis.baselines.linear_gaussian import (  # noqa: F401  (the simulation, re-exported)
     COLLISION,
     END,
     GOAL,
@@ -91,9 +91,9 @@ from analysis.baselines.linear_gaussian import (  # noqa: F401  (the simulation,
     discretize,
     simulate_linear,
 )
-from analysis.montecarlo import clopper_pearson, summary
-from srhc_drake.checks import integer
-from srhc_drake.errors import InputError
+from srhc_drake.analysis.studies.montecarlo import clopper_pearson, summary
+from srhc_drake.core.checks import integer
+from srhc_drake.core.errors import InputError
 
 __all__ = [
     "DEFAULT_DT",
@@ -192,7 +192,7 @@ class TrackingResult:
 
 def _scenario(scenario):
     if isinstance(scenario, str):
-        from srhc_drake.scenario import load_scenario
+        from srhc_drake.scenario.model import load_scenario
 
         return load_scenario(scenario)
     return scenario
@@ -215,7 +215,7 @@ def simulate_tracking(
 ) -> TrackingResult:
     """Runs ``first_path … first_path + runs − 1`` of the tracking baseline on a scenario.
 
-    ``plan``: a :class:`srhc_drake.domains.Plan` (None: ``plan_scenario(scenario,
+    ``plan``: a :class:`srhc_drake.planning.domains.Plan` (None: ``plan_scenario(scenario,
     seed=scenario.seed)``); its ``reference_path`` is tracked, unless ``reference`` (a polyline or
     a :class:`Reference`) is given. ``speed`` v, ``gain`` K, step ``dt`` = h and ``t_max``
     (default the scenario's ``simulation.t_max``) as in the module docstring. ``noise_scale``
@@ -226,7 +226,7 @@ def simulate_tracking(
     n = int(sc.n)
     if reference is None:
         if plan is None:
-            from srhc_drake.plan_selection import plan_scenario
+            from srhc_drake.planning.plan_selection import plan_scenario
 
             plan = plan_scenario(sc, seed=sc.seed)
         reference = plan.reference_path
@@ -313,7 +313,7 @@ def _rates(sim: LinearSimResult, level: float, arrival_mask=None) -> dict:
 
 def tracking_summary(result: TrackingResult, level: float = 0.95) -> dict:
     """Collision rate with its Clopper–Pearson interval, arrival rate, arrival time and energy of
-    the arrived runs (n, mean, SE s/√n, quantiles; :func:`analysis.montecarlo.summary`)."""
+    the arrived runs (n, mean, SE s/√n, quantiles; :func:`srhc_drake.analysis.studies.montecarlo.summary`)."""
     out = {
         "controller": f"P tracking (K = {result.gain:g}/s, v = {result.reference.speed:g})",
         "gain": result.gain,
@@ -350,25 +350,25 @@ def compare_on_scenario(
 
     Same scenario, same reference path, ``runs`` runs each, run i keyed by (seed, i):
 
-    * exit-time controller: :func:`analysis.montecarlo.run_study` with the batch engine (variant:
+    * exit-time controller: :func:`srhc_drake.analysis.studies.montecarlo.run_study` with the batch engine (variant:
       the scenario's); a collision is a measured clearance ≤ 0 at the engine's grid points;
       ``clearance_bound`` > 0 (each segment stays in B(x_k, r_max)) certifies every run's
       continuous path;
     * tracking: :func:`simulate_tracking` (``speed``, ``gain``, ``dt``, ``compensate_drift``);
-    * MILP: :func:`analysis.baselines.milp.solve_cc_milp` with ``milp_waypoints`` waypoints
-      (2-D only; None skips it), executed open loop by :func:`~analysis.baselines.milp.
+    * MILP: :func:`srhc_drake.analysis.baselines.milp.solve_cc_milp` with ``milp_waypoints`` waypoints
+      (2-D only; None skips it), executed open loop by :func:`~srhc_drake.analysis.baselines.milp.
       open_loop_collision_rate` over its horizon T; arrival = entering the goal ball within T.
 
     Returns ``{"scenario", "runs", "seed", "rows": [...], "details": {...}}``; each row has
     controller, runs, collisions, collision_rate, collision_ci, arrivals, arrival_rate,
     arrival_mean, arrival_se, arrival_q05/q50/q95, energy_mean, energy_se, seconds.
     """
-    from analysis.montecarlo import run_study
+    from srhc_drake.analysis.studies.montecarlo import run_study
 
     sc = _scenario(scenario)
     runs = integer("runs", runs)
     if plan is None:
-        from srhc_drake.plan_selection import plan_scenario
+        from srhc_drake.planning.plan_selection import plan_scenario
 
         plan = plan_scenario(sc, seed=sc.seed)
     variant = sc.check_controller(variant)
@@ -405,8 +405,12 @@ def compare_on_scenario(
     details["tracking"] = ts
 
     if milp_waypoints is not None and int(sc.n) == 2:
-        from analysis.baselines.milp import from_scenario, open_loop_collision_rate, solve_cc_milp
-        from srhc_drake.errors import PlanningError
+        from srhc_drake.analysis.baselines.milp import (
+            from_scenario,
+            open_loop_collision_rate,
+            solve_cc_milp,
+        )
+        from srhc_drake.core.errors import PlanningError
 
         t0 = time.perf_counter()
         try:

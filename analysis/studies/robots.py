@@ -1,0 +1,375 @@
+"""The ground robot's certificate, measured: footprint collisions, arrival, Drake vs batch.
+
+The unicycle's look-ahead point p obeys the point robot's SDE exactly (docs/robots.md §1), and
+its body lies in B(p, ℓ + r_b). So the study of the vehicle is the study of the point robot in
+the inflated world ``scenario.inflated(ℓ + r_b)``:
+
+* **batch** (:func:`srhc_drake.engine.api.simulate_scenario`): ``runs`` paths of p over the plan of
+  the inflated world. A *footprint collision* is counted whenever p's clearance in the inflated
+  world, measured along the path, falls to 0 or below (``min_clearance ≤ 0``): by the inflation
+  this is necessary for the body to touch an obstacle or the boundary, so the count bounds the
+  footprint collisions from above. Reported with its Clopper–Pearson 95 % interval
+  (:func:`srhc_drake.analysis.studies.montecarlo.clopper_pearson`), with outer exits and arrival times;
+* **point robot**: the same number of runs of the point in the original world over its own plan,
+  for the arrival-time ratio (target ≤ 1.3);
+* **Drake**: ``drake_runs`` seeded runs of the full vehicle (:class:`~srhc_drake.robots.unicycle.
+  UnicycleVehicle` in the navigation diagram, the inflated plan fixed), whose body clearance is
+  checked directly on the logged poses in the original world
+  (:func:`~srhc_drake.robots.unicycle.footprint_clearance`); their arrival times are compared with the
+  batch runs by :func:`srhc_drake.analysis.studies.agreement.compare_samples` (KS p > 0.01, |z| ≤ 3).
+
+At a control rate (``rate_hz``) the same three rows run the sampled-data design of
+:mod:`srhc_drake.sampled.design` for the inflated world (and, for the point robot, its own design
+at the same rate and bound), the batch rows in the engine's sampled mode
+(:func:`srhc_drake.engine.sampled.simulate_design`: exact Gaussian periods, collisions of the
+continuous path by the Brownian bridge), the Drake row in the sampled diagram with the vehicle.
+The input bound is the robot's ``speed_bound()`` (or a smaller ``u_max``), so the wheel commands
+never saturate (docs/robots.md Claim 3); ``max_u`` of the Drake row shows it.
+
+``python -m srhc_drake.analysis.studies.robots --runs 10000 --drake-runs 200 [--rate 100 ...] --json P --png P``
+writes the record and its figure (ECDF of arrival times: Drake vehicle, batch p, point robot).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+from srhc_drake.analysis.statistics import standard_error
+from srhc_drake.core.checks import integer
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.outputs import save_figure, write_text
+
+__all__ = ["ground_robot_study", "vehicle_drake_runs", "plot_study"]
+
+
+def _batch_summary(res, scenario_for_clearance=None) -> dict:
+    from srhc_drake.analysis.statistics import clopper_pearson
+
+    P = res.n_paths
+    coll = int(np.sum(res.min_clearance <= 0.0))
+    goal = res.goal
+    arr = res.arrival_time[goal]
+    lo, hi = clopper_pearson(coll, P)
+    return {
+        "runs": int(P),
+        "goal": int(goal.sum()),
+        "outer_exits": int(np.sum(np.where(res.valid(), res.seg_exit == 1, False))),
+        "timeouts": int(res.timeout.sum()),
+        "collisions": coll,
+        "collision_ci": [lo, hi],
+        "min_clearance": float(np.nanmin(res.min_clearance)),
+        "arrival_mean": float(arr.mean()),
+        "arrival_se": standard_error(arr),
+        "energy_mean": float(res.energy[goal].mean()),
+        "_arrival": arr,
+    }
+
+
+def _sampled_summary(res, design) -> dict:
+    """The batch engine's sampled mode (``sampled_engine.SampledBatchResult``) under ``design``:
+    collisions of the continuous path (Brownian bridge between samples), outer excursions, lost
+    runs, arrival, and the design's risk statement (``srhc_drake.analysis.studies.sampled.risk_statement``).
+
+    The design's ``risk_bound`` bounds P(collision and every sample covered) only
+    (docs/sampled_data.md §5), so the collisions are also split by coverage:
+    ``collisions_covered`` (no sample of the run came closer than the buffers: the event the
+    bound is about, with its Clopper–Pearson interval) and ``collisions_uncovered`` (in the
+    ``uncovered`` runs, which only the ledger of the risk statement covers)."""
+    from srhc_drake.analysis.statistics import clopper_pearson
+    from srhc_drake.analysis.studies.sampled import row_of
+
+    P = res.n_paths
+    collided = np.asarray(res.collision, bool)
+    coll = int(collided.sum())
+    covered = int(np.sum(collided & ~np.asarray(res.uncovered, bool)))
+    goal = res.goal
+    arr = res.arrival_time[goal]
+    lo, hi = clopper_pearson(coll, P)
+    row = row_of(res, design)
+    return {
+        "runs": int(P),
+        "goal": int(goal.sum()),
+        "outer_exits": int(res.recovery_episodes.sum()),
+        "runs_with_outer_exit": int(np.sum(res.recovery_episodes > 0)),
+        "lost": row["lost"]["count"],
+        "uncovered": row["uncovered"]["count"],
+        "timeouts": int(res.timeout.sum()),
+        "collisions": coll,
+        "collision_ci": [lo, hi],
+        "collisions_covered": covered,
+        "collisions_covered_ci": list(clopper_pearson(covered, P)),
+        "collisions_uncovered": coll - covered,
+        "risk_statement": row["risk_statement"],
+        "min_clearance": float(np.nanmin(res.min_clearance)),
+        "u_peak": float(np.max(res.u_peak)),
+        "arrival_mean": float(arr.mean()),
+        "arrival_se": standard_error(arr),
+        "energy_mean": float(res.energy[goal].mean()),
+        "_arrival": arr,
+    }
+
+
+def _design_record(d) -> dict:
+    keys = ("rate_hz", "u_max", "buffer", "buffer_workspace", "shell", "shell_default")
+    return {k: float(getattr(d, k)) for k in (*keys, "risk_bound", "t_max")} | {
+        "shell_shrunk": d.shell_shrunk,
+        "feasible": bool(d.feasible),
+        "domains": len(d.plan.domains),
+    }
+
+
+def _drake_chunk(args) -> list[dict]:
+    scenario, params, plan, seeds, t_max = args
+    from srhc_drake.robots.unicycle import UnicycleVehicle, footprint_clearance
+
+    world = scenario.inflated(params.footprint_margin)
+    vehicle = UnicycleVehicle.from_scenario(world, params)
+    if hasattr(plan, "rate_hz"):  # a sampled-data design
+        from srhc_drake.diagrams.sampled import build_sampled_diagram, simulate_sampled
+
+        nav = build_sampled_diagram(world, design=plan, plant=vehicle)
+        run = simulate_sampled
+    else:
+        from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
+
+        nav = build_navigation_diagram(world, plan=list(plan), plant=vehicle)
+        run = simulate
+    out = []
+    for seed in seeds:
+        r = run(world, int(seed), nav=nav, t_max=t_max)
+        body = footprint_clearance(scenario, r.pose, params.body_radius)
+        out.append(
+            {
+                "seed": int(seed),
+                "max_u": float(getattr(r, "max_u", math.nan)),
+                "termination": r.termination,
+                "arrival_time": float(r.markov.arrival_time),
+                "energy": float(r.markov.energy),
+                "switches": int(r.markov.switches),
+                "body_min_clearance": float(body.min()),
+                "point_min_clearance_inflated": float(r.markov.min_clearance),
+                "sim_seconds": float(r.sim_time),
+                "wall_seconds": float(r.wall_time),
+            }
+        )
+    return out
+
+
+def vehicle_drake_runs(scenario, params, plan, n_runs: int, *, workers=1, t_max=None):
+    """``n_runs`` seeded Drake runs (seeds 0 …) of the unicycle in the inflated world: over the
+    fixed domains ``plan`` (continuous time), or under the sampled-data design ``plan``
+    (``sampled_design.SampledDesign``: the sampled diagram), on ``workers`` processes."""
+    integer("drake_runs", n_runs)
+    seeds = list(range(n_runs))
+    workers = max(1, min(int(workers), n_runs))
+    if workers == 1:
+        return _drake_chunk((scenario, params, plan, seeds, t_max))
+    chunks = [seeds[i::workers] for i in range(workers)]
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as ex:
+        parts = list(ex.map(_drake_chunk, [(scenario, params, plan, c, t_max) for c in chunks]))
+    return sorted((r for p in parts for r in p), key=lambda r: r["seed"])
+
+
+def ground_robot_study(
+    scenario,
+    params=None,
+    *,
+    runs: int = 10_000,
+    seed: int = 0,
+    drake_runs: int = 0,
+    workers: int = 1,
+    t_max: float | None = None,
+    rate_hz: float | None = None,
+    u_max: float | None = None,
+) -> dict:
+    """The study of the module docstring; returns a JSON-ready dict (private ``_`` keys hold the
+    arrival samples for :func:`plot_study`).
+
+    ``rate_hz``: the sampled-data version: the design ``design_for_rate(world, rate_hz, u_max,
+    t_max=t_max)`` with u_max = ``params.speed_bound()`` (or ``u_max`` when smaller: the
+    actuators then never saturate, docs/robots.md Claim 3), run by the batch engine's sampled
+    mode (collisions of the continuous path between samples) and by the sampled Drake diagram
+    with the vehicle; the point robot gets its own design at the same rate and bound."""
+    from srhc_drake.analysis.statistics import clopper_pearson
+    from srhc_drake.analysis.studies.agreement import compare_samples
+    from srhc_drake.engine.api import simulate_scenario
+    from srhc_drake.planning.plan_selection import plan_scenario
+    from srhc_drake.robots.unicycle import UnicycleParams
+
+    params = UnicycleParams() if params is None else params
+    world = scenario.inflated(params.footprint_margin)
+    kw = {} if t_max is None else {"t_max": float(t_max)}
+    t0 = time.perf_counter()
+    designs = {}
+    if rate_hz is None:
+        plan_v = plan_scenario(world)
+        plan_p = plan_scenario(scenario)
+        vehicle = _batch_summary(simulate_scenario(world, plan_v, runs, seed, **kw))
+        point = _batch_summary(simulate_scenario(scenario, plan_p, runs, seed + 1, **kw))
+        drake_plan = plan_v.domains
+    else:
+        from srhc_drake.engine import sampled as se
+        from srhc_drake.sampled.design import design_for_rate
+
+        bound = params.speed_bound()
+        u = bound if u_max is None else min(float(u_max), bound)
+        if not math.isfinite(u):
+            raise InputError("u_max", "a sampled design needs a finite bound (or robot limits)")
+        dv = design_for_rate(world, rate_hz, u, t_max=t_max)
+        dp = design_for_rate(scenario, rate_hz, u, t_max=t_max)
+        designs = {"design_vehicle": _design_record(dv), "design_point": _design_record(dp)}
+        plan_v, plan_p = dv.plan, dp.plan
+        vehicle = _sampled_summary(se.simulate_design(world, dv, runs, seed), dv)
+        point = _sampled_summary(se.simulate_design(scenario, dp, runs, seed + 1), dp)
+        drake_plan = dv
+    t1 = time.perf_counter()
+    out = {
+        "scenario": scenario.name,
+        "robot": "unicycle",
+        "controller": scenario.controller.variant if rate_hz is None else "sampled design",
+        "rate_hz": None if rate_hz is None else float(rate_hz),
+        "params": {
+            "look_ahead": params.look_ahead,
+            "body_radius": params.body_radius,
+            "footprint_margin": params.footprint_margin,
+            "speed_bound": params.speed_bound(),
+        },
+        "inflated_world": {
+            "workspace_radius": world.workspace.radius,
+            "obstacle_radii": world.obstacle_radii.tolist(),
+        },
+        **designs,
+        "domains_vehicle": len(plan_v.domains),
+        "domains_point": len(plan_p.domains),
+        "batch_vehicle": vehicle,
+        "batch_point": point,
+        "arrival_ratio": vehicle["arrival_mean"] / point["arrival_mean"],
+        "batch_seconds": t1 - t0,
+        "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
+        "date": time.strftime("%Y-%m-%d %H:%M"),
+    }
+    if drake_runs:
+        rs = vehicle_drake_runs(
+            scenario, params, drake_plan, drake_runs, workers=workers, t_max=t_max
+        )
+        goal = np.array([r["termination"] == "goal" for r in rs])
+        arr = np.array([r["arrival_time"] for r in rs])[goal]
+        coll = int(sum(r["body_min_clearance"] <= 0.0 for r in rs))
+        lo, hi = clopper_pearson(coll, len(rs))
+        wall = sum(r["wall_seconds"] for r in rs)
+        out["drake_vehicle"] = {
+            "runs": len(rs),
+            "goal": int(goal.sum()),
+            "body_collisions": coll,
+            "body_collision_ci": [lo, hi],
+            "body_min_clearance": float(min(r["body_min_clearance"] for r in rs)),
+            "max_u": float(max(r["max_u"] for r in rs)),
+            "arrival_mean": float(arr.mean()),
+            "real_time_factor_mean": sum(r["sim_seconds"] for r in rs) / wall,
+            "seconds": time.perf_counter() - t1,
+            "workers": workers,
+            "_arrival": arr,
+        }
+        if arr.size >= 2:
+            out["agreement_arrival"] = compare_samples(arr, vehicle["_arrival"])
+        out["drake_runs"] = [
+            {k: r[k] for k in ("seed", "termination", "arrival_time", "body_min_clearance")}
+            for r in rs
+        ]
+    return out
+
+
+def plot_study(study: dict, path) -> Path:
+    """ECDF of arrival times: the Drake vehicle, the batch look-ahead point, the point robot."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), dpi=120)
+    rows = [
+        ("batch_vehicle", "unicycle, batch (p in the inflated world)", "tab:blue"),
+        ("batch_point", "point robot, batch (original world)", "0.5"),
+        ("drake_vehicle", "unicycle, Drake (full vehicle)", "tab:orange"),
+    ]
+    for key, label, color in rows:
+        if key not in study:
+            continue
+        a = np.sort(study[key]["_arrival"])
+        ax.step(a, np.arange(1, a.size + 1) / a.size, where="post", color=color,
+                label=f"{label}, n = {a.size}, mean {a.mean():.2f} s")  # fmt: skip
+    ag = study.get("agreement_arrival")
+    title = f"{study['scenario']}: arrival, ratio {study['arrival_ratio']:.3f}"
+    if ag:
+        title += f"; Drake vs batch KS p = {ag['ks_pvalue']:.3g}"
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("arrival time [s]")
+    ax.set_ylabel("fraction of runs")
+    ax.legend(fontsize=7, loc="lower right")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path = save_figure(fig, path)
+    plt.close(fig)
+    return path
+
+
+def public(study: dict) -> dict:
+    """The study without its private sample arrays, non-finite numbers as None (JSON-ready)."""
+    if isinstance(study, dict):
+        return {k: public(v) for k, v in study.items() if not k.startswith("_")}
+    if isinstance(study, list | tuple):
+        return [public(v) for v in study]
+    if isinstance(study, float) and not math.isfinite(study):
+        return None
+    return study
+
+
+def main(argv=None) -> int:
+    from srhc_drake.robots.unicycle import UnicycleParams
+    from srhc_drake.scenario.model import load_scenario
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="paper_fig2")
+    ap.add_argument("--runs", type=int, default=10_000)
+    ap.add_argument("--drake-runs", type=int, default=200)
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--look-ahead", type=float, default=UnicycleParams.look_ahead)
+    ap.add_argument("--body-radius", type=float, default=UnicycleParams.body_radius)
+    ap.add_argument("--rate", type=float, default=None, help="control rate [Hz]")
+    ap.add_argument("--u-max", type=float, default=None)
+    ap.add_argument("--t-max", type=float, default=None)
+    ap.add_argument("--v-max", type=float, default=math.inf)
+    ap.add_argument("--omega-max", type=float, default=math.inf)
+    ap.add_argument("--json", default=None)
+    ap.add_argument("--png", default=None)
+    a = ap.parse_args(argv)
+    sc = load_scenario(a.scenario)
+    params = UnicycleParams(
+        look_ahead=a.look_ahead, body_radius=a.body_radius, v_max=a.v_max, omega_max=a.omega_max
+    )
+    st = ground_robot_study(
+        sc, params, runs=a.runs, seed=a.seed, drake_runs=a.drake_runs, workers=a.workers,
+        t_max=a.t_max, rate_hz=a.rate, u_max=a.u_max,
+    )  # fmt: skip
+    if a.png:
+        plot_study(st, a.png)
+    text = json.dumps(public(st), indent=2, allow_nan=False)
+    if a.json:
+        write_text(a.json, text + "\n", "--json")
+    print(json.dumps({k: v for k, v in public(st).items() if k != "drake_runs"}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,382 @@
+"""Studies of sampled-data execution (issue 12): one rate (``srhc montecarlo --rate``) and the
+design chart over rates (``srhc risk``).
+
+For each rate the study builds :func:`srhc_drake.sampled.design.design_for_rate` and runs, in the
+same process and with the same seed, the batch engine's sampled mode
+(:mod:`srhc_drake.engine.sampled`) on
+
+* the design (bounded law with M from u_max, buffer, recovery shell), and
+* the naive reference: the continuous-time exact law over the continuous-time plan, evaluated at
+  the samples and held, with no buffer and no bound;
+
+and once per study the continuous-time exact law in the continuous engine
+(:func:`srhc_drake.engine.api.simulate_scenario`, same time limit), the arrival time to beat.
+
+Per row: collisions (events of the continuous path) with the two-sided 95 % Clopper–Pearson
+interval and the one-sided 95 % upper bound (``collision_upper95``), the proven ``risk_bound``
+(P(collision and every sample covered)), the runs with an uncovered sample (the condition of that
+bound) and the lost runs, the mean ledger (an estimate of a proven bound with no condition),
+outer exits (runs whose continuous path crossed an active outer sphere), recoveries (runs with a
+sample in a recovery shell; mean shell entries per run), arrival time and energy (mean ± SE over
+the runs that arrived), the largest command, and the wall time of the batch call.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from srhc_drake.analysis.studies.montecarlo import clopper_pearson, summary
+from srhc_drake.core.errors import InputError
+
+DEFAULT_RATES = (20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
+
+
+def _rate_list(text) -> list[float]:
+    try:
+        rates = [float(r) for r in str(text).split(",") if r.strip()]
+    except ValueError:
+        raise InputError("--rates", f"must be a comma list of numbers, got {text!r}") from None
+    if not rates or not all(math.isfinite(r) and r > 0 for r in rates):
+        raise InputError("--rates", f"must be positive numbers, got {text!r}")
+    return rates
+
+
+def _binomial(k: int, n: int) -> dict:
+    lo, hi = clopper_pearson(int(k), int(n))
+    return {
+        "count": int(k),
+        "p": k / n,
+        "ci95": [lo, hi],
+        "upper95_one_sided": clopper_pearson(int(k), int(n), level=0.90)[1],
+    }
+
+
+def _mean(x) -> dict:
+    s = summary(x)
+    return {"mean": s["mean"], "se": s["se"], "n": s["n"]}
+
+
+#: the one-sided 95 % normal quantile of the ledger's upper confidence limit (mean + Z · SE)
+LEDGER_Z = 1.6448536269514722
+
+
+def ledger_bounded(ledger) -> dict:
+    """ℓ = min(L, 1) + 1{L ≥ 1} per run from the ledgers L (docs/sampled_data.md §5:
+    P(collision) ≤ E[ℓ], ℓ ∈ [0, 2]): its mean and the empirical-Bernstein one-sided 95 % upper
+    limit of E[ℓ] (``upper``, at most 1)."""
+    from srhc_drake.analysis.statistics import empirical_bernstein_upper
+
+    L = np.asarray(ledger, float)
+    ell = np.minimum(L, 1.0) + (L >= 1.0)
+    up = empirical_bernstein_upper(ell, 2.0, 0.05) if ell.size > 1 else 1.0
+    return {"mean": float(np.mean(ell)), "upper": min(1.0, up), "bound": 2.0, "delta": 0.05}
+
+
+def risk_statement(design, row: dict) -> dict:
+    """The risk statement of one design row (docs/sampled_data.md §5), every number a user sees
+    beside ``risk_bound``:
+
+    * ``covered``: ``risk_bound`` = K · p_step, proven, bounds P(collision *and every sample
+      covered*) only;
+    * ``uncovered``: the runs with an uncovered sample (count, p, the two-sided 95 % and the
+      one-sided 95 % Clopper–Pearson upper limit);
+    * ``total_upper``: min(1, risk_bound + that one-sided upper limit): P(collision) ≤ it with
+      confidence ≥ 95 % (P(collision) ≤ risk_bound + P(uncovered));
+    * ``ledger``: E[L] ≥ P(collision), L = Σ_k sample_risk(x_k), is proven with no condition; its
+      Monte Carlo mean, SE, ``z`` = 1.645 and ``upper`` = mean + z·SE (one-sided ≈ 95 % by the
+      normal approximation, which a heavy tail — rare runs with a sample next to an obstacle —
+      can make overclaim: reported, not stated);
+    * ``ledger_bounded``: P(collision) ≤ E[ℓ], ℓ = min(L, 1) + 1{L ≥ 1} ∈ [0, 2] (stopping the
+      sum where it reaches 1; docs/sampled_data.md §5), with its distribution-free one-sided
+      95 % upper limit (empirical Bernstein, :func:`srhc_drake.analysis.statistics.empirical_bernstein_upper`);
+    * ``lost``: the runs with a sample beyond its recovery ball, with ``proven_mean_bound`` the
+      mean ± SE of the visit ledger, whose expectation bounds P(lost) (docs §6);
+    * ``collision_upper``: min(total_upper, ledger_bounded upper), an upper limit on P(collision)
+      with confidence ≥ 90 % (Bonferroni over the two);
+    * ``measured``: the collisions with the one-sided 95 % Clopper–Pearson upper limit.
+    """
+    unc = row["uncovered"]
+    total = min(1.0, design.risk_bound + unc["upper95_one_sided"])
+    led = row["ledger"]
+    led_up = min(1.0, led["mean"] + LEDGER_Z * led["se"])
+    capped = row["ledger_bounded"]
+    return {
+        "covered": {
+            "risk_bound": design.risk_bound,
+            "bounds": "P(collision and every sample covered), proven",
+        },
+        "uncovered": unc,
+        "total_upper": total,
+        "ledger": {"mean": led["mean"], "se": led["se"], "z": LEDGER_Z, "upper": led_up},
+        "ledger_bounded": capped,
+        "lost": {**row["lost"], "proven_mean_bound": row["visit_ledger"]},
+        "collision_upper": min(total, capped["upper"]),
+        "collision_upper_confidence": 0.90,
+        "measured": {
+            "collisions": row["collisions"],
+            "runs": row["runs"],
+            "upper95_one_sided": row["collision_upper95"],
+        },
+    }
+
+
+def risk_lines(st: dict) -> list[str]:
+    """The risk statement of :func:`risk_statement` as printed lines (``srhc montecarlo
+    --rate``, ``srhc risk``)."""
+    u, led = st["uncovered"], st["ledger"]
+    return [
+        f"proven: P(collision and every sample covered) ≤ {st['covered']['risk_bound']:.3g}",
+        f"uncovered runs: {u['count']}/{st['measured']['runs']} (p = {u['p']:.3g}, Clopper–Pearson "
+        f"95% [{u['ci95'][0]:.2g}, {u['ci95'][1]:.2g}], one-sided upper {u['upper95_one_sided']:.3g})"
+        f" → P(collision) ≤ {st['total_upper']:.3g} (95%)",
+        f"ledger (proven E[Σ sample_risk] ≥ P(collision), every run): {led['mean']:.3g} ± "
+        f"{led['se']:.2g}, upper {led['upper']:.3g} (mean + {led['z']:.3f}·SE, normal approx.); "
+        f"stopped at 1: E[ℓ] ≤ {st['ledger_bounded']['upper']:.3g} (empirical Bernstein, 95%)",
+        f"lost runs {st['lost']['count']}/{st['measured']['runs']}; E[visit ledger] ≥ P(lost) "
+        f"(per-visit escape bound, docs §6): {st['lost']['proven_mean_bound']['mean']:.3g} ± "
+        f"{st['lost']['proven_mean_bound']['se']:.2g}",
+        f"stated: P(collision) ≤ {st['collision_upper']:.3g} (confidence ≥ 90%); measured "
+        f"{st['measured']['collisions']}/{st['measured']['runs']} (one-sided 95% upper "
+        f"{st['measured']['upper95_one_sided']:.3g})",
+    ]
+
+
+def sampled_verdicts(res, scenario, V) -> dict:
+    """The per-run verdicts of ``srhc_drake.planning.verdicts.check_run(..., sampled=True)`` on every path of a
+    :class:`~srhc_drake.engine.sampled.SampledBatchResult` (its Markov strings), with ``V`` the
+    certificate's (``SampledDesign.value_function``): how many runs pass all, and per check how
+    many fail or are not evaluated."""
+    from srhc_drake.planning.verdicts import CHECKS, check_run
+
+    fails = dict.fromkeys(CHECKS, 0)
+    unchecked = dict.fromkeys(CHECKS, 0)
+    ok = 0
+    for i in range(res.n_paths):
+        v = check_run(res.markov_string(i), scenario=scenario, V=V, sampled=True)
+        ok += v.all_hold
+        for c in v.failed:
+            fails[c] += 1
+        for c in v.unchecked:
+            unchecked[c] += 1
+    return {"runs": res.n_paths, "all_hold": int(ok), "fails": fails, "unchecked": unchecked}
+
+
+def row_of(res, design=None) -> dict:
+    """The statistics of one :class:`~srhc_drake.engine.sampled.SampledBatchResult`."""
+    n = res.n_paths
+    coll = res.collision
+    row = {
+        "mode": res.mode,
+        "rate_hz": res.rate_hz,
+        "runs": n,
+        "collisions": int(coll.sum()),
+        "collision_ci": list(clopper_pearson(int(coll.sum()), n)),
+        "collision_upper95": clopper_pearson(int(coll.sum()), n, level=0.90)[1],
+        "goal": _binomial(int(res.goal.sum()), n),
+        "timeouts": int(res.timeout.sum()),
+        "outer_terminations": int(res.outer.sum()),
+        "outer_exits": _binomial(int(res.outer_crossed.sum()), n),
+        "recoveries": _binomial(int((res.recovery_episodes > 0).sum()), n),
+        "recovery_entries_per_run": float(np.mean(res.recovery_episodes)),
+        "lost": _binomial(int(res.lost.sum()), n),
+        "uncovered": _binomial(int(res.uncovered.sum()), n),
+        "ledger": {
+            "mean": float(np.mean(res.ledger)),
+            "se": float(np.std(res.ledger) / math.sqrt(n)),
+        },
+        "ledger_bounded": ledger_bounded(res.ledger),
+        # Σ over the shell entries of the per-visit escape bound: E ≥ P(lost) (docs §6)
+        "visit_ledger": {
+            "mean": float(np.mean(res.visit_ledger)),
+            "se": float(np.std(res.visit_ledger) / math.sqrt(n)),
+        },
+        "arrival_time": _mean(res.arrival_time),
+        "energy": _mean(np.where(res.goal, res.energy, np.nan)),
+        "u_peak": float(np.max(res.u_peak)),
+        "wall_seconds": float(res.wall_seconds),
+    }
+    if design is not None:
+        row.update(
+            u_max=design.u_max,
+            risk_bound=design.risk_bound,
+            step_risk=design.step_risk,
+            periods=design.periods,
+            buffer=design.buffer,
+            buffer_workspace=design.buffer_workspace,
+            shell=design.shell,
+            feasible=design.feasible,
+            domains=len(design.plan.domains),
+            M=list(design.M),
+        )
+        row["risk_statement"] = risk_statement(design, row)
+    return row
+
+
+def continuous_exact(scenario, plan, runs: int, seed: int, t_max: float) -> dict:
+    """The continuous-time exact law in the continuous engine: arrival, energy, outer exits."""
+    from srhc_drake.engine.api import simulate_scenario
+
+    res = simulate_scenario(scenario, plan, runs, seed, variant="exact", t_max=t_max)
+    return {
+        "mode": "continuous_exact",
+        "runs": runs,
+        "goal": _binomial(int(res.goal.sum()), runs),
+        "outer_terminations": int(res.outer.sum()),
+        "arrival_time": _mean(res.arrival_time),
+        "energy": _mean(np.where(res.goal, res.energy, np.nan)),
+        "wall_seconds": float(res.wall_seconds),
+    }
+
+
+def rate_study(scenario, rate_hz: float, u_max: float, *, runs: int, seed: int = 0,
+               t_max: float = 20.0, risk: float = 1e-3, naive: bool = True, plan=None,
+               continuous: bool = True) -> dict:  # fmt: skip
+    """Design, sampled runs of the design and of the naive law at one rate, and the continuous
+    exact law; returns the JSON document of ``srhc montecarlo --rate``."""
+    from srhc_drake.engine.sampled import simulate_design
+    from srhc_drake.planning.plan_selection import plan_scenario
+    from srhc_drake.sampled.design import design_for_rate
+
+    t0 = time.perf_counter()
+    plan = plan_scenario(scenario) if plan is None else plan
+    design = design_for_rate(scenario, rate_hz, u_max, t_max=t_max, risk=risk)
+    res = simulate_design(scenario, design, runs, seed)
+    cert = design.certificate(scenario)
+    doc = {
+        "scenario": scenario.name,
+        "rate_hz": design.rate_hz,
+        "u_max": design.u_max,
+        "t_max": t_max,
+        "seed": seed,
+        "design": design.to_dict(),
+        "sampled": row_of(res, design),
+        "certificate": {"holds": cert.holds, "conditions": cert.to_dict()},
+    }
+    s = doc["sampled"]
+    s["verdicts"] = sampled_verdicts(res, scenario, design.value_function(scenario))
+    doc.update(
+        collisions=s["collisions"],
+        collision_ci=s["collision_ci"],
+        collision_upper95=s["collision_upper95"],
+        outer_exits=s["outer_exits"]["count"],
+        recoveries=s["recoveries"]["count"],
+        risk_bound=design.risk_bound,
+        risk_statement=s["risk_statement"],
+    )
+    if naive:
+        doc["naive"] = row_of(
+            simulate_design(scenario, design, runs, seed, mode="naive", plan=plan)
+        )
+    if continuous:
+        doc["continuous_exact"] = continuous_exact(scenario, plan, runs, seed, t_max)
+    doc["wall_seconds"] = time.perf_counter() - t0
+    return doc
+
+
+def risk_study(scenario, rates, u_max, *, runs: int, seed: int = 0, t_max: float = 20.0,
+               risk: float = 1e-3, progress=None) -> dict:  # fmt: skip
+    """The design chart: :func:`rate_study` at every rate, the continuous exact law once.
+    ``u_max``: one input bound, or one per rate (a low rate may do better with its own:
+    docs/sampled_data.md §7); the document's ``u_max`` is the number when all agree, else the
+    list, and ``u_max_per_rate`` always the list."""
+    from srhc_drake.planning.plan_selection import plan_scenario
+
+    bounds = [float(u) for u in np.broadcast_to(np.asarray(u_max, float), (len(rates),))]
+    plan = plan_scenario(scenario)
+    rows, naive = [], []
+    for r, u in zip(rates, bounds, strict=True):
+        d = rate_study(scenario, r, u, runs=runs, seed=seed, t_max=t_max, risk=risk,
+                       plan=plan, continuous=False)  # fmt: skip
+        rows.append({"design": {k: v for k, v in d["design"].items() if k != "domains"},
+                     "certificate_holds": d["certificate"]["holds"], **d["sampled"]})  # fmt: skip
+        naive.append(d["naive"])
+        if progress:
+            progress(rows[-1], naive[-1])
+    return {
+        "scenario": scenario.name,
+        "u_max": bounds[0] if len(set(bounds)) == 1 else bounds,
+        "u_max_per_rate": bounds,
+        "t_max": t_max,
+        "runs": runs,
+        "seed": seed,
+        "risk_target": risk,
+        "rates": [float(r) for r in rates],
+        "sampled": rows,
+        "naive": naive,
+        "continuous_exact": continuous_exact(scenario, plan, runs, seed, t_max),
+    }
+
+
+def _u_max_text(doc) -> str:
+    u = doc["u_max"]
+    return f"{u:g}" if not isinstance(u, list) else ", ".join(f"{v:g}" for v in u) + " (per rate)"
+
+
+def plot_risk(doc: dict, path) -> None:
+    """The design chart of :func:`risk_study`: collision probability (measured with its
+    one-sided 95 % upper bound; the proven bound on covered runs, the total with P(uncovered),
+    the ledger's upper limit and the stated upper limit of :func:`risk_statement`) vs rate; outer
+    exits, recoveries and lost runs; arrival time; energy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rates = np.array(doc["rates"])
+    S, N = doc["sampled"], doc["naive"]
+    fig, ax = plt.subplots(2, 2, figsize=(11, 8))
+    a = ax[0, 0]
+    floor = 1e-8
+    for rows, name, col in ((S, "design", "C0"), (N, "naive (exact law, hold)", "C3")):
+        p = np.array([r["collisions"] / r["runs"] for r in rows])
+        lo = np.array([r["collision_ci"][0] for r in rows])
+        up = np.array([r["collision_upper95"] for r in rows])
+        a.plot(rates, np.maximum(p, floor), "o-", color=col,
+               label=f"{name}: measured (0 drawn at 1e-8), 95% CI, ▼ one-sided upper")  # fmt: skip
+        a.fill_between(rates, np.maximum(lo, floor), up, color=col, alpha=0.2)
+        a.plot(rates, up, "v", color=col, ms=5)
+    st = [r["risk_statement"] for r in S]
+    a.plot(rates, [max(r["risk_bound"], floor) for r in S], "k--",
+           label="proven: P(collision, every sample covered)")  # fmt: skip
+    a.plot(rates, [max(s["total_upper"], floor) for s in st], "--", color="C2",
+           label="+ P(uncovered) one-sided 95% CP upper = total")  # fmt: skip
+    a.plot(rates, [max(s["ledger"]["mean"], floor) for s in st], ":", color="k",
+           label="ledger mean (E[ledger] ≥ P(collision), proven)")  # fmt: skip
+    a.plot(rates, [max(s["ledger_bounded"]["upper"], floor) for s in st], ":", color="C4",
+           label="ledger stopped at 1: empirical-Bernstein 95% upper")  # fmt: skip
+    a.plot(rates, [max(s["collision_upper"], floor) for s in st], "-", color="k", lw=2.5,
+           alpha=0.5, label="stated: min(total, stopped-ledger upper), ≥ 90%")  # fmt: skip
+    a.set(xscale="log", yscale="log", xlabel="control rate [Hz]", ylabel="P(collision) per run",
+          title=f"{doc['scenario']}, u_max = {_u_max_text(doc)}, {doc['runs']} runs per point")  # fmt: skip
+    a.set_ylim(floor / 3, 3.0)
+    a.legend(fontsize=6, loc="lower left", framealpha=0.85)
+    a = ax[0, 1]
+    a.plot(rates, [r["outer_exits"]["p"] for r in S], "o-", label="design: outer sphere crossed")
+    a.plot(
+        rates, [r["recoveries"]["p"] for r in S], "s-", label="design: recovery (sample in shell)"
+    )
+    a.plot(rates, [max(r["lost"]["p"], floor) for r in S], "^-", label="design: lost")
+    a.plot(rates, [max(r["uncovered"]["p"], floor) for r in S], "v-",
+           label="design: uncovered (a sample closer than the buffer)")  # fmt: skip
+    a.plot(rates, [r["outer_terminations"] / r["runs"] for r in N], "o--", color="C3",
+           label="naive: sample outside its domain")  # fmt: skip
+    a.set(xscale="log", yscale="log", xlabel="control rate [Hz]", ylabel="fraction of runs")
+    a.legend(fontsize=7)
+    ce = doc["continuous_exact"]
+    for k, (key, lab) in enumerate((("arrival_time", "arrival time [s]"), ("energy", "energy"))):
+        a = ax[1, k]
+        for rows, name, col in ((S, "design", "C0"), (N, "naive", "C3")):
+            m = np.array([r[key]["mean"] for r in rows])
+            se = np.array([r[key]["se"] for r in rows])
+            a.errorbar(rates, m, yerr=2 * se, fmt="o-", color=col, label=name, capsize=3)
+        a.axhline(ce[key]["mean"], color="k", ls="--", label="continuous exact law")
+        a.set(xscale="log", xlabel="control rate [Hz]", ylabel=lab)
+        a.legend(fontsize=7)
+    fig.tight_layout()
+    from srhc_drake.core.outputs import save_figure
+
+    save_figure(fig, path, "--png", dpi=120)
+    plt.close(fig)

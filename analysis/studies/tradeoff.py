@@ -1,0 +1,195 @@
+"""The energy–time trade-off of the time-penalised exit-time law (issue 17, docs/time_penalty.md).
+
+For each running cost q the law u = a ∇log ψ, (L − q)ψ = 0, minimises E[∫ (q + ½ uᵀa⁻¹u) dt]: a
+larger q buys a shorter arrival with more control energy, and the controlled process is still the
+Doob h-transform of the uncontrolled one (with killing at rate q), so every domain is still left
+through its ε-sphere with probability one. :func:`tradeoff_study` runs the batch engine on a
+scenario's plan for each q (and for the paper's law (18) as a reference point) and reports, per
+point, the mean arrival time and the mean control energy ∫ ½ uᵀa⁻¹u dt of the runs that reached
+the goal with their standard errors, the fraction at the goal within ``t_goal`` and the
+collision, outer-exit and timeout counts with Clopper–Pearson intervals. :func:`tradeoff_figure`
+draws arrival against energy.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from srhc_drake.analysis.statistics import clopper_pearson, summary
+from srhc_drake.core.checks import integer
+from srhc_drake.core.errors import InputError
+
+
+def parse_penalties(text) -> list[float]:
+    """'0,0.1,1' -> [0.0, 0.1, 1.0]; each finite and ≥ 0 (InputError naming --q otherwise)."""
+    out = []
+    for t in str(text).split(","):
+        t = t.strip()
+        if not t:
+            continue
+        try:
+            q = float(t)
+        except ValueError:
+            raise InputError("--q", f"must be numbers separated by commas, got {text!r}") from None
+        if not (math.isfinite(q) and q >= 0):
+            raise InputError("--q", f"time penalties must be finite and ≥ 0, got {q}")
+        out.append(q)
+    if not out:
+        raise InputError("--q", "needs at least one time penalty")
+    return out
+
+
+def _runs(scenario, plan, *, variant, q, runs, seed, chunk):
+    """Per-run termination, end time, energy and grid-point clearance, chunk by chunk."""
+    from srhc_drake.engine.api import simulate_scenario
+
+    term, t_end, energy, clear = [], [], [], []
+    steps = 0
+    t0 = time.perf_counter()
+    for first in range(0, runs, chunk):
+        b = simulate_scenario(
+            scenario, plan, min(chunk, runs - first), seed, variant=variant, first_path=first,
+            time_penalty=q,
+        )  # fmt: skip
+        term.append(b.termination)
+        t_end.append(b.t_end)
+        energy.append(b.energy)
+        clear.append(b.min_clearance)
+        steps += int(b.n_steps.sum())
+    cat = np.concatenate
+    return cat(term), cat(t_end), cat(energy), cat(clear), steps, time.perf_counter() - t0
+
+
+def tradeoff_point(scenario, plan, q, *, variant="exact", runs, seed=0, chunk=5000, t_goal=5.0):
+    """One point of the trade-off: ``runs`` batch runs of ``variant`` with time penalty q."""
+    term, t_end, energy, clear, steps, wall = _runs(
+        scenario, plan, variant=variant, q=q, runs=runs, seed=seed, chunk=chunk
+    )
+    goal = term == 0
+    n = int(term.size)
+    collisions = int(np.sum(np.isfinite(clear) & (clear <= 0)))
+    outer = int(np.sum(term == 1))
+    timeouts = int(np.sum(term == 2))
+    within = int(np.sum(goal & (t_end <= t_goal)))
+    return {
+        "q": float(q),
+        "variant": variant,
+        "label": f"{variant}, q = {q:g}" if variant != "paper" else "paper law (18)",
+        "runs": n,
+        "goal": int(goal.sum()),
+        "arrival": summary(t_end[goal]),
+        "energy": summary(energy[goal]),
+        "cost": summary((q * t_end + energy)[goal]),
+        "t_goal": float(t_goal),
+        "at_goal_within_t_goal": within / n,
+        "at_goal_within_t_goal_ci": clopper_pearson(within, n),
+        "collisions": collisions,
+        "collisions_ci": clopper_pearson(collisions, n),
+        "outer_exits": outer,
+        "outer_exits_ci": clopper_pearson(outer, n),
+        "timeouts": timeouts,
+        "zero_collisions": collisions == 0,
+        "path_steps": steps,
+        "wall_seconds": wall,
+    }
+
+
+def tradeoff_study(
+    scenario, plan, qs, *, runs, seed=0, variant="exact", reference=True, chunk=5000, t_goal=5.0
+) -> dict:
+    """The trade-off points for each q in ``qs`` and, with ``reference``, the paper's law (18)
+    (q = 0) when the scenario admits it."""
+    integer("--runs", runs)
+    qs = [float(q) for q in qs]
+    variant = scenario.check_controller(variant)
+    if variant not in ("exact", "bounded"):
+        raise InputError("--controller", "the trade-off is for the exact and bounded laws")
+    t0 = time.perf_counter()
+    kw = dict(runs=int(runs), seed=int(seed), chunk=int(chunk), t_goal=float(t_goal))
+    points = [tradeoff_point(scenario, plan, q, variant=variant, **kw) for q in qs]
+    ref = None
+    if reference:
+        try:
+            scenario.check_controller("paper")
+        except InputError:
+            ref = None
+        else:
+            ref = tradeoff_point(scenario, plan, 0.0, variant="paper", **kw)
+    return {
+        "scenario": scenario.name,
+        "variant": variant,
+        "M": float(scenario.controller.M) if variant == "bounded" else None,
+        "runs": int(runs),
+        "seed": int(seed),
+        "domains": len(plan.domains),
+        "q": qs,
+        "points": points,
+        "reference": ref,
+        "all_zero_collisions": all(p["zero_collisions"] for p in points),
+        "all_zero_outer_exits": all(p["outer_exits"] == 0 for p in points),
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def format_table(study: dict) -> str:
+    head = (
+        f"{'law':<22} {'arrival [s]':>16} {'energy':>18} {'≤ t_goal':>8} "
+        f"{'collisions':>10} {'outer':>6} {'timeouts':>8}"
+    )
+    lines = [head, "-" * len(head)]
+    rows = list(study["points"]) + ([study["reference"]] if study.get("reference") else [])
+    for p in rows:
+        a, e = p["arrival"], p["energy"]
+        lines.append(
+            f"{p['label']:<22} {a['mean']:>9.4g} ± {a['se']:<5.2g} {e['mean']:>10.4g} ± "
+            f"{e['se']:<5.2g} {p['at_goal_within_t_goal']:>8.2%} {p['collisions']:>10} "
+            f"{p['outer_exits']:>6} {p['timeouts']:>8}"
+        )
+    return "\n".join(lines)
+
+
+def tradeoff_figure(study: dict, path=None):
+    """Mean arrival time against mean control energy, with 95 % error bars (1.96 SE), one point
+    per q (labelled), the paper's law as a reference; written to ``path`` when given."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    pts = study["points"]
+    x = [p["energy"]["mean"] for p in pts]
+    y = [p["arrival"]["mean"] for p in pts]
+    ax.errorbar(
+        x, y, xerr=[1.96 * p["energy"]["se"] for p in pts],
+        yerr=[1.96 * p["arrival"]["se"] for p in pts], fmt="o-", color="C0", capsize=3,
+        label=f"{study['variant']} law with time penalty q",
+    )  # fmt: skip
+    for p, xi, yi in zip(pts, x, y):
+        mark = "" if p["zero_collisions"] and p["outer_exits"] == 0 else " (collisions!)"
+        ax.annotate(f"q = {p['q']:g}{mark}", (xi, yi), textcoords="offset points", xytext=(6, 6))
+    ref = study.get("reference")
+    if ref:
+        ax.errorbar(
+            [ref["energy"]["mean"]], [ref["arrival"]["mean"]],
+            xerr=[1.96 * ref["energy"]["se"]], yerr=[1.96 * ref["arrival"]["se"]],
+            fmt="s", color="C3", capsize=3, label="paper law (18)",
+        )  # fmt: skip
+    ax.set_xscale("log")
+    ax.set_xlabel("mean control energy ∫ ½ uᵀa⁻¹u dt (runs at the goal)")
+    ax.set_ylabel("mean arrival time [s]")
+    ok = (
+        "0 collisions, 0 outer exits at every q"
+        if (study["all_zero_collisions"] and study["all_zero_outer_exits"])
+        else "collisions or outer exits at some q"
+    )
+    ax.set_title(f"{study['scenario']}: {study['runs']} runs per point; {ok}", fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=9)
+    fig.tight_layout()
+    if path is not None:
+        from srhc_drake.core.outputs import save_figure
+
+        save_figure(fig, path, "--png", dpi=130)
+        plt.close(fig)
+    return fig

@@ -1,0 +1,122 @@
+"""``srhc risk SCENARIO --rates 20,50,100,200,500,1000 [--u-max U | --u-max U1,…,U6] --runs N
+--json P --png P`` (one input bound, or one per rate).
+
+The design chart of sampled-data execution (:func:`srhc_drake.analysis.studies.sampled.risk_study`): at each
+rate the design of :func:`srhc_drake.sampled.design.design_for_rate` and, in the same run and with
+the same seed, the naive reference (the continuous exact law held at the rate, no buffer, no
+bound), both in the batch engine's sampled mode; the continuous exact law once. Prints one row per
+rate and controller — beside the proven ``risk_bound`` (which bounds P(collision and every sample
+covered) only) the one-sided upper limit of P(uncovered), their total, the ledger's upper limit
+and the stated upper limit on P(collision) (:func:`srhc_drake.analysis.studies.sampled.risk_statement`);
+``--json`` writes every number, ``--png`` the chart
+(:func:`srhc_drake.analysis.studies.sampled.plot_risk`). Exit status 1 when a design run collided.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+from srhc_drake.core.checks import integer
+from srhc_drake.core.outputs import FIGURE_SUFFIXES
+
+OUTPUTS = {"png": ("file", FIGURE_SUFFIXES)}
+
+
+def configure(parser) -> None:
+    from srhc_drake.cli.montecarlo import add_rate_arguments
+
+    parser.add_argument("scenario", help="shipped scenario name or YAML path")
+    parser.add_argument("--runs", type=int, default=1000, help="runs per rate and controller")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
+    parser.add_argument("--json", metavar="PATH", help="write the chart's numbers as JSON")
+    parser.add_argument("--png", metavar="PATH", help="draw the chart")
+    add_rate_arguments(parser, rates=True)
+
+
+def _line(name, r) -> str:
+    st = r.get("risk_statement")
+    nan = float("nan")
+    return (
+        f"{r['rate_hz']:>7g} {name:6} {r['collisions']:>6} {r['collision_upper95']:>9.2g} "
+        f"{r.get('risk_bound', nan):>9.2g} {st['uncovered']['upper95_one_sided'] if st else nan:>9.2g} "
+        f"{st['total_upper'] if st else nan:>9.2g} "
+        f"{st['ledger']['upper'] if st else r['ledger']['mean']:>9.2g} "
+        f"{st['ledger_bounded']['upper'] if st else nan:>9.2g} "
+        f"{st['collision_upper'] if st else nan:>9.2g} "
+        f"{r['outer_exits']['p']:>6.3f} {r['recoveries']['p']:>6.3f} {r['lost']['p']:>6.3f} "
+        f"{r['arrival_time']['mean']:>7.3f} {r['energy']['mean']:>8.3f} {r['wall_seconds']:>6.2f}"
+    )
+
+
+HEADER = (
+    f"{'rate':>7} {'':6} {'coll.':>6} {'CP upper':>9} {'covered':>9} {'uncov.up':>9} "
+    f"{'total':>9} {'ledger up':>9} {'ℓ upper':>9} {'stated':>9} {'outer':>6} {'recov':>6} {'lost':>6} "
+    f"{'arrival':>7} {'energy':>8} {'wall':>6}"
+)
+LEGEND = (
+    "covered: proven bound on P(collision and every sample covered); uncov.up: one-sided 95% "
+    "Clopper–Pearson upper limit of P(uncovered); total = covered + uncov.up (P(collision), "
+    "95%); ledger up: the ledger's mean + 1.645 SE (its mean is a proven bound on P(collision), "
+    "no condition; normal approximation, reported only); ℓ upper: the ledger stopped at 1, "
+    "E[ℓ] ≥ P(collision), empirical-Bernstein 95% upper limit; stated = min(total, ℓ upper) "
+    "(confidence ≥ 90%); naive rows: no bound"
+)
+
+
+def _u_max_list(args, scenario, count: int):
+    """``--u-max``: one bound, or one per rate (a comma list of ``count`` positive numbers);
+    without it the scenario's ``controller.u_max``, else 10 (``rate_settings``)."""
+    import argparse
+
+    from srhc_drake.cli.montecarlo import rate_settings
+    from srhc_drake.core.errors import InputError
+
+    text = args.u_max
+    _, default = rate_settings(argparse.Namespace(**{**vars(args), "u_max": None}), scenario)
+    if text is None:
+        return default
+    try:
+        vals = [float(v) for v in str(text).split(",") if v.strip()]
+    except ValueError:
+        raise InputError("--u-max", f"must be a number or a comma list, got {text!r}") from None
+    if len(vals) not in (1, count) or not all(math.isfinite(v) and v > 0 for v in vals):
+        raise InputError(
+            "--u-max", f"must be one positive number or {count} (one per rate), got {text!r}"
+        )
+    return vals[0] if len(vals) == 1 else vals
+
+
+def run(args) -> int:
+    from srhc_drake.analysis.studies.sampled import _rate_list, plot_risk, risk_study
+    from srhc_drake.scenario.model import load_scenario
+
+    integer("--runs", args.runs)
+    integer("--seed", args.seed, minimum=0)
+    rates = _rate_list(args.rates)
+    scenario = load_scenario(args.scenario)
+    from srhc_drake.planning.sensing import refuse_sensing
+
+    refuse_sensing(scenario, "srhc risk (the sampled-data design)")
+    u_max = _u_max_list(args, scenario, len(rates))
+    print(LEGEND)
+    print(HEADER)
+
+    def progress(row, naive):
+        print(_line("design", row))
+        print(_line("naive", naive), flush=True)
+
+    doc = risk_study(scenario, rates, u_max, runs=args.runs, seed=args.seed, t_max=args.t_max,
+                     risk=args.risk, progress=progress)  # fmt: skip
+    ce = doc["continuous_exact"]
+    print(f"continuous exact law: arrival {ce['arrival_time']['mean']:.3f} ± "
+          f"{ce['arrival_time']['se']:.3f} s, energy {ce['energy']['mean']:.3f}")  # fmt: skip
+    if args.json:
+        from srhc_drake.core.outputs import write_text
+
+        write_text(args.json, json.dumps(doc, indent=1), "--json")
+        print(f"wrote {args.json}")
+    if args.png:
+        plot_risk(doc, args.png)
+        print(f"wrote {args.png}")
+    return 0 if all(r["collisions"] == 0 for r in doc["sampled"]) else 1

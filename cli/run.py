@@ -1,0 +1,486 @@
+"""``srhc run SCENARIO``: one run of the Drake navigation diagram, with its report and pictures.
+
+Simulates one seeded run of :func:`srhc_drake.diagrams.builder.simulate` (plant, exit-time controller,
+receding-horizon planner, Meshcat visualizer) and writes into ``--out DIR``:
+
+``report.json``
+    ``reached_goal``, ``collided`` (the logged path left the free space: smallest clearance ≤ 0),
+    ``outer_exits``, ``recoveries``, ``switches``, ``arrival_time``, ``control_energy``
+    (∫ ½ uᵀ a⁻¹ u dt over the run), ``min_clearance``, ``max_switch_deviation`` (largest
+    |‖x_switch − x_i‖ − ε_i|), the Markov string, the simulation figures (simulated and wall
+    seconds, real-time factor) and, run from ``srhc``, the per-run verdicts of
+    ``srhc_drake.planning.verdicts.check_run`` (handed down by the CLI layer, ``srhc_drake.cli.main.HOOKS``);
+``trajectory.png``
+    the paper's Fig. 2 look: contours of V, obstacles, the ε (red) and R (dashed) circles of the
+    domains used, waypoints, the noisy trajectory, start and goal;
+``replay.html``
+    the Meshcat animation as a self-contained page (``Meshcat.StaticHtml()``).
+
+``--rate HZ`` runs the controller at a control rate instead (zero-order hold, the sampled-data
+diagram of :mod:`srhc_drake.diagrams.sampled`): with ``--u-max U`` the sampled-data design of
+:mod:`srhc_drake.sampled.design` for that rate and bound (buffered plan, bounded law per domain,
+recovery shell), without it the scenario's continuous-time law sampled as it is. The report then
+adds ``rate_hz``, ``u_max``, ``samples``, ``lost`` (samples beyond the recovery ball),
+``max_u`` and, with a design, ``risk_bound`` (the proven per-run collision bound) and the design
+(``design``); ``outer_exits`` counts the domains whose outer sphere the logged path crossed and
+``recoveries`` the entries of the samples into a recovery shell. The replay shows the sampled states as points. The
+scenario's ``controller.rate_hz`` / ``controller.u_max`` are the defaults of the two flags.
+
+With sensing (``sensing.radius > 0``) a run at a rate needs an input bound: the sampled-data
+design with sensing (docs/sensing.md, "At a control rate"), whose controller asks the sensing
+receding horizon for the next window at every switch sample; the report adds ``sensing`` and the
+per-generation verdicts (``sampled=True``).
+
+``--robot unicycle`` puts the ground robot of docs/robots.md in place of the point
+(:mod:`srhc_drake.diagrams.robots`): the controller steers its look-ahead point in the world inflated by
+ℓ + r_b (``--look-ahead``, ``--body-radius``; ``--v-max``, ``--omega-max`` its limits, which fix
+the largest ``--u-max`` and, with ``--rate`` and no ``--u-max``, the design's bound); the replay
+draws the body with its heading, the figure shows the inflated world, and the report adds
+``robot``, ``body_min_clearance`` (the body's clearance in the original world, on the logged
+poses), ``body_collided`` and ``final_pose``.
+
+``--meshcat`` prints the URL of the live Meshcat page (bound to localhost), keeps it updated while
+the run goes, and after the run keeps serving it until Ctrl-C, or for ``--wait SECONDS``. Without
+``--meshcat`` no server runs during the run: the drawing is recorded by a
+:class:`~srhc_drake.viz.meshcat_view.DeferredMeshcat` and replayed into a Meshcat made only to write
+``replay.html`` (no INFO line). Exit status 0 when the run reached the goal without a collision and
+every per-run verdict holds; 1 otherwise (a time-out, an outer exit, a failed verdict), with a line
+on stderr saying why; 2 on bad input. ``--summary`` prints a few lines with the outcome and the paths of the files
+(``make demo``). ``--json PATH`` writes the report there too.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.outputs import write_text
+from srhc_drake.core.variants import CONTROLLERS, check_time_penalty_law
+from srhc_drake.diagrams.robots import add_robot_arguments, robot_from_args
+from srhc_drake.scenario.model import SENSING_NEEDS_U_MAX
+
+VARIANTS = CONTROLLERS
+
+
+def configure(parser) -> None:
+    parser.add_argument("scenario", help="shipped scenario name or YAML path")
+    parser.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
+    parser.add_argument("--out", default="out/run", help="output directory (default out/run)")
+    parser.add_argument("--controller", choices=VARIANTS, default=None, help="controller variant")
+    parser.add_argument("--M", type=float, default=None, help="penalty M of the bounded variant")
+    parser.add_argument(
+        "--time-penalty",
+        type=float,
+        default=None,
+        metavar="Q",
+        help="running cost q ≥ 0 per second of the time-penalised law (default: the scenario's)",
+    )
+    parser.add_argument("--t-max", type=float, default=None, help="time limit [s]")
+    parser.add_argument(
+        "--rate", type=float, default=None, help="control rate [Hz] (zero-order hold)"
+    )
+    parser.add_argument(
+        "--u-max", type=float, default=None, help="input bound ‖u‖ ≤ U (with --rate: the design)"
+    )
+    add_robot_arguments(parser)
+    parser.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="live Meshcat view on localhost (prints its URL); after the run it keeps serving "
+        "until Ctrl-C, or for --wait seconds",
+    )
+    parser.add_argument(
+        "--wait",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="with --meshcat: keep serving this many seconds after the run, then exit "
+        "(default: until Ctrl-C)",
+    )
+    parser.add_argument("--json", default=None, help="also write the report to this path")
+    parser.add_argument("--summary", action="store_true", help="print a short summary")
+    parser.add_argument(
+        "--progress",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="progress of simulated time (auto: a bar on a terminal, else a line every 30 s of a long run; on: always a bar)",
+    )
+
+
+def _num(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def build_report(
+    result, scenario, plan_nav=None, verdicts=None, sphere_tol: float = 1e-6, sampled: bool = False
+) -> dict:
+    """The report dictionary of one :class:`~srhc_drake.diagrams.builder.SimulationResult`; with
+    ``verdicts(markov_string, scenario, nav, sphere_tol, sampled) -> dict`` (the per-run
+    verdicts, handed down by the CLI layer: ``srhc_drake.planning.verdicts.check_run``; ``sphere_tol``,
+    ``sampled``: see there) their result under ``"verdicts"``."""
+    ms = result.markov
+    outer = getattr(result, "outer_exits", None)
+    if outer is None:
+        outer = sum(1 for s in ms.segments if s.exit == "outer")
+    report = {
+        "scenario": scenario.name,
+        "seed": result.seed,
+        "controller": result.variant,
+        "reached_goal": ms.termination == "goal",
+        "collided": bool(ms.min_clearance <= 0.0),
+        "termination": ms.termination,
+        "outer_exits": outer,
+        "recoveries": int(result.recoveries),
+        "switches": int(ms.switches),
+        "arrival_time": _num(ms.arrival_time),
+        "control_energy": _num(ms.energy),
+        "min_clearance": _num(ms.min_clearance),
+        "max_switch_deviation": _num(result.max_switch_deviation),
+        "replans": int(result.replans),
+        "sim_seconds": _num(result.sim_time),
+        "wall_seconds": _num(result.wall_time),
+        "real_time_factor": _num(result.real_time_factor),
+        "samples": len(result.t),
+        "markov_string": ms.to_dict(),
+    }
+    if verdicts is not None:
+        report["verdicts"] = verdicts(ms, scenario, plan_nav, sphere_tol, sampled)
+    return report
+
+
+def _sensing_report(report: dict, result, scenario, rh, check=None) -> None:
+    """With sensing: replans, generations and known obstacles; the verdicts per generation
+    (``check(markov_string, scenario, navs)``, handed down by the CLI layer:
+    ``srhc_drake.analysis.studies.sensing.check_sensing_run``; V changes when a new obstacle is known)."""
+    report["sensing"] = {
+        "radius": rh.sensing.radius,
+        "replans": rh.replans,
+        "new_obstacle_replans": rh.new_obstacle_replans,
+        "generations": len(rh.generations),
+        "k": [g.k for g in rh.generations],
+        "known_obstacles": int(rh.sensing.known.sum()),
+        "obstacles": len(scenario.obstacles),
+    }
+    if check is not None:
+        report["verdicts"] = check(result.markov, scenario, [g.nav for g in rh.generations])
+
+
+def draw_trajectory_png(path, scenario, result, plan=None) -> Path:
+    """Fig. 2 of the paper: ``srhc_drake.viz.scene_figures.draw_scene`` (V contours, obstacles, ε and R
+    circles, waypoints, start, goal) with the noisy trajectory on top, zoomed to the run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from srhc_drake.viz import scene_figures
+    from srhc_drake.viz.scene_figures import draw_scene
+
+    fig, ax = scene_figures.scene_axes(scenario, figsize=(7.4, 7.4), dpi=120)
+    draw_scene(ax, scenario, plan)
+    X = result.x
+    scene_figures.plot_path(ax, X, color="tab:blue", lw=0.6, label="trajectory (one run)", zorder=4)
+    # domains of the Markov string that the plan does not show (after a recovery)
+    shown = {(tuple(np.round(d.center, 9)), d.eps, d.R) for d in getattr(plan, "domains", [])}
+    th = np.linspace(0.0, 2.0 * np.pi, 181)
+    first = True
+    for c, eps, R in _domains_used(result):
+        if (tuple(np.round(c, 9)), eps, R) not in shown and scenario.n == 2:
+            what = "domain of a replan (after a recovery)" if shown else "domain used"
+            lab = {"label": what} if first else {}
+            ax.plot(c[0] + R * np.cos(th), c[1] + R * np.sin(th), "--", color="0.4", lw=0.7)
+            ax.plot(c[0] + eps * np.cos(th), c[1] + eps * np.sin(th), color="m", lw=1.0, **lab)
+            first = False
+    doms = _domains_used(result)
+    n = min(int(scenario.n), 3)
+    C = np.array([c[:n] for c, _, _ in doms] + [scenario.start_array[:n]] + list(X[:, :n]))
+    R = np.array([r for _, _, r in doms] + [0.0] * (1 + len(X)))
+    scene_figures.set_view(ax, C, R)
+    ax.set_title(
+        f"{scenario.name}: {result.variant} controller, seed {result.seed}, "
+        f"{result.markov.termination} at t = {result.sim_time:.2f} s",
+        fontsize=9,
+    )
+    scene_figures.finish_legend(ax)
+    fig.tight_layout()
+    from srhc_drake.core.outputs import save_figure
+
+    path = Path(path)
+    save_figure(fig, path, "--out")
+    plt.close(fig)
+    return path
+
+
+def _domains_used(result):
+    seen, out = set(), []
+    for s in result.markov.segments:
+        key = (tuple(np.round(s.center, 12)), s.eps, s.R)
+        if key not in seen:
+            seen.add(key)
+            out.append((np.asarray(s.center), s.eps, s.R))
+    return out
+
+
+def run(args) -> int:
+    from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
+    from srhc_drake.scenario.model import load_scenario
+
+    if args.seed < 0:
+        raise InputError("--seed", f"must be non-negative, got {args.seed}")
+    if args.M is not None and not (math.isfinite(args.M) and args.M > 0):
+        raise InputError("--M", f"must be positive, got {args.M}")
+    if args.t_max is not None and not (math.isfinite(args.t_max) and args.t_max > 0):
+        raise InputError("--t-max", f"must be a positive number of seconds, got {args.t_max}")
+    if args.wait is not None:
+        if not args.meshcat:
+            raise InputError("--wait", "keeps the live Meshcat view: use it with --meshcat")
+        if not (math.isfinite(args.wait) and 0 <= args.wait <= 86400):
+            raise InputError("--wait", f"must be between 0 and 86400 seconds, got {args.wait}")
+    world = load_scenario(args.scenario)
+    if args.time_penalty is not None:
+        world = world.with_time_penalty(args.time_penalty, "--time-penalty")
+    robot = robot_from_args(world, args)
+    scenario = robot.world
+    rate = args.rate if args.rate is not None else (scenario.controller.rate_hz or None)
+    u_max = args.u_max if args.u_max is not None else (scenario.controller.u_max or None)
+    for flag, v in (("--rate", args.rate), ("--u-max", args.u_max)):
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise InputError(flag, f"must be a positive number, got {v}")
+    if u_max is not None and rate is None:
+        raise InputError("--u-max", "an input bound needs a control rate (--rate)")
+    if rate is not None:
+        if scenario.sensing.radius > 0:  # the sampled-data design with sensing (docs/sensing.md)
+            if u_max is None:
+                raise InputError("--u-max", SENSING_NEEDS_U_MAX)
+            if args.robot != "point":
+                raise InputError(
+                    "--robot", "sensing at a control rate is offered for the point robot only"
+                )
+        if scenario.controller.time_penalty > 0:
+            raise InputError(
+                "--time-penalty",
+                "the sampled-data design does not take a time penalty yet (docs/time_penalty.md)",
+            )
+        return _run_sampled(args, robot, rate, robot.input_bound(u_max))
+    variant = scenario.check_controller(args.controller)
+    check_time_penalty_law(variant, scenario.controller.time_penalty, "--time-penalty")
+    out = Path(args.out)
+    nav, result, build_seconds, meshcat = _build_and_simulate(
+        args, scenario, build_navigation_diagram, simulate,
+        controller=variant, M=args.M, plant=robot.plant(), body=robot.body,
+    )  # fmt: skip
+    rh = getattr(nav.planner.source, "rh", None)
+    vnav = getattr(rh, "nav", None)
+    report = build_report(result, scenario, vnav, getattr(args, "verdicts", None))
+    report["build_seconds"] = build_seconds
+    if getattr(rh, "generations", None) is not None:  # sensing (docs/sensing.md)
+        _sensing_report(report, result, scenario, rh, getattr(args, "sensing_verdicts", None))
+    report.update(robot.report(result))
+    plan = rh.plan() if rh is not None else None
+    return _write_outputs(args, out, report, scenario, result, plan, nav, meshcat)
+
+
+def _build_and_simulate(args, scenario, build, simulate, **build_args):
+    """Build the run's diagram, ``build(scenario, meshcat=…, **build_args)`` (Meshcat from
+    ``--meshcat``), and simulate it once with ``simulate`` (``--seed``, ``--t-max``,
+    ``--progress``, recorded for the replay). Returns ``(diagram, result, build seconds,
+    meshcat)``."""
+    meshcat = _meshcat(args)
+    t0 = time.perf_counter()
+    nav = build(scenario, meshcat=meshcat, **build_args)
+    build_seconds = time.perf_counter() - t0
+    progress = {"on": "bar", "auto": True}.get(args.progress, False)
+    result = simulate(
+        scenario, args.seed, nav=nav, t_max=args.t_max, progress=progress, record=True
+    )
+    return nav, result, build_seconds, meshcat
+
+
+def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
+    """``srhc run --rate``: one run of the sampled-data diagram (module docstring)."""
+    from srhc_drake.diagrams.sampled import build_sampled_diagram, simulate_sampled
+
+    scenario = robot.world
+    if u_max is not None and args.controller not in (None, "bounded"):
+        raise InputError("--controller", "with --u-max the controller is the sampled design's")
+    out = Path(args.out)
+    nav, result, build_seconds, meshcat = _build_and_simulate(
+        args, scenario, build_sampled_diagram, simulate_sampled,
+        rate_hz=rate, u_max=u_max, controller=None if u_max is not None else args.controller,
+        M=args.M, plant=robot.plant(), body=robot.body,
+    )  # fmt: skip
+    design, plan = nav.design, nav.plan
+    plan = plan if hasattr(plan, "navigation_function") else None
+    # a sampled switch state lies in the closed ε-ball (checked with sampled=True), and the V of
+    # the check is the design's, for which its certificate proves (19s) (docs/sampled_data.md §3)
+    from srhc_drake.planning.certificate import plan_value_function
+
+    rh = getattr(nav.controller.source, "rh", None)
+    if design is not None and design.sensing:  # verdicts per generation (docs/sensing.md)
+        report = build_report(result, scenario, None, None, sampled=True)
+        check = getattr(args, "sensing_verdicts", None)
+        _sensing_report(
+            report,
+            result,
+            scenario,
+            rh,
+            None if check is None else lambda ms, sc, navs: check(ms, sc, navs, sampled=True),
+        )
+    else:
+        if design is not None:
+            V = design.value_function(scenario)
+        else:
+            V = plan_value_function(scenario, plan) if plan is not None else None
+        report = build_report(result, scenario, V, getattr(args, "verdicts", None), sampled=True)
+    report["build_seconds"] = build_seconds
+    report.update(robot.report(result))
+    report.update(
+        rate_hz=float(rate),
+        u_max=_num(result.u_max) if math.isfinite(result.u_max) else None,
+        samples=int(result.samples),
+        lost=int(result.lost),
+        max_u=_num(result.max_u),
+        noise_period=float(nav.noise_period),
+    )
+    if design is not None:
+        report["risk_bound"] = float(design.risk_bound)
+        report["risk_bound_meaning"] = (
+            "P(collision and every sample covered); P(collision) ≤ risk_bound + P(uncovered) and "
+            "≤ E[ledger]: measured by "
+            + (
+                "'srhc sensing SCENARIO'"
+                if design.sensing
+                else "'srhc montecarlo SCENARIO --rate HZ'"
+            )
+        )
+        report["risk_study"] = "srhc sensing" if design.sensing else "srhc montecarlo --rate"
+        report["design"] = {k: v for k, v in design.to_dict().items() if k != "domains"}
+    return _write_outputs(args, out, report, scenario, result, plan, nav, meshcat)
+
+
+def _write_outputs(args, out, report, scenario, result, plan, nav, meshcat) -> int:
+    """Write a run's ``trajectory.png``, ``replay.html`` and ``report.json`` under ``out`` (made
+    only now, so that a refused run leaves nothing behind) and ``--json``; print ``--summary``;
+    then :func:`_finish` (the exit status)."""
+    out.mkdir(parents=True, exist_ok=True)
+    png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan)
+    html = nav.visualizer.save_html(out / "replay.html")
+    report_path = out / "report.json"
+    report["files"] = {"report": str(report_path), "trajectory": str(png), "replay": str(html)}
+    text = json.dumps(report, indent=2, allow_nan=False)
+    write_text(report_path, text + "\n", "--out")
+    if args.json:
+        write_text(args.json, text + "\n", "--json")
+    if args.summary:
+        print(_summary(report))
+    return _finish(args, report, meshcat)
+
+
+def _meshcat(args):
+    """The live Meshcat (``--meshcat``: localhost, its URL printed), else a
+    :class:`~srhc_drake.viz.meshcat_view.DeferredMeshcat` that starts no server while the run goes
+    and renders the HTML replay at the end."""
+    from srhc_drake.viz.meshcat_view import DeferredMeshcat, quiet_meshcat
+
+    if not args.meshcat:
+        return DeferredMeshcat()
+    meshcat = quiet_meshcat()
+    print(f"Meshcat: {meshcat.web_url()} (live view of the run)", flush=True)
+    return meshcat
+
+
+def run_status(report: dict) -> tuple[int, str]:
+    """Exit status of a finished run and, when it is not 0, why: 1 (certification failed) unless
+    the run reached the goal without a collision and, where they were checked, every per-run
+    verdict holds."""
+    from srhc_drake.core.errors import EXIT_CERTIFICATION_FAILED, EXIT_OK
+
+    why = []
+    if not report["reached_goal"]:
+        why.append(f"the run ended by {report['termination']}, not at the goal")
+    if report["collided"]:
+        why.append("the path left the free space")
+    if report.get("body_collided"):
+        why.append("the robot's body touched an obstacle")
+    v = report.get("verdicts")
+    if v is not None and not v.get("all_hold", True):
+        why.append(f"verdicts failed: {', '.join(v.get('failed') or []) or '-'}")
+    return (EXIT_CERTIFICATION_FAILED, "; ".join(why)) if why else (EXIT_OK, "")
+
+
+def _finish(args, report: dict, meshcat) -> int:
+    """Say why a run failed (exit status 1), then keep the live Meshcat serving if asked."""
+    status, why = run_status(report)
+    if status:
+        print(
+            f"srhc run: certification failed: {why} (report: {report['files']['report']})",
+            file=sys.stderr,
+        )
+    if args.meshcat:
+        url = meshcat.web_url()
+        try:
+            if args.wait is None:
+                print(f"Meshcat keeps serving the run at {url}; press Ctrl-C to stop.", flush=True)
+                while True:
+                    time.sleep(3600)
+            elif args.wait > 0:
+                print(
+                    f"Meshcat keeps serving the run at {url} for {args.wait:g} s (--wait).",
+                    flush=True,
+                )
+                time.sleep(args.wait)
+        except KeyboardInterrupt:
+            print("Meshcat stopped.", flush=True)
+    return status
+
+
+def _summary(r: dict) -> str:
+    v = r.get("verdicts")
+    rate = ""
+    if "rate_hz" in r:
+        bound = f", ‖u‖ ≤ {r['u_max']:g}" if r.get("u_max") else ", no input bound"
+        rate = f" at {r['rate_hz']:g} Hz{bound}"
+    lines = [
+        f"srhc run {r['scenario']} (controller {r['controller']}{rate}, seed {r['seed']}):",
+        f"  outcome        {r['termination']}"
+        + (f" at t = {r['arrival_time']:.3f} s" if r["arrival_time"] is not None else ""),
+        f"  switches       {r['switches']}   outer exits {r['outer_exits']}   "
+        f"recoveries {r['recoveries']}",
+        f"  energy         {r['control_energy']:.4g}   min clearance {r['min_clearance']:.4g}",
+        f"  switch error   {r['max_switch_deviation']:.3g} (largest |‖x − x_i‖ − ε_i| at a switch)",
+        f"  speed          {r['real_time_factor']:.2f} simulated s per wall s",
+    ]
+    if "rate_hz" in r:
+        lines.insert(
+            3,
+            f"  samples        {r['samples']}   lost {r['lost']}   largest ‖u‖ {r['max_u']:.4g}"
+            + (
+                f"   P(collision, every sample covered) ≤ {r['risk_bound']:.3g} (proven; "
+                f"P(collision) itself: {r.get('risk_study', 'srhc montecarlo --rate')})"
+                if "risk_bound" in r
+                else ""
+            ),
+        )
+    if "body_min_clearance" in r:
+        lines.append(
+            f"  {r['robot']:<14} body clearance {r['body_min_clearance']:.4g} m "
+            f"(footprint margin {r['footprint_margin']:g} m), final pose "
+            + ", ".join(f"{v:.3g}" for v in r["final_pose"])
+        )
+    if v is not None:
+        verdict = "all hold" if v["all_hold"] else f"failed: {', '.join(v['failed']) or '-'}"
+        lines.append(f"  verdicts       {verdict}")
+    f = r["files"]
+    lines += [
+        f"  report         {f['report']}",
+        f"  trajectory     {f['trajectory']}",
+        f"  replay         {f['replay']}",
+    ]
+    return "\n".join(lines)

@@ -1,0 +1,584 @@
+"""Batch simulator of the aerial robot: many runs of the quadrotor behind its velocity loop, steered
+by the exit-time law through the receding-horizon plan with recoveries (numba; docs/robots.md §2).
+
+What is simulated is the Drake diagram of ``srhc run SCENE --robot quadrotor``
+(:class:`srhc_drake.robots.quadrotor.QuadrotorVehicle` in ``build_navigation_diagram``), run by run:
+
+* **dynamics and inner loop**: :func:`srhc_drake.robots.quadrotor_kernels.quadrotor_derivatives` and
+  :func:`~srhc_drake.robots.quadrotor_kernels.velocity_loop` (the kernels the Drake ``LeafSystem`` s call),
+  the loop evaluated continuously (at every stage of the integrator), rotor commands clipped to
+  [0, thrust_max];
+* **wind**: the diagram's white noise (:class:`srhc_drake.systems.white_noise.SwitchRestartedNoise`):
+  holds on the grid [k h, (k + 1) h), h = ``simulation.noise_period``, cut at every switch (a
+  fresh hold from the switch to the next grid time), w = η_j/√δ_j on hold j of length δ_j, η_j the
+  first three normals of the :mod:`srhc_drake.core.rng` stream (s, j) of the run's seed s; the wind
+  acceleration is σ_w w (force m σ_w w). Batch path p of stream ``seed`` has the run seed
+  s = seed + p (:func:`drake_seed`), so it *is* the Drake run of that seed, up to the integrators'
+  error (tested: switch times within 10⁻⁵ s);
+* **law and switching**: the command of the active domain is the Drake controller's own
+  ``systems.closed_form_command`` (``exit_problem.control_params`` on ``ExitLaw.params``; the bounded
+  law continued radially beyond R), energy ∫ ½ |u|²/s² dt integrated with the state. The
+  centre of mass crossing the ε-sphere switches to the next domain (the goal ball ends the run);
+  crossing the outer sphere is an outer exit: with the bounded law a **recovery** replans from the
+  exit state (:meth:`srhc_drake.planning.domains.RecedingHorizon.recover`, generation j at the j-th
+  recovery, as the diagram's planner does), with the other laws the run ends. Domains whose ε-ball
+  already holds the state are passed at once (the planner's "advance past every ball reached");
+* **events**: as the diagram's directional witness functions, a crossing counts when the
+  witness (r − ε, R − r) is positive at a step's start and not at its end; a recovery plan may put
+  the exit state on its first domain's outer sphere (forced when the state lies on the planner's
+  clearance-margin layer), and a vehicle still moving outwards then flies on outside the domain
+  under the law continued from R, without an event, until it re-enters (docs/robots.md §2);
+* **integration**: classical RK4, one step per noise hold (the right-hand side is smooth within a
+  hold), a step that crosses a sphere is cut at the crossing (regula falsi on the radius over
+  RK4 sub-steps from the step's start, to 10⁻¹⁰ of the step) and continued after the switch: the
+  batch analogue of Drake's witness functions with the RK3 error-controlled integrator;
+* **loss of control**: a run whose vehicle tilts past ``tilt_lost`` (default 90°: upside down) is
+  stopped as *lost* (Drake's RPY state is singular at pitch ±90°, where its integrator gives up).
+
+The **point robot** (``vehicle="point"``) runs through the same kernel with ẋ = u + σ w,
+σ = the scenario's noise (the law's design model; the Drake point plant), the same w (path p of the
+point and of the quadrotor see the same η_j on the same grid, cut at their own switches) and the
+same recoveries: the reference the aerial robot is compared with. Correspondence of the noises:
+the quadrotor's wind acceleration σ_w w acts on the velocity; behind an ideal first-order velocity
+loop of bandwidth λ it displaces the centre of mass at low frequencies like the velocity
+disturbance (σ_w/λ) w, so σ_w = λσ is the wind whose low-frequency effect equals the point
+robot's noise (:func:`equivalent_wind`).
+
+Per path: termination (goal, timeout, outer = failed or unrecoverable outer exit, lost), arrival
+time, energy, outer exits (= recoveries with the bounded law), smallest clearance of the centre of
+mass in the planning world along the grid (a collision of the body when ≤ 0), largest tilt, the
+first ``n_events`` switch times with their kind, and the failure message of a failed recovery.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+from numba import prange
+
+from srhc_drake.core.checks import integer, positive
+from srhc_drake.core.errors import InputError, PlanningError
+from srhc_drake.core.geometry import ball_clearance
+from srhc_drake.core.jit import kernel
+from srhc_drake.core.rng import normal_at, seed_state_at
+from srhc_drake.exitlaw.commands import closed_form_command
+from srhc_drake.robots.quadrotor_kernels import quadrotor_derivatives, tilt_cosine, velocity_loop
+
+__all__ = [
+    "QuadrotorBatchResult",
+    "TERMINATIONS",
+    "drake_seed",
+    "equivalent_wind",
+    "simulate_aerial_batch",
+]
+
+RUNNING, GOAL, TIMEOUT, OUTER, LOST, RECOVER = 0, 1, 2, 3, 4, 5
+#: a switch closer than this fraction of h to the next grid time starts no hold of its own
+#: (as ``white_noise._MIN_HOLD``)
+MIN_HOLD = 1e-9
+#: termination codes of :class:`QuadrotorBatchResult` (``RECOVER`` is internal: paused for a replan)
+TERMINATIONS = {GOAL: "goal", TIMEOUT: "timeout", OUTER: "outer", LOST: "lost"}
+EV_INNER, EV_OUTER = 1, 2
+#: a run whose recoveries follow each other within ZENO_DT seconds ZENO_COUNT times in a row is a
+#: failed recovery (a Zeno cascade: the exit state lies on each new domain's outer sphere)
+ZENO_DT, ZENO_COUNT = 1e-6, 20
+_LAW = 8  # columns of a domain's law row: ExitLaw.params (c₁ c₂ c₃ ε R s² code M)
+
+
+@kernel
+def _rhs(quad, s, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, ds):
+    """ds = the closed loop's right-hand side (13: state and energy rate) at s."""
+    closed_form_command(s[:3], lp, bounded, inv_s2, cmd)
+    if quad:
+        velocity_loop(s, cmd, K, u_hover, u_max, e_max, rot)
+        quadrotor_derivatives(s, rot, noise, prm, ds)
+        ds[12] = cmd[3]
+    else:
+        for k in range(3):
+            ds[k] = cmd[k] + noise[k]
+        ds[3] = cmd[3]
+
+
+@kernel
+def _rk4(quad, ns, s, dt, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot,
+         k1, k2, k3, k4, tmp, out):  # fmt: skip
+    """One classical RK4 step of length dt from s into out (ns = state size incl. energy)."""
+    _rhs(quad, s, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, k1)
+    for j in range(ns):
+        tmp[j] = s[j] + 0.5 * dt * k1[j]
+    _rhs(quad, tmp, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, k2)
+    for j in range(ns):
+        tmp[j] = s[j] + 0.5 * dt * k2[j]
+    _rhs(quad, tmp, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, k3)
+    for j in range(ns):
+        tmp[j] = s[j] + dt * k3[j]
+    _rhs(quad, tmp, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, k4)
+    for j in range(ns):
+        out[j] = s[j] + dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+
+
+@kernel(inline=True)
+def _radius(s, lp):
+    d0 = s[0] - lp[0]
+    d1 = s[1] - lp[1]
+    d2 = s[2] - lp[2]
+    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+
+
+@kernel
+def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, plan_len, n_out, n_ev,
+                  ev_t, ev_k, clear, tilt_max, h, t_max, noise_scale, inv_s2, bounded, K, u_hover,
+                  u_max, e_max, prm, cos_lost, obs_c, obs_r, ws_c, ws_r, goal_last):  # fmt: skip
+    """Advance path p (status RUNNING) until it ends or pauses for a recovery (RECOVER).
+
+    S (P, ns): state and energy; T: time; KH: index of the current grid interval of the noise;
+    XI (P, 3): the held noise w; SEED: the path's run seed, J: its hold counter; dom, pid: active domain of plan pid; plan_law
+    (plans, D, 8), plan_len: the plans' law rows; the rest are outputs (module docstring)."""
+    ns = S.shape[1]
+    nev = ev_t.shape[1]
+    st = np.empty(4, dtype=np.uint64)
+    s = S[p].copy()
+    s1 = np.empty(ns)
+    s2 = np.empty(ns)
+    k1 = np.empty(ns)
+    k2 = np.empty(ns)
+    k3 = np.empty(ns)
+    k4 = np.empty(ns)
+    tmp = np.empty(ns)
+    cmd = np.empty(4)
+    rot = np.empty(4)
+    noise = np.empty(3)
+    x3 = np.empty(3)
+    t = T[p]
+    kh = KH[p]
+    jh = J[p]
+    q = pid[p]
+    d = dom[p]
+    while True:
+        t_next = min((kh + 1) * h, t_max)
+        dt = t_next - t
+        for k in range(3):
+            noise[k] = noise_scale * XI[p, k]
+        lp = plan_law[q, d]
+        eps, R = lp[3], lp[4]
+        _rk4(quad, ns, s, dt, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise,
+             cmd, rot, k1, k2, k3, k4, tmp, s1)  # fmt: skip
+        r0 = _radius(s, lp)
+        r1 = _radius(s1, lp)
+        event = 0  # a sign change of the witness from positive (as Drake's directional one)
+        if r1 <= eps < r0:
+            event = EV_INNER
+        elif r0 < R <= r1:
+            event = EV_OUTER
+        if event != 0:  # cut the step at the crossing: Illinois regula falsi on θ ∈ (0, 1]
+            rho = eps if event == EV_INNER else R
+            fa = r0 - rho
+            fb = r1 - rho
+            a, b = 0.0, 1.0
+            th = 1.0
+            side = 0
+            for _ in range(60):
+                th = a + (b - a) * fa / (fa - fb) if fa != fb else 0.5 * (a + b)
+                _rk4(quad, ns, s, th * dt, lp, inv_s2, bounded, K, u_hover, u_max, e_max,
+                     prm, noise, cmd, rot, k1, k2, k3, k4, tmp, s2)  # fmt: skip
+                fm = _radius(s2, lp) - rho
+                if abs(fm) < 1e-12 or b - a < 1e-12:
+                    break
+                if (fm > 0.0) == (fa > 0.0):
+                    a, fa = th, fm
+                    if side == -1:
+                        fb *= 0.5
+                    side = -1
+                else:
+                    b, fb = th, fm
+                    if side == 1:
+                        fa *= 0.5
+                    side = 1
+            for j in range(ns):
+                s1[j] = s2[j]
+            t = t + th * dt
+        else:
+            t = t_next
+        for j in range(ns):
+            s[j] = s1[j]
+        for k in range(3):
+            x3[k] = s[k]
+        c = ball_clearance(x3, obs_c, obs_r, ws_c, ws_r)
+        if c < clear[p]:
+            clear[p] = c
+        if quad:
+            ct = tilt_cosine(s)
+            tl = math.acos(min(1.0, max(-1.0, ct)))
+            if tl > tilt_max[p]:
+                tilt_max[p] = tl
+            if ct < cos_lost or abs(math.cos(s[4])) < 1e-6:
+                status[p] = LOST
+                break
+        if event != 0:  # a fresh hold from the switch to the next grid time (SwitchRestartedNoise)
+            nxt = (math.floor(t / h) + 1.0) * h
+            delta = nxt - t
+            if MIN_HOLD * h <= delta <= h:
+                jh += 1
+                _hold(SEED[p], jh, delta, XI, p, st)
+        if event == EV_OUTER:
+            n_out[p] += 1
+        if event != 0 and n_ev[p] < nev:
+            ev_t[p, n_ev[p]] = t
+            ev_k[p, n_ev[p]] = event
+            n_ev[p] += 1
+        if event == EV_OUTER:
+            status[p] = RECOVER if bounded else OUTER
+            break
+        if event == EV_INNER:
+            # next domain; pass at once those whose ε-ball already holds the state
+            while True:
+                if d == plan_len[q] - 1 and goal_last:
+                    status[p] = GOAL
+                    break
+                d += 1
+                lpn = plan_law[q, d]
+                if _radius(s, lpn) > lpn[3]:
+                    break
+            if status[p] == GOAL:
+                break
+        if t >= t_max:
+            status[p] = TIMEOUT
+            break
+        if t >= (kh + 1) * h:  # a grid time: a new hold of length h
+            kh += 1
+            jh += 1
+            _hold(SEED[p], jh, h, XI, p, st)
+    S[p] = s
+    T[p] = t
+    KH[p] = kh
+    J[p] = jh
+    dom[p] = d
+
+
+@kernel(parallel=True)
+def _advance(quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, plan_len, n_out, n_ev, ev_t,
+             ev_k, clear, tilt_max, h, t_max, noise_scale, inv_s2, bounded, K, u_hover, u_max,
+             e_max, prm, cos_lost, obs_c, obs_r, ws_c, ws_r, goal_last):  # fmt: skip
+    """:func:`_advance_path` for every path with status RUNNING, in parallel."""
+    for p in prange(S.shape[0]):
+        if status[p] == RUNNING:
+            _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, plan_len, n_out,
+                          n_ev, ev_t, ev_k, clear, tilt_max, h, t_max, noise_scale, inv_s2,
+                          bounded, K, u_hover, u_max, e_max, prm, cos_lost, obs_c, obs_r, ws_c,
+                          ws_r, goal_last)  # fmt: skip
+
+
+@kernel(inline=True)
+def _hold(seed, j, delta, XI, p, st):
+    """XI[p] = η/√δ, η the first three normals of the stream (seed, j): hold j of the run."""
+    seed_state_at(seed, np.uint64(j), st, 0)
+    f = 1.0 / math.sqrt(delta)
+    for k in range(3):
+        XI[p, k] = normal_at(st, 0) * f
+
+
+@kernel(parallel=True)
+def _seed(SEED, h, XI):
+    """Hold 0 ([0, h)) of every path."""
+    for i in prange(SEED.shape[0]):
+        st = np.empty(4, dtype=np.uint64)
+        _hold(SEED[i], 0, h, XI, i, st)
+
+
+def drake_seed(seed: int, path: int) -> int:
+    """The seed of the Drake run whose noise is batch path ``path`` of stream ``seed``: seed + path
+    (the diagram's :class:`~srhc_drake.systems.white_noise.SwitchRestartedNoise` of a run with seed s
+    draws hold j from the stream (s, j), as the batch path does)."""
+    return int(seed) + int(path)
+
+
+def equivalent_wind(sigma: float, bandwidth: float) -> float:
+    """σ_w = λ σ: the wind acceleration intensity whose low-frequency displacement behind an ideal
+    first-order velocity loop of bandwidth λ equals a velocity noise σ (module docstring)."""
+    return float(sigma) * float(bandwidth)
+
+
+@dataclass
+class QuadrotorBatchResult:
+    """Per path (arrays of length P): ``termination`` (codes of :data:`TERMINATIONS`), ``t_end``,
+    ``energy`` (∫ ½ |u|²/s² dt), ``outer_exits``, ``recoveries`` (outer exits after which the run
+    went on), ``failed_recovery`` (a recovery replan was impossible), ``min_clearance`` (of the
+    centre of mass in the planning world, at the grid points), ``tilt_max`` [rad] (0 for the point),
+    ``events_t``/``events_kind`` (P, n_events: the first switch times, 1 inner, 2 outer, 0 none);
+    ``failures``: {path: message}; ``meta``: the settings."""
+
+    vehicle: str
+    seed: int
+    first_path: int
+    termination: np.ndarray
+    t_end: np.ndarray
+    energy: np.ndarray
+    outer_exits: np.ndarray
+    recoveries: np.ndarray
+    failed_recovery: np.ndarray
+    min_clearance: np.ndarray
+    tilt_max: np.ndarray
+    events_t: np.ndarray
+    events_kind: np.ndarray
+    failures: dict = field(default_factory=dict)
+    wall_seconds: float = 0.0
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def n_paths(self) -> int:
+        return int(self.termination.size)
+
+    @property
+    def goal(self) -> np.ndarray:
+        return self.termination == GOAL
+
+    @property
+    def arrival_time(self) -> np.ndarray:
+        """t_end where the goal was reached, NaN elsewhere."""
+        return np.where(self.goal, self.t_end, np.nan)
+
+    def count(self, name: str) -> int:
+        code = {v: k for k, v in TERMINATIONS.items()}[name]
+        return int(np.sum(self.termination == code))
+
+
+class _PlanPool:
+    """The law rows of every plan the runs use: plan 0 the start plan, one more per recovery."""
+
+    def __init__(self, world, variant, M, sigma, capacity_domains=32):
+        self.world, self.variant, self.M, self.sigma = world, variant, M, sigma
+        self.rows: list[np.ndarray] = []
+        self.D = capacity_domains
+
+    def add(self, domains) -> int:
+        from srhc_drake.exitlaw.closed_form import ExitLaw
+
+        rows = np.array(
+            [
+                ExitLaw(d.center, d.eps, d.R, s=self.sigma, variant=self.variant, M=self.M).params[
+                    :_LAW
+                ]
+                for d in domains
+            ]
+        )
+        self.rows.append(rows)
+        self.D = max(self.D, rows.shape[0])
+        return len(self.rows) - 1
+
+    def arrays(self):
+        law = np.zeros((len(self.rows), self.D, _LAW))
+        ln = np.zeros(len(self.rows), dtype=np.int64)
+        for i, r in enumerate(self.rows):
+            law[i, : r.shape[0]] = r
+            ln[i] = r.shape[0]
+        return law, ln
+
+
+def simulate_aerial_batch(
+    world,
+    n_paths: int,
+    seed: int = 0,
+    *,
+    vehicle: str = "quadrotor",
+    q_v: float = 10.0,
+    wind_sigma: float = 1.0,
+    v_error_max: float | None = None,
+    thrust_max: float | None = None,
+    variant: str = "bounded",
+    M: float | None = None,
+    t_max: float | None = None,
+    first_path: int = 0,
+    tilt_lost: float = math.pi / 2,
+    n_events: int = 64,
+    max_recoveries: int = 1000,
+    planner=None,
+) -> QuadrotorBatchResult:
+    """``n_paths`` runs (paths ``first_path …`` of the stream ``seed``) of the aerial robot
+    (``vehicle="quadrotor"``, loop weight ``q_v``, wind σ_w = ``wind_sigma``, velocity-error limit
+    ``v_error_max``) or of the point robot (``vehicle="point"``) in the planning world ``world``
+    (a 3-D scenario with a = s² I; the quadrotor's is ``scenario.inflated(QUADROTOR_MARGIN)``)
+    under the law ``variant`` (penalty ``M``, default the scenario's) over the receding-horizon
+    plan with recoveries (module docstring), until the goal, an unrecoverable outer exit, a loss
+    of control or ``t_max`` (default ``world.simulation.t_max``). ``planner``: a
+    :class:`~srhc_drake.planning.domains.RecedingHorizon` of ``world`` to reuse (its navigation function);
+    a new one otherwise. A run stops (termination ``outer``, a failed recovery) at its
+    ``max_recoveries``-th outer exit, or after a cascade of :data:`ZENO_COUNT` recoveries each
+    within :data:`ZENO_DT` s of the last (Drake's diagram runs such a cascade on, a few 10⁻¹⁰ s per
+    recovery, until a replan fails)."""
+    from srhc_drake.exitlaw import closed_form as ep
+    from srhc_drake.planning.domains import RecedingHorizon
+
+    if vehicle not in ("quadrotor", "point"):
+        raise InputError("vehicle", f"must be 'quadrotor' or 'point', got {vehicle!r}")
+    if world.n != 3:
+        raise InputError("scenario", "the aerial simulator flies in a 3-D scenario (n = 3)")
+    integer("n_paths", n_paths)
+    integer("first_path", first_path, minimum=0)
+    integer("n_events", n_events, minimum=1)
+    integer("max_recoveries", max_recoveries, minimum=0)
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**52:
+        raise InputError("seed", f"must be an integer in [0, 2^52), got {seed!r}")
+    if seed + first_path + n_paths > 2**53:
+        raise InputError("seed", "seed + paths must stay below 2^53 (the Drake runs' seeds)")
+    variant = world.check_controller(variant)
+    if variant not in ("exact", "paper", "bounded"):
+        raise InputError(
+            "controller", f"the aerial simulator needs a closed-form law, not {variant!r}"
+        )
+    code, Mv = ep.check_variant(variant, world.controller.M if M is None else M)
+    sig = np.asarray(world.sigma_matrix(), dtype=float)
+    if sig.shape != (3, 3) or not np.allclose(sig, sig[0, 0] * np.eye(3)):
+        raise InputError("diffusion", "the aerial simulator needs σ = s·I")
+    if world.has_drift():
+        raise InputError("drift", "the aerial simulator has no drift model (b = 0)")
+    sigma = float(sig[0, 0])
+    t_max = positive("t_max", world.simulation.t_max if t_max is None else t_max)
+    h = float(world.simulation.noise_period)
+    quad = vehicle == "quadrotor"
+    if quad:
+        from srhc_drake.robots.quadrotor import VelocityLQR, WindQuadrotorPlant
+
+        plant = WindQuadrotorPlant(wind_sigma=positive_or_zero("wind_sigma", wind_sigma))
+        from srhc_drake.robots.quadrotor import V_ERROR_MAX
+
+        e_lim = V_ERROR_MAX if v_error_max is None else v_error_max
+        loop = VelocityLQR(plant, q_v=q_v, thrust_max=thrust_max, v_error_max=e_lim)
+        K, u_hover, u_max, e_max = loop.K, float(loop.u_hover[0]), loop.thrust_max, loop.v_error_max
+        prm, noise_scale, ns = plant.params, float(wind_sigma), 13
+        bandwidth = loop.bandwidth()
+    else:
+        K, u_hover, u_max, e_max = np.zeros((4, 12)), 0.0, 0.0, 1.0
+        prm, noise_scale, ns, bandwidth = np.zeros(23), sigma, 4, math.inf
+
+    rh = RecedingHorizon(world) if planner is None else planner
+    base_nav = rh.nav
+    t0 = time.perf_counter()
+    rh.start()
+    rh.finish()
+    pool = _PlanPool(world, variant, Mv, sigma)
+    pool.add(rh.domains)
+    goal_last = bool(np.allclose(rh.domains[-1].center, world.goal_array))
+
+    P = int(n_paths)
+    S = np.zeros((P, ns))
+    S[:, :3] = world.start_array
+    T = np.zeros(P)
+    KH = np.zeros(P, dtype=np.int64)
+    XI = np.zeros((P, 3))
+    SEED = np.arange(P, dtype=np.uint64) + np.uint64(seed + first_path)
+    J = np.zeros(P, dtype=np.int64)
+    _seed(SEED, h, XI)
+    status = np.zeros(P, dtype=np.int8)
+    dom = np.zeros(P, dtype=np.int64)
+    pid = np.zeros(P, dtype=np.int64)
+    n_out = np.zeros(P, dtype=np.int64)
+    n_ev = np.zeros(P, dtype=np.int64)
+    ev_t = np.full((P, n_events), np.nan)
+    ev_k = np.zeros((P, n_events), dtype=np.int8)
+    clear = np.full(P, np.inf)
+    tilt = np.zeros(P)
+    recov = np.zeros(P, dtype=np.int64)
+    failed = np.zeros(P, dtype=bool)
+    failures: dict[int, str] = {}
+    zeno = np.zeros(P, dtype=np.int64)
+    t_rec = np.full(P, -np.inf)
+    navs: dict[int, object] = {}
+    # the start passes the ε-balls that already hold it (the planner's advance)
+    law, ln = pool.arrays()
+    for d in range(ln[0] - 1):
+        if np.linalg.norm(world.start_array - law[0, d, :3]) > law[0, d, 3]:
+            break
+        dom[:] = d + 1
+    oc = np.ascontiguousarray(world.obstacle_centers, dtype=float).reshape(-1, 3)
+    orad = np.asarray(world.obstacle_radii, dtype=float)
+    wc = np.asarray(world.workspace_center, dtype=float)
+    wr = float(world.workspace.radius)
+    cos_lost = math.cos(tilt_lost)
+    while np.any(status == RUNNING):
+        law, ln = pool.arrays()
+        _advance(
+            quad, S, T, KH, XI, SEED, J, status, dom, pid, law, ln, n_out, n_ev, ev_t, ev_k, clear,
+            tilt, h, t_max, noise_scale, 1.0 / sigma**2, code == ep.BOUNDED, K, u_hover, u_max,
+            e_max, prm, cos_lost, oc, orad, wc, wr, goal_last,
+        )  # fmt: skip
+        for p in np.flatnonzero(status == RECOVER):
+            if recov[p] >= max_recoveries:
+                status[p] = OUTER
+                failed[p] = True
+                failures[int(p)] = f"more than {max_recoveries} recoveries"
+                continue
+            zeno[p] = zeno[p] + 1 if T[p] - t_rec[p] < ZENO_DT else 0
+            t_rec[p] = T[p]
+            if zeno[p] >= ZENO_COUNT:
+                status[p] = OUTER
+                failed[p] = True
+                failures[int(p)] = (
+                    f"recovery cascade: {ZENO_COUNT} recoveries within {ZENO_DT:g} s each "
+                    "(the exit state lies on the outer sphere of every new domain)"
+                )
+                continue
+            rh.generation = int(recov[p])  # recover() makes generation recov + 1
+            rh.nav = navs.get(int(p), base_nav)
+            try:
+                rh.recover(S[p, :3].copy())
+            except PlanningError as exc:
+                status[p] = OUTER
+                failed[p] = True
+                failures[int(p)] = f"recovery replan failed: {exc}"
+                continue
+            if rh.nav is not base_nav:
+                navs[int(p)] = rh.nav
+            recov[p] += 1
+            if not rh.domains:  # the exit state lies in the goal ball: nothing left to plan
+                status[p] = GOAL
+                continue
+            pid[p] = pool.add(rh.domains)
+            rows = pool.rows[pid[p]]
+            d = 0
+            while d < rows.shape[0] - 1 and np.linalg.norm(S[p, :3] - rows[d, :3]) <= rows[d, 3]:
+                d += 1
+            dom[p] = d
+            status[p] = RUNNING
+    rh.nav = base_nav
+    wall = time.perf_counter() - t0
+    return QuadrotorBatchResult(
+        vehicle=vehicle,
+        seed=int(seed),
+        first_path=int(first_path),
+        termination=status.copy(),
+        t_end=T,
+        energy=S[:, ns - 1].copy(),
+        outer_exits=n_out,
+        recoveries=recov,
+        failed_recovery=failed,
+        min_clearance=clear,
+        tilt_max=tilt,
+        events_t=ev_t,
+        events_kind=ev_k,
+        failures=failures,
+        wall_seconds=wall,
+        meta={
+            "variant": variant,
+            "M": float(Mv),
+            "sigma": sigma,
+            "q_v": float(q_v) if quad else None,
+            "bandwidth": float(bandwidth) if quad else None,
+            "wind_sigma": float(wind_sigma) if quad else None,
+            "v_error_max": float(e_max) if quad else None,
+            "noise_period": h,
+            "t_max": float(t_max),
+            "plans": len(pool.rows),
+            "threads": numba.get_num_threads(),
+        },
+    )
+
+
+def positive_or_zero(name: str, value) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v >= 0):
+        raise InputError(name, f"must be a non-negative number, got {value}")
+    return v

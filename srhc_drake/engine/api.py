@@ -1,0 +1,490 @@
+"""Batch Monte Carlo engine: many independent runs of the switched closed-loop SDE (numba).
+
+What is simulated
+-----------------
+Each path follows the Itô SDE of the paper, eq. (1), in closed loop with the exit-time optimal
+controller of domain ``D_k = {ε_k < ‖x − x_k‖ < R_k}`` (paper (11); (18) for ``paper``):
+
+    dx = (b(x) + u_k(x)) dt + σ dW,        b(x) = A x + c,  a = σσᵀ (constant, n × m σ),
+
+with its own mode index k. When the path reaches the ε_k-sphere the controller switches to
+``u_{k+1}`` (the forced transition of the Markov string, paper Section VI); if the state is then
+already inside later ε-balls, every such domain is passed at once (a zero-dwell segment each).
+A path stops at the goal (the inner exit of the last domain), at an outer-sphere hit, or at the
+time limit ``t_max``. The laws are the kernels of :mod:`srhc_drake.exitlaw.closed_form`
+(``control_row``, the same function the Drake controller calls) for ``exact``, ``paper`` and
+``bounded``; the ``numerical`` variant calls ``numerical_exit_kernels.numerical_control_kernel`` on
+per-domain tables; ``none`` sets u = 0 (the uncontrolled process ζ of paper (10), used to check
+the hitting probability g by Monte Carlo).
+
+Scheme (docs/mathematics.md, "Discretisation near the outer sphere")
+--------------------------------------------------------------------
+Heun's predictor–corrector for the drift (Euler–Maruyama predictor x̃ = x + f(x)h + σΔW, then
+x₁ = x + ½(f(x) + f(x̃))h + σΔW; weak order 2 for additive noise, Kloeden & Platen §15.1; the
+Euler step is kept when x̃ leaves the domain; ``StepControl(scheme="euler")`` for plain
+Euler–Maruyama), with a state-dependent step. With r = ‖x − x_k‖, d_in = r − ε, d_out = R − r,
+s̄² the largest eigenvalue of a, f = b + u the drift and δ = ``floor`` · ε,
+
+    h = min( dt_max,  c_diff · max(d_in, δ)² / s̄²,  c_drift · max(d_in, δ) / |f|,
+             c_out · d_out² / s̄²,  c_drift · d_out / |f|,  t_max − t ),
+
+where, for the laws that repel from the outer sphere (exact, paper, numerical: |u| ~ s²/d_out), the
+outer terms have no floor: one step then moves d_out by the factor 1 + c_out + √c_out·Z, so a jump
+across needs Z < −(1 + c_out)/√c_out (≈ −7.2 for c_out = 0.02). For ``bounded`` and ``none``, where
+the outer sphere is reachable, d_out is floored at δ (with c_diff) like the inner distance, so the
+step stays positive; for ``bounded`` the floor is min(δ, d*), d* = e^(−M)/|g'(R)| the distance
+from R inside which g < e^(−M): farther in, u_M ≈ s² g'/g repels like the exact law
+(|u| ~ s²/d_out) and is resolved as for it, with c_out (a floor δ > d* and c_diff stepped over
+that drift and the driftless Brownian bridge then overestimated the outer exits: 19 in 4000 paths
+for M = 20 and for M = 200, against an exact expectation of 3·10⁻⁴ and 10⁻⁸²; in 3-D a residual
+of 1 in 2000 paths remained for M = 20 with c_out = 0.02, so ``bounded`` uses c_out = 0.01). Crossings between grid points are
+detected without bias: besides an end point beyond a sphere, a crossing of the radial distance
+y = r − ρ (ρ = ε or R) between two points with y₀, y₁ of the same sign is drawn with the Brownian-bridge probability
+
+    P[cross | y₀, y₁] = exp(−2 y₀ y₁ / (σ_r² h)),        σ_r² = e_rᵀ a e_r.
+
+At a crossing the exit time is t + θh with θ = |y₀| / (|y₀| + |y₁|) and the exit state is the
+point x₀ + θ(x₁ − x₀) projected radially onto the sphere; the run continues from there.
+
+The control energy ∫ ½ uᵀ a⁻¹ u dt (Fleming's cost, paper (9)–(11)) is integrated by the
+trapezoid rule over each accepted step, which removes the O(h) bias of the left-point rule where
+the rate ½ s² (d log g/dr)² varies fastest, at the outer sphere. The partial step θh that ends on
+the ε-sphere uses the rate at its start (left-point rule): the rate on the ε-sphere grows like
+1/(ε² log²(R/ε)) in 2-D and 1/ε² in 3-D, while a crossing found by the Brownian-bridge test can
+start far from the sphere (the radial bridge is a one-dimensional approximation; near the centre
+of a small ε-ball its crossing probability exceeds the true one), so the trapezoid rule there added
+θh·rate(ε)/2, which made the mean energy diverge as ε/R → 0 (one annulus R = 1, r₀ = 0.5: 1401
+against −log g = 2.99 at ε/R = 10⁻⁶). With the rate at the start the mean energy of the exact law
+matches −log g(x₀) at ε/R = 10⁻², 10⁻⁴, 10⁻⁶ (tests/test_engine.py). A partial step that ends on
+the outer sphere uses the trapezoid rule where the law is finite there (``bounded``, ``none``), the
+left-point rule where it is infinite. Only the energy depends on this rule: paths, times and
+exits do not.
+
+Kernels
+-------
+Two compiled kernels run the same scheme: a scalar one for n = 2 and 3 with a = s² I, a square σ
+and a closed-form law (or none), which keeps the state in scalars (the arrays padded to three
+coordinates; in 2-D the third, which would add exact zeros, is left out), and the general one (any n, any σ, the
+numerical law). They perform the same floating-point operations in the same order, so they give
+the same paths bit for bit (``kernel="general"`` forces the general one; tested). A step is a
+chain of dependent square roots, logarithms and divisions, so the scalar kernel advances four
+independent paths side by side (lanes) through each phase of the step, which lets the processor
+overlap their chains; a lane whose path ends takes the next one of its block. The law is
+``exit_problem.radial_w_sq`` (u = s² w (x − c), w = (1/r) d log g/dr; in 2-D from r² and the
+per-domain λ = log R + κ, one logarithm and one division per evaluation); the per-domain constants
+(κ, λ, the distance floors) are computed once at each domain entry. The Brownian-bridge test
+U < exp(−q) skips the exponential where U·(1 + q + q²/2) > 1 + 10⁻¹² (the same decision; most
+tested steps). The clearance is evaluated only where its 1-Lipschitz bound
+c(x_ref) − ‖x − x_ref‖ does not already exceed the running minimum (scalar kernel), which leaves
+the minimum unchanged.
+
+Random numbers
+--------------
+Each path has its own xoshiro256** generator, seeded by splitmix64 from (seed, path index), with
+normals from the 256-layer ziggurat (Marsaglia & Tsang 2000). A path therefore depends only on (seed, path index): the
+same whatever the batch size, the ``first_path`` offset or the number of threads, so chunks of a
+study can be run apart and concatenated bit for bit (:meth:`BatchResult.concatenate`).
+
+Output
+------
+:class:`BatchResult`: per path the termination (goal / outer / timeout), end time, number of
+segments and steps, the smallest clearance to the obstacles and the workspace boundary measured at
+every grid point (when obstacles are given; a sample of the path, which may come O(√h) closer
+between grid points — :meth:`BatchResult.clearance_bound` gives bounds from r_max, or from R_k for
+the continuous path, and the clearance of each domain centre), and per segment (shape (paths, segments, ...)) the
+domain index, entry/exit times and states, the boundary exited through, the energy and r_max, the
+largest ‖x − x_k‖ reached. :meth:`BatchResult.markov_string` converts one path into the
+:class:`~srhc_drake.core.markov.MarkovString` that the Drake diagram also produces.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numba
+import numpy as np
+
+from srhc_drake.core.checks import integer, positive
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.geometry import Domain
+from srhc_drake.core.variants import (
+    ENGINE_VARIANTS,
+    NONE,
+    NUMERICAL,
+    check_time_penalty_law,
+    isotropic_variance,
+)
+from srhc_drake.engine.kernels import _LANES, _run_batch, _run_batch3
+from srhc_drake.engine.results import TERMINATION_NAMES, BatchResult, StepControl
+from srhc_drake.exitlaw import closed_form as ep
+from srhc_drake.exitlaw import time_penalty as tp
+
+__all__ = [
+    "BatchResult",
+    "StepControl",
+    "TERMINATION_NAMES",
+    "simulate_batch",
+    "simulate_scenario",
+    "ENGINE_VARIANTS",
+]
+
+
+# --------------------------------------------------------------- validation
+def _vector(name, value, n=None) -> np.ndarray:
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(name, f"must be an array of numbers, got {value!r}") from None
+    if v.ndim != 1 or (n is not None and v.shape[0] != n):
+        raise InputError(name, f"must be a vector of length {n}, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise InputError(name, "must be finite")
+    return v
+
+
+def _domains_arrays(domains):
+    if domains is None or isinstance(domains, str | bytes):
+        raise InputError("domains", "must be a sequence of domains with .center, .R, .eps")
+    try:
+        items = list(domains)
+    except TypeError:
+        raise InputError(
+            "domains", "must be a sequence of domains with .center, .R, .eps"
+        ) from None
+    if not items:
+        raise InputError("domains", "must contain at least one domain")
+    centers, R, eps = [], [], []
+    for i, d in enumerate(items):
+        try:
+            c, r_, e_ = d.center, d.R, d.eps
+        except AttributeError:
+            raise InputError(f"domains[{i}]", "needs attributes center, R and eps") from None
+        centers.append(_vector(f"domains[{i}].center", c))
+        e_, r_ = positive(f"domains[{i}].eps", e_), positive(f"domains[{i}].R", r_)
+        if not e_ < r_:
+            raise InputError(f"domains[{i}].eps", f"must be smaller than R = {r_}, got {e_}")
+        R.append(r_)
+        eps.append(e_)
+    n = centers[0].shape[0]
+    for i, c in enumerate(centers):
+        if c.shape[0] != n:
+            raise InputError(f"domains[{i}].center", f"must have {n} coordinates like domain 0")
+    return np.ascontiguousarray(np.array(centers)), np.array(R), np.array(eps)
+
+
+def _noise(s, sigma, n):
+    if s is not None and sigma is not None:
+        raise InputError("sigma", "give either s or sigma, not both")
+    if sigma is None:
+        s = 1.0 if s is None else positive("s", s)
+        return s * np.eye(n)
+    sig = np.asarray(sigma, dtype=float)
+    if sig.ndim == 0:
+        return positive("sigma", float(sig)) * np.eye(n)
+    if sig.ndim == 1:
+        sig = np.diag(sig)
+    if sig.ndim != 2 or sig.shape[0] != n:
+        raise InputError("sigma", f"must be an {n} × m matrix, got shape {sig.shape}")
+    if not np.all(np.isfinite(sig)):
+        raise InputError("sigma", "must be finite")
+    a = sig @ sig.T
+    eig = np.linalg.eigvalsh(a)
+    if eig.min() <= 1e-12 * max(1.0, eig.max()):
+        raise InputError("sigma", "σσᵀ must be positive definite")
+    return sig
+
+
+def _drift(drift, n):
+    if drift is None:
+        return np.zeros((n, n)), np.zeros(n), False
+    try:
+        A, c = drift
+    except (TypeError, ValueError):
+        raise InputError("drift", "must be a pair (A, c) for b(x) = A x + c, or None") from None
+    A = np.zeros((n, n)) if A is None else np.asarray(A, dtype=float)
+    if A.shape != (n, n) or not np.all(np.isfinite(A)):
+        raise InputError("drift", f"A must be a finite {n} × {n} matrix, got shape {A.shape}")
+    c = np.zeros(n) if c is None else _vector("drift", c, n)
+    return np.ascontiguousarray(A), c, bool(np.any(A) or np.any(c))
+
+
+def _numerical_tables(tables, centers, R, eps, drift_fn, sig, grid, q=0.0):
+    try:
+        from srhc_drake.exitlaw import numerical as ne
+    except ImportError:  # pragma: no cover
+        raise InputError("variant", "'numerical' needs srhc_drake.exitlaw.numerical") from None
+    D, n = centers.shape
+    if n != 2:
+        raise InputError("variant", "'numerical' solves the exit problem in 2-D only")
+    if tables is None:
+        n_r, n_theta = grid if grid is not None else (ne.DEFAULT_N_R, ne.DEFAULT_N_THETA)
+        tables = [
+            ne.solve_annulus_exit_problem(
+                centers[k],
+                eps[k],
+                R[k],
+                drift_fn,
+                sig,
+                n_r=n_r,
+                n_theta=n_theta,
+                time_penalty=q,
+            )
+            for k in range(D)
+        ]
+    tables = list(tables)
+    if len(tables) != D:
+        raise InputError("tables", f"needs one table per domain ({D}), got {len(tables)}")
+    args = [t.kernel_args() for t in tables]
+    for k, t in enumerate(tables):
+        if not (np.allclose(t.center, centers[k]) and np.isclose(t.R, R[k])):
+            raise InputError(f"tables[{k}]", "was solved for another domain")
+        if t.a_constant is None:
+            raise InputError(f"tables[{k}]", "the engine needs a table with a constant σ")
+        if getattr(t, "time_penalty", 0.0) != q:
+            raise InputError(f"tables[{k}]", f"was solved for another time penalty (q = {q})")
+    shapes = {a[1].shape for a in args}
+    if len(shapes) != 1:
+        raise InputError("tables", "all tables must use the same grid (n_r, n_theta)")
+    nparams = np.ascontiguousarray(np.stack([a[0] for a in args]))
+    nell = np.ascontiguousarray(np.stack([a[1] for a in args]))
+    na = np.ascontiguousarray(np.stack([a[2] for a in args]))
+    return nparams, nell, na
+
+
+# ------------------------------------------------------------------ public API
+def simulate_batch(
+    domains,
+    x0,
+    *,
+    n_paths: int,
+    seed: int = 0,
+    variant: str = "exact",
+    M: float | None = None,
+    s: float | None = None,
+    sigma=None,
+    drift=None,
+    t_max: float = 200.0,
+    dt_max: float = 1e-2,
+    first_path: int = 0,
+    obstacles=None,
+    workspace=None,
+    tables=None,
+    grid: tuple[int, int] | None = None,
+    step: StepControl | None = None,
+    kernel: str = "auto",
+    time_penalty: float = 0.0,
+) -> BatchResult:
+    """Simulate ``n_paths`` runs of the switched closed-loop SDE from ``x0`` over ``domains``.
+
+    Parameters
+    ----------
+    domains : sequence of objects with ``.center`` (n,), ``.R``, ``.eps`` (e.g. ``domains.Domain``);
+        the last one is the goal domain (its ε-ball is the goal ball).
+    x0 : (n,) start, inside the first domain (or inside its ε-ball: then it is passed at once).
+    n_paths, seed, first_path : paths ``first_path … first_path + n_paths − 1`` of the study keyed
+        by ``seed`` (0 ≤ seed < 2⁶⁴); each path depends only on (seed, path index).
+    variant : ``exact`` | ``paper`` | ``bounded`` (needs ``M``) | ``numerical`` | ``none`` (u = 0).
+    s, sigma : σ = s·I, or a constant σ (n × m; a scalar or a diagonal vector also accepted).
+        Closed-form variants need a = σσᵀ = s²·I.
+    drift : (A, c) for b(x) = A x + c, or None (b = 0).
+    t_max, dt_max : time limit of a run and largest step.
+    obstacles : (centers (J, n), radii (J,)) to measure the clearance along each path; with
+        ``workspace`` = (center, radius) the distance to the workspace boundary is included.
+    tables : for ``numerical``, one ``NumericalExitSolution`` per domain (solved here when None,
+        on ``grid`` = (n_r, n_theta)).
+    step : :class:`StepControl` constants.
+    time_penalty : the running cost q ≥ 0 of the time-penalised law (``exact``, ``bounded``,
+        ``numerical``): u = a ∇log ψ with (L − q)ψ = 0 (``time_penalty.penalised_table``, one law
+        table per domain; ``numerical_exit`` with ``time_penalty``); 0 is today's law, bit for bit.
+    kernel : ``auto`` (the scalar kernel for n = 2, 3 with a = s² I, a square σ and a closed-form
+        law or none; the general one otherwise) or ``general`` (always the general one; the two
+        give the same paths bit for bit, a check of the scalar one).
+    """
+    centers, R, eps = _domains_arrays(domains)
+    D, n = centers.shape
+    x0 = _vector("x0", x0, n)
+    if variant not in ENGINE_VARIANTS:
+        raise InputError(
+            "variant", f"unknown variant {variant!r}; use one of {sorted(ENGINE_VARIANTS)}"
+        )
+    code = ENGINE_VARIANTS[variant]
+    if code == ep.BOUNDED:
+        _, Mv = ep.check_variant("bounded", M)
+    else:
+        Mv = 0.0
+    integer("n_paths", n_paths)
+    integer("first_path", first_path, minimum=0)
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
+        raise InputError("seed", f"must be an integer in [0, 2^64), got {seed!r}")
+    t_max = positive("t_max", t_max)
+    dt_max = positive("dt_max", dt_max)
+    step = (step or StepControl()).validate()
+    if kernel not in ("auto", "general"):
+        raise InputError("kernel", f"must be 'auto' or 'general', got {kernel!r}")
+    sig = np.ascontiguousarray(_noise(s, sigma, n))
+    a = sig @ sig.T
+    ainv = np.linalg.inv(a)
+    s2max = float(np.linalg.eigvalsh(a).max())
+    s2 = float(a[0, 0])
+    iso = isotropic_variance(a) is not None
+    if code in (ep.EXACT, ep.PAPER, ep.BOUNDED) and not iso:
+        raise InputError("sigma", f"the {variant!r} law needs σσᵀ = s²·I; use 'numerical'")
+    A, bc, has_drift = _drift(drift, n)
+    q = tp.check_time_penalty(time_penalty)
+    check_time_penalty_law(variant, q, "time_penalty")
+    qon = q > 0 and code in (ep.EXACT, ep.BOUNDED)
+    if qon:
+        qtab = tp.penalised_tables(eps, R, n, s2, q, Mv if code == ep.BOUNDED else None)
+    else:
+        qtab = np.zeros((1, tp.QT_HEAD))
+    if code == NUMERICAL:
+
+        def drift_fn(X):
+            return X @ A.T + bc
+
+        nparams, nell, na = _numerical_tables(
+            tables, centers, R, eps, drift_fn if has_drift else None, sig, grid, q
+        )
+    else:
+        nparams = np.zeros((1, 13))
+        nell = np.zeros((1, 1, 1, 4, 4))
+        na = np.zeros((1, 3, 1, 1, 4, 4))
+    if obstacles is not None:
+        try:
+            oc, orad = obstacles
+        except (TypeError, ValueError):
+            raise InputError("obstacles", "must be a pair (centers, radii)") from None
+        oc = np.ascontiguousarray(np.asarray(oc, dtype=float).reshape(-1, n))
+        orad = np.asarray(orad, dtype=float).reshape(-1)
+        if oc.shape[0] != orad.shape[0] or not (np.all(np.isfinite(oc)) and np.all(orad >= 0)):
+            raise InputError("obstacles", "needs J finite centres and J non-negative radii")
+        do_clear = True
+    else:
+        oc, orad, do_clear = np.zeros((0, n)), np.zeros(0), False
+    if workspace is not None:
+        try:
+            wc, wr = workspace
+        except (TypeError, ValueError):
+            raise InputError("workspace", "must be a pair (center, radius)") from None
+        wc, wr = _vector("workspace", wc, n), positive("workspace", wr)
+        do_clear = True
+    else:
+        wc, wr = np.zeros(n), 0.0
+
+    P, S = int(n_paths), D
+    term = np.empty(P, dtype=np.int8)
+    t_end = np.empty(P)
+    nseg = np.empty(P, dtype=np.int32)
+    nsteps = np.empty(P, dtype=np.int64)
+    clear = np.empty(P)
+    s_dom = np.full((P, S), -1, dtype=np.int32)
+    s_t0 = np.full((P, S), np.nan)
+    s_t1 = np.full((P, S), np.nan)
+    s_x0 = np.full((P, S, n), np.nan)
+    s_x1 = np.full((P, S, n), np.nan)
+    s_exit = np.full((P, S), -1, dtype=np.int8)
+    s_en = np.full((P, S), np.nan)
+    s_rmax = np.full((P, S), np.nan)
+    s_mg = np.full((P, S), np.nan)
+
+    c_out = float(step.c_out_bounded if code == ep.BOUNDED else step.c_out)
+    t0 = time.perf_counter()
+    scalar = (
+        kernel != "general" and n in (2, 3) and sig.shape[1] == n and iso
+        and code in (NONE, ep.EXACT, ep.PAPER, ep.BOUNDED)
+    )  # fmt: skip
+    if scalar:
+
+        def pad(v):  # the last axis padded with zeros to 3
+            v = np.asarray(v, dtype=float)
+            out = np.zeros(v.shape[:-1] + (3,))
+            out[..., :n] = v
+            return np.ascontiguousarray(out)
+
+        sig3 = np.zeros((3, 3))
+        sig3[:n, :n] = sig
+        A3 = np.zeros((3, 3))
+        A3[:n, :n] = A
+        block = max(_LANES, min(256, -(-P // (4 * numba.get_num_threads()))))
+        _run_batch3(
+            np.int64(first_path), np.int64(P), np.int64(block), np.uint64(seed), np.int64(n), pad(x0), pad(centers),
+            eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, pad(bc), has_drift, qon, qtab, t_max,
+            dt_max, float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
+            code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),
+            do_clear, pad(oc), orad, pad(wc), float(wr),
+            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+            s_mg,
+        )  # fmt: skip
+    else:
+        _run_batch(
+            np.int64(first_path), np.int64(P), np.uint64(seed), x0, centers, eps, R, np.int64(code),
+            float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, qon, qtab, nparams, nell, na, t_max, dt_max,
+            float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
+            code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
+            wc, float(wr),
+            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
+        )  # fmt: skip
+    wall = time.perf_counter() - t0
+    return BatchResult(
+        first_path=int(first_path),
+        seed=int(seed),
+        variant=variant,
+        centers=centers,
+        R=R,
+        eps=eps,
+        termination=term,
+        t_end=t_end,
+        n_segments=nseg,
+        n_steps=nsteps,
+        min_clearance=clear if do_clear else np.full(P, np.nan),
+        seg_domain=s_dom,
+        seg_t_entry=s_t0,
+        seg_t_exit=s_t1,
+        seg_x_entry=s_x0,
+        seg_x_exit=s_x1,
+        seg_exit=s_exit,
+        seg_energy=s_en,
+        seg_r_max=s_rmax,
+        seg_martingale=s_mg,
+        wall_seconds=wall,
+        meta={
+            "M": Mv,
+            "time_penalty": q,
+            "t_max": t_max,
+            "dt_max": dt_max,
+            "threads": numba.get_num_threads(),
+            "step": step.__dict__.copy(),
+        },
+    )
+
+
+def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | None = None, **kw):
+    """:func:`simulate_batch` with everything taken from a Scenario and a Plan.
+
+    Uses ``plan.domains`` (or ``plan`` itself if it is a sequence of domains), the scenario's start,
+    drift b = A x + c, σ, controller variant (checked by ``Scenario.check_controller``), penalty
+    M and time penalty q (``controller.time_penalty``), ``simulation.t_max`` / ``dt_max``, the numerical grid, and its obstacles and workspace for
+    the clearance. Keyword arguments override these.
+    """
+    variant = scenario.check_controller(variant)
+    doms = getattr(plan, "domains", plan)
+    opts = dict(
+        variant=variant,
+        M=scenario.controller.M if variant == "bounded" else None,
+        sigma=scenario.sigma_matrix(),
+        drift=(scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None,
+        t_max=scenario.simulation.t_max,
+        dt_max=scenario.simulation.dt_max,
+        obstacles=(scenario.obstacle_centers, scenario.obstacle_radii),
+        workspace=(scenario.workspace_center, scenario.workspace.radius),
+        grid=(scenario.controller.grid_r, scenario.controller.grid_theta),
+        time_penalty=float(getattr(scenario.controller, "time_penalty", 0.0)),
+    )
+    opts.update(kw)
+    x0 = opts.pop("x0", scenario.start_array)
+    return simulate_batch(doms, x0, n_paths=n_paths, seed=seed, **opts)
+
+
+def make_domain(center, R, eps) -> Domain:
+    """The :class:`~srhc_drake.core.geometry.Domain` (center, R, eps)."""
+    return Domain(center, R, eps)

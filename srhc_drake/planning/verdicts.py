@@ -1,0 +1,582 @@
+"""Per-run analysis: the verdicts of one run, computed from its Markov string.
+
+A run of the switched system (paper (1), (4)) is recorded as a
+:class:`~srhc_drake.core.markov.MarkovString`: one segment per domain ``D_i`` visited, with entry and
+exit times ``t_{i−1}``, ``t_i``, entry and exit states, the boundary left through, the energy and the
+largest distance ``r_max`` from the domain centre. The Drake diagram and the batch engine write the
+same record, so :func:`check_run` checks both. The checks, and what each one reads:
+
+``switches_finite``   Section VI (Markov string, no Zeno): the number of switches (segments that
+                      ended on their inner sphere) is finite and equals the number of domains
+                      traversed, the domain indices increase strictly, and the string is continuous
+                      (Dirac renewal kernel, no state reset): ``t_entry`` of a segment is the
+                      ``t_exit`` of the previous one and ``x_entry`` its ``x_exit``. With
+                      recoveries (bounded law in the Drake diagram: an outer exit followed by a
+                      replan, the indices restarting), each recovery counts as a transition and
+                      starts a new generation of indices; a run that ends with an outer exit or a
+                      time-out has traversed its last domain without a switch and fails.
+``inner_exits``       (7): every segment ended on its inner sphere ``N_i`` (no outer exit, no
+                      time-out), and its exit state lies on ``N_i`` (``| ‖x − x_i‖ − ε_i | ≤
+                      sphere_tol``; the largest deviation is reported). For a *sampled* run
+                      (``sampled=True``: a sampled-data controller switches at the first sample
+                      in the closed ε-ball, docs/sampled_data.md §3) the exit state must lie in
+                      the closed ball instead: ``‖x − x_i‖ ≤ ε_i + sphere_tol`` (the largest
+                      excess ``‖x − x_i‖ − ε_i`` is reported, ≤ 0 when it holds).
+``dwell_positive``    (6) and Section VI: every dwell time ``τ_i = t_i − t_{i−1}`` is positive and
+                      finite; the smallest is reported.
+``v_decrease``        Proposition 1, from (19): ``V(x(t_i)) − V(x(t_{i−1})) ≤ −γ(‖x_{i−1} − goal‖)``
+                      at consecutive switch states (``x(t_0)`` the start, ``x_{i−1}`` the previous
+                      waypoint, the start for ``i = 1``; ``γ(r) = gamma_slope · r``). Since
+                      ``x(t_i) ∈ N_i`` and ``x(t_{i−1}) ∈ N_{i−1}``, (19) implies it; for a
+                      sampled run ``x(t_i) ∈ B̄(x_i, ε_i)`` and the certificate's (19s) (the
+                      extrema over the closed balls) implies it — with ``V`` the certificate's
+                      (``srhc_drake.planning.certificate.plan_value_function``). The smallest
+                      margin ``−γ − ΔV`` and the switch where it occurs are reported; the sequence
+                      must also be strictly decreasing (``strictly_decreasing``).
+``reached_goal``      the run ended in the goal ball: termination ``goal`` and
+                      ``‖x(t_end) − goal‖ ≤ goal_tolerance + sphere_tol``.
+``collision_free``    the path never entered an obstacle or left the workspace. Two numbers are
+                      reported: ``measured`` = the Markov string's ``min_clearance`` (measured along
+                      the simulated path, NaN when the simulator did not measure it) and ``bound``
+                      = ``min over segments of (clearance(x_i) − r_i)`` where ``r_i`` is the
+                      segment's ``r_max`` (the path stays in ``B̄(x_i, r_max)``; the clearance is
+                      1-Lipschitz), or ``R_i`` when ``r_max`` was not recorded. The verdict uses
+                      ``measured > 0`` when it exists, else ``bound > 0`` (``bound ≥ 0`` with the
+                      ``R_i`` fallback: the open ball ``B(x_i, R_i)`` misses the obstacles by
+                      (14)); ``source`` says which. Between the measurement and the bound: the
+                      string's own ``collision_free`` (the sampled batch engine's verdict from
+                      its Brownian-bridge crossing tests, ``source = "events"``). A sampled run
+                      may leave ``B(x_i, R_i)`` between samples (its recovery shell), so with
+                      ``sampled=True`` the ``R_i`` fallback proves nothing and is not used.
+
+A check that cannot be evaluated (no ``V`` for ``v_decrease``, no scenario for the clearance
+bound and nothing measured) has ``holds = None``; :attr:`RunVerdicts.all_hold` is True only when
+every check was evaluated and holds.
+
+:func:`check_batch` computes the same verdicts for every path of a batch-engine result at once
+(arrays instead of objects); the tests compare it with :func:`check_run` path by path.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString
+
+__all__ = ["Check", "RunVerdicts", "BatchVerdicts", "check_run", "check_batch", "CHECKS"]
+
+CHECKS = (
+    "switches_finite",
+    "inner_exits",
+    "dwell_positive",
+    "v_decrease",
+    "strictly_decreasing",
+    "reached_goal",
+    "collision_free",
+)
+
+
+@dataclass
+class Check:
+    """One verdict: ``holds`` (True, False, or None when not evaluated), the measured ``value``
+    and the numbers behind it in ``info``."""
+
+    holds: bool | None
+    value: float | int | None = None
+    info: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return {
+            "holds": self.holds,
+            "value": _json(self.value),
+            **{k: _json(v) for k, v in self.info.items()},
+        }
+
+
+def _json(v):
+    if isinstance(v, float | np.floating):
+        v = float(v)
+        return v if math.isfinite(v) else (None if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.ndarray):
+        return [_json(x) for x in v.tolist()]
+    if isinstance(v, list | tuple):
+        return [_json(x) for x in v]
+    return v
+
+
+@dataclass
+class RunVerdicts:
+    """The per-run verdicts (see the module docstring), one :class:`Check` per name in ``CHECKS``."""
+
+    checks: dict[str, Check]
+    switches: int
+    segments: int
+    termination: str
+    arrival_time: float
+    energy: float
+
+    def __getattr__(self, name):
+        checks = self.__dict__.get("checks", {})
+        if name in checks:
+            return checks[name]
+        raise AttributeError(name)
+
+    @property
+    def all_hold(self) -> bool:
+        return all(c.holds is True for c in self.checks.values())
+
+    @property
+    def failed(self) -> list[str]:
+        return [k for k, c in self.checks.items() if c.holds is False]
+
+    @property
+    def unchecked(self) -> list[str]:
+        return [k for k, c in self.checks.items() if c.holds is None]
+
+    def to_dict(self) -> dict:
+        return {
+            "all_hold": self.all_hold,
+            "failed": self.failed,
+            "unchecked": self.unchecked,
+            "switches": self.switches,
+            "segments": self.segments,
+            "termination": self.termination,
+            "arrival_time": _json(self.arrival_time),
+            "energy": _json(self.energy),
+            "checks": {k: c.to_dict() for k, c in self.checks.items()},
+        }
+
+    def table(self) -> str:
+        lines = [f"{'check':<20} {'holds':<6} value"]
+        for k, c in self.checks.items():
+            h = "n/a" if c.holds is None else ("yes" if c.holds else "NO")
+            v = c.value
+            vs = f"{v:.6g}" if isinstance(v, float) else str(v)
+            lines.append(f"{k:<20} {h:<6} {vs}")
+        return "\n".join(lines)
+
+
+def _value_function(V, scenario, k):
+    """A vectorized x (m, n) -> V(x) (m,) from a NavigationFunction, a callable, or the scenario."""
+    if V is None:
+        if scenario is None:
+            return None
+        from srhc_drake.planning.navigation import (
+            NavigationFunction,
+            SphereWorld,
+            navigation_for_scenario,
+        )
+
+        if k is not None and k > 0:
+            V = NavigationFunction(SphereWorld.from_scenario(scenario), k)
+        else:
+            V = navigation_for_scenario(scenario)[0]
+    f = V.value if hasattr(V, "value") else V
+    return lambda x: np.asarray(f(np.atleast_2d(np.asarray(x, float))), float).reshape(-1)
+
+
+def check_run(
+    markov_string: MarkovString | dict,
+    *,
+    scenario=None,
+    V=None,
+    k: float | None = None,
+    gamma_slope: float | None = None,
+    goal=None,
+    goal_tolerance: float | None = None,
+    sphere_tol: float = 1e-6,
+    sampled: bool = False,
+) -> RunVerdicts:
+    """The verdicts of one run (module docstring) from its Markov string (or its ``to_dict()``).
+
+    ``scenario`` supplies the goal, goal tolerance, γ slope (``planner.gamma_slope``), the obstacles
+    for the clearance bound and, when ``V`` is not given, the navigation function (exponent ``k``,
+    default the scenario's automatic choice). ``V`` is a ``NavigationFunction`` or a callable
+    ``(m, n) -> (m,)``. Explicit ``goal``/``goal_tolerance``/``gamma_slope`` override the scenario;
+    without a goal, the last segment's centre and ε are used. ``sphere_tol`` is the accuracy to
+    which a simulator puts switch states on their sphere (the Drake diagram: 1e-6); ``sampled``:
+    the run of a sampled-data controller (switch states in the closed ε-balls, no ``R_i``
+    clearance fallback).
+    """
+    ms = MarkovString.from_dict(markov_string) if isinstance(markov_string, dict) else markov_string
+    if not isinstance(ms, MarkovString):
+        raise InputError("markov_string", "must be a MarkovString or its dict form")
+    if not (math.isfinite(sphere_tol) and sphere_tol >= 0):
+        raise InputError("sphere_tol", f"must be a finite non-negative number, got {sphere_tol}")
+    segs = ms.segments
+    S = len(segs)
+    checks: dict[str, Check] = {}
+
+    if scenario is not None:
+        goal = scenario.goal_array if goal is None else goal
+        goal_tolerance = scenario.goal_tolerance if goal_tolerance is None else goal_tolerance
+        gamma_slope = scenario.planner.gamma_slope if gamma_slope is None else gamma_slope
+    if goal is None and S:
+        goal = segs[-1].center
+    if goal_tolerance is None and S:
+        goal_tolerance = segs[-1].eps
+    goal = None if goal is None else np.asarray(goal, float)
+    gamma_slope = 0.0 if gamma_slope is None else float(gamma_slope)
+    if not (math.isfinite(gamma_slope) and gamma_slope >= 0):
+        raise InputError("gamma_slope", f"must be a finite non-negative number, got {gamma_slope}")
+
+    # -- switches finite, equal to the domains traversed, string continuous ---------------
+    # a segment that ends on its outer sphere and is followed by another one was recovered
+    # (Drake, bounded law): the planner replanned and the domain indices restart; each such
+    # recovery is a transition of the string and starts a new generation of indices.
+    switches = sum(1 for s in segs if s.exit == INNER)
+    recovered = sum(1 for s in segs[:-1] if s.exit == OUTER)
+    gen, keys, increasing = 0, [], True
+    for j, s in enumerate(segs):
+        if j and segs[j - 1].exit == OUTER:
+            gen += 1
+        elif j and s.domain <= segs[j - 1].domain:
+            increasing = False
+        keys.append((gen, s.domain))
+    traversed = len(set(keys))
+    dim = len(segs[0].x_entry) if S else 1
+    Xin = np.array([sg.x_entry for sg in segs], float).reshape(S, dim)
+    Xout = np.array([sg.x_exit for sg in segs], float).reshape(S, dim)
+    Cs = np.array([sg.center for sg in segs], float).reshape(S, dim)
+    times = [v for s in segs for v in (s.t_entry, s.t_exit)]
+    finite_times = all(math.isfinite(t) for t in times)
+    gap_t = max((abs(b.t_entry - a.t_exit) for a, b in zip(segs, segs[1:])), default=0.0)
+    gap_x = float(np.sqrt(np.max(np.sum((Xin[1:] - Xout[:-1]) ** 2, axis=1)))) if S > 1 else 0.0
+    continuous = gap_t <= 1e-12 * max(1.0, abs(segs[-1].t_exit)) and gap_x <= 1e-9 if S else True
+    checks["switches_finite"] = Check(
+        holds=bool(
+            S > 0
+            and finite_times
+            and switches + recovered == traversed
+            and increasing
+            and continuous
+        ),
+        value=switches,
+        info={
+            "domains_traversed": traversed,
+            "recovered_outer_exits": recovered,
+            "indices_increasing": increasing,
+            "finite_times": finite_times,
+            "continuous": bool(continuous),
+            "largest_time_gap": gap_t,
+            "largest_state_gap": gap_x,
+        },
+    )
+
+    # -- inner exits on the sphere -------------------------------------------------------------
+    outer = sum(1 for s in segs if s.exit == OUTER)
+    timeouts = sum(1 for s in segs if s.exit == TIMEOUT)
+    is_inner = np.array([sg.exit == INNER for sg in segs], bool)
+    dev = _switch_deviation(Xout, Cs, np.array([sg.eps for sg in segs]), sampled)
+    max_dev = float(np.max(dev[is_inner])) if np.any(is_inner) else 0.0
+    other = S - switches - outer - timeouts  # e.g. a collision that ended a sampled run
+    checks["inner_exits"] = Check(
+        holds=bool(
+            S > 0 and outer == 0 and timeouts == 0 and switches == S and max_dev <= sphere_tol
+        ),
+        value=switches,
+        info={
+            "outer_exits": outer,
+            "timeouts": timeouts,
+            "other_exits": other,
+            ("max_switch_excess" if sampled else "max_switch_deviation"): max_dev,
+        },
+    )
+
+    # -- dwell times ----------------------------------------------------------------------------
+    dwells = np.array([s.dwell for s in segs], float)
+    min_dwell = float(np.min(dwells)) if S else math.nan
+    ok_dwell = bool(S > 0 and np.all(np.isfinite(dwells)) and np.all(dwells > 0))
+    checks["dwell_positive"] = Check(
+        holds=ok_dwell,
+        value=min_dwell,
+        info={"shortest_segment": int(np.argmin(dwells)) if S else None},
+    )
+
+    # -- V decrease at the switch states ----------------------------------------------------
+    Vf = _value_function(V, scenario, k)
+    # per generation (a new one after each recovered outer exit): its run of inner exits
+    chains, cur = [], []
+    for j, sg in enumerate(segs):
+        if j and segs[j - 1].exit == OUTER:
+            chains.append(cur)
+            cur = []
+        cur.append(sg)
+    chains.append(cur)
+    if Vf is None or goal is None or not S:
+        checks["v_decrease"] = Check(None, None, {"reason": "no V or goal given"})
+        checks["strictly_decreasing"] = Check(None, None, {"reason": "no V given"})
+    else:
+        margins, dvs, vals = [], [], []
+        for chain in chains:
+            inner = []
+            for sg in chain:
+                if sg.exit != INNER:
+                    break
+                inner.append(sg)
+            if not inner:
+                continue
+            states = np.array([chain[0].x_entry] + [sg.x_exit for sg in inner])
+            v = Vf(states)
+            wps = np.array([chain[0].x_entry] + [sg.center for sg in inner[:-1]])
+            gam = gamma_slope * np.linalg.norm(wps - goal, axis=1)
+            dv = np.diff(v)
+            margins.append(-gam - dv)
+            dvs.append(dv)
+            vals.append(v.tolist())
+        if margins:
+            m = np.concatenate(margins)
+            dv = np.concatenate(dvs)
+            j = int(np.argmin(m))
+            checks["v_decrease"] = Check(
+                holds=bool(np.all(m >= 0)),
+                value=float(m[j]),
+                info={
+                    "worst_switch": j + 1,
+                    "V": vals[0] if len(vals) == 1 else vals,
+                    "switches_checked": int(m.size),
+                },
+            )
+            checks["strictly_decreasing"] = Check(
+                holds=bool(np.all(dv < 0)),
+                value=float(np.max(dv)),
+                info={"largest_increment": float(np.max(dv))},
+            )
+        else:
+            checks["v_decrease"] = Check(False, None, {"reason": "no switch happened"})
+            checks["strictly_decreasing"] = Check(False, None, {"reason": "no switch happened"})
+
+    # -- goal -------------------------------------------------------------------------------------
+    if S and goal is not None and goal_tolerance is not None:
+        dist = float(np.linalg.norm(segs[-1].x_exit - goal))
+        holds = bool(ms.termination == GOAL and dist <= float(goal_tolerance) + sphere_tol)
+        checks["reached_goal"] = Check(
+            holds, dist, {"termination": ms.termination, "goal_tolerance": float(goal_tolerance)}
+        )
+    else:
+        checks["reached_goal"] = Check(
+            False if not S else None, None, {"termination": ms.termination}
+        )
+
+    # -- clearance ---------------------------------------------------------------------------
+    measured = float(ms.min_clearance)
+    events = getattr(ms, "collision_free", None)
+    bound, bound_kind = math.nan, None
+    if scenario is not None and S:
+        C = Cs
+        rmax = np.array([s.r_max for s in segs], float)
+        use_R = ~np.isfinite(rmax)
+        r = np.where(use_R, [s.R for s in segs], rmax)
+        bound = float(np.min(scenario.clearance(C) - r))
+        bound_kind = "R_i" if np.any(use_R) else "r_max"
+    if sampled and bound_kind == "R_i":
+        bound, bound_kind = math.nan, None  # a sampled path may leave B(x_i, R_i)
+    if math.isfinite(measured):
+        holds, value, source = measured > 0, measured, "measured"
+    elif events is not None:
+        holds, value, source = bool(events), None, "events"
+    elif math.isfinite(bound):
+        value, source = bound, f"bound ({bound_kind})"
+        holds = (bound >= 0 and outer == 0) if bound_kind == "R_i" else bound > 0
+    else:
+        holds, value, source = None, None, "none"
+    checks["collision_free"] = Check(
+        None if holds is None else bool(holds),
+        value,
+        {"source": source, "measured": measured, "bound": bound},
+    )
+
+    return RunVerdicts(
+        checks=checks,
+        switches=switches,
+        segments=S,
+        termination=ms.termination,
+        arrival_time=ms.arrival_time,
+        energy=ms.energy,
+    )
+
+
+def _switch_deviation(X, C, E, sampled: bool) -> np.ndarray:
+    """Per switch: ``| ‖x − x_i‖ − ε_i |`` (on the sphere N_i), or for a sampled run the excess
+    ``‖x − x_i‖ − ε_i`` over the closed ball (≤ 0 inside). X, C: (..., n); E: (...)."""
+    r = np.sqrt(np.sum((X - C) ** 2, axis=-1))
+    return r - E if sampled else np.abs(r - E)
+
+
+# ------------------------------------------------------------------ vectorized over a batch
+@dataclass
+class BatchVerdicts:
+    """The verdicts of :func:`check_run` for every path of a batch-engine result, as arrays.
+
+    ``holds[name]`` is an int8 array over the paths: 1 holds, 0 fails, −1 not evaluated (the
+    ``None`` of :class:`Check`); ``all_hold`` a bool array; ``values[name]`` the value of each
+    check (float arrays, NaN where :func:`check_run` gives None).
+    """
+
+    holds: dict[str, np.ndarray]
+    values: dict[str, np.ndarray]
+
+    @property
+    def all_hold(self) -> np.ndarray:
+        return np.all(np.stack([h == 1 for h in self.holds.values()]), axis=0)
+
+    def counts(self) -> dict:
+        return {
+            c: {
+                "holds": int(np.sum(h == 1)),
+                "fails": int(np.sum(h == 0)),
+                "unchecked": int(np.sum(h == -1)),
+            }
+            for c, h in self.holds.items()
+        }
+
+    def failed(self, i: int) -> list[str]:
+        return [c for c, h in self.holds.items() if h[i] == 0]
+
+
+def check_batch(
+    result,
+    *,
+    scenario=None,
+    V=None,
+    k: float | None = None,
+    gamma_slope: float | None = None,
+    goal=None,
+    goal_tolerance: float | None = None,
+    sphere_tol: float = 1e-6,
+) -> BatchVerdicts:
+    """:func:`check_run` for every path of a :class:`srhc_drake.engine.api.BatchResult`, vectorized.
+
+    The same checks with the same numbers as ``check_run(result.markov_string(i), ...)`` for each
+    path ``i`` (tests/test_runs.py compares the two path by path). The batch engine has no
+    recovery (an outer exit ends the path), so every path is one generation of domain indices.
+    """
+    if not (math.isfinite(sphere_tol) and sphere_tol >= 0):
+        raise InputError("sphere_tol", f"must be a finite non-negative number, got {sphere_tol}")
+    P, Smax = result.seg_domain.shape
+    nseg = result.n_segments.astype(np.int64)
+    valid = result.valid()
+    has = nseg > 0
+    last = np.maximum(nseg - 1, 0)
+    rows = np.arange(P)
+    dom = np.where(valid, result.seg_domain, 0)
+    C = result.centers[dom]  # (P, S, n)
+    E = result.eps[dom]
+    Rd = result.R[dom]
+    ex = np.where(valid, result.seg_exit, -1)
+    t0, t1 = result.seg_t_entry, result.seg_t_exit
+    X0, X1 = result.seg_x_entry, result.seg_x_exit
+
+    if scenario is not None:
+        goal = scenario.goal_array if goal is None else goal
+        goal_tolerance = scenario.goal_tolerance if goal_tolerance is None else goal_tolerance
+        gamma_slope = scenario.planner.gamma_slope if gamma_slope is None else gamma_slope
+    G = (
+        np.broadcast_to(np.asarray(goal, float), (P, C.shape[2]))
+        if goal is not None
+        else C[rows, last]
+    )
+    tol = np.full(P, float(goal_tolerance)) if goal_tolerance is not None else E[rows, last]
+    gamma_slope = 0.0 if gamma_slope is None else float(gamma_slope)
+    if not (math.isfinite(gamma_slope) and gamma_slope >= 0):
+        raise InputError("gamma_slope", f"must be a finite non-negative number, got {gamma_slope}")
+    holds, values = {}, {}
+
+    def tri(ok, evaluated=None):
+        h = np.where(ok, 1, 0).astype(np.int8)
+        return h if evaluated is None else np.where(evaluated, h, -1).astype(np.int8)
+
+    # switches finite, equal to the domains traversed, indices increasing, continuous
+    inner = valid & (ex == 0)
+    switches = inner.sum(axis=1)
+    d_next = np.diff(result.seg_domain, axis=1)
+    pair = valid[:, 1:]
+    increasing = np.all(~pair | (d_next > 0), axis=1)
+    traversed = nseg  # indices increase strictly: all distinct
+    with np.errstate(invalid="ignore"):
+        fin = np.all(~valid | (np.isfinite(t0) & np.isfinite(t1)), axis=1)
+        gap_t = np.max(np.where(pair, np.abs(t0[:, 1:] - t1[:, :-1]), 0.0), axis=1, initial=0.0)
+        gap_x = np.max(
+            np.where(pair, np.sqrt(np.sum((X0[:, 1:] - X1[:, :-1]) ** 2, axis=2)), 0.0),
+            axis=1,
+            initial=0.0,
+        )
+    t_last = np.abs(t1[rows, last])
+    continuous = (gap_t <= 1e-12 * np.maximum(1.0, t_last)) & (gap_x <= 1e-9)
+    holds["switches_finite"] = tri(has & fin & (switches == traversed) & increasing & continuous)
+    values["switches_finite"] = switches.astype(float)
+
+    # inner exits on their sphere
+    outer = np.sum(valid & (ex == 1), axis=1)
+    touts = np.sum(valid & (ex == 2), axis=1)
+    dev = _switch_deviation(X1, C, E, False)
+    max_dev = np.max(np.where(inner, dev, 0.0), axis=1, initial=0.0)
+    holds["inner_exits"] = tri(
+        has & (outer == 0) & (touts == 0) & (switches == nseg) & (max_dev <= sphere_tol)
+    )
+    values["inner_exits"] = switches.astype(float)
+
+    # dwell times
+    with np.errstate(invalid="ignore"):
+        dw = t1 - t0
+        ok_dw = np.all(~valid | (np.isfinite(dw) & (dw > 0)), axis=1)
+    holds["dwell_positive"] = tri(has & ok_dw)
+    values["dwell_positive"] = np.where(has, np.min(np.where(valid, dw, np.inf), axis=1), np.nan)
+
+    # V decrease over the leading run of inner exits
+    Vf = _value_function(V, scenario, k)
+    if Vf is None or not np.any(has):
+        holds["v_decrease"] = np.full(P, -1, np.int8)
+        holds["strictly_decreasing"] = np.full(P, -1, np.int8)
+        values["v_decrease"] = values["strictly_decreasing"] = np.full(P, np.nan)
+    else:
+        lead = np.cumprod(inner, axis=1).astype(bool)  # inner exits before the first other exit
+        nlead = lead.sum(axis=1)
+        v0 = Vf(X0[:, 0])  # (P,)
+        vx = np.full((P, Smax), np.nan)
+        vx[lead] = Vf(X1[lead])
+        V = np.concatenate([v0[:, None], vx], axis=1)  # V(x(t_0)), V(x(t_1)), ...
+        W = np.concatenate([X0[:, :1], C[:, :-1]], axis=1)  # x_0 (start), x_1, ... waypoints
+        gam = gamma_slope * np.sqrt(np.sum((W - G[:, None, :]) ** 2, axis=2))
+        dv = np.diff(V, axis=1)
+        m = -gam - dv
+        with np.errstate(invalid="ignore"):
+            worst = np.min(np.where(lead, m, np.inf), axis=1)
+            big = np.max(np.where(lead, dv, -np.inf), axis=1)
+        any_sw = nlead > 0
+        holds["v_decrease"] = tri(any_sw & (worst >= 0), has)
+        holds["strictly_decreasing"] = tri(any_sw & (big < 0), has)
+        values["v_decrease"] = np.where(any_sw, worst, np.nan)
+        values["strictly_decreasing"] = np.where(any_sw, big, np.nan)
+
+    # goal
+    dist = np.sqrt(np.sum((X1[rows, last] - G) ** 2, axis=1))
+    holds["reached_goal"] = tri(has & (result.termination == 0) & (dist <= tol + sphere_tol))
+    values["reached_goal"] = np.where(has, dist, np.nan)
+
+    # clearance
+    measured = np.asarray(result.min_clearance, float)
+    bound = np.full(P, np.nan)
+    use_R_any = np.zeros(P, bool)
+    if scenario is not None:
+        cc = scenario.clearance(result.centers)[dom]  # (P, S)
+        rmax = result.seg_r_max
+        use_R = valid & ~np.isfinite(rmax)
+        r = np.where(use_R, Rd, rmax)
+        bound = np.where(has, np.min(np.where(valid, cc - r, np.inf), axis=1), np.nan)
+        use_R_any = np.any(use_R, axis=1)
+    m_ok = np.isfinite(measured)
+    b_ok = np.isfinite(bound)
+    with np.errstate(invalid="ignore"):
+        b_hold = np.where(use_R_any, (bound >= 0) & (outer == 0), bound > 0)
+        h = np.where(m_ok, measured > 0, b_hold)
+    holds["collision_free"] = tri(h, m_ok | b_ok)
+    values["collision_free"] = np.where(m_ok, measured, np.where(b_ok, bound, np.nan))
+    holds = {c: holds[c] for c in CHECKS}
+    return BatchVerdicts(holds=holds, values={c: values[c] for c in CHECKS})

@@ -1,0 +1,1 @@
+"""srhc_drake/robots."""

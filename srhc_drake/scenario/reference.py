@@ -1,0 +1,411 @@
+"""The scenario reference: every YAML field of :class:`srhc_drake.scenario.model.Scenario`, documented.
+
+The field names, their types and their defaults are read from the scenario dataclasses
+(:mod:`srhc_drake.scenario.model`), never written here; this module adds what a dataclass cannot say:
+the unit, the bounds that :meth:`Scenario.validate` enforces, and a sentence of meaning.
+:func:`reference_rows` fails when a dataclass field has no entry in ``FIELD_DOCS`` or an entry
+names no field, and ``tests/test_scenario_reference.py`` checks every stated numeric bound against
+``Scenario.validate``, so the reference cannot drift from the code.
+
+``python -m srhc_drake.scenario.reference`` prints the Markdown page ``docs/scenario_reference.md``
+(the Sphinx build regenerates it; a test checks that the committed page is the generated one).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass
+
+from srhc_drake.scenario import model as _sc
+
+__all__ = ["FIELD_DOCS", "FieldDoc", "FieldRow", "reference_markdown", "reference_rows"]
+
+
+@dataclass(frozen=True)
+class FieldDoc:
+    """What one field means, in which unit, and which values are valid.
+
+    Parameters
+    ----------
+    unit:
+        The physical unit ("m", "s", "m/s", "1/s", "m/√s", "1/m") or "" for a pure number.
+    text:
+        One or two sentences of meaning.
+    minimum:
+        The smallest valid value of a numeric field (``None``: no lower bound stated).
+    exclusive:
+        ``True`` when ``minimum`` itself is invalid (the field must be greater than it).
+    bounds:
+        Further constraints in words (shapes, relations to other fields).
+    required:
+        ``True`` when the default is not valid, so that a scenario must give the field.
+    """
+
+    unit: str
+    text: str
+    minimum: float | None = None
+    exclusive: bool = False
+    bounds: str = ""
+    required: bool = False
+
+
+_V = "`n`"
+
+#: One entry per dataclass field, keyed by its dotted YAML path (``obstacles[]`` is any obstacle).
+FIELD_DOCS: dict[str, FieldDoc] = {
+    "name": FieldDoc("", "Label used in reports and file names; the file's stem when empty."),
+    "n": FieldDoc(
+        "",
+        "Dimension of the workspace (2 or 3 for the shipped scenes; the closed-form laws hold "
+        "for any n, the numerical controller is 2-D only).",
+        minimum=1,
+    ),
+    "workspace": FieldDoc("", "The workspace W, an open ball."),
+    "workspace.center": FieldDoc("m", "Centre of W.", bounds=f"{_V} finite numbers", required=True),
+    "workspace.radius": FieldDoc("m", "Radius of W.", minimum=0, exclusive=True),
+    "obstacles": FieldDoc("", "The obstacles: closed balls, each inside W. May be empty."),
+    "obstacles[].center": FieldDoc(
+        "m", "Centre of one obstacle.", bounds=f"{_V} finite numbers", required=True
+    ),
+    "obstacles[].radius": FieldDoc(
+        "m",
+        "Radius of one obstacle.",
+        minimum=0,
+        exclusive=True,
+        bounds="the ball must lie inside W",
+    ),
+    "start": FieldDoc(
+        "m",
+        "Initial state x₀.",
+        bounds=f"{_V} numbers, inside W, outside every obstacle",
+        required=True,
+    ),
+    "goal": FieldDoc(
+        "m",
+        "Goal point (the paper's origin).",
+        bounds=f"{_V} numbers, inside W, outside every obstacle",
+        required=True,
+    ),
+    "goal_tolerance": FieldDoc(
+        "m",
+        "Radius of the goal ball: ε of the last domain. A run succeeds when it enters this ball.",
+        minimum=0,
+        exclusive=True,
+        bounds="smaller than `planner.R_max`",
+    ),
+    "drift": FieldDoc("", "The drift b(x) of the SDE dx = b dt + u dt + σ dW."),
+    "drift.kind": FieldDoc(
+        "",
+        "`zero`: b = 0; `constant`: b = velocity; `linear`: b = matrix · x + velocity.",
+        bounds="one of " + ", ".join(f"`{k}`" for k in _sc.DRIFT_KINDS),
+    ),
+    "drift.velocity": FieldDoc(
+        "m/s",
+        "Constant part of the drift (a wind or current). Needed by `constant`, optional for "
+        "`linear`, not allowed for `zero`.",
+        bounds=f"{_V} finite numbers",
+    ),
+    "drift.matrix": FieldDoc(
+        "1/s",
+        "The matrix A of the `linear` drift b = A x + velocity (rows of numbers).",
+        bounds="n × n finite numbers; only with `linear`",
+    ),
+    "diffusion": FieldDoc("", "The constant diffusion σ; a = σσᵀ must be positive definite."),
+    "diffusion.kind": FieldDoc(
+        "",
+        "`scalar`: σ = scale · I; `diagonal`: σ = diag(diagonal); `full`: σ = matrix.",
+        bounds="one of " + ", ".join(f"`{k}`" for k in _sc.DIFFUSION_KINDS),
+    ),
+    "diffusion.scale": FieldDoc(
+        "m/√s", "Noise scale s of the `scalar` model.", minimum=0, exclusive=True
+    ),
+    "diffusion.diagonal": FieldDoc(
+        "m/√s", "Diagonal of σ for the `diagonal` model.", bounds=f"{_V} non-zero numbers"
+    ),
+    "diffusion.matrix": FieldDoc(
+        "m/√s",
+        "σ for the `full` model: n rows of m numbers (m noise channels).",
+        bounds="n rows; σσᵀ positive definite",
+    ),
+    "planner": FieldDoc("", "The deterministic planner and the waypoint and domain construction."),
+    "planner.spacing": FieldDoc(
+        "m",
+        "d, the largest distance between consecutive waypoints (paper Section II); 0 scales it "
+        "with the workspace, d = min(1, R_W/10) with R_W the workspace radius.",
+        minimum=0,
+    ),
+    "planner.horizon": FieldDoc(
+        "",
+        "Waypoints planned ahead at each receding-horizon step (Section IV).",
+        minimum=1,
+    ),
+    "planner.samples": FieldDoc(
+        "", "Candidate trajectories per randomized planning step.", minimum=1
+    ),
+    "planner.horizon_time": FieldDoc(
+        "s", "Length of each sampled candidate trajectory.", minimum=0, exclusive=True
+    ),
+    "planner.dt": FieldDoc(
+        "s", "Time step of the sampled candidate trajectories.", minimum=0, exclusive=True
+    ),
+    "planner.k": FieldDoc(
+        "",
+        "Exponent of the navigation function V; 0 chooses it automatically (the smallest k "
+        "without spurious minima, raised until the plan meets every condition).",
+        minimum=0,
+    ),
+    "planner.k_rule": FieldDoc(
+        "",
+        "How the automatic k is chosen: the first k whose plan meets every condition "
+        "(`smallest`) or the one whose plan has the fewest domains (`fewest_domains`).",
+        bounds="one of " + ", ".join(f"`{k}`" for k in _sc.K_RULES),
+    ),
+    "planner.gamma_slope": FieldDoc(
+        "1/m",
+        "Slope of the class-K function γ(r) = gamma_slope · r of condition (19): how much V "
+        "must drop from one inner sphere to the next (V is a pure number in [0, 1]).",
+        minimum=0,
+    ),
+    "planner.eps_max": FieldDoc(
+        "m", "Upper bound on every inner radius ε_i.", minimum=0, exclusive=True
+    ),
+    "planner.R_max": FieldDoc(
+        "m", "Upper bound on every outer radius R_i.", minimum=0, exclusive=True
+    ),
+    "planner.clearance_margin": FieldDoc(
+        "m",
+        "Distance kept between each outer ball B(x_i, R_i) and every obstacle (condition (14)).",
+        minimum=0,
+    ),
+    "planner.inclusion_margin": FieldDoc(
+        "m",
+        "m, the margin of the inclusions (15)/(16): every entry point into D_(i+1) (a point of "
+        "N_i) lies at least m inside its outer sphere, ε_i + ‖x_i − x_(i+1)‖ ≤ R_(i+1) − m, and "
+        "m outside its inner sphere. A sampled simulation (Drake's held noise, step h) resolves "
+        "the law near the outer sphere only from about 3 σ√h on (docs/sensing.md). Also the "
+        "tolerance of the planner's switch test ‖x − x_i‖ ≤ ε_i + m, hence at least 10⁻⁶ × "
+        "workspace.radius (docs/limits.md).",
+        minimum=0,
+        exclusive=True,
+    ),
+    "controller": FieldDoc("", "The exit-time controller u = a ∇log g."),
+    "controller.variant": FieldDoc(
+        "",
+        "`exact` (harmonic g, the default), `paper` (the paper's law (18)), `bounded` "
+        "(Section VI, penalty M) or `numerical` (exit problem solved on a grid; needed with a "
+        "drift or an anisotropic σ).",
+        bounds="one of "
+        + ", ".join(f"`{k}`" for k in _sc.CONTROLLER_VARIANTS)
+        + "; the closed forms need b = 0 and σ = s·I, `numerical` needs n = 2",
+    ),
+    "controller.M": FieldDoc(
+        "",
+        "Penalty M on the outer sphere for `bounded`: larger M, larger input bound (∝ e^M), "
+        "smaller failure probability (∝ e^−M).",
+        minimum=0,
+        exclusive=True,
+    ),
+    "controller.grid_r": FieldDoc(
+        "", "Radial grid points of the numerical exit-problem solver.", minimum=8
+    ),
+    "controller.grid_theta": FieldDoc(
+        "", "Angular grid points of the numerical exit-problem solver.", minimum=8
+    ),
+    "controller.rate_hz": FieldDoc(
+        "Hz",
+        "Control rate of a sampled-data controller (the command is held between samples); "
+        "0 runs the law in continuous time.",
+        minimum=0,
+    ),
+    "controller.u_max": FieldDoc(
+        "m/s",
+        "Input bound ‖u‖ ≤ u_max of the sampled-data controller; 0 means no bound.",
+        minimum=0,
+        bounds="a positive bound needs `rate_hz` > 0; sensing at a rate needs one",
+    ),
+    "controller.time_penalty": FieldDoc(
+        "1/s",
+        "Running cost q per second of the time-penalised law, which minimises "
+        "E[∫ (q + ½ uᵀa⁻¹u) dt] (docs/time_penalty.md): larger q, faster arrival at more "
+        "energy; 0 is the paper's exit-time law (energy alone).",
+        minimum=0,
+        bounds="not with the `paper` variant",
+    ),
+    "sensing": FieldDoc("", "What the robot knows of the obstacles (docs/sensing.md)."),
+    "sensing.radius": FieldDoc(
+        "m",
+        "Sensing radius ρ: 0 means every obstacle is known from the start; ρ > 0 means an "
+        "obstacle becomes known once part of it lies within ρ of the robot at a switch (at a "
+        "control rate: at a switch sample), and every domain (at a rate: every recovery ball "
+        "with its buffer) is kept inside a sensed ball.",
+        minimum=0,
+        bounds="0, or greater than `goal_tolerance`",
+    ),
+    "simulation": FieldDoc("", "Settings shared by the Drake diagram and the batch engine."),
+    "simulation.t_max": FieldDoc(
+        "s",
+        "Time limit of one run (a run that has not arrived by then times out).",
+        minimum=0,
+        exclusive=True,
+    ),
+    "simulation.accuracy": FieldDoc(
+        "",
+        "Accuracy set on the Drake diagram's context: it sets how precisely a switch is "
+        "located (within 0.01 · accuracy seconds); the RK3 integrator keeps its own error "
+        "control (target accuracy 1e-4).",
+        minimum=0,
+        exclusive=True,
+    ),
+    "simulation.noise_period": FieldDoc(
+        "s",
+        "h, how long Drake's RandomSource holds each noise sample (white noise is w/√h).",
+        minimum=0,
+        exclusive=True,
+    ),
+    "simulation.dt_max": FieldDoc(
+        "s", "Largest time step of the batch engine.", minimum=0, exclusive=True
+    ),
+    "seed": FieldDoc(
+        "", "Seed of the randomized planner (and the default seed of the runs).", minimum=0
+    ),
+}
+
+
+@dataclass(frozen=True)
+class FieldRow:
+    """One field of the reference: its dotted path, YAML type, default and documentation."""
+
+    path: str
+    type: str
+    default: object
+    doc: FieldDoc
+
+    @property
+    def bounds_text(self) -> str:
+        """The valid values in words: the numeric minimum and the further constraints."""
+        parts = []
+        if self.doc.minimum is not None:
+            op = ">" if self.doc.exclusive else "≥"
+            parts.append(f"{op} {self.doc.minimum:g}")
+        if self.doc.bounds:
+            parts.append(self.doc.bounds)
+        return "; ".join(parts)
+
+
+def _type_name(t) -> str:
+    if dataclasses.is_dataclass(t):
+        return "mapping"
+    if t is float:
+        return "number"
+    if t is int:
+        return "integer"
+    if t is str:
+        return "text"
+    if typing.get_origin(t) is list:
+        (item,) = typing.get_args(t)
+        if dataclasses.is_dataclass(item):
+            return "list of mappings"
+        if typing.get_origin(item) is list:
+            return "matrix (list of lists of numbers)"
+        return "list of numbers"
+    raise TypeError(f"no YAML type name for {t!r}")
+
+
+def _default(f: dataclasses.Field):
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    value = f.default_factory()  # type: ignore[misc]
+    return None if dataclasses.is_dataclass(value) else value
+
+
+def _walk(schema, prefix: str):
+    hints = typing.get_type_hints(schema)
+    for f in dataclasses.fields(schema):
+        t = hints[f.name]
+        path = prefix + f.name
+        yield path, t, _default(f)
+        if dataclasses.is_dataclass(t):
+            yield from _walk(t, path + ".")
+        elif typing.get_origin(t) is list and dataclasses.is_dataclass(typing.get_args(t)[0]):
+            yield from _walk(typing.get_args(t)[0], path + "[].")
+
+
+def reference_rows() -> list[FieldRow]:
+    """Every field of :class:`~srhc_drake.scenario.model.Scenario`, depth first, with its documentation.
+
+    Raises
+    ------
+    KeyError
+        If a dataclass field has no entry in :data:`FIELD_DOCS`, or an entry names no field.
+    """
+    walked = list(_walk(_sc.Scenario, ""))
+    missing = [p for p, _, _ in walked if p not in FIELD_DOCS]
+    extra = sorted(set(FIELD_DOCS) - {p for p, _, _ in walked})
+    if missing or extra:
+        raise KeyError(f"scenario reference out of date: undocumented {missing}, unknown {extra}")
+    return [FieldRow(p, _type_name(t), d, FIELD_DOCS[p]) for p, t, d in walked]
+
+
+def _format_default(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, str):
+        return f"`{value}`" if value else '`""`'
+    if isinstance(value, float) and math.isfinite(value):
+        return f"`{value:g}`"
+    return f"`{value}`"
+
+
+def reference_markdown() -> str:
+    """The Markdown page of the scenario reference (``docs/scenario_reference.md``)."""
+    lines = [
+        "# Scenario reference",
+        "",
+        "<!-- Generated by `python -m srhc_drake.scenario.reference` from the dataclasses of",
+        "     srhc_drake/scenario/model.py; do not edit by hand. -->",
+        "",
+        "A scenario is a YAML mapping with the fields below, loaded by",
+        "`srhc_drake.scenario.model.load_scenario(PATH)` or given as a path to any `srhc` command",
+        "(`srhc plan my_scene.yaml`). The fields marked *required* must be given; every other",
+        "field takes its default when left out. Unknown keys and wrongly typed values are refused",
+        "with a message naming the field.",
+        "Nested fields are written as nested mappings (`planner: {spacing: 0.8}`); `obstacles` is a",
+        "list of mappings, each with the fields `obstacles[].…`. The shipped scenes",
+        "(`srhc_drake/scenario/scenarios/*.yaml`) are complete examples. Lengths are in metres and times in",
+        "seconds; the noise scale σ has the unit m/√s, so that σ²·t is a squared length.",
+        "",
+        "| field | type | unit | default | valid values | meaning |",
+        "|---|---|---|---|---|---|",
+    ]
+    for row in reference_rows():
+        cells = [
+            f"`{row.path}`",
+            row.type,
+            row.doc.unit,
+            "required" if row.doc.required else _format_default(row.default),
+            row.bounds_text,
+            row.doc.text,
+        ]
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    lines += [
+        "",
+        "A minimal scenario (every other field at its default):",
+        "",
+        "```yaml",
+        "name: my_scene",
+        "n: 2",
+        "workspace: {center: [0.0, 0.0], radius: 10.0}",
+        "obstacles:",
+        "  - {center: [-1.0, -1.5], radius: 0.4}",
+        "start: [-3.0, -3.0]",
+        "goal: [0.0, 0.0]",
+        "```",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    print(reference_markdown(), end="")

@@ -1,0 +1,341 @@
+"""Scene and plan figures (matplotlib) in the look of the paper's Fig. 1 and Fig. 2.
+
+:func:`draw_scene` draws, on a matplotlib ``Axes``, every element with a legend entry:
+
+* the contours of the navigation function ``V = φ`` with a colour bar (0 at the goal, 1 on the
+  obstacles and the workspace boundary);
+* the workspace boundary (black), the obstacles (grey discs);
+* the drift ``b(x)`` as arrows, when the scenario has one (e.g. the wind of ``wind_2d``);
+* the reference path (dotted), the waypoints (red crosses), their target spheres
+  ``N_i = ∂B(x_i, ε_i)`` (red circles) and outer spheres ``∂B(x_i, R_i)`` (black dashed);
+* the goal ball (blue circle) and the start (blue dot).
+
+A 3-D scene is drawn in 3-D: on an ``Axes3D`` (:func:`scene_axes` makes the right kind) the
+obstacles are grey spheres, the target spheres small red spheres, the outer spheres light
+wireframes, the goal ball a blue sphere, with equal scales on the three axes. Callers (the Drake
+run, the analysis figures) add their trajectories with :func:`plot_path`, which draws in 2-D or
+3-D alike. :func:`finish_legend` puts the legend outside the axes so that it hides nothing.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "draw_scene",
+    "finish_legend",
+    "plot_path",
+    "plot_plan",
+    "scene_axes",
+    "set_view",
+]
+
+_EPS_COLOR = "tab:red"
+_GOAL_COLOR = "tab:blue"
+_OBSTACLE_COLOR = "0.45"
+
+
+def _is3d(ax) -> bool:
+    return getattr(ax, "name", "") == "3d"
+
+
+def scene_axes(scenario, *, figsize=(7.6, 6.0), dpi=None, fig=None, position=111):
+    """A figure and an axes fit for the scene: plain 2-D axes, or ``Axes3D`` when n = 3.
+
+    ``fig`` adds the axes to an existing figure at ``position`` (``111`` or ``(rows, cols, k)``).
+    """
+    import matplotlib.pyplot as plt
+
+    fig = fig or plt.figure(figsize=figsize, dpi=dpi)
+    where = tuple(position) if isinstance(position, tuple | list) else (position,)
+    if int(scenario.n) == 3:
+        return fig, fig.add_subplot(*where, projection="3d")
+    return fig, fig.add_subplot(*where)
+
+
+def _circle(ax, c, r, **kw):
+    t = np.linspace(0, 2 * np.pi, 181)
+    return ax.plot(c[0] + r * np.cos(t), c[1] + r * np.sin(t), **kw)
+
+
+def _sphere(ax, c, r, *, wire=False, **kw):
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 25), np.linspace(0, np.pi, 13))
+    x = c[0] + r * np.cos(u) * np.sin(v)
+    y = c[1] + r * np.sin(u) * np.sin(v)
+    z = c[2] + r * np.cos(v)
+    if wire:
+        return ax.plot_wireframe(x, y, z, rstride=2, cstride=3, **kw)
+    return ax.plot_surface(x, y, z, shade=True, linewidth=0, **kw)
+
+
+def _navigation(scenario, plan):
+    if plan is not None:
+        return plan.navigation_function()
+    from srhc_drake.planning.navigation import navigation_for_scenario
+
+    return navigation_for_scenario(scenario)[0]
+
+
+def draw_scene(
+    ax,
+    scenario,
+    plan=None,
+    *,
+    contours: bool = True,
+    levels: int = 18,
+    colorbar: bool = True,
+    drift: bool = True,
+):
+    """Draw the scene of ``scenario`` and, if given, the ``plan`` (:class:`~srhc_drake.planning.domains.Plan`).
+
+    Parameters
+    ----------
+    ax
+        A matplotlib ``Axes`` (2-D scenes) or ``Axes3D`` (3-D scenes; see :func:`scene_axes`).
+    contours
+        Draw level sets of ``V = φ`` (the plan's k and normalisation, or the scenario's
+        navigation function without a plan) at quantile-spaced levels, with a colour bar
+        (``colorbar``). 2-D only.
+    drift
+        Draw the drift ``b(x)`` as arrows when the scenario has one. 2-D only.
+
+    Returns
+    -------
+    ax
+    """
+    if _is3d(ax):
+        return _draw_scene_3d(ax, scenario, plan)
+    from matplotlib.patches import Circle
+
+    wc = np.asarray(scenario.workspace.center, float)
+    wr = float(scenario.workspace.radius)
+    goal = np.asarray(scenario.goal, float)
+    if contours:
+        nav = _navigation(scenario, plan)
+        m = 241
+        xs = np.linspace(wc[0] - wr, wc[0] + wr, m)
+        ys = np.linspace(wc[1] - wr, wc[1] + wr, m)
+        X, Y = np.meshgrid(xs, ys)
+        P = np.tile(goal, (m * m, 1))
+        P[:, 0] = X.ravel()
+        P[:, 1] = Y.ravel()
+        free = nav.world.clearance(P) > 0
+        V = np.where(free, nav.value(P), np.nan).reshape(m, m)
+        finite = V[np.isfinite(V)]
+        if finite.size:
+            lv = np.unique(np.quantile(finite, np.linspace(0.02, 0.98, levels)))
+            if lv.size >= 2:
+                cs = ax.contour(X, Y, V, levels=lv, cmap="viridis", linewidths=0.6, alpha=0.8)
+                if colorbar:
+                    cb = ax.figure.colorbar(cs, ax=ax, shrink=0.75, pad=0.02, format="%.2f")
+                    cb.set_label("navigation function V (0 at the goal, 1 on obstacles)")
+    _circle(ax, wc, wr, color="k", lw=1.2, label="workspace boundary")
+    for j, o in enumerate(scenario.obstacles):
+        c = np.asarray(o.center, float)
+        ax.add_patch(
+            Circle(
+                (c[0], c[1]),
+                float(o.radius),
+                color=_OBSTACLE_COLOR,
+                zorder=3,
+                label="obstacle" if j == 0 else None,
+            )
+        )
+    if drift and scenario.has_drift():
+        _draw_drift(ax, scenario)
+    if plan is not None:
+        path = np.asarray(plan.reference_path)
+        if path.size:
+            ax.plot(path[:, 0], path[:, 1], ":", color="k", lw=1.2, label="reference path")
+        for i, d in enumerate(plan.domains):
+            last = i == len(plan.domains) - 1
+            _circle(
+                ax,
+                d.center,
+                d.R,
+                color="k",
+                ls="--",
+                lw=0.7,
+                alpha=0.7,
+                label="outer circle R_i (not to be reached)" if i == 0 else None,
+            )
+            if last:
+                _circle(ax, d.center, d.eps, color=_GOAL_COLOR, lw=1.2, label="goal ball")
+            else:
+                _circle(
+                    ax,
+                    d.center,
+                    d.eps,
+                    color=_EPS_COLOR,
+                    lw=1.0,
+                    label="target circle ε_i (switch to the next domain)" if i == 0 else None,
+                )
+        W = np.asarray(plan.waypoints)
+        if len(W) > 1:
+            ax.plot(W[1:, 0], W[1:, 1], "x", color="r", ms=6, mew=1.5, label="waypoints", zorder=4)
+    else:
+        _circle(
+            ax, goal, float(scenario.goal_tolerance), color=_GOAL_COLOR, lw=1.2, label="goal ball"
+        )
+    start = np.asarray(scenario.start if plan is None else plan.start, float)
+    ax.plot(start[0], start[1], "o", color="b", ms=6, zorder=5, label="start")
+    ax.set_aspect("equal")
+    ax.set_xlim(wc[0] - wr * 1.02, wc[0] + wr * 1.02)
+    ax.set_ylim(wc[1] - wr * 1.02, wc[1] + wr * 1.02)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    return ax
+
+
+def _draw_drift(ax, scenario, n_arrows: int = 13) -> None:
+    """Arrows of b(x) on a grid over the free workspace, scaled so the longest is one cell."""
+    wc = np.asarray(scenario.workspace.center, float)
+    wr = float(scenario.workspace.radius)
+    g = np.linspace(-wr, wr, n_arrows)
+    X, Y = np.meshgrid(wc[0] + g, wc[1] + g)
+    P = np.stack([X.ravel(), Y.ravel()], axis=1)
+    keep = scenario.clearance(P) > 0
+    P = P[keep]
+    B = scenario.drift_function(P)
+    speed = np.linalg.norm(B, axis=1)
+    if not P.size or speed.max() <= 0:
+        return
+    cell = 2 * wr / (n_arrows - 1)
+    s = float(np.max(speed))
+    ax.quiver(
+        P[:, 0],
+        P[:, 1],
+        B[:, 0],
+        B[:, 1],
+        color="tab:cyan",
+        angles="xy",
+        scale_units="xy",
+        scale=s / (0.8 * cell),
+        width=0.003,
+        alpha=0.8,
+        zorder=2,
+        label=f"drift b(x) (wind; largest {s:.3g} m/s)",
+    )
+
+
+def _draw_scene_3d(ax, scenario, plan):
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = []
+    for o in scenario.obstacles:
+        _sphere(ax, np.asarray(o.center, float), float(o.radius), color=_OBSTACLE_COLOR, alpha=0.55)
+    if scenario.obstacles:
+        handles.append(Patch(color=_OBSTACLE_COLOR, alpha=0.55, label="obstacle"))
+    goal = np.asarray(scenario.goal, float)
+    if plan is not None:
+        path = np.asarray(plan.reference_path)
+        if path.size:
+            ax.plot(path[:, 0], path[:, 1], path[:, 2], ":", color="k", lw=1.2)
+            handles.append(Line2D([], [], ls=":", color="k", label="reference path"))
+        for i, d in enumerate(plan.domains):
+            c = np.asarray(d.center, float)
+            last = i == len(plan.domains) - 1
+            _sphere(ax, c, d.R, wire=True, color="0.3", lw=0.3, alpha=0.25)
+            if not last:
+                _sphere(ax, c, d.eps, color=_EPS_COLOR, alpha=0.6)
+        handles.append(
+            Line2D([], [], color="0.3", lw=0.6, label="outer sphere R_i (not to be reached)")
+        )
+        handles.append(
+            Patch(
+                color=_EPS_COLOR, alpha=0.6, label="target sphere ε_i (switch to the next domain)"
+            )
+        )
+        W = np.asarray(plan.waypoints)
+        if len(W) > 1:
+            ax.plot(W[1:, 0], W[1:, 1], W[1:, 2], "x", color="r", ms=5, mew=1.2)
+            handles.append(Line2D([], [], ls="", marker="x", color="r", label="waypoints"))
+    _sphere(ax, goal, float(scenario.goal_tolerance), color=_GOAL_COLOR, alpha=0.7)
+    handles.append(Patch(color=_GOAL_COLOR, alpha=0.7, label="goal ball"))
+    start = np.asarray(scenario.start if plan is None else plan.start, float)
+    ax.plot([start[0]], [start[1]], [start[2]], "o", color="b", ms=5)
+    handles.append(Line2D([], [], ls="", marker="o", color="b", label="start"))
+    ax._srhc_handles = handles  # legend proxies: 3-D surfaces have no legend entries
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.view_init(elev=24, azim=-60)
+    return ax
+
+
+def plot_path(ax, X, **kw):
+    """Draw a path ``X`` (N, n) on a scene axes, in 3-D on an ``Axes3D``; returns the line."""
+    X = np.asarray(X, float)
+    if _is3d(ax):
+        (line,) = ax.plot(X[:, 0], X[:, 1], X[:, 2], **kw)
+        if kw.get("label"):
+            ax._srhc_handles = [*getattr(ax, "_srhc_handles", []), line]
+        return line
+    (line,) = ax.plot(X[:, 0], X[:, 1], **kw)
+    return line
+
+
+def set_view(ax, points, radii=None, pad: float = 0.05) -> None:
+    """Limit the view to the balls B(points[k], radii[k]) (radius 0 where ``radii`` is None),
+    with equal scales on every axis."""
+    P = np.asarray(points, float)
+    r = np.zeros(len(P)) if radii is None else np.asarray(radii, float)
+    lo = np.min(P - r[:, None], axis=0)
+    hi = np.max(P + r[:, None], axis=0)
+    if _is3d(ax):
+        mid, half = (lo + hi) / 2, (1 + pad) * float(np.max(hi - lo)) / 2
+        ax.set_xlim(mid[0] - half, mid[0] + half)
+        ax.set_ylim(mid[1] - half, mid[1] + half)
+        ax.set_zlim(mid[2] - half, mid[2] + half)
+        ax.set_box_aspect((1, 1, 1))
+        return
+    p = pad * float(np.max(hi[:2] - lo[:2]))
+    ax.set_xlim(lo[0] - p, hi[0] + p)
+    ax.set_ylim(lo[1] - p, hi[1] + p)
+
+
+def finish_legend(ax, fontsize: float = 7) -> None:
+    """The legend of every labelled element, outside the axes (below it) so that it hides nothing."""
+    handles, labels = ax.get_legend_handles_labels()
+    for h in getattr(ax, "_srhc_handles", []):
+        if h.get_label() not in labels:
+            handles.append(h)
+            labels.append(h.get_label())
+    ax.legend(
+        handles,
+        labels,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.1 if not _is3d(ax) else -0.02),
+        ncol=3,
+        fontsize=fontsize,
+        frameon=False,
+    )
+
+
+def plot_plan(scenario, plan, path=None, *, zoom: bool = True, title: str | None = None):
+    """A figure of the plan (:func:`draw_scene`); saved to ``path`` when given. Returns the figure.
+
+    ``zoom`` limits the view to the plan's domains and obstacles near them.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+
+    fig, ax = scene_axes(scenario, figsize=(7.2, 7.0))
+    draw_scene(ax, scenario, plan)
+    if zoom and plan is not None and plan.domains:
+        C = np.array([d.center for d in plan.domains] + [np.asarray(plan.start)])
+        R = np.array([d.R for d in plan.domains] + [0.0])
+        set_view(ax, C, R)
+    k = getattr(plan, "k", None)
+    ax.set_title(
+        title or f"{getattr(scenario, 'name', '')}: {len(plan.domains)} domains, k = {k:g}"
+    )
+    finish_legend(ax)
+    fig.tight_layout()
+    if path is not None:
+        from srhc_drake.core.outputs import save_figure
+
+        save_figure(fig, path, "--png", dpi=130)
+    return fig
