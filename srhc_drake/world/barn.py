@@ -77,7 +77,5 @@ def barn_reference_path(n: int) -> np.ndarray:
     """
     barn_world_path(n)
     cells = np.load(BARN_DIR / "path_files" / f"path_{n}.npy").astype(float)
-    xy = np.column_stack(
-        [BARN_CELL * cells[:, 0] - 0.075 - 4.5, BARN_CELL * cells[:, 1] + 5.075]
-    )
+    xy = np.column_stack([BARN_CELL * cells[:, 0] - 0.075 - 4.5, BARN_CELL * cells[:, 1] + 5.075])
     return np.vstack([BARN_START, xy, BARN_GOAL])

@@ -214,10 +214,17 @@ def _namespaces(text: str) -> dict[str, str]:
 
 
 def _absolute_uri(uri: str, base: Path | None) -> str:
+    """A relative (or absolute) file path as an absolute ``file://`` URI; other URIs unchanged.
+
+    Drake accepts only URIs with a scheme in text handed to ``AddModelsFromString``."""
     uri = uri.strip()
-    if base is None or re.match(r"^[A-Za-z][A-Za-z0-9+.-]*://", uri) or uri.startswith("/"):
+    if re.match(r"^[A-Za-z][A-Za-z0-9+.-]*://", uri):
         return uri
-    return str((base / uri).resolve())
+    if uri.startswith("/"):
+        return "file://" + uri
+    if base is None:
+        return uri
+    return "file://" + str((base / uri).resolve())
 
 
 def _parse_float_list(text: str | None, n: int, where: str) -> np.ndarray:
@@ -336,7 +343,10 @@ def _hull_polytope(vertices: np.ndarray, where: str) -> Polytope:
     try:
         hull = ConvexHull(vertices)
     except (QhullError, ValueError) as e:
-        raise InputError(where, f"its convex hull is degenerate: {_one_line(e)}") from None
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise InputError(
+            where, f"its convex hull is degenerate (a flat or empty mesh): {_one_line(first)}"
+        ) from None
     return Polytope(hull.equations[:, :3], -hull.equations[:, 3])
 
 
@@ -505,19 +515,22 @@ def _load_isolated(path: Path, height: float | None) -> Scene:
     args = [sys.executable, "-m", "srhc_drake.world.scene_files", str(path)]
     if height is not None:
         args.append(repr(height))
-    proc = subprocess.run(args, capture_output=True, timeout=600)
+    import os
+
+    # the child imports this package from where this process found it
+    root = str(Path(__file__).resolve().parents[2])
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+    proc = subprocess.run(args, capture_output=True, timeout=600, env=env)
     if proc.returncode < 0:
-        raise InputError(
-            str(path), f"Drake crashed reading this file (signal {-proc.returncode})"
-        )
+        raise InputError(str(path), f"Drake crashed reading this file (signal {-proc.returncode})")
     try:
         result = pickle.loads(proc.stdout)
-    except Exception:
+    except Exception as e:
         err = proc.stderr.decode(errors="replace").strip().splitlines()
+        why = err[-1] if err else f"unreadable answer ({type(e).__name__}: {e})"
         raise InputError(
-            str(path),
-            f"the reading process failed (exit {proc.returncode}): "
-            f"{_one_line(err[-1] if err else 'no message')}",
+            str(path), f"the reading process failed (exit {proc.returncode}): {_one_line(why)}"
         ) from None
     if isinstance(result, tuple):  # ("InputError", field, message) from the child
         raise InputError(result[1], result[2])
@@ -687,4 +700,8 @@ def _main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(_main(sys.argv[1:]))
+    # run the imported module's _main, so that the pickle names srhc_drake.world.scene_files.Scene
+    # rather than __main__.Scene
+    from srhc_drake.world import scene_files as _module
+
+    sys.exit(_module._main(sys.argv[1:]))
