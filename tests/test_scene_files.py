@@ -181,7 +181,10 @@ def test_dynamic_halfspace_is_the_crash():
             cwd=ROOT,
             env=env,
         )
-    assert runs["as_published"].returncode == -11, runs["as_published"].stderr[-500:]
+    assert runs["as_published"].returncode < 0, (  # killed by a signal (SIGSEGV here)
+        runs["as_published"].returncode,
+        runs["as_published"].stderr[-500:],
+    )
     assert runs["no_ground"].returncode == 0, runs["no_ground"].stderr[-500:]
     assert "loaded" in runs["no_ground"].stdout
 

@@ -59,10 +59,11 @@ in ``Scene.skipped``.
   ``<static>`` model's link is *welded* to the world, not *anchored* to it, so its geometry is a
   *dynamic* geometry of ``SceneGraph``, and an ``fcl::Halfspace`` as a dynamic geometry corrupts
   FCL's dynamic AABB tree (its AABB spans ``±max double``; Drake issue #19263, open). Measured with
-  pydrake 1.51.1: the BARN ground plane plus 13 unit cylinders parse, plus 14 crash inside
-  ``ProximityEngine::AddDynamicGeometry``; a ``HalfSpace`` on a body welded to the world and 100
-  cylinders crash too, while the same half-space registered on the world body (anchored) and
-  100 cylinders, or the BARN worlds without their ground plane, load. The placeholder keeps
+  pydrake 1.51.1: the BARN ground plane plus the first 13 unit cylinders of world_0 parse, plus
+  14 crash (SIGSEGV inside ``ProximityEngine::AddDynamicGeometry``, FCL's tree insertion); built
+  with the plant's API, a ``HalfSpace`` on a body welded to the world plus 16 cylinders in a row
+  loads and plus 20 crashes, while the same half-space on the world body (anchored) plus 100
+  cylinders, and every BARN world without its ground plane, load. The placeholder keeps
   Drake's own pose semantics (model, link and collision poses, ``relative_to`` frames) and the
   half-space is formed from the placeholder's world pose and the ``<normal>`` of the XML.
 - Relative mesh URIs are made absolute (the text is handed to ``AddModelsFromString``, which has
