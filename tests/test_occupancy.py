@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from srhc_drake.errors import InputError
+from srhc_drake.core.errors import InputError
 from srhc_drake.world.occupancy import ALLOWANCE_CELLS, load_occupancy_map, write_pgm
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from srhc_drake.errors import InputError
+from srhc_drake.core.errors import InputError
 from srhc_drake.world.barn import (
     BARN_DIR,
     BARN_WORLD_IDS,

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from srhc_drake.errors import InputError
+from srhc_drake.core.errors import InputError
 
 __all__ = [
     "BARN_DIR",

@@ -46,7 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
-from srhc_drake.errors import InputError
+from srhc_drake.core.errors import InputError
 from srhc_drake.world.shapes import Box
 
 __all__ = ["OccupancyMap", "load_occupancy_map", "read_image", "write_pgm"]

@@ -89,7 +89,7 @@ from pathlib import Path
 
 import numpy as np
 
-from srhc_drake.errors import InputError
+from srhc_drake.core.errors import InputError
 from srhc_drake.world.shapes import (
     Box,
     Capsule,
