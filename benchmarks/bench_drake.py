@@ -42,7 +42,7 @@ import time
 
 def run(*, runs: int = 3, scenario: str = "paper_fig2", first_seed: int = 0) -> dict:
     from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario(scenario)
     simulate(sc, first_seed, t_max=0.2)  # warm-up: numba and planner caches

@@ -39,7 +39,7 @@ from srhc_drake.analysis.baselines.milp import (
     solve_cc_milp,
 )
 from srhc_drake.core.errors import PlanningError
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 PAPER = {8: 1.19, 20: 70.0}
 

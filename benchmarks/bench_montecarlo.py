@@ -27,7 +27,7 @@ def run(runs: int = 10_000, repeats: int = 3, seed: int = 0) -> dict:
     from srhc_drake.analysis.studies import montecarlo as mc
     from srhc_drake.engine.api import simulate_scenario
     from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")
     plan = plan_scenario(sc)

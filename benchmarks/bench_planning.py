@@ -42,7 +42,7 @@ from srhc_drake.planning import navigation as _nav
 from srhc_drake.planning import plan_selection as _sel
 from srhc_drake.planning.domains import RecedingHorizon
 from srhc_drake.planning.plan_selection import plan_scenario
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 OTHERS = ("cluttered_2d", "wind_2d", "sphere_world_3d")
 RANDOM = ((2, 24), (3, 15))
@@ -201,7 +201,7 @@ def sensing_replans(worlds: int = 12) -> tuple[dict, list]:
     from srhc_drake.core.errors import PlanningError
     from srhc_drake.planning.random_worlds import random_scenario
     from srhc_drake.planning.sensing import plan_with_sensing
-    from srhc_drake.scenario.model import SensingSettings
+    from srhc_drake.scenario import SensingSettings
 
     new, every, arrived, failed = [], [], 0, 0
     for seed in range(1, worlds + 1):

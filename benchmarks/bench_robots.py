@@ -39,7 +39,7 @@ def _batch(batch_runs: int, batch_t_max: float) -> tuple[list[dict], dict]:
     from srhc_drake.diagrams.robots import QUADROTOR_MARGIN
     from srhc_drake.engine.aerial import simulate_aerial_batch
     from srhc_drake.planning.domains import RecedingHorizon
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     world = load_scenario("sphere_world_3d").inflated(QUADROTOR_MARGIN)
     rh = RecedingHorizon(world)
@@ -62,7 +62,7 @@ def _batch(batch_runs: int, batch_t_max: float) -> tuple[list[dict], dict]:
 def run(*, runs: int = 2, t_max: float = 5.0, batch_runs: int = 200,
         batch_t_max: float = 20.0) -> dict:  # fmt: skip
     from srhc_drake.diagrams.robots import make_robot
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     cases = [
         ("unicycle", make_robot(load_scenario("paper_fig2"), "unicycle"), None, None),

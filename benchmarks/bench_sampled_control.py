@@ -41,7 +41,7 @@ from pydrake.systems.primitives import ZeroOrderHold
 
 from srhc_drake.planning.domains import Domain
 from srhc_drake.sampled.design import design_for_rate
-from srhc_drake.scenario.model import scenario_from_yaml
+from srhc_drake.scenario import scenario_from_yaml
 from srhc_drake.systems.sampled_controller import SampledExitTimeController, sample_step
 
 RATE = 100.0
@@ -137,7 +137,7 @@ def run(samples: int = 20_000, repeats: int = 7, switches: int = 2_000, runs: in
 
     # the whole sampled diagram on paper_fig2
     from srhc_drake.diagrams.sampled import build_sampled_diagram, simulate_sampled
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")
     nav = build_sampled_diagram(sc, rate_hz=RATE, u_max=10.0)

@@ -20,7 +20,7 @@ import statistics
 from srhc_drake.engine.sampled import simulate_design
 from srhc_drake.planning.plan_selection import plan_scenario
 from srhc_drake.sampled.design import design_for_rate
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 
 def run(runs: int = 10_000, repeats: int = 3, rate_hz: float = 100.0, u_max: float = 10.0) -> dict:

@@ -45,7 +45,7 @@ _MEMORY_SCRIPT = textwrap.dedent(
     from srhc_drake.analysis.studies import durable as st
     from srhc_drake.analysis.studies.plan_file import load_plan
     from srhc_drake.analysis.studies import montecarlo as mc  # noqa: F401
-    from srhc_drake.scenario.model import scenario_from_yaml
+    from srhc_drake.scenario import scenario_from_yaml
     from srhc_drake.engine.api import simulate_batch  # noqa: F401
     runs, chunk, out, plan_path = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3], sys.argv[4]
     sc = scenario_from_yaml('''
@@ -96,7 +96,7 @@ def _speedup(runs: int, chunk: int, repeats: int, seed: int, raw_chunks: int = 6
     from srhc_drake.analysis.studies import executors
     from srhc_drake.analysis.studies import montecarlo as mc
     from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")
     plan = plan_scenario(sc)

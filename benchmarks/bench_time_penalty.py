@@ -24,7 +24,7 @@ import numpy as np
 
 from srhc_drake.engine.api import make_domain, simulate_batch, simulate_scenario
 from srhc_drake.exitlaw import closed_form as ep
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 LAWS = (("exact", 0.0), ("exact", "q"), ("bounded", "q"))
 

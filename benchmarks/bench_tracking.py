@@ -29,7 +29,7 @@ def run(runs: int = 2000, seed: int = 0, stiff_gain: float = 4.0) -> dict:
     )
     from srhc_drake.analysis.studies.montecarlo import _json
     from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")
     plan = plan_scenario(sc, seed=sc.seed)

@@ -44,7 +44,7 @@ def configure(parser) -> None:
 def run(args) -> int:
     from srhc_drake.analysis.baselines.tracking import compare_on_scenario, format_comparison
     from srhc_drake.analysis.studies.montecarlo import _json
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     integer("--runs", args.runs)
     integer("--seed", args.seed, minimum=0)

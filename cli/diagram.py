@@ -67,7 +67,7 @@ def run(args) -> int:
     import json
 
     from srhc_drake.core.outputs import write_text
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     variant = scenario.check_controller(args.controller)

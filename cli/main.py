@@ -78,7 +78,7 @@ def _version() -> str:
 
 def shipped_scenarios_text() -> str:
     """The help paragraph that names the shipped scenarios (``srhc --help``, ``srhc plan --help``)."""
-    from srhc_drake.scenario.model import list_scenarios
+    from srhc_drake.scenario import list_scenarios
 
     return (
         "shipped scenarios (give the name, or the path of your own YAML file; fields: "

@@ -295,7 +295,7 @@ def _durable(args, scenario, plan, variants, Ms, kw):
 
 def run(args) -> int:
     from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     integer("--runs", args.runs)
     integer("--seed", args.seed, minimum=0)

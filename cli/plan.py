@@ -123,7 +123,7 @@ def _run_sensing(args, scenario) -> int:
 
     from srhc_drake.planning.plan_selection import plan_scenario
     from srhc_drake.planning.sensing import plan_with_sensing
-    from srhc_drake.scenario.model import SensingSettings
+    from srhc_drake.scenario import SensingSettings
 
     sc = scenario if args.seed is None else dataclasses.replace(scenario, seed=args.seed)
     from srhc_drake.cli.montecarlo import rate_settings
@@ -192,7 +192,7 @@ def _run_sensing(args, scenario) -> int:
 def run(args) -> int:
     from srhc_drake.analysis.checks.conditions import analyze_plan
     from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     if args.seed is not None:
         integer("--seed", args.seed, minimum=0)

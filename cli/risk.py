@@ -89,7 +89,7 @@ def _u_max_list(args, scenario, count: int):
 
 def run(args) -> int:
     from srhc_drake.analysis.studies.sampled import _rate_list, plot_risk, risk_study
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     integer("--runs", args.runs)
     integer("--seed", args.seed, minimum=0)

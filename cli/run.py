@@ -230,7 +230,7 @@ def _domains_used(result):
 
 def run(args) -> int:
     from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     if args.seed < 0:
         raise InputError("--seed", f"must be non-negative, got {args.seed}")

@@ -32,7 +32,7 @@ def configure(parser) -> None:
 
 def run(args) -> int:
     from srhc_drake.analysis.studies.sensing import format_study, sensing_study
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     if args.runs < 1:
         raise InputError("--runs", f"must be at least 1, got {args.runs}")

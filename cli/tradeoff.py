@@ -44,7 +44,7 @@ def run(args) -> int:
         tradeoff_study,
     )
     from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     qs = parse_penalties(args.q)
     if args.runs < 1:

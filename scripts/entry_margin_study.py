@@ -44,7 +44,7 @@ D_AB, EPS_B = 0.6, 0.16
 
 
 def _scenario(n: int, start, goal, tol: float, h: float):
-    from srhc_drake.scenario.model import scenario_from_yaml
+    from srhc_drake.scenario import scenario_from_yaml
 
     vec = lambda v: "[" + ", ".join(f"{float(a)!r}" for a in v) + "]"  # noqa: E731
     text = (
@@ -165,7 +165,7 @@ def plan_prediction(name: str, c: float, paths: int, margins) -> list[dict]:
     its replayed domains, for each inclusion margin in ``margins`` (None: the scene's own)."""
     from srhc_drake.engine.api import simulate_batch
     from srhc_drake.planning.sensing import plan_with_sensing
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     out = []
     for m in margins:

@@ -45,7 +45,7 @@ def _batch(res) -> dict:
 def digests(n_paths: int = 64, drake: bool = True) -> dict:
     from srhc_drake.engine.api import simulate_scenario
     from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     out = {}
     for name in SCENARIOS:

@@ -5,7 +5,7 @@ point-robot reference on the same noise, the Drake run on the same noise, and th
 from __future__ import annotations
 
 from srhc_drake.analysis.studies.aerial import aerial_study, plot_aerial
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 
 def test_tiny_aerial_study(tmp_path):

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from srhc_drake.analysis.studies.agreement import batch_samples, compare_samples, drake_samples
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

@@ -18,7 +18,7 @@ from srhc_drake.planning.certified_extrema import value_error_bound
 from srhc_drake.planning.domains import Plan, condition_margins
 from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
 from srhc_drake.planning.plan_selection import plan_scenario
-from srhc_drake.scenario.model import load_scenario, scenario_from_yaml
+from srhc_drake.scenario import load_scenario, scenario_from_yaml
 
 
 def scene(obstacle="[0.0, 4.0]", radius=0.5):

@@ -8,7 +8,7 @@ import argparse
 import pytest
 
 from srhc_drake.cli import main as cli
-from srhc_drake.scenario.model import list_scenarios
+from srhc_drake.scenario import list_scenarios
 
 
 def _subparser(name: str) -> argparse.ArgumentParser:

@@ -19,7 +19,7 @@ from srhc_drake.planning.certified_extrema import (
     sphere_extremum,
 )
 from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
-from srhc_drake.scenario.model import load_scenario, scenario_from_yaml
+from srhc_drake.scenario import load_scenario, scenario_from_yaml
 
 SCENE = LINE_SCENE_TEMPLATE
 

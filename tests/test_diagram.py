@@ -13,7 +13,7 @@ import pytest
 from srhc_drake.cli.diagram import render_svg
 from srhc_drake.core.markov import GOAL, INNER
 from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 NAMES = ("plant", "controller", "planner", "energy", "command_split", "noise")

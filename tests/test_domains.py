@@ -18,7 +18,7 @@ from srhc_drake.planning.domains import (
 )
 from srhc_drake.planning.navigation import K_LADDER
 from srhc_drake.planning.plan_selection import plan_scenario, select_navigation
-from srhc_drake.scenario.model import Ball, load_scenario
+from srhc_drake.scenario import Ball, load_scenario
 
 
 def _all_hold(plan, scenario):

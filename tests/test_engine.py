@@ -343,7 +343,7 @@ def test_markov_string_index_is_validated():
 
 # ------------------------------------------------------------ scenarios
 def test_simulate_scenario_paper_fig2_reaches_goal_without_collision():
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")
     from srhc_drake.planning.plan_selection import plan_scenario

@@ -17,7 +17,7 @@ from srhc_drake.core.geometry import radius_rtol
 from srhc_drake.planning.certificate import ball_conditions
 from srhc_drake.planning.plan_selection import plan_scenario
 from srhc_drake.planning.sensing import plan_with_sensing
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 
 def _entry_margins(start, domains, n):

@@ -63,7 +63,7 @@ def test_read_only_points_reuse_the_kernels_specialization():
     from srhc_drake.core.geometry import Domain
     from srhc_drake.planning import navigation
     from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     world = SphereWorld.from_scenario(load_scenario("paper_fig2"))
     nav = NavigationFunction(world, 3.0)
@@ -170,7 +170,7 @@ def test_propagate_kernels_run_nothing_on_threads():
     ``parallel=True`` would run it on threads, the summation order following the host's thread
     count). The engines' propagate kernels are left uncompiled here (their compilation is long)."""
     from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     kernels = _propagate_kernels()
     assert {

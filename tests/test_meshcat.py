@@ -11,7 +11,7 @@ import pytest
 from pydrake.geometry import Meshcat, MeshcatParams
 
 from srhc_drake.diagrams.builder import simulate
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 from srhc_drake.viz.meshcat_view import ROOT
 
 

@@ -185,7 +185,7 @@ def test_open_loop_monte_carlo_consistent_with_chance_bound(point_plan):
 
 
 def test_paper_fig2_from_scenario_eight_waypoints():
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     scen = load_scenario("paper_fig2")
     prob = from_scenario(scen)

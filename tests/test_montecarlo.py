@@ -21,7 +21,7 @@ from srhc_drake.cli.main import main
 from srhc_drake.core.errors import InputError
 from srhc_drake.engine.api import make_domain
 from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
-from srhc_drake.scenario.model import scenario_from_yaml
+from srhc_drake.scenario import scenario_from_yaml
 
 SCENE = SMALL_SCENE
 

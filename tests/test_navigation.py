@@ -14,7 +14,7 @@ from srhc_drake.planning.navigation import (
     find_spurious_minima,
     navigation_for_scenario,
 )
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 
 def _world(name):

@@ -8,7 +8,7 @@ import pytest
 from srhc_drake.core.errors import PlanningError
 from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
 from srhc_drake.planning.planner import PathPlanner
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 
 def _planner(name, k, seed=0, **kw):

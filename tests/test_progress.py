@@ -45,7 +45,7 @@ def test_a_study_off_a_terminal_reports_progress(monkeypatch, capsys):
     from srhc_drake.analysis.studies.montecarlo import run_study
     from srhc_drake.core import progress
     from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     scenario = load_scenario("paper_fig2")
     plan = plan_scenario(scenario)

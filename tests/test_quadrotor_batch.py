@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from srhc_drake.core.errors import InputError
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ from srhc_drake.cli.main import main
 from srhc_drake.core.errors import InputError
 from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
 from srhc_drake.diagrams.robots import make_robot
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 
 def test_run_unicycle_report(tmp_path):

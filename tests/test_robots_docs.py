@@ -14,7 +14,7 @@ from srhc_drake.core.errors import InputError
 from srhc_drake.diagrams.builder import simulate
 from srhc_drake.robots.unicycle import LookAheadAdapter, UnicycleParams, UnicyclePlant
 from srhc_drake.robots.vehicles import AdaptedVehicle
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "robots.md"
 

@@ -8,7 +8,7 @@ import json
 
 from srhc_drake.analysis.studies.robots import ground_robot_study, plot_study, public
 from srhc_drake.robots.unicycle import UnicycleParams
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 
 def test_reduced_ground_robot_study(tmp_path):

@@ -27,7 +27,7 @@ from srhc_drake.core.errors import PlanningError
 from srhc_drake.engine.api import make_domain, simulate_batch
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.planning.plan_selection import plan_scenario
-from srhc_drake.scenario.model import scenario_from_yaml
+from srhc_drake.scenario import scenario_from_yaml
 
 LAWS = [("exact", None), ("paper", None), ("bounded", 1e-3), ("bounded", 5.0), ("bounded", 1e3)]
 

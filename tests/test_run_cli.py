@@ -118,7 +118,7 @@ def test_diagram_command_without_dot(tmp_path, capsys, monkeypatch):
 def test_run_takes_the_rate_from_the_scenario(tmp_path):
     """A scenario with ``controller.rate_hz`` runs at that rate without --rate (the naive law:
     no ``u_max``), and the run's arrival or end is a sample time."""
-    from srhc_drake.scenario.model import SCENARIO_DIR
+    from srhc_drake.scenario import SCENARIO_DIR
 
     text = (SCENARIO_DIR / "paper_fig2.yaml").read_text()
     text = text.replace(

@@ -173,7 +173,7 @@ def test_sampled_switch_states_lie_in_the_closed_ball():
 def test_collision_events_decide_when_nothing_is_measured():
     """The sampled batch engine's bridge verdict (collision_free on the string) is used when no
     clearance was measured; with sampled=True the R_i fallback (path in B(x_i, R_i)) is not."""
-    from srhc_drake.scenario.model import scenario_from_yaml
+    from srhc_drake.scenario import scenario_from_yaml
 
     sc = scenario_from_yaml(SCENE.format(obstacle="[-1.5, 2.0]", radius=0.05))
     ms = _sampled_string(0.5)
@@ -209,7 +209,7 @@ def test_repeated_domain_fails():
 
 
 def test_collision_measured_and_bound():
-    from srhc_drake.scenario.model import scenario_from_yaml
+    from srhc_drake.scenario import scenario_from_yaml
 
     ms = good_string()
     ms.min_clearance = -0.01
@@ -250,7 +250,7 @@ def test_engine_runs_pass_on_a_valid_plan():
     """Batch-engine runs of the exact law over a hand-built plan: every verdict holds."""
     from srhc_drake.engine.api import make_domain, simulate_scenario
     from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
-    from srhc_drake.scenario.model import scenario_from_yaml
+    from srhc_drake.scenario import scenario_from_yaml
 
     sc = scenario_from_yaml(SCENE.format(obstacle="[0.0, 4.0]", radius=0.5))
     doms = [make_domain(c, R, e) for c, e in zip(CENTERS, EPS)]
@@ -297,7 +297,7 @@ def test_check_batch_agrees_with_check_run(case):
     from srhc_drake.engine.api import make_domain, simulate_scenario
     from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
     from srhc_drake.planning.verdicts import check_batch
-    from srhc_drake.scenario.model import scenario_from_yaml
+    from srhc_drake.scenario import scenario_from_yaml
 
     sc = scenario_from_yaml(SCENE.format(obstacle="[-1.5, 1.6]", radius=0.5))
     centers, eps = list(CENTERS), list(EPS)

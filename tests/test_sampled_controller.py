@@ -17,7 +17,7 @@ from srhc_drake.exitlaw.closed_form import ExitLaw
 from srhc_drake.planning.domains import Domain
 from srhc_drake.planning.plan_sources import FixedPlanSource
 from srhc_drake.sampled import design as sd
-from srhc_drake.scenario.model import scenario_from_yaml
+from srhc_drake.scenario import scenario_from_yaml
 from srhc_drake.systems.sampled_controller import SampledExitTimeController
 
 # two annuli on the x-axis in an empty workspace: D_1 around (1, 0), the goal domain D_2
@@ -205,7 +205,7 @@ def test_bad_arguments_name_the_field(design):
 # ------------------------------------------------------------------------ the sampled diagram
 @pytest.fixture(scope="module")
 def fig2():
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     return load_scenario("paper_fig2")
 

@@ -9,7 +9,7 @@ import pytest
 from srhc_drake.core.errors import InputError
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.sampled import design as sd
-from srhc_drake.scenario.model import scenario_from_yaml
+from srhc_drake.scenario import scenario_from_yaml
 from tests.scenes import SMALL_SCENE
 
 

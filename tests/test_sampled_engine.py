@@ -9,7 +9,7 @@ import pytest
 from srhc_drake.engine.sampled import COLLISION, GOAL, OUTER, simulate_design, simulate_sampled
 from srhc_drake.planning.domains import Domain
 from srhc_drake.sampled import design as sd
-from srhc_drake.scenario.model import scenario_from_yaml
+from srhc_drake.scenario import scenario_from_yaml
 from tests.scenes import SMALL_SCENE
 
 # one goal domain beside a large obstacle; σ = 0.5 I

@@ -1,10 +1,10 @@
-"""Scenario loading and validation (srhc_drake.scenario.model)."""
+"""Scenario loading and validation (srhc_drake.scenario: model, loader, validation)."""
 
 import numpy as np
 import pytest
 
 from srhc_drake.core.errors import InputError
-from srhc_drake.scenario.model import list_scenarios, load_scenario, scenario_from_yaml
+from srhc_drake.scenario import list_scenarios, load_scenario, scenario_from_yaml
 
 BASE = """
 name: t

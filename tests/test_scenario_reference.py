@@ -18,7 +18,7 @@ import yaml
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.scenario import reference as ref
-from srhc_drake.scenario.model import SCENARIO_DIR, load_scenario, scenario_from_yaml
+from srhc_drake.scenario import SCENARIO_DIR, load_scenario, scenario_from_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "scenario_reference.md"

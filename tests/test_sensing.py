@@ -17,7 +17,7 @@ from srhc_drake.planning.navigation import SphereWorld
 from srhc_drake.planning.plan_selection import plan_scenario
 from srhc_drake.planning.random_worlds import random_scenario
 from srhc_drake.planning.sensing import Sensing, SensingRecedingHorizon, plan_with_sensing
-from srhc_drake.scenario.model import Ball, SensingSettings, load_scenario
+from srhc_drake.scenario import Ball, SensingSettings, load_scenario
 
 
 def _truth_free(truth: SphereWorld, domains) -> np.ndarray:

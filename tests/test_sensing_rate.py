@@ -18,7 +18,7 @@ from srhc_drake.core.geometry import boundary_gaps
 from srhc_drake.planning.navigation import SphereWorld
 from srhc_drake.planning.random_worlds import random_scenario
 from srhc_drake.planning.sensing import Sensing, padded_world, plan_with_sensing
-from srhc_drake.scenario.model import SensingSettings, load_scenario
+from srhc_drake.scenario import SensingSettings, load_scenario
 
 SCENE = "sensing_wall_rate_2d"
 
@@ -148,7 +148,7 @@ def test_the_design_uses_nothing_the_robot_does_not_know(design):
     with sensing: δ, δ_W, w, the bound and the domains (δ does not count the obstacles; the room
     at the start counts only what is sensed there). A J-counting δ would grow with it."""
     from srhc_drake.sampled.design import design_for_rate
-    from srhc_drake.scenario.model import Ball
+    from srhc_drake.scenario import Ball
 
     sc, d = design
     far = sc.replace(obstacles=[*sc.obstacles, Ball(center=[6.0, -6.0], radius=0.5)])

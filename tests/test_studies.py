@@ -26,7 +26,7 @@ from srhc_drake.analysis.studies import durable as st
 from srhc_drake.analysis.studies import montecarlo as mc
 from srhc_drake.core.errors import InputError
 from srhc_drake.planning.plan_selection import plan_scenario
-from srhc_drake.scenario.model import scenario_from_yaml
+from srhc_drake.scenario import scenario_from_yaml
 
 SCENE = SMALL_SCENE
 SRHC = [sys.executable, "-m", "srhc_drake.cli.main"]

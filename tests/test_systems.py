@@ -19,7 +19,7 @@ from srhc_drake.core.errors import InputError
 from srhc_drake.core.markov import GOAL, INNER, OUTER
 from srhc_drake.diagrams.builder import add_white_noise, build_navigation_diagram, simulate
 from srhc_drake.exitlaw import closed_form as ep
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 from srhc_drake.systems.plant import StochasticPlant, ito_correction
 
 

@@ -35,7 +35,7 @@ def _model(nx=2, h=0.1, q=1.0):
 @pytest.fixture(scope="module")
 def fig2():
     from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")
     return sc, plan_scenario(sc, seed=sc.seed)

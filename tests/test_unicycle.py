@@ -22,7 +22,7 @@ from srhc_drake.robots.unicycle import (
     look_ahead_jacobian,
     look_ahead_point,
 )
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 
 def test_inverse_map_and_jacobian():

@@ -50,7 +50,7 @@ def test_a_run_is_a_function_of_its_seed():
     """Two runs of the Drake diagram with the same seed give the same Markov string; another seed
     another one."""
     from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")
     nav = build_navigation_diagram(sc)

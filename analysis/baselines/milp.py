@@ -260,7 +260,7 @@ def from_scenario(scenario: Any, **options: Any) -> CcMilpProblem:
     risk_bound, n_faces, u_max, goal_tolerance).
     """
     if isinstance(scenario, str):
-        from srhc_drake.scenario.model import load_scenario
+        from srhc_drake.scenario import load_scenario
 
         scenario = load_scenario(scenario)
     centers, radii = as_disks(scenario.obstacles)

@@ -192,7 +192,7 @@ class TrackingResult:
 
 def _scenario(scenario):
     if isinstance(scenario, str):
-        from srhc_drake.scenario.model import load_scenario
+        from srhc_drake.scenario import load_scenario
 
         return load_scenario(scenario)
     return scenario

@@ -354,7 +354,7 @@ def plot_aerial(study: dict, path) -> Path:
 
 
 def main(argv=None) -> int:
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="sphere_world_3d")

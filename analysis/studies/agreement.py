@@ -116,7 +116,7 @@ def compare_samples(a, b, *, alpha: float = ALPHA, z_max: float = Z_MAX) -> dict
 def _drake_chunk(args) -> list[dict]:
     scenario_ref, seeds, controller, plan_domains, t_max, noise_period, *rest = args
     rate = rest[0] if rest else None
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     scenario = load_scenario(scenario_ref) if isinstance(scenario_ref, str) else scenario_ref
     if rate is not None:
@@ -294,7 +294,7 @@ def sampled_agreement_study(
     time and switches are the verdict (KS p > ``ALPHA``, |z| ≤ ``Z_MAX``); energy and outer exits
     are reported beside it. Returns the JSON-ready record (``keep_samples``: with the two
     arrival-time samples under ``samples``)."""
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
     design = None
@@ -469,7 +469,7 @@ def agreement_study(
     receding-horizon planner system.
     """
     from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
     variant = sc.check_controller(controller)

@@ -33,7 +33,7 @@ def load_plan(path, scenario):
     hand-written plan leaves out (start, goal, workspace, obstacles, the navigation function's k
     for the per-run verdicts)."""
     from srhc_drake.planning.domains import Plan
-    from srhc_drake.scenario.model import read_text_file
+    from srhc_drake.scenario import read_text_file
 
     text = read_text_file(path, "--plan", limit=64 * 2**20)
     try:

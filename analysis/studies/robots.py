@@ -336,7 +336,7 @@ def public(study: dict) -> dict:
 
 def main(argv=None) -> int:
     from srhc_drake.robots.unicycle import UnicycleParams
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="paper_fig2")

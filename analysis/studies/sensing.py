@@ -37,7 +37,7 @@ from srhc_drake.core.errors import PlanningError
 from srhc_drake.engine.api import simulate_batch
 from srhc_drake.exitlaw.closed_form import radial_hitting_probability
 from srhc_drake.planning.sensing import plan_with_sensing
-from srhc_drake.scenario.model import SensingSettings
+from srhc_drake.scenario import SensingSettings
 
 __all__ = [
     "sensing_study",

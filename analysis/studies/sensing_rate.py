@@ -42,7 +42,7 @@ from srhc_drake.analysis.studies.sensing import (
     drake_vs_batch,
 )
 from srhc_drake.core.errors import PlanningError
-from srhc_drake.scenario.model import SensingSettings
+from srhc_drake.scenario import SensingSettings
 
 __all__ = ["sampled_sensing_study", "format_sampled_study", "sampled_drake_records"]
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from srhc_drake.core.errors import InputError
 
-__all__ = ["finite", "integer", "positive"]
+__all__ = ["finite", "integer", "is_number", "positive", "shown"]
 
 
 def integer(field: str, value, minimum: int = 1, maximum: int | None = None, why: str = "") -> int:
@@ -21,7 +21,7 @@ def integer(field: str, value, minimum: int = 1, maximum: int | None = None, why
         what = {1: "a positive integer", 0: "a non-negative integer"}.get(
             minimum, f"an integer ≥ {minimum}"
         )
-        raise InputError(field, f"must be {what}, got {_show(value)}")
+        raise InputError(field, f"must be {what}, got {shown(value)}")
     if maximum is not None and value > maximum:
         text = str(value)
         got = text if len(text) <= 30 else f"a {len(text)}-digit number"
@@ -30,10 +30,15 @@ def integer(field: str, value, minimum: int = 1, maximum: int | None = None, why
     return int(value)
 
 
-def _show(value, limit: int = 60) -> str:
+def shown(value: object, limit: int = 60) -> str:
     """``repr(value)`` cut to ``limit`` characters (a message never prints a huge value)."""
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def is_number(value: object) -> bool:
+    """True for a Python int or float that is not a bool (what a YAML number loads as)."""
+    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def positive(field: str, value) -> float:
@@ -41,9 +46,9 @@ def positive(field: str, value) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise InputError(field, f"must be a number, got {_show(value)}") from None
+        raise InputError(field, f"must be a number, got {shown(value)}") from None
     if not (math.isfinite(v) and v > 0):
-        raise InputError(field, f"must be a positive finite number, got {_show(value)}")
+        raise InputError(field, f"must be a positive finite number, got {shown(value)}")
     return v
 
 

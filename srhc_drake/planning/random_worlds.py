@@ -15,7 +15,7 @@ import dataclasses
 import numpy as np
 
 from srhc_drake.core.errors import InputError
-from srhc_drake.scenario.model import Ball, Scenario, load_scenario
+from srhc_drake.scenario import Ball, Scenario, load_scenario
 
 __all__ = ["random_scenario"]
 

@@ -367,7 +367,7 @@ def reference_markdown() -> str:
         "     srhc_drake/scenario/model.py; do not edit by hand. -->",
         "",
         "A scenario is a YAML mapping with the fields below, loaded by",
-        "`srhc_drake.scenario.model.load_scenario(PATH)` or given as a path to any `srhc` command",
+        "`srhc_drake.scenario.load_scenario(PATH)` or given as a path to any `srhc` command",
         "(`srhc plan my_scene.yaml`). The fields marked *required* must be given; every other",
         "field takes its default when left out. Unknown keys and wrongly typed values are refused",
         "with a message naming the field.",
