@@ -17,8 +17,8 @@ import pytest
 import yaml
 
 from srhc_drake.core.errors import InputError
-from srhc_drake.scenario import reference as ref
 from srhc_drake.scenario import SCENARIO_DIR, load_scenario, scenario_from_yaml
+from srhc_drake.scenario import reference as ref
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "scenario_reference.md"
