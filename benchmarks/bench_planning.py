@@ -7,7 +7,7 @@ Measures, on this machine, in one process after a warm-up (numba kernels loaded)
   of ``repeats`` plans; goal ≤ 20 ms, the paper's planner needed 0.79 s;
 * the same with the caches cleared before every plan ("cold": the critical-point search for k and
   the k-ladder trials are included), median of ``cold_repeats``;
-* one receding-horizon replan (:meth:`srhc_drake.planning.domains.RecedingHorizon.replan` at a nominal
+* one receding-horizon replan (:meth:`srhc_drake.planning.receding_horizon.RecedingHorizon.replan` at a nominal
   switch, from a point on the reached ε-sphere), median over all switches of ``repeats`` replays;
   goal ≤ 2 ms;
 * for information, the cached full plan and the replan of the other shipped scenarios;
@@ -38,10 +38,10 @@ import time
 
 import numpy as np
 
+from srhc_drake.planning import k_selection
 from srhc_drake.planning import navigation as _nav
-from srhc_drake.planning import plan_selection as _sel
-from srhc_drake.planning.domains import RecedingHorizon
 from srhc_drake.planning.plan_selection import plan_scenario
+from srhc_drake.planning.receding_horizon import RecedingHorizon
 from srhc_drake.scenario import load_scenario
 
 OTHERS = ("cluttered_2d", "wind_2d", "sphere_world_3d")
@@ -51,7 +51,7 @@ RANDOM = ((2, 24), (3, 15))
 def _clear_caches():
     _nav._choose_k_cached.cache_clear()
     _nav._cached_search.cache_clear()
-    _sel._SELECT_CACHE.clear()
+    k_selection.clear_cache()
 
 
 def _time_plans(scenario, repeats, cold=False):
@@ -91,8 +91,8 @@ def _previous_rule(scenario):
     ``k0, ⌈1.5 k0⌉, …`` (skipping exponents whose search finds a minimum): the first certified
     one (``smallest``) or all of them (``fewest_domains``)."""
     from srhc_drake.core.errors import PlanningError
-    from srhc_drake.planning.domains import k_ladder
     from srhc_drake.planning.navigation import NavigationFunction, SphereWorld, beta_scale_for
+    from srhc_drake.planning.receding_horizon import k_ladder
 
     world = SphereWorld.from_scenario(scenario)
     k0, _ = _nav.choose_k(world)

@@ -38,7 +38,7 @@ def _one(robot, seed: int, t_max: float, controller=None):
 def _batch(batch_runs: int, batch_t_max: float) -> tuple[list[dict], dict]:
     from srhc_drake.diagrams.robots import QUADROTOR_MARGIN
     from srhc_drake.engine.aerial import simulate_aerial_batch
-    from srhc_drake.planning.domains import RecedingHorizon
+    from srhc_drake.planning.receding_horizon import RecedingHorizon
     from srhc_drake.scenario import load_scenario
 
     world = load_scenario("sphere_world_3d").inflated(QUADROTOR_MARGIN)

@@ -466,7 +466,7 @@ def _run_quadrotor(args, robot) -> int:
     from srhc_drake.analysis.studies.aerial import batch_summary
     from srhc_drake.analysis.studies.robots import public
     from srhc_drake.engine.aerial import simulate_aerial_batch
-    from srhc_drake.planning.domains import RecedingHorizon
+    from srhc_drake.planning.receding_horizon import RecedingHorizon
 
     if args.engine != "batch":
         raise InputError(

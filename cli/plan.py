@@ -2,7 +2,7 @@
 
 Runs :func:`srhc_drake.planning.plan_selection.plan_scenario` (navigation function with automatic k, randomized
 receding-horizon path, waypoints and radii), then replays the receding horizon
-(:class:`~srhc_drake.planning.domains.RecedingHorizon`: ``start`` and one ``replan`` per nominal switch,
+(:class:`~srhc_drake.planning.receding_horizon.RecedingHorizon`: ``start`` and one ``replan`` per nominal switch,
 from a point on each reached ε-sphere) to time the replans and to check that they reproduce the
 full plan. Prints the waypoints, radii and the smallest margin of each condition (5), (14), (15),
 (16), (19) per domain; ``--json PATH`` writes the plan document (``waypoints``, ``domains``,
@@ -87,7 +87,7 @@ def replay_receding_horizon(scenario, plan, *, seed=None):
 
     The state passed to ``replan`` is a point on the reached ε-sphere (not its centre).
     """
-    from srhc_drake.planning.domains import RecedingHorizon
+    from srhc_drake.planning.receding_horizon import RecedingHorizon
 
     rh = RecedingHorizon(
         scenario,

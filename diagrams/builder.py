@@ -83,7 +83,7 @@ def add_white_noise(builder: DiagramBuilder, m: int, h: float, name: str = "nois
 def make_plan_source(scenario, plan=None, seed: int | None = None):
     """The planner system's horizon source.
 
-    ``plan=None``: the receding horizon of :mod:`srhc_drake.planning.domains` for the scenario (replans at
+    ``plan=None``: the receding horizon of :mod:`srhc_drake.planning.receding_horizon` for the scenario (replans at
     every switch); with ``sensing.radius > 0`` the sensing one of :mod:`srhc_drake.planning.sensing`. A ``RecedingHorizon``-like object (``start``/``replan``): that one. A ``Plan``
     (``.domains``) or a list of domains: the fixed sequence, no replanning.
     """
@@ -93,9 +93,9 @@ def make_plan_source(scenario, plan=None, seed: int | None = None):
 
         return RecedingHorizonSource(SensingRecedingHorizon(scenario, seed=seed), goal, tol)
     if plan is None:
-        from srhc_drake.planning import domains as _domains
+        from srhc_drake.planning.receding_horizon import RecedingHorizon
 
-        rh = _domains.RecedingHorizon(scenario, seed=seed)
+        rh = RecedingHorizon(scenario, seed=seed)
         return RecedingHorizonSource(rh, goal, tol)
     if hasattr(plan, "start") and hasattr(plan, "replan"):
         return RecedingHorizonSource(plan, goal, tol)

@@ -15,8 +15,9 @@ from srhc_drake.analysis.checks.conditions import analyze_plan
 from srhc_drake.core.geometry import Domain
 from srhc_drake.planning.certificate import certify_domains, certify_plan, goal_radius_needed
 from srhc_drake.planning.certified_extrema import value_error_bound
-from srhc_drake.planning.domains import Plan, condition_margins
+from srhc_drake.planning.domains import condition_margins
 from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
+from srhc_drake.planning.plan import Plan
 from srhc_drake.planning.plan_selection import plan_scenario
 from srhc_drake.scenario import load_scenario, scenario_from_yaml
 

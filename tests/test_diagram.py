@@ -103,8 +103,8 @@ def test_reused_diagram_with_recoveries_repeats_fresh_runs():
     replaces its navigation function; the next run of a reused diagram must start from the one
     it was built with (``RecedingHorizon.start``), or its runs differ from the same seeds on a
     fresh diagram. k = 1 on paper_fig2 (bounded law, M = 1): seed 3's recoveries climb to k = 2."""
-    from srhc_drake.planning.domains import RecedingHorizon
     from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.planning.receding_horizon import RecedingHorizon
 
     sc = load_scenario("paper_fig2")
     world = RecedingHorizon(sc).nav.world

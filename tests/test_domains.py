@@ -9,15 +9,11 @@ import numpy as np
 import pytest
 
 from srhc_drake.core.errors import PlanningError
-from srhc_drake.planning.domains import (
-    Domain,
-    Plan,
-    RecedingHorizon,
-    condition_margins,
-    conditions_summary,
-)
+from srhc_drake.planning.domains import Domain, condition_margins, conditions_summary
 from srhc_drake.planning.navigation import K_LADDER
+from srhc_drake.planning.plan import Plan
 from srhc_drake.planning.plan_selection import plan_scenario, select_navigation
+from srhc_drake.planning.receding_horizon import RecedingHorizon
 from srhc_drake.scenario import Ball, load_scenario
 
 

@@ -120,8 +120,8 @@ def test_inclusion_margin_defaults_to_one_centimetre_and_reaches_the_planner():
     assert s.planner.inclusion_margin == 0.01
     s = scenario_from_yaml(BASE + "planner: {inclusion_margin: 0.1}\n")
     assert s.planner.inclusion_margin == 0.1
-    from srhc_drake.planning.domains import RecedingHorizon
     from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
+    from srhc_drake.planning.receding_horizon import RecedingHorizon
 
     nav = NavigationFunction(SphereWorld.from_scenario(s), 3.0, beta_scale=1.0)
     assert RecedingHorizon(s, nav=nav, nav_evidence={}).inclusion_margin == 0.1

@@ -215,7 +215,7 @@ def simulate_tracking(
 ) -> TrackingResult:
     """Runs ``first_path … first_path + runs − 1`` of the tracking baseline on a scenario.
 
-    ``plan``: a :class:`srhc_drake.planning.domains.Plan` (None: ``plan_scenario(scenario,
+    ``plan``: a :class:`srhc_drake.planning.plan.Plan` (None: ``plan_scenario(scenario,
     seed=scenario.seed)``); its ``reference_path`` is tracked, unless ``reference`` (a polyline or
     a :class:`Reference`) is given. ``speed`` v, ``gain`` K, step ``dt`` = h and ``t_max``
     (default the scenario's ``simulation.t_max``) as in the module docstring. ``noise_scale``

@@ -240,7 +240,7 @@ def aerial_study(scenario, *, q_vs=QS, winds=WINDS, runs=1000, seed=0, t_max=60.
     each (a partial record: a long study keeps what it has measured)."""
     from srhc_drake.diagrams.robots import QUADROTOR_MARGIN
     from srhc_drake.engine.aerial import drake_seed, equivalent_wind, simulate_aerial_batch
-    from srhc_drake.planning.domains import RecedingHorizon
+    from srhc_drake.planning.receding_horizon import RecedingHorizon
 
     integer("runs", runs)
     integer("drake_runs", drake_runs, minimum=0)

@@ -458,11 +458,11 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
                 ex_failed.append(bv.failed(int(p)))
     else:
         from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
-        from srhc_drake.planning.domains import RecedingHorizon
+        from srhc_drake.planning.receding_horizon import RecedingHorizon
 
         diagram = ctx.cache.get("diagram")
         if diagram is None:
-            from srhc_drake.planning.domains import Plan
+            from srhc_drake.planning.plan import Plan
 
             # the scenario's own plan: the receding horizon that reproduces it (and recovers
             # after an outer exit); any other plan (--plan P, hand-built): that fixed sequence

@@ -32,7 +32,7 @@ def load_plan(path, scenario):
     :class:`InputError` naming it (``plan.domains[3].eps``); the scenario fills in what a
     hand-written plan leaves out (start, goal, workspace, obstacles, the navigation function's k
     for the per-run verdicts)."""
-    from srhc_drake.planning.domains import Plan
+    from srhc_drake.planning.plan import Plan
     from srhc_drake.scenario import read_text_file
 
     text = read_text_file(path, "--plan", limit=64 * 2**20)

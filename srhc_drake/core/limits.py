@@ -36,7 +36,7 @@ MAX_COEFFICIENT = 1e6
 #: the bounded law's penalty: e^(−M) underflows to 0 beyond ~745, which makes g_M's constants
 #: singular; 700 keeps e^(−M) ≈ 10⁻³⁰⁴ representable
 MAX_PENALTY = 700.0
-#: the navigation exponent: the top of the automatic ladder (srhc_drake.planning.domains.k_ladder)
+#: the navigation exponent: the top of the automatic ladder (srhc_drake.planning.receding_horizon.k_ladder)
 MAX_K = 100
 #: planner: candidates per step, and time steps per candidate (horizon_time / dt)
 MAX_PLANNER_SAMPLES = 100_000

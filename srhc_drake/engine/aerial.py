@@ -20,7 +20,7 @@ What is simulated is the Drake diagram of ``srhc run SCENE --robot quadrotor``
   law continued radially beyond R), energy ∫ ½ |u|²/s² dt integrated with the state. The
   centre of mass crossing the ε-sphere switches to the next domain (the goal ball ends the run);
   crossing the outer sphere is an outer exit: with the bounded law a **recovery** replans from the
-  exit state (:meth:`srhc_drake.planning.domains.RecedingHorizon.recover`, generation j at the j-th
+  exit state (:meth:`srhc_drake.planning.receding_horizon.RecedingHorizon.recover`, generation j at the j-th
   recovery, as the diagram's planner does), with the other laws the run ends. Domains whose ε-ball
   already holds the state are passed at once (the planner's "advance past every ball reached");
 * **events**: as the diagram's directional witness functions, a crossing counts when the
@@ -404,13 +404,13 @@ def simulate_aerial_batch(
     under the law ``variant`` (penalty ``M``, default the scenario's) over the receding-horizon
     plan with recoveries (module docstring), until the goal, an unrecoverable outer exit, a loss
     of control or ``t_max`` (default ``world.simulation.t_max``). ``planner``: a
-    :class:`~srhc_drake.planning.domains.RecedingHorizon` of ``world`` to reuse (its navigation function);
+    :class:`~srhc_drake.planning.receding_horizon.RecedingHorizon` of ``world`` to reuse (its navigation function);
     a new one otherwise. A run stops (termination ``outer``, a failed recovery) at its
     ``max_recoveries``-th outer exit, or after a cascade of :data:`ZENO_COUNT` recoveries each
     within :data:`ZENO_DT` s of the last (Drake's diagram runs such a cascade on, a few 10⁻¹⁰ s per
     recovery, until a replan fails)."""
     from srhc_drake.exitlaw import closed_form as ep
-    from srhc_drake.planning.domains import RecedingHorizon
+    from srhc_drake.planning.receding_horizon import RecedingHorizon
 
     if vehicle not in ("quadrotor", "point"):
         raise InputError("vehicle", f"must be 'quadrotor' or 'point', got {vehicle!r}")

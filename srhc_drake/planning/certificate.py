@@ -536,7 +536,7 @@ def plan_value_function(scenario, plan):
 def certify_plan(
     scenario, plan, *, V=None, max_cells: int = MAX_CELLS, sampled: bool = False
 ) -> PlanReport:
-    """The certificate of ``plan`` (a :class:`srhc_drake.planning.domains.Plan`, also one read from a plan
+    """The certificate of ``plan`` (a :class:`srhc_drake.planning.plan.Plan`, also one read from a plan
     file) for ``scenario`` (module docstring): its domains and start, checked against the
     scenario's obstacles and workspace; ``V`` = the navigation function of the scenario's sphere
     world with the plan's ``k`` and ``beta_scale`` (``V`` overrides it); γ(r) = the plan's

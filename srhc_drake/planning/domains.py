@@ -46,66 +46,46 @@ point is taken, waypoints are automatically denser where the corridor is narrow 
 waypoints get inserted). When nothing works a ``PlanningError`` names the waypoint and the
 condition that failed for every candidate.
 
-Receding horizon (paper Section IV)
------------------------------------
-:class:`RecedingHorizon` keeps ``horizon`` waypoints planned ahead of the robot. ``start(x0)``
-plans the first window; ``replan(x, index)`` is called when the robot reaches ``N_index`` (0-based
-into the current domain list) and returns the next window ``domains[index+1 : index+1+horizon]``,
-after extending the reference path with the randomized planner just far enough to place the
-waypoints of the new window (plus two of lookahead, so that the backtracking above never changes a
-domain already handed out). Already planned waypoints stay: conditions (5)–(19) only couple
-consecutive domains, so the tail of a valid window remains valid, and the nominal flow therefore
-reproduces :func:`srhc_drake.planning.plan_selection.plan_scenario` exactly (same seed, same computations in
-the same order).
-If ``x`` is not on (or within ``inclusion_margin`` of) ``N_index`` — e.g. after an exit through an
-outer sphere with the bounded controller — ``replan`` calls ``recover(x)``, which plans a fresh path
-and all domains from ``x`` to the goal (new random stream ``(seed, generation)``) and restarts the
-domain indices at 0 (``first_index`` and ``generation`` tell the caller). ``replan`` at the goal
-domain returns an empty window.
-
-The choice of k for a plan (:func:`srhc_drake.planning.plan_selection.select_navigation`) and the full plan
-of a scenario (:func:`srhc_drake.planning.plan_selection.plan_scenario`) are in
-:mod:`srhc_drake.planning.plan_selection`.
+The receding horizon that hands these domains out a window at a time is
+:mod:`srhc_drake.planning.receding_horizon`; the :class:`~srhc_drake.planning.plan.Plan` is in
+:mod:`srhc_drake.planning.plan`.
 """
 
 from __future__ import annotations
 
 import functools
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from srhc_drake.core.errors import InputError, PlanningError
+from srhc_drake.core.errors import PlanningError
 from srhc_drake.core.geometry import Domain
 from srhc_drake.core.jit import kernel, kernel_array
-from srhc_drake.planning.certificate import ball_conditions, goal_radius_needed
-from srhc_drake.planning.navigation import (
-    NavigationFunction,
-    _sphere_directions,
-    beta_scale_for,
-    nav_point,
-)
+from srhc_drake.planning.certificate import ball_conditions
+from srhc_drake.planning.navigation import NavigationFunction, nav_point, sphere_directions
 from srhc_drake.planning.planner import PathPlanner
 
 __all__ = [
-    "Domain",
-    "Plan",
-    "RecedingHorizon",
-    "sphere_bounds",
     "CONDITIONS",
+    "Domain",
+    "WaypointBuilder",
+    "condition_margins",
+    "conditions_summary",
+    "default_sphere_samples",
+    "sphere_bounds",
 ]
 
 CONDITIONS = ("(5)", "(14)", "(15)", "(16)", "(19)")
 
 
 # ---------------------------------------------------------------------------------------------
+# ---------------------------------------------------------------------------------------------
 # Extrema of V on spheres
 # ---------------------------------------------------------------------------------------------
 @functools.lru_cache(maxsize=16)
 def _directions(n: int, m: int) -> tuple[np.ndarray, float]:
     """Sample directions on the unit sphere and their measured covering radius."""
-    D = np.ascontiguousarray(_sphere_directions(m, n))
+    D = np.ascontiguousarray(sphere_directions(m, n))
     if n == 1:
         return D, 0.0
     if n == 2:
@@ -223,141 +203,17 @@ def conditions_summary(margins: dict) -> dict:
 
 
 # ---------------------------------------------------------------------------------------------
-# Plan
+# Waypoint construction
 # ---------------------------------------------------------------------------------------------
-@dataclass
-class Plan:
-    """A complete plan: waypoints (``waypoints[0]`` = start), one domain per later waypoint.
+class WaypointBuilder:
+    """Lazily extends the reference path and places waypoints/domains one at a time (module
+    docstring: the placement rules).
 
-    ``navigation`` is the evidence of the choice of k
-    (:func:`srhc_drake.planning.plan_selection.select_navigation`); ``V = φ`` uses ``k`` and the
-    normalization ``beta_scale`` of β (:mod:`srhc_drake.planning.navigation`). ``plan_seconds`` is the wall
-    time of :func:`srhc_drake.planning.plan_selection.plan_scenario` (with the choice of k, which is cached
-    per geometry, when ``k_cached`` is False); ``replan_seconds_median`` the median time of one
-    receding-horizon step (placing one waypoint, extending the path as needed).
-    """
+    ``rh`` is the :class:`~srhc_drake.planning.receding_horizon.RecedingHorizon` that owns it: its
+    settings, navigation function ``nav``, ``domain_clearance`` and ``knowledge_version`` are read
+    at every placement (a sensing planner changes the last two)."""
 
-    scenario_name: str
-    start: np.ndarray
-    goal: np.ndarray
-    goal_tolerance: float
-    waypoints: np.ndarray
-    domains: list[Domain]
-    reference_path: np.ndarray
-    k: float
-    navigation: dict
-    gamma_slope: float
-    workspace: dict
-    obstacles: list[dict]
-    seed: int
-    beta_scale: float = 1.0
-    plan_seconds: float = float("nan")
-    replan_seconds_median: float = float("nan")
-    k_cached: bool = False
-    stats: dict = field(default_factory=dict)
-    nav: NavigationFunction | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def n(self) -> int:
-        return int(self.start.size)
-
-    def navigation_function(self) -> NavigationFunction:
-        """The ``V = φ`` of this plan."""
-        if self.nav is None:
-            from srhc_drake.planning.navigation import SphereWorld
-
-            world = SphereWorld(
-                self.goal,
-                np.asarray(self.workspace["center"]),
-                self.workspace["radius"],
-                np.array([o["center"] for o in self.obstacles]).reshape(-1, self.n),
-                np.array([o["radius"] for o in self.obstacles]),
-            )
-            self.nav = NavigationFunction(world, self.k, beta_scale=self.beta_scale)
-        return self.nav
-
-    def certificate(self, scenario):
-        """The certificate of this plan for ``scenario``
-        (:func:`srhc_drake.planning.certificate.certify_plan`, a ``PlanReport``)."""
-        from srhc_drake.planning.certificate import certify_plan
-
-        return certify_plan(scenario, self)
-
-    def conditions(self, scenario) -> dict:
-        """``{cond: {"holds", "margin", "worst_waypoint", ...}}`` for (5), (14), (15), (16), (19),
-        the spacing and the segments: :meth:`certificate` as a dict."""
-        return self.certificate(scenario).to_dict()
-
-    @classmethod
-    def from_json_dict(cls, doc: dict) -> Plan:
-        """Rebuild a plan from :meth:`to_json_dict` output (e.g. ``srhc plan --json``)."""
-        nan = float("nan")
-        return cls(
-            scenario_name=doc.get("scenario", ""),
-            start=np.asarray(doc["start"], float),
-            goal=np.asarray(doc["goal"], float),
-            goal_tolerance=float(doc["goal_tolerance"]),
-            waypoints=np.asarray(doc["waypoints"], float),
-            domains=[Domain.from_dict(d) for d in doc["domains"]],
-            reference_path=np.asarray(doc.get("reference_path", []), float),
-            k=float(doc["k"]),
-            navigation=doc.get("navigation", {}),
-            gamma_slope=float(doc["gamma_slope"]),
-            workspace=doc["workspace"],
-            obstacles=doc["obstacles"],
-            seed=int(doc.get("seed", 0)),
-            beta_scale=float(doc.get("beta_scale", 1.0)),
-            plan_seconds=doc.get("plan_seconds") or nan,
-            replan_seconds_median=doc.get("replan_seconds_median") or nan,
-            k_cached=bool(doc.get("k_cached", False)),
-            stats=doc.get("stats", {}),
-        )
-
-    def to_json_dict(self, scenario=None, *, conditions: dict | None = None) -> dict:
-        """The ``srhc plan --json`` document, with the ``conditions`` given or certified for
-        ``scenario`` (:meth:`conditions`)."""
-        if conditions is None:
-            if scenario is None:
-                raise InputError("conditions", "give the conditions or the scenario to certify")
-            conditions = self.conditions(scenario)
-
-        def num(x):
-            x = float(x)
-            return x if np.isfinite(x) else None
-
-        return {
-            "scenario": self.scenario_name,
-            "n": self.n,
-            "start": self.start.tolist(),
-            "goal": self.goal.tolist(),
-            "goal_tolerance": self.goal_tolerance,
-            "workspace": self.workspace,
-            "obstacles": self.obstacles,
-            "waypoints": self.waypoints.tolist(),
-            "domains": [d.to_dict() for d in self.domains],
-            "k": self.k,
-            "beta_scale": self.beta_scale,
-            "gamma_slope": self.gamma_slope,
-            "conditions": conditions,
-            "plan_seconds": num(self.plan_seconds),
-            "replan_seconds_median": num(self.replan_seconds_median),
-            "k_cached": self.k_cached,
-            "navigation": self.navigation,
-            "reference_path": self.reference_path.tolist(),
-            "seed": self.seed,
-            "stats": self.stats,
-        }
-
-
-# ---------------------------------------------------------------------------------------------
-# Waypoint construction and receding horizon
-# ---------------------------------------------------------------------------------------------
-class _Builder:
-    """Lazily extends the reference path and places waypoints/domains one at a time."""
-
-    def __init__(
-        self, rh: RecedingHorizon, x0: np.ndarray, rng: np.random.Generator, eps0: float = 0.0
-    ):
+    def __init__(self, rh, x0: np.ndarray, rng: np.random.Generator, eps0: float = 0.0):
         self.rh = rh
         self.eps0 = float(eps0)  # ε of the start's ball N_0 (0: a point start)
         nav = rh.nav
@@ -549,260 +405,3 @@ class _Builder:
         lo, _ = sphere_bounds(rh.nav, dom.center, dom.eps, rh.sphere_samples)
         self.lo_prev = float(lo[0])
         return True
-
-
-class RecedingHorizon:
-    """Receding-horizon waypoint/domain planner (paper Section IV; see module docstring).
-
-    Parameters
-    ----------
-    scenario: a :class:`srhc_drake.scenario.model.Scenario`.
-    seed: seed of the randomized planner (default ``scenario.seed``).
-    nav: a navigation function to use (default: from the scenario, k chosen automatically).
-    eps_fraction: ``f`` in ``ε_i = min(eps_max, f d_i, f R_i)``.
-    v_margin: extra margin required in (19) (in units of V).
-    sphere_samples: directions used to bound V on the ε-spheres.
-    k_rule: rule of :func:`srhc_drake.planning.plan_selection.select_navigation` when ``nav`` is not
-        given.
-    path_options: keyword arguments of :class:`srhc_drake.planning.planner.PathPlanner`.
-    """
-
-    def __init__(
-        self,
-        scenario,
-        *,
-        seed: int | None = None,
-        nav: NavigationFunction | None = None,
-        nav_evidence: dict | None = None,
-        eps_fraction: float = 0.25,
-        v_margin: float = 1e-5,
-        sphere_samples: int | None = None,
-        k_rule: str | None = None,
-        **path_options,
-    ):
-        self.scenario = scenario
-        self.settings = scenario.planner
-        self.seed = int(scenario.seed if seed is None else seed)
-        if nav is None:
-            from srhc_drake.planning.plan_selection import select_navigation
-
-            nav, nav_evidence = select_navigation(
-                scenario,
-                seed=self.seed,
-                eps_fraction=eps_fraction,
-                v_margin=v_margin,
-                sphere_samples=sphere_samples,
-                k_rule=k_rule,
-                **path_options,
-            )
-        self.nav = nav
-        self.nav_evidence = nav_evidence or {}
-        # what start() restores: a recovery may move self.nav up the k ladder during a run
-        self._nav_at_start = (self.nav, self.nav_evidence)
-        self.horizon = int(self.settings.horizon)
-        self.goal_tolerance = float(scenario.goal_tolerance)
-        self.drift_matrix = np.asarray(scenario.drift_matrix(), float)
-        self.drift_offset = np.asarray(scenario.drift_offset(), float)
-        if not 0 < eps_fraction < 0.5:
-            raise InputError("eps_fraction", f"must be in (0, 0.5), got {eps_fraction}")
-        self.eps_fraction = float(eps_fraction)
-        #: m of (15)/(16) (``planner.inclusion_margin``) and the tolerance of the test of ``replan``
-        self.inclusion_margin = float(self.settings.inclusion_margin)
-        self.v_margin = float(v_margin)
-        self.sphere_samples = sphere_samples
-        self.path_options = path_options
-        self.generation = 0
-        self.first_index = 0
-        self._b: _Builder | None = None
-        #: a window may end before ``horizon`` domains when no further domain can be placed yet
-        #: (sensing: the known region ends); the error that stopped it is kept here
-        self.partial_windows = False
-        self.window_stop: str = ""
-
-    # -- state --------------------------------------------------------------------------------
-    @property
-    def domains(self) -> list[Domain]:
-        """All domains planned so far in the current generation."""
-        return list(self._b.domains) if self._b else []
-
-    @property
-    def waypoints(self) -> np.ndarray:
-        return np.array(self._b.waypoints) if self._b else np.zeros((0, self.nav.world.n))
-
-    @property
-    def complete(self) -> bool:
-        """True once the goal domain is planned."""
-        return bool(self._b and self._b.reached_goal)
-
-    def _ensure(self, count: int) -> None:
-        b = self._b
-        while len(b.domains) < count and b.place_next():
-            pass
-
-    #: changes whenever :meth:`domain_clearance` may change (sensing); 0 for a known world
-    knowledge_version = 0
-    #: domains placed beyond each window (so that backtracking never changes a handed-out one)
-    lookahead = 2
-
-    def domain_clearance(self, X) -> np.ndarray:
-        """Largest radius of a ball around ``X`` free of every obstacle: the clearance ``c(x)`` of
-        condition (14) in the known world (a sensing planner also bounds it by the sensed region,
-        :mod:`srhc_drake.planning.sensing`)."""
-        return self.nav.world.clearance(X)
-
-    def _window(self, first: int, count: int | None = None) -> list[Domain]:
-        """``domains[first : first + horizon]``, placing up to ``count`` (default ``horizon``)
-        plus :attr:`lookahead` domains from ``first`` on first."""
-        self.window_stop = ""
-        count = self.horizon if count is None else int(count)
-        try:
-            self._ensure(first + count + self.lookahead)
-        except PlanningError as exc:
-            if not self.partial_windows or len(self._b.domains) <= first:
-                raise
-            self.window_stop = str(exc)
-        self._b.frozen = max(self._b.frozen, min(first + self.horizon, len(self._b.domains)))
-        self.first_index = first
-        return list(self._b.domains[first : first + self.horizon])
-
-    def _new(self, x0, eps0: float = 0.0) -> None:
-        x0 = np.asarray(x0, float).reshape(self.nav.world.n)
-        if self.nav.world.clearance(x0) <= 0:
-            raise PlanningError(
-                f"cannot plan from {np.round(x0, 4).tolist()}: not in the free space",
-                waypoint=0,
-                condition="(14)",
-            )
-        self._check_goal_domain(x0)
-        rng = np.random.default_rng([self.seed, self.generation])
-        self._b = _Builder(self, x0, rng, eps0)
-
-    def _check_goal_domain(self, x0) -> None:
-        """The goal domain needs ``R_N ≥ d_N + ε_{N−1} > goal_tolerance`` ((15)); fail early."""
-        world = self.nav.world
-        if np.linalg.norm(x0 - world.goal) <= self.goal_tolerance:
-            return
-        s = self.settings
-        R_goal = min(s.R_max, float(world.clearance(world.goal)) - s.clearance_margin)
-        if R_goal < goal_radius_needed(self.goal_tolerance, self.inclusion_margin):
-            raise PlanningError(
-                f"the goal domain cannot contain the previous ε-ball: the goal's clearance allows "
-                f"R ≤ {R_goal:.4g}, but (15) needs R > goal_tolerance = {self.goal_tolerance:g} "
-                f"(+ 2 × inclusion margin {self.inclusion_margin:g})",
-                waypoint=None,
-                condition="(15)",
-            )
-
-    # -- API ----------------------------------------------------------------------------------
-    def start(self, x0=None) -> list[Domain]:
-        """Plan the first window from ``x0`` (default: the scenario's start); returns it.
-
-        A new run: the navigation function and its evidence are those given at construction again
-        (a :meth:`recover` of the previous run may have changed them), so a reused planner plans
-        as a fresh one."""
-        self.nav, self.nav_evidence = self._nav_at_start
-        self.generation = 0
-        self._new(self.scenario.start_array if x0 is None else x0)
-        return self._window(0)
-
-    def replan(self, x, index: int | None) -> list[Domain]:
-        """The robot reached ``N_index`` at ``x``: return ``domains[index+1 : index+1+horizon]``.
-
-        With ``index=None``, or when ``x`` is not within ``inclusion_margin`` of ``N_index``, a
-        fresh plan is made from ``x`` (:meth:`recover`).
-        """
-        if self._b is None:
-            raise PlanningError("replan before start", condition="path")
-        x = np.asarray(x, float).reshape(self.nav.world.n)
-        if index is None or not (0 <= index < len(self._b.domains)):
-            return self.recover(x)
-        dom = self._b.domains[index]
-        if np.linalg.norm(x - dom.center) > dom.eps + self.inclusion_margin:
-            return self.recover(x)
-        return self._window(index + 1)
-
-    def recover(self, x) -> list[Domain]:
-        """Plan a fresh path and domains from an arbitrary free state ``x``; indices restart at 0.
-
-        The new plan is completed to the goal at once (a recovery is rare, and a complete plan
-        means later replans cannot fail). It first uses the current ``V``; if that admits no plan
-        from ``x``, the next exponents of :func:`k_ladder` with β normalized at ``x`` are tried
-        (``self.nav`` then changes; the evidence records it under ``"recoveries"``).
-        """
-        self.generation += 1
-        x = np.asarray(x, float).reshape(self.nav.world.n)
-        world = self.nav.world
-        candidates = [self.nav] + [
-            NavigationFunction(world, k, beta_scale=beta_scale_for(world, k, x))
-            for k in k_ladder(int(np.ceil(self.nav.k)))[1:]
-        ]
-        error = None
-        for nav in candidates:
-            old = self.nav
-            self.nav = nav
-            try:
-                self._new(x)
-                self.finish()
-            except PlanningError as exc:
-                error = exc
-                self.nav = old
-                continue
-            if nav is not old:
-                rec = {"generation": self.generation, "k": nav.k, "beta_scale": nav.beta_scale}
-                self.nav_evidence = {
-                    **self.nav_evidence,
-                    "recoveries": [*self.nav_evidence.get("recoveries", []), rec],
-                }
-            return self._window(0)
-        raise error
-
-    def finish(self) -> None:
-        """Plan the remaining waypoints up to the goal."""
-        while self._b.place_next():
-            pass
-
-    def plan(self, *, plan_seconds: float = float("nan"), k_cached: bool = False) -> Plan:
-        """The current plan as a :class:`Plan` (the reference path computed so far)."""
-        b = self._b
-        sc = self.scenario
-        times = b.place_seconds
-        return Plan(
-            scenario_name=str(getattr(sc, "name", "")),
-            start=np.asarray(b.x0, float),
-            goal=self.nav.world.goal.copy(),
-            goal_tolerance=self.goal_tolerance,
-            waypoints=np.array(b.waypoints),
-            domains=list(b.domains),
-            reference_path=b.path.points.copy(),
-            k=self.nav.k,
-            navigation=self.nav_evidence,
-            gamma_slope=float(self.settings.gamma_slope),
-            workspace={
-                "center": self.nav.world.workspace_center.tolist(),
-                "radius": self.nav.world.workspace_radius,
-            },
-            obstacles=[
-                {"center": c.tolist(), "radius": float(r)}
-                for c, r in zip(self.nav.world.obstacle_centers, self.nav.world.obstacle_radii)
-            ],
-            seed=self.seed,
-            beta_scale=self.nav.beta_scale,
-            plan_seconds=plan_seconds,
-            replan_seconds_median=float(np.median(times)) if times else float("nan"),
-            k_cached=k_cached,
-            stats={
-                "path_iterations": b.path.iterations,
-                "gradient_fallbacks": b.path.fallbacks,
-                "path_length": b.path.arc_length,
-                "generation": self.generation,
-            },
-            nav=self.nav,
-        )
-
-
-def k_ladder(k0: int, k_max: int = 100) -> list[int]:
-    """``k0, ⌈1.5 k0⌉, …`` up to ``k_max``: the exponents tried by :meth:`RecedingHorizon.recover`."""
-    out = [int(k0)]
-    while out[-1] < k_max:
-        out.append(min(k_max, int(np.ceil(1.5 * out[-1]))))
-    return out

@@ -108,7 +108,10 @@ __all__ = [
     "choose_k",
     "goal_dominance",
     "k_start",
+    "beta_scale_for",
+    "nav_point",
     "navigation_for_scenario",
+    "sphere_directions",
 ]
 
 #: Exponents tried for k: 1, then ⌈1.5 k⌉ up to 100.
@@ -455,7 +458,7 @@ def _halton(count: int, dim: int) -> np.ndarray:
     return out
 
 
-def _sphere_directions(count: int, dim: int) -> np.ndarray:
+def sphere_directions(count: int, dim: int) -> np.ndarray:
     """Deterministic, roughly uniform unit vectors in R^dim."""
     if dim == 1:
         return np.array([[1.0], [-1.0]])
@@ -478,7 +481,7 @@ def _seeds(world: SphereWorld, n_free: int) -> np.ndarray:
     u = _halton(n_free * 2, n) * 2 - 1
     u = u[np.linalg.norm(u, axis=1) < 1][:n_free]
     pts = [world.workspace_center + 0.995 * world.workspace_radius * u]
-    dirs = _sphere_directions(12 if n == 2 else 26, n)
+    dirs = sphere_directions(12 if n == 2 else 26, n)
     for q, r in zip(world.obstacle_centers, world.obstacle_radii):
         for s in (0.05, 0.3, 1.0):
             pts.append(q + r * (1 + s) * dirs)
@@ -586,7 +589,7 @@ def find_saddles(nav: NavigationFunction) -> list[list[float]]:
     world = nav.world
     if world.obstacle_radii.size == 0:
         return []
-    dirs = _sphere_directions(8 if world.n == 2 else 14, world.n)
+    dirs = sphere_directions(8 if world.n == 2 else 14, world.n)
     pts = [
         q + r * s * dirs
         for q, r in zip(world.obstacle_centers, world.obstacle_radii)

@@ -4,7 +4,7 @@ A plan source has ``start(x0)``, ``next(horizon, x)`` (at a nominal switch on N_
 ``recover(horizon, x)`` (at an outer exit with bounded inputs), each returning the
 :class:`Horizon` that :class:`srhc_drake.systems.controller.RecedingHorizonPlanner` publishes on its ``plan``
 port: :class:`FixedPlanSource` walks a precomputed plan, :class:`RecedingHorizonSource` replans
-through :class:`srhc_drake.planning.domains.RecedingHorizon` (paper Section IV: plan a few waypoints ahead,
+through :class:`srhc_drake.planning.receding_horizon.RecedingHorizon` (paper Section IV: plan a few waypoints ahead,
 execute to the first, replan).
 """
 
@@ -126,7 +126,7 @@ class FixedPlanSource:
 
 
 class RecedingHorizonSource:
-    """A horizon source over :class:`srhc_drake.planning.domains.RecedingHorizon`.
+    """A horizon source over :class:`srhc_drake.planning.receding_horizon.RecedingHorizon`.
 
     ``start(x0)`` plans the first window; at a switch on N_i, ``replan(x, i)`` returns the next
     window D_{i+1..i+H} (paper Section IV); at an outer exit ``recover(x)`` plans a fresh path

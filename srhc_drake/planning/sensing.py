@@ -72,12 +72,12 @@ from srhc_drake.core.geometry import boundary_gaps
 from srhc_drake.planning import navigation as _nv
 from srhc_drake.planning.domains import (
     Domain,
-    RecedingHorizon,
     condition_margins,
     conditions_summary,
     default_sphere_samples,
 )
 from srhc_drake.planning.navigation import NavigationFunction, SphereWorld, beta_scale_for
+from srhc_drake.planning.receding_horizon import RecedingHorizon
 
 __all__ = [
     "Sensing",
@@ -197,7 +197,7 @@ class Generation:
 
 
 class SensingRecedingHorizon(RecedingHorizon):
-    """:class:`srhc_drake.planning.domains.RecedingHorizon` with sensing (module docstring).
+    """:class:`srhc_drake.planning.receding_horizon.RecedingHorizon` with sensing (module docstring).
 
     ``radius``: ρ (default ``scenario.sensing.radius``, which must then be positive). Same
     interface: ``start(x0)``, ``replan(x, index)``, ``recover(x)`` return windows of domains;

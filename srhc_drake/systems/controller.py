@@ -45,7 +45,7 @@ is split into three systems that ``diagrams/builder.py`` wires together: the pla
 :class:`RecedingHorizonPlanner`
     holds the current horizon (abstract state, a :class:`~srhc_drake.planning.plan_sources.Horizon`) and
     replans it at every switch from the state at the switch (paper Section IV: plan n waypoints
-    ahead, execute to the first, replan), through :class:`srhc_drake.planning.domains.RecedingHorizon`; with ``recover=True`` (bounded
+    ahead, execute to the first, replan), through :class:`srhc_drake.planning.receding_horizon.RecedingHorizon`; with ``recover=True`` (bounded
     inputs) an outer exit triggers a replan from the exit state — the recovery strategy — and the
     count of recoveries. Output ports ``plan`` (the :class:`Horizon`) and ``active_domain`` (a
     vector [x_i, ε_i, R_i, i]). It declares the same witness function as the controller (the

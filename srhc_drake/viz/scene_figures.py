@@ -86,7 +86,7 @@ def draw_scene(
     colorbar: bool = True,
     drift: bool = True,
 ):
-    """Draw the scene of ``scenario`` and, if given, the ``plan`` (:class:`~srhc_drake.planning.domains.Plan`).
+    """Draw the scene of ``scenario`` and, if given, the ``plan`` (:class:`~srhc_drake.planning.plan.Plan`).
 
     Parameters
     ----------
