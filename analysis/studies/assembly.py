@@ -32,7 +32,7 @@ from srhc_drake.core.markov import TERM_TIMEOUT as TIMEOUT
 from srhc_drake.exitlaw import closed_form as ep
 
 if TYPE_CHECKING:
-    from srhc_drake.analysis.studies.montecarlo import StudyContext
+    from srhc_drake.analysis.studies.context import StudyContext
 
 __all__ = [
     "SPILL_SEGMENTS",
@@ -150,7 +150,7 @@ def bounded_theory(scenario, domains, M: float) -> dict:
 SPILL_SEGMENTS = 2_000_000
 
 
-def _open_chunks(chunks):
+def open_chunks(chunks):
     """Yield each chunk's columns (a dict, or an ``.npz`` path opened lazily) in the given order."""
     for c in chunks:
         if isinstance(c, str | os.PathLike):
@@ -612,6 +612,6 @@ def assemble_study(ctx: StudyContext, chunks, *, wall: float, engine_seconds: fl
     :class:`StudyAssembler`; the result depends on the runs only, not on the chunks or their order.
     """
     with StudyAssembler(ctx) as asm:
-        for z in _open_chunks(chunks):
+        for z in open_chunks(chunks):
             asm.add_chunk(z)
         return asm.finish(wall=wall, engine_seconds=engine_seconds)

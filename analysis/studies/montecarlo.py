@@ -45,11 +45,9 @@ whatever its chunk size, the order in which the chunks arrive, or where they wer
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -59,13 +57,13 @@ from srhc_drake.analysis.studies.assembly import (  # noqa: F401  (re-exported: 
     SPILL_SEGMENTS,
     StudyAssembler,
     VariantStudy,
-    _open_chunks,
     assemble_study,
     bounded_theory,
     digest_chunk,
 )
+from srhc_drake.analysis.studies.context import StudyContext
 from srhc_drake.core.checks import integer
-from srhc_drake.core.errors import InputError, PlanningError
+from srhc_drake.core.errors import InputError
 from srhc_drake.core.markov import EXITS, TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, TERMINATIONS
 from srhc_drake.core.progress import progress_bar
 from srhc_drake.core.variants import CONTROLLERS
@@ -299,46 +297,6 @@ def _numerical_tables(scenario, domains):
     ]
 
 
-@dataclass
-class StudyContext:
-    """Everything a chunk of a study needs: the validated arguments of :func:`run_study`, the plan's
-    domains, the numerical tables (``numerical``) and the navigation function of the verdicts.
-
-    A chunk of runs ``[first, first + count)`` is a pure function of (context, first, count)
-    (:func:`compute_chunk`); the context pickles without its caches (the Drake diagram, the
-    navigation function, which a worker process rebuilds from the plan), so that it can be sent to
-    other processes (:mod:`srhc_drake.analysis.studies.durable`)."""
-
-    scenario: object
-    plan: object
-    domains: list
-    variant: str
-    M: float | None
-    engine: str
-    seed: int
-    runs: int
-    verdicts: bool
-    fan: int
-    engine_options: dict
-    tables: list | None = None
-    nav: object = None
-    cache: dict = field(default_factory=dict, repr=False)
-
-    def __getstate__(self):
-        d = dict(self.__dict__)
-        d["cache"] = {}
-        plan = d["plan"]
-        if dataclasses.is_dataclass(plan) and hasattr(plan, "navigation_function"):
-            d["plan"] = dataclasses.replace(plan, nav=None)
-            d["nav"] = None
-        return d
-
-    def navigation(self):
-        if self.nav is None and self.verdicts and hasattr(self.plan, "navigation_function"):
-            self.nav = self.plan.navigation_function()
-        return self.nav
-
-
 def prepare_study(
     scenario,
     plan,
@@ -375,21 +333,6 @@ def prepare_study(
         seed=int(seed), runs=int(runs), verdicts=bool(verdicts), fan=int(fan),
         engine_options=dict(engine_options or {}), tables=tables, nav=nav,
     )  # fmt: skip
-
-
-def _is_own_plan(scenario, plan) -> bool:
-    """True when the scenario's planner, with the plan's seed, plans exactly ``plan.domains``
-    (then the Drake diagram's receding horizon reproduces them); False for any other plan, such
-    as one given with ``--plan``, which the diagram must then follow as a fixed sequence."""
-    from srhc_drake.planning.plan_selection import plan_scenario
-
-    try:
-        own = plan_scenario(scenario, seed=plan.seed)
-    except PlanningError:
-        return False
-    return len(own.domains) == len(plan.domains) and all(
-        a.to_dict() == b.to_dict() for a, b in zip(own.domains, plan.domains)
-    )
 
 
 def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, float]:
@@ -463,10 +406,12 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
         diagram = ctx.cache.get("diagram")
         if diagram is None:
             from srhc_drake.planning.plan import Plan
+            from srhc_drake.planning.plan_selection import is_scenario_plan
 
-            # the scenario's own plan: the receding horizon that reproduces it (and recovers
-            # after an outer exit); any other plan (--plan P, hand-built): that fixed sequence
-            if isinstance(ctx.plan, Plan) and _is_own_plan(scenario, ctx.plan):
+            # the scenario's own plan (its provenance says so): the receding horizon that
+            # reproduces it (and recovers after an outer exit); any other plan (--plan P,
+            # hand-built): that fixed sequence
+            if isinstance(ctx.plan, Plan) and is_scenario_plan(scenario, ctx.plan):
                 source = RecedingHorizon(scenario, seed=ctx.plan.seed)
             else:
                 source = list(ctx.domains)

@@ -114,7 +114,8 @@ from srhc_drake.core.variants import (
     check_time_penalty_law,
     isotropic_variance,
 )
-from srhc_drake.engine.kernels import _LANES, _run_batch, _run_batch3
+from srhc_drake.engine.arguments import domains_arrays, drift_arrays, noise_matrix, vector
+from srhc_drake.engine.kernels import LANES, run_batch, run_batch3
 from srhc_drake.engine.results import TERMINATION_NAMES, BatchResult, StepControl
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.exitlaw import time_penalty as tp
@@ -127,85 +128,6 @@ __all__ = [
     "simulate_scenario",
     "ENGINE_VARIANTS",
 ]
-
-
-# --------------------------------------------------------------- validation
-def _vector(name, value, n=None) -> np.ndarray:
-    try:
-        v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(name, f"must be an array of numbers, got {value!r}") from None
-    if v.ndim != 1 or (n is not None and v.shape[0] != n):
-        raise InputError(name, f"must be a vector of length {n}, got shape {v.shape}")
-    if not np.all(np.isfinite(v)):
-        raise InputError(name, "must be finite")
-    return v
-
-
-def _domains_arrays(domains):
-    if domains is None or isinstance(domains, str | bytes):
-        raise InputError("domains", "must be a sequence of domains with .center, .R, .eps")
-    try:
-        items = list(domains)
-    except TypeError:
-        raise InputError(
-            "domains", "must be a sequence of domains with .center, .R, .eps"
-        ) from None
-    if not items:
-        raise InputError("domains", "must contain at least one domain")
-    centers, R, eps = [], [], []
-    for i, d in enumerate(items):
-        try:
-            c, r_, e_ = d.center, d.R, d.eps
-        except AttributeError:
-            raise InputError(f"domains[{i}]", "needs attributes center, R and eps") from None
-        centers.append(_vector(f"domains[{i}].center", c))
-        e_, r_ = positive(f"domains[{i}].eps", e_), positive(f"domains[{i}].R", r_)
-        if not e_ < r_:
-            raise InputError(f"domains[{i}].eps", f"must be smaller than R = {r_}, got {e_}")
-        R.append(r_)
-        eps.append(e_)
-    n = centers[0].shape[0]
-    for i, c in enumerate(centers):
-        if c.shape[0] != n:
-            raise InputError(f"domains[{i}].center", f"must have {n} coordinates like domain 0")
-    return np.ascontiguousarray(np.array(centers)), np.array(R), np.array(eps)
-
-
-def _noise(s, sigma, n):
-    if s is not None and sigma is not None:
-        raise InputError("sigma", "give either s or sigma, not both")
-    if sigma is None:
-        s = 1.0 if s is None else positive("s", s)
-        return s * np.eye(n)
-    sig = np.asarray(sigma, dtype=float)
-    if sig.ndim == 0:
-        return positive("sigma", float(sig)) * np.eye(n)
-    if sig.ndim == 1:
-        sig = np.diag(sig)
-    if sig.ndim != 2 or sig.shape[0] != n:
-        raise InputError("sigma", f"must be an {n} × m matrix, got shape {sig.shape}")
-    if not np.all(np.isfinite(sig)):
-        raise InputError("sigma", "must be finite")
-    a = sig @ sig.T
-    eig = np.linalg.eigvalsh(a)
-    if eig.min() <= 1e-12 * max(1.0, eig.max()):
-        raise InputError("sigma", "σσᵀ must be positive definite")
-    return sig
-
-
-def _drift(drift, n):
-    if drift is None:
-        return np.zeros((n, n)), np.zeros(n), False
-    try:
-        A, c = drift
-    except (TypeError, ValueError):
-        raise InputError("drift", "must be a pair (A, c) for b(x) = A x + c, or None") from None
-    A = np.zeros((n, n)) if A is None else np.asarray(A, dtype=float)
-    if A.shape != (n, n) or not np.all(np.isfinite(A)):
-        raise InputError("drift", f"A must be a finite {n} × {n} matrix, got shape {A.shape}")
-    c = np.zeros(n) if c is None else _vector("drift", c, n)
-    return np.ascontiguousarray(A), c, bool(np.any(A) or np.any(c))
 
 
 def _numerical_tables(tables, centers, R, eps, drift_fn, sig, grid, q=0.0):
@@ -300,9 +222,9 @@ def simulate_batch(
         law or none; the general one otherwise) or ``general`` (always the general one; the two
         give the same paths bit for bit, a check of the scalar one).
     """
-    centers, R, eps = _domains_arrays(domains)
+    centers, R, eps = domains_arrays(domains)
     D, n = centers.shape
-    x0 = _vector("x0", x0, n)
+    x0 = vector("x0", x0, n)
     if variant not in ENGINE_VARIANTS:
         raise InputError(
             "variant", f"unknown variant {variant!r}; use one of {sorted(ENGINE_VARIANTS)}"
@@ -321,7 +243,7 @@ def simulate_batch(
     step = (step or StepControl()).validate()
     if kernel not in ("auto", "general"):
         raise InputError("kernel", f"must be 'auto' or 'general', got {kernel!r}")
-    sig = np.ascontiguousarray(_noise(s, sigma, n))
+    sig = np.ascontiguousarray(noise_matrix(s, sigma, n))
     a = sig @ sig.T
     ainv = np.linalg.inv(a)
     s2max = float(np.linalg.eigvalsh(a).max())
@@ -329,7 +251,7 @@ def simulate_batch(
     iso = isotropic_variance(a) is not None
     if code in (ep.EXACT, ep.PAPER, ep.BOUNDED) and not iso:
         raise InputError("sigma", f"the {variant!r} law needs σσᵀ = s²·I; use 'numerical'")
-    A, bc, has_drift = _drift(drift, n)
+    A, bc, has_drift = drift_arrays(drift, n)
     q = tp.check_time_penalty(time_penalty)
     check_time_penalty_law(variant, q, "time_penalty")
     qon = q > 0 and code in (ep.EXACT, ep.BOUNDED)
@@ -366,7 +288,7 @@ def simulate_batch(
             wc, wr = workspace
         except (TypeError, ValueError):
             raise InputError("workspace", "must be a pair (center, radius)") from None
-        wc, wr = _vector("workspace", wc, n), positive("workspace", wr)
+        wc, wr = vector("workspace", wc, n), positive("workspace", wr)
         do_clear = True
     else:
         wc, wr = np.zeros(n), 0.0
@@ -405,8 +327,8 @@ def simulate_batch(
         sig3[:n, :n] = sig
         A3 = np.zeros((3, 3))
         A3[:n, :n] = A
-        block = max(_LANES, min(256, -(-P // (4 * numba.get_num_threads()))))
-        _run_batch3(
+        block = max(LANES, min(256, -(-P // (4 * numba.get_num_threads()))))
+        run_batch3(
             np.int64(first_path), np.int64(P), np.int64(block), np.uint64(seed), np.int64(n), pad(x0), pad(centers),
             eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, pad(bc), has_drift, qon, qtab, t_max,
             dt_max, float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
@@ -416,7 +338,7 @@ def simulate_batch(
             s_mg,
         )  # fmt: skip
     else:
-        _run_batch(
+        run_batch(
             np.int64(first_path), np.int64(P), np.uint64(seed), x0, centers, eps, R, np.int64(code),
             float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, qon, qtab, nparams, nell, na, t_max, dt_max,
             float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
@@ -472,7 +394,9 @@ def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | No
         variant=variant,
         M=scenario.controller.M if variant == "bounded" else None,
         sigma=scenario.sigma_matrix(),
-        drift=(scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None,
+        drift=(scenario.drift_matrix(), scenario.drift_offset())
+        if scenario.has_drift()
+        else None,
         t_max=scenario.simulation.t_max,
         dt_max=scenario.simulation.dt_max,
         obstacles=(scenario.obstacle_centers, scenario.obstacle_radii),

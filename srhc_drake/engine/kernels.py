@@ -397,12 +397,14 @@ def _run_path(
 
 
 @kernel(parallel=True)
-def _run_batch(
+def run_batch(
     first, n_paths, seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv, A, bc,
     has_drift, qon, qtab, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
     max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
     term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
 ):  # fmt: skip
+    """Paths ``first … first + n_paths − 1`` of the general kernel (:func:`_run_path`), one per
+    thread iteration; results are written into the output arrays ``term … s_mg``."""
     for i in prange(n_paths):
         _run_path(
             first + np.int64(i), np.int64(i), seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv,
@@ -467,7 +469,7 @@ def _close_segment3(rec, i, sg, n3, x0, x1, x2, t, code, energy, rmax, mart, k, 
 
 
 #: paths advanced side by side by one thread of the scalar kernel (module docstring, "Kernels")
-_LANES = 4
+LANES = 4
 # rows of the lane state: floats F[_F*, lane], integers I[_I*, lane]
 (_FXA, _FXB, _FXC, _FC0, _FC1, _FC2, _FU0, _FU1, _FU2, _FT, _FCMIN, _FXRA, _FXRB, _FXRC, _FCREF,
  _FRATE0, _FEN, _FMART, _FRMAX, _FEPS, _FR, _FRC, _FKAPPA, _FLAM, _FDELTA, _FDLO,
@@ -483,7 +485,7 @@ def _run_lanes3(
     term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
 ):  # fmt: skip
     """Rows ``lo … hi − 1`` (paths ``first + row``) for n = 2 or 3 with a = s² I, a square σ and a
-    closed-form law (or none), ``_LANES`` paths at a time (x2 = 0 in 2-D; the arrays are padded
+    closed-form law (or none), ``LANES`` paths at a time (x2 = 0 in 2-D; the arrays are padded
     to 3 columns).
 
     A step of one path is a chain of dependent square roots, logarithms and divisions; the lanes
@@ -494,7 +496,7 @@ def _run_lanes3(
     coordinate's terms, exact zeros), so the paths are the same bit for bit whatever the lane or
     the block (tested against the general kernel).
     """
-    L = _LANES
+    L = LANES
     D = Rs.shape[0]
     n3 = n == 3
     s00, s01, s02 = sig[0, 0], sig[0, 1], sig[0, 2]
@@ -773,7 +775,7 @@ def _run_lanes3(
 
 
 @kernel(parallel=True)
-def _run_batch3(
+def run_batch3(
     first, n_paths, block, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
     has_drift, qon, qtab, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
     max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,

@@ -621,11 +621,11 @@ def simulate_sampled(
     when A ≠ 0); ``obstacles`` = (centers, radii) and ``workspace`` = (center, radius) define the
     collisions (the real scene, not the inflated one the design planned in).
     """
-    from srhc_drake.engine.api import _domains_arrays, _drift, _noise, _vector
+    from srhc_drake.engine.arguments import domains_arrays, drift_arrays, noise_matrix, vector
 
-    C, R, E = _domains_arrays(domains)
+    C, R, E = domains_arrays(domains)
     D, n = C.shape
-    x0 = _vector("x0", x0, n)
+    x0 = vector("x0", x0, n)
     rate_hz = positive("rate_hz", rate_hz)
     t_max = positive("t_max", t_max)
     n_paths = integer("n_paths", n_paths)
@@ -635,12 +635,12 @@ def simulate_sampled(
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
         raise InputError("seed", f"must be an integer in [0, 2^64), got {seed!r}")
     integer("first_path", first_path, minimum=0)
-    sig = np.ascontiguousarray(_noise(s, sigma, n))
+    sig = np.ascontiguousarray(noise_matrix(s, sigma, n))
     a = sig @ sig.T
     s2 = float(a[0, 0])
     iso = bool(np.allclose(a, s2 * np.eye(n), rtol=1e-12, atol=1e-14))
     ainv = np.linalg.inv(a)
-    A, bc, _ = _drift(drift, n)
+    A, bc, _ = drift_arrays(drift, n)
     has_drift = bool(np.any(A))  # b = A x + c; a constant c needs no substeps
     code = MODES[mode]
     if code == DESIGN:
@@ -668,7 +668,7 @@ def simulate_sampled(
         oc, orad = np.zeros((0, n)), np.zeros(0)
     if workspace is not None:
         wc, wr = workspace
-        wc, wr = _vector("workspace", wc, n), positive("workspace", wr)
+        wc, wr = vector("workspace", wc, n), positive("workspace", wr)
     else:
         wc, wr = np.zeros(n), 0.0
     dt = 1.0 / rate_hz

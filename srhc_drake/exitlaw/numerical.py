@@ -122,23 +122,23 @@ from scipy.interpolate import CubicSpline
 from srhc_drake.core.checks import finite
 from srhc_drake.core.errors import InputError
 from srhc_drake.exitlaw.numerical_kernels import (
-    _N_PARAMS,
-    _P_A11,
-    _P_A12,
-    _P_A22,
-    _P_ACONST,
-    _P_CX,
-    _P_CY,
-    _P_EPS,
-    _P_HTH,
-    _P_HXI,
-    _P_INVD,
-    _P_KAPPA,
-    _P_LOGEPS,
-    _P_R,
-    _TWO_PI,
-    _batch_eval,
-    _point_eval,
+    N_PARAMS,
+    P_A11,
+    P_A12,
+    P_A22,
+    P_ACONST,
+    P_CX,
+    P_CY,
+    P_EPS,
+    P_HTH,
+    P_HXI,
+    P_INVD,
+    P_KAPPA,
+    P_LOGEPS,
+    P_R,
+    TWO_PI,
+    batch_eval,
+    point_eval,
 )
 from srhc_drake.exitlaw.time_penalty import check_time_penalty
 
@@ -283,8 +283,8 @@ def _t_of_xi(xi: np.ndarray, kappa: float) -> np.ndarray:
     """Inverse of ξ(t) = t + κ sin(2πt)/(2π) by Newton's method (ξ' ≥ 1 − κ > 0)."""
     t = xi.copy()
     for _ in range(60):
-        w = _TWO_PI * t
-        f = t + kappa * np.sin(w) / _TWO_PI - xi
+        w = TWO_PI * t
+        f = t + kappa * np.sin(w) / TWO_PI - xi
         t = t - f / (1.0 + kappa * np.cos(w))
         if np.max(np.abs(f)) < 1e-15:
             break
@@ -307,14 +307,14 @@ class _Grid:
 
     def __post_init__(self):
         self.xi = np.linspace(0.0, 1.0, self.n_r)
-        self.theta = _TWO_PI * np.arange(self.n_theta) / self.n_theta
+        self.theta = TWO_PI * np.arange(self.n_theta) / self.n_theta
         t = _t_of_xi(self.xi, self.kappa)
         delta = math.log(self.R / self.eps)
         self.r = self.eps * np.exp(delta * t)
         self.r[0], self.r[-1] = self.eps, self.R
-        w = _TWO_PI * t
+        w = TWO_PI * t
         xt = 1.0 + self.kappa * np.cos(w)
-        xtt = -_TWO_PI * self.kappa * np.sin(w)
+        xtt = -TWO_PI * self.kappa * np.sin(w)
         tr = 1.0 / (self.r * delta)
         trr = -1.0 / (self.r**2 * delta)
         self.p = xt * tr
@@ -326,7 +326,7 @@ class _Grid:
 
     @property
     def h_theta(self) -> float:
-        return _TWO_PI / self.n_theta
+        return TWO_PI / self.n_theta
 
     def points(self, center: np.ndarray) -> np.ndarray:
         """Cartesian nodes, shape (n_r, n_theta, 2)."""
@@ -475,7 +475,7 @@ def _bicubic_coefficients(F: np.ndarray, grid: _Grid) -> np.ndarray:
     h, k = grid.h_xi, grid.h_theta
     nt = grid.n_theta
     Fx = CubicSpline(grid.xi, F, axis=0, bc_type="not-a-knot")(grid.xi, 1)
-    th_ext = np.append(grid.theta, _TWO_PI)
+    th_ext = np.append(grid.theta, TWO_PI)
 
     def d_theta(Z):
         Z_ext = np.concatenate([Z, Z[:, :1]], axis=1)
@@ -543,18 +543,18 @@ class NumericalExitSolution:
         self.drift = drift
         self.sigma = sigma
         self.a_constant = a_constant
-        params = np.zeros(_N_PARAMS)
-        params[_P_CX], params[_P_CY] = center
-        params[_P_EPS], params[_P_R] = grid.eps, grid.R
-        params[_P_LOGEPS] = math.log(grid.eps)
-        params[_P_INVD] = 1.0 / math.log(grid.R / grid.eps)
-        params[_P_KAPPA] = grid.kappa
-        params[_P_HXI], params[_P_HTH] = grid.h_xi, grid.h_theta
+        params = np.zeros(N_PARAMS)
+        params[P_CX], params[P_CY] = center
+        params[P_EPS], params[P_R] = grid.eps, grid.R
+        params[P_LOGEPS] = math.log(grid.eps)
+        params[P_INVD] = 1.0 / math.log(grid.R / grid.eps)
+        params[P_KAPPA] = grid.kappa
+        params[P_HXI], params[P_HTH] = grid.h_xi, grid.h_theta
         if a_constant is not None:
-            params[_P_ACONST] = 1.0
-            params[_P_A11] = a_constant[0, 0]
-            params[_P_A12] = 0.5 * (a_constant[0, 1] + a_constant[1, 0])
-            params[_P_A22] = a_constant[1, 1]
+            params[P_ACONST] = 1.0
+            params[P_A11] = a_constant[0, 0]
+            params[P_A12] = 0.5 * (a_constant[0, 1] + a_constant[1, 0])
+            params[P_A22] = a_constant[1, 1]
         self._params = params
         self._ell = ell_coef
         self._a = a_coef
@@ -606,7 +606,7 @@ class NumericalExitSolution:
 
     def _single(self, X, what: int, open_outer: bool):
         res = np.empty(2)
-        r = _point_eval(X, self._params, self._ell, self._a, what, res)
+        r = point_eval(X, self._params, self._ell, self._a, what, res)
         if not (r < self.R if open_outer else r <= self.R):
             if r != r:
                 raise InputError("x", "must be finite")
@@ -615,7 +615,7 @@ class NumericalExitSolution:
 
     def _batch(self, X, with_a: bool = False):
         res = np.empty((X.shape[0], 9 if with_a else 6))
-        _batch_eval(X, self._params, self._ell, self._a, with_a, res)
+        batch_eval(X, self._params, self._ell, self._a, with_a, res)
         return res
 
     # -- evaluation -------------------------------------------------------------------------

@@ -20,16 +20,21 @@ import math
 from srhc_drake.core.jit import kernel
 
 __all__ = [
+    "N_PARAMS",
+    "TWO_PI",
+    "batch_eval",
     "numerical_control_kernel",
     "numerical_log_g_kernel",
+    "point_eval",
 ]
 
-_TWO_PI = 2.0 * math.pi
+TWO_PI = 2.0 * math.pi
 
-# Layout of the ``params`` kernel argument.
-_P_CX, _P_CY, _P_EPS, _P_R, _P_LOGEPS, _P_INVD, _P_KAPPA, _P_HXI, _P_HTH = range(9)
-_P_ACONST, _P_A11, _P_A12, _P_A22 = 9, 10, 11, 12
-_N_PARAMS = 13
+#: Layout of the ``params`` kernel argument (the P_* indices; N_PARAMS entries), packed by
+#: :mod:`srhc_drake.exitlaw.numerical`.
+P_CX, P_CY, P_EPS, P_R, P_LOGEPS, P_INVD, P_KAPPA, P_HXI, P_HTH = range(9)
+P_ACONST, P_A11, P_A12, P_A22 = 9, 10, 11, 12
+N_PARAMS = 13
 
 
 # --------------------------------------------------------------------------------------------
@@ -40,8 +45,8 @@ _N_PARAMS = 13
 @kernel(inline=True)
 def _xi_of_t(t, kappa):
     """ξ(t) = t + κ sin(2πt)/(2π) and dξ/dt = 1 + κ cos(2πt)."""
-    w = _TWO_PI * t
-    return t + kappa * math.sin(w) / _TWO_PI, 1.0 + kappa * math.cos(w)
+    w = TWO_PI * t
+    return t + kappa * math.sin(w) / TWO_PI, 1.0 + kappa * math.cos(w)
 
 
 @kernel(inline=True)
@@ -85,11 +90,11 @@ def _ell_eval(x0, x1, params, coef):
     Returns ``(ℓ, ∂ℓ/∂x, ∂ℓ/∂y, r, e_r,x, e_r,y, ξ, θ)``. Inside the ε-ball: the C¹ Taylor
     continuation along the ray (frozen below ε/2); beyond R: clamped to the outer sphere.
     """
-    dx = x0 - params[_P_CX]
-    dy = x1 - params[_P_CY]
+    dx = x0 - params[P_CX]
+    dy = x1 - params[P_CY]
     r = math.sqrt(dx * dx + dy * dy)
-    eps = params[_P_EPS]
-    R = params[_P_R]
+    eps = params[P_EPS]
+    R = params[P_R]
     if r > 0.0:
         c = dx / r
         s = dy / r
@@ -98,12 +103,12 @@ def _ell_eval(x0, x1, params, coef):
         s = 0.0
     theta = math.atan2(s, c)
     if theta < 0.0:
-        theta += _TWO_PI
-    hxi = params[_P_HXI]
-    hth = params[_P_HTH]
+        theta += TWO_PI
+    hxi = params[P_HXI]
+    hth = params[P_HTH]
     j, v = _cell(theta, hth, coef.shape[1])
-    kappa = params[_P_KAPPA]
-    invd = params[_P_INVD]
+    kappa = params[P_KAPPA]
+    invd = params[P_INVD]
     inner = r < eps
     if inner:
         t = 0.0
@@ -112,10 +117,10 @@ def _ell_eval(x0, x1, params, coef):
         t = 1.0
         r_eval = R
     else:
-        t = (math.log(r) - params[_P_LOGEPS]) * invd
+        t = (math.log(r) - params[P_LOGEPS]) * invd
         r_eval = r
-    w = _TWO_PI * t
-    xi = t + kappa * math.sin(w) / _TWO_PI
+    w = TWO_PI * t
+    xi = t + kappa * math.sin(w) / TWO_PI
     p_r = (1.0 + kappa * math.cos(w)) * invd / r_eval  # dξ/dr
     i, u = _cell(xi, hxi, coef.shape[0])
     ell, lu, lv, luv = _patch(coef, i, j, u, v)
@@ -135,11 +140,11 @@ def _ell_eval(x0, x1, params, coef):
 @kernel
 def _a_eval(params, a_coef, xi, theta):
     """a = σσᵀ at (ξ, θ) as (a11, a12, a22): the packed constant, or the bicubic tables."""
-    if params[_P_ACONST] != 0.0:
-        return params[_P_A11], params[_P_A12], params[_P_A22]
+    if params[P_ACONST] != 0.0:
+        return params[P_A11], params[P_A12], params[P_A22]
     xi = min(max(xi, 0.0), 1.0)
-    i, u = _cell(xi, params[_P_HXI], a_coef.shape[1])
-    j, v = _cell(theta, params[_P_HTH], a_coef.shape[2])
+    i, u = _cell(xi, params[P_HXI], a_coef.shape[1])
+    j, v = _cell(theta, params[P_HTH], a_coef.shape[2])
     a11 = _patch(a_coef[0], i, j, u, v)[0]
     a12 = _patch(a_coef[1], i, j, u, v)[0]
     a22 = _patch(a_coef[2], i, j, u, v)[0]
@@ -158,7 +163,7 @@ def _log_g_gradient(x, params, ell_coef, out):
         out[1] = math.nan
         return False, math.nan, 0.0, 0.0, 0.0, 0.0
     ell, lx, ly, r, c, s, xi, theta = _ell_eval(x0, x1, params, ell_coef)
-    d = params[_P_R] - r
+    d = params[P_R] - r
     if d <= 0.0:
         out[0] = math.nan
         out[1] = math.nan
@@ -196,7 +201,7 @@ def numerical_control_kernel(x, params, ell_coef, a_coef, u_out):
 
 
 @kernel
-def _batch_eval(X, params, ell_coef, a_coef, with_a, res):
+def batch_eval(X, params, ell_coef, a_coef, with_a, res):
     """Rows of ``res``: [ℓ, ∂ℓ/∂x, ∂ℓ/∂y, r, e_rx, e_ry, (a11, a12, a22 if with_a)]."""
     for n in range(X.shape[0]):
         ell, lx, ly, r, c, s, xi, theta = _ell_eval(X[n, 0], X[n, 1], params, ell_coef)
@@ -214,10 +219,10 @@ def _batch_eval(X, params, ell_coef, a_coef, with_a, res):
 
 
 @kernel
-def _point_eval(x, params, ell_coef, a_coef, what, res):
+def point_eval(x, params, ell_coef, a_coef, what, res):
     """Single point: what = 0 g, 1 ∇g, 2 log g, 3 ∇log g, 4 u = a∇log g (into res). Returns r."""
     ell, lx, ly, r, c, s, xi, theta = _ell_eval(x[0], x[1], params, ell_coef)
-    d = params[_P_R] - r
+    d = params[P_R] - r
     if what == 0:
         res[0] = math.exp(ell) * d
     elif what == 1:

@@ -26,7 +26,7 @@ from srhc_drake.planning.navigation import (
 )
 from srhc_drake.scenario.model import K_RULES
 
-__all__ = ["clear_cache", "select_navigation", "select_with_trial"]
+__all__ = ["clear_cache", "scenario_key", "select_navigation", "select_with_trial"]
 
 _SELECT_CACHE: dict = {}
 
@@ -36,7 +36,9 @@ def clear_cache() -> None:
     _SELECT_CACHE.clear()
 
 
-def _scenario_key(scenario, seed, options) -> tuple:
+def scenario_key(scenario, seed: int, options: dict) -> tuple:
+    """What a plan of ``scenario`` depends on: its world, start, goal tolerance, planner settings,
+    drift, the seed and the planner options (the key of the cache of the choice of k)."""
     p = scenario.planner
     settings = tuple(getattr(p, f) for f in p.__dataclass_fields__)
     return (
@@ -135,7 +137,7 @@ def select_with_trial(horizon: type, scenario, seed: int | None, options: dict):
     if float(getattr(scenario.planner, "k", 0) or 0) > 0:
         nav, ev = navigation_for_scenario(scenario)
         return nav, ev, None
-    key = _scenario_key(scenario, seed, {**options, "k_rule": rule})
+    key = scenario_key(scenario, seed, {**options, "k_rule": rule})
     if key in _SELECT_CACHE:
         k, c, ev = _SELECT_CACHE[key]
         return NavigationFunction(SphereWorld.from_scenario(scenario), k, beta_scale=c), ev, None

@@ -31,6 +31,12 @@ class Plan:
     time of :func:`srhc_drake.planning.plan_selection.plan_scenario` (with the choice of k, which is cached
     per geometry, when ``k_cached`` is False); ``replan_seconds_median`` the median time of one
     receding-horizon step (placing one waypoint, extending the path as needed).
+
+    ``provenance`` says where the plan comes from: the digest that
+    :func:`srhc_drake.planning.plan_selection.plan_scenario` records of what it planned from and
+    what it produced (:func:`srhc_drake.planning.plan_selection.planning_digest`), or ``""`` for any
+    other plan (a hand-built one, a window of a run). A study recognises the scenario's own plan by
+    it (:func:`srhc_drake.planning.plan_selection.is_scenario_plan`) without planning again.
     """
 
     scenario_name: str
@@ -51,6 +57,7 @@ class Plan:
     replan_seconds_median: float = float("nan")
     k_cached: bool = False
     stats: dict = field(default_factory=dict)
+    provenance: str = ""
     nav: NavigationFunction | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -105,6 +112,7 @@ class Plan:
             replan_seconds_median=doc.get("replan_seconds_median") or nan,
             k_cached=bool(doc.get("k_cached", False)),
             stats=doc.get("stats", {}),
+            provenance=str(doc.get("provenance", "")),
         )
 
     def to_json_dict(self, scenario=None, *, conditions: dict | None = None) -> dict:
@@ -140,4 +148,5 @@ class Plan:
             "reference_path": self.reference_path.tolist(),
             "seed": self.seed,
             "stats": self.stats,
+            "provenance": self.provenance,
         }

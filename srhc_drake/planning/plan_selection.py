@@ -8,6 +8,7 @@ settings, rule and seed); the result is a :class:`~srhc_drake.planning.plan.Plan
 
 from __future__ import annotations
 
+import hashlib
 import time
 
 from srhc_drake.planning import k_selection
@@ -15,7 +16,7 @@ from srhc_drake.planning.navigation import NavigationFunction
 from srhc_drake.planning.plan import Plan
 from srhc_drake.planning.receding_horizon import RecedingHorizon
 
-__all__ = ["plan_scenario", "select_navigation"]
+__all__ = ["is_scenario_plan", "plan_scenario", "planning_digest", "select_navigation"]
 
 
 def select_navigation(
@@ -35,6 +36,7 @@ def plan_scenario(scenario, *, seed: int | None = None, **options) -> Plan:
     (:func:`select_navigation`) is cached; ``Plan.k_cached`` says whether this call found it so.
     """
     t0 = time.perf_counter()
+    given = dict(options)
     nav, ev, rh = k_selection.select_with_trial(RecedingHorizon, scenario, seed, options)
     options.pop("k_rule", None)
     k_cached = rh is None
@@ -42,4 +44,25 @@ def plan_scenario(scenario, *, seed: int | None = None, **options) -> Plan:
         rh = RecedingHorizon(scenario, seed=seed, nav=nav, nav_evidence=ev, **options)
         rh.start()
         rh.finish()
-    return rh.plan(plan_seconds=time.perf_counter() - t0, k_cached=k_cached)
+    plan = rh.plan(plan_seconds=time.perf_counter() - t0, k_cached=k_cached)
+    plan.provenance = planning_digest(scenario, plan.seed, plan.domains, **given)
+    return plan
+
+
+def planning_digest(scenario, seed: int, domains, **options) -> str:
+    """SHA-256 (hex, 32 digits) of what :func:`plan_scenario` plans from, ``(scenario, seed,
+    options)`` (:func:`srhc_drake.planning.k_selection.scenario_key`: world, start, goal tolerance,
+    planner settings, drift), and of the ``domains`` it produced (centres, R, ε as exact floats)."""
+    key = k_selection.scenario_key(scenario, int(seed), options)
+    doms = [(tuple(map(float, d.center)), float(d.R), float(d.eps)) for d in domains]
+    return hashlib.sha256(repr(("plan_scenario", key, doms)).encode()).hexdigest()[:32]
+
+
+def is_scenario_plan(scenario, plan: Plan) -> bool:
+    """True when ``plan`` is what :func:`plan_scenario` gives ``scenario`` with the plan's seed
+    (then the Drake diagram's receding horizon reproduces its domains), read from its
+    ``provenance``; False for any other plan (one given with ``--plan`` and edited, hand-built,
+    made with other options), which a diagram must follow as a fixed sequence."""
+    return bool(plan.provenance) and plan.provenance == planning_digest(
+        scenario, plan.seed, plan.domains
+    )
