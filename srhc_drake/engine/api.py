@@ -394,9 +394,7 @@ def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | No
         variant=variant,
         M=scenario.controller.M if variant == "bounded" else None,
         sigma=scenario.sigma_matrix(),
-        drift=(scenario.drift_matrix(), scenario.drift_offset())
-        if scenario.has_drift()
-        else None,
+        drift=(scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None,
         t_max=scenario.simulation.t_max,
         dt_max=scenario.simulation.dt_max,
         obstacles=(scenario.obstacle_centers, scenario.obstacle_radii),

@@ -24,7 +24,7 @@ from srhc_drake.planning.navigation import (
     beta_scale_for,
     navigation_for_scenario,
 )
-from srhc_drake.scenario.model import K_RULES
+from srhc_drake.scenario.validation import K_RULES
 
 __all__ = ["clear_cache", "scenario_key", "select_navigation", "select_with_trial"]
 

@@ -30,7 +30,16 @@ import numpy as np
 from srhc_drake.core.checks import shown
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import clearance
-from srhc_drake.core.variants import CONTROLLERS, check_time_penalty_law, isotropic_variance
+from srhc_drake.core.variants import check_time_penalty_law, isotropic_variance
+from srhc_drake.scenario.validation import (
+    CONTROLLER_VARIANTS,
+    DIFFUSION_KINDS,
+    DRIFT_KINDS,
+    K_RULES,
+    SENSING_NEEDS_U_MAX,
+    default_spacing,
+    validate_scenario,
+)
 
 __all__ = [
     "CONTROLLER_VARIANTS",
@@ -51,16 +60,6 @@ __all__ = [
 ]
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
-
-DRIFT_KINDS = ("zero", "constant", "linear")
-DIFFUSION_KINDS = ("scalar", "diagonal", "full")
-CONTROLLER_VARIANTS = CONTROLLERS
-K_RULES = ("smallest", "fewest_domains")
-#: the refusal of sensing at a control rate without an input bound (scenario field and CLI flag)
-SENSING_NEEDS_U_MAX = (
-    "sensing at a control rate runs the sampled-data design, which needs an input bound (the "
-    "continuous law sampled as it is is not offered with sensing)"
-)
 
 
 @dataclass
@@ -88,12 +87,6 @@ class DiffusionModel:
     scale: float = 1.0
     diagonal: list[float] = field(default_factory=list)
     matrix: list[list[float]] = field(default_factory=list)
-
-
-def default_spacing(workspace_radius: float) -> float:
-    """The waypoint spacing d used when ``planner.spacing`` is 0: min(1, R_W/10), so that a
-    small workspace gets waypoints (and domains) in proportion (1 in the 10-unit scenes)."""
-    return min(1.0, 0.1 * float(workspace_radius))
 
 
 @dataclass
@@ -317,8 +310,6 @@ class Scenario:
     def validate(self) -> "Scenario":
         """Check every field; raise InputError naming the first bad one. Returns self
         (:func:`srhc_drake.scenario.validation.validate_scenario`)."""
-        from srhc_drake.scenario.validation import validate_scenario
-
         return validate_scenario(self)
 
     def inflated(self, obstacle_pad: float, workspace_pad: float | None = None) -> "Scenario":

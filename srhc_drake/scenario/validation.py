@@ -12,24 +12,44 @@ exit problem needs an elliptic generator), the planner, the controller, sensing 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from srhc_drake.core import limits as L
 from srhc_drake.core.checks import integer, is_number, shown
 from srhc_drake.core.errors import InputError
-from srhc_drake.core.variants import check_time_penalty_law
-from srhc_drake.scenario.model import (
-    CONTROLLER_VARIANTS,
-    DIFFUSION_KINDS,
-    DRIFT_KINDS,
-    K_RULES,
-    SENSING_NEEDS_U_MAX,
-    Scenario,
-    default_spacing,
+from srhc_drake.core.variants import CONTROLLERS, check_time_penalty_law
+
+if TYPE_CHECKING:  # the schema imports this module (Scenario.validate)
+    from srhc_drake.scenario.model import Scenario
+
+__all__ = [
+    "CONTROLLER_VARIANTS",
+    "DIFFUSION_KINDS",
+    "DRIFT_KINDS",
+    "K_RULES",
+    "SENSING_NEEDS_U_MAX",
+    "check_limits",
+    "default_spacing",
+    "validate_scenario",
+]
+
+DRIFT_KINDS = ("zero", "constant", "linear")
+DIFFUSION_KINDS = ("scalar", "diagonal", "full")
+CONTROLLER_VARIANTS = CONTROLLERS
+K_RULES = ("smallest", "fewest_domains")
+#: the refusal of sensing at a control rate without an input bound (scenario field and CLI flag)
+SENSING_NEEDS_U_MAX = (
+    "sensing at a control rate runs the sampled-data design, which needs an input bound (the "
+    "continuous law sampled as it is is not offered with sensing)"
 )
 
-__all__ = ["check_limits", "validate_scenario"]
+
+def default_spacing(workspace_radius: float) -> float:
+    """The waypoint spacing d used when ``planner.spacing`` is 0: min(1, R_W/10), so that a
+    small workspace gets waypoints (and domains) in proportion (1 in the 10-unit scenes)."""
+    return min(1.0, 0.1 * float(workspace_radius))
 
 
 def validate_scenario(scenario: Scenario) -> Scenario:

@@ -703,6 +703,6 @@ def _main(argv: list[str]) -> int:
 if __name__ == "__main__":
     # run the imported module's _main, so that the pickle names srhc_drake.world.scene_files.Scene
     # rather than __main__.Scene
-    from srhc_drake.world import scene_files as _module
+    import importlib
 
-    sys.exit(_module._main(sys.argv[1:]))
+    sys.exit(importlib.import_module("srhc_drake.world.scene_files")._main(sys.argv[1:]))

@@ -1,0 +1,102 @@
+"""The architecture of the package: no import cycle between its modules.
+
+The import graph is built by grimp (the library under import-linter) from the source: every
+``import`` statement that can run counts, at module level or inside a function (a lazy import);
+those under ``if TYPE_CHECKING:`` never run and are left out. A cycle is a strongly connected component of more than one
+module (Tarjan's algorithm), or a module that imports itself. The layer contract between the
+sub-packages is import-linter's (``lint-imports``, pyproject.toml); this test keeps the modules
+inside a layer acyclic as well, and shows on a planted package that it finds a cycle.
+"""
+
+from __future__ import annotations
+
+import sys
+import textwrap
+
+import grimp
+
+import srhc_drake
+
+
+def import_cycles(package: str) -> list[list[str]]:
+    """The import cycles of ``package``: its strongly connected components with more than one
+    module, each sorted, plus every module that imports itself."""
+    graph = grimp.build_graph(package, cache_dir=None, exclude_type_checking_imports=True)
+    modules = sorted(graph.modules)
+    edges = {m: sorted(graph.find_modules_directly_imported_by(m) & graph.modules) for m in modules}
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    cycles: list[list[str]] = []
+    counter = 0
+
+    def visit(root: str) -> None:  # Tarjan, iterative (no recursion limit on long chains)
+        nonlocal counter
+        work = [(root, iter(edges[root]))]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, it = work[-1]
+            for nxt in it:
+                if nxt not in index:
+                    index[nxt] = low[nxt] = counter
+                    counter += 1
+                    stack.append(nxt)
+                    on_stack.add(nxt)
+                    work.append((nxt, iter(edges[nxt])))
+                    break
+                if nxt in on_stack:
+                    low[node] = min(low[node], index[nxt])
+            else:
+                work.pop()
+                if work:
+                    parent = work[-1][0]
+                    low[parent] = min(low[parent], low[node])
+                if low[node] == index[node]:
+                    component = []
+                    while True:
+                        m = stack.pop()
+                        on_stack.discard(m)
+                        component.append(m)
+                        if m == node:
+                            break
+                    if len(component) > 1 or node in edges[node]:
+                        cycles.append(sorted(component))
+
+    for m in modules:
+        if m not in index:
+            visit(m)
+    return sorted(cycles)
+
+
+def test_no_import_cycle():
+    assert srhc_drake.__name__ == "srhc_drake"
+    assert import_cycles("srhc_drake") == []
+
+
+def test_a_planted_cycle_is_found(tmp_path, monkeypatch):
+    """A package whose module ``a`` imports ``b`` at module level and ``b`` imports ``a`` inside a
+    function (the lazy import that hides a cycle at run time) has the cycle {a, b}; ``c``, which
+    only imports ``a``, is not in it."""
+    pkg = tmp_path / "planted_cycle"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("from planted_cycle import b\n")
+    (pkg / "b.py").write_text(
+        textwrap.dedent(
+            """
+            def f():
+                from planted_cycle.a import g
+                return g
+            """
+        )
+    )
+    (pkg / "c.py").write_text("import planted_cycle.a\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    try:
+        assert import_cycles("planted_cycle") == [["planted_cycle.a", "planted_cycle.b"]]
+    finally:
+        sys.modules.pop("planted_cycle", None)
