@@ -9,7 +9,7 @@ Bad input (``InputError``, ``PlanningError``, a missing file) is answered with o
 that names the problem and the field, and exit status 2; no traceback. Output paths (``--json``,
 ``--markdown``, ``--svg``, ``--dot``, ``--png``, ``--out``; a module's ``OUTPUTS`` says which are
 directories and which suffixes a figure takes) are checked before the sub-command runs
-(:func:`srhc_drake.core.outputs.check_output`). Exit statuses (``srhc_drake.core.errors.EXIT_*``, documented
+(:func:`srhc_drake.core.outputs.check_output`). Exit statuses (``srhc_drake.core.errors.ExitStatus``, documented
 in docs/exit_status.md): 0 ok, 1 a study ran but its certification failed, 2 bad input, 3
 interrupted or a resource lost (a full disk, a lost scheduler; a durable study resumes).
 """
@@ -21,8 +21,8 @@ import importlib
 import sys
 
 from srhc_drake.core.errors import (
-    EXIT_BAD_INPUT,
-    EXIT_INTERRUPTED,
+    STATUS_BAD_INPUT,
+    STATUS_INTERRUPTED,
     InputError,
     PlanningError,
     ResourceError,
@@ -153,41 +153,41 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
-        return EXIT_BAD_INPUT
+        return STATUS_BAD_INPUT
     previous = _sigterm_interrupts()
     try:
         check_outputs(args)
         return int(args._run(args) or 0)
     except (InputError, PlanningError) as exc:
         print(f"srhc {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return STATUS_BAD_INPUT
     except ResourceError as exc:
         print(f"srhc {args.command}: error: {exc}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return STATUS_INTERRUPTED
     except FileNotFoundError as exc:
         print(
             f"srhc {args.command}: error: file not found: {_short(exc.filename)}", file=sys.stderr
         )
-        return EXIT_BAD_INPUT
+        return STATUS_BAD_INPUT
     except OSError as exc:  # a write that failed after the checks (disk full: resumable)
         import errno
 
         what = f"{exc.strerror or exc}" + (f": {_short(exc.filename)}" if exc.filename else "")
         print(f"srhc {args.command}: error: {what}", file=sys.stderr)
         full = exc.errno in (errno.ENOSPC, errno.EDQUOT)
-        return EXIT_INTERRUPTED if full else EXIT_BAD_INPUT
+        return STATUS_INTERRUPTED if full else STATUS_BAD_INPUT
     except RecursionError:
         print(f"srhc {args.command}: error: input nested too deeply", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return STATUS_BAD_INPUT
     except MemoryError:
         print(
             f"srhc {args.command}: error: out of memory (reduce the sizes asked for)",
             file=sys.stderr,
         )
-        return EXIT_BAD_INPUT
+        return STATUS_BAD_INPUT
     except KeyboardInterrupt:
         print(f"srhc {args.command}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return STATUS_INTERRUPTED
     finally:
         _restore_sigterm(previous)
 

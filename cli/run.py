@@ -400,7 +400,7 @@ def run_status(report: dict) -> tuple[int, str]:
     """Exit status of a finished run and, when it is not 0, why: 1 (certification failed) unless
     the run reached the goal without a collision and, where they were checked, every per-run
     verdict holds."""
-    from srhc_drake.core.errors import EXIT_CERTIFICATION_FAILED, EXIT_OK
+    from srhc_drake.core.errors import STATUS_CERTIFICATION_FAILED, STATUS_OK
 
     why = []
     if not report["reached_goal"]:
@@ -412,7 +412,7 @@ def run_status(report: dict) -> tuple[int, str]:
     v = report.get("verdicts")
     if v is not None and not v.get("all_hold", True):
         why.append(f"verdicts failed: {', '.join(v.get('failed') or []) or '-'}")
-    return (EXIT_CERTIFICATION_FAILED, "; ".join(why)) if why else (EXIT_OK, "")
+    return (STATUS_CERTIFICATION_FAILED, "; ".join(why)) if why else (STATUS_OK, "")
 
 
 def _finish(args, report: dict, meshcat) -> int:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import math
 
-from srhc_drake.core.errors import EXIT_CERTIFICATION_FAILED, EXIT_OK, InputError
+from srhc_drake.core.errors import STATUS_CERTIFICATION_FAILED, STATUS_OK, InputError
 from srhc_drake.core.outputs import save_figure, write_text
 
 
@@ -70,4 +70,4 @@ def run(args) -> int:
         write_text(args.json, json.dumps(_json(study), indent=2), "--json")
     if args.png:
         save_figure(tradeoff_figure(study), args.png, "--png")
-    return EXIT_OK if verdict else EXIT_CERTIFICATION_FAILED
+    return STATUS_OK if verdict else STATUS_CERTIFICATION_FAILED

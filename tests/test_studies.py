@@ -110,7 +110,7 @@ def test_killed_study_resumes_bit_for_bit(small, reference, tmp_path, sig):
     if sig == signal.SIGKILL:
         assert proc.returncode == -signal.SIGKILL
     else:
-        assert proc.returncode == 3  # EXIT_INTERRUPTED: resumable
+        assert proc.returncode == 3  # STATUS_INTERRUPTED: resumable
         assert "Traceback" not in err and err.strip().splitlines() == [
             "srhc montecarlo: interrupted"
         ]

@@ -47,6 +47,7 @@ import numpy as np
 
 from srhc_drake.analysis.studies.robots import public
 from srhc_drake.core.checks import integer
+from srhc_drake.core.markov import GOAL
 from srhc_drake.core.outputs import save_figure, write_text
 
 __all__ = ["aerial_study", "batch_summary", "drake_aerial_runs", "plot_aerial"]
@@ -135,7 +136,7 @@ def drake_aerial_runs(world, q_v, wind, seeds, *, t_max, v_error_max=None) -> li
             {
                 "seed": int(s),
                 "termination": r.termination,
-                "arrival": float(r.sim_time) if r.termination == "goal" else None,
+                "arrival": float(r.sim_time) if r.termination == GOAL else None,
                 "energy": float(r.markov.energy),
                 "outer_exits": int(sum(g.exit == "outer" for g in segs)),
                 "recoveries": int(r.recoveries),

@@ -61,6 +61,7 @@ import numpy as np
 from srhc_drake.analysis.statistics import standard_error
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
+from srhc_drake.core.markov import GOAL, OUTER, TIMEOUT
 
 __all__ = [
     "compare_samples",
@@ -330,8 +331,8 @@ def sampled_agreement_study(
     plan_key = [(tuple(np.round(d.center, 12)), d.eps, d.R) for d in plan_used.domains]
     identical = [r["domains"] == plan_key[: len(r["domains"])] for r in runs]
     d_arr = np.array([r["arrival_time"] for r in runs])
-    d_goal = np.array([r["termination"] == "goal" for r in runs])
-    b_goal = b["termination"] == "goal"
+    d_goal = np.array([r["termination"] == GOAL for r in runs])
+    b_goal = b["termination"] == GOAL
     stats = {
         "arrival_time": compare_samples(d_arr[d_goal], b["arrival_time"][b_goal]),
         "switches": compare_samples(
@@ -354,8 +355,8 @@ def sampled_agreement_study(
         )
     else:  # the naive law: the fraction of runs that a sample beyond an outer sphere ended
         reported["outer_fraction"] = compare_samples(
-            np.array([r["termination"] == "outer" for r in runs], float),
-            (b["termination"] == "outer").astype(float),
+            np.array([r["termination"] == OUTER for r in runs], float),
+            (b["termination"] == OUTER).astype(float),
         )
     sim = sum(r["sim_seconds"] for r in runs)
     wall = sum(r["wall_seconds"] for r in runs)
@@ -438,7 +439,7 @@ def discrete_monitoring_model(scenario, plan, n_paths, seed, h, variant, t_max=N
         for d in plan.domains
     ]
     m = batch_samples(scenario, doms, n_paths, seed, controller=variant, t_max=t_max)
-    a = m["arrival_time"][m["termination"] == "goal"]
+    a = m["arrival_time"][m["termination"] == GOAL]
     return {
         "sphere_shift": shift,
         "noise_period": h,
@@ -492,14 +493,12 @@ def agreement_study(
     d_arr = np.array([r["arrival_time"] for r in runs])
     d_sw = np.array([r["switches"] for r in runs], dtype=float)
     d_en = np.array([r["energy"] for r in runs])
-    d_goal = np.array([r["termination"] == "goal" for r in runs])
+    d_goal = np.array([r["termination"] == GOAL for r in runs])
     stats = {
-        "arrival_time": compare_samples(
-            d_arr[d_goal], b["arrival_time"][b["termination"] == "goal"]
-        ),
+        "arrival_time": compare_samples(d_arr[d_goal], b["arrival_time"][b["termination"] == GOAL]),
         "switches": compare_samples(d_sw, b["switches"]),
     }
-    energy = compare_samples(d_en[d_goal], b["energy"][b["termination"] == "goal"])
+    energy = compare_samples(d_en[d_goal], b["energy"][b["termination"] == GOAL])
     h = float(sc.simulation.noise_period if noise_period is None else noise_period)
     bias = discrete_monitoring_model(sc, plan, n_batch, batch_seed + 1, h, variant, t_max)
     bias["arrival_time_drake_vs_model"] = compare_samples(d_arr[d_goal], bias.pop("_arrival"))
@@ -516,8 +515,8 @@ def agreement_study(
         "drake": {
             "runs": len(runs),
             "goal": int(d_goal.sum()),
-            "outer": int(sum(r["termination"] == "outer" for r in runs)),
-            "timeout": int(sum(r["termination"] == "timeout" for r in runs)),
+            "outer": int(sum(r["termination"] == OUTER for r in runs)),
+            "timeout": int(sum(r["termination"] == TIMEOUT for r in runs)),
             "max_switch_deviation": float(max(r["max_switch_deviation"] for r in runs)),
             "plan": "fixed" if fixed_plan else "receding_horizon",
             "drake_plan_identical": int(sum(identical)),
@@ -532,9 +531,9 @@ def agreement_study(
         "batch": {
             "runs": int(n_batch),
             "seed": int(batch_seed),
-            "goal": int((b["termination"] == "goal").sum()),
-            "outer": int((b["termination"] == "outer").sum()),
-            "timeout": int((b["termination"] == "timeout").sum()),
+            "goal": int((b["termination"] == GOAL).sum()),
+            "outer": int((b["termination"] == OUTER).sum()),
+            "timeout": int((b["termination"] == TIMEOUT).sum()),
             "dt_max": float(sc.simulation.dt_max),
             "seconds": t1 - t0,
         },

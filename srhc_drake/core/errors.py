@@ -9,27 +9,52 @@ conditions (for example a corridor too narrow for condition (14)); its message n
 and the violated condition. The command line treats it like bad input.
 
 ``ResourceError`` is raised when a resource is lost mid-way (a full disk, a lost Dask scheduler);
-the command line answers it with one line and exit status 3 (``EXIT_INTERRUPTED``): what was
+the command line answers it with one line and exit status 3 (``STATUS_INTERRUPTED``): what was
 finished is kept, and a durable study continues with ``--resume``.
 
-The exit statuses of ``srhc`` are defined here once (``EXIT_*``) and documented in
-``docs/exit_status.md``.
+The exit statuses of the ``srhc`` process are defined here once (:class:`ExitStatus`, also as
+``STATUS_*``) and documented in ``docs/exit_status.md``; they are not the exit codes of a
+segment of a Markov string (how a run leaves a domain: :mod:`srhc_drake.core.markov`).
 """
 
 from __future__ import annotations
 
+import enum
+
+__all__ = [
+    "STATUS_BAD_INPUT",
+    "STATUS_CERTIFICATION_FAILED",
+    "STATUS_INTERRUPTED",
+    "STATUS_OK",
+    "ExitStatus",
+    "InputError",
+    "PlanningError",
+    "ResourceError",
+]
+
+
 # ---------------------------------------------------------------- process exit status of ``srhc``
-#: the command did what was asked (a study: it ran and certified the plan)
-EXIT_OK = 0
-#: a study ran to the end but the certification failed (a plan condition, a collision, an outer
-#: exit or a per-run verdict)
-EXIT_CERTIFICATION_FAILED = 1
-#: bad input: a flag, a scenario field, a plan file or an output path (InputError, PlanningError);
-#: nothing was computed or written
-EXIT_BAD_INPUT = 2
-#: interrupted (Ctrl-C, SIGTERM) or a resource lost mid-way (a full disk, a lost Dask scheduler):
-#: a study run with ``--out DIR`` keeps its finished chunks and continues with ``--resume``
-EXIT_INTERRUPTED = 3
+class ExitStatus(enum.IntEnum):
+    """The exit status of the ``srhc`` process (docs/exit_status.md)."""
+
+    #: the command did what was asked (a study: it ran and certified the plan)
+    OK = 0
+    #: a study ran to the end but the certification failed (a plan condition, a collision, an
+    #: outer exit or a per-run verdict)
+    CERTIFICATION_FAILED = 1
+    #: bad input: a flag, a scenario field, a plan file or an output path (InputError,
+    #: PlanningError); nothing was computed or written
+    BAD_INPUT = 2
+    #: interrupted (Ctrl-C, SIGTERM) or a resource lost mid-way (a full disk, a lost Dask
+    #: scheduler): a study run with ``--out DIR`` keeps its finished chunks and continues with
+    #: ``--resume``
+    INTERRUPTED = 3
+
+
+STATUS_OK = ExitStatus.OK
+STATUS_CERTIFICATION_FAILED = ExitStatus.CERTIFICATION_FAILED
+STATUS_BAD_INPUT = ExitStatus.BAD_INPUT
+STATUS_INTERRUPTED = ExitStatus.INTERRUPTED
 
 
 class InputError(ValueError):

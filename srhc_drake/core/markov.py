@@ -18,6 +18,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+# How a segment and a run end: the one home of their names (in records, JSON and tables) and
+# of their integer codes (in the arrays of the batch engines and the study columns, and inside
+# numba kernels): a code is the index of its name in EXITS / RUN_ENDS.
+
 #: how a segment ended
 INNER = "inner"  # reached the ε-sphere N_i: the nominal switch
 OUTER = "outer"  # reached the outer sphere N_i^c (impossible with unbounded inputs)
@@ -30,9 +34,14 @@ EXIT_INNER, EXIT_OUTER, EXIT_TIMEOUT = 0, 1, 2
 
 #: how a run ended
 GOAL = "goal"  # entered the goal ball (the last domain's ε-ball)
-TERMINATIONS = (GOAL, OUTER, TIMEOUT)
-#: the integer codes of the terminations in arrays: index into TERMINATIONS
-TERM_GOAL, TERM_OUTER, TERM_TIMEOUT = 0, 1, 2
+LOST = "lost"  # the aerial robot's run was given up (its integrator failed, a Zeno recovery)
+#: every way a run can end, in the order of the codes TERM_*: Drake and the continuous batch
+#: engine end a run in the first three (TERMINATIONS), the sampled engine also by a collision,
+#: the aerial batch also by ``lost``
+RUN_ENDS = (GOAL, OUTER, TIMEOUT, COLLISION, LOST)
+TERMINATIONS = RUN_ENDS[:3]
+#: the integer codes of the terminations in arrays: index into RUN_ENDS (and TERMINATIONS)
+TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, TERM_COLLISION, TERM_LOST = 0, 1, 2, 3, 4
 
 
 @dataclass

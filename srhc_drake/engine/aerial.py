@@ -64,6 +64,7 @@ from srhc_drake.core.checks import integer, positive
 from srhc_drake.core.errors import InputError, PlanningError
 from srhc_drake.core.geometry import ball_clearance
 from srhc_drake.core.jit import kernel
+from srhc_drake.core.markov import RUN_ENDS, TERM_GOAL, TERM_LOST, TERM_OUTER, TERM_TIMEOUT
 from srhc_drake.core.rng import normal_at, seed_state_at
 from srhc_drake.exitlaw.commands import closed_form_command
 from srhc_drake.robots.quadrotor_kernels import quadrotor_derivatives, tilt_cosine, velocity_loop
@@ -76,12 +77,15 @@ __all__ = [
     "simulate_aerial_batch",
 ]
 
-RUNNING, GOAL, TIMEOUT, OUTER, LOST, RECOVER = 0, 1, 2, 3, 4, 5
+#: a path's status: a termination code of markov.RUN_ENDS, or one of two internal states, RUNNING
+#: and RECOVER (paused for a replan), negative so that they are no termination code
+GOAL, OUTER, TIMEOUT, LOST = TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, TERM_LOST
+RUNNING, RECOVER = -1, -2
 #: a switch closer than this fraction of h to the next grid time starts no hold of its own
 #: (as ``white_noise._MIN_HOLD``)
 MIN_HOLD = 1e-9
 #: termination codes of :class:`QuadrotorBatchResult` (``RECOVER`` is internal: paused for a replan)
-TERMINATIONS = {GOAL: "goal", TIMEOUT: "timeout", OUTER: "outer", LOST: "lost"}
+TERMINATIONS = {code: RUN_ENDS[code] for code in (GOAL, TIMEOUT, OUTER, LOST)}
 EV_INNER, EV_OUTER = 1, 2
 #: a run whose recoveries follow each other within ZENO_DT seconds ZENO_COUNT times in a row is a
 #: failed recovery (a Zeno cascade: the exit state lies on each new domain's outer sphere)
@@ -472,7 +476,7 @@ def simulate_aerial_batch(
     SEED = np.arange(P, dtype=np.uint64) + np.uint64(seed + first_path)
     J = np.zeros(P, dtype=np.int64)
     _seed(SEED, h, XI)
-    status = np.zeros(P, dtype=np.int8)
+    status = np.full(P, RUNNING, dtype=np.int8)
     dom = np.zeros(P, dtype=np.int64)
     pid = np.zeros(P, dtype=np.int64)
     n_out = np.zeros(P, dtype=np.int64)

@@ -62,9 +62,15 @@ from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import dist as _dist
 from srhc_drake.core.geometry import segment_nearest
 from srhc_drake.core.jit import kernel
-from srhc_drake.core.markov import COLLISION as MARKOV_COLLISION
-from srhc_drake.core.markov import EXITS, TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, MarkovString
-from srhc_drake.core.markov import TERMINATIONS as MARKOV_TERMINATIONS
+from srhc_drake.core.markov import (
+    EXITS,
+    RUN_ENDS,
+    TERM_COLLISION,
+    TERM_GOAL,
+    TERM_OUTER,
+    TERM_TIMEOUT,
+    MarkovString,
+)
 from srhc_drake.core.rng import normal, seed_state, uniform
 from srhc_drake.engine.results import PathEnds
 from srhc_drake.exitlaw import closed_form as ep
@@ -72,9 +78,9 @@ from srhc_drake.sampled import design as sd
 
 __all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "TERMINATIONS"]
 
-GOAL, OUTER, TIMEOUT, COLLISION = TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, 3
-#: the terminations of markov.TERMINATIONS (same codes) and a collision
-TERMINATIONS = (*MARKOV_TERMINATIONS, MARKOV_COLLISION)
+GOAL, OUTER, TIMEOUT, COLLISION = TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, TERM_COLLISION
+#: the terminations of markov.TERMINATIONS and a collision (the codes of markov.RUN_ENDS)
+TERMINATIONS = RUN_ENDS[: TERM_COLLISION + 1]
 DESIGN, NAIVE = 0, 1
 MODES = {"design": DESIGN, "naive": NAIVE}
 
@@ -575,7 +581,7 @@ class SampledBatchResult(PathEnds):
         the engine's verdict from its bridge crossing tests (termination ``collision``: the path
         hit an obstacle or left the workspace)."""
         i = self._check_row(i)
-        names = (*EXITS, MARKOV_COLLISION)
+        names = (*EXITS, RUN_ENDS[TERM_COLLISION])
         segs, t, x = [], 0.0, self.x0
         for s in range(int(self.n_segments[i])):
             segs.append(self._segment(i, s, t, x, names))

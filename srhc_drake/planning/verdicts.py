@@ -65,7 +65,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srhc_drake.core.errors import InputError
-from srhc_drake.core.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString
+from srhc_drake.core.markov import GOAL, INNER, OUTER, TERM_GOAL, TIMEOUT, MarkovString
 
 __all__ = ["Check", "RunVerdicts", "BatchVerdicts", "check_run", "check_batch", "CHECKS"]
 
@@ -557,7 +557,9 @@ def check_batch(
 
     # goal
     dist = np.sqrt(np.sum((X1[rows, last] - G) ** 2, axis=1))
-    holds["reached_goal"] = tri(has & (result.termination == 0) & (dist <= tol + sphere_tol))
+    holds["reached_goal"] = tri(
+        has & (result.termination == TERM_GOAL) & (dist <= tol + sphere_tol)
+    )
     values["reached_goal"] = np.where(has, dist, np.nan)
 
     # clearance

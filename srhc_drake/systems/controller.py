@@ -403,7 +403,7 @@ class ExitTimeController(LeafSystem):
         output.set_value(self.markov_string(mode))
 
     def markov_string(self, mode: ControllerMode) -> MarkovString:
-        term = {"goal": GOAL, "outer": OUTER}.get(mode.status, TIMEOUT)
+        term = mode.status if mode.status in (GOAL, OUTER) else TIMEOUT
         return MarkovString(
             segments=list(mode.segments), termination=term, recoveries=mode.recoveries
         )
@@ -494,16 +494,16 @@ class ExitTimeController(LeafSystem):
             if in_goal_ball(self.plan_port.Eval(context), x):
                 # the recovery would start in the goal ball: the run has arrived (the batch
                 # engines count the exit as a recovery, then the goal, at this time)
-                self._set(state, replace(mode, status="goal"))
+                self._set(state, replace(mode, status=GOAL))
                 return EventStatus.ReachedTermination(self, "goal ball reached at an outer exit")
             self._set(state, replace(mode, t_entry=t, x_entry=x, e_entry=e))
             return EventStatus.Succeeded()
-        self._set(state, replace(mode, status="outer", outer_exits=mode.outer_exits + 1))
+        self._set(state, replace(mode, status=OUTER, outer_exits=mode.outer_exits + 1))
         return EventStatus.ReachedTermination(self, "outer sphere reached (unbounded inputs)")
 
     def _on_goal(self, context, event, state):
         mode, t, x, e = self._close(context, INNER)
-        self._set(state, replace(mode, status="goal"))
+        self._set(state, replace(mode, status=GOAL))
         return EventStatus.ReachedTermination(self, "goal ball reached")
 
     # ---------------------------------------------------------------- access
@@ -517,7 +517,7 @@ class ExitTimeController(LeafSystem):
         recover from the last outer exit; the run ended there (termination ``outer``)."""
         mode = self.mode(context)
         if failed:
-            return self.markov_string(replace(mode, status="outer"))
+            return self.markov_string(replace(mode, status=OUTER))
         if mode.status == "running":
             mode, *_ = self._close(context, TIMEOUT)
         return self.markov_string(mode)

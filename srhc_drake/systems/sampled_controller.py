@@ -76,7 +76,16 @@ from srhc_drake.core.checks import positive
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import Domain
 from srhc_drake.core.jit import kernel
-from srhc_drake.core.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString, Segment
+from srhc_drake.core.markov import (
+    GOAL,
+    INNER,
+    OUTER,
+    TERM_GOAL,
+    TERM_OUTER,
+    TIMEOUT,
+    MarkovString,
+    Segment,
+)
 from srhc_drake.exitlaw.closed_form import ExitLaw, control_row
 from srhc_drake.planning.plan_sources import FixedPlanSource, Horizon, horizon_domain
 from srhc_drake.planning.switching import advance_horizon
@@ -87,7 +96,8 @@ __all__ = ["SampledExitTimeController", "sample_step", "hold_command"]
 # sample outcomes (sample_step)
 HOLD, SWITCH, OUTSIDE, GOAL_REACHED, DONE = 0, 1, 2, 3, 4
 # run status (mode[STATUS])
-RUNNING, STATUS_GOAL, STATUS_OUTER = 0.0, 1.0, 2.0
+#: the codes of markov.RUN_ENDS as discrete-state values; RUNNING (not an end) is negative
+RUNNING, STATUS_GOAL, STATUS_OUTER = -1.0, float(TERM_GOAL), float(TERM_OUTER)
 # the law of the mode group: the sampled design's (bounded, recovery shell, saturated) or a
 # continuous-time law of exit_problem sampled as it is (the naive reference)
 DESIGN, NAIVE = 0.0, 1.0
@@ -298,6 +308,7 @@ class SampledExitTimeController(LeafSystem):
         self._slot = n + 4  # index, centre (n), ε, R, is_goal
 
         mode0 = np.zeros(_SCALARS + 3 * n + 6)
+        mode0[STATUS] = RUNNING
         mode0[GOAL_TOL] = self.goal_tolerance
         mode0[U_MAX] = self.u_max
         mode0[INV_S2] = self._inv_s2
@@ -563,7 +574,7 @@ class SampledExitTimeController(LeafSystem):
         (design: entries of the samples into a recovery shell), lost (samples beyond the
         recovery ball), at_bound (samples whose command has ‖u‖ = u_max), status, energy."""
         mode = context.get_discrete_state(self._mode_index).get_value()
-        status = {RUNNING: "running", STATUS_GOAL: "goal", STATUS_OUTER: "outer"}[mode[STATUS]]
+        status = {RUNNING: "running", STATUS_GOAL: GOAL, STATUS_OUTER: OUTER}[mode[STATUS]]
         return {
             "samples": int(mode[SAMPLES]),
             "switches": int(mode[SWITCHES]),
