@@ -14,22 +14,24 @@ seconds, w = η/√δ on a hold of length δ, white noise of unit intensity (doc
 default (:class:`srhc_drake.systems.white_noise.SwitchRestartedNoise`) a fresh hold starts at every switch,
 so that the noise after a switch is independent of the crossing (docs/drake.md). :func:`simulate`
 runs one seeded run (``diagram.SetRandomContext(context, RandomGenerator(seed))`` and the noise
-system's seed) with the default RK3
-error-controlled integrator (at its target accuracy 10⁻⁴) and
-``context.SetAccuracy(scenario.simulation.accuracy)``: the context's accuracy sets the witness
-isolation window (0.01 · accuracy seconds, docs/drake.md), so every recorded switch state lies on
-its ε-sphere to within |ẋ| · 0.01 · accuracy; it does not reach the integrator's error control.
+system's seed) with the integrator of ``scenario.simulator`` (Drake's ``SimulatorConfig``, applied
+with ``ApplySimulatorConfig``; default the RK3 error-controlled integrator at its target accuracy
+10⁻⁴) and ``context.SetAccuracy(scenario.simulation.accuracy)``: the context's accuracy sets the
+witness isolation window (0.01 · accuracy seconds, docs/drake.md), so every recorded switch state
+lies on its ε-sphere to within |ẋ| · 0.01 · accuracy; it does not reach the integrator's error
+control (docs/drake.md, "Simulator settings").
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common import RandomDistribution, RandomGenerator
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
     Demultiplexer,
@@ -43,7 +45,12 @@ from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.markov import INNER, MarkovString
 from srhc_drake.core.progress import progress_bar
-from srhc_drake.planning.plan_sources import FixedPlanSource, RecedingHorizonSource
+from srhc_drake.planning.plan_sources import (
+    FixedPlanSource,
+    PlanArgument,
+    RecedingHorizonSource,
+    plan_source,
+)
 from srhc_drake.systems.controller import (
     ExitTimeController,
     RecedingHorizonPlanner,
@@ -63,6 +70,7 @@ __all__ = [
     "read_state_logs",
     "run_fields",
     "run_simulator",
+    "simulator_config",
     "simulate",
 ]
 
@@ -80,27 +88,14 @@ def add_white_noise(builder: DiagramBuilder, m: int, h: float, name: str = "nois
     return src, gain
 
 
-def make_plan_source(scenario, plan=None, seed: int | None = None):
-    """The planner system's horizon source.
-
-    ``plan=None``: the receding horizon of :mod:`srhc_drake.planning.receding_horizon` for the scenario (replans at
-    every switch); with ``sensing.radius > 0`` the sensing one of :mod:`srhc_drake.planning.sensing`. A ``RecedingHorizon``-like object (``start``/``replan``): that one. A ``Plan``
-    (``.domains``) or a list of domains: the fixed sequence, no replanning.
-    """
-    goal, tol = scenario.goal_array, scenario.goal_tolerance
-    if plan is None and scenario.sensing.radius > 0:  # unknown obstacles (docs/sensing.md)
-        from srhc_drake.planning.sensing import SensingRecedingHorizon
-
-        return RecedingHorizonSource(SensingRecedingHorizon(scenario, seed=seed), goal, tol)
-    if plan is None:
-        from srhc_drake.planning.receding_horizon import RecedingHorizon
-
-        rh = RecedingHorizon(scenario, seed=seed)
-        return RecedingHorizonSource(rh, goal, tol)
-    if hasattr(plan, "start") and hasattr(plan, "replan"):
-        return RecedingHorizonSource(plan, goal, tol)
-    doms = getattr(plan, "domains", plan)
-    return FixedPlanSource(list(doms), goal, tol, horizon=scenario.planner.horizon)
+def make_plan_source(
+    scenario, plan: PlanArgument = None, seed: int | None = None
+) -> FixedPlanSource | RecedingHorizonSource:
+    """The planner system's horizon source:
+    :func:`srhc_drake.planning.plan_sources.plan_source` (``plan=None``: the scenario's receding
+    horizon; a ``RecedingHorizon``: that one; a ``Plan`` or a list of domains: the fixed
+    sequence)."""
+    return plan_source(scenario, plan, seed)
 
 
 @dataclass
@@ -340,6 +335,15 @@ def advance(sim, t_max: float, h: float, progress: bool | str = False) -> None:
                 break
 
 
+def simulator_config(scenario) -> SimulatorConfig:
+    """Drake's ``SimulatorConfig`` of ``scenario.simulator`` (the integrator, its target accuracy
+    and largest step, real-time rate, publishing), which :func:`run_simulator` applies with
+    ``ApplySimulatorConfig``; the defaults are those of a plain ``Simulator`` (RK3 with error
+    control at target accuracy 1e-4, steps of at most 0.1 s). The context's accuracy
+    (``simulation.accuracy``, the witness isolation) is set separately."""
+    return SimulatorConfig(**dataclasses.asdict(scenario.simulator))
+
+
 def run_simulator(nav, scenario, seed: int, t_max, accuracy: float, progress: bool, record: bool):
     """Run the diagram ``nav.diagram`` (a continuous or a sampled one) for one seeded run:
     ``t_max`` checked (default ``scenario.simulation.t_max``), a ``Simulator`` at ``accuracy``
@@ -350,6 +354,7 @@ def run_simulator(nav, scenario, seed: int, t_max, accuracy: float, progress: bo
     if not (math.isfinite(t_max) and t_max > 0):
         raise InputError("t_max", f"must be positive, got {t_max}")
     sim = Simulator(nav.diagram)
+    ApplySimulatorConfig(simulator_config(scenario), sim)
     context = sim.get_mutable_context()
     context.SetAccuracy(accuracy)
     nav.diagram.SetRandomContext(context, RandomGenerator(int(seed)))

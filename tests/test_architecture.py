@@ -100,3 +100,44 @@ def test_a_planted_cycle_is_found(tmp_path, monkeypatch):
         assert import_cycles("planted_cycle") == [["planted_cycle.a", "planted_cycle.b"]]
     finally:
         sys.modules.pop("planted_cycle", None)
+
+
+def _leaf_systems():
+    """``(path, class node)`` of every class deriving from Drake's ``LeafSystem`` in the package."""
+    import ast
+    from pathlib import Path
+
+    root = Path(srhc_drake.__file__).resolve().parent
+    for path in sorted(root.rglob("*.py")):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ClassDef) and any(
+                getattr(b, "id", getattr(b, "attr", None)) == "LeafSystem" for b in node.bases
+            ):
+                yield path, node
+
+
+def test_every_leaf_system_lists_its_ports():
+    """Drake's convention: a ``.. pydrake_system::`` block with the system's name and every port
+    it declares (``Declare*InputPort("name", ...)``, ``Declare*OutputPort("name", ...)``)."""
+    import ast
+
+    found = 0
+    for path, node in _leaf_systems():
+        found += 1
+        doc = ast.get_docstring(node) or ""
+        assert ".. pydrake_system::" in doc, f"{path.name}: {node.name}"
+        block = doc.split(".. pydrake_system::", 1)[1]
+        assert f"name: {node.name}" in block, f"{path.name}: {node.name}"
+        for call in ast.walk(node):
+            if (
+                isinstance(call, ast.Call)
+                and isinstance(call.func, ast.Attribute)
+                and call.func.attr.startswith("Declare")
+                and call.func.attr.endswith(("InputPort", "OutputPort"))
+                and call.args
+                and isinstance(call.args[0], ast.Constant)
+            ):
+                port = call.args[0].value
+                assert f"- {port}" in block, f"{node.name}: port {port} not listed"
+    assert found >= 9

@@ -12,13 +12,25 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import Domain
+from srhc_drake.planning.plan import Plan
+from srhc_drake.planning.receding_horizon import RecedingHorizon
+from srhc_drake.planning.sensing import SensingPlan, SensingRecedingHorizon
 
-__all__ = ["FixedPlanSource", "Horizon", "RecedingHorizonSource", "horizon_domain"]
+__all__ = [
+    "FixedPlanSource",
+    "Horizon",
+    "PlanArgument",
+    "PlanSource",
+    "RecedingHorizonSource",
+    "horizon_domain",
+    "plan_source",
+]
 
 #: a plan domain is the goal domain when its centre and ε match the goal ball to this
 _GOAL_MATCH = 1e-9
@@ -134,7 +146,7 @@ class RecedingHorizonSource:
     those of the receding horizon's current generation (``first_index`` after each call).
     """
 
-    def __init__(self, receding_horizon, goal, goal_tolerance: float):
+    def __init__(self, receding_horizon: RecedingHorizon, goal, goal_tolerance: float):
         self.rh = receding_horizon
         self.goal = np.asarray(goal, dtype=float)
         self.goal_tolerance = float(goal_tolerance)
@@ -144,17 +156,17 @@ class RecedingHorizonSource:
         """How many domains a window holds at most (the receding horizon's ``horizon``; 0 if it
         has none): the sampled controller sizes its window group by it, so that the published
         plan is the whole window, not its first domain only."""
-        return int(getattr(self.rh, "horizon", 0) or 0)
+        return int(self.rh.horizon)
 
     def _wrap(self, window, prev: Horizon | None, recoveries: int) -> Horizon:
-        first = int(getattr(self.rh, "first_index", 0))
+        first = int(self.rh.first_index)
         doms = tuple(
             horizon_domain(first + k, d, self.goal, self.goal_tolerance)
             for k, d in enumerate(window)
         )
         if not doms:
             raise InputError("plan", "the receding horizon returned no domains")
-        generation = int(getattr(self.rh, "generation", 0))
+        generation = int(self.rh.generation)
         return _following(prev, doms, self.goal, self.goal_tolerance, recoveries, generation)
 
     def start(self, x0) -> Horizon:
@@ -167,3 +179,56 @@ class RecedingHorizonSource:
     def recover(self, h: Horizon, x) -> Horizon:
         window = self.rh.recover(np.asarray(x, dtype=float))
         return self._wrap(window, h, h.recoveries + 1)
+
+
+class PlanSource(Protocol):
+    """What the planner system runs over: the horizon at the start, after a nominal switch and
+    after an outer exit (:class:`FixedPlanSource`, :class:`RecedingHorizonSource`)."""
+
+    def start(self, x0) -> Horizon: ...
+
+    def next(self, h: Horizon, x) -> Horizon: ...
+
+    def recover(self, h: Horizon, x) -> Horizon: ...
+
+
+#: what a diagram builder takes as its ``plan`` (:func:`plan_source` turns it into the one type
+#: the diagram sees, a :class:`PlanSource`): None (the scenario's receding horizon), a plan source,
+#: a receding horizon, a :class:`~srhc_drake.planning.plan.Plan` or a sensing plan (their domains,
+#: fixed), or a sequence of domains (fixed)
+PlanArgument = (
+    FixedPlanSource | RecedingHorizonSource | RecedingHorizon | Plan | SensingPlan | Sequence | None
+)
+
+
+def plan_source(
+    scenario, plan: PlanArgument = None, seed: int | None = None
+) -> FixedPlanSource | RecedingHorizonSource:
+    """The :class:`PlanSource` of ``plan`` for ``scenario`` (see :data:`PlanArgument`).
+
+    ``None``: the receding horizon of the scenario (replans at every switch; with
+    ``sensing.radius > 0`` the sensing one of :mod:`srhc_drake.planning.sensing`), seeded by
+    ``seed`` (default ``scenario.seed``). A receding horizon: that one. A plan, a sensing plan or a
+    sequence of domains: the fixed sequence, no replanning, ``planner.horizon`` domains ahead.
+    """
+    goal, tol = scenario.goal_array, scenario.goal_tolerance
+    if isinstance(plan, FixedPlanSource | RecedingHorizonSource):
+        return plan
+    if plan is None:
+        if scenario.sensing.radius > 0:  # unknown obstacles (docs/sensing.md)
+            plan = SensingRecedingHorizon(scenario, seed=seed)
+        else:
+            plan = RecedingHorizon(scenario, seed=seed)
+    if isinstance(plan, RecedingHorizon):
+        return RecedingHorizonSource(plan, goal, tol)
+    if isinstance(plan, Plan | SensingPlan):
+        domains = list(plan.domains)
+    elif isinstance(plan, Sequence) and not isinstance(plan, str | bytes):
+        domains = list(plan)
+    else:
+        raise InputError(
+            "plan",
+            f"must be None, a RecedingHorizon, a Plan or a list of domains, got "
+            f"{type(plan).__name__}",
+        )
+    return FixedPlanSource(domains, goal, tol, horizon=scenario.planner.horizon)

@@ -51,6 +51,16 @@ __all__ = ["QuadrotorVehicle", "VelocityLQR", "WindQuadrotorPlant"]
 class WindQuadrotorPlant(LeafSystem):
     """QuadrotorPlant's dynamics plus a world-frame wind force (module docstring).
 
+    .. pydrake_system::
+
+        name: WindQuadrotorPlant
+        input_ports:
+        - rotors
+        - w
+        output_ports:
+        - q
+        - x
+
     ``reference``: a ``pydrake.examples.QuadrotorPlant`` whose parameters are used (default: a new
     one with Drake's defaults); ``s0``: the initial 12-state; ``wind_sigma``: σ_w, the wind's
     acceleration per unit noise (wind force = m σ_w w; None or 0: the ``w`` input is ignored).
@@ -113,6 +123,15 @@ class WindQuadrotorPlant(LeafSystem):
 class VelocityLQR(LeafSystem):
     """The velocity-tracking inner loop (module docstring): input ports ``u`` (3, commanded
     velocity of the centre of mass) and ``q`` (12, the state); output ``rotors`` (4).
+
+    .. pydrake_system::
+
+        name: VelocityLQR
+        input_ports:
+        - u
+        - q
+        output_ports:
+        - rotors
 
     ``plant``: a :class:`WindQuadrotorPlant`; ``q_v``: the weight of the velocity error (the
     bandwidth knob); ``thrust_max``: the largest rotor command (default 4 × hover)."""

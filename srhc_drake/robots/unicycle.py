@@ -153,6 +153,16 @@ def footprint_clearance(scenario, Q, body_radius: float) -> np.ndarray:
 class UnicyclePlant(LeafSystem):
     """The unicycle with the look-ahead noise model (module docstring).
 
+    .. pydrake_system::
+
+        name: UnicyclePlant
+        input_ports:
+        - vw
+        - w
+        output_ports:
+        - q
+        - x
+
     Continuous state q = (x, y, θ). Input ports ``vw`` (2: the commanded v, ω; saturated to the
     limits of ``params``, as actuators do) and ``w`` (2: unit-intensity white noise). Output
     ports ``q`` (the pose) and ``x`` (the look-ahead point p, kept as ``p_port``). Derivatives
@@ -216,7 +226,17 @@ class UnicyclePlant(LeafSystem):
 class LookAheadAdapter(LeafSystem):
     """The adapter from a point-velocity command to the unicycle: input ports ``u`` (2, the
     commanded velocity of p) and ``q`` (3, the pose); output port ``vw`` = J(θ)⁻¹ u
-    (:func:`look_ahead_inverse`), evaluated continuously (direct feedthrough)."""
+    (:func:`look_ahead_inverse`), evaluated continuously (direct feedthrough).
+
+    .. pydrake_system::
+
+        name: LookAheadAdapter
+        input_ports:
+        - u
+        - q
+        output_ports:
+        - vw
+    """
 
     def __init__(self, look_ahead: float):
         super().__init__()

@@ -23,6 +23,7 @@ from srhc_drake.scenario.model import (
     Scenario,
     SensingSettings,
     SimulationSettings,
+    SimulatorSettings,
 )
 from srhc_drake.scenario.validation import validate_scenario
 
@@ -36,6 +37,7 @@ __all__ = [
     "Scenario",
     "SensingSettings",
     "SimulationSettings",
+    "SimulatorSettings",
     "is_scenario_path",
     "list_scenarios",
     "load_scenario",

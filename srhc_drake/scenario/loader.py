@@ -56,6 +56,9 @@ def check_types(raw, schema, prefix: str = "") -> None:
         elif t is int:
             if isinstance(value, bool) or not isinstance(value, int):
                 raise InputError(name, f"must be an integer, got {shown(value)}")
+        elif t is bool:
+            if not isinstance(value, bool):
+                raise InputError(name, f"must be true or false, got {shown(value)}")
         elif t is str:
             if not isinstance(value, str):
                 raise InputError(name, f"must be a string, got {shown(value)}")

@@ -56,6 +56,7 @@ __all__ = [
     "Scenario",
     "SensingSettings",
     "SimulationSettings",
+    "SimulatorSettings",
     "default_spacing",
 ]
 
@@ -176,7 +177,8 @@ class SimulationSettings:
     """Simulation settings shared by the Drake diagram and the batch engine.
 
     t_max: time limit of one run [s]. accuracy: set on the Drake diagram's context, where it
-    sets the witness isolation window (the RK3 integrator keeps its target accuracy 1e-4).
+    sets the witness isolation window (0.01 · accuracy seconds); the integrator's own target
+    accuracy is ``simulator.accuracy`` (:class:`SimulatorSettings`, default 1e-4).
     noise_period: h, the hold time of Drake's RandomSource (white noise is w/√h, docs/drake.md).
     dt_max: largest step of the batch engine.
     """
@@ -185,6 +187,27 @@ class SimulationSettings:
     accuracy: float = 1e-8
     noise_period: float = 1e-3
     dt_max: float = 1e-2
+
+
+@dataclass
+class SimulatorSettings:
+    """Drake's ``SimulatorConfig`` (``pydrake.systems.analysis``), the same fields and defaults,
+    applied to the diagram's ``Simulator`` with ``ApplySimulatorConfig`` (docs/drake.md,
+    "Simulator settings"): the integrator and its error control.
+
+    integration_scheme: one of Drake's ``GetIntegrationSchemes()``. accuracy: the integrator's
+    target accuracy (its error control; not ``simulation.accuracy``, the context's accuracy that
+    sets the witness isolation). max_step_size [s]: its largest step. use_error_control: False
+    runs fixed steps of ``max_step_size``. target_realtime_rate: 0 runs as fast as possible, 1 in
+    real time. publish_every_time_step: publish (e.g. Meshcat) at every integrator step.
+    """
+
+    integration_scheme: str = "runge_kutta3"
+    max_step_size: float = 0.1
+    accuracy: float = 1e-4
+    use_error_control: bool = True
+    target_realtime_rate: float = 0.0
+    publish_every_time_step: bool = False
 
 
 @dataclass
@@ -203,6 +226,7 @@ class Scenario:
     planner: PlannerSettings = field(default_factory=PlannerSettings)
     controller: ControllerSettings = field(default_factory=ControllerSettings)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
+    simulator: SimulatorSettings = field(default_factory=SimulatorSettings)
     sensing: SensingSettings = field(default_factory=SensingSettings)
     seed: int = 0
 

@@ -19,6 +19,7 @@ import typing
 from dataclasses import dataclass
 
 from srhc_drake.scenario import model as _sc
+from srhc_drake.scenario import validation as _va
 
 __all__ = ["FIELD_DOCS", "FieldDoc", "FieldRow", "reference_markdown", "reference_rows"]
 
@@ -253,8 +254,8 @@ FIELD_DOCS: dict[str, FieldDoc] = {
     "simulation.accuracy": FieldDoc(
         "",
         "Accuracy set on the Drake diagram's context: it sets how precisely a switch is "
-        "located (within 0.01 · accuracy seconds); the RK3 integrator keeps its own error "
-        "control (target accuracy 1e-4).",
+        "located (within 0.01 · accuracy seconds); the integrator's error control has its own "
+        "target, `simulator.accuracy` (default 1e-4).",
         minimum=0,
         exclusive=True,
     ),
@@ -266,6 +267,39 @@ FIELD_DOCS: dict[str, FieldDoc] = {
     ),
     "simulation.dt_max": FieldDoc(
         "s", "Largest time step of the batch engine.", minimum=0, exclusive=True
+    ),
+    "simulator": FieldDoc(
+        "",
+        "Drake's `SimulatorConfig` (the same fields and defaults), applied to the diagram's "
+        "`Simulator` with `ApplySimulatorConfig`: the integrator and its error control "
+        '(docs/drake.md, "Simulator settings").',
+    ),
+    "simulator.integration_scheme": FieldDoc(
+        "",
+        "The integrator of the Drake diagram.",
+        bounds="one of " + ", ".join(f"`{k}`" for k in _va.INTEGRATION_SCHEMES),
+    ),
+    "simulator.max_step_size": FieldDoc(
+        "s", "Largest step of the integrator.", minimum=0, exclusive=True
+    ),
+    "simulator.accuracy": FieldDoc(
+        "",
+        "Target accuracy of the integrator's error control (not `simulation.accuracy`, the "
+        "context's accuracy, which sets how precisely a switch is located).",
+        minimum=0,
+        exclusive=True,
+        bounds="at most 1",
+    ),
+    "simulator.use_error_control": FieldDoc(
+        "", "`false`: fixed steps of `max_step_size` (no error control)."
+    ),
+    "simulator.target_realtime_rate": FieldDoc(
+        "",
+        "0: as fast as possible; 1: paced to real time (e.g. to watch a run in Meshcat).",
+        minimum=0,
+    ),
+    "simulator.publish_every_time_step": FieldDoc(
+        "", "Publish (e.g. draw in Meshcat) at every integrator step too."
     ),
     "seed": FieldDoc(
         "", "Seed of the randomized planner (and the default seed of the runs).", minimum=0
@@ -303,6 +337,8 @@ def _type_name(t) -> str:
         return "integer"
     if t is str:
         return "text"
+    if t is bool:
+        return "true or false"
     if typing.get_origin(t) is list:
         (item,) = typing.get_args(t)
         if dataclasses.is_dataclass(item):

@@ -28,6 +28,7 @@ __all__ = [
     "CONTROLLER_VARIANTS",
     "DIFFUSION_KINDS",
     "DRIFT_KINDS",
+    "INTEGRATION_SCHEMES",
     "K_RULES",
     "SENSING_NEEDS_U_MAX",
     "check_limits",
@@ -52,6 +53,23 @@ def default_spacing(workspace_radius: float) -> float:
     return min(1.0, 0.1 * float(workspace_radius))
 
 
+#: Drake's integration schemes (``pydrake.systems.analysis.GetIntegrationSchemes()``, Drake 1.51;
+#: tests/test_scenario.py checks the list against the installed Drake)
+INTEGRATION_SCHEMES = (
+    "bogacki_shampine3",
+    "cenic",
+    "explicit_euler",
+    "implicit_euler",
+    "radau1",
+    "radau3",
+    "runge_kutta2",
+    "runge_kutta3",
+    "runge_kutta5",
+    "semi_explicit_euler",
+    "velocity_implicit_euler",
+)
+
+
 def validate_scenario(scenario: Scenario) -> Scenario:
     """Check every field of ``scenario``; raise InputError naming the first bad one. Returns it
     (the planner's ``spacing: 0`` is replaced by :func:`default_spacing` of the workspace)."""
@@ -62,6 +80,7 @@ def validate_scenario(scenario: Scenario) -> Scenario:
     _check_planner(scenario)
     _check_controller(scenario)
     _check_sensing_and_simulation(scenario)
+    _check_simulator(scenario)
     return scenario
 
 
@@ -225,6 +244,27 @@ def _check_sensing_and_simulation(scenario: Scenario) -> None:
     for name in ("t_max", "accuracy", "noise_period", "dt_max"):
         _positive(f"simulation.{name}", float(getattr(sim, name)))
     integer("seed", scenario.seed, minimum=0)
+
+
+def _check_simulator(scenario: Scenario) -> None:
+    """Drake's SimulatorConfig fields: a known scheme, positive step and accuracy (≤ 1), a finite
+    non-negative real-time rate."""
+    sim = scenario.simulator
+    if sim.integration_scheme not in INTEGRATION_SCHEMES:
+        raise InputError(
+            "simulator.integration_scheme",
+            f"unknown scheme {shown(sim.integration_scheme)}; use one of {INTEGRATION_SCHEMES}",
+        )
+    _positive("simulator.max_step_size", float(sim.max_step_size))
+    _positive("simulator.accuracy", float(sim.accuracy))
+    if sim.accuracy > 1:
+        raise InputError("simulator.accuracy", f"must be at most 1, got {sim.accuracy:g}")
+    rate = float(sim.target_realtime_rate)
+    if not (math.isfinite(rate) and rate >= 0):
+        raise InputError(
+            "simulator.target_realtime_rate",
+            f"must be 0 (as fast as possible) or positive, got {rate}",
+        )
 
 
 def check_limits(scenario: Scenario) -> None:

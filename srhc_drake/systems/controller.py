@@ -1,75 +1,14 @@
 """Drake leaf systems of the switched closed loop: the exit-time controller and the planner.
 
-The closed loop of the paper, eq. (1)/(4),
-
-    dx = b(x) dt + u_i(x) dt + σ(x) dW,        u_i = a ∇ log g_i  (eq. (11)),  a = σσᵀ,
-
-is split into three systems that ``diagrams/builder.py`` wires together: the plant
-(:class:`srhc_drake.systems.plant.StochasticPlant`, in :mod:`srhc_drake.systems.plant`) and the two below.
-
-:class:`ExitTimeController`
-    the hybrid switched system. Its abstract state holds the mode: the Markov string being
-    recorded (closed :class:`~srhc_drake.core.markov.Segment` s, entry time/state/energy of the open
-    one, the run status) — the active domain index is the one the ``plan`` input names. The
-    control energy ∫ ½ uᵀ a⁻¹ u dt (the paper's incremental cost L(x, u), after (11)) is the
-    state of a small C++ ``Integrator`` fed by the cost rate, read on the ``energy`` input at each
-    switch: the ``command`` output is [u, ½ uᵀ a⁻¹ u] from one Python call, split by a
-    ``Demultiplexer`` in the diagram (``u`` alone is also an output port). It reads ``x`` and
-    ``plan`` and outputs ``u`` from the variant ``exact`` | ``paper`` | ``bounded`` (penalty M)
-    through :mod:`srhc_drake.exitlaw.closed_form` (``control_params`` on ``ExitLaw.params``, written into
-    a buffer), or ``numerical`` through :mod:`srhc_drake.exitlaw.numerical` (one tabulated
-    solution per domain). The switching is driven by one witness function
-    (``kPositiveThenNonPositive``, unrestricted-update callback), min(w_in, w_out) of the
-    active domain (:func:`switch_witness_values`, one Python call per evaluation instead of one
-    per sphere); at the event the sphere crossed is the one whose value is ≈ 0:
-
-    * w_in = ‖x − x_i‖ − ε_i, entering the active ε-ball: the segment closes with exit
-      ``inner`` and the next one opens (the forced transition of Section VI);
-    * w_out = R_i − ‖x − x_i‖, reaching the outer sphere N_i^c: the segment closes with exit
-      ``outer``. With unbounded inputs (exact, paper, numerical) the h-transformed process never
-      gets there; if the simulation does, the run ends (``ReachedTermination``) as a failure.
-      With ``bounded`` inputs (Section VI) it is a recovery: the run goes on in the domain that
-      the planner replans from the exit state; an exit state already in the goal ball ends the
-      run at the goal (termination ``goal``, the last segment's exit ``outer``; counted as a
-      recovery, as in the batch engines), since there is nothing left to plan;
-    * in the goal domain (the last one, whose ε-ball is the goal ball) w_in is
-      ‖x − goal‖ − goal_tolerance: entering the goal ball ends the run (``ReachedTermination``).
-      Crossing the goal ball earlier does not end the run: the Markov string goes domain by
-      domain, exactly as in the batch engine (``srhc_drake.engine.api``).
-
-    The ``command`` output is cached on the ``x`` and ``plan`` inputs only, and is computed by
-    one compiled call (:func:`closed_form_command`) into a preallocated buffer.
-
-    The Markov string so far is on the abstract output port ``markov_string``.
-
-:class:`RecedingHorizonPlanner`
-    holds the current horizon (abstract state, a :class:`~srhc_drake.planning.plan_sources.Horizon`) and
-    replans it at every switch from the state at the switch (paper Section IV: plan n waypoints
-    ahead, execute to the first, replan), through :class:`srhc_drake.planning.receding_horizon.RecedingHorizon`; with ``recover=True`` (bounded
-    inputs) an outer exit triggers a replan from the exit state — the recovery strategy — and the
-    count of recoveries. Output ports ``plan`` (the :class:`Horizon`) and ``active_domain`` (a
-    vector [x_i, ε_i, R_i, i]). It declares the same witness function as the controller (the
-    same code, :func:`switch_witness_values`; w_in disabled in the goal domain, w_out only with
-    ``recover``), so both systems update in the same event: the controller closes the segment of the domain that the
-    pre-event plan names, the planner publishes the next horizon. "Advance past every ball
-    already reached" (docs/drake.md): a directional witness cannot fire when the state is already
-    inside the next ε-ball, so the planner advances until the state is outside the ε-ball of the
-    new active domain.
-
-Abstract values are immutable (``Horizon``, ``ControllerMode``), so Drake's clone of an abstract
-state is a reference copy.
-
-Accuracy of the switching (what the witnesses do and do not do). The witness functions locate
-the crossing of the *simulated* path with a sphere to within the isolation window 0.01 · accuracy
-seconds (docs/drake.md), so every recorded switch state lies on its sphere to ~|ẋ| · 1e-10 m
-with the default accuracy 1e-8. The simulated path, however, is the Wong–Zakai path: between two
-noise samples it is smooth, while a Brownian path would wander by O(σ√h). Crossings that the
-Brownian bridge would make between samples are missed, so the first passage to an ε-sphere is
-detected late, as for a discretely monitored barrier: to first order the sphere is effectively
-shrunk by β σ_r √h with β = −ζ(½)/√(2π) ≈ 0.5826 (Broadie, Glasserman & Kou 1997). With
-h = 1 ms and σ = 1 that is 0.018 m, a delay of a few per cent of the mean dwell time; the batch
-engine (:mod:`srhc_drake.engine.api`) corrects for it with the Brownian-bridge crossing probability.
-``analysis/studies/agreement.py`` measures the resulting difference between the two simulators.
+The closed loop of the paper, eq. (1)/(4), dx = b(x) dt + u_i(x) dt + σ(x) dW with
+u_i = a ∇ log g_i (eq. (11)), a = σσᵀ, is split into three systems that
+``diagrams/builder.py`` wires together: the plant (:mod:`srhc_drake.systems.plant`),
+:class:`ExitTimeController` (the hybrid switched system: the law of the active domain, its
+Markov string, one witness function per switch) and :class:`RecedingHorizonPlanner` (the
+horizon, replanned at every switch). How they work — the mode, the witnesses w_in and w_out, the
+recovery at an outer exit, the goal ball, and the accuracy of the switching (the Wong–Zakai path,
+the late first passage β σ √h, β ≈ 0.5826) — is in docs/drake.md, "The hybrid controller and its
+witness functions", "The planner system" and "Accuracy of the switching".
 """
 
 from __future__ import annotations
@@ -185,7 +124,20 @@ def _law_key(center, eps: float, R: float) -> tuple:
 
 
 class ExitTimeController(LeafSystem):
-    """The hybrid exit-time optimal controller (see the module docstring).
+    """The hybrid exit-time optimal controller: the law u = a ∇ log g of the active domain, the
+    witness of its switch, the Markov string (docs/drake.md, "The hybrid controller").
+
+    .. pydrake_system::
+
+        name: ExitTimeController
+        input_ports:
+        - x
+        - plan
+        - energy
+        output_ports:
+        - command
+        - u
+        - markov_string
 
     Parameters
     ----------
@@ -525,7 +477,17 @@ class ExitTimeController(LeafSystem):
 
 # ========================================================================= the planner
 class RecedingHorizonPlanner(LeafSystem):
-    """The planner system (see the module docstring).
+    """The planner system: the current horizon, replanned at every switch from its plan source
+    (docs/drake.md, "The planner system").
+
+    .. pydrake_system::
+
+        name: RecedingHorizonPlanner
+        input_ports:
+        - x
+        output_ports:
+        - plan
+        - active_domain
 
     ``source``: a :class:`~srhc_drake.planning.plan_sources.FixedPlanSource` or
     :class:`~srhc_drake.planning.plan_sources.RecedingHorizonSource` (anything with

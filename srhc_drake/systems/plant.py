@@ -161,7 +161,17 @@ class ItoPlant(LeafSystem):
     """The Python realization of :class:`StochasticPlant` (same parameters, ports ``u``, ``w``,
     ``x``): ẋ = b(x) + u + σ(x) w + c(x), c the Itô–Stratonovich correction of a state-dependent
     σ (module doc), evaluated in ``DoCalcTimeDerivatives``. :class:`StochasticPlant` uses it for
-    a callable σ or b; for constant σ and affine b it only holds the validated parameters."""
+    a callable σ or b; for constant σ and affine b it only holds the validated parameters.
+
+    .. pydrake_system::
+
+        name: ItoPlant
+        input_ports:
+        - u
+        - w
+        output_ports:
+        - x
+    """
 
     def __init__(
         self,

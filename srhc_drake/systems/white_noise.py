@@ -58,6 +58,15 @@ _MIN_HOLD = 1e-9
 class SwitchRestartedNoise(LeafSystem):
     """Unit-intensity held white noise, restarted at every switch (module docstring).
 
+    .. pydrake_system::
+
+        name: SwitchRestartedNoise
+        input_ports:
+        - x
+        - plan
+        output_ports:
+        - w
+
     ``m``: noise dimension; ``h``: the grid period (``simulation.noise_period``); ``n``: the state
     dimension (the ``x`` input). :meth:`set_seed` must be called on the context before a run.
     """

@@ -131,6 +131,14 @@ def _embed(x: np.ndarray) -> np.ndarray:
 class NavigationVisualizer(LeafSystem):
     """Draws a navigation run on Meshcat (see the module docstring).
 
+    .. pydrake_system::
+
+        name: NavigationVisualizer
+        input_ports:
+        - x
+        - plan
+        - pose (only with a body)
+
     Parameters
     ----------
     scenario : the :class:`~srhc_drake.scenario.model.Scenario` (workspace, obstacles, start, goal).
