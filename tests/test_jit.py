@@ -36,9 +36,17 @@ def test_only_kernel_modules_count(tmp_path):
 
 
 def test_numba_caches_under_the_digest_directory(tmp_path):
-    assert numba.config.CACHE_DIR == jit.CACHE_DIR
+    """The kernels cache under the digest directory of $NUMBA_CACHE_DIR (or the package's), and
+    importing every module of the package changes no numba setting (numba.config.CACHE_DIR
+    stays what numba made of the environment)."""
     code = (
-        "import numpy as np\n"
+        "import numpy as np, numba, pkgutil, importlib\n"
+        "before = numba.config.CACHE_DIR\n"
+        "import srhc_drake\n"
+        "for m in pkgutil.walk_packages(srhc_drake.__path__, 'srhc_drake.'):\n"
+        "    if '.cli' not in m.name and '.analysis' not in m.name:\n"
+        "        importlib.import_module(m.name)\n"
+        "assert numba.config.CACHE_DIR == before, (before, numba.config.CACHE_DIR)\n"
         "from srhc_drake.core import jit\nfrom srhc_drake.core import geometry\n"
         "geometry.ball_clearance(np.zeros(2), np.zeros((1, 2)) + 3.0, np.ones(1), np.zeros(2), 9.0)\n"
         "print(jit.CACHE_DIR)\n"

@@ -36,10 +36,13 @@ check a new one with ``scripts/path_digests.py``.
 
 **Cache directory.** Numba keys a kernel's cached machine code on the hash of the kernel's *own*
 source file only, so an edit of a helper inlined from another module would leave callers running
-stale code. Importing this module therefore points numba's cache (``numba.config.CACHE_DIR``) at a
-directory named after :func:`source_digest` of every project module that defines kernels: any
-edit of any kernel source gives a fresh directory and a recompilation. The base is
-``$NUMBA_CACHE_DIR`` when set, else ``srhc_drake/__pycache__/numba``.
+stale code. Every kernel of this module's decorator is therefore cached in a directory named
+after :func:`source_digest` of every project module that defines kernels (:data:`CACHE_DIR`):
+any edit of any kernel source gives a fresh directory and a recompilation. The base is
+``$NUMBA_CACHE_DIR`` when set, else ``srhc_drake/__pycache__/numba``. The directory is given to
+each kernel's own cache (:class:`ProjectCacheLocator`, numba's locator of a user-provided
+directory with this one in place of ``numba.config.CACHE_DIR``): importing the package changes
+no numba setting, and other numba code in the process keeps its own caching.
 """
 
 from __future__ import annotations
@@ -49,14 +52,22 @@ import os
 import warnings
 from pathlib import Path
 
-import numba
 import numpy as np
 from numba import njit
+from numba.core import caching
 from numba.core.compiler import Compiler
 from numba.core.cpu_options import ParallelOptions
 from numba.core.errors import NumbaPerformanceWarning
 
-__all__ = ["kernel", "kernel_array", "kernel_sources", "source_digest", "CACHE_DIR"]
+__all__ = [
+    "CACHE_DIR",
+    "ProjectCacheLocator",
+    "ProjectFunctionCache",
+    "kernel",
+    "kernel_array",
+    "kernel_sources",
+    "source_digest",
+]
 
 _MARK = b"@kernel"
 
@@ -98,7 +109,32 @@ def _cache_dir() -> str:
 
 
 CACHE_DIR = _cache_dir()
-numba.config.CACHE_DIR = CACHE_DIR
+
+
+class ProjectCacheLocator(caching.UserProvidedCacheLocator):
+    """numba's locator of a user-provided cache directory, with :data:`CACHE_DIR` (the digest
+    directory) instead of ``numba.config.CACHE_DIR``: the same layout below it."""
+
+    def __init__(self, py_func, py_file):
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = os.path.join(CACHE_DIR, self.get_suitable_cache_subpath(py_file))
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        # the source-file locator's (numba's UserProvidedCacheLocator returns None unless
+        # numba.config.CACHE_DIR is set)
+        return super(caching.UserProvidedCacheLocator, cls).from_function(py_func, py_file)
+
+
+class _ProjectCacheImpl(caching.CompileResultCacheImpl):
+    _locator_classes = [ProjectCacheLocator, *caching.CompileResultCacheImpl._locator_classes]
+
+
+class ProjectFunctionCache(caching.FunctionCache):
+    """numba's cache of a compiled function, located by :class:`ProjectCacheLocator`."""
+
+    _impl_class = _ProjectCacheImpl
 
 
 #: numba's ``ParallelOptions`` for ``propagate``: the parallel pipeline with every conversion into a
@@ -148,9 +184,18 @@ def kernel(fn=None, *, inline: bool = False, parallel: bool = False, propagate: 
         # specialization compiled from the emptied dict would get every conversion turned on
         opts["parallel"] = ParallelOptions(dict(PROPAGATE_ONLY))
         opts["pipeline_class"] = PropagateCompiler
+    # numba's own cache=True would locate the cache through numba.config.CACHE_DIR; the kernel's
+    # cache is set here instead (what Dispatcher.enable_caching does, with the project's locator)
+    opts["cache"] = False
+
+    def compile_lazily(f):
+        dispatcher = njit(**opts)(f)
+        dispatcher._cache = ProjectFunctionCache(dispatcher.py_func)
+        return dispatcher
+
     if fn is None:
-        return njit(**opts)
-    return njit(**opts)(fn)
+        return compile_lazily
+    return compile_lazily(fn)
 
 
 def kernel_array(a) -> np.ndarray:
