@@ -139,6 +139,22 @@ class _TaskStream:
             self.ctx_f = None
 
 
+#: the answer to a cluster flag without the optional packages of the cluster mode
+CLUSTER_EXTRA = "the cluster mode needs dask and distributed: pip install 'srhc-drake[cluster]'"
+
+
+def _distributed(field: str):
+    """``(Client, LocalCluster)`` of ``distributed``, imported now: the cluster mode's packages
+    (dask, distributed) are the optional extra ``[cluster]``; without them an InputError naming
+    the flag ``field`` (one line, exit status 2)."""
+    try:
+        import dask  # noqa: F401
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise InputError(field, CLUSTER_EXTRA) from None
+    return Client, LocalCluster
+
+
 def _lost(what) -> ResourceError:
     return ResourceError(
         "--scheduler",
@@ -157,7 +173,7 @@ class DaskExecutor:
     """
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None, client=None):
-        from distributed import Client, LocalCluster
+        Client, LocalCluster = _distributed("--scheduler" if workers is None else "--workers")
 
         self.cluster = None
         self._own_client = client is None
