@@ -42,6 +42,23 @@ from srhc_drake.analysis.statistics import standard_error
 from srhc_drake.engine.api import make_domain, simulate_batch
 from srhc_drake.exitlaw import closed_form as ep
 
+__all__ = [
+    "check_bounded",
+    "check_controlled",
+    "check_hitting_probability",
+    "check_time_penalty",
+    "EPS",
+    "exact_mean_exit_time_2d",
+    "format_table",
+    "M_PENALISED",
+    "R",
+    "REL_TOL",
+    "run_all",
+    "T_MAX",
+    "TIME_PENALTIES",
+    "Z",
+]
+
 EPS = 0.25
 R = 3.0
 Z = 3.0  # tolerance in standard errors

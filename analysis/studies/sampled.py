@@ -31,6 +31,20 @@ import numpy as np
 from srhc_drake.analysis.studies.montecarlo import clopper_pearson, summary
 from srhc_drake.core.errors import InputError
 
+__all__ = [
+    "continuous_exact",
+    "DEFAULT_RATES",
+    "ledger_bounded",
+    "LEDGER_Z",
+    "plot_risk",
+    "rate_study",
+    "risk_lines",
+    "risk_statement",
+    "risk_study",
+    "row_of",
+    "sampled_verdicts",
+]
+
 DEFAULT_RATES = (20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)
 
 

@@ -22,6 +22,14 @@ from srhc_drake.analysis.statistics import clopper_pearson, summary
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
 
+__all__ = [
+    "format_table",
+    "parse_penalties",
+    "tradeoff_figure",
+    "tradeoff_point",
+    "tradeoff_study",
+]
+
 
 def parse_penalties(text) -> list[float]:
     """'0,0.1,1' -> [0.0, 0.1, 1.0]; each finite and ≥ 0 (InputError naming --q otherwise)."""

@@ -16,6 +16,32 @@ import math
 
 from srhc_drake.core.errors import InputError
 
+__all__ = [
+    "check_float",
+    "check_int",
+    "check_memory",
+    "check_seed",
+    "CHUNK_BYTES_PER_SEGMENT",
+    "MAX_COEFFICIENT",
+    "MAX_DIMENSION",
+    "MAX_GRID_NODES",
+    "MAX_HORIZON",
+    "MAX_K",
+    "MAX_LENGTH",
+    "MAX_OBSTACLES",
+    "MAX_PENALTY",
+    "MAX_PLANNER_SAMPLES",
+    "MAX_PLANNER_STEPS",
+    "MAX_SEED",
+    "MAX_STEPS_PER_RUN",
+    "memory_budget",
+    "MEMORY_CAP",
+    "MIN_ACCURACY",
+    "MIN_RELATIVE_LENGTH",
+    "STUDY_BYTES_PER_RUN",
+    "VERIFY_BYTES_PER_PATH",
+]
+
 #: the largest memory any sub-command may use (issue 14), before the machine's own limit
 MEMORY_CAP = 2 * 2**30
 #: seeds: Drake's RandomGenerator keeps 32 bits (2³² gives seed 0's stream), so every seed of the

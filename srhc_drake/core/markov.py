@@ -18,6 +18,28 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+__all__ = [
+    "COLLISION",
+    "EXIT_INNER",
+    "EXIT_OUTER",
+    "EXIT_TIMEOUT",
+    "EXITS",
+    "GOAL",
+    "INNER",
+    "LOST",
+    "MarkovString",
+    "OUTER",
+    "RUN_ENDS",
+    "Segment",
+    "TERM_COLLISION",
+    "TERM_GOAL",
+    "TERM_LOST",
+    "TERM_OUTER",
+    "TERM_TIMEOUT",
+    "TERMINATIONS",
+    "TIMEOUT",
+]
+
 # How a segment and a run end: the one home of their names (in records, JSON and tables) and
 # of their integer codes (in the arrays of the batch engines and the study columns, and inside
 # numba kernels): a code is the index of its name in EXITS / RUN_ENDS.

@@ -25,6 +25,14 @@ from pathlib import Path
 
 from srhc_drake.core.errors import InputError, ResourceError
 
+__all__ = [
+    "check_output",
+    "FIGURE_SUFFIXES",
+    "save_figure",
+    "write_bytes",
+    "write_text",
+]
+
 #: formats matplotlib writes (``FigureCanvasBase.get_supported_filetypes`` of the Agg backend)
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif",
                    ".tiff", ".webp", ".pgf", ".raw", ".rgba")  # fmt: skip

@@ -15,6 +15,12 @@ from __future__ import annotations
 import sys
 import time
 
+__all__ = [
+    "Heartbeat",
+    "HEARTBEAT_S",
+    "progress_bar",
+]
+
 #: seconds between two heartbeat lines (and before the first)
 HEARTBEAT_S = 30.0
 

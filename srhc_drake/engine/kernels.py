@@ -35,6 +35,12 @@ from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.exitlaw import time_penalty as tp
 from srhc_drake.exitlaw.numerical_kernels import numerical_control_kernel
 
+__all__ = [
+    "LANES",
+    "run_batch",
+    "run_batch3",
+]
+
 # ------------------------------------------------------------ the general kernel
 
 

@@ -71,6 +71,32 @@ from srhc_drake.exitlaw.time_penalty import (
     penalised_terms,
 )
 
+__all__ = [
+    "bounded_input_bound",
+    "bounded_outer_exit_probability",
+    "check_dimension",
+    "check_noise",
+    "check_radii",
+    "check_variant",
+    "control",
+    "control_params",
+    "control_point",
+    "control_row",
+    "cost_to_go",
+    "ExitLaw",
+    "grad_log_g",
+    "hitting_probability",
+    "law_log_offset",
+    "law_offset",
+    "mean_exit_time",
+    "mission_failure_probability",
+    "radial_dlogg",
+    "radial_hitting_probability",
+    "radial_terms",
+    "radial_w",
+    "radial_w_sq",
+]
+
 
 # ---------------------------------------------------------------- kernels
 @kernel

@@ -24,6 +24,28 @@ from srhc_drake.core.geometry import law_row_radius, radial_row
 from srhc_drake.core.jit import kernel
 from srhc_drake.core.variants import BOUNDED
 
+__all__ = [
+    "check_time_penalty",
+    "control_row_q",
+    "FORM_TABLE",
+    "penalised_radial",
+    "penalised_table",
+    "penalised_tables",
+    "penalised_terms",
+    "penalised_w",
+    "penalty_rate",
+    "QT_DPSI_R",
+    "QT_DR",
+    "QT_FORM",
+    "QT_HEAD",
+    "QT_INVDR",
+    "QT_KAPPA",
+    "QT_M",
+    "QT_NCELL",
+    "QT_R0",
+    "TABLE_TOLERANCE",
+]
+
 
 # ------------------------------------------------ time penalty q: (L − q)ψ = 0 (docs/time_penalty.md)
 #

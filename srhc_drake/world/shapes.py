@@ -14,6 +14,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+__all__ = [
+    "Box",
+    "Capsule",
+    "Cylinder",
+    "Disc",
+    "Ellipsoid",
+    "HalfSpace",
+    "Polygon",
+    "Polytope",
+    "Sphere",
+]
+
 
 def _arr(x) -> np.ndarray:
     a = np.array(x, dtype=float)
