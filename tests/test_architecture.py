@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import sys
 import textwrap
+from pathlib import Path
 
 import grimp
 
@@ -141,3 +142,52 @@ def test_every_leaf_system_lists_its_ports():
                 port = call.args[0].value
                 assert f"- {port}" in block, f"{node.name}: port {port} not listed"
     assert found >= 9
+
+
+PACKAGES = (
+    "srhc_drake",
+    "srhc_drake.core",
+    "srhc_drake.scenario",
+    "srhc_drake.exitlaw",
+    "srhc_drake.planning",
+    "srhc_drake.engine",
+    "srhc_drake.systems",
+    "srhc_drake.robots",
+    "srhc_drake.viz",
+    "srhc_drake.diagrams",
+    "srhc_drake.analysis",
+)
+
+
+def test_the_public_names_resolve():
+    """Every name in a package's ``__all__`` resolves (to the object its module defines)."""
+    import importlib
+
+    for name in PACKAGES:
+        package = importlib.import_module(name)
+        assert package.__all__, name
+        for attr in package.__all__:
+            assert getattr(package, attr) is not None, f"{name}.{attr}"
+    assert srhc_drake.load_scenario("paper_fig2").n == 2
+
+
+def test_import_srhc_drake_is_cheap():
+    """``import srhc_drake`` imports no pydrake, numba or upper layer (the names of those are
+    imported at their first use); loading a scenario adds Drake's YAML loader only."""
+    import subprocess
+
+    code = (
+        "import sys\n"
+        "import srhc_drake\n"
+        "assert 'simulate' in srhc_drake.__all__\n"
+        "assert 'pydrake' not in sys.modules and 'numpy' not in sys.modules\n"
+        "from srhc_drake import load_scenario\n"
+        "load_scenario('paper_fig2')\n"
+        "heavy = ('numba', 'matplotlib', 'srhc_drake.planning', 'srhc_drake.diagrams',\n"
+        "         'srhc_drake.analysis', 'srhc_drake.cli')\n"
+        "bad = sorted(m for m in heavy if m in sys.modules)\n"
+        "assert not bad, bad\n"
+    )
+    subprocess.run(
+        [sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parents[1]
+    )

@@ -29,7 +29,6 @@ import numpy as np
 
 from srhc_drake.core.checks import shown
 from srhc_drake.core.errors import InputError
-from srhc_drake.core.geometry import clearance
 from srhc_drake.core.variants import check_time_penalty_law, isotropic_variance
 from srhc_drake.scenario.validation import (
     CONTROLLER_VARIANTS,
@@ -325,6 +324,8 @@ class Scenario:
 
         min( R_W − ‖x − c_W‖ , min_j ‖x − c_j‖ − r_j ); positive in P = W \\ O.
         """
+        from srhc_drake.core.geometry import clearance  # numba: imported when first needed
+
         return clearance(
             x, self.obstacle_centers, self.obstacle_radii, self.workspace_center,
             self.workspace.radius,
