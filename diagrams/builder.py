@@ -63,6 +63,7 @@ __all__ = [
     "NavigationDiagram",
     "SimulationResult",
     "add_white_noise",
+    "apply_simulator_settings",
     "advance",
     "build_navigation_diagram",
     "finish_diagram",
@@ -344,6 +345,22 @@ def simulator_config(scenario) -> SimulatorConfig:
     return SimulatorConfig(**dataclasses.asdict(scenario.simulator))
 
 
+#: the first step's target of a plain ``Simulator``'s integrator (Drake's default), which
+#: ``ApplySimulatorConfig`` leaves unset (then the first step is max_step_size / 10)
+INITIAL_STEP_TARGET = 1e-4
+
+
+def apply_simulator_settings(sim: Simulator, scenario) -> None:
+    """Apply ``scenario.simulator`` to ``sim`` with ``ApplySimulatorConfig``
+    (:func:`simulator_config`), then give an error-controlled integrator a plain ``Simulator``'s
+    first-step target :data:`INITIAL_STEP_TARGET`, which the config does not carry: with the
+    default settings a run is the run of a plain ``Simulator``, bit for bit."""
+    config = simulator_config(scenario)
+    ApplySimulatorConfig(config, sim)
+    if config.use_error_control:
+        sim.get_mutable_integrator().request_initial_step_size_target(INITIAL_STEP_TARGET)
+
+
 def run_simulator(nav, scenario, seed: int, t_max, accuracy: float, progress: bool, record: bool):
     """Run the diagram ``nav.diagram`` (a continuous or a sampled one) for one seeded run:
     ``t_max`` checked (default ``scenario.simulation.t_max``), a ``Simulator`` at ``accuracy``
@@ -354,7 +371,7 @@ def run_simulator(nav, scenario, seed: int, t_max, accuracy: float, progress: bo
     if not (math.isfinite(t_max) and t_max > 0):
         raise InputError("t_max", f"must be positive, got {t_max}")
     sim = Simulator(nav.diagram)
-    ApplySimulatorConfig(simulator_config(scenario), sim)
+    apply_simulator_settings(sim, scenario)
     context = sim.get_mutable_context()
     context.SetAccuracy(accuracy)
     nav.diagram.SetRandomContext(context, RandomGenerator(int(seed)))

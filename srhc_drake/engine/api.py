@@ -114,7 +114,14 @@ from srhc_drake.core.variants import (
     check_time_penalty_law,
     isotropic_variance,
 )
-from srhc_drake.engine.arguments import domains_arrays, drift_arrays, noise_matrix, vector
+from srhc_drake.engine.arguments import (
+    clearance_arrays,
+    domains_arrays,
+    drift_arrays,
+    noise_matrix,
+    seed_value,
+    vector,
+)
 from srhc_drake.engine.kernels import LANES, run_batch, run_batch3
 from srhc_drake.engine.results import TERMINATION_NAMES, BatchResult, StepControl
 from srhc_drake.exitlaw import closed_form as ep
@@ -174,6 +181,52 @@ def _numerical_tables(tables, centers, R, eps, drift_fn, sig, grid, q=0.0):
 
 
 # ------------------------------------------------------------------ public API
+def _law_tables(code, qon, q, Mv, s2, centers, R, eps, A, bc, has_drift, sig, tables, grid):
+    """``(qtab, nparams, nell, na)``: the time-penalised law tables of the closed forms (one row
+    per domain when ``qon``) and the numerical exit solutions' packed tables (``numerical``), or
+    the placeholders the kernels take otherwise."""
+    n = centers.shape[1]
+    if qon:
+        qtab = tp.penalised_tables(eps, R, n, s2, q, Mv if code == ep.BOUNDED else None)
+    else:
+        qtab = np.zeros((1, tp.QT_HEAD))
+    if code == NUMERICAL:
+
+        def drift_fn(X):
+            return X @ A.T + bc
+
+        nparams, nell, na = _numerical_tables(
+            tables, centers, R, eps, drift_fn if has_drift else None, sig, grid, q
+        )
+    else:
+        nparams = np.zeros((1, 13))
+        nell = np.zeros((1, 1, 1, 4, 4))
+        na = np.zeros((1, 3, 1, 1, 4, 4))
+    return qtab, nparams, nell, na
+
+
+def _path_outputs(P: int, S: int, n: int) -> tuple[np.ndarray, ...]:
+    """The kernels' output arrays for ``P`` paths of at most ``S`` segments in R^n: termination,
+    t_end, segment count, step count, clearance, then per segment domain, entry/exit times and
+    states, exit code, energy, r_max and martingale (unwritten entries NaN / −1)."""
+    return (
+        np.empty(P, dtype=np.int8),
+        np.empty(P),
+        np.empty(P, dtype=np.int32),
+        np.empty(P, dtype=np.int64),
+        np.empty(P),
+        np.full((P, S), -1, dtype=np.int32),
+        np.full((P, S), np.nan),
+        np.full((P, S), np.nan),
+        np.full((P, S, n), np.nan),
+        np.full((P, S, n), np.nan),
+        np.full((P, S), -1, dtype=np.int8),
+        np.full((P, S), np.nan),
+        np.full((P, S), np.nan),
+        np.full((P, S), np.nan),
+    )
+
+
 def simulate_batch(
     domains,
     x0,
@@ -236,8 +289,7 @@ def simulate_batch(
         Mv = 0.0
     integer("n_paths", n_paths)
     integer("first_path", first_path, minimum=0)
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
-        raise InputError("seed", f"must be an integer in [0, 2^64), got {seed!r}")
+    seed_value(seed)
     t_max = positive("t_max", t_max)
     dt_max = positive("dt_max", dt_max)
     step = (step or StepControl()).validate()
@@ -255,59 +307,15 @@ def simulate_batch(
     q = tp.check_time_penalty(time_penalty)
     check_time_penalty_law(variant, q, "time_penalty")
     qon = q > 0 and code in (ep.EXACT, ep.BOUNDED)
-    if qon:
-        qtab = tp.penalised_tables(eps, R, n, s2, q, Mv if code == ep.BOUNDED else None)
-    else:
-        qtab = np.zeros((1, tp.QT_HEAD))
-    if code == NUMERICAL:
-
-        def drift_fn(X):
-            return X @ A.T + bc
-
-        nparams, nell, na = _numerical_tables(
-            tables, centers, R, eps, drift_fn if has_drift else None, sig, grid, q
-        )
-    else:
-        nparams = np.zeros((1, 13))
-        nell = np.zeros((1, 1, 1, 4, 4))
-        na = np.zeros((1, 3, 1, 1, 4, 4))
-    if obstacles is not None:
-        try:
-            oc, orad = obstacles
-        except (TypeError, ValueError):
-            raise InputError("obstacles", "must be a pair (centers, radii)") from None
-        oc = np.ascontiguousarray(np.asarray(oc, dtype=float).reshape(-1, n))
-        orad = np.asarray(orad, dtype=float).reshape(-1)
-        if oc.shape[0] != orad.shape[0] or not (np.all(np.isfinite(oc)) and np.all(orad >= 0)):
-            raise InputError("obstacles", "needs J finite centres and J non-negative radii")
-        do_clear = True
-    else:
-        oc, orad, do_clear = np.zeros((0, n)), np.zeros(0), False
-    if workspace is not None:
-        try:
-            wc, wr = workspace
-        except (TypeError, ValueError):
-            raise InputError("workspace", "must be a pair (center, radius)") from None
-        wc, wr = vector("workspace", wc, n), positive("workspace", wr)
-        do_clear = True
-    else:
-        wc, wr = np.zeros(n), 0.0
-
+    qtab, nparams, nell, na = _law_tables(
+        code, qon, q, Mv, s2, centers, R, eps, A, bc, has_drift, sig, tables, grid
+    )
+    oc, orad, wc, wr, do_clear = clearance_arrays(obstacles, workspace, n)
     P, S = int(n_paths), D
-    term = np.empty(P, dtype=np.int8)
-    t_end = np.empty(P)
-    nseg = np.empty(P, dtype=np.int32)
-    nsteps = np.empty(P, dtype=np.int64)
-    clear = np.empty(P)
-    s_dom = np.full((P, S), -1, dtype=np.int32)
-    s_t0 = np.full((P, S), np.nan)
-    s_t1 = np.full((P, S), np.nan)
-    s_x0 = np.full((P, S, n), np.nan)
-    s_x1 = np.full((P, S, n), np.nan)
-    s_exit = np.full((P, S), -1, dtype=np.int8)
-    s_en = np.full((P, S), np.nan)
-    s_rmax = np.full((P, S), np.nan)
-    s_mg = np.full((P, S), np.nan)
+    outputs = _path_outputs(P, S, n)
+    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg = (
+        outputs
+    )
 
     c_out = float(step.c_out_bounded if code == ep.BOUNDED else step.c_out)
     t0 = time.perf_counter()

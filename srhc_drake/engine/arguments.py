@@ -10,7 +10,14 @@ import numpy as np
 from srhc_drake.core.checks import positive
 from srhc_drake.core.errors import InputError
 
-__all__ = ["domains_arrays", "drift_arrays", "noise_matrix", "vector"]
+__all__ = [
+    "clearance_arrays",
+    "domains_arrays",
+    "drift_arrays",
+    "noise_matrix",
+    "seed_value",
+    "vector",
+]
 
 
 def vector(name: str, value, n: int | None = None) -> np.ndarray:
@@ -97,3 +104,39 @@ def drift_arrays(drift, n: int) -> tuple[np.ndarray, np.ndarray, bool]:
         raise InputError("drift", f"A must be a finite {n} × {n} matrix, got shape {A.shape}")
     c = np.zeros(n) if c is None else vector("drift", c, n)
     return np.ascontiguousarray(A), c, bool(np.any(A) or np.any(c))
+
+
+def clearance_arrays(
+    obstacles, workspace, n: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, bool]:
+    """``(centers (J, n), radii (J,), workspace centre (n,), workspace radius, measured)`` of the
+    world in which a batch measures each path's clearance: ``obstacles`` = (centers, radii) or
+    None, ``workspace`` = (center, radius) or None (then radius 0); ``measured`` is False when
+    neither is given."""
+    if obstacles is not None:
+        try:
+            oc, orad = obstacles
+        except (TypeError, ValueError):
+            raise InputError("obstacles", "must be a pair (centers, radii)") from None
+        oc = np.ascontiguousarray(np.asarray(oc, dtype=float).reshape(-1, n))
+        orad = np.ascontiguousarray(np.asarray(orad, dtype=float).reshape(-1))
+        if oc.shape[0] != orad.shape[0] or not (np.all(np.isfinite(oc)) and np.all(orad >= 0)):
+            raise InputError("obstacles", "needs J finite centres and J non-negative radii")
+    else:
+        oc, orad = np.zeros((0, n)), np.zeros(0)
+    if workspace is not None:
+        try:
+            wc, wr = workspace
+        except (TypeError, ValueError):
+            raise InputError("workspace", "must be a pair (center, radius)") from None
+        wc, wr = vector("workspace", wc, n), positive("workspace", wr)
+    else:
+        wc, wr = np.zeros(n), 0.0
+    return oc, orad, wc, wr, obstacles is not None or workspace is not None
+
+
+def seed_value(seed) -> int:
+    """``seed`` when it is an integer in [0, 2⁶⁴) (a study's key of the counter-based streams)."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
+        raise InputError("seed", f"must be an integer in [0, 2^64), got {seed!r}")
+    return int(seed)

@@ -627,7 +627,14 @@ def simulate_sampled(
     when A ≠ 0); ``obstacles`` = (centers, radii) and ``workspace`` = (center, radius) define the
     collisions (the real scene, not the inflated one the design planned in).
     """
-    from srhc_drake.engine.arguments import domains_arrays, drift_arrays, noise_matrix, vector
+    from srhc_drake.engine.arguments import (
+        clearance_arrays,
+        domains_arrays,
+        drift_arrays,
+        noise_matrix,
+        seed_value,
+        vector,
+    )
 
     C, R, E = domains_arrays(domains)
     D, n = C.shape
@@ -638,8 +645,7 @@ def simulate_sampled(
     substeps = integer("substeps", substeps)
     if mode not in MODES:
         raise InputError("mode", f"must be one of {sorted(MODES)}, got {mode!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
-        raise InputError("seed", f"must be an integer in [0, 2^64), got {seed!r}")
+    seed_value(seed)
     integer("first_path", first_path, minimum=0)
     sig = np.ascontiguousarray(noise_matrix(s, sigma, n))
     a = sig @ sig.T
@@ -666,17 +672,7 @@ def simulate_sampled(
         law[:, n + 4] = Mv
         if not iso:
             raise InputError("sigma", f"the {variant!r} law needs σσᵀ = s²·I")
-    if obstacles is not None:
-        oc, orad = obstacles
-        oc = np.ascontiguousarray(np.asarray(oc, float).reshape(-1, n))
-        orad = np.ascontiguousarray(np.asarray(orad, float).reshape(-1))
-    else:
-        oc, orad = np.zeros((0, n)), np.zeros(0)
-    if workspace is not None:
-        wc, wr = workspace
-        wc, wr = vector("workspace", wc, n), positive("workspace", wr)
-    else:
-        wc, wr = np.zeros(n), 0.0
+    oc, orad, wc, wr, _ = clearance_arrays(obstacles, workspace, n)
     dt = 1.0 / rate_hz
     lam = np.zeros(D) if shell_rate is None else np.ascontiguousarray(shell_rate, dtype=float)
     if lam.shape != (D,) or not np.all(np.isfinite(lam)) or np.any(lam < 0):
