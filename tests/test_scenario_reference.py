@@ -106,7 +106,7 @@ CHOICES = [r for r in ROWS if r.doc.bounds.startswith("one of")]
 
 @pytest.mark.parametrize("row", CHOICES, ids=[r.path for r in CHOICES])
 def test_documented_choices_are_the_codes(row):
-    listed = re.findall(r"`([a-z_]+)`", row.doc.bounds.split(";")[0])
+    listed = re.findall(r"`([a-z0-9_]+)`", row.doc.bounds.split(";")[0])
     assert row.default in listed
     raw, field = _set(_base(), row.path, "no_such_choice")
     _reject(raw, field)
