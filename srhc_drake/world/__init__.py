@@ -1,0 +1,46 @@
+"""Worlds of obstacles of any shape and their certified clearance (issue 23).
+
+:mod:`srhc_drake.world.shapes` holds the shape and workspace records, :mod:`.clearance` the one
+home of point-to-obstacle distance (:class:`World`), :mod:`.spec` the parser of scenario
+``obstacles`` entries.
+"""
+
+from srhc_drake.world.clearance import ShapeSet, World, signed_distance
+from srhc_drake.world.shapes import (
+    Ball,
+    BallWorkspace,
+    Box,
+    BoxWorkspace,
+    Capsule,
+    Cylinder,
+    Ellipsoid,
+    HalfSpace,
+    Polygon,
+    PolygonWorkspace,
+    Polytope,
+    Shape,
+    Workspace,
+    rotation_2d,
+    rotation_rpy,
+)
+
+__all__ = [
+    "Ball",
+    "BallWorkspace",
+    "Box",
+    "BoxWorkspace",
+    "Capsule",
+    "Cylinder",
+    "Ellipsoid",
+    "HalfSpace",
+    "Polygon",
+    "PolygonWorkspace",
+    "Polytope",
+    "Shape",
+    "ShapeSet",
+    "Workspace",
+    "World",
+    "rotation_2d",
+    "rotation_rpy",
+    "signed_distance",
+]
