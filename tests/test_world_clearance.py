@@ -276,8 +276,11 @@ def test_every_shape_agrees_with_drake_inside_and_outside(dim, tmp_path):
             ours, ref = ours[:60], ellipsoid_reference(s, pts)
         least = 5
         assert np.sum(ref < 0) >= least and np.sum(ref > 0) >= least, (k, type(s).__name__)
-        err = np.max(np.abs(ours - ref))
-        assert err <= TOL, (k, type(s).__name__, err)
+        err = np.abs(ours - ref)
+        assert np.max(err) <= TOL, (k, type(s).__name__, np.max(err))
+        # the stated bound, taken twice: ours and the reference's own rounding (Drake evaluates
+        # the same closed forms; the minimisation is exact to < 1e-15 here)
+        assert np.all(err <= 2.0 * World([s]).error_bound_at(pts)), (k, type(s).__name__)
 
 
 def test_box_as_polytope_agrees_with_drake_box(tmp_path):
