@@ -28,7 +28,7 @@ import numpy as np
 
 
 def _barn(count: int, seed: int, mixed: bool = False):
-    from srhc_drake.world import Ball, Box, BoxWorkspace, Capsule, Polygon, World
+    from srhc_drake.world import Ball, Box, BoxWorkspace, Capsule, Polygon
 
     rng = np.random.default_rng(seed)
     xs = np.arange(-4.5, 1e-9, 0.15)
@@ -93,7 +93,8 @@ def _measure(name, shapes, ws, points, repeats, rng) -> dict:
         "error_bound": world.error_bound,
         "indexed_points_per_s": _rate(world.clearance_parts, x, repeats),
         "brute_points_per_s": _rate(
-            lambda p: world.clearance_parts(p, use_index=False), x[: max(10, points // 10)],
+            lambda p: world.clearance_parts(p, use_index=False),
+            x[: max(10, points // 10)],
             repeats,
         ),
     }
@@ -121,14 +122,37 @@ def run(*, points: int = 200_000, repeats: int = 5, count: int = 250, seed: int 
     rows = []
     for r in (barn, mixed, sph):
         head = f"clearance, {r['world']} ({r['obstacles']} obstacles)"
-        rows.append({"name": f"{head}: points/s, grid index", "value": r["indexed_points_per_s"],
-                     "unit": "1/s", "better": "higher"})
-        rows.append({"name": f"{head}: points/s, brute force", "value": r["brute_points_per_s"],
-                     "unit": "1/s", "better": "higher"})
-        rows.append({"name": f"{head}: build (pack + index)", "value": 1e3 * r["build_seconds"],
-                     "unit": "ms", "better": "lower"})
-    rows.append({"name": "clearance, barn: geometry.clearance disc kernel, points/s",
-                 "value": barn["geometry_clearance_points_per_s"], "unit": "1/s"})
+        rows.append(
+            {
+                "name": f"{head}: points/s, grid index",
+                "value": r["indexed_points_per_s"],
+                "unit": "1/s",
+                "better": "higher",
+            }
+        )
+        rows.append(
+            {
+                "name": f"{head}: points/s, brute force",
+                "value": r["brute_points_per_s"],
+                "unit": "1/s",
+                "better": "higher",
+            }
+        )
+        rows.append(
+            {
+                "name": f"{head}: build (pack + index)",
+                "value": 1e3 * r["build_seconds"],
+                "unit": "ms",
+                "better": "lower",
+            }
+        )
+    rows.append(
+        {
+            "name": "clearance, barn: geometry.clearance disc kernel, points/s",
+            "value": barn["geometry_clearance_points_per_s"],
+            "unit": "1/s",
+        }
+    )
     return {
         "rows": rows,
         "worlds": [barn, mixed, sph],
@@ -154,8 +178,10 @@ def main(argv: list[str] | None = None) -> int:
             f" {w['index_equals_brute_force']}\n            indexed {w['indexed_points_per_s']:.3e}"
             f" points/s, brute force {w['brute_points_per_s']:.3e} points/s"
         )
-    print(f"geometry.clearance (barn discs, no workspace): "
-          f"{r['worlds'][0]['geometry_clearance_points_per_s']:.3e} points/s")
+    print(
+        f"geometry.clearance (barn discs, no workspace): "
+        f"{r['worlds'][0]['geometry_clearance_points_per_s']:.3e} points/s"
+    )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(r, fh, indent=2)

@@ -103,8 +103,12 @@ def _drake_geometry(shape, tmp_path, k):
         if n == 2:
             V2 = shape.vertices if isinstance(shape, Polygon) else shape.polygon.vertices
             m = V2.shape[0]
-            V = np.vstack([np.column_stack([V2, np.full(m, -500.0)]),
-                           np.column_stack([V2, np.full(m, 500.0)])])
+            V = np.vstack(
+                [
+                    np.column_stack([V2, np.full(m, -500.0)]),
+                    np.column_stack([V2, np.full(m, 500.0)]),
+                ]
+            )
             faces = [list(range(m))[::-1], list(range(m, 2 * m))]
             faces += [[i, (i + 1) % m, m + (i + 1) % m, m + i] for i in range(m)]
         else:
@@ -169,8 +173,13 @@ def ellipsoid_reference(e, points):
         th, ph = np.meshgrid(np.linspace(0, math.pi, 121), np.linspace(-math.pi, math.pi, 241))
         grid = np.column_stack([th.ravel(), ph.ravel()])
         surf = lambda p: np.stack(  # noqa: E731
-            [np.sin(p[..., 0]) * np.cos(p[..., 1]), np.sin(p[..., 0]) * np.sin(p[..., 1]),
-             np.cos(p[..., 0])], -1)
+            [
+                np.sin(p[..., 0]) * np.cos(p[..., 1]),
+                np.sin(p[..., 0]) * np.sin(p[..., 1]),
+                np.cos(p[..., 0]),
+            ],
+            -1,
+        )
     out = np.empty(len(points))
     for i, y in enumerate(np.asarray(points, float)):
         q = e.rotation.T @ (y - e.center)
@@ -181,13 +190,21 @@ def ellipsoid_reference(e, points):
             if n == 2:
                 h = 2.0 * (t[1] - t[0])
                 res = minimize_scalar(
-                    lambda a: float(np.sum((surf(np.array([a])) * e.radii - q) ** 2)),
-                    bounds=(grid[k, 0] - h, grid[k, 0] + h), method="bounded",
-                    options={"xatol": 1e-12})
+                    lambda a, q=q: float(np.sum((surf(np.array([a])) * e.radii - q) ** 2)),
+                    bounds=(grid[k, 0] - h, grid[k, 0] + h),
+                    method="bounded",
+                    options={"xatol": 1e-12},
+                )
                 best = min(best, res.fun)
                 continue
-            res = minimize(_surface_gap, grid[k], args=(e.radii, q), jac=True, method="BFGS",
-                           options={"gtol": 1e-15, "maxiter": 500})
+            res = minimize(
+                _surface_gap,
+                grid[k],
+                args=(e.radii, q),
+                jac=True,
+                method="BFGS",
+                options={"gtol": 1e-15, "maxiter": 500},
+            )
             best = min(best, res.fun)
         d = math.sqrt(best)
         out[i] = -d if np.sum((q / e.radii) ** 2) < 1.0 else d
@@ -313,7 +330,10 @@ def test_ellipsoid_on_its_symmetry_planes_and_centre():
     assert signed_distance(e, [0.0, 0.0, 0.0]) == -1.0
     sphere_like = Ellipsoid([1.0, 2.0, 3.0], [0.7, 0.7, 0.7])
     x = rng.normal(size=(50, 3))
-    assert np.max(np.abs(signed_distance(sphere_like, x) - signed_distance(Ball([1, 2, 3], 0.7), x))) <= 1e-14
+    assert (
+        np.max(np.abs(signed_distance(sphere_like, x) - signed_distance(Ball([1, 2, 3], 0.7), x)))
+        <= 1e-14
+    )
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -369,10 +389,13 @@ def test_spatial_index_gives_the_brute_force_values_bit_for_bit():
     world = barn_world()
     assert world.index_stats["cells"] > 0
     rng = np.random.default_rng(11)
-    x = np.vstack([
-        rng.uniform([-4.6, -0.1], [0.1, 9.7], size=(20000, 2)),  # some outside the grid
-        np.round(rng.uniform([-4.5, 0.0], [0.0, 9.6], size=(2000, 2)) / 0.15) * 0.15,  # cells' edges
-    ])
+    x = np.vstack(
+        [
+            rng.uniform([-4.6, -0.1], [0.1, 9.7], size=(20000, 2)),  # some outside the grid
+            np.round(rng.uniform([-4.5, 0.0], [0.0, 9.6], size=(2000, 2)) / 0.15)
+            * 0.15,  # cells' edges
+        ]
+    )
     a = world.clearance_parts(x)
     b = world.clearance_parts(x, use_index=False)
     for u, v in zip(a, b):
@@ -381,7 +404,9 @@ def test_spatial_index_gives_the_brute_force_values_bit_for_bit():
     rng = np.random.default_rng(12)
     for dim in (2, 3):
         shapes = _shapes_2d(rng) if dim == 2 else _shapes_3d(rng)
-        shapes = [s for s in shapes if not isinstance(s, HalfSpace)] + [HalfSpace(np.eye(dim)[0], -3.5)]
+        shapes = [s for s in shapes if not isinstance(s, HalfSpace)] + [
+            HalfSpace(np.eye(dim)[0], -3.5)
+        ]
         world = World(shapes, BoxWorkspace(np.zeros(dim), np.full(dim, 8.0)))
         assert world.index_stats["cells"] > 0
         x = rng.uniform(-4.2, 4.2, size=(5000, dim))
@@ -429,8 +454,10 @@ BAD = [
     (lambda: Polygon([[0, 0], [1, 0]]), "Polygon.vertices"),
     (lambda: Polygon([[0, 0], [1, 0], [1, 0], [0, 1]]), "Polygon.vertices"),
     (lambda: Polygon([[0, 0], [1, 0], [2, 0]]), "Polygon.vertices"),
-    (lambda: Polygon([[math.cos(t), math.sin(t)] for t in np.arange(5) * 4 * math.pi / 5]),
-     "Polygon.vertices"),  # a pentagram winds twice
+    (
+        lambda: Polygon([[math.cos(t), math.sin(t)] for t in np.arange(5) * 4 * math.pi / 5]),
+        "Polygon.vertices",
+    ),  # a pentagram winds twice
     (lambda: Polytope(np.eye(3), [1.0, 1.0, 1.0]), "Polytope.A"),  # too few rows
     (lambda: Polytope(np.vstack([np.eye(3), [[-1.0, 0.0, 0.0]]]), [1, 1, 1, 1]), "Polytope.A"),
     (lambda: Polytope(np.vstack([np.eye(3), -np.eye(3)]), [1, 1, 1, -2, 1, 1]), "Polytope.A"),

@@ -152,7 +152,11 @@ def _pack(shape: Shape) -> tuple[int, list[float], float]:
     if kind is None:
         raise InputError("obstacles", f"unknown shape {type(shape).__name__}")
     if kind == BALL:
-        return kind, _pad3(shape.center) + [shape.radius], np.linalg.norm(shape.center) + shape.radius
+        return (
+            kind,
+            _pad3(shape.center) + [shape.radius],
+            np.linalg.norm(shape.center) + shape.radius,
+        )
     if kind == BOX:
         h = 0.5 * shape.size
         M = np.linalg.norm(shape.center) + np.linalg.norm(h)
@@ -456,9 +460,7 @@ def _shape_sd(kind, P, o, n3, x0, x1, x2):
                 best = d
         return best
     if kind == 3:  # capsule
-        d = _seg_dist(
-            n3, x0, x1, x2, P[o], P[o + 1], P[o + 2], P[o + 3], P[o + 4], P[o + 5]
-        )
+        d = _seg_dist(n3, x0, x1, x2, P[o], P[o + 1], P[o + 2], P[o + 3], P[o + 4], P[o + 5])
         return d - P[o + 6]
     if kind == 4:  # half-space
         v = P[o] * x0 + P[o + 1] * x1 - P[o + 3]
@@ -512,8 +514,23 @@ def _nearest(kinds, starts, P, items, lo, hi, n3, x0, x1, x2):
 
 @kernel
 def _parts_rows(
-    X, n3, kinds, starts, P, all_items, ws_kind, ws_P, glo, gh, gdims, cstart, citems,
-    use_grid, out_o, out_w, out_i,
+    X,
+    n3,
+    kinds,
+    starts,
+    P,
+    all_items,
+    ws_kind,
+    ws_P,
+    glo,
+    gh,
+    gdims,
+    cstart,
+    citems,
+    use_grid,
+    out_o,
+    out_w,
+    out_i,
 ):
     for p in range(X.shape[0]):
         x0 = X[p, 0]
@@ -533,11 +550,7 @@ def _parts_rows(
             k0 = np.floor((x0 - glo[0]) / gh[0])
             k1 = np.floor((x1 - glo[1]) / gh[1])
             k2 = np.floor((x2 - glo[2]) / gh[2]) if n3 else 0.0
-            if (
-                0.0 <= k0 < gdims[0]
-                and 0.0 <= k1 < gdims[1]
-                and 0.0 <= k2 < gdims[2]
-            ):
+            if 0.0 <= k0 < gdims[0] and 0.0 <= k1 < gdims[1] and 0.0 <= k2 < gdims[2]:
                 cell = (int(k0) * gdims[1] + int(k1)) * gdims[2] + int(k2)
         if cell >= 0:
             v, j = _nearest(
@@ -713,9 +726,7 @@ class World:
         reach = 2.0 * half_diag * (1.0 + 1e-9) + 4.0 * eps + 1e-12 * (L + 1.0)
         counts = np.zeros(centres.shape[0], dtype=np.int64)
         keep = np.zeros((centres.shape[0], m), dtype=np.bool_)
-        _grid_counts(
-            centres, n == 3, self._kinds, self._starts, self._P, reach, counts, keep
-        )
+        _grid_counts(centres, n == 3, self._kinds, self._starts, self._P, reach, counts, keep)
         self._glo[:n] = lo
         self._gh[:n] = gh
         self._gdims[:n] = dims
@@ -757,9 +768,23 @@ class World:
         out_w = np.empty(N)
         out_i = np.empty(N, dtype=np.int64)
         _parts_rows(
-            X, self.dim == 3, self._kinds, self._starts, self._P, self._all, self._ws_kind,
-            self._ws_P, self._glo, self._gh, self._gdims, self._cstart, self._citems,
-            self._use_grid and use_index, out_o, out_w, out_i,
+            X,
+            self.dim == 3,
+            self._kinds,
+            self._starts,
+            self._P,
+            self._all,
+            self._ws_kind,
+            self._ws_P,
+            self._glo,
+            self._gh,
+            self._gdims,
+            self._cstart,
+            self._citems,
+            self._use_grid and use_index,
+            out_o,
+            out_w,
+            out_i,
         )
         return out_o.reshape(shape), out_w.reshape(shape), out_i.reshape(shape)
 
@@ -777,7 +802,9 @@ class World:
         return out.reshape(shape + (len(self.obstacles),))
 
     def __repr__(self) -> str:
-        return f"World(dim={self.dim}, obstacles={len(self.obstacles)}, workspace={self.workspace!r})"
+        return (
+            f"World(dim={self.dim}, obstacles={len(self.obstacles)}, workspace={self.workspace!r})"
+        )
 
 
 #: the same class under the name of the issue
