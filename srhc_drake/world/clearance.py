@@ -413,55 +413,90 @@ def _face_dist(P, o, x0, x1, x2):
     return best
 
 
+@kernel(inline=True)
+def _ball_sd(P, o, n3, x0, x1, x2):
+    d0 = x0 - P[o]
+    d1 = x1 - P[o + 1]
+    d2 = x2 - P[o + 2] if n3 else 0.0
+    return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - P[o + 3]
+
+
+@kernel(inline=True)
+def _box_sd(P, o, n3, x0, x1, x2):
+    d0 = x0 - P[o]
+    d1 = x1 - P[o + 1]
+    d2 = x2 - P[o + 2] if n3 else 0.0
+    r = o + 6
+    q0 = P[r] * d0 + P[r + 3] * d1 + P[r + 6] * d2
+    q1 = P[r + 1] * d0 + P[r + 4] * d1 + P[r + 7] * d2
+    e0 = abs(q0) - P[o + 3]
+    e1 = abs(q1) - P[o + 4]
+    mx = max(e0, e1)
+    o0 = max(e0, 0.0)
+    o1 = max(e1, 0.0)
+    out2 = o0 * o0 + o1 * o1
+    if n3:
+        q2 = P[r + 2] * d0 + P[r + 5] * d1 + P[r + 8] * d2
+        e2 = abs(q2) - P[o + 5]
+        mx = max(mx, e2)
+        o2 = max(e2, 0.0)
+        out2 += o2 * o2
+    return math.sqrt(out2) + min(mx, 0.0)
+
+
+@kernel(inline=True)
+def _polygon_sd(P, o, x0, x1):
+    m = int(P[o])
+    s = -math.inf
+    for i in range(m):
+        b = o + 1 + 5 * i
+        v = P[b + 2] * x0 + P[b + 3] * x1 - P[b + 4]
+        if v > s:
+            s = v
+    if s <= 0.0:
+        return s
+    best = math.inf
+    for i in range(m):
+        b = o + 1 + 5 * i
+        c = o + 1 + 5 * ((i + 1) % m)
+        d = _seg_dist(False, x0, x1, 0.0, P[b], P[b + 1], 0.0, P[c], P[c + 1], 0.0)
+        if d < best:
+            best = d
+    return best
+
+
+@kernel(inline=True)
+def _capsule_sd(P, o, n3, x0, x1, x2):
+    d = _seg_dist(n3, x0, x1, x2, P[o], P[o + 1], P[o + 2], P[o + 3], P[o + 4], P[o + 5])
+    return d - P[o + 6]
+
+
+@kernel(inline=True)
+def _hot_sd(kind, P, o, n3, x0, x1, x2):
+    """The hot shapes (ball, box, polygon, capsule; kind 0–3) inlined into the caller's loop;
+    other kinds through the call of :func:`_shape_sd`. The same operations either way."""
+    if kind == 0:
+        return _ball_sd(P, o, n3, x0, x1, x2)
+    if kind == 1:
+        return _box_sd(P, o, n3, x0, x1, x2)
+    if kind == 2:
+        return _polygon_sd(P, o, x0, x1)
+    if kind == 3:
+        return _capsule_sd(P, o, n3, x0, x1, x2)
+    return _shape_sd(kind, P, o, n3, x0, x1, x2)
+
+
 @kernel
 def _shape_sd(kind, P, o, n3, x0, x1, x2):
     """Signed distance from x to the shape of ``kind`` whose parameters start at P[o]."""
-    if kind == 0:  # ball
-        d0 = x0 - P[o]
-        d1 = x1 - P[o + 1]
-        d2 = x2 - P[o + 2] if n3 else 0.0
-        return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - P[o + 3]
-    if kind == 1:  # box
-        d0 = x0 - P[o]
-        d1 = x1 - P[o + 1]
-        d2 = x2 - P[o + 2] if n3 else 0.0
-        r = o + 6
-        q0 = P[r] * d0 + P[r + 3] * d1 + P[r + 6] * d2
-        q1 = P[r + 1] * d0 + P[r + 4] * d1 + P[r + 7] * d2
-        e0 = abs(q0) - P[o + 3]
-        e1 = abs(q1) - P[o + 4]
-        mx = max(e0, e1)
-        o0 = max(e0, 0.0)
-        o1 = max(e1, 0.0)
-        out2 = o0 * o0 + o1 * o1
-        if n3:
-            q2 = P[r + 2] * d0 + P[r + 5] * d1 + P[r + 8] * d2
-            e2 = abs(q2) - P[o + 5]
-            mx = max(mx, e2)
-            o2 = max(e2, 0.0)
-            out2 += o2 * o2
-        return math.sqrt(out2) + min(mx, 0.0)
-    if kind == 2:  # convex polygon (2-D)
-        m = int(P[o])
-        s = -math.inf
-        for i in range(m):
-            b = o + 1 + 5 * i
-            v = P[b + 2] * x0 + P[b + 3] * x1 - P[b + 4]
-            if v > s:
-                s = v
-        if s <= 0.0:
-            return s
-        best = math.inf
-        for i in range(m):
-            b = o + 1 + 5 * i
-            c = o + 1 + 5 * ((i + 1) % m)
-            d = _seg_dist(False, x0, x1, 0.0, P[b], P[b + 1], 0.0, P[c], P[c + 1], 0.0)
-            if d < best:
-                best = d
-        return best
-    if kind == 3:  # capsule
-        d = _seg_dist(n3, x0, x1, x2, P[o], P[o + 1], P[o + 2], P[o + 3], P[o + 4], P[o + 5])
-        return d - P[o + 6]
+    if kind == 0:
+        return _ball_sd(P, o, n3, x0, x1, x2)
+    if kind == 1:
+        return _box_sd(P, o, n3, x0, x1, x2)
+    if kind == 2:
+        return _polygon_sd(P, o, x0, x1)
+    if kind == 3:
+        return _capsule_sd(P, o, n3, x0, x1, x2)
     if kind == 4:  # half-space
         v = P[o] * x0 + P[o + 1] * x1 - P[o + 3]
         if n3:
@@ -498,14 +533,14 @@ def _shape_sd(kind, P, o, n3, x0, x1, x2):
     return best
 
 
-@kernel
+@kernel(propagate=True)
 def _nearest(kinds, starts, P, items, lo, hi, n3, x0, x1, x2):
     """(min over the obstacles items[lo:hi] of their signed distance, the first index there)."""
     best = math.inf
     arg = -1
     for t in range(lo, hi):
         j = items[t]
-        v = _shape_sd(kinds[j], P, starts[j], n3, x0, x1, x2)
+        v = _hot_sd(kinds[j], P, starts[j], n3, x0, x1, x2)
         if v < best:
             best = v
             arg = j
@@ -574,26 +609,32 @@ def _all_rows(X, n3, kinds, starts, P, out):
 
 
 @kernel
-def _grid_counts(centres, n3, kinds, starts, P, reach, counts, keep):
-    """keep[c, j]: obstacle j is a candidate of cell c (φ̂_j(z_c) ≤ min_k φ̂_k(z_c) + reach)."""
+def _cell_candidates(centres, n3, kinds, starts, P, reach, cstart):
+    """The candidates of every cell c, the j with φ̂_j(z_c) ≤ min_k φ̂_k(z_c) + reach in index
+    order, concatenated (returned; cstart[c]:cstart[c+1] are cell c's), in one pass over the
+    cells × obstacles with a buffer that doubles when full."""
     m = kinds.shape[0]
     vals = np.empty(m)
+    items = np.empty(max(16, 4 * centres.shape[0]), dtype=np.int64)
+    t = 0
     for c in range(centres.shape[0]):
-        x0 = centres[c, 0]
-        x1 = centres[c, 1]
-        x2 = centres[c, 2]
         best = math.inf
         for j in range(m):
-            v = _shape_sd(kinds[j], P, starts[j], n3, x0, x1, x2)
+            v = _shape_sd(kinds[j], P, starts[j], n3, centres[c, 0], centres[c, 1], centres[c, 2])
             vals[j] = v
             if v < best:
                 best = v
-        cnt = 0
+        cstart[c] = t
         for j in range(m):
             if vals[j] <= best + reach:
-                keep[c, j] = True
-                cnt += 1
-        counts[c] = cnt
+                if t == items.shape[0]:
+                    grown = np.empty(2 * items.shape[0], dtype=np.int64)
+                    grown[:t] = items[:t]
+                    items = grown
+                items[t] = j
+                t += 1
+    cstart[centres.shape[0]] = t
+    return items[:t].copy()
 
 
 # ---------------------------------------------------------------- the world
@@ -724,15 +765,12 @@ class World:
         L = float(np.max(np.maximum(np.abs(lo), np.abs(hi))))
         eps = float(self.error_bound_at(np.array([L + float(np.linalg.norm(gh))])))
         reach = 2.0 * half_diag * (1.0 + 1e-9) + 4.0 * eps + 1e-12 * (L + 1.0)
-        counts = np.zeros(centres.shape[0], dtype=np.int64)
-        keep = np.zeros((centres.shape[0], m), dtype=np.bool_)
-        _grid_counts(centres, n == 3, self._kinds, self._starts, self._P, reach, counts, keep)
+        cstart = np.zeros(centres.shape[0] + 1, dtype=np.int64)
+        items = _cell_candidates(centres, n == 3, self._kinds, self._starts, self._P, reach, cstart)
         self._glo[:n] = lo
         self._gh[:n] = gh
         self._gdims[:n] = dims
-        self._cstart = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        self._citems = np.nonzero(keep.reshape(-1))[0] % m  # row-major: cell order, then j
-        self._citems = self._citems.astype(np.int64)
+        self._cstart, self._citems = cstart, items
         self._use_grid = True
 
     @property
