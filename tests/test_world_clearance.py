@@ -497,3 +497,92 @@ def test_records_are_immutable_and_normalised():
         b.size = np.ones(3)
     cw = Polygon([[0, 0], [0, 1], [1, 0]])
     assert np.allclose(cw.vertices, [[1, 0], [0, 1], [0, 0]])
+
+
+def _exact_sd(shape, x):
+    """The signed distance in 40-digit arithmetic (mpmath) from the stored float parameters:
+    the closed forms of srhc_drake.world.clearance, exact up to 1e-40 relative."""
+    import mpmath as mp
+
+    mp.mp.dps = 40
+    X = [mp.mpf(float(t)) for t in x]
+
+    def local(c, R):
+        d = [X[i] - mp.mpf(float(c[i])) for i in range(len(X))]
+        return [
+            mp.fsum(mp.mpf(float(R[i, j])) * d[i] for i in range(len(X))) for j in range(len(X))
+        ]
+
+    def seg(p, q):
+        P = [mp.mpf(float(t)) for t in p]
+        D = [mp.mpf(float(q[i])) - P[i] for i in range(len(P))]
+        dd = mp.fsum(t * t for t in D)
+        s = mp.fsum((X[i] - P[i]) * D[i] for i in range(len(P))) / dd
+        s = min(max(s, mp.mpf(0)), mp.mpf(1))
+        return mp.sqrt(mp.fsum((P[i] + s * D[i] - X[i]) ** 2 for i in range(len(P))))
+
+    if isinstance(shape, Ball):
+        return mp.sqrt(
+            mp.fsum((X[i] - float(shape.center[i])) ** 2 for i in range(len(X)))
+        ) - float(shape.radius)
+    if isinstance(shape, Box):
+        q = local(shape.center, shape.rotation)
+        e = [abs(q[k]) - mp.mpf(float(shape.size[k])) / 2 for k in range(len(q))]
+        return mp.sqrt(mp.fsum(max(t, 0) ** 2 for t in e)) + min(max(e), 0)
+    if isinstance(shape, Cylinder):
+        q = local(shape.center, shape.rotation)
+        er = mp.sqrt(q[0] ** 2 + q[1] ** 2) - float(shape.radius)
+        ez = abs(q[2]) - mp.mpf(float(shape.length)) / 2
+        return mp.sqrt(max(er, 0) ** 2 + max(ez, 0) ** 2) + min(max(er, ez), 0)
+    if isinstance(shape, Capsule):
+        return seg(shape.a, shape.b) - float(shape.radius)
+    if isinstance(shape, HalfSpace):
+        return mp.fsum(float(shape.normal[i]) * X[i] for i in range(len(X))) - float(shape.offset)
+    V = shape.vertices
+    m = V.shape[0]
+    s = max(
+        mp.fsum(
+            [
+                (float(V[(i + 1) % m, 1]) - float(V[i, 1])) * (X[0] - float(V[i, 0])),
+                -(float(V[(i + 1) % m, 0]) - float(V[i, 0])) * (X[1] - float(V[i, 1])),
+            ]
+        )
+        for i in range(m)
+    )
+    if s > 0:
+        return min(seg(V[i], V[(i + 1) % m]) for i in range(m))
+    return max(  # inside: the largest (negative) distance to an edge's line
+        mp.fsum(
+            [
+                (float(V[(i + 1) % m, 1]) - float(V[i, 1])) * (X[0] - float(V[i, 0])),
+                -(float(V[(i + 1) % m, 0]) - float(V[i, 0])) * (X[1] - float(V[i, 1])),
+            ]
+        )
+        / mp.sqrt(
+            (float(V[(i + 1) % m, 0]) - float(V[i, 0])) ** 2
+            + (float(V[(i + 1) % m, 1]) - float(V[i, 1])) ** 2
+        )
+        for i in range(m)
+    )
+
+
+def test_error_bound_holds_against_40_digit_arithmetic():
+    """|φ̂ − φ| ≤ error_bound_at for the closed-form shapes, φ evaluated with mpmath at 40 digits
+    from the same stored parameters, at random points about the shapes (inside and outside)."""
+    rng = np.random.default_rng(99)
+    shapes = [
+        s
+        for s in _shapes_3d(rng) + _shapes_2d(rng)
+        if isinstance(s, (Ball, Box, Cylinder, Capsule, HalfSpace, Polygon))
+    ]
+    worst = 0.0
+    for s in shapes:
+        pts = _points_around(s, rng, 25)
+        ours = signed_distance(s, pts)
+        bound = World([s]).error_bound_at(pts)
+        for x, v, b in zip(pts, ours, bound):
+            err = abs(float(_exact_sd(s, x)) - v)
+            worst = max(worst, err / b)
+            assert err <= b, (type(s).__name__, x, err, b)
+    assert worst < 1.0
+    print(f"largest error / bound: {worst:.3f}")

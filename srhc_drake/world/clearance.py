@@ -115,7 +115,7 @@ KINDS = {
 }
 #: the error constant K of each kind (module docstring)
 _K = {BALL: 16.0, BOX: 32.0, POLYGON: 64.0, CAPSULE: 32.0, HALFSPACE: 8.0, CYLINDER: 32.0}
-_K[POLYTOPE] = 64.0
+_K[POLYTOPE] = _K[POLYGON]
 _ELLIPSOID_K = 256.0
 _BISECTION_CAP = 1100  # > 53 + 1021 + 3: Eberly's bound on the halvings of a double bracket
 
