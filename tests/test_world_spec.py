@@ -183,3 +183,14 @@ def test_workspace_entries():
     assert World((), ws).clearance([[1.0, 1.0]])[0] == pytest.approx(1.0)
     ws = parse_workspace({"type": "ball", "center": [0, 0, 0], "radius": 2})
     assert World((), ws).clearance([[0.5, 0.0, 0.0]])[0] == pytest.approx(1.5)
+
+
+def test_world_from_a_ball_scenario_matches_its_clearance():
+    from srhc_drake.scenario import load_scenario
+    from srhc_drake.world.spec import world_from_scenario
+
+    scen = load_scenario("paper_fig2")
+    world = world_from_scenario(scen)
+    assert len(world.obstacles) == len(scen.obstacles)
+    x = np.random.default_rng(3).uniform(-10, 10, size=(2000, scen.n))
+    assert np.allclose(world.clearance(x), scen.clearance(x), rtol=0, atol=1e-13)

@@ -62,6 +62,7 @@ __all__ = [
     "parse_obstacles",
     "parse_workspace",
     "parse_world",
+    "world_from_scenario",
 ]
 
 _ORIENT = ("rotation", "roll", "pitch", "yaw")
@@ -260,4 +261,20 @@ def parse_world(mapping, fld: str = "world", *, cells: int | None = None) -> Wor
                 )
     if not shapes and ws is None:
         raise InputError(fld, "has neither obstacles nor a workspace")
+    return World(shapes, ws, cells=cells)
+
+
+def world_from_scenario(scenario, *, cells: int | None = None) -> World:
+    """The :class:`World` of a ball scenario (:class:`srhc_drake.scenario.Scenario`: its
+    ``obstacles`` balls and its ball ``workspace``), read through the scenario's
+    ``obstacle_centers``, ``obstacle_radii``, ``workspace_center`` and ``workspace.radius``."""
+    centres = np.asarray(scenario.obstacle_centers, dtype=float)
+    radii = np.asarray(scenario.obstacle_radii, dtype=float)
+    shapes = [
+        _build(lambda c=c, r=r: Ball(c, r), f"obstacles[{j}]")
+        for j, (c, r) in enumerate(zip(centres, radii))
+    ]
+    ws = _build(
+        lambda: BallWorkspace(scenario.workspace_center, scenario.workspace.radius), "workspace"
+    )
     return World(shapes, ws, cells=cells)
