@@ -1,10 +1,49 @@
-"""Worlds as robots meet them: obstacle shapes, scene files read through Drake, occupancy maps.
+"""Worlds of obstacles of any shape and their certified clearance (issue 23).
 
-- :mod:`srhc_drake.world.shapes`: the obstacle shapes (2-D and 3-D, world coordinates);
-- :mod:`srhc_drake.world.scene_files`: ``load_scene`` (SDFormat, URDF, Gazebo ``.world``);
-- :mod:`srhc_drake.world.barn`: the 30 shipped BARN worlds;
-- :mod:`srhc_drake.world.occupancy`: ``load_occupancy_map`` (ROS ``map_server`` YAML + image).
-
-The submodules are imported on use (``from srhc_drake.world.scene_files import load_scene``), so
-that importing the package does not import pydrake.
+:mod:`srhc_drake.world.shapes` holds the shape and workspace records, :mod:`.clearance` the one
+home of point-to-obstacle distance (:class:`World`), :mod:`.spec` the parser of scenario
+``obstacles`` entries; :mod:`.scene_files` reads SDFormat, URDF and Gazebo ``.world`` files through
+Drake (``load_scene``), :mod:`.barn` the shipped BARN worlds, :mod:`.occupancy` ROS ``map_server``
+occupancy maps. Those three are imported on use, so that importing the package does not import
+pydrake.
 """
+
+from srhc_drake.world.clearance import ShapeSet, World, signed_distance
+from srhc_drake.world.shapes import (
+    Ball,
+    BallWorkspace,
+    Box,
+    BoxWorkspace,
+    Capsule,
+    Cylinder,
+    Ellipsoid,
+    HalfSpace,
+    Polygon,
+    PolygonWorkspace,
+    Polytope,
+    Shape,
+    Workspace,
+    rotation_2d,
+    rotation_rpy,
+)
+
+__all__ = [
+    "Ball",
+    "BallWorkspace",
+    "Box",
+    "BoxWorkspace",
+    "Capsule",
+    "Cylinder",
+    "Ellipsoid",
+    "HalfSpace",
+    "Polygon",
+    "PolygonWorkspace",
+    "Polytope",
+    "Shape",
+    "ShapeSet",
+    "Workspace",
+    "World",
+    "rotation_2d",
+    "rotation_rpy",
+    "signed_distance",
+]

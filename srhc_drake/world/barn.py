@@ -60,7 +60,7 @@ def barn_world_path(n: int) -> Path:
 def load_barn_world(n: int, *, planar_height: float | None = 0.1, isolated: bool = False):
     """The obstacles of BARN world ``n`` (a :class:`~srhc_drake.world.scene_files.Scene`).
 
-    By default the section at ``z = 0.1`` m (a ground robot): one ``Disc`` of radius 0.075 per
+    By default the section at ``z = 0.1`` m (a ground robot): one ``Ball`` (a disc) of radius 0.075 per
     ``unit_cylinder`` model; the ground plane (``z <= 0``) does not meet that plane and is listed
     in ``Scene.skipped``. ``planar_height=None`` gives the 3-D cylinders and the ground half-space.
     """
