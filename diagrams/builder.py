@@ -136,6 +136,7 @@ def build_navigation_diagram(
     plant=None,
     body=None,
     restart_noise: bool = True,
+    u_max: float | None = None,
 ) -> NavigationDiagram:
     """Wire noise → plant ↔ controller ↔ planner (+ logger of x, + Meshcat visualizer).
 
@@ -160,6 +161,10 @@ def build_navigation_diagram(
     Drake's ``RandomSource`` held on the fixed grid of period h (:func:`add_white_noise`), whose
     sample at a switch carries the correlation of the crossing into the next domain (kept to show
     the difference).
+
+    ``u_max``: with ``bounded``, an input bound: each domain's penalty is capped so that its law
+    stays within it (:class:`~srhc_drake.systems.ExitTimeController`; a vehicle with actuator
+    limits, docs/robots.md).
     """
     variant = scenario.check_controller(controller)
     h = float(scenario.simulation.noise_period if noise_period is None else noise_period)
@@ -176,7 +181,7 @@ def build_navigation_diagram(
         plant = StochasticPlant.from_scenario(scenario)
     plant = builder.AddNamedSystem("plant", plant)
     ctrl = builder.AddNamedSystem(
-        "controller", ExitTimeController.from_scenario(scenario, variant, M)
+        "controller", ExitTimeController.from_scenario(scenario, variant, M, u_max=u_max)
     )
     source = make_plan_source(scenario, plan, plan_seed)
     planner = builder.AddNamedSystem(
@@ -359,7 +364,15 @@ def run_simulator(nav, scenario, seed: int, t_max, accuracy: float, progress: bo
         nav.visualizer.start_recording()
     sim.Initialize()
     t0 = time.perf_counter()
-    advance(sim, t_max, nav.noise_period, progress)
+    try:
+        advance(sim, t_max, nav.noise_period, progress)
+    except RuntimeError as exc:  # the exact law's singularity under a lagging vehicle
+        from srhc_drake.lagging import lag_diagnosis
+
+        diagnosis = lag_diagnosis(nav, context, exc)
+        if diagnosis is None:
+            raise
+        raise diagnosis from exc
     return sim, context, t0
 
 

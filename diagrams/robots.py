@@ -29,6 +29,15 @@ ROBOTS = ("point", "unicycle", "quadrotor")
 #: the quadrotor's footprint: arm length of Drake's QuadrotorPlant (0.15 m) plus a rotor radius
 QUADROTOR_MARGIN = 0.25
 
+#: the quadrotor's law in ``srhc run`` (docs/robots.md, "Vehicles that lag"): bounded, each
+#: domain's penalty capped so that ‖u‖ ≤ QUADROTOR_U_MAX [m/s]; its plan keeps
+#: QUADROTOR_LAG_MARGIN [m] between the outer spheres and the inflated obstacles, and a recovery
+#: domain (clearance margin the scenario's own) keeps the exit state QUADROTOR_RECOVERY_ROOM [m]
+#: inside (srhc_drake.lagging.LagTolerantRecedingHorizon)
+QUADROTOR_U_MAX = 4.0
+QUADROTOR_LAG_MARGIN = 0.2
+QUADROTOR_RECOVERY_ROOM = 0.1
+
 
 @dataclass
 class Robot:
@@ -60,6 +69,50 @@ class Robot:
         if self.name == "quadrotor":
             return self.params.build(self.world)
         return None
+
+    @property
+    def default_controller(self) -> str | None:
+        """The law of a continuous-time run when none is asked for: ``bounded`` for a vehicle
+        that lags the exact law (the quadrotor; the unicycle with speed limits, whose actuators
+        would saturate), None (the scenario's) otherwise (docs/robots.md, "Vehicles that lag")."""
+        if self.name == "quadrotor":
+            return "bounded"
+        if self.name == "unicycle" and math.isfinite(self.params.speed_bound()):
+            return "bounded"
+        return None
+
+    def law_bound(self, variant: str) -> float | None:
+        """The input bound of the continuous bounded law (None: the scenario's M alone): the
+        unicycle's speed bound (its actuators never saturate, Claim 3), the quadrotor's
+        :data:`QUADROTOR_U_MAX`."""
+        if variant != "bounded":
+            return None
+        if self.name == "quadrotor":
+            return QUADROTOR_U_MAX
+        if self.name == "unicycle" and math.isfinite(self.params.speed_bound()):
+            return self.params.speed_bound()
+        return None
+
+    def plan_source(self, seed: int | None = None):
+        """The receding horizon of a continuous-time run (None: the builder's default): for the
+        quadrotor a :class:`~srhc_drake.lagging.LagTolerantRecedingHorizon` over the world with
+        clearance margin :data:`QUADROTOR_LAG_MARGIN`, recovering with the scenario's own margin
+        and :data:`QUADROTOR_RECOVERY_ROOM`."""
+        if self.name != "quadrotor":
+            return None
+        import dataclasses
+
+        from srhc_drake.lagging import LagTolerantRecedingHorizon
+
+        w = self.world
+        margin = max(w.planner.clearance_margin, QUADROTOR_LAG_MARGIN)
+        planned = dataclasses.replace(
+            w, planner=dataclasses.replace(w.planner, clearance_margin=margin)
+        )
+        return LagTolerantRecedingHorizon(
+            planned, recovery_margin=w.planner.clearance_margin, room=QUADROTOR_RECOVERY_ROOM,
+            seed=seed,
+        )  # fmt: skip
 
     def input_bound(self, u_max: float | None) -> float | None:
         """The design's input bound: ``u_max`` checked against the robot's limits, or the

@@ -269,12 +269,14 @@ def run(args) -> int:
                 "the sampled-data design does not take a time penalty yet (docs/time_penalty.md)",
             )
         return _run_sampled(args, robot, rate, robot.input_bound(u_max))
-    variant = scenario.check_controller(args.controller)
+    # a vehicle that lags the exact law flies the bounded one (docs/robots.md, "Vehicles that lag")
+    variant = scenario.check_controller(args.controller or robot.default_controller)
     check_time_penalty_law(variant, scenario.controller.time_penalty, "--time-penalty")
     out = Path(args.out)
     nav, result, build_seconds, meshcat = _build_and_simulate(
         args, scenario, build_navigation_diagram, simulate,
         controller=variant, M=args.M, plant=robot.plant(), body=robot.body,
+        u_max=robot.law_bound(variant), plan=robot.plan_source(),
     )  # fmt: skip
     rh = getattr(nav.planner.source, "rh", None)
     vnav = getattr(rh, "nav", None)

@@ -259,6 +259,10 @@ class ExitTimeController(LeafSystem):
     x0 : the initial state (entry state of the first segment).
     time_penalty : the running cost q ≥ 0 of the time-penalised law u = a ∇log ψ,
         (L − q)ψ = 0 (``exit_problem``, ``numerical_exit``; docs/time_penalty.md); 0: today's law.
+    u_max : ``bounded`` only: an input bound; the penalty of each domain is then
+        M_i = min(M, M(u_max; ε_i, R_i)), ``sampled_design.penalty_for_input_bound``, so that
+        sup ‖u_i‖ ≤ u_max over every annulus (a vehicle whose actuators saturate beyond u_max,
+        docs/robots.md §1, Claim 3); None: M in every domain.
     """
 
     def __init__(
@@ -273,6 +277,7 @@ class ExitTimeController(LeafSystem):
         grid: tuple[int, int] = (48, 96),
         x0=None,
         time_penalty: float = 0.0,
+        u_max: float | None = None,
     ):
         super().__init__()
         a = np.asarray(a, dtype=float)
@@ -284,6 +289,9 @@ class ExitTimeController(LeafSystem):
             raise InputError("controller", f"unknown variant {variant!r}")
         self.M = M
         self.bounded = variant == "bounded"
+        if u_max is not None and not (self.bounded and u_max > 0 and math.isfinite(u_max)):
+            raise InputError("u_max", f"a positive input bound of the bounded law, got {u_max}")
+        self.u_max = None if u_max is None else float(u_max)
         self.time_penalty = check_time_penalty(time_penalty)
         check_time_penalty_law(variant, self.time_penalty, "time_penalty")
         self._a = a
@@ -350,6 +358,7 @@ class ExitTimeController(LeafSystem):
         variant: str | None = None,
         M: float | None = None,
         time_penalty: float | None = None,
+        u_max: float | None = None,
     ):
         variant = scenario.check_controller(variant)
         if M is None:
@@ -370,6 +379,7 @@ class ExitTimeController(LeafSystem):
             grid=(scenario.controller.grid_r, scenario.controller.grid_theta),
             x0=scenario.start_array,
             time_penalty=scenario.controller.time_penalty if time_penalty is None else time_penalty,
+            u_max=u_max,
         )
 
     # ---------------------------------------------------------------- laws
@@ -400,13 +410,24 @@ class ExitTimeController(LeafSystem):
                     domain.R,
                     a=self._a,
                     variant=self.variant,
-                    M=self.M,
+                    M=self._penalty(domain),
                     q=self.time_penalty,
                 )
             )
         self._laws[id(domain)] = (domain, law)
         self._laws_by_key[_law_key(domain.center, domain.eps, domain.R)] = law
         return law
+
+    def _penalty(self, domain: Domain) -> float | None:
+        """M of the domain's law: M, or with ``u_max`` min(M, M(u_max; ε, R))."""
+        if self.u_max is None or not self.bounded:
+            return self.M
+        from srhc_drake.sampled_design import penalty_for_input_bound
+
+        Mu = penalty_for_input_bound(
+            domain.eps, domain.R, self.n, s=math.sqrt(self._s2), u_max=self.u_max
+        )
+        return Mu if self.M is None else min(float(self.M), Mu)
 
     def controls(self, segments: Sequence[Segment], t: np.ndarray, X: np.ndarray) -> np.ndarray:
         """u at logged samples (t_k, x_k) of a run, (N, n): the law of the segment active at t_k

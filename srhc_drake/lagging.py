@@ -1,0 +1,111 @@
+"""Vehicles that lag the exit-time law: why the exact law fails them, the diagnosis, the recovery.
+
+**Why the exact law fails a lagging vehicle** (docs/robots.md, "Vehicles that lag"). The exact
+law's command u = s² ∂_r log g (x − x_i)/r diverges at the outer sphere: g vanishes linearly
+there, so ‖u‖ ≈ s²/(R − r). The point robot follows it (ẋ = u + σw: the h-transformed process
+never reaches R). A vehicle does not: its steered point moves with the vehicle's velocity, which
+follows u through a loop of finite bandwidth or a saturation (the quadrotor's tilt-limited
+velocity loop, the unicycle's speed limits), so it reaches R − r → 0 at a finite speed. There the
+closed loop has a finite-time singularity: the energy state of the diagram,
+∫ ½ ‖u‖²/s² dt ≈ ∫ s²/(2 (R − r)²) dt, grows like 1/(R − r), and (for the unicycle) the heading
+rate ω = u_⊥/ℓ makes the loop stiff at rate ‖u‖/ℓ. RK3's error control shrinks the step with
+R − r (measured: step 3.6·10⁻⁵ s at R − r = 10⁻², 7·10⁻¹³ s at 10⁻⁸) until it is below Drake's
+minimum (10⁻¹⁴ · t), before the outer-sphere witness at R − r = 0 is reached: "Error control
+wants to select step smaller than minimum allowed".
+
+The remedy is the bounded law (Section VI): ‖u‖ stays finite, and an outer exit is a recovery.
+:func:`lag_diagnosis` turns the integrator's error into that one-line advice;
+:class:`LagTolerantRecedingHorizon` is the recovery a vehicle with momentum needs: a recovery
+domain that keeps the exit state strictly inside (by ``room``), planned with a smaller clearance
+margin than the domains of the plan, so that the vehicle, which crosses an outer sphere still
+moving outwards, has room to turn inside the recovery domain instead of leaving it at once (a
+cascade of recoveries into the clearance-margin layer, where no domain can be planned: the failed
+recoveries of docs/robots.md §2).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from srhc_drake.domains import RecedingHorizon
+from srhc_drake.errors import InputError
+
+__all__ = ["LagTolerantRecedingHorizon", "VehicleLagError", "lag_diagnosis"]
+
+#: the message of Drake's error control when the step falls below its minimum
+STEP_COLLAPSE = "Error control wants to select step smaller than minimum allowed"
+
+#: R − r below which a step collapse is blamed on the exit law's singularity at the outer sphere,
+#: relative to R (the witness isolates crossings to far less; the collapse starts at ~10⁻⁶ R)
+NEAR_OUTER = 1e-3
+
+
+class VehicleLagError(InputError):
+    """The vehicle cannot follow the unbounded exit law near an outer sphere (module docstring):
+    an :class:`~srhc_drake.errors.InputError` of ``controller.variant`` (one line, exit 2)."""
+
+
+def lag_diagnosis(nav, context, exc: BaseException) -> VehicleLagError | None:
+    """The one-line diagnosis of a step collapse ``exc`` of the navigation diagram ``nav`` at
+    ``context`` (the simulator's, at the last accepted step), or None when it is not the exact
+    law's singularity: an unbounded law (exact, paper, numerical) whose steered point is within
+    :data:`NEAR_OUTER` · R of the active domain's outer sphere."""
+    if STEP_COLLAPSE not in str(exc):
+        return None
+    ctrl, planner, plant = (getattr(nav, k, None) for k in ("controller", "planner", "plant"))
+    if getattr(ctrl, "bounded", True) or planner is None or not hasattr(planner, "horizon"):
+        return None
+    h = planner.horizon(planner.GetMyContextFromRoot(context))
+    d = h.domains[0]
+    x = np.asarray(plant.x_port.Eval(plant.GetMyContextFromRoot(context)), dtype=float)
+    gap = float(d.R - np.linalg.norm(x - d.center))
+    if not (math.isfinite(gap) and gap < NEAR_OUTER * d.R):
+        return None
+    u = np.asarray(ctrl.command_port.Eval(ctrl.GetMyContextFromRoot(context)))[:-1]
+    return VehicleLagError(
+        "controller.variant",
+        f"the vehicle lags the {nav.variant} law near the outer sphere of domain {d.index} "
+        f"(t = {context.get_time():.6g} s, R − ‖x − x_i‖ = {gap:.2g} m, ‖u‖ = "
+        f"{float(np.linalg.norm(u)):.2g}: the law's u ≈ s²/(R − r) diverges there and the "
+        "integrator's step collapses); use controller.variant: bounded (--controller bounded)",
+    )
+
+
+class LagTolerantRecedingHorizon(RecedingHorizon):
+    """:class:`~srhc_drake.domains.RecedingHorizon` whose recovery (``recover``) plans its first
+    domain with clearance margin ``recovery_margin`` (instead of the scenario's
+    ``planner.clearance_margin``) and keeps the exit state at least ``room`` inside it (the
+    inclusion margin of that domain, still at most half the exit state's clearance beyond the
+    margin, as for any first domain). The plan's other domains are unchanged: the scenario's
+    larger margin then leaves a layer beyond every outer sphere where recovery domains fit
+    (module docstring)."""
+
+    def __init__(self, scenario, *, recovery_margin: float, room: float, seed=None):
+        super().__init__(scenario, seed=seed)
+        for name, v in (("recovery_margin", recovery_margin), ("room", room)):
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(name, f"must be a finite non-negative number, got {v}")
+        self.recovery_margin = float(recovery_margin)
+        self.room = float(room)
+        self._recovering = False
+
+    def recover(self, x):
+        self._recovering = True
+        try:
+            return super().recover(x)
+        finally:
+            self._recovering = False
+
+    def finish(self) -> None:
+        if self._recovering and not self._b.domains:  # the recovery's first domain
+            keep, im = self.settings, self.inclusion_margin
+            self.settings = dataclasses.replace(keep, clearance_margin=self.recovery_margin)
+            self.inclusion_margin = max(im, self.room)
+            try:
+                self._b.place_next()
+            finally:
+                self.settings, self.inclusion_margin = keep, im
+        super().finish()

@@ -1,0 +1,92 @@
+"""The vehicles run (issue 25 item 1): the quadrotor and the speed-limited unicycle reach the goal
+under the bounded law ``srhc run`` gives them, and a vehicle that lags the exact law gets a one-line
+diagnosis instead of Drake's "Error control wants to select step smaller than minimum allowed"
+(srhc_drake/lagging.py, docs/robots.md "Vehicles that lag")."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem
+
+from diagrams.builder import build_navigation_diagram, simulate
+from diagrams.robots import make_robot
+from srhc_drake.cli import main
+from srhc_drake.lagging import VehicleLagError
+from srhc_drake.scenario import load_scenario
+from srhc_drake.vehicles import AdaptedVehicle
+
+
+def _report(tmp_path, argv):
+    main(argv + ["--out", str(tmp_path)])
+    return json.loads((tmp_path / "report.json").read_text())
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_quadrotor_run_reaches_the_goal(tmp_path, seed):
+    """Seed 1 raised the step-size RuntimeError at t = 18.0 s under the exact law (R − r = 6e-9
+    m, ‖u‖ = 9e7), seed 0 as well; now the bounded law (‖u‖ ≤ 4) with the lag-tolerant recovery."""
+    r = _report(tmp_path, ["run", "sphere_world_3d", "--robot", "quadrotor", "--seed", str(seed)])
+    assert r["controller"] == "bounded"
+    assert r["reached_goal"] and not r["collided"] and not r["body_collided"]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_speed_limited_unicycle_run_reaches_the_goal(tmp_path, seed):
+    """--v-max 2 raised the same error at t = 0.16 s; now the bounded law within the speed bound,
+    so the wheels never saturate (largest ‖u‖ ≤ 2)."""
+    argv = ["run", "paper_fig2", "--robot", "unicycle", "--v-max", "2", "--seed", str(seed)]
+    r = _report(tmp_path, argv)
+    assert r["controller"] == "bounded"
+    assert r["reached_goal"] and not r["collided"] and not r["body_collided"]
+
+
+def test_exact_law_on_a_lagging_unicycle_is_diagnosed():
+    world = load_scenario("paper_fig2")
+    robot = make_robot(world, "unicycle", v_max=2.0)
+    nav = build_navigation_diagram(robot.world, controller="exact", plant=robot.plant())
+    with pytest.raises(VehicleLagError, match="use controller.variant: bounded") as err:
+        simulate(robot.world, 0, nav=nav)
+    assert "\n" not in str(err.value) and err.value.field == "controller.variant"
+
+
+class _DoubleIntegrator(LeafSystem):
+    """docs/robots.md §3's pattern: a user's base with state (p, v), p̈ = a + σw, |a| ≤ a_max."""
+
+    def __init__(self, sc, a_max=1.0):
+        super().__init__()
+        self.sigma, self.a_max = sc.sigma_matrix(), a_max
+        self.DeclareContinuousState(BasicVector(np.r_[sc.start_array, 0.0, 0.0]), 0, 0, 4)
+        self.a, self.w = (self.DeclareVectorInputPort(n, 2) for n in ("a", "w"))
+        self.DeclareVectorOutputPort(
+            "x",
+            2,
+            lambda c, y: y.SetFromVector(c.get_continuous_state_vector().CopyToVector()[:2]),
+            {self.all_state_ticket()},
+        )  # noqa: E501
+        self.DeclareStateOutputPort("q", ContinuousStateIndex(0))
+
+    def DoCalcTimeDerivatives(self, c, d):
+        s = c.get_continuous_state_vector().CopyToVector()
+        a = np.clip(self.a.Eval(c), -self.a_max, self.a_max) + self.sigma @ self.w.Eval(c)
+        d.get_mutable_vector().SetFromVector(np.r_[s[2:], a])
+
+
+class _VelocityLoop(LeafSystem):
+    def __init__(self, k=10.0):
+        super().__init__()
+        u, q = self.DeclareVectorInputPort("u", 2), self.DeclareVectorInputPort("q", 4)
+        self.DeclareVectorOutputPort(
+            "a", 2, lambda c, y: y.SetFromVector(k * (u.Eval(c) - q.Eval(c)[2:]))
+        )  # noqa: E501
+
+
+def test_users_lagging_vehicle_gets_the_diagnosis():
+    """A double integrator behind a velocity loop, acceleration saturated at 1 m/s²: the exact
+    law's run raised the RuntimeError (the state nears an outer sphere at t ≈ 2.7 s)."""
+    sc = load_scenario("paper_fig2")
+    nav = build_navigation_diagram(sc, plant=AdaptedVehicle(_DoubleIntegrator(sc), _VelocityLoop()))
+    with pytest.raises(VehicleLagError, match="lags the exact law near the outer sphere"):
+        simulate(sc, 0, nav=nav, t_max=20.0)
