@@ -12,6 +12,7 @@ from pydrake.systems.framework import LeafSystem
 
 from diagrams.builder import simulate
 from srhc_drake.errors import InputError
+from srhc_drake.lagging import VehicleLagError
 from srhc_drake.scenario import load_scenario
 from srhc_drake.unicycle import LookAheadAdapter, UnicycleParams, UnicyclePlant
 from srhc_drake.vehicles import AdaptedVehicle
@@ -43,8 +44,8 @@ def test_example_runs_and_its_base_follows_the_point_robot():
     nav = ns["build_navigation_diagram"](sc, plant=direct)
     try:
         d = simulate(sc, 0, nav=nav, t_max=2.0)
-    except RuntimeError as exc:  # the rotated command drives the path into an outer sphere,
-        assert "step smaller than minimum" in str(exc)  # where the exact law diverges
+    except VehicleLagError as exc:  # the rotated command drives the path into an outer sphere,
+        assert "lags the exact law near the outer sphere" in str(exc)  # where the law diverges
     else:
         assert d.termination != "goal" or abs(d.markov.arrival_time - r.markov.arrival_time) > 0.05
 
