@@ -1,0 +1,212 @@
+"""Rare-event certification of the outer-exit risk of the ``bounded`` law (issue 24).
+
+The estimators of :mod:`srhc_drake.rare_event` are unbiased for the outer-exit probability of
+their Euler chain (the engine's step rule with c_out, Brownian-bridge crossings). That chain's
+probability differs from the continuous one by a bias linear in c_out to first order (measured:
+one annulus R = 1, ε = 0.2, r₀ = 0.6, p = 10⁻⁶: +27 %, +13 %, +6.6 %, +3.0 % at c_out = 0.01,
+0.005, 0.0025, 0.00125; p = 10⁻⁹: +47 %, +21 %, +10 %, +4.8 %), so the estimate reported here is
+the Richardson extrapolation to c_out → 0 of independent estimates at c_out/2^j,
+
+    order 2:  p̂ = 2 p̂(c/2) − p̂(c);        order 3:  p̂ = (8 p̂(c/4) − 6 p̂(c/2) + p̂(c))/3,
+
+(the coefficients cancel the terms c and c² of the expansion p(c) = p + a c + b c² + …; order 1 is
+the chain at c itself), with the paths split between the step sizes in the proportions
+:data:`SPLIT` (about |coefficient| / √cost). Its variance is Σ a_j² Var(p̂_j), the estimates being
+independent.
+
+Confidence limits: the central limit theorem on the combined estimate, two-sided
+p̂ ± z_{1−α/2} SE and one-sided p̂ + z_{1−α} SE (normal approximation; the per-path estimates are
+weighted indicators, unbounded a priori, so no distribution-free bound such as
+:func:`analysis.statistics.empirical_bernstein_upper` applies without an assumed bound on the
+weights). The number of plain Monte Carlo paths that would give the same one-sided upper limit U
+with zero events is n = ⌈ln(1 − confidence)/ln(1 − U)⌉ ≈ 3/U at 95 % (Clopper–Pearson at k = 0).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from srhc_drake import rare_event as re
+from srhc_drake.checks import integer
+from srhc_drake.errors import InputError
+
+#: Richardson coefficients (a_j for c_out / 2^j, j = 0, 1, …) by order
+RICHARDSON = {1: (1.0,), 2: (-1.0, 2.0), 3: (1.0 / 3.0, -2.0, 8.0 / 3.0)}
+#: share of the paths at each step size (c/2^j), about |a_j| / √(2^j), normalised
+SPLIT = {1: (1.0,), 2: (0.4, 0.6), 3: (0.1, 0.46, 0.44)}
+
+
+def _z(q: float) -> float:
+    from scipy.stats import norm
+
+    return float(norm.ppf(q))
+
+
+def mc_paths_needed(upper: float, confidence: float = 0.95) -> int:
+    """Plain Monte Carlo paths whose one-sided Clopper–Pearson upper limit with zero events,
+    1 − (1 − confidence)^(1/n), equals ``upper``: n = ⌈ln(1 − confidence)/ln(1 − upper)⌉."""
+    confidence = re.check_confidence(confidence)
+    if not 0 < upper < 1:
+        return 1
+    return int(math.ceil(math.log(1.0 - confidence) / math.log1p(-upper)))
+
+
+def combine(parts, coefficients, confidence: float = 0.95) -> dict:
+    """Σ a_j p̂_j of independent samples ``parts`` (arrays of per-path estimates) with its SE
+    (Σ a_j² s_j²/n_j)^½, the two-sided CLT interval and the one-sided CLT upper limit."""
+    confidence = re.check_confidence(confidence)
+    est, var = 0.0, 0.0
+    for a, v in zip(coefficients, parts, strict=True):
+        v = np.asarray(v, float)
+        est += a * float(v.mean())
+        var += a * a * (float(v.var(ddof=1)) / v.size if v.size > 1 else math.inf)
+    se = math.sqrt(var)
+    z2 = _z(0.5 + confidence / 2.0)
+    z1 = _z(confidence)
+    return dict(estimate=est, se=se, interval=(est - z2 * se, est + z2 * se),
+                upper=est + z1 * se, confidence=confidence)  # fmt: skip
+
+
+def _check_common(paths, confidence, order, method):
+    integer("paths", paths)
+    confidence = re.check_confidence(confidence)
+    if order not in RICHARDSON:
+        raise InputError("order", f"must be one of {sorted(RICHARDSON)}, got {order!r}")
+    if method not in re.METHODS:
+        raise InputError("method", f"must be one of {list(re.METHODS)}, got {method!r}")
+    return confidence
+
+
+def _extrapolated(sampler, paths, seed, c_out, order, confidence, step_kw) -> dict:
+    parts, used, steps, weights, stopped = [], 0, 0, [], 0
+    for j, share in enumerate(SPLIT[order]):
+        n_j = max(2, int(round(share * paths)))
+        step = re.ChainStep(c_out=c_out / 2**j, **step_kw)
+        ps = sampler(step, n_j, seed + 1000 * j)
+        parts.append(ps.values)
+        used += ps.paths
+        steps += ps.steps
+        stopped += ps.stopped
+        if ps.weights is not None:
+            weights.append(ps.weights)
+    out = combine(parts, RICHARDSON[order], confidence)
+    out.update(paths=used, steps=steps, stopped=stopped, order=order, c_out=c_out,
+               per_step=[float(np.mean(p)) for p in parts])  # fmt: skip
+    out["mc_paths_needed"] = mc_paths_needed(out["upper"], confidence)
+    if weights:
+        w = np.concatenate(weights)
+        out["weight_mean"] = float(w.mean())
+        out["weight_se"] = float(w.std(ddof=1) / math.sqrt(w.size))
+    return out
+
+
+def annulus_risk(x0, center, eps, R, M, *, paths: int, s: float = 1.0, seed: int = 0,
+                 method: str = "is", confidence: float = 0.95, order: int = 3,
+                 c_out: float = 0.01, **step_kw) -> dict:  # fmt: skip
+    """P(outer exit) of the ``bounded`` law from x0 in one annulus, by importance sampling
+    (``is``, the tilt β = 1), plain Monte Carlo (``mc``) or splitting (``splitting``), with the
+    Richardson extrapolation of the module docstring (splitting: one run per step size, its SE from
+    the spread of 10 runs). Returns the estimate, SE, interval, one-sided upper limit, the paths
+    and steps used, the plain-MC paths needed for the same upper limit, and ``closed_form`` (the
+    closed form of :func:`srhc_drake.exit_problem.bounded_outer_exit_probability`, for comparison
+    only)."""
+    from srhc_drake import exit_problem as ep
+
+    confidence = _check_common(paths, confidence, order, method)
+    re.check_penalty(M)
+    if method == "splitting":
+        out = _split_risk(x0, center, eps, R, M, paths, s, seed, confidence, order, c_out, step_kw)
+    else:
+        beta = 1.0 if method == "is" else 0.0
+
+        def sampler(step, n, sd):
+            return re.sample_annulus(x0, center, eps, R, M, paths=n, s=s, seed=sd, beta=beta,
+                                     step=step)  # fmt: skip
+
+        out = _extrapolated(sampler, paths, seed, c_out, order, confidence, step_kw)
+    out["method"] = method
+    out["closed_form"] = float(ep.bounded_outer_exit_probability(
+        np.asarray(x0, float), center, eps, R, M))  # fmt: skip
+    return out
+
+
+def _split_risk(x0, center, eps, R, M, paths, s, seed, confidence, order, c_out, step_kw):
+    runs = 10
+    x, c = np.asarray(x0, float), np.asarray(center, float)
+    stages = 1 + re.splitting_levels(float(np.linalg.norm(x - c)), eps, R, M, c.size).size
+    parts, used, steps = [], 0, 0
+    for j, share in enumerate(SPLIT[order]):
+        step = re.ChainStep(c_out=c_out / 2**j, **step_kw)
+        ests = []
+        for k in range(runs):
+            d = re.split_annulus(x0, center, eps, R, M, s=s, seed=seed + 1000 * j + k, step=step,
+                                 paths=max(2, int(share * paths / (runs * stages))))  # fmt: skip
+            ests.append(d["estimate"])
+            used += d["paths"]
+            steps += d["steps"]
+        parts.append(np.array(ests))
+    out = combine(parts, RICHARDSON[order], confidence)
+    out.update(paths=used, steps=steps, order=order, c_out=c_out, stopped=0)
+    out["mc_paths_needed"] = mc_paths_needed(out["upper"], confidence)
+    return out
+
+
+def plan_risk(domains, x0, M, *, paths: int, s: float = 1.0, seed: int = 0, method: str = "is",
+              confidence: float = 0.95, order: int = 3, c_out: float = 0.01,
+              **step_kw) -> dict:  # fmt: skip
+    """P(some domain of the plan is left through its outer sphere) for the ``bounded`` law,
+    by importance sampling per domain entry (``is``) or plain Monte Carlo (``mc``), Richardson
+    extrapolated; ``theory``: the range of 1 − Π(1 − p_i) over the entry radii of the closed form
+    (:func:`analysis.montecarlo.bounded_theory` style, for comparison only)."""
+    confidence = _check_common(paths, confidence, order, method)
+    if method == "splitting":
+        raise InputError("method", "splitting is implemented for one annulus; use is or mc")
+    beta = 1.0 if method == "is" else 0.0
+
+    def sampler(step, n, sd):
+        return re.sample_plan(domains, x0, M, paths=n, s=s, seed=sd, beta=beta, step=step)
+
+    out = _extrapolated(sampler, paths, seed, c_out, order, confidence, step_kw)
+    out["method"] = method
+    out["theory"] = plan_theory(domains, x0, M)
+    return out
+
+
+def plan_theory(domains, x0, M) -> tuple[float, float]:
+    """The closed-form range of P(some outer exit): 1 − Π(1 − p_i) with p_i at the smallest and
+    the largest entry radius of domain i (entry on the previous ε-sphere; x0 for the first)."""
+    from srhc_drake import exit_problem as ep
+
+    doms = list(getattr(domains, "domains", domains))
+    lo, hi = [], []
+    prev_c, prev_e = np.asarray(x0, float), 0.0
+    for d in doms:
+        c = np.asarray(d.center, float)
+        dist = float(np.linalg.norm(c - prev_c))
+        rs = np.clip([dist - prev_e, dist + prev_e], d.eps, d.R)
+        p = [float(ep.bounded_outer_exit_probability(c + np.eye(c.size)[0] * r, c, d.eps, d.R, M))
+             for r in rs]  # fmt: skip
+        lo.append(min(p))
+        hi.append(max(p))
+        prev_c, prev_e = c, float(d.eps)
+    return ep.mission_failure_probability(lo), ep.mission_failure_probability(hi)
+
+
+def coverage(x0, center, eps, R, M, *, repetitions: int, paths: int, seed: int = 0,
+             confidence: float = 0.95, **kw) -> dict:
+    """How often the two-sided interval of :func:`annulus_risk` (importance sampling) covers the
+    closed form in independent repetitions; also the mean relative deviation."""
+    integer("repetitions", repetitions)
+    hits, dev, steps = 0, [], 0
+    for k in range(repetitions):
+        r = annulus_risk(x0, center, eps, R, M, paths=paths, seed=seed + 10_000 * k,
+                         confidence=confidence, **kw)  # fmt: skip
+        lo, hi = r["interval"]
+        hits += lo <= r["closed_form"] <= hi
+        dev.append(r["estimate"] / r["closed_form"] - 1.0)
+        steps += r["steps"]
+    d = np.array(dev)
+    return dict(covered=hits, repetitions=repetitions, mean_rel_dev=float(d.mean()),
+                se_rel_dev=float(d.std(ddof=1) / math.sqrt(d.size)), steps=steps)  # fmt: skip
