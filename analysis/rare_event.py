@@ -194,8 +194,19 @@ def plan_theory(domains, x0, M) -> tuple[float, float]:
     return ep.mission_failure_probability(lo), ep.mission_failure_probability(hi)
 
 
-def coverage(x0, center, eps, R, M, *, repetitions: int, paths: int, seed: int = 0,
-             confidence: float = 0.95, **kw) -> dict:
+def coverage(
+    x0,
+    center,
+    eps,
+    R,
+    M,
+    *,
+    repetitions: int,
+    paths: int,
+    seed: int = 0,
+    confidence: float = 0.95,
+    **kw,
+) -> dict:
     """How often the two-sided interval of :func:`annulus_risk` (importance sampling) covers the
     closed form in independent repetitions; also the mean relative deviation."""
     integer("repetitions", repetitions)

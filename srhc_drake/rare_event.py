@@ -97,7 +97,7 @@ METHODS = ("mc", "is", "splitting")
 def tilt_w(r, eps, n):
     """(1/r) d log h_T/dr for h_T = 1 − g (exact g), so that u_T = s² tilt_w · (x − c):
 
-        n = 1: 1/(r (r − ε));   n = 2: 1/(r² log(r/ε));   n ≥ 3: (n−2)/(r² ((r/ε)^(n−2) − 1)).
+    n = 1: 1/(r (r − ε));   n = 2: 1/(r² log(r/ε));   n ≥ 3: (n−2)/(r² ((r/ε)^(n−2) − 1)).
     """
     if n == 1:
         return 1.0 / (r * (r - eps))
