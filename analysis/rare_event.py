@@ -221,3 +221,30 @@ def coverage(
     d = np.array(dev)
     return dict(covered=hits, repetitions=repetitions, mean_rel_dev=float(d.mean()),
                 se_rel_dev=float(d.std(ddof=1) / math.sqrt(d.size)), steps=steps)  # fmt: skip
+
+
+def scenario_risk(scenario, *, method: str, paths: int, seed: int = 0, M: float | None = None,
+                  confidence: float = 0.95) -> dict:  # fmt: skip
+    """:func:`plan_risk` (``is``, ``mc``) of the scenario's plan (``plan_scenario``) from its
+    start, with its penalty M (``controller.M`` of a ``bounded`` controller, or ``M``); needs
+    σ = s·I and no drift b (the chain simulates dx = u dt + s dW)."""
+    from srhc_drake.plan_selection import plan_scenario
+    from srhc_drake.variants import isotropic_variance
+
+    if scenario.has_drift():
+        raise InputError(
+            "scenario", "the rare-event estimators simulate dx = u dt + s dW: no drift"
+        )
+    sig = scenario.sigma_matrix()
+    s2 = isotropic_variance(sig @ sig.T)
+    if s2 is None:
+        raise InputError("scenario", "the rare-event estimators need σ = s·I")
+    if M is None:
+        if scenario.controller.variant != "bounded":
+            raise InputError("--M", "the scenario's controller is not bounded: give the penalty M")
+        M = float(scenario.controller.M)
+    plan = plan_scenario(scenario)
+    out = plan_risk(plan.domains, scenario.start_array, re.check_penalty(M), paths=paths,
+                    s=math.sqrt(s2), seed=seed, method=method, confidence=confidence)  # fmt: skip
+    out.update(M=M, domains=len(plan.domains))
+    return out

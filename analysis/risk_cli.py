@@ -32,6 +32,16 @@ def configure(parser) -> None:
     parser.add_argument("--json", metavar="PATH", help="write the chart's numbers as JSON")
     parser.add_argument("--png", metavar="PATH", help="draw the chart")
     add_rate_arguments(parser, rates=True)
+    parser.add_argument("--method", choices=["mc", "is", "splitting"], default=None,
+                        help="instead of the rate chart: P(some outer exit) of the bounded law "
+                        "along the plan, by plain Monte Carlo or importance sampling "
+                        "(analysis.rare_event; --runs paths)")  # fmt: skip
+    parser.add_argument("--target", type=float, default=None,
+                        help="with --method: the risk to certify (exit 1 when the 95%% upper "
+                        "limit exceeds it)")  # fmt: skip
+    parser.add_argument(
+        "--M", type=float, default=None, help="with --method: the penalty M (default: controller.M)"
+    )
 
 
 def _line(name, r) -> str:
@@ -93,6 +103,8 @@ def run(args) -> int:
 
     integer("--runs", args.runs)
     integer("--seed", args.seed, minimum=0)
+    if args.method is not None:
+        return _rare_event(args)
     rates = _rate_list(args.rates)
     scenario = load_scenario(args.scenario)
     from srhc_drake.sensing import refuse_sensing
@@ -120,3 +132,32 @@ def run(args) -> int:
         plot_risk(doc, args.png)
         print(f"wrote {args.png}")
     return 0 if all(r["collisions"] == 0 for r in doc["sampled"]) else 1
+
+
+def _rare_event(args) -> int:
+    """``--method``: the rare-event estimate of P(some outer exit) (analysis.rare_event)."""
+    from analysis.rare_event import scenario_risk
+    from srhc_drake.errors import InputError
+    from srhc_drake.scenario import load_scenario
+
+    if args.method == "splitting":
+        raise InputError("--method", "splitting is implemented for one annulus; use is or mc")
+    target = args.target
+    if target is not None and not (math.isfinite(target) and 0 < target < 1):
+        raise InputError("--target", f"must lie in (0, 1), got {target}")
+    scenario = load_scenario(args.scenario)
+    r = scenario_risk(scenario, method=args.method, paths=args.runs, seed=args.seed, M=args.M)
+    lo, hi = r["theory"]
+    print(f"P(some outer exit), {args.method}, M = {r['M']:g}, {r['domains']} domains: "
+          f"{r['estimate']:.3g} ± {r['se']:.2g} (closed-form range {lo:.3g}–{hi:.3g})")  # fmt: skip
+    print(f"95% upper limit {r['upper']:.3g} (CLT, one-sided); paths used {r['paths']}, "
+          f"steps {r['steps']}; plain MC needs {r['mc_paths_needed']} paths for it")  # fmt: skip
+    if args.json:
+        from srhc_drake.outputs import write_text
+
+        write_text(args.json, json.dumps(r, indent=1), "--json")
+    if target is None:
+        return 0
+    ok = r["upper"] <= target
+    print(f"target {target:g}: {'certified' if ok else 'NOT certified'}")
+    return 0 if ok else 1

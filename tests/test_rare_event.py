@@ -181,3 +181,19 @@ def test_interval_coverage():
     M = re.penalty_for_probability(1e-3, x0, c, EPS, R)
     cv = ar.coverage(x0, c, EPS, R, M, repetitions=100, paths=2000, seed=77)
     assert cv["covered"] >= 93
+
+
+def test_cli_risk_method(tmp_path, capsys):
+    from srhc_drake.cli import main
+    from tests.scenes import SMALL_SCENE
+
+    scene = tmp_path / "small.yaml"
+    scene.write_text(SMALL_SCENE)
+    rc = main(["risk", str(scene), "--method", "is", "--M", "12", "--runs", "200",
+               "--target", "1e-3"])  # fmt: skip
+    out = capsys.readouterr().out
+    assert rc == 0 and "certified" in out and "plain MC needs" in out
+    assert main(["risk", str(scene), "--method", "is", "--runs", "20"]) == 2  # exact law: no M
+    assert main(["risk", str(scene), "--method", "splitting", "--M", "12"]) == 2
+    assert main(["risk", str(scene), "--method", "is", "--M", "12", "--target", "2"]) == 2
+    assert main(["risk", str(scene), "--method", "is", "--M", "-1", "--runs", "20"]) == 2
