@@ -71,8 +71,11 @@ def test_is_matches_plain_mc_of_the_same_chain(n, p):
     assert s2 * math.sqrt(2000) < 0.1 * s1 * math.sqrt(40_000)  # IS: 10× smaller error per path
 
 
-@pytest.mark.parametrize("beta,M,t_stop", [(0.5, 3.0, 1e3), (1.0, 14.6, 0.05)])
+@pytest.mark.parametrize("beta,M,t_stop", [(0.5, 3.0, 1e3), (0.25, 8.0, 1e3), (1.0, 14.6, 0.01)])
 def test_weights_have_mean_one(beta, M, t_stop):
+    """E_Q[W] = 1: whole paths under partial tilts, and the full tilt stopped at t = 0.01 (over
+    whole paths the full tilt's W is far too heavy-tailed for a standard error: its mass sits on
+    the rare paths that reach the inner sphere)."""
     x0, c = _start(2)
     ps = re.sample_annulus(x0, c, EPS, R, M, paths=20_000, seed=9, beta=beta,
                            step=re.ChainStep(t_stop=t_stop))  # fmt: skip
