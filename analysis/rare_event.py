@@ -24,7 +24,7 @@ with zero events is n = ⌈ln(1 − confidence)/ln(1 − U)⌉ ≈ 3/U at 95 % (
 Measured (the defaults: importance sampling, order 3, c_out = 0.01; R = 1, ε = 0.2, r₀ = 0.6, s = 1;
 issue 24): relative error per path √N·SE/p̂ ≈ 1.5 (p = 10⁻⁶) and 2.0 (10⁻⁹), against 0.4–0.5 for
 the chain at one c_out and 14–31 for fixed-effort splitting of the same chain; at 10⁵ paths
-p̂/p − 1 = −1.1 % (z −2.3) and −1.2 % (z −1.9) in 2-D, +0.04 % (z +0.07) at 10⁻⁶ in 3-D; coverage of
+p̂/p − 1 = −1.1 % (z −2.3) and −1.2 % (z −1.9) in 2-D, +0.04 % (z +0.07) and +0.14 % (z +0.23) in 3-D; coverage of
 the 95 % interval in 100 repetitions of 2000 paths: 92 (2-D, 10⁻⁶), 88 (3-D, 10⁻⁹), ≥ 93 at 10⁻³
 (tests/test_rare_event.py, slow). The residual of the extrapolation (about −1 %) and the right skew
 of the weights at the coarsest c_out (99.9 % quantile 4.4× the mean in 3-D at 10⁻⁹) make the
