@@ -35,7 +35,7 @@ def configure(parser) -> None:
     parser.add_argument("--method", choices=["mc", "is", "splitting"], default=None,
                         help="instead of the rate chart: P(some outer exit) of the bounded law "
                         "along the plan, by plain Monte Carlo or importance sampling "
-                        "(analysis.rare_event; --runs paths)")  # fmt: skip
+                        "(srhc_drake.analysis.studies.rare_event; --runs paths)")  # fmt: skip
     parser.add_argument("--target", type=float, default=None,
                         help="with --method: the risk to certify (exit 1 when the 95%% upper "
                         "limit exceeds it)")  # fmt: skip
@@ -135,10 +135,10 @@ def run(args) -> int:
 
 
 def _rare_event(args) -> int:
-    """``--method``: the rare-event estimate of P(some outer exit) (analysis.rare_event)."""
-    from analysis.rare_event import scenario_risk
-    from srhc_drake.errors import InputError
-    from srhc_drake.scenario import load_scenario
+    """``--method``: the rare-event estimate of P(some outer exit) (srhc_drake.analysis.studies.rare_event)."""
+    from srhc_drake.analysis.studies.rare_event import scenario_risk
+    from srhc_drake.core.errors import InputError
+    from srhc_drake.scenario.model import load_scenario
 
     if args.method == "splitting":
         raise InputError("--method", "splitting is implemented for one annulus; use is or mc")
@@ -153,7 +153,7 @@ def _rare_event(args) -> int:
     print(f"95% upper limit {r['upper']:.3g} (CLT, one-sided); paths used {r['paths']}, "
           f"steps {r['steps']}; plain MC needs {r['mc_paths_needed']} paths for it")  # fmt: skip
     if args.json:
-        from srhc_drake.outputs import write_text
+        from srhc_drake.core.outputs import write_text
 
         write_text(args.json, json.dumps(r, indent=1), "--json")
     if target is None:

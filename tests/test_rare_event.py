@@ -1,5 +1,5 @@
-"""Rare-event estimation of the bounded law's outer-exit risk (srhc_drake.rare_event,
-analysis.rare_event): against the closed form p_out = e^(−M)(1 − g)/g_M in multiples of the SE,
+"""Rare-event estimation of the bounded law's outer-exit risk (srhc_drake.engine.rare_event,
+srhc_drake.analysis.studies.rare_event): against the closed form p_out = e^(−M)(1 − g)/g_M in multiples of the SE,
 against plain Monte Carlo of the same chain where it sees the event, E[W] = 1, bad input."""
 
 from __future__ import annotations
@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from analysis import rare_event as ar
-from srhc_drake import exit_problem as ep
-from srhc_drake import rare_event as re
-from srhc_drake.errors import InputError
-from srhc_drake.geometry import Domain
+from srhc_drake.analysis.studies import rare_event as ar
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.geometry import Domain
+from srhc_drake.engine import rare_event as re
+from srhc_drake.exitlaw import closed_form as ep
 
 EPS, R = 0.2, 1.0
 
@@ -187,7 +187,7 @@ def test_interval_coverage():
 
 
 def test_cli_risk_method(tmp_path, capsys):
-    from srhc_drake.cli import main
+    from srhc_drake.cli.main import main
     from tests.scenes import SMALL_SCENE
 
     scene = tmp_path / "small.yaml"

@@ -1,6 +1,6 @@
 """Rare-event certification of the outer-exit risk of the ``bounded`` law (issue 24).
 
-The estimators of :mod:`srhc_drake.rare_event` are unbiased for the outer-exit probability of
+The estimators of :mod:`srhc_drake.engine.rare_event` are unbiased for the outer-exit probability of
 their Euler chain (the engine's step rule with c_out, Brownian-bridge crossings). That chain's
 probability differs from the continuous one by a bias linear in c_out to first order (measured:
 one annulus R = 1, ε = 0.2, r₀ = 0.6, p = 10⁻⁶: +27 %, +13 %, +6.6 %, +3.0 % at c_out = 0.01,
@@ -17,7 +17,7 @@ independent.
 Confidence limits: the central limit theorem on the combined estimate, two-sided
 p̂ ± z_{1−α/2} SE and one-sided p̂ + z_{1−α} SE (normal approximation; the per-path estimates are
 weighted indicators, unbounded a priori, so no distribution-free bound such as
-:func:`analysis.statistics.empirical_bernstein_upper` applies without an assumed bound on the
+:func:`srhc_drake.analysis.statistics.empirical_bernstein_upper` applies without an assumed bound on the
 weights). The number of plain Monte Carlo paths that would give the same one-sided upper limit U
 with zero events is n = ⌈ln(1 − confidence)/ln(1 − U)⌉ ≈ 3/U at 95 % (Clopper–Pearson at k = 0).
 
@@ -37,9 +37,9 @@ import math
 
 import numpy as np
 
-from srhc_drake import rare_event as re
-from srhc_drake.checks import integer
-from srhc_drake.errors import InputError
+from srhc_drake.core.checks import integer
+from srhc_drake.core.errors import InputError
+from srhc_drake.engine import rare_event as re
 
 #: Richardson coefficients (a_j for c_out / 2^j, j = 0, 1, …) by order
 RICHARDSON = {1: (1.0,), 2: (-1.0, 2.0), 3: (1.0 / 3.0, -2.0, 8.0 / 3.0)}
@@ -119,9 +119,9 @@ def annulus_risk(x0, center, eps, R, M, *, paths: int, s: float = 1.0, seed: int
     Richardson extrapolation of the module docstring (splitting: one run per step size, its SE from
     the spread of 10 runs). Returns the estimate, SE, interval, one-sided upper limit, the paths
     and steps used, the plain-MC paths needed for the same upper limit, and ``closed_form`` (the
-    closed form of :func:`srhc_drake.exit_problem.bounded_outer_exit_probability`, for comparison
+    closed form of :func:`srhc_drake.exitlaw.closed_form.bounded_outer_exit_probability`, for comparison
     only)."""
-    from srhc_drake import exit_problem as ep
+    from srhc_drake.exitlaw import closed_form as ep
 
     confidence = _check_common(paths, confidence, order, method)
     re.check_penalty(M)
@@ -168,7 +168,7 @@ def plan_risk(domains, x0, M, *, paths: int, s: float = 1.0, seed: int = 0, meth
     """P(some domain of the plan is left through its outer sphere) for the ``bounded`` law,
     by importance sampling per domain entry (``is``) or plain Monte Carlo (``mc``), Richardson
     extrapolated; ``theory``: the range of 1 − Π(1 − p_i) over the entry radii of the closed form
-    (:func:`analysis.montecarlo.bounded_theory` style, for comparison only)."""
+    (:func:`srhc_drake.analysis.studies.montecarlo.bounded_theory` style, for comparison only)."""
     confidence = _check_common(paths, confidence, order, method)
     if method == "splitting":
         raise InputError("method", "splitting is implemented for one annulus; use is or mc")
@@ -186,7 +186,7 @@ def plan_risk(domains, x0, M, *, paths: int, s: float = 1.0, seed: int = 0, meth
 def plan_theory(domains, x0, M) -> tuple[float, float]:
     """The closed-form range of P(some outer exit): 1 − Π(1 − p_i) with p_i at the smallest and
     the largest entry radius of domain i (entry on the previous ε-sphere; x0 for the first)."""
-    from srhc_drake import exit_problem as ep
+    from srhc_drake.exitlaw import closed_form as ep
 
     doms = list(getattr(domains, "domains", domains))
     lo, hi = [], []
@@ -237,8 +237,8 @@ def scenario_risk(scenario, *, method: str, paths: int, seed: int = 0, M: float 
     """:func:`plan_risk` (``is``, ``mc``) of the scenario's plan (``plan_scenario``) from its
     start, with its penalty M (``controller.M`` of a ``bounded`` controller, or ``M``); needs
     σ = s·I and no drift b (the chain simulates dx = u dt + s dW)."""
-    from srhc_drake.plan_selection import plan_scenario
-    from srhc_drake.variants import isotropic_variance
+    from srhc_drake.core.variants import isotropic_variance
+    from srhc_drake.planning.plan_selection import plan_scenario
 
     if scenario.has_drift():
         raise InputError(

@@ -5,7 +5,7 @@ What is estimated
 In an annulus D = {ε < r < R}, r = ‖x − c‖, the ``bounded`` law u_M = s² ∇log g_M,
 g_M = e^(−M) + (1 − e^(−M)) g (docs/mathematics.md, "Bounded inputs"), steers
 dx = u_M dt + s dW, and leaves D through the outer sphere with the small probability
-p_out(x) = e^(−M)(1 − g(x))/g_M(x) (:func:`srhc_drake.exit_problem.bounded_outer_exit_probability`).
+p_out(x) = e^(−M)(1 − g(x))/g_M(x) (:func:`srhc_drake.exitlaw.closed_form.bounded_outer_exit_probability`).
 The estimators here do not use that closed form: they simulate paths and weight them, and the
 closed form is what the tests compare them with.
 
@@ -13,7 +13,7 @@ The simulated chain
 -------------------
 Both the target and the sampling law are simulated by the same Markov chain: Euler–Maruyama
 steps x₁ = x + u(x) h + s ΔW with exact Gaussian increments ΔW ~ N(0, h I), the batch engine's
-state-dependent step (:mod:`srhc_drake.engine`, "Scheme"): with d_in = r − ε, d_out = R − r,
+state-dependent step (:mod:`srhc_drake.engine.api`, "Scheme"): with d_in = r − ε, d_out = R − r,
 δ = ``floor`` · ε and d* = e^(−M)/|g'(R)|,
 
     h = min(dt_max, c_diff max(d_in, δ)²/s², c_out max(d_out, min(δ, d*))²/s²,
@@ -69,7 +69,7 @@ tilted path from the entry state, whose weighted indicator is a conditionally un
 p_k(entry). The sum over the domains passed is an unbiased estimate per path.
 
 Confidence limits are those of the central limit theorem on the per-path estimates
-(:func:`analysis.rare_event.interval`).
+(:func:`srhc_drake.analysis.studies.rare_event.interval`).
 """
 
 from __future__ import annotations
@@ -80,11 +80,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import prange
 
-from srhc_drake import exit_problem as ep
-from srhc_drake.checks import finite, integer, positive
-from srhc_drake.errors import InputError
-from srhc_drake.jit import kernel
-from srhc_drake.rng import normals, seed_state, uniform
+from srhc_drake.core.checks import finite, integer, positive
+from srhc_drake.core.errors import InputError
+from srhc_drake.core.jit import kernel
+from srhc_drake.core.rng import normals, seed_state, uniform
+from srhc_drake.exitlaw import closed_form as ep
 
 #: end codes of one simulated piece of path
 END_INNER, END_OUTER, END_STOP, END_LEVEL = 0, 1, 2, 3
