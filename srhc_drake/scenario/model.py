@@ -622,10 +622,11 @@ def _is_number(v) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
-def _check_types(raw, schema, prefix: str = "") -> None:
+def _check_types(raw, schema, prefix: str = "", text=None, path=()) -> None:
     """Check the raw YAML mapping against the dataclass ``schema`` before Drake's loader builds it,
     so that an unknown key or a wrongly typed value is reported with its full dotted field name
-    (Drake's own error names neither)."""
+    (Drake's own error names neither). An unknown key gets its line in ``text`` and the nearest
+    valid key (:func:`srhc_drake.scenario.yaml_marks.unknown_key_message`)."""
     where = prefix.rstrip(".") or "scenario"
     if not isinstance(raw, dict):
         raise InputError(where, f"must be a mapping, got {type(raw).__name__}")
@@ -633,10 +634,12 @@ def _check_types(raw, schema, prefix: str = "") -> None:
     for key, value in raw.items():
         name = f"{prefix}{key}"
         if key not in hints:
-            raise InputError(name, "unknown key")
+            from srhc_drake.scenario.yaml_marks import unknown_key_message
+
+            raise InputError(name, unknown_key_message(key, hints, text, (*path, key)))
         t = hints[key]
         if dataclasses.is_dataclass(t):
-            _check_types(value, t, name + ".")
+            _check_types(value, t, name + ".", text, (*path, key))
         elif t is float:
             if not _is_number(value):
                 raise InputError(name, f"must be a number, got {_show(value)}")
@@ -652,7 +655,7 @@ def _check_types(raw, schema, prefix: str = "") -> None:
             (item,) = typing.get_args(t)
             for j, v in enumerate(value):
                 if dataclasses.is_dataclass(item):
-                    _check_types(v, item, f"{name}[{j}].")
+                    _check_types(v, item, f"{name}[{j}].", text, (*path, key, j))
                 elif item is float and not _is_number(v):
                     raise InputError(f"{name}[{j}]", f"must be a number, got {_show(v)}")
                 elif typing.get_origin(item) is list:
@@ -771,7 +774,7 @@ def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scen
         raise InputError("scenario", f"more than {MAX_SCENARIO_BYTES} bytes of YAML")
     try:
         raw = _strict_yaml(data)
-        _check_types({} if raw is None else raw, Scenario)
+        _check_types({} if raw is None else raw, Scenario, text=data)
         return yaml_load_typed(schema=Scenario, data=data)
     except InputError:
         raise
