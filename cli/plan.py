@@ -254,7 +254,7 @@ def run(args) -> int:
     if args.png:
         from srhc_drake.viz.scene_figures import plot_plan
 
-        plot_plan(scenario, plan, args.png)
+        plot_plan(scenario, plan, args.png, design=design)  # at a rate: the design's figure
     ok = all(summary[c]["holds"] for c in summary)
     if design is not None:
         ok = ok and all(summary_design[c]["holds"] for c in summary_design)

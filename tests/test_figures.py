@@ -42,9 +42,9 @@ def test_plan_figure_legend_and_colour_bar(paper):
         "start",
         "waypoints",
         "reference path",
-        "workspace boundary",
     ):
         assert what in texts, what
+    assert "workspace boundary" not in texts  # off-screen in the zoomed plan: no entry
     # the colour bar of V is a second axes with its label
     assert len(fig.axes) == 2
     assert "navigation function V" in fig.axes[1].get_ylabel()

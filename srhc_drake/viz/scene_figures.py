@@ -22,6 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "add_colorbar",
+    "draw_design",
     "draw_scene",
     "finish_legend",
     "plot_path",
@@ -125,10 +127,12 @@ def draw_scene(
         if finite.size:
             lv = np.unique(np.quantile(finite, np.linspace(0.02, 0.98, levels)))
             if lv.size >= 2:
-                cs = ax.contour(X, Y, V, levels=lv, cmap="viridis", linewidths=0.6, alpha=0.8)
+                from matplotlib.colors import Normalize
+
+                norm = Normalize(vmin=float(lv[0]), vmax=float(lv[-1]))
+                ax.contour(X, Y, V, levels=lv, cmap="viridis", norm=norm, linewidths=0.6, alpha=0.8)
                 if colorbar:
-                    cb = ax.figure.colorbar(cs, ax=ax, shrink=0.75, pad=0.02, format="%.2f")
-                    cb.set_label("navigation function V (0 at the goal, 1 on obstacles)")
+                    add_colorbar(ax, norm, "navigation function V (0 at the goal, 1 on obstacles)")
     _circle(ax, wc, wr, color="k", lw=1.2, label="workspace boundary")
     for j, o in enumerate(scenario.obstacles):
         c = np.asarray(o.center, float)
@@ -185,6 +189,63 @@ def draw_scene(
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     return ax
+
+
+def add_colorbar(ax, norm, label: str, cmap: str = "viridis"):
+    """A continuous colour bar of ``norm`` beside ``ax``, exactly as tall as the axes box
+    (``make_axes_locatable``: the bar follows the drawn box of an equal-aspect axes) and with
+    evenly spaced ticks (the default locator on a linear bar, not the contour levels)."""
+    from matplotlib.cm import ScalarMappable
+    from mpl_toolkits.axes_grid1 import make_axes_locatable
+
+    cax = make_axes_locatable(ax).append_axes("right", size="4%", pad=0.08)
+    cb = ax.figure.colorbar(ScalarMappable(norm=norm, cmap=cmap), cax=cax)
+    cb.set_label(label, fontsize=8)
+    cb.ax.tick_params(labelsize=7)
+    cax._srhc_colorbar_of = ax
+    return cb
+
+
+def draw_design(ax, scenario, design) -> None:
+    """The sampled-data design (:class:`~srhc_drake.sampled.design.SampledDesign`) over
+    :func:`draw_scene` of its plan: the buffer δ around every obstacle (ring of radius r_j + δ),
+    the workspace boundary pulled in by δ_W, and each domain's recovery ball B(x_i, R_i + w)
+    (the outer sphere plus the recovery shell w, inside which a sample is commanded back at
+    ‖u‖ = u_max; docs/sampled_data.md). 2-D only (3-D: nothing added)."""
+    if _is3d(ax):
+        return
+    from matplotlib.patches import Circle
+
+    d = design
+    for j, o in enumerate(scenario.obstacles):
+        c = np.asarray(o.center, float)
+        ax.add_patch(
+            Circle(
+                (c[0], c[1]),
+                float(o.radius) + d.buffer,
+                facecolor=_OBSTACLE_COLOR,
+                alpha=0.22,
+                edgecolor="none",
+                zorder=2,
+                label=f"obstacle buffer δ = {d.buffer:.3g}" if j == 0 else None,
+            )
+        )
+    wc = np.asarray(scenario.workspace.center, float)
+    wr = float(scenario.workspace.radius)
+    _circle(
+        ax, wc, wr - d.buffer_workspace, color="k", ls=(0, (2, 2)), lw=0.8,
+        label=f"workspace buffer δ_W = {d.buffer_workspace:.3g}",
+    )  # fmt: skip
+    for i, dom in enumerate(d.plan.domains):
+        _circle(
+            ax,
+            np.asarray(dom.center, float),
+            float(dom.R) + d.shell,
+            color="tab:orange",
+            ls="-.",
+            lw=0.8,
+            label=f"recovery ball R_i + w (shell w = {d.shell:.3g})" if i == 0 else None,
+        )
 
 
 def _draw_drift(ax, scenario, n_arrows: int = 13) -> None:
@@ -295,9 +356,38 @@ def set_view(ax, points, radii=None, pad: float = 0.05) -> None:
     ax.set_ylim(lo[1] - p, hi[1] + p)
 
 
+def _on_screen(artist, ax) -> bool:
+    """True when some of ``artist``'s drawn points lie inside the view of the 2-D ``ax``."""
+    from matplotlib.collections import Collection
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    if isinstance(artist, Line2D):
+        P = np.column_stack([np.asarray(a, float).ravel() for a in artist.get_data()])
+    elif isinstance(artist, Patch):
+        P = artist.get_patch_transform().transform(artist.get_path().vertices)
+        lo, hi = P.min(axis=0), P.max(axis=0)  # a filled patch counts when its box meets the view
+        (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
+        return bool(lo[0] <= x1 and hi[0] >= x0 and lo[1] <= y1 and hi[1] >= y0)
+    elif isinstance(artist, Collection):
+        P = np.asarray(artist.get_offsets(), float).reshape(-1, 2)
+    else:
+        return True
+    if P.size == 0:
+        return False
+    (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
+    inside = (P[:, 0] >= x0) & (P[:, 0] <= x1) & (P[:, 1] >= y0) & (P[:, 1] <= y1)
+    return bool(np.any(inside))
+
+
 def finish_legend(ax, fontsize: float = 7) -> None:
-    """The legend of every labelled element, outside the axes (below it) so that it hides nothing."""
+    """The legend of every labelled element, outside the axes (below it) so that it hides nothing.
+    On 2-D axes an element with nothing inside the view (e.g. the workspace boundary of a
+    zoomed plan) gets no entry: call it after the limits are set."""
     handles, labels = ax.get_legend_handles_labels()
+    if not _is3d(ax):
+        keep = [(h, lab) for h, lab in zip(handles, labels) if _on_screen(h, ax)]
+        handles, labels = [h for h, _ in keep], [lab for _, lab in keep]
     for h in getattr(ax, "_srhc_handles", []):
         if h.get_label() not in labels:
             handles.append(h)
@@ -313,25 +403,41 @@ def finish_legend(ax, fontsize: float = 7) -> None:
     )
 
 
-def plot_plan(scenario, plan, path=None, *, zoom: bool = True, title: str | None = None):
+def plot_plan(
+    scenario, plan, path=None, *, zoom: bool = True, title: str | None = None, design=None
+):
     """A figure of the plan (:func:`draw_scene`); saved to ``path`` when given. Returns the figure.
 
-    ``zoom`` limits the view to the plan's domains and obstacles near them.
+    ``zoom`` limits the view to the plan's domains and obstacles near them. With ``design`` (a
+    :class:`~srhc_drake.sampled.design.SampledDesign`) the figure is the design's: its plan (drawn
+    instead of ``plan``), the buffers and the recovery balls (:func:`draw_design`), zoomed to the
+    recovery balls.
     """
     import matplotlib
 
     matplotlib.use("Agg", force=False)
 
+    if design is not None:
+        plan = design.plan
     fig, ax = scene_axes(scenario, figsize=(7.2, 7.0))
     draw_scene(ax, scenario, plan)
+    extra = 0.0
+    if design is not None:
+        draw_design(ax, scenario, design)
+        extra = float(design.shell)
     if zoom and plan is not None and plan.domains:
         C = np.array([d.center for d in plan.domains] + [np.asarray(plan.start)])
-        R = np.array([d.R for d in plan.domains] + [0.0])
+        R = np.array([d.R + extra for d in plan.domains] + [0.0])
         set_view(ax, C, R)
     k = getattr(plan, "k", None)
-    ax.set_title(
-        title or f"{getattr(scenario, 'name', '')}: {len(plan.domains)} domains, k = {k:g}"
-    )
+    head = f"{getattr(scenario, 'name', '')}: {len(plan.domains)} domains, k = {k:g}"
+    if design is not None:
+        head = (
+            f"{getattr(scenario, 'name', '')} at {design.rate_hz:g} Hz, ‖u‖ ≤ {design.u_max:g}: "
+            f"{len(plan.domains)} domains, k = {k:g}\nbuffer δ = {design.buffer:.3g}, "
+            f"shell w = {design.shell:.3g}, proven P(collision, covered) ≤ {design.risk_bound:.2g}"
+        )
+    ax.set_title(title or head, fontsize=10)
     finish_legend(ax)
     fig.tight_layout()
     if path is not None:
