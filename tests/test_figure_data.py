@@ -124,3 +124,87 @@ def test_plan_cli_png_at_a_rate_differs_from_the_plain_plan(tmp_path, monkeypatc
     (ta, la), (tb, lb) = seen
     assert "Hz" not in ta and "100 Hz" in tb
     assert any("recovery ball" in t for t in lb) and not any("recovery ball" in t for t in la)
+
+
+def _risk_doc(rates=(20.0, 50.0, 100.0), runs=200):
+    """A ``srhc risk`` document with the keys the chart reads: the design never collides, the
+    naive law collides at 20 Hz only."""
+    from srhc_drake.analysis.risk_figure import zero_upper_limit
+    from srhc_drake.analysis.statistics import clopper_pearson
+
+    def freq(k):
+        return {
+            "count": k,
+            "p": k / runs,
+            "ci95": list(clopper_pearson(k, runs)),
+            "upper95_one_sided": clopper_pearson(k, runs, 0.90)[1] if k else zero_upper_limit(runs),
+        }
+
+    def row(k, mode):
+        f = freq(k)
+        r = {
+            "mode": mode, "rate_hz": 0.0, "runs": runs, "collisions": k,
+            "collision_ci": f["ci95"], "collision_upper95": f["upper95_one_sided"],
+            "outer_exits": freq(150), "recoveries": freq(120), "lost": freq(0),
+            "uncovered": freq(1), "outer_terminations": 30,
+            "arrival_time": {"mean": 4.0, "se": 0.1}, "energy": {"mean": 20.0, "se": 1.0},
+        }  # fmt: skip
+        if mode == "design":
+            r["risk_bound"] = 1e-3
+            r["risk_statement"] = {
+                "total_upper": 2e-2, "ledger": {"mean": 3e-16},
+                "ledger_bounded": {"upper": 0.09}, "collision_upper": 2e-2,
+            }  # fmt: skip
+        return r
+
+    S = [row(0, "design") for _ in rates]
+    N = [row(k, "naive") for k in (3, 0, 0)]
+    return {"scenario": "paper_fig2", "u_max": 10.0, "runs": runs, "rates": list(rates),
+            "sampled": S, "naive": N,
+            "continuous_exact": {"arrival_time": {"mean": 3.4}, "energy": {"mean": 10.6}}}  # fmt: skip
+
+
+def test_risk_chart_zeros_are_upper_limits_ticks_are_rates_titles_legends_outside():
+    from srhc_drake.analysis.risk_figure import risk_figure, zero_upper_limit
+
+    doc = _risk_doc()
+    fig = risk_figure(doc)
+    axes = fig.axes
+    assert len(axes) == 4
+    fig.canvas.draw()
+    for a in axes:
+        assert a.get_title(), "every panel has a title"
+        # the x ticks are the rates, written as plain numbers
+        assert list(a.get_xticks()) == [20.0, 50.0, 100.0]
+        assert [t.get_text() for t in a.get_xticklabels()] == ["20", "50", "100"]
+        assert not [
+            t for t in a.xaxis.get_minor_ticks() if t.label1.get_visible() and t.label1.get_text()
+        ]
+        # the legend lies outside the data area (below the axes)
+        leg = a.get_legend()
+        assert leg is not None
+        assert leg.get_window_extent().y1 <= a.get_window_extent().y0 + 1
+    a = axes[0]
+    ymin = a.get_ylim()[0]
+    # nothing drawn as measured at an arbitrary floor: every y value of every line is a real
+    # frequency, a limit or a bound, none ≤ 1e-7 (the old chart put zeros at 1e-8)
+    measured = [ln for ln in a.get_lines() if ln.get_gid() == "measured"]
+    limits = [ln for ln in a.get_lines() if ln.get_gid() == "upper_limit"]
+    assert measured and limits
+    ys = np.concatenate([np.asarray(ln.get_ydata(), float) for ln in measured])
+    assert np.all(ys > 0) and np.allclose(sorted(ys), [3 / 200])  # only the naive 3 of 200
+    ys = np.concatenate([np.asarray(ln.get_ydata(), float) for ln in limits])
+    assert np.allclose(ys, zero_upper_limit(200))  # 3 design zeros + 2 naive zeros
+    assert ys.size == 5
+    assert ymin > 1e-7
+    # no filled band from a floor
+    assert not [c for c in a.collections if type(c).__name__ == "PolyCollection"]
+    plt.close(fig)
+
+
+def test_zero_upper_limit_is_clopper_pearson():
+    from srhc_drake.analysis.risk_figure import zero_upper_limit
+    from srhc_drake.analysis.statistics import clopper_pearson
+
+    for n in (10, 200, 10_000):
+        assert zero_upper_limit(n) == pytest.approx(clopper_pearson(0, n, 0.90)[1], rel=1e-9)

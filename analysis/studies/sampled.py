@@ -316,67 +316,17 @@ def _u_max_text(doc) -> str:
 
 
 def plot_risk(doc: dict, path) -> None:
-    """The design chart of :func:`risk_study`: collision probability (measured with its
-    one-sided 95 % upper bound; the proven bound on covered runs, the total with P(uncovered),
-    the ledger's upper limit and the stated upper limit of :func:`risk_statement`) vs rate; outer
-    exits, recoveries and lost runs; arrival time; energy."""
+    """The design chart of :func:`risk_study` (:func:`srhc_drake.analysis.risk_figure.risk_figure`:
+    P(collision) with zeros as upper limits and the bounds of :func:`risk_statement`; outer
+    exits, recoveries, lost and uncovered runs; arrival time; energy) saved to ``path``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rates = np.array(doc["rates"])
-    S, N = doc["sampled"], doc["naive"]
-    fig, ax = plt.subplots(2, 2, figsize=(11, 8))
-    a = ax[0, 0]
-    floor = 1e-8
-    for rows, name, col in ((S, "design", "C0"), (N, "naive (exact law, hold)", "C3")):
-        p = np.array([r["collisions"] / r["runs"] for r in rows])
-        lo = np.array([r["collision_ci"][0] for r in rows])
-        up = np.array([r["collision_upper95"] for r in rows])
-        a.plot(rates, np.maximum(p, floor), "o-", color=col,
-               label=f"{name}: measured (0 drawn at 1e-8), 95% CI, ▼ one-sided upper")  # fmt: skip
-        a.fill_between(rates, np.maximum(lo, floor), up, color=col, alpha=0.2)
-        a.plot(rates, up, "v", color=col, ms=5)
-    st = [r["risk_statement"] for r in S]
-    a.plot(rates, [max(r["risk_bound"], floor) for r in S], "k--",
-           label="proven: P(collision, every sample covered)")  # fmt: skip
-    a.plot(rates, [max(s["total_upper"], floor) for s in st], "--", color="C2",
-           label="+ P(uncovered) one-sided 95% CP upper = total")  # fmt: skip
-    a.plot(rates, [max(s["ledger"]["mean"], floor) for s in st], ":", color="k",
-           label="ledger mean (E[ledger] ≥ P(collision), proven)")  # fmt: skip
-    a.plot(rates, [max(s["ledger_bounded"]["upper"], floor) for s in st], ":", color="C4",
-           label="ledger stopped at 1: empirical-Bernstein 95% upper")  # fmt: skip
-    a.plot(rates, [max(s["collision_upper"], floor) for s in st], "-", color="k", lw=2.5,
-           alpha=0.5, label="stated: min(total, stopped-ledger upper), ≥ 90%")  # fmt: skip
-    a.set(xscale="log", yscale="log", xlabel="control rate [Hz]", ylabel="P(collision) per run",
-          title=f"{doc['scenario']}, u_max = {_u_max_text(doc)}, {doc['runs']} runs per point")  # fmt: skip
-    a.set_ylim(floor / 3, 3.0)
-    a.legend(fontsize=6, loc="lower left", framealpha=0.85)
-    a = ax[0, 1]
-    a.plot(rates, [r["outer_exits"]["p"] for r in S], "o-", label="design: outer sphere crossed")
-    a.plot(
-        rates, [r["recoveries"]["p"] for r in S], "s-", label="design: recovery (sample in shell)"
-    )
-    a.plot(rates, [max(r["lost"]["p"], floor) for r in S], "^-", label="design: lost")
-    a.plot(rates, [max(r["uncovered"]["p"], floor) for r in S], "v-",
-           label="design: uncovered (a sample closer than the buffer)")  # fmt: skip
-    a.plot(rates, [r["outer_terminations"] / r["runs"] for r in N], "o--", color="C3",
-           label="naive: sample outside its domain")  # fmt: skip
-    a.set(xscale="log", yscale="log", xlabel="control rate [Hz]", ylabel="fraction of runs")
-    a.legend(fontsize=7)
-    ce = doc["continuous_exact"]
-    for k, (key, lab) in enumerate((("arrival_time", "arrival time [s]"), ("energy", "energy"))):
-        a = ax[1, k]
-        for rows, name, col in ((S, "design", "C0"), (N, "naive", "C3")):
-            m = np.array([r[key]["mean"] for r in rows])
-            se = np.array([r[key]["se"] for r in rows])
-            a.errorbar(rates, m, yerr=2 * se, fmt="o-", color=col, label=name, capsize=3)
-        a.axhline(ce[key]["mean"], color="k", ls="--", label="continuous exact law")
-        a.set(xscale="log", xlabel="control rate [Hz]", ylabel=lab)
-        a.legend(fontsize=7)
-    fig.tight_layout()
+    from srhc_drake.analysis.risk_figure import risk_figure
     from srhc_drake.core.outputs import save_figure
 
+    fig = risk_figure(doc)
     save_figure(fig, path, "--png", dpi=120)
     plt.close(fig)
