@@ -185,6 +185,10 @@ def _run_sensing(args, scenario) -> int:
         from srhc_drake.core.outputs import write_text
 
         write_text(args.json, json.dumps(doc, indent=1, default=float), "--json")
+    if args.png:  # the sensing plan: known and never-sensed obstacles, the whole workspace
+        from srhc_drake.viz.sensing_figures import plot_sensing_plan
+
+        plot_sensing_plan(sc, sp, args.png)
     ok = sp.reached_goal and all(v["holds"] for v in conds.values())
     return 0 if ok else 1
 

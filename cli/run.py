@@ -172,9 +172,14 @@ def _sensing_report(report: dict, result, scenario, rh, check=None) -> None:
         report["verdicts"] = check(result.markov, scenario, [g.nav for g in rh.generations])
 
 
-def draw_trajectory_png(path, scenario, result, plan=None) -> Path:
+def draw_trajectory_png(path, scenario, result, plan=None, *, known=None) -> Path:
     """Fig. 2 of the paper: ``srhc_drake.viz.scene_figures.draw_scene`` (V contours, obstacles, ε and R
-    circles, waypoints, start, goal) with the noisy trajectory on top, zoomed to the run."""
+    circles, waypoints, the scenario's start, goal) with the noisy trajectory on top, zoomed to the
+    run. The domains the run used that the final plan does not show are labelled for why they
+    are there: an earlier plan's (sensing: replaced once a new obstacle was sensed), a replan's
+    after a recovery (when the run had one), else "domain used". With sensing (``known``: the
+    obstacles sensed by the end) the known and the never-sensed obstacles differ and the view is
+    the whole workspace."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -184,28 +189,41 @@ def draw_trajectory_png(path, scenario, result, plan=None) -> Path:
     from srhc_drake.viz.scene_figures import draw_scene
 
     fig, ax = scene_figures.scene_axes(scenario, figsize=(7.4, 7.4), dpi=120)
-    draw_scene(ax, scenario, plan)
+    draw_scene(ax, scenario, plan, known=known)
     X = result.x
     scene_figures.plot_path(ax, X, color="tab:blue", lw=0.6, label="trajectory (one run)", zorder=4)
-    # domains of the Markov string that the plan does not show (after a recovery)
+    # domains of the Markov string that the plan does not show (an earlier plan, a recovery)
     shown = {(tuple(np.round(d.center, 9)), d.eps, d.R) for d in getattr(plan, "domains", [])}
     th = np.linspace(0.0, 2.0 * np.pi, 181)
     first = True
+    recoveries = int(getattr(result, "recoveries", 0) or 0)
+    if not shown:
+        what = "domain used"
+    elif known is not None:
+        what = "domain of an earlier plan (before new obstacles were sensed)"
+    elif recoveries:
+        what = f"domain of a replan after a recovery ({recoveries} in the run)"
+    else:
+        what = "domain of an earlier plan"
     for c, eps, R in _domains_used(result):
         if (tuple(np.round(c, 9)), eps, R) not in shown and scenario.n == 2:
-            what = "domain of a replan (after a recovery)" if shown else "domain used"
             lab = {"label": what} if first else {}
             ax.plot(c[0] + R * np.cos(th), c[1] + R * np.sin(th), "--", color="0.4", lw=0.7)
             ax.plot(c[0] + eps * np.cos(th), c[1] + eps * np.sin(th), color="m", lw=1.0, **lab)
             first = False
     doms = _domains_used(result)
     n = min(int(scenario.n), 3)
-    C = np.array([c[:n] for c, _, _ in doms] + [scenario.start_array[:n]] + list(X[:, :n]))
-    R = np.array([r for _, _, r in doms] + [0.0] * (1 + len(X)))
-    scene_figures.set_view(ax, C, R)
+    if known is not None and n == 2:  # the whole workspace: where the unknown obstacles are
+        wc = np.asarray(scenario.workspace.center, float)
+        scene_figures.set_view(ax, wc[None, :2], [float(scenario.workspace.radius)], pad=0.02)
+    else:
+        C = np.array([c[:n] for c, _, _ in doms] + [scenario.start_array[:n]] + list(X[:, :n]))
+        R = np.array([r for _, _, r in doms] + [0.0] * (1 + len(X)))
+        scene_figures.set_view(ax, C, R)
+    sensed = "" if known is None else f"\n{int(np.sum(known))} of {len(known)} obstacles sensed"
     ax.set_title(
         f"{scenario.name}: {result.variant} controller, seed {result.seed}, "
-        f"{result.markov.termination} at t = {result.sim_time:.2f} s",
+        f"{result.markov.termination} at t = {result.sim_time:.2f} s" + sensed,
         fontsize=9,
     )
     scene_figures.finish_legend(ax)
@@ -213,7 +231,7 @@ def draw_trajectory_png(path, scenario, result, plan=None) -> Path:
     from srhc_drake.core.outputs import save_figure
 
     path = Path(path)
-    save_figure(fig, path, "--out")
+    save_figure(fig, path, "--out", bbox_inches="tight")
     plt.close(fig)
     return path
 
@@ -370,7 +388,7 @@ def _write_outputs(args, out, report, scenario, result, plan, nav, meshcat) -> i
     only now, so that a refused run leaves nothing behind) and ``--json``; print ``--summary``;
     then :func:`_finish` (the exit status)."""
     out.mkdir(parents=True, exist_ok=True)
-    png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan)
+    png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan, known=_known(nav))
     html = nav.visualizer.save_html(out / "replay.html")
     report_path = out / "report.json"
     report["files"] = {"report": str(report_path), "trajectory": str(png), "replay": str(html)}
@@ -381,6 +399,17 @@ def _write_outputs(args, out, report, scenario, result, plan, nav, meshcat) -> i
     if args.summary:
         print(_summary(report))
     return _finish(args, report, meshcat)
+
+
+def _known(nav):
+    """With sensing, the obstacles the run's planner knew at its end (``Sensing.known``), else
+    None."""
+    for part in ("planner", "controller"):
+        rh = getattr(getattr(getattr(nav, part, None), "source", None), "rh", None)
+        sensing = getattr(rh, "sensing", None)
+        if getattr(rh, "generations", None) is not None and sensing is not None:
+            return np.asarray(sensing.known, bool).copy()
+    return None
 
 
 def _meshcat(args):

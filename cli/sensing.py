@@ -20,6 +20,10 @@ from __future__ import annotations
 import json
 
 from srhc_drake.core.errors import InputError
+from srhc_drake.core.outputs import FIGURE_SUFFIXES
+
+#: output flags checked by srhc_drake.cli.main before the study (--png: a figure format)
+OUTPUTS = {"png": ("file", FIGURE_SUFFIXES)}
 
 
 def configure(parser) -> None:
@@ -28,6 +32,11 @@ def configure(parser) -> None:
     parser.add_argument("--drake-runs", type=int, default=0, help="Drake runs (default 0)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
     parser.add_argument("--json", metavar="PATH", help="write the study as JSON")
+    parser.add_argument(
+        "--png",
+        metavar="PATH",
+        help="draw the sensing plan: its domains, known and never-sensed obstacles",
+    )
 
 
 def run(args) -> int:
@@ -68,6 +77,8 @@ def run(args) -> int:
         from srhc_drake.core.outputs import write_text
 
         write_text(args.json, json.dumps(out, indent=2, default=float), "--json")
+    if args.png:
+        _figure(args.png, sc, out, sampled)
     ok = out["sensing_plan"]["certified"] and out["sensing_batch"] is not None
     for key in ("sensing_batch", "drake"):
         b = out[key]
@@ -78,3 +89,31 @@ def run(args) -> int:
         if not sampled:
             ok &= b["outer_exits"]["count"] == 0
     return 0 if ok else 1
+
+
+def _figure(path, sc, out: dict, sampled: bool) -> None:
+    """``--png``: the sensing plan (:func:`srhc_drake.viz.sensing_figures.plot_sensing_plan`;
+    at a rate the design's) with the batch's outcome in the title."""
+    import matplotlib.pyplot as plt
+
+    from srhc_drake.viz.sensing_figures import plot_sensing_plan
+
+    if sampled:
+        from srhc_drake.sampled.design import design_for_rate
+
+        sp = design_for_rate(sc, sc.controller.rate_hz, sc.controller.u_max).plan
+    else:
+        from srhc_drake.planning.sensing import plan_with_sensing
+
+        sp = plan_with_sensing(sc)
+    fig = plot_sensing_plan(sc, sp)
+    b = out.get("sensing_batch") or {}
+    coll = b.get("collisions")
+    if coll is not None:
+        k = coll["count"] if isinstance(coll, dict) else coll
+        ax = fig.axes[0]
+        ax.set_title(ax.get_title() + f"\n{b.get('runs')} batch runs: {k} collisions", fontsize=9)
+    from srhc_drake.core.outputs import save_figure
+
+    save_figure(fig, path, "--png", dpi=130, bbox_inches="tight")
+    plt.close(fig)

@@ -443,7 +443,7 @@ def simulate(
         U = nav.controller.controls(ms.segments, t, X)
     wall = time.perf_counter() - t0
     if nav.visualizer is not None and record:
-        nav.visualizer.stop_recording(X)
+        nav.visualizer.stop_recording(X, t, Q)
     ms = finalize_markov_string(ms, t, X, scenario.clearance)
     ms.recoveries = h.recoveries
     return SimulationResult(

@@ -280,7 +280,7 @@ def simulate_sampled(
     if nav.visualizer is not None:
         nav.visualizer.draw_points("samples", SX)
         if record:
-            nav.visualizer.stop_recording(X)
+            nav.visualizer.stop_recording(X, t, Q)
     ms = finalize_markov_string(ms, t, X, scenario.clearance)
     waypoints, seen = [], set()
     for s in ms.segments:

@@ -208,3 +208,93 @@ def test_zero_upper_limit_is_clopper_pearson():
 
     for n in (10, 200, 10_000):
         assert zero_upper_limit(n) == pytest.approx(clopper_pearson(0, n, 0.90)[1], rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def sensing_plan():
+    from srhc_drake.planning.sensing import plan_with_sensing
+
+    sc = load_scenario("sensing_wall_2d")
+    return sc, plan_with_sensing(sc)
+
+
+def _check_sensing_axes(ax, sc, known):
+    from matplotlib.patches import Circle
+
+    texts = legend_texts(ax)
+    assert "obstacle never sensed (unknown)" in texts
+    assert "obstacle sensed (known at the end)" in texts
+    assert not any("recovery" in t for t in texts)  # the run had no recovery
+    assert any("earlier plan" in t for t in texts)
+    obstacles = [p for p in ax.patches if isinstance(p, Circle) and getattr(p, "_srhc_group", None)]
+    assert len(obstacles) == len(sc.obstacles)
+    for p, k in zip(obstacles, known):
+        assert bool(p.get_hatch()) == (not k)  # never-sensed ones hatched, known ones solid
+    # the true start, not a replan's
+    starts = [ln for ln in ax.get_lines() if ln.get_label() == "start"]
+    assert len(starts) == 1
+    assert np.allclose(np.ravel(starts[0].get_xydata()), sc.start)
+    # the whole workspace in view
+    c, r = np.asarray(sc.workspace.center), float(sc.workspace.radius)
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    assert x0 <= c[0] - r and x1 >= c[0] + r and y0 <= c[1] - r and y1 >= c[1] + r
+
+
+def test_sensing_plan_figure(sensing_plan):
+    from srhc_drake.viz.sensing_figures import known_mask, plot_sensing_plan
+
+    sc, sp = sensing_plan
+    known = known_mask(sc, sp.sensed_centers, sp.sensed_radii)
+    assert int(known.sum()) == int(sp.known_after[-1])  # the planner's own count
+    assert 0 < known.sum() < len(known)
+    fig = plot_sensing_plan(sc, sp)
+    ax, cax = fig.axes
+    _check_sensing_axes(ax, sc, known)
+    colorbar_fits(fig, ax, cax)
+    plt.close(fig)
+
+
+def test_run_trajectory_figure_with_sensing(sensing_plan, tmp_path, monkeypatch):
+    """``srhc run sensing_wall_2d``'s trajectory.png from a run along the sensing plan's domains
+    (the figure's inputs: the Markov string's domains, the last plan, the known obstacles)."""
+    from types import SimpleNamespace
+
+    from srhc_drake.cli import run as run_cli
+    from srhc_drake.viz.sensing_figures import _LastPlan, known_mask
+
+    sc, sp = sensing_plan
+    known = known_mask(sc, sp.sensed_centers, sp.sensed_radii)
+    last = int(np.max(sp.generation))
+    mine = [d for d, g in zip(sp.domains, sp.generation) if int(g) == last]
+    plan = _LastPlan(
+        mine, np.array([d.center for d in mine]), sp.generations[last].nav, mine[0].center
+    )
+    segs = [SimpleNamespace(center=d.center, eps=d.eps, R=d.R) for d in sp.domains]
+    result = SimpleNamespace(
+        x=np.array(sp.waypoints), variant="exact", seed=0, sim_time=25.0, recoveries=0,
+        markov=SimpleNamespace(segments=segs, termination="goal"),
+    )  # fmt: skip
+    figs = []
+    monkeypatch.setattr(plt, "close", lambda fig=None: figs.append(fig))
+    run_cli.draw_trajectory_png(tmp_path / "t.png", sc, result, plan, known=known)
+    (fig,) = figs
+    ax, cax = fig.axes
+    _check_sensing_axes(ax, sc, known)
+    colorbar_fits(fig, ax, cax)
+    assert f"{int(known.sum())} of {len(known)} obstacles sensed" in ax.get_title()
+    assert (tmp_path / "t.png").stat().st_size > 0
+    matplotlib.pyplot.close(fig)
+
+
+def test_sensing_cli_has_png(tmp_path, monkeypatch):
+    from srhc_drake.cli.main import main
+    from srhc_drake.viz import sensing_figures
+
+    seen = []
+    real = sensing_figures.plot_sensing_plan
+    monkeypatch.setattr(
+        sensing_figures, "plot_sensing_plan", lambda *a, **k: seen.append(real(*a, **k)) or seen[-1]
+    )
+    main(["sensing", "sensing_wall_2d", "--runs", "20", "--png", str(tmp_path / "s.png")])
+    assert (tmp_path / "s.png").stat().st_size > 0
+    assert len(seen) == 1 and "20 batch runs: 0 collisions" in seen[0].axes[0].get_title()

@@ -27,7 +27,9 @@ x–z plane, (x₁, x₂) ↦ (x₁, 0, x₂), viewed by Meshcat's orthographic 
 Recording: between :meth:`start_recording` and :meth:`stop_recording` the robot's transform and the
 visibility of the highlight of each domain are stored in a Meshcat animation (``StartRecording``;
 ``SetTransform``/``SetProperty`` with ``time_in_recording``); Meshcat animations cannot change
-geometry, so the trajectory polyline of the replay is the whole trajectory, drawn at the end.
+geometry, so the replay's path is ``PATH_PIECES`` polylines, each made visible at the time the
+robot reaches it, and the robot is put at the run's last state at its last time (not left at the
+last periodic publish, short of the goal).
 :meth:`save_html` writes ``Meshcat.StaticHtml()``: a self-contained replay page.
 """
 
@@ -48,6 +50,8 @@ __all__ = ["DeferredMeshcat", "NavigationVisualizer", "circle_vertices", "quiet_
 
 ROOT = "/srhc"
 CIRCLE_POINTS = 96
+#: polylines of the replay's path, each shown from the time it is reached (stop_recording)
+PATH_PIECES = 120
 
 _WORKSPACE = Rgba(0.15, 0.15, 0.15, 1.0)
 _OBSTACLE = Rgba(0.35, 0.35, 0.38, 1.0)
@@ -437,12 +441,57 @@ class NavigationVisualizer(LeafSystem):
         if self._active_path is not None:
             self._set_visible(f"{self._active_path}/active", True, t0)
 
-    def stop_recording(self, trajectory: np.ndarray | None = None) -> None:
-        """Stop recording, draw the whole trajectory (``trajectory`` (N, n), else the published
-        samples) and publish the animation to the browsers."""
+    def stop_recording(
+        self,
+        trajectory: np.ndarray | None = None,
+        times: np.ndarray | None = None,
+        pose: np.ndarray | None = None,
+    ) -> None:
+        """Stop recording and publish the animation to the browsers.
+
+        With ``trajectory`` (N, n) the robot (its sensing circle, and the vehicle at the last
+        row of ``pose``) is put at the run's last state ``trajectory[-1]`` — at ``times[-1]`` in
+        the replay: the periodic publish (``update_rate``) lands up to one period before the
+        run stops on the goal ball, which left the robot short of it (0.39 m from the goal of
+        paper_fig2, seed 0, against the goal tolerance 0.2). With ``times`` too the replay draws
+        the path as it is travelled: ``PATH_PIECES`` polylines, each shown from the time its
+        first point is reached (Meshcat animates visibility, not geometry); without ``times``
+        the whole trajectory is drawn at once (else the published samples are)."""
+        if trajectory is not None and len(trajectory) >= 1:
+            x = np.asarray(trajectory[-1], dtype=float)[: self.n]
+            t_end = None if times is None else float(times[-1])
+            X = RigidTransform(_embed(x))
+            moves = [(f"{ROOT}/robot", X)]
+            if self.sensing is not None:
+                moves.append((f"{ROOT}/sensing", X))
+            if self.body is not None and pose is not None and len(pose):
+                moves.append((f"{ROOT}/vehicle", self.body.transform(np.asarray(pose[-1]))))
+            for path, T in moves:
+                if self._recording and t_end is not None:
+                    self.meshcat.SetTransform(path, T, t_end - self._record_t0)
+                else:
+                    self.meshcat.SetTransform(path, T)
+        pieces = (
+            trajectory is not None
+            and times is not None
+            and self._recording
+            and len(trajectory) >= 2
+            and len(times) == len(trajectory)
+        )
+        if pieces:
+            self.meshcat.Delete(f"{ROOT}/trajectory")
+            pts = np.array([_embed(np.asarray(p)[: self.n]) for p in trajectory]).T.copy()
+            cuts = np.unique(np.linspace(0, pts.shape[1] - 1, PATH_PIECES + 1).astype(int))
+            for k, (a, b) in enumerate(zip(cuts[:-1], cuts[1:])):
+                path = f"{ROOT}/path/{k}"
+                self.meshcat.SetLine(path, pts[:, a : b + 1].copy(), 2.0, _TRAJ)
+                shown = max(float(times[a]), self._record_t0)
+                if shown > self._record_t0:
+                    self._set_visible(path, False, self._record_t0)
+                self._set_visible(path, True, shown)
         self.meshcat.StopRecording()
         self._recording = False
-        if trajectory is not None and len(trajectory) >= 2:
+        if not pieces and trajectory is not None and len(trajectory) >= 2:
             pts = np.array([_embed(np.asarray(p)) for p in trajectory]).T.copy()
             self.meshcat.SetLine(f"{ROOT}/trajectory", pts, 2.0, _TRAJ)
         # frame what the run showed: the workspace part around the plan and the trajectory

@@ -87,6 +87,7 @@ def draw_scene(
     levels: int = 18,
     colorbar: bool = True,
     drift: bool = True,
+    known=None,
 ):
     """Draw the scene of ``scenario`` and, if given, the ``plan`` (:class:`~srhc_drake.planning.domains.Plan`).
 
@@ -100,6 +101,12 @@ def draw_scene(
         (``colorbar``). 2-D only.
     drift
         Draw the drift ``b(x)`` as arrows when the scenario has one. 2-D only.
+    known
+        With sensing: a boolean mask over ``scenario.obstacles``, True for an obstacle the robot
+        sensed (drawn solid), False for one it never sensed (drawn pale and hatched, "unknown").
+        None: every obstacle solid.
+
+    The start drawn is always the scenario's (the run's true start), not a replan's.
 
     Returns
     -------
@@ -134,17 +141,31 @@ def draw_scene(
                 if colorbar:
                     add_colorbar(ax, norm, "navigation function V (0 at the goal, 1 on obstacles)")
     _circle(ax, wc, wr, color="k", lw=1.2, label="workspace boundary")
+    seen: set[str] = set()
     for j, o in enumerate(scenario.obstacles):
         c = np.asarray(o.center, float)
-        ax.add_patch(
-            Circle(
-                (c[0], c[1]),
-                float(o.radius),
-                color=_OBSTACLE_COLOR,
-                zorder=3,
-                label="obstacle" if j == 0 else None,
-            )
+        unknown = known is not None and not bool(known[j])
+        if known is None:
+            group = "obstacle"
+        elif unknown:
+            group = "obstacle never sensed (unknown)"
+        else:
+            group = "obstacle sensed (known at the end)"
+        style = (
+            {"facecolor": "0.88", "edgecolor": "0.45", "hatch": "////", "lw": 0.8, "ls": "--"}
+            if unknown
+            else {"color": _OBSTACLE_COLOR}
         )
+        patch = Circle(
+            (c[0], c[1]),
+            float(o.radius),
+            zorder=3,
+            label=group if group not in seen else None,
+            **style,
+        )
+        patch._srhc_group = group
+        seen.add(group)
+        ax.add_patch(patch)
     if drift and scenario.has_drift():
         _draw_drift(ax, scenario)
     if plan is not None:
@@ -181,7 +202,7 @@ def draw_scene(
         _circle(
             ax, goal, float(scenario.goal_tolerance), color=_GOAL_COLOR, lw=1.2, label="goal ball"
         )
-    start = np.asarray(scenario.start if plan is None else plan.start, float)
+    start = np.asarray(scenario.start, float)
     ax.plot(start[0], start[1], "o", color="b", ms=6, zorder=5, label="start")
     ax.set_aspect("equal")
     ax.set_xlim(wc[0] - wr * 1.02, wc[0] + wr * 1.02)
@@ -314,7 +335,7 @@ def _draw_scene_3d(ax, scenario, plan):
             handles.append(Line2D([], [], ls="", marker="x", color="r", label="waypoints"))
     _sphere(ax, goal, float(scenario.goal_tolerance), color=_GOAL_COLOR, alpha=0.7)
     handles.append(Patch(color=_GOAL_COLOR, alpha=0.7, label="goal ball"))
-    start = np.asarray(scenario.start if plan is None else plan.start, float)
+    start = np.asarray(scenario.start, float)
     ax.plot([start[0]], [start[1]], [start[2]], "o", color="b", ms=5)
     handles.append(Line2D([], [], ls="", marker="o", color="b", label="start"))
     ax._srhc_handles = handles  # legend proxies: 3-D surfaces have no legend entries
@@ -358,6 +379,15 @@ def set_view(ax, points, radii=None, pad: float = 0.05) -> None:
 
 def _on_screen(artist, ax) -> bool:
     """True when some of ``artist``'s drawn points lie inside the view of the 2-D ``ax``."""
+
+    group = getattr(artist, "_srhc_group", None)
+    if group is not None:  # one legend entry for many artists (the obstacles): any one visible
+        members = [a for a in (*ax.patches, *ax.lines) if getattr(a, "_srhc_group", None) == group]
+        return any(_on_screen_one(a, ax) for a in members)
+    return _on_screen_one(artist, ax)
+
+
+def _on_screen_one(artist, ax) -> bool:
     from matplotlib.collections import Collection
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -397,7 +427,7 @@ def finish_legend(ax, fontsize: float = 7) -> None:
         labels,
         loc="upper center",
         bbox_to_anchor=(0.5, -0.1 if not _is3d(ax) else -0.02),
-        ncol=3,
+        ncol=3 if max((len(t) for t in labels), default=0) <= 34 else 2,
         fontsize=fontsize,
         frameon=False,
     )
@@ -426,7 +456,7 @@ def plot_plan(
         draw_design(ax, scenario, design)
         extra = float(design.shell)
     if zoom and plan is not None and plan.domains:
-        C = np.array([d.center for d in plan.domains] + [np.asarray(plan.start)])
+        C = np.array([d.center for d in plan.domains] + [np.asarray(scenario.start, float)])
         R = np.array([d.R + extra for d in plan.domains] + [0.0])
         set_view(ax, C, R)
     k = getattr(plan, "k", None)
@@ -443,5 +473,5 @@ def plot_plan(
     if path is not None:
         from srhc_drake.core.outputs import save_figure
 
-        save_figure(fig, path, "--png", dpi=130)
+        save_figure(fig, path, "--png", dpi=130, bbox_inches="tight")
     return fig
