@@ -47,7 +47,10 @@ numpydoc_show_class_members = False
 autodoc_member_order = "bysource"
 html_theme = "furo"
 html_title = "srhc-drake"
-exclude_patterns = ["_build", "jupyter_execute", ".jupyter_cache"]
+sys.path.insert(0, str(SOURCE))
+from _offline import exclude_static, html_css_files, html_static_path, mathjax_path  # noqa: E402, F401
+
+exclude_patterns = ["_build", "jupyter_execute", ".jupyter_cache", *exclude_static]
 suppress_warnings = ["mystnb.unknown_mime_type"]
 
 # ------------------------------------------------------------------ generated pages
