@@ -553,6 +553,8 @@ def _run_robot(args, scenario) -> int:
         raise InputError("--robot", "the vehicle study runs in one process, without --out/--plan")
     if robot.name == "quadrotor":
         return _run_quadrotor(args, robot)
+    if robot.name == "custom":
+        return _run_user_vehicle(args, robot)
     rate = args.rate if args.rate is not None else (scenario.controller.rate_hz or None)
     u_max = None if args.u_max is None else robot.input_bound(float(args.u_max))
     drake = args.runs if args.engine == "drake" else 0
@@ -595,3 +597,36 @@ def _run_robot(args, scenario) -> int:
 
         write_text(args.json, json.dumps(public(st), indent=2, allow_nan=False) + "\n", "--json")
     return 0
+
+
+def _run_user_vehicle(args, robot) -> int:
+    """``srhc montecarlo SCENE --robot module:factory --engine drake``: ``--runs`` Drake runs of
+    the user's plant beside the point robot on the same seeds
+    (:func:`srhc_drake.analysis.studies.user_vehicle.user_vehicle_study`). Exit status 1 when a
+    run of the vehicle collided."""
+    import json
+
+    from srhc_drake.analysis.studies.user_vehicle import user_vehicle_study
+
+    if args.engine != "drake":
+        raise InputError("--engine", "a user's vehicle is a Drake system: use --engine drake")
+    if args.rate is not None:
+        raise InputError("--rate", "a user's vehicle runs in continuous time here")
+    sc = robot.world
+    ctl = getattr(args, "controller", None)
+    if ctl is not None and ("," in ctl or ctl == "all"):
+        raise InputError("--controller", "a user's vehicle study runs one variant")
+    st = user_vehicle_study(sc, robot.params, runs=integer("--runs", args.runs), seed=args.seed,
+                            controller=ctl)  # fmt: skip
+    for name in ("vehicle", "point_robot"):
+        r = st[name]
+        at = r["arrival_time"]
+        print(f"{name:<12} {r['runs']} Drake runs ({st['controller']}): arrived {r['arrived']}, "
+              f"collisions {r['collisions']}, arrival "
+              + (f"{at['mean']:.3f} ± {at['se']:.3f} s" if at else "-")
+              + f", min clearance {r['min_clearance']:.3g}")  # fmt: skip
+    if args.json:
+        from srhc_drake.core.outputs import write_text
+
+        write_text(args.json, json.dumps(st, indent=2, default=float) + "\n", "--json")
+    return 0 if st["vehicle"]["collisions"] == 0 else 1

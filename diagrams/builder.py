@@ -126,7 +126,7 @@ class NavigationDiagram:
 def build_navigation_diagram(
     scenario,
     *,
-    controller: str | None = "exact",
+    controller: str | None = None,
     M: float | None = None,
     meshcat=None,
     plan=None,
@@ -139,7 +139,8 @@ def build_navigation_diagram(
 ) -> NavigationDiagram:
     """Wire noise → plant ↔ controller ↔ planner (+ logger of x, + Meshcat visualizer).
 
-    ``controller``: exact | paper | bounded | numerical (None: the scenario's own);
+    ``controller``: exact | paper | bounded | numerical (None, the default: the scenario's own
+    ``controller.variant``, as :func:`simulate` uses);
     ``M``: the bounded penalty (default ``scenario.controller.M``); ``meshcat``: a
     ``pydrake.geometry.Meshcat`` to draw on (None: no visualizer); ``plan``: see
     :func:`make_plan_source`; ``noise_period``: h (default ``scenario.simulation.noise_period``);

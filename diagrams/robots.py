@@ -22,9 +22,20 @@ from dataclasses import dataclass
 
 from srhc_drake.core.errors import InputError
 
-__all__ = ["ROBOTS", "Robot", "add_robot_arguments", "make_robot", "robot_from_args"]
+__all__ = [
+    "CUSTOM",
+    "ROBOTS",
+    "Robot",
+    "add_robot_arguments",
+    "load_factory",
+    "make_robot",
+    "robot_from_args",
+]
 
 ROBOTS = ("point", "unicycle", "quadrotor")
+
+#: ``--robot module:factory``: a user's vehicle (:func:`load_factory`, docs/robots.md §3)
+CUSTOM = "custom"
 
 #: the quadrotor's footprint: arm length of Drake's QuadrotorPlant (0.15 m) plus a rotor radius
 QUADROTOR_MARGIN = 0.25
@@ -41,6 +52,8 @@ class Robot:
 
     @property
     def body(self):
+        if self.name == CUSTOM:
+            return getattr(self.params, "body", None)
         if self.name == "unicycle":
             from srhc_drake.robots.bodies import UnicycleBody
 
@@ -53,6 +66,8 @@ class Robot:
 
     def plant(self):
         """A new vehicle system for one diagram (None: the point plant)."""
+        if self.name == CUSTOM:
+            return self.params(self.world)
         if self.name == "unicycle":
             from srhc_drake.robots.unicycle import UnicycleVehicle
 
@@ -65,7 +80,7 @@ class Robot:
         """The design's input bound: ``u_max`` checked against the robot's limits, or the
         robot's bound when ``u_max`` is None (None: no bound)."""
         if self.name != "unicycle":
-            return u_max  # the quadrotor's loop takes any velocity command (measured, not proven)
+            return u_max  # the quadrotor's (and a user's) loop takes any velocity command (measured, not proven)
         bound = self.params.speed_bound()
         if u_max is None:
             return bound if math.isfinite(bound) else None
@@ -81,6 +96,8 @@ class Robot:
         """The robot's figures of one run (empty for the point)."""
         if self.name == "point":
             return {"robot": "point"}
+        if self.name == CUSTOM:
+            return {"robot": self.params.spec}
         if self.name == "quadrotor":
             body = self.scenario.clearance(result.x) - QUADROTOR_MARGIN
             return {
@@ -128,8 +145,14 @@ def make_robot(
 ) -> Robot:
     """The robot ``name`` (``point`` | ``unicycle``) in ``scenario``; the unicycle's parameters
     default to :class:`~srhc_drake.robots.unicycle.UnicycleParams`' (no limits)."""
+    if ":" in str(name):
+        if any(v is not None for v in (look_ahead, body_radius, v_max, omega_max, q_v, wind_sigma)):
+            raise InputError("--robot", "a user's vehicle takes no unicycle/quadrotor parameters")
+        return Robot(CUSTOM, scenario, scenario, load_factory(str(name)))
     if name not in ROBOTS:
-        raise InputError("--robot", f"unknown robot {name!r}; use one of {ROBOTS}")
+        raise InputError(
+            "--robot", f"unknown robot {name!r}; use one of {ROBOTS} or module:factory"
+        )
     wheel = [v for v in (look_ahead, body_radius, v_max, omega_max) if v is not None]
     air = [v for v in (q_v, wind_sigma) if v is not None]
     if name == "point" and (wheel or air):
@@ -166,11 +189,60 @@ def make_robot(
     return Robot("unicycle", scenario, scenario.inflated(params.footprint_margin), params)
 
 
+def load_factory(spec: str):
+    """The factory of ``--robot module:factory``: ``module`` imported (a dotted name on the
+    Python path, or a ``.py`` file), ``factory`` a callable ``factory(scenario) -> plant`` (a
+    Drake system with the point plant's ports ``u``, ``w``, ``x`` kept as ``u_port``,
+    ``w_port``, ``x_port``, e.g. a :class:`srhc_drake.robots.port_map.PortMappedVehicle`; docs/
+    robots.md §3), called once per diagram. Returned with ``.spec`` (the text) and ``.body``
+    (the factory's ``body`` attribute, a Meshcat drawing, or None)."""
+    import importlib
+    import importlib.util
+    from pathlib import Path
+
+    module_name, _, attr = spec.rpartition(":")
+    if not module_name or not attr:
+        raise InputError("--robot", f"a user's vehicle is module:factory, got {spec!r}")
+    try:
+        if module_name.endswith(".py"):
+            path = Path(module_name)
+            if not path.is_file():
+                raise InputError("--robot", f"file not found: {module_name}")
+            mspec = importlib.util.spec_from_file_location(path.stem, path)
+            module = importlib.util.module_from_spec(mspec)
+            mspec.loader.exec_module(module)
+        else:
+            module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise InputError("--robot", f"cannot import {module_name!r}: {exc}") from None
+    factory = getattr(module, attr, None)
+    if not callable(factory):
+        raise InputError("--robot", f"{module_name} has no callable {attr!r}")
+
+    def make(scenario):
+        plant = factory(scenario)
+        for port in ("u_port", "w_port", "x_port"):
+            if not hasattr(plant, port):
+                raise InputError(
+                    "--robot",
+                    f"{spec} returned a system without {port} (the point plant's ports u, w, x; "
+                    "srhc_drake.robots.port_map.PortMappedVehicle maps them)",
+                )
+        return plant
+
+    make.spec = spec
+    make.body = getattr(factory, "body", None)
+    return make
+
+
 def add_robot_arguments(parser) -> None:
     """``--robot`` and the unicycle's ``--look-ahead``, ``--body-radius``, ``--v-max``,
     ``--omega-max`` (``srhc run``, ``srhc montecarlo``)."""
     parser.add_argument(
-        "--robot", choices=ROBOTS, default="point", help="the vehicle (default point)"
+        "--robot",
+        default="point",
+        metavar="{point,unicycle,quadrotor,module:factory}",
+        help="the vehicle (default point); module:factory runs a user's plant (docs/robots.md §3)",
     )
     parser.add_argument("--look-ahead", type=float, default=None, help="unicycle: ℓ [m]")
     parser.add_argument("--body-radius", type=float, default=None, help="unicycle: r_b [m]")
