@@ -83,3 +83,20 @@ def test_nbconvert_command_works(tmp_path):
     book = nbformat.read(result, as_version=4)
     outputs = [o for c in book.cells if c.cell_type == "code" for o in c.outputs]
     assert any("image/png" in o.get("data", {}) for o in outputs)
+
+
+def test_readme_counts_come_from_the_code():
+    """The README's "srhc verify (N checks …; beside them M measurements" is what the code runs
+    (the structure of run_all does not depend on the number of paths)."""
+    from srhc_drake.analysis.checks.verify import run_all
+
+    m = re.search(r"`srhc verify` \((\d+) checks.*?beside them (\d+) measurements", README)
+    assert m, "the README states the number of verify checks"
+    out = run_all(n_paths=64)
+    assert (int(m.group(1)), int(m.group(2))) == (out["checks"], out["measured_only"])
+
+
+def test_readme_diagram_example_uses_the_projects_seeded_noise():
+    (code,) = [b for b in _python_blocks() if "DiagramBuilder()" in b]
+    assert "RandomSource" not in code and "add_white_noise" not in code
+    assert "SwitchRestartedNoise" in code and ".set_seed(" in code
