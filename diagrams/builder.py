@@ -126,7 +126,7 @@ class NavigationDiagram:
 def build_navigation_diagram(
     scenario,
     *,
-    controller: str | None = "exact",
+    controller: str | None = None,
     M: float | None = None,
     meshcat=None,
     plan=None,
@@ -140,7 +140,8 @@ def build_navigation_diagram(
 ) -> NavigationDiagram:
     """Wire noise → plant ↔ controller ↔ planner (+ logger of x, + Meshcat visualizer).
 
-    ``controller``: exact | paper | bounded | numerical (None: the scenario's own);
+    ``controller``: exact | paper | bounded | numerical (None, the default: the scenario's own
+    ``controller.variant``, as :func:`simulate` uses);
     ``M``: the bounded penalty (default ``scenario.controller.M``); ``meshcat``: a
     ``pydrake.geometry.Meshcat`` to draw on (None: no visualizer); ``plan``: see
     :func:`make_plan_source`; ``noise_period``: h (default ``scenario.simulation.noise_period``);
@@ -456,7 +457,7 @@ def simulate(
         U = nav.controller.controls(ms.segments, t, X)
     wall = time.perf_counter() - t0
     if nav.visualizer is not None and record:
-        nav.visualizer.stop_recording(X)
+        nav.visualizer.stop_recording(X, t, Q)
     ms = finalize_markov_string(ms, t, X, scenario.clearance)
     ms.recoveries = h.recoveries
     return SimulationResult(
