@@ -17,6 +17,7 @@ from pathlib import Path
 from srhc_drake.core.checks import is_number, shown
 from srhc_drake.core.errors import InputError
 from srhc_drake.scenario.model import SCENARIO_DIR, Scenario
+from srhc_drake.scenario.yaml_marks import unknown_key_message
 
 __all__ = [
     "MAX_SCENARIO_BYTES",
@@ -35,10 +36,11 @@ def list_scenarios() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
 
-def check_types(raw, schema, prefix: str = "") -> None:
+def check_types(raw, schema, prefix: str = "", text=None, path=()) -> None:
     """Check the raw YAML mapping against the dataclass ``schema`` before Drake's loader builds it,
     so that an unknown key or a wrongly typed value is reported with its full dotted field name
-    (Drake's own error names neither)."""
+    (Drake's own error names neither). An unknown key gets its line in ``text`` and the nearest
+    valid key (:func:`srhc_drake.scenario.yaml_marks.unknown_key_message`)."""
     where = prefix.rstrip(".") or "scenario"
     if not isinstance(raw, dict):
         raise InputError(where, f"must be a mapping, got {type(raw).__name__}")
@@ -46,10 +48,10 @@ def check_types(raw, schema, prefix: str = "") -> None:
     for key, value in raw.items():
         name = f"{prefix}{key}"
         if key not in hints:
-            raise InputError(name, "unknown key")
+            raise InputError(name, unknown_key_message(key, hints, text, (*path, key)))
         t = hints[key]
         if dataclasses.is_dataclass(t):
-            check_types(value, t, name + ".")
+            check_types(value, t, name + ".", text, (*path, key))
         elif t is float:
             if not is_number(value):
                 raise InputError(name, f"must be a number, got {shown(value)}")
@@ -68,7 +70,7 @@ def check_types(raw, schema, prefix: str = "") -> None:
             (item,) = typing.get_args(t)
             for j, v in enumerate(value):
                 if dataclasses.is_dataclass(item):
-                    check_types(v, item, f"{name}[{j}].")
+                    check_types(v, item, f"{name}[{j}].", text, (*path, key, j))
                 elif item is float and not is_number(v):
                     raise InputError(f"{name}[{j}]", f"must be a number, got {shown(v)}")
                 elif typing.get_origin(item) is list:
@@ -181,7 +183,7 @@ def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scen
         raise InputError("scenario", f"more than {MAX_SCENARIO_BYTES} bytes of YAML")
     try:
         raw = strict_yaml(data)
-        check_types({} if raw is None else raw, Scenario)
+        check_types({} if raw is None else raw, Scenario, text=data)
         return yaml_load_typed(schema=Scenario, data=data)
     except InputError:
         raise
