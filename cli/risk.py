@@ -138,7 +138,7 @@ def _rare_event(args) -> int:
     """``--method``: the rare-event estimate of P(some outer exit) (srhc_drake.analysis.studies.rare_event)."""
     from srhc_drake.analysis.studies.rare_event import scenario_risk
     from srhc_drake.core.errors import InputError
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     if args.method == "splitting":
         raise InputError("--method", "splitting is implemented for one annulus; use is or mc")

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 from srhc_drake.viz.meshcat_view import PATH_PIECES, DeferredMeshcat
 
 

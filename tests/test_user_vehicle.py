@@ -75,7 +75,7 @@ def test_default_variant_is_the_scenarios():
     import inspect
 
     from srhc_drake.diagrams.builder import build_navigation_diagram
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     assert inspect.signature(build_navigation_diagram).parameters["controller"].default is None
     sc = load_scenario("paper_fig2")

@@ -16,7 +16,7 @@ from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
 from srhc_drake.diagrams.robots import make_robot
 from srhc_drake.robots.lagging import VehicleLagError
 from srhc_drake.robots.vehicles import AdaptedVehicle
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 
 def _report(tmp_path, argv):

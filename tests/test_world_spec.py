@@ -186,7 +186,7 @@ def test_workspace_entries():
 
 
 def test_world_from_a_ball_scenario_matches_its_clearance():
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
     from srhc_drake.world.spec import world_from_scenario
 
     scen = load_scenario("paper_fig2")

@@ -5,7 +5,7 @@ import pathlib
 import pytest
 
 from srhc_drake.core.errors import InputError
-from srhc_drake.scenario.model import SCENARIO_DIR, scenario_from_yaml
+from srhc_drake.scenario import SCENARIO_DIR, scenario_from_yaml
 from srhc_drake.scenario.yaml_marks import key_line, nearest_key
 
 TEXT = (pathlib.Path(SCENARIO_DIR) / "paper_fig2.yaml").read_text()
