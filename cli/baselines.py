@@ -22,13 +22,17 @@ import json
 from srhc_drake.core.checks import integer
 
 
+def parents() -> list:
+    """The shared flags of ``srhc baselines`` (:func:`srhc_drake.cli.common.shared`)."""
+    from srhc_drake.cli.common import shared
+
+    return [shared("runs", "seed", "json", runs="runs per controller (1000)",
+                   json="write the comparison as JSON")]  # fmt: skip
+
 def configure(parser) -> None:
     from srhc_drake.analysis.baselines.tracking import DEFAULT_DT, DEFAULT_GAIN, DEFAULT_SPEED
 
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
-    parser.add_argument("--runs", type=int, default=1000, help="runs per controller (1000)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
-    parser.add_argument("--json", metavar="PATH", help="write the comparison as JSON")
     parser.add_argument("--controller", default=None, help="exit-time variant (scenario's)")
     parser.add_argument("--gain", type=float, default=DEFAULT_GAIN, help="tracking gain K [1/s]")
     parser.add_argument("--speed", type=float, default=DEFAULT_SPEED, help="reference speed v")

@@ -103,13 +103,18 @@ def sizes_for(name: str, run_fn, full: bool = False) -> dict:
     return {k: v for k, v in want.items() if k in params}
 
 
+def parents() -> list:
+    """The shared flags of ``srhc bench`` (:func:`srhc_drake.cli.common.shared`)."""
+    from srhc_drake.cli.common import shared
+
+    return [
+        shared("json", "seed", json="write all figures as JSON",
+               seed=dict(default=None, help="seed passed to the benchmarks that take one"))
+    ]  # fmt: skip
+
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--json", metavar="PATH", help="write all figures as JSON")
     parser.add_argument("--markdown", metavar="PATH", help="write the table as markdown")
     parser.add_argument("--only", metavar="NAME", action="append", help="run only bench_NAME")
-    parser.add_argument(
-        "--seed", type=int, default=None, help="seed passed to the benchmarks that take one"
-    )
     parser.add_argument(
         "--full", action="store_true", help="each benchmark's own (larger) default sizes"
     )

@@ -20,13 +20,18 @@ from srhc_drake.core.variants import CONTROLLERS
 VARIANTS = CONTROLLERS
 
 
+def parents() -> list:
+    """The shared flags of ``srhc diagram`` (:func:`srhc_drake.cli.common.shared`)."""
+    from srhc_drake.cli.common import shared
+
+    return [shared("json", json=dict(metavar=None, help="write {svg, dot, systems} here"))]
+
 def configure(parser) -> None:
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
     parser.add_argument("--svg", required=True, help="write the rendered diagram here")
     parser.add_argument("--dot", default=None, help="also write the Graphviz source here")
     parser.add_argument("--controller", choices=VARIANTS, default=None, help="controller variant")
     parser.add_argument("--meshcat", action="store_true", help="include the Meshcat visualizer")
-    parser.add_argument("--json", default=None, help="write {svg, dot, systems} here")
 
 
 def graphviz_source(scenario, *, controller=None, meshcat=None) -> str:

@@ -20,6 +20,7 @@ import argparse
 import importlib
 import sys
 
+from srhc_drake.cli.common import Parser, unknown_flag_message
 from srhc_drake.core.errors import (
     EXIT_BAD_INPUT,
     EXIT_INTERRUPTED,
@@ -118,11 +119,7 @@ def _sensing_verdicts(markov_string, scenario, navs, sampled: bool = False) -> d
 HOOKS: dict[str, dict] = {"run": {"verdicts": _run_verdicts, "sensing_verdicts": _sensing_verdicts}}
 
 
-class _Parser(argparse.ArgumentParser):
-    """ArgumentParser whose usage errors are one line and exit status 2."""
-
-    def error(self, message: str) -> None:  # noqa: D401 - argparse API
-        self.exit(2, f"{self.prog}: error: {message}\n")
+_Parser = Parser  # the name earlier code used
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
@@ -132,17 +129,20 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"srhc-drake {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, (module_name, help_text) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
-        if only == name:
-            module = importlib.import_module(module_name)
-            module.configure(p)
-            if any(a.dest == "scenario" for a in p._actions):
-                p.epilog = shipped
-            p.set_defaults(
-                _run=module.run,
-                _outputs={**OUTPUT_FLAGS, **getattr(module, "OUTPUTS", {})},
-                **HOOKS.get(name, {}),
-            )
+        if only != name:
+            sub.add_parser(name, help=help_text, description=help_text)
+            continue
+        module = importlib.import_module(module_name)
+        parents = module.parents() if hasattr(module, "parents") else []
+        p = sub.add_parser(name, help=help_text, description=help_text, parents=parents)
+        module.configure(p)
+        if any(a.dest == "scenario" for a in p._actions):
+            p.epilog = shipped
+        p.set_defaults(
+            _run=module.run,
+            _outputs={**OUTPUT_FLAGS, **getattr(module, "OUTPUTS", {})},
+            **HOOKS.get(name, {}),
+        )
     return parser
 
 
@@ -150,7 +150,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     command = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(command if command in COMMANDS else None)
-    args = parser.parse_args(argv)
+    args, extras = parser.parse_known_args(argv)
+    if extras:
+        chosen = _subparser(parser, getattr(args, "command", None)) or parser
+        chosen.error(unknown_flag_message(chosen, extras))
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
@@ -190,6 +193,14 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_INTERRUPTED
     finally:
         _restore_sigterm(previous)
+
+
+def _subparser(parser, name):
+    """The sub-command parser ``name`` of ``parser`` (None: none chosen)."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return action.choices.get(name)
+    return None
 
 
 def _short(text) -> str:

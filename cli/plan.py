@@ -47,14 +47,22 @@ CONDS = ("(5)", "(14)", "(15)", "(16)", "(19)")
 OUTPUTS = {"png": ("file", FIGURE_SUFFIXES)}
 
 
+def parents() -> list:
+    """The shared flags of ``srhc plan`` (:func:`srhc_drake.cli.common.shared`)."""
+    from srhc_drake.cli.common import RATE, shared
+
+    return [
+        shared(
+            "json", "png", "seed", *RATE,
+            json="write the plan as JSON",
+            png="draw the scene and the plan",
+            seed=dict(default=None, help="planner seed (default: scenario)"),
+        )
+    ]  # fmt: skip
+
+
 def configure(parser) -> None:
     parser.add_argument("scenario", help="shipped scenario name (e.g. paper_fig2) or YAML path")
-    parser.add_argument("--json", metavar="PATH", help="write the plan as JSON")
-    parser.add_argument("--png", metavar="PATH", help="draw the scene and the plan")
-    parser.add_argument("--seed", type=int, default=None, help="planner seed (default: scenario)")
-    from srhc_drake.cli.montecarlo import add_rate_arguments
-
-    add_rate_arguments(parser)
 
 
 def print_design(design) -> None:
@@ -126,10 +134,13 @@ def _run_sensing(args, scenario) -> int:
     from srhc_drake.scenario.model import SensingSettings
 
     sc = scenario if args.seed is None else dataclasses.replace(scenario, seed=args.seed)
-    from srhc_drake.cli.montecarlo import rate_settings
+    from srhc_drake.cli.common import settings_from_args
     from srhc_drake.sampled.design import design_for_rate
 
-    rate, u_max = rate_settings(args, sc)
+    settings = settings_from_args(args, sc, sampled_only=True)
+    settings.refuse("t_max", why="with sensing the design's horizon is simulation.t_max")
+    rate, u_max = settings.rate_hz, settings.design_u_max
+    args.risk = settings.risk
     design = None
     if rate is not None:  # the sampled-data design with sensing (docs/sensing.md)
         design = design_for_rate(sc, rate, u_max, risk=args.risk)
@@ -199,9 +210,10 @@ def run(args) -> int:
     scenario = load_scenario(args.scenario)
     if scenario.sensing.radius > 0:
         return _run_sensing(args, scenario)
-    from srhc_drake.cli.montecarlo import rate_settings
+    from srhc_drake.cli.common import settings_from_args
 
-    rate, u_max = rate_settings(args, scenario)
+    settings = settings_from_args(args, scenario, sampled_only=True)
+    rate, u_max = settings.rate_hz, settings.design_u_max
     plan = plan_scenario(scenario, seed=args.seed)
     times, replayed = replay_receding_horizon(scenario, plan, seed=args.seed)
     if replayed != list(plan.domains):
@@ -237,8 +249,8 @@ def run(args) -> int:
     if rate is not None:
         from srhc_drake.sampled.design import design_for_rate
 
-        design = design_for_rate(scenario, rate, u_max, t_max=args.t_max, risk=args.risk,
-                                 seed=args.seed)  # fmt: skip
+        design = design_for_rate(scenario, rate, u_max, t_max=settings.design_t_max,
+                                 risk=settings.risk, seed=args.seed)  # fmt: skip
         print_design(design)
         dcert = design.certificate(scenario)
         print("certificate of the design's plan (the real scene; (19s): the closed ε-balls):")

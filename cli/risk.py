@@ -23,15 +23,26 @@ from srhc_drake.core.outputs import FIGURE_SUFFIXES
 OUTPUTS = {"png": ("file", FIGURE_SUFFIXES)}
 
 
-def configure(parser) -> None:
-    from srhc_drake.cli.montecarlo import add_rate_arguments
+def parents() -> list:
+    """The shared flags of ``srhc risk`` (:func:`srhc_drake.cli.common.shared`)."""
+    from srhc_drake.cli.common import shared
 
+    return [
+        shared(
+            "runs", "seed", "json", "png", "u_max", "t_max", "risk",
+            runs="runs per rate and controller",
+            json="write the chart's numbers as JSON",
+            png="draw the chart",
+            u_max=dict(type=None, help="input bound, or one per rate as a comma list (default: "
+                       "controller.u_max, else 10)"),
+        )
+    ]  # fmt: skip
+
+
+def configure(parser) -> None:
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
-    parser.add_argument("--runs", type=int, default=1000, help="runs per rate and controller")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
-    parser.add_argument("--json", metavar="PATH", help="write the chart's numbers as JSON")
-    parser.add_argument("--png", metavar="PATH", help="draw the chart")
-    add_rate_arguments(parser, rates=True)
+    parser.add_argument("--rates", default="20,50,100,200,500,1000",
+                        help="comma list of control rates [Hz]")  # fmt: skip
 
 
 def _line(name, r) -> str:
@@ -66,16 +77,13 @@ LEGEND = (
 
 def _u_max_list(args, scenario, count: int):
     """``--u-max``: one bound, or one per rate (a comma list of ``count`` positive numbers);
-    without it the scenario's ``controller.u_max``, else 10 (``rate_settings``)."""
-    import argparse
-
-    from srhc_drake.cli.montecarlo import rate_settings
+    without it the scenario's ``controller.u_max``, else 10 (``ControlSettings.design_u_max``)."""
     from srhc_drake.core.errors import InputError
+    from srhc_drake.scenario.settings import ControlSettings
 
     text = args.u_max
-    _, default = rate_settings(argparse.Namespace(**{**vars(args), "u_max": None}), scenario)
     if text is None:
-        return default
+        return ControlSettings.resolve(scenario).design_u_max
     try:
         vals = [float(v) for v in str(text).split(",") if v.strip()]
     except ValueError:
@@ -90,6 +98,7 @@ def _u_max_list(args, scenario, count: int):
 def run(args) -> int:
     from srhc_drake.analysis.studies.sampled import _rate_list, plot_risk, risk_study
     from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario.settings import ControlSettings
 
     integer("--runs", args.runs)
     integer("--seed", args.seed, minimum=0)
@@ -106,8 +115,9 @@ def run(args) -> int:
         print(_line("design", row))
         print(_line("naive", naive), flush=True)
 
-    doc = risk_study(scenario, rates, u_max, runs=args.runs, seed=args.seed, t_max=args.t_max,
-                     risk=args.risk, progress=progress)  # fmt: skip
+    st = ControlSettings.resolve(scenario, t_max=args.t_max, risk=args.risk)
+    doc = risk_study(scenario, rates, u_max, runs=args.runs, seed=args.seed,
+                     t_max=st.design_t_max, risk=st.risk, progress=progress)  # fmt: skip
     ce = doc["continuous_exact"]
     print(f"continuous exact law: arrival {ce['arrival_time']['mean']:.3f} ± "
           f"{ce['arrival_time']['se']:.3f} s, energy {ce['energy']['mean']:.3f}")  # fmt: skip

@@ -62,33 +62,33 @@ import numpy as np
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.outputs import write_text
 from srhc_drake.core.variants import CONTROLLERS, check_time_penalty_law
-from srhc_drake.diagrams.robots import add_robot_arguments, robot_from_args
+from srhc_drake.diagrams.robots import robot_from_settings
 from srhc_drake.scenario.model import SENSING_NEEDS_U_MAX
 
 VARIANTS = CONTROLLERS
 
 
+def parents() -> list:
+    """The shared flags of ``srhc run`` (:func:`srhc_drake.cli.common.shared`)."""
+    from srhc_drake.cli.common import ROBOT, shared
+
+    return [
+        shared(
+            "seed", "out", "controller", "M", "time_penalty", "t_max", "rate", "u_max", *ROBOT,
+            "json",
+            seed="noise seed (default 0)",
+            out=dict(default="out/run", metavar=None, help="output directory (default out/run)"),
+            controller=dict(choices=VARIANTS, help="controller variant"),
+            t_max="time limit [s]",
+            rate="control rate [Hz] (zero-order hold)",
+            u_max="input bound ‖u‖ ≤ U (with --rate: the design)",
+            json=dict(metavar=None, help="also write the report to this path"),
+        )
+    ]  # fmt: skip
+
+
 def configure(parser) -> None:
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
-    parser.add_argument("--seed", type=int, default=0, help="noise seed (default 0)")
-    parser.add_argument("--out", default="out/run", help="output directory (default out/run)")
-    parser.add_argument("--controller", choices=VARIANTS, default=None, help="controller variant")
-    parser.add_argument("--M", type=float, default=None, help="penalty M of the bounded variant")
-    parser.add_argument(
-        "--time-penalty",
-        type=float,
-        default=None,
-        metavar="Q",
-        help="running cost q ≥ 0 per second of the time-penalised law (default: the scenario's)",
-    )
-    parser.add_argument("--t-max", type=float, default=None, help="time limit [s]")
-    parser.add_argument(
-        "--rate", type=float, default=None, help="control rate [Hz] (zero-order hold)"
-    )
-    parser.add_argument(
-        "--u-max", type=float, default=None, help="input bound ‖u‖ ≤ U (with --rate: the design)"
-    )
-    add_robot_arguments(parser)
     parser.add_argument(
         "--meshcat",
         action="store_true",
@@ -103,7 +103,6 @@ def configure(parser) -> None:
         help="with --meshcat: keep serving this many seconds after the run, then exit "
         "(default: until Ctrl-C)",
     )
-    parser.add_argument("--json", default=None, help="also write the report to this path")
     parser.add_argument("--summary", action="store_true", help="print a short summary")
     parser.add_argument(
         "--progress",
@@ -243,16 +242,14 @@ def run(args) -> int:
             raise InputError("--wait", "keeps the live Meshcat view: use it with --meshcat")
         if not (math.isfinite(args.wait) and 0 <= args.wait <= 86400):
             raise InputError("--wait", f"must be between 0 and 86400 seconds, got {args.wait}")
+    from srhc_drake.cli.common import settings_from_args
+
     world = load_scenario(args.scenario)
-    if args.time_penalty is not None:
-        world = world.with_time_penalty(args.time_penalty, "--time-penalty")
-    robot = robot_from_args(world, args)
+    settings = settings_from_args(args, world)
+    world = settings.apply(world)
+    robot = robot_from_settings(world, settings)
     scenario = robot.world
-    rate = args.rate if args.rate is not None else (scenario.controller.rate_hz or None)
-    u_max = args.u_max if args.u_max is not None else (scenario.controller.u_max or None)
-    for flag, v in (("--rate", args.rate), ("--u-max", args.u_max)):
-        if v is not None and not (math.isfinite(v) and v > 0):
-            raise InputError(flag, f"must be a positive number, got {v}")
+    rate, u_max = settings.rate_hz, settings.u_max
     if u_max is not None and rate is None:
         raise InputError("--u-max", "an input bound needs a control rate (--rate)")
     if rate is not None:

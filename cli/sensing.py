@@ -4,15 +4,15 @@ Runs :func:`srhc_drake.analysis.studies.sensing.sensing_study`: the domains of t
 (replayed switches, certified against every obstacle), ``--runs`` batch runs of the exact law over
 them beside the full-knowledge plan of the same scene (same seed), and ``--drake-runs`` runs of the
 Drake diagram that replans live. ``--json PATH`` writes the whole result. Exit status 0 when the
-sensing plan is certified and no batch or Drake run collides or leaves through an outer sphere,
-1 otherwise, 2 on bad input.
+sensing plan is certified and no batch or Drake run collides, times out or leaves through an outer
+sphere, 1 otherwise, 2 on bad input (:mod:`srhc_drake.analysis.studies.sensing_result`).
 
 A scene with ``controller.rate_hz`` (and ``controller.u_max``) runs the study at that rate
 instead (:func:`srhc_drake.analysis.studies.sensing_rate.sampled_sensing_study`: the sampled-data design with
 sensing, the batch engine's sampled mode beside the full-knowledge sampled design, the Drake
 sampled-data diagram replanning at switch samples, the risk statement of docs/sampled_data.md).
 There an outer sphere crossed is a recovery, not a failure: exit status 0 when the plan is
-certified (with (19s) and the buffers) and no batch or Drake run collides.
+certified (with (19s) and the buffers) and no batch or Drake run collides or times out.
 """
 
 from __future__ import annotations
@@ -22,16 +22,21 @@ import json
 from srhc_drake.core.errors import InputError
 
 
+def parents() -> list:
+    """The shared flags of ``srhc sensing`` (:func:`srhc_drake.cli.common.shared`)."""
+    from srhc_drake.cli.common import shared
+
+    return [shared("runs", "seed", "json", runs=dict(default=10_000, help="batch runs (default 10000)"),
+                   json="write the study as JSON")]  # fmt: skip
+
+
 def configure(parser) -> None:
     parser.add_argument("scenario", help="shipped scenario name or YAML path (with sensing)")
-    parser.add_argument("--runs", type=int, default=10_000, help="batch runs (default 10000)")
     parser.add_argument("--drake-runs", type=int, default=0, help="Drake runs (default 0)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
-    parser.add_argument("--json", metavar="PATH", help="write the study as JSON")
 
 
 def run(args) -> int:
-    from srhc_drake.analysis.studies.sensing import format_study, sensing_study
+    from srhc_drake.analysis.studies.sensing_result import sensing_certification
     from srhc_drake.scenario.model import load_scenario
 
     if args.runs < 1:
@@ -52,29 +57,10 @@ def run(args) -> int:
     sc = load_scenario(args.scenario)
     if not sc.sensing.radius > 0:
         raise InputError("sensing.radius", "the scenario has no sensing (radius 0: all known)")
-    sampled = sc.controller.rate_hz > 0
-    if sampled:
-        from srhc_drake.analysis.studies.sensing_rate import (
-            format_sampled_study,
-            sampled_sensing_study,
-        )
-
-        out = sampled_sensing_study(sc, runs=args.runs, drake_runs=args.drake_runs, seed=args.seed)
-        print(format_sampled_study(out))
-    else:
-        out = sensing_study(sc, runs=args.runs, drake_runs=args.drake_runs, seed=args.seed)
-        print(format_study(out))
+    result = sensing_certification(sc, runs=args.runs, drake_runs=args.drake_runs, seed=args.seed)
+    print(result.text())
     if args.json:
         from srhc_drake.core.outputs import write_text
 
-        write_text(args.json, json.dumps(out, indent=2, default=float), "--json")
-    ok = out["sensing_plan"]["certified"] and out["sensing_batch"] is not None
-    for key in ("sensing_batch", "drake"):
-        b = out[key]
-        if b is None:
-            continue
-        coll = b["collisions"]
-        ok &= (coll["count"] if isinstance(coll, dict) else coll) == 0
-        if not sampled:
-            ok &= b["outer_exits"]["count"] == 0
-    return 0 if ok else 1
+        write_text(args.json, json.dumps(result.to_json(), indent=2, default=float), "--json")
+    return result.exit_status

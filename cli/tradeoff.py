@@ -4,7 +4,8 @@ time-penalised law (:mod:`srhc_drake.analysis.studies.tradeoff`, docs/time_penal
 For each q, N batch runs on the scenario's plan: mean arrival time and mean control energy with
 standard errors, the fraction at the goal within ``--t-goal`` seconds, collisions, outer exits and
 timeouts (0-collision verdict per q); the paper's law (18) as a reference point. ``--json PATH``
-writes the study, ``--png PATH`` the chart. Exit status 0 when every q had no collision and no
+writes the study, ``--png PATH`` the chart. A scene with sensing or a control rate is refused
+(the study runs the continuous-time law over the full-knowledge plan). Exit status 0 when every q had no collision and no
 outer exit, 1 otherwise, 2 on bad input.
 """
 
@@ -17,6 +18,13 @@ from srhc_drake.core.errors import EXIT_CERTIFICATION_FAILED, EXIT_OK, InputErro
 from srhc_drake.core.outputs import save_figure, write_text
 
 
+def parents() -> list:
+    """The shared flags of ``srhc tradeoff`` (:func:`srhc_drake.cli.common.shared`)."""
+    from srhc_drake.cli.common import shared
+
+    return [shared("runs", "seed", runs="runs per point (default 1000)")]
+
+
 def configure(parser) -> None:
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
     parser.add_argument(
@@ -24,8 +32,6 @@ def configure(parser) -> None:
         default="0,0.1,1,10,100",
         help="time penalties, comma separated (default 0,0.1,1,10,100)",
     )
-    parser.add_argument("--runs", type=int, default=1000, help="runs per point (default 1000)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
     parser.add_argument(
         "--controller", choices=("exact", "bounded"), default="exact", help="law (default exact)"
     )
@@ -54,6 +60,15 @@ def run(args) -> int:
     if not (math.isfinite(args.t_goal) and args.t_goal > 0):
         raise InputError("--t-goal", f"must be a positive number of seconds, got {args.t_goal}")
     scenario = load_scenario(args.scenario)
+    from srhc_drake.planning.sensing import refuse_sensing
+
+    refuse_sensing(scenario, "srhc tradeoff (the continuous-time law over the full plan)")
+    if float(scenario.controller.rate_hz or 0) > 0:
+        raise InputError(
+            "controller.rate_hz",
+            "srhc tradeoff runs the continuous-time law; the scenario sets a control rate "
+            "(set rate_hz: 0, or study the rate with srhc montecarlo --rate)",
+        )
     plan = plan_scenario(scenario)
     study = tradeoff_study(
         scenario, plan, qs, runs=args.runs, seed=args.seed, variant=args.controller,

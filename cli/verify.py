@@ -15,10 +15,14 @@ import json
 from srhc_drake.core.errors import InputError
 
 
+def parents() -> list:
+    """The shared flags of ``srhc verify`` (:func:`srhc_drake.cli.common.shared`)."""
+    from srhc_drake.cli.common import shared
+
+    return [shared("seed", "json", json="write the rows as JSON")]
+
 def configure(parser) -> None:
     parser.add_argument("--paths", type=int, default=10_000, help="paths per check (default 10000)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
-    parser.add_argument("--json", metavar="PATH", help="write the rows as JSON")
 
 
 def run(args) -> int:

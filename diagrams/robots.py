@@ -22,7 +22,9 @@ from dataclasses import dataclass
 
 from srhc_drake.core.errors import InputError
 
-__all__ = ["ROBOTS", "Robot", "add_robot_arguments", "make_robot", "robot_from_args"]
+__all__ = [
+    "ROBOTS", "Robot", "add_robot_arguments", "make_robot", "robot_from_args", "robot_from_settings",
+]  # fmt: skip
 
 ROBOTS = ("point", "unicycle", "quadrotor")
 
@@ -192,3 +194,9 @@ def robot_from_args(scenario, args) -> Robot:
         q_v=args.q_v,
         wind_sigma=args.wind_sigma,
     )
+
+
+def robot_from_settings(scenario, settings) -> Robot:
+    """:func:`make_robot` from resolved control settings
+    (:class:`srhc_drake.scenario.settings.ControlSettings`: the robot and its options)."""
+    return make_robot(scenario, settings.robot, **settings.robot_options())

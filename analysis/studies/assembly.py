@@ -600,6 +600,9 @@ class StudyAssembler:
                 "switch_states": fan_paths,
                 "trajectories": fan_traj,
                 "unmatched_segments": self.unmatched,
+                # the per-run columns in run order (RUN_KEEP), for a per-run table
+                "runs": {k: A[k] for k in ("termination", "t_end", "energy", "min_clearance",
+                                           "switches", "recoveries", "run_outer")},  # fmt: skip
             },
         )
 

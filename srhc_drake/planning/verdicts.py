@@ -32,7 +32,9 @@ same record, so :func:`check_run` checks both. The checks, and what each one rea
                       extrema over the closed balls) implies it — with ``V`` the certificate's
                       (``srhc_drake.planning.certificate.plan_value_function``). The smallest
                       margin ``−γ − ΔV`` and the switch where it occurs are reported; the sequence
-                      must also be strictly decreasing (``strictly_decreasing``).
+                      must also be strictly decreasing (``strictly_decreasing``). A run that
+                      timed out before its first switch has neither evaluated (``holds = None``:
+                      a time-out, counted as one by the studies, not a violation of (19)).
 ``reached_goal``      the run ended in the goal ball: termination ``goal`` and
                       ``‖x(t_end) − goal‖ ≤ goal_tolerance + sphere_tol``.
 ``collision_free``    the path never entered an obstacle or left the workspace. Two numbers are
@@ -65,7 +67,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srhc_drake.core.errors import InputError
-from srhc_drake.core.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString
+from srhc_drake.core.markov import GOAL, INNER, OUTER, TERM_TIMEOUT, TIMEOUT, MarkovString
 
 __all__ = ["Check", "RunVerdicts", "BatchVerdicts", "check_run", "check_batch", "CHECKS"]
 
@@ -348,6 +350,10 @@ def check_run(
                 value=float(np.max(dv)),
                 info={"largest_increment": float(np.max(dv))},
             )
+        elif ms.termination == TIMEOUT:  # stuck in its first domain: a time-out, judged as one
+            why = {"reason": "the run timed out before its first switch"}
+            checks["v_decrease"] = Check(None, None, dict(why))
+            checks["strictly_decreasing"] = Check(None, None, dict(why))
         else:
             checks["v_decrease"] = Check(False, None, {"reason": "no switch happened"})
             checks["strictly_decreasing"] = Check(False, None, {"reason": "no switch happened"})
@@ -550,8 +556,10 @@ def check_batch(
             worst = np.min(np.where(lead, m, np.inf), axis=1)
             big = np.max(np.where(lead, dv, -np.inf), axis=1)
         any_sw = nlead > 0
-        holds["v_decrease"] = tri(any_sw & (worst >= 0), has)
-        holds["strictly_decreasing"] = tri(any_sw & (big < 0), has)
+        # a run that timed out before its first switch is a time-out, not a failure of (19)
+        judged = has & (any_sw | (result.termination != TERM_TIMEOUT))
+        holds["v_decrease"] = tri(any_sw & (worst >= 0), judged)
+        holds["strictly_decreasing"] = tri(any_sw & (big < 0), judged)
         values["v_decrease"] = np.where(any_sw, worst, np.nan)
         values["strictly_decreasing"] = np.where(any_sw, big, np.nan)
 
