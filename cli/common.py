@@ -60,15 +60,22 @@ SPECS: dict[str, tuple[tuple[str, ...], dict]] = {
     "M": (("--M",), dict(type=float, default=None, help="penalty M of the bounded variant")),
     "time_penalty": (
         ("--time-penalty",),
-        dict(type=float, default=None, metavar="Q",
-             help="running cost q ≥ 0 per second of the time-penalised law (default: the "
-             "scenario's)"),
+        dict(
+            type=float,
+            default=None,
+            metavar="Q",
+            help="running cost q ≥ 0 per second of the time-penalised law (default: the "
+            "scenario's)",
+        ),
     ),  # fmt: skip
     "rate": (
         ("--rate",),
-        dict(type=float, default=None,
-             help="control rate [Hz]: sampled-data execution (default: controller.rate_hz; "
-             "absent = continuous time)"),
+        dict(
+            type=float,
+            default=None,
+            help="control rate [Hz]: sampled-data execution (default: controller.rate_hz; "
+            "absent = continuous time)",
+        ),
     ),  # fmt: skip
     "u_max": (
         ("--u-max",),
@@ -76,8 +83,11 @@ SPECS: dict[str, tuple[tuple[str, ...], dict]] = {
     ),
     "t_max": (
         ("--t-max",),
-        dict(type=float, default=None,
-             help="time limit of a sampled run [s] (the bound's horizon; default 20)"),
+        dict(
+            type=float,
+            default=None,
+            help="time limit of a sampled run [s] (the bound's horizon; default 20)",
+        ),
     ),  # fmt: skip
     "risk": (
         ("--risk",),
@@ -85,14 +95,18 @@ SPECS: dict[str, tuple[tuple[str, ...], dict]] = {
     ),
     "robot": (
         ("--robot",),
-        dict(choices=("point", "unicycle", "quadrotor"), default="point",
-             help="the vehicle (default point)"),
+        dict(
+            choices=("point", "unicycle", "quadrotor"),
+            default="point",
+            help="the vehicle (default point)",
+        ),
     ),  # fmt: skip
     "look_ahead": (("--look-ahead",), dict(type=float, default=None, help="unicycle: ℓ [m]")),
     "body_radius": (("--body-radius",), dict(type=float, default=None, help="unicycle: r_b [m]")),
     "v_max": (("--v-max",), dict(type=float, default=None, help="unicycle: |v| limit [m/s]")),
     "omega_max": (
-        ("--omega-max",), dict(type=float, default=None, help="unicycle: |ω| limit [rad/s]")
+        ("--omega-max",),
+        dict(type=float, default=None, help="unicycle: |ω| limit [rad/s]"),
     ),
     "q_v": (("--q-v",), dict(type=float, default=None, help="quadrotor: velocity-loop weight")),
     "wind_sigma": (("--wind-sigma",), dict(type=float, default=None, help="quadrotor: wind σ_w")),

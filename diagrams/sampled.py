@@ -212,11 +212,13 @@ def _design_horizon(scenario, design):
 
 
 def _scenario_setting(scenario, name: str, value):
-    """``value``, else the scenario's ``controller.<name>`` when it sets one (> 0)."""
+    """``value``, else the scenario's ``controller.<name>`` when it sets one (> 0): the default of
+    :class:`srhc_drake.scenario.settings.ControlSettings`."""
     if value is not None:
         return value
-    v = getattr(scenario.controller, name, None)
-    return float(v) if v is not None and float(v) > 0 else None
+    from srhc_drake.scenario.settings import ControlSettings
+
+    return getattr(ControlSettings.resolve(scenario), name)
 
 
 @dataclass

@@ -110,9 +110,11 @@ def test_montecarlo_robot_quadrotor(tmp_path, capsys):
     js = tmp_path / "mc.json"
     rc = main(["montecarlo", "sphere_world_3d", "--robot", "quadrotor", "--runs", "3",
                "--t-max", "0.5", "--json", str(js)])  # fmt: skip
-    assert rc == 0
+    # every run times out at --t-max 0.5 s: the study fails (the one verdict rule, issue 25)
+    assert rc == 1
     assert "quadrotor " in capsys.readouterr().out
     r = json.loads(js.read_text())
+    assert r["verdict"]["reasons"] == ["quadrotor: 3 of 3 runs timed out"]
     for who in ("quadrotor", "point_robot"):
         s = r[who]
         assert s["runs"] == 3 and s["timeouts"] + s["goal"] + s["outer_ended"] == 3

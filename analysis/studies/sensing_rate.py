@@ -192,7 +192,10 @@ def sampled_sensing_study(
     from srhc_drake.sampled.design import design_for_rate
 
     t0 = time.perf_counter()
-    rate, u_max = float(scenario.controller.rate_hz), float(scenario.controller.u_max)
+    from srhc_drake.scenario.settings import ControlSettings
+
+    st = ControlSettings.resolve(scenario)  # the scenario's rate and bound, resolved once
+    rate, u_max = float(st.rate_hz or 0.0), float(st.u_max or 0.0)
     design = design_for_rate(scenario, rate, u_max)
     cond = certify_sensing_plan(scenario, design.plan, sampled=True)
     out = {

@@ -29,7 +29,9 @@ class SensingStudyResult(StudyResult):
     @property
     def verdict(self) -> Verdict:
         d = self.doc
-        v = Verdict(() if d["sensing_plan"]["certified"] else ("the sensing plan's certificate fails",))
+        v = Verdict(
+            () if d["sensing_plan"]["certified"] else ("the sensing plan's certificate fails",)
+        )
         if d["sensing_batch"] is None:
             return v + Verdict(("no batch runs",))
         for key, label in (("sensing_batch", "sensing plan, batch"), ("drake", "Drake")):

@@ -47,7 +47,9 @@ class Verdict:
 
     def line(self) -> str:
         """One line: ``verdict: holds`` or ``verdict: FAILS (reason; reason)``."""
-        return "verdict: holds" if self.holds else "verdict: FAILS (" + "; ".join(self.reasons) + ")"
+        return (
+            "verdict: holds" if self.holds else "verdict: FAILS (" + "; ".join(self.reasons) + ")"
+        )
 
     def to_json(self) -> dict:
         return {"holds": self.holds, "reasons": list(self.reasons), "exit_status": self.exit_status}

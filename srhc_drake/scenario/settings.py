@@ -122,8 +122,15 @@ class ControlSettings:
         ctrl = getattr(scenario, "controller", None)
         given = {
             k
-            for k, v in dict(rate_hz=rate, u_max=u_max, time_penalty=time_penalty, t_max=t_max,
-                             risk=risk, robot=robot, **options).items()  # fmt: skip
+            for k, v in dict(
+                rate_hz=rate,
+                u_max=u_max,
+                time_penalty=time_penalty,
+                t_max=t_max,
+                risk=risk,
+                robot=robot,
+                **options,
+            ).items()  # fmt: skip
             if v is not None
         }
         rate_v = _number("rate_hz", rate)
@@ -188,7 +195,9 @@ class ControlSettings:
 
     def robot_options(self) -> dict:
         """The options of the chosen robot that were given (name -> value)."""
-        return {k: getattr(self, k) for k in ROBOT_OPTIONS[self.robot] if getattr(self, k) is not None}
+        return {
+            k: getattr(self, k) for k in ROBOT_OPTIONS[self.robot] if getattr(self, k) is not None
+        }
 
     def refuse(self, *names: str, why: str) -> None:
         """Refuse any of the settings ``names`` that was given explicitly (InputError naming
