@@ -96,9 +96,10 @@ SPECS: dict[str, tuple[tuple[str, ...], dict]] = {
     "robot": (
         ("--robot",),
         dict(
-            choices=("point", "unicycle", "quadrotor"),
             default="point",
-            help="the vehicle (default point)",
+            metavar="{point,unicycle,quadrotor,module:factory}",
+            help="the vehicle (default point); module:factory runs a user's plant "
+            "(docs/robots.md §3)",
         ),
     ),  # fmt: skip
     "look_ahead": (("--look-ahead",), dict(type=float, default=None, help="unicycle: ℓ [m]")),

@@ -126,7 +126,7 @@ class NavigationDiagram:
 def build_navigation_diagram(
     scenario,
     *,
-    controller: str | None = "exact",
+    controller: str | None = None,
     M: float | None = None,
     meshcat=None,
     plan=None,
@@ -136,10 +136,12 @@ def build_navigation_diagram(
     plant=None,
     body=None,
     restart_noise: bool = True,
+    u_max: float | None = None,
 ) -> NavigationDiagram:
     """Wire noise → plant ↔ controller ↔ planner (+ logger of x, + Meshcat visualizer).
 
-    ``controller``: exact | paper | bounded | numerical (None: the scenario's own);
+    ``controller``: exact | paper | bounded | numerical (None, the default: the scenario's own
+    ``controller.variant``, as :func:`simulate` uses);
     ``M``: the bounded penalty (default ``scenario.controller.M``); ``meshcat``: a
     ``pydrake.geometry.Meshcat`` to draw on (None: no visualizer); ``plan``: see
     :func:`make_plan_source`; ``noise_period``: h (default ``scenario.simulation.noise_period``);
@@ -160,6 +162,10 @@ def build_navigation_diagram(
     Drake's ``RandomSource`` held on the fixed grid of period h (:func:`add_white_noise`), whose
     sample at a switch carries the correlation of the crossing into the next domain (kept to show
     the difference).
+
+    ``u_max``: with ``bounded``, an input bound: each domain's penalty is capped so that its law
+    stays within it (:class:`~srhc_drake.systems.controller.ExitTimeController`; a vehicle with actuator
+    limits, docs/robots.md).
     """
     variant = scenario.check_controller(controller)
     h = float(scenario.simulation.noise_period if noise_period is None else noise_period)
@@ -176,7 +182,7 @@ def build_navigation_diagram(
         plant = StochasticPlant.from_scenario(scenario)
     plant = builder.AddNamedSystem("plant", plant)
     ctrl = builder.AddNamedSystem(
-        "controller", ExitTimeController.from_scenario(scenario, variant, M)
+        "controller", ExitTimeController.from_scenario(scenario, variant, M, u_max=u_max)
     )
     source = make_plan_source(scenario, plan, plan_seed)
     planner = builder.AddNamedSystem(
@@ -359,7 +365,15 @@ def run_simulator(nav, scenario, seed: int, t_max, accuracy: float, progress: bo
         nav.visualizer.start_recording()
     sim.Initialize()
     t0 = time.perf_counter()
-    advance(sim, t_max, nav.noise_period, progress)
+    try:
+        advance(sim, t_max, nav.noise_period, progress)
+    except RuntimeError as exc:  # the exact law's singularity under a lagging vehicle
+        from srhc_drake.robots.lagging import lag_diagnosis
+
+        diagnosis = lag_diagnosis(nav, context, exc)
+        if diagnosis is None:
+            raise
+        raise diagnosis from exc
     return sim, context, t0
 
 
@@ -443,7 +457,7 @@ def simulate(
         U = nav.controller.controls(ms.segments, t, X)
     wall = time.perf_counter() - t0
     if nav.visualizer is not None and record:
-        nav.visualizer.stop_recording(X)
+        nav.visualizer.stop_recording(X, t, Q)
     ms = finalize_markov_string(ms, t, X, scenario.clearance)
     ms.recoveries = h.recoveries
     return SimulationResult(

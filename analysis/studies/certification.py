@@ -432,6 +432,12 @@ class VehicleStudyResult(StudyResult):
             return judge("quadrotor", runs=q["runs"], collisions=q["collisions"],
                          timeouts=q["timeouts"],
                          short_of_goal=q["runs"] - q["goal"] - q["timeouts"])  # fmt: skip
+        if self.robot == "custom":
+            r = d["vehicle"]
+            t = r.get("terminations", {})
+            return judge("vehicle", runs=r["runs"], collisions=r["collisions"],
+                         timeouts=t.get("timeout", 0), outer_exits=t.get("outer", 0),
+                         outer_exits_fail=d.get("controller") != "bounded")  # fmt: skip
         b = d["batch_vehicle"]
         v = judge("look-ahead point, batch", runs=b["runs"], collisions=b["collisions"],
                   timeouts=b["timeouts"],
@@ -460,7 +466,42 @@ def vehicle_study(scenario, settings, o: MonteCarloOptions) -> VehicleStudyResul
         raise InputError("--robot", "the vehicle study runs in one process, without --out/--plan")
     if robot.name == "quadrotor":
         return _quadrotor(settings, robot, o)
+    if robot.name == "custom":
+        return _user_vehicle(settings, robot, o)
     return _unicycle(scenario, settings, robot, o)
+
+
+def _user_vehicle(settings, robot, o: MonteCarloOptions) -> VehicleStudyResult:
+    """``--robot module:factory --engine drake``: ``--runs`` Drake runs of the user's plant
+    beside the point robot on the same seeds
+    (:func:`srhc_drake.analysis.studies.user_vehicle.user_vehicle_study`)."""
+    from srhc_drake.analysis.studies.user_vehicle import user_vehicle_study
+
+    if o.engine != "drake":
+        raise InputError("--engine", "a user's vehicle is a Drake system: use --engine drake")
+    settings.refuse("rate_hz", "u_max", "risk", "t_max",
+                    why="a user's vehicle runs in continuous time here")  # fmt: skip
+    if settings.sampled:
+        raise InputError("--rate", "a user's vehicle runs in continuous time here")
+    for name, value in (("--batch-runs", o.batch_runs), ("--M", o.M)):
+        if value is not None:
+            raise InputError(name, "not an option of a user's vehicle study")
+    ctl = o.controller
+    if ctl is not None and ("," in ctl or ctl == "all"):
+        raise InputError("--controller", "a user's vehicle study runs one variant")
+    st = user_vehicle_study(robot.world, robot.params, runs=integer("--runs", o.runs),
+                            seed=o.seed, controller=ctl)  # fmt: skip
+    lines = []
+    for name in ("vehicle", "point_robot"):
+        r = st[name]
+        at = r["arrival_time"]
+        lines.append(
+            f"{name:<12} {r['runs']} Drake runs ({st['controller']}): arrived {r['arrived']}, "
+            f"collisions {r['collisions']}, arrival "
+            + (f"{at['mean']:.3f} ± {at['se']:.3f} s" if at else "-")
+            + f", min clearance {r['min_clearance']:.3g}"
+        )
+    return VehicleStudyResult(doc=st, lines=lines, robot="custom")
 
 
 def _quadrotor(settings, robot, o: MonteCarloOptions) -> VehicleStudyResult:

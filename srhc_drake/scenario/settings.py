@@ -15,7 +15,8 @@ set of defaults:
 ``t_max``         the value given, else ``None`` (:attr:`ControlSettings.design_t_max`: else
                   :data:`DESIGN_T_MAX`, 20 s, the sampled-data bound's horizon)
 ``risk``          the value given, else :data:`DESIGN_RISK` (10⁻³), in (0, 1)
-``robot``         ``point`` unless given; its options (``look_ahead``, ``body_radius``,
+``robot``         ``point`` unless given (``module:factory``: a user's vehicle); its
+                  options (``look_ahead``, ``body_radius``,
                   ``v_max``, ``omega_max`` of the unicycle, ``q_v``, ``wind_sigma`` of the
                   quadrotor) ``None`` unless given
 ================  ==========================================================================
@@ -147,16 +148,17 @@ class ControlSettings:
         if r_v is not None and not r_v < 1:
             raise InputError("--risk", f"is a probability per run, below 1, got {risk}")
         name = "point" if robot is None else str(robot)
-        if name not in ROBOTS:
-            raise InputError("--robot", f"unknown robot {name!r}; use one of {ROBOTS}")
+        if name not in ROBOTS and ":" not in name:  # module:factory: a user's vehicle
+            raise InputError(
+                "--robot", f"unknown robot {name!r}; use one of {ROBOTS} or module:factory"
+            )
         opts = {}
         for k in _ALL_OPTIONS:
             v = options.get(k)
-            if v is not None and k not in ROBOT_OPTIONS[name]:
+            if v is not None and k not in ROBOT_OPTIONS.get(name, ()):
                 owner = next(r for r, ks in ROBOT_OPTIONS.items() if k in ks)
-                raise InputError(
-                    flag(k), f"is an option of --robot {owner}, not of the {name} robot"
-                )
+                who = f"the {name} robot" if name in ROBOTS else "a user's vehicle"
+                raise InputError(flag(k), f"is an option of --robot {owner}, not of {who}")
             # the wind may be 0 (none); every other option is positive
             opts[k] = _number(k, v, zero=k == "wind_sigma")
         if sampled_only and rate_v is None:
@@ -195,9 +197,8 @@ class ControlSettings:
 
     def robot_options(self) -> dict:
         """The options of the chosen robot that were given (name -> value)."""
-        return {
-            k: getattr(self, k) for k in ROBOT_OPTIONS[self.robot] if getattr(self, k) is not None
-        }
+        names = ROBOT_OPTIONS.get(self.robot, ())
+        return {k: getattr(self, k) for k in names if getattr(self, k) is not None}
 
     def refuse(self, *names: str, why: str) -> None:
         """Refuse any of the settings ``names`` that was given explicitly (InputError naming
