@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import difflib
+from typing import NoReturn
 
 __all__ = ["Parser", "SPECS", "shared", "settings_from_args", "unknown_flag_message"]
 
@@ -28,7 +29,7 @@ class Parser(argparse.ArgumentParser):
         kw["allow_abbrev"] = False
         super().__init__(*a, **kw)
 
-    def error(self, message: str) -> None:  # noqa: D401 - argparse API
+    def error(self, message: str) -> NoReturn:  # noqa: D401 - argparse API
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 

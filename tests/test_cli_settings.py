@@ -12,6 +12,7 @@ its first switch failed ``v_decrease``; there was no ``--table``.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -66,7 +67,7 @@ def test_settings_defaults_come_from_the_scenario_once():
     st = ControlSettings.resolve(rate_sc)
     assert st.rate_hz == float(rate_sc.controller.rate_hz) > 0
     assert st.u_max == float(rate_sc.controller.u_max) > 0
-    with pytest.raises(Exception):  # frozen
+    with pytest.raises(dataclasses.FrozenInstanceError):
         st.rate_hz = 1.0
 
 
@@ -255,3 +256,19 @@ def test_table_one_row_per_run(tmp_path, suffix, capsys):
         ]  # fmt: skip
         assert len(goal) >= s["successes"]
         assert np.mean(ok) == pytest.approx(s["arrival_time"]["mean"], rel=1e-12)
+
+
+def test_a_sensing_study_whose_runs_time_out_fails(tmp_path, capsys):
+    """issue 25 item 2: `srhc sensing` with most runs timed out exited 0."""
+    from srhc_drake.scenario.model import SCENARIO_DIR
+
+    text = (SCENARIO_DIR / "sensing_wall_2d.yaml").read_text()
+    p = tmp_path / "short_sensing.yaml"
+    p.write_text(text.replace("name: sensing_wall_2d", "name: short_sensing")
+                 + "\nsimulation: {t_max: 0.5}\n")  # fmt: skip
+    js = tmp_path / "s.json"
+    assert main(["sensing", str(p), "--runs", "20", "--json", str(js)]) == 1
+    doc = json.loads(js.read_text())
+    assert doc["sensing_batch"]["timeouts"]["count"] == 20
+    assert "sensing plan, batch: 20 of 20 runs timed out" in doc["verdict"]["reasons"]
+    assert capsys.readouterr().out.strip().splitlines()[-1].startswith("verdict: FAILS")

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from srhc_drake.analysis.studies.verdict import StudyResult, Verdict, judge
 from srhc_drake.core import variants as _variants
@@ -169,7 +170,7 @@ class PointStudyResult(StudyResult):
     conditions ``report``."""
 
     studies: list = field(default_factory=list)
-    report: object = None
+    report: Any = None
 
     @property
     def verdict(self) -> Verdict:
@@ -281,7 +282,7 @@ def point_study(scenario, o: MonteCarloOptions) -> PointStudyResult:
         ]
         if not report.holds:
             lines.append(report.table())
-        kw = dict(runs=o.runs, seed=o.seed, engine=o.engine, chunk=o.chunk,
+        kw: dict[str, Any] = dict(runs=o.runs, seed=o.seed, engine=o.engine, chunk=o.chunk,
                   progress=o.progress, verdicts=o.verdicts)  # fmt: skip
         studies, sweep = [], []
         if o.out or o.distributed:
@@ -543,7 +544,7 @@ def _quadrotor(settings, robot, o: MonteCarloOptions) -> VehicleStudyResult:
             "--controller", f"the quadrotor flies exact, paper or bounded, not {variant!r}"
         )
     rh = RecedingHorizon(world)
-    kw = dict(variant=variant, M=M, t_max=t_max, planner=rh)
+    kw: dict[str, Any] = dict(variant=variant, M=M, t_max=t_max, planner=rh)
     b = simulate_aerial_batch(world, runs, o.seed, q_v=veh.q_v, wind_sigma=veh.wind_sigma, **kw)
     pb = simulate_aerial_batch(world, runs, o.seed, vehicle="point", **kw)
     doc = {

@@ -60,7 +60,7 @@ def write_table(path, columns: dict, field: str = "--table") -> Path:
     for ``.parquet`` (pyarrow; NaN written as an empty CSV cell / a Parquet null). Atomic."""
     import io
 
-    import pyarrow as pa
+    import pyarrow as pa  # type: ignore[import-untyped]
 
     from srhc_drake.core.outputs import write_bytes
 
@@ -80,11 +80,11 @@ def write_table(path, columns: dict, field: str = "--table") -> Path:
     table = pa.table(arrays)
     buf = io.BytesIO()
     if suffix == ".csv":
-        import pyarrow.csv as pcsv
+        import pyarrow.csv as pcsv  # type: ignore[import-untyped]
 
         pcsv.write_csv(table, buf)
     else:
-        import pyarrow.parquet as pq
+        import pyarrow.parquet as pq  # type: ignore[import-untyped]
 
         pq.write_table(table, buf)
     return write_bytes(path, buf.getvalue(), field)
