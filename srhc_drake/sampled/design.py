@@ -61,6 +61,17 @@ from srhc_drake.core.geometry import boundary_gaps, law_row_radius, radial_row
 from srhc_drake.core.jit import kernel
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.planning.certificate import goal_radius_needed
+from srhc_drake.sampled.bounds import (  # noqa: F401 (the design's public API re-exports them)
+    ball_exit_bound,
+    ball_exit_kernel,
+    halfspace_passage,
+    halfspace_passage_kernel,
+    inverse_risk,
+    period_risk,
+    sample_risk_kernel,
+    shell_drift_rate,
+    visit_escape_bound,
+)
 
 __all__ = [
     "SampledDesign",
@@ -149,66 +160,6 @@ def sampled_control_point(x, params, u_out):
     return code
 
 
-@kernel(inline=True)
-def _log_upper_normal(z):
-    """log Φ̄(z) = log P(N(0,1) ≥ z), accurate in both tails (z up to ~37 before erfc underflows,
-    asymptotic series beyond)."""
-    if z < 30.0:
-        return math.log(0.5 * math.erfc(z / math.sqrt(2.0)))
-    z2 = z * z
-    return -0.5 * z2 - math.log(z) - 0.5 * math.log(2.0 * math.pi) + math.log1p(-1.0 / z2)
-
-
-@kernel
-def halfspace_passage_kernel(D, v, s2, dt):
-    """P(sup_{0≤t≤Δ} (v t + s B_t) ≥ D) for a standard 1-D Brownian motion B (Bachelier–Lévy):
-
-        Φ̄((D − vΔ)/(s√Δ)) + exp(2vD/s²) Φ̄((D + vΔ)/(s√Δ)),      D > 0;   1 for D ≤ 0.
-
-    Increasing in v, so v = an upper bound of the drift along the normal gives an upper bound.
-    """
-    if D <= 0.0:
-        return 1.0
-    sd = math.sqrt(s2 * dt)
-    a = _log_upper_normal((D - v * dt) / sd)
-    b = 2.0 * v * D / s2 + _log_upper_normal((D + v * dt) / sd)
-    p = math.exp(a) + math.exp(b)
-    return min(1.0, p)
-
-
-@kernel
-def ball_exit_kernel(d, v, s2, dt, n):
-    """Upper bound of P(sup_{0≤t≤Δ} ‖v t + s W_t‖ ≥ d), ‖v‖ ≤ v, W standard n-dimensional:
-    with z = (d − vΔ)/(s√Δ) and z² > n, (e z²/n)^(n/2) exp(−z²/2) (Doob's inequality for the
-    submartingale exp(θ‖W_t‖²/2) at the optimal θ = (1 − n/z²)/Δ); 1 otherwise."""
-    a = d - v * dt
-    if a <= 0.0:
-        return 1.0
-    z2 = a * a / (s2 * dt)
-    if z2 <= n:
-        return 1.0
-    return min(1.0, math.exp(0.5 * n * (1.0 + math.log(z2 / n)) - 0.5 * z2))
-
-
-@kernel
-def sample_risk_kernel(x, obs_c, obs_r, ws_c, ws_r, v, s2, dt):
-    """:func:`period_risk` at the actual distances of the sample x: Σ_j halfspace(‖x − o_j‖ − ρ_j)
-    + ball_exit(R_W − ‖x − c_W‖) (ws_r ≤ 0: no workspace), at most 1."""
-    n = x.shape[0]
-    p = 0.0
-    for j in range(obs_c.shape[0]):
-        q = 0.0
-        for k in range(n):
-            q += (x[k] - obs_c[j, k]) ** 2
-        p += halfspace_passage_kernel(math.sqrt(q) - obs_r[j], v, s2, dt)
-    if ws_r > 0.0:
-        q = 0.0
-        for k in range(n):
-            q += (x[k] - ws_c[k]) ** 2
-        p += ball_exit_kernel(ws_r - math.sqrt(q), v, s2, dt, n)
-    return min(1.0, p)
-
-
 # ------------------------------------------------------------------------------ public math
 def saturate(u, u_max) -> np.ndarray:
     """u scaled onto the ball ‖u‖ ≤ u_max (radial projection, direction kept); u: (..., n)."""
@@ -218,30 +169,6 @@ def saturate(u, u_max) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         f = np.where(norm > u_max, u_max / norm, 1.0)
     return u * f
-
-
-def halfspace_passage(D, v, s2, dt) -> float:
-    """P(a 1-D Brownian motion with drift v and variance s² per unit time, started at 0, reaches D
-    within Δ) — the Bachelier–Lévy first-passage law (see :func:`halfspace_passage_kernel`)."""
-    return float(halfspace_passage_kernel(float(D), float(v), float(s2), float(dt)))
-
-
-def ball_exit_bound(d, v, s2, dt, n) -> float:
-    """Doob bound on P(sup_{t≤Δ} ‖vt + sW_t‖ ≥ d) in n dimensions (see :func:`ball_exit_kernel`)."""
-    return float(ball_exit_kernel(float(d), float(v), float(s2), float(dt), int(n)))
-
-
-def period_risk(obstacle_gaps, workspace_gap, *, v, s2, dt, n) -> float:
-    """Bound on P(collision within one period) from a sample whose distance to obstacle j is at
-    least ``obstacle_gaps[j]`` and to the workspace boundary at least ``workspace_gap``
-    (``None``: no workspace), for a held command and constant drift with ‖b + u‖ ≤ v:
-
-        p = Σ_j halfspace_passage(gap_j) + ball_exit_bound(workspace_gap),   at most 1.
-    """
-    p = sum(halfspace_passage(g, v, s2, dt) for g in np.atleast_1d(obstacle_gaps))
-    if workspace_gap is not None:
-        p += ball_exit_bound(workspace_gap, v, s2, dt, n)
-    return float(min(1.0, p))
 
 
 def sample_risk(design, x) -> float:
@@ -277,58 +204,6 @@ def penalty_for_input_bound(eps, R, n, *, s, u_max) -> float:
     if lo <= 0.0:
         raise InputError("u_max", f"too small for the domain (ε = {eps:g}, R = {R:g})")
     return lo
-
-
-def shell_drift_rate(R, u_R, *, s2, dt, n) -> float:
-    """λ of the exponential supermartingale exp(λ r_k) of the sampled radial chain in the
-    recovery shell (docs/sampled_data.md §6): the largest λ ≥ 0 with
-
-        −λ u_R Δ + λ² s²Δ / (2(1 − 2β)) − (n/2) log(1 − 2β) ≤ 0,   β = λ s²Δ / (2(R − u_R Δ)),
-
-    the log of a bound on E[exp(λ(r_{k+1} − r_k))] for every sample in the shell r_k > R with the
-    held pull u = −u_R (x − c)/r (b = 0), from r' ≤ ρ + Z_∥ + ‖Z‖²/(2ρ), ρ = r − u_RΔ ≥ R − u_RΔ,
-    Z ~ N(0, s²Δ I). Bisection; 0 when no λ > 0 qualifies (R ≤ u_RΔ or no pull)."""
-    rho = float(R) - float(u_R) * dt
-    sig2 = float(s2) * dt
-    if rho <= 0 or u_R <= 0:
-        return 0.0
-
-    def ell(lam):
-        beta = lam * sig2 / (2.0 * rho)
-        if 2.0 * beta >= 1.0:
-            return math.inf
-        return (-lam * u_R * dt + lam * lam * sig2 / (2.0 * (1.0 - 2.0 * beta))
-                - 0.5 * n * math.log1p(-2.0 * beta))  # fmt: skip
-
-    lo, hi = 0.0, rho / sig2  # β < ½ needs λ < ρ/(s²Δ)
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if ell(mid) <= 0.0:
-            lo = mid
-        else:
-            hi = mid
-    return lo
-
-
-def visit_escape_bound(lam, w, r0_minus_R=0.0) -> float:
-    """P(a visit to the recovery shell that starts at a sample r_0 = R + r0_minus_R ends beyond
-    the recovery ball R + w) ≤ exp(−λ (w − r0_minus_R)) (optional stopping of exp(λ r_k) at the
-    first sample back inside or beyond the ball; docs/sampled_data.md §6), at most 1."""
-    return float(min(1.0, math.exp(-float(lam) * (float(w) - float(r0_minus_R)))))
-
-
-def _inverse_risk(target, fn, hi=100.0) -> float:
-    """The smallest d ≥ 0 with fn(d) ≤ target (fn decreasing), by bisection."""
-    lo = 0.0
-    if fn(hi) > target:
-        return math.inf
-    for _ in range(100):
-        mid = 0.5 * (lo + hi)
-        if fn(mid) <= target:
-            hi = mid
-        else:
-            lo = mid
-    return hi
 
 
 # ------------------------------------------------------------------------------ the design
@@ -463,6 +338,176 @@ class SampledDesign:
         }
 
 
+@dataclass(frozen=True)
+class _Rate:
+    """The numbers of one rate that every step of :func:`design_for_rate` reads (§§1–4)."""
+
+    rate_hz: float
+    u_max: float
+    dt: float
+    T: float
+    K: int
+    n: int
+    s: float
+    s2: float
+    b: float
+    J: int
+    rho: float
+
+    @property
+    def v(self) -> float:
+        return self.b + self.u_max
+
+
+def _rate_setup(scenario, rate_hz, u_max, t_max) -> _Rate:
+    """Δ = 1/rate, K = ⌈t_max/Δ⌉, s, ‖b‖, J, the sensing radius ρ; InputError for a scene the
+    bounded closed-form law does not cover (drift, anisotropic σ)."""
+    rate_hz = positive("rate_hz", rate_hz)
+    u_max = positive("u_max", u_max)
+    if scenario.isotropic_scale() is None or scenario.has_drift():
+        raise InputError(
+            "controller.rate_hz",
+            "the sampled-data design uses the bounded closed-form law: it needs zero drift and σ = s·I",
+        )
+    dt = 1.0 / rate_hz
+    T = positive("t_max", scenario.simulation.t_max if t_max is None else t_max)
+    s = float(scenario.isotropic_scale())
+    return _Rate(
+        rate_hz=rate_hz,
+        u_max=u_max,
+        dt=dt,
+        T=T,
+        K=int(math.ceil(T / dt - 1e-9)),
+        n=int(scenario.n),
+        s=s,
+        s2=s * s,
+        b=float(np.linalg.norm(scenario.drift_offset())),
+        J=len(scenario.obstacles),
+        rho=float(scenario.sensing.radius),
+    )
+
+
+def _buffers(c: _Rate, share: float) -> tuple[float, float]:
+    """The smallest δ, δ_W whose per-period terms are ≤ ``share`` each (§4): J ·
+    halfspace_passage(δ) (with sensing one ball-exit term for every obstacle, known or not) and
+    ball_exit_bound(δ_W)."""
+    v, s2, dt, n = c.v, c.s2, c.dt, c.n
+    if c.rho > 0:
+        # sensing: the robot does not know how many obstacles there are, so one term covers
+        # them all (every obstacle lies beyond δ from a covered sample: reaching one needs
+        # ‖x(t) − x_k‖ ≥ δ, the ball-exit bound; docs/sensing.md, "At a control rate")
+        delta = inverse_risk(share, lambda d: ball_exit_bound(d, v, s2, dt, n))
+    elif c.J:
+        delta = inverse_risk(share, lambda d: c.J * halfspace_passage(d, v, s2, dt))
+    else:
+        delta = 0.0
+    return delta, inverse_risk(share, lambda d: ball_exit_bound(d, v, s2, dt, n))
+
+
+def _room(scenario, c: _Rate, w: float) -> tuple[float, float, float]:
+    """(room for δ, room for δ_W, what the goal needs) with the shell w (§7): the start is a
+    point the first domain must contain, the goal domain must contain the previous ε-ball
+    (R_N > goal_tolerance + 2 × inclusion margin); with sensing only what is known before the run:
+    the obstacles sensed at the start (none within ρ: room ρ), the workspace, and nothing of the
+    obstacles near the goal (the planner finds out there)."""
+    c_start_obs, c_start_ws = map(float, _gaps(scenario, scenario.start_array))
+    c_goal_obs, c_goal_ws = map(float, _gaps(scenario, scenario.goal_array))
+    if c.rho > 0:
+        c_start_obs, c_goal_obs = min(c_start_obs, c.rho), math.inf
+    m = float(scenario.planner.clearance_margin)
+    im = float(scenario.planner.inclusion_margin)  # 0.05 at the default 0.01, as before
+    # (15) at the goal, with room for ε_{N−1} = 0.015 and at least 0.05 beyond the tolerance
+    need_goal = goal_radius_needed(float(scenario.goal_tolerance), im, eps=0.015, floor=0.05) + m
+    room_obs = min(c_start_obs - m - 0.02, c_goal_obs - need_goal) - w
+    room_ws = min(c_start_ws - m - 0.02, c_goal_ws - need_goal) - w
+    return room_obs, room_ws, need_goal
+
+
+def _fit_room(scenario, c: _Rate, w, delta, delta_w, *, fixed: bool, shrink: bool):
+    """(w, δ, δ_W, fits): when the start or the goal cannot keep the buffers, the shell first
+    shrinks (``shrink``) down to vΔ + s√(nΔ), then the buffers are cut to what fits (§7).
+    ``fixed``: a plan was given (its domains are checked instead)."""
+    room_obs, room_ws, need_goal = _room(scenario, c, w)
+    if fixed:
+        return w, delta, delta_w, True
+    if shrink and (delta > room_obs or delta_w > room_ws):
+        w_min = float(c.v * c.dt + c.s * math.sqrt(c.n * c.dt))
+        w_new = max(w_min, w - max(delta - room_obs, delta_w - room_ws, 0.0))
+        room_obs += w - w_new
+        room_ws += w - w_new
+        w = w_new
+    if not (delta > room_obs or delta_w > room_ws):
+        return w, delta, delta_w, True
+    if room_obs <= 0 or room_ws <= 0:
+        raise PlanningError(
+            f"at {c.rate_hz:g} Hz the recovery shell w = {w:.3g} leaves no room for a buffer "
+            f"at the start or the goal (room to the obstacles {room_obs + w:.3g}, to the "
+            f"workspace boundary {room_ws + w:.3g}; the goal needs goal_tolerance + "
+            f"max(0.05, 2 × planner.inclusion_margin + 0.03) + clearance_margin = "
+            f"{need_goal:.3g} from both)",
+            condition="(14)",
+        )
+    delta = min(delta, room_obs) if c.J or c.rho > 0 else 0.0
+    return w, delta, min(delta_w, room_ws), False
+
+
+def _design_plan(scenario, c: _Rate, plan, pad_obs: float, pad_ws: float, seed):
+    """The design's plan: in the world padded by δ + w and δ_W + w (with sensing the sensing
+    receding horizon with those pads), or ``plan`` checked against the pads."""
+    from srhc_drake.planning.plan_selection import plan_scenario
+
+    if plan is not None:
+        _check_plan_buffers(scenario, plan, pad_obs, pad_ws)
+        return plan
+    if c.rho > 0:
+        return _sensing_plan(scenario, pad_obs, pad_ws)
+    try:
+        world = scenario.inflated(pad_obs, pad_ws)
+    except InputError as exc:  # e.g. a grown obstacle no longer inside the shrunk workspace
+        raise PlanningError(
+            f"at {c.rate_hz:g} Hz with ‖u‖ ≤ {c.u_max:g} the design's world (obstacles grown by "
+            f"δ + w = {pad_obs:.3g}, workspace shrunk by δ_W + w = {pad_ws:.3g}) is "
+            f"not a valid scene: {exc}",
+            condition="(14)",
+        ) from None
+    return plan_scenario(world, seed=seed)
+
+
+def _step_risk(c: _Rate, delta: float, delta_w: float) -> float:
+    """p_step (§4): with sensing ball_exit_bound(δ) + ball_exit_bound(δ_W) (every obstacle,
+    known or not, beyond δ), else :func:`period_risk` with J gaps δ and δ_W."""
+    v, s2, dt, n = c.v, c.s2, c.dt, c.n
+    if c.rho > 0:
+        return min(
+            1.0, ball_exit_bound(delta, v, s2, dt, n) + ball_exit_bound(delta_w, v, s2, dt, n)
+        )
+    return period_risk([delta] * c.J, delta_w, v=v, s2=s2, dt=dt, n=n)
+
+
+def _domain_laws(plan, c: _Rate, w: float):
+    """Per domain: M_i (:func:`penalty_for_input_bound`), the continuous outer-exit probability
+    from the entry point, the row of ``law_params`` and the shell rate λ_i."""
+    n, s2, u_max = c.n, c.s2, c.u_max
+    Ms, pout, rows, lams = [], [], [], []
+    prev = np.asarray(plan.start, float)
+    e1 = np.r_[1.0, np.zeros(n - 1)]
+    for d in plan.domains:
+        Mi = penalty_for_input_bound(d.eps, d.R, n, s=c.s, u_max=u_max)
+        Ms.append(float(Mi))
+        x_entry = prev if np.linalg.norm(prev - d.center) > d.eps else d.center + d.eps * e1
+        pout.append(
+            float(
+                ep.bounded_outer_exit_probability(np.atleast_1d(x_entry), d.center, d.eps, d.R, Mi)
+            )
+        )
+        rows.append([*d.center.tolist(), d.eps, d.R, s2, Mi, u_max, d.R + w])
+        u_R = np.empty(n)
+        sampled_control_point(d.center + d.R * (1 + 1e-12) * e1, np.array(rows[-1]), u_R)
+        lams.append(shell_drift_rate(d.R, float(np.linalg.norm(u_R)), s2=s2, dt=c.dt, n=n))
+        prev = d.center + d.eps * e1
+    return Ms, pout, rows, lams
+
+
 def design_for_rate(
     scenario,
     rate_hz: float,
@@ -479,148 +524,54 @@ def design_for_rate(
     Steps (docs/sampled_data.md): Δ = 1/rate, v = ‖b‖ + u_max, K = ⌈t_max/Δ⌉ (t_max defaults to
     ``scenario.simulation.t_max``); the shell w defaults to vΔ + max(2s√(nΔ), s² ln(10²)/(2 u_max))
     (the reach of one period, or the depth past the outer sphere that a path pulled back at u_max
-    exceeds with probability 10⁻², the larger); the buffers are the smallest δ, δ_W with J · halfspace_passage(δ) ≤ ½ risk/K and
-    ball_exit_bound(δ_W) ≤ ½ risk/K (J obstacles). When the start or the goal cannot keep those
-    buffers (their distance to the obstacles, less the clearance margin and the shell), the shell
-    first shrinks down to vΔ + s√(nΔ), then the buffers are cut to what fits (``feasible`` is then
-    False and the bound is the one of the smaller buffers). The plan is
-    :func:`srhc_drake.planning.plan_selection.plan_scenario` in the world with obstacles inflated by δ + w
-    and the workspace shrunk by δ_W + w (or ``plan`` when given: its domains are checked against
-    the buffers). With sensing (``scenario.sensing.radius > 0``) it is the sensing receding
-    horizon replayed with those pads, every ``B(x_i, R_i + w + δ)`` inside a sensed ball
-    (:func:`_sensing_plan`, docs/sensing.md Proposition 2), and nothing the robot does not know
-    enters the design: δ is the smallest with ball_exit_bound(δ) ≤ ½ risk/K (one term for all
-    obstacles, whose number is not known; the step bound is ball_exit_bound(δ) +
-    ball_exit_bound(δ_W)), and the room at the start counts only the obstacles sensed there
-    (none within ρ: ρ) and none at the goal. M_i from :func:`penalty_for_input_bound`.
+    exceeds with probability 10⁻², the larger); the buffers are the smallest δ, δ_W with
+    J · halfspace_passage(δ) ≤ ½ risk/K and ball_exit_bound(δ_W) ≤ ½ risk/K (J obstacles). When
+    the start or the goal cannot keep those buffers (their distance to the obstacles, less the
+    clearance margin and the shell), the shell first shrinks down to vΔ + s√(nΔ), then the
+    buffers are cut to what fits (``feasible`` is then False and the bound is the one of the
+    smaller buffers). The plan is :func:`srhc_drake.planning.plan_selection.plan_scenario` in the
+    world with obstacles inflated by δ + w and the workspace shrunk by δ_W + w (or ``plan`` when
+    given: its domains are checked against the buffers). With sensing
+    (``scenario.sensing.radius > 0``) it is the sensing receding horizon replayed with those
+    pads, every ``B(x_i, R_i + w + δ)`` inside a sensed ball (:func:`_sensing_plan`,
+    docs/sensing.md Proposition 2), and nothing the robot does not know enters the design: δ is
+    the smallest with ball_exit_bound(δ) ≤ ½ risk/K (one term for all obstacles, whose number is
+    not known; the step bound is ball_exit_bound(δ) + ball_exit_bound(δ_W)), and the room at the
+    start counts only the obstacles sensed there (none within ρ: ρ) and none at the goal. M_i
+    from :func:`penalty_for_input_bound`.
     """
-    from srhc_drake.planning.plan_selection import plan_scenario
-
-    rate_hz = positive("rate_hz", rate_hz)
-    u_max = positive("u_max", u_max)
+    c = _rate_setup(scenario, rate_hz, u_max, t_max)
     risk = positive("risk", risk)
-    if scenario.isotropic_scale() is None or scenario.has_drift():
-        raise InputError(
-            "controller.rate_hz",
-            "the sampled-data design uses the bounded closed-form law: it needs zero drift and σ = s·I",
-        )
-    dt = 1.0 / rate_hz
-    T = positive("t_max", scenario.simulation.t_max if t_max is None else t_max)
-    K = int(math.ceil(T / dt - 1e-9))
-    n = int(scenario.n)
-    s = float(scenario.isotropic_scale())
-    s2 = s * s
-    b = float(np.linalg.norm(scenario.drift_offset()))
-    v = b + u_max
-    J = len(scenario.obstacles)
     # the reach of one period, or (at high rates, where the samples follow the path) the held
     # displacement plus the depth past the outer sphere that a path pulled back at u_max exceeds
     # with probability 10⁻² (exp(−2 u_max y/s²) for a drifted Brownian motion), the larger
-    w_default = v * dt + max(2.0 * s * math.sqrt(n * dt), s2 * math.log(1e2) / (2.0 * u_max))
+    w_default = c.v * c.dt + max(
+        2.0 * c.s * math.sqrt(c.n * c.dt), c.s2 * math.log(1e2) / (2.0 * c.u_max)
+    )
     w = float(w_default) if shell is None else float(shell)
     w_asked = w
     if not (math.isfinite(w) and w >= 0):
         raise InputError("shell", f"must be a non-negative number, got {shell}")
-    share = 0.5 * risk / K
-    rho = float(scenario.sensing.radius)
-    if rho > 0:
-        # sensing: the robot does not know how many obstacles there are, so one term covers
-        # them all (every obstacle lies beyond δ from a covered sample: reaching one needs
-        # ‖x(t) − x_k‖ ≥ δ, the ball-exit bound; docs/sensing.md, "At a control rate")
-        delta = _inverse_risk(share, lambda d: ball_exit_bound(d, v, s2, dt, n))
-    else:
-        delta = _inverse_risk(share, lambda d: J * halfspace_passage(d, v, s2, dt)) if J else 0.0
-    delta_w = _inverse_risk(share, lambda d: ball_exit_bound(d, v, s2, dt, n))
-    m = float(scenario.planner.clearance_margin)
-    feasible = True
-    # room at the start (a point the first domain must contain) and at the goal (its domain must
-    # contain the previous ε-ball: R_N > goal_tolerance + 2 × inclusion margin); with sensing only
-    # what is known before the run: the obstacles sensed at the start (none within ρ: room ρ), the
-    # workspace, and nothing of the obstacles near the goal (the planner finds out there)
-    c_start_obs, c_start_ws = map(float, _gaps(scenario, scenario.start_array))
-    c_goal_obs, c_goal_ws = map(float, _gaps(scenario, scenario.goal_array))
-    if rho > 0:
-        c_start_obs, c_goal_obs = min(c_start_obs, rho), math.inf
-    im = float(scenario.planner.inclusion_margin)  # 0.05 at the default 0.01, as before
-    # (15) at the goal, with room for ε_{N−1} = 0.015 and at least 0.05 beyond the tolerance
-    need_goal = goal_radius_needed(float(scenario.goal_tolerance), im, eps=0.015, floor=0.05) + m
-    room_obs = min(c_start_obs - m - 0.02, c_goal_obs - need_goal) - w
-    room_ws = min(c_start_ws - m - 0.02, c_goal_ws - need_goal) - w
-    if plan is None and shell is None and (delta > room_obs or delta_w > room_ws):
-        # not enough room: the shell shrinks first, down to w_min = vΔ + s√(nΔ)
-        w_min = float(v * dt + s * math.sqrt(n * dt))
-        w_new = max(w_min, w - max(delta - room_obs, delta_w - room_ws, 0.0))
-        room_obs += w - w_new
-        room_ws += w - w_new
-        w = w_new
-    if plan is None and (delta > room_obs or delta_w > room_ws):
-        feasible = False
-        if room_obs <= 0 or room_ws <= 0:
-            raise PlanningError(
-                f"at {rate_hz:g} Hz the recovery shell w = {w:.3g} leaves no room for a buffer "
-                f"at the start or the goal (room to the obstacles {room_obs + w:.3g}, to the "
-                f"workspace boundary {room_ws + w:.3g}; the goal needs goal_tolerance + "
-                f"max(0.05, 2 × planner.inclusion_margin + 0.03) + clearance_margin = "
-                f"{need_goal:.3g} from both)",
-                condition="(14)",
-            )
-        delta = min(delta, room_obs) if J or rho > 0 else 0.0
-        delta_w = min(delta_w, room_ws)
-    if plan is None and rho > 0:
-        plan = _sensing_plan(scenario, delta + w, delta_w + w)
-    elif plan is None:
-        try:
-            world = scenario.inflated(delta + w, delta_w + w)
-        except InputError as exc:  # e.g. a grown obstacle no longer inside the shrunk workspace
-            raise PlanningError(
-                f"at {rate_hz:g} Hz with ‖u‖ ≤ {u_max:g} the design's world (obstacles grown by "
-                f"δ + w = {delta + w:.3g}, workspace shrunk by δ_W + w = {delta_w + w:.3g}) is "
-                f"not a valid scene: {exc}",
-                condition="(14)",
-            ) from None
-        plan = plan_scenario(world, seed=seed)
-    else:
-        _check_plan_buffers(scenario, plan, delta + w, delta_w + w)
-    if rho > 0:  # every obstacle, known or not, beyond δ; the workspace boundary beyond δ_W
-        step = min(
-            1.0, ball_exit_bound(delta, v, s2, dt, n) + ball_exit_bound(delta_w, v, s2, dt, n)
-        )
-    else:
-        step = (
-            period_risk([delta] * J, delta_w, v=v, s2=s2, dt=dt, n=n)
-            if J
-            else period_risk([], delta_w, v=v, s2=s2, dt=dt, n=n)
-        )
-    bound = float(min(1.0, K * step))
+    delta, delta_w = _buffers(c, 0.5 * risk / c.K)
+    w, delta, delta_w, feasible = _fit_room(
+        scenario, c, w, delta, delta_w, fixed=plan is not None, shrink=shell is None
+    )
+    plan = _design_plan(scenario, c, plan, delta + w, delta_w + w, seed)
+    step = _step_risk(c, delta, delta_w)
+    bound = float(min(1.0, c.K * step))
     feasible = feasible and bound <= risk * (1 + 1e-9)
-    Ms, pout, rows, lams = [], [], [], []
-    prev = np.asarray(plan.start, float)
-    for d in plan.domains:
-        Mi = penalty_for_input_bound(d.eps, d.R, n, s=s, u_max=u_max)
-        Ms.append(float(Mi))
-        e1 = np.r_[1.0, np.zeros(n - 1)]
-        x_entry = prev if np.linalg.norm(prev - d.center) > d.eps else d.center + d.eps * e1
-        pout.append(
-            float(
-                ep.bounded_outer_exit_probability(np.atleast_1d(x_entry), d.center, d.eps, d.R, Mi)
-            )
-        )
-        rows.append([*d.center.tolist(), d.eps, d.R, s2, Mi, u_max, d.R + w])
-        u_R = np.empty(n)
-        sampled_control_point(d.center + d.R * (1 + 1e-12) * e1, np.array(rows[-1]), u_R)
-        lams.append(shell_drift_rate(d.R, float(np.linalg.norm(u_R)), s2=s2, dt=dt, n=n))
-        prev = d.center + d.eps * e1
+    Ms, pout, rows, lams = _domain_laws(plan, c, w)
     geometry = (
-        np.ascontiguousarray(scenario.obstacle_centers.reshape(-1, n)),
+        np.ascontiguousarray(scenario.obstacle_centers.reshape(-1, c.n)),
         np.ascontiguousarray(scenario.obstacle_radii),
         np.ascontiguousarray(scenario.workspace_center),
         float(scenario.workspace.radius),
     )
     return SampledDesign(
         scenario_name=str(scenario.name),
-        rate_hz=rate_hz,
-        period=dt,
-        u_max=u_max,
+        rate_hz=c.rate_hz,
+        period=c.dt,
+        u_max=c.u_max,
         buffer=float(delta),
         buffer_workspace=float(delta_w),
         shell=w,
@@ -628,10 +579,10 @@ def design_for_rate(
         plan=plan,
         step_risk=float(step),
         risk_bound=bound,
-        periods=K,
-        t_max=T,
-        s2=s2,
-        drift_speed=b,
+        periods=c.K,
+        t_max=c.T,
+        s2=c.s2,
+        drift_speed=c.b,
         outer_exit=tuple(pout),
         shell_rate=tuple(lams),
         risk_target=risk,

@@ -1,0 +1,210 @@
+"""The unconditional risk bound and the liveness bound of the sampled-data design, per domain,
+from the exact radial Markov chain of the sampled law (docs/sampled_data.md §8).
+
+In domain (c, ε, R) with shell w the held command of a sample at r = ‖x − c‖ is radial and
+inward, of size m(r) = min(u_max, ‖u_M(r)‖) for r ≤ R and u_max beyond (the recovery pull), and
+b = 0, so the next sample is x' − c = ρ(r) e + sZ√Δ with ρ(r) = r − m(r)Δ, e = (x − c)/r,
+Z ~ N(0, I_n). Its radius r' = ‖ρe + s√Δ Z‖ has the non-central chi law,
+
+    P(r' > t | r) = Q_n(ρ(r)², t²)  :=  P(χ'²_n(ρ²/(s²Δ)) > t²/(s²Δ))   (``scipy.stats.ncx2``),
+
+which depends on r only through |ρ(r)| and increases with it (the non-central χ² is
+stochastically increasing in its non-centrality). So r_k is a Markov chain on [0, ∞): it is
+absorbed at r ≤ ε (the switch, rule 1), it is *lost* beyond R + w, and from a sample at r a
+collision within the period has probability at most
+
+    c(r) = J · halfspace_passage(δ + R + w − r)  +  ball_exit_bound(δ_W + R + w − r)
+
+(with sensing J · halfspace is replaced by one ball_exit_bound(δ + R + w − r)), because the
+recovery ball B̄(c, R + w) keeps δ from every obstacle and δ_W from the workspace boundary, so a
+point at radius r keeps δ + R + w − r and δ_W + R + w − r (docs/sampled_data.md §4).
+
+**The value functions.** With W_t(r) the probability of a collision or a lost sample within t
+periods from r (before the switch), the Markov property gives W_{t+1}(r) ≤ min(1, c(r) + E_r
+W_t(r')), W_0 = 0. On a grid ε = r_0 < … < r_N = R + w (R a grid point) with cells
+C_j = (r_{j−1}, r_j], let H be nondecreasing in j with H(j) ≥ W_t on C_j; then for r ∈ C_j
+
+    c(r) + E_r[W_t(r')] ≤ c(r_j) + E_{ρ̄_j}[H̃(r')],   ρ̄_j ≥ sup_{r ∈ C_j} |ρ(r)|,
+
+H̃ = H on the cells, 0 below ε, 1 beyond R + w (nondecreasing, and r' is stochastically largest at
+the largest |ρ|), and the running maximum over j keeps the new H nondecreasing. ρ̄_j comes from
+interval bounds of m on the cell: with g decreasing and |g'| decreasing in r,
+m ∈ [s²|g'(r_j)|/(g(r_{j−1}) + κ), s²|g'(r_{j−1})|/(g(r_j) + κ)] ∩ [0, u_max], κ = 1/expm1(M)
+(‖u_M‖ = s²|g'|/(g + κ), docs §1), so |ρ| ≤ max(r_j − Δ m_lo, Δ m_hi − r_{j−1}). Every
+probability Q_n is evaluated in floating point; :data:`ETA` per period (summed over the periods
+iterated) covers its error (the step's weights are differences of a decreasing sequence, so an
+error ≤ η/2 in each Q moves the step by at most η).
+
+Two sequences: from H_0 = 0 (W_t, increasing in t), and from H_0 = 1 (decreasing in t, each
+iterate ≥ P(collision or lost within t, or no switch yet after t periods) ≥ P(collision or lost
+ever)). P(collision or lost in the domain) ≤ min of the two at the last period iterated (the
+first at t = K, the second at any t). With c ≡ 0 the second sequence U_t bounds P(no switch
+after t periods, or lost): the **liveness** curve, whose sum over t bounds the expected number of
+periods to the switch (lost runs counted as never switching).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from srhc_drake.core.errors import InputError
+from srhc_drake.sampled.bounds import ball_exit_bound, halfspace_passage
+
+__all__ = ["DomainChain", "domain_chain", "ETA"]
+
+#: floating-point allowance per period on the value functions (see the module docstring)
+ETA = 1e-12
+
+
+@dataclass(frozen=True)
+class DomainChain:
+    """The bounds of one domain from an entry radius (module docstring).
+
+    risk: P(collision or lost sample while the domain is active) ≤ risk. lost: the same with
+    c ≡ 0 (P(lost) alone). survival: U_t, t = 0..len − 1 (U_0 = 1): P(no switch after t periods,
+    or lost) ≤ U_t; beyond its end the last value holds. periods_bound: Σ_t U_t, a bound on the
+    expected number of periods to the switch (lost counting as never switching, truncated at
+    the periods iterated). iterations: the periods iterated. cells: N.
+    """
+
+    risk: float
+    lost: float
+    survival: np.ndarray
+    periods_bound: float
+    iterations: int
+    cells: int
+
+    def timeout(self, periods: int) -> float:
+        """U at ``periods`` (the last value beyond the curve)."""
+        s = self.survival
+        return float(s[min(int(periods), len(s) - 1)])
+
+
+def _g_and_slope(r, eps, R, n):
+    """g(r) (harmonic, 1 at ε, 0 at R) and |g'(r)| for n ≥ 2 (closed_form, docs/mathematics.md)."""
+    if n == 2:
+        L = math.log(R / eps)
+        return np.log(R / r) / L, 1.0 / (r * L)
+    p = n - 2.0
+    den = eps ** (-p) - R ** (-p)
+    return (r ** (-p) - R ** (-p)) / den, p * r ** (-p - 1.0) / den
+
+
+def _rho_bound(grid, j_R, eps, R, n, s2, M, u_max, dt):
+    """ρ̄_j ≥ sup_{r ∈ C_j} |r − m(r)Δ| per cell (interval bounds of m; beyond R, m = u_max)."""
+    lo, hi = grid[:-1], grid[1:]
+    m_lo = np.full(lo.shape, float(u_max))
+    m_hi = np.full(lo.shape, float(u_max))
+    inside = np.arange(lo.size) < j_R
+    kappa = 1.0 / math.expm1(M) if M < 700 else 0.0
+    g_lo, s_lo = _g_and_slope(lo[inside], eps, R, n)
+    g_hi, s_hi = _g_and_slope(hi[inside], eps, R, n)
+    g_hi = np.maximum(g_hi, 0.0)
+    pad = 1e-9  # relative allowance for the rounding of g, g' (and of the engine's law)
+    with np.errstate(divide="ignore"):
+        m_lo[inside] = np.minimum(u_max, s2 * s_hi / (g_lo + kappa) * (1 - pad))
+        m_hi[inside] = np.minimum(u_max, s2 * s_lo / (g_hi + kappa) * (1 + pad))
+    return np.maximum(np.maximum(hi - dt * m_lo, dt * m_hi - lo), 0.0)
+
+
+def _tails(rho, grid, s2dt, n):
+    """Q[j, m] = P(‖ρ_j e + √(s²Δ) Z‖ > grid[m]) (non-central χ²_n survival)."""
+    x = (grid[None, :] ** 2) / s2dt
+    nc = np.broadcast_to((rho[:, None] ** 2) / s2dt, x.shape)
+    out = np.empty(x.shape)
+    zero = nc < 1e-300
+    out[zero] = stats.chi2.sf(x[zero], n)
+    out[~zero] = stats.ncx2.sf(x[~zero], n, nc[~zero])
+    return np.clip(out, 0.0, 1.0)
+
+
+def _cost(grid, R, w, n, s2, dt, u_max, delta, delta_w, J, sensing):
+    """c(r_j) per cell (its upper end, where the gaps are smallest)."""
+    gap = R + w - grid[1:]
+    v = float(u_max)
+    c = np.empty(gap.size)
+    for j, y in enumerate(gap):
+        p = ball_exit_bound(delta_w + y, v, s2, dt, n) if delta_w is not None else 0.0
+        if sensing:
+            p += ball_exit_bound(delta + y, v, s2, dt, n)
+        elif J:
+            p += J * halfspace_passage(delta + y, v, s2, dt)
+        c[j] = min(1.0, p)
+    return c
+
+
+def domain_chain(
+    *,
+    eps: float,
+    R: float,
+    w: float,
+    n: int,
+    s2: float,
+    M: float,
+    u_max: float,
+    dt: float,
+    entry: float,
+    periods: int,
+    delta: float,
+    delta_w: float | None,
+    obstacles: int,
+    sensing: bool = False,
+    cells: int = 240,
+    tol: float = 1e-3,
+) -> DomainChain:
+    """The bounds of the module docstring for one domain entered at radius ``entry``, over at
+    most ``periods`` periods (K), on about ``cells`` cells (half inside [ε, R], in proportion).
+    The iteration stops early where the two sequences agree within ``tol`` relative (the upper
+    one is then stated, which is valid at every horizon)."""
+    if not (0 < eps < R and w >= 0 and n >= 2 and s2 > 0 and dt > 0 and u_max > 0):
+        raise InputError("domain", f"needs 0 < ε < R, w ≥ 0, n ≥ 2 (ε={eps}, R={R}, w={w}, n={n})")
+    if entry <= eps:
+        return DomainChain(0.0, 0.0, np.array([0.0]), 0.0, 0, 0)
+    if entry > R + w:
+        return DomainChain(1.0, 1.0, np.array([1.0]), math.inf, 0, 0)
+    n_in = max(8, int(round(cells * (R - eps) / (R + w - eps))))
+    n_out = max(4, cells - n_in) if w > 0 else 0
+    grid = np.concatenate(
+        [np.linspace(eps, R, n_in + 1), np.linspace(R, R + w, n_out + 1)[1:] if n_out else []]
+    )
+    N = grid.size - 1
+    rho = _rho_bound(grid, n_in, eps, R, n, s2, M, u_max, dt)
+    Q = _tails(rho, grid, s2 * dt, n)  # (N, N + 1)
+    P = np.clip(Q[:, :-1] - Q[:, 1:], 0.0, 1.0)  # into cell m
+    lost = Q[:, -1]
+    cost = _cost(grid, R, w, n, s2, dt, u_max, delta, delta_w, obstacles, sensing)
+    j0 = int(np.searchsorted(grid, entry, side="left")) - 1  # cell holding entry
+    j0 = min(max(j0, 0), N - 1)
+
+    def step(H, c):
+        return np.minimum(1.0, np.maximum.accumulate(c + P @ H + lost + ETA))
+
+    lo_r, hi_r = np.zeros(N), np.ones(N)  # risk: from 0 and from 1
+    lo_l, hi_l = np.zeros(N), np.ones(N)  # lost only (c ≡ 0)
+    surv = [1.0]
+    zero = np.zeros(N)
+    t = 0
+    while t < periods:
+        lo_r, hi_r = step(lo_r, cost), step(hi_r, cost)
+        lo_l, hi_l = step(lo_l, zero), step(hi_l, zero)
+        t += 1
+        surv.append(float(hi_l[j0]))
+        if hi_r[j0] - lo_r[j0] <= tol * lo_r[j0] and hi_l[j0] - lo_l[j0] <= tol * max(
+            lo_l[j0], 1e-300
+        ):
+            break
+    risk = float(lo_r[j0] if t == periods else hi_r[j0])
+    lost_b = float(lo_l[j0] if t == periods else hi_l[j0])
+    surv = np.array(surv)
+    return DomainChain(
+        risk=min(1.0, risk),
+        lost=min(1.0, lost_b),
+        survival=surv,
+        periods_bound=float(surv.sum()),
+        iterations=t,
+        cells=N,
+    )
