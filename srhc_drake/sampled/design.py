@@ -50,6 +50,7 @@ of the sampled command; the Drake controller and the batch engine both call them
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -312,9 +313,19 @@ class SampledDesign:
         self._single_v("certificate")
         return certify_plan(scenario, self.plan, V=self.value_function(scenario), sampled=True)
 
+    @functools.cached_property
+    def unconditional(self) -> dict:
+        """The a-priori unconditional bound B ≥ P(collision), its parts, the lost-sample bound
+        and the liveness bound on P(time-out) (:func:`srhc_drake.sampled.radial_chain.run_bound`,
+        docs/sampled_data.md §8); computed once, on first use."""
+        from srhc_drake.sampled.radial_chain import run_bound
+
+        return run_bound(self)
+
     def to_dict(self) -> dict:
         """The design as JSON-ready numbers (``srhc plan --rate``, the studies)."""
         return {
+            "unconditional": self.unconditional,
             "rate_hz": self.rate_hz,
             "period": self.period,
             "u_max": self.u_max,

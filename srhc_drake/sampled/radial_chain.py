@@ -54,7 +54,7 @@ from scipy import stats
 from srhc_drake.core.errors import InputError
 from srhc_drake.sampled.bounds import ball_exit_bound, halfspace_passage
 
-__all__ = ["DomainChain", "domain_chain", "ETA"]
+__all__ = ["DomainChain", "domain_chain", "run_bound", "ETA"]
 
 #: floating-point allowance per period on the value functions (see the module docstring)
 ETA = 1e-12
@@ -113,8 +113,7 @@ def _rho_bound(grid, j_R, eps, R, n, s2, M, u_max, dt):
 
 def _tails(rho, grid, s2dt, n):
     """Q[j, m] = P(‖ρ_j e + √(s²Δ) Z‖ > grid[m]) (non-central χ²_n survival)."""
-    x = (grid[None, :] ** 2) / s2dt
-    nc = np.broadcast_to((rho[:, None] ** 2) / s2dt, x.shape)
+    x, nc = np.broadcast_arrays((grid[None, :] ** 2) / s2dt, (rho[:, None] ** 2) / s2dt)
     out = np.empty(x.shape)
     zero = nc < 1e-300
     out[zero] = stats.chi2.sf(x[zero], n)
@@ -122,18 +121,19 @@ def _tails(rho, grid, s2dt, n):
     return np.clip(out, 0.0, 1.0)
 
 
-def _cost(grid, R, w, n, s2, dt, u_max, delta, delta_w, J, sensing):
-    """c(r_j) per cell (its upper end, where the gaps are smallest)."""
-    gap = R + w - grid[1:]
+def _cost(top, gaps, ws_gap, sense_gap, n, s2, dt, u_max):
+    """c(r_j) per cell at its upper end r_j (where every gap is smallest): Σ_j
+    halfspace_passage(g_j − r_j) + ball_exit_bound(g_W − r_j) (+ ball_exit_bound(g_S − r_j) with
+    sensing), at most 1."""
     v = float(u_max)
-    c = np.empty(gap.size)
-    for j, y in enumerate(gap):
-        p = ball_exit_bound(delta_w + y, v, s2, dt, n) if delta_w is not None else 0.0
-        if sensing:
-            p += ball_exit_bound(delta + y, v, s2, dt, n)
-        elif J:
-            p += J * halfspace_passage(delta + y, v, s2, dt)
-        c[j] = min(1.0, p)
+    c = np.empty(top.size)
+    for k, r in enumerate(top):
+        p = sum(halfspace_passage(g - r, v, s2, dt) for g in gaps)
+        if ws_gap is not None:
+            p += ball_exit_bound(ws_gap - r, v, s2, dt, n)
+        if sense_gap is not None:
+            p += ball_exit_bound(sense_gap - r, v, s2, dt, n)
+        c[k] = min(1.0, p)
     return c
 
 
@@ -141,7 +141,6 @@ def domain_chain(
     *,
     eps: float,
     R: float,
-    w: float,
     n: int,
     s2: float,
     M: float,
@@ -149,34 +148,44 @@ def domain_chain(
     dt: float,
     entry: float,
     periods: int,
-    delta: float,
-    delta_w: float | None,
-    obstacles: int,
-    sensing: bool = False,
+    obstacle_gaps=(),
+    workspace_gap: float | None = None,
+    sensing_gap: float | None = None,
+    reach: float | None = None,
     cells: int = 240,
     tol: float = 1e-3,
 ) -> DomainChain:
-    """The bounds of the module docstring for one domain entered at radius ``entry``, over at
-    most ``periods`` periods (K), on about ``cells`` cells (half inside [ε, R], in proportion).
-    The iteration stops early where the two sequences agree within ``tol`` relative (the upper
-    one is then stated, which is valid at every horizon)."""
-    if not (0 < eps < R and w >= 0 and n >= 2 and s2 > 0 and dt > 0 and u_max > 0):
-        raise InputError("domain", f"needs 0 < ε < R, w ≥ 0, n ≥ 2 (ε={eps}, R={R}, w={w}, n={n})")
+    """The bounds of the module docstring for one domain (centre c, ε, R, penalty M) entered at
+    radius ``entry``, over at most ``periods`` periods (K), on about ``cells`` cells.
+
+    ``obstacle_gaps``: ‖c − o_j‖ − ρ_j per known obstacle (a point at radius r keeps g_j − r
+    from obstacle j); ``workspace_gap``: R_W − ‖c − c_W‖; ``sensing_gap``: with unknown obstacles,
+    a distance from c within which there is none (one ball-exit term covers them all). The grid
+    runs from ε to r_top = min(every gap, R + ``reach``), beyond which the value is 1. The
+    iteration stops early where the two sequences agree within ``tol`` relative (the upper one is
+    then stated, which is valid at every horizon)."""
+    if not (0 < eps < R and n >= 2 and s2 > 0 and dt > 0 and u_max > 0):
+        raise InputError("domain", f"needs 0 < ε < R and n ≥ 2 (ε={eps}, R={R}, n={n})")
+    gaps = [float(g) for g in np.atleast_1d(np.asarray(obstacle_gaps, float))]
+    tops = gaps + [g for g in (workspace_gap, sensing_gap) if g is not None]
+    r_top = min(tops) if tops else math.inf
+    if reach is not None:
+        r_top = min(r_top, R + float(reach))
+    if not math.isfinite(r_top):
+        raise InputError("reach", "needs a finite reach when nothing bounds the domain")
     if entry <= eps:
         return DomainChain(0.0, 0.0, np.array([0.0]), 0.0, 0, 0)
-    if entry > R + w:
+    if entry > r_top or r_top <= R:
         return DomainChain(1.0, 1.0, np.array([1.0]), math.inf, 0, 0)
-    n_in = max(8, int(round(cells * (R - eps) / (R + w - eps))))
-    n_out = max(4, cells - n_in) if w > 0 else 0
-    grid = np.concatenate(
-        [np.linspace(eps, R, n_in + 1), np.linspace(R, R + w, n_out + 1)[1:] if n_out else []]
-    )
+    n_in = max(8, int(round(cells * (R - eps) / (r_top - eps))))
+    n_out = max(4, cells - n_in)
+    grid = np.concatenate([np.linspace(eps, R, n_in + 1), np.linspace(R, r_top, n_out + 1)[1:]])
     N = grid.size - 1
     rho = _rho_bound(grid, n_in, eps, R, n, s2, M, u_max, dt)
     Q = _tails(rho, grid, s2 * dt, n)  # (N, N + 1)
     P = np.clip(Q[:, :-1] - Q[:, 1:], 0.0, 1.0)  # into cell m
     lost = Q[:, -1]
-    cost = _cost(grid, R, w, n, s2, dt, u_max, delta, delta_w, obstacles, sensing)
+    cost = _cost(grid[1:], gaps, workspace_gap, sensing_gap, n, s2, dt, u_max)
     j0 = int(np.searchsorted(grid, entry, side="left")) - 1  # cell holding entry
     j0 = min(max(j0, 0), N - 1)
 
@@ -208,3 +217,83 @@ def domain_chain(
         iterations=t,
         cells=N,
     )
+
+
+def _entry_radii(design) -> list[float]:
+    """Per domain, a radius about its centre that its entry sample cannot exceed: ‖x_0 − c_1‖
+    for the first, ‖c_{i−1} − c_i‖ + ε_{i−1} after a switch (the switch sample lies in
+    B̄(c_{i−1}, ε_{i−1}); rule 1, docs/sampled_data.md §3)."""
+    doms = design.plan.domains
+    out = [float(np.linalg.norm(np.asarray(design.plan.start, float) - doms[0].center))]
+    for a, b in zip(doms[:-1], doms[1:], strict=True):
+        out.append(float(np.linalg.norm(a.center - b.center) + a.eps))
+    return out
+
+
+def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
+    """The design's a-priori, unconditional statements (docs/sampled_data.md §8).
+
+    ``B`` = Σ_i risk_i ≥ P(collision) (no coverage condition: a run that collides does so while
+    some domain is active, and each domain's term bounds P(collision or a lost sample while it
+    is active), union over the domains); ``lost`` = Σ_i lost_i ≥ P(a sample reaches an
+    obstacle's or the boundary's distance, the grid's top); ``timeout`` = Σ_i U_i(T_i) ≥
+    P(time-out before t_max) with the K periods split as T_i ∝ periods_bound_i (every domain
+    switches within its T_i, or one of the U_i events happened); ``mean_periods`` = Σ_i
+    periods_bound_i, a bound on the expected number of periods to the goal counting a lost run
+    as never arriving (truncated at the periods iterated); ``live``: timeout ≤ ``liveness``."""
+    g = design.geometry
+    n, K = design.n, design.periods
+    parts = []
+    for dom, M, e in zip(design.plan.domains, design.M, _entry_radii(design), strict=True):
+        if design.sensing:  # unknown obstacles: none within R + δ + w of the centre
+            og, sg = (), dom.R + design.buffer + design.shell
+        else:
+            og = np.linalg.norm(g[0].reshape(-1, n) - dom.center, axis=1) - g[1]
+            sg = None
+        wg = float(g[3] - np.linalg.norm(dom.center - g[2])) if g[3] > 0 else None
+        parts.append(
+            domain_chain(
+                eps=dom.eps,
+                R=dom.R,
+                n=n,
+                s2=design.s2,
+                M=M,
+                u_max=design.u_max,
+                dt=design.period,
+                entry=e,
+                periods=K,
+                obstacle_gaps=og,
+                workspace_gap=wg,
+                sensing_gap=sg,
+                reach=3.0 * (design.buffer + design.shell),
+                cells=cells,
+            )  # fmt: skip
+        )
+    E = np.array([p.periods_bound for p in parts])
+    share = E / E.sum() if np.all(np.isfinite(E)) and E.sum() > 0 else np.full(E.size, 1 / E.size)
+    T = np.floor(K * share).astype(int)
+    timeout = float(min(1.0, sum(p.timeout(t) for p, t in zip(parts, T, strict=True))))
+    B = float(min(1.0, sum(p.risk for p in parts)))
+    return {
+        "B": B,
+        "lost": float(min(1.0, sum(p.lost for p in parts))),
+        "timeout": timeout,
+        "live": bool(timeout <= liveness),
+        "liveness_target": float(liveness),
+        "mean_periods": float(E.sum()),
+        "mean_arrival_bound": float(E.sum() * design.period),
+        "domains": [
+            {
+                "risk": p.risk,
+                "lost": p.lost,
+                "periods_bound": p.periods_bound,
+                "timeout_budget": int(t),
+                "timeout": p.timeout(t),
+                "iterations": p.iterations,
+                "cells": p.cells,
+            }  # fmt: skip
+            for p, t in zip(parts, T, strict=True)
+        ],
+        "method": "radial Markov chain of the sampled law, monotone upper bounds on "
+        f"{cells} cells, floating-point allowance {ETA:g} per period (docs/sampled_data.md §8)",
+    }
