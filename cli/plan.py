@@ -13,7 +13,8 @@ more), ``--png PATH`` the figure (:func:`srhc_drake.viz.scene_figures.plot_plan`
 bound on P(collision and every sample covered) — said to be conditional, beside where the
 unconditional statement is measured — and the certificate of the design's plan against the real
 scene with (19s), the sampled form of (19) (``SampledDesign.certificate``); the JSON adds
-``sampled_design`` (with its ``conditions``); exit status 1 when either certificate fails.
+``sampled_design`` (with its ``conditions``); exit status 1 when either certificate fails or
+the design is not live (docs/sampled_data.md §8).
 
 The per-waypoint margins and the ``conditions`` of the JSON are the certificate of
 :func:`srhc_drake.planning.certificate.certify_plan` (through ``srhc_drake.analysis.checks.conditions``; exact ball geometry for (5), (14)–(16); a proven bound
@@ -79,6 +80,13 @@ def print_design(design) -> None:
         "unconditional ledger bound E[Σ sample_risk] — both measured by "
         + ("'srhc sensing SCENARIO'" if d.sensing else "'srhc montecarlo SCENARIO --rate HZ'")
         + " (docs/sampled_data.md §5)"
+    )
+    ub = d.unconditional
+    print(
+        f"unconditional (a priori, no coverage condition, §8): P(collision) ≤ B = {ub['B']:.3g} "
+        f"(lost samples {ub['lost']:.3g}); liveness: P(time-out before {d.t_max:g} s) ≤ "
+        f"{ub['timeout']:.3g}, mean arrival ≤ {ub['mean_arrival_bound']:.3g} s"
+        + ("" if ub["live"] else f" — NOT LIVE (target {ub['liveness_target']:g}): not certified")
     )
 
 
@@ -256,6 +264,7 @@ def run(args) -> int:
 
         plot_plan(scenario, plan, args.png)
     ok = all(summary[c]["holds"] for c in summary)
-    if design is not None:
+    if design is not None:  # a design that cannot guarantee progress is never certified
         ok = ok and all(summary_design[c]["holds"] for c in summary_design)
+        ok = ok and design.unconditional["live"]
     return 0 if ok else 1
