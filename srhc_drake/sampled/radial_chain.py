@@ -230,6 +230,21 @@ def _entry_radii(design) -> list[float]:
     return out
 
 
+def _split_periods(parts, K: int) -> np.ndarray:
+    """T_i with Σ T_i ≤ K that makes Σ_i U_i(T_i) small: half of K in proportion to the
+    periods bounds E_i, the rest greedily, in chunks of about K/(50 D) periods, each to the
+    domain whose U drops most (any split gives a valid bound)."""
+    D = len(parts)
+    chunk = max(1, K // (50 * D))
+    E = np.array([p.periods_bound for p in parts])
+    ok = np.all(np.isfinite(E)) and E.sum() > 0
+    T = np.floor(0.5 * K * (E / E.sum() if ok else np.full(D, 1.0 / D))).astype(int)
+    for _ in range((K - int(T.sum())) // chunk):
+        gain = [p.timeout(t) - p.timeout(t + chunk) for p, t in zip(parts, T, strict=True)]
+        T[int(np.argmax(gain))] += chunk
+    return T
+
+
 def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
     """The design's a-priori, unconditional statements (docs/sampled_data.md §8).
 
@@ -237,7 +252,7 @@ def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
     some domain is active, and each domain's term bounds P(collision or a lost sample while it
     is active), union over the domains); ``lost`` = Σ_i lost_i ≥ P(a sample reaches an
     obstacle's or the boundary's distance, the grid's top); ``timeout`` = Σ_i U_i(T_i) ≥
-    P(time-out before t_max) with the K periods split as T_i ∝ periods_bound_i (every domain
+    P(time-out before t_max) with the K periods split greedily (:func:`_split_periods`; every domain
     switches within its T_i, or one of the U_i events happened); ``mean_periods`` = Σ_i
     periods_bound_i, a bound on the expected number of periods to the goal counting a lost run
     as never arriving (truncated at the periods iterated); ``live``: timeout ≤ ``liveness``."""
@@ -270,8 +285,7 @@ def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
             )  # fmt: skip
         )
     E = np.array([p.periods_bound for p in parts])
-    share = E / E.sum() if np.all(np.isfinite(E)) and E.sum() > 0 else np.full(E.size, 1 / E.size)
-    T = np.floor(K * share).astype(int)
+    T = _split_periods(parts, K)
     timeout = float(min(1.0, sum(p.timeout(t) for p, t in zip(parts, T, strict=True))))
     B = float(min(1.0, sum(p.risk for p in parts)))
     return {
