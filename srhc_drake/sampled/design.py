@@ -117,7 +117,8 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     r ≤ R:  u = u_M(x) = s² w(r) (x − c)  (the bounded law, ``exit_problem.radial_w``);
     r > R:  u = −u_max (x − c)/r           (the strongest pull toward c the bound allows);
     then ‖u‖ ≤ u_max by radial projection (only rounding can make it act: M is chosen so that
-    sup‖u_M‖ ≤ u_max). r = 0 gives u = 0.
+    sup‖u_M‖ ≤ u_max), decided on the size |scale|·r first, so that a size that would overflow
+    when squared (M = :data:`M_CAP` at r = R) gives the pull u_max, not 0. r = 0 gives u = 0.
 
     The shell's pull is u_max, not the law's value at the outer sphere ‖u_M(R)‖: the two agree
     when sup‖u_M‖ is attained at R, but in a small domain the supremum lies near ε and
@@ -136,6 +137,11 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     else:
         scale = -u_max / r
         out = 1
+    if not abs(scale) * r <= 2.0 * u_max:
+        # saturate on the size |scale| r, not on its square: at M = M_CAP the law at r = R is
+        # s²|g'|/(g + κ) with g + κ ≈ 1e-304, whose square overflows (the projection then gave
+        # u = 0); a size beyond 2 u_max is only that, the pull of size u_max toward c
+        scale = math.copysign(u_max / r, scale)
     radial_row(X, i, c, scale, U)
     _saturate_row(U, i, u_max)
     return out
@@ -254,6 +260,7 @@ class SampledDesign:
     geometry: tuple = dataclasses.field(repr=False, compare=False, default=())
     law_params: np.ndarray = dataclasses.field(repr=False, compare=False, default=None)
     shell_default: float = math.nan
+    eps_repaired: tuple = ()
 
     @property
     def shell_shrunk(self) -> bool:
@@ -334,6 +341,10 @@ class SampledDesign:
             "shell": self.shell,
             "shell_default": self.shell_default,
             "shell_shrunk": self.shell_shrunk,
+            "eps_repaired": [
+                {"domain": int(i), "eps_planned": float(a), "eps": float(b)}
+                for i, a, b in self.eps_repaired
+            ],
             "M": list(self.M),
             "step_risk": self.step_risk,
             "risk_bound": self.risk_bound,
@@ -529,6 +540,7 @@ def design_for_rate(
     t_max: float | None = None,
     shell: float | None = None,
     seed: int | None = None,
+    repair: bool = True,
 ) -> SampledDesign:
     """The sampled-data design of ``scenario`` at ``rate_hz`` with ‖u‖ ≤ ``u_max``.
 
@@ -549,7 +561,10 @@ def design_for_rate(
     the smallest with ball_exit_bound(δ) ≤ ½ risk/K (one term for all obstacles, whose number is
     not known; the step bound is ball_exit_bound(δ) + ball_exit_bound(δ_W)), and the room at the
     start counts only the obstacles sensed there (none within ρ: ρ) and none at the goal. M_i
-    from :func:`penalty_for_input_bound`.
+    from :func:`penalty_for_input_bound`. ``repair`` (a plan made here, without sensing): the
+    ε-balls smaller than one period's noise s√(nΔ) are enlarged where (15), (16), (5) and (19s)
+    allow (:func:`srhc_drake.sampled.liveness.enlarge_eps`, ``eps_repaired``), so that the
+    design does not stall (issue 24, docs/sampled_data.md §9).
     """
     c = _rate_setup(scenario, rate_hz, u_max, t_max)
     risk = positive("risk", risk)
@@ -567,7 +582,11 @@ def design_for_rate(
     w, delta, delta_w, feasible = _fit_room(
         scenario, c, w, delta, delta_w, fixed=plan is not None, shrink=shell is None
     )
+    planned_here = plan is None
     plan = _design_plan(scenario, c, plan, delta + w, delta_w + w, seed)
+    repaired = ()
+    if repair and planned_here and c.rho == 0:
+        plan, repaired = _repair_plan(scenario, c, plan, delta + w, delta_w + w)
     step = _step_risk(c, delta, delta_w)
     bound = float(min(1.0, c.K * step))
     feasible = feasible and bound <= risk * (1 + 1e-9)
@@ -601,7 +620,23 @@ def design_for_rate(
         geometry=geometry,
         law_params=np.ascontiguousarray(np.array(rows, float)),
         shell_default=w_asked,
+        eps_repaired=tuple(repaired),
     )
+
+
+def _repair_plan(scenario, c: _Rate, plan, pad_obs: float, pad_ws: float):
+    """(plan, changes): :func:`srhc_drake.sampled.liveness.enlarge_eps` toward
+    ε* = s√(nΔ), with V of the design's world (the one the plan was made in)."""
+    from srhc_drake.planning.certificate import plan_value_function
+    from srhc_drake.sampled.liveness import enlarge_eps, target_eps
+
+    target = target_eps(c.s2, c.dt, c.n)
+    if all(d.eps >= target for d in plan.domains[:-1]):
+        return plan, ()
+    V = plan_value_function(scenario.inflated(pad_obs, pad_ws), plan)
+    m = float(scenario.planner.inclusion_margin)
+    new, changes = enlarge_eps(plan, V, target, margin=m)
+    return new, tuple(changes)
 
 
 def _sensing_plan(scenario, pad_obs: float, pad_ws: float):
