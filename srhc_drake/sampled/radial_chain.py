@@ -231,18 +231,59 @@ def _entry_radii(design) -> list[float]:
 
 
 def _split_periods(parts, K: int) -> np.ndarray:
-    """T_i with Σ T_i ≤ K that makes Σ_i U_i(T_i) small: half of K in proportion to the
-    periods bounds E_i, the rest greedily, in chunks of about K/(50 D) periods, each to the
-    domain whose U drops most (any split gives a valid bound)."""
+    """T_i with Σ T_i ≤ K that makes Σ_i U_i(T_i) small: the Lagrangian split
+    T_i(λ) = argmin_t U_i(t) + λ t (the points of the lower convex hull of each curve), with the
+    smallest λ on a bisection in log λ whose Σ T_i(λ) ≤ K, then the periods left over in chunks
+    to the domain whose U drops most. Any split gives a valid bound (every domain switches
+    within its T_i, or one of the U_i events happened)."""
     D = len(parts)
+    curves = [np.asarray(p.survival, float) for p in parts]
+    ts = [np.arange(c.size, dtype=float) for c in curves]
+
+    def split(lam):
+        return np.array([int(np.argmin(c + lam * t)) for c, t in zip(curves, ts, strict=True)])
+
+    lo, hi = -40.0, 2.0  # log10 λ: at 10² every T_i = 0 (U ≤ 1)
+    T = split(10.0**hi)
+    if split(10.0**lo).sum() <= K:
+        T = split(10.0**lo)
+    else:
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            Tm = split(10.0**mid)
+            if Tm.sum() <= K:
+                hi, T = mid, Tm
+            else:
+                lo = mid
     chunk = max(1, K // (50 * D))
-    E = np.array([p.periods_bound for p in parts])
-    ok = np.all(np.isfinite(E)) and E.sum() > 0
-    T = np.floor(0.5 * K * (E / E.sum() if ok else np.full(D, 1.0 / D))).astype(int)
     for _ in range((K - int(T.sum())) // chunk):
         gain = [p.timeout(t) - p.timeout(t + chunk) for p, t in zip(parts, T, strict=True)]
+        if max(gain) <= 0:
+            break
         T[int(np.argmax(gain))] += chunk
     return T
+
+
+def _sum_tail(parts, K: int) -> float:
+    """P(Y_1 + … + Y_D > K) for independent Y_i with P(Y_i > t) = U_i(t) (the survival curves;
+    beyond a curve's end its last value is mass at +∞), by convolving the laws on 0..K.
+
+    This bounds P(time-out): a run times out iff the periods τ_i spent in the domains sum past
+    K, and at each switch sample, given the past, P(τ_{i+1} > t | past) ≤ U_{i+1}(t) (the chain's
+    bound holds from every entry radius up to the domain's, the strong Markov property of the
+    sampled chain), so (τ_i) is stochastically dominated by independent Y_i with those tails and
+    Σ τ_i by Σ Y_i. Tighter than the union over a split of K (:func:`_split_periods`), which
+    asks every domain to finish in its own share. The convolution is direct (``np.convolve``)
+    and its rounding is covered by ``1e-12`` per domain."""
+    acc = np.zeros(K + 1)
+    acc[0] = 1.0
+    for p in parts:
+        u = np.asarray(p.survival, float)
+        L = min(u.size, K + 1)
+        pmf = np.zeros(L)
+        pmf[1:L] = np.clip(u[: L - 1] - u[1:L], 0.0, None)  # P(Y = t), t = 1..L−1 (U_0 = 1)
+        acc = np.convolve(acc, pmf)[: K + 1]
+    return float(min(1.0, max(0.0, 1.0 - float(acc.sum())) + 1e-12 * len(parts)))
 
 
 def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
@@ -252,8 +293,9 @@ def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
     some domain is active, and each domain's term bounds P(collision or a lost sample while it
     is active), union over the domains); ``lost`` = Σ_i lost_i ≥ P(a sample reaches an
     obstacle's or the boundary's distance, the grid's top); ``timeout`` = Σ_i U_i(T_i) ≥
-    P(time-out before t_max) with the K periods split greedily (:func:`_split_periods`; every domain
-    switches within its T_i, or one of the U_i events happened); ``mean_periods`` = Σ_i
+    P(time-out before t_max), the smaller of the tail of the sum of the domains' periods
+    (:func:`_sum_tail`) and ``timeout_union``, the union over a split of the K periods
+    (:func:`_split_periods`; the per-domain ``timeout`` entries are that split's); ``mean_periods`` = Σ_i
     periods_bound_i, a bound on the expected number of periods to the goal counting a lost run
     as never arriving (truncated at the periods iterated); ``live``: timeout ≤ ``liveness``."""
     g = design.geometry
@@ -286,12 +328,14 @@ def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
         )
     E = np.array([p.periods_bound for p in parts])
     T = _split_periods(parts, K)
-    timeout = float(min(1.0, sum(p.timeout(t) for p, t in zip(parts, T, strict=True))))
+    timeout_union = float(min(1.0, sum(p.timeout(t) for p, t in zip(parts, T, strict=True))))
+    timeout = min(timeout_union, _sum_tail(parts, K))
     B = float(min(1.0, sum(p.risk for p in parts)))
     return {
         "B": B,
         "lost": float(min(1.0, sum(p.lost for p in parts))),
         "timeout": timeout,
+        "timeout_union": timeout_union,
         "live": bool(timeout <= liveness),
         "liveness_target": float(liveness),
         "mean_periods": float(E.sum()),
