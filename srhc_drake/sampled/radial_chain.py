@@ -286,7 +286,16 @@ def _sum_tail(parts, K: int) -> float:
     return float(min(1.0, max(0.0, 1.0 - float(acc.sum())) + 1e-12 * len(parts)))
 
 
-def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
+def default_cells(rate_hz: float) -> int:
+    """The grid of :func:`run_bound`: 240 cells up to 100 Hz, 480 for (100, 250] Hz (the cell
+    bias, up to one cell width per period, grows against the pull m(r)Δ as Δ falls: at 200 Hz
+    on ``paper_fig2`` the time-out bound is 1.4e-3 at 240 cells, 1.0e-5 at 480, 9 s), 240
+    above (no affordable grid makes the bound useful there: the cost grows with the square of
+    the cells times the periods; docs/sampled_data.md §8)."""
+    return 480 if 100.0 < float(rate_hz) <= 250.0 else 240
+
+
+def run_bound(design, *, liveness: float = 1e-3, cells: int | None = None) -> dict:
     """The design's a-priori, unconditional statements (docs/sampled_data.md §8).
 
     ``B`` = Σ_i risk_i ≥ P(collision) (no coverage condition: a run that collides does so while
@@ -300,6 +309,7 @@ def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
     as never arriving (truncated at the periods iterated); ``live``: timeout ≤ ``liveness``."""
     g = design.geometry
     n, K = design.n, design.periods
+    cells = default_cells(design.rate_hz) if cells is None else int(cells)
     parts = []
     for dom, M, e in zip(design.plan.domains, design.M, _entry_radii(design), strict=True):
         if design.sensing:  # unknown obstacles: none within R + δ + w of the centre
