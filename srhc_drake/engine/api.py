@@ -99,6 +99,7 @@ largest ‖x − x_k‖ reached. :meth:`BatchResult.markov_string` converts one 
 
 from __future__ import annotations
 
+import math
 import time
 
 import numba
@@ -273,6 +274,8 @@ def simulate_batch(
     step: StepControl | None = None,
     kernel: str = "auto",
     time_penalty: float = 0.0,
+    world=None,
+    footprint: float = 0.0,
 ) -> BatchResult:
     """Simulate ``n_paths`` runs of the switched closed-loop SDE from ``x0`` over ``domains``.
 
@@ -299,6 +302,12 @@ def simulate_batch(
     kernel : ``auto`` (the scalar kernel for n = 2, 3 with a = s² I, a square σ and a closed-form
         law or none; the general one otherwise) or ``general`` (always the general one; the two
         give the same paths bit for bit, a check of the scalar one).
+    world, footprint : a :class:`~srhc_drake.world.World` (or a map world) of any shapes: the
+        World path. The clearance is then the world's (less the footprint radius, ≥ 0) and each
+        step draws the conservative Brownian-bridge collision verdict against the true shapes
+        inflated by the footprint (:mod:`srhc_drake.engine.world_collision`); the result's
+        ``t_collision`` / ``collided`` hold it; ``obstacles`` and ``workspace`` are then unused.
+        None (default): the ball path, unchanged.
     """
     centers, R, eps = _domains_arrays(domains)
     D, n = centers.shape
@@ -371,7 +380,22 @@ def simulate_batch(
     else:
         wc, wr = np.zeros(n), 0.0
 
+    if world is not None:
+        from srhc_drake.engine.world_collision import world_arrays
+
+        fp = float(footprint)
+        if not (math.isfinite(fp) and fp >= 0.0):
+            raise InputError("footprint", f"must be a radius >= 0, got {footprint!r}")
+        wa = world_arrays(world, fp)
+        if wa.world.dim != n:
+            raise InputError("world", f"is {wa.world.dim}-D, the domains are {n}-D")
+        do_clear = True
+    else:
+        from srhc_drake.engine.world_collision import no_world_arrays
+
+        wa = no_world_arrays()
     P, S = int(n_paths), D
+    coll = np.full(P if world is not None else 1, np.nan)
     term = np.empty(P, dtype=np.int8)
     t_end = np.empty(P)
     nseg = np.empty(P, dtype=np.int32)
@@ -393,6 +417,12 @@ def simulate_batch(
         kernel != "general" and n in (2, 3) and sig.shape[1] == n and iso
         and code in (NONE, ep.EXACT, ep.PAPER, ep.BOUNDED)
     )  # fmt: skip
+    if world is not None and not scalar:
+        raise InputError(
+            "world",
+            "the World collision verdict runs in the scalar kernel: n = 2 or 3, σ = s·I and a "
+            "closed-form law (exact, paper, bounded) or none",
+        )
     if scalar:
 
         def pad(v):  # the last axis padded with zeros to 3
@@ -413,7 +443,7 @@ def simulate_batch(
             code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),
             do_clear, pad(oc), orad, pad(wc), float(wr),
             term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
-            s_mg,
+            s_mg, world is not None, *wa.args(), coll,
         )  # fmt: skip
     else:
         _run_batch(
@@ -447,6 +477,7 @@ def simulate_batch(
         seg_r_max=s_rmax,
         seg_martingale=s_mg,
         wall_seconds=wall,
+        t_collision=coll if world is not None else None,
         meta={
             "M": Mv,
             "time_penalty": q,

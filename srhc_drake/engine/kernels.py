@@ -31,6 +31,7 @@ from srhc_drake.core.markov import (
 )
 from srhc_drake.core.rng import normal_at, normals, seed_state, seed_state_at, uniform, uniform_at
 from srhc_drake.core.variants import NONE, NUMERICAL
+from srhc_drake.engine.world_collision import chord_hit_bound, chord_skips, world_clearance3
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.exitlaw import time_penalty as tp
 from srhc_drake.exitlaw.numerical_kernels import numerical_control_kernel
@@ -475,12 +476,54 @@ _LANES = 4
 (_IROW, _IK, _ISEG, _ISTEPS, _ISTATUS, _IENTER, _IHIT, _ICLEAR, _ILAST) = range(9)
 
 
+@kernel(inline=True)
+def _clear3(
+    use_world, n3, x0, x1, x2, obs_c, obs_r, ws_c, ws_r, wk, wst, wP, wall, wsk, wsP, glo, gh,
+    gdims, cst, cit, wgrid, wfp,
+):  # fmt: skip
+    """The clearance at x: of the balls (``ball_clearance3``, the ball path as it was) or of the
+    World (``world_collision.world_clearance3``, less the footprint radius)."""
+    if use_world:
+        return world_clearance3(
+            n3, x0, x1, x2, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, wfp
+        )
+    return ball_clearance3(x0, x1, x2, obs_c, obs_r, ws_c, ws_r)
+
+
+@kernel
+def _world_step(
+    j, n3, xa, xb, xc, y0, y1, y2, s2h, xra, xrb, xrc, cref, cmin, st, wk, wst, wP, wall, wsk,
+    wsP, glo, gh, gdims, cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp,
+):  # fmt: skip
+    """The World collision draw of lane j's chord [x, y] (s2h = s² h), engine.world_collision:
+    skipped when its bound is below e^-69; else the reference point moves to x (its clearance
+    also lowers the running minimum) and, failing the skip again, one uniform against
+    ``chord_hit_bound``. True on a collision."""
+    x0, x1, x2 = xa[j], xb[j], xc[j]
+    if chord_skips(cref[j], werr, wlogm, n3, x0, x1, x2, y0, y1, y2, xra[j], xrb[j], xrc[j], s2h):
+        return False
+    cc = world_clearance3(
+        n3, x0, x1, x2, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, wfp
+    )
+    xra[j], xrb[j], xrc[j], cref[j] = x0, x1, x2, cc
+    if cc < cmin[j]:
+        cmin[j] = cc
+    if chord_skips(cc, werr, wlogm, n3, x0, x1, x2, y0, y1, y2, x0, x1, x2, s2h):
+        return False
+    pb = chord_hit_bound(
+        n3, x0, x1, x2, y0, y1, y2, s2h, wk, wst, wP, wsk, wsP, werr, wfaces, wsmode, wball, wfp
+    )
+    return pb >= 1.0 or uniform_at(st, 4 * j) < pb
+
+
 @kernel
 def _run_lanes3(
     first, lo, hi, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
     has_drift, qon, qtab, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
     max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
     term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
+    use_world, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, werr, wfaces, wsmode,
+    wball, wlogm, wfp, coll,
 ):  # fmt: skip
     """Rows ``lo … hi − 1`` (paths ``first + row``) for n = 2 or 3 with a = s² I, a square σ and a
     closed-form law (or none), ``_LANES`` paths at a time (x2 = 0 in 2-D; the arrays are padded
@@ -520,6 +563,7 @@ def _run_lanes3(
     row, k, seg, steps, status = I[_IROW], I[_IK], I[_ISEG], I[_ISTEPS], I[_ISTATUS]
     entering, hit, clr, last = I[_IENTER], I[_IHIT], I[_ICLEAR], I[_ILAST]
     rec = (s_t1, s_x1, s_exit, s_en, s_rmax, s_mg)
+    tcol = np.full(L, math.nan)  # World path: the time of the first collision (NaN: none)
     nxt = lo
     live = 0
     for j in range(L):
@@ -532,7 +576,10 @@ def _run_lanes3(
             for j in range(L):
                 if clr[j] == 1:
                     clr[j] = 0
-                    cc = ball_clearance3(xa[j], xb[j], xc[j], obs_c, obs_r, ws_c, ws_r)
+                    cc = _clear3(
+                        use_world, n3, xa[j], xb[j], xc[j], obs_c, obs_r, ws_c, ws_r, wk, wst,
+                        wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, wfp,
+                    )  # fmt: skip
                     xra[j], xrb[j], xrc[j], cref[j] = xa[j], xb[j], xc[j], cc
                     if cc < cmin[j]:
                         cmin[j] = cc
@@ -553,6 +600,8 @@ def _run_lanes3(
                             nseg[i] = seg[j]
                             nsteps[i] = steps[j]
                             clear[i] = cmin[j]
+                            if use_world:
+                                coll[i] = tcol[j]
                             live -= 1
                         if nxt >= hi:
                             row[j] = -1
@@ -563,10 +612,14 @@ def _run_lanes3(
                         seed_state_at(seed, np.uint64(first + row[j]), st, 4 * j)
                         xa[j], xb[j], xc[j] = x0[0], x0[1], x0[2]
                         cc = (
-                            ball_clearance3(xa[j], xb[j], xc[j], obs_c, obs_r, ws_c, ws_r)
+                            _clear3(
+                                use_world, n3, xa[j], xb[j], xc[j], obs_c, obs_r, ws_c, ws_r, wk,
+                                wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, wfp,
+                            )
                             if do_clear
                             else math.nan
-                        )
+                        )  # fmt: skip
+                        tcol[j] = math.nan
                         cmin[j] = cc
                         xra[j], xrb[j], xrc[j], cref[j] = xa[j], xb[j], xc[j], cc
                         t[j] = 0.0
@@ -712,6 +765,13 @@ def _run_lanes3(
                     if q < 40.0 * sr2h and _below_exp(uniform_at(st, 4 * j), q / sr2h):
                         hj_ = EXIT_OUTER
             if hj_ < 0:
+                if use_world and tcol[j] != tcol[j]:
+                    if _world_step(
+                        j, n3, xa, xb, xc, y_0, y_1, y_2, s2 * hj, xra, xrb, xrc, cref, cmin,
+                        st, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, werr,
+                        wfaces, wsmode, wball, wlogm, wfp,
+                    ):  # fmt: skip
+                        tcol[j] = t[j] + hj
                 v0, v1, v2, rate1 = _law3(
                     y_0, y_1, y_2, c0[j], c1[j], c2[j], r1, r12, Rj, n, variant, kappa[j],
                     lam[j], s2, qon, qtab, k[j], eps[j],
@@ -762,6 +822,13 @@ def _run_lanes3(
                     energy[j] += 0.5 * theta * hj * (rate0[j] + rate1)
             else:  # the law is infinite on the outer sphere: left-point rule
                 energy[j] += theta * hj * rate0[j]
+            if use_world and tcol[j] != tcol[j] and theta > 0.0:
+                if _world_step(
+                    j, n3, xa, xb, xc, y_0, y_1, y_2, s2 * theta * hj, xra, xrb, xrc, cref, cmin,
+                    st, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, werr,
+                    wfaces, wsmode, wball, wlogm, wfp,
+                ):  # fmt: skip
+                    tcol[j] = t[j] + theta * hj
             t[j] += theta * hj
             xa[j], xb[j], xc[j] = y_0, y_1, y_2
             if rho > rmax[j]:
@@ -778,6 +845,8 @@ def _run_batch3(
     has_drift, qon, qtab, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
     max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
     term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
+    use_world, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, werr, wfaces, wsmode,
+    wball, wlogm, wfp, coll,
 ):  # fmt: skip
     """All paths in blocks of ``block`` rows (:func:`_run_lanes3`), the blocks spread over the
     threads."""
@@ -789,4 +858,6 @@ def _run_batch3(
             has_drift, qon, qtab, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
             max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
             term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
+            use_world, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, werr, wfaces,
+            wsmode, wball, wlogm, wfp, coll,
         )  # fmt: skip

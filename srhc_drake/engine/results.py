@@ -153,6 +153,15 @@ class BatchResult(PathEnds):
     seg_martingale: np.ndarray
     wall_seconds: float = math.nan
     meta: dict = field(default_factory=dict)
+    #: World path (``simulate_batch(world=...)``): per path the time of its first collision with
+    #: the true shapes (NaN: none; engine.world_collision); None on the ball path
+    t_collision: np.ndarray | None = None
+
+    @property
+    def collided(self) -> np.ndarray | None:
+        """Per path: a collision with the world's true shapes was drawn (None on the ball path,
+        whose verdict is ``min_clearance``)."""
+        return None if self.t_collision is None else np.isfinite(self.t_collision)
 
     def valid(self) -> np.ndarray:
         """(P, S) mask of the recorded segments."""
