@@ -495,13 +495,11 @@ def _world_step(
     j, n3, xa, xb, xc, y0, y1, y2, s2h, xra, xrb, xrc, cref, cmin, st, wk, wst, wP, wall, wsk,
     wsP, glo, gh, gdims, cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp,
 ):  # fmt: skip
-    """The World collision draw of lane j's chord [x, y] (s2h = s² h), engine.world_collision:
-    skipped when its bound is below e^-69; else the reference point moves to x (its clearance
-    also lowers the running minimum) and, failing the skip again, one uniform against
-    ``chord_hit_bound``. True on a collision."""
+    """The World collision draw of lane j's chord [x, y] (s2h = s² h) after the caller's skip
+    test (``chord_skips`` through the reference point) failed, engine.world_collision: the
+    reference point moves to x (its clearance also lowers the running minimum) and, failing the
+    skip again, one uniform against ``chord_hit_bound``. True on a collision."""
     x0, x1, x2 = xa[j], xb[j], xc[j]
-    if chord_skips(cref[j], werr, wlogm, n3, x0, x1, x2, y0, y1, y2, xra[j], xrb[j], xrc[j], s2h):
-        return False
     cc = world_clearance3(
         n3, x0, x1, x2, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, wfp
     )
@@ -765,7 +763,13 @@ def _run_lanes3(
                     if q < 40.0 * sr2h and _below_exp(uniform_at(st, 4 * j), q / sr2h):
                         hj_ = EXIT_OUTER
             if hj_ < 0:
-                if use_world and tcol[j] != tcol[j]:
+                if (
+                    use_world and tcol[j] != tcol[j]
+                    and not chord_skips(
+                        cref[j], werr, wlogm, n3, xa[j], xb[j], xc[j], y_0, y_1, y_2, xra[j],
+                        xrb[j], xrc[j], s2 * hj,
+                    )
+                ):  # fmt: skip
                     if _world_step(
                         j, n3, xa, xb, xc, y_0, y_1, y_2, s2 * hj, xra, xrb, xrc, cref, cmin,
                         st, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, werr,
@@ -822,7 +826,13 @@ def _run_lanes3(
                     energy[j] += 0.5 * theta * hj * (rate0[j] + rate1)
             else:  # the law is infinite on the outer sphere: left-point rule
                 energy[j] += theta * hj * rate0[j]
-            if use_world and tcol[j] != tcol[j] and theta > 0.0:
+            if (
+                use_world and tcol[j] != tcol[j] and theta > 0.0
+                and not chord_skips(
+                    cref[j], werr, wlogm, n3, xa[j], xb[j], xc[j], y_0, y_1, y_2, xra[j], xrb[j],
+                    xrc[j], s2 * theta * hj,
+                )
+            ):  # fmt: skip
                 if _world_step(
                     j, n3, xa, xb, xc, y_0, y_1, y_2, s2 * theta * hj, xra, xrb, xrc, cref, cmin,
                     st, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, werr,
