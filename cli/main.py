@@ -57,6 +57,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "sensing": ("srhc_drake.cli.sensing", "Monte Carlo study of a scene with unknown obstacles"),
     "tradeoff": ("srhc_drake.cli.tradeoff", "energy vs arrival time of the time-penalised law"),
+    "barn": ("srhc_drake.cli.barn", "the BARN benchmark: plan, certify and run its worlds"),
 }
 
 
