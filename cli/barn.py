@@ -47,9 +47,7 @@ def parse_worlds(text: str | None) -> list[int] | None:
         return None
     p = Path(text)
     if p.is_dir():
-        ids = sorted(
-            int(f.name.split("_")[1].split(".")[0]) for f in p.glob("world_*.world*")
-        )
+        ids = sorted(int(f.name.split("_")[1].split(".")[0]) for f in p.glob("world_*.world*"))
     else:
         ids = []
         for part in text.split(","):

@@ -400,9 +400,9 @@ def plot_barn(doc: dict, path: str, *, columns: int = 6) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.collections import PatchCollection
-    from matplotlib.patches import Circle, Rectangle
+    from matplotlib.patches import Circle
 
+    from srhc_drake.viz.world_figures import draw_world
     from srhc_drake.world.barn import BARN_GOAL, BARN_START, barn_reference_path
 
     rows = doc["rows"]
@@ -416,12 +416,9 @@ def plot_barn(doc: dict, path: str, *, columns: int = 6) -> None:
         ax.set_axis_on()
         cx, cy = BARN_WORKSPACE_CENTER
         sx, sy = BARN_WORKSPACE_SIZE
-        ax.add_patch(Rectangle((cx - sx / 2, cy - sy / 2), sx, sy, fill=False, lw=0.8))
-        ax.add_collection(
-            PatchCollection(
-                [Circle(s.center, s.radius) for s in world.obstacles], color="0.25", lw=0
-            )
-        )
+        view = (np.array([cx - sx / 2 - 0.2, cy - sy / 2 - 0.2]),
+                np.array([cx + sx / 2 + 0.2, cy + sy / 2 + 0.2]))  # fmt: skip
+        draw_world(ax, world, view=view, color="0.25")
         ref = barn_reference_path(r["world"])
         ax.plot(ref[:, 0], ref[:, 1], color="tab:orange", lw=0.8, ls="--")
         for c0, c1, R, e in r.get("plan", []):
@@ -429,9 +426,6 @@ def plot_barn(doc: dict, path: str, *, columns: int = 6) -> None:
             ax.add_patch(Circle((c0, c1), e, color="tab:green", lw=0))
         ax.plot(*BARN_START, "o", color="tab:red", ms=3)
         ax.plot(*BARN_GOAL, "*", color="tab:green", ms=6)
-        ax.set_xlim(cx - sx / 2 - 0.2, cx + sx / 2 + 0.2)
-        ax.set_ylim(cy - sy / 2 - 0.2, cy + sy / 2 + 0.2)
-        ax.set_aspect("equal")
         ax.set_xticks([])
         ax.set_yticks([])
         ax.set_title(
