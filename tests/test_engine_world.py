@@ -96,3 +96,30 @@ def test_barn_world_certified_plan_has_no_collision():
     assert np.all(res.termination == 0)
     assert not res.collided.any()
     assert np.all(res.min_clearance > 0)
+
+
+def test_check_batch_counts_the_drawn_collisions():
+    from srhc_drake.planning.verdicts import check_batch
+
+    doms = [Domain(np.zeros(2), 2.0, 0.1, is_goal=True)]
+    res = simulate_batch(
+        doms, [1.5, 0.0], n_paths=50, seed=3, s=0.3, t_max=50.0, world=_wall_world(0.6, 0.601),
+        time_penalty=2.0,
+    )  # fmt: skip
+    v = check_batch(res, goal=np.zeros(2), goal_tolerance=0.1)
+    free = v.holds["collision_free"]
+    assert not np.any(free[res.collided])
+
+
+def test_check_run_of_a_collided_path_is_not_collision_free():
+    from srhc_drake.planning.verdicts import check_run
+
+    doms = [Domain(np.zeros(2), 2.0, 0.1, is_goal=True)]
+    res = simulate_batch(
+        doms, [1.5, 0.0], n_paths=20, seed=3, s=0.3, t_max=50.0, world=_wall_world(0.6, 0.601),
+        time_penalty=2.0,
+    )  # fmt: skip
+    i = int(np.argmax(res.collided))
+    assert res.collided[i]
+    v = check_run(res.markov_string(i), goal=np.zeros(2), goal_tolerance=0.1)
+    assert v.checks["collision_free"].holds is False

@@ -495,7 +495,8 @@ def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | No
     Uses ``plan.domains`` (or ``plan`` itself if it is a sequence of domains), the scenario's start,
     drift b = A x + c, σ, controller variant (checked by ``Scenario.check_controller``), penalty
     M and time penalty q (``controller.time_penalty``), ``simulation.t_max`` / ``dt_max``, the numerical grid, and its obstacles and workspace for
-    the clearance. Keyword arguments override these.
+    the clearance (for a ``world`` scenario its World: the World path, with the collision verdict
+    against the true shapes). Keyword arguments override these.
     """
     variant = scenario.check_controller(variant)
     doms = getattr(plan, "domains", plan)
@@ -511,9 +512,24 @@ def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | No
         grid=(scenario.controller.grid_r, scenario.controller.grid_theta),
         time_penalty=float(getattr(scenario.controller, "time_penalty", 0.0)),
     )
+    world = _scenario_world(scenario)
+    if world is not None:  # a world scenario: the World path against its true shapes
+        opts.pop("obstacles")
+        opts.pop("workspace")
+        opts["world"] = world
     opts.update(kw)
     x0 = opts.pop("x0", scenario.start_array)
     return simulate_batch(doms, x0, n_paths=n_paths, seed=seed, **opts)
+
+
+def _scenario_world(scenario):
+    """The World of a world scenario (``world:`` entry), or None for a ball scenario (and where
+    the project has no world scenarios)."""
+    try:
+        from srhc_drake.scenario.world_settings import has_world, scenario_world
+    except ImportError:
+        return None
+    return scenario_world(scenario) if has_world(scenario) else None
 
 
 def make_domain(center, R, eps) -> Domain:

@@ -185,6 +185,7 @@ class BatchResult(PathEnds):
             segments=segs,
             termination=TERMINATION_NAMES[int(self.termination[i])],
             min_clearance=float(self.min_clearance[i]),
+            collision_free=None if self.t_collision is None else not self.collided[i],
         )
 
     def clearance_bound(

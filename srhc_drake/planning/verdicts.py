@@ -378,7 +378,8 @@ def check_run(
     if sampled and bound_kind == "R_i":
         bound, bound_kind = math.nan, None  # a sampled path may leave B(x_i, R_i)
     if math.isfinite(measured):
-        holds, value, source = measured > 0, measured, "measured"
+        # a collision the simulator drew between grid points (events False) overrides
+        holds, value, source = measured > 0 and events is not False, measured, "measured"
     elif events is not None:
         holds, value, source = bool(events), None, "events"
     elif math.isfinite(bound):
@@ -576,6 +577,9 @@ def check_batch(
     with np.errstate(invalid="ignore"):
         b_hold = np.where(use_R_any, (bound >= 0) & (outer == 0), bound > 0)
         h = np.where(m_ok, measured > 0, b_hold)
+    collided = getattr(result, "collided", None)  # the World path's drawn collisions
+    if collided is not None:
+        h = h & ~collided
     holds["collision_free"] = tri(h, m_ok | b_ok)
     values["collision_free"] = np.where(m_ok, measured, np.where(b_ok, bound, np.nan))
     holds = {c: holds[c] for c in CHECKS}
