@@ -149,12 +149,12 @@ def _grid_path(world, start, goal, rho: float, h: float):
 
 
 def corridor_plan(world, start, goal, settings: BarnSettings | None = None):
-    """Annulus domains along a grid shortest path that keeps the widest clearance it can (ρ from
-    0.3 m down to 0.1 m, the first that connects), and their check (module docstring).
+    """Annulus domains along a grid shortest path that keeps the widest clearance it can (ρ the
+    footprint plus 0.3 m down to plus 0.1 m, the first that connects), and their check (module docstring).
 
     Walking the path from the start: the next centre is the farthest path point x within
     ``spacing`` whose domain R = min(c(x) − ε_c − margin − footprint, R_max) contains the
-    previous ε-ball (‖x − x_prev‖ + ε < R − margin); the last domain is centred at the goal with
+    previous ε-ball (‖x − x_prev‖ + ε_prev < R − margin), ε = min(eps, 0.4 R); the last domain is centred at the goal with
     ε = the goal's 0.1 m. Returns (domains, info) with info's ``certified``, ``rho`` and the
     reason when it is not certified; (None, info) when no path connects.
     """
@@ -164,14 +164,12 @@ def corridor_plan(world, start, goal, settings: BarnSettings | None = None):
     fp = st.footprint
     err = world.error_bound
     path = None
-    for rho in (0.3, 0.25, 0.2, 0.15, 0.12, 0.1):
-        if rho <= fp + st.margin + st.eps:
-            continue
+    for rho in (fp + v for v in (0.3, 0.25, 0.2, 0.15, 0.12, 0.1)):
         path = _grid_path(world, start, goal, rho, st.resolution)
         if path is not None:
             break
     if path is None:
-        return None, {"certified": False, "reason": "no grid path of clearance >= 0.1 m"}
+        return None, {"certified": False, "reason": f"no grid path of clearance >= {fp + 0.1:g} m"}
     # densify the path to the grid step
     seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(seg)])
@@ -181,16 +179,19 @@ def corridor_plan(world, start, goal, settings: BarnSettings | None = None):
     sd = np.concatenate([ss, [s[-1]]])
     Rall = np.minimum(world.clearance(dense) - err - st.margin - fp, st.R_max)
 
-    def fits(i, prev, eprev):
-        return Rall[i] > st.eps and np.linalg.norm(dense[i] - prev) + eprev < Rall[i] - st.margin
+    Eall = np.minimum(st.eps, 0.4 * Rall)  # ε_k: the setting's, smaller in a narrow passage
 
-    centres, radii = [], []
+    def fits(i, prev, eprev):
+        return Rall[i] > 0 and np.linalg.norm(dense[i] - prev) + eprev < Rall[i] - st.margin
+
+    centres, radii, epss = [], [], []
     prev, eprev, i_prev = start, 0.0, 0
     last = len(dense) - 1
     while True:
         if fits(last, prev, eprev) and sd[last] - sd[i_prev] <= st.spacing * 1.5:
             centres.append(goal)
             radii.append(float(Rall[last]))
+            epss.append(0.1)
             break
         best = None
         for i in range(i_prev + 1, last):
@@ -202,8 +203,9 @@ def corridor_plan(world, start, goal, settings: BarnSettings | None = None):
             return None, {"certified": False, "rho": rho, "reason": f"stuck at {prev.tolist()}"}
         centres.append(dense[best])
         radii.append(float(Rall[best]))
-        prev, eprev, i_prev = dense[best], st.eps, best
-    doms = [Domain(np.array(c, float), R, st.eps) for c, R in zip(centres, radii)]
+        epss.append(float(Eall[best]))
+        prev, eprev, i_prev = dense[best], float(Eall[best]), best
+    doms = [Domain(np.array(c, float), R, e) for c, R, e in zip(centres, radii, epss)]
     doms[-1] = Domain(goal, radii[-1], 0.1, is_goal=True)
     return doms, {"rho": rho, **check_domains(world, doms, start, fp)}
 
