@@ -13,7 +13,8 @@ more), ``--png PATH`` the figure (:func:`srhc_drake.viz.scene_figures.plot_plan`
 bound on P(collision and every sample covered) — said to be conditional, beside where the
 unconditional statement is measured — and the certificate of the design's plan against the real
 scene with (19s), the sampled form of (19) (``SampledDesign.certificate``); the JSON adds
-``sampled_design`` (with its ``conditions``); exit status 1 when either certificate fails.
+``sampled_design`` (with its ``conditions``); exit status 1 when either certificate fails or
+the design is not live (docs/sampled_data.md §8).
 
 The per-waypoint margins and the ``conditions`` of the JSON are the certificate of
 :func:`srhc_drake.planning.certificate.certify_plan` (through ``srhc_drake.analysis.checks.conditions``; exact ball geometry for (5), (14)–(16); a proven bound
@@ -47,14 +48,22 @@ CONDS = ("(5)", "(14)", "(15)", "(16)", "(19)")
 OUTPUTS = {"png": ("file", FIGURE_SUFFIXES)}
 
 
+def parents() -> list:
+    """The shared flags of ``srhc plan`` (:func:`srhc_drake.cli.common.shared`)."""
+    from srhc_drake.cli.common import RATE, shared
+
+    return [
+        shared(
+            "json", "png", "seed", *RATE,
+            json="write the plan as JSON",
+            png="draw the scene and the plan",
+            seed=dict(default=None, help="planner seed (default: scenario)"),
+        )
+    ]  # fmt: skip
+
+
 def configure(parser) -> None:
     parser.add_argument("scenario", help="shipped scenario name (e.g. paper_fig2) or YAML path")
-    parser.add_argument("--json", metavar="PATH", help="write the plan as JSON")
-    parser.add_argument("--png", metavar="PATH", help="draw the scene and the plan")
-    parser.add_argument("--seed", type=int, default=None, help="planner seed (default: scenario)")
-    from srhc_drake.cli.montecarlo import add_rate_arguments
-
-    add_rate_arguments(parser)
 
 
 def print_design(design) -> None:
@@ -79,6 +88,13 @@ def print_design(design) -> None:
         "unconditional ledger bound E[Σ sample_risk] — both measured by "
         + ("'srhc sensing SCENARIO'" if d.sensing else "'srhc montecarlo SCENARIO --rate HZ'")
         + " (docs/sampled_data.md §5)"
+    )
+    ub = d.unconditional
+    print(
+        f"unconditional (a priori, no coverage condition, §8): P(collision) ≤ B = {ub['B']:.3g} "
+        f"(lost samples {ub['lost']:.3g}); liveness: P(time-out before {d.t_max:g} s) ≤ "
+        f"{ub['timeout']:.3g}, mean arrival ≤ {ub['mean_arrival_bound']:.3g} s"
+        + ("" if ub["live"] else f" — NOT LIVE (target {ub['liveness_target']:g}): not certified")
     )
 
 
@@ -126,10 +142,13 @@ def _run_sensing(args, scenario) -> int:
     from srhc_drake.scenario.model import SensingSettings
 
     sc = scenario if args.seed is None else dataclasses.replace(scenario, seed=args.seed)
-    from srhc_drake.cli.montecarlo import rate_settings
+    from srhc_drake.cli.common import settings_from_args
     from srhc_drake.sampled.design import design_for_rate
 
-    rate, u_max = rate_settings(args, sc)
+    settings = settings_from_args(args, sc, sampled_only=True)
+    settings.refuse("t_max", why="with sensing the design's horizon is simulation.t_max")
+    rate, u_max = settings.rate_hz, settings.design_u_max
+    args.risk = settings.risk
     design = None
     if rate is not None:  # the sampled-data design with sensing (docs/sensing.md)
         design = design_for_rate(sc, rate, u_max, risk=args.risk)
@@ -185,6 +204,10 @@ def _run_sensing(args, scenario) -> int:
         from srhc_drake.core.outputs import write_text
 
         write_text(args.json, json.dumps(doc, indent=1, default=float), "--json")
+    if args.png:  # the sensing plan: known and never-sensed obstacles, the whole workspace
+        from srhc_drake.viz.sensing_figures import plot_sensing_plan
+
+        plot_sensing_plan(sc, sp, args.png)
     ok = sp.reached_goal and all(v["holds"] for v in conds.values())
     return 0 if ok else 1
 
@@ -199,9 +222,10 @@ def run(args) -> int:
     scenario = load_scenario(args.scenario)
     if scenario.sensing.radius > 0:
         return _run_sensing(args, scenario)
-    from srhc_drake.cli.montecarlo import rate_settings
+    from srhc_drake.cli.common import settings_from_args
 
-    rate, u_max = rate_settings(args, scenario)
+    settings = settings_from_args(args, scenario, sampled_only=True)
+    rate, u_max = settings.rate_hz, settings.design_u_max
     plan = plan_scenario(scenario, seed=args.seed)
     times, replayed = replay_receding_horizon(scenario, plan, seed=args.seed)
     if replayed != list(plan.domains):
@@ -237,8 +261,8 @@ def run(args) -> int:
     if rate is not None:
         from srhc_drake.sampled.design import design_for_rate
 
-        design = design_for_rate(scenario, rate, u_max, t_max=args.t_max, risk=args.risk,
-                                 seed=args.seed)  # fmt: skip
+        design = design_for_rate(scenario, rate, u_max, t_max=settings.design_t_max,
+                                 risk=settings.risk, seed=args.seed)  # fmt: skip
         print_design(design)
         dcert = design.certificate(scenario)
         print("certificate of the design's plan (the real scene; (19s): the closed ε-balls):")
@@ -254,8 +278,9 @@ def run(args) -> int:
     if args.png:
         from srhc_drake.viz.scene_figures import plot_plan
 
-        plot_plan(scenario, plan, args.png)
+        plot_plan(scenario, plan, args.png, design=design)  # at a rate: the design's figure
     ok = all(summary[c]["holds"] for c in summary)
-    if design is not None:
+    if design is not None:  # a design that cannot guarantee progress is never certified
         ok = ok and all(summary_design[c]["holds"] for c in summary_design)
+        ok = ok and design.unconditional["live"]
     return 0 if ok else 1

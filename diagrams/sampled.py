@@ -212,11 +212,13 @@ def _design_horizon(scenario, design):
 
 
 def _scenario_setting(scenario, name: str, value):
-    """``value``, else the scenario's ``controller.<name>`` when it sets one (> 0)."""
+    """``value``, else the scenario's ``controller.<name>`` when it sets one (> 0): the default of
+    :class:`srhc_drake.scenario.settings.ControlSettings`."""
     if value is not None:
         return value
-    v = getattr(scenario.controller, name, None)
-    return float(v) if v is not None and float(v) > 0 else None
+    from srhc_drake.scenario.settings import ControlSettings
+
+    return getattr(ControlSettings.resolve(scenario), name)
 
 
 @dataclass
@@ -280,7 +282,7 @@ def simulate_sampled(
     if nav.visualizer is not None:
         nav.visualizer.draw_points("samples", SX)
         if record:
-            nav.visualizer.stop_recording(X)
+            nav.visualizer.stop_recording(X, t, Q)
     ms = finalize_markov_string(ms, t, X, scenario.clearance)
     waypoints, seen = [], set()
     for s in ms.segments:
