@@ -232,10 +232,15 @@ def check_domains(world, domains, start, footprint: float = 0.0) -> dict:
 def _plan(n: int, world, st: BarnSettings):
     """(domains, info, method): the project's scenario planner when it plans BARN worlds, else the
     corridor plan."""
+    from srhc_drake.core.errors import PlanningError
     from srhc_drake.world.barn import BARN_GOAL, BARN_START
 
     t0 = time.perf_counter()
-    plan = _scenario_plan(n, st)
+    note = None
+    try:
+        plan = _scenario_plan(n, st)
+    except (InputError, PlanningError) as exc:  # reported; the corridor plan runs instead
+        plan, note = None, f"plan_scenario: {exc}"
     if plan is not None:
         doms = list(plan.domains)
         info = check_domains(world, doms, BARN_START, st.footprint)
@@ -244,6 +249,8 @@ def _plan(n: int, world, st: BarnSettings):
         doms, info = corridor_plan(world, BARN_START, BARN_GOAL, st)
         method = "corridor"
     info["plan_seconds"] = time.perf_counter() - t0
+    if note:
+        info["scenario_plan_error"] = note
     return doms, info, method
 
 
@@ -254,10 +261,12 @@ def _scenario_plan(n: int, st: BarnSettings):
         from srhc_drake.scenario import world_settings  # noqa: F401
     except ImportError:
         return None
-    from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.scenario.model import scenario_from_dict
+    import yaml
 
-    sc = scenario_from_dict(_scenario_dict(n, st))
+    from srhc_drake.planning.plan_selection import plan_scenario
+    from srhc_drake.scenario.model import scenario_from_yaml
+
+    sc = scenario_from_yaml(yaml.safe_dump(_scenario_dict(n, st)))
     return plan_scenario(sc, seed=0)
 
 
