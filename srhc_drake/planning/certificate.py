@@ -78,6 +78,15 @@ otherwise (the true margin lies between the two). ``τ`` starts at ``1e-3`` and 
 certified margin is within 20 % of the attained one, or ``τ`` reaches ``TAU_MIN`` or the cell
 budget runs out. ``holds`` means proven at every waypoint; (19s) likewise with the balls.
 
+Worlds of any shape. For a scenario with a ``world`` entry, or when a ``world`` is given, (5),
+(14)–(16) and the segments are read through the world's certified clearance
+(:func:`srhc_drake.planning.clearance_conditions.clearance_conditions`). A ``V`` with the methods
+``sphere_max(c, ε, ball=False)`` and ``sphere_min(c, ε, ball=False)`` — each ``(bound, found,
+point)``: a certified bound, an attained value and its point — is certified through them
+(the geodesic V of :mod:`srhc_drake.planning.geodesic`, whose bounds are closed-form,
+docs/geodesic_planner.md): proven when the certified margin is ``≥ 0``, violated when the
+attained one is ``< 0``, else undecided.
+
 The certificate is for ``V`` = the navigation function with the plan's ``k``; for dimensions
 ``n ≥ 4`` (no cell cover implemented) the extrema are sampled only and (19) is reported unproven.
 The ball conditions are closed-form inequalities evaluated in floating point; a margin within
@@ -367,6 +376,7 @@ def certify_domains(
     start_eps: float = 0.0,
     max_cells: int = MAX_CELLS,
     sampled: bool = False,
+    world=None,
 ) -> PlanReport:
     """Check (5), (14), (15), (16), (19), the spacing and the segments for a list of domains
     (``Domain`` objects or dicts with ``center``, ``R``, ``eps``) against ``scenario``'s obstacles
@@ -376,8 +386,12 @@ def certify_domains(
     d = ``spacing`` (defaults from ``scenario.planner``). ``start_eps``: ε_0, the radius of the
     sphere N_0 the run starts on (0: the point start; a plan made at a switch starts on the
     reached ε-sphere). ``sampled``: also (19s), the condition of sampled execution (its switch
-    states lie in the closed ε-balls, module docstring)."""
+    states lie in the closed ε-balls, module docstring). ``world``: read (5), (14)–(16) and the
+    segments through its certified clearance (default: the scenario's world when it has a
+    ``world`` entry, else its balls in closed form)."""
     import time
+
+    from srhc_drake.scenario.world_settings import has_world, scenario_world
 
     t0 = time.perf_counter()
     n = int(scenario.n)
@@ -393,10 +407,17 @@ def certify_domains(
     prev_e = np.concatenate([[float(start_eps)], E[:-1]])
     d = np.linalg.norm(C - prev_c, axis=1)
 
-    b = ball_conditions(
-        C, R, E, prev_c, prev_e, scenario.obstacle_centers, scenario.obstacle_radii,
-        scenario.workspace_center, scenario.workspace.radius,
-    )  # fmt: skip
+    if world is None and has_world(scenario):
+        world = scenario_world(scenario)
+    if world is not None:
+        from srhc_drake.planning.clearance_conditions import clearance_conditions
+
+        b = clearance_conditions(C, R, E, prev_c, prev_e, world)
+    else:
+        b = ball_conditions(
+            C, R, E, prev_c, prev_e, scenario.obstacle_centers, scenario.obstacle_radii,
+            scenario.workspace_center, scenario.workspace.radius,
+        )  # fmt: skip
     m14, m15, m16, m5, holds5, mseg = (
         b["(14)"],
         b["(15)"],
@@ -468,6 +489,8 @@ def _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls: bool = False):
     """Per-waypoint certified margins of (19) with the attained-value estimates in the details;
     ``closed_balls``: of (19s), the extrema over the closed ε-balls
     (:func:`srhc_drake.planning.certified_extrema.ball_extremum`) instead of the spheres N_i."""
+    if hasattr(V, "sphere_max") and hasattr(V, "sphere_min"):
+        return _condition19_bounds(V, x0, C, E, goal, gs, closed_balls)
     extremum = ball_extremum if closed_balls else sphere_extremum
     what = "ball_" if closed_balls else "N_"
     N = C.shape[0]
@@ -516,6 +539,40 @@ def _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls: bool = False):
     return margins, details, proven
 
 
+def _condition19_bounds(V, x0, C, E, goal, gs, closed_balls: bool = False):
+    """(19)/(19s) with a V that bounds its own extrema (``sphere_max``/``sphere_min``)."""
+    what = "ball_" if closed_balls else "N_"
+    N = C.shape[0]
+    centers = np.vstack([x0[None, :], C])
+    radii = np.concatenate([[0.0], E])
+    gam = gs * np.linalg.norm(centers[:-1] - goal, axis=1)
+    margins, details, proven = [], [], []
+    for i in range(1, N + 1):
+        ub, fmax, pmax = V.sphere_max(centers[i], radii[i], ball=closed_balls)
+        lb, fmin, pmin = V.sphere_min(centers[i - 1], radii[i - 1], ball=closed_balls)
+        cert = -gam[i - 1] - (ub - lb)
+        est = -gam[i - 1] - (fmax - fmin)
+        status = "proven" if cert >= 0 else ("violated" if est < 0 else "undecided")
+        margins.append(float(cert))
+        proven.append(status == "proven")
+        details.append(
+            {
+                "status": status,
+                "margin_certified": float(cert),
+                "margin_attained": float(est),
+                "gamma": float(gam[i - 1]),
+                f"max_V_{what}i": {"found": fmax, "bound": ub, "point": np.asarray(pmax).tolist()},
+                f"min_V_{what}prev": {
+                    "found": fmin,
+                    "bound": lb,
+                    "point": np.asarray(pmin).tolist(),
+                },
+                "cells": 0,
+            }
+        )
+    return margins, details, proven
+
+
 def value_function(scenario, k, beta_scale=None):
     """The V the certificate proves (19)/(19s) for: the navigation function of ``scenario``'s
     sphere world with exponent ``k`` and normalization ``beta_scale``."""
@@ -529,7 +586,10 @@ def value_function(scenario, k, beta_scale=None):
 def plan_value_function(scenario, plan):
     """:func:`value_function` with the plan's ``k`` and ``beta_scale``: the V of
     :func:`certify_plan`, which the per-run checks of a run over ``plan`` must use
-    (``srhc_drake.planning.verdicts.check_run(V=...)``) for its verdict to rest on (19)/(19s)."""
+    (``srhc_drake.planning.verdicts.check_run(V=...)``) for its verdict to rest on (19)/(19s).
+    For a geodesic plan, its :class:`~srhc_drake.planning.geodesic.GeodesicValue`."""
+    if getattr(plan, "method", "navigation") == "geodesic":
+        return plan.value_function(scenario)
     return value_function(scenario, getattr(plan, "k", None), getattr(plan, "beta_scale", None))
 
 
@@ -541,7 +601,10 @@ def certify_plan(
     scenario's obstacles and workspace; ``V`` = the navigation function of the scenario's sphere
     world with the plan's ``k`` and ``beta_scale`` (``V`` overrides it); γ(r) = the plan's
     ``gamma_slope`` · r; the spacing d of ``scenario.planner``; ``sampled``: add (19s) (a plan
-    executed at a control rate: :func:`srhc_drake.sampled.design.design_for_rate`)."""
+    executed at a control rate: :func:`srhc_drake.sampled.design.design_for_rate`). A geodesic
+    plan (``plan.method``) is certified with its V (:meth:`Plan.value_function`)."""
+    if V is None and getattr(plan, "method", "navigation") == "geodesic":
+        V = plan.value_function(scenario)
     return certify_domains(
         scenario,
         list(plan.domains),

@@ -235,6 +235,12 @@ class Plan:
     time of :func:`srhc_drake.planning.plan_selection.plan_scenario` (with the choice of k, which is cached
     per geometry, when ``k_cached`` is False); ``replan_seconds_median`` the median time of one
     receding-horizon step (placing one waypoint, extending the path as needed).
+
+    ``method`` is ``"navigation"`` (V = φ, the navigation function with ``k``) or ``"geodesic"``
+    (:mod:`srhc_drake.planning.geodesic`: ``k = 0``, ``navigation`` holds the grid's evidence
+    and ``value`` the :class:`~srhc_drake.planning.geodesic.GeodesicValue` V that the
+    certificate proves (19) for; a plan read from a file rebuilds it from the scenario with
+    the stored resolution and path clearance, :meth:`value_function`).
     """
 
     scenario_name: str
@@ -256,10 +262,31 @@ class Plan:
     k_cached: bool = False
     stats: dict = field(default_factory=dict)
     nav: NavigationFunction | None = field(default=None, repr=False, compare=False)
+    method: str = "navigation"
+    value: object = field(default=None, repr=False, compare=False)
 
     @property
     def n(self) -> int:
         return int(self.start.size)
+
+    def value_function(self, scenario=None):
+        """The V of this plan: φ (:meth:`navigation_function`) or, for a geodesic plan, its
+        :class:`~srhc_drake.planning.geodesic.GeodesicValue` (rebuilt from ``scenario`` with the
+        plan's resolution and path clearance when the plan was read from a file)."""
+        if self.method != "geodesic":
+            return self.navigation_function()
+        if self.value is None:
+            if scenario is None:
+                raise InputError("scenario", "a geodesic plan's V is rebuilt from its scenario")
+            from srhc_drake.planning.geodesic import field_for_scenario
+
+            fld, _ = field_for_scenario(
+                scenario,
+                h=self.navigation.get("resolution"),
+                rho=self.navigation.get("path_clearance"),
+            )
+            self.value = fld.value
+        return self.value
 
     def navigation_function(self) -> NavigationFunction:
         """The ``V = φ`` of this plan."""
@@ -311,6 +338,7 @@ class Plan:
             replan_seconds_median=doc.get("replan_seconds_median") or nan,
             k_cached=bool(doc.get("k_cached", False)),
             stats=doc.get("stats", {}),
+            method=str(doc.get("method", "navigation")),
         )
 
     def to_json_dict(self, scenario=None, *, conditions: dict | None = None) -> dict:
@@ -346,7 +374,7 @@ class Plan:
             "reference_path": self.reference_path.tolist(),
             "seed": self.seed,
             "stats": self.stats,
-        }
+        } | ({"method": self.method} if self.method != "navigation" else {})
 
 
 # ---------------------------------------------------------------------------------------------

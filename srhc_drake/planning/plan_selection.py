@@ -28,7 +28,7 @@ from srhc_drake.planning.navigation import (
 )
 from srhc_drake.scenario.model import K_RULES
 
-__all__ = ["plan_scenario", "select_navigation"]
+__all__ = ["plan_method", "plan_scenario", "select_navigation"]
 
 _SELECT_CACHE: dict = {}
 
@@ -229,13 +229,29 @@ def select_navigation(scenario, *, seed: int | None = None, **options):
     return nav, ev
 
 
+def plan_method(scenario) -> str:
+    """``planner.method`` resolved: ``auto`` is ``navigation`` for a ball scenario (as before the
+    geodesic planner existed) and ``geodesic`` for a scenario with a ``world`` entry."""
+    from srhc_drake.scenario.world_settings import has_world
+
+    m = getattr(scenario.planner, "method", "auto") or "auto"
+    if m == "auto":
+        return "geodesic" if has_world(scenario) else "navigation"
+    return m
+
+
 def plan_scenario(scenario, *, seed: int | None = None, **options) -> Plan:
     """The full plan: the receding horizon of :class:`~srhc_drake.planning.domains.RecedingHorizon` run to
-    the goal.
+    the goal; with ``planner.method`` geodesic (:func:`plan_method`) the plan of
+    :func:`srhc_drake.planning.geodesic.plan_geodesic`.
 
     Identical to calling ``start()`` and then ``replan`` at every nominal switch. The choice of k
     (:func:`select_navigation`) is cached; ``Plan.k_cached`` says whether this call found it so.
     """
+    if plan_method(scenario) == "geodesic":
+        from srhc_drake.planning.geodesic import plan_geodesic
+
+        return plan_geodesic(scenario)
     t0 = time.perf_counter()
     nav, ev, rh = _select(scenario, seed, options)
     options.pop("k_rule", None)

@@ -31,6 +31,7 @@ from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import clearance
 from srhc_drake.core.variants import CONTROLLERS, check_time_penalty_law, isotropic_variance
+from srhc_drake.scenario.world_settings import WorldSettings, has_world, resolve_paths
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
@@ -38,6 +39,9 @@ DRIFT_KINDS = ("zero", "constant", "linear")
 DIFFUSION_KINDS = ("scalar", "diagonal", "full")
 CONTROLLER_VARIANTS = CONTROLLERS
 K_RULES = ("smallest", "fewest_domains")
+#: planner.method: the navigation function (separated-ball worlds), the geodesic grid planner
+#: (any world), or auto (navigation for a ball scenario, geodesic for a world scenario)
+PLAN_METHODS = ("auto", "navigation", "geodesic")
 #: the refusal of sensing at a control rate without an input bound (scenario field and CLI flag)
 SENSING_NEEDS_U_MAX = (
     "sensing at a control rate runs the sampled-data design, which needs an input bound (the "
@@ -111,6 +115,15 @@ class PlannerSettings:
         ≥ m (srhc_drake.planning.domains; the first domain around a point start with little clearance
         c_0 uses min(m, c_0/2), c_0 its clearance less clearance_margin). docs/sensing.md says
         why a sampled simulation wants m of a few σ√h.
+    method
+        ``auto`` (navigation function for a ball scenario, geodesic for a ``world`` scenario),
+        ``navigation`` or ``geodesic`` (srhc_drake.planning.geodesic, docs/geodesic_planner.md).
+    resolution
+        Grid step h of the geodesic planner; 0 chooses it (at most 2·10⁵ nodes in 2-D,
+        1.5·10⁵ in 3-D, and not below spacing/20).
+    path_clearance
+        ρ, the clearance the geodesic reference path keeps; 0 chooses
+        min(clearance_margin + spacing/2, 0.6 ρ*), ρ* the widest path's clearance.
 
     The units, defaults and bounds of every field are in docs/scenario_reference.md.
     """
@@ -127,6 +140,9 @@ class PlannerSettings:
     R_max: float = 3.0
     clearance_margin: float = 0.02
     inclusion_margin: float = 0.01
+    method: str = "auto"
+    resolution: float = 0.0
+    path_clearance: float = 0.0
 
 
 @dataclass
@@ -193,6 +209,7 @@ class Scenario:
     controller: ControllerSettings = field(default_factory=ControllerSettings)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     sensing: SensingSettings = field(default_factory=SensingSettings)
+    world: WorldSettings = field(default_factory=WorldSettings)
     seed: int = 0
 
     # ----------------------------------------------------------------- arrays
@@ -288,8 +305,16 @@ class Scenario:
     def clearance(self, x: np.ndarray) -> np.ndarray:
         """Signed distance from x to the complement of the free workspace, (..., n) -> (...).
 
-        min( R_W − ‖x − c_W‖ , min_j ‖x − c_j‖ − r_j ); positive in P = W \\ O.
+        min( R_W − ‖x − c_W‖ , min_j ‖x − c_j‖ − r_j ); positive in P = W \\ O. For a world
+        scenario the clearance of its world (srhc_drake.scenario.world_settings.scenario_world).
         """
+        if has_world(self):
+            from srhc_drake.scenario.world_settings import scenario_world
+
+            x = np.asarray(x, dtype=float)
+            return np.asarray(scenario_world(self).clearance(x.reshape(-1, self.n))).reshape(
+                x.shape[:-1]
+            )
         return clearance(
             x, self.obstacle_centers, self.obstacle_radii, self.workspace_center,
             self.workspace.radius,
@@ -328,6 +353,11 @@ class Scenario:
                 raise InputError(name, "must be finite numbers (no NaN or infinity)")
             return arr
 
+        world_scenario = has_world(self)
+        if world_scenario:
+            from srhc_drake.scenario.world_settings import validate_world
+
+            validate_world(self)  # the world, start and goal; sets the derived workspace ball
         wc = vec("workspace.center", self.workspace.center)
         positive("workspace.radius", self.workspace.radius)
         wr = self.workspace.radius
@@ -337,7 +367,7 @@ class Scenario:
             if np.linalg.norm(c - wc) + o.radius >= wr:
                 raise InputError(f"obstacles[{j}]", "obstacle is not inside the workspace")
         positive("goal_tolerance", self.goal_tolerance)
-        for name in ("start", "goal"):
+        for name in () if world_scenario else ("start", "goal"):
             p = vec(name, getattr(self, name))
             if np.linalg.norm(p - wc) >= wr:
                 raise InputError(name, "is outside the workspace")
@@ -406,6 +436,19 @@ class Scenario:
         if not (math.isfinite(p.clearance_margin) and p.clearance_margin >= 0):
             raise InputError("planner.clearance_margin", "must be a finite non-negative number")
         positive("planner.inclusion_margin", float(p.inclusion_margin))
+        if p.method not in PLAN_METHODS:
+            raise InputError(
+                "planner.method", f"unknown method {_show(p.method)}; use one of {PLAN_METHODS}"
+            )
+        if p.method == "navigation" and world_scenario:
+            raise InputError(
+                "planner.method",
+                "the navigation function needs a ball world; a world scenario uses geodesic",
+            )
+        for name in ("resolution", "path_clearance"):
+            v = float(getattr(p, name))
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"planner.{name}", f"must be 0 (automatic) or positive, got {v}")
         if self.goal_tolerance >= p.R_max:
             raise InputError("goal_tolerance", "must be smaller than planner.R_max")
 
@@ -804,6 +847,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if isinstance(name_or_path, Path) or is_scenario_path(text):
         path = Path(text)
         scenario = _load_typed(filename=str(path))
+        resolve_paths(scenario.world, path.resolve().parent)
         if not scenario.name:
             scenario.name = path.stem
     else:
@@ -814,6 +858,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
                 "(a file needs a path with '/' or a .yaml suffix)",
             )
         scenario = _load_typed(filename=str(SCENARIO_DIR / f"{text}.yaml"))
+        resolve_paths(scenario.world, SCENARIO_DIR)
         if not scenario.name:
             scenario.name = text
     return scenario.validate()

@@ -1,0 +1,60 @@
+"""The ball conditions (5), (14)–(16) and the segments against a world of any shape.
+
+:func:`srhc_drake.planning.certificate.ball_conditions` reads the conditions in closed form for
+ball obstacles; :func:`clearance_conditions` reads them through a world's certified clearance
+``ĉ(x) = clearance(x) − error_bound_at(x)`` (a lower bound of the distance from ``x`` to the
+complement of the free space P, :mod:`srhc_drake.world.clearance`), for any world with that
+interface (:class:`srhc_drake.world.World`, :class:`srhc_drake.world.map_world.MapWorld`). It
+returns the same keys, so the certificate reports both alike.
+
+(14)  ``B(x_i, R_i) ⊂ P`` holds when ``R_i ≤ d(x_i)``; proven by ``margin_i = ĉ(x_i) − R_i ≥ 0``
+      (the ``obstacles14`` part; ``workspace`` is included in ĉ and reported as the same number).
+(5)   the annulus parts: ``D_i ⊂ B(x_i, R_i) ⊂ P``, so (14)'s margin is a margin of
+      ``D_i ∩ O = ∅, D_i ⊂ W`` (sufficient; an obstacle inside the hole ``B(x_i, ε_i)`` is not
+      credited, unlike the closed form for balls); the sphere parts as in ``ball_conditions``.
+(15), (16) are pure ball geometry, the same formulas.
+segments ``[x_{i−1}, x_i]``: the certified lower bound of its clearance
+      (:func:`srhc_drake.planning.geodesic.segment_clearance_bound`, samples at most
+      ``seg_step`` apart), which must be ``> 0``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["clearance_conditions"]
+
+
+def clearance_conditions(C, R, E, prev_c, prev_e, world, *, seg_step: float | None = None) -> dict:
+    """The parts of the certificate for domains (centres C, radii R, ε E) after ``prev_c`` with
+    ``prev_e`` in ``world`` (module docstring); the keys of ``ball_conditions``."""
+    from srhc_drake.planning.geodesic import certified_clearance, segment_clearance_bound
+
+    C, R, E = np.asarray(C, float), np.asarray(R, float), np.asarray(E, float)
+    prev_c, prev_e = np.asarray(prev_c, float), np.asarray(prev_e, float)
+    N = C.shape[0]
+    c = certified_clearance(world, C)
+    nearest = np.full(N, -1)
+    if hasattr(world, "clearance_parts"):
+        nearest = np.asarray(world.clearance_parts(C)[2])
+    d = np.linalg.norm(C - prev_c, axis=1)
+    m14 = c - R
+    outer15 = R - d - prev_e
+    inner15 = d - prev_e - E
+    m15 = np.minimum(outer15, inner15)
+    in_inner = np.abs(d - prev_e) - E
+    in_outer = R - d - prev_e
+    m16 = np.minimum(in_inner, in_outer)
+    disjoint = np.maximum(d - prev_e - E, np.abs(prev_e - E) - d)
+    m5 = np.minimum.reduce([m14, m16, disjoint])
+    holds5 = (m14 >= 0) & (m16 > 0) & (disjoint > 0)
+    if seg_step is None:
+        seg_step = max(1e-3, 0.05 * float(np.min(R))) if N else 1.0
+    mseg = segment_clearance_bound(world, prev_c, C, seg_step) if N else np.zeros(0)
+    return {
+        "(14)": m14, "(15)": m15, "(16)": m16, "(5)": m5, "holds5": holds5, "segments": mseg,
+        "obstacles14": m14, "workspace": m14, "nearest_obstacle": nearest,
+        "outer15": outer15, "inner15": inner15, "in_inner": in_inner, "in_outer": in_outer,
+        "disjoint": disjoint, "annulus_obstacles": m14,
+        "segment_obstacles": mseg, "segment_workspace": mseg,
+    }  # fmt: skip
