@@ -203,7 +203,13 @@ def run(args) -> int:
 
     rate, u_max = rate_settings(args, scenario)
     plan = plan_scenario(scenario, seed=args.seed)
-    times, replayed = replay_receding_horizon(scenario, plan, seed=args.seed)
+    # a geodesic plan is computed whole (its windows are slices of it): nothing to replay
+    geodesic = plan.method == "geodesic"
+    times, replayed = (
+        ([], list(plan.domains))
+        if geodesic
+        else replay_receding_horizon(scenario, plan, seed=args.seed)
+    )
     if replayed != list(plan.domains):
         raise PlanningError(
             "replanning at the switches did not reproduce the full plan", condition="horizon"
@@ -213,14 +219,19 @@ def run(args) -> int:
     report = analyze_plan(scenario, plan)
     summary = report.to_dict()
 
+    v_text = (
+        f"geodesic V (grid {plan.navigation['resolution']:.3g}, path clearance "
+        f"{plan.navigation['path_clearance']:.3g})"
+        if geodesic
+        else f"k = {plan.k:g} (beta scale {plan.beta_scale:.3g})"
+    )
     print(
-        f"scenario {plan.scenario_name}: {len(plan.domains)} domains, k = {plan.k:g} "
-        f"(beta scale {plan.beta_scale:.3g}), seed {plan.seed}, path length "
-        f"{plan.stats.get('path_length', float('nan')):.3f}"
+        f"scenario {plan.scenario_name}: {len(plan.domains)} domains, {v_text}, seed "
+        f"{plan.seed}, path length {plan.stats.get('path_length', float('nan')):.3f}"
     )
     print(
         f"plan {plan.plan_seconds * 1e3:.2f} ms"
-        + (" (k cached)" if plan.k_cached else " (including the choice of k)")
+        + ("" if geodesic else " (k cached)" if plan.k_cached else " (including the choice of k)")
         + (f", replan median {plan.replan_seconds_median * 1e3:.3f} ms" if times else "")
     )
     head = f"{'i':>3} {'waypoint':>24} {'R':>7} {'eps':>7} " + " ".join(f"{c:>9}" for c in CONDS)

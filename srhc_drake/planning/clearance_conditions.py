@@ -49,7 +49,7 @@ def clearance_conditions(C, R, E, prev_c, prev_e, world, *, seg_step: float | No
     m5 = np.minimum.reduce([m14, m16, disjoint])
     holds5 = (m14 >= 0) & (m16 > 0) & (disjoint > 0)
     if seg_step is None:
-        seg_step = max(1e-3, 0.05 * float(np.min(R))) if N else 1.0
+        seg_step = max(1e-3, 0.25 * float(np.min(R))) if N else 1.0
     mseg = segment_clearance_bound(world, prev_c, C, seg_step) if N else np.zeros(0)
     return {
         "(14)": m14, "(15)": m15, "(16)": m16, "(5)": m5, "holds5": holds5, "segments": mseg,
