@@ -244,7 +244,11 @@ class GeodesicValue:
             v = np.where(d < self.rbar[q] + slack, d + self.D[q], np.inf)
             j = int(np.argmin(v))
             lb = v[j]
-            out[i] = lb - 16 * U * (lb + r[j] + e[i] + np.abs(X[i]).max() + 1.0)
+            out[i] = (
+                lb - 16 * U * (lb + r[j] + e[i] + np.abs(X[i]).max() + 1.0)
+                if np.isfinite(lb)
+                else lb
+            )
         return out
 
     def _sampled(self, c, eps, ball: bool):
@@ -548,9 +552,7 @@ def field_for_scenario(scenario, *, h: float | None = None, rho: float | None = 
     return f, s["world"]
 
 
-def plan_geodesic(
-    scenario, *, eps_fraction: float = 0.25, v_margin: float = 1e-5, field_=None
-):
+def plan_geodesic(scenario, *, eps_fraction: float = 0.25, v_margin: float = 1e-5, field_=None):
     """The full geodesic plan of ``scenario``: field, reference path, waypoints and domains
     (module docstring); a :class:`srhc_drake.planning.domains.Plan` with ``method =
     "geodesic"`` and ``value`` its V."""
@@ -683,7 +685,10 @@ def _workspace_doc(scenario) -> tuple[dict, list[dict]]:
 
     if has_world(scenario):
         return {"world": world_document(scenario)}, []
-    ws = {"center": [float(c) for c in scenario.workspace.center], "radius": scenario.workspace.radius}
+    ws = {
+        "center": [float(c) for c in scenario.workspace.center],
+        "radius": scenario.workspace.radius,
+    }
     obs = [
         {"center": [float(c) for c in o.center], "radius": float(o.radius)}
         for o in scenario.obstacles

@@ -179,6 +179,28 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         "Distance kept between each outer ball B(x_i, R_i) and every obstacle (condition (14)).",
         minimum=0,
     ),
+    "planner.method": FieldDoc(
+        "",
+        "The deterministic planner: `auto` (the navigation function for a ball scenario, the "
+        "geodesic planner for a scenario with a `world` entry), `navigation` (Rimon–Koditschek, "
+        "separated balls) or `geodesic` (grid cost-to-go, any world; docs/geodesic_planner.md).",
+        bounds="one of " + ", ".join(f"`{k}`" for k in _sc.PLAN_METHODS)
+        + "; `navigation` needs a ball scenario",
+    ),
+    "planner.resolution": FieldDoc(
+        "m",
+        "Grid step h of the geodesic planner; 0 chooses max((extent volume / N)^(1/n), "
+        "spacing/20) with N = 2·10⁵ nodes in 2-D, 1.5·10⁵ in 3-D.",
+        minimum=0,
+        bounds="at most 4·10⁶ grid nodes",
+    ),
+    "planner.path_clearance": FieldDoc(
+        "m",
+        "ρ, the clearance the geodesic reference path keeps from the obstacles; 0 chooses "
+        "min(clearance_margin + spacing/2, 0.6 ρ*), ρ* the clearance of the widest path.",
+        minimum=0,
+        bounds="at most ρ*; at least clearance_margin + h√n",
+    ),
     "planner.inclusion_margin": FieldDoc(
         "m",
         "m, the margin of the inclusions (15)/(16): every entry point into D_(i+1) (a point of "
@@ -233,6 +255,46 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         minimum=0,
         bounds="not with the `paper` variant",
     ),
+    "world": FieldDoc(
+        "",
+        "A world of any shape instead of the ball `workspace` and `obstacles` "
+        "(srhc_drake/scenario/world_settings.py): shapes, a scene file, an occupancy map or a "
+        "BARN world. With it, the top-level `obstacles` must be empty and `workspace` is derived "
+        "(the ball around the world's extent box); planned by the geodesic planner.",
+    ),
+    "world.obstacles": FieldDoc(
+        "",
+        "Obstacles of any type, overlapping or touching allowed: `{type: box, center, size, "
+        "yaw}` etc. (the fields below; srhc_drake/world/spec.py lists which each type takes).",
+        bounds="one dimension, n",
+    ),
+    "world.workspace": FieldDoc(
+        "", "The workspace (free space inside): `{type: ball | box | polygon, ...}`; optional."
+    ),
+    "world.file": FieldDoc(
+        "",
+        "An SDFormat, URDF or Gazebo `.world` file (also `.xz`) whose static collision geometry "
+        "Drake reads; relative to the scenario file's folder.",
+        bounds="a readable file Drake parses",
+    ),
+    "world.planar_height": FieldDoc(
+        "m",
+        "Height of the horizontal section of a scene file (a 2-D scenario; required there) or of "
+        "a BARN world (default 0.1); nan means not given.",
+        bounds="finite; only with `file` (n = 2) or `barn`",
+    ),
+    "world.map": FieldDoc(
+        "",
+        "A ROS map_server occupancy map (YAML with image, resolution, origin, thresholds); "
+        "unknown cells count as occupied; relative to the scenario file's folder.",
+        bounds="n = 2; stands alone (no obstacles or workspace)",
+    ),
+    "world.barn": FieldDoc(
+        "",
+        "A shipped BARN world N (srhc_drake/scenario/data/barn), with the workspace box "
+        "x ∈ [−4.5, 0], y ∈ [0, 15] unless `world.workspace` is given; −1: none.",
+        bounds="a shipped id (srhc_drake.world.barn.BARN_WORLD_IDS), or −1",
+    ),
     "sensing": FieldDoc("", "What the robot knows of the obstacles (docs/sensing.md)."),
     "sensing.radius": FieldDoc(
         "m",
@@ -271,6 +333,32 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         "", "Seed of the randomized planner (and the default seed of the runs).", minimum=0
     ),
 }
+
+_SHAPE_FIELD_TEXT = {
+    "type": ("", "The shape: ball, box, polygon, polytope, halfspace, capsule, ellipsoid or "
+             "cylinder (3-D); a workspace: ball, box or polygon."),
+    "center": ("m", "Centre (n numbers)."),
+    "radius": ("m", "Radius of a ball, capsule or cylinder."),
+    "size": ("m", "Side lengths of a box (n numbers)."),
+    "radii": ("m", "Semi-axes of an ellipsoid (n numbers)."),
+    "length": ("m", "Length of a cylinder along its axis (the rotation's third column)."),
+    "rotation": ("", "Orientation as an n × n rotation matrix (or give the angles)."),
+    "roll": ("rad", "Roll angle (3-D), R = R_z(yaw) R_y(pitch) R_x(roll)."),
+    "pitch": ("rad", "Pitch angle (3-D)."),
+    "yaw": ("rad", "Yaw angle (counter-clockwise in 2-D)."),
+    "vertices": ("m", "Vertices of a convex polygon (2-D), in order."),
+    "A": ("", "Rows a_i of a polytope {x: A x ≤ b} (3-D)."),
+    "b": ("m", "A polytope's right-hand side, or a capsule's second end point."),
+    "a": ("m", "A capsule's first end point."),
+    "normal": ("", "Normal ν of a half-space {x: ν·x ≤ offset}."),
+    "offset": ("m", "Offset of a half-space."),
+}
+for _prefix in ("world.obstacles[].", "world.workspace."):
+    for _name, (_unit, _text) in _SHAPE_FIELD_TEXT.items():
+        FIELD_DOCS[_prefix + _name] = FieldDoc(
+            _unit, _text, bounds="positive sizes; one-line errors name the entry's field"
+            if _name in ("radius", "size", "radii", "length") else ""
+        )
 
 
 @dataclass(frozen=True)

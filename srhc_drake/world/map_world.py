@@ -59,4 +59,3 @@ class MapWorld:
     def __repr__(self) -> str:
         rows, cols = self.map.shape
         return f"MapWorld({self.map.source!r}, {rows}x{cols} cells of {self.map.resolution:g} m)"
-
