@@ -68,7 +68,7 @@ __all__ = [
 
 U = 2.0**-53
 #: the most grid nodes the automatic resolution allows (2-D, 3-D)
-MAX_NODES = {2: 200_000, 3: 150_000}
+MAX_NODES = {2: 120_000, 3: 150_000}
 
 
 def certified_clearance(world, points) -> np.ndarray:

@@ -32,9 +32,11 @@ def random_scenario(
     start_gap: float = 1.0,
     goal_gap: float = 1.5,
     k_rule: str = "smallest",
+    radius_range: tuple[float, float] | None = None,
 ) -> Scenario:
     """A validated scenario: ``base`` (default ``cluttered_2d`` / ``sphere_world_3d``) with
-    ``count`` random obstacles (module docstring); raises ``InputError`` if they do not fit."""
+    ``count`` random obstacles (module docstring); raises ``InputError`` if they do not fit.
+    ``radius_range``: radii uniform in it (metres) instead of ``[0.03, 0.08] ρ_0``."""
     if base is None:
         if n not in _BASE:
             raise InputError("n", f"no default base scenario in {n} dimensions")
@@ -51,7 +53,9 @@ def random_scenario(
         if len(centers) == count:
             break
         c = q0 + rng.uniform(-0.8 * rho0, 0.8 * rho0, n)
-        r = float(rng.uniform(0.03, 0.08) * rho0)
+        r = float(
+            rng.uniform(0.03, 0.08) * rho0 if radius_range is None else rng.uniform(*radius_range)
+        )
         if np.linalg.norm(c - q0) + r > 0.9 * rho0:
             continue
         if np.linalg.norm(c - start) < r + start_gap or np.linalg.norm(c - goal) < r + goal_gap:

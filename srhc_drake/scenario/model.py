@@ -119,7 +119,7 @@ class PlannerSettings:
         ``auto`` (navigation function for a ball scenario, geodesic for a ``world`` scenario),
         ``navigation`` or ``geodesic`` (srhc_drake.planning.geodesic, docs/geodesic_planner.md).
     resolution
-        Grid step h of the geodesic planner; 0 chooses it (at most 2·10⁵ nodes in 2-D,
+        Grid step h of the geodesic planner; 0 chooses it (at most 1.2·10⁵ nodes in 2-D,
         1.5·10⁵ in 3-D, and not below spacing/20).
     path_clearance
         ρ, the clearance the geodesic reference path keeps; 0 chooses

@@ -190,7 +190,7 @@ FIELD_DOCS: dict[str, FieldDoc] = {
     "planner.resolution": FieldDoc(
         "m",
         "Grid step h of the geodesic planner; 0 chooses max((extent volume / N)^(1/n), "
-        "spacing/20) with N = 2·10⁵ nodes in 2-D, 1.5·10⁵ in 3-D.",
+        "spacing/20) with N = 1.2·10⁵ nodes in 2-D, 1.5·10⁵ in 3-D.",
         minimum=0,
         bounds="at most 4·10⁶ grid nodes",
     ),
