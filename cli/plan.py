@@ -185,6 +185,10 @@ def _run_sensing(args, scenario) -> int:
         from srhc_drake.core.outputs import write_text
 
         write_text(args.json, json.dumps(doc, indent=1, default=float), "--json")
+    if args.png:  # the sensing plan: known and never-sensed obstacles, the whole workspace
+        from srhc_drake.viz.sensing_figures import plot_sensing_plan
+
+        plot_sensing_plan(sc, sp, args.png)
     ok = sp.reached_goal and all(v["holds"] for v in conds.values())
     return 0 if ok else 1
 
@@ -265,7 +269,7 @@ def run(args) -> int:
     if args.png:
         from srhc_drake.viz.scene_figures import plot_plan
 
-        plot_plan(scenario, plan, args.png)
+        plot_plan(scenario, plan, args.png, design=design)  # at a rate: the design's figure
     ok = all(summary[c]["holds"] for c in summary)
     if design is not None:
         ok = ok and all(summary_design[c]["holds"] for c in summary_design)
