@@ -13,7 +13,16 @@ function, on BARN worlds and on crowded random ball worlds.
   (the planner's own widest path reaches ``clearance_margin + h√2``; seeds without one are
   counted apart), and the plan time; then plan time against the obstacle count.
 
-``run(barn=30, seeds=20, counts=(10, 50, 100, 200, 400, 1000), nav=True) -> dict`` with ``rows``
+Not measured: 400 and 1000 obstacles. The generator's rejection sampling (a Python loop over the
+placed balls per attempt) takes minutes there, and 1000 balls of radius 0.2–0.6 with gaps of 0.1
+cannot fit in B(0, 9) at all (their area alone exceeds it).
+
+Measured on this host (2 shared cores, 2026-05): BARN, all 30 planned and certified, median
+0.37 s, worst 0.71 s; random worlds with 100 obstacles, 20 of 20 seeds planned and certified
+(median 0.32 s, worst 0.48 s); with 200, 20 of 20 (median 0.48 s, worst 0.60 s); 10 and 50
+obstacles 0.54 / 0.51 s median (3 seeds; the grid, not the obstacles, sets the time).
+
+``run(barn=30, seeds=20, counts=(10, 50, 100, 200), nav=True) -> dict`` with ``rows``
 for ``srhc bench``; ``python benchmarks/bench_geodesic.py [--json PATH]`` prints and writes it.
 """
 
@@ -121,7 +130,7 @@ def run(
     *,
     barn: int = 30,
     seeds: int = 20,
-    counts: tuple[int, ...] = (10, 50, 100, 200, 400, 1000),
+    counts: tuple[int, ...] = (10, 50, 100, 200),
     nav: bool = True,
 ) -> dict:
     spheres = sphere_worlds(nav)
@@ -189,7 +198,7 @@ if __name__ == "__main__":
     ap.add_argument("--json")
     ap.add_argument("--barn", type=int, default=30)
     ap.add_argument("--seeds", type=int, default=20)
-    ap.add_argument("--counts", default="10,50,100,200,400,1000")
+    ap.add_argument("--counts", default="10,50,100,200")
     ap.add_argument("--no-nav", action="store_true")
     a = ap.parse_args()
     res = run(barn=a.barn, seeds=a.seeds, counts=tuple(int(c) for c in a.counts.split(",")),
