@@ -30,6 +30,7 @@ __all__ = [
     "load_factory",
     "make_robot",
     "robot_from_args",
+    "robot_from_settings",
 ]
 
 ROBOTS = ("point", "unicycle", "quadrotor")
@@ -317,3 +318,9 @@ def robot_from_args(scenario, args) -> Robot:
         q_v=args.q_v,
         wind_sigma=args.wind_sigma,
     )
+
+
+def robot_from_settings(scenario, settings) -> Robot:
+    """:func:`make_robot` from resolved control settings
+    (:class:`srhc_drake.scenario.settings.ControlSettings`: the robot and its options)."""
+    return make_robot(scenario, settings.robot, **settings.robot_options())
