@@ -116,9 +116,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def _load(path: Path):
-    spec = importlib.util.spec_from_file_location(f"benchmarks.{path.stem}", path)
+    """Import ``path`` as module ``benchmarks.<stem>``, registered in ``sys.modules`` before it
+    runs: numba's cache (``cache=True``) pickles a kernel's globals by module name and re-imports
+    that module when it loads the kernel back, so an unregistered module ("<dynamic>") compiled
+    once and failed on every later run (issue 25, item 11)."""
+    name = f"benchmarks.{path.stem}"
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        sys.modules.pop(name, None)
+        raise
     return module
 
 
@@ -225,4 +235,10 @@ def run(args: argparse.Namespace) -> int:
         from srhc_drake.core.outputs import write_text
 
         write_text(args.markdown, header + "\n\n" + table + "\n", "--markdown")
+    failed = sorted(n for n, out in results.items() if "error" in out)
+    if failed:
+        # a benchmark that raised is a failed command, whatever the others measured
+        print(f"srhc bench: {len(failed)} benchmark(s) failed: {', '.join(failed)}",
+              file=sys.stderr)
+        return 1
     return 0

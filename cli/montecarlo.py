@@ -160,6 +160,16 @@ def rate_settings(args, scenario) -> tuple[float | None, float]:
                     ("--risk", args.risk)):  # fmt: skip
         if v is not None and not (math.isfinite(v) and v > 0):
             raise InputError(name, f"must be a positive number, got {v}")
+    from srhc_drake.core import limits as L
+
+    if rate is not None:  # the documented bounds, before any planning (docs/limits.md)
+        L.check_rate("--rate", rate, args.t_max)
+        L.check_float("--u-max", u_max, L.MIN_INPUT_BOUND, L.MAX_INPUT_BOUND)
+        if args.risk >= L.MAX_RISK:
+            raise InputError("--risk", f"must be below 1 (a probability per run), got {args.risk:g}")
+        runs = getattr(args, "runs", None)
+        if isinstance(runs, int) and runs > 0:
+            L.check_study_periods("--runs", runs, rate, args.t_max)
     return rate, float(u_max)
 
 
@@ -489,7 +499,7 @@ def _run_quadrotor(args, robot) -> int:
     # two simulations of the runs' records (events 64 × 9 B, state and counters): ≤ 2 kB a run
     L.check_memory("--runs", 4096 * runs, f"{runs} quadrotor and point runs (≤ 4 kB each)")
     t_max = positive("--t-max", args.t_max)
-    M = None if args.M is None else positive("--M", args.M)
+    M = None if args.M is None else L.check_penalty("--M", args.M)
     world = robot.world
     variant = args.controller or "bounded"
     if variant not in ("exact", "paper", "bounded"):

@@ -94,6 +94,11 @@ def run(args) -> int:
     integer("--runs", args.runs)
     integer("--seed", args.seed, minimum=0)
     rates = _rate_list(args.rates)
+    from srhc_drake.core import limits as L
+
+    for r in rates:  # every rate's periods, and the whole study's, before any work
+        L.check_rate("--rates", r, args.t_max)
+    L.check_study_periods("--runs", 2 * args.runs, sum(rates), args.t_max)  # design + naive
     scenario = load_scenario(args.scenario)
     from srhc_drake.planning.sensing import refuse_sensing
 

@@ -234,8 +234,10 @@ def run(args) -> int:
 
     if args.seed < 0:
         raise InputError("--seed", f"must be non-negative, got {args.seed}")
-    if args.M is not None and not (math.isfinite(args.M) and args.M > 0):
-        raise InputError("--M", f"must be positive, got {args.M}")
+    if args.M is not None:
+        from srhc_drake.core.limits import check_penalty
+
+        check_penalty("--M", args.M)
     if args.t_max is not None and not (math.isfinite(args.t_max) and args.t_max > 0):
         raise InputError("--t-max", f"must be a positive number of seconds, got {args.t_max}")
     if args.wait is not None:

@@ -53,6 +53,9 @@ def run(args) -> int:
         raise InputError("--seed", f"must be non-negative, got {args.seed}")
     if not (math.isfinite(args.t_goal) and args.t_goal > 0):
         raise InputError("--t-goal", f"must be a positive number of seconds, got {args.t_goal}")
+    from srhc_drake.analysis.studies.tradeoff import check_tradeoff_work
+
+    check_tradeoff_work(qs, args.runs)
     scenario = load_scenario(args.scenario)
     plan = plan_scenario(scenario)
     study = tradeoff_study(

@@ -307,3 +307,44 @@ def test_bad_input_subprocess(name, tmp_path):
     assert "Traceback" not in r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and case[3] in lines[0], r.stderr
+
+
+#: issue 25 (items 6, 7, 12): tracebacks and unbounded requests of the rate, time-penalty and
+#: vehicle surface; each was a traceback, a hang, or accepted past docs/limits.md on 6e3504c
+ISSUE_25 = {
+    "rate 1e-300 plan": (None, ["plan", "paper_fig2", "--rate", "1e-300"], None, "--rate"),
+    "rate 1e-300 montecarlo": (None, ["montecarlo", "paper_fig2", "--rate", "1e-300"], None,
+                               "--rate"),
+    "rates 1e-300 risk": (None, ["risk", "paper_fig2", "--rates", "1e-300"], None, "--rates"),
+    "yaml rate_hz 1e-300": (BASE + "controller: {variant: bounded, rate_hz: 1.0e-300, "
+                            "u_max: 5.0}\n", ["plan", "{scen}"], None, "controller.rate_hz"),
+    "rate 1e308 plan": (None, ["plan", "paper_fig2", "--rate", "1e308"], None, "--rate"),
+    "time penalty 1e300": (None, ["montecarlo", "paper_fig2", "--time-penalty", "1e300",
+                                  "--runs", "10"], None, "--time-penalty"),
+    "tradeoff q 1e300": (None, ["tradeoff", "paper_fig2", "--q", "1e300", "--runs", "10"], None,
+                         "--q"),
+    "quadrotor q_v 1e300": (None, ["montecarlo", "sphere_world_3d", "--robot", "quadrotor",
+                                   "--q-v", "1e300", "--runs", "2"], None, "q_v"),
+    "empty yaml": ("", ["plan", "{scen}"], None, "scenario: the scenario file is empty"),
+    "M 1e308": (None, ["run", "paper_fig2", "--M", "1e308"], None, "--M: must be at most 700"),
+    # hangs (item 7): refused before any work
+    "rate 1e9 montecarlo": (None, ["montecarlo", "paper_fig2", "--rate", "1e9", "--runs", "20"],
+                            None, "--rate"),
+    "rate 1e6 periods per run": (None, ["montecarlo", "paper_fig2", "--rate", "1e5", "--t-max",
+                                        "1000"], None, "periods per run"),
+    "study periods": (None, ["montecarlo", "paper_fig2", "--rate", "1e5", "--runs", "100000"],
+                      None, "periods at worst"),
+    "rates 1e6 risk": (None, ["risk", "paper_fig2", "--rates", "1e6"], None, "--rates"),
+    "yaml rate_hz 1e9": (BASE + "controller: {variant: bounded, rate_hz: 1.0e9, u_max: 5.0}\n",
+                         ["montecarlo", "{scen}"], None, "controller.rate_hz"),
+    "tradeoff runs 10**12": (None, ["tradeoff", "paper_fig2", "--runs", str(10**12)], None,
+                             "--runs"),
+    "tradeoff 500 q": (None, ["tradeoff", "paper_fig2", "--q", ",".join(["1"] * 500)], None,
+                       "--q: at most 100"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", list(ISSUE_25))
+def test_issue_25_bad_input_one_line_exit_2(name, tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(CASES, name, ISSUE_25[name])
+    test_bad_input_one_line_exit_2(name, tmp_path, capsys, monkeypatch)

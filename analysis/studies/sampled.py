@@ -41,6 +41,12 @@ def _rate_list(text) -> list[float]:
         raise InputError("--rates", f"must be a comma list of numbers, got {text!r}") from None
     if not rates or not all(math.isfinite(r) and r > 0 for r in rates):
         raise InputError("--rates", f"must be positive numbers, got {text!r}")
+    from srhc_drake.core import limits as L
+
+    if len(rates) > L.MAX_GRID_VALUES:
+        raise InputError("--rates", f"at most {L.MAX_GRID_VALUES} rates in one study")
+    for r in rates:
+        L.check_rate("--rates", r)
     return rates
 
 

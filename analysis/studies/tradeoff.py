@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 from srhc_drake.analysis.statistics import clopper_pearson, summary
+from srhc_drake.core import limits as L
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
 
@@ -36,10 +37,25 @@ def parse_penalties(text) -> list[float]:
             raise InputError("--q", f"must be numbers separated by commas, got {text!r}") from None
         if not (math.isfinite(q) and q >= 0):
             raise InputError("--q", f"time penalties must be finite and ≥ 0, got {q}")
-        out.append(q)
+        out.append(L.check_float("--q", q, 0.0, L.MAX_TIME_PENALTY, "docs/limits.md"))
+        if len(out) > L.MAX_GRID_VALUES:
+            raise InputError("--q", f"at most {L.MAX_GRID_VALUES} time penalties in one study")
     if not out:
         raise InputError("--q", "needs at least one time penalty")
     return out
+
+
+def check_tradeoff_work(qs, runs: int) -> None:
+    """Refuse a tradeoff whose q-grid × runs exceeds :data:`~srhc_drake.core.limits.MAX_STUDY_RUNS`
+    (the reference point counts as one more q), and its memory (the per-run records)."""
+    total = (len(qs) + 1) * int(runs)
+    if total > L.MAX_STUDY_RUNS:
+        raise InputError(
+            "--runs",
+            f"{len(qs) + 1} points × {runs} runs = {total:.3g} runs, more than the limit "
+            f"{L.MAX_STUDY_RUNS:.0e} of one study",
+        )
+    L.check_memory("--runs", L.STUDY_BYTES_PER_RUN * float(runs), f"{runs} runs per point")
 
 
 def _runs(scenario, plan, *, variant, q, runs, seed, chunk):

@@ -52,6 +52,41 @@ MAX_STEPS_PER_RUN = 10**9
 #: integrator accuracy of the Drake diagram
 MIN_ACCURACY = 1e-14
 
+#: control rate of a sampled-data controller [Hz]: at least one period per run (Δ ≤ t_max) and at
+#: most 10⁵ Hz (a period of 10 µs; the sampled engine simulates one Gaussian step per period, so a
+#: run is t_max × rate steps): ``rate_hz`` ≥ MIN_RATE, ≤ MAX_RATE, and rate × t_max ≤
+#: MAX_PERIODS_PER_RUN (issue 25: --rate 1e-300 divided by zero, 1e308 overflowed, 1e9 hung)
+MIN_RATE = 1e-3
+MAX_RATE = 1e5
+MAX_PERIODS_PER_RUN = 10**7
+#: the input bound ‖u‖ ≤ u_max: 10⁻⁶ … 10⁶ (the penalty M of each domain grows like u_max R/s²)
+MIN_INPUT_BOUND = 1e-6
+MAX_INPUT_BOUND = 1e6
+#: the time penalty q (running cost per second, ``--time-penalty``, ``tradeoff --q``): ≤ 10⁶; the
+#: law's table needs 2κ(R − ε) cells with κ = √(2q)/s, and refuses past 2¹⁸ (exitlaw/time_penalty)
+MAX_TIME_PENALTY = 1e6
+#: the quadrotor's LQR weights (``--q-v``): 10⁻⁶ … 10⁶ (Drake's Riccati solver fails at 10³⁰⁰)
+MIN_LQR_WEIGHT = 1e-6
+MAX_LQR_WEIGHT = 1e6
+#: the sampled-data design's per-run risk target: (0, 1)
+MAX_RISK = 1.0
+#: the work of a sampled-data study, its worst case (every run to its time limit):
+#: runs × rate × t_max periods ≤ 10¹¹ (at ~10⁷ periods per second and core, about an hour on a
+#: laptop); a tradeoff's q-grid × runs ≤ 10⁸ runs; refused before anything is computed
+MAX_STUDY_PERIODS = 10**11
+MAX_STUDY_RUNS = 10**8
+#: the largest number of q values of one tradeoff, and of rates of one ``risk --rates``
+MAX_GRID_VALUES = 100
+#: plan domains (a ``--plan`` file, a plan's generations): each costs one law table and one
+#: certificate evaluation
+MAX_DOMAINS = 10_000
+#: the periods one call of the sampled engine's kernel may simulate (paths × rate × t_max): the
+#: engine processes its paths in slices of at most this much work, so that Ctrl-C / SIGTERM, which
+#: Python only sees between kernel calls, stops a run within seconds (issue 25, item 7)
+SLICE_PERIODS = 2 * 10**7
+#: the paths one call of the continuous engine's kernel may simulate
+SLICE_PATHS = 1 << 14
+
 #: estimated resident bytes per run of a study: the per-run records kept by the assembly
 #: (srhc_drake.analysis.studies.montecarlo.RUN_KEEP: 73 bytes) and the temporaries of the final statistics
 STUDY_BYTES_PER_RUN = 160
@@ -108,5 +143,48 @@ def check_float(field: str, value, lo: float, hi: float, why: str = "") -> float
     if not lo <= v <= hi:
         raise InputError(
             field, f"must be in [{lo:g}, {hi:g}]{' (' + why + ')' if why else ''}, got {v:g}"
+        )
+    return v
+
+
+def check_rate(field: str, rate_hz, t_max: float | None = None) -> float:
+    """A control rate in [MIN_RATE, MAX_RATE] with rate × t_max ≤ MAX_PERIODS_PER_RUN and at
+    least one period per run (t_max given)."""
+    r = check_float(field, rate_hz, MIN_RATE, MAX_RATE, "a period of 10 µs at most")
+    if t_max is not None:
+        t = float(t_max)
+        if math.isfinite(t) and t > 0:
+            if r * t < 1.0:
+                raise InputError(
+                    field, f"{r:g} Hz gives no period within t_max = {t:g} s (needs rate ≥ 1/t_max)"
+                )
+            if r * t > MAX_PERIODS_PER_RUN:
+                raise InputError(
+                    field,
+                    f"{r:g} Hz × t_max {t:g} s = {r * t:.3g} periods per run, more than the limit "
+                    f"{MAX_PERIODS_PER_RUN:.0e} (lower the rate or --t-max)",
+                )
+    return r
+
+
+def check_study_periods(field: str, runs: int, rate_hz: float, t_max: float) -> None:
+    """Refuse a sampled study whose worst-case work runs × rate × t_max exceeds MAX_STUDY_PERIODS."""
+    work = float(runs) * float(rate_hz) * float(t_max)
+    if not math.isfinite(work) or work > MAX_STUDY_PERIODS:
+        raise InputError(
+            field,
+            f"{runs} runs × {rate_hz:g} Hz × {t_max:g} s = {work:.3g} periods at worst, more than "
+            f"the limit {MAX_STUDY_PERIODS:.0e} of one study (fewer runs, a lower rate or t_max)",
+        )
+
+
+def check_penalty(field: str, M) -> float:
+    """The bounded law's penalty M in (0, MAX_PENALTY]."""
+    v = float(M)
+    if not (math.isfinite(v) and v > 0):
+        raise InputError(field, f"must be a positive number, got {v:g}")
+    if v > MAX_PENALTY:
+        raise InputError(
+            field, f"must be at most {MAX_PENALTY:g} (e^(−M) underflows near 745), got {v:g}"
         )
     return v

@@ -626,8 +626,10 @@ def simulate_sampled(
     C, R, E = _domains_arrays(domains)
     D, n = C.shape
     x0 = _vector("x0", x0, n)
-    rate_hz = positive("rate_hz", rate_hz)
+    from srhc_drake.core import limits as L
+
     t_max = positive("t_max", t_max)
+    rate_hz = L.check_rate("rate_hz", rate_hz, t_max)
     n_paths = integer("n_paths", n_paths)
     substeps = integer("substeps", substeps)
     if mode not in MODES:

@@ -56,9 +56,17 @@ def _scaled_n(nu, x, y):
 
 def check_time_penalty(q, field: str = "q") -> float:
     """Validate the running cost q ≥ 0 (finite) and return it as a float (errors name ``field``)."""
+    from srhc_drake.core.limits import MAX_TIME_PENALTY
+
     q = finite(field, q)
     if q < 0:
         raise InputError(field, f"must be non-negative, got {q}")
+    if q > MAX_TIME_PENALTY:
+        raise InputError(
+            field,
+            f"must be at most {MAX_TIME_PENALTY:g} (the law's table needs 2κ(R − ε) cells, "
+            f"κ = √(2q)/s; docs/limits.md), got {q:g}",
+        )
     return q
 
 
@@ -238,6 +246,12 @@ def penalised_table(eps, R, n, s2, q, M=None) -> np.ndarray:
     head[QT_KAPPA], head[QT_M], head[QT_DPSI_R] = kap, em, dpsi_r
     head[QT_FORM] = FORM_TABLE
     # Δ ≤ ε/8 (the first node lies in [ε/4, ε/2)) and Δ ≤ 1/(2κ) (the boundary layer)
+    need = max(8 * (R - eps) / eps, 2 * kap * (R - eps))
+    if not need <= 1 << 18:  # more cells than the refinement below may reach (NaN, inf included)
+        raise InputError(
+            "q", f"the law table would need {need:.3g} cells (κ(R − ε) = {kap * (R - eps):.3g}), "
+            "more than 2^18: q too large for this domain"
+        )  # fmt: skip
     cells = max(256, math.ceil(8 * (R - eps) / eps), math.ceil(2 * kap * (R - eps)))
     while True:
         dr = (R - eps) / cells

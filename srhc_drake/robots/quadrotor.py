@@ -124,8 +124,9 @@ class VelocityLQR(LeafSystem):
         from pydrake.systems.controllers import LinearQuadraticRegulator
         from pydrake.systems.primitives import Linearize
 
-        if not (np.isfinite(q_v) and q_v > 0):
-            raise InputError("q_v", f"must be positive, got {q_v}")
+        from srhc_drake.core import limits as L
+
+        L.check_float("q_v", q_v, L.MIN_LQR_WEIGHT, L.MAX_LQR_WEIGHT, "the LQR's Riccati solve")
         ref = QuadrotorPlant(plant.m, plant.L, plant.I, plant.kF, plant.kM)
         ctx = ref.CreateDefaultContext()
         ctx.SetContinuousState(np.zeros(12))
@@ -133,7 +134,10 @@ class VelocityLQR(LeafSystem):
         ref.get_input_port(0).FixValue(ctx, self.u_hover)
         lin = Linearize(ref, ctx)
         Q = np.diag([1e-6] * 3 + [q_a] * 3 + [q_v] * 3 + [q_r] * 3)
-        K, _ = LinearQuadraticRegulator(lin.A(), lin.B(), Q, np.eye(4))
+        try:
+            K, _ = LinearQuadraticRegulator(lin.A(), lin.B(), Q, np.eye(4))
+        except RuntimeError as exc:  # Drake's Riccati solver: one line, naming the weight
+            raise InputError("q_v", f"the velocity loop's LQR has no solution: {exc}") from None
         self.K = np.ascontiguousarray(K, dtype=float)
         self.A, self.B = np.asarray(lin.A()), np.asarray(lin.B())
         self.thrust_max = 4.0 * plant.hover_thrust if thrust_max is None else float(thrust_max)

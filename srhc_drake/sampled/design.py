@@ -494,19 +494,22 @@ def design_for_rate(
     ball_exit_bound(δ_W)), and the room at the start counts only the obstacles sensed there
     (none within ρ: ρ) and none at the goal. M_i from :func:`penalty_for_input_bound`.
     """
+    from srhc_drake.core import limits as L
     from srhc_drake.planning.plan_selection import plan_scenario
 
-    rate_hz = positive("rate_hz", rate_hz)
-    u_max = positive("u_max", u_max)
+    T = positive("t_max", scenario.simulation.t_max if t_max is None else t_max)
+    rate_hz = L.check_rate("rate_hz", rate_hz, T)
+    u_max = L.check_float("u_max", u_max, L.MIN_INPUT_BOUND, L.MAX_INPUT_BOUND)
     risk = positive("risk", risk)
+    if risk >= L.MAX_RISK:
+        raise InputError("risk", f"must be below 1 (a probability per run), got {risk:g}")
     if scenario.isotropic_scale() is None or scenario.has_drift():
         raise InputError(
             "controller.rate_hz",
             "the sampled-data design uses the bounded closed-form law: it needs zero drift and σ = s·I",
         )
     dt = 1.0 / rate_hz
-    T = positive("t_max", scenario.simulation.t_max if t_max is None else t_max)
-    K = int(math.ceil(T / dt - 1e-9))
+    K = max(1, int(math.ceil(T / dt - 1e-9)))
     n = int(scenario.n)
     s = float(scenario.isotropic_scale())
     s2 = s * s

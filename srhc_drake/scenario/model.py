@@ -422,9 +422,21 @@ class Scenario:
                 raise InputError(f"controller.{name}", f"must be 0 (none) or positive, got {v}")
         if c.u_max > 0 and not c.rate_hz > 0:
             raise InputError("controller.u_max", "an input bound needs a control rate (rate_hz)")
+        if c.rate_hz > 0 or c.u_max > 0:
+            from srhc_drake.core import limits as L
+
+            if c.rate_hz > 0:
+                L.check_rate("controller.rate_hz", c.rate_hz)
+            if c.u_max > 0:
+                L.check_float("controller.u_max", c.u_max, L.MIN_INPUT_BOUND, L.MAX_INPUT_BOUND)
         q = float(c.time_penalty)
         if not (math.isfinite(q) and q >= 0):
             raise InputError("controller.time_penalty", f"must be 0 (none) or positive, got {q}")
+        from srhc_drake.core import limits as L
+
+        L.check_float(
+            "controller.time_penalty", q, 0.0, L.MAX_TIME_PENALTY, "the law table's 2κ(R − ε) cells"
+        )
         check_time_penalty_law(c.variant, q, "controller.time_penalty")
         for name in ("grid_r", "grid_theta"):
             if getattr(c, name) < 8:
@@ -608,6 +620,9 @@ class Scenario:
             raise InputError(field, f"must be a number, got {q!r}") from None
         if not (math.isfinite(q) and q >= 0):
             raise InputError(field, f"must be 0 (none) or positive, got {q}")
+        from srhc_drake.core import limits as L
+
+        L.check_float(field, q, 0.0, L.MAX_TIME_PENALTY, "the law table's 2κ(R − ε) cells")
         check_time_penalty_law(self.controller.variant, q, field)
         return self.replace(controller=dataclasses.replace(self.controller, time_penalty=q))
 
@@ -771,7 +786,15 @@ def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scen
         raise InputError("scenario", f"more than {MAX_SCENARIO_BYTES} bytes of YAML")
     try:
         raw = _strict_yaml(data)
-        _check_types({} if raw is None else raw, Scenario)
+        if raw is None or (isinstance(raw, dict) and not raw):
+            # an empty file (or only comments): Drake's loader fails with a TypeError about
+            # NoneType (issue 25, item 6)
+            raise InputError("scenario", "the scenario file is empty (no YAML mapping)")
+        if not isinstance(raw, dict):
+            raise InputError(
+                "scenario", f"the file's top level must be a mapping of fields, not a {type(raw).__name__}"
+            )
+        _check_types(raw, Scenario)
         return yaml_load_typed(schema=Scenario, data=data)
     except InputError:
         raise
