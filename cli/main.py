@@ -193,8 +193,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _short(text) -> str:
+    """A path of at most 80 characters: its end (the file's name) kept."""
     text = str(text)
-    return text if len(text) <= 80 else text[:77] + "..."
+    return text if len(text) <= 80 else "..." + text[-77:]
 
 
 def check_outputs(args) -> None:
@@ -212,7 +213,8 @@ def check_outputs(args) -> None:
 
 
 def _sigterm_interrupts():
-    """SIGTERM is answered like Ctrl-C (exit status 3, a durable study keeps its chunks)."""
+    """SIGTERM and SIGHUP (a closed terminal, issue 25) are answered like Ctrl-C (exit status 3,
+    the one line "interrupted", a durable study keeps its chunks). Returns the previous handlers."""
     import signal
     import threading
 
@@ -222,17 +224,24 @@ def _sigterm_interrupts():
     def handler(signum, frame):
         raise KeyboardInterrupt
 
-    try:
-        return signal.signal(signal.SIGTERM, handler)
-    except (ValueError, OSError):
-        return None
+    previous = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        sig = getattr(signal, name, None)
+        if sig is None:
+            continue
+        try:
+            previous[sig] = signal.signal(sig, handler)
+        except (ValueError, OSError):
+            pass
+    return previous or None
 
 
 def _restore_sigterm(previous) -> None:
-    if previous is not None:
+    if previous:
         import signal
 
-        signal.signal(signal.SIGTERM, previous)
+        for sig, h in previous.items():
+            signal.signal(sig, h)
 
 
 if __name__ == "__main__":

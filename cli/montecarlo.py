@@ -266,6 +266,7 @@ def _open_out(args, scenario, plan, variants, Ms):
             "scenario": scenario.name,
             "scenario_hash": cs.scenario_hash(scenario),
             "plan_hash": cs.plan_hash(plan),
+            "plan_parts": cs.plan_parts(plan),
             "controllers": variants,
             "M": Ms if "bounded" in variants else None,
             "seed": args.seed,

@@ -339,6 +339,10 @@ ISSUE_25 = {
                          ["montecarlo", "{scen}"], None, "controller.rate_hz"),
     "tradeoff runs 10**12": (None, ["tradeoff", "paper_fig2", "--runs", str(10**12)], None,
                              "--runs"),
+    # item 12: a --plan file keeps the ε ≥ 10⁻⁶ R limit of docs/limits.md
+    "plan eps 1e-9": (BASE, ["montecarlo", "{scen}", "--plan", "{file}", "--runs", "10"],
+                      '{"domains": [{"center": [0.0, 0.0], "R": 5.0, "eps": 1e-9}]}',
+                      "plan.domains[0].eps: must be at least"),
     "tradeoff 500 q": (None, ["tradeoff", "paper_fig2", "--q", ",".join(["1"] * 500)], None,
                        "--q: at most 100"),
 }  # fmt: skip

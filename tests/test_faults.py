@@ -114,6 +114,7 @@ def test_full_disk_mid_study_resumes(tmp_path, mounts, capsys):
     rc, lines = _run([*base, "--out", str(study)], capsys)
     assert rc == 3, lines
     assert len(lines) == 1 and "no space left" in lines[0].lower(), lines
+    assert "chunk-" in lines[0], lines  # the file that could not be written (issue 25)
     chunks = sorted((study / "exact").glob("chunk-*.npz"))
     assert 0 < len(chunks) < 30
     assert not list((study / "exact").glob(".chunk-*"))  # no temporary left

@@ -23,7 +23,8 @@ Chunk integrity and the writer's lock
     checked (:func:`verify_chunk`): a truncated file, an edited value (even with the zip CRC
     recomputed), a chunk of another study under the same name, one whose range is not its name's,
     or one that overlaps another is named (one line on stderr), set aside as ``.bad-NAME`` and its
-    runs computed again. ``DIR/lock`` (:class:`StudyLock`, ``fcntl.flock``) keeps a second writer
+    runs computed again. The hash has no key: it catches accidents (truncation, bit rot, mixed
+    studies), not a deliberate edit whose hash was recomputed (docs/distributed.md). ``DIR/lock`` (:class:`StudyLock`, ``fcntl.flock``) keeps a second writer
     out while a study runs; the kernel drops the lock when its holder dies, so a lock file left by
     a killed writer is stale and taken over. A lost Dask scheduler ends the study with a
     :class:`~srhc_drake.core.errors.ResourceError` (exit status 3): the chunks stored so far are kept
@@ -102,10 +103,30 @@ def scenario_hash(scenario) -> str:
     return _sha(doc)
 
 
+#: the parts of a plan that can change a study's result (the per-run verdicts read the plan's
+#: world, k and goal; the engine its domains and start); timings and the evidence of the choice
+#: of k are left out
+PLAN_PARTS = ("domains", "start", "goal", "goal_tolerance", "waypoints", "k", "beta_scale",
+              "gamma_slope", "workspace", "obstacles")  # fmt: skip
+
+
+def plan_parts(plan) -> dict:
+    """SHA-256 (first 16 hex digits) of each of :data:`PLAN_PARTS` of the plan (exact float
+    bits): a resume names the parts that differ (issue 25: a plan whose ``obstacles`` list was
+    emptied had the same domains, hence the same identity, and was resumed onto the real one)."""
+    out = {}
+    for part in PLAN_PARTS:
+        if part == "domains":
+            v = [(d.center, d.R, d.eps) for d in plan.domains]
+        else:
+            v = getattr(plan, part, None)
+        out[part] = _sha(_canonical(v))[:16]
+    return out
+
+
 def plan_hash(plan) -> str:
-    """SHA-256 of the plan's domains (centre, R, ε; exact float bits) and start."""
-    doms = [(d.center, d.R, d.eps) for d in plan.domains]
-    return _sha(_canonical({"domains": doms, "start": getattr(plan, "start", None)}))
+    """SHA-256 of every part of the plan that can change a study's result (:func:`plan_parts`)."""
+    return _sha(plan_parts(plan))
 
 
 def study_identity(ctx) -> dict:
@@ -115,6 +136,7 @@ def study_identity(ctx) -> dict:
         "scenario": str(getattr(ctx.scenario, "name", "")),
         "scenario_hash": scenario_hash(ctx.scenario),
         "plan_hash": plan_hash(ctx.plan),
+        "plan_parts": plan_parts(ctx.plan),
         "variant": ctx.variant,
         "M": ctx.M,
         "seed": int(ctx.seed),
@@ -124,6 +146,28 @@ def study_identity(ctx) -> dict:
         "fan": int(ctx.fan),
         "engine_options": _canonical(ctx.engine_options),
     }
+
+
+def describe_difference(old: dict, new: dict) -> str:
+    """'' when the identities ``old`` (on disk) and ``new`` (asked for) agree, else the keys that
+    differ: the plan's parts by name (``plan.obstacles``), the scenario's by its hash, a flag with
+    both values; one line."""
+    keys = [k for k in sorted(set(old) | set(new)) if old.get(k) != new.get(k)]
+    if not keys:
+        return ""
+    parts = []
+    op, np_ = old.get("plan_parts"), new.get("plan_parts")
+    if "plan_parts" in keys and isinstance(op, dict) and isinstance(np_, dict):
+        parts += [f"plan.{p}" for p in sorted(set(op) | set(np_)) if op.get(p) != np_.get(p)]
+    for k in keys:
+        if k in ("plan_parts", "plan_hash") and parts:
+            continue
+        if k in ("scenario_hash", "plan_hash", "plan_parts"):
+            parts.append(k.removesuffix("_hash").replace("_parts", ""))
+            continue
+        a, b = repr(old.get(k)), repr(new.get(k))
+        parts.append(f"{k} (it has {a[:60]}, this run asks for {b[:60]})")
+    return ", ".join(dict.fromkeys(parts))
 
 
 # ------------------------------------------------------------------ chunk files
@@ -230,6 +274,11 @@ def atomic_write(path: Path, data: bytes) -> None:
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        if exc.filename is None:  # write/fsync errors name no file: say which (issue 25)
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
+        raise
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
@@ -344,13 +393,9 @@ class ChunkStore:
                 old = json.loads(man.read_text())
             except (OSError, ValueError) as exc:
                 raise InputError("--resume", f"cannot read {man}: {exc}") from None
-            for key in sorted(set(old) | set(self.identity)):
-                if old.get(key) != self.identity.get(key):
-                    raise InputError(
-                        "--resume",
-                        f"the study in {self.dir} differs in {key}: it has {old.get(key)!r}, "
-                        f"this run asks for {self.identity.get(key)!r}",
-                    )
+            differ = describe_difference(old, self.identity)
+            if differ:
+                raise InputError("--resume", f"the study in {self.dir} differs in {differ}")
         else:
             if resume:
                 raise InputError("--resume", f"no study to resume in {self.dir}")

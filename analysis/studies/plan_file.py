@@ -42,12 +42,17 @@ def load_plan(path, scenario):
         raise InputError("--plan", f"not valid JSON: {exc}") from None
     except RecursionError:
         raise InputError("--plan", "JSON nested too deeply") from None
+    from srhc_drake.core import limits as L
+
     if (
         isinstance(doc, dict)
         and isinstance(doc.get("domains"), list)
-        and len(doc["domains"]) > 10**5
+        and len(doc["domains"]) > L.MAX_DOMAINS
     ):
-        raise InputError("plan.domains", f"at most 100000 domains, got {len(doc['domains'])}")
+        raise InputError(
+            "plan.domains",
+            f"at most {L.MAX_DOMAINS} domains (docs/limits.md), got {len(doc['domains'])}",
+        )
     if not isinstance(doc, dict):
         raise InputError("plan", "must be a JSON object with a 'domains' list")
     doms = doc.get("domains")
@@ -73,6 +78,16 @@ def load_plan(path, scenario):
         eps = _plan_number(f"{f}.eps", d["eps"], positive=True)
         if not eps < R:
             raise InputError(f"{f}.eps", f"must be smaller than R = {R:g}, got {eps:g}")
+        # the scenario's length limits hold for a plan's domains too (docs/limits.md)
+        if max(R, *(abs(float(x)) for x in c)) > L.MAX_LENGTH:
+            raise InputError(f"{f}", f"|x| and R must be at most {L.MAX_LENGTH:g}")
+        lo = L.MIN_RELATIVE_LENGTH * float(scenario.workspace.radius)
+        if eps < lo:
+            raise InputError(
+                f"{f}.eps",
+                f"must be at least {lo:.3g} (10⁻⁶ × the workspace radius, docs/limits.md), "
+                f"got {eps:g}",
+            )
     full = {"start", "goal", "goal_tolerance", "waypoints", "k", "gamma_slope", "workspace"}
     if full <= set(doc):
         try:

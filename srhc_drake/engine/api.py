@@ -393,6 +393,14 @@ def simulate_batch(
         kernel != "general" and n in (2, 3) and sig.shape[1] == n and iso
         and code in (NONE, ep.EXACT, ep.PAPER, ep.BOUNDED)
     )  # fmt: skip
+    # the paths in slices of at most limits.SLICE_PATHS per kernel call (a multiple of the lane
+    # block, which keeps the blocks of one call): Python sees a SIGINT / SIGTERM only between
+    # calls (issue 25, item 7); every path depends only on (seed, path index), bit for bit
+    from srhc_drake.core.limits import SLICE_PATHS
+    from srhc_drake.core.slices import path_slices
+
+    outs = (term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+            s_mg)  # fmt: skip
     if scalar:
 
         def pad(v):  # the last axis padded with zeros to 3
@@ -406,24 +414,24 @@ def simulate_batch(
         A3 = np.zeros((3, 3))
         A3[:n, :n] = A
         block = max(_LANES, min(256, -(-P // (4 * numba.get_num_threads()))))
-        _run_batch3(
-            np.int64(first_path), np.int64(P), np.int64(block), np.uint64(seed), np.int64(n), pad(x0), pad(centers),
-            eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, pad(bc), has_drift, qon, qtab, t_max,
-            dt_max, float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
-            code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),
-            do_clear, pad(oc), orad, pad(wc), float(wr),
-            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
-            s_mg,
-        )  # fmt: skip
+        x03, c3, bc3, oc3, wc3 = pad(x0), pad(centers), pad(bc), pad(oc), pad(wc)
+        for lo, hi in path_slices(P, 1.0, SLICE_PATHS, multiple=block):
+            _run_batch3(
+                np.int64(first_path + lo), np.int64(hi - lo), np.int64(block), np.uint64(seed), np.int64(n), x03, c3,
+                eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, bc3, has_drift, qon, qtab, t_max,
+                dt_max, float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
+                code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),
+                do_clear, oc3, orad, wc3, float(wr), *[v[lo:hi] for v in outs],
+            )  # fmt: skip
     else:
-        _run_batch(
-            np.int64(first_path), np.int64(P), np.uint64(seed), x0, centers, eps, R, np.int64(code),
-            float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, qon, qtab, nparams, nell, na, t_max, dt_max,
-            float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
-            code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
-            wc, float(wr),
-            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
-        )  # fmt: skip
+        for lo, hi in path_slices(P, 1.0, SLICE_PATHS):
+            _run_batch(
+                np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), x0, centers, eps, R, np.int64(code),
+                float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, qon, qtab, nparams, nell, na, t_max, dt_max,
+                float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
+                code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
+                wc, float(wr), *[v[lo:hi] for v in outs],
+            )  # fmt: skip
     wall = time.perf_counter() - t0
     return BatchResult(
         first_path=int(first_path),

@@ -692,12 +692,20 @@ def simulate_sampled(
         visit_led=np.zeros(P),
     )  # fmt: skip
     t0 = time.perf_counter()
-    _run_batch(
-        np.int64(first_path), np.int64(P), np.uint64(seed), np.int64(code), x0, C, E, R, law,
-        float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps), t_max, oc,
-        orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]), lam,
-        *out.values(),
-    )  # fmt: skip
+    # the paths in slices of at most limits.SLICE_PERIODS periods of work per kernel call: Python
+    # sees a SIGINT / SIGTERM only between calls (issue 25, item 7); path p depends only on
+    # (seed, first_path + p), so the slices give the same records bit for bit
+    from srhc_drake.core.slices import path_slices
+
+    per_path = float(t_max) * rate_hz * max(1, int(substeps))
+    arrays = list(out.values())
+    for lo, hi in path_slices(P, per_path, L.SLICE_PERIODS, numba.get_num_threads()):
+        _run_batch(
+            np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), np.int64(code), x0, C, E,
+            R, law, float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps),
+            t_max, oc, orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]),
+            lam, *[v[lo:hi] for v in arrays],
+        )  # fmt: skip
     wall = time.perf_counter() - t0
     return SampledBatchResult(
         mode=mode,
