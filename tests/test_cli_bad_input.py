@@ -330,7 +330,7 @@ ISSUE_25 = {
     # hangs (item 7): refused before any work
     "rate 1e9 montecarlo": (None, ["montecarlo", "paper_fig2", "--rate", "1e9", "--runs", "20"],
                             None, "--rate"),
-    "rate 1e6 periods per run": (None, ["montecarlo", "paper_fig2", "--rate", "1e5", "--t-max",
+    "rate 1e5 periods per run": (None, ["montecarlo", "paper_fig2", "--rate", "1e5", "--t-max",
                                         "1000"], None, "periods per run"),
     "study periods": (None, ["montecarlo", "paper_fig2", "--rate", "1e5", "--runs", "100000"],
                       None, "periods at worst"),

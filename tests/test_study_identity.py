@@ -44,5 +44,8 @@ def test_plan_parts_name_what_differs():
     new = {"plan_parts": {"domains": "a", "obstacles": "B", "k": "C"}, "plan_hash": "y",
            "seed": 0, "runs": 20}  # fmt: skip
     text = cs.describe_difference(old, new)
-    assert text.startswith("plan.k, plan.obstacles") and "runs (it has 10, this run asks for 20)" in text
+    assert (
+        text.startswith("plan.k, plan.obstacles")
+        and "runs (it has 10, this run asks for 20)" in text
+    )
     assert cs.describe_difference(old, dict(old)) == ""

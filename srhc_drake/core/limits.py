@@ -55,10 +55,12 @@ MIN_ACCURACY = 1e-14
 #: control rate of a sampled-data controller [Hz]: at least one period per run (Δ ≤ t_max) and at
 #: most 10⁵ Hz (a period of 10 µs; the sampled engine simulates one Gaussian step per period, so a
 #: run is t_max × rate steps): ``rate_hz`` ≥ MIN_RATE, ≤ MAX_RATE, and rate × t_max ≤
-#: MAX_PERIODS_PER_RUN (issue 25: --rate 1e-300 divided by zero, 1e308 overflowed, 1e9 hung)
+#: MAX_PERIODS_PER_RUN = 2·10⁶ (10⁵ Hz for the default 20 s; one run then takes ~3 s on one
+#: core, measured ~7·10⁵ periods/s on the 2-core development host; issue 25: --rate 1e-300 divided
+#: by zero, 1e308 overflowed, 1e9 hung)
 MIN_RATE = 1e-3
 MAX_RATE = 1e5
-MAX_PERIODS_PER_RUN = 10**7
+MAX_PERIODS_PER_RUN = 2 * 10**6
 #: the input bound ‖u‖ ≤ u_max: 10⁻⁶ … 10⁶ (the penalty M of each domain grows like u_max R/s²)
 MIN_INPUT_BOUND = 1e-6
 MAX_INPUT_BOUND = 1e6
@@ -71,8 +73,8 @@ MAX_LQR_WEIGHT = 1e6
 #: the sampled-data design's per-run risk target: (0, 1)
 MAX_RISK = 1.0
 #: the work of a sampled-data study, its worst case (every run to its time limit):
-#: runs × rate × t_max periods ≤ 10¹¹ (at ~10⁷ periods per second and core, about an hour on a
-#: laptop); a tradeoff's q-grid × runs ≤ 10⁸ runs; refused before anything is computed
+#: runs × rate × t_max periods ≤ 10¹¹ (the worst case; a run usually ends long before its
+#: t_max, and the study shows progress and stops on Ctrl-C); a tradeoff's q-grid × runs ≤ 10⁸ runs; refused before anything is computed
 MAX_STUDY_PERIODS = 10**11
 MAX_STUDY_RUNS = 10**8
 #: the largest number of q values of one tradeoff, and of rates of one ``risk --rates``
@@ -83,7 +85,7 @@ MAX_DOMAINS = 10_000
 #: the periods one call of the sampled engine's kernel may simulate (paths × rate × t_max): the
 #: engine processes its paths in slices of at most this much work, so that Ctrl-C / SIGTERM, which
 #: Python only sees between kernel calls, stops a run within seconds (issue 25, item 7)
-SLICE_PERIODS = 2 * 10**7
+SLICE_PERIODS = 2 * 10**6
 #: the paths one call of the continuous engine's kernel may simulate
 SLICE_PATHS = 1 << 14
 
