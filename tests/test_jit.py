@@ -194,3 +194,51 @@ def test_propagate_kernels_run_nothing_on_threads():
         for sig in k.signatures:
             fresh.compile(sig)
             assert _parfors(fresh, sig) == 0, name
+
+
+CACHE_SCRIPT = """
+import numpy as np
+from srhc_drake.core.geometry import dist
+print(repr(dist(np.array([3.0, 4.0]), np.zeros(2))))
+"""
+
+
+def _run_cached(cache_dir):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache_dir),
+           "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}  # fmt: skip
+    return subprocess.run([sys.executable, "-c", CACHE_SCRIPT], env=env, capture_output=True,
+                          text=True, timeout=300)  # fmt: skip
+
+
+def _flip_bits(path: Path) -> None:
+    data = bytearray(path.read_bytes())
+    for i in range(len(data) // 3, len(data), max(1, len(data) // 7)):
+        data[i] ^= 0x10
+    path.write_bytes(bytes(data))
+
+
+def test_a_damaged_numba_cache_is_cleared_and_rebuilt(tmp_path):
+    """Issue 25, item 10: flipped bits in the ``*.nbc`` files and garbage in the ``*.nbi``
+    files (a UnicodeDecodeError, an UnpicklingError or an LLVM abort before) are detected before
+    numba loads them: one warning line, the kernels compiled again, the same result; the run
+    after that is silent again."""
+    from srhc_drake.core import jit_cache
+
+    first = _run_cached(tmp_path)
+    assert first.returncode == 0 and first.stdout.strip() == "5.0", first.stderr
+    nbc = sorted(tmp_path.rglob("*.nbc"))
+    nbi = sorted(tmp_path.rglob("*.nbi"))
+    assert nbc and nbi and list(tmp_path.rglob(jit_cache.MANIFEST))
+    for damage in ("nbc", "nbi"):
+        if damage == "nbc":
+            for p in sorted(tmp_path.rglob("*.nbc")):
+                _flip_bits(p)
+        else:
+            for p in sorted(tmp_path.rglob("*.nbi")):
+                p.write_bytes(b"garbage" * 10)
+        r = _run_cached(tmp_path)
+        assert r.returncode == 0 and r.stdout.strip() == "5.0", r.stderr
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and "numba cache" in lines[0] and "damaged" in lines[0], r.stderr
+        again = _run_cached(tmp_path)  # rebuilt and recorded: silent
+        assert again.returncode == 0 and again.stderr.strip() == "", again.stderr

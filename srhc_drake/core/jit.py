@@ -101,6 +101,20 @@ CACHE_DIR = _cache_dir()
 numba.config.CACHE_DIR = CACHE_DIR
 
 
+def _check_cache() -> None:
+    """A damaged cache is cleared before numba reads it, and the manifest of the files is written
+    at exit (:mod:`srhc_drake.core.jit_cache`; issue 25, item 10)."""
+    import atexit
+
+    from srhc_drake.core import jit_cache
+
+    jit_cache.verify(CACHE_DIR)
+    atexit.register(jit_cache.record, CACHE_DIR)
+
+
+_check_cache()
+
+
 #: numba's ``ParallelOptions`` for ``propagate``: the parallel pipeline with every conversion into a
 #: parfor turned off (array expressions, NumPy calls and reductions, setitem, comprehensions,
 #: in-place operators, stencils, prange): nothing in such a kernel can run on threads
