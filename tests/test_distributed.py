@@ -87,3 +87,36 @@ def test_worker_killed_mid_study(tmp_path):
     assert sum(c for _, c in spans) == RUNS == study.runs
     assert study.verdicts["all_hold"] == ref.verdicts["all_hold"]
     assert _stats(study) == _stats(ref)
+
+
+def test_every_worker_gone_ends_the_study_within_30_s(tmp_path):
+    """Issue 25, item 9: with every worker of the cluster gone after the first chunk, the study
+    ends within 30 s with a ResourceError (exit 3 in the CLI) that says to resume, instead of
+    waiting for ever; the chunks stored so far are kept, and ``--resume`` finishes the study."""
+    from srhc_drake.core.errors import ResourceError
+
+    sc = scenario_from_yaml(SCENE)
+    plan = plan_scenario(sc)
+    gone = {}
+    with executors.DaskExecutor(workers=2) as ex:
+
+        def on_chunk(first, count):
+            if not gone:
+                ex.cluster.scale(0)
+                gone["at"] = time.monotonic()
+
+        with pytest.raises(ResourceError, match="no Dask worker left") as info:
+            st.run_durable_study(
+                sc, plan, "exact", runs=RUNS, seed=3, chunk=CHUNK, out=tmp_path, verdicts=False,
+                executor=ex, on_chunk=on_chunk,
+            )  # fmt: skip
+        waited = time.monotonic() - gone["at"]
+    assert waited < 30.0, waited
+    assert "--resume" in str(info.value)
+    kept = sorted(tmp_path.glob("chunk-*.npz"))
+    assert kept
+    study = st.run_durable_study(
+        sc, plan, "exact", runs=RUNS, seed=3, chunk=CHUNK, out=tmp_path, verdicts=False,
+        resume=True,
+    )  # fmt: skip
+    assert study.runs == RUNS

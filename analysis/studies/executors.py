@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import os
 import re
+import time
 import uuid
 
 from srhc_drake.analysis.studies.chunk_store import encode_chunk, study_identity
@@ -94,6 +95,7 @@ class _TaskStream:
         from distributed import as_completed
 
         self.futs, self.ctx_f, self._it = {}, None, iter(())
+        self.client = client
         ranges = list(ranges)
         if not ranges:
             return
@@ -115,11 +117,43 @@ class _TaskStream:
     def __iter__(self):
         return self
 
+    def _wait_for_ready(self) -> None:
+        """Block until a task is ready (or none is left), checking every
+        :data:`WORKER_POLL_SECONDS` that the cluster still has a worker: with none for
+        :data:`WORKERLESS_SECONDS` (every worker killed, issue 25) the study ends with a
+        ResourceError (exit 3, resumable) instead of waiting for ever."""
+        it = getattr(self._it, "has_ready", None)
+        if it is None or self.client is None:
+            return
+        alone_since, poll = None, 0.0
+        while not self._it.has_ready() and not self._it.is_empty():
+            now = time.monotonic()
+            if now >= poll:
+                poll = now + WORKER_POLL_SECONDS
+                try:
+                    workers = len(self.client.scheduler_info().get("workers", {}))
+                except Exception as exc:  # noqa: BLE001 - the scheduler went away
+                    raise _lost(exc) from None
+                if workers:
+                    alone_since = None
+                elif alone_since is None:
+                    alone_since = now
+                elif now - alone_since >= WORKERLESS_SECONDS:
+                    raise ResourceError(
+                        "--scheduler",
+                        f"no Dask worker left for {WORKERLESS_SECONDS:g} s; the finished chunks "
+                        "are kept: rerun with --resume",
+                    )
+            time.sleep(0.05)
+
     def __next__(self):
         try:
+            self._wait_for_ready()
             fut, result = next(self._it)
         except StopIteration:
             self.close()
+            raise
+        except ResourceError:
             raise
         except Exception as exc:  # noqa: BLE001 - the cluster went away under us
             raise _lost(exc) from None
@@ -137,6 +171,27 @@ class _TaskStream:
         if self.ctx_f is not None:
             self.ctx_f.release()
             self.ctx_f = None
+
+
+#: a cluster without a worker for this long ends the study (exit 3, resumable); polled this often
+WORKERLESS_SECONDS = 20.0
+WORKER_POLL_SECONDS = 2.0
+
+#: distributed's loggers whose tracebacks reach stderr when the scheduler is lost (a 33-line
+#: "distributed.client - ERROR" before the one-line message, issue 25): only CRITICAL passes
+QUIET_LOGGERS = ("distributed", "distributed.client", "distributed.core", "distributed.comm",
+                 "distributed.batched", "distributed.utils", "distributed.worker",
+                 "distributed.nanny", "distributed.scheduler", "tornado", "tornado.application",
+                 "asyncio")  # fmt: skip
+
+
+def quiet_dask_logs() -> None:
+    """Raise the level of :data:`QUIET_LOGGERS` to CRITICAL: a lost scheduler or worker is told in
+    the study's one line (:func:`_lost`), not in distributed's tracebacks."""
+    import logging
+
+    for name in QUIET_LOGGERS:
+        logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
 def _lost(what) -> ResourceError:
@@ -161,6 +216,7 @@ class DaskExecutor:
 
         self.cluster = None
         self._own_client = client is None
+        quiet_dask_logs()
         if client is not None:
             self.client = client
         elif scheduler in (None, "local"):
@@ -192,6 +248,7 @@ class DaskExecutor:
             except (OSError, ValueError, TypeError) as exc:
                 raise InputError("--scheduler", f"cannot reach {scheduler[:80]}: {exc}") from None
         self.workers = len(self.client.scheduler_info().get("workers", {})) or int(workers or 1)
+        quiet_dask_logs()  # again: a LocalCluster's silence_logs resets the levels
 
     def chunks(self, ctx, ranges, encode: bool = True) -> _TaskStream:
         """Submit one task per range now; the returned iterator yields (first, count, bytes,
