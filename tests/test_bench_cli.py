@@ -91,7 +91,7 @@ def test_bench_cli_on_fake_benchmarks(tmp_path, monkeypatch, capsys):
     monkeypatch.setitem(bench_cli.BENCH_SIZES, "fake", {"n": 4})
     out_json, out_md = tmp_path / "b.json", tmp_path / "b.md"
     rc = main(["bench", "--json", str(out_json), "--markdown", str(out_md), "--seed", "9"])
-    assert rc == 0
+    assert rc == 1  # bench_broken failed (issue 25: it exited 0); the others are still reported
     doc = json.loads(out_json.read_text())
     assert set(doc) >= {"date", "machine", "rows", "results"}
     assert set(doc["results"]) == {"fake", "plain", "broken"}
@@ -143,3 +143,34 @@ def test_bench_sizes_match_run_signatures(name):
         pytest.skip(f"benchmarks/bench_{name}.py not present")
     params = inspect.signature(bench_cli._load(path).run).parameters
     assert set(bench_cli.BENCH_SIZES[name]) <= set(params)
+
+
+def test_a_benchmark_with_a_cached_kernel_loads_again_and_failures_exit_1(tmp_path, monkeypatch):
+    """Issue 25, item 11: a benchmark module with a ``cache=True`` kernel is loaded dynamically;
+    numba's cache reloads the kernel by the module's name, which failed ("No module named
+    '<dynamic>'") on every run after the first. And a failing benchmark makes ``srhc bench`` exit 1."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    bench = tmp_path / "benches"
+    bench.mkdir()
+    (bench / "bench_cached.py").write_text(
+        "from numba import njit\n@njit(cache=True)\ndef f(x):\n    return x + 1.0\n"
+        "def run():\n    return {'rows': [{'name': 'v', 'value': f(1.0), 'unit': ''}]}\n"
+    )
+    root = str(Path(__file__).resolve().parents[1])
+    code = (
+        "import sys\nfrom pathlib import Path\nfrom srhc_drake.cli import bench\n"
+        f"print(bench._load(Path({str(bench / 'bench_cached.py')!r})).run()['rows'][0]['value'])\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
+           "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}  # fmt: skip
+    for _ in range(2):  # compiled, then loaded from the cache
+        r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                           timeout=300)  # fmt: skip
+        assert r.returncode == 0 and r.stdout.strip() == "2.0", r.stderr[-2000:]
+    (bench / "bench_broken.py").write_text("def run():\n    raise ValueError('boom')\n")
+    monkeypatch.setattr(bench_cli, "BENCH_DIR", bench)
+    assert main(["bench", "--only", "broken"]) == 1
