@@ -8,7 +8,7 @@ plant gives in its default context. The world pose of a geometry is ``X_WG = X_W
 shapes of :mod:`srhc_drake.world.shapes` are built from ``X_WG = (R, p)`` and Drake's shape
 parameters (Drake's conventions, ``drake/geometry/shape_specification.h``):
 
-- ``Sphere(r)``: ``Sphere(p, r)``; ``Ellipsoid(a, b, c)``: ``Ellipsoid(p, (a, b, c), R)``;
+- ``Sphere(r)``: ``Ball(p, r)``; ``Ellipsoid(a, b, c)``: ``Ellipsoid(p, (a, b, c), R)``;
 - ``Box(w, d, h)``: ``Box(p, (w, d, h), R)``;
 - ``Cylinder(r, L)`` and ``Capsule(r, L)``: axis ``R e_z`` through ``p``, length ``L``; the capsule's
   segment is ``p -+ (L/2) R e_z``;
@@ -91,15 +91,14 @@ import numpy as np
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.world.shapes import (
+    Ball,
     Box,
     Capsule,
     Cylinder,
-    Disc,
     Ellipsoid,
     HalfSpace,
     Polygon,
     Polytope,
-    Sphere,
 )
 
 __all__ = ["Scene", "load_scene", "load_scene_string", "planar_section"]
@@ -384,7 +383,7 @@ def _read_geometries(plant, scene_graph, planes: dict[str, np.ndarray], source: 
             n = R @ planes[placeholder]
             s3 = HalfSpace(n, float(n @ p))
         elif isinstance(shape, DSphere):
-            s3 = Sphere(p, shape.radius())
+            s3 = Ball(p, shape.radius())
         elif isinstance(shape, DBox):
             s3 = Box(p, [shape.width(), shape.depth(), shape.height()], R)
         elif isinstance(shape, DCylinder):
@@ -601,11 +600,11 @@ def planar_section(shape, h: float, *, name: str = "shape", hull: np.ndarray | N
     ``hull``: for a ``Polytope`` read from a mesh, its vertices (world frame). Raises
     ``InputError(name, ...)`` when the section is not representable (see the module docstring).
     """
-    if isinstance(shape, Sphere):
+    if isinstance(shape, Ball):
         d = h - shape.center[2]
         if abs(d) >= shape.radius:
             return None
-        return Disc(shape.center[:2], math.sqrt(shape.radius**2 - d**2))
+        return Ball(shape.center[:2], math.sqrt(shape.radius**2 - d**2))
     if isinstance(shape, Cylinder | Capsule):
         if isinstance(shape, Cylinder):
             axis = shape.rotation[:, 2]
@@ -619,9 +618,9 @@ def planar_section(shape, h: float, *, name: str = "shape", hull: np.ndarray | N
         kind = type(shape).__name__.lower()
         if abs(abs(axis[2]) - 1.0) <= AXIS_TOL:  # standing
             if abs(d) <= half:
-                return Disc(center[:2], r)
+                return Ball(center[:2], r)
             if isinstance(shape, Capsule) and abs(d) - half < r:
-                return Disc(center[:2], math.sqrt(r**2 - (abs(d) - half) ** 2))
+                return Ball(center[:2], math.sqrt(r**2 - (abs(d) - half) ** 2))
             return None
         if abs(axis[2]) <= AXIS_TOL:  # lying
             if abs(d) >= r:
