@@ -26,6 +26,7 @@ def parents() -> list:
 
     return [shared("json", json=dict(metavar=None, help="write {svg, dot, systems} here"))]
 
+
 def configure(parser) -> None:
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
     parser.add_argument("--svg", required=True, help="write the rendered diagram here")

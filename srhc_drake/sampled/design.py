@@ -56,6 +56,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from srhc_drake.core import limits as L
 from srhc_drake.core.checks import positive
 from srhc_drake.core.errors import InputError, PlanningError
 from srhc_drake.core.geometry import boundary_gaps, law_row_radius, radial_row
@@ -373,22 +374,22 @@ class _Rate:
 def _rate_setup(scenario, rate_hz, u_max, t_max) -> _Rate:
     """Δ = 1/rate, K = ⌈t_max/Δ⌉, s, ‖b‖, J, the sensing radius ρ; InputError for a scene the
     bounded closed-form law does not cover (drift, anisotropic σ)."""
-    rate_hz = positive("rate_hz", rate_hz)
-    u_max = positive("u_max", u_max)
+    T = positive("t_max", scenario.simulation.t_max if t_max is None else t_max)
+    rate_hz = L.check_rate("rate_hz", rate_hz, T)  # the documented bounds (docs/limits.md)
+    u_max = L.check_float("u_max", u_max, L.MIN_INPUT_BOUND, L.MAX_INPUT_BOUND)
     if scenario.isotropic_scale() is None or scenario.has_drift():
         raise InputError(
             "controller.rate_hz",
             "the sampled-data design uses the bounded closed-form law: it needs zero drift and σ = s·I",
         )
     dt = 1.0 / rate_hz
-    T = positive("t_max", scenario.simulation.t_max if t_max is None else t_max)
     s = float(scenario.isotropic_scale())
     return _Rate(
         rate_hz=rate_hz,
         u_max=u_max,
         dt=dt,
         T=T,
-        K=int(math.ceil(T / dt - 1e-9)),
+        K=max(1, int(math.ceil(T / dt - 1e-9))),
         n=int(scenario.n),
         s=s,
         s2=s * s,
@@ -553,6 +554,8 @@ def design_for_rate(
     """
     c = _rate_setup(scenario, rate_hz, u_max, t_max)
     risk = positive("risk", risk)
+    if risk >= L.MAX_RISK:
+        raise InputError("risk", f"must be below 1 (a probability per run), got {risk:g}")
     # the reach of one period, or (at high rates, where the samples follow the path) the held
     # displacement plus the depth past the outer sphere that a path pulled back at u_max exceeds
     # with probability 10⁻² (exp(−2 u_max y/s²) for a drifted Brownian motion), the larger

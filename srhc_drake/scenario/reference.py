@@ -184,7 +184,8 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         "The deterministic planner: `auto` (the navigation function for a ball scenario, the "
         "geodesic planner for a scenario with a `world` entry), `navigation` (Rimon–Koditschek, "
         "separated balls) or `geodesic` (grid cost-to-go, any world; docs/geodesic_planner.md).",
-        bounds="one of " + ", ".join(f"`{k}`" for k in _sc.PLAN_METHODS)
+        bounds="one of "
+        + ", ".join(f"`{k}`" for k in _sc.PLAN_METHODS)
         + "; `navigation` needs a ball scenario",
     ),
     "planner.resolution": FieldDoc(
@@ -335,8 +336,11 @@ FIELD_DOCS: dict[str, FieldDoc] = {
 }
 
 _SHAPE_FIELD_TEXT = {
-    "type": ("", "The shape: ball, box, polygon, polytope, halfspace, capsule, ellipsoid or "
-             "cylinder (3-D); a workspace: ball, box or polygon."),
+    "type": (
+        "",
+        "The shape: ball, box, polygon, polytope, halfspace, capsule, ellipsoid or "
+        "cylinder (3-D); a workspace: ball, box or polygon.",
+    ),
     "center": ("m", "Centre (n numbers)."),
     "radius": ("m", "Radius of a ball, capsule or cylinder."),
     "size": ("m", "Side lengths of a box (n numbers)."),
@@ -356,8 +360,11 @@ _SHAPE_FIELD_TEXT = {
 for _prefix in ("world.obstacles[].", "world.workspace."):
     for _name, (_unit, _text) in _SHAPE_FIELD_TEXT.items():
         FIELD_DOCS[_prefix + _name] = FieldDoc(
-            _unit, _text, bounds="positive sizes; one-line errors name the entry's field"
-            if _name in ("radius", "size", "radii", "length") else ""
+            _unit,
+            _text,
+            bounds="positive sizes; one-line errors name the entry's field"
+            if _name in ("radius", "size", "radii", "length")
+            else "",
         )
 
 
