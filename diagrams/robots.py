@@ -49,6 +49,14 @@ QUADROTOR_U_MAX = 4.0
 QUADROTOR_LAG_MARGIN = 0.2
 QUADROTOR_RECOVERY_ROOM = 0.1
 
+#: the speed-limited unicycle's recovery in ``srhc run`` (docs/robots.md, "Vehicles that lag"):
+#: under the capped bounded law (‖u‖ ≤ its speed bound) an outer exit near an obstacle can leave
+#: the look-ahead point inside the clearance-margin layer; its recovery then plans with margin
+#: min(scenario margin, UNICYCLE_RECOVERY_FRACTION · c(x)) and keeps the exit state
+#: UNICYCLE_RECOVERY_ROOM [m] inside (at most half its room to that margin)
+UNICYCLE_RECOVERY_FRACTION = 0.5
+UNICYCLE_RECOVERY_ROOM = 0.1
+
 
 @dataclass
 class Robot:
@@ -112,14 +120,21 @@ class Robot:
         """The receding horizon of a continuous-time run (None: the builder's default): for the
         quadrotor a :class:`~srhc_drake.robots.lagging.LagTolerantRecedingHorizon` over the world with
         clearance margin :data:`QUADROTOR_LAG_MARGIN`, recovering with the scenario's own margin
-        and :data:`QUADROTOR_RECOVERY_ROOM`."""
-        if self.name != "quadrotor":
-            return None
+        and :data:`QUADROTOR_RECOVERY_ROOM`; for the unicycle with a finite speed bound one over
+        the world itself, recovering with margin min(m, :data:`UNICYCLE_RECOVERY_FRACTION` c(x))
+        and :data:`UNICYCLE_RECOVERY_ROOM`."""
         import dataclasses
 
         from srhc_drake.robots.lagging import LagTolerantRecedingHorizon
 
         w = self.world
+        if self.name == "unicycle" and math.isfinite(self.params.speed_bound()):
+            return LagTolerantRecedingHorizon(
+                w, recovery_margin=w.planner.clearance_margin, room=UNICYCLE_RECOVERY_ROOM,
+                seed=seed, clearance_fraction=UNICYCLE_RECOVERY_FRACTION,
+            )  # fmt: skip
+        if self.name != "quadrotor":
+            return None
         margin = max(w.planner.clearance_margin, QUADROTOR_LAG_MARGIN)
         planned = dataclasses.replace(
             w, planner=dataclasses.replace(w.planner, clearance_margin=margin)

@@ -33,10 +33,13 @@ def test_quadrotor_run_reaches_the_goal(tmp_path, seed):
     assert r["reached_goal"] and not r["collided"] and not r["body_collided"]
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0, 5])
 def test_speed_limited_unicycle_run_reaches_the_goal(tmp_path, seed):
     """--v-max 2 raised the same error at t = 0.16 s; now the bounded law within the speed bound,
-    so the wheels never saturate (largest ‖u‖ ≤ 2)."""
+    so the wheels never saturate (largest ‖u‖ ≤ 2). Seed 5 then failed a recovery replan at
+    t = 4.685 s: a cascade of outer exits had left the look-ahead point in the clearance-margin
+    layer (c = 0.0197 < 0.02), where no reference path or domain could be planned; now the
+    recovery plans with margin min(0.02, c/2) and keeps the exit state inside its first domain."""
     argv = ["run", "paper_fig2", "--robot", "unicycle", "--v-max", "2", "--seed", str(seed)]
     r = _report(tmp_path, argv)
     assert r["controller"] == "bounded"

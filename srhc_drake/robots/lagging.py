@@ -83,26 +83,62 @@ class LagTolerantRecedingHorizon(RecedingHorizon):
     larger margin then leaves a layer beyond every outer sphere where recovery domains fit
     (module docstring)."""
 
-    def __init__(self, scenario, *, recovery_margin: float, room: float, seed=None):
+    def __init__(
+        self,
+        scenario,
+        *,
+        recovery_margin: float,
+        room: float,
+        seed=None,
+        clearance_fraction: float | None = None,
+    ):
         super().__init__(scenario, seed=seed)
+        if clearance_fraction is not None and not (0 < clearance_fraction < 1):
+            raise InputError(
+                "clearance_fraction", f"must be in (0, 1), got {clearance_fraction}"
+            )
+        self.clearance_fraction = clearance_fraction
         for name, v in (("recovery_margin", recovery_margin), ("room", room)):
             if not (math.isfinite(v) and v >= 0):
                 raise InputError(name, f"must be a finite non-negative number, got {v}")
         self.recovery_margin = float(recovery_margin)
         self.room = float(room)
         self._recovering = False
+        self._margin_now = self.recovery_margin
+
+    def recovery_margin_at(self, x) -> float:
+        """The clearance margin of a recovery from ``x``: ``recovery_margin``, or with
+        ``clearance_fraction`` f the smaller min(recovery_margin, f c(x)), so that a state that
+        an outer exit left inside the margin layer (c(x) < recovery_margin) still gets a
+        reference path and a first domain (module docstring)."""
+        m = self.recovery_margin
+        if self.clearance_fraction is not None:
+            c = float(self.nav.world.clearance(np.asarray(x, float)[None])[0])
+            m = min(m, self.clearance_fraction * max(c, 0.0))
+        return m
 
     def recover(self, x):
         self._recovering = True
+        self._margin_now = self.recovery_margin_at(x)
         try:
             return super().recover(x)
         finally:
             self._recovering = False
 
+    def _new(self, x0, eps0: float = 0.0) -> None:
+        if not (self._recovering and self.clearance_fraction is not None):
+            return super()._new(x0, eps0)
+        keep = self.settings  # the recovery's reference path keeps the recovery's margin
+        self.settings = dataclasses.replace(keep, clearance_margin=self._margin_now)
+        try:
+            super()._new(x0, eps0)
+        finally:
+            self.settings = keep
+
     def finish(self) -> None:
         if self._recovering and not self._b.domains:  # the recovery's first domain
             keep, im = self.settings, self.inclusion_margin
-            self.settings = dataclasses.replace(keep, clearance_margin=self.recovery_margin)
+            self.settings = dataclasses.replace(keep, clearance_margin=self._margin_now)
             self.inclusion_margin = max(im, self.room)
             try:
                 self._b.place_next()
