@@ -18,6 +18,19 @@ the inflated world ``scenario.inflated(ℓ + r_b)``:
   (:func:`~srhc_drake.robots.unicycle.footprint_clearance`); their arrival times are compared with the
   batch runs by :func:`srhc_drake.analysis.studies.agreement.compare_samples` (KS p > 0.01, |z| ≤ 3).
 
+**Speed limits** (``v_max``, ``omega_max``, wheel limits: a finite ``params.speed_bound()`` u_b).
+The exact law's ‖u‖ diverges at the outer spheres, which a speed-limited vehicle cannot follow
+(docs/robots.md, "Vehicles that lag"). The continuous-time rows then run the bounded law
+(Section VI) with one penalty for every domain,
+
+    M = min(controller.M, min_i penalty_for_input_bound(ε_i, R_i, u_b)),
+
+(:func:`capped_penalty`; :func:`srhc_drake.sampled.design.penalty_for_input_bound`, so sup ‖u‖ ≤
+u_b on every annulus of the plan and the wheels never saturate, Claim 3), in the batch and in
+the fixed-plan Drake runs alike; the point robot runs the same law with its own plan's M. A
+bound too small for a domain is refused (``InputError``). ``srhc run`` flies the same law with
+the cap per domain (M_i = min(M, M(u_b; ε_i, R_i)) ≥ M).
+
 At a control rate (``rate_hz``) the same three rows run the sampled-data design of
 :mod:`srhc_drake.sampled.design` for the inflated world (and, for the point robot, its own design
 at the same rate and bound), the batch rows in the engine's sampled mode
@@ -49,7 +62,27 @@ from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.outputs import save_figure, write_text
 
-__all__ = ["ground_robot_study", "vehicle_drake_runs", "plot_study"]
+__all__ = ["capped_penalty", "ground_robot_study", "vehicle_drake_runs", "plot_study"]
+
+
+def capped_penalty(scenario, domains, u_max: float) -> float:
+    """The bounded law's one penalty M = min(controller.M, min_i M(u_max; ε_i, R_i)) over
+    ``domains`` (module docstring), so that sup ‖u‖ ≤ ``u_max`` on every annulus."""
+    from srhc_drake.sampled.design import penalty_for_input_bound
+
+    s = scenario.isotropic_scale()
+    if s is None:
+        raise InputError("--v-max", "a speed bound needs isotropic noise (σσᵀ = s² I)")
+    M = float(scenario.controller.M)
+    for d in getattr(domains, "domains", domains):
+        M = min(M, penalty_for_input_bound(d.eps, d.R, scenario.n, s=s, u_max=float(u_max)))
+    return M
+
+
+def _mean(a) -> float:
+    """The mean of ``a`` (nan when empty: no run reached the goal)."""
+    a = np.asarray(a, dtype=float)
+    return float(a.mean()) if a.size else math.nan
 
 
 def _batch_summary(res, scenario_for_clearance=None) -> dict:
@@ -68,9 +101,9 @@ def _batch_summary(res, scenario_for_clearance=None) -> dict:
         "collisions": coll,
         "collision_ci": [lo, hi],
         "min_clearance": float(np.nanmin(res.min_clearance)),
-        "arrival_mean": float(arr.mean()),
+        "arrival_mean": _mean(arr),
         "arrival_se": standard_error(arr),
-        "energy_mean": float(res.energy[goal].mean()),
+        "energy_mean": _mean(res.energy[goal]),
         "_arrival": arr,
     }
 
@@ -112,9 +145,9 @@ def _sampled_summary(res, design) -> dict:
         "risk_statement": row["risk_statement"],
         "min_clearance": float(np.nanmin(res.min_clearance)),
         "u_peak": float(np.max(res.u_peak)),
-        "arrival_mean": float(arr.mean()),
+        "arrival_mean": _mean(arr),
         "arrival_se": standard_error(arr),
-        "energy_mean": float(res.energy[goal].mean()),
+        "energy_mean": _mean(res.energy[goal]),
         "_arrival": arr,
     }
 
@@ -128,8 +161,25 @@ def _design_record(d) -> dict:
     }
 
 
+def _max_u(r) -> float:
+    """The largest ‖u‖ of a Drake run: the sampled diagram's ``max_u``, else over the logged
+    commands (their first n = 2 entries: the velocity of the look-ahead point)."""
+    if hasattr(r, "max_u"):
+        return float(r.max_u)
+    u = np.asarray(getattr(r, "u", None), dtype=float)
+    return float(np.max(np.linalg.norm(u[..., :2], axis=-1))) if u.size else math.nan
+
+
+def _end_at_outer_exit(horizon, x):
+    """The fixed plan's "recovery" in the study: none; the run ends at the outer exit
+    (termination ``outer``), as the batch engine's runs over a fixed plan do."""
+    from srhc_drake.core.errors import PlanningError
+
+    raise PlanningError("the study's fixed plan ends at an outer exit, as its batch runs do")
+
+
 def _drake_chunk(args) -> list[dict]:
-    scenario, params, plan, seeds, t_max = args
+    scenario, params, plan, seeds, t_max, law = args
     from srhc_drake.robots.unicycle import UnicycleVehicle, footprint_clearance
 
     world = scenario.inflated(params.footprint_margin)
@@ -142,7 +192,9 @@ def _drake_chunk(args) -> list[dict]:
     else:
         from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
 
-        nav = build_navigation_diagram(world, plan=list(plan), plant=vehicle)
+        nav = build_navigation_diagram(world, plan=list(plan), plant=vehicle, **law)
+        if law.get("controller") == "bounded":  # an outer exit ends the run, as in the batch
+            nav.planner.source.recover = _end_at_outer_exit
         run = simulate
     out = []
     for seed in seeds:
@@ -151,7 +203,7 @@ def _drake_chunk(args) -> list[dict]:
         out.append(
             {
                 "seed": int(seed),
-                "max_u": float(getattr(r, "max_u", math.nan)),
+                "max_u": _max_u(r),
                 "termination": r.termination,
                 "arrival_time": float(r.markov.arrival_time),
                 "energy": float(r.markov.energy),
@@ -165,18 +217,23 @@ def _drake_chunk(args) -> list[dict]:
     return out
 
 
-def vehicle_drake_runs(scenario, params, plan, n_runs: int, *, workers=1, t_max=None):
+def vehicle_drake_runs(
+    scenario, params, plan, n_runs: int, *, workers=1, t_max=None, law: dict | None = None
+):
     """``n_runs`` seeded Drake runs (seeds 0 …) of the unicycle in the inflated world: over the
-    fixed domains ``plan`` (continuous time), or under the sampled-data design ``plan``
-    (``sampled_design.SampledDesign``: the sampled diagram), on ``workers`` processes."""
+    fixed domains ``plan`` (continuous time, the law ``law``: keyword arguments ``controller``,
+    ``M`` of ``build_navigation_diagram``, default the scenario's), or under the sampled-data
+    design ``plan`` (``sampled_design.SampledDesign``: the sampled diagram), on ``workers``
+    processes."""
+    law = dict(law or {})
     integer("drake_runs", n_runs)
     seeds = list(range(n_runs))
     workers = max(1, min(int(workers), n_runs))
     if workers == 1:
-        return _drake_chunk((scenario, params, plan, seeds, t_max))
+        return _drake_chunk((scenario, params, plan, seeds, t_max, law))
     chunks = [seeds[i::workers] for i in range(workers)]
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as ex:
-        parts = list(ex.map(_drake_chunk, [(scenario, params, plan, c, t_max) for c in chunks]))
+        parts = list(ex.map(_drake_chunk, [(scenario, params, plan, c, t_max, law) for c in chunks]))
     return sorted((r for p in parts for r in p), key=lambda r: r["seed"])
 
 
@@ -211,11 +268,28 @@ def ground_robot_study(
     kw = {} if t_max is None else {"t_max": float(t_max)}
     t0 = time.perf_counter()
     designs = {}
+    law, variant = {}, scenario.controller.variant
     if rate_hz is None:
         plan_v = plan_scenario(world)
         plan_p = plan_scenario(scenario)
-        vehicle = _batch_summary(simulate_scenario(world, plan_v, runs, seed, **kw))
-        point = _batch_summary(simulate_scenario(scenario, plan_p, runs, seed + 1, **kw))
+        law_p = {}
+        bound = params.speed_bound()
+        if math.isfinite(bound):  # the speed-limited vehicle flies the capped bounded law
+            variant = "bounded"
+            law = {"controller": variant, "M": capped_penalty(world, plan_v, bound)}
+            law_p = {"controller": variant, "M": capped_penalty(scenario, plan_p, bound)}
+            designs = {"law": {"variant": variant, "u_max": bound, "M_vehicle": law["M"],
+                               "M_point": law_p["M"]}}  # fmt: skip
+
+        def batch_law(d):
+            return {"variant": d["controller"], "M": d["M"]} if d else {}
+
+        vehicle = _batch_summary(
+            simulate_scenario(world, plan_v, runs, seed, **kw, **batch_law(law))
+        )
+        point = _batch_summary(
+            simulate_scenario(scenario, plan_p, runs, seed + 1, **kw, **batch_law(law_p))
+        )
         drake_plan = plan_v.domains
     else:
         from srhc_drake.engine import sampled as se
@@ -236,7 +310,7 @@ def ground_robot_study(
     out = {
         "scenario": scenario.name,
         "robot": "unicycle",
-        "controller": scenario.controller.variant if rate_hz is None else "sampled design",
+        "controller": variant if rate_hz is None else "sampled design",
         "rate_hz": None if rate_hz is None else float(rate_hz),
         "params": {
             "look_ahead": params.look_ahead,
@@ -260,7 +334,7 @@ def ground_robot_study(
     }
     if drake_runs:
         rs = vehicle_drake_runs(
-            scenario, params, drake_plan, drake_runs, workers=workers, t_max=t_max
+            scenario, params, drake_plan, drake_runs, workers=workers, t_max=t_max, law=law
         )
         goal = np.array([r["termination"] == "goal" for r in rs])
         arr = np.array([r["arrival_time"] for r in rs])[goal]
@@ -274,7 +348,7 @@ def ground_robot_study(
             "body_collision_ci": [lo, hi],
             "body_min_clearance": float(min(r["body_min_clearance"] for r in rs)),
             "max_u": float(max(r["max_u"] for r in rs)),
-            "arrival_mean": float(arr.mean()),
+            "arrival_mean": _mean(arr),
             "real_time_factor_mean": sum(r["sim_seconds"] for r in rs) / wall,
             "seconds": time.perf_counter() - t1,
             "workers": workers,
