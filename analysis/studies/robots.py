@@ -233,7 +233,9 @@ def vehicle_drake_runs(
         return _drake_chunk((scenario, params, plan, seeds, t_max, law))
     chunks = [seeds[i::workers] for i in range(workers)]
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as ex:
-        parts = list(ex.map(_drake_chunk, [(scenario, params, plan, c, t_max, law) for c in chunks]))
+        parts = list(
+            ex.map(_drake_chunk, [(scenario, params, plan, c, t_max, law) for c in chunks])
+        )
     return sorted((r for p in parts for r in p), key=lambda r: r["seed"])
 
 

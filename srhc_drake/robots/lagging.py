@@ -94,9 +94,7 @@ class LagTolerantRecedingHorizon(RecedingHorizon):
     ):
         super().__init__(scenario, seed=seed)
         if clearance_fraction is not None and not (0 < clearance_fraction < 1):
-            raise InputError(
-                "clearance_fraction", f"must be in (0, 1), got {clearance_fraction}"
-            )
+            raise InputError("clearance_fraction", f"must be in (0, 1), got {clearance_fraction}")
         self.clearance_fraction = clearance_fraction
         for name, v in (("recovery_margin", recovery_margin), ("room", room)):
             if not (math.isfinite(v) and v >= 0):
