@@ -34,7 +34,8 @@ per-generation verdicts (``sampled=True``).
 ``--robot unicycle`` puts the ground robot of docs/robots.md in place of the point
 (:mod:`srhc_drake.diagrams.robots`): the controller steers its look-ahead point in the world inflated by
 ℓ + r_b (``--look-ahead``, ``--body-radius``; ``--v-max``, ``--omega-max`` its limits, which fix
-the largest ``--u-max`` and, with ``--rate`` and no ``--u-max``, the design's bound); the replay
+the largest ``--u-max`` and, with ``--rate`` and no ``--u-max``, the design's bound; at a rate
+a unicycle without limits needs ``--u-max``, exit 2 otherwise); the replay
 draws the body with its heading, the figure shows the inflated world, and the report adds
 ``robot``, ``body_min_clearance`` (the body's clearance in the original world, on the logged
 poses), ``body_collided`` and ``final_pose``.

@@ -12,7 +12,9 @@ body's clearance in the original world, measured on the logged poses).
 
 A robot with actuator limits fixes the input bound of a sampled design: :meth:`Robot.input_bound`
 is ``UnicycleParams.speed_bound()`` (the largest ‖u‖ whose wheel command meets the limits at every
-heading, Claim 3), and a larger ``--u-max`` is refused (the actuators would saturate).
+heading, Claim 3), and a larger ``--u-max`` is refused (the actuators would saturate); a unicycle
+without limits at a rate needs ``--u-max`` (refused otherwise: the sampled exact law's ‖u‖
+reached 20–35 at 100 Hz, issue 25).
 """
 
 from __future__ import annotations
@@ -48,6 +50,13 @@ QUADROTOR_MARGIN = 0.25
 QUADROTOR_U_MAX = 4.0
 QUADROTOR_LAG_MARGIN = 0.2
 QUADROTOR_RECOVERY_ROOM = 0.1
+
+#: why ``--robot unicycle --rate`` without a limit is refused (:meth:`Robot.input_bound`)
+UNICYCLE_NEEDS_BOUND = (
+    "the unicycle at a control rate needs an input bound: give --u-max, or its limits --v-max / "
+    "--omega-max (their speed bound is then the default); without one the sampled law is the "
+    "unbounded exact law"
+)
 
 #: the speed-limited unicycle's recovery in ``srhc run`` (docs/robots.md, "Vehicles that lag"):
 #: under the capped bounded law (‖u‖ ≤ its speed bound) an outer exit near an obstacle can leave
@@ -146,12 +155,15 @@ class Robot:
 
     def input_bound(self, u_max: float | None) -> float | None:
         """The design's input bound: ``u_max`` checked against the robot's limits, or the
-        robot's bound when ``u_max`` is None (None: no bound)."""
+        robot's bound when ``u_max`` is None (None: no bound; for the unicycle without limits an
+        ``InputError``: its sampled law would be the unbounded exact law, module docstring)."""
         if self.name != "unicycle":
             return u_max  # the quadrotor's (and a user's) loop takes any velocity command (measured, not proven)
         bound = self.params.speed_bound()
         if u_max is None:
-            return bound if math.isfinite(bound) else None
+            if not math.isfinite(bound):  # the sampled exact law: ‖u‖ 20–35 measured at 100 Hz
+                raise InputError("--u-max", UNICYCLE_NEEDS_BOUND)
+            return bound
         if u_max > bound * (1 + 1e-12):
             raise InputError(
                 "--u-max",

@@ -48,3 +48,13 @@ def test_tiny_speed_limit_does_not_arrive(tmp_path):
     main(argv + ["--json", str(out)])
     st = json.loads(out.read_text())
     assert st["controller"] == "bounded" and st["batch_vehicle"]["goal"] == 0
+
+
+def test_unicycle_at_a_rate_without_a_bound_is_refused(tmp_path, capsys):
+    """Issue 25 item 11: ``--robot unicycle --rate 100`` without ``--u-max`` ran the sampled
+    exact law (‖u‖ up to 20–35; seed 4 ended by an outer exit); now one line, exit 2."""
+    argv = ["run", "paper_fig2", "--robot", "unicycle", "--rate", "100"]
+    rc = main(argv + ["--out", str(tmp_path / "x"), "--progress", "off", "--t-max", "2"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "--u-max" in err[0] and "input bound" in err[0]
+    assert not (tmp_path / "x").exists()
