@@ -24,6 +24,9 @@ OUTPUTS = {"png": ("file", FIGURE_SUFFIXES)}
 
 
 def configure(parser) -> None:
+    from srhc_drake.cli.robot_scope import add_point_robot_argument
+
+    add_point_robot_argument(parser)
     from srhc_drake.cli.montecarlo import add_rate_arguments
 
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
@@ -98,6 +101,9 @@ def _u_max_list(args, scenario, count: int):
 
 
 def run(args) -> int:
+    from srhc_drake.cli.robot_scope import refuse_vehicle
+
+    refuse_vehicle(args, "risk")
     from srhc_drake.analysis.studies.sampled import _rate_list, plot_risk, risk_study
     from srhc_drake.scenario.model import load_scenario
 

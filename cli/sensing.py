@@ -27,6 +27,9 @@ OUTPUTS = {"png": ("file", FIGURE_SUFFIXES)}
 
 
 def configure(parser) -> None:
+    from srhc_drake.cli.robot_scope import add_point_robot_argument
+
+    add_point_robot_argument(parser)
     parser.add_argument("scenario", help="shipped scenario name or YAML path (with sensing)")
     parser.add_argument("--runs", type=int, default=10_000, help="batch runs (default 10000)")
     parser.add_argument("--drake-runs", type=int, default=0, help="Drake runs (default 0)")
@@ -40,6 +43,9 @@ def configure(parser) -> None:
 
 
 def run(args) -> int:
+    from srhc_drake.cli.robot_scope import refuse_vehicle
+
+    refuse_vehicle(args, "sensing")
     from srhc_drake.analysis.studies.sensing import format_study, sensing_study
     from srhc_drake.scenario.model import load_scenario
 

@@ -18,6 +18,9 @@ from srhc_drake.core.outputs import save_figure, write_text
 
 
 def configure(parser) -> None:
+    from srhc_drake.cli.robot_scope import add_point_robot_argument
+
+    add_point_robot_argument(parser)
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
     parser.add_argument(
         "--q",
@@ -36,6 +39,9 @@ def configure(parser) -> None:
 
 
 def run(args) -> int:
+    from srhc_drake.cli.robot_scope import refuse_vehicle
+
+    refuse_vehicle(args, "tradeoff")
     from srhc_drake.analysis.statistics import json_value as _json
     from srhc_drake.analysis.studies.tradeoff import (
         format_table,
