@@ -457,7 +457,9 @@ def _run_quadrotor(args, robot) -> int:
     """``srhc montecarlo SCENE --robot quadrotor``: ``--runs`` paths of the batch simulator
     (:func:`srhc_drake.engine.aerial.simulate_aerial_batch`: the Drake diagram's quadrotor,
     velocity loop ``--q-v``, wind ``--wind-sigma``, in the world inflated by the footprint margin;
-    law ``--controller``, default bounded, whose outer exits are recovered by a replan) until the
+    law ``--controller``, default bounded, whose outer exits are recovered by a replan; the setup
+    of ``srhc run``: the bounded law's penalty capped per domain so that ‖u‖ ≤ 4 m/s, the plan's
+    0.2 m clearance margin and the lag-tolerant recovery, ``Robot.plan_source``) until the
     goal or ``--t-max``, and the point robot through the same simulator on the same noise. The
     figures of each (``srhc_drake.analysis.studies.aerial.batch_summary``): collisions with the Clopper–Pearson
     interval, outer exits, recoveries, failed recoveries, losses of control, arrival, energy."""
@@ -466,7 +468,6 @@ def _run_quadrotor(args, robot) -> int:
     from srhc_drake.analysis.studies.aerial import batch_summary
     from srhc_drake.analysis.studies.robots import public
     from srhc_drake.engine.aerial import simulate_aerial_batch
-    from srhc_drake.planning.domains import RecedingHorizon
 
     if args.engine != "batch":
         raise InputError(
@@ -496,8 +497,10 @@ def _run_quadrotor(args, robot) -> int:
         raise InputError(
             "--controller", f"the quadrotor flies exact, paper or bounded, not {variant!r}"
         )
-    rh = RecedingHorizon(world)
-    kw = dict(variant=variant, M=M, t_max=t_max, planner=rh)
+    # the setup srhc run flies (docs/robots.md, "Vehicles that lag"): the plan with the 0.2 m
+    # margin and the lag-tolerant recovery, the bounded law capped at ‖u‖ ≤ QUADROTOR_U_MAX
+    rh = robot.plan_source()
+    kw = dict(variant=variant, M=M, t_max=t_max, planner=rh, u_max=robot.law_bound(variant))
     b = simulate_aerial_batch(world, runs, args.seed, q_v=veh.q_v, wind_sigma=veh.wind_sigma,
                               **kw)  # fmt: skip
     pb = simulate_aerial_batch(world, runs, args.seed, vehicle="point", **kw)
@@ -513,6 +516,8 @@ def _run_quadrotor(args, robot) -> int:
         "footprint_margin": robot.scenario.workspace.radius - world.workspace.radius,
         "controller": variant,
         "M": b.meta["M"],
+        "u_max": b.meta["u_max"],
+        "clearance_margin": rh.settings.clearance_margin,
         "seed": int(args.seed),
         "t_max": t_max,
         "quadrotor": batch_summary(b),

@@ -106,11 +106,15 @@ def _failure_kinds(failures: dict) -> dict:
     return out
 
 
-def drake_aerial_runs(world, q_v, wind, seeds, *, t_max, v_error_max=None) -> list[dict]:
+def drake_aerial_runs(
+    world, q_v, wind, seeds, *, t_max, v_error_max=None, plan=None, u_max=None
+) -> list[dict]:
     """Drake runs of the quadrotor in the navigation diagram, one per seed (the diagram's noise
     with seed s is batch path s of stream 0: ``quadrotor_batch.drake_seed``). Per run:
     termination (``lost`` when the integrator gave up), arrival, energy, outer exits,
-    recoveries, clearance in the planning world, largest tilt, first switch times, times."""
+    recoveries, clearance in the planning world, largest tilt, first switch times, times.
+    ``plan`` (a receding horizon, default the builder's) and ``u_max`` (the bounded law's cap):
+    ``srhc run``'s setup, as :func:`aerial_study` passes them."""
     from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
     from srhc_drake.robots.quadrotor import V_ERROR_MAX, QuadrotorVehicle
 
@@ -120,7 +124,9 @@ def drake_aerial_runs(world, q_v, wind, seeds, *, t_max, v_error_max=None) -> li
     # one diagram for all runs: each run starts the receding horizon afresh (its navigation
     # function included, which a recovery may move up the k ladder), so run s is the run of a
     # fresh diagram with seed s (tests/test_diagram.py)
-    nav = build_navigation_diagram(world, controller="bounded", plant=veh.build(world))
+    nav = build_navigation_diagram(
+        world, controller="bounded", plant=veh.build(world), plan=plan, u_max=u_max
+    )
     for s in seeds:
         t0 = time.perf_counter()
         try:
@@ -186,8 +192,11 @@ def validate_cell_runs(world, cell: dict, n: int, *, seed: int, t_max: float,
     from srhc_drake.engine.aerial import drake_seed
 
     seeds = [drake_seed(seed, cell["runs"] + i) for i in range(n)]
+    from srhc_drake.diagrams.robots import QUADROTOR_U_MAX, Robot
+
+    plan = Robot("quadrotor", world, world).plan_source()  # srhc run's plan (aerial_study)
     dv = drake_aerial_runs(world, cell["q_v"], cell["wind_sigma"], seeds, t_max=t_max,
-                           v_error_max=v_error_max)  # fmt: skip
+                           v_error_max=v_error_max, plan=plan, u_max=QUADROTOR_U_MAX)  # fmt: skip
     arr = np.array([d["arrival"] for d in dv if d.get("arrival") is not None])
     batch_arr = np.asarray(cell["arrival_times"], dtype=float)
     k_d, n_d = int(arr.size), len(dv)
@@ -238,18 +247,21 @@ def aerial_study(scenario, *, q_vs=QS, winds=WINDS, runs=1000, seed=0, t_max=60.
     """The study of the module docstring; a JSON-ready dict (``_`` keys: samples for the chart).
     The cells run in the order of ``q_vs`` × ``winds``; ``on_cell(study so far)`` is called after
     each (a partial record: a long study keeps what it has measured)."""
-    from srhc_drake.diagrams.robots import QUADROTOR_MARGIN
+    from srhc_drake.diagrams.robots import QUADROTOR_MARGIN, QUADROTOR_U_MAX, make_robot
     from srhc_drake.engine.aerial import drake_seed, equivalent_wind, simulate_aerial_batch
-    from srhc_drake.planning.domains import RecedingHorizon
 
     integer("runs", runs)
     integer("drake_runs", drake_runs, minimum=0)
     integer("validate_runs", validate_runs, minimum=0)
     world = scenario.inflated(QUADROTOR_MARGIN)
     t0 = time.perf_counter()
-    rh = RecedingHorizon(world)
+    # srhc run's setup (docs/robots.md, "Vehicles that lag"): the plan with the 0.2 m margin and
+    # the lag-tolerant recovery, the bounded law capped at ‖u‖ ≤ QUADROTOR_U_MAX
+    robot = make_robot(scenario, "quadrotor")
+    rh = robot.plan_source()
     sigma = float(world.sigma_matrix()[0, 0])
-    pb = simulate_aerial_batch(world, runs, seed, vehicle="point", t_max=t_max, planner=rh)
+    pb = simulate_aerial_batch(world, runs, seed, vehicle="point", t_max=t_max, planner=rh,
+                               u_max=QUADROTOR_U_MAX)  # fmt: skip
     point = batch_summary(pb)
     cells = []
     study = {
@@ -257,6 +269,8 @@ def aerial_study(scenario, *, q_vs=QS, winds=WINDS, runs=1000, seed=0, t_max=60.
         "margin": QUADROTOR_MARGIN,
         "controller": "bounded",
         "M": float(world.controller.M),
+        "u_max": QUADROTOR_U_MAX,
+        "clearance_margin": rh.settings.clearance_margin,
         "sigma": sigma,
         "noise_period": float(world.simulation.noise_period),
         "t_max": float(t_max),
@@ -275,7 +289,7 @@ def aerial_study(scenario, *, q_vs=QS, winds=WINDS, runs=1000, seed=0, t_max=60.
             print(f"aerial: cell q_v = {q_v:g}, σ_w = {w:g}", flush=True)
             b = simulate_aerial_batch(
                 world, runs, seed, q_v=q_v, wind_sigma=w, t_max=t_max, planner=rh,
-                v_error_max=v_error_max,
+                v_error_max=v_error_max, u_max=QUADROTOR_U_MAX,
             )  # fmt: skip
             cell = {
                 "q_v": float(q_v),
@@ -287,7 +301,8 @@ def aerial_study(scenario, *, q_vs=QS, winds=WINDS, runs=1000, seed=0, t_max=60.
             }
             if drake_runs:
                 seeds = [drake_seed(seed, p) for p in range(min(drake_runs, runs))]
-                dr = drake_aerial_runs(world, q_v, w, seeds, t_max=t_max, v_error_max=v_error_max)
+                dr = drake_aerial_runs(world, q_v, w, seeds, t_max=t_max, v_error_max=v_error_max,
+                                       plan=robot.plan_source(), u_max=QUADROTOR_U_MAX)  # fmt: skip
                 cell["drake_same_noise"] = _per_run(b, dr)
             if validate_runs and (float(q_v), float(w)) == tuple(map(float, validate_cell)):
                 cell["validation"] = validate_cell_runs(world, cell, validate_runs, seed=seed,

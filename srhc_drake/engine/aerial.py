@@ -349,8 +349,9 @@ class QuadrotorBatchResult:
 class _PlanPool:
     """The law rows of every plan the runs use: plan 0 the start plan, one more per recovery."""
 
-    def __init__(self, world, variant, M, sigma, capacity_domains=32):
+    def __init__(self, world, variant, M, sigma, capacity_domains=32, u_cap=None):
         self.world, self.variant, self.M, self.sigma = world, variant, M, sigma
+        self.u_cap = u_cap
         self.rows: list[np.ndarray] = []
         self.D = capacity_domains
 
@@ -359,15 +360,25 @@ class _PlanPool:
 
         rows = np.array(
             [
-                ExitLaw(d.center, d.eps, d.R, s=self.sigma, variant=self.variant, M=self.M).params[
-                    :_LAW
-                ]
+                ExitLaw(
+                    d.center, d.eps, d.R, s=self.sigma, variant=self.variant, M=self.penalty(d)
+                ).params[:_LAW]
                 for d in domains
             ]
         )
         self.rows.append(rows)
         self.D = max(self.D, rows.shape[0])
         return len(self.rows) - 1
+
+    def penalty(self, d) -> float:
+        """M of domain ``d``'s law: M, or with the cap ``u_cap`` of the bounded law
+        min(M, penalty_for_input_bound(ε, R, u_cap)), as ``ExitTimeController(u_max=…)``."""
+        if self.u_cap is None or self.variant != "bounded":
+            return self.M
+        from srhc_drake.sampled.design import penalty_for_input_bound
+
+        Mu = penalty_for_input_bound(d.eps, d.R, 3, s=self.sigma, u_max=self.u_cap)
+        return min(float(self.M), Mu)
 
     def arrays(self):
         law = np.zeros((len(self.rows), self.D, _LAW))
@@ -396,6 +407,7 @@ def simulate_aerial_batch(
     n_events: int = 64,
     max_recoveries: int = 1000,
     planner=None,
+    u_max: float | None = None,
 ) -> QuadrotorBatchResult:
     """``n_paths`` runs (paths ``first_path …`` of the stream ``seed``) of the aerial robot
     (``vehicle="quadrotor"``, loop weight ``q_v``, wind σ_w = ``wind_sigma``, velocity-error limit
@@ -408,7 +420,9 @@ def simulate_aerial_batch(
     a new one otherwise. A run stops (termination ``outer``, a failed recovery) at its
     ``max_recoveries``-th outer exit, or after a cascade of :data:`ZENO_COUNT` recoveries each
     within :data:`ZENO_DT` s of the last (Drake's diagram runs such a cascade on, a few 10⁻¹⁰ s per
-    recovery, until a replan fails)."""
+    recovery, until a replan fails). ``u_max``: with ``bounded``, the cap of ``srhc run``'s
+    law: each domain's penalty is min(M, penalty_for_input_bound(ε_i, R_i, u_max)), so sup ‖u‖
+    ≤ u_max on every annulus (the Drake controller's ``u_max``)."""
     from srhc_drake.exitlaw import closed_form as ep
     from srhc_drake.planning.domains import RecedingHorizon
 
@@ -430,6 +444,9 @@ def simulate_aerial_batch(
             "controller", f"the aerial simulator needs a closed-form law, not {variant!r}"
         )
     code, Mv = ep.check_variant(variant, world.controller.M if M is None else M)
+    u_cap = u_max  # the law's cap (u_max below is the rotors' thrust limit)
+    if u_cap is not None and not (variant == "bounded" and math.isfinite(u_cap) and u_cap > 0):
+        raise InputError("u_max", f"a positive input bound of the bounded law, got {u_cap}")
     sig = np.asarray(world.sigma_matrix(), dtype=float)
     if sig.shape != (3, 3) or not np.allclose(sig, sig[0, 0] * np.eye(3)):
         raise InputError("diffusion", "the aerial simulator needs σ = s·I")
@@ -459,7 +476,7 @@ def simulate_aerial_batch(
     t0 = time.perf_counter()
     rh.start()
     rh.finish()
-    pool = _PlanPool(world, variant, Mv, sigma)
+    pool = _PlanPool(world, variant, Mv, sigma, u_cap=u_cap)
     pool.add(rh.domains)
     goal_last = bool(np.allclose(rh.domains[-1].center, world.goal_array))
 
@@ -564,6 +581,7 @@ def simulate_aerial_batch(
         meta={
             "variant": variant,
             "M": float(Mv),
+            "u_max": None if u_cap is None else float(u_cap),
             "sigma": sigma,
             "q_v": float(q_v) if quad else None,
             "bandwidth": float(bandwidth) if quad else None,
