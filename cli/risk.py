@@ -40,6 +40,9 @@ def parents() -> list:
 
 
 def configure(parser) -> None:
+    from srhc_drake.cli.robot_scope import add_point_robot_argument
+
+    add_point_robot_argument(parser)
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
     parser.add_argument("--rates", default="20,50,100,200,500,1000",
                         help="comma list of control rates [Hz]")  # fmt: skip
@@ -106,6 +109,9 @@ def _u_max_list(args, scenario, count: int):
 
 
 def run(args) -> int:
+    from srhc_drake.cli.robot_scope import refuse_vehicle
+
+    refuse_vehicle(args, "risk")
     from srhc_drake.analysis.studies.sampled import _rate_list, plot_risk, risk_study
     from srhc_drake.scenario.model import load_scenario
     from srhc_drake.scenario.settings import ControlSettings
