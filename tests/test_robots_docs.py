@@ -21,9 +21,12 @@ DOC = Path(__file__).resolve().parents[1] / "docs" / "robots.md"
 
 
 def _example() -> str:
+    """The adapter example of docs/robots.md §3 (the block that defines ``SpinningBase``; the
+    page's other examples are tested in tests/test_user_vehicle.py)."""
     blocks = re.findall(r"```python\n(.*?)```", DOC.read_text(encoding="utf-8"), re.S)
-    assert len(blocks) == 1
-    return blocks[0]
+    found = [b for b in blocks if "class SpinningBase" in b]
+    assert len(found) == 1
+    return found[0]
 
 
 def test_example_is_at_most_30_lines():
