@@ -29,6 +29,7 @@ def parents() -> list:
     return [shared("runs", "seed", "json", runs="runs per controller (1000)",
                    json="write the comparison as JSON")]  # fmt: skip
 
+
 def configure(parser) -> None:
     from srhc_drake.analysis.baselines.tracking import DEFAULT_DT, DEFAULT_GAIN, DEFAULT_SPEED
 

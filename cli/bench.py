@@ -112,6 +112,7 @@ def parents() -> list:
                seed=dict(default=None, help="seed passed to the benchmarks that take one"))
     ]  # fmt: skip
 
+
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--markdown", metavar="PATH", help="write the table as markdown")
     parser.add_argument("--only", metavar="NAME", action="append", help="run only bench_NAME")
@@ -121,9 +122,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def _load(path: Path):
-    spec = importlib.util.spec_from_file_location(f"benchmarks.{path.stem}", path)
+    """Import ``path`` as module ``benchmarks.<stem>``, registered in ``sys.modules`` before it
+    runs: numba's cache (``cache=True``) pickles a kernel's globals by module name and re-imports
+    that module when it loads the kernel back, so an unregistered module ("<dynamic>") compiled
+    once and failed on every later run (issue 25, item 11)."""
+    name = f"benchmarks.{path.stem}"
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        sys.modules.pop(name, None)
+        raise
     return module
 
 
@@ -230,4 +241,11 @@ def run(args: argparse.Namespace) -> int:
         from srhc_drake.core.outputs import write_text
 
         write_text(args.markdown, header + "\n\n" + table + "\n", "--markdown")
+    failed = sorted(n for n, out in results.items() if "error" in out)
+    if failed:
+        # a benchmark that raised is a failed command, whatever the others measured
+        print(
+            f"srhc bench: {len(failed)} benchmark(s) failed: {', '.join(failed)}", file=sys.stderr
+        )
+        return 1
     return 0

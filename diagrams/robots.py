@@ -12,7 +12,9 @@ body's clearance in the original world, measured on the logged poses).
 
 A robot with actuator limits fixes the input bound of a sampled design: :meth:`Robot.input_bound`
 is ``UnicycleParams.speed_bound()`` (the largest ‖u‖ whose wheel command meets the limits at every
-heading, Claim 3), and a larger ``--u-max`` is refused (the actuators would saturate).
+heading, Claim 3), and a larger ``--u-max`` is refused (the actuators would saturate); a unicycle
+without limits at a rate needs ``--u-max`` (refused otherwise: the sampled exact law's ‖u‖
+reached 20–35 at 100 Hz, issue 25).
 """
 
 from __future__ import annotations
@@ -49,6 +51,21 @@ QUADROTOR_MARGIN = 0.25
 QUADROTOR_U_MAX = 4.0
 QUADROTOR_LAG_MARGIN = 0.2
 QUADROTOR_RECOVERY_ROOM = 0.1
+
+#: why ``--robot unicycle --rate`` without a limit is refused (:meth:`Robot.input_bound`)
+UNICYCLE_NEEDS_BOUND = (
+    "the unicycle at a control rate needs an input bound: give --u-max, or its limits --v-max / "
+    "--omega-max (their speed bound is then the default); without one the sampled law is the "
+    "unbounded exact law"
+)
+
+#: the speed-limited unicycle's recovery in ``srhc run`` (docs/robots.md, "Vehicles that lag"):
+#: under the capped bounded law (‖u‖ ≤ its speed bound) an outer exit near an obstacle can leave
+#: the look-ahead point inside the clearance-margin layer; its recovery then plans with margin
+#: min(scenario margin, UNICYCLE_RECOVERY_FRACTION · c(x)) and keeps the exit state
+#: UNICYCLE_RECOVERY_ROOM [m] inside (at most half its room to that margin)
+UNICYCLE_RECOVERY_FRACTION = 0.5
+UNICYCLE_RECOVERY_ROOM = 0.1
 
 
 @dataclass
@@ -113,14 +130,21 @@ class Robot:
         """The receding horizon of a continuous-time run (None: the builder's default): for the
         quadrotor a :class:`~srhc_drake.robots.lagging.LagTolerantRecedingHorizon` over the world with
         clearance margin :data:`QUADROTOR_LAG_MARGIN`, recovering with the scenario's own margin
-        and :data:`QUADROTOR_RECOVERY_ROOM`."""
-        if self.name != "quadrotor":
-            return None
+        and :data:`QUADROTOR_RECOVERY_ROOM`; for the unicycle with a finite speed bound one over
+        the world itself, recovering with margin min(m, :data:`UNICYCLE_RECOVERY_FRACTION` c(x))
+        and :data:`UNICYCLE_RECOVERY_ROOM`."""
         import dataclasses
 
         from srhc_drake.robots.lagging import LagTolerantRecedingHorizon
 
         w = self.world
+        if self.name == "unicycle" and math.isfinite(self.params.speed_bound()):
+            return LagTolerantRecedingHorizon(
+                w, recovery_margin=w.planner.clearance_margin, room=UNICYCLE_RECOVERY_ROOM,
+                seed=seed, clearance_fraction=UNICYCLE_RECOVERY_FRACTION,
+            )  # fmt: skip
+        if self.name != "quadrotor":
+            return None
         margin = max(w.planner.clearance_margin, QUADROTOR_LAG_MARGIN)
         planned = dataclasses.replace(
             w, planner=dataclasses.replace(w.planner, clearance_margin=margin)
@@ -132,12 +156,15 @@ class Robot:
 
     def input_bound(self, u_max: float | None) -> float | None:
         """The design's input bound: ``u_max`` checked against the robot's limits, or the
-        robot's bound when ``u_max`` is None (None: no bound)."""
+        robot's bound when ``u_max`` is None (None: no bound; for the unicycle without limits an
+        ``InputError``: its sampled law would be the unbounded exact law, module docstring)."""
         if self.name != "unicycle":
             return u_max  # the quadrotor's (and a user's) loop takes any velocity command (measured, not proven)
         bound = self.params.speed_bound()
         if u_max is None:
-            return bound if math.isfinite(bound) else None
+            if not math.isfinite(bound):  # the sampled exact law: ‖u‖ 20–35 measured at 100 Hz
+                raise InputError("--u-max", UNICYCLE_NEEDS_BOUND)
+            return bound
         if u_max > bound * (1 + 1e-12):
             raise InputError(
                 "--u-max",

@@ -161,6 +161,13 @@ class ControlSettings:
                 raise InputError(flag(k), f"is an option of --robot {owner}, not of {who}")
             # the wind may be 0 (none); every other option is positive
             opts[k] = _number(k, v, zero=k == "wind_sigma")
+        if rate_v is not None:  # the documented bounds, before any planning (docs/limits.md)
+            from srhc_drake.core import limits as L
+
+            horizon = DESIGN_T_MAX if t_v is None else t_v
+            L.check_rate("--rate" if rate is not None else "controller.rate_hz", rate_v, horizon)
+            if u_v is not None:
+                L.check_float("--u-max", u_v, L.MIN_INPUT_BOUND, L.MAX_INPUT_BOUND)
         if sampled_only and rate_v is None:
             for k in ("u_max", "t_max", "risk"):
                 if k in given:
