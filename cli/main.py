@@ -20,6 +20,7 @@ import argparse
 import importlib
 import sys
 
+from srhc_drake.cli.common import Parser, unknown_flag_message
 from srhc_drake.core.errors import (
     STATUS_BAD_INPUT,
     STATUS_INTERRUPTED,
@@ -57,6 +58,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "sensing": ("srhc_drake.cli.sensing", "Monte Carlo study of a scene with unknown obstacles"),
     "tradeoff": ("srhc_drake.cli.tradeoff", "energy vs arrival time of the time-penalised law"),
+    "barn": ("srhc_drake.cli.barn", "the BARN benchmark: plan, certify and run its worlds"),
 }
 
 
@@ -118,11 +120,7 @@ def _sensing_verdicts(markov_string, scenario, navs, sampled: bool = False) -> d
 HOOKS: dict[str, dict] = {"run": {"verdicts": _run_verdicts, "sensing_verdicts": _sensing_verdicts}}
 
 
-class _Parser(argparse.ArgumentParser):
-    """ArgumentParser whose usage errors are one line and exit status 2."""
-
-    def error(self, message: str) -> None:  # noqa: D401 - argparse API
-        self.exit(2, f"{self.prog}: error: {message}\n")
+_Parser = Parser  # the name earlier code used
 
 
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
@@ -132,17 +130,20 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"srhc-drake {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, (module_name, help_text) in COMMANDS.items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
-        if only == name:
-            module = importlib.import_module(module_name)
-            module.configure(p)
-            if any(a.dest == "scenario" for a in p._actions):
-                p.epilog = shipped
-            p.set_defaults(
-                _run=module.run,
-                _outputs={**OUTPUT_FLAGS, **getattr(module, "OUTPUTS", {})},
-                **HOOKS.get(name, {}),
-            )
+        if only != name:
+            sub.add_parser(name, help=help_text, description=help_text)
+            continue
+        module = importlib.import_module(module_name)
+        parents = module.parents() if hasattr(module, "parents") else []
+        p = sub.add_parser(name, help=help_text, description=help_text, parents=parents)
+        module.configure(p)
+        if any(a.dest == "scenario" for a in p._actions):
+            p.epilog = shipped
+        p.set_defaults(
+            _run=module.run,
+            _outputs={**OUTPUT_FLAGS, **getattr(module, "OUTPUTS", {})},
+            **HOOKS.get(name, {}),
+        )
     return parser
 
 
@@ -150,7 +151,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     command = next((a for a in argv if not a.startswith("-")), None)
     parser = build_parser(command if command in COMMANDS else None)
-    args = parser.parse_args(argv)
+    args, extras = parser.parse_known_args(argv)
+    if extras:
+        chosen = _subparser(parser, getattr(args, "command", None)) or parser
+        chosen.error(unknown_flag_message(chosen, extras))
     if args.command is None:
         parser.print_help()
         return STATUS_BAD_INPUT
@@ -192,9 +196,18 @@ def main(argv: list[str] | None = None) -> int:
         _restore_sigterm(previous)
 
 
+def _subparser(parser, name):
+    """The sub-command parser ``name`` of ``parser`` (None: none chosen)."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return action.choices.get(name)
+    return None
+
+
 def _short(text) -> str:
+    """A path of at most 80 characters: its end (the file's name) kept."""
     text = str(text)
-    return text if len(text) <= 80 else text[:77] + "..."
+    return text if len(text) <= 80 else "..." + text[-77:]
 
 
 def check_outputs(args) -> None:
@@ -212,7 +225,8 @@ def check_outputs(args) -> None:
 
 
 def _sigterm_interrupts():
-    """SIGTERM is answered like Ctrl-C (exit status 3, a durable study keeps its chunks)."""
+    """SIGTERM and SIGHUP (a closed terminal, issue 25) are answered like Ctrl-C (exit status 3,
+    the one line "interrupted", a durable study keeps its chunks). Returns the previous handlers."""
     import signal
     import threading
 
@@ -222,17 +236,24 @@ def _sigterm_interrupts():
     def handler(signum, frame):
         raise KeyboardInterrupt
 
-    try:
-        return signal.signal(signal.SIGTERM, handler)
-    except (ValueError, OSError):
-        return None
+    previous = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        sig = getattr(signal, name, None)
+        if sig is None:
+            continue
+        try:
+            previous[sig] = signal.signal(sig, handler)
+        except (ValueError, OSError):
+            pass
+    return previous or None
 
 
 def _restore_sigterm(previous) -> None:
-    if previous is not None:
+    if previous:
         import signal
 
-        signal.signal(signal.SIGTERM, previous)
+        for sig, h in previous.items():
+            signal.signal(sig, h)
 
 
 if __name__ == "__main__":

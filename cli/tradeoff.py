@@ -4,7 +4,8 @@ time-penalised law (:mod:`srhc_drake.analysis.studies.tradeoff`, docs/time_penal
 For each q, N batch runs on the scenario's plan: mean arrival time and mean control energy with
 standard errors, the fraction at the goal within ``--t-goal`` seconds, collisions, outer exits and
 timeouts (0-collision verdict per q); the paper's law (18) as a reference point. ``--json PATH``
-writes the study, ``--png PATH`` the chart. Exit status 0 when every q had no collision and no
+writes the study, ``--png PATH`` the chart. A scene with sensing or a control rate is refused
+(the study runs the continuous-time law over the full-knowledge plan). Exit status 0 when every q had no collision and no
 outer exit, 1 otherwise, 2 on bad input.
 """
 
@@ -17,15 +18,23 @@ from srhc_drake.core.errors import STATUS_CERTIFICATION_FAILED, STATUS_OK, Input
 from srhc_drake.core.outputs import save_figure, write_text
 
 
+def parents() -> list:
+    """The shared flags of ``srhc tradeoff`` (:func:`srhc_drake.cli.common.shared`)."""
+    from srhc_drake.cli.common import shared
+
+    return [shared("runs", "seed", runs="runs per point (default 1000)")]
+
+
 def configure(parser) -> None:
+    from srhc_drake.cli.robot_scope import add_point_robot_argument
+
+    add_point_robot_argument(parser)
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
     parser.add_argument(
         "--q",
         default="0,0.1,1,10,100",
         help="time penalties, comma separated (default 0,0.1,1,10,100)",
     )
-    parser.add_argument("--runs", type=int, default=1000, help="runs per point (default 1000)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
     parser.add_argument(
         "--controller", choices=("exact", "bounded"), default="exact", help="law (default exact)"
     )
@@ -36,6 +45,9 @@ def configure(parser) -> None:
 
 
 def run(args) -> int:
+    from srhc_drake.cli.robot_scope import refuse_vehicle
+
+    refuse_vehicle(args, "tradeoff")
     from srhc_drake.analysis.statistics import json_value as _json
     from srhc_drake.analysis.studies.tradeoff import (
         format_table,
@@ -53,7 +65,19 @@ def run(args) -> int:
         raise InputError("--seed", f"must be non-negative, got {args.seed}")
     if not (math.isfinite(args.t_goal) and args.t_goal > 0):
         raise InputError("--t-goal", f"must be a positive number of seconds, got {args.t_goal}")
+    from srhc_drake.analysis.studies.tradeoff import check_tradeoff_work
+
+    check_tradeoff_work(qs, args.runs)
     scenario = load_scenario(args.scenario)
+    from srhc_drake.planning.sensing import refuse_sensing
+
+    refuse_sensing(scenario, "srhc tradeoff (the continuous-time law over the full plan)")
+    if float(scenario.controller.rate_hz or 0) > 0:
+        raise InputError(
+            "controller.rate_hz",
+            "srhc tradeoff runs the continuous-time law; the scenario sets a control rate "
+            "(set rate_hz: 0, or study the rate with srhc montecarlo --rate)",
+        )
     plan = plan_scenario(scenario)
     study = tradeoff_study(
         scenario, plan, qs, runs=args.runs, seed=args.seed, variant=args.controller,

@@ -99,6 +99,7 @@ largest ‖x − x_k‖ reached. :meth:`BatchResult.markov_string` converts one 
 
 from __future__ import annotations
 
+import math
 import time
 
 import numba
@@ -248,6 +249,8 @@ def simulate_batch(
     step: StepControl | None = None,
     kernel: str = "auto",
     time_penalty: float = 0.0,
+    world=None,
+    footprint: float = 0.0,
 ) -> BatchResult:
     """Simulate ``n_paths`` runs of the switched closed-loop SDE from ``x0`` over ``domains``.
 
@@ -274,6 +277,12 @@ def simulate_batch(
     kernel : ``auto`` (the scalar kernel for n = 2, 3 with a = s² I, a square σ and a closed-form
         law or none; the general one otherwise) or ``general`` (always the general one; the two
         give the same paths bit for bit, a check of the scalar one).
+    world, footprint : a :class:`~srhc_drake.world.World` (or a map world) of any shapes: the
+        World path. The clearance is then the world's (less the footprint radius, ≥ 0) and each
+        step draws the conservative Brownian-bridge collision verdict against the true shapes
+        inflated by the footprint (:mod:`srhc_drake.engine.world_collision`); the result's
+        ``t_collision`` / ``collided`` hold it; ``obstacles`` and ``workspace`` are then unused.
+        None (default): the ball path, unchanged.
     """
     centers, R, eps = domains_arrays(domains)
     D, n = centers.shape
@@ -311,7 +320,22 @@ def simulate_batch(
         code, qon, q, Mv, s2, centers, R, eps, A, bc, has_drift, sig, tables, grid
     )
     oc, orad, wc, wr, do_clear = clearance_arrays(obstacles, workspace, n)
+    if world is not None:
+        from srhc_drake.engine.world_collision import world_arrays
+
+        fp = float(footprint)
+        if not (math.isfinite(fp) and fp >= 0.0):
+            raise InputError("footprint", f"must be a radius >= 0, got {footprint!r}")
+        wa = world_arrays(world, fp)
+        if wa.world.dim != n:
+            raise InputError("world", f"is {wa.world.dim}-D, the domains are {n}-D")
+        do_clear = True
+    else:
+        from srhc_drake.engine.world_collision import no_world_arrays
+
+        wa = no_world_arrays()
     P, S = int(n_paths), D
+    coll = np.full(P if world is not None else 1, np.nan)
     outputs = _path_outputs(P, S, n)
     term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg = (
         outputs
@@ -323,6 +347,20 @@ def simulate_batch(
         kernel != "general" and n in (2, 3) and sig.shape[1] == n and iso
         and code in (NONE, ep.EXACT, ep.PAPER, ep.BOUNDED)
     )  # fmt: skip
+    if world is not None and not scalar:
+        raise InputError(
+            "world",
+            "the World collision verdict runs in the scalar kernel: n = 2 or 3, σ = s·I and a "
+            "closed-form law (exact, paper, bounded) or none",
+        )
+    # the paths in slices of at most limits.SLICE_PATHS per kernel call (a multiple of the lane
+    # block, which keeps the blocks of one call): Python sees a SIGINT / SIGTERM only between
+    # calls (issue 25, item 7); every path depends only on (seed, path index), bit for bit
+    from srhc_drake.core.limits import SLICE_PATHS
+    from srhc_drake.core.slices import path_slices
+
+    outs = (term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+            s_mg)  # fmt: skip
     if scalar:
 
         def pad(v):  # the last axis padded with zeros to 3
@@ -336,24 +374,25 @@ def simulate_batch(
         A3 = np.zeros((3, 3))
         A3[:n, :n] = A
         block = max(LANES, min(256, -(-P // (4 * numba.get_num_threads()))))
-        run_batch3(
-            np.int64(first_path), np.int64(P), np.int64(block), np.uint64(seed), np.int64(n), pad(x0), pad(centers),
-            eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, pad(bc), has_drift, qon, qtab, t_max,
-            dt_max, float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
-            code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),
-            do_clear, pad(oc), orad, pad(wc), float(wr),
-            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
-            s_mg,
-        )  # fmt: skip
+        x03, c3, bc3, oc3, wc3 = pad(x0), pad(centers), pad(bc), pad(oc), pad(wc)
+        for lo, hi in path_slices(P, 1.0, SLICE_PATHS, multiple=block):
+            run_batch3(
+                np.int64(first_path + lo), np.int64(hi - lo), np.int64(block), np.uint64(seed), np.int64(n), x03, c3,
+                eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, bc3, has_drift, qon, qtab, t_max,
+                dt_max, float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
+                code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),
+                do_clear, oc3, orad, wc3, float(wr), *[v[lo:hi] for v in outs],
+                world is not None, *wa.args(), coll[lo:hi] if world is not None else coll,
+            )  # fmt: skip
     else:
-        run_batch(
-            np.int64(first_path), np.int64(P), np.uint64(seed), x0, centers, eps, R, np.int64(code),
-            float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, qon, qtab, nparams, nell, na, t_max, dt_max,
-            float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
-            code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
-            wc, float(wr),
-            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
-        )  # fmt: skip
+        for lo, hi in path_slices(P, 1.0, SLICE_PATHS):
+            run_batch(
+                np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), x0, centers, eps, R, np.int64(code),
+                float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, qon, qtab, nparams, nell, na, t_max, dt_max,
+                float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
+                code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
+                wc, float(wr), *[v[lo:hi] for v in outs],
+            )  # fmt: skip
     wall = time.perf_counter() - t0
     return BatchResult(
         first_path=int(first_path),
@@ -377,6 +416,7 @@ def simulate_batch(
         seg_r_max=s_rmax,
         seg_martingale=s_mg,
         wall_seconds=wall,
+        t_collision=coll if world is not None else None,
         meta={
             "M": Mv,
             "time_penalty": q,
@@ -394,7 +434,8 @@ def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | No
     Uses ``plan.domains`` (or ``plan`` itself if it is a sequence of domains), the scenario's start,
     drift b = A x + c, σ, controller variant (checked by ``Scenario.check_controller``), penalty
     M and time penalty q (``controller.time_penalty``), ``simulation.t_max`` / ``dt_max``, the numerical grid, and its obstacles and workspace for
-    the clearance. Keyword arguments override these.
+    the clearance (for a ``world`` scenario its World: the World path, with the collision verdict
+    against the true shapes). Keyword arguments override these.
     """
     variant = scenario.check_controller(variant)
     doms = getattr(plan, "domains", plan)
@@ -410,9 +451,24 @@ def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | No
         grid=(scenario.controller.grid_r, scenario.controller.grid_theta),
         time_penalty=float(getattr(scenario.controller, "time_penalty", 0.0)),
     )
+    world = _scenario_world(scenario)
+    if world is not None:  # a world scenario: the World path against its true shapes
+        opts.pop("obstacles")
+        opts.pop("workspace")
+        opts["world"] = world
     opts.update(kw)
     x0 = opts.pop("x0", scenario.start_array)
     return simulate_batch(doms, x0, n_paths=n_paths, seed=seed, **opts)
+
+
+def _scenario_world(scenario):
+    """The World of a world scenario (``world:`` entry), or None for a ball scenario (and where
+    the project has no world scenarios)."""
+    try:
+        from srhc_drake.scenario.world_settings import has_world, scenario_world
+    except ImportError:
+        return None
+    return scenario_world(scenario) if has_world(scenario) else None
 
 
 def make_domain(center, R, eps) -> Domain:

@@ -53,7 +53,6 @@ The receding horizon that hands these domains out a window at a time is
 
 from __future__ import annotations
 
-import functools
 import time
 
 import numpy as np
@@ -62,7 +61,12 @@ from srhc_drake.core.errors import PlanningError
 from srhc_drake.core.geometry import Domain
 from srhc_drake.core.jit import kernel, kernel_array
 from srhc_drake.planning.certificate import ball_conditions
-from srhc_drake.planning.navigation import NavigationFunction, nav_point, sphere_directions
+from srhc_drake.planning.navigation import (
+    NavigationFunction,
+    default_sphere_samples,
+    nav_point,
+    sampled_directions,
+)
 from srhc_drake.planning.planner import PathPlanner
 
 __all__ = [
@@ -72,6 +76,7 @@ __all__ = [
     "condition_margins",
     "conditions_summary",
     "default_sphere_samples",
+    "sampled_directions",
     "sphere_bounds",
 ]
 
@@ -82,24 +87,6 @@ CONDITIONS = ("(5)", "(14)", "(15)", "(16)", "(19)")
 # ---------------------------------------------------------------------------------------------
 # Extrema of V on spheres
 # ---------------------------------------------------------------------------------------------
-@functools.lru_cache(maxsize=16)
-def _directions(n: int, m: int) -> tuple[np.ndarray, float]:
-    """Sample directions on the unit sphere and their measured covering radius."""
-    D = np.ascontiguousarray(sphere_directions(m, n))
-    if n == 1:
-        return D, 0.0
-    if n == 2:
-        return D, float(2 * np.sin(np.pi / (2 * D.shape[0])))
-    test = np.random.default_rng(7).standard_normal((20000, n))
-    test /= np.linalg.norm(test, axis=1, keepdims=True)
-    dist = np.sqrt(np.maximum(0, 2 - 2 * np.max(test @ D.T, axis=1)))
-    return D, float(1.1 * dist.max())
-
-
-def default_sphere_samples(n: int) -> int:
-    return {1: 2, 2: 48, 3: 160}.get(n, 400)
-
-
 @kernel(propagate=True)
 def _sphere_bounds_kernel(C, eps, D, h, goal, Q, r2, sign, k, logc, lo, hi):
     n = C.shape[1]
@@ -139,7 +126,7 @@ def sphere_bounds(nav: NavigationFunction, centers, eps, m: int | None = None):
     C = kernel_array(np.atleast_2d(np.asarray(centers, float)))
     e = kernel_array(np.broadcast_to(np.asarray(eps, float), (C.shape[0],)))
     n = C.shape[1]
-    D, h = _directions(n, default_sphere_samples(n) if m is None else int(m))
+    D, h = sampled_directions(n, default_sphere_samples(n) if m is None else int(m))
     lo = np.empty(C.shape[0])
     hi = np.empty(C.shape[0])
     _sphere_bounds_kernel(C, e, D, h, *nav.params, lo, hi)

@@ -109,8 +109,10 @@ __all__ = [
     "goal_dominance",
     "k_start",
     "beta_scale_for",
+    "default_sphere_samples",
     "nav_point",
     "navigation_for_scenario",
+    "sampled_directions",
     "sphere_directions",
 ]
 
@@ -741,3 +743,22 @@ def k_start(world: SphereWorld, start, clearance: float, *, points: int = 256) -
     kmax = float(kap.max()) if kap.size else 1.0
     k = max([k for k in K_LADDER if k <= max(kmax, 1.0)])
     return int(k), kmax
+
+
+@functools.lru_cache(maxsize=16)
+def sampled_directions(n: int, m: int) -> tuple[np.ndarray, float]:
+    """Sample directions on the unit sphere and their measured covering radius."""
+    D = np.ascontiguousarray(sphere_directions(m, n))
+    if n == 1:
+        return D, 0.0
+    if n == 2:
+        return D, float(2 * np.sin(np.pi / (2 * D.shape[0])))
+    test = np.random.default_rng(7).standard_normal((20000, n))
+    test /= np.linalg.norm(test, axis=1, keepdims=True)
+    dist = np.sqrt(np.maximum(0, 2 - 2 * np.max(test @ D.T, axis=1)))
+    return D, float(1.1 * dist.max())
+
+
+def default_sphere_samples(n: int) -> int:
+    """The number of directions sampled on a sphere in R^n (2, 48, 160, 400 for n = 1, 2, 3, more)."""
+    return {1: 2, 2: 48, 3: 160}.get(n, 400)

@@ -16,7 +16,13 @@ from srhc_drake.planning.navigation import NavigationFunction
 from srhc_drake.planning.plan import Plan
 from srhc_drake.planning.receding_horizon import RecedingHorizon
 
-__all__ = ["is_scenario_plan", "plan_scenario", "planning_digest", "select_navigation"]
+__all__ = [
+    "is_scenario_plan",
+    "plan_method",
+    "plan_scenario",
+    "planning_digest",
+    "select_navigation",
+]
 
 
 def select_navigation(
@@ -28,13 +34,30 @@ def select_navigation(
     return k_selection.select_navigation(scenario, horizon=RecedingHorizon, seed=seed, **options)
 
 
+def plan_method(scenario) -> str:
+    """``planner.method`` resolved: ``auto`` is ``navigation`` for a ball scenario (as before the
+    geodesic planner existed) and ``geodesic`` for a scenario with a ``world`` entry."""
+    from srhc_drake.scenario.world_settings import has_world
+
+    m = getattr(scenario.planner, "method", "auto") or "auto"
+    if m == "auto":
+        return "geodesic" if has_world(scenario) else "navigation"
+    return m
+
+
 def plan_scenario(scenario, *, seed: int | None = None, **options) -> Plan:
     """The full plan: the receding horizon of :class:`~srhc_drake.planning.receding_horizon.RecedingHorizon` run to
-    the goal.
+    the goal; with ``planner.method`` geodesic (:func:`plan_method`) the plan of
+    :func:`srhc_drake.planning.geodesic_plan.plan_geodesic` (no provenance: a study runs it as a fixed
+    sequence).
 
     Identical to calling ``start()`` and then ``replan`` at every nominal switch. The choice of k
     (:func:`select_navigation`) is cached; ``Plan.k_cached`` says whether this call found it so.
     """
+    if plan_method(scenario) == "geodesic":
+        from srhc_drake.planning.geodesic_plan import plan_geodesic
+
+        return plan_geodesic(scenario)
     t0 = time.perf_counter()
     given = dict(options)
     nav, ev, rh = k_selection.select_with_trial(RecedingHorizon, scenario, seed, options)

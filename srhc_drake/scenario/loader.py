@@ -17,6 +17,7 @@ from pathlib import Path
 from srhc_drake.core.checks import is_number, shown
 from srhc_drake.core.errors import InputError
 from srhc_drake.scenario.model import SCENARIO_DIR, Scenario
+from srhc_drake.scenario.world_settings import resolve_paths
 from srhc_drake.scenario.yaml_marks import unknown_key_message
 
 __all__ = [
@@ -183,7 +184,16 @@ def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scen
         raise InputError("scenario", f"more than {MAX_SCENARIO_BYTES} bytes of YAML")
     try:
         raw = strict_yaml(data)
-        check_types({} if raw is None else raw, Scenario, text=data)
+        if raw is None or (isinstance(raw, dict) and not raw):
+            # an empty file (or only comments): Drake's loader fails with a TypeError about
+            # NoneType (issue 25, item 6)
+            raise InputError("scenario", "the scenario file is empty (no YAML mapping)")
+        if not isinstance(raw, dict):
+            raise InputError(
+                "scenario",
+                f"the file's top level must be a mapping of fields, not a {type(raw).__name__}",
+            )
+        check_types(raw, Scenario, text=data)
         return yaml_load_typed(schema=Scenario, data=data)
     except InputError:
         raise
@@ -216,6 +226,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if isinstance(name_or_path, Path) or is_scenario_path(text):
         path = Path(text)
         scenario = _load_typed(filename=str(path))
+        resolve_paths(scenario.world, path.resolve().parent)
         if not scenario.name:
             scenario.name = path.stem
     else:
@@ -226,6 +237,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
                 "(a file needs a path with '/' or a .yaml suffix)",
             )
         scenario = _load_typed(filename=str(SCENARIO_DIR / f"{text}.yaml"))
+        resolve_paths(scenario.world, SCENARIO_DIR)
         if not scenario.name:
             scenario.name = text
     return scenario.validate()

@@ -35,16 +35,19 @@ from srhc_drake.scenario.validation import (
     DIFFUSION_KINDS,
     DRIFT_KINDS,
     K_RULES,
+    PLAN_METHODS,
     SENSING_NEEDS_U_MAX,
     default_spacing,
     validate_scenario,
 )
+from srhc_drake.scenario.world_settings import WorldSettings, has_world
 
 __all__ = [
     "CONTROLLER_VARIANTS",
     "DIFFUSION_KINDS",
     "DRIFT_KINDS",
     "K_RULES",
+    "PLAN_METHODS",
     "SCENARIO_DIR",
     "SENSING_NEEDS_U_MAX",
     "Ball",
@@ -122,6 +125,15 @@ class PlannerSettings:
         ≥ m (srhc_drake.planning.domains; the first domain around a point start with little clearance
         c_0 uses min(m, c_0/2), c_0 its clearance less clearance_margin). docs/sensing.md says
         why a sampled simulation wants m of a few σ√h.
+    method
+        ``auto`` (navigation function for a ball scenario, geodesic for a ``world`` scenario),
+        ``navigation`` or ``geodesic`` (srhc_drake.planning.geodesic, docs/geodesic_planner.md).
+    resolution
+        Grid step h of the geodesic planner; 0 chooses it (at most 1.2·10⁵ nodes in 2-D,
+        1.5·10⁵ in 3-D, and not below spacing/20).
+    path_clearance
+        ρ, the clearance the geodesic reference path keeps; 0 chooses
+        min(clearance_margin + spacing/2, 0.6 ρ*), ρ* the widest path's clearance.
 
     The units, defaults and bounds of every field are in docs/scenario_reference.md.
     """
@@ -138,6 +150,9 @@ class PlannerSettings:
     R_max: float = 3.0
     clearance_margin: float = 0.02
     inclusion_margin: float = 0.01
+    method: str = "auto"
+    resolution: float = 0.0
+    path_clearance: float = 0.0
 
 
 @dataclass
@@ -227,6 +242,7 @@ class Scenario:
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     simulator: SimulatorSettings = field(default_factory=SimulatorSettings)
     sensing: SensingSettings = field(default_factory=SensingSettings)
+    world: WorldSettings = field(default_factory=WorldSettings)
     seed: int = 0
 
     # ----------------------------------------------------------------- arrays
@@ -322,8 +338,16 @@ class Scenario:
     def clearance(self, x: np.ndarray) -> np.ndarray:
         """Signed distance from x to the complement of the free workspace, (..., n) -> (...).
 
-        min( R_W − ‖x − c_W‖ , min_j ‖x − c_j‖ − r_j ); positive in P = W \\ O.
+        min( R_W − ‖x − c_W‖ , min_j ‖x − c_j‖ − r_j ); positive in P = W \\ O. For a world
+        scenario the clearance of its world (srhc_drake.scenario.world_settings.scenario_world).
         """
+        if has_world(self):
+            from srhc_drake.scenario.world_settings import scenario_world
+
+            x = np.asarray(x, dtype=float)
+            return np.asarray(scenario_world(self).clearance(x.reshape(-1, self.n))).reshape(
+                x.shape[:-1]
+            )
         from srhc_drake.core.geometry import clearance  # numba: imported when first needed
 
         return clearance(
@@ -370,5 +394,8 @@ class Scenario:
             raise InputError(field, f"must be a number, got {q!r}") from None
         if not (math.isfinite(q) and q >= 0):
             raise InputError(field, f"must be 0 (none) or positive, got {q}")
+        from srhc_drake.core import limits as L
+
+        L.check_float(field, q, 0.0, L.MAX_TIME_PENALTY, "the law table's 2κ(R − ε) cells")
         check_time_penalty_law(self.controller.variant, q, field)
         return self.replace(controller=dataclasses.replace(self.controller, time_penalty=q))

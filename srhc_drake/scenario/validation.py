@@ -20,6 +20,7 @@ from srhc_drake.core import limits as L
 from srhc_drake.core.checks import integer, is_number, shown
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.variants import CONTROLLERS, check_time_penalty_law
+from srhc_drake.scenario.world_settings import has_world
 
 if TYPE_CHECKING:  # the schema imports this module (Scenario.validate)
     from srhc_drake.scenario.model import Scenario
@@ -30,6 +31,7 @@ __all__ = [
     "DRIFT_KINDS",
     "INTEGRATION_SCHEMES",
     "K_RULES",
+    "PLAN_METHODS",
     "SENSING_NEEDS_U_MAX",
     "check_limits",
     "default_spacing",
@@ -40,6 +42,9 @@ DRIFT_KINDS = ("zero", "constant", "linear")
 DIFFUSION_KINDS = ("scalar", "diagonal", "full")
 CONTROLLER_VARIANTS = CONTROLLERS
 K_RULES = ("smallest", "fewest_domains")
+#: planner.method: the navigation function (separated-ball worlds), the geodesic grid planner
+#: (any world), or auto (navigation for a ball scenario, geodesic for a world scenario)
+PLAN_METHODS = ("auto", "navigation", "geodesic")
 #: the refusal of sensing at a control rate without an input bound (scenario field and CLI flag)
 SENSING_NEEDS_U_MAX = (
     "sensing at a control rate runs the sampled-data design, which needs an input bound (the "
@@ -119,6 +124,11 @@ def _matrix(name: str, value, shape: tuple[int, int] | None) -> np.ndarray:
 def _check_geometry(scenario: Scenario) -> None:
     """Workspace, obstacles inside it, start and goal in the free space."""
     n = scenario.n
+    world_scenario = has_world(scenario)
+    if world_scenario:
+        from srhc_drake.scenario.world_settings import validate_world
+
+        validate_world(scenario)  # the world, start and goal; sets the derived workspace ball
     wc = _vec("workspace.center", scenario.workspace.center, n)
     _positive("workspace.radius", scenario.workspace.radius)
     wr = scenario.workspace.radius
@@ -128,7 +138,7 @@ def _check_geometry(scenario: Scenario) -> None:
         if np.linalg.norm(c - wc) + o.radius >= wr:
             raise InputError(f"obstacles[{j}]", "obstacle is not inside the workspace")
     _positive("goal_tolerance", scenario.goal_tolerance)
-    for name in ("start", "goal"):
+    for name in () if world_scenario else ("start", "goal"):
         p = _vec(name, getattr(scenario, name), n)
         if np.linalg.norm(p - wc) >= wr:
             raise InputError(name, "is outside the workspace")
@@ -202,6 +212,19 @@ def _check_planner(scenario: Scenario) -> None:
     if not (math.isfinite(p.clearance_margin) and p.clearance_margin >= 0):
         raise InputError("planner.clearance_margin", "must be a finite non-negative number")
     _positive("planner.inclusion_margin", float(p.inclusion_margin))
+    if p.method not in PLAN_METHODS:
+        raise InputError(
+            "planner.method", f"unknown method {shown(p.method)}; use one of {PLAN_METHODS}"
+        )
+    if p.method == "navigation" and has_world(scenario):
+        raise InputError(
+            "planner.method",
+            "the navigation function needs a ball world; a world scenario uses geodesic",
+        )
+    for name in ("resolution", "path_clearance"):
+        v = float(getattr(p, name))
+        if not (math.isfinite(v) and v >= 0):
+            raise InputError(f"planner.{name}", f"must be 0 (automatic) or positive, got {v}")
     if scenario.goal_tolerance >= p.R_max:
         raise InputError("goal_tolerance", "must be smaller than planner.R_max")
 
@@ -221,9 +244,16 @@ def _check_controller(scenario: Scenario) -> None:
             raise InputError(f"controller.{name}", f"must be 0 (none) or positive, got {v}")
     if c.u_max > 0 and not c.rate_hz > 0:
         raise InputError("controller.u_max", "an input bound needs a control rate (rate_hz)")
+    if c.rate_hz > 0:
+        L.check_rate("controller.rate_hz", c.rate_hz)
+    if c.u_max > 0:
+        L.check_float("controller.u_max", c.u_max, L.MIN_INPUT_BOUND, L.MAX_INPUT_BOUND)
     q = float(c.time_penalty)
     if not (math.isfinite(q) and q >= 0):
         raise InputError("controller.time_penalty", f"must be 0 (none) or positive, got {q}")
+    L.check_float(
+        "controller.time_penalty", q, 0.0, L.MAX_TIME_PENALTY, "the law table's 2κ(R − ε) cells"
+    )
     check_time_penalty_law(c.variant, q, "controller.time_penalty")
     for name in ("grid_r", "grid_theta"):
         if getattr(c, name) < 8:

@@ -97,7 +97,15 @@ from srhc_drake.world.shapes import (
     Workspace,
 )
 
-__all__ = ["World", "ShapeSet", "signed_distance", "KINDS", "U"]
+__all__ = [
+    "KINDS",
+    "U",
+    "ShapeSet",
+    "World",
+    "nearest_obstacle",
+    "shape_signed_distance",
+    "signed_distance",
+]
 
 U = 2.0**-53
 
@@ -474,7 +482,7 @@ def _capsule_sd(P, o, n3, x0, x1, x2):
 @kernel(inline=True)
 def _hot_sd(kind, P, o, n3, x0, x1, x2):
     """The hot shapes (ball, box, polygon, capsule; kind 0–3) inlined into the caller's loop;
-    other kinds through the call of :func:`_shape_sd`. The same operations either way."""
+    other kinds through the call of :func:`shape_signed_distance`. The same operations either way."""
     if kind == 0:
         return _ball_sd(P, o, n3, x0, x1, x2)
     if kind == 1:
@@ -483,11 +491,11 @@ def _hot_sd(kind, P, o, n3, x0, x1, x2):
         return _polygon_sd(P, o, x0, x1)
     if kind == 3:
         return _capsule_sd(P, o, n3, x0, x1, x2)
-    return _shape_sd(kind, P, o, n3, x0, x1, x2)
+    return shape_signed_distance(kind, P, o, n3, x0, x1, x2)
 
 
 @kernel
-def _shape_sd(kind, P, o, n3, x0, x1, x2):
+def shape_signed_distance(kind, P, o, n3, x0, x1, x2):
     """Signed distance from x to the shape of ``kind`` whose parameters start at P[o]."""
     if kind == 0:
         return _ball_sd(P, o, n3, x0, x1, x2)
@@ -534,7 +542,7 @@ def _shape_sd(kind, P, o, n3, x0, x1, x2):
 
 
 @kernel(propagate=True)
-def _nearest(kinds, starts, P, items, lo, hi, n3, x0, x1, x2):
+def nearest_obstacle(kinds, starts, P, items, lo, hi, n3, x0, x1, x2):
     """(min over the obstacles items[lo:hi] of their signed distance, the first index there)."""
     best = math.inf
     arg = -1
@@ -577,7 +585,7 @@ def _parts_rows(
             out_i[p] = -1
             continue
         if ws_kind >= 0:
-            out_w[p] = -_shape_sd(ws_kind, ws_P, 0, n3, x0, x1, x2)
+            out_w[p] = -shape_signed_distance(ws_kind, ws_P, 0, n3, x0, x1, x2)
         else:
             out_w[p] = math.inf
         cell = -1
@@ -588,11 +596,13 @@ def _parts_rows(
             if 0.0 <= k0 < gdims[0] and 0.0 <= k1 < gdims[1] and 0.0 <= k2 < gdims[2]:
                 cell = (int(k0) * gdims[1] + int(k1)) * gdims[2] + int(k2)
         if cell >= 0:
-            v, j = _nearest(
+            v, j = nearest_obstacle(
                 kinds, starts, P, citems, cstart[cell], cstart[cell + 1], n3, x0, x1, x2
             )
         else:
-            v, j = _nearest(kinds, starts, P, all_items, 0, all_items.shape[0], n3, x0, x1, x2)
+            v, j = nearest_obstacle(
+                kinds, starts, P, all_items, 0, all_items.shape[0], n3, x0, x1, x2
+            )
         out_o[p] = v
         out_i[p] = j
 
@@ -605,7 +615,7 @@ def _all_rows(X, n3, kinds, starts, P, out):
         x1 = X[p, 1]
         x2 = X[p, 2] if n3 else 0.0
         for j in range(kinds.shape[0]):
-            out[p, j] = _shape_sd(kinds[j], P, starts[j], n3, x0, x1, x2)
+            out[p, j] = shape_signed_distance(kinds[j], P, starts[j], n3, x0, x1, x2)
 
 
 @kernel
@@ -620,7 +630,9 @@ def _cell_candidates(centres, n3, kinds, starts, P, reach, cstart):
     for c in range(centres.shape[0]):
         best = math.inf
         for j in range(m):
-            v = _shape_sd(kinds[j], P, starts[j], n3, centres[c, 0], centres[c, 1], centres[c, 2])
+            v = shape_signed_distance(
+                kinds[j], P, starts[j], n3, centres[c, 0], centres[c, 1], centres[c, 2]
+            )
             vals[j] = v
             if v < best:
                 best = v

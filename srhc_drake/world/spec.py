@@ -55,6 +55,7 @@ from srhc_drake.world.shapes import (
 )
 
 __all__ = [
+    "as_mapping",
     "ObstacleSpec",
     "SHAPE_FIELDS",
     "WORKSPACE_FIELDS",
@@ -111,7 +112,9 @@ class ObstacleSpec:
     offset: float = 0.0
 
 
-def _as_mapping(entry, fld: str) -> dict:
+def as_mapping(entry, fld: str) -> dict:
+    """The mapping of a scene entry: an :class:`ObstacleSpec`'s given fields, or the entry itself
+    when it is a mapping (InputError naming ``fld`` otherwise)."""
     if isinstance(entry, ObstacleSpec):
         given = {}
         for f in dataclasses.fields(entry):
@@ -187,7 +190,7 @@ def _build(make, fld: str):
 
 def parse_obstacle(entry, fld: str = "world.obstacles[0]") -> Shape:
     """One obstacle entry (module docstring) as a shape; errors name ``fld.<field>``."""
-    d = _as_mapping(entry, fld)
+    d = as_mapping(entry, fld)
     kind = _check_keys(d, fld, SHAPE_FIELDS, "obstacle")
     if kind == "ball":
         return _build(lambda: Ball(d["center"], d["radius"]), fld)
@@ -231,7 +234,7 @@ def parse_obstacles(entries, fld: str = "world.obstacles") -> list[Shape]:
 
 def parse_workspace(entry, fld: str = "world.workspace") -> Workspace:
     """A workspace entry (ball, box or polygon; the free space inside) as a workspace record."""
-    d = _as_mapping(entry, fld)
+    d = as_mapping(entry, fld)
     kind = _check_keys(d, fld, WORKSPACE_FIELDS, "workspace")
     if kind == "ball":
         return _build(lambda: BallWorkspace(d["center"], d["radius"]), fld)

@@ -1,0 +1,164 @@
+"""The plan of the geodesic planner: :func:`plan_geodesic` places waypoints and domains along the
+reference path of the geodesic field of :mod:`srhc_drake.planning.geodesic` and returns a
+:class:`~srhc_drake.planning.plan.Plan` with ``method = "geodesic"`` (docs/geodesic_planner.md).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from srhc_drake.core.errors import PlanningError
+from srhc_drake.core.geometry import Domain
+from srhc_drake.planning.clearance_conditions import certified_clearance
+from srhc_drake.planning.geodesic import (
+    field_for_scenario,
+    resample_path,
+    shortcut_path,
+)
+from srhc_drake.planning.plan import Plan
+
+__all__ = ["plan_geodesic"]
+
+
+def plan_geodesic(scenario, *, eps_fraction: float = 0.25, v_margin: float = 1e-5, field_=None):
+    """The full geodesic plan of ``scenario``: field, reference path, waypoints and domains
+    (module docstring); a :class:`srhc_drake.planning.plan.Plan` with ``method =
+    "geodesic"`` and ``value`` its V."""
+    t0 = time.perf_counter()
+    if field_ is None:
+        fld, world = field_for_scenario(scenario)
+    else:
+        fld, world = field_
+    V = fld.value
+    s = scenario.planner
+    goal = scenario.goal_array
+    start = scenario.start_array
+    tol = float(scenario.goal_tolerance)
+    t1 = time.perf_counter()
+    poly = np.vstack([start[None], fld.path_nodes])
+    seg_step = 0.25 * fld.h
+    poly = shortcut_path(world, poly, fld.rho, seg_step)
+    path, arc = resample_path(poly, 0.5 * fld.h)
+    t_path = time.perf_counter() - t1
+
+    d = float(s.spacing)
+    im0 = float(s.inclusion_margin)
+    gs = float(s.gamma_slope)
+    waypoints = [start.copy()]
+    domains: list[Domain] = []
+    eps_prev = 0.0
+    lo_prev = float(V.lower(start[None], 0.0)[0])
+    i0 = 0
+    c_all = certified_clearance(world, path)
+    last = len(path) - 1
+    while True:
+        i = len(waypoints)
+        if len(domains) > 100_000:
+            raise PlanningError("more than 1e5 domains", waypoint=i, condition="spacing")
+        xprev = waypoints[-1]
+        j1 = int(np.searchsorted(arc, arc[i0] + 2 * d, side="right"))
+        idx = np.arange(i0 + 1, min(j1, len(path)))
+        X = path[idx]
+        is_goal = idx == last
+        dist = np.linalg.norm(X - xprev, axis=1)
+        R = np.minimum(s.R_max, c_all[idx] - s.clearance_margin)
+        im = im0
+        if eps_prev == 0.0:
+            c0 = float(certified_clearance(world, xprev[None])[0]) - s.clearance_margin
+            im = min(im, 0.5 * max(c0, 0.0))
+        gam = gs * float(np.linalg.norm(xprev - goal))
+        placed = False
+        fails = {"spacing": 0, "(15)": 0, "(19)": 0}
+        for scale in (1.0, 0.5, 0.25):
+            eps = scale * np.minimum.reduce(
+                [np.full(len(X), s.eps_max), eps_fraction * dist, eps_fraction * R]
+            )
+            eps = np.where(is_goal, tol, eps)
+            ok_d = dist <= d * (1 + 1e-12)
+            far_goal = np.linalg.norm(X - goal, axis=1) - eps - tol >= im
+            ok_15 = (R - dist - eps_prev >= im) & (dist - eps_prev - eps >= im) & (eps > 0)
+            pre = ok_d & ok_15 & (is_goal | far_goal)
+            fails["spacing"] += int(not np.any(ok_d))
+            fails["(15)"] += int(np.any(ok_d) and not np.any(pre))
+            cand = np.nonzero(pre)[0][::-1]
+            for b0 in range(0, cand.size, 16):
+                sel = cand[b0 : b0 + 16]
+                ub = V.upper(X[sel], eps[sel])
+                good = lo_prev - ub - gam >= v_margin
+                if np.any(good):
+                    j = int(sel[np.nonzero(good)[0][0]])
+                    dom = Domain(X[j].copy(), float(R[j]), float(eps[j]))
+                    domains.append(dom)
+                    waypoints.append(dom.center)
+                    i0 = int(idx[j])
+                    eps_prev = dom.eps
+                    lo_prev = float(V.lower(dom.center[None], dom.eps)[0])
+                    placed = True
+                    break
+            if placed:
+                break
+            fails["(19)"] += int(cand.size > 0)
+        if not placed:
+            cond = "(19)" if fails["(19)"] else ("(15)" if fails["(15)"] else "spacing")
+            raise PlanningError(
+                f"waypoint {i} near {np.round(xprev, 3).tolist()}: no admissible point on the "
+                f"geodesic reference path within spacing {d:g} (condition {cond} fails; "
+                f"resolution {fld.h:.3g}, path clearance {fld.rho:.3g})",
+                waypoint=i,
+                condition=cond,
+            )
+        if i0 == last:
+            break
+    seconds = time.perf_counter() - t0
+    evidence = {
+        "method": "geodesic cost-to-go on a grid (srhc_drake.planning.geodesic)",
+        "resolution": fld.h,
+        "path_clearance": fld.rho,
+        "widest_path_clearance": fld.rho_star,
+        "reach": V.reach,
+        **fld.stats,
+        "seconds_path": t_path,
+    }
+    return Plan(
+        scenario_name=str(getattr(scenario, "name", "")),
+        start=start.copy(),
+        goal=goal.copy(),
+        goal_tolerance=tol,
+        waypoints=np.array(waypoints),
+        domains=domains,
+        reference_path=poly,
+        k=0.0,
+        navigation=evidence,
+        gamma_slope=gs,
+        workspace=_workspace_doc(scenario)[0],
+        obstacles=_workspace_doc(scenario)[1],
+        seed=int(scenario.seed),
+        plan_seconds=seconds,
+        stats={
+            "path_length": float(np.sum(np.linalg.norm(np.diff(poly, axis=0), axis=1))),
+            "generation": 0,
+        },
+        method="geodesic",
+        value=V,
+    )
+
+
+def _workspace_doc(scenario) -> tuple[dict, list[dict]]:
+    """``Plan.workspace`` and ``Plan.obstacles``: the balls of a ball scenario as the navigation
+    plans write them; for a world scenario ``{"world": <its world entry>}`` and no balls (the
+    world is the scenario's, :func:`srhc_drake.scenario.world_settings.scenario_world`)."""
+    from srhc_drake.scenario.world_settings import has_world, world_document
+
+    if has_world(scenario):
+        return {"world": world_document(scenario)}, []
+    ws = {
+        "center": [float(c) for c in scenario.workspace.center],
+        "radius": scenario.workspace.radius,
+    }
+    obs = [
+        {"center": [float(c) for c in o.center], "radius": float(o.radius)}
+        for o in scenario.obstacles
+    ]
+    return ws, obs
