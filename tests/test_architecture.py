@@ -154,6 +154,7 @@ PACKAGES = (
     "srhc_drake.systems",
     "srhc_drake.robots",
     "srhc_drake.viz",
+    "srhc_drake.world",
     "srhc_drake.diagrams",
     "srhc_drake.analysis",
 )

@@ -31,11 +31,15 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from srhc_drake.core.errors import InputError
-from srhc_drake.world.clearance import World
+
+if TYPE_CHECKING:  # the numba World is imported when a world is built
+    from srhc_drake.world.clearance import World
+
 from srhc_drake.world.shapes import (
     Ball,
     BallWorkspace,
@@ -244,7 +248,7 @@ def parse_workspace(entry, fld: str = "world.workspace") -> Workspace:
     return _build(lambda: PolygonWorkspace(d["vertices"]), fld)
 
 
-def parse_world(mapping, fld: str = "world", *, cells: int | None = None) -> World:
+def parse_world(mapping, fld: str = "world", *, cells: int | None = None) -> "World":
     """``{workspace: entry, obstacles: [entries]}`` (workspace optional) as a :class:`World`."""
     if not isinstance(mapping, Mapping):
         raise InputError(
@@ -264,10 +268,12 @@ def parse_world(mapping, fld: str = "world", *, cells: int | None = None) -> Wor
                 )
     if not shapes and ws is None:
         raise InputError(fld, "has neither obstacles nor a workspace")
+    from srhc_drake.world.clearance import World
+
     return World(shapes, ws, cells=cells)
 
 
-def world_from_scenario(scenario, *, cells: int | None = None) -> World:
+def world_from_scenario(scenario, *, cells: int | None = None) -> "World":
     """The :class:`World` of a ball scenario (:class:`srhc_drake.scenario.model.Scenario`: its
     ``obstacles`` balls and its ball ``workspace``), read through the scenario's
     ``obstacle_centers``, ``obstacle_radii``, ``workspace_center`` and ``workspace.radius``."""
@@ -280,4 +286,6 @@ def world_from_scenario(scenario, *, cells: int | None = None) -> World:
     ws = _build(
         lambda: BallWorkspace(scenario.workspace_center, scenario.workspace.radius), "workspace"
     )
+    from srhc_drake.world.clearance import World
+
     return World(shapes, ws, cells=cells)
