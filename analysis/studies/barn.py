@@ -150,7 +150,9 @@ def _grid_path(world, start, goal, rho: float, h: float):
 
 def corridor_plan(world, start, goal, settings: BarnSettings | None = None):
     """Annulus domains along a grid shortest path that keeps the widest clearance it can (ρ the
-    footprint plus 0.3 m down to plus 0.1 m, the first that connects), and their check (module docstring).
+    footprint plus 0.3 m down to plus 0.1 m, the first that connects; where none connects or its
+    domains do not chain, the ladder goes on at half the grid step down to plus 0.06 m), and
+    their check (module docstring).
 
     Walking the path from the start: the next centre is the farthest path point x within
     ``spacing`` whose domain R = min(c(x) − ε_c − margin − footprint, R_max) contains the
@@ -162,18 +164,33 @@ def corridor_plan(world, start, goal, settings: BarnSettings | None = None):
     start = np.asarray(start, float)
     goal = np.asarray(goal, float)
     fp = st.footprint
-    err = world.error_bound
-    path = None
+    reason = f"no grid path of clearance >= {fp + 0.06:g} m"
     for rho in (fp + v for v in (0.3, 0.25, 0.2, 0.15, 0.12, 0.1)):
         path = _grid_path(world, start, goal, rho, st.resolution)
         if path is not None:
+            doms, reason = _chain(world, path, start, goal, st, st.resolution)
+            if doms is not None:
+                return doms, {"rho": rho, **check_domains(world, doms, start, fp)}
             break
-    if path is None:
-        return None, {"certified": False, "reason": f"no grid path of clearance >= {fp + 0.1:g} m"}
+    h2 = st.resolution / 2
+    for rho in (fp + v for v in (0.12, 0.1, 0.09, 0.08, 0.07, 0.06)):
+        path = _grid_path(world, start, goal, rho, h2)
+        if path is not None:
+            doms, why = _chain(world, path, start, goal, st, h2)
+            if doms is not None:
+                return doms, {"rho": rho, **check_domains(world, doms, start, fp)}
+            reason = why
+    return None, {"certified": False, "reason": reason}
+
+
+def _chain(world, path, start, goal, st: BarnSettings, res: float):
+    """The domains along ``path`` (corridor_plan's walk) or (None, why)."""
+    fp = st.footprint
+    err = world.error_bound
     # densify the path to the grid step
     seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(seg)])
-    ss = np.arange(0.0, s[-1], st.resolution / 2)
+    ss = np.arange(0.0, s[-1], res / 2)
     dense = np.column_stack([np.interp(ss, s, path[:, 0]), np.interp(ss, s, path[:, 1])])
     dense = np.vstack([dense, goal])
     sd = np.concatenate([ss, [s[-1]]])
@@ -200,14 +217,14 @@ def corridor_plan(world, start, goal, settings: BarnSettings | None = None):
             if fits(i, prev, eprev):
                 best = i
         if best is None:
-            return None, {"certified": False, "rho": rho, "reason": f"stuck at {prev.tolist()}"}
+            return None, f"stuck at {prev.tolist()}"
         centres.append(dense[best])
         radii.append(float(Rall[best]))
         epss.append(float(Eall[best]))
         prev, eprev, i_prev = dense[best], float(Eall[best]), best
     doms = [Domain(np.array(c, float), R, e) for c, R, e in zip(centres, radii, epss)]
     doms[-1] = Domain(goal, radii[-1], 0.1, is_goal=True)
-    return doms, {"rho": rho, **check_domains(world, doms, start, fp)}
+    return doms, ""
 
 
 def check_domains(world, domains, start, footprint: float = 0.0) -> dict:

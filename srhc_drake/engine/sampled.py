@@ -67,6 +67,7 @@ from srhc_drake.core.markov import EXITS, TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, M
 from srhc_drake.core.markov import TERMINATIONS as MARKOV_TERMINATIONS
 from srhc_drake.core.rng import normal, seed_state, uniform
 from srhc_drake.engine.results import PathEnds
+from srhc_drake.engine.world_collision import piece_hit_bound, world_gaps3
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.sampled import design as sd
 
@@ -164,7 +165,8 @@ def _certain_hit(x, o, rho):
 
 @kernel(propagate=True)
 def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig, sa, sb, sh, st0,
-            sdp, zb, ev):  # fmt: skip
+            sdp, zb, ev, use_world, xr, cref, s2w, wk, wst, wP, wsk, wsP, werr, wfaces, wsmode,
+            wball, wlogm, wfp):  # fmt: skip
     """Events of the Brownian bridge from x to x1 over h: ev = (time of the first collision (inf if
     none), its object (obstacle j, −1 workspace), outer sphere (ci, Ri) crossed, ε-ball (ci, ei)
     touched, time of the first touch).
@@ -174,7 +176,13 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
     :data:`P_REFINE_SPHERES`) is split at its midpoint, drawn exactly from the bridge law
     N((x_a + x_b)/2, (h/4) a), down to :data:`REFINE_DEPTH` levels; on the other pieces each
     crossing is drawn with its half-plane probability (module docstring). Splitting keeps the law
-    of the path and shrinks the curvature error of the tangent planes (a factor ~2 per level)."""
+    of the path and shrinks the curvature error of the tangent planes (a factor ~2 per level).
+
+    ``use_world``: the collisions are those of the World (``world_collision.piece_hit_bound``
+    against the true shapes inflated by the footprint, with the skip test through the sample xr
+    of footprint-reduced clearance ``cref``, s2w the largest eigenvalue of a); its bound enters
+    the refinement like an obstacle's and a drawn hit ends the piece (object −3, time: the
+    piece's end)."""
     n = x.shape[0]
     m = sig.shape[1]
     ev[0] = math.inf
@@ -206,6 +214,14 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
             P, th = _ball_exit(xa, xb, ws_c, ws_r, a, iso, s2, hp)
             if P < 1.0:
                 pmax = max(pmax, P)
+        pw = 0.0
+        if use_world:
+            pw = piece_hit_bound(
+                xa, xb, s2w * hp, xr, cref, wk, wst, wP, wsk, wsP, werr, wfaces, wsmode, wball,
+                wlogm, wfp,
+            )  # fmt: skip
+            if pw < 1.0:
+                pmax = max(pmax, pw)
         inside = _dist(xa, ci) < Ri
         psph = 0.0
         if inside:
@@ -251,6 +267,10 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
                 if th < th_c:
                     th_c = th
                     ev[1] = -1.0
+        if use_world and (pw >= 1.0 or (pw > 0.0 and uniform(st) < pw)):
+            if th_c > 1.0:
+                th_c = 1.0
+                ev[1] = -3.0
         if inside:
             P, th = _ball_exit(xa, xb, ci, Ri, a, iso, s2, hp)
             if P >= 1.0 or (P > 0.0 and uniform(st) < P):
@@ -271,7 +291,8 @@ def _run_path(
     t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
-    seg_exit, seg_en, visit_led,
+    seg_exit, seg_en, visit_led, use_world, J_w, s2w, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims,
+    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp,
 ):  # fmt: skip
     """One path (module docstring); writes row ``path − first`` of the outputs (caller indexes).
 
@@ -322,6 +343,11 @@ def _run_path(
     sdp = np.empty(_STACK, dtype=np.int64)
     ev = np.empty(5)
     zb = np.empty(m)
+    n3 = n == 3
+    xr = np.zeros(n)
+    cref = 0.0
+    go = math.inf
+    gw = math.inf
     while True:
         # ---- the sample at t_k: switching, goal
         done = False
@@ -379,6 +405,17 @@ def _run_path(
         peak = max(peak, un)
         # ---- bookkeeping at the sample: clearance, ledger
         cl = math.inf
+        if use_world:  # the World's gaps less the footprint; the sample is the skip reference
+            go, gw = world_gaps3(
+                n3, x[0], x[1], x[2] if n3 else 0.0, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims,
+                cst, cit, wgrid, wfp,
+            )  # fmt: skip
+            cl = min(go, gw)
+            if go < cover_obs or gw < cover_ws:
+                unc = True
+            cref = cl
+            for q in range(n):
+                xr[q] = x[q]
         for j in range(obs_c.shape[0]):
             gj = _dist(x, obs_c[j]) - obs_r[j]
             cl = min(cl, gj)
@@ -402,7 +439,10 @@ def _run_path(
             for q in range(n):
                 bn += (bc[q] + u[q]) ** 2
             bn = math.sqrt(bn)
-        led += sd.sample_risk_kernel(x, obs_c, obs_r, ws_c, ws_r, bn, s2, dt)
+        if use_world:
+            led += world_sample_risk(go, gw, J_w, bn, s2, dt, n)
+        else:
+            led += sd.sample_risk_kernel(x, obs_c, obs_r, ws_c, ws_r, bn, s2, dt)
         # ---- the period: `sub` exact Gaussian pieces with the command held
         ended = False
         for _ in range(sub):
@@ -421,7 +461,8 @@ def _run_path(
                 x1[q] = x[q] + (bv[q] + u[q]) * h + w * sq
             # events of the continuous path over the piece (bridge tests, refined near the spheres)
             _events(x, x1, h, st, C[i], E[i], R[i], obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
-                    sa, sb, sh, st0, sdp, zb, ev)  # fmt: skip
+                    sa, sb, sh, st0, sdp, zb, ev, use_world, xr, cref, s2w, wk, wst, wP, wsk, wsP,
+                    werr, wfaces, wsmode, wball, wlogm, wfp)  # fmt: skip
             if ev[2] != 0.0:
                 if not crossed:
                     first_cross = i
@@ -475,6 +516,23 @@ def _run_path(
 
 
 @kernel(inline=True)
+def world_sample_risk(go, gw, J, v, s2, dt, n):
+    """The per-period bound at a sample of a World: J · halfspace_passage(gap_O) +
+    ball_exit(gap_W), at most 1. Every obstacle j is convex with φ_j(x) ≥ gap_O (the obstacle
+    part of the clearance, less the footprint), so its term of ``sample_risk_kernel``,
+    halfspace_passage(φ_j), is at most halfspace_passage(gap_O) (decreasing in the distance):
+    the sum over the J obstacles is at most J times it (an upper bound of the ball scenes' ledger
+    term, the same proof, docs/sampled_data.md §5). The workspace term is the Doob bound of the
+    distance to its boundary, valid for any workspace shape."""
+    p = 0.0
+    if J > 0.0:
+        p += J * sd.halfspace_passage_kernel(go, v, s2, dt)
+    if gw < math.inf:
+        p += sd.ball_exit_kernel(gw, v, s2, dt, n)
+    return min(1.0, p)
+
+
+@kernel(inline=True)
 def _quad(u, ainv, iso, s2):
     """uᵀ a⁻¹ u."""
     n = u.shape[0]
@@ -496,7 +554,8 @@ def _run_batch(
     t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
-    seg_exit, seg_en, visit_led,
+    seg_exit, seg_en, visit_led, use_world, J_w, s2w, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims,
+    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp,
 ):  # fmt: skip
     for p in prange(P):
         _run_path(
@@ -506,7 +565,9 @@ def _run_batch(
             rec_samples[p:p + 1], rec_episodes[p:p + 1], lost[p:p + 1], outer_crossed[p:p + 1],
             outer_first[p:p + 1], ledger[p:p + 1], u_peak[p:p + 1], min_clear[p:p + 1],
             eps_touch[p:p + 1], goal_touch[p:p + 1], coll_obj[p:p + 1], uncovered[p:p + 1], nseg[p:p + 1], seg_dom[p],
-            seg_t[p], seg_x[p], seg_exit[p], seg_en[p], visit_led[p:p + 1],
+            seg_t[p], seg_x[p], seg_exit[p], seg_en[p], visit_led[p:p + 1], use_world, J_w, s2w,
+            wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, werr, wfaces, wsmode,
+            wball, wlogm, wfp,
         )  # fmt: skip
 
 
@@ -610,6 +671,8 @@ def simulate_sampled(
     cover: tuple[float, float] = (0.0, 0.0),
     first_path: int = 0,
     shell_rate=None,
+    world=None,
+    footprint: float = 0.0,
 ) -> SampledBatchResult:
     """Simulate ``n_paths`` sampled-data runs over ``domains`` from ``x0`` at ``rate_hz``.
 
@@ -620,6 +683,13 @@ def simulate_sampled(
     σ = s·I or ``sigma`` (n × m); ``drift`` = (A, c) for b = A x + c (``substeps`` pieces per period
     when A ≠ 0); ``obstacles`` = (centers, radii) and ``workspace`` = (center, radius) define the
     collisions (the real scene, not the inflated one the design planned in).
+
+    ``world`` (a :class:`~srhc_drake.world.World` or a map world; instead of ``obstacles`` and
+    ``workspace``): the collisions are those of the continuous path with its true shapes inflated
+    by the ``footprint`` radius (the conservative bridge bound of
+    :mod:`srhc_drake.engine.world_collision`, the continuous engine's), the clearance, the cover
+    test and the ledger those of the World less the footprint (:func:`world_sample_risk`);
+    ``collision_object`` is −3 for a World collision.
     """
     from srhc_drake.engine.api import _domains_arrays, _drift, _noise, _vector
 
@@ -671,6 +741,23 @@ def simulate_sampled(
         wc, wr = _vector("workspace", wc, n), positive("workspace", wr)
     else:
         wc, wr = np.zeros(n), 0.0
+    from srhc_drake.engine.world_collision import no_world_arrays, world_arrays
+
+    if world is not None:
+        if obstacles is not None or workspace is not None:
+            raise InputError("world", "give either a world or obstacles/workspace, not both")
+        fp = float(footprint)
+        if not (math.isfinite(fp) and fp >= 0.0):
+            raise InputError("footprint", f"must be a number >= 0, got {footprint!r}")
+        wa = world_arrays(world, fp)
+        if wa.world.dim != n:
+            raise InputError("world", f"is {wa.world.dim}-D, the domains are {n}-D")
+        J_w = float(len(wa.world.obstacles))
+    else:
+        if footprint:
+            raise InputError("footprint", "needs a world (the ball path has no footprint)")
+        wa, J_w = no_world_arrays(), 0.0
+    s2w = float(np.max(np.linalg.eigvalsh(a)))
     dt = 1.0 / rate_hz
     lam = np.zeros(D) if shell_rate is None else np.ascontiguousarray(shell_rate, dtype=float)
     if lam.shape != (D,) or not np.all(np.isfinite(lam)) or np.any(lam < 0):
@@ -694,7 +781,7 @@ def simulate_sampled(
         np.int64(first_path), np.int64(P), np.uint64(seed), np.int64(code), x0, C, E, R, law,
         float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps), t_max, oc,
         orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]), lam,
-        *out.values(),
+        *out.values(), world is not None, J_w, s2w, *wa.args(),
     )  # fmt: skip
     wall = time.perf_counter() - t0
     return SampledBatchResult(

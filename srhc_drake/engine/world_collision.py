@@ -282,3 +282,45 @@ def chord_skips(cref, werr, logm, n3, x0, x1, x2, y0, y1, y2, r0, r1, r2, s2h):
     db = b0 * b0 + b1 * b1 + b2 * b2
     L = cref - werr - math.sqrt(max(da, db))
     return L > 0.0 and 2.0 * L * L > (Q_SKIP + logm) * s2h
+
+
+@kernel(inline=True)
+def world_gaps3(n3, x0, x1, x2, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, wfp):
+    """(gap_O, gap_W) at x less the footprint radius: the obstacle part (through the spatial
+    index) and the workspace part of the World's clearance, each ``world_clearance3``'s terms."""
+    if wsk >= 0:
+        gw = -_shape_sd(wsk, wsP, 0, n3, x0, x1, x2)
+    else:
+        gw = math.inf
+    cell = -1
+    if wgrid:
+        k0 = np.floor((x0 - glo[0]) / gh[0])
+        k1 = np.floor((x1 - glo[1]) / gh[1])
+        k2 = np.floor((x2 - glo[2]) / gh[2]) if n3 else 0.0
+        if 0.0 <= k0 < gdims[0] and 0.0 <= k1 < gdims[1] and 0.0 <= k2 < gdims[2]:
+            cell = (int(k0) * gdims[1] + int(k1)) * gdims[2] + int(k2)
+    if cell >= 0:
+        v, _ = _nearest(wk, wst, wP, cit, cst[cell], cst[cell + 1], n3, x0, x1, x2)
+    else:
+        v, _ = _nearest(wk, wst, wP, wall, 0, wall.shape[0], n3, x0, x1, x2)
+    return v - wfp, gw - wfp
+
+
+@kernel(inline=True)
+def piece_hit_bound(
+    xa, xb, s2h, xr, cref, wk, wst, wP, wsk, wsP, werr, wfaces, wsmode, wball, wlogm, wfp
+):
+    """The collision bound of the bridge from xa to xb (n-vectors, s2h = s² h) against the World
+    for the sampled engine: 0 when the chord keeps the skip distance from the reference point xr
+    whose footprint-reduced clearance is ``cref`` (``chord_skips``: the bound is below e^-69),
+    else ``chord_hit_bound`` (module docstring)."""
+    n3 = xa.shape[0] == 3
+    a2 = xa[2] if n3 else 0.0
+    b2 = xb[2] if n3 else 0.0
+    r2 = xr[2] if n3 else 0.0
+    if chord_skips(cref, werr, wlogm, n3, xa[0], xa[1], a2, xb[0], xb[1], b2, xr[0], xr[1], r2, s2h):
+        return 0.0
+    return chord_hit_bound(
+        n3, xa[0], xa[1], a2, xb[0], xb[1], b2, s2h, wk, wst, wP, wsk, wsP, werr, wfaces, wsmode,
+        wball, wfp,
+    )  # fmt: skip

@@ -398,6 +398,11 @@ def _rate_setup(scenario, rate_hz, u_max, t_max) -> _Rate:
     )
 
 
+def _shell_default(c: _Rate) -> float:
+    """w = vΔ + max(2s√(nΔ), s² ln(10²)/(2 u_max)) (:func:`design_for_rate`)."""
+    return c.v * c.dt + max(2.0 * c.s * math.sqrt(c.n * c.dt), c.s2 * math.log(1e2) / (2.0 * c.u_max))
+
+
 def _buffers(c: _Rate, share: float) -> tuple[float, float]:
     """The smallest δ, δ_W whose per-period terms are ≤ ``share`` each (§4): J ·
     halfspace_passage(δ) (with sensing one ball-exit term for every obstacle, known or not) and
@@ -556,9 +561,7 @@ def design_for_rate(
     # the reach of one period, or (at high rates, where the samples follow the path) the held
     # displacement plus the depth past the outer sphere that a path pulled back at u_max exceeds
     # with probability 10⁻² (exp(−2 u_max y/s²) for a drifted Brownian motion), the larger
-    w_default = c.v * c.dt + max(
-        2.0 * c.s * math.sqrt(c.n * c.dt), c.s2 * math.log(1e2) / (2.0 * c.u_max)
-    )
+    w_default = _shell_default(c)
     w = float(w_default) if shell is None else float(shell)
     w_asked = w
     if not (math.isfinite(w) and w >= 0):

@@ -1,0 +1,197 @@
+"""The sampled-data design in a :class:`~srhc_drake.world.World` of any shapes (issue 23 item 6).
+
+The design of :mod:`srhc_drake.sampled.design` with the world's certified clearance in place of
+the ball distances; every number is the one of docs/sampled_data.md:
+
+* Δ = 1/rate, v = u_max (zero drift), K = ⌈t_max/Δ⌉, the shell
+  w = vΔ + max(2s√(nΔ), s² ln(10²)/(2 u_max)) (``design._shell_default``);
+* the buffers: the smallest δ with J · halfspace_passage(δ) ≤ ½ risk/K (J the world's obstacles,
+  each convex: from a sample at distance ≥ δ of a convex set, the set lies beyond a half-plane at
+  distance ≥ δ, so the Bachelier–Lévy bound of the ball scenes holds unchanged), and the
+  smallest δ_W with ball_exit_bound(δ_W) ≤ ½ risk/K (the workspace boundary, any shape: the
+  path must move δ_W from the sample to reach it). With sensing (radius ρ > 0) δ is the
+  smallest with ball_exit_bound(δ) ≤ ½ risk/K (one term for every obstacle, known or not);
+* the plan (given: the caller plans in the world padded by the footprint and δ + w) is checked
+  against the world's certified clearance parts: for every domain
+
+      R_i + w + δ   + ρ_f ≤ gap_O(x_i) − ε_c,     R_i + w + δ_W + ρ_f ≤ gap_W(x_i) − ε_c,
+
+  (ρ_f the footprint radius, ε_c the clearance's error bound), so a sample anywhere in the
+  recovery ball B̄(x_i, R_i + w) keeps δ from every obstacle inflated by the footprint and δ_W
+  from the workspace boundary shrunk by it: the per-period bound ``step_risk`` =
+  period_risk(J × δ, δ_W) and ``risk_bound`` = min(1, K · step_risk) hold as in the ball scenes
+  (for P(collision and every sample covered); the engine reports the runs with an uncovered
+  sample);
+* per domain the bounded law's M_i with sup‖u_M‖ = u_max and the shell rate λ_i
+  (``design._domain_laws``).
+
+:func:`rate_buffers` gives (w, δ, δ_W) of a rate alone, so a planner can pad the world before it
+plans; :func:`design_for_world` builds the :class:`~srhc_drake.sampled.design.SampledDesign`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from srhc_drake.core.checks import positive
+from srhc_drake.core.errors import InputError, PlanningError
+from srhc_drake.sampled import design as sd
+
+__all__ = ["WorldPlan", "rate_buffers", "design_for_world", "world_design_dict"]
+
+
+@dataclass(frozen=True)
+class WorldPlan:
+    """The domains of a plan in a World, with its start (what ``SampledDesign.plan`` reads)."""
+
+    domains: tuple
+    start: np.ndarray
+    n: int
+
+
+def _rate(world, rate_hz, u_max, s, t_max, sensing) -> sd._Rate:
+    rate_hz = positive("rate_hz", rate_hz)
+    u_max = positive("u_max", u_max)
+    s = positive("s", s)
+    T = positive("t_max", t_max)
+    dt = 1.0 / rate_hz
+    return sd._Rate(
+        rate_hz=rate_hz, u_max=u_max, dt=dt, T=T, K=int(math.ceil(T / dt - 1e-9)),
+        n=int(world.dim), s=float(s), s2=float(s) ** 2, b=0.0, J=len(world.obstacles),
+        rho=float(sensing),
+    )  # fmt: skip
+
+
+def rate_buffers(
+    world,
+    *,
+    rate_hz: float,
+    u_max: float,
+    s: float,
+    t_max: float,
+    risk: float = 1e-3,
+    sensing: float = 0.0,
+    shell: float | None = None,
+) -> dict:
+    """The shell w and the buffers δ (obstacles), δ_W (workspace) of the design at this rate
+    (module docstring), with K and the pads δ + w, δ_W + w the plan must keep beyond its outer
+    spheres (besides the footprint)."""
+    c = _rate(world, rate_hz, u_max, s, t_max, sensing)
+    risk = positive("risk", risk)
+    w = sd._shell_default(c) if shell is None else float(shell)
+    if not (math.isfinite(w) and w >= 0):
+        raise InputError("shell", f"must be a non-negative number, got {shell}")
+    delta, delta_w = sd._buffers(c, 0.5 * risk / c.K)
+    return {
+        "rate_hz": c.rate_hz,
+        "period": c.dt,
+        "periods": c.K,
+        "shell": float(w),
+        "buffer": float(delta),
+        "buffer_workspace": float(delta_w),
+        "pad_obstacles": float(delta + w),
+        "pad_workspace": float(delta_w + w),
+    }
+
+
+def design_for_world(
+    world,
+    domains,
+    start,
+    *,
+    rate_hz: float,
+    u_max: float,
+    s: float,
+    t_max: float,
+    risk: float = 1e-3,
+    footprint: float = 0.0,
+    sensing: float = 0.0,
+    shell: float | None = None,
+    name: str = "world",
+) -> sd.SampledDesign:
+    """The :class:`~srhc_drake.sampled.design.SampledDesign` of ``domains`` (planned in
+    ``world``, from ``start``) at ``rate_hz`` with ‖u‖ ≤ ``u_max``, σ = s·I, zero drift and a disc
+    ``footprint``: the buffers of :func:`rate_buffers`, the plan checked against the world's
+    clearance parts (PlanningError naming the first domain that does not keep them), the laws
+    (module docstring)."""
+    c = _rate(world, rate_hz, u_max, s, t_max, sensing)
+    b = rate_buffers(
+        world, rate_hz=rate_hz, u_max=u_max, s=s, t_max=t_max, risk=risk, sensing=sensing,
+        shell=shell,
+    )  # fmt: skip
+    w, delta, delta_w = b["shell"], b["buffer"], b["buffer_workspace"]
+    fp = float(footprint)
+    if not (math.isfinite(fp) and fp >= 0):
+        raise InputError("footprint", f"must be a number >= 0, got {footprint!r}")
+    doms = tuple(domains)
+    if not doms:
+        raise InputError("domains", "the plan has no domain")
+    C = np.array([d.center for d in doms], float)
+    Rr = np.array([d.R for d in doms], float)
+    go, gw, _ = world.clearance_parts(C)
+    err = float(world.error_bound_at(C).max())
+    need_o = Rr + w + delta + fp
+    need_w = Rr + w + delta_w + fp
+    bad = np.flatnonzero((need_o > go - err) | (need_w > gw - err))
+    if bad.size:
+        i = int(bad[0])
+        raise PlanningError(
+            f"at {c.rate_hz:g} Hz domain {i + 1} keeps {min(go[i], gw[i]) - Rr[i] - fp:.3g} m "
+            f"beyond its outer sphere (footprint {fp:g} m aside); the design needs "
+            f"w + δ = {w + delta:.3g} (shell {w:.3g}, buffer {delta:.3g}) from the obstacles and "
+            f"w + δ_W = {w + delta_w:.3g} from the workspace boundary",
+            condition="(14)",
+        )
+    plan = WorldPlan(domains=doms, start=np.asarray(start, float), n=c.n)
+    step = sd._step_risk(c, delta, delta_w)
+    bound = float(min(1.0, c.K * step))
+    Ms, pout, rows, lams = sd._domain_laws(plan, c, w)
+    return sd.SampledDesign(
+        scenario_name=str(name),
+        rate_hz=c.rate_hz,
+        period=c.dt,
+        u_max=c.u_max,
+        buffer=float(delta),
+        buffer_workspace=float(delta_w),
+        shell=float(w),
+        M=tuple(Ms),
+        plan=plan,
+        step_risk=float(step),
+        risk_bound=bound,
+        periods=c.K,
+        t_max=c.T,
+        s2=c.s2,
+        drift_speed=0.0,
+        outer_exit=tuple(pout),
+        shell_rate=tuple(lams),
+        risk_target=float(risk),
+        feasible=bool(bound <= risk * (1 + 1e-9)),
+        geometry=(),
+        law_params=np.ascontiguousarray(np.array(rows, float)),
+        shell_default=float(w),
+    )
+
+
+def world_design_dict(design: sd.SampledDesign) -> dict:
+    """The numbers of a World design, JSON-ready (``SampledDesign.to_dict`` without the radial
+    chain's unconditional bound, which reads ball geometry)."""
+    return {
+        "rate_hz": design.rate_hz,
+        "period": design.period,
+        "u_max": design.u_max,
+        "buffer": design.buffer,
+        "buffer_workspace": design.buffer_workspace,
+        "shell": design.shell,
+        "M": list(design.M),
+        "step_risk": design.step_risk,
+        "risk_bound": design.risk_bound,
+        "periods": design.periods,
+        "t_max": design.t_max,
+        "risk_target": design.risk_target,
+        "feasible": design.feasible,
+        "outer_exit_continuous": list(design.outer_exit),
+        "shell_rate": list(design.shell_rate),
+    }
