@@ -70,6 +70,7 @@ from srhc_drake.engine.results import PathEnds
 from srhc_drake.engine.world_collision import piece_hit_bound, world_gaps3
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.sampled import design as sd
+from srhc_drake.sampled.world_design import sampled_control_row_q
 
 __all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "TERMINATIONS"]
 
@@ -292,7 +293,7 @@ def _run_path(
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
     seg_exit, seg_en, visit_led, use_world, J_w, s2w, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims,
-    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp,
+    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp, use_q, qtab,
 ):  # fmt: skip
     """One path (module docstring); writes row ``path − first`` of the outputs (caller indexes).
 
@@ -376,9 +377,14 @@ def _run_path(
             break
         # ---- the command
         if mode == DESIGN:
-            code = sd.sampled_control_row(
-                Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], U
-            )
+            if use_q:  # the time-penalised law, saturated (sampled.world_design)
+                code = sampled_control_row_q(
+                    Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 4], qtab, i, U
+                )
+            else:
+                code = sd.sampled_control_row(
+                    Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], U
+                )
             if code == 1:
                 nrs += 1
                 if prev_code == 0:
@@ -555,7 +561,7 @@ def _run_batch(
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
     seg_exit, seg_en, visit_led, use_world, J_w, s2w, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims,
-    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp,
+    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp, use_q, qtab,
 ):  # fmt: skip
     for p in prange(P):
         _run_path(
@@ -567,7 +573,7 @@ def _run_batch(
             eps_touch[p:p + 1], goal_touch[p:p + 1], coll_obj[p:p + 1], uncovered[p:p + 1], nseg[p:p + 1], seg_dom[p],
             seg_t[p], seg_x[p], seg_exit[p], seg_en[p], visit_led[p:p + 1], use_world, J_w, s2w,
             wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, werr, wfaces, wsmode,
-            wball, wlogm, wfp,
+            wball, wlogm, wfp, use_q, qtab,
         )  # fmt: skip
 
 
@@ -673,6 +679,7 @@ def simulate_sampled(
     shell_rate=None,
     world=None,
     footprint: float = 0.0,
+    law_tables=None,
 ) -> SampledBatchResult:
     """Simulate ``n_paths`` sampled-data runs over ``domains`` from ``x0`` at ``rate_hz``.
 
@@ -689,7 +696,9 @@ def simulate_sampled(
     by the ``footprint`` radius (the conservative bridge bound of
     :mod:`srhc_drake.engine.world_collision`, the continuous engine's), the clearance, the cover
     test and the ledger those of the World less the footprint (:func:`world_sample_risk`);
-    ``collision_object`` is −3 for a World collision.
+    ``collision_object`` is −3 for a World collision. ``law_tables`` (design mode): the
+    time-penalised law's tables of a World design (``sampled.world_design.law_tables``), one row
+    per domain; the command is then ``world_design.sampled_control_row_q``.
     """
     from srhc_drake.engine.api import _domains_arrays, _drift, _noise, _vector
 
@@ -758,6 +767,15 @@ def simulate_sampled(
             raise InputError("footprint", "needs a world (the ball path has no footprint)")
         wa, J_w = no_world_arrays(), 0.0
     s2w = float(np.max(np.linalg.eigvalsh(a)))
+    use_q = law_tables is not None
+    if use_q:
+        if code != DESIGN:
+            raise InputError("law_tables", "the time-penalised tables are for the design mode")
+        qtab = np.ascontiguousarray(np.asarray(law_tables, float))
+        if qtab.ndim != 2 or qtab.shape[0] != D:
+            raise InputError("law_tables", f"must have one row per domain ({D})")
+    else:
+        qtab = np.zeros((1, 1))
     dt = 1.0 / rate_hz
     lam = np.zeros(D) if shell_rate is None else np.ascontiguousarray(shell_rate, dtype=float)
     if lam.shape != (D,) or not np.all(np.isfinite(lam)) or np.any(lam < 0):
@@ -781,7 +799,7 @@ def simulate_sampled(
         np.int64(first_path), np.int64(P), np.uint64(seed), np.int64(code), x0, C, E, R, law,
         float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps), t_max, oc,
         orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]), lam,
-        *out.values(), world is not None, J_w, s2w, *wa.args(),
+        *out.values(), world is not None, J_w, s2w, *wa.args(), use_q, qtab,
     )  # fmt: skip
     wall = time.perf_counter() - t0
     return SampledBatchResult(
