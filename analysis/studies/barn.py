@@ -321,13 +321,22 @@ def barn_study(
     from srhc_drake.world.barn import BARN_GOAL, BARN_START, BARN_WORLD_IDS
 
     st = settings or BarnSettings()
-    if rate is not None or u_max is not None or sensing is not None:
-        raise InputError(
-            "rate" if rate is not None else ("u_max" if u_max is not None else "sensing"),
-            "the BARN study runs in continuous time with full knowledge on this branch; the "
-            "sampled-data and sensing runs in a World are not implemented yet",
-        )
     ids = list(BARN_WORLD_IDS if worlds is None else worlds)
+    if sensing is not None:
+        from srhc_drake.analysis.studies.barn_sensing import barn_sensing_study
+
+        return barn_sensing_study(
+            ids, runs=runs, seed=seed, settings=st, radius=sensing, rate=rate, u_max=u_max,
+            progress=progress,
+        )  # fmt: skip
+    if rate is not None or u_max is not None:
+        from srhc_drake.analysis.studies.barn_rate import barn_rate_study
+
+        if rate is None:
+            raise InputError("rate", "--u-max needs --rate (the control rate, Hz)")
+        return barn_rate_study(
+            ids, runs=runs, seed=seed, settings=st, rate=rate, u_max=u_max, progress=progress
+        )
     rows = []
     for n in ids:
         world = barn_world(n)
@@ -396,6 +405,14 @@ def barn_study(
 
 def markdown_table(doc: dict) -> str:
     """The per-world table and the summary line, in markdown."""
+    if doc.get("mode") == "rate":
+        from srhc_drake.analysis.studies.barn_rate import rate_markdown_table
+
+        return rate_markdown_table(doc)
+    if doc.get("mode") == "sensing":
+        from srhc_drake.analysis.studies.barn_sensing import sensing_markdown_table
+
+        return sensing_markdown_table(doc)
     head = (
         "| world | plan s | domains | certified | collisions (95 % CI) | success | "
         "mean AT s | OT s | score |\n|---|---|---|---|---|---|---|---|---|"
