@@ -1,0 +1,127 @@
+"""The sampled-data engine's World path, the World design at a rate, sensing in a World and the
+BARN rate and sensing studies (issue 23 item 6)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from srhc_drake.core.errors import InputError, PlanningError
+from srhc_drake.core.geometry import Domain
+from srhc_drake.engine.sampled import COLLISION, simulate_sampled
+from srhc_drake.world.clearance import World
+from srhc_drake.world.shapes import Ball, BallWorkspace, Box, BoxWorkspace
+
+DOMS = [Domain(np.zeros(2), 1.0, 0.1, is_goal=True)]
+START = [0.6, 0.0]
+
+
+def _naive(world=None, footprint=0.0, **kw):
+    return simulate_sampled(
+        DOMS, START, rate_hz=50.0, n_paths=1500, seed=7, mode="naive", s=0.3, t_max=20.0,
+        u_max=2.0, world=world, footprint=footprint, **kw,
+    )  # fmt: skip
+
+
+def _p(res):
+    return float(np.mean(res.termination == COLLISION))
+
+
+def test_wall_between_start_and_goal_is_hit():
+    # a thin wall across the way to the goal: every run that arrives crossed it, so every run
+    # collides (the run ends there)
+    wall = Box.planar([0.3, 0.0], [0.05, 3.0])
+    res = _naive(World([wall], BoxWorkspace([0.0, 0.0], [4.0, 4.0])))
+    assert np.sum(res.termination == 0) == 0
+    assert _p(res) > 0.95
+    assert np.all(res.collision_object[res.termination == COLLISION] == -3)
+
+
+def test_world_disc_is_conservative_against_the_ball_path():
+    # one disc the held path can brush: the World bound overstates the hit probability (the
+    # supporting-plane bound, union bound), never understates it
+    o, r = np.array([0.3, 0.25]), 0.1
+    ball = _naive(obstacles=(o[None, :], np.array([r])))
+    world = _naive(World([Ball(o, r)]))
+    pb, pw = _p(ball), _p(world)
+    se = math.sqrt(max(pb * (1 - pb), 1e-4) / 1500)
+    assert pb > 0.02
+    assert pw >= pb - 3 * se
+
+
+def test_footprint_equals_the_inflated_disc():
+    o = np.array([0.3, 0.25])
+    a = _naive(World([Ball(o, 0.05)]), footprint=0.05)
+    b = _naive(World([Ball(o, 0.10)]))
+    assert _p(a) > 0.02
+    # the same bridge bounds up to rounding, the same streams: the same verdicts but for ties
+    assert np.mean(a.termination != b.termination) < 0.01
+
+
+def test_world_argument_errors():
+    w = World([Ball([0.3, 0.25], 0.1)])
+    with pytest.raises(InputError):
+        _naive(w, obstacles=(np.zeros((1, 2)), np.ones(1)))
+    with pytest.raises(InputError):
+        _naive(None, footprint=0.1)
+    with pytest.raises(InputError):
+        _naive(w, footprint=-1.0)
+
+
+def test_world_design_buffers_and_check():
+    from srhc_drake.sampled.world_design import design_for_world, rate_buffers
+
+    w = World([Ball([2.0, 0.0], 0.5)], BallWorkspace([0.0, 0.0], 5.0))
+    b100 = rate_buffers(w, rate_hz=100, u_max=2, s=0.1, t_max=20)
+    b20 = rate_buffers(w, rate_hz=20, u_max=2, s=0.1, t_max=20)
+    assert 0 < b100["buffer"] < b20["buffer"] and 0 < b100["shell"] < b20["shell"]
+    # the domain keeps 2 - 0.5 - 0.6 = 0.9 > w + δ + footprint: accepted
+    d = [Domain(np.zeros(2), 0.6, 0.1, is_goal=True)]
+    des = design_for_world(w, d, [0.3, 0.0], rate_hz=100, u_max=2, s=0.1, t_max=20,
+                           footprint=0.15, time_penalty=50.0)  # fmt: skip
+    assert des.risk_bound <= 1e-3 * (1 + 1e-9) and des.feasible
+    # a domain that reaches to within the footprint of the disc: refused
+    d2 = [Domain(np.zeros(2), 1.3, 0.1, is_goal=True)]
+    with pytest.raises(PlanningError, match="domain 1"):
+        design_for_world(w, d2, [0.3, 0.0], rate_hz=100, u_max=2, s=0.1, t_max=20,
+                         footprint=0.15)  # fmt: skip
+
+
+def test_world_sensing_knows_a_box_by_its_nearest_point():
+    from srhc_drake.planning.world_sensing import WorldSensing
+
+    box = Box.planar([3.0, 0.0], [2.0, 2.0])  # nearest point 2.0 from the origin
+    far = Ball([0.0, 6.0], 0.5)  # 5.5 from the origin
+    sen = WorldSensing(World([box, far]), radius=2.1)
+    assert sen.sense([0.0, 0.0]).tolist() == [0]
+    assert sen.known.tolist() == [True, False]
+    assert len(sen.known_world().obstacles) == 1
+    sen2 = WorldSensing(World([box, far]), radius=1.9)
+    assert sen2.sense([0.0, 0.0]).size == 0
+    assert sen.reach(np.array([[0.5, 0.0]]))[0] == pytest.approx(1.6)
+
+
+def test_barn_rate_study_one_world():
+    from srhc_drake.analysis.studies.barn import BarnSettings, barn_study
+
+    doc = barn_study([0], runs=100, settings=BarnSettings(footprint=0.15), rate=100.0, u_max=2.0)
+    row = doc["rows"][0]
+    assert row["lowest_rate_planned"] == 50.0  # 20 Hz: footprint + pad 0.55 m is too wide
+    assert [r["planned"] for r in row["rates"]] == [False, True, True]
+    assert row["collisions"] == 0 and row["uncovered"] == 0
+    assert row["success"] >= 0.95
+    assert row["risk_bound"] <= 1e-3 * (1 + 1e-9)
+    with pytest.raises(InputError):
+        barn_study([0], runs=10, rate=100.0)
+
+
+def test_barn_sensing_study_one_world():
+    from srhc_drake.analysis.studies.barn import BarnSettings, barn_study
+
+    doc = barn_study([0], runs=100, settings=BarnSettings(), sensing=2.0)
+    row = doc["rows"][0]
+    assert row["reached_goal"] and row["certified"]
+    assert 0 < row["known"] < 209  # the posts far from the route stay unknown
+    assert row["collisions"] == 0 and row["success"] >= 0.95
