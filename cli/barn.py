@@ -34,6 +34,10 @@ def configure(parser) -> None:
     parser.add_argument(
         "--time-penalty", type=float, default=None, help="q of the exact law (default 50)"
     )
+    parser.add_argument(
+        "--drake", type=int, default=None, metavar="N",
+        help="also N Drake runs per world, compared with the batch runs (KS on arrival)",
+    )  # fmt: skip
     parser.add_argument("--json", metavar="PATH", help="write every number as JSON")
     parser.add_argument("--markdown", metavar="PATH", help="write the table as markdown")
     parser.add_argument("--png", metavar="PATH", help="draw the worlds with their plans")
@@ -86,6 +90,17 @@ def run(args) -> int:
         u_max=args.u_max, sensing=args.sensing,
     )  # fmt: skip
     table = markdown_table(doc)
+    if args.drake is not None:
+        from srhc_drake.analysis.studies.barn_drake import barn_drake_agreement, drake_lines
+
+        if args.rate is not None or args.sensing is not None:
+            raise InputError("drake", "the Drake runs are of the continuous-time study")
+        integer("drake", args.drake, minimum=2)
+        doc["drake"] = barn_drake_agreement(
+            parse_worlds(args.worlds), n_drake=args.drake, n_batch=args.runs, seed=args.seed,
+            settings=st,
+        )  # fmt: skip
+        table += "\n\n" + drake_lines(doc["drake"])
     print(table)
     if args.markdown:
         Path(args.markdown).write_text(table + "\n")

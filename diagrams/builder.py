@@ -403,6 +403,20 @@ def run_fields(nav, context, seed: int, t, X, U, ms, wall: float) -> dict:
     )
 
 
+def _run_clearance(scenario, world, footprint: float):
+    """The clearance function of a run: the scenario's, or the World's (less ε_c and the
+    footprint)."""
+    if world is None:
+        return scenario.clearance
+    fp = float(footprint)
+
+    def clearance(X):
+        X = np.asarray(X, float)
+        return world.clearance(X) - world.error_bound_at(X) - fp
+
+    return clearance
+
+
 def simulate(
     scenario,
     seed: int,
@@ -418,6 +432,8 @@ def simulate(
     nav: NavigationDiagram | None = None,
     record: bool = False,
     log_controls: bool = False,
+    world=None,
+    footprint: float = 0.0,
 ) -> SimulationResult:
     """Simulate one seeded run of the navigation diagram until the goal, an outer exit with
     unbounded inputs, or ``t_max`` (default ``scenario.simulation.t_max``).
@@ -426,6 +442,10 @@ def simulate(
     bar of simulated time. ``record``: with Meshcat, record the animation for a replay.
     ``log_controls``: see :func:`build_navigation_diagram` (ignored with ``nav``).
     ``wall_time`` covers ``AdvanceTo`` and reading the logs (u included).
+    ``world``: a :class:`~srhc_drake.world.World` of any shapes: the run's clearance (its
+    ``min_clearance`` over the logged path, which the per-run verdict ``collision_free`` of
+    :mod:`srhc_drake.planning.verdicts` reads) is the World's certified clearance less its error
+    bound and the ``footprint`` radius, in place of the scenario's balls.
     """
     integer("seed", seed, minimum=0)
     if nav is not None:
@@ -458,7 +478,7 @@ def simulate(
     wall = time.perf_counter() - t0
     if nav.visualizer is not None and record:
         nav.visualizer.stop_recording(X, t, Q)
-    ms = finalize_markov_string(ms, t, X, scenario.clearance)
+    ms = finalize_markov_string(ms, t, X, _run_clearance(scenario, world, footprint))
     ms.recoveries = h.recoveries
     return SimulationResult(
         **run_fields(nav, context, seed, t, X, U, ms, wall),
