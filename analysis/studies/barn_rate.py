@@ -60,7 +60,9 @@ def _plan_at(n: int, world, st, rate: float, u_max: float, risk: float, t_max: f
         "needs_clearance": st.footprint + pad + st.margin,
     }
     t0 = time.perf_counter()
-    doms, info = corridor_plan(world, BARN_START, BARN_GOAL, replace(st, footprint=st.footprint + pad))
+    doms, info = corridor_plan(
+        world, BARN_START, BARN_GOAL, replace(st, footprint=st.footprint + pad)
+    )
     rec["plan_seconds"] = time.perf_counter() - t0
     if doms is None or not info.get("certified"):
         rec.update({"planned": False, "reason": info.get("reason", "")})

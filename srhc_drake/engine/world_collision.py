@@ -318,7 +318,9 @@ def piece_hit_bound(
     a2 = xa[2] if n3 else 0.0
     b2 = xb[2] if n3 else 0.0
     r2 = xr[2] if n3 else 0.0
-    if chord_skips(cref, werr, wlogm, n3, xa[0], xa[1], a2, xb[0], xb[1], b2, xr[0], xr[1], r2, s2h):
+    if chord_skips(
+        cref, werr, wlogm, n3, xa[0], xa[1], a2, xb[0], xb[1], b2, xr[0], xr[1], r2, s2h
+    ):
         return 0.0
     return chord_hit_bound(
         n3, xa[0], xa[1], a2, xb[0], xb[1], b2, s2h, wk, wst, wP, wsk, wsP, werr, wfaces, wsmode,

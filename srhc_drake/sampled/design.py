@@ -400,7 +400,9 @@ def _rate_setup(scenario, rate_hz, u_max, t_max) -> _Rate:
 
 def _shell_default(c: _Rate) -> float:
     """w = vΔ + max(2s√(nΔ), s² ln(10²)/(2 u_max)) (:func:`design_for_rate`)."""
-    return c.v * c.dt + max(2.0 * c.s * math.sqrt(c.n * c.dt), c.s2 * math.log(1e2) / (2.0 * c.u_max))
+    return c.v * c.dt + max(
+        2.0 * c.s * math.sqrt(c.n * c.dt), c.s2 * math.log(1e2) / (2.0 * c.u_max)
+    )
 
 
 def _buffers(c: _Rate, share: float) -> tuple[float, float]:
