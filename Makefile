@@ -22,9 +22,13 @@ system-deps:
 demo: venv system-deps
 	$(BIN)/srhc run paper_fig2 --seed 0 --out out/demo --summary
 
+# Style (ruff), types (mypy, configured in pyproject.toml [tool.mypy]) and the import layers
+# (import-linter, [tool.importlinter]); tests/test_lint.py shows the last two fail on a violation.
 lint: venv
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
+	$(BIN)/lint-imports
 
 format: venv
 	$(BIN)/ruff format .
