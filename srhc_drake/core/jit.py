@@ -48,6 +48,7 @@ import hashlib
 import os
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numba
 import numpy as np
@@ -64,7 +65,7 @@ _MARK = b"@kernel"
 def kernel_sources(roots) -> list[Path]:
     """The ``.py`` files below ``roots`` whose text contains ``@kernel`` (the modules that
     define numba kernels), sorted by path."""
-    files = []
+    files: list[Path] = []
     for root in roots:
         root = Path(root)
         if root.is_dir():
@@ -98,7 +99,8 @@ def _cache_dir() -> str:
 
 
 CACHE_DIR = _cache_dir()
-numba.config.CACHE_DIR = CACHE_DIR
+# numba.config sets its names at import from the environment (globals().update): none is declared.
+numba.config.CACHE_DIR = CACHE_DIR  # type: ignore[attr-defined]
 
 
 #: numba's ``ParallelOptions`` for ``propagate``: the parallel pipeline with every conversion into a
@@ -138,7 +140,7 @@ def kernel(fn=None, *, inline: bool = False, parallel: bool = False, propagate: 
     when asked (``propagate``: the parallel pipeline with no parfor conversion,
     :data:`PROPAGATE_ONLY`, for its copy propagation, compiled by :class:`PropagateCompiler`;
     module docstring); usable bare (``@kernel``) or with options (``@kernel(inline=True)``)."""
-    opts = {"cache": True, "error_model": "numpy"}
+    opts: dict[str, Any] = {"cache": True, "error_model": "numpy"}
     if inline:
         opts["inline"] = "always"
     if parallel:

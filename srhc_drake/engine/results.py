@@ -64,6 +64,18 @@ class PathEnds:
     """How each path of a batch ended, from its ``termination`` codes (``markov.TERM_*``) and
     ``t_end``: shared by the continuous-time and the sampled-data batch results."""
 
+    # Provided by the dataclasses that inherit this (BatchResult, SampledBatchResult).
+    termination: np.ndarray
+    t_end: np.ndarray
+    centers: np.ndarray
+    R: np.ndarray
+    eps: np.ndarray
+    seg_domain: np.ndarray
+    seg_t_exit: np.ndarray
+    seg_x_exit: np.ndarray
+    seg_exit: np.ndarray
+    seg_energy: np.ndarray
+
     @property
     def n_paths(self) -> int:
         return int(self.termination.shape[0])

@@ -552,12 +552,12 @@ class SampledBatchResult(PathEnds):
     seg_t_exit: np.ndarray
     seg_x_exit: np.ndarray
     seg_exit: np.ndarray
-    seg_energy: np.ndarray = None
-    visit_ledger: np.ndarray = None
-    centers: np.ndarray = None
-    R: np.ndarray = None
-    eps: np.ndarray = None
-    x0: np.ndarray = None
+    seg_energy: np.ndarray
+    visit_ledger: np.ndarray
+    centers: np.ndarray
+    R: np.ndarray
+    eps: np.ndarray
+    x0: np.ndarray
     wall_seconds: float = math.nan
     meta: dict = field(default_factory=dict)
 
@@ -676,7 +676,7 @@ def simulate_sampled(
     if lam.shape != (D,) or not np.all(np.isfinite(lam)) or np.any(lam < 0):
         raise InputError("shell_rate", f"must be {D} finite numbers ≥ 0 (one λ per domain)")
     P, S = n_paths, D + 1
-    out = dict(
+    out: dict[str, np.ndarray] = dict(
         term=np.empty(P, np.int8), t_end=np.empty(P), energy=np.empty(P),
         n_samples=np.empty(P, np.int64), rec_samples=np.empty(P, np.int64),
         rec_episodes=np.empty(P, np.int64), lost=np.empty(P, np.bool_),

@@ -475,11 +475,12 @@ def _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls: bool = False):
     radii = np.concatenate([[0.0], E])
     gam = gs * np.linalg.norm(centers[:-1] - goal, axis=1)  # γ(‖x_{i−1} − goal‖), i = 1..N
     tau0 = 1e-3
-    mx = [None] + [extremum(V, centers[i], radii[i], "max", tau=tau0, max_cells=max_cells) for i in range(1, N + 1)]  # fmt: skip
+    # mx[i - 1]: the max of V over N_i (i = 1..N); mn[i]: the min over N_i (i = 0..N-1)
+    mx = [extremum(V, centers[i], radii[i], "max", tau=tau0, max_cells=max_cells) for i in range(1, N + 1)]  # fmt: skip
     mn = [extremum(V, centers[i], radii[i], "min", tau=tau0, max_cells=max_cells) for i in range(N)]  # fmt: skip
     margins, details, proven = [], [], []
     for i in range(1, N + 1):
-        a, b = mx[i], mn[i - 1]
+        a, b = mx[i - 1], mn[i - 1]
         tau = tau0
         while True:
             cert = -gam[i - 1] - (a.bound - b.bound)

@@ -358,8 +358,11 @@ def _bnb_sphere3(V, Lfun, Efun, center, radius, sign, tau, max_cells):
         v = u + z[0] * a + z[1] * b
         return c + radius * v / np.linalg.norm(v)
 
+    def objective(z: np.ndarray) -> float:
+        return -sign * float(V(onsphere(z)[None, :])[0])
+
     res = minimize(
-        lambda z: -sign * float(V(onsphere(z)[None, :])[0]),
+        objective,
         np.zeros(2),
         method="Nelder-Mead",
         options={"xatol": 1e-12, "fatol": 1e-15, "initial_simplex": 1e-3 * np.eye(3, 2)},
@@ -484,6 +487,7 @@ def _bnb_ball(V, Lfun, Efun, center, radius, sign, tau, max_cells, start=None):
         return _bnb_interval(V, Lfun, Efun, center, radius, sign, tau, max_cells)
     if n == 2:
         m = 64
+        ang: tuple[np.ndarray, np.ndarray] | np.ndarray
         ang = ((np.arange(m) + 0.5) * (2 * np.pi / m), np.full(m, np.pi / m))
         boundary = center + radius * np.stack([np.cos(ang[0]), np.sin(ang[0])], 1)
     else:

@@ -387,7 +387,7 @@ class _Builder:
         else:
             self.lo_prev = float(nav.value(self.x0[None])[0])
         self.place_seconds: list[float] = []
-        self._goal_cache = None
+        self._goal_cache: tuple[int, float, float] | None = None
 
     @property
     def eps_prev(self) -> float:
@@ -621,6 +621,13 @@ class RecedingHorizon:
 
     # -- state --------------------------------------------------------------------------------
     @property
+    def _builder(self) -> _Builder:
+        """The current generation's builder; PlanningError before :meth:`start`."""
+        if self._b is None:
+            raise PlanningError("no plan yet: start (or recover) first", condition="path")
+        return self._b
+
+    @property
     def domains(self) -> list[Domain]:
         """All domains planned so far in the current generation."""
         return list(self._b.domains) if self._b else []
@@ -635,12 +642,15 @@ class RecedingHorizon:
         return bool(self._b and self._b.reached_goal)
 
     def _ensure(self, count: int) -> None:
-        b = self._b
+        b = self._builder
         while len(b.domains) < count and b.place_next():
             pass
 
-    #: changes whenever :meth:`domain_clearance` may change (sensing); 0 for a known world
-    knowledge_version = 0
+    @property
+    def knowledge_version(self) -> int:
+        """Changes whenever :meth:`domain_clearance` may change (sensing); 0 for a known world."""
+        return 0
+
     #: domains placed beyond each window (so that backtracking never changes a handed-out one)
     lookahead = 2
 
@@ -658,12 +668,13 @@ class RecedingHorizon:
         try:
             self._ensure(first + count + self.lookahead)
         except PlanningError as exc:
-            if not self.partial_windows or len(self._b.domains) <= first:
+            if not self.partial_windows or len(self._builder.domains) <= first:
                 raise
             self.window_stop = str(exc)
-        self._b.frozen = max(self._b.frozen, min(first + self.horizon, len(self._b.domains)))
+        b = self._builder
+        b.frozen = max(b.frozen, min(first + self.horizon, len(b.domains)))
         self.first_index = first
-        return list(self._b.domains[first : first + self.horizon])
+        return list(b.domains[first : first + self.horizon])
 
     def _new(self, x0, eps0: float = 0.0) -> None:
         x0 = np.asarray(x0, float).reshape(self.nav.world.n)
@@ -754,16 +765,17 @@ class RecedingHorizon:
                     "recoveries": [*self.nav_evidence.get("recoveries", []), rec],
                 }
             return self._window(0)
+        assert error is not None  # candidates is never empty
         raise error
 
     def finish(self) -> None:
         """Plan the remaining waypoints up to the goal."""
-        while self._b.place_next():
+        while self._builder.place_next():
             pass
 
     def plan(self, *, plan_seconds: float = float("nan"), k_cached: bool = False) -> Plan:
         """The current plan as a :class:`Plan` (the reference path computed so far)."""
-        b = self._b
+        b = self._builder
         sc = self.scenario
         times = b.place_seconds
         return Plan(

@@ -94,6 +94,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -600,9 +601,9 @@ def find_saddles(nav: NavigationFunction) -> list[list[float]]:
         if nu > 0:
             t = np.geomspace(1.05 * r, 2 * world.workspace_radius, 24)
             pts.append(q + (u / nu) * t[:, None])
-    pts = np.vstack(pts)
-    pts = pts[world.clearance(pts) > 0]
-    px, gn, eig = _polish(nav, pts, iters=30)
+    seeds = np.vstack(pts)
+    seeds = seeds[world.clearance(seeds) > 0]
+    px, gn, eig = _polish(nav, seeds, iters=30)
     ok = (
         (world.clearance(px) > 0)
         & np.all(np.isfinite(px), axis=1)
@@ -685,6 +686,7 @@ def navigation_for_scenario(scenario, k: float | None = None, goal=None, *, norm
     world = SphereWorld.from_scenario(scenario, goal=goal)
     if k is None:
         k = float(getattr(scenario.planner, "k", 0) or 0)
+    ev: dict[str, Any]
     if k and k > 0:
         ev = {"method": "fixed", "tried": [{"k": k, **_cached_search(world.key, float(k))}]}
     else:

@@ -63,14 +63,14 @@ def _trial(scenario, seed, world, k, options, bound):
     spacing = float(scenario.planner.spacing)
 
     def check():
-        b = rh._b
+        b = rh._builder
         r = float(np.linalg.norm(b.waypoints[-1] - world.goal))
         if bound is not None and len(b.domains) + np.ceil(r / spacing - 1e-9) > bound:
             raise _Bounded(f"more than {bound} domains", condition="bound")
 
     rh.start()  # the first window (as in the receding horizon: freezes the domains handed out)
     check()
-    while rh._b.place_next():
+    while rh._builder.place_next():
         check()
     return rh, c
 

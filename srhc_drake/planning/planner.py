@@ -271,7 +271,7 @@ class PathPlanner:
         self._pts = [x0[None, :]]
         self._lp = [np.atleast_1d(nav.log_value(x0[None, :]))]
         self._arc = [np.zeros(1)]
-        self._cache = None
+        self._cache: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.iterations = 0
         self.fallbacks = 0
         self.done = bool(np.linalg.norm(x0 - self.world.goal) == 0)
@@ -351,7 +351,7 @@ class PathPlanner:
         for _ in range(self.exec_steps):
             _, g = self.nav.log_value_and_gradient(x[None, :])
             g = g[0]
-            gn = np.linalg.norm(g)
+            gn = float(np.linalg.norm(g))
             if not gn > 0:
                 break
             for _ in range(40):

@@ -300,7 +300,7 @@ class SensingRecedingHorizon(RecedingHorizon):
                     c,
                     trials,
                     self.nav,
-                    self._b.path,
+                    self._builder.path,
                 )
             )
             return window
@@ -434,16 +434,17 @@ class SensingPlan:
         for g in np.unique(self.generation):
             sel = np.nonzero(self.generation == g)[0]
             nav = self.generations[g].nav
-            for i in sel:  # one pair at a time: the previous ball may belong to another plan
+            assert nav is not None  # every generation is made with its V (start)
+            for i in sel.tolist():  # one pair at a time: the previous ball may belong to another plan
                 mg = condition_margins(
                     nav, W[i : i + 1], [self.domains[i]], self.gamma_slope, m=m, eps0=Eprev[i]
                 )
                 m19[i] = mg["(19)"][0]
         sensed = np.empty(N)
         for i in range(N):
-            b = min(i + 1, self.sensed_radii.size)  # balls S_0 .. S_i sensed before D_{i+1}
-            d = np.linalg.norm(C[i] - self.sensed_centers[:b], axis=1)
-            sensed[i] = np.max(self.sensed_radii[:b] - d) - R[i] - self.pad
+            nb = min(i + 1, self.sensed_radii.size)  # balls S_0 .. S_i sensed before D_{i+1}
+            d = np.linalg.norm(C[i] - self.sensed_centers[:nb], axis=1)
+            sensed[i] = np.max(self.sensed_radii[:nb] - d) - R[i] - self.pad
         seg = self.truth.segment_clearance(W[:N], C)
         out = {
             "(5)": np.minimum(m14, m15),

@@ -65,7 +65,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srhc_drake.core.errors import InputError
-from srhc_drake.core.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString
+from srhc_drake.core.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString, Segment
 
 __all__ = ["Check", "RunVerdicts", "BatchVerdicts", "check_run", "check_batch", "CHECKS"]
 
@@ -302,7 +302,8 @@ def check_run(
     # -- V decrease at the switch states ----------------------------------------------------
     Vf = _value_function(V, scenario, k)
     # per generation (a new one after each recovered outer exit): its run of inner exits
-    chains, cur = [], []
+    chains: list[list[Segment]] = []
+    cur: list[Segment] = []
     for j, sg in enumerate(segs):
         if j and segs[j - 1].exit == OUTER:
             chains.append(cur)
@@ -377,17 +378,19 @@ def check_run(
         bound_kind = "R_i" if np.any(use_R) else "r_max"
     if sampled and bound_kind == "R_i":
         bound, bound_kind = math.nan, None  # a sampled path may leave B(x_i, R_i)
+    collision_holds: bool | None
+    value: float | None
     if math.isfinite(measured):
-        holds, value, source = measured > 0, measured, "measured"
+        collision_holds, value, source = measured > 0, measured, "measured"
     elif events is not None:
-        holds, value, source = bool(events), None, "events"
+        collision_holds, value, source = bool(events), None, "events"
     elif math.isfinite(bound):
         value, source = bound, f"bound ({bound_kind})"
-        holds = (bound >= 0 and outer == 0) if bound_kind == "R_i" else bound > 0
+        collision_holds = (bound >= 0 and outer == 0) if bound_kind == "R_i" else bound > 0
     else:
-        holds, value, source = None, None, "none"
+        collision_holds, value, source = None, None, "none"
     checks["collision_free"] = Check(
-        None if holds is None else bool(holds),
+        None if collision_holds is None else bool(collision_holds),
         value,
         {"source": source, "measured": measured, "bound": bound},
     )

@@ -332,17 +332,17 @@ class Scenario:
         positive("workspace.radius", self.workspace.radius)
         wr = self.workspace.radius
         for j, o in enumerate(self.obstacles):
-            c = vec(f"obstacles[{j}].center", o.center)
+            oc = vec(f"obstacles[{j}].center", o.center)
             positive(f"obstacles[{j}].radius", o.radius)
-            if np.linalg.norm(c - wc) + o.radius >= wr:
+            if np.linalg.norm(oc - wc) + o.radius >= wr:
                 raise InputError(f"obstacles[{j}]", "obstacle is not inside the workspace")
         positive("goal_tolerance", self.goal_tolerance)
         for name in ("start", "goal"):
-            p = vec(name, getattr(self, name))
-            if np.linalg.norm(p - wc) >= wr:
+            pt = vec(name, getattr(self, name))
+            if np.linalg.norm(pt - wc) >= wr:
                 raise InputError(name, "is outside the workspace")
             for j, o in enumerate(self.obstacles):
-                if np.linalg.norm(p - np.asarray(o.center)) <= o.radius:
+                if np.linalg.norm(pt - np.asarray(o.center)) <= o.radius:
                     raise InputError(name, f"is inside obstacle {j}")
 
         d = self.drift
@@ -455,9 +455,9 @@ class Scenario:
             return float(v) if _is_number(v) and math.isfinite(float(v)) else None
 
         def nums(v) -> list[float]:
-            flat = []
+            flat: list[float] = []
             for x in v if isinstance(v, list) else []:
-                flat += nums(x) if isinstance(x, list) else ([num(x)] if num(x) is not None else [])
+                flat += nums(x) if isinstance(x, list) else ([y] if (y := num(x)) is not None else [])
             return flat
 
         def at_most(name, v, hi, why=""):
@@ -767,6 +767,8 @@ def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scen
 
     if filename is not None:
         data = _read_scenario_file(Path(filename), filename)
+    if data is None:
+        raise TypeError("_load_typed needs data or filename")
     if len(data) > MAX_SCENARIO_BYTES:
         raise InputError("scenario", f"more than {MAX_SCENARIO_BYTES} bytes of YAML")
     try:

@@ -316,7 +316,9 @@ def _type_name(t) -> str:
 def _default(f: dataclasses.Field):
     if f.default is not dataclasses.MISSING:
         return f.default
-    value = f.default_factory()  # type: ignore[misc]
+    if f.default_factory is dataclasses.MISSING:
+        raise TypeError(f"field {f.name!r} has no default")
+    value = f.default_factory()
     return None if dataclasses.is_dataclass(value) else value
 
 

@@ -58,7 +58,8 @@ ALLOWANCE_CELLS = 1.5 * math.sqrt(2.0)
 # ----------------------------------------------------------------------------------- images
 def _pgm_tokens(data: bytes, count: int, where: str) -> tuple[list[bytes], int]:
     """The first ``count`` whitespace-separated header tokens (``#`` comments skipped)."""
-    tokens, i, n = [], 0, len(data)
+    tokens: list[bytes] = []
+    i, n = 0, len(data)
     while len(tokens) < count:
         while i < n and data[i : i + 1].isspace():
             i += 1
@@ -251,7 +252,7 @@ class OccupancyMap:
                 runs = [(a, b)] if merge else [(j, j + 1) for j in range(a, b)]
                 for j0, j1 in runs:
                     center = self.to_world(np.array([[(j0 + j1) * r / 2, (i + 0.5) * r]]))[0]
-                    boxes.append(Box(center, [(j1 - j0) * r, r], rot))
+                    boxes.append(Box(center, np.array([(j1 - j0) * r, r]), rot))
         return boxes
 
     # --------------------------------------------------------------------------- distances

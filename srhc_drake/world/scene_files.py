@@ -254,8 +254,8 @@ def _preprocess(text: str, kind: str, source: str, base: Path | None):
             raise InputError(source, f"not an SDFormat file: root element <{root.tag}>, not <sdf>")
         for world in root.iter("world"):
             for tag in _SIMULATOR_ELEMENTS:
-                for e in world.findall(tag):
-                    world.remove(e)
+                for element in world.findall(tag):
+                    world.remove(element)
             for inc in list(world.findall("include")):
                 uri = (inc.findtext("uri") or "").strip()
                 if uri == "model://sun":
@@ -274,7 +274,7 @@ def _preprocess(text: str, kind: str, source: str, base: Path | None):
         for collision in root.iter("collision"):
             geometry = collision.find("geometry")
             plane = None if geometry is None else geometry.find("plane")
-            if plane is None:
+            if geometry is None or plane is None:
                 continue
             key = f"{_PLACEHOLDER}{len(planes)}"
             normal_text = plane.findtext("normal")
@@ -290,15 +290,15 @@ def _preprocess(text: str, kind: str, source: str, base: Path | None):
             geometry.remove(plane)
             sphere = ET.SubElement(geometry, "sphere")
             ET.SubElement(sphere, "radius").text = repr(_PLACEHOLDER_RADIUS)
-        for uri in root.iter("uri"):
-            if uri.text:
-                uri.text = _absolute_uri(uri.text, base)
+        for uri_element in root.iter("uri"):
+            if uri_element.text:
+                uri_element.text = _absolute_uri(uri_element.text, base)
     else:
         if root.tag != "robot":
             raise InputError(source, f"not a URDF file: root element <{root.tag}>, not <robot>")
         for mesh in root.iter("mesh"):
-            if mesh.get("filename"):
-                mesh.set("filename", _absolute_uri(mesh.get("filename"), base))
+            if filename := mesh.get("filename"):
+                mesh.set("filename", _absolute_uri(filename, base))
     return ET.tostring(root, encoding="unicode"), planes
 
 
@@ -380,20 +380,21 @@ def _read_geometries(plant, scene_graph, planes: dict[str, np.ndarray], source: 
         p = np.asarray(X_WG.translation(), dtype=float)
         shape = inspector.GetShape(gid)
         hull = None
+        s3: HalfSpace | Sphere | Box | Cylinder | Capsule | Ellipsoid | Polytope
         if placeholder is not None:
             n = R @ planes[placeholder]
             s3 = HalfSpace(n, float(n @ p))
         elif isinstance(shape, DSphere):
             s3 = Sphere(p, shape.radius())
         elif isinstance(shape, DBox):
-            s3 = Box(p, [shape.width(), shape.depth(), shape.height()], R)
+            s3 = Box(p, np.array([shape.width(), shape.depth(), shape.height()]), R)
         elif isinstance(shape, DCylinder):
             s3 = Cylinder(p, shape.radius(), shape.length(), R)
         elif isinstance(shape, DCapsule):
             half = 0.5 * shape.length() * R[:, 2]
             s3 = Capsule(p - half, p + half, shape.radius())
         elif isinstance(shape, DEllipsoid):
-            s3 = Ellipsoid(p, [shape.a(), shape.b(), shape.c()], R)
+            s3 = Ellipsoid(p, np.array([shape.a(), shape.b(), shape.c()]), R)
         elif isinstance(shape, DHalfSpace):
             s3 = HalfSpace(R[:, 2], float(R[:, 2] @ p))
         elif isinstance(shape, DConvex | DMesh):
@@ -553,7 +554,8 @@ def _ccw_hull_2d(points: np.ndarray) -> np.ndarray | None:
     def cross(o, a, b):
         return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
-    lower, upper = [], []
+    lower: list[tuple[float, float]] = []
+    upper: list[tuple[float, float]] = []
     for p in pts:
         while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
             lower.pop()
@@ -592,6 +594,7 @@ def _polytope_section(vertices: np.ndarray, h: float) -> Polygon | None:
 
 def _box_vertices(box: Box) -> np.ndarray:
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    assert box.rotation is not None  # Box.__post_init__ sets the identity for None
     return box.center + (signs * (0.5 * box.size)) @ box.rotation.T
 
 
@@ -608,6 +611,7 @@ def planar_section(shape, h: float, *, name: str = "shape", hull: np.ndarray | N
         return Disc(shape.center[:2], math.sqrt(shape.radius**2 - d**2))
     if isinstance(shape, Cylinder | Capsule):
         if isinstance(shape, Cylinder):
+            assert shape.rotation is not None  # set by __post_init__
             axis = shape.rotation[:, 2]
             center, half, r = shape.center, 0.5 * shape.length, shape.radius
         else:
@@ -629,7 +633,7 @@ def planar_section(shape, h: float, *, name: str = "shape", hull: np.ndarray | N
             w = math.sqrt(r**2 - d**2)
             if isinstance(shape, Capsule):
                 return Capsule(shape.a[:2], shape.b[:2], w)
-            return Box(center[:2], [2.0 * half, 2.0 * w], _yaw_rotation(axis[:2]))
+            return Box(center[:2], np.array([2.0 * half, 2.0 * w]), _yaw_rotation(axis[:2]))
         raise InputError(
             name,
             f"a tilted {kind} (axis {np.round(axis, 6).tolist()}) has no disc, rectangle or "
@@ -637,6 +641,7 @@ def planar_section(shape, h: float, *, name: str = "shape", hull: np.ndarray | N
         )
     if isinstance(shape, Box):
         R = shape.rotation
+        assert R is not None  # set by __post_init__
         vertical = [k for k in range(3) if abs(abs(R[2, k]) - 1.0) <= AXIS_TOL]
         if vertical:
             k = vertical[0]
@@ -645,7 +650,7 @@ def planar_section(shape, h: float, *, name: str = "shape", hull: np.ndarray | N
             i, j = [m for m in range(3) if m != k]
             rot = _yaw_rotation(R[:2, i])
             # the second in-plane axis is +-R[:2, j]; the box is symmetric, so its sign is free
-            return Box(shape.center[:2], [shape.size[i], shape.size[j]], rot)
+            return Box(shape.center[:2], np.array([shape.size[i], shape.size[j]]), rot)
         return _polytope_section(_box_vertices(shape), h)
     if isinstance(shape, Polytope):
         if hull is None:
@@ -653,6 +658,7 @@ def planar_section(shape, h: float, *, name: str = "shape", hull: np.ndarray | N
         return _polytope_section(hull, h)
     if isinstance(shape, Ellipsoid):
         R, radii, c = shape.rotation, shape.radii, shape.center
+        assert R is not None  # set by __post_init__
         M = R @ np.diag(1.0 / radii**2) @ R.T
         P, q, s = M[:2, :2], M[:2, 2], M[2, 2]
         d = h - c[2]
@@ -666,17 +672,17 @@ def planar_section(shape, h: float, *, name: str = "shape", hull: np.ndarray | N
             V[:, 1] = -V[:, 1]
         return Ellipsoid(c[:2] + w0, 1.0 / np.sqrt(lam), V)
     if isinstance(shape, HalfSpace):
-        n, c = shape.normal, shape.offset
+        n, off = shape.normal, shape.offset
         nxy = float(np.linalg.norm(n[:2]))
         if nxy <= AXIS_TOL:
-            if n[2] * h <= c:
+            if n[2] * h <= off:
                 raise InputError(
                     name,
-                    f"the horizontal half-space {{n.x <= {c:g}}}, n = {np.round(n, 6).tolist()}, "
+                    f"the horizontal half-space {{n.x <= {off:g}}}, n = {np.round(n, 6).tolist()}, "
                     f"fills the whole plane z = {h:g}",
                 )
             return None
-        return HalfSpace(n[:2] / nxy, (c - n[2] * h) / nxy)
+        return HalfSpace(n[:2] / nxy, (off - n[2] * h) / nxy)
     raise InputError(name, f"no planar section of a {type(shape).__name__}")
 
 
