@@ -26,17 +26,19 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common import RandomDistribution, RandomGenerator
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     Demultiplexer,
     Gain,
     Integrator,
     LogVectorOutput,
     RandomSource,
+    VectorLogSink,
 )
 
 from srhc_drake.core.checks import integer
@@ -51,6 +53,10 @@ from srhc_drake.systems.controller import (
 )
 from srhc_drake.systems.plant import StochasticPlant
 from srhc_drake.systems.white_noise import SwitchRestartedNoise
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
+    from srhc_drake.viz.meshcat_view import NavigationVisualizer
 
 __all__ = [
     "NavigationDiagram",
@@ -107,20 +113,20 @@ def make_plan_source(scenario, plan=None, seed: int | None = None):
 class NavigationDiagram:
     """The built diagram and its named subsystems."""
 
-    diagram: object
+    diagram: Diagram
     plant: StochasticPlant
     controller: ExitTimeController
     planner: RecedingHorizonPlanner
-    energy: object
-    noise: object
-    noise_gain: object
-    x_logger: object
-    u_logger: object | None
-    visualizer: object | None
-    scenario: object
+    energy: Integrator
+    noise: RandomSource
+    noise_gain: Gain
+    x_logger: VectorLogSink
+    u_logger: VectorLogSink | None
+    visualizer: NavigationVisualizer | None
+    scenario: Scenario
     variant: str
     noise_period: float
-    pose_logger: object | None = None
+    pose_logger: VectorLogSink | None = None
 
 
 def build_navigation_diagram(

@@ -19,8 +19,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
 
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    from srhc_drake.robots.quadrotor import QuadrotorVehicle
+    from srhc_drake.robots.unicycle import UnicycleParams
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["ROBOTS", "Robot", "add_robot_arguments", "make_robot", "robot_from_args"]
 
@@ -35,16 +41,26 @@ class Robot:
     """A robot for the diagrams (module docstring)."""
 
     name: str
-    scenario: object
-    world: object
-    params: object = None
+    scenario: Scenario
+    world: Scenario
+    #: UnicycleParams for "unicycle", QuadrotorVehicle for "quadrotor", None for "point"
+    #: (make_robot builds them together)
+    params: UnicycleParams | QuadrotorVehicle | None = None
+
+    @property
+    def _wheels(self) -> UnicycleParams:
+        return cast("UnicycleParams", self.params)
+
+    @property
+    def _air(self) -> QuadrotorVehicle:
+        return cast("QuadrotorVehicle", self.params)
 
     @property
     def body(self):
         if self.name == "unicycle":
             from srhc_drake.robots.bodies import UnicycleBody
 
-            return UnicycleBody(self.params)
+            return UnicycleBody(self._wheels)
         if self.name == "quadrotor":
             from srhc_drake.robots.bodies import QuadrotorBody
 
@@ -56,9 +72,9 @@ class Robot:
         if self.name == "unicycle":
             from srhc_drake.robots.unicycle import UnicycleVehicle
 
-            return UnicycleVehicle.from_scenario(self.world, self.params)
+            return UnicycleVehicle.from_scenario(self.world, self._wheels)
         if self.name == "quadrotor":
-            return self.params.build(self.world)
+            return self._air.build(self.world)
         return None
 
     def input_bound(self, u_max: float | None) -> float | None:
@@ -66,7 +82,7 @@ class Robot:
         robot's bound when ``u_max`` is None (None: no bound)."""
         if self.name != "unicycle":
             return u_max  # the quadrotor's loop takes any velocity command (measured, not proven)
-        bound = self.params.speed_bound()
+        bound = self._wheels.speed_bound()
         if u_max is None:
             return bound if math.isfinite(bound) else None
         if u_max > bound * (1 + 1e-12):
@@ -86,9 +102,9 @@ class Robot:
             return {
                 "robot": "quadrotor",
                 "robot_params": {
-                    "q_v": self.params.q_v,
-                    "wind_sigma": self.params.wind_sigma,
-                    "v_error_max": self.params.v_error_max,
+                    "q_v": self._air.q_v,
+                    "wind_sigma": self._air.wind_sigma,
+                    "v_error_max": self._air.v_error_max,
                 },
                 "footprint_margin": QUADROTOR_MARGIN,
                 "body_min_clearance": float(body.min()),
@@ -97,8 +113,8 @@ class Robot:
             }
         from srhc_drake.robots.unicycle import footprint_clearance
 
-        body = footprint_clearance(self.scenario, result.pose, self.params.body_radius)
-        P = self.params
+        P = self._wheels
+        body = footprint_clearance(self.scenario, result.pose, P.body_radius)
         return {
             "robot": "unicycle",
             "robot_params": {
@@ -145,11 +161,11 @@ def make_robot(
             )
         if scenario.n != 3:
             raise InputError("--robot", "the quadrotor flies in a 3-D scenario (n = 3)")
-        params = QuadrotorVehicle(
+        quad = QuadrotorVehicle(
             q_v=10.0 if q_v is None else float(q_v),
             wind_sigma=1.0 if wind_sigma is None else float(wind_sigma),
         )
-        return Robot("quadrotor", scenario, scenario.inflated(QUADROTOR_MARGIN), params)
+        return Robot("quadrotor", scenario, scenario.inflated(QUADROTOR_MARGIN), quad)
     if air:
         raise InputError("--robot", "--q-v and --wind-sigma are the quadrotor's")
     from srhc_drake.robots.unicycle import UnicycleParams

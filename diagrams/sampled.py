@@ -31,10 +31,11 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Gain, LogVectorOutput, RandomSource, VectorLogSink
 
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
@@ -50,6 +51,11 @@ from srhc_drake.diagrams.builder import (
 from srhc_drake.systems.controller import finalize_markov_string
 from srhc_drake.systems.plant import StochasticPlant
 from srhc_drake.systems.sampled_controller import SampledExitTimeController
+
+if TYPE_CHECKING:
+    from srhc_drake.sampled.design import SampledDesign
+    from srhc_drake.scenario.model import Scenario
+    from srhc_drake.viz.meshcat_view import NavigationVisualizer
 
 __all__ = [
     "SampledDiagram",
@@ -72,23 +78,23 @@ class SampledDiagram:
     """The built sampled-data diagram and its named subsystems; ``design``: the sampled-data
     design (None for the naive law), ``plan``: the plan the controller runs over."""
 
-    diagram: object
+    diagram: Diagram
     plant: StochasticPlant
     controller: SampledExitTimeController
-    noise: object
-    noise_gain: object
-    x_logger: object
-    u_logger: object
-    sample_logger: object
-    visualizer: object | None
-    scenario: object
+    noise: RandomSource
+    noise_gain: Gain
+    x_logger: VectorLogSink
+    u_logger: VectorLogSink
+    sample_logger: VectorLogSink
+    visualizer: NavigationVisualizer | None
+    scenario: Scenario
     variant: str
     noise_period: float
     rate_hz: float
     u_max: float
-    design: object = None
-    plan: object = None
-    pose_logger: object | None = None
+    design: SampledDesign | None = None
+    plan: object = None  # the plan given to build_sampled_diagram (None: the design's)
+    pose_logger: VectorLogSink | None = None
 
 
 def build_sampled_diagram(

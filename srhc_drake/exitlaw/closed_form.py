@@ -529,16 +529,18 @@ def bounded_input_bound(eps, R, n, *, s=None, a=None, M, q=0.0) -> float:
 
     if q > 0:
 
-        def norm_u(r):
+        def norm_u_penalised(r):
             r = np.clip(np.asarray(r, dtype=float), eps, R)
             return s2 * np.abs(penalised_radial(r, eps, R, n, s2, q, BOUNDED, M)[1])
 
         d = np.concatenate([(R - eps) * np.logspace(-14, 0, 2001), np.linspace(0, R - eps, 2001)])
         grid = R - np.clip(d, 0.0, R - eps)
-        vals = norm_u(grid)
+        vals = norm_u_penalised(grid)
         i = int(np.argmax(vals))
         lo, hi = max(eps, grid[i] - 1e-3 * (R - eps)), min(R, grid[i] + 1e-3 * (R - eps))
-        res = minimize_scalar(lambda r: -float(norm_u(r)), bounds=(lo, hi), method="bounded")
+        res = minimize_scalar(
+            lambda r: -float(norm_u_penalised(r)), bounds=(lo, hi), method="bounded"
+        )
         return float(max(vals.max(), -res.fun))
 
     def norm_u(r: float) -> float:

@@ -52,6 +52,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -61,6 +62,10 @@ from srhc_drake.core.geometry import boundary_gaps, law_row_radius, radial_row
 from srhc_drake.core.jit import kernel
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.planning.certificate import goal_radius_needed
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.planning.sensing import SensingPlan
 
 __all__ = [
     "SampledDesign",
@@ -364,7 +369,7 @@ class SampledDesign:
     buffer_workspace: float
     shell: float
     M: tuple[float, ...]
-    plan: object
+    plan: Plan | SensingPlan
     step_risk: float
     risk_bound: float
     periods: int
@@ -374,9 +379,9 @@ class SampledDesign:
     outer_exit: tuple[float, ...]
     risk_target: float
     feasible: bool
+    law_params: np.ndarray = dataclasses.field(repr=False, compare=False)
     shell_rate: tuple[float, ...] = ()
     geometry: tuple = dataclasses.field(repr=False, compare=False, default=())
-    law_params: np.ndarray = dataclasses.field(repr=False, compare=False, default=None)
     shell_default: float = math.nan
 
     @property

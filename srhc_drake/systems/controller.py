@@ -76,7 +76,7 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -239,12 +239,12 @@ class ExitTimeController(LeafSystem):
         self._drift = drift
         self._sigma = sigma
         self._grid = grid
-        self._laws: dict[int, tuple[Domain, object]] = {}
-        self._laws_by_key: dict[tuple, object] = {}
+        self._laws: dict[int, tuple[Domain, _ClosedFormLaw | _NumericalLaw]] = {}
+        self._laws_by_key: dict[tuple, _ClosedFormLaw | _NumericalLaw] = {}
         self._cmd = np.zeros(n + 1)
         self._inv_s2 = None if self._s2 is None else 1.0 / self._s2
         self._last_domain = None
-        self._last_law = None
+        self._last_law: Callable[[np.ndarray, np.ndarray], None] | None = None
         self._x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).copy()
 
         self.x_port = self.DeclareVectorInputPort("x", n)
@@ -313,7 +313,7 @@ class ExitTimeController(LeafSystem):
         )
 
     # ---------------------------------------------------------------- laws
-    def law(self, domain: Domain):
+    def law(self, domain: Domain) -> _ClosedFormLaw | _NumericalLaw:
         """The control law of one domain, built once and cached (numerical: solved once)."""
         hit = self._laws.get(id(domain))
         if hit is not None and hit[0] is domain:
@@ -331,7 +331,7 @@ class ExitTimeController(LeafSystem):
                 n_theta=self._grid[1],
                 time_penalty=self.time_penalty,
             )
-            law = _NumericalLaw(sol, self._a_inv)
+            law: _ClosedFormLaw | _NumericalLaw = _NumericalLaw(sol, self._a_inv)
         else:
             law = _ClosedFormLaw(
                 ExitLaw(
@@ -361,7 +361,7 @@ class ExitTimeController(LeafSystem):
         t_exit = np.array([s.t_exit for s in segments])
         seg_of = np.minimum(np.searchsorted(t_exit, t, side="left"), len(segments) - 1)
         cmd = np.empty(self.n + 1)
-        laws = {}
+        laws: dict[int, Callable[[np.ndarray, np.ndarray], None]] = {}
         for k, j in enumerate(seg_of):
             law = laws.get(j)
             if law is None:
@@ -371,7 +371,7 @@ class ExitTimeController(LeafSystem):
             U[k] = cmd[: self.n]
         return U
 
-    def law_at(self, center, eps: float, R: float):
+    def law_at(self, center, eps: float, R: float) -> _ClosedFormLaw | _NumericalLaw:
         """The law of the domain (center, ε, R): the one already built for it, else a new one."""
         law = self._laws_by_key.get(_law_key(center, eps, R))
         if law is None:
@@ -392,7 +392,9 @@ class ExitTimeController(LeafSystem):
         if d is not self._last_domain:
             self._last_law = self.law(d).command
             self._last_domain = d
-        self._last_law(self.x_port.Eval(context), self._cmd)
+        command = self._last_law
+        assert command is not None  # set with _last_domain, which starts as None
+        command(self.x_port.Eval(context), self._cmd)
         output.SetFromVector(self._cmd)
 
     def _calc_u(self, context, output):

@@ -112,6 +112,7 @@ class StochasticPlant(Diagram):
             core = self.core
             A = np.zeros((n, n)) if core._A is None else core._A
             c = np.zeros(n) if core._c is None else core._c
+            assert core._sigma is not None  # is_affine: a constant σ
             B = np.hstack([np.eye(n), core._sigma])
             dyn = builder.AddNamedSystem(
                 "dynamics", AffineSystem(A, B, c, np.eye(n), np.zeros((n, n + m)), np.zeros(n))
@@ -224,7 +225,10 @@ class ItoPlant(LeafSystem):
 
     def sigma(self, x: np.ndarray) -> np.ndarray:
         """σ(x), an (n, m) array."""
-        return self._sigma if self._sigma_fn is None else np.asarray(self._sigma_fn(x), dtype=float)
+        if self._sigma_fn is not None:
+            return np.asarray(self._sigma_fn(x), dtype=float)
+        assert self._sigma is not None  # a constant σ was given
+        return self._sigma
 
     def drift(self, x: np.ndarray) -> np.ndarray:
         """The drift actually integrated: b(x) plus, if ``ito``, the Itô correction c(x)."""

@@ -171,7 +171,7 @@ class NavigationVisualizer(LeafSystem):
         self.DeclareForcedPublishEvent(self._publish)
         self._drawn: dict[tuple, str] = {}
         self._balls: list[tuple[np.ndarray, float]] = []  # outer balls of the drawn domains
-        self.view = None  # what fit_camera framed last
+        self.view: tuple | None = None  # what fit_camera framed last
         self._active_path: str | None = None
         self._trajectory: list[np.ndarray] = []
         self._recording = False
@@ -379,7 +379,7 @@ class NavigationVisualizer(LeafSystem):
         moves = [(f"{ROOT}/robot", X)]
         if self.sensing is not None:
             moves.append((f"{ROOT}/sensing", X))
-        if self.body is not None:
+        if self.body is not None and self.pose_port is not None:  # set together
             pose = np.array(self.pose_port.Eval(context))
             moves.append((f"{ROOT}/vehicle", self.body.transform(pose)))
         for path, X in moves:
@@ -396,15 +396,17 @@ class NavigationVisualizer(LeafSystem):
     def _sense(self, h, t: float) -> None:
         """Sense with the ε-balls reached so far (every active domain of the history but the
         current one) and show the obstacles that became known."""
+        sensing = self.sensing
+        assert sensing is not None  # called only with sensing (_publish)
         reached = list(h.history[:-1])
         if len(reached) < self._sensed:  # a new run (the planner restarted)
-            self.sensing.reset()
-            self.sensing.sense(self.scenario.start_array, 0.0)
+            sensing.reset()
+            sensing.sense(self.scenario.start_array, 0.0)
             self._sensed = 0
-            for j in range(self.sensing.known.size):
-                self._set_visible(f"{ROOT}/obstacles/{j}", bool(self.sensing.known[j]), t)
+            for j in range(sensing.known.size):
+                self._set_visible(f"{ROOT}/obstacles/{j}", bool(sensing.known[j]), t)
         for d in reached[self._sensed :]:
-            for j in self.sensing.sense(d.center, d.eps):
+            for j in sensing.sense(d.center, d.eps):
                 self._set_visible(f"{ROOT}/obstacles/{j}", True, t)
         self._sensed = len(reached)
 

@@ -219,10 +219,11 @@ def _draw_drift(ax, scenario, n_arrows: int = 13) -> None:
 
 
 def _draw_scene_3d(ax, scenario, plan):
+    from matplotlib.artist import Artist
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    handles = []
+    handles: list[Artist] = []
     for o in scenario.obstacles:
         _sphere(ax, np.asarray(o.center, float), float(o.radius), color=_OBSTACLE_COLOR, alpha=0.55)
     if scenario.obstacles:
