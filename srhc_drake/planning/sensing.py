@@ -435,7 +435,8 @@ class SensingPlan:
             sel = np.nonzero(self.generation == g)[0]
             nav = self.generations[g].nav
             assert nav is not None  # every generation is made with its V (start)
-            for i in sel.tolist():  # one pair at a time: the previous ball may belong to another plan
+            # one pair at a time: the previous ball may belong to another plan
+            for i in sel.tolist():
                 mg = condition_margins(
                     nav, W[i : i + 1], [self.domains[i]], self.gamma_slope, m=m, eps0=Eprev[i]
                 )

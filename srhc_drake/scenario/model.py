@@ -457,7 +457,9 @@ class Scenario:
         def nums(v) -> list[float]:
             flat: list[float] = []
             for x in v if isinstance(v, list) else []:
-                flat += nums(x) if isinstance(x, list) else ([y] if (y := num(x)) is not None else [])
+                flat += (
+                    nums(x) if isinstance(x, list) else ([y] if (y := num(x)) is not None else [])
+                )
             return flat
 
         def at_most(name, v, hi, why=""):
