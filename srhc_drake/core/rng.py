@@ -66,7 +66,7 @@ def rotl(x, k):
 
 
 @kernel(inline=True)
-def seed_state_at(seed, path, st, o):
+def seed_state_at(seed, path, st, o) -> None:
     """xoshiro256** state of one path in st[o : o + 4]: splitmix64 stream keyed by mix(seed) and
     the path index."""
     key = mix64(seed + _GOLDEN) ^ mix64(path * _MIX2 + _MIX1)
@@ -77,7 +77,7 @@ def seed_state_at(seed, path, st, o):
 
 
 @kernel
-def seed_state(seed, path, st):
+def seed_state(seed, path, st) -> None:
     """:func:`seed_state_at` into st[0 : 4]."""
     seed_state_at(seed, path, st, 0)
 
@@ -188,7 +188,7 @@ def normal(st):
 
 
 @kernel(inline=True)
-def normals(st, out):
+def normals(st, out) -> None:
     """Fill ``out`` with independent N(0, 1) samples (:func:`normal`)."""
     for j in range(out.shape[0]):
         out[j] = normal(st)

@@ -103,7 +103,7 @@ class WindQuadrotorPlant(LeafSystem):
         )
         return out
 
-    def DoCalcTimeDerivatives(self, context, derivatives):
+    def DoCalcTimeDerivatives(self, context, derivatives) -> None:
         s = context.get_continuous_state_vector().CopyToVector()
         wind = self.m * self.wind_scale * self.wind_port.Eval(context)
         ds = self.derivatives(s, self.u_port.Eval(context), wind)

@@ -203,7 +203,7 @@ class UnicyclePlant(LeafSystem):
         q = context.get_continuous_state_vector().CopyToVector()
         output.SetFromVector([q[0] + self._ell * math.cos(q[2]), q[1] + self._ell * math.sin(q[2])])
 
-    def DoCalcTimeDerivatives(self, context, derivatives):
+    def DoCalcTimeDerivatives(self, context, derivatives) -> None:
         q = context.get_continuous_state_vector().CopyToVector()
         vc, wc = self.vw_port.Eval(context)
         if self._limited:

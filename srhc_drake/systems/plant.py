@@ -243,7 +243,7 @@ class ItoPlant(LeafSystem):
             b = b + ito_correction(self._sigma_fn, x, self._sigma_jac)
         return b
 
-    def DoCalcTimeDerivatives(self, context, derivatives):
+    def DoCalcTimeDerivatives(self, context, derivatives) -> None:
         u = self.u_port.Eval(context)
         w = self.w_port.Eval(context)
         if self._sigma_fn is None:
