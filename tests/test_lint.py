@@ -1,0 +1,185 @@
+"""The checks of ``make lint`` beyond ruff (issue 22, "Checks that keep it so").
+
+- mypy (configured in pyproject.toml ``[tool.mypy]``) and import-linter (``[tool.importlinter]``)
+  each fail on a planted violation, with the message that names it, and pass on the same tree
+  without it: a minimal copy of the package in ``tmp_path`` run under the project's own
+  pyproject.toml. The real tree is checked by ``make lint`` itself (mypy on the whole package
+  takes about 20 s without a cache); import-linter on the real tree takes under a second and runs
+  here too.
+- Every public function and method of srhc_drake's method packages and of diagrams/ has annotated
+  parameters and return (an ``ast`` walk; the ones not yet annotated are listed in
+  ``UNANNOTATED``, which may only shrink).
+"""
+
+from __future__ import annotations
+
+import ast
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = Path(sys.executable).parent
+LAYERS = (
+    "cli", "analysis", "diagrams", "viz", "engine", "systems", "robots", "sampled", "planning",
+    "scenario", "exitlaw", "world", "core",
+)  # fmt: skip
+
+
+def _env(path: Path) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "MYPYPATH")}
+    env["PYTHONPATH"] = str(path)
+    return env
+
+
+def _mini_tree(tmp_path: Path) -> Path:
+    """srhc_drake with every layer as an empty package, core/errors.py copied from the real
+    tree, and the project's pyproject.toml beside it."""
+    shutil.copy(ROOT / "pyproject.toml", tmp_path / "pyproject.toml")
+    pkg = tmp_path / "srhc_drake"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    for layer in LAYERS:
+        (pkg / layer).mkdir()
+        (pkg / layer / "__init__.py").write_text("")
+    shutil.copy(ROOT / "srhc_drake" / "core" / "errors.py", pkg / "core" / "errors.py")
+    return pkg
+
+
+def _run(tool: str, args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    exe = BIN / tool
+    if not exe.exists():
+        pytest.fail(f"{tool} is not installed next to {sys.executable} (the dev extra has it)")
+    return subprocess.run(
+        [str(exe), *args], cwd=cwd, env=_env(cwd), capture_output=True, text=True, timeout=300
+    )
+
+
+def _mypy(cwd: Path) -> subprocess.CompletedProcess:
+    return _run("mypy", ["--cache-dir", str(cwd / ".mypy_cache")], cwd)
+
+
+def _lint_imports(cwd: Path) -> subprocess.CompletedProcess:
+    return _run("lint-imports", ["--no-cache"], cwd)
+
+
+PLANTED_TYPE_ERROR = '''\
+from srhc_drake.core.errors import InputError
+
+
+def field_of(error: InputError) -> int:
+    return error.field
+'''
+
+
+def test_mypy_fails_on_a_planted_type_error(tmp_path):
+    pkg = _mini_tree(tmp_path)
+    clean = _mypy(tmp_path)
+    assert clean.returncode == 0, clean.stdout + clean.stderr
+    (pkg / "core" / "planted.py").write_text(PLANTED_TYPE_ERROR)
+    res = _mypy(tmp_path)
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert (
+        'srhc_drake/core/planted.py:5: error: Incompatible return value type (got "str", '
+        'expected "int")  [return-value]'
+    ) in res.stdout
+
+
+def test_import_linter_fails_on_a_core_module_importing_diagrams(tmp_path):
+    pkg = _mini_tree(tmp_path)
+    clean = _lint_imports(tmp_path)
+    assert clean.returncode == 0, clean.stdout + clean.stderr
+    assert "1 kept, 0 broken" in clean.stdout
+    (pkg / "core" / "planted.py").write_text("import srhc_drake.diagrams\n")
+    res = _lint_imports(tmp_path)
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert "BROKEN" in res.stdout and "0 kept, 1 broken" in res.stdout
+    assert "srhc_drake.core.planted -> srhc_drake.diagrams (l.1)" in res.stdout
+
+
+def test_import_layers_kept_on_the_real_tree():
+    res = _run("lint-imports", ["--no-cache"], ROOT)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "0 broken" in res.stdout
+
+
+# ----------------------------------------------------------------------------- annotations
+METHOD_PACKAGES = (
+    "core", "scenario", "exitlaw", "planning", "sampled", "engine", "systems", "robots", "viz",
+    "world",
+)  # fmt: skip
+
+
+def _sources() -> list[Path]:
+    roots = [ROOT / "srhc_drake" / p for p in METHOD_PACKAGES] + [ROOT / "diagrams"]
+    return sorted(f for r in roots for f in r.rglob("*.py") if not f.name.startswith("_"))
+
+
+def _missing(fn: ast.FunctionDef | ast.AsyncFunctionDef, method: bool) -> list[str]:
+    """The parameters without an annotation, and ``return`` when the return has none
+    (``self``/``cls`` of a method and ``__init__``'s return excepted)."""
+    args = [*fn.args.posonlyargs, *fn.args.args, *fn.args.kwonlyargs]
+    static = any(isinstance(d, ast.Name) and d.id == "staticmethod" for d in fn.decorator_list)
+    if method and not static and args:
+        args = args[1:]
+    missing = [a.arg for a in args if a.annotation is None]
+    missing += [f"*{v.arg}" for v in (fn.args.vararg, fn.args.kwarg) if v and not v.annotation]
+    if fn.returns is None and fn.name != "__init__":
+        missing.append("return")
+    return missing
+
+
+def unannotated() -> set[str]:
+    """``path:qualname`` of each public function or method (of a public class; ``__init__``
+    included) with a parameter or its return not annotated."""
+    out = set()
+    for f in _sources():
+        rel = f.relative_to(ROOT).as_posix()
+        for node in ast.parse(f.read_text()).body:
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                if not node.name.startswith("_") and _missing(node, False):
+                    out.add(f"{rel}:{node.name}")
+            elif isinstance(node, ast.ClassDef) and not node.name.startswith("_"):
+                for sub in node.body:
+                    if not isinstance(sub, ast.FunctionDef | ast.AsyncFunctionDef):
+                        continue
+                    public = not sub.name.startswith("_") or sub.name == "__init__"
+                    if public and _missing(sub, True):
+                        out.add(f"{rel}:{node.name}.{sub.name}")
+    return out
+
+
+def _listed() -> set[str]:
+    path = Path(__file__).with_name("unannotated.txt")
+    lines = path.read_text().splitlines() if path.exists() else []
+    return {s.strip() for s in lines if s.strip() and not s.startswith("#")}
+
+
+def test_the_annotation_walk_sees_a_missing_annotation():
+    tree = ast.parse("def f(x: int, y) -> int: ...\nclass A:\n    def g(self, z: int): ...\n")
+    f, a = tree.body
+    assert _missing(f, False) == ["y"]
+    assert _missing(a.body[0], True) == ["return"]
+
+
+def test_public_functions_are_annotated():
+    """No public function or method outside tests/unannotated.txt lacks an annotation, and
+    the list holds none that has them now (it only shrinks)."""
+    found, listed = unannotated(), _listed()
+    new = sorted(found - listed)
+    done = sorted(listed - found)
+    assert not new, "public functions without annotations:\n" + "\n".join(new)
+    assert not done, "annotated (or gone) now, remove from tests/unannotated.txt:\n" + "\n".join(
+        done
+    )
+
+
+if __name__ == "__main__":  # python tests/test_lint.py --write: rewrite the list after a move
+    if sys.argv[1:] == ["--write"]:
+        path = Path(__file__).with_name("unannotated.txt")
+        head = [s for s in path.read_text().splitlines() if s.startswith("#")]
+        path.write_text("\n".join([*head, *sorted(unannotated())]) + "\n")
