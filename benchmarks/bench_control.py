@@ -73,13 +73,27 @@ def run(calls: int = 20_000, repeats: int = 15, points: int = 1_000_000, seed: i
         times.append(time.perf_counter() - t0)
     batched = points / statistics.median(times)
     rows = [
-        {"name": "closed-form u(x), one point from Python (ExitLaw.control)", "value": single,
-         "unit": "µs", "goal": 2.0, "better": "lower"},
-        {"name": "  of which: numba dispatch of an empty @njit call", "value": dispatch,
-         "unit": "µs", "better": "lower"},
-        {"name": "closed-form u(X), batched (exit_problem.control)", "value": batched,
-         "unit": "1/s", "goal": 1e7, "better": "higher"},
-    ]  # fmt: skip
+        {
+            "name": "closed-form u(x), one point from Python (ExitLaw.control)",
+            "value": single,
+            "unit": "µs",
+            "goal": 2.0,
+            "better": "lower",
+        },
+        {
+            "name": "  of which: numba dispatch of an empty @njit call",
+            "value": dispatch,
+            "unit": "µs",
+            "better": "lower",
+        },
+        {
+            "name": "closed-form u(X), batched (exit_problem.control)",
+            "value": batched,
+            "unit": "1/s",
+            "goal": 1e7,
+            "better": "higher",
+        },
+    ]
     out_d = {
         "single_call_us": single,
         "numba_dispatch_us": dispatch,
@@ -94,9 +108,14 @@ def run(calls: int = 20_000, repeats: int = 15, points: int = 1_000_000, seed: i
         sol = solve_annulus_exit_problem(CENTER, EPS, R, None, 1.0)
         num = _per_call_us(sol.control, pts, calls, repeats)
         rows.append(
-            {"name": "numerical table u(x), one point from Python", "value": num, "unit": "µs",
-             "goal": 5.0, "better": "lower"}
-        )  # fmt: skip
+            {
+                "name": "numerical table u(x), one point from Python",
+                "value": num,
+                "unit": "µs",
+                "goal": 5.0,
+                "better": "lower",
+            }
+        )
         out_d["numerical_single_call_us"] = num
         out_d["numerical_grid"] = [sol.n_r, sol.n_theta]
     out_d["rows"] = rows

@@ -71,8 +71,12 @@ def _core_speed(repeats: int, k: int = 50_000_000) -> dict:
             _sqrt_chains(np.empty(busy), k)
             ts.append(time.perf_counter() - t0)
         out[busy] = statistics.median(ts) / k
-    return {"ns_one_busy": out[1] * 1e9, "ns_all_busy": out[threads] * 1e9,
-            "slowdown_all_busy": out[threads] / out[1], "threads": threads}  # fmt: skip
+    return {
+        "ns_one_busy": out[1] * 1e9,
+        "ns_all_busy": out[threads] * 1e9,
+        "slowdown_all_busy": out[threads] / out[1],
+        "threads": threads,
+    }
 
 
 def _throughput(paths: int, repeats: int, seed: int, n: int = 2, variant: str = "exact") -> dict:
@@ -125,8 +129,10 @@ def _plan(scenario):
 
 def _hand_chain(scenario):  # pragma: no cover - fallback only
     wps = np.array([[-2.2, -3.4], [-1.2, -3.0], [-0.5, -2.0], [-0.2, -1.0], [0.0, 0.0]])
-    return [make_domain(w, 1.6, 0.25 if i < len(wps) - 1 else scenario.goal_tolerance)
-            for i, w in enumerate(wps)]  # fmt: skip
+    return [
+        make_domain(w, 1.6, 0.25 if i < len(wps) - 1 else scenario.goal_tolerance)
+        for i, w in enumerate(wps)
+    ]
 
 
 def per_domain_accuracy(res, domains) -> list[dict]:
@@ -205,38 +211,102 @@ def run(paths: int = 20_000, runs: int = 10_000, repeats: int = 3, seed: int = 0
     f2 = _fig2(runs, repeats, seed)
     core = _core_speed(repeats)
     rows = [
-        {"name": "path-steps per second per core, all cores busy (exact, n=2)",
-         "value": tp["path_steps_per_cpu_s"], "unit": "1/s", "goal": 1e7, "better": "higher"},
-        {"name": "path-steps per second per core, all cores busy (exact, n=3)",
-         "value": tp3["path_steps_per_cpu_s"], "unit": "1/s", "goal": 1e7, "better": "higher"},
-        {"name": "path-steps per second, one thread, other cores idle (exact, n=2)",
-         "value": tp["path_steps_per_s_one_thread"], "unit": "1/s", "goal": 1e7,
-         "better": "higher"},
-        {"name": "path-steps per second, one thread, other cores idle (exact, n=3)",
-         "value": tp3["path_steps_per_s_one_thread"], "unit": "1/s", "goal": 1e7,
-         "better": "higher"},
-        {"name": "machine: a core's speed with all cores busy / with one busy (register-only "
-                 "sqrt chain)", "value": 1.0 / core["slowdown_all_busy"], "unit": "",
-         "better": "higher"},
-        {"name": "engine path-steps/s (wall, all cores, exact, n=2)",
-         "value": tp["path_steps_per_s"], "unit": "1/s", "better": "higher"},
-        {"name": "engine path-steps/s per core (wall / threads, exact, n=2)",
-         "value": tp["path_steps_per_s_per_core"], "unit": "1/s", "goal": 1e7, "better": "higher"},
-        {"name": f"paper_fig2: {runs} runs, exact law (wall)", "value": f2["wall_seconds"],
-         "unit": "s", "goal": 20.0 * runs / 10_000, "better": "lower"},
-        {"name": f"paper_fig2: {runs} runs, exact law (CPU, all threads)",
-         "value": f2["cpu_seconds"], "unit": "s", "better": "lower"},
-        {"name": "paper_fig2: max per-domain |energy/I − 1|",
-         "value": f2["max_abs_relative_error"], "unit": "", "goal": 0.02, "better": "lower"},
-        {"name": "paper_fig2: max per-domain |energy/I − 1| in SE",
-         "value": f2["max_abs_relative_error_in_se"], "unit": "SE", "better": "lower"},
-        {"name": "paper_fig2: same, control-variate estimate",
-         "value": f2["max_abs_cv_relative_error"], "unit": "", "goal": 0.02, "better": "lower"},
-        {"name": "paper_fig2: outer exits", "value": f2["outer_exits"], "unit": "", "goal": 0,
-         "better": "lower"},
-    ]  # fmt: skip
-    return {"rows": rows, "throughput": tp, "throughput_3d": tp3, "paper_fig2": f2,
-            "core_speed": core}  # fmt: skip
+        {
+            "name": "path-steps per second per core, all cores busy (exact, n=2)",
+            "value": tp["path_steps_per_cpu_s"],
+            "unit": "1/s",
+            "goal": 1e7,
+            "better": "higher",
+        },
+        {
+            "name": "path-steps per second per core, all cores busy (exact, n=3)",
+            "value": tp3["path_steps_per_cpu_s"],
+            "unit": "1/s",
+            "goal": 1e7,
+            "better": "higher",
+        },
+        {
+            "name": "path-steps per second, one thread, other cores idle (exact, n=2)",
+            "value": tp["path_steps_per_s_one_thread"],
+            "unit": "1/s",
+            "goal": 1e7,
+            "better": "higher",
+        },
+        {
+            "name": "path-steps per second, one thread, other cores idle (exact, n=3)",
+            "value": tp3["path_steps_per_s_one_thread"],
+            "unit": "1/s",
+            "goal": 1e7,
+            "better": "higher",
+        },
+        {
+            "name": "machine: a core's speed with all cores busy / with one busy (register-only "
+            "sqrt chain)",
+            "value": 1.0 / core["slowdown_all_busy"],
+            "unit": "",
+            "better": "higher",
+        },
+        {
+            "name": "engine path-steps/s (wall, all cores, exact, n=2)",
+            "value": tp["path_steps_per_s"],
+            "unit": "1/s",
+            "better": "higher",
+        },
+        {
+            "name": "engine path-steps/s per core (wall / threads, exact, n=2)",
+            "value": tp["path_steps_per_s_per_core"],
+            "unit": "1/s",
+            "goal": 1e7,
+            "better": "higher",
+        },
+        {
+            "name": f"paper_fig2: {runs} runs, exact law (wall)",
+            "value": f2["wall_seconds"],
+            "unit": "s",
+            "goal": 20.0 * runs / 10_000,
+            "better": "lower",
+        },
+        {
+            "name": f"paper_fig2: {runs} runs, exact law (CPU, all threads)",
+            "value": f2["cpu_seconds"],
+            "unit": "s",
+            "better": "lower",
+        },
+        {
+            "name": "paper_fig2: max per-domain |energy/I − 1|",
+            "value": f2["max_abs_relative_error"],
+            "unit": "",
+            "goal": 0.02,
+            "better": "lower",
+        },
+        {
+            "name": "paper_fig2: max per-domain |energy/I − 1| in SE",
+            "value": f2["max_abs_relative_error_in_se"],
+            "unit": "SE",
+            "better": "lower",
+        },
+        {
+            "name": "paper_fig2: same, control-variate estimate",
+            "value": f2["max_abs_cv_relative_error"],
+            "unit": "",
+            "goal": 0.02,
+            "better": "lower",
+        },
+        {
+            "name": "paper_fig2: outer exits",
+            "value": f2["outer_exits"],
+            "unit": "",
+            "goal": 0,
+            "better": "lower",
+        },
+    ]
+    return {
+        "rows": rows,
+        "throughput": tp,
+        "throughput_3d": tp3,
+        "paper_fig2": f2,
+        "core_speed": core,
+    }
 
 
 def main() -> None:

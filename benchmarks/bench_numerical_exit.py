@@ -81,8 +81,10 @@ def _per_call_us(f, pts, calls, repeats):
 def run(*, repeats: int = 7, calls: int = 20_000, batch: int = 1_000_000, seed: int = 0) -> dict:
     solve = {}
     sols = {}
-    for name, sigma in (("constant sigma", np.array([[0.9, 0.2], [0.0, 0.6]])),
-                        ("state-dependent sigma", _sigma_state)):  # fmt: skip
+    for name, sigma in (
+        ("constant sigma", np.array([[0.9, 0.2], [0.0, 0.6]])),
+        ("state-dependent sigma", _sigma_state),
+    ):
         times = []
         for _ in range(repeats):
             t0 = time.perf_counter()
@@ -116,21 +118,51 @@ def run(*, repeats: int = 7, calls: int = 20_000, batch: int = 1_000_000, seed: 
 
     grid = f"{DEFAULT_N_R} x {DEFAULT_N_THETA}"
     rows = [
-        {"name": f"numerical exit: solve, default grid {grid}, drift + constant σ", "value":
-         solve["constant sigma"], "unit": "s", "better": "lower"},
-        {"name": f"numerical exit: solve, default grid {grid}, drift + state-dependent σ",
-         "value": solve["state-dependent sigma"], "unit": "s", "better": "lower"},
-        {"name": "numerical exit: control(x), one point from Python (median)", "value":
-         control_us, "unit": "µs", "goal": 5.0, "better": "lower"},
-        {"name": "numerical exit: control(x), state-dependent σ table, one point", "value":
-         control_state_us, "unit": "µs", "goal": 5.0, "better": "lower"},
-        {"name": "numerical exit: g(x), one point from Python", "value": g_us, "unit": "µs",
-         "better": "lower"},
-        {"name": "numerical exit: numerical_control_kernel from @njit loop", "value": kernel_ns,
-         "unit": "ns", "better": "lower"},
-        {"name": "numerical exit: control(X) batched", "value": batch_rate, "unit": "points/s",
-         "better": "higher"},
-    ]  # fmt: skip
+        {
+            "name": f"numerical exit: solve, default grid {grid}, drift + constant σ",
+            "value": solve["constant sigma"],
+            "unit": "s",
+            "better": "lower",
+        },
+        {
+            "name": f"numerical exit: solve, default grid {grid}, drift + state-dependent σ",
+            "value": solve["state-dependent sigma"],
+            "unit": "s",
+            "better": "lower",
+        },
+        {
+            "name": "numerical exit: control(x), one point from Python (median)",
+            "value": control_us,
+            "unit": "µs",
+            "goal": 5.0,
+            "better": "lower",
+        },
+        {
+            "name": "numerical exit: control(x), state-dependent σ table, one point",
+            "value": control_state_us,
+            "unit": "µs",
+            "goal": 5.0,
+            "better": "lower",
+        },
+        {
+            "name": "numerical exit: g(x), one point from Python",
+            "value": g_us,
+            "unit": "µs",
+            "better": "lower",
+        },
+        {
+            "name": "numerical exit: numerical_control_kernel from @njit loop",
+            "value": kernel_ns,
+            "unit": "ns",
+            "better": "lower",
+        },
+        {
+            "name": "numerical exit: control(X) batched",
+            "value": batch_rate,
+            "unit": "points/s",
+            "better": "higher",
+        },
+    ]
     return {
         "rows": rows,
         "grid": [DEFAULT_N_R, DEFAULT_N_THETA],

@@ -232,13 +232,27 @@ def sensing_replans(worlds: int = 12) -> tuple[dict, list]:
         }
     }
     rows = [
-        {"name": "replan after a newly sensed obstacle, 2-D, 20 obstacles (median)",
-         "value": nm * 1e3, "unit": "ms", "goal": 5.0, "better": "lower"},
-        {"name": "replan after a newly sensed obstacle, 2-D, 20 obstacles (p99)",
-         "value": n99 * 1e3, "unit": "ms", "goal": 20.0, "better": "lower"},
-        {"name": "any sensing replan, 2-D, 20 obstacles (median)",
-         "value": am * 1e3, "unit": "ms", "better": "lower"},
-    ]  # fmt: skip
+        {
+            "name": "replan after a newly sensed obstacle, 2-D, 20 obstacles (median)",
+            "value": nm * 1e3,
+            "unit": "ms",
+            "goal": 5.0,
+            "better": "lower",
+        },
+        {
+            "name": "replan after a newly sensed obstacle, 2-D, 20 obstacles (p99)",
+            "value": n99 * 1e3,
+            "unit": "ms",
+            "goal": 20.0,
+            "better": "lower",
+        },
+        {
+            "name": "any sensing replan, 2-D, 20 obstacles (median)",
+            "value": am * 1e3,
+            "unit": "ms",
+            "better": "lower",
+        },
+    ]
     return out, rows
 
 

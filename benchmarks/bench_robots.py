@@ -48,19 +48,37 @@ def _batch(batch_runs: int, batch_t_max: float) -> tuple[list[dict], dict]:
     b = simulate_aerial_batch(world, batch_runs, 0, t_max=batch_t_max, planner=rh)
     wall = time.perf_counter() - t0
     rows = [
-        {"name": "quadrotor, batch: runs per wall s", "value": batch_runs / wall,
-         "unit": "runs/s", "paper": None, "goal": None, "better": "higher"},
-        {"name": "quadrotor, batch: simulated s per wall s", "value": float(b.t_end.sum()) / wall,
-         "unit": "sim-s/s", "paper": None, "goal": None, "better": "higher"},
-    ]  # fmt: skip
-    detail = {"runs": batch_runs, "t_max": batch_t_max, "wall_seconds": wall,
-              "recoveries": int(b.recoveries.sum()), "goal": int(b.goal.sum()),
-              "threads": b.meta["threads"]}  # fmt: skip
+        {
+            "name": "quadrotor, batch: runs per wall s",
+            "value": batch_runs / wall,
+            "unit": "runs/s",
+            "paper": None,
+            "goal": None,
+            "better": "higher",
+        },
+        {
+            "name": "quadrotor, batch: simulated s per wall s",
+            "value": float(b.t_end.sum()) / wall,
+            "unit": "sim-s/s",
+            "paper": None,
+            "goal": None,
+            "better": "higher",
+        },
+    ]
+    detail = {
+        "runs": batch_runs,
+        "t_max": batch_t_max,
+        "wall_seconds": wall,
+        "recoveries": int(b.recoveries.sum()),
+        "goal": int(b.goal.sum()),
+        "threads": b.meta["threads"],
+    }
     return rows, detail
 
 
-def run(*, runs: int = 2, t_max: float = 5.0, batch_runs: int = 200,
-        batch_t_max: float = 20.0) -> dict:  # fmt: skip
+def run(
+    *, runs: int = 2, t_max: float = 5.0, batch_runs: int = 200, batch_t_max: float = 20.0
+) -> dict:
     from srhc_drake.diagrams.robots import make_robot
     from srhc_drake.scenario.model import load_scenario
 

@@ -53,7 +53,7 @@ def run(runs: int = 10_000, repeats: int = 3, rate_hz: float = 100.0, u_max: flo
                 "goal": None,
                 "better": "lower",
             },
-        ],  # fmt: skip
+        ],
         "walls": walls,
         "naive_walls": naive,
         "domains": len(design.plan.domains),

@@ -95,28 +95,63 @@ def run(paths: int = 4000, repeats: int = 5, runs: int = 10_000, seed: int = 0, 
         for name, v in d["path_steps_per_cpu_s"].items():
             goal = 1e7 if name != "exact q=0" else None
             rows.append(
-                dict(name=f"path-steps per CPU second, {name}, n={n}", value=v, unit="1/s",
-                     paper=None, goal=goal, better="higher")
-            )  # fmt: skip
+                dict(
+                    name=f"path-steps per CPU second, {name}, n={n}",
+                    value=v,
+                    unit="1/s",
+                    paper=None,
+                    goal=goal,
+                    better="higher",
+                )
+            )
         for name, v in d["ratio_to_q0"].items():
             if name != "exact q=0":
                 rows.append(
-                    dict(name=f"  ratio {name} / exact q=0 (same run, A/B), n={n}", value=v,
-                         unit="", paper=None, goal=None, better="higher")
-                )  # fmt: skip
+                    dict(
+                        name=f"  ratio {name} / exact q=0 (same run, A/B), n={n}",
+                        value=v,
+                        unit="",
+                        paper=None,
+                        goal=None,
+                        better="higher",
+                    )
+                )
     f = _fleming(runs, seed, q)
     details["paper_fig2"] = f
     rows += [
-        dict(name=f"paper_fig2 q={q:g}: max per-domain |E[qτ+energy]/(−log ψ) − 1| ({runs} runs)",
-             value=f["max_abs_relative_error"], unit="", paper=None, goal=0.02, better="lower"),
-        dict(name=f"paper_fig2 q={q:g}: same, control-variate estimate ({runs} runs)",
-             value=f["max_abs_relative_error_control_variate"], unit="", paper=None, goal=0.02,
-             better="lower"),
-        dict(name=f"paper_fig2 q={q:g}: outer exits ({runs} runs)", value=f["outer_exits"],
-             unit="", paper=None, goal=0, better="lower"),
-        dict(name=f"paper_fig2 q={q:g}: mean arrival ({runs} runs)", value=f["mean_arrival"],
-             unit="s", paper=None, goal=2.0, better="lower"),
-    ]  # fmt: skip
+        dict(
+            name=f"paper_fig2 q={q:g}: max per-domain |E[qτ+energy]/(−log ψ) − 1| ({runs} runs)",
+            value=f["max_abs_relative_error"],
+            unit="",
+            paper=None,
+            goal=0.02,
+            better="lower",
+        ),
+        dict(
+            name=f"paper_fig2 q={q:g}: same, control-variate estimate ({runs} runs)",
+            value=f["max_abs_relative_error_control_variate"],
+            unit="",
+            paper=None,
+            goal=0.02,
+            better="lower",
+        ),
+        dict(
+            name=f"paper_fig2 q={q:g}: outer exits ({runs} runs)",
+            value=f["outer_exits"],
+            unit="",
+            paper=None,
+            goal=0,
+            better="lower",
+        ),
+        dict(
+            name=f"paper_fig2 q={q:g}: mean arrival ({runs} runs)",
+            value=f["mean_arrival"],
+            unit="s",
+            paper=None,
+            goal=2.0,
+            better="lower",
+        ),
+    ]
     return {"rows": rows, **details}
 
 

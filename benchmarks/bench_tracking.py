@@ -49,28 +49,65 @@ def run(runs: int = 2000, seed: int = 0, stiff_gain: float = 4.0) -> dict:
         return f"95% CI [{lo:.4f}, {hi:.4f}]"
 
     rows = [
-        {"name": f"paper_fig2 P tracking (K = {tr['gain']:g}/s, v = {tr['speed']:g}): collision "
-         f"rate, {runs} runs, {ci(tr)}", "value": tr["collision_rate"], "unit": "fraction",
-         "better": "lower"},
-        {"name": f"paper_fig2 {et['controller']} controller: collision rate, same "
-         f"{runs} runs, {ci(et)}", "value": et["collision_rate"], "unit": "fraction",
-         "goal": 0.0, "better": "lower"},
-        {"name": "paper_fig2 P tracking: mean arrival time (arrived runs)",
-         "value": tr["arrival_time"]["mean"], "unit": "s", "better": "lower"},
-        {"name": "paper_fig2 exit-time controller: mean arrival time",
-         "value": et["arrival_time"]["mean"], "unit": "s", "better": "lower"},
-        {"name": "paper_fig2 P tracking: mean energy ∫ ½uᵀa⁻¹u dt (arrived runs)",
-         "value": tr["energy"]["mean"], "unit": "", "better": "lower"},
-        {"name": "paper_fig2 exit-time controller: mean energy ∫ ½uᵀa⁻¹u dt",
-         "value": et["energy"]["mean"], "unit": "", "better": "lower"},
-        {"name": f"paper_fig2 P tracking, stiffer K = {stiff_gain:g}/s: collision rate, same "
-         f"{runs} runs, {ci(stiff)}", "value": stiff["collision_rate"], "unit": "fraction",
-         "better": "lower"},
-        {"name": f"paper_fig2 P tracking, K = {stiff_gain:g}/s: mean energy (arrived runs)",
-         "value": stiff["energy"]["mean"], "unit": "", "better": "lower"},
-        {"name": f"tracking simulator: path-steps per second (h = {tr['dt']:g} s)",
-         "value": steps / sim_s, "unit": "1/s", "better": "higher"},
-    ]  # fmt: skip
+        {
+            "name": f"paper_fig2 P tracking (K = {tr['gain']:g}/s, v = {tr['speed']:g}): collision "
+            f"rate, {runs} runs, {ci(tr)}",
+            "value": tr["collision_rate"],
+            "unit": "fraction",
+            "better": "lower",
+        },
+        {
+            "name": f"paper_fig2 {et['controller']} controller: collision rate, same "
+            f"{runs} runs, {ci(et)}",
+            "value": et["collision_rate"],
+            "unit": "fraction",
+            "goal": 0.0,
+            "better": "lower",
+        },
+        {
+            "name": "paper_fig2 P tracking: mean arrival time (arrived runs)",
+            "value": tr["arrival_time"]["mean"],
+            "unit": "s",
+            "better": "lower",
+        },
+        {
+            "name": "paper_fig2 exit-time controller: mean arrival time",
+            "value": et["arrival_time"]["mean"],
+            "unit": "s",
+            "better": "lower",
+        },
+        {
+            "name": "paper_fig2 P tracking: mean energy ∫ ½uᵀa⁻¹u dt (arrived runs)",
+            "value": tr["energy"]["mean"],
+            "unit": "",
+            "better": "lower",
+        },
+        {
+            "name": "paper_fig2 exit-time controller: mean energy ∫ ½uᵀa⁻¹u dt",
+            "value": et["energy"]["mean"],
+            "unit": "",
+            "better": "lower",
+        },
+        {
+            "name": f"paper_fig2 P tracking, stiffer K = {stiff_gain:g}/s: collision rate, same "
+            f"{runs} runs, {ci(stiff)}",
+            "value": stiff["collision_rate"],
+            "unit": "fraction",
+            "better": "lower",
+        },
+        {
+            "name": f"paper_fig2 P tracking, K = {stiff_gain:g}/s: mean energy (arrived runs)",
+            "value": stiff["energy"]["mean"],
+            "unit": "",
+            "better": "lower",
+        },
+        {
+            "name": f"tracking simulator: path-steps per second (h = {tr['dt']:g} s)",
+            "value": steps / sim_s,
+            "unit": "1/s",
+            "better": "higher",
+        },
+    ]
     return {
         "name": "tracking",
         "rows": rows,

@@ -333,9 +333,13 @@ def advance(sim, t_max: float, h: float, progress: bool | str = False) -> None:
     chunk = h * max(1, math.ceil(max(t_max / 100.0, 0.5) / h))
     fmt = "{l_bar}{bar}| {n:.1f}/{total:.1f} sim-s [{elapsed}<{remaining}]"
     with progress_bar(
-        t_max, desc="simulating", unit="sim-s", enabled=True, force_bar=progress == "bar",
+        t_max,
+        desc="simulating",
+        unit="sim-s",
+        enabled=True,
+        force_bar=progress == "bar",
         bar_format=fmt,
-    ) as bar:  # fmt: skip
+    ) as bar:
         k = 0
         while context.get_time() < t_max:
             k += 1

@@ -174,8 +174,15 @@ def plan_prediction(name: str, c: float, paths: int, margins) -> list[dict]:
             sc.planner.inclusion_margin = float(m)
         sp = plan_with_sensing(sc)
         u = sc.isotropic_scale() * math.sqrt(float(sc.simulation.noise_period))
-        res = simulate_batch(sp.domains, sc.start_array, n_paths=paths, seed=0, variant="exact",
-                             s=sc.isotropic_scale(), t_max=float(sc.simulation.t_max))  # fmt: skip
+        res = simulate_batch(
+            sp.domains,
+            sc.start_array,
+            n_paths=paths,
+            seed=0,
+            variant="exact",
+            s=sc.isotropic_scale(),
+            t_max=float(sc.simulation.t_max),
+        )
         valid, tot, inner = res.valid(), np.zeros(res.n_paths), np.zeros(res.n_paths)
         for s in range(res.seg_domain.shape[1]):
             rows = np.nonzero(valid[:, s])[0]
@@ -185,14 +192,19 @@ def plan_prediction(name: str, c: float, paths: int, margins) -> list[dict]:
                 tot[sel] += grad_I(r, res.eps[d], res.R[d], sc.n)
                 inner[sel] += d_I_d_eps(res.eps[d], res.R[d], sc.n)
         g = res.goal
-        out.append({
-            "scene": name, "inclusion_margin": float(sc.planner.inclusion_margin),
-            "domains": len(sp.domains), "generations": len(sp.generations),
-            "arrival_time": float(res.arrival_time[g].mean()), "energy": float(res.energy[g].mean()),
-            "predicted_outer": float(-c * u * tot[g].mean()),
-            "predicted_inner": float(BETA * u * inner[g].mean()),
-            "predicted_drake_energy_error": float(u * (BETA * inner[g] - c * tot[g]).mean()),
-        })  # fmt: skip
+        out.append(
+            {
+                "scene": name,
+                "inclusion_margin": float(sc.planner.inclusion_margin),
+                "domains": len(sp.domains),
+                "generations": len(sp.generations),
+                "arrival_time": float(res.arrival_time[g].mean()),
+                "energy": float(res.energy[g].mean()),
+                "predicted_outer": float(-c * u * tot[g].mean()),
+                "predicted_inner": float(BETA * u * inner[g].mean()),
+                "predicted_drake_energy_error": float(u * (BETA * inner[g] - c * tot[g]).mean()),
+            }
+        )
     return out
 
 

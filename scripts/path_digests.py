@@ -58,20 +58,31 @@ def digests(n_paths: int = 64, drake: bool = True) -> dict:
         for v in VARIANTS:
             for kern in ("auto", "general"):
                 res = simulate_scenario(
-                    sc, plan, n_paths=n_paths if kern == "auto" else 16, seed=7, variant=v,
+                    sc,
+                    plan,
+                    n_paths=n_paths if kern == "auto" else 16,
+                    seed=7,
+                    variant=v,
                     kernel=kern,
-                )  # fmt: skip
+                )
                 out[f"{name}/{v}/engine-{kern}"] = _batch(res)
             if drake:
                 from srhc_drake.diagrams.builder import simulate
 
                 r = simulate(sc, 3, controller=v, t_max=min(sc.simulation.t_max, 20.0))
                 ms = r.markov
-                out[f"{name}/{v}/drake"] = _digest(
-                    r.t, r.x, r.u, [s.t_exit for s in ms.segments],
-                    [s.x_exit for s in ms.segments], [s.energy for s in ms.segments],
-                    [s.r_max for s in ms.segments],
-                ) + f" {r.termination}"  # fmt: skip
+                out[f"{name}/{v}/drake"] = (
+                    _digest(
+                        r.t,
+                        r.x,
+                        r.u,
+                        [s.t_exit for s in ms.segments],
+                        [s.x_exit for s in ms.segments],
+                        [s.energy for s in ms.segments],
+                        [s.r_max for s in ms.segments],
+                    )
+                    + f" {r.termination}"
+                )
     return out
 
 

@@ -9,8 +9,14 @@ from srhc_drake.scenario.model import load_scenario
 
 
 def test_tiny_aerial_study(tmp_path):
-    st = aerial_study(load_scenario("sphere_world_3d"), q_vs=(1.0, 10.0), winds=(1.0,), runs=8,
-                      t_max=1.0, drake_runs=1)  # fmt: skip
+    st = aerial_study(
+        load_scenario("sphere_world_3d"),
+        q_vs=(1.0, 10.0),
+        winds=(1.0,),
+        runs=8,
+        t_max=1.0,
+        drake_runs=1,
+    )
     assert [c["q_v"] for c in st["cells"]] == [1.0, 10.0]
     assert st["cells"][0]["bandwidth"] < st["cells"][1]["bandwidth"]
     for c in st["cells"]:

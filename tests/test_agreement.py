@@ -66,9 +66,14 @@ def sampled_study():
     from srhc_drake.analysis.studies.agreement import sampled_agreement_study
 
     return sampled_agreement_study(
-        "paper_fig2", rate_hz=100.0, u_max=10.0, n_drake=60, n_batch=2000, workers=1,
+        "paper_fig2",
+        rate_hz=100.0,
+        u_max=10.0,
+        n_drake=60,
+        n_batch=2000,
+        workers=1,
         keep_samples=True,
-    )  # fmt: skip
+    )
 
 
 @pytest.mark.slow

@@ -20,13 +20,26 @@ def _cells(line: str) -> list[str]:
 
 def test_markdown_table_on_hand_made_rows():
     rows = [
-        {"bench": "a", "name": "plan", "value": 20.0, "unit": "ms", "paper": 790.0, "goal": 40.0,
-         "better": "lower"},
-        {"bench": "a", "name": "rate", "value": 2.0e6, "unit": "1/s", "goal": 1e7,
-         "better": "higher"},
+        {
+            "bench": "a",
+            "name": "plan",
+            "value": 20.0,
+            "unit": "ms",
+            "paper": 790.0,
+            "goal": 40.0,
+            "better": "lower",
+        },
+        {
+            "bench": "a",
+            "name": "rate",
+            "value": 2.0e6,
+            "unit": "1/s",
+            "goal": 1e7,
+            "better": "higher",
+        },
         {"bench": "b", "name": "flag", "value": True, "unit": ""},
         {"bench": "b", "name": "missing", "value": None, "unit": "s", "paper": 1.19},
-    ]  # fmt: skip
+    ]
     lines = bench_cli.markdown_table(rows).splitlines()
     assert _cells(lines[0]) == COLUMNS and set(lines[1].replace("|", "")) == {"-"}
     body = [_cells(x) for x in lines[2:]]

@@ -72,9 +72,17 @@ def test_worker_killed_mid_study(tmp_path):
                 killed.update(addr=addr, pid=pid, busy=busy, at=time.monotonic())
 
         study = st.run_durable_study(
-            sc, plan, "exact", runs=RUNS, seed=3, chunk=CHUNK, out=tmp_path, verdicts=True,
-            executor=ex, on_chunk=on_chunk,
-        )  # fmt: skip
+            sc,
+            plan,
+            "exact",
+            runs=RUNS,
+            seed=3,
+            chunk=CHUNK,
+            out=tmp_path,
+            verdicts=True,
+            executor=ex,
+            on_chunk=on_chunk,
+        )
         after = ex.client.run(os.getpid)
     assert killed and killed["pid"] not in after.values(), "the killed worker must be gone"
     assert killed["busy"], "the worker must be killed while it runs a chunk task"

@@ -109,8 +109,10 @@ def test_lanes_and_blocks_do_not_change_a_path():
     full = simulate_batch(CHAIN, x0, n_paths=1001, **kw)
     assert full.timeout.any() and full.goal.any()  # both endings among the lanes
     assert np.all(full.seg_t_exit[:, 0] == 0.0)  # the zero-dwell segment of every path
-    parts = [simulate_batch(CHAIN, x0, n_paths=c, first_path=f, **kw)
-             for f, c in ((0, 3), (3, 500), (503, 1), (504, 497))]  # fmt: skip
+    parts = [
+        simulate_batch(CHAIN, x0, n_paths=c, first_path=f, **kw)
+        for f, c in ((0, 3), (3, 500), (503, 1), (504, 497))
+    ]
     _same(_fields(full), _fields(BatchResult.concatenate(parts)))
     gen = simulate_batch(CHAIN, x0, n_paths=61, first_path=940, kernel="general", **kw)
     _same(_fields(full, slice(940, 1001)), _fields(gen))
@@ -135,8 +137,16 @@ def test_bridge_test_without_exponential_decides_as_with_it():
     x = np.concatenate([rng.uniform(0, 40, 20000), 10.0 ** rng.uniform(-17, 1, 20000)])
     e = np.array([math.exp(-v) for v in x])
     e_np = np.exp(-x)
-    for U in (rng.uniform(0, 1, x.size), e, np.nextafter(e, 0), np.nextafter(e, 1),
-              e * (1 + 1e-12), e * (1 - 1e-13), e_np, np.nextafter(e_np, 1)):  # fmt: skip
+    for U in (
+        rng.uniform(0, 1, x.size),
+        e,
+        np.nextafter(e, 0),
+        np.nextafter(e, 1),
+        e * (1 + 1e-12),
+        e * (1 - 1e-13),
+        e_np,
+        np.nextafter(e_np, 1),
+    ):
         U = np.clip(U, 1e-300, 1 - 1e-16)
         got = np.array([_below_exp(float(u), float(v)) for u, v in zip(U, x)])
         ref = np.array([_below_exp_reference(float(u), float(v)) for u, v in zip(U, x)])
@@ -227,9 +237,14 @@ def test_general_sigma_uncontrolled_with_drift_runs_and_counts_steps():
     """Anisotropic σ (2 × 3) with a linear drift: the none variant accepts it, closed forms refuse."""
     sig = np.array([[1.0, 0.2, 0.0], [0.0, 0.5, 0.3]])
     res = simulate_batch(
-        ONE, [1.0, 0.0], n_paths=200, seed=4, variant="none", sigma=sig,
+        ONE,
+        [1.0, 0.0],
+        n_paths=200,
+        seed=4,
+        variant="none",
+        sigma=sig,
         drift=(np.array([[-0.1, 0.0], [0.0, -0.1]]), np.array([0.2, 0.0])),
-    )  # fmt: skip
+    )
     assert np.all(res.termination != 2) and np.all(res.n_steps > 0)
     with pytest.raises(InputError, match="sigma"):
         simulate_batch(ONE, [1.0, 0.0], n_paths=2, seed=0, variant="exact", sigma=sig)
@@ -248,9 +263,14 @@ def test_timeouts_are_reported():
 
 def test_markov_strings_are_consistent():
     res = simulate_batch(
-        CHAIN, [0.0, 0.0], n_paths=300, seed=9, variant="exact",
-        obstacles=(np.array([[5.0, 5.0]]), np.array([0.5])), workspace=([0.0, 0.0], 20.0),
-    )  # fmt: skip
+        CHAIN,
+        [0.0, 0.0],
+        n_paths=300,
+        seed=9,
+        variant="exact",
+        obstacles=(np.array([[5.0, 5.0]]), np.array([0.5])),
+        workspace=([0.0, 0.0], 20.0),
+    )
     assert np.all(res.goal)
     for i in range(res.n_paths):
         ms = res.markov_string(i)
@@ -374,16 +394,32 @@ C3 = [make_domain([1.0, 0.0, 0.2], 1.5, 0.2), make_domain([2.0, 0.5, 0.0], 1.5, 
 @pytest.mark.parametrize(
     "doms, x0, kw",
     [
-        (CHAIN, [0.0, 0.0], dict(variant="exact", s=0.7, obstacles=(
-            np.array([[1.5, 1.0], [0.5, -0.5]]), np.array([0.1, 0.2])), workspace=([0, 0], 20.0))),
+        (
+            CHAIN,
+            [0.0, 0.0],
+            dict(
+                variant="exact",
+                s=0.7,
+                obstacles=(np.array([[1.5, 1.0], [0.5, -0.5]]), np.array([0.1, 0.2])),
+                workspace=([0, 0], 20.0),
+            ),
+        ),
         (CHAIN, [0.0, 0.0], dict(variant="bounded", M=3.0)),
         (CHAIN, [0.0, 0.0], dict(variant="paper")),
-        (CHAIN, [0.0, 0.0], dict(variant="none", t_max=5.0, sigma=[[0.8, 0.3], [-0.3, 0.8]],
-                                 drift=(np.array([[-0.1, 0.05], [0.0, -0.1]]), [0.3, 0.1]))),
+        (
+            CHAIN,
+            [0.0, 0.0],
+            dict(
+                variant="none",
+                t_max=5.0,
+                sigma=[[0.8, 0.3], [-0.3, 0.8]],
+                drift=(np.array([[-0.1, 0.05], [0.0, -0.1]]), [0.3, 0.1]),
+            ),
+        ),
         (C3, [0.0, 0.0, 0.0], dict(variant="exact")),
         (C3, [0.0, 0.0, 0.0], dict(variant="bounded", M=2.0, step=StepControl(scheme="euler"))),
     ],
-)  # fmt: skip
+)
 def test_scalar_kernel_gives_the_general_kernels_paths_bit_for_bit(doms, x0, kw):
     """The n = 2, 3 scalar kernel repeats the general kernel's arithmetic operation for operation."""
     fast = simulate_batch(doms, x0, n_paths=150, seed=7, **kw)

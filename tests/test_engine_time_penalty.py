@@ -50,9 +50,16 @@ def test_kernels_give_the_same_paths_with_q(n):
             dom, x0, n_paths=64, seed=2, s=0.1, time_penalty=5.0, variant=variant, M=M
         )
         g = E.simulate_batch(
-            dom, x0, n_paths=64, seed=2, s=0.1, time_penalty=5.0, variant=variant, M=M,
+            dom,
+            x0,
+            n_paths=64,
+            seed=2,
+            s=0.1,
+            time_penalty=5.0,
+            variant=variant,
+            M=M,
             kernel="general",
-        )  # fmt: skip
+        )
         for f in ("termination", "t_end", "n_steps", "seg_x_exit", "seg_energy", "seg_martingale"):
             assert np.array_equal(getattr(a, f), getattr(g, f), equal_nan=True), f
 

@@ -120,8 +120,9 @@ def test_full_disk_mid_study_resumes(tmp_path, mounts, capsys):
     r = subprocess.run(["mount", "-o", "remount,size=16m", str(disk)], capture_output=True)
     if r.returncode != 0:
         pytest.skip("cannot grow the tmpfs")
-    rc, lines = _run([*base, "--out", str(study), "--resume", "--json", str(tmp_path / "r.json")],
-                     capsys)  # fmt: skip
+    rc, lines = _run(
+        [*base, "--out", str(study), "--resume", "--json", str(tmp_path / "r.json")], capsys
+    )
     assert rc == 0, lines
 
     def stats(path):

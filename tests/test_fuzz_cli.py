@@ -44,19 +44,57 @@ BASE = {
 }
 
 HOSTILE = [
-    "0", "-1", "1e308", "-1e308", "1.0e-300", ".nan", ".inf", "-.inf", "2147483648",
-    "1180591620717411303424", "true", "null", "~", "''", "'x'", "abc", "[]", "[1]",
-    "[1, 2, 3]", "[[1, 2], [3]]", "{}", "{a: 1}", "{kind: full, matrix: [[1, 2], [2, 4]]}",
-    "{kind: bounded}", "[.nan, 0.0]", "[1e300, 1e300]", "{center: [0, 0], radius: -1}",
-    "'" + "a" * 3000 + "'", "[" + ", ".join(["1"] * 500) + "]", "!!binary aGVsbG8=",
-    "{kind: scalar, scale: 1.0e200}", "{variant: bounded, M: 1.0e308}", "{k: 2147483648}",
-    "{samples: 100000000}", "{dt: 1.0e-12}", "{grid_theta: 1000000}", "{eps_max: 1.0e-300}",
-]  # fmt: skip
+    "0",
+    "-1",
+    "1e308",
+    "-1e308",
+    "1.0e-300",
+    ".nan",
+    ".inf",
+    "-.inf",
+    "2147483648",
+    "1180591620717411303424",
+    "true",
+    "null",
+    "~",
+    "''",
+    "'x'",
+    "abc",
+    "[]",
+    "[1]",
+    "[1, 2, 3]",
+    "[[1, 2], [3]]",
+    "{}",
+    "{a: 1}",
+    "{kind: full, matrix: [[1, 2], [2, 4]]}",
+    "{kind: bounded}",
+    "[.nan, 0.0]",
+    "[1e300, 1e300]",
+    "{center: [0, 0], radius: -1}",
+    "'" + "a" * 3000 + "'",
+    "[" + ", ".join(["1"] * 500) + "]",
+    "!!binary aGVsbG8=",
+    "{kind: scalar, scale: 1.0e200}",
+    "{variant: bounded, M: 1.0e308}",
+    "{k: 2147483648}",
+    "{samples: 100000000}",
+    "{dt: 1.0e-12}",
+    "{grid_theta: 1000000}",
+    "{eps_max: 1.0e-300}",
+]
 
 EXTRA = [
-    "", "colour: red\n", "start: [-2.0, 0.0]\n", "a: &a [1, 2]\nb: *a\n", "<<: {n: 3}\n",
-    "? [1, 2]\n: 3\n", "n: 7\n", "\t\n", "---\n---\n", "planner:\n  <<: {spacing: 1}\n",
-]  # fmt: skip
+    "",
+    "colour: red\n",
+    "start: [-2.0, 0.0]\n",
+    "a: &a [1, 2]\nb: *a\n",
+    "<<: {n: 3}\n",
+    "? [1, 2]\n: 3\n",
+    "n: 7\n",
+    "\t\n",
+    "---\n---\n",
+    "planner:\n  <<: {spacing: 1}\n",
+]
 
 
 def _yaml(fields: dict, extra: str) -> str:
@@ -124,16 +162,23 @@ FLAG_VALUES = {
     "--chunk": ["0", "-5", str(10**9), "2"],
     "--M": ["nan", "-1", "0", "1e308", "inf", "1,,2", "2,4", ",", "5"],
     "--controller": ["fast", "", ",", "exact,exact", "all", "numerical", "bounded"],
-    "--plan": ["@missing", "@dir", "@json:{", "@json:[]", "@json:{\"domains\": []}",
-               "@deep", "@json:{\"domains\": [{\"center\": [0, 0], \"R\": 1e308, \"eps\": 1}]}",
-               "@json:{\"domains\": [{\"center\": [0], \"R\": 1, \"eps\": 0.5}]}",
-               "@json:{\"domains\": [{\"center\": [0, 0], \"R\": 1, \"eps\": 0.5, \"x\": 1}]}"],
+    "--plan": [
+        "@missing",
+        "@dir",
+        "@json:{",
+        "@json:[]",
+        '@json:{"domains": []}',
+        "@deep",
+        '@json:{"domains": [{"center": [0, 0], "R": 1e308, "eps": 1}]}',
+        '@json:{"domains": [{"center": [0], "R": 1, "eps": 0.5}]}',
+        '@json:{"domains": [{"center": [0, 0], "R": 1, "eps": 0.5, "x": 1}]}',
+    ],
     "--json": ["@dir", "/dev/full", "/dev/null", "@file/x.json", "x" * 300, "ok.json"],
     "--png": ["@file", "/dev/full", "@dir/figs"],
     "--out": ["@file", "/dev/null", "@file/study"],
     "--workers": ["0", "-1", str(10**6)],
     "--scheduler": ["not a url", "tcp://", "http://x y"],
-}  # fmt: skip
+}
 
 
 def _value(v: str, d: Path) -> str:
@@ -194,9 +239,12 @@ def test_hostile_inputs_subprocess(argv, tmp_path):
     before = _tree(tmp_path)
     r = subprocess.run(
         [sys.executable, "-m", "srhc_drake.cli.main", *argv],
-        capture_output=True, text=True, timeout=300, cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
         env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
-    )  # fmt: skip
+    )
     assert r.returncode == 2, r.stderr
     assert "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr

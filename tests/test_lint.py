@@ -25,9 +25,20 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
 LAYERS = (
-    "cli", "analysis", "diagrams", "viz", "engine", "systems", "robots", "sampled", "planning",
-    "scenario", "exitlaw", "world", "core",
-)  # fmt: skip
+    "cli",
+    "analysis",
+    "diagrams",
+    "viz",
+    "engine",
+    "systems",
+    "robots",
+    "sampled",
+    "planning",
+    "scenario",
+    "exitlaw",
+    "world",
+    "core",
+)
 
 
 def _env(path: Path) -> dict[str, str]:
@@ -67,13 +78,13 @@ def _lint_imports(cwd: Path) -> subprocess.CompletedProcess:
     return _run("lint-imports", ["--no-cache"], cwd)
 
 
-PLANTED_TYPE_ERROR = '''\
+PLANTED_TYPE_ERROR = """\
 from srhc_drake.core.errors import InputError
 
 
 def field_of(error: InputError) -> int:
     return error.field
-'''
+"""
 
 
 def test_mypy_fails_on_a_planted_type_error(tmp_path):
@@ -109,9 +120,17 @@ def test_import_layers_kept_on_the_real_tree():
 
 # ----------------------------------------------------------------------------- annotations
 METHOD_PACKAGES = (
-    "core", "scenario", "exitlaw", "planning", "sampled", "engine", "systems", "robots", "viz",
+    "core",
+    "scenario",
+    "exitlaw",
+    "planning",
+    "sampled",
+    "engine",
+    "systems",
+    "robots",
+    "viz",
     "world",
-)  # fmt: skip
+)
 
 
 def _sources() -> list[Path]:

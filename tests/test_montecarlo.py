@@ -153,10 +153,23 @@ def test_cli_small_run(tmp_path, capsys):
     png = tmp_path / "png"
     rc = main(
         [
-            "montecarlo", "paper_fig2", "--runs", "40", "--seed", "3", "--controller",
-            "exact,paper,bounded", "--M", "2,4", "--json", str(out), "--png", str(png), "--quiet",
+            "montecarlo",
+            "paper_fig2",
+            "--runs",
+            "40",
+            "--seed",
+            "3",
+            "--controller",
+            "exact,paper,bounded",
+            "--M",
+            "2,4",
+            "--json",
+            str(out),
+            "--png",
+            str(png),
+            "--quiet",
         ]
-    )  # fmt: skip
+    )
     text = capsys.readouterr().out
     assert rc == 0, text
     doc = json.loads(out.read_text())

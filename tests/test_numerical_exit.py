@@ -143,9 +143,17 @@ def test_second_order_convergence_manufactured_anisotropic_with_drift():
         th = 2 * np.pi * np.arange(n_t) / n_t
         e = np.stack([np.cos(th), np.sin(th)], axis=1)
         grid, G, _ = _solve_dirichlet(
-            CENTER, EPS, R, b, S, u(CENTER + EPS * e), u(CENTER + R * e),
-            n_r=n_r, n_theta=n_t, grading=0.3,
-        )  # fmt: skip
+            CENTER,
+            EPS,
+            R,
+            b,
+            S,
+            u(CENTER + EPS * e),
+            u(CENTER + R * e),
+            n_r=n_r,
+            n_theta=n_t,
+            grading=0.3,
+        )
         P = grid.points(CENTER)
         errs.append(np.max(np.abs(G - u(P.reshape(-1, 2)).reshape(G.shape))))
     ratios = [errs[0] / errs[1], errs[1] / errs[2]]
@@ -170,9 +178,17 @@ def test_manufactured_anisotropic_without_drift():
         th = 2 * np.pi * np.arange(n - 1) / (n - 1)
         e = np.stack([np.cos(th), np.sin(th)], axis=1)
         grid, G, _ = _solve_dirichlet(
-            CENTER, EPS, R, None, S, u(CENTER + EPS * e), u(CENTER + R * e),
-            n_r=n, n_theta=n - 1, grading=0.3,
-        )  # fmt: skip
+            CENTER,
+            EPS,
+            R,
+            None,
+            S,
+            u(CENTER + EPS * e),
+            u(CENTER + R * e),
+            n_r=n,
+            n_theta=n - 1,
+            grading=0.3,
+        )
         Pts = grid.points(CENTER).reshape(-1, 2)
         errs.append(np.max(np.abs(G - u(Pts).reshape(G.shape))) / np.ptp(G))
     assert errs[1] < 2e-3 and errs[0] / errs[1] > 3.0, errs
@@ -391,8 +407,9 @@ def test_kernel_and_python_agree(which, drift_solution):
     if which == "constant":
         sol = drift_solution
     else:
-        sol = solve_annulus_exit_problem(CENTER, EPS, R, None, _polar_sigma(0.4, 0.5)[0], n_r=33,
-                                         n_theta=32)  # fmt: skip
+        sol = solve_annulus_exit_problem(
+            CENTER, EPS, R, None, _polar_sigma(0.4, 0.5)[0], n_r=33, n_theta=32
+        )
     X, _, _ = _ring_points(CENTER, EPS, R, 300, seed=5, r_min=0.6 * EPS, r_max=R - 1e-6)
     args = sol.kernel_args()
     assert all(isinstance(a, np.ndarray) and a.dtype == np.float64 for a in args)
@@ -406,8 +423,9 @@ def test_kernel_and_python_agree(which, drift_solution):
         assert numerical_log_g_kernel(x, *args, grad) == pytest.approx(ln, rel=1e-13)
         np.testing.assert_allclose(grad, sol.grad_log_g(x), rtol=1e-13)
         assert math.log(sol.g(x)) == pytest.approx(ln, rel=1e-12, abs=1e-12)
-        np.testing.assert_allclose(sol.grad_g(x), sol.g(x) * sol.grad_log_g(x), rtol=1e-9,
-                                   atol=1e-12)  # fmt: skip
+        np.testing.assert_allclose(
+            sol.grad_g(x), sol.g(x) * sol.grad_log_g(x), rtol=1e-9, atol=1e-12
+        )
 
 
 def test_gradients_are_derivatives_of_the_interpolant(drift_solution):
@@ -593,9 +611,18 @@ def test_time_penalty_with_anisotropic_sigma_manufactured():
         e = np.stack([np.cos(th), np.sin(th)], 1)
         inner, outer = np.exp(EPS * e @ k), np.exp(R * e @ k)
         grid, G, _ = _solve_dirichlet(
-            CENTER, EPS, R, None, sig, inner, outer, n_r=n, n_theta=2 * n, grading=0.3,
+            CENTER,
+            EPS,
+            R,
+            None,
+            sig,
+            inner,
+            outer,
+            n_r=n,
+            n_theta=2 * n,
+            grading=0.3,
             time_penalty=q,
-        )  # fmt: skip
+        )
         P = grid.points(CENTER) - CENTER
         errs.append(np.max(np.abs(G - np.exp(P @ k))))
     assert errs[-1] < 1e-3, errs

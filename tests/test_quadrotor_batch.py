@@ -25,8 +25,9 @@ def _drake_and_batch(world, path, t_max, vehicle):
     from srhc_drake.engine.aerial import drake_seed, simulate_aerial_batch
     from srhc_drake.robots.quadrotor import QuadrotorVehicle
 
-    b = simulate_aerial_batch(world, 1, 5, first_path=path, vehicle=vehicle, q_v=10.0,
-                              wind_sigma=1.0, t_max=t_max)  # fmt: skip
+    b = simulate_aerial_batch(
+        world, 1, 5, first_path=path, vehicle=vehicle, q_v=10.0, wind_sigma=1.0, t_max=t_max
+    )
     plant = QuadrotorVehicle(q_v=10.0, wind_sigma=1.0).build(world) if vehicle != "point" else None
     nav = build_navigation_diagram(world, controller="bounded", plant=plant)
     r = simulate(world, drake_seed(5, path), nav=nav, t_max=t_max)

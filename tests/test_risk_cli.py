@@ -21,11 +21,19 @@ def scene(tmp_path_factory):
 
 def test_montecarlo_at_a_rate_writes_the_sampled_fields(scene, tmp_path, capsys):
     out = tmp_path / "mc.json"
-    rc = main(["montecarlo", scene, "--rate", "50", "--u-max", "4", "--runs", "200",
-               "--json", str(out)])  # fmt: skip
+    rc = main(
+        ["montecarlo", scene, "--rate", "50", "--u-max", "4", "--runs", "200", "--json", str(out)]
+    )
     doc = json.loads(out.read_text())
-    for key in ("rate_hz", "u_max", "collisions", "collision_ci", "outer_exits", "recoveries",
-                "risk_bound"):  # fmt: skip
+    for key in (
+        "rate_hz",
+        "u_max",
+        "collisions",
+        "collision_ci",
+        "outer_exits",
+        "recoveries",
+        "risk_bound",
+    ):
         assert key in doc
     assert doc["rate_hz"] == 50.0 and doc["u_max"] == 4.0
     assert rc == (0 if doc["collisions"] == 0 else 1)
@@ -38,8 +46,9 @@ def test_montecarlo_at_a_rate_writes_the_sampled_fields(scene, tmp_path, capsys)
     assert st["total_upper"] == pytest.approx(
         min(1.0, doc["risk_bound"] + s["uncovered"]["upper95_one_sided"])
     )
-    assert st["ledger"]["upper"] == pytest.approx(s["ledger"]["mean"] + 1.6449 * s["ledger"]["se"],
-                                                  rel=1e-4)  # fmt: skip
+    assert st["ledger"]["upper"] == pytest.approx(
+        s["ledger"]["mean"] + 1.6449 * s["ledger"]["se"], rel=1e-4
+    )
     assert st["collision_upper"] == min(st["total_upper"], st["ledger_bounded"]["upper"])
     assert st["ledger_bounded"]["upper"] >= st["ledger_bounded"]["mean"] + 7 * 2 * 3.6 / (3 * 200)
     # the design's plan is certified with (19s), and every run that arrived passes every check
@@ -59,11 +68,16 @@ def test_risk_statement_adds_what_the_conditional_bound_leaves_out():
     rng = np.random.default_rng(0)
 
     def row(uncovered, ledger, collisions):
-        return {"uncovered": _binomial(uncovered, 10_000), "collisions": collisions,
-                "runs": 10_000, "collision_upper95": _binomial(collisions, 10_000)["upper95_one_sided"],
-                "ledger": {"mean": float(ledger.mean()), "se": float(ledger.std() / 100)},
-                "ledger_bounded": ledger_bounded(ledger), "lost": _binomial(uncovered, 10_000),
-                "visit_ledger": {"mean": 0.5, "se": 0.01}}  # fmt: skip
+        return {
+            "uncovered": _binomial(uncovered, 10_000),
+            "collisions": collisions,
+            "runs": 10_000,
+            "collision_upper95": _binomial(collisions, 10_000)["upper95_one_sided"],
+            "ledger": {"mean": float(ledger.mean()), "se": float(ledger.std() / 100)},
+            "ledger_bounded": ledger_bounded(ledger),
+            "lost": _binomial(uncovered, 10_000),
+            "visit_ledger": {"mean": 0.5, "se": 0.01},
+        }
 
     bad = risk_statement(design, row(2200, rng.exponential(4e-3, 10_000), 17))
     assert bad["total_upper"] > 0.2
@@ -93,8 +107,22 @@ def test_the_stopped_ledger_limit_does_not_overclaim_on_a_missed_tail():
 
 def test_risk_chart(scene, tmp_path):
     js, png = tmp_path / "risk.json", tmp_path / "risk.png"
-    main(["risk", scene, "--rates", "50,200", "--u-max", "4", "--runs", "100", "--json", str(js),
-          "--png", str(png)])  # fmt: skip
+    main(
+        [
+            "risk",
+            scene,
+            "--rates",
+            "50,200",
+            "--u-max",
+            "4",
+            "--runs",
+            "100",
+            "--json",
+            str(js),
+            "--png",
+            str(png),
+        ]
+    )
     doc = json.loads(js.read_text())
     assert doc["rates"] == [50.0, 200.0]
     assert len(doc["sampled"]) == len(doc["naive"]) == 2
@@ -139,8 +167,12 @@ def test_bad_rate_input_is_one_line_and_status_2(argv, field, capsys):
 def test_scenario_rate_selects_the_sampled_study(tmp_path):
     """controller.rate_hz / u_max in the YAML: montecarlo runs the sampled study without flags."""
     p = tmp_path / "rated.yaml"
-    p.write_text(SMALL_SCENE.replace("controller: {variant: exact, M: 2.0}",
-                                     "controller: {variant: exact, M: 2.0, rate_hz: 50.0, u_max: 4.0}"))  # fmt: skip
+    p.write_text(
+        SMALL_SCENE.replace(
+            "controller: {variant: exact, M: 2.0}",
+            "controller: {variant: exact, M: 2.0, rate_hz: 50.0, u_max: 4.0}",
+        )
+    )
     out = tmp_path / "mc.json"
     main(["montecarlo", str(p), "--runs", "50", "--json", str(out)])
     doc = json.loads(out.read_text())

@@ -79,8 +79,11 @@ def test_replay_animates_the_body_with_its_heading():
     mc = DeferredMeshcat()
     nav = build_navigation_diagram(robot.world, meshcat=mc, plant=robot.plant(), body=robot.body)
     r = simulate(robot.world, 0, nav=nav, t_max=0.5, record=True)
-    frames = [a[1:] for name, a, _ in mc._calls
-              if name == "SetTransform" and a[0] == "/srhc/vehicle" and len(a) == 3]  # fmt: skip
+    frames = [
+        a[1:]
+        for name, a, _ in mc._calls
+        if name == "SetTransform" and a[0] == "/srhc/vehicle" and len(a) == 3
+    ]
     assert len(frames) >= 15  # 30 frames per second over 0.5 s
     headings = []
     for X, t in frames:
@@ -96,8 +99,20 @@ def test_replay_animates_the_body_with_its_heading():
 
 def test_montecarlo_robot_unicycle(tmp_path, capsys):
     js = tmp_path / "mc.json"
-    rc = main(["montecarlo", "paper_fig2", "--robot", "unicycle", "--runs", "2", "--engine",
-               "drake", "--json", str(js)])  # fmt: skip
+    rc = main(
+        [
+            "montecarlo",
+            "paper_fig2",
+            "--robot",
+            "unicycle",
+            "--runs",
+            "2",
+            "--engine",
+            "drake",
+            "--json",
+            str(js),
+        ]
+    )
     assert rc == 0
     out = capsys.readouterr().out
     assert "Drake vehicle 2 runs" in out and "arrival ratio" in out
@@ -108,23 +123,55 @@ def test_montecarlo_robot_unicycle(tmp_path, capsys):
 
 def test_montecarlo_robot_quadrotor(tmp_path, capsys):
     js = tmp_path / "mc.json"
-    rc = main(["montecarlo", "sphere_world_3d", "--robot", "quadrotor", "--runs", "3",
-               "--t-max", "0.5", "--json", str(js)])  # fmt: skip
+    rc = main(
+        [
+            "montecarlo",
+            "sphere_world_3d",
+            "--robot",
+            "quadrotor",
+            "--runs",
+            "3",
+            "--t-max",
+            "0.5",
+            "--json",
+            str(js),
+        ]
+    )
     assert rc == 0
     assert "quadrotor " in capsys.readouterr().out
     r = json.loads(js.read_text())
     for who in ("quadrotor", "point_robot"):
         s = r[who]
         assert s["runs"] == 3 and s["timeouts"] + s["goal"] + s["outer_ended"] == 3
-        assert {"collisions", "collision_ci", "outer_exits", "recoveries_per_run",
-                "arrival_mean", "energy_mean"} <= set(s)  # fmt: skip
+        assert {
+            "collisions",
+            "collision_ci",
+            "outer_exits",
+            "recoveries_per_run",
+            "arrival_mean",
+            "energy_mean",
+        } <= set(s)
     assert r["robot_params"]["q_v"] == 10.0 and r["controller"] == "bounded"
 
 
 def test_run_quadrotor_reports_its_body(tmp_path):
     out = tmp_path / "q"
-    rc = main(["run", "sphere_world_3d", "--robot", "quadrotor", "--controller", "bounded",
-               "--t-max", "1", "--out", str(out), "--progress", "off"])  # fmt: skip
+    rc = main(
+        [
+            "run",
+            "sphere_world_3d",
+            "--robot",
+            "quadrotor",
+            "--controller",
+            "bounded",
+            "--t-max",
+            "1",
+            "--out",
+            str(out),
+            "--progress",
+            "off",
+        ]
+    )
     assert rc in (0, 1)  # 1: stopped by --t-max before the goal (certification not reached)
     r = json.loads((out / "report.json").read_text())
     assert r["robot"] == "quadrotor" and r["robot_params"]["q_v"] == 10.0
@@ -173,7 +220,8 @@ def test_meshcat_draws_the_quadrotor():
 
 
 def test_montecarlo_batch_runs_needs_the_drake_engine(tmp_path, capsys):
-    rc = main(["montecarlo", "paper_fig2", "--robot", "unicycle", "--runs", "5",
-               "--batch-runs", "50"])  # fmt: skip
+    rc = main(
+        ["montecarlo", "paper_fig2", "--robot", "unicycle", "--runs", "5", "--batch-runs", "50"]
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "--batch-runs" in err[0]

@@ -65,9 +65,16 @@ def test_engine_extreme_noise_long_horizon(n, s):
     doms.append(make_domain(np.zeros(n), 1.0, 0.2))
     for variant, M in (("exact", None), ("paper", None), ("bounded", 50.0)):
         res = simulate_batch(
-            doms, -3.0 * e, n_paths=100, seed=7, variant=variant, M=M, s=s,
-            t_max=200.0 / s**2, dt_max=1e-2 / s**2,
-        )  # fmt: skip
+            doms,
+            -3.0 * e,
+            n_paths=100,
+            seed=7,
+            variant=variant,
+            M=M,
+            s=s,
+            t_max=200.0 / s**2,
+            dt_max=1e-2 / s**2,
+        )
         v = res.valid()
         assert np.all(res.goal), (variant, np.bincount(res.termination))
         for name in ("seg_t_entry", "seg_t_exit", "seg_energy", "seg_r_max", "seg_martingale"):

@@ -60,8 +60,18 @@ def test_good_run_passes_every_check():
 def test_outer_exit_fails():
     ms = good_string()
     s = ms.segments[2]
-    ms.segments[2] = Segment(s.domain, s.center, s.R, s.eps, s.t_entry, s.t_exit, s.x_entry,
-                             s.center + np.array([0.0, R]), OUTER, s.energy)  # fmt: skip
+    ms.segments[2] = Segment(
+        s.domain,
+        s.center,
+        s.R,
+        s.eps,
+        s.t_entry,
+        s.t_exit,
+        s.x_entry,
+        s.center + np.array([0.0, R]),
+        OUTER,
+        s.energy,
+    )
     del ms.segments[3:]
     ms.termination = OUTER
     v = verdicts(ms)
@@ -76,8 +86,19 @@ def test_outer_exit_fails():
 def test_zero_dwell_fails():
     ms = good_string()
     s = ms.segments[1]
-    ms.segments[1] = Segment(s.domain, s.center, s.R, s.eps, s.t_entry, s.t_entry, s.x_entry,
-                             s.x_exit, INNER, s.energy, s.r_max)  # fmt: skip
+    ms.segments[1] = Segment(
+        s.domain,
+        s.center,
+        s.R,
+        s.eps,
+        s.t_entry,
+        s.t_entry,
+        s.x_entry,
+        s.x_exit,
+        INNER,
+        s.energy,
+        s.r_max,
+    )
     for later in ms.segments[2:]:  # keep the string continuous in time
         later.t_entry -= 1.0
         later.t_exit -= 1.0
@@ -119,8 +140,19 @@ def test_v_decrease_needs_gamma():
 def test_unfinished_run_fails():
     ms = good_string()
     s = ms.segments[3]
-    ms.segments[3] = Segment(s.domain, s.center, s.R, s.eps, s.t_entry, 200.0, s.x_entry,
-                             s.center + np.array([-0.5, 0.0]), TIMEOUT, s.energy, s.r_max)  # fmt: skip
+    ms.segments[3] = Segment(
+        s.domain,
+        s.center,
+        s.R,
+        s.eps,
+        s.t_entry,
+        200.0,
+        s.x_entry,
+        s.center + np.array([-0.5, 0.0]),
+        TIMEOUT,
+        s.energy,
+        s.r_max,
+    )
     ms.termination = TIMEOUT
     v = verdicts(ms)
     assert v.reached_goal.holds is False and v.reached_goal.value == pytest.approx(0.5)
@@ -266,8 +298,9 @@ def test_recovered_run():
     ms = good_string()
     s = ms.segments[1]
     x_out = s.center + np.array([0.0, R])  # left D_2 through its outer sphere
-    ms.segments[1] = Segment(s.domain, s.center, s.R, s.eps, s.t_entry, s.t_exit, s.x_entry,
-                             x_out, OUTER, s.energy, R)  # fmt: skip
+    ms.segments[1] = Segment(
+        s.domain, s.center, s.R, s.eps, s.t_entry, s.t_exit, s.x_entry, x_out, OUTER, s.energy, R
+    )
     # new plan from x_out: two domains, indices 0, 1, the last one at the goal
     c0 = np.array([-1.0, 0.6])
     x1 = c0 + 0.1 * (-c0 / np.linalg.norm(c0))

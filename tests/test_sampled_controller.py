@@ -91,8 +91,11 @@ def test_sample_outside_the_eps_ball_does_not_switch(design):
 
 def test_sample_in_several_balls_advances_past_all_of_them():
     # a hand-made plan whose second ε-ball contains the first: a sample in both passes both
-    doms = [Domain(center=[1.0, 0.0], R=1.5, eps=0.2), Domain(center=[1.1, 0.0], R=1.4, eps=0.3),
-            Domain(center=[2.0, 0.0], R=1.5, eps=0.1)]  # fmt: skip
+    doms = [
+        Domain(center=[1.0, 0.0], R=1.5, eps=0.2),
+        Domain(center=[1.1, 0.0], R=1.4, eps=0.3),
+        Domain(center=[2.0, 0.0], R=1.5, eps=0.1),
+    ]
     c = naive(domains=doms)
     ctx = sample(c, [1.05, 0.0], t=0.5)
     ms = c.markov_string(ctx)

@@ -97,8 +97,14 @@ def test_design_keeps_buffer_and_shell_from_every_obstacle(design):
     assert design.periods == 500
     assert len(design.M) == len(design.plan.domains)
     # the per-period bound at the worst point of a recovery ball equals the design's step risk
-    worst = sd.period_risk([design.buffer], design.buffer_workspace, v=design.speed,
-                           s2=design.s2, dt=design.period, n=2)  # fmt: skip
+    worst = sd.period_risk(
+        [design.buffer],
+        design.buffer_workspace,
+        v=design.speed,
+        s2=design.s2,
+        dt=design.period,
+        n=2,
+    )
     assert worst == pytest.approx(design.step_risk, rel=1e-12)
 
 
@@ -125,8 +131,12 @@ def test_switching_at_samples_advances_past_every_ball_reached(design):
 
     from srhc_drake.planning.domains import Domain
 
-    nested = [Domain([0.0, 0.0], 2.0, 0.5), Domain([0.2, 0.0], 2.0, 0.5), Domain([0.4, 0.0], 2.0, 0.3),
-              Domain([3.0, 0.0], 2.0, 0.2)]  # fmt: skip
+    nested = [
+        Domain([0.0, 0.0], 2.0, 0.5),
+        Domain([0.2, 0.0], 2.0, 0.5),
+        Domain([0.4, 0.0], 2.0, 0.3),
+        Domain([3.0, 0.0], 2.0, 0.2),
+    ]
     fake = dataclasses.replace(design, plan=SimpleNamespace(domains=nested, n=2))
     assert sd.advance(fake, 0, np.array([0.3, 0.0])) == 3
     assert sd.advance(fake, 0, np.array([-0.3, 0.3])) == 1  # in ball 0 only
@@ -148,8 +158,9 @@ def test_recovery_rule_in_the_shell_and_lost_beyond(design):
     u = sd.command(design, 1, shell)
     np.testing.assert_allclose(u, -design.u_max * e, rtol=1e-12)
     # inside, it is the bounded law itself
-    u_in = ep.control(inside, d.center, d.eps, d.R, s=math.sqrt(design.s2), variant="bounded",
-                      M=design.M[1])  # fmt: skip
+    u_in = ep.control(
+        inside, d.center, d.eps, d.R, s=math.sqrt(design.s2), variant="bounded", M=design.M[1]
+    )
     np.testing.assert_allclose(sd.command(design, 1, inside), u_in, rtol=1e-12)
     code = sd.sampled_control_point(lost, design.law_params[1], np.empty(2))
     assert code == 2

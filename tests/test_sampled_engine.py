@@ -67,8 +67,9 @@ def test_between_samples_matches_a_fine_step_reference():
     x0 = np.array([0.0, 0.85])
     law, _ = _law(1.5)
     N = 6000
-    res = simulate_sampled([DOM], x0, rate_hz=RATE, n_paths=N, seed=3, law=law, shell=0.5,
-                           s=S, t_max=T, obstacles=OBST)  # fmt: skip
+    res = simulate_sampled(
+        [DOM], x0, rate_hz=RATE, n_paths=N, seed=3, law=law, shell=0.5, s=S, t_max=T, obstacles=OBST
+    )
     hit, crossed, goal, X, alive = _reference(x0, law, N, 40, np.random.default_rng(4))
     for name, a, b in (
         ("collision", res.termination == COLLISION, hit),
@@ -99,9 +100,19 @@ def test_risk_bound_holds_where_it_is_not_vacuous():
     law = np.array([[*CENTER, DOM.eps, DOM.R, S * S, M, u_max, DOM.R]])
     obst = (np.array([[0.0, DOM.R + gap + 0.9]]), np.array([0.9]))
     N = 4000
-    res = simulate_sampled([DOM], np.array([0.0, 0.95]), rate_hz=RATE, n_paths=N, seed=5,
-                           law=law, shell=0.0, s=S, t_max=T_run, obstacles=obst,
-                           cover=(gap, 0.0))  # fmt: skip
+    res = simulate_sampled(
+        [DOM],
+        np.array([0.0, 0.95]),
+        rate_hz=RATE,
+        n_paths=N,
+        seed=5,
+        law=law,
+        shell=0.0,
+        s=S,
+        t_max=T_run,
+        obstacles=obst,
+        cover=(gap, 0.0),
+    )
     K = int(round(T_run * RATE))
     bound = K * sd.period_risk([gap], None, v=u_max, s2=S * S, dt=1 / RATE, n=2)
     coll = res.termination == COLLISION
@@ -164,8 +175,17 @@ def test_sampled_markov_strings_pass_the_per_run_checks(small):
     M = sd.penalty_for_input_bound(DOM.eps, DOM.R, 2, s=S, u_max=1.0)
     law = np.array([[*CENTER, DOM.eps, DOM.R, S * S, M, 1.0, DOM.R]])
     obst = (np.array([[0.0, DOM.R + 0.35 + 0.9]]), np.array([0.9]))
-    hit = simulate_sampled([DOM], np.array([0.0, 0.95]), rate_hz=RATE, n_paths=200, seed=5,
-                           law=law, s=S, t_max=0.6, obstacles=obst)  # fmt: skip
+    hit = simulate_sampled(
+        [DOM],
+        np.array([0.0, 0.95]),
+        rate_hz=RATE,
+        n_paths=200,
+        seed=5,
+        law=law,
+        s=S,
+        t_max=0.6,
+        obstacles=obst,
+    )
     i = int(np.flatnonzero(hit.termination == COLLISION)[0])
     ms = hit.markov_string(i)
     assert ms.termination == "collision" and ms.segments[-1].exit == "collision"
@@ -205,9 +225,19 @@ def test_state_dependent_drift_substeps_error():
     N = 20000
     means = {}
     for sub in (1, 16):
-        r = simulate_sampled([far], np.array([1.0, 0.0]), rate_hz=5.0, n_paths=N, seed=7,
-                             mode="naive", u_max=1e-12, s=1.0, drift=(A, np.zeros(2)),
-                             substeps=sub, t_max=1.0)  # fmt: skip
+        r = simulate_sampled(
+            [far],
+            np.array([1.0, 0.0]),
+            rate_hz=5.0,
+            n_paths=N,
+            seed=7,
+            mode="naive",
+            u_max=1e-12,
+            s=1.0,
+            drift=(A, np.zeros(2)),
+            substeps=sub,
+            t_max=1.0,
+        )
         assert r.timeout.all()
         xT = r.seg_x_exit[:, 0]
         means[sub] = (xT[:, 0].mean(), xT[:, 0].std() / math.sqrt(N), xT[:, 1].var())

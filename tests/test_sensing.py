@@ -131,8 +131,13 @@ def test_replan_after_new_obstacle_is_certified():
     g = rh.generations[-1]
     assert rh.generation >= 1 and g.eps0 == d.eps and np.array_equal(g.start, d.center)
     assert g.known.size == rh.sensing.known.sum()
-    m = condition_margins(rh.nav, np.vstack([g.start[None], window[0].center[None]]), window[:1],
-                          sc.planner.gamma_slope, eps0=g.eps0)  # fmt: skip
+    m = condition_margins(
+        rh.nav,
+        np.vstack([g.start[None], window[0].center[None]]),
+        window[:1],
+        sc.planner.gamma_slope,
+        eps0=g.eps0,
+    )
     assert all(v["holds"] for v in conditions_summary(m).values())
     assert np.all(_truth_free(rh.sensing.truth, window) >= 0)
 

@@ -72,8 +72,22 @@ def _exactly_once(directory: Path, runs: int) -> None:
 
 def _start(small, out: Path, *extra):
     path, _, _ = small
-    cmd = [*SRHC, "montecarlo", str(path), "--runs", str(RUNS), "--seed", "5", "--chunk",
-           str(CHUNK), "--no-verdicts", "--quiet", "--out", str(out), *extra]  # fmt: skip
+    cmd = [
+        *SRHC,
+        "montecarlo",
+        str(path),
+        "--runs",
+        str(RUNS),
+        "--seed",
+        "5",
+        "--chunk",
+        str(CHUNK),
+        "--no-verdicts",
+        "--quiet",
+        "--out",
+        str(out),
+        *extra,
+    ]
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -92,9 +106,24 @@ def _wait_for_chunk(proc, directory: Path, timeout=120.0) -> int:
 
 def _resume(small, out: Path, json_path: Path, chunk: int):
     path, _, _ = small
-    cmd = [*SRHC, "montecarlo", str(path), "--runs", str(RUNS), "--seed", "5", "--chunk",
-           str(chunk), "--no-verdicts", "--quiet", "--out", str(out), "--resume", "--json",
-           str(json_path)]  # fmt: skip
+    cmd = [
+        *SRHC,
+        "montecarlo",
+        str(path),
+        "--runs",
+        str(RUNS),
+        "--seed",
+        "5",
+        "--chunk",
+        str(chunk),
+        "--no-verdicts",
+        "--quiet",
+        "--out",
+        str(out),
+        "--resume",
+        "--json",
+        str(json_path),
+    ]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     return json.loads(json_path.read_text())
@@ -232,9 +261,16 @@ def test_corrupt_and_foreign_chunks_are_named_and_recomputed(small, tmp_path):
     (out / name(40)).write_bytes(cs.encode_chunk(cols))  # no identity, no hash
     seen = {}
     s = st.run_durable_study(
-        sc, plan, "exact", seed=1, chunk=10, out=out, resume=True,
-        report=lambda n, why: seen.setdefault(n, why), **kw,
-    )  # fmt: skip
+        sc,
+        plan,
+        "exact",
+        seed=1,
+        chunk=10,
+        out=out,
+        resume=True,
+        report=lambda n, why: seen.setdefault(n, why),
+        **kw,
+    )
     assert set(seen) == {name(0), name(10), name(20), name(40)}, seen
     assert "truncated" in seen[name(0)]
     assert "another study" in seen[name(10)] and "seed" in seen[name(10)]

@@ -291,8 +291,18 @@ def test_cli_time_penalty_flags(capsys):
     assert main(["run", "keep_in_disc", "--time-penalty", "-1"]) == 2
     assert "--time-penalty" in capsys.readouterr().err
     rc = main(
-        ["montecarlo", "keep_in_disc", "--time-penalty", "10", "--runs", "200", "--controller",
-         "exact", "--quiet", "--no-verdicts"]
-    )  # fmt: skip
+        [
+            "montecarlo",
+            "keep_in_disc",
+            "--time-penalty",
+            "10",
+            "--runs",
+            "200",
+            "--controller",
+            "exact",
+            "--quiet",
+            "--no-verdicts",
+        ]
+    )
     out = capsys.readouterr().out
     assert rc == 0 and "exact" in out

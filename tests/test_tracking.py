@@ -56,8 +56,9 @@ def test_run_i_uses_path_i_of_the_engine_stream():
     from srhc_drake.core.rng import normal_stream
 
     m = _model(h=1.0)  # one step from 0 with no checks: x_end = L ξ = ξ
-    res = simulate_linear(m, np.zeros(2), np.zeros((1, 2)), n_runs=5, n_steps=1, seed=11,
-                          first_path=3)  # fmt: skip
+    res = simulate_linear(
+        m, np.zeros(2), np.zeros((1, 2)), n_runs=5, n_steps=1, seed=11, first_path=3
+    )
     for i in range(5):
         assert np.array_equal(res.x_end[i], normal_stream(np.uint64(11), np.uint64(3 + i), 2))
 
@@ -65,8 +66,15 @@ def test_run_i_uses_path_i_of_the_engine_stream():
 def test_sampled_proportional_loop_variance():
     """e_{j+1} = (1 − K h) e_j + w_j: Var e_n = q h (1 − ρ^{2n}) / (1 − ρ²), ρ = 1 − K h."""
     h, K, q, n_steps, n = 0.05, 2.0, 0.5, 40, 4000
-    res = simulate_linear(_model(h=h, q=q), np.zeros(2), np.zeros((1, 2)), n_runs=n,
-                          n_steps=n_steps, seed=2, feedback=K * np.eye(2))  # fmt: skip
+    res = simulate_linear(
+        _model(h=h, q=q),
+        np.zeros(2),
+        np.zeros((1, 2)),
+        n_runs=n,
+        n_steps=n_steps,
+        seed=2,
+        feedback=K * np.eye(2),
+    )
     rho = 1 - K * h
     var = q * h * (1 - rho ** (2 * n_steps)) / (1 - rho**2)
     se_var = var * math.sqrt(2 / (n - 1))
@@ -81,8 +89,16 @@ def test_bridge_crossing_matches_reflection_principle():
     """
     y0, T, Rb, n = 0.5, 1.0, 1e4, 4000
     m = _model(h=T / 10)
-    res = simulate_linear(m, np.zeros(2), np.zeros((1, 2)), n_runs=n, n_steps=10, seed=5,
-                          obstacles=([[y0 + Rb, 0.0]], [Rb]), stop_on_collision=False)  # fmt: skip
+    res = simulate_linear(
+        m,
+        np.zeros(2),
+        np.zeros((1, 2)),
+        n_runs=n,
+        n_steps=10,
+        seed=5,
+        obstacles=([[y0 + Rb, 0.0]], [Rb]),
+        stop_on_collision=False,
+    )
     p = 2 * norm.cdf(-y0 / math.sqrt(T))
     p_hat = res.obstacle_hit[:, 0].mean()
     assert abs(p_hat - p) <= 4 * math.sqrt(p * (1 - p) / n), (p_hat, p)
@@ -94,12 +110,14 @@ def test_bridge_crossing_matches_reflection_principle():
 def test_chord_check_deterministic():
     """Noise-free straight runs: through a disk in one big step collides; passing it does not."""
     m = _model(h=1.0, q=0.0)
-    hit = simulate_linear(m, np.zeros(2), [[4.0, 0.0]], n_runs=1, n_steps=1,
-                          obstacles=([[2.0, 0.1]], [0.2]))  # fmt: skip
+    hit = simulate_linear(
+        m, np.zeros(2), [[4.0, 0.0]], n_runs=1, n_steps=1, obstacles=([[2.0, 0.1]], [0.2])
+    )
     assert hit.collided[0] and hit.termination[0] == 1
     assert 0.0 < hit.t_collision[0] < 1.0
-    miss = simulate_linear(m, np.zeros(2), [[4.0, 0.0]], n_runs=1, n_steps=1,
-                           obstacles=([[2.0, 0.25]], [0.2]))  # fmt: skip
+    miss = simulate_linear(
+        m, np.zeros(2), [[4.0, 0.0]], n_runs=1, n_steps=1, obstacles=([[2.0, 0.25]], [0.2])
+    )
     assert not miss.collided[0] and miss.min_clearance[0] > 0
 
 

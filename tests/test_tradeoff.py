@@ -14,9 +14,19 @@ from srhc_drake.core.errors import InputError
 def test_tradeoff_json_png_and_verdict(tmp_path, capsys):
     out, png = tmp_path / "t.json", tmp_path / "t.png"
     rc = main(
-        ["tradeoff", "keep_in_disc", "--q", "0,10", "--runs", "200", "--json", str(out),
-         "--png", str(png)]
-    )  # fmt: skip
+        [
+            "tradeoff",
+            "keep_in_disc",
+            "--q",
+            "0,10",
+            "--runs",
+            "200",
+            "--json",
+            str(out),
+            "--png",
+            str(png),
+        ]
+    )
     text = capsys.readouterr().out
     data = json.loads(out.read_text())
     assert png.stat().st_size > 0

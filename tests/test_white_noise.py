@@ -13,8 +13,12 @@ def test_holds_have_unit_intensity():
     """η/√δ on a hold of length δ: √δ·w is N(0, 1) per coordinate (mean and variance within 3
     standard errors over 4000 holds of different lengths)."""
     noise = SwitchRestartedNoise(2, 1e-3, 2)
-    z = np.array([noise.sample(11, j, 1e-3 / (1 + j % 7)) * math.sqrt(1e-3 / (1 + j % 7))
-                  for j in range(4000)]).ravel()  # fmt: skip
+    z = np.array(
+        [
+            noise.sample(11, j, 1e-3 / (1 + j % 7)) * math.sqrt(1e-3 / (1 + j % 7))
+            for j in range(4000)
+        ]
+    ).ravel()
     assert abs(z.mean()) < 3 / math.sqrt(z.size)
     assert abs(z.var() - 1.0) < 3 * math.sqrt(2.0 / z.size)
 

@@ -26,8 +26,22 @@ from pathlib import Path
 from srhc_drake.core.errors import InputError, ResourceError
 
 #: formats matplotlib writes (``FigureCanvasBase.get_supported_filetypes`` of the Agg backend)
-FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif",
-                   ".tiff", ".webp", ".pgf", ".raw", ".rgba")  # fmt: skip
+FIGURE_SUFFIXES = (
+    ".png",
+    ".pdf",
+    ".svg",
+    ".svgz",
+    ".eps",
+    ".ps",
+    ".jpg",
+    ".jpeg",
+    ".tif",
+    ".tiff",
+    ".webp",
+    ".pgf",
+    ".raw",
+    ".rgba",
+)
 
 
 def _short(path, limit: int = 240) -> str:
@@ -76,9 +90,10 @@ def check_output(path, field: str, *, kind: str = "file", suffixes=None) -> Path
             raise InputError(field, f"directory {_short(text)} is not writable")
     if suffixes is not None and p.suffix.lower() not in suffixes:
         raise InputError(
-            field, f"unknown file type {p.suffix or '(none)'!r} of {_short(text)}; use one of "
+            field,
+            f"unknown file type {p.suffix or '(none)'!r} of {_short(text)}; use one of "
             + ", ".join(suffixes),
-        )  # fmt: skip
+        )
     # the nearest existing ancestor: a writable directory
     parent = p.absolute().parent
     while True:

@@ -25,9 +25,17 @@ class Heartbeat:
     seconds, timed by ``clock``."""
 
     def __init__(
-        self, total, *, desc: str, unit: str, initial=0, interval: float = HEARTBEAT_S,
-        stream=None, clock=time.monotonic, number: str = "{:g}",
-    ):  # fmt: skip
+        self,
+        total,
+        *,
+        desc: str,
+        unit: str,
+        initial=0,
+        interval: float = HEARTBEAT_S,
+        stream=None,
+        clock=time.monotonic,
+        number: str = "{:g}",
+    ):
         self.total, self.desc, self.unit, self.n = total, desc, unit, initial
         self.interval, self.clock, self.number = float(interval), clock, number
         self.stream = sys.stderr if stream is None else stream
@@ -68,6 +76,10 @@ def progress_bar(total, *, desc: str, unit: str, enabled: bool, force_bar: bool 
         return tqdm(total=total, desc=desc, unit=unit, leave=False, **kw)
     number = "{:.1f}" if unit == "sim-s" else "{:g}"
     return Heartbeat(
-        total, desc=desc, unit=unit, initial=kw.get("initial", 0), interval=HEARTBEAT_S,
+        total,
+        desc=desc,
+        unit=unit,
+        initial=kw.get("initial", 0),
+        interval=HEARTBEAT_S,
         number=number,
-    )  # fmt: skip
+    )

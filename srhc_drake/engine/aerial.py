@@ -104,8 +104,29 @@ def _rhs(quad, s, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd
 
 
 @kernel
-def _rk4(quad, ns, s, dt, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot,
-         k1, k2, k3, k4, tmp, out):  # fmt: skip
+def _rk4(
+    quad,
+    ns,
+    s,
+    dt,
+    lp,
+    inv_s2,
+    bounded,
+    K,
+    u_hover,
+    u_max,
+    e_max,
+    prm,
+    noise,
+    cmd,
+    rot,
+    k1,
+    k2,
+    k3,
+    k4,
+    tmp,
+    out,
+):
     """One classical RK4 step of length dt from s into out (ns = state size incl. energy)."""
     _rhs(quad, s, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, k1)
     for j in range(ns):
@@ -130,9 +151,43 @@ def _radius(s, lp):
 
 
 @kernel
-def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, plan_len, n_out, n_ev,
-                  ev_t, ev_k, clear, tilt_max, h, t_max, noise_scale, inv_s2, bounded, K, u_hover,
-                  u_max, e_max, prm, cos_lost, obs_c, obs_r, ws_c, ws_r, goal_last):  # fmt: skip
+def _advance_path(
+    p,
+    quad,
+    S,
+    T,
+    KH,
+    XI,
+    SEED,
+    J,
+    status,
+    dom,
+    pid,
+    plan_law,
+    plan_len,
+    n_out,
+    n_ev,
+    ev_t,
+    ev_k,
+    clear,
+    tilt_max,
+    h,
+    t_max,
+    noise_scale,
+    inv_s2,
+    bounded,
+    K,
+    u_hover,
+    u_max,
+    e_max,
+    prm,
+    cos_lost,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    goal_last,
+):
     """Advance path p (status RUNNING) until it ends or pauses for a recovery (RECOVER).
 
     S (P, ns): state and energy; T: time; KH: index of the current grid interval of the noise;
@@ -165,8 +220,29 @@ def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, pl
             noise[k] = noise_scale * XI[p, k]
         lp = plan_law[q, d]
         eps, R = lp[3], lp[4]
-        _rk4(quad, ns, s, dt, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise,
-             cmd, rot, k1, k2, k3, k4, tmp, s1)  # fmt: skip
+        _rk4(
+            quad,
+            ns,
+            s,
+            dt,
+            lp,
+            inv_s2,
+            bounded,
+            K,
+            u_hover,
+            u_max,
+            e_max,
+            prm,
+            noise,
+            cmd,
+            rot,
+            k1,
+            k2,
+            k3,
+            k4,
+            tmp,
+            s1,
+        )
         r0 = _radius(s, lp)
         r1 = _radius(s1, lp)
         event = 0  # a sign change of the witness from positive (as Drake's directional one)
@@ -183,8 +259,29 @@ def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, pl
             side = 0
             for _ in range(60):
                 th = a + (b - a) * fa / (fa - fb) if fa != fb else 0.5 * (a + b)
-                _rk4(quad, ns, s, th * dt, lp, inv_s2, bounded, K, u_hover, u_max, e_max,
-                     prm, noise, cmd, rot, k1, k2, k3, k4, tmp, s2)  # fmt: skip
+                _rk4(
+                    quad,
+                    ns,
+                    s,
+                    th * dt,
+                    lp,
+                    inv_s2,
+                    bounded,
+                    K,
+                    u_hover,
+                    u_max,
+                    e_max,
+                    prm,
+                    noise,
+                    cmd,
+                    rot,
+                    k1,
+                    k2,
+                    k3,
+                    k4,
+                    tmp,
+                    s2,
+                )
                 fm = _radius(s2, lp) - rho
                 if abs(fm) < 1e-12 or b - a < 1e-12:
                     break
@@ -260,16 +357,82 @@ def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, pl
 
 
 @kernel(parallel=True)
-def _advance(quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, plan_len, n_out, n_ev, ev_t,
-             ev_k, clear, tilt_max, h, t_max, noise_scale, inv_s2, bounded, K, u_hover, u_max,
-             e_max, prm, cos_lost, obs_c, obs_r, ws_c, ws_r, goal_last):  # fmt: skip
+def _advance(
+    quad,
+    S,
+    T,
+    KH,
+    XI,
+    SEED,
+    J,
+    status,
+    dom,
+    pid,
+    plan_law,
+    plan_len,
+    n_out,
+    n_ev,
+    ev_t,
+    ev_k,
+    clear,
+    tilt_max,
+    h,
+    t_max,
+    noise_scale,
+    inv_s2,
+    bounded,
+    K,
+    u_hover,
+    u_max,
+    e_max,
+    prm,
+    cos_lost,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    goal_last,
+):
     """:func:`_advance_path` for every path with status RUNNING, in parallel."""
     for p in prange(S.shape[0]):
         if status[p] == RUNNING:
-            _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, plan_len, n_out,
-                          n_ev, ev_t, ev_k, clear, tilt_max, h, t_max, noise_scale, inv_s2,
-                          bounded, K, u_hover, u_max, e_max, prm, cos_lost, obs_c, obs_r, ws_c,
-                          ws_r, goal_last)  # fmt: skip
+            _advance_path(
+                p,
+                quad,
+                S,
+                T,
+                KH,
+                XI,
+                SEED,
+                J,
+                status,
+                dom,
+                pid,
+                plan_law,
+                plan_len,
+                n_out,
+                n_ev,
+                ev_t,
+                ev_k,
+                clear,
+                tilt_max,
+                h,
+                t_max,
+                noise_scale,
+                inv_s2,
+                bounded,
+                K,
+                u_hover,
+                u_max,
+                e_max,
+                prm,
+                cos_lost,
+                obs_c,
+                obs_r,
+                ws_c,
+                ws_r,
+                goal_last,
+            )
 
 
 @kernel(inline=True)
@@ -501,10 +664,41 @@ def simulate_aerial_batch(
     while np.any(status == RUNNING):
         law, ln = pool.arrays()
         _advance(
-            quad, S, T, KH, XI, SEED, J, status, dom, pid, law, ln, n_out, n_ev, ev_t, ev_k, clear,
-            tilt, h, t_max, noise_scale, 1.0 / sigma**2, code == ep.BOUNDED, K, u_hover, u_max,
-            e_max, prm, cos_lost, oc, orad, wc, wr, goal_last,
-        )  # fmt: skip
+            quad,
+            S,
+            T,
+            KH,
+            XI,
+            SEED,
+            J,
+            status,
+            dom,
+            pid,
+            law,
+            ln,
+            n_out,
+            n_ev,
+            ev_t,
+            ev_k,
+            clear,
+            tilt,
+            h,
+            t_max,
+            noise_scale,
+            1.0 / sigma**2,
+            code == ep.BOUNDED,
+            K,
+            u_hover,
+            u_max,
+            e_max,
+            prm,
+            cos_lost,
+            oc,
+            orad,
+            wc,
+            wr,
+            goal_last,
+        )
         for p in np.flatnonzero(status == RECOVER):
             if recov[p] >= max_recoveries:
                 status[p] = OUTER

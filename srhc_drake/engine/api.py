@@ -390,9 +390,12 @@ def simulate_batch(
     c_out = float(step.c_out_bounded if code == ep.BOUNDED else step.c_out)
     t0 = time.perf_counter()
     scalar = (
-        kernel != "general" and n in (2, 3) and sig.shape[1] == n and iso
+        kernel != "general"
+        and n in (2, 3)
+        and sig.shape[1] == n
+        and iso
         and code in (NONE, ep.EXACT, ep.PAPER, ep.BOUNDED)
-    )  # fmt: skip
+    )
     if scalar:
 
         def pad(v):  # the last axis padded with zeros to 3
@@ -407,23 +410,108 @@ def simulate_batch(
         A3[:n, :n] = A
         block = max(_LANES, min(256, -(-P // (4 * numba.get_num_threads()))))
         _run_batch3(
-            np.int64(first_path), np.int64(P), np.int64(block), np.uint64(seed), np.int64(n), pad(x0), pad(centers),
-            eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, pad(bc), has_drift, qon, qtab, t_max,
-            dt_max, float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
-            code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),
-            do_clear, pad(oc), orad, pad(wc), float(wr),
-            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
+            np.int64(first_path),
+            np.int64(P),
+            np.int64(block),
+            np.uint64(seed),
+            np.int64(n),
+            pad(x0),
+            pad(centers),
+            eps,
+            R,
+            np.int64(code),
+            float(Mv),
+            s2,
+            s2max,
+            sig3,
+            A3,
+            pad(bc),
+            has_drift,
+            qon,
+            qtab,
+            t_max,
+            dt_max,
+            float(step.c_diff),
+            c_out,
+            float(step.c_drift),
+            float(step.floor),
+            code in (ep.EXACT, ep.PAPER),
+            step.scheme == "heun",
+            np.int64(step.max_steps),
+            do_clear,
+            pad(oc),
+            orad,
+            pad(wc),
+            float(wr),
+            term,
+            t_end,
+            nseg,
+            nsteps,
+            clear,
+            s_dom,
+            s_t0,
+            s_t1,
+            s_x0,
+            s_x1,
+            s_exit,
+            s_en,
+            s_rmax,
             s_mg,
-        )  # fmt: skip
+        )
     else:
         _run_batch(
-            np.int64(first_path), np.int64(P), np.uint64(seed), x0, centers, eps, R, np.int64(code),
-            float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, qon, qtab, nparams, nell, na, t_max, dt_max,
-            float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
-            code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
-            wc, float(wr),
-            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
-        )  # fmt: skip
+            np.int64(first_path),
+            np.int64(P),
+            np.uint64(seed),
+            x0,
+            centers,
+            eps,
+            R,
+            np.int64(code),
+            float(Mv),
+            s2,
+            s2max,
+            iso,
+            sig,
+            a,
+            ainv,
+            A,
+            bc,
+            has_drift,
+            qon,
+            qtab,
+            nparams,
+            nell,
+            na,
+            t_max,
+            dt_max,
+            float(step.c_diff),
+            c_out,
+            float(step.c_drift),
+            float(step.floor),
+            code in (ep.EXACT, ep.PAPER, NUMERICAL),
+            step.scheme == "heun",
+            np.int64(step.max_steps),
+            do_clear,
+            oc,
+            orad,
+            wc,
+            float(wr),
+            term,
+            t_end,
+            nseg,
+            nsteps,
+            clear,
+            s_dom,
+            s_t0,
+            s_t1,
+            s_x0,
+            s_x1,
+            s_exit,
+            s_en,
+            s_rmax,
+            s_mg,
+        )
     wall = time.perf_counter() - t0
     return BatchResult(
         first_path=int(first_path),

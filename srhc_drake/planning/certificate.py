@@ -346,12 +346,24 @@ def ball_conditions(C, R, E, prev_c, prev_e, qc, qr, wc, wr) -> dict:
         mseg_obs = np.full(N, np.inf)
     mseg = np.minimum(mseg_ws, mseg_obs)
     return {
-        "(14)": m14, "(15)": m15, "(16)": m16, "(5)": m5, "holds5": holds5, "segments": mseg,
-        "obstacles14": obs14, "workspace": ws, "nearest_obstacle": worst_obs,
-        "outer15": outer15, "inner15": inner15, "in_inner": in_inner, "in_outer": in_outer,
-        "disjoint": disjoint, "annulus_obstacles": obs5,
-        "segment_obstacles": mseg_obs, "segment_workspace": mseg_ws,
-    }  # fmt: skip
+        "(14)": m14,
+        "(15)": m15,
+        "(16)": m16,
+        "(5)": m5,
+        "holds5": holds5,
+        "segments": mseg,
+        "obstacles14": obs14,
+        "workspace": ws,
+        "nearest_obstacle": worst_obs,
+        "outer15": outer15,
+        "inner15": inner15,
+        "in_inner": in_inner,
+        "in_outer": in_outer,
+        "disjoint": disjoint,
+        "annulus_obstacles": obs5,
+        "segment_obstacles": mseg_obs,
+        "segment_workspace": mseg_ws,
+    }
 
 
 def certify_domains(
@@ -394,9 +406,16 @@ def certify_domains(
     d = np.linalg.norm(C - prev_c, axis=1)
 
     b = ball_conditions(
-        C, R, E, prev_c, prev_e, scenario.obstacle_centers, scenario.obstacle_radii,
-        scenario.workspace_center, scenario.workspace.radius,
-    )  # fmt: skip
+        C,
+        R,
+        E,
+        prev_c,
+        prev_e,
+        scenario.obstacle_centers,
+        scenario.obstacle_radii,
+        scenario.workspace_center,
+        scenario.workspace.radius,
+    )
     m14, m15, m16, m5, holds5, mseg = (
         b["(14)"],
         b["(15)"],
@@ -446,7 +465,7 @@ def certify_domains(
             list(map(float, m5)),
             det5,
             holds_at=[bool(h) for h in holds5],
-        ),  # fmt: skip
+        ),
         "(14)": ConditionResult("(14)", STATEMENTS["(14)"], False, list(map(float, m14)), det14),
         "(15)": ConditionResult("(15)", STATEMENTS["(15)"], False, list(map(float, m15)), det15),
         "(16)": ConditionResult("(16)", STATEMENTS["(16)"], True, list(map(float, m16)), det16),
@@ -476,8 +495,11 @@ def _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls: bool = False):
     gam = gs * np.linalg.norm(centers[:-1] - goal, axis=1)  # γ(‖x_{i−1} − goal‖), i = 1..N
     tau0 = 1e-3
     # mx[i - 1]: the max of V over N_i (i = 1..N); mn[i]: the min over N_i (i = 0..N-1)
-    mx = [extremum(V, centers[i], radii[i], "max", tau=tau0, max_cells=max_cells) for i in range(1, N + 1)]  # fmt: skip
-    mn = [extremum(V, centers[i], radii[i], "min", tau=tau0, max_cells=max_cells) for i in range(N)]  # fmt: skip
+    mx = [
+        extremum(V, centers[i], radii[i], "max", tau=tau0, max_cells=max_cells)
+        for i in range(1, N + 1)
+    ]
+    mn = [extremum(V, centers[i], radii[i], "min", tau=tau0, max_cells=max_cells) for i in range(N)]
     margins, details, proven = [], [], []
     for i in range(1, N + 1):
         a, b = mx[i - 1], mn[i - 1]

@@ -208,6 +208,7 @@ _ICO_CACHE: dict[int, np.ndarray] = {}
 def _icosahedron() -> np.ndarray:
     """The 20 faces of the unit icosahedron as a (20, 3, 3) array of unit vertices."""
     p = (1 + 5**0.5) / 2
+    # fmt: skip on the two tables below: ruff would put one vertex / face per line (32 lines)
     v = np.array(
         [[-1, p, 0], [1, p, 0], [-1, -p, 0], [1, -p, 0], [0, -1, p], [0, 1, p],
          [0, -1, -p], [0, 1, -p], [p, 0, -1], [p, 0, 1], [-p, 0, -1], [-p, 0, 1]],
@@ -272,8 +273,21 @@ class SphereExtremum:
         return abs(self.bound - self.found)
 
 
-def _bnb_loop(V, Lfun, Efun, sign, tau, max_cells, cells, geometry, refine, fan,
-              best=-np.inf, best_pt=None, count=0):  # fmt: skip
+def _bnb_loop(
+    V,
+    Lfun,
+    Efun,
+    sign,
+    tau,
+    max_cells,
+    cells,
+    geometry,
+    refine,
+    fan,
+    best=-np.inf,
+    best_pt=None,
+    count=0,
+):
     """The branch-and-bound loop shared by every cover (module docstring): ``geometry(cells)``
     gives the sample points and covering radii of the cells, each cell's bound is
     ``sign · V(s) + L(s, h) · h + rounding``; cells whose bound exceeds the best value by more
@@ -342,9 +356,17 @@ def _bnb_sphere3(V, Lfun, Efun, center, radius, sign, tau, max_cells):
     if 2 not in _ICO_CACHE:
         _ICO_CACHE[2] = _split_triangles(_split_triangles(_icosahedron()))  # 320 cells
     best, best_pt, frozen, cells = _bnb_loop(
-        V, Lfun, Efun, sign, tau, max_cells, _ICO_CACHE[2],
-        lambda T: _triangle_cells(T, center, radius), lambda T, split: _split_triangles(T[split]), 4,
-    )  # fmt: skip
+        V,
+        Lfun,
+        Efun,
+        sign,
+        tau,
+        max_cells,
+        _ICO_CACHE[2],
+        lambda T: _triangle_cells(T, center, radius),
+        lambda T, split: _split_triangles(T[split]),
+        4,
+    )
     # polish: Nelder–Mead in tangent coordinates at the best point
     from scipy.optimize import minimize
 
@@ -468,10 +490,20 @@ def _bnb_interval(V, Lfun, Efun, center, radius, sign, tau, max_cells):
         return np.concatenate([a, mid]), np.concatenate([mid, b])
 
     best, best_pt, frozen, cells = _bnb_loop(
-        V, Lfun, Efun, sign, tau, max_cells, (a, a + radius / 32.0),
+        V,
+        Lfun,
+        Efun,
+        sign,
+        tau,
+        max_cells,
+        (a, a + radius / 32.0),
         lambda ab: ((0.5 * (ab[0] + ab[1]))[:, None], 0.5 * (ab[1] - ab[0]) * (1 + 1e-12)),
-        refine, 2, float(f[j]), ends[j].copy(), 2,
-    )  # fmt: skip
+        refine,
+        2,
+        float(f[j]),
+        ends[j].copy(),
+        2,
+    )
     bound = max(frozen, best + float(Efun(best_pt[None, :])[0]))
     return best, bound, best_pt, cells
 
@@ -566,9 +598,16 @@ def ball_extremum(
         return SphereExtremum(kind, sign * float(f[j]), sign * math.inf, pts[j], 20000, False)
     on_sphere = sphere_extremum(nav, c, radius, kind, tau=tau, max_cells=max_cells)
     found, bound, pt, cells = _bnb_ball(
-        V, Lfun, Efun, c, radius, sign, tau, max_cells,
+        V,
+        Lfun,
+        Efun,
+        c,
+        radius,
+        sign,
+        tau,
+        max_cells,
         start=(sign * on_sphere.found, on_sphere.point),
-    )  # fmt: skip
+    )
     cells += on_sphere.cells
     proven = bool(math.isfinite(bound))
     return SphereExtremum(kind, sign * found, sign * bound, np.asarray(pt, float), cells, proven)

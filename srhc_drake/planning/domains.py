@@ -197,9 +197,16 @@ def condition_margins(
     Eprev = np.concatenate([[float(eps0)], E[:-1]])
     P = W[:N]
     b = ball_conditions(
-        C, R, E, P, Eprev, world.obstacle_centers, world.obstacle_radii,
-        world.workspace_center, world.workspace_radius,
-    )  # fmt: skip
+        C,
+        R,
+        E,
+        P,
+        Eprev,
+        world.obstacle_centers,
+        world.obstacle_radii,
+        world.workspace_center,
+        world.workspace_radius,
+    )
     lo_prev, _ = sphere_bounds(nav, P, Eprev, m)
     _, hi = sphere_bounds(nav, C, E, m)
     gam = gamma_slope * np.linalg.norm(P - world.goal, axis=1)

@@ -320,9 +320,12 @@ class SphereWorld:
         """
         x = np.asarray(x, float)
         return clearance(
-            x, self.obstacle_centers, self.obstacle_radii, self.workspace_center,
+            x,
+            self.obstacle_centers,
+            self.obstacle_radii,
+            self.workspace_center,
             self.workspace_radius,
-        )  # fmt: skip
+        )
 
     def segment_clearance(self, a, b) -> np.ndarray:
         """Smallest signed distance from the segments ``[a, b]`` (..., n) to the obstacles/boundary.
@@ -336,9 +339,14 @@ class SphereWorld:
         B = kernel_array(b.reshape(-1, self.n))
         out = np.empty(A.shape[0])
         segment_clearance_batch(
-            A, B, self.workspace_center, self.workspace_radius, self.obstacle_centers,
-            self.obstacle_radii, out,
-        )  # fmt: skip
+            A,
+            B,
+            self.workspace_center,
+            self.workspace_radius,
+            self.obstacle_centers,
+            self.obstacle_radii,
+            out,
+        )
         return out.reshape(shape)
 
     def clearance_workspace(self, x) -> np.ndarray:

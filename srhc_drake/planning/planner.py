@@ -450,10 +450,27 @@ class PathPlanner:
         h = 0.5 * (self.point_margin - self.path_clearance)
         pm = min(self.point_margin, max(float(w.clearance(p)) - 1e-9, self.margin + h))
         best = plan_step(
-            p, lp_p, Z, speeds, self.steps, self._A, self._c, self.dt, *self.nav.params,
-            w.workspace_center, w.workspace_radius, w.obstacle_centers, w.obstacle_radii,
-            pm, e, self.path_weight, self.goal_weight, self.speed, Xb, LPb,
-        )  # fmt: skip
+            p,
+            lp_p,
+            Z,
+            speeds,
+            self.steps,
+            self._A,
+            self._c,
+            self.dt,
+            *self.nav.params,
+            w.workspace_center,
+            w.workspace_radius,
+            w.obstacle_centers,
+            w.obstacle_radii,
+            pm,
+            e,
+            self.path_weight,
+            self.goal_weight,
+            self.speed,
+            Xb,
+            LPb,
+        )
         if best >= 0:
             self._append(Xb, LPb)
             return

@@ -117,8 +117,16 @@ class VelocityLQR(LeafSystem):
     ``plant``: a :class:`WindQuadrotorPlant`; ``q_v``: the weight of the velocity error (the
     bandwidth knob); ``thrust_max``: the largest rotor command (default 4 × hover)."""
 
-    def __init__(self, plant, *, q_v: float = 10.0, q_a: float = 1.0, q_r: float = 0.1,
-                 thrust_max: float | None = None, v_error_max: float = math.inf):  # fmt: skip
+    def __init__(
+        self,
+        plant,
+        *,
+        q_v: float = 10.0,
+        q_a: float = 1.0,
+        q_r: float = 0.1,
+        thrust_max: float | None = None,
+        v_error_max: float = math.inf,
+    ):
         super().__init__()
         from pydrake.examples import QuadrotorPlant
         from pydrake.systems.controllers import LinearQuadraticRegulator
@@ -160,9 +168,14 @@ class VelocityLQR(LeafSystem):
         saturated at ``v_error_max`` (:func:`srhc_drake.robots.quadrotor_kernels.velocity_loop`)."""
         out = np.empty(4)
         velocity_loop(
-            np.ascontiguousarray(s, dtype=float), np.ascontiguousarray(v_c, dtype=float),
-            self.K, float(self.u_hover[0]), self.thrust_max, self.v_error_max, out,
-        )  # fmt: skip
+            np.ascontiguousarray(s, dtype=float),
+            np.ascontiguousarray(v_c, dtype=float),
+            self.K,
+            float(self.u_hover[0]),
+            self.thrust_max,
+            self.v_error_max,
+            out,
+        )
         return out
 
     def _calc(self, context, output):
@@ -179,8 +192,14 @@ class QuadrotorVehicle:
     start, wind σ_w = ``wind_sigma``) and its :class:`VelocityLQR` (``q_v``, velocity-error limit
     ``v_error_max``, default :data:`V_ERROR_MAX`; ``math.inf``: the loop without the limit)."""
 
-    def __init__(self, *, q_v: float = 10.0, wind_sigma: float = 1.0, thrust_max=None,
-                 v_error_max: float = V_ERROR_MAX):  # fmt: skip
+    def __init__(
+        self,
+        *,
+        q_v: float = 10.0,
+        wind_sigma: float = 1.0,
+        thrust_max=None,
+        v_error_max: float = V_ERROR_MAX,
+    ):
         self.q_v, self.wind_sigma, self.thrust_max = float(q_v), float(wind_sigma), thrust_max
         self.v_error_max = float(v_error_max)
 

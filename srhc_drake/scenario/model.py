@@ -291,9 +291,12 @@ class Scenario:
         min( R_W − ‖x − c_W‖ , min_j ‖x − c_j‖ − r_j ); positive in P = W \\ O.
         """
         return clearance(
-            x, self.obstacle_centers, self.obstacle_radii, self.workspace_center,
+            x,
+            self.obstacle_centers,
+            self.obstacle_radii,
+            self.workspace_center,
             self.workspace.radius,
-        )  # fmt: skip
+        )
 
     # ------------------------------------------------------------- validation
     def validate(self) -> "Scenario":
@@ -544,9 +547,10 @@ class Scenario:
                 )
             if isinstance(p.samples, int) and p.samples > 0:
                 L.check_memory(
-                    "planner.samples", 32.0 * p.samples * steps * self.n,
+                    "planner.samples",
+                    32.0 * p.samples * steps * self.n,
                     f"{p.samples} candidates of {steps:.0f} steps",
-                )  # fmt: skip
+                )
         c = self.controller
         M = num(c.M)
         if M is not None and M > L.MAX_PENALTY:

@@ -131,9 +131,16 @@ def hold_command(x, cmd, mode):
                 mode[LOST] += 1.0
     else:
         dl = control_row(
-            x.reshape((1, n)), 0, p[:n], p[n], p[n + 1], p[n + 2], int(p[n + 3]), p[n + 4],
+            x.reshape((1, n)),
+            0,
+            p[:n],
+            p[n],
+            p[n + 1],
+            p[n + 2],
+            int(p[n + 3]),
+            p[n + 4],
             cmd.reshape((1, n)),
-        )  # fmt: skip
+        )
         code = 2 if dl != dl else 0
     q = 0.0
     for k in range(n):
