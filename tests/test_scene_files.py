@@ -28,15 +28,14 @@ from srhc_drake.world.barn import (
 )
 from srhc_drake.world.scene_files import load_scene, load_scene_string, planar_section
 from srhc_drake.world.shapes import (
+    Ball,
     Box,
     Capsule,
     Cylinder,
-    Disc,
     Ellipsoid,
     HalfSpace,
     Polygon,
     Polytope,
-    Sphere,
 )
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -115,7 +114,7 @@ def test_barn_world_discs_match_xml(barn_loaded, n):
     got = barn_loaded[str(n)]
     expected = _xml_cylinders(n)
     assert 184 <= len(expected) <= 361
-    assert got["kinds"] == ["Disc"]
+    assert got["kinds"] == ["Ball"]
     assert len(got["discs"]) == len(expected)
     assert sorted(got["models"]) == sorted(expected)
     # the ground plane z <= 0 misses the plane z = 0.1
@@ -270,11 +269,11 @@ def _check_common_section(shapes, h):
     c, s = math.cos(YAW), math.sin(YAW)
     np.testing.assert_allclose(crate.rotation, [[c, -s], [s, c]], atol=1e-12)
     post = shapes["post"]
-    assert isinstance(post, Disc)
+    assert isinstance(post, Ball)
     np.testing.assert_allclose(post.center, [-1, 0.5], atol=1e-12)
     assert post.radius == pytest.approx(0.3, abs=1e-12)
     ball = shapes["ball"]
-    assert isinstance(ball, Disc)
+    assert isinstance(ball, Ball)
     np.testing.assert_allclose(ball.center, [0, -2], atol=1e-12)
     assert ball.radius == pytest.approx(math.sqrt(0.5**2 - (h - 0.6) ** 2), abs=1e-12)
 
@@ -295,7 +294,7 @@ def test_tiny_sdf_3d(tmp_path):
     np.testing.assert_allclose(crate.center, [1, 2, 0.5])
     np.testing.assert_allclose(crate.size, [0.4, 0.2, 1])
     assert isinstance(shapes["post"], Cylinder) and shapes["post"].length == 1.5
-    assert isinstance(shapes["ball"], Sphere) and shapes["ball"].radius == 0.5
+    assert isinstance(shapes["ball"], Ball) and shapes["ball"].radius == 0.5
     np.testing.assert_allclose(shapes["log"].rotation[:, 2], [0, -1, 0], atol=1e-15)
     assert isinstance(shapes["egg"], Ellipsoid)
 
@@ -336,7 +335,7 @@ def test_tiny_urdf_planar_section(tmp_path):
         for name, s in zip(scene.names, scene.shapes)
     }
     kinds = sorted(type(s).__name__ for s in scene.shapes)
-    assert kinds == ["Box", "Disc", "Disc"]
+    assert kinds == ["Ball", "Ball", "Box"]
     by_kind = {}
     for s in scene.shapes:
         if isinstance(s, Box):
@@ -497,4 +496,4 @@ def test_section_formulas():
     assert planar_section(Capsule([0, 0, 0], [0, 0, 1], 0.3), 1.2).radius == pytest.approx(
         math.sqrt(0.09 - 0.04)
     )
-    assert planar_section(Sphere([0, 0, 0], 1.0), 1.0) is None
+    assert planar_section(Ball([0, 0, 0], 1.0), 1.0) is None
