@@ -126,7 +126,8 @@ def _pad3(v) -> list[float]:
     return v + [0.0] * (3 - len(v))
 
 
-def _rot9(R: np.ndarray) -> list[float]:
+def _rot9(R: np.ndarray | None) -> list[float]:
+    assert R is not None  # the shapes' __post_init__ set rotation (identity for None)
     M = np.eye(3)
     n = R.shape[0]
     M[:n, :n] = R
@@ -151,32 +152,33 @@ def _pack(shape: Shape) -> tuple[int, list[float], float]:
     kind = KINDS.get(type(shape))
     if kind is None:
         raise InputError("obstacles", f"unknown shape {type(shape).__name__}")
-    if kind == BALL:
+    # isinstance, not the kind: the same test (KINDS maps each class), and mypy narrows it
+    if isinstance(shape, Ball):
         return (
             kind,
             _pad3(shape.center) + [shape.radius],
-            np.linalg.norm(shape.center) + shape.radius,
+            float(np.linalg.norm(shape.center) + shape.radius),
         )
-    if kind == BOX:
+    if isinstance(shape, Box):
         h = 0.5 * shape.size
-        M = np.linalg.norm(shape.center) + np.linalg.norm(h)
+        M = float(np.linalg.norm(shape.center) + np.linalg.norm(h))
         return kind, _pad3(shape.center) + _pad3(h) + _rot9(shape.rotation), M
-    if kind == POLYGON:
+    if isinstance(shape, Polygon):
         V = shape.vertices
         return kind, _polygon_params(V), float(np.max(np.linalg.norm(V, axis=1)))
-    if kind == CAPSULE:
-        M = max(np.linalg.norm(shape.a), np.linalg.norm(shape.b)) + shape.radius
+    if isinstance(shape, Capsule):
+        M = float(max(np.linalg.norm(shape.a), np.linalg.norm(shape.b)) + shape.radius)
         return kind, _pad3(shape.a) + _pad3(shape.b) + [shape.radius], M
-    if kind == HALFSPACE:
+    if isinstance(shape, HalfSpace):
         return kind, _pad3(shape.normal) + [shape.offset], abs(shape.offset)
-    if kind == ELLIPSOID:
-        M = np.linalg.norm(shape.center) + float(np.max(shape.radii))
+    if isinstance(shape, Ellipsoid):
+        M = float(np.linalg.norm(shape.center) + float(np.max(shape.radii)))
         return kind, _pad3(shape.center) + _rot9(shape.rotation) + _pad3(shape.radii), M
-    if kind == CYLINDER:
-        M = np.linalg.norm(shape.center) + shape.radius + 0.5 * shape.length
+    if isinstance(shape, Cylinder):
+        M = float(np.linalg.norm(shape.center) + shape.radius + 0.5 * shape.length)
         p = _pad3(shape.center) + _rot9(shape.rotation) + [shape.radius, 0.5 * shape.length]
         return kind, p, M
-    # 3-D polytope
+    assert isinstance(shape, Polytope)  # the last of KINDS
     V = shape.vertices
     out = [float(shape.A.shape[0])]
     for a, b in zip(shape.A, shape.b):
@@ -195,7 +197,7 @@ def _error_constants(shape: Shape) -> tuple[float, float, float]:
     kind, _, M = _pack(shape)
     if isinstance(shape, Polytope) and shape.dim == 2:
         kind = POLYGON
-    if kind == ELLIPSOID:
+    if isinstance(shape, Ellipsoid):
         K = _ELLIPSOID_K * (float(np.max(shape.radii)) / float(np.min(shape.radii))) ** 2
     else:
         K = _K[kind]
@@ -680,7 +682,10 @@ class World:
                 raise InputError(f"obstacles[{i}]", "a cylinder is 3-D")
         self.obstacles = obstacles
         self.workspace = workspace
-        kinds, starts, params, kk, km, extra = [], [], [], [0.0], [0.0], [0.0]
+        kinds: list[int] = []
+        starts: list[int] = []
+        params: list[float] = []
+        kk, km, extra = [0.0], [0.0], [0.0]
         for s in obstacles:
             kind, p, _ = _pack(s)
             K, KM, e = _error_constants(s)

@@ -99,6 +99,7 @@ from srhc_drake.world.shapes import (
     HalfSpace,
     Polygon,
     Polytope,
+    Shape,
 )
 
 __all__ = ["Scene", "load_scene", "load_scene_string", "planar_section"]
@@ -379,7 +380,7 @@ def _read_geometries(plant, scene_graph, planes: dict[str, np.ndarray], source: 
         p = np.asarray(X_WG.translation(), dtype=float)
         shape = inspector.GetShape(gid)
         hull = None
-        s3: HalfSpace | Sphere | Box | Cylinder | Capsule | Ellipsoid | Polytope
+        s3: Shape
         if placeholder is not None:
             n = R @ planes[placeholder]
             s3 = HalfSpace(n, float(n @ p))

@@ -233,6 +233,7 @@ class Box(Shape):
         return self.center.shape[0]
 
     def bounding_box(self):
+        assert self.rotation is not None  # __post_init__ sets the identity for None
         h = _rotated_half_extent(self.rotation, 0.5 * self.size)
         return self.center - h, self.center + h
 
@@ -338,7 +339,7 @@ def _enumerate_polytope(A: np.ndarray, b: np.ndarray):
         method="highs",
     )
     scale = float(np.max(np.abs(b))) + 1.0
-    if res.status != 0 or res.x[-1] <= 1e-9 * scale:
+    if res.status != 0 or res.x is None or res.x[-1] <= 1e-9 * scale:
         raise InputError("Polytope.A", "the set {x : A x <= b} has no interior")
     centre = res.x[:n]
     hs = HalfspaceIntersection(np.hstack([A, -b[:, None]]), centre)
@@ -348,7 +349,8 @@ def _enumerate_polytope(A: np.ndarray, b: np.ndarray):
     span = float(np.max(np.ptp(pts, axis=0)))
     tol = 1e-9 * (span + float(np.max(np.abs(pts))))
     # merge duplicates, refine each vertex from its active constraints
-    verts, verr = [], 0.0
+    verts: list[np.ndarray] = []
+    verr = 0.0
     for p in pts:
         if any(np.max(np.abs(p - q)) <= tol for q in verts):
             continue
@@ -471,6 +473,7 @@ class Ellipsoid(Shape):
 
     def bounding_box(self):
         # exact: the support of the ellipsoid along e_k is sqrt(Σ_j (R_kj r_j)²)
+        assert self.rotation is not None  # __post_init__ sets the identity for None
         h = np.sqrt(((self.rotation * self.radii[None, :]) ** 2).sum(axis=1))
         return self.center - h, self.center + h
 
@@ -496,6 +499,7 @@ class Cylinder(Shape):
         return 3
 
     def bounding_box(self):
+        assert self.rotation is not None  # __post_init__ sets the identity for None
         ax = self.rotation[:, 2]
         h = 0.5 * self.length * np.abs(ax) + self.radius * np.sqrt(np.maximum(1.0 - ax**2, 0.0))
         return self.center - h, self.center + h
@@ -526,6 +530,7 @@ class BallWorkspace(Workspace):
 
     center: np.ndarray
     radius: float
+    _shape: Ball = field(init=False, repr=False)
 
     def __post_init__(self):
         try:
@@ -547,6 +552,7 @@ class BoxWorkspace(Workspace):
     center: np.ndarray
     size: np.ndarray
     rotation: np.ndarray | None = None
+    _shape: Box = field(init=False, repr=False)
 
     def __post_init__(self):
         try:
@@ -566,6 +572,7 @@ class PolygonWorkspace(Workspace):
     """The workspace inside a convex polygon (2-D)."""
 
     vertices: np.ndarray
+    _shape: Polygon = field(init=False, repr=False)
 
     def __post_init__(self):
         try:

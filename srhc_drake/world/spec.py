@@ -218,7 +218,7 @@ def parse_obstacles(entries, fld: str = "world.obstacles") -> list[Shape]:
         return []
     if isinstance(entries, (str, bytes, Mapping)) or not hasattr(entries, "__iter__"):
         raise InputError(fld, f"must be a list of obstacle entries, got {type(entries).__name__}")
-    shapes = []
+    shapes: list[Shape] = []
     for j, e in enumerate(entries):
         s = parse_obstacle(e, f"{fld}[{j}]")
         if shapes and s.dim != shapes[0].dim:
