@@ -7,8 +7,8 @@
   takes about 20 s without a cache); import-linter on the real tree takes under a second and runs
   here too.
 - Every public function and method of srhc_drake's method packages and of diagrams/ has annotated
-  parameters and return (an ``ast`` walk; the ones not yet annotated are listed in
-  ``UNANNOTATED``, which may only shrink).
+  parameters and return (an ``ast`` walk; numba kernels excepted, see ``_is_kernel``; the ones
+  not yet annotated are listed in tests/unannotated.txt, which may only shrink).
 """
 
 from __future__ import annotations
@@ -138,9 +138,22 @@ def _sources() -> list[Path]:
     return sorted(f for r in roots for f in r.rglob("*.py") if not f.name.startswith("_"))
 
 
+def _is_kernel(fn: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
+    """Decorated ``@kernel`` / ``@kernel(...)`` (srhc_drake.core.jit): numba ignores Python
+    annotations and types a kernel's arguments itself when it compiles it (uint64 RNG states,
+    float64 arrays, ...), so the kernels are not asked for annotations."""
+    for d in fn.decorator_list:
+        target = d.func if isinstance(d, ast.Call) else d
+        if isinstance(target, ast.Name) and target.id in ("kernel", "njit"):
+            return True
+    return False
+
+
 def _missing(fn: ast.FunctionDef | ast.AsyncFunctionDef, method: bool) -> list[str]:
     """The parameters without an annotation, and ``return`` when the return has none
-    (``self``/``cls`` of a method and ``__init__``'s return excepted)."""
+    (``self``/``cls`` of a method and ``__init__``'s return excepted; none for a kernel)."""
+    if _is_kernel(fn):
+        return []
     args = [*fn.args.posonlyargs, *fn.args.args, *fn.args.kwonlyargs]
     static = any(isinstance(d, ast.Name) and d.id == "staticmethod" for d in fn.decorator_list)
     if method and not static and args:
@@ -179,10 +192,15 @@ def _listed() -> set[str]:
 
 
 def test_the_annotation_walk_sees_a_missing_annotation():
-    tree = ast.parse("def f(x: int, y) -> int: ...\nclass A:\n    def g(self, z: int): ...\n")
-    f, a = tree.body
+    tree = ast.parse(
+        "def f(x: int, y) -> int: ...\n"
+        "class A:\n    def g(self, z: int): ...\n"
+        "@kernel(inline=True)\ndef k(x): ...\n"
+    )
+    f, a, k = tree.body
     assert _missing(f, False) == ["y"]
     assert _missing(a.body[0], True) == ["return"]
+    assert _missing(k, False) == []
 
 
 def test_public_functions_are_annotated():

@@ -5,6 +5,7 @@ it into one line and exit status 2)."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -13,7 +14,9 @@ from srhc_drake.core.errors import InputError
 __all__ = ["finite", "integer", "positive"]
 
 
-def integer(field: str, value, minimum: int = 1, maximum: int | None = None, why: str = "") -> int:
+def integer(
+    field: str, value: Any, minimum: int = 1, maximum: int | None = None, why: str = ""
+) -> int:
     """``value`` as an int when it is an integer (Python or NumPy, not a bool) ≥ ``minimum``
     (1: "a positive integer", 0: "a non-negative integer") and, with ``maximum``, ≤ ``maximum``
     (``why``: the reason of the bound, e.g. a limit of docs/limits.md)."""
@@ -36,7 +39,7 @@ def _show(value, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def positive(field: str, value) -> float:
+def positive(field: str, value: Any) -> float:
     """``value`` as a float when it is a finite number > 0."""
     try:
         v = float(value)
@@ -47,7 +50,7 @@ def positive(field: str, value) -> float:
     return v
 
 
-def finite(field: str, value) -> float:
+def finite(field: str, value: Any) -> float:
     """``value`` as a float when it is a finite number."""
     try:
         v = float(value)

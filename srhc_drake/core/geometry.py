@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.jit import kernel, kernel_array
 
@@ -254,7 +255,13 @@ def _segment_distance_rows(P, Q, C, out):
         out[p] = point_segment_distance(P[p], Q[p], C[p])
 
 
-def clearance(x, obs_c, obs_r, ws_c=None, ws_r: float = 0.0) -> np.ndarray:
+def clearance(
+    x: npt.ArrayLike,
+    obs_c: npt.ArrayLike,
+    obs_r: npt.ArrayLike,
+    ws_c: npt.ArrayLike | None = None,
+    ws_r: float = 0.0,
+) -> np.ndarray:
     """:func:`ball_clearance` at the points ``x`` (..., n): the signed distance
     min(R_W − ‖x − c_W‖, min_j ‖x − c_j‖ − r_j) to the complement of the free space (positive in
     W \\ O; no workspace term when ``ws_r`` ≤ 0)."""
@@ -269,7 +276,9 @@ def clearance(x, obs_c, obs_r, ws_c=None, ws_r: float = 0.0) -> np.ndarray:
     return out.reshape(x.shape[:-1])
 
 
-def boundary_gaps(x, obs_c, obs_r, ws_c, ws_r: float) -> tuple[np.ndarray, np.ndarray]:
+def boundary_gaps(
+    x: npt.ArrayLike, obs_c: npt.ArrayLike, obs_r: npt.ArrayLike, ws_c: npt.ArrayLike, ws_r: float
+) -> tuple[np.ndarray, np.ndarray]:
     """``(gap_O, gap_W)`` at the points ``x`` (..., n): ``gap_O = min_j ‖x − c_j‖ − r_j``, the
     distance to the nearest obstacle (``inf`` when there is none), and ``gap_W = R_W − ‖x − c_W‖``,
     the distance to the workspace boundary ∂W, taken apart (:func:`clearance` is their minimum).
@@ -288,7 +297,7 @@ def boundary_gaps(x, obs_c, obs_r, ws_c, ws_r: float) -> tuple[np.ndarray, np.nd
     return go.reshape(x.shape[:-1]), gw.reshape(x.shape[:-1])
 
 
-def segment_distance(p, q, c) -> np.ndarray:
+def segment_distance(p: npt.ArrayLike, q: npt.ArrayLike, c: npt.ArrayLike) -> np.ndarray:
     """:func:`point_segment_distance` from the points ``c`` to the segments ``[p, q]``, broadcast
     over the leading axes of (..., n) arrays."""
     p, q, c = np.broadcast_arrays(

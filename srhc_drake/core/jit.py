@@ -47,11 +47,13 @@ from __future__ import annotations
 import hashlib
 import os
 import warnings
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
 import numba
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 from numba.core.compiler import Compiler
 from numba.core.cpu_options import ParallelOptions
@@ -62,7 +64,7 @@ __all__ = ["kernel", "kernel_array", "kernel_sources", "source_digest", "CACHE_D
 _MARK = b"@kernel"
 
 
-def kernel_sources(roots) -> list[Path]:
+def kernel_sources(roots: Iterable[str | os.PathLike]) -> list[Path]:
     """The ``.py`` files below ``roots`` whose text contains ``@kernel`` (the modules that
     define numba kernels), sorted by path."""
     files: list[Path] = []
@@ -73,7 +75,7 @@ def kernel_sources(roots) -> list[Path]:
     return sorted(set(files))
 
 
-def source_digest(paths, relative_to=None) -> str:
+def source_digest(paths: Iterable[Path], relative_to: Path | None = None) -> str:
     """SHA-256 (hex, first 16 digits) over the names (relative to ``relative_to``) and contents
     of ``paths`` in the given order: it changes whenever any of the files changes."""
     h = hashlib.sha256()
@@ -127,7 +129,7 @@ class PropagateCompiler(Compiler):
     compiles a ``propagate`` kernel (and nothing else: the filter is only in place during that
     compilation, and pytest's per-test reset of the filters cannot undo it)."""
 
-    def compile_extra(self, func):
+    def compile_extra(self, func: Callable) -> Any:
         with warnings.catch_warnings():
             warnings.filterwarnings(
                 "ignore", message=NO_TRANSFORMATION, category=NumbaPerformanceWarning
@@ -135,7 +137,13 @@ class PropagateCompiler(Compiler):
             return super().compile_extra(func)
 
 
-def kernel(fn=None, *, inline: bool = False, parallel: bool = False, propagate: bool = False):
+def kernel(
+    fn: Callable | None = None,
+    *,
+    inline: bool = False,
+    parallel: bool = False,
+    propagate: bool = False,
+) -> Any:
     """``njit(cache=True, error_model="numpy")`` with ``inline="always"`` and ``parallel=True``
     when asked (``propagate``: the parallel pipeline with no parfor conversion,
     :data:`PROPAGATE_ONLY`, for its copy propagation, compiled by :class:`PropagateCompiler`;
@@ -155,7 +163,7 @@ def kernel(fn=None, *, inline: bool = False, parallel: bool = False, propagate: 
     return njit(**opts)(fn)
 
 
-def kernel_array(a) -> np.ndarray:
+def kernel_array(a: npt.ArrayLike) -> np.ndarray:
     """``a`` as a C-contiguous, writable float64 array, copied only when it is not one.
 
     Numba compiles a kernel once per argument type, and a read-only array (a ``Domain``'s centre,

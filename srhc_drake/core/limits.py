@@ -13,6 +13,7 @@ sub-commands that use them) exceeds it, with both figures in the message.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from srhc_drake.core.errors import InputError
 
@@ -88,19 +89,19 @@ def check_memory(field: str, nbytes: float, what: str) -> None:
         )
 
 
-def check_int(field: str, value, lo: int, hi: int, why: str = "") -> int:
+def check_int(field: str, value: Any, lo: int, hi: int, why: str = "") -> int:
     """``value`` as an int in [lo, hi] (:func:`srhc_drake.core.checks.integer`)."""
     from srhc_drake.core.checks import integer
 
     return integer(field, value, minimum=lo, maximum=hi, why=why)
 
 
-def check_seed(field: str, seed) -> int:
+def check_seed(field: str, seed: Any) -> int:
     """A seed in [0, MAX_SEED]."""
     return check_int(field, seed, 0, MAX_SEED, "Drake's random generator keeps 32 bits")
 
 
-def check_float(field: str, value, lo: float, hi: float, why: str = "") -> float:
+def check_float(field: str, value: Any, lo: float, hi: float, why: str = "") -> float:
     """``value`` as a finite float in [lo, hi], or InputError naming ``field`` and the bounds."""
     v = float(value)
     if not math.isfinite(v):

@@ -21,9 +21,14 @@ import errno
 import os
 import stat
 import tempfile
+from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from srhc_drake.core.errors import InputError, ResourceError
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: formats matplotlib writes (``FigureCanvasBase.get_supported_filetypes`` of the Agg backend)
 FIGURE_SUFFIXES = (
@@ -51,7 +56,13 @@ def _short(path, limit: int = 240) -> str:
     return text if len(text) <= limit else "..." + text[-(limit - 3) :]
 
 
-def check_output(path, field: str, *, kind: str = "file", suffixes=None) -> Path:
+def check_output(
+    path: str | os.PathLike,
+    field: str,
+    *,
+    kind: str = "file",
+    suffixes: Iterable[str] | None = None,
+) -> Path:
     """Raise :class:`InputError` naming ``field`` unless ``path`` can be written as ``kind``
     (``"file"`` or ``"dir"``); ``suffixes``: the accepted file suffixes (lower case). Returns the
     path. Creates nothing."""
@@ -150,17 +161,17 @@ def _atomic(path, field: str, write) -> Path:
     return path
 
 
-def write_bytes(path, data: bytes, field: str = "output") -> Path:
+def write_bytes(path: str | os.PathLike, data: bytes, field: str = "output") -> Path:
     """Write ``data`` to ``path`` atomically (module docstring)."""
     return _atomic(path, field, lambda fh: fh.write(data))
 
 
-def write_text(path, text: str, field: str = "output") -> Path:
+def write_text(path: str | os.PathLike, text: str, field: str = "output") -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically (module docstring)."""
     return write_bytes(path, text.encode("utf-8"), field)
 
 
-def save_figure(fig, path, field: str = "--png", **kwargs) -> Path:
+def save_figure(fig: Figure, path: str | os.PathLike, field: str = "--png", **kwargs: Any) -> Path:
     """``fig.savefig`` to ``path`` atomically, in the format named by its suffix."""
     path = Path(path)
     fmt = path.suffix.lower().lstrip(".") or "png"

@@ -14,6 +14,11 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, TextIO
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 #: seconds between two heartbeat lines (and before the first)
 HEARTBEAT_S = 30.0
@@ -26,23 +31,23 @@ class Heartbeat:
 
     def __init__(
         self,
-        total,
+        total: float | None,
         *,
         desc: str,
         unit: str,
-        initial=0,
+        initial: float = 0,
         interval: float = HEARTBEAT_S,
-        stream=None,
-        clock=time.monotonic,
+        stream: TextIO | None = None,
+        clock: Callable[[], float] = time.monotonic,
         number: str = "{:g}",
-    ):
+    ) -> None:
         self.total, self.desc, self.unit, self.n = total, desc, unit, initial
         self.interval, self.clock, self.number = float(interval), clock, number
         self.stream = sys.stderr if stream is None else stream
         self.t0 = clock()
         self.next = self.t0 + self.interval
 
-    def update(self, k=1) -> None:
+    def update(self, k: float = 1) -> None:
         self.n += k
         now = self.clock()
         if now >= self.next:
@@ -64,7 +69,9 @@ class Heartbeat:
         self.close()
 
 
-def progress_bar(total, *, desc: str, unit: str, enabled: bool, force_bar: bool = False, **kw):
+def progress_bar(
+    total: float | None, *, desc: str, unit: str, enabled: bool, force_bar: bool = False, **kw: Any
+) -> tqdm | Heartbeat:
     """The progress display of a computation of ``total`` ``unit``: nothing when not
     ``enabled``; a tqdm bar on a terminal (or with ``force_bar``); a :class:`Heartbeat` otherwise.
     ``kw``: ``initial``, and tqdm's ``bar_format`` (ignored by the heartbeat)."""

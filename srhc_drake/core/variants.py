@@ -24,6 +24,7 @@ and every list of choices (scenario validation, the Drake controller, the CLIs) 
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 __all__ = [
     "NONE",
@@ -63,7 +64,7 @@ def check_time_penalty_law(variant: str, q: float, field: str) -> None:
         )
 
 
-def isotropic_variance(a) -> float | None:
+def isotropic_variance(a: npt.ArrayLike) -> float | None:
     """s² when the noise matrix a = σσᵀ equals s² I (relative 10⁻¹², absolute 10⁻¹⁴: the closed-form
     laws apply), else None."""
     a = np.asarray(a, dtype=float)
