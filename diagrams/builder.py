@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from pydrake.common import RandomDistribution, RandomGenerator
@@ -55,6 +55,15 @@ from srhc_drake.systems.plant import StochasticPlant
 from srhc_drake.systems.white_noise import SwitchRestartedNoise
 
 if TYPE_CHECKING:
+    from collections.abc import Iterable
+
+    from pydrake.geometry import Meshcat
+    from pydrake.systems.framework import Context, OutputPort
+
+    from srhc_drake.diagrams.sampled import SampledDiagram
+    from srhc_drake.planning.domains import Domain
+    from srhc_drake.robots.bodies import QuadrotorBody, UnicycleBody
+    from srhc_drake.robots.vehicles import AdaptedVehicle
     from srhc_drake.scenario.model import Scenario
     from srhc_drake.viz.meshcat_view import NavigationVisualizer
 
@@ -73,7 +82,9 @@ __all__ = [
 ]
 
 
-def add_white_noise(builder: DiagramBuilder, m: int, h: float, name: str = "noise"):
+def add_white_noise(
+    builder: DiagramBuilder, m: int, h: float, name: str = "noise"
+) -> tuple[RandomSource, Gain]:
     """Add RandomSource(kGaussian, m, h) followed by Gain(1/√h): unit-intensity white noise.
 
     Returns (source, gain); the gain's output port is the noise w.
@@ -86,7 +97,9 @@ def add_white_noise(builder: DiagramBuilder, m: int, h: float, name: str = "nois
     return src, gain
 
 
-def make_plan_source(scenario, plan=None, seed: int | None = None):
+def make_plan_source(
+    scenario: Scenario, plan: object = None, seed: int | None = None
+) -> RecedingHorizonSource | FixedPlanSource:
     """The planner system's horizon source.
 
     ``plan=None``: the receding horizon of :mod:`srhc_drake.planning.domains` for the scenario (replans at
@@ -105,7 +118,8 @@ def make_plan_source(scenario, plan=None, seed: int | None = None):
         return RecedingHorizonSource(rh, goal, tol)
     if hasattr(plan, "start") and hasattr(plan, "replan"):
         return RecedingHorizonSource(plan, goal, tol)
-    doms = getattr(plan, "domains", plan)
+    # a Plan (or anything with .domains), else a sequence of domains (the docstring's seam)
+    doms = cast("Iterable[Domain]", getattr(plan, "domains", plan))
     return FixedPlanSource(list(doms), goal, tol, horizon=scenario.planner.horizon)
 
 
@@ -130,17 +144,17 @@ class NavigationDiagram:
 
 
 def build_navigation_diagram(
-    scenario,
+    scenario: Scenario,
     *,
     controller: str | None = "exact",
     M: float | None = None,
-    meshcat=None,
-    plan=None,
+    meshcat: Meshcat | None = None,
+    plan: object = None,
     noise_period: float | None = None,
     plan_seed: int | None = None,
     log_controls: bool = False,
-    plant=None,
-    body=None,
+    plant: StochasticPlant | AdaptedVehicle | None = None,
+    body: UnicycleBody | QuadrotorBody | None = None,
     restart_noise: bool = True,
 ) -> NavigationDiagram:
     """Wire noise → plant ↔ controller ↔ planner (+ logger of x, + Meshcat visualizer).
@@ -233,7 +247,9 @@ def build_navigation_diagram(
     )
 
 
-def add_pose_logger(builder: DiagramBuilder, plant):
+def add_pose_logger(
+    builder: DiagramBuilder, plant: StochasticPlant | AdaptedVehicle
+) -> VectorLogSink | None:
     """A logger of the vehicle's ``q`` port (every step) when the plant has one, else None."""
     q_port = getattr(plant, "q_port", None)
     if q_port is None:
@@ -243,7 +259,14 @@ def add_pose_logger(builder: DiagramBuilder, plant):
     return q_log
 
 
-def add_visualizer(builder: DiagramBuilder, scenario, meshcat, plant, plan_port, body=None):
+def add_visualizer(
+    builder: DiagramBuilder,
+    scenario: Scenario,
+    meshcat: Meshcat,
+    plant: StochasticPlant | AdaptedVehicle,
+    plan_port: OutputPort,
+    body: UnicycleBody | QuadrotorBody | None = None,
+) -> NavigationVisualizer:
     """The Meshcat visualizer fed by the steered point ``plant.x``, the ``plan`` and, with a
     ``body`` drawing and a plant that has ``q_port``, the vehicle's pose."""
     from srhc_drake.viz.meshcat_view import NavigationVisualizer
@@ -258,7 +281,15 @@ def add_visualizer(builder: DiagramBuilder, scenario, meshcat, plant, plan_port,
     return vis
 
 
-def finish_diagram(builder: DiagramBuilder, scenario, plant, plan_port, meshcat, body, kind: str):
+def finish_diagram(
+    builder: DiagramBuilder,
+    scenario: Scenario,
+    plant: StochasticPlant | AdaptedVehicle,
+    plan_port: OutputPort,
+    meshcat: Meshcat | None,
+    body: UnicycleBody | QuadrotorBody | None,
+    kind: str,
+) -> tuple[VectorLogSink | None, NavigationVisualizer | None, Diagram]:
     """The common end of a run diagram: the pose logger (:func:`add_pose_logger`), the Meshcat
     visualizer when ``meshcat`` is given (:func:`add_visualizer`), then ``Build()``, named
     ``srhc_{kind}_{scenario name}``. Returns ``(pose logger or None, visualizer or None,
@@ -320,7 +351,7 @@ def switch_deviation(markov: MarkovString) -> float:
     return max(devs) if devs else 0.0
 
 
-def advance(sim, t_max: float, h: float, progress: bool | str = False) -> None:
+def advance(sim: Simulator, t_max: float, h: float, progress: bool | str = False) -> None:
     """``sim.AdvanceTo(t_max)``, or with ``progress`` the progress of simulated time
     (:func:`srhc_drake.core.progress.progress_bar`: a tqdm bar on a terminal or with ``"bar"``, a
     heartbeat line otherwise) over chunks of a whole number of noise periods ``h`` (so that the
@@ -350,7 +381,15 @@ def advance(sim, t_max: float, h: float, progress: bool | str = False) -> None:
                 break
 
 
-def run_simulator(nav, scenario, seed: int, t_max, accuracy: float, progress: bool, record: bool):
+def run_simulator(
+    nav: NavigationDiagram | SampledDiagram,
+    scenario: Scenario,
+    seed: int,
+    t_max: float | None,
+    accuracy: float,
+    progress: bool | str,
+    record: bool,
+) -> tuple[Simulator, Context, float]:
     """Run the diagram ``nav.diagram`` (a continuous or a sampled one) for one seeded run:
     ``t_max`` checked (default ``scenario.simulation.t_max``), a ``Simulator`` at ``accuracy``
     with the random context of ``seed``, Meshcat recording started with ``record``, then
@@ -373,7 +412,9 @@ def run_simulator(nav, scenario, seed: int, t_max, accuracy: float, progress: bo
     return sim, context, t0
 
 
-def read_state_logs(nav, context):
+def read_state_logs(
+    nav: NavigationDiagram | SampledDiagram, context: Context
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """``(t, X, Q)`` of a finished run: the logged times (N,) and states (N, n), and the logged
     vehicle poses (None without a pose logger)."""
     xl = nav.x_logger.FindLog(context)
@@ -383,7 +424,16 @@ def read_state_logs(nav, context):
     return t, X, Q
 
 
-def run_fields(nav, context, seed: int, t, X, U, ms, wall: float) -> dict:
+def run_fields(
+    nav: NavigationDiagram | SampledDiagram,
+    context: Context,
+    seed: int,
+    t: np.ndarray,
+    X: np.ndarray,
+    U: np.ndarray,
+    ms: MarkovString,
+    wall: float,
+) -> dict:
     """The fields of :class:`SimulationResult` that every run fills the same way."""
     return dict(
         seed=int(seed),
@@ -400,13 +450,13 @@ def run_fields(nav, context, seed: int, t, X, U, ms, wall: float) -> dict:
 
 
 def simulate(
-    scenario,
+    scenario: Scenario,
     seed: int,
     *,
     controller: str | None = None,
     M: float | None = None,
-    plan=None,
-    meshcat=None,
+    plan: object = None,
+    meshcat: Meshcat | None = None,
     t_max: float | None = None,
     progress: bool = False,
     accuracy: float | None = None,

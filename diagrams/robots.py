@@ -24,8 +24,14 @@ from typing import TYPE_CHECKING, cast
 from srhc_drake.core.errors import InputError
 
 if TYPE_CHECKING:
+    import argparse
+
+    from srhc_drake.diagrams.builder import SimulationResult
+    from srhc_drake.diagrams.sampled import SampledSimulationResult
+    from srhc_drake.robots.bodies import QuadrotorBody, UnicycleBody
     from srhc_drake.robots.quadrotor import QuadrotorVehicle
     from srhc_drake.robots.unicycle import UnicycleParams
+    from srhc_drake.robots.vehicles import AdaptedVehicle
     from srhc_drake.scenario.model import Scenario
 
 __all__ = ["ROBOTS", "Robot", "add_robot_arguments", "make_robot", "robot_from_args"]
@@ -56,7 +62,7 @@ class Robot:
         return cast("QuadrotorVehicle", self.params)
 
     @property
-    def body(self):
+    def body(self) -> UnicycleBody | QuadrotorBody | None:
         if self.name == "unicycle":
             from srhc_drake.robots.bodies import UnicycleBody
 
@@ -67,7 +73,7 @@ class Robot:
             return QuadrotorBody()
         return None
 
-    def plant(self):
+    def plant(self) -> AdaptedVehicle | None:
         """A new vehicle system for one diagram (None: the point plant)."""
         if self.name == "unicycle":
             from srhc_drake.robots.unicycle import UnicycleVehicle
@@ -93,10 +99,12 @@ class Robot:
             )
         return u_max
 
-    def report(self, result) -> dict:
+    def report(self, result: SimulationResult | SampledSimulationResult) -> dict:
         """The robot's figures of one run (empty for the point)."""
         if self.name == "point":
             return {"robot": "point"}
+        if result.pose is None:
+            raise ValueError(f"a {self.name} run records its pose (build it with robot.plant())")
         if self.name == "quadrotor":
             body = self.scenario.clearance(result.x) - QUADROTOR_MARGIN
             return {
@@ -132,7 +140,7 @@ class Robot:
 
 
 def make_robot(
-    scenario,
+    scenario: Scenario,
     name: str = "point",
     *,
     look_ahead: float | None = None,
@@ -182,7 +190,7 @@ def make_robot(
     return Robot("unicycle", scenario, scenario.inflated(params.footprint_margin), params)
 
 
-def add_robot_arguments(parser) -> None:
+def add_robot_arguments(parser: argparse.ArgumentParser) -> None:
     """``--robot`` and the unicycle's ``--look-ahead``, ``--body-radius``, ``--v-max``,
     ``--omega-max`` (``srhc run``, ``srhc montecarlo``)."""
     parser.add_argument(
@@ -196,7 +204,7 @@ def add_robot_arguments(parser) -> None:
     parser.add_argument("--wind-sigma", type=float, default=None, help="quadrotor: wind σ_w")
 
 
-def robot_from_args(scenario, args) -> Robot:
+def robot_from_args(scenario: Scenario, args: argparse.Namespace) -> Robot:
     """:func:`make_robot` from the flags of :func:`add_robot_arguments`."""
     return make_robot(
         scenario,

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
@@ -53,6 +53,10 @@ from srhc_drake.systems.plant import StochasticPlant
 from srhc_drake.systems.sampled_controller import SampledExitTimeController
 
 if TYPE_CHECKING:
+    from pydrake.geometry import Meshcat
+
+    from srhc_drake.robots.bodies import QuadrotorBody, UnicycleBody
+    from srhc_drake.robots.vehicles import AdaptedVehicle
     from srhc_drake.sampled.design import SampledDesign
     from srhc_drake.scenario.model import Scenario
     from srhc_drake.viz.meshcat_view import NavigationVisualizer
@@ -98,19 +102,19 @@ class SampledDiagram:
 
 
 def build_sampled_diagram(
-    scenario,
+    scenario: Scenario,
     *,
     rate_hz: float | None = None,
     u_max: float | None = None,
-    design=None,
+    design: SampledDesign | None = None,
     controller: str | None = None,
     M: float | None = None,
-    meshcat=None,
-    plan=None,
+    meshcat: Meshcat | None = None,
+    plan: object = None,
     noise_period: float | None = None,
     capacity: int = 64,
-    plant=None,
-    body=None,
+    plant: StochasticPlant | AdaptedVehicle | None = None,
+    body: UnicycleBody | QuadrotorBody | None = None,
 ) -> SampledDiagram:
     """Wire noise → plant ↔ sampled controller (+ loggers, + Meshcat visualizer).
 
@@ -249,14 +253,14 @@ class SampledSimulationResult(SimulationResult):
 
 
 def simulate_sampled(
-    scenario,
+    scenario: Scenario,
     seed: int,
     *,
     nav: SampledDiagram | None = None,
     t_max: float | None = None,
     progress: bool = False,
     record: bool = False,
-    **build,
+    **build: Any,
 ) -> SampledSimulationResult:
     """One seeded run of the sampled diagram until the goal, a terminal outer exit or ``t_max``
     (default ``scenario.simulation.t_max``).
