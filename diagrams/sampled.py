@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
@@ -55,6 +55,8 @@ from srhc_drake.systems.sampled_controller import SampledExitTimeController
 if TYPE_CHECKING:
     from pydrake.geometry import Meshcat
 
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.planning.sensing import SensingPlan
     from srhc_drake.robots.bodies import QuadrotorBody, UnicycleBody
     from srhc_drake.robots.vehicles import AdaptedVehicle
     from srhc_drake.sampled.design import SampledDesign
@@ -139,7 +141,10 @@ def build_sampled_diagram(
     if u_max is not None and design is None:
         from srhc_drake.sampled.design import design_for_rate
 
-        design = design_for_rate(scenario, rate_hz, u_max, plan=plan)
+        # the design reads a Plan's (or SensingPlan's) domains, k and beta_scale
+        design = design_for_rate(
+            scenario, rate_hz, u_max, plan=cast("Plan | SensingPlan | None", plan)
+        )
     if design is not None:
         if abs(float(u_max) - design.u_max) > 1e-12 * design.u_max:
             raise InputError("u_max", f"{u_max} differs from the design's {design.u_max}")

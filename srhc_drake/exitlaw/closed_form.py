@@ -54,8 +54,10 @@ With a running cost q > 0 (docs/time_penalty.md) the public functions take ``q``
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.checks import finite, integer
 from srhc_drake.core.errors import InputError
@@ -290,7 +292,7 @@ def control_params(X, i, params, U):
 
 
 # ------------------------------------------------------------- validation
-def check_radii(eps, R) -> tuple[float, float]:
+def check_radii(eps: float, R: float) -> tuple[float, float]:
     """Validate 0 < ε < R (finite) and return them as floats."""
     eps = finite("eps", eps)
     R = finite("R", R)
@@ -301,7 +303,7 @@ def check_radii(eps, R) -> tuple[float, float]:
     return eps, R
 
 
-def check_variant(variant: str, M) -> tuple[int, float]:
+def check_variant(variant: str, M: float | None) -> tuple[int, float]:
     """Validate the variant name and, for ``bounded``, the penalty M > 0."""
     if variant not in VARIANTS:
         raise InputError("variant", f"unknown variant {variant!r}; use one of {sorted(VARIANTS)}")
@@ -316,12 +318,14 @@ def check_variant(variant: str, M) -> tuple[int, float]:
     return code, 0.0
 
 
-def check_dimension(n) -> int:
+def check_dimension(n: int) -> int:
     integer("n", n)
     return int(n)
 
 
-def check_noise(s=None, a=None, n: int | None = None) -> float:
+def check_noise(
+    s: float | None = None, a: npt.ArrayLike | None = None, n: int | None = None
+) -> float:
     """Return s² from a scale ``s`` > 0 or from a = s² I (positive definite, isotropic)."""
     if a is None:
         s = finite("s", 1.0 if s is None else s)
@@ -369,7 +373,16 @@ def _check_q_variant(q, code) -> float:
 
 
 def radial_hitting_probability(
-    r, eps, R, n, *, variant="exact", M=None, q=0.0, s=None, a=None
+    r: npt.ArrayLike,
+    eps: float,
+    R: float,
+    n: int,
+    *,
+    variant: str = "exact",
+    M: float | None = None,
+    q: float = 0.0,
+    s: float | None = None,
+    a: npt.ArrayLike | None = None,
 ) -> np.ndarray:
     """g(r) for ε ≤ r ≤ R (see the module docstring for the formulas); with a time penalty
     q > 0, ψ(r) = E[e^(−qτ); inner exit] (+ e^(−M) E[e^(−qτ); outer exit] for ``bounded``), which
@@ -395,7 +408,16 @@ def radial_hitting_probability(
 
 
 def hitting_probability(
-    x, center, eps, R, *, variant="exact", M=None, q=0.0, s=None, a=None
+    x: npt.ArrayLike,
+    center: npt.ArrayLike,
+    eps: float,
+    R: float,
+    *,
+    variant: str = "exact",
+    M: float | None = None,
+    q: float = 0.0,
+    s: float | None = None,
+    a: npt.ArrayLike | None = None,
 ) -> np.ndarray:
     """g(x) = P^x[ζ exits D through the inner sphere] (or g_M for ``bounded``); x: (..., n).
     With q > 0: ψ(x) = E^x[e^(−qτ) 1{inner exit}] (ψ_M for ``bounded``)."""
@@ -404,7 +426,18 @@ def hitting_probability(
     return radial_hitting_probability(r, eps, R, c.size, variant=variant, M=M, q=q, s=s, a=a)
 
 
-def cost_to_go(x, center, eps, R, *, variant="exact", M=None, q=0.0, s=None, a=None) -> np.ndarray:
+def cost_to_go(
+    x: npt.ArrayLike,
+    center: npt.ArrayLike,
+    eps: float,
+    R: float,
+    *,
+    variant: str = "exact",
+    M: float | None = None,
+    q: float = 0.0,
+    s: float | None = None,
+    a: npt.ArrayLike | None = None,
+) -> np.ndarray:
     """Fleming's optimal cost I(x) = −log g(x) (paper, after (12)); x: (..., n). With a running
     cost q > 0: J*(x) = −log ψ(x) = min E[∫ (q + ½ uᵀa⁻¹u) dt] (docs/time_penalty.md), computed in
     log space (finite for κR up to 10³ and beyond)."""
@@ -425,7 +458,18 @@ def cost_to_go(x, center, eps, R, *, variant="exact", M=None, q=0.0, s=None, a=N
         return -np.log(hitting_probability(x, center, eps, R, variant=variant, M=M))
 
 
-def grad_log_g(x, center, eps, R, *, variant="exact", M=None, inner=False, q=0.0, s=None):
+def grad_log_g(
+    x: npt.ArrayLike,
+    center: npt.ArrayLike,
+    eps: float,
+    R: float,
+    *,
+    variant: str = "exact",
+    M: float | None = None,
+    inner: bool = False,
+    q: float = 0.0,
+    s: float | None = None,
+) -> np.ndarray:
     """∇ log g(x) = (d log g/dr)(x − c)/r for ε ≤ r < R; x: (..., n) (∇ log ψ with q > 0, which
     needs the noise scale s).
 
@@ -436,7 +480,19 @@ def grad_log_g(x, center, eps, R, *, variant="exact", M=None, inner=False, q=0.0
     return u / check_noise(s)
 
 
-def control(x, center, eps, R, *, s=None, a=None, variant="exact", M=None, inner=False, q=0.0):
+def control(
+    x: npt.ArrayLike,
+    center: npt.ArrayLike,
+    eps: float,
+    R: float,
+    *,
+    s: float | None = None,
+    a: npt.ArrayLike | None = None,
+    variant: str = "exact",
+    M: float | None = None,
+    inner: bool = False,
+    q: float = 0.0,
+) -> np.ndarray:
     """Exit-time optimal control u = a ∇ log g = −a ∇I (paper (11); (18) for ``paper``); x: (..., n).
 
     The noise is given by its scale ``s`` (σ = s·I) or by ``a`` = σσᵀ = s²·I. With a time
@@ -463,7 +519,18 @@ def control(x, center, eps, R, *, s=None, a=None, variant="exact", M=None, inner
     return u.reshape(x.shape)
 
 
-def mean_exit_time(x, center, eps, R, *, s=None, a=None, variant="exact", M=None, q) -> np.ndarray:
+def mean_exit_time(
+    x: npt.ArrayLike,
+    center: npt.ArrayLike,
+    eps: float,
+    R: float,
+    *,
+    s: float | None = None,
+    a: npt.ArrayLike | None = None,
+    variant: str = "exact",
+    M: float | None = None,
+    q: float,
+) -> np.ndarray:
     """E^x[τ] of the controlled process (the h-transform with h = ψ, killed at rate q), q > 0:
 
         E_h^x[τ] = E^x[τ e^(−qτ) h_b(ζ_τ)]/ψ(x) = −∂_q log ψ(x),
@@ -486,7 +553,17 @@ def mean_exit_time(x, center, eps, R, *, s=None, a=None, variant="exact", M=None
     return np.where(r <= eps, 0.0, -dq)
 
 
-def bounded_outer_exit_probability(x, center, eps, R, M, *, q=0.0, s=None, a=None) -> np.ndarray:
+def bounded_outer_exit_probability(
+    x: npt.ArrayLike,
+    center: npt.ArrayLike,
+    eps: float,
+    R: float,
+    M: float,
+    *,
+    q: float = 0.0,
+    s: float | None = None,
+    a: npt.ArrayLike | None = None,
+) -> np.ndarray:
     """Probability that the ``bounded`` law exits through the outer sphere (paper Section VI).
 
     p_out(x) = e^(−M)(1 − g(x)) / (e^(−M) + (1 − e^(−M)) g(x)), with g the exact g; x: (..., n).
@@ -512,7 +589,16 @@ def bounded_outer_exit_probability(x, center, eps, R, M, *, q=0.0, s=None, a=Non
     return em * (1.0 - g) / (em + (1.0 - em) * g)
 
 
-def bounded_input_bound(eps, R, n, *, s=None, a=None, M, q=0.0) -> float:
+def bounded_input_bound(
+    eps: float,
+    R: float,
+    n: int,
+    *,
+    s: float | None = None,
+    a: npt.ArrayLike | None = None,
+    M: float,
+    q: float = 0.0,
+) -> float:
     """sup over the closed annulus of ‖u_M‖ = s² (1 − e^(−M)) |g'(r)| / g_M(r) (Section VI).
 
     Computed by a bounded scalar search on [ε, R] and compared with both end points. With a time
@@ -551,7 +637,7 @@ def bounded_input_bound(eps, R, n, *, s=None, a=None, M, q=0.0) -> float:
     return float(max(norm_u(eps), norm_u(R), -res.fun))
 
 
-def mission_failure_probability(per_domain) -> float:
+def mission_failure_probability(per_domain: Iterable[float]) -> float:
     """1 − Π (1 − p_i): the probability that at least one domain is left through its outer sphere,
     given per-domain outer-exit probabilities p_i (independent by the strong Markov property)."""
     p = np.asarray(per_domain, dtype=float)
@@ -569,7 +655,18 @@ class ExitLaw:
     law table (:func:`~srhc_drake.exitlaw.time_penalty.penalised_table`, the same kernel as the batch engine's).
     """
 
-    def __init__(self, center, eps, R, *, s=None, a=None, variant="exact", M=None, q=0.0):
+    def __init__(
+        self,
+        center: npt.ArrayLike,
+        eps: float,
+        R: float,
+        *,
+        s: float | None = None,
+        a: npt.ArrayLike | None = None,
+        variant: str = "exact",
+        M: float | None = None,
+        q: float = 0.0,
+    ):
         c = np.asarray(center, dtype=float)
         if c.ndim != 1 or not np.all(np.isfinite(c)):
             raise InputError("center", "must be a finite vector")
@@ -606,14 +703,14 @@ class ExitLaw:
     def _kw(self) -> dict:
         return dict(variant=self.variant, M=self.M or None, q=self.q, a=self.s2 * np.eye(self.n))
 
-    def g(self, x) -> np.ndarray:
+    def g(self, x: npt.ArrayLike) -> np.ndarray:
         if self.q > 0:
             return hitting_probability(x, self.center, self.eps, self.R, **self._kw())
         return hitting_probability(
             x, self.center, self.eps, self.R, variant=self.variant, M=self.M or None
         )
 
-    def cost(self, x) -> np.ndarray:
+    def cost(self, x: npt.ArrayLike) -> np.ndarray:
         if self.q > 0:
             return cost_to_go(x, self.center, self.eps, self.R, **self._kw())
         return cost_to_go(x, self.center, self.eps, self.R, variant=self.variant, M=self.M or None)

@@ -55,6 +55,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.checks import positive
 from srhc_drake.core.errors import InputError, PlanningError
@@ -64,8 +65,11 @@ from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.planning.certificate import goal_radius_needed
 
 if TYPE_CHECKING:
-    from srhc_drake.planning.domains import Plan
+    from srhc_drake.planning.certificate import PlanReport
+    from srhc_drake.planning.domains import Domain, Plan
+    from srhc_drake.planning.navigation import NavigationFunction
     from srhc_drake.planning.sensing import SensingPlan
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "SampledDesign",
@@ -215,7 +219,7 @@ def sample_risk_kernel(x, obs_c, obs_r, ws_c, ws_r, v, s2, dt):
 
 
 # ------------------------------------------------------------------------------ public math
-def saturate(u, u_max) -> np.ndarray:
+def saturate(u: npt.ArrayLike, u_max: float) -> np.ndarray:
     """u scaled onto the ball ‖u‖ ≤ u_max (radial projection, direction kept); u: (..., n)."""
     u_max = positive("u_max", u_max)
     u = np.asarray(u, dtype=float)
@@ -225,18 +229,20 @@ def saturate(u, u_max) -> np.ndarray:
     return u * f
 
 
-def halfspace_passage(D, v, s2, dt) -> float:
+def halfspace_passage(D: float, v: float, s2: float, dt: float) -> float:
     """P(a 1-D Brownian motion with drift v and variance s² per unit time, started at 0, reaches D
     within Δ) — the Bachelier–Lévy first-passage law (see :func:`halfspace_passage_kernel`)."""
     return float(halfspace_passage_kernel(float(D), float(v), float(s2), float(dt)))
 
 
-def ball_exit_bound(d, v, s2, dt, n) -> float:
+def ball_exit_bound(d: float, v: float, s2: float, dt: float, n: int) -> float:
     """Doob bound on P(sup_{t≤Δ} ‖vt + sW_t‖ ≥ d) in n dimensions (see :func:`ball_exit_kernel`)."""
     return float(ball_exit_kernel(float(d), float(v), float(s2), float(dt), int(n)))
 
 
-def period_risk(obstacle_gaps, workspace_gap, *, v, s2, dt, n) -> float:
+def period_risk(
+    obstacle_gaps: npt.ArrayLike, workspace_gap: float, *, v: float, s2: float, dt: float, n: int
+) -> float:
     """Bound on P(collision within one period) from a sample whose distance to obstacle j is at
     least ``obstacle_gaps[j]`` and to the workspace boundary at least ``workspace_gap``
     (``None``: no workspace), for a held command and constant drift with ‖b + u‖ ≤ v:
@@ -249,7 +255,7 @@ def period_risk(obstacle_gaps, workspace_gap, *, v, s2, dt, n) -> float:
     return float(min(1.0, p))
 
 
-def sample_risk(design, x) -> float:
+def sample_risk(design: SampledDesign, x: npt.ArrayLike) -> float:
     """:func:`period_risk` at the actual distances of the sample x in ``design``'s scenario."""
     x = np.ascontiguousarray(np.asarray(x, float).reshape(design.n))
     g = design.geometry
@@ -258,7 +264,7 @@ def sample_risk(design, x) -> float:
     )
 
 
-def penalty_for_input_bound(eps, R, n, *, s, u_max) -> float:
+def penalty_for_input_bound(eps: float, R: float, n: int, *, s: float, u_max: float) -> float:
     """The penalty M with sup‖u_M‖ = u_max over the closed annulus (Section VI), by bisection on
     ``exit_problem.bounded_input_bound``, which increases with M (‖u_M(r)‖ = s²|g'|/(g + 1/expm1(M))).
 
@@ -284,7 +290,7 @@ def penalty_for_input_bound(eps, R, n, *, s, u_max) -> float:
     return lo
 
 
-def shell_drift_rate(R, u_R, *, s2, dt, n) -> float:
+def shell_drift_rate(R: float, u_R: float, *, s2: float, dt: float, n: int) -> float:
     """λ of the exponential supermartingale exp(λ r_k) of the sampled radial chain in the
     recovery shell (docs/sampled_data.md §6): the largest λ ≥ 0 with
 
@@ -318,7 +324,7 @@ def shell_drift_rate(R, u_R, *, s2, dt, n) -> float:
     return lo
 
 
-def visit_escape_bound(lam, w, r0_minus_R=0.0) -> float:
+def visit_escape_bound(lam: float, w: float, r0_minus_R: float = 0.0) -> float:
     """P(a visit to the recovery shell that starts at a sample r_0 = R + r0_minus_R ends beyond
     the recovery ball R + w) ≤ exp(−λ (w − r0_minus_R)) (optional stopping of exp(λ r_k) at the
     first sample back inside or beyond the ball; docs/sampled_data.md §6), at most 1."""
@@ -419,12 +425,12 @@ class SampledDesign:
                 "srhc_drake.analysis.studies.sensing.certify_sensing_plan(..., sampled=True)",
             )
 
-    def world(self, scenario):
+    def world(self, scenario: Scenario) -> Scenario:
         """The world the design plans in: ``scenario`` with every obstacle inflated by
         buffer + shell and the workspace shrunk by buffer_workspace + shell."""
         return scenario.inflated(self.buffer + self.shell, self.buffer_workspace + self.shell)
 
-    def value_function(self, scenario):
+    def value_function(self, scenario: Scenario) -> NavigationFunction:
         """The V of the design's plan: the navigation function of :meth:`world` with the plan's
         k and normalization (``certificate.plan_value_function`` there), the function the planner
         placed the waypoints for. Every ε-ball and the start lie in that world's free space. The
@@ -434,7 +440,7 @@ class SampledDesign:
         self._single_v("value_function")
         return plan_value_function(self.world(scenario), self.plan)
 
-    def certificate(self, scenario):
+    def certificate(self, scenario: Scenario) -> PlanReport:
         """The certificate of the design's plan: :func:`srhc_drake.planning.certificate.certify_plan`
         against ``scenario`` (its real obstacles and workspace for (5), (14)–(16), the segments)
         with ``V`` = :meth:`value_function` and ``sampled=True``, so (19s), the sampled form of
@@ -472,11 +478,11 @@ class SampledDesign:
 
 
 def design_for_rate(
-    scenario,
+    scenario: Scenario,
     rate_hz: float,
     u_max: float,
     *,
-    plan=None,
+    plan: Plan | SensingPlan | None = None,
     risk: float = 1e-3,
     t_max: float | None = None,
     shell: float | None = None,
@@ -507,7 +513,8 @@ def design_for_rate(
     rate_hz = positive("rate_hz", rate_hz)
     u_max = positive("u_max", u_max)
     risk = positive("risk", risk)
-    if scenario.isotropic_scale() is None or scenario.has_drift():
+    s_iso = scenario.isotropic_scale()
+    if s_iso is None or scenario.has_drift():
         raise InputError(
             "controller.rate_hz",
             "the sampled-data design uses the bounded closed-form law: it needs zero drift and σ = s·I",
@@ -516,7 +523,7 @@ def design_for_rate(
     T = positive("t_max", scenario.simulation.t_max if t_max is None else t_max)
     K = int(math.ceil(T / dt - 1e-9))
     n = int(scenario.n)
-    s = float(scenario.isotropic_scale())
+    s = float(s_iso)
     s2 = s * s
     b = float(np.linalg.norm(scenario.drift_offset()))
     v = b + u_max
@@ -712,7 +719,7 @@ def _index(design, index) -> int:
     return int(index)
 
 
-def advance(design, index: int, x) -> int:
+def advance(design: SampledDesign, index: int, x: npt.ArrayLike) -> int:
     """The active domain after the sample x: while x lies in the closed ε-ball of the active domain
     (and that is not the goal domain), move to the next one, so every ball already reached is
     passed at this sample (zero-dwell segments). Returns the new index (D − 1 and x in the goal
@@ -725,13 +732,13 @@ def advance(design, index: int, x) -> int:
     return index
 
 
-def reached_goal(design, x) -> bool:
+def reached_goal(design: SampledDesign, x: npt.ArrayLike) -> bool:
     """True when the sample x lies in the goal ball (the last domain's closed ε-ball)."""
     d = design.plan.domains[-1]
     return bool(np.linalg.norm(_point(design, x) - d.center) <= d.eps)
 
 
-def recovery_domain(design, index: int, x):
+def recovery_domain(design: SampledDesign, index: int, x: npt.ArrayLike) -> Domain | None:
     """The recovery rule for a sample x outside the active domain's closed outer ball.
 
     Returns the recovery annulus ``Domain(center_i, R_i + shell, eps_i)`` — same centre and
@@ -754,7 +761,9 @@ def recovery_domain(design, index: int, x):
     return Domain(d.center, Rr, d.eps) if r <= Rr else None
 
 
-def command(design, index: int, x, out: np.ndarray | None = None) -> np.ndarray:
+def command(
+    design: SampledDesign, index: int, x: npt.ArrayLike, out: np.ndarray | None = None
+) -> np.ndarray:
     """The command held over the period that starts at sample x in domain ``index``
     (:func:`sampled_control_point` with that domain's row of ``law_params``)."""
     index = _index(design, index)
