@@ -61,7 +61,7 @@ if TYPE_CHECKING:
     from pydrake.systems.framework import Context, OutputPort
 
     from srhc_drake.diagrams.sampled import SampledDiagram
-    from srhc_drake.planning.domains import Domain
+    from srhc_drake.planning.domains import Domain, RecedingHorizon
     from srhc_drake.robots.bodies import QuadrotorBody, UnicycleBody
     from srhc_drake.robots.vehicles import AdaptedVehicle
     from srhc_drake.scenario.model import Scenario
@@ -116,8 +116,8 @@ def make_plan_source(
 
         rh = _domains.RecedingHorizon(scenario, seed=seed)
         return RecedingHorizonSource(rh, goal, tol)
-    if hasattr(plan, "start") and hasattr(plan, "replan"):
-        return RecedingHorizonSource(plan, goal, tol)
+    if hasattr(plan, "start") and hasattr(plan, "replan"):  # a RecedingHorizon (or subclass)
+        return RecedingHorizonSource(cast("RecedingHorizon", plan), goal, tol)
     # a Plan (or anything with .domains), else a sequence of domains (the docstring's seam)
     doms = cast("Iterable[Domain]", getattr(plan, "domains", plan))
     return FixedPlanSource(list(doms), goal, tol, horizon=scenario.planner.horizon)

@@ -73,8 +73,10 @@ from __future__ import annotations
 import functools
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError, PlanningError
 from srhc_drake.core.geometry import Domain
@@ -87,6 +89,10 @@ from srhc_drake.planning.navigation import (
     nav_point,
 )
 from srhc_drake.planning.planner import PathPlanner
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.certificate import PlanReport
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "Domain",
@@ -150,7 +156,9 @@ def _sphere_bounds_kernel(C, eps, D, h, goal, Q, r2, sign, k, logc, lo, hi):
         hi[p] = vmax + delta
 
 
-def sphere_bounds(nav: NavigationFunction, centers, eps, m: int | None = None):
+def sphere_bounds(
+    nav: NavigationFunction, centers: npt.ArrayLike, eps: npt.ArrayLike, m: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper bounds of ``V = φ`` on the spheres ``∂B(centers[p], eps[p])``.
 
     Sampled extrema over ``m`` directions, widened by ``1.5 G h ε`` (``G`` the largest sampled
@@ -283,14 +291,14 @@ class Plan:
             self.nav = NavigationFunction(world, self.k, beta_scale=self.beta_scale)
         return self.nav
 
-    def certificate(self, scenario):
+    def certificate(self, scenario: Scenario) -> PlanReport:
         """The certificate of this plan for ``scenario``
         (:func:`srhc_drake.planning.certificate.certify_plan`, a ``PlanReport``)."""
         from srhc_drake.planning.certificate import certify_plan
 
         return certify_plan(scenario, self)
 
-    def conditions(self, scenario) -> dict:
+    def conditions(self, scenario: Scenario) -> dict:
         """``{cond: {"holds", "margin", "worst_waypoint", ...}}`` for (5), (14), (15), (16), (19),
         the spacing and the segments: :meth:`certificate` as a dict."""
         return self.certificate(scenario).to_dict()
@@ -320,7 +328,9 @@ class Plan:
             stats=doc.get("stats", {}),
         )
 
-    def to_json_dict(self, scenario=None, *, conditions: dict | None = None) -> dict:
+    def to_json_dict(
+        self, scenario: Scenario | None = None, *, conditions: dict | None = None
+    ) -> dict:
         """The ``srhc plan --json`` document, with the ``conditions`` given or certified for
         ``scenario`` (:meth:`conditions`)."""
         if conditions is None:
@@ -576,7 +586,7 @@ class RecedingHorizon:
 
     def __init__(
         self,
-        scenario,
+        scenario: Scenario,
         *,
         seed: int | None = None,
         nav: NavigationFunction | None = None,
@@ -585,7 +595,7 @@ class RecedingHorizon:
         v_margin: float = 1e-5,
         sphere_samples: int | None = None,
         k_rule: str | None = None,
-        **path_options,
+        **path_options: Any,
     ):
         self.scenario = scenario
         self.settings = scenario.planner
@@ -661,7 +671,7 @@ class RecedingHorizon:
     #: domains placed beyond each window (so that backtracking never changes a handed-out one)
     lookahead = 2
 
-    def domain_clearance(self, X) -> np.ndarray:
+    def domain_clearance(self, X: npt.ArrayLike) -> np.ndarray:
         """Largest radius of a ball around ``X`` free of every obstacle: the clearance ``c(x)`` of
         condition (14) in the known world (a sensing planner also bounds it by the sensed region,
         :mod:`srhc_drake.planning.sensing`)."""
@@ -712,7 +722,7 @@ class RecedingHorizon:
             )
 
     # -- API ----------------------------------------------------------------------------------
-    def start(self, x0=None) -> list[Domain]:
+    def start(self, x0: npt.ArrayLike | None = None) -> list[Domain]:
         """Plan the first window from ``x0`` (default: the scenario's start); returns it.
 
         A new run: the navigation function and its evidence are those given at construction again
@@ -723,7 +733,7 @@ class RecedingHorizon:
         self._new(self.scenario.start_array if x0 is None else x0)
         return self._window(0)
 
-    def replan(self, x, index: int | None) -> list[Domain]:
+    def replan(self, x: npt.ArrayLike, index: int | None) -> list[Domain]:
         """The robot reached ``N_index`` at ``x``: return ``domains[index+1 : index+1+horizon]``.
 
         With ``index=None``, or when ``x`` is not within ``inclusion_margin`` of ``N_index``, a
@@ -739,7 +749,7 @@ class RecedingHorizon:
             return self.recover(x)
         return self._window(index + 1)
 
-    def recover(self, x) -> list[Domain]:
+    def recover(self, x: npt.ArrayLike) -> list[Domain]:
         """Plan a fresh path and domains from an arbitrary free state ``x``; indices restart at 0.
 
         The new plan is completed to the goal at once (a recovery is rare, and a complete plan

@@ -94,13 +94,17 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import ball_clearance, clearance, dist2, point_segment_distance
 from srhc_drake.core.jit import kernel, kernel_array
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "SphereWorld",
@@ -297,7 +301,7 @@ class SphereWorld:
         return self._key
 
     @classmethod
-    def from_scenario(cls, scenario, goal=None) -> SphereWorld:
+    def from_scenario(cls, scenario: Scenario, goal: npt.ArrayLike | None = None) -> SphereWorld:
         """Geometry of a :class:`srhc_drake.scenario.model.Scenario` (optionally with another goal)."""
         obs = list(scenario.obstacles)
         n = int(scenario.n)
@@ -312,7 +316,7 @@ class SphereWorld:
             reference=np.asarray(scenario.start, float),
         )
 
-    def clearance(self, x) -> np.ndarray:
+    def clearance(self, x: npt.ArrayLike) -> np.ndarray:
         """Signed distance from ``x`` (..., n) to the boundary of the free space.
 
         ``c(x) = min(ρ_0 − ‖x − q_0‖, min_j ‖x − q_j‖ − ρ_j)``; positive in the free space. The open
@@ -327,7 +331,7 @@ class SphereWorld:
             self.workspace_radius,
         )
 
-    def segment_clearance(self, a, b) -> np.ndarray:
+    def segment_clearance(self, a: npt.ArrayLike, b: npt.ArrayLike) -> np.ndarray:
         """Smallest signed distance from the segments ``[a, b]`` (..., n) to the obstacles/boundary.
 
         For an obstacle ball it is ``dist(q_j, [a, b]) − ρ_j``; for the (convex) workspace ball the
@@ -349,7 +353,7 @@ class SphereWorld:
         )
         return out.reshape(shape)
 
-    def clearance_workspace(self, x) -> np.ndarray:
+    def clearance_workspace(self, x: npt.ArrayLike) -> np.ndarray:
         """``ρ_0 − ‖x − q_0‖``: distance to the workspace boundary."""
         return self.workspace_radius - np.linalg.norm(
             np.asarray(x, float) - self.workspace_center, axis=-1
@@ -397,31 +401,31 @@ class NavigationFunction:
         nav_batch(X, *self.params, lp, ph, g, log_grad)
         return shape, lp, ph, g
 
-    def value(self, x) -> np.ndarray:
+    def value(self, x: npt.ArrayLike) -> np.ndarray:
         """``φ(x)`` (1 outside the free space)."""
         shape, lp, ph, _ = self._eval(x, False)
         return ph.reshape(shape)
 
-    def log_value(self, x) -> np.ndarray:
+    def log_value(self, x: npt.ArrayLike) -> np.ndarray:
         """``log φ(x)``, accurate where ``φ ≈ 1`` (``−inf`` at the goal, 0 outside)."""
         shape, lp, ph, _ = self._eval(x, False)
         return lp.reshape(shape)
 
-    def value_and_gradient(self, x):
+    def value_and_gradient(self, x: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """``(φ, ∇φ)`` with ``∇φ = (1 − w)(s ∇γ − φ ∇β/(kβ))`` (finite at the goal)."""
         shape, lp, ph, g = self._eval(x, True)
         return ph.reshape(shape), g.reshape(shape + (self.world.n,))
 
-    def gradient(self, x) -> np.ndarray:
+    def gradient(self, x: npt.ArrayLike) -> np.ndarray:
         """``∇φ(x)`` (0 outside the free space)."""
         return self.value_and_gradient(x)[1]
 
-    def log_value_and_gradient(self, x):
+    def log_value_and_gradient(self, x: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """``(log φ, ∇ log φ)``; ``∇ log φ = (1 − w)(∇γ/γ − ∇β/(kβ))`` (not finite at the goal)."""
         shape, lp, ph, g = self._eval(x, True, True)
         return lp.reshape(shape), g.reshape(shape + (self.world.n,))
 
-    def log_hessian(self, x, h: float | None = None) -> np.ndarray:
+    def log_hessian(self, x: npt.ArrayLike, h: float | None = None) -> np.ndarray:
         """Hessian of ``log φ`` (N, n, n) by central differences of the analytic gradient."""
         x = np.atleast_2d(np.asarray(x, float))
         n = x.shape[1]
@@ -438,7 +442,9 @@ class NavigationFunction:
 
     # -- constructors -----------------------------------------------------------------------
     @classmethod
-    def from_scenario(cls, scenario, k: float | None = None, goal=None) -> NavigationFunction:
+    def from_scenario(
+        cls, scenario: Scenario, k: float | None = None, goal: npt.ArrayLike | None = None
+    ) -> NavigationFunction:
         """Navigation function of a scenario; ``k = scenario.planner.k`` unless given, 0 = automatic."""
         return navigation_for_scenario(scenario, k=k, goal=goal)[0]
 
@@ -663,7 +669,7 @@ def choose_k(world: SphereWorld, *, k_min: int = 1, k_max: int = 40) -> tuple[in
     return k, ev
 
 
-def beta_scale_for(world: SphereWorld, k: float, x_ref) -> float:
+def beta_scale_for(world: SphereWorld, k: float, x_ref: npt.ArrayLike) -> float:
     """``c = γ(x_ref)^k / β(x_ref)``: the normalization that puts ``w = 1/2`` at ``x_ref``."""
     x = np.asarray(x_ref, float).reshape(world.n)
     gam = float(np.sum((x - world.goal) ** 2))
@@ -684,7 +690,13 @@ def beta_scale_for(world: SphereWorld, k: float, x_ref) -> float:
     return float(np.exp(logc))
 
 
-def navigation_for_scenario(scenario, k: float | None = None, goal=None, *, normalize=True):
+def navigation_for_scenario(
+    scenario: Scenario,
+    k: float | None = None,
+    goal: npt.ArrayLike | None = None,
+    *,
+    normalize: bool = True,
+) -> tuple[NavigationFunction, dict]:
     """``(NavigationFunction, evidence)`` for a scenario; k from the argument or the planner setting.
 
     ``k = 0`` (the default setting) means automatic: :func:`choose_k`. A fixed k gives
@@ -711,7 +723,7 @@ def _cached_search(key: tuple, k: float) -> dict:
     return find_spurious_minima(NavigationFunction(world, k))
 
 
-def goal_dominance(world: SphereWorld, x) -> np.ndarray:
+def goal_dominance(world: SphereWorld, x: npt.ArrayLike) -> np.ndarray:
     """``κ(x) = ‖x − x_d‖ ‖∇β(x)/β(x)‖ / 2`` at free points ``x`` (..., n) (module docstring).
 
     ``∇β/β = Σ_j ∇β_j/β_j`` with ``∇β_0/β_0 = −2 (x − q_0)/β_0`` and ``∇β_j/β_j = 2 (x − q_j)/β_j``;
@@ -733,7 +745,9 @@ def goal_dominance(world: SphereWorld, x) -> np.ndarray:
     return kap.reshape(shape)
 
 
-def k_start(world: SphereWorld, start, clearance: float, *, points: int = 256) -> tuple[int, float]:
+def k_start(
+    world: SphereWorld, start: npt.ArrayLike, clearance: float, *, points: int = 256
+) -> tuple[int, float]:
     """``(k, κ_max)``: the largest exponent of :data:`K_LADDER` not above ``max(κ_max, 1)``.
 
     ``κ_max`` is the largest :func:`goal_dominance` over ``points`` points of the segment from

@@ -12,11 +12,30 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import Domain
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.domains import RecedingHorizon
+
+
+class DomainLike(Protocol):
+    """What :func:`horizon_domain` reads: a domain's centre, ε and R (a Domain, a Segment)."""
+
+    @property
+    def center(self) -> np.ndarray: ...
+
+    @property
+    def eps(self) -> float: ...
+
+    @property
+    def R(self) -> float: ...
+
 
 __all__ = ["FixedPlanSource", "Horizon", "RecedingHorizonSource", "horizon_domain"]
 
@@ -24,7 +43,7 @@ __all__ = ["FixedPlanSource", "Horizon", "RecedingHorizonSource", "horizon_domai
 _GOAL_MATCH = 1e-9
 
 
-def horizon_domain(index: int, d, goal: np.ndarray, goal_tolerance: float) -> Domain:
+def horizon_domain(index: int, d: DomainLike, goal: np.ndarray, goal_tolerance: float) -> Domain:
     """The :class:`~srhc_drake.core.geometry.Domain` of global index ``index`` from any object with ``center``, ``eps``, ``R``; ``is_goal`` when
     it is the goal domain (centred at the goal with ε = goal_tolerance)."""
     c = np.ascontiguousarray(np.asarray(d.center, dtype=float))
@@ -96,7 +115,9 @@ class FixedPlanSource:
     last must be the goal domain. ``horizon``: how many are published ahead.
     """
 
-    def __init__(self, domains: Sequence, goal, goal_tolerance: float, horizon: int = 3):
+    def __init__(
+        self, domains: Sequence, goal: npt.ArrayLike, goal_tolerance: float, horizon: int = 3
+    ):
         self.goal = np.asarray(goal, dtype=float)
         self.goal_tolerance = float(goal_tolerance)
         self.domains = tuple(
@@ -115,13 +136,13 @@ class FixedPlanSource:
         doms = self.domains[i : i + self.horizon]
         return _following(prev, doms, self.goal, self.goal_tolerance, recoveries)
 
-    def start(self, x0) -> Horizon:
+    def start(self, x0: npt.ArrayLike) -> Horizon:
         return self._at(0, None)
 
-    def next(self, h: Horizon, x) -> Horizon:
+    def next(self, h: Horizon, x: npt.ArrayLike) -> Horizon:
         return self._at(h.active.index + 1, h, h.recoveries)
 
-    def recover(self, h: Horizon, x) -> Horizon:
+    def recover(self, h: Horizon, x: npt.ArrayLike) -> Horizon:
         raise InputError("plan", "a fixed plan cannot recover from an outer exit; use a planner")
 
 
@@ -134,7 +155,9 @@ class RecedingHorizonSource:
     those of the receding horizon's current generation (``first_index`` after each call).
     """
 
-    def __init__(self, receding_horizon, goal, goal_tolerance: float):
+    def __init__(
+        self, receding_horizon: RecedingHorizon, goal: npt.ArrayLike, goal_tolerance: float
+    ):
         self.rh = receding_horizon
         self.goal = np.asarray(goal, dtype=float)
         self.goal_tolerance = float(goal_tolerance)
@@ -157,13 +180,13 @@ class RecedingHorizonSource:
         generation = int(getattr(self.rh, "generation", 0))
         return _following(prev, doms, self.goal, self.goal_tolerance, recoveries, generation)
 
-    def start(self, x0) -> Horizon:
+    def start(self, x0: npt.ArrayLike) -> Horizon:
         return self._wrap(self.rh.start(np.asarray(x0, dtype=float)), None, 0)
 
-    def next(self, h: Horizon, x) -> Horizon:
+    def next(self, h: Horizon, x: npt.ArrayLike) -> Horizon:
         window = self.rh.replan(np.asarray(x, dtype=float), h.active.index)
         return self._wrap(window, h, h.recoveries)
 
-    def recover(self, h: Horizon, x) -> Horizon:
+    def recover(self, h: Horizon, x: npt.ArrayLike) -> Horizon:
         window = self.rh.recover(np.asarray(x, dtype=float))
         return self._wrap(window, h, h.recoveries + 1)
