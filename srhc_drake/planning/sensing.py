@@ -64,8 +64,10 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError, PlanningError
 from srhc_drake.core.geometry import boundary_gaps
@@ -79,6 +81,9 @@ from srhc_drake.planning.domains import (
 )
 from srhc_drake.planning.navigation import NavigationFunction, SphereWorld, beta_scale_for
 
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
+
 __all__ = [
     "Sensing",
     "SensingRecedingHorizon",
@@ -89,7 +94,7 @@ __all__ = [
 ]
 
 
-def refuse_sensing(scenario, what: str) -> None:
+def refuse_sensing(scenario: Scenario, what: str) -> None:
     """Raise ``InputError`` naming ``sensing.radius`` when ``scenario`` has sensing: ``what`` (a
     command or mode) plans with every obstacle known, which would silently ignore it."""
     if float(scenario.sensing.radius) > 0:
@@ -139,7 +144,7 @@ class Sensing:
         self.known = np.zeros(self.truth.obstacle_radii.size, bool)
         self.version = 0
 
-    def sense(self, p, eps: float = 0.0) -> np.ndarray:
+    def sense(self, p: npt.ArrayLike, eps: float = 0.0) -> np.ndarray:
         """Add the sensed ball ``B(p, ρ − eps)`` (``eps``: the radius of the reached ε-ball centred
         at ``p``; 0 at a point). Returns the indices of the obstacles that became known."""
         p = np.asarray(p, float).reshape(self.truth.n)
@@ -155,7 +160,7 @@ class Sensing:
         self.known |= new
         return np.nonzero(new)[0]
 
-    def reach(self, X) -> np.ndarray:
+    def reach(self, X: npt.ArrayLike) -> np.ndarray:
         """``max_b (r_b − ‖x − p_b‖)`` over the sensed balls: the largest R with ``B(x, R)`` inside
         one of them (−inf before any sensing)."""
         X = np.asarray(X, float)
@@ -166,7 +171,7 @@ class Sensing:
         d = np.linalg.norm(Y[:, None, :] - self.centers[None, :, :], axis=2)
         return np.max(self.radii[None, :] - d, axis=1).reshape(shape)
 
-    def known_world(self, reference=None) -> SphereWorld:
+    def known_world(self, reference: np.ndarray | None = None) -> SphereWorld:
         """The sphere world of the known obstacles (same goal and workspace) as the planner sees
         it (``plan_world``: the obstacles known in the real world, with the planning radii)."""
         w = self.plan_world
@@ -213,11 +218,11 @@ class SensingRecedingHorizon(RecedingHorizon):
 
     def __init__(
         self,
-        scenario,
+        scenario: Scenario,
         *,
         radius: float | None = None,
         pad: tuple[float, float] = (0.0, 0.0),
-        **options,
+        **options: Any,
     ):
         rho = float(scenario.sensing.radius if radius is None else radius)
         truth = SphereWorld.from_scenario(scenario)
@@ -247,7 +252,7 @@ class SensingRecedingHorizon(RecedingHorizon):
     def knowledge_version(self) -> int:
         return self.sensing.version
 
-    def domain_clearance(self, X) -> np.ndarray:
+    def domain_clearance(self, X: npt.ArrayLike) -> np.ndarray:
         """``min(c_K(x), reach(x) − pad)``: the sensed domain rule (module docstring); ``c_K`` in
         the known world with the planning radii, ``pad`` the obstacle pad (0 in continuous time;
         the buffer + shell of a sampled-data design, so that the recovery ball and its buffer lie
@@ -314,7 +319,7 @@ class SensingRecedingHorizon(RecedingHorizon):
         )
 
     # -- API ------------------------------------------------------------------------------------
-    def start(self, x0=None) -> list[Domain]:
+    def start(self, x0: npt.ArrayLike | None = None) -> list[Domain]:
         """Sense at ``x0`` (default: the scenario's start) and plan the first window."""
         x0 = self.scenario.start_array if x0 is None else np.asarray(x0, float)
         self.sensing.reset()
@@ -327,7 +332,7 @@ class SensingRecedingHorizon(RecedingHorizon):
         self.sensing.sense(x0, 0.0)
         return self._fresh(x0, 0.0)
 
-    def replan(self, x, index: int | None) -> list[Domain]:
+    def replan(self, x: npt.ArrayLike, index: int | None) -> list[Domain]:
         """The robot reached ``N_index`` at ``x``: sense, then extend the plan or plan afresh."""
         if self._b is None:
             raise PlanningError("replan before start", condition="path")
@@ -356,7 +361,7 @@ class SensingRecedingHorizon(RecedingHorizon):
         self.replan_seconds.append(time.perf_counter() - t0)
         return window
 
-    def recover(self, x) -> list[Domain]:
+    def recover(self, x: npt.ArrayLike) -> list[Domain]:
         """From an arbitrary free state (e.g. after an outer exit): sense there, plan afresh."""
         x = np.asarray(x, float).reshape(self.sensing.truth.n)
         self.replans += 1
@@ -516,7 +521,11 @@ def _on_sphere(d: Domain) -> np.ndarray:
 
 
 def plan_with_sensing(
-    scenario, *, radius: float | None = None, max_switches: int | None = None, **options
+    scenario: Scenario,
+    *,
+    radius: float | None = None,
+    max_switches: int | None = None,
+    **options: Any,
 ) -> SensingPlan:
     """Replay the switches of a run of the exact law with sensing: the domains it goes through.
 

@@ -78,8 +78,10 @@ import copy
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import (
     EventStatus,
@@ -105,6 +107,12 @@ from srhc_drake.planning.switching import (
     in_goal_ball,
     switch_witness_values,
 )
+
+if TYPE_CHECKING:
+    from pydrake.systems.framework import Context, WitnessFunction
+
+    from srhc_drake.planning.plan_sources import FixedPlanSource, RecedingHorizonSource
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "ControllerMode",
@@ -204,14 +212,14 @@ class ExitTimeController(LeafSystem):
     def __init__(
         self,
         n: int,
-        a,
+        a: npt.ArrayLike,
         *,
         variant: str = "exact",
         M: float | None = None,
-        drift=None,
-        sigma=None,
+        drift: Callable[[np.ndarray], np.ndarray] | None = None,
+        sigma: npt.ArrayLike | None = None,
         grid: tuple[int, int] = (48, 96),
-        x0=None,
+        x0: npt.ArrayLike | None = None,
         time_penalty: float = 0.0,
     ):
         super().__init__()
@@ -286,11 +294,11 @@ class ExitTimeController(LeafSystem):
     @classmethod
     def from_scenario(
         cls,
-        scenario,
+        scenario: Scenario,
         variant: str | None = None,
         M: float | None = None,
         time_penalty: float | None = None,
-    ):
+    ) -> ExitTimeController:
         variant = scenario.check_controller(variant)
         if M is None:
             M = scenario.controller.M
@@ -371,7 +379,7 @@ class ExitTimeController(LeafSystem):
             U[k] = cmd[: self.n]
         return U
 
-    def law_at(self, center, eps: float, R: float) -> _ClosedFormLaw | _NumericalLaw:
+    def law_at(self, center: npt.ArrayLike, eps: float, R: float) -> _ClosedFormLaw | _NumericalLaw:
         """The law of the domain (center, ε, R): the one already built for it, else a new one."""
         law = self._laws_by_key.get(_law_key(center, eps, R))
         if law is None:
@@ -411,7 +419,7 @@ class ExitTimeController(LeafSystem):
         )
 
     # ------------------------------------------------------------- witnesses
-    def DoGetWitnessFunctions(self, context):
+    def DoGetWitnessFunctions(self, context: Context) -> list[WitnessFunction]:
         # One witness, min(w_in, w_out) of the active domain (switch_witness_values): the goal
         # ball is the ε-ball of the goal domain, so in the goal domain w_in is the goal witness;
         # before it, entering the goal ball does not end the run (the Markov string goes domain
@@ -509,11 +517,11 @@ class ExitTimeController(LeafSystem):
         return EventStatus.ReachedTermination(self, "goal ball reached")
 
     # ---------------------------------------------------------------- access
-    def mode(self, context) -> ControllerMode:
+    def mode(self, context: Context) -> ControllerMode:
         """The controller's mode in (its own or the diagram's) context."""
         return context.get_abstract_state(self._mode_index).get_value()
 
-    def final_markov_string(self, context, *, failed: bool = False) -> MarkovString:
+    def final_markov_string(self, context: Context, *, failed: bool = False) -> MarkovString:
         """The Markov string at the end of a simulation: if the run is still going (time limit),
         the open segment is closed with exit ``timeout``. ``failed``: the planner could not
         recover from the last outer exit; the run ended there (termination ``outer``)."""
@@ -535,7 +543,14 @@ class RecedingHorizonPlanner(LeafSystem):
     ``recover``: replan from the exit state at an outer exit (bounded inputs).
     """
 
-    def __init__(self, n: int, source, x0, *, recover: bool = False):
+    def __init__(
+        self,
+        n: int,
+        source: FixedPlanSource | RecedingHorizonSource,
+        x0: npt.ArrayLike,
+        *,
+        recover: bool = False,
+    ):
         super().__init__()
         self.n = n
         self.source = source
@@ -567,7 +582,7 @@ class RecedingHorizonPlanner(LeafSystem):
             (True, True): [self.switch_witness],
         }
 
-    def horizon(self, context) -> Horizon:
+    def horizon(self, context: Context) -> Horizon:
         return context.get_abstract_state(self._h_index).get_value()
 
     def reset(self) -> None:
@@ -580,7 +595,7 @@ class RecedingHorizonPlanner(LeafSystem):
         d = self.horizon(context).active
         output.SetFromVector(np.concatenate([d.center, [d.eps, d.R, float(d.index)]]))
 
-    def DoGetWitnessFunctions(self, context):
+    def DoGetWitnessFunctions(self, context: Context) -> list[WitnessFunction]:
         return self._witnesses[(self.horizon(context).active_is_goal, self.recover)]
 
     def _planner_values(self, context) -> tuple[float, float]:
@@ -640,7 +655,7 @@ class RecedingHorizonPlanner(LeafSystem):
 
 # ====================================================================== post-processing
 def finalize_markov_string(
-    ms: MarkovString, t: np.ndarray, X: np.ndarray, clearance
+    ms: MarkovString, t: np.ndarray, X: np.ndarray, clearance: Callable[[np.ndarray], np.ndarray]
 ) -> MarkovString:
     """Fill r_max of every segment (largest ‖x − x_i‖ over the logged samples in
     [t_entry, t_exit], and the entry/exit states) and ``min_clearance`` (smallest

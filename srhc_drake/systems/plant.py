@@ -25,8 +25,10 @@ The controller and the planner of the closed loop are in :mod:`srhc_drake.system
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from pydrake.systems.framework import (
     BasicVector,
     ContinuousStateIndex,
@@ -39,10 +41,19 @@ from pydrake.systems.primitives import AffineSystem, Multiplexer
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
 
+if TYPE_CHECKING:
+    from pydrake.systems.framework import Context, ContinuousState
+
+    from srhc_drake.scenario.model import Scenario
+
 __all__ = ["ItoPlant", "StochasticPlant", "ito_correction"]
 
 
-def ito_correction(sigma: Callable[[np.ndarray], np.ndarray], x: np.ndarray, jacobian=None):
+def ito_correction(
+    sigma: Callable[[np.ndarray], np.ndarray],
+    x: np.ndarray,
+    jacobian: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> np.ndarray:
     """c(x) = −½ Σ_k (Dσ_k) σ_k, i.e. c_i = −½ Σ_jk (∂σ_ik/∂x_j) σ_jk (docs/mathematics.md).
 
     Adding c to the drift of the Stratonovich SDE dx = b dt + σ ∘ dW gives the Itô SDE
@@ -95,11 +106,13 @@ class StochasticPlant(Diagram):
         n: int,
         m: int,
         *,
-        sigma,
-        drift=None,
-        sigma_jacobian=None,
+        sigma: npt.ArrayLike | Callable[[np.ndarray], np.ndarray],
+        drift: Callable[[np.ndarray], np.ndarray]
+        | tuple[npt.ArrayLike, npt.ArrayLike]
+        | None = None,
+        sigma_jacobian: Callable[[np.ndarray], np.ndarray] | None = None,
         ito: bool = True,
-        x0=None,
+        x0: npt.ArrayLike | None = None,
     ):
         super().__init__()
         self.core = ItoPlant(
@@ -136,7 +149,7 @@ class StochasticPlant(Diagram):
         self.x_port = self.GetOutputPort("x")
 
     @classmethod
-    def from_scenario(cls, scenario, *, ito: bool = True) -> StochasticPlant:
+    def from_scenario(cls, scenario: Scenario, *, ito: bool = True) -> StochasticPlant:
         """The plant of a :class:`~srhc_drake.scenario.model.Scenario`: b(x) = A x + c, constant σ."""
         sigma = scenario.sigma_matrix()
         drift = (scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None
@@ -169,11 +182,13 @@ class ItoPlant(LeafSystem):
         n: int,
         m: int,
         *,
-        sigma,
-        drift=None,
-        sigma_jacobian=None,
+        sigma: npt.ArrayLike | Callable[[np.ndarray], np.ndarray],
+        drift: Callable[[np.ndarray], np.ndarray]
+        | tuple[npt.ArrayLike, npt.ArrayLike]
+        | None = None,
+        sigma_jacobian: Callable[[np.ndarray], np.ndarray] | None = None,
         ito: bool = True,
-        x0=None,
+        x0: npt.ArrayLike | None = None,
     ):
         super().__init__()
         integer("n", n)
@@ -243,7 +258,7 @@ class ItoPlant(LeafSystem):
             b = b + ito_correction(self._sigma_fn, x, self._sigma_jac)
         return b
 
-    def DoCalcTimeDerivatives(self, context, derivatives) -> None:
+    def DoCalcTimeDerivatives(self, context: Context, derivatives: ContinuousState) -> None:
         u = self.u_port.Eval(context)
         w = self.w_port.Eval(context)
         if self._sigma_fn is None:

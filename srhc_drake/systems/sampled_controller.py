@@ -67,8 +67,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
@@ -81,6 +83,14 @@ from srhc_drake.exitlaw.closed_form import ExitLaw, control_row
 from srhc_drake.planning.plan_sources import FixedPlanSource, Horizon, horizon_domain
 from srhc_drake.planning.switching import advance_horizon
 from srhc_drake.sampled.design import sampled_control_point
+
+if TYPE_CHECKING:
+    from pydrake.systems.framework import Context
+
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.plan_sources import RecedingHorizonSource
+    from srhc_drake.sampled.design import SampledDesign
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["SampledExitTimeController", "sample_step", "hold_command"]
 
@@ -232,12 +242,12 @@ class SampledExitTimeController(LeafSystem):
     def __init__(
         self,
         n: int,
-        a,
-        source=None,
-        x0=None,
+        a: npt.ArrayLike,
+        source: FixedPlanSource | RecedingHorizonSource | None = None,
+        x0: npt.ArrayLike | None = None,
         *,
         rate_hz: float,
-        design=None,
+        design: SampledDesign | None = None,
         variant: str = "exact",
         M: float | None = None,
         capacity: int = 64,
@@ -349,11 +359,11 @@ class SampledExitTimeController(LeafSystem):
     @classmethod
     def from_scenario(
         cls,
-        scenario,
-        source=None,
+        scenario: Scenario,
+        source: FixedPlanSource | RecedingHorizonSource | None = None,
         *,
         rate_hz: float,
-        design=None,
+        design: SampledDesign | None = None,
         variant: str | None = None,
         M: float | None = None,
         capacity: int = 64,
@@ -378,7 +388,7 @@ class SampledExitTimeController(LeafSystem):
         )
 
     # ------------------------------------------------------------------ laws
-    def law_params(self, domain) -> np.ndarray:
+    def law_params(self, domain: Domain) -> np.ndarray:
         """The law parameters of a domain as the compiled step reads them (n + 6 numbers): with a
         design its row of ``design.law_params`` (c, ε, R, s², M_i, u_max, R + w); else
         ``ExitLaw.params`` (c, ε, R, s², variant code, M) and a 0."""
@@ -564,7 +574,7 @@ class SampledExitTimeController(LeafSystem):
         output.set_value(self.markov_string(context))
 
     # ----------------------------------------------------------------- access
-    def mode(self, context) -> dict:
+    def mode(self, context: Context) -> dict:
         """The counters of a run in (this system's or the diagram's) context: samples, switches,
         outer_exits (naive law: the sample outside its domain that ended the run), recoveries
         (design: entries of the samples into a recovery shell), lost (samples beyond the
@@ -582,11 +592,11 @@ class SampledExitTimeController(LeafSystem):
             "energy": float(mode[ENERGY]),
         }
 
-    def horizon(self, context) -> Horizon:
+    def horizon(self, context: Context) -> Horizon:
         """The current horizon (the active domain first)."""
         return self.plan_port.Eval(context)
 
-    def markov_string(self, context) -> MarkovString:
+    def markov_string(self, context: Context) -> MarkovString:
         """The Markov string recorded so far (closed segments only)."""
         mode = context.get_discrete_state(self._mode_index).get_value()
         record = context.get_discrete_state(self._record_index).get_value()
@@ -597,7 +607,7 @@ class SampledExitTimeController(LeafSystem):
             recoveries=int(mode[RECOVERIES]),
         )
 
-    def final_markov_string(self, context, x_end) -> MarkovString:
+    def final_markov_string(self, context: Context, x_end: npt.ArrayLike) -> MarkovString:
         """The Markov string at the end of a simulation: a run still going (time limit) gets its
         open segment closed with exit ``timeout`` at the context time and state ``x_end``, with
         the energy of the command held since the last sample."""

@@ -32,6 +32,7 @@ the same event. Ports: inputs ``x`` (n) and ``plan`` (the planner's :class:`Hori
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -47,6 +48,9 @@ from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.rng import normal_stream
 from srhc_drake.planning.switching import switch_witness_values
+
+if TYPE_CHECKING:
+    from pydrake.systems.framework import Context, WitnessFunction
 
 __all__ = ["SwitchRestartedNoise"]
 
@@ -91,7 +95,7 @@ class SwitchRestartedNoise(LeafSystem):
         eta = normal_stream(np.uint64(seed), np.uint64(j), self.m)
         return eta / math.sqrt(delta)
 
-    def set_seed(self, context, seed: int) -> None:
+    def set_seed(self, context: Context, seed: int) -> None:
         """Start a run with ``seed`` in this system's ``context``: hold 0 is [0, h)."""
         integer("seed", seed, minimum=0)
         context.get_mutable_discrete_state(self._c_index).SetFromVector([0.0, float(seed)])
@@ -113,7 +117,7 @@ class SwitchRestartedNoise(LeafSystem):
         )
         return EventStatus.Succeeded()
 
-    def DoGetWitnessFunctions(self, context):
+    def DoGetWitnessFunctions(self, context: Context) -> list[WitnessFunction]:
         return self._witnesses
 
     def _switch_value(self, context) -> float:
