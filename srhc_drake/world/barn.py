@@ -16,10 +16,14 @@ The task, as the challenge's ``run.py`` defines it: start ``(-2, 3)`` heading ``
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    from srhc_drake.world.scene_files import Scene
 
 __all__ = [
     "BARN_DIR",
@@ -57,7 +61,7 @@ def barn_world_path(n: int) -> Path:
     return BARN_DIR / "worlds" / f"world_{n}.world.xz"
 
 
-def load_barn_world(n: int, *, planar_height: float | None = 0.1, isolated: bool = False):
+def load_barn_world(n: int, *, planar_height: float | None = 0.1, isolated: bool = False) -> Scene:
     """The obstacles of BARN world ``n`` (a :class:`~srhc_drake.world.scene_files.Scene`).
 
     By default the section at ``z = 0.1`` m (a ground robot): one ``Ball`` (a disc) of radius 0.075 per

@@ -79,8 +79,10 @@ bit, and the same index (a tied obstacle is a candidate).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.jit import kernel, kernel_array
@@ -659,7 +661,7 @@ class World:
 
     def __init__(
         self,
-        obstacles=(),
+        obstacles: Sequence[Shape] = (),
         workspace: Workspace | None = None,
         *,
         dim: int | None = None,
@@ -727,7 +729,7 @@ class World:
         pad = 0.1 * (hi - lo) + 1e-3 * (1.0 + np.abs(hi) + np.abs(lo))
         return lo - pad, hi + pad
 
-    def error_bound_at(self, points) -> np.ndarray:
+    def error_bound_at(self, points: npt.ArrayLike) -> np.ndarray:
         """The bound u(K_max ‖x‖ + max_j K_j M_j) + (polytope vertex error) on the error of the
         clearance and of each part at the points (module docstring)."""
         x = np.asarray(points, dtype=float)
@@ -799,7 +801,7 @@ class World:
         return kernel_array(x.reshape(-1, self.dim)), x.shape[:-1]
 
     def clearance_parts(
-        self, points, *, use_index: bool = True
+        self, points: npt.ArrayLike, *, use_index: bool = True
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(gap_O, gap_W, nearest)`` at the points (..., n) (module docstring): the obstacle
         part (inf with no obstacle), the workspace part (inf with no workspace) and the index of
@@ -831,13 +833,13 @@ class World:
         )
         return out_o.reshape(shape), out_w.reshape(shape), out_i.reshape(shape)
 
-    def clearance(self, points, *, use_index: bool = True) -> np.ndarray:
+    def clearance(self, points: npt.ArrayLike, *, use_index: bool = True) -> np.ndarray:
         """min(gap_O, gap_W) at the points (..., n): the signed distance to the complement of the
         free space, positive in it (module docstring); error ≤ :meth:`error_bound_at`."""
         go, gw, _ = self.clearance_parts(points, use_index=use_index)
         return np.minimum(go, gw)
 
-    def signed_distances(self, points) -> np.ndarray:
+    def signed_distances(self, points: npt.ArrayLike) -> np.ndarray:
         """(..., m): the signed distance from each point to each obstacle."""
         X, shape = self._points(points)
         out = np.empty((X.shape[0], len(self.obstacles)))
@@ -854,7 +856,7 @@ class World:
 ShapeSet = World
 
 
-def signed_distance(shape: Shape, points) -> np.ndarray:
+def signed_distance(shape: Shape, points: npt.ArrayLike) -> np.ndarray:
     """The signed distance from the points (..., n) to one shape (positive outside), or for a
     workspace to its boundary (positive inside)."""
     if isinstance(shape, Workspace):

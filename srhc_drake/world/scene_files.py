@@ -598,7 +598,9 @@ def _box_vertices(box: Box) -> np.ndarray:
     return box.center + (signs * (0.5 * box.size)) @ box.rotation.T
 
 
-def planar_section(shape, h: float, *, name: str = "shape", hull: np.ndarray | None = None):
+def planar_section(
+    shape: Shape, h: float, *, name: str = "shape", hull: np.ndarray | None = None
+) -> Shape | None:
     """The section of a 3-D shape by the plane ``z = h`` as a 2-D shape, or None if empty.
 
     ``hull``: for a ``Polytope`` read from a mesh, its vertices (world frame). Raises

@@ -205,7 +205,7 @@ class Ball(Shape):
     def dim(self) -> int:
         return self.center.shape[0]
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         return self.center - self.radius, self.center + self.radius
 
 
@@ -224,7 +224,7 @@ class Box(Shape):
         _freeze(self, center=c, size=s, rotation=_rotation("Box.rotation", self.rotation, n))
 
     @classmethod
-    def planar(cls, center, size, angle: float = 0.0) -> Box:
+    def planar(cls, center: np.ndarray, size: np.ndarray, angle: float = 0.0) -> Box:
         """A 2-D box turned by ``angle`` radians about its centre."""
         return cls(center, size, rotation_2d(_scalar("Box.angle", angle, positive=False)))
 
@@ -232,7 +232,7 @@ class Box(Shape):
     def dim(self) -> int:
         return self.center.shape[0]
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         assert self.rotation is not None  # __post_init__ sets the identity for None
         h = _rotated_half_extent(self.rotation, 0.5 * self.size)
         return self.center - h, self.center + h
@@ -251,7 +251,7 @@ class Polygon(Shape):
     def dim(self) -> int:
         return 2
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         return self.vertices.min(axis=0), self.vertices.max(axis=0)
 
 
@@ -307,7 +307,7 @@ class Polytope(Shape):
             raise InputError("Polytope.A", "polygon is for 2-D polytopes")
         return Polygon(self.vertices[list(self.faces[0])])
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         return self.vertices.min(axis=0), self.vertices.max(axis=0)
 
 
@@ -418,7 +418,7 @@ class HalfSpace(Shape):
     def dim(self) -> int:
         return self.normal.shape[0]
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         n = self.dim
         lo, hi = np.full(n, -math.inf), np.full(n, math.inf)
         for k in range(n):  # an axis-aligned half-space is bounded on one side
@@ -448,7 +448,7 @@ class Capsule(Shape):
     def dim(self) -> int:
         return self.a.shape[0]
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         return np.minimum(self.a, self.b) - self.radius, np.maximum(self.a, self.b) + self.radius
 
 
@@ -471,7 +471,7 @@ class Ellipsoid(Shape):
     def dim(self) -> int:
         return self.center.shape[0]
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         # exact: the support of the ellipsoid along e_k is sqrt(Σ_j (R_kj r_j)²)
         assert self.rotation is not None  # __post_init__ sets the identity for None
         h = np.sqrt(((self.rotation * self.radii[None, :]) ** 2).sum(axis=1))
@@ -498,7 +498,7 @@ class Cylinder(Shape):
     def dim(self) -> int:
         return 3
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         assert self.rotation is not None  # __post_init__ sets the identity for None
         ax = self.rotation[:, 2]
         h = 0.5 * self.length * np.abs(ax) + self.radius * np.sqrt(np.maximum(1.0 - ax**2, 0.0))
@@ -516,7 +516,7 @@ class Workspace:
     def dim(self) -> int:
         return self.as_shape().dim
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         return self.as_shape().bounding_box()
 
 

@@ -31,6 +31,7 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -185,7 +186,7 @@ def _build(make, fld: str):
         raise InputError(f"{fld}.{exc.field.split('.', 1)[-1]}", exc.message) from None
 
 
-def parse_obstacle(entry, fld: str = "world.obstacles[0]") -> Shape:
+def parse_obstacle(entry: Any, fld: str = "world.obstacles[0]") -> Shape:
     """One obstacle entry (module docstring) as a shape; errors name ``fld.<field>``."""
     d = _as_mapping(entry, fld)
     kind = _check_keys(d, fld, SHAPE_FIELDS, "obstacle")
@@ -211,7 +212,7 @@ def parse_obstacle(entry, fld: str = "world.obstacles[0]") -> Shape:
     return _build(lambda: Cylinder(d["center"], d["radius"], d["length"], R), fld)
 
 
-def parse_obstacles(entries, fld: str = "world.obstacles") -> list[Shape]:
+def parse_obstacles(entries: Any, fld: str = "world.obstacles") -> list[Shape]:
     """A list of obstacle entries as shapes (``fld[j].<field>`` in the errors), all of one
     dimension."""
     if entries is None:
@@ -229,7 +230,7 @@ def parse_obstacles(entries, fld: str = "world.obstacles") -> list[Shape]:
     return shapes
 
 
-def parse_workspace(entry, fld: str = "world.workspace") -> Workspace:
+def parse_workspace(entry: Any, fld: str = "world.workspace") -> Workspace:
     """A workspace entry (ball, box or polygon; the free space inside) as a workspace record."""
     d = _as_mapping(entry, fld)
     kind = _check_keys(d, fld, WORKSPACE_FIELDS, "workspace")
@@ -241,7 +242,7 @@ def parse_workspace(entry, fld: str = "world.workspace") -> Workspace:
     return _build(lambda: PolygonWorkspace(d["vertices"]), fld)
 
 
-def parse_world(mapping, fld: str = "world", *, cells: int | None = None) -> World:
+def parse_world(mapping: Any, fld: str = "world", *, cells: int | None = None) -> World:
     """``{workspace: entry, obstacles: [entries]}`` (workspace optional) as a :class:`World`."""
     if not isinstance(mapping, Mapping):
         raise InputError(
@@ -264,7 +265,29 @@ def parse_world(mapping, fld: str = "world", *, cells: int | None = None) -> Wor
     return World(shapes, ws, cells=cells)
 
 
-def world_from_scenario(scenario, *, cells: int | None = None) -> World:
+class _HasRadius(Protocol):
+    @property
+    def radius(self) -> float: ...
+
+
+class BallScenario(Protocol):
+    """What :func:`world_from_scenario` reads (a :class:`srhc_drake.scenario.model.Scenario`,
+    which this layer may not import)."""
+
+    @property
+    def obstacle_centers(self) -> np.ndarray: ...
+
+    @property
+    def obstacle_radii(self) -> np.ndarray: ...
+
+    @property
+    def workspace_center(self) -> np.ndarray: ...
+
+    @property
+    def workspace(self) -> _HasRadius: ...
+
+
+def world_from_scenario(scenario: BallScenario, *, cells: int | None = None) -> World:
     """The :class:`World` of a ball scenario (:class:`srhc_drake.scenario.model.Scenario`: its
     ``obstacles`` balls and its ball ``workspace``), read through the scenario's
     ``obstacle_centers``, ``obstacle_radii``, ``workspace_center`` and ``workspace.radius``."""
