@@ -18,9 +18,16 @@ and roll–pitch–yaw (3-D scenes are drawn as they are).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from pydrake.geometry import Box, Cylinder, Rgba, Sphere
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+
+if TYPE_CHECKING:
+    import numpy as np
+    from pydrake.geometry import Meshcat
+
+    from srhc_drake.robots.unicycle import UnicycleParams
 
 __all__ = ["QuadrotorBody", "UnicycleBody"]
 
@@ -34,10 +41,10 @@ class UnicycleBody:
 
     size = 3
 
-    def __init__(self, params):
+    def __init__(self, params: UnicycleParams):
         self.params = params
 
-    def draw(self, meshcat, path: str) -> None:
+    def draw(self, meshcat: Meshcat, path: str) -> None:
         r, ell = float(self.params.body_radius), float(self.params.look_ahead)
         disk = RollPitchYaw(math.pi / 2, 0.0, 0.0)
         meshcat.SetObject(f"{path}/body", Cylinder(max(r, 1e-3), 0.01), _BODY)
@@ -48,7 +55,7 @@ class UnicycleBody:
         meshcat.SetObject(f"{path}/look_ahead", Sphere(0.12 * max(r, 0.05)), _POINT)
         meshcat.SetTransform(f"{path}/look_ahead", RigidTransform([ell, -0.01, 0.0]))
 
-    def transform(self, q) -> RigidTransform:
+    def transform(self, q: np.ndarray) -> RigidTransform:
         return RigidTransform(RotationMatrix.MakeYRotation(-float(q[2])), [q[0], 0.0, q[1]])
 
 
@@ -60,7 +67,7 @@ class QuadrotorBody:
     def __init__(self, arm_length: float = 0.15, rotor_radius: float = 0.08):
         self.L, self.r = float(arm_length), float(rotor_radius)
 
-    def draw(self, meshcat, path: str) -> None:
+    def draw(self, meshcat: Meshcat, path: str) -> None:
         L, r = self.L, self.r
         meshcat.SetObject(f"{path}/arm_x", Box(2 * L, 0.02, 0.02), _HEADING)
         meshcat.SetObject(f"{path}/arm_y", Box(0.02, 2 * L, 0.02), _HEADING)
@@ -68,5 +75,5 @@ class QuadrotorBody:
             meshcat.SetObject(f"{path}/rotor{k}", Cylinder(r, 0.01), _BODY)
             meshcat.SetTransform(f"{path}/rotor{k}", RigidTransform([x, y, 0.02]))
 
-    def transform(self, s) -> RigidTransform:
+    def transform(self, s: np.ndarray) -> RigidTransform:
         return RigidTransform(RollPitchYaw(s[3], s[4], s[5]), [s[0], s[1], s[2]])

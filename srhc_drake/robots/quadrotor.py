@@ -38,12 +38,21 @@ velocity (docs/robots.md §2 says what is measured).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.robots.quadrotor_kernels import pack_params, quadrotor_derivatives, velocity_loop
+
+if TYPE_CHECKING:
+    from pydrake.examples import QuadrotorPlant
+    from pydrake.systems.framework import Context, ContinuousState
+
+    from srhc_drake.robots.vehicles import AdaptedVehicle
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["QuadrotorVehicle", "VelocityLQR", "WindQuadrotorPlant"]
 
@@ -56,7 +65,12 @@ class WindQuadrotorPlant(LeafSystem):
     acceleration per unit noise (wind force = m σ_w w; None or 0: the ``w`` input is ignored).
     """
 
-    def __init__(self, reference=None, s0=None, wind_sigma=None):
+    def __init__(
+        self,
+        reference: QuadrotorPlant | None = None,
+        s0: npt.ArrayLike | None = None,
+        wind_sigma: float | None = None,
+    ):
         super().__init__()
         if reference is None:
             from pydrake.examples import QuadrotorPlant
@@ -90,7 +104,7 @@ class WindQuadrotorPlant(LeafSystem):
     def _calc_x(self, context, output):
         output.SetFromVector(context.get_continuous_state_vector().CopyToVector()[:3])
 
-    def derivatives(self, s, u, wind) -> np.ndarray:
+    def derivatives(self, s: np.ndarray, u: np.ndarray, wind: np.ndarray) -> np.ndarray:
         """ṡ for state s (12), rotor commands u (4) and wind force (3) (module docstring; the
         kernel :func:`srhc_drake.robots.quadrotor_kernels.quadrotor_derivatives`)."""
         out = np.empty(12)
@@ -103,7 +117,7 @@ class WindQuadrotorPlant(LeafSystem):
         )
         return out
 
-    def DoCalcTimeDerivatives(self, context, derivatives) -> None:
+    def DoCalcTimeDerivatives(self, context: Context, derivatives: ContinuousState) -> None:
         s = context.get_continuous_state_vector().CopyToVector()
         wind = self.m * self.wind_scale * self.wind_port.Eval(context)
         ds = self.derivatives(s, self.u_port.Eval(context), wind)
@@ -119,7 +133,7 @@ class VelocityLQR(LeafSystem):
 
     def __init__(
         self,
-        plant,
+        plant: WindQuadrotorPlant,
         *,
         q_v: float = 10.0,
         q_a: float = 1.0,
@@ -163,7 +177,7 @@ class VelocityLQR(LeafSystem):
         w = np.abs(vec[3:6, :]).sum(axis=0) / np.abs(vec).sum(axis=0)  # weight on the velocity
         return float(np.min(np.abs(lam.real[w > 0.2])))
 
-    def command(self, s, v_c) -> np.ndarray:
+    def command(self, s: np.ndarray, v_c: np.ndarray) -> np.ndarray:
         """rotors = clip(u_hover − K (s − (p, 0, v_c, 0)), 0, thrust_max), the velocity error
         saturated at ``v_error_max`` (:func:`srhc_drake.robots.quadrotor_kernels.velocity_loop`)."""
         out = np.empty(4)
@@ -197,13 +211,13 @@ class QuadrotorVehicle:
         *,
         q_v: float = 10.0,
         wind_sigma: float = 1.0,
-        thrust_max=None,
+        thrust_max: float | None = None,
         v_error_max: float = V_ERROR_MAX,
     ):
         self.q_v, self.wind_sigma, self.thrust_max = float(q_v), float(wind_sigma), thrust_max
         self.v_error_max = float(v_error_max)
 
-    def build(self, scenario):
+    def build(self, scenario: Scenario) -> AdaptedVehicle:
         from srhc_drake.robots.vehicles import AdaptedVehicle
 
         if scenario.n != 3:

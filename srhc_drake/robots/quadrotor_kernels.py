@@ -35,6 +35,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.jit import kernel
 
@@ -49,7 +50,9 @@ __all__ = [
 N_PARAMS = 23
 
 
-def pack_params(m, g, L, kF, kM, inertia) -> np.ndarray:
+def pack_params(
+    m: float, g: float, L: float, kF: float, kM: float, inertia: npt.ArrayLike
+) -> np.ndarray:
     """The ``prm`` array of the kernels: (m, g, L, k_F, k_M, I row-major, I⁻¹ row-major)."""
     inertia = np.asarray(inertia, dtype=float).reshape(3, 3)
     return np.concatenate(

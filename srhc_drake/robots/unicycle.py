@@ -44,12 +44,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.robots.vehicles import AdaptedVehicle
+
+if TYPE_CHECKING:
+    from pydrake.systems.framework import Context, ContinuousState
+
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "LookAheadAdapter",
@@ -117,7 +124,7 @@ class UnicycleParams:
         )
 
 
-def look_ahead_point(q, ell: float) -> np.ndarray:
+def look_ahead_point(q: npt.ArrayLike, ell: float) -> np.ndarray:
     """p = (x + ℓ cos θ, y + ℓ sin θ) of poses q (..., 3) -> (..., 2)."""
     q = np.asarray(q, dtype=float)
     return np.stack(
@@ -125,7 +132,7 @@ def look_ahead_point(q, ell: float) -> np.ndarray:
     )
 
 
-def axle_from_look_ahead(p, theta: float, ell: float) -> np.ndarray:
+def axle_from_look_ahead(p: npt.ArrayLike, theta: float, ell: float) -> np.ndarray:
     """The pose q = (p − ℓ (cos θ, sin θ), θ) whose look-ahead point is p."""
     p = np.asarray(p, dtype=float)
     return np.array([p[0] - ell * math.cos(theta), p[1] - ell * math.sin(theta), float(theta)])
@@ -137,13 +144,13 @@ def look_ahead_jacobian(theta: float, ell: float) -> np.ndarray:
     return np.array([[c, -ell * s], [s, ell * c]])
 
 
-def look_ahead_inverse(theta: float, ell: float, u) -> np.ndarray:
+def look_ahead_inverse(theta: float, ell: float, u: np.ndarray) -> np.ndarray:
     """(v, ω) = J(θ)⁻¹ u = (cos θ u₁ + sin θ u₂, (−sin θ u₁ + cos θ u₂)/ℓ)."""
     c, s = math.cos(theta), math.sin(theta)
     return np.array([c * u[0] + s * u[1], (-s * u[0] + c * u[1]) / ell])
 
 
-def footprint_clearance(scenario, Q, body_radius: float) -> np.ndarray:
+def footprint_clearance(scenario: Scenario, Q: np.ndarray, body_radius: float) -> np.ndarray:
     """Clearance of the body disc B((x, y), r_b) in the *original* scenario, for poses Q (..., 3):
     ``scenario.clearance(axle) − r_b`` (positive: the body is in the free space)."""
     Q = np.asarray(Q, dtype=float)
@@ -162,7 +169,7 @@ class UnicyclePlant(LeafSystem):
     ``sigma`` a constant 2 × 2 matrix (or a number s for s I). ``q0``: the initial pose.
     """
 
-    def __init__(self, params: UnicycleParams, sigma, q0):
+    def __init__(self, params: UnicycleParams, sigma: npt.ArrayLike, q0: npt.ArrayLike):
         super().__init__()
         s = np.asarray(sigma, dtype=float)
         if s.ndim == 0:
@@ -203,7 +210,7 @@ class UnicyclePlant(LeafSystem):
         q = context.get_continuous_state_vector().CopyToVector()
         output.SetFromVector([q[0] + self._ell * math.cos(q[2]), q[1] + self._ell * math.sin(q[2])])
 
-    def DoCalcTimeDerivatives(self, context, derivatives) -> None:
+    def DoCalcTimeDerivatives(self, context: Context, derivatives: ContinuousState) -> None:
         q = context.get_continuous_state_vector().CopyToVector()
         vc, wc = self.vw_port.Eval(context)
         if self._limited:
@@ -240,7 +247,9 @@ class UnicycleVehicle(AdaptedVehicle):
     ``p0``: the initial look-ahead point (the scenario's start); ``theta0``: the initial heading.
     """
 
-    def __init__(self, params: UnicycleParams, sigma, p0, theta0: float = 0.0):
+    def __init__(
+        self, params: UnicycleParams, sigma: npt.ArrayLike, p0: npt.ArrayLike, theta0: float = 0.0
+    ):
         q0 = axle_from_look_ahead(p0, theta0, params.look_ahead)
         super().__init__(
             UnicyclePlant(params, sigma, q0), LookAheadAdapter(params.look_ahead), "unicycle"
@@ -250,7 +259,9 @@ class UnicycleVehicle(AdaptedVehicle):
         self.plant = self.vehicle
 
     @classmethod
-    def from_scenario(cls, scenario, params: UnicycleParams | None = None, theta0=None):
+    def from_scenario(
+        cls, scenario: Scenario, params: UnicycleParams | None = None, theta0: float | None = None
+    ) -> UnicycleVehicle:
         """The vehicle of a 2-D scenario with σ from the scenario; p starts at the start, heading
         toward the goal unless ``theta0`` is given."""
         if scenario.n != 2:

@@ -18,9 +18,14 @@ Wiring rule (by port name):
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    from pydrake.systems.framework import System
 
 __all__ = ["AdaptedVehicle"]
 
@@ -37,7 +42,7 @@ class AdaptedVehicle(Diagram):
     (module docstring). Attributes ``vehicle``, ``adapter``, ``u_port``, ``w_port``, ``x_port``,
     ``q_port`` (None without a ``q``)."""
 
-    def __init__(self, vehicle, adapter, name: str = "vehicle"):
+    def __init__(self, vehicle: System, adapter: System, name: str = "vehicle"):
         super().__init__()
         v_in, v_out = _ports(vehicle, "input"), _ports(vehicle, "output")
         a_in, a_out = _ports(adapter, "input"), _ports(adapter, "output")
