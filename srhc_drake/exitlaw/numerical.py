@@ -115,6 +115,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.interpolate import CubicSpline
@@ -518,16 +519,16 @@ class NumericalExitSolution:
     def __init__(
         self,
         *,
-        center,
+        center: np.ndarray,
         grid: _Grid,
-        G,
-        ell_coef,
-        a_coef,
-        a_constant,
-        drift,
-        sigma,
-        peclet,
-        solve_seconds,
+        G: np.ndarray,
+        ell_coef: np.ndarray,
+        a_coef: np.ndarray,
+        a_constant: np.ndarray | None,
+        drift: Callable[[np.ndarray], np.ndarray] | np.ndarray | None,
+        sigma: npt.ArrayLike | Callable[[np.ndarray], np.ndarray],
+        peclet: float,
+        solve_seconds: float,
     ):
         self.center = center
         self.eps = grid.eps
@@ -619,7 +620,7 @@ class NumericalExitSolution:
         return res
 
     # -- evaluation -------------------------------------------------------------------------
-    def g(self, x):
+    def g(self, x: npt.ArrayLike) -> float | np.ndarray:
         """g(x) = P^x[exit through the inner sphere] = e^ℓ (R − r); float or (N,)."""
         X, single = self._points(x, open_outer=False)
         if single:
@@ -627,7 +628,7 @@ class NumericalExitSolution:
         res = self._batch(X)
         return np.exp(res[:, 0]) * (self.R - res[:, 3])
 
-    def grad_g(self, x):
+    def grad_g(self, x: npt.ArrayLike) -> np.ndarray:
         """∇g(x) = e^ℓ((R − r)∇ℓ − e_r); shape (2,) or (N, 2)."""
         X, single = self._points(x, open_outer=False)
         if single:
@@ -636,7 +637,7 @@ class NumericalExitSolution:
         q = np.exp(res[:, 0])[:, None]
         return q * ((self.R - res[:, 3])[:, None] * res[:, 1:3] - res[:, 4:6])
 
-    def log_g(self, x):
+    def log_g(self, x: npt.ArrayLike) -> float | np.ndarray:
         """log g(x) = ℓ + log(R − r) = −I(x); float or (N,). Requires ‖x − c‖ < R."""
         X, single = self._points(x, open_outer=True)
         if single:
@@ -644,7 +645,7 @@ class NumericalExitSolution:
         res = self._batch(X)
         return res[:, 0] + np.log(self.R - res[:, 3])
 
-    def grad_log_g(self, x):
+    def grad_log_g(self, x: npt.ArrayLike) -> np.ndarray:
         """∇log g(x) = ∇ℓ − e_r/(R − r); shape (2,) or (N, 2). Requires ‖x − c‖ < R."""
         X, single = self._points(x, open_outer=True)
         if single:
@@ -652,7 +653,7 @@ class NumericalExitSolution:
         res = self._batch(X)
         return res[:, 1:3] - res[:, 4:6] / (self.R - res[:, 3])[:, None]
 
-    def control(self, x):
+    def control(self, x: npt.ArrayLike) -> np.ndarray:
         """u(x) = a(x)∇log g(x) (paper eq. (11)); shape (2,) or (N, 2). Requires ‖x − c‖ < R.
 
         ``a`` is the packed constant or, for a state-dependent σ, its bicubic table (as in the
@@ -671,7 +672,7 @@ class NumericalExitSolution:
             axis=1,
         )
 
-    def diffusion(self, x):
+    def diffusion(self, x: npt.ArrayLike) -> np.ndarray:
         """a(x) used by ``control``: shape (2, 2) or (N, 2, 2)."""
         X, single = self._points(x, open_outer=False)
         res = self._batch(X[None] if single else X, with_a=True)
@@ -681,11 +682,11 @@ class NumericalExitSolution:
 
 
 def solve_annulus_exit_problem(
-    center,
-    eps,
-    R,
+    center: npt.ArrayLike,
+    eps: float,
+    R: float,
     drift: Callable[[np.ndarray], np.ndarray] | np.ndarray | None,
-    sigma,
+    sigma: npt.ArrayLike | Callable[[np.ndarray], np.ndarray],
     *,
     n_r: int = DEFAULT_N_R,
     n_theta: int = DEFAULT_N_THETA,

@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.checks import finite
 from srhc_drake.core.errors import InputError
@@ -54,7 +56,7 @@ def _scaled_n(nu, x, y):
         return m + np.log(np.abs(nt)), nt, s1, s2
 
 
-def check_time_penalty(q, field: str = "q") -> float:
+def check_time_penalty(q: Any, field: str = "q") -> float:
     """Validate the running cost q ≥ 0 (finite) and return it as a float (errors name ``field``)."""
     q = finite(field, q)
     if q < 0:
@@ -62,12 +64,14 @@ def check_time_penalty(q, field: str = "q") -> float:
     return q
 
 
-def penalty_rate(q, s2) -> float:
+def penalty_rate(q: float, s2: float) -> float:
     """κ = √(2q)/s (s² = ``s2``): the decay rate of the radial solutions of (L − q)ψ = 0."""
     return math.sqrt(2.0 * q / s2)
 
 
-def penalised_terms(r, eps, R, n, s2, q):
+def penalised_terms(
+    r: npt.ArrayLike, eps: float, R: float, n: int, s2: float, q: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Closed-form radial terms of the time-penalised exit problem at radii r (array), q > 0:
 
     (log ψ_in, d log ψ_in/dr, ∂_q log ψ_in, log ψ_out, d log ψ_out/dr, ∂_q log ψ_out).
@@ -208,7 +212,9 @@ def _table_parts(r, eps, R, n, s2, q, bounded: bool):
     return (pp - kap * _coth_minus_inv(kap * (R - np.asarray(r, dtype=float))),)
 
 
-def penalised_table(eps, R, n, s2, q, M=None) -> np.ndarray:
+def penalised_table(
+    eps: float, R: float, n: int, s2: float, q: float, M: float | None = None
+) -> np.ndarray:
     """The law-table row of one domain for the numba kernels (:func:`penalised_w`), q > 0.
 
     Header (``QT_*``): κ, the form (splines), M (0 for the exact law), the spline grid (first
@@ -335,7 +341,9 @@ def control_row_q(X, i, c, eps, R, s2, tab, k, U):
     return w * r
 
 
-def penalised_radial(r, eps, R, n, s2, q, code, M):
+def penalised_radial(
+    r: npt.ArrayLike, eps: float, R: float, n: int, s2: float, q: float, code: int, M: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(log ψ, d log ψ/dr, ∂_q log ψ) at radii r for q > 0: ψ = ψ_in (exact) or
     ψ_M = ψ_in + e^(−M) ψ_out (bounded). d log ψ/dr is the formula of :func:`penalised_w` on the
     smooth parts of :func:`_smooth_parts` (accurate next to both spheres), the rest from
@@ -375,7 +383,9 @@ def _cached_table(eps, R, n, s2, q, M) -> np.ndarray:
     return t
 
 
-def penalised_tables(eps, R, n, s2, q, M=None) -> np.ndarray:
+def penalised_tables(
+    eps: float, R: float, n: int, s2: float, q: float, M: float | None = None
+) -> np.ndarray:
     """The law tables of several domains (radii ``eps``, ``R``), one :func:`penalised_table` row
     each, zero-padded to one 2-D array for the kernels (each row is read through its own header);
     tables are cached per (ε, R, n, s², q, M)."""

@@ -244,6 +244,8 @@ class ExitTimeController(LeafSystem):
             self._s2 = s2
         elif n != 2:
             raise InputError("controller", "'numerical' solves the exit problem in 2-D only")
+        elif sigma is None:
+            raise InputError("sigma", "'numerical' solves the exit problem with σ: give sigma")
         self._drift = drift
         self._sigma = sigma
         self._grid = grid
@@ -329,6 +331,7 @@ class ExitTimeController(LeafSystem):
         if self.variant == "numerical":
             from srhc_drake.exitlaw.numerical import solve_annulus_exit_problem
 
+            assert self._sigma is not None  # 'numerical' checks it in __init__
             sol = solve_annulus_exit_problem(
                 domain.center,
                 domain.eps,

@@ -34,15 +34,24 @@ geometry, so the trajectory polyline of the replay is the whole trajectory, draw
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.framework import LeafSystem
 
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    from pydrake.geometry import Rgba
+
+    from srhc_drake.robots.bodies import QuadrotorBody, UnicycleBody
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["DeferredMeshcat", "NavigationVisualizer", "circle_vertices", "quiet_meshcat", "ROOT"]
 
@@ -112,7 +121,7 @@ class DeferredMeshcat:
             del meshcat
 
 
-def circle_vertices(center, radius: float, n: int = CIRCLE_POINTS) -> np.ndarray:
+def circle_vertices(center: npt.ArrayLike, radius: float, n: int = CIRCLE_POINTS) -> np.ndarray:
     """(3, n + 1) vertices of the circle ∂B(center, radius) of a 2-D scene in the x–z plane."""
     th = np.linspace(0.0, 2.0 * math.pi, n + 1)
     c = np.asarray(center, dtype=float)
@@ -144,12 +153,12 @@ class NavigationVisualizer(LeafSystem):
 
     def __init__(
         self,
-        scenario,
+        scenario: Scenario,
         meshcat: Meshcat,
         *,
         update_rate: float = 30.0,
-        robot_radius=None,
-        body=None,
+        robot_radius: float | None = None,
+        body: UnicycleBody | QuadrotorBody | None = None,
     ):
         super().__init__()
         if scenario.n not in (2, 3):
@@ -275,7 +284,13 @@ class NavigationVisualizer(LeafSystem):
             r.append(0.0)
         return np.vstack(P), np.asarray(r)
 
-    def fit_camera(self, centers, radii, margin: float = 0.06, aspect: float = 4 / 3) -> None:
+    def fit_camera(
+        self,
+        centers: npt.ArrayLike,
+        radii: npt.ArrayLike,
+        margin: float = 0.06,
+        aspect: float = 4 / 3,
+    ) -> None:
         """Frame the balls B(centers[k], radii[k]): in 2-D Meshcat's orthographic top-down view
         (``Set2dRenderMode``, whose extents are world coordinates) of the bounding box, widened
         to the page's aspect ratio (width/height, 4:3 by default) plus a margin; in 3-D a
@@ -410,7 +425,9 @@ class NavigationVisualizer(LeafSystem):
                 self._set_visible(f"{ROOT}/obstacles/{j}", True, t)
         self._sensed = len(reached)
 
-    def draw_points(self, name: str, X, *, size: float | None = None, rgba=None) -> None:
+    def draw_points(
+        self, name: str, X: npt.ArrayLike, *, size: float | None = None, rgba: Rgba | None = None
+    ) -> None:
         """Draw the points ``X`` (N, n) as a point cloud at ``/srhc/<name>`` (e.g. the sampled
         states of a run at a control rate); they appear in the live view and in the replay."""
         from pydrake.perception import BaseField, Fields, PointCloud
@@ -455,7 +472,7 @@ class NavigationVisualizer(LeafSystem):
         self.fit_camera(*self._scene_balls(path))
         self.meshcat.PublishRecording()
 
-    def save_html(self, path) -> Path:
+    def save_html(self, path: str | os.PathLike) -> Path:
         """Write the self-contained replay page ``Meshcat.StaticHtml()`` to ``path``."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -19,7 +19,18 @@ run, the analysis figures) add their trajectories with :func:`plot_path`, which 
 
 from __future__ import annotations
 
+import os
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "draw_scene",
@@ -39,7 +50,14 @@ def _is3d(ax) -> bool:
     return getattr(ax, "name", "") == "3d"
 
 
-def scene_axes(scenario, *, figsize=(7.6, 6.0), dpi=None, fig=None, position=111):
+def scene_axes(
+    scenario: Scenario,
+    *,
+    figsize: tuple[float, float] = (7.6, 6.0),
+    dpi: float | None = None,
+    fig: Figure | None = None,
+    position: int | tuple[int, int, int] = 111,
+) -> tuple[Figure, Axes]:
     """A figure and an axes fit for the scene: plain 2-D axes, or ``Axes3D`` when n = 3.
 
     ``fig`` adds the axes to an existing figure at ``position`` (``111`` or ``(rows, cols, k)``).
@@ -77,15 +95,15 @@ def _navigation(scenario, plan):
 
 
 def draw_scene(
-    ax,
-    scenario,
-    plan=None,
+    ax: Axes,
+    scenario: Scenario,
+    plan: Plan | None = None,
     *,
     contours: bool = True,
     levels: int = 18,
     colorbar: bool = True,
     drift: bool = True,
-):
+) -> Axes:
     """Draw the scene of ``scenario`` and, if given, the ``plan`` (:class:`~srhc_drake.planning.domains.Plan`).
 
     Parameters
@@ -265,7 +283,7 @@ def _draw_scene_3d(ax, scenario, plan):
     return ax
 
 
-def plot_path(ax, X, **kw):
+def plot_path(ax: Any, X: npt.ArrayLike, **kw: Any) -> Any:
     """Draw a path ``X`` (N, n) on a scene axes, in 3-D on an ``Axes3D``; returns the line."""
     X = np.asarray(X, float)
     if _is3d(ax):
@@ -277,7 +295,9 @@ def plot_path(ax, X, **kw):
     return line
 
 
-def set_view(ax, points, radii=None, pad: float = 0.05) -> None:
+def set_view(
+    ax: Any, points: npt.ArrayLike, radii: npt.ArrayLike | None = None, pad: float = 0.05
+) -> None:
     """Limit the view to the balls B(points[k], radii[k]) (radius 0 where ``radii`` is None),
     with equal scales on every axis."""
     P = np.asarray(points, float)
@@ -296,7 +316,7 @@ def set_view(ax, points, radii=None, pad: float = 0.05) -> None:
     ax.set_ylim(lo[1] - p, hi[1] + p)
 
 
-def finish_legend(ax, fontsize: float = 7) -> None:
+def finish_legend(ax: Any, fontsize: float = 7) -> None:
     """The legend of every labelled element, outside the axes (below it) so that it hides nothing."""
     handles, labels = ax.get_legend_handles_labels()
     for h in getattr(ax, "_srhc_handles", []):
@@ -314,7 +334,14 @@ def finish_legend(ax, fontsize: float = 7) -> None:
     )
 
 
-def plot_plan(scenario, plan, path=None, *, zoom: bool = True, title: str | None = None):
+def plot_plan(
+    scenario: Scenario,
+    plan: Plan,
+    path: str | os.PathLike | None = None,
+    *,
+    zoom: bool = True,
+    title: str | None = None,
+) -> Figure:
     """A figure of the plan (:func:`draw_scene`); saved to ``path`` when given. Returns the figure.
 
     ``zoom`` limits the view to the plan's domains and obstacles near them.
