@@ -55,6 +55,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -67,6 +68,11 @@ from srhc_drake.core.jit import kernel
 from srhc_drake.core.rng import normal_at, seed_state_at
 from srhc_drake.exitlaw.commands import closed_form_command
 from srhc_drake.robots.quadrotor_kernels import quadrotor_derivatives, tilt_cosine, velocity_loop
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.domains import RecedingHorizon
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "QuadrotorBatchResult",
@@ -542,7 +548,7 @@ class _PlanPool:
 
 
 def simulate_aerial_batch(
-    world,
+    world: Scenario,
     n_paths: int,
     seed: int = 0,
     *,
@@ -558,7 +564,7 @@ def simulate_aerial_batch(
     tilt_lost: float = math.pi / 2,
     n_events: int = 64,
     max_recoveries: int = 1000,
-    planner=None,
+    planner: RecedingHorizon | None = None,
 ) -> QuadrotorBatchResult:
     """``n_paths`` runs (paths ``first_path …`` of the stream ``seed``) of the aerial robot
     (``vehicle="quadrotor"``, loop weight ``q_v``, wind σ_w = ``wind_sigma``, velocity-error limit
@@ -649,7 +655,7 @@ def simulate_aerial_batch(
     failures: dict[int, str] = {}
     zeno = np.zeros(P, dtype=np.int64)
     t_rec = np.full(P, -np.inf)
-    navs: dict[int, object] = {}
+    navs: dict[int, NavigationFunction] = {}
     # the start passes the ε-balls that already hold it (the planner's advance)
     law, ln = pool.arrays()
     for d in range(ln[0] - 1):
@@ -771,7 +777,7 @@ def simulate_aerial_batch(
     )
 
 
-def positive_or_zero(name: str, value) -> float:
+def positive_or_zero(name: str, value: Any) -> float:
     v = float(value)
     if not (math.isfinite(v) and v >= 0):
         raise InputError(name, f"must be a non-negative number, got {value}")

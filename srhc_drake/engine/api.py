@@ -100,9 +100,12 @@ largest ‖x − x_k‖ reached. :meth:`BatchResult.markov_string` converts one 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, cast
 
 import numba
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.checks import integer, positive
 from srhc_drake.core.errors import InputError
@@ -118,6 +121,12 @@ from srhc_drake.engine.kernels import _LANES, _run_batch, _run_batch3
 from srhc_drake.engine.results import TERMINATION_NAMES, BatchResult, StepControl
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.exitlaw import time_penalty as tp
+
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.exitlaw.numerical import NumericalExitSolution
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "BatchResult",
@@ -253,22 +262,22 @@ def _numerical_tables(tables, centers, R, eps, drift_fn, sig, grid, q=0.0):
 
 # ------------------------------------------------------------------ public API
 def simulate_batch(
-    domains,
-    x0,
+    domains: Sequence[Domain],
+    x0: npt.ArrayLike,
     *,
     n_paths: int,
     seed: int = 0,
     variant: str = "exact",
     M: float | None = None,
     s: float | None = None,
-    sigma=None,
-    drift=None,
+    sigma: npt.ArrayLike | None = None,
+    drift: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
     t_max: float = 200.0,
     dt_max: float = 1e-2,
     first_path: int = 0,
-    obstacles=None,
-    workspace=None,
-    tables=None,
+    obstacles: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
+    workspace: tuple[npt.ArrayLike, float] | None = None,
+    tables: Sequence[NumericalExitSolution] | None = None,
     grid: tuple[int, int] | None = None,
     step: StepControl | None = None,
     kernel: str = "auto",
@@ -546,7 +555,14 @@ def simulate_batch(
     )
 
 
-def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | None = None, **kw):
+def simulate_scenario(
+    scenario: Scenario,
+    plan: Plan | Sequence[Domain],
+    n_paths: int,
+    seed: int,
+    variant: str | None = None,
+    **kw: Any,
+) -> BatchResult:
     """:func:`simulate_batch` with everything taken from a Scenario and a Plan.
 
     Uses ``plan.domains`` (or ``plan`` itself if it is a sequence of domains), the scenario's start,
@@ -555,8 +571,9 @@ def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | No
     the clearance. Keyword arguments override these.
     """
     variant = scenario.check_controller(variant)
-    doms = getattr(plan, "domains", plan)
-    opts = dict(
+    # a Plan (or anything with .domains), else a sequence of domains
+    doms = cast("Sequence[Domain]", getattr(plan, "domains", plan))
+    opts: dict[str, Any] = dict(
         variant=variant,
         M=scenario.controller.M if variant == "bounded" else None,
         sigma=scenario.sigma_matrix(),
@@ -573,6 +590,6 @@ def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | No
     return simulate_batch(doms, x0, n_paths=n_paths, seed=seed, **opts)
 
 
-def make_domain(center, R, eps) -> Domain:
+def make_domain(center: np.ndarray, R: float, eps: float) -> Domain:
     """The :class:`~srhc_drake.core.geometry.Domain` (center, R, eps)."""
     return Domain(center, R, eps)

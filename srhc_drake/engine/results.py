@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
@@ -191,7 +192,7 @@ class BatchResult(PathEnds):
         )
 
     def clearance_bound(
-        self, obstacle_centers, obstacle_radii, *, use_R: bool = False
+        self, obstacle_centers: npt.ArrayLike, obstacle_radii: npt.ArrayLike, *, use_R: bool = False
     ) -> np.ndarray:
         """Per path, min over its segments of min_j (‖x_k − c_j‖ − r_j) − ρ_k, the clearance of the
         ball B(x_k, ρ_k) around each visited domain centre.

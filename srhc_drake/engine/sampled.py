@@ -51,10 +51,13 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
+import numpy.typing as npt
 from numba import prange
 
 from srhc_drake.core.checks import integer, positive
@@ -69,6 +72,12 @@ from srhc_drake.core.rng import normal, seed_state, uniform
 from srhc_drake.engine.results import PathEnds
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.sampled import design as sd
+
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.sampled.design import SampledDesign
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "TERMINATIONS"]
 
@@ -770,27 +779,27 @@ class SampledBatchResult(PathEnds):
 
 
 def simulate_sampled(
-    domains,
-    x0,
+    domains: Sequence[Domain],
+    x0: npt.ArrayLike,
     *,
     rate_hz: float,
     n_paths: int,
     seed: int = 0,
     mode: str = "design",
-    law=None,
+    law: npt.ArrayLike | None = None,
     shell: float = 0.0,
     s: float | None = None,
-    sigma=None,
-    drift=None,
+    sigma: npt.ArrayLike | None = None,
+    drift: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
     substeps: int = 1,
     t_max: float = 20.0,
-    obstacles=None,
-    workspace=None,
+    obstacles: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
+    workspace: tuple[npt.ArrayLike, float] | None = None,
     variant: str = "exact",
     u_max: float | None = None,
     cover: tuple[float, float] = (0.0, 0.0),
     first_path: int = 0,
-    shell_rate=None,
+    shell_rate: npt.ArrayLike | None = None,
 ) -> SampledBatchResult:
     """Simulate ``n_paths`` sampled-data runs over ``domains`` from ``x0`` at ``rate_hz``.
 
@@ -833,9 +842,10 @@ def simulate_sampled(
         if not iso:
             raise InputError("sigma", "the design's bounded law needs σσᵀ = s²·I")
     else:
-        vcode, Mv = ep.check_variant(
-            variant, None if variant != "bounded" else float(law[0, n + 3])
-        )
+        # bounded: M from the law's M column when given (else check_variant asks for M)
+        bounded = variant == "bounded" and law is not None
+        M_law = float(np.asarray(law, float)[0, n + 3]) if bounded else None
+        vcode, Mv = ep.check_variant(variant, M_law)
         law = np.zeros((D, n + 6))
         law[:, n + 3] = vcode
         law[:, n + 4] = Mv
@@ -954,14 +964,21 @@ def simulate_sampled(
 
 
 def simulate_design(
-    scenario, design, n_paths: int, seed: int, *, mode: str = "design", plan=None, **kw
+    scenario: Scenario,
+    design: SampledDesign,
+    n_paths: int,
+    seed: int,
+    *,
+    mode: str = "design",
+    plan: Plan | None = None,
+    **kw: Any,
 ) -> SampledBatchResult:
     """:func:`simulate_sampled` with the scenario's start, σ, drift and real obstacles/workspace.
 
     mode ``design`` runs ``design`` (its plan, law and shell, t_max); mode ``naive`` runs the
     continuous exact law over ``plan`` (the continuous-time plan) at the design's rate, no bound.
     """
-    opts = dict(
+    opts: dict[str, Any] = dict(
         rate_hz=design.rate_hz,
         sigma=scenario.sigma_matrix(),
         drift=(scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None,

@@ -87,9 +87,12 @@ The ball conditions are closed-form inequalities evaluated in floating point; a 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import segment_distance
@@ -101,6 +104,13 @@ from srhc_drake.planning.certified_extrema import (  # noqa: F401  (re-exported:
     sphere_extremum,
     value_error_bound,
 )
+
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.planning.sensing import SensingPlan
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "CONDITION_NAMES",
@@ -291,7 +301,17 @@ def goal_radius_needed(
     return goal_tolerance + max(floor, 2.0 * (eps + inclusion_margin))
 
 
-def ball_conditions(C, R, E, prev_c, prev_e, qc, qr, wc, wr) -> dict:
+def ball_conditions(
+    C: np.ndarray,
+    R: np.ndarray,
+    E: np.ndarray,
+    prev_c: np.ndarray,
+    prev_e: np.ndarray,
+    qc: np.ndarray,
+    qr: np.ndarray,
+    wc: np.ndarray,
+    wr: float,
+) -> dict:
     """The closed-form parts of the certificate for domains (centres C (N, n), radii R, ε E) after
     the previous centres ``prev_c`` with ε ``prev_e`` (ε_0 = 0 for a point start), against closed
     obstacle balls (qc, qr) and the open workspace ball (wc, wr); module docstring for each
@@ -367,13 +387,13 @@ def ball_conditions(C, R, E, prev_c, prev_e, qc, qr, wc, wr) -> dict:
 
 
 def certify_domains(
-    scenario,
-    domains,
+    scenario: Scenario,
+    domains: Sequence[Domain],
     *,
     k: float | None = None,
     beta_scale: float | None = None,
-    V=None,
-    start=None,
+    V: NavigationFunction | None = None,
+    start: npt.ArrayLike | None = None,
     gamma_slope: float | None = None,
     spacing: float | None = None,
     start_eps: float = 0.0,
@@ -539,7 +559,9 @@ def _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls: bool = False):
     return margins, details, proven
 
 
-def value_function(scenario, k, beta_scale=None):
+def value_function(
+    scenario: Scenario, k: float | None, beta_scale: float | None = None
+) -> NavigationFunction:
     """The V the certificate proves (19)/(19s) for: the navigation function of ``scenario``'s
     sphere world with exponent ``k`` and normalization ``beta_scale``."""
     from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
@@ -549,7 +571,7 @@ def value_function(scenario, k, beta_scale=None):
     return NavigationFunction(SphereWorld.from_scenario(scenario), k, beta_scale=beta_scale)
 
 
-def plan_value_function(scenario, plan):
+def plan_value_function(scenario: Scenario, plan: Plan | SensingPlan) -> NavigationFunction:
     """:func:`value_function` with the plan's ``k`` and ``beta_scale``: the V of
     :func:`certify_plan`, which the per-run checks of a run over ``plan`` must use
     (``srhc_drake.planning.verdicts.check_run(V=...)``) for its verdict to rest on (19)/(19s)."""
@@ -557,7 +579,12 @@ def plan_value_function(scenario, plan):
 
 
 def certify_plan(
-    scenario, plan, *, V=None, max_cells: int = MAX_CELLS, sampled: bool = False
+    scenario: Scenario,
+    plan: Plan | SensingPlan,
+    *,
+    V: NavigationFunction | None = None,
+    max_cells: int = MAX_CELLS,
+    sampled: bool = False,
 ) -> PlanReport:
     """The certificate of ``plan`` (a :class:`srhc_drake.planning.domains.Plan`, also one read from a plan
     file) for ``scenario`` (module docstring): its domains and start, checked against the

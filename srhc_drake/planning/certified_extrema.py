@@ -84,10 +84,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.navigation import NavigationFunction
 
 __all__ = [
     "MAX_CELLS",
@@ -104,7 +109,7 @@ MAX_CELLS = 400_000
 
 
 # ------------------------------------------------------------------ rounding of φ
-def value_error_bound(nav, x) -> np.ndarray:
+def value_error_bound(nav: NavigationFunction, x: npt.ArrayLike) -> np.ndarray:
     """Upper bound of ``|fl(φ)(x) − φ(x)|`` for ``nav.value`` at the points ``x`` (..., n): the
     error of the floating-point evaluation against φ of the same (floating-point) data, derived
     from the log-space evaluation (module docstring, "Rounding of φ"). +inf outside the free
@@ -146,7 +151,9 @@ def value_error_bound(nav, x) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ rigorous gradient bound
-def navigation_gradient_bound(nav, centers, h) -> np.ndarray:
+def navigation_gradient_bound(
+    nav: NavigationFunction, centers: npt.ArrayLike, h: npt.ArrayLike
+) -> np.ndarray:
     """Upper bound of ``sup_{x ∈ B̄(s, h)} ‖∇φ(x)‖`` for each ball ``B̄(s, h)``; ``+inf`` where the
     ball leaves the free space.
 
@@ -414,7 +421,13 @@ def _extremum_problem(nav, center, radius, kind):
 
 
 def sphere_extremum(
-    nav, center, radius, kind: str = "max", *, tau: float = 1e-6, max_cells: int = MAX_CELLS
+    nav: NavigationFunction,
+    center: npt.ArrayLike,
+    radius: float,
+    kind: str = "max",
+    *,
+    tau: float = 1e-6,
+    max_cells: int = MAX_CELLS,
 ) -> SphereExtremum:
     """Certified extremum of ``V = nav.value`` over the sphere ``∂B(center, radius)``.
 
@@ -577,7 +590,13 @@ def _bnb_ball(V, Lfun, Efun, center, radius, sign, tau, max_cells, start=None):
 
 
 def ball_extremum(
-    nav, center, radius, kind: str = "max", *, tau: float = 1e-6, max_cells: int = MAX_CELLS
+    nav: NavigationFunction,
+    center: npt.ArrayLike,
+    radius: float,
+    kind: str = "max",
+    *,
+    tau: float = 1e-6,
+    max_cells: int = MAX_CELLS,
 ) -> SphereExtremum:
     """Certified extremum of ``V = nav.value`` over the closed ball ``B̄(center, radius)`` (the
     set a sampled switch state lies in): branch and bound over polar cells with the same

@@ -13,6 +13,7 @@ bound). The choice is cached per scenario geometry, settings, rule and seed.
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,6 +28,9 @@ from srhc_drake.planning.navigation import (
     navigation_for_scenario,
 )
 from srhc_drake.scenario.model import K_RULES
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["plan_scenario", "select_navigation"]
 
@@ -206,7 +210,9 @@ def _select(scenario, seed, options):
     return nav, ev, rh
 
 
-def select_navigation(scenario, *, seed: int | None = None, **options):
+def select_navigation(
+    scenario: Scenario, *, seed: int | None = None, **options: Any
+) -> tuple[NavigationFunction, dict]:
     """``(NavigationFunction, evidence)`` used by the plans of ``scenario`` (k = 0: automatic).
 
     Automatic k. ``k_start`` (:func:`srhc_drake.planning.navigation.k_start`) is the largest exponent of
@@ -229,7 +235,7 @@ def select_navigation(scenario, *, seed: int | None = None, **options):
     return nav, ev
 
 
-def plan_scenario(scenario, *, seed: int | None = None, **options) -> Plan:
+def plan_scenario(scenario: Scenario, *, seed: int | None = None, **options: Any) -> Plan:
     """The full plan: the receding horizon of :class:`~srhc_drake.planning.domains.RecedingHorizon` run to
     the goal.
 

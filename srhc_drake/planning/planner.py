@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import PlanningError
 from srhc_drake.core.jit import kernel
@@ -219,11 +220,11 @@ class PathPlanner:
     def __init__(
         self,
         nav: NavigationFunction,
-        x0,
+        x0: npt.ArrayLike,
         rng: np.random.Generator,
         *,
-        drift_matrix=None,
-        drift_offset=None,
+        drift_matrix: np.ndarray | None = None,
+        drift_offset: np.ndarray | None = None,
         samples: int = 64,
         horizon_time: float = 1.0,
         dt: float = 0.05,

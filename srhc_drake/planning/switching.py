@@ -10,11 +10,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from srhc_drake.core.geometry import Domain, dist
 from srhc_drake.planning.plan_sources import Horizon
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.plan_sources import FixedPlanSource, RecedingHorizonSource
 
 __all__ = [
     "advance_horizon",
@@ -58,7 +62,9 @@ def in_goal_ball(h: Horizon, x: np.ndarray) -> bool:
     return dist(x, h.goal) <= h.goal_tolerance
 
 
-def advance_horizon(source, h: Horizon, x: np.ndarray) -> Horizon:
+def advance_horizon(
+    source: FixedPlanSource | RecedingHorizonSource, h: Horizon, x: np.ndarray
+) -> Horizon:
     """Advance past every ε-ball the state is already in (docs/drake.md); the domains passed are
     listed in ``Horizon.skipped`` (the controllers record them as zero-dwell segments).
 

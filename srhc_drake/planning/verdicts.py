@@ -60,12 +60,19 @@ every check was evaluated and holds.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.markov import GOAL, INNER, OUTER, TIMEOUT, MarkovString, Segment
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["Check", "RunVerdicts", "BatchVerdicts", "check_run", "check_batch", "CHECKS"]
 
@@ -184,11 +191,11 @@ def _value_function(V, scenario, k):
 def check_run(
     markov_string: MarkovString | dict,
     *,
-    scenario=None,
-    V=None,
+    scenario: Scenario | None = None,
+    V: NavigationFunction | Callable[[np.ndarray], np.ndarray] | None = None,
     k: float | None = None,
     gamma_slope: float | None = None,
-    goal=None,
+    goal: npt.ArrayLike | None = None,
     goal_tolerance: float | None = None,
     sphere_tol: float = 1e-6,
     sampled: bool = False,
@@ -444,13 +451,13 @@ class BatchVerdicts:
 
 
 def check_batch(
-    result,
+    result: Any,
     *,
-    scenario=None,
-    V=None,
+    scenario: Scenario | None = None,
+    V: NavigationFunction | Callable[[np.ndarray], np.ndarray] | None = None,
     k: float | None = None,
     gamma_slope: float | None = None,
-    goal=None,
+    goal: npt.ArrayLike | None = None,
     goal_tolerance: float | None = None,
     sphere_tol: float = 1e-6,
 ) -> BatchVerdicts:
@@ -544,10 +551,10 @@ def check_batch(
         v0 = Vf(X0[:, 0])  # (P,)
         vx = np.full((P, Smax), np.nan)
         vx[lead] = Vf(X1[lead])
-        V = np.concatenate([v0[:, None], vx], axis=1)  # V(x(t_0)), V(x(t_1)), ...
+        Vt = np.concatenate([v0[:, None], vx], axis=1)  # V(x(t_0)), V(x(t_1)), ...
         W = np.concatenate([X0[:, :1], C[:, :-1]], axis=1)  # x_0 (start), x_1, ... waypoints
         gam = gamma_slope * np.sqrt(np.sum((W - G[:, None, :]) ** 2, axis=2))
-        dv = np.diff(V, axis=1)
+        dv = np.diff(Vt, axis=1)
         m = -gam - dv
         with np.errstate(invalid="ignore"):
             worst = np.min(np.where(lead, m, np.inf), axis=1)

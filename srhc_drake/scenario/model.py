@@ -20,6 +20,7 @@ Shipped scenarios live in ``srhc_drake/scenario/scenarios/NAME.yaml`` and are fo
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the field types.
 import dataclasses
 import math
+import os
 import re
 import typing
 from dataclasses import dataclass, field
@@ -601,11 +602,11 @@ class Scenario:
             raise InputError("workspace_pad", "the shrunk workspace is empty")
         return dataclasses.replace(self, obstacles=obs, workspace=ws).validate()
 
-    def replace(self, **changes) -> "Scenario":
+    def replace(self, **changes: typing.Any) -> "Scenario":
         """A validated copy with top-level fields replaced."""
         return dataclasses.replace(self, **changes).validate()
 
-    def with_time_penalty(self, q, field: str = "controller.time_penalty") -> "Scenario":
+    def with_time_penalty(self, q: float, field: str = "controller.time_penalty") -> "Scenario":
         """A validated copy whose controller has the time penalty q ≥ 0 (InputError naming
         ``field``, e.g. a command-line flag, otherwise)."""
         try:
@@ -734,7 +735,7 @@ def _strict_yaml(text: str):
     return yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
 
 
-def read_text_file(path, field: str, limit: int = MAX_SCENARIO_BYTES) -> str:
+def read_text_file(path: str | os.PathLike, field: str, limit: int = MAX_SCENARIO_BYTES) -> str:
     """The UTF-8 text of an input file (a scenario, a ``--plan``), with one-line answers naming
     ``field`` for what is not a readable regular file of at most ``limit`` bytes (a directory, a
     FIFO or device such as /dev/null, a missing file, a path too long, unreadable bytes)."""
