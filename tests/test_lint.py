@@ -7,8 +7,7 @@
   takes about 20 s without a cache); import-linter on the real tree takes under a second and runs
   here too.
 - Every public function and method of srhc_drake's method packages and of diagrams/ has annotated
-  parameters and return (an ``ast`` walk; numba kernels excepted, see ``_is_kernel``; the ones
-  not yet annotated are listed in tests/unannotated.txt, which may only shrink).
+  parameters and return (an ``ast`` walk; numba kernels excepted, see ``_is_kernel``).
 """
 
 from __future__ import annotations
@@ -185,12 +184,6 @@ def unannotated() -> set[str]:
     return out
 
 
-def _listed() -> set[str]:
-    path = Path(__file__).with_name("unannotated.txt")
-    lines = path.read_text().splitlines() if path.exists() else []
-    return {s.strip() for s in lines if s.strip() and not s.startswith("#")}
-
-
 def test_the_annotation_walk_sees_a_missing_annotation():
     tree = ast.parse(
         "def f(x: int, y) -> int: ...\n"
@@ -204,19 +197,6 @@ def test_the_annotation_walk_sees_a_missing_annotation():
 
 
 def test_public_functions_are_annotated():
-    """No public function or method outside tests/unannotated.txt lacks an annotation, and
-    the list holds none that has them now (it only shrinks)."""
-    found, listed = unannotated(), _listed()
-    new = sorted(found - listed)
-    done = sorted(listed - found)
-    assert not new, "public functions without annotations:\n" + "\n".join(new)
-    assert not done, "annotated (or gone) now, remove from tests/unannotated.txt:\n" + "\n".join(
-        done
-    )
-
-
-if __name__ == "__main__":  # python tests/test_lint.py --write: rewrite the list after a move
-    if sys.argv[1:] == ["--write"]:
-        path = Path(__file__).with_name("unannotated.txt")
-        head = [s for s in path.read_text().splitlines() if s.startswith("#")]
-        path.write_text("\n".join([*head, *sorted(unannotated())]) + "\n")
+    """No public function or method of the method packages or diagrams/ lacks an annotation."""
+    missing = sorted(unannotated())
+    assert not missing, "public functions without annotations:\n" + "\n".join(missing)
