@@ -18,8 +18,9 @@ heading, Claim 3), and a larger ``--u-max`` is refused (the actuators would satu
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, Any, cast
 
 from srhc_drake.core.errors import InputError
 
@@ -28,18 +29,38 @@ if TYPE_CHECKING:
 
     from srhc_drake.diagrams.builder import SimulationResult
     from srhc_drake.diagrams.sampled import SampledSimulationResult
-    from srhc_drake.robots.bodies import QuadrotorBody, UnicycleBody
+    from srhc_drake.robots.lagging import LagTolerantRecedingHorizon
     from srhc_drake.robots.quadrotor import QuadrotorVehicle
     from srhc_drake.robots.unicycle import UnicycleParams
-    from srhc_drake.robots.vehicles import AdaptedVehicle
     from srhc_drake.scenario.model import Scenario
 
-__all__ = ["ROBOTS", "Robot", "add_robot_arguments", "make_robot", "robot_from_args"]
+__all__ = [
+    "CUSTOM",
+    "ROBOTS",
+    "Robot",
+    "add_robot_arguments",
+    "load_factory",
+    "make_robot",
+    "robot_from_args",
+    "VehicleFactory",
+]
 
 ROBOTS = ("point", "unicycle", "quadrotor")
 
+#: ``--robot module:factory``: a user's vehicle (:func:`load_factory`, docs/robots.md §3)
+CUSTOM = "custom"
+
 #: the quadrotor's footprint: arm length of Drake's QuadrotorPlant (0.15 m) plus a rotor radius
 QUADROTOR_MARGIN = 0.25
+
+#: the quadrotor's law in ``srhc run`` (docs/robots.md, "Vehicles that lag"): bounded, each
+#: domain's penalty capped so that ‖u‖ ≤ QUADROTOR_U_MAX [m/s]; its plan keeps
+#: QUADROTOR_LAG_MARGIN [m] between the outer spheres and the inflated obstacles, and a recovery
+#: domain (clearance margin the scenario's own) keeps the exit state QUADROTOR_RECOVERY_ROOM [m]
+#: inside (srhc_drake.robots.lagging.LagTolerantRecedingHorizon)
+QUADROTOR_U_MAX = 4.0
+QUADROTOR_LAG_MARGIN = 0.2
+QUADROTOR_RECOVERY_ROOM = 0.1
 
 
 @dataclass
@@ -49,9 +70,9 @@ class Robot:
     name: str
     scenario: Scenario
     world: Scenario
-    #: UnicycleParams for "unicycle", QuadrotorVehicle for "quadrotor", None for "point"
-    #: (make_robot builds them together)
-    params: UnicycleParams | QuadrotorVehicle | None = None
+    #: UnicycleParams for "unicycle", QuadrotorVehicle for "quadrotor", a VehicleFactory for
+    #: CUSTOM, None for "point" (make_robot builds them together)
+    params: UnicycleParams | QuadrotorVehicle | VehicleFactory | None = None
 
     @property
     def _wheels(self) -> UnicycleParams:
@@ -62,7 +83,15 @@ class Robot:
         return cast("QuadrotorVehicle", self.params)
 
     @property
-    def body(self) -> UnicycleBody | QuadrotorBody | None:
+    def _factory(self) -> VehicleFactory:
+        return cast("VehicleFactory", self.params)
+
+    @property
+    def body(self) -> Any:
+        """The Meshcat drawing of the vehicle (a UnicycleBody, a QuadrotorBody, a user's, or
+        None)."""
+        if self.name == CUSTOM:
+            return self._factory.body
         if self.name == "unicycle":
             from srhc_drake.robots.bodies import UnicycleBody
 
@@ -73,8 +102,10 @@ class Robot:
             return QuadrotorBody()
         return None
 
-    def plant(self) -> AdaptedVehicle | None:
+    def plant(self) -> Any:
         """A new vehicle system for one diagram (None: the point plant)."""
+        if self.name == CUSTOM:
+            return self._factory(self.world)
         if self.name == "unicycle":
             from srhc_drake.robots.unicycle import UnicycleVehicle
 
@@ -83,11 +114,55 @@ class Robot:
             return self._air.build(self.world)
         return None
 
+    @property
+    def default_controller(self) -> str | None:
+        """The law of a continuous-time run when none is asked for: ``bounded`` for a vehicle
+        that lags the exact law (the quadrotor; the unicycle with speed limits, whose actuators
+        would saturate), None (the scenario's) otherwise (docs/robots.md, "Vehicles that lag")."""
+        if self.name == "quadrotor":
+            return "bounded"
+        if self.name == "unicycle" and math.isfinite(self._wheels.speed_bound()):
+            return "bounded"
+        return None
+
+    def law_bound(self, variant: str) -> float | None:
+        """The input bound of the continuous bounded law (None: the scenario's M alone): the
+        unicycle's speed bound (its actuators never saturate, Claim 3), the quadrotor's
+        :data:`QUADROTOR_U_MAX`."""
+        if variant != "bounded":
+            return None
+        if self.name == "quadrotor":
+            return QUADROTOR_U_MAX
+        if self.name == "unicycle" and math.isfinite(self._wheels.speed_bound()):
+            return self._wheels.speed_bound()
+        return None
+
+    def plan_source(self, seed: int | None = None) -> LagTolerantRecedingHorizon | None:
+        """The receding horizon of a continuous-time run (None: the builder's default): for the
+        quadrotor a :class:`~srhc_drake.robots.lagging.LagTolerantRecedingHorizon` over the world with
+        clearance margin :data:`QUADROTOR_LAG_MARGIN`, recovering with the scenario's own margin
+        and :data:`QUADROTOR_RECOVERY_ROOM`."""
+        if self.name != "quadrotor":
+            return None
+        import dataclasses
+
+        from srhc_drake.robots.lagging import LagTolerantRecedingHorizon
+
+        w = self.world
+        margin = max(w.planner.clearance_margin, QUADROTOR_LAG_MARGIN)
+        planned = dataclasses.replace(
+            w, planner=dataclasses.replace(w.planner, clearance_margin=margin)
+        )
+        return LagTolerantRecedingHorizon(
+            planned, recovery_margin=w.planner.clearance_margin, room=QUADROTOR_RECOVERY_ROOM,
+            seed=seed,
+        )  # fmt: skip
+
     def input_bound(self, u_max: float | None) -> float | None:
         """The design's input bound: ``u_max`` checked against the robot's limits, or the
         robot's bound when ``u_max`` is None (None: no bound)."""
         if self.name != "unicycle":
-            return u_max  # the quadrotor's loop takes any velocity command (measured, not proven)
+            return u_max  # the quadrotor's (and a user's) loop takes any velocity command (measured, not proven)
         bound = self._wheels.speed_bound()
         if u_max is None:
             return bound if math.isfinite(bound) else None
@@ -103,6 +178,8 @@ class Robot:
         """The robot's figures of one run (empty for the point)."""
         if self.name == "point":
             return {"robot": "point"}
+        if self.name == CUSTOM:
+            return {"robot": self._factory.spec}
         if result.pose is None:
             raise ValueError(f"a {self.name} run records its pose (build it with robot.plant())")
         if self.name == "quadrotor":
@@ -152,8 +229,14 @@ def make_robot(
 ) -> Robot:
     """The robot ``name`` (``point`` | ``unicycle``) in ``scenario``; the unicycle's parameters
     default to :class:`~srhc_drake.robots.unicycle.UnicycleParams`' (no limits)."""
+    if ":" in str(name):
+        if any(v is not None for v in (look_ahead, body_radius, v_max, omega_max, q_v, wind_sigma)):
+            raise InputError("--robot", "a user's vehicle takes no unicycle/quadrotor parameters")
+        return Robot(CUSTOM, scenario, scenario, load_factory(str(name)))
     if name not in ROBOTS:
-        raise InputError("--robot", f"unknown robot {name!r}; use one of {ROBOTS}")
+        raise InputError(
+            "--robot", f"unknown robot {name!r}; use one of {ROBOTS} or module:factory"
+        )
     wheel = [v for v in (look_ahead, body_radius, v_max, omega_max) if v is not None]
     air = [v for v in (q_v, wind_sigma) if v is not None]
     if name == "point" and (wheel or air):
@@ -190,11 +273,71 @@ def make_robot(
     return Robot("unicycle", scenario, scenario.inflated(params.footprint_margin), params)
 
 
+@dataclass
+class VehicleFactory:
+    """A user's ``--robot module:factory`` (:func:`load_factory`): called with the world, the
+    factory's plant, checked for the point plant's ports; ``spec`` the text, ``body`` the
+    factory's ``body`` attribute (a Meshcat drawing, or None)."""
+
+    spec: str
+    factory: Callable[[Scenario], Any]
+    body: Any = None
+
+    def __call__(self, scenario: Scenario) -> Any:
+        plant = self.factory(scenario)
+        for port in ("u_port", "w_port", "x_port"):
+            if not hasattr(plant, port):
+                raise InputError(
+                    "--robot",
+                    f"{self.spec} returned a system without {port} (the point plant's ports u, "
+                    "w, x; srhc_drake.robots.port_map.PortMappedVehicle maps them)",
+                )
+        return plant
+
+
+def load_factory(spec: str) -> VehicleFactory:
+    """The factory of ``--robot module:factory``: ``module`` imported (a dotted name on the
+    Python path, or a ``.py`` file), ``factory`` a callable ``factory(scenario) -> plant`` (a
+    Drake system with the point plant's ports ``u``, ``w``, ``x`` kept as ``u_port``,
+    ``w_port``, ``x_port``, e.g. a :class:`srhc_drake.robots.port_map.PortMappedVehicle`; docs/
+    robots.md §3), called once per diagram. Returned with ``.spec`` (the text) and ``.body``
+    (the factory's ``body`` attribute, a Meshcat drawing, or None)."""
+    import importlib
+    import importlib.util
+    from pathlib import Path
+
+    module_name, _, attr = spec.rpartition(":")
+    if not module_name or not attr:
+        raise InputError("--robot", f"a user's vehicle is module:factory, got {spec!r}")
+    try:
+        if module_name.endswith(".py"):
+            path = Path(module_name)
+            if not path.is_file():
+                raise InputError("--robot", f"file not found: {module_name}")
+            mspec = importlib.util.spec_from_file_location(path.stem, path)
+            if mspec is None or mspec.loader is None:
+                raise InputError("--robot", f"cannot load {module_name} as a module")
+            module = importlib.util.module_from_spec(mspec)
+            mspec.loader.exec_module(module)
+        else:
+            module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise InputError("--robot", f"cannot import {module_name!r}: {exc}") from None
+    factory = getattr(module, attr, None)
+    if not callable(factory):
+        raise InputError("--robot", f"{module_name} has no callable {attr!r}")
+
+    return VehicleFactory(spec, factory, getattr(factory, "body", None))
+
+
 def add_robot_arguments(parser: argparse.ArgumentParser) -> None:
     """``--robot`` and the unicycle's ``--look-ahead``, ``--body-radius``, ``--v-max``,
     ``--omega-max`` (``srhc run``, ``srhc montecarlo``)."""
     parser.add_argument(
-        "--robot", choices=ROBOTS, default="point", help="the vehicle (default point)"
+        "--robot",
+        default="point",
+        metavar="{point,unicycle,quadrotor,module:factory}",
+        help="the vehicle (default point); module:factory runs a user's plant (docs/robots.md §3)",
     )
     parser.add_argument("--look-ahead", type=float, default=None, help="unicycle: ℓ [m]")
     parser.add_argument("--body-radius", type=float, default=None, help="unicycle: r_b [m]")
