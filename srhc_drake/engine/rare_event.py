@@ -371,7 +371,9 @@ def _annulus_args(x0, center, eps, R, M, s):
     return x, c, eps, R, check_penalty(M), positive("s", s) ** 2, r0
 
 
-def penalty_for_probability(p: float, x0: npt.ArrayLike, center: npt.ArrayLike, eps: float, R: float) -> float:
+def penalty_for_probability(
+    p: float, x0: npt.ArrayLike, center: npt.ArrayLike, eps: float, R: float
+) -> float:
     """The penalty M at which the closed form p_out(x0) equals p: from
     e^(−M)(1 − g)/(e^(−M)(1 − g) + g) = p, e^(−M) = p g / ((1 − p)(1 − g))."""
     p = finite("p", p)
@@ -406,7 +408,9 @@ def sample_annulus(x0: npt.ArrayLike, center: npt.ArrayLike, eps: float, R: floa
                       steps=int(ns.sum()), weights=w, stopped=int(np.sum(code == END_STOP)))  # fmt: skip
 
 
-def splitting_levels(r0: float, eps: float, R: float, M: float, n: int, ratio: float = 0.2) -> np.ndarray:
+def splitting_levels(
+    r0: float, eps: float, R: float, M: float, n: int, ratio: float = 0.2
+) -> np.ndarray:
     """Distances to the outer sphere d_k = (R − r0) ρ^k, k = 1, 2, …, the last one the first
     below d* = e^(−M)/|g'(R)| (below which g_M is nearly flat)."""
     gp = -ep.radial_terms(R, eps, R, n, ep.EXACT, 0.0)[3]
