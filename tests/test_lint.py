@@ -200,3 +200,14 @@ def test_public_functions_are_annotated():
     """No public function or method of the method packages or diagrams/ lacks an annotation."""
     missing = sorted(unannotated())
     assert not missing, "public functions without annotations:\n" + "\n".join(missing)
+
+
+def test_mypy_checks_every_method_package():
+    """``[tool.mypy] packages`` names every sub-package of srhc_drake but analysis and cli (a
+    new sub-package is not left unchecked)."""
+    import tomllib
+
+    cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mypy"]
+    subs = {p.name for p in (ROOT / "srhc_drake").iterdir() if (p / "__init__.py").exists()}
+    assert {f"srhc_drake.{s}" for s in subs - {"analysis", "cli"}} == set(cfg["packages"])
+    assert cfg["modules"] == ["srhc_drake"]
