@@ -154,9 +154,11 @@ class Robot:
             w, planner=dataclasses.replace(w.planner, clearance_margin=margin)
         )
         return LagTolerantRecedingHorizon(
-            planned, recovery_margin=w.planner.clearance_margin, room=QUADROTOR_RECOVERY_ROOM,
+            planned,
+            recovery_margin=w.planner.clearance_margin,
+            room=QUADROTOR_RECOVERY_ROOM,
             seed=seed,
-        )  # fmt: skip
+        )
 
     def input_bound(self, u_max: float | None) -> float | None:
         """The design's input bound: ``u_max`` checked against the robot's limits, or the

@@ -60,8 +60,11 @@ def site(tmp_path_factory):
     html = tmp / "html"
     proc = subprocess.run(
         [sys.executable, "-m", "sphinx", "-q", "-b", "html", str(src), str(html)],
-        capture_output=True, text=True, timeout=300, env=dict(os.environ, MPLBACKEND="Agg"),
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=dict(os.environ, MPLBACKEND="Agg"),
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
     return html
 
@@ -71,13 +74,22 @@ def _chromium_dom(page: Path, tmp_path: Path) -> str:
     if exe is None:
         pytest.skip("chromium is not installed (Debian package `chromium`; scripts/system_deps.sh)")
     cmd = [
-        exe, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
+        exe,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
         "--host-resolver-rules=MAP * ~NOTFOUND",  # offline: no CDN can be reached
         "--allow-file-access-from-files",
-        f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,900",
-        "--virtual-time-budget=20000", "--dump-dom", page.as_uri(),
-    ]  # fmt: skip
+        f"--user-data-dir={tmp_path / 'profile'}",
+        "--window-size=1400,900",
+        "--virtual-time-budget=20000",
+        "--dump-dom",
+        page.as_uri(),
+    ]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=False)
     except subprocess.TimeoutExpired:

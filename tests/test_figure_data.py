@@ -143,25 +143,41 @@ def _risk_doc(rates=(20.0, 50.0, 100.0), runs=200):
     def row(k, mode):
         f = freq(k)
         r = {
-            "mode": mode, "rate_hz": 0.0, "runs": runs, "collisions": k,
-            "collision_ci": f["ci95"], "collision_upper95": f["upper95_one_sided"],
-            "outer_exits": freq(150), "recoveries": freq(120), "lost": freq(0),
-            "uncovered": freq(1), "outer_terminations": 30,
-            "arrival_time": {"mean": 4.0, "se": 0.1}, "energy": {"mean": 20.0, "se": 1.0},
-        }  # fmt: skip
+            "mode": mode,
+            "rate_hz": 0.0,
+            "runs": runs,
+            "collisions": k,
+            "collision_ci": f["ci95"],
+            "collision_upper95": f["upper95_one_sided"],
+            "outer_exits": freq(150),
+            "recoveries": freq(120),
+            "lost": freq(0),
+            "uncovered": freq(1),
+            "outer_terminations": 30,
+            "arrival_time": {"mean": 4.0, "se": 0.1},
+            "energy": {"mean": 20.0, "se": 1.0},
+        }
         if mode == "design":
             r["risk_bound"] = 1e-3
             r["risk_statement"] = {
-                "total_upper": 2e-2, "ledger": {"mean": 3e-16},
-                "ledger_bounded": {"upper": 0.09}, "collision_upper": 2e-2,
-            }  # fmt: skip
+                "total_upper": 2e-2,
+                "ledger": {"mean": 3e-16},
+                "ledger_bounded": {"upper": 0.09},
+                "collision_upper": 2e-2,
+            }
         return r
 
     S = [row(0, "design") for _ in rates]
     N = [row(k, "naive") for k in (3, 0, 0)]
-    return {"scenario": "paper_fig2", "u_max": 10.0, "runs": runs, "rates": list(rates),
-            "sampled": S, "naive": N,
-            "continuous_exact": {"arrival_time": {"mean": 3.4}, "energy": {"mean": 10.6}}}  # fmt: skip
+    return {
+        "scenario": "paper_fig2",
+        "u_max": 10.0,
+        "runs": runs,
+        "rates": list(rates),
+        "sampled": S,
+        "naive": N,
+        "continuous_exact": {"arrival_time": {"mean": 3.4}, "energy": {"mean": 10.6}},
+    }
 
 
 def test_risk_chart_zeros_are_upper_limits_ticks_are_rates_titles_legends_outside():
@@ -271,9 +287,13 @@ def test_run_trajectory_figure_with_sensing(sensing_plan, tmp_path, monkeypatch)
     )
     segs = [SimpleNamespace(center=d.center, eps=d.eps, R=d.R) for d in sp.domains]
     result = SimpleNamespace(
-        x=np.array(sp.waypoints), variant="exact", seed=0, sim_time=25.0, recoveries=0,
+        x=np.array(sp.waypoints),
+        variant="exact",
+        seed=0,
+        sim_time=25.0,
+        recoveries=0,
         markov=SimpleNamespace(segments=segs, termination="goal"),
-    )  # fmt: skip
+    )
     figs = []
     monkeypatch.setattr(plt, "close", lambda fig=None: figs.append(fig))
     run_cli.draw_trajectory_png(tmp_path / "t.png", sc, result, plan, known=known)

@@ -50,8 +50,11 @@ def test_chain_bias_is_linear_in_c_out():
     M = re.penalty_for_probability(1e-6, x0, c, EPS, R)
     b = []
     for co in (0.01, 0.005):
-        m, se = _mean_se(re.sample_annulus(x0, c, EPS, R, M, paths=2000, seed=3,
-                                           step=re.ChainStep(c_out=co)).values)  # fmt: skip
+        m, se = _mean_se(
+            re.sample_annulus(
+                x0, c, EPS, R, M, paths=2000, seed=3, step=re.ChainStep(c_out=co)
+            ).values
+        )
         b.append((m / 1e-6 - 1.0, se / 1e-6))
     assert b[0][0] > 10 * b[0][1]
     ratio_se = math.hypot(b[0][1] / b[1][0], b[0][0] * b[1][1] / b[1][0] ** 2)
@@ -77,8 +80,9 @@ def test_weights_have_mean_one(beta, M, t_stop):
     whole paths the full tilt's W is far too heavy-tailed for a standard error: its mass sits on
     the rare paths that reach the inner sphere)."""
     x0, c = _start(2)
-    ps = re.sample_annulus(x0, c, EPS, R, M, paths=20_000, seed=9, beta=beta,
-                           step=re.ChainStep(t_stop=t_stop))  # fmt: skip
+    ps = re.sample_annulus(
+        x0, c, EPS, R, M, paths=20_000, seed=9, beta=beta, step=re.ChainStep(t_stop=t_stop)
+    )
     m, se = _mean_se(ps.weights)
     assert abs(m - 1.0) <= 4.0 * se
     assert se < 0.1
@@ -88,8 +92,10 @@ def test_splitting_matches_is_on_the_same_chain():
     x0, c = _start(2)
     M = re.penalty_for_probability(1e-4, x0, c, EPS, R)
     step = re.ChainStep(c_out=0.02)
-    ests = [re.split_annulus(x0, c, EPS, R, M, paths=300, seed=k, step=step)["estimate"]
-            for k in range(8)]  # fmt: skip
+    ests = [
+        re.split_annulus(x0, c, EPS, R, M, paths=300, seed=k, step=step)["estimate"]
+        for k in range(8)
+    ]
     m1, s1 = _mean_se(ests)
     m2, s2 = _mean_se(re.sample_annulus(x0, c, EPS, R, M, paths=2000, seed=4, step=step).values)
     assert abs(m1 - m2) <= 4.0 * math.hypot(s1, s2)
@@ -192,8 +198,9 @@ def test_cli_risk_method(tmp_path, capsys):
 
     scene = tmp_path / "small.yaml"
     scene.write_text(SMALL_SCENE)
-    rc = main(["risk", str(scene), "--method", "is", "--M", "12", "--runs", "200",
-               "--target", "1e-3"])  # fmt: skip
+    rc = main(
+        ["risk", str(scene), "--method", "is", "--M", "12", "--runs", "200", "--target", "1e-3"]
+    )
     out = capsys.readouterr().out
     assert rc == 0 and "certified" in out and "plain MC needs" in out
     assert main(["risk", str(scene), "--method", "is", "--runs", "20"]) == 2  # exact law: no M

@@ -57,12 +57,36 @@ def test_cli_run_and_montecarlo_with_a_user_vehicle(vehicle_file, tmp_path, caps
     from srhc_drake.cli.main import main
 
     spec = f"{vehicle_file}:double_integrator"
-    main(["run", "paper_fig2", "--robot", spec, "--controller", "bounded",
-          "--out", str(tmp_path / "run")])  # fmt: skip
+    main(
+        [
+            "run",
+            "paper_fig2",
+            "--robot",
+            spec,
+            "--controller",
+            "bounded",
+            "--out",
+            str(tmp_path / "run"),
+        ]
+    )
     rep = json.loads((tmp_path / "run" / "report.json").read_text())
     assert rep["robot"] == spec and rep["termination"] == "goal" and not rep["collided"]
-    code = main(["montecarlo", "paper_fig2", "--robot", spec, "--controller", "bounded",
-                 "--engine", "drake", "--runs", "3", "--json", str(tmp_path / "mc.json")])  # fmt: skip
+    code = main(
+        [
+            "montecarlo",
+            "paper_fig2",
+            "--robot",
+            spec,
+            "--controller",
+            "bounded",
+            "--engine",
+            "drake",
+            "--runs",
+            "3",
+            "--json",
+            str(tmp_path / "mc.json"),
+        ]
+    )
     doc = json.loads((tmp_path / "mc.json").read_text())
     assert code == 0 and doc["vehicle"]["runs"] == 3 and doc["vehicle"]["arrived"] == 3
     assert doc["point_robot"]["runs"] == 3 and doc["controller"] == "bounded"

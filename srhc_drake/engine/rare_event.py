@@ -114,8 +114,9 @@ def tilt_w(r, eps, n):
 
 
 @kernel
-def annulus_run(x, c, eps, R, s2, M, beta, st, t_stop, d_stop, c_diff, c_out, c_drift, floor,
-                dt_max, max_steps):  # fmt: skip
+def annulus_run(
+    x, c, eps, R, s2, M, beta, st, t_stop, d_stop, c_diff, c_out, c_drift, floor, dt_max, max_steps
+):
     """Run the chain of the module docstring from x (overwritten with the end state) under the
     drift (1 − β) u_M + β u_T, until the inner sphere (END_INNER), the outer sphere (END_OUTER),
     the time ``t_stop`` or ``max_steps`` steps (END_STOP), or a grid point with R − r ≤ ``d_stop``
@@ -219,16 +220,54 @@ def annulus_run(x, c, eps, R, s2, M, beta, st, t_stop, d_stop, c_diff, c_out, c_
 
 
 @kernel(parallel=True)
-def annulus_batch(X0, key, seed, c, eps, R, s2, M, beta, t_stop, d_stop, c_diff, c_out, c_drift,
-                  floor, dt_max, max_steps, code, logw, tend, nsteps, Xend):  # fmt: skip
+def annulus_batch(
+    X0,
+    key,
+    seed,
+    c,
+    eps,
+    R,
+    s2,
+    M,
+    beta,
+    t_stop,
+    d_stop,
+    c_diff,
+    c_out,
+    c_drift,
+    floor,
+    dt_max,
+    max_steps,
+    code,
+    logw,
+    tend,
+    nsteps,
+    Xend,
+):
     """:func:`annulus_run` for every row of X0 (path i keyed by key + i in the generator
     stream of ``seed``), results into the output arrays."""
     for i in prange(X0.shape[0]):
         st = np.empty(4, dtype=np.uint64)
         seed_state(seed, np.uint64(key + i), st)
         x = X0[i].copy()
-        k, lw, t, ns = annulus_run(x, c, eps, R, s2, M, beta, st, t_stop, d_stop, c_diff, c_out,
-                                   c_drift, floor, dt_max, max_steps)  # fmt: skip
+        k, lw, t, ns = annulus_run(
+            x,
+            c,
+            eps,
+            R,
+            s2,
+            M,
+            beta,
+            st,
+            t_stop,
+            d_stop,
+            c_diff,
+            c_out,
+            c_drift,
+            floor,
+            dt_max,
+            max_steps,
+        )
         code[i] = k
         logw[i] = lw
         tend[i] = t
@@ -238,8 +277,29 @@ def annulus_batch(X0, key, seed, c, eps, R, s2, M, beta, t_stop, d_stop, c_diff,
 
 
 @kernel(parallel=True)
-def plan_batch(n_paths, first, seed, x0, centers, epss, Rs, s2, M, beta, t_stop, c_diff, c_out,
-               c_drift, floor, dt_max, max_steps, est, event, stopped, nsteps):  # fmt: skip
+def plan_batch(
+    n_paths,
+    first,
+    seed,
+    x0,
+    centers,
+    epss,
+    Rs,
+    s2,
+    M,
+    beta,
+    t_stop,
+    c_diff,
+    c_out,
+    c_drift,
+    floor,
+    dt_max,
+    max_steps,
+    est,
+    event,
+    stopped,
+    nsteps,
+):
     """Per path (module docstring, "A plan"): est = Σ over the domains passed of the weighted
     indicator of one tilted path from the entry state; event = 1 when the target path itself left
     a domain through its outer sphere (plain Monte Carlo from the same paths); stopped = 1 when a
@@ -274,14 +334,46 @@ def plan_batch(n_paths, first, seed, x0, centers, epss, Rs, s2, M, beta, t_stop,
                 for j in range(n):
                     xt[j] = x[j]
                 seed_state(seed, np.uint64((gi * D + k) * 2), st)
-                kt, lw, _, m1 = annulus_run(xt, c, epss[k], Rs[k], s2, M, beta, st, t_stop, 0.0,
-                                            c_diff, c_out, c_drift, floor, dt_max, max_steps)  # fmt: skip
+                kt, lw, _, m1 = annulus_run(
+                    xt,
+                    c,
+                    epss[k],
+                    Rs[k],
+                    s2,
+                    M,
+                    beta,
+                    st,
+                    t_stop,
+                    0.0,
+                    c_diff,
+                    c_out,
+                    c_drift,
+                    floor,
+                    dt_max,
+                    max_steps,
+                )
                 ns += m1
                 if kt == END_OUTER:
                     e += math.exp(lw)
             seed_state(seed, np.uint64((gi * D + k) * 2 + 1), st)
-            kp, _, _, m2 = annulus_run(x, c, epss[k], Rs[k], s2, M, 0.0, st, t_stop, 0.0,
-                                       c_diff, c_out, c_drift, floor, dt_max, max_steps)  # fmt: skip
+            kp, _, _, m2 = annulus_run(
+                x,
+                c,
+                epss[k],
+                Rs[k],
+                s2,
+                M,
+                0.0,
+                st,
+                t_stop,
+                0.0,
+                c_diff,
+                c_out,
+                c_drift,
+                floor,
+                dt_max,
+                max_steps,
+            )
             ns += m2
             if kp == END_OUTER:
                 ev = 1
@@ -318,8 +410,14 @@ class ChainStep:
         positive("step.dt_max", self.dt_max)
         positive("step.t_stop", self.t_stop)
         integer("step.max_steps", self.max_steps)
-        return (float(self.c_diff), float(self.c_out), float(self.c_drift), float(self.floor),
-                float(self.dt_max), int(self.max_steps))  # fmt: skip
+        return (
+            float(self.c_diff),
+            float(self.c_out),
+            float(self.c_drift),
+            float(self.floor),
+            float(self.dt_max),
+            int(self.max_steps),
+        )
 
 
 @dataclass
@@ -386,8 +484,19 @@ def penalty_for_probability(
     return M
 
 
-def sample_annulus(x0: npt.ArrayLike, center: npt.ArrayLike, eps: float, R: float, M: float, *, paths: int, s: float = 1.0, seed: int = 0,
-                   beta: float = 1.0, step: ChainStep | None = None) -> PathSample:  # fmt: skip
+def sample_annulus(
+    x0: npt.ArrayLike,
+    center: npt.ArrayLike,
+    eps: float,
+    R: float,
+    M: float,
+    *,
+    paths: int,
+    s: float = 1.0,
+    seed: int = 0,
+    beta: float = 1.0,
+    step: ChainStep | None = None,
+) -> PathSample:
     """Per-path weighted outer-exit indicators W·1{outer} on one annulus, simulated under the
     drift (1 − β) u_M + β u_T (β = 0: plain Monte Carlo of the target chain, W = 1)."""
     integer("paths", paths)
@@ -401,11 +510,38 @@ def sample_annulus(x0: npt.ArrayLike, center: npt.ArrayLike, eps: float, R: floa
     logw, tend = np.empty(paths), np.empty(paths)
     ns = np.empty(paths, np.int64)
     Xe = np.empty_like(X0)
-    annulus_batch(X0, 0, np.uint64(seed), c, eps, R, s2, M, beta, float(step.t_stop), 0.0,
-                  cdf, cout, cdr, fl, dtm, mx, code, logw, tend, ns, Xe)  # fmt: skip
+    annulus_batch(
+        X0,
+        0,
+        np.uint64(seed),
+        c,
+        eps,
+        R,
+        s2,
+        M,
+        beta,
+        float(step.t_stop),
+        0.0,
+        cdf,
+        cout,
+        cdr,
+        fl,
+        dtm,
+        mx,
+        code,
+        logw,
+        tend,
+        ns,
+        Xe,
+    )
     w = np.exp(logw)
-    return PathSample(values=np.where(code == END_OUTER, w, 0.0), paths=paths,
-                      steps=int(ns.sum()), weights=w, stopped=int(np.sum(code == END_STOP)))  # fmt: skip
+    return PathSample(
+        values=np.where(code == END_OUTER, w, 0.0),
+        paths=paths,
+        steps=int(ns.sum()),
+        weights=w,
+        stopped=int(np.sum(code == END_STOP)),
+    )
 
 
 def splitting_levels(
@@ -420,8 +556,19 @@ def splitting_levels(
     return d0 * ratio ** np.arange(1, k + 1)
 
 
-def split_annulus(x0: npt.ArrayLike, center: npt.ArrayLike, eps: float, R: float, M: float, *, paths: int, s: float = 1.0, seed: int = 0,
-                  ratio: float = 0.2, step: ChainStep | None = None) -> dict:  # fmt: skip
+def split_annulus(
+    x0: npt.ArrayLike,
+    center: npt.ArrayLike,
+    eps: float,
+    R: float,
+    M: float,
+    *,
+    paths: int,
+    s: float = 1.0,
+    seed: int = 0,
+    ratio: float = 0.2,
+    step: ChainStep | None = None,
+) -> dict:
     """Fixed-effort multilevel splitting (module docstring) with ``paths`` particles per stage;
     one run gives one estimate. Returns the estimate, the stage fractions p̂_k, the outer exits
     o_k per stage, the levels and the paths and steps used."""
@@ -444,8 +591,30 @@ def split_annulus(x0: npt.ArrayLike, center: npt.ArrayLike, eps: float, R: float
         logw, tend = np.empty(paths), np.empty(paths)
         ns = np.empty(paths, np.int64)
         Xe = np.empty_like(X)
-        annulus_batch(X, k * paths, np.uint64(seed), c, eps, R, s2, M, 0.0, float(step.t_stop),
-                      d_stop, cdf, cout, cdr, fl, dtm, mx, code, logw, tend, ns, Xe)  # fmt: skip
+        annulus_batch(
+            X,
+            k * paths,
+            np.uint64(seed),
+            c,
+            eps,
+            R,
+            s2,
+            M,
+            0.0,
+            float(step.t_stop),
+            d_stop,
+            cdf,
+            cout,
+            cdr,
+            fl,
+            dtm,
+            mx,
+            code,
+            logw,
+            tend,
+            ns,
+            Xe,
+        )
         steps += int(ns.sum())
         o = int(np.sum(code == END_OUTER))
         est += prod * o / paths
@@ -458,12 +627,28 @@ def split_annulus(x0: npt.ArrayLike, center: npt.ArrayLike, eps: float, R: float
         if up.size == 0:
             break
         X = np.ascontiguousarray(Xe[rng.choice(up, size=paths, replace=True)])
-    return dict(estimate=est, fractions=fracs, outer=outs, levels=levels.tolist(),
-                paths=paths * len(outs), steps=steps)  # fmt: skip
+    return dict(
+        estimate=est,
+        fractions=fracs,
+        outer=outs,
+        levels=levels.tolist(),
+        paths=paths * len(outs),
+        steps=steps,
+    )
 
 
-def sample_plan(domains: Sequence[Domain], x0: npt.ArrayLike, M: float, *, paths: int, s: float = 1.0, seed: int = 0, beta: float = 1.0,
-                step: ChainStep | None = None, first_path: int = 0) -> PathSample:  # fmt: skip
+def sample_plan(
+    domains: Sequence[Domain],
+    x0: npt.ArrayLike,
+    M: float,
+    *,
+    paths: int,
+    s: float = 1.0,
+    seed: int = 0,
+    beta: float = 1.0,
+    step: ChainStep | None = None,
+    first_path: int = 0,
+) -> PathSample:
     """Per-path estimates of P(some domain of the chain is left through its outer sphere), the
     bounded law with penalty M in every domain (module docstring, "A plan"); ``events``: the plain
     Monte Carlo indicators of the same target paths. β = 0 gives plain Monte Carlo in both."""
@@ -488,9 +673,35 @@ def sample_plan(domains: Sequence[Domain], x0: npt.ArrayLike, M: float, *, paths
     cdf, cout, cdr, fl, dtm, mx = step.args()
     est = np.empty(paths)
     ev, sp, ns = (np.empty(paths, np.int64) for _ in range(3))
-    plan_batch(paths, first_path, np.uint64(seed), x, centers, epss, Rs, s2, M, beta,
-               float(step.t_stop), cdf, cout, cdr, fl, dtm, mx, est, ev, sp, ns)  # fmt: skip
+    plan_batch(
+        paths,
+        first_path,
+        np.uint64(seed),
+        x,
+        centers,
+        epss,
+        Rs,
+        s2,
+        M,
+        beta,
+        float(step.t_stop),
+        cdf,
+        cout,
+        cdr,
+        fl,
+        dtm,
+        mx,
+        est,
+        ev,
+        sp,
+        ns,
+    )
     if beta == 0.0:
         est = ev.astype(float)
-    return PathSample(values=est, paths=2 * paths * len(doms) if beta else paths * len(doms),
-                      steps=int(ns.sum()), stopped=int(sp.sum()), events=ev)  # fmt: skip
+    return PathSample(
+        values=est,
+        paths=2 * paths * len(doms) if beta else paths * len(doms),
+        steps=int(ns.sum()),
+        stopped=int(sp.sum()),
+        events=ev,
+    )

@@ -294,9 +294,14 @@ def draw_design(ax: Axes, scenario: Scenario, design: SampledDesign) -> None:
     wc = np.asarray(scenario.workspace.center, float)
     wr = float(scenario.workspace.radius)
     _circle(
-        ax, wc, wr - d.buffer_workspace, color="k", ls=(0, (2, 2)), lw=0.8,
+        ax,
+        wc,
+        wr - d.buffer_workspace,
+        color="k",
+        ls=(0, (2, 2)),
+        lw=0.8,
         label=f"workspace buffer δ_W = {d.buffer_workspace:.3g}",
-    )  # fmt: skip
+    )
     for i, dom in enumerate(d.plan.domains):
         _circle(
             ax,

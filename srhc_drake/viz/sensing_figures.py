@@ -88,17 +88,28 @@ def plot_sensing_plan(
             c = np.asarray(d.center, float)
             ax.plot(c[0] + d.R * np.cos(th), c[1] + d.R * np.sin(th), "--", color="0.4", lw=0.6)
             ax.plot(
-                c[0] + d.eps * np.cos(th), c[1] + d.eps * np.sin(th), color="m", lw=1.0,
-                label="domain of an earlier plan (before new obstacles were sensed)" if i == 0 else None,
-            )  # fmt: skip
+                c[0] + d.eps * np.cos(th),
+                c[1] + d.eps * np.sin(th),
+                color="m",
+                lw=1.0,
+                label="domain of an earlier plan (before new obstacles were sensed)"
+                if i == 0
+                else None,
+            )
         for b, (p, rho) in enumerate(zip(sp.sensed_centers, sp.sensed_radii)):
             ax.add_patch(
                 Circle(
-                    (float(p[0]), float(p[1])), float(rho), facecolor="tab:green", alpha=0.04,
-                    edgecolor="none", zorder=1,
-                    label=f"sensed region (radius ρ = {sp.radius:g} around each reached ball)" if b == 0 else None,
+                    (float(p[0]), float(p[1])),
+                    float(rho),
+                    facecolor="tab:green",
+                    alpha=0.04,
+                    edgecolor="none",
+                    zorder=1,
+                    label=f"sensed region (radius ρ = {sp.radius:g} around each reached ball)"
+                    if b == 0
+                    else None,
                 )
-            )  # fmt: skip
+            )
         wc = np.asarray(scenario.workspace.center, float)
         scene_figures.set_view(ax, wc[None, :2], [float(scenario.workspace.radius)], pad=0.02)
     ax.set_title(
