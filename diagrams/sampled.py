@@ -146,6 +146,7 @@ def build_sampled_diagram(
             scenario, rate_hz, u_max, plan=cast("Plan | SensingPlan | None", plan)
         )
     if design is not None:
+        assert u_max is not None  # the design's, when not given
         if abs(float(u_max) - design.u_max) > 1e-12 * design.u_max:
             raise InputError("u_max", f"{u_max} differs from the design's {design.u_max}")
         plan = design.plan
@@ -226,7 +227,7 @@ def _design_horizon(scenario, design):
     return SensingRecedingHorizon(scenario, radius=sp.radius, pad=(sp.pad, sp.pad_workspace))
 
 
-def _scenario_setting(scenario, name: str, value):
+def _scenario_setting(scenario: Scenario, name: str, value: float | None) -> float | None:
     """``value``, else the scenario's ``controller.<name>`` when it sets one (> 0)."""
     if value is not None:
         return value

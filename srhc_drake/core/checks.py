@@ -33,7 +33,7 @@ def integer(
     return int(value)
 
 
-def _show(value, limit: int = 60) -> str:
+def _show(value: object, limit: int = 60) -> str:
     """``repr(value)`` cut to ``limit`` characters (a message never prints a huge value)."""
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."

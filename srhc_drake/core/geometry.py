@@ -205,7 +205,7 @@ def law_row_radius(X, i, c, R, closed, U):
 
 
 @kernel(inline=True)
-def radial_row(X, i, c, scale, U) -> None:
+def radial_row(X, i, c, scale, U):
     """U[i] = scale (X[i] − c): a radial field about c at the point X[i]."""
     for k in range(X.shape[1]):
         U[i, k] = scale * (X[i, k] - c[k])

@@ -21,9 +21,9 @@ import errno
 import os
 import stat
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, BinaryIO
 
 from srhc_drake.core.errors import InputError, ResourceError
 
@@ -49,7 +49,7 @@ FIGURE_SUFFIXES = (
 )
 
 
-def _short(path, limit: int = 240) -> str:
+def _short(path: object, limit: int = 240) -> str:
     """The path as given, or its last ``limit − 3`` characters after "..." when longer (the end
     names the file)."""
     text = str(path)
@@ -125,20 +125,20 @@ def check_output(
     return p
 
 
-def _read_only(path) -> bool:
+def _read_only(path: Path) -> bool:
     try:
         return bool(os.statvfs(path).f_flag & os.ST_RDONLY)
     except OSError:
         return False
 
 
-def _fail(exc: OSError, field: str, path) -> Exception:
+def _fail(exc: OSError, field: str, path: Path) -> Exception:
     if exc.errno in (errno.ENOSPC, errno.EDQUOT):
         return ResourceError(field, f"no space left writing {_short(path)} (free space and rerun)")
     return InputError(field, f"cannot write {_short(path)}: {exc.strerror or exc}")
 
 
-def _atomic(path, field: str, write) -> Path:
+def _atomic(path: str | os.PathLike, field: str, write: Callable[[BinaryIO], object]) -> Path:
     path = Path(path)
     tmp = None
     try:

@@ -66,7 +66,7 @@ def rotl(x, k):
 
 
 @kernel(inline=True)
-def seed_state_at(seed, path, st, o) -> None:
+def seed_state_at(seed, path, st, o):
     """xoshiro256** state of one path in st[o : o + 4]: splitmix64 stream keyed by mix(seed) and
     the path index."""
     key = mix64(seed + _GOLDEN) ^ mix64(path * _MIX2 + _MIX1)
@@ -77,7 +77,7 @@ def seed_state_at(seed, path, st, o) -> None:
 
 
 @kernel
-def seed_state(seed, path, st) -> None:
+def seed_state(seed, path, st):
     """:func:`seed_state_at` into st[0 : 4]."""
     seed_state_at(seed, path, st, 0)
 
@@ -116,7 +116,7 @@ def uniform(st):
     return uniform_at(st, 0)
 
 
-def _ziggurat_tables(layers: int = 256):
+def _ziggurat_tables(layers: int = 256) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Tables of the 256-layer ziggurat for N(0, 1) (Marsaglia & Tsang 2000, r = 3.6541528853610088,
     v = 4.92867323399e-3) in the 52-bit form used by NumPy's legacy generator."""
     m1 = 2.0**52
@@ -188,7 +188,7 @@ def normal(st):
 
 
 @kernel(inline=True)
-def normals(st, out) -> None:
+def normals(st, out):
     """Fill ``out`` with independent N(0, 1) samples (:func:`normal`)."""
     for j in range(out.shape[0]):
         out[j] = normal(st)

@@ -70,6 +70,9 @@ from srhc_drake.exitlaw.commands import closed_form_command
 from srhc_drake.robots.quadrotor_kernels import quadrotor_derivatives, tilt_cosine, velocity_loop
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from srhc_drake.core.geometry import Domain
     from srhc_drake.planning.domains import RecedingHorizon
     from srhc_drake.planning.navigation import NavigationFunction
     from srhc_drake.scenario.model import Scenario
@@ -523,7 +526,7 @@ class _PlanPool:
         self.rows: list[np.ndarray] = []
         self.D = capacity_domains
 
-    def add(self, domains) -> int:
+    def add(self, domains: Sequence[Domain]) -> int:
         from srhc_drake.exitlaw.closed_form import ExitLaw
 
         rows = np.array(

@@ -139,7 +139,7 @@ __all__ = [
 
 
 # --------------------------------------------------------------- validation
-def _vector(name, value, n=None) -> np.ndarray:
+def _vector(name: str, value: npt.ArrayLike, n: int | None = None) -> np.ndarray:
     try:
         v = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

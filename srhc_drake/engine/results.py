@@ -98,12 +98,20 @@ class PathEnds:
         """t at which the goal ball was entered; NaN for runs that did not reach it."""
         return np.where(self.goal, self.t_end, np.nan)
 
-    def _check_row(self, i) -> int:
+    def _check_row(self, i: object) -> int:
         if not isinstance(i, int | np.integer) or not 0 <= i < self.n_paths:
             raise InputError("i", f"must be a path row in [0, {self.n_paths}), got {i!r}")
         return int(i)
 
-    def _segment(self, i, s, t_entry, x_entry, exit_names, r_max=math.nan) -> Segment:
+    def _segment(
+        self,
+        i: int,
+        s: int,
+        t_entry: float,
+        x_entry: npt.ArrayLike,
+        exit_names: Sequence[str],
+        r_max: float = math.nan,
+    ) -> Segment:
         """Segment ``s`` of path ``i`` from the per-segment arrays (``seg_domain``,
         ``seg_t_exit``, ``seg_x_exit``, ``seg_exit`` read through ``exit_names``,
         ``seg_energy``) and the domains (``centers``, ``R``, ``eps``), entered at

@@ -350,7 +350,9 @@ def check_noise(
     return s2
 
 
-def _points(x, center, n_name: str = "x") -> tuple[np.ndarray, np.ndarray]:
+def _points(
+    x: npt.ArrayLike, center: npt.ArrayLike, n_name: str = "x"
+) -> tuple[np.ndarray, np.ndarray]:
     x = np.asarray(x, dtype=float)
     c = np.asarray(center, dtype=float)
     if c.ndim != 1 or c.size < 1:
@@ -365,7 +367,7 @@ def _points(x, center, n_name: str = "x") -> tuple[np.ndarray, np.ndarray]:
 
 
 # ------------------------------------------------------------- public API
-def _check_q_variant(q, code) -> float:
+def _check_q_variant(q: float, code: int) -> float:
     q = check_time_penalty(q)
     if q > 0 and code == PAPER:
         raise InputError("q", "the time penalty applies to the exact and bounded laws, not 'paper'")

@@ -18,7 +18,7 @@ __all__ = ["closed_form_command"]
 
 
 @kernel
-def closed_form_command(x, params, bounded, inv_s2, cmd) -> None:
+def closed_form_command(x, params, bounded, inv_s2, cmd):
     """cmd = [u(x), ½ uᵀ a⁻¹ u] for a = s² I, in one call: u = s² (d log g/dr)(x − c)/r from
     ``exit_problem.control_params`` on ``ExitLaw.params`` (c_1..c_n, ε, R, s², variant code, M [, the
     law table of a time penalty]), and

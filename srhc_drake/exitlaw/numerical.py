@@ -113,6 +113,7 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -162,7 +163,7 @@ DEFAULT_GRADING = 0.3
 # --------------------------------------------------------------------------------------------
 
 
-def _check_center(center) -> np.ndarray:
+def _check_center(center: npt.ArrayLike) -> np.ndarray:
     try:
         c = np.asarray(center, dtype=float)
     except (TypeError, ValueError):
@@ -174,7 +175,7 @@ def _check_center(center) -> np.ndarray:
     return c
 
 
-def _check_radii(eps, R) -> tuple[float, float]:
+def _check_radii(eps: float, R: float) -> tuple[float, float]:
     e = finite("eps", eps)
     r = finite("R", R)
     if e <= 0.0:
@@ -184,7 +185,7 @@ def _check_radii(eps, R) -> tuple[float, float]:
     return e, r
 
 
-def _check_int(name: str, value, minimum: int) -> int:
+def _check_int(name: str, value: Any, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InputError(name, f"must be an integer, got {value!r}")
     if value < minimum:
@@ -192,14 +193,16 @@ def _check_int(name: str, value, minimum: int) -> int:
     return int(value)
 
 
-def _check_grading(grading) -> float:
+def _check_grading(grading: float) -> float:
     k = finite("grading", grading)
     if not 0.0 <= k < 1.0:
         raise InputError("grading", f"must lie in [0, 1), got {k}")
     return k
 
 
-def _drift_values(drift, X: np.ndarray) -> np.ndarray:
+def _drift_values(
+    drift: Callable[[np.ndarray], np.ndarray] | np.ndarray | None, X: np.ndarray
+) -> np.ndarray:
     """b at the points X (N, 2): drift may be None (b = 0), a constant 2-vector or b(X) -> (N, 2)."""
     if drift is None:
         return np.zeros_like(X)
@@ -246,7 +249,7 @@ def _sigma_spec(sigma):
     return S @ S.T, None, S
 
 
-def _diffusion_values(sigma_fn, X: np.ndarray) -> np.ndarray:
+def _diffusion_values(sigma_fn: Callable[[np.ndarray], np.ndarray], X: np.ndarray) -> np.ndarray:
     try:
         S = np.asarray(sigma_fn(X), dtype=float)
     except InputError:
@@ -337,7 +340,9 @@ class _Grid:
         )
 
 
-def _coefficients(grid: _Grid, B: np.ndarray, A: np.ndarray):
+def _coefficients(
+    grid: _Grid, B: np.ndarray, A: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Coefficients of g_ξξ, g_ξθ, g_θθ, g_ξ, g_θ at all nodes (see module docstring)."""
     c, s = np.cos(grid.theta)[None, :], np.sin(grid.theta)[None, :]
     a11, a12, a22 = A[..., 0, 0], 0.5 * (A[..., 0, 1] + A[..., 1, 0]), A[..., 1, 1]
@@ -357,7 +362,13 @@ def _coefficients(grid: _Grid, B: np.ndarray, A: np.ndarray):
     return c_xx, c_xt, c_tt, c_x, c_t
 
 
-def _assemble_and_solve(grid: _Grid, coeffs, inner: np.ndarray, outer: np.ndarray, q: float = 0.0):
+def _assemble_and_solve(
+    grid: _Grid,
+    coeffs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    inner: np.ndarray,
+    outer: np.ndarray,
+    q: float = 0.0,
+) -> tuple[np.ndarray, float]:
     """Solve the 9-point discretisation of (L − q) g = 0 with g = inner at ξ=0, g = outer at ξ=1
     (q ≥ 0, the time penalty: −q on the diagonal).
 
@@ -578,7 +589,7 @@ class NumericalExitSolution:
         return self._params, self._ell, self._a
 
     # -- argument handling ------------------------------------------------------------------
-    def _points(self, x, open_outer: bool):
+    def _points(self, x: npt.ArrayLike, open_outer: bool) -> tuple[np.ndarray, bool]:
         if type(x) is np.ndarray and x.dtype == np.float64:
             X = x
         else:
@@ -596,7 +607,7 @@ class NumericalExitSolution:
         self._check_r(r, open_outer)
         return np.ascontiguousarray(X), False
 
-    def _check_r(self, r, open_outer: bool):
+    def _check_r(self, r: np.ndarray, open_outer: bool) -> None:
         if open_outer:
             if np.any(r >= self.R):
                 raise InputError(
@@ -605,7 +616,7 @@ class NumericalExitSolution:
         elif np.any(r > self.R):
             raise InputError("x", f"lies outside the domain: ‖x − center‖ > R = {self.R}")
 
-    def _single(self, X, what: int, open_outer: bool):
+    def _single(self, X: np.ndarray, what: int, open_outer: bool) -> np.ndarray:
         res = np.empty(2)
         r = _point_eval(X, self._params, self._ell, self._a, what, res)
         if not (r < self.R if open_outer else r <= self.R):
@@ -614,7 +625,7 @@ class NumericalExitSolution:
             self._check_r(np.array([r]), open_outer)
         return res
 
-    def _batch(self, X, with_a: bool = False):
+    def _batch(self, X: np.ndarray, with_a: bool = False) -> np.ndarray:
         res = np.empty((X.shape[0], 9 if with_a else 6))
         _batch_eval(X, self._params, self._ell, self._a, with_a, res)
         return res

@@ -202,7 +202,9 @@ def _log_x_over_sinh(x):
     return np.where(x < 1.0, small, large)
 
 
-def _table_parts(r, eps, R, n, s2, q, bounded: bool):
+def _table_parts(
+    r: npt.ArrayLike, eps: float, R: float, n: int, s2: float, q: float, bounded: bool
+) -> tuple[np.ndarray, ...]:
     """The tabulated functions: F = d log ψ_in/dr + 1/(R − r) = P′ − κ (coth κd − 1/(κd)) for the
     exact law; P′, Q′, Q − P for the bounded one (:func:`_smooth_parts`)."""
     pp, qp, qmp = _smooth_parts(r, eps, R, n, s2, q)
@@ -377,7 +379,7 @@ def penalised_radial(
 
 
 @functools.lru_cache(maxsize=256)
-def _cached_table(eps, R, n, s2, q, M) -> np.ndarray:
+def _cached_table(eps: float, R: float, n: int, s2: float, q: float, M: float | None) -> np.ndarray:
     t = penalised_table(eps, R, n, s2, q, M)
     t.setflags(write=False)
     return t

@@ -89,7 +89,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -191,7 +191,7 @@ class ConditionResult:
         return out
 
     def to_dict(self, per_waypoint: bool = False) -> dict:
-        d = {
+        d: dict[str, Any] = {
             "holds": self.holds,
             "margin": _num(self.margin),
             "worst_waypoint": self.worst_waypoint,
@@ -204,7 +204,7 @@ class ConditionResult:
         return d
 
 
-def _num(x: float):
+def _num(x: float) -> float | str | None:
     x = float(x)
     return x if math.isfinite(x) else (None if math.isnan(x) else ("inf" if x > 0 else "-inf"))
 
@@ -264,7 +264,7 @@ class PlanReport:
 
 
 # ------------------------------------------------------------------ the analysis
-def _domain_arrays(domains, n: int):
+def _domain_arrays(domains: Sequence[Domain], n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     C, R, E = [], [], []
     for j, d in enumerate(domains):
         c = np.asarray(
@@ -503,7 +503,16 @@ def certify_domains(
     return PlanReport(conds, N, time.perf_counter() - t0)
 
 
-def _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls: bool = False):
+def _condition19(
+    V: NavigationFunction,
+    x0: np.ndarray,
+    C: np.ndarray,
+    E: np.ndarray,
+    goal: np.ndarray,
+    gs: float,
+    max_cells: int,
+    closed_balls: bool = False,
+) -> tuple[list[float], list[dict], list[bool]]:
     """Per-waypoint certified margins of (19) with the attained-value estimates in the details;
     ``closed_balls``: of (19s), the extrema over the closed ε-balls
     (:func:`srhc_drake.planning.certified_extrema.ball_extremum`) instead of the spheres N_i."""

@@ -251,7 +251,9 @@ def _split_triangles(T: np.ndarray) -> np.ndarray:
     return out.reshape(-1, 3, 3)
 
 
-def _triangle_cells(T: np.ndarray, center: np.ndarray, radius: float):
+def _triangle_cells(
+    T: np.ndarray, center: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray]:
     """(sample points, covering radii) of spherical triangle cells on the sphere ∂B(center, radius)."""
     u = T.sum(axis=1)
     u /= np.linalg.norm(u, axis=1, keepdims=True)

@@ -410,7 +410,7 @@ class _Builder:
     def eps_prev(self) -> float:
         return self.domains[-1].eps if self.domains else self.eps0
 
-    def _candidates(self, i0: int):
+    def _candidates(self, i0: int) -> tuple[np.ndarray, np.ndarray]:
         rh = self.rh
         d = rh.settings.spacing
         path = self.path
@@ -693,7 +693,7 @@ class RecedingHorizon:
         self.first_index = first
         return list(b.domains[first : first + self.horizon])
 
-    def _new(self, x0, eps0: float = 0.0) -> None:
+    def _new(self, x0: npt.ArrayLike, eps0: float = 0.0) -> None:
         x0 = np.asarray(x0, float).reshape(self.nav.world.n)
         if self.nav.world.clearance(x0) <= 0:
             raise PlanningError(
@@ -705,7 +705,7 @@ class RecedingHorizon:
         rng = np.random.default_rng([self.seed, self.generation])
         self._b = _Builder(self, x0, rng, eps0)
 
-    def _check_goal_domain(self, x0) -> None:
+    def _check_goal_domain(self, x0: np.ndarray) -> None:
         """The goal domain needs ``R_N ≥ d_N + ε_{N−1} > goal_tolerance`` ((15)); fail early."""
         world = self.nav.world
         if np.linalg.norm(x0 - world.goal) <= self.goal_tolerance:

@@ -390,7 +390,9 @@ class NavigationFunction:
         """``(goal, Q, r2, sign, k, log c)``: the arguments of the numba kernels."""
         return (self.world.goal, self._q, self._r2, self._sign, self.k, np.log(self.beta_scale))
 
-    def _eval(self, x, want_grad: bool, log_grad: bool = False):
+    def _eval(
+        self, x: npt.ArrayLike, want_grad: bool, log_grad: bool = False
+    ) -> tuple[tuple[int, ...], np.ndarray, np.ndarray, np.ndarray]:
         x = np.asarray(x, float)
         shape = x.shape[:-1]
         X = kernel_array(x.reshape(-1, self.world.n))
@@ -501,7 +503,9 @@ def _seeds(world: SphereWorld, n_free: int) -> np.ndarray:
     return x[world.clearance(x) > 1e-9 * world.workspace_radius]
 
 
-def _descend(nav: NavigationFunction, x: np.ndarray, iters: int, goal_tol: float, h_min: float):
+def _descend(
+    nav: NavigationFunction, x: np.ndarray, iters: int, goal_tol: float, h_min: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Normalized gradient descent on log φ; returns (final points, reached-goal mask)."""
     x = x.copy()
     h = np.full(x.shape[0], 0.05 * nav.world.workspace_radius)
@@ -533,7 +537,9 @@ def _descend(nav: NavigationFunction, x: np.ndarray, iters: int, goal_tol: float
     return x, reached
 
 
-def _polish(nav: NavigationFunction, x: np.ndarray, iters: int = 20):
+def _polish(
+    nav: NavigationFunction, x: np.ndarray, iters: int = 20
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Newton's method on ∇ log φ = 0; returns (points, gradient norms, Hessian eigenvalues)."""
     x = x.copy()
     for _ in range(iters):

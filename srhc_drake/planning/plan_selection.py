@@ -37,7 +37,7 @@ __all__ = ["plan_scenario", "select_navigation"]
 _SELECT_CACHE: dict = {}
 
 
-def _scenario_key(scenario, seed, options) -> tuple:
+def _scenario_key(scenario: Scenario, seed: int, options: dict) -> tuple:
     p = scenario.planner
     settings = tuple(getattr(p, f) for f in p.__dataclass_fields__)
     return (
@@ -79,7 +79,9 @@ def _trial(scenario, seed, world, k, options, bound):
     return rh, c
 
 
-def _no_plan_error(scenario, trials, last_error) -> PlanningError:
+def _no_plan_error(
+    scenario: Scenario, trials: list, last_error: PlanningError | None
+) -> PlanningError:
     """The error when no exponent admits a plan: the trial that placed the most waypoints, and,
     when it failed next to the goal, the numbers of the goal domain that collide ((14)–(15))."""
     failed = [t for t in trials if t.get("waypoint") is not None]
@@ -116,7 +118,7 @@ def _no_plan_error(scenario, trials, last_error) -> PlanningError:
     )
 
 
-def _trial_order(k0: int):
+def _trial_order(k0: int) -> tuple[list[int], list[int], list[int]]:
     """Exponents of :data:`K_LADDER` in the order :func:`_select` tries them: ``k0``, then up,
     then down (each direction a generator, so that the caller can stop it)."""
     up = [k for k in _nv.K_LADDER if k > k0]

@@ -93,7 +93,14 @@ class Horizon:
         return self.domains[0].is_goal
 
 
-def _following(prev: Horizon | None, doms, goal, goal_tolerance, recoveries, payload=None):
+def _following(
+    prev: Horizon | None,
+    doms: tuple[Domain, ...],
+    goal: np.ndarray,
+    goal_tolerance: float,
+    recoveries: int,
+    payload: object = None,
+) -> Horizon:
     """The horizon over ``doms`` that follows ``prev`` (None: the first): one more replan, the
     active domain appended to the history."""
     hist = (prev.history if prev is not None else ()) + (doms[0],)
@@ -169,7 +176,7 @@ class RecedingHorizonSource:
         plan is the whole window, not its first domain only."""
         return int(getattr(self.rh, "horizon", 0) or 0)
 
-    def _wrap(self, window, prev: Horizon | None, recoveries: int) -> Horizon:
+    def _wrap(self, window: Sequence[Domain], prev: Horizon | None, recoveries: int) -> Horizon:
         first = int(getattr(self.rh, "first_index", 0))
         doms = tuple(
             horizon_domain(first + k, d, self.goal, self.goal_tolerance)

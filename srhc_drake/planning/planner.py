@@ -312,7 +312,7 @@ class PathPlanner:
     def arc_length(self) -> float:
         return float(self._arc[-1][-1])
 
-    def _append(self, pts: np.ndarray, lp: np.ndarray):
+    def _append(self, pts: np.ndarray, lp: np.ndarray) -> None:
         last = self._pts[-1][-1]
         d = np.empty_like(pts)
         d[0] = pts[0] - last
@@ -345,7 +345,7 @@ class PathPlanner:
         self.done = True
         return True
 
-    def _gradient_flow(self, p: np.ndarray, lp_p: float):
+    def _gradient_flow(self, p: np.ndarray, lp_p: float) -> None:
         pts, lps = [], []
         x, fx = p, lp_p
         h = self.speed * self.dt

@@ -63,6 +63,7 @@ what every point of that ball senses, so the sequence of domains is again the sa
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -260,7 +261,7 @@ class SensingRecedingHorizon(RecedingHorizon):
         return np.minimum(self.nav.world.clearance(X), self.sensing.reach(X) - self.pad[0])
 
     # -- planning -----------------------------------------------------------------------------
-    def _exponents(self, world: SphereWorld, start):
+    def _exponents(self, world: SphereWorld, start: np.ndarray) -> Iterator[int]:
         """The previous generation's k first (reuse), then k_start of the known world and the
         ladder up and down (computed only if needed)."""
         prev = int(round(self.generations[-1].k)) if self.generations else None
@@ -278,7 +279,7 @@ class SensingRecedingHorizon(RecedingHorizon):
         )
         yield from (k for k in order if k != prev)
 
-    def _fresh(self, start, eps0: float) -> list[Domain]:
+    def _fresh(self, start: np.ndarray, eps0: float) -> list[Domain]:
         """A new generation from the ball ``B(start, eps0)`` on the known obstacles."""
         start = np.asarray(start, float).reshape(self.sensing.truth.n)
         world = self.sensing.known_world(reference=start)

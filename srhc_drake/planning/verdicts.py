@@ -412,7 +412,7 @@ def check_run(
     )
 
 
-def _switch_deviation(X, C, E, sampled: bool) -> np.ndarray:
+def _switch_deviation(X: np.ndarray, C: np.ndarray, E: np.ndarray, sampled: bool) -> np.ndarray:
     """Per switch: ``| ‖x − x_i‖ − ε_i |`` (on the sphere N_i), or for a sampled run the excess
     ``‖x − x_i‖ − ε_i`` over the closed ball (≤ 0 inside). X, C: (..., n); E: (...)."""
     r = np.sqrt(np.sum((X - C) ** 2, axis=-1))

@@ -20,7 +20,7 @@ is the system's own default (for a ``LinearSystem``: ``configure_default_state``
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -35,7 +35,7 @@ if TYPE_CHECKING:
 __all__ = ["PortMappedVehicle"]
 
 
-def _port(system, kind: str, key, role: str):
+def _port(system: System, kind: str, key: str | int, role: str) -> Any:
     count = system.num_input_ports() if kind == "input" else system.num_output_ports()
     get = system.get_input_port if kind == "input" else system.get_output_port
     names = [get(i).get_name() for i in range(count)]
@@ -48,7 +48,7 @@ def _port(system, kind: str, key, role: str):
     raise InputError(role, f"no {kind} port {key!r}; the system has {names}")
 
 
-def _rows(rows, size: int, role: str) -> tuple[int, int]:
+def _rows(rows: tuple[int, int] | None, size: int, role: str) -> tuple[int, int]:
     a, b = (0, size) if rows is None else (int(rows[0]), int(rows[1]))
     if not 0 <= a < b <= size:
         raise InputError(role, f"rows {a}:{b} do not fit a port of size {size}")

@@ -67,7 +67,7 @@ def tilt_cosine(s):
 
 
 @kernel(inline=True)
-def quadrotor_derivatives(s, u, a_w, prm, out) -> None:
+def quadrotor_derivatives(s, u, a_w, prm, out):
     """Write ṡ (module docstring) into ``out`` for state s (12), rotor commands u (4), wind
     acceleration a_w (3, world frame) and parameters ``prm`` (:func:`pack_params`)."""
     m, g, L, kF, kM = prm[0], prm[1], prm[2], prm[3], prm[4]
@@ -121,7 +121,7 @@ def quadrotor_derivatives(s, u, a_w, prm, out) -> None:
 
 
 @kernel(inline=True)
-def velocity_loop(s, v_c, K, u_hover, u_max, e_max, out) -> None:
+def velocity_loop(s, v_c, K, u_hover, u_max, e_max, out):
     """rotors = clip(u_hover − K e, 0, u_max) with e = s − (p, 0, v_c, 0) and the velocity error
     saturated at e_max (module docstring), written into ``out`` (4)."""
     ex = s[6] - v_c[0]

@@ -30,7 +30,7 @@ if TYPE_CHECKING:
 __all__ = ["AdaptedVehicle"]
 
 
-def _ports(system, kind: str) -> dict:
+def _ports(system: System, kind: str) -> dict:
     get = system.get_input_port if kind == "input" else system.get_output_port
     count = system.num_input_ports() if kind == "input" else system.num_output_ports()
     return {get(i).get_name(): get(i) for i in range(count)}

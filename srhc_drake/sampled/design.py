@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -331,7 +332,7 @@ def visit_escape_bound(lam: float, w: float, r0_minus_R: float = 0.0) -> float:
     return float(min(1.0, math.exp(-float(lam) * (float(w) - float(r0_minus_R)))))
 
 
-def _inverse_risk(target, fn, hi=100.0) -> float:
+def _inverse_risk(target: float, fn: Callable[[float], float], hi: float = 100.0) -> float:
     """The smallest d ≥ 0 with fn(d) ≤ target (fn decreasing), by bisection."""
     lo = 0.0
     if fn(hi) > target:
@@ -657,7 +658,7 @@ def design_for_rate(
     )
 
 
-def _sensing_plan(scenario, pad_obs: float, pad_ws: float):
+def _sensing_plan(scenario: Scenario, pad_obs: float, pad_ws: float) -> SensingPlan:
     """The domains of a design with sensing (docs/sensing.md, "At a control rate"): the sensing
     receding horizon replayed (:func:`srhc_drake.planning.sensing.plan_with_sensing`) in the known world
     with the obstacles inflated by ``pad_obs`` = δ + w and the workspace shrunk by ``pad_ws`` =
@@ -693,7 +694,9 @@ def _gaps(scenario, x):
     )
 
 
-def _check_plan_buffers(scenario, plan, pad_obs, pad_ws) -> None:
+def _check_plan_buffers(
+    scenario: Scenario, plan: Plan | SensingPlan, pad_obs: float, pad_ws: float
+) -> None:
     G = _gaps(scenario, np.array([d.center for d in plan.domains]))
     for i, (d, go, gw) in enumerate(zip(plan.domains, *G, strict=True)):
         if go - d.R < pad_obs - 1e-12 or gw - d.R < pad_ws - 1e-12:
@@ -705,14 +708,14 @@ def _check_plan_buffers(scenario, plan, pad_obs, pad_ws) -> None:
 
 
 # ------------------------------------------------------------------------- per-sample rules
-def _point(design, x) -> np.ndarray:
+def _point(design: SampledDesign, x: npt.ArrayLike) -> np.ndarray:
     x = np.ascontiguousarray(np.asarray(x, dtype=float).reshape(-1))
     if x.shape != (design.n,) or not np.all(np.isfinite(x)):
         raise InputError("x", f"must be a finite vector of length {design.n}")
     return x
 
 
-def _index(design, index) -> int:
+def _index(design: SampledDesign, index: int) -> int:
     D = len(design.plan.domains)
     if isinstance(index, bool) or not isinstance(index, int | np.integer) or not 0 <= index < D:
         raise InputError("index", f"must be a domain index in [0, {D}), got {index!r}")

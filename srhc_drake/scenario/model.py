@@ -306,7 +306,7 @@ class Scenario:
         integer("n", n)
         self._check_limits()
 
-        def vec(name: str, value, length: int = n) -> np.ndarray:
+        def vec(name: str, value: typing.Any, length: int = n) -> np.ndarray:
             arr = np.asarray(value, dtype=float)
             if arr.shape != (length,):
                 raise InputError(name, f"must have {length} numbers, got {len(value)}")
@@ -320,7 +320,7 @@ class Scenario:
             if value <= 0:
                 raise InputError(name, f"must be positive, got {value}")
 
-        def matrix(name: str, value, shape: tuple[int, int] | None) -> np.ndarray:
+        def matrix(name: str, value: typing.Any, shape: tuple[int, int] | None) -> np.ndarray:
             try:
                 arr = np.asarray(value, dtype=float)
             except ValueError:
@@ -455,10 +455,10 @@ class Scenario:
         else uses the numbers; a field that is not a number is left to the checks that follow."""
         from srhc_drake.core import limits as L
 
-        def num(v) -> float | None:
+        def num(v: typing.Any) -> float | None:
             return float(v) if _is_number(v) and math.isfinite(float(v)) else None
 
-        def nums(v) -> list[float]:
+        def nums(v: object) -> list[float]:
             flat: list[float] = []
             for x in v if isinstance(v, list) else []:
                 flat += (
@@ -625,11 +625,13 @@ def list_scenarios() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
 
-def _is_number(v) -> bool:
+def _is_number(v: object) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
-def _check_types(raw, schema, prefix: str = "", text=None, path=()) -> None:
+def _check_types(
+    raw: object, schema: typing.Any, prefix: str = "", text: str | None = None, path: tuple = ()
+) -> None:
     """Check the raw YAML mapping against the dataclass ``schema`` before Drake's loader builds it,
     so that an unknown key or a wrongly typed value is reported with its full dotted field name
     (Drake's own error names neither). An unknown key gets its line in ``text`` and the nearest
@@ -676,7 +678,7 @@ def _check_types(raw, schema, prefix: str = "", text=None, path=()) -> None:
 MAX_SCENARIO_BYTES = 4 * 2**20
 
 
-def _show(value, limit: int = 60) -> str:
+def _show(value: object, limit: int = 60) -> str:
     """``repr(value)`` cut to ``limit`` characters (an error message never prints a huge value)."""
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
@@ -692,7 +694,7 @@ _YAML12_FLOAT = re.compile(
 )
 
 
-def _strict_yaml(text: str):
+def _strict_yaml(text: str) -> typing.Any:
     """Parse YAML with ``yaml.SafeLoader`` (no code-execution tags), refusing what makes a scenario
     ambiguous or unbounded: a duplicate key (the last one would silently win), an anchor, an
     alias or a merge key ``<<`` (an alias bomb expands a few hundred bytes into gigabytes; the

@@ -16,7 +16,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import typing
+from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 from srhc_drake.scenario import model as _sc
 
@@ -294,7 +296,7 @@ class FieldRow:
         return "; ".join(parts)
 
 
-def _type_name(t) -> str:
+def _type_name(t: object) -> str:
     if dataclasses.is_dataclass(t):
         return "mapping"
     if t is float:
@@ -313,7 +315,7 @@ def _type_name(t) -> str:
     raise TypeError(f"no YAML type name for {t!r}")
 
 
-def _default(f: dataclasses.Field):
+def _default(f: dataclasses.Field) -> object:
     if f.default is not dataclasses.MISSING:
         return f.default
     if f.default_factory is dataclasses.MISSING:
@@ -322,7 +324,7 @@ def _default(f: dataclasses.Field):
     return None if dataclasses.is_dataclass(value) else value
 
 
-def _walk(schema, prefix: str):
+def _walk(schema: Any, prefix: str) -> Iterator[tuple[str, object, object]]:
     hints = typing.get_type_hints(schema)
     for f in dataclasses.fields(schema):
         t = hints[f.name]
@@ -350,7 +352,7 @@ def reference_rows() -> list[FieldRow]:
     return [FieldRow(p, _type_name(t), d, FIELD_DOCS[p]) for p, t, d in walked]
 
 
-def _format_default(value) -> str:
+def _format_default(value: object) -> str:
     if value is None:
         return ""
     if isinstance(value, str):

@@ -109,8 +109,9 @@ from srhc_drake.planning.switching import (
 )
 
 if TYPE_CHECKING:
-    from pydrake.systems.framework import Context, WitnessFunction
+    from pydrake.systems.framework import Context, State, WitnessFunction
 
+    from srhc_drake.exitlaw.numerical import NumericalExitSolution
     from srhc_drake.planning.plan_sources import FixedPlanSource, RecedingHorizonSource
     from srhc_drake.scenario.model import Scenario
 
@@ -172,7 +173,7 @@ class _NumericalLaw:
     """u = a ∇ log g of one domain from a tabulated srhc_drake.exitlaw.numerical solution;
     ``command(x, cmd)`` writes [u, ½ uᵀ a⁻¹ u]."""
 
-    def __init__(self, solution, a_inv: np.ndarray):
+    def __init__(self, solution: NumericalExitSolution, a_inv: np.ndarray) -> None:
         from srhc_drake.exitlaw.numerical_kernels import numerical_control_kernel
 
         self.kernel = numerical_control_kernel
@@ -188,7 +189,7 @@ class _NumericalLaw:
         cmd[-1] = 0.5 * u.dot(self.a_inv @ u)
 
 
-def _law_key(center, eps: float, R: float) -> tuple:
+def _law_key(center: npt.ArrayLike, eps: float, R: float) -> tuple:
     return (np.asarray(center, dtype=float).tobytes(), float(eps), float(R))
 
 
@@ -451,10 +452,10 @@ class ExitTimeController(LeafSystem):
         # by domain, as in the batch engine).
         return self._witnesses
 
-    def _x(self, context) -> np.ndarray:
+    def _x(self, context: Context) -> np.ndarray:
         return self.x_port.Eval(context)
 
-    def _switch_value(self, context) -> float:
+    def _switch_value(self, context: Context) -> float:
         return min(switch_witness_values(self.plan_port.Eval(context), self._x(context)))
 
     def _on_switch(self, context, event, state):
@@ -468,7 +469,9 @@ class ExitTimeController(LeafSystem):
             return self._on_goal(context, event, state)
         return self._on_inner(context, event, state)
 
-    def _close(self, context, exit_kind: str):
+    def _close(
+        self, context: Context, exit_kind: str
+    ) -> tuple[ControllerMode, float, np.ndarray, float]:
         """(mode with the open segment closed by ``exit_kind``, t, x, energy).
 
         Domains that the planner passed at once when it made the current horizon (the state was
@@ -514,7 +517,7 @@ class ExitTimeController(LeafSystem):
         )
         return replace(mode, segments=mode.segments + zero + (seg,)), t, x, e
 
-    def _set(self, state, mode: ControllerMode) -> None:
+    def _set(self, state: State, mode: ControllerMode) -> None:
         state.get_mutable_abstract_state(self._mode_index).set_value(mode)
 
     def _on_inner(self, context, event, state):
@@ -623,14 +626,14 @@ class RecedingHorizonPlanner(LeafSystem):
     def DoGetWitnessFunctions(self, context: Context) -> list[WitnessFunction]:
         return self._witnesses[(self.horizon(context).active_is_goal, self.recover)]
 
-    def _planner_values(self, context) -> tuple[float, float]:
+    def _planner_values(self, context: Context) -> tuple[float, float]:
         """(w_in, w_out) as the planner sees them: w_in disabled (+1) in the goal domain, w_out
         disabled (+1) without ``recover``."""
         h = self.horizon(context)
         w_in, w_out = switch_witness_values(h, self.x_port.Eval(context))
         return (1.0 if h.active_is_goal else w_in), (w_out if self.recover else 1.0)
 
-    def _switch_value(self, context) -> float:
+    def _switch_value(self, context: Context) -> float:
         return min(self._planner_values(context))
 
     def _on_switch(self, context, event, state):

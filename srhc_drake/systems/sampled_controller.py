@@ -451,7 +451,16 @@ class SampledExitTimeController(LeafSystem):
             tuple(doms), self.goal, self.goal_tolerance, recoveries=int(mode[RECOVERIES])
         )
 
-    def _append(self, record, mode, d: Domain, t, x, exit_kind: str, energy) -> None:
+    def _append(
+        self,
+        record: list,
+        mode: np.ndarray,
+        d: Domain,
+        t: float,
+        x: np.ndarray,
+        exit_kind: str,
+        energy: float,
+    ) -> None:
         k = int(mode[ROWS])
         if k >= self.capacity:
             raise RuntimeError(
@@ -470,7 +479,7 @@ class SampledExitTimeController(LeafSystem):
         row[5 + 2 * n] = energy
         mode[ROWS] = k + 1
 
-    def _segments(self, record, upto: int) -> list[Segment]:
+    def _segments(self, record: list, upto: int) -> list[Segment]:
         n, w = self.n, self._row
         segs = []
         t_prev, x_prev = 0.0, self._x0.copy()
@@ -507,7 +516,9 @@ class SampledExitTimeController(LeafSystem):
             return EventStatus.DidNothing()
         return self._on_event(code, context.get_time(), x, cmd, mode, discrete_state)
 
-    def _close(self, mode, record, h: Horizon, t, x, exit_kind: str) -> None:
+    def _close(
+        self, mode: np.ndarray, record: list, h: Horizon, t: float, x: np.ndarray, exit_kind: str
+    ) -> None:
         """Close the active segment at the sample (t, x) and open the next one there."""
         e = float(mode[ENERGY])
         self._append(record, mode, h.active, t, x, exit_kind, e - mode[E_ENTRY])
@@ -546,7 +557,7 @@ class SampledExitTimeController(LeafSystem):
             return self._end(mode, cmd, STATUS_OUTER, "the new domain does not contain the sample")
         return EventStatus.Succeeded()
 
-    def _end(self, mode, cmd, status: float, why: str):
+    def _end(self, mode: np.ndarray, cmd: np.ndarray, status: float, why: str) -> EventStatus:
         mode[STATUS] = status
         cmd[:] = 0.0
         return EventStatus.ReachedTermination(self, why)

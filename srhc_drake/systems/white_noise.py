@@ -103,7 +103,7 @@ class SwitchRestartedNoise(LeafSystem):
             self.sample(int(seed), 0, self.h)
         )
 
-    def _counter(self, context) -> tuple[int, int]:
+    def _counter(self, context: Context) -> tuple[int, int]:
         j, seed = context.get_discrete_state(self._c_index).CopyToVector()
         return int(j), int(seed)
 
@@ -120,7 +120,7 @@ class SwitchRestartedNoise(LeafSystem):
     def DoGetWitnessFunctions(self, context: Context) -> list[WitnessFunction]:
         return self._witnesses
 
-    def _switch_value(self, context) -> float:
+    def _switch_value(self, context: Context) -> float:
         return min(switch_witness_values(self.plan_port.Eval(context), self.x_port.Eval(context)))
 
     def _on_switch(self, context, event, state):

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -52,6 +53,8 @@ from srhc_drake.core.errors import InputError
 if TYPE_CHECKING:
     from pydrake.geometry import Rgba
 
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.plan_sources import Horizon
     from srhc_drake.robots.bodies import QuadrotorBody, UnicycleBody
     from srhc_drake.scenario.model import Scenario
 
@@ -103,7 +106,7 @@ class DeferredMeshcat:
     def __init__(self):
         self._calls: list[tuple[str, tuple, dict]] = []
 
-    def __getattr__(self, name: str):
+    def __getattr__(self, name: str) -> Callable[..., None]:
         if name.startswith("_"):
             raise AttributeError(name)
         if name in ("web_url", "port"):
@@ -265,7 +268,9 @@ class NavigationVisualizer(LeafSystem):
                 self._set_visible(f"{ROOT}/obstacles/{j}", bool(self.sensing.known[j]), 0.0)
             mc.SetTransform(f"{ROOT}/sensing", RigidTransform(_embed(sc.start_array)))
 
-    def _scene_balls(self, extra=(), *, initial: bool = False):
+    def _scene_balls(
+        self, extra: Sequence[np.ndarray] = (), *, initial: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Centres and radii of what the view must show: start, goal ball, the obstacles near
         the start–goal corridor (within planner.R_max of its box), every domain drawn so far
         (its outer ball) and the points ``extra`` (a trajectory)."""
@@ -334,7 +339,7 @@ class NavigationVisualizer(LeafSystem):
         self.meshcat.SetCameraPose(mid + distance * direction, mid)
         self.view = (mid, distance)
 
-    def _draw_domain(self, d) -> str:
+    def _draw_domain(self, d: Domain) -> str:
         """Draw the ε and R circles (spheres in 3-D) of a domain once; returns its path."""
         key = (round(float(d.center[0]), 12), round(float(d.center[-1]), 12), d.eps, d.R)
         path = self._drawn.get(key)
@@ -412,7 +417,7 @@ class NavigationVisualizer(LeafSystem):
                 f"{ROOT}/trajectory", np.asarray(self._trajectory).T.copy(), 2.0, _TRAJ
             )
 
-    def _sense(self, h, t: float) -> None:
+    def _sense(self, h: Horizon, t: float) -> None:
         """Sense with the ε-balls reached so far (every active domain of the history but the
         current one) and show the obstacles that became known."""
         sensing = self.sensing

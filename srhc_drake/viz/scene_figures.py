@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 if TYPE_CHECKING:
+    from matplotlib.artist import Artist
     from matplotlib.axes import Axes
     from matplotlib.colorbar import Colorbar
     from matplotlib.colors import Normalize
@@ -54,7 +55,7 @@ _GOAL_COLOR = "tab:blue"
 _OBSTACLE_COLOR = "0.45"
 
 
-def _is3d(ax) -> bool:
+def _is3d(ax: object) -> bool:
     return getattr(ax, "name", "") == "3d"
 
 
@@ -314,7 +315,7 @@ def draw_design(ax: Axes, scenario: Scenario, design: SampledDesign) -> None:
         )
 
 
-def _draw_drift(ax, scenario, n_arrows: int = 13) -> None:
+def _draw_drift(ax: Axes, scenario: Scenario, n_arrows: int = 13) -> None:
     """Arrows of b(x) on a grid over the free workspace, scaled so the longest is one cell."""
     wc = np.asarray(scenario.workspace.center, float)
     wr = float(scenario.workspace.radius)
@@ -346,7 +347,6 @@ def _draw_drift(ax, scenario, n_arrows: int = 13) -> None:
 
 
 def _draw_scene_3d(ax, scenario, plan):
-    from matplotlib.artist import Artist
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -425,7 +425,7 @@ def set_view(
     ax.set_ylim(lo[1] - p, hi[1] + p)
 
 
-def _on_screen(artist, ax) -> bool:
+def _on_screen(artist: Artist, ax: Axes) -> bool:
     """True when some of ``artist``'s drawn points lie inside the view of the 2-D ``ax``."""
 
     group = getattr(artist, "_srhc_group", None)
@@ -435,7 +435,7 @@ def _on_screen(artist, ax) -> bool:
     return _on_screen_one(artist, ax)
 
 
-def _on_screen_one(artist, ax) -> bool:
+def _on_screen_one(artist: Artist, ax: Axes) -> bool:
     from matplotlib.collections import Collection
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch

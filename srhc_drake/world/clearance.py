@@ -123,9 +123,9 @@ _BISECTION_CAP = 1100  # > 53 + 1021 + 3: Eberly's bound on the halvings of a do
 
 
 # ---------------------------------------------------------------- packing
-def _pad3(v) -> list[float]:
-    v = [float(t) for t in v]
-    return v + [0.0] * (3 - len(v))
+def _pad3(v: np.ndarray) -> list[float]:
+    out = [float(t) for t in v]
+    return out + [0.0] * (3 - len(out))
 
 
 def _rot9(R: np.ndarray | None) -> list[float]:
@@ -794,7 +794,7 @@ class World:
         }
 
     # ------------------------------------------------------------ queries
-    def _points(self, points) -> tuple[np.ndarray, tuple]:
+    def _points(self, points: npt.ArrayLike) -> tuple[np.ndarray, tuple]:
         x = np.asarray(points, dtype=float)
         if x.ndim == 0 or x.shape[-1] != self.dim:
             raise InputError("points", f"must have last axis {self.dim}, got shape {x.shape}")

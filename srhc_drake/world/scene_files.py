@@ -86,6 +86,7 @@ import sys
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -238,7 +239,9 @@ def _parse_float_list(text: str | None, n: int, where: str) -> np.ndarray:
     return np.array(values)
 
 
-def _preprocess(text: str, kind: str, source: str, base: Path | None):
+def _preprocess(
+    text: str, kind: str, source: str, base: Path | None
+) -> tuple[str, dict[str, np.ndarray]]:
     """The XML text Drake is given, and the normals (collision frame) of the replaced planes."""
     try:
         namespaces = _namespaces(text)
@@ -315,7 +318,7 @@ class _Collect(logging.Filter):
         return False
 
 
-def _parse_with_drake(text: str, kind: str, source: str):
+def _parse_with_drake(text: str, kind: str, source: str) -> tuple[Any, Any, tuple[str, ...]]:
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
     from pydrake.systems.framework import DiagramBuilder
@@ -351,7 +354,9 @@ def _hull_polytope(vertices: np.ndarray, where: str) -> Polytope:
     return Polytope(hull.equations[:, :3], -hull.equations[:, 3])
 
 
-def _read_geometries(plant, scene_graph, planes: dict[str, np.ndarray], source: str):
+def _read_geometries(
+    plant: Any, scene_graph: Any, planes: dict[str, np.ndarray], source: str
+) -> tuple[list, list]:
     """``(name, model, shape3d, hull_vertices_world | None)`` of the anchored geometries."""
     from pydrake.geometry import Box as DBox
     from pydrake.geometry import Capsule as DCapsule
@@ -461,7 +466,7 @@ def load_scene_string(
     )
 
 
-def _check_height(planar_height) -> float | None:
+def _check_height(planar_height: float | None) -> float | None:
     if planar_height is None:
         return None
     try:

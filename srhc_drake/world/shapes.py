@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -81,12 +82,12 @@ def rotation_rpy(roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0) -> np.
 
 
 # ---------------------------------------------------------------- validation helpers
-def _show(value) -> str:
+def _show(value: object) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _array(fld: str, value, shape_desc: str) -> np.ndarray:
+def _array(fld: str, value: Any, shape_desc: str) -> np.ndarray:
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -96,7 +97,7 @@ def _array(fld: str, value, shape_desc: str) -> np.ndarray:
     return a
 
 
-def _vector(fld: str, value, n: int | None = None) -> np.ndarray:
+def _vector(fld: str, value: Any, n: int | None = None) -> np.ndarray:
     a = _array(fld, value, "a list")
     if a.ndim != 1 or (n is None and a.shape[0] not in (2, 3)) or (n and a.shape[0] != n):
         want = f"{n}" if n else "2 or 3"
@@ -104,7 +105,7 @@ def _vector(fld: str, value, n: int | None = None) -> np.ndarray:
     return a
 
 
-def _scalar(fld: str, value, positive: bool = True) -> float:
+def _scalar(fld: str, value: Any, positive: bool = True) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -116,14 +117,14 @@ def _scalar(fld: str, value, positive: bool = True) -> float:
     return v
 
 
-def _positive_vector(fld: str, value, n: int) -> np.ndarray:
+def _positive_vector(fld: str, value: Any, n: int) -> np.ndarray:
     a = _vector(fld, value, n)
     if not np.all(a > 0.0):
         raise InputError(fld, f"every entry must be positive, got {_show(value)}")
     return a
 
 
-def _rotation(fld: str, value, n: int) -> np.ndarray:
+def _rotation(fld: str, value: Any, n: int) -> np.ndarray:
     if value is None:
         return np.eye(n)
     a = _array(fld, value, "an n x n matrix")
@@ -138,14 +139,14 @@ def _rotation(fld: str, value, n: int) -> np.ndarray:
     return u @ vt
 
 
-def _freeze(obj, **arrays) -> None:
+def _freeze(obj: object, **arrays: np.ndarray) -> None:
     for name, a in arrays.items():
         a = np.ascontiguousarray(a, dtype=float)
         a.setflags(write=False)
         object.__setattr__(obj, name, a)
 
 
-def _convex_ccw(fld: str, value) -> np.ndarray:
+def _convex_ccw(fld: str, value: Any) -> np.ndarray:
     """The vertices as an (m, 2) array in counter-clockwise order (clockwise input reversed);
     InputError unless they are m ≥ 3 distinct points of a strictly convex polygon (consecutive
     collinear vertices on a straight edge are kept)."""
@@ -311,7 +312,7 @@ class Polytope(Shape):
         return self.vertices.min(axis=0), self.vertices.max(axis=0)
 
 
-def _enumerate_polytope(A: np.ndarray, b: np.ndarray):
+def _enumerate_polytope(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, tuple, tuple, float]:
     from scipy.optimize import linprog
     from scipy.spatial import ConvexHull, HalfspaceIntersection
 

@@ -29,7 +29,7 @@ field left at its default — an empty list, 0 for a length — counts as not gi
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the field types.
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -112,7 +112,7 @@ class ObstacleSpec:
     offset: float = 0.0
 
 
-def _as_mapping(entry, fld: str) -> dict:
+def _as_mapping(entry: Any, fld: str) -> dict:
     if isinstance(entry, ObstacleSpec):
         given = {}
         for f in dataclasses.fields(entry):
@@ -144,7 +144,7 @@ def _check_keys(d: dict, fld: str, table: dict, what: str) -> str:
     return kind
 
 
-def _rotation(d: dict, fld: str, n: int):
+def _rotation(d: dict, fld: str, n: int) -> np.ndarray | None:
     """The rotation of the entry: ``rotation`` or the angles, None when neither is given."""
     angles = [k for k in ("roll", "pitch", "yaw") if k in d]
     if "rotation" in d and angles:
@@ -179,7 +179,7 @@ def _dim_of(d: dict, key: str, fld: str) -> int:
     return a.shape[0]
 
 
-def _build(make, fld: str):
+def _build(make: Callable[..., Any], fld: str) -> Any:
     try:
         return make()
     except InputError as exc:
