@@ -103,22 +103,38 @@ def sizes_for(name: str, run_fn, full: bool = False) -> dict:
     return {k: v for k, v in want.items() if k in params}
 
 
+def parents() -> list:
+    """The shared flags of ``srhc bench`` (:func:`srhc_drake.cli.common.shared`)."""
+    from srhc_drake.cli.common import shared
+
+    return [
+        shared("json", "seed", json="write all figures as JSON",
+               seed=dict(default=None, help="seed passed to the benchmarks that take one"))
+    ]  # fmt: skip
+
+
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--json", metavar="PATH", help="write all figures as JSON")
     parser.add_argument("--markdown", metavar="PATH", help="write the table as markdown")
     parser.add_argument("--only", metavar="NAME", action="append", help="run only bench_NAME")
-    parser.add_argument(
-        "--seed", type=int, default=None, help="seed passed to the benchmarks that take one"
-    )
     parser.add_argument(
         "--full", action="store_true", help="each benchmark's own (larger) default sizes"
     )
 
 
 def _load(path: Path):
-    spec = importlib.util.spec_from_file_location(f"benchmarks.{path.stem}", path)
+    """Import ``path`` as module ``benchmarks.<stem>``, registered in ``sys.modules`` before it
+    runs: numba's cache (``cache=True``) pickles a kernel's globals by module name and re-imports
+    that module when it loads the kernel back, so an unregistered module ("<dynamic>") compiled
+    once and failed on every later run (issue 25, item 11)."""
+    name = f"benchmarks.{path.stem}"
+    spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        sys.modules.pop(name, None)
+        raise
     return module
 
 
@@ -225,4 +241,11 @@ def run(args: argparse.Namespace) -> int:
         from srhc_drake.core.outputs import write_text
 
         write_text(args.markdown, header + "\n\n" + table + "\n", "--markdown")
+    failed = sorted(n for n, out in results.items() if "error" in out)
+    if failed:
+        # a benchmark that raised is a failed command, whatever the others measured
+        print(
+            f"srhc bench: {len(failed)} benchmark(s) failed: {', '.join(failed)}", file=sys.stderr
+        )
+        return 1
     return 0

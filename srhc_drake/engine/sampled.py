@@ -816,8 +816,10 @@ def simulate_sampled(
     C, R, E = _domains_arrays(domains)
     D, n = C.shape
     x0 = _vector("x0", x0, n)
-    rate_hz = positive("rate_hz", rate_hz)
+    from srhc_drake.core import limits as L
+
     t_max = positive("t_max", t_max)
+    rate_hz = L.check_rate("rate_hz", rate_hz, t_max)
     n_paths = integer("n_paths", n_paths)
     substeps = integer("substeps", substeps)
     if mode not in MODES:
@@ -893,38 +895,20 @@ def simulate_sampled(
         visit_led=np.zeros(P),
     )
     t0 = time.perf_counter()
-    _run_batch(
-        np.int64(first_path),
-        np.int64(P),
-        np.uint64(seed),
-        np.int64(code),
-        x0,
-        C,
-        E,
-        R,
-        law,
-        float(shell),
-        s2,
-        iso,
-        sig,
-        a,
-        ainv,
-        A,
-        bc,
-        has_drift,
-        dt,
-        np.int64(substeps),
-        t_max,
-        oc,
-        orad,
-        wc,
-        float(wr),
-        float(u_max or 0.0),
-        float(cover[0]),
-        float(cover[1]),
-        lam,
-        *out.values(),
-    )
+    # the paths in slices of at most limits.SLICE_PERIODS periods of work per kernel call: Python
+    # sees a SIGINT / SIGTERM only between calls (issue 25, item 7); path p depends only on
+    # (seed, first_path + p), so the slices give the same records bit for bit
+    from srhc_drake.core.slices import path_slices
+
+    per_path = float(t_max) * rate_hz * max(1, int(substeps))
+    arrays = list(out.values())
+    for lo, hi in path_slices(P, per_path, L.SLICE_PERIODS, numba.get_num_threads()):
+        _run_batch(
+            np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), np.int64(code), x0, C, E,
+            R, law, float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps),
+            t_max, oc, orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]),
+            lam, *[v[lo:hi] for v in arrays],
+        )  # fmt: skip
     wall = time.perf_counter() - t0
     return SampledBatchResult(
         mode=mode,
