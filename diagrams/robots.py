@@ -35,6 +35,7 @@ if TYPE_CHECKING:
     from srhc_drake.robots.quadrotor import QuadrotorVehicle
     from srhc_drake.robots.unicycle import UnicycleParams
     from srhc_drake.scenario.model import Scenario
+    from srhc_drake.scenario.settings import ControlSettings
 
 __all__ = [
     "CUSTOM",
@@ -391,7 +392,7 @@ def robot_from_args(scenario: Scenario, args: argparse.Namespace) -> Robot:
     )
 
 
-def robot_from_settings(scenario, settings) -> Robot:
+def robot_from_settings(scenario: Scenario, settings: ControlSettings) -> Robot:
     """:func:`make_robot` from resolved control settings
     (:class:`srhc_drake.scenario.settings.ControlSettings`: the robot and its options)."""
     return make_robot(scenario, settings.robot, **settings.robot_options())

@@ -48,7 +48,7 @@ def _load(root: Path) -> dict:
     return doc if isinstance(doc, dict) else {}
 
 
-def damaged(root) -> str | None:
+def damaged(root: str | os.PathLike) -> str | None:
     """The first cache file under ``root`` whose content differs from its recorded hash (relative
     path), or the manifest itself when it is unreadable; None when all agree."""
     root = Path(root)
@@ -70,7 +70,7 @@ def damaged(root) -> str | None:
     return None
 
 
-def clear(root) -> None:
+def clear(root: str | os.PathLike) -> None:
     """Remove the cache files and the manifest under ``root``."""
     root = Path(root)
     for p in _files(root):
@@ -78,7 +78,7 @@ def clear(root) -> None:
     (root / MANIFEST).unlink(missing_ok=True)
 
 
-def verify(root) -> bool:
+def verify(root: str | os.PathLike) -> bool:
     """Check the cache under ``root`` (module docstring); clear it with one line on stderr when
     damaged. Returns True when it was cleared."""
     try:
@@ -96,7 +96,7 @@ def verify(root) -> bool:
     return True
 
 
-def record(root) -> None:
+def record(root: str | os.PathLike) -> None:
     """Write the manifest of the cache files under ``root`` (merged with the one there)."""
     root = Path(root)
     if not root.is_dir():

@@ -150,7 +150,7 @@ def check_float(field: str, value: Any, lo: float, hi: float, why: str = "") -> 
     return v
 
 
-def check_rate(field: str, rate_hz, t_max: float | None = None) -> float:
+def check_rate(field: str, rate_hz: Any, t_max: float | None = None) -> float:
     """A control rate in [MIN_RATE, MAX_RATE] with rate × t_max ≤ MAX_PERIODS_PER_RUN and at
     least one period per run (t_max given)."""
     r = check_float(field, rate_hz, MIN_RATE, MAX_RATE, "a period of 10 µs at most")
@@ -181,7 +181,7 @@ def check_study_periods(field: str, runs: int, rate_hz: float, t_max: float) -> 
         )
 
 
-def check_penalty(field: str, M) -> float:
+def check_penalty(field: str, M: Any) -> float:
     """The bounded law's penalty M in (0, MAX_PENALTY]."""
     v = float(M)
     if not (math.isfinite(v) and v > 0):

@@ -128,6 +128,8 @@ if TYPE_CHECKING:
     from srhc_drake.exitlaw.numerical import NumericalExitSolution
     from srhc_drake.planning.domains import Plan
     from srhc_drake.scenario.model import Scenario
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
 
 __all__ = [
     "BatchResult",
@@ -283,7 +285,7 @@ def simulate_batch(
     step: StepControl | None = None,
     kernel: str = "auto",
     time_penalty: float = 0.0,
-    world=None,
+    world: World | MapWorld | None = None,
     footprint: float = 0.0,
 ) -> BatchResult:
     """Simulate ``n_paths`` runs of the switched closed-loop SDE from ``x0`` over ``domains``.
@@ -561,6 +563,6 @@ def _scenario_world(scenario):
     return scenario_world(scenario) if has_world(scenario) else None
 
 
-def make_domain(center, R, eps) -> Domain:
+def make_domain(center: np.ndarray, R: float, eps: float) -> Domain:
     """The :class:`~srhc_drake.core.geometry.Domain` (center, R, eps)."""
     return Domain(center, R, eps)

@@ -40,11 +40,16 @@ inside the free space, so the full test is rare.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from srhc_drake.core.jit import kernel
 from srhc_drake.world.clearance import _nearest, _shape_sd
+
+if TYPE_CHECKING:
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
 
 __all__ = ["WorldArrays", "world_arrays", "no_world_arrays", "Q_SKIP"]
 
@@ -59,7 +64,7 @@ WS_NONE, WS_FACES, WS_BALL = 0, 1, 2
 class WorldArrays:
     """The arrays of a world as the engine kernels take them (one by one, never in a tuple)."""
 
-    def __init__(self, world=None, footprint: float = 0.0):
+    def __init__(self, world: World | MapWorld | None = None, footprint: float = 0.0):
         if world is None:
             self.kinds = np.zeros(0, dtype=np.int64)
             self.starts = np.zeros(0, dtype=np.int64)
@@ -152,7 +157,7 @@ def _workspace_faces(ws):
     return np.ascontiguousarray(np.array(rows, dtype=float)), WS_FACES, ball
 
 
-def world_arrays(world, footprint: float = 0.0) -> WorldArrays:
+def world_arrays(world: World | MapWorld | None, footprint: float = 0.0) -> WorldArrays:
     """The engine arrays of ``world`` (a :class:`~srhc_drake.world.World` or a map world)."""
     return WorldArrays(world, footprint)
 

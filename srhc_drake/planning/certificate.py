@@ -120,6 +120,8 @@ if TYPE_CHECKING:
     from srhc_drake.planning.navigation import NavigationFunction
     from srhc_drake.planning.sensing import SensingPlan
     from srhc_drake.scenario.model import Scenario
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
 
 __all__ = [
     "CONDITION_NAMES",
@@ -408,7 +410,7 @@ def certify_domains(
     start_eps: float = 0.0,
     max_cells: int = MAX_CELLS,
     sampled: bool = False,
-    world=None,
+    world: World | MapWorld | None = None,
 ) -> PlanReport:
     """Check (5), (14), (15), (16), (19), the spacing and the segments for a list of domains
     (``Domain`` objects or dicts with ``center``, ``R``, ``eps``) against ``scenario``'s obstacles

@@ -20,12 +20,27 @@ segments ``[x_{i−1}, x_i]``: the certified lower bound of its clearance
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
 
 __all__ = ["clearance_conditions"]
 
 
-def clearance_conditions(C, R, E, prev_c, prev_e, world, *, seg_step: float | None = None) -> dict:
+def clearance_conditions(
+    C: np.ndarray,
+    R: np.ndarray,
+    E: np.ndarray,
+    prev_c: np.ndarray,
+    prev_e: np.ndarray,
+    world: World | MapWorld,
+    *,
+    seg_step: float | None = None,
+) -> dict:
     """The parts of the certificate for domains (centres C, radii R, ε E) after ``prev_c`` with
     ``prev_e`` in ``world`` (module docstring); the keys of ``ball_conditions``."""
     from srhc_drake.planning.geodesic import certified_clearance, segment_clearance_bound

@@ -284,7 +284,7 @@ class Plan:
     def n(self) -> int:
         return int(self.start.size)
 
-    def value_function(self, scenario=None):
+    def value_function(self, scenario: Scenario | None = None) -> Any:
         """The V of this plan: φ (:meth:`navigation_function`) or, for a geodesic plan, its
         :class:`~srhc_drake.planning.geodesic.GeodesicValue` (rebuilt from ``scenario`` with the
         plan's resolution and path clearance when the plan was read from a file)."""

@@ -50,12 +50,20 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError, PlanningError
 from srhc_drake.core.geometry import Domain
 from srhc_drake.core.jit import kernel
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.scenario.model import Scenario
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
 
 __all__ = [
     "GeodesicField",
@@ -71,14 +79,16 @@ U = 2.0**-53
 MAX_NODES = {2: 120_000, 3: 150_000}
 
 
-def certified_clearance(world, points) -> np.ndarray:
+def certified_clearance(world: World | MapWorld, points: npt.ArrayLike) -> np.ndarray:
     """``clearance(x) − error_bound_at(x)``: a lower bound of the distance from ``x`` to the
     complement of the free space (negative outside it)."""
     x = np.asarray(points, float)
     return np.asarray(world.clearance(x), float) - np.asarray(world.error_bound_at(x), float)
 
 
-def segment_clearance_bound(world, a, b, step: float) -> np.ndarray:
+def segment_clearance_bound(
+    world: World | MapWorld, a: np.ndarray, b: np.ndarray, step: float
+) -> np.ndarray:
     """A lower bound of the least distance from the segments ``[a_k, b_k]`` to the complement of
     the free space: ``min_j ĉ(z_j) − s/2`` over points ``z_j`` a distance ``s ≤ step`` apart
     (ends included; every point of a segment is within ``s/2`` of one, ``d`` is 1-Lipschitz)."""
@@ -199,7 +209,7 @@ class GeodesicValue:
             arg[s : s + 512] = np.where(np.isfinite(out[s : s + 512]), q[np.arange(len(Xs)), j], -1)
         return out, arg
 
-    def value(self, X) -> np.ndarray:
+    def value(self, X: npt.ArrayLike) -> np.ndarray:
         """V at the points (m, n) (∞ where no node qualifies)."""
         X = np.atleast_2d(np.asarray(X, float))
         # V's own definition: ‖x − q‖ < r̄_q, evaluated without the slack of the bounds
@@ -216,7 +226,7 @@ class GeodesicValue:
             out[s : s + 512] = np.where(ok, self.D[q] + dist, np.inf).min(axis=1)
         return out
 
-    def upper(self, X, eps) -> np.ndarray:
+    def upper(self, X: np.ndarray, eps: npt.ArrayLike) -> np.ndarray:
         """Certified ``max`` of V over the closed balls ``B̄(x, ε)`` (so over the spheres):
         ``min_q D(q) + ‖x − q‖ + ε`` over the nodes with ``‖x − q‖ + ε < r̄_q``, with the
         rounding allowance; ∞ where none qualifies."""
@@ -226,7 +236,7 @@ class GeodesicValue:
         ub = best + e
         return ub + 16 * U * (np.abs(ub) + np.abs(X).max(axis=1) + 1.0)
 
-    def lower(self, X, eps, *, ball: bool = False) -> np.ndarray:
+    def lower(self, X: np.ndarray, eps: npt.ArrayLike, *, ball: bool = False) -> np.ndarray:
         """Certified ``min`` of V over the spheres ``S = ∂B(x, ε)`` (the closed balls with
         ``ball``): ``min dist(q, S) + D(q)`` over the nodes q that some point of S can use, those
         with ``dist(q, S) < r̄_q`` (kept with a rounding slack: more nodes only lower the
@@ -263,14 +273,18 @@ class GeodesicValue:
             pts = np.vstack([c[None], c + 0.5 * eps * D, pts])
         return pts
 
-    def sphere_max(self, c, eps: float, *, ball: bool = False):
+    def sphere_max(
+        self, c: npt.ArrayLike, eps: float, *, ball: bool = False
+    ) -> tuple[float, float, np.ndarray]:
         """``(bound, found, point)`` of ``max V`` over ``∂B(c, ε)`` (closed ball: ``ball``)."""
         P = self._sampled(c, eps, ball)
         v = self.value(P)
         j = int(np.argmax(v))
         return float(self.upper(np.asarray(c, float)[None], eps)[0]), float(v[j]), P[j]
 
-    def sphere_min(self, c, eps: float, *, ball: bool = False):
+    def sphere_min(
+        self, c: npt.ArrayLike, eps: float, *, ball: bool = False
+    ) -> tuple[float, float, np.ndarray]:
         """``(bound, found, point)`` of ``min V`` over ``∂B(c, ε)`` (closed ball: ``ball``)."""
         P = self._sampled(c, eps, ball)
         v = self.value(P)
@@ -291,7 +305,7 @@ class GeodesicField:
     stats: dict
 
 
-def auto_resolution(world, spacing: float) -> float:
+def auto_resolution(world: World | MapWorld, spacing: float) -> float:
     """``h = max((volume of the extent box / MAX_NODES)^(1/n), spacing/20)``."""
     lo, hi = world.extent()
     n = len(lo)
@@ -300,9 +314,9 @@ def auto_resolution(world, spacing: float) -> float:
 
 
 def build_field(
-    world,
-    start,
-    goal,
+    world: World | MapWorld,
+    start: np.ndarray,
+    goal: np.ndarray,
     *,
     h: float,
     rho: float | None = None,
@@ -465,7 +479,9 @@ def build_field(
     return GeodesicField(value, float(h), float(rho), rho_star, path_nodes, stats)
 
 
-def shortcut_path(world, points: np.ndarray, rho: float, step: float) -> np.ndarray:
+def shortcut_path(
+    world: World | MapWorld, points: np.ndarray, rho: float, step: float
+) -> np.ndarray:
     """Greedy shortcut of a polyline: from each kept point the farthest later point joined by a
     segment of certified clearance ≥ ``rho`` (:func:`segment_clearance_bound`); the next point
     is always admitted (the graph's edges are certified)."""
@@ -514,7 +530,7 @@ def _resample(poly: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 # ---------------------------------------------------------------------------------------------
-def geodesic_settings(scenario) -> dict:
+def geodesic_settings(scenario: Scenario) -> dict:
     """The numbers of a geodesic plan of ``scenario``: resolution h, reach L, the bounds on ρ."""
     from srhc_drake.scenario.world_settings import scenario_world
 
@@ -534,7 +550,9 @@ def geodesic_settings(scenario) -> dict:
     }
 
 
-def field_for_scenario(scenario, *, h: float | None = None, rho: float | None = None):
+def field_for_scenario(
+    scenario: Scenario, *, h: float | None = None, rho: float | None = None
+) -> tuple[GeodesicField, World | MapWorld]:
     """``(GeodesicField, world)`` of ``scenario`` (a given ``h``/``rho`` overrides the settings:
     a plan read from a file rebuilds its V with its own)."""
     s = geodesic_settings(scenario)
@@ -552,7 +570,13 @@ def field_for_scenario(scenario, *, h: float | None = None, rho: float | None = 
     return f, s["world"]
 
 
-def plan_geodesic(scenario, *, eps_fraction: float = 0.25, v_margin: float = 1e-5, field_=None):
+def plan_geodesic(
+    scenario: Scenario,
+    *,
+    eps_fraction: float = 0.25,
+    v_margin: float = 1e-5,
+    field_: tuple[GeodesicField, World | MapWorld] | None = None,
+) -> Plan:
     """The full geodesic plan of ``scenario``: field, reference path, waypoints and domains
     (module docstring); a :class:`srhc_drake.planning.domains.Plan` with ``method =
     "geodesic"`` and ``value`` its V."""

@@ -114,7 +114,7 @@ class LagTolerantRecedingHorizon(RecedingHorizon):
         self._recovering = False
         self._margin_now = self.recovery_margin
 
-    def recovery_margin_at(self, x) -> float:
+    def recovery_margin_at(self, x: npt.ArrayLike) -> float:
         """The clearance margin of a recovery from ``x``: ``recovery_margin``, or with
         ``clearance_fraction`` f the smaller min(recovery_margin, f c(x)), so that a state that
         an outer exit left inside the margin layer (c(x) < recovery_margin) still gets a

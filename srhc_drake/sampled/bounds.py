@@ -18,8 +18,10 @@ probabilities of a lost sample and of a stall with certified error.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.jit import kernel
 
@@ -97,18 +99,26 @@ def sample_risk_kernel(x, obs_c, obs_r, ws_c, ws_r, v, s2, dt):
 
 
 # ------------------------------------------------------------------------------ public math
-def halfspace_passage(D, v, s2, dt) -> float:
+def halfspace_passage(D: float, v: float, s2: float, dt: float) -> float:
     """P(a 1-D Brownian motion with drift v and variance s² per unit time, started at 0, reaches D
     within Δ) — the Bachelier–Lévy first-passage law (see :func:`halfspace_passage_kernel`)."""
     return float(halfspace_passage_kernel(float(D), float(v), float(s2), float(dt)))
 
 
-def ball_exit_bound(d, v, s2, dt, n) -> float:
+def ball_exit_bound(d: float, v: float, s2: float, dt: float, n: int) -> float:
     """Doob bound on P(sup_{t≤Δ} ‖vt + sW_t‖ ≥ d) in n dimensions (see :func:`ball_exit_kernel`)."""
     return float(ball_exit_kernel(float(d), float(v), float(s2), float(dt), int(n)))
 
 
-def period_risk(obstacle_gaps, workspace_gap, *, v, s2, dt, n) -> float:
+def period_risk(
+    obstacle_gaps: npt.ArrayLike,
+    workspace_gap: float | None,
+    *,
+    v: float,
+    s2: float,
+    dt: float,
+    n: int,
+) -> float:
     """Bound on P(collision within one period) from a sample whose distance to obstacle j is at
     least ``obstacle_gaps[j]`` and to the workspace boundary at least ``workspace_gap``
     (``None``: no workspace), for a held command and constant drift with ‖b + u‖ ≤ v:
@@ -121,7 +131,7 @@ def period_risk(obstacle_gaps, workspace_gap, *, v, s2, dt, n) -> float:
     return float(min(1.0, p))
 
 
-def shell_drift_rate(R, u_R, *, s2, dt, n) -> float:
+def shell_drift_rate(R: float, u_R: float, *, s2: float, dt: float, n: int) -> float:
     """λ of the exponential supermartingale exp(λ r_k) of the sampled radial chain in the
     recovery shell (docs/sampled_data.md §6): the largest λ ≥ 0 with
 
@@ -152,14 +162,14 @@ def shell_drift_rate(R, u_R, *, s2, dt, n) -> float:
     return lo
 
 
-def visit_escape_bound(lam, w, r0_minus_R=0.0) -> float:
+def visit_escape_bound(lam: float, w: float, r0_minus_R: float = 0.0) -> float:
     """P(a visit to the recovery shell that starts at a sample r_0 = R + r0_minus_R ends beyond
     the recovery ball R + w) ≤ exp(−λ (w − r0_minus_R)) (optional stopping of exp(λ r_k) at the
     first sample back inside or beyond the ball; docs/sampled_data.md §6), at most 1."""
     return float(min(1.0, math.exp(-float(lam) * (float(w) - float(r0_minus_R)))))
 
 
-def inverse_risk(target, fn, hi=100.0) -> float:
+def inverse_risk(target: float, fn: Callable[[float], float], hi: float = 100.0) -> float:
     """The smallest d ≥ 0 with fn(d) ≤ target (fn decreasing), by bisection."""
     lo = 0.0
     if fn(hi) > target:

@@ -47,12 +47,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from scipy import stats
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.sampled.bounds import ball_exit_bound, halfspace_passage
+
+if TYPE_CHECKING:
+    from srhc_drake.sampled.design import SampledDesign
 
 __all__ = ["DomainChain", "domain_chain", "run_bound", "ETA"]
 
@@ -148,7 +153,7 @@ def domain_chain(
     dt: float,
     entry: float,
     periods: int,
-    obstacle_gaps=(),
+    obstacle_gaps: npt.ArrayLike = (),
     workspace_gap: float | None = None,
     sensing_gap: float | None = None,
     reach: float | None = None,
@@ -245,7 +250,7 @@ def _split_periods(parts, K: int) -> np.ndarray:
     return T
 
 
-def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
+def run_bound(design: SampledDesign, *, liveness: float = 1e-3, cells: int = 240) -> dict:
     """The design's a-priori, unconditional statements (docs/sampled_data.md §8).
 
     ``B`` = Σ_i risk_i ≥ P(collision) (no coverage condition: a run that collides does so while

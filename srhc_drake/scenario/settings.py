@@ -34,8 +34,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "ControlSettings",
@@ -103,7 +107,7 @@ class ControlSettings:
     @classmethod
     def resolve(
         cls,
-        scenario=None,
+        scenario: Scenario | None = None,
         *,
         rate: float | None = None,
         u_max: float | None = None,
@@ -112,7 +116,7 @@ class ControlSettings:
         risk: float | None = None,
         robot: str | None = None,
         sampled_only: bool = False,
-        **options,
+        **options: Any,
     ) -> ControlSettings:
         """The settings from the values given (``None``: not given) and ``scenario``'s
         ``controller`` section (module docstring for the defaults and the refusals).
@@ -214,11 +218,11 @@ class ControlSettings:
             if n in self.given:
                 raise InputError(flag(n), why)
 
-    def apply(self, scenario):
+    def apply(self, scenario: Scenario) -> Scenario:
         """``scenario`` with this time penalty (validated against its law)."""
         if "time_penalty" not in self.given:
             return scenario
         return scenario.with_time_penalty(self.time_penalty, "--time-penalty")
 
-    def replace(self, **changes) -> ControlSettings:
+    def replace(self, **changes: Any) -> ControlSettings:
         return dataclasses.replace(self, **changes)

@@ -33,11 +33,17 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.world.spec import ObstacleSpec
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
 
 __all__ = [
     "BARN_WORKSPACE",
@@ -66,7 +72,7 @@ class WorldSettings:
     barn: int = -1
 
 
-def has_world(scenario) -> bool:
+def has_world(scenario: "Scenario") -> bool:
     """True when the scenario's ``world`` entry is given (its free space is that world's)."""
     w = getattr(scenario, "world", None)
     if w is None:
@@ -147,7 +153,7 @@ def _build(w: WorldSettings, n: int):
     return world
 
 
-def scenario_world(scenario):
+def scenario_world(scenario: "Scenario") -> "World | MapWorld":
     """The world of ``scenario`` (module docstring), cached per ``world`` entry; for a ball
     scenario its balls and ball workspace as a :class:`srhc_drake.world.World`."""
     if not has_world(scenario):
@@ -165,14 +171,14 @@ def scenario_world(scenario):
     return _CACHE[key]
 
 
-def bounding_ball(world) -> tuple[list[float], float]:
+def bounding_ball(world: "World | MapWorld") -> tuple[list[float], float]:
     """Centre and radius of the ball around the world's extent box."""
     lo, hi = world.extent()
     c = 0.5 * (np.asarray(lo) + np.asarray(hi))
     return c.tolist(), float(0.5 * np.linalg.norm(np.asarray(hi) - np.asarray(lo)))
 
 
-def world_document(scenario) -> dict:
+def world_document(scenario: "Scenario") -> dict:
     """The scenario's ``world`` entry as plain data (the fields given)."""
     w = scenario.world
     doc: dict = {}
@@ -196,7 +202,7 @@ def _spec_doc(o) -> dict:
     return dict(_as_mapping(o, "world"))
 
 
-def validate_world(scenario) -> None:
+def validate_world(scenario: "Scenario") -> None:
     """The checks of a world scenario (:meth:`Scenario.validate` calls it): the world builds,
     no top-level obstacles, start and goal in its free space; sets the derived workspace ball."""
     from srhc_drake.scenario.model import Ball

@@ -11,13 +11,21 @@ occupied black, unknown grey, placed by its origin (x, y, yaw).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
+    from srhc_drake.world.shapes import Shape
 
 __all__ = ["draw_world", "shape_outline", "world_view"]
 
 
-def world_view(world, pad: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+def world_view(world: World | MapWorld, pad: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
     """The view box (lo, hi) of a world: its extent, padded by ``pad`` of its span."""
     lo, hi = (np.asarray(v, float) for v in world.extent())
     span = hi - lo
@@ -37,7 +45,9 @@ def _clip_halfplane(poly: np.ndarray, nu: np.ndarray, beta: float) -> np.ndarray
     return np.array(out) if out else np.zeros((0, 2))
 
 
-def shape_outline(shape, view=None, k: int = 64) -> np.ndarray:
+def shape_outline(
+    shape: Shape, view: tuple[np.ndarray, np.ndarray] | None = None, k: int = 64
+) -> np.ndarray:
     """The outline of a 2-D shape as an (m, 2) polygon (a half-plane clipped to ``view``)."""
     from srhc_drake.world.shapes import Ball, Box, Capsule, Ellipsoid, HalfSpace, Polygon, Polytope
 
@@ -73,7 +83,15 @@ def shape_outline(shape, view=None, k: int = 64) -> np.ndarray:
     raise TypeError(f"cannot draw {type(shape).__name__}")
 
 
-def draw_world(ax, world, *, view=None, color: str = "0.3", workspace: bool = True, **kw):
+def draw_world(
+    ax: Axes,
+    world: World | MapWorld,
+    *,
+    view: tuple[np.ndarray, np.ndarray] | None = None,
+    color: str = "0.3",
+    workspace: bool = True,
+    **kw: Any,
+) -> Axes:
     """Draw the world's true shapes on a 2-D ``ax`` (module docstring); returns ``ax``."""
     from matplotlib.collections import PatchCollection
     from matplotlib.patches import Polygon as MPolygon

@@ -13,6 +13,7 @@ figures); the free space is the map's free cells.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.world.occupancy import OccupancyMap
 
@@ -42,13 +43,13 @@ class MapWorld:
         corners = self.map.to_world(np.array([[0.0, 0.0], [w, 0.0], [0.0, h], [w, h]]))
         return corners.min(axis=0), corners.max(axis=0)
 
-    def clearance(self, points) -> np.ndarray:
+    def clearance(self, points: npt.ArrayLike) -> np.ndarray:
         """A lower bound of the distance to the occupied, unknown or outside cells (0 there)."""
         x = np.asarray(points, dtype=float)
         shape = x.shape[:-1]
         return self.map.clearance(x.reshape(-1, 2)).reshape(shape)
 
-    def error_bound_at(self, points) -> np.ndarray:
+    def error_bound_at(self, points: npt.ArrayLike) -> np.ndarray:
         """0: :meth:`clearance` is already a lower bound (it never overstates)."""
         return np.zeros(np.asarray(points).shape[:-1])
 
