@@ -52,14 +52,16 @@ def run(paths: int = 2000, repeats: int = 3, world: int = 0) -> dict:
                 res = simulate_batch(doms, BARN_START, **run1)
                 best = min(best, time.process_time() - t0)
             steps = int(res.n_steps.sum())
-            rows.append({
-                "case": name,
-                "paths": paths,
-                "path_steps": steps,
-                "cpu_seconds": best,
-                "steps_per_cpu_second": steps / best,
-                "collisions": int(res.collided.sum()) if res.collided is not None else None,
-            })  # fmt: skip
+            rows.append(
+                {
+                    "case": name,
+                    "paths": paths,
+                    "path_steps": steps,
+                    "cpu_seconds": best,
+                    "steps_per_cpu_second": steps / best,
+                    "collisions": int(res.collided.sum()) if res.collided is not None else None,
+                }
+            )
     finally:
         numba.set_num_threads(threads)
     return {

@@ -142,23 +142,47 @@ def run(
     if b:
         secs = [r["seconds"] for r in b]
         rows += [
-            {"name": f"BARN plan time, median over {len(b)} worlds", "value": float(np.median(secs)),
-             "unit": "s", "goal": 1.0, "better": "lower"},
-            {"name": f"BARN plan time, worst of {len(b)} worlds", "value": float(np.max(secs)),
-             "unit": "s", "goal": 3.0, "better": "lower"},
-            {"name": "BARN worlds planned and certified",
-             "value": sum(1 for r in b if r["ok"] and r["certified"]), "unit": "",
-             "goal": len(b), "better": "higher"},
-        ]  # fmt: skip
+            {
+                "name": f"BARN plan time, median over {len(b)} worlds",
+                "value": float(np.median(secs)),
+                "unit": "s",
+                "goal": 1.0,
+                "better": "lower",
+            },
+            {
+                "name": f"BARN plan time, worst of {len(b)} worlds",
+                "value": float(np.max(secs)),
+                "unit": "s",
+                "goal": 3.0,
+                "better": "lower",
+            },
+            {
+                "name": "BARN worlds planned and certified",
+                "value": sum(1 for r in b if r["ok"] and r["certified"]),
+                "unit": "",
+                "goal": len(b),
+                "better": "higher",
+            },
+        ]
     for c in (100, 200):
         if c in crowded:
             r = crowded[c]
             rows += [
-                {"name": f"random worlds, {c} obstacles: share planned where a path exists",
-                 "value": r["share"], "unit": "", "goal": 0.95, "better": "higher"},
-                {"name": f"random worlds, {c} obstacles: worst plan time", "value": r["seconds_max"],
-                 "unit": "s", "goal": 1.0, "better": "lower"},
-            ]  # fmt: skip
+                {
+                    "name": f"random worlds, {c} obstacles: share planned where a path exists",
+                    "value": r["share"],
+                    "unit": "",
+                    "goal": 0.95,
+                    "better": "higher",
+                },
+                {
+                    "name": f"random worlds, {c} obstacles: worst plan time",
+                    "value": r["seconds_max"],
+                    "unit": "s",
+                    "goal": 1.0,
+                    "better": "lower",
+                },
+            ]
     return {
         "rows": rows,
         "sphere_worlds": spheres,
@@ -174,21 +198,27 @@ def _print(res: dict) -> None:
             if m in r:
                 x = r[m]
                 if x["ok"]:
-                    print(f"  {r['scenario']:16} {m:10} {x['seconds']:7.3f} {x['domains']:4d} "
-                          f"{x['path_length']:8.3f} {x['certified']}")  # fmt: skip
+                    print(
+                        f"  {r['scenario']:16} {m:10} {x['seconds']:7.3f} {x['domains']:4d} "
+                        f"{x['path_length']:8.3f} {x['certified']}"
+                    )
                 else:
                     print(f"  {r['scenario']:16} {m:10} no plan: {x['error'][:80]}")
     if res["barn"]:
         print("BARN: world, load s, plan s, domains, certified")
         for r in res["barn"]:
-            print(f"  {r['world']:4d} {r['load_seconds']:6.2f} {r['seconds']:6.3f} "
-                  f"{r.get('domains', '-')} {r.get('certified', r.get('error', '')[:60])}")  # fmt: skip
+            print(
+                f"  {r['world']:4d} {r['load_seconds']:6.2f} {r['seconds']:6.3f} "
+                f"{r.get('domains', '-')} {r.get('certified', r.get('error', '')[:60])}"
+            )
     print(
         "crowded random worlds: obstacles, seeds fit, path exists, planned+certified, median s, max s"
     )
     for k, v in res["crowded"].items():
-        print(f"  {k:>5} {v['fit']:3d}/{v['seeds']:<3d} {v['path_exists']:3d} "
-              f"{v['planned_certified']:3d} {v['seconds_median']:7.3f} {v['seconds_max']:7.3f}")  # fmt: skip
+        print(
+            f"  {k:>5} {v['fit']:3d}/{v['seeds']:<3d} {v['path_exists']:3d} "
+            f"{v['planned_certified']:3d} {v['seconds_median']:7.3f} {v['seconds_max']:7.3f}"
+        )
     for row in res["rows"]:
         print(f"{row['name']}: {row['value']:.4g} {row['unit']} (goal {row['goal']})")
 
@@ -201,8 +231,12 @@ if __name__ == "__main__":
     ap.add_argument("--counts", default="10,50,100,200")
     ap.add_argument("--no-nav", action="store_true")
     a = ap.parse_args()
-    res = run(barn=a.barn, seeds=a.seeds, counts=tuple(int(c) for c in a.counts.split(",")),
-              nav=not a.no_nav)  # fmt: skip
+    res = run(
+        barn=a.barn,
+        seeds=a.seeds,
+        counts=tuple(int(c) for c in a.counts.split(",")),
+        nav=not a.no_nav,
+    )
     _print(res)
     if a.json:
         with open(a.json, "w") as f:

@@ -170,9 +170,12 @@ class Robot:
         w = self.world
         if self.name == "unicycle" and math.isfinite(self._wheels.speed_bound()):
             return LagTolerantRecedingHorizon(
-                w, recovery_margin=w.planner.clearance_margin, room=UNICYCLE_RECOVERY_ROOM,
-                seed=seed, clearance_fraction=UNICYCLE_RECOVERY_FRACTION,
-            )  # fmt: skip
+                w,
+                recovery_margin=w.planner.clearance_margin,
+                room=UNICYCLE_RECOVERY_ROOM,
+                seed=seed,
+                clearance_fraction=UNICYCLE_RECOVERY_FRACTION,
+            )
         if self.name != "quadrotor":
             return None
         margin = max(w.planner.clearance_margin, QUADROTOR_LAG_MARGIN)

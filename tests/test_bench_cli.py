@@ -178,11 +178,15 @@ def test_a_benchmark_with_a_cached_kernel_loads_again_and_failures_exit_1(tmp_pa
         "import sys\nfrom pathlib import Path\nfrom srhc_drake.cli import bench\n"
         f"print(bench._load(Path({str(bench / 'bench_cached.py')!r})).run()['rows'][0]['value'])\n"
     )
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
-           "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}  # fmt: skip
+    env = {
+        **os.environ,
+        "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
+        "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]),
+    }
     for _ in range(2):  # compiled, then loaded from the cache
-        r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                           timeout=300)  # fmt: skip
+        r = subprocess.run(
+            [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300
+        )
         assert r.returncode == 0 and r.stdout.strip() == "2.0", r.stderr[-2000:]
     (bench / "bench_broken.py").write_text("def run():\n    raise ValueError('boom')\n")
     monkeypatch.setattr(bench_cli, "BENCH_DIR", bench)

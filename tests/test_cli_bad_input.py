@@ -575,39 +575,86 @@ def test_bad_input_subprocess(name, tmp_path):
 #: vehicle surface; each was a traceback, a hang, or accepted past docs/limits.md on 6e3504c
 ISSUE_25 = {
     "rate 1e-300 plan": (None, ["plan", "paper_fig2", "--rate", "1e-300"], None, "--rate"),
-    "rate 1e-300 montecarlo": (None, ["montecarlo", "paper_fig2", "--rate", "1e-300"], None,
-                               "--rate"),
+    "rate 1e-300 montecarlo": (
+        None,
+        ["montecarlo", "paper_fig2", "--rate", "1e-300"],
+        None,
+        "--rate",
+    ),
     "rates 1e-300 risk": (None, ["risk", "paper_fig2", "--rates", "1e-300"], None, "--rates"),
-    "yaml rate_hz 1e-300": (BASE + "controller: {variant: bounded, rate_hz: 1.0e-300, "
-                            "u_max: 5.0}\n", ["plan", "{scen}"], None, "controller.rate_hz"),
+    "yaml rate_hz 1e-300": (
+        BASE + "controller: {variant: bounded, rate_hz: 1.0e-300, u_max: 5.0}\n",
+        ["plan", "{scen}"],
+        None,
+        "controller.rate_hz",
+    ),
     "rate 1e308 plan": (None, ["plan", "paper_fig2", "--rate", "1e308"], None, "--rate"),
-    "time penalty 1e300": (None, ["montecarlo", "paper_fig2", "--time-penalty", "1e300",
-                                  "--runs", "10"], None, "--time-penalty"),
-    "tradeoff q 1e300": (None, ["tradeoff", "paper_fig2", "--q", "1e300", "--runs", "10"], None,
-                         "--q"),
-    "quadrotor q_v 1e300": (None, ["montecarlo", "sphere_world_3d", "--robot", "quadrotor",
-                                   "--q-v", "1e300", "--runs", "2"], None, "q_v"),
+    "time penalty 1e300": (
+        None,
+        ["montecarlo", "paper_fig2", "--time-penalty", "1e300", "--runs", "10"],
+        None,
+        "--time-penalty",
+    ),
+    "tradeoff q 1e300": (
+        None,
+        ["tradeoff", "paper_fig2", "--q", "1e300", "--runs", "10"],
+        None,
+        "--q",
+    ),
+    "quadrotor q_v 1e300": (
+        None,
+        ["montecarlo", "sphere_world_3d", "--robot", "quadrotor", "--q-v", "1e300", "--runs", "2"],
+        None,
+        "q_v",
+    ),
     "empty yaml": ("", ["plan", "{scen}"], None, "scenario: the scenario file is empty"),
     "M 1e308": (None, ["run", "paper_fig2", "--M", "1e308"], None, "--M: must be at most 700"),
     # hangs (item 7): refused before any work
-    "rate 1e9 montecarlo": (None, ["montecarlo", "paper_fig2", "--rate", "1e9", "--runs", "20"],
-                            None, "--rate"),
-    "rate 1e5 periods per run": (None, ["montecarlo", "paper_fig2", "--rate", "1e5", "--t-max",
-                                        "1000"], None, "periods per run"),
-    "study periods": (None, ["montecarlo", "paper_fig2", "--rate", "1e5", "--runs", "100000"],
-                      None, "periods at worst"),
+    "rate 1e9 montecarlo": (
+        None,
+        ["montecarlo", "paper_fig2", "--rate", "1e9", "--runs", "20"],
+        None,
+        "--rate",
+    ),
+    "rate 1e5 periods per run": (
+        None,
+        ["montecarlo", "paper_fig2", "--rate", "1e5", "--t-max", "1000"],
+        None,
+        "periods per run",
+    ),
+    "study periods": (
+        None,
+        ["montecarlo", "paper_fig2", "--rate", "1e5", "--runs", "100000"],
+        None,
+        "periods at worst",
+    ),
     "rates 1e6 risk": (None, ["risk", "paper_fig2", "--rates", "1e6"], None, "--rates"),
-    "yaml rate_hz 1e9": (BASE + "controller: {variant: bounded, rate_hz: 1.0e9, u_max: 5.0}\n",
-                         ["montecarlo", "{scen}"], None, "controller.rate_hz"),
-    "tradeoff runs 10**12": (None, ["tradeoff", "paper_fig2", "--runs", str(10**12)], None,
-                             "--runs"),
+    "yaml rate_hz 1e9": (
+        BASE + "controller: {variant: bounded, rate_hz: 1.0e9, u_max: 5.0}\n",
+        ["montecarlo", "{scen}"],
+        None,
+        "controller.rate_hz",
+    ),
+    "tradeoff runs 10**12": (
+        None,
+        ["tradeoff", "paper_fig2", "--runs", str(10**12)],
+        None,
+        "--runs",
+    ),
     # item 12: a --plan file keeps the ε ≥ 10⁻⁶ R limit of docs/limits.md
-    "plan eps 1e-9": (BASE, ["montecarlo", "{scen}", "--plan", "{file}", "--runs", "10"],
-                      '{"domains": [{"center": [0.0, 0.0], "R": 5.0, "eps": 1e-9}]}',
-                      "plan.domains[0].eps: must be at least"),
-    "tradeoff 500 q": (None, ["tradeoff", "paper_fig2", "--q", ",".join(["1"] * 500)], None,
-                       "--q: at most 100"),
-}  # fmt: skip
+    "plan eps 1e-9": (
+        BASE,
+        ["montecarlo", "{scen}", "--plan", "{file}", "--runs", "10"],
+        '{"domains": [{"center": [0.0, 0.0], "R": 5.0, "eps": 1e-9}]}',
+        "plan.domains[0].eps: must be at least",
+    ),
+    "tradeoff 500 q": (
+        None,
+        ["tradeoff", "paper_fig2", "--q", ",".join(["1"] * 500)],
+        None,
+        "--q: at most 100",
+    ),
+}
 
 
 @pytest.mark.parametrize("name", list(ISSUE_25))

@@ -110,8 +110,10 @@ def test_no_abbreviation_and_a_suggestion(capsys):
 def test_unknown_flag_in_a_subprocess_is_one_line():
     p = subprocess.run(
         [sys.executable, "-m", "srhc_drake.cli", "montecarlo", "paper_fig2", "--run", "5"],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 2
     assert p.stderr.strip() == (
         "srhc montecarlo: error: unrecognized argument --run (did you mean --runs?)"
@@ -199,8 +201,23 @@ def test_a_passing_study_exits_0(capsys):
 def test_a_vehicle_study_that_collides_fails(tmp_path, capsys):
     """issue 25 item 2: 187 collisions in 200 runs exited 0."""
     js = tmp_path / "u.json"
-    rc = main(["montecarlo", "paper_fig2", "--robot", "unicycle", "--rate", "50", "--u-max",
-               "1e-6", "--runs", "200", "--quiet", "--json", str(js)])  # fmt: skip
+    rc = main(
+        [
+            "montecarlo",
+            "paper_fig2",
+            "--robot",
+            "unicycle",
+            "--rate",
+            "50",
+            "--u-max",
+            "1e-6",
+            "--runs",
+            "200",
+            "--quiet",
+            "--json",
+            str(js),
+        ]
+    )
     assert rc == 1
     doc = json.loads(js.read_text())
     assert doc["batch_vehicle"]["collisions"] > 0
@@ -217,8 +234,18 @@ def test_check_run_reports_a_time_out_as_a_time_out():
     plan = plan_scenario(sc)
     d = plan.domains[0]
     x0 = np.asarray(sc.start_array, float)
-    seg = Segment(domain=0, center=np.asarray(d.center), R=d.R, eps=d.eps, t_entry=0.0,
-                  t_exit=1.0, x_entry=x0, x_exit=x0, exit="timeout", energy=0.1)  # fmt: skip
+    seg = Segment(
+        domain=0,
+        center=np.asarray(d.center),
+        R=d.R,
+        eps=d.eps,
+        t_entry=0.0,
+        t_exit=1.0,
+        x_entry=x0,
+        x_exit=x0,
+        exit="timeout",
+        energy=0.1,
+    )
     ms = MarkovString(segments=[seg], termination="timeout", min_clearance=0.5)
     v = check_run(ms, scenario=sc, V=plan.navigation_function())
     assert v.checks["v_decrease"].holds is None
@@ -234,13 +261,35 @@ def test_table_one_row_per_run(tmp_path, suffix, capsys):
 
     table = tmp_path / f"runs{suffix}"
     js = tmp_path / "mc.json"
-    rc = main(["montecarlo", "paper_fig2", "--runs", "30", "--controller", "exact,paper",
-               "--quiet", "--table", str(table), "--json", str(js)])  # fmt: skip
+    rc = main(
+        [
+            "montecarlo",
+            "paper_fig2",
+            "--runs",
+            "30",
+            "--controller",
+            "exact,paper",
+            "--quiet",
+            "--table",
+            str(table),
+            "--json",
+            str(js),
+        ]
+    )
     assert rc in (0, 1)
     t = (pcsv.read_csv(table) if suffix == ".csv" else pq.read_table(table)).to_pydict()
     assert len(t["run"]) == 60
-    for col in ("variant", "run", "seed", "termination", "arrival_time", "energy", "collided",
-                "domains_passed", "recoveries"):  # fmt: skip
+    for col in (
+        "variant",
+        "run",
+        "seed",
+        "termination",
+        "arrival_time",
+        "energy",
+        "collided",
+        "domains_passed",
+        "recoveries",
+    ):
         assert col in t
     doc = json.loads(js.read_text())
     for label in ("exact", "paper"):
@@ -251,9 +300,10 @@ def test_table_one_row_per_run(tmp_path, suffix, capsys):
         assert sum(t["termination"][i] == "timeout" for i in rows) == s["timeouts"]
         goal = [t["arrival_time"][i] for i in rows if t["termination"][i] == "goal"]
         ok = [
-            t["arrival_time"][i] for i in rows
+            t["arrival_time"][i]
+            for i in rows
             if t["termination"][i] == "goal" and not t["collided"][i] and t["outer_exits"][i] == 0
-        ]  # fmt: skip
+        ]
         assert len(goal) >= s["successes"]
         assert np.mean(ok) == pytest.approx(s["arrival_time"]["mean"], rel=1e-12)
 
@@ -264,8 +314,10 @@ def test_a_sensing_study_whose_runs_time_out_fails(tmp_path, capsys):
 
     text = (SCENARIO_DIR / "sensing_wall_2d.yaml").read_text()
     p = tmp_path / "short_sensing.yaml"
-    p.write_text(text.replace("name: sensing_wall_2d", "name: short_sensing")
-                 + "\nsimulation: {t_max: 0.5}\n")  # fmt: skip
+    p.write_text(
+        text.replace("name: sensing_wall_2d", "name: short_sensing")
+        + "\nsimulation: {t_max: 0.5}\n"
+    )
     js = tmp_path / "s.json"
     assert main(["sensing", str(p), "--runs", "20", "--json", str(js)]) == 1
     doc = json.loads(js.read_text())

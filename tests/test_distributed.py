@@ -115,16 +115,31 @@ def test_every_worker_gone_ends_the_study_within_30_s(tmp_path):
 
         with pytest.raises(ResourceError, match="no Dask worker left") as info:
             st.run_durable_study(
-                sc, plan, "exact", runs=RUNS, seed=3, chunk=CHUNK, out=tmp_path, verdicts=False,
-                executor=ex, on_chunk=on_chunk,
-            )  # fmt: skip
+                sc,
+                plan,
+                "exact",
+                runs=RUNS,
+                seed=3,
+                chunk=CHUNK,
+                out=tmp_path,
+                verdicts=False,
+                executor=ex,
+                on_chunk=on_chunk,
+            )
         waited = time.monotonic() - gone["at"]
     assert waited < 30.0, waited
     assert "--resume" in str(info.value)
     kept = sorted(tmp_path.glob("chunk-*.npz"))
     assert kept
     study = st.run_durable_study(
-        sc, plan, "exact", runs=RUNS, seed=3, chunk=CHUNK, out=tmp_path, verdicts=False,
+        sc,
+        plan,
+        "exact",
+        runs=RUNS,
+        seed=3,
+        chunk=CHUNK,
+        out=tmp_path,
+        verdicts=False,
         resume=True,
-    )  # fmt: skip
+    )
     assert study.runs == RUNS

@@ -22,9 +22,15 @@ def test_path_forced_through_a_wall_collides():
     # that reaches the goal ball crossed the wall
     doms = [Domain(np.zeros(2), 2.0, 0.1, is_goal=True)]
     res = simulate_batch(
-        doms, [1.5, 0.0], n_paths=200, seed=3, s=0.3, t_max=50.0, world=_wall_world(0.5, 0.7),
+        doms,
+        [1.5, 0.0],
+        n_paths=200,
+        seed=3,
+        s=0.3,
+        t_max=50.0,
+        world=_wall_world(0.5, 0.7),
         time_penalty=2.0,
-    )  # fmt: skip
+    )
     goal = res.termination == 0
     assert goal.sum() > 150
     assert np.all(res.collided[goal])
@@ -35,9 +41,15 @@ def test_path_forced_through_a_wall_collides():
 def test_wall_out_of_reach_gives_no_collision():
     doms = [Domain(np.zeros(2), 2.0, 0.1, is_goal=True)]
     res = simulate_batch(
-        doms, [1.5, 0.0], n_paths=200, seed=3, s=0.3, t_max=50.0, world=_wall_world(2.2, 2.4),
+        doms,
+        [1.5, 0.0],
+        n_paths=200,
+        seed=3,
+        s=0.3,
+        t_max=50.0,
+        world=_wall_world(2.2, 2.4),
         time_penalty=2.0,
-    )  # fmt: skip
+    )
     assert not res.collided.any()
     assert np.all(res.min_clearance > 0)
 
@@ -47,9 +59,15 @@ def test_a_thin_wall_between_grid_points_is_caught_by_the_bridge():
     # every crossing (conservatively)
     doms = [Domain(np.zeros(2), 2.0, 0.1, is_goal=True)]
     res = simulate_batch(
-        doms, [1.5, 0.0], n_paths=200, seed=4, s=0.3, t_max=50.0, world=_wall_world(0.6, 0.601),
+        doms,
+        [1.5, 0.0],
+        n_paths=200,
+        seed=4,
+        s=0.3,
+        t_max=50.0,
+        world=_wall_world(0.6, 0.601),
         time_penalty=2.0,
-    )  # fmt: skip
+    )
     goal = res.termination == 0
     assert goal.sum() > 150
     assert np.all(res.collided[goal])
@@ -103,9 +121,15 @@ def test_check_batch_counts_the_drawn_collisions():
 
     doms = [Domain(np.zeros(2), 2.0, 0.1, is_goal=True)]
     res = simulate_batch(
-        doms, [1.5, 0.0], n_paths=50, seed=3, s=0.3, t_max=50.0, world=_wall_world(0.6, 0.601),
+        doms,
+        [1.5, 0.0],
+        n_paths=50,
+        seed=3,
+        s=0.3,
+        t_max=50.0,
+        world=_wall_world(0.6, 0.601),
         time_penalty=2.0,
-    )  # fmt: skip
+    )
     v = check_batch(res, goal=np.zeros(2), goal_tolerance=0.1)
     free = v.holds["collision_free"]
     assert not np.any(free[res.collided])
@@ -116,9 +140,15 @@ def test_check_run_of_a_collided_path_is_not_collision_free():
 
     doms = [Domain(np.zeros(2), 2.0, 0.1, is_goal=True)]
     res = simulate_batch(
-        doms, [1.5, 0.0], n_paths=20, seed=3, s=0.3, t_max=50.0, world=_wall_world(0.6, 0.601),
+        doms,
+        [1.5, 0.0],
+        n_paths=20,
+        seed=3,
+        s=0.3,
+        t_max=50.0,
+        world=_wall_world(0.6, 0.601),
         time_penalty=2.0,
-    )  # fmt: skip
+    )
     i = int(np.argmax(res.collided))
     assert res.collided[i]
     v = check_run(res.markov_string(i), goal=np.zeros(2), goal_tolerance=0.1)

@@ -52,8 +52,12 @@ def argv(draw):
         if draw(st.booleans()):
             a += ["--risk", draw(st.sampled_from(["0.5", "1e-3", "2", "0", "-1", "nan", "1e-300"]))]
     elif cmd == "montecarlo":
-        a += ["--runs", draw(st.sampled_from(["1", "2", "0", "-5", "1000000000000"])),
-              "--t-max", draw(st.sampled_from(["1", "2", "1e-300", "1e9"]))]  # fmt: skip
+        a += [
+            "--runs",
+            draw(st.sampled_from(["1", "2", "0", "-5", "1000000000000"])),
+            "--t-max",
+            draw(st.sampled_from(["1", "2", "1e-300", "1e9"])),
+        ]
         mode = draw(st.sampled_from(["rate", "q", "vehicle"]))
         if mode == "rate":
             a += ["--rate", draw(_num(5, 200)), "--u-max", draw(_num(0.5, 50))]
@@ -70,16 +74,32 @@ def argv(draw):
                 else:
                     a += ["--q-v", draw(_num(1, 100)), "--wind-sigma", draw(_num(0, 2))]
     elif cmd == "risk":
-        a += ["--rates", ",".join(draw(st.lists(_num(20, 200), min_size=1, max_size=2))),
-              "--runs", draw(st.sampled_from(["1", "2", "0", str(10**12)])), "--t-max", "2"]  # fmt: skip
+        a += [
+            "--rates",
+            ",".join(draw(st.lists(_num(20, 200), min_size=1, max_size=2))),
+            "--runs",
+            draw(st.sampled_from(["1", "2", "0", str(10**12)])),
+            "--t-max",
+            "2",
+        ]
     else:
-        a += ["--q", ",".join(draw(st.lists(_num(0, 5), min_size=1, max_size=2))),
-              "--runs", draw(st.sampled_from(["2", "0", str(10**12)])), "--no-reference"]  # fmt: skip
+        a += [
+            "--q",
+            ",".join(draw(st.lists(_num(0, 5), min_size=1, max_size=2))),
+            "--runs",
+            draw(st.sampled_from(["2", "0", str(10**12)])),
+            "--no-reference",
+        ]
     return a
 
 
-@settings(max_examples=40, derandomize=True, deadline=None, database=None,
-          suppress_health_check=list(HealthCheck))  # fmt: skip
+@settings(
+    max_examples=40,
+    derandomize=True,
+    deadline=None,
+    database=None,
+    suppress_health_check=list(HealthCheck),
+)
 @given(argv())
 def test_rate_vehicle_risk_surface(args):
     err = io.StringIO()

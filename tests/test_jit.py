@@ -204,10 +204,14 @@ print(repr(dist(np.array([3.0, 4.0]), np.zeros(2))))
 
 
 def _run_cached(cache_dir):
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache_dir),
-           "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}  # fmt: skip
-    return subprocess.run([sys.executable, "-c", CACHE_SCRIPT], env=env, capture_output=True,
-                          text=True, timeout=300)  # fmt: skip
+    env = {
+        **os.environ,
+        "NUMBA_CACHE_DIR": str(cache_dir),
+        "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
+    }
+    return subprocess.run(
+        [sys.executable, "-c", CACHE_SCRIPT], env=env, capture_output=True, text=True, timeout=300
+    )
 
 
 def _flip_bits(path: Path) -> None:

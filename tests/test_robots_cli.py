@@ -123,8 +123,20 @@ def test_montecarlo_robot_unicycle(tmp_path, capsys):
 
 def test_montecarlo_robot_quadrotor(tmp_path, capsys):
     js = tmp_path / "mc.json"
-    rc = main(["montecarlo", "sphere_world_3d", "--robot", "quadrotor", "--runs", "3",
-               "--t-max", "0.5", "--json", str(js)])  # fmt: skip
+    rc = main(
+        [
+            "montecarlo",
+            "sphere_world_3d",
+            "--robot",
+            "quadrotor",
+            "--runs",
+            "3",
+            "--t-max",
+            "0.5",
+            "--json",
+            str(js),
+        ]
+    )
     # every run times out at --t-max 0.5 s: the study fails (the one verdict rule, issue 25)
     assert rc == 1
     assert "quadrotor " in capsys.readouterr().out

@@ -46,8 +46,19 @@ def _mc(runs, periods, entry, seed):
 def test_chain_bounds_monte_carlo_of_the_sampled_law():
     runs, periods, entry = 4000, 120, 0.9
     p_lost, alive_at, M = _mc(runs, periods, entry, seed=7)
-    ch = domain_chain(eps=EPS, R=R, n=N_DIM, s2=S2, M=M, u_max=U_MAX, dt=DT, entry=entry,
-                      periods=periods, obstacle_gaps=[TOP], cells=240)  # fmt: skip
+    ch = domain_chain(
+        eps=EPS,
+        R=R,
+        n=N_DIM,
+        s2=S2,
+        M=M,
+        u_max=U_MAX,
+        dt=DT,
+        entry=entry,
+        periods=periods,
+        obstacle_gaps=[TOP],
+        cells=240,
+    )
     se = math.sqrt(max(p_lost, 1 / runs) * (1 - p_lost) / runs)
     assert p_lost > 5 * se  # measurable: the test can fail
     assert p_lost <= ch.lost + 3 * se
@@ -60,8 +71,9 @@ def test_chain_bounds_monte_carlo_of_the_sampled_law():
 
 
 def test_finer_grid_tightens_and_entry_extremes():
-    kw = dict(eps=EPS, R=R, n=N_DIM, s2=S2, M=3.0, u_max=U_MAX, dt=DT, periods=200,
-              obstacle_gaps=[TOP])  # fmt: skip
+    kw = dict(
+        eps=EPS, R=R, n=N_DIM, s2=S2, M=3.0, u_max=U_MAX, dt=DT, periods=200, obstacle_gaps=[TOP]
+    )
     a = domain_chain(entry=0.9, cells=120, **kw)
     b = domain_chain(entry=0.9, cells=480, **kw)
     assert b.lost <= a.lost * (1 + 1e-9)
@@ -71,11 +83,20 @@ def test_finer_grid_tightens_and_entry_extremes():
 
 def test_bad_domain_input():
     with pytest.raises(InputError):
-        domain_chain(eps=1.0, R=0.5, n=2, s2=1.0, M=3.0, u_max=1.0, dt=0.01, entry=0.7,
-                     periods=10, obstacle_gaps=[2.0])  # fmt: skip
+        domain_chain(
+            eps=1.0,
+            R=0.5,
+            n=2,
+            s2=1.0,
+            M=3.0,
+            u_max=1.0,
+            dt=0.01,
+            entry=0.7,
+            periods=10,
+            obstacle_gaps=[2.0],
+        )
     with pytest.raises(InputError):
-        domain_chain(eps=0.1, R=0.5, n=2, s2=1.0, M=3.0, u_max=1.0, dt=0.01, entry=0.3,
-                     periods=10)  # fmt: skip
+        domain_chain(eps=0.1, R=0.5, n=2, s2=1.0, M=3.0, u_max=1.0, dt=0.01, entry=0.3, periods=10)
 
 
 def test_rho_interval_bounds_hold_the_engine_law():

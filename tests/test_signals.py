@@ -29,12 +29,29 @@ def test_path_slices_cover_and_bound():
 
 def _start(tmp_path):
     root = str(Path(__file__).resolve().parents[1])  # this tree's package, whatever the cwd
-    env = {**os.environ, "PYTHONUNBUFFERED": "1",
-           "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}  # fmt: skip
-    argv = [sys.executable, "-m", "srhc_drake.cli.main", "montecarlo", "paper_fig2", "--rate",
-            "1e5", "--u-max", "10", "--runs", "2000", "--t-max", "20"]  # fmt: skip
-    return subprocess.Popen(argv, cwd=tmp_path, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    env = {
+        **os.environ,
+        "PYTHONUNBUFFERED": "1",
+        "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]),
+    }
+    argv = [
+        sys.executable,
+        "-m",
+        "srhc_drake.cli.main",
+        "montecarlo",
+        "paper_fig2",
+        "--rate",
+        "1e5",
+        "--u-max",
+        "10",
+        "--runs",
+        "2000",
+        "--t-max",
+        "20",
+    ]
+    return subprocess.Popen(
+        argv, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
 
 
 def _wait_for_handler(pid: int, sig: int, timeout: float = 240.0) -> None:
@@ -105,8 +122,14 @@ def test_signal_reaches_python_between_kernel_calls(sig, tmp_path):
     15 s. Before, the 64 paths were one kernel call of minutes that no signal could end."""
     root = str(Path(__file__).resolve().parents[1])
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
-    p = subprocess.Popen([sys.executable, "-c", ENGINE_SCRIPT], cwd=tmp_path, env=env,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    p = subprocess.Popen(
+        [sys.executable, "-c", ENGINE_SCRIPT],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert p.stdout.readline().strip() == "simulating", p.stderr.read()
         time.sleep(3.0)

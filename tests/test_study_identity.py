@@ -39,10 +39,18 @@ def test_resume_with_emptied_obstacles_is_refused(tmp_path, capsys):
 
 
 def test_plan_parts_name_what_differs():
-    old = {"plan_parts": {"domains": "a", "obstacles": "b", "k": "c"}, "plan_hash": "x",
-           "seed": 0, "runs": 10}  # fmt: skip
-    new = {"plan_parts": {"domains": "a", "obstacles": "B", "k": "C"}, "plan_hash": "y",
-           "seed": 0, "runs": 20}  # fmt: skip
+    old = {
+        "plan_parts": {"domains": "a", "obstacles": "b", "k": "c"},
+        "plan_hash": "x",
+        "seed": 0,
+        "runs": 10,
+    }
+    new = {
+        "plan_parts": {"domains": "a", "obstacles": "B", "k": "C"},
+        "plan_hash": "y",
+        "seed": 0,
+        "runs": 20,
+    }
     text = cs.describe_difference(old, new)
     assert (
         text.startswith("plan.k, plan.obstacles")

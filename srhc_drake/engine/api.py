@@ -430,7 +430,7 @@ def simulate_batch(
         and sig.shape[1] == n
         and iso
         and code in (NONE, ep.EXACT, ep.PAPER, ep.BOUNDED)
-    )  # fmt: skip
+    )
     if world is not None and not scalar:
         raise InputError(
             "world",
@@ -443,8 +443,22 @@ def simulate_batch(
     from srhc_drake.core.limits import SLICE_PATHS
     from srhc_drake.core.slices import path_slices
 
-    outs = (term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
-            s_mg)  # fmt: skip
+    outs = (
+        term,
+        t_end,
+        nseg,
+        nsteps,
+        clear,
+        s_dom,
+        s_t0,
+        s_t1,
+        s_x0,
+        s_x1,
+        s_exit,
+        s_en,
+        s_rmax,
+        s_mg,
+    )
     if scalar:
 
         def pad(v):  # the last axis padded with zeros to 3
@@ -461,22 +475,86 @@ def simulate_batch(
         x03, c3, bc3, oc3, wc3 = pad(x0), pad(centers), pad(bc), pad(oc), pad(wc)
         for lo, hi in path_slices(P, 1.0, SLICE_PATHS, multiple=block):
             _run_batch3(
-                np.int64(first_path + lo), np.int64(hi - lo), np.int64(block), np.uint64(seed), np.int64(n), x03, c3,
-                eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, bc3, has_drift, qon, qtab, t_max,
-                dt_max, float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
-                code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),
-                do_clear, oc3, orad, wc3, float(wr), *[v[lo:hi] for v in outs],
-                world is not None, *wa.args(), coll[lo:hi] if world is not None else coll,
-            )  # fmt: skip
+                np.int64(first_path + lo),
+                np.int64(hi - lo),
+                np.int64(block),
+                np.uint64(seed),
+                np.int64(n),
+                x03,
+                c3,
+                eps,
+                R,
+                np.int64(code),
+                float(Mv),
+                s2,
+                s2max,
+                sig3,
+                A3,
+                bc3,
+                has_drift,
+                qon,
+                qtab,
+                t_max,
+                dt_max,
+                float(step.c_diff),
+                c_out,
+                float(step.c_drift),
+                float(step.floor),
+                code in (ep.EXACT, ep.PAPER),
+                step.scheme == "heun",
+                np.int64(step.max_steps),
+                do_clear,
+                oc3,
+                orad,
+                wc3,
+                float(wr),
+                *[v[lo:hi] for v in outs],
+                world is not None,
+                *wa.args(),
+                coll[lo:hi] if world is not None else coll,
+            )
     else:
         for lo, hi in path_slices(P, 1.0, SLICE_PATHS):
             _run_batch(
-                np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), x0, centers, eps, R, np.int64(code),
-                float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, qon, qtab, nparams, nell, na, t_max, dt_max,
-                float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
-                code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
-                wc, float(wr), *[v[lo:hi] for v in outs],
-            )  # fmt: skip
+                np.int64(first_path + lo),
+                np.int64(hi - lo),
+                np.uint64(seed),
+                x0,
+                centers,
+                eps,
+                R,
+                np.int64(code),
+                float(Mv),
+                s2,
+                s2max,
+                iso,
+                sig,
+                a,
+                ainv,
+                A,
+                bc,
+                has_drift,
+                qon,
+                qtab,
+                nparams,
+                nell,
+                na,
+                t_max,
+                dt_max,
+                float(step.c_diff),
+                c_out,
+                float(step.c_drift),
+                float(step.floor),
+                code in (ep.EXACT, ep.PAPER, NUMERICAL),
+                step.scheme == "heun",
+                np.int64(step.max_steps),
+                do_clear,
+                oc,
+                orad,
+                wc,
+                float(wr),
+                *[v[lo:hi] for v in outs],
+            )
     wall = time.perf_counter() - t0
     return BatchResult(
         first_path=int(first_path),

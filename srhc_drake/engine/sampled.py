@@ -904,11 +904,37 @@ def simulate_sampled(
     arrays = list(out.values())
     for lo, hi in path_slices(P, per_path, L.SLICE_PERIODS, numba.get_num_threads()):
         _run_batch(
-            np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), np.int64(code), x0, C, E,
-            R, law, float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps),
-            t_max, oc, orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]),
-            lam, *[v[lo:hi] for v in arrays],
-        )  # fmt: skip
+            np.int64(first_path + lo),
+            np.int64(hi - lo),
+            np.uint64(seed),
+            np.int64(code),
+            x0,
+            C,
+            E,
+            R,
+            law,
+            float(shell),
+            s2,
+            iso,
+            sig,
+            a,
+            ainv,
+            A,
+            bc,
+            has_drift,
+            dt,
+            np.int64(substeps),
+            t_max,
+            oc,
+            orad,
+            wc,
+            float(wr),
+            float(u_max or 0.0),
+            float(cover[0]),
+            float(cover[1]),
+            lam,
+            *[v[lo:hi] for v in arrays],
+        )
     wall = time.perf_counter() - t0
     return SampledBatchResult(
         mode=mode,

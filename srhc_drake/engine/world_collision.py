@@ -101,11 +101,25 @@ class WorldArrays:
     def args(self) -> tuple:
         """The kernel arguments, in the order of the kernels' signatures."""
         return (
-            self.kinds, self.starts, self.P, self.items, np.int64(self.ws_kind), self.ws_P,
-            self.glo, self.gh, self.gdims, self.cstart, self.citems, self.use_grid,
-            float(self.err), self.faces, np.int64(self.ws_mode), self.ws_ball, float(self.logm),
+            self.kinds,
+            self.starts,
+            self.P,
+            self.items,
+            np.int64(self.ws_kind),
+            self.ws_P,
+            self.glo,
+            self.gh,
+            self.gdims,
+            self.cstart,
+            self.citems,
+            self.use_grid,
+            float(self.err),
+            self.faces,
+            np.int64(self.ws_mode),
+            self.ws_ball,
+            float(self.logm),
             float(self.footprint),
-        )  # fmt: skip
+        )
 
 
 def _as_shape_world(world):

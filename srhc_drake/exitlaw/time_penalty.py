@@ -257,9 +257,10 @@ def penalised_table(
     need = max(8 * (R - eps) / eps, 2 * kap * (R - eps))
     if not need <= 1 << 18:  # more cells than the refinement below may reach (NaN, inf included)
         raise InputError(
-            "q", f"the law table would need {need:.3g} cells (κ(R − ε) = {kap * (R - eps):.3g}), "
-            "more than 2^18: q too large for this domain"
-        )  # fmt: skip
+            "q",
+            f"the law table would need {need:.3g} cells (κ(R − ε) = {kap * (R - eps):.3g}), "
+            "more than 2^18: q too large for this domain",
+        )
     cells = max(256, math.ceil(8 * (R - eps) / eps), math.ceil(2 * kap * (R - eps)))
     while True:
         dr = (R - eps) / cells

@@ -449,9 +449,16 @@ def certify_domains(
         b = clearance_conditions(C, R, E, prev_c, prev_e, world)
     else:
         b = ball_conditions(
-            C, R, E, prev_c, prev_e, scenario.obstacle_centers, scenario.obstacle_radii,
-            scenario.workspace_center, scenario.workspace.radius,
-        )  # fmt: skip
+            C,
+            R,
+            E,
+            prev_c,
+            prev_e,
+            scenario.obstacle_centers,
+            scenario.obstacle_radii,
+            scenario.workspace_center,
+            scenario.workspace.radius,
+        )
     m14, m15, m16, m5, holds5, mseg = (
         b["(14)"],
         b["(15)"],

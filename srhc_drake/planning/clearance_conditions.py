@@ -67,9 +67,21 @@ def clearance_conditions(
         seg_step = max(1e-3, 0.25 * float(np.min(R))) if N else 1.0
     mseg = segment_clearance_bound(world, prev_c, C, seg_step) if N else np.zeros(0)
     return {
-        "(14)": m14, "(15)": m15, "(16)": m16, "(5)": m5, "holds5": holds5, "segments": mseg,
-        "obstacles14": m14, "workspace": m14, "nearest_obstacle": nearest,
-        "outer15": outer15, "inner15": inner15, "in_inner": in_inner, "in_outer": in_outer,
-        "disjoint": disjoint, "annulus_obstacles": m14,
-        "segment_obstacles": mseg, "segment_workspace": mseg,
-    }  # fmt: skip
+        "(14)": m14,
+        "(15)": m15,
+        "(16)": m16,
+        "(5)": m5,
+        "holds5": holds5,
+        "segments": mseg,
+        "obstacles14": m14,
+        "workspace": m14,
+        "nearest_obstacle": nearest,
+        "outer15": outer15,
+        "inner15": inner15,
+        "in_inner": in_inner,
+        "in_outer": in_outer,
+        "disjoint": disjoint,
+        "annulus_obstacles": m14,
+        "segment_obstacles": mseg,
+        "segment_workspace": mseg,
+    }

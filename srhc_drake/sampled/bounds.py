@@ -149,8 +149,11 @@ def shell_drift_rate(R: float, u_R: float, *, s2: float, dt: float, n: int) -> f
         beta = lam * sig2 / (2.0 * rho)
         if 2.0 * beta >= 1.0:
             return math.inf
-        return (-lam * u_R * dt + lam * lam * sig2 / (2.0 * (1.0 - 2.0 * beta))
-                - 0.5 * n * math.log1p(-2.0 * beta))  # fmt: skip
+        return (
+            -lam * u_R * dt
+            + lam * lam * sig2 / (2.0 * (1.0 - 2.0 * beta))
+            - 0.5 * n * math.log1p(-2.0 * beta)
+        )
 
     lo, hi = 0.0, rho / sig2  # β < ½ needs λ < ρ/(s²Δ)
     for _ in range(200):

@@ -287,7 +287,7 @@ def run_bound(design: SampledDesign, *, liveness: float = 1e-3, cells: int = 240
                 sensing_gap=sg,
                 reach=3.0 * (design.buffer + design.shell),
                 cells=cells,
-            )  # fmt: skip
+            )
         )
     E = np.array([p.periods_bound for p in parts])
     T = _split_periods(parts, K)
@@ -310,7 +310,7 @@ def run_bound(design: SampledDesign, *, liveness: float = 1e-3, cells: int = 240
                 "timeout": p.timeout(t),
                 "iterations": p.iterations,
                 "cells": p.cells,
-            }  # fmt: skip
+            }
             for p, t in zip(parts, T, strict=True)
         ],
         "method": "radial Markov chain of the sampled law, monotone upper bounds on "

@@ -135,7 +135,7 @@ class ControlSettings:
                 risk=risk,
                 robot=robot,
                 **options,
-            ).items()  # fmt: skip
+            ).items()
             if v is not None
         }
         rate_v = _number("rate_hz", rate)

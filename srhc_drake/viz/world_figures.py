@@ -109,9 +109,16 @@ def draw_world(
 
         tr = Affine2D().rotate(yaw).translate(x0, y0) + ax.transData
         ax.imshow(
-            img, origin="lower", cmap="gray", vmin=0, vmax=1, extent=(0, cols * r, 0, rows * r),
-            transform=tr, interpolation="nearest", zorder=0,
-        )  # fmt: skip
+            img,
+            origin="lower",
+            cmap="gray",
+            vmin=0,
+            vmax=1,
+            extent=(0, cols * r, 0, rows * r),
+            transform=tr,
+            interpolation="nearest",
+            zorder=0,
+        )
     else:
         patches = [MPolygon(shape_outline(s, view), closed=True) for s in world.obstacles]
         patches = [p for p in patches if len(p.get_xy()) > 2]
