@@ -35,6 +35,9 @@ def parents() -> list:
 
 
 def configure(parser) -> None:
+    from srhc_drake.cli.robot_scope import add_point_robot_argument
+
+    add_point_robot_argument(parser)
     parser.add_argument("scenario", help="shipped scenario name or YAML path (with sensing)")
     parser.add_argument("--drake-runs", type=int, default=0, help="Drake runs (default 0)")
     parser.add_argument(
@@ -45,6 +48,9 @@ def configure(parser) -> None:
 
 
 def run(args) -> int:
+    from srhc_drake.cli.robot_scope import refuse_vehicle
+
+    refuse_vehicle(args, "sensing")
     from srhc_drake.analysis.studies.sensing_result import sensing_certification
     from srhc_drake.scenario.model import load_scenario
 

@@ -21,6 +21,7 @@ def parents() -> list:
 
     return [shared("seed", "json", json="write the rows as JSON")]
 
+
 def configure(parser) -> None:
     parser.add_argument("--paths", type=int, default=10_000, help="paths per check (default 10000)")
 

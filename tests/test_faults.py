@@ -114,14 +114,16 @@ def test_full_disk_mid_study_resumes(tmp_path, mounts, capsys):
     rc, lines = _run([*base, "--out", str(study)], capsys)
     assert rc == 3, lines
     assert len(lines) == 1 and "no space left" in lines[0].lower(), lines
+    assert "chunk-" in lines[0], lines  # the file that could not be written (issue 25)
     chunks = sorted((study / "exact").glob("chunk-*.npz"))
     assert 0 < len(chunks) < 30
     assert not list((study / "exact").glob(".chunk-*"))  # no temporary left
     r = subprocess.run(["mount", "-o", "remount,size=16m", str(disk)], capture_output=True)
     if r.returncode != 0:
         pytest.skip("cannot grow the tmpfs")
-    rc, lines = _run([*base, "--out", str(study), "--resume", "--json", str(tmp_path / "r.json")],
-                     capsys)  # fmt: skip
+    rc, lines = _run(
+        [*base, "--out", str(study), "--resume", "--json", str(tmp_path / "r.json")], capsys
+    )
     assert rc == 0, lines
 
     def stats(path):

@@ -509,13 +509,14 @@ def _quadrotor(settings, robot, o: MonteCarloOptions) -> VehicleStudyResult:
     """``--runs`` paths of :func:`srhc_drake.engine.aerial.simulate_aerial_batch` (the Drake
     diagram's quadrotor, velocity loop ``--q-v``, wind ``--wind-sigma``, in the world inflated by
     the footprint margin; law ``--controller``, default bounded, whose outer exits are recovered by
-    a replan) until the goal or ``--t-max``, and the point robot on the same noise
+    a replan; the setup of ``srhc run``: each domain's penalty capped so that ‖u‖ ≤ 4 m/s, the
+    plan's 0.2 m clearance margin and the lag-tolerant recovery, ``Robot.plan_source``) until the
+    goal or ``--t-max``, and the point robot on the same noise
     (``srhc_drake.analysis.studies.aerial.batch_summary``)."""
     from srhc_drake.analysis.studies.aerial import batch_summary
     from srhc_drake.core import limits as L
     from srhc_drake.core.checks import positive
     from srhc_drake.engine.aerial import simulate_aerial_batch
-    from srhc_drake.planning.domains import RecedingHorizon
     from srhc_drake.scenario.settings import DESIGN_T_MAX
 
     if o.engine != "batch":
@@ -543,8 +544,11 @@ def _quadrotor(settings, robot, o: MonteCarloOptions) -> VehicleStudyResult:
         raise InputError(
             "--controller", f"the quadrotor flies exact, paper or bounded, not {variant!r}"
         )
-    rh = RecedingHorizon(world)
-    kw: dict[str, Any] = dict(variant=variant, M=M, t_max=t_max, planner=rh)
+    # the setup srhc run flies (docs/robots.md, "Vehicles that lag"): the plan with the 0.2 m
+    # margin and the lag-tolerant recovery, the bounded law capped at ‖u‖ ≤ QUADROTOR_U_MAX
+    rh = robot.plan_source()
+    kw: dict[str, Any] = dict(variant=variant, M=M, t_max=t_max, planner=rh,
+                              u_max=robot.law_bound(variant))  # fmt: skip
     b = simulate_aerial_batch(world, runs, o.seed, q_v=veh.q_v, wind_sigma=veh.wind_sigma, **kw)
     pb = simulate_aerial_batch(world, runs, o.seed, vehicle="point", **kw)
     doc = {
@@ -559,6 +563,8 @@ def _quadrotor(settings, robot, o: MonteCarloOptions) -> VehicleStudyResult:
         "footprint_margin": robot.scenario.workspace.radius - world.workspace.radius,
         "controller": variant,
         "M": b.meta["M"],
+        "u_max": b.meta["u_max"],
+        "clearance_margin": rh.settings.clearance_margin,
         "seed": int(o.seed),
         "t_max": t_max,
         "quadrotor": batch_summary(b),

@@ -51,10 +51,13 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
+import numpy.typing as npt
 from numba import prange
 
 from srhc_drake.core.checks import integer, positive
@@ -71,6 +74,12 @@ from srhc_drake.engine.world_collision import piece_hit_bound, world_gaps3
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.sampled import design as sd
 from srhc_drake.sampled.world_design import sampled_control_row_q
+
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.sampled.design import SampledDesign
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "TERMINATIONS"]
 
@@ -619,12 +628,12 @@ class SampledBatchResult(PathEnds):
     seg_t_exit: np.ndarray
     seg_x_exit: np.ndarray
     seg_exit: np.ndarray
-    seg_energy: np.ndarray = None
-    visit_ledger: np.ndarray = None
-    centers: np.ndarray = None
-    R: np.ndarray = None
-    eps: np.ndarray = None
-    x0: np.ndarray = None
+    seg_energy: np.ndarray
+    visit_ledger: np.ndarray
+    centers: np.ndarray
+    R: np.ndarray
+    eps: np.ndarray
+    x0: np.ndarray
     wall_seconds: float = math.nan
     meta: dict = field(default_factory=dict)
 
@@ -656,22 +665,22 @@ class SampledBatchResult(PathEnds):
 
 
 def simulate_sampled(
-    domains,
-    x0,
+    domains: Sequence[Domain],
+    x0: npt.ArrayLike,
     *,
     rate_hz: float,
     n_paths: int,
     seed: int = 0,
     mode: str = "design",
-    law=None,
+    law: npt.ArrayLike | None = None,
     shell: float = 0.0,
     s: float | None = None,
-    sigma=None,
-    drift=None,
+    sigma: npt.ArrayLike | None = None,
+    drift: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
     substeps: int = 1,
     t_max: float = 20.0,
-    obstacles=None,
-    workspace=None,
+    obstacles: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
+    workspace: tuple[npt.ArrayLike, float] | None = None,
     variant: str = "exact",
     u_max: float | None = None,
     cover: tuple[float, float] = (0.0, 0.0),
@@ -705,8 +714,10 @@ def simulate_sampled(
     C, R, E = _domains_arrays(domains)
     D, n = C.shape
     x0 = _vector("x0", x0, n)
-    rate_hz = positive("rate_hz", rate_hz)
+    from srhc_drake.core import limits as L
+
     t_max = positive("t_max", t_max)
+    rate_hz = L.check_rate("rate_hz", rate_hz, t_max)
     n_paths = integer("n_paths", n_paths)
     substeps = integer("substeps", substeps)
     if mode not in MODES:
@@ -731,9 +742,10 @@ def simulate_sampled(
         if not iso:
             raise InputError("sigma", "the design's bounded law needs σσᵀ = s²·I")
     else:
-        vcode, Mv = ep.check_variant(
-            variant, None if variant != "bounded" else float(law[0, n + 3])
-        )
+        # bounded: M from the law's M column when given (else check_variant asks for M)
+        bounded = variant == "bounded" and law is not None
+        M_law = float(np.asarray(law, float)[0, n + 3]) if bounded else None
+        vcode, Mv = ep.check_variant(variant, M_law)
         law = np.zeros((D, n + 6))
         law[:, n + 3] = vcode
         law[:, n + 4] = Mv
@@ -781,19 +793,31 @@ def simulate_sampled(
     if lam.shape != (D,) or not np.all(np.isfinite(lam)) or np.any(lam < 0):
         raise InputError("shell_rate", f"must be {D} finite numbers ≥ 0 (one λ per domain)")
     P, S = n_paths, D + 1
-    out = dict(
-        term=np.empty(P, np.int8), t_end=np.empty(P), energy=np.empty(P),
-        n_samples=np.empty(P, np.int64), rec_samples=np.empty(P, np.int64),
-        rec_episodes=np.empty(P, np.int64), lost=np.empty(P, np.bool_),
-        outer_crossed=np.empty(P, np.bool_), outer_first=np.empty(P, np.int32),
-        ledger=np.empty(P), u_peak=np.empty(P), min_clear=np.empty(P),
-        eps_touch=np.empty(P, np.int64), goal_touch=np.empty(P), coll_obj=np.empty(P, np.int32),
+    out: dict[str, np.ndarray] = dict(
+        term=np.empty(P, np.int8),
+        t_end=np.empty(P),
+        energy=np.empty(P),
+        n_samples=np.empty(P, np.int64),
+        rec_samples=np.empty(P, np.int64),
+        rec_episodes=np.empty(P, np.int64),
+        lost=np.empty(P, np.bool_),
+        outer_crossed=np.empty(P, np.bool_),
+        outer_first=np.empty(P, np.int32),
+        ledger=np.empty(P),
+        u_peak=np.empty(P),
+        min_clear=np.empty(P),
+        eps_touch=np.empty(P, np.int64),
+        goal_touch=np.empty(P),
+        coll_obj=np.empty(P, np.int32),
         uncovered=np.empty(P, np.bool_),
-        nseg=np.empty(P, np.int32), seg_dom=np.full((P, S), -1, np.int32),
-        seg_t=np.full((P, S), np.nan), seg_x=np.full((P, S, n), np.nan),
-        seg_exit=np.full((P, S), -1, np.int8), seg_en=np.full((P, S), np.nan),
+        nseg=np.empty(P, np.int32),
+        seg_dom=np.full((P, S), -1, np.int32),
+        seg_t=np.full((P, S), np.nan),
+        seg_x=np.full((P, S, n), np.nan),
+        seg_exit=np.full((P, S), -1, np.int8),
+        seg_en=np.full((P, S), np.nan),
         visit_led=np.zeros(P),
-    )  # fmt: skip
+    )
     t0 = time.perf_counter()
     _run_batch(
         np.int64(first_path), np.int64(P), np.uint64(seed), np.int64(code), x0, C, E, R, law,
@@ -839,14 +863,22 @@ def simulate_sampled(
     )
 
 
-def simulate_design(scenario, design, n_paths: int, seed: int, *, mode: str = "design",
-                    plan=None, **kw) -> SampledBatchResult:  # fmt: skip
+def simulate_design(
+    scenario: Scenario,
+    design: SampledDesign,
+    n_paths: int,
+    seed: int,
+    *,
+    mode: str = "design",
+    plan: Plan | None = None,
+    **kw: Any,
+) -> SampledBatchResult:
     """:func:`simulate_sampled` with the scenario's start, σ, drift and real obstacles/workspace.
 
     mode ``design`` runs ``design`` (its plan, law and shell, t_max); mode ``naive`` runs the
     continuous exact law over ``plan`` (the continuous-time plan) at the design's rate, no bound.
     """
-    opts = dict(
+    opts: dict[str, Any] = dict(
         rate_hz=design.rate_hz,
         sigma=scenario.sigma_matrix(),
         drift=(scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None,

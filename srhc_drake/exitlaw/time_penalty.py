@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import functools
 import math
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.checks import finite
 from srhc_drake.core.errors import InputError
@@ -54,20 +56,30 @@ def _scaled_n(nu, x, y):
         return m + np.log(np.abs(nt)), nt, s1, s2
 
 
-def check_time_penalty(q, field: str = "q") -> float:
+def check_time_penalty(q: Any, field: str = "q") -> float:
     """Validate the running cost q ≥ 0 (finite) and return it as a float (errors name ``field``)."""
+    from srhc_drake.core.limits import MAX_TIME_PENALTY
+
     q = finite(field, q)
     if q < 0:
         raise InputError(field, f"must be non-negative, got {q}")
+    if q > MAX_TIME_PENALTY:
+        raise InputError(
+            field,
+            f"must be at most {MAX_TIME_PENALTY:g} (the law's table needs 2κ(R − ε) cells, "
+            f"κ = √(2q)/s; docs/limits.md), got {q:g}",
+        )
     return q
 
 
-def penalty_rate(q, s2) -> float:
+def penalty_rate(q: float, s2: float) -> float:
     """κ = √(2q)/s (s² = ``s2``): the decay rate of the radial solutions of (L − q)ψ = 0."""
     return math.sqrt(2.0 * q / s2)
 
 
-def penalised_terms(r, eps, R, n, s2, q):
+def penalised_terms(
+    r: npt.ArrayLike, eps: float, R: float, n: int, s2: float, q: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Closed-form radial terms of the time-penalised exit problem at radii r (array), q > 0:
 
     (log ψ_in, d log ψ_in/dr, ∂_q log ψ_in, log ψ_out, d log ψ_out/dr, ∂_q log ψ_out).
@@ -198,7 +210,9 @@ def _log_x_over_sinh(x):
     return np.where(x < 1.0, small, large)
 
 
-def _table_parts(r, eps, R, n, s2, q, bounded: bool):
+def _table_parts(
+    r: npt.ArrayLike, eps: float, R: float, n: int, s2: float, q: float, bounded: bool
+) -> tuple[np.ndarray, ...]:
     """The tabulated functions: F = d log ψ_in/dr + 1/(R − r) = P′ − κ (coth κd − 1/(κd)) for the
     exact law; P′, Q′, Q − P for the bounded one (:func:`_smooth_parts`)."""
     pp, qp, qmp = _smooth_parts(r, eps, R, n, s2, q)
@@ -208,7 +222,9 @@ def _table_parts(r, eps, R, n, s2, q, bounded: bool):
     return (pp - kap * _coth_minus_inv(kap * (R - np.asarray(r, dtype=float))),)
 
 
-def penalised_table(eps, R, n, s2, q, M=None) -> np.ndarray:
+def penalised_table(
+    eps: float, R: float, n: int, s2: float, q: float, M: float | None = None
+) -> np.ndarray:
     """The law-table row of one domain for the numba kernels (:func:`penalised_w`), q > 0.
 
     Header (``QT_*``): κ, the form (splines), M (0 for the exact law), the spline grid (first
@@ -238,6 +254,13 @@ def penalised_table(eps, R, n, s2, q, M=None) -> np.ndarray:
     head[QT_KAPPA], head[QT_M], head[QT_DPSI_R] = kap, em, dpsi_r
     head[QT_FORM] = FORM_TABLE
     # Δ ≤ ε/8 (the first node lies in [ε/4, ε/2)) and Δ ≤ 1/(2κ) (the boundary layer)
+    need = max(8 * (R - eps) / eps, 2 * kap * (R - eps))
+    if not need <= 1 << 18:  # more cells than the refinement below may reach (NaN, inf included)
+        raise InputError(
+            "q",
+            f"the law table would need {need:.3g} cells (κ(R − ε) = {kap * (R - eps):.3g}), "
+            "more than 2^18: q too large for this domain",
+        )
     cells = max(256, math.ceil(8 * (R - eps) / eps), math.ceil(2 * kap * (R - eps)))
     while True:
         dr = (R - eps) / cells
@@ -335,7 +358,9 @@ def control_row_q(X, i, c, eps, R, s2, tab, k, U):
     return w * r
 
 
-def penalised_radial(r, eps, R, n, s2, q, code, M):
+def penalised_radial(
+    r: npt.ArrayLike, eps: float, R: float, n: int, s2: float, q: float, code: int, M: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(log ψ, d log ψ/dr, ∂_q log ψ) at radii r for q > 0: ψ = ψ_in (exact) or
     ψ_M = ψ_in + e^(−M) ψ_out (bounded). d log ψ/dr is the formula of :func:`penalised_w` on the
     smooth parts of :func:`_smooth_parts` (accurate next to both spheres), the rest from
@@ -369,13 +394,15 @@ def penalised_radial(r, eps, R, n, s2, q, code, M):
 
 
 @functools.lru_cache(maxsize=256)
-def _cached_table(eps, R, n, s2, q, M) -> np.ndarray:
+def _cached_table(eps: float, R: float, n: int, s2: float, q: float, M: float | None) -> np.ndarray:
     t = penalised_table(eps, R, n, s2, q, M)
     t.setflags(write=False)
     return t
 
 
-def penalised_tables(eps, R, n, s2, q, M=None) -> np.ndarray:
+def penalised_tables(
+    eps: float, R: float, n: int, s2: float, q: float, M: float | None = None
+) -> np.ndarray:
     """The law tables of several domains (radii ``eps``, ``R``), one :func:`penalised_table` row
     each, zero-padded to one 2-D array for the kernels (each row is read through its own header);
     tables are cached per (ε, R, n, s², q, M)."""

@@ -78,6 +78,15 @@ otherwise (the true margin lies between the two). ``τ`` starts at ``1e-3`` and 
 certified margin is within 20 % of the attained one, or ``τ`` reaches ``TAU_MIN`` or the cell
 budget runs out. ``holds`` means proven at every waypoint; (19s) likewise with the balls.
 
+Worlds of any shape. For a scenario with a ``world`` entry, or when a ``world`` is given, (5),
+(14)–(16) and the segments are read through the world's certified clearance
+(:func:`srhc_drake.planning.clearance_conditions.clearance_conditions`). A ``V`` with the methods
+``sphere_max(c, ε, ball=False)`` and ``sphere_min(c, ε, ball=False)`` — each ``(bound, found,
+point)``: a certified bound, an attained value and its point — is certified through them
+(the geodesic V of :mod:`srhc_drake.planning.geodesic`, whose bounds are closed-form,
+docs/geodesic_planner.md): proven when the certified margin is ``≥ 0``, violated when the
+attained one is ``< 0``, else undecided.
+
 The certificate is for ``V`` = the navigation function with the plan's ``k``; for dimensions
 ``n ≥ 4`` (no cell cover implemented) the extrema are sampled only and (19) is reported unproven.
 The ball conditions are closed-form inequalities evaluated in floating point; a margin within
@@ -87,9 +96,12 @@ The ball conditions are closed-form inequalities evaluated in floating point; a 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import segment_distance
@@ -101,6 +113,15 @@ from srhc_drake.planning.certified_extrema import (  # noqa: F401  (re-exported:
     sphere_extremum,
     value_error_bound,
 )
+
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.planning.sensing import SensingPlan
+    from srhc_drake.scenario.model import Scenario
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
 
 __all__ = [
     "CONDITION_NAMES",
@@ -181,7 +202,7 @@ class ConditionResult:
         return out
 
     def to_dict(self, per_waypoint: bool = False) -> dict:
-        d = {
+        d: dict[str, Any] = {
             "holds": self.holds,
             "margin": _num(self.margin),
             "worst_waypoint": self.worst_waypoint,
@@ -194,7 +215,7 @@ class ConditionResult:
         return d
 
 
-def _num(x: float):
+def _num(x: float) -> float | str | None:
     x = float(x)
     return x if math.isfinite(x) else (None if math.isnan(x) else ("inf" if x > 0 else "-inf"))
 
@@ -254,7 +275,7 @@ class PlanReport:
 
 
 # ------------------------------------------------------------------ the analysis
-def _domain_arrays(domains, n: int):
+def _domain_arrays(domains: Sequence[Domain], n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     C, R, E = [], [], []
     for j, d in enumerate(domains):
         c = np.asarray(
@@ -291,7 +312,17 @@ def goal_radius_needed(
     return goal_tolerance + max(floor, 2.0 * (eps + inclusion_margin))
 
 
-def ball_conditions(C, R, E, prev_c, prev_e, qc, qr, wc, wr) -> dict:
+def ball_conditions(
+    C: np.ndarray,
+    R: np.ndarray,
+    E: np.ndarray,
+    prev_c: np.ndarray,
+    prev_e: np.ndarray,
+    qc: np.ndarray,
+    qr: np.ndarray,
+    wc: np.ndarray,
+    wr: float,
+) -> dict:
     """The closed-form parts of the certificate for domains (centres C (N, n), radii R, ε E) after
     the previous centres ``prev_c`` with ε ``prev_e`` (ε_0 = 0 for a point start), against closed
     obstacle balls (qc, qr) and the open workspace ball (wc, wr); module docstring for each
@@ -346,27 +377,40 @@ def ball_conditions(C, R, E, prev_c, prev_e, qc, qr, wc, wr) -> dict:
         mseg_obs = np.full(N, np.inf)
     mseg = np.minimum(mseg_ws, mseg_obs)
     return {
-        "(14)": m14, "(15)": m15, "(16)": m16, "(5)": m5, "holds5": holds5, "segments": mseg,
-        "obstacles14": obs14, "workspace": ws, "nearest_obstacle": worst_obs,
-        "outer15": outer15, "inner15": inner15, "in_inner": in_inner, "in_outer": in_outer,
-        "disjoint": disjoint, "annulus_obstacles": obs5,
-        "segment_obstacles": mseg_obs, "segment_workspace": mseg_ws,
-    }  # fmt: skip
+        "(14)": m14,
+        "(15)": m15,
+        "(16)": m16,
+        "(5)": m5,
+        "holds5": holds5,
+        "segments": mseg,
+        "obstacles14": obs14,
+        "workspace": ws,
+        "nearest_obstacle": worst_obs,
+        "outer15": outer15,
+        "inner15": inner15,
+        "in_inner": in_inner,
+        "in_outer": in_outer,
+        "disjoint": disjoint,
+        "annulus_obstacles": obs5,
+        "segment_obstacles": mseg_obs,
+        "segment_workspace": mseg_ws,
+    }
 
 
 def certify_domains(
-    scenario,
-    domains,
+    scenario: Scenario,
+    domains: Sequence[Domain],
     *,
     k: float | None = None,
     beta_scale: float | None = None,
-    V=None,
-    start=None,
+    V: NavigationFunction | None = None,
+    start: npt.ArrayLike | None = None,
     gamma_slope: float | None = None,
     spacing: float | None = None,
     start_eps: float = 0.0,
     max_cells: int = MAX_CELLS,
     sampled: bool = False,
+    world: World | MapWorld | None = None,
 ) -> PlanReport:
     """Check (5), (14), (15), (16), (19), the spacing and the segments for a list of domains
     (``Domain`` objects or dicts with ``center``, ``R``, ``eps``) against ``scenario``'s obstacles
@@ -376,8 +420,12 @@ def certify_domains(
     d = ``spacing`` (defaults from ``scenario.planner``). ``start_eps``: ε_0, the radius of the
     sphere N_0 the run starts on (0: the point start; a plan made at a switch starts on the
     reached ε-sphere). ``sampled``: also (19s), the condition of sampled execution (its switch
-    states lie in the closed ε-balls, module docstring)."""
+    states lie in the closed ε-balls, module docstring). ``world``: read (5), (14)–(16) and the
+    segments through its certified clearance (default: the scenario's world when it has a
+    ``world`` entry, else its balls in closed form)."""
     import time
+
+    from srhc_drake.scenario.world_settings import has_world, scenario_world
 
     t0 = time.perf_counter()
     n = int(scenario.n)
@@ -393,10 +441,24 @@ def certify_domains(
     prev_e = np.concatenate([[float(start_eps)], E[:-1]])
     d = np.linalg.norm(C - prev_c, axis=1)
 
-    b = ball_conditions(
-        C, R, E, prev_c, prev_e, scenario.obstacle_centers, scenario.obstacle_radii,
-        scenario.workspace_center, scenario.workspace.radius,
-    )  # fmt: skip
+    if world is None and has_world(scenario):
+        world = scenario_world(scenario)
+    if world is not None:
+        from srhc_drake.planning.clearance_conditions import clearance_conditions
+
+        b = clearance_conditions(C, R, E, prev_c, prev_e, world)
+    else:
+        b = ball_conditions(
+            C,
+            R,
+            E,
+            prev_c,
+            prev_e,
+            scenario.obstacle_centers,
+            scenario.obstacle_radii,
+            scenario.workspace_center,
+            scenario.workspace.radius,
+        )
     m14, m15, m16, m5, holds5, mseg = (
         b["(14)"],
         b["(15)"],
@@ -446,7 +508,7 @@ def certify_domains(
             list(map(float, m5)),
             det5,
             holds_at=[bool(h) for h in holds5],
-        ),  # fmt: skip
+        ),
         "(14)": ConditionResult("(14)", STATEMENTS["(14)"], False, list(map(float, m14)), det14),
         "(15)": ConditionResult("(15)", STATEMENTS["(15)"], False, list(map(float, m15)), det15),
         "(16)": ConditionResult("(16)", STATEMENTS["(16)"], True, list(map(float, m16)), det16),
@@ -464,10 +526,21 @@ def certify_domains(
     return PlanReport(conds, N, time.perf_counter() - t0)
 
 
-def _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls: bool = False):
+def _condition19(
+    V: NavigationFunction,
+    x0: np.ndarray,
+    C: np.ndarray,
+    E: np.ndarray,
+    goal: np.ndarray,
+    gs: float,
+    max_cells: int,
+    closed_balls: bool = False,
+) -> tuple[list[float], list[dict], list[bool]]:
     """Per-waypoint certified margins of (19) with the attained-value estimates in the details;
     ``closed_balls``: of (19s), the extrema over the closed ε-balls
     (:func:`srhc_drake.planning.certified_extrema.ball_extremum`) instead of the spheres N_i."""
+    if hasattr(V, "sphere_max") and hasattr(V, "sphere_min"):
+        return _condition19_bounds(V, x0, C, E, goal, gs, closed_balls)
     extremum = ball_extremum if closed_balls else sphere_extremum
     what = "ball_" if closed_balls else "N_"
     N = C.shape[0]
@@ -475,11 +548,15 @@ def _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls: bool = False):
     radii = np.concatenate([[0.0], E])
     gam = gs * np.linalg.norm(centers[:-1] - goal, axis=1)  # γ(‖x_{i−1} − goal‖), i = 1..N
     tau0 = 1e-3
-    mx = [None] + [extremum(V, centers[i], radii[i], "max", tau=tau0, max_cells=max_cells) for i in range(1, N + 1)]  # fmt: skip
-    mn = [extremum(V, centers[i], radii[i], "min", tau=tau0, max_cells=max_cells) for i in range(N)]  # fmt: skip
+    # mx[i - 1]: the max of V over N_i (i = 1..N); mn[i]: the min over N_i (i = 0..N-1)
+    mx = [
+        extremum(V, centers[i], radii[i], "max", tau=tau0, max_cells=max_cells)
+        for i in range(1, N + 1)
+    ]
+    mn = [extremum(V, centers[i], radii[i], "min", tau=tau0, max_cells=max_cells) for i in range(N)]
     margins, details, proven = [], [], []
     for i in range(1, N + 1):
-        a, b = mx[i], mn[i - 1]
+        a, b = mx[i - 1], mn[i - 1]
         tau = tau0
         while True:
             cert = -gam[i - 1] - (a.bound - b.bound)
@@ -516,7 +593,43 @@ def _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls: bool = False):
     return margins, details, proven
 
 
-def value_function(scenario, k, beta_scale=None):
+def _condition19_bounds(V, x0, C, E, goal, gs, closed_balls: bool = False):
+    """(19)/(19s) with a V that bounds its own extrema (``sphere_max``/``sphere_min``)."""
+    what = "ball_" if closed_balls else "N_"
+    N = C.shape[0]
+    centers = np.vstack([x0[None, :], C])
+    radii = np.concatenate([[0.0], E])
+    gam = gs * np.linalg.norm(centers[:-1] - goal, axis=1)
+    margins, details, proven = [], [], []
+    for i in range(1, N + 1):
+        ub, fmax, pmax = V.sphere_max(centers[i], radii[i], ball=closed_balls)
+        lb, fmin, pmin = V.sphere_min(centers[i - 1], radii[i - 1], ball=closed_balls)
+        cert = -gam[i - 1] - (ub - lb)
+        est = -gam[i - 1] - (fmax - fmin)
+        status = "proven" if cert >= 0 else ("violated" if est < 0 else "undecided")
+        margins.append(float(cert))
+        proven.append(status == "proven")
+        details.append(
+            {
+                "status": status,
+                "margin_certified": float(cert),
+                "margin_attained": float(est),
+                "gamma": float(gam[i - 1]),
+                f"max_V_{what}i": {"found": fmax, "bound": ub, "point": np.asarray(pmax).tolist()},
+                f"min_V_{what}prev": {
+                    "found": fmin,
+                    "bound": lb,
+                    "point": np.asarray(pmin).tolist(),
+                },
+                "cells": 0,
+            }
+        )
+    return margins, details, proven
+
+
+def value_function(
+    scenario: Scenario, k: float | None, beta_scale: float | None = None
+) -> NavigationFunction:
     """The V the certificate proves (19)/(19s) for: the navigation function of ``scenario``'s
     sphere world with exponent ``k`` and normalization ``beta_scale``."""
     from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
@@ -526,22 +639,33 @@ def value_function(scenario, k, beta_scale=None):
     return NavigationFunction(SphereWorld.from_scenario(scenario), k, beta_scale=beta_scale)
 
 
-def plan_value_function(scenario, plan):
+def plan_value_function(scenario: Scenario, plan: Plan | SensingPlan) -> NavigationFunction:
     """:func:`value_function` with the plan's ``k`` and ``beta_scale``: the V of
     :func:`certify_plan`, which the per-run checks of a run over ``plan`` must use
-    (``srhc_drake.planning.verdicts.check_run(V=...)``) for its verdict to rest on (19)/(19s)."""
+    (``srhc_drake.planning.verdicts.check_run(V=...)``) for its verdict to rest on (19)/(19s).
+    For a geodesic plan, its :class:`~srhc_drake.planning.geodesic.GeodesicValue`."""
+    if getattr(plan, "method", "navigation") == "geodesic":
+        return cast("Plan", plan).value_function(scenario)  # a SensingPlan is never geodesic
     return value_function(scenario, getattr(plan, "k", None), getattr(plan, "beta_scale", None))
 
 
 def certify_plan(
-    scenario, plan, *, V=None, max_cells: int = MAX_CELLS, sampled: bool = False
+    scenario: Scenario,
+    plan: Plan | SensingPlan,
+    *,
+    V: NavigationFunction | None = None,
+    max_cells: int = MAX_CELLS,
+    sampled: bool = False,
 ) -> PlanReport:
     """The certificate of ``plan`` (a :class:`srhc_drake.planning.domains.Plan`, also one read from a plan
     file) for ``scenario`` (module docstring): its domains and start, checked against the
     scenario's obstacles and workspace; ``V`` = the navigation function of the scenario's sphere
     world with the plan's ``k`` and ``beta_scale`` (``V`` overrides it); γ(r) = the plan's
     ``gamma_slope`` · r; the spacing d of ``scenario.planner``; ``sampled``: add (19s) (a plan
-    executed at a control rate: :func:`srhc_drake.sampled.design.design_for_rate`)."""
+    executed at a control rate: :func:`srhc_drake.sampled.design.design_for_rate`). A geodesic
+    plan (``plan.method``) is certified with its V (:meth:`Plan.value_function`)."""
+    if V is None and getattr(plan, "method", "navigation") == "geodesic":
+        V = cast("Plan", plan).value_function(scenario)  # a SensingPlan is never geodesic
     return certify_domains(
         scenario,
         list(plan.domains),

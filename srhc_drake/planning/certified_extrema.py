@@ -84,10 +84,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.navigation import NavigationFunction
 
 __all__ = [
     "MAX_CELLS",
@@ -104,7 +109,7 @@ MAX_CELLS = 400_000
 
 
 # ------------------------------------------------------------------ rounding of φ
-def value_error_bound(nav, x) -> np.ndarray:
+def value_error_bound(nav: NavigationFunction, x: npt.ArrayLike) -> np.ndarray:
     """Upper bound of ``|fl(φ)(x) − φ(x)|`` for ``nav.value`` at the points ``x`` (..., n): the
     error of the floating-point evaluation against φ of the same (floating-point) data, derived
     from the log-space evaluation (module docstring, "Rounding of φ"). +inf outside the free
@@ -146,7 +151,9 @@ def value_error_bound(nav, x) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ rigorous gradient bound
-def navigation_gradient_bound(nav, centers, h) -> np.ndarray:
+def navigation_gradient_bound(
+    nav: NavigationFunction, centers: npt.ArrayLike, h: npt.ArrayLike
+) -> np.ndarray:
     """Upper bound of ``sup_{x ∈ B̄(s, h)} ‖∇φ(x)‖`` for each ball ``B̄(s, h)``; ``+inf`` where the
     ball leaves the free space.
 
@@ -208,6 +215,7 @@ _ICO_CACHE: dict[int, np.ndarray] = {}
 def _icosahedron() -> np.ndarray:
     """The 20 faces of the unit icosahedron as a (20, 3, 3) array of unit vertices."""
     p = (1 + 5**0.5) / 2
+    # fmt: skip on the two tables below: ruff would put one vertex / face per line (32 lines)
     v = np.array(
         [[-1, p, 0], [1, p, 0], [-1, -p, 0], [1, -p, 0], [0, -1, p], [0, 1, p],
          [0, -1, -p], [0, 1, -p], [p, 0, -1], [p, 0, 1], [-p, 0, -1], [-p, 0, 1]],
@@ -243,7 +251,9 @@ def _split_triangles(T: np.ndarray) -> np.ndarray:
     return out.reshape(-1, 3, 3)
 
 
-def _triangle_cells(T: np.ndarray, center: np.ndarray, radius: float):
+def _triangle_cells(
+    T: np.ndarray, center: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray]:
     """(sample points, covering radii) of spherical triangle cells on the sphere ∂B(center, radius)."""
     u = T.sum(axis=1)
     u /= np.linalg.norm(u, axis=1, keepdims=True)
@@ -272,8 +282,21 @@ class SphereExtremum:
         return abs(self.bound - self.found)
 
 
-def _bnb_loop(V, Lfun, Efun, sign, tau, max_cells, cells, geometry, refine, fan,
-              best=-np.inf, best_pt=None, count=0):  # fmt: skip
+def _bnb_loop(
+    V,
+    Lfun,
+    Efun,
+    sign,
+    tau,
+    max_cells,
+    cells,
+    geometry,
+    refine,
+    fan,
+    best=-np.inf,
+    best_pt=None,
+    count=0,
+):
     """The branch-and-bound loop shared by every cover (module docstring): ``geometry(cells)``
     gives the sample points and covering radii of the cells, each cell's bound is
     ``sign · V(s) + L(s, h) · h + rounding``; cells whose bound exceeds the best value by more
@@ -342,9 +365,17 @@ def _bnb_sphere3(V, Lfun, Efun, center, radius, sign, tau, max_cells):
     if 2 not in _ICO_CACHE:
         _ICO_CACHE[2] = _split_triangles(_split_triangles(_icosahedron()))  # 320 cells
     best, best_pt, frozen, cells = _bnb_loop(
-        V, Lfun, Efun, sign, tau, max_cells, _ICO_CACHE[2],
-        lambda T: _triangle_cells(T, center, radius), lambda T, split: _split_triangles(T[split]), 4,
-    )  # fmt: skip
+        V,
+        Lfun,
+        Efun,
+        sign,
+        tau,
+        max_cells,
+        _ICO_CACHE[2],
+        lambda T: _triangle_cells(T, center, radius),
+        lambda T, split: _split_triangles(T[split]),
+        4,
+    )
     # polish: Nelder–Mead in tangent coordinates at the best point
     from scipy.optimize import minimize
 
@@ -358,8 +389,11 @@ def _bnb_sphere3(V, Lfun, Efun, center, radius, sign, tau, max_cells):
         v = u + z[0] * a + z[1] * b
         return c + radius * v / np.linalg.norm(v)
 
+    def objective(z: np.ndarray) -> float:
+        return -sign * float(V(onsphere(z)[None, :])[0])
+
     res = minimize(
-        lambda z: -sign * float(V(onsphere(z)[None, :])[0]),
+        objective,
         np.zeros(2),
         method="Nelder-Mead",
         options={"xatol": 1e-12, "fatol": 1e-15, "initial_simplex": 1e-3 * np.eye(3, 2)},
@@ -389,7 +423,13 @@ def _extremum_problem(nav, center, radius, kind):
 
 
 def sphere_extremum(
-    nav, center, radius, kind: str = "max", *, tau: float = 1e-6, max_cells: int = MAX_CELLS
+    nav: NavigationFunction,
+    center: npt.ArrayLike,
+    radius: float,
+    kind: str = "max",
+    *,
+    tau: float = 1e-6,
+    max_cells: int = MAX_CELLS,
 ) -> SphereExtremum:
     """Certified extremum of ``V = nav.value`` over the sphere ``∂B(center, radius)``.
 
@@ -465,10 +505,20 @@ def _bnb_interval(V, Lfun, Efun, center, radius, sign, tau, max_cells):
         return np.concatenate([a, mid]), np.concatenate([mid, b])
 
     best, best_pt, frozen, cells = _bnb_loop(
-        V, Lfun, Efun, sign, tau, max_cells, (a, a + radius / 32.0),
+        V,
+        Lfun,
+        Efun,
+        sign,
+        tau,
+        max_cells,
+        (a, a + radius / 32.0),
         lambda ab: ((0.5 * (ab[0] + ab[1]))[:, None], 0.5 * (ab[1] - ab[0]) * (1 + 1e-12)),
-        refine, 2, float(f[j]), ends[j].copy(), 2,
-    )  # fmt: skip
+        refine,
+        2,
+        float(f[j]),
+        ends[j].copy(),
+        2,
+    )
     bound = max(frozen, best + float(Efun(best_pt[None, :])[0]))
     return best, bound, best_pt, cells
 
@@ -484,6 +534,7 @@ def _bnb_ball(V, Lfun, Efun, center, radius, sign, tau, max_cells, start=None):
         return _bnb_interval(V, Lfun, Efun, center, radius, sign, tau, max_cells)
     if n == 2:
         m = 64
+        ang: tuple[np.ndarray, np.ndarray] | np.ndarray
         ang = ((np.arange(m) + 0.5) * (2 * np.pi / m), np.full(m, np.pi / m))
         boundary = center + radius * np.stack([np.cos(ang[0]), np.sin(ang[0])], 1)
     else:
@@ -541,7 +592,13 @@ def _bnb_ball(V, Lfun, Efun, center, radius, sign, tau, max_cells, start=None):
 
 
 def ball_extremum(
-    nav, center, radius, kind: str = "max", *, tau: float = 1e-6, max_cells: int = MAX_CELLS
+    nav: NavigationFunction,
+    center: npt.ArrayLike,
+    radius: float,
+    kind: str = "max",
+    *,
+    tau: float = 1e-6,
+    max_cells: int = MAX_CELLS,
 ) -> SphereExtremum:
     """Certified extremum of ``V = nav.value`` over the closed ball ``B̄(center, radius)`` (the
     set a sampled switch state lies in): branch and bound over polar cells with the same
@@ -562,9 +619,16 @@ def ball_extremum(
         return SphereExtremum(kind, sign * float(f[j]), sign * math.inf, pts[j], 20000, False)
     on_sphere = sphere_extremum(nav, c, radius, kind, tau=tau, max_cells=max_cells)
     found, bound, pt, cells = _bnb_ball(
-        V, Lfun, Efun, c, radius, sign, tau, max_cells,
+        V,
+        Lfun,
+        Efun,
+        c,
+        radius,
+        sign,
+        tau,
+        max_cells,
         start=(sign * on_sphere.found, on_sphere.point),
-    )  # fmt: skip
+    )
     cells += on_sphere.cells
     proven = bool(math.isfinite(bound))
     return SphereExtremum(kind, sign * found, sign * bound, np.asarray(pt, float), cells, proven)

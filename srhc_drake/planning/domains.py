@@ -73,8 +73,10 @@ from __future__ import annotations
 import functools
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError, PlanningError
 from srhc_drake.core.geometry import Domain
@@ -87,6 +89,10 @@ from srhc_drake.planning.navigation import (
     nav_point,
 )
 from srhc_drake.planning.planner import PathPlanner
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.certificate import PlanReport
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "Domain",
@@ -150,7 +156,9 @@ def _sphere_bounds_kernel(C, eps, D, h, goal, Q, r2, sign, k, logc, lo, hi):
         hi[p] = vmax + delta
 
 
-def sphere_bounds(nav: NavigationFunction, centers, eps, m: int | None = None):
+def sphere_bounds(
+    nav: NavigationFunction, centers: npt.ArrayLike, eps: npt.ArrayLike, m: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper bounds of ``V = φ`` on the spheres ``∂B(centers[p], eps[p])``.
 
     Sampled extrema over ``m`` directions, widened by ``1.5 G h ε`` (``G`` the largest sampled
@@ -197,9 +205,16 @@ def condition_margins(
     Eprev = np.concatenate([[float(eps0)], E[:-1]])
     P = W[:N]
     b = ball_conditions(
-        C, R, E, P, Eprev, world.obstacle_centers, world.obstacle_radii,
-        world.workspace_center, world.workspace_radius,
-    )  # fmt: skip
+        C,
+        R,
+        E,
+        P,
+        Eprev,
+        world.obstacle_centers,
+        world.obstacle_radii,
+        world.workspace_center,
+        world.workspace_radius,
+    )
     lo_prev, _ = sphere_bounds(nav, P, Eprev, m)
     _, hi = sphere_bounds(nav, C, E, m)
     gam = gamma_slope * np.linalg.norm(P - world.goal, axis=1)
@@ -235,6 +250,12 @@ class Plan:
     time of :func:`srhc_drake.planning.plan_selection.plan_scenario` (with the choice of k, which is cached
     per geometry, when ``k_cached`` is False); ``replan_seconds_median`` the median time of one
     receding-horizon step (placing one waypoint, extending the path as needed).
+
+    ``method`` is ``"navigation"`` (V = φ, the navigation function with ``k``) or ``"geodesic"``
+    (:mod:`srhc_drake.planning.geodesic`: ``k = 0``, ``navigation`` holds the grid's evidence
+    and ``value`` the :class:`~srhc_drake.planning.geodesic.GeodesicValue` V that the
+    certificate proves (19) for; a plan read from a file rebuilds it from the scenario with
+    the stored resolution and path clearance, :meth:`value_function`).
     """
 
     scenario_name: str
@@ -256,10 +277,31 @@ class Plan:
     k_cached: bool = False
     stats: dict = field(default_factory=dict)
     nav: NavigationFunction | None = field(default=None, repr=False, compare=False)
+    method: str = "navigation"
+    value: object = field(default=None, repr=False, compare=False)
 
     @property
     def n(self) -> int:
         return int(self.start.size)
+
+    def value_function(self, scenario: Scenario | None = None) -> Any:
+        """The V of this plan: φ (:meth:`navigation_function`) or, for a geodesic plan, its
+        :class:`~srhc_drake.planning.geodesic.GeodesicValue` (rebuilt from ``scenario`` with the
+        plan's resolution and path clearance when the plan was read from a file)."""
+        if self.method != "geodesic":
+            return self.navigation_function()
+        if self.value is None:
+            if scenario is None:
+                raise InputError("scenario", "a geodesic plan's V is rebuilt from its scenario")
+            from srhc_drake.planning.geodesic import field_for_scenario
+
+            fld, _ = field_for_scenario(
+                scenario,
+                h=self.navigation.get("resolution"),
+                rho=self.navigation.get("path_clearance"),
+            )
+            self.value = fld.value
+        return self.value
 
     def navigation_function(self) -> NavigationFunction:
         """The ``V = φ`` of this plan."""
@@ -276,14 +318,14 @@ class Plan:
             self.nav = NavigationFunction(world, self.k, beta_scale=self.beta_scale)
         return self.nav
 
-    def certificate(self, scenario):
+    def certificate(self, scenario: Scenario) -> PlanReport:
         """The certificate of this plan for ``scenario``
         (:func:`srhc_drake.planning.certificate.certify_plan`, a ``PlanReport``)."""
         from srhc_drake.planning.certificate import certify_plan
 
         return certify_plan(scenario, self)
 
-    def conditions(self, scenario) -> dict:
+    def conditions(self, scenario: Scenario) -> dict:
         """``{cond: {"holds", "margin", "worst_waypoint", ...}}`` for (5), (14), (15), (16), (19),
         the spacing and the segments: :meth:`certificate` as a dict."""
         return self.certificate(scenario).to_dict()
@@ -311,9 +353,12 @@ class Plan:
             replan_seconds_median=doc.get("replan_seconds_median") or nan,
             k_cached=bool(doc.get("k_cached", False)),
             stats=doc.get("stats", {}),
+            method=str(doc.get("method", "navigation")),
         )
 
-    def to_json_dict(self, scenario=None, *, conditions: dict | None = None) -> dict:
+    def to_json_dict(
+        self, scenario: Scenario | None = None, *, conditions: dict | None = None
+    ) -> dict:
         """The ``srhc plan --json`` document, with the ``conditions`` given or certified for
         ``scenario`` (:meth:`conditions`)."""
         if conditions is None:
@@ -346,7 +391,7 @@ class Plan:
             "reference_path": self.reference_path.tolist(),
             "seed": self.seed,
             "stats": self.stats,
-        }
+        } | ({"method": self.method} if self.method != "navigation" else {})
 
 
 # ---------------------------------------------------------------------------------------------
@@ -387,13 +432,13 @@ class _Builder:
         else:
             self.lo_prev = float(nav.value(self.x0[None])[0])
         self.place_seconds: list[float] = []
-        self._goal_cache = None
+        self._goal_cache: tuple[int, float, float] | None = None
 
     @property
     def eps_prev(self) -> float:
         return self.domains[-1].eps if self.domains else self.eps0
 
-    def _candidates(self, i0: int):
+    def _candidates(self, i0: int) -> tuple[np.ndarray, np.ndarray]:
         rh = self.rh
         d = rh.settings.spacing
         path = self.path
@@ -569,7 +614,7 @@ class RecedingHorizon:
 
     def __init__(
         self,
-        scenario,
+        scenario: Scenario,
         *,
         seed: int | None = None,
         nav: NavigationFunction | None = None,
@@ -578,7 +623,7 @@ class RecedingHorizon:
         v_margin: float = 1e-5,
         sphere_samples: int | None = None,
         k_rule: str | None = None,
-        **path_options,
+        **path_options: Any,
     ):
         self.scenario = scenario
         self.settings = scenario.planner
@@ -621,6 +666,13 @@ class RecedingHorizon:
 
     # -- state --------------------------------------------------------------------------------
     @property
+    def _builder(self) -> _Builder:
+        """The current generation's builder; PlanningError before :meth:`start`."""
+        if self._b is None:
+            raise PlanningError("no plan yet: start (or recover) first", condition="path")
+        return self._b
+
+    @property
     def domains(self) -> list[Domain]:
         """All domains planned so far in the current generation."""
         return list(self._b.domains) if self._b else []
@@ -635,16 +687,19 @@ class RecedingHorizon:
         return bool(self._b and self._b.reached_goal)
 
     def _ensure(self, count: int) -> None:
-        b = self._b
+        b = self._builder
         while len(b.domains) < count and b.place_next():
             pass
 
-    #: changes whenever :meth:`domain_clearance` may change (sensing); 0 for a known world
-    knowledge_version = 0
+    @property
+    def knowledge_version(self) -> int:
+        """Changes whenever :meth:`domain_clearance` may change (sensing); 0 for a known world."""
+        return 0
+
     #: domains placed beyond each window (so that backtracking never changes a handed-out one)
     lookahead = 2
 
-    def domain_clearance(self, X) -> np.ndarray:
+    def domain_clearance(self, X: npt.ArrayLike) -> np.ndarray:
         """Largest radius of a ball around ``X`` free of every obstacle: the clearance ``c(x)`` of
         condition (14) in the known world (a sensing planner also bounds it by the sensed region,
         :mod:`srhc_drake.planning.sensing`)."""
@@ -658,14 +713,15 @@ class RecedingHorizon:
         try:
             self._ensure(first + count + self.lookahead)
         except PlanningError as exc:
-            if not self.partial_windows or len(self._b.domains) <= first:
+            if not self.partial_windows or len(self._builder.domains) <= first:
                 raise
             self.window_stop = str(exc)
-        self._b.frozen = max(self._b.frozen, min(first + self.horizon, len(self._b.domains)))
+        b = self._builder
+        b.frozen = max(b.frozen, min(first + self.horizon, len(b.domains)))
         self.first_index = first
-        return list(self._b.domains[first : first + self.horizon])
+        return list(b.domains[first : first + self.horizon])
 
-    def _new(self, x0, eps0: float = 0.0) -> None:
+    def _new(self, x0: npt.ArrayLike, eps0: float = 0.0) -> None:
         x0 = np.asarray(x0, float).reshape(self.nav.world.n)
         if self.nav.world.clearance(x0) <= 0:
             raise PlanningError(
@@ -677,7 +733,7 @@ class RecedingHorizon:
         rng = np.random.default_rng([self.seed, self.generation])
         self._b = _Builder(self, x0, rng, eps0)
 
-    def _check_goal_domain(self, x0) -> None:
+    def _check_goal_domain(self, x0: np.ndarray) -> None:
         """The goal domain needs ``R_N ≥ d_N + ε_{N−1} > goal_tolerance`` ((15)); fail early."""
         world = self.nav.world
         if np.linalg.norm(x0 - world.goal) <= self.goal_tolerance:
@@ -694,7 +750,7 @@ class RecedingHorizon:
             )
 
     # -- API ----------------------------------------------------------------------------------
-    def start(self, x0=None) -> list[Domain]:
+    def start(self, x0: npt.ArrayLike | None = None) -> list[Domain]:
         """Plan the first window from ``x0`` (default: the scenario's start); returns it.
 
         A new run: the navigation function and its evidence are those given at construction again
@@ -705,7 +761,7 @@ class RecedingHorizon:
         self._new(self.scenario.start_array if x0 is None else x0)
         return self._window(0)
 
-    def replan(self, x, index: int | None) -> list[Domain]:
+    def replan(self, x: npt.ArrayLike, index: int | None) -> list[Domain]:
         """The robot reached ``N_index`` at ``x``: return ``domains[index+1 : index+1+horizon]``.
 
         With ``index=None``, or when ``x`` is not within ``inclusion_margin`` of ``N_index``, a
@@ -721,7 +777,7 @@ class RecedingHorizon:
             return self.recover(x)
         return self._window(index + 1)
 
-    def recover(self, x) -> list[Domain]:
+    def recover(self, x: npt.ArrayLike) -> list[Domain]:
         """Plan a fresh path and domains from an arbitrary free state ``x``; indices restart at 0.
 
         The new plan is completed to the goal at once (a recovery is rare, and a complete plan
@@ -754,16 +810,17 @@ class RecedingHorizon:
                     "recoveries": [*self.nav_evidence.get("recoveries", []), rec],
                 }
             return self._window(0)
+        assert error is not None  # candidates is never empty
         raise error
 
     def finish(self) -> None:
         """Plan the remaining waypoints up to the goal."""
-        while self._b.place_next():
+        while self._builder.place_next():
             pass
 
     def plan(self, *, plan_seconds: float = float("nan"), k_cached: bool = False) -> Plan:
         """The current plan as a :class:`Plan` (the reference path computed so far)."""
-        b = self._b
+        b = self._builder
         sc = self.scenario
         times = b.place_seconds
         return Plan(

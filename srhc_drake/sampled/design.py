@@ -53,9 +53,12 @@ import dataclasses
 import functools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
+from srhc_drake.core import limits as L
 from srhc_drake.core.checks import positive
 from srhc_drake.core.errors import InputError, PlanningError
 from srhc_drake.core.geometry import boundary_gaps, law_row_radius, radial_row
@@ -73,6 +76,13 @@ from srhc_drake.sampled.bounds import (  # noqa: F401 (the design's public API r
     shell_drift_rate,
     visit_escape_bound,
 )
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.certificate import PlanReport
+    from srhc_drake.planning.domains import Domain, Plan
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.planning.sensing import SensingPlan
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "SampledDesign",
@@ -117,7 +127,8 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     r ≤ R:  u = u_M(x) = s² w(r) (x − c)  (the bounded law, ``exit_problem.radial_w``);
     r > R:  u = −u_max (x − c)/r           (the strongest pull toward c the bound allows);
     then ‖u‖ ≤ u_max by radial projection (only rounding can make it act: M is chosen so that
-    sup‖u_M‖ ≤ u_max). r = 0 gives u = 0.
+    sup‖u_M‖ ≤ u_max), decided on the size |scale|·r first, so that a size that would overflow
+    when squared (M = :data:`M_CAP` at r = R) gives the pull u_max, not 0. r = 0 gives u = 0.
 
     The shell's pull is u_max, not the law's value at the outer sphere ‖u_M(R)‖: the two agree
     when sup‖u_M‖ is attained at R, but in a small domain the supremum lies near ε and
@@ -136,6 +147,11 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     else:
         scale = -u_max / r
         out = 1
+    if not abs(scale) * r <= 2.0 * u_max:
+        # saturate on the size |scale| r, not on its square: at M = M_CAP the law at r = R is
+        # s²|g'|/(g + κ) with g + κ ≈ 1e-304, whose square overflows (the projection then gave
+        # u = 0); a size beyond 2 u_max is only that, the pull of size u_max toward c
+        scale = math.copysign(u_max / r, scale)
     radial_row(X, i, c, scale, U)
     _saturate_row(U, i, u_max)
     return out
@@ -162,7 +178,7 @@ def sampled_control_point(x, params, u_out):
 
 
 # ------------------------------------------------------------------------------ public math
-def saturate(u, u_max) -> np.ndarray:
+def saturate(u: npt.ArrayLike, u_max: float) -> np.ndarray:
     """u scaled onto the ball ‖u‖ ≤ u_max (radial projection, direction kept); u: (..., n)."""
     u_max = positive("u_max", u_max)
     u = np.asarray(u, dtype=float)
@@ -172,7 +188,7 @@ def saturate(u, u_max) -> np.ndarray:
     return u * f
 
 
-def sample_risk(design, x) -> float:
+def sample_risk(design: SampledDesign, x: npt.ArrayLike) -> float:
     """:func:`period_risk` at the actual distances of the sample x in ``design``'s scenario."""
     x = np.ascontiguousarray(np.asarray(x, float).reshape(design.n))
     g = design.geometry
@@ -181,7 +197,7 @@ def sample_risk(design, x) -> float:
     )
 
 
-def penalty_for_input_bound(eps, R, n, *, s, u_max) -> float:
+def penalty_for_input_bound(eps: float, R: float, n: int, *, s: float, u_max: float) -> float:
     """The penalty M with sup‖u_M‖ = u_max over the closed annulus (Section VI), by bisection on
     ``exit_problem.bounded_input_bound``, which increases with M (‖u_M(r)‖ = s²|g'|/(g + 1/expm1(M))).
 
@@ -240,7 +256,7 @@ class SampledDesign:
     buffer_workspace: float
     shell: float
     M: tuple[float, ...]
-    plan: object
+    plan: Plan | SensingPlan
     step_risk: float
     risk_bound: float
     periods: int
@@ -250,10 +266,11 @@ class SampledDesign:
     outer_exit: tuple[float, ...]
     risk_target: float
     feasible: bool
+    law_params: np.ndarray = dataclasses.field(repr=False, compare=False)
     shell_rate: tuple[float, ...] = ()
     geometry: tuple = dataclasses.field(repr=False, compare=False, default=())
-    law_params: np.ndarray = dataclasses.field(repr=False, compare=False, default=None)
     shell_default: float = math.nan
+    eps_repaired: tuple = ()
 
     @property
     def shell_shrunk(self) -> bool:
@@ -287,12 +304,12 @@ class SampledDesign:
                 "srhc_drake.analysis.studies.sensing.certify_sensing_plan(..., sampled=True)",
             )
 
-    def world(self, scenario):
+    def world(self, scenario: Scenario) -> Scenario:
         """The world the design plans in: ``scenario`` with every obstacle inflated by
         buffer + shell and the workspace shrunk by buffer_workspace + shell."""
         return scenario.inflated(self.buffer + self.shell, self.buffer_workspace + self.shell)
 
-    def value_function(self, scenario):
+    def value_function(self, scenario: Scenario) -> NavigationFunction:
         """The V of the design's plan: the navigation function of :meth:`world` with the plan's
         k and normalization (``certificate.plan_value_function`` there), the function the planner
         placed the waypoints for. Every ε-ball and the start lie in that world's free space. The
@@ -302,7 +319,7 @@ class SampledDesign:
         self._single_v("value_function")
         return plan_value_function(self.world(scenario), self.plan)
 
-    def certificate(self, scenario):
+    def certificate(self, scenario: Scenario) -> PlanReport:
         """The certificate of the design's plan: :func:`srhc_drake.planning.certificate.certify_plan`
         against ``scenario`` (its real obstacles and workspace for (5), (14)–(16), the segments)
         with ``V`` = :meth:`value_function` and ``sampled=True``, so (19s), the sampled form of
@@ -334,6 +351,10 @@ class SampledDesign:
             "shell": self.shell,
             "shell_default": self.shell_default,
             "shell_shrunk": self.shell_shrunk,
+            "eps_repaired": [
+                {"domain": int(i), "eps_planned": float(a), "eps": float(b)}
+                for i, a, b in self.eps_repaired
+            ],
             "M": list(self.M),
             "step_risk": self.step_risk,
             "risk_bound": self.risk_bound,
@@ -373,22 +394,22 @@ class _Rate:
 def _rate_setup(scenario, rate_hz, u_max, t_max) -> _Rate:
     """Δ = 1/rate, K = ⌈t_max/Δ⌉, s, ‖b‖, J, the sensing radius ρ; InputError for a scene the
     bounded closed-form law does not cover (drift, anisotropic σ)."""
-    rate_hz = positive("rate_hz", rate_hz)
-    u_max = positive("u_max", u_max)
+    T = positive("t_max", scenario.simulation.t_max if t_max is None else t_max)
+    rate_hz = L.check_rate("rate_hz", rate_hz, T)  # the documented bounds (docs/limits.md)
+    u_max = L.check_float("u_max", u_max, L.MIN_INPUT_BOUND, L.MAX_INPUT_BOUND)
     if scenario.isotropic_scale() is None or scenario.has_drift():
         raise InputError(
             "controller.rate_hz",
             "the sampled-data design uses the bounded closed-form law: it needs zero drift and σ = s·I",
         )
     dt = 1.0 / rate_hz
-    T = positive("t_max", scenario.simulation.t_max if t_max is None else t_max)
     s = float(scenario.isotropic_scale())
     return _Rate(
         rate_hz=rate_hz,
         u_max=u_max,
         dt=dt,
         T=T,
-        K=int(math.ceil(T / dt - 1e-9)),
+        K=max(1, int(math.ceil(T / dt - 1e-9))),
         n=int(scenario.n),
         s=s,
         s2=s * s,
@@ -527,15 +548,16 @@ def _domain_laws(plan, c: _Rate, w: float):
 
 
 def design_for_rate(
-    scenario,
+    scenario: Scenario,
     rate_hz: float,
     u_max: float,
     *,
-    plan=None,
+    plan: Plan | SensingPlan | None = None,
     risk: float = 1e-3,
     t_max: float | None = None,
     shell: float | None = None,
     seed: int | None = None,
+    repair: bool = True,
 ) -> SampledDesign:
     """The sampled-data design of ``scenario`` at ``rate_hz`` with ‖u‖ ≤ ``u_max``.
 
@@ -556,10 +578,15 @@ def design_for_rate(
     the smallest with ball_exit_bound(δ) ≤ ½ risk/K (one term for all obstacles, whose number is
     not known; the step bound is ball_exit_bound(δ) + ball_exit_bound(δ_W)), and the room at the
     start counts only the obstacles sensed there (none within ρ: ρ) and none at the goal. M_i
-    from :func:`penalty_for_input_bound`.
+    from :func:`penalty_for_input_bound`. ``repair`` (a plan made here, without sensing): the
+    ε-balls smaller than one period's noise s√(nΔ) are enlarged where (15), (16), (5) and (19s)
+    allow (:func:`srhc_drake.sampled.liveness.enlarge_eps`, ``eps_repaired``), so that the
+    design does not stall (issue 24, docs/sampled_data.md §9).
     """
     c = _rate_setup(scenario, rate_hz, u_max, t_max)
     risk = positive("risk", risk)
+    if risk >= L.MAX_RISK:
+        raise InputError("risk", f"must be below 1 (a probability per run), got {risk:g}")
     # the reach of one period, or (at high rates, where the samples follow the path) the held
     # displacement plus the depth past the outer sphere that a path pulled back at u_max exceeds
     # with probability 10⁻² (exp(−2 u_max y/s²) for a drifted Brownian motion), the larger
@@ -572,7 +599,11 @@ def design_for_rate(
     w, delta, delta_w, feasible = _fit_room(
         scenario, c, w, delta, delta_w, fixed=plan is not None, shrink=shell is None
     )
+    planned_here = plan is None
     plan = _design_plan(scenario, c, plan, delta + w, delta_w + w, seed)
+    repaired = ()
+    if repair and planned_here and c.rho == 0:
+        plan, repaired = _repair_plan(scenario, c, plan, delta + w, delta_w + w)
     step = _step_risk(c, delta, delta_w)
     bound = float(min(1.0, c.K * step))
     feasible = feasible and bound <= risk * (1 + 1e-9)
@@ -606,10 +637,26 @@ def design_for_rate(
         geometry=geometry,
         law_params=np.ascontiguousarray(np.array(rows, float)),
         shell_default=w_asked,
+        eps_repaired=tuple(repaired),
     )
 
 
-def _sensing_plan(scenario, pad_obs: float, pad_ws: float):
+def _repair_plan(scenario, c: _Rate, plan, pad_obs: float, pad_ws: float):
+    """(plan, changes): :func:`srhc_drake.sampled.liveness.enlarge_eps` toward
+    ε* = s√(nΔ), with V of the design's world (the one the plan was made in)."""
+    from srhc_drake.planning.certificate import plan_value_function
+    from srhc_drake.sampled.liveness import enlarge_eps, target_eps
+
+    target = target_eps(c.s2, c.dt, c.n)
+    if all(d.eps >= target for d in plan.domains[:-1]):
+        return plan, ()
+    V = plan_value_function(scenario.inflated(pad_obs, pad_ws), plan)
+    m = float(scenario.planner.inclusion_margin)
+    new, changes = enlarge_eps(plan, V, target, margin=m)
+    return new, tuple(changes)
+
+
+def _sensing_plan(scenario: Scenario, pad_obs: float, pad_ws: float) -> SensingPlan:
     """The domains of a design with sensing (docs/sensing.md, "At a control rate"): the sensing
     receding horizon replayed (:func:`srhc_drake.planning.sensing.plan_with_sensing`) in the known world
     with the obstacles inflated by ``pad_obs`` = δ + w and the workspace shrunk by ``pad_ws`` =
@@ -645,7 +692,9 @@ def _gaps(scenario, x):
     )
 
 
-def _check_plan_buffers(scenario, plan, pad_obs, pad_ws) -> None:
+def _check_plan_buffers(
+    scenario: Scenario, plan: Plan | SensingPlan, pad_obs: float, pad_ws: float
+) -> None:
     G = _gaps(scenario, np.array([d.center for d in plan.domains]))
     for i, (d, go, gw) in enumerate(zip(plan.domains, *G, strict=True)):
         if go - d.R < pad_obs - 1e-12 or gw - d.R < pad_ws - 1e-12:
@@ -657,21 +706,21 @@ def _check_plan_buffers(scenario, plan, pad_obs, pad_ws) -> None:
 
 
 # ------------------------------------------------------------------------- per-sample rules
-def _point(design, x) -> np.ndarray:
+def _point(design: SampledDesign, x: npt.ArrayLike) -> np.ndarray:
     x = np.ascontiguousarray(np.asarray(x, dtype=float).reshape(-1))
     if x.shape != (design.n,) or not np.all(np.isfinite(x)):
         raise InputError("x", f"must be a finite vector of length {design.n}")
     return x
 
 
-def _index(design, index) -> int:
+def _index(design: SampledDesign, index: int) -> int:
     D = len(design.plan.domains)
     if isinstance(index, bool) or not isinstance(index, int | np.integer) or not 0 <= index < D:
         raise InputError("index", f"must be a domain index in [0, {D}), got {index!r}")
     return int(index)
 
 
-def advance(design, index: int, x) -> int:
+def advance(design: SampledDesign, index: int, x: npt.ArrayLike) -> int:
     """The active domain after the sample x: while x lies in the closed ε-ball of the active domain
     (and that is not the goal domain), move to the next one, so every ball already reached is
     passed at this sample (zero-dwell segments). Returns the new index (D − 1 and x in the goal
@@ -684,13 +733,13 @@ def advance(design, index: int, x) -> int:
     return index
 
 
-def reached_goal(design, x) -> bool:
+def reached_goal(design: SampledDesign, x: npt.ArrayLike) -> bool:
     """True when the sample x lies in the goal ball (the last domain's closed ε-ball)."""
     d = design.plan.domains[-1]
     return bool(np.linalg.norm(_point(design, x) - d.center) <= d.eps)
 
 
-def recovery_domain(design, index: int, x):
+def recovery_domain(design: SampledDesign, index: int, x: npt.ArrayLike) -> Domain | None:
     """The recovery rule for a sample x outside the active domain's closed outer ball.
 
     Returns the recovery annulus ``Domain(center_i, R_i + shell, eps_i)`` — same centre and
@@ -713,7 +762,9 @@ def recovery_domain(design, index: int, x):
     return Domain(d.center, Rr, d.eps) if r <= Rr else None
 
 
-def command(design, index: int, x, out: np.ndarray | None = None) -> np.ndarray:
+def command(
+    design: SampledDesign, index: int, x: npt.ArrayLike, out: np.ndarray | None = None
+) -> np.ndarray:
     """The command held over the period that starts at sample x in domain ``index``
     (:func:`sampled_control_point` with that domain's row of ``law_params``)."""
     index = _index(design, index)

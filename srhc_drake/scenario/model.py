@@ -20,6 +20,7 @@ Shipped scenarios live in ``srhc_drake/scenario/scenarios/NAME.yaml`` and are fo
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the field types.
 import dataclasses
 import math
+import os
 import re
 import typing
 from dataclasses import dataclass, field
@@ -31,6 +32,7 @@ from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import clearance
 from srhc_drake.core.variants import CONTROLLERS, check_time_penalty_law, isotropic_variance
+from srhc_drake.scenario.world_settings import WorldSettings, has_world, resolve_paths
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
@@ -38,6 +40,9 @@ DRIFT_KINDS = ("zero", "constant", "linear")
 DIFFUSION_KINDS = ("scalar", "diagonal", "full")
 CONTROLLER_VARIANTS = CONTROLLERS
 K_RULES = ("smallest", "fewest_domains")
+#: planner.method: the navigation function (separated-ball worlds), the geodesic grid planner
+#: (any world), or auto (navigation for a ball scenario, geodesic for a world scenario)
+PLAN_METHODS = ("auto", "navigation", "geodesic")
 #: the refusal of sensing at a control rate without an input bound (scenario field and CLI flag)
 SENSING_NEEDS_U_MAX = (
     "sensing at a control rate runs the sampled-data design, which needs an input bound (the "
@@ -111,6 +116,15 @@ class PlannerSettings:
         ≥ m (srhc_drake.planning.domains; the first domain around a point start with little clearance
         c_0 uses min(m, c_0/2), c_0 its clearance less clearance_margin). docs/sensing.md says
         why a sampled simulation wants m of a few σ√h.
+    method
+        ``auto`` (navigation function for a ball scenario, geodesic for a ``world`` scenario),
+        ``navigation`` or ``geodesic`` (srhc_drake.planning.geodesic, docs/geodesic_planner.md).
+    resolution
+        Grid step h of the geodesic planner; 0 chooses it (at most 1.2·10⁵ nodes in 2-D,
+        1.5·10⁵ in 3-D, and not below spacing/20).
+    path_clearance
+        ρ, the clearance the geodesic reference path keeps; 0 chooses
+        min(clearance_margin + spacing/2, 0.6 ρ*), ρ* the widest path's clearance.
 
     The units, defaults and bounds of every field are in docs/scenario_reference.md.
     """
@@ -127,6 +141,9 @@ class PlannerSettings:
     R_max: float = 3.0
     clearance_margin: float = 0.02
     inclusion_margin: float = 0.01
+    method: str = "auto"
+    resolution: float = 0.0
+    path_clearance: float = 0.0
 
 
 @dataclass
@@ -193,6 +210,7 @@ class Scenario:
     controller: ControllerSettings = field(default_factory=ControllerSettings)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     sensing: SensingSettings = field(default_factory=SensingSettings)
+    world: WorldSettings = field(default_factory=WorldSettings)
     seed: int = 0
 
     # ----------------------------------------------------------------- arrays
@@ -288,12 +306,23 @@ class Scenario:
     def clearance(self, x: np.ndarray) -> np.ndarray:
         """Signed distance from x to the complement of the free workspace, (..., n) -> (...).
 
-        min( R_W − ‖x − c_W‖ , min_j ‖x − c_j‖ − r_j ); positive in P = W \\ O.
+        min( R_W − ‖x − c_W‖ , min_j ‖x − c_j‖ − r_j ); positive in P = W \\ O. For a world
+        scenario the clearance of its world (srhc_drake.scenario.world_settings.scenario_world).
         """
+        if has_world(self):
+            from srhc_drake.scenario.world_settings import scenario_world
+
+            x = np.asarray(x, dtype=float)
+            return np.asarray(scenario_world(self).clearance(x.reshape(-1, self.n))).reshape(
+                x.shape[:-1]
+            )
         return clearance(
-            x, self.obstacle_centers, self.obstacle_radii, self.workspace_center,
+            x,
+            self.obstacle_centers,
+            self.obstacle_radii,
+            self.workspace_center,
             self.workspace.radius,
-        )  # fmt: skip
+        )
 
     # ------------------------------------------------------------- validation
     def validate(self) -> "Scenario":
@@ -302,7 +331,7 @@ class Scenario:
         integer("n", n)
         self._check_limits()
 
-        def vec(name: str, value, length: int = n) -> np.ndarray:
+        def vec(name: str, value: typing.Any, length: int = n) -> np.ndarray:
             arr = np.asarray(value, dtype=float)
             if arr.shape != (length,):
                 raise InputError(name, f"must have {length} numbers, got {len(value)}")
@@ -316,7 +345,7 @@ class Scenario:
             if value <= 0:
                 raise InputError(name, f"must be positive, got {value}")
 
-        def matrix(name: str, value, shape: tuple[int, int] | None) -> np.ndarray:
+        def matrix(name: str, value: typing.Any, shape: tuple[int, int] | None) -> np.ndarray:
             try:
                 arr = np.asarray(value, dtype=float)
             except ValueError:
@@ -328,21 +357,26 @@ class Scenario:
                 raise InputError(name, "must be finite numbers (no NaN or infinity)")
             return arr
 
+        world_scenario = has_world(self)
+        if world_scenario:
+            from srhc_drake.scenario.world_settings import validate_world
+
+            validate_world(self)  # the world, start and goal; sets the derived workspace ball
         wc = vec("workspace.center", self.workspace.center)
         positive("workspace.radius", self.workspace.radius)
         wr = self.workspace.radius
         for j, o in enumerate(self.obstacles):
-            c = vec(f"obstacles[{j}].center", o.center)
+            oc = vec(f"obstacles[{j}].center", o.center)
             positive(f"obstacles[{j}].radius", o.radius)
-            if np.linalg.norm(c - wc) + o.radius >= wr:
+            if np.linalg.norm(oc - wc) + o.radius >= wr:
                 raise InputError(f"obstacles[{j}]", "obstacle is not inside the workspace")
         positive("goal_tolerance", self.goal_tolerance)
-        for name in ("start", "goal"):
-            p = vec(name, getattr(self, name))
-            if np.linalg.norm(p - wc) >= wr:
+        for name in () if world_scenario else ("start", "goal"):
+            pt = vec(name, getattr(self, name))
+            if np.linalg.norm(pt - wc) >= wr:
                 raise InputError(name, "is outside the workspace")
             for j, o in enumerate(self.obstacles):
-                if np.linalg.norm(p - np.asarray(o.center)) <= o.radius:
+                if np.linalg.norm(pt - np.asarray(o.center)) <= o.radius:
                     raise InputError(name, f"is inside obstacle {j}")
 
         d = self.drift
@@ -406,6 +440,19 @@ class Scenario:
         if not (math.isfinite(p.clearance_margin) and p.clearance_margin >= 0):
             raise InputError("planner.clearance_margin", "must be a finite non-negative number")
         positive("planner.inclusion_margin", float(p.inclusion_margin))
+        if p.method not in PLAN_METHODS:
+            raise InputError(
+                "planner.method", f"unknown method {_show(p.method)}; use one of {PLAN_METHODS}"
+            )
+        if p.method == "navigation" and world_scenario:
+            raise InputError(
+                "planner.method",
+                "the navigation function needs a ball world; a world scenario uses geodesic",
+            )
+        for name in ("resolution", "path_clearance"):
+            v = float(getattr(p, name))
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"planner.{name}", f"must be 0 (automatic) or positive, got {v}")
         if self.goal_tolerance >= p.R_max:
             raise InputError("goal_tolerance", "must be smaller than planner.R_max")
 
@@ -422,9 +469,21 @@ class Scenario:
                 raise InputError(f"controller.{name}", f"must be 0 (none) or positive, got {v}")
         if c.u_max > 0 and not c.rate_hz > 0:
             raise InputError("controller.u_max", "an input bound needs a control rate (rate_hz)")
+        if c.rate_hz > 0 or c.u_max > 0:
+            from srhc_drake.core import limits as L
+
+            if c.rate_hz > 0:
+                L.check_rate("controller.rate_hz", c.rate_hz)
+            if c.u_max > 0:
+                L.check_float("controller.u_max", c.u_max, L.MIN_INPUT_BOUND, L.MAX_INPUT_BOUND)
         q = float(c.time_penalty)
         if not (math.isfinite(q) and q >= 0):
             raise InputError("controller.time_penalty", f"must be 0 (none) or positive, got {q}")
+        from srhc_drake.core import limits as L
+
+        L.check_float(
+            "controller.time_penalty", q, 0.0, L.MAX_TIME_PENALTY, "the law table's 2κ(R − ε) cells"
+        )
         check_time_penalty_law(c.variant, q, "controller.time_penalty")
         for name in ("grid_r", "grid_theta"):
             if getattr(c, name) < 8:
@@ -451,13 +510,15 @@ class Scenario:
         else uses the numbers; a field that is not a number is left to the checks that follow."""
         from srhc_drake.core import limits as L
 
-        def num(v) -> float | None:
+        def num(v: typing.Any) -> float | None:
             return float(v) if _is_number(v) and math.isfinite(float(v)) else None
 
-        def nums(v) -> list[float]:
-            flat = []
+        def nums(v: object) -> list[float]:
+            flat: list[float] = []
             for x in v if isinstance(v, list) else []:
-                flat += nums(x) if isinstance(x, list) else ([num(x)] if num(x) is not None else [])
+                flat += (
+                    nums(x) if isinstance(x, list) else ([y] if (y := num(x)) is not None else [])
+                )
             return flat
 
         def at_most(name, v, hi, why=""):
@@ -542,9 +603,10 @@ class Scenario:
                 )
             if isinstance(p.samples, int) and p.samples > 0:
                 L.check_memory(
-                    "planner.samples", 32.0 * p.samples * steps * self.n,
+                    "planner.samples",
+                    32.0 * p.samples * steps * self.n,
                     f"{p.samples} candidates of {steps:.0f} steps",
-                )  # fmt: skip
+                )
         c = self.controller
         M = num(c.M)
         if M is not None and M > L.MAX_PENALTY:
@@ -595,11 +657,11 @@ class Scenario:
             raise InputError("workspace_pad", "the shrunk workspace is empty")
         return dataclasses.replace(self, obstacles=obs, workspace=ws).validate()
 
-    def replace(self, **changes) -> "Scenario":
+    def replace(self, **changes: typing.Any) -> "Scenario":
         """A validated copy with top-level fields replaced."""
         return dataclasses.replace(self, **changes).validate()
 
-    def with_time_penalty(self, q, field: str = "controller.time_penalty") -> "Scenario":
+    def with_time_penalty(self, q: float, field: str = "controller.time_penalty") -> "Scenario":
         """A validated copy whose controller has the time penalty q ≥ 0 (InputError naming
         ``field``, e.g. a command-line flag, otherwise)."""
         try:
@@ -608,6 +670,9 @@ class Scenario:
             raise InputError(field, f"must be a number, got {q!r}") from None
         if not (math.isfinite(q) and q >= 0):
             raise InputError(field, f"must be 0 (none) or positive, got {q}")
+        from srhc_drake.core import limits as L
+
+        L.check_float(field, q, 0.0, L.MAX_TIME_PENALTY, "the law table's 2κ(R − ε) cells")
         check_time_penalty_law(self.controller.variant, q, field)
         return self.replace(controller=dataclasses.replace(self.controller, time_penalty=q))
 
@@ -618,11 +683,13 @@ def list_scenarios() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
 
-def _is_number(v) -> bool:
+def _is_number(v: object) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
-def _check_types(raw, schema, prefix: str = "", text=None, path=()) -> None:
+def _check_types(
+    raw: object, schema: typing.Any, prefix: str = "", text: str | None = None, path: tuple = ()
+) -> None:
     """Check the raw YAML mapping against the dataclass ``schema`` before Drake's loader builds it,
     so that an unknown key or a wrongly typed value is reported with its full dotted field name
     (Drake's own error names neither). An unknown key gets its line in ``text`` and the nearest
@@ -669,7 +736,7 @@ def _check_types(raw, schema, prefix: str = "", text=None, path=()) -> None:
 MAX_SCENARIO_BYTES = 4 * 2**20
 
 
-def _show(value, limit: int = 60) -> str:
+def _show(value: object, limit: int = 60) -> str:
     """``repr(value)`` cut to ``limit`` characters (an error message never prints a huge value)."""
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
@@ -685,7 +752,7 @@ _YAML12_FLOAT = re.compile(
 )
 
 
-def _strict_yaml(text: str):
+def _strict_yaml(text: str) -> typing.Any:
     """Parse YAML with ``yaml.SafeLoader`` (no code-execution tags), refusing what makes a scenario
     ambiguous or unbounded: a duplicate key (the last one would silently win), an anchor, an
     alias or a merge key ``<<`` (an alias bomb expands a few hundred bytes into gigabytes; the
@@ -731,7 +798,7 @@ def _strict_yaml(text: str):
     return yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
 
 
-def read_text_file(path, field: str, limit: int = MAX_SCENARIO_BYTES) -> str:
+def read_text_file(path: str | os.PathLike, field: str, limit: int = MAX_SCENARIO_BYTES) -> str:
     """The UTF-8 text of an input file (a scenario, a ``--plan``), with one-line answers naming
     ``field`` for what is not a readable regular file of at most ``limit`` bytes (a directory, a
     FIFO or device such as /dev/null, a missing file, a path too long, unreadable bytes)."""
@@ -770,11 +837,22 @@ def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scen
 
     if filename is not None:
         data = _read_scenario_file(Path(filename), filename)
+    if data is None:
+        raise TypeError("_load_typed needs data or filename")
     if len(data) > MAX_SCENARIO_BYTES:
         raise InputError("scenario", f"more than {MAX_SCENARIO_BYTES} bytes of YAML")
     try:
         raw = _strict_yaml(data)
-        _check_types({} if raw is None else raw, Scenario, text=data)
+        if raw is None or (isinstance(raw, dict) and not raw):
+            # an empty file (or only comments): Drake's loader fails with a TypeError about
+            # NoneType (issue 25, item 6)
+            raise InputError("scenario", "the scenario file is empty (no YAML mapping)")
+        if not isinstance(raw, dict):
+            raise InputError(
+                "scenario",
+                f"the file's top level must be a mapping of fields, not a {type(raw).__name__}",
+            )
+        _check_types(raw, Scenario, text=data)
         return yaml_load_typed(schema=Scenario, data=data)
     except InputError:
         raise
@@ -807,6 +885,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if isinstance(name_or_path, Path) or is_scenario_path(text):
         path = Path(text)
         scenario = _load_typed(filename=str(path))
+        resolve_paths(scenario.world, path.resolve().parent)
         if not scenario.name:
             scenario.name = path.stem
     else:
@@ -817,6 +896,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
                 "(a file needs a path with '/' or a .yaml suffix)",
             )
         scenario = _load_typed(filename=str(SCENARIO_DIR / f"{text}.yaml"))
+        resolve_paths(scenario.world, SCENARIO_DIR)
         if not scenario.name:
             scenario.name = text
     return scenario.validate()
