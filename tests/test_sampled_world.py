@@ -125,3 +125,14 @@ def test_barn_sensing_study_one_world():
     assert row["reached_goal"] and row["certified"]
     assert 0 < row["known"] < 209  # the posts far from the route stay unknown
     assert row["collisions"] == 0 and row["success"] >= 0.95
+
+
+def test_drake_runs_in_a_barn_world_take_the_world_clearance():
+    from srhc_drake.analysis.studies.barn_drake import barn_drake_agreement
+
+    doc = barn_drake_agreement([0], n_drake=3, n_batch=300)
+    row = doc["rows"][0]
+    assert row["drake_arrived"] == 3
+    assert row["drake_collisions"] == 0 and row["drake_verdict_failures"] == 0
+    # the arrival means agree within 4 standard errors of their difference
+    assert abs(row["mean_drake"] - row["mean_batch"]) <= 4 * row["se_difference"]
