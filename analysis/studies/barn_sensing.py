@@ -32,6 +32,8 @@ from srhc_drake.core.geometry import Domain
 
 __all__ = ["barn_sensing_study", "sensing_plan", "sensing_markdown_table"]
 
+#: the goal ball's radius (the engine's goal domain ε)
+GOAL_EPS = 0.1
 #: the most windows (replans) before a world is reported as not reaching the goal
 MAX_WINDOWS = 400
 
@@ -75,8 +77,9 @@ def _chain_known(known, sen, path, prev, eprev, goal, st, res):
     out = []
     p, e, i_prev = np.asarray(prev, float), float(eprev), 0
     while True:
-        if fits(last, p, e) and sd[last] - sd[i_prev] <= st.spacing * 1.5:
-            out.append(Domain(np.asarray(goal, float), float(Rall[last]), 0.1, is_goal=True))
+        goal_fits = fits(last, p, e) and Rall[last] > GOAL_EPS + st.margin
+        if goal_fits and sd[last] - sd[i_prev] <= st.spacing * 1.5:
+            out.append(Domain(np.asarray(goal, float), float(Rall[last]), GOAL_EPS, is_goal=True))
             return out
         best = None
         for i in range(i_prev + 1, last):
