@@ -31,9 +31,11 @@ stated upper limit on P(collision)); ``certificate`` (the design's plan with (19
 per-run checks of every sampled run (``sampled.verdicts``). Exit status 1 when the design had a
 collision or its certificate fails.
 
-``--table PATH`` writes the per-run table of the point robot's study (one row per run: variant,
-run index, seed, termination, arrival, energy, collided, domains passed, recoveries, outer exits;
-CSV or Parquet by the extension, :mod:`srhc_drake.analysis.studies.run_table`).
+``--table PATH`` writes the per-run table of the study (one row per run: variant, run index,
+seed, termination, arrival, energy, collided, domains passed, recoveries, outer exits; CSV or
+Parquet by the extension, :mod:`srhc_drake.analysis.studies.run_table`): every variant of the
+point robot's study, the design and the naive law at a rate, and a vehicle's runs beside the
+point robot's (``variant`` names the group).
 
 The command parses its flags, resolves the control settings once
 (:class:`srhc_drake.scenario.settings.ControlSettings`; a flag that does not act in the chosen mode
@@ -135,9 +137,13 @@ def run(args) -> int:
 
     scenario = load_scenario(args.scenario)
     settings = settings_from_args(args, scenario, sampled_only=args.robot == "point")
-    if args.table and (settings.robot != "point" or settings.sampled):
-        raise InputError("--table", "the per-run table is written for the point robot's study "
-                         "in continuous time")  # fmt: skip
+    if args.table:  # refused before the study runs, not after
+        from pathlib import Path
+
+        from srhc_drake.analysis.studies.run_table import TABLE_SUFFIXES
+
+        if Path(args.table).suffix.lower() not in TABLE_SUFFIXES:
+            raise InputError("--table", f"the table is .csv or .parquet, got {args.table!r}")
     options = MonteCarloOptions(
         runs=args.runs, seed=args.seed, engine=args.engine, controller=args.controller,
         M=args.M, chunk=args.chunk, progress=not args.quiet, verdicts=not args.no_verdicts,

@@ -153,7 +153,6 @@ def test_shared_flags_keep_their_help_and_defaults():
         (["montecarlo", "paper_fig2", "--robot", "unicycle", "--u-max", "1"], "--u-max"),
         (["montecarlo", "paper_fig2", "--rate", "50", "--controller", "paper"], "--controller"),
         (["montecarlo", "paper_fig2", "--batch-runs", "5"], "--batch-runs"),
-        (["montecarlo", "paper_fig2", "--robot", "unicycle", "--table", "t.csv"], "--table"),
         (["montecarlo", "paper_fig2", "--table", "t.txt"], "--table"),
         # before: tradeoff planned a sensing scene as if every obstacle were known
         (["tradeoff", "sensing_wall_2d", "--runs", "5"], "sensing.radius"),

@@ -59,6 +59,7 @@ def batch_summary(b) -> dict:
     """The figures of one :class:`~srhc_drake.engine.aerial.QuadrotorBatchResult` (JSON-ready;
     ``_arrival`` holds the arrival sample)."""
     from srhc_drake.analysis.statistics import clopper_pearson
+    from srhc_drake.analysis.studies.run_table import quadrotor_columns
 
     P = b.n_paths
     coll = int(np.sum(b.min_clearance <= 0.0))
@@ -91,6 +92,8 @@ def batch_summary(b) -> dict:
         "sim_seconds": float(b.t_end.sum()),
         "arrival_times": [round(float(t), 5) for t in arr],
         "_arrival": arr,
+        # the per-run rows of ``srhc montecarlo --table`` (private: dropped from the JSON)
+        "_runs": quadrotor_columns(b.vehicle, b, b.seed),
     }
 
 

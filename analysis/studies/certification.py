@@ -14,8 +14,8 @@
 
 Each result has ``to_json()`` (the JSON document, keys as docs/ name them, plus ``verdict``),
 ``text()`` (the printed report), ``verdict`` and ``exit_status`` under the one rule of
-:mod:`srhc_drake.analysis.studies.verdict`, and, for the point robot's study, ``table()``: the
-per-run columns that ``--table`` writes (:mod:`srhc_drake.analysis.studies.run_table`).
+:mod:`srhc_drake.analysis.studies.verdict`, and ``table()``: the per-run columns that ``--table``
+writes (:mod:`srhc_drake.analysis.studies.run_table`).
 """
 
 from __future__ import annotations
@@ -361,7 +361,12 @@ class RateStudyResult(StudyResult):
             certificate=bool(self.doc["certificate"]["holds"]),
         ) + _verdict_fails("design", v)
 
-    table = None  # no per-run table at a rate yet (``srhc montecarlo --table`` refuses it)
+    columns: dict | None = None
+
+    def table(self) -> dict:
+        """One row per run of the design and of the naive law at the rate, path i of the stream
+        ``seed`` (:func:`srhc_drake.analysis.studies.run_table.sampled_columns`)."""
+        return self.columns
 
 
 def _verdict_fails(label: str, v: dict) -> Verdict:
@@ -381,8 +386,9 @@ def rate_certification(scenario, settings, o: MonteCarloOptions) -> RateStudyRes
     from srhc_drake.analysis.studies.sampled import rate_study, risk_lines
 
     rate, u_max = settings.rate_hz, settings.design_u_max
+    records: dict = {}
     doc = rate_study(scenario, rate, u_max, runs=o.runs, seed=o.seed,
-                     t_max=settings.design_t_max, risk=settings.risk)  # fmt: skip
+                     t_max=settings.design_t_max, risk=settings.risk, records=records)  # fmt: skip
     s, d = doc["sampled"], doc["design"]
     lines = [
         f"scenario {scenario.name} at {rate:g} Hz, u_max = {u_max:g}: {len(d['domains'])} domains, "
@@ -414,7 +420,10 @@ def rate_certification(scenario, settings, o: MonteCarloOptions) -> RateStudyRes
         f"((19s) margin {c19.get('margin')}); per-run checks (sampled): {v['all_hold']}/{v['runs']} "
         "runs pass all" + "".join(f", {k} fails in {m}" for k, m in v["fails"].items() if m)
     )
-    return RateStudyResult(doc=doc, lines=lines)
+    from srhc_drake.analysis.studies.run_table import concat_columns, sampled_columns
+
+    columns = concat_columns(sampled_columns(k, r, o.seed) for k, r in records.items())
+    return RateStudyResult(doc=doc, lines=lines, columns=columns)
 
 
 # ------------------------------------------------------------------ vehicles
@@ -455,7 +464,21 @@ class VehicleStudyResult(StudyResult):
 
         return public(super().to_json())
 
-    table = None  # no per-run table for a vehicle yet (``srhc montecarlo --table`` refuses it)
+    def table(self) -> dict:
+        """One row per run of every group of the study (the ``_runs`` / ``_records`` the
+        summaries keep: :mod:`srhc_drake.analysis.studies.run_table`), labelled in ``variant``:
+        ``vehicle_batch``, ``point_batch``, ``vehicle_drake`` (the unicycle); ``quadrotor``,
+        ``point`` (the quadrotor's study); ``vehicle``, ``point_robot`` (a user's vehicle)."""
+        from srhc_drake.analysis.studies import run_table as rt
+
+        d = self.doc
+        if self.robot == "custom":
+            return rt.concat_columns(
+                rt.record_columns(k, d[k]["_records"]) for k in ("vehicle", "point_robot") if k in d
+            )
+        keys = ("quadrotor", "point_robot") if self.robot == "quadrotor" else (
+            "batch_vehicle", "batch_point", "drake_vehicle")  # fmt: skip
+        return rt.concat_columns(d[k]["_runs"] for k in keys if k in d)
 
 
 def vehicle_study(scenario, settings, o: MonteCarloOptions) -> VehicleStudyResult:

@@ -208,6 +208,7 @@ def _drake_chunk(args) -> list[dict]:
                 "arrival_time": float(r.markov.arrival_time),
                 "energy": float(r.markov.energy),
                 "switches": int(r.markov.switches),
+                "recoveries": int(getattr(r, "recoveries", 0)),
                 "body_min_clearance": float(body.min()),
                 "point_min_clearance_inflated": float(r.markov.min_clearance),
                 "sim_seconds": float(r.sim_time),
@@ -260,6 +261,7 @@ def ground_robot_study(
     mode (collisions of the continuous path between samples) and by the sampled Drake diagram
     with the vehicle; the point robot gets its own design at the same rate and bound."""
     from srhc_drake.analysis.statistics import clopper_pearson
+    from srhc_drake.analysis.studies import run_table
     from srhc_drake.analysis.studies.agreement import compare_samples
     from srhc_drake.engine.api import simulate_scenario
     from srhc_drake.planning.plan_selection import plan_scenario
@@ -286,12 +288,12 @@ def ground_robot_study(
         def batch_law(d):
             return {"variant": d["controller"], "M": d["M"]} if d else {}
 
-        vehicle = _batch_summary(
-            simulate_scenario(world, plan_v, runs, seed, **kw, **batch_law(law))
-        )
-        point = _batch_summary(
-            simulate_scenario(scenario, plan_p, runs, seed + 1, **kw, **batch_law(law_p))
-        )
+        res_v = simulate_scenario(world, plan_v, runs, seed, **kw, **batch_law(law))
+        res_p = simulate_scenario(scenario, plan_p, runs, seed + 1, **kw, **batch_law(law_p))
+        vehicle, point = _batch_summary(res_v), _batch_summary(res_p)
+        # the per-run rows of ``srhc montecarlo --table`` (private: public() drops them)
+        vehicle["_runs"] = run_table.batch_columns("vehicle_batch", res_v, seed)
+        point["_runs"] = run_table.batch_columns("point_batch", res_p, seed + 1)
         drake_plan = plan_v.domains
     else:
         from srhc_drake.engine import sampled as se
@@ -305,8 +307,11 @@ def ground_robot_study(
         dp = design_for_rate(scenario, rate_hz, u, t_max=t_max)
         designs = {"design_vehicle": _design_record(dv), "design_point": _design_record(dp)}
         plan_v, plan_p = dv.plan, dp.plan
-        vehicle = _sampled_summary(se.simulate_design(world, dv, runs, seed), dv)
-        point = _sampled_summary(se.simulate_design(scenario, dp, runs, seed + 1), dp)
+        res_v = se.simulate_design(world, dv, runs, seed)
+        res_p = se.simulate_design(scenario, dp, runs, seed + 1)
+        vehicle, point = _sampled_summary(res_v, dv), _sampled_summary(res_p, dp)
+        vehicle["_runs"] = run_table.sampled_columns("vehicle_batch", res_v, seed)
+        point["_runs"] = run_table.sampled_columns("point_batch", res_p, seed + 1)
         drake_plan = dv
     t1 = time.perf_counter()
     out = {
@@ -355,6 +360,7 @@ def ground_robot_study(
             "seconds": time.perf_counter() - t1,
             "workers": workers,
             "_arrival": arr,
+            "_runs": run_table.record_columns("vehicle_drake", rs, "body_min_clearance"),
         }
         if arr.size >= 2:
             out["agreement_arrival"] = compare_samples(arr, vehicle["_arrival"])

@@ -239,9 +239,11 @@ def continuous_exact(scenario, plan, runs: int, seed: int, t_max: float) -> dict
 
 def rate_study(scenario, rate_hz: float, u_max: float, *, runs: int, seed: int = 0,
                t_max: float = 20.0, risk: float = 1e-3, naive: bool = True, plan=None,
-               continuous: bool = True) -> dict:  # fmt: skip
+               continuous: bool = True, records: dict | None = None) -> dict:  # fmt: skip
     """Design, sampled runs of the design and of the naive law at one rate, and the continuous
-    exact law; returns the JSON document of ``srhc montecarlo --rate``."""
+    exact law; returns the JSON document of ``srhc montecarlo --rate``. ``records``: a dict that
+    receives the batches themselves (``design``, ``naive``: the
+    :class:`~srhc_drake.engine.sampled.SampledBatchResult` of each), for the per-run table."""
     from srhc_drake.engine.sampled import simulate_design
     from srhc_drake.planning.plan_selection import plan_scenario
     from srhc_drake.sampled.design import design_for_rate
@@ -251,6 +253,8 @@ def rate_study(scenario, rate_hz: float, u_max: float, *, runs: int, seed: int =
     design = design_for_rate(scenario, rate_hz, u_max, t_max=t_max, risk=risk)
     res = simulate_design(scenario, design, runs, seed)
     cert = design.certificate(scenario)
+    if records is not None:
+        records["design"] = res
     doc = {
         "scenario": scenario.name,
         "rate_hz": design.rate_hz,
@@ -273,9 +277,10 @@ def rate_study(scenario, rate_hz: float, u_max: float, *, runs: int, seed: int =
         risk_statement=s["risk_statement"],
     )
     if naive:
-        doc["naive"] = row_of(
-            simulate_design(scenario, design, runs, seed, mode="naive", plan=plan)
-        )
+        res_n = simulate_design(scenario, design, runs, seed, mode="naive", plan=plan)
+        doc["naive"] = row_of(res_n)
+        if records is not None:
+            records["naive"] = res_n
     if continuous:
         doc["continuous_exact"] = continuous_exact(scenario, plan, runs, seed, t_max)
     doc["wall_seconds"] = time.perf_counter() - t0

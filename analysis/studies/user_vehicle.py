@@ -23,13 +23,19 @@ __all__ = ["user_vehicle_study"]
 def _runs(scenario, nav, runs: int, seed: int, simulate) -> dict:
     from srhc_drake.analysis.statistics import clopper_pearson, summary
 
-    arrivals, energies, clear, terms = [], [], [], []
+    arrivals, energies, clear, terms, records = [], [], [], [], []
     t0 = time.perf_counter()
     for i in range(runs):
         r = simulate(scenario, seed + i, nav=nav)
         terms.append(r.termination)
         c = float(np.min(scenario.clearance(r.x)))
         clear.append(c)
+        records.append({
+            "seed": seed + i, "termination": r.termination, "t_end": float(r.sim_time),
+            "arrival_time": float(r.sim_time), "energy": float(r.markov.energy),
+            "switches": int(r.markov.switches), "recoveries": int(r.recoveries),
+            "min_clearance": c,
+        })  # fmt: skip
         if r.termination == "goal":
             arrivals.append(float(r.sim_time))
             energies.append(float(r.markov.energy))
@@ -46,6 +52,7 @@ def _runs(scenario, nav, runs: int, seed: int, simulate) -> dict:
         "energy": summary(energies) if energies else None,
         "min_clearance": float(min(clear)),
         "seconds": time.perf_counter() - t0,
+        "_records": records,  # the per-run rows of ``srhc montecarlo --table`` (not in the JSON)
     }
 
 
