@@ -143,10 +143,12 @@ def domain_energy_figure(studies):
     if bounded_note:
         title += "\nbounded law: a run that leaves through the outer circle also pays M"
     axes[0].set_title(title, fontsize=9)
-    axes[0].legend(fontsize=6, ncol=2)
+    # the legends below the axes: inside, they covered the points of the first domains
+    below = dict(loc="upper center", bbox_to_anchor=(0.5, -0.16), frameon=False)
+    axes[0].legend(fontsize=6, ncol=2, **below)
     axes[1].set_xlabel("domain i (in the order the robot visits them)")
     axes[1].set_ylabel("mean time spent in the domain [s]")
-    axes[1].legend(fontsize=7)
+    axes[1].legend(fontsize=7, ncol=3, **below)
     fig.tight_layout()
     return fig
 
@@ -189,6 +191,11 @@ def bounded_figure(rows):
         label="input bound: largest ‖u‖ the law asks for (right axis)",
     )
     ax2.set_ylabel("largest control input sup‖u_M‖", color="tab:blue")
+    from matplotlib.ticker import FuncFormatter
+
+    for a in (ax2.yaxis,):  # plain numbers (2, 3, 10, 60), not "2×10⁰, 6×10¹"
+        a.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        a.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     if len(M) == 1:  # a readable axis around a single M
         ax.set_xlim(max(0.0, M[0] - 2.0), M[0] + 2.0)
     h1, l1 = ax.get_legend_handles_labels()
@@ -224,8 +231,8 @@ def bounded_figure(rows):
     ax.plot([lo, 1], [lo, 1], "k:", lw=0.8, label="measured = exact")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlim(lo, 1)
-    ax.set_ylim(lo, 1)
+    ax.set_xlim(lo, 1.25)  # room above 1: a domain every run leaves sits at (p, 1), not on the edge
+    ax.set_ylim(lo, 1.25)
     ax.set_title("each domain: measured outer exits against the exact probability", fontsize=9)
     ax.set_xlabel("exact probability of leaving the domain through its outer circle")
     ax.set_ylabel("measured frequency of such exits")
@@ -246,12 +253,12 @@ def save_all(folder, scenario, plan, studies, sweep_rows=None) -> list[str]:
         ("histograms.png", histogram_figure(studies)),
         ("domain_energy.png", domain_energy_figure(studies)),
     ):
-        save_figure(fig, out / name, "--png", dpi=110)
+        save_figure(fig, out / name, "--png", dpi=110, bbox_inches="tight")
         plt.close(fig)
         paths.append(str(out / name))
     if sweep_rows:
         fig = bounded_figure(sweep_rows)
-        save_figure(fig, out / "bounded.png", "--png", dpi=110)
+        save_figure(fig, out / "bounded.png", "--png", dpi=110, bbox_inches="tight")
         plt.close(fig)
         paths.append(str(out / "bounded.png"))
     return paths

@@ -125,7 +125,12 @@ def run(args) -> int:
 
     for r in rates:  # every rate's periods, and the whole study's, before any work
         L.check_rate("--rates", r, args.t_max)
-    L.check_study_periods("--runs", 2 * args.runs, sum(rates), args.t_max)  # design + naive
+    from srhc_drake.scenario.settings import DESIGN_T_MAX
+
+    # design + naive, over the design's horizon (without --t-max it is DESIGN_T_MAX: before, a
+    # chart without --t-max failed in float(None))
+    horizon = DESIGN_T_MAX if args.t_max is None else args.t_max
+    L.check_study_periods("--runs", 2 * args.runs, sum(rates), horizon)
     scenario = load_scenario(args.scenario)
     from srhc_drake.planning.sensing import refuse_sensing
 

@@ -88,6 +88,7 @@ def draw_scene(
     colorbar: bool = True,
     drift: bool = True,
     known=None,
+    shapes: bool = True,
 ):
     """Draw the scene of ``scenario`` and, if given, the ``plan`` (:class:`~srhc_drake.planning.domains.Plan`).
 
@@ -105,6 +106,10 @@ def draw_scene(
         With sensing: a boolean mask over ``scenario.obstacles``, True for an obstacle the robot
         sensed (drawn solid), False for one it never sensed (drawn pale and hatched, "unknown").
         None: every obstacle solid.
+    shapes
+        A 2-D scenario with a shape or map ``world:`` is drawn with its true shapes and its
+        plan's own V (:func:`srhc_drake.viz.world_scene.draw_world_scene`); False draws only the
+        ball scene (what that function adds the plan with).
 
     The start drawn is always the scenario's (the run's true start), not a replan's.
 
@@ -115,6 +120,14 @@ def draw_scene(
     if _is3d(ax):
         return _draw_scene_3d(ax, scenario, plan)
     from matplotlib.patches import Circle
+
+    from srhc_drake.scenario.world_settings import has_world
+
+    if shapes and has_world(scenario):
+        from srhc_drake.viz.world_scene import draw_world_scene
+
+        return draw_world_scene(ax, scenario, plan, contours=contours, levels=levels,
+                                colorbar=colorbar, known=known)  # fmt: skip
 
     wc = np.asarray(scenario.workspace.center, float)
     wr = float(scenario.workspace.radius)
@@ -140,7 +153,8 @@ def draw_scene(
                 ax.contour(X, Y, V, levels=lv, cmap="viridis", norm=norm, linewidths=0.6, alpha=0.8)
                 if colorbar:
                     add_colorbar(ax, norm, "navigation function V (0 at the goal, 1 on obstacles)")
-    _circle(ax, wc, wr, color="k", lw=1.2, label="workspace boundary")
+    if shapes:  # (a shape world's own outline is drawn by draw_world_scene)
+        _circle(ax, wc, wr, color="k", lw=1.2, label="workspace boundary")
     seen: set[str] = set()
     for j, o in enumerate(scenario.obstacles):
         c = np.asarray(o.center, float)
@@ -251,6 +265,13 @@ def draw_design(ax, scenario, design) -> None:
                 label=f"obstacle buffer δ = {d.buffer:.3g}" if j == 0 else None,
             )
         )
+        # the obstacle the design plans around (design.world: inflated by δ + w), where the
+        # contours of its V stop (before, they stopped at an undrawn circle beyond the buffer)
+        _circle(
+            ax, c, float(o.radius) + d.buffer + d.shell, color="0.25", ls=":", lw=1.0,
+            label=f"obstacle as planned: r_j + δ + w (+{d.buffer + d.shell:.3g})" if j == 0
+            else None,
+        )  # fmt: skip
     wc = np.asarray(scenario.workspace.center, float)
     wr = float(scenario.workspace.radius)
     _circle(
@@ -304,7 +325,13 @@ def _draw_scene_3d(ax, scenario, plan):
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
+    from srhc_drake.scenario.world_settings import has_world
+
     handles = []
+    if has_world(scenario):  # a shape world: its obstacles as voxels, its box
+        from srhc_drake.viz.world_scene import draw_world_3d
+
+        handles += draw_world_3d(ax, scenario)
     for o in scenario.obstacles:
         _sphere(ax, np.asarray(o.center, float), float(o.radius), color=_OBSTACLE_COLOR, alpha=0.55)
     if scenario.obstacles:
@@ -422,11 +449,17 @@ def finish_legend(ax, fontsize: float = 7) -> None:
         if h.get_label() not in labels:
             handles.append(h)
             labels.append(h.get_label())
+    from matplotlib.transforms import offset_copy
+
+    # below the tick labels and the x label: a fixed distance in points (a fraction of the axes
+    # height put the legend over the x label of a flat world such as two_rooms_map)
+    below = offset_copy(ax.transAxes, fig=ax.figure, y=-38 if not _is3d(ax) else -4, units="points")
     ax.legend(
         handles,
         labels,
         loc="upper center",
-        bbox_to_anchor=(0.5, -0.1 if not _is3d(ax) else -0.02),
+        bbox_to_anchor=(0.5, 0.0),
+        bbox_transform=below,
         ncol=3 if max((len(t) for t in labels), default=0) <= 34 else 2,
         fontsize=fontsize,
         frameon=False,
@@ -455,12 +488,15 @@ def plot_plan(
     if design is not None:
         draw_design(ax, scenario, design)
         extra = float(design.shell)
-    if zoom and plan is not None and plan.domains:
+    from srhc_drake.scenario.world_settings import has_world
+
+    if zoom and plan is not None and plan.domains and not has_world(scenario):
         C = np.array([d.center for d in plan.domains] + [np.asarray(scenario.start, float)])
         R = np.array([d.R + extra for d in plan.domains] + [0.0])
         set_view(ax, C, R)
     k = getattr(plan, "k", None)
-    head = f"{getattr(scenario, 'name', '')}: {len(plan.domains)} domains, k = {k:g}"
+    kk = "geodesic V" if getattr(plan, "method", "") == "geodesic" else f"k = {k:g}"
+    head = f"{getattr(scenario, 'name', '')}: {len(plan.domains)} domains, {kk}"
     if design is not None:
         head = (
             f"{getattr(scenario, 'name', '')} at {design.rate_hz:g} Hz, ‖u‖ ≤ {design.u_max:g}: "
