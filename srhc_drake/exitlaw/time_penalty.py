@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -401,7 +402,7 @@ def _cached_table(eps: float, R: float, n: int, s2: float, q: float, M: float | 
 
 
 def penalised_tables(
-    eps: float, R: float, n: int, s2: float, q: float, M: float | None = None
+    eps: Sequence[float], R: Sequence[float], n: int, s2: float, q: float, M: float | None = None
 ) -> np.ndarray:
     """The law tables of several domains (radii ``eps``, ``R``), one :func:`penalised_table` row
     each, zero-padded to one 2-D array for the kernels (each row is read through its own header);

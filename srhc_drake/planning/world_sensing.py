@@ -17,9 +17,14 @@ uses that a shape meeting a sensed ball is known).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    from srhc_drake.world.clearance import World
 
 __all__ = ["WorldSensing"]
 
@@ -36,7 +41,7 @@ class WorldSensing:
         self.radii = np.zeros(0)
         self.known = np.zeros(len(truth.obstacles), bool)
         self.version = 0
-        self._known_world = None
+        self._known_world: World | None = None
 
     def sense(self, p, eps: float = 0.0) -> np.ndarray:
         """Add the sensed ball ``B(p, ρ − eps)``; the indices of the shapes that became known."""

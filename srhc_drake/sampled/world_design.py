@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -48,6 +49,9 @@ from srhc_drake.core.geometry import dist, radial_row
 from srhc_drake.core.jit import kernel
 from srhc_drake.exitlaw.time_penalty import control_row_q
 from srhc_drake.sampled import design as sd
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.domains import Plan
 
 __all__ = [
     "WorldPlan",
@@ -215,7 +219,7 @@ def design_for_world(
         buffer_workspace=float(delta_w),
         shell=float(w),
         M=tuple(Ms),
-        plan=plan,
+        plan=cast("Plan", plan),  # a WorldPlan has what a design reads of a Plan
         step_risk=float(step),
         risk_bound=bound,
         periods=c.K,
