@@ -281,11 +281,6 @@ def run(args) -> int:
                 raise InputError(
                     "--robot", "sensing at a control rate is offered for the point robot only"
                 )
-        if scenario.controller.time_penalty > 0:
-            raise InputError(
-                "--time-penalty",
-                "the sampled-data design does not take a time penalty yet (docs/time_penalty.md)",
-            )
         return _run_sampled(args, robot, rate, robot.input_bound(u_max))
     # a vehicle that lags the exact law flies the bounded one (docs/robots.md, "Vehicles that lag")
     variant = scenario.check_controller(args.controller or robot.default_controller)

@@ -110,11 +110,6 @@ def certify(scenario, settings, options: MonteCarloOptions) -> StudyResult:
     if o.batch_runs is not None:
         raise InputError("--batch-runs", "only with --robot unicycle --engine drake")
     if settings.sampled:
-        if scenario.controller.time_penalty > 0:
-            raise InputError(
-                "--time-penalty",
-                "the sampled-data design does not take a time penalty yet (docs/time_penalty.md)",
-            )
         if o.engine != "batch" or o.out or o.distributed or o.plan:
             raise InputError(
                 "--rate", "the sampled-data study runs the batch engine, in one process"

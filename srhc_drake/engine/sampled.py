@@ -271,7 +271,7 @@ def _run_path(
     t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
-    seg_exit, seg_en, visit_led,
+    seg_exit, seg_en, visit_led, qtab,
 ):  # fmt: skip
     """One path (module docstring); writes row ``path − first`` of the outputs (caller indexes).
 
@@ -350,8 +350,8 @@ def _run_path(
             break
         # ---- the command
         if mode == DESIGN:
-            code = sd.sampled_control_row(
-                Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], U
+            code = sd.sampled_control_row_q(
+                Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], qtab, i, U
             )
             if code == 1:
                 nrs += 1
@@ -496,7 +496,7 @@ def _run_batch(
     t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
-    seg_exit, seg_en, visit_led,
+    seg_exit, seg_en, visit_led, qtab,
 ):  # fmt: skip
     for p in prange(P):
         _run_path(
@@ -506,7 +506,7 @@ def _run_batch(
             rec_samples[p:p + 1], rec_episodes[p:p + 1], lost[p:p + 1], outer_crossed[p:p + 1],
             outer_first[p:p + 1], ledger[p:p + 1], u_peak[p:p + 1], min_clear[p:p + 1],
             eps_touch[p:p + 1], goal_touch[p:p + 1], coll_obj[p:p + 1], uncovered[p:p + 1], nseg[p:p + 1], seg_dom[p],
-            seg_t[p], seg_x[p], seg_exit[p], seg_en[p], visit_led[p:p + 1],
+            seg_t[p], seg_x[p], seg_exit[p], seg_en[p], visit_led[p:p + 1], qtab,
         )  # fmt: skip
 
 
@@ -610,12 +610,14 @@ def simulate_sampled(
     cover: tuple[float, float] = (0.0, 0.0),
     first_path: int = 0,
     shell_rate=None,
+    law_tables=None,
 ) -> SampledBatchResult:
     """Simulate ``n_paths`` sampled-data runs over ``domains`` from ``x0`` at ``rate_hz``.
 
     mode ``design``: ``law`` is ``SampledDesign.law_params`` (per domain (c, ε, R, s², M, u_max,
-    R + w)), ``shell`` its w and ``shell_rate`` its λ_i (``SampledDesign.shell_rate``, for the
-    ``visit_ledger``). mode ``naive``: the continuous law ``variant`` (exact | paper |
+    R + w)), ``shell`` its w, ``shell_rate`` its λ_i (``SampledDesign.shell_rate``, for the
+    ``visit_ledger``) and ``law_tables`` its time-penalised law tables (``SampledDesign.tables``,
+    one row per domain; None: q = 0). mode ``naive``: the continuous law ``variant`` (exact | paper |
     bounded with the M column of ``law`` when given) held, optionally saturated at ``u_max``.
     σ = s·I or ``sigma`` (n × m); ``drift`` = (A, c) for b = A x + c (``substeps`` pieces per period
     when A ≠ 0); ``obstacles`` = (centers, radii) and ``workspace`` = (center, radius) define the
@@ -677,6 +679,11 @@ def simulate_sampled(
     lam = np.zeros(D) if shell_rate is None else np.ascontiguousarray(shell_rate, dtype=float)
     if lam.shape != (D,) or not np.all(np.isfinite(lam)) or np.any(lam < 0):
         raise InputError("shell_rate", f"must be {D} finite numbers ≥ 0 (one λ per domain)")
+    qtab = np.zeros((D, 1)) if law_tables is None else np.ascontiguousarray(law_tables, float)
+    if qtab.ndim != 2 or qtab.shape[0] != D or not np.all(np.isfinite(qtab)):
+        raise InputError("law_tables", f"must be a finite array with {D} rows (one per domain)")
+    if code != DESIGN and np.any(qtab):
+        raise InputError("law_tables", "the naive mode runs the continuous law without tables")
     P, S = n_paths, D + 1
     out = dict(
         term=np.empty(P, np.int8), t_end=np.empty(P), energy=np.empty(P),
@@ -704,7 +711,7 @@ def simulate_sampled(
             np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), np.int64(code), x0, C, E,
             R, law, float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps),
             t_max, oc, orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]),
-            lam, *[v[lo:hi] for v in arrays],
+            lam, *[v[lo:hi] for v in arrays], qtab,
         )  # fmt: skip
     wall = time.perf_counter() - t0
     return SampledBatchResult(
@@ -765,6 +772,7 @@ def simulate_design(scenario, design, n_paths: int, seed: int, *, mode: str = "d
             shell=design.shell,
             cover=(design.buffer, design.buffer_workspace),
             shell_rate=design.shell_rate or None,
+            law_tables=design.law_tables,
         )
         doms = design.plan.domains
     else:

@@ -62,6 +62,7 @@ from srhc_drake.core.errors import InputError, PlanningError
 from srhc_drake.core.geometry import boundary_gaps, law_row_radius, radial_row
 from srhc_drake.core.jit import kernel
 from srhc_drake.exitlaw import closed_form as ep
+from srhc_drake.exitlaw.time_penalty import QT_KAPPA, penalised_w
 from srhc_drake.planning.certificate import goal_radius_needed
 from srhc_drake.sampled.bounds import (  # noqa: F401 (the design's public API re-exports them)
     ball_exit_bound,
@@ -91,6 +92,7 @@ __all__ = [
     "visit_escape_bound",
     "sampled_control_point",
     "sampled_control_row",
+    "sampled_control_row_q",
 ]
 
 #: the largest penalty used (e^(−M) is then below the rounding of g_M)
@@ -138,6 +140,12 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     else:
         scale = -u_max / r
         out = 1
+    return _held_row(X, i, c, r, scale, out, u_max, U)
+
+
+@kernel(inline=True)
+def _held_row(X, i, c, r, scale, out, u_max, U):
+    """U[i] = scale (X[i] − c), saturated at u_max (the last step of both command kernels)."""
     if not abs(scale) * r <= 2.0 * u_max:
         # saturate on the size |scale| r, not on its square: at M = M_CAP the law at r = R is
         # s²|g'|/(g + κ) with g + κ ≈ 1e-304, whose square overflows (the projection then gave
@@ -148,17 +156,51 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     return out
 
 
+@kernel(inline=True)
+def sampled_control_row_q(X, i, c, eps, R, s2, M, u_max, tab, k, U):
+    """:func:`sampled_control_row` with a time penalty (docs/sampled_data.md §10): row k of the
+    law tables ``tab`` (2-D, one :func:`srhc_drake.exitlaw.time_penalty.penalised_table` row per
+    domain, built with the domain's penalty M, so ``tab[k, QT_M]`` = M) holds the bounded law
+    ψ_M = ψ_in + e^(−M) ψ_out of (L − q)ψ = 0. Where ``tab[k, QT_KAPPA]`` = 0 (q = 0, an empty
+    row) this is :func:`sampled_control_row` itself, bit for bit.
+
+    r ≤ R:  u = s² w(r) (x − c), w = (1/r) d log ψ_M/dr (:func:`~srhc_drake.exitlaw.time_penalty
+            .penalised_w`, the continuous-time engine's kernel of the same law);
+    r > R:  u = −u_max (x − c)/r (the recovery pull); then the saturation of :func:`_held_row`.
+    """
+    if tab[k, QT_KAPPA] == 0.0:
+        return sampled_control_row(X, i, c, eps, R, s2, M, u_max, U)
+    r = law_row_radius(X, i, c, math.inf, True, U)
+    if r == 0.0:
+        return 0
+    out = 0
+    if r <= R:
+        scale = s2 * penalised_w(r, eps, R, tab, k)
+    else:
+        scale = -u_max / r
+        out = 1
+    return _held_row(X, i, c, r, scale, out, u_max, U)
+
+
 @kernel
 def sampled_control_point(x, params, u_out):
     """The command of :func:`sampled_control_row` for one point x (contiguous, length n) written
     into ``u_out``; ``params`` = (c_1..c_n, ε, R, s², M, u_max, R + w) (one row of
-    :attr:`SampledDesign.law_params`). Returns 0 (inside), 1 (recovery shell) or 2 (lost: beyond
+    :attr:`SampledDesign.law_params`), followed with a time penalty by a flag 1 and the domain's
+    law-table row (:func:`sampled_control_row_q`; one row of :attr:`SampledDesign.point_params`). Returns 0 (inside), 1 (recovery shell) or 2 (lost: beyond
     the recovery ball; the recovery command is still written)."""
     n = x.shape[0]
     q = params[n:]
-    code = sampled_control_row(
-        x.reshape((1, n)), 0, params[:n], q[0], q[1], q[2], q[3], q[4], u_out.reshape((1, n))
-    )
+    if q.shape[0] > 7 and q[6] > 0.0:  # time penalty: a flag 1 and the law-table row follow
+        tab = q[7:]
+        code = sampled_control_row_q(
+            x.reshape((1, n)), 0, params[:n], q[0], q[1], q[2], q[3], q[4],
+            tab.reshape((1, tab.size)), 0, u_out.reshape((1, n)),
+        )  # fmt: skip
+    else:
+        code = sampled_control_row(
+            x.reshape((1, n)), 0, params[:n], q[0], q[1], q[2], q[3], q[4], u_out.reshape((1, n))
+        )
     if code == 1:
         r2 = 0.0
         for k in range(n):
@@ -262,6 +304,28 @@ class SampledDesign:
     law_params: np.ndarray = dataclasses.field(repr=False, compare=False, default=None)
     shell_default: float = math.nan
     eps_repaired: tuple = ()
+    time_penalty: float = 0.0
+    law_tables: np.ndarray = dataclasses.field(repr=False, compare=False, default=None)
+
+    @property
+    def tables(self) -> np.ndarray:
+        """The law tables the command kernels read (:func:`sampled_control_row_q`): with a time
+        penalty one :func:`~srhc_drake.exitlaw.time_penalty.penalised_table` row per domain
+        (built with its M_i), else one zero per domain (the q = 0 law of
+        :func:`sampled_control_row`)."""
+        if self.law_tables is None:
+            return np.zeros((len(self.plan.domains), 1))
+        return self.law_tables
+
+    @property
+    def point_params(self) -> np.ndarray:
+        """Per domain the parameters of :func:`sampled_control_point`: the row of
+        :attr:`law_params`, followed with a time penalty by a flag 1 and the domain's law table
+        (the Drake sampled controller reads these)."""
+        if self.law_tables is None:
+            return self.law_params
+        D = self.law_params.shape[0]
+        return np.ascontiguousarray(np.hstack([self.law_params, np.ones((D, 1)), self.law_tables]))
 
     @property
     def shell_shrunk(self) -> bool:
@@ -335,6 +399,7 @@ class SampledDesign:
         return {
             "unconditional": self.unconditional,
             "rate_hz": self.rate_hz,
+            "time_penalty": self.time_penalty,
             "period": self.period,
             "u_max": self.u_max,
             "buffer": self.buffer,
@@ -507,28 +572,49 @@ def _step_risk(c: _Rate, delta: float, delta_w: float) -> float:
     return period_risk([delta] * c.J, delta_w, v=v, s2=s2, dt=dt, n=n)
 
 
-def _domain_laws(plan, c: _Rate, w: float):
-    """Per domain: M_i (:func:`penalty_for_input_bound`), the continuous outer-exit probability
-    from the entry point, the row of ``law_params`` and the shell rate λ_i."""
+def _domain_laws(plan, c: _Rate, w: float, q: float = 0.0):
+    """Per domain: M_i (:func:`penalty_for_input_bound`, with a time penalty q > 0
+    :func:`srhc_drake.sampled.penalised.penalty_for_input_bound_q`), the continuous outer-exit
+    probability from the entry point, the row of ``law_params``, the shell rate λ_i, and the law
+    tables (q > 0, else None)."""
+    from srhc_drake.exitlaw.time_penalty import penalised_tables
+    from srhc_drake.sampled.penalised import time_penalty_M
+
     n, s2, u_max = c.n, c.s2, c.u_max
     Ms, pout, rows, lams = [], [], [], []
     prev = np.asarray(plan.start, float)
     e1 = np.r_[1.0, np.zeros(n - 1)]
     for d in plan.domains:
-        Mi = penalty_for_input_bound(d.eps, d.R, n, s=c.s, u_max=u_max)
+        if q > 0:
+            Mi = time_penalty_M(d.eps, d.R, n, s2, q)
+        else:
+            Mi = penalty_for_input_bound(d.eps, d.R, n, s=c.s, u_max=u_max)
         Ms.append(float(Mi))
         x_entry = prev if np.linalg.norm(prev - d.center) > d.eps else d.center + d.eps * e1
         pout.append(
             float(
-                ep.bounded_outer_exit_probability(np.atleast_1d(x_entry), d.center, d.eps, d.R, Mi)
+                ep.bounded_outer_exit_probability(
+                    np.atleast_1d(x_entry), d.center, d.eps, d.R, Mi, q=q, s=c.s
+                )
             )
         )
         rows.append([*d.center.tolist(), d.eps, d.R, s2, Mi, u_max, d.R + w])
-        u_R = np.empty(n)
-        sampled_control_point(d.center + d.R * (1 + 1e-12) * e1, np.array(rows[-1]), u_R)
-        lams.append(shell_drift_rate(d.R, float(np.linalg.norm(u_R)), s2=s2, dt=c.dt, n=n))
         prev = d.center + d.eps * e1
-    return Ms, pout, rows, lams
+    tables = None
+    if q > 0:
+        # one table per domain with its own M_i (cached per (ε, R, n, s², q, M))
+        parts = [penalised_tables(d.eps, d.R, n, s2, q, M)[0] for d, M in zip(plan.domains, Ms)]
+        tables = np.zeros((len(parts), max(t.size for t in parts)))
+        for k, t in enumerate(parts):
+            tables[k, : t.size] = t
+    for k, d in enumerate(plan.domains):
+        row = np.array(rows[k])
+        if tables is not None:
+            row = np.concatenate([row, [1.0], tables[k]])
+        u_R = np.empty(n)
+        sampled_control_point(d.center + d.R * (1 + 1e-12) * e1, row, u_R)
+        lams.append(shell_drift_rate(d.R, float(np.linalg.norm(u_R)), s2=s2, dt=c.dt, n=n))
+    return Ms, pout, rows, lams, tables
 
 
 def design_for_rate(
@@ -542,6 +628,7 @@ def design_for_rate(
     shell: float | None = None,
     seed: int | None = None,
     repair: bool = True,
+    q: float | None = None,
 ) -> SampledDesign:
     """The sampled-data design of ``scenario`` at ``rate_hz`` with ‖u‖ ≤ ``u_max``.
 
@@ -565,8 +652,15 @@ def design_for_rate(
     from :func:`penalty_for_input_bound`. ``repair`` (a plan made here, without sensing): the
     ε-balls smaller than one period's noise s√(nΔ) are enlarged where (15), (16), (5) and (19s)
     allow (:func:`srhc_drake.sampled.liveness.enlarge_eps`, ``eps_repaired``), so that the
-    design does not stall (issue 24, docs/sampled_data.md §9).
+    design does not stall (issue 24, docs/sampled_data.md §9). ``q``: the time penalty (default
+    ``scenario.controller.time_penalty``); q > 0 holds the bounded law of (L − q)ψ = 0 with M_i
+    from :func:`srhc_drake.sampled.penalised.penalty_for_input_bound_q` (docs/sampled_data.md §10).
     """
+    from srhc_drake.exitlaw.time_penalty import check_time_penalty
+
+    q = check_time_penalty(
+        getattr(scenario.controller, "time_penalty", 0.0) if q is None else q, "time_penalty"
+    )
     c = _rate_setup(scenario, rate_hz, u_max, t_max)
     risk = positive("risk", risk)
     if risk >= L.MAX_RISK:
@@ -593,7 +687,7 @@ def design_for_rate(
     step = _step_risk(c, delta, delta_w)
     bound = float(min(1.0, c.K * step))
     feasible = feasible and bound <= risk * (1 + 1e-9)
-    Ms, pout, rows, lams = _domain_laws(plan, c, w)
+    Ms, pout, rows, lams, tables = _domain_laws(plan, c, w, q)
     geometry = (
         np.ascontiguousarray(scenario.obstacle_centers.reshape(-1, c.n)),
         np.ascontiguousarray(scenario.obstacle_radii),
@@ -624,6 +718,8 @@ def design_for_rate(
         law_params=np.ascontiguousarray(np.array(rows, float)),
         shell_default=w_asked,
         eps_repaired=tuple(repaired),
+        time_penalty=q,
+        law_tables=tables,
     )
 
 
@@ -748,9 +844,9 @@ def recovery_domain(design, index: int, x):
 
 def command(design, index: int, x, out: np.ndarray | None = None) -> np.ndarray:
     """The command held over the period that starts at sample x in domain ``index``
-    (:func:`sampled_control_point` with that domain's row of ``law_params``)."""
+    (:func:`sampled_control_point` with that domain's row of ``point_params``)."""
     index = _index(design, index)
     x = _point(design, x)
     u = np.empty(design.n) if out is None else out
-    sampled_control_point(x, design.law_params[index], u)
+    sampled_control_point(x, design.point_params[index], u)
     return u

@@ -94,12 +94,21 @@ def _g_and_slope(r, eps, R, n):
     return (r ** (-p) - R ** (-p)) / den, p * r ** (-p - 1.0) / den
 
 
-def _rho_bound(grid, j_R, eps, R, n, s2, M, u_max, dt):
-    """ρ̄_j ≥ sup_{r ∈ C_j} |r − m(r)Δ| per cell (interval bounds of m; beyond R, m = u_max)."""
+def _rho_bound(grid, j_R, eps, R, n, s2, M, u_max, dt, q=0.0):
+    """ρ̄_j ≥ sup_{r ∈ C_j} |r − m(r)Δ| per cell (interval bounds of m; beyond R, m = u_max).
+    With a time penalty q > 0 the bounds of :func:`srhc_drake.sampled.penalised.command_interval`
+    (monotone parts of ψ_M), clipped to [−u_max, u_max] (the saturation)."""
     lo, hi = grid[:-1], grid[1:]
     m_lo = np.full(lo.shape, float(u_max))
     m_hi = np.full(lo.shape, float(u_max))
     inside = np.arange(lo.size) < j_R
+    if q > 0:
+        from srhc_drake.sampled.penalised import command_interval
+
+        a, b = command_interval(lo[inside], hi[inside], eps, R, n, s2, q, M)
+        m_lo[inside] = np.clip(a, -u_max, u_max)
+        m_hi[inside] = np.clip(b, -u_max, u_max)
+        return np.maximum(np.maximum(hi - dt * m_lo, dt * m_hi - lo), 0.0)
     kappa = 1.0 / math.expm1(M) if M < 700 else 0.0
     g_lo, s_lo = _g_and_slope(lo[inside], eps, R, n)
     g_hi, s_hi = _g_and_slope(hi[inside], eps, R, n)
@@ -154,6 +163,7 @@ def domain_chain(
     reach: float | None = None,
     cells: int = 240,
     tol: float = 1e-3,
+    q: float = 0.0,
 ) -> DomainChain:
     """The bounds of the module docstring for one domain (centre c, ε, R, penalty M) entered at
     radius ``entry``, over at most ``periods`` periods (K), on about ``cells`` cells.
@@ -181,7 +191,7 @@ def domain_chain(
     n_out = max(4, cells - n_in)
     grid = np.concatenate([np.linspace(eps, R, n_in + 1), np.linspace(R, r_top, n_out + 1)[1:]])
     N = grid.size - 1
-    rho = _rho_bound(grid, n_in, eps, R, n, s2, M, u_max, dt)
+    rho = _rho_bound(grid, n_in, eps, R, n, s2, M, u_max, dt, q)
     Q = _tails(rho, grid, s2 * dt, n)  # (N, N + 1)
     P = np.clip(Q[:, :-1] - Q[:, 1:], 0.0, 1.0)  # into cell m
     lost = Q[:, -1]
@@ -334,6 +344,7 @@ def run_bound(design, *, liveness: float = 1e-3, cells: int | None = None) -> di
                 sensing_gap=sg,
                 reach=3.0 * (design.buffer + design.shell),
                 cells=cells,
+                q=float(getattr(design, "time_penalty", 0.0)),
             )  # fmt: skip
         )
     E = np.array([p.periods_bound for p in parts])

@@ -269,7 +269,7 @@ class SampledExitTimeController(LeafSystem):
             self._M = None
             self._design_rows = {
                 (np.asarray(d.center, float).tobytes(), float(d.eps), float(d.R)): row
-                for d, row in zip(design.plan.domains, design.law_params)
+                for d, row in zip(design.plan.domains, design.point_params)
             }
             if source is None:
                 last = design.plan.domains[-1]
@@ -297,7 +297,10 @@ class SampledExitTimeController(LeafSystem):
         self._row = 2 * n + 6  # domain, centre (n), ε, R, t_exit, x_exit (n), exit, energy
         self._slot = n + 4  # index, centre (n), ε, R, is_goal
 
-        mode0 = np.zeros(_SCALARS + 3 * n + 6)
+        # the law params of a domain: n + 6 numbers, or with a time penalty the design's
+        # point_params row (a flag and the law table follow; all rows have one length)
+        width = n + 6 if design is None else int(design.point_params.shape[1])
+        mode0 = np.zeros(_SCALARS + 2 * n + width)
         mode0[GOAL_TOL] = self.goal_tolerance
         mode0[U_MAX] = self.u_max
         mode0[INV_S2] = self._inv_s2
@@ -373,7 +376,8 @@ class SampledExitTimeController(LeafSystem):
     # ------------------------------------------------------------------ laws
     def law_params(self, domain) -> np.ndarray:
         """The law parameters of a domain as the compiled step reads them (n + 6 numbers): with a
-        design its row of ``design.law_params`` (c, ε, R, s², M_i, u_max, R + w); else
+        design its row of ``design.point_params`` (c, ε, R, s², M_i, u_max, R + w, and with a time
+        penalty a flag 1 and the domain's law table: ``sampled_design.sampled_control_row_q``); else
         ``ExitLaw.params`` (c, ε, R, s², variant code, M) and a 0."""
         key = (np.asarray(domain.center, float).tobytes(), float(domain.eps), float(domain.R))
         p = self._params.get(key)
