@@ -199,26 +199,25 @@ def domain_chain(
     j0 = int(np.searchsorted(grid, entry, side="left")) - 1  # cell holding entry
     j0 = min(max(j0, 0), N - 1)
 
-    def step(H, c):
-        return np.minimum(1.0, np.maximum.accumulate(c + P @ H + lost + ETA))
-
-    lo_r, hi_r = np.zeros(N), np.ones(N)  # risk: from 0 and from 1
-    lo_l, hi_l = np.zeros(N), np.ones(N)  # lost only (c ≡ 0)
-    surv = [1.0]
-    zero = np.zeros(N)
+    # the four sequences side by side, one matrix product per period: risk from 0 and from 1,
+    # lost only (c ≡ 0) from 0 and from 1
+    base = np.stack([cost, cost, np.zeros(N), np.zeros(N)], axis=1) + lost[:, None] + ETA
+    H = np.zeros((N, 4))
+    H[:, 1] = H[:, 3] = 1.0
+    surv = np.empty(periods + 1)
+    surv[0] = 1.0
     t = 0
     while t < periods:
-        lo_r, hi_r = step(lo_r, cost), step(hi_r, cost)
-        lo_l, hi_l = step(lo_l, zero), step(hi_l, zero)
+        H = np.minimum(1.0, np.maximum.accumulate(base + P @ H, axis=0))
         t += 1
-        surv.append(float(hi_l[j0]))
-        if hi_r[j0] - lo_r[j0] <= tol * lo_r[j0] and hi_l[j0] - lo_l[j0] <= tol * max(
-            lo_l[j0], 1e-300
-        ):
+        lo_r, hi_r, lo_l, hi_l = H[j0]
+        surv[t] = hi_l
+        if hi_r - lo_r <= tol * lo_r and hi_l - lo_l <= tol * max(lo_l, 1e-300):
             break
+    lo_r, hi_r, lo_l, hi_l = H[:, 0], H[:, 1], H[:, 2], H[:, 3]
+    surv = surv[: t + 1]
     risk = float(lo_r[j0] if t == periods else hi_r[j0])
     lost_b = float(lo_l[j0] if t == periods else hi_l[j0])
-    surv = np.array(surv)
     return DomainChain(
         risk=min(1.0, risk),
         lost=min(1.0, lost_b),
