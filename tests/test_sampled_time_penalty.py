@@ -44,7 +44,9 @@ def test_sampled_command_is_the_continuous_law_at_the_sample(n, q):
     for M in (M_CAP, inward_penalty(eps, R, n, s2, q) + 1.0):
         row = _row(c, eps, R, s2, M, q)
         u = np.empty(n)
-        for r in np.r_[eps * (1 + 1e-12), np.linspace(eps, R, 41)[1:-1], R * (1 - 1e-9), R * (1 - 1e-12)]:
+        for r in np.r_[
+            eps * (1 + 1e-12), np.linspace(eps, R, 41)[1:-1], R * (1 - 1e-9), R * (1 - 1e-12)
+        ]:
             e = rng.normal(size=n)
             x = c + r * e / np.linalg.norm(e)
             code = sd.sampled_control_point(x, row, u)
@@ -183,7 +185,9 @@ def test_bad_input_names_the_field(fig2q, design_q):
     with pytest.raises(InputError, match="law_tables"):
         simulate_design(fig2q, design_q, 2, 0, law_tables=np.zeros((1, 5)))
     with pytest.raises(InputError, match="law_tables"):
-        simulate_design(fig2q, design_q, 2, 0, law_tables=np.full(design_q.law_tables.shape, np.nan))
+        simulate_design(
+            fig2q, design_q, 2, 0, law_tables=np.full(design_q.law_tables.shape, np.nan)
+        )
 
 
 def test_cli_montecarlo_at_a_rate_takes_the_time_penalty(capsys):

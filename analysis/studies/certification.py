@@ -402,6 +402,15 @@ def rate_certification(scenario, settings, o: MonteCarloOptions) -> RateStudyRes
     lines.append(f"continuous exact law: arrival {ce['arrival_time']['mean']:.3f} ± "
                  f"{ce['arrival_time']['se']:.3f} s, energy {ce['energy']['mean']:.3f}")  # fmt: skip
     lines += list(risk_lines(s["risk_statement"]))
+    un = d.get("unconditional")
+    if un:  # the a-priori bound of the radial chain (docs/sampled_data.md §8)
+        q = float(d.get("time_penalty", 0.0))
+        qs = f", time penalty q = {q:g}" if q else ""
+        lines.append(
+            f"unconditional (a priori, no coverage condition{qs}): "
+            f"P(collision) ≤ B = {un['B']:.3g}, P(time-out) ≤ {un['timeout']:.3g}, "
+            f"E[arrival] ≤ {un['mean_arrival_bound']:.3g} s"
+        )
     c19 = doc["certificate"]["conditions"].get("(19s)", {})
     v = s["verdicts"]
     lines.append(
