@@ -7,7 +7,8 @@ Four titled panels against the control rate, whose ticks are the rates of the st
   interval; a count of 0 as an *upper limit* only (a bar at the one-sided 95 % limit
   1 − 0.05^(1/N), the exact Clopper–Pearson limit for 0 of N, with an arrow down), never as a
   point at an arbitrary floor; beside them the proven and stated bounds of
-  :func:`~srhc_drake.analysis.studies.sampled.risk_statement` (a bound ≤ 0 is not drawn);
+  :func:`~srhc_drake.analysis.studies.sampled.risk_statement` and the design's unconditional
+  a-priori bound B (``design.unconditional``, the radial chain; a bound ≤ 0 is not drawn);
 * the design's runs that crossed an outer sphere, recovered, were lost or uncovered (zeros as
   upper limits), and the naive runs with a sample outside its domain;
 * the arrival time and the control energy (mean ± 2 SE) beside the continuous exact law.
@@ -90,6 +91,12 @@ def _bound(a, rates, values, label, **kw) -> list[float]:
     return list(v[np.isfinite(v)])
 
 
+def _unconditional(row) -> float | None:
+    """B of a chart row (``design.unconditional.B``, docs/sampled_data.md §8), None when absent."""
+    un = row.get("design", {}).get("unconditional") or {}
+    return un.get("B")
+
+
 def _log_limits(a, values) -> None:
     v = np.asarray([x for x in values if x > 0], float)
     if v.size:
@@ -122,6 +129,7 @@ def risk_figure(doc: dict):
     _bound(a, rates, [s["ledger"]["mean"] for s in st], "ledger mean, E[ledger] ≥ P(collision) (proven; may lie below the axis)", ls=":", color="k")  # fmt: skip
     drawn += _bound(a, rates, [s["ledger_bounded"]["upper"] for s in st], "ledger stopped at 1: empirical-Bernstein 95% upper", ls=":", color="C4")  # fmt: skip
     drawn += _bound(a, rates, [s["collision_upper"] for s in st], "stated: min(total, stopped-ledger upper), ≥ 90%", color="k", lw=2.5, alpha=0.5)  # fmt: skip
+    drawn += _bound(a, rates, [_unconditional(r) for r in S], "unconditional B, a priori (radial chain, no coverage condition)", color="C1", lw=2.5, marker="s", ms=5)  # fmt: skip
     a.set_yscale("log")
     _log_limits(a, drawn)
     _rate_axis(a, rates)

@@ -69,14 +69,15 @@ def _line(name, r) -> str:
         f"{st['ledger_bounded']['upper'] if st else nan:>9.2g} "
         f"{st['collision_upper'] if st else nan:>9.2g} "
         f"{r['outer_exits']['p']:>6.3f} {r['recoveries']['p']:>6.3f} {r['lost']['p']:>6.3f} "
-        f"{r['arrival_time']['mean']:>7.3f} {r['energy']['mean']:>8.3f} {r['wall_seconds']:>6.2f}"
+        f"{r['arrival_time']['mean']:>7.3f} {r['energy']['mean']:>8.3f} {r['wall_seconds']:>6.2f} "
+        f"{(r.get('design', {}).get('unconditional') or {}).get('B', nan):>9.2g}"
     )
 
 
 HEADER = (
     f"{'rate':>7} {'':6} {'coll.':>6} {'CP upper':>9} {'covered':>9} {'uncov.up':>9} "
     f"{'total':>9} {'ledger up':>9} {'ℓ upper':>9} {'stated':>9} {'outer':>6} {'recov':>6} {'lost':>6} "
-    f"{'arrival':>7} {'energy':>8} {'wall':>6}"
+    f"{'arrival':>7} {'energy':>8} {'wall':>6} {'B':>9}"
 )
 LEGEND = (
     "covered: proven bound on P(collision and every sample covered); uncov.up: one-sided 95% "
@@ -84,7 +85,8 @@ LEGEND = (
     "95%); ledger up: the ledger's mean + 1.645 SE (its mean is a proven bound on P(collision), "
     "no condition; normal approximation, reported only); ℓ upper: the ledger stopped at 1, "
     "E[ℓ] ≥ P(collision), empirical-Bernstein 95% upper limit; stated = min(total, ℓ upper) "
-    "(confidence ≥ 90%); naive rows: no bound"
+    "(confidence ≥ 90%); B: the unconditional a-priori bound on P(collision) (radial chain, "
+    "docs/sampled_data.md §8); naive rows: no bound"
 )
 
 
