@@ -38,7 +38,9 @@ error ≤ η/2 in each Q moves the step by at most η).
 Two sequences: from H_0 = 0 (W_t, increasing in t), and from H_0 = 1 (decreasing in t, each
 iterate ≥ P(collision or lost within t, or no switch yet after t periods) ≥ P(collision or lost
 ever)). P(collision or lost in the domain) ≤ min of the two at the last period iterated (the
-first at t = K, the second at any t). With c ≡ 0 the second sequence U_t bounds P(no switch
+first at t = K, the second at any t, so the iteration may stop early: :data:`MAX_ITERATIONS`).
+With a time penalty q > 0 the law is that of ψ_M of (L − q)ψ = 0, saturated, and the interval of m
+on a cell comes from :func:`srhc_drake.sampled.penalised.command_interval`. With c ≡ 0 the second sequence U_t bounds P(no switch
 after t periods, or lost): the **liveness** curve, whose sum over t bounds the expected number of
 periods to the switch (lost runs counted as never switching).
 """
@@ -58,6 +60,11 @@ __all__ = ["DomainChain", "domain_chain", "run_bound", "ETA"]
 
 #: floating-point allowance per period on the value functions (see the module docstring)
 ETA = 1e-12
+#: the most periods :func:`run_bound` iterates per domain. Stopping early is valid: the sequence
+#: from 1 bounds the risk at every iterate, and the survival curve's last value holds beyond its
+#: end (U is nonincreasing); it only loosens the bound where a domain has not converged by then
+#: (at 1 kHz on ``paper_fig2`` the iteration would otherwise run K = 2·10⁴ periods per domain)
+MAX_ITERATIONS = 6000
 
 
 @dataclass(frozen=True)
@@ -164,6 +171,7 @@ def domain_chain(
     cells: int = 240,
     tol: float = 1e-3,
     q: float = 0.0,
+    max_iterations: int | None = None,
 ) -> DomainChain:
     """The bounds of the module docstring for one domain (centre c, ε, R, penalty M) entered at
     radius ``entry``, over at most ``periods`` periods (K), on about ``cells`` cells.
@@ -207,7 +215,8 @@ def domain_chain(
     surv = np.empty(periods + 1)
     surv[0] = 1.0
     t = 0
-    while t < periods:
+    stop = periods if max_iterations is None else min(periods, int(max_iterations))
+    while t < stop:
         H = np.minimum(1.0, np.maximum.accumulate(base + P @ H, axis=0))
         t += 1
         lo_r, hi_r, lo_l, hi_l = H[j0]
@@ -344,6 +353,7 @@ def run_bound(design, *, liveness: float = 1e-3, cells: int | None = None) -> di
                 reach=3.0 * (design.buffer + design.shell),
                 cells=cells,
                 q=float(getattr(design, "time_penalty", 0.0)),
+                max_iterations=MAX_ITERATIONS,
             )  # fmt: skip
         )
     E = np.array([p.periods_bound for p in parts])
