@@ -31,10 +31,11 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Gain, LogVectorOutput, RandomSource, VectorLogSink
 
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
@@ -50,6 +51,17 @@ from srhc_drake.diagrams.builder import (
 from srhc_drake.systems.controller import finalize_markov_string
 from srhc_drake.systems.plant import StochasticPlant
 from srhc_drake.systems.sampled_controller import SampledExitTimeController
+
+if TYPE_CHECKING:
+    from pydrake.geometry import Meshcat
+
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.planning.sensing import SensingPlan
+    from srhc_drake.robots.bodies import QuadrotorBody, UnicycleBody
+    from srhc_drake.robots.vehicles import AdaptedVehicle
+    from srhc_drake.sampled.design import SampledDesign
+    from srhc_drake.scenario.model import Scenario
+    from srhc_drake.viz.meshcat_view import NavigationVisualizer
 
 __all__ = [
     "SampledDiagram",
@@ -72,39 +84,39 @@ class SampledDiagram:
     """The built sampled-data diagram and its named subsystems; ``design``: the sampled-data
     design (None for the naive law), ``plan``: the plan the controller runs over."""
 
-    diagram: object
+    diagram: Diagram
     plant: StochasticPlant
     controller: SampledExitTimeController
-    noise: object
-    noise_gain: object
-    x_logger: object
-    u_logger: object
-    sample_logger: object
-    visualizer: object | None
-    scenario: object
+    noise: RandomSource
+    noise_gain: Gain
+    x_logger: VectorLogSink
+    u_logger: VectorLogSink
+    sample_logger: VectorLogSink
+    visualizer: NavigationVisualizer | None
+    scenario: Scenario
     variant: str
     noise_period: float
     rate_hz: float
     u_max: float
-    design: object = None
-    plan: object = None
-    pose_logger: object | None = None
+    design: SampledDesign | None = None
+    plan: object = None  # the plan given to build_sampled_diagram (None: the design's)
+    pose_logger: VectorLogSink | None = None
 
 
 def build_sampled_diagram(
-    scenario,
+    scenario: Scenario,
     *,
     rate_hz: float | None = None,
     u_max: float | None = None,
-    design=None,
+    design: SampledDesign | None = None,
     controller: str | None = None,
     M: float | None = None,
-    meshcat=None,
-    plan=None,
+    meshcat: Meshcat | None = None,
+    plan: object = None,
     noise_period: float | None = None,
     capacity: int = 64,
-    plant=None,
-    body=None,
+    plant: StochasticPlant | AdaptedVehicle | None = None,
+    body: UnicycleBody | QuadrotorBody | None = None,
 ) -> SampledDiagram:
     """Wire noise → plant ↔ sampled controller (+ loggers, + Meshcat visualizer).
 
@@ -129,8 +141,12 @@ def build_sampled_diagram(
     if u_max is not None and design is None:
         from srhc_drake.sampled.design import design_for_rate
 
-        design = design_for_rate(scenario, rate_hz, u_max, plan=plan)
+        # the design reads a Plan's (or SensingPlan's) domains, k and beta_scale
+        design = design_for_rate(
+            scenario, rate_hz, u_max, plan=cast("Plan | SensingPlan | None", plan)
+        )
     if design is not None:
+        assert u_max is not None  # the design's, when not given
         if abs(float(u_max) - design.u_max) > 1e-12 * design.u_max:
             raise InputError("u_max", f"{u_max} differs from the design's {design.u_max}")
         plan = design.plan
@@ -211,7 +227,7 @@ def _design_horizon(scenario, design):
     return SensingRecedingHorizon(scenario, radius=sp.radius, pad=(sp.pad, sp.pad_workspace))
 
 
-def _scenario_setting(scenario, name: str, value):
+def _scenario_setting(scenario: Scenario, name: str, value: float | None) -> float | None:
     """``value``, else the scenario's ``controller.<name>`` when it sets one (> 0): the default of
     :class:`srhc_drake.scenario.settings.ControlSettings`."""
     if value is not None:
@@ -245,14 +261,14 @@ class SampledSimulationResult(SimulationResult):
 
 
 def simulate_sampled(
-    scenario,
+    scenario: Scenario,
     seed: int,
     *,
     nav: SampledDiagram | None = None,
     t_max: float | None = None,
     progress: bool = False,
     record: bool = False,
-    **build,
+    **build: Any,
 ) -> SampledSimulationResult:
     """One seeded run of the sampled diagram until the goal, a terminal outer exit or ``t_max``
     (default ``scenario.simulation.t_max``).

@@ -13,6 +13,7 @@ sub-commands that use them) exceeds it, with both figures in the message.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from srhc_drake.core.errors import InputError
 
@@ -125,19 +126,19 @@ def check_memory(field: str, nbytes: float, what: str) -> None:
         )
 
 
-def check_int(field: str, value, lo: int, hi: int, why: str = "") -> int:
+def check_int(field: str, value: Any, lo: int, hi: int, why: str = "") -> int:
     """``value`` as an int in [lo, hi] (:func:`srhc_drake.core.checks.integer`)."""
     from srhc_drake.core.checks import integer
 
     return integer(field, value, minimum=lo, maximum=hi, why=why)
 
 
-def check_seed(field: str, seed) -> int:
+def check_seed(field: str, seed: Any) -> int:
     """A seed in [0, MAX_SEED]."""
     return check_int(field, seed, 0, MAX_SEED, "Drake's random generator keeps 32 bits")
 
 
-def check_float(field: str, value, lo: float, hi: float, why: str = "") -> float:
+def check_float(field: str, value: Any, lo: float, hi: float, why: str = "") -> float:
     """``value`` as a finite float in [lo, hi], or InputError naming ``field`` and the bounds."""
     v = float(value)
     if not math.isfinite(v):
@@ -149,7 +150,7 @@ def check_float(field: str, value, lo: float, hi: float, why: str = "") -> float
     return v
 
 
-def check_rate(field: str, rate_hz, t_max: float | None = None) -> float:
+def check_rate(field: str, rate_hz: Any, t_max: float | None = None) -> float:
     """A control rate in [MIN_RATE, MAX_RATE] with rate × t_max ≤ MAX_PERIODS_PER_RUN and at
     least one period per run (t_max given)."""
     r = check_float(field, rate_hz, MIN_RATE, MAX_RATE, "a period of 10 µs at most")
@@ -180,7 +181,7 @@ def check_study_periods(field: str, runs: int, rate_hz: float, t_max: float) -> 
         )
 
 
-def check_penalty(field: str, M) -> float:
+def check_penalty(field: str, M: Any) -> float:
     """The bounded law's penalty M in (0, MAX_PENALTY]."""
     v = float(M)
     if not (math.isfinite(v) and v > 0):

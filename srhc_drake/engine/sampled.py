@@ -51,10 +51,13 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
+import numpy.typing as npt
 from numba import prange
 
 from srhc_drake.core.checks import integer, positive
@@ -69,6 +72,12 @@ from srhc_drake.core.rng import normal, seed_state, uniform
 from srhc_drake.engine.results import PathEnds
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.sampled import design as sd
+
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.sampled.design import SampledDesign
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "TERMINATIONS"]
 
@@ -163,8 +172,30 @@ def _certain_hit(x, o, rho):
 
 
 @kernel(propagate=True)
-def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig, sa, sb, sh, st0,
-            sdp, zb, ev):  # fmt: skip
+def _events(
+    x,
+    x1,
+    h,
+    st,
+    ci,
+    ei,
+    Ri,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    a,
+    iso,
+    s2,
+    sig,
+    sa,
+    sb,
+    sh,
+    st0,
+    sdp,
+    zb,
+    ev,
+):
     """Events of the Brownian bridge from x to x1 over h: ev = (time of the first collision (inf if
     none), its object (obstacle j, −1 workspace), outer sphere (ci, Ri) crossed, ε-ball (ci, ei)
     touched, time of the first touch).
@@ -267,12 +298,59 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
 
 @kernel(propagate=True)
 def _run_path(
-    path, seed, mode, x0, C, E, R, law, shell, s2, iso, sig, a, ainv, A, bc, has_drift, dt, sub,
-    t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
-    term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
-    ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
-    seg_exit, seg_en, visit_led, qtab,
-):  # fmt: skip
+    path,
+    seed,
+    mode,
+    x0,
+    C,
+    E,
+    R,
+    law,
+    shell,
+    s2,
+    iso,
+    sig,
+    a,
+    ainv,
+    A,
+    bc,
+    has_drift,
+    dt,
+    sub,
+    t_max,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    u_max_naive,
+    cover_obs,
+    cover_ws,
+    lam,
+    term,
+    t_end,
+    energy,
+    n_samples,
+    rec_samples,
+    rec_episodes,
+    lost,
+    outer_crossed,
+    outer_first,
+    ledger,
+    u_peak,
+    min_clear,
+    eps_touch,
+    goal_touch,
+    coll_obj,
+    uncovered,
+    nseg,
+    seg_dom,
+    seg_t,
+    seg_x,
+    seg_exit,
+    seg_en,
+    visit_led,
+    qtab,
+):
     """One path (module docstring); writes row ``path − first`` of the outputs (caller indexes).
 
     This kernel and :func:`_events` are compiled with ``propagate=True`` (:mod:`srhc_drake.core.jit`),
@@ -420,8 +498,30 @@ def _run_path(
                     w += sig[q, p] * z[p]
                 x1[q] = x[q] + (bv[q] + u[q]) * h + w * sq
             # events of the continuous path over the piece (bridge tests, refined near the spheres)
-            _events(x, x1, h, st, C[i], E[i], R[i], obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
-                    sa, sb, sh, st0, sdp, zb, ev)  # fmt: skip
+            _events(
+                x,
+                x1,
+                h,
+                st,
+                C[i],
+                E[i],
+                R[i],
+                obs_c,
+                obs_r,
+                ws_c,
+                ws_r,
+                a,
+                iso,
+                s2,
+                sig,
+                sa,
+                sb,
+                sh,
+                st0,
+                sdp,
+                zb,
+                ev,
+            )
             if ev[2] != 0.0:
                 if not crossed:
                     first_cross = i
@@ -492,22 +592,115 @@ def _quad(u, ainv, iso, s2):
 
 @kernel(parallel=True)
 def _run_batch(
-    first, P, seed, mode, x0, C, E, R, law, shell, s2, iso, sig, a, ainv, A, bc, has_drift, dt, sub,
-    t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
-    term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
-    ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
-    seg_exit, seg_en, visit_led, qtab,
-):  # fmt: skip
+    first,
+    P,
+    seed,
+    mode,
+    x0,
+    C,
+    E,
+    R,
+    law,
+    shell,
+    s2,
+    iso,
+    sig,
+    a,
+    ainv,
+    A,
+    bc,
+    has_drift,
+    dt,
+    sub,
+    t_max,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    u_max_naive,
+    cover_obs,
+    cover_ws,
+    lam,
+    term,
+    t_end,
+    energy,
+    n_samples,
+    rec_samples,
+    rec_episodes,
+    lost,
+    outer_crossed,
+    outer_first,
+    ledger,
+    u_peak,
+    min_clear,
+    eps_touch,
+    goal_touch,
+    coll_obj,
+    uncovered,
+    nseg,
+    seg_dom,
+    seg_t,
+    seg_x,
+    seg_exit,
+    seg_en,
+    visit_led,
+    qtab,
+):
     for p in prange(P):
         _run_path(
-            np.uint64(first + p), seed, mode, x0, C, E, R, law, shell, s2, iso, sig, a, ainv, A, bc,
-            has_drift, dt, sub, t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
-            term[p:p + 1], t_end[p:p + 1], energy[p:p + 1], n_samples[p:p + 1],
-            rec_samples[p:p + 1], rec_episodes[p:p + 1], lost[p:p + 1], outer_crossed[p:p + 1],
-            outer_first[p:p + 1], ledger[p:p + 1], u_peak[p:p + 1], min_clear[p:p + 1],
-            eps_touch[p:p + 1], goal_touch[p:p + 1], coll_obj[p:p + 1], uncovered[p:p + 1], nseg[p:p + 1], seg_dom[p],
-            seg_t[p], seg_x[p], seg_exit[p], seg_en[p], visit_led[p:p + 1], qtab,
-        )  # fmt: skip
+            np.uint64(first + p),
+            seed,
+            mode,
+            x0,
+            C,
+            E,
+            R,
+            law,
+            shell,
+            s2,
+            iso,
+            sig,
+            a,
+            ainv,
+            A,
+            bc,
+            has_drift,
+            dt,
+            sub,
+            t_max,
+            obs_c,
+            obs_r,
+            ws_c,
+            ws_r,
+            u_max_naive,
+            cover_obs,
+            cover_ws,
+            lam,
+            term[p : p + 1],
+            t_end[p : p + 1],
+            energy[p : p + 1],
+            n_samples[p : p + 1],
+            rec_samples[p : p + 1],
+            rec_episodes[p : p + 1],
+            lost[p : p + 1],
+            outer_crossed[p : p + 1],
+            outer_first[p : p + 1],
+            ledger[p : p + 1],
+            u_peak[p : p + 1],
+            min_clear[p : p + 1],
+            eps_touch[p : p + 1],
+            goal_touch[p : p + 1],
+            coll_obj[p : p + 1],
+            uncovered[p : p + 1],
+            nseg[p : p + 1],
+            seg_dom[p],
+            seg_t[p],
+            seg_x[p],
+            seg_exit[p],
+            seg_en[p],
+            visit_led[p : p + 1],
+            qtab,
+        )
 
 
 @dataclass
@@ -552,12 +745,12 @@ class SampledBatchResult(PathEnds):
     seg_t_exit: np.ndarray
     seg_x_exit: np.ndarray
     seg_exit: np.ndarray
-    seg_energy: np.ndarray = None
-    visit_ledger: np.ndarray = None
-    centers: np.ndarray = None
-    R: np.ndarray = None
-    eps: np.ndarray = None
-    x0: np.ndarray = None
+    seg_energy: np.ndarray
+    visit_ledger: np.ndarray
+    centers: np.ndarray
+    R: np.ndarray
+    eps: np.ndarray
+    x0: np.ndarray
     wall_seconds: float = math.nan
     meta: dict = field(default_factory=dict)
 
@@ -589,28 +782,28 @@ class SampledBatchResult(PathEnds):
 
 
 def simulate_sampled(
-    domains,
-    x0,
+    domains: Sequence[Domain],
+    x0: npt.ArrayLike,
     *,
     rate_hz: float,
     n_paths: int,
     seed: int = 0,
     mode: str = "design",
-    law=None,
+    law: npt.ArrayLike | None = None,
     shell: float = 0.0,
     s: float | None = None,
-    sigma=None,
-    drift=None,
+    sigma: npt.ArrayLike | None = None,
+    drift: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
     substeps: int = 1,
     t_max: float = 20.0,
-    obstacles=None,
-    workspace=None,
+    obstacles: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
+    workspace: tuple[npt.ArrayLike, float] | None = None,
     variant: str = "exact",
     u_max: float | None = None,
     cover: tuple[float, float] = (0.0, 0.0),
     first_path: int = 0,
-    shell_rate=None,
-    law_tables=None,
+    shell_rate: npt.ArrayLike | None = None,
+    law_tables: npt.ArrayLike | None = None,
 ) -> SampledBatchResult:
     """Simulate ``n_paths`` sampled-data runs over ``domains`` from ``x0`` at ``rate_hz``.
 
@@ -656,9 +849,10 @@ def simulate_sampled(
         if not iso:
             raise InputError("sigma", "the design's bounded law needs σσᵀ = s²·I")
     else:
-        vcode, Mv = ep.check_variant(
-            variant, None if variant != "bounded" else float(law[0, n + 3])
-        )
+        # bounded: M from the law's M column when given (else check_variant asks for M)
+        bounded = variant == "bounded" and law is not None
+        M_law = float(np.asarray(law, float)[0, n + 3]) if bounded else None
+        vcode, Mv = ep.check_variant(variant, M_law)
         law = np.zeros((D, n + 6))
         law[:, n + 3] = vcode
         law[:, n + 4] = Mv
@@ -685,19 +879,31 @@ def simulate_sampled(
     if code != DESIGN and np.any(qtab):
         raise InputError("law_tables", "the naive mode runs the continuous law without tables")
     P, S = n_paths, D + 1
-    out = dict(
-        term=np.empty(P, np.int8), t_end=np.empty(P), energy=np.empty(P),
-        n_samples=np.empty(P, np.int64), rec_samples=np.empty(P, np.int64),
-        rec_episodes=np.empty(P, np.int64), lost=np.empty(P, np.bool_),
-        outer_crossed=np.empty(P, np.bool_), outer_first=np.empty(P, np.int32),
-        ledger=np.empty(P), u_peak=np.empty(P), min_clear=np.empty(P),
-        eps_touch=np.empty(P, np.int64), goal_touch=np.empty(P), coll_obj=np.empty(P, np.int32),
+    out: dict[str, np.ndarray] = dict(
+        term=np.empty(P, np.int8),
+        t_end=np.empty(P),
+        energy=np.empty(P),
+        n_samples=np.empty(P, np.int64),
+        rec_samples=np.empty(P, np.int64),
+        rec_episodes=np.empty(P, np.int64),
+        lost=np.empty(P, np.bool_),
+        outer_crossed=np.empty(P, np.bool_),
+        outer_first=np.empty(P, np.int32),
+        ledger=np.empty(P),
+        u_peak=np.empty(P),
+        min_clear=np.empty(P),
+        eps_touch=np.empty(P, np.int64),
+        goal_touch=np.empty(P),
+        coll_obj=np.empty(P, np.int32),
         uncovered=np.empty(P, np.bool_),
-        nseg=np.empty(P, np.int32), seg_dom=np.full((P, S), -1, np.int32),
-        seg_t=np.full((P, S), np.nan), seg_x=np.full((P, S, n), np.nan),
-        seg_exit=np.full((P, S), -1, np.int8), seg_en=np.full((P, S), np.nan),
+        nseg=np.empty(P, np.int32),
+        seg_dom=np.full((P, S), -1, np.int32),
+        seg_t=np.full((P, S), np.nan),
+        seg_x=np.full((P, S, n), np.nan),
+        seg_exit=np.full((P, S), -1, np.int8),
+        seg_en=np.full((P, S), np.nan),
         visit_led=np.zeros(P),
-    )  # fmt: skip
+    )
     t0 = time.perf_counter()
     # the paths in slices of at most limits.SLICE_PERIODS periods of work per kernel call: Python
     # sees a SIGINT / SIGTERM only between calls (issue 25, item 7); path p depends only on
@@ -708,11 +914,38 @@ def simulate_sampled(
     arrays = list(out.values())
     for lo, hi in path_slices(P, per_path, L.SLICE_PERIODS, numba.get_num_threads()):
         _run_batch(
-            np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), np.int64(code), x0, C, E,
-            R, law, float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps),
-            t_max, oc, orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]),
-            lam, *[v[lo:hi] for v in arrays], qtab,
-        )  # fmt: skip
+            np.int64(first_path + lo),
+            np.int64(hi - lo),
+            np.uint64(seed),
+            np.int64(code),
+            x0,
+            C,
+            E,
+            R,
+            law,
+            float(shell),
+            s2,
+            iso,
+            sig,
+            a,
+            ainv,
+            A,
+            bc,
+            has_drift,
+            dt,
+            np.int64(substeps),
+            t_max,
+            oc,
+            orad,
+            wc,
+            float(wr),
+            float(u_max or 0.0),
+            float(cover[0]),
+            float(cover[1]),
+            lam,
+            *[v[lo:hi] for v in arrays],
+            qtab,
+        )
     wall = time.perf_counter() - t0
     return SampledBatchResult(
         mode=mode,
@@ -751,14 +984,22 @@ def simulate_sampled(
     )
 
 
-def simulate_design(scenario, design, n_paths: int, seed: int, *, mode: str = "design",
-                    plan=None, **kw) -> SampledBatchResult:  # fmt: skip
+def simulate_design(
+    scenario: Scenario,
+    design: SampledDesign,
+    n_paths: int,
+    seed: int,
+    *,
+    mode: str = "design",
+    plan: Plan | None = None,
+    **kw: Any,
+) -> SampledBatchResult:
     """:func:`simulate_sampled` with the scenario's start, σ, drift and real obstacles/workspace.
 
     mode ``design`` runs ``design`` (its plan, law and shell, t_max); mode ``naive`` runs the
     continuous exact law over ``plan`` (the continuous-time plan) at the design's rate, no bound.
     """
-    opts = dict(
+    opts: dict[str, Any] = dict(
         rate_hz=design.rate_hz,
         sigma=scenario.sigma_matrix(),
         drift=(scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None,

@@ -96,9 +96,12 @@ The ball conditions are closed-form inequalities evaluated in floating point; a 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import segment_distance
@@ -110,6 +113,15 @@ from srhc_drake.planning.certified_extrema import (  # noqa: F401  (re-exported:
     sphere_extremum,
     value_error_bound,
 )
+
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.planning.sensing import SensingPlan
+    from srhc_drake.scenario.model import Scenario
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
 
 __all__ = [
     "CONDITION_NAMES",
@@ -190,7 +202,7 @@ class ConditionResult:
         return out
 
     def to_dict(self, per_waypoint: bool = False) -> dict:
-        d = {
+        d: dict[str, Any] = {
             "holds": self.holds,
             "margin": _num(self.margin),
             "worst_waypoint": self.worst_waypoint,
@@ -203,7 +215,7 @@ class ConditionResult:
         return d
 
 
-def _num(x: float):
+def _num(x: float) -> float | str | None:
     x = float(x)
     return x if math.isfinite(x) else (None if math.isnan(x) else ("inf" if x > 0 else "-inf"))
 
@@ -263,7 +275,7 @@ class PlanReport:
 
 
 # ------------------------------------------------------------------ the analysis
-def _domain_arrays(domains, n: int):
+def _domain_arrays(domains: Sequence[Domain], n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     C, R, E = [], [], []
     for j, d in enumerate(domains):
         c = np.asarray(
@@ -300,7 +312,17 @@ def goal_radius_needed(
     return goal_tolerance + max(floor, 2.0 * (eps + inclusion_margin))
 
 
-def ball_conditions(C, R, E, prev_c, prev_e, qc, qr, wc, wr) -> dict:
+def ball_conditions(
+    C: np.ndarray,
+    R: np.ndarray,
+    E: np.ndarray,
+    prev_c: np.ndarray,
+    prev_e: np.ndarray,
+    qc: np.ndarray,
+    qr: np.ndarray,
+    wc: np.ndarray,
+    wr: float,
+) -> dict:
     """The closed-form parts of the certificate for domains (centres C (N, n), radii R, ε E) after
     the previous centres ``prev_c`` with ε ``prev_e`` (ε_0 = 0 for a point start), against closed
     obstacle balls (qc, qr) and the open workspace ball (wc, wr); module docstring for each
@@ -355,28 +377,40 @@ def ball_conditions(C, R, E, prev_c, prev_e, qc, qr, wc, wr) -> dict:
         mseg_obs = np.full(N, np.inf)
     mseg = np.minimum(mseg_ws, mseg_obs)
     return {
-        "(14)": m14, "(15)": m15, "(16)": m16, "(5)": m5, "holds5": holds5, "segments": mseg,
-        "obstacles14": obs14, "workspace": ws, "nearest_obstacle": worst_obs,
-        "outer15": outer15, "inner15": inner15, "in_inner": in_inner, "in_outer": in_outer,
-        "disjoint": disjoint, "annulus_obstacles": obs5,
-        "segment_obstacles": mseg_obs, "segment_workspace": mseg_ws,
-    }  # fmt: skip
+        "(14)": m14,
+        "(15)": m15,
+        "(16)": m16,
+        "(5)": m5,
+        "holds5": holds5,
+        "segments": mseg,
+        "obstacles14": obs14,
+        "workspace": ws,
+        "nearest_obstacle": worst_obs,
+        "outer15": outer15,
+        "inner15": inner15,
+        "in_inner": in_inner,
+        "in_outer": in_outer,
+        "disjoint": disjoint,
+        "annulus_obstacles": obs5,
+        "segment_obstacles": mseg_obs,
+        "segment_workspace": mseg_ws,
+    }
 
 
 def certify_domains(
-    scenario,
-    domains,
+    scenario: Scenario,
+    domains: Sequence[Domain],
     *,
     k: float | None = None,
     beta_scale: float | None = None,
-    V=None,
-    start=None,
+    V: NavigationFunction | None = None,
+    start: npt.ArrayLike | None = None,
     gamma_slope: float | None = None,
     spacing: float | None = None,
     start_eps: float = 0.0,
     max_cells: int = MAX_CELLS,
     sampled: bool = False,
-    world=None,
+    world: World | MapWorld | None = None,
 ) -> PlanReport:
     """Check (5), (14), (15), (16), (19), the spacing and the segments for a list of domains
     (``Domain`` objects or dicts with ``center``, ``R``, ``eps``) against ``scenario``'s obstacles
@@ -415,9 +449,16 @@ def certify_domains(
         b = clearance_conditions(C, R, E, prev_c, prev_e, world)
     else:
         b = ball_conditions(
-            C, R, E, prev_c, prev_e, scenario.obstacle_centers, scenario.obstacle_radii,
-            scenario.workspace_center, scenario.workspace.radius,
-        )  # fmt: skip
+            C,
+            R,
+            E,
+            prev_c,
+            prev_e,
+            scenario.obstacle_centers,
+            scenario.obstacle_radii,
+            scenario.workspace_center,
+            scenario.workspace.radius,
+        )
     m14, m15, m16, m5, holds5, mseg = (
         b["(14)"],
         b["(15)"],
@@ -467,7 +508,7 @@ def certify_domains(
             list(map(float, m5)),
             det5,
             holds_at=[bool(h) for h in holds5],
-        ),  # fmt: skip
+        ),
         "(14)": ConditionResult("(14)", STATEMENTS["(14)"], False, list(map(float, m14)), det14),
         "(15)": ConditionResult("(15)", STATEMENTS["(15)"], False, list(map(float, m15)), det15),
         "(16)": ConditionResult("(16)", STATEMENTS["(16)"], True, list(map(float, m16)), det16),
@@ -485,7 +526,16 @@ def certify_domains(
     return PlanReport(conds, N, time.perf_counter() - t0)
 
 
-def _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls: bool = False):
+def _condition19(
+    V: NavigationFunction,
+    x0: np.ndarray,
+    C: np.ndarray,
+    E: np.ndarray,
+    goal: np.ndarray,
+    gs: float,
+    max_cells: int,
+    closed_balls: bool = False,
+) -> tuple[list[float], list[dict], list[bool]]:
     """Per-waypoint certified margins of (19) with the attained-value estimates in the details;
     ``closed_balls``: of (19s), the extrema over the closed ε-balls
     (:func:`srhc_drake.planning.certified_extrema.ball_extremum`) instead of the spheres N_i."""
@@ -498,11 +548,15 @@ def _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls: bool = False):
     radii = np.concatenate([[0.0], E])
     gam = gs * np.linalg.norm(centers[:-1] - goal, axis=1)  # γ(‖x_{i−1} − goal‖), i = 1..N
     tau0 = 1e-3
-    mx = [None] + [extremum(V, centers[i], radii[i], "max", tau=tau0, max_cells=max_cells) for i in range(1, N + 1)]  # fmt: skip
-    mn = [extremum(V, centers[i], radii[i], "min", tau=tau0, max_cells=max_cells) for i in range(N)]  # fmt: skip
+    # mx[i - 1]: the max of V over N_i (i = 1..N); mn[i]: the min over N_i (i = 0..N-1)
+    mx = [
+        extremum(V, centers[i], radii[i], "max", tau=tau0, max_cells=max_cells)
+        for i in range(1, N + 1)
+    ]
+    mn = [extremum(V, centers[i], radii[i], "min", tau=tau0, max_cells=max_cells) for i in range(N)]
     margins, details, proven = [], [], []
     for i in range(1, N + 1):
-        a, b = mx[i], mn[i - 1]
+        a, b = mx[i - 1], mn[i - 1]
         tau = tau0
         while True:
             cert = -gam[i - 1] - (a.bound - b.bound)
@@ -573,7 +627,9 @@ def _condition19_bounds(V, x0, C, E, goal, gs, closed_balls: bool = False):
     return margins, details, proven
 
 
-def value_function(scenario, k, beta_scale=None):
+def value_function(
+    scenario: Scenario, k: float | None, beta_scale: float | None = None
+) -> NavigationFunction:
     """The V the certificate proves (19)/(19s) for: the navigation function of ``scenario``'s
     sphere world with exponent ``k`` and normalization ``beta_scale``."""
     from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
@@ -583,18 +639,23 @@ def value_function(scenario, k, beta_scale=None):
     return NavigationFunction(SphereWorld.from_scenario(scenario), k, beta_scale=beta_scale)
 
 
-def plan_value_function(scenario, plan):
+def plan_value_function(scenario: Scenario, plan: Plan | SensingPlan) -> NavigationFunction:
     """:func:`value_function` with the plan's ``k`` and ``beta_scale``: the V of
     :func:`certify_plan`, which the per-run checks of a run over ``plan`` must use
     (``srhc_drake.planning.verdicts.check_run(V=...)``) for its verdict to rest on (19)/(19s).
     For a geodesic plan, its :class:`~srhc_drake.planning.geodesic.GeodesicValue`."""
     if getattr(plan, "method", "navigation") == "geodesic":
-        return plan.value_function(scenario)
+        return cast("Plan", plan).value_function(scenario)  # a SensingPlan is never geodesic
     return value_function(scenario, getattr(plan, "k", None), getattr(plan, "beta_scale", None))
 
 
 def certify_plan(
-    scenario, plan, *, V=None, max_cells: int = MAX_CELLS, sampled: bool = False
+    scenario: Scenario,
+    plan: Plan | SensingPlan,
+    *,
+    V: NavigationFunction | None = None,
+    max_cells: int = MAX_CELLS,
+    sampled: bool = False,
 ) -> PlanReport:
     """The certificate of ``plan`` (a :class:`srhc_drake.planning.domains.Plan`, also one read from a plan
     file) for ``scenario`` (module docstring): its domains and start, checked against the
@@ -604,7 +665,7 @@ def certify_plan(
     executed at a control rate: :func:`srhc_drake.sampled.design.design_for_rate`). A geodesic
     plan (``plan.method``) is certified with its V (:meth:`Plan.value_function`)."""
     if V is None and getattr(plan, "method", "navigation") == "geodesic":
-        V = plan.value_function(scenario)
+        V = cast("Plan", plan).value_function(scenario)  # a SensingPlan is never geodesic
     return certify_domains(
         scenario,
         list(plan.domains),

@@ -20,16 +20,22 @@ is the system's own default (for a ``LinearSystem``: ``configure_default_state``
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+import numpy.typing as npt
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, Multiplexer
 
 from srhc_drake.core.errors import InputError
 
+if TYPE_CHECKING:
+    from pydrake.systems.framework import System
+
 __all__ = ["PortMappedVehicle"]
 
 
-def _port(system, kind: str, key, role: str):
+def _port(system: System, kind: str, key: str | int, role: str) -> Any:
     count = system.num_input_ports() if kind == "input" else system.num_output_ports()
     get = system.get_input_port if kind == "input" else system.get_output_port
     names = [get(i).get_name() for i in range(count)]
@@ -42,7 +48,7 @@ def _port(system, kind: str, key, role: str):
     raise InputError(role, f"no {kind} port {key!r}; the system has {names}")
 
 
-def _rows(rows, size: int, role: str) -> tuple[int, int]:
+def _rows(rows: tuple[int, int] | None, size: int, role: str) -> tuple[int, int]:
     a, b = (0, size) if rows is None else (int(rows[0]), int(rows[1]))
     if not 0 <= a < b <= size:
         raise InputError(role, f"rows {a}:{b} do not fit a port of size {size}")
@@ -55,16 +61,16 @@ class PortMappedVehicle(Diagram):
 
     def __init__(
         self,
-        system,
+        system: System,
         *,
-        u="u",
-        w="w",
-        x="x",
-        q=None,
-        u_rows=None,
-        w_rows=None,
-        x_rows=None,
-        initial_state=None,
+        u: str | int = "u",
+        w: str | int = "w",
+        x: str | int = "x",
+        q: str | int | None = None,
+        u_rows: tuple[int, int] | None = None,
+        w_rows: tuple[int, int] | None = None,
+        x_rows: tuple[int, int] | None = None,
+        initial_state: npt.ArrayLike | None = None,
         name: str = "vehicle",
     ):
         super().__init__()

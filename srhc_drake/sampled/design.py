@@ -53,8 +53,10 @@ import dataclasses
 import functools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core import limits as L
 from srhc_drake.core.checks import positive
@@ -75,6 +77,13 @@ from srhc_drake.sampled.bounds import (  # noqa: F401 (the design's public API r
     shell_drift_rate,
     visit_escape_bound,
 )
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.certificate import PlanReport
+    from srhc_drake.planning.domains import Domain, Plan
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.planning.sensing import SensingPlan
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "SampledDesign",
@@ -211,7 +220,7 @@ def sampled_control_point(x, params, u_out):
 
 
 # ------------------------------------------------------------------------------ public math
-def saturate(u, u_max) -> np.ndarray:
+def saturate(u: npt.ArrayLike, u_max: float) -> np.ndarray:
     """u scaled onto the ball ‖u‖ ≤ u_max (radial projection, direction kept); u: (..., n)."""
     u_max = positive("u_max", u_max)
     u = np.asarray(u, dtype=float)
@@ -221,7 +230,7 @@ def saturate(u, u_max) -> np.ndarray:
     return u * f
 
 
-def sample_risk(design, x) -> float:
+def sample_risk(design: SampledDesign, x: npt.ArrayLike) -> float:
     """:func:`period_risk` at the actual distances of the sample x in ``design``'s scenario."""
     x = np.ascontiguousarray(np.asarray(x, float).reshape(design.n))
     g = design.geometry
@@ -230,7 +239,7 @@ def sample_risk(design, x) -> float:
     )
 
 
-def penalty_for_input_bound(eps, R, n, *, s, u_max) -> float:
+def penalty_for_input_bound(eps: float, R: float, n: int, *, s: float, u_max: float) -> float:
     """The penalty M with sup‖u_M‖ = u_max over the closed annulus (Section VI), by bisection on
     ``exit_problem.bounded_input_bound``, which increases with M (‖u_M(r)‖ = s²|g'|/(g + 1/expm1(M))).
 
@@ -289,7 +298,7 @@ class SampledDesign:
     buffer_workspace: float
     shell: float
     M: tuple[float, ...]
-    plan: object
+    plan: Plan | SensingPlan
     step_risk: float
     risk_bound: float
     periods: int
@@ -299,9 +308,9 @@ class SampledDesign:
     outer_exit: tuple[float, ...]
     risk_target: float
     feasible: bool
+    law_params: np.ndarray = dataclasses.field(repr=False, compare=False)
     shell_rate: tuple[float, ...] = ()
     geometry: tuple = dataclasses.field(repr=False, compare=False, default=())
-    law_params: np.ndarray = dataclasses.field(repr=False, compare=False, default=None)
     shell_default: float = math.nan
     eps_repaired: tuple = ()
     time_penalty: float = 0.0
@@ -359,12 +368,12 @@ class SampledDesign:
                 "srhc_drake.analysis.studies.sensing.certify_sensing_plan(..., sampled=True)",
             )
 
-    def world(self, scenario):
+    def world(self, scenario: Scenario) -> Scenario:
         """The world the design plans in: ``scenario`` with every obstacle inflated by
         buffer + shell and the workspace shrunk by buffer_workspace + shell."""
         return scenario.inflated(self.buffer + self.shell, self.buffer_workspace + self.shell)
 
-    def value_function(self, scenario):
+    def value_function(self, scenario: Scenario) -> NavigationFunction:
         """The V of the design's plan: the navigation function of :meth:`world` with the plan's
         k and normalization (``certificate.plan_value_function`` there), the function the planner
         placed the waypoints for. Every ε-ball and the start lie in that world's free space. The
@@ -374,7 +383,7 @@ class SampledDesign:
         self._single_v("value_function")
         return plan_value_function(self.world(scenario), self.plan)
 
-    def certificate(self, scenario):
+    def certificate(self, scenario: Scenario) -> PlanReport:
         """The certificate of the design's plan: :func:`srhc_drake.planning.certificate.certify_plan`
         against ``scenario`` (its real obstacles and workspace for (5), (14)–(16), the segments)
         with ``V`` = :meth:`value_function` and ``sampled=True``, so (19s), the sampled form of
@@ -618,11 +627,11 @@ def _domain_laws(plan, c: _Rate, w: float, q: float = 0.0):
 
 
 def design_for_rate(
-    scenario,
+    scenario: Scenario,
     rate_hz: float,
     u_max: float,
     *,
-    plan=None,
+    plan: Plan | SensingPlan | None = None,
     risk: float = 1e-3,
     t_max: float | None = None,
     shell: float | None = None,
@@ -738,7 +747,7 @@ def _repair_plan(scenario, c: _Rate, plan, pad_obs: float, pad_ws: float):
     return new, tuple(changes)
 
 
-def _sensing_plan(scenario, pad_obs: float, pad_ws: float):
+def _sensing_plan(scenario: Scenario, pad_obs: float, pad_ws: float) -> SensingPlan:
     """The domains of a design with sensing (docs/sensing.md, "At a control rate"): the sensing
     receding horizon replayed (:func:`srhc_drake.planning.sensing.plan_with_sensing`) in the known world
     with the obstacles inflated by ``pad_obs`` = δ + w and the workspace shrunk by ``pad_ws`` =
@@ -774,7 +783,9 @@ def _gaps(scenario, x):
     )
 
 
-def _check_plan_buffers(scenario, plan, pad_obs, pad_ws) -> None:
+def _check_plan_buffers(
+    scenario: Scenario, plan: Plan | SensingPlan, pad_obs: float, pad_ws: float
+) -> None:
     G = _gaps(scenario, np.array([d.center for d in plan.domains]))
     for i, (d, go, gw) in enumerate(zip(plan.domains, *G, strict=True)):
         if go - d.R < pad_obs - 1e-12 or gw - d.R < pad_ws - 1e-12:
@@ -786,21 +797,21 @@ def _check_plan_buffers(scenario, plan, pad_obs, pad_ws) -> None:
 
 
 # ------------------------------------------------------------------------- per-sample rules
-def _point(design, x) -> np.ndarray:
+def _point(design: SampledDesign, x: npt.ArrayLike) -> np.ndarray:
     x = np.ascontiguousarray(np.asarray(x, dtype=float).reshape(-1))
     if x.shape != (design.n,) or not np.all(np.isfinite(x)):
         raise InputError("x", f"must be a finite vector of length {design.n}")
     return x
 
 
-def _index(design, index) -> int:
+def _index(design: SampledDesign, index: int) -> int:
     D = len(design.plan.domains)
     if isinstance(index, bool) or not isinstance(index, int | np.integer) or not 0 <= index < D:
         raise InputError("index", f"must be a domain index in [0, {D}), got {index!r}")
     return int(index)
 
 
-def advance(design, index: int, x) -> int:
+def advance(design: SampledDesign, index: int, x: npt.ArrayLike) -> int:
     """The active domain after the sample x: while x lies in the closed ε-ball of the active domain
     (and that is not the goal domain), move to the next one, so every ball already reached is
     passed at this sample (zero-dwell segments). Returns the new index (D − 1 and x in the goal
@@ -813,13 +824,13 @@ def advance(design, index: int, x) -> int:
     return index
 
 
-def reached_goal(design, x) -> bool:
+def reached_goal(design: SampledDesign, x: npt.ArrayLike) -> bool:
     """True when the sample x lies in the goal ball (the last domain's closed ε-ball)."""
     d = design.plan.domains[-1]
     return bool(np.linalg.norm(_point(design, x) - d.center) <= d.eps)
 
 
-def recovery_domain(design, index: int, x):
+def recovery_domain(design: SampledDesign, index: int, x: npt.ArrayLike) -> Domain | None:
     """The recovery rule for a sample x outside the active domain's closed outer ball.
 
     Returns the recovery annulus ``Domain(center_i, R_i + shell, eps_i)`` — same centre and
@@ -842,7 +853,9 @@ def recovery_domain(design, index: int, x):
     return Domain(d.center, Rr, d.eps) if r <= Rr else None
 
 
-def command(design, index: int, x, out: np.ndarray | None = None) -> np.ndarray:
+def command(
+    design: SampledDesign, index: int, x: npt.ArrayLike, out: np.ndarray | None = None
+) -> np.ndarray:
     """The command held over the period that starts at sample x in domain ``index``
     (:func:`sampled_control_point` with that domain's row of ``point_params``)."""
     index = _index(design, index)

@@ -37,10 +37,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from srhc_drake.planning.certified_extrema import MAX_CELLS, ball_extremum
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.planning.navigation import NavigationFunction
 
 __all__ = ["target_eps", "enlarge_eps", "BISECTIONS", "TARGET_FACTOR"]
 
@@ -73,7 +78,9 @@ def _margin19s(V, ca, ea, cb, eb, gam, max_cells) -> float:
         tau = max(1e-9, min(tau / 2, 0.05 * abs(est)))
 
 
-def enlarge_eps(plan, V, target: float, *, margin: float, max_cells: int = MAX_CELLS):
+def enlarge_eps(
+    plan: Plan, V: NavigationFunction, target: float, *, margin: float, max_cells: int = MAX_CELLS
+) -> tuple[Plan, list[tuple[int, float, float]]]:
     """(plan', changes): ``plan`` with ε_i raised toward ``target`` where ε_i < target (module
     docstring), and per changed domain (index, old ε, new ε). ``V`` is the design's value
     function (the navigation function of the world the plan was made in); ``margin`` the
@@ -104,9 +111,11 @@ def enlarge_eps(plan, V, target: float, *, margin: float, max_cells: int = MAX_C
         cand = hi
         for _ in range(BISECTIONS + 1):
             ok = _margin19s(V, centres[i - 1], eps[i - 1], centres[i], cand, gam_i, max_cells) >= 0
-            ok = ok and _margin19s(
-                V, centres[i], cand, centres[i + 1], eps[i + 1], gam_n, max_cells
-            ) >= 0  # fmt: skip
+            ok = (
+                ok
+                and _margin19s(V, centres[i], cand, centres[i + 1], eps[i + 1], gam_n, max_cells)
+                >= 0
+            )
             if ok:
                 break
             cand = 0.5 * (cand + eps[i])

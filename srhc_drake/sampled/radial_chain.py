@@ -49,12 +49,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from scipy import stats
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.sampled.bounds import ball_exit_bound, halfspace_passage
+
+if TYPE_CHECKING:
+    from srhc_drake.sampled.design import SampledDesign
 
 __all__ = ["DomainChain", "domain_chain", "run_bound", "ETA"]
 
@@ -164,7 +169,7 @@ def domain_chain(
     dt: float,
     entry: float,
     periods: int,
-    obstacle_gaps=(),
+    obstacle_gaps: npt.ArrayLike = (),
     workspace_gap: float | None = None,
     sensing_gap: float | None = None,
     reach: float | None = None,
@@ -227,11 +232,12 @@ def domain_chain(
     surv = surv[: t + 1]
     risk = float(lo_r[j0] if t == periods else hi_r[j0])
     lost_b = float(lo_l[j0] if t == periods else hi_l[j0])
+    survival = surv
     return DomainChain(
         risk=min(1.0, risk),
         lost=min(1.0, lost_b),
-        survival=surv,
-        periods_bound=float(surv.sum()),
+        survival=survival,
+        periods_bound=float(survival.sum()),
         iterations=t,
         cells=N,
     )
@@ -313,7 +319,7 @@ def default_cells(rate_hz: float) -> int:
     return 480 if 100.0 < float(rate_hz) <= 250.0 else 240
 
 
-def run_bound(design, *, liveness: float = 1e-3, cells: int | None = None) -> dict:
+def run_bound(design: SampledDesign, *, liveness: float = 1e-3, cells: int | None = None) -> dict:
     """The design's a-priori, unconditional statements (docs/sampled_data.md §8).
 
     ``B`` = Σ_i risk_i ≥ P(collision) (no coverage condition: a run that collides does so while
@@ -354,7 +360,7 @@ def run_bound(design, *, liveness: float = 1e-3, cells: int | None = None) -> di
                 cells=cells,
                 q=float(getattr(design, "time_penalty", 0.0)),
                 max_iterations=MAX_ITERATIONS,
-            )  # fmt: skip
+            )
         )
     E = np.array([p.periods_bound for p in parts])
     T = _split_periods(parts, K)
@@ -379,7 +385,7 @@ def run_bound(design, *, liveness: float = 1e-3, cells: int | None = None) -> di
                 "timeout": p.timeout(t),
                 "iterations": p.iterations,
                 "cells": p.cells,
-            }  # fmt: skip
+            }
             for p, t in zip(parts, T, strict=True)
         ],
         "method": "radial Markov chain of the sampled law, monotone upper bounds on "

@@ -20,6 +20,7 @@ Shipped scenarios live in ``srhc_drake/scenario/scenarios/NAME.yaml`` and are fo
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the field types.
 import dataclasses
 import math
+import os
 import re
 import typing
 from dataclasses import dataclass, field
@@ -316,9 +317,12 @@ class Scenario:
                 x.shape[:-1]
             )
         return clearance(
-            x, self.obstacle_centers, self.obstacle_radii, self.workspace_center,
+            x,
+            self.obstacle_centers,
+            self.obstacle_radii,
+            self.workspace_center,
             self.workspace.radius,
-        )  # fmt: skip
+        )
 
     # ------------------------------------------------------------- validation
     def validate(self) -> "Scenario":
@@ -327,7 +331,7 @@ class Scenario:
         integer("n", n)
         self._check_limits()
 
-        def vec(name: str, value, length: int = n) -> np.ndarray:
+        def vec(name: str, value: typing.Any, length: int = n) -> np.ndarray:
             arr = np.asarray(value, dtype=float)
             if arr.shape != (length,):
                 raise InputError(name, f"must have {length} numbers, got {len(value)}")
@@ -341,7 +345,7 @@ class Scenario:
             if value <= 0:
                 raise InputError(name, f"must be positive, got {value}")
 
-        def matrix(name: str, value, shape: tuple[int, int] | None) -> np.ndarray:
+        def matrix(name: str, value: typing.Any, shape: tuple[int, int] | None) -> np.ndarray:
             try:
                 arr = np.asarray(value, dtype=float)
             except ValueError:
@@ -362,17 +366,17 @@ class Scenario:
         positive("workspace.radius", self.workspace.radius)
         wr = self.workspace.radius
         for j, o in enumerate(self.obstacles):
-            c = vec(f"obstacles[{j}].center", o.center)
+            oc = vec(f"obstacles[{j}].center", o.center)
             positive(f"obstacles[{j}].radius", o.radius)
-            if np.linalg.norm(c - wc) + o.radius >= wr:
+            if np.linalg.norm(oc - wc) + o.radius >= wr:
                 raise InputError(f"obstacles[{j}]", "obstacle is not inside the workspace")
         positive("goal_tolerance", self.goal_tolerance)
         for name in () if world_scenario else ("start", "goal"):
-            p = vec(name, getattr(self, name))
-            if np.linalg.norm(p - wc) >= wr:
+            pt = vec(name, getattr(self, name))
+            if np.linalg.norm(pt - wc) >= wr:
                 raise InputError(name, "is outside the workspace")
             for j, o in enumerate(self.obstacles):
-                if np.linalg.norm(p - np.asarray(o.center)) <= o.radius:
+                if np.linalg.norm(pt - np.asarray(o.center)) <= o.radius:
                     raise InputError(name, f"is inside obstacle {j}")
 
         d = self.drift
@@ -506,13 +510,15 @@ class Scenario:
         else uses the numbers; a field that is not a number is left to the checks that follow."""
         from srhc_drake.core import limits as L
 
-        def num(v) -> float | None:
+        def num(v: typing.Any) -> float | None:
             return float(v) if _is_number(v) and math.isfinite(float(v)) else None
 
-        def nums(v) -> list[float]:
-            flat = []
+        def nums(v: object) -> list[float]:
+            flat: list[float] = []
             for x in v if isinstance(v, list) else []:
-                flat += nums(x) if isinstance(x, list) else ([num(x)] if num(x) is not None else [])
+                flat += (
+                    nums(x) if isinstance(x, list) else ([y] if (y := num(x)) is not None else [])
+                )
             return flat
 
         def at_most(name, v, hi, why=""):
@@ -597,9 +603,10 @@ class Scenario:
                 )
             if isinstance(p.samples, int) and p.samples > 0:
                 L.check_memory(
-                    "planner.samples", 32.0 * p.samples * steps * self.n,
+                    "planner.samples",
+                    32.0 * p.samples * steps * self.n,
                     f"{p.samples} candidates of {steps:.0f} steps",
-                )  # fmt: skip
+                )
         c = self.controller
         M = num(c.M)
         if M is not None and M > L.MAX_PENALTY:
@@ -650,11 +657,11 @@ class Scenario:
             raise InputError("workspace_pad", "the shrunk workspace is empty")
         return dataclasses.replace(self, obstacles=obs, workspace=ws).validate()
 
-    def replace(self, **changes) -> "Scenario":
+    def replace(self, **changes: typing.Any) -> "Scenario":
         """A validated copy with top-level fields replaced."""
         return dataclasses.replace(self, **changes).validate()
 
-    def with_time_penalty(self, q, field: str = "controller.time_penalty") -> "Scenario":
+    def with_time_penalty(self, q: float, field: str = "controller.time_penalty") -> "Scenario":
         """A validated copy whose controller has the time penalty q ≥ 0 (InputError naming
         ``field``, e.g. a command-line flag, otherwise)."""
         try:
@@ -676,11 +683,13 @@ def list_scenarios() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
 
-def _is_number(v) -> bool:
+def _is_number(v: object) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
-def _check_types(raw, schema, prefix: str = "", text=None, path=()) -> None:
+def _check_types(
+    raw: object, schema: typing.Any, prefix: str = "", text: str | None = None, path: tuple = ()
+) -> None:
     """Check the raw YAML mapping against the dataclass ``schema`` before Drake's loader builds it,
     so that an unknown key or a wrongly typed value is reported with its full dotted field name
     (Drake's own error names neither). An unknown key gets its line in ``text`` and the nearest
@@ -727,7 +736,7 @@ def _check_types(raw, schema, prefix: str = "", text=None, path=()) -> None:
 MAX_SCENARIO_BYTES = 4 * 2**20
 
 
-def _show(value, limit: int = 60) -> str:
+def _show(value: object, limit: int = 60) -> str:
     """``repr(value)`` cut to ``limit`` characters (an error message never prints a huge value)."""
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
@@ -743,7 +752,7 @@ _YAML12_FLOAT = re.compile(
 )
 
 
-def _strict_yaml(text: str):
+def _strict_yaml(text: str) -> typing.Any:
     """Parse YAML with ``yaml.SafeLoader`` (no code-execution tags), refusing what makes a scenario
     ambiguous or unbounded: a duplicate key (the last one would silently win), an anchor, an
     alias or a merge key ``<<`` (an alias bomb expands a few hundred bytes into gigabytes; the
@@ -789,7 +798,7 @@ def _strict_yaml(text: str):
     return yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
 
 
-def read_text_file(path, field: str, limit: int = MAX_SCENARIO_BYTES) -> str:
+def read_text_file(path: str | os.PathLike, field: str, limit: int = MAX_SCENARIO_BYTES) -> str:
     """The UTF-8 text of an input file (a scenario, a ``--plan``), with one-line answers naming
     ``field`` for what is not a readable regular file of at most ``limit`` bytes (a directory, a
     FIFO or device such as /dev/null, a missing file, a path too long, unreadable bytes)."""
@@ -828,6 +837,8 @@ def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scen
 
     if filename is not None:
         data = _read_scenario_file(Path(filename), filename)
+    if data is None:
+        raise TypeError("_load_typed needs data or filename")
     if len(data) > MAX_SCENARIO_BYTES:
         raise InputError("scenario", f"more than {MAX_SCENARIO_BYTES} bytes of YAML")
     try:

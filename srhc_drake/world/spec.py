@@ -29,8 +29,9 @@ field left at its default — an empty list, 0 for a length — counts as not gi
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the field types.
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -111,7 +112,7 @@ class ObstacleSpec:
     offset: float = 0.0
 
 
-def _as_mapping(entry, fld: str) -> dict:
+def _as_mapping(entry: Any, fld: str) -> dict:
     if isinstance(entry, ObstacleSpec):
         given = {}
         for f in dataclasses.fields(entry):
@@ -143,7 +144,7 @@ def _check_keys(d: dict, fld: str, table: dict, what: str) -> str:
     return kind
 
 
-def _rotation(d: dict, fld: str, n: int):
+def _rotation(d: dict, fld: str, n: int) -> np.ndarray | None:
     """The rotation of the entry: ``rotation`` or the angles, None when neither is given."""
     angles = [k for k in ("roll", "pitch", "yaw") if k in d]
     if "rotation" in d and angles:
@@ -178,14 +179,14 @@ def _dim_of(d: dict, key: str, fld: str) -> int:
     return a.shape[0]
 
 
-def _build(make, fld: str):
+def _build(make: Callable[..., Any], fld: str) -> Any:
     try:
         return make()
     except InputError as exc:
         raise InputError(f"{fld}.{exc.field.split('.', 1)[-1]}", exc.message) from None
 
 
-def parse_obstacle(entry, fld: str = "world.obstacles[0]") -> Shape:
+def parse_obstacle(entry: Any, fld: str = "world.obstacles[0]") -> Shape:
     """One obstacle entry (module docstring) as a shape; errors name ``fld.<field>``."""
     d = _as_mapping(entry, fld)
     kind = _check_keys(d, fld, SHAPE_FIELDS, "obstacle")
@@ -211,14 +212,14 @@ def parse_obstacle(entry, fld: str = "world.obstacles[0]") -> Shape:
     return _build(lambda: Cylinder(d["center"], d["radius"], d["length"], R), fld)
 
 
-def parse_obstacles(entries, fld: str = "world.obstacles") -> list[Shape]:
+def parse_obstacles(entries: Any, fld: str = "world.obstacles") -> list[Shape]:
     """A list of obstacle entries as shapes (``fld[j].<field>`` in the errors), all of one
     dimension."""
     if entries is None:
         return []
     if isinstance(entries, (str, bytes, Mapping)) or not hasattr(entries, "__iter__"):
         raise InputError(fld, f"must be a list of obstacle entries, got {type(entries).__name__}")
-    shapes = []
+    shapes: list[Shape] = []
     for j, e in enumerate(entries):
         s = parse_obstacle(e, f"{fld}[{j}]")
         if shapes and s.dim != shapes[0].dim:
@@ -229,7 +230,7 @@ def parse_obstacles(entries, fld: str = "world.obstacles") -> list[Shape]:
     return shapes
 
 
-def parse_workspace(entry, fld: str = "world.workspace") -> Workspace:
+def parse_workspace(entry: Any, fld: str = "world.workspace") -> Workspace:
     """A workspace entry (ball, box or polygon; the free space inside) as a workspace record."""
     d = _as_mapping(entry, fld)
     kind = _check_keys(d, fld, WORKSPACE_FIELDS, "workspace")
@@ -241,7 +242,7 @@ def parse_workspace(entry, fld: str = "world.workspace") -> Workspace:
     return _build(lambda: PolygonWorkspace(d["vertices"]), fld)
 
 
-def parse_world(mapping, fld: str = "world", *, cells: int | None = None) -> World:
+def parse_world(mapping: Any, fld: str = "world", *, cells: int | None = None) -> World:
     """``{workspace: entry, obstacles: [entries]}`` (workspace optional) as a :class:`World`."""
     if not isinstance(mapping, Mapping):
         raise InputError(
@@ -264,7 +265,29 @@ def parse_world(mapping, fld: str = "world", *, cells: int | None = None) -> Wor
     return World(shapes, ws, cells=cells)
 
 
-def world_from_scenario(scenario, *, cells: int | None = None) -> World:
+class _HasRadius(Protocol):
+    @property
+    def radius(self) -> float: ...
+
+
+class BallScenario(Protocol):
+    """What :func:`world_from_scenario` reads (a :class:`srhc_drake.scenario.model.Scenario`,
+    which this layer may not import)."""
+
+    @property
+    def obstacle_centers(self) -> np.ndarray: ...
+
+    @property
+    def obstacle_radii(self) -> np.ndarray: ...
+
+    @property
+    def workspace_center(self) -> np.ndarray: ...
+
+    @property
+    def workspace(self) -> _HasRadius: ...
+
+
+def world_from_scenario(scenario: BallScenario, *, cells: int | None = None) -> World:
     """The :class:`World` of a ball scenario (:class:`srhc_drake.scenario.model.Scenario`: its
     ``obstacles`` balls and its ball ``workspace``), read through the scenario's
     ``obstacle_centers``, ``obstacle_radii``, ``workspace_center`` and ``workspace.radius``."""
