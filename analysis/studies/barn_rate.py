@@ -134,7 +134,7 @@ def barn_rate_study(
             des.plan.domains, BARN_START, rate_hz=rate, n_paths=runs, seed=seed + n,
             law=des.law_params, shell=des.shell, s=st.s, t_max=TIME_LIMIT, world=world,
             footprint=st.footprint, cover=(des.buffer, des.buffer_workspace),
-            shell_rate=des.shell_rate, law_tables=law_tables(des)[1],
+            shell_rate=des.shell_rate, world_law_tables=law_tables(des)[1],
         )  # fmt: skip
         cpu = time.process_time() - t0
         coll = res.collision

@@ -302,7 +302,7 @@ def _run_path(
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
     seg_exit, seg_en, visit_led, use_world, J_w, s2w, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims,
-    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp, use_q, qtab,
+    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp, use_q, qtab_w, qtab,
 ):  # fmt: skip
     """One path (module docstring); writes row ``path − first`` of the outputs (caller indexes).
 
@@ -386,13 +386,13 @@ def _run_path(
             break
         # ---- the command
         if mode == DESIGN:
-            if use_q:  # the time-penalised law, saturated (sampled.world_design)
+            if use_q:  # the time-penalised law of a World design, saturated (sampled.world_design)
                 code = sampled_control_row_q(
-                    Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 4], qtab, i, U
+                    Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 4], qtab_w, i, U
                 )
-            else:
-                code = sd.sampled_control_row(
-                    Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], U
+            else:  # the design's law, q-aware (an all-zero table row: the q = 0 law, bit for bit)
+                code = sd.sampled_control_row_q(
+                    Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], qtab, i, U
                 )
             if code == 1:
                 nrs += 1
@@ -570,7 +570,7 @@ def _run_batch(
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
     seg_exit, seg_en, visit_led, use_world, J_w, s2w, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims,
-    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp, use_q, qtab,
+    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp, use_q, qtab_w, qtab,
 ):  # fmt: skip
     for p in prange(P):
         _run_path(
@@ -582,7 +582,7 @@ def _run_batch(
             eps_touch[p:p + 1], goal_touch[p:p + 1], coll_obj[p:p + 1], uncovered[p:p + 1], nseg[p:p + 1], seg_dom[p],
             seg_t[p], seg_x[p], seg_exit[p], seg_en[p], visit_led[p:p + 1], use_world, J_w, s2w,
             wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, werr, wfaces, wsmode,
-            wball, wlogm, wfp, use_q, qtab,
+            wball, wlogm, wfp, use_q, qtab_w, qtab,
         )  # fmt: skip
 
 
@@ -688,13 +688,16 @@ def simulate_sampled(
     shell_rate=None,
     world=None,
     footprint: float = 0.0,
-    law_tables=None,
+    world_law_tables=None,
+    law_tables: npt.ArrayLike | None = None,
 ) -> SampledBatchResult:
     """Simulate ``n_paths`` sampled-data runs over ``domains`` from ``x0`` at ``rate_hz``.
 
     mode ``design``: ``law`` is ``SampledDesign.law_params`` (per domain (c, ε, R, s², M, u_max,
-    R + w)), ``shell`` its w and ``shell_rate`` its λ_i (``SampledDesign.shell_rate``, for the
-    ``visit_ledger``). mode ``naive``: the continuous law ``variant`` (exact | paper |
+    R + w)), ``shell`` its w, ``shell_rate`` its λ_i (``SampledDesign.shell_rate``, for the
+    ``visit_ledger``) and ``law_tables`` its time-penalised law tables (``SampledDesign.tables``,
+    one row per domain; None: q = 0; ``world_law_tables``: those of a World design,
+    ``sampled.world_design``). mode ``naive``: the continuous law ``variant`` (exact | paper |
     bounded with the M column of ``law`` when given) held, optionally saturated at ``u_max``.
     σ = s·I or ``sigma`` (n × m); ``drift`` = (A, c) for b = A x + c (``substeps`` pieces per period
     when A ≠ 0); ``obstacles`` = (centers, radii) and ``workspace`` = (center, radius) define the
@@ -779,15 +782,22 @@ def simulate_sampled(
             raise InputError("footprint", "needs a world (the ball path has no footprint)")
         wa, J_w = no_world_arrays(), 0.0
     s2w = float(np.max(np.linalg.eigvalsh(a)))
-    use_q = law_tables is not None
+    use_q = world_law_tables is not None
     if use_q:
         if code != DESIGN:
-            raise InputError("law_tables", "the time-penalised tables are for the design mode")
-        qtab = np.ascontiguousarray(np.asarray(law_tables, float))
-        if qtab.ndim != 2 or qtab.shape[0] != D:
-            raise InputError("law_tables", f"must have one row per domain ({D})")
+            raise InputError(
+                "world_law_tables", "the time-penalised tables are for the design mode"
+            )
+        qtab_w = np.ascontiguousarray(np.asarray(world_law_tables, float))
+        if qtab_w.ndim != 2 or qtab_w.shape[0] != D:
+            raise InputError("world_law_tables", f"must have one row per domain ({D})")
     else:
-        qtab = np.zeros((1, 1))
+        qtab_w = np.zeros((1, 1))
+    qtab = np.zeros((D, 1)) if law_tables is None else np.ascontiguousarray(law_tables, float)
+    if qtab.ndim != 2 or qtab.shape[0] != D or not np.all(np.isfinite(qtab)):
+        raise InputError("law_tables", f"must be a finite array with {D} rows (one per domain)")
+    if code != DESIGN and np.any(qtab):
+        raise InputError("law_tables", "the naive mode runs the continuous law without tables")
     dt = 1.0 / rate_hz
     lam = np.zeros(D) if shell_rate is None else np.ascontiguousarray(shell_rate, dtype=float)
     if lam.shape != (D,) or not np.all(np.isfinite(lam)) or np.any(lam < 0):
@@ -819,12 +829,21 @@ def simulate_sampled(
         visit_led=np.zeros(P),
     )
     t0 = time.perf_counter()
-    _run_batch(
-        np.int64(first_path), np.int64(P), np.uint64(seed), np.int64(code), x0, C, E, R, law,
-        float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps), t_max, oc,
-        orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]), lam,
-        *out.values(), world is not None, J_w, s2w, *wa.args(), use_q, qtab,
-    )  # fmt: skip
+    # the paths in slices of at most limits.SLICE_PERIODS periods of work per kernel call: Python
+    # sees a SIGINT / SIGTERM only between calls (issue 25, item 7); path p depends only on
+    # (seed, first_path + p), so the slices give the same records bit for bit
+    from srhc_drake.core.slices import path_slices
+
+    per_path = float(t_max) * rate_hz * max(1, int(substeps))
+    arrays = list(out.values())
+    for lo, hi in path_slices(P, per_path, L.SLICE_PERIODS, numba.get_num_threads()):
+        _run_batch(
+            np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), np.int64(code), x0, C, E,
+            R, law, float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps),
+            t_max, oc, orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]),
+            lam, *[v[lo:hi] for v in arrays], world is not None, J_w, s2w, *wa.args(), use_q,
+            qtab_w, qtab,
+        )  # fmt: skip
     wall = time.perf_counter() - t0
     return SampledBatchResult(
         mode=mode,
@@ -892,6 +911,7 @@ def simulate_design(
             shell=design.shell,
             cover=(design.buffer, design.buffer_workspace),
             shell_rate=design.shell_rate or None,
+            law_tables=design.law_tables,
         )
         doms = design.plan.domains
     else:
