@@ -54,3 +54,30 @@ def test_parse_penalties():
 def test_tradeoff_bad_input_exits_2(capsys):
     assert main(["tradeoff", "keep_in_disc", "--q", "-1", "--runs", "10"]) == 2
     assert "--q" in capsys.readouterr().err
+
+
+def test_tradeoff_figure_ticks_are_plain_and_labels_alternate():
+    """The energy axis reads plain numbers (no '2×10¹' minor labels) and neighbouring q labels sit
+    on opposite sides of the curve (they overlapped: figure review, issue 26)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from srhc_drake.analysis.studies.tradeoff import tradeoff_figure
+
+    def point(q, e, t):
+        return {"q": q, "energy": {"mean": e, "se": 0.1}, "arrival": {"mean": t, "se": 0.01},
+                "zero_collisions": True, "outer_exits": 0}  # fmt: skip
+
+    study = {"points": [point(0, 20.0, 2.0), point(0.1, 21.0, 1.98), point(1, 30.0, 1.5)],
+             "variant": "exact", "scenario": "s", "runs": 10, "all_zero_collisions": True,
+             "all_zero_outer_exits": True}  # fmt: skip
+    fig = tradeoff_figure(study)
+    ax = fig.axes[0]
+    fig.canvas.draw()
+    labels = [t.get_text() for t in ax.get_xticklabels(minor=True) + ax.get_xticklabels()]
+    assert not any("10^" in s or "×10" in s or "times10" in s for s in labels), labels
+    offsets = [a.xyann for a in ax.texts]
+    assert offsets[0][1] > 0 > offsets[1][1]
+    plt.close(fig)

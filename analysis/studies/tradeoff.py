@@ -181,9 +181,11 @@ def tradeoff_figure(study: dict, path=None):
         yerr=[1.96 * p["arrival"]["se"] for p in pts], fmt="o-", color="C0", capsize=3,
         label=f"{study['variant']} law with time penalty q",
     )  # fmt: skip
-    for p, xi, yi in zip(pts, x, y):
+    for j, (p, xi, yi) in enumerate(zip(pts, x, y)):
         mark = "" if p["zero_collisions"] and p["outer_exits"] == 0 else " (collisions!)"
-        ax.annotate(f"q = {p['q']:g}{mark}", (xi, yi), textcoords="offset points", xytext=(6, 6))
+        # neighbouring q lie close together: their labels alternate above and below the curve
+        off = (6, 6) if j % 2 == 0 else (6, -14)
+        ax.annotate(f"q = {p['q']:g}{mark}", (xi, yi), textcoords="offset points", xytext=off)
     ref = study.get("reference")
     if ref:
         ax.errorbar(
@@ -191,7 +193,11 @@ def tradeoff_figure(study: dict, path=None):
             xerr=[1.96 * ref["energy"]["se"]], yerr=[1.96 * ref["arrival"]["se"]],
             fmt="s", color="C3", capsize=3, label="paper law (18)",
         )  # fmt: skip
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
     ax.set_xscale("log")
+    ax.xaxis.set_major_formatter(ScalarFormatter())  # plain numbers, not 2×10¹
+    ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("mean control energy ∫ ½ uᵀa⁻¹u dt (runs at the goal)")
     ax.set_ylabel("mean arrival time [s]")
     ok = (
