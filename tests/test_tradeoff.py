@@ -78,6 +78,9 @@ def test_tradeoff_figure_ticks_are_plain_and_labels_alternate():
     fig.canvas.draw()
     labels = [t.get_text() for t in ax.get_xticklabels(minor=True) + ax.get_xticklabels()]
     assert not any("10^" in s or "×10" in s or "times10" in s for s in labels), labels
+    lo, hi = ax.get_xlim()
+    shown = [t for t in ax.get_xticklabels() if t.get_text() and lo <= t.get_position()[0] <= hi]
+    assert len(shown) >= 2  # the energy axis is labelled inside its range
     offsets = [a.xyann for a in ax.texts]
     assert offsets[0][1] > 0 > offsets[1][1]
     plt.close(fig)

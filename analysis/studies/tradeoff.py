@@ -193,10 +193,12 @@ def tradeoff_figure(study: dict, path=None):
             xerr=[1.96 * ref["energy"]["se"]], yerr=[1.96 * ref["arrival"]["se"]],
             fmt="s", color="C3", capsize=3, label="paper law (18)",
         )  # fmt: skip
-    from matplotlib.ticker import NullFormatter, ScalarFormatter
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
     ax.set_xscale("log")
-    ax.xaxis.set_major_formatter(ScalarFormatter())  # plain numbers, not 2×10¹
+    # ticks at 1, 2, 5 × 10^k written as plain numbers (not 2×10¹)
+    ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("mean control energy ∫ ½ uᵀa⁻¹u dt (runs at the goal)")
     ax.set_ylabel("mean arrival time [s]")
