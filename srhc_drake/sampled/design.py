@@ -450,6 +450,8 @@ def _fit_room(scenario, c: _Rate, w, delta, delta_w, *, fixed: bool, shrink: boo
         w = w_new
     if not (delta > room_obs or delta_w > room_ws):
         return w, delta, delta_w, True
+    if min(room_obs, room_ws) + w <= 0:  # no room even without shell and buffers: any rate
+        raise PlanningError(_no_room_at_any_rate(scenario, c, need_goal), condition="(14)")
     if room_obs <= 0 or room_ws <= 0:
         raise PlanningError(
             f"at {c.rate_hz:g} Hz the recovery shell w = {w:.3g} leaves no room for a buffer "
@@ -461,6 +463,31 @@ def _fit_room(scenario, c: _Rate, w, delta, delta_w, *, fixed: bool, shrink: boo
         )
     delta = min(delta, room_obs) if c.J or c.rho > 0 else 0.0
     return w, delta, min(delta_w, room_ws), False
+
+
+def _no_room_at_any_rate(scenario, c: _Rate, need_goal: float) -> str:
+    """Why no rate fits (issue 25 item 11): the start or the goal lies closer to an obstacle or
+    to ∂W than the design needs *before* any shell or buffer (start: clearance_margin + 0.02;
+    goal: ``need_goal`` of :func:`_room`), so neither a higher rate nor a smaller shell helps."""
+    m = float(scenario.planner.clearance_margin)
+    points = (
+        ("goal", scenario.goal_array, need_goal,
+         "goal_tolerance + max(0.05, 2 × planner.inclusion_margin + 0.03) + clearance_margin"),
+        ("start", scenario.start_array, m + 0.02, "clearance_margin + 0.02"),
+    )  # fmt: skip
+    for name, x, need, how in points:
+        g_obs, g_ws = map(float, _gaps(scenario, x))
+        if name == "start" and c.rho > 0:
+            g_obs = min(g_obs, c.rho)
+        for what, g in (("the obstacles", g_obs), ("the workspace boundary", g_ws)):
+            if g <= need:
+                return (
+                    f"the {name} is {g:.3g} from {what}, and a sampled-data design needs more "
+                    f"than {need:.3g} there before any recovery shell or buffer ({how}): no "
+                    f"control rate fits this scene; move the {name} inward, lower "
+                    f"goal_tolerance or the planner's margins, or run in continuous time"
+                )
+    return "the start or the goal has no room for the design at any rate"
 
 
 def _design_plan(scenario, c: _Rate, plan, pad_obs: float, pad_ws: float, seed):
