@@ -122,10 +122,12 @@ def run(args) -> int:
         return _rare_event(args)
     rates = _rate_list(args.rates)
     from srhc_drake.core import limits as L
+    from srhc_drake.scenario.settings import DESIGN_T_MAX
 
+    t_max = DESIGN_T_MAX if args.t_max is None else args.t_max  # the study's horizon (below)
     for r in rates:  # every rate's periods, and the whole study's, before any work
-        L.check_rate("--rates", r, args.t_max)
-    L.check_study_periods("--runs", 2 * args.runs, sum(rates), args.t_max)  # design + naive
+        L.check_rate("--rates", r, t_max)
+    L.check_study_periods("--runs", 2 * args.runs, sum(rates), t_max)  # design + naive
     scenario = load_scenario(args.scenario)
     from srhc_drake.planning.sensing import refuse_sensing
 

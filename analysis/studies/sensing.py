@@ -304,8 +304,11 @@ def format_study(out: dict) -> str:
         f"{sp['domains']} domains, {sp['replans_per_run']} replans per run "
         f"({sp['new_obstacle_replans_per_run']} after a new obstacle, {sp['generations']} "
         f"generations, k {sp['k']}), {sp['known_obstacles']}/{sp['obstacles']} obstacles known "
-        f"at the goal, certified: {sp['certified']}"
-        + ("" if sp["reached_goal"] else f" — {sp['stop']}"),
+        + (
+            f"at the goal, certified: {sp['certified']}"
+            if sp["reached_goal"]
+            else f"at the end; NOT certified: the plan does not reach the goal ({sp['stop']})"
+        ),
         _line("batch, sensing", out["sensing_batch"]),
     ]
     fk = out["full_knowledge_plan"]
@@ -414,7 +417,9 @@ def certify_sensing_plan(scenario, sp, *, sampled: bool = False) -> dict:
     together with the domain before it (so that its first domain is paired with the reached
     ε-ball it starts from), and that leading domain's margins are dropped. Returns
     ``{cond: {"holds", "margin", "proven"}}`` plus ``sensed`` (containment, from
-    :meth:`SensingPlan.margins`) and ``all_hold``. ``sampled``: also (19s) per generation (a
+    :meth:`SensingPlan.margins`), ``goal`` (the plan reaches the goal: one that stops before it,
+    a goal walled off or a livelock, is not certified; margin −‖x_N − goal‖) and ``all_hold``.
+    ``sampled``: also (19s) per generation (a
     plan executed at a control rate); a plan with pads (a sampled-data design) adds ``buffers``
     (:meth:`SensingPlan.buffer_margins`: every recovery ball keeps δ from every obstacle, known or
     not, and δ_W from ∂W).
@@ -450,5 +455,9 @@ def certify_sensing_plan(scenario, sp, *, sampled: bool = False) -> dict:
     for key in ("sensed", "buffers"):
         if key in pm:
             out[key] = {"holds": bool(np.all(pm[key] >= 0)), "margin": float(pm[key].min())}
+    # a plan that stops before the goal (a goal walled off, a livelock) certifies nothing,
+    # however well its domains chain (issue 25 item 12): margin −‖x_N − goal‖ (0 at the goal)
+    gap = float(np.linalg.norm(np.asarray(sp.domains[-1].center, float) - np.asarray(sp.goal)))
+    out["goal"] = {"holds": bool(sp.reached_goal), "margin": 0.0 if sp.reached_goal else -gap}
     out["all_hold"] = all(v["holds"] for v in out.values())
     return out

@@ -29,9 +29,10 @@ class SensingStudyResult(StudyResult):
     @property
     def verdict(self) -> Verdict:
         d = self.doc
-        v = Verdict(
-            () if d["sensing_plan"]["certified"] else ("the sensing plan's certificate fails",)
-        )
+        sp = d["sensing_plan"]
+        if not sp.get("reached_goal", True):  # a goal walled off, a livelock: nothing ran
+            return Verdict((f"the sensing plan does not reach the goal: {sp.get('stop')}",))
+        v = Verdict(() if sp["certified"] else ("the sensing plan's certificate fails",))
         if d["sensing_batch"] is None:
             return v + Verdict(("no batch runs",))
         for key, label in (("sensing_batch", "sensing plan, batch"), ("drake", "Drake")):

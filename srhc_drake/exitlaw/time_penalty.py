@@ -177,9 +177,7 @@ def _smooth_parts(r, eps, R, n, s2, q):
         q1 = dl_out - kap / np.tanh(kap * e)
         p0 = log_in - _log_abs_sinh(kap * d)
         q0 = log_out - _log_abs_sinh(kap * e)
-    # where the Bessel form has lost more than ~1e-11 relative: 1e-16 R/(κ d²) > 1e-11
-    near_r = np.abs(d) < min(0.3 * R, 1.0 / kap, math.sqrt(1e-5 * R / kap))
-    near_e = np.abs(e) < min(0.5 * eps, 1.0 / kap, math.sqrt(1e-5 * eps / kap))
+    near_r, near_e = _near_spheres(d, e, eps, R, kap)
     le = _scaled_n(nu, np.float64(kap * eps), np.float64(kap * R))[0]
     lr = _scaled_n(nu, np.float64(kap * R), np.float64(kap * eps))[0]
     if np.any(near_r):
@@ -195,6 +193,45 @@ def _smooth_parts(r, eps, R, n, s2, q):
         log_b = -nu * math.log(eps / R) - math.log(eps) - lr  # log ψ′_out(ε)
         q0[near_e] = log_b + ls + _log_x_over_sinh(kap * z) - math.log(kap)
     return p1.reshape(shape), q1.reshape(shape), (q0 - p0).reshape(shape)
+
+
+def _near_spheres(d, e, eps, R, kap):
+    """The radii where the Bessel form has lost more than ~1e-11 relative (1e-16 R/(κ d²) >
+    1e-11): within min(0.3 R, 1/κ, √(10⁻⁵ R/κ)) of R (d = R − r) and min(ε/2, 1/κ, √(10⁻⁵ ε/κ))
+    of ε (e = r − ε); there the power series about the sphere is used."""
+    near_r = np.abs(d) < min(0.3 * R, 1.0 / kap, math.sqrt(1e-5 * R / kap))
+    near_e = np.abs(e) < min(0.5 * eps, 1.0 / kap, math.sqrt(1e-5 * eps / kap))
+    return near_r, near_e
+
+
+def _sphere_logs(r, eps, R, n, s2, q, log_in, log_out):
+    """log ψ_in and log ψ_out of :func:`penalised_terms` with the cancellation next to the sphere
+    where each vanishes removed (issue 25 item 12: at d/R = 10⁻⁹ the Bessel difference N(r; R)
+    kept ~10⁻⁷ relative). There the power series of :func:`_sphere_series` about the sphere
+    gives ψ without a difference: ψ_in = |ψ′_in(R)| d S(d), d = R − r, with
+    |ψ′_in(R)| = (R/ε)^(−ν)/(R |N(ε; R)|) (the Wronskian, :func:`penalised_table`), and
+    ψ_out = ψ′_out(ε) e S(e), e = r − ε, ψ′_out(ε) = (ε/R)^(−ν)/(ε |N(R; ε)|); elsewhere the
+    Bessel form is kept bit for bit."""
+    kap = penalty_rate(q, s2)
+    nu = n / 2.0 - 1.0
+    r = np.asarray(r, dtype=float)
+    log_in = np.array(log_in, dtype=float, copy=True)
+    log_out = np.array(log_out, dtype=float, copy=True)
+    d, e = R - r, r - eps
+    near_r, near_e = _near_spheres(d, e, eps, R, kap)
+    near_r &= d > 0
+    near_e &= e > 0
+    if np.any(near_r):
+        le = _scaled_n(nu, np.float64(kap * eps), np.float64(kap * R))[0]
+        z = d[near_r]
+        ls = _sphere_series(R, n, kap, -1.0, z)[1]
+        log_in[near_r] = -nu * math.log(R / eps) - math.log(R) - le + ls + np.log(z)
+    if np.any(near_e):
+        lr = _scaled_n(nu, np.float64(kap * R), np.float64(kap * eps))[0]
+        z = e[near_e]
+        ls = _sphere_series(eps, n, kap, 1.0, z)[1]
+        log_out[near_e] = -nu * math.log(eps / R) - math.log(eps) - lr + ls + np.log(z)
+    return log_in, log_out
 
 
 def _log_x_over_sinh(x):
@@ -352,10 +389,12 @@ def control_row_q(X, i, c, eps, R, s2, tab, k, U):
 def penalised_radial(r, eps, R, n, s2, q, code, M):
     """(log ψ, d log ψ/dr, ∂_q log ψ) at radii r for q > 0: ψ = ψ_in (exact) or
     ψ_M = ψ_in + e^(−M) ψ_out (bounded). d log ψ/dr is the formula of :func:`penalised_w` on the
-    smooth parts of :func:`_smooth_parts` (accurate next to both spheres), the rest from
-    :func:`penalised_terms`."""
+    smooth parts of :func:`_smooth_parts` (accurate next to both spheres), log ψ_in and log ψ_out
+    from :func:`penalised_terms` with the series next to the sphere where each vanishes
+    (:func:`_sphere_logs`), ∂_q log ψ from :func:`penalised_terms`."""
     r = np.asarray(r, dtype=float)
     log_in, _, dq_in, log_out, _, dq_out = penalised_terms(r, eps, R, n, s2, q)
+    log_in, log_out = _sphere_logs(r, eps, R, n, s2, q, log_in, log_out)
     pp, qp, qmp = _smooth_parts(r, eps, R, n, s2, q)
     kap = penalty_rate(q, s2)
     d = R - r

@@ -509,7 +509,29 @@ def _design_plan(scenario, c: _Rate, plan, pad_obs: float, pad_ws: float, seed):
             f"not a valid scene: {exc}",
             condition="(14)",
         ) from None
-    return plan_scenario(world, seed=seed)
+    try:
+        return plan_scenario(world, seed=seed)
+    except PlanningError as exc:
+        raise _in_design_world(scenario, world, c, pad_obs, pad_ws, exc) from None
+
+
+def _in_design_world(scenario, world, c: _Rate, pad_obs, pad_ws, exc) -> PlanningError:
+    """``exc`` (no plan in the design's world) restated for the user's scene (issue 25 item
+    12): the goal's clearance in the scene itself first, the design's padded world second, and
+    the planner's numbers named as those of the padded world."""
+    real = float(min(_gaps(scenario, scenario.goal_array)))
+    padded = float(min(_gaps(world, world.goal_array)))
+    msg = str(exc).replace(
+        "Near the goal: its clearance is", "Near the goal, in the design's world: its clearance is"
+    )
+    return PlanningError(
+        f"at {c.rate_hz:g} Hz with ‖u‖ ≤ {c.u_max:g} the design plans in a world whose obstacles "
+        f"are grown by δ + w = {pad_obs:.3g} and whose workspace is shrunk by δ_W + w = "
+        f"{pad_ws:.3g}: the goal's clearance is {real:.3g} in the scene, {padded:.3g} in the "
+        f"design's world (a higher rate or a lower --u-max shrinks the shell w). {msg}",
+        waypoint=exc.waypoint,
+        condition=exc.condition,
+    )
 
 
 def _step_risk(c: _Rate, delta: float, delta_w: float) -> float:
