@@ -78,6 +78,9 @@ def run(args) -> int:
     from srhc_drake.core.checks import integer
 
     integer("runs", args.runs)
+    from srhc_drake.core import limits as L
+
+    L.check_float("--footprint", args.footprint, 0.0, L.MAX_LENGTH, "m")  # docs/limits.md
     st = BarnSettings(footprint=float(args.footprint))
     if args.time_penalty is not None:
         st.time_penalty = float(args.time_penalty)

@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass
 
 from srhc_drake.core.errors import InputError
+from srhc_drake.robots.footprint import inflated_for_footprint as _inflated_for_footprint
 
 __all__ = [
     "CUSTOM",
@@ -267,7 +268,9 @@ def make_robot(
         v_max=d.v_max if v_max is None else float(v_max),
         omega_max=d.omega_max if omega_max is None else float(omega_max),
     )
-    return Robot("unicycle", scenario, scenario.inflated(params.footprint_margin), params)
+    return Robot(
+        "unicycle", scenario, _inflated_for_footprint(scenario, params.footprint_margin), params
+    )
 
 
 def load_factory(spec: str):

@@ -120,3 +120,57 @@ def test_every_worker_gone_ends_the_study_within_30_s(tmp_path):
         resume=True,
     )  # fmt: skip
     assert study.runs == RUNS
+
+
+def test_lost_scheduler_prints_one_line(tmp_path):
+    """Issue 25, item 9: ``srhc montecarlo --scheduler ADDRESS`` whose scheduler is killed after
+    the first chunk exits 3 with exactly one line on stderr (distributed's own "ERROR" tracebacks,
+    33 lines before, are quieted), and the study resumes."""
+    import subprocess
+    import sys
+
+    py = sys.executable
+    env = dict(os.environ, PYTHONPATH=os.getcwd())
+    scene = tmp_path / "small.yaml"
+    scene.write_text(SCENE)
+    sfile = tmp_path / "scheduler.json"
+    quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    sched = subprocess.Popen(
+        [py, "-m", "distributed.cli.dask_scheduler", "--scheduler-file", str(sfile),
+         "--port", "0", "--no-dashboard"], **quiet,
+    )  # fmt: skip
+    worker = None
+    try:
+        for _ in range(300):
+            if sfile.exists() and sfile.stat().st_size:
+                break
+            time.sleep(0.1)
+        address = json.loads(sfile.read_text())["address"]
+        worker = subprocess.Popen(
+            [py, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1",
+             "--nthreads", "1", "--no-dashboard"], **quiet,
+        )  # fmt: skip
+        out = tmp_path / "study"
+        cmd = [py, "-m", "srhc_drake.cli", "montecarlo", str(scene), "--runs", "200000",
+               "--chunk", "500", "--seed", "3", "--out", str(out), "--scheduler", address,
+               "--quiet"]  # fmt: skip
+        run = subprocess.Popen(
+            cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env
+        )
+        t0 = time.monotonic()
+        while not list(out.glob("chunk-*.npz")) and time.monotonic() - t0 < 240:
+            assert run.poll() is None, run.stderr.read()
+            time.sleep(0.2)
+        assert list(out.glob("chunk-*.npz")), "no chunk stored"
+        sched.kill()
+        sched.wait(10)
+        _, err = run.communicate(timeout=120)
+    finally:
+        for p in (worker, sched):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait(10)
+    lines = err.strip().splitlines()
+    assert run.returncode == 3, err
+    assert len(lines) == 1, err
+    assert "--resume" in lines[0] or "resume" in lines[0], lines

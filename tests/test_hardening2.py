@@ -88,3 +88,66 @@ def test_design_failure_reports_the_scene_clearance_of_the_goal():
     msg = str(info.value)
     assert "the goal's clearance is 1.33 in the scene, 0.27 in the design's world" in msg, msg
     assert "Near the goal: its clearance is" not in msg, msg
+
+
+@pytest.mark.parametrize(
+    "robot, option, value",
+    [
+        ("unicycle", "v_max", 1e-300),
+        ("unicycle", "v_max", 1e300),
+        ("unicycle", "omega_max", 1e-7),
+        ("unicycle", "omega_max", 1e7),
+        ("unicycle", "look_ahead", 1e-300),
+        ("unicycle", "look_ahead", 1e-3),  # below 10⁻³ × the workspace radius 10
+        ("unicycle", "look_ahead", 1e300),
+        ("unicycle", "body_radius", 1e300),
+        ("quadrotor", "wind_sigma", 1e300),
+        ("quadrotor", "wind_sigma", 1001.0),
+        ("quadrotor", "q_v", 1e-300),
+        ("quadrotor", "q_v", 1e300),
+    ],
+)
+def test_robot_options_bounded_before_any_work(robot, option, value):
+    """Every robot option has a bound (docs/limits.md), checked in ControlSettings.resolve."""
+    from srhc_drake.core.errors import InputError
+    from srhc_drake.scenario.settings import ControlSettings
+
+    sc = load_scenario("paper_fig2" if robot == "unicycle" else "sphere_world_3d")
+    with pytest.raises(InputError) as info:
+        ControlSettings.resolve(sc, robot=robot, **{option: value})
+    assert info.value.field == "--" + option.replace("_", "-")
+
+
+def test_robot_options_within_bounds_accepted():
+    from srhc_drake.scenario.settings import ControlSettings
+
+    sc = load_scenario("paper_fig2")
+    st = ControlSettings.resolve(sc, robot="unicycle", v_max=2.0, omega_max=1e6, look_ahead=0.01,
+                                 body_radius=0.0)  # fmt: skip
+    assert st.robot_options() == dict(v_max=2.0, omega_max=1e6, look_ahead=0.01, body_radius=0.0)
+
+
+def test_footprint_without_a_world_names_the_flag(capsys):
+    from srhc_drake.cli.main import main
+
+    rc = main(
+        ["montecarlo", "paper_fig2", "--robot", "unicycle", "--look-ahead", "9", "--runs", "2"]
+    )
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1, err
+    assert "--look-ahead" in err and "clearance of the start" in err and "workspace_pad" not in err
+
+
+def test_an_empty_cache_manifest_is_not_damage(tmp_path):
+    """A process that exits before any kernel is cached (a bad flag, exit 2) records the empty
+    manifest ``{}``; the next process must not call that damage and clear the cache (found by the
+    hostile rerun: a spurious warning line before every one-line error)."""
+    from srhc_drake.core import jit_cache
+
+    jit_cache.record(tmp_path)
+    assert (tmp_path / jit_cache.MANIFEST).read_text() == "{}"
+    assert jit_cache.damaged(tmp_path) is None
+    (tmp_path / jit_cache.MANIFEST).write_text("{not json")
+    assert jit_cache.damaged(tmp_path) == jit_cache.MANIFEST
+    (tmp_path / jit_cache.MANIFEST).write_text("[1, 2]")
+    assert jit_cache.damaged(tmp_path) == jit_cache.MANIFEST

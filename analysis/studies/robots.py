@@ -61,6 +61,7 @@ from srhc_drake.analysis.statistics import standard_error
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.outputs import save_figure, write_text
+from srhc_drake.robots.footprint import inflated_for_footprint as _inflated_for_footprint
 
 __all__ = ["capped_penalty", "ground_robot_study", "vehicle_drake_runs", "plot_study"]
 
@@ -75,7 +76,14 @@ def capped_penalty(scenario, domains, u_max: float) -> float:
         raise InputError("--v-max", "a speed bound needs isotropic noise (σσᵀ = s² I)")
     M = float(scenario.controller.M)
     for d in getattr(domains, "domains", domains):
-        M = min(M, penalty_for_input_bound(d.eps, d.R, scenario.n, s=s, u_max=float(u_max)))
+        try:
+            M = min(M, penalty_for_input_bound(d.eps, d.R, scenario.n, s=s, u_max=float(u_max)))
+        except InputError as exc:  # name the flags that set the bound (issue 25)
+            raise InputError(
+                "--v-max",
+                f"the speed bound min(v_max, ℓ ω_max) = {float(u_max):.3g} (--v-max, "
+                f"--omega-max) is {exc.message}: no bounded law keeps ‖u‖ within it",
+            ) from None
     return M
 
 
@@ -182,7 +190,7 @@ def _drake_chunk(args) -> list[dict]:
     scenario, params, plan, seeds, t_max, law = args
     from srhc_drake.robots.unicycle import UnicycleVehicle, footprint_clearance
 
-    world = scenario.inflated(params.footprint_margin)
+    world = _inflated_for_footprint(scenario, params.footprint_margin)
     vehicle = UnicycleVehicle.from_scenario(world, params)
     if hasattr(plan, "rate_hz"):  # a sampled-data design
         from srhc_drake.diagrams.sampled import build_sampled_diagram, simulate_sampled
@@ -266,7 +274,7 @@ def ground_robot_study(
     from srhc_drake.robots.unicycle import UnicycleParams
 
     params = UnicycleParams() if params is None else params
-    world = scenario.inflated(params.footprint_margin)
+    world = _inflated_for_footprint(scenario, params.footprint_margin)
     kw = {} if t_max is None else {"t_max": float(t_max)}
     t0 = time.perf_counter()
     designs = {}

@@ -55,8 +55,11 @@ def damaged(root) -> str | None:
     man = root / MANIFEST
     if not man.exists():
         return None
-    doc = _load(root)
-    if not doc and man.stat().st_size:
+    try:  # unreadable or not a mapping: damaged; an empty mapping (no kernel cached yet) is not
+        doc = json.loads(man.read_text())
+    except (OSError, ValueError):
+        return MANIFEST
+    if not isinstance(doc, dict):
         return MANIFEST
     for rel, want in sorted(doc.items()):
         p = root / rel

@@ -70,6 +70,21 @@ MAX_TIME_PENALTY = 1e6
 #: the quadrotor's LQR weights (``--q-v``): 10⁻⁶ … 10⁶ (Drake's Riccati solver fails at 10³⁰⁰)
 MIN_LQR_WEIGHT = 1e-6
 MAX_LQR_WEIGHT = 1e6
+#: the unicycle's speed limits (``--v-max`` [m/s], ``--omega-max`` [rad/s]): 10⁻⁶ … 10⁶, as the
+#: input bound (the point's speed bound min(v_max, ℓ ω_max) becomes the bounded law's u_max)
+MIN_SPEED = 1e-6
+MAX_SPEED = 1e6
+#: the unicycle's look-ahead ℓ (``--look-ahead``): ≥ 10⁻³ × the workspace radius and ≤ 10⁶ m.
+#: The heading turns at |ω| ≤ ‖u‖/ℓ, so Drake's error control resolves the time scale ℓ/‖u‖: at
+#: ℓ → 0 the steps collapse (issue 25: ℓ = 10⁻³⁰⁰ was accepted)
+MIN_LOOK_AHEAD_RELATIVE = 1e-3
+#: the unicycle's body radius r_b (``--body-radius``) and BARN's ``--footprint``: 0 … 10⁶ m
+#: (MAX_LENGTH); ℓ + r_b must leave the start and the goal free in the world inflated by it
+#: (checked where it is inflated: srhc_drake.robots.footprint)
+#: the quadrotor's wind σ_w (``--wind-sigma``): 0 … 10³ (the velocity noise σ_w λ of the loop
+#: of bandwidth λ = ‖K_v‖ ≤ ~10³ for q_v ≤ 10⁶ stays below the diffusion bound 10⁶; at 10³⁰⁰ a
+#: study ran past 120 s)
+MAX_WIND_SIGMA = 1e3
 #: the sampled-data design's per-run risk target: (0, 1)
 MAX_RISK = 1.0
 #: the work of a sampled-data study, its worst case (every run to its time limit):
@@ -190,3 +205,29 @@ def check_penalty(field: str, M) -> float:
             field, f"must be at most {MAX_PENALTY:g} (e^(−M) underflows near 745), got {v:g}"
         )
     return v
+
+
+def check_robot_options(robot: str, options: dict, scenario=None) -> None:
+    """The bounds of the robots' options (docs/limits.md), ``options`` name -> value or None:
+    ``v_max``, ``omega_max`` in [MIN_SPEED, MAX_SPEED]; ``look_ahead`` in
+    [MIN_LOOK_AHEAD_RELATIVE × workspace radius, MAX_LENGTH]; ``body_radius`` in [0, MAX_LENGTH];
+    ``q_v`` in [MIN_LQR_WEIGHT, MAX_LQR_WEIGHT]; ``wind_sigma`` in [0, MAX_WIND_SIGMA]. The
+    errors name the command-line flag."""
+    R = None
+    if scenario is not None and getattr(scenario, "workspace", None) is not None:
+        R = float(scenario.workspace.radius)
+    ell_lo = MIN_LOOK_AHEAD_RELATIVE * (1.0 if R is None else R)
+    bounds = {
+        "v_max": (MIN_SPEED, MAX_SPEED, "m/s; the bounded law's input bound"),
+        "omega_max": (MIN_SPEED, MAX_SPEED, "rad/s"),
+        "look_ahead": (ell_lo, MAX_LENGTH, "≥ 10⁻³ × the workspace radius: the heading's time "
+                       "scale ℓ/‖u‖ that the integrator resolves"),
+        "body_radius": (0.0, MAX_LENGTH, "m"),
+        "q_v": (MIN_LQR_WEIGHT, MAX_LQR_WEIGHT, "the LQR's Riccati solve"),
+        "wind_sigma": (0.0, MAX_WIND_SIGMA, "the loop's velocity noise stays finite"),
+    }  # fmt: skip
+    for k, v in options.items():
+        if v is None or k not in bounds:
+            continue
+        lo, hi, why = bounds[k]
+        check_float("--" + k.replace("_", "-"), v, lo, hi, why)

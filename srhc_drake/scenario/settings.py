@@ -159,8 +159,11 @@ class ControlSettings:
                 owner = next(r for r, ks in ROBOT_OPTIONS.items() if k in ks)
                 who = f"the {name} robot" if name in ROBOTS else "a user's vehicle"
                 raise InputError(flag(k), f"is an option of --robot {owner}, not of {who}")
-            # the wind may be 0 (none); every other option is positive
-            opts[k] = _number(k, v, zero=k == "wind_sigma")
+            # the wind and the body radius may be 0 (none); every other option is positive
+            opts[k] = _number(k, v, zero=k in ("wind_sigma", "body_radius"))
+        from srhc_drake.core.limits import check_robot_options
+
+        check_robot_options(name, opts, scenario)  # their bounds (docs/limits.md), before any work
         if rate_v is not None:  # the documented bounds, before any planning (docs/limits.md)
             from srhc_drake.core import limits as L
 

@@ -1,0 +1,39 @@
+"""The world of a vehicle's reference point: the scene inflated by the vehicle's footprint margin
+(the unicycle's ℓ + r_b), refused with one line naming the flags when nothing is left of it.
+
+:meth:`srhc_drake.scenario.model.Scenario.inflated` grows every obstacle by the margin and shrinks
+the workspace by it; a margin at least the workspace radius, or one that covers the start or the
+goal, leaves no valid scene, and its own error names an internal field (``workspace_pad``,
+``start``). Here it names ``--look-ahead`` / ``--body-radius`` with the margin and the clearances
+of the start and the goal in the scene (issue 25: ``--look-ahead 1e300``).
+"""
+
+from __future__ import annotations
+
+from srhc_drake.core.errors import InputError
+
+__all__ = ["inflated_for_footprint"]
+
+
+def inflated_for_footprint(scenario, margin: float, flags: str = "--look-ahead + --body-radius"):
+    """``scenario.inflated(margin)``, or InputError naming ``flags`` when it is not a scene."""
+    try:
+        return scenario.inflated(float(margin))
+    except InputError as exc:
+        from srhc_drake.core.geometry import boundary_gaps
+
+        gaps = []
+        for name, x in (("start", scenario.start_array), ("goal", scenario.goal_array)):
+            g = boundary_gaps(
+                x,
+                scenario.obstacle_centers,
+                scenario.obstacle_radii,
+                scenario.workspace_center,
+                scenario.workspace.radius,
+            )
+            gaps.append(f"{name} {float(min(map(float, g))):.3g}")
+        raise InputError(
+            flags.split(" ")[0],
+            f"the footprint margin {flags} = {float(margin):.3g} m leaves no valid world for the "
+            f"reference point (clearance of the {', '.join(gaps)} m; {exc})",
+        ) from None
