@@ -324,7 +324,7 @@ ISSUE_25 = {
     "tradeoff q 1e300": (None, ["tradeoff", "paper_fig2", "--q", "1e300", "--runs", "10"], None,
                          "--q"),
     "quadrotor q_v 1e300": (None, ["montecarlo", "sphere_world_3d", "--robot", "quadrotor",
-                                   "--q-v", "1e300", "--runs", "2"], None, "q_v"),
+                                   "--q-v", "1e300", "--runs", "2"], None, "--q-v"),
     "empty yaml": ("", ["plan", "{scen}"], None, "scenario: the scenario file is empty"),
     "M 1e308": (None, ["run", "paper_fig2", "--M", "1e308"], None, "--M: must be at most 700"),
     # hangs (item 7): refused before any work
