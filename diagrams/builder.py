@@ -26,17 +26,19 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from pydrake.common import RandomDistribution, RandomGenerator
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     Demultiplexer,
     Gain,
     Integrator,
     LogVectorOutput,
     RandomSource,
+    VectorLogSink,
 )
 
 from srhc_drake.core.checks import integer
@@ -51,6 +53,19 @@ from srhc_drake.systems.controller import (
 )
 from srhc_drake.systems.plant import StochasticPlant
 from srhc_drake.systems.white_noise import SwitchRestartedNoise
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+
+    from pydrake.geometry import Meshcat
+    from pydrake.systems.framework import Context, OutputPort
+
+    from srhc_drake.diagrams.sampled import SampledDiagram
+    from srhc_drake.planning.domains import Domain, RecedingHorizon
+    from srhc_drake.robots.bodies import QuadrotorBody, UnicycleBody
+    from srhc_drake.robots.vehicles import AdaptedVehicle
+    from srhc_drake.scenario.model import Scenario
+    from srhc_drake.viz.meshcat_view import NavigationVisualizer
 
 __all__ = [
     "NavigationDiagram",
@@ -67,7 +82,9 @@ __all__ = [
 ]
 
 
-def add_white_noise(builder: DiagramBuilder, m: int, h: float, name: str = "noise"):
+def add_white_noise(
+    builder: DiagramBuilder, m: int, h: float, name: str = "noise"
+) -> tuple[RandomSource, Gain]:
     """Add RandomSource(kGaussian, m, h) followed by Gain(1/√h): unit-intensity white noise.
 
     Returns (source, gain); the gain's output port is the noise w.
@@ -80,7 +97,9 @@ def add_white_noise(builder: DiagramBuilder, m: int, h: float, name: str = "nois
     return src, gain
 
 
-def make_plan_source(scenario, plan=None, seed: int | None = None):
+def make_plan_source(
+    scenario: Scenario, plan: object = None, seed: int | None = None
+) -> RecedingHorizonSource | FixedPlanSource:
     """The planner system's horizon source.
 
     ``plan=None``: the receding horizon of :mod:`srhc_drake.planning.domains` for the scenario (replans at
@@ -97,9 +116,10 @@ def make_plan_source(scenario, plan=None, seed: int | None = None):
 
         rh = _domains.RecedingHorizon(scenario, seed=seed)
         return RecedingHorizonSource(rh, goal, tol)
-    if hasattr(plan, "start") and hasattr(plan, "replan"):
-        return RecedingHorizonSource(plan, goal, tol)
-    doms = getattr(plan, "domains", plan)
+    if hasattr(plan, "start") and hasattr(plan, "replan"):  # a RecedingHorizon (or subclass)
+        return RecedingHorizonSource(cast("RecedingHorizon", plan), goal, tol)
+    # a Plan (or anything with .domains), else a sequence of domains (the docstring's seam)
+    doms = cast("Iterable[Domain]", getattr(plan, "domains", plan))
     return FixedPlanSource(list(doms), goal, tol, horizon=scenario.planner.horizon)
 
 
@@ -107,34 +127,34 @@ def make_plan_source(scenario, plan=None, seed: int | None = None):
 class NavigationDiagram:
     """The built diagram and its named subsystems."""
 
-    diagram: object
+    diagram: Diagram
     plant: StochasticPlant
     controller: ExitTimeController
     planner: RecedingHorizonPlanner
-    energy: object
-    noise: object
-    noise_gain: object
-    x_logger: object
-    u_logger: object | None
-    visualizer: object | None
-    scenario: object
+    energy: Integrator
+    noise: RandomSource
+    noise_gain: Gain
+    x_logger: VectorLogSink
+    u_logger: VectorLogSink | None
+    visualizer: NavigationVisualizer | None
+    scenario: Scenario
     variant: str
     noise_period: float
-    pose_logger: object | None = None
+    pose_logger: VectorLogSink | None = None
 
 
 def build_navigation_diagram(
-    scenario,
+    scenario: Scenario,
     *,
     controller: str | None = None,
     M: float | None = None,
-    meshcat=None,
-    plan=None,
+    meshcat: Meshcat | None = None,
+    plan: object = None,
     noise_period: float | None = None,
     plan_seed: int | None = None,
     log_controls: bool = False,
-    plant=None,
-    body=None,
+    plant: StochasticPlant | AdaptedVehicle | None = None,
+    body: UnicycleBody | QuadrotorBody | None = None,
     restart_noise: bool = True,
     u_max: float | None = None,
 ) -> NavigationDiagram:
@@ -233,7 +253,9 @@ def build_navigation_diagram(
     )
 
 
-def add_pose_logger(builder: DiagramBuilder, plant):
+def add_pose_logger(
+    builder: DiagramBuilder, plant: StochasticPlant | AdaptedVehicle
+) -> VectorLogSink | None:
     """A logger of the vehicle's ``q`` port (every step) when the plant has one, else None."""
     q_port = getattr(plant, "q_port", None)
     if q_port is None:
@@ -243,7 +265,14 @@ def add_pose_logger(builder: DiagramBuilder, plant):
     return q_log
 
 
-def add_visualizer(builder: DiagramBuilder, scenario, meshcat, plant, plan_port, body=None):
+def add_visualizer(
+    builder: DiagramBuilder,
+    scenario: Scenario,
+    meshcat: Meshcat,
+    plant: StochasticPlant | AdaptedVehicle,
+    plan_port: OutputPort,
+    body: UnicycleBody | QuadrotorBody | None = None,
+) -> NavigationVisualizer:
     """The Meshcat visualizer fed by the steered point ``plant.x``, the ``plan`` and, with a
     ``body`` drawing and a plant that has ``q_port``, the vehicle's pose."""
     from srhc_drake.viz.meshcat_view import NavigationVisualizer
@@ -258,7 +287,15 @@ def add_visualizer(builder: DiagramBuilder, scenario, meshcat, plant, plan_port,
     return vis
 
 
-def finish_diagram(builder: DiagramBuilder, scenario, plant, plan_port, meshcat, body, kind: str):
+def finish_diagram(
+    builder: DiagramBuilder,
+    scenario: Scenario,
+    plant: StochasticPlant | AdaptedVehicle,
+    plan_port: OutputPort,
+    meshcat: Meshcat | None,
+    body: UnicycleBody | QuadrotorBody | None,
+    kind: str,
+) -> tuple[VectorLogSink | None, NavigationVisualizer | None, Diagram]:
     """The common end of a run diagram: the pose logger (:func:`add_pose_logger`), the Meshcat
     visualizer when ``meshcat`` is given (:func:`add_visualizer`), then ``Build()``, named
     ``srhc_{kind}_{scenario name}``. Returns ``(pose logger or None, visualizer or None,
@@ -320,7 +357,7 @@ def switch_deviation(markov: MarkovString) -> float:
     return max(devs) if devs else 0.0
 
 
-def advance(sim, t_max: float, h: float, progress: bool | str = False) -> None:
+def advance(sim: Simulator, t_max: float, h: float, progress: bool | str = False) -> None:
     """``sim.AdvanceTo(t_max)``, or with ``progress`` the progress of simulated time
     (:func:`srhc_drake.core.progress.progress_bar`: a tqdm bar on a terminal or with ``"bar"``, a
     heartbeat line otherwise) over chunks of a whole number of noise periods ``h`` (so that the
@@ -333,9 +370,13 @@ def advance(sim, t_max: float, h: float, progress: bool | str = False) -> None:
     chunk = h * max(1, math.ceil(max(t_max / 100.0, 0.5) / h))
     fmt = "{l_bar}{bar}| {n:.1f}/{total:.1f} sim-s [{elapsed}<{remaining}]"
     with progress_bar(
-        t_max, desc="simulating", unit="sim-s", enabled=True, force_bar=progress == "bar",
+        t_max,
+        desc="simulating",
+        unit="sim-s",
+        enabled=True,
+        force_bar=progress == "bar",
         bar_format=fmt,
-    ) as bar:  # fmt: skip
+    ) as bar:
         k = 0
         while context.get_time() < t_max:
             k += 1
@@ -346,7 +387,15 @@ def advance(sim, t_max: float, h: float, progress: bool | str = False) -> None:
                 break
 
 
-def run_simulator(nav, scenario, seed: int, t_max, accuracy: float, progress: bool, record: bool):
+def run_simulator(
+    nav: NavigationDiagram | SampledDiagram,
+    scenario: Scenario,
+    seed: int,
+    t_max: float | None,
+    accuracy: float,
+    progress: bool | str,
+    record: bool,
+) -> tuple[Simulator, Context, float]:
     """Run the diagram ``nav.diagram`` (a continuous or a sampled one) for one seeded run:
     ``t_max`` checked (default ``scenario.simulation.t_max``), a ``Simulator`` at ``accuracy``
     with the random context of ``seed``, Meshcat recording started with ``record``, then
@@ -377,7 +426,9 @@ def run_simulator(nav, scenario, seed: int, t_max, accuracy: float, progress: bo
     return sim, context, t0
 
 
-def read_state_logs(nav, context):
+def read_state_logs(
+    nav: NavigationDiagram | SampledDiagram, context: Context
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """``(t, X, Q)`` of a finished run: the logged times (N,) and states (N, n), and the logged
     vehicle poses (None without a pose logger)."""
     xl = nav.x_logger.FindLog(context)
@@ -387,7 +438,16 @@ def read_state_logs(nav, context):
     return t, X, Q
 
 
-def run_fields(nav, context, seed: int, t, X, U, ms, wall: float) -> dict:
+def run_fields(
+    nav: NavigationDiagram | SampledDiagram,
+    context: Context,
+    seed: int,
+    t: np.ndarray,
+    X: np.ndarray,
+    U: np.ndarray,
+    ms: MarkovString,
+    wall: float,
+) -> dict:
     """The fields of :class:`SimulationResult` that every run fills the same way."""
     return dict(
         seed=int(seed),
@@ -403,14 +463,28 @@ def run_fields(nav, context, seed: int, t, X, U, ms, wall: float) -> dict:
     )
 
 
+def _run_clearance(scenario, world, footprint: float):
+    """The clearance function of a run: the scenario's, or the World's (less ε_c and the
+    footprint)."""
+    if world is None:
+        return scenario.clearance
+    fp = float(footprint)
+
+    def clearance(X):
+        X = np.asarray(X, float)
+        return world.clearance(X) - world.error_bound_at(X) - fp
+
+    return clearance
+
+
 def simulate(
-    scenario,
+    scenario: Scenario,
     seed: int,
     *,
     controller: str | None = None,
     M: float | None = None,
-    plan=None,
-    meshcat=None,
+    plan: object = None,
+    meshcat: Meshcat | None = None,
     t_max: float | None = None,
     progress: bool = False,
     accuracy: float | None = None,
@@ -418,6 +492,8 @@ def simulate(
     nav: NavigationDiagram | None = None,
     record: bool = False,
     log_controls: bool = False,
+    world=None,
+    footprint: float = 0.0,
 ) -> SimulationResult:
     """Simulate one seeded run of the navigation diagram until the goal, an outer exit with
     unbounded inputs, or ``t_max`` (default ``scenario.simulation.t_max``).
@@ -426,6 +502,10 @@ def simulate(
     bar of simulated time. ``record``: with Meshcat, record the animation for a replay.
     ``log_controls``: see :func:`build_navigation_diagram` (ignored with ``nav``).
     ``wall_time`` covers ``AdvanceTo`` and reading the logs (u included).
+    ``world``: a :class:`~srhc_drake.world.World` of any shapes: the run's clearance (its
+    ``min_clearance`` over the logged path, which the per-run verdict ``collision_free`` of
+    :mod:`srhc_drake.planning.verdicts` reads) is the World's certified clearance less its error
+    bound and the ``footprint`` radius, in place of the scenario's balls.
     """
     integer("seed", seed, minimum=0)
     if nav is not None:
@@ -458,7 +538,7 @@ def simulate(
     wall = time.perf_counter() - t0
     if nav.visualizer is not None and record:
         nav.visualizer.stop_recording(X, t, Q)
-    ms = finalize_markov_string(ms, t, X, scenario.clearance)
+    ms = finalize_markov_string(ms, t, X, _run_clearance(scenario, world, footprint))
     ms.recoveries = h.recoveries
     return SimulationResult(
         **run_fields(nav, context, seed, t, X, U, ms, wall),

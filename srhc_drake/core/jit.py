@@ -47,10 +47,13 @@ from __future__ import annotations
 import hashlib
 import os
 import warnings
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Any
 
 import numba
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 from numba.core.compiler import Compiler
 from numba.core.cpu_options import ParallelOptions
@@ -61,10 +64,10 @@ __all__ = ["kernel", "kernel_array", "kernel_sources", "source_digest", "CACHE_D
 _MARK = b"@kernel"
 
 
-def kernel_sources(roots) -> list[Path]:
+def kernel_sources(roots: Iterable[str | os.PathLike]) -> list[Path]:
     """The ``.py`` files below ``roots`` whose text contains ``@kernel`` (the modules that
     define numba kernels), sorted by path."""
-    files = []
+    files: list[Path] = []
     for root in roots:
         root = Path(root)
         if root.is_dir():
@@ -72,7 +75,7 @@ def kernel_sources(roots) -> list[Path]:
     return sorted(set(files))
 
 
-def source_digest(paths, relative_to=None) -> str:
+def source_digest(paths: Iterable[Path], relative_to: Path | None = None) -> str:
     """SHA-256 (hex, first 16 digits) over the names (relative to ``relative_to``) and contents
     of ``paths`` in the given order: it changes whenever any of the files changes."""
     h = hashlib.sha256()
@@ -98,7 +101,8 @@ def _cache_dir() -> str:
 
 
 CACHE_DIR = _cache_dir()
-numba.config.CACHE_DIR = CACHE_DIR
+# numba.config sets its names at import from the environment (globals().update): none is declared.
+numba.config.CACHE_DIR = CACHE_DIR  # type: ignore[attr-defined]
 
 
 def _check_cache() -> None:
@@ -139,7 +143,7 @@ class PropagateCompiler(Compiler):
     compiles a ``propagate`` kernel (and nothing else: the filter is only in place during that
     compilation, and pytest's per-test reset of the filters cannot undo it)."""
 
-    def compile_extra(self, func):
+    def compile_extra(self, func: Callable) -> Any:
         with warnings.catch_warnings():
             warnings.filterwarnings(
                 "ignore", message=NO_TRANSFORMATION, category=NumbaPerformanceWarning
@@ -147,12 +151,18 @@ class PropagateCompiler(Compiler):
             return super().compile_extra(func)
 
 
-def kernel(fn=None, *, inline: bool = False, parallel: bool = False, propagate: bool = False):
+def kernel(
+    fn: Callable | None = None,
+    *,
+    inline: bool = False,
+    parallel: bool = False,
+    propagate: bool = False,
+) -> Any:
     """``njit(cache=True, error_model="numpy")`` with ``inline="always"`` and ``parallel=True``
     when asked (``propagate``: the parallel pipeline with no parfor conversion,
     :data:`PROPAGATE_ONLY`, for its copy propagation, compiled by :class:`PropagateCompiler`;
     module docstring); usable bare (``@kernel``) or with options (``@kernel(inline=True)``)."""
-    opts = {"cache": True, "error_model": "numpy"}
+    opts: dict[str, Any] = {"cache": True, "error_model": "numpy"}
     if inline:
         opts["inline"] = "always"
     if parallel:
@@ -167,7 +177,7 @@ def kernel(fn=None, *, inline: bool = False, parallel: bool = False, propagate: 
     return njit(**opts)(fn)
 
 
-def kernel_array(a) -> np.ndarray:
+def kernel_array(a: npt.ArrayLike) -> np.ndarray:
     """``a`` as a C-contiguous, writable float64 array, copied only when it is not one.
 
     Numba compiles a kernel once per argument type, and a read-only array (a ``Domain``'s centre,

@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
@@ -64,6 +65,18 @@ class PathEnds:
     """How each path of a batch ended, from its ``termination`` codes (``markov.TERM_*``) and
     ``t_end``: shared by the continuous-time and the sampled-data batch results."""
 
+    # Provided by the dataclasses that inherit this (BatchResult, SampledBatchResult).
+    termination: np.ndarray
+    t_end: np.ndarray
+    centers: np.ndarray
+    R: np.ndarray
+    eps: np.ndarray
+    seg_domain: np.ndarray
+    seg_t_exit: np.ndarray
+    seg_x_exit: np.ndarray
+    seg_exit: np.ndarray
+    seg_energy: np.ndarray
+
     @property
     def n_paths(self) -> int:
         return int(self.termination.shape[0])
@@ -85,12 +98,20 @@ class PathEnds:
         """t at which the goal ball was entered; NaN for runs that did not reach it."""
         return np.where(self.goal, self.t_end, np.nan)
 
-    def _check_row(self, i) -> int:
+    def _check_row(self, i: object) -> int:
         if not isinstance(i, int | np.integer) or not 0 <= i < self.n_paths:
             raise InputError("i", f"must be a path row in [0, {self.n_paths}), got {i!r}")
         return int(i)
 
-    def _segment(self, i, s, t_entry, x_entry, exit_names, r_max=math.nan) -> Segment:
+    def _segment(
+        self,
+        i: int,
+        s: int,
+        t_entry: float,
+        x_entry: npt.ArrayLike,
+        exit_names: Sequence[str],
+        r_max: float = math.nan,
+    ) -> Segment:
         """Segment ``s`` of path ``i`` from the per-segment arrays (``seg_domain``,
         ``seg_t_exit``, ``seg_x_exit``, ``seg_exit`` read through ``exit_names``,
         ``seg_energy``) and the domains (``centers``, ``R``, ``eps``), entered at
@@ -185,11 +206,11 @@ class BatchResult(PathEnds):
             segments=segs,
             termination=TERMINATION_NAMES[int(self.termination[i])],
             min_clearance=float(self.min_clearance[i]),
-            collision_free=None if self.t_collision is None else not self.collided[i],
+            collision_free=None if (hit := self.collided) is None else not bool(hit[i]),
         )
 
     def clearance_bound(
-        self, obstacle_centers, obstacle_radii, *, use_R: bool = False
+        self, obstacle_centers: npt.ArrayLike, obstacle_radii: npt.ArrayLike, *, use_R: bool = False
     ) -> np.ndarray:
         """Per path, min over its segments of min_j (‖x_k − c_j‖ − r_j) − ρ_k, the clearance of the
         ball B(x_k, ρ_k) around each visited domain centre.

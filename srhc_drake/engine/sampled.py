@@ -51,10 +51,13 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
+import numpy.typing as npt
 from numba import prange
 
 from srhc_drake.core.checks import integer, positive
@@ -67,8 +70,16 @@ from srhc_drake.core.markov import EXITS, TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, M
 from srhc_drake.core.markov import TERMINATIONS as MARKOV_TERMINATIONS
 from srhc_drake.core.rng import normal, seed_state, uniform
 from srhc_drake.engine.results import PathEnds
+from srhc_drake.engine.world_collision import piece_hit_bound, world_gaps3
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.sampled import design as sd
+from srhc_drake.sampled.world_design import sampled_control_row_q
+
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.sampled.design import SampledDesign
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "TERMINATIONS"]
 
@@ -164,7 +175,8 @@ def _certain_hit(x, o, rho):
 
 @kernel(propagate=True)
 def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig, sa, sb, sh, st0,
-            sdp, zb, ev):  # fmt: skip
+            sdp, zb, ev, use_world, xr, cref, s2w, wk, wst, wP, wsk, wsP, werr, wfaces, wsmode,
+            wball, wlogm, wfp):  # fmt: skip
     """Events of the Brownian bridge from x to x1 over h: ev = (time of the first collision (inf if
     none), its object (obstacle j, −1 workspace), outer sphere (ci, Ri) crossed, ε-ball (ci, ei)
     touched, time of the first touch).
@@ -174,7 +186,13 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
     :data:`P_REFINE_SPHERES`) is split at its midpoint, drawn exactly from the bridge law
     N((x_a + x_b)/2, (h/4) a), down to :data:`REFINE_DEPTH` levels; on the other pieces each
     crossing is drawn with its half-plane probability (module docstring). Splitting keeps the law
-    of the path and shrinks the curvature error of the tangent planes (a factor ~2 per level)."""
+    of the path and shrinks the curvature error of the tangent planes (a factor ~2 per level).
+
+    ``use_world``: the collisions are those of the World (``world_collision.piece_hit_bound``
+    against the true shapes inflated by the footprint, with the skip test through the sample xr
+    of footprint-reduced clearance ``cref``, s2w the largest eigenvalue of a); its bound enters
+    the refinement like an obstacle's and a drawn hit ends the piece (object −3, time: the
+    piece's end)."""
     n = x.shape[0]
     m = sig.shape[1]
     ev[0] = math.inf
@@ -206,6 +224,14 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
             P, th = _ball_exit(xa, xb, ws_c, ws_r, a, iso, s2, hp)
             if P < 1.0:
                 pmax = max(pmax, P)
+        pw = 0.0
+        if use_world:
+            pw = piece_hit_bound(
+                xa, xb, s2w * hp, xr, cref, wk, wst, wP, wsk, wsP, werr, wfaces, wsmode, wball,
+                wlogm, wfp,
+            )  # fmt: skip
+            if pw < 1.0:
+                pmax = max(pmax, pw)
         inside = _dist(xa, ci) < Ri
         psph = 0.0
         if inside:
@@ -251,6 +277,10 @@ def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
                 if th < th_c:
                     th_c = th
                     ev[1] = -1.0
+        if use_world and (pw >= 1.0 or (pw > 0.0 and uniform(st) < pw)):
+            if th_c > 1.0:
+                th_c = 1.0
+                ev[1] = -3.0
         if inside:
             P, th = _ball_exit(xa, xb, ci, Ri, a, iso, s2, hp)
             if P >= 1.0 or (P > 0.0 and uniform(st) < P):
@@ -271,7 +301,8 @@ def _run_path(
     t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
-    seg_exit, seg_en, visit_led,
+    seg_exit, seg_en, visit_led, use_world, J_w, s2w, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims,
+    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp, use_q, qtab_w, qtab,
 ):  # fmt: skip
     """One path (module docstring); writes row ``path − first`` of the outputs (caller indexes).
 
@@ -322,6 +353,11 @@ def _run_path(
     sdp = np.empty(_STACK, dtype=np.int64)
     ev = np.empty(5)
     zb = np.empty(m)
+    n3 = n == 3
+    xr = np.zeros(n)
+    cref = 0.0
+    go = math.inf
+    gw = math.inf
     while True:
         # ---- the sample at t_k: switching, goal
         done = False
@@ -350,9 +386,14 @@ def _run_path(
             break
         # ---- the command
         if mode == DESIGN:
-            code = sd.sampled_control_row(
-                Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], U
-            )
+            if use_q:  # the time-penalised law of a World design, saturated (sampled.world_design)
+                code = sampled_control_row_q(
+                    Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 4], qtab_w, i, U
+                )
+            else:  # the design's law, q-aware (an all-zero table row: the q = 0 law, bit for bit)
+                code = sd.sampled_control_row_q(
+                    Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], qtab, i, U
+                )
             if code == 1:
                 nrs += 1
                 if prev_code == 0:
@@ -379,6 +420,17 @@ def _run_path(
         peak = max(peak, un)
         # ---- bookkeeping at the sample: clearance, ledger
         cl = math.inf
+        if use_world:  # the World's gaps less the footprint; the sample is the skip reference
+            go, gw = world_gaps3(
+                n3, x[0], x[1], x[2] if n3 else 0.0, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims,
+                cst, cit, wgrid, wfp,
+            )  # fmt: skip
+            cl = min(go, gw)
+            if go < cover_obs or gw < cover_ws:
+                unc = True
+            cref = cl
+            for q in range(n):
+                xr[q] = x[q]
         for j in range(obs_c.shape[0]):
             gj = _dist(x, obs_c[j]) - obs_r[j]
             cl = min(cl, gj)
@@ -402,7 +454,10 @@ def _run_path(
             for q in range(n):
                 bn += (bc[q] + u[q]) ** 2
             bn = math.sqrt(bn)
-        led += sd.sample_risk_kernel(x, obs_c, obs_r, ws_c, ws_r, bn, s2, dt)
+        if use_world:
+            led += world_sample_risk(go, gw, J_w, bn, s2, dt, n)
+        else:
+            led += sd.sample_risk_kernel(x, obs_c, obs_r, ws_c, ws_r, bn, s2, dt)
         # ---- the period: `sub` exact Gaussian pieces with the command held
         ended = False
         for _ in range(sub):
@@ -421,7 +476,8 @@ def _run_path(
                 x1[q] = x[q] + (bv[q] + u[q]) * h + w * sq
             # events of the continuous path over the piece (bridge tests, refined near the spheres)
             _events(x, x1, h, st, C[i], E[i], R[i], obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
-                    sa, sb, sh, st0, sdp, zb, ev)  # fmt: skip
+                    sa, sb, sh, st0, sdp, zb, ev, use_world, xr, cref, s2w, wk, wst, wP, wsk, wsP,
+                    werr, wfaces, wsmode, wball, wlogm, wfp)  # fmt: skip
             if ev[2] != 0.0:
                 if not crossed:
                     first_cross = i
@@ -475,6 +531,23 @@ def _run_path(
 
 
 @kernel(inline=True)
+def world_sample_risk(go, gw, J, v, s2, dt, n):
+    """The per-period bound at a sample of a World: J · halfspace_passage(gap_O) +
+    ball_exit(gap_W), at most 1. Every obstacle j is convex with φ_j(x) ≥ gap_O (the obstacle
+    part of the clearance, less the footprint), so its term of ``sample_risk_kernel``,
+    halfspace_passage(φ_j), is at most halfspace_passage(gap_O) (decreasing in the distance):
+    the sum over the J obstacles is at most J times it (an upper bound of the ball scenes' ledger
+    term, the same proof, docs/sampled_data.md §5). The workspace term is the Doob bound of the
+    distance to its boundary, valid for any workspace shape."""
+    p = 0.0
+    if J > 0.0:
+        p += J * sd.halfspace_passage_kernel(go, v, s2, dt)
+    if gw < math.inf:
+        p += sd.ball_exit_kernel(gw, v, s2, dt, n)
+    return min(1.0, p)
+
+
+@kernel(inline=True)
 def _quad(u, ainv, iso, s2):
     """uᵀ a⁻¹ u."""
     n = u.shape[0]
@@ -496,7 +569,8 @@ def _run_batch(
     t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
-    seg_exit, seg_en, visit_led,
+    seg_exit, seg_en, visit_led, use_world, J_w, s2w, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims,
+    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp, use_q, qtab_w, qtab,
 ):  # fmt: skip
     for p in prange(P):
         _run_path(
@@ -506,7 +580,9 @@ def _run_batch(
             rec_samples[p:p + 1], rec_episodes[p:p + 1], lost[p:p + 1], outer_crossed[p:p + 1],
             outer_first[p:p + 1], ledger[p:p + 1], u_peak[p:p + 1], min_clear[p:p + 1],
             eps_touch[p:p + 1], goal_touch[p:p + 1], coll_obj[p:p + 1], uncovered[p:p + 1], nseg[p:p + 1], seg_dom[p],
-            seg_t[p], seg_x[p], seg_exit[p], seg_en[p], visit_led[p:p + 1],
+            seg_t[p], seg_x[p], seg_exit[p], seg_en[p], visit_led[p:p + 1], use_world, J_w, s2w,
+            wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, werr, wfaces, wsmode,
+            wball, wlogm, wfp, use_q, qtab_w, qtab,
         )  # fmt: skip
 
 
@@ -552,12 +628,12 @@ class SampledBatchResult(PathEnds):
     seg_t_exit: np.ndarray
     seg_x_exit: np.ndarray
     seg_exit: np.ndarray
-    seg_energy: np.ndarray = None
-    visit_ledger: np.ndarray = None
-    centers: np.ndarray = None
-    R: np.ndarray = None
-    eps: np.ndarray = None
-    x0: np.ndarray = None
+    seg_energy: np.ndarray
+    visit_ledger: np.ndarray
+    centers: np.ndarray
+    R: np.ndarray
+    eps: np.ndarray
+    x0: np.ndarray
     wall_seconds: float = math.nan
     meta: dict = field(default_factory=dict)
 
@@ -589,37 +665,52 @@ class SampledBatchResult(PathEnds):
 
 
 def simulate_sampled(
-    domains,
-    x0,
+    domains: Sequence[Domain],
+    x0: npt.ArrayLike,
     *,
     rate_hz: float,
     n_paths: int,
     seed: int = 0,
     mode: str = "design",
-    law=None,
+    law: npt.ArrayLike | None = None,
     shell: float = 0.0,
     s: float | None = None,
-    sigma=None,
-    drift=None,
+    sigma: npt.ArrayLike | None = None,
+    drift: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
     substeps: int = 1,
     t_max: float = 20.0,
-    obstacles=None,
-    workspace=None,
+    obstacles: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
+    workspace: tuple[npt.ArrayLike, float] | None = None,
     variant: str = "exact",
     u_max: float | None = None,
     cover: tuple[float, float] = (0.0, 0.0),
     first_path: int = 0,
     shell_rate=None,
+    world=None,
+    footprint: float = 0.0,
+    world_law_tables=None,
+    law_tables: npt.ArrayLike | None = None,
 ) -> SampledBatchResult:
     """Simulate ``n_paths`` sampled-data runs over ``domains`` from ``x0`` at ``rate_hz``.
 
     mode ``design``: ``law`` is ``SampledDesign.law_params`` (per domain (c, ε, R, s², M, u_max,
-    R + w)), ``shell`` its w and ``shell_rate`` its λ_i (``SampledDesign.shell_rate``, for the
-    ``visit_ledger``). mode ``naive``: the continuous law ``variant`` (exact | paper |
+    R + w)), ``shell`` its w, ``shell_rate`` its λ_i (``SampledDesign.shell_rate``, for the
+    ``visit_ledger``) and ``law_tables`` its time-penalised law tables (``SampledDesign.tables``,
+    one row per domain; None: q = 0; ``world_law_tables``: those of a World design,
+    ``sampled.world_design``). mode ``naive``: the continuous law ``variant`` (exact | paper |
     bounded with the M column of ``law`` when given) held, optionally saturated at ``u_max``.
     σ = s·I or ``sigma`` (n × m); ``drift`` = (A, c) for b = A x + c (``substeps`` pieces per period
     when A ≠ 0); ``obstacles`` = (centers, radii) and ``workspace`` = (center, radius) define the
     collisions (the real scene, not the inflated one the design planned in).
+
+    ``world`` (a :class:`~srhc_drake.world.World` or a map world; instead of ``obstacles`` and
+    ``workspace``): the collisions are those of the continuous path with its true shapes inflated
+    by the ``footprint`` radius (the conservative bridge bound of
+    :mod:`srhc_drake.engine.world_collision`, the continuous engine's), the clearance, the cover
+    test and the ledger those of the World less the footprint (:func:`world_sample_risk`);
+    ``collision_object`` is −3 for a World collision. ``law_tables`` (design mode): the
+    time-penalised law's tables of a World design (``sampled.world_design.law_tables``), one row
+    per domain; the command is then ``world_design.sampled_control_row_q``.
     """
     from srhc_drake.engine.api import _domains_arrays, _drift, _noise, _vector
 
@@ -654,9 +745,10 @@ def simulate_sampled(
         if not iso:
             raise InputError("sigma", "the design's bounded law needs σσᵀ = s²·I")
     else:
-        vcode, Mv = ep.check_variant(
-            variant, None if variant != "bounded" else float(law[0, n + 3])
-        )
+        # bounded: M from the law's M column when given (else check_variant asks for M)
+        bounded = variant == "bounded" and law is not None
+        M_law = float(np.asarray(law, float)[0, n + 3]) if bounded else None
+        vcode, Mv = ep.check_variant(variant, M_law)
         law = np.zeros((D, n + 6))
         law[:, n + 3] = vcode
         law[:, n + 4] = Mv
@@ -673,24 +765,69 @@ def simulate_sampled(
         wc, wr = _vector("workspace", wc, n), positive("workspace", wr)
     else:
         wc, wr = np.zeros(n), 0.0
+    from srhc_drake.engine.world_collision import no_world_arrays, world_arrays
+
+    if world is not None:
+        if obstacles is not None or workspace is not None:
+            raise InputError("world", "give either a world or obstacles/workspace, not both")
+        fp = float(footprint)
+        if not (math.isfinite(fp) and fp >= 0.0):
+            raise InputError("footprint", f"must be a number >= 0, got {footprint!r}")
+        wa = world_arrays(world, fp)
+        if wa.world.dim != n:
+            raise InputError("world", f"is {wa.world.dim}-D, the domains are {n}-D")
+        J_w = float(len(wa.world.obstacles))
+    else:
+        if footprint:
+            raise InputError("footprint", "needs a world (the ball path has no footprint)")
+        wa, J_w = no_world_arrays(), 0.0
+    s2w = float(np.max(np.linalg.eigvalsh(a)))
+    use_q = world_law_tables is not None
+    if use_q:
+        if code != DESIGN:
+            raise InputError(
+                "world_law_tables", "the time-penalised tables are for the design mode"
+            )
+        qtab_w = np.ascontiguousarray(np.asarray(world_law_tables, float))
+        if qtab_w.ndim != 2 or qtab_w.shape[0] != D:
+            raise InputError("world_law_tables", f"must have one row per domain ({D})")
+    else:
+        qtab_w = np.zeros((1, 1))
+    qtab = np.zeros((D, 1)) if law_tables is None else np.ascontiguousarray(law_tables, float)
+    if qtab.ndim != 2 or qtab.shape[0] != D or not np.all(np.isfinite(qtab)):
+        raise InputError("law_tables", f"must be a finite array with {D} rows (one per domain)")
+    if code != DESIGN and np.any(qtab):
+        raise InputError("law_tables", "the naive mode runs the continuous law without tables")
     dt = 1.0 / rate_hz
     lam = np.zeros(D) if shell_rate is None else np.ascontiguousarray(shell_rate, dtype=float)
     if lam.shape != (D,) or not np.all(np.isfinite(lam)) or np.any(lam < 0):
         raise InputError("shell_rate", f"must be {D} finite numbers ≥ 0 (one λ per domain)")
     P, S = n_paths, D + 1
-    out = dict(
-        term=np.empty(P, np.int8), t_end=np.empty(P), energy=np.empty(P),
-        n_samples=np.empty(P, np.int64), rec_samples=np.empty(P, np.int64),
-        rec_episodes=np.empty(P, np.int64), lost=np.empty(P, np.bool_),
-        outer_crossed=np.empty(P, np.bool_), outer_first=np.empty(P, np.int32),
-        ledger=np.empty(P), u_peak=np.empty(P), min_clear=np.empty(P),
-        eps_touch=np.empty(P, np.int64), goal_touch=np.empty(P), coll_obj=np.empty(P, np.int32),
+    out: dict[str, np.ndarray] = dict(
+        term=np.empty(P, np.int8),
+        t_end=np.empty(P),
+        energy=np.empty(P),
+        n_samples=np.empty(P, np.int64),
+        rec_samples=np.empty(P, np.int64),
+        rec_episodes=np.empty(P, np.int64),
+        lost=np.empty(P, np.bool_),
+        outer_crossed=np.empty(P, np.bool_),
+        outer_first=np.empty(P, np.int32),
+        ledger=np.empty(P),
+        u_peak=np.empty(P),
+        min_clear=np.empty(P),
+        eps_touch=np.empty(P, np.int64),
+        goal_touch=np.empty(P),
+        coll_obj=np.empty(P, np.int32),
         uncovered=np.empty(P, np.bool_),
-        nseg=np.empty(P, np.int32), seg_dom=np.full((P, S), -1, np.int32),
-        seg_t=np.full((P, S), np.nan), seg_x=np.full((P, S, n), np.nan),
-        seg_exit=np.full((P, S), -1, np.int8), seg_en=np.full((P, S), np.nan),
+        nseg=np.empty(P, np.int32),
+        seg_dom=np.full((P, S), -1, np.int32),
+        seg_t=np.full((P, S), np.nan),
+        seg_x=np.full((P, S, n), np.nan),
+        seg_exit=np.full((P, S), -1, np.int8),
+        seg_en=np.full((P, S), np.nan),
         visit_led=np.zeros(P),
-    )  # fmt: skip
+    )
     t0 = time.perf_counter()
     # the paths in slices of at most limits.SLICE_PERIODS periods of work per kernel call: Python
     # sees a SIGINT / SIGTERM only between calls (issue 25, item 7); path p depends only on
@@ -704,7 +841,8 @@ def simulate_sampled(
             np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), np.int64(code), x0, C, E,
             R, law, float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps),
             t_max, oc, orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]),
-            lam, *[v[lo:hi] for v in arrays],
+            lam, *[v[lo:hi] for v in arrays], world is not None, J_w, s2w, *wa.args(), use_q,
+            qtab_w, qtab,
         )  # fmt: skip
     wall = time.perf_counter() - t0
     return SampledBatchResult(
@@ -744,14 +882,22 @@ def simulate_sampled(
     )
 
 
-def simulate_design(scenario, design, n_paths: int, seed: int, *, mode: str = "design",
-                    plan=None, **kw) -> SampledBatchResult:  # fmt: skip
+def simulate_design(
+    scenario: Scenario,
+    design: SampledDesign,
+    n_paths: int,
+    seed: int,
+    *,
+    mode: str = "design",
+    plan: Plan | None = None,
+    **kw: Any,
+) -> SampledBatchResult:
     """:func:`simulate_sampled` with the scenario's start, σ, drift and real obstacles/workspace.
 
     mode ``design`` runs ``design`` (its plan, law and shell, t_max); mode ``naive`` runs the
     continuous exact law over ``plan`` (the continuous-time plan) at the design's rate, no bound.
     """
-    opts = dict(
+    opts: dict[str, Any] = dict(
         rate_hz=design.rate_hz,
         sigma=scenario.sigma_matrix(),
         drift=(scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None,
@@ -765,6 +911,7 @@ def simulate_design(scenario, design, n_paths: int, seed: int, *, mode: str = "d
             shell=design.shell,
             cover=(design.buffer, design.buffer_workspace),
             shell_rate=design.shell_rate or None,
+            law_tables=design.law_tables,
         )
         doms = design.plan.domains
     else:

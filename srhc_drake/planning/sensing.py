@@ -63,9 +63,12 @@ what every point of that ball senses, so the sequence of domains is again the sa
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError, PlanningError
 from srhc_drake.core.geometry import boundary_gaps
@@ -79,6 +82,9 @@ from srhc_drake.planning.domains import (
 )
 from srhc_drake.planning.navigation import NavigationFunction, SphereWorld, beta_scale_for
 
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
+
 __all__ = [
     "Sensing",
     "SensingRecedingHorizon",
@@ -89,7 +95,7 @@ __all__ = [
 ]
 
 
-def refuse_sensing(scenario, what: str) -> None:
+def refuse_sensing(scenario: Scenario, what: str) -> None:
     """Raise ``InputError`` naming ``sensing.radius`` when ``scenario`` has sensing: ``what`` (a
     command or mode) plans with every obstacle known, which would silently ignore it."""
     if float(scenario.sensing.radius) > 0:
@@ -139,7 +145,7 @@ class Sensing:
         self.known = np.zeros(self.truth.obstacle_radii.size, bool)
         self.version = 0
 
-    def sense(self, p, eps: float = 0.0) -> np.ndarray:
+    def sense(self, p: npt.ArrayLike, eps: float = 0.0) -> np.ndarray:
         """Add the sensed ball ``B(p, ρ − eps)`` (``eps``: the radius of the reached ε-ball centred
         at ``p``; 0 at a point). Returns the indices of the obstacles that became known."""
         p = np.asarray(p, float).reshape(self.truth.n)
@@ -155,7 +161,7 @@ class Sensing:
         self.known |= new
         return np.nonzero(new)[0]
 
-    def reach(self, X) -> np.ndarray:
+    def reach(self, X: npt.ArrayLike) -> np.ndarray:
         """``max_b (r_b − ‖x − p_b‖)`` over the sensed balls: the largest R with ``B(x, R)`` inside
         one of them (−inf before any sensing)."""
         X = np.asarray(X, float)
@@ -166,7 +172,7 @@ class Sensing:
         d = np.linalg.norm(Y[:, None, :] - self.centers[None, :, :], axis=2)
         return np.max(self.radii[None, :] - d, axis=1).reshape(shape)
 
-    def known_world(self, reference=None) -> SphereWorld:
+    def known_world(self, reference: np.ndarray | None = None) -> SphereWorld:
         """The sphere world of the known obstacles (same goal and workspace) as the planner sees
         it (``plan_world``: the obstacles known in the real world, with the planning radii)."""
         w = self.plan_world
@@ -213,11 +219,11 @@ class SensingRecedingHorizon(RecedingHorizon):
 
     def __init__(
         self,
-        scenario,
+        scenario: Scenario,
         *,
         radius: float | None = None,
         pad: tuple[float, float] = (0.0, 0.0),
-        **options,
+        **options: Any,
     ):
         rho = float(scenario.sensing.radius if radius is None else radius)
         truth = SphereWorld.from_scenario(scenario)
@@ -247,7 +253,7 @@ class SensingRecedingHorizon(RecedingHorizon):
     def knowledge_version(self) -> int:
         return self.sensing.version
 
-    def domain_clearance(self, X) -> np.ndarray:
+    def domain_clearance(self, X: npt.ArrayLike) -> np.ndarray:
         """``min(c_K(x), reach(x) − pad)``: the sensed domain rule (module docstring); ``c_K`` in
         the known world with the planning radii, ``pad`` the obstacle pad (0 in continuous time;
         the buffer + shell of a sampled-data design, so that the recovery ball and its buffer lie
@@ -255,7 +261,7 @@ class SensingRecedingHorizon(RecedingHorizon):
         return np.minimum(self.nav.world.clearance(X), self.sensing.reach(X) - self.pad[0])
 
     # -- planning -----------------------------------------------------------------------------
-    def _exponents(self, world: SphereWorld, start):
+    def _exponents(self, world: SphereWorld, start: np.ndarray) -> Iterator[int]:
         """The previous generation's k first (reuse), then k_start of the known world and the
         ladder up and down (computed only if needed)."""
         prev = int(round(self.generations[-1].k)) if self.generations else None
@@ -273,7 +279,7 @@ class SensingRecedingHorizon(RecedingHorizon):
         )
         yield from (k for k in order if k != prev)
 
-    def _fresh(self, start, eps0: float) -> list[Domain]:
+    def _fresh(self, start: np.ndarray, eps0: float) -> list[Domain]:
         """A new generation from the ball ``B(start, eps0)`` on the known obstacles."""
         start = np.asarray(start, float).reshape(self.sensing.truth.n)
         world = self.sensing.known_world(reference=start)
@@ -300,7 +306,7 @@ class SensingRecedingHorizon(RecedingHorizon):
                     c,
                     trials,
                     self.nav,
-                    self._b.path,
+                    self._builder.path,
                 )
             )
             return window
@@ -314,7 +320,7 @@ class SensingRecedingHorizon(RecedingHorizon):
         )
 
     # -- API ------------------------------------------------------------------------------------
-    def start(self, x0=None) -> list[Domain]:
+    def start(self, x0: npt.ArrayLike | None = None) -> list[Domain]:
         """Sense at ``x0`` (default: the scenario's start) and plan the first window."""
         x0 = self.scenario.start_array if x0 is None else np.asarray(x0, float)
         self.sensing.reset()
@@ -327,7 +333,7 @@ class SensingRecedingHorizon(RecedingHorizon):
         self.sensing.sense(x0, 0.0)
         return self._fresh(x0, 0.0)
 
-    def replan(self, x, index: int | None) -> list[Domain]:
+    def replan(self, x: npt.ArrayLike, index: int | None) -> list[Domain]:
         """The robot reached ``N_index`` at ``x``: sense, then extend the plan or plan afresh."""
         if self._b is None:
             raise PlanningError("replan before start", condition="path")
@@ -356,7 +362,7 @@ class SensingRecedingHorizon(RecedingHorizon):
         self.replan_seconds.append(time.perf_counter() - t0)
         return window
 
-    def recover(self, x) -> list[Domain]:
+    def recover(self, x: npt.ArrayLike) -> list[Domain]:
         """From an arbitrary free state (e.g. after an outer exit): sense there, plan afresh."""
         x = np.asarray(x, float).reshape(self.sensing.truth.n)
         self.replans += 1
@@ -434,16 +440,18 @@ class SensingPlan:
         for g in np.unique(self.generation):
             sel = np.nonzero(self.generation == g)[0]
             nav = self.generations[g].nav
-            for i in sel:  # one pair at a time: the previous ball may belong to another plan
+            assert nav is not None  # every generation is made with its V (start)
+            # one pair at a time: the previous ball may belong to another plan
+            for i in sel.tolist():
                 mg = condition_margins(
                     nav, W[i : i + 1], [self.domains[i]], self.gamma_slope, m=m, eps0=Eprev[i]
                 )
                 m19[i] = mg["(19)"][0]
         sensed = np.empty(N)
         for i in range(N):
-            b = min(i + 1, self.sensed_radii.size)  # balls S_0 .. S_i sensed before D_{i+1}
-            d = np.linalg.norm(C[i] - self.sensed_centers[:b], axis=1)
-            sensed[i] = np.max(self.sensed_radii[:b] - d) - R[i] - self.pad
+            nb = min(i + 1, self.sensed_radii.size)  # balls S_0 .. S_i sensed before D_{i+1}
+            d = np.linalg.norm(C[i] - self.sensed_centers[:nb], axis=1)
+            sensed[i] = np.max(self.sensed_radii[:nb] - d) - R[i] - self.pad
         seg = self.truth.segment_clearance(W[:N], C)
         out = {
             "(5)": np.minimum(m14, m15),
@@ -514,7 +522,11 @@ def _on_sphere(d: Domain) -> np.ndarray:
 
 
 def plan_with_sensing(
-    scenario, *, radius: float | None = None, max_switches: int | None = None, **options
+    scenario: Scenario,
+    *,
+    radius: float | None = None,
+    max_switches: int | None = None,
+    **options: Any,
 ) -> SensingPlan:
     """Replay the switches of a run of the exact law with sensing: the domains it goes through.
 

@@ -18,14 +18,19 @@ Wiring rule (by port name):
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from srhc_drake.core.errors import InputError
 
+if TYPE_CHECKING:
+    from pydrake.systems.framework import System
+
 __all__ = ["AdaptedVehicle"]
 
 
-def _ports(system, kind: str) -> dict:
+def _ports(system: System, kind: str) -> dict:
     get = system.get_input_port if kind == "input" else system.get_output_port
     count = system.num_input_ports() if kind == "input" else system.num_output_ports()
     return {get(i).get_name(): get(i) for i in range(count)}
@@ -37,7 +42,7 @@ class AdaptedVehicle(Diagram):
     (module docstring). Attributes ``vehicle``, ``adapter``, ``u_port``, ``w_port``, ``x_port``,
     ``q_port`` (None without a ``q``)."""
 
-    def __init__(self, vehicle, adapter, name: str = "vehicle"):
+    def __init__(self, vehicle: System, adapter: System, name: str = "vehicle"):
         super().__init__()
         v_in, v_out = _ports(vehicle, "input"), _ports(vehicle, "output")
         a_in, a_out = _ports(adapter, "input"), _ports(adapter, "output")

@@ -53,8 +53,10 @@ import dataclasses
 import functools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core import limits as L
 from srhc_drake.core.checks import positive
@@ -62,6 +64,7 @@ from srhc_drake.core.errors import InputError, PlanningError
 from srhc_drake.core.geometry import boundary_gaps, law_row_radius, radial_row
 from srhc_drake.core.jit import kernel
 from srhc_drake.exitlaw import closed_form as ep
+from srhc_drake.exitlaw.time_penalty import QT_KAPPA, penalised_w
 from srhc_drake.planning.certificate import goal_radius_needed
 from srhc_drake.sampled.bounds import (  # noqa: F401 (the design's public API re-exports them)
     ball_exit_bound,
@@ -74,6 +77,13 @@ from srhc_drake.sampled.bounds import (  # noqa: F401 (the design's public API r
     shell_drift_rate,
     visit_escape_bound,
 )
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.certificate import PlanReport
+    from srhc_drake.planning.domains import Domain, Plan
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.planning.sensing import SensingPlan
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "SampledDesign",
@@ -91,6 +101,7 @@ __all__ = [
     "visit_escape_bound",
     "sampled_control_point",
     "sampled_control_row",
+    "sampled_control_row_q",
 ]
 
 #: the largest penalty used (e^(−M) is then below the rounding of g_M)
@@ -118,7 +129,8 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     r ≤ R:  u = u_M(x) = s² w(r) (x − c)  (the bounded law, ``exit_problem.radial_w``);
     r > R:  u = −u_max (x − c)/r           (the strongest pull toward c the bound allows);
     then ‖u‖ ≤ u_max by radial projection (only rounding can make it act: M is chosen so that
-    sup‖u_M‖ ≤ u_max). r = 0 gives u = 0.
+    sup‖u_M‖ ≤ u_max), decided on the size |scale|·r first, so that a size that would overflow
+    when squared (M = :data:`M_CAP` at r = R) gives the pull u_max, not 0. r = 0 gives u = 0.
 
     The shell's pull is u_max, not the law's value at the outer sphere ‖u_M(R)‖: the two agree
     when sup‖u_M‖ is attained at R, but in a small domain the supremum lies near ε and
@@ -137,22 +149,67 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
     else:
         scale = -u_max / r
         out = 1
+    return _held_row(X, i, c, r, scale, out, u_max, U)
+
+
+@kernel(inline=True)
+def _held_row(X, i, c, r, scale, out, u_max, U):
+    """U[i] = scale (X[i] − c), saturated at u_max (the last step of both command kernels)."""
+    if not abs(scale) * r <= 2.0 * u_max:
+        # saturate on the size |scale| r, not on its square: at M = M_CAP the law at r = R is
+        # s²|g'|/(g + κ) with g + κ ≈ 1e-304, whose square overflows (the projection then gave
+        # u = 0); a size beyond 2 u_max is only that, the pull of size u_max toward c
+        scale = math.copysign(u_max / r, scale)
     radial_row(X, i, c, scale, U)
     _saturate_row(U, i, u_max)
     return out
+
+
+@kernel(inline=True)
+def sampled_control_row_q(X, i, c, eps, R, s2, M, u_max, tab, k, U):
+    """:func:`sampled_control_row` with a time penalty (docs/sampled_data.md §10): row k of the
+    law tables ``tab`` (2-D, one :func:`srhc_drake.exitlaw.time_penalty.penalised_table` row per
+    domain, built with the domain's penalty M, so ``tab[k, QT_M]`` = M) holds the bounded law
+    ψ_M = ψ_in + e^(−M) ψ_out of (L − q)ψ = 0. Where ``tab[k, QT_KAPPA]`` = 0 (q = 0, an empty
+    row) this is :func:`sampled_control_row` itself, bit for bit.
+
+    r ≤ R:  u = s² w(r) (x − c), w = (1/r) d log ψ_M/dr (:func:`~srhc_drake.exitlaw.time_penalty
+            .penalised_w`, the continuous-time engine's kernel of the same law);
+    r > R:  u = −u_max (x − c)/r (the recovery pull); then the saturation of :func:`_held_row`.
+    """
+    if tab[k, QT_KAPPA] == 0.0:
+        return sampled_control_row(X, i, c, eps, R, s2, M, u_max, U)
+    r = law_row_radius(X, i, c, math.inf, True, U)
+    if r == 0.0:
+        return 0
+    out = 0
+    if r <= R:
+        scale = s2 * penalised_w(r, eps, R, tab, k)
+    else:
+        scale = -u_max / r
+        out = 1
+    return _held_row(X, i, c, r, scale, out, u_max, U)
 
 
 @kernel
 def sampled_control_point(x, params, u_out):
     """The command of :func:`sampled_control_row` for one point x (contiguous, length n) written
     into ``u_out``; ``params`` = (c_1..c_n, ε, R, s², M, u_max, R + w) (one row of
-    :attr:`SampledDesign.law_params`). Returns 0 (inside), 1 (recovery shell) or 2 (lost: beyond
+    :attr:`SampledDesign.law_params`), followed with a time penalty by a flag 1 and the domain's
+    law-table row (:func:`sampled_control_row_q`; one row of :attr:`SampledDesign.point_params`). Returns 0 (inside), 1 (recovery shell) or 2 (lost: beyond
     the recovery ball; the recovery command is still written)."""
     n = x.shape[0]
     q = params[n:]
-    code = sampled_control_row(
-        x.reshape((1, n)), 0, params[:n], q[0], q[1], q[2], q[3], q[4], u_out.reshape((1, n))
-    )
+    if q.shape[0] > 7 and q[6] > 0.0:  # time penalty: a flag 1 and the law-table row follow
+        tab = q[7:]
+        code = sampled_control_row_q(
+            x.reshape((1, n)), 0, params[:n], q[0], q[1], q[2], q[3], q[4],
+            tab.reshape((1, tab.size)), 0, u_out.reshape((1, n)),
+        )  # fmt: skip
+    else:
+        code = sampled_control_row(
+            x.reshape((1, n)), 0, params[:n], q[0], q[1], q[2], q[3], q[4], u_out.reshape((1, n))
+        )
     if code == 1:
         r2 = 0.0
         for k in range(n):
@@ -163,7 +220,7 @@ def sampled_control_point(x, params, u_out):
 
 
 # ------------------------------------------------------------------------------ public math
-def saturate(u, u_max) -> np.ndarray:
+def saturate(u: npt.ArrayLike, u_max: float) -> np.ndarray:
     """u scaled onto the ball ‖u‖ ≤ u_max (radial projection, direction kept); u: (..., n)."""
     u_max = positive("u_max", u_max)
     u = np.asarray(u, dtype=float)
@@ -173,7 +230,7 @@ def saturate(u, u_max) -> np.ndarray:
     return u * f
 
 
-def sample_risk(design, x) -> float:
+def sample_risk(design: SampledDesign, x: npt.ArrayLike) -> float:
     """:func:`period_risk` at the actual distances of the sample x in ``design``'s scenario."""
     x = np.ascontiguousarray(np.asarray(x, float).reshape(design.n))
     g = design.geometry
@@ -182,7 +239,7 @@ def sample_risk(design, x) -> float:
     )
 
 
-def penalty_for_input_bound(eps, R, n, *, s, u_max) -> float:
+def penalty_for_input_bound(eps: float, R: float, n: int, *, s: float, u_max: float) -> float:
     """The penalty M with sup‖u_M‖ = u_max over the closed annulus (Section VI), by bisection on
     ``exit_problem.bounded_input_bound``, which increases with M (‖u_M(r)‖ = s²|g'|/(g + 1/expm1(M))).
 
@@ -241,7 +298,7 @@ class SampledDesign:
     buffer_workspace: float
     shell: float
     M: tuple[float, ...]
-    plan: object
+    plan: Plan | SensingPlan
     step_risk: float
     risk_bound: float
     periods: int
@@ -251,10 +308,33 @@ class SampledDesign:
     outer_exit: tuple[float, ...]
     risk_target: float
     feasible: bool
+    law_params: np.ndarray = dataclasses.field(repr=False, compare=False)
     shell_rate: tuple[float, ...] = ()
     geometry: tuple = dataclasses.field(repr=False, compare=False, default=())
-    law_params: np.ndarray = dataclasses.field(repr=False, compare=False, default=None)
     shell_default: float = math.nan
+    eps_repaired: tuple = ()
+    time_penalty: float = 0.0
+    law_tables: np.ndarray | None = dataclasses.field(repr=False, compare=False, default=None)
+
+    @property
+    def tables(self) -> np.ndarray:
+        """The law tables the command kernels read (:func:`sampled_control_row_q`): with a time
+        penalty one :func:`~srhc_drake.exitlaw.time_penalty.penalised_table` row per domain
+        (built with its M_i), else one zero per domain (the q = 0 law of
+        :func:`sampled_control_row`)."""
+        if self.law_tables is None:
+            return np.zeros((len(self.plan.domains), 1))
+        return self.law_tables
+
+    @property
+    def point_params(self) -> np.ndarray:
+        """Per domain the parameters of :func:`sampled_control_point`: the row of
+        :attr:`law_params`, followed with a time penalty by a flag 1 and the domain's law table
+        (the Drake sampled controller reads these)."""
+        if self.law_tables is None:
+            return self.law_params
+        D = self.law_params.shape[0]
+        return np.ascontiguousarray(np.hstack([self.law_params, np.ones((D, 1)), self.law_tables]))
 
     @property
     def shell_shrunk(self) -> bool:
@@ -288,12 +368,12 @@ class SampledDesign:
                 "srhc_drake.analysis.studies.sensing.certify_sensing_plan(..., sampled=True)",
             )
 
-    def world(self, scenario):
+    def world(self, scenario: Scenario) -> Scenario:
         """The world the design plans in: ``scenario`` with every obstacle inflated by
         buffer + shell and the workspace shrunk by buffer_workspace + shell."""
         return scenario.inflated(self.buffer + self.shell, self.buffer_workspace + self.shell)
 
-    def value_function(self, scenario):
+    def value_function(self, scenario: Scenario) -> NavigationFunction:
         """The V of the design's plan: the navigation function of :meth:`world` with the plan's
         k and normalization (``certificate.plan_value_function`` there), the function the planner
         placed the waypoints for. Every ε-ball and the start lie in that world's free space. The
@@ -303,7 +383,7 @@ class SampledDesign:
         self._single_v("value_function")
         return plan_value_function(self.world(scenario), self.plan)
 
-    def certificate(self, scenario):
+    def certificate(self, scenario: Scenario) -> PlanReport:
         """The certificate of the design's plan: :func:`srhc_drake.planning.certificate.certify_plan`
         against ``scenario`` (its real obstacles and workspace for (5), (14)–(16), the segments)
         with ``V`` = :meth:`value_function` and ``sampled=True``, so (19s), the sampled form of
@@ -328,6 +408,7 @@ class SampledDesign:
         return {
             "unconditional": self.unconditional,
             "rate_hz": self.rate_hz,
+            "time_penalty": self.time_penalty,
             "period": self.period,
             "u_max": self.u_max,
             "buffer": self.buffer,
@@ -335,6 +416,10 @@ class SampledDesign:
             "shell": self.shell,
             "shell_default": self.shell_default,
             "shell_shrunk": self.shell_shrunk,
+            "eps_repaired": [
+                {"domain": int(i), "eps_planned": float(a), "eps": float(b)}
+                for i, a, b in self.eps_repaired
+            ],
             "M": list(self.M),
             "step_risk": self.step_risk,
             "risk_bound": self.risk_bound,
@@ -396,6 +481,13 @@ def _rate_setup(scenario, rate_hz, u_max, t_max) -> _Rate:
         b=float(np.linalg.norm(scenario.drift_offset())),
         J=len(scenario.obstacles),
         rho=float(scenario.sensing.radius),
+    )
+
+
+def _shell_default(c: _Rate) -> float:
+    """w = vΔ + max(2s√(nΔ), s² ln(10²)/(2 u_max)) (:func:`design_for_rate`)."""
+    return c.v * c.dt + max(
+        2.0 * c.s * math.sqrt(c.n * c.dt), c.s2 * math.log(1e2) / (2.0 * c.u_max)
     )
 
 
@@ -545,40 +637,63 @@ def _step_risk(c: _Rate, delta: float, delta_w: float) -> float:
     return period_risk([delta] * c.J, delta_w, v=v, s2=s2, dt=dt, n=n)
 
 
-def _domain_laws(plan, c: _Rate, w: float):
-    """Per domain: M_i (:func:`penalty_for_input_bound`), the continuous outer-exit probability
-    from the entry point, the row of ``law_params`` and the shell rate λ_i."""
+def _domain_laws(plan, c: _Rate, w: float, q: float = 0.0):
+    """Per domain: M_i (:func:`penalty_for_input_bound`, with a time penalty q > 0
+    :func:`srhc_drake.sampled.penalised.penalty_for_input_bound_q`), the continuous outer-exit
+    probability from the entry point, the row of ``law_params``, the shell rate λ_i, and the law
+    tables (q > 0, else None)."""
+    from srhc_drake.exitlaw.time_penalty import penalised_tables
+    from srhc_drake.sampled.penalised import time_penalty_M
+
     n, s2, u_max = c.n, c.s2, c.u_max
     Ms, pout, rows, lams = [], [], [], []
     prev = np.asarray(plan.start, float)
     e1 = np.r_[1.0, np.zeros(n - 1)]
     for d in plan.domains:
-        Mi = penalty_for_input_bound(d.eps, d.R, n, s=c.s, u_max=u_max)
+        if q > 0:
+            Mi = time_penalty_M(d.eps, d.R, n, s2, q)
+        else:
+            Mi = penalty_for_input_bound(d.eps, d.R, n, s=c.s, u_max=u_max)
         Ms.append(float(Mi))
         x_entry = prev if np.linalg.norm(prev - d.center) > d.eps else d.center + d.eps * e1
         pout.append(
             float(
-                ep.bounded_outer_exit_probability(np.atleast_1d(x_entry), d.center, d.eps, d.R, Mi)
+                ep.bounded_outer_exit_probability(
+                    np.atleast_1d(x_entry), d.center, d.eps, d.R, Mi, q=q, s=c.s
+                )
             )
         )
         rows.append([*d.center.tolist(), d.eps, d.R, s2, Mi, u_max, d.R + w])
-        u_R = np.empty(n)
-        sampled_control_point(d.center + d.R * (1 + 1e-12) * e1, np.array(rows[-1]), u_R)
-        lams.append(shell_drift_rate(d.R, float(np.linalg.norm(u_R)), s2=s2, dt=c.dt, n=n))
         prev = d.center + d.eps * e1
-    return Ms, pout, rows, lams
+    tables = None
+    if q > 0:
+        # one table per domain with its own M_i (cached per (ε, R, n, s², q, M))
+        parts = [penalised_tables(d.eps, d.R, n, s2, q, M)[0] for d, M in zip(plan.domains, Ms)]
+        tables = np.zeros((len(parts), max(t.size for t in parts)))
+        for k, t in enumerate(parts):
+            tables[k, : t.size] = t
+    for k, d in enumerate(plan.domains):
+        row = np.array(rows[k])
+        if tables is not None:
+            row = np.concatenate([row, [1.0], tables[k]])
+        u_R = np.empty(n)
+        sampled_control_point(d.center + d.R * (1 + 1e-12) * e1, row, u_R)
+        lams.append(shell_drift_rate(d.R, float(np.linalg.norm(u_R)), s2=s2, dt=c.dt, n=n))
+    return Ms, pout, rows, lams, tables
 
 
 def design_for_rate(
-    scenario,
+    scenario: Scenario,
     rate_hz: float,
     u_max: float,
     *,
-    plan=None,
+    plan: Plan | SensingPlan | None = None,
     risk: float = 1e-3,
     t_max: float | None = None,
     shell: float | None = None,
     seed: int | None = None,
+    repair: bool = True,
+    q: float | None = None,
 ) -> SampledDesign:
     """The sampled-data design of ``scenario`` at ``rate_hz`` with ‖u‖ ≤ ``u_max``.
 
@@ -599,8 +714,18 @@ def design_for_rate(
     the smallest with ball_exit_bound(δ) ≤ ½ risk/K (one term for all obstacles, whose number is
     not known; the step bound is ball_exit_bound(δ) + ball_exit_bound(δ_W)), and the room at the
     start counts only the obstacles sensed there (none within ρ: ρ) and none at the goal. M_i
-    from :func:`penalty_for_input_bound`.
+    from :func:`penalty_for_input_bound`. ``repair`` (a plan made here, without sensing): the
+    ε-balls smaller than one period's noise s√(nΔ) are enlarged where (15), (16), (5) and (19s)
+    allow (:func:`srhc_drake.sampled.liveness.enlarge_eps`, ``eps_repaired``), so that the
+    design does not stall (issue 24, docs/sampled_data.md §9). ``q``: the time penalty (default
+    ``scenario.controller.time_penalty``); q > 0 holds the bounded law of (L − q)ψ = 0 with M_i
+    from :func:`srhc_drake.sampled.penalised.penalty_for_input_bound_q` (docs/sampled_data.md §10).
     """
+    from srhc_drake.exitlaw.time_penalty import check_time_penalty
+
+    q = check_time_penalty(
+        getattr(scenario.controller, "time_penalty", 0.0) if q is None else q, "time_penalty"
+    )
     c = _rate_setup(scenario, rate_hz, u_max, t_max)
     risk = positive("risk", risk)
     if risk >= L.MAX_RISK:
@@ -608,9 +733,7 @@ def design_for_rate(
     # the reach of one period, or (at high rates, where the samples follow the path) the held
     # displacement plus the depth past the outer sphere that a path pulled back at u_max exceeds
     # with probability 10⁻² (exp(−2 u_max y/s²) for a drifted Brownian motion), the larger
-    w_default = c.v * c.dt + max(
-        2.0 * c.s * math.sqrt(c.n * c.dt), c.s2 * math.log(1e2) / (2.0 * c.u_max)
-    )
+    w_default = _shell_default(c)
     w = float(w_default) if shell is None else float(shell)
     w_asked = w
     if not (math.isfinite(w) and w >= 0):
@@ -619,11 +742,15 @@ def design_for_rate(
     w, delta, delta_w, feasible = _fit_room(
         scenario, c, w, delta, delta_w, fixed=plan is not None, shrink=shell is None
     )
+    planned_here = plan is None
     plan = _design_plan(scenario, c, plan, delta + w, delta_w + w, seed)
+    repaired = ()
+    if repair and planned_here and c.rho == 0:
+        plan, repaired = _repair_plan(scenario, c, plan, delta + w, delta_w + w)
     step = _step_risk(c, delta, delta_w)
     bound = float(min(1.0, c.K * step))
     feasible = feasible and bound <= risk * (1 + 1e-9)
-    Ms, pout, rows, lams = _domain_laws(plan, c, w)
+    Ms, pout, rows, lams, tables = _domain_laws(plan, c, w, q)
     geometry = (
         np.ascontiguousarray(scenario.obstacle_centers.reshape(-1, c.n)),
         np.ascontiguousarray(scenario.obstacle_radii),
@@ -653,10 +780,28 @@ def design_for_rate(
         geometry=geometry,
         law_params=np.ascontiguousarray(np.array(rows, float)),
         shell_default=w_asked,
+        eps_repaired=tuple(repaired),
+        time_penalty=q,
+        law_tables=tables,
     )
 
 
-def _sensing_plan(scenario, pad_obs: float, pad_ws: float):
+def _repair_plan(scenario, c: _Rate, plan, pad_obs: float, pad_ws: float):
+    """(plan, changes): :func:`srhc_drake.sampled.liveness.enlarge_eps` toward
+    ε* = s√(nΔ), with V of the design's world (the one the plan was made in)."""
+    from srhc_drake.planning.certificate import plan_value_function
+    from srhc_drake.sampled.liveness import enlarge_eps, target_eps
+
+    target = target_eps(c.s2, c.dt, c.n)
+    if all(d.eps >= target for d in plan.domains[:-1]):
+        return plan, ()
+    V = plan_value_function(scenario.inflated(pad_obs, pad_ws), plan)
+    m = float(scenario.planner.inclusion_margin)
+    new, changes = enlarge_eps(plan, V, target, margin=m)
+    return new, tuple(changes)
+
+
+def _sensing_plan(scenario: Scenario, pad_obs: float, pad_ws: float) -> SensingPlan:
     """The domains of a design with sensing (docs/sensing.md, "At a control rate"): the sensing
     receding horizon replayed (:func:`srhc_drake.planning.sensing.plan_with_sensing`) in the known world
     with the obstacles inflated by ``pad_obs`` = δ + w and the workspace shrunk by ``pad_ws`` =
@@ -692,7 +837,9 @@ def _gaps(scenario, x):
     )
 
 
-def _check_plan_buffers(scenario, plan, pad_obs, pad_ws) -> None:
+def _check_plan_buffers(
+    scenario: Scenario, plan: Plan | SensingPlan, pad_obs: float, pad_ws: float
+) -> None:
     G = _gaps(scenario, np.array([d.center for d in plan.domains]))
     for i, (d, go, gw) in enumerate(zip(plan.domains, *G, strict=True)):
         if go - d.R < pad_obs - 1e-12 or gw - d.R < pad_ws - 1e-12:
@@ -704,21 +851,21 @@ def _check_plan_buffers(scenario, plan, pad_obs, pad_ws) -> None:
 
 
 # ------------------------------------------------------------------------- per-sample rules
-def _point(design, x) -> np.ndarray:
+def _point(design: SampledDesign, x: npt.ArrayLike) -> np.ndarray:
     x = np.ascontiguousarray(np.asarray(x, dtype=float).reshape(-1))
     if x.shape != (design.n,) or not np.all(np.isfinite(x)):
         raise InputError("x", f"must be a finite vector of length {design.n}")
     return x
 
 
-def _index(design, index) -> int:
+def _index(design: SampledDesign, index: int) -> int:
     D = len(design.plan.domains)
     if isinstance(index, bool) or not isinstance(index, int | np.integer) or not 0 <= index < D:
         raise InputError("index", f"must be a domain index in [0, {D}), got {index!r}")
     return int(index)
 
 
-def advance(design, index: int, x) -> int:
+def advance(design: SampledDesign, index: int, x: npt.ArrayLike) -> int:
     """The active domain after the sample x: while x lies in the closed ε-ball of the active domain
     (and that is not the goal domain), move to the next one, so every ball already reached is
     passed at this sample (zero-dwell segments). Returns the new index (D − 1 and x in the goal
@@ -731,13 +878,13 @@ def advance(design, index: int, x) -> int:
     return index
 
 
-def reached_goal(design, x) -> bool:
+def reached_goal(design: SampledDesign, x: npt.ArrayLike) -> bool:
     """True when the sample x lies in the goal ball (the last domain's closed ε-ball)."""
     d = design.plan.domains[-1]
     return bool(np.linalg.norm(_point(design, x) - d.center) <= d.eps)
 
 
-def recovery_domain(design, index: int, x):
+def recovery_domain(design: SampledDesign, index: int, x: npt.ArrayLike) -> Domain | None:
     """The recovery rule for a sample x outside the active domain's closed outer ball.
 
     Returns the recovery annulus ``Domain(center_i, R_i + shell, eps_i)`` — same centre and
@@ -760,11 +907,13 @@ def recovery_domain(design, index: int, x):
     return Domain(d.center, Rr, d.eps) if r <= Rr else None
 
 
-def command(design, index: int, x, out: np.ndarray | None = None) -> np.ndarray:
+def command(
+    design: SampledDesign, index: int, x: npt.ArrayLike, out: np.ndarray | None = None
+) -> np.ndarray:
     """The command held over the period that starts at sample x in domain ``index``
-    (:func:`sampled_control_point` with that domain's row of ``law_params``)."""
+    (:func:`sampled_control_point` with that domain's row of ``point_params``)."""
     index = _index(design, index)
     x = _point(design, x)
     u = np.empty(design.n) if out is None else out
-    sampled_control_point(x, design.law_params[index], u)
+    sampled_control_point(x, design.point_params[index], u)
     return u

@@ -38,7 +38,9 @@ error ≤ η/2 in each Q moves the step by at most η).
 Two sequences: from H_0 = 0 (W_t, increasing in t), and from H_0 = 1 (decreasing in t, each
 iterate ≥ P(collision or lost within t, or no switch yet after t periods) ≥ P(collision or lost
 ever)). P(collision or lost in the domain) ≤ min of the two at the last period iterated (the
-first at t = K, the second at any t). With c ≡ 0 the second sequence U_t bounds P(no switch
+first at t = K, the second at any t, so the iteration may stop early: :data:`MAX_ITERATIONS`).
+With a time penalty q > 0 the law is that of ψ_M of (L − q)ψ = 0, saturated, and the interval of m
+on a cell comes from :func:`srhc_drake.sampled.penalised.command_interval`. With c ≡ 0 the second sequence U_t bounds P(no switch
 after t periods, or lost): the **liveness** curve, whose sum over t bounds the expected number of
 periods to the switch (lost runs counted as never switching).
 """
@@ -47,17 +49,27 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from scipy import stats
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.sampled.bounds import ball_exit_bound, halfspace_passage
 
+if TYPE_CHECKING:
+    from srhc_drake.sampled.design import SampledDesign
+
 __all__ = ["DomainChain", "domain_chain", "run_bound", "ETA"]
 
 #: floating-point allowance per period on the value functions (see the module docstring)
 ETA = 1e-12
+#: the most periods :func:`run_bound` iterates per domain. Stopping early is valid: the sequence
+#: from 1 bounds the risk at every iterate, and the survival curve's last value holds beyond its
+#: end (U is nonincreasing); it only loosens the bound where a domain has not converged by then
+#: (at 1 kHz on ``paper_fig2`` the iteration would otherwise run K = 2·10⁴ periods per domain)
+MAX_ITERATIONS = 6000
 
 
 @dataclass(frozen=True)
@@ -94,12 +106,21 @@ def _g_and_slope(r, eps, R, n):
     return (r ** (-p) - R ** (-p)) / den, p * r ** (-p - 1.0) / den
 
 
-def _rho_bound(grid, j_R, eps, R, n, s2, M, u_max, dt):
-    """ρ̄_j ≥ sup_{r ∈ C_j} |r − m(r)Δ| per cell (interval bounds of m; beyond R, m = u_max)."""
+def _rho_bound(grid, j_R, eps, R, n, s2, M, u_max, dt, q=0.0):
+    """ρ̄_j ≥ sup_{r ∈ C_j} |r − m(r)Δ| per cell (interval bounds of m; beyond R, m = u_max).
+    With a time penalty q > 0 the bounds of :func:`srhc_drake.sampled.penalised.command_interval`
+    (monotone parts of ψ_M), clipped to [−u_max, u_max] (the saturation)."""
     lo, hi = grid[:-1], grid[1:]
     m_lo = np.full(lo.shape, float(u_max))
     m_hi = np.full(lo.shape, float(u_max))
     inside = np.arange(lo.size) < j_R
+    if q > 0:
+        from srhc_drake.sampled.penalised import command_interval
+
+        a, b = command_interval(lo[inside], hi[inside], eps, R, n, s2, q, M)
+        m_lo[inside] = np.clip(a, -u_max, u_max)
+        m_hi[inside] = np.clip(b, -u_max, u_max)
+        return np.maximum(np.maximum(hi - dt * m_lo, dt * m_hi - lo), 0.0)
     kappa = 1.0 / math.expm1(M) if M < 700 else 0.0
     g_lo, s_lo = _g_and_slope(lo[inside], eps, R, n)
     g_hi, s_hi = _g_and_slope(hi[inside], eps, R, n)
@@ -148,12 +169,14 @@ def domain_chain(
     dt: float,
     entry: float,
     periods: int,
-    obstacle_gaps=(),
+    obstacle_gaps: npt.ArrayLike = (),
     workspace_gap: float | None = None,
     sensing_gap: float | None = None,
     reach: float | None = None,
     cells: int = 240,
     tol: float = 1e-3,
+    q: float = 0.0,
+    max_iterations: int | None = None,
 ) -> DomainChain:
     """The bounds of the module docstring for one domain (centre c, ε, R, penalty M) entered at
     radius ``entry``, over at most ``periods`` periods (K), on about ``cells`` cells.
@@ -181,7 +204,7 @@ def domain_chain(
     n_out = max(4, cells - n_in)
     grid = np.concatenate([np.linspace(eps, R, n_in + 1), np.linspace(R, r_top, n_out + 1)[1:]])
     N = grid.size - 1
-    rho = _rho_bound(grid, n_in, eps, R, n, s2, M, u_max, dt)
+    rho = _rho_bound(grid, n_in, eps, R, n, s2, M, u_max, dt, q)
     Q = _tails(rho, grid, s2 * dt, n)  # (N, N + 1)
     P = np.clip(Q[:, :-1] - Q[:, 1:], 0.0, 1.0)  # into cell m
     lost = Q[:, -1]
@@ -189,31 +212,32 @@ def domain_chain(
     j0 = int(np.searchsorted(grid, entry, side="left")) - 1  # cell holding entry
     j0 = min(max(j0, 0), N - 1)
 
-    def step(H, c):
-        return np.minimum(1.0, np.maximum.accumulate(c + P @ H + lost + ETA))
-
-    lo_r, hi_r = np.zeros(N), np.ones(N)  # risk: from 0 and from 1
-    lo_l, hi_l = np.zeros(N), np.ones(N)  # lost only (c ≡ 0)
-    surv = [1.0]
-    zero = np.zeros(N)
+    # the four sequences side by side, one matrix product per period: risk from 0 and from 1,
+    # lost only (c ≡ 0) from 0 and from 1
+    base = np.stack([cost, cost, np.zeros(N), np.zeros(N)], axis=1) + lost[:, None] + ETA
+    H = np.zeros((N, 4))
+    H[:, 1] = H[:, 3] = 1.0
+    surv = np.empty(periods + 1)
+    surv[0] = 1.0
     t = 0
-    while t < periods:
-        lo_r, hi_r = step(lo_r, cost), step(hi_r, cost)
-        lo_l, hi_l = step(lo_l, zero), step(hi_l, zero)
+    stop = periods if max_iterations is None else min(periods, int(max_iterations))
+    while t < stop:
+        H = np.minimum(1.0, np.maximum.accumulate(base + P @ H, axis=0))
         t += 1
-        surv.append(float(hi_l[j0]))
-        if hi_r[j0] - lo_r[j0] <= tol * lo_r[j0] and hi_l[j0] - lo_l[j0] <= tol * max(
-            lo_l[j0], 1e-300
-        ):
+        lo_r, hi_r, lo_l, hi_l = H[j0]
+        surv[t] = hi_l
+        if hi_r - lo_r <= tol * lo_r and hi_l - lo_l <= tol * max(lo_l, 1e-300):
             break
+    lo_r, hi_r, lo_l, hi_l = H[:, 0], H[:, 1], H[:, 2], H[:, 3]
+    surv = surv[: t + 1]
     risk = float(lo_r[j0] if t == periods else hi_r[j0])
     lost_b = float(lo_l[j0] if t == periods else hi_l[j0])
-    surv = np.array(surv)
+    survival = surv
     return DomainChain(
         risk=min(1.0, risk),
         lost=min(1.0, lost_b),
-        survival=surv,
-        periods_bound=float(surv.sum()),
+        survival=survival,
+        periods_bound=float(survival.sum()),
         iterations=t,
         cells=N,
     )
@@ -231,33 +255,85 @@ def _entry_radii(design) -> list[float]:
 
 
 def _split_periods(parts, K: int) -> np.ndarray:
-    """T_i with Σ T_i ≤ K that makes Σ_i U_i(T_i) small: half of K in proportion to the
-    periods bounds E_i, the rest greedily, in chunks of about K/(50 D) periods, each to the
-    domain whose U drops most (any split gives a valid bound)."""
+    """T_i with Σ T_i ≤ K that makes Σ_i U_i(T_i) small: the Lagrangian split
+    T_i(λ) = argmin_t U_i(t) + λ t (the points of the lower convex hull of each curve), with the
+    smallest λ on a bisection in log λ whose Σ T_i(λ) ≤ K, then the periods left over in chunks
+    to the domain whose U drops most. Any split gives a valid bound (every domain switches
+    within its T_i, or one of the U_i events happened)."""
     D = len(parts)
+    curves = [np.asarray(p.survival, float) for p in parts]
+    ts = [np.arange(c.size, dtype=float) for c in curves]
+
+    def split(lam):
+        return np.array([int(np.argmin(c + lam * t)) for c, t in zip(curves, ts, strict=True)])
+
+    lo, hi = -40.0, 2.0  # log10 λ: at 10² every T_i = 0 (U ≤ 1)
+    T = split(10.0**hi)
+    if split(10.0**lo).sum() <= K:
+        T = split(10.0**lo)
+    else:
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            Tm = split(10.0**mid)
+            if Tm.sum() <= K:
+                hi, T = mid, Tm
+            else:
+                lo = mid
     chunk = max(1, K // (50 * D))
-    E = np.array([p.periods_bound for p in parts])
-    ok = np.all(np.isfinite(E)) and E.sum() > 0
-    T = np.floor(0.5 * K * (E / E.sum() if ok else np.full(D, 1.0 / D))).astype(int)
     for _ in range((K - int(T.sum())) // chunk):
         gain = [p.timeout(t) - p.timeout(t + chunk) for p, t in zip(parts, T, strict=True)]
+        if max(gain) <= 0:
+            break
         T[int(np.argmax(gain))] += chunk
     return T
 
 
-def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
+def _sum_tail(parts, K: int) -> float:
+    """P(Y_1 + … + Y_D > K) for independent Y_i with P(Y_i > t) = U_i(t) (the survival curves;
+    beyond a curve's end its last value is mass at +∞), by convolving the laws on 0..K.
+
+    This bounds P(time-out): a run times out iff the periods τ_i spent in the domains sum past
+    K, and at each switch sample, given the past, P(τ_{i+1} > t | past) ≤ U_{i+1}(t) (the chain's
+    bound holds from every entry radius up to the domain's, the strong Markov property of the
+    sampled chain), so (τ_i) is stochastically dominated by independent Y_i with those tails and
+    Σ τ_i by Σ Y_i. Tighter than the union over a split of K (:func:`_split_periods`), which
+    asks every domain to finish in its own share. The convolution is direct (``np.convolve``)
+    and its rounding is covered by ``1e-12`` per domain."""
+    acc = np.zeros(K + 1)
+    acc[0] = 1.0
+    for p in parts:
+        u = np.asarray(p.survival, float)
+        L = min(u.size, K + 1)
+        pmf = np.zeros(L)
+        pmf[1:L] = np.clip(u[: L - 1] - u[1:L], 0.0, None)  # P(Y = t), t = 1..L−1 (U_0 = 1)
+        acc = np.convolve(acc, pmf)[: K + 1]
+    return float(min(1.0, max(0.0, 1.0 - float(acc.sum())) + 1e-12 * len(parts)))
+
+
+def default_cells(rate_hz: float) -> int:
+    """The grid of :func:`run_bound`: 240 cells up to 100 Hz, 480 for (100, 250] Hz (the cell
+    bias, up to one cell width per period, grows against the pull m(r)Δ as Δ falls: at 200 Hz
+    on ``paper_fig2`` the time-out bound is 1.4e-3 at 240 cells, 1.0e-5 at 480, 9 s), 240
+    above (no affordable grid makes the bound useful there: the cost grows with the square of
+    the cells times the periods; docs/sampled_data.md §8)."""
+    return 480 if 100.0 < float(rate_hz) <= 250.0 else 240
+
+
+def run_bound(design: SampledDesign, *, liveness: float = 1e-3, cells: int | None = None) -> dict:
     """The design's a-priori, unconditional statements (docs/sampled_data.md §8).
 
     ``B`` = Σ_i risk_i ≥ P(collision) (no coverage condition: a run that collides does so while
     some domain is active, and each domain's term bounds P(collision or a lost sample while it
     is active), union over the domains); ``lost`` = Σ_i lost_i ≥ P(a sample reaches an
     obstacle's or the boundary's distance, the grid's top); ``timeout`` = Σ_i U_i(T_i) ≥
-    P(time-out before t_max) with the K periods split greedily (:func:`_split_periods`; every domain
-    switches within its T_i, or one of the U_i events happened); ``mean_periods`` = Σ_i
+    P(time-out before t_max), the smaller of the tail of the sum of the domains' periods
+    (:func:`_sum_tail`) and ``timeout_union``, the union over a split of the K periods
+    (:func:`_split_periods`; the per-domain ``timeout`` entries are that split's); ``mean_periods`` = Σ_i
     periods_bound_i, a bound on the expected number of periods to the goal counting a lost run
     as never arriving (truncated at the periods iterated); ``live``: timeout ≤ ``liveness``."""
     g = design.geometry
     n, K = design.n, design.periods
+    cells = default_cells(design.rate_hz) if cells is None else int(cells)
     parts = []
     for dom, M, e in zip(design.plan.domains, design.M, _entry_radii(design), strict=True):
         if design.sensing:  # unknown obstacles: none within R + δ + w of the centre
@@ -282,16 +358,20 @@ def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
                 sensing_gap=sg,
                 reach=3.0 * (design.buffer + design.shell),
                 cells=cells,
-            )  # fmt: skip
+                q=float(getattr(design, "time_penalty", 0.0)),
+                max_iterations=MAX_ITERATIONS,
+            )
         )
     E = np.array([p.periods_bound for p in parts])
     T = _split_periods(parts, K)
-    timeout = float(min(1.0, sum(p.timeout(t) for p, t in zip(parts, T, strict=True))))
+    timeout_union = float(min(1.0, sum(p.timeout(t) for p, t in zip(parts, T, strict=True))))
+    timeout = min(timeout_union, _sum_tail(parts, K))
     B = float(min(1.0, sum(p.risk for p in parts)))
     return {
         "B": B,
         "lost": float(min(1.0, sum(p.lost for p in parts))),
         "timeout": timeout,
+        "timeout_union": timeout_union,
         "live": bool(timeout <= liveness),
         "liveness_target": float(liveness),
         "mean_periods": float(E.sum()),
@@ -305,7 +385,7 @@ def run_bound(design, *, liveness: float = 1e-3, cells: int = 240) -> dict:
                 "timeout": p.timeout(t),
                 "iterations": p.iterations,
                 "cells": p.cells,
-            }  # fmt: skip
+            }
             for p, t in zip(parts, T, strict=True)
         ],
         "method": "radial Markov chain of the sampled law, monotone upper bounds on "

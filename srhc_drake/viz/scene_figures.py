@@ -19,7 +19,25 @@ run, the analysis figures) add their trajectories with :func:`plot_path`, which 
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, Protocol
+
 import numpy as np
+import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from matplotlib.artist import Artist
+    from matplotlib.axes import Axes
+    from matplotlib.colorbar import Colorbar
+    from matplotlib.colors import Normalize
+    from matplotlib.figure import Figure
+
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.domains import Plan
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.sampled.design import SampledDesign
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "add_colorbar",
@@ -37,11 +55,18 @@ _GOAL_COLOR = "tab:blue"
 _OBSTACLE_COLOR = "0.45"
 
 
-def _is3d(ax) -> bool:
+def _is3d(ax: object) -> bool:
     return getattr(ax, "name", "") == "3d"
 
 
-def scene_axes(scenario, *, figsize=(7.6, 6.0), dpi=None, fig=None, position=111):
+def scene_axes(
+    scenario: Scenario,
+    *,
+    figsize: tuple[float, float] = (7.6, 6.0),
+    dpi: float | None = None,
+    fig: Figure | None = None,
+    position: int | tuple[int, int, int] = 111,
+) -> tuple[Figure, Axes]:
     """A figure and an axes fit for the scene: plain 2-D axes, or ``Axes3D`` when n = 3.
 
     ``fig`` adds the axes to an existing figure at ``position`` (``111`` or ``(rows, cols, k)``).
@@ -70,6 +95,22 @@ def _sphere(ax, c, r, *, wire=False, **kw):
     return ax.plot_surface(x, y, z, shade=True, linewidth=0, **kw)
 
 
+class DrawnPlan(Protocol):
+    """What :func:`draw_scene` reads of a plan: a :class:`~srhc_drake.planning.domains.Plan`,
+    or the last generation of a sensing plan (:mod:`srhc_drake.viz.sensing_figures`)."""
+
+    @property
+    def domains(self) -> Sequence[Domain]: ...
+
+    @property
+    def waypoints(self) -> np.ndarray: ...
+
+    @property
+    def reference_path(self) -> np.ndarray: ...
+
+    def navigation_function(self) -> NavigationFunction: ...
+
+
 def _navigation(scenario, plan):
     if plan is not None:
         return plan.navigation_function()
@@ -79,16 +120,17 @@ def _navigation(scenario, plan):
 
 
 def draw_scene(
-    ax,
-    scenario,
-    plan=None,
+    ax: Axes,
+    scenario: Scenario,
+    plan: DrawnPlan | None = None,
     *,
     contours: bool = True,
     levels: int = 18,
     colorbar: bool = True,
     drift: bool = True,
-    known=None,
-):
+    known: Sequence[bool] | np.ndarray | None = None,
+    shapes: bool = True,
+) -> Axes:
     """Draw the scene of ``scenario`` and, if given, the ``plan`` (:class:`~srhc_drake.planning.domains.Plan`).
 
     Parameters
@@ -105,6 +147,10 @@ def draw_scene(
         With sensing: a boolean mask over ``scenario.obstacles``, True for an obstacle the robot
         sensed (drawn solid), False for one it never sensed (drawn pale and hatched, "unknown").
         None: every obstacle solid.
+    shapes
+        A 2-D scenario with a shape or map ``world:`` is drawn with its true shapes and its
+        plan's own V (:func:`srhc_drake.viz.world_scene.draw_world_scene`); False draws only the
+        ball scene (what that function adds the plan with).
 
     The start drawn is always the scenario's (the run's true start), not a replan's.
 
@@ -115,6 +161,14 @@ def draw_scene(
     if _is3d(ax):
         return _draw_scene_3d(ax, scenario, plan)
     from matplotlib.patches import Circle
+
+    from srhc_drake.scenario.world_settings import has_world
+
+    if shapes and has_world(scenario):
+        from srhc_drake.viz.world_scene import draw_world_scene
+
+        return draw_world_scene(ax, scenario, plan, contours=contours, levels=levels,
+                                colorbar=colorbar, known=known)  # fmt: skip
 
     wc = np.asarray(scenario.workspace.center, float)
     wr = float(scenario.workspace.radius)
@@ -140,7 +194,8 @@ def draw_scene(
                 ax.contour(X, Y, V, levels=lv, cmap="viridis", norm=norm, linewidths=0.6, alpha=0.8)
                 if colorbar:
                     add_colorbar(ax, norm, "navigation function V (0 at the goal, 1 on obstacles)")
-    _circle(ax, wc, wr, color="k", lw=1.2, label="workspace boundary")
+    if shapes:  # (a shape world's own outline is drawn by draw_world_scene)
+        _circle(ax, wc, wr, color="k", lw=1.2, label="workspace boundary")
     seen: set[str] = set()
     for j, o in enumerate(scenario.obstacles):
         c = np.asarray(o.center, float)
@@ -163,7 +218,7 @@ def draw_scene(
             label=group if group not in seen else None,
             **style,
         )
-        patch._srhc_group = group
+        patch._srhc_group = group  # type: ignore[attr-defined]  # a legend group (_on_screen)
         seen.add(group)
         ax.add_patch(patch)
     if drift and scenario.has_drift():
@@ -212,7 +267,7 @@ def draw_scene(
     return ax
 
 
-def add_colorbar(ax, norm, label: str, cmap: str = "viridis"):
+def add_colorbar(ax: Axes, norm: Normalize, label: str, cmap: str = "viridis") -> Colorbar:
     """A continuous colour bar of ``norm`` beside ``ax``, exactly as tall as the axes box
     (``make_axes_locatable``: the bar follows the drawn box of an equal-aspect axes) and with
     evenly spaced ticks (the default locator on a linear bar, not the contour levels)."""
@@ -227,7 +282,7 @@ def add_colorbar(ax, norm, label: str, cmap: str = "viridis"):
     return cb
 
 
-def draw_design(ax, scenario, design) -> None:
+def draw_design(ax: Axes, scenario: Scenario, design: SampledDesign) -> None:
     """The sampled-data design (:class:`~srhc_drake.sampled.design.SampledDesign`) over
     :func:`draw_scene` of its plan: the buffer δ around every obstacle (ring of radius r_j + δ),
     the workspace boundary pulled in by δ_W, and each domain's recovery ball B(x_i, R_i + w)
@@ -251,12 +306,24 @@ def draw_design(ax, scenario, design) -> None:
                 label=f"obstacle buffer δ = {d.buffer:.3g}" if j == 0 else None,
             )
         )
+        # the obstacle the design plans around (design.world: inflated by δ + w), where the
+        # contours of its V stop (before, they stopped at an undrawn circle beyond the buffer)
+        _circle(
+            ax, c, float(o.radius) + d.buffer + d.shell, color="0.25", ls=":", lw=1.0,
+            label=f"obstacle as planned: r_j + δ + w (+{d.buffer + d.shell:.3g})" if j == 0
+            else None,
+        )  # fmt: skip
     wc = np.asarray(scenario.workspace.center, float)
     wr = float(scenario.workspace.radius)
     _circle(
-        ax, wc, wr - d.buffer_workspace, color="k", ls=(0, (2, 2)), lw=0.8,
+        ax,
+        wc,
+        wr - d.buffer_workspace,
+        color="k",
+        ls=(0, (2, 2)),
+        lw=0.8,
         label=f"workspace buffer δ_W = {d.buffer_workspace:.3g}",
-    )  # fmt: skip
+    )
     for i, dom in enumerate(d.plan.domains):
         _circle(
             ax,
@@ -269,7 +336,7 @@ def draw_design(ax, scenario, design) -> None:
         )
 
 
-def _draw_drift(ax, scenario, n_arrows: int = 13) -> None:
+def _draw_drift(ax: Axes, scenario: Scenario, n_arrows: int = 13) -> None:
     """Arrows of b(x) on a grid over the free workspace, scaled so the longest is one cell."""
     wc = np.asarray(scenario.workspace.center, float)
     wr = float(scenario.workspace.radius)
@@ -304,7 +371,13 @@ def _draw_scene_3d(ax, scenario, plan):
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    handles = []
+    from srhc_drake.scenario.world_settings import has_world
+
+    handles: list[Artist] = []
+    if has_world(scenario):  # a shape world: its obstacles as voxels, its box
+        from srhc_drake.viz.world_scene import draw_world_3d
+
+        handles += draw_world_3d(ax, scenario)
     for o in scenario.obstacles:
         _sphere(ax, np.asarray(o.center, float), float(o.radius), color=_OBSTACLE_COLOR, alpha=0.55)
     if scenario.obstacles:
@@ -346,7 +419,7 @@ def _draw_scene_3d(ax, scenario, plan):
     return ax
 
 
-def plot_path(ax, X, **kw):
+def plot_path(ax: Any, X: npt.ArrayLike, **kw: Any) -> Any:
     """Draw a path ``X`` (N, n) on a scene axes, in 3-D on an ``Axes3D``; returns the line."""
     X = np.asarray(X, float)
     if _is3d(ax):
@@ -358,7 +431,9 @@ def plot_path(ax, X, **kw):
     return line
 
 
-def set_view(ax, points, radii=None, pad: float = 0.05) -> None:
+def set_view(
+    ax: Any, points: npt.ArrayLike, radii: npt.ArrayLike | None = None, pad: float = 0.05
+) -> None:
     """Limit the view to the balls B(points[k], radii[k]) (radius 0 where ``radii`` is None),
     with equal scales on every axis."""
     P = np.asarray(points, float)
@@ -377,7 +452,7 @@ def set_view(ax, points, radii=None, pad: float = 0.05) -> None:
     ax.set_ylim(lo[1] - p, hi[1] + p)
 
 
-def _on_screen(artist, ax) -> bool:
+def _on_screen(artist: Artist, ax: Axes) -> bool:
     """True when some of ``artist``'s drawn points lie inside the view of the 2-D ``ax``."""
 
     group = getattr(artist, "_srhc_group", None)
@@ -387,7 +462,7 @@ def _on_screen(artist, ax) -> bool:
     return _on_screen_one(artist, ax)
 
 
-def _on_screen_one(artist, ax) -> bool:
+def _on_screen_one(artist: Artist, ax: Axes) -> bool:
     from matplotlib.collections import Collection
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -410,7 +485,7 @@ def _on_screen_one(artist, ax) -> bool:
     return bool(np.any(inside))
 
 
-def finish_legend(ax, fontsize: float = 7) -> None:
+def finish_legend(ax: Any, fontsize: float = 7) -> None:
     """The legend of every labelled element, outside the axes (below it) so that it hides nothing.
     On 2-D axes an element with nothing inside the view (e.g. the workspace boundary of a
     zoomed plan) gets no entry: call it after the limits are set."""
@@ -422,11 +497,17 @@ def finish_legend(ax, fontsize: float = 7) -> None:
         if h.get_label() not in labels:
             handles.append(h)
             labels.append(h.get_label())
+    from matplotlib.transforms import offset_copy
+
+    # below the tick labels and the x label: a fixed distance in points (a fraction of the axes
+    # height put the legend over the x label of a flat world such as two_rooms_map)
+    below = offset_copy(ax.transAxes, fig=ax.figure, y=-38 if not _is3d(ax) else -4, units="points")
     ax.legend(
         handles,
         labels,
         loc="upper center",
-        bbox_to_anchor=(0.5, -0.1 if not _is3d(ax) else -0.02),
+        bbox_to_anchor=(0.5, 0.0),
+        bbox_transform=below,
         ncol=3 if max((len(t) for t in labels), default=0) <= 34 else 2,
         fontsize=fontsize,
         frameon=False,
@@ -434,8 +515,14 @@ def finish_legend(ax, fontsize: float = 7) -> None:
 
 
 def plot_plan(
-    scenario, plan, path=None, *, zoom: bool = True, title: str | None = None, design=None
-):
+    scenario: Scenario,
+    plan: Plan,
+    path: str | os.PathLike | None = None,
+    *,
+    zoom: bool = True,
+    title: str | None = None,
+    design: SampledDesign | None = None,
+) -> Figure:
     """A figure of the plan (:func:`draw_scene`); saved to ``path`` when given. Returns the figure.
 
     ``zoom`` limits the view to the plan's domains and obstacles near them. With ``design`` (a
@@ -447,24 +534,39 @@ def plot_plan(
 
     matplotlib.use("Agg", force=False)
 
-    if design is not None:
-        plan = design.plan
+    drawn: DrawnPlan
+    if design is None:
+        drawn = plan
+    else:
+        from srhc_drake.core.errors import InputError
+        from srhc_drake.planning.sensing import SensingPlan
+
+        if isinstance(design.plan, SensingPlan):  # no reference path, one V per generation
+            raise InputError(
+                "design",
+                "a design with sensing: draw it with "
+                "srhc_drake.viz.sensing_figures.plot_sensing_plan",
+            )
+        drawn = design.plan
     fig, ax = scene_axes(scenario, figsize=(7.2, 7.0))
-    draw_scene(ax, scenario, plan)
+    draw_scene(ax, scenario, drawn)
     extra = 0.0
     if design is not None:
         draw_design(ax, scenario, design)
         extra = float(design.shell)
-    if zoom and plan is not None and plan.domains:
-        C = np.array([d.center for d in plan.domains] + [np.asarray(scenario.start, float)])
-        R = np.array([d.R + extra for d in plan.domains] + [0.0])
+    from srhc_drake.scenario.world_settings import has_world
+
+    if zoom and drawn is not None and drawn.domains and not has_world(scenario):
+        C = np.array([d.center for d in drawn.domains] + [np.asarray(scenario.start, float)])
+        R = np.array([d.R + extra for d in drawn.domains] + [0.0])
         set_view(ax, C, R)
-    k = getattr(plan, "k", None)
-    head = f"{getattr(scenario, 'name', '')}: {len(plan.domains)} domains, k = {k:g}"
+    k = getattr(drawn, "k", None)
+    kk = "geodesic V" if getattr(drawn, "method", "") == "geodesic" else f"k = {k:g}"
+    head = f"{getattr(scenario, 'name', '')}: {len(drawn.domains)} domains, {kk}"
     if design is not None:
         head = (
             f"{getattr(scenario, 'name', '')} at {design.rate_hz:g} Hz, ‖u‖ ≤ {design.u_max:g}: "
-            f"{len(plan.domains)} domains, k = {k:g}\nbuffer δ = {design.buffer:.3g}, "
+            f"{len(drawn.domains)} domains, k = {k:g}\nbuffer δ = {design.buffer:.3g}, "
             f"shell w = {design.shell:.3g}, proven P(collision, covered) ≤ {design.risk_bound:.2g}"
         )
     ax.set_title(title or head, fontsize=10)

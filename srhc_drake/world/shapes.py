@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -81,12 +82,12 @@ def rotation_rpy(roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0) -> np.
 
 
 # ---------------------------------------------------------------- validation helpers
-def _show(value) -> str:
+def _show(value: object) -> str:
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _array(fld: str, value, shape_desc: str) -> np.ndarray:
+def _array(fld: str, value: Any, shape_desc: str) -> np.ndarray:
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -96,7 +97,7 @@ def _array(fld: str, value, shape_desc: str) -> np.ndarray:
     return a
 
 
-def _vector(fld: str, value, n: int | None = None) -> np.ndarray:
+def _vector(fld: str, value: Any, n: int | None = None) -> np.ndarray:
     a = _array(fld, value, "a list")
     if a.ndim != 1 or (n is None and a.shape[0] not in (2, 3)) or (n and a.shape[0] != n):
         want = f"{n}" if n else "2 or 3"
@@ -104,7 +105,7 @@ def _vector(fld: str, value, n: int | None = None) -> np.ndarray:
     return a
 
 
-def _scalar(fld: str, value, positive: bool = True) -> float:
+def _scalar(fld: str, value: Any, positive: bool = True) -> float:
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -116,14 +117,14 @@ def _scalar(fld: str, value, positive: bool = True) -> float:
     return v
 
 
-def _positive_vector(fld: str, value, n: int) -> np.ndarray:
+def _positive_vector(fld: str, value: Any, n: int) -> np.ndarray:
     a = _vector(fld, value, n)
     if not np.all(a > 0.0):
         raise InputError(fld, f"every entry must be positive, got {_show(value)}")
     return a
 
 
-def _rotation(fld: str, value, n: int) -> np.ndarray:
+def _rotation(fld: str, value: Any, n: int) -> np.ndarray:
     if value is None:
         return np.eye(n)
     a = _array(fld, value, "an n x n matrix")
@@ -138,14 +139,14 @@ def _rotation(fld: str, value, n: int) -> np.ndarray:
     return u @ vt
 
 
-def _freeze(obj, **arrays) -> None:
+def _freeze(obj: object, **arrays: np.ndarray) -> None:
     for name, a in arrays.items():
         a = np.ascontiguousarray(a, dtype=float)
         a.setflags(write=False)
         object.__setattr__(obj, name, a)
 
 
-def _convex_ccw(fld: str, value) -> np.ndarray:
+def _convex_ccw(fld: str, value: Any) -> np.ndarray:
     """The vertices as an (m, 2) array in counter-clockwise order (clockwise input reversed);
     InputError unless they are m ≥ 3 distinct points of a strictly convex polygon (consecutive
     collinear vertices on a straight edge are kept)."""
@@ -205,7 +206,7 @@ class Ball(Shape):
     def dim(self) -> int:
         return self.center.shape[0]
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         return self.center - self.radius, self.center + self.radius
 
 
@@ -224,7 +225,7 @@ class Box(Shape):
         _freeze(self, center=c, size=s, rotation=_rotation("Box.rotation", self.rotation, n))
 
     @classmethod
-    def planar(cls, center, size, angle: float = 0.0) -> Box:
+    def planar(cls, center: np.ndarray, size: np.ndarray, angle: float = 0.0) -> Box:
         """A 2-D box turned by ``angle`` radians about its centre."""
         return cls(center, size, rotation_2d(_scalar("Box.angle", angle, positive=False)))
 
@@ -232,7 +233,8 @@ class Box(Shape):
     def dim(self) -> int:
         return self.center.shape[0]
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
+        assert self.rotation is not None  # __post_init__ sets the identity for None
         h = _rotated_half_extent(self.rotation, 0.5 * self.size)
         return self.center - h, self.center + h
 
@@ -250,7 +252,7 @@ class Polygon(Shape):
     def dim(self) -> int:
         return 2
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         return self.vertices.min(axis=0), self.vertices.max(axis=0)
 
 
@@ -306,11 +308,11 @@ class Polytope(Shape):
             raise InputError("Polytope.A", "polygon is for 2-D polytopes")
         return Polygon(self.vertices[list(self.faces[0])])
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         return self.vertices.min(axis=0), self.vertices.max(axis=0)
 
 
-def _enumerate_polytope(A: np.ndarray, b: np.ndarray):
+def _enumerate_polytope(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, tuple, tuple, float]:
     from scipy.optimize import linprog
     from scipy.spatial import ConvexHull, HalfspaceIntersection
 
@@ -338,7 +340,7 @@ def _enumerate_polytope(A: np.ndarray, b: np.ndarray):
         method="highs",
     )
     scale = float(np.max(np.abs(b))) + 1.0
-    if res.status != 0 or res.x[-1] <= 1e-9 * scale:
+    if res.status != 0 or res.x is None or res.x[-1] <= 1e-9 * scale:
         raise InputError("Polytope.A", "the set {x : A x <= b} has no interior")
     centre = res.x[:n]
     hs = HalfspaceIntersection(np.hstack([A, -b[:, None]]), centre)
@@ -348,7 +350,8 @@ def _enumerate_polytope(A: np.ndarray, b: np.ndarray):
     span = float(np.max(np.ptp(pts, axis=0)))
     tol = 1e-9 * (span + float(np.max(np.abs(pts))))
     # merge duplicates, refine each vertex from its active constraints
-    verts, verr = [], 0.0
+    verts: list[np.ndarray] = []
+    verr = 0.0
     for p in pts:
         if any(np.max(np.abs(p - q)) <= tol for q in verts):
             continue
@@ -416,7 +419,7 @@ class HalfSpace(Shape):
     def dim(self) -> int:
         return self.normal.shape[0]
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         n = self.dim
         lo, hi = np.full(n, -math.inf), np.full(n, math.inf)
         for k in range(n):  # an axis-aligned half-space is bounded on one side
@@ -446,7 +449,7 @@ class Capsule(Shape):
     def dim(self) -> int:
         return self.a.shape[0]
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         return np.minimum(self.a, self.b) - self.radius, np.maximum(self.a, self.b) + self.radius
 
 
@@ -469,8 +472,9 @@ class Ellipsoid(Shape):
     def dim(self) -> int:
         return self.center.shape[0]
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         # exact: the support of the ellipsoid along e_k is sqrt(Σ_j (R_kj r_j)²)
+        assert self.rotation is not None  # __post_init__ sets the identity for None
         h = np.sqrt(((self.rotation * self.radii[None, :]) ** 2).sum(axis=1))
         return self.center - h, self.center + h
 
@@ -495,7 +499,8 @@ class Cylinder(Shape):
     def dim(self) -> int:
         return 3
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
+        assert self.rotation is not None  # __post_init__ sets the identity for None
         ax = self.rotation[:, 2]
         h = 0.5 * self.length * np.abs(ax) + self.radius * np.sqrt(np.maximum(1.0 - ax**2, 0.0))
         return self.center - h, self.center + h
@@ -512,7 +517,7 @@ class Workspace:
     def dim(self) -> int:
         return self.as_shape().dim
 
-    def bounding_box(self):
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
         return self.as_shape().bounding_box()
 
 
@@ -526,6 +531,7 @@ class BallWorkspace(Workspace):
 
     center: np.ndarray
     radius: float
+    _shape: Ball = field(init=False, repr=False)
 
     def __post_init__(self):
         try:
@@ -547,6 +553,7 @@ class BoxWorkspace(Workspace):
     center: np.ndarray
     size: np.ndarray
     rotation: np.ndarray | None = None
+    _shape: Box = field(init=False, repr=False)
 
     def __post_init__(self):
         try:
@@ -566,6 +573,7 @@ class PolygonWorkspace(Workspace):
     """The workspace inside a convex polygon (2-D)."""
 
     vertices: np.ndarray
+    _shape: Polygon = field(init=False, repr=False)
 
     def __post_init__(self):
         try:
