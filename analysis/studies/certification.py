@@ -105,6 +105,8 @@ def certify(scenario, settings, options: MonteCarloOptions) -> StudyResult:
         raise InputError("--scheduler", "distributed studies use the batch engine")
     scenario = settings.apply(scenario)
     refuse_sensing(scenario, "srhc montecarlo")
+    if settings.sampled:  # the worst-case work, before any planning (docs/limits.md)
+        L.check_study_periods("--runs", o.runs, settings.rate_hz, settings.design_t_max)
     if settings.robot != "point":
         return vehicle_study(scenario, settings, o)
     if o.batch_runs is not None:
