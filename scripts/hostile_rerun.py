@@ -190,7 +190,12 @@ def _setup_damaged_cache(kind: str):
         srhc("montecarlo", "paper_fig2", "--runs", "10", "--quiet", cwd=wd)
         dst = wd / "cache"
         shutil.copytree(src, dst)
-        files = sorted(dst.rglob(f"*.{kind}"))
+        # the cache of this code version: the digest directory whose manifest is the newest
+        # (the others belong to other versions of the kernels and are never loaded)
+        man = max(dst.rglob("srhc-cache-manifest.json"), key=lambda p: p.stat().st_mtime)
+        listed = json.loads(man.read_text())
+        files = [man.parent / rel for rel in listed if rel.endswith(f".{kind}")]
+        files = [f for f in files if f.exists()]
         if not files:
             raise RuntimeError(f"no *.{kind} in the numba cache")
         target = max(files, key=lambda p: p.stat().st_size)
@@ -214,7 +219,8 @@ def _one_warning(rc, out, err, wd):
 def _not_v_decrease(rc, out, err, wd):
     if "v_decrease" in out and "time-out" not in out:
         return "time-outs reported as v_decrease"
-    return None if ("time-out" in out or "timeout" in out) else "no time-out reported"
+    said = any(w in out for w in ("time-out", "timeout", "timed out"))
+    return None if said else "no time-out reported"
 
 
 def _arrival_differs(rc, out, err, wd):
@@ -393,6 +399,10 @@ def _walled_yaml() -> str:
 
 
 # ------------------------------------------------------------------------------ running
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def run_case(c: Case) -> dict:
     with tempfile.TemporaryDirectory(prefix="hostile-") as tmp:
         wd = Path(tmp)
@@ -404,8 +414,11 @@ def run_case(c: Case) -> dict:
             return dict(name=c.name, category=c.category, outcome="setup failed", rc=None,
                         wall=0.0, detail=str(exc)[-300:])  # fmt: skip
         t0 = time.monotonic()
+        # SIGINT as a terminal's Ctrl-C finds it: a job started in the background of a
+        # non-interactive shell inherits SIGINT ignored, and Python then installs no handler
         p = subprocess.Popen([PY, "-m", "srhc_drake.cli", *c.argv], cwd=wd, env=_env(env),
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=_default_sigint)  # fmt: skip
         hang = False
         try:
             if c.send is not None:

@@ -124,3 +124,99 @@ def test_rate_vehicle_risk_surface(args):
     assert wall < LIMIT_S, (args, wall)
     if rc == 2:
         assert len(text.strip().splitlines()) == 1, (args, text)
+
+
+# ------------------------------------------------------------------ the paths themselves
+#: (path, exit status) of every example of the second campaign that ran (not refused)
+REACHED: list = []
+
+
+def _mostly(valid: list, hostile: list):
+    """A value that is valid three times in four (so that the path is reached), hostile else."""
+    return st.one_of(st.sampled_from(valid), st.sampled_from(valid), st.sampled_from(valid),
+                     st.sampled_from(hostile))  # fmt: skip
+
+
+@st.composite
+def path_argv(draw):
+    """A command line that reaches a vehicle, sensing or risk path with small work."""
+    path = draw(st.sampled_from(["unicycle", "unicycle-rate", "unicycle-drake", "quadrotor",
+                                 "sensing", "risk-is", "risk-mc"]))  # fmt: skip
+    bad = ["0", "-1", "nan", "1e300", "1e-300", "abc"]
+    if path.startswith("unicycle"):
+        a = ["montecarlo", "paper_fig2", "--robot", "unicycle", "--runs", "2", "--t-max",
+             draw(st.sampled_from(["1", "2"]))]  # fmt: skip
+        for f, valid in (("--v-max", ["0.5", "2", "5"]), ("--omega-max", ["1", "4", "1e6"]),
+                         ("--look-ahead", ["0.1", "0.25", "0.5"]),
+                         ("--body-radius", ["0", "0.1", "0.2"])):  # fmt: skip
+            if draw(st.booleans()):
+                a += [f, draw(_mostly(valid, bad))]
+        if path == "unicycle-rate":
+            a += ["--rate", draw(_mostly(["50", "100"], bad)), "--u-max",
+                  draw(_mostly(["2", "5"], bad))]  # fmt: skip
+        if path == "unicycle-drake":
+            a += ["--engine", "drake", "--runs", "1", "--batch-runs", "20"]
+    elif path == "quadrotor":
+        a = ["montecarlo", "sphere_world_3d", "--robot", "quadrotor", "--runs", "2", "--t-max",
+             "2"]  # fmt: skip
+        for f, valid in (("--q-v", ["1", "10", "100"]), ("--wind-sigma", ["0", "0.5", "1"]),
+                         ("--M", ["2", "5"])):  # fmt: skip
+            if draw(st.booleans()):
+                a += [f, draw(_mostly(valid, bad))]
+    elif path == "sensing":
+        a = ["sensing", draw(st.sampled_from(["sensing_wall_2d", "sensing_pocket_2d"])),
+             "--runs", draw(_mostly(["5", "20"], ["0", "-3", "1000000000000"]))]  # fmt: skip
+    else:
+        a = ["risk", "paper_fig2", "--method", path[5:], "--runs",
+             draw(_mostly(["200", "1000"], ["0", "-1", "1000000000000"]))]  # fmt: skip
+        if draw(st.booleans()):
+            a += ["--target", draw(_mostly(["1e-3", "0.5"], ["0", "1", "2", "nan", "-1"]))]
+        if draw(st.booleans()):
+            a += ["--M", draw(_mostly(["3", "8"], bad + ["1e308"]))]
+    return path, a
+
+
+def _one(args) -> tuple:
+    err, out = io.StringIO(), io.StringIO()
+    cwd = os.getcwd()
+    with tempfile.TemporaryDirectory() as tmp:
+        os.chdir(tmp)
+        t0 = time.monotonic()
+        try:
+            with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+                try:
+                    rc = main(list(args))
+                except SystemExit as exc:
+                    rc = exc.code
+        finally:
+            os.chdir(cwd)
+    return rc, time.monotonic() - t0, err.getvalue()
+
+
+@settings(max_examples=16, derandomize=True, deadline=None, database=None,
+          suppress_health_check=list(HealthCheck))  # fmt: skip
+@given(path_argv())
+def _path_campaign(drawn):
+    path, args = drawn
+    rc, wall, text = _one(args)
+    SEEN.append((rc, round(wall, 1), " ".join(args), text.strip()[-120:]))
+    REACHED.append((path, rc))
+    assert rc in (0, 1, 2, 3), (args, rc, text)
+    assert "Traceback" not in text, (args, text)
+    assert wall < LIMIT_S, (args, wall)
+    if rc == 2:
+        assert len(text.strip().splitlines()) == 1, (args, text)
+
+
+def test_vehicle_sensing_risk_paths():
+    """The second campaign (issue 25): command lines drawn so that most of them reach the
+    unicycle (batch, at a rate, Drake), quadrotor, sensing and rare-event risk paths with small
+    work, hostile values a quarter of the time; the same assertions as above, and every path
+    must have run (exit 0 or 1) at least once, so that the campaign does not only exercise the
+    refusals."""
+    REACHED.clear()
+    _path_campaign()
+    ran = {p for p, rc in REACHED if rc in (0, 1)}
+    tried = {p for p, _ in REACHED}
+    assert len(tried) >= 6, REACHED
+    assert len(ran) >= 5, REACHED

@@ -208,6 +208,8 @@ def _open_out(o: MonteCarloOptions, scenario, plan, variants, Ms):
             "scenario": scenario.name,
             "scenario_hash": cs.scenario_hash(scenario),
             "plan_hash": cs.plan_hash(plan),
+            # the parts by name, so that a refused resume names what differs (plan.obstacles)
+            "plan_parts": cs.plan_parts(plan),
             "controllers": variants,
             "M": Ms if "bounded" in variants else None,
             "seed": o.seed,
