@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, cast
 
 from srhc_drake.core.errors import InputError
+from srhc_drake.robots.footprint import inflated_for_footprint as _inflated_for_footprint
 
 if TYPE_CHECKING:
     import argparse
@@ -304,7 +305,9 @@ def make_robot(
         v_max=d.v_max if v_max is None else float(v_max),
         omega_max=d.omega_max if omega_max is None else float(omega_max),
     )
-    return Robot("unicycle", scenario, scenario.inflated(params.footprint_margin), params)
+    return Robot(
+        "unicycle", scenario, _inflated_for_footprint(scenario, params.footprint_margin), params
+    )
 
 
 @dataclass

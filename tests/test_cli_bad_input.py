@@ -605,7 +605,7 @@ ISSUE_25 = {
         None,
         ["montecarlo", "sphere_world_3d", "--robot", "quadrotor", "--q-v", "1e300", "--runs", "2"],
         None,
-        "q_v",
+        "--q-v",
     ),
     "empty yaml": ("", ["plan", "{scen}"], None, "scenario: the scenario file is empty"),
     "M 1e308": (None, ["run", "paper_fig2", "--M", "1e308"], None, "--M: must be at most 700"),

@@ -105,6 +105,8 @@ def certify(scenario, settings, options: MonteCarloOptions) -> StudyResult:
         raise InputError("--scheduler", "distributed studies use the batch engine")
     scenario = settings.apply(scenario)
     refuse_sensing(scenario, "srhc montecarlo")
+    if settings.sampled:  # the worst-case work, before any planning (docs/limits.md)
+        L.check_study_periods("--runs", o.runs, settings.rate_hz, settings.design_t_max)
     if settings.robot != "point":
         return vehicle_study(scenario, settings, o)
     if o.batch_runs is not None:
@@ -206,6 +208,8 @@ def _open_out(o: MonteCarloOptions, scenario, plan, variants, Ms):
             "scenario": scenario.name,
             "scenario_hash": cs.scenario_hash(scenario),
             "plan_hash": cs.plan_hash(plan),
+            # the parts by name, so that a refused resume names what differs (plan.obstacles)
+            "plan_parts": cs.plan_parts(plan),
             "controllers": variants,
             "M": Ms if "bounded" in variants else None,
             "seed": o.seed,
