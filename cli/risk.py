@@ -29,12 +29,15 @@ def parents() -> list:
 
     return [
         shared(
-            "runs", "seed", "json", "png", "u_max", "t_max", "risk",
+            "runs", "seed", "json", "png", "rate", "u_max", "t_max", "risk",
             runs="runs per rate and controller",
             json="write the chart's numbers as JSON",
             png="draw the chart",
             u_max=dict(type=None, help="input bound, or one per rate as a comma list (default: "
                        "controller.u_max, else 10)"),
+            rate=dict(type=float, default=None,
+                      help="with --method: P(collision) of the sampled-data design at this "
+                      "control rate [Hz] (srhc_drake.analysis.studies.sampled_rare_event)"),
         )
     ]  # fmt: skip
 
@@ -53,6 +56,12 @@ def configure(parser) -> None:
     parser.add_argument(
         "--M", type=float, default=None, help="with --method: the penalty M (default: controller.M)"
     )
+    parser.add_argument("--grow", type=float, default=0.0,
+                        help="with --rate --method: grow the real obstacles by this much [m] "
+                        "(a deliberately riskier world, every buffer cut by it; default 0)")  # fmt: skip
+    parser.add_argument("--confidence", type=float, default=0.95,
+                        help="with --rate --method: confidence of the one-sided upper limit "
+                        "(default 0.95)")  # fmt: skip
 
 
 def _line(name, r) -> str:
@@ -112,6 +121,17 @@ def run(args) -> int:
 
     integer("--runs", args.runs)
     integer("--seed", args.seed, minimum=0)
+    from srhc_drake.core.errors import InputError
+
+    if args.rate is not None and args.method is None:
+        raise InputError("--rate", "acts only with --method (the rate chart takes --rates)")
+    if args.rate is None and (args.grow != 0.0 or args.confidence != 0.95):
+        raise InputError("--grow" if args.grow != 0.0 else "--confidence",
+                         "acts only with --rate and --method")  # fmt: skip
+    if args.method is not None and args.rate is not None:
+        from srhc_drake.cli.risk_sampled import run_sampled
+
+        return run_sampled(args)
     if args.method is not None:
         return _rare_event(args)
     rates = _rate_list(args.rates)
