@@ -59,6 +59,26 @@ def configure(parser) -> None:
     parser.add_argument("--grow", type=float, default=0.0,
                         help="with --rate --method: grow the real obstacles by this much [m] "
                         "(a deliberately riskier world, every buffer cut by it; default 0)")  # fmt: skip
+    parser.add_argument("--out", metavar="DIR", default=None,
+                        help="with --rate --method mc: stream the chunks' tallies to DIR "
+                        "(durable; see --resume)")  # fmt: skip
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="with --rate --method mc: continue the study in --out DIR",
+    )
+    parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                        help="with --rate --method mc: run the chunks on Dask (tcp://host:8786 "
+                        "or 'local')")  # fmt: skip
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="with --rate --method mc: a local Dask cluster of N processes",
+    )
+    parser.add_argument("--chunk", type=int, default=None,
+                        help="with --rate --method mc: paths per chunk (default 10⁵ on Dask or "
+                        "with --out, else 2·10⁴)")  # fmt: skip
     parser.add_argument("--confidence", type=float, default=0.95,
                         help="with --rate --method: confidence of the one-sided upper limit "
                         "(default 0.95)")  # fmt: skip
@@ -128,6 +148,11 @@ def run(args) -> int:
     if args.rate is None and (args.grow != 0.0 or args.confidence != 0.95):
         raise InputError("--grow" if args.grow != 0.0 else "--confidence",
                          "acts only with --rate and --method")  # fmt: skip
+    scale = {"--out": args.out, "--resume": args.resume or None, "--scheduler": args.scheduler,
+             "--workers": args.workers, "--chunk": args.chunk}  # fmt: skip
+    for flag, value in scale.items():
+        if value is not None and (args.rate is None or args.method != "mc"):
+            raise InputError(flag, "acts only with --rate and --method mc")
     if args.method is not None and args.rate is not None:
         from srhc_drake.cli.risk_sampled import run_sampled
 

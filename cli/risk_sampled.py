@@ -53,6 +53,9 @@ def run_sampled(args) -> int:
             raise InputError("--u-max", f"must be a positive number, got {args.u_max!r}")
     st = ControlSettings.resolve(scenario, t_max=args.t_max, risk=args.risk)
     design = design_for_rate(scenario, rate, u_max, t_max=st.design_t_max, risk=st.risk)
+    scale = (args.out, args.scheduler, args.workers, args.chunk)
+    if args.method == "mc" and (args.resume or any(v is not None for v in scale)):
+        return _scale(args, scenario, design, rate, u_max, target)
     r = design_risk(scenario, design, method=args.method, paths=args.runs, seed=args.seed,
                     confidence=c, obstacle_grow=args.grow)  # fmt: skip
     pct = f"{100 * c:g}%"
@@ -78,5 +81,43 @@ def run_sampled(args) -> int:
     if target is None:
         return 0
     ok = r["upper"] <= target
+    print(f"target {target:g}: {'certified' if ok else 'NOT certified'} at {pct}")
+    return 0 if ok else 1
+
+
+def _scale(args, scenario, design, rate, u_max, target) -> int:
+    """``--method mc`` with ``--out``/``--scheduler``/``--workers``/``--chunk``: the durable,
+    distributed plain Monte Carlo study (:mod:`srhc_drake.analysis.studies.sampled_scale`)."""
+    from srhc_drake.analysis.studies.sampled_scale import BATCH, MIN_CHUNK, run_scale_study
+    from srhc_drake.core.checks import integer
+
+    dist = args.scheduler is not None or args.workers is not None
+    chunk = args.chunk if args.chunk is not None else (MIN_CHUNK if dist or args.out else BATCH)
+    integer("--chunk", chunk)
+    if args.workers is not None:
+        integer("--workers", args.workers)
+
+    def progress(done, total):
+        print(f"  {done}/{total} paths", flush=True)
+
+    r = run_scale_study(scenario, design, runs=args.runs, chunk=chunk, seed=args.seed,
+                        obstacle_grow=args.grow, out=args.out, resume=args.resume,
+                        scheduler=args.scheduler, workers=args.workers,
+                        confidence=args.confidence, progress=progress)  # fmt: skip
+    pct = f"{100 * args.confidence:g}%"
+    print(f"P(collision), sampled design at {rate:g} Hz, u_max {u_max:g}, plain MC: "
+          f"{r['collisions']} collisions in {r['runs']} runs; {pct} upper limit "
+          f"{r['collision_upper']:.3g} (Clopper–Pearson, one-sided)")  # fmt: skip
+    print(f"arrival {r['arrival_time']['mean']:.3f} ± {r['arrival_time']['se']:.3f} s, "
+          f"time-outs {r['timeouts']}; {r['chunks']} chunks on {r['workers']} worker(s), "
+          f"{r['wall_seconds']:.0f} s wall, {r['paths_per_engine_second']:.0f} paths per "
+          f"engine-second, peak RSS per worker {r['peak_rss_per_worker_bytes'] / 2**20:.0f} MiB")  # fmt: skip
+    if args.json:
+        from srhc_drake.core.outputs import write_text
+
+        write_text(args.json, json.dumps(r, indent=1), "--json")
+    if target is None:
+        return 0
+    ok = r["collision_upper"] <= target
     print(f"target {target:g}: {'certified' if ok else 'NOT certified'} at {pct}")
     return 0 if ok else 1

@@ -122,6 +122,13 @@ def test_risk_rate_method_is_certifies_and_writes_json(scene, tmp_path, capsys):
         (["--rate", "50", "--method", "is", "--M", "3"], "--M"),
         (["--rate", "-5", "--method", "is"], "--rate"),
         (["--rate", "50", "--method", "is", "--u-max", "x"], "--u-max"),
+        (["--rate", "50", "--method", "is", "--out", "x"], "--out"),  # scale flags: mc only
+        (["--rate", "50", "--method", "is", "--scheduler", "local"], "--scheduler"),
+        (["--method", "mc", "--workers", "2"], "--workers"),  # ... and only with --rate
+        (["--rate", "50", "--method", "mc", "--resume"], "--resume"),  # no --out
+        (["--rate", "50", "--method", "mc", "--chunk", "0"], "--chunk"),
+        (["--rate", "50", "--method", "mc", "--workers", "0"], "--workers"),
+        (["--rate", "50", "--method", "mc", "--scheduler", "not an address"], "--scheduler"),
     ],
 )
 def test_risk_rate_bad_input(scene, capsys, argv, field):
@@ -161,3 +168,17 @@ def test_scale_study_resumes_to_the_same_tally(scene, tmp_path):
         run_scale_study(sc, d, runs=600, chunk=200, seed=2, out=out)
     with pytest.raises(InputError, match="--chunk"):
         run_scale_study(sc, d, runs=600, chunk=0, seed=2)
+
+
+def test_risk_rate_method_mc_streams_a_durable_study(scene, tmp_path, capsys):
+    out = tmp_path / "study"
+    argv = ["risk", scene, "--rate", "50", "--u-max", "4", "--method", "mc", "--runs", "300",
+            "--chunk", "100", "--out", str(out), "--json", str(tmp_path / "r.json")]  # fmt: skip
+    assert main(argv) == 0
+    doc = json.loads((tmp_path / "r.json").read_text())
+    assert doc["runs"] == 300 and doc["chunks"] == 3
+    assert len(list(out.glob("chunk-*.json"))) == 3
+    assert main([*argv, "--resume"]) == 0  # nothing left to run: the same tally
+    assert json.loads((tmp_path / "r.json").read_text())["collisions"] == doc["collisions"]
+    assert main(argv) == 2  # an existing study without --resume
+    assert "--out" in capsys.readouterr().err
