@@ -5,12 +5,14 @@
 
 * single-process throughput: ``single`` paths through
   :func:`srhc_drake.engine.sampled.simulate_design` in this process with one numba thread
-  (paths per second of one core), after a warm-up call;
+  (paths per wall second and per CPU second of one core), after a warm-up call;
 * the study: ``runs`` paths in chunks of ``chunk`` (≥ 10⁵ per task) on a ``LocalCluster`` of
   ``workers`` processes (one thread each, ``NUMBA_NUM_THREADS=1``) through
   :func:`srhc_drake.analysis.studies.sampled_scale.run_scale_study`, streamed to a chunk store in
-  a temporary directory: its wall time, paths per engine-second of a worker (the per-core
-  throughput, to compare with the single-process figure; goal within 20 %), the wall
+  a temporary directory: its wall time, paths per engine-second and per CPU-second of a worker
+  (the per-core throughput, to compare with the single-process figures; goal within 20 %; on a
+  host shared with other users the CPU-second figure is the one that does not measure their
+  load), the wall
   throughput per worker, and the peak resident memory of each worker (``ru_maxrss``, goal
   ≤ 1 GiB); the host's load average beside it (2 cores shared with other users: the wall
   figures depend on it);
@@ -49,7 +51,9 @@ def run(runs: int = 400_000, chunk: int = 100_000, workers: int = 2, single: int
     numba.set_num_threads(1)
     try:
         simulate_design(sc, d, 200, seed + 1)
+        c0 = time.process_time()
         r = simulate_design(sc, d, single, seed + 1)
+        single_cpu = single / (time.process_time() - c0)
         single_rate = single / r.wall_seconds
     finally:
         numba.set_num_threads(threads)
@@ -69,6 +73,9 @@ def run(runs: int = 400_000, chunk: int = 100_000, workers: int = 2, single: int
         "single_process_paths_per_s": single_rate,
         "dask_paths_per_engine_s": per_core,
         "per_core_ratio": per_core / single_rate,
+        "single_process_paths_per_cpu_s": single_cpu,
+        "dask_paths_per_cpu_s": res["paths_per_cpu_second"],
+        "per_core_cpu_ratio": res["paths_per_cpu_second"] / single_cpu,
         "dask_wall_s": wall,
         "dask_paths_per_wall_s_per_worker": runs / wall / workers,
         "peak_rss_per_worker_MiB": res["peak_rss_per_worker_bytes"] / 2**20,
@@ -82,6 +89,7 @@ def run(runs: int = 400_000, chunk: int = 100_000, workers: int = 2, single: int
         "rows": [
             ["single process", f"{single_rate:.0f} paths/s/core"],
             ["dask per core", f"{per_core:.0f} paths/engine-s ({per_core / single_rate:.2f}×)"],
+            ["per CPU-second", f"{single_cpu:.0f} single, {res['paths_per_cpu_second']:.0f} dask"],
             ["dask wall", f"{wall:.0f} s for {runs} paths on {workers} workers"],
             ["peak RSS/worker", f"{res['peak_rss_per_worker_bytes'] / 2**20:.0f} MiB"],
         ],

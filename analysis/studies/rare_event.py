@@ -62,20 +62,66 @@ def mc_paths_needed(upper: float, confidence: float = 0.95) -> int:
     return int(math.ceil(math.log(1.0 - confidence) / math.log1p(-upper)))
 
 
-def combine(parts, coefficients, confidence: float = 0.95) -> dict:
-    """Σ a_j p̂_j of independent samples ``parts`` (arrays of per-path estimates) with its SE
-    (Σ a_j² s_j²/n_j)^½, the two-sided CLT interval and the one-sided CLT upper limit."""
-    confidence = re.check_confidence(confidence)
+def _est_se(parts, coefficients) -> tuple[float, float]:
     est, var = 0.0, 0.0
     for a, v in zip(coefficients, parts, strict=True):
-        v = np.asarray(v, float)
         est += a * float(v.mean())
         var += a * a * (float(v.var(ddof=1)) / v.size if v.size > 1 else math.inf)
-    se = math.sqrt(var)
+    return est, math.sqrt(var)
+
+
+#: resamples of the bootstrap-t interval
+BOOTSTRAP = 2000
+
+
+def bootstrap_t(parts, coefficients, confidence: float = 0.95, resamples: int = BOOTSTRAP,
+                seed: int = 0) -> tuple[tuple[float, float], float]:  # fmt: skip
+    """The studentised (bootstrap-t) interval of Σ a_j p̂_j (Efron & Tibshirani 1993, §12.5;
+    Hall 1992, §3.10): each part resampled with replacement within itself, T* = (p̂* − p̂)/SE*,
+    two-sided [p̂ − t*_{1−α/2} SE, p̂ − t*_{α/2} SE] and one-sided upper p̂ − t*_{α₁} SE
+    (α = 1 − confidence, α₁ the one-sided α), t*_q the q-quantile of T*. It corrects the
+    CLT interval's error of order n^(−½) from the skewness of the weighted indicators (second-order
+    accurate), which makes the CLT interval miss from below: a sample with few large weights has
+    both a low estimate and a low SE."""
+    parts = [np.asarray(v, float) for v in parts]
+    est, se = _est_se(parts, coefficients)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 2024]))
+    T = np.empty(resamples)
+    for b in range(resamples):
+        res = [v[rng.integers(0, v.size, v.size)] for v in parts]
+        e, s = _est_se(res, coefficients)
+        T[b] = (e - est) / s if s > 0 else 0.0
+    a = 1.0 - confidence
+    lo_q, hi_q, up_q = np.quantile(T, [1 - a / 2, a / 2, a])
+    return (est - lo_q * se, est - hi_q * se), est - up_q * se
+
+
+def combine(parts, coefficients, confidence: float = 0.95, ci: str = "bootstrap-t",
+            seed: int = 0) -> dict:  # fmt: skip
+    """Σ a_j p̂_j of independent samples ``parts`` (arrays of per-path estimates) with its SE
+    (Σ a_j² s_j²/n_j)^½; ``interval`` (two-sided) and ``upper`` (one-sided) by ``ci``:
+    ``bootstrap-t`` (:func:`bootstrap_t`, the default) or ``clt`` (p̂ ± z SE); both are
+    returned as ``interval_clt``/``upper_clt`` and ``interval_bootstrap_t``/``upper_bootstrap_t``."""
+    confidence = re.check_confidence(confidence)
+    if ci not in CI_METHODS:
+        raise InputError("ci", f"must be one of {list(CI_METHODS)}, got {ci!r}")
+    parts = [np.asarray(v, float) for v in parts]
+    est, se = _est_se(parts, coefficients)
     z2 = _z(0.5 + confidence / 2.0)
     z1 = _z(confidence)
-    return dict(estimate=est, se=se, interval=(est - z2 * se, est + z2 * se),
-                upper=est + z1 * se, confidence=confidence)  # fmt: skip
+    out = dict(estimate=est, se=se, confidence=confidence, ci=ci,
+               interval_clt=(est - z2 * se, est + z2 * se), upper_clt=est + z1 * se)  # fmt: skip
+    if all(v.size > 1 for v in parts) and se > 0:
+        iv, up = bootstrap_t(parts, coefficients, confidence, seed=seed)
+    else:
+        iv, up = out["interval_clt"], out["upper_clt"]
+    out.update(interval_bootstrap_t=iv, upper_bootstrap_t=up)
+    key = "clt" if ci == "clt" else "bootstrap_t"
+    out.update(interval=out[f"interval_{key}"], upper=out[f"upper_{key}"])
+    return out
+
+
+CI_METHODS = ("bootstrap-t", "clt")
 
 
 def _check_common(paths, confidence, order, method):
@@ -88,7 +134,9 @@ def _check_common(paths, confidence, order, method):
     return confidence
 
 
-def _extrapolated(sampler, paths, seed, c_out, order, confidence, step_kw) -> dict:
+def _extrapolated(
+    sampler, paths, seed, c_out, order, confidence, step_kw, ci="bootstrap-t"
+) -> dict:
     parts, used, steps, weights, stopped = [], 0, 0, [], 0
     for j, share in enumerate(SPLIT[order]):
         n_j = max(2, int(round(share * paths)))
@@ -100,7 +148,7 @@ def _extrapolated(sampler, paths, seed, c_out, order, confidence, step_kw) -> di
         stopped += ps.stopped
         if ps.weights is not None:
             weights.append(ps.weights)
-    out = combine(parts, RICHARDSON[order], confidence)
+    out = combine(parts, RICHARDSON[order], confidence, ci=ci, seed=seed)
     out.update(paths=used, steps=steps, stopped=stopped, order=order, c_out=c_out,
                per_step=[float(np.mean(p)) for p in parts])  # fmt: skip
     out["mc_paths_needed"] = mc_paths_needed(out["upper"], confidence)
@@ -113,7 +161,7 @@ def _extrapolated(sampler, paths, seed, c_out, order, confidence, step_kw) -> di
 
 def annulus_risk(x0, center, eps, R, M, *, paths: int, s: float = 1.0, seed: int = 0,
                  method: str = "is", confidence: float = 0.95, order: int = 3,
-                 c_out: float = 0.01, **step_kw) -> dict:  # fmt: skip
+                 c_out: float = 0.01, ci: str = "bootstrap-t", **step_kw) -> dict:  # fmt: skip
     """P(outer exit) of the ``bounded`` law from x0 in one annulus, by importance sampling
     (``is``, the tilt β = 1), plain Monte Carlo (``mc``) or splitting (``splitting``), with the
     Richardson extrapolation of the module docstring (splitting: one run per step size, its SE from
@@ -134,7 +182,7 @@ def annulus_risk(x0, center, eps, R, M, *, paths: int, s: float = 1.0, seed: int
             return re.sample_annulus(x0, center, eps, R, M, paths=n, s=s, seed=sd, beta=beta,
                                      step=step)  # fmt: skip
 
-        out = _extrapolated(sampler, paths, seed, c_out, order, confidence, step_kw)
+        out = _extrapolated(sampler, paths, seed, c_out, order, confidence, step_kw, ci)
     out["method"] = method
     out["closed_form"] = float(ep.bounded_outer_exit_probability(
         np.asarray(x0, float), center, eps, R, M))  # fmt: skip
@@ -156,7 +204,7 @@ def _split_risk(x0, center, eps, R, M, paths, s, seed, confidence, order, c_out,
             used += d["paths"]
             steps += d["steps"]
         parts.append(np.array(ests))
-    out = combine(parts, RICHARDSON[order], confidence)
+    out = combine(parts, RICHARDSON[order], confidence, ci="clt")  # 10 runs: no bootstrap
     out.update(paths=used, steps=steps, order=order, c_out=c_out, stopped=0)
     out["mc_paths_needed"] = mc_paths_needed(out["upper"], confidence)
     return out
@@ -219,16 +267,21 @@ def coverage(
     """How often the two-sided interval of :func:`annulus_risk` (importance sampling) covers the
     closed form in independent repetitions; also the mean relative deviation."""
     integer("repetitions", repetitions)
-    hits, dev, steps = 0, [], 0
+    hits, dev, steps = {"clt": 0, "bootstrap_t": 0}, [], 0
+    up_hits = {"clt": 0, "bootstrap_t": 0}
     for k in range(repetitions):
         r = annulus_risk(x0, center, eps, R, M, paths=paths, seed=seed + 10_000 * k,
                          confidence=confidence, **kw)  # fmt: skip
-        lo, hi = r["interval"]
-        hits += lo <= r["closed_form"] <= hi
+        for key in hits:
+            lo, hi = r[f"interval_{key}"]
+            hits[key] += lo <= r["closed_form"] <= hi
+            up_hits[key] += r["closed_form"] <= r[f"upper_{key}"]
         dev.append(r["estimate"] / r["closed_form"] - 1.0)
         steps += r["steps"]
     d = np.array(dev)
-    return dict(covered=hits, repetitions=repetitions, mean_rel_dev=float(d.mean()),
+    main = "clt" if kw.get("ci") == "clt" else "bootstrap_t"
+    return dict(covered=hits[main], covered_by=hits, upper_covered_by=up_hits,
+                repetitions=repetitions, mean_rel_dev=float(d.mean()),
                 se_rel_dev=float(d.std(ddof=1) / math.sqrt(d.size)), steps=steps)  # fmt: skip
 
 

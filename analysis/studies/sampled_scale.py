@@ -21,7 +21,9 @@ is refused with the differing field, exit 2) and simulates only the runs no chun
 lost worker's task is re-run by the scheduler (``retries=3``), a lost scheduler or client stops
 the study with :class:`srhc_drake.core.errors.ResourceError` (exit 3) and ``resume`` continues it.
 
-Each tally also carries the engine seconds and the worker's resident memory (psutil: RSS at the
+Each tally also carries the engine's wall and CPU seconds (``time.process_time`` of the worker
+process: on a shared host the wall seconds measure the other users' load too) and the worker's
+resident memory (psutil: RSS at the
 end of the chunk, and the peak ``ru_maxrss`` of the process), so that the study reports the
 throughput per core (paths per engine-second) and the peak memory per worker.
 """
@@ -102,10 +104,12 @@ def scale_chunk(ctx: ScaleContext, first: int, count: int) -> dict:
     obs = (sc.obstacle_centers, sc.obstacle_radii + float(ctx.obstacle_grow))
     tal = {k: 0 for k in _COUNTS}
     parts = {k: [] for k in _SUMS}
-    mc, seconds = math.inf, 0.0
+    mc, seconds, cpu = math.inf, 0.0, 0.0
     for f in range(first, first + count, ctx.batch):
         m = min(ctx.batch, first + count - f)
+        c0 = time.process_time()
         r = simulate_design(sc, d, m, ctx.seed, first_path=f, obstacles=obs)
+        cpu += time.process_time() - c0
         seconds += r.wall_seconds
         term = r.termination
         g = term == GOAL
@@ -126,7 +130,7 @@ def scale_chunk(ctx: ScaleContext, first: int, count: int) -> dict:
         mc = min(mc, float(r.min_clearance.min()))
         del r, term, g, tg
     tal.update({k: math.fsum(v) for k, v in parts.items()})
-    tal.update(first=int(first), count=int(count), min_clearance=mc, seconds=seconds,
+    tal.update(first=int(first), count=int(count), min_clearance=mc, seconds=seconds, cpu=cpu,
                pid=os.getpid(), **_memory())  # fmt: skip
     return tal
 
@@ -139,6 +143,7 @@ def merge_tallies(tallies) -> dict:
     out.update({k: math.fsum(float(t[k]) for t in tallies) for k in _SUMS})
     out["min_clearance"] = min((float(t["min_clearance"]) for t in tallies), default=math.inf)
     out["engine_seconds"] = math.fsum(float(t["seconds"]) for t in tallies)
+    out["engine_cpu_seconds"] = math.fsum(float(t.get("cpu", math.nan)) for t in tallies)
     peak: dict = {}
     for t in tallies:
         peak[t["pid"]] = max(peak.get(t["pid"], 0), int(t["peak_rss"]))
@@ -176,6 +181,8 @@ def summarise(tot: dict, confidence: float = 0.95) -> dict:
         "min_clearance": tot["min_clearance"],
         "engine_seconds": tot["engine_seconds"],
         "paths_per_engine_second": N / tot["engine_seconds"] if tot["engine_seconds"] else math.nan,
+        "engine_cpu_seconds": tot["engine_cpu_seconds"],
+        "paths_per_cpu_second": N / tot["engine_cpu_seconds"] if tot["engine_cpu_seconds"] else math.nan,
         "peak_rss_per_worker_bytes": peak,
         "workers_seen": len(tot["peak_rss_per_worker"]),
     }  # fmt: skip
