@@ -182,3 +182,38 @@ def test_risk_rate_method_mc_streams_a_durable_study(scene, tmp_path, capsys):
     assert json.loads((tmp_path / "r.json").read_text())["collisions"] == doc["collisions"]
     assert main(argv) == 2  # an existing study without --resume
     assert "--out" in capsys.readouterr().err
+
+
+def test_scale_study_survives_a_killed_worker(scene, tmp_path):
+    """Two local Dask workers; after the first chunk one worker process is killed with SIGKILL.
+    The scheduler re-runs its task: every run counted once, the counts equal to one process."""
+    import os
+    import signal
+
+    pytest.importorskip("distributed")
+    from srhc_drake.analysis.studies.executors import DaskExecutor
+    from srhc_drake.analysis.studies.sampled_scale import run_scale_study
+    from srhc_drake.sampled.design import design_for_rate
+    from srhc_drake.scenario.model import load_scenario
+
+    sc = load_scenario(scene)
+    d = design_for_rate(sc, 50, 4.0)
+    ref = run_scale_study(sc, d, runs=1200, chunk=100, seed=4, batch=50)
+    killed = {}
+    with DaskExecutor(workers=2) as ex:
+        pids = ex.client.run(os.getpid)
+
+        def progress(done, total):
+            if not killed:
+                addr, pid = sorted(pids.items())[0]
+                os.kill(pid, signal.SIGKILL)
+                killed.update(pid=pid)
+
+        res = run_scale_study(sc, d, runs=1200, chunk=100, seed=4, batch=50, out=tmp_path / "s",
+                              client=ex.client, progress=progress)  # fmt: skip
+        after = ex.client.run(os.getpid)
+    assert killed and killed["pid"] not in after.values()
+    spans = sorted(tuple(map(int, p.stem.split("-")[1:])) for p in (tmp_path / "s").glob("chunk-*"))
+    assert sum(c for _, c in spans) == 1200 and len(spans) == 12
+    for key in ("runs", "collisions", "goal", "timeouts", "lost", "recovered", "outer_crossed"):
+        assert res[key] == ref[key], key
