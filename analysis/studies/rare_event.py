@@ -274,8 +274,8 @@ def coverage(
                          confidence=confidence, **kw)  # fmt: skip
         for key in hits:
             lo, hi = r[f"interval_{key}"]
-            hits[key] += lo <= r["closed_form"] <= hi
-            up_hits[key] += r["closed_form"] <= r[f"upper_{key}"]
+            hits[key] += int(lo <= r["closed_form"] <= hi)
+            up_hits[key] += int(r["closed_form"] <= r[f"upper_{key}"])
         dev.append(r["estimate"] / r["closed_form"] - 1.0)
         steps += r["steps"]
     d = np.array(dev)
