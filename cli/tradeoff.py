@@ -26,6 +26,9 @@ def parents() -> list:
 
 
 def configure(parser) -> None:
+    from srhc_drake.cli.robot_scope import add_point_robot_argument
+
+    add_point_robot_argument(parser)
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
     parser.add_argument(
         "--q",
@@ -42,6 +45,9 @@ def configure(parser) -> None:
 
 
 def run(args) -> int:
+    from srhc_drake.cli.robot_scope import refuse_vehicle
+
+    refuse_vehicle(args, "tradeoff")
     from srhc_drake.analysis.statistics import json_value as _json
     from srhc_drake.analysis.studies.tradeoff import (
         format_table,
@@ -59,6 +65,9 @@ def run(args) -> int:
         raise InputError("--seed", f"must be non-negative, got {args.seed}")
     if not (math.isfinite(args.t_goal) and args.t_goal > 0):
         raise InputError("--t-goal", f"must be a positive number of seconds, got {args.t_goal}")
+    from srhc_drake.analysis.studies.tradeoff import check_tradeoff_work
+
+    check_tradeoff_work(qs, args.runs)
     scenario = load_scenario(args.scenario)
     from srhc_drake.planning.sensing import refuse_sensing
 

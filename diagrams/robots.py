@@ -12,15 +12,30 @@ body's clearance in the original world, measured on the logged poses).
 
 A robot with actuator limits fixes the input bound of a sampled design: :meth:`Robot.input_bound`
 is ``UnicycleParams.speed_bound()`` (the largest ‖u‖ whose wheel command meets the limits at every
-heading, Claim 3), and a larger ``--u-max`` is refused (the actuators would saturate).
+heading, Claim 3), and a larger ``--u-max`` is refused (the actuators would saturate); a unicycle
+without limits at a rate needs ``--u-max`` (refused otherwise: the sampled exact law's ‖u‖
+reached 20–35 at 100 Hz, issue 25).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, cast
 
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    import argparse
+
+    from srhc_drake.diagrams.builder import SimulationResult
+    from srhc_drake.diagrams.sampled import SampledSimulationResult
+    from srhc_drake.robots.lagging import LagTolerantRecedingHorizon
+    from srhc_drake.robots.quadrotor import QuadrotorVehicle
+    from srhc_drake.robots.unicycle import UnicycleParams
+    from srhc_drake.scenario.model import Scenario
+    from srhc_drake.scenario.settings import ControlSettings
 
 __all__ = [
     "CUSTOM",
@@ -30,6 +45,7 @@ __all__ = [
     "load_factory",
     "make_robot",
     "robot_from_args",
+    "VehicleFactory",
     "robot_from_settings",
 ]
 
@@ -50,40 +66,71 @@ QUADROTOR_U_MAX = 4.0
 QUADROTOR_LAG_MARGIN = 0.2
 QUADROTOR_RECOVERY_ROOM = 0.1
 
+#: why ``--robot unicycle --rate`` without a limit is refused (:meth:`Robot.input_bound`)
+UNICYCLE_NEEDS_BOUND = (
+    "the unicycle at a control rate needs an input bound: give --u-max, or its limits --v-max / "
+    "--omega-max (their speed bound is then the default); without one the sampled law is the "
+    "unbounded exact law"
+)
+
+#: the speed-limited unicycle's recovery in ``srhc run`` (docs/robots.md, "Vehicles that lag"):
+#: under the capped bounded law (‖u‖ ≤ its speed bound) an outer exit near an obstacle can leave
+#: the look-ahead point inside the clearance-margin layer; its recovery then plans with margin
+#: min(scenario margin, UNICYCLE_RECOVERY_FRACTION · c(x)) and keeps the exit state
+#: UNICYCLE_RECOVERY_ROOM [m] inside (at most half its room to that margin)
+UNICYCLE_RECOVERY_FRACTION = 0.5
+UNICYCLE_RECOVERY_ROOM = 0.1
+
 
 @dataclass
 class Robot:
     """A robot for the diagrams (module docstring)."""
 
     name: str
-    scenario: object
-    world: object
-    params: object = None
+    scenario: Scenario
+    world: Scenario
+    #: UnicycleParams for "unicycle", QuadrotorVehicle for "quadrotor", a VehicleFactory for
+    #: CUSTOM, None for "point" (make_robot builds them together)
+    params: UnicycleParams | QuadrotorVehicle | VehicleFactory | None = None
 
     @property
-    def body(self):
+    def _wheels(self) -> UnicycleParams:
+        return cast("UnicycleParams", self.params)
+
+    @property
+    def _air(self) -> QuadrotorVehicle:
+        return cast("QuadrotorVehicle", self.params)
+
+    @property
+    def _factory(self) -> VehicleFactory:
+        return cast("VehicleFactory", self.params)
+
+    @property
+    def body(self) -> Any:
+        """The Meshcat drawing of the vehicle (a UnicycleBody, a QuadrotorBody, a user's, or
+        None)."""
         if self.name == CUSTOM:
-            return getattr(self.params, "body", None)
+            return self._factory.body
         if self.name == "unicycle":
             from srhc_drake.robots.bodies import UnicycleBody
 
-            return UnicycleBody(self.params)
+            return UnicycleBody(self._wheels)
         if self.name == "quadrotor":
             from srhc_drake.robots.bodies import QuadrotorBody
 
             return QuadrotorBody()
         return None
 
-    def plant(self):
+    def plant(self) -> Any:
         """A new vehicle system for one diagram (None: the point plant)."""
         if self.name == CUSTOM:
-            return self.params(self.world)
+            return self._factory(self.world)
         if self.name == "unicycle":
             from srhc_drake.robots.unicycle import UnicycleVehicle
 
-            return UnicycleVehicle.from_scenario(self.world, self.params)
+            return UnicycleVehicle.from_scenario(self.world, self._wheels)
         if self.name == "quadrotor":
-            return self.params.build(self.world)
+            return self._air.build(self.world)
         return None
 
     @property
@@ -93,7 +140,7 @@ class Robot:
         would saturate), None (the scenario's) otherwise (docs/robots.md, "Vehicles that lag")."""
         if self.name == "quadrotor":
             return "bounded"
-        if self.name == "unicycle" and math.isfinite(self.params.speed_bound()):
+        if self.name == "unicycle" and math.isfinite(self._wheels.speed_bound()):
             return "bounded"
         return None
 
@@ -105,39 +152,54 @@ class Robot:
             return None
         if self.name == "quadrotor":
             return QUADROTOR_U_MAX
-        if self.name == "unicycle" and math.isfinite(self.params.speed_bound()):
-            return self.params.speed_bound()
+        if self.name == "unicycle" and math.isfinite(self._wheels.speed_bound()):
+            return self._wheels.speed_bound()
         return None
 
-    def plan_source(self, seed: int | None = None):
+    def plan_source(self, seed: int | None = None) -> LagTolerantRecedingHorizon | None:
         """The receding horizon of a continuous-time run (None: the builder's default): for the
         quadrotor a :class:`~srhc_drake.robots.lagging.LagTolerantRecedingHorizon` over the world with
         clearance margin :data:`QUADROTOR_LAG_MARGIN`, recovering with the scenario's own margin
-        and :data:`QUADROTOR_RECOVERY_ROOM`."""
-        if self.name != "quadrotor":
-            return None
+        and :data:`QUADROTOR_RECOVERY_ROOM`; for the unicycle with a finite speed bound one over
+        the world itself, recovering with margin min(m, :data:`UNICYCLE_RECOVERY_FRACTION` c(x))
+        and :data:`UNICYCLE_RECOVERY_ROOM`."""
         import dataclasses
 
         from srhc_drake.robots.lagging import LagTolerantRecedingHorizon
 
         w = self.world
+        if self.name == "unicycle" and math.isfinite(self._wheels.speed_bound()):
+            return LagTolerantRecedingHorizon(
+                w,
+                recovery_margin=w.planner.clearance_margin,
+                room=UNICYCLE_RECOVERY_ROOM,
+                seed=seed,
+                clearance_fraction=UNICYCLE_RECOVERY_FRACTION,
+            )
+        if self.name != "quadrotor":
+            return None
         margin = max(w.planner.clearance_margin, QUADROTOR_LAG_MARGIN)
         planned = dataclasses.replace(
             w, planner=dataclasses.replace(w.planner, clearance_margin=margin)
         )
         return LagTolerantRecedingHorizon(
-            planned, recovery_margin=w.planner.clearance_margin, room=QUADROTOR_RECOVERY_ROOM,
+            planned,
+            recovery_margin=w.planner.clearance_margin,
+            room=QUADROTOR_RECOVERY_ROOM,
             seed=seed,
-        )  # fmt: skip
+        )
 
     def input_bound(self, u_max: float | None) -> float | None:
         """The design's input bound: ``u_max`` checked against the robot's limits, or the
-        robot's bound when ``u_max`` is None (None: no bound)."""
+        robot's bound when ``u_max`` is None (None: no bound; for the unicycle without limits an
+        ``InputError``: its sampled law would be the unbounded exact law, module docstring)."""
         if self.name != "unicycle":
             return u_max  # the quadrotor's (and a user's) loop takes any velocity command (measured, not proven)
-        bound = self.params.speed_bound()
+        bound = self._wheels.speed_bound()
         if u_max is None:
-            return bound if math.isfinite(bound) else None
+            if not math.isfinite(bound):  # the sampled exact law: ‖u‖ 20–35 measured at 100 Hz
+                raise InputError("--u-max", UNICYCLE_NEEDS_BOUND)
+            return bound
         if u_max > bound * (1 + 1e-12):
             raise InputError(
                 "--u-max",
@@ -146,20 +208,22 @@ class Robot:
             )
         return u_max
 
-    def report(self, result) -> dict:
+    def report(self, result: SimulationResult | SampledSimulationResult) -> dict:
         """The robot's figures of one run (empty for the point)."""
         if self.name == "point":
             return {"robot": "point"}
         if self.name == CUSTOM:
-            return {"robot": self.params.spec}
+            return {"robot": self._factory.spec}
+        if result.pose is None:
+            raise ValueError(f"a {self.name} run records its pose (build it with robot.plant())")
         if self.name == "quadrotor":
             body = self.scenario.clearance(result.x) - QUADROTOR_MARGIN
             return {
                 "robot": "quadrotor",
                 "robot_params": {
-                    "q_v": self.params.q_v,
-                    "wind_sigma": self.params.wind_sigma,
-                    "v_error_max": self.params.v_error_max,
+                    "q_v": self._air.q_v,
+                    "wind_sigma": self._air.wind_sigma,
+                    "v_error_max": self._air.v_error_max,
                 },
                 "footprint_margin": QUADROTOR_MARGIN,
                 "body_min_clearance": float(body.min()),
@@ -168,8 +232,8 @@ class Robot:
             }
         from srhc_drake.robots.unicycle import footprint_clearance
 
-        body = footprint_clearance(self.scenario, result.pose, self.params.body_radius)
-        P = self.params
+        P = self._wheels
+        body = footprint_clearance(self.scenario, result.pose, P.body_radius)
         return {
             "robot": "unicycle",
             "robot_params": {
@@ -187,7 +251,7 @@ class Robot:
 
 
 def make_robot(
-    scenario,
+    scenario: Scenario,
     name: str = "point",
     *,
     look_ahead: float | None = None,
@@ -222,11 +286,11 @@ def make_robot(
             )
         if scenario.n != 3:
             raise InputError("--robot", "the quadrotor flies in a 3-D scenario (n = 3)")
-        params = QuadrotorVehicle(
+        quad = QuadrotorVehicle(
             q_v=10.0 if q_v is None else float(q_v),
             wind_sigma=1.0 if wind_sigma is None else float(wind_sigma),
         )
-        return Robot("quadrotor", scenario, scenario.inflated(QUADROTOR_MARGIN), params)
+        return Robot("quadrotor", scenario, scenario.inflated(QUADROTOR_MARGIN), quad)
     if air:
         raise InputError("--robot", "--q-v and --wind-sigma are the quadrotor's")
     from srhc_drake.robots.unicycle import UnicycleParams
@@ -243,7 +307,29 @@ def make_robot(
     return Robot("unicycle", scenario, scenario.inflated(params.footprint_margin), params)
 
 
-def load_factory(spec: str):
+@dataclass
+class VehicleFactory:
+    """A user's ``--robot module:factory`` (:func:`load_factory`): called with the world, the
+    factory's plant, checked for the point plant's ports; ``spec`` the text, ``body`` the
+    factory's ``body`` attribute (a Meshcat drawing, or None)."""
+
+    spec: str
+    factory: Callable[[Scenario], Any]
+    body: Any = None
+
+    def __call__(self, scenario: Scenario) -> Any:
+        plant = self.factory(scenario)
+        for port in ("u_port", "w_port", "x_port"):
+            if not hasattr(plant, port):
+                raise InputError(
+                    "--robot",
+                    f"{self.spec} returned a system without {port} (the point plant's ports u, "
+                    "w, x; srhc_drake.robots.port_map.PortMappedVehicle maps them)",
+                )
+        return plant
+
+
+def load_factory(spec: str) -> VehicleFactory:
     """The factory of ``--robot module:factory``: ``module`` imported (a dotted name on the
     Python path, or a ``.py`` file), ``factory`` a callable ``factory(scenario) -> plant`` (a
     Drake system with the point plant's ports ``u``, ``w``, ``x`` kept as ``u_port``,
@@ -263,6 +349,8 @@ def load_factory(spec: str):
             if not path.is_file():
                 raise InputError("--robot", f"file not found: {module_name}")
             mspec = importlib.util.spec_from_file_location(path.stem, path)
+            if mspec is None or mspec.loader is None:
+                raise InputError("--robot", f"cannot load {module_name} as a module")
             module = importlib.util.module_from_spec(mspec)
             mspec.loader.exec_module(module)
         else:
@@ -273,23 +361,10 @@ def load_factory(spec: str):
     if not callable(factory):
         raise InputError("--robot", f"{module_name} has no callable {attr!r}")
 
-    def make(scenario):
-        plant = factory(scenario)
-        for port in ("u_port", "w_port", "x_port"):
-            if not hasattr(plant, port):
-                raise InputError(
-                    "--robot",
-                    f"{spec} returned a system without {port} (the point plant's ports u, w, x; "
-                    "srhc_drake.robots.port_map.PortMappedVehicle maps them)",
-                )
-        return plant
-
-    make.spec = spec
-    make.body = getattr(factory, "body", None)
-    return make
+    return VehicleFactory(spec, factory, getattr(factory, "body", None))
 
 
-def add_robot_arguments(parser) -> None:
+def add_robot_arguments(parser: argparse.ArgumentParser) -> None:
     """``--robot`` and the unicycle's ``--look-ahead``, ``--body-radius``, ``--v-max``,
     ``--omega-max`` (``srhc run``, ``srhc montecarlo``)."""
     parser.add_argument(
@@ -306,7 +381,7 @@ def add_robot_arguments(parser) -> None:
     parser.add_argument("--wind-sigma", type=float, default=None, help="quadrotor: wind σ_w")
 
 
-def robot_from_args(scenario, args) -> Robot:
+def robot_from_args(scenario: Scenario, args: argparse.Namespace) -> Robot:
     """:func:`make_robot` from the flags of :func:`add_robot_arguments`."""
     return make_robot(
         scenario,
@@ -320,7 +395,7 @@ def robot_from_args(scenario, args) -> Robot:
     )
 
 
-def robot_from_settings(scenario, settings) -> Robot:
+def robot_from_settings(scenario: Scenario, settings: ControlSettings) -> Robot:
     """:func:`make_robot` from resolved control settings
     (:class:`srhc_drake.scenario.settings.ControlSettings`: the robot and its options)."""
     return make_robot(scenario, settings.robot, **settings.robot_options())

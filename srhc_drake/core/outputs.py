@@ -21,23 +21,48 @@ import errno
 import os
 import stat
 import tempfile
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, BinaryIO
 
 from srhc_drake.core.errors import InputError, ResourceError
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 #: formats matplotlib writes (``FigureCanvasBase.get_supported_filetypes`` of the Agg backend)
-FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".eps", ".ps", ".jpg", ".jpeg", ".tif",
-                   ".tiff", ".webp", ".pgf", ".raw", ".rgba")  # fmt: skip
+FIGURE_SUFFIXES = (
+    ".png",
+    ".pdf",
+    ".svg",
+    ".svgz",
+    ".eps",
+    ".ps",
+    ".jpg",
+    ".jpeg",
+    ".tif",
+    ".tiff",
+    ".webp",
+    ".pgf",
+    ".raw",
+    ".rgba",
+)
 
 
-def _short(path, limit: int = 240) -> str:
+def _short(path: object, limit: int = 240) -> str:
     """The path as given, or its last ``limit − 3`` characters after "..." when longer (the end
     names the file)."""
     text = str(path)
     return text if len(text) <= limit else "..." + text[-(limit - 3) :]
 
 
-def check_output(path, field: str, *, kind: str = "file", suffixes=None) -> Path:
+def check_output(
+    path: str | os.PathLike,
+    field: str,
+    *,
+    kind: str = "file",
+    suffixes: Iterable[str] | None = None,
+) -> Path:
     """Raise :class:`InputError` naming ``field`` unless ``path`` can be written as ``kind``
     (``"file"`` or ``"dir"``); ``suffixes``: the accepted file suffixes (lower case). Returns the
     path. Creates nothing."""
@@ -76,9 +101,10 @@ def check_output(path, field: str, *, kind: str = "file", suffixes=None) -> Path
             raise InputError(field, f"directory {_short(text)} is not writable")
     if suffixes is not None and p.suffix.lower() not in suffixes:
         raise InputError(
-            field, f"unknown file type {p.suffix or '(none)'!r} of {_short(text)}; use one of "
+            field,
+            f"unknown file type {p.suffix or '(none)'!r} of {_short(text)}; use one of "
             + ", ".join(suffixes),
-        )  # fmt: skip
+        )
     # the nearest existing ancestor: a writable directory
     parent = p.absolute().parent
     while True:
@@ -99,20 +125,20 @@ def check_output(path, field: str, *, kind: str = "file", suffixes=None) -> Path
     return p
 
 
-def _read_only(path) -> bool:
+def _read_only(path: Path) -> bool:
     try:
         return bool(os.statvfs(path).f_flag & os.ST_RDONLY)
     except OSError:
         return False
 
 
-def _fail(exc: OSError, field: str, path) -> Exception:
+def _fail(exc: OSError, field: str, path: Path) -> Exception:
     if exc.errno in (errno.ENOSPC, errno.EDQUOT):
         return ResourceError(field, f"no space left writing {_short(path)} (free space and rerun)")
     return InputError(field, f"cannot write {_short(path)}: {exc.strerror or exc}")
 
 
-def _atomic(path, field: str, write) -> Path:
+def _atomic(path: str | os.PathLike, field: str, write: Callable[[BinaryIO], object]) -> Path:
     path = Path(path)
     tmp = None
     try:
@@ -135,17 +161,17 @@ def _atomic(path, field: str, write) -> Path:
     return path
 
 
-def write_bytes(path, data: bytes, field: str = "output") -> Path:
+def write_bytes(path: str | os.PathLike, data: bytes, field: str = "output") -> Path:
     """Write ``data`` to ``path`` atomically (module docstring)."""
     return _atomic(path, field, lambda fh: fh.write(data))
 
 
-def write_text(path, text: str, field: str = "output") -> Path:
+def write_text(path: str | os.PathLike, text: str, field: str = "output") -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically (module docstring)."""
     return write_bytes(path, text.encode("utf-8"), field)
 
 
-def save_figure(fig, path, field: str = "--png", **kwargs) -> Path:
+def save_figure(fig: Figure, path: str | os.PathLike, field: str = "--png", **kwargs: Any) -> Path:
     """``fig.savefig`` to ``path`` atomically, in the format named by its suffix."""
     path = Path(path)
     fmt = path.suffix.lower().lstrip(".") or "png"

@@ -55,6 +55,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -67,6 +68,14 @@ from srhc_drake.core.jit import kernel
 from srhc_drake.core.rng import normal_at, seed_state_at
 from srhc_drake.exitlaw.commands import closed_form_command
 from srhc_drake.robots.quadrotor_kernels import quadrotor_derivatives, tilt_cosine, velocity_loop
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.domains import RecedingHorizon
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "QuadrotorBatchResult",
@@ -104,8 +113,29 @@ def _rhs(quad, s, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd
 
 
 @kernel
-def _rk4(quad, ns, s, dt, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot,
-         k1, k2, k3, k4, tmp, out):  # fmt: skip
+def _rk4(
+    quad,
+    ns,
+    s,
+    dt,
+    lp,
+    inv_s2,
+    bounded,
+    K,
+    u_hover,
+    u_max,
+    e_max,
+    prm,
+    noise,
+    cmd,
+    rot,
+    k1,
+    k2,
+    k3,
+    k4,
+    tmp,
+    out,
+):
     """One classical RK4 step of length dt from s into out (ns = state size incl. energy)."""
     _rhs(quad, s, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, k1)
     for j in range(ns):
@@ -130,9 +160,43 @@ def _radius(s, lp):
 
 
 @kernel
-def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, plan_len, n_out, n_ev,
-                  ev_t, ev_k, clear, tilt_max, h, t_max, noise_scale, inv_s2, bounded, K, u_hover,
-                  u_max, e_max, prm, cos_lost, obs_c, obs_r, ws_c, ws_r, goal_last):  # fmt: skip
+def _advance_path(
+    p,
+    quad,
+    S,
+    T,
+    KH,
+    XI,
+    SEED,
+    J,
+    status,
+    dom,
+    pid,
+    plan_law,
+    plan_len,
+    n_out,
+    n_ev,
+    ev_t,
+    ev_k,
+    clear,
+    tilt_max,
+    h,
+    t_max,
+    noise_scale,
+    inv_s2,
+    bounded,
+    K,
+    u_hover,
+    u_max,
+    e_max,
+    prm,
+    cos_lost,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    goal_last,
+):
     """Advance path p (status RUNNING) until it ends or pauses for a recovery (RECOVER).
 
     S (P, ns): state and energy; T: time; KH: index of the current grid interval of the noise;
@@ -165,8 +229,29 @@ def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, pl
             noise[k] = noise_scale * XI[p, k]
         lp = plan_law[q, d]
         eps, R = lp[3], lp[4]
-        _rk4(quad, ns, s, dt, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise,
-             cmd, rot, k1, k2, k3, k4, tmp, s1)  # fmt: skip
+        _rk4(
+            quad,
+            ns,
+            s,
+            dt,
+            lp,
+            inv_s2,
+            bounded,
+            K,
+            u_hover,
+            u_max,
+            e_max,
+            prm,
+            noise,
+            cmd,
+            rot,
+            k1,
+            k2,
+            k3,
+            k4,
+            tmp,
+            s1,
+        )
         r0 = _radius(s, lp)
         r1 = _radius(s1, lp)
         event = 0  # a sign change of the witness from positive (as Drake's directional one)
@@ -183,8 +268,29 @@ def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, pl
             side = 0
             for _ in range(60):
                 th = a + (b - a) * fa / (fa - fb) if fa != fb else 0.5 * (a + b)
-                _rk4(quad, ns, s, th * dt, lp, inv_s2, bounded, K, u_hover, u_max, e_max,
-                     prm, noise, cmd, rot, k1, k2, k3, k4, tmp, s2)  # fmt: skip
+                _rk4(
+                    quad,
+                    ns,
+                    s,
+                    th * dt,
+                    lp,
+                    inv_s2,
+                    bounded,
+                    K,
+                    u_hover,
+                    u_max,
+                    e_max,
+                    prm,
+                    noise,
+                    cmd,
+                    rot,
+                    k1,
+                    k2,
+                    k3,
+                    k4,
+                    tmp,
+                    s2,
+                )
                 fm = _radius(s2, lp) - rho
                 if abs(fm) < 1e-12 or b - a < 1e-12:
                     break
@@ -260,16 +366,82 @@ def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, pl
 
 
 @kernel(parallel=True)
-def _advance(quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, plan_len, n_out, n_ev, ev_t,
-             ev_k, clear, tilt_max, h, t_max, noise_scale, inv_s2, bounded, K, u_hover, u_max,
-             e_max, prm, cos_lost, obs_c, obs_r, ws_c, ws_r, goal_last):  # fmt: skip
+def _advance(
+    quad,
+    S,
+    T,
+    KH,
+    XI,
+    SEED,
+    J,
+    status,
+    dom,
+    pid,
+    plan_law,
+    plan_len,
+    n_out,
+    n_ev,
+    ev_t,
+    ev_k,
+    clear,
+    tilt_max,
+    h,
+    t_max,
+    noise_scale,
+    inv_s2,
+    bounded,
+    K,
+    u_hover,
+    u_max,
+    e_max,
+    prm,
+    cos_lost,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    goal_last,
+):
     """:func:`_advance_path` for every path with status RUNNING, in parallel."""
     for p in prange(S.shape[0]):
         if status[p] == RUNNING:
-            _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, plan_len, n_out,
-                          n_ev, ev_t, ev_k, clear, tilt_max, h, t_max, noise_scale, inv_s2,
-                          bounded, K, u_hover, u_max, e_max, prm, cos_lost, obs_c, obs_r, ws_c,
-                          ws_r, goal_last)  # fmt: skip
+            _advance_path(
+                p,
+                quad,
+                S,
+                T,
+                KH,
+                XI,
+                SEED,
+                J,
+                status,
+                dom,
+                pid,
+                plan_law,
+                plan_len,
+                n_out,
+                n_ev,
+                ev_t,
+                ev_k,
+                clear,
+                tilt_max,
+                h,
+                t_max,
+                noise_scale,
+                inv_s2,
+                bounded,
+                K,
+                u_hover,
+                u_max,
+                e_max,
+                prm,
+                cos_lost,
+                obs_c,
+                obs_r,
+                ws_c,
+                ws_r,
+                goal_last,
+            )
 
 
 @kernel(inline=True)
@@ -349,25 +521,36 @@ class QuadrotorBatchResult:
 class _PlanPool:
     """The law rows of every plan the runs use: plan 0 the start plan, one more per recovery."""
 
-    def __init__(self, world, variant, M, sigma, capacity_domains=32):
+    def __init__(self, world, variant, M, sigma, capacity_domains=32, u_cap=None):
         self.world, self.variant, self.M, self.sigma = world, variant, M, sigma
+        self.u_cap = u_cap
         self.rows: list[np.ndarray] = []
         self.D = capacity_domains
 
-    def add(self, domains) -> int:
+    def add(self, domains: Sequence[Domain]) -> int:
         from srhc_drake.exitlaw.closed_form import ExitLaw
 
         rows = np.array(
             [
-                ExitLaw(d.center, d.eps, d.R, s=self.sigma, variant=self.variant, M=self.M).params[
-                    :_LAW
-                ]
+                ExitLaw(
+                    d.center, d.eps, d.R, s=self.sigma, variant=self.variant, M=self.penalty(d)
+                ).params[:_LAW]
                 for d in domains
             ]
         )
         self.rows.append(rows)
         self.D = max(self.D, rows.shape[0])
         return len(self.rows) - 1
+
+    def penalty(self, d) -> float:
+        """M of domain ``d``'s law: M, or with the cap ``u_cap`` of the bounded law
+        min(M, penalty_for_input_bound(ε, R, u_cap)), as ``ExitTimeController(u_max=…)``."""
+        if self.u_cap is None or self.variant != "bounded":
+            return self.M
+        from srhc_drake.sampled.design import penalty_for_input_bound
+
+        Mu = penalty_for_input_bound(d.eps, d.R, 3, s=self.sigma, u_max=self.u_cap)
+        return min(float(self.M), Mu)
 
     def arrays(self):
         law = np.zeros((len(self.rows), self.D, _LAW))
@@ -379,7 +562,7 @@ class _PlanPool:
 
 
 def simulate_aerial_batch(
-    world,
+    world: Scenario,
     n_paths: int,
     seed: int = 0,
     *,
@@ -395,7 +578,8 @@ def simulate_aerial_batch(
     tilt_lost: float = math.pi / 2,
     n_events: int = 64,
     max_recoveries: int = 1000,
-    planner=None,
+    planner: RecedingHorizon | None = None,
+    u_max: float | None = None,
 ) -> QuadrotorBatchResult:
     """``n_paths`` runs (paths ``first_path …`` of the stream ``seed``) of the aerial robot
     (``vehicle="quadrotor"``, loop weight ``q_v``, wind σ_w = ``wind_sigma``, velocity-error limit
@@ -408,7 +592,9 @@ def simulate_aerial_batch(
     a new one otherwise. A run stops (termination ``outer``, a failed recovery) at its
     ``max_recoveries``-th outer exit, or after a cascade of :data:`ZENO_COUNT` recoveries each
     within :data:`ZENO_DT` s of the last (Drake's diagram runs such a cascade on, a few 10⁻¹⁰ s per
-    recovery, until a replan fails)."""
+    recovery, until a replan fails). ``u_max``: with ``bounded``, the cap of ``srhc run``'s
+    law: each domain's penalty is min(M, penalty_for_input_bound(ε_i, R_i, u_max)), so sup ‖u‖
+    ≤ u_max on every annulus (the Drake controller's ``u_max``)."""
     from srhc_drake.exitlaw import closed_form as ep
     from srhc_drake.planning.domains import RecedingHorizon
 
@@ -430,6 +616,9 @@ def simulate_aerial_batch(
             "controller", f"the aerial simulator needs a closed-form law, not {variant!r}"
         )
     code, Mv = ep.check_variant(variant, world.controller.M if M is None else M)
+    u_cap = u_max  # the law's cap (u_max below is the rotors' thrust limit)
+    if u_cap is not None and not (variant == "bounded" and math.isfinite(u_cap) and u_cap > 0):
+        raise InputError("u_max", f"a positive input bound of the bounded law, got {u_cap}")
     sig = np.asarray(world.sigma_matrix(), dtype=float)
     if sig.shape != (3, 3) or not np.allclose(sig, sig[0, 0] * np.eye(3)):
         raise InputError("diffusion", "the aerial simulator needs σ = s·I")
@@ -459,7 +648,7 @@ def simulate_aerial_batch(
     t0 = time.perf_counter()
     rh.start()
     rh.finish()
-    pool = _PlanPool(world, variant, Mv, sigma)
+    pool = _PlanPool(world, variant, Mv, sigma, u_cap=u_cap)
     pool.add(rh.domains)
     goal_last = bool(np.allclose(rh.domains[-1].center, world.goal_array))
 
@@ -486,7 +675,7 @@ def simulate_aerial_batch(
     failures: dict[int, str] = {}
     zeno = np.zeros(P, dtype=np.int64)
     t_rec = np.full(P, -np.inf)
-    navs: dict[int, object] = {}
+    navs: dict[int, NavigationFunction] = {}
     # the start passes the ε-balls that already hold it (the planner's advance)
     law, ln = pool.arrays()
     for d in range(ln[0] - 1):
@@ -501,10 +690,41 @@ def simulate_aerial_batch(
     while np.any(status == RUNNING):
         law, ln = pool.arrays()
         _advance(
-            quad, S, T, KH, XI, SEED, J, status, dom, pid, law, ln, n_out, n_ev, ev_t, ev_k, clear,
-            tilt, h, t_max, noise_scale, 1.0 / sigma**2, code == ep.BOUNDED, K, u_hover, u_max,
-            e_max, prm, cos_lost, oc, orad, wc, wr, goal_last,
-        )  # fmt: skip
+            quad,
+            S,
+            T,
+            KH,
+            XI,
+            SEED,
+            J,
+            status,
+            dom,
+            pid,
+            law,
+            ln,
+            n_out,
+            n_ev,
+            ev_t,
+            ev_k,
+            clear,
+            tilt,
+            h,
+            t_max,
+            noise_scale,
+            1.0 / sigma**2,
+            code == ep.BOUNDED,
+            K,
+            u_hover,
+            u_max,
+            e_max,
+            prm,
+            cos_lost,
+            oc,
+            orad,
+            wc,
+            wr,
+            goal_last,
+        )
         for p in np.flatnonzero(status == RECOVER):
             if recov[p] >= max_recoveries:
                 status[p] = OUTER
@@ -564,6 +784,7 @@ def simulate_aerial_batch(
         meta={
             "variant": variant,
             "M": float(Mv),
+            "u_max": None if u_cap is None else float(u_cap),
             "sigma": sigma,
             "q_v": float(q_v) if quad else None,
             "bandwidth": float(bandwidth) if quad else None,
@@ -577,7 +798,7 @@ def simulate_aerial_batch(
     )
 
 
-def positive_or_zero(name: str, value) -> float:
+def positive_or_zero(name: str, value: Any) -> float:
     v = float(value)
     if not (math.isfinite(v) and v >= 0):
         raise InputError(name, f"must be a non-negative number, got {value}")

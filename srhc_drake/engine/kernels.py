@@ -31,6 +31,7 @@ from srhc_drake.core.markov import (
 )
 from srhc_drake.core.rng import normal_at, normals, seed_state, seed_state_at, uniform, uniform_at
 from srhc_drake.core.variants import NONE, NUMERICAL
+from srhc_drake.engine.world_collision import chord_hit_bound, chord_skips, world_clearance3
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.exitlaw import time_penalty as tp
 from srhc_drake.exitlaw.numerical_kernels import numerical_control_kernel
@@ -177,11 +178,58 @@ def _below_exp(U, x):
 
 @kernel(propagate=True)
 def _run_path(
-    gidx, row, seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv, A, bc,
-    has_drift, qon, qtab, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
-    max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
-    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
-):  # fmt: skip
+    gidx,
+    row,
+    seed,
+    x0,
+    centers,
+    epss,
+    Rs,
+    variant,
+    M,
+    s2,
+    s2max,
+    iso,
+    sig,
+    a,
+    ainv,
+    A,
+    bc,
+    has_drift,
+    qon,
+    qtab,
+    nparams,
+    nell,
+    na,
+    t_max,
+    dt_max,
+    c_diff,
+    c_out,
+    c_drift,
+    floor,
+    repel,
+    heun,
+    max_steps,
+    do_clear,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    term,
+    t_end,
+    nseg,
+    nsteps,
+    clear,
+    s_dom,
+    s_t0,
+    s_t1,
+    s_x0,
+    s_x1,
+    s_exit,
+    s_en,
+    s_rmax,
+    s_mg,
+):
     """Simulate path ``gidx`` (global index) and write its record into row ``row`` of the outputs.
 
     The hot loop touches only per-path buffers (no array views or calls with shared arrays,
@@ -384,9 +432,21 @@ def _run_path(
             for j in range(n):
                 s_x1[row, seg, j] = x[j]
             status, k, ent = _close_segment(
-                s_t1, s_exit, s_en, s_rmax, s_mg, row, seg, t, EXIT_TIMEOUT, energy, rmax, mart,
-                k, D,
-            )  # fmt: skip
+                s_t1,
+                s_exit,
+                s_en,
+                s_rmax,
+                s_mg,
+                row,
+                seg,
+                t,
+                EXIT_TIMEOUT,
+                energy,
+                rmax,
+                mart,
+                k,
+                D,
+            )
             seg += 1
             break
     term[row] = status
@@ -398,18 +458,112 @@ def _run_path(
 
 @kernel(parallel=True)
 def _run_batch(
-    first, n_paths, seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv, A, bc,
-    has_drift, qon, qtab, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
-    max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
-    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
-):  # fmt: skip
+    first,
+    n_paths,
+    seed,
+    x0,
+    centers,
+    epss,
+    Rs,
+    variant,
+    M,
+    s2,
+    s2max,
+    iso,
+    sig,
+    a,
+    ainv,
+    A,
+    bc,
+    has_drift,
+    qon,
+    qtab,
+    nparams,
+    nell,
+    na,
+    t_max,
+    dt_max,
+    c_diff,
+    c_out,
+    c_drift,
+    floor,
+    repel,
+    heun,
+    max_steps,
+    do_clear,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    term,
+    t_end,
+    nseg,
+    nsteps,
+    clear,
+    s_dom,
+    s_t0,
+    s_t1,
+    s_x0,
+    s_x1,
+    s_exit,
+    s_en,
+    s_rmax,
+    s_mg,
+):
     for i in prange(n_paths):
         _run_path(
-            first + np.int64(i), np.int64(i), seed, x0, centers, epss, Rs, variant, M, s2, s2max, iso, sig, a, ainv,
-            A, bc, has_drift, qon, qtab, nparams, nell, na, t_max, dt_max, c_diff, c_out, c_drift, floor,
-            repel, heun, max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
-            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
-        )  # fmt: skip
+            first + np.int64(i),
+            np.int64(i),
+            seed,
+            x0,
+            centers,
+            epss,
+            Rs,
+            variant,
+            M,
+            s2,
+            s2max,
+            iso,
+            sig,
+            a,
+            ainv,
+            A,
+            bc,
+            has_drift,
+            qon,
+            qtab,
+            nparams,
+            nell,
+            na,
+            t_max,
+            dt_max,
+            c_diff,
+            c_out,
+            c_drift,
+            floor,
+            repel,
+            heun,
+            max_steps,
+            do_clear,
+            obs_c,
+            obs_r,
+            ws_c,
+            ws_r,
+            term,
+            t_end,
+            nseg,
+            nsteps,
+            clear,
+            s_dom,
+            s_t0,
+            s_t1,
+            s_x0,
+            s_x1,
+            s_exit,
+            s_en,
+            s_rmax,
+            s_mg,
+        )
 
 
 # ------------------------------------------------ the kernel, scalar form for n = 2, 3
@@ -469,19 +623,207 @@ def _close_segment3(rec, i, sg, n3, x0, x1, x2, t, code, energy, rmax, mart, k, 
 #: paths advanced side by side by one thread of the scalar kernel (module docstring, "Kernels")
 _LANES = 4
 # rows of the lane state: floats F[_F*, lane], integers I[_I*, lane]
-(_FXA, _FXB, _FXC, _FC0, _FC1, _FC2, _FU0, _FU1, _FU2, _FT, _FCMIN, _FXRA, _FXRB, _FXRC, _FCREF,
- _FRATE0, _FEN, _FMART, _FRMAX, _FEPS, _FR, _FRC, _FKAPPA, _FLAM, _FDELTA, _FDLO,
- _FF0, _FF1, _FF2, _FFN2, _FH, _FW0, _FW1, _FW2, _FYA, _FYB, _FYC) = range(37)  # fmt: skip
+(
+    _FXA,
+    _FXB,
+    _FXC,
+    _FC0,
+    _FC1,
+    _FC2,
+    _FU0,
+    _FU1,
+    _FU2,
+    _FT,
+    _FCMIN,
+    _FXRA,
+    _FXRB,
+    _FXRC,
+    _FCREF,
+    _FRATE0,
+    _FEN,
+    _FMART,
+    _FRMAX,
+    _FEPS,
+    _FR,
+    _FRC,
+    _FKAPPA,
+    _FLAM,
+    _FDELTA,
+    _FDLO,
+    _FF0,
+    _FF1,
+    _FF2,
+    _FFN2,
+    _FH,
+    _FW0,
+    _FW1,
+    _FW2,
+    _FYA,
+    _FYB,
+    _FYC,
+) = range(37)
 (_IROW, _IK, _ISEG, _ISTEPS, _ISTATUS, _IENTER, _IHIT, _ICLEAR, _ILAST) = range(9)
+
+
+@kernel(inline=True)
+def _clear3(
+    use_world,
+    n3,
+    x0,
+    x1,
+    x2,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    wk,
+    wst,
+    wP,
+    wall,
+    wsk,
+    wsP,
+    glo,
+    gh,
+    gdims,
+    cst,
+    cit,
+    wgrid,
+    wfp,
+):
+    """The clearance at x: of the balls (``ball_clearance3``, the ball path as it was) or of the
+    World (``world_collision.world_clearance3``, less the footprint radius)."""
+    if use_world:
+        return world_clearance3(
+            n3, x0, x1, x2, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, wfp
+        )
+    return ball_clearance3(x0, x1, x2, obs_c, obs_r, ws_c, ws_r)
+
+
+@kernel
+def _world_step(
+    j,
+    n3,
+    xa,
+    xb,
+    xc,
+    y0,
+    y1,
+    y2,
+    s2h,
+    xra,
+    xrb,
+    xrc,
+    cref,
+    cmin,
+    st,
+    wk,
+    wst,
+    wP,
+    wall,
+    wsk,
+    wsP,
+    glo,
+    gh,
+    gdims,
+    cst,
+    cit,
+    wgrid,
+    werr,
+    wfaces,
+    wsmode,
+    wball,
+    wlogm,
+    wfp,
+):
+    """The World collision draw of lane j's chord [x, y] (s2h = s² h) after the caller's skip
+    test (``chord_skips`` through the reference point) failed, engine.world_collision: the
+    reference point moves to x (its clearance also lowers the running minimum) and, failing the
+    skip again, one uniform against ``chord_hit_bound``. True on a collision."""
+    x0, x1, x2 = xa[j], xb[j], xc[j]
+    cc = world_clearance3(
+        n3, x0, x1, x2, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, wfp
+    )
+    xra[j], xrb[j], xrc[j], cref[j] = x0, x1, x2, cc
+    if cc < cmin[j]:
+        cmin[j] = cc
+    if chord_skips(cc, werr, wlogm, n3, x0, x1, x2, y0, y1, y2, x0, x1, x2, s2h):
+        return False
+    pb = chord_hit_bound(
+        n3, x0, x1, x2, y0, y1, y2, s2h, wk, wst, wP, wsk, wsP, werr, wfaces, wsmode, wball, wfp
+    )
+    return pb >= 1.0 or uniform_at(st, 4 * j) < pb
 
 
 @kernel
 def _run_lanes3(
-    first, lo, hi, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
-    has_drift, qon, qtab, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
-    max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
-    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
-):  # fmt: skip
+    first,
+    lo,
+    hi,
+    seed,
+    n,
+    x0,
+    centers,
+    epss,
+    Rs,
+    variant,
+    M,
+    s2,
+    s2max,
+    sig,
+    A,
+    bc,
+    has_drift,
+    qon,
+    qtab,
+    t_max,
+    dt_max,
+    c_diff,
+    c_out,
+    c_drift,
+    floor,
+    repel,
+    heun,
+    max_steps,
+    do_clear,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    term,
+    t_end,
+    nseg,
+    nsteps,
+    clear,
+    s_dom,
+    s_t0,
+    s_t1,
+    s_x0,
+    s_x1,
+    s_exit,
+    s_en,
+    s_rmax,
+    s_mg,
+    use_world,
+    wk,
+    wst,
+    wP,
+    wall,
+    wsk,
+    wsP,
+    glo,
+    gh,
+    gdims,
+    cst,
+    cit,
+    wgrid,
+    werr,
+    wfaces,
+    wsmode,
+    wball,
+    wlogm,
+    wfp,
+    coll,
+):
     """Rows ``lo … hi − 1`` (paths ``first + row``) for n = 2 or 3 with a = s² I, a square σ and a
     closed-form law (or none), ``_LANES`` paths at a time (x2 = 0 in 2-D; the arrays are padded
     to 3 columns).
@@ -520,6 +862,7 @@ def _run_lanes3(
     row, k, seg, steps, status = I[_IROW], I[_IK], I[_ISEG], I[_ISTEPS], I[_ISTATUS]
     entering, hit, clr, last = I[_IENTER], I[_IHIT], I[_ICLEAR], I[_ILAST]
     rec = (s_t1, s_x1, s_exit, s_en, s_rmax, s_mg)
+    tcol = np.full(L, math.nan)  # World path: the time of the first collision (NaN: none)
     nxt = lo
     live = 0
     for j in range(L):
@@ -532,7 +875,30 @@ def _run_lanes3(
             for j in range(L):
                 if clr[j] == 1:
                     clr[j] = 0
-                    cc = ball_clearance3(xa[j], xb[j], xc[j], obs_c, obs_r, ws_c, ws_r)
+                    cc = _clear3(
+                        use_world,
+                        n3,
+                        xa[j],
+                        xb[j],
+                        xc[j],
+                        obs_c,
+                        obs_r,
+                        ws_c,
+                        ws_r,
+                        wk,
+                        wst,
+                        wP,
+                        wall,
+                        wsk,
+                        wsP,
+                        glo,
+                        gh,
+                        gdims,
+                        cst,
+                        cit,
+                        wgrid,
+                        wfp,
+                    )
                     xra[j], xrb[j], xrc[j], cref[j] = xa[j], xb[j], xc[j], cc
                     if cc < cmin[j]:
                         cmin[j] = cc
@@ -540,9 +906,21 @@ def _run_lanes3(
                 if code >= 0:  # the segment ended through ``code``
                     hit[j] = -1
                     status[j], k[j], entering[j] = _close_segment3(
-                        rec, row[j], seg[j], n3, xa[j], xb[j], xc[j], t[j], code, energy[j],
-                        rmax[j], mart[j], k[j], D,
-                    )  # fmt: skip
+                        rec,
+                        row[j],
+                        seg[j],
+                        n3,
+                        xa[j],
+                        xb[j],
+                        xc[j],
+                        t[j],
+                        code,
+                        energy[j],
+                        rmax[j],
+                        mart[j],
+                        k[j],
+                        D,
+                    )
                     seg[j] += 1
                 while True:
                     if status[j] >= 0:  # the lane's path is over (or the lane is empty)
@@ -553,6 +931,8 @@ def _run_lanes3(
                             nseg[i] = seg[j]
                             nsteps[i] = steps[j]
                             clear[i] = cmin[j]
+                            if use_world:
+                                coll[i] = tcol[j]
                             live -= 1
                         if nxt >= hi:
                             row[j] = -1
@@ -563,10 +943,34 @@ def _run_lanes3(
                         seed_state_at(seed, np.uint64(first + row[j]), st, 4 * j)
                         xa[j], xb[j], xc[j] = x0[0], x0[1], x0[2]
                         cc = (
-                            ball_clearance3(xa[j], xb[j], xc[j], obs_c, obs_r, ws_c, ws_r)
+                            _clear3(
+                                use_world,
+                                n3,
+                                xa[j],
+                                xb[j],
+                                xc[j],
+                                obs_c,
+                                obs_r,
+                                ws_c,
+                                ws_r,
+                                wk,
+                                wst,
+                                wP,
+                                wall,
+                                wsk,
+                                wsP,
+                                glo,
+                                gh,
+                                gdims,
+                                cst,
+                                cit,
+                                wgrid,
+                                wfp,
+                            )
                             if do_clear
                             else math.nan
                         )
+                        tcol[j] = math.nan
                         cmin[j] = cc
                         xra[j], xrb[j], xrc[j], cref[j] = xa[j], xb[j], xc[j], cc
                         t[j] = 0.0
@@ -598,15 +1002,43 @@ def _run_lanes3(
                         if r <= eps[j] or r >= R[j]:
                             zd = EXIT_INNER if r <= eps[j] else EXIT_OUTER
                             status[j], k[j], entering[j] = _close_segment3(
-                                rec, i, sg, n3, xa[j], xb[j], xc[j], t[j], zd, 0.0, r, 0.0, kk,
+                                rec,
+                                i,
+                                sg,
+                                n3,
+                                xa[j],
+                                xb[j],
+                                xc[j],
+                                t[j],
+                                zd,
+                                0.0,
+                                r,
+                                0.0,
+                                kk,
                                 D,
-                            )  # fmt: skip
+                            )
                             seg[j] = sg + 1
                             continue
                         u0[j], u1[j], u2[j], rate0[j] = _law3(
-                            xa[j], xb[j], xc[j], c0[j], c1[j], c2[j], r, r2, R[j], n, variant,
-                            kappa[j], lam[j], s2, qon, qtab, k[j], eps[j],
-                        )  # fmt: skip
+                            xa[j],
+                            xb[j],
+                            xc[j],
+                            c0[j],
+                            c1[j],
+                            c2[j],
+                            r,
+                            r2,
+                            R[j],
+                            n,
+                            variant,
+                            kappa[j],
+                            lam[j],
+                            s2,
+                            qon,
+                            qtab,
+                            k[j],
+                            eps[j],
+                        )
                         rc[j] = r
                     break
             events = False
@@ -622,9 +1054,25 @@ def _run_lanes3(
             g0, g1, g2 = u0[j], u1[j], u2[j]
             if has_drift:
                 g0, g1, g2 = _affine3(
-                    g0, g1, g2, xa[j], xb[j], xc[j], b0, b1, b2,
-                    a00, a01, a02, a10, a11, a12, a20, a21, a22,
-                )  # fmt: skip
+                    g0,
+                    g1,
+                    g2,
+                    xa[j],
+                    xb[j],
+                    xc[j],
+                    b0,
+                    b1,
+                    b2,
+                    a00,
+                    a01,
+                    a02,
+                    a10,
+                    a11,
+                    a12,
+                    a20,
+                    a21,
+                    a22,
+                )
             f0[j], f1[j], f2[j] = g0, g1, g2
             gn2 = g0 * g0 + g1 * g1 + g2 * g2 if n3 else g0 * g0 + g1 * g1
             fn2[j] = gn2
@@ -672,14 +1120,46 @@ def _run_lanes3(
                 rp = math.sqrt(rp2)
                 if rp < R[j] and rp > 0.0:
                     p0, p1, p2, _ = _law3(
-                        p_0, p_1, p_2, c0[j], c1[j], c2[j], rp, rp2, R[j], n, variant,
-                        kappa[j], lam[j], s2, qon, qtab, k[j], eps[j],
-                    )  # fmt: skip
+                        p_0,
+                        p_1,
+                        p_2,
+                        c0[j],
+                        c1[j],
+                        c2[j],
+                        rp,
+                        rp2,
+                        R[j],
+                        n,
+                        variant,
+                        kappa[j],
+                        lam[j],
+                        s2,
+                        qon,
+                        qtab,
+                        k[j],
+                        eps[j],
+                    )
                     if has_drift:
                         p0, p1, p2 = _affine3(
-                            p0, p1, p2, p_0, p_1, p_2, b0, b1, b2,
-                            a00, a01, a02, a10, a11, a12, a20, a21, a22,
-                        )  # fmt: skip
+                            p0,
+                            p1,
+                            p2,
+                            p_0,
+                            p_1,
+                            p_2,
+                            b0,
+                            b1,
+                            b2,
+                            a00,
+                            a01,
+                            a02,
+                            a10,
+                            a11,
+                            a12,
+                            a20,
+                            a21,
+                            a22,
+                        )
                     hj = h[j]
                     ya[j] = xa[j] + 0.5 * (f0[j] + p0) * hj + w0[j]
                     yb[j] = xb[j] + 0.5 * (f1[j] + p1) * hj + w1[j]
@@ -712,10 +1192,82 @@ def _run_lanes3(
                     if q < 40.0 * sr2h and _below_exp(uniform_at(st, 4 * j), q / sr2h):
                         hj_ = EXIT_OUTER
             if hj_ < 0:
+                if (
+                    use_world
+                    and tcol[j] != tcol[j]
+                    and not chord_skips(
+                        cref[j],
+                        werr,
+                        wlogm,
+                        n3,
+                        xa[j],
+                        xb[j],
+                        xc[j],
+                        y_0,
+                        y_1,
+                        y_2,
+                        xra[j],
+                        xrb[j],
+                        xrc[j],
+                        s2 * hj,
+                    )
+                ):
+                    if _world_step(
+                        j,
+                        n3,
+                        xa,
+                        xb,
+                        xc,
+                        y_0,
+                        y_1,
+                        y_2,
+                        s2 * hj,
+                        xra,
+                        xrb,
+                        xrc,
+                        cref,
+                        cmin,
+                        st,
+                        wk,
+                        wst,
+                        wP,
+                        wall,
+                        wsk,
+                        wsP,
+                        glo,
+                        gh,
+                        gdims,
+                        cst,
+                        cit,
+                        wgrid,
+                        werr,
+                        wfaces,
+                        wsmode,
+                        wball,
+                        wlogm,
+                        wfp,
+                    ):
+                        tcol[j] = t[j] + hj
                 v0, v1, v2, rate1 = _law3(
-                    y_0, y_1, y_2, c0[j], c1[j], c2[j], r1, r12, Rj, n, variant, kappa[j],
-                    lam[j], s2, qon, qtab, k[j], eps[j],
-                )  # fmt: skip
+                    y_0,
+                    y_1,
+                    y_2,
+                    c0[j],
+                    c1[j],
+                    c2[j],
+                    r1,
+                    r12,
+                    Rj,
+                    n,
+                    variant,
+                    kappa[j],
+                    lam[j],
+                    s2,
+                    qon,
+                    qtab,
+                    k[j],
+                    eps[j],
+                )
                 u0[j], u1[j], u2[j] = v0, v1, v2
                 energy[j] += 0.5 * hj * (rate0[j] + rate1)
                 rate0[j] = rate1
@@ -750,9 +1302,25 @@ def _run_lanes3(
             y_2 = c2[j] + (y_2 - c2[j]) * (rho / re)
             if hj_ == EXIT_INNER or not repel:
                 v0, v1, v2, rate1 = _law3(
-                    y_0, y_1, y_2, c0[j], c1[j], c2[j], rho, rho * rho, Rj, n, variant,
-                    kappa[j], lam[j], s2, qon, qtab, k[j], eps[j],
-                )  # fmt: skip
+                    y_0,
+                    y_1,
+                    y_2,
+                    c0[j],
+                    c1[j],
+                    c2[j],
+                    rho,
+                    rho * rho,
+                    Rj,
+                    n,
+                    variant,
+                    kappa[j],
+                    lam[j],
+                    s2,
+                    qon,
+                    qtab,
+                    k[j],
+                    eps[j],
+                )
                 u0[j], u1[j], u2[j] = v0, v1, v2
                 if rate1 != rate1:  # undefined on the sphere: left-point rule
                     rate1 = rate0[j]
@@ -762,6 +1330,63 @@ def _run_lanes3(
                     energy[j] += 0.5 * theta * hj * (rate0[j] + rate1)
             else:  # the law is infinite on the outer sphere: left-point rule
                 energy[j] += theta * hj * rate0[j]
+            if (
+                use_world
+                and tcol[j] != tcol[j]
+                and theta > 0.0
+                and not chord_skips(
+                    cref[j],
+                    werr,
+                    wlogm,
+                    n3,
+                    xa[j],
+                    xb[j],
+                    xc[j],
+                    y_0,
+                    y_1,
+                    y_2,
+                    xra[j],
+                    xrb[j],
+                    xrc[j],
+                    s2 * theta * hj,
+                )
+            ):
+                if _world_step(
+                    j,
+                    n3,
+                    xa,
+                    xb,
+                    xc,
+                    y_0,
+                    y_1,
+                    y_2,
+                    s2 * theta * hj,
+                    xra,
+                    xrb,
+                    xrc,
+                    cref,
+                    cmin,
+                    st,
+                    wk,
+                    wst,
+                    wP,
+                    wall,
+                    wsk,
+                    wsP,
+                    glo,
+                    gh,
+                    gdims,
+                    cst,
+                    cit,
+                    wgrid,
+                    werr,
+                    wfaces,
+                    wsmode,
+                    wball,
+                    wlogm,
+                    wfp,
+                ):
+                    tcol[j] = t[j] + theta * hj
             t[j] += theta * hj
             xa[j], xb[j], xc[j] = y_0, y_1, y_2
             if rho > rmax[j]:
@@ -774,19 +1399,145 @@ def _run_lanes3(
 
 @kernel(parallel=True)
 def _run_batch3(
-    first, n_paths, block, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
-    has_drift, qon, qtab, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
-    max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
-    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
-):  # fmt: skip
+    first,
+    n_paths,
+    block,
+    seed,
+    n,
+    x0,
+    centers,
+    epss,
+    Rs,
+    variant,
+    M,
+    s2,
+    s2max,
+    sig,
+    A,
+    bc,
+    has_drift,
+    qon,
+    qtab,
+    t_max,
+    dt_max,
+    c_diff,
+    c_out,
+    c_drift,
+    floor,
+    repel,
+    heun,
+    max_steps,
+    do_clear,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    term,
+    t_end,
+    nseg,
+    nsteps,
+    clear,
+    s_dom,
+    s_t0,
+    s_t1,
+    s_x0,
+    s_x1,
+    s_exit,
+    s_en,
+    s_rmax,
+    s_mg,
+    use_world,
+    wk,
+    wst,
+    wP,
+    wall,
+    wsk,
+    wsP,
+    glo,
+    gh,
+    gdims,
+    cst,
+    cit,
+    wgrid,
+    werr,
+    wfaces,
+    wsmode,
+    wball,
+    wlogm,
+    wfp,
+    coll,
+):
     """All paths in blocks of ``block`` rows (:func:`_run_lanes3`), the blocks spread over the
     threads."""
     for b in prange((n_paths + block - 1) // block):
         lo = np.int64(b) * block
         hi = min(lo + block, n_paths)
         _run_lanes3(
-            first, lo, hi, seed, n, x0, centers, epss, Rs, variant, M, s2, s2max, sig, A, bc,
-            has_drift, qon, qtab, t_max, dt_max, c_diff, c_out, c_drift, floor, repel, heun,
-            max_steps, do_clear, obs_c, obs_r, ws_c, ws_r,
-            term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg,
-        )  # fmt: skip
+            first,
+            lo,
+            hi,
+            seed,
+            n,
+            x0,
+            centers,
+            epss,
+            Rs,
+            variant,
+            M,
+            s2,
+            s2max,
+            sig,
+            A,
+            bc,
+            has_drift,
+            qon,
+            qtab,
+            t_max,
+            dt_max,
+            c_diff,
+            c_out,
+            c_drift,
+            floor,
+            repel,
+            heun,
+            max_steps,
+            do_clear,
+            obs_c,
+            obs_r,
+            ws_c,
+            ws_r,
+            term,
+            t_end,
+            nseg,
+            nsteps,
+            clear,
+            s_dom,
+            s_t0,
+            s_t1,
+            s_x0,
+            s_x1,
+            s_exit,
+            s_en,
+            s_rmax,
+            s_mg,
+            use_world,
+            wk,
+            wst,
+            wP,
+            wall,
+            wsk,
+            wsP,
+            glo,
+            gh,
+            gdims,
+            cst,
+            cit,
+            wgrid,
+            werr,
+            wfaces,
+            wsmode,
+            wball,
+            wlogm,
+            wfp,
+            coll,
+        )

@@ -75,9 +75,12 @@ Confidence limits are those of the central limit theorem on the per-path estimat
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 from numba import prange
 
 from srhc_drake.core.checks import finite, integer, positive
@@ -85,6 +88,9 @@ from srhc_drake.core.errors import InputError
 from srhc_drake.core.jit import kernel
 from srhc_drake.core.rng import normals, seed_state, uniform
 from srhc_drake.exitlaw import closed_form as ep
+
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
 
 #: end codes of one simulated piece of path
 END_INNER, END_OUTER, END_STOP, END_LEVEL = 0, 1, 2, 3
@@ -108,8 +114,9 @@ def tilt_w(r, eps, n):
 
 
 @kernel
-def annulus_run(x, c, eps, R, s2, M, beta, st, t_stop, d_stop, c_diff, c_out, c_drift, floor,
-                dt_max, max_steps):  # fmt: skip
+def annulus_run(
+    x, c, eps, R, s2, M, beta, st, t_stop, d_stop, c_diff, c_out, c_drift, floor, dt_max, max_steps
+):
     """Run the chain of the module docstring from x (overwritten with the end state) under the
     drift (1 − β) u_M + β u_T, until the inner sphere (END_INNER), the outer sphere (END_OUTER),
     the time ``t_stop`` or ``max_steps`` steps (END_STOP), or a grid point with R − r ≤ ``d_stop``
@@ -213,16 +220,54 @@ def annulus_run(x, c, eps, R, s2, M, beta, st, t_stop, d_stop, c_diff, c_out, c_
 
 
 @kernel(parallel=True)
-def annulus_batch(X0, key, seed, c, eps, R, s2, M, beta, t_stop, d_stop, c_diff, c_out, c_drift,
-                  floor, dt_max, max_steps, code, logw, tend, nsteps, Xend):  # fmt: skip
+def annulus_batch(
+    X0,
+    key,
+    seed,
+    c,
+    eps,
+    R,
+    s2,
+    M,
+    beta,
+    t_stop,
+    d_stop,
+    c_diff,
+    c_out,
+    c_drift,
+    floor,
+    dt_max,
+    max_steps,
+    code,
+    logw,
+    tend,
+    nsteps,
+    Xend,
+):
     """:func:`annulus_run` for every row of X0 (path i keyed by key + i in the generator
     stream of ``seed``), results into the output arrays."""
     for i in prange(X0.shape[0]):
         st = np.empty(4, dtype=np.uint64)
         seed_state(seed, np.uint64(key + i), st)
         x = X0[i].copy()
-        k, lw, t, ns = annulus_run(x, c, eps, R, s2, M, beta, st, t_stop, d_stop, c_diff, c_out,
-                                   c_drift, floor, dt_max, max_steps)  # fmt: skip
+        k, lw, t, ns = annulus_run(
+            x,
+            c,
+            eps,
+            R,
+            s2,
+            M,
+            beta,
+            st,
+            t_stop,
+            d_stop,
+            c_diff,
+            c_out,
+            c_drift,
+            floor,
+            dt_max,
+            max_steps,
+        )
         code[i] = k
         logw[i] = lw
         tend[i] = t
@@ -232,8 +277,29 @@ def annulus_batch(X0, key, seed, c, eps, R, s2, M, beta, t_stop, d_stop, c_diff,
 
 
 @kernel(parallel=True)
-def plan_batch(n_paths, first, seed, x0, centers, epss, Rs, s2, M, beta, t_stop, c_diff, c_out,
-               c_drift, floor, dt_max, max_steps, est, event, stopped, nsteps):  # fmt: skip
+def plan_batch(
+    n_paths,
+    first,
+    seed,
+    x0,
+    centers,
+    epss,
+    Rs,
+    s2,
+    M,
+    beta,
+    t_stop,
+    c_diff,
+    c_out,
+    c_drift,
+    floor,
+    dt_max,
+    max_steps,
+    est,
+    event,
+    stopped,
+    nsteps,
+):
     """Per path (module docstring, "A plan"): est = Σ over the domains passed of the weighted
     indicator of one tilted path from the entry state; event = 1 when the target path itself left
     a domain through its outer sphere (plain Monte Carlo from the same paths); stopped = 1 when a
@@ -268,14 +334,46 @@ def plan_batch(n_paths, first, seed, x0, centers, epss, Rs, s2, M, beta, t_stop,
                 for j in range(n):
                     xt[j] = x[j]
                 seed_state(seed, np.uint64((gi * D + k) * 2), st)
-                kt, lw, _, m1 = annulus_run(xt, c, epss[k], Rs[k], s2, M, beta, st, t_stop, 0.0,
-                                            c_diff, c_out, c_drift, floor, dt_max, max_steps)  # fmt: skip
+                kt, lw, _, m1 = annulus_run(
+                    xt,
+                    c,
+                    epss[k],
+                    Rs[k],
+                    s2,
+                    M,
+                    beta,
+                    st,
+                    t_stop,
+                    0.0,
+                    c_diff,
+                    c_out,
+                    c_drift,
+                    floor,
+                    dt_max,
+                    max_steps,
+                )
                 ns += m1
                 if kt == END_OUTER:
                     e += math.exp(lw)
             seed_state(seed, np.uint64((gi * D + k) * 2 + 1), st)
-            kp, _, _, m2 = annulus_run(x, c, epss[k], Rs[k], s2, M, 0.0, st, t_stop, 0.0,
-                                       c_diff, c_out, c_drift, floor, dt_max, max_steps)  # fmt: skip
+            kp, _, _, m2 = annulus_run(
+                x,
+                c,
+                epss[k],
+                Rs[k],
+                s2,
+                M,
+                0.0,
+                st,
+                t_stop,
+                0.0,
+                c_diff,
+                c_out,
+                c_drift,
+                floor,
+                dt_max,
+                max_steps,
+            )
             ns += m2
             if kp == END_OUTER:
                 ev = 1
@@ -312,8 +410,14 @@ class ChainStep:
         positive("step.dt_max", self.dt_max)
         positive("step.t_stop", self.t_stop)
         integer("step.max_steps", self.max_steps)
-        return (float(self.c_diff), float(self.c_out), float(self.c_drift), float(self.floor),
-                float(self.dt_max), int(self.max_steps))  # fmt: skip
+        return (
+            float(self.c_diff),
+            float(self.c_out),
+            float(self.c_drift),
+            float(self.floor),
+            float(self.dt_max),
+            int(self.max_steps),
+        )
 
 
 @dataclass
@@ -330,21 +434,21 @@ class PathSample:
     events: np.ndarray | None = None
 
 
-def check_confidence(confidence) -> float:
+def check_confidence(confidence: Any) -> float:
     c = finite("confidence", confidence)
     if not 0 < c < 1:
         raise InputError("confidence", f"must lie in (0, 1), got {c}")
     return c
 
 
-def check_penalty(M) -> float:
+def check_penalty(M: Any) -> float:
     M = finite("M", M)
     if M <= 0:
         raise InputError("M", f"must be positive, got {M}")
     return M
 
 
-def check_beta(beta) -> float:
+def check_beta(beta: Any) -> float:
     b = finite("beta", beta)
     if not 0 <= b <= 1:
         raise InputError("beta", f"must lie in [0, 1], got {b}")
@@ -365,7 +469,9 @@ def _annulus_args(x0, center, eps, R, M, s):
     return x, c, eps, R, check_penalty(M), positive("s", s) ** 2, r0
 
 
-def penalty_for_probability(p, x0, center, eps, R) -> float:
+def penalty_for_probability(
+    p: float, x0: npt.ArrayLike, center: npt.ArrayLike, eps: float, R: float
+) -> float:
     """The penalty M at which the closed form p_out(x0) equals p: from
     e^(−M)(1 − g)/(e^(−M)(1 − g) + g) = p, e^(−M) = p g / ((1 − p)(1 − g))."""
     p = finite("p", p)
@@ -378,8 +484,19 @@ def penalty_for_probability(p, x0, center, eps, R) -> float:
     return M
 
 
-def sample_annulus(x0, center, eps, R, M, *, paths: int, s: float = 1.0, seed: int = 0,
-                   beta: float = 1.0, step: ChainStep | None = None) -> PathSample:  # fmt: skip
+def sample_annulus(
+    x0: npt.ArrayLike,
+    center: npt.ArrayLike,
+    eps: float,
+    R: float,
+    M: float,
+    *,
+    paths: int,
+    s: float = 1.0,
+    seed: int = 0,
+    beta: float = 1.0,
+    step: ChainStep | None = None,
+) -> PathSample:
     """Per-path weighted outer-exit indicators W·1{outer} on one annulus, simulated under the
     drift (1 − β) u_M + β u_T (β = 0: plain Monte Carlo of the target chain, W = 1)."""
     integer("paths", paths)
@@ -393,14 +510,43 @@ def sample_annulus(x0, center, eps, R, M, *, paths: int, s: float = 1.0, seed: i
     logw, tend = np.empty(paths), np.empty(paths)
     ns = np.empty(paths, np.int64)
     Xe = np.empty_like(X0)
-    annulus_batch(X0, 0, np.uint64(seed), c, eps, R, s2, M, beta, float(step.t_stop), 0.0,
-                  cdf, cout, cdr, fl, dtm, mx, code, logw, tend, ns, Xe)  # fmt: skip
+    annulus_batch(
+        X0,
+        0,
+        np.uint64(seed),
+        c,
+        eps,
+        R,
+        s2,
+        M,
+        beta,
+        float(step.t_stop),
+        0.0,
+        cdf,
+        cout,
+        cdr,
+        fl,
+        dtm,
+        mx,
+        code,
+        logw,
+        tend,
+        ns,
+        Xe,
+    )
     w = np.exp(logw)
-    return PathSample(values=np.where(code == END_OUTER, w, 0.0), paths=paths,
-                      steps=int(ns.sum()), weights=w, stopped=int(np.sum(code == END_STOP)))  # fmt: skip
+    return PathSample(
+        values=np.where(code == END_OUTER, w, 0.0),
+        paths=paths,
+        steps=int(ns.sum()),
+        weights=w,
+        stopped=int(np.sum(code == END_STOP)),
+    )
 
 
-def splitting_levels(r0, eps, R, M, n, ratio: float = 0.2) -> np.ndarray:
+def splitting_levels(
+    r0: float, eps: float, R: float, M: float, n: int, ratio: float = 0.2
+) -> np.ndarray:
     """Distances to the outer sphere d_k = (R − r0) ρ^k, k = 1, 2, …, the last one the first
     below d* = e^(−M)/|g'(R)| (below which g_M is nearly flat)."""
     gp = -ep.radial_terms(R, eps, R, n, ep.EXACT, 0.0)[3]
@@ -410,8 +556,19 @@ def splitting_levels(r0, eps, R, M, n, ratio: float = 0.2) -> np.ndarray:
     return d0 * ratio ** np.arange(1, k + 1)
 
 
-def split_annulus(x0, center, eps, R, M, *, paths: int, s: float = 1.0, seed: int = 0,
-                  ratio: float = 0.2, step: ChainStep | None = None) -> dict:  # fmt: skip
+def split_annulus(
+    x0: npt.ArrayLike,
+    center: npt.ArrayLike,
+    eps: float,
+    R: float,
+    M: float,
+    *,
+    paths: int,
+    s: float = 1.0,
+    seed: int = 0,
+    ratio: float = 0.2,
+    step: ChainStep | None = None,
+) -> dict:
     """Fixed-effort multilevel splitting (module docstring) with ``paths`` particles per stage;
     one run gives one estimate. Returns the estimate, the stage fractions p̂_k, the outer exits
     o_k per stage, the levels and the paths and steps used."""
@@ -434,8 +591,30 @@ def split_annulus(x0, center, eps, R, M, *, paths: int, s: float = 1.0, seed: in
         logw, tend = np.empty(paths), np.empty(paths)
         ns = np.empty(paths, np.int64)
         Xe = np.empty_like(X)
-        annulus_batch(X, k * paths, np.uint64(seed), c, eps, R, s2, M, 0.0, float(step.t_stop),
-                      d_stop, cdf, cout, cdr, fl, dtm, mx, code, logw, tend, ns, Xe)  # fmt: skip
+        annulus_batch(
+            X,
+            k * paths,
+            np.uint64(seed),
+            c,
+            eps,
+            R,
+            s2,
+            M,
+            0.0,
+            float(step.t_stop),
+            d_stop,
+            cdf,
+            cout,
+            cdr,
+            fl,
+            dtm,
+            mx,
+            code,
+            logw,
+            tend,
+            ns,
+            Xe,
+        )
         steps += int(ns.sum())
         o = int(np.sum(code == END_OUTER))
         est += prod * o / paths
@@ -448,12 +627,28 @@ def split_annulus(x0, center, eps, R, M, *, paths: int, s: float = 1.0, seed: in
         if up.size == 0:
             break
         X = np.ascontiguousarray(Xe[rng.choice(up, size=paths, replace=True)])
-    return dict(estimate=est, fractions=fracs, outer=outs, levels=levels.tolist(),
-                paths=paths * len(outs), steps=steps)  # fmt: skip
+    return dict(
+        estimate=est,
+        fractions=fracs,
+        outer=outs,
+        levels=levels.tolist(),
+        paths=paths * len(outs),
+        steps=steps,
+    )
 
 
-def sample_plan(domains, x0, M, *, paths: int, s: float = 1.0, seed: int = 0, beta: float = 1.0,
-                step: ChainStep | None = None, first_path: int = 0) -> PathSample:  # fmt: skip
+def sample_plan(
+    domains: Sequence[Domain],
+    x0: npt.ArrayLike,
+    M: float,
+    *,
+    paths: int,
+    s: float = 1.0,
+    seed: int = 0,
+    beta: float = 1.0,
+    step: ChainStep | None = None,
+    first_path: int = 0,
+) -> PathSample:
     """Per-path estimates of P(some domain of the chain is left through its outer sphere), the
     bounded law with penalty M in every domain (module docstring, "A plan"); ``events``: the plain
     Monte Carlo indicators of the same target paths. β = 0 gives plain Monte Carlo in both."""
@@ -478,9 +673,35 @@ def sample_plan(domains, x0, M, *, paths: int, s: float = 1.0, seed: int = 0, be
     cdf, cout, cdr, fl, dtm, mx = step.args()
     est = np.empty(paths)
     ev, sp, ns = (np.empty(paths, np.int64) for _ in range(3))
-    plan_batch(paths, first_path, np.uint64(seed), x, centers, epss, Rs, s2, M, beta,
-               float(step.t_stop), cdf, cout, cdr, fl, dtm, mx, est, ev, sp, ns)  # fmt: skip
+    plan_batch(
+        paths,
+        first_path,
+        np.uint64(seed),
+        x,
+        centers,
+        epss,
+        Rs,
+        s2,
+        M,
+        beta,
+        float(step.t_stop),
+        cdf,
+        cout,
+        cdr,
+        fl,
+        dtm,
+        mx,
+        est,
+        ev,
+        sp,
+        ns,
+    )
     if beta == 0.0:
         est = ev.astype(float)
-    return PathSample(values=est, paths=2 * paths * len(doms) if beta else paths * len(doms),
-                      steps=int(ns.sum()), stopped=int(sp.sum()), events=ev)  # fmt: skip
+    return PathSample(
+        values=est,
+        paths=2 * paths * len(doms) if beta else paths * len(doms),
+        steps=int(ns.sum()),
+        stopped=int(sp.sum()),
+        events=ev,
+    )

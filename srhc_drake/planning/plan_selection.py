@@ -13,6 +13,7 @@ bound). The choice is cached per scenario geometry, settings, rule and seed.
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -28,12 +29,15 @@ from srhc_drake.planning.navigation import (
 )
 from srhc_drake.scenario.model import K_RULES
 
-__all__ = ["plan_scenario", "select_navigation"]
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
+
+__all__ = ["plan_method", "plan_scenario", "select_navigation"]
 
 _SELECT_CACHE: dict = {}
 
 
-def _scenario_key(scenario, seed, options) -> tuple:
+def _scenario_key(scenario: Scenario, seed: int, options: dict) -> tuple:
     p = scenario.planner
     settings = tuple(getattr(p, f) for f in p.__dataclass_fields__)
     return (
@@ -63,19 +67,21 @@ def _trial(scenario, seed, world, k, options, bound):
     spacing = float(scenario.planner.spacing)
 
     def check():
-        b = rh._b
+        b = rh._builder
         r = float(np.linalg.norm(b.waypoints[-1] - world.goal))
         if bound is not None and len(b.domains) + np.ceil(r / spacing - 1e-9) > bound:
             raise _Bounded(f"more than {bound} domains", condition="bound")
 
     rh.start()  # the first window (as in the receding horizon: freezes the domains handed out)
     check()
-    while rh._b.place_next():
+    while rh._builder.place_next():
         check()
     return rh, c
 
 
-def _no_plan_error(scenario, trials, last_error) -> PlanningError:
+def _no_plan_error(
+    scenario: Scenario, trials: list, last_error: PlanningError | None
+) -> PlanningError:
     """The error when no exponent admits a plan: the trial that placed the most waypoints, and,
     when it failed next to the goal, the numbers of the goal domain that collide ((14)–(15))."""
     failed = [t for t in trials if t.get("waypoint") is not None]
@@ -112,7 +118,7 @@ def _no_plan_error(scenario, trials, last_error) -> PlanningError:
     )
 
 
-def _trial_order(k0: int):
+def _trial_order(k0: int) -> tuple[list[int], list[int], list[int]]:
     """Exponents of :data:`K_LADDER` in the order :func:`_select` tries them: ``k0``, then up,
     then down (each direction a generator, so that the caller can stop it)."""
     up = [k for k in _nv.K_LADDER if k > k0]
@@ -206,7 +212,9 @@ def _select(scenario, seed, options):
     return nav, ev, rh
 
 
-def select_navigation(scenario, *, seed: int | None = None, **options):
+def select_navigation(
+    scenario: Scenario, *, seed: int | None = None, **options: Any
+) -> tuple[NavigationFunction, dict]:
     """``(NavigationFunction, evidence)`` used by the plans of ``scenario`` (k = 0: automatic).
 
     Automatic k. ``k_start`` (:func:`srhc_drake.planning.navigation.k_start`) is the largest exponent of
@@ -229,13 +237,29 @@ def select_navigation(scenario, *, seed: int | None = None, **options):
     return nav, ev
 
 
-def plan_scenario(scenario, *, seed: int | None = None, **options) -> Plan:
+def plan_method(scenario: Scenario) -> str:
+    """``planner.method`` resolved: ``auto`` is ``navigation`` for a ball scenario (as before the
+    geodesic planner existed) and ``geodesic`` for a scenario with a ``world`` entry."""
+    from srhc_drake.scenario.world_settings import has_world
+
+    m = getattr(scenario.planner, "method", "auto") or "auto"
+    if m == "auto":
+        return "geodesic" if has_world(scenario) else "navigation"
+    return m
+
+
+def plan_scenario(scenario: Scenario, *, seed: int | None = None, **options: Any) -> Plan:
     """The full plan: the receding horizon of :class:`~srhc_drake.planning.domains.RecedingHorizon` run to
-    the goal.
+    the goal; with ``planner.method`` geodesic (:func:`plan_method`) the plan of
+    :func:`srhc_drake.planning.geodesic.plan_geodesic`.
 
     Identical to calling ``start()`` and then ``replan`` at every nominal switch. The choice of k
     (:func:`select_navigation`) is cached; ``Plan.k_cached`` says whether this call found it so.
     """
+    if plan_method(scenario) == "geodesic":
+        from srhc_drake.planning.geodesic import plan_geodesic
+
+        return plan_geodesic(scenario)
     t0 = time.perf_counter()
     nav, ev, rh = _select(scenario, seed, options)
     options.pop("k_rule", None)

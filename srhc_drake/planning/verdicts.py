@@ -62,12 +62,19 @@ every check was evaluated and holds.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
-from srhc_drake.core.markov import GOAL, INNER, OUTER, TERM_TIMEOUT, TIMEOUT, MarkovString
+from srhc_drake.core.markov import GOAL, INNER, OUTER, TERM_TIMEOUT, TIMEOUT, MarkovString, Segment
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["Check", "RunVerdicts", "BatchVerdicts", "check_run", "check_batch", "CHECKS"]
 
@@ -186,11 +193,11 @@ def _value_function(V, scenario, k):
 def check_run(
     markov_string: MarkovString | dict,
     *,
-    scenario=None,
-    V=None,
+    scenario: Scenario | None = None,
+    V: NavigationFunction | Callable[[np.ndarray], np.ndarray] | None = None,
     k: float | None = None,
     gamma_slope: float | None = None,
-    goal=None,
+    goal: npt.ArrayLike | None = None,
     goal_tolerance: float | None = None,
     sphere_tol: float = 1e-6,
     sampled: bool = False,
@@ -304,7 +311,8 @@ def check_run(
     # -- V decrease at the switch states ----------------------------------------------------
     Vf = _value_function(V, scenario, k)
     # per generation (a new one after each recovered outer exit): its run of inner exits
-    chains, cur = [], []
+    chains: list[list[Segment]] = []
+    cur: list[Segment] = []
     for j, sg in enumerate(segs):
         if j and segs[j - 1].exit == OUTER:
             chains.append(cur)
@@ -383,17 +391,20 @@ def check_run(
         bound_kind = "R_i" if np.any(use_R) else "r_max"
     if sampled and bound_kind == "R_i":
         bound, bound_kind = math.nan, None  # a sampled path may leave B(x_i, R_i)
+    collision_holds: bool | None
+    value: float | None
     if math.isfinite(measured):
-        holds, value, source = measured > 0, measured, "measured"
+        # a collision the simulator drew between grid points (events False) overrides
+        collision_holds, value, source = measured > 0 and events is not False, measured, "measured"
     elif events is not None:
-        holds, value, source = bool(events), None, "events"
+        collision_holds, value, source = bool(events), None, "events"
     elif math.isfinite(bound):
         value, source = bound, f"bound ({bound_kind})"
-        holds = (bound >= 0 and outer == 0) if bound_kind == "R_i" else bound > 0
+        collision_holds = (bound >= 0 and outer == 0) if bound_kind == "R_i" else bound > 0
     else:
-        holds, value, source = None, None, "none"
+        collision_holds, value, source = None, None, "none"
     checks["collision_free"] = Check(
-        None if holds is None else bool(holds),
+        None if collision_holds is None else bool(collision_holds),
         value,
         {"source": source, "measured": measured, "bound": bound},
     )
@@ -408,7 +419,7 @@ def check_run(
     )
 
 
-def _switch_deviation(X, C, E, sampled: bool) -> np.ndarray:
+def _switch_deviation(X: np.ndarray, C: np.ndarray, E: np.ndarray, sampled: bool) -> np.ndarray:
     """Per switch: ``| ‖x − x_i‖ − ε_i |`` (on the sphere N_i), or for a sampled run the excess
     ``‖x − x_i‖ − ε_i`` over the closed ball (≤ 0 inside). X, C: (..., n); E: (...)."""
     r = np.sqrt(np.sum((X - C) ** 2, axis=-1))
@@ -447,13 +458,13 @@ class BatchVerdicts:
 
 
 def check_batch(
-    result,
+    result: Any,
     *,
-    scenario=None,
-    V=None,
+    scenario: Scenario | None = None,
+    V: NavigationFunction | Callable[[np.ndarray], np.ndarray] | None = None,
     k: float | None = None,
     gamma_slope: float | None = None,
-    goal=None,
+    goal: npt.ArrayLike | None = None,
     goal_tolerance: float | None = None,
     sphere_tol: float = 1e-6,
 ) -> BatchVerdicts:
@@ -547,10 +558,10 @@ def check_batch(
         v0 = Vf(X0[:, 0])  # (P,)
         vx = np.full((P, Smax), np.nan)
         vx[lead] = Vf(X1[lead])
-        V = np.concatenate([v0[:, None], vx], axis=1)  # V(x(t_0)), V(x(t_1)), ...
+        Vt = np.concatenate([v0[:, None], vx], axis=1)  # V(x(t_0)), V(x(t_1)), ...
         W = np.concatenate([X0[:, :1], C[:, :-1]], axis=1)  # x_0 (start), x_1, ... waypoints
         gam = gamma_slope * np.sqrt(np.sum((W - G[:, None, :]) ** 2, axis=2))
-        dv = np.diff(V, axis=1)
+        dv = np.diff(Vt, axis=1)
         m = -gam - dv
         with np.errstate(invalid="ignore"):
             worst = np.min(np.where(lead, m, np.inf), axis=1)
@@ -584,6 +595,9 @@ def check_batch(
     with np.errstate(invalid="ignore"):
         b_hold = np.where(use_R_any, (bound >= 0) & (outer == 0), bound > 0)
         h = np.where(m_ok, measured > 0, b_hold)
+    collided = getattr(result, "collided", None)  # the World path's drawn collisions
+    if collided is not None:
+        h = h & ~collided
     holds["collision_free"] = tri(h, m_ok | b_ok)
     values["collision_free"] = np.where(m_ok, measured, np.where(b_ok, bound, np.nan))
     holds = {c: holds[c] for c in CHECKS}

@@ -27,11 +27,19 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.planning.domains import RecedingHorizon
+
+if TYPE_CHECKING:
+    from pydrake.systems.framework import Context
+
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["LagTolerantRecedingHorizon", "VehicleLagError", "lag_diagnosis"]
 
@@ -48,7 +56,7 @@ class VehicleLagError(InputError):
     an :class:`~srhc_drake.core.errors.InputError` of ``controller.variant`` (one line, exit 2)."""
 
 
-def lag_diagnosis(nav, context, exc: BaseException) -> VehicleLagError | None:
+def lag_diagnosis(nav: Any, context: Context, exc: BaseException) -> VehicleLagError | None:
     """The one-line diagnosis of a step collapse ``exc`` of the navigation diagram ``nav`` at
     ``context`` (the simulator's, at the last accepted step), or None when it is not the exact
     law's singularity: an unbounded law (exact, paper, numerical) whose steered point is within
@@ -56,7 +64,9 @@ def lag_diagnosis(nav, context, exc: BaseException) -> VehicleLagError | None:
     if STEP_COLLAPSE not in str(exc):
         return None
     ctrl, planner, plant = (getattr(nav, k, None) for k in ("controller", "planner", "plant"))
-    if getattr(ctrl, "bounded", True) or planner is None or not hasattr(planner, "horizon"):
+    if ctrl is None or getattr(ctrl, "bounded", True) or planner is None or plant is None:
+        return None
+    if not hasattr(planner, "horizon"):
         return None
     h = planner.horizon(planner.GetMyContextFromRoot(context))
     d = h.domains[0]
@@ -83,29 +93,63 @@ class LagTolerantRecedingHorizon(RecedingHorizon):
     larger margin then leaves a layer beyond every outer sphere where recovery domains fit
     (module docstring)."""
 
-    def __init__(self, scenario, *, recovery_margin: float, room: float, seed=None):
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        recovery_margin: float,
+        room: float,
+        seed: int | None = None,
+        clearance_fraction: float | None = None,
+    ):
         super().__init__(scenario, seed=seed)
+        if clearance_fraction is not None and not (0 < clearance_fraction < 1):
+            raise InputError("clearance_fraction", f"must be in (0, 1), got {clearance_fraction}")
+        self.clearance_fraction = clearance_fraction
         for name, v in (("recovery_margin", recovery_margin), ("room", room)):
             if not (math.isfinite(v) and v >= 0):
                 raise InputError(name, f"must be a finite non-negative number, got {v}")
         self.recovery_margin = float(recovery_margin)
         self.room = float(room)
         self._recovering = False
+        self._margin_now = self.recovery_margin
 
-    def recover(self, x):
+    def recovery_margin_at(self, x: npt.ArrayLike) -> float:
+        """The clearance margin of a recovery from ``x``: ``recovery_margin``, or with
+        ``clearance_fraction`` f the smaller min(recovery_margin, f c(x)), so that a state that
+        an outer exit left inside the margin layer (c(x) < recovery_margin) still gets a
+        reference path and a first domain (module docstring)."""
+        m = self.recovery_margin
+        if self.clearance_fraction is not None:
+            c = float(self.nav.world.clearance(np.asarray(x, float)[None])[0])
+            m = min(m, self.clearance_fraction * max(c, 0.0))
+        return m
+
+    def recover(self, x: npt.ArrayLike) -> list[Domain]:
         self._recovering = True
+        self._margin_now = self.recovery_margin_at(x)
         try:
             return super().recover(x)
         finally:
             self._recovering = False
 
+    def _new(self, x0, eps0: float = 0.0) -> None:
+        if not (self._recovering and self.clearance_fraction is not None):
+            return super()._new(x0, eps0)
+        keep = self.settings  # the recovery's reference path keeps the recovery's margin
+        self.settings = dataclasses.replace(keep, clearance_margin=self._margin_now)
+        try:
+            super()._new(x0, eps0)
+        finally:
+            self.settings = keep
+
     def finish(self) -> None:
-        if self._recovering and not self._b.domains:  # the recovery's first domain
+        if self._recovering and not self._builder.domains:  # the recovery's first domain
             keep, im = self.settings, self.inclusion_margin
-            self.settings = dataclasses.replace(keep, clearance_margin=self.recovery_margin)
+            self.settings = dataclasses.replace(keep, clearance_margin=self._margin_now)
             self.inclusion_margin = max(im, self.room)
             try:
-                self._b.place_next()
+                self._builder.place_next()
             finally:
                 self.settings, self.inclusion_margin = keep, im
         super().finish()

@@ -34,8 +34,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "ControlSettings",
@@ -103,7 +107,7 @@ class ControlSettings:
     @classmethod
     def resolve(
         cls,
-        scenario=None,
+        scenario: Scenario | None = None,
         *,
         rate: float | None = None,
         u_max: float | None = None,
@@ -112,7 +116,7 @@ class ControlSettings:
         risk: float | None = None,
         robot: str | None = None,
         sampled_only: bool = False,
-        **options,
+        **options: Any,
     ) -> ControlSettings:
         """The settings from the values given (``None``: not given) and ``scenario``'s
         ``controller`` section (module docstring for the defaults and the refusals).
@@ -131,7 +135,7 @@ class ControlSettings:
                 risk=risk,
                 robot=robot,
                 **options,
-            ).items()  # fmt: skip
+            ).items()
             if v is not None
         }
         rate_v = _number("rate_hz", rate)
@@ -161,6 +165,13 @@ class ControlSettings:
                 raise InputError(flag(k), f"is an option of --robot {owner}, not of {who}")
             # the wind may be 0 (none); every other option is positive
             opts[k] = _number(k, v, zero=k == "wind_sigma")
+        if rate_v is not None:  # the documented bounds, before any planning (docs/limits.md)
+            from srhc_drake.core import limits as L
+
+            horizon = DESIGN_T_MAX if t_v is None else t_v
+            L.check_rate("--rate" if rate is not None else "controller.rate_hz", rate_v, horizon)
+            if u_v is not None:
+                L.check_float("--u-max", u_v, L.MIN_INPUT_BOUND, L.MAX_INPUT_BOUND)
         if sampled_only and rate_v is None:
             for k in ("u_max", "t_max", "risk"):
                 if k in given:
@@ -207,11 +218,11 @@ class ControlSettings:
             if n in self.given:
                 raise InputError(flag(n), why)
 
-    def apply(self, scenario):
+    def apply(self, scenario: Scenario) -> Scenario:
         """``scenario`` with this time penalty (validated against its law)."""
         if "time_penalty" not in self.given:
             return scenario
         return scenario.with_time_penalty(self.time_penalty, "--time-penalty")
 
-    def replace(self, **changes) -> ControlSettings:
+    def replace(self, **changes: Any) -> ControlSettings:
         return dataclasses.replace(self, **changes)

@@ -36,15 +36,27 @@ last periodic publish, short of the goal).
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import Cylinder, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.framework import LeafSystem
 
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    from pydrake.geometry import Rgba
+
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.plan_sources import Horizon
+    from srhc_drake.robots.bodies import QuadrotorBody, UnicycleBody
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["DeferredMeshcat", "NavigationVisualizer", "circle_vertices", "quiet_meshcat", "ROOT"]
 
@@ -94,7 +106,7 @@ class DeferredMeshcat:
     def __init__(self):
         self._calls: list[tuple[str, tuple, dict]] = []
 
-    def __getattr__(self, name: str):
+    def __getattr__(self, name: str) -> Callable[..., None]:
         if name.startswith("_"):
             raise AttributeError(name)
         if name in ("web_url", "port"):
@@ -116,7 +128,7 @@ class DeferredMeshcat:
             del meshcat
 
 
-def circle_vertices(center, radius: float, n: int = CIRCLE_POINTS) -> np.ndarray:
+def circle_vertices(center: npt.ArrayLike, radius: float, n: int = CIRCLE_POINTS) -> np.ndarray:
     """(3, n + 1) vertices of the circle ∂B(center, radius) of a 2-D scene in the x–z plane."""
     th = np.linspace(0.0, 2.0 * math.pi, n + 1)
     c = np.asarray(center, dtype=float)
@@ -148,12 +160,12 @@ class NavigationVisualizer(LeafSystem):
 
     def __init__(
         self,
-        scenario,
+        scenario: Scenario,
         meshcat: Meshcat,
         *,
         update_rate: float = 30.0,
-        robot_radius=None,
-        body=None,
+        robot_radius: float | None = None,
+        body: UnicycleBody | QuadrotorBody | None = None,
     ):
         super().__init__()
         if scenario.n not in (2, 3):
@@ -175,7 +187,7 @@ class NavigationVisualizer(LeafSystem):
         self.DeclareForcedPublishEvent(self._publish)
         self._drawn: dict[tuple, str] = {}
         self._balls: list[tuple[np.ndarray, float]] = []  # outer balls of the drawn domains
-        self.view = None  # what fit_camera framed last
+        self.view: tuple | None = None  # what fit_camera framed last
         self._active_path: str | None = None
         self._trajectory: list[np.ndarray] = []
         self._recording = False
@@ -256,7 +268,9 @@ class NavigationVisualizer(LeafSystem):
                 self._set_visible(f"{ROOT}/obstacles/{j}", bool(self.sensing.known[j]), 0.0)
             mc.SetTransform(f"{ROOT}/sensing", RigidTransform(_embed(sc.start_array)))
 
-    def _scene_balls(self, extra=(), *, initial: bool = False):
+    def _scene_balls(
+        self, extra: Sequence[np.ndarray] = (), *, initial: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Centres and radii of what the view must show: start, goal ball, the obstacles near
         the start–goal corridor (within planner.R_max of its box), every domain drawn so far
         (its outer ball) and the points ``extra`` (a trajectory)."""
@@ -279,7 +293,13 @@ class NavigationVisualizer(LeafSystem):
             r.append(0.0)
         return np.vstack(P), np.asarray(r)
 
-    def fit_camera(self, centers, radii, margin: float = 0.06, aspect: float = 4 / 3) -> None:
+    def fit_camera(
+        self,
+        centers: npt.ArrayLike,
+        radii: npt.ArrayLike,
+        margin: float = 0.06,
+        aspect: float = 4 / 3,
+    ) -> None:
         """Frame the balls B(centers[k], radii[k]): in 2-D Meshcat's orthographic top-down view
         (``Set2dRenderMode``, whose extents are world coordinates) of the bounding box, widened
         to the page's aspect ratio (width/height, 4:3 by default) plus a margin; in 3-D a
@@ -319,7 +339,7 @@ class NavigationVisualizer(LeafSystem):
         self.meshcat.SetCameraPose(mid + distance * direction, mid)
         self.view = (mid, distance)
 
-    def _draw_domain(self, d) -> str:
+    def _draw_domain(self, d: Domain) -> str:
         """Draw the ε and R circles (spheres in 3-D) of a domain once; returns its path."""
         key = (round(float(d.center[0]), 12), round(float(d.center[-1]), 12), d.eps, d.R)
         path = self._drawn.get(key)
@@ -383,7 +403,7 @@ class NavigationVisualizer(LeafSystem):
         moves = [(f"{ROOT}/robot", X)]
         if self.sensing is not None:
             moves.append((f"{ROOT}/sensing", X))
-        if self.body is not None:
+        if self.body is not None and self.pose_port is not None:  # set together
             pose = np.array(self.pose_port.Eval(context))
             moves.append((f"{ROOT}/vehicle", self.body.transform(pose)))
         for path, X in moves:
@@ -397,22 +417,26 @@ class NavigationVisualizer(LeafSystem):
                 f"{ROOT}/trajectory", np.asarray(self._trajectory).T.copy(), 2.0, _TRAJ
             )
 
-    def _sense(self, h, t: float) -> None:
+    def _sense(self, h: Horizon, t: float) -> None:
         """Sense with the ε-balls reached so far (every active domain of the history but the
         current one) and show the obstacles that became known."""
+        sensing = self.sensing
+        assert sensing is not None  # called only with sensing (_publish)
         reached = list(h.history[:-1])
         if len(reached) < self._sensed:  # a new run (the planner restarted)
-            self.sensing.reset()
-            self.sensing.sense(self.scenario.start_array, 0.0)
+            sensing.reset()
+            sensing.sense(self.scenario.start_array, 0.0)
             self._sensed = 0
-            for j in range(self.sensing.known.size):
-                self._set_visible(f"{ROOT}/obstacles/{j}", bool(self.sensing.known[j]), t)
+            for j in range(sensing.known.size):
+                self._set_visible(f"{ROOT}/obstacles/{j}", bool(sensing.known[j]), t)
         for d in reached[self._sensed :]:
-            for j in self.sensing.sense(d.center, d.eps):
+            for j in sensing.sense(d.center, d.eps):
                 self._set_visible(f"{ROOT}/obstacles/{j}", True, t)
         self._sensed = len(reached)
 
-    def draw_points(self, name: str, X, *, size: float | None = None, rgba=None) -> None:
+    def draw_points(
+        self, name: str, X: npt.ArrayLike, *, size: float | None = None, rgba: Rgba | None = None
+    ) -> None:
         """Draw the points ``X`` (N, n) as a point cloud at ``/srhc/<name>`` (e.g. the sampled
         states of a run at a control rate); they appear in the live view and in the replay."""
         from pydrake.perception import BaseField, Fields, PointCloud
@@ -479,6 +503,7 @@ class NavigationVisualizer(LeafSystem):
             and len(times) == len(trajectory)
         )
         if pieces:
+            assert trajectory is not None and times is not None  # pieces says so
             self.meshcat.Delete(f"{ROOT}/trajectory")
             pts = np.array([_embed(np.asarray(p)[: self.n]) for p in trajectory]).T.copy()
             cuts = np.unique(np.linspace(0, pts.shape[1] - 1, PATH_PIECES + 1).astype(int))
@@ -496,13 +521,13 @@ class NavigationVisualizer(LeafSystem):
             self.meshcat.SetLine(f"{ROOT}/trajectory", pts, 2.0, _TRAJ)
         # frame what the run showed: the workspace part around the plan and the trajectory
         if trajectory is not None:
-            path = [np.asarray(p, dtype=float)[: self.n] for p in trajectory]
+            drawn = [np.asarray(p, dtype=float)[: self.n] for p in trajectory]
         else:  # the published samples, stored as world points
-            path = [p[[0, 2]] if self.n == 2 else p for p in self._trajectory]
-        self.fit_camera(*self._scene_balls(path))
+            drawn = [p[[0, 2]] if self.n == 2 else p for p in self._trajectory]
+        self.fit_camera(*self._scene_balls(drawn))
         self.meshcat.PublishRecording()
 
-    def save_html(self, path) -> Path:
+    def save_html(self, path: str | os.PathLike) -> Path:
         """Write the self-contained replay page ``Meshcat.StaticHtml()`` to ``path``."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -14,14 +14,23 @@ start, and the view of the whole workspace. Used by ``srhc sensing --png`` and
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from srhc_drake.planning.sensing import SensingPlan
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["known_mask", "plot_sensing_plan"]
 
 
-def known_mask(scenario, centers, radii) -> np.ndarray:
+def known_mask(scenario: Scenario, centers: npt.ArrayLike, radii: npt.ArrayLike) -> np.ndarray:
     """Obstacles known after sensing the balls ``B(centers[b], radii[b])`` (module docstring)."""
     C = np.asarray([o.center for o in scenario.obstacles], float).reshape(-1, int(scenario.n))
     r = np.asarray([o.radius for o in scenario.obstacles], float)
@@ -47,7 +56,13 @@ class _LastPlan:
         return self.nav
 
 
-def plot_sensing_plan(scenario, sp, path=None, *, title: str | None = None):
+def plot_sensing_plan(
+    scenario: Scenario,
+    sp: SensingPlan,
+    path: str | os.PathLike | None = None,
+    *,
+    title: str | None = None,
+) -> Figure:
     """The figure of the sensing plan ``sp`` (module docstring); saved to ``path`` when given.
     Returns the figure."""
     import matplotlib
@@ -73,17 +88,28 @@ def plot_sensing_plan(scenario, sp, path=None, *, title: str | None = None):
             c = np.asarray(d.center, float)
             ax.plot(c[0] + d.R * np.cos(th), c[1] + d.R * np.sin(th), "--", color="0.4", lw=0.6)
             ax.plot(
-                c[0] + d.eps * np.cos(th), c[1] + d.eps * np.sin(th), color="m", lw=1.0,
-                label="domain of an earlier plan (before new obstacles were sensed)" if i == 0 else None,
-            )  # fmt: skip
+                c[0] + d.eps * np.cos(th),
+                c[1] + d.eps * np.sin(th),
+                color="m",
+                lw=1.0,
+                label="domain of an earlier plan (before new obstacles were sensed)"
+                if i == 0
+                else None,
+            )
         for b, (p, rho) in enumerate(zip(sp.sensed_centers, sp.sensed_radii)):
             ax.add_patch(
                 Circle(
-                    (float(p[0]), float(p[1])), float(rho), facecolor="tab:green", alpha=0.04,
-                    edgecolor="none", zorder=1,
-                    label=f"sensed region (radius ρ = {sp.radius:g} around each reached ball)" if b == 0 else None,
+                    (float(p[0]), float(p[1])),
+                    float(rho),
+                    facecolor="tab:green",
+                    alpha=0.04,
+                    edgecolor="none",
+                    zorder=1,
+                    label=f"sensed region (radius ρ = {sp.radius:g} around each reached ball)"
+                    if b == 0
+                    else None,
                 )
-            )  # fmt: skip
+            )
         wc = np.asarray(scenario.workspace.center, float)
         scene_figures.set_view(ax, wc[None, :2], [float(scenario.workspace.radius)], pad=0.02)
     ax.set_title(

@@ -79,8 +79,10 @@ bit, and the same index (a tied obstacle is a candidate).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.jit import kernel, kernel_array
@@ -121,12 +123,13 @@ _BISECTION_CAP = 1100  # > 53 + 1021 + 3: Eberly's bound on the halvings of a do
 
 
 # ---------------------------------------------------------------- packing
-def _pad3(v) -> list[float]:
-    v = [float(t) for t in v]
-    return v + [0.0] * (3 - len(v))
+def _pad3(v: np.ndarray) -> list[float]:
+    out = [float(t) for t in v]
+    return out + [0.0] * (3 - len(out))
 
 
-def _rot9(R: np.ndarray) -> list[float]:
+def _rot9(R: np.ndarray | None) -> list[float]:
+    assert R is not None  # the shapes' __post_init__ set rotation (identity for None)
     M = np.eye(3)
     n = R.shape[0]
     M[:n, :n] = R
@@ -151,32 +154,33 @@ def _pack(shape: Shape) -> tuple[int, list[float], float]:
     kind = KINDS.get(type(shape))
     if kind is None:
         raise InputError("obstacles", f"unknown shape {type(shape).__name__}")
-    if kind == BALL:
+    # isinstance, not the kind: the same test (KINDS maps each class), and mypy narrows it
+    if isinstance(shape, Ball):
         return (
             kind,
             _pad3(shape.center) + [shape.radius],
-            np.linalg.norm(shape.center) + shape.radius,
+            float(np.linalg.norm(shape.center) + shape.radius),
         )
-    if kind == BOX:
+    if isinstance(shape, Box):
         h = 0.5 * shape.size
-        M = np.linalg.norm(shape.center) + np.linalg.norm(h)
+        M = float(np.linalg.norm(shape.center) + np.linalg.norm(h))
         return kind, _pad3(shape.center) + _pad3(h) + _rot9(shape.rotation), M
-    if kind == POLYGON:
+    if isinstance(shape, Polygon):
         V = shape.vertices
         return kind, _polygon_params(V), float(np.max(np.linalg.norm(V, axis=1)))
-    if kind == CAPSULE:
-        M = max(np.linalg.norm(shape.a), np.linalg.norm(shape.b)) + shape.radius
+    if isinstance(shape, Capsule):
+        M = float(max(np.linalg.norm(shape.a), np.linalg.norm(shape.b)) + shape.radius)
         return kind, _pad3(shape.a) + _pad3(shape.b) + [shape.radius], M
-    if kind == HALFSPACE:
+    if isinstance(shape, HalfSpace):
         return kind, _pad3(shape.normal) + [shape.offset], abs(shape.offset)
-    if kind == ELLIPSOID:
-        M = np.linalg.norm(shape.center) + float(np.max(shape.radii))
+    if isinstance(shape, Ellipsoid):
+        M = float(np.linalg.norm(shape.center) + float(np.max(shape.radii)))
         return kind, _pad3(shape.center) + _rot9(shape.rotation) + _pad3(shape.radii), M
-    if kind == CYLINDER:
-        M = np.linalg.norm(shape.center) + shape.radius + 0.5 * shape.length
+    if isinstance(shape, Cylinder):
+        M = float(np.linalg.norm(shape.center) + shape.radius + 0.5 * shape.length)
         p = _pad3(shape.center) + _rot9(shape.rotation) + [shape.radius, 0.5 * shape.length]
         return kind, p, M
-    # 3-D polytope
+    assert isinstance(shape, Polytope)  # the last of KINDS
     V = shape.vertices
     out = [float(shape.A.shape[0])]
     for a, b in zip(shape.A, shape.b):
@@ -195,7 +199,7 @@ def _error_constants(shape: Shape) -> tuple[float, float, float]:
     kind, _, M = _pack(shape)
     if isinstance(shape, Polytope) and shape.dim == 2:
         kind = POLYGON
-    if kind == ELLIPSOID:
+    if isinstance(shape, Ellipsoid):
         K = _ELLIPSOID_K * (float(np.max(shape.radii)) / float(np.min(shape.radii))) ** 2
     else:
         K = _K[kind]
@@ -657,7 +661,7 @@ class World:
 
     def __init__(
         self,
-        obstacles=(),
+        obstacles: Sequence[Shape] = (),
         workspace: Workspace | None = None,
         *,
         dim: int | None = None,
@@ -680,7 +684,10 @@ class World:
                 raise InputError(f"obstacles[{i}]", "a cylinder is 3-D")
         self.obstacles = obstacles
         self.workspace = workspace
-        kinds, starts, params, kk, km, extra = [], [], [], [0.0], [0.0], [0.0]
+        kinds: list[int] = []
+        starts: list[int] = []
+        params: list[float] = []
+        kk, km, extra = [0.0], [0.0], [0.0]
         for s in obstacles:
             kind, p, _ = _pack(s)
             K, KM, e = _error_constants(s)
@@ -722,7 +729,7 @@ class World:
         pad = 0.1 * (hi - lo) + 1e-3 * (1.0 + np.abs(hi) + np.abs(lo))
         return lo - pad, hi + pad
 
-    def error_bound_at(self, points) -> np.ndarray:
+    def error_bound_at(self, points: npt.ArrayLike) -> np.ndarray:
         """The bound u(K_max ‖x‖ + max_j K_j M_j) + (polytope vertex error) on the error of the
         clearance and of each part at the points (module docstring)."""
         x = np.asarray(points, dtype=float)
@@ -787,14 +794,14 @@ class World:
         }
 
     # ------------------------------------------------------------ queries
-    def _points(self, points) -> tuple[np.ndarray, tuple]:
+    def _points(self, points: npt.ArrayLike) -> tuple[np.ndarray, tuple]:
         x = np.asarray(points, dtype=float)
         if x.ndim == 0 or x.shape[-1] != self.dim:
             raise InputError("points", f"must have last axis {self.dim}, got shape {x.shape}")
         return kernel_array(x.reshape(-1, self.dim)), x.shape[:-1]
 
     def clearance_parts(
-        self, points, *, use_index: bool = True
+        self, points: npt.ArrayLike, *, use_index: bool = True
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(gap_O, gap_W, nearest)`` at the points (..., n) (module docstring): the obstacle
         part (inf with no obstacle), the workspace part (inf with no workspace) and the index of
@@ -826,13 +833,13 @@ class World:
         )
         return out_o.reshape(shape), out_w.reshape(shape), out_i.reshape(shape)
 
-    def clearance(self, points, *, use_index: bool = True) -> np.ndarray:
+    def clearance(self, points: npt.ArrayLike, *, use_index: bool = True) -> np.ndarray:
         """min(gap_O, gap_W) at the points (..., n): the signed distance to the complement of the
         free space, positive in it (module docstring); error ≤ :meth:`error_bound_at`."""
         go, gw, _ = self.clearance_parts(points, use_index=use_index)
         return np.minimum(go, gw)
 
-    def signed_distances(self, points) -> np.ndarray:
+    def signed_distances(self, points: npt.ArrayLike) -> np.ndarray:
         """(..., m): the signed distance from each point to each obstacle."""
         X, shape = self._points(points)
         out = np.empty((X.shape[0], len(self.obstacles)))
@@ -849,7 +856,7 @@ class World:
 ShapeSet = World
 
 
-def signed_distance(shape: Shape, points) -> np.ndarray:
+def signed_distance(shape: Shape, points: npt.ArrayLike) -> np.ndarray:
     """The signed distance from the points (..., n) to one shape (positive outside), or for a
     workspace to its boundary (positive inside)."""
     if isinstance(shape, Workspace):
