@@ -39,8 +39,15 @@ def _design(rate: float):
     return sc, design_for_rate(sc, rate, 10.0)
 
 
-def run(runs: int = 400_000, chunk: int = 100_000, workers: int = 2, single: int = 20_000,
-        grow: float = 0.0, rate: float = 100.0, seed: int = 0) -> dict:  # fmt: skip
+def run(
+    runs: int = 400_000,
+    chunk: int = 100_000,
+    workers: int = 2,
+    single: int = 20_000,
+    grow: float = 0.0,
+    rate: float = 100.0,
+    seed: int = 0,
+) -> dict:
     import numba
 
     from srhc_drake.analysis.studies.sampled_scale import run_scale_study
@@ -60,8 +67,16 @@ def run(runs: int = 400_000, chunk: int = 100_000, workers: int = 2, single: int
     load0 = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        res = run_scale_study(sc, d, runs=runs, chunk=chunk, seed=seed, obstacle_grow=grow,
-                              out=os.path.join(tmp, "study"), workers=workers)  # fmt: skip
+        res = run_scale_study(
+            sc,
+            d,
+            runs=runs,
+            chunk=chunk,
+            seed=seed,
+            obstacle_grow=grow,
+            out=os.path.join(tmp, "study"),
+            workers=workers,
+        )
         wall = time.perf_counter() - t0
     per_core = res["paths_per_engine_second"]
     return {
@@ -106,8 +121,9 @@ def main(argv=None) -> None:
     ap.add_argument("--rate", type=float, default=100.0)
     ap.add_argument("--json")
     a = ap.parse_args(argv)
-    out = run(runs=a.runs, chunk=a.chunk, workers=a.workers, single=a.single, grow=a.grow,
-              rate=a.rate)  # fmt: skip
+    out = run(
+        runs=a.runs, chunk=a.chunk, workers=a.workers, single=a.single, grow=a.grow, rate=a.rate
+    )
     print(json.dumps({k: v for k, v in out.items() if k != "rows"}, indent=1))
     if a.json:
         with open(a.json, "w") as f:

@@ -27,8 +27,9 @@ def run_sampled(args) -> int:
     from srhc_drake.scenario.settings import ControlSettings
 
     if args.method == "splitting":
-        raise InputError("--method", "splitting is not implemented for the sampled design; "
-                         "use is or mc")  # fmt: skip
+        raise InputError(
+            "--method", "splitting is not implemented for the sampled design; use is or mc"
+        )
     rate = positive("--rate", args.rate)
     target = args.target
     if target is not None and not (math.isfinite(target) and 0 < target < 1):
@@ -56,8 +57,15 @@ def run_sampled(args) -> int:
     scale = (args.out, args.scheduler, args.workers, args.chunk)
     if args.method == "mc" and (args.resume or any(v is not None for v in scale)):
         return _scale(args, scenario, design, rate, u_max, target)
-    r = design_risk(scenario, design, method=args.method, paths=args.runs, seed=args.seed,
-                    confidence=c, obstacle_grow=args.grow)  # fmt: skip
+    r = design_risk(
+        scenario,
+        design,
+        method=args.method,
+        paths=args.runs,
+        seed=args.seed,
+        confidence=c,
+        obstacle_grow=args.grow,
+    )
     pct = f"{100 * c:g}%"
     grow = f", obstacles grown by {args.grow:g} m" if args.grow else ""
     print(
@@ -65,9 +73,11 @@ def run_sampled(args) -> int:
         f"{args.method}: {r['estimate']:.3g} ± {r['se']:.2g}"
     )
     what = "CLT, one-sided" if args.method == "is" else "Clopper–Pearson, one-sided"
-    print(f"{pct} upper limit {r['upper']:.3g} ({what}); paths used {r['paths']}, periods "
-          f"{r['periods']}, {r['wall_seconds']:.1f} s; plain MC needs {r['mc_paths_needed']} "
-          f"paths with no collision for it")  # fmt: skip
+    print(
+        f"{pct} upper limit {r['upper']:.3g} ({what}); paths used {r['paths']}, periods "
+        f"{r['periods']}, {r['wall_seconds']:.1f} s; plain MC needs {r['mc_paths_needed']} "
+        f"paths with no collision for it"
+    )
     if args.method == "is":
         print(
             f"weights: mean W of the first branch {r['weight_mean']:.3f} ± {r['weight_se']:.3f} "
@@ -100,18 +110,32 @@ def _scale(args, scenario, design, rate, u_max, target) -> int:
     def progress(done, total):
         print(f"  {done}/{total} paths", flush=True)
 
-    r = run_scale_study(scenario, design, runs=args.runs, chunk=chunk, seed=args.seed,
-                        obstacle_grow=args.grow, out=args.out, resume=args.resume,
-                        scheduler=args.scheduler, workers=args.workers,
-                        confidence=args.confidence, progress=progress)  # fmt: skip
+    r = run_scale_study(
+        scenario,
+        design,
+        runs=args.runs,
+        chunk=chunk,
+        seed=args.seed,
+        obstacle_grow=args.grow,
+        out=args.out,
+        resume=args.resume,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        confidence=args.confidence,
+        progress=progress,
+    )
     pct = f"{100 * args.confidence:g}%"
-    print(f"P(collision), sampled design at {rate:g} Hz, u_max {u_max:g}, plain MC: "
-          f"{r['collisions']} collisions in {r['runs']} runs; {pct} upper limit "
-          f"{r['collision_upper']:.3g} (Clopper–Pearson, one-sided)")  # fmt: skip
-    print(f"arrival {r['arrival_time']['mean']:.3f} ± {r['arrival_time']['se']:.3f} s, "
-          f"time-outs {r['timeouts']}; {r['chunks']} chunks on {r['workers']} worker(s), "
-          f"{r['wall_seconds']:.0f} s wall, {r['paths_per_engine_second']:.0f} paths per "
-          f"engine-second, peak RSS per worker {r['peak_rss_per_worker_bytes'] / 2**20:.0f} MiB")  # fmt: skip
+    print(
+        f"P(collision), sampled design at {rate:g} Hz, u_max {u_max:g}, plain MC: "
+        f"{r['collisions']} collisions in {r['runs']} runs; {pct} upper limit "
+        f"{r['collision_upper']:.3g} (Clopper–Pearson, one-sided)"
+    )
+    print(
+        f"arrival {r['arrival_time']['mean']:.3f} ± {r['arrival_time']['se']:.3f} s, "
+        f"time-outs {r['timeouts']}; {r['chunks']} chunks on {r['workers']} worker(s), "
+        f"{r['wall_seconds']:.0f} s wall, {r['paths_per_engine_second']:.0f} paths per "
+        f"engine-second, peak RSS per worker {r['peak_rss_per_worker_bytes'] / 2**20:.0f} MiB"
+    )
     if args.json:
         from srhc_drake.core.outputs import write_text
 

@@ -33,16 +33,36 @@ def _law():
 
 
 def _rare(n, seed, **kw):
-    return sample_sampled_risk([DOM], X0, law=_law(), rate_hz=RATE, n_paths=n, s=S, seed=seed,
-                               t_max=T, obstacles=OBST, **kw)  # fmt: skip
+    return sample_sampled_risk(
+        [DOM],
+        X0,
+        law=_law(),
+        rate_hz=RATE,
+        n_paths=n,
+        s=S,
+        seed=seed,
+        t_max=T,
+        obstacles=OBST,
+        **kw,
+    )
 
 
 @pytest.fixture(scope="module")
 def plain():
     """Plain Monte Carlo of the engine's design mode: P(collision) ≈ 3.5·10⁻³ (1e5 runs)."""
     N = 100_000
-    r = simulate_sampled([DOM], X0, rate_hz=RATE, n_paths=N, seed=3, law=_law(), shell=0.5, s=S,
-                         t_max=T, obstacles=OBST)  # fmt: skip
+    r = simulate_sampled(
+        [DOM],
+        X0,
+        rate_hz=RATE,
+        n_paths=N,
+        seed=3,
+        law=_law(),
+        shell=0.5,
+        s=S,
+        t_max=T,
+        obstacles=OBST,
+    )
     k = int(np.sum(r.termination == COLLISION))
     p = k / N
     assert k >= 100  # a frequency plain Monte Carlo resolves to 10 %
@@ -100,8 +120,24 @@ def scene(tmp_path_factory):
 
 def test_risk_rate_method_is_certifies_and_writes_json(scene, tmp_path, capsys):
     out = tmp_path / "r.json"
-    rc = main(["risk", scene, "--rate", "50", "--u-max", "4", "--method", "is", "--runs", "400",
-               "--target", "0.5", "--json", str(out)])  # fmt: skip
+    rc = main(
+        [
+            "risk",
+            scene,
+            "--rate",
+            "50",
+            "--u-max",
+            "4",
+            "--method",
+            "is",
+            "--runs",
+            "400",
+            "--target",
+            "0.5",
+            "--json",
+            str(out),
+        ]
+    )
     doc = json.loads(out.read_text())
     assert rc == 0 and doc["upper"] <= 0.5 and doc["method"] == "is"
     assert doc["paths"] == 400 and doc["mc_paths_needed"] >= 1
@@ -172,8 +208,24 @@ def test_scale_study_resumes_to_the_same_tally(scene, tmp_path):
 
 def test_risk_rate_method_mc_streams_a_durable_study(scene, tmp_path, capsys):
     out = tmp_path / "study"
-    argv = ["risk", scene, "--rate", "50", "--u-max", "4", "--method", "mc", "--runs", "300",
-            "--chunk", "100", "--out", str(out), "--json", str(tmp_path / "r.json")]  # fmt: skip
+    argv = [
+        "risk",
+        scene,
+        "--rate",
+        "50",
+        "--u-max",
+        "4",
+        "--method",
+        "mc",
+        "--runs",
+        "300",
+        "--chunk",
+        "100",
+        "--out",
+        str(out),
+        "--json",
+        str(tmp_path / "r.json"),
+    ]
     assert main(argv) == 0
     doc = json.loads((tmp_path / "r.json").read_text())
     assert doc["runs"] == 300 and doc["chunks"] == 3
@@ -209,8 +261,17 @@ def test_scale_study_survives_a_killed_worker(scene, tmp_path):
                 os.kill(pid, signal.SIGKILL)
                 killed.update(pid=pid)
 
-        res = run_scale_study(sc, d, runs=1200, chunk=100, seed=4, batch=50, out=tmp_path / "s",
-                              client=ex.client, progress=progress)  # fmt: skip
+        res = run_scale_study(
+            sc,
+            d,
+            runs=1200,
+            chunk=100,
+            seed=4,
+            batch=50,
+            out=tmp_path / "s",
+            client=ex.client,
+            progress=progress,
+        )
         after = ex.client.run(os.getpid)
     assert killed and killed["pid"] not in after.values()
     spans = sorted(tuple(map(int, p.stem.split("-")[1:])) for p in (tmp_path / "s").glob("chunk-*"))

@@ -53,15 +53,31 @@ def is_summary(values, confidence: float = 0.95) -> dict:
     se = float(v.std(ddof=1) / math.sqrt(N)) if N > 1 else math.inf
     tot, sq = float(v.sum()), float(np.dot(v, v))
     z1, z2 = _z(confidence), _z(0.5 + confidence / 2)
-    return dict(estimate=est, se=se, interval=(est - z2 * se, est + z2 * se),
-                upper=est + z1 * se, confidence=confidence,
-                max_share=float(v.max() / tot) if tot > 0 else 0.0,
-                ess=float(tot * tot / sq) if sq > 0 else 0.0)  # fmt: skip
+    return dict(
+        estimate=est,
+        se=se,
+        interval=(est - z2 * se, est + z2 * se),
+        upper=est + z1 * se,
+        confidence=confidence,
+        max_share=float(v.max() / tot) if tot > 0 else 0.0,
+        ess=float(tot * tot / sq) if sq > 0 else 0.0,
+    )
 
 
-def design_risk(scenario, design, *, method: str, paths: int, seed: int = 0,
-                confidence: float = 0.95, obstacle_grow: float = 0.0, kappa: float = 1.0,
-                a_min: float = 0.0, batch: int = BATCH, progress=None) -> dict:  # fmt: skip
+def design_risk(
+    scenario,
+    design,
+    *,
+    method: str,
+    paths: int,
+    seed: int = 0,
+    confidence: float = 0.95,
+    obstacle_grow: float = 0.0,
+    kappa: float = 1.0,
+    a_min: float = 0.0,
+    batch: int = BATCH,
+    progress=None,
+) -> dict:
     """P(collision) of ``design`` on ``scenario`` (its real obstacles grown by ``obstacle_grow``)
     by ``method`` (``is`` | ``mc``, module docstring): the estimate, SE, interval, one-sided upper
     limit at ``confidence``, paths and periods simulated, wall seconds and the plain-MC paths
@@ -71,8 +87,11 @@ def design_risk(scenario, design, *, method: str, paths: int, seed: int = 0,
     from srhc_drake.engine import rare_event as re_
 
     if method not in SAMPLED_METHODS:
-        raise InputError("--method", f"must be one of {list(SAMPLED_METHODS)} for the sampled "
-                         f"design (splitting: not implemented there), got {method!r}")  # fmt: skip
+        raise InputError(
+            "--method",
+            f"must be one of {list(SAMPLED_METHODS)} for the sampled "
+            f"design (splitting: not implemented there), got {method!r}",
+        )
     paths = integer("--runs", paths)
     integer("--seed", seed, minimum=0)
     confidence = re_.check_confidence(confidence)
@@ -81,8 +100,15 @@ def design_risk(scenario, design, *, method: str, paths: int, seed: int = 0,
         raise InputError("--grow", f"must be ≥ 0, got {g}")
     batch = integer("batch", batch)
     t0 = time.perf_counter()
-    out = dict(method=method, paths=paths, confidence=confidence, obstacle_grow=g,
-               rate_hz=design.rate_hz, u_max=design.u_max, seed=seed)  # fmt: skip
+    out = dict(
+        method=method,
+        paths=paths,
+        confidence=confidence,
+        obstacle_grow=g,
+        rate_hz=design.rate_hz,
+        u_max=design.u_max,
+        seed=seed,
+    )
     if method == "mc":
         from srhc_drake.engine.sampled import COLLISION, simulate_design
 
@@ -98,17 +124,30 @@ def design_risk(scenario, design, *, method: str, paths: int, seed: int = 0,
         p = k / paths
         # one-sided Clopper–Pearson at c: the upper end of the two-sided interval at 2c − 1
         upper = clopper_pearson(k, paths, 2 * confidence - 1)[1]
-        out.update(estimate=p, se=math.sqrt(max(p * (1 - p), 0.0) / paths), collisions=k,
-                   interval=clopper_pearson(k, paths, confidence), upper=upper,
-                   periods=periods)  # fmt: skip
+        out.update(
+            estimate=p,
+            se=math.sqrt(max(p * (1 - p), 0.0) / paths),
+            collisions=k,
+            interval=clopper_pearson(k, paths, confidence),
+            upper=upper,
+            periods=periods,
+        )
     else:
         from srhc_drake.engine.sampled_rare import sample_design_risk
 
         vals, wf, periods, branches = [], [], 0, 0
         for first in range(0, paths, batch):
             m = min(batch, paths - first)
-            q = sample_design_risk(scenario, design, m, seed, obstacle_grow=g, kappa=kappa,
-                                   a_min=a_min, first_path=first)  # fmt: skip
+            q = sample_design_risk(
+                scenario,
+                design,
+                m,
+                seed,
+                obstacle_grow=g,
+                kappa=kappa,
+                a_min=a_min,
+                first_path=first,
+            )
             vals.append(q.values)
             wf.append(q.w_first)
             periods += int(q.periods.sum())
@@ -118,9 +157,14 @@ def design_risk(scenario, design, *, method: str, paths: int, seed: int = 0,
         v = np.concatenate(vals)
         w = np.concatenate(wf)
         out.update(is_summary(v, confidence))
-        out.update(periods=periods, branches=branches, kappa=kappa, a_min=a_min,
-                   weight_mean=float(w.mean()),
-                   weight_se=float(w.std(ddof=1) / math.sqrt(w.size)) if w.size > 1 else math.inf)  # fmt: skip
+        out.update(
+            periods=periods,
+            branches=branches,
+            kappa=kappa,
+            a_min=a_min,
+            weight_mean=float(w.mean()),
+            weight_se=float(w.std(ddof=1) / math.sqrt(w.size)) if w.size > 1 else math.inf,
+        )
     out["interval"] = tuple(float(x) for x in out["interval"])
     out["mc_paths_needed"] = mc_paths_needed(min(max(out["upper"], 1e-300), 1.0), confidence)
     out["wall_seconds"] = time.perf_counter() - t0

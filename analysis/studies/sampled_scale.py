@@ -50,8 +50,16 @@ BATCH = 20_000
 #: the smallest chunk a distributed study cuts (issue 24: ≥ 10⁵ paths per task)
 MIN_CHUNK = 100_000
 _SUMS = ("t_goal", "t_goal2", "energy", "ledger", "ledger2")
-_COUNTS = ("runs", "collisions", "goal", "timeouts", "lost", "uncovered", "outer_crossed",
-           "recovered")  # fmt: skip
+_COUNTS = (
+    "runs",
+    "collisions",
+    "goal",
+    "timeouts",
+    "lost",
+    "uncovered",
+    "outer_crossed",
+    "recovered",
+)
 
 
 @dataclass(frozen=True)
@@ -89,8 +97,10 @@ def _memory() -> dict:
 
     import psutil
 
-    return {"rss": int(psutil.Process().memory_info().rss),
-            "peak_rss": int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024}  # fmt: skip
+    return {
+        "rss": int(psutil.Process().memory_info().rss),
+        "peak_rss": int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss) * 1024,
+    }
 
 
 def scale_chunk(ctx: ScaleContext, first: int, count: int) -> dict:
@@ -130,8 +140,15 @@ def scale_chunk(ctx: ScaleContext, first: int, count: int) -> dict:
         mc = min(mc, float(r.min_clearance.min()))
         del r, term, g, tg
     tal.update({k: math.fsum(v) for k, v in parts.items()})
-    tal.update(first=int(first), count=int(count), min_clearance=mc, seconds=seconds, cpu=cpu,
-               pid=os.getpid(), **_memory())  # fmt: skip
+    tal.update(
+        first=int(first),
+        count=int(count),
+        min_clearance=mc,
+        seconds=seconds,
+        cpu=cpu,
+        pid=os.getpid(),
+        **_memory(),
+    )
     return tal
 
 
@@ -174,18 +191,25 @@ def summarise(tot: dict, confidence: float = 0.95) -> dict:
         "uncovered": tot["uncovered"],
         "outer_crossed": tot["outer_crossed"],
         "recovered": tot["recovered"],
-        "arrival_time": {"mean": mean_t, "se": math.sqrt(max(var_t, 0.0) / g) if g > 1 else math.nan},
+        "arrival_time": {
+            "mean": mean_t,
+            "se": math.sqrt(max(var_t, 0.0) / g) if g > 1 else math.nan,
+        },
         "energy_mean": tot["energy"] / N,
-        "ledger": {"mean": lm,
-                   "se": math.sqrt(max(tot["ledger2"] / N - lm * lm, 0.0) / max(N - 1, 1))},
+        "ledger": {
+            "mean": lm,
+            "se": math.sqrt(max(tot["ledger2"] / N - lm * lm, 0.0) / max(N - 1, 1)),
+        },
         "min_clearance": tot["min_clearance"],
         "engine_seconds": tot["engine_seconds"],
         "paths_per_engine_second": N / tot["engine_seconds"] if tot["engine_seconds"] else math.nan,
         "engine_cpu_seconds": tot["engine_cpu_seconds"],
-        "paths_per_cpu_second": N / tot["engine_cpu_seconds"] if tot["engine_cpu_seconds"] else math.nan,
+        "paths_per_cpu_second": N / tot["engine_cpu_seconds"]
+        if tot["engine_cpu_seconds"]
+        else math.nan,
         "peak_rss_per_worker_bytes": peak,
         "workers_seen": len(tot["peak_rss_per_worker"]),
-    }  # fmt: skip
+    }
 
 
 class _Store:
@@ -200,8 +224,11 @@ class _Store:
                 raise InputError("--out", f"{self.dir} already holds a study; add --resume")
             for key, v in ident.items():
                 if old.get(key) != v:
-                    raise InputError("--resume", f"the study in {self.dir} differs in {key}: "
-                                     f"{old.get(key)!r} there, {v!r} now")  # fmt: skip
+                    raise InputError(
+                        "--resume",
+                        f"the study in {self.dir} differs in {key}: "
+                        f"{old.get(key)!r} there, {v!r} now",
+                    )
         else:
             if resume and self.dir.exists() and any(self.dir.iterdir()):
                 raise InputError("--resume", f"{self.dir} holds no manifest.json")
@@ -243,10 +270,23 @@ def _missing(done: list[dict], runs: int, chunk: int) -> list[tuple[int, int]]:
     return out
 
 
-def run_scale_study(scenario, design, *, runs: int, chunk: int = MIN_CHUNK, seed: int = 0,
-                    obstacle_grow: float = 0.0, out=None, resume: bool = False,
-                    scheduler: str | None = None, workers: int | None = None, client=None,
-                    confidence: float = 0.95, progress=None, batch: int = BATCH) -> dict:  # fmt: skip
+def run_scale_study(
+    scenario,
+    design,
+    *,
+    runs: int,
+    chunk: int = MIN_CHUNK,
+    seed: int = 0,
+    obstacle_grow: float = 0.0,
+    out=None,
+    resume: bool = False,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    client=None,
+    confidence: float = 0.95,
+    progress=None,
+    batch: int = BATCH,
+) -> dict:
     """Plain Monte Carlo of ``design``: ``runs`` runs in chunks of ``chunk`` on this process
     (no ``scheduler``/``workers``/``client``) or on Dask (module docstring); returns
     :func:`summarise` of all the finished chunks plus the wall time and the chunk count.
@@ -283,8 +323,14 @@ def run_scale_study(scenario, design, *, runs: int, chunk: int = MIN_CHUNK, seed
         n_workers = ex.workers
         try:
             cf = ex.client.submit(lambda c: c, ctx, pure=False)
-            futs = ex.client.map(scale_chunk, [cf] * len(todo), [f for f, _ in todo],
-                                 [c for _, c in todo], retries=3, pure=False)  # fmt: skip
+            futs = ex.client.map(
+                scale_chunk,
+                [cf] * len(todo),
+                [f for f, _ in todo],
+                [c for _, c in todo],
+                retries=3,
+                pure=False,
+            )
             try:
                 for fut, tal in as_completed(futs, with_results=True):
                     if store:
@@ -299,7 +345,14 @@ def run_scale_study(scenario, design, *, runs: int, chunk: int = MIN_CHUNK, seed
         finally:
             ex.close()
     res = summarise(merge_tallies(done), confidence)
-    res.update(wall_seconds=time.perf_counter() - t0, chunks=len(done), chunk=chunk,
-               workers=n_workers, rate_hz=design.rate_hz, u_max=design.u_max,
-               obstacle_grow=float(obstacle_grow), seed=int(seed))  # fmt: skip
+    res.update(
+        wall_seconds=time.perf_counter() - t0,
+        chunks=len(done),
+        chunk=chunk,
+        workers=n_workers,
+        rate_hz=design.rate_hz,
+        u_max=design.u_max,
+        obstacle_grow=float(obstacle_grow),
+        seed=int(seed),
+    )
     return res

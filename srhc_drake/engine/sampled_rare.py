@@ -98,8 +98,9 @@ _STACK = REFINE_DEPTH + 2
 
 
 @kernel(propagate=True)
-def _period_survival(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, s2, s, sa, sb, sh,
-                     sdp, zb):  # fmt: skip
+def _period_survival(
+    x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, s2, s, sa, sb, sh, sdp, zb
+):
     """σ of (1): the probability that the bridge from x to x1 over h hits no obstacle and stays in
     the workspace, on the engine's refinement tree (``engine.sampled._events``: a piece whose
     largest uncertain collision probability exceeds P_REFINE, or outer-sphere/ε-ball probability
@@ -205,8 +206,39 @@ def _tilt(x, u, obs_c, obs_r, ws_c, ws_r, kappa, a_min, th):
 
 
 @kernel(propagate=True)
-def _branch(x0, i, k0, K, st, C, E, R, law, s2, s, dt, obs_c, obs_r, ws_c, ws_r, a, kappa, a_min,
-            u, th, x, x1, Xr, U, sa, sb, sh, sdp, zb, out):  # fmt: skip
+def _branch(
+    x0,
+    i,
+    k0,
+    K,
+    st,
+    C,
+    E,
+    R,
+    law,
+    s2,
+    s,
+    dt,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    a,
+    kappa,
+    a_min,
+    u,
+    th,
+    x,
+    x1,
+    Xr,
+    U,
+    sa,
+    sb,
+    sh,
+    sdp,
+    zb,
+    out,
+):
     """A branch of domain i from x0 at sample k0 (module docstring): out = (B_i, W at its end,
     periods simulated)."""
     n = x0.shape[0]
@@ -226,8 +258,9 @@ def _branch(x0, i, k0, K, st, C, E, R, law, s2, s, dt, obs_c, obs_r, ws_c, ws_r,
         first = False
         if k >= K:
             break
-        sd.sampled_control_row(Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3],
-                               law[i, n + 4], U)  # fmt: skip
+        sd.sampled_control_row(
+            Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], U
+        )
         _tilt(x, u, obs_c, obs_r, ws_c, ws_r, kappa, a_min, th)
         dot = 0.0
         tt = 0.0
@@ -237,8 +270,9 @@ def _branch(x0, i, k0, K, st, C, E, R, law, s2, s, dt, obs_c, obs_r, ws_c, ws_r,
             dot += th[q] * xi
             tt += th[q] * th[q]
         logw += -dot / s2 - 0.5 * tt * dt / s2
-        sig = _period_survival(x, x1, dt, st, C[i], E[i], R[i], obs_c, obs_r, ws_c, ws_r, a, s2,
-                               s, sa, sb, sh, sdp, zb)  # fmt: skip
+        sig = _period_survival(
+            x, x1, dt, st, C[i], E[i], R[i], obs_c, obs_r, ws_c, ws_r, a, s2, s, sa, sb, sh, sdp, zb
+        )
         periods += 1
         B += math.exp(logw) * Sb * (1.0 - sig)
         Sb *= sig
@@ -253,8 +287,31 @@ def _branch(x0, i, k0, K, st, C, E, R, law, s2, s, dt, obs_c, obs_r, ws_c, ws_r,
 
 
 @kernel(parallel=True)
-def _rare_batch(first, P, seed, x0, C, E, R, law, s2, dt, K, obs_c, obs_r, ws_c, ws_r, kappa,
-                a_min, value, value_first, w_first, branches, periods, survival):  # fmt: skip
+def _rare_batch(
+    first,
+    P,
+    seed,
+    x0,
+    C,
+    E,
+    R,
+    law,
+    s2,
+    dt,
+    K,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    kappa,
+    a_min,
+    value,
+    value_first,
+    w_first,
+    branches,
+    periods,
+    survival,
+):
     """Per path (module docstring): value V = Σ_i S_{τ_i} B_i, value_first = B_0 (the first
     domain's branch), w_first = its W at the end, the branches run, the periods simulated (main
     path and branches), the main path's survival at its end."""
@@ -304,8 +361,39 @@ def _rare_batch(first, P, seed, x0, C, E, R, law, s2, dt, K, obs_c, obs_r, ws_c,
                 break
             if entered:
                 seed_state(seed, gp * np.uint64(D + 1) + np.uint64(i), stb)
-                _branch(x, i, k, K, stb, C, E, R, law, s2, s, dt, obs_c, obs_r, ws_c, ws_r, a,
-                        kappa, a_min, ub, th, xb, xb1, Xbr, Ub, sa, sb, sh, sdp, zb, bo)  # fmt: skip
+                _branch(
+                    x,
+                    i,
+                    k,
+                    K,
+                    stb,
+                    C,
+                    E,
+                    R,
+                    law,
+                    s2,
+                    s,
+                    dt,
+                    obs_c,
+                    obs_r,
+                    ws_c,
+                    ws_r,
+                    a,
+                    kappa,
+                    a_min,
+                    ub,
+                    th,
+                    xb,
+                    xb1,
+                    Xbr,
+                    Ub,
+                    sa,
+                    sb,
+                    sh,
+                    sdp,
+                    zb,
+                    bo,
+                )
                 V += S * bo[0]
                 if nb == 0:
                     value_first[p] = bo[0]
@@ -313,12 +401,32 @@ def _rare_batch(first, P, seed, x0, C, E, R, law, s2, dt, K, obs_c, obs_r, ws_c,
                 nb += 1
                 per += int(bo[2])
                 entered = False
-            sd.sampled_control_row(Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3],
-                                   law[i, n + 4], U)  # fmt: skip
+            sd.sampled_control_row(
+                Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], U
+            )
             for q in range(n):
                 x1[q] = x[q] + u[q] * dt + sq * normal(st)
-            sig = _period_survival(x, x1, dt, st, C[i], E[i], R[i], obs_c, obs_r, ws_c, ws_r, a,
-                                   s2, s, sa, sb, sh, sdp, zb)  # fmt: skip
+            sig = _period_survival(
+                x,
+                x1,
+                dt,
+                st,
+                C[i],
+                E[i],
+                R[i],
+                obs_c,
+                obs_r,
+                ws_c,
+                ws_r,
+                a,
+                s2,
+                s,
+                sa,
+                sb,
+                sh,
+                sdp,
+                zb,
+            )
             per += 1
             S *= sig
             if S <= 0.0:
@@ -354,10 +462,22 @@ class RareSample:
     meta: dict = field(default_factory=dict)
 
 
-def sample_sampled_risk(domains, x0, *, law, rate_hz: float, n_paths: int, s: float,
-                        seed: int = 0, t_max: float = 20.0, obstacles=None, workspace=None,
-                        kappa: float = 1.0, a_min: float = 0.0,
-                        first_path: int = 0) -> RareSample:  # fmt: skip
+def sample_sampled_risk(
+    domains,
+    x0,
+    *,
+    law,
+    rate_hz: float,
+    n_paths: int,
+    s: float,
+    seed: int = 0,
+    t_max: float = 20.0,
+    obstacles=None,
+    workspace=None,
+    kappa: float = 1.0,
+    a_min: float = 0.0,
+    first_path: int = 0,
+) -> RareSample:
     """Per-path estimates V of P(collision) of the design-mode chain of
     :func:`srhc_drake.engine.sampled.simulate_sampled` (same arguments: ``law`` =
     ``SampledDesign.law_params``, σ = s·I, no drift) under the tilt (κ, a_min) of the module
@@ -397,16 +517,47 @@ def sample_sampled_risk(domains, x0, *, law, rate_hz: float, n_paths: int, s: fl
     nb, per = np.empty(P, np.int64), np.empty(P, np.int64)
     surv = np.empty(P)
     t0 = time.perf_counter()
-    _rare_batch(np.int64(first_path), np.int64(P), np.uint64(seed), x0, C, E, R, law,
-                float(s * s), dt, np.int64(K), oc, orad, wc, float(wr), float(kappa),
-                float(a_min), val, vf, wf, nb, per, surv)  # fmt: skip
-    return RareSample(values=val, value_first=vf, w_first=wf, branches=nb, periods=per,
-                      survival=surv, kappa=kappa, a_min=a_min,
-                      wall_seconds=time.perf_counter() - t0)  # fmt: skip
+    _rare_batch(
+        np.int64(first_path),
+        np.int64(P),
+        np.uint64(seed),
+        x0,
+        C,
+        E,
+        R,
+        law,
+        float(s * s),
+        dt,
+        np.int64(K),
+        oc,
+        orad,
+        wc,
+        float(wr),
+        float(kappa),
+        float(a_min),
+        val,
+        vf,
+        wf,
+        nb,
+        per,
+        surv,
+    )
+    return RareSample(
+        values=val,
+        value_first=vf,
+        w_first=wf,
+        branches=nb,
+        periods=per,
+        survival=surv,
+        kappa=kappa,
+        a_min=a_min,
+        wall_seconds=time.perf_counter() - t0,
+    )
 
 
-def sample_design_risk(scenario, design, n_paths: int, seed: int, *, obstacle_grow: float = 0.0,
-                       **kw) -> RareSample:  # fmt: skip
+def sample_design_risk(
+    scenario, design, n_paths: int, seed: int, *, obstacle_grow: float = 0.0, **kw
+) -> RareSample:
     """:func:`sample_sampled_risk` for ``design`` on the scenario's real obstacles and workspace
     (as :func:`srhc_drake.engine.sampled.simulate_design`), the obstacles grown by
     ``obstacle_grow`` (a deliberately riskier world: every buffer cut by that much)."""
@@ -415,8 +566,15 @@ def sample_design_risk(scenario, design, n_paths: int, seed: int, *, obstacle_gr
         raise InputError("scenario", "the sampled design needs σ = s·I and no drift")
     g = finite("obstacle_grow", obstacle_grow)
     return sample_sampled_risk(
-        design.plan.domains, scenario.start_array, law=design.law_params, rate_hz=design.rate_hz,
-        n_paths=n_paths, s=float(s), seed=seed, t_max=design.t_max,
+        design.plan.domains,
+        scenario.start_array,
+        law=design.law_params,
+        rate_hz=design.rate_hz,
+        n_paths=n_paths,
+        s=float(s),
+        seed=seed,
+        t_max=design.t_max,
         obstacles=(scenario.obstacle_centers, scenario.obstacle_radii + g),
-        workspace=(scenario.workspace_center, scenario.workspace.radius), **kw,
-    )  # fmt: skip
+        workspace=(scenario.workspace_center, scenario.workspace.radius),
+        **kw,
+    )
