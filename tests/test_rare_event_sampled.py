@@ -278,3 +278,20 @@ def test_scale_study_survives_a_killed_worker(scene, tmp_path):
     assert sum(c for _, c in spans) == 1200 and len(spans) == 12
     for key in ("runs", "collisions", "goal", "timeouts", "lost", "recovered", "outer_crossed"):
         assert res[key] == ref[key], key
+
+
+def test_bootstrap_t_interval():
+    """On normal data the bootstrap-t interval is the CLT one to within 10 % of its width; on
+    right-skewed data (weighted indicators: log-normal weights on 5 % of the paths) its upper
+    limit lies above the CLT one, the direction that repairs the CLT interval's undercoverage."""
+    from srhc_drake.analysis.studies.rare_event import combine
+
+    rng = np.random.default_rng(0)
+    r = combine([rng.normal(1.0, 1.0, 2000)], (1.0,), ci="bootstrap-t")
+    (lo, hi), (lc, hc) = r["interval"], r["interval_clt"]
+    assert abs(lo - lc) < 0.1 * (hc - lc) and abs(hi - hc) < 0.1 * (hc - lc)
+    v = np.where(rng.random(2000) < 0.05, rng.lognormal(0.0, 1.5, 2000), 0.0)
+    r = combine([v[:700], v[700:]], (-1.0, 2.0), ci="bootstrap-t")
+    assert r["upper_bootstrap_t"] > r["upper_clt"] and r["upper"] == r["upper_bootstrap_t"]
+    with pytest.raises(InputError, match="ci"):
+        combine([v], (1.0,), ci="wald")

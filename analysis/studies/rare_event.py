@@ -29,6 +29,14 @@ the 95 % interval in 100 repetitions of 2000 paths: 92 (2-D, 10⁻⁶), 88 (3-D,
 (tests/test_rare_event.py, slow). The residual of the extrapolation (about −1 %) and the right skew
 of the weights at the coarsest c_out (99.9 % quantile 4.4× the mean in 3-D at 10⁻⁹) make the
 interval undercover; it is not a certificate at the 1 % level.
+
+Re-measured with the present code (:func:`coverage`, seed 77, 100 repetitions of 2000 paths;
+issue 24 item (c)): 99 of 100 (2-D, 10⁻⁶; mean p̂/p − 1 = −0.2 % ± 0.3 %) and 97 of 100 (3-D,
+10⁻⁹; +0.5 % ± 0.4 %) for both the CLT interval and the bootstrap-t interval
+(:func:`bootstrap_t`, ``ci="bootstrap-t"``: the studentised bootstrap, second-order accurate
+under skew), one-sided upper limits 98 and 98 of 100. The undercoverage above (92, 88) was not
+reproduced: no cause is claimed and c_out is unchanged. The default stays ``clt``; both intervals
+are returned (``interval_clt``, ``interval_bootstrap_t``).
 """
 
 from __future__ import annotations
@@ -96,11 +104,11 @@ def bootstrap_t(parts, coefficients, confidence: float = 0.95, resamples: int = 
     return (est - lo_q * se, est - hi_q * se), est - up_q * se
 
 
-def combine(parts, coefficients, confidence: float = 0.95, ci: str = "bootstrap-t",
+def combine(parts, coefficients, confidence: float = 0.95, ci: str = "clt",
             seed: int = 0) -> dict:  # fmt: skip
     """Σ a_j p̂_j of independent samples ``parts`` (arrays of per-path estimates) with its SE
     (Σ a_j² s_j²/n_j)^½; ``interval`` (two-sided) and ``upper`` (one-sided) by ``ci``:
-    ``bootstrap-t`` (:func:`bootstrap_t`, the default) or ``clt`` (p̂ ± z SE); both are
+    ``clt`` (p̂ ± z SE, the default) or ``bootstrap-t`` (:func:`bootstrap_t`); both are
     returned as ``interval_clt``/``upper_clt`` and ``interval_bootstrap_t``/``upper_bootstrap_t``."""
     confidence = re.check_confidence(confidence)
     if ci not in CI_METHODS:
@@ -134,9 +142,7 @@ def _check_common(paths, confidence, order, method):
     return confidence
 
 
-def _extrapolated(
-    sampler, paths, seed, c_out, order, confidence, step_kw, ci="bootstrap-t"
-) -> dict:
+def _extrapolated(sampler, paths, seed, c_out, order, confidence, step_kw, ci="clt") -> dict:
     parts, used, steps, weights, stopped = [], 0, 0, [], 0
     for j, share in enumerate(SPLIT[order]):
         n_j = max(2, int(round(share * paths)))
@@ -161,7 +167,7 @@ def _extrapolated(
 
 def annulus_risk(x0, center, eps, R, M, *, paths: int, s: float = 1.0, seed: int = 0,
                  method: str = "is", confidence: float = 0.95, order: int = 3,
-                 c_out: float = 0.01, ci: str = "bootstrap-t", **step_kw) -> dict:  # fmt: skip
+                 c_out: float = 0.01, ci: str = "clt", **step_kw) -> dict:  # fmt: skip
     """P(outer exit) of the ``bounded`` law from x0 in one annulus, by importance sampling
     (``is``, the tilt β = 1), plain Monte Carlo (``mc``) or splitting (``splitting``), with the
     Richardson extrapolation of the module docstring (splitting: one run per step size, its SE from
@@ -279,7 +285,7 @@ def coverage(
         dev.append(r["estimate"] / r["closed_form"] - 1.0)
         steps += r["steps"]
     d = np.array(dev)
-    main = "clt" if kw.get("ci") == "clt" else "bootstrap_t"
+    main = "bootstrap_t" if kw.get("ci") == "bootstrap-t" else "clt"
     return dict(covered=hits[main], covered_by=hits, upper_covered_by=up_hits,
                 repetitions=repetitions, mean_rel_dev=float(d.mean()),
                 se_rel_dev=float(d.std(ddof=1) / math.sqrt(d.size)), steps=steps)  # fmt: skip
