@@ -38,7 +38,9 @@ error ≤ η/2 in each Q moves the step by at most η).
 Two sequences: from H_0 = 0 (W_t, increasing in t), and from H_0 = 1 (decreasing in t, each
 iterate ≥ P(collision or lost within t, or no switch yet after t periods) ≥ P(collision or lost
 ever)). P(collision or lost in the domain) ≤ min of the two at the last period iterated (the
-first at t = K, the second at any t). With c ≡ 0 the second sequence U_t bounds P(no switch
+first at t = K, the second at any t, so the iteration may stop early: :data:`MAX_ITERATIONS`).
+With a time penalty q > 0 the law is that of ψ_M of (L − q)ψ = 0, saturated, and the interval of m
+on a cell comes from :func:`srhc_drake.sampled.penalised.command_interval`. With c ≡ 0 the second sequence U_t bounds P(no switch
 after t periods, or lost): the **liveness** curve, whose sum over t bounds the expected number of
 periods to the switch (lost runs counted as never switching).
 """
@@ -63,6 +65,11 @@ __all__ = ["DomainChain", "domain_chain", "run_bound", "ETA"]
 
 #: floating-point allowance per period on the value functions (see the module docstring)
 ETA = 1e-12
+#: the most periods :func:`run_bound` iterates per domain. Stopping early is valid: the sequence
+#: from 1 bounds the risk at every iterate, and the survival curve's last value holds beyond its
+#: end (U is nonincreasing); it only loosens the bound where a domain has not converged by then
+#: (at 1 kHz on ``paper_fig2`` the iteration would otherwise run K = 2·10⁴ periods per domain)
+MAX_ITERATIONS = 6000
 
 
 @dataclass(frozen=True)
@@ -99,12 +106,21 @@ def _g_and_slope(r, eps, R, n):
     return (r ** (-p) - R ** (-p)) / den, p * r ** (-p - 1.0) / den
 
 
-def _rho_bound(grid, j_R, eps, R, n, s2, M, u_max, dt):
-    """ρ̄_j ≥ sup_{r ∈ C_j} |r − m(r)Δ| per cell (interval bounds of m; beyond R, m = u_max)."""
+def _rho_bound(grid, j_R, eps, R, n, s2, M, u_max, dt, q=0.0):
+    """ρ̄_j ≥ sup_{r ∈ C_j} |r − m(r)Δ| per cell (interval bounds of m; beyond R, m = u_max).
+    With a time penalty q > 0 the bounds of :func:`srhc_drake.sampled.penalised.command_interval`
+    (monotone parts of ψ_M), clipped to [−u_max, u_max] (the saturation)."""
     lo, hi = grid[:-1], grid[1:]
     m_lo = np.full(lo.shape, float(u_max))
     m_hi = np.full(lo.shape, float(u_max))
     inside = np.arange(lo.size) < j_R
+    if q > 0:
+        from srhc_drake.sampled.penalised import command_interval
+
+        a, b = command_interval(lo[inside], hi[inside], eps, R, n, s2, q, M)
+        m_lo[inside] = np.clip(a, -u_max, u_max)
+        m_hi[inside] = np.clip(b, -u_max, u_max)
+        return np.maximum(np.maximum(hi - dt * m_lo, dt * m_hi - lo), 0.0)
     kappa = 1.0 / math.expm1(M) if M < 700 else 0.0
     g_lo, s_lo = _g_and_slope(lo[inside], eps, R, n)
     g_hi, s_hi = _g_and_slope(hi[inside], eps, R, n)
@@ -159,6 +175,8 @@ def domain_chain(
     reach: float | None = None,
     cells: int = 240,
     tol: float = 1e-3,
+    q: float = 0.0,
+    max_iterations: int | None = None,
 ) -> DomainChain:
     """The bounds of the module docstring for one domain (centre c, ε, R, penalty M) entered at
     radius ``entry``, over at most ``periods`` periods (K), on about ``cells`` cells.
@@ -186,7 +204,7 @@ def domain_chain(
     n_out = max(4, cells - n_in)
     grid = np.concatenate([np.linspace(eps, R, n_in + 1), np.linspace(R, r_top, n_out + 1)[1:]])
     N = grid.size - 1
-    rho = _rho_bound(grid, n_in, eps, R, n, s2, M, u_max, dt)
+    rho = _rho_bound(grid, n_in, eps, R, n, s2, M, u_max, dt, q)
     Q = _tails(rho, grid, s2 * dt, n)  # (N, N + 1)
     P = np.clip(Q[:, :-1] - Q[:, 1:], 0.0, 1.0)  # into cell m
     lost = Q[:, -1]
@@ -194,26 +212,27 @@ def domain_chain(
     j0 = int(np.searchsorted(grid, entry, side="left")) - 1  # cell holding entry
     j0 = min(max(j0, 0), N - 1)
 
-    def step(H, c):
-        return np.minimum(1.0, np.maximum.accumulate(c + P @ H + lost + ETA))
-
-    lo_r, hi_r = np.zeros(N), np.ones(N)  # risk: from 0 and from 1
-    lo_l, hi_l = np.zeros(N), np.ones(N)  # lost only (c ≡ 0)
-    surv = [1.0]
-    zero = np.zeros(N)
+    # the four sequences side by side, one matrix product per period: risk from 0 and from 1,
+    # lost only (c ≡ 0) from 0 and from 1
+    base = np.stack([cost, cost, np.zeros(N), np.zeros(N)], axis=1) + lost[:, None] + ETA
+    H = np.zeros((N, 4))
+    H[:, 1] = H[:, 3] = 1.0
+    surv = np.empty(periods + 1)
+    surv[0] = 1.0
     t = 0
-    while t < periods:
-        lo_r, hi_r = step(lo_r, cost), step(hi_r, cost)
-        lo_l, hi_l = step(lo_l, zero), step(hi_l, zero)
+    stop = periods if max_iterations is None else min(periods, int(max_iterations))
+    while t < stop:
+        H = np.minimum(1.0, np.maximum.accumulate(base + P @ H, axis=0))
         t += 1
-        surv.append(float(hi_l[j0]))
-        if hi_r[j0] - lo_r[j0] <= tol * lo_r[j0] and hi_l[j0] - lo_l[j0] <= tol * max(
-            lo_l[j0], 1e-300
-        ):
+        lo_r, hi_r, lo_l, hi_l = H[j0]
+        surv[t] = hi_l
+        if hi_r - lo_r <= tol * lo_r and hi_l - lo_l <= tol * max(lo_l, 1e-300):
             break
+    lo_r, hi_r, lo_l, hi_l = H[:, 0], H[:, 1], H[:, 2], H[:, 3]
+    surv = surv[: t + 1]
     risk = float(lo_r[j0] if t == periods else hi_r[j0])
     lost_b = float(lo_l[j0] if t == periods else hi_l[j0])
-    survival = np.array(surv)
+    survival = surv
     return DomainChain(
         risk=min(1.0, risk),
         lost=min(1.0, lost_b),
@@ -339,6 +358,8 @@ def run_bound(design: SampledDesign, *, liveness: float = 1e-3, cells: int | Non
                 sensing_gap=sg,
                 reach=3.0 * (design.buffer + design.shell),
                 cells=cells,
+                q=float(getattr(design, "time_penalty", 0.0)),
+                max_iterations=MAX_ITERATIONS,
             )
         )
     E = np.array([p.periods_bound for p in parts])
