@@ -565,6 +565,12 @@ def sample_design_risk(
     if s is None or scenario.has_drift():
         raise InputError("scenario", "the sampled design needs σ = s·I and no drift")
     g = finite("obstacle_grow", obstacle_grow)
+    tables = getattr(design, "law_tables", None)
+    if tables is not None and np.any(np.asarray(tables)):
+        raise InputError(
+            "design",
+            "the rare-event estimator simulates the q = 0 law; this design has a time penalty",
+        )
     return sample_sampled_risk(
         design.plan.domains,
         scenario.start_array,
