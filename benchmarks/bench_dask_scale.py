@@ -102,11 +102,25 @@ def run(
         "load_average_before": load0,
         "load_average_after": os.getloadavg(),
         "rows": [
-            ["single process", f"{single_rate:.0f} paths/s/core"],
-            ["dask per core", f"{per_core:.0f} paths/engine-s ({per_core / single_rate:.2f}×)"],
-            ["per CPU-second", f"{single_cpu:.0f} single, {res['paths_per_cpu_second']:.0f} dask"],
-            ["dask wall", f"{wall:.0f} s for {runs} paths on {workers} workers"],
-            ["peak RSS/worker", f"{res['peak_rss_per_worker_bytes'] / 2**20:.0f} MiB"],
+            {"name": "single process, paths per CPU-second", "value": single_cpu, "unit": "1/s"},
+            {
+                "name": "Dask worker, paths per CPU-second",
+                "value": res["paths_per_cpu_second"],
+                "unit": "1/s",
+            },
+            {
+                "name": "Dask/single per CPU-second",
+                "value": res["paths_per_cpu_second"] / single_cpu,
+                "unit": "ratio",
+                "goal": 0.8,
+            },
+            {"name": "Dask wall time", "value": wall, "unit": "s"},
+            {
+                "name": "peak RSS per worker",
+                "value": res["peak_rss_per_worker_bytes"] / 2**20,
+                "unit": "MiB",
+                "goal": 1024,
+            },
         ],
     }
 

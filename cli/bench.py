@@ -44,6 +44,7 @@ BENCH_SIZES: dict[str, dict] = {
     "sampled_control": {"samples": 10_000, "repeats": 5, "switches": 500, "runs": 2},
     "time_penalty": {"paths": 2000, "repeats": 3, "runs": 10_000},
     "robots": {"runs": 1, "t_max": 3.0},
+    "dask_scale": {"runs": 20_000, "chunk": 10_000, "single": 2000},
 }
 
 _UNITS = (
