@@ -113,6 +113,7 @@ def run(
                 "value": res["paths_per_cpu_second"] / single_cpu,
                 "unit": "ratio",
                 "goal": 0.8,
+                "better": "higher",
             },
             {"name": "Dask wall time", "value": wall, "unit": "s"},
             {
@@ -120,6 +121,7 @@ def run(
                 "value": res["peak_rss_per_worker_bytes"] / 2**20,
                 "unit": "MiB",
                 "goal": 1024,
+                "better": "lower",
             },
         ],
     }
