@@ -30,7 +30,14 @@ def run_sampled(args) -> int:
         raise InputError(
             "--method", "splitting is not implemented for the sampled design; use is or mc"
         )
+    from srhc_drake.core import limits as L
+    from srhc_drake.scenario.settings import DESIGN_T_MAX
+
     rate = positive("--rate", args.rate)
+    horizon = DESIGN_T_MAX if args.t_max is None else args.t_max
+    L.check_rate("--rate", rate, horizon)
+    if args.scheduler is None and args.workers is None:  # this process: a study that ends
+        L.check_study_periods("--runs", args.runs, rate, horizon)
     target = args.target
     if target is not None and not (math.isfinite(target) and 0 < target < 1):
         raise InputError("--target", f"must lie in (0, 1), got {target}")

@@ -157,6 +157,7 @@ def test_risk_rate_method_is_certifies_and_writes_json(scene, tmp_path, capsys):
         (["--rate", "50", "--method", "is", "--target", "2"], "--target"),
         (["--rate", "50", "--method", "is", "--M", "3"], "--M"),
         (["--rate", "-5", "--method", "is"], "--rate"),
+        (["--rate", "50", "--method", "is", "--runs", "100000000000"], "--runs"),  # too much work
         (["--rate", "50", "--method", "is", "--u-max", "x"], "--u-max"),
         (["--rate", "50", "--method", "is", "--out", "x"], "--out"),  # scale flags: mc only
         (["--rate", "50", "--method", "is", "--scheduler", "local"], "--scheduler"),
