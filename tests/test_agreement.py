@@ -62,7 +62,6 @@ def test_comparison_detects_a_shift(samples):
 def sampled_study():
     """paper_fig2 at 100 Hz, the sampled-data design for u_max = 10: 60 runs of the Drake
     sampled-data diagram against 2000 runs of the batch engine's sampled mode."""
-    pytest.importorskip("srhc_drake.engine.sampled")
     from srhc_drake.analysis.studies.agreement import sampled_agreement_study
 
     return sampled_agreement_study(

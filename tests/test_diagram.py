@@ -73,7 +73,8 @@ def test_paper_fig2_default_run_switches_on_the_spheres(run0, scenario):
 
 
 def test_paper_fig2_run_passes_the_per_run_checks(run0, scenario):
-    runs = pytest.importorskip("srhc_drake.planning.verdicts")
+    from srhc_drake.planning import verdicts as runs
+
     v = runs.check_run(run0.markov, scenario=scenario)
     assert v.all_hold, v.table()
 

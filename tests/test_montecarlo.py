@@ -204,7 +204,6 @@ def test_cli_bad_input(args, capsys):
 
 
 def test_drake_engine_one_run(line):
-    pytest.importorskip("srhc_drake.diagrams.builder")
     sc, plan = line
     sc = scenario_from_yaml(SCENE.replace("scale: 0.5", "scale: 1.0"))  # 4× faster runs
     s = mc.run_study(sc, plan, "exact", runs=1, seed=2, engine="drake")
@@ -244,7 +243,6 @@ def test_success_excludes_collisions_and_statistics_are_over_successes():
 def test_drake_engine_follows_a_given_plan(tmp_path):
     """``--plan P`` with the Drake engine: the diagram follows P's domains (every segment matched
     one of them), not the scenario's own receding-horizon plan."""
-    pytest.importorskip("srhc_drake.diagrams.builder")
     from srhc_drake.analysis.studies.plan_file import load_plan
 
     sc = scenario_from_yaml(SCENE.replace("scale: 0.5", "scale: 1.0"))

@@ -33,8 +33,7 @@ def test_committed_without_outputs(path):
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs_small(path):
     missing = missing_modules(path)
-    if missing:
-        pytest.skip(f"{path.name} needs {', '.join(missing)}, not in this tree yet")
+    assert not missing, f"{path.name} imports {', '.join(missing)}, which this tree does not have"
     book = executed(path)
     outputs = [o for c in book.cells if c.cell_type == "code" for o in c.outputs]
     text = "".join(o.get("text", "") for o in outputs)

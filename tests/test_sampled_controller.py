@@ -247,7 +247,8 @@ def test_diagram_energy_is_the_integral_of_the_held_command(run100):
 
 
 def test_paper_fig2_100hz_run_passes_the_per_run_checks(run100, fig2, fig2_design):
-    runs = pytest.importorskip("srhc_drake.planning.verdicts")
+    from srhc_drake.planning import verdicts as runs
+
     ms = run100.markov
     assert ms.termination == GOAL and ms.min_clearance > 0
     # a sampled switch state lies in the closed ε-ball (not on the sphere)
@@ -264,8 +265,8 @@ def test_paper_fig2_100hz_run_passes_the_per_run_checks(run100, fig2, fig2_desig
 def test_naive_run_at_100hz_can_leave_its_domain(fig2):
     """The exact law sampled at 100 Hz without a design: seed 1 of paper_fig2 leaves a domain
     (a sample beyond an outer sphere ends the run); the string records the outer exit."""
-    runs = pytest.importorskip("srhc_drake.planning.verdicts")
     from srhc_drake.diagrams.sampled import simulate_sampled
+    from srhc_drake.planning import verdicts as runs
 
     r = simulate_sampled(fig2, 1, rate_hz=100.0, controller="exact", t_max=30.0)
     assert r.termination == OUTER and r.outer_exits >= 1
