@@ -83,7 +83,7 @@ def _raw_chunks(ctx, ranges) -> float:
     from srhc_drake.analysis.studies import executors
     from srhc_drake.analysis.studies import montecarlo as mc
 
-    executors._limit_numba_threads()
+    executors.limit_numba_threads()
     t0 = time.perf_counter()
     for first, count in ranges:
         mc.compute_chunk(ctx, first, count)

@@ -37,7 +37,7 @@ def _stats(study) -> str:
 def _task_threads(_):
     import numba
 
-    executors._limit_numba_threads()
+    executors.limit_numba_threads()
     return numba.get_num_threads()
 
 
@@ -72,9 +72,17 @@ def test_worker_killed_mid_study(tmp_path):
                 killed.update(addr=addr, pid=pid, busy=busy, at=time.monotonic())
 
         study = st.run_durable_study(
-            sc, plan, "exact", runs=RUNS, seed=3, chunk=CHUNK, out=tmp_path, verdicts=True,
-            executor=ex, on_chunk=on_chunk,
-        )  # fmt: skip
+            sc,
+            plan,
+            "exact",
+            runs=RUNS,
+            seed=3,
+            chunk=CHUNK,
+            out=tmp_path,
+            verdicts=True,
+            executor=ex,
+            on_chunk=on_chunk,
+        )
         after = ex.client.run(os.getpid)
     assert killed and killed["pid"] not in after.values(), "the killed worker must be gone"
     assert killed["busy"], "the worker must be killed while it runs a chunk task"
@@ -107,16 +115,85 @@ def test_every_worker_gone_ends_the_study_within_30_s(tmp_path):
 
         with pytest.raises(ResourceError, match="no Dask worker left") as info:
             st.run_durable_study(
-                sc, plan, "exact", runs=RUNS, seed=3, chunk=CHUNK, out=tmp_path, verdicts=False,
-                executor=ex, on_chunk=on_chunk,
-            )  # fmt: skip
+                sc,
+                plan,
+                "exact",
+                runs=RUNS,
+                seed=3,
+                chunk=CHUNK,
+                out=tmp_path,
+                verdicts=False,
+                executor=ex,
+                on_chunk=on_chunk,
+            )
         waited = time.monotonic() - gone["at"]
     assert waited < 30.0, waited
     assert "--resume" in str(info.value)
     kept = sorted(tmp_path.glob("chunk-*.npz"))
     assert kept
     study = st.run_durable_study(
-        sc, plan, "exact", runs=RUNS, seed=3, chunk=CHUNK, out=tmp_path, verdicts=False,
+        sc,
+        plan,
+        "exact",
+        runs=RUNS,
+        seed=3,
+        chunk=CHUNK,
+        out=tmp_path,
+        verdicts=False,
         resume=True,
-    )  # fmt: skip
+    )
     assert study.runs == RUNS
+
+
+def test_lost_scheduler_prints_one_line(tmp_path):
+    """Issue 25, item 9: ``srhc montecarlo --scheduler ADDRESS`` whose scheduler is killed after
+    the first chunk exits 3 with exactly one line on stderr (distributed's own "ERROR" tracebacks,
+    33 lines before, are quieted), and the study resumes."""
+    import subprocess
+    import sys
+
+    py = sys.executable
+    env = dict(os.environ, PYTHONPATH=os.getcwd())
+    scene = tmp_path / "small.yaml"
+    scene.write_text(SCENE)
+    sfile = tmp_path / "scheduler.json"
+    quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    sched = subprocess.Popen(
+        [py, "-m", "distributed.cli.dask_scheduler", "--scheduler-file", str(sfile),
+         "--port", "0", "--no-dashboard"], **quiet,
+    )  # fmt: skip
+    worker = None
+    try:
+        for _ in range(300):
+            if sfile.exists() and sfile.stat().st_size:
+                break
+            time.sleep(0.1)
+        address = json.loads(sfile.read_text())["address"]
+        worker = subprocess.Popen(
+            [py, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1",
+             "--nthreads", "1", "--no-dashboard"], **quiet,
+        )  # fmt: skip
+        out = tmp_path / "study"
+        cmd = [py, "-m", "srhc_drake.cli", "montecarlo", str(scene), "--runs", "200000",
+               "--chunk", "500", "--seed", "3", "--out", str(out), "--scheduler", address,
+               "--quiet"]  # fmt: skip
+        run = subprocess.Popen(
+            cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env
+        )
+        t0 = time.monotonic()
+        while not list(out.glob("chunk-*.npz")) and time.monotonic() - t0 < 240:
+            assert run.poll() is None, run.stderr.read()
+            time.sleep(0.2)
+        assert list(out.glob("chunk-*.npz")), "no chunk stored"
+        sched.kill()
+        sched.wait(10)
+        _, err = run.communicate(timeout=120)
+    finally:
+        for p in (worker, sched):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait(10)
+    lines = err.strip().splitlines()
+    assert run.returncode == 3, err
+    assert len(lines) == 1, err
+    assert "--resume" in lines[0] or "resume" in lines[0], lines

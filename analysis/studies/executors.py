@@ -37,7 +37,7 @@ __all__ = [
 
 
 # ------------------------------------------------------------------ executors
-def _limit_numba_threads() -> None:
+def limit_numba_threads() -> None:
     """Apply NUMBA_NUM_THREADS of the worker's environment even if numba was imported before the
     Nanny set it (numba reads it at import): N single-threaded workers then use N cores."""
     want = os.environ.get("NUMBA_NUM_THREADS")
@@ -55,7 +55,7 @@ def _chunk_task(ctx, first: int, count: int, encode: bool = True):
     process that assembles the study does little per chunk) and the engine seconds."""
     from srhc_drake.analysis.studies.montecarlo import compute_chunk, digest_chunk
 
-    _limit_numba_threads()
+    limit_numba_threads()
     cols, seconds = compute_chunk(ctx, first, count)
     data = encode_chunk(cols, study_identity(ctx)) if encode else None
     return data, digest_chunk(ctx, cols), seconds
@@ -133,7 +133,7 @@ class _TaskStream:
                 try:
                     workers = len(self.client.scheduler_info().get("workers", {}))
                 except Exception as exc:  # noqa: BLE001 - the scheduler went away
-                    raise _lost(exc) from None
+                    raise lost_scheduler(exc) from None
                 if workers:
                     alone_since = None
                 elif alone_since is None:
@@ -156,9 +156,9 @@ class _TaskStream:
         except ResourceError:
             raise
         except Exception as exc:  # noqa: BLE001 - the cluster went away under us
-            raise _lost(exc) from None
+            raise lost_scheduler(exc) from None
         if not (isinstance(result, tuple) and len(result) == 3):  # a cancelled future's error
-            raise _lost(result)
+            raise lost_scheduler(result)
         data, digest, seconds = result
         first, count = self.futs.pop(fut)
         fut.release()
@@ -203,14 +203,15 @@ QUIET_LOGGERS = ("distributed", "distributed.client", "distributed.core", "distr
 
 def quiet_dask_logs() -> None:
     """Raise the level of :data:`QUIET_LOGGERS` to CRITICAL: a lost scheduler or worker is told in
-    the study's one line (:func:`_lost`), not in distributed's tracebacks."""
+    the study's one line (:func:`lost_scheduler`), not in distributed's tracebacks."""
     import logging
 
     for name in QUIET_LOGGERS:
         logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
-def _lost(what) -> ResourceError:
+def lost_scheduler(what) -> ResourceError:
+    """The ResourceError (exit 3, resumable) of a lost Dask scheduler or its workers."""
     return ResourceError(
         "--scheduler",
         f"lost the Dask scheduler or its workers ({type(what).__name__}); the finished chunks "

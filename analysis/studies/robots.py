@@ -61,6 +61,7 @@ from srhc_drake.analysis.statistics import standard_error
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.outputs import save_figure, write_text
+from srhc_drake.robots.footprint import inflated_for_footprint as _inflated_for_footprint
 
 __all__ = ["capped_penalty", "ground_robot_study", "vehicle_drake_runs", "plot_study"]
 
@@ -75,7 +76,14 @@ def capped_penalty(scenario, domains, u_max: float) -> float:
         raise InputError("--v-max", "a speed bound needs isotropic noise (σσᵀ = s² I)")
     M = float(scenario.controller.M)
     for d in getattr(domains, "domains", domains):
-        M = min(M, penalty_for_input_bound(d.eps, d.R, scenario.n, s=s, u_max=float(u_max)))
+        try:
+            M = min(M, penalty_for_input_bound(d.eps, d.R, scenario.n, s=s, u_max=float(u_max)))
+        except InputError as exc:  # name the flags that set the bound (issue 25)
+            raise InputError(
+                "--v-max",
+                f"the speed bound min(v_max, ℓ ω_max) = {float(u_max):.3g} (--v-max, "
+                f"--omega-max) is {exc.message}: no bounded law keeps ‖u‖ within it",
+            ) from None
     return M
 
 
@@ -182,7 +190,7 @@ def _drake_chunk(args) -> list[dict]:
     scenario, params, plan, seeds, t_max, law = args
     from srhc_drake.robots.unicycle import UnicycleVehicle, footprint_clearance
 
-    world = scenario.inflated(params.footprint_margin)
+    world = _inflated_for_footprint(scenario, params.footprint_margin)
     vehicle = UnicycleVehicle.from_scenario(world, params)
     if hasattr(plan, "rate_hz"):  # a sampled-data design
         from srhc_drake.diagrams.sampled import build_sampled_diagram, simulate_sampled
@@ -208,6 +216,7 @@ def _drake_chunk(args) -> list[dict]:
                 "arrival_time": float(r.markov.arrival_time),
                 "energy": float(r.markov.energy),
                 "switches": int(r.markov.switches),
+                "recoveries": int(getattr(r, "recoveries", 0)),
                 "body_min_clearance": float(body.min()),
                 "point_min_clearance_inflated": float(r.markov.min_clearance),
                 "sim_seconds": float(r.sim_time),
@@ -260,13 +269,14 @@ def ground_robot_study(
     mode (collisions of the continuous path between samples) and by the sampled Drake diagram
     with the vehicle; the point robot gets its own design at the same rate and bound."""
     from srhc_drake.analysis.statistics import clopper_pearson
+    from srhc_drake.analysis.studies import run_table
     from srhc_drake.analysis.studies.agreement import compare_samples
     from srhc_drake.engine.api import simulate_scenario
     from srhc_drake.planning.plan_selection import plan_scenario
     from srhc_drake.robots.unicycle import UnicycleParams
 
     params = UnicycleParams() if params is None else params
-    world = scenario.inflated(params.footprint_margin)
+    world = _inflated_for_footprint(scenario, params.footprint_margin)
     kw = {} if t_max is None else {"t_max": float(t_max)}
     t0 = time.perf_counter()
     designs = {}
@@ -286,12 +296,12 @@ def ground_robot_study(
         def batch_law(d):
             return {"variant": d["controller"], "M": d["M"]} if d else {}
 
-        vehicle = _batch_summary(
-            simulate_scenario(world, plan_v, runs, seed, **kw, **batch_law(law))
-        )
-        point = _batch_summary(
-            simulate_scenario(scenario, plan_p, runs, seed + 1, **kw, **batch_law(law_p))
-        )
+        res_v = simulate_scenario(world, plan_v, runs, seed, **kw, **batch_law(law))
+        res_p = simulate_scenario(scenario, plan_p, runs, seed + 1, **kw, **batch_law(law_p))
+        vehicle, point = _batch_summary(res_v), _batch_summary(res_p)
+        # the per-run rows of ``srhc montecarlo --table`` (private: public() drops them)
+        vehicle["_runs"] = run_table.batch_columns("vehicle_batch", res_v, seed)
+        point["_runs"] = run_table.batch_columns("point_batch", res_p, seed + 1)
         drake_plan = plan_v.domains
     else:
         from srhc_drake.engine import sampled as se
@@ -305,8 +315,11 @@ def ground_robot_study(
         dp = design_for_rate(scenario, rate_hz, u, t_max=t_max)
         designs = {"design_vehicle": _design_record(dv), "design_point": _design_record(dp)}
         plan_v, plan_p = dv.plan, dp.plan
-        vehicle = _sampled_summary(se.simulate_design(world, dv, runs, seed), dv)
-        point = _sampled_summary(se.simulate_design(scenario, dp, runs, seed + 1), dp)
+        res_v = se.simulate_design(world, dv, runs, seed)
+        res_p = se.simulate_design(scenario, dp, runs, seed + 1)
+        vehicle, point = _sampled_summary(res_v, dv), _sampled_summary(res_p, dp)
+        vehicle["_runs"] = run_table.sampled_columns("vehicle_batch", res_v, seed)
+        point["_runs"] = run_table.sampled_columns("point_batch", res_p, seed + 1)
         drake_plan = dv
     t1 = time.perf_counter()
     out = {
@@ -355,6 +368,7 @@ def ground_robot_study(
             "seconds": time.perf_counter() - t1,
             "workers": workers,
             "_arrival": arr,
+            "_runs": run_table.record_columns("vehicle_drake", rs, "body_min_clearance"),
         }
         if arr.size >= 2:
             out["agreement_arrival"] = compare_samples(arr, vehicle["_arrival"])

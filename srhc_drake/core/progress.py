@@ -14,6 +14,11 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, TextIO
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 __all__ = [
     "Heartbeat",
@@ -31,16 +36,24 @@ class Heartbeat:
     seconds, timed by ``clock``."""
 
     def __init__(
-        self, total, *, desc: str, unit: str, initial=0, interval: float = HEARTBEAT_S,
-        stream=None, clock=time.monotonic, number: str = "{:g}",
-    ):  # fmt: skip
+        self,
+        total: float | None,
+        *,
+        desc: str,
+        unit: str,
+        initial: float = 0,
+        interval: float = HEARTBEAT_S,
+        stream: TextIO | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        number: str = "{:g}",
+    ) -> None:
         self.total, self.desc, self.unit, self.n = total, desc, unit, initial
         self.interval, self.clock, self.number = float(interval), clock, number
         self.stream = sys.stderr if stream is None else stream
         self.t0 = clock()
         self.next = self.t0 + self.interval
 
-    def update(self, k=1) -> None:
+    def update(self, k: float = 1) -> None:
         self.n += k
         now = self.clock()
         if now >= self.next:
@@ -58,11 +71,13 @@ class Heartbeat:
     def __enter__(self) -> Heartbeat:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
 
-def progress_bar(total, *, desc: str, unit: str, enabled: bool, force_bar: bool = False, **kw):
+def progress_bar(
+    total: float | None, *, desc: str, unit: str, enabled: bool, force_bar: bool = False, **kw: Any
+) -> tqdm | Heartbeat:
     """The progress display of a computation of ``total`` ``unit``: nothing when not
     ``enabled``; a tqdm bar on a terminal (or with ``force_bar``); a :class:`Heartbeat` otherwise.
     ``kw``: ``initial``, and tqdm's ``bar_format`` (ignored by the heartbeat)."""
@@ -74,6 +89,10 @@ def progress_bar(total, *, desc: str, unit: str, enabled: bool, force_bar: bool 
         return tqdm(total=total, desc=desc, unit=unit, leave=False, **kw)
     number = "{:.1f}" if unit == "sim-s" else "{:g}"
     return Heartbeat(
-        total, desc=desc, unit=unit, initial=kw.get("initial", 0), interval=HEARTBEAT_S,
+        total,
+        desc=desc,
+        unit=unit,
+        initial=kw.get("initial", 0),
+        interval=HEARTBEAT_S,
         number=number,
-    )  # fmt: skip
+    )

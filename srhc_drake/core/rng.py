@@ -116,7 +116,7 @@ def uniform(st):
     return uniform_at(st, 0)
 
 
-def _ziggurat_tables(layers: int = 256):
+def _ziggurat_tables(layers: int = 256) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Tables of the 256-layer ziggurat for N(0, 1) (Marsaglia & Tsang 2000, r = 3.6541528853610088,
     v = 4.92867323399e-3) in the 52-bit form used by NumPy's legacy generator."""
     m1 = 2.0**52

@@ -55,6 +55,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -68,6 +69,14 @@ from srhc_drake.core.markov import RUN_ENDS, TERM_GOAL, TERM_LOST, TERM_OUTER, T
 from srhc_drake.core.rng import normal_at, seed_state_at
 from srhc_drake.exitlaw.commands import closed_form_command
 from srhc_drake.robots.quadrotor_kernels import quadrotor_derivatives, tilt_cosine, velocity_loop
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.planning.receding_horizon import RecedingHorizon
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "QuadrotorBatchResult",
@@ -108,8 +117,29 @@ def _rhs(quad, s, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd
 
 
 @kernel
-def _rk4(quad, ns, s, dt, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot,
-         k1, k2, k3, k4, tmp, out):  # fmt: skip
+def _rk4(
+    quad,
+    ns,
+    s,
+    dt,
+    lp,
+    inv_s2,
+    bounded,
+    K,
+    u_hover,
+    u_max,
+    e_max,
+    prm,
+    noise,
+    cmd,
+    rot,
+    k1,
+    k2,
+    k3,
+    k4,
+    tmp,
+    out,
+):
     """One classical RK4 step of length dt from s into out (ns = state size incl. energy)."""
     _rhs(quad, s, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, k1)
     for j in range(ns):
@@ -134,9 +164,43 @@ def _radius(s, lp):
 
 
 @kernel
-def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, plan_len, n_out, n_ev,
-                  ev_t, ev_k, clear, tilt_max, h, t_max, noise_scale, inv_s2, bounded, K, u_hover,
-                  u_max, e_max, prm, cos_lost, obs_c, obs_r, ws_c, ws_r, goal_last):  # fmt: skip
+def _advance_path(
+    p,
+    quad,
+    S,
+    T,
+    KH,
+    XI,
+    SEED,
+    J,
+    status,
+    dom,
+    pid,
+    plan_law,
+    plan_len,
+    n_out,
+    n_ev,
+    ev_t,
+    ev_k,
+    clear,
+    tilt_max,
+    h,
+    t_max,
+    noise_scale,
+    inv_s2,
+    bounded,
+    K,
+    u_hover,
+    u_max,
+    e_max,
+    prm,
+    cos_lost,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    goal_last,
+):
     """Advance path p (status RUNNING) until it ends or pauses for a recovery (RECOVER).
 
     S (P, ns): state and energy; T: time; KH: index of the current grid interval of the noise;
@@ -169,8 +233,29 @@ def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, pl
             noise[k] = noise_scale * XI[p, k]
         lp = plan_law[q, d]
         eps, R = lp[3], lp[4]
-        _rk4(quad, ns, s, dt, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise,
-             cmd, rot, k1, k2, k3, k4, tmp, s1)  # fmt: skip
+        _rk4(
+            quad,
+            ns,
+            s,
+            dt,
+            lp,
+            inv_s2,
+            bounded,
+            K,
+            u_hover,
+            u_max,
+            e_max,
+            prm,
+            noise,
+            cmd,
+            rot,
+            k1,
+            k2,
+            k3,
+            k4,
+            tmp,
+            s1,
+        )
         r0 = _radius(s, lp)
         r1 = _radius(s1, lp)
         event = 0  # a sign change of the witness from positive (as Drake's directional one)
@@ -187,8 +272,29 @@ def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, pl
             side = 0
             for _ in range(60):
                 th = a + (b - a) * fa / (fa - fb) if fa != fb else 0.5 * (a + b)
-                _rk4(quad, ns, s, th * dt, lp, inv_s2, bounded, K, u_hover, u_max, e_max,
-                     prm, noise, cmd, rot, k1, k2, k3, k4, tmp, s2)  # fmt: skip
+                _rk4(
+                    quad,
+                    ns,
+                    s,
+                    th * dt,
+                    lp,
+                    inv_s2,
+                    bounded,
+                    K,
+                    u_hover,
+                    u_max,
+                    e_max,
+                    prm,
+                    noise,
+                    cmd,
+                    rot,
+                    k1,
+                    k2,
+                    k3,
+                    k4,
+                    tmp,
+                    s2,
+                )
                 fm = _radius(s2, lp) - rho
                 if abs(fm) < 1e-12 or b - a < 1e-12:
                     break
@@ -264,16 +370,82 @@ def _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, pl
 
 
 @kernel(parallel=True)
-def _advance(quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, plan_len, n_out, n_ev, ev_t,
-             ev_k, clear, tilt_max, h, t_max, noise_scale, inv_s2, bounded, K, u_hover, u_max,
-             e_max, prm, cos_lost, obs_c, obs_r, ws_c, ws_r, goal_last):  # fmt: skip
+def _advance(
+    quad,
+    S,
+    T,
+    KH,
+    XI,
+    SEED,
+    J,
+    status,
+    dom,
+    pid,
+    plan_law,
+    plan_len,
+    n_out,
+    n_ev,
+    ev_t,
+    ev_k,
+    clear,
+    tilt_max,
+    h,
+    t_max,
+    noise_scale,
+    inv_s2,
+    bounded,
+    K,
+    u_hover,
+    u_max,
+    e_max,
+    prm,
+    cos_lost,
+    obs_c,
+    obs_r,
+    ws_c,
+    ws_r,
+    goal_last,
+):
     """:func:`_advance_path` for every path with status RUNNING, in parallel."""
     for p in prange(S.shape[0]):
         if status[p] == RUNNING:
-            _advance_path(p, quad, S, T, KH, XI, SEED, J, status, dom, pid, plan_law, plan_len, n_out,
-                          n_ev, ev_t, ev_k, clear, tilt_max, h, t_max, noise_scale, inv_s2,
-                          bounded, K, u_hover, u_max, e_max, prm, cos_lost, obs_c, obs_r, ws_c,
-                          ws_r, goal_last)  # fmt: skip
+            _advance_path(
+                p,
+                quad,
+                S,
+                T,
+                KH,
+                XI,
+                SEED,
+                J,
+                status,
+                dom,
+                pid,
+                plan_law,
+                plan_len,
+                n_out,
+                n_ev,
+                ev_t,
+                ev_k,
+                clear,
+                tilt_max,
+                h,
+                t_max,
+                noise_scale,
+                inv_s2,
+                bounded,
+                K,
+                u_hover,
+                u_max,
+                e_max,
+                prm,
+                cos_lost,
+                obs_c,
+                obs_r,
+                ws_c,
+                ws_r,
+                goal_last,
+            )
 
 
 @kernel(inline=True)
@@ -359,7 +531,7 @@ class _PlanPool:
         self.rows: list[np.ndarray] = []
         self.D = capacity_domains
 
-    def add(self, domains) -> int:
+    def add(self, domains: Sequence[Domain]) -> int:
         from srhc_drake.exitlaw.closed_form import ExitLaw
 
         rows = np.array(
@@ -394,7 +566,7 @@ class _PlanPool:
 
 
 def simulate_aerial_batch(
-    world,
+    world: Scenario,
     n_paths: int,
     seed: int = 0,
     *,
@@ -410,7 +582,7 @@ def simulate_aerial_batch(
     tilt_lost: float = math.pi / 2,
     n_events: int = 64,
     max_recoveries: int = 1000,
-    planner=None,
+    planner: RecedingHorizon | None = None,
     u_max: float | None = None,
 ) -> QuadrotorBatchResult:
     """``n_paths`` runs (paths ``first_path …`` of the stream ``seed``) of the aerial robot
@@ -507,7 +679,7 @@ def simulate_aerial_batch(
     failures: dict[int, str] = {}
     zeno = np.zeros(P, dtype=np.int64)
     t_rec = np.full(P, -np.inf)
-    navs: dict[int, object] = {}
+    navs: dict[int, NavigationFunction] = {}
     # the start passes the ε-balls that already hold it (the planner's advance)
     law, ln = pool.arrays()
     for d in range(ln[0] - 1):
@@ -522,10 +694,41 @@ def simulate_aerial_batch(
     while np.any(status == RUNNING):
         law, ln = pool.arrays()
         _advance(
-            quad, S, T, KH, XI, SEED, J, status, dom, pid, law, ln, n_out, n_ev, ev_t, ev_k, clear,
-            tilt, h, t_max, noise_scale, 1.0 / sigma**2, code == ep.BOUNDED, K, u_hover, u_max,
-            e_max, prm, cos_lost, oc, orad, wc, wr, goal_last,
-        )  # fmt: skip
+            quad,
+            S,
+            T,
+            KH,
+            XI,
+            SEED,
+            J,
+            status,
+            dom,
+            pid,
+            law,
+            ln,
+            n_out,
+            n_ev,
+            ev_t,
+            ev_k,
+            clear,
+            tilt,
+            h,
+            t_max,
+            noise_scale,
+            1.0 / sigma**2,
+            code == ep.BOUNDED,
+            K,
+            u_hover,
+            u_max,
+            e_max,
+            prm,
+            cos_lost,
+            oc,
+            orad,
+            wc,
+            wr,
+            goal_last,
+        )
         for p in np.flatnonzero(status == RECOVER):
             if recov[p] >= max_recoveries:
                 status[p] = OUTER
@@ -599,7 +802,7 @@ def simulate_aerial_batch(
     )
 
 
-def positive_or_zero(name: str, value) -> float:
+def positive_or_zero(name: str, value: Any) -> float:
     v = float(value)
     if not (math.isfinite(v) and v >= 0):
         raise InputError(name, f"must be a non-negative number, got {value}")

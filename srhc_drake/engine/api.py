@@ -101,9 +101,12 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, cast
 
 import numba
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.checks import integer, positive
 from srhc_drake.core.errors import InputError
@@ -127,6 +130,14 @@ from srhc_drake.engine.kernels import LANES, run_batch, run_batch3
 from srhc_drake.engine.results import TERMINATION_NAMES, BatchResult, StepControl
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.exitlaw import time_penalty as tp
+
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.exitlaw.numerical import NumericalExitSolution
+    from srhc_drake.planning.plan import Plan
+    from srhc_drake.scenario.model import Scenario
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
 
 __all__ = [
     "BatchResult",
@@ -229,27 +240,27 @@ def _path_outputs(P: int, S: int, n: int) -> tuple[np.ndarray, ...]:
 
 
 def simulate_batch(
-    domains,
-    x0,
+    domains: Sequence[Domain],
+    x0: npt.ArrayLike,
     *,
     n_paths: int,
     seed: int = 0,
     variant: str = "exact",
     M: float | None = None,
     s: float | None = None,
-    sigma=None,
-    drift=None,
+    sigma: npt.ArrayLike | None = None,
+    drift: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
     t_max: float = 200.0,
     dt_max: float = 1e-2,
     first_path: int = 0,
-    obstacles=None,
-    workspace=None,
-    tables=None,
+    obstacles: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
+    workspace: tuple[npt.ArrayLike, float] | None = None,
+    tables: Sequence[NumericalExitSolution] | None = None,
     grid: tuple[int, int] | None = None,
     step: StepControl | None = None,
     kernel: str = "auto",
     time_penalty: float = 0.0,
-    world=None,
+    world: World | MapWorld | None = None,
     footprint: float = 0.0,
 ) -> BatchResult:
     """Simulate ``n_paths`` runs of the switched closed-loop SDE from ``x0`` over ``domains``.
@@ -344,9 +355,12 @@ def simulate_batch(
     c_out = float(step.c_out_bounded if code == ep.BOUNDED else step.c_out)
     t0 = time.perf_counter()
     scalar = (
-        kernel != "general" and n in (2, 3) and sig.shape[1] == n and iso
+        kernel != "general"
+        and n in (2, 3)
+        and sig.shape[1] == n
+        and iso
         and code in (NONE, ep.EXACT, ep.PAPER, ep.BOUNDED)
-    )  # fmt: skip
+    )
     if world is not None and not scalar:
         raise InputError(
             "world",
@@ -359,8 +373,22 @@ def simulate_batch(
     from srhc_drake.core.limits import SLICE_PATHS
     from srhc_drake.core.slices import path_slices
 
-    outs = (term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax,
-            s_mg)  # fmt: skip
+    outs = (
+        term,
+        t_end,
+        nseg,
+        nsteps,
+        clear,
+        s_dom,
+        s_t0,
+        s_t1,
+        s_x0,
+        s_x1,
+        s_exit,
+        s_en,
+        s_rmax,
+        s_mg,
+    )
     if scalar:
 
         def pad(v):  # the last axis padded with zeros to 3
@@ -377,22 +405,86 @@ def simulate_batch(
         x03, c3, bc3, oc3, wc3 = pad(x0), pad(centers), pad(bc), pad(oc), pad(wc)
         for lo, hi in path_slices(P, 1.0, SLICE_PATHS, multiple=block):
             run_batch3(
-                np.int64(first_path + lo), np.int64(hi - lo), np.int64(block), np.uint64(seed), np.int64(n), x03, c3,
-                eps, R, np.int64(code), float(Mv), s2, s2max, sig3, A3, bc3, has_drift, qon, qtab, t_max,
-                dt_max, float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
-                code in (ep.EXACT, ep.PAPER), step.scheme == "heun", np.int64(step.max_steps),
-                do_clear, oc3, orad, wc3, float(wr), *[v[lo:hi] for v in outs],
-                world is not None, *wa.args(), coll[lo:hi] if world is not None else coll,
-            )  # fmt: skip
+                np.int64(first_path + lo),
+                np.int64(hi - lo),
+                np.int64(block),
+                np.uint64(seed),
+                np.int64(n),
+                x03,
+                c3,
+                eps,
+                R,
+                np.int64(code),
+                float(Mv),
+                s2,
+                s2max,
+                sig3,
+                A3,
+                bc3,
+                has_drift,
+                qon,
+                qtab,
+                t_max,
+                dt_max,
+                float(step.c_diff),
+                c_out,
+                float(step.c_drift),
+                float(step.floor),
+                code in (ep.EXACT, ep.PAPER),
+                step.scheme == "heun",
+                np.int64(step.max_steps),
+                do_clear,
+                oc3,
+                orad,
+                wc3,
+                float(wr),
+                *[v[lo:hi] for v in outs],
+                world is not None,
+                *wa.args(),
+                coll[lo:hi] if world is not None else coll,
+            )
     else:
         for lo, hi in path_slices(P, 1.0, SLICE_PATHS):
             run_batch(
-                np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), x0, centers, eps, R, np.int64(code),
-                float(Mv), s2, s2max, iso, sig, a, ainv, A, bc, has_drift, qon, qtab, nparams, nell, na, t_max, dt_max,
-                float(step.c_diff), c_out, float(step.c_drift), float(step.floor),
-                code in (ep.EXACT, ep.PAPER, NUMERICAL), step.scheme == "heun", np.int64(step.max_steps), do_clear, oc, orad,
-                wc, float(wr), *[v[lo:hi] for v in outs],
-            )  # fmt: skip
+                np.int64(first_path + lo),
+                np.int64(hi - lo),
+                np.uint64(seed),
+                x0,
+                centers,
+                eps,
+                R,
+                np.int64(code),
+                float(Mv),
+                s2,
+                s2max,
+                iso,
+                sig,
+                a,
+                ainv,
+                A,
+                bc,
+                has_drift,
+                qon,
+                qtab,
+                nparams,
+                nell,
+                na,
+                t_max,
+                dt_max,
+                float(step.c_diff),
+                c_out,
+                float(step.c_drift),
+                float(step.floor),
+                code in (ep.EXACT, ep.PAPER, NUMERICAL),
+                step.scheme == "heun",
+                np.int64(step.max_steps),
+                do_clear,
+                oc,
+                orad,
+                wc,
+                float(wr),
+                *[v[lo:hi] for v in outs],
+            )
     wall = time.perf_counter() - t0
     return BatchResult(
         first_path=int(first_path),
@@ -428,7 +520,14 @@ def simulate_batch(
     )
 
 
-def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | None = None, **kw):
+def simulate_scenario(
+    scenario: Scenario,
+    plan: Plan | Sequence[Domain],
+    n_paths: int,
+    seed: int,
+    variant: str | None = None,
+    **kw: Any,
+) -> BatchResult:
     """:func:`simulate_batch` with everything taken from a Scenario and a Plan.
 
     Uses ``plan.domains`` (or ``plan`` itself if it is a sequence of domains), the scenario's start,
@@ -438,8 +537,9 @@ def simulate_scenario(scenario, plan, n_paths: int, seed: int, variant: str | No
     against the true shapes). Keyword arguments override these.
     """
     variant = scenario.check_controller(variant)
-    doms = getattr(plan, "domains", plan)
-    opts = dict(
+    # a Plan (or anything with .domains), else a sequence of domains
+    doms = cast("Sequence[Domain]", getattr(plan, "domains", plan))
+    opts: dict[str, Any] = dict(
         variant=variant,
         M=scenario.controller.M if variant == "bounded" else None,
         sigma=scenario.sigma_matrix(),
@@ -471,6 +571,6 @@ def _scenario_world(scenario):
     return scenario_world(scenario) if has_world(scenario) else None
 
 
-def make_domain(center, R, eps) -> Domain:
+def make_domain(center: np.ndarray, R: float, eps: float) -> Domain:
     """The :class:`~srhc_drake.core.geometry.Domain` (center, R, eps)."""
     return Domain(center, R, eps)

@@ -113,8 +113,10 @@ import time
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.interpolate import CubicSpline
@@ -161,7 +163,7 @@ DEFAULT_GRADING = 0.3
 # --------------------------------------------------------------------------------------------
 
 
-def _check_center(center) -> np.ndarray:
+def _check_center(center: npt.ArrayLike) -> np.ndarray:
     try:
         c = np.asarray(center, dtype=float)
     except (TypeError, ValueError):
@@ -173,7 +175,7 @@ def _check_center(center) -> np.ndarray:
     return c
 
 
-def _check_radii(eps, R) -> tuple[float, float]:
+def _check_radii(eps: float, R: float) -> tuple[float, float]:
     e = finite("eps", eps)
     r = finite("R", R)
     if e <= 0.0:
@@ -183,7 +185,7 @@ def _check_radii(eps, R) -> tuple[float, float]:
     return e, r
 
 
-def _check_int(name: str, value, minimum: int) -> int:
+def _check_int(name: str, value: Any, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise InputError(name, f"must be an integer, got {value!r}")
     if value < minimum:
@@ -191,14 +193,16 @@ def _check_int(name: str, value, minimum: int) -> int:
     return int(value)
 
 
-def _check_grading(grading) -> float:
+def _check_grading(grading: float) -> float:
     k = finite("grading", grading)
     if not 0.0 <= k < 1.0:
         raise InputError("grading", f"must lie in [0, 1), got {k}")
     return k
 
 
-def _drift_values(drift, X: np.ndarray) -> np.ndarray:
+def _drift_values(
+    drift: Callable[[np.ndarray], np.ndarray] | np.ndarray | None, X: np.ndarray
+) -> np.ndarray:
     """b at the points X (N, 2): drift may be None (b = 0), a constant 2-vector or b(X) -> (N, 2)."""
     if drift is None:
         return np.zeros_like(X)
@@ -245,7 +249,7 @@ def _sigma_spec(sigma):
     return S @ S.T, None, S
 
 
-def _diffusion_values(sigma_fn, X: np.ndarray) -> np.ndarray:
+def _diffusion_values(sigma_fn: Callable[[np.ndarray], np.ndarray], X: np.ndarray) -> np.ndarray:
     try:
         S = np.asarray(sigma_fn(X), dtype=float)
     except InputError:
@@ -336,7 +340,9 @@ class _Grid:
         )
 
 
-def _coefficients(grid: _Grid, B: np.ndarray, A: np.ndarray):
+def _coefficients(
+    grid: _Grid, B: np.ndarray, A: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Coefficients of g_ξξ, g_ξθ, g_θθ, g_ξ, g_θ at all nodes (see module docstring)."""
     c, s = np.cos(grid.theta)[None, :], np.sin(grid.theta)[None, :]
     a11, a12, a22 = A[..., 0, 0], 0.5 * (A[..., 0, 1] + A[..., 1, 0]), A[..., 1, 1]
@@ -356,7 +362,13 @@ def _coefficients(grid: _Grid, B: np.ndarray, A: np.ndarray):
     return c_xx, c_xt, c_tt, c_x, c_t
 
 
-def _assemble_and_solve(grid: _Grid, coeffs, inner: np.ndarray, outer: np.ndarray, q: float = 0.0):
+def _assemble_and_solve(
+    grid: _Grid,
+    coeffs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    inner: np.ndarray,
+    outer: np.ndarray,
+    q: float = 0.0,
+) -> tuple[np.ndarray, float]:
     """Solve the 9-point discretisation of (L − q) g = 0 with g = inner at ξ=0, g = outer at ξ=1
     (q ≥ 0, the time penalty: −q on the diagonal).
 
@@ -518,16 +530,16 @@ class NumericalExitSolution:
     def __init__(
         self,
         *,
-        center,
+        center: np.ndarray,
         grid: _Grid,
-        G,
-        ell_coef,
-        a_coef,
-        a_constant,
-        drift,
-        sigma,
-        peclet,
-        solve_seconds,
+        G: np.ndarray,
+        ell_coef: np.ndarray,
+        a_coef: np.ndarray,
+        a_constant: np.ndarray | None,
+        drift: Callable[[np.ndarray], np.ndarray] | np.ndarray | None,
+        sigma: npt.ArrayLike | Callable[[np.ndarray], np.ndarray],
+        peclet: float,
+        solve_seconds: float,
     ):
         self.center = center
         self.eps = grid.eps
@@ -577,7 +589,7 @@ class NumericalExitSolution:
         return self._params, self._ell, self._a
 
     # -- argument handling ------------------------------------------------------------------
-    def _points(self, x, open_outer: bool):
+    def _points(self, x: npt.ArrayLike, open_outer: bool) -> tuple[np.ndarray, bool]:
         if type(x) is np.ndarray and x.dtype == np.float64:
             X = x
         else:
@@ -595,7 +607,7 @@ class NumericalExitSolution:
         self._check_r(r, open_outer)
         return np.ascontiguousarray(X), False
 
-    def _check_r(self, r, open_outer: bool):
+    def _check_r(self, r: np.ndarray, open_outer: bool) -> None:
         if open_outer:
             if np.any(r >= self.R):
                 raise InputError(
@@ -604,7 +616,7 @@ class NumericalExitSolution:
         elif np.any(r > self.R):
             raise InputError("x", f"lies outside the domain: ‖x − center‖ > R = {self.R}")
 
-    def _single(self, X, what: int, open_outer: bool):
+    def _single(self, X: np.ndarray, what: int, open_outer: bool) -> np.ndarray:
         res = np.empty(2)
         r = point_eval(X, self._params, self._ell, self._a, what, res)
         if not (r < self.R if open_outer else r <= self.R):
@@ -613,13 +625,13 @@ class NumericalExitSolution:
             self._check_r(np.array([r]), open_outer)
         return res
 
-    def _batch(self, X, with_a: bool = False):
+    def _batch(self, X: np.ndarray, with_a: bool = False) -> np.ndarray:
         res = np.empty((X.shape[0], 9 if with_a else 6))
         batch_eval(X, self._params, self._ell, self._a, with_a, res)
         return res
 
     # -- evaluation -------------------------------------------------------------------------
-    def g(self, x):
+    def g(self, x: npt.ArrayLike) -> float | np.ndarray:
         """g(x) = P^x[exit through the inner sphere] = e^ℓ (R − r); float or (N,)."""
         X, single = self._points(x, open_outer=False)
         if single:
@@ -627,7 +639,7 @@ class NumericalExitSolution:
         res = self._batch(X)
         return np.exp(res[:, 0]) * (self.R - res[:, 3])
 
-    def grad_g(self, x):
+    def grad_g(self, x: npt.ArrayLike) -> np.ndarray:
         """∇g(x) = e^ℓ((R − r)∇ℓ − e_r); shape (2,) or (N, 2)."""
         X, single = self._points(x, open_outer=False)
         if single:
@@ -636,7 +648,7 @@ class NumericalExitSolution:
         q = np.exp(res[:, 0])[:, None]
         return q * ((self.R - res[:, 3])[:, None] * res[:, 1:3] - res[:, 4:6])
 
-    def log_g(self, x):
+    def log_g(self, x: npt.ArrayLike) -> float | np.ndarray:
         """log g(x) = ℓ + log(R − r) = −I(x); float or (N,). Requires ‖x − c‖ < R."""
         X, single = self._points(x, open_outer=True)
         if single:
@@ -644,7 +656,7 @@ class NumericalExitSolution:
         res = self._batch(X)
         return res[:, 0] + np.log(self.R - res[:, 3])
 
-    def grad_log_g(self, x):
+    def grad_log_g(self, x: npt.ArrayLike) -> np.ndarray:
         """∇log g(x) = ∇ℓ − e_r/(R − r); shape (2,) or (N, 2). Requires ‖x − c‖ < R."""
         X, single = self._points(x, open_outer=True)
         if single:
@@ -652,7 +664,7 @@ class NumericalExitSolution:
         res = self._batch(X)
         return res[:, 1:3] - res[:, 4:6] / (self.R - res[:, 3])[:, None]
 
-    def control(self, x):
+    def control(self, x: npt.ArrayLike) -> np.ndarray:
         """u(x) = a(x)∇log g(x) (paper eq. (11)); shape (2,) or (N, 2). Requires ‖x − c‖ < R.
 
         ``a`` is the packed constant or, for a state-dependent σ, its bicubic table (as in the
@@ -671,7 +683,7 @@ class NumericalExitSolution:
             axis=1,
         )
 
-    def diffusion(self, x):
+    def diffusion(self, x: npt.ArrayLike) -> np.ndarray:
         """a(x) used by ``control``: shape (2, 2) or (N, 2, 2)."""
         X, single = self._points(x, open_outer=False)
         res = self._batch(X[None] if single else X, with_a=True)
@@ -681,11 +693,11 @@ class NumericalExitSolution:
 
 
 def solve_annulus_exit_problem(
-    center,
-    eps,
-    R,
+    center: npt.ArrayLike,
+    eps: float,
+    R: float,
     drift: Callable[[np.ndarray], np.ndarray] | np.ndarray | None,
-    sigma,
+    sigma: npt.ArrayLike | Callable[[np.ndarray], np.ndarray],
     *,
     n_r: int = DEFAULT_N_R,
     n_theta: int = DEFAULT_N_THETA,

@@ -15,8 +15,11 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.checks import finite
 from srhc_drake.core.errors import InputError
@@ -76,7 +79,7 @@ def _scaled_n(nu, x, y):
         return m + np.log(np.abs(nt)), nt, s1, s2
 
 
-def check_time_penalty(q, field: str = "q") -> float:
+def check_time_penalty(q: Any, field: str = "q") -> float:
     """Validate the running cost q ≥ 0 (finite) and return it as a float (errors name ``field``)."""
     from srhc_drake.core.limits import MAX_TIME_PENALTY
 
@@ -92,12 +95,14 @@ def check_time_penalty(q, field: str = "q") -> float:
     return q
 
 
-def penalty_rate(q, s2) -> float:
+def penalty_rate(q: float, s2: float) -> float:
     """κ = √(2q)/s (s² = ``s2``): the decay rate of the radial solutions of (L − q)ψ = 0."""
     return math.sqrt(2.0 * q / s2)
 
 
-def penalised_terms(r, eps, R, n, s2, q):
+def penalised_terms(
+    r: npt.ArrayLike, eps: float, R: float, n: int, s2: float, q: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Closed-form radial terms of the time-penalised exit problem at radii r (array), q > 0:
 
     (log ψ_in, d log ψ_in/dr, ∂_q log ψ_in, log ψ_out, d log ψ_out/dr, ∂_q log ψ_out).
@@ -199,9 +204,7 @@ def _smooth_parts(r, eps, R, n, s2, q):
         q1 = dl_out - kap / np.tanh(kap * e)
         p0 = log_in - _log_abs_sinh(kap * d)
         q0 = log_out - _log_abs_sinh(kap * e)
-    # where the Bessel form has lost more than ~1e-11 relative: 1e-16 R/(κ d²) > 1e-11
-    near_r = np.abs(d) < min(0.3 * R, 1.0 / kap, math.sqrt(1e-5 * R / kap))
-    near_e = np.abs(e) < min(0.5 * eps, 1.0 / kap, math.sqrt(1e-5 * eps / kap))
+    near_r, near_e = _near_spheres(d, e, eps, R, kap)
     le = _scaled_n(nu, np.float64(kap * eps), np.float64(kap * R))[0]
     lr = _scaled_n(nu, np.float64(kap * R), np.float64(kap * eps))[0]
     if np.any(near_r):
@@ -219,6 +222,45 @@ def _smooth_parts(r, eps, R, n, s2, q):
     return p1.reshape(shape), q1.reshape(shape), (q0 - p0).reshape(shape)
 
 
+def _near_spheres(d, e, eps, R, kap):
+    """The radii where the Bessel form has lost more than ~1e-11 relative (1e-16 R/(κ d²) >
+    1e-11): within min(0.3 R, 1/κ, √(10⁻⁵ R/κ)) of R (d = R − r) and min(ε/2, 1/κ, √(10⁻⁵ ε/κ))
+    of ε (e = r − ε); there the power series about the sphere is used."""
+    near_r = np.abs(d) < min(0.3 * R, 1.0 / kap, math.sqrt(1e-5 * R / kap))
+    near_e = np.abs(e) < min(0.5 * eps, 1.0 / kap, math.sqrt(1e-5 * eps / kap))
+    return near_r, near_e
+
+
+def _sphere_logs(r, eps, R, n, s2, q, log_in, log_out):
+    """log ψ_in and log ψ_out of :func:`penalised_terms` with the cancellation next to the sphere
+    where each vanishes removed (issue 25 item 12: at d/R = 10⁻⁹ the Bessel difference N(r; R)
+    kept ~10⁻⁷ relative). There the power series of :func:`_sphere_series` about the sphere
+    gives ψ without a difference: ψ_in = |ψ′_in(R)| d S(d), d = R − r, with
+    |ψ′_in(R)| = (R/ε)^(−ν)/(R |N(ε; R)|) (the Wronskian, :func:`penalised_table`), and
+    ψ_out = ψ′_out(ε) e S(e), e = r − ε, ψ′_out(ε) = (ε/R)^(−ν)/(ε |N(R; ε)|); elsewhere the
+    Bessel form is kept bit for bit."""
+    kap = penalty_rate(q, s2)
+    nu = n / 2.0 - 1.0
+    r = np.asarray(r, dtype=float)
+    log_in = np.array(log_in, dtype=float, copy=True)
+    log_out = np.array(log_out, dtype=float, copy=True)
+    d, e = R - r, r - eps
+    near_r, near_e = _near_spheres(d, e, eps, R, kap)
+    near_r &= d > 0
+    near_e &= e > 0
+    if np.any(near_r):
+        le = _scaled_n(nu, np.float64(kap * eps), np.float64(kap * R))[0]
+        z = d[near_r]
+        ls = _sphere_series(R, n, kap, -1.0, z)[1]
+        log_in[near_r] = -nu * math.log(R / eps) - math.log(R) - le + ls + np.log(z)
+    if np.any(near_e):
+        lr = _scaled_n(nu, np.float64(kap * R), np.float64(kap * eps))[0]
+        z = e[near_e]
+        ls = _sphere_series(eps, n, kap, 1.0, z)[1]
+        log_out[near_e] = -nu * math.log(eps / R) - math.log(eps) - lr + ls + np.log(z)
+    return log_in, log_out
+
+
 def _log_x_over_sinh(x):
     """log(x/sinh x) (= 0 at x = 0), for |x| small or large."""
     x = np.abs(np.asarray(x, dtype=float))
@@ -228,7 +270,9 @@ def _log_x_over_sinh(x):
     return np.where(x < 1.0, small, large)
 
 
-def _table_parts(r, eps, R, n, s2, q, bounded: bool):
+def _table_parts(
+    r: npt.ArrayLike, eps: float, R: float, n: int, s2: float, q: float, bounded: bool
+) -> tuple[np.ndarray, ...]:
     """The tabulated functions: F = d log ψ_in/dr + 1/(R − r) = P′ − κ (coth κd − 1/(κd)) for the
     exact law; P′, Q′, Q − P for the bounded one (:func:`_smooth_parts`)."""
     pp, qp, qmp = _smooth_parts(r, eps, R, n, s2, q)
@@ -238,7 +282,9 @@ def _table_parts(r, eps, R, n, s2, q, bounded: bool):
     return (pp - kap * _coth_minus_inv(kap * (R - np.asarray(r, dtype=float))),)
 
 
-def penalised_table(eps, R, n, s2, q, M=None) -> np.ndarray:
+def penalised_table(
+    eps: float, R: float, n: int, s2: float, q: float, M: float | None = None
+) -> np.ndarray:
     """The law-table row of one domain for the numba kernels (:func:`penalised_w`), q > 0.
 
     Header (``QT_*``): κ, the form (splines), M (0 for the exact law), the spline grid (first
@@ -271,9 +317,10 @@ def penalised_table(eps, R, n, s2, q, M=None) -> np.ndarray:
     need = max(8 * (R - eps) / eps, 2 * kap * (R - eps))
     if not need <= 1 << 18:  # more cells than the refinement below may reach (NaN, inf included)
         raise InputError(
-            "q", f"the law table would need {need:.3g} cells (κ(R − ε) = {kap * (R - eps):.3g}), "
-            "more than 2^18: q too large for this domain"
-        )  # fmt: skip
+            "q",
+            f"the law table would need {need:.3g} cells (κ(R − ε) = {kap * (R - eps):.3g}), "
+            "more than 2^18: q too large for this domain",
+        )
     cells = max(256, math.ceil(8 * (R - eps) / eps), math.ceil(2 * kap * (R - eps)))
     while True:
         dr = (R - eps) / cells
@@ -371,13 +418,17 @@ def control_row_q(X, i, c, eps, R, s2, tab, k, U):
     return w * r
 
 
-def penalised_radial(r, eps, R, n, s2, q, code, M):
+def penalised_radial(
+    r: npt.ArrayLike, eps: float, R: float, n: int, s2: float, q: float, code: int, M: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(log ψ, d log ψ/dr, ∂_q log ψ) at radii r for q > 0: ψ = ψ_in (exact) or
     ψ_M = ψ_in + e^(−M) ψ_out (bounded). d log ψ/dr is the formula of :func:`penalised_w` on the
-    smooth parts of :func:`_smooth_parts` (accurate next to both spheres), the rest from
-    :func:`penalised_terms`."""
+    smooth parts of :func:`_smooth_parts` (accurate next to both spheres), log ψ_in and log ψ_out
+    from :func:`penalised_terms` with the series next to the sphere where each vanishes
+    (:func:`_sphere_logs`), ∂_q log ψ from :func:`penalised_terms`."""
     r = np.asarray(r, dtype=float)
     log_in, _, dq_in, log_out, _, dq_out = penalised_terms(r, eps, R, n, s2, q)
+    log_in, log_out = _sphere_logs(r, eps, R, n, s2, q, log_in, log_out)
     pp, qp, qmp = _smooth_parts(r, eps, R, n, s2, q)
     kap = penalty_rate(q, s2)
     d = R - r
@@ -405,13 +456,15 @@ def penalised_radial(r, eps, R, n, s2, q, code, M):
 
 
 @functools.lru_cache(maxsize=256)
-def _cached_table(eps, R, n, s2, q, M) -> np.ndarray:
+def _cached_table(eps: float, R: float, n: int, s2: float, q: float, M: float | None) -> np.ndarray:
     t = penalised_table(eps, R, n, s2, q, M)
     t.setflags(write=False)
     return t
 
 
-def penalised_tables(eps, R, n, s2, q, M=None) -> np.ndarray:
+def penalised_tables(
+    eps: Sequence[float], R: Sequence[float], n: int, s2: float, q: float, M: float | None = None
+) -> np.ndarray:
     """The law tables of several domains (radii ``eps``, ``R``), one :func:`penalised_table` row
     each, zero-padded to one 2-D array for the kernels (each row is read through its own header);
     tables are cached per (ε, R, n, s², q, M)."""

@@ -20,7 +20,13 @@ segments ``[x_{i−1}, x_i]``: the certified lower bound of its clearance
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
 
 __all__ = ["certified_clearance", "clearance_conditions", "segment_clearance_bound"]
 
@@ -51,7 +57,16 @@ def segment_clearance_bound(world, a, b, step: float) -> np.ndarray:
     return out
 
 
-def clearance_conditions(C, R, E, prev_c, prev_e, world, *, seg_step: float | None = None) -> dict:
+def clearance_conditions(
+    C: np.ndarray,
+    R: np.ndarray,
+    E: np.ndarray,
+    prev_c: np.ndarray,
+    prev_e: np.ndarray,
+    world: World | MapWorld,
+    *,
+    seg_step: float | None = None,
+) -> dict:
     """The parts of the certificate for domains (centres C, radii R, ε E) after ``prev_c`` with
     ``prev_e`` in ``world`` (module docstring); the keys of ``ball_conditions``."""
     C, R, E = np.asarray(C, float), np.asarray(R, float), np.asarray(E, float)
@@ -76,9 +91,21 @@ def clearance_conditions(C, R, E, prev_c, prev_e, world, *, seg_step: float | No
         seg_step = max(1e-3, 0.25 * float(np.min(R))) if N else 1.0
     mseg = segment_clearance_bound(world, prev_c, C, seg_step) if N else np.zeros(0)
     return {
-        "(14)": m14, "(15)": m15, "(16)": m16, "(5)": m5, "holds5": holds5, "segments": mseg,
-        "obstacles14": m14, "workspace": m14, "nearest_obstacle": nearest,
-        "outer15": outer15, "inner15": inner15, "in_inner": in_inner, "in_outer": in_outer,
-        "disjoint": disjoint, "annulus_obstacles": m14,
-        "segment_obstacles": mseg, "segment_workspace": mseg,
-    }  # fmt: skip
+        "(14)": m14,
+        "(15)": m15,
+        "(16)": m16,
+        "(5)": m5,
+        "holds5": holds5,
+        "segments": mseg,
+        "obstacles14": m14,
+        "workspace": m14,
+        "nearest_obstacle": nearest,
+        "outer15": outer15,
+        "inner15": inner15,
+        "in_inner": in_inner,
+        "in_outer": in_outer,
+        "disjoint": disjoint,
+        "annulus_obstacles": m14,
+        "segment_obstacles": mseg,
+        "segment_workspace": mseg,
+    }

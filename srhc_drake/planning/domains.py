@@ -56,6 +56,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import PlanningError
 from srhc_drake.core.geometry import Domain
@@ -117,7 +118,9 @@ def _sphere_bounds_kernel(C, eps, D, h, goal, Q, r2, sign, k, logc, lo, hi):
         hi[p] = vmax + delta
 
 
-def sphere_bounds(nav: NavigationFunction, centers, eps, m: int | None = None):
+def sphere_bounds(
+    nav: NavigationFunction, centers: npt.ArrayLike, eps: npt.ArrayLike, m: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper bounds of ``V = φ`` on the spheres ``∂B(centers[p], eps[p])``.
 
     Sampled extrema over ``m`` directions, widened by ``1.5 G h ε`` (``G`` the largest sampled
@@ -230,13 +233,13 @@ class WaypointBuilder:
         else:
             self.lo_prev = float(nav.value(self.x0[None])[0])
         self.place_seconds: list[float] = []
-        self._goal_cache = None
+        self._goal_cache: tuple[int, float, float] | None = None
 
     @property
     def eps_prev(self) -> float:
         return self.domains[-1].eps if self.domains else self.eps0
 
-    def _candidates(self, i0: int):
+    def _candidates(self, i0: int) -> tuple[np.ndarray, np.ndarray]:
         rh = self.rh
         d = rh.settings.spacing
         path = self.path

@@ -13,6 +13,8 @@ it). The full plan of a scenario is :func:`srhc_drake.planning.plan_selection.pl
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from srhc_drake.core.errors import InputError, PlanningError
@@ -26,6 +28,9 @@ from srhc_drake.planning.navigation import (
 )
 from srhc_drake.scenario.validation import K_RULES
 
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
+
 __all__ = ["clear_cache", "scenario_key", "select_navigation", "select_with_trial"]
 
 _SELECT_CACHE: dict = {}
@@ -36,7 +41,7 @@ def clear_cache() -> None:
     _SELECT_CACHE.clear()
 
 
-def scenario_key(scenario, seed: int, options: dict) -> tuple:
+def scenario_key(scenario: Scenario, seed: int, options: dict) -> tuple:
     """What a plan of ``scenario`` depends on: its world, start, goal tolerance, planner settings,
     drift, the seed and the planner options (the key of the cache of the choice of k)."""
     p = scenario.planner
@@ -80,7 +85,9 @@ def _trial(horizon, scenario, seed, world, k, options, bound):
     return rh, c
 
 
-def _no_plan_error(scenario, trials, last_error) -> PlanningError:
+def _no_plan_error(
+    scenario: Scenario, trials: list, last_error: PlanningError | None
+) -> PlanningError:
     """The error when no exponent admits a plan: the trial that placed the most waypoints, and,
     when it failed next to the goal, the numbers of the goal domain that collide ((14)–(15))."""
     failed = [t for t in trials if t.get("waypoint") is not None]
@@ -117,7 +124,7 @@ def _no_plan_error(scenario, trials, last_error) -> PlanningError:
     )
 
 
-def _trial_order(k0: int):
+def _trial_order(k0: int) -> tuple[list[int], list[int], list[int]]:
     """Exponents of :data:`K_LADDER` in the order :func:`_select` tries them: ``k0``, then up,
     then down (each direction a generator, so that the caller can stop it)."""
     up = [k for k in _nv.K_LADDER if k > k0]
@@ -213,7 +220,9 @@ def select_with_trial(horizon: type, scenario, seed: int | None, options: dict):
     return nav, ev, rh
 
 
-def select_navigation(scenario, *, horizon: type, seed: int | None = None, **options):
+def select_navigation(
+    scenario: Scenario, *, horizon: type, seed: int | None = None, **options: Any
+) -> tuple[NavigationFunction, dict]:
     """``(NavigationFunction, evidence)`` used by the plans of ``scenario`` (k = 0: automatic).
 
     Automatic k. ``k_start`` (:func:`srhc_drake.planning.navigation.k_start`) is the largest exponent of

@@ -11,12 +11,17 @@ is :func:`srhc_drake.planning.plan_selection.plan_scenario`), read from ``srhc p
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import Domain
 from srhc_drake.planning.navigation import NavigationFunction, SphereWorld
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.certificate import PlanReport
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["Plan"]
 
@@ -72,7 +77,7 @@ class Plan:
     def n(self) -> int:
         return int(self.start.size)
 
-    def value_function(self, scenario=None):
+    def value_function(self, scenario: Scenario | None = None) -> Any:
         """The V of this plan: φ (:meth:`navigation_function`) or, for a geodesic plan, its
         :class:`~srhc_drake.planning.geodesic.GeodesicValue` (rebuilt from ``scenario`` with the
         plan's resolution and path clearance when the plan was read from a file)."""
@@ -104,14 +109,14 @@ class Plan:
             self.nav = NavigationFunction(world, self.k, beta_scale=self.beta_scale)
         return self.nav
 
-    def certificate(self, scenario):
+    def certificate(self, scenario: Scenario) -> PlanReport:
         """The certificate of this plan for ``scenario``
         (:func:`srhc_drake.planning.certificate.certify_plan`, a ``PlanReport``)."""
         from srhc_drake.planning.certificate import certify_plan
 
         return certify_plan(scenario, self)
 
-    def conditions(self, scenario) -> dict:
+    def conditions(self, scenario: Scenario) -> dict:
         """``{cond: {"holds", "margin", "worst_waypoint", ...}}`` for (5), (14), (15), (16), (19),
         the spacing and the segments: :meth:`certificate` as a dict."""
         return self.certificate(scenario).to_dict()
@@ -143,7 +148,9 @@ class Plan:
             method=str(doc.get("method", "navigation")),
         )
 
-    def to_json_dict(self, scenario=None, *, conditions: dict | None = None) -> dict:
+    def to_json_dict(
+        self, scenario: Scenario | None = None, *, conditions: dict | None = None
+    ) -> dict:
         """The ``srhc plan --json`` document, with the ``conditions`` given or certified for
         ``scenario`` (:meth:`conditions`)."""
         if conditions is None:

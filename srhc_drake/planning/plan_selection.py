@@ -10,11 +10,15 @@ from __future__ import annotations
 
 import hashlib
 import time
+from typing import TYPE_CHECKING, Any
 
 from srhc_drake.planning import k_selection
 from srhc_drake.planning.navigation import NavigationFunction
 from srhc_drake.planning.plan import Plan
 from srhc_drake.planning.receding_horizon import RecedingHorizon
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "is_scenario_plan",
@@ -26,7 +30,7 @@ __all__ = [
 
 
 def select_navigation(
-    scenario, *, seed: int | None = None, **options
+    scenario: Scenario, *, seed: int | None = None, **options: Any
 ) -> tuple[NavigationFunction, dict]:
     """``(NavigationFunction, evidence)`` used by the plans of ``scenario``: the choice of k of
     :func:`srhc_drake.planning.k_selection.select_navigation`, its trials planned by
@@ -34,7 +38,7 @@ def select_navigation(
     return k_selection.select_navigation(scenario, horizon=RecedingHorizon, seed=seed, **options)
 
 
-def plan_method(scenario) -> str:
+def plan_method(scenario: Scenario) -> str:
     """``planner.method`` resolved: ``auto`` is ``navigation`` for a ball scenario (as before the
     geodesic planner existed) and ``geodesic`` for a scenario with a ``world`` entry."""
     from srhc_drake.scenario.world_settings import has_world
@@ -45,7 +49,7 @@ def plan_method(scenario) -> str:
     return m
 
 
-def plan_scenario(scenario, *, seed: int | None = None, **options) -> Plan:
+def plan_scenario(scenario: Scenario, *, seed: int | None = None, **options: Any) -> Plan:
     """The full plan: the receding horizon of :class:`~srhc_drake.planning.receding_horizon.RecedingHorizon` run to
     the goal; with ``planner.method`` geodesic (:func:`plan_method`) the plan of
     :func:`srhc_drake.planning.geodesic_plan.plan_geodesic` (no provenance: a study runs it as a fixed

@@ -44,6 +44,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import PlanningError
 from srhc_drake.core.jit import kernel
@@ -219,11 +220,11 @@ class PathPlanner:
     def __init__(
         self,
         nav: NavigationFunction,
-        x0,
+        x0: npt.ArrayLike,
         rng: np.random.Generator,
         *,
-        drift_matrix=None,
-        drift_offset=None,
+        drift_matrix: np.ndarray | None = None,
+        drift_offset: np.ndarray | None = None,
         samples: int = 64,
         horizon_time: float = 1.0,
         dt: float = 0.05,
@@ -271,7 +272,7 @@ class PathPlanner:
         self._pts = [x0[None, :]]
         self._lp = [np.atleast_1d(nav.log_value(x0[None, :]))]
         self._arc = [np.zeros(1)]
-        self._cache = None
+        self._cache: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.iterations = 0
         self.fallbacks = 0
         self.done = bool(np.linalg.norm(x0 - self.world.goal) == 0)
@@ -311,7 +312,7 @@ class PathPlanner:
     def arc_length(self) -> float:
         return float(self._arc[-1][-1])
 
-    def _append(self, pts: np.ndarray, lp: np.ndarray):
+    def _append(self, pts: np.ndarray, lp: np.ndarray) -> None:
         last = self._pts[-1][-1]
         d = np.empty_like(pts)
         d[0] = pts[0] - last
@@ -344,14 +345,14 @@ class PathPlanner:
         self.done = True
         return True
 
-    def _gradient_flow(self, p: np.ndarray, lp_p: float):
+    def _gradient_flow(self, p: np.ndarray, lp_p: float) -> None:
         pts, lps = [], []
         x, fx = p, lp_p
         h = self.speed * self.dt
         for _ in range(self.exec_steps):
             _, g = self.nav.log_value_and_gradient(x[None, :])
             g = g[0]
-            gn = np.linalg.norm(g)
+            gn = float(np.linalg.norm(g))
             if not gn > 0:
                 break
             for _ in range(40):
@@ -450,10 +451,27 @@ class PathPlanner:
         h = 0.5 * (self.point_margin - self.path_clearance)
         pm = min(self.point_margin, max(float(w.clearance(p)) - 1e-9, self.margin + h))
         best = plan_step(
-            p, lp_p, Z, speeds, self.steps, self._A, self._c, self.dt, *self.nav.params,
-            w.workspace_center, w.workspace_radius, w.obstacle_centers, w.obstacle_radii,
-            pm, e, self.path_weight, self.goal_weight, self.speed, Xb, LPb,
-        )  # fmt: skip
+            p,
+            lp_p,
+            Z,
+            speeds,
+            self.steps,
+            self._A,
+            self._c,
+            self.dt,
+            *self.nav.params,
+            w.workspace_center,
+            w.workspace_radius,
+            w.obstacle_centers,
+            w.obstacle_radii,
+            pm,
+            e,
+            self.path_weight,
+            self.goal_weight,
+            self.speed,
+            Xb,
+            LPb,
+        )
         if best >= 0:
             self._append(Xb, LPb)
             return

@@ -25,7 +25,10 @@ The waypoints and domains themselves are placed by
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError, PlanningError
 from srhc_drake.core.geometry import Domain
@@ -34,6 +37,9 @@ from srhc_drake.planning.domains import WaypointBuilder
 from srhc_drake.planning.k_selection import select_navigation
 from srhc_drake.planning.navigation import NavigationFunction, beta_scale_for
 from srhc_drake.planning.plan import Plan
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["RecedingHorizon", "k_ladder"]
 
@@ -56,7 +62,7 @@ class RecedingHorizon:
 
     def __init__(
         self,
-        scenario,
+        scenario: Scenario,
         *,
         seed: int | None = None,
         nav: NavigationFunction | None = None,
@@ -65,7 +71,7 @@ class RecedingHorizon:
         v_margin: float = 1e-5,
         sphere_samples: int | None = None,
         k_rule: str | None = None,
-        **path_options,
+        **path_options: Any,
     ):
         self.scenario = scenario
         self.settings = scenario.planner
@@ -107,8 +113,10 @@ class RecedingHorizon:
 
     # -- state --------------------------------------------------------------------------------
     @property
-    def builder(self) -> WaypointBuilder | None:
-        """The waypoint builder of the current generation (None before :meth:`start`)."""
+    def builder(self) -> WaypointBuilder:
+        """The waypoint builder of the current generation; PlanningError before :meth:`start`."""
+        if self._b is None:
+            raise PlanningError("no plan yet: start (or recover) first", condition="path")
         return self._b
 
     @property
@@ -126,16 +134,19 @@ class RecedingHorizon:
         return bool(self._b and self._b.reached_goal)
 
     def _ensure(self, count: int) -> None:
-        b = self._b
+        b = self.builder
         while len(b.domains) < count and b.place_next():
             pass
 
-    #: changes whenever :meth:`domain_clearance` may change (sensing); 0 for a known world
-    knowledge_version = 0
+    @property
+    def knowledge_version(self) -> int:
+        """Changes whenever :meth:`domain_clearance` may change (sensing); 0 for a known world."""
+        return 0
+
     #: domains placed beyond each window (so that backtracking never changes a handed-out one)
     lookahead = 2
 
-    def domain_clearance(self, X) -> np.ndarray:
+    def domain_clearance(self, X: npt.ArrayLike) -> np.ndarray:
         """Largest radius of a ball around ``X`` free of every obstacle: the clearance ``c(x)`` of
         condition (14) in the known world (a sensing planner also bounds it by the sensed region,
         :mod:`srhc_drake.planning.sensing`)."""
@@ -149,14 +160,15 @@ class RecedingHorizon:
         try:
             self._ensure(first + count + self.lookahead)
         except PlanningError as exc:
-            if not self.partial_windows or len(self._b.domains) <= first:
+            if not self.partial_windows or len(self.builder.domains) <= first:
                 raise
             self.window_stop = str(exc)
-        self._b.frozen = max(self._b.frozen, min(first + self.horizon, len(self._b.domains)))
+        b = self.builder
+        b.frozen = max(b.frozen, min(first + self.horizon, len(b.domains)))
         self.first_index = first
-        return list(self._b.domains[first : first + self.horizon])
+        return list(b.domains[first : first + self.horizon])
 
-    def _new(self, x0, eps0: float = 0.0) -> None:
+    def _new(self, x0: npt.ArrayLike, eps0: float = 0.0) -> None:
         x0 = np.asarray(x0, float).reshape(self.nav.world.n)
         if self.nav.world.clearance(x0) <= 0:
             raise PlanningError(
@@ -168,7 +180,7 @@ class RecedingHorizon:
         rng = np.random.default_rng([self.seed, self.generation])
         self._b = WaypointBuilder(self, x0, rng, eps0)
 
-    def _check_goal_domain(self, x0) -> None:
+    def _check_goal_domain(self, x0: np.ndarray) -> None:
         """The goal domain needs ``R_N ≥ d_N + ε_{N−1} > goal_tolerance`` ((15)); fail early."""
         world = self.nav.world
         if np.linalg.norm(x0 - world.goal) <= self.goal_tolerance:
@@ -185,7 +197,7 @@ class RecedingHorizon:
             )
 
     # -- API ----------------------------------------------------------------------------------
-    def start(self, x0=None) -> list[Domain]:
+    def start(self, x0: npt.ArrayLike | None = None) -> list[Domain]:
         """Plan the first window from ``x0`` (default: the scenario's start); returns it.
 
         A new run: the navigation function and its evidence are those given at construction again
@@ -196,7 +208,7 @@ class RecedingHorizon:
         self._new(self.scenario.start_array if x0 is None else x0)
         return self._window(0)
 
-    def replan(self, x, index: int | None) -> list[Domain]:
+    def replan(self, x: npt.ArrayLike, index: int | None) -> list[Domain]:
         """The robot reached ``N_index`` at ``x``: return ``domains[index+1 : index+1+horizon]``.
 
         With ``index=None``, or when ``x`` is not within ``inclusion_margin`` of ``N_index``, a
@@ -212,7 +224,7 @@ class RecedingHorizon:
             return self.recover(x)
         return self._window(index + 1)
 
-    def recover(self, x) -> list[Domain]:
+    def recover(self, x: npt.ArrayLike) -> list[Domain]:
         """Plan a fresh path and domains from an arbitrary free state ``x``; indices restart at 0.
 
         The new plan is completed to the goal at once (a recovery is rare, and a complete plan
@@ -245,16 +257,17 @@ class RecedingHorizon:
                     "recoveries": [*self.nav_evidence.get("recoveries", []), rec],
                 }
             return self._window(0)
+        assert error is not None  # candidates is never empty
         raise error
 
     def finish(self) -> None:
         """Plan the remaining waypoints up to the goal."""
-        while self._b.place_next():
+        while self.builder.place_next():
             pass
 
     def plan(self, *, plan_seconds: float = float("nan"), k_cached: bool = False) -> Plan:
         """The current plan as a :class:`Plan` (the reference path computed so far)."""
-        b = self._b
+        b = self.builder
         sc = self.scenario
         times = b.place_seconds
         return Plan(

@@ -10,6 +10,7 @@ and :func:`~srhc_drake.scenario.validation.validate_scenario` checks it.
 
 # No `from __future__ import annotations`: check_types reads the dataclasses' field types.
 import dataclasses
+import os
 import re
 import typing
 from pathlib import Path
@@ -37,7 +38,9 @@ def list_scenarios() -> list[str]:
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
 
-def check_types(raw, schema, prefix: str = "", text=None, path=()) -> None:
+def check_types(
+    raw: object, schema: typing.Any, prefix: str = "", text: str | None = None, path: tuple = ()
+) -> None:
     """Check the raw YAML mapping against the dataclass ``schema`` before Drake's loader builds it,
     so that an unknown key or a wrongly typed value is reported with its full dotted field name
     (Drake's own error names neither). An unknown key gets its line in ``text`` and the nearest
@@ -95,7 +98,7 @@ _YAML12_FLOAT = re.compile(
 )
 
 
-def strict_yaml(text: str):
+def strict_yaml(text: str) -> typing.Any:
     """Parse YAML with ``yaml.SafeLoader`` (no code-execution tags), refusing what makes a scenario
     ambiguous or unbounded: a duplicate key (the last one would silently win), an anchor, an
     alias or a merge key ``<<`` (an alias bomb expands a few hundred bytes into gigabytes; the
@@ -141,7 +144,7 @@ def strict_yaml(text: str):
     return yaml.load(text, Loader=Loader)  # noqa: S506 - a SafeLoader subclass
 
 
-def read_text_file(path, field: str, limit: int = MAX_SCENARIO_BYTES) -> str:
+def read_text_file(path: str | os.PathLike, field: str, limit: int = MAX_SCENARIO_BYTES) -> str:
     """The UTF-8 text of an input file (a scenario, a ``--plan``), with one-line answers naming
     ``field`` for what is not a readable regular file of at most ``limit`` bytes (a directory, a
     FIFO or device such as /dev/null, a missing file, a path too long, unreadable bytes)."""
@@ -180,6 +183,8 @@ def _load_typed(*, data: str | None = None, filename: str | None = None) -> Scen
 
     if filename is not None:
         data = _read_scenario_file(Path(filename), filename)
+    if data is None:
+        raise TypeError("_load_typed needs data or filename")
     if len(data) > MAX_SCENARIO_BYTES:
         raise InputError("scenario", f"more than {MAX_SCENARIO_BYTES} bytes of YAML")
     try:

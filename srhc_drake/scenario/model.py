@@ -22,6 +22,7 @@ This module is the schema (the dataclasses and what is derived from them);
 # No `from __future__ import annotations`: Drake's typed YAML loader reads the field types.
 import dataclasses
 import math
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -381,11 +382,11 @@ class Scenario:
             raise InputError("workspace_pad", "the shrunk workspace is empty")
         return dataclasses.replace(self, obstacles=obs, workspace=ws).validate()
 
-    def replace(self, **changes) -> "Scenario":
+    def replace(self, **changes: typing.Any) -> "Scenario":
         """A validated copy with top-level fields replaced."""
         return dataclasses.replace(self, **changes).validate()
 
-    def with_time_penalty(self, q, field: str = "controller.time_penalty") -> "Scenario":
+    def with_time_penalty(self, q: float, field: str = "controller.time_penalty") -> "Scenario":
         """A validated copy whose controller has the time penalty q ≥ 0 (InputError naming
         ``field``, e.g. a command-line flag, otherwise)."""
         try:

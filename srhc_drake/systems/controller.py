@@ -15,10 +15,12 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import (
     EventStatus,
@@ -44,6 +46,13 @@ from srhc_drake.planning.switching import (
     in_goal_ball,
     switch_witness_values,
 )
+
+if TYPE_CHECKING:
+    from pydrake.systems.framework import Context, State, WitnessFunction
+
+    from srhc_drake.exitlaw.numerical import NumericalExitSolution
+    from srhc_drake.planning.plan_sources import FixedPlanSource, RecedingHorizonSource
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = [
     "ControllerMode",
@@ -103,7 +112,7 @@ class _NumericalLaw:
     """u = a ∇ log g of one domain from a tabulated srhc_drake.exitlaw.numerical solution;
     ``command(x, cmd)`` writes [u, ½ uᵀ a⁻¹ u]."""
 
-    def __init__(self, solution, a_inv: np.ndarray):
+    def __init__(self, solution: NumericalExitSolution, a_inv: np.ndarray) -> None:
         from srhc_drake.exitlaw.numerical_kernels import numerical_control_kernel
 
         self.kernel = numerical_control_kernel
@@ -119,7 +128,7 @@ class _NumericalLaw:
         cmd[-1] = 0.5 * u.dot(self.a_inv @ u)
 
 
-def _law_key(center, eps: float, R: float) -> tuple:
+def _law_key(center: npt.ArrayLike, eps: float, R: float) -> tuple:
     return (np.asarray(center, dtype=float).tobytes(), float(eps), float(R))
 
 
@@ -160,14 +169,14 @@ class ExitTimeController(LeafSystem):
     def __init__(
         self,
         n: int,
-        a,
+        a: npt.ArrayLike,
         *,
         variant: str = "exact",
         M: float | None = None,
-        drift=None,
-        sigma=None,
+        drift: Callable[[np.ndarray], np.ndarray] | None = None,
+        sigma: npt.ArrayLike | None = None,
         grid: tuple[int, int] = (48, 96),
-        x0=None,
+        x0: npt.ArrayLike | None = None,
         time_penalty: float = 0.0,
         u_max: float | None = None,
     ):
@@ -196,15 +205,17 @@ class ExitTimeController(LeafSystem):
             self._s2 = s2
         elif n != 2:
             raise InputError("controller", "'numerical' solves the exit problem in 2-D only")
+        elif sigma is None:
+            raise InputError("sigma", "'numerical' solves the exit problem with σ: give sigma")
         self._drift = drift
         self._sigma = sigma
         self._grid = grid
-        self._laws: dict[int, tuple[Domain, object]] = {}
-        self._laws_by_key: dict[tuple, object] = {}
+        self._laws: dict[int, tuple[Domain, _ClosedFormLaw | _NumericalLaw]] = {}
+        self._laws_by_key: dict[tuple, _ClosedFormLaw | _NumericalLaw] = {}
         self._cmd = np.zeros(n + 1)
         self._inv_s2 = None if self._s2 is None else 1.0 / self._s2
         self._last_domain = None
-        self._last_law = None
+        self._last_law: Callable[[np.ndarray, np.ndarray], None] | None = None
         self._x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).copy()
 
         self.x_port = self.DeclareVectorInputPort("x", n)
@@ -246,12 +257,12 @@ class ExitTimeController(LeafSystem):
     @classmethod
     def from_scenario(
         cls,
-        scenario,
+        scenario: Scenario,
         variant: str | None = None,
         M: float | None = None,
         time_penalty: float | None = None,
         u_max: float | None = None,
-    ):
+    ) -> ExitTimeController:
         variant = scenario.check_controller(variant)
         if M is None:
             M = scenario.controller.M
@@ -275,7 +286,7 @@ class ExitTimeController(LeafSystem):
         )
 
     # ---------------------------------------------------------------- laws
-    def law(self, domain: Domain):
+    def law(self, domain: Domain) -> _ClosedFormLaw | _NumericalLaw:
         """The control law of one domain, built once and cached (numerical: solved once)."""
         hit = self._laws.get(id(domain))
         if hit is not None and hit[0] is domain:
@@ -283,6 +294,7 @@ class ExitTimeController(LeafSystem):
         if self.variant == "numerical":
             from srhc_drake.exitlaw.numerical import solve_annulus_exit_problem
 
+            assert self._sigma is not None  # 'numerical' checks it in __init__
             sol = solve_annulus_exit_problem(
                 domain.center,
                 domain.eps,
@@ -293,7 +305,7 @@ class ExitTimeController(LeafSystem):
                 n_theta=self._grid[1],
                 time_penalty=self.time_penalty,
             )
-            law = _NumericalLaw(sol, self._a_inv)
+            law: _ClosedFormLaw | _NumericalLaw = _NumericalLaw(sol, self._a_inv)
         else:
             law = _ClosedFormLaw(
                 ExitLaw(
@@ -316,6 +328,7 @@ class ExitTimeController(LeafSystem):
             return self.M
         from srhc_drake.sampled.design import penalty_for_input_bound
 
+        assert self._s2 is not None  # bounded is a closed-form variant: a = s² I (__init__)
         Mu = penalty_for_input_bound(
             domain.eps, domain.R, self.n, s=math.sqrt(self._s2), u_max=self.u_max
         )
@@ -334,7 +347,7 @@ class ExitTimeController(LeafSystem):
         t_exit = np.array([s.t_exit for s in segments])
         seg_of = np.minimum(np.searchsorted(t_exit, t, side="left"), len(segments) - 1)
         cmd = np.empty(self.n + 1)
-        laws = {}
+        laws: dict[int, Callable[[np.ndarray, np.ndarray], None]] = {}
         for k, j in enumerate(seg_of):
             law = laws.get(j)
             if law is None:
@@ -344,7 +357,7 @@ class ExitTimeController(LeafSystem):
             U[k] = cmd[: self.n]
         return U
 
-    def law_at(self, center, eps: float, R: float):
+    def law_at(self, center: npt.ArrayLike, eps: float, R: float) -> _ClosedFormLaw | _NumericalLaw:
         """The law of the domain (center, ε, R): the one already built for it, else a new one."""
         law = self._laws_by_key.get(_law_key(center, eps, R))
         if law is None:
@@ -365,7 +378,9 @@ class ExitTimeController(LeafSystem):
         if d is not self._last_domain:
             self._last_law = self.law(d).command
             self._last_domain = d
-        self._last_law(self.x_port.Eval(context), self._cmd)
+        command = self._last_law
+        assert command is not None  # set with _last_domain, which starts as None
+        command(self.x_port.Eval(context), self._cmd)
         output.SetFromVector(self._cmd)
 
     def _calc_u(self, context, output):
@@ -382,17 +397,17 @@ class ExitTimeController(LeafSystem):
         )
 
     # ------------------------------------------------------------- witnesses
-    def DoGetWitnessFunctions(self, context):
+    def DoGetWitnessFunctions(self, context: Context) -> list[WitnessFunction]:
         # One witness, min(w_in, w_out) of the active domain (switch_witness_values): the goal
         # ball is the ε-ball of the goal domain, so in the goal domain w_in is the goal witness;
         # before it, entering the goal ball does not end the run (the Markov string goes domain
         # by domain, as in the batch engine).
         return self._witnesses
 
-    def _x(self, context) -> np.ndarray:
+    def _x(self, context: Context) -> np.ndarray:
         return self.x_port.Eval(context)
 
-    def _switch_value(self, context) -> float:
+    def _switch_value(self, context: Context) -> float:
         return min(switch_witness_values(self.plan_port.Eval(context), self._x(context)))
 
     def _on_switch(self, context, event, state):
@@ -406,7 +421,9 @@ class ExitTimeController(LeafSystem):
             return self._on_goal(context, event, state)
         return self._on_inner(context, event, state)
 
-    def _close(self, context, exit_kind: str):
+    def _close(
+        self, context: Context, exit_kind: str
+    ) -> tuple[ControllerMode, float, np.ndarray, float]:
         """(mode with the open segment closed by ``exit_kind``, t, x, energy).
 
         Domains that the planner passed at once when it made the current horizon (the state was
@@ -452,7 +469,7 @@ class ExitTimeController(LeafSystem):
         )
         return replace(mode, segments=mode.segments + zero + (seg,)), t, x, e
 
-    def _set(self, state, mode: ControllerMode) -> None:
+    def _set(self, state: State, mode: ControllerMode) -> None:
         state.get_mutable_abstract_state(self._mode_index).set_value(mode)
 
     def _on_inner(self, context, event, state):
@@ -480,11 +497,11 @@ class ExitTimeController(LeafSystem):
         return EventStatus.ReachedTermination(self, "goal ball reached")
 
     # ---------------------------------------------------------------- access
-    def mode(self, context) -> ControllerMode:
+    def mode(self, context: Context) -> ControllerMode:
         """The controller's mode in (its own or the diagram's) context."""
         return context.get_abstract_state(self._mode_index).get_value()
 
-    def final_markov_string(self, context, *, failed: bool = False) -> MarkovString:
+    def final_markov_string(self, context: Context, *, failed: bool = False) -> MarkovString:
         """The Markov string at the end of a simulation: if the run is still going (time limit),
         the open segment is closed with exit ``timeout``. ``failed``: the planner could not
         recover from the last outer exit; the run ended there (termination ``outer``)."""
@@ -516,7 +533,14 @@ class RecedingHorizonPlanner(LeafSystem):
     ``recover``: replan from the exit state at an outer exit (bounded inputs).
     """
 
-    def __init__(self, n: int, source, x0, *, recover: bool = False):
+    def __init__(
+        self,
+        n: int,
+        source: FixedPlanSource | RecedingHorizonSource,
+        x0: npt.ArrayLike,
+        *,
+        recover: bool = False,
+    ):
         super().__init__()
         self.n = n
         self.source = source
@@ -548,7 +572,7 @@ class RecedingHorizonPlanner(LeafSystem):
             (True, True): [self.switch_witness],
         }
 
-    def horizon(self, context) -> Horizon:
+    def horizon(self, context: Context) -> Horizon:
         return context.get_abstract_state(self._h_index).get_value()
 
     def reset(self) -> None:
@@ -561,17 +585,17 @@ class RecedingHorizonPlanner(LeafSystem):
         d = self.horizon(context).active
         output.SetFromVector(np.concatenate([d.center, [d.eps, d.R, float(d.index)]]))
 
-    def DoGetWitnessFunctions(self, context):
+    def DoGetWitnessFunctions(self, context: Context) -> list[WitnessFunction]:
         return self._witnesses[(self.horizon(context).active_is_goal, self.recover)]
 
-    def _planner_values(self, context) -> tuple[float, float]:
+    def _planner_values(self, context: Context) -> tuple[float, float]:
         """(w_in, w_out) as the planner sees them: w_in disabled (+1) in the goal domain, w_out
         disabled (+1) without ``recover``."""
         h = self.horizon(context)
         w_in, w_out = switch_witness_values(h, self.x_port.Eval(context))
         return (1.0 if h.active_is_goal else w_in), (w_out if self.recover else 1.0)
 
-    def _switch_value(self, context) -> float:
+    def _switch_value(self, context: Context) -> float:
         return min(self._planner_values(context))
 
     def _on_switch(self, context, event, state):
@@ -621,7 +645,7 @@ class RecedingHorizonPlanner(LeafSystem):
 
 # ====================================================================== post-processing
 def finalize_markov_string(
-    ms: MarkovString, t: np.ndarray, X: np.ndarray, clearance
+    ms: MarkovString, t: np.ndarray, X: np.ndarray, clearance: Callable[[np.ndarray], np.ndarray]
 ) -> MarkovString:
     """Fill r_max of every segment (largest ‖x − x_i‖ over the logged samples in
     [t_entry, t_exit], and the entry/exit states) and ``min_clearance`` (smallest

@@ -67,8 +67,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
@@ -90,6 +92,14 @@ from srhc_drake.exitlaw.closed_form import ExitLaw, control_row
 from srhc_drake.planning.plan_sources import FixedPlanSource, Horizon, horizon_domain
 from srhc_drake.planning.switching import advance_horizon
 from srhc_drake.sampled.design import sampled_control_point
+
+if TYPE_CHECKING:
+    from pydrake.systems.framework import Context
+
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.plan_sources import RecedingHorizonSource
+    from srhc_drake.sampled.design import SampledDesign
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["SampledExitTimeController", "sample_step", "hold_command"]
 
@@ -141,9 +151,16 @@ def hold_command(x, cmd, mode):
                 mode[LOST] += 1.0
     else:
         dl = control_row(
-            x.reshape((1, n)), 0, p[:n], p[n], p[n + 1], p[n + 2], int(p[n + 3]), p[n + 4],
+            x.reshape((1, n)),
+            0,
+            p[:n],
+            p[n],
+            p[n + 1],
+            p[n + 2],
+            int(p[n + 3]),
+            p[n + 4],
             cmd.reshape((1, n)),
-        )  # fmt: skip
+        )
         code = 2 if dl != dl else 0
     q = 0.0
     for k in range(n):
@@ -235,12 +252,12 @@ class SampledExitTimeController(LeafSystem):
     def __init__(
         self,
         n: int,
-        a,
-        source=None,
-        x0=None,
+        a: npt.ArrayLike,
+        source: FixedPlanSource | RecedingHorizonSource | None = None,
+        x0: npt.ArrayLike | None = None,
         *,
         rate_hz: float,
-        design=None,
+        design: SampledDesign | None = None,
         variant: str = "exact",
         M: float | None = None,
         capacity: int = 64,
@@ -279,7 +296,7 @@ class SampledExitTimeController(LeafSystem):
             self._M = None
             self._design_rows = {
                 (np.asarray(d.center, float).tobytes(), float(d.eps), float(d.R)): row
-                for d, row in zip(design.plan.domains, design.law_params)
+                for d, row in zip(design.plan.domains, design.point_params)
             }
             if source is None:
                 last = design.plan.domains[-1]
@@ -307,7 +324,10 @@ class SampledExitTimeController(LeafSystem):
         self._row = 2 * n + 6  # domain, centre (n), ε, R, t_exit, x_exit (n), exit, energy
         self._slot = n + 4  # index, centre (n), ε, R, is_goal
 
-        mode0 = np.zeros(_SCALARS + 3 * n + 6)
+        # the law params of a domain: n + 6 numbers, or with a time penalty the design's
+        # point_params row (a flag and the law table follow; all rows have one length)
+        width = n + 6 if design is None else int(design.point_params.shape[1])
+        mode0 = np.zeros(_SCALARS + 2 * n + width)
         mode0[STATUS] = RUNNING
         mode0[GOAL_TOL] = self.goal_tolerance
         mode0[U_MAX] = self.u_max
@@ -353,11 +373,11 @@ class SampledExitTimeController(LeafSystem):
     @classmethod
     def from_scenario(
         cls,
-        scenario,
-        source=None,
+        scenario: Scenario,
+        source: FixedPlanSource | RecedingHorizonSource | None = None,
         *,
         rate_hz: float,
-        design=None,
+        design: SampledDesign | None = None,
         variant: str | None = None,
         M: float | None = None,
         capacity: int = 64,
@@ -382,9 +402,10 @@ class SampledExitTimeController(LeafSystem):
         )
 
     # ------------------------------------------------------------------ laws
-    def law_params(self, domain) -> np.ndarray:
+    def law_params(self, domain: Domain) -> np.ndarray:
         """The law parameters of a domain as the compiled step reads them (n + 6 numbers): with a
-        design its row of ``design.law_params`` (c, ε, R, s², M_i, u_max, R + w); else
+        design its row of ``design.point_params`` (c, ε, R, s², M_i, u_max, R + w, and with a time
+        penalty a flag 1 and the domain's law table: ``sampled_design.sampled_control_row_q``); else
         ``ExitLaw.params`` (c, ε, R, s², variant code, M) and a 0."""
         key = (np.asarray(domain.center, float).tobytes(), float(domain.eps), float(domain.R))
         p = self._params.get(key)
@@ -445,7 +466,16 @@ class SampledExitTimeController(LeafSystem):
             tuple(doms), self.goal, self.goal_tolerance, recoveries=int(mode[RECOVERIES])
         )
 
-    def _append(self, record, mode, d: Domain, t, x, exit_kind: str, energy) -> None:
+    def _append(
+        self,
+        record: list,
+        mode: np.ndarray,
+        d: Domain,
+        t: float,
+        x: np.ndarray,
+        exit_kind: str,
+        energy: float,
+    ) -> None:
         k = int(mode[ROWS])
         if k >= self.capacity:
             raise RuntimeError(
@@ -464,7 +494,7 @@ class SampledExitTimeController(LeafSystem):
         row[5 + 2 * n] = energy
         mode[ROWS] = k + 1
 
-    def _segments(self, record, upto: int) -> list[Segment]:
+    def _segments(self, record: list, upto: int) -> list[Segment]:
         n, w = self.n, self._row
         segs = []
         t_prev, x_prev = 0.0, self._x0.copy()
@@ -501,7 +531,9 @@ class SampledExitTimeController(LeafSystem):
             return EventStatus.DidNothing()
         return self._on_event(code, context.get_time(), x, cmd, mode, discrete_state)
 
-    def _close(self, mode, record, h: Horizon, t, x, exit_kind: str) -> None:
+    def _close(
+        self, mode: np.ndarray, record: list, h: Horizon, t: float, x: np.ndarray, exit_kind: str
+    ) -> None:
         """Close the active segment at the sample (t, x) and open the next one there."""
         e = float(mode[ENERGY])
         self._append(record, mode, h.active, t, x, exit_kind, e - mode[E_ENTRY])
@@ -540,7 +572,7 @@ class SampledExitTimeController(LeafSystem):
             return self._end(mode, cmd, STATUS_OUTER, "the new domain does not contain the sample")
         return EventStatus.Succeeded()
 
-    def _end(self, mode, cmd, status: float, why: str):
+    def _end(self, mode: np.ndarray, cmd: np.ndarray, status: float, why: str) -> EventStatus:
         mode[STATUS] = status
         cmd[:] = 0.0
         return EventStatus.ReachedTermination(self, why)
@@ -568,7 +600,7 @@ class SampledExitTimeController(LeafSystem):
         output.set_value(self.markov_string(context))
 
     # ----------------------------------------------------------------- access
-    def mode(self, context) -> dict:
+    def mode(self, context: Context) -> dict:
         """The counters of a run in (this system's or the diagram's) context: samples, switches,
         outer_exits (naive law: the sample outside its domain that ended the run), recoveries
         (design: entries of the samples into a recovery shell), lost (samples beyond the
@@ -586,11 +618,11 @@ class SampledExitTimeController(LeafSystem):
             "energy": float(mode[ENERGY]),
         }
 
-    def horizon(self, context) -> Horizon:
+    def horizon(self, context: Context) -> Horizon:
         """The current horizon (the active domain first)."""
         return self.plan_port.Eval(context)
 
-    def markov_string(self, context) -> MarkovString:
+    def markov_string(self, context: Context) -> MarkovString:
         """The Markov string recorded so far (closed segments only)."""
         mode = context.get_discrete_state(self._mode_index).get_value()
         record = context.get_discrete_state(self._record_index).get_value()
@@ -601,7 +633,7 @@ class SampledExitTimeController(LeafSystem):
             recoveries=int(mode[RECOVERIES]),
         )
 
-    def final_markov_string(self, context, x_end) -> MarkovString:
+    def final_markov_string(self, context: Context, x_end: npt.ArrayLike) -> MarkovString:
         """The Markov string at the end of a simulation: a run still going (time limit) gets its
         open segment closed with exit ``timeout`` at the context time and state ``x_end``, with
         the energy of the command held since the last sample."""
