@@ -33,7 +33,7 @@ import time
 
 def _design(rate: float):
     from srhc_drake.sampled.design import design_for_rate
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario("paper_fig2")
     return sc, design_for_rate(sc, rate, 10.0)

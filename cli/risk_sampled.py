@@ -23,7 +23,7 @@ def run_sampled(args) -> int:
     from srhc_drake.core.errors import InputError
     from srhc_drake.planning.sensing import refuse_sensing
     from srhc_drake.sampled.design import design_for_rate
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
     from srhc_drake.scenario.settings import ControlSettings
 
     if args.method == "splitting":

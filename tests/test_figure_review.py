@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from srhc_drake.planning.plan_selection import plan_scenario  # noqa: E402
-from srhc_drake.scenario.model import load_scenario  # noqa: E402
+from srhc_drake.scenario import load_scenario  # noqa: E402
 from srhc_drake.viz import scene_figures  # noqa: E402
 
 

@@ -11,7 +11,7 @@ import pytest
 
 from srhc_drake.core.errors import PlanningError
 from srhc_drake.sampled import design as sd
-from srhc_drake.scenario.model import load_scenario
+from srhc_drake.scenario import load_scenario
 
 
 @pytest.mark.parametrize("rate", [50.0, 1e4])
@@ -56,7 +56,7 @@ def test_walled_goal_certificate_fails_at_the_goal():
     domains chain."""
     from srhc_drake.analysis.studies.sensing import certify_sensing_plan
     from srhc_drake.planning.sensing import plan_with_sensing
-    from srhc_drake.scenario.model import scenario_from_yaml
+    from srhc_drake.scenario import scenario_from_yaml
 
     sc = scenario_from_yaml(_walled_goal_yaml())
     sp = plan_with_sensing(sc, max_switches=40)

@@ -179,7 +179,7 @@ def test_scale_study_resumes_to_the_same_tally(scene, tmp_path):
     one; a resume of another study is refused."""
     from srhc_drake.analysis.studies.sampled_scale import run_scale_study
     from srhc_drake.sampled.design import design_for_rate
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario(scene)
     d = design_for_rate(sc, 50, 4.0)
@@ -247,7 +247,7 @@ def test_scale_study_survives_a_killed_worker(scene, tmp_path):
     from srhc_drake.analysis.studies.executors import DaskExecutor
     from srhc_drake.analysis.studies.sampled_scale import run_scale_study
     from srhc_drake.sampled.design import design_for_rate
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     sc = load_scenario(scene)
     d = design_for_rate(sc, 50, 4.0)

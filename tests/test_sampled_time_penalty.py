@@ -105,7 +105,7 @@ def test_command_interval_contains_the_law_on_every_cell(n, M_kind):
 # ------------------------------------------------------------------ the design and the engines
 @pytest.fixture(scope="module")
 def fig2q():
-    from srhc_drake.scenario.model import load_scenario
+    from srhc_drake.scenario import load_scenario
 
     return load_scenario("paper_fig2").with_time_penalty(3.0)
 

@@ -35,7 +35,7 @@ def barn_scenario(n: int, st):
         BARN_WORKSPACE_SIZE,
         TIME_LIMIT,
     )
-    from srhc_drake.scenario.model import scenario_from_yaml
+    from srhc_drake.scenario import scenario_from_yaml
 
     half = 0.5 * math.hypot(*BARN_WORKSPACE_SIZE)
     doc = {
