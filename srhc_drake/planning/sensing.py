@@ -306,7 +306,7 @@ class SensingRecedingHorizon(RecedingHorizon):
                     c,
                     trials,
                     self.nav,
-                    self._builder.path,
+                    self.builder.path,
                 )
             )
             return window

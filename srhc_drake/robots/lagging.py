@@ -144,12 +144,12 @@ class LagTolerantRecedingHorizon(RecedingHorizon):
             self.settings = keep
 
     def finish(self) -> None:
-        if self._recovering and not self._builder.domains:  # the recovery's first domain
+        if self._recovering and not self.builder.domains:  # the recovery's first domain
             keep, im = self.settings, self.inclusion_margin
             self.settings = dataclasses.replace(keep, clearance_margin=self._margin_now)
             self.inclusion_margin = max(im, self.room)
             try:
-                self._builder.place_next()
+                self.builder.place_next()
             finally:
                 self.settings, self.inclusion_margin = keep, im
         super().finish()
