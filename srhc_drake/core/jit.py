@@ -50,9 +50,12 @@ from __future__ import annotations
 import hashlib
 import os
 import warnings
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 from numba.core import caching
 from numba.core.compiler import Compiler
@@ -72,7 +75,7 @@ __all__ = [
 _MARK = b"@kernel"
 
 
-def kernel_sources(roots) -> list[Path]:
+def kernel_sources(roots: Iterable[str | os.PathLike]) -> list[Path]:
     """The ``.py`` files below ``roots`` whose text contains ``@kernel`` (the modules that
     define numba kernels), sorted by path."""
     files = []
@@ -83,7 +86,7 @@ def kernel_sources(roots) -> list[Path]:
     return sorted(set(files))
 
 
-def source_digest(paths, relative_to=None) -> str:
+def source_digest(paths: Iterable[Path], relative_to: Path | None = None) -> str:
     """SHA-256 (hex, first 16 digits) over the names (relative to ``relative_to``) and contents
     of ``paths`` in the given order: it changes whenever any of the files changes."""
     h = hashlib.sha256()
@@ -115,13 +118,13 @@ class ProjectCacheLocator(caching.UserProvidedCacheLocator):
     """numba's locator of a user-provided cache directory, with :data:`CACHE_DIR` (the digest
     directory) instead of ``numba.config.CACHE_DIR``: the same layout below it."""
 
-    def __init__(self, py_func, py_file):
+    def __init__(self, py_func: Callable, py_file: str) -> None:
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
         self._cache_path = os.path.join(CACHE_DIR, self.get_suitable_cache_subpath(py_file))
 
     @classmethod
-    def from_function(cls, py_func, py_file):
+    def from_function(cls, py_func: Callable, py_file: str) -> ProjectCacheLocator | None:
         # the source-file locator's (numba's UserProvidedCacheLocator returns None unless
         # numba.config.CACHE_DIR is set)
         return super(caching.UserProvidedCacheLocator, cls).from_function(py_func, py_file)
@@ -175,7 +178,7 @@ class PropagateCompiler(Compiler):
     compiles a ``propagate`` kernel (and nothing else: the filter is only in place during that
     compilation, and pytest's per-test reset of the filters cannot undo it)."""
 
-    def compile_extra(self, func):
+    def compile_extra(self, func: Callable) -> Any:
         with warnings.catch_warnings():
             warnings.filterwarnings(
                 "ignore", message=NO_TRANSFORMATION, category=NumbaPerformanceWarning
@@ -183,7 +186,13 @@ class PropagateCompiler(Compiler):
             return super().compile_extra(func)
 
 
-def kernel(fn=None, *, inline: bool = False, parallel: bool = False, propagate: bool = False):
+def kernel(
+    fn: Callable | None = None,
+    *,
+    inline: bool = False,
+    parallel: bool = False,
+    propagate: bool = False,
+) -> Any:
     """``njit(cache=True, error_model="numpy")`` with ``inline="always"`` and ``parallel=True``
     when asked (``propagate``: the parallel pipeline with no parfor conversion,
     :data:`PROPAGATE_ONLY`, for its copy propagation, compiled by :class:`PropagateCompiler`;
@@ -202,7 +211,7 @@ def kernel(fn=None, *, inline: bool = False, parallel: bool = False, propagate: 
     # cache is set here instead (what Dispatcher.enable_caching does, with the project's locator)
     opts["cache"] = False
 
-    def compile_lazily(f):
+    def compile_lazily(f: Callable) -> Any:
         dispatcher = njit(**opts)(f)
         dispatcher._cache = ProjectFunctionCache(dispatcher.py_func)
         return dispatcher
@@ -212,7 +221,7 @@ def kernel(fn=None, *, inline: bool = False, parallel: bool = False, propagate: 
     return compile_lazily(fn)
 
 
-def kernel_array(a) -> np.ndarray:
+def kernel_array(a: npt.ArrayLike) -> np.ndarray:
     """``a`` as a C-contiguous, writable float64 array, copied only when it is not one.
 
     Numba compiles a kernel once per argument type, and a read-only array (a ``Domain``'s centre,

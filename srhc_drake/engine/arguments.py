@@ -5,7 +5,11 @@ or raises :class:`~srhc_drake.core.errors.InputError` naming the argument. Share
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from typing import Any
+
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.checks import positive
 from srhc_drake.core.errors import InputError
@@ -20,7 +24,7 @@ __all__ = [
 ]
 
 
-def vector(name: str, value, n: int | None = None) -> np.ndarray:
+def vector(name: str, value: npt.ArrayLike, n: int | None = None) -> np.ndarray:
     """``value`` as a finite 1-D float array (of length ``n`` when given); InputError naming
     ``name`` otherwise."""
     try:
@@ -34,7 +38,7 @@ def vector(name: str, value, n: int | None = None) -> np.ndarray:
     return v
 
 
-def domains_arrays(domains) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def domains_arrays(domains: Iterable[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(centers (N, n), R (N,), eps (N,))`` of a sequence of domains (objects with ``center``,
     ``R``, ``eps``, e.g. :class:`srhc_drake.core.geometry.Domain`), each with 0 < ε < R."""
     if domains is None or isinstance(domains, str | bytes):
@@ -66,7 +70,7 @@ def domains_arrays(domains) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.ascontiguousarray(np.array(centers)), np.array(R), np.array(eps)
 
 
-def noise_matrix(s: float | None, sigma, n: int) -> np.ndarray:
+def noise_matrix(s: float | None, sigma: npt.ArrayLike | None, n: int) -> np.ndarray:
     """σ as an (n, m) array from either the scalar ``s`` (σ = s I, default 1) or ``sigma`` (a
     scalar, a diagonal or an n × m matrix) with σσᵀ positive definite."""
     if s is not None and sigma is not None:
@@ -90,7 +94,7 @@ def noise_matrix(s: float | None, sigma, n: int) -> np.ndarray:
     return sig
 
 
-def drift_arrays(drift, n: int) -> tuple[np.ndarray, np.ndarray, bool]:
+def drift_arrays(drift: tuple | None, n: int) -> tuple[np.ndarray, np.ndarray, bool]:
     """``(A, c, has_drift)`` of the drift b(x) = A x + c given as a pair ``(A, c)`` (either may be
     None: zero) or None."""
     if drift is None:
@@ -107,7 +111,7 @@ def drift_arrays(drift, n: int) -> tuple[np.ndarray, np.ndarray, bool]:
 
 
 def clearance_arrays(
-    obstacles, workspace, n: int
+    obstacles: tuple | None, workspace: tuple | None, n: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, bool]:
     """``(centers (J, n), radii (J,), workspace centre (n,), workspace radius, measured)`` of the
     world in which a batch measures each path's clearance: ``obstacles`` = (centers, radii) or
@@ -135,7 +139,7 @@ def clearance_arrays(
     return oc, orad, wc, wr, obstacles is not None or workspace is not None
 
 
-def seed_value(seed) -> int:
+def seed_value(seed: object) -> int:
     """``seed`` when it is an integer in [0, 2⁶⁴) (a study's key of the counter-based streams)."""
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or not 0 <= seed < 2**64:
         raise InputError("seed", f"must be an integer in [0, 2^64), got {seed!r}")

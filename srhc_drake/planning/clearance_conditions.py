@@ -23,6 +23,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 if TYPE_CHECKING:
     from srhc_drake.world.clearance import World
@@ -31,14 +32,16 @@ if TYPE_CHECKING:
 __all__ = ["certified_clearance", "clearance_conditions", "segment_clearance_bound"]
 
 
-def certified_clearance(world, points) -> np.ndarray:
+def certified_clearance(world: World | MapWorld, points: npt.ArrayLike) -> np.ndarray:
     """``clearance(x) − error_bound_at(x)``: a lower bound of the distance from ``x`` to the
     complement of the free space (negative outside it)."""
     x = np.asarray(points, float)
     return np.asarray(world.clearance(x), float) - np.asarray(world.error_bound_at(x), float)
 
 
-def segment_clearance_bound(world, a, b, step: float) -> np.ndarray:
+def segment_clearance_bound(
+    world: World | MapWorld, a: np.ndarray, b: np.ndarray, step: float
+) -> np.ndarray:
     """A lower bound of the least distance from the segments ``[a_k, b_k]`` to the complement of
     the free space: ``min_j ĉ(z_j) − s/2`` over points ``z_j`` a distance ``s ≤ step`` apart
     (ends included; every point of a segment is within ``s/2`` of one, ``d`` is 1-Lipschitz)."""

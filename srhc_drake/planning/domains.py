@@ -54,6 +54,7 @@ The receding horizon that hands these domains out a window at a time is
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -69,6 +70,9 @@ from srhc_drake.planning.navigation import (
     sampled_directions,
 )
 from srhc_drake.planning.planner import PathPlanner
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.receding_horizon import RecedingHorizon
 
 __all__ = [
     "CONDITIONS",
@@ -203,7 +207,9 @@ class WaypointBuilder:
     settings, navigation function ``nav``, ``domain_clearance`` and ``knowledge_version`` are read
     at every placement (a sensing planner changes the last two)."""
 
-    def __init__(self, rh, x0: np.ndarray, rng: np.random.Generator, eps0: float = 0.0):
+    def __init__(
+        self, rh: RecedingHorizon, x0: np.ndarray, rng: np.random.Generator, eps0: float = 0.0
+    ) -> None:
         self.rh = rh
         self.eps0 = float(eps0)  # ε of the start's ball N_0 (0: a point start)
         nav = rh.nav

@@ -6,6 +6,7 @@ reference path of the geodesic field of :mod:`srhc_drake.planning.geodesic` and 
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,10 +20,22 @@ from srhc_drake.planning.geodesic import (
 )
 from srhc_drake.planning.plan import Plan
 
+if TYPE_CHECKING:
+    from srhc_drake.planning.geodesic import GeodesicField
+    from srhc_drake.scenario.model import Scenario
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
+
 __all__ = ["plan_geodesic"]
 
 
-def plan_geodesic(scenario, *, eps_fraction: float = 0.25, v_margin: float = 1e-5, field_=None):
+def plan_geodesic(
+    scenario: Scenario,
+    *,
+    eps_fraction: float = 0.25,
+    v_margin: float = 1e-5,
+    field_: tuple[GeodesicField, World | MapWorld] | None = None,
+) -> Plan:
     """The full geodesic plan of ``scenario``: field, reference path, waypoints and domains
     (module docstring); a :class:`srhc_drake.planning.plan.Plan` with ``method =
     "geodesic"`` and ``value`` its V."""

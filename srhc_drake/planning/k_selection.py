@@ -132,7 +132,9 @@ def _trial_order(k0: int) -> tuple[list[int], list[int], list[int]]:
     return [k0], up, down
 
 
-def select_with_trial(horizon: type, scenario, seed: int | None, options: dict):
+def select_with_trial(
+    horizon: type, scenario: Scenario, seed: int | None, options: dict
+) -> tuple[NavigationFunction, dict, Any]:
     """``(nav, evidence, rh)``: :func:`select_navigation` with the receding horizon ``rh`` (of
     class ``horizon``) of the chosen trial, already planned to the goal, or None when the choice
     came from the cache or from a fixed ``planner.k``."""

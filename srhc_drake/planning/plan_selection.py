@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import time
+from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
 from srhc_drake.planning import k_selection
@@ -76,7 +77,7 @@ def plan_scenario(scenario: Scenario, *, seed: int | None = None, **options: Any
     return plan
 
 
-def planning_digest(scenario, seed: int, domains, **options) -> str:
+def planning_digest(scenario: Scenario, seed: int, domains: Iterable[Any], **options: Any) -> str:
     """SHA-256 (hex, 32 digits) of what :func:`plan_scenario` plans from, ``(scenario, seed,
     options)`` (:func:`srhc_drake.planning.k_selection.scenario_key`: world, start, goal tolerance,
     planner settings, drift), and of the ``domains`` it produced (centres, R, ε as exact floats)."""
@@ -85,7 +86,7 @@ def planning_digest(scenario, seed: int, domains, **options) -> str:
     return hashlib.sha256(repr(("plan_scenario", key, doms)).encode()).hexdigest()[:32]
 
 
-def is_scenario_plan(scenario, plan: Plan) -> bool:
+def is_scenario_plan(scenario: Scenario, plan: Plan) -> bool:
     """True when ``plan`` is what :func:`plan_scenario` gives ``scenario`` with the plan's seed
     (then the Drake diagram's receding horizon reproduces its domains), read from its
     ``provenance``; False for any other plan (one given with ``--plan`` and edited, hand-built,

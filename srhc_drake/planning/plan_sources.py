@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -22,6 +22,9 @@ from srhc_drake.core.geometry import Domain
 from srhc_drake.planning.plan import Plan
 from srhc_drake.planning.receding_horizon import RecedingHorizon
 from srhc_drake.planning.sensing import SensingPlan, SensingRecedingHorizon
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
 
 
 class DomainLike(Protocol):
@@ -211,11 +214,11 @@ class PlanSource(Protocol):
     """What the planner system runs over: the horizon at the start, after a nominal switch and
     after an outer exit (:class:`FixedPlanSource`, :class:`RecedingHorizonSource`)."""
 
-    def start(self, x0) -> Horizon: ...
+    def start(self, x0: npt.ArrayLike) -> Horizon: ...
 
-    def next(self, h: Horizon, x) -> Horizon: ...
+    def next(self, h: Horizon, x: npt.ArrayLike) -> Horizon: ...
 
-    def recover(self, h: Horizon, x) -> Horizon: ...
+    def recover(self, h: Horizon, x: npt.ArrayLike) -> Horizon: ...
 
 
 #: what a diagram builder takes as its ``plan`` (:func:`plan_source` turns it into the one type
@@ -228,7 +231,7 @@ PlanArgument = (
 
 
 def plan_source(
-    scenario, plan: PlanArgument = None, seed: int | None = None
+    scenario: Scenario, plan: PlanArgument = None, seed: int | None = None
 ) -> FixedPlanSource | RecedingHorizonSource:
     """The :class:`PlanSource` of ``plan`` for ``scenario`` (see :data:`PlanArgument`).
 

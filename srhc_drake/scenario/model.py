@@ -400,22 +400,3 @@ class Scenario:
         L.check_float(field, q, 0.0, L.MAX_TIME_PENALTY, "the law table's 2κ(R − ε) cells")
         check_time_penalty_law(self.controller.variant, q, field)
         return self.replace(controller=dataclasses.replace(self.controller, time_penalty=q))
-
-
-#: the loader's names, importable from here as before the split into model / loader / validation
-#: (code written against the old layout); new code imports them from ``srhc_drake.scenario``
-_MOVED = (
-    "is_scenario_path",
-    "list_scenarios",
-    "load_scenario",
-    "read_text_file",
-    "scenario_from_yaml",
-)
-
-
-def __getattr__(name: str) -> object:
-    if name in _MOVED:
-        from srhc_drake.scenario import loader
-
-        return getattr(loader, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
