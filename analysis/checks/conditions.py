@@ -28,7 +28,6 @@ from srhc_drake.planning.certified_extrema import (  # noqa: F401  (the extrema 
 
 __all__ = [
     "ConditionResult",
-    "PlanReport",
     "SphereExtremum",
     "analyze_domains",
     "analyze_plan",

@@ -7,15 +7,15 @@ complement of the free space P, :mod:`srhc_drake.world.clearance`), for any worl
 interface (:class:`srhc_drake.world.World`, :class:`srhc_drake.world.map_world.MapWorld`). It
 returns the same keys, so the certificate reports both alike.
 
-(14)  ``B(x_i, R_i) ⊂ P`` holds when ``R_i ≤ d(x_i)``; proven by ``margin_i = ĉ(x_i) − R_i ≥ 0``
-      (the ``obstacles14`` part; ``workspace`` is included in ĉ and reported as the same number).
-(5)   the annulus parts: ``D_i ⊂ B(x_i, R_i) ⊂ P``, so (14)'s margin is a margin of
-      ``D_i ∩ O = ∅, D_i ⊂ W`` (sufficient; an obstacle inside the hole ``B(x_i, ε_i)`` is not
-      credited, unlike the closed form for balls); the sphere parts as in ``ball_conditions``.
-(15), (16) are pure ball geometry, the same formulas.
-segments ``[x_{i−1}, x_i]``: the certified lower bound of its clearance
-      (:func:`srhc_drake.planning.geodesic.segment_clearance_bound`, samples at most
-      ``seg_step`` apart), which must be ``> 0``.
+* (14): ``B(x_i, R_i) ⊂ P`` holds when ``R_i ≤ d(x_i)``; proven by ``margin_i = ĉ(x_i) − R_i ≥ 0``
+  (the ``obstacles14`` part; ``workspace`` is included in ĉ and reported as the same number).
+* (5): the annulus parts: ``D_i ⊂ B(x_i, R_i) ⊂ P``, so (14)'s margin is a margin of
+  ``D_i ∩ O = ∅, D_i ⊂ W`` (sufficient; an obstacle inside the hole ``B(x_i, ε_i)`` is not
+  credited, unlike the closed form for balls); the sphere parts as in ``ball_conditions``.
+* (15), (16): pure ball geometry, the same formulas.
+* segments ``[x_{i−1}, x_i]``: the certified lower bound of its clearance
+  (:func:`srhc_drake.planning.geodesic.segment_clearance_bound`, samples at most ``seg_step``
+  apart), which must be ``> 0``.
 """
 
 from __future__ import annotations

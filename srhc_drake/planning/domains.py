@@ -95,7 +95,6 @@ if TYPE_CHECKING:
     from srhc_drake.scenario.model import Scenario
 
 __all__ = [
-    "Domain",
     "Plan",
     "RecedingHorizon",
     "sphere_bounds",

@@ -173,9 +173,10 @@ def sampled_control_row_q(X, i, c, eps, R, s2, M, u_max, tab, k, U):
     ψ_M = ψ_in + e^(−M) ψ_out of (L − q)ψ = 0. Where ``tab[k, QT_KAPPA]`` = 0 (q = 0, an empty
     row) this is :func:`sampled_control_row` itself, bit for bit.
 
-    r ≤ R:  u = s² w(r) (x − c), w = (1/r) d log ψ_M/dr (:func:`~srhc_drake.exitlaw.time_penalty
-            .penalised_w`, the continuous-time engine's kernel of the same law);
-    r > R:  u = −u_max (x − c)/r (the recovery pull); then the saturation of :func:`_held_row`.
+    * r ≤ R: u = s² w(r) (x − c), w = (1/r) d log ψ_M/dr
+      (:func:`~srhc_drake.exitlaw.time_penalty.penalised_w`, the continuous-time engine's kernel
+      of the same law);
+    * r > R: u = −u_max (x − c)/r (the recovery pull); then the saturation of :func:`_held_row`.
     """
     if tab[k, QT_KAPPA] == 0.0:
         return sampled_control_row(X, i, c, eps, R, s2, M, u_max, U)

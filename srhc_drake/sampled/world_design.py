@@ -67,9 +67,9 @@ def sampled_control_row_q(X, i, c, eps, R, s2, u_max, tab, k, U):
     """The held command of the time-penalised design at x = X[i] in domain (c, ε, R) (row k of
     the law tables ``tab``) into U[i]; 0 inside the outer sphere, 1 beyond it.
 
-    r < R:  u = s² w(r) (x − c), the time-penalised exact law (``time_penalty.control_row_q``),
-            then radial projection onto ‖u‖ ≤ u_max;
-    r ≥ R:  u = −u_max (x − c)/r (the recovery pull, as ``design.sampled_control_row``).
+    * r < R: u = s² w(r) (x − c), the time-penalised exact law (``time_penalty.control_row_q``),
+      then radial projection onto ‖u‖ ≤ u_max;
+    * r ≥ R: u = −u_max (x − c)/r (the recovery pull, as ``design.sampled_control_row``).
     """
     r = dist(X[i], c)
     if r == 0.0:
