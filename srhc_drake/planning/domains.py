@@ -76,12 +76,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CONDITIONS",
-    "Domain",
     "WaypointBuilder",
     "condition_margins",
     "conditions_summary",
-    "default_sphere_samples",
-    "sampled_directions",
     "sphere_bounds",
 ]
 
