@@ -44,13 +44,7 @@ from srhc_drake.scenario.validation import (
 from srhc_drake.scenario.world_settings import WorldSettings, has_world
 
 __all__ = [
-    "CONTROLLER_VARIANTS",
-    "DIFFUSION_KINDS",
-    "DRIFT_KINDS",
-    "K_RULES",
-    "PLAN_METHODS",
     "SCENARIO_DIR",
-    "SENSING_NEEDS_U_MAX",
     "Ball",
     "ControllerSettings",
     "DiffusionModel",
@@ -60,7 +54,6 @@ __all__ = [
     "SensingSettings",
     "SimulationSettings",
     "SimulatorSettings",
-    "default_spacing",
 ]
 
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
