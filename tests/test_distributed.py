@@ -181,10 +181,11 @@ def test_lost_scheduler_prints_one_line(tmp_path):
             cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env
         )
         t0 = time.monotonic()
-        while not list(out.glob("chunk-*.npz")) and time.monotonic() - t0 < 240:
+        chunks = out / "exact"  # one folder per variant
+        while not list(chunks.glob("chunk-*.npz")) and time.monotonic() - t0 < 240:
             assert run.poll() is None, run.stderr.read()
             time.sleep(0.2)
-        assert list(out.glob("chunk-*.npz")), "no chunk stored"
+        assert list(chunks.glob("chunk-*.npz")), "no chunk stored"
         sched.kill()
         sched.wait(10)
         _, err = run.communicate(timeout=120)

@@ -42,10 +42,12 @@ def test_speed_limited_study_flies_the_capped_bounded_law(study):
 
 
 def test_tiny_speed_limit_does_not_arrive(tmp_path):
-    """``--v-max 1e-9``: no run reaches the goal (it arrived in 2.800 s on every run)."""
+    """``--v-max 1e-6`` (the smallest bound core/limits accepts): no run reaches the goal (it
+    arrived in 2.800 s on every run before the bound was applied); the noise carries every run out
+    through an outer sphere, so the verdict fails (exit 1)."""
     out = tmp_path / "s.json"
-    argv = ["montecarlo", "paper_fig2", "--robot", "unicycle", "--v-max", "1e-9", "--runs", "50"]
-    main(argv + ["--json", str(out)])
+    argv = ["montecarlo", "paper_fig2", "--robot", "unicycle", "--v-max", "1e-6", "--runs", "50"]
+    assert main(argv + ["--json", str(out)]) == 1
     st = json.loads(out.read_text())
     assert st["controller"] == "bounded" and st["batch_vehicle"]["goal"] == 0
 
