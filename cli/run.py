@@ -64,7 +64,7 @@ from srhc_drake.core.errors import InputError
 from srhc_drake.core.outputs import write_text
 from srhc_drake.core.variants import CONTROLLERS, check_time_penalty_law
 from srhc_drake.diagrams.robots import robot_from_settings
-from srhc_drake.scenario.model import SENSING_NEEDS_U_MAX
+from srhc_drake.scenario.validation import SENSING_NEEDS_U_MAX
 
 VARIANTS = CONTROLLERS
 

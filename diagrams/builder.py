@@ -70,6 +70,7 @@ if TYPE_CHECKING:
     from srhc_drake.robots.vehicles import AdaptedVehicle
     from srhc_drake.scenario.model import Scenario
     from srhc_drake.viz.meshcat_view import NavigationVisualizer
+    from srhc_drake.world.clearance import World
 
 __all__ = [
     "NavigationDiagram",
@@ -139,7 +140,7 @@ def build_navigation_diagram(
     controller: str | None = None,
     M: float | None = None,
     meshcat: Meshcat | None = None,
-    plan: object = None,
+    plan: PlanArgument = None,
     noise_period: float | None = None,
     plan_seed: int | None = None,
     log_controls: bool = False,
@@ -499,7 +500,7 @@ def simulate(
     *,
     controller: str | None = None,
     M: float | None = None,
-    plan: object = None,
+    plan: PlanArgument = None,
     meshcat: Meshcat | None = None,
     t_max: float | None = None,
     progress: bool = False,
@@ -508,7 +509,7 @@ def simulate(
     nav: NavigationDiagram | None = None,
     record: bool = False,
     log_controls: bool = False,
-    world=None,
+    world: World | None = None,
     footprint: float = 0.0,
 ) -> SimulationResult:
     """Simulate one seeded run of the navigation diagram until the goal, an outer exit with

@@ -56,6 +56,7 @@ if TYPE_CHECKING:
     from pydrake.geometry import Meshcat
 
     from srhc_drake.planning.plan import Plan
+    from srhc_drake.planning.plan_sources import PlanArgument
     from srhc_drake.planning.sensing import SensingPlan
     from srhc_drake.robots.bodies import QuadrotorBody, UnicycleBody
     from srhc_drake.robots.vehicles import AdaptedVehicle
@@ -99,7 +100,7 @@ class SampledDiagram:
     rate_hz: float
     u_max: float
     design: SampledDesign | None = None
-    plan: object = None  # the plan given to build_sampled_diagram (None: the design's)
+    plan: PlanArgument = None  # the plan given to build_sampled_diagram (None: the design's)
     pose_logger: VectorLogSink | None = None
 
 
@@ -112,7 +113,7 @@ def build_sampled_diagram(
     controller: str | None = None,
     M: float | None = None,
     meshcat: Meshcat | None = None,
-    plan: object = None,
+    plan: PlanArgument = None,
     noise_period: float | None = None,
     capacity: int = 64,
     plant: StochasticPlant | AdaptedVehicle | None = None,

@@ -78,7 +78,7 @@ _MARK = b"@kernel"
 def kernel_sources(roots: Iterable[str | os.PathLike]) -> list[Path]:
     """The ``.py`` files below ``roots`` whose text contains ``@kernel`` (the modules that
     define numba kernels), sorted by path."""
-    files = []
+    files: list[Path] = []
     for root in roots:
         root = Path(root)
         if root.is_dir():
@@ -197,7 +197,7 @@ def kernel(
     when asked (``propagate``: the parallel pipeline with no parfor conversion,
     :data:`PROPAGATE_ONLY`, for its copy propagation, compiled by :class:`PropagateCompiler`;
     module docstring); usable bare (``@kernel``) or with options (``@kernel(inline=True)``)."""
-    opts = {"cache": True, "error_model": "numpy"}
+    opts: dict[str, Any] = {"cache": True, "error_model": "numpy"}
     if inline:
         opts["inline"] = "always"
     if parallel:

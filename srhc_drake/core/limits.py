@@ -234,7 +234,7 @@ def check_penalty(field: str, M: Any) -> float:
     return v
 
 
-def check_robot_options(robot: str, options: dict, scenario=None) -> None:
+def check_robot_options(robot: str, options: dict, scenario: Any = None) -> None:
     """The bounds of the robots' options (docs/limits.md), ``options`` name -> value or None:
     ``v_max``, ``omega_max`` in [MIN_SPEED, MAX_SPEED]; ``look_ahead`` in
     [MIN_LOOK_AHEAD_RELATIVE × workspace radius, MAX_LENGTH]; ``body_radius`` in [0, MAX_LENGTH];

@@ -86,6 +86,7 @@ if TYPE_CHECKING:
     from srhc_drake.planning.plan import Plan
     from srhc_drake.sampled.design import SampledDesign
     from srhc_drake.scenario.model import Scenario
+    from srhc_drake.world.clearance import World
 
 __all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "TERMINATIONS"]
 
@@ -692,10 +693,10 @@ def simulate_sampled(
     u_max: float | None = None,
     cover: tuple[float, float] = (0.0, 0.0),
     first_path: int = 0,
-    shell_rate=None,
-    world=None,
+    shell_rate: npt.ArrayLike | None = None,
+    world: World | None = None,
     footprint: float = 0.0,
-    world_law_tables=None,
+    world_law_tables: npt.ArrayLike | None = None,
     law_tables: npt.ArrayLike | None = None,
 ) -> SampledBatchResult:
     """Simulate ``n_paths`` sampled-data runs over ``domains`` from ``x0`` at ``rate_hz``.

@@ -72,9 +72,12 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 from numba import prange
 
 from srhc_drake.core.checks import finite, integer, positive
@@ -91,6 +94,10 @@ from srhc_drake.engine.sampled import (
     certain_hit,
 )
 from srhc_drake.sampled import design as sd
+
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["RareSample", "sample_design_risk", "sample_sampled_risk"]
 
@@ -463,17 +470,17 @@ class RareSample:
 
 
 def sample_sampled_risk(
-    domains,
-    x0,
+    domains: Sequence[Domain],
+    x0: npt.ArrayLike,
     *,
-    law,
+    law: npt.ArrayLike,
     rate_hz: float,
     n_paths: int,
     s: float,
     seed: int = 0,
     t_max: float = 20.0,
-    obstacles=None,
-    workspace=None,
+    obstacles: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
+    workspace: tuple[npt.ArrayLike, float] | None = None,
     kappa: float = 1.0,
     a_min: float = 0.0,
     first_path: int = 0,
@@ -556,7 +563,13 @@ def sample_sampled_risk(
 
 
 def sample_design_risk(
-    scenario, design, n_paths: int, seed: int, *, obstacle_grow: float = 0.0, **kw
+    scenario: Scenario,
+    design: sd.SampledDesign,
+    n_paths: int,
+    seed: int,
+    *,
+    obstacle_grow: float = 0.0,
+    **kw: Any,
 ) -> RareSample:
     """:func:`sample_sampled_risk` for ``design`` on the scenario's real obstacles and workspace
     (as :func:`srhc_drake.engine.sampled.simulate_design`), the obstacles grown by

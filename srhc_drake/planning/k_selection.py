@@ -162,7 +162,7 @@ def select_with_trial(
     for direction in _trial_order(k0):
         misses = 0
         for k in direction:
-            bound = best[0] if (best is not None and rule == "fewest_domains") else None
+            bound: int | None = best[0] if (best is not None and rule == "fewest_domains") else None
             try:
                 rh, c = _trial(horizon, scenario, seed, world, k, options, bound)
             except _Bounded:

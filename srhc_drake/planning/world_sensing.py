@@ -20,6 +20,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 
@@ -32,7 +33,7 @@ __all__ = ["WorldSensing"]
 class WorldSensing:
     """What is known of a World: the sensed balls and the shapes that meet them."""
 
-    def __init__(self, truth, radius: float):
+    def __init__(self, truth: World, radius: float) -> None:
         if not (np.isfinite(radius) and radius > 0):
             raise InputError("sensing.radius", f"must be positive, got {radius}")
         self.truth = truth
@@ -43,7 +44,7 @@ class WorldSensing:
         self.version = 0
         self._known_world: World | None = None
 
-    def sense(self, p, eps: float = 0.0) -> np.ndarray:
+    def sense(self, p: npt.ArrayLike, eps: float = 0.0) -> np.ndarray:
         """Add the sensed ball ``B(p, ρ − eps)``; the indices of the shapes that became known."""
         p = np.asarray(p, float).reshape(self.truth.dim)
         r = self.radius - float(eps)
@@ -59,7 +60,7 @@ class WorldSensing:
             self._known_world = None
         return np.nonzero(new)[0]
 
-    def reach(self, X) -> np.ndarray:
+    def reach(self, X: npt.ArrayLike) -> np.ndarray:
         """``max_S (r_S − ‖x − p_S‖)``: the largest R with ``B(x, R)`` inside one sensed ball."""
         X = np.asarray(X, float)
         shape = X.shape[:-1]
@@ -71,7 +72,7 @@ class WorldSensing:
             out = np.maximum(out, r - np.linalg.norm(Y - c, axis=1))
         return out.reshape(shape)
 
-    def known_world(self):
+    def known_world(self) -> World:
         """The :class:`~srhc_drake.world.World` of the known shapes and the workspace."""
         if self._known_world is None:
             from srhc_drake.world.clearance import World

@@ -10,12 +10,19 @@ of the start and the goal in the scene (issue 25: ``--look-ahead 1e300``).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario.model import Scenario
 
 __all__ = ["inflated_for_footprint"]
 
 
-def inflated_for_footprint(scenario, margin: float, flags: str = "--look-ahead + --body-radius"):
+def inflated_for_footprint(
+    scenario: Scenario, margin: float, flags: str = "--look-ahead + --body-radius"
+) -> Scenario:
     """``scenario.inflated(margin)``, or InputError naming ``flags`` when it is not a scene."""
     try:
         return scenario.inflated(float(margin))

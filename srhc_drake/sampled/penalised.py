@@ -45,6 +45,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.exitlaw.time_penalty import _scaled_n, penalised_terms, penalty_rate
@@ -55,7 +56,9 @@ __all__ = ["time_penalty_M", "inward_penalty", "command_interval", "endpoint_log
 M_CAP = 700.0
 
 
-def endpoint_logs(r, eps, R, n, s2, q):
+def endpoint_logs(
+    r: npt.ArrayLike, eps: float, R: float, n: int, s2: float, q: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(log ψ_in, log|ψ′_in|, log ψ_out, log ψ′_out) at radii r in [ε, R] (arrays), with the
     spheres exact: ψ_in(ε) = ψ_out(R) = 1, ψ_in(R) = ψ_out(ε) = 0 and, by the Wronskian
     I_ν K′_ν − I′_ν K_ν = −1/x, |ψ′_in(R)| = (R/ε)^(−ν)/(R |N(ε; R)|),
@@ -78,14 +81,14 @@ def endpoint_logs(r, eps, R, n, s2, q):
     return log_in, lin_d, log_out, lout_d
 
 
-def inward_penalty(eps, R, n, s2, q) -> float:
+def inward_penalty(eps: float, R: float, n: int, s2: float, q: float) -> float:
     """M_in = log(ψ′_out(R)/|ψ′_in(R)|): the law of ψ_M points inward on the whole annulus iff
     M > M_in (module docstring)."""
     _, lin_d, _, lout_d = endpoint_logs(np.array([R]), eps, R, n, s2, q)
     return float(lout_d[0] - lin_d[0])
 
 
-def time_penalty_M(eps, R, n, s2, q) -> float:
+def time_penalty_M(eps: float, R: float, n: int, s2: float, q: float) -> float:
     """The penalty of the time-penalised sampled law (module docstring): :data:`M_CAP`, checked to
     exceed M_in (the law then points inward on the whole annulus)."""
     m_in = inward_penalty(eps, R, n, s2, q)
@@ -97,7 +100,17 @@ def time_penalty_M(eps, R, n, s2, q) -> float:
     return M_CAP
 
 
-def command_interval(lo, hi, eps, R, n, s2, q, M, pad: float = 1e-7):
+def command_interval(
+    lo: npt.ArrayLike,
+    hi: npt.ArrayLike,
+    eps: float,
+    R: float,
+    n: int,
+    s2: float,
+    q: float,
+    M: float,
+    pad: float = 1e-7,
+) -> tuple[np.ndarray, np.ndarray]:
     """(m_lo, m_hi) with m_lo ≤ m(r) ≤ m_hi for r in each cell [lo_j, hi_j] ⊂ [ε, R], m the
     inward size of u_M (module docstring; unsaturated), widened by ``pad`` relative (the rounding
     of the closed form and of the kernel's law table, ``TABLE_TOLERANCE`` = 1e-9)."""

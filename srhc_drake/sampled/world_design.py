@@ -38,10 +38,12 @@ plans; :func:`design_for_world` builds the :class:`~srhc_drake.sampled.design.Sa
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from srhc_drake.core.checks import positive
 from srhc_drake.core.errors import InputError, PlanningError
@@ -51,7 +53,9 @@ from srhc_drake.exitlaw.time_penalty import control_row_q
 from srhc_drake.sampled import design as sd
 
 if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
     from srhc_drake.planning.plan import Plan
+    from srhc_drake.world.clearance import World
 
 __all__ = [
     "WorldPlan",
@@ -111,7 +115,7 @@ def _rate(world, rate_hz, u_max, s, t_max, sensing) -> sd._Rate:
 
 
 def rate_buffers(
-    world,
+    world: World,
     *,
     rate_hz: float,
     u_max: float,
@@ -143,9 +147,9 @@ def rate_buffers(
 
 
 def design_for_world(
-    world,
-    domains,
-    start,
+    world: World,
+    domains: Sequence[Domain],
+    start: npt.ArrayLike,
     *,
     rate_hz: float,
     u_max: float,
@@ -236,7 +240,7 @@ def design_for_world(
     )
 
 
-def law_tables(design: sd.SampledDesign):
+def law_tables(design: sd.SampledDesign) -> tuple[float, np.ndarray | None]:
     """(q, tables) of a time-penalised World design, (0.0, None) otherwise."""
     g = design.geometry
     if len(g) == 2 and isinstance(g[0], tuple) and g[0][0] == "time_penalty":

@@ -33,12 +33,6 @@ from srhc_drake.core.errors import InputError
 from srhc_drake.core.variants import check_time_penalty_law, isotropic_variance
 from srhc_drake.scenario.validation import (
     CONTROLLER_VARIANTS,
-    DIFFUSION_KINDS,
-    DRIFT_KINDS,
-    K_RULES,
-    PLAN_METHODS,
-    SENSING_NEEDS_U_MAX,
-    default_spacing,
     validate_scenario,
 )
 from srhc_drake.scenario.world_settings import WorldSettings, has_world

@@ -102,7 +102,7 @@ FIELD_DOCS: dict[str, FieldDoc] = {
     "drift.kind": FieldDoc(
         "",
         "`zero`: b = 0; `constant`: b = velocity; `linear`: b = matrix · x + velocity.",
-        bounds="one of " + ", ".join(f"`{k}`" for k in _sc.DRIFT_KINDS),
+        bounds="one of " + ", ".join(f"`{k}`" for k in _va.DRIFT_KINDS),
     ),
     "drift.velocity": FieldDoc(
         "m/s",
@@ -119,7 +119,7 @@ FIELD_DOCS: dict[str, FieldDoc] = {
     "diffusion.kind": FieldDoc(
         "",
         "`scalar`: σ = scale · I; `diagonal`: σ = diag(diagonal); `full`: σ = matrix.",
-        bounds="one of " + ", ".join(f"`{k}`" for k in _sc.DIFFUSION_KINDS),
+        bounds="one of " + ", ".join(f"`{k}`" for k in _va.DIFFUSION_KINDS),
     ),
     "diffusion.scale": FieldDoc(
         "m/√s", "Noise scale s of the `scalar` model.", minimum=0, exclusive=True
@@ -163,7 +163,7 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         "",
         "How the automatic k is chosen: the first k whose plan meets every condition "
         "(`smallest`) or the one whose plan has the fewest domains (`fewest_domains`).",
-        bounds="one of " + ", ".join(f"`{k}`" for k in _sc.K_RULES),
+        bounds="one of " + ", ".join(f"`{k}`" for k in _va.K_RULES),
     ),
     "planner.gamma_slope": FieldDoc(
         "1/m",
@@ -188,7 +188,7 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         "geodesic planner for a scenario with a `world` entry), `navigation` (Rimon–Koditschek, "
         "separated balls) or `geodesic` (grid cost-to-go, any world; docs/geodesic_planner.md).",
         bounds="one of "
-        + ", ".join(f"`{k}`" for k in _sc.PLAN_METHODS)
+        + ", ".join(f"`{k}`" for k in _va.PLAN_METHODS)
         + "; `navigation` needs a ball scenario",
     ),
     "planner.resolution": FieldDoc(

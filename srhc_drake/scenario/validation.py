@@ -318,9 +318,12 @@ def _num(v) -> float | None:
 
 def _nums(v) -> list[float]:
     """The finite numbers of a (nested) list, flattened."""
-    flat = []
+    flat: list[float] = []
     for x in v if isinstance(v, list) else []:
-        flat += _nums(x) if isinstance(x, list) else ([_num(x)] if _num(x) is not None else [])
+        if isinstance(x, list):
+            flat += _nums(x)
+        elif (y := _num(x)) is not None:
+            flat.append(y)
     return flat
 
 

@@ -43,6 +43,7 @@ __all__ = [
     "add_colorbar",
     "draw_design",
     "draw_scene",
+    "add_legend_proxies",
     "finish_legend",
     "plot_path",
     "plot_plan",
@@ -483,6 +484,12 @@ def _on_screen_one(artist: Artist, ax: Axes) -> bool:
     (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
     inside = (P[:, 0] >= x0) & (P[:, 0] <= x1) & (P[:, 1] >= y0) & (P[:, 1] <= y1)
     return bool(np.any(inside))
+
+
+def add_legend_proxies(ax: Any, *handles: Artist) -> None:
+    """Keep ``handles`` on ``ax`` as legend entries that matplotlib cannot list itself (3-D
+    surfaces, the cells of a map image); :func:`finish_legend` adds them to the legend."""
+    ax._srhc_handles = [*getattr(ax, "_srhc_handles", []), *handles]
 
 
 def finish_legend(ax: Any, fontsize: float = 7) -> None:

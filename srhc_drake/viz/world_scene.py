@@ -13,7 +13,16 @@ drew the bounding ball as the workspace.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from srhc_drake.scenario.model import Scenario
+    from srhc_drake.viz.scene_figures import DrawnPlan
 
 __all__ = ["GRID", "VOXELS", "draw_world_3d", "draw_world_scene"]
 
@@ -50,14 +59,22 @@ def _contours(ax, scenario, plan, world, view, levels: int, colorbar: bool) -> N
         add_colorbar(ax, norm, what)
 
 
-def draw_world_scene(ax, scenario, plan=None, *, contours: bool = True, levels: int = 18,
-                     colorbar: bool = True, known=None):  # fmt: skip
+def draw_world_scene(
+    ax: Axes,
+    scenario: Scenario,
+    plan: DrawnPlan | None = None,
+    *,
+    contours: bool = True,
+    levels: int = 18,
+    colorbar: bool = True,
+    known: Sequence[bool] | np.ndarray | None = None,
+) -> Axes:
     """Draw a 2-D shape/map ``scenario`` and its ``plan`` on ``ax`` (module docstring); the view
     is the world's extent (:func:`srhc_drake.viz.world_figures.world_view`). Returns ``ax``."""
     from matplotlib.patches import Patch
 
     from srhc_drake.scenario.world_settings import scenario_world
-    from srhc_drake.viz.scene_figures import OBSTACLE_COLOR, draw_scene
+    from srhc_drake.viz.scene_figures import OBSTACLE_COLOR, add_legend_proxies, draw_scene
     from srhc_drake.viz.world_figures import draw_world, world_view
 
     world = scenario_world(scenario)
@@ -67,7 +84,7 @@ def draw_world_scene(ax, scenario, plan=None, *, contours: bool = True, levels: 
     draw_world(ax, world, view=view, color=OBSTACLE_COLOR, zorder=3)
     # the plan, the start and the goal of the ball scene, without its bounding-ball workspace
     draw_scene(ax, scenario, plan, contours=False, colorbar=False, known=known, shapes=False)
-    handles = getattr(ax, "_srhc_handles", [])
+    handles = []
     grid = getattr(world, "map", None)
     if grid is not None:  # draw_world's image: occupied 0, unknown 0.6
         handles.append(Patch(color="0.0", label="occupied cell (map)"))
@@ -76,7 +93,7 @@ def draw_world_scene(ax, scenario, plan=None, *, contours: bool = True, levels: 
     else:
         handles.append(Patch(color=OBSTACLE_COLOR, label="obstacle (true shape)"))
     handles.append(Patch(fill=False, edgecolor="k", lw=0.8, label="workspace boundary"))
-    ax._srhc_handles = handles
+    add_legend_proxies(ax, *handles)
     ax.set_xlim(view[0][0], view[1][0])
     ax.set_ylim(view[0][1], view[1][1])
     ax.set_aspect("equal")
@@ -87,7 +104,7 @@ def draw_world_scene(ax, scenario, plan=None, *, contours: bool = True, levels: 
 VOXELS = 48
 
 
-def draw_world_3d(ax, scenario) -> list:
+def draw_world_3d(ax: Any, scenario: Scenario) -> list:
     """The obstacles of a 3-D shape world as voxels (cells of edge ≈ span / :data:`VOXELS` whose
     centre lies in an obstacle: obstacle part of the clearance ≤ 0), the workspace box as its 12
     edges, limits and box aspect on the world's extent; returns the legend proxies."""
