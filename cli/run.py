@@ -175,10 +175,11 @@ def _sensing_report(report: dict, result, scenario, rh, check=None) -> None:
 def draw_trajectory_png(path, scenario, result, plan=None, *, known=None) -> Path:
     """Fig. 2 of the paper: ``srhc_drake.viz.scene_figures.draw_scene`` (V contours, obstacles, ε and R
     circles, waypoints, the scenario's start, goal) with the noisy trajectory on top, zoomed to the
-    run. The domains the run used that the final plan does not show are labelled for why they
-    are there: an earlier plan's (sensing: replaced once a new obstacle was sensed), a replan's
-    after a recovery (when the run had one), else "domain used". With sensing (``known``: the
-    obstacles sensed by the end) the known and the never-sensed obstacles differ and the view is
+    run and to every outer circle drawn. The domains the run used that the final plan does not
+    show are labelled for why they are there: an earlier plan's (sensing: replaced once a new
+    obstacle was sensed), a replan's after a recovery (when the run had one), else "domain
+    used". With sensing (``known``: the obstacles sensed by the end) the known and the
+    never-sensed obstacles differ and the view is
     the whole workspace."""
     import matplotlib
 
@@ -217,8 +218,11 @@ def draw_trajectory_png(path, scenario, result, plan=None, *, known=None) -> Pat
         wc = np.asarray(scenario.workspace.center, float)
         scene_figures.set_view(ax, wc[None, :2], [float(scenario.workspace.radius)], pad=0.02)
     else:
-        C = np.array([c[:n] for c, _, _ in doms] + [scenario.start_array[:n]] + list(X[:, :n]))
-        R = np.array([r for _, _, r in doms] + [0.0] * (1 + len(X)))
+        # every outer circle drawn: the run's domains and the shown plan's (a replanned plan may
+        # hold a domain the run never entered)
+        drawn = doms + [(np.asarray(d.center), d.eps, d.R) for d in getattr(plan, "domains", [])]
+        C = np.array([c[:n] for c, _, _ in drawn] + [scenario.start_array[:n]] + list(X[:, :n]))
+        R = np.array([r for _, _, r in drawn] + [0.0] * (1 + len(X)))
         scene_figures.set_view(ax, C, R)
     sensed = "" if known is None else f"\n{int(np.sum(known))} of {len(known)} obstacles sensed"
     ax.set_title(

@@ -439,12 +439,25 @@ def markdown_table(doc: dict) -> str:
 
 
 def plot_barn(doc: dict, path: str, *, columns: int = 6) -> None:
+    """Save :func:`barn_figure` of ``doc`` to ``path`` (PNG at 110 dpi, legend included)."""
+    import matplotlib.pyplot as plt
+
+    from srhc_drake.core.outputs import save_figure
+
+    fig = barn_figure(doc, columns=columns)
+    save_figure(fig, path, "--png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+
+def barn_figure(doc: dict, *, columns: int = 6):
     """A grid of the worlds: the true discs, the workspace, the reference path and the plan's
-    annuli (outer circle and ε-ball), titled with success and score."""
+    annuli (outer circle and ε-ball), titled with success and score; one legend for the grid,
+    below it (outside every panel). Returns the figure."""
     import matplotlib
 
-    matplotlib.use("Agg")
+    matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
 
     from srhc_drake.viz.world_figures import draw_world
@@ -477,6 +490,27 @@ def plot_barn(doc: dict, path: str, *, columns: int = 6) -> None:
             f"world {r['world']}: {100 * r.get('success', 0):.0f} %, {r.get('score', 0):.2f}",
             fontsize=7,
         )
+    # proxies in the panels' styles: the panels are too narrow for a legend each
+    nothing: list[float] = []
+    handles = [
+        Line2D(nothing, nothing, ls="", marker="o", ms=4, color="0.25", label="post (true size)"),
+        Line2D(nothing, nothing, color="k", lw=0.8, label="workspace box"),
+        Line2D(nothing, nothing, ls="", marker="o", ms=8, mfc="none", mec="tab:blue", mew=0.6,
+               label="plan: outer circle R_i"),  # fmt: skip
+        Line2D(nothing, nothing, ls="", marker="o", ms=5, color="tab:green",
+               label="plan: target ball ε_i"),  # fmt: skip
+        Line2D(nothing, nothing, color="tab:orange", lw=0.8, ls="--",
+               label="BARN reference path (published, not flown)"),  # fmt: skip
+        Line2D(nothing, nothing, ls="", marker="o", ms=4, color="tab:red", label="start"),
+        Line2D(nothing, nothing, ls="", marker="*", ms=7, color="tab:green", label="goal"),
+    ]
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    fig.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, 0.0),
+        ncol=min(max(nc, 2), 4),
+        fontsize=7,
+        frameon=False,
+    )
+    return fig

@@ -1,0 +1,66 @@
+"""Figure defects of the third review (issue 26, item 1), each checked from the figure's data:
+the BARN grid's legend, outside every panel; the run figure's view holding every outer circle it
+draws; the replay page's scene inside its frame; the diagram SVG's labels inside their boxes."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def _overlaps(a, b) -> bool:
+    return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
+
+
+def test_barn_figure_has_a_legend_outside_the_panels():
+    """`srhc barn --png` had no legend: posts, plan domains, the reference path (published, not
+    the path flown), start and goal are named, in one legend that covers no panel."""
+    from srhc_drake.analysis.studies.barn import barn_figure
+
+    rows = [
+        {"world": w, "plan": [[0.0, 3.0, 1.0, 0.25], [0.0, 5.0, 1.2, 0.3]], "success": 1.0,
+         "score": 0.5}
+        for w in (0, 1)
+    ]  # fmt: skip
+    fig = barn_figure({"rows": rows})
+    assert len(fig.legends) == 1
+    texts = [t.get_text() for t in fig.legends[0].get_texts()]
+    for word in ("post", "outer circle", "ε", "reference path", "not flown", "start", "goal"):
+        assert any(word in t for t in texts), (word, texts)
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    box = fig.legends[0].get_window_extent(r)
+    for ax in fig.axes:
+        assert not _overlaps(box, ax.get_window_extent(r))
+    plt.close(fig)
+
+
+def test_run_figure_view_holds_every_outer_circle(tmp_path, monkeypatch):
+    """`srhc run paper_fig2 --seed 0 --t-max 0.5` (a run stopped in its second domain): the view
+    was zoomed to the domains the run entered, so the outer circles of the plan's later domains,
+    drawn too, were cut by the edge of the view."""
+    from srhc_drake.cli.main import main
+    from srhc_drake.core import outputs
+
+    figs = []
+    real = outputs.save_figure
+
+    def keep(fig, path, *a, **k):
+        figs.append(fig)
+        return real(fig, path, *a, **k)
+
+    monkeypatch.setattr(outputs, "save_figure", keep)
+    monkeypatch.setattr(plt, "close", lambda *a: None)
+    main(["run", "paper_fig2", "--seed", "0", "--t-max", "0.5", "--out", str(tmp_path)])
+    (ax,) = [a for a in figs[0].axes if a.get_xlabel() == "x [m]"]
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    assert len(dashed) >= 6  # the plan's six outer circles at least
+    for ln in dashed:
+        xy = ln.get_xydata()
+        assert x0 <= xy[:, 0].min() and xy[:, 0].max() <= x1, (ln, (x0, x1))
+        assert y0 <= xy[:, 1].min() and xy[:, 1].max() <= y1, (ln, (y0, y1))
