@@ -64,3 +64,67 @@ def test_run_figure_view_holds_every_outer_circle(tmp_path, monkeypatch):
         xy = ln.get_xydata()
         assert x0 <= xy[:, 0].min() and xy[:, 0].max() <= x1, (ln, (x0, x1))
         assert y0 <= xy[:, 1].min() and xy[:, 1].max() <= y1, (ln, (y0, y1))
+
+
+def _screenshot(page, tmp_path, size):
+    """Headless Chromium's screenshot (``size`` = (width, height)) of an HTML page as an
+    (H, W, 3) int array (WebGL through SwiftShader, as in tests/test_meshcat.py)."""
+    import shutil
+    import subprocess
+
+    import pytest
+
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    if exe is None:
+        pytest.skip("chromium is not installed (Debian package `chromium`)")
+    PIL = pytest.importorskip("PIL.Image")
+    png = tmp_path / f"shot_{size[0]}.png"
+    cmd = [
+        exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync",
+        f"--user-data-dir={tmp_path / 'profile'}", "--enable-unsafe-swiftshader",
+        "--use-angle=swiftshader", f"--window-size={size[0]},{size[1]}", "--hide-scrollbars",
+        "--virtual-time-budget=8000", f"--screenshot={png}", f"file://{page}",
+    ]  # fmt: skip
+    try:
+        subprocess.run(cmd, capture_output=True, timeout=90, check=False)
+    except subprocess.TimeoutExpired:
+        pytest.skip("chromium did not finish within 90 s")
+    if not png.is_file():
+        pytest.skip("chromium produced no screenshot here")
+    return np.asarray(PIL.open(png).convert("RGB"), dtype=int)
+
+
+def test_sensing_replay_frames_the_whole_workspace():
+    """The sensing replay (sensing_wall_2d) draws the workspace circle and the unknown wall; its
+    2-D view (Meshcat's orthographic extents) framed only the start–goal corridor, so the
+    circle's top and bottom touched the frame. The view holds the workspace disc with a margin."""
+    from srhc_drake.diagrams.builder import build_navigation_diagram
+    from srhc_drake.scenario import load_scenario
+    from srhc_drake.viz.meshcat_view import DeferredMeshcat
+
+    sc = load_scenario("sensing_wall_2d")
+    nav = build_navigation_diagram(sc, meshcat=DeferredMeshcat())
+    x0, x1, y0, y1 = nav.visualizer.view
+    (cx, cy), r = np.asarray(sc.workspace_center, float), float(sc.workspace.radius)
+    margin = 0.05 * r
+    assert x0 < cx - r - margin and cx + r + margin < x1
+    assert y0 < cy - r - margin and cy + r + margin < y1
+
+
+def test_sensing_replay_sits_inside_the_page_at_two_sizes(tmp_path):
+    """`srhc run sensing_wall_2d --seed 0`: at 800 × 600 and at 1280 × 960 the drawn scene (every
+    pixel that is not the white page, but Meshcat's "Open Controls" bar) keeps 2 % of the page
+    clear on every side."""
+    from srhc_drake.cli.main import main
+
+    out = tmp_path / "run"
+    main(["run", "sensing_wall_2d", "--seed", "0", "--out", str(out), "--progress", "off"])
+    for w, h in ((800, 600), (1280, 960)):
+        img = _screenshot(out / "replay.html", tmp_path, (w, h))
+        drawn = np.any(img < 235, axis=-1)
+        drawn[: int(0.04 * h), int(0.68 * w) :] = False  # the controls bar
+        rows, cols = np.nonzero(drawn)
+        assert rows.size > 1000  # a scene, not a blank page
+        assert rows.min() > 0.02 * h and rows.max() < 0.98 * h, (w, rows.min(), rows.max())
+        assert cols.min() > 0.02 * w and cols.max() < 0.98 * w, (w, cols.min(), cols.max())

@@ -281,11 +281,16 @@ class NavigationVisualizer(LeafSystem):
     ) -> tuple[np.ndarray, np.ndarray]:
         """Centres and radii of what the view must show: start, goal ball, the obstacles near
         the start–goal corridor (within planner.R_max of its box), every domain drawn so far
-        (its outer ball) and the points ``extra`` (a trajectory)."""
+        (its outer ball) and the points ``extra`` (a trajectory); with sensing in 2-D the whole
+        workspace disc, drawn with the obstacles not yet sensed (as ``srhc run``'s
+        trajectory.png shows it)."""
         sc = self.scenario
         P = [sc.start_array, sc.goal_array]
         # before any domain is drawn, room for the domains around start and goal
         r = [float(sc.planner.R_max)] * 2 if initial else [0.0, float(sc.goal_tolerance)]
+        if self.sensing is not None and self.n == 2:
+            P.append(np.asarray(sc.workspace_center, dtype=float))
+            r.append(float(sc.workspace.radius))
         for c, R in self._balls:
             P.append(c)
             r.append(R)
