@@ -51,6 +51,40 @@ def graphviz_source(scenario, *, controller=None, meshcat=None) -> str:
     return nav.diagram.GetGraphvizString()
 
 
+# What flows through the ports of the Drake primitives the diagrams use, whose port names Drake
+# fixes (u0, u1, y0, …): (class shown in the box, system name) -> {port id: label}
+PORT_LABELS: dict[tuple[str, str], dict[str, str]] = {
+    ("Multiplexer", "u_w"): {"u0": "u", "u1": "w", "y0": "[u; w]"},
+    ("AffineSystem", "dynamics"): {"u0": "[u; w]", "y0": "x"},
+    ("Demultiplexer", "command_split"): {"u0": "command", "y0": "u", "y1": "½ uᵀa⁻¹u"},
+    ("Integrator", "energy"): {"u0": "½ uᵀa⁻¹u", "y0": "energy"},
+    ("Gain", "noise_scale"): {"u0": "N(0, 1) / step", "y0": "w"},
+}
+
+
+def label_ports(dot_source: str) -> str:
+    """``dot_source`` (``Diagram.GetGraphvizString()``) with readable labels: the ports of the
+    Drake primitives named in :data:`PORT_LABELS` show what flows through them (their port ids,
+    which the edges use, are kept), and the graph is named after the diagram (a browser shows
+    the name as the page title, not Graphviz's ``_13``)."""
+    import re
+
+    def relabel(node: re.Match) -> str:
+        text = node.group(0)
+        head = re.search(r"<B>([^<]+)</B><BR/>\s*name=([^\s<]+)", text)
+        labels = PORT_LABELS.get((head.group(1), head.group(2))) if head else None
+        for port, label in (labels or {}).items():
+            text = re.sub(rf'(<TD PORT="{port}"[^>]*>){port}(</TD>)', rf"\g<1>{label}\g<2>", text)
+        return text
+
+    out = re.sub(r"\[shape=none, border=0, label=<.*?</TABLE>\s*>\];", relabel, dot_source,
+                 flags=re.S)  # fmt: skip
+    name = re.search(r"<B>Diagram</B><BR/>\s*name=([A-Za-z0-9_]+)", out)
+    if name:
+        out = re.sub(r"^digraph _\d+ \{", f"digraph {name.group(1)} {{", out, count=1)
+    return out
+
+
 def render_svg(dot_source: str, path) -> Path:
     """Render Graphviz source to an SVG file with ``dot -Tsvg``."""
     exe = shutil.which("dot")
@@ -84,7 +118,7 @@ def run(args) -> int:
         from pydrake.geometry import Meshcat, MeshcatParams
 
         meshcat = Meshcat(MeshcatParams(host="localhost"))
-    src = graphviz_source(scenario, controller=variant, meshcat=meshcat)
+    src = label_ports(graphviz_source(scenario, controller=variant, meshcat=meshcat))
     svg = render_svg(src, args.svg)
     if args.dot:
         write_text(args.dot, src, "--dot")

@@ -128,3 +128,36 @@ def test_sensing_replay_sits_inside_the_page_at_two_sizes(tmp_path):
         assert rows.size > 1000  # a scene, not a blank page
         assert rows.min() > 0.02 * h and rows.max() < 0.98 * h, (w, rows.min(), rows.max())
         assert cols.min() > 0.02 * w and cols.max() < 0.98 * w, (w, cols.min(), cols.max())
+
+
+def test_diagram_svg_names_what_flows_through_every_port(tmp_path):
+    """`srhc diagram paper_fig2 --svg` (rasterised and looked at): the boxes of Drake's
+    Multiplexer, AffineSystem, Demultiplexer and Integrator read u0 / u1 / y0 / y1, and the page
+    title was Graphviz's "_13". Every port now reads what flows through it, the title is the
+    diagram's name, and every text lies inside the picture (none cut)."""
+    import re
+    import shutil
+    import xml.etree.ElementTree as ET
+
+    import pytest
+
+    from srhc_drake.cli.main import main
+
+    if shutil.which("dot") is None:
+        pytest.skip("Graphviz `dot` is not installed")
+    svg = tmp_path / "d.svg"
+    assert main(["diagram", "paper_fig2", "--svg", str(svg)]) == 0
+    root = ET.parse(svg).getroot()
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    texts = [t.text or "" for t in root.iter("{http://www.w3.org/2000/svg}text")]
+    assert not [t for t in texts if re.fullmatch(r"[uy]\d", t.strip())], texts
+    for label in ("[u; w]", "½ uᵀa⁻¹u", "energy", "command"):
+        assert label in texts
+    assert root.find("s:g/s:title", ns).text == "srhc_navigation_paper_fig2"
+    _, _, w, h = (float(v) for v in root.get("viewBox").split())
+    g = root.find("s:g", ns)
+    dx, dy = (float(v) for v in re.search(r"translate\(([-\d.]+) ([-\d.]+)\)",
+                                          g.get("transform")).groups())  # fmt: skip
+    for t in root.iter("{http://www.w3.org/2000/svg}text"):
+        x, y = float(t.get("x")) + dx, float(t.get("y")) + dy
+        assert 0 <= x <= w and 0 <= y <= h, (t.text, x, y)
