@@ -1,20 +1,26 @@
-"""``--robot`` on the studies that take only the point robot: ``srhc sensing``, ``srhc risk``,
-``srhc tradeoff`` (issue 25).
+"""``--robot`` on the studies: ``srhc sensing``, ``srhc risk``, ``srhc tradeoff`` (issues 25, 26).
 
-These studies run the point robot's SDE dx = u dt + σ dW (paper eq. (1)) in the numba batch
-engine (``srhc_drake.engine``): the rare-event estimator, the rate chart, the q sweep and the
-sensing batch rows all integrate that SDE path by path, with the law's command as the velocity. A
-vehicle — the unicycle, the quadrotor or a user's ``module:factory`` Drake system — is not that
-SDE (a user's plant is a Drake system the batch engine cannot run at all), so ``--robot`` other
-than ``point`` is refused with one line naming where a vehicle runs (exit 2), rather than an
-argparse "unrecognized arguments" or a study of the point under the vehicle's name.
+``srhc sensing`` and ``srhc tradeoff`` run the point robot's SDE dx = u dt + σ dW (paper eq. (1))
+in the numba batch engine (``srhc_drake.engine``), and a user's plant (``--robot
+module:factory``, a Drake system, docs/robots.md §3) through the Drake engine: the navigation
+diagram built with ``plant=factory(world)`` and simulated run by run
+(:func:`vehicle_factory`). ``srhc risk`` cannot run a user's plant by construction
+(:func:`refuse_vehicle`): its rate chart judges the sampled-data design, whose buffer and shell
+are derived for the point's SDE with the command held over a sample period, and its
+``--method is|splitting`` estimates change the noise or restart paths from stored states inside
+the batch engine; a Drake system is neither, and a plain Monte Carlo of it is ``srhc montecarlo
+--robot module:factory --engine drake``. The unicycle and the quadrotor have their own studies
+(``srhc montecarlo --robot unicycle|quadrotor``). Refusals are one line (exit 2).
 """
 
 from __future__ import annotations
 
+import argparse
+from typing import Any
+
 from srhc_drake.core.errors import InputError
 
-__all__ = ["add_point_robot_argument", "refuse_vehicle"]
+__all__ = ["add_point_robot_argument", "add_vehicle_argument", "refuse_vehicle", "vehicle_factory"]
 
 
 def add_point_robot_argument(parser) -> None:
@@ -27,15 +33,54 @@ def add_point_robot_argument(parser) -> None:
     )
 
 
-def refuse_vehicle(args, command: str) -> None:
-    """Raise the one-line :class:`InputError` of ``--robot`` when it names a vehicle."""
+def add_vehicle_argument(parser: argparse.ArgumentParser) -> None:
+    """``--robot point|module:factory`` (:func:`vehicle_factory`)."""
+    parser.add_argument(
+        "--robot",
+        default="point",
+        metavar="{point,module:factory}",
+        help="point (the batch engine), or a user's plant module:factory (docs/robots.md §3), "
+        "run on the Drake engine",
+    )
+
+
+def refuse_vehicle(args: Any, command: str) -> None:
+    """Raise the one-line :class:`InputError` of ``--robot`` when it names a vehicle in a study
+    that runs only the point robot's SDE (``srhc risk``, module docstring)."""
     robot = str(getattr(args, "robot", "point"))
     if robot == "point":
         return
-    kind = "a user's Drake system" if ":" in robot else f"the {robot}"
+    scene = str(getattr(args, "scenario", None) or "SCENARIO")
+    if ":" in robot:
+        raise InputError(
+            "--robot",
+            f"srhc {command} cannot run a user's Drake system ({robot}): its bounds are derived "
+            "for the point robot's SDE and its estimators steer that SDE path by path in the "
+            f"batch engine; measure the vehicle with srhc montecarlo {scene} --robot {robot} "
+            "--engine drake --runs N",
+        )
     raise InputError(
         "--robot",
-        f"srhc {command} studies the point robot's SDE on the batch engine, which cannot run "
-        f"{kind} ({robot}); run the vehicle with srhc run or srhc montecarlo --robot {robot}"
-        + (" --engine drake" if ":" in robot else ""),
+        f"srhc {command} studies the point robot's SDE on the batch engine, not the {robot}; "
+        f"run the {robot} with srhc run or srhc montecarlo --robot {robot}",
     )
+
+
+def vehicle_factory(args: Any, command: str) -> Any:
+    """None for ``--robot point``; for ``module:factory`` the user's factory
+    (:func:`srhc_drake.diagrams.robots.load_factory`: ``factory(scenario) -> plant``, with
+    ``.spec``); the unicycle and the quadrotor are refused (one line: their own studies)."""
+    robot = str(getattr(args, "robot", "point"))
+    if robot == "point":
+        return None
+    if ":" not in robot:
+        if robot not in ("unicycle", "quadrotor"):
+            raise InputError("--robot", f"unknown robot {robot!r}; use point or module:factory")
+        raise InputError(
+            "--robot",
+            f"srhc {command} runs the point robot or a user's plant (module:factory); study "
+            f"the {robot} with srhc montecarlo --robot {robot}",
+        )
+    from srhc_drake.diagrams.robots import load_factory
+
+    return load_factory(robot)

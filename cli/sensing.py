@@ -13,6 +13,10 @@ sensing, the batch engine's sampled mode beside the full-knowledge sampled desig
 sampled-data diagram replanning at switch samples, the risk statement of docs/sampled_data.md).
 There an outer sphere crossed is a recovery, not a failure: exit status 0 when the plan is
 certified (with (19s) and the buffers) and no batch or Drake run collides or times out.
+
+``--robot module:factory`` flies a user's plant (docs/robots.md §3) in the ``--drake-runs`` runs
+of the continuous-time study, under ``--controller`` (exact, or bounded for a vehicle that lags
+the exact law, whose outer exits are then recoveries); the batch rows stay the point robot's.
 """
 
 from __future__ import annotations
@@ -35,11 +39,15 @@ def parents() -> list:
 
 
 def configure(parser) -> None:
-    from srhc_drake.cli.robot_scope import add_point_robot_argument
+    from srhc_drake.cli.robot_scope import add_vehicle_argument
 
-    add_point_robot_argument(parser)
+    add_vehicle_argument(parser)
     parser.add_argument("scenario", help="shipped scenario name or YAML path (with sensing)")
     parser.add_argument("--drake-runs", type=int, default=0, help="Drake runs (default 0)")
+    parser.add_argument(
+        "--controller", choices=("exact", "bounded"), default=None,
+        help="with --robot module:factory: the law of the vehicle's Drake runs (default exact)",
+    )  # fmt: skip
     parser.add_argument(
         "--png",
         metavar="PATH",
@@ -48,9 +56,11 @@ def configure(parser) -> None:
 
 
 def run(args) -> int:
-    from srhc_drake.cli.robot_scope import refuse_vehicle
+    from srhc_drake.cli.robot_scope import vehicle_factory
 
-    refuse_vehicle(args, "sensing")
+    vehicle = vehicle_factory(args, "sensing")
+    if vehicle is None and args.controller not in (None, "exact"):
+        raise InputError("--controller", "the point robot's sensing study runs the exact law")
     from srhc_drake.analysis.studies.sensing_result import sensing_certification
     from srhc_drake.scenario import load_scenario
 
@@ -72,7 +82,21 @@ def run(args) -> int:
     sc = load_scenario(args.scenario)
     if not sc.sensing.radius > 0:
         raise InputError("sensing.radius", "the scenario has no sensing (radius 0: all known)")
-    result = sensing_certification(sc, runs=args.runs, drake_runs=args.drake_runs, seed=args.seed)
+    if vehicle is not None:
+        if sc.controller.rate_hz > 0:
+            raise InputError(
+                "--robot", "at a control rate the sensing study is the point robot's sampled-data "
+                "design; a user's vehicle runs in continuous time (controller.rate_hz: 0)",
+            )  # fmt: skip
+        if args.drake_runs < 1:
+            raise InputError(
+                "--drake-runs", "a user's vehicle runs on the Drake engine: give --drake-runs N "
+                "(the batch rows are the point robot's)",
+            )  # fmt: skip
+    result = sensing_certification(
+        sc, runs=args.runs, drake_runs=args.drake_runs, seed=args.seed, vehicle=vehicle,
+        controller=args.controller or "exact",
+    )  # fmt: skip
     print(result.text())
     if args.json:
         from srhc_drake.core.outputs import write_text

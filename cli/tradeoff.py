@@ -7,6 +7,12 @@ timeouts (0-collision verdict per q); the paper's law (18) as a reference point.
 writes the study, ``--png PATH`` the chart. A scene with sensing or a control rate is refused
 (the study runs the continuous-time law over the full-knowledge plan). Exit status 0 when every q had no collision and no
 outer exit, 1 otherwise, 2 on bad input.
+
+``--robot module:factory`` flies a user's plant instead (docs/robots.md §3): ``--runs`` Drake runs
+per q of the navigation diagram with that plant
+(:func:`srhc_drake.analysis.studies.user_vehicle.vehicle_tradeoff_study`; at most
+``MAX_VEHICLE_RUNS`` in all); with ``--controller bounded`` an outer exit is the law's recovery,
+counted but not a failure.
 """
 
 from __future__ import annotations
@@ -26,9 +32,9 @@ def parents() -> list:
 
 
 def configure(parser) -> None:
-    from srhc_drake.cli.robot_scope import add_point_robot_argument
+    from srhc_drake.cli.robot_scope import add_vehicle_argument
 
-    add_point_robot_argument(parser)
+    add_vehicle_argument(parser)
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
     parser.add_argument(
         "--q",
@@ -45,9 +51,9 @@ def configure(parser) -> None:
 
 
 def run(args) -> int:
-    from srhc_drake.cli.robot_scope import refuse_vehicle
+    from srhc_drake.cli.robot_scope import vehicle_factory
 
-    refuse_vehicle(args, "tradeoff")
+    factory = vehicle_factory(args, "tradeoff")
     from srhc_drake.analysis.statistics import json_value as _json
     from srhc_drake.analysis.studies.tradeoff import (
         format_table,
@@ -78,16 +84,34 @@ def run(args) -> int:
             "srhc tradeoff runs the continuous-time law; the scenario sets a control rate "
             "(set rate_hz: 0, or study the rate with srhc montecarlo --rate)",
         )
-    plan = plan_scenario(scenario)
-    study = tradeoff_study(
-        scenario, plan, qs, runs=args.runs, seed=args.seed, variant=args.controller,
-        reference=not args.no_reference, t_goal=args.t_goal,
-    )  # fmt: skip
+    if factory is not None:
+        from srhc_drake.analysis.studies.user_vehicle import vehicle_tradeoff_study
+
+        study = vehicle_tradeoff_study(
+            scenario, factory, qs, runs=args.runs, seed=args.seed, variant=args.controller,
+            reference=not args.no_reference, t_goal=args.t_goal,
+        )  # fmt: skip
+    else:
+        plan = plan_scenario(scenario)
+        study = tradeoff_study(
+            scenario, plan, qs, runs=args.runs, seed=args.seed, variant=args.controller,
+            reference=not args.no_reference, t_goal=args.t_goal,
+        )  # fmt: skip
     print(format_table(study))
-    verdict = study["all_zero_collisions"] and study["all_zero_outer_exits"]
+    if study.get("reference_skipped"):
+        print(f"paper law (18) not run with this vehicle: {study['reference_skipped']}")
+    recovered = study.get("outer_exits_are_recoveries", False) and study["all_zero_collisions"]
+    verdict = study["all_zero_collisions"] and (study["all_zero_outer_exits"] or recovered)
+    if not verdict:
+        said = "COLLISIONS OR OUTER EXITS"
+    elif study["all_zero_outer_exits"]:
+        said = "0 collisions and 0 outer exits at every q"
+    else:
+        n_rec = sum(p["outer_exits"] for p in study["points"])
+        said = f"0 collisions at every q ({n_rec} outer exits, recovered by the bounded law)"
+    who = f"Drake runs of {study['robot']}" if "robot" in study else "runs"
     print(
-        f"{'0 collisions and 0 outer exits at every q' if verdict else 'COLLISIONS OR OUTER EXITS'}"
-        f" ({study['runs']} runs per point, {len(plan.domains)} domains, "
+        f"{said} ({study['runs']} {who} per point, {study['domains']} domains, "
         f"{study['seconds']:.1f} s, seed {args.seed})"
     )
     if args.json:

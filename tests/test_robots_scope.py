@@ -1,7 +1,8 @@
-"""``--robot`` on the point-only studies (issue 25, a user's vehicle): ``srhc sensing``, ``srhc
-risk`` and ``srhc tradeoff`` run the point robot's SDE on the batch engine, so a vehicle is
-refused with one line naming why and where it runs (exit 2); before, argparse answered
-"unrecognized arguments" without a reason (cli/robot_scope.py)."""
+"""``--robot`` on the studies (issues 25, 26; cli/robot_scope.py): ``srhc sensing`` and ``srhc
+tradeoff`` fly a user's plant (``module:factory``) on the Drake engine (tests/test_user_vehicle.py);
+``srhc risk`` cannot run a user's plant by construction and refuses it with one line that says
+why and what to run instead; the unicycle and the quadrotor are refused by every study with one
+line naming their own study (exit 2), never argparse's "unrecognized arguments"."""
 
 from __future__ import annotations
 
@@ -10,15 +11,27 @@ import pytest
 from srhc_drake.cli.main import main
 
 
-@pytest.mark.parametrize("command", ["sensing", "risk", "tradeoff"])
-@pytest.mark.parametrize("robot", ["docs_vehicle:make_plant", "unicycle"])
-def test_vehicle_is_refused_with_one_line(capsys, command, robot):
-    rc = main([command, "paper_fig2", "--robot", robot])
+def test_risk_refuses_a_user_vehicle_saying_why_and_what_instead(capsys):
+    rc = main(["risk", "paper_fig2", "--robot", "docs_vehicle:make_plant"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1
-    assert "--robot" in err[0] and "batch engine" in err[0] and f"--robot {robot}" in err[0]
-    if ":" in robot:
-        assert "a user's Drake system" in err[0] and "--engine drake" in err[0]
+    assert "cannot run a user's Drake system" in err[0] and "point robot's SDE" in err[0]
+    assert "srhc montecarlo paper_fig2 --robot docs_vehicle:make_plant --engine drake" in err[0]
+
+
+@pytest.mark.parametrize("command", ["sensing", "risk", "tradeoff"])
+def test_the_unicycle_is_refused_with_one_line(capsys, command):
+    rc = main([command, "paper_fig2", "--robot", "unicycle"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1
+    assert "--robot" in err[0] and "srhc montecarlo --robot unicycle" in err[0]
+
+
+@pytest.mark.parametrize("command", ["sensing", "tradeoff"])
+def test_an_unknown_user_module_is_bad_input(capsys, command):
+    rc = main([command, "paper_fig2", "--robot", "no_such_module_xyz:f"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "cannot import 'no_such_module_xyz'" in err[0]
 
 
 def test_point_is_accepted(tmp_path):

@@ -107,3 +107,30 @@ def test_default_variant_is_the_scenarios():
         controller=sc.controller.__class__(**{**vars(sc.controller), "variant": "bounded"})
     )
     assert build_navigation_diagram(sc).variant == "bounded"
+
+
+def test_sensing_and_tradeoff_fly_a_user_vehicle_on_drake(vehicle_file, tmp_path, capsys):
+    """`srhc sensing` and `srhc tradeoff --robot module:factory` run the docs' double integrator
+    through the Drake diagram (before: refused with "studies the point robot's SDE")."""
+    from srhc_drake.cli.main import main
+
+    spec = f"{vehicle_file}:double_integrator"
+    argv = ["tradeoff", "paper_fig2", "--robot", spec, "--controller", "bounded", "--q", "0,10"]
+    code = main(argv + ["--runs", "3", "--no-reference", "--json", str(tmp_path / "t.json")])
+    doc = json.loads((tmp_path / "t.json").read_text())
+    assert code == 0 and doc["engine"] == "drake" and doc["robot"] == spec
+    assert [p["runs"] for p in doc["points"]] == [3, 3] and doc["all_zero_collisions"]
+    assert all(p["goal"] == 3 for p in doc["points"])
+    # the time penalty reaches the vehicle's law: q = 10 arrives sooner than q = 0 on these seeds
+    assert doc["points"][1]["arrival"]["mean"] < doc["points"][0]["arrival"]["mean"]
+    assert main(argv + ["--runs", "1000"]) == 2  # 3000 Drake runs: refused before running
+    capsys.readouterr()
+    argv = ["sensing", "sensing_wall_2d", "--robot", spec, "--controller", "bounded"]
+    code = main(argv + ["--runs", "200", "--drake-runs", "1", "--json", str(tmp_path / "s.json")])
+    doc = json.loads((tmp_path / "s.json").read_text())
+    assert doc["robot"] == spec and doc["drake_controller"] == "bounded"
+    assert doc["drake"]["runs"] == 1 and doc["drake"]["arrivals"]["count"] == 1
+    assert doc["drake"]["collisions"]["count"] == 0 and doc["drake"]["recoveries"] > 0
+    assert doc["drake_vs_batch"] is None  # two different systems: not compared
+    assert code == 0 and "Drake, vehicle" in capsys.readouterr().out
+    assert main(argv) == 2  # a vehicle needs --drake-runs

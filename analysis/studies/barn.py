@@ -22,12 +22,16 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from srhc_drake.analysis.statistics import clopper_pearson
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import Domain
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "BarnSettings",
@@ -449,7 +453,7 @@ def plot_barn(doc: dict, path: str, *, columns: int = 6) -> None:
     plt.close(fig)
 
 
-def barn_figure(doc: dict, *, columns: int = 6):
+def barn_figure(doc: dict, *, columns: int = 6) -> Figure:
     """A grid of the worlds: the true discs, the workspace, the reference path and the plan's
     annuli (outer circle and ε-ball), titled with success and score; one legend for the grid,
     below it (outside every panel). Returns the figure."""
@@ -491,19 +495,17 @@ def barn_figure(doc: dict, *, columns: int = 6):
             fontsize=7,
         )
     # proxies in the panels' styles: the panels are too narrow for a legend each
-    nothing: list[float] = []
-    handles = [
-        Line2D(nothing, nothing, ls="", marker="o", ms=4, color="0.25", label="post (true size)"),
-        Line2D(nothing, nothing, color="k", lw=0.8, label="workspace box"),
-        Line2D(nothing, nothing, ls="", marker="o", ms=8, mfc="none", mec="tab:blue", mew=0.6,
-               label="plan: outer circle R_i"),  # fmt: skip
-        Line2D(nothing, nothing, ls="", marker="o", ms=5, color="tab:green",
-               label="plan: target ball ε_i"),  # fmt: skip
-        Line2D(nothing, nothing, color="tab:orange", lw=0.8, ls="--",
-               label="BARN reference path (published, not flown)"),  # fmt: skip
-        Line2D(nothing, nothing, ls="", marker="o", ms=4, color="tab:red", label="start"),
-        Line2D(nothing, nothing, ls="", marker="*", ms=7, color="tab:green", label="goal"),
+    dot = dict(ls="", marker="o")
+    styles = [
+        ("post (true size)", dict(dot, ms=4, color="0.25")),
+        ("workspace box", dict(color="k", lw=0.8)),
+        ("plan: outer circle R_i", dict(dot, ms=8, mfc="none", mec="tab:blue", mew=0.6)),
+        ("plan: target ball ε_i", dict(dot, ms=5, color="tab:green")),
+        ("BARN reference path (published, not flown)", dict(color="tab:orange", lw=0.8, ls="--")),
+        ("start", dict(dot, ms=4, color="tab:red")),
+        ("goal", dict(ls="", marker="*", ms=7, color="tab:green")),
     ]
+    handles = [Line2D([], [], label=label, **kw) for label, kw in styles]
     fig.tight_layout()
     fig.legend(
         handles=handles,

@@ -17,6 +17,10 @@
    :class:`srhc_drake.planning.sensing.SensingRecedingHorizon`: collisions, outer exits, time-outs,
    arrivals, arrival time, energy, replans, and whether each run went through the predicted
    domains;
+   — with ``vehicle`` (a user's ``factory(scenario) -> plant``, docs/robots.md §3) the Drake runs
+   fly that plant under ``controller`` (the batch rows stay the point robot's, the reference a
+   vehicle that follows u exactly reproduces; with the bounded law an outer exit is its
+   recovery) and steps 5 and 6 are skipped: they compare two simulators of the same SDE;
 5. the agreement of the two simulators (:func:`drake_vs_batch`: KS test and difference of means
    of the arrival time and the energy), and in each simulator the energy minus its exact mean
    given the entry states, Σ_i −log g_i(x_entry,i) (:func:`entry_cost`), a check of the energy
@@ -141,6 +145,7 @@ def drake_records(scenario, sp, seeds, nav=None) -> list[dict]:
                     sum(entry_cost(s.center, s.eps, s.R, s.x_entry) for s in segs)
                 ),
                 "replans": int(r.replans),
+                "recoveries": int(getattr(r, "recoveries", 0) or 0),
                 "predicted_domains": bool(
                     W.shape == predicted.shape and np.array_equal(W, predicted)
                 ),
@@ -168,15 +173,16 @@ def drake_summary(records: list[dict]) -> dict:
             np.array([r["energy"] - r["expected_energy"] for r in records])[goal]
         ),
         "replans_per_run": summary(np.array([r["replans"] for r in records], float)),
+        "recoveries": int(sum(r.get("recoveries", 0) for r in records)),
         "runs_through_predicted_domains": int(sum(r["predicted_domains"] for r in records)),
         "failures": sorted({r["failure"] for r in records if r["failure"]}),
         "min_clearance": float(np.min(clear)) if runs else float("nan"),
     }
 
 
-def _drake(scenario, sp, runs: int, seed: int, records: list) -> dict:
+def _drake(scenario, sp, runs: int, seed: int, records: list, nav=None) -> dict:
     t0 = time.perf_counter()
-    records.extend(drake_records(scenario, sp, range(int(seed), int(seed) + int(runs))))
+    records.extend(drake_records(scenario, sp, range(int(seed), int(seed) + int(runs)), nav))
     out = drake_summary(records)
     out["seconds"] = time.perf_counter() - t0
     return out
@@ -214,7 +220,10 @@ def drake_vs_batch(records: list[dict], batch: dict) -> dict:
     return out
 
 
-def sensing_study(scenario, *, runs: int = 10_000, drake_runs: int = 0, seed: int = 0) -> dict:
+def sensing_study(
+    scenario, *, runs: int = 10_000, drake_runs: int = 0, seed: int = 0, vehicle=None,
+    controller: str = "exact",
+) -> dict:  # fmt: skip
     """The study of the module docstring; ``scenario.sensing.radius`` must be positive."""
     t0 = time.perf_counter()
     sp = plan_with_sensing(scenario)
@@ -259,7 +268,16 @@ def sensing_study(scenario, *, runs: int = 10_000, drake_runs: int = 0, seed: in
         out["full_knowledge_batch"] = None
     out["drake"] = None
     out["drake_vs_batch"] = None
-    if drake_runs > 0:
+    if vehicle is not None:
+        out["robot"] = getattr(vehicle, "spec", getattr(vehicle, "__name__", "user"))
+        out["drake_controller"] = controller
+        out["drake_outer_exits_are_recoveries"] = controller == "bounded"
+    if drake_runs > 0 and vehicle is not None:
+        from srhc_drake.diagrams.builder import build_navigation_diagram
+
+        nav = build_navigation_diagram(scenario, controller=controller, plant=vehicle(scenario))
+        out["drake"] = _drake(scenario, sp, drake_runs, seed, [], nav)
+    elif drake_runs > 0:
         records: list[dict] = []
         out["drake"] = _drake(scenario, sp, drake_runs, seed, records)
         if batch_samples:
@@ -317,13 +335,24 @@ def format_study(out: dict) -> str:
     else:
         lines.append(_line(f"batch, full ({fk['domains']} dom.)", out["full_knowledge_batch"]))
     d = out["drake"]
+    if out.get("robot"):
+        lines.append(
+            f"{'vehicle':<24} {out['robot']} in the Drake runs, {out['drake_controller']} law"
+            + (
+                " (an outer exit is its recovery)"
+                if out["drake_outer_exits_are_recoveries"]
+                else ""
+            )
+        )
     if d is not None:
-        lines.append(_line("Drake, sensing", d))
+        lines.append(_line("Drake, vehicle" if out.get("robot") else "Drake, sensing", d))
         lines.append(
             f"{'':<24} replans per run {d['replans_per_run']['mean']:.3g}; runs through the "
             f"predicted domains {d['runs_through_predicted_domains']}/{d['runs']}"
+            + (f"; recoveries {d['recoveries']}" if out.get("robot") else "")
         )
-    for name, b in (("batch", out["sensing_batch"]), ("Drake", d)):
+    # the entry-cost identity is the point SDE's: not checked on a user's vehicle
+    for name, b in (("batch", out["sensing_batch"]), ("Drake", None if out.get("robot") else d)):
         if b is not None and b["energy_minus_expected"]["n"]:
             m = b["energy_minus_expected"]
             lines.append(

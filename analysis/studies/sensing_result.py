@@ -45,7 +45,8 @@ class SensingStudyResult(StudyResult):
                 collisions=_count(b["collisions"]),
                 timeouts=_count(b.get("timeouts", 0)),
                 outer_exits=_count(b.get("outer_exits", 0)),
-                outer_exits_fail=not self.sampled,
+                outer_exits_fail=not self.sampled
+                and not (key == "drake" and d.get("drake_outer_exits_are_recoveries", False)),
             )
         return v
 
@@ -53,8 +54,13 @@ class SensingStudyResult(StudyResult):
         return super().to_json()
 
 
-def sensing_certification(scenario, *, runs: int, drake_runs: int = 0, seed: int = 0):
-    """The study of ``srhc sensing`` (module docstring) and its printed report."""
+def sensing_certification(
+    scenario, *, runs: int, drake_runs: int = 0, seed: int = 0, vehicle=None,
+    controller: str = "exact",
+):  # fmt: skip
+    """The study of ``srhc sensing`` (module docstring) and its printed report; ``vehicle`` (a
+    user's plant factory) flies the Drake runs of the continuous-time study under ``controller``
+    (:func:`srhc_drake.analysis.studies.sensing.sensing_study`)."""
     if scenario.controller.rate_hz > 0:
         from srhc_drake.analysis.studies.sensing_rate import (
             format_sampled_study,
@@ -65,5 +71,8 @@ def sensing_certification(scenario, *, runs: int, drake_runs: int = 0, seed: int
         return SensingStudyResult(doc=out, lines=[format_sampled_study(out)], sampled=True)
     from srhc_drake.analysis.studies.sensing import format_study, sensing_study
 
-    out = sensing_study(scenario, runs=runs, drake_runs=drake_runs, seed=seed)
+    out = sensing_study(
+        scenario, runs=runs, drake_runs=drake_runs, seed=seed, vehicle=vehicle,
+        controller=controller,
+    )  # fmt: skip
     return SensingStudyResult(doc=out, lines=[format_study(out)], sampled=False)

@@ -190,7 +190,12 @@ def tradeoff_figure(study: dict, path=None):
         label=f"{study['variant']} law with time penalty q",
     )  # fmt: skip
     for j, (p, xi, yi) in enumerate(zip(pts, x, y)):
-        mark = "" if p["zero_collisions"] and p["outer_exits"] == 0 else " (collisions!)"
+        recovered = study.get("outer_exits_are_recoveries", False)
+        mark = (
+            " (collisions!)" if not p["zero_collisions"]
+            else " (outer exits!)" if p["outer_exits"] and not recovered
+            else ""
+        )  # fmt: skip
         # neighbouring q lie close together: their labels alternate above and below the curve
         off = (6, 6) if j % 2 == 0 else (6, -14)
         ax.annotate(f"q = {p['q']:g}{mark}", (xi, yi), textcoords="offset points", xytext=off)
@@ -213,9 +218,15 @@ def tradeoff_figure(study: dict, path=None):
     ok = (
         "0 collisions, 0 outer exits at every q"
         if (study["all_zero_collisions"] and study["all_zero_outer_exits"])
+        else "0 collisions at every q, outer exits recovered"
+        if study["all_zero_collisions"] and study.get("outer_exits_are_recoveries", False)
         else "collisions or outer exits at some q"
     )
-    ax.set_title(f"{study['scenario']}: {study['runs']} runs per point; {ok}", fontsize=10)
+    who = f"{study['runs']} runs per point"
+    if "robot" in study:  # a user's vehicle (srhc_drake.analysis.studies.user_vehicle)
+        who = f"{ok}\n{study['robot'].rsplit('/', 1)[-1]}, {study['runs']} Drake runs per point"
+        ok = ""
+    ax.set_title(f"{study['scenario']}: {who}" + (f"; {ok}" if ok else ""), fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=9)
     fig.tight_layout()
