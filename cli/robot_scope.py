@@ -6,9 +6,9 @@ module:factory``, a Drake system, docs/robots.md §3) through the Drake engine: 
 diagram built with ``plant=factory(world)`` and simulated run by run
 (:func:`vehicle_factory`). ``srhc risk`` cannot run a user's plant by construction
 (:func:`refuse_vehicle`): its rate chart judges the sampled-data design, whose buffer and shell
-are derived for the point's SDE with the command held over a sample period, and its
-``--method is|splitting`` estimates change the noise or restart paths from stored states inside
-the batch engine; a Drake system is neither, and a plain Monte Carlo of it is ``srhc montecarlo
+are derived for the point's SDE with the command held over a sample period, and its ``--method
+mc|is`` estimates draw that SDE's paths in the batch engine (``is`` reweighting them by
+Girsanov's theorem, which needs the SDE's drift and σ); a Drake system is neither, and a plain Monte Carlo of it is ``srhc montecarlo
 --robot module:factory --engine drake``. The unicycle and the quadrotor have their own studies
 (``srhc montecarlo --robot unicycle|quadrotor``). Refusals are one line (exit 2).
 """
@@ -54,9 +54,10 @@ def refuse_vehicle(args: Any, command: str) -> None:
     if ":" in robot:
         raise InputError(
             "--robot",
-            f"srhc {command} cannot run a user's Drake system ({robot}): its bounds are derived "
-            "for the point robot's SDE and its estimators steer that SDE path by path in the "
-            f"batch engine; measure the vehicle with srhc montecarlo {scene} --robot {robot} "
+            f"srhc {command} cannot run a user's Drake system ({robot}): its rate chart's bounds "
+            "are derived for the point robot's SDE, and its estimators (plain, or importance "
+            "sampling with Girsanov weights) draw that SDE's paths in the batch engine; measure "
+            f"the vehicle with srhc montecarlo {scene} --robot {robot} "
             "--engine drake --runs N",
         )
     raise InputError(
