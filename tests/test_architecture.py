@@ -207,3 +207,91 @@ def test_import_srhc_drake_is_cheap():
     subprocess.run(
         [sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parents[1]
     )
+
+
+# ------------------------------------------------------------------ private cross-module imports
+def _module_files(root: Path, package: str) -> dict[str, Path]:
+    """Module name -> source file of every module under ``root`` (the directory of ``package``);
+    the layers installed through a symlink (analysis, diagrams, cli) are walked from their own
+    directories, beside the package."""
+    out = {}
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root).with_suffix("").parts
+        parts = rel[:-1] if rel[-1] == "__init__" else rel
+        out[".".join((package, *parts))] = path
+    return out
+
+
+def private_imports(files: dict[str, Path]) -> list[str]:
+    """``module:line: name`` of every use of another module's private name: ``from X import _y``
+    (relative imports resolved), and ``X._y`` where ``X`` is a module bound by an import of a
+    module of ``files``. A module's own private names, dunders and ``_`` itself are fine."""
+    import ast
+
+    known = set(files)
+    found = []
+    for me, path in files.items():
+        tree = ast.parse(path.read_text())
+        pkg = me if path.name == "__init__.py" else me.rpartition(".")[0]
+        bound: dict[str, str] = {}  # local name -> module it names
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                mod = node.module or ""
+                if node.level:
+                    base = pkg.split(".")[: len(pkg.split(".")) - (node.level - 1)]
+                    mod = ".".join([*base, mod] if mod else base)
+                for a in node.names:
+                    private = a.name.startswith("_") and not a.name.startswith("__")
+                    if private and mod != me:
+                        found.append(f"{me}:{node.lineno}: from {mod} import {a.name}")
+                    if f"{mod}.{a.name}" in known:
+                        bound[a.asname or a.name] = f"{mod}.{a.name}"
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name in known and a.asname:
+                        bound[a.asname] = a.name
+        for node in ast.walk(tree):
+            if not (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)):
+                continue
+            private = node.attr.startswith("_") and not node.attr.startswith("__")
+            target = bound.get(node.value.id)
+            if private and target is not None and target != me:
+                found.append(f"{me}:{node.lineno}: {target}.{node.attr}")
+    return sorted(found)
+
+
+def _project_files() -> dict[str, Path]:
+    """Every module of srhc_drake, the symlinked layers read from their own directories."""
+    root = Path(__file__).resolve().parents[1]
+    package = root / "srhc_drake"
+    files = {
+        name: path
+        for name, path in _module_files(package, "srhc_drake").items()
+        if not (package / path.relative_to(package).parts[0]).is_symlink()
+    }
+    for layer in ("analysis", "diagrams", "cli"):
+        files.update(_module_files(root / layer, f"srhc_drake.{layer}"))
+    return files
+
+
+def test_no_module_imports_another_modules_private_names():
+    assert private_imports(_project_files()) == []
+
+
+def test_a_planted_private_import_is_found(tmp_path):
+    """``from pkg.a import _hidden``, ``from .a import _hidden`` and ``a._hidden`` (``a`` bound by
+    ``from pkg import a``) in ``b`` are found; ``a`` using its own ``_hidden`` is not."""
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("def _hidden():\n    return 1\n\n\nx = _hidden()\n")
+    (pkg / "b.py").write_text(
+        "from pkg.a import _hidden\nfrom .a import _hidden as h\nfrom pkg import a\n\n"
+        "y = a._hidden()\n"
+    )
+    files = _module_files(pkg, "pkg")
+    assert private_imports(files) == [
+        "pkg.b:1: from pkg.a import _hidden",
+        "pkg.b:2: from pkg.a import _hidden",
+        "pkg.b:5: pkg.a._hidden",
+    ]

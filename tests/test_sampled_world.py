@@ -82,6 +82,11 @@ def test_world_design_buffers_and_check():
     des = design_for_world(w, d, [0.3, 0.0], rate_hz=100, u_max=2, s=0.1, t_max=20,
                            footprint=0.15, time_penalty=50.0)  # fmt: skip
     assert des.risk_bound <= 1e-3 * (1 + 1e-9) and des.feasible
+    # without a time penalty: the bounded law's M per domain (no law tables)
+    des0 = design_for_world(w, d, [0.3, 0.0], rate_hz=100, u_max=2, s=0.1, t_max=20,
+                            footprint=0.15)  # fmt: skip
+    assert des0.risk_bound == pytest.approx(des.risk_bound, rel=1e-12)
+    assert des0.M[0] > 0 and des0.feasible
     # a domain that reaches to within the footprint of the disc: refused
     d2 = [Domain(np.zeros(2), 1.3, 0.1, is_goal=True)]
     with pytest.raises(PlanningError, match="domain 1"):

@@ -420,7 +420,7 @@ def _run_path(
                 break
             ep.control_row(Xr, 0, C[i], E[i], R[i], s2, int(law[i, n + 3]), law[i, n + 4], U)
             if u_max_naive > 0.0:
-                sd._saturate_row(U, 0, u_max_naive)
+                sd.saturate_row(U, 0, u_max_naive)
         uu = 0.0
         for q in range(n):
             uu += u[q] * u[q]

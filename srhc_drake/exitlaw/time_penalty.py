@@ -61,12 +61,16 @@ __all__ = [
 # ∂_r log N = ν/r + κ S₁/Ñ and ∂_κ log N = 2ν/κ + (r S₁ − ρ S₂)/Ñ (Bessel recurrences), where
 # Ñ, S₁, S₂ are N and its two derivative sums scaled by e^(−|κr − κρ|) (exponentially scaled
 # Bessel functions ive/kve, finite for any κr).
-def _scaled_n(nu, x, y):
+def scaled_n(
+    nu: float, x: npt.ArrayLike, y: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(log|N|, Ñ, S₁, S₂) of N(x; y) = I_ν(x)K_ν(y) − K_ν(x)I_ν(y), scaled by e^(−|x − y|):
     Ñ = e^(−m) N, S₁ = e^(−m)(I_{ν+1}(x)K_ν(y) + K_{ν+1}(x)I_ν(y)),
-    S₂ = e^(−m)(I_ν(x)K_{ν+1}(y) + K_ν(x)I_{ν+1}(y)), m = |x − y|."""
+    S₂ = e^(−m)(I_ν(x)K_{ν+1}(y) + K_ν(x)I_{ν+1}(y)), m = |x − y| (elementwise; a float64
+    ``x`` and ``y`` give float64 scalars)."""
     from scipy.special import ive, kve
 
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
     m = np.abs(x - y)
     ex = np.exp(x - y - m)  # e^(x−y) e^(−m): 1 or e^(−2m)
     ey = np.exp(y - x - m)
@@ -119,15 +123,15 @@ def penalised_terms(
     x, a, b = kap * r, kap * eps, kap * R
     dq = 1.0 / (s2 * kap)
     # inner solution: N(·; R), normalised at ε
-    lr, nr, s1r, s2r = _scaled_n(nu, x, b)
-    le, ne, s1e, s2e = _scaled_n(nu, np.float64(a), np.float64(b))
+    lr, nr, s1r, s2r = scaled_n(nu, x, b)
+    le, ne, s1e, s2e = scaled_n(nu, np.float64(a), np.float64(b))
     with np.errstate(divide="ignore", invalid="ignore"):
         log_in = -nu * np.log(r / eps) + lr - le
         dl_in = kap * s1r / nr
         dk_in = (r * s1r - R * s2r) / nr - (eps * s1e - R * s2e) / ne
         # outer solution: N(·; ε), normalised at R
-        lo, no, s1o, s2o = _scaled_n(nu, x, np.float64(a))
-        lR, nR, s1R, s2R = _scaled_n(nu, np.float64(b), np.float64(a))
+        lo, no, s1o, s2o = scaled_n(nu, x, np.float64(a))
+        lR, nR, s1R, s2R = scaled_n(nu, np.float64(b), np.float64(a))
         log_out = -nu * np.log(r / R) + lo - lR
         dl_out = kap * s1o / no
         dk_out = (r * s1o - eps * s2o) / no - (R * s1R - eps * s2R) / nR
@@ -205,8 +209,8 @@ def _smooth_parts(r, eps, R, n, s2, q):
         p0 = log_in - _log_abs_sinh(kap * d)
         q0 = log_out - _log_abs_sinh(kap * e)
     near_r, near_e = _near_spheres(d, e, eps, R, kap)
-    le = _scaled_n(nu, np.float64(kap * eps), np.float64(kap * R))[0]
-    lr = _scaled_n(nu, np.float64(kap * R), np.float64(kap * eps))[0]
+    le = scaled_n(nu, np.float64(kap * eps), np.float64(kap * R))[0]
+    lr = scaled_n(nu, np.float64(kap * R), np.float64(kap * eps))[0]
     if np.any(near_r):
         z = d[near_r]
         ds, ls = _sphere_series(R, n, kap, -1.0, z)
@@ -249,12 +253,12 @@ def _sphere_logs(r, eps, R, n, s2, q, log_in, log_out):
     near_r &= d > 0
     near_e &= e > 0
     if np.any(near_r):
-        le = _scaled_n(nu, np.float64(kap * eps), np.float64(kap * R))[0]
+        le = scaled_n(nu, np.float64(kap * eps), np.float64(kap * R))[0]
         z = d[near_r]
         ls = _sphere_series(R, n, kap, -1.0, z)[1]
         log_in[near_r] = -nu * math.log(R / eps) - math.log(R) - le + ls + np.log(z)
     if np.any(near_e):
-        lr = _scaled_n(nu, np.float64(kap * R), np.float64(kap * eps))[0]
+        lr = scaled_n(nu, np.float64(kap * R), np.float64(kap * eps))[0]
         z = e[near_e]
         ls = _sphere_series(eps, n, kap, 1.0, z)[1]
         log_out[near_e] = -nu * math.log(eps / R) - math.log(eps) - lr + ls + np.log(z)
@@ -308,7 +312,7 @@ def penalised_table(
     # |ψ_in′(R)| = (R/ε)^(−ν) |∂_r N(R; R)|/|N(ε; R)| with ∂_r N(R; R) = κ W(κR) = 1/R
     # (Wronskian I_ν K_ν′ − I_ν′ K_ν = −1/x)
     nu = n / 2.0 - 1.0
-    le = _scaled_n(nu, np.float64(kap * eps), np.float64(kap * R))[0]
+    le = scaled_n(nu, np.float64(kap * eps), np.float64(kap * R))[0]
     dpsi_r = float(np.exp(-nu * math.log(R / eps) - math.log(R) - le))
     head = np.zeros(QT_HEAD)
     head[QT_KAPPA], head[QT_M], head[QT_DPSI_R] = kap, em, dpsi_r
@@ -463,7 +467,12 @@ def _cached_table(eps: float, R: float, n: int, s2: float, q: float, M: float | 
 
 
 def penalised_tables(
-    eps: Sequence[float], R: Sequence[float], n: int, s2: float, q: float, M: float | None = None
+    eps: float | Sequence[float],
+    R: float | Sequence[float],
+    n: int,
+    s2: float,
+    q: float,
+    M: float | None = None,
 ) -> np.ndarray:
     """The law tables of several domains (radii ``eps``, ``R``), one :func:`penalised_table` row
     each, zero-padded to one 2-D array for the kernels (each row is read through its own header);

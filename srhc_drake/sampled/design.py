@@ -84,6 +84,7 @@ if TYPE_CHECKING:
     from srhc_drake.planning.navigation import NavigationFunction
     from srhc_drake.planning.plan import Plan
     from srhc_drake.planning.sensing import SensingPlan
+    from srhc_drake.sampled.world_design import WorldPlan
     from srhc_drake.scenario.model import Scenario
 
 __all__ = [
@@ -111,7 +112,7 @@ M_CAP = 700.0
 
 # ------------------------------------------------------------------------------- kernels
 @kernel(inline=True)
-def _saturate_row(U, i, u_max):
+def saturate_row(U, i, u_max):
     n = U.shape[1]
     q = 0.0
     for k in range(n):
@@ -162,7 +163,7 @@ def _held_row(X, i, c, r, scale, out, u_max, U):
         # u = 0); a size beyond 2 u_max is only that, the pull of size u_max toward c
         scale = math.copysign(u_max / r, scale)
     radial_row(X, i, c, scale, U)
-    _saturate_row(U, i, u_max)
+    saturate_row(U, i, u_max)
     return out
 
 
@@ -438,7 +439,7 @@ class SampledDesign:
 
 
 @dataclass(frozen=True)
-class _Rate:
+class RateSetup:
     """The numbers of one rate that every step of :func:`design_for_rate` reads (§§1–4)."""
 
     rate_hz: float
@@ -458,7 +459,7 @@ class _Rate:
         return self.b + self.u_max
 
 
-def _rate_setup(scenario, rate_hz, u_max, t_max) -> _Rate:
+def _rate_setup(scenario, rate_hz, u_max, t_max) -> RateSetup:
     """Δ = 1/rate, K = ⌈t_max/Δ⌉, s, ‖b‖, J, the sensing radius ρ; InputError for a scene the
     bounded closed-form law does not cover (drift, anisotropic σ)."""
     T = positive("t_max", scenario.simulation.t_max if t_max is None else t_max)
@@ -471,7 +472,7 @@ def _rate_setup(scenario, rate_hz, u_max, t_max) -> _Rate:
         )
     dt = 1.0 / rate_hz
     s = float(scenario.isotropic_scale())
-    return _Rate(
+    return RateSetup(
         rate_hz=rate_hz,
         u_max=u_max,
         dt=dt,
@@ -486,14 +487,14 @@ def _rate_setup(scenario, rate_hz, u_max, t_max) -> _Rate:
     )
 
 
-def _shell_default(c: _Rate) -> float:
+def shell_default(c: RateSetup) -> float:
     """w = vΔ + max(2s√(nΔ), s² ln(10²)/(2 u_max)) (:func:`design_for_rate`)."""
     return c.v * c.dt + max(
         2.0 * c.s * math.sqrt(c.n * c.dt), c.s2 * math.log(1e2) / (2.0 * c.u_max)
     )
 
 
-def _buffers(c: _Rate, share: float) -> tuple[float, float]:
+def design_buffers(c: RateSetup, share: float) -> tuple[float, float]:
     """The smallest δ, δ_W whose per-period terms are ≤ ``share`` each (§4): J ·
     halfspace_passage(δ) (with sensing one ball-exit term for every obstacle, known or not) and
     ball_exit_bound(δ_W)."""
@@ -510,7 +511,7 @@ def _buffers(c: _Rate, share: float) -> tuple[float, float]:
     return delta, inverse_risk(share, lambda d: ball_exit_bound(d, v, s2, dt, n))
 
 
-def _room(scenario, c: _Rate, w: float) -> tuple[float, float, float]:
+def _room(scenario, c: RateSetup, w: float) -> tuple[float, float, float]:
     """(room for δ, room for δ_W, what the goal needs) with the shell w (§7): the start is a
     point the first domain must contain, the goal domain must contain the previous ε-ball
     (R_N > goal_tolerance + 2 × inclusion margin); with sensing only what is known before the run:
@@ -529,7 +530,7 @@ def _room(scenario, c: _Rate, w: float) -> tuple[float, float, float]:
     return room_obs, room_ws, need_goal
 
 
-def _fit_room(scenario, c: _Rate, w, delta, delta_w, *, fixed: bool, shrink: bool):
+def _fit_room(scenario, c: RateSetup, w, delta, delta_w, *, fixed: bool, shrink: bool):
     """(w, δ, δ_W, fits): when the start or the goal cannot keep the buffers, the shell first
     shrinks (``shrink``) down to vΔ + s√(nΔ), then the buffers are cut to what fits (§7).
     ``fixed``: a plan was given (its domains are checked instead)."""
@@ -559,7 +560,7 @@ def _fit_room(scenario, c: _Rate, w, delta, delta_w, *, fixed: bool, shrink: boo
     return w, delta, min(delta_w, room_ws), False
 
 
-def _no_room_at_any_rate(scenario, c: _Rate, need_goal: float) -> str:
+def _no_room_at_any_rate(scenario, c: RateSetup, need_goal: float) -> str:
     """Why no rate fits (issue 25 item 11): the start or the goal lies closer to an obstacle or
     to ∂W than the design needs *before* any shell or buffer (start: clearance_margin + 0.02;
     goal: ``need_goal`` of :func:`_room`), so neither a higher rate nor a smaller shell helps."""
@@ -584,7 +585,7 @@ def _no_room_at_any_rate(scenario, c: _Rate, need_goal: float) -> str:
     return "the start or the goal has no room for the design at any rate"
 
 
-def _design_plan(scenario, c: _Rate, plan, pad_obs: float, pad_ws: float, seed):
+def _design_plan(scenario, c: RateSetup, plan, pad_obs: float, pad_ws: float, seed):
     """The design's plan: in the world padded by δ + w and δ_W + w (with sensing the sensing
     receding horizon with those pads), or ``plan`` checked against the pads."""
     from srhc_drake.planning.plan_selection import plan_scenario
@@ -609,7 +610,7 @@ def _design_plan(scenario, c: _Rate, plan, pad_obs: float, pad_ws: float, seed):
         raise _in_design_world(scenario, world, c, pad_obs, pad_ws, exc) from None
 
 
-def _in_design_world(scenario, world, c: _Rate, pad_obs, pad_ws, exc) -> PlanningError:
+def _in_design_world(scenario, world, c: RateSetup, pad_obs, pad_ws, exc) -> PlanningError:
     """``exc`` (no plan in the design's world) restated for the user's scene (issue 25 item
     12): the goal's clearance in the scene itself first, the design's padded world second, and
     the planner's numbers named as those of the padded world."""
@@ -628,7 +629,7 @@ def _in_design_world(scenario, world, c: _Rate, pad_obs, pad_ws, exc) -> Plannin
     )
 
 
-def _step_risk(c: _Rate, delta: float, delta_w: float) -> float:
+def step_risk(c: RateSetup, delta: float, delta_w: float) -> float:
     """p_step (§4): with sensing ball_exit_bound(δ) + ball_exit_bound(δ_W) (every obstacle,
     known or not, beyond δ), else :func:`period_risk` with J gaps δ and δ_W."""
     v, s2, dt, n = c.v, c.s2, c.dt, c.n
@@ -639,7 +640,9 @@ def _step_risk(c: _Rate, delta: float, delta_w: float) -> float:
     return period_risk([delta] * c.J, delta_w, v=v, s2=s2, dt=dt, n=n)
 
 
-def _domain_laws(plan, c: _Rate, w: float, q: float = 0.0):
+def domain_laws(
+    plan: Plan | SensingPlan | WorldPlan, c: RateSetup, w: float, q: float = 0.0
+) -> tuple[list[float], list[float], list[list[float]], list[float], np.ndarray | None]:
     """Per domain: M_i (:func:`penalty_for_input_bound`, with a time penalty q > 0
     :func:`srhc_drake.sampled.penalised.penalty_for_input_bound_q`), the continuous outer-exit
     probability from the entry point, the row of ``law_params``, the shell rate λ_i, and the law
@@ -670,7 +673,7 @@ def _domain_laws(plan, c: _Rate, w: float, q: float = 0.0):
     tables = None
     if q > 0:
         # one table per domain with its own M_i (cached per (ε, R, n, s², q, M))
-        parts = [penalised_tables(d.eps, d.R, n, s2, q, M)[0] for d, M in zip(plan.domains, Ms)]
+        parts = [penalised_tables([d.eps], [d.R], n, s2, q, M)[0] for d, M in zip(plan.domains, Ms)]
         tables = np.zeros((len(parts), max(t.size for t in parts)))
         for k, t in enumerate(parts):
             tables[k, : t.size] = t
@@ -735,12 +738,12 @@ def design_for_rate(
     # the reach of one period, or (at high rates, where the samples follow the path) the held
     # displacement plus the depth past the outer sphere that a path pulled back at u_max exceeds
     # with probability 10⁻² (exp(−2 u_max y/s²) for a drifted Brownian motion), the larger
-    w_default = _shell_default(c)
+    w_default = shell_default(c)
     w = float(w_default) if shell is None else float(shell)
     w_asked = w
     if not (math.isfinite(w) and w >= 0):
         raise InputError("shell", f"must be a non-negative number, got {shell}")
-    delta, delta_w = _buffers(c, 0.5 * risk / c.K)
+    delta, delta_w = design_buffers(c, 0.5 * risk / c.K)
     w, delta, delta_w, feasible = _fit_room(
         scenario, c, w, delta, delta_w, fixed=plan is not None, shrink=shell is None
     )
@@ -749,10 +752,10 @@ def design_for_rate(
     repaired = ()
     if repair and planned_here and c.rho == 0:
         plan, repaired = _repair_plan(scenario, c, plan, delta + w, delta_w + w)
-    step = _step_risk(c, delta, delta_w)
+    step = step_risk(c, delta, delta_w)
     bound = float(min(1.0, c.K * step))
     feasible = feasible and bound <= risk * (1 + 1e-9)
-    Ms, pout, rows, lams, tables = _domain_laws(plan, c, w, q)
+    Ms, pout, rows, lams, tables = domain_laws(plan, c, w, q)
     geometry = (
         np.ascontiguousarray(scenario.obstacle_centers.reshape(-1, c.n)),
         np.ascontiguousarray(scenario.obstacle_radii),
@@ -788,7 +791,7 @@ def design_for_rate(
     )
 
 
-def _repair_plan(scenario, c: _Rate, plan, pad_obs: float, pad_ws: float):
+def _repair_plan(scenario, c: RateSetup, plan, pad_obs: float, pad_ws: float):
     """(plan, changes): :func:`srhc_drake.sampled.liveness.enlarge_eps` toward
     ε* = s√(nΔ), with V of the design's world (the one the plan was made in)."""
     from srhc_drake.planning.certificate import plan_value_function

@@ -48,7 +48,7 @@ import numpy as np
 import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
-from srhc_drake.exitlaw.time_penalty import _scaled_n, penalised_terms, penalty_rate
+from srhc_drake.exitlaw.time_penalty import penalised_terms, penalty_rate, scaled_n
 
 __all__ = ["time_penalty_M", "inward_penalty", "command_interval", "endpoint_logs", "M_CAP"]
 
@@ -71,8 +71,8 @@ def endpoint_logs(
         log_in, dl_in, _, log_out, dl_out, _ = penalised_terms(rr, eps, R, n, s2, q)
         lin_d = log_in + np.log(np.abs(dl_in))
         lout_d = log_out + np.log(np.abs(dl_out))
-    le = float(_scaled_n(nu, np.float64(kap * eps), np.float64(kap * R))[0])
-    lr = float(_scaled_n(nu, np.float64(kap * R), np.float64(kap * eps))[0])
+    le = float(scaled_n(nu, np.float64(kap * eps), np.float64(kap * R))[0])
+    lr = float(scaled_n(nu, np.float64(kap * R), np.float64(kap * eps))[0])
     at_R, at_e = rr >= R, rr <= eps
     log_in = np.where(at_R, -np.inf, np.where(at_e, 0.0, log_in))
     lin_d = np.where(at_R, -nu * math.log(R / eps) - math.log(R) - le, lin_d)

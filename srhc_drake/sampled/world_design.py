@@ -4,7 +4,7 @@ The design of :mod:`srhc_drake.sampled.design` with the world's certified cleara
 the ball distances; every number is the one of docs/sampled_data.md:
 
 * Δ = 1/rate, v = u_max (zero drift), K = ⌈t_max/Δ⌉, the shell
-  w = vΔ + max(2s√(nΔ), s² ln(10²)/(2 u_max)) (``design._shell_default``);
+  w = vΔ + max(2s√(nΔ), s² ln(10²)/(2 u_max)) (``design.shell_default``);
 * the buffers: the smallest δ with J · halfspace_passage(δ) ≤ ½ risk/K (J the world's obstacles,
   each convex: from a sample at distance ≥ δ of a convex set, the set lies beyond a half-plane at
   distance ≥ δ, so the Bachelier–Lévy bound of the ball scenes holds unchanged), and the
@@ -23,7 +23,7 @@ the ball distances; every number is the one of docs/sampled_data.md:
   (for P(collision and every sample covered); the engine reports the runs with an uncovered
   sample);
 * per domain the law: with ``time_penalty`` q = 0 the bounded law's M_i with sup‖u_M‖ = u_max
-  and the shell rate λ_i (``design._domain_laws``); with q > 0 the time-penalised exact law
+  and the shell rate λ_i (``design.domain_laws``); with q > 0 the time-penalised exact law
   u = a ∇ log ψ, (L − q)ψ = 0 (docs/time_penalty.md, its law table ``time_penalty.penalised_tables``)
   saturated at u_max by radial projection (:func:`sampled_control_row_q`), M_i = 0 in
   ``law_params`` and λ_i of the pull u_max (``shell_drift_rate(R_i, u_max)``). The risk bounds
@@ -88,7 +88,7 @@ def sampled_control_row_q(X, i, c, eps, R, s2, u_max, tab, k, U):
     else:
         radial_row(X, i, c, -u_max / r, U)
         out = 1 if r > R else 0
-    sd._saturate_row(U, i, u_max)
+    sd.saturate_row(U, i, u_max)
     return out
 
 
@@ -101,13 +101,13 @@ class WorldPlan:
     n: int
 
 
-def _rate(world, rate_hz, u_max, s, t_max, sensing) -> sd._Rate:
+def _rate(world, rate_hz, u_max, s, t_max, sensing) -> sd.RateSetup:
     rate_hz = positive("rate_hz", rate_hz)
     u_max = positive("u_max", u_max)
     s = positive("s", s)
     T = positive("t_max", t_max)
     dt = 1.0 / rate_hz
-    return sd._Rate(
+    return sd.RateSetup(
         rate_hz=rate_hz, u_max=u_max, dt=dt, T=T, K=int(math.ceil(T / dt - 1e-9)),
         n=int(world.dim), s=float(s), s2=float(s) ** 2, b=0.0, J=len(world.obstacles),
         rho=float(sensing),
@@ -130,10 +130,10 @@ def rate_buffers(
     spheres (besides the footprint)."""
     c = _rate(world, rate_hz, u_max, s, t_max, sensing)
     risk = positive("risk", risk)
-    w = sd._shell_default(c) if shell is None else float(shell)
+    w = sd.shell_default(c) if shell is None else float(shell)
     if not (math.isfinite(w) and w >= 0):
         raise InputError("shell", f"must be a non-negative number, got {shell}")
-    delta, delta_w = sd._buffers(c, 0.5 * risk / c.K)
+    delta, delta_w = sd.design_buffers(c, 0.5 * risk / c.K)
     return {
         "rate_hz": c.rate_hz,
         "period": c.dt,
@@ -197,7 +197,7 @@ def design_for_world(
             condition="(14)",
         )
     plan = WorldPlan(domains=doms, start=np.asarray(start, float), n=c.n)
-    step = sd._step_risk(c, delta, delta_w)
+    step = sd.step_risk(c, delta, delta_w)
     bound = float(min(1.0, c.K * step))
     q = float(time_penalty)
     if not (math.isfinite(q) and q >= 0):
@@ -213,7 +213,7 @@ def design_for_world(
         tabs = penalised_tables([d.eps for d in doms], [d.R for d in doms], c.n, c.s2, q)
         geometry = (("time_penalty", q), np.ascontiguousarray(tabs))
     else:
-        Ms, pout, rows, lams = sd._domain_laws(plan, c, w)
+        Ms, pout, rows, lams, _ = sd.domain_laws(plan, c, w)
     return sd.SampledDesign(
         scenario_name=str(name),
         rate_hz=c.rate_hz,
