@@ -129,6 +129,8 @@ def _load(path: Path):
     once and failed on every later run (issue 25, item 11)."""
     name = f"benchmarks.{path.stem}"
     spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot load the benchmark {path}")
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     try:

@@ -43,8 +43,8 @@ def graphviz_source(scenario, *, controller=None, meshcat=None) -> str:
     if float(scenario.controller.rate_hz) > 0:
         from srhc_drake.diagrams.sampled import build_sampled_diagram
 
-        nav = build_sampled_diagram(scenario, controller=controller, meshcat=meshcat)
-        return nav.diagram.GetGraphvizString()
+        sampled = build_sampled_diagram(scenario, controller=controller, meshcat=meshcat)
+        return sampled.diagram.GetGraphvizString()
     from srhc_drake.diagrams.builder import build_navigation_diagram
 
     nav = build_navigation_diagram(scenario, controller=controller, meshcat=meshcat)

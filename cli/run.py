@@ -207,9 +207,9 @@ def draw_trajectory_png(path, scenario, result, plan=None, *, known=None) -> Pat
         what = "domain of an earlier plan"
     for c, eps, R in _domains_used(result):
         if (tuple(np.round(c, 9)), eps, R) not in shown and scenario.n == 2:
-            lab = {"label": what} if first else {}
             ax.plot(c[0] + R * np.cos(th), c[1] + R * np.sin(th), "--", color="0.4", lw=0.7)
-            ax.plot(c[0] + eps * np.cos(th), c[1] + eps * np.sin(th), color="m", lw=1.0, **lab)
+            ax.plot(c[0] + eps * np.cos(th), c[1] + eps * np.sin(th), color="m", lw=1.0,
+                    label=what if first else None)  # fmt: skip
             first = False
     doms = _domains_used(result)
     n = min(int(scenario.n), 3)

@@ -93,7 +93,7 @@ def _figure(path, sc, out: dict, sampled: bool) -> None:
     if sampled:
         from srhc_drake.sampled.design import design_for_rate
 
-        sp = design_for_rate(sc, sc.controller.rate_hz, sc.controller.u_max).plan
+        sp = design_for_rate(sc, sc.controller.rate_hz, sc.controller.u_max).sensing_plan
     else:
         from srhc_drake.planning.sensing import plan_with_sensing
 

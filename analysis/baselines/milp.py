@@ -247,6 +247,13 @@ class CcMilpProblem:
         return self.start.shape[0]
 
     @property
+    def horizon_seconds(self) -> float:
+        """The horizon T [s]: ``horizon``, which ``__post_init__`` resolves from the model."""
+        if self.horizon is None:
+            raise InputError("horizon", "unresolved")  # pragma: no cover - set in __post_init__
+        return float(self.horizon)
+
+    @property
     def obstacles(self) -> list[tuple[np.ndarray, float]]:
         """The obstacles as (center, radius) pairs (for the geometry functions)."""
         return [(c, float(r)) for c, r in zip(self.obstacle_centers, self.obstacle_radii)]
@@ -264,7 +271,7 @@ def from_scenario(scenario: Any, **options: Any) -> CcMilpProblem:
 
         scenario = load_scenario(scenario)
     centers, radii = as_disks(scenario.obstacles)
-    drift = {}
+    drift: dict[str, Any] = {}
     if hasattr(scenario, "drift_matrix"):
         F, f = np.asarray(scenario.drift_matrix()), np.asarray(scenario.drift_offset())
         if np.any(F) or np.any(f):
@@ -488,16 +495,18 @@ def _build_and_solve(
     integrality[iz:] = 1
     build = time.perf_counter() - t0
 
-    options = {"time_limit": float(time_limit), "mip_rel_gap": float(mip_rel_gap)}
-    if not presolve:
-        options["presolve"] = False
     t1 = time.perf_counter()
     res = milp(
         cost,
         integrality=integrality,
         bounds=Bounds(lb, ub),
         constraints=LinearConstraint(A, np.asarray(lo), np.asarray(hi)),
-        options=options,
+        # scipy's default presolve is True
+        options={
+            "time_limit": float(time_limit),
+            "mip_rel_gap": float(mip_rel_gap),
+            "presolve": bool(presolve),
+        },
     )
     seconds = time.perf_counter() - t1
     out = {
@@ -556,7 +565,7 @@ def solve_cc_milp(
     if not (0 < ira_alpha < 1):
         raise InputError("ira_alpha", f"must be in (0, 1), got {ira_alpha}")
     N = int(n_steps)
-    dt = problem.horizon / N
+    dt = problem.horizon_seconds / N
     model = linear_model(problem, dt)
     cov = propagate_covariance(model, N)
     P = np.einsum("ij,tjk,lk->til", model.C, cov, model.C)  # (N+1, n, n)
@@ -621,6 +630,7 @@ def solve_cc_milp(
         new[active] += residual / active.sum()
         delta = new
 
+    assert best is not None  # the first solve found a plan, or raised PlanningError
     states = best["states"]
     j, zbest, rho = _achieved(states, model.C, normals, offsets, pos_std)
     status = "optimal" if best["status_code"] == 0 else "time_limit"

@@ -140,6 +140,8 @@ def drake_aerial_runs(
                         "wall_seconds": time.perf_counter() - t0})  # fmt: skip
             continue
         segs = r.markov.segments
+        if r.pose is None:  # a run with the quadrotor plant logs its poses
+            raise RuntimeError("the quadrotor's run logged no poses")
         cos_tilt = np.cos(r.pose[:, 3]) * np.cos(r.pose[:, 4])
         out.append(
             {
@@ -263,11 +265,13 @@ def aerial_study(scenario, *, q_vs=QS, winds=WINDS, runs=1000, seed=0, t_max=60.
     # the lag-tolerant recovery, the bounded law capped at ‖u‖ ≤ QUADROTOR_U_MAX
     robot = make_robot(scenario, "quadrotor")
     rh = robot.plan_source()
+    if rh is None:  # the quadrotor's setup always has its lag-tolerant receding horizon
+        raise RuntimeError("the quadrotor robot has no plan source")
     sigma = float(world.sigma_matrix()[0, 0])
     pb = simulate_aerial_batch(world, runs, seed, vehicle="point", t_max=t_max, planner=rh,
                                u_max=QUADROTOR_U_MAX)  # fmt: skip
     point = batch_summary(pb)
-    cells = []
+    cells: list[dict] = []
     study = {
         "scenario": scenario.name,
         "margin": QUADROTOR_MARGIN,

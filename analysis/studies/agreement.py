@@ -55,6 +55,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 
@@ -124,7 +125,7 @@ def _drake_chunk(args) -> list[dict]:
         from srhc_drake.diagrams.sampled import build_sampled_diagram, simulate_sampled
 
         rate_hz, u_max = rate
-        nav = build_sampled_diagram(
+        sampled_nav = build_sampled_diagram(
             scenario,
             rate_hz=rate_hz,
             u_max=u_max,
@@ -134,7 +135,7 @@ def _drake_chunk(args) -> list[dict]:
         )
 
         def one(seed):
-            return simulate_sampled(scenario, int(seed), nav=nav, t_max=t_max)
+            return simulate_sampled(scenario, int(seed), nav=sampled_nav, t_max=t_max)
 
     else:
         from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
@@ -198,7 +199,7 @@ def drake_samples(
     """
     integer("n_runs", n_runs)
     seeds = list(range(first_seed, first_seed + n_runs))
-    doms = None if plan is None else list(getattr(plan, "domains", plan))
+    doms: object = None if plan is None else list(getattr(plan, "domains", plan))
     if rate_hz is not None and doms is not None:
         doms = plan if hasattr(plan, "domains") else SimpleNamespace(domains=doms)
     rate = None if rate_hz is None else (float(rate_hz), u_max)
@@ -245,19 +246,16 @@ def sampled_batch_samples(scenario, n_paths: int, seed: int, *, design=None, pla
     active outer sphere), lost runs, and the wall time."""
     from srhc_drake.engine import sampled as se
 
-    kw = {} if t_max is None else {"t_max": float(t_max)}
     if design is not None:
+        kw: dict[str, Any] = {} if t_max is None else {"t_max": float(t_max)}
         res = se.simulate_design(scenario, design, n_paths, seed, **kw)
         n_dom = len(design.plan.domains)
     else:
-        # the naive mode takes the rate and the time limit of a design object; only those
-        stub = SimpleNamespace(
-            rate_hz=float(rate_hz),
-            t_max=float(scenario.simulation.t_max if t_max is None else t_max),
-        )
-        res = se.simulate_design(
-            scenario, stub, n_paths, seed, mode="naive", plan=plan,
-            variant=scenario.check_controller(controller), **kw,
+        if rate_hz is None:
+            raise InputError("rate_hz", "the naive law needs a control rate (or give a design)")
+        res = se.simulate_naive(
+            scenario, plan, n_paths, seed, rate_hz=float(rate_hz), t_max=t_max,
+            variant=scenario.check_controller(controller),
         )  # fmt: skip
         n_dom = len(plan.domains)
     seg_ok = np.arange(res.seg_exit.shape[1])[None, :] < res.n_segments[:, None]

@@ -18,8 +18,9 @@ import copy
 import json
 import math
 import os
+import tempfile
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -200,7 +201,7 @@ def digest_chunk(ctx: StudyContext, cols) -> dict:
     ``cols``: a dict or an open ``.npz`` file (each member is read once)."""
     D = len(ctx.domains)
     first, count = int(cols["first"]), int(cols["count"])
-    out = {"first": first, "count": count}
+    out: dict[str, Any] = {"first": first, "count": count}
     for k, dt in RUN_KEEP.items():
         v = np.asarray(cols[k])
         if v.shape != (count,):
@@ -285,7 +286,7 @@ class StudyAssembler:
         self.done_runs = 0
         self.tallies = np.zeros((D, 3), np.int64)
         self.outer_total = self.unmatched = self.all_hold = 0
-        self.vcounts = None
+        self.vcounts: np.ndarray | None = None
         self.examples: dict[int, list] = {}
         self.fan: dict[int, list] = {}
         self.traj: dict[int, list] = {}
@@ -293,7 +294,7 @@ class StudyAssembler:
         self.limit = SPILL_SEGMENTS if spill_segments is None else int(spill_segments)
         self.held: dict[int, dict] = {}  # first -> the chunk's segment arrays, in memory
         self.held_segments = 0
-        self.spill = None  # TemporaryDirectory once the segments go to files
+        self.spill: tempfile.TemporaryDirectory[str] | None = None  # once segments go to files
 
     # -------------------------------------------------------------- feeding
     def _claim(self, first: int, count: int) -> None:
@@ -350,13 +351,13 @@ class StudyAssembler:
 
     # -------------------------------------------------------------- segments
     def _spill_path(self, i: int, key: str) -> str:
+        if self.spill is None:
+            raise RuntimeError("no segment has been spilled to files yet")
         return os.path.join(self.spill.name, f"d{i:06d}-{key}.bin")
 
     def _spill_held(self) -> None:
         """Append the held chunks' segment values to the per-(domain, column) files."""
         if self.spill is None:
-            import tempfile
-
             self.spill = tempfile.TemporaryDirectory(prefix="srhc-assembly-")
         for first in sorted(self.held):
             seg = self.held.pop(first)
@@ -533,7 +534,7 @@ class StudyAssembler:
             }[variant],
         }
 
-        vd = {"checked": bool(ctx.verdicts)}
+        vd: dict[str, Any] = {"checked": bool(ctx.verdicts)}
         if ctx.verdicts:
             vc = self.vcounts if self.vcounts is not None else np.zeros((len(CHECKS), 3), int)
             counts = {
@@ -544,6 +545,7 @@ class StudyAssembler:
             vd.update(counts=counts, all_hold=int(self.all_hold), examples=examples)
         bounded = None
         if variant == "bounded":
+            assert M is not None  # prepare_study resolves the bounded variant's M
             bounded = bounded_theory(scenario, domains, M)
             k_fail = outer
             p_total.merge(self.p_extra)

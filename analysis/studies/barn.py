@@ -78,7 +78,10 @@ def barn_world(n: int, footprint: float = 0.0):
     from srhc_drake.world.shapes import BoxWorkspace
 
     scene = load_barn_world(int(n))
-    return World(scene.shapes, BoxWorkspace(BARN_WORKSPACE_CENTER, BARN_WORKSPACE_SIZE))
+    box = BoxWorkspace(
+        np.asarray(BARN_WORKSPACE_CENTER, float), np.asarray(BARN_WORKSPACE_SIZE, float)
+    )
+    return World(scene.shapes, box)
 
 
 def optimal_time(n: int) -> tuple[float, float]:
@@ -357,6 +360,8 @@ def barn_study(
         )  # fmt: skip
         cpu = time.process_time() - t0
         coll = res.collided
+        if coll is None:  # simulate_batch(world=...) records the collisions with the world
+            raise RuntimeError("the batch run of a BARN world has no world collisions")
         k = int(coll.sum())
         end = res.seg_x_exit[np.arange(runs), np.maximum(res.n_segments - 1, 0)]
         near = np.linalg.norm(end - BARN_GOAL, axis=1) <= SUCCESS_RADIUS

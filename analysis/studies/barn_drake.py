@@ -94,13 +94,16 @@ def barn_drake_agreement(ids, *, n_drake: int = 100, n_batch: int = 10000, seed:
             t_max=TIME_LIMIT, dt_max=st.dt_max, world=world, footprint=st.footprint,
             time_penalty=st.time_penalty,
         )  # fmt: skip
+        batch_coll = res.collided
+        if batch_coll is None:  # simulate_batch(world=...) records the collisions with the world
+            raise RuntimeError("the batch run of a BARN world has no world collisions")
         goal = res.termination == 0
         cmp = compare_samples(np.array(arr), np.where(goal, res.t_end, np.nan))
         row.update({
             "drake_runs": n_drake, "drake_collisions": coll, "drake_verdict_failures":
             verdict_fail, "drake_arrived": int(np.sum(np.isfinite(arr))),
             "drake_wall_seconds": wall, "batch_runs": n_batch,
-            "batch_collisions": int(res.collided.sum()), **cmp,
+            "batch_collisions": int(batch_coll.sum()), **cmp,
         })  # fmt: skip
         rows.append(row)
         if progress is not None:

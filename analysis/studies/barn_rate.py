@@ -80,7 +80,7 @@ def _plan_at(n: int, world, st, rate: float, u_max: float, risk: float, t_max: f
 
 
 def barn_rate_study(
-    ids, *, runs: int, seed: int, settings, rate: float, u_max: float, risk: float = 1e-3,
+    ids, *, runs: int, seed: int, settings, rate: float, u_max: float | None, risk: float = 1e-3,
     progress=None,
 ) -> dict:  # fmt: skip
     """Rows and summary of the BARN worlds ``ids`` at ``rate`` (module docstring)."""
@@ -109,19 +109,16 @@ def barn_rate_study(
     for n in ids:
         world = barn_world(n)
         L, ot = optimal_time(n)
-        ladder, use = [], None
-        for r in rates:
+        ladder = []
+        for r in rates:  # ascending, the last is ``rate``: its plan and design are kept
             rec, doms, des = _plan_at(n, world, st, r, u_max, risk, TIME_LIMIT)
             ladder.append(rec)
-            if r == rate:
-                use = (doms, des)
         lowest = next((x["rate_hz"] for x in ladder if x["planned"]), None)
         row = {
             "world": int(n), "L": L, "OT": ot, "rate_hz": rate, "u_max": u_max,
             "lowest_rate_planned": lowest, "rates": ladder,
             "plan_seconds": ladder[-1]["plan_seconds"],
         }  # fmt: skip
-        doms, des = use
         if des is None:
             row.update({"domains": 0, "runs": 0, "success": 0.0, "score": 0.0,
                         "certified": False, "reason": ladder[-1].get("reason", "")})  # fmt: skip

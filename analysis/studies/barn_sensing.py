@@ -169,6 +169,8 @@ def barn_sensing_study(ids, *, runs: int, seed: int, settings, radius: float, ra
         )  # fmt: skip
         cpu = time.process_time() - t0
         coll = res.collided
+        if coll is None:  # simulate_batch(world=...) records the collisions with the world
+            raise RuntimeError("the batch run of a BARN world has no world collisions")
         k = int(coll.sum())
         end = res.seg_x_exit[np.arange(runs), np.maximum(res.n_segments - 1, 0)]
         goal = (res.termination == 0) & (np.linalg.norm(end - BARN_GOAL, axis=1) <= SUCCESS_RADIUS)

@@ -23,13 +23,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from srhc_drake.analysis.studies.verdict import StudyResult, Verdict, judge
 from srhc_drake.core import variants as _variants
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.variants import check_time_penalty_law
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario import Scenario
+    from srhc_drake.scenario.settings import ControlSettings
 
 __all__ = [
     "CONTROLLERS",
@@ -74,7 +78,9 @@ class MonteCarloOptions:
 
 
 # ------------------------------------------------------------------ the entry point
-def certify(scenario, settings, options: MonteCarloOptions) -> StudyResult:
+def certify(
+    scenario: Scenario, settings: ControlSettings, options: MonteCarloOptions
+) -> PointStudyResult | RateStudyResult | VehicleStudyResult:
     """The study of ``srhc montecarlo`` (module docstring) for ``scenario`` under the resolved
     control ``settings`` (:class:`srhc_drake.scenario.settings.ControlSettings`); the options are
     checked first, and a flag that does not act in the chosen mode is refused."""
@@ -105,7 +111,7 @@ def certify(scenario, settings, options: MonteCarloOptions) -> StudyResult:
         raise InputError("--scheduler", "distributed studies use the batch engine")
     scenario = settings.apply(scenario)
     refuse_sensing(scenario, "srhc montecarlo")
-    if settings.sampled:  # the worst-case work, before any planning (docs/limits.md)
+    if settings.rate_hz is not None:  # sampled: the worst-case work, before planning (limits.md)
         L.check_study_periods("--runs", o.runs, settings.rate_hz, settings.design_t_max)
     if settings.robot != "point":
         return vehicle_study(scenario, settings, o)
@@ -364,8 +370,9 @@ class RateStudyResult(StudyResult):
 
     def table(self) -> dict:
         """One row per run of the design and of the naive law at the rate, path i of the stream
-        ``seed`` (:func:`srhc_drake.analysis.studies.run_table.sampled_columns`)."""
-        return self.columns
+        ``seed`` (:func:`srhc_drake.analysis.studies.run_table.sampled_columns`); empty when the
+        study kept none."""
+        return {} if self.columns is None else self.columns
 
 
 def _verdict_fails(label: str, v: dict) -> Verdict:

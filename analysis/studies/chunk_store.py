@@ -116,6 +116,7 @@ def plan_parts(plan) -> dict:
     emptied had the same domains, hence the same identity, and was resumed onto the real one)."""
     out = {}
     for part in PLAN_PARTS:
+        v: object
         if part == "domains":
             v = [(d.center, d.R, d.eps) for d in plan.domains]
         else:
@@ -329,15 +330,16 @@ class StudyLock:
         import fcntl
 
         self.path = Path(directory) / LOCK
-        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        self.fd: int | None = fd
         try:
-            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             try:
-                holder = os.pread(self.fd, 512, 0).decode(errors="replace").strip()
+                holder = os.pread(fd, 512, 0).decode(errors="replace").strip()
             except OSError:
                 holder = ""
-            os.close(self.fd)
+            os.close(fd)
             self.fd = None
             raise InputError(
                 field,
@@ -347,8 +349,8 @@ class StudyLock:
         import socket
 
         info = f"host {socket.gethostname()} pid {os.getpid()} since {time.strftime('%FT%TZ', time.gmtime())}"
-        os.ftruncate(self.fd, 0)
-        os.pwrite(self.fd, info.encode(), 0)
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, info.encode(), 0)
 
     def release(self) -> None:
         if self.fd is not None:

@@ -7,6 +7,11 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.navigation import NavigationFunction
+    from srhc_drake.scenario import Scenario
 
 __all__ = ["StudyContext"]
 
@@ -21,7 +26,8 @@ class StudyContext:
     navigation function, which a worker process rebuilds from the plan), so that it can be sent to
     other processes (:mod:`srhc_drake.analysis.studies.durable`)."""
 
-    scenario: object
+    scenario: Scenario
+    #: a :class:`~srhc_drake.planning.plan.Plan`, a sensing plan or any object with ``domains``
     plan: object
     domains: list
     variant: str
@@ -33,19 +39,25 @@ class StudyContext:
     fan: int
     engine_options: dict
     tables: list | None = None
-    nav: object = None
+    nav: NavigationFunction | None = None
     cache: dict = field(default_factory=dict, repr=False)
 
-    def __getstate__(self):
+    def __getstate__(self) -> dict[str, Any]:
+        from srhc_drake.planning.plan import Plan
+
         d = dict(self.__dict__)
         d["cache"] = {}
         plan = d["plan"]
-        if dataclasses.is_dataclass(plan) and hasattr(plan, "navigation_function"):
+        if isinstance(plan, Plan):
             d["plan"] = dataclasses.replace(plan, nav=None)
             d["nav"] = None
         return d
 
-    def navigation(self):
-        if self.nav is None and self.verdicts and hasattr(self.plan, "navigation_function"):
+    def navigation(self) -> NavigationFunction | None:
+        """The plan's navigation function (for the verdicts; None without verdicts or a plan
+        that has none), built once."""
+        from srhc_drake.planning.plan import Plan
+
+        if self.nav is None and self.verdicts and isinstance(self.plan, Plan):
             self.nav = self.plan.navigation_function()
         return self.nav

@@ -24,6 +24,8 @@ import os
 import re
 import time
 import uuid
+from collections.abc import Iterator
+from typing import Any
 
 from srhc_drake.analysis.studies.chunk_store import encode_chunk, study_identity
 from srhc_drake.core.checks import integer
@@ -94,7 +96,10 @@ class _TaskStream:
     def __init__(self, client, ctx, ranges, encode: bool):
         from distributed import as_completed
 
-        self.futs, self.ctx_f, self._it = {}, None, iter(())
+        self.futs: dict = {}
+        self.ctx_f = None
+        #: (future, result) pairs as tasks finish: a ``distributed.as_completed``
+        self._it: Iterator[tuple[Any, Any]] = iter(())
         self.client = client
         ranges = list(ranges)
         if not ranges:
@@ -122,11 +127,12 @@ class _TaskStream:
         :data:`WORKER_POLL_SECONDS` that the cluster still has a worker: with none for
         :data:`WORKERLESS_SECONDS` (every worker killed, issue 25) the study ends with a
         ResourceError (exit 3, resumable) instead of waiting for ever."""
-        it = getattr(self._it, "has_ready", None)
-        if it is None or self.client is None:
+        has_ready = getattr(self._it, "has_ready", None)
+        is_empty = getattr(self._it, "is_empty", None)
+        if has_ready is None or is_empty is None or self.client is None:
             return
         alone_since, poll = None, 0.0
-        while not self._it.has_ready() and not self._it.is_empty():
+        while not has_ready() and not is_empty():
             now = time.monotonic()
             if now >= poll:
                 poll = now + WORKER_POLL_SECONDS

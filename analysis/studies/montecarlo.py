@@ -48,6 +48,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -68,6 +69,9 @@ from srhc_drake.core.markov import EXITS, TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, T
 from srhc_drake.core.progress import progress_bar
 from srhc_drake.core.variants import CONTROLLERS
 from srhc_drake.exitlaw import closed_form as ep
+
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
 
 __all__ = [
     "VariantStudy",
@@ -349,8 +353,11 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
     scenario = ctx.scenario
     counts = np.zeros((len(CHECKS), 3), np.int64)  # holds, fails, unchecked
     all_hold = 0
-    ex_run, ex_failed = [], []
-    fan_run, fan_pts, traj = [], [], []
+    ex_run: list[int] = []
+    ex_failed: list[list[str]] = []
+    fan_run: list[int] = []
+    fan_pts: list[np.ndarray] = []
+    traj: list[np.ndarray] = []
     nav = ctx.navigation() if ctx.verdicts else None
 
     def tally(ms, run_index):
@@ -411,6 +418,7 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
             # the scenario's own plan (its provenance says so): the receding horizon that
             # reproduces it (and recovers after an outer exit); any other plan (--plan P,
             # hand-built): that fixed sequence
+            source: RecedingHorizon | list[Domain]
             if isinstance(ctx.plan, Plan) and is_scenario_plan(scenario, ctx.plan):
                 source = RecedingHorizon(scenario, seed=ctx.plan.seed)
             else:
@@ -520,6 +528,8 @@ def sweep_table(studies: list[VariantStudy]) -> list[dict]:
     rows = []
     for s in studies:
         b = s.bounded
+        if b is None:
+            raise InputError("M", f"the sweep is of the bounded law; {s.label} is not")
         rows.append(
             {
                 "M": s.M,
@@ -544,7 +554,7 @@ def sweep_table(studies: list[VariantStudy]) -> list[dict]:
 
 def compare(a: VariantStudy, b: VariantStudy) -> dict:
     """Difference b − a of the mean arrival time and energy, with SE √(se_a² + se_b²)."""
-    out = {"a": a.label, "b": b.label}
+    out: dict[str, Any] = {"a": a.label, "b": b.label}
     for key in ("arrival_time", "energy"):
         ma, mb = a.__dict__[key], b.__dict__[key]
         d = mb["mean"] - ma["mean"]

@@ -42,6 +42,7 @@ are returned (``interval_clt``, ``interval_bootstrap_t``).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -129,12 +130,13 @@ def combine(parts, coefficients, confidence: float = 0.95, ci: str = "clt",
     est, se = _est_se(parts, coefficients)
     z2 = _z(0.5 + confidence / 2.0)
     z1 = _z(confidence)
-    out = dict(estimate=est, se=se, confidence=confidence, ci=ci,
-               interval_clt=(est - z2 * se, est + z2 * se), upper_clt=est + z1 * se)  # fmt: skip
+    interval_clt, upper_clt = (est - z2 * se, est + z2 * se), est + z1 * se
+    out: dict[str, Any] = dict(estimate=est, se=se, confidence=confidence, ci=ci,
+                               interval_clt=interval_clt, upper_clt=upper_clt)  # fmt: skip
     if all(v.size > 1 for v in parts) and se > 0:
         iv, up = bootstrap_t(parts, coefficients, confidence, seed=seed)
     else:
-        iv, up = out["interval_clt"], out["upper_clt"]
+        iv, up = interval_clt, upper_clt
     out.update(interval_bootstrap_t=iv, upper_bootstrap_t=up)
     key = "clt" if ci == "clt" else "bootstrap_t"
     out.update(interval=out[f"interval_{key}"], upper=out[f"upper_{key}"])

@@ -54,6 +54,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -62,6 +63,16 @@ from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.outputs import save_figure, write_text
 from srhc_drake.robots.footprint import inflated_for_footprint as _inflated_for_footprint
+
+if TYPE_CHECKING:
+    import numpy.typing as npt
+
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.diagrams.builder import SimulationResult
+    from srhc_drake.diagrams.sampled import SampledSimulationResult
+    from srhc_drake.planning.plan_sources import FixedPlanSource
+    from srhc_drake.sampled.design import SampledDesign
+    from srhc_drake.scenario import Scenario
 
 __all__ = ["capped_penalty", "ground_robot_study", "vehicle_drake_runs", "plot_study"]
 
@@ -178,12 +189,20 @@ def _max_u(r) -> float:
     return float(np.max(np.linalg.norm(u[..., :2], axis=-1))) if u.size else math.nan
 
 
-def _end_at_outer_exit(horizon, x):
-    """The fixed plan's "recovery" in the study: none; the run ends at the outer exit
+def _ending_at_outer_exit(world: Scenario, domains: list[Domain]) -> FixedPlanSource:
+    """The study's fixed plan, whose "recovery" is none: the run ends at the outer exit
     (termination ``outer``), as the batch engine's runs over a fixed plan do."""
     from srhc_drake.core.errors import PlanningError
+    from srhc_drake.planning.plan_sources import FixedPlanSource, Horizon
 
-    raise PlanningError("the study's fixed plan ends at an outer exit, as its batch runs do")
+    class EndAtOuterExit(FixedPlanSource):
+        def recover(self, h: Horizon, x: npt.ArrayLike) -> Horizon:
+            raise PlanningError(
+                "the study's fixed plan ends at an outer exit, as its batch runs do"
+            )
+
+    goal, tol = world.goal_array, float(world.goal_tolerance)
+    return EndAtOuterExit(domains, goal, tol, horizon=world.planner.horizon)
 
 
 def _drake_chunk(args) -> list[dict]:
@@ -195,18 +214,27 @@ def _drake_chunk(args) -> list[dict]:
     if hasattr(plan, "rate_hz"):  # a sampled-data design
         from srhc_drake.diagrams.sampled import build_sampled_diagram, simulate_sampled
 
-        nav = build_sampled_diagram(world, design=plan, plant=vehicle)
-        run = simulate_sampled
+        sampled_nav = build_sampled_diagram(world, design=plan, plant=vehicle)
+
+        def run(seed: int) -> SimulationResult | SampledSimulationResult:
+            return simulate_sampled(world, seed, nav=sampled_nav, t_max=t_max)
+
     else:
         from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
 
-        nav = build_navigation_diagram(world, plan=list(plan), plant=vehicle, **law)
-        if law.get("controller") == "bounded":  # an outer exit ends the run, as in the batch
-            nav.planner.source.recover = _end_at_outer_exit
-        run = simulate
+        # with the bounded law an outer exit ends the run, as in the batch
+        bounded = law.get("controller") == "bounded"
+        fixed = _ending_at_outer_exit(world, list(plan)) if bounded else list(plan)
+        nav = build_navigation_diagram(world, plan=fixed, plant=vehicle, **law)
+
+        def run(seed: int) -> SimulationResult | SampledSimulationResult:
+            return simulate(world, seed, nav=nav, t_max=t_max)
+
     out = []
     for seed in seeds:
-        r = run(world, int(seed), nav=nav, t_max=t_max)
+        r = run(int(seed))
+        if r.pose is None:  # a run with a vehicle plant logs its poses
+            raise RuntimeError("the unicycle's run logged no poses")
         body = footprint_clearance(scenario, r.pose, params.body_radius)
         out.append(
             {
@@ -277,14 +305,16 @@ def ground_robot_study(
 
     params = UnicycleParams() if params is None else params
     world = _inflated_for_footprint(scenario, params.footprint_margin)
-    kw = {} if t_max is None else {"t_max": float(t_max)}
+    kw: dict[str, Any] = {} if t_max is None else {"t_max": float(t_max)}
     t0 = time.perf_counter()
     designs = {}
-    law, variant = {}, scenario.controller.variant
+    law: dict[str, Any] = {}
+    variant = scenario.controller.variant
+    drake_plan: list[Domain] | SampledDesign
     if rate_hz is None:
         plan_v = plan_scenario(world)
         plan_p = plan_scenario(scenario)
-        law_p = {}
+        law_p: dict[str, Any] = {}
         bound = params.speed_bound()
         if math.isfinite(bound):  # the speed-limited vehicle flies the capped bounded law
             variant = "bounded"
@@ -293,7 +323,7 @@ def ground_robot_study(
             designs = {"law": {"variant": variant, "u_max": bound, "M_vehicle": law["M"],
                                "M_point": law_p["M"]}}  # fmt: skip
 
-        def batch_law(d):
+        def batch_law(d: dict[str, Any]) -> dict[str, Any]:
             return {"variant": d["controller"], "M": d["M"]} if d else {}
 
         res_v = simulate_scenario(world, plan_v, runs, seed, **kw, **batch_law(law))
@@ -314,12 +344,12 @@ def ground_robot_study(
         dv = design_for_rate(world, rate_hz, u, t_max=t_max)
         dp = design_for_rate(scenario, rate_hz, u, t_max=t_max)
         designs = {"design_vehicle": _design_record(dv), "design_point": _design_record(dp)}
-        plan_v, plan_p = dv.plan, dp.plan
-        res_v = se.simulate_design(world, dv, runs, seed)
-        res_p = se.simulate_design(scenario, dp, runs, seed + 1)
-        vehicle, point = _sampled_summary(res_v, dv), _sampled_summary(res_p, dp)
-        vehicle["_runs"] = run_table.sampled_columns("vehicle_batch", res_v, seed)
-        point["_runs"] = run_table.sampled_columns("point_batch", res_p, seed + 1)
+        plan_v, plan_p = dv.full_plan, dp.full_plan
+        sres_v = se.simulate_design(world, dv, runs, seed)
+        sres_p = se.simulate_design(scenario, dp, runs, seed + 1)
+        vehicle, point = _sampled_summary(sres_v, dv), _sampled_summary(sres_p, dp)
+        vehicle["_runs"] = run_table.sampled_columns("vehicle_batch", sres_v, seed)
+        point["_runs"] = run_table.sampled_columns("point_batch", sres_p, seed + 1)
         drake_plan = dv
     t1 = time.perf_counter()
     out = {

@@ -37,11 +37,16 @@ import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
+
+if TYPE_CHECKING:
+    from srhc_drake.sampled.design import SampledDesign
+    from srhc_drake.scenario import Scenario
 
 __all__ = ["ScaleContext", "scale_chunk", "run_scale_study", "merge_tallies"]
 
@@ -66,8 +71,8 @@ _COUNTS = (
 class ScaleContext:
     """What a chunk task needs: the scenario, the design, the seed and the obstacle growth."""
 
-    scenario: object
-    design: object
+    scenario: Scenario
+    design: SampledDesign
     seed: int = 0
     obstacle_grow: float = 0.0
     batch: int = BATCH
@@ -77,7 +82,7 @@ def identity(ctx: ScaleContext, runs: int) -> dict:
     """The study's identity (a resume must match it; not the chunk size)."""
     from srhc_drake.analysis.studies.chunk_store import scenario_hash
 
-    law = np.ascontiguousarray(ctx.design.law_params, dtype=float)
+    law = np.ascontiguousarray(ctx.design.law_params, dtype=np.float64)
     return {
         "format": "srhc-sampled-scale-1",
         "scenario": str(ctx.scenario.name),
@@ -112,8 +117,8 @@ def scale_chunk(ctx: ScaleContext, first: int, count: int) -> dict:
     limit_numba_threads()
     sc, d = ctx.scenario, ctx.design
     obs = (sc.obstacle_centers, sc.obstacle_radii + float(ctx.obstacle_grow))
-    tal = {k: 0 for k in _COUNTS}
-    parts = {k: [] for k in _SUMS}
+    tal: dict[str, Any] = {k: 0 for k in _COUNTS}
+    parts: dict[str, list[float]] = {k: [] for k in _SUMS}
     mc, seconds, cpu = math.inf, 0.0, 0.0
     for f in range(first, first + count, ctx.batch):
         m = min(ctx.batch, first + count - f)
@@ -156,7 +161,7 @@ def merge_tallies(tallies) -> dict:
     """Counts added exactly, sums with ``math.fsum``, the smallest clearance; per-worker peak
     memory and engine seconds."""
     tallies = list(tallies)
-    out = {k: sum(int(t[k]) for t in tallies) for k in _COUNTS}
+    out: dict[str, Any] = {k: sum(int(t[k]) for t in tallies) for k in _COUNTS}
     out.update({k: math.fsum(float(t[k]) for t in tallies) for k in _SUMS})
     out["min_clearance"] = min((float(t["min_clearance"]) for t in tallies), default=math.inf)
     out["engine_seconds"] = math.fsum(float(t["seconds"]) for t in tallies)

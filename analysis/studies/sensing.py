@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -38,6 +39,9 @@ from srhc_drake.engine.api import simulate_batch
 from srhc_drake.exitlaw.closed_form import radial_hitting_probability
 from srhc_drake.planning.sensing import plan_with_sensing
 from srhc_drake.scenario import SensingSettings
+
+if TYPE_CHECKING:
+    from srhc_drake.core.markov import Segment
 
 __all__ = [
     "sensing_study",
@@ -206,7 +210,7 @@ def drake_vs_batch(records: list[dict], batch: dict) -> dict:
     goal = np.array([r["termination"] == "goal" for r in records], bool)
     if goal.sum() < 2 or batch["energy"].size < 2:
         return {"arrival_time": None, "energy": None, "agrees": None}  # too few to compare
-    out = {}
+    out: dict[str, Any] = {}
     for key, col in (("arrival_time", "time"), ("energy", "energy")):
         a = np.array([r[col] for r in records], float)[goal]
         out[key] = compare_samples(a, batch[key])
@@ -360,7 +364,10 @@ def check_sensing_run(ms, scenario, navs, *, sampled: bool = False, generation=N
     from srhc_drake.core.markov import INNER
     from srhc_drake.planning.verdicts import CHECKS, check_run
 
-    pieces, cur, last, gens = [], [], None, []
+    pieces: list[list[Segment]] = []
+    cur: list[Segment] = []
+    gens: list[int] = []
+    last: int | None = None
     for s in ms.segments:
         if generation is not None:
             g = int(generation[s.domain])
@@ -444,7 +451,7 @@ def certify_sensing_plan(scenario, sp, *, sampled: bool = False) -> dict:
             if res.proven is not None:
                 proven.setdefault(c, np.ones(N, bool))[sel] &= np.asarray(res.proven, bool)[lead:]
     strict = {"(5)", "(16)"}
-    out = {}
+    out: dict[str, Any] = {}
     for c, m in margins.items():
         mn = float(np.nanmin(m))
         holds = bool(np.all(m > 0)) if c in strict else bool(np.all(m >= 0))

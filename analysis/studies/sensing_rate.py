@@ -200,7 +200,7 @@ def sampled_sensing_study(
     cond = certify_sensing_plan(scenario, design.plan, sampled=True)
     out = {
         "scenario": scenario.name,
-        "sensing_radius": design.plan.radius,
+        "sensing_radius": design.sensing_plan.radius,
         "rate_hz": rate,
         "u_max": u_max,
         "t_max": design.t_max,
@@ -216,7 +216,7 @@ def sampled_sensing_study(
         fc = fd.certificate(full_sc)
         out["full_knowledge_plan"] = {
             "domains": len(fd.plan.domains),
-            "k": fd.plan.k,
+            "k": fd.full_plan.k,
             "certified": bool(fc.holds),
             "buffer": fd.buffer,
             "shell": fd.shell,

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 from srhc_drake.core.errors import STATUS_CERTIFICATION_FAILED, STATUS_OK
 
-__all__ = ["StudyResult", "Verdict", "judge"]
+__all__ = ["Report", "StudyResult", "Verdict", "judge"]
 
 
 @dataclass(frozen=True)
@@ -112,3 +112,31 @@ class StudyResult:
     def text(self) -> str:
         """The printed report: the study's lines and the verdict's line."""
         return "\n".join([*self.lines, self.verdict.line()])
+
+
+@dataclass
+class Report:
+    """The base of a command's result whose JSON document and printed lines are its own, as docs/
+    name them (``srhc plan``, ``run``, ``verify``, ``baselines``, ``tradeoff``, ``bench``): no
+    ``verdict`` key or line is added. ``reasons``: why it fails (empty: it holds, exit status 0;
+    else 1, ``srhc_drake.core.errors.STATUS_CERTIFICATION_FAILED``)."""
+
+    doc: dict
+    lines: list[str] = field(default_factory=list)
+    reasons: tuple[str, ...] = ()
+
+    @property
+    def verdict(self) -> Verdict:
+        return Verdict(self.reasons)
+
+    @property
+    def exit_status(self) -> int:
+        return self.verdict.exit_status
+
+    def to_json(self) -> dict:
+        """The JSON document (the command's ``--json``)."""
+        return self.doc
+
+    def text(self) -> str:
+        """What the command prints."""
+        return "\n".join(self.lines)

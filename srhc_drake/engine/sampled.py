@@ -88,7 +88,7 @@ if TYPE_CHECKING:
     from srhc_drake.scenario.model import Scenario
     from srhc_drake.world.clearance import World
 
-__all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "TERMINATIONS"]
+__all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "simulate_naive", "TERMINATIONS"]
 
 GOAL, OUTER, TIMEOUT, COLLISION = TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, TERM_COLLISION
 #: the terminations of markov.TERMINATIONS and a collision (the codes of markov.RUN_ENDS)
@@ -901,14 +901,7 @@ def simulate_design(
     mode ``design`` runs ``design`` (its plan, law and shell, t_max); mode ``naive`` runs the
     continuous exact law over ``plan`` (the continuous-time plan) at the design's rate, no bound.
     """
-    opts: dict[str, Any] = dict(
-        rate_hz=design.rate_hz,
-        sigma=scenario.sigma_matrix(),
-        drift=(scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None,
-        t_max=design.t_max,
-        obstacles=(scenario.obstacle_centers, scenario.obstacle_radii),
-        workspace=(scenario.workspace_center, scenario.workspace.radius),
-    )
+    opts = _scenario_options(scenario, design.rate_hz, design.t_max)
     if mode == "design":
         opts.update(
             law=design.law_params,
@@ -925,4 +918,38 @@ def simulate_design(
     opts.update(kw)
     return simulate_sampled(
         doms, scenario.start_array, n_paths=n_paths, seed=seed, mode=mode, **opts
+    )
+
+
+def simulate_naive(
+    scenario: Scenario,
+    plan: Plan,
+    n_paths: int,
+    seed: int,
+    *,
+    rate_hz: float,
+    t_max: float | None = None,
+    **kw: Any,
+) -> SampledBatchResult:
+    """The naive mode of :func:`simulate_design` without a design: the continuous-time law over
+    ``plan`` held for 1/``rate_hz`` per sample, no input bound, up to ``t_max`` (default the
+    scenario's ``simulation.t_max``)."""
+    T = float(scenario.simulation.t_max if t_max is None else t_max)
+    opts = _scenario_options(scenario, float(rate_hz), T)
+    opts.update(kw)
+    return simulate_sampled(
+        plan.domains, scenario.start_array, n_paths=n_paths, seed=seed, mode="naive", **opts
+    )
+
+
+def _scenario_options(scenario: Scenario, rate_hz: float, t_max: float) -> dict[str, Any]:
+    """The options of :func:`simulate_sampled` that the scenario fixes (σ, drift, obstacles,
+    workspace) with the rate and the time limit."""
+    return dict(
+        rate_hz=rate_hz,
+        sigma=scenario.sigma_matrix(),
+        drift=(scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None,
+        t_max=t_max,
+        obstacles=(scenario.obstacle_centers, scenario.obstacle_radii),
+        workspace=(scenario.workspace_center, scenario.workspace.radius),
     )

@@ -363,6 +363,25 @@ class SampledDesign:
         obstacles, one ``V`` per generation; docs/sensing.md, "At a control rate")."""
         return hasattr(self.plan, "generations")
 
+    @property
+    def sensing_plan(self) -> SensingPlan:
+        """The plan of a design with sensing (:attr:`sensing`); InputError for a design with full
+        knowledge."""
+        from srhc_drake.planning.sensing import SensingPlan
+
+        if not isinstance(self.plan, SensingPlan):
+            raise InputError("sensing.radius", "the design has no sensing: its plan is a Plan")
+        return self.plan
+
+    @property
+    def full_plan(self) -> Plan:
+        """The plan of a design with full knowledge; InputError for a design with sensing."""
+        from srhc_drake.planning.plan import Plan
+
+        if not isinstance(self.plan, Plan):
+            raise InputError("sensing.radius", "the design has sensing: its plan is a SensingPlan")
+        return self.plan
+
     def _single_v(self, what: str) -> None:
         if self.sensing:
             raise InputError(
