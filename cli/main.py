@@ -94,32 +94,6 @@ EPILOG = (
 )
 
 
-def _run_verdicts(
-    markov_string, scenario, nav, sphere_tol: float = 1e-6, sampled: bool = False
-) -> dict:
-    """The per-run verdicts of ``srhc_drake.planning.verdicts.check_run`` for ``srhc run`` (a ``diagrams``
-    command, which may not import ``analysis``: the verdicts reach it through here);
-    ``sampled``: a run of the sampled-data controller."""
-    from srhc_drake.planning.verdicts import check_run
-
-    return check_run(
-        markov_string, scenario=scenario, V=nav, sphere_tol=sphere_tol, sampled=sampled
-    ).to_dict()
-
-
-def _sensing_verdicts(markov_string, scenario, navs, sampled: bool = False) -> dict:
-    """The verdicts of a run with sensing, per generation of the plan
-    (``srhc_drake.analysis.studies.sensing.check_sensing_run``), for ``srhc run``; ``sampled``: a run of the
-    sampled-data controller."""
-    from srhc_drake.analysis.studies.sensing import check_sensing_run
-
-    return check_sensing_run(markov_string, scenario, navs, sampled=sampled)
-
-
-#: functions of a higher layer handed to a sub-command as argument defaults: name -> {dest: fn}
-HOOKS: dict[str, dict] = {"run": {"verdicts": _run_verdicts, "sensing_verdicts": _sensing_verdicts}}
-
-
 _Parser = Parser  # the name earlier code used
 
 
@@ -142,7 +116,6 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
         p.set_defaults(
             _run=module.run,
             _outputs={**OUTPUT_FLAGS, **getattr(module, "OUTPUTS", {})},
-            **HOOKS.get(name, {}),
         )
     return parser
 

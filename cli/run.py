@@ -8,8 +8,9 @@ receding-horizon planner, Meshcat visualizer) and writes into ``--out DIR``:
     ``outer_exits``, ``recoveries``, ``switches``, ``arrival_time``, ``control_energy``
     (∫ ½ uᵀ a⁻¹ u dt over the run), ``min_clearance``, ``max_switch_deviation`` (largest
     |‖x_switch − x_i‖ − ε_i|), the Markov string, the simulation figures (simulated and wall
-    seconds, real-time factor) and, run from ``srhc``, the per-run verdicts of
-    ``srhc_drake.planning.verdicts.check_run`` (handed down by the CLI layer, ``srhc_drake.cli.main.HOOKS``);
+    seconds, real-time factor) and the per-run verdicts of
+    ``srhc_drake.planning.verdicts.check_run`` (with sensing per generation); the document is
+    :class:`srhc_drake.analysis.studies.run_report.RunReport`'s;
 ``trajectory.png``
     the paper's Fig. 2 look: contours of V, obstacles, the ε (red) and R (dashed) circles of the
     domains used, waypoints, the noisy trajectory, start and goal;
@@ -60,6 +61,7 @@ from pathlib import Path
 
 import numpy as np
 
+from srhc_drake.analysis.studies.run_report import RunReport, run_report
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.outputs import write_text
 from srhc_drake.core.variants import CONTROLLERS, check_time_penalty_law
@@ -111,65 +113,6 @@ def configure(parser) -> None:
         default="auto",
         help="progress of simulated time (auto: a bar on a terminal, else a line every 30 s of a long run; on: always a bar)",
     )
-
-
-def _num(x):
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def build_report(
-    result, scenario, plan_nav=None, verdicts=None, sphere_tol: float = 1e-6, sampled: bool = False
-) -> dict:
-    """The report dictionary of one :class:`~srhc_drake.diagrams.builder.SimulationResult`; with
-    ``verdicts(markov_string, scenario, nav, sphere_tol, sampled) -> dict`` (the per-run
-    verdicts, handed down by the CLI layer: ``srhc_drake.planning.verdicts.check_run``; ``sphere_tol``,
-    ``sampled``: see there) their result under ``"verdicts"``."""
-    ms = result.markov
-    outer = getattr(result, "outer_exits", None)
-    if outer is None:
-        outer = sum(1 for s in ms.segments if s.exit == "outer")
-    report = {
-        "scenario": scenario.name,
-        "seed": result.seed,
-        "controller": result.variant,
-        "reached_goal": ms.termination == "goal",
-        "collided": bool(ms.min_clearance <= 0.0),
-        "termination": ms.termination,
-        "outer_exits": outer,
-        "recoveries": int(result.recoveries),
-        "switches": int(ms.switches),
-        "arrival_time": _num(ms.arrival_time),
-        "control_energy": _num(ms.energy),
-        "min_clearance": _num(ms.min_clearance),
-        "max_switch_deviation": _num(result.max_switch_deviation),
-        "replans": int(result.replans),
-        "sim_seconds": _num(result.sim_time),
-        "wall_seconds": _num(result.wall_time),
-        "real_time_factor": _num(result.real_time_factor),
-        "samples": len(result.t),
-        "markov_string": ms.to_dict(),
-    }
-    if verdicts is not None:
-        report["verdicts"] = verdicts(ms, scenario, plan_nav, sphere_tol, sampled)
-    return report
-
-
-def _sensing_report(report: dict, result, scenario, rh, check=None) -> None:
-    """With sensing: replans, generations and known obstacles; the verdicts per generation
-    (``check(markov_string, scenario, navs)``, handed down by the CLI layer:
-    ``srhc_drake.analysis.studies.sensing.check_sensing_run``; V changes when a new obstacle is known)."""
-    report["sensing"] = {
-        "radius": rh.sensing.radius,
-        "replans": rh.replans,
-        "new_obstacle_replans": rh.new_obstacle_replans,
-        "generations": len(rh.generations),
-        "k": [g.k for g in rh.generations],
-        "known_obstacles": int(rh.sensing.known.sum()),
-        "obstacles": len(scenario.obstacles),
-    }
-    if check is not None:
-        report["verdicts"] = check(result.markov, scenario, [g.nav for g in rh.generations])
 
 
 def draw_trajectory_png(path, scenario, result, plan=None, *, known=None) -> Path:
@@ -291,15 +234,10 @@ def run(args) -> int:
         controller=variant, M=args.M, plant=robot.plant(), body=robot.body,
         u_max=robot.law_bound(variant), plan=robot.plan_source(),
     )  # fmt: skip
-    rh = getattr(nav.planner.source, "rh", None)
-    vnav = getattr(rh, "nav", None)
-    report = build_report(result, scenario, vnav, getattr(args, "verdicts", None))
-    report["build_seconds"] = build_seconds
-    if getattr(rh, "generations", None) is not None:  # sensing (docs/sensing.md)
-        _sensing_report(report, result, scenario, rh, getattr(args, "sensing_verdicts", None))
-    report.update(robot.report(result))
-    plan = rh.plan() if rh is not None else None
-    return _write_outputs(args, out, report, scenario, result, plan, nav, meshcat)
+    report = run_report(
+        result, scenario, nav, build_seconds=build_seconds, vehicle=robot.report(result)
+    )
+    return _write_outputs(args, out, report, scenario, result, nav, meshcat)
 
 
 def _build_and_simulate(args, scenario, build, simulate, **build_args):
@@ -331,70 +269,30 @@ def _run_sampled(args, robot, rate: float, u_max: float | None) -> int:
         rate_hz=rate, u_max=u_max, controller=None if u_max is not None else args.controller,
         M=args.M, plant=robot.plant(), body=robot.body,
     )  # fmt: skip
-    design, plan = nav.design, nav.plan
-    plan = plan if hasattr(plan, "navigation_function") else None
-    # a sampled switch state lies in the closed ε-ball (checked with sampled=True), and the V of
-    # the check is the design's, for which its certificate proves (19s) (docs/sampled_data.md §3)
-    from srhc_drake.planning.certificate import plan_value_function
-
-    rh = getattr(nav.controller.source, "rh", None)
-    if design is not None and design.sensing:  # verdicts per generation (docs/sensing.md)
-        report = build_report(result, scenario, None, None, sampled=True)
-        check = getattr(args, "sensing_verdicts", None)
-        _sensing_report(
-            report,
-            result,
-            scenario,
-            rh,
-            None if check is None else lambda ms, sc, navs: check(ms, sc, navs, sampled=True),
-        )
-    else:
-        if design is not None:
-            V = design.value_function(scenario)
-        else:
-            V = plan_value_function(scenario, plan) if plan is not None else None
-        report = build_report(result, scenario, V, getattr(args, "verdicts", None), sampled=True)
-    report["build_seconds"] = build_seconds
-    report.update(robot.report(result))
-    report.update(
-        rate_hz=float(rate),
-        u_max=_num(result.u_max) if math.isfinite(result.u_max) else None,
-        samples=int(result.samples),
-        lost=int(result.lost),
-        max_u=_num(result.max_u),
-        noise_period=float(nav.noise_period),
-    )
-    if design is not None:
-        report["risk_bound"] = float(design.risk_bound)
-        report["risk_bound_meaning"] = (
-            "P(collision and every sample covered); P(collision) ≤ risk_bound + P(uncovered) and "
-            "≤ E[ledger]: measured by "
-            + (
-                "'srhc sensing SCENARIO'"
-                if design.sensing
-                else "'srhc montecarlo SCENARIO --rate HZ'"
-            )
-        )
-        report["risk_study"] = "srhc sensing" if design.sensing else "srhc montecarlo --rate"
-        report["design"] = {k: v for k, v in design.to_dict().items() if k != "domains"}
-    return _write_outputs(args, out, report, scenario, result, plan, nav, meshcat)
+    report = run_report(
+        result, scenario, nav, build_seconds=build_seconds, vehicle=robot.report(result),
+        rate_hz=rate,
+    )  # fmt: skip
+    return _write_outputs(args, out, report, scenario, result, nav, meshcat)
 
 
-def _write_outputs(args, out, report, scenario, result, plan, nav, meshcat) -> int:
+def _write_outputs(args, out, report: RunReport, scenario, result, nav, meshcat) -> int:
     """Write a run's ``trajectory.png``, ``replay.html`` and ``report.json`` under ``out`` (made
     only now, so that a refused run leaves nothing behind) and ``--json``; print ``--summary``;
     then :func:`_finish` (the exit status)."""
     out.mkdir(parents=True, exist_ok=True)
-    png = draw_trajectory_png(out / "trajectory.png", scenario, result, plan, known=_known(nav))
+    png = draw_trajectory_png(
+        out / "trajectory.png", scenario, result, report.plan, known=_known(nav)
+    )
     html = nav.visualizer.save_html(out / "replay.html")
     report_path = out / "report.json"
-    report["files"] = {"report": str(report_path), "trajectory": str(png), "replay": str(html)}
-    text = json.dumps(report, indent=2, allow_nan=False)
+    report.set_files(report=str(report_path), trajectory=str(png), replay=str(html))
+    text = json.dumps(report.to_json(), indent=2, allow_nan=False)
     write_text(report_path, text + "\n", "--out")
     if args.json:
         write_text(args.json, text + "\n", "--json")
     if args.summary:
-        print(_summary(report))
+        print(report.text())
     return _finish(args, report, meshcat)
 
 
@@ -422,31 +320,12 @@ def _meshcat(args):
     return meshcat
 
 
-def run_status(report: dict) -> tuple[int, str]:
-    """Exit status of a finished run and, when it is not 0, why: 1 (certification failed) unless
-    the run reached the goal without a collision and, where they were checked, every per-run
-    verdict holds."""
-    from srhc_drake.core.errors import STATUS_CERTIFICATION_FAILED, STATUS_OK
-
-    why = []
-    if not report["reached_goal"]:
-        why.append(f"the run ended by {report['termination']}, not at the goal")
-    if report["collided"]:
-        why.append("the path left the free space")
-    if report.get("body_collided"):
-        why.append("the robot's body touched an obstacle")
-    v = report.get("verdicts")
-    if v is not None and not v.get("all_hold", True):
-        why.append(f"verdicts failed: {', '.join(v.get('failed') or []) or '-'}")
-    return (STATUS_CERTIFICATION_FAILED, "; ".join(why)) if why else (STATUS_OK, "")
-
-
-def _finish(args, report: dict, meshcat) -> int:
+def _finish(args, report: RunReport, meshcat) -> int:
     """Say why a run failed (exit status 1), then keep the live Meshcat serving if asked."""
-    status, why = run_status(report)
+    status, why = report.exit_status, "; ".join(report.verdict.reasons)
     if status:
         print(
-            f"srhc run: certification failed: {why} (report: {report['files']['report']})",
+            f"srhc run: certification failed: {why} (report: {report.doc['files']['report']})",
             file=sys.stderr,
         )
     if args.meshcat:
@@ -465,48 +344,3 @@ def _finish(args, report: dict, meshcat) -> int:
         except KeyboardInterrupt:
             print("Meshcat stopped.", flush=True)
     return status
-
-
-def _summary(r: dict) -> str:
-    v = r.get("verdicts")
-    rate = ""
-    if "rate_hz" in r:
-        bound = f", ‖u‖ ≤ {r['u_max']:g}" if r.get("u_max") else ", no input bound"
-        rate = f" at {r['rate_hz']:g} Hz{bound}"
-    lines = [
-        f"srhc run {r['scenario']} (controller {r['controller']}{rate}, seed {r['seed']}):",
-        f"  outcome        {r['termination']}"
-        + (f" at t = {r['arrival_time']:.3f} s" if r["arrival_time"] is not None else ""),
-        f"  switches       {r['switches']}   outer exits {r['outer_exits']}   "
-        f"recoveries {r['recoveries']}",
-        f"  energy         {r['control_energy']:.4g}   min clearance {r['min_clearance']:.4g}",
-        f"  switch error   {r['max_switch_deviation']:.3g} (largest |‖x − x_i‖ − ε_i| at a switch)",
-        f"  speed          {r['real_time_factor']:.2f} simulated s per wall s",
-    ]
-    if "rate_hz" in r:
-        lines.insert(
-            3,
-            f"  samples        {r['samples']}   lost {r['lost']}   largest ‖u‖ {r['max_u']:.4g}"
-            + (
-                f"   P(collision, every sample covered) ≤ {r['risk_bound']:.3g} (proven; "
-                f"P(collision) itself: {r.get('risk_study', 'srhc montecarlo --rate')})"
-                if "risk_bound" in r
-                else ""
-            ),
-        )
-    if "body_min_clearance" in r:
-        lines.append(
-            f"  {r['robot']:<14} body clearance {r['body_min_clearance']:.4g} m "
-            f"(footprint margin {r['footprint_margin']:g} m), final pose "
-            + ", ".join(f"{v:.3g}" for v in r["final_pose"])
-        )
-    if v is not None:
-        verdict = "all hold" if v["all_hold"] else f"failed: {', '.join(v['failed']) or '-'}"
-        lines.append(f"  verdicts       {verdict}")
-    f = r["files"]
-    lines += [
-        f"  report         {f['report']}",
-        f"  trajectory     {f['trajectory']}",
-        f"  replay         {f['replay']}",
-    ]
-    return "\n".join(lines)

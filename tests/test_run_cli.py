@@ -42,7 +42,7 @@ def test_run_writes_report_png_and_replay(tmp_path, capsys):
     assert r["arrival_time"] == pytest.approx(segs[-1]["t_exit"])
     assert r["control_energy"] == pytest.approx(sum(s["energy"] for s in segs))
     assert r["min_clearance"] > 0
-    assert r["verdicts"]["all_hold"] is True  # handed down by the CLI layer (cli.HOOKS)
+    assert r["verdicts"]["all_hold"] is True  # analysis.studies.run_report
     assert (out / "trajectory.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "meshcat" in (out / "replay.html").read_text().lower()
 
