@@ -12,17 +12,17 @@ batch engine's stream), by :func:`srhc_drake.analysis.baselines.tracking.compare
 
 Prints the table: collisions, collision rate with its Clopper–Pearson 95 % interval, arrival rate,
 arrival time (mean ± SE, quantiles) and control energy ∫ ½ uᵀ a⁻¹ u dt of the arrived runs.
-``--json PATH`` writes the table and every detail.
+``--json PATH`` writes the table and every detail. The result is
+:func:`srhc_drake.analysis.baselines.comparison.baselines_study`'s.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 
-from srhc_drake.core.checks import integer
 
-
-def parents() -> list:
+def parents() -> list[argparse.ArgumentParser]:
     """The shared flags of ``srhc baselines`` (:func:`srhc_drake.cli.common.shared`)."""
     from srhc_drake.cli.common import shared
 
@@ -30,7 +30,7 @@ def parents() -> list:
                    json="write the comparison as JSON")]  # fmt: skip
 
 
-def configure(parser) -> None:
+def configure(parser: argparse.ArgumentParser) -> None:
     from srhc_drake.analysis.baselines.tracking import DEFAULT_DT, DEFAULT_GAIN, DEFAULT_SPEED
 
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
@@ -46,45 +46,17 @@ def configure(parser) -> None:
     )
 
 
-def run(args) -> int:
-    from srhc_drake.analysis.baselines.tracking import compare_on_scenario, format_comparison
-    from srhc_drake.analysis.statistics import json_value as _json
+def run(args: argparse.Namespace) -> int:
+    from srhc_drake.analysis.baselines.comparison import baselines_study
+    from srhc_drake.core.outputs import write_text
     from srhc_drake.scenario import load_scenario
 
-    integer("--runs", args.runs)
-    integer("--seed", args.seed, minimum=0)
-    integer("--milp-waypoints", args.milp_waypoints, minimum=0)
-    from srhc_drake.core import limits as L
-
-    # the MILP has O(waypoints × obstacles) binaries; beyond 64 waypoints no solver finishes
-    L.check_int("--milp-waypoints", args.milp_waypoints, 0, 64, "MILP size")
-    L.check_memory(
-        "--runs", L.STUDY_BYTES_PER_RUN * 4 * args.runs,
-        f"{args.runs} runs of each controller",
+    result = baselines_study(
+        load_scenario(args.scenario), runs=args.runs, seed=args.seed,
+        controller=args.controller, gain=args.gain, speed=args.speed, dt=args.dt,
+        compensate_drift=args.compensate_drift, milp_waypoints=args.milp_waypoints,
     )  # fmt: skip
-    for flag, v in (("--dt", args.dt), ("--gain", args.gain), ("--speed", args.speed)):
-        L.check_float(flag, v, 1e-6, 1e6, "docs/limits.md")
-    sc = load_scenario(args.scenario)
-    from srhc_drake.planning.sensing import refuse_sensing
-
-    refuse_sensing(sc, "srhc baselines")
-    result = compare_on_scenario(
-        sc,
-        runs=args.runs,
-        seed=args.seed,
-        variant=args.controller,
-        speed=args.speed,
-        gain=args.gain,
-        dt=args.dt,
-        compensate_drift=args.compensate_drift,
-        milp_waypoints=args.milp_waypoints or None,
-    )
-    print(format_comparison(result))
-    milp = result["details"].get("milp", {})
-    if "skipped" in milp or "error" in milp:
-        print(f"MILP [6]: {milp.get('skipped') or milp.get('error')}")
+    print(result.text())
     if args.json:
-        from srhc_drake.core.outputs import write_text
-
-        write_text(args.json, json.dumps(_json(result), indent=2), "--json")
-    return 0
+        write_text(args.json, json.dumps(result.to_json(), indent=2), "--json")
+    return result.exit_status

@@ -12,9 +12,7 @@ outer exit, 1 otherwise, 2 on bad input.
 from __future__ import annotations
 
 import json
-import math
 
-from srhc_drake.core.errors import STATUS_CERTIFICATION_FAILED, STATUS_OK, InputError
 from srhc_drake.core.outputs import save_figure, write_text
 
 
@@ -48,50 +46,16 @@ def run(args) -> int:
     from srhc_drake.cli.robot_scope import refuse_vehicle
 
     refuse_vehicle(args, "tradeoff")
-    from srhc_drake.analysis.statistics import json_value as _json
-    from srhc_drake.analysis.studies.tradeoff import (
-        format_table,
-        parse_penalties,
-        tradeoff_figure,
-        tradeoff_study,
-    )
-    from srhc_drake.planning.plan_selection import plan_scenario
+    from srhc_drake.analysis.studies.tradeoff_run import run_tradeoff
     from srhc_drake.scenario import load_scenario
 
-    qs = parse_penalties(args.q)
-    if args.runs < 1:
-        raise InputError("--runs", f"must be positive, got {args.runs}")
-    if args.seed < 0:
-        raise InputError("--seed", f"must be non-negative, got {args.seed}")
-    if not (math.isfinite(args.t_goal) and args.t_goal > 0):
-        raise InputError("--t-goal", f"must be a positive number of seconds, got {args.t_goal}")
-    from srhc_drake.analysis.studies.tradeoff import check_tradeoff_work
-
-    check_tradeoff_work(qs, args.runs)
-    scenario = load_scenario(args.scenario)
-    from srhc_drake.planning.sensing import refuse_sensing
-
-    refuse_sensing(scenario, "srhc tradeoff (the continuous-time law over the full plan)")
-    if float(scenario.controller.rate_hz or 0) > 0:
-        raise InputError(
-            "controller.rate_hz",
-            "srhc tradeoff runs the continuous-time law; the scenario sets a control rate "
-            "(set rate_hz: 0, or study the rate with srhc montecarlo --rate)",
-        )
-    plan = plan_scenario(scenario)
-    study = tradeoff_study(
-        scenario, plan, qs, runs=args.runs, seed=args.seed, variant=args.controller,
-        reference=not args.no_reference, t_goal=args.t_goal,
+    result = run_tradeoff(
+        load_scenario(args.scenario), args.q, runs=args.runs, seed=args.seed,
+        controller=args.controller, t_goal=args.t_goal, reference=not args.no_reference,
     )  # fmt: skip
-    print(format_table(study))
-    verdict = study["all_zero_collisions"] and study["all_zero_outer_exits"]
-    print(
-        f"{'0 collisions and 0 outer exits at every q' if verdict else 'COLLISIONS OR OUTER EXITS'}"
-        f" ({study['runs']} runs per point, {len(plan.domains)} domains, "
-        f"{study['seconds']:.1f} s, seed {args.seed})"
-    )
+    print(result.text())
     if args.json:
-        write_text(args.json, json.dumps(_json(study), indent=2), "--json")
+        write_text(args.json, json.dumps(result.to_json(), indent=2), "--json")
     if args.png:
-        save_figure(tradeoff_figure(study), args.png, "--png")
-    return STATUS_OK if verdict else STATUS_CERTIFICATION_FAILED
+        save_figure(result.figure(), args.png, "--png")
+    return result.exit_status

@@ -35,14 +35,19 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from srhc_drake.analysis.statistics import standard_error
+from srhc_drake.analysis.studies.verdict import Report
+from srhc_drake.core.errors import InputError
 from srhc_drake.engine.api import make_domain, simulate_batch
 from srhc_drake.exitlaw import closed_form as ep
 
 __all__ = [
+    "VerifyResult",
+    "verify",
     "check_bounded",
     "check_controlled",
     "check_hitting_probability",
@@ -358,3 +363,44 @@ def format_table(rows) -> str:
     lines = ["  ".join(h.ljust(w[i]) for i, h in enumerate(head)), "  ".join("-" * x for x in w)]
     lines += ["  ".join(c.ljust(w[i]) for i, c in enumerate(b)) for b in body]
     return "\n".join(lines)
+
+
+@dataclass
+class VerifyResult(Report):
+    """``srhc verify``: the document of :func:`run_all` (``rows``, ``all_hold``, ...), the table
+    and the summary line; it fails when a check with a theory value does not hold."""
+
+
+def verify(n_paths: int = 10_000, seed: int = 0) -> VerifyResult:
+    """:func:`run_all` with ``n_paths`` per check (at least 100, within the memory limit of
+    docs/limits.md) and ``seed`` ≥ 0, as the result of ``srhc verify``: the table, the control
+    variate estimates and one line that says how many checks hold."""
+    from srhc_drake.core import limits as L
+
+    if n_paths < 100:
+        raise InputError("--paths", f"must be at least 100, got {n_paths}")
+    L.check_memory(
+        "--paths", L.VERIFY_BYTES_PER_PATH * n_paths,
+        f"{n_paths} paths per check ({L.VERIFY_BYTES_PER_PATH} B each)",
+    )  # fmt: skip
+    if seed < 0:
+        raise InputError("--seed", f"must be non-negative, got {seed}")
+    out = run_all(n_paths=n_paths, seed=seed)
+    lines = [format_table(out["rows"])]
+    for r in out["rows"]:
+        d = r["detail"]
+        if "control_variate_estimate" in d:
+            lines.append(
+                f"  {r['check']}: control-variate estimate {d['control_variate_estimate']:.5g} "
+                f"± {d['control_variate_se']:.2g} (relative error "
+                f"{d['control_variate_relative_error']:+.2%})"
+            )
+    lines.append(
+        f"{out['held']} of {out['checks']} checks hold"
+        + ("" if out["all_hold"] else " (SOME CHECKS FAIL)")
+        + f" (|estimate − theory| ≤ {out['tolerance_se']:g} SE; {out['seconds']:.1f} s, seed "
+        f"{seed}); {out['measured_only']} rows without a theory value (n/a) are "
+        "measurements reported for comparison, not checks"
+    )
+    failed = [r["check"] for r in out["rows"] if r["holds"] is not None and not r["holds"]]
+    return VerifyResult(doc=out, lines=lines, reasons=tuple(f"{c} fails" for c in failed))
