@@ -10,6 +10,7 @@ number, ``--png`` the figure of the worlds with their plans. Exit status 1 when 
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
@@ -19,7 +20,7 @@ from srhc_drake.core.outputs import FIGURE_SUFFIXES
 OUTPUTS = {"png": ("file", FIGURE_SUFFIXES)}
 
 
-def configure(parser) -> None:
+def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--worlds", default=None,
         help="world ids (e.g. 0,1,42 or 0-9) or a folder of world_N.world[.xz] files (default: "
@@ -72,7 +73,7 @@ def parse_worlds(text: str | None) -> list[int] | None:
     return ids
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from srhc_drake.analysis.studies.barn import (
         BarnSettings,
         barn_study,

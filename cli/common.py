@@ -17,7 +17,11 @@ from __future__ import annotations
 
 import argparse
 import difflib
-from typing import NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario import Scenario
+    from srhc_drake.scenario.settings import ControlSettings
 
 __all__ = ["Parser", "SPECS", "shared", "settings_from_args", "unknown_flag_message"]
 
@@ -25,7 +29,7 @@ __all__ = ["Parser", "SPECS", "shared", "settings_from_args", "unknown_flag_mess
 class Parser(argparse.ArgumentParser):
     """ArgumentParser with no abbreviations whose usage errors are one line and exit status 2."""
 
-    def __init__(self, *a, **kw) -> None:
+    def __init__(self, *a: Any, **kw: Any) -> None:
         kw["allow_abbrev"] = False
         super().__init__(*a, **kw)
 
@@ -134,7 +138,9 @@ def shared(*names: str, **overrides: dict | str) -> argparse.ArgumentParser:
     return parent
 
 
-def settings_from_args(args, scenario, *, sampled_only: bool = False):
+def settings_from_args(
+    args: argparse.Namespace, scenario: Scenario, *, sampled_only: bool = False
+) -> ControlSettings:
     """The :class:`~srhc_drake.scenario.settings.ControlSettings` of the control flags in
     ``args`` (those a sub-command does not have count as not given)."""
     from srhc_drake.scenario.settings import ControlSettings

@@ -10,12 +10,17 @@ The diagram's structure does not depend on a noise seed, so this command takes n
 
 from __future__ import annotations
 
+import argparse
 import shutil
 import subprocess
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.variants import CONTROLLERS
+
+if TYPE_CHECKING:
+    from srhc_drake.scenario import Scenario
 
 VARIANTS = CONTROLLERS
 
@@ -27,7 +32,7 @@ def parents() -> list:
     return [shared("json", json=dict(metavar=None, help="write {svg, dot, systems} here"))]
 
 
-def configure(parser) -> None:
+def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
     parser.add_argument("--svg", required=True, help="write the rendered diagram here")
     parser.add_argument("--dot", default=None, help="also write the Graphviz source here")
@@ -35,7 +40,9 @@ def configure(parser) -> None:
     parser.add_argument("--meshcat", action="store_true", help="include the Meshcat visualizer")
 
 
-def graphviz_source(scenario, *, controller=None, meshcat=None) -> str:
+def graphviz_source(
+    scenario: Scenario, *, controller: str | None = None, meshcat: Any = None
+) -> str:
     """``GetGraphvizString()`` of the navigation diagram of ``scenario``; a scenario with
     ``controller.rate_hz`` gets its sampled-data diagram (:func:`srhc_drake.diagrams.sampled.
     build_sampled_diagram`: with ``controller.u_max`` the design, with sensing the one of
@@ -51,7 +58,7 @@ def graphviz_source(scenario, *, controller=None, meshcat=None) -> str:
     return nav.diagram.GetGraphvizString()
 
 
-def render_svg(dot_source: str, path) -> Path:
+def render_svg(dot_source: str, path: str | Path) -> Path:
     """Render Graphviz source to an SVG file with ``dot -Tsvg``."""
     exe = shutil.which("dot")
     if exe is None:
@@ -69,7 +76,7 @@ def render_svg(dot_source: str, path) -> Path:
     return path
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     import json
 
     from srhc_drake.core.outputs import write_text

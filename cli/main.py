@@ -183,7 +183,7 @@ def _short(text) -> str:
     return text if len(text) <= 80 else "..." + text[-77:]
 
 
-def check_outputs(args) -> None:
+def check_outputs(args: argparse.Namespace) -> None:
     """Check every output path of ``args`` and its ``--seed`` (srhc_drake.core.limits.MAX_SEED)
     before the sub-command computes anything."""
     from srhc_drake.core.limits import check_seed

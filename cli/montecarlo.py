@@ -49,6 +49,7 @@ exits are recoveries), or a certificate fails; 0 otherwise; 2 on bad input.
 
 from __future__ import annotations
 
+import argparse
 import json
 
 from srhc_drake.cli.common import RATE, ROBOT, shared
@@ -73,7 +74,7 @@ def parents() -> list:
     ]  # fmt: skip
 
 
-def configure(parser) -> None:
+def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
     parser.add_argument(
         "--engine",
@@ -128,7 +129,7 @@ def configure(parser) -> None:
     )  # fmt: skip
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from srhc_drake.analysis.studies.certification import MonteCarloOptions, certify
     from srhc_drake.cli.common import settings_from_args
     from srhc_drake.core.errors import InputError

@@ -14,6 +14,7 @@ and the stated upper limit on P(collision) (:func:`srhc_drake.analysis.studies.s
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 
@@ -42,7 +43,7 @@ def parents() -> list:
     ]  # fmt: skip
 
 
-def configure(parser) -> None:
+def configure(parser: argparse.ArgumentParser) -> None:
     from srhc_drake.cli.robot_scope import add_point_robot_argument
 
     add_point_robot_argument(parser)
@@ -139,7 +140,7 @@ def _u_max_list(args, scenario, count: int):
     return vals[0] if len(vals) == 1 else vals
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from srhc_drake.cli.robot_scope import refuse_vehicle
 
     refuse_vehicle(args, "risk")

@@ -13,11 +13,12 @@ is given and the upper limit exceeds it, else 0; 2 on bad input.
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 
 
-def run_sampled(args) -> int:
+def run_sampled(args: argparse.Namespace) -> int:
     from srhc_drake.analysis.studies.sampled_rare_event import design_risk
     from srhc_drake.core.checks import positive
     from srhc_drake.core.errors import InputError

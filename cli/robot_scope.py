@@ -12,12 +12,14 @@ argparse "unrecognized arguments" or a study of the point under the vehicle's na
 
 from __future__ import annotations
 
+import argparse
+
 from srhc_drake.core.errors import InputError
 
 __all__ = ["add_point_robot_argument", "refuse_vehicle"]
 
 
-def add_point_robot_argument(parser) -> None:
+def add_point_robot_argument(parser: argparse.ArgumentParser) -> None:
     """``--robot`` (default ``point``; any other value is refused by :func:`refuse_vehicle`)."""
     parser.add_argument(
         "--robot",
@@ -27,7 +29,7 @@ def add_point_robot_argument(parser) -> None:
     )
 
 
-def refuse_vehicle(args, command: str) -> None:
+def refuse_vehicle(args: argparse.Namespace, command: str) -> None:
     """Raise the one-line :class:`InputError` of ``--robot`` when it names a vehicle."""
     robot = str(getattr(args, "robot", "point"))
     if robot == "point":

@@ -53,11 +53,13 @@ on stderr saying why; 2 on bad input. ``--summary`` prints a few lines with the 
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -67,6 +69,10 @@ from srhc_drake.core.outputs import write_text
 from srhc_drake.core.variants import CONTROLLERS, check_time_penalty_law
 from srhc_drake.diagrams.robots import robot_from_settings
 from srhc_drake.scenario.validation import SENSING_NEEDS_U_MAX
+
+if TYPE_CHECKING:
+    from srhc_drake.planning.plan import Plan
+    from srhc_drake.scenario import Scenario
 
 VARIANTS = CONTROLLERS
 
@@ -90,7 +96,7 @@ def parents() -> list:
     ]  # fmt: skip
 
 
-def configure(parser) -> None:
+def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", help="shipped scenario name or YAML path")
     parser.add_argument(
         "--meshcat",
@@ -115,7 +121,14 @@ def configure(parser) -> None:
     )
 
 
-def draw_trajectory_png(path, scenario, result, plan=None, *, known=None) -> Path:
+def draw_trajectory_png(
+    path: str | Path,
+    scenario: Scenario,
+    result: Any,
+    plan: Plan | None = None,
+    *,
+    known: np.ndarray | None = None,
+) -> Path:
     """Fig. 2 of the paper: ``srhc_drake.viz.scene_figures.draw_scene`` (V contours, obstacles, ε and R
     circles, waypoints, the scenario's start, goal) with the noisy trajectory on top, zoomed to the
     run. The domains the run used that the final plan does not show are labelled for why they
@@ -189,7 +202,7 @@ def _domains_used(result):
     return out
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
     from srhc_drake.scenario import load_scenario
 

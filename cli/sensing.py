@@ -17,6 +17,7 @@ certified (with (19s) and the buffers) and no batch or Drake run collides or tim
 
 from __future__ import annotations
 
+import argparse
 import json
 
 from srhc_drake.core.errors import InputError
@@ -34,7 +35,7 @@ def parents() -> list:
                    json="write the study as JSON")]  # fmt: skip
 
 
-def configure(parser) -> None:
+def configure(parser: argparse.ArgumentParser) -> None:
     from srhc_drake.cli.robot_scope import add_point_robot_argument
 
     add_point_robot_argument(parser)
@@ -47,7 +48,7 @@ def configure(parser) -> None:
     )
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from srhc_drake.cli.robot_scope import refuse_vehicle
 
     refuse_vehicle(args, "sensing")

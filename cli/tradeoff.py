@@ -11,6 +11,7 @@ outer exit, 1 otherwise, 2 on bad input.
 
 from __future__ import annotations
 
+import argparse
 import json
 
 from srhc_drake.core.outputs import save_figure, write_text
@@ -23,7 +24,7 @@ def parents() -> list:
     return [shared("runs", "seed", runs="runs per point (default 1000)")]
 
 
-def configure(parser) -> None:
+def configure(parser: argparse.ArgumentParser) -> None:
     from srhc_drake.cli.robot_scope import add_point_robot_argument
 
     add_point_robot_argument(parser)
@@ -42,7 +43,7 @@ def configure(parser) -> None:
     parser.add_argument("--png", metavar="PATH", help="write the chart")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from srhc_drake.cli.robot_scope import refuse_vehicle
 
     refuse_vehicle(args, "tradeoff")

@@ -6,8 +6,10 @@
   pyproject.toml. The real tree is checked by ``make lint`` itself (mypy on the whole package
   takes about 20 s without a cache); import-linter on the real tree takes under a second and runs
   here too.
-- Every public function and method of srhc_drake's method packages and of diagrams/ has annotated
-  parameters and return (an ``ast`` walk; numba kernels excepted, see ``_is_kernel``).
+- Every public function and method of srhc_drake's method packages, of diagrams/, analysis/ and
+  cli/ has annotated parameters and return (an ``ast`` walk; numba kernels excepted, see
+  ``_is_kernel``); analysis/ has a list of older functions still to annotate, which only shrinks
+  (``ANALYSIS_TO_ANNOTATE``).
 """
 
 from __future__ import annotations
@@ -132,8 +134,163 @@ METHOD_PACKAGES = (
 )
 
 
+#: the top-level layers installed as srhc_drake.diagrams / .analysis / .cli
+LAYER_DIRS = ("diagrams", "analysis", "cli")
+
+#: public functions of analysis/ written before it was type-checked, still without annotations:
+#: the test fails on any other unannotated function, and on an entry here that is annotated now
+#: (so the list only shrinks)
+ANALYSIS_TO_ANNOTATE: dict[str, set[str]] = {
+    "analysis/baselines/linear_gaussian.py": {"simulate_linear"},
+    "analysis/baselines/tracking.py": {"Reference.at", "compare_on_scenario", "simulate_tracking"},
+    "analysis/checks/verify.py": {
+        "check_bounded",
+        "check_controlled",
+        "check_hitting_probability",
+        "check_time_penalty",
+        "format_table",
+    },
+    "analysis/figures.py": {
+        "bounded_figure",
+        "domain_energy_figure",
+        "fan_figure",
+        "histogram_figure",
+        "save_all",
+    },
+    "analysis/risk_figure.py": {"risk_figure", "u_max_text"},
+    "analysis/statistics.py": {
+        "ExactSum.add",
+        "empirical_bernstein_upper",
+        "fsum",
+        "json_value",
+        "standard_error",
+        "summary",
+    },
+    "analysis/studies/aerial.py": {
+        "aerial_study",
+        "batch_summary",
+        "drake_aerial_runs",
+        "main",
+        "plot_aerial",
+        "validate_cell_runs",
+    },
+    "analysis/studies/agreement.py": {
+        "agreement_study",
+        "batch_samples",
+        "compare_samples",
+        "discrete_monitoring_model",
+        "drake_samples",
+        "main",
+        "sampled_agreement_study",
+        "sampled_batch_samples",
+    },
+    "analysis/studies/assembly.py": {
+        "StudyAssembler.add_chunk",
+        "assemble_study",
+        "bounded_theory",
+        "digest_chunk",
+        "open_chunks",
+    },
+    "analysis/studies/barn.py": {
+        "barn_plan",
+        "barn_study",
+        "barn_world",
+        "challenge_score",
+        "check_domains",
+        "corridor_plan",
+        "grid_path",
+    },
+    "analysis/studies/barn_drake.py": {"barn_drake_agreement", "barn_scenario"},
+    "analysis/studies/barn_rate.py": {"barn_rate_study"},
+    "analysis/studies/barn_sensing.py": {"barn_sensing_study", "sensing_plan"},
+    "analysis/studies/certification.py": {"point_study", "rate_certification", "vehicle_study"},
+    "analysis/studies/chunk_store.py": {
+        "ChunkStore.__init__",
+        "ChunkStore.verify",
+        "StudyLock.__init__",
+        "plan_hash",
+        "plan_parts",
+        "scenario_hash",
+        "study_identity",
+    },
+    "analysis/studies/durable.py": {"run_durable_study"},
+    "analysis/studies/executors.py": {
+        "DaskExecutor.__init__",
+        "DaskExecutor.chunks",
+        "LocalExecutor.chunks",
+        "lost_scheduler",
+        "make_executor",
+    },
+    "analysis/studies/montecarlo.py": {
+        "bounded_sweep",
+        "prepare_study",
+        "run_study",
+        "variants_for",
+    },
+    "analysis/studies/plan_file.py": {"load_plan"},
+    "analysis/studies/rare_event.py": {
+        "annulus_risk",
+        "bootstrap_t",
+        "combine",
+        "coverage",
+        "plan_risk",
+        "plan_theory",
+        "scenario_risk",
+    },
+    "analysis/studies/robots.py": {
+        "capped_penalty",
+        "ground_robot_study",
+        "main",
+        "plot_study",
+        "vehicle_drake_runs",
+    },
+    "analysis/studies/run_table.py": {
+        "batch_columns",
+        "concat_columns",
+        "quadrotor_columns",
+        "sampled_columns",
+        "study_columns",
+        "write_table",
+    },
+    "analysis/studies/sampled.py": {
+        "continuous_exact",
+        "ledger_bounded",
+        "plot_risk",
+        "rate_list",
+        "rate_study",
+        "risk_statement",
+        "risk_study",
+        "row_of",
+        "sampled_verdicts",
+    },
+    "analysis/studies/sampled_rare_event.py": {"design_risk", "is_summary"},
+    "analysis/studies/sampled_scale.py": {"merge_tallies", "run_scale_study"},
+    "analysis/studies/sensing.py": {
+        "certify_sensing_plan",
+        "check_sensing_run",
+        "drake_records",
+        "entry_cost",
+        "sensing_study",
+    },
+    "analysis/studies/sensing_rate.py": {
+        "batch_verdicts",
+        "sampled_drake_records",
+        "sampled_sensing_study",
+    },
+    "analysis/studies/sensing_result.py": {"sensing_certification"},
+    "analysis/studies/tradeoff.py": {
+        "check_tradeoff_work",
+        "parse_penalties",
+        "tradeoff_figure",
+        "tradeoff_point",
+        "tradeoff_study",
+    },
+    "analysis/studies/user_vehicle.py": {"user_vehicle_study"},
+}
+
+
 def _sources() -> list[Path]:
-    roots = [ROOT / "srhc_drake" / p for p in METHOD_PACKAGES] + [ROOT / "diagrams"]
+    roots = [ROOT / "srhc_drake" / p for p in METHOD_PACKAGES] + [ROOT / d for d in LAYER_DIRS]
     return sorted(f for r in roots for f in r.rglob("*.py") if not f.name.startswith("_"))
 
 
@@ -197,17 +354,23 @@ def test_the_annotation_walk_sees_a_missing_annotation():
 
 
 def test_public_functions_are_annotated():
-    """No public function or method of the method packages or diagrams/ lacks an annotation."""
-    missing = sorted(unannotated())
+    """No public function or method of the method packages, diagrams/, analysis/ or cli/ lacks an
+    annotation (but those of :data:`ANALYSIS_TO_ANNOTATE`, each of which still does)."""
+    known = {f"{path}:{name}" for path, names in ANALYSIS_TO_ANNOTATE.items() for name in names}
+    found = unannotated()
+    missing = sorted(found - known)
     assert not missing, "public functions without annotations:\n" + "\n".join(missing)
+    done = sorted(known - found)
+    assert not done, "annotated now, remove from ANALYSIS_TO_ANNOTATE:\n" + "\n".join(done)
 
 
 def test_mypy_checks_every_method_package():
-    """``[tool.mypy] packages`` names every sub-package of srhc_drake but analysis and cli (a
-    new sub-package is not left unchecked)."""
+    """``[tool.mypy] packages`` names every sub-package of srhc_drake, the symlinked layers
+    (diagrams, analysis, cli) included (a new sub-package is not left unchecked)."""
     import tomllib
 
     cfg = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mypy"]
     subs = {p.name for p in (ROOT / "srhc_drake").iterdir() if (p / "__init__.py").exists()}
-    assert {f"srhc_drake.{s}" for s in subs - {"analysis", "cli"}} == set(cfg["packages"])
+    assert set(LAYER_DIRS) <= subs
+    assert {f"srhc_drake.{s}" for s in subs} == set(cfg["packages"])
     assert cfg["modules"] == ["srhc_drake"]
