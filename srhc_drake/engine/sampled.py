@@ -88,7 +88,13 @@ if TYPE_CHECKING:
     from srhc_drake.scenario.model import Scenario
     from srhc_drake.world.clearance import World
 
-__all__ = ["SampledBatchResult", "simulate_sampled", "simulate_design", "simulate_naive", "TERMINATIONS"]
+__all__ = [
+    "SampledBatchResult",
+    "simulate_sampled",
+    "simulate_design",
+    "simulate_naive",
+    "TERMINATIONS",
+]
 
 GOAL, OUTER, TIMEOUT, COLLISION = TERM_GOAL, TERM_OUTER, TERM_TIMEOUT, TERM_COLLISION
 #: the terminations of markov.TERMINATIONS and a collision (the codes of markov.RUN_ENDS)
