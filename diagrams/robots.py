@@ -47,6 +47,7 @@ __all__ = [
     "make_robot",
     "robot_from_args",
     "VehicleFactory",
+    "WORLD_VEHICLE_REFUSED",
     "robot_from_settings",
 ]
 
@@ -72,6 +73,14 @@ UNICYCLE_NEEDS_BOUND = (
     "the unicycle at a control rate needs an input bound: give --u-max, or its limits --v-max / "
     "--omega-max (their speed bound is then the default); without one the sampled law is the "
     "unbounded exact law"
+)
+
+#: why a unicycle or quadrotor is refused in a world scenario: ``Scenario.inflated`` grows balls,
+#: and a world's shapes are not inflated by the footprint yet (the point robot plans there)
+WORLD_VEHICLE_REFUSED = (
+    "--robot {name} in a world scenario (shapes, scene file, map): the vehicle's footprint is "
+    "not inflated into such a world yet; run the point robot, or 'srhc barn --footprint R' for a "
+    "disc robot in the BARN worlds"
 )
 
 #: the speed-limited unicycle's recovery in ``srhc run`` (docs/robots.md, "Vehicles that lag"):
@@ -278,6 +287,10 @@ def make_robot(
         raise InputError("--robot", "the vehicle parameters need --robot unicycle or quadrotor")
     if name == "point":
         return Robot("point", scenario, scenario)
+    from srhc_drake.scenario.world_settings import has_world
+
+    if has_world(scenario):
+        raise InputError("--robot", WORLD_VEHICLE_REFUSED.format(name=name))
     if name == "quadrotor":
         from srhc_drake.robots.quadrotor import QuadrotorVehicle
 

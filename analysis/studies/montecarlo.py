@@ -405,14 +405,19 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
 
         diagram = ctx.cache.get("diagram")
         if diagram is None:
+            from srhc_drake.planning.geodesic_horizon import GeodesicRecedingHorizon
             from srhc_drake.planning.plan import Plan
-            from srhc_drake.planning.plan_selection import is_scenario_plan
+            from srhc_drake.planning.plan_selection import is_scenario_plan, plan_method
 
             # the scenario's own plan (its provenance says so): the receding horizon that
             # reproduces it (and recovers after an outer exit); any other plan (--plan P,
             # hand-built): that fixed sequence
             if isinstance(ctx.plan, Plan) and is_scenario_plan(scenario, ctx.plan):
                 source = RecedingHorizon(scenario, seed=ctx.plan.seed)
+            elif isinstance(ctx.plan, Plan) and plan_method(scenario) == "geodesic":
+                # a world scenario: the plan's domains, a recovery replans geodesically from the
+                # exit state (never the navigation function's receding horizon: no walls in it)
+                source = GeodesicRecedingHorizon(scenario, plan=ctx.plan)
             else:
                 source = list(ctx.domains)
             diagram = build_navigation_diagram(

@@ -41,13 +41,11 @@ def select_navigation(
 
 def plan_method(scenario: Scenario) -> str:
     """``planner.method`` resolved: ``auto`` is ``navigation`` for a ball scenario (as before the
-    geodesic planner existed) and ``geodesic`` for a scenario with a ``world`` entry."""
-    from srhc_drake.scenario.world_settings import has_world
+    geodesic planner existed) and ``geodesic`` for a scenario with a ``world`` entry
+    (:func:`srhc_drake.planning.geodesic_horizon.resolved_plan_method`)."""
+    from srhc_drake.planning.geodesic_horizon import resolved_plan_method
 
-    m = getattr(scenario.planner, "method", "auto") or "auto"
-    if m == "auto":
-        return "geodesic" if has_world(scenario) else "navigation"
-    return m
+    return resolved_plan_method(scenario)
 
 
 def plan_scenario(scenario: Scenario, *, seed: int | None = None, **options: Any) -> Plan:

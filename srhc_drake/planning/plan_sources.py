@@ -19,6 +19,7 @@ import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.core.geometry import Domain
+from srhc_drake.planning.geodesic_horizon import GeodesicRecedingHorizon
 from srhc_drake.planning.plan import Plan
 from srhc_drake.planning.receding_horizon import RecedingHorizon
 from srhc_drake.planning.sensing import SensingPlan, SensingRecedingHorizon
@@ -46,6 +47,7 @@ __all__ = [
     "PlanArgument",
     "PlanSource",
     "RecedingHorizonSource",
+    "WORLD_SENSING_REFUSED",
     "horizon_domain",
     "plan_source",
 ]
@@ -174,7 +176,10 @@ class RecedingHorizonSource:
     """
 
     def __init__(
-        self, receding_horizon: RecedingHorizon, goal: npt.ArrayLike, goal_tolerance: float
+        self,
+        receding_horizon: RecedingHorizon | GeodesicRecedingHorizon,
+        goal: npt.ArrayLike,
+        goal_tolerance: float,
     ):
         self.rh = receding_horizon
         self.goal = np.asarray(goal, dtype=float)
@@ -226,7 +231,21 @@ class PlanSource(Protocol):
 #: a receding horizon, a :class:`~srhc_drake.planning.plan.Plan` or a sensing plan (their domains,
 #: fixed), or a sequence of domains (fixed)
 PlanArgument = (
-    FixedPlanSource | RecedingHorizonSource | RecedingHorizon | Plan | SensingPlan | Sequence | None
+    FixedPlanSource
+    | RecedingHorizonSource
+    | RecedingHorizon
+    | GeodesicRecedingHorizon
+    | Plan
+    | SensingPlan
+    | Sequence
+    | None
+)
+
+#: why the Drake diagram refuses sensing in a world scenario (its sensing planner's V is the
+#: navigation function of the sensed balls)
+WORLD_SENSING_REFUSED = (
+    "sensing in a world scenario (shapes, scene file, map) is run by 'srhc barn --sensing'; the "
+    "Drake diagram's sensing planner plans in ball worlds only"
 )
 
 
@@ -237,18 +256,27 @@ def plan_source(
 
     ``None``: the receding horizon of the scenario (replans at every switch; with
     ``sensing.radius > 0`` the sensing one of :mod:`srhc_drake.planning.sensing`), seeded by
-    ``seed`` (default ``scenario.seed``). A receding horizon: that one. A plan, a sensing plan or a
+    ``seed`` (default ``scenario.seed``); for a scenario whose plan method is ``geodesic``
+    (:func:`srhc_drake.planning.plan_selection.plan_method`: a world scenario) the windows of its
+    geodesic plan, :class:`~srhc_drake.planning.geodesic_horizon.GeodesicRecedingHorizon`
+    (sensing there: InputError, :data:`WORLD_SENSING_REFUSED`). A receding horizon: that one. A plan, a sensing plan or a
     sequence of domains: the fixed sequence, no replanning, ``planner.horizon`` domains ahead.
     """
     goal, tol = scenario.goal_array, scenario.goal_tolerance
     if isinstance(plan, FixedPlanSource | RecedingHorizonSource):
         return plan
     if plan is None:
-        if scenario.sensing.radius > 0:  # unknown obstacles (docs/sensing.md)
+        from srhc_drake.planning.plan_selection import plan_method
+
+        if plan_method(scenario) == "geodesic":  # a world scenario: never the ball planner
+            if scenario.sensing.radius > 0:
+                raise InputError("sensing.radius", WORLD_SENSING_REFUSED)
+            plan = GeodesicRecedingHorizon(scenario, seed=seed)
+        elif scenario.sensing.radius > 0:  # unknown obstacles (docs/sensing.md)
             plan = SensingRecedingHorizon(scenario, seed=seed)
         else:
             plan = RecedingHorizon(scenario, seed=seed)
-    if isinstance(plan, RecedingHorizon):
+    if isinstance(plan, RecedingHorizon | GeodesicRecedingHorizon):
         return RecedingHorizonSource(plan, goal, tol)
     if isinstance(plan, Plan | SensingPlan):
         domains = list(plan.domains)

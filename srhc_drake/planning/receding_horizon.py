@@ -49,7 +49,9 @@ class RecedingHorizon:
 
     Parameters
     ----------
-    scenario: a :class:`srhc_drake.scenario.model.Scenario`.
+    scenario: a :class:`srhc_drake.scenario.model.Scenario` planned by the navigation function
+        (a world scenario, whose obstacles are not balls, is refused with InputError:
+        :class:`~srhc_drake.planning.geodesic_horizon.GeodesicRecedingHorizon` plans those).
     seed: seed of the randomized planner (default ``scenario.seed``).
     nav: a navigation function to use (default: from the scenario, k chosen automatically).
     eps_fraction: ``f`` in ``ε_i = min(eps_max, f d_i, f R_i)``.
@@ -73,6 +75,11 @@ class RecedingHorizon:
         k_rule: str | None = None,
         **path_options: Any,
     ):
+        from srhc_drake.planning.geodesic_horizon import NAVIGATION_IN_WORLD
+        from srhc_drake.scenario.world_settings import has_world
+
+        if has_world(scenario):  # its balls are none of its obstacles: domains through walls
+            raise InputError("planner.method", NAVIGATION_IN_WORLD)
         self.scenario = scenario
         self.settings = scenario.planner
         self.seed = int(scenario.seed if seed is None else seed)

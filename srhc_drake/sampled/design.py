@@ -88,6 +88,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "SampledDesign",
+    "WORLD_DESIGN_REFUSED",
     "design_for_rate",
     "saturate",
     "recovery_domain",
@@ -107,6 +108,13 @@ __all__ = [
 
 #: the largest penalty used (e^(−M) is then below the rounding of g_M)
 M_CAP = 700.0
+
+#: why :func:`design_for_rate` refuses a world scenario: its buffers grow balls and its risk
+#: bound counts them; a world of shapes has its own design (srhc_drake.sampled.world_design)
+WORLD_DESIGN_REFUSED = (
+    "a sampled-data design in a world scenario (shapes, scene file, map) is made by 'srhc barn "
+    "--rate HZ --u-max U' (srhc_drake.sampled.world_design); this design pads ball worlds only"
+)
 
 
 # ------------------------------------------------------------------------------- kernels
@@ -724,7 +732,10 @@ def design_for_rate(
     from :func:`srhc_drake.sampled.penalised.penalty_for_input_bound_q` (docs/sampled_data.md §10).
     """
     from srhc_drake.exitlaw.time_penalty import check_time_penalty
+    from srhc_drake.scenario.world_settings import has_world
 
+    if has_world(scenario):  # its buffers pad balls; a world's shapes: sampled.world_design
+        raise InputError("u_max", WORLD_DESIGN_REFUSED)
     q = check_time_penalty(
         getattr(scenario.controller, "time_penalty", 0.0) if q is None else q, "time_penalty"
     )

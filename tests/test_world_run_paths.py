@@ -1,0 +1,187 @@
+"""Every way a world scenario (shapes, scene file, occupancy map, BARN) reaches a run plans with the
+geodesic planner, never with the navigation function's receding horizon (issue 23): the Drake
+diagram's default plan source (``srhc run``, ``srhc diagram``), its recovery, ``srhc montecarlo
+--engine drake``; the modes that cannot (a vehicle's footprint, the ball design at a rate, the
+ball sensing planner) refuse with one line.
+
+Each domain handed to a run must keep ``R_i ≤ ĉ(x_i) − clearance_margin`` (ĉ the world's certified
+clearance, World.clearance less its error bound), and the domains are those of
+:func:`srhc_drake.planning.plan_selection.plan_scenario`. Before this, the default plan source of
+office_2d was the navigation function's receding horizon over the (empty) derived ball world:
+its first domains had R = 1.0 at waypoints 0.71 m from the desk.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from srhc_drake.core.errors import InputError
+from srhc_drake.planning.clearance_conditions import certified_clearance
+from srhc_drake.planning.geodesic_horizon import GeodesicRecedingHorizon
+from srhc_drake.planning.plan_selection import plan_scenario
+from srhc_drake.planning.plan_sources import plan_source
+from srhc_drake.scenario import load_scenario
+from srhc_drake.scenario.world_settings import scenario_world
+
+WORLDS = ["office_2d", "two_rooms_map", "barn_0", "forest_room_3d"]
+
+
+def _assert_certified(scenario, domains):
+    """Every domain's outer ball lies in the free space with the clearance margin: R_i + margin
+    ≤ ĉ(x_i), and ĉ(x_i) > 0 (the waypoints are free)."""
+    world = scenario_world(scenario)
+    C = np.array([d.center for d in domains], float)
+    R = np.array([d.R for d in domains], float)
+    c = certified_clearance(world, C)
+    assert np.all(c > 0), "a waypoint is not in the free space"
+    slack = c - scenario.planner.clearance_margin - R
+    assert np.all(slack >= -1e-9), f"domain {int(np.argmin(slack))} reaches into an obstacle"
+
+
+def _same_domains(a, b):
+    assert len(a) == len(b)
+    for d, e in zip(a, b, strict=True):
+        np.testing.assert_allclose(d.center, e.center, rtol=0, atol=1e-12)
+        assert abs(d.R - e.R) <= 1e-12 and abs(d.eps - e.eps) <= 1e-12
+
+
+@pytest.mark.parametrize("name", WORLDS)
+def test_default_plan_source_walks_the_geodesic_plan(name):
+    """The diagram's default source (plan=None): start, then replan at a point of every reached
+    ε-sphere, hands out exactly plan_scenario's domains, each certified."""
+    sc = load_scenario(name)
+    plan = plan_scenario(sc)
+    src = plan_source(sc, None)
+    assert isinstance(src.rh, GeodesicRecedingHorizon)
+    h = src.start(sc.start_array)
+    got = [h.active]
+    e = np.zeros(sc.n)
+    e[0] = 1.0
+    while not h.active_is_goal:
+        d = h.active
+        h = src.next(h, d.center + d.eps * e)
+        got.append(h.active)
+    _same_domains(got, plan.domains)
+    _assert_certified(sc, got)
+    assert h.recoveries == 0 and h.payload == 0  # generation 0: no recovery
+
+
+def test_recovery_plans_geodesically_from_the_exit_state():
+    """An outer exit (a state off the reached sphere) gets a fresh geodesic plan from that state:
+    a new generation, the state inside its first domain, every domain certified."""
+    sc = load_scenario("office_2d")
+    rh = GeodesicRecedingHorizon(sc)
+    rh.start()
+    x = np.array([5.0, 3.0])  # free, between the wall x = 4 and the meeting table, off the plan
+    window = rh.replan(x, 0)
+    assert rh.generation == 1 and rh.first_index == 0
+    assert np.linalg.norm(x - window[0].center) < window[0].R
+    _assert_certified(sc, rh.domains)
+    np.testing.assert_allclose(rh.domains[-1].center, sc.goal_array, atol=1e-12)
+    assert rh.nav is rh.plan().value  # the V of the verdicts is the recovery plan's
+    with pytest.raises(Exception, match="not in the free space"):
+        rh.recover(np.array([4.0, 2.0]))  # inside the wall
+
+
+def test_drake_run_of_office_keeps_out_of_the_walls():
+    """``srhc run office_2d``'s diagram (build_navigation_diagram with plan=None): the domains the
+    run used are plan_scenario's first ones, certified, and the path keeps positive clearance
+    from the true shapes."""
+    from srhc_drake.diagrams.builder import simulate
+
+    sc = load_scenario("office_2d")
+    r = simulate(sc, 0, t_max=40.0)
+    plan = plan_scenario(sc)
+    used = []
+    for s in r.markov.segments:
+        if not used or not np.array_equal(used[-1].center, s.center):
+            used.append(s)
+    assert len(used) >= 3
+    _same_domains(used, plan.domains[: len(used)])
+    _assert_certified(sc, used)
+    c = scenario_world(sc).clearance(r.x)
+    assert float(np.min(c)) > 0
+
+
+def test_navigation_receding_horizon_refuses_a_world():
+    """The navigation function's receding horizon (and what is built on it: the vehicles' lag
+    tolerant horizon, the aerial batch) refuses a world scenario with one line."""
+    from srhc_drake.planning.receding_horizon import RecedingHorizon
+
+    with pytest.raises(InputError, match="geodesic") as exc:
+        RecedingHorizon(load_scenario("office_2d"))
+    assert exc.value.field == "planner.method" and "\n" not in str(exc.value)
+
+
+def test_montecarlo_drake_engine_uses_the_geodesic_horizon(monkeypatch):
+    """``srhc montecarlo office_2d --engine drake``: the diagram's source is the geodesic horizon
+    over the study's plan (it recovers geodesically after an outer exit of the bounded law)."""
+    import dataclasses
+
+    from srhc_drake.analysis.studies import montecarlo as mc
+    from srhc_drake.diagrams import builder
+
+    sc = load_scenario("office_2d")
+    sc = sc.replace(simulation=dataclasses.replace(sc.simulation, t_max=2.0))
+    plan = plan_scenario(sc)
+    seen = []
+    real = builder.build_navigation_diagram
+
+    def spy(scenario, **kw):
+        seen.append(kw.get("plan"))
+        return real(scenario, **kw)
+
+    monkeypatch.setattr(builder, "build_navigation_diagram", spy)
+    mc.run_study(sc, plan, "bounded", runs=1, engine="drake", verdicts=False)
+    assert len(seen) == 1 and isinstance(seen[0], GeodesicRecedingHorizon)
+    _same_domains(seen[0].domains, plan.domains)
+
+
+def test_sampled_naive_run_follows_the_geodesic_plan():
+    """``srhc run office_2d --rate 50`` (no input bound): the sampled diagram's plan is
+    plan_scenario's."""
+    from srhc_drake.diagrams.sampled import build_sampled_diagram
+
+    sc = load_scenario("office_2d")
+    nav = build_sampled_diagram(sc, rate_hz=50.0)
+    _same_domains(nav.plan.domains, plan_scenario(sc).domains)
+
+
+def _vehicle(sc):
+    from srhc_drake.diagrams.robots import make_robot
+
+    return make_robot(sc, "unicycle")
+
+
+def _ball_design(sc):
+    from srhc_drake.sampled.design import design_for_rate
+
+    return design_for_rate(sc, 100.0, 1.0)
+
+
+def _ball_sensing(sc):
+    import dataclasses
+
+    return plan_source(sc.replace(sensing=dataclasses.replace(sc.sensing, radius=2.0)), None)
+
+
+@pytest.mark.parametrize(
+    "call, field",
+    [(_vehicle, "--robot"), (_ball_design, "u_max"), (_ball_sensing, "sensing.radius")],
+    ids=["vehicle", "ball-design-at-a-rate", "ball-sensing"],
+)
+def test_modes_without_world_support_refuse_in_one_line(call, field):
+    sc = load_scenario("office_2d")
+    with pytest.raises(InputError) as exc:
+        call(sc)
+    assert exc.value.field == field and "\n" not in str(exc.value)
+
+
+def test_cli_run_at_a_rate_with_a_bound_refuses_a_world(capsys):
+    from srhc_drake.cli.main import main
+
+    code = main(["run", "office_2d", "--rate", "50", "--u-max", "1", "--out", "/tmp/_never"])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "srhc barn" in err[0]
