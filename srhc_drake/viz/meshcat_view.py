@@ -5,7 +5,8 @@
 ``pydrake.geometry.Meshcat``:
 
 * the workspace boundary ∂W (a circle; three great circles in 3-D) and the obstacles O (paper
-  Section II),
+  Section II); for a world scenario (shapes, scene file, occupancy map) the world's true shapes
+  and workspace outline instead (:func:`srhc_drake.viz.meshcat_world.draw_world_meshcat`),
 * every waypoint x_i with its ε_i circle (red, the target N_i) and R_i circle (grey, N_i^c), as
   they are planned by the receding horizon (paper Fig. 1),
 * the active domain highlighted (thick blue ε and R circles),
@@ -201,6 +202,10 @@ class NavigationVisualizer(LeafSystem):
         self._recording = False
         self._record_t0 = 0.0
         self.sensing = None
+        from srhc_drake.scenario.world_settings import has_world, scenario_world
+
+        #: a world scenario's world (shapes, scene file, map), drawn with its true shapes
+        self.world = scenario_world(scenario) if has_world(scenario) else None
         if float(getattr(getattr(scenario, "sensing", None), "radius", 0.0) or 0.0) > 0:
             from srhc_drake.planning.navigation import SphereWorld
             from srhc_drake.planning.sensing import Sensing
@@ -213,7 +218,21 @@ class NavigationVisualizer(LeafSystem):
         """Workspace boundary, obstacles, start and goal."""
         mc, sc = self.meshcat, self.scenario
         mc.Delete(ROOT)
-        if self.n == 2:
+        if self.world is not None:  # a world scenario: its true shapes (meshcat_world)
+            from srhc_drake.viz.meshcat_world import draw_world_meshcat
+
+            if self.n == 3:
+                for hidden in ("/Grid", "/Axes", "/Background"):
+                    mc.SetProperty(hidden, "visible", False)
+            draw_world_meshcat(mc, self.world, ROOT)
+            self.fit_camera(*self._scene_balls(initial=True))
+            if self.n == 2:
+                goal_ring = circle_vertices(sc.goal_array, sc.goal_tolerance)
+                mc.SetLine(f"{ROOT}/goal", goal_ring, 3.0, _GOAL)
+            else:
+                mc.SetObject(f"{ROOT}/goal", Sphere(sc.goal_tolerance), Rgba(0.1, 0.3, 0.95, 0.4))
+                mc.SetTransform(f"{ROOT}/goal", RigidTransform(sc.goal_array))
+        elif self.n == 2:
             self.fit_camera(*self._scene_balls(initial=True))
             mc.SetLine(
                 f"{ROOT}/workspace",
@@ -296,6 +315,10 @@ class NavigationVisualizer(LeafSystem):
             if np.all(c + o.radius >= lo) and np.all(c - o.radius <= hi):
                 P.append(c)
                 r.append(float(o.radius))
+        if self.world is not None:  # a world: its whole extent
+            wlo, whi = (np.asarray(v, float) for v in self.world.extent())
+            P += [wlo, whi]
+            r += [0.0, 0.0]
         for x in extra:
             P.append(np.asarray(x, dtype=float)[: self.n])
             r.append(0.0)
