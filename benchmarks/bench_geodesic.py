@@ -13,17 +13,22 @@ function, on BARN worlds and on crowded random ball worlds.
   (the planner's own widest path reaches ``clearance_margin + h√2``; seeds without one are
   counted apart), and the plan time; then plan time against the obstacle count.
 
-Not measured: 400 and 1000 obstacles. The generator's rejection sampling (a Python loop over the
-placed balls per attempt) takes minutes there, and 1000 balls of radius 0.2–0.6 with gaps of 0.1
-cannot fit in B(0, 9) at all (their area alone exceeds it).
+Plan time against the obstacle count, 10 to 1000 (``counts``, default 10, 25, 50, 100, 200, 500,
+1000; medians). Up to 200 the worlds are the issue's (radii 0.2–0.6); 500 or 1000 balls of radius
+0.2–0.6 with gaps of 0.1 cannot fit in B(0, 9) (their area alone, ≈ 272 and 545 m², exceeds its
+254 m²), so above 200 the radii shrink with the count: each ball grown by half the gap covers, on
+average, the area it covers at 200, i.e. ``r + gap/2`` uniform in ``[0.25, 0.65] · √(200/count)``
+(:func:`crowded_radii`; at 1000: r ∈ [0.062, 0.241]), which keeps the covered fraction of the
+disc that of the 200-obstacle worlds.
 
 Measured on this host (2 shared cores, 2026-05): BARN, all 30 planned and certified, median
 0.37 s, worst 0.71 s; random worlds with 100 obstacles, 20 of 20 seeds planned and certified
 (median 0.32 s, worst 0.48 s); with 200, 20 of 20 (median 0.48 s, worst 0.60 s); 10 and 50
 obstacles 0.54 / 0.51 s median (3 seeds; the grid, not the obstacles, sets the time).
 
-``run(barn=30, seeds=20, counts=(10, 50, 100, 200), nav=True) -> dict`` with ``rows``
-for ``srhc bench``; ``python benchmarks/bench_geodesic.py [--json PATH]`` prints and writes it.
+``run(barn=30, seeds=20, counts=COUNTS, nav=True) -> dict`` with ``rows`` for ``srhc bench``;
+``python benchmarks/bench_geodesic.py [--json PATH] [--counts 10,25,...] [--seeds N]`` prints and
+writes it (``--only-counts`` skips the sphere and BARN parts).
 """
 
 from __future__ import annotations
@@ -96,6 +101,22 @@ def barn_worlds(count: int = 30) -> list[dict]:
     return out
 
 
+#: the obstacle counts of the plan-time curve
+COUNTS = (10, 25, 50, 100, 200, 500, 1000)
+
+#: the gap between balls of the crowded worlds, and the count up to which their radii are 0.2–0.6
+GAP, FULL_SIZE_UP_TO = 0.1, 200
+
+
+def crowded_radii(count: int) -> tuple[float, float]:
+    """The radius range of the crowded worlds with ``count`` balls (module docstring): (0.2, 0.6)
+    up to 200, else ``r + gap/2`` in ``[0.25, 0.65] · √(200/count)``."""
+    if count <= FULL_SIZE_UP_TO:
+        return (0.2, 0.6)
+    s = (FULL_SIZE_UP_TO / count) ** 0.5
+    return (0.25 * s - GAP / 2, 0.65 * s - GAP / 2)
+
+
 def random_worlds(count: int, seeds: int) -> dict:
     from srhc_drake.core.errors import InputError
     from srhc_drake.planning.random_worlds import random_scenario
@@ -103,18 +124,23 @@ def random_worlds(count: int, seeds: int) -> dict:
     rows = []
     for seed in range(seeds):
         try:
-            sc = random_scenario(seed, 2, count, gap=0.1, radius_range=(0.2, 0.6))
+            t0 = time.perf_counter()
+            sc = random_scenario(seed, 2, count, gap=GAP, radius_range=crowded_radii(count))
+            make = time.perf_counter() - t0
         except InputError as exc:
             rows.append({"seed": seed, "fits": False, "error": str(exc)})
             continue
         r = _plan(_geodesic(sc))
         no_path = (not r["ok"]) and "cannot be reached" in r.get("error", "")
-        rows.append({"seed": seed, "fits": True, "path_exists": not no_path, **r})
+        rows.append(
+            {"seed": seed, "fits": True, "path_exists": not no_path, "make_seconds": make, **r}
+        )
     with_path = [r for r in rows if r.get("fits") and r["path_exists"]]
     planned = [r for r in with_path if r["ok"] and r["certified"]]
     secs = [r["seconds"] for r in rows if r.get("fits")]
     return {
         "count": count,
+        "radius_range": list(crowded_radii(count)),
         "seeds": seeds,
         "fit": sum(1 for r in rows if r.get("fits")),
         "path_exists": len(with_path),
@@ -130,14 +156,17 @@ def run(
     *,
     barn: int = 30,
     seeds: int = 20,
-    counts: tuple[int, ...] = (10, 50, 100, 200),
+    counts: tuple[int, ...] = COUNTS,
     nav: bool = True,
+    spheres: bool = True,
+    curve_seeds: int | None = None,
 ) -> dict:
-    spheres = sphere_worlds(nav)
+    """The three parts of the module docstring; ``curve_seeds``: seeds per count off 100 and 200
+    (default max(3, seeds // 4))."""
+    sph = sphere_worlds(nav) if spheres else []
     b = barn_worlds(barn) if barn else []
-    crowded = {
-        c: random_worlds(c, seeds if c in (100, 200) else max(3, seeds // 4)) for c in counts
-    }
+    other = max(3, seeds // 4) if curve_seeds is None else int(curve_seeds)
+    crowded = {c: random_worlds(c, seeds if c in (100, 200) else other) for c in counts}
     rows = []
     if b:
         secs = [r["seconds"] for r in b]
@@ -164,6 +193,16 @@ def run(
                 "better": "higher",
             },
         ]
+    for c, r in crowded.items():
+        rows.append(
+            {
+                "name": f"random worlds, {c} obstacles: plan time, median of {r['fit']} seeds",
+                "value": r["seconds_median"],
+                "unit": "s",
+                "goal": 1.0,
+                "better": "lower",
+            }
+        )
     for c in (100, 200):
         if c in crowded:
             r = crowded[c]
@@ -185,7 +224,7 @@ def run(
             ]
     return {
         "rows": rows,
-        "sphere_worlds": spheres,
+        "sphere_worlds": sph,
         "barn": b,
         "crowded": {str(k): v for k, v in crowded.items()},
     }
@@ -228,14 +267,18 @@ if __name__ == "__main__":
     ap.add_argument("--json")
     ap.add_argument("--barn", type=int, default=30)
     ap.add_argument("--seeds", type=int, default=20)
-    ap.add_argument("--counts", default="10,50,100,200")
+    ap.add_argument("--counts", default=",".join(map(str, COUNTS)))
+    ap.add_argument("--curve-seeds", type=int, default=None)
     ap.add_argument("--no-nav", action="store_true")
+    ap.add_argument("--only-counts", action="store_true", help="the random worlds only")
     a = ap.parse_args()
     res = run(
-        barn=a.barn,
+        barn=0 if a.only_counts else a.barn,
         seeds=a.seeds,
         counts=tuple(int(c) for c in a.counts.split(",")),
         nav=not a.no_nav,
+        spheres=not a.only_counts,
+        curve_seeds=a.curve_seeds,
     )
     _print(res)
     if a.json:

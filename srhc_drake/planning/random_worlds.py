@@ -49,6 +49,9 @@ def random_scenario(
     goal = q0 + 0.65 * rho0 * np.ones(n) / np.sqrt(n)
     centers: list[np.ndarray] = []
     radii: list[float] = []
+    # the placed balls as arrays (the gap test of an attempt is one vectorized comparison)
+    C = np.empty((max(count, 1), n))
+    Rr = np.empty(max(count, 1))
     for _ in range(2000 * max(count, 1)):
         if len(centers) == count:
             break
@@ -60,8 +63,10 @@ def random_scenario(
             continue
         if np.linalg.norm(c - start) < r + start_gap or np.linalg.norm(c - goal) < r + goal_gap:
             continue
-        if any(np.linalg.norm(c - q) < r + rq + gap for q, rq in zip(centers, radii)):
+        k = len(centers)
+        if k and np.any(np.sqrt(np.sum((C[:k] - c) ** 2, axis=1)) < r + Rr[:k] + gap):
             continue
+        C[k], Rr[k] = c, r
         centers.append(c)
         radii.append(r)
     if len(centers) < count:
