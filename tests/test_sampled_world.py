@@ -136,3 +136,39 @@ def test_drake_runs_in_a_barn_world_take_the_world_clearance():
     assert row["drake_collisions"] == 0 and row["drake_verdict_failures"] == 0
     # the arrival means agree within 4 standard errors of their difference
     assert abs(row["mean_drake"] - row["mean_batch"]) <= 4 * row["se_difference"]
+
+
+def test_world_design_time_penalty_runs_through_the_design_command():
+    """One q-aware sampled command for every design: a World design with q > 0 carries its law
+    tables (exact, M = 0) as ``law_tables``, and the command the Drake controller reads
+    (``sampled_control_point`` on ``point_params``) is the time-penalised exact law of the
+    continuous engine (``time_penalty.control_row_q``), saturated at u_max, with the recovery
+    pull −u_max (x − c)/r beyond R."""
+    from srhc_drake.exitlaw.time_penalty import control_row_q
+    from srhc_drake.sampled.design import sampled_control_point
+    from srhc_drake.sampled.world_design import design_for_world
+
+    w = World([Ball([2.0, 0.0], 0.5)], BallWorkspace([0.0, 0.0], 5.0))
+    d = [Domain(np.zeros(2), 0.6, 0.1, is_goal=True)]
+    des = design_for_world(w, d, [0.3, 0.0], rate_hz=100, u_max=2, s=0.1, t_max=20,
+                           time_penalty=50.0)  # fmt: skip
+    assert des.time_penalty == 50.0 and des.law_tables is not None
+    params = des.point_params[0]
+    s2, u_max = 0.01, 2.0
+    checked = 0
+    assert 0.6 + des.shell < 0.75
+    for r in np.linspace(0.105, 0.75, 40):
+        x = np.array([r * math.cos(0.3), r * math.sin(0.3)])
+        u = np.zeros(2)
+        code = sampled_control_point(x, params, u)
+        if r < 0.6:
+            ref = np.zeros((1, 2))
+            control_row_q(x[None, :], 0, np.zeros(2), 0.1, 0.6, s2, des.law_tables, 0, ref)
+            ref = ref[0] * min(1.0, u_max / np.linalg.norm(ref[0]))
+            assert code == 0
+            np.testing.assert_allclose(u, ref, rtol=1e-12, atol=1e-15)
+            checked += 1
+        else:  # the recovery shell (code 1) and beyond it (2, lost): the pull toward c
+            assert code == (1 if r <= 0.6 + des.shell else 2)
+            np.testing.assert_allclose(u, -u_max * x / r, rtol=1e-12)
+    assert checked > 20

@@ -18,7 +18,7 @@ point dx = u dt + σ dW, σ = s·I, ‖u‖ ≤ u_max; it is also the unicycle's
 (:mod:`srhc_drake.robots.unicycle`: p obeys this SDE exactly for any heading, ‖u‖ ≤ u_max is the
 speed bound of the vehicle), whose body lies in the disc of radius ℓ + r_b about p — the
 ``footprint``. The law: the time-penalised exact law (q = ``time_penalty``) saturated at u_max
-(:func:`~srhc_drake.sampled.world_design.sampled_control_row_q`). Reported per world: collisions
+(the design's command, :func:`~srhc_drake.sampled.design.sampled_control_row_q`). Reported per world: collisions
 with their Clopper–Pearson 95 % interval, the proven per-run bound ``risk_bound`` (for runs whose
 samples are all covered) with the runs that had an uncovered or lost sample, success (the goal
 ball reached before 100 s, no collision), arrival and the challenge score.
@@ -92,7 +92,7 @@ def barn_rate_study(
         optimal_time,
     )
     from srhc_drake.engine.sampled import GOAL, simulate_sampled
-    from srhc_drake.sampled.world_design import law_tables, world_design_dict
+    from srhc_drake.sampled.world_design import world_design_dict
     from srhc_drake.world.barn import BARN_GOAL, BARN_START
 
     st = settings
@@ -134,7 +134,7 @@ def barn_rate_study(
             des.plan.domains, BARN_START, rate_hz=rate, n_paths=runs, seed=seed + n,
             law=des.law_params, shell=des.shell, s=st.s, t_max=TIME_LIMIT, world=world,
             footprint=st.footprint, cover=(des.buffer, des.buffer_workspace),
-            shell_rate=des.shell_rate, world_law_tables=law_tables(des)[1],
+            shell_rate=des.shell_rate, law_tables=des.law_tables,
         )  # fmt: skip
         cpu = time.process_time() - t0
         coll = res.collision

@@ -79,7 +79,6 @@ from srhc_drake.engine.results import PathEnds
 from srhc_drake.engine.world_collision import piece_hit_bound, world_gaps3
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.sampled import design as sd
-from srhc_drake.sampled.world_design import sampled_control_row_q
 
 if TYPE_CHECKING:
     from srhc_drake.core.geometry import Domain
@@ -310,7 +309,7 @@ def _run_path(
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
     seg_exit, seg_en, visit_led, use_world, J_w, s2w, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims,
-    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp, use_q, qtab_w, qtab,
+    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp, qtab,
 ):  # fmt: skip
     """One path (module docstring); writes row ``path − first`` of the outputs (caller indexes).
 
@@ -394,14 +393,10 @@ def _run_path(
             break
         # ---- the command
         if mode == DESIGN:
-            if use_q:  # the time-penalised law of a World design, saturated (sampled.world_design)
-                code = sampled_control_row_q(
-                    Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 4], qtab_w, i, U
-                )
-            else:  # the design's law, q-aware (an all-zero table row: the q = 0 law, bit for bit)
-                code = sd.sampled_control_row_q(
-                    Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], qtab, i, U
-                )
+            # the design's law, q-aware (an all-zero table row: the q = 0 law, bit for bit)
+            code = sd.sampled_control_row_q(
+                Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], qtab, i, U
+            )
             if code == 1:
                 nrs += 1
                 if prev_code == 0:
@@ -578,7 +573,7 @@ def _run_batch(
     term, t_end, energy, n_samples, rec_samples, rec_episodes, lost, outer_crossed, outer_first,
     ledger, u_peak, min_clear, eps_touch, goal_touch, coll_obj, uncovered, nseg, seg_dom, seg_t, seg_x,
     seg_exit, seg_en, visit_led, use_world, J_w, s2w, wk, wst, wP, wall, wsk, wsP, glo, gh, gdims,
-    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp, use_q, qtab_w, qtab,
+    cst, cit, wgrid, werr, wfaces, wsmode, wball, wlogm, wfp, qtab,
 ):  # fmt: skip
     for p in prange(P):
         _run_path(
@@ -590,7 +585,7 @@ def _run_batch(
             eps_touch[p:p + 1], goal_touch[p:p + 1], coll_obj[p:p + 1], uncovered[p:p + 1], nseg[p:p + 1], seg_dom[p],
             seg_t[p], seg_x[p], seg_exit[p], seg_en[p], visit_led[p:p + 1], use_world, J_w, s2w,
             wk, wst, wP, wall, wsk, wsP, glo, gh, gdims, cst, cit, wgrid, werr, wfaces, wsmode,
-            wball, wlogm, wfp, use_q, qtab_w, qtab,
+            wball, wlogm, wfp, qtab,
         )  # fmt: skip
 
 
@@ -696,7 +691,6 @@ def simulate_sampled(
     shell_rate: npt.ArrayLike | None = None,
     world: World | None = None,
     footprint: float = 0.0,
-    world_law_tables: npt.ArrayLike | None = None,
     law_tables: npt.ArrayLike | None = None,
 ) -> SampledBatchResult:
     """Simulate ``n_paths`` sampled-data runs over ``domains`` from ``x0`` at ``rate_hz``.
@@ -704,8 +698,7 @@ def simulate_sampled(
     mode ``design``: ``law`` is ``SampledDesign.law_params`` (per domain (c, ε, R, s², M, u_max,
     R + w)), ``shell`` its w, ``shell_rate`` its λ_i (``SampledDesign.shell_rate``, for the
     ``visit_ledger``) and ``law_tables`` its time-penalised law tables (``SampledDesign.tables``,
-    one row per domain; None: q = 0; ``world_law_tables``: those of a World design,
-    ``sampled.world_design``). mode ``naive``: the continuous law ``variant`` (exact | paper |
+    one row per domain, a World design's too; None: q = 0). mode ``naive``: the continuous law ``variant`` (exact | paper |
     bounded with the M column of ``law`` when given) held, optionally saturated at ``u_max``.
     σ = s·I or ``sigma`` (n × m); ``drift`` = (A, c) for b = A x + c (``substeps`` pieces per period
     when A ≠ 0); ``obstacles`` = (centers, radii) and ``workspace`` = (center, radius) define the
@@ -716,9 +709,7 @@ def simulate_sampled(
     by the ``footprint`` radius (the conservative bridge bound of
     :mod:`srhc_drake.engine.world_collision`, the continuous engine's), the clearance, the cover
     test and the ledger those of the World less the footprint (:func:`world_sample_risk`);
-    ``collision_object`` is −3 for a World collision. ``law_tables`` (design mode): the
-    time-penalised law's tables of a World design (``sampled.world_design.law_tables``), one row
-    per domain; the command is then ``world_design.sampled_control_row_q``.
+    ``collision_object`` is −3 for a World collision.
     """
     from srhc_drake.engine.arguments import (
         clearance_arrays,
@@ -786,17 +777,6 @@ def simulate_sampled(
             raise InputError("footprint", "needs a world (the ball path has no footprint)")
         wa, J_w = no_world_arrays(), 0.0
     s2w = float(np.max(np.linalg.eigvalsh(a)))
-    use_q = world_law_tables is not None
-    if use_q:
-        if code != DESIGN:
-            raise InputError(
-                "world_law_tables", "the time-penalised tables are for the design mode"
-            )
-        qtab_w = np.ascontiguousarray(np.asarray(world_law_tables, float))
-        if qtab_w.ndim != 2 or qtab_w.shape[0] != D:
-            raise InputError("world_law_tables", f"must have one row per domain ({D})")
-    else:
-        qtab_w = np.zeros((1, 1))
     qtab = np.zeros((D, 1)) if law_tables is None else np.ascontiguousarray(law_tables, float)
     if qtab.ndim != 2 or qtab.shape[0] != D or not np.all(np.isfinite(qtab)):
         raise InputError("law_tables", f"must be a finite array with {D} rows (one per domain)")
@@ -845,8 +825,7 @@ def simulate_sampled(
             np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), np.int64(code), x0, C, E,
             R, law, float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps),
             t_max, oc, orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]),
-            lam, *[v[lo:hi] for v in arrays], world is not None, J_w, s2w, *wa.args(), use_q,
-            qtab_w, qtab,
+            lam, *[v[lo:hi] for v in arrays], world is not None, J_w, s2w, *wa.args(), qtab,
         )  # fmt: skip
     wall = time.perf_counter() - t0
     return SampledBatchResult(

@@ -155,8 +155,11 @@ def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
 
 @kernel(inline=True)
 def _held_row(X, i, c, r, scale, out, u_max, U):
-    """U[i] = scale (X[i] − c), saturated at u_max (the last step of both command kernels)."""
-    if not abs(scale) * r <= 2.0 * u_max:
+    """U[i] = scale (X[i] − c), saturated at u_max (the last step of both command kernels); a
+    NaN scale (a law table read outside its range) gives the recovery pull −u_max (x − c)/r."""
+    if scale != scale:
+        scale = -u_max / r
+    elif not abs(scale) * r <= 2.0 * u_max:
         # saturate on the size |scale| r, not on its square: at M = M_CAP the law at r = R is
         # s²|g'|/(g + κ) with g + κ ≈ 1e-304, whose square overflows (the projection then gave
         # u = 0); a size beyond 2 u_max is only that, the pull of size u_max toward c

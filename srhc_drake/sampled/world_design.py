@@ -25,8 +25,9 @@ the ball distances; every number is the one of docs/sampled_data.md:
 * per domain the law: with ``time_penalty`` q = 0 the bounded law's M_i with sup‖u_M‖ = u_max
   and the shell rate λ_i (``design._domain_laws``); with q > 0 the time-penalised exact law
   u = a ∇ log ψ, (L − q)ψ = 0 (docs/time_penalty.md, its law table ``time_penalty.penalised_tables``)
-  saturated at u_max by radial projection (:func:`sampled_control_row_q`), M_i = 0 in
-  ``law_params`` and λ_i of the pull u_max (``shell_drift_rate(R_i, u_max)``). The risk bounds
+  saturated at u_max (the design's own command,
+  :func:`srhc_drake.sampled.design.sampled_control_row_q`, on law tables built with M = 0, the
+  exact law; the tables are the design's ``law_tables``), M_i = 0 in ``law_params`` and λ_i of the pull u_max (``shell_drift_rate(R_i, u_max)``). The risk bounds
   above hold for *any* held command with ‖u‖ ≤ u_max, so they are unchanged; the law only sets
   how fast the runs arrive (the bounded law without a time penalty crosses a BARN world in
   minutes: s = 0.1 diffuses slowly, and every run of BARN world 0 at 100 Hz timed out at 100 s).
@@ -47,9 +48,6 @@ import numpy.typing as npt
 
 from srhc_drake.core.checks import positive
 from srhc_drake.core.errors import InputError, PlanningError
-from srhc_drake.core.geometry import dist, radial_row
-from srhc_drake.core.jit import kernel
-from srhc_drake.exitlaw.time_penalty import control_row_q
 from srhc_drake.sampled import design as sd
 
 if TYPE_CHECKING:
@@ -62,34 +60,7 @@ __all__ = [
     "rate_buffers",
     "design_for_world",
     "world_design_dict",
-    "sampled_control_row_q",
 ]
-
-
-@kernel(inline=True)
-def sampled_control_row_q(X, i, c, eps, R, s2, u_max, tab, k, U):
-    """The held command of the time-penalised design at x = X[i] in domain (c, ε, R) (row k of
-    the law tables ``tab``) into U[i]; 0 inside the outer sphere, 1 beyond it.
-
-    * r < R: u = s² w(r) (x − c), the time-penalised exact law (``time_penalty.control_row_q``),
-      then radial projection onto ‖u‖ ≤ u_max;
-    * r ≥ R: u = −u_max (x − c)/r (the recovery pull, as ``design.sampled_control_row``).
-    """
-    r = dist(X[i], c)
-    if r == 0.0:
-        for q in range(X.shape[1]):
-            U[i, q] = 0.0
-        return 0
-    out = 0
-    if r < R:
-        w = control_row_q(X, i, c, eps, R, s2, tab, k, U)
-        if not w == w:
-            radial_row(X, i, c, -u_max / r, U)
-    else:
-        radial_row(X, i, c, -u_max / r, U)
-        out = 1 if r > R else 0
-    sd._saturate_row(U, i, u_max)
-    return out
 
 
 @dataclass(frozen=True)
@@ -167,7 +138,7 @@ def design_for_world(
     ``footprint``: the buffers of :func:`rate_buffers`, the plan checked against the world's
     clearance parts (PlanningError naming the first domain that does not keep them), the laws
     (module docstring). With ``time_penalty`` q > 0 the law tables are in
-    ``design.geometry`` (``(("time_penalty", q), tables)``, :func:`law_tables`)."""
+    ``design.law_tables`` (exact, M = 0) and ``design.time_penalty`` is q."""
     c = _rate(world, rate_hz, u_max, s, t_max, sensing)
     b = rate_buffers(
         world, rate_hz=rate_hz, u_max=u_max, s=s, t_max=t_max, risk=risk, sensing=sensing,
@@ -202,7 +173,7 @@ def design_for_world(
     q = float(time_penalty)
     if not (math.isfinite(q) and q >= 0):
         raise InputError("time_penalty", f"must be a number >= 0, got {time_penalty!r}")
-    geometry: tuple = ()
+    tables = None
     if q > 0:
         from srhc_drake.exitlaw.time_penalty import penalised_tables
 
@@ -211,7 +182,7 @@ def design_for_world(
         rows = [[*d.center.tolist(), d.eps, d.R, c.s2, 0.0, c.u_max, d.R + w] for d in doms]
         lams = [sd.shell_drift_rate(d.R, c.u_max, s2=c.s2, dt=c.dt, n=c.n) for d in doms]
         tabs = penalised_tables([d.eps for d in doms], [d.R for d in doms], c.n, c.s2, q)
-        geometry = (("time_penalty", q), np.ascontiguousarray(tabs))
+        tables = np.ascontiguousarray(tabs)
     else:
         Ms, pout, rows, lams = sd._domain_laws(plan, c, w)
     return sd.SampledDesign(
@@ -234,18 +205,11 @@ def design_for_world(
         shell_rate=tuple(lams),
         risk_target=float(risk),
         feasible=bool(bound <= risk * (1 + 1e-9)),
-        geometry=geometry,
+        time_penalty=q,
+        law_tables=tables,
         law_params=np.ascontiguousarray(np.array(rows, float)),
         shell_default=float(w),
     )
-
-
-def law_tables(design: sd.SampledDesign) -> tuple[float, np.ndarray | None]:
-    """(q, tables) of a time-penalised World design, (0.0, None) otherwise."""
-    g = design.geometry
-    if len(g) == 2 and isinstance(g[0], tuple) and g[0][0] == "time_penalty":
-        return float(g[0][1]), g[1]
-    return 0.0, None
 
 
 def world_design_dict(design: sd.SampledDesign) -> dict:
@@ -267,5 +231,5 @@ def world_design_dict(design: sd.SampledDesign) -> dict:
         "feasible": design.feasible,
         "outer_exit_continuous": list(design.outer_exit),
         "shell_rate": list(design.shell_rate),
-        "time_penalty": law_tables(design)[0],
+        "time_penalty": design.time_penalty,
     }
