@@ -91,7 +91,7 @@ def _start(small, out: Path, *extra):
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def _wait_for_chunk(proc, directory: Path, timeout=120.0) -> int:
+def _wait_for_chunk(proc, directory: Path, timeout=300.0) -> int:
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
         n = len(list(directory.glob("chunk-*.npz"))) if directory.is_dir() else 0

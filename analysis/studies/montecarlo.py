@@ -84,7 +84,6 @@ __all__ = [
     "assemble_study",
     "digest_chunk",
     "StudyAssembler",
-    "StudyContext",
     "bounded_sweep",
     "compare",
     "variants_for",
@@ -419,7 +418,7 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
             # the scenario's own plan (its provenance says so): the receding horizon that
             # reproduces it (and recovers after an outer exit); any other plan (--plan P,
             # hand-built): that fixed sequence
-            source: RecedingHorizon | list[Domain]
+            source: RecedingHorizon | GeodesicRecedingHorizon | list[Domain]
             if isinstance(ctx.plan, Plan) and is_scenario_plan(scenario, ctx.plan):
                 source = RecedingHorizon(scenario, seed=ctx.plan.seed)
             elif isinstance(ctx.plan, Plan) and plan_method(scenario) == "geodesic":
