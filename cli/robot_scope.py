@@ -23,7 +23,7 @@ from srhc_drake.core.errors import InputError
 __all__ = ["add_point_robot_argument", "add_vehicle_argument", "refuse_vehicle", "vehicle_factory"]
 
 
-def add_point_robot_argument(parser) -> None:
+def add_point_robot_argument(parser: argparse.ArgumentParser) -> None:
     """``--robot`` (default ``point``; any other value is refused by :func:`refuse_vehicle`)."""
     parser.add_argument(
         "--robot",
@@ -44,7 +44,7 @@ def add_vehicle_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def refuse_vehicle(args: Any, command: str) -> None:
+def refuse_vehicle(args: argparse.Namespace, command: str) -> None:
     """Raise the one-line :class:`InputError` of ``--robot`` when it names a vehicle in a study
     that runs only the point robot's SDE (``srhc risk``, module docstring)."""
     robot = str(getattr(args, "robot", "point"))
@@ -67,7 +67,7 @@ def refuse_vehicle(args: Any, command: str) -> None:
     )
 
 
-def vehicle_factory(args: Any, command: str) -> Any:
+def vehicle_factory(args: argparse.Namespace, command: str) -> Any:
     """None for ``--robot point``; for ``module:factory`` the user's factory
     (:func:`srhc_drake.diagrams.robots.load_factory`: ``factory(scenario) -> plant``, with
     ``.spec``); the unicycle and the quadrotor are refused (one line: their own studies)."""

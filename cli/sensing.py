@@ -21,6 +21,7 @@ the exact law, whose outer exits are then recoveries); the batch rows stay the p
 
 from __future__ import annotations
 
+import argparse
 import json
 
 from srhc_drake.core.errors import InputError
@@ -38,7 +39,7 @@ def parents() -> list:
                    json="write the study as JSON")]  # fmt: skip
 
 
-def configure(parser) -> None:
+def configure(parser: argparse.ArgumentParser) -> None:
     from srhc_drake.cli.robot_scope import add_vehicle_argument
 
     add_vehicle_argument(parser)
@@ -55,7 +56,7 @@ def configure(parser) -> None:
     )
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from srhc_drake.cli.robot_scope import vehicle_factory
 
     vehicle = vehicle_factory(args, "sensing")
@@ -117,7 +118,7 @@ def _figure(path, sc, out: dict, sampled: bool) -> None:
     if sampled:
         from srhc_drake.sampled.design import design_for_rate
 
-        sp = design_for_rate(sc, sc.controller.rate_hz, sc.controller.u_max).plan
+        sp = design_for_rate(sc, sc.controller.rate_hz, sc.controller.u_max).sensing_plan
     else:
         from srhc_drake.planning.sensing import plan_with_sensing
 
