@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -500,8 +500,8 @@ def barn_figure(doc: dict, *, columns: int = 6) -> Figure:
             fontsize=7,
         )
     # proxies in the panels' styles: the panels are too narrow for a legend each
-    dot = dict(ls="", marker="o")
-    styles = [
+    dot: dict[str, Any] = dict(ls="", marker="o")
+    styles: list[tuple[str, dict[str, Any]]] = [
         ("post (true size)", dict(dot, ms=4, color="0.25")),
         ("workspace box", dict(color="k", lw=0.8)),
         ("plan: outer circle R_i", dict(dot, ms=8, mfc="none", mec="tab:blue", mew=0.6)),

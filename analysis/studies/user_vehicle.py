@@ -168,7 +168,7 @@ def vehicle_tradeoff_study(
             f"{MAX_VEHICLE_RUNS} (e.g. --runs 20)",
         )
     t0 = time.perf_counter()
-    kw = dict(runs=int(runs), seed=int(seed), t_goal=float(t_goal))
+    kw: dict[str, Any] = dict(runs=int(runs), seed=int(seed), t_goal=float(t_goal))
     points = [_tradeoff_point(scenario, factory, q, variant=variant, **kw) for q in qs]
     ref, skipped = None, None
     if reference:
