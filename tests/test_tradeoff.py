@@ -84,3 +84,12 @@ def test_tradeoff_figure_ticks_are_plain_and_labels_alternate():
     offsets = [a.xyann for a in ax.texts]
     assert offsets[0][1] > 0 > offsets[1][1]
     plt.close(fig)
+    # energies within one decade (8.3 to 16.2, a user's vehicle): still three labelled ticks
+    study["points"] = [point(0, 8.3, 2.8), point(1, 9.6, 2.3), point(10, 16.2, 1.2)]
+    fig = tradeoff_figure(study)
+    ax = fig.axes[0]
+    fig.canvas.draw()
+    lo, hi = ax.get_xlim()
+    shown = [t for t in ax.get_xticklabels() if t.get_text() and lo <= t.get_position()[0] <= hi]
+    assert len(shown) >= 3, [t.get_text() for t in shown]
+    plt.close(fig)

@@ -206,11 +206,16 @@ def tradeoff_figure(study: dict, path=None):
             xerr=[1.96 * ref["energy"]["se"]], yerr=[1.96 * ref["arrival"]["se"]],
             fmt="s", color="C3", capsize=3, label="paper law (18)",
         )  # fmt: skip
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
     ax.set_xscale("log")
-    # ticks at 1, 2, 5 × 10^k written as plain numbers (not 2×10¹)
-    ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    # ticks written as plain numbers (not 2×10¹): at 1, 2, 5 × 10^k, or evenly spaced round
+    # numbers when the energies span less than a decade (8 to 16 would otherwise show "10" alone)
+    pos = [v for v in x if v > 0]
+    if pos and max(pos) / min(pos) < 10.0:
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]))
+    else:
+        ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
     ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("mean control energy ∫ ½ uᵀa⁻¹u dt (runs at the goal)")
