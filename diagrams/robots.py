@@ -66,6 +66,7 @@ QUADROTOR_MARGIN = 0.25
 QUADROTOR_U_MAX = 4.0
 QUADROTOR_LAG_MARGIN = 0.2
 QUADROTOR_RECOVERY_ROOM = 0.1
+QUADROTOR_RECOVERY_FRACTION = 0.5
 
 #: why ``--robot unicycle --rate`` without a limit is refused (:meth:`Robot.input_bound`)
 UNICYCLE_NEEDS_BOUND = (
@@ -185,9 +186,10 @@ class Robot:
         )
         return LagTolerantRecedingHorizon(
             planned,
-            recovery_margin=w.planner.clearance_margin,
+            recovery_margin=margin,
             room=QUADROTOR_RECOVERY_ROOM,
             seed=seed,
+            clearance_fraction=QUADROTOR_RECOVERY_FRACTION,
         )
 
     def input_bound(self, u_max: float | None) -> float | None:

@@ -103,11 +103,11 @@ _LAW = 8  # columns of a domain's law row: ExitLaw.params (c₁ c₂ c₃ ε R s
 
 
 @kernel
-def _rhs(quad, s, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, ds):
+def _rhs(quad, s, lp, inv_s2, bounded, K, u_hover, u_max, e_max, v_max, prm, noise, cmd, rot, ds):
     """ds = the closed loop's right-hand side (13: state and energy rate) at s."""
     closed_form_command(s[:3], lp, bounded, inv_s2, cmd)
     if quad:
-        velocity_loop(s, cmd, K, u_hover, u_max, e_max, rot)
+        velocity_loop(s, cmd, K, u_hover, u_max, e_max, v_max, rot)
         quadrotor_derivatives(s, rot, noise, prm, ds)
         ds[12] = cmd[3]
     else:
@@ -129,6 +129,7 @@ def _rk4(
     u_hover,
     u_max,
     e_max,
+    v_max,
     prm,
     noise,
     cmd,
@@ -141,16 +142,16 @@ def _rk4(
     out,
 ):
     """One classical RK4 step of length dt from s into out (ns = state size incl. energy)."""
-    _rhs(quad, s, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, k1)
+    _rhs(quad, s, lp, inv_s2, bounded, K, u_hover, u_max, e_max, v_max, prm, noise, cmd, rot, k1)
     for j in range(ns):
         tmp[j] = s[j] + 0.5 * dt * k1[j]
-    _rhs(quad, tmp, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, k2)
+    _rhs(quad, tmp, lp, inv_s2, bounded, K, u_hover, u_max, e_max, v_max, prm, noise, cmd, rot, k2)
     for j in range(ns):
         tmp[j] = s[j] + 0.5 * dt * k2[j]
-    _rhs(quad, tmp, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, k3)
+    _rhs(quad, tmp, lp, inv_s2, bounded, K, u_hover, u_max, e_max, v_max, prm, noise, cmd, rot, k3)
     for j in range(ns):
         tmp[j] = s[j] + dt * k3[j]
-    _rhs(quad, tmp, lp, inv_s2, bounded, K, u_hover, u_max, e_max, prm, noise, cmd, rot, k4)
+    _rhs(quad, tmp, lp, inv_s2, bounded, K, u_hover, u_max, e_max, v_max, prm, noise, cmd, rot, k4)
     for j in range(ns):
         out[j] = s[j] + dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
 
@@ -193,6 +194,7 @@ def _advance_path(
     u_hover,
     u_max,
     e_max,
+    v_max,
     prm,
     cos_lost,
     obs_c,
@@ -245,6 +247,7 @@ def _advance_path(
             u_hover,
             u_max,
             e_max,
+            v_max,
             prm,
             noise,
             cmd,
@@ -284,6 +287,7 @@ def _advance_path(
                     u_hover,
                     u_max,
                     e_max,
+                    v_max,
                     prm,
                     noise,
                     cmd,
@@ -398,6 +402,7 @@ def _advance(
     u_hover,
     u_max,
     e_max,
+    v_max,
     prm,
     cos_lost,
     obs_c,
@@ -438,6 +443,7 @@ def _advance(
                 u_hover,
                 u_max,
                 e_max,
+                v_max,
                 prm,
                 cos_lost,
                 obs_c,
@@ -574,6 +580,7 @@ def simulate_aerial_batch(
     q_v: float = 10.0,
     wind_sigma: float = 1.0,
     v_error_max: float | None = None,
+    v_command_max: float | None = None,
     thrust_max: float | None = None,
     variant: str = "bounded",
     M: float | None = None,
@@ -587,7 +594,8 @@ def simulate_aerial_batch(
 ) -> QuadrotorBatchResult:
     """``n_paths`` runs (paths ``first_path …`` of the stream ``seed``) of the aerial robot
     (``vehicle="quadrotor"``, loop weight ``q_v``, wind σ_w = ``wind_sigma``, velocity-error limit
-    ``v_error_max``) or of the point robot (``vehicle="point"``) in the planning world ``world``
+    ``v_error_max``, speed limit ``v_command_max``, default
+    ``V_COMMAND_MAX``) or of the point robot (``vehicle="point"``) in the planning world ``world``
     (a 3-D scenario with a = s² I; the quadrotor's is ``scenario.inflated(QUADROTOR_MARGIN)``)
     under the law ``variant`` (penalty ``M``, default the scenario's) over the receding-horizon
     plan with recoveries (module docstring), until the goal, an unrecoverable outer exit, a loss
@@ -636,15 +644,24 @@ def simulate_aerial_batch(
         from srhc_drake.robots.quadrotor import VelocityLQR, WindQuadrotorPlant
 
         plant = WindQuadrotorPlant(wind_sigma=positive_or_zero("wind_sigma", wind_sigma))
-        from srhc_drake.robots.quadrotor import V_ERROR_MAX
+        from srhc_drake.robots.quadrotor import V_COMMAND_MAX, V_ERROR_MAX
 
         e_lim = V_ERROR_MAX if v_error_max is None else v_error_max
-        loop = VelocityLQR(plant, q_v=q_v, thrust_max=thrust_max, v_error_max=e_lim)
+        v_lim = V_COMMAND_MAX if v_command_max is None else v_command_max
+        loop = VelocityLQR(
+            plant,
+            q_v=q_v,
+            thrust_max=thrust_max,
+            v_error_max=e_lim,
+            v_command_max=v_lim,
+        )
         K, u_hover, u_max, e_max = loop.K, float(loop.u_hover[0]), loop.thrust_max, loop.v_error_max
+        v_max = loop.v_command_max
         prm, noise_scale, ns = plant.params, float(wind_sigma), 13
         bandwidth = loop.bandwidth()
     else:
         K, u_hover, u_max, e_max = np.zeros((4, 12)), 0.0, 0.0, 1.0
+        v_max = math.inf
         prm, noise_scale, ns, bandwidth = np.zeros(23), sigma, 4, math.inf
 
     rh = RecedingHorizon(world) if planner is None else planner
@@ -721,6 +738,7 @@ def simulate_aerial_batch(
             u_hover,
             u_max,
             e_max,
+            v_max,
             prm,
             cos_lost,
             oc,
@@ -794,6 +812,7 @@ def simulate_aerial_batch(
             "bandwidth": float(bandwidth) if quad else None,
             "wind_sigma": float(wind_sigma) if quad else None,
             "v_error_max": float(e_max) if quad else None,
+            "v_command_max": (float(v_max) if math.isfinite(v_max) else None) if quad else None,
             "noise_period": h,
             "t_max": float(t_max),
             "plans": len(pool.rows),

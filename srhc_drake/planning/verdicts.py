@@ -16,7 +16,12 @@ same record, so :func:`check_run` checks both. The checks, and what each one rea
                       starts a new generation of indices; a run that ends with an outer exit or a
                       time-out has traversed its last domain without a switch and fails.
 ``inner_exits``       (7): every segment ended on its inner sphere ``N_i`` (no outer exit, no
-                      time-out), and its exit state lies on ``N_i`` (``| ‖x − x_i‖ − ε_i | ≤
+                      time-out) or, with recoveries, on its outer sphere followed by the
+                      planner's replan (a recovered outer exit, counted as
+                      ``recovered_outer_exits``: the receding horizon's answer to an outer exit
+                      of the bounded law, Section VI, not a failure; docs/exit_status.md,
+                      "Recoveries"; an outer exit that ends the run fails), and its exit state
+                      lies on ``N_i`` (``| ‖x − x_i‖ − ε_i | ≤
                       sphere_tol``; the largest deviation is reported). For a *sampled* run
                       (``sampled=True``: a sampled-data controller switches at the first sample
                       in the closed ε-ball, docs/sampled_data.md §3) the exit state must lie in
@@ -294,13 +299,20 @@ def check_run(
     dev = _switch_deviation(Xout, Cs, np.array([sg.eps for sg in segs]), sampled)
     max_dev = float(np.max(dev[is_inner])) if np.any(is_inner) else 0.0
     other = S - switches - outer - timeouts  # e.g. a collision that ended a sampled run
+    # an outer exit followed by a replan (a recovery) is the receding horizon's answer to it, not a
+    # failure of (7) (docs/exit_status.md, "Recoveries"); an outer exit that ends the run fails
     checks["inner_exits"] = Check(
         holds=bool(
-            S > 0 and outer == 0 and timeouts == 0 and switches == S and max_dev <= sphere_tol
+            S > 0
+            and outer == recovered
+            and timeouts == 0
+            and switches + recovered == S
+            and max_dev <= sphere_tol
         ),
         value=switches,
         info={
             "outer_exits": outer,
+            "recovered_outer_exits": recovered,
             "timeouts": timeouts,
             "other_exits": other,
             ("max_switch_excess" if sampled else "max_switch_deviation"): max_dev,

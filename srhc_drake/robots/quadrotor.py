@@ -54,7 +54,7 @@ if TYPE_CHECKING:
     from srhc_drake.robots.vehicles import AdaptedVehicle
     from srhc_drake.scenario.model import Scenario
 
-__all__ = ["QuadrotorVehicle", "VelocityLQR", "WindQuadrotorPlant"]
+__all__ = ["QuadrotorVehicle", "V_COMMAND_MAX", "V_ERROR_MAX", "VelocityLQR", "WindQuadrotorPlant"]
 
 
 class WindQuadrotorPlant(LeafSystem):
@@ -148,7 +148,9 @@ class VelocityLQR(LeafSystem):
         - rotors
 
     ``plant``: a :class:`WindQuadrotorPlant`; ``q_v``: the weight of the velocity error (the
-    bandwidth knob); ``thrust_max``: the largest rotor command (default 4 × hover)."""
+    bandwidth knob); ``thrust_max``: the largest rotor command (default 4 × hover);
+    ``v_error_max``: the velocity-error limit (the tilt limit); ``v_command_max``: the speed
+    limit, the commanded velocity saturated at it (:func:`velocity_loop`)."""
 
     def __init__(
         self,
@@ -159,6 +161,7 @@ class VelocityLQR(LeafSystem):
         q_r: float = 0.1,
         thrust_max: float | None = None,
         v_error_max: float = math.inf,
+        v_command_max: float = math.inf,
     ):
         super().__init__()
         from pydrake.examples import QuadrotorPlant
@@ -186,6 +189,9 @@ class VelocityLQR(LeafSystem):
         if not (v_error_max > 0):
             raise InputError("v_error_max", f"must be positive, got {v_error_max}")
         self.v_error_max = float(v_error_max)
+        if not (v_command_max > 0):
+            raise InputError("v_command_max", f"must be positive, got {v_command_max}")
+        self.v_command_max = float(v_command_max)
         self.v_port = self.DeclareVectorInputPort("u", 3)
         self.q_port = self.DeclareVectorInputPort("q", 12)
         self.DeclareVectorOutputPort("rotors", 4, self._calc)
@@ -201,8 +207,8 @@ class VelocityLQR(LeafSystem):
         return float(np.min(np.abs(lam.real[w > 0.2])))
 
     def command(self, s: np.ndarray, v_c: np.ndarray) -> np.ndarray:
-        """rotors = clip(u_hover − K (s − (p, 0, v_c, 0)), 0, thrust_max), the velocity error
-        saturated at ``v_error_max`` (:func:`srhc_drake.robots.quadrotor_kernels.velocity_loop`)."""
+        """rotors = clip(u_hover − K (s − (p, 0, v̂_c, 0)), 0, thrust_max), v̂_c the command
+        saturated at ``v_command_max`` and the velocity error at ``v_error_max`` (:func:`srhc_drake.robots.quadrotor_kernels.velocity_loop`)."""
         out = np.empty(4)
         velocity_loop(
             np.ascontiguousarray(s, dtype=float),
@@ -211,6 +217,7 @@ class VelocityLQR(LeafSystem):
             float(self.u_hover[0]),
             self.thrust_max,
             self.v_error_max,
+            self.v_command_max,
             out,
         )
         return out
@@ -222,12 +229,20 @@ class VelocityLQR(LeafSystem):
 #: the velocity-loop's default velocity-error limit [m/s] (the tilt limit, docs/robots.md §2)
 V_ERROR_MAX = 0.5
 
+#: the vehicle's default speed limit [m/s]: the commanded velocity is saturated at it. Under the
+#: tilt limit the loop decelerates at most at a_max ≈ g tan θ_max ≈ 2.9 m/s² (θ_max ≈ 0.285 rad at
+#: V_ERROR_MAX, q_v = 10), so from speed v it stops within ≈ v/λ + v²/(2 a_max) (λ ≈ 8 1/s the loop
+#: bandwidth): 0.94 m at 2 m/s, 3.2 m at the capped law's 4 m/s, against a plan margin of 0.2 m
+#: and the recovery's room (docs/robots.md, "Vehicles that lag")
+V_COMMAND_MAX = 2.0
+
 
 class QuadrotorVehicle:
     """Factory of the aerial robot behind the point plant's ports: ``build(scenario)`` returns an
     :class:`~srhc_drake.robots.vehicles.AdaptedVehicle` of a :class:`WindQuadrotorPlant` (hovering at the
     start, wind σ_w = ``wind_sigma``) and its :class:`VelocityLQR` (``q_v``, velocity-error limit
-    ``v_error_max``, default :data:`V_ERROR_MAX`; ``math.inf``: the loop without the limit)."""
+    ``v_error_max``, default :data:`V_ERROR_MAX`; ``math.inf``: the loop without the limit; speed
+    limit ``v_command_max``, default :data:`V_COMMAND_MAX`)."""
 
     def __init__(
         self,
@@ -236,9 +251,11 @@ class QuadrotorVehicle:
         wind_sigma: float = 1.0,
         thrust_max: float | None = None,
         v_error_max: float = V_ERROR_MAX,
+        v_command_max: float = V_COMMAND_MAX,
     ):
         self.q_v, self.wind_sigma, self.thrust_max = float(q_v), float(wind_sigma), thrust_max
         self.v_error_max = float(v_error_max)
+        self.v_command_max = float(v_command_max)
 
     def build(self, scenario: Scenario) -> AdaptedVehicle:
         from srhc_drake.robots.vehicles import AdaptedVehicle
@@ -249,7 +266,11 @@ class QuadrotorVehicle:
         s0[:3] = scenario.start_array
         plant = WindQuadrotorPlant(s0=s0, wind_sigma=self.wind_sigma)
         loop = VelocityLQR(
-            plant, q_v=self.q_v, thrust_max=self.thrust_max, v_error_max=self.v_error_max
+            plant,
+            q_v=self.q_v,
+            thrust_max=self.thrust_max,
+            v_error_max=self.v_error_max,
+            v_command_max=self.v_command_max,
         )
         v = AdaptedVehicle(plant, loop, "quadrotor")
         v.loop = loop

@@ -20,11 +20,14 @@ derivatives at random states (to 10⁻¹⁰).
 Inner loop (:func:`velocity_loop`): the LQR gain K of the plant linearized at hover, with the
 position error left out, tracking a commanded centre-of-mass velocity v_c,
 
-    e = s − (p, 0, v_c, 0),   e_v ← e_v · min(1, e_max/‖e_v‖),   rotors = clip(u_hover − K e, 0, u_max),
+    v̂_c = v_c · min(1, v_max/‖v_c‖),   e = s − (p, 0, v̂_c, 0),   e_v ← e_v · min(1, e_max/‖e_v‖),
+    rotors = clip(u_hover − K e, 0, u_max),
 
 where the velocity error is saturated at e_max (the tilt limit: the LQR's attitude response is
 proportional to the velocity error, so without it a large jump of the command, e.g. at a recovery
-replan, tilts the vehicle past 90° and it falls; e_max = ∞ is the loop without the limit).
+replan, tilts the vehicle past 90° and it falls; e_max = ∞ is the loop without the limit) and the
+command at the speed limit v_max (the vehicle's momentum: with the tilt limit its deceleration is
+at most g tan θ_max, so its stopping distance grows like v²; v_max = ∞: no limit).
 
 Parameters travel in one array ``prm`` (:func:`pack_params`): m, g, L, k_F, k_M, I (9, row-major),
 I⁻¹ (9).
@@ -121,12 +124,17 @@ def quadrotor_derivatives(s, u, a_w, prm, out):
 
 
 @kernel(inline=True)
-def velocity_loop(s, v_c, K, u_hover, u_max, e_max, out):
-    """rotors = clip(u_hover − K e, 0, u_max) with e = s − (p, 0, v_c, 0) and the velocity error
-    saturated at e_max (module docstring), written into ``out`` (4)."""
-    ex = s[6] - v_c[0]
-    ey = s[7] - v_c[1]
-    ez = s[8] - v_c[2]
+def velocity_loop(s, v_c, K, u_hover, u_max, e_max, v_max, out):
+    """rotors = clip(u_hover − K e, 0, u_max) with e = s − (p, 0, v̂_c, 0), the command saturated
+    at the speed limit, v̂_c = v_c min(1, v_max/‖v_c‖), and the velocity error saturated at e_max
+    (module docstring), written into ``out`` (4)."""
+    nc = math.sqrt(v_c[0] * v_c[0] + v_c[1] * v_c[1] + v_c[2] * v_c[2])
+    fc = 1.0
+    if nc > v_max:
+        fc = v_max / nc
+    ex = s[6] - fc * v_c[0]
+    ey = s[7] - fc * v_c[1]
+    ez = s[8] - fc * v_c[2]
     nv = math.sqrt(ex * ex + ey * ey + ez * ez)
     f = 1.0
     if nv > e_max:
