@@ -70,7 +70,9 @@ def test_tilt_limit_keeps_the_vehicle_upright_where_the_bare_loop_flips():
         s, u, d, zero, h = np.zeros(12), np.empty(4), np.empty(12), np.zeros(3), 1e-3
 
         def f(x):
-            velocity_loop(x, v_c, loop.K, float(loop.u_hover[0]), loop.thrust_max, e_max, math.inf, u)
+            velocity_loop(
+                x, v_c, loop.K, float(loop.u_hover[0]), loop.thrust_max, e_max, math.inf, u
+            )
             quadrotor_derivatives(x, u, zero, plant.params, d)
             return d.copy()
 

@@ -20,17 +20,23 @@ from srhc_drake.scenario import load_scenario
 
 
 def _report(tmp_path, argv):
-    main(argv + ["--out", str(tmp_path)])
-    return json.loads((tmp_path / "report.json").read_text())
+    rc = main(argv + ["--out", str(tmp_path)])
+    report = json.loads((tmp_path / "report.json").read_text())
+    report["exit_status"] = rc
+    return report
 
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_quadrotor_run_reaches_the_goal(tmp_path, seed):
     """Seed 1 raised the step-size RuntimeError at t = 18.0 s under the exact law (R − r = 6e-9
-    m, ‖u‖ = 9e7), seed 0 as well; now the bounded law (‖u‖ ≤ 4) with the lag-tolerant recovery."""
+    m, ‖u‖ = 9e7), seed 0 as well; now the bounded law (‖u‖ ≤ 4) with the lag-tolerant recovery
+    and the vehicle's speed limit. A run with recovered outer exits that reaches the goal exits 0
+    (docs/exit_status.md, "Recoveries"; it exited 1 on inner_exits before). All seeds 0–9:
+    scripts/vehicles_acceptance.py."""
     r = _report(tmp_path, ["run", "sphere_world_3d", "--robot", "quadrotor", "--seed", str(seed)])
     assert r["controller"] == "bounded"
     assert r["reached_goal"] and not r["collided"] and not r["body_collided"]
+    assert r["exit_status"] == 0, r["verdicts"]["failed"]
 
 
 @pytest.mark.parametrize("seed", [0, 5])
@@ -44,6 +50,7 @@ def test_speed_limited_unicycle_run_reaches_the_goal(tmp_path, seed):
     r = _report(tmp_path, argv)
     assert r["controller"] == "bounded"
     assert r["reached_goal"] and not r["collided"] and not r["body_collided"]
+    assert r["exit_status"] == 0, r["verdicts"]["failed"]
 
 
 def test_exact_law_on_a_lagging_unicycle_is_diagnosed():
