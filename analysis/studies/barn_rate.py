@@ -18,7 +18,7 @@ point dx = u dt + σ dW, σ = s·I, ‖u‖ ≤ u_max; it is also the unicycle's
 (:mod:`srhc_drake.robots.unicycle`: p obeys this SDE exactly for any heading, ‖u‖ ≤ u_max is the
 speed bound of the vehicle), whose body lies in the disc of radius ℓ + r_b about p — the
 ``footprint``. The law: the time-penalised exact law (q = ``time_penalty``) saturated at u_max
-(:func:`~srhc_drake.sampled.world_design.sampled_control_row_q`). Reported per world: collisions
+(the design's command, :func:`~srhc_drake.sampled.design.sampled_control_row_q`). Reported per world: collisions
 with their Clopper–Pearson 95 % interval, the proven per-run bound ``risk_bound`` (for runs whose
 samples are all covered) with the runs that had an uncovered or lost sample, success (the goal
 ball reached before 100 s, no collision), arrival and the challenge score.
@@ -80,7 +80,7 @@ def _plan_at(n: int, world, st, rate: float, u_max: float, risk: float, t_max: f
 
 
 def barn_rate_study(
-    ids, *, runs: int, seed: int, settings, rate: float, u_max: float, risk: float = 1e-3,
+    ids, *, runs: int, seed: int, settings, rate: float, u_max: float | None, risk: float = 1e-3,
     progress=None,
 ) -> dict:  # fmt: skip
     """Rows and summary of the BARN worlds ``ids`` at ``rate`` (module docstring)."""
@@ -92,7 +92,7 @@ def barn_rate_study(
         optimal_time,
     )
     from srhc_drake.engine.sampled import GOAL, simulate_sampled
-    from srhc_drake.sampled.world_design import law_tables, world_design_dict
+    from srhc_drake.sampled.world_design import world_design_dict
     from srhc_drake.world.barn import BARN_GOAL, BARN_START
 
     st = settings
@@ -109,19 +109,16 @@ def barn_rate_study(
     for n in ids:
         world = barn_world(n)
         L, ot = optimal_time(n)
-        ladder, use = [], None
-        for r in rates:
+        ladder = []
+        for r in rates:  # ascending, the last is ``rate``: its plan and design are kept
             rec, doms, des = _plan_at(n, world, st, r, u_max, risk, TIME_LIMIT)
             ladder.append(rec)
-            if r == rate:
-                use = (doms, des)
         lowest = next((x["rate_hz"] for x in ladder if x["planned"]), None)
         row = {
             "world": int(n), "L": L, "OT": ot, "rate_hz": rate, "u_max": u_max,
             "lowest_rate_planned": lowest, "rates": ladder,
             "plan_seconds": ladder[-1]["plan_seconds"],
         }  # fmt: skip
-        doms, des = use
         if des is None:
             row.update({"domains": 0, "runs": 0, "success": 0.0, "score": 0.0,
                         "certified": False, "reason": ladder[-1].get("reason", "")})  # fmt: skip
@@ -134,7 +131,7 @@ def barn_rate_study(
             des.plan.domains, BARN_START, rate_hz=rate, n_paths=runs, seed=seed + n,
             law=des.law_params, shell=des.shell, s=st.s, t_max=TIME_LIMIT, world=world,
             footprint=st.footprint, cover=(des.buffer, des.buffer_workspace),
-            shell_rate=des.shell_rate, world_law_tables=law_tables(des)[1],
+            shell_rate=des.shell_rate, law_tables=des.law_tables,
         )  # fmt: skip
         cpu = time.process_time() - t0
         coll = res.collision

@@ -48,6 +48,7 @@ from __future__ import annotations
 import json
 import math
 import time
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -69,6 +70,9 @@ from srhc_drake.core.progress import progress_bar
 from srhc_drake.core.variants import CONTROLLERS
 from srhc_drake.exitlaw import closed_form as ep
 
+if TYPE_CHECKING:
+    from srhc_drake.core.geometry import Domain
+
 __all__ = [
     "VariantStudy",
     "clopper_pearson",
@@ -80,7 +84,6 @@ __all__ = [
     "assemble_study",
     "digest_chunk",
     "StudyAssembler",
-    "StudyContext",
     "bounded_sweep",
     "compare",
     "variants_for",
@@ -349,8 +352,11 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
     scenario = ctx.scenario
     counts = np.zeros((len(CHECKS), 3), np.int64)  # holds, fails, unchecked
     all_hold = 0
-    ex_run, ex_failed = [], []
-    fan_run, fan_pts, traj = [], [], []
+    ex_run: list[int] = []
+    ex_failed: list[list[str]] = []
+    fan_run: list[int] = []
+    fan_pts: list[np.ndarray] = []
+    traj: list[np.ndarray] = []
     nav = ctx.navigation() if ctx.verdicts else None
 
     def tally(ms, run_index):
@@ -405,14 +411,20 @@ def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, floa
 
         diagram = ctx.cache.get("diagram")
         if diagram is None:
+            from srhc_drake.planning.geodesic_horizon import GeodesicRecedingHorizon
             from srhc_drake.planning.plan import Plan
-            from srhc_drake.planning.plan_selection import is_scenario_plan
+            from srhc_drake.planning.plan_selection import is_scenario_plan, plan_method
 
             # the scenario's own plan (its provenance says so): the receding horizon that
             # reproduces it (and recovers after an outer exit); any other plan (--plan P,
             # hand-built): that fixed sequence
+            source: RecedingHorizon | GeodesicRecedingHorizon | list[Domain]
             if isinstance(ctx.plan, Plan) and is_scenario_plan(scenario, ctx.plan):
                 source = RecedingHorizon(scenario, seed=ctx.plan.seed)
+            elif isinstance(ctx.plan, Plan) and plan_method(scenario) == "geodesic":
+                # a world scenario: the plan's domains, a recovery replans geodesically from the
+                # exit state (never the navigation function's receding horizon: no walls in it)
+                source = GeodesicRecedingHorizon(scenario, plan=ctx.plan)
             else:
                 source = list(ctx.domains)
             diagram = build_navigation_diagram(
@@ -520,6 +532,8 @@ def sweep_table(studies: list[VariantStudy]) -> list[dict]:
     rows = []
     for s in studies:
         b = s.bounded
+        if b is None:
+            raise InputError("M", f"the sweep is of the bounded law; {s.label} is not")
         rows.append(
             {
                 "M": s.M,
@@ -544,7 +558,7 @@ def sweep_table(studies: list[VariantStudy]) -> list[dict]:
 
 def compare(a: VariantStudy, b: VariantStudy) -> dict:
     """Difference b − a of the mean arrival time and energy, with SE √(se_a² + se_b²)."""
-    out = {"a": a.label, "b": b.label}
+    out: dict[str, Any] = {"a": a.label, "b": b.label}
     for key in ("arrival_time", "energy"):
         ma, mb = a.__dict__[key], b.__dict__[key]
         d = mb["mean"] - ma["mean"]
