@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from srhc_drake.cli.run import run_status
+from srhc_drake.analysis.studies.run_report import RunReport
 from srhc_drake.core.markov import GOAL, INNER, OUTER, MarkovString, Segment
 from srhc_drake.planning.verdicts import check_run
 
@@ -71,13 +71,19 @@ def _report(ms, verdicts, collided=False):
     }
 
 
+def _status(doc):
+    r = RunReport(doc)
+    return r.exit_status, "; ".join(r.verdict.reasons)
+
+
 def test_exit_status_of_srhc_run_after_a_recovery():
-    """run_status: 0 for the recovered run at the goal, 1 when it collided or ended outside."""
+    """srhc run's verdict (RunReport): 0 for the recovered run at the goal, 1 when it collided or
+    ended outside."""
     ms = _string()
-    assert run_status(_report(ms, _check(ms)))[0] == 0
+    assert _status(_report(ms, _check(ms)))[0] == 0
     ms = _string(min_clearance=-0.01)
-    status, why = run_status(_report(ms, _check(ms), collided=True))
+    status, why = _status(_report(ms, _check(ms), collided=True))
     assert status == 1 and "collision_free" in why
     ms = _string(last_exit=OUTER, termination=OUTER)
-    status, why = run_status(_report(ms, _check(ms)))
+    status, why = _status(_report(ms, _check(ms)))
     assert status == 1 and "inner_exits" in why

@@ -312,7 +312,9 @@ def test_recovered_run():
     v = verdicts(ms)
     assert v.switches_finite.holds is True, v.switches_finite
     assert v.switches_finite.info["recovered_outer_exits"] == 1
-    assert v.inner_exits.holds is False and v.inner_exits.info["outer_exits"] == 1
+    # the recovered outer exit is not a failure of (7) (docs/exit_status.md, "Recoveries")
+    assert v.inner_exits.holds is True and v.inner_exits.info["outer_exits"] == 1
+    assert v.inner_exits.info["recovered_outer_exits"] == 1
     assert v.reached_goal.holds is True
     assert v.v_decrease.holds is True and v.v_decrease.info["switches_checked"] == 3
     # without the recovery the restart of the indices breaks the string
