@@ -295,3 +295,145 @@ def test_a_planted_private_import_is_found(tmp_path):
         "pkg.b:2: from pkg.a import _hidden",
         "pkg.b:5: pkg.a._hidden",
     ]
+
+
+# ------------------------------------------------------------------ function length
+#: the most lines (from ``def`` to the function's last line, its docstring included) of a function
+#: that is not a numba kernel (issue 22, acceptance)
+MAX_FUNCTION_LINES = 120
+
+#: functions over the limit, as ``module.function``; to be split next by the engineers editing
+#: them now. The test fails on any other long function, and on an entry here that is no longer
+#: long (so the list only shrinks).
+LONG_FUNCTIONS = [
+    "srhc_drake.planning.verdicts.check_batch",
+    "srhc_drake.planning.verdicts.check_run",
+    "srhc_drake.viz.scene_figures.draw_scene",
+    # being split on this branch
+    "srhc_drake.analysis.baselines.milp._build_and_solve",
+    "srhc_drake.analysis.baselines.milp.solve_cc_milp",
+    "srhc_drake.analysis.baselines.tracking.compare_on_scenario",
+    "srhc_drake.analysis.studies.agreement.sampled_agreement_study",
+    "srhc_drake.analysis.studies.assembly.StudyAssembler.finish",
+    "srhc_drake.analysis.studies.montecarlo.compute_chunk",
+    "srhc_drake.analysis.studies.robots.ground_robot_study",
+    "srhc_drake.engine.aerial.simulate_aerial_batch",
+    "srhc_drake.engine.api.simulate_batch",
+    "srhc_drake.engine.sampled.simulate_sampled",
+    "srhc_drake.planning.certificate.certify_domains",
+    "srhc_drake.planning.geodesic.build_field",
+    "srhc_drake.planning.geodesic_plan.plan_geodesic",
+]
+
+_JIT = "srhc_drake.core.jit"
+
+
+def _kernel_names(tree) -> tuple[set[str], set[str]]:
+    """The local names of the kernel decorator (``from srhc_drake.core.jit import kernel [as k]``)
+    and of the module that defines it (``import srhc_drake.core.jit as jit``, ``from
+    srhc_drake.core import jit``) in a module's syntax tree."""
+    import ast
+
+    decorators: set[str] = set()
+    modules: set[str] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module == _JIT:
+            decorators |= {a.asname or a.name for a in node.names if a.name == "kernel"}
+        elif isinstance(node, ast.ImportFrom) and node.module == "srhc_drake.core":
+            modules |= {a.asname or a.name for a in node.names if a.name == "jit"}
+        elif isinstance(node, ast.Import):
+            modules |= {a.asname for a in node.names if a.name == _JIT and a.asname}
+    return decorators, modules
+
+
+def _is_kernel(fn, decorators: set[str], modules: set[str]) -> bool:
+    """Whether ``fn`` is decorated with the project's kernel decorator, bare (``@kernel``) or
+    with options (``@kernel(inline=True)``), by its own name or through its module."""
+    import ast
+
+    for dec in fn.decorator_list:
+        target = dec.func if isinstance(dec, ast.Call) else dec
+        if isinstance(target, ast.Name) and target.id in decorators:
+            return True
+        if (
+            isinstance(target, ast.Attribute)
+            and target.attr == "kernel"
+            and isinstance(target.value, ast.Name)
+            and target.value.id in modules
+        ):
+            return True
+    return False
+
+
+def _functions(node, prefix: str):
+    """``(qualified name, node)`` of every function below ``node``: methods and nested functions
+    included, named through their classes and enclosing functions."""
+    import ast
+
+    for child in ast.iter_child_nodes(node):
+        if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            yield f"{prefix}.{child.name}", child
+            yield from _functions(child, f"{prefix}.{child.name}")
+        elif isinstance(child, ast.ClassDef):
+            yield from _functions(child, f"{prefix}.{child.name}")
+        else:
+            yield from _functions(child, prefix)
+
+
+def long_functions(files: dict[str, Path], limit: int = MAX_FUNCTION_LINES) -> list[str]:
+    """``module.function: lines`` of every function of ``files`` longer than ``limit`` lines from
+    ``def`` to its end, numba kernels left out."""
+    import ast
+
+    found = []
+    for module, path in files.items():
+        tree = ast.parse(path.read_text())
+        decorators, modules = _kernel_names(tree)
+        for name, fn in _functions(tree, module):
+            lines = fn.end_lineno - fn.lineno + 1
+            if lines > limit and not _is_kernel(fn, decorators, modules):
+                found.append(f"{name}: {lines}")
+    return sorted(found)
+
+
+def test_no_long_function():
+    """No function but a numba kernel has more than :data:`MAX_FUNCTION_LINES` lines, apart from
+    :data:`LONG_FUNCTIONS` (each of which still is long)."""
+    found = long_functions(_project_files())
+    names = [f.split(":")[0] for f in found]
+    assert [f for f, n in zip(found, names) if n not in LONG_FUNCTIONS] == []
+    assert sorted(set(LONG_FUNCTIONS) - set(names)) == [], "no longer long: drop from the list"
+
+
+def test_a_planted_long_function_is_found(tmp_path):
+    """A 121-line function, method and nested function are found; a 120-line function and 130-line
+    kernels (``@kernel``, ``@kernel(inline=True)``, ``@jit.kernel``) are not, while a 130-line
+    function under another decorator named ``kernel`` (not the project's) is."""
+
+    def body(n: int) -> str:  # the n - 1 lines after a ``def`` line
+        return "".join(f"    x{i} = {i}\n" for i in range(n - 1))
+
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "a.py").write_text(
+        "from srhc_drake.core.jit import kernel\nfrom srhc_drake.core import jit\n\n\n"
+        f"def long():\n{body(121)}\n\n"
+        f"def ok():\n{body(120)}\n\n"
+        f"@kernel\ndef k1():\n{body(130)}\n\n"
+        f"@kernel(inline=True)\ndef k2():\n{body(130)}\n\n"
+        f"@jit.kernel(parallel=True)\ndef k3():\n{body(130)}\n\n"
+        "class C:\n"
+        + textwrap.indent(f"def method(self):\n{body(121)}", "    ")
+        + f"\n\ndef outer():\n    def inner():\n{textwrap.indent(body(121), '    ')}"
+        "    return inner\n"
+    )
+    (pkg / "b.py").write_text(f"from other import kernel\n\n\n@kernel\ndef k():\n{body(130)}")
+    files = _module_files(pkg, "pkg")
+    assert long_functions(files) == [
+        "pkg.a.C.method: 121",
+        "pkg.a.long: 121",
+        "pkg.a.outer.inner: 121",
+        "pkg.a.outer: 123",
+        "pkg.b.k: 130",
+    ]
