@@ -102,6 +102,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, cast
 
 import numba
@@ -298,6 +299,134 @@ def simulate_batch(
     centers, R, eps = domains_arrays(domains)
     D, n = centers.shape
     x0 = vector("x0", x0, n)
+    code, Mv, t_max, dt_max, step = _check_settings(
+        variant, M, n_paths, first_path, seed, t_max, dt_max, step, kernel
+    )
+    b = _batch_inputs(
+        first_path,
+        seed,
+        x0,
+        centers,
+        R,
+        eps,
+        variant,
+        code,
+        Mv,
+        s,
+        sigma,
+        drift,
+        time_penalty,
+        tables,
+        grid,
+        t_max,
+        dt_max,
+        step,
+        obstacles,
+        workspace,
+        world is not None,
+    )
+    wa = _world_arrays(world, footprint, n)
+    P = int(n_paths)
+    coll = np.full(P if world is not None else 1, np.nan)
+    outs = _path_outputs(P, D, n)
+    t0 = time.perf_counter()
+    if _scalar_kernel_fits(kernel, n, b.sig, b.iso, code, world is not None):
+        _run_scalar(b, outs, world is not None, wa, coll)
+    else:
+        _run_general(b, outs)
+    wall = time.perf_counter() - t0
+    t_collision = coll if world is not None else None
+    return _batch_result(b, variant, outs, t_collision, wall)
+
+
+def _batch_inputs(
+    first_path: int,
+    seed: int,
+    x0: np.ndarray,
+    centers: np.ndarray,
+    R: np.ndarray,
+    eps: np.ndarray,
+    variant: str,
+    code: int,
+    Mv: float,
+    s: float | None,
+    sigma: npt.ArrayLike | None,
+    drift: tuple[npt.ArrayLike, npt.ArrayLike] | None,
+    time_penalty: float,
+    tables: Sequence[NumericalExitSolution] | None,
+    grid: tuple[int, int] | None,
+    t_max: float,
+    dt_max: float,
+    step: StepControl,
+    obstacles: tuple[npt.ArrayLike, npt.ArrayLike] | None,
+    workspace: tuple[npt.ArrayLike, float] | None,
+    world: bool,
+) -> _Batch:
+    """The kernels' inputs (:class:`_Batch`) of checked settings: the noise, drift and law
+    arrays (the time-penalised and numerical tables), and the clearance's obstacles and workspace
+    (the clearance always measured on the World path, ``world``)."""
+    n = centers.shape[1]
+    sig, a, ainv, s2max, s2, iso = _noise_arrays(s, sigma, n, code, variant)
+    A, bc, has_drift = drift_arrays(drift, n)
+    q = tp.check_time_penalty(time_penalty)
+    check_time_penalty_law(variant, q, "time_penalty")
+    qon = q > 0 and code in (ep.EXACT, ep.BOUNDED)
+    qtab, nparams, nell, na = _law_tables(
+        code, qon, q, Mv, s2, centers, R, eps, A, bc, has_drift, sig, tables, grid
+    )
+    oc, orad, wc, wr, do_clear = clearance_arrays(obstacles, workspace, n)
+    if world:
+        do_clear = True
+    return _Batch(
+        first_path=first_path,
+        seed=seed,
+        x0=x0,
+        centers=centers,
+        eps=eps,
+        R=R,
+        code=code,
+        Mv=Mv,
+        q=q,
+        s2=s2,
+        s2max=s2max,
+        iso=iso,
+        sig=sig,
+        a=a,
+        ainv=ainv,
+        A=A,
+        bc=bc,
+        has_drift=has_drift,
+        qon=qon,
+        qtab=qtab,
+        nparams=nparams,
+        nell=nell,
+        na=na,
+        t_max=t_max,
+        dt_max=dt_max,
+        step=step,
+        c_out=float(step.c_out_bounded if code == ep.BOUNDED else step.c_out),
+        do_clear=do_clear,
+        oc=oc,
+        orad=orad,
+        wc=wc,
+        wr=wr,
+    )
+
+
+def _check_settings(
+    variant: str,
+    M: float | None,
+    n_paths: int,
+    first_path: int,
+    seed: int,
+    t_max: float,
+    dt_max: float,
+    step: StepControl | None,
+    kernel: str,
+) -> tuple[int, float, float, float, StepControl]:
+    """The checked settings of :func:`simulate_batch`: ``(law code, M, t_max, dt_max, step)``
+    (M = 0 unless the law is ``bounded``); InputError on an unknown variant or kernel, a missing
+    or bad M, a non-integer path count or offset, a bad seed, or a non-positive time."""
     if variant not in ENGINE_VARIANTS:
         raise InputError(
             "variant", f"unknown variant {variant!r}; use one of {sorted(ENGINE_VARIANTS)}"
@@ -315,6 +444,14 @@ def simulate_batch(
     step = (step or StepControl()).validate()
     if kernel not in ("auto", "general"):
         raise InputError("kernel", f"must be 'auto' or 'general', got {kernel!r}")
+    return code, Mv, t_max, dt_max, step
+
+
+def _noise_arrays(
+    s: float | None, sigma: npt.ArrayLike | None, n: int, code: int, variant: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float, bool]:
+    """``(σ, a, a⁻¹, s̄², a₁₁, isotropic)`` of the noise σ = s·I or ``sigma`` (a = σσᵀ, s̄² its
+    largest eigenvalue); InputError when a closed-form law is asked for with a ≠ s²·I."""
     sig = np.ascontiguousarray(noise_matrix(s, sigma, n))
     a = sig @ sig.T
     ainv = np.linalg.inv(a)
@@ -323,37 +460,34 @@ def simulate_batch(
     iso = isotropic_variance(a) is not None
     if code in (ep.EXACT, ep.PAPER, ep.BOUNDED) and not iso:
         raise InputError("sigma", f"the {variant!r} law needs σσᵀ = s²·I; use 'numerical'")
-    A, bc, has_drift = drift_arrays(drift, n)
-    q = tp.check_time_penalty(time_penalty)
-    check_time_penalty_law(variant, q, "time_penalty")
-    qon = q > 0 and code in (ep.EXACT, ep.BOUNDED)
-    qtab, nparams, nell, na = _law_tables(
-        code, qon, q, Mv, s2, centers, R, eps, A, bc, has_drift, sig, tables, grid
-    )
-    oc, orad, wc, wr, do_clear = clearance_arrays(obstacles, workspace, n)
-    if world is not None:
-        from srhc_drake.engine.world_collision import world_arrays
+    return sig, a, ainv, s2max, s2, iso
 
-        fp = float(footprint)
-        if not (math.isfinite(fp) and fp >= 0.0):
-            raise InputError("footprint", f"must be a radius >= 0, got {footprint!r}")
-        wa = world_arrays(world, fp)
-        if wa.world.dim != n:
-            raise InputError("world", f"is {wa.world.dim}-D, the domains are {n}-D")
-        do_clear = True
-    else:
+
+def _world_arrays(world: World | MapWorld | None, footprint: float, n: int) -> Any:
+    """The World collision verdict's kernel arrays (:mod:`srhc_drake.engine.world_collision`) for
+    ``world`` inflated by ``footprint``, or the placeholders of the ball path when ``world`` is
+    None; InputError on a negative footprint or a world of another dimension than the domains."""
+    if world is None:
         from srhc_drake.engine.world_collision import no_world_arrays
 
-        wa = no_world_arrays()
-    P, S = int(n_paths), D
-    coll = np.full(P if world is not None else 1, np.nan)
-    outputs = _path_outputs(P, S, n)
-    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg = (
-        outputs
-    )
+        return no_world_arrays()
+    from srhc_drake.engine.world_collision import world_arrays
 
-    c_out = float(step.c_out_bounded if code == ep.BOUNDED else step.c_out)
-    t0 = time.perf_counter()
+    fp = float(footprint)
+    if not (math.isfinite(fp) and fp >= 0.0):
+        raise InputError("footprint", f"must be a radius >= 0, got {footprint!r}")
+    wa = world_arrays(world, fp)
+    if wa.world.dim != n:
+        raise InputError("world", f"is {wa.world.dim}-D, the domains are {n}-D")
+    return wa
+
+
+def _scalar_kernel_fits(
+    kernel: str, n: int, sig: np.ndarray, iso: bool, code: int, world: bool
+) -> bool:
+    """Whether the scalar kernel runs the batch: n = 2 or 3, a square σ with σσᵀ = s²·I and a
+    closed-form law or none, unless ``kernel="general"``; InputError when a World is given and
+    the scalar kernel does not fit (the collision verdict runs only there)."""
     scalar = (
         kernel != "general"
         and n in (2, 3)
@@ -361,143 +495,202 @@ def simulate_batch(
         and iso
         and code in (NONE, ep.EXACT, ep.PAPER, ep.BOUNDED)
     )
-    if world is not None and not scalar:
+    if world and not scalar:
         raise InputError(
             "world",
             "the World collision verdict runs in the scalar kernel: n = 2 or 3, σ = s·I and a "
             "closed-form law (exact, paper, bounded) or none",
         )
-    # the paths in slices of at most limits.SLICE_PATHS per kernel call (a multiple of the lane
-    # block, which keeps the blocks of one call): Python sees a SIGINT / SIGTERM only between
-    # calls (issue 25, item 7); every path depends only on (seed, path index), bit for bit
+    return scalar
+
+
+def _pad3(v: npt.ArrayLike, n: int) -> np.ndarray:
+    """``v`` with its last axis (of length ``n``) padded with zeros to 3, C-contiguous."""
+    v = np.asarray(v, dtype=float)
+    out = np.zeros(v.shape[:-1] + (3,))
+    out[..., :n] = v
+    return np.ascontiguousarray(out)
+
+
+# The paths run in slices of at most limits.SLICE_PATHS per kernel call (for the scalar kernel a
+# multiple of the lane block, which keeps the blocks of one call): Python sees a SIGINT / SIGTERM
+# only between calls (issue 25, item 7); every path depends only on (seed, path index), bit for
+# bit, so the slices change nothing in the paths.
+
+
+@dataclass(frozen=True)
+class _Batch:
+    """The checked inputs of one :func:`simulate_batch` call, as the kernels take them (the
+    domains' arrays, the law's code, M and tables, the noise and drift arrays, the step control
+    and the clearance's obstacles and workspace)."""
+
+    first_path: int
+    seed: int
+    x0: np.ndarray
+    centers: np.ndarray
+    eps: np.ndarray
+    R: np.ndarray
+    code: int
+    Mv: float
+    q: float
+    s2: float
+    s2max: float
+    iso: bool
+    sig: np.ndarray
+    a: np.ndarray
+    ainv: np.ndarray
+    A: np.ndarray
+    bc: np.ndarray
+    has_drift: bool
+    qon: bool
+    qtab: np.ndarray
+    nparams: np.ndarray
+    nell: np.ndarray
+    na: np.ndarray
+    t_max: float
+    dt_max: float
+    step: StepControl
+    c_out: float
+    do_clear: bool
+    oc: np.ndarray
+    orad: np.ndarray
+    wc: np.ndarray
+    wr: float
+
+
+def _run_scalar(
+    b: _Batch, outs: tuple[np.ndarray, ...], world: bool, wa: Any, coll: np.ndarray
+) -> None:
+    """Run the batch in the scalar kernel (:func:`~srhc_drake.engine.kernels.run_batch3`), the
+    state and points padded to three coordinates, into the output arrays ``outs``."""
     from srhc_drake.core.limits import SLICE_PATHS
     from srhc_drake.core.slices import path_slices
 
-    outs = (
-        term,
-        t_end,
-        nseg,
-        nsteps,
-        clear,
-        s_dom,
-        s_t0,
-        s_t1,
-        s_x0,
-        s_x1,
-        s_exit,
-        s_en,
-        s_rmax,
-        s_mg,
+    n = b.centers.shape[1]
+    P = outs[0].shape[0]
+    sig3 = np.zeros((3, 3))
+    sig3[:n, :n] = b.sig
+    A3 = np.zeros((3, 3))
+    A3[:n, :n] = b.A
+    block = max(LANES, min(256, -(-P // (4 * numba.get_num_threads()))))
+    x03, c3, bc3 = _pad3(b.x0, n), _pad3(b.centers, n), _pad3(b.bc, n)
+    oc3, wc3 = _pad3(b.oc, n), _pad3(b.wc, n)
+    for lo, hi in path_slices(P, 1.0, SLICE_PATHS, multiple=block):
+        run_batch3(
+            np.int64(b.first_path + lo),
+            np.int64(hi - lo),
+            np.int64(block),
+            np.uint64(b.seed),
+            np.int64(n),
+            x03,
+            c3,
+            b.eps,
+            b.R,
+            np.int64(b.code),
+            float(b.Mv),
+            b.s2,
+            b.s2max,
+            sig3,
+            A3,
+            bc3,
+            b.has_drift,
+            b.qon,
+            b.qtab,
+            b.t_max,
+            b.dt_max,
+            float(b.step.c_diff),
+            b.c_out,
+            float(b.step.c_drift),
+            float(b.step.floor),
+            b.code in (ep.EXACT, ep.PAPER),
+            b.step.scheme == "heun",
+            np.int64(b.step.max_steps),
+            b.do_clear,
+            oc3,
+            b.orad,
+            wc3,
+            float(b.wr),
+            *[v[lo:hi] for v in outs],
+            world,
+            *wa.args(),
+            coll[lo:hi] if world else coll,
+        )
+
+
+def _run_general(b: _Batch, outs: tuple[np.ndarray, ...]) -> None:
+    """Run the batch in the general kernel (:func:`~srhc_drake.engine.kernels.run_batch`: any n,
+    any σ, the numerical law) into the output arrays ``outs``."""
+    from srhc_drake.core.limits import SLICE_PATHS
+    from srhc_drake.core.slices import path_slices
+
+    P = outs[0].shape[0]
+    for lo, hi in path_slices(P, 1.0, SLICE_PATHS):
+        run_batch(
+            np.int64(b.first_path + lo),
+            np.int64(hi - lo),
+            np.uint64(b.seed),
+            b.x0,
+            b.centers,
+            b.eps,
+            b.R,
+            np.int64(b.code),
+            float(b.Mv),
+            b.s2,
+            b.s2max,
+            b.iso,
+            b.sig,
+            b.a,
+            b.ainv,
+            b.A,
+            b.bc,
+            b.has_drift,
+            b.qon,
+            b.qtab,
+            b.nparams,
+            b.nell,
+            b.na,
+            b.t_max,
+            b.dt_max,
+            float(b.step.c_diff),
+            b.c_out,
+            float(b.step.c_drift),
+            float(b.step.floor),
+            b.code in (ep.EXACT, ep.PAPER, NUMERICAL),
+            b.step.scheme == "heun",
+            np.int64(b.step.max_steps),
+            b.do_clear,
+            b.oc,
+            b.orad,
+            b.wc,
+            float(b.wr),
+            *[v[lo:hi] for v in outs],
+        )
+
+
+def _batch_result(
+    b: _Batch,
+    variant: str,
+    outs: tuple[np.ndarray, ...],
+    t_collision: np.ndarray | None,
+    wall: float,
+) -> BatchResult:
+    """The :class:`BatchResult` of the kernels' output arrays ``outs`` (:func:`_path_outputs`'
+    order) and the settings ``b``; the clearance NaN when none was measured."""
+    term, t_end, nseg, nsteps, clear, s_dom, s_t0, s_t1, s_x0, s_x1, s_exit, s_en, s_rmax, s_mg = (
+        outs
     )
-    if scalar:
-
-        def pad(v):  # the last axis padded with zeros to 3
-            v = np.asarray(v, dtype=float)
-            out = np.zeros(v.shape[:-1] + (3,))
-            out[..., :n] = v
-            return np.ascontiguousarray(out)
-
-        sig3 = np.zeros((3, 3))
-        sig3[:n, :n] = sig
-        A3 = np.zeros((3, 3))
-        A3[:n, :n] = A
-        block = max(LANES, min(256, -(-P // (4 * numba.get_num_threads()))))
-        x03, c3, bc3, oc3, wc3 = pad(x0), pad(centers), pad(bc), pad(oc), pad(wc)
-        for lo, hi in path_slices(P, 1.0, SLICE_PATHS, multiple=block):
-            run_batch3(
-                np.int64(first_path + lo),
-                np.int64(hi - lo),
-                np.int64(block),
-                np.uint64(seed),
-                np.int64(n),
-                x03,
-                c3,
-                eps,
-                R,
-                np.int64(code),
-                float(Mv),
-                s2,
-                s2max,
-                sig3,
-                A3,
-                bc3,
-                has_drift,
-                qon,
-                qtab,
-                t_max,
-                dt_max,
-                float(step.c_diff),
-                c_out,
-                float(step.c_drift),
-                float(step.floor),
-                code in (ep.EXACT, ep.PAPER),
-                step.scheme == "heun",
-                np.int64(step.max_steps),
-                do_clear,
-                oc3,
-                orad,
-                wc3,
-                float(wr),
-                *[v[lo:hi] for v in outs],
-                world is not None,
-                *wa.args(),
-                coll[lo:hi] if world is not None else coll,
-            )
-    else:
-        for lo, hi in path_slices(P, 1.0, SLICE_PATHS):
-            run_batch(
-                np.int64(first_path + lo),
-                np.int64(hi - lo),
-                np.uint64(seed),
-                x0,
-                centers,
-                eps,
-                R,
-                np.int64(code),
-                float(Mv),
-                s2,
-                s2max,
-                iso,
-                sig,
-                a,
-                ainv,
-                A,
-                bc,
-                has_drift,
-                qon,
-                qtab,
-                nparams,
-                nell,
-                na,
-                t_max,
-                dt_max,
-                float(step.c_diff),
-                c_out,
-                float(step.c_drift),
-                float(step.floor),
-                code in (ep.EXACT, ep.PAPER, NUMERICAL),
-                step.scheme == "heun",
-                np.int64(step.max_steps),
-                do_clear,
-                oc,
-                orad,
-                wc,
-                float(wr),
-                *[v[lo:hi] for v in outs],
-            )
-    wall = time.perf_counter() - t0
     return BatchResult(
-        first_path=int(first_path),
-        seed=int(seed),
+        first_path=int(b.first_path),
+        seed=int(b.seed),
         variant=variant,
-        centers=centers,
-        R=R,
-        eps=eps,
+        centers=b.centers,
+        R=b.R,
+        eps=b.eps,
         termination=term,
         t_end=t_end,
         n_segments=nseg,
         n_steps=nsteps,
-        min_clearance=clear if do_clear else np.full(P, np.nan),
+        min_clearance=clear if b.do_clear else np.full(term.shape[0], np.nan),
         seg_domain=s_dom,
         seg_t_entry=s_t0,
         seg_t_exit=s_t1,
@@ -508,14 +701,14 @@ def simulate_batch(
         seg_r_max=s_rmax,
         seg_martingale=s_mg,
         wall_seconds=wall,
-        t_collision=coll if world is not None else None,
+        t_collision=t_collision,
         meta={
-            "M": Mv,
-            "time_penalty": q,
-            "t_max": t_max,
-            "dt_max": dt_max,
+            "M": b.Mv,
+            "time_penalty": b.q,
+            "t_max": b.t_max,
+            "dt_max": b.dt_max,
             "threads": numba.get_num_threads(),
-            "step": step.__dict__.copy(),
+            "step": b.step.__dict__.copy(),
         },
     )
 
