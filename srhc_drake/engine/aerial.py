@@ -602,6 +602,87 @@ def simulate_aerial_batch(
     from srhc_drake.exitlaw import closed_form as ep
     from srhc_drake.planning.receding_horizon import RecedingHorizon
 
+    variant, code, Mv, sigma = _check_aerial(
+        world, vehicle, n_paths, first_path, n_events, max_recoveries, seed, variant, M, u_max
+    )
+    u_cap = u_max  # the law's cap (the flight's u_max is the rotors' thrust limit)
+    t_max = positive("t_max", world.simulation.t_max if t_max is None else t_max)
+    h = float(world.simulation.noise_period)
+    quad = vehicle == "quadrotor"
+    fl = _flight(quad, sigma, q_v, wind_sigma, thrust_max, v_error_max)
+
+    rh = RecedingHorizon(world) if planner is None else planner
+    base_nav = rh.nav
+    t0 = time.perf_counter()
+    rh.start()
+    rh.finish()
+    pool = _PlanPool(world, variant, Mv, sigma, u_cap=u_cap)
+    pool.add(rh.domains)
+    goal_last = bool(np.allclose(rh.domains[-1].center, world.goal_array))
+    paths = _AerialPaths.start(world, int(n_paths), fl.ns, seed, first_path, h, n_events, pool)
+    oc = np.ascontiguousarray(world.obstacle_centers, dtype=float).reshape(-1, 3)
+    orad = np.asarray(world.obstacle_radii, dtype=float)
+    wc = np.asarray(world.workspace_center, dtype=float)
+    obstacles = (oc, orad, wc, float(world.workspace.radius))
+    limits = (h, t_max, sigma, code == ep.BOUNDED, math.cos(tilt_lost))
+    while np.any(paths.status == RUNNING):
+        law, ln = pool.arrays()
+        _advance_paths(paths, quad, fl, law, ln, limits, obstacles, goal_last)
+        for p in np.flatnonzero(paths.status == RECOVER):
+            _recover_path(paths, int(p), rh, pool, base_nav, max_recoveries)
+    rh.nav = base_nav
+    wall = time.perf_counter() - t0
+    S = paths.S
+    return QuadrotorBatchResult(
+        vehicle=vehicle,
+        seed=int(seed),
+        first_path=int(first_path),
+        termination=paths.status.copy(),
+        t_end=paths.T,
+        energy=S[:, fl.ns - 1].copy(),
+        outer_exits=paths.n_out,
+        recoveries=paths.recov,
+        failed_recovery=paths.failed,
+        min_clearance=paths.clear,
+        tilt_max=paths.tilt,
+        events_t=paths.ev_t,
+        events_kind=paths.ev_k,
+        failures=paths.failures,
+        wall_seconds=wall,
+        meta={
+            "variant": variant,
+            "M": float(Mv),
+            "u_max": None if u_cap is None else float(u_cap),
+            "sigma": sigma,
+            "q_v": float(q_v) if quad else None,
+            "bandwidth": float(fl.bandwidth) if quad else None,
+            "wind_sigma": float(wind_sigma) if quad else None,
+            "v_error_max": float(fl.e_max) if quad else None,
+            "noise_period": h,
+            "t_max": float(t_max),
+            "plans": len(pool.rows),
+            "threads": numba.get_num_threads(),
+        },
+    )
+
+
+def _check_aerial(
+    world: Scenario,
+    vehicle: str,
+    n_paths: int,
+    first_path: int,
+    n_events: int,
+    max_recoveries: int,
+    seed: int,
+    variant: str,
+    M: float | None,
+    u_max: float | None,
+) -> tuple[str, int, float, float]:
+    """The checked arguments of :func:`simulate_aerial_batch`: ``(variant, law code, M, s)``;
+    InputError on another vehicle, a scenario not in 3-D, with drift or σ ≠ s·I, a bad count or
+    seed, a law that is not a closed form, or a cap ``u_max`` of another law than ``bounded``."""
+    from srhc_drake.exitlaw import closed_form as ep
+
     if vehicle not in ("quadrotor", "point"):
         raise InputError("vehicle", f"must be 'quadrotor' or 'point', got {vehicle!r}")
     if world.n != 3:
@@ -620,7 +701,7 @@ def simulate_aerial_batch(
             "controller", f"the aerial simulator needs a closed-form law, not {variant!r}"
         )
     code, Mv = ep.check_variant(variant, world.controller.M if M is None else M)
-    u_cap = u_max  # the law's cap (u_max below is the rotors' thrust limit)
+    u_cap = u_max
     if u_cap is not None and not (variant == "bounded" and math.isfinite(u_cap) and u_cap > 0):
         raise InputError("u_max", f"a positive input bound of the bounded law, got {u_cap}")
     sig = np.asarray(world.sigma_matrix(), dtype=float)
@@ -628,178 +709,243 @@ def simulate_aerial_batch(
         raise InputError("diffusion", "the aerial simulator needs σ = s·I")
     if world.has_drift():
         raise InputError("drift", "the aerial simulator has no drift model (b = 0)")
-    sigma = float(sig[0, 0])
-    t_max = positive("t_max", world.simulation.t_max if t_max is None else t_max)
-    h = float(world.simulation.noise_period)
-    quad = vehicle == "quadrotor"
-    if quad:
-        from srhc_drake.robots.quadrotor import VelocityLQR, WindQuadrotorPlant
+    return variant, code, Mv, float(sig[0, 0])
 
-        plant = WindQuadrotorPlant(wind_sigma=positive_or_zero("wind_sigma", wind_sigma))
-        from srhc_drake.robots.quadrotor import V_ERROR_MAX
 
-        e_lim = V_ERROR_MAX if v_error_max is None else v_error_max
-        loop = VelocityLQR(plant, q_v=q_v, thrust_max=thrust_max, v_error_max=e_lim)
-        K, u_hover, u_max, e_max = loop.K, float(loop.u_hover[0]), loop.thrust_max, loop.v_error_max
-        prm, noise_scale, ns = plant.params, float(wind_sigma), 13
-        bandwidth = loop.bandwidth()
-    else:
-        K, u_hover, u_max, e_max = np.zeros((4, 12)), 0.0, 0.0, 1.0
-        prm, noise_scale, ns, bandwidth = np.zeros(23), sigma, 4, math.inf
+@dataclass(frozen=True)
+class _Flight:
+    """The vehicle's constants as the kernel takes them: the velocity loop's gain ``K``, hover
+    thrust, thrust limit ``u_max`` and velocity-error limit ``e_max``, the plant's parameters
+    ``prm``, the noise scale (σ_w, or s for the point), the state size ``ns`` (with the energy
+    last) and the loop's bandwidth (∞ for the point)."""
 
-    rh = RecedingHorizon(world) if planner is None else planner
-    base_nav = rh.nav
-    t0 = time.perf_counter()
-    rh.start()
-    rh.finish()
-    pool = _PlanPool(world, variant, Mv, sigma, u_cap=u_cap)
-    pool.add(rh.domains)
-    goal_last = bool(np.allclose(rh.domains[-1].center, world.goal_array))
+    K: np.ndarray
+    u_hover: float
+    u_max: float
+    e_max: float
+    prm: np.ndarray
+    noise_scale: float
+    ns: int
+    bandwidth: float
 
-    P = int(n_paths)
-    S = np.zeros((P, ns))
-    S[:, :3] = world.start_array
-    T = np.zeros(P)
-    KH = np.zeros(P, dtype=np.int64)
-    XI = np.zeros((P, 3))
-    SEED = np.arange(P, dtype=np.uint64) + np.uint64(seed + first_path)
-    J = np.zeros(P, dtype=np.int64)
-    _seed(SEED, h, XI)
-    status = np.full(P, RUNNING, dtype=np.int8)
-    dom = np.zeros(P, dtype=np.int64)
-    pid = np.zeros(P, dtype=np.int64)
-    n_out = np.zeros(P, dtype=np.int64)
-    n_ev = np.zeros(P, dtype=np.int64)
-    ev_t = np.full((P, n_events), np.nan)
-    ev_k = np.zeros((P, n_events), dtype=np.int8)
-    clear = np.full(P, np.inf)
-    tilt = np.zeros(P)
-    recov = np.zeros(P, dtype=np.int64)
-    failed = np.zeros(P, dtype=bool)
-    failures: dict[int, str] = {}
-    zeno = np.zeros(P, dtype=np.int64)
-    t_rec = np.full(P, -np.inf)
-    navs: dict[int, NavigationFunction] = {}
-    # the start passes the ε-balls that already hold it (the planner's advance)
-    law, ln = pool.arrays()
-    for d in range(ln[0] - 1):
-        if np.linalg.norm(world.start_array - law[0, d, :3]) > law[0, d, 3]:
-            break
-        dom[:] = d + 1
-    oc = np.ascontiguousarray(world.obstacle_centers, dtype=float).reshape(-1, 3)
-    orad = np.asarray(world.obstacle_radii, dtype=float)
-    wc = np.asarray(world.workspace_center, dtype=float)
-    wr = float(world.workspace.radius)
-    cos_lost = math.cos(tilt_lost)
-    while np.any(status == RUNNING):
-        law, ln = pool.arrays()
-        _advance(
-            quad,
-            S,
-            T,
-            KH,
-            XI,
-            SEED,
-            J,
-            status,
-            dom,
-            pid,
-            law,
-            ln,
-            n_out,
-            n_ev,
-            ev_t,
-            ev_k,
-            clear,
-            tilt,
-            h,
-            t_max,
-            noise_scale,
-            1.0 / sigma**2,
-            code == ep.BOUNDED,
-            K,
-            u_hover,
-            u_max,
-            e_max,
-            prm,
-            cos_lost,
-            oc,
-            orad,
-            wc,
-            wr,
-            goal_last,
-        )
-        for p in np.flatnonzero(status == RECOVER):
-            if recov[p] >= max_recoveries:
-                status[p] = OUTER
-                failed[p] = True
-                failures[int(p)] = f"more than {max_recoveries} recoveries"
-                continue
-            zeno[p] = zeno[p] + 1 if T[p] - t_rec[p] < ZENO_DT else 0
-            t_rec[p] = T[p]
-            if zeno[p] >= ZENO_COUNT:
-                status[p] = OUTER
-                failed[p] = True
-                failures[int(p)] = (
-                    f"recovery cascade: {ZENO_COUNT} recoveries within {ZENO_DT:g} s each "
-                    "(the exit state lies on the outer sphere of every new domain)"
-                )
-                continue
-            rh.generation = int(recov[p])  # recover() makes generation recov + 1
-            rh.nav = navs.get(int(p), base_nav)
-            try:
-                rh.recover(S[p, :3].copy())
-            except PlanningError as exc:
-                status[p] = OUTER
-                failed[p] = True
-                failures[int(p)] = f"recovery replan failed: {exc}"
-                continue
-            if rh.nav is not base_nav:
-                navs[int(p)] = rh.nav
-            recov[p] += 1
-            if not rh.domains:  # the exit state lies in the goal ball: nothing left to plan
-                status[p] = GOAL
-                continue
-            pid[p] = pool.add(rh.domains)
-            rows = pool.rows[pid[p]]
-            d = 0
-            while d < rows.shape[0] - 1 and np.linalg.norm(S[p, :3] - rows[d, :3]) <= rows[d, 3]:
-                d += 1
-            dom[p] = d
-            status[p] = RUNNING
-    rh.nav = base_nav
-    wall = time.perf_counter() - t0
-    return QuadrotorBatchResult(
-        vehicle=vehicle,
-        seed=int(seed),
-        first_path=int(first_path),
-        termination=status.copy(),
-        t_end=T,
-        energy=S[:, ns - 1].copy(),
-        outer_exits=n_out,
-        recoveries=recov,
-        failed_recovery=failed,
-        min_clearance=clear,
-        tilt_max=tilt,
-        events_t=ev_t,
-        events_kind=ev_k,
-        failures=failures,
-        wall_seconds=wall,
-        meta={
-            "variant": variant,
-            "M": float(Mv),
-            "u_max": None if u_cap is None else float(u_cap),
-            "sigma": sigma,
-            "q_v": float(q_v) if quad else None,
-            "bandwidth": float(bandwidth) if quad else None,
-            "wind_sigma": float(wind_sigma) if quad else None,
-            "v_error_max": float(e_max) if quad else None,
-            "noise_period": h,
-            "t_max": float(t_max),
-            "plans": len(pool.rows),
-            "threads": numba.get_num_threads(),
-        },
+
+def _flight(
+    quad: bool,
+    sigma: float,
+    q_v: float,
+    wind_sigma: float,
+    thrust_max: float | None,
+    v_error_max: float | None,
+) -> _Flight:
+    """The :class:`_Flight` of the quadrotor (its wind plant and velocity LQR, loop weight ``q_v``)
+    or, when not ``quad``, of the point robot (no loop, noise s)."""
+    if not quad:
+        return _Flight(np.zeros((4, 12)), 0.0, 0.0, 1.0, np.zeros(23), sigma, 4, math.inf)
+    from srhc_drake.robots.quadrotor import V_ERROR_MAX, VelocityLQR, WindQuadrotorPlant
+
+    plant = WindQuadrotorPlant(wind_sigma=positive_or_zero("wind_sigma", wind_sigma))
+    e_lim = V_ERROR_MAX if v_error_max is None else v_error_max
+    loop = VelocityLQR(plant, q_v=q_v, thrust_max=thrust_max, v_error_max=e_lim)
+    return _Flight(
+        loop.K,
+        float(loop.u_hover[0]),
+        loop.thrust_max,
+        loop.v_error_max,
+        plant.params,
+        float(wind_sigma),
+        13,
+        loop.bandwidth(),
     )
+
+
+@dataclass
+class _AerialPaths:
+    """The state of every path of an aerial batch between kernel calls: ``S`` (P, ns) the robot's
+    state with its energy last, ``T`` the time, ``KH``/``XI``/``SEED``/``J`` the held wind noise
+    (hold index, value, stream), ``status``, ``dom``/``pid`` the domain and plan, the outer exits
+    and switch events, clearance and tilt, and the recoveries (their count, failures, the cascade
+    counter ``zeno`` with the last recovery's time, and each path's own navigation function)."""
+
+    S: np.ndarray
+    T: np.ndarray
+    KH: np.ndarray
+    XI: np.ndarray
+    SEED: np.ndarray
+    J: np.ndarray
+    status: np.ndarray
+    dom: np.ndarray
+    pid: np.ndarray
+    n_out: np.ndarray
+    n_ev: np.ndarray
+    ev_t: np.ndarray
+    ev_k: np.ndarray
+    clear: np.ndarray
+    tilt: np.ndarray
+    recov: np.ndarray
+    failed: np.ndarray
+    zeno: np.ndarray
+    t_rec: np.ndarray
+    failures: dict[int, str] = field(default_factory=dict)
+    navs: dict[int, NavigationFunction] = field(default_factory=dict)
+
+    @classmethod
+    def start(
+        cls,
+        world: Scenario,
+        P: int,
+        ns: int,
+        seed: int,
+        first_path: int,
+        h: float,
+        n_events: int,
+        pool: _PlanPool,
+    ) -> _AerialPaths:
+        """``P`` paths at the start of ``world``, paths ``first_path …`` of the stream ``seed``,
+        with their first wind hold drawn; the start passes the ε-balls of the start plan (plan 0
+        of ``pool``) that already hold it (the planner's advance)."""
+        S = np.zeros((P, ns))
+        S[:, :3] = world.start_array
+        XI = np.zeros((P, 3))
+        SEED = np.arange(P, dtype=np.uint64) + np.uint64(seed + first_path)
+        _seed(SEED, h, XI)
+        paths = cls(
+            S=S,
+            T=np.zeros(P),
+            KH=np.zeros(P, dtype=np.int64),
+            XI=XI,
+            SEED=SEED,
+            J=np.zeros(P, dtype=np.int64),
+            status=np.full(P, RUNNING, dtype=np.int8),
+            dom=np.zeros(P, dtype=np.int64),
+            pid=np.zeros(P, dtype=np.int64),
+            n_out=np.zeros(P, dtype=np.int64),
+            n_ev=np.zeros(P, dtype=np.int64),
+            ev_t=np.full((P, n_events), np.nan),
+            ev_k=np.zeros((P, n_events), dtype=np.int8),
+            clear=np.full(P, np.inf),
+            tilt=np.zeros(P),
+            recov=np.zeros(P, dtype=np.int64),
+            failed=np.zeros(P, dtype=bool),
+            zeno=np.zeros(P, dtype=np.int64),
+            t_rec=np.full(P, -np.inf),
+        )
+        law, ln = pool.arrays()
+        for d in range(ln[0] - 1):
+            if np.linalg.norm(world.start_array - law[0, d, :3]) > law[0, d, 3]:
+                break
+            paths.dom[:] = d + 1
+        return paths
+
+
+def _advance_paths(
+    paths: _AerialPaths,
+    quad: bool,
+    fl: _Flight,
+    law: np.ndarray,
+    ln: np.ndarray,
+    limits: tuple[float, float, float, bool, float],
+    obstacles: tuple[np.ndarray, np.ndarray, np.ndarray, float],
+    goal_last: bool,
+) -> None:
+    """One call of the kernel :func:`_advance`: every running path on until it ends or needs a
+    recovery (status RECOVER), over the plans' law rows ``law`` (lengths ``ln``); ``limits`` =
+    (hold period h, t_max, s, bounded law, cos of the tilt of a lost control), ``obstacles`` =
+    (centres, radii, workspace centre, workspace radius) for the clearance."""
+    p = paths
+    h, t_max, sigma, bounded, cos_lost = limits
+    oc, orad, wc, wr = obstacles
+    _advance(
+        quad,
+        p.S,
+        p.T,
+        p.KH,
+        p.XI,
+        p.SEED,
+        p.J,
+        p.status,
+        p.dom,
+        p.pid,
+        law,
+        ln,
+        p.n_out,
+        p.n_ev,
+        p.ev_t,
+        p.ev_k,
+        p.clear,
+        p.tilt,
+        h,
+        t_max,
+        fl.noise_scale,
+        1.0 / sigma**2,
+        bounded,
+        fl.K,
+        fl.u_hover,
+        fl.u_max,
+        fl.e_max,
+        fl.prm,
+        cos_lost,
+        oc,
+        orad,
+        wc,
+        wr,
+        goal_last,
+    )
+
+
+def _fail(paths: _AerialPaths, p: int, message: str) -> None:
+    """Path ``p`` ends at an outer exit whose recovery failed, for the reason ``message``."""
+    paths.status[p] = OUTER
+    paths.failed[p] = True
+    paths.failures[p] = message
+
+
+def _recover_path(
+    paths: _AerialPaths,
+    p: int,
+    rh: RecedingHorizon,
+    pool: _PlanPool,
+    base_nav: NavigationFunction,
+    max_recoveries: int,
+) -> None:
+    """The recovery of path ``p`` after an outer exit: a replan from its exit state (with the
+    path's own navigation function, ``rh.recover``) whose plan joins ``pool``, the path going on
+    in the first domain that does not hold it in its ε-ball; the path fails at its
+    ``max_recoveries``-th recovery, in a cascade of :data:`ZENO_COUNT` recoveries each within
+    :data:`ZENO_DT` s of the last, or when the replan fails, and reaches the goal when the exit
+    state lies in the goal ball."""
+    if paths.recov[p] >= max_recoveries:
+        _fail(paths, p, f"more than {max_recoveries} recoveries")
+        return
+    paths.zeno[p] = paths.zeno[p] + 1 if paths.T[p] - paths.t_rec[p] < ZENO_DT else 0
+    paths.t_rec[p] = paths.T[p]
+    if paths.zeno[p] >= ZENO_COUNT:
+        _fail(
+            paths,
+            p,
+            f"recovery cascade: {ZENO_COUNT} recoveries within {ZENO_DT:g} s each "
+            "(the exit state lies on the outer sphere of every new domain)",
+        )
+        return
+    rh.generation = int(paths.recov[p])  # recover() makes generation recov + 1
+    rh.nav = paths.navs.get(p, base_nav)
+    try:
+        rh.recover(paths.S[p, :3].copy())
+    except PlanningError as exc:
+        _fail(paths, p, f"recovery replan failed: {exc}")
+        return
+    if rh.nav is not base_nav:
+        paths.navs[p] = rh.nav
+    paths.recov[p] += 1
+    if not rh.domains:  # the exit state lies in the goal ball: nothing left to plan
+        paths.status[p] = GOAL
+        return
+    paths.pid[p] = pool.add(rh.domains)
+    rows = pool.rows[paths.pid[p]]
+    d = 0
+    while d < rows.shape[0] - 1 and np.linalg.norm(paths.S[p, :3] - rows[d, :3]) <= rows[d, 3]:
+        d += 1
+    paths.dom[p] = d
+    paths.status[p] = RUNNING
 
 
 def positive_or_zero(name: str, value: Any) -> float:
