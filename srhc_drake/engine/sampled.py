@@ -747,6 +747,41 @@ def simulate_sampled(
     A, bc, _ = drift_arrays(drift, n)
     has_drift = bool(np.any(A))  # b = A x + c; a constant c needs no substeps
     code = MODES[mode]
+    law = _law_rows(code, law, variant, D, n, iso)
+    oc, orad, wc, wr, _ = clearance_arrays(obstacles, workspace, n)
+    wa, J_w = _world_arrays(world, obstacles, workspace, footprint, n)
+    s2w = float(np.max(np.linalg.eigvalsh(a)))
+    qtab, lam = _tables_and_rates(code, law_tables, shell_rate, D)
+    dt = 1.0 / rate_hz
+    P = n_paths
+    out = _sampled_outputs(P, D + 1, n)
+    t0 = time.perf_counter()
+    # the paths in slices of at most limits.SLICE_PERIODS periods of work per kernel call: Python
+    # sees a SIGINT / SIGTERM only between calls (issue 25, item 7); path p depends only on
+    # (seed, first_path + p), so the slices give the same records bit for bit
+    from srhc_drake.core.slices import path_slices
+
+    per_path = float(t_max) * rate_hz * max(1, int(substeps))
+    arrays = list(out.values())
+    for lo, hi in path_slices(P, per_path, L.SLICE_PERIODS, numba.get_num_threads()):
+        _run_batch(
+            np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), np.int64(code), x0, C, E,
+            R, law, float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps),
+            t_max, oc, orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]),
+            lam, *[v[lo:hi] for v in arrays], world is not None, J_w, s2w, *wa.args(), qtab,
+        )  # fmt: skip
+    wall = time.perf_counter() - t0
+    meta = {"threads": numba.get_num_threads(), "substeps": substeps, "t_max": t_max}
+    return _sampled_result(mode, rate_hz, seed, first_path, out, C, R, E, x0, wall, meta)
+
+
+def _law_rows(
+    code: int, law: npt.ArrayLike | None, variant: str, D: int, n: int, iso: bool
+) -> np.ndarray:
+    """The kernel's per-domain law rows (D, n + 6): the design's ``law`` (``SampledDesign.
+    law_params``) in mode ``design``; in mode ``naive`` zeros with the continuous law's code and M
+    (the bounded law's M from the M column of ``law`` when given). InputError on a missing or
+    misshapen design law, or a noise with σσᵀ ≠ s²·I."""
     if code == DESIGN:
         if law is None:
             raise InputError("law", "the design mode needs SampledDesign.law_params")
@@ -755,45 +790,68 @@ def simulate_sampled(
             raise InputError("law", f"must have shape ({D}, {n + 6}), got {law.shape}")
         if not iso:
             raise InputError("sigma", "the design's bounded law needs σσᵀ = s²·I")
-    else:
-        # bounded: M from the law's M column when given (else check_variant asks for M)
-        bounded = variant == "bounded" and law is not None
-        M_law = float(np.asarray(law, float)[0, n + 3]) if bounded else None
-        vcode, Mv = ep.check_variant(variant, M_law)
-        law = np.zeros((D, n + 6))
-        law[:, n + 3] = vcode
-        law[:, n + 4] = Mv
-        if not iso:
-            raise InputError("sigma", f"the {variant!r} law needs σσᵀ = s²·I")
-    oc, orad, wc, wr, _ = clearance_arrays(obstacles, workspace, n)
+        return law
+    # bounded: M from the law's M column when given (else check_variant asks for M)
+    bounded = variant == "bounded" and law is not None
+    M_law = float(np.asarray(law, float)[0, n + 3]) if bounded else None
+    vcode, Mv = ep.check_variant(variant, M_law)
+    rows = np.zeros((D, n + 6))
+    rows[:, n + 3] = vcode
+    rows[:, n + 4] = Mv
+    if not iso:
+        raise InputError("sigma", f"the {variant!r} law needs σσᵀ = s²·I")
+    return rows
+
+
+def _world_arrays(
+    world: World | None,
+    obstacles: tuple[npt.ArrayLike, npt.ArrayLike] | None,
+    workspace: tuple[npt.ArrayLike, float] | None,
+    footprint: float,
+    n: int,
+) -> tuple[Any, float]:
+    """``(arrays, J)``: the World collision arrays of ``world`` inflated by ``footprint``
+    (:mod:`srhc_drake.engine.world_collision`) and its number of obstacles, or the ball path's
+    placeholders and 0 when ``world`` is None. InputError on a world given with obstacles or a
+    workspace, a negative footprint, a footprint without a world, or a world of another
+    dimension."""
     from srhc_drake.engine.world_collision import no_world_arrays, world_arrays
 
-    if world is not None:
-        if obstacles is not None or workspace is not None:
-            raise InputError("world", "give either a world or obstacles/workspace, not both")
-        fp = float(footprint)
-        if not (math.isfinite(fp) and fp >= 0.0):
-            raise InputError("footprint", f"must be a number >= 0, got {footprint!r}")
-        wa = world_arrays(world, fp)
-        if wa.world.dim != n:
-            raise InputError("world", f"is {wa.world.dim}-D, the domains are {n}-D")
-        J_w = float(len(wa.world.obstacles))
-    else:
+    if world is None:
         if footprint:
             raise InputError("footprint", "needs a world (the ball path has no footprint)")
-        wa, J_w = no_world_arrays(), 0.0
-    s2w = float(np.max(np.linalg.eigvalsh(a)))
+        return no_world_arrays(), 0.0
+    if obstacles is not None or workspace is not None:
+        raise InputError("world", "give either a world or obstacles/workspace, not both")
+    fp = float(footprint)
+    if not (math.isfinite(fp) and fp >= 0.0):
+        raise InputError("footprint", f"must be a number >= 0, got {footprint!r}")
+    wa = world_arrays(world, fp)
+    if wa.world.dim != n:
+        raise InputError("world", f"is {wa.world.dim}-D, the domains are {n}-D")
+    return wa, float(len(wa.world.obstacles))
+
+
+def _tables_and_rates(
+    code: int, law_tables: npt.ArrayLike | None, shell_rate: npt.ArrayLike | None, D: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(qtab, λ)``: the design's time-penalised law tables (one row per domain; a zero column
+    when None) and its shell rates λ_i (zeros when None), checked."""
     qtab = np.zeros((D, 1)) if law_tables is None else np.ascontiguousarray(law_tables, float)
     if qtab.ndim != 2 or qtab.shape[0] != D or not np.all(np.isfinite(qtab)):
         raise InputError("law_tables", f"must be a finite array with {D} rows (one per domain)")
     if code != DESIGN and np.any(qtab):
         raise InputError("law_tables", "the naive mode runs the continuous law without tables")
-    dt = 1.0 / rate_hz
     lam = np.zeros(D) if shell_rate is None else np.ascontiguousarray(shell_rate, dtype=float)
     if lam.shape != (D,) or not np.all(np.isfinite(lam)) or np.any(lam < 0):
         raise InputError("shell_rate", f"must be {D} finite numbers ≥ 0 (one λ per domain)")
-    P, S = n_paths, D + 1
-    out: dict[str, np.ndarray] = dict(
+    return qtab, lam
+
+
+def _sampled_outputs(P: int, S: int, n: int) -> dict[str, np.ndarray]:
+    """The kernel's output arrays for ``P`` paths of at most ``S`` segments in R^n, in the order
+    :func:`_run_batch` takes them (unwritten segment entries NaN / −1)."""
+    return dict(
         term=np.empty(P, np.int8),
         t_end=np.empty(P),
         energy=np.empty(P),
@@ -818,22 +876,23 @@ def simulate_sampled(
         seg_en=np.full((P, S), np.nan),
         visit_led=np.zeros(P),
     )
-    t0 = time.perf_counter()
-    # the paths in slices of at most limits.SLICE_PERIODS periods of work per kernel call: Python
-    # sees a SIGINT / SIGTERM only between calls (issue 25, item 7); path p depends only on
-    # (seed, first_path + p), so the slices give the same records bit for bit
-    from srhc_drake.core.slices import path_slices
 
-    per_path = float(t_max) * rate_hz * max(1, int(substeps))
-    arrays = list(out.values())
-    for lo, hi in path_slices(P, per_path, L.SLICE_PERIODS, numba.get_num_threads()):
-        _run_batch(
-            np.int64(first_path + lo), np.int64(hi - lo), np.uint64(seed), np.int64(code), x0, C, E,
-            R, law, float(shell), s2, iso, sig, a, ainv, A, bc, has_drift, dt, np.int64(substeps),
-            t_max, oc, orad, wc, float(wr), float(u_max or 0.0), float(cover[0]), float(cover[1]),
-            lam, *[v[lo:hi] for v in arrays], world is not None, J_w, s2w, *wa.args(), qtab,
-        )  # fmt: skip
-    wall = time.perf_counter() - t0
+
+def _sampled_result(
+    mode: str,
+    rate_hz: float,
+    seed: int,
+    first_path: int,
+    out: dict[str, np.ndarray],
+    C: np.ndarray,
+    R: np.ndarray,
+    E: np.ndarray,
+    x0: np.ndarray,
+    wall: float,
+    meta: dict[str, Any],
+) -> SampledBatchResult:
+    """The :class:`SampledBatchResult` of the kernel's output arrays ``out``
+    (:func:`_sampled_outputs`) over the domains (C, R, E) from ``x0``."""
     return SampledBatchResult(
         mode=mode,
         rate_hz=rate_hz,
@@ -867,7 +926,7 @@ def simulate_sampled(
         eps=E,
         x0=x0,
         wall_seconds=wall,
-        meta={"threads": numba.get_num_threads(), "substeps": substeps, "t_max": t_max},
+        meta=meta,
     )
 
 
