@@ -50,7 +50,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -299,12 +299,65 @@ def build_field(
     """The grid, the needed clearance ``ρ`` (given, or ``min(rho_cap, 0.6 ρ*)``), the cost to go
     and V (module docstring). ``PlanningError`` when the start or the goal has no node in view or
     no path keeps ``rho_floor``."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import dijkstra
-
     t0 = time.perf_counter()
     start = np.asarray(start, float)
     goal = np.asarray(goal, float)
+    lo, dims, G = _grid(world, h)
+    r_all = certified_clearance(world, G)
+    t_clear = time.perf_counter() - t0
+    g = _free_graph(G, r_all, dims, h)
+    ends = _endpoints(world, g, start, goal, reach, h)
+    t1 = time.perf_counter()
+    rho_star = _widest_path(g, ends, h)
+    t_bottleneck = time.perf_counter() - t1
+    if rho is None:
+        rho = min(rho_cap, 0.6 * rho_star)
+    if rho_star < rho_floor or rho > rho_star:
+        raise PlanningError(
+            f"the goal cannot be reached with the needed clearance: the widest path from the "
+            f"start keeps {rho_star:.3g} from the obstacles, a plan needs "
+            f"{max(rho_floor, rho if rho is not None else 0):.3g} (clearance_margin + "
+            f"resolution·√n, or planner.path_clearance)",
+            condition="path",
+        )
+    t2 = time.perf_counter()
+    Dall, pred, n_edges = _cost_to_go(g, ends, rho)
+    t_dijkstra = time.perf_counter() - t2
+    finite = np.isfinite(Dall[: g.M]) & (g.r >= rho)
+    path_nodes = _start_path(g, ends, Dall, pred, finite, goal)
+    # V's nodes: the finite ones and the goal
+    keep_nodes = np.nonzero(finite)[0]
+    index = np.full(G.shape[0], -1, dtype=np.int64)
+    flat_of = np.nonzero(g.flat_ok)[0]
+    index[flat_of[keep_nodes]] = np.arange(keep_nodes.size)
+    value = GeodesicValue(
+        lo=lo,
+        h=float(h),
+        dims=dims,
+        index=index,
+        nodes=np.vstack([g.P[keep_nodes], goal[None]]),
+        D=np.concatenate([Dall[keep_nodes], [0.0]]),
+        rbar=np.concatenate([ends.reach_r[keep_nodes], [min(ends.rg, reach)]]),
+        reach=float(reach),
+        goal=goal.copy(),
+    )
+    stats = {
+        "grid_nodes": int(G.shape[0]),
+        "free_nodes": int(g.M),
+        "value_nodes": int(keep_nodes.size + 1),
+        "edges": n_edges,
+        "seconds_clearance": t_clear,
+        "seconds_bottleneck": t_bottleneck,
+        "seconds_dijkstra": t_dijkstra,
+        "seconds_field": time.perf_counter() - t0,
+    }
+    return GeodesicField(value, float(h), float(rho), rho_star, path_nodes, stats)
+
+
+def _grid(world: World | MapWorld, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(lo, dims, G)``: the corner, the node counts per axis and the nodes (row-major, "ij") of
+    the grid of spacing ``h`` over the world's extent box. InputError on an unbounded world, a
+    bad ``h`` or more than 4·10⁶ nodes."""
     lo, hi = world.extent()
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
@@ -320,15 +373,35 @@ def build_field(
         )
     axes = [lo[k] + h * np.arange(dims[k]) for k in range(n)]
     G = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, n)
-    r_all = certified_clearance(world, G)
-    t_clear = time.perf_counter() - t0
-    # nodes with positive clearance; edges with their capacity min(r_p, r_q) − |p − q|/2
+    return lo, dims, G
+
+
+@dataclass(frozen=True)
+class _FreeGraph:
+    """The grid graph of the free nodes: ``flat_ok`` (which grid nodes have a positive certified
+    clearance), their points ``P`` (M, n) and clearances ``r``, and the edges between neighbours
+    (``src``, ``dst`` numbered among the free nodes) with their lengths ``w`` and capacities
+    ``cap`` = min(r_p, r_q) − |p − q|/2."""
+
+    flat_ok: np.ndarray
+    P: np.ndarray
+    r: np.ndarray
+    M: int
+    src: np.ndarray
+    dst: np.ndarray
+    w: np.ndarray
+    cap: np.ndarray
+
+
+def _free_graph(G: np.ndarray, r_all: np.ndarray, dims: np.ndarray, h: float) -> _FreeGraph:
+    """The :class:`_FreeGraph` of the grid nodes ``G`` (spacing ``h``, ``dims`` per axis) with
+    certified clearances ``r_all``: every free node joined to its free neighbours of
+    :func:`_half_offsets` (each edge once)."""
+    n = G.shape[1]
     flat_ok = r_all > 0
     num = np.full(G.shape[0], -1, dtype=np.int64)
     num[flat_ok] = np.arange(int(flat_ok.sum()))
-    P = G[flat_ok]
     r = r_all[flat_ok]
-    M = P.shape[0]
     grid_idx = np.stack(np.unravel_index(np.nonzero(flat_ok)[0], tuple(dims)), -1)
     src, dst, w, cap = [], [], [], []
     for o in _half_offsets(n):
@@ -344,10 +417,39 @@ def build_field(
         w.append(np.full(a.shape, length))
         cap.append(np.minimum(r[a], r[b]) - 0.5 * length * (1 + 1e-12))
     src_a, dst_a, w_a, cap_a = (np.concatenate(v) for v in (src, dst, w, cap))
-    # the goal (node M) and the start (node M + 1): joined to the nodes that see them
-    reach_r = np.minimum(r, reach)
-    dg = np.linalg.norm(P - goal, axis=1)
-    ds = np.linalg.norm(P - start, axis=1)
+    P = G[flat_ok]
+    return _FreeGraph(flat_ok, P, r, P.shape[0], src_a, dst_a, w_a, cap_a)
+
+
+@dataclass(frozen=True)
+class _Endpoints:
+    """How the goal (node M of the graph) and the start (node M + 1) join the free nodes: the
+    nodes' reach min(r, reach) ``reach_r``, their distances ``dg``/``ds`` to the goal and the
+    start, the nodes that see each (``gsel``, ``ssel``: distance below the reach), and the
+    certified clearances ``rg``/``rs`` of the goal and the start."""
+
+    reach_r: np.ndarray
+    dg: np.ndarray
+    ds: np.ndarray
+    gsel: np.ndarray
+    ssel: np.ndarray
+    rg: float
+    rs: float
+
+
+def _endpoints(
+    world: World | MapWorld,
+    g: _FreeGraph,
+    start: np.ndarray,
+    goal: np.ndarray,
+    reach: float,
+    h: float,
+) -> _Endpoints:
+    """The :class:`_Endpoints` of ``start`` and ``goal``; PlanningError when either is not in the
+    free space or sees no grid node."""
+    reach_r = np.minimum(g.r, reach)
+    dg = np.linalg.norm(g.P - goal, axis=1)
+    ds = np.linalg.norm(g.P - start, axis=1)
     gsel = np.nonzero(dg < reach_r)[0]
     ssel = np.nonzero(ds < reach_r)[0]
     rg = float(certified_clearance(world, goal[None])[0])
@@ -372,11 +474,17 @@ def build_field(
             f"{rg if which == 'goal' else rs:.3g}): use a finer planner.resolution",
             condition="path",
         )
-    t1 = time.perf_counter()
-    # widest path: the bottleneck clearance rho* from the start to the goal
-    bsrc = np.concatenate([src_a, gsel, ssel])
-    bdst = np.concatenate([dst_a, np.full(gsel.size, M), np.full(ssel.size, M + 1)])
-    bcap = np.concatenate([cap_a, r[gsel], r[ssel]])
+    return _Endpoints(reach_r, dg, ds, gsel, ssel, rg, rs)
+
+
+def _widest_path(g: _FreeGraph, ends: _Endpoints, h: float) -> float:
+    """ρ*, the bottleneck clearance of the widest path from the start to the goal
+    (:func:`_bottleneck` over the edges sorted by decreasing capacity, the endpoints' edges with
+    the capacity of their node); PlanningError when no path joins them."""
+    M = g.M
+    bsrc = np.concatenate([g.src, ends.gsel, ends.ssel])
+    bdst = np.concatenate([g.dst, np.full(ends.gsel.size, M), np.full(ends.ssel.size, M + 1)])
+    bcap = np.concatenate([g.cap, g.r[ends.gsel], g.r[ends.ssel]])
     order = np.argsort(-bcap, kind="stable")
     t = _bottleneck(bsrc, bdst, order, M + 2, M, M + 1)
     if t < 0:
@@ -385,34 +493,44 @@ def build_field(
             f"(grid resolution {h:g})",
             condition="path",
         )
-    rho_star = float(bcap[order[t]])
-    t_bottleneck = time.perf_counter() - t1
-    if rho is None:
-        rho = min(rho_cap, 0.6 * rho_star)
-    if rho_star < rho_floor or rho > rho_star:
-        raise PlanningError(
-            f"the goal cannot be reached with the needed clearance: the widest path from the "
-            f"start keeps {rho_star:.3g} from the obstacles, a plan needs "
-            f"{max(rho_floor, rho if rho is not None else 0):.3g} (clearance_margin + "
-            f"resolution·√n, or planner.path_clearance)",
-            condition="path",
-        )
-    # the graph at clearance rho: edges with capacity ≥ rho, goal edges from nodes with r ≥ rho
-    keep = cap_a >= rho
-    gk = gsel[r[gsel] >= rho]
+    return float(bcap[order[t]])
+
+
+def _cost_to_go(g: _FreeGraph, ends: _Endpoints, rho: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """``(D, predecessors, edges)``: Dijkstra's cost to go to the goal (node M) of every node in
+    the graph at clearance ``rho`` (the edges with capacity ≥ ρ, goal edges from the nodes with
+    r ≥ ρ), its shortest-path tree and the graph's number of edges."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    M = g.M
+    keep = g.cap >= rho
+    gk = ends.gsel[g.r[ends.gsel] >= rho]
     A = coo_matrix(
         (
-            np.concatenate([w_a[keep], dg[gk]]),
-            (np.concatenate([src_a[keep], gk]), np.concatenate([dst_a[keep], np.full(gk.size, M)])),
+            np.concatenate([g.w[keep], ends.dg[gk]]),
+            (np.concatenate([g.src[keep], gk]), np.concatenate([g.dst[keep], np.full(gk.size, M)])),
         ),
         shape=(M + 1, M + 1),
     ).tocsr()
-    t2 = time.perf_counter()
-    Dall, pred = dijkstra(A, directed=False, indices=M, return_predecessors=True)
-    t_dijkstra = time.perf_counter() - t2
-    finite = np.isfinite(Dall[:M]) & (r >= rho)
-    # the start's best node: min over the nodes that see it of |start − q| + D(q)
-    sv = np.where(finite[ssel], ds[ssel] + Dall[ssel], np.inf)
+    goal_node: Any = M  # one source: the 1-D distances (scipy-stubs type only arrays)
+    Dall, pred = dijkstra(A, directed=False, indices=goal_node, return_predecessors=True)
+    return Dall, pred, int(keep.sum() + gk.size)
+
+
+def _start_path(
+    g: _FreeGraph,
+    ends: _Endpoints,
+    Dall: np.ndarray,
+    pred: np.ndarray,
+    finite: np.ndarray,
+    goal: np.ndarray,
+) -> np.ndarray:
+    """The graph's path from the start to the goal: from the start's best node (min over the
+    nodes that see it of |start − q| + D(q)) down the shortest-path tree; PlanningError when the
+    start sees no node connected to the goal or the tree is broken."""
+    M, ssel = g.M, ends.ssel
+    sv = np.where(finite[ssel], ends.ds[ssel] + Dall[ssel], np.inf)
     if sv.size == 0 or not np.isfinite(sv.min()):
         raise PlanningError("the start sees no node connected to the goal", condition="path")
     q0 = int(ssel[int(np.argmin(sv))])
@@ -421,34 +539,7 @@ def build_field(
         chain.append(int(pred[chain[-1]]))
         if chain[-1] < 0 or len(chain) > M + 2:
             raise PlanningError("broken cost-to-go tree", condition="path")
-    path_nodes = np.vstack([P[chain[:-1]], goal[None]])
-    # V's nodes: the finite ones and the goal
-    keep_nodes = np.nonzero(finite)[0]
-    index = np.full(G.shape[0], -1, dtype=np.int64)
-    flat_of = np.nonzero(flat_ok)[0]
-    index[flat_of[keep_nodes]] = np.arange(keep_nodes.size)
-    value = GeodesicValue(
-        lo=lo,
-        h=float(h),
-        dims=dims,
-        index=index,
-        nodes=np.vstack([P[keep_nodes], goal[None]]),
-        D=np.concatenate([Dall[keep_nodes], [0.0]]),
-        rbar=np.concatenate([reach_r[keep_nodes], [min(rg, reach)]]),
-        reach=float(reach),
-        goal=goal.copy(),
-    )
-    stats = {
-        "grid_nodes": int(G.shape[0]),
-        "free_nodes": int(M),
-        "value_nodes": int(keep_nodes.size + 1),
-        "edges": int(keep.sum() + gk.size),
-        "seconds_clearance": t_clear,
-        "seconds_bottleneck": t_bottleneck,
-        "seconds_dijkstra": t_dijkstra,
-        "seconds_field": time.perf_counter() - t0,
-    }
-    return GeodesicField(value, float(h), float(rho), rho_star, path_nodes, stats)
+    return np.vstack([g.P[chain[:-1]], goal[None]])
 
 
 def shortcut_path(
