@@ -443,22 +443,57 @@ def certify_domains(
 
     if world is None and has_world(scenario):
         world = scenario_world(scenario)
+    b = _clearance_margins(scenario, C, R, E, prev_c, prev_e, world)
+    cl = _clearance_results(b, N)
+    m19, det19, proven19 = _condition19(V, x0, C, E, goal, gs, max_cells)
+    msp = dmax - d
+    conds = {
+        **{name: cl[name] for name in ("(5)", "(14)", "(15)", "(16)")},
+        "(19)": ConditionResult("(19)", STATEMENTS["(19)"], False, m19, det19, proven19),
+        "spacing": ConditionResult("spacing", STATEMENTS["spacing"], False, list(map(float, msp))),
+        "segments": cl["segments"],
+    }
+    if sampled:
+        m19s, det19s, proven19s = _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls=True)
+        conds["(19s)"] = ConditionResult(
+            "(19s)", STATEMENTS["(19s)"], False, m19s, det19s, proven19s
+        )
+    return PlanReport(conds, N, time.perf_counter() - t0)
+
+
+def _clearance_margins(
+    scenario: Scenario,
+    C: np.ndarray,
+    R: np.ndarray,
+    E: np.ndarray,
+    prev_c: np.ndarray,
+    prev_e: np.ndarray,
+    world: World | MapWorld | None,
+) -> dict[str, np.ndarray]:
+    """The margins of (5), (14), (15), (16) and the segments with their parts, read through the
+    certified clearance of ``world`` (:func:`~srhc_drake.planning.clearance_conditions.
+    clearance_conditions`), or in closed form for the scenario's balls
+    (:func:`ball_conditions`) when ``world`` is None."""
     if world is not None:
         from srhc_drake.planning.clearance_conditions import clearance_conditions
 
-        b = clearance_conditions(C, R, E, prev_c, prev_e, world)
-    else:
-        b = ball_conditions(
-            C,
-            R,
-            E,
-            prev_c,
-            prev_e,
-            scenario.obstacle_centers,
-            scenario.obstacle_radii,
-            scenario.workspace_center,
-            scenario.workspace.radius,
-        )
+        return clearance_conditions(C, R, E, prev_c, prev_e, world)
+    return ball_conditions(
+        C,
+        R,
+        E,
+        prev_c,
+        prev_e,
+        scenario.obstacle_centers,
+        scenario.obstacle_radii,
+        scenario.workspace_center,
+        scenario.workspace.radius,
+    )
+
+
+def _clearance_results(b: dict[str, np.ndarray], N: int) -> dict[str, ConditionResult]:
+    """The :class:`ConditionResult` of (5), (14), (15), (16) and the segments of the margins
+    ``b`` of ``N`` domains (:func:`_clearance_margins`), each with its parts per waypoint."""
     m14, m15, m16, m5, holds5, mseg = (
         b["(14)"],
         b["(15)"],
@@ -494,13 +529,7 @@ def certify_domains(
         for i in range(N)
     ]
 
-    # spacing
-    msp = dmax - d
-
-    # (19)
-    m19, det19, proven19 = _condition19(V, x0, C, E, goal, gs, max_cells)
-
-    conds = {
+    return {
         "(5)": ConditionResult(
             "(5)",
             STATEMENTS["(5)"],
@@ -512,18 +541,10 @@ def certify_domains(
         "(14)": ConditionResult("(14)", STATEMENTS["(14)"], False, list(map(float, m14)), det14),
         "(15)": ConditionResult("(15)", STATEMENTS["(15)"], False, list(map(float, m15)), det15),
         "(16)": ConditionResult("(16)", STATEMENTS["(16)"], True, list(map(float, m16)), det16),
-        "(19)": ConditionResult("(19)", STATEMENTS["(19)"], False, m19, det19, proven19),
-        "spacing": ConditionResult("spacing", STATEMENTS["spacing"], False, list(map(float, msp))),
         "segments": ConditionResult(
             "segments", STATEMENTS["segments"], True, list(map(float, mseg)), detseg
         ),
     }
-    if sampled:
-        m19s, det19s, proven19s = _condition19(V, x0, C, E, goal, gs, max_cells, closed_balls=True)
-        conds["(19s)"] = ConditionResult(
-            "(19s)", STATEMENTS["(19s)"], False, m19s, det19s, proven19s
-        )
-    return PlanReport(conds, N, time.perf_counter() - t0)
 
 
 def _condition19(
