@@ -309,7 +309,7 @@ LONG_FUNCTIONS = [
     "srhc_drake.planning.verdicts.check_batch",
     "srhc_drake.planning.verdicts.check_run",
     "srhc_drake.viz.scene_figures.draw_scene",
-    # being split on this branch
+    # analysis functions still to be split (issue 22; house3 split the library's)
     "srhc_drake.analysis.baselines.milp._build_and_solve",
     "srhc_drake.analysis.baselines.milp.solve_cc_milp",
     "srhc_drake.analysis.baselines.tracking.compare_on_scenario",
@@ -317,12 +317,6 @@ LONG_FUNCTIONS = [
     "srhc_drake.analysis.studies.assembly.StudyAssembler.finish",
     "srhc_drake.analysis.studies.montecarlo.compute_chunk",
     "srhc_drake.analysis.studies.robots.ground_robot_study",
-    "srhc_drake.engine.aerial.simulate_aerial_batch",
-    "srhc_drake.engine.api.simulate_batch",
-    "srhc_drake.engine.sampled.simulate_sampled",
-    "srhc_drake.planning.certificate.certify_domains",
-    "srhc_drake.planning.geodesic.build_field",
-    "srhc_drake.planning.geodesic_plan.plan_geodesic",
 ]
 
 _JIT = "srhc_drake.core.jit"
