@@ -384,71 +384,113 @@ class MilpResult:
 
 
 # ------------------------------------------------------------------------------------------ solve
-def _build_and_solve(
-    problem: CcMilpProblem,
-    model: LinearGaussianModel,
-    n_steps: int,
-    delta: np.ndarray,
-    normals: np.ndarray,
-    offsets: np.ndarray,
-    pos_std: np.ndarray,
-    time_limit: float,
-    mip_rel_gap: float,
-    presolve: bool,
-) -> dict:
-    """One MILP solve for a fixed risk allocation δ (N, k). Returns the raw solution."""
-    t0 = time.perf_counter()
-    N, nx, nu, n = n_steps, model.nx, model.nu, problem.n
-    k, K = offsets.shape
-    C = model.C
-    # variable layout: x_0..x_N | u_0..u_{N-1} | s_0..s_{N-1} | z_{t=1..N, o, j}
-    ix = 0
-    iu = ix + (N + 1) * nx
-    i_s = iu + N * nu
-    iz = i_s + N * nu
-    nvar = iz + N * k * K
+class _SparseRows:
+    """Row-by-row builder of the sparse constraint matrix lo ≤ A v ≤ hi (COO triplets)."""
 
-    def xi(t: int) -> int:
-        return ix + t * nx
+    def __init__(self) -> None:
+        self.rows: list[int] = []
+        self.cols: list[int] = []
+        self.vals: list[float] = []
+        self.lo: list[float] = []
+        self.hi: list[float] = []
+        self.r = 0
 
-    rows, cols, vals, lo, hi = [], [], [], [], []
-    r = 0
-
-    def add(entries: list[tuple[int, float]], lb: float, ub: float) -> None:
-        nonlocal r
+    def add(self, entries: list[tuple[int, float]], lb: float, ub: float) -> None:
+        """Append the row lb ≤ Σ v[c]·value ≤ ub over ``entries`` = [(column c, value)]."""
         for c_, v_ in entries:
-            rows.append(r)
-            cols.append(c_)
-            vals.append(v_)
-        lo.append(lb)
-        hi.append(ub)
-        r += 1
+            self.rows.append(self.r)
+            self.cols.append(c_)
+            self.vals.append(v_)
+        self.lo.append(lb)
+        self.hi.append(ub)
+        self.r += 1
 
-    # dynamics: x_{t+1} − A x_t − B u_t = c
-    for t in range(N):
-        for i in range(nx):
-            e = [(xi(t + 1) + i, 1.0)]
-            e += [(xi(t) + j, -model.A[i, j]) for j in range(nx) if model.A[i, j] != 0.0]
-            e += [(iu + t * nu + j, -model.B[i, j]) for j in range(nu) if model.B[i, j] != 0.0]
-            add(e, model.c[i], model.c[i])
-    # |u| ≤ s
-    for t in range(N):
-        for j in range(nu):
-            add([(i_s + t * nu + j, 1.0), (iu + t * nu + j, -1.0)], 0.0, np.inf)
-            add([(i_s + t * nu + j, 1.0), (iu + t * nu + j, 1.0)], 0.0, np.inf)
-    # position box (bounds below) and inscribed workspace polygon on the mean
+    def matrix(self, nvar: int) -> sp.csr_array:
+        """The (rows, nvar) CSR matrix of the rows added so far."""
+        return sp.csr_array((self.vals, (self.rows, self.cols)), shape=(self.r, nvar))
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Variable layout of the MILP: x_0..x_N | u_0..u_{N-1} | s_0..s_{N-1} | z_{t=1..N, o, j}."""
+
+    N: int
+    nx: int
+    nu: int
+    k: int
+    K: int
+
+    @property
+    def ix(self) -> int:
+        return 0
+
+    @property
+    def iu(self) -> int:
+        return self.ix + (self.N + 1) * self.nx
+
+    @property
+    def i_s(self) -> int:
+        return self.iu + self.N * self.nu
+
+    @property
+    def iz(self) -> int:
+        return self.i_s + self.N * self.nu
+
+    @property
+    def nvar(self) -> int:
+        return self.iz + self.N * self.k * self.K
+
+    def xi(self, t: int) -> int:
+        """Column of the first coordinate of x_t."""
+        return self.ix + t * self.nx
+
+
+def _workspace_polygon(problem: CcMilpProblem) -> tuple[np.ndarray, np.ndarray]:
+    """The workspace disc's inscribed regular polygon a_f·p ≤ b_f (f < _WORKSPACE_FACES)."""
     wc, wr = problem.workspace_center, problem.workspace_radius
-    plo, phi = wc - wr, wc + wr
     th = 2.0 * np.pi * (np.arange(_WORKSPACE_FACES) + 0.5) / _WORKSPACE_FACES
     wa = np.stack([np.cos(th), np.sin(th)], axis=1)
     wb = wa @ wc + wr * math.cos(math.pi / _WORKSPACE_FACES)
-    pos_rows = [C[i] for i in range(n)]
+    return wa, wb
+
+
+def _add_motion_rows(
+    rows: _SparseRows, lay: _Layout, model: LinearGaussianModel, problem: CcMilpProblem
+) -> None:
+    """Dynamics x_{t+1} − A x_t − B u_t = c, |u| ≤ s and the workspace polygon on the mean."""
+    N, nx, nu, iu, i_s = lay.N, lay.nx, lay.nu, lay.iu, lay.i_s
+    for t in range(N):
+        for i in range(nx):
+            e = [(lay.xi(t + 1) + i, 1.0)]
+            e += [(lay.xi(t) + j, -model.A[i, j]) for j in range(nx) if model.A[i, j] != 0.0]
+            e += [(iu + t * nu + j, -model.B[i, j]) for j in range(nu) if model.B[i, j] != 0.0]
+            rows.add(e, model.c[i], model.c[i])
+    for t in range(N):
+        for j in range(nu):
+            rows.add([(i_s + t * nu + j, 1.0), (iu + t * nu + j, -1.0)], 0.0, np.inf)
+            rows.add([(i_s + t * nu + j, 1.0), (iu + t * nu + j, 1.0)], 0.0, np.inf)
+    wa, wb = _workspace_polygon(problem)
     for t in range(1, N + 1):
         for f in range(_WORKSPACE_FACES):
-            coef = wa[f] @ C
-            add([(xi(t) + j, coef[j]) for j in range(nx) if coef[j] != 0.0], -np.inf, wb[f])
-    # obstacle disjunctions with exact big-M over the position box
-    margins = norm.ppf(1.0 - delta)[:, :, None] * pos_std  # (N, k, K)
+            coef = wa[f] @ model.C
+            rows.add(
+                [(lay.xi(t) + j, coef[j]) for j in range(nx) if coef[j] != 0.0], -np.inf, wb[f]
+            )
+
+
+def _add_obstacle_rows(
+    rows: _SparseRows,
+    lay: _Layout,
+    C: np.ndarray,
+    normals: np.ndarray,
+    offsets: np.ndarray,
+    margins: np.ndarray,
+    plo: np.ndarray,
+    phi: np.ndarray,
+) -> None:
+    """Obstacle disjunctions a_j·C x_t + M z ≥ b_oj + margin, Σ_j z ≤ K − 1, with the exact
+    big-M over the position box [plo, phi]."""
+    N, nx, k, K = lay.N, lay.nx, lay.k, lay.K
     for t in range(1, N + 1):
         for o in range(k):
             zs = []
@@ -458,15 +500,23 @@ def _build_and_solve(
                 rhs = offsets[o, j] + margins[t - 1, o, j]
                 amin = float(np.sum(np.minimum(a * plo, a * phi)))
                 big_m = max(rhs - amin, 0.0) + 1.0
-                zcol = iz + ((t - 1) * k + o) * K + j
+                zcol = lay.iz + ((t - 1) * k + o) * K + j
                 zs.append(zcol)
-                e = [(xi(t) + q, coef[q]) for q in range(nx) if coef[q] != 0.0]
-                add(e + [(zcol, big_m)], rhs, np.inf)
-            add([(zc, 1.0) for zc in zs], -np.inf, K - 1)
-    A = sp.csr_array((vals, (rows, cols)), shape=(r, nvar))
+                e = [(lay.xi(t) + q, coef[q]) for q in range(nx) if coef[q] != 0.0]
+                rows.add(e + [(zcol, big_m)], rhs, np.inf)
+            rows.add([(zc, 1.0) for zc in zs], -np.inf, K - 1)
 
-    lb = np.full(nvar, -np.inf)
-    ub = np.full(nvar, np.inf)
+
+def _variable_bounds(
+    problem: CcMilpProblem, lay: _Layout, C: np.ndarray, plo: np.ndarray, phi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds: fixed start, position box, goal box (± goal_tolerance), terminal rest (double
+    integrator), |u| ≤ u_max, s ≥ 0 and binaries in [0, 1]."""
+    N, nx, n = lay.N, lay.nx, problem.n
+    xi, iu, i_s, iz = lay.xi, lay.iu, lay.i_s, lay.iz
+    pos_rows = [C[i] for i in range(n)]
+    lb = np.full(lay.nvar, -np.inf)
+    ub = np.full(lay.nvar, np.inf)
     x0 = np.zeros(nx)
     x0[:n] = problem.start
     lb[xi(0) : xi(0) + nx] = x0
@@ -489,10 +539,39 @@ def _build_and_solve(
     lb[i_s:iz] = 0.0
     lb[iz:] = 0.0
     ub[iz:] = 1.0
+    return lb, ub
+
+
+def _build_and_solve(
+    problem: CcMilpProblem,
+    model: LinearGaussianModel,
+    n_steps: int,
+    delta: np.ndarray,
+    normals: np.ndarray,
+    offsets: np.ndarray,
+    pos_std: np.ndarray,
+    time_limit: float,
+    mip_rel_gap: float,
+    presolve: bool,
+) -> dict:
+    """One MILP solve for a fixed risk allocation δ (N, k). Returns the raw solution."""
+    t0 = time.perf_counter()
+    k, K = offsets.shape
+    lay = _Layout(N=n_steps, nx=model.nx, nu=model.nu, k=k, K=K)
+    N, nx, nu, nvar = lay.N, lay.nx, lay.nu, lay.nvar
+    rows = _SparseRows()
+    _add_motion_rows(rows, lay, model, problem)
+    # obstacle disjunctions with exact big-M over the position box (bounds below)
+    wc, wr = problem.workspace_center, problem.workspace_radius
+    plo, phi = wc - wr, wc + wr
+    margins = norm.ppf(1.0 - delta)[:, :, None] * pos_std  # (N, k, K)
+    _add_obstacle_rows(rows, lay, model.C, normals, offsets, margins, plo, phi)
+    A = rows.matrix(nvar)
+    lb, ub = _variable_bounds(problem, lay, model.C, plo, phi)
     cost = np.zeros(nvar)
-    cost[i_s:iz] = model.dt
+    cost[lay.i_s : lay.iz] = model.dt
     integrality = np.zeros(nvar, dtype=np.uint8)
-    integrality[iz:] = 1
+    integrality[lay.iz :] = 1
     build = time.perf_counter() - t0
 
     t1 = time.perf_counter()
@@ -500,7 +579,7 @@ def _build_and_solve(
         cost,
         integrality=integrality,
         bounds=Bounds(lb, ub),
-        constraints=LinearConstraint(A, np.asarray(lo), np.asarray(hi)),
+        constraints=LinearConstraint(A, np.asarray(rows.lo), np.asarray(rows.hi)),
         # scipy's default presolve is True
         options={
             "time_limit": float(time_limit),
@@ -519,13 +598,13 @@ def _build_and_solve(
         "mip_gap": float(getattr(res, "mip_gap", np.nan) or 0.0),
         "n_variables": nvar,
         "n_binaries": N * k * K,
-        "n_constraints": r,
+        "n_constraints": rows.r,
         "margins": margins,
     }
     if res.x is not None:
         x = np.asarray(res.x)
-        out["states"] = x[ix:iu].reshape(N + 1, nx)
-        out["inputs"] = x[iu:i_s].reshape(N, nu)
+        out["states"] = x[lay.ix : lay.iu].reshape(N + 1, nx)
+        out["inputs"] = x[lay.iu : lay.i_s].reshape(N, nu)
     return out
 
 
@@ -537,6 +616,53 @@ def _achieved(states, C, normals, offsets, pos_std):
     j = np.argmax(z, axis=2)
     zbest = np.take_along_axis(z, j[..., None], axis=2)[..., 0]
     return j, zbest, norm.sf(zbest)
+
+
+#: The per-solve fields of :func:`_build_and_solve`'s result kept in ``MilpResult.solve_history``.
+_HISTORY_KEYS = (
+    "seconds",
+    "build_seconds",
+    "status_code",
+    "message",
+    "objective",
+    "mip_gap",
+    "n_variables",
+    "n_binaries",
+    "n_constraints",
+)
+
+
+def _face_geometry(
+    problem: CcMilpProblem, model: LinearGaussianModel, cov: np.ndarray, N: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Face normals a_j (K, 2), obstacle face offsets b_oj (k, K) of the circumscribing polygons
+    and the position standard deviations √(a_jᵀ C Σ_t Cᵀ a_j) broadcast to (N, k, K)."""
+    P = np.einsum("ij,tjk,lk->til", model.C, cov, model.C)  # (N+1, n, n)
+    normals, _ = circumscribing_polygon(np.zeros(2), 0.0, problem.n_faces)
+    offsets = np.stack(
+        [circumscribing_polygon(c, r, problem.n_faces)[1] for c, r in problem.obstacles]
+    ).reshape(len(problem.obstacles), problem.n_faces)
+    k = offsets.shape[0]
+    pos_std = np.sqrt(np.einsum("ji,tik,jk->tj", normals, P[1:], normals))  # (N, K)
+    pos_std = np.broadcast_to(pos_std[:, None, :], (N, k, problem.n_faces)).copy()
+    pos_std = np.maximum(pos_std, 1e-300)
+    return normals, offsets, pos_std
+
+
+def _reallocate_risk(
+    delta: np.ndarray, zbest: np.ndarray, rho: np.ndarray, risk_bound: float, alpha: float
+) -> np.ndarray | None:
+    """One step of iterative risk allocation (Ono & Williams 2008): inactive constraints' risk
+    δ ← α δ + (1 − α) ρ (ρ the achieved risk), the freed risk shared equally by the active
+    ones. None when all or none are active (nothing to move)."""
+    active = zbest <= norm.isf(delta) + 1e-5
+    if not active.any() or active.all():
+        return None
+    new = delta.copy()
+    new[~active] = alpha * delta[~active] + (1 - alpha) * rho[~active]
+    residual = risk_bound - new.sum()
+    new[active] += residual / active.sum()
+    return new
 
 
 def solve_cc_milp(
@@ -568,15 +694,8 @@ def solve_cc_milp(
     dt = problem.horizon_seconds / N
     model = linear_model(problem, dt)
     cov = propagate_covariance(model, N)
-    P = np.einsum("ij,tjk,lk->til", model.C, cov, model.C)  # (N+1, n, n)
-    normals, _ = circumscribing_polygon(np.zeros(2), 0.0, problem.n_faces)
-    offsets = np.stack(
-        [circumscribing_polygon(c, r, problem.n_faces)[1] for c, r in problem.obstacles]
-    ).reshape(len(problem.obstacles), problem.n_faces)
+    normals, offsets, pos_std = _face_geometry(problem, model, cov, N)
     k = offsets.shape[0]
-    pos_std = np.sqrt(np.einsum("ji,tik,jk->tj", normals, P[1:], normals))  # (N, K)
-    pos_std = np.broadcast_to(pos_std[:, None, :], (N, k, problem.n_faces)).copy()
-    pos_std = np.maximum(pos_std, 1e-300)
 
     delta = np.full((N, k), problem.risk_bound / max(N * k, 1))
     history: list[dict] = []
@@ -587,22 +706,7 @@ def solve_cc_milp(
         sol = _build_and_solve(
             problem, model, N, delta, normals, offsets, pos_std, time_limit, mip_rel_gap, presolve
         )
-        history.append(
-            {
-                key: sol[key]
-                for key in (
-                    "seconds",
-                    "build_seconds",
-                    "status_code",
-                    "message",
-                    "objective",
-                    "mip_gap",
-                    "n_variables",
-                    "n_binaries",
-                    "n_constraints",
-                )
-            }
-        )
+        history.append({key: sol[key] for key in _HISTORY_KEYS})
         if sol["x"] is None:
             if best is not None:
                 break
@@ -619,15 +723,10 @@ def solve_cc_milp(
             break
         if it == n_solves - 1 or k == 0:
             break
-        # iterative risk allocation (Ono & Williams 2008)
         _, zbest, rho = _achieved(sol["states"], model.C, normals, offsets, pos_std)
-        active = zbest <= norm.isf(delta) + 1e-5
-        if not active.any() or active.all():
+        new = _reallocate_risk(delta, zbest, rho, problem.risk_bound, ira_alpha)
+        if new is None:
             break
-        new = delta.copy()
-        new[~active] = ira_alpha * delta[~active] + (1 - ira_alpha) * rho[~active]
-        residual = problem.risk_bound - new.sum()
-        new[active] += residual / active.sum()
         delta = new
 
     assert best is not None  # the first solve found a plan, or raised PlanningError
