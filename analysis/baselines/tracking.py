@@ -330,6 +330,73 @@ def tracking_summary(result: TrackingResult, level: float = 0.95) -> dict:
 
 
 # ---------------------------------------------------------------------------------- comparison
+def _exit_time_summary(sc, plan, variant: str, runs: int, seed: int, level: float) -> dict:
+    """The exit-time controller's row of :func:`compare_on_scenario`: a batch-engine
+    :func:`~srhc_drake.analysis.studies.montecarlo.run_study` of ``runs`` runs, collisions with a
+    Clopper-Pearson interval at ``level``."""
+    from srhc_drake.analysis.studies.montecarlo import run_study
+
+    t0 = time.perf_counter()
+    study = run_study(sc, plan, variant, runs=runs, seed=seed, verdicts=False, fan=0)
+    return {
+        "controller": f"exit-time ({study.label})",
+        "runs": runs,
+        "collisions": study.collisions,
+        "collision_rate": study.collisions / runs,
+        "collision_ci": clopper_pearson(study.collisions, runs, level),
+        "arrivals": study.successes,
+        "arrival_rate": study.success_probability,
+        "arrival_time": study.arrival_time,
+        "energy": study.energy,
+        "outer_exits": study.outer_exits,
+        "min_clearance": study.min_clearance,
+        "clearance_bound": study.clearance_bound,
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def _milp_summary(
+    sc, runs: int, seed: int, level: float, waypoints: int, substeps: int, time_limit: float
+) -> dict:
+    """The MILP [6] row of :func:`compare_on_scenario`: the plan with ``waypoints`` waypoints
+    run open loop ``runs`` times (``substeps`` per segment); ``{"error": ...}`` when HiGHS
+    finds no plan."""
+    from srhc_drake.analysis.baselines.milp import (
+        from_scenario,
+        open_loop_collision_rate,
+        solve_cc_milp,
+    )
+    from srhc_drake.core.errors import PlanningError
+
+    t0 = time.perf_counter()
+    try:
+        res = solve_cc_milp(from_scenario(sc), waypoints, time_limit=time_limit)
+    except PlanningError as exc:
+        return {"error": str(exc)}
+    ol = open_loop_collision_rate(
+        res,
+        n_runs=runs,
+        seed=seed,
+        substeps=substeps,
+        goal_tolerance=sc.goal_tolerance,
+    )
+    return {
+        "controller": f"MILP [6] open loop ({waypoints} wp, T = {res.problem.horizon:g} s)",
+        "runs": runs,
+        "collisions": ol.collisions,
+        "collision_rate": ol.collision_rate,
+        "collision_ci": clopper_pearson(ol.collisions, runs, level),
+        "arrivals": ol.arrivals,
+        "arrival_rate": ol.arrivals / runs,
+        "arrival_time": ol.arrival_time,
+        "energy": {"mean": math.nan, "se": math.nan},
+        "solve_seconds": res.solve_seconds,
+        "segments_intersect": res.segments_intersect,
+        "waypoint_collision_rate": ol.waypoint_collision_rate,
+        "seconds": time.perf_counter() - t0,
+    }
+
+
 def compare_on_scenario(
     scenario,
     *,
@@ -363,8 +430,6 @@ def compare_on_scenario(
     controller, runs, collisions, collision_rate, collision_ci, arrivals, arrival_rate,
     arrival_mean, arrival_se, arrival_q05/q50/q95, energy_mean, energy_se, seconds.
     """
-    from srhc_drake.analysis.studies.montecarlo import run_study
-
     sc = _scenario(scenario)
     runs = integer("runs", runs)
     if plan is None:
@@ -374,23 +439,7 @@ def compare_on_scenario(
     variant = sc.check_controller(variant)
     rows, details = [], {}
 
-    t0 = time.perf_counter()
-    study = run_study(sc, plan, variant, runs=runs, seed=seed, verdicts=False, fan=0)
-    et = {
-        "controller": f"exit-time ({study.label})",
-        "runs": runs,
-        "collisions": study.collisions,
-        "collision_rate": study.collisions / runs,
-        "collision_ci": clopper_pearson(study.collisions, runs, level),
-        "arrivals": study.successes,
-        "arrival_rate": study.success_probability,
-        "arrival_time": study.arrival_time,
-        "energy": study.energy,
-        "outer_exits": study.outer_exits,
-        "min_clearance": study.min_clearance,
-        "clearance_bound": study.clearance_bound,
-        "seconds": time.perf_counter() - t0,
-    }
+    et = _exit_time_summary(sc, plan, variant, runs, seed, level)
     rows.append(_row(et))
     details["exit_time"] = et
 
@@ -405,43 +454,10 @@ def compare_on_scenario(
     details["tracking"] = ts
 
     if milp_waypoints is not None and int(sc.n) == 2:
-        from srhc_drake.analysis.baselines.milp import (
-            from_scenario,
-            open_loop_collision_rate,
-            solve_cc_milp,
-        )
-        from srhc_drake.core.errors import PlanningError
-
-        t0 = time.perf_counter()
-        try:
-            res = solve_cc_milp(from_scenario(sc), milp_waypoints, time_limit=milp_time_limit)
-        except PlanningError as exc:
-            details["milp"] = {"error": str(exc)}
-        else:
-            ol = open_loop_collision_rate(
-                res,
-                n_runs=runs,
-                seed=seed,
-                substeps=milp_substeps,
-                goal_tolerance=sc.goal_tolerance,
-            )
-            ms = {
-                "controller": f"MILP [6] open loop ({milp_waypoints} wp, T = {res.problem.horizon:g} s)",
-                "runs": runs,
-                "collisions": ol.collisions,
-                "collision_rate": ol.collision_rate,
-                "collision_ci": clopper_pearson(ol.collisions, runs, level),
-                "arrivals": ol.arrivals,
-                "arrival_rate": ol.arrivals / runs,
-                "arrival_time": ol.arrival_time,
-                "energy": {"mean": math.nan, "se": math.nan},
-                "solve_seconds": res.solve_seconds,
-                "segments_intersect": res.segments_intersect,
-                "waypoint_collision_rate": ol.waypoint_collision_rate,
-                "seconds": time.perf_counter() - t0,
-            }
+        ms = _milp_summary(sc, runs, seed, level, milp_waypoints, milp_substeps, milp_time_limit)
+        if "error" not in ms:
             rows.append(_row(ms))
-            details["milp"] = ms
+        details["milp"] = ms
     elif milp_waypoints is not None:
         details["milp"] = {"skipped": "the MILP's polygonal obstacle model is 2-D"}
     return {
