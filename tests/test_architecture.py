@@ -312,7 +312,6 @@ LONG_FUNCTIONS = [
     # analysis functions still to be split (issue 22; house3 split the library's)
     "srhc_drake.analysis.studies.agreement.sampled_agreement_study",
     "srhc_drake.analysis.studies.assembly.StudyAssembler.finish",
-    "srhc_drake.analysis.studies.montecarlo.compute_chunk",
     "srhc_drake.analysis.studies.robots.ground_robot_study",
 ]
 

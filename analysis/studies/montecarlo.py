@@ -338,132 +338,171 @@ def prepare_study(
     )  # fmt: skip
 
 
+class _ChunkExtras:
+    """What :func:`compute_chunk` gathers beside the run columns: the verdict counts per check
+    (holds, fails, unchecked), the number of runs all of whose verdicts hold, up to five failing
+    runs with their failed checks, and the switch states / trajectories of the first ``fan`` runs."""
+
+    def __init__(self, n_checks: int) -> None:
+        self.counts = np.zeros((n_checks, 3), np.int64)  # holds, fails, unchecked
+        self.all_hold = 0
+        self.ex_run: list[int] = []
+        self.ex_failed: list[list[str]] = []
+        self.fan_run: list[int] = []
+        self.fan_pts: list[np.ndarray] = []
+        self.traj: list[np.ndarray] = []
+
+    def tally(self, ms, run_index: int, scenario, nav) -> None:
+        """Add the verdicts of :func:`~srhc_drake.planning.verdicts.check_run` on one Markov
+        string ``ms`` (run ``run_index``)."""
+        from srhc_drake.planning.verdicts import CHECKS, check_run
+
+        v = check_run(ms, scenario=scenario, V=nav)
+        for j, c in enumerate(CHECKS):
+            ch = v.checks[c]
+            self.counts[j, 0 if ch.holds else (2 if ch.holds is None else 1)] += 1
+        if v.all_hold:
+            self.all_hold += 1
+        elif len(self.ex_run) < 5:
+            self.ex_run.append(run_index)
+            self.ex_failed.append(list(v.failed))
+
+    def columns(self, first: int, count: int, n: int) -> dict:
+        """The chunk's extra columns (``first``, ``count``, verdicts, examples, fan, trajectories)."""
+        return dict(
+            first=np.int64(first),
+            count=np.int64(count),
+            verdict_counts=self.counts,
+            verdict_all_hold=np.int64(self.all_hold),
+            example_run=np.array(self.ex_run, np.int64),
+            example_failed=np.array(json.dumps(self.ex_failed)),
+            fan_run=np.array(self.fan_run, np.int64),
+            fan_len=np.array([len(p) for p in self.fan_pts], np.int64),
+            fan_pts=np.concatenate(self.fan_pts) if self.fan_pts else np.zeros((0, n)),
+            traj_len=np.array([len(t) for t in self.traj], np.int64),
+            traj_pts=np.concatenate(self.traj) if self.traj else np.zeros((0, n + 1)),
+        )
+
+
+def _batch_chunk(
+    ctx: StudyContext, first: int, count: int, nav, acc: _ChunkExtras
+) -> tuple[dict, float]:
+    """Runs ``[first, first + count)`` on the batch engine (paths of the noise stream ``seed``):
+    their columns and the engine's wall seconds; verdicts by
+    :func:`~srhc_drake.planning.verdicts.check_batch` into ``acc``."""
+    from srhc_drake.engine.api import simulate_scenario
+    from srhc_drake.planning.verdicts import CHECKS
+
+    scenario = ctx.scenario
+    te = time.perf_counter()
+    kw = dict(ctx.engine_options)
+    if ctx.variant == "bounded":
+        kw["M"] = ctx.M
+    if ctx.tables is not None:
+        kw["tables"] = ctx.tables
+    res = simulate_scenario(
+        scenario, ctx.domains, count, seed=ctx.seed, variant=ctx.variant, first_path=first,
+        **kw,
+    )  # fmt: skip
+    engine_seconds = time.perf_counter() - te
+    cols = _batch_columns(res, scenario)
+    for p in range(count):
+        ns = int(res.n_segments[p])
+        if len(acc.fan_run) >= ctx.fan:
+            break
+        if ns:
+            acc.fan_run.append(first + p)
+            acc.fan_pts.append(np.vstack([res.seg_x_entry[p, :1], res.seg_x_exit[p, :ns]]))
+    if ctx.verdicts:  # the verdicts of check_run, vectorized over the chunk (check_batch)
+        from srhc_drake.planning.verdicts import check_batch
+
+        bv = check_batch(res, scenario=scenario, V=nav)
+        for j, c in enumerate(CHECKS):
+            h = bv.holds[c]
+            acc.counts[j] += (int(np.sum(h == 1)), int(np.sum(h == 0)), int(np.sum(h == -1)))
+        ok = bv.all_hold
+        acc.all_hold = int(np.sum(ok))
+        for p in np.nonzero(~ok)[0][:5]:
+            acc.ex_run.append(first + int(p))
+            acc.ex_failed.append(bv.failed(int(p)))
+    return cols, engine_seconds
+
+
+def _drake_diagram(ctx: StudyContext):
+    """The study's Drake navigation diagram, built once and kept in ``ctx.cache``."""
+    from srhc_drake.diagrams.builder import build_navigation_diagram
+    from srhc_drake.planning.receding_horizon import RecedingHorizon
+
+    diagram = ctx.cache.get("diagram")
+    if diagram is None:
+        from srhc_drake.planning.geodesic_horizon import GeodesicRecedingHorizon
+        from srhc_drake.planning.plan import Plan
+        from srhc_drake.planning.plan_selection import is_scenario_plan, plan_method
+
+        scenario = ctx.scenario
+        # the scenario's own plan (its provenance says so): the receding horizon that
+        # reproduces it (and recovers after an outer exit); any other plan (--plan P,
+        # hand-built): that fixed sequence
+        source: RecedingHorizon | GeodesicRecedingHorizon | list[Domain]
+        if isinstance(ctx.plan, Plan) and is_scenario_plan(scenario, ctx.plan):
+            source = RecedingHorizon(scenario, seed=ctx.plan.seed)
+        elif isinstance(ctx.plan, Plan) and plan_method(scenario) == "geodesic":
+            # a world scenario: the plan's domains, a recovery replans geodesically from the
+            # exit state (never the navigation function's receding horizon: no walls in it)
+            source = GeodesicRecedingHorizon(scenario, plan=ctx.plan)
+        else:
+            source = list(ctx.domains)
+        diagram = build_navigation_diagram(scenario, controller=ctx.variant, M=ctx.M, plan=source)
+        ctx.cache["diagram"] = diagram
+    return diagram
+
+
+def _drake_chunk(
+    ctx: StudyContext, first: int, count: int, nav, acc: _ChunkExtras
+) -> tuple[dict, float]:
+    """Runs ``[first, first + count)`` on the Drake diagram (run ``i`` seeded ``seed + i``):
+    their columns and the engine's wall seconds; fan, trajectories and verdicts into ``acc``."""
+    from srhc_drake.diagrams.builder import simulate
+
+    scenario = ctx.scenario
+    diagram = _drake_diagram(ctx)
+    strings, engine_seconds = [], 0.0
+    for i in range(first, first + count):
+        te = time.perf_counter()
+        r = simulate(scenario, ctx.seed + i, controller=ctx.variant, M=ctx.M, nav=diagram)
+        engine_seconds += time.perf_counter() - te
+        ms = r.markov
+        strings.append(ms)
+        if len(acc.fan_run) < ctx.fan and ms.segments:
+            acc.fan_run.append(i)
+            acc.fan_pts.append(np.array([ms.segments[0].x_entry] + [s.x_exit for s in ms.segments]))
+        if len(acc.traj) < ctx.fan:
+            step = max(1, r.x.shape[0] // 2000)
+            acc.traj.append(np.ascontiguousarray(r.x[::step]))
+        if ctx.verdicts:
+            acc.tally(ms, i, scenario, nav)
+    return _string_columns(strings, scenario, _domain_key(ctx.domains)), engine_seconds
+
+
 def compute_chunk(ctx: StudyContext, first: int, count: int) -> tuple[dict, float]:
     """Simulate runs ``[first, first + count)`` of the study and return their columns
     (:data:`RUN_COLUMNS`, :data:`SEGMENT_COLUMNS`, per-run verdict counts, the switch states of
     the chunk's first ``fan`` runs) and the engine's wall seconds. Batch run ``i`` is path ``i`` of
     the noise stream ``seed``; Drake run ``i`` is seeded with ``seed + i``. The columns depend only
     on (context, first, count)."""
-    from srhc_drake.planning.verdicts import CHECKS, check_run
+    from srhc_drake.planning.verdicts import CHECKS
 
     first, count = int(first), int(count)
     if first < 0 or count < 1 or first + count > ctx.runs:
         raise InputError("chunk", f"runs [{first}, {first + count}) not inside [0, {ctx.runs})")
-    scenario = ctx.scenario
-    counts = np.zeros((len(CHECKS), 3), np.int64)  # holds, fails, unchecked
-    all_hold = 0
-    ex_run: list[int] = []
-    ex_failed: list[list[str]] = []
-    fan_run: list[int] = []
-    fan_pts: list[np.ndarray] = []
-    traj: list[np.ndarray] = []
+    acc = _ChunkExtras(len(CHECKS))
     nav = ctx.navigation() if ctx.verdicts else None
-
-    def tally(ms, run_index):
-        nonlocal all_hold
-        v = check_run(ms, scenario=scenario, V=nav)
-        for j, c in enumerate(CHECKS):
-            ch = v.checks[c]
-            counts[j, 0 if ch.holds else (2 if ch.holds is None else 1)] += 1
-        if v.all_hold:
-            all_hold += 1
-        elif len(ex_run) < 5:
-            ex_run.append(run_index)
-            ex_failed.append(list(v.failed))
-
-    te = time.perf_counter()
-    if ctx.engine == "batch":
-        from srhc_drake.engine.api import simulate_scenario
-
-        kw = dict(ctx.engine_options)
-        if ctx.variant == "bounded":
-            kw["M"] = ctx.M
-        if ctx.tables is not None:
-            kw["tables"] = ctx.tables
-        res = simulate_scenario(
-            scenario, ctx.domains, count, seed=ctx.seed, variant=ctx.variant, first_path=first,
-            **kw,
-        )  # fmt: skip
-        engine_seconds = time.perf_counter() - te
-        cols = _batch_columns(res, scenario)
-        for p in range(count):
-            ns = int(res.n_segments[p])
-            if len(fan_run) >= ctx.fan:
-                break
-            if ns:
-                fan_run.append(first + p)
-                fan_pts.append(np.vstack([res.seg_x_entry[p, :1], res.seg_x_exit[p, :ns]]))
-        if ctx.verdicts:  # the verdicts of check_run, vectorized over the chunk (check_batch)
-            from srhc_drake.planning.verdicts import check_batch
-
-            bv = check_batch(res, scenario=scenario, V=nav)
-            for j, c in enumerate(CHECKS):
-                h = bv.holds[c]
-                counts[j] += (int(np.sum(h == 1)), int(np.sum(h == 0)), int(np.sum(h == -1)))
-            ok = bv.all_hold
-            all_hold = int(np.sum(ok))
-            for p in np.nonzero(~ok)[0][:5]:
-                ex_run.append(first + int(p))
-                ex_failed.append(bv.failed(int(p)))
-    else:
-        from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
-        from srhc_drake.planning.receding_horizon import RecedingHorizon
-
-        diagram = ctx.cache.get("diagram")
-        if diagram is None:
-            from srhc_drake.planning.geodesic_horizon import GeodesicRecedingHorizon
-            from srhc_drake.planning.plan import Plan
-            from srhc_drake.planning.plan_selection import is_scenario_plan, plan_method
-
-            # the scenario's own plan (its provenance says so): the receding horizon that
-            # reproduces it (and recovers after an outer exit); any other plan (--plan P,
-            # hand-built): that fixed sequence
-            source: RecedingHorizon | GeodesicRecedingHorizon | list[Domain]
-            if isinstance(ctx.plan, Plan) and is_scenario_plan(scenario, ctx.plan):
-                source = RecedingHorizon(scenario, seed=ctx.plan.seed)
-            elif isinstance(ctx.plan, Plan) and plan_method(scenario) == "geodesic":
-                # a world scenario: the plan's domains, a recovery replans geodesically from the
-                # exit state (never the navigation function's receding horizon: no walls in it)
-                source = GeodesicRecedingHorizon(scenario, plan=ctx.plan)
-            else:
-                source = list(ctx.domains)
-            diagram = build_navigation_diagram(
-                scenario, controller=ctx.variant, M=ctx.M, plan=source
-            )
-            ctx.cache["diagram"] = diagram
-        strings, engine_seconds = [], 0.0
-        for i in range(first, first + count):
-            te = time.perf_counter()
-            r = simulate(scenario, ctx.seed + i, controller=ctx.variant, M=ctx.M, nav=diagram)
-            engine_seconds += time.perf_counter() - te
-            ms = r.markov
-            strings.append(ms)
-            if len(fan_run) < ctx.fan and ms.segments:
-                fan_run.append(i)
-                fan_pts.append(np.array([ms.segments[0].x_entry] + [s.x_exit for s in ms.segments]))
-            if len(traj) < ctx.fan:
-                step = max(1, r.x.shape[0] // 2000)
-                traj.append(np.ascontiguousarray(r.x[::step]))
-            if ctx.verdicts:
-                tally(ms, i)
-        cols = _string_columns(strings, scenario, _domain_key(ctx.domains))
+    chunk = _batch_chunk if ctx.engine == "batch" else _drake_chunk
+    cols, engine_seconds = chunk(ctx, first, count, nav, acc)
     q = float(getattr(ctx.scenario.controller, "time_penalty", 0.0))
     s = ctx.scenario.isotropic_scale() if q > 0 else None
     _derive(cols, count, ctx.domains, ctx.variant, ctx.M, ctx.tables, q, s)
-    n = int(scenario.n)
-    cols.update(
-        first=np.int64(first),
-        count=np.int64(count),
-        verdict_counts=counts,
-        verdict_all_hold=np.int64(all_hold),
-        example_run=np.array(ex_run, np.int64),
-        example_failed=np.array(json.dumps(ex_failed)),
-        fan_run=np.array(fan_run, np.int64),
-        fan_len=np.array([len(p) for p in fan_pts], np.int64),
-        fan_pts=np.concatenate(fan_pts) if fan_pts else np.zeros((0, n)),
-        traj_len=np.array([len(t) for t in traj], np.int64),
-        traj_pts=np.concatenate(traj) if traj else np.zeros((0, n + 1)),
-    )
+    cols.update(acc.columns(first, count, int(ctx.scenario.n)))
     return cols, engine_seconds
 
 
