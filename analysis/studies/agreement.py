@@ -273,6 +273,80 @@ def sampled_batch_samples(scenario, n_paths: int, seed: int, *, design=None, pla
     }
 
 
+#: The fields of each Drake run kept in the sampled study's record (``drake_runs``).
+_DRAKE_RUN_KEYS = (
+    "seed",
+    "termination",
+    "arrival_time",
+    "switches",
+    "energy",
+    "outer_exits",
+    "recoveries",
+)
+
+
+def _termination_counts(terms) -> dict:
+    """How many runs ended at the goal, an outer sphere, the time limit and a collision."""
+    terms = np.asarray(terms)
+    return {k: int((terms == k).sum()) for k in ("goal", "outer", "timeout", "collision")}
+
+
+def _sampled_comparisons(runs: list[dict], b: dict, with_design: bool) -> tuple:
+    """The two-sample comparisons of the sampled study: the verdict statistics (arrival time and
+    switches of the runs that reached the goal) and the reported ones (energy; with a design the
+    recoveries and outer crossings per run, without one the outer-exit fraction). Returns
+    (statistics, reported, Drake arrival times, Drake goal mask, batch goal mask)."""
+    d_arr = np.array([r["arrival_time"] for r in runs])
+    d_goal = np.array([r["termination"] == GOAL for r in runs])
+    b_goal = b["termination"] == GOAL
+    stats = {
+        "arrival_time": compare_samples(d_arr[d_goal], b["arrival_time"][b_goal]),
+        "switches": compare_samples(
+            np.array([r["switches"] for r in runs], float)[d_goal], b["switches"][b_goal]
+        ),
+    }
+    reported = {
+        "energy": compare_samples(
+            np.array([r["energy"] for r in runs])[d_goal], b["energy"][b_goal]
+        ),
+    }
+    if with_design:  # entries of the samples into a recovery shell, per run
+        reported["recoveries"] = compare_samples(
+            np.array([r["recoveries"] for r in runs], float), b["recoveries"]
+        )
+        # runs whose path crossed an outer sphere: Drake sees it at its integrator steps only,
+        # the batch engine on the bridge between samples too (so Drake's fraction is lower)
+        reported["outer_crossed"] = compare_samples(
+            np.array([r["outer_exits"] > 0 for r in runs], float), b["outer_crossed"]
+        )
+    else:  # the naive law: the fraction of runs that a sample beyond an outer sphere ended
+        reported["outer_fraction"] = compare_samples(
+            np.array([r["termination"] == OUTER for r in runs], float),
+            (b["termination"] == OUTER).astype(float),
+        )
+    return stats, reported, d_arr, d_goal, b_goal
+
+
+def _sampled_drake_record(runs: list[dict], plan, workers: int, seconds: float) -> dict:
+    """The Drake side of the sampled study's record: termination counts, collisions, lost runs,
+    the largest control, how many runs followed ``plan``'s domains and the real-time factor."""
+    plan_key = [(tuple(np.round(d.center, 12)), d.eps, d.R) for d in plan.domains]
+    identical = [r["domains"] == plan_key[: len(r["domains"])] for r in runs]
+    sim = sum(r["sim_seconds"] for r in runs)
+    wall = sum(r["wall_seconds"] for r in runs)
+    return {
+        "runs": len(runs),
+        **_termination_counts([r["termination"] for r in runs]),
+        "collided": int(sum(r["min_clearance"] <= 0 for r in runs)),
+        "lost": int(sum(r["lost"] > 0 for r in runs)),
+        "largest_u": float(max(r["max_u"] for r in runs)),
+        "plan_followed": int(sum(identical)),
+        "real_time_factor_mean": sim / wall if wall > 0 else math.nan,
+        "seconds": seconds,
+        "workers": workers,
+    }
+
+
 def sampled_agreement_study(
     scenario="paper_fig2",
     *,
@@ -326,43 +400,7 @@ def sampled_agreement_study(
         u_max=u_max,
     )
     t2 = time.perf_counter()
-    plan_key = [(tuple(np.round(d.center, 12)), d.eps, d.R) for d in plan_used.domains]
-    identical = [r["domains"] == plan_key[: len(r["domains"])] for r in runs]
-    d_arr = np.array([r["arrival_time"] for r in runs])
-    d_goal = np.array([r["termination"] == GOAL for r in runs])
-    b_goal = b["termination"] == GOAL
-    stats = {
-        "arrival_time": compare_samples(d_arr[d_goal], b["arrival_time"][b_goal]),
-        "switches": compare_samples(
-            np.array([r["switches"] for r in runs], float)[d_goal], b["switches"][b_goal]
-        ),
-    }
-    reported = {
-        "energy": compare_samples(
-            np.array([r["energy"] for r in runs])[d_goal], b["energy"][b_goal]
-        ),
-    }
-    if design is not None:  # entries of the samples into a recovery shell, per run
-        reported["recoveries"] = compare_samples(
-            np.array([r["recoveries"] for r in runs], float), b["recoveries"]
-        )
-        # runs whose path crossed an outer sphere: Drake sees it at its integrator steps only,
-        # the batch engine on the bridge between samples too (so Drake's fraction is lower)
-        reported["outer_crossed"] = compare_samples(
-            np.array([r["outer_exits"] > 0 for r in runs], float), b["outer_crossed"]
-        )
-    else:  # the naive law: the fraction of runs that a sample beyond an outer sphere ended
-        reported["outer_fraction"] = compare_samples(
-            np.array([r["termination"] == OUTER for r in runs], float),
-            (b["termination"] == OUTER).astype(float),
-        )
-    sim = sum(r["sim_seconds"] for r in runs)
-    wall = sum(r["wall_seconds"] for r in runs)
-
-    def counts(terms) -> dict:
-        terms = np.asarray(terms)
-        return {k: int((terms == k).sum()) for k in ("goal", "outer", "timeout", "collision")}
-
+    stats, reported, d_arr, d_goal, b_goal = _sampled_comparisons(runs, b, design is not None)
     record = {
         "scenario": sc.name,
         "controller": variant,
@@ -374,41 +412,17 @@ def sampled_agreement_study(
         "agrees": all(v["agrees"] for v in stats.values()),
         "statistics": stats,
         "reported": reported,
-        "drake": {
-            "runs": len(runs),
-            **counts([r["termination"] for r in runs]),
-            "collided": int(sum(r["min_clearance"] <= 0 for r in runs)),
-            "lost": int(sum(r["lost"] > 0 for r in runs)),
-            "largest_u": float(max(r["max_u"] for r in runs)),
-            "plan_followed": int(sum(identical)),
-            "real_time_factor_mean": sim / wall if wall > 0 else math.nan,
-            "seconds": t2 - t1,
-            "workers": workers,
-        },
+        "drake": _sampled_drake_record(runs, plan_used, workers, t2 - t1),
         "batch": {
             "runs": int(n_batch),
             "seed": int(batch_seed),
-            **counts(b["termination"]),
+            **_termination_counts(b["termination"]),
             "lost": int(b["lost"].sum()),
             "seconds": t1 - t0,
             "engine_seconds": b["wall_seconds"],
         },
         "design_seconds": t0 - td,
-        "drake_runs": [
-            {
-                k: r[k]
-                for k in (
-                    "seed",
-                    "termination",
-                    "arrival_time",
-                    "switches",
-                    "energy",
-                    "outer_exits",
-                    "recoveries",
-                )
-            }
-            for r in runs
-        ],  # fmt: skip
+        "drake_runs": [{k: r[k] for k in _DRAKE_RUN_KEYS} for r in runs],
         "domains": len(plan_used.domains),
         "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
         "date": time.strftime("%Y-%m-%d %H:%M"),
