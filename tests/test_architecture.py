@@ -311,7 +311,6 @@ LONG_FUNCTIONS = [
     "srhc_drake.viz.scene_figures.draw_scene",
     # analysis functions still to be split (issue 22; house3 split the library's)
     "srhc_drake.analysis.studies.assembly.StudyAssembler.finish",
-    "srhc_drake.analysis.studies.robots.ground_robot_study",
 ]
 
 _JIT = "srhc_drake.core.jit"

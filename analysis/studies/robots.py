@@ -276,6 +276,76 @@ def vehicle_drake_runs(
     return sorted((r for p in parts for r in p), key=lambda r: r["seed"])
 
 
+def _sampled_batches(
+    scenario,
+    world: Any,
+    params: Any,
+    rate_hz: float,
+    u_max: float | None,
+    runs: int,
+    seed: int,
+    t_max: float | None,
+) -> tuple[Any, Any, dict, dict, dict, SampledDesign]:
+    """The sampled-data batch side of :func:`ground_robot_study`: the designs at ``rate_hz`` for
+    u = min(``u_max``, the robot's speed bound) in the inflated ``world`` (vehicle) and in
+    ``scenario`` (point), each run ``runs`` times by the batch engine's sampled mode. Returns
+    (vehicle plan, point plan, vehicle summary, point summary, design records, vehicle design)."""
+    from srhc_drake.analysis.studies import run_table
+    from srhc_drake.engine import sampled as se
+    from srhc_drake.sampled.design import design_for_rate
+
+    bound = params.speed_bound()
+    u = bound if u_max is None else min(float(u_max), bound)
+    if not math.isfinite(u):
+        raise InputError("u_max", "a sampled design needs a finite bound (or robot limits)")
+    dv = design_for_rate(world, rate_hz, u, t_max=t_max)
+    dp = design_for_rate(scenario, rate_hz, u, t_max=t_max)
+    designs = {"design_vehicle": _design_record(dv), "design_point": _design_record(dp)}
+    sres_v = se.simulate_design(world, dv, runs, seed)
+    sres_p = se.simulate_design(scenario, dp, runs, seed + 1)
+    vehicle, point = _sampled_summary(sres_v, dv), _sampled_summary(sres_p, dp)
+    vehicle["_runs"] = run_table.sampled_columns("vehicle_batch", sres_v, seed)
+    point["_runs"] = run_table.sampled_columns("point_batch", sres_p, seed + 1)
+    return dv.full_plan, dp.full_plan, vehicle, point, designs, dv
+
+
+def _drake_vehicle_records(rs: list[dict], vehicle: dict, workers: int, t1: float) -> dict:
+    """The Drake side of :func:`ground_robot_study` from its runs ``rs``: ``drake_vehicle``
+    (goal count, body collisions with a Clopper-Pearson interval, arrival mean, real-time
+    factor; ``seconds`` since ``t1``), ``agreement_arrival`` against the batch vehicle's
+    arrival sample (two or more arrivals) and the per-run ``drake_runs``."""
+    from srhc_drake.analysis.statistics import clopper_pearson
+    from srhc_drake.analysis.studies import run_table
+    from srhc_drake.analysis.studies.agreement import compare_samples
+
+    out: dict[str, Any] = {}
+    goal = np.array([r["termination"] == "goal" for r in rs])
+    arr = np.array([r["arrival_time"] for r in rs])[goal]
+    coll = int(sum(r["body_min_clearance"] <= 0.0 for r in rs))
+    lo, hi = clopper_pearson(coll, len(rs))
+    wall = sum(r["wall_seconds"] for r in rs)
+    out["drake_vehicle"] = {
+        "runs": len(rs),
+        "goal": int(goal.sum()),
+        "body_collisions": coll,
+        "body_collision_ci": [lo, hi],
+        "body_min_clearance": float(min(r["body_min_clearance"] for r in rs)),
+        "max_u": float(max(r["max_u"] for r in rs)),
+        "arrival_mean": _mean(arr),
+        "real_time_factor_mean": sum(r["sim_seconds"] for r in rs) / wall,
+        "seconds": time.perf_counter() - t1,
+        "workers": workers,
+        "_arrival": arr,
+        "_runs": run_table.record_columns("vehicle_drake", rs, "body_min_clearance"),
+    }
+    if arr.size >= 2:
+        out["agreement_arrival"] = compare_samples(arr, vehicle["_arrival"])
+    out["drake_runs"] = [
+        {k: r[k] for k in ("seed", "termination", "arrival_time", "body_min_clearance")} for r in rs
+    ]
+    return out
+
+
 def ground_robot_study(
     scenario,
     params=None,
@@ -296,9 +366,7 @@ def ground_robot_study(
     actuators then never saturate, docs/robots.md Claim 3), run by the batch engine's sampled
     mode (collisions of the continuous path between samples) and by the sampled Drake diagram
     with the vehicle; the point robot gets its own design at the same rate and bound."""
-    from srhc_drake.analysis.statistics import clopper_pearson
     from srhc_drake.analysis.studies import run_table
-    from srhc_drake.analysis.studies.agreement import compare_samples
     from srhc_drake.engine.api import simulate_scenario
     from srhc_drake.planning.plan_selection import plan_scenario
     from srhc_drake.robots.unicycle import UnicycleParams
@@ -334,23 +402,9 @@ def ground_robot_study(
         point["_runs"] = run_table.batch_columns("point_batch", res_p, seed + 1)
         drake_plan = plan_v.domains
     else:
-        from srhc_drake.engine import sampled as se
-        from srhc_drake.sampled.design import design_for_rate
-
-        bound = params.speed_bound()
-        u = bound if u_max is None else min(float(u_max), bound)
-        if not math.isfinite(u):
-            raise InputError("u_max", "a sampled design needs a finite bound (or robot limits)")
-        dv = design_for_rate(world, rate_hz, u, t_max=t_max)
-        dp = design_for_rate(scenario, rate_hz, u, t_max=t_max)
-        designs = {"design_vehicle": _design_record(dv), "design_point": _design_record(dp)}
-        plan_v, plan_p = dv.full_plan, dp.full_plan
-        sres_v = se.simulate_design(world, dv, runs, seed)
-        sres_p = se.simulate_design(scenario, dp, runs, seed + 1)
-        vehicle, point = _sampled_summary(sres_v, dv), _sampled_summary(sres_p, dp)
-        vehicle["_runs"] = run_table.sampled_columns("vehicle_batch", sres_v, seed)
-        point["_runs"] = run_table.sampled_columns("point_batch", sres_p, seed + 1)
-        drake_plan = dv
+        plan_v, plan_p, vehicle, point, designs, drake_plan = _sampled_batches(
+            scenario, world, params, rate_hz, u_max, runs, seed, t_max
+        )
     t1 = time.perf_counter()
     out = {
         "scenario": scenario.name,
@@ -381,31 +435,7 @@ def ground_robot_study(
         rs = vehicle_drake_runs(
             scenario, params, drake_plan, drake_runs, workers=workers, t_max=t_max, law=law
         )
-        goal = np.array([r["termination"] == "goal" for r in rs])
-        arr = np.array([r["arrival_time"] for r in rs])[goal]
-        coll = int(sum(r["body_min_clearance"] <= 0.0 for r in rs))
-        lo, hi = clopper_pearson(coll, len(rs))
-        wall = sum(r["wall_seconds"] for r in rs)
-        out["drake_vehicle"] = {
-            "runs": len(rs),
-            "goal": int(goal.sum()),
-            "body_collisions": coll,
-            "body_collision_ci": [lo, hi],
-            "body_min_clearance": float(min(r["body_min_clearance"] for r in rs)),
-            "max_u": float(max(r["max_u"] for r in rs)),
-            "arrival_mean": _mean(arr),
-            "real_time_factor_mean": sum(r["sim_seconds"] for r in rs) / wall,
-            "seconds": time.perf_counter() - t1,
-            "workers": workers,
-            "_arrival": arr,
-            "_runs": run_table.record_columns("vehicle_drake", rs, "body_min_clearance"),
-        }
-        if arr.size >= 2:
-            out["agreement_arrival"] = compare_samples(arr, vehicle["_arrival"])
-        out["drake_runs"] = [
-            {k: r[k] for k in ("seed", "termination", "arrival_time", "body_min_clearance")}
-            for r in rs
-        ]
+        out.update(_drake_vehicle_records(rs, vehicle, workers, t1))
     return out
 
 
