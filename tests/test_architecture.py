@@ -309,8 +309,6 @@ LONG_FUNCTIONS = [
     "srhc_drake.planning.verdicts.check_batch",
     "srhc_drake.planning.verdicts.check_run",
     "srhc_drake.viz.scene_figures.draw_scene",
-    # analysis functions still to be split (issue 22; house3 split the library's)
-    "srhc_drake.analysis.studies.assembly.StudyAssembler.finish",
 ]
 
 _JIT = "srhc_drake.core.jit"

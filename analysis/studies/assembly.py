@@ -264,6 +264,18 @@ def _keep_leading(items: dict, limit: int) -> None:
             held += len(items[k])
 
 
+#: the per-run columns of a study's ``samples["runs"]`` (for a per-run table), in run order
+_RUN_TABLE_KEYS = (
+    "termination",
+    "t_end",
+    "energy",
+    "min_clearance",
+    "switches",
+    "recoveries",
+    "run_outer",
+)
+
+
 class StudyAssembler:
     """Incremental assembly of a :class:`VariantStudy` from chunk digests (:func:`digest_chunk`)
     that arrive in any order, each chunk once (an overlap is refused).
@@ -411,10 +423,151 @@ class StudyAssembler:
         self.close()
 
     # -------------------------------------------------------------- statistics
-    def finish(self, *, wall: float, engine_seconds: float) -> VariantStudy:
-        """The :class:`VariantStudy` of the chunks added, which must cover runs ``[0, runs)``."""
+    def _domain_row(self, i: int, d: Any, q: float, p_total: ExactSum) -> dict:
+        """Domain ``i``'s row of ``per_domain``: entries and exits by kind; with entries the
+        summaries of dwell, energy, cost (energy + M·1{outer} for ``bounded``, + q·dwell with a time
+        penalty) against the theory I and the exact I, their z and relative error; for
+        ``bounded`` the measured vs predicted outer-exit probability (its segments' p_out are
+        added to ``p_total``)."""
+        variant, M = self.ctx.variant, self.ctx.M
+        inner_i, outer_i, to_i = (int(v) for v in self.tallies[i])
+        entries = inner_i + outer_i + to_i
+        row = {
+            "domain": i + 1,
+            "center": np.asarray(d.center, float).tolist(),
+            "R": float(d.R),
+            "eps": float(d.eps),
+            "entries": entries,
+            "inner": inner_i,
+            "outer": outer_i,
+            "timeouts": to_i,
+        }
+        if entries:
+            g = self._domain(i)
+            th, ex, en = g["theory"], g["exact"], g["energy"]
+            cost = en + (M * g["outer"] if variant == "bounded" else 0.0)
+            if q > 0:  # the running cost of the time-penalised law
+                cost = cost + q * g["dwell"]
+            diff = summary(cost - th)
+            mean_cost, mean_th, mean_ex = _fsum_mean(cost), _fsum_mean(th), _fsum_mean(ex)
+            s_en, s_th = summary(en), summary(th)
+            row.update(
+                exit_time=summary(g["dwell"]),
+                energy=s_en,
+                # the same bits give the same summary (cost = energy unless bounded; the
+                # theory is the exact cost for the exact law)
+                cost=copy.deepcopy(s_en) if _same_bits(cost, en) else summary(cost),
+                theory_I=s_th,
+                exact_I=copy.deepcopy(s_th) if _same_bits(ex, th) else summary(ex),
+                difference=diff,
+                z=diff["mean"] / diff["se"] if diff.get("se") and diff["se"] > 0 else math.nan,
+                relative_error=(mean_cost / mean_th - 1) if mean_th > 0 else math.nan,
+                energy_over_exact_I=(_fsum_mean(en) / mean_ex) if mean_ex > 0 else math.nan,
+            )
+            if variant == "bounded":
+                p = g["p"]
+                p_total.add(p[~np.isnan(p)])
+                sp, vp = fsum(p), fsum(p * (1 - p))
+                row.update(
+                    p_out_measured=row["outer"] / entries,
+                    p_out_theory=sp / entries,
+                    z_out=(row["outer"] - sp) / math.sqrt(vp) if vp > 0 else math.nan,
+                )
+            del g
+        return row
+
+    def _fleming(self, per_domain: list[dict], q: float) -> dict:
+        """The run-level Fleming comparison: per run Σ of the segments' cost (energy, + M·outer
+        exits for ``bounded``, + q·t_end with a time penalty) against Σ of the theory I over the
+        runs that reached the goal (``bounded``: that did not time out) with a finite theory."""
+        A, variant, M = self.run, self.ctx.variant, self.ctx.M
+        term = A["termination"]
+        goal = term == GOAL
+        cost_run = A["energy"] + (M * A["run_outer"] if variant == "bounded" else 0.0)
+        if q > 0:
+            cost_run = cost_run + q * A["t_end"]
+        full = goal if variant != "bounded" else (term != TIMEOUT)
+        full = full & np.isfinite(A["run_theory"])  # recovery domains carry their own theory
+        run_theory, run_exact = A["run_theory"], A["run_exact"]
+        diff = summary((cost_run - run_theory)[full])
+        cost_exact = A["energy"] + q * A["t_end"] if q > 0 else A["energy"]
+        dex = summary((cost_exact - run_exact)[full])
+        ratio_den = _fsum_mean(run_theory[full])
+        cost_mean = _fsum_mean(cost_run[full])
+        return {
+            "runs": int(np.sum(full)),
+            "cost_mean": cost_mean,
+            "theory_mean": ratio_den,
+            "exact_I_mean": _fsum_mean(run_exact[full]),
+            "difference": diff,
+            "z": diff["mean"] / diff["se"] if diff.get("se") and diff["se"] > 0 else math.nan,
+            "ratio": (cost_mean / ratio_den) if ratio_den > 0 else math.nan,
+            # energy against the optimal (exact-law) cost at the same entry states: ≥ 0 in mean
+            "difference_to_exact_I": dex,
+            "z_to_exact_I": dex["mean"] / dex["se"]
+            if dex.get("se") and dex["se"] > 0
+            else math.nan,
+            "max_abs_relative_error_per_domain": max(
+                (abs(r["relative_error"]) for r in per_domain if "relative_error" in r),
+                default=math.nan,
+            ),
+            "theory": {
+                "exact": "I = −log g (harmonic g)",
+                "paper": "−log g_paper, g_paper = (R − r)/(R − ε)",
+                "bounded": "I_M = −log g_M (cost = energy + M·1{outer})",
+                "numerical": "−log g of the numerical solution",
+            }[variant],
+        }
+
+    def _verdicts(self) -> dict:
+        """The verdict record: per check of :data:`~srhc_drake.planning.verdicts.CHECKS` the runs
+        where it holds, fails, is unchecked; the runs all of whose verdicts hold; the first five
+        failed examples in run order."""
         from srhc_drake.planning.verdicts import CHECKS
 
+        ctx = self.ctx
+        vd: dict[str, Any] = {"checked": bool(ctx.verdicts)}
+        if ctx.verdicts:
+            vc = self.vcounts if self.vcounts is not None else np.zeros((len(CHECKS), 3), int)
+            counts = {
+                c: {"holds": int(vc[j, 0]), "fails": int(vc[j, 1]), "unchecked": int(vc[j, 2])}
+                for j, c in enumerate(CHECKS)
+            }
+            examples = [e for k in sorted(self.examples) for e in self.examples[k]][:5]
+            vd.update(counts=counts, all_hold=int(self.all_hold), examples=examples)
+        return vd
+
+    def _bounded(self, p_total: ExactSum, outer: int) -> dict:
+        """The ``bounded`` variant's record: :func:`bounded_theory` with the measured mission
+        failures (outer exits, Clopper-Pearson interval) and Σ p_out over every segment
+        (``p_total`` of the plan's domains merged with the recovery domains')."""
+        ctx = self.ctx
+        scenario, domains, M, runs = ctx.scenario, ctx.domains, ctx.M, ctx.runs
+        assert M is not None  # prepare_study resolves the bounded variant's M
+        bounded = bounded_theory(scenario, domains, M)
+        k_fail = outer
+        p_total.merge(self.p_extra)
+        bounded.update(
+            mission_failures=k_fail,
+            mission_failure_frequency=k_fail / runs,
+            mission_failure_ci=clopper_pearson(k_fail, runs),
+            recovery=(
+                "the batch engine has no recovery: an outer exit ends the run"
+                if ctx.engine == "batch"
+                else "the Drake planner replans after an outer exit"
+            ),
+            outer_exits_total=int(self.outer_total),
+            # Σ p_out(x_entry) over every segment (recovery domains with their own geometry)
+            p_out_theory_total=p_total.value(),
+        )
+        if self.unmatched:
+            bounded["mission_failure_interval_note"] = (
+                "the theoretical interval assumes no recovery (an outer exit ends the run)"
+            )
+        return bounded
+
+    def finish(self, *, wall: float, engine_seconds: float) -> VariantStudy:
+        """The :class:`VariantStudy` of the chunks added, which must cover runs ``[0, runs)``."""
         ctx = self.ctx
         scenario, domains, variant, M, runs = (
             ctx.scenario, ctx.domains, ctx.variant, ctx.M, ctx.runs
@@ -448,124 +601,11 @@ class StudyAssembler:
         energy_ok = np.where(ok, A["energy"], np.nan)
 
         # per domain: that domain's segment values, one domain at a time
-        per_domain = []
         p_total = ExactSum()
-        for i, d in enumerate(domains):
-            inner_i, outer_i, to_i = (int(v) for v in self.tallies[i])
-            entries = inner_i + outer_i + to_i
-            row = {
-                "domain": i + 1,
-                "center": np.asarray(d.center, float).tolist(),
-                "R": float(d.R),
-                "eps": float(d.eps),
-                "entries": entries,
-                "inner": inner_i,
-                "outer": outer_i,
-                "timeouts": to_i,
-            }
-            if entries:
-                g = self._domain(i)
-                th, ex, en = g["theory"], g["exact"], g["energy"]
-                cost = en + (M * g["outer"] if variant == "bounded" else 0.0)
-                if q > 0:  # the running cost of the time-penalised law
-                    cost = cost + q * g["dwell"]
-                diff = summary(cost - th)
-                mean_cost, mean_th, mean_ex = _fsum_mean(cost), _fsum_mean(th), _fsum_mean(ex)
-                s_en, s_th = summary(en), summary(th)
-                row.update(
-                    exit_time=summary(g["dwell"]),
-                    energy=s_en,
-                    # the same bits give the same summary (cost = energy unless bounded; the
-                    # theory is the exact cost for the exact law)
-                    cost=copy.deepcopy(s_en) if _same_bits(cost, en) else summary(cost),
-                    theory_I=s_th,
-                    exact_I=copy.deepcopy(s_th) if _same_bits(ex, th) else summary(ex),
-                    difference=diff,
-                    z=diff["mean"] / diff["se"] if diff.get("se") and diff["se"] > 0 else math.nan,
-                    relative_error=(mean_cost / mean_th - 1) if mean_th > 0 else math.nan,
-                    energy_over_exact_I=(_fsum_mean(en) / mean_ex) if mean_ex > 0 else math.nan,
-                )
-                if variant == "bounded":
-                    p = g["p"]
-                    p_total.add(p[~np.isnan(p)])
-                    sp, vp = fsum(p), fsum(p * (1 - p))
-                    row.update(
-                        p_out_measured=row["outer"] / entries,
-                        p_out_theory=sp / entries,
-                        z_out=(row["outer"] - sp) / math.sqrt(vp) if vp > 0 else math.nan,
-                    )
-                del g
-            per_domain.append(row)
-
-        # run-level Fleming comparison: Σ over the run's segments of cost vs Σ theory, goal runs
-        cost_run = A["energy"] + (M * A["run_outer"] if variant == "bounded" else 0.0)
-        if q > 0:
-            cost_run = cost_run + q * A["t_end"]
-        full = goal if variant != "bounded" else (term != TIMEOUT)
-        full = full & np.isfinite(A["run_theory"])  # recovery domains carry their own theory
-        run_theory, run_exact = A["run_theory"], A["run_exact"]
-        diff = summary((cost_run - run_theory)[full])
-        cost_exact = A["energy"] + q * A["t_end"] if q > 0 else A["energy"]
-        dex = summary((cost_exact - run_exact)[full])
-        ratio_den = _fsum_mean(run_theory[full])
-        cost_mean = _fsum_mean(cost_run[full])
-        fleming = {
-            "runs": int(np.sum(full)),
-            "cost_mean": cost_mean,
-            "theory_mean": ratio_den,
-            "exact_I_mean": _fsum_mean(run_exact[full]),
-            "difference": diff,
-            "z": diff["mean"] / diff["se"] if diff.get("se") and diff["se"] > 0 else math.nan,
-            "ratio": (cost_mean / ratio_den) if ratio_den > 0 else math.nan,
-            # energy against the optimal (exact-law) cost at the same entry states: ≥ 0 in mean
-            "difference_to_exact_I": dex,
-            "z_to_exact_I": dex["mean"] / dex["se"]
-            if dex.get("se") and dex["se"] > 0
-            else math.nan,
-            "max_abs_relative_error_per_domain": max(
-                (abs(r["relative_error"]) for r in per_domain if "relative_error" in r),
-                default=math.nan,
-            ),
-            "theory": {
-                "exact": "I = −log g (harmonic g)",
-                "paper": "−log g_paper, g_paper = (R − r)/(R − ε)",
-                "bounded": "I_M = −log g_M (cost = energy + M·1{outer})",
-                "numerical": "−log g of the numerical solution",
-            }[variant],
-        }
-
-        vd: dict[str, Any] = {"checked": bool(ctx.verdicts)}
-        if ctx.verdicts:
-            vc = self.vcounts if self.vcounts is not None else np.zeros((len(CHECKS), 3), int)
-            counts = {
-                c: {"holds": int(vc[j, 0]), "fails": int(vc[j, 1]), "unchecked": int(vc[j, 2])}
-                for j, c in enumerate(CHECKS)
-            }
-            examples = [e for k in sorted(self.examples) for e in self.examples[k]][:5]
-            vd.update(counts=counts, all_hold=int(self.all_hold), examples=examples)
-        bounded = None
-        if variant == "bounded":
-            assert M is not None  # prepare_study resolves the bounded variant's M
-            bounded = bounded_theory(scenario, domains, M)
-            k_fail = outer
-            p_total.merge(self.p_extra)
-            bounded.update(
-                mission_failures=k_fail,
-                mission_failure_frequency=k_fail / runs,
-                mission_failure_ci=clopper_pearson(k_fail, runs),
-                recovery=(
-                    "the batch engine has no recovery: an outer exit ends the run"
-                    if ctx.engine == "batch"
-                    else "the Drake planner replans after an outer exit"
-                ),
-                outer_exits_total=int(self.outer_total),
-                # Σ p_out(x_entry) over every segment (recovery domains with their own geometry)
-                p_out_theory_total=p_total.value(),
-            )
-            if self.unmatched:
-                bounded["mission_failure_interval_note"] = (
-                    "the theoretical interval assumes no recovery (an outer exit ends the run)"
-                )
+        per_domain = [self._domain_row(i, d, q, p_total) for i, d in enumerate(domains)]
+        fleming = self._fleming(per_domain, q)
+        vd = self._verdicts()
+        bounded = self._bounded(p_total, outer) if variant == "bounded" else None
         ci = clopper_pearson(successes, runs)
         finite_cb = A["clearance_bound"][np.isfinite(A["clearance_bound"])]
         fan_paths = [a for k in sorted(self.fan) for a in self.fan[k]][: ctx.fan]
@@ -603,18 +643,7 @@ class StudyAssembler:
                 "trajectories": fan_traj,
                 "unmatched_segments": self.unmatched,
                 # the per-run columns in run order (RUN_KEEP), for a per-run table
-                "runs": {
-                    k: A[k]
-                    for k in (
-                        "termination",
-                        "t_end",
-                        "energy",
-                        "min_clearance",
-                        "switches",
-                        "recoveries",
-                        "run_outer",
-                    )
-                },  # fmt: skip
+                "runs": {k: A[k] for k in _RUN_TABLE_KEYS},
             },
         )
 
