@@ -204,6 +204,275 @@ def _value_function(V, scenario, k):
     return lambda x: np.asarray(f(np.atleast_2d(np.asarray(x, float))), float).reshape(-1)
 
 
+def _valid_sphere_tol(sphere_tol: float) -> None:
+    """Reject a ``sphere_tol`` that is not a finite non-negative number."""
+    if not (math.isfinite(sphere_tol) and sphere_tol >= 0):
+        raise InputError("sphere_tol", f"must be a finite non-negative number, got {sphere_tol}")
+
+
+def _valid_gamma_slope(gamma_slope: float | None) -> float:
+    """The slope of ``γ(r) = gamma_slope · r`` (0 when None); a finite non-negative number."""
+    gamma_slope = 0.0 if gamma_slope is None else float(gamma_slope)
+    if not (math.isfinite(gamma_slope) and gamma_slope >= 0):
+        raise InputError("gamma_slope", f"must be a finite non-negative number, got {gamma_slope}")
+    return gamma_slope
+
+
+def _scenario_targets(
+    scenario: Scenario | None,
+    goal: npt.ArrayLike | None,
+    goal_tolerance: float | None,
+    gamma_slope: float | None,
+) -> tuple[npt.ArrayLike | None, float | None, float | None]:
+    """``goal``, ``goal_tolerance`` and ``gamma_slope``, each taken from ``scenario`` (its goal,
+    goal tolerance and ``planner.gamma_slope``) where not given explicitly."""
+    if scenario is not None:
+        goal = scenario.goal_array if goal is None else goal
+        goal_tolerance = scenario.goal_tolerance if goal_tolerance is None else goal_tolerance
+        gamma_slope = scenario.planner.gamma_slope if gamma_slope is None else gamma_slope
+    return goal, goal_tolerance, gamma_slope
+
+
+def _stack(segs: list[Segment], attr: str) -> np.ndarray:
+    """The vectors ``attr`` (``x_entry``, ``x_exit``, ``center``) of the segments as an (S, n)
+    array (n = 1 for an empty string)."""
+    S = len(segs)
+    dim = len(segs[0].x_entry) if S else 1
+    return np.array([getattr(sg, attr) for sg in segs], float).reshape(S, dim)
+
+
+def _count(segs: list[Segment], kind: str) -> int:
+    """The number of segments that ended through ``kind`` (INNER, OUTER, TIMEOUT, ...)."""
+    return sum(1 for s in segs if s.exit == kind)
+
+
+def _recovered_outer_exits(segs: list[Segment]) -> int:
+    """The outer exits followed by another segment: recoveries (the planner replanned)."""
+    return sum(1 for s in segs[:-1] if s.exit == OUTER)
+
+
+def _check_switches_finite(segs: list[Segment]) -> Check:
+    """``switches_finite``: the switches (inner exits) plus the recoveries equal the domains
+    traversed (distinct (generation, index) pairs), the indices increase strictly within a
+    generation, the times are finite, and the string is continuous (``t_entry``/``x_entry`` of a
+    segment equal ``t_exit``/``x_exit`` of the previous one: time gap ≤ 1e-12·max(1, |t_end|),
+    state gap ≤ 1e-9)."""
+    # a segment that ends on its outer sphere and is followed by another one was recovered
+    # (Drake, bounded law): the planner replanned and the domain indices restart; each such
+    # recovery is a transition of the string and starts a new generation of indices.
+    S = len(segs)
+    switches = _count(segs, INNER)
+    recovered = _recovered_outer_exits(segs)
+    gen, keys, increasing = 0, [], True
+    for j, s in enumerate(segs):
+        if j and segs[j - 1].exit == OUTER:
+            gen += 1
+        elif j and s.domain <= segs[j - 1].domain:
+            increasing = False
+        keys.append((gen, s.domain))
+    traversed = len(set(keys))
+    Xin, Xout = _stack(segs, "x_entry"), _stack(segs, "x_exit")
+    times = [v for s in segs for v in (s.t_entry, s.t_exit)]
+    finite_times = all(math.isfinite(t) for t in times)
+    gap_t = max((abs(b.t_entry - a.t_exit) for a, b in zip(segs, segs[1:])), default=0.0)
+    gap_x = float(np.sqrt(np.max(np.sum((Xin[1:] - Xout[:-1]) ** 2, axis=1)))) if S > 1 else 0.0
+    continuous = gap_t <= 1e-12 * max(1.0, abs(segs[-1].t_exit)) and gap_x <= 1e-9 if S else True
+    return Check(
+        holds=bool(
+            S > 0
+            and finite_times
+            and switches + recovered == traversed
+            and increasing
+            and continuous
+        ),
+        value=switches,
+        info={
+            "domains_traversed": traversed,
+            "recovered_outer_exits": recovered,
+            "indices_increasing": increasing,
+            "finite_times": finite_times,
+            "continuous": bool(continuous),
+            "largest_time_gap": gap_t,
+            "largest_state_gap": gap_x,
+        },
+    )
+
+
+def _check_inner_exits(segs: list[Segment], sphere_tol: float, sampled: bool) -> Check:
+    """``inner_exits``: every segment ended on its inner sphere or was a recovered outer exit, no
+    time-out, and the largest switch deviation (:func:`_switch_deviation`) is ≤ ``sphere_tol``."""
+    S = len(segs)
+    switches = _count(segs, INNER)
+    recovered = _recovered_outer_exits(segs)
+    outer = _count(segs, OUTER)
+    timeouts = _count(segs, TIMEOUT)
+    is_inner = np.array([sg.exit == INNER for sg in segs], bool)
+    dev = _switch_deviation(
+        _stack(segs, "x_exit"), _stack(segs, "center"), np.array([sg.eps for sg in segs]), sampled
+    )
+    max_dev = float(np.max(dev[is_inner])) if np.any(is_inner) else 0.0
+    other = S - switches - outer - timeouts  # e.g. a collision that ended a sampled run
+    # an outer exit followed by a replan (a recovery) is the receding horizon's answer to it, not a
+    # failure of (7) (docs/exit_status.md, "Recoveries"); an outer exit that ends the run fails
+    return Check(
+        holds=bool(
+            S > 0
+            and outer == recovered
+            and timeouts == 0
+            and switches + recovered == S
+            and max_dev <= sphere_tol
+        ),
+        value=switches,
+        info={
+            "outer_exits": outer,
+            "recovered_outer_exits": recovered,
+            "timeouts": timeouts,
+            "other_exits": other,
+            ("max_switch_excess" if sampled else "max_switch_deviation"): max_dev,
+        },
+    )
+
+
+def _check_dwell_positive(segs: list[Segment]) -> Check:
+    """``dwell_positive``: every dwell ``τ_i = t_i − t_{i−1}`` finite and positive; the value is
+    the smallest."""
+    S = len(segs)
+    dwells = np.array([s.dwell for s in segs], float)
+    min_dwell = float(np.min(dwells)) if S else math.nan
+    ok_dwell = bool(S > 0 and np.all(np.isfinite(dwells)) and np.all(dwells > 0))
+    return Check(
+        holds=ok_dwell,
+        value=min_dwell,
+        info={"shortest_segment": int(np.argmin(dwells)) if S else None},
+    )
+
+
+def _generations(segs: list[Segment]) -> list[list[Segment]]:
+    """The segments split into generations: a new one after each recovered outer exit."""
+    chains: list[list[Segment]] = []
+    cur: list[Segment] = []
+    for j, sg in enumerate(segs):
+        if j and segs[j - 1].exit == OUTER:
+            chains.append(cur)
+            cur = []
+        cur.append(sg)
+    chains.append(cur)
+    return chains
+
+
+def _check_v_decrease(
+    segs: list[Segment],
+    termination: str,
+    Vf: Callable[[np.ndarray], np.ndarray] | None,
+    goal: np.ndarray | None,
+    gamma_slope: float,
+) -> tuple[Check, Check]:
+    """``v_decrease`` and ``strictly_decreasing`` (Proposition 1, (19)): over each generation's
+    leading run of inner exits, the margins ``−γ(‖x_{i−1} − goal‖) − (V(x(t_i)) − V(x(t_{i−1})))``
+    (``x_0`` the generation's first entry state) must be ≥ 0 and the increments ``ΔV`` < 0."""
+    if Vf is None or goal is None or not segs:
+        return (
+            Check(None, None, {"reason": "no V or goal given"}),
+            Check(None, None, {"reason": "no V given"}),
+        )
+    margins, dvs, vals = [], [], []
+    for chain in _generations(segs):
+        inner = []
+        for sg in chain:
+            if sg.exit != INNER:
+                break
+            inner.append(sg)
+        if not inner:
+            continue
+        states = np.array([chain[0].x_entry] + [sg.x_exit for sg in inner])
+        v = Vf(states)
+        wps = np.array([chain[0].x_entry] + [sg.center for sg in inner[:-1]])
+        gam = gamma_slope * np.linalg.norm(wps - goal, axis=1)
+        dv = np.diff(v)
+        margins.append(-gam - dv)
+        dvs.append(dv)
+        vals.append(v.tolist())
+    if margins:
+        m = np.concatenate(margins)
+        dv = np.concatenate(dvs)
+        j = int(np.argmin(m))
+        return (
+            Check(
+                holds=bool(np.all(m >= 0)),
+                value=float(m[j]),
+                info={
+                    "worst_switch": j + 1,
+                    "V": vals[0] if len(vals) == 1 else vals,
+                    "switches_checked": int(m.size),
+                },
+            ),
+            Check(
+                holds=bool(np.all(dv < 0)),
+                value=float(np.max(dv)),
+                info={"largest_increment": float(np.max(dv))},
+            ),
+        )
+    if termination == TIMEOUT:  # stuck in its first domain: a time-out, judged as one
+        why = {"reason": "the run timed out before its first switch"}
+        return Check(None, None, dict(why)), Check(None, None, dict(why))
+    return (
+        Check(False, None, {"reason": "no switch happened"}),
+        Check(False, None, {"reason": "no switch happened"}),
+    )
+
+
+def _check_reached_goal(
+    ms: MarkovString, goal: np.ndarray | None, goal_tolerance: float | None, sphere_tol: float
+) -> Check:
+    """``reached_goal``: termination ``goal`` and ``‖x(t_end) − goal‖ ≤ goal_tolerance +
+    sphere_tol``; the value is the distance."""
+    segs = ms.segments
+    if segs and goal is not None and goal_tolerance is not None:
+        dist = float(np.linalg.norm(segs[-1].x_exit - goal))
+        holds = bool(ms.termination == GOAL and dist <= float(goal_tolerance) + sphere_tol)
+        return Check(
+            holds, dist, {"termination": ms.termination, "goal_tolerance": float(goal_tolerance)}
+        )
+    return Check(False if not segs else None, None, {"termination": ms.termination})
+
+
+def _check_collision_free(ms: MarkovString, scenario: Scenario | None, sampled: bool) -> Check:
+    """``collision_free``: the measured ``min_clearance`` > 0 (and no drawn collision), else the
+    string's own event verdict, else the bound ``min_i (clearance(x_i) − r_i)`` (module
+    docstring); ``source`` says which was used."""
+    segs = ms.segments
+    measured = float(ms.min_clearance)
+    events = getattr(ms, "collision_free", None)
+    bound, bound_kind = math.nan, None
+    if scenario is not None and segs:
+        C = _stack(segs, "center")
+        rmax = np.array([s.r_max for s in segs], float)
+        use_R = ~np.isfinite(rmax)
+        r = np.where(use_R, [s.R for s in segs], rmax)
+        bound = float(np.min(scenario.clearance(C) - r))
+        bound_kind = "R_i" if np.any(use_R) else "r_max"
+    if sampled and bound_kind == "R_i":
+        bound, bound_kind = math.nan, None  # a sampled path may leave B(x_i, R_i)
+    collision_holds: bool | None
+    value: float | None
+    if math.isfinite(measured):
+        # a collision the simulator drew between grid points (events False) overrides
+        collision_holds, value, source = measured > 0 and events is not False, measured, "measured"
+    elif events is not None:
+        collision_holds, value, source = bool(events), None, "events"
+    elif math.isfinite(bound):
+        value, source = bound, f"bound ({bound_kind})"
+        outer = _count(segs, OUTER)
+        collision_holds = (bound >= 0 and outer == 0) if bound_kind == "R_i" else bound > 0
+    else:
+        collision_holds, value, source = None, None, "none"
+    return Check(
+        None if collision_holds is None else bool(collision_holds),
+        value,
+        {"source": source, "measured": measured, "bound": bound},
+    )
+
+
 def check_run(
     markov_string: MarkovString | dict,
     *,
@@ -230,210 +499,33 @@ def check_run(
     ms = MarkovString.from_dict(markov_string) if isinstance(markov_string, dict) else markov_string
     if not isinstance(ms, MarkovString):
         raise InputError("markov_string", "must be a MarkovString or its dict form")
-    if not (math.isfinite(sphere_tol) and sphere_tol >= 0):
-        raise InputError("sphere_tol", f"must be a finite non-negative number, got {sphere_tol}")
+    _valid_sphere_tol(sphere_tol)
     segs = ms.segments
-    S = len(segs)
-    checks: dict[str, Check] = {}
-
-    if scenario is not None:
-        goal = scenario.goal_array if goal is None else goal
-        goal_tolerance = scenario.goal_tolerance if goal_tolerance is None else goal_tolerance
-        gamma_slope = scenario.planner.gamma_slope if gamma_slope is None else gamma_slope
-    if goal is None and S:
+    goal, goal_tolerance, gamma_slope = _scenario_targets(
+        scenario, goal, goal_tolerance, gamma_slope
+    )
+    if goal is None and segs:
         goal = segs[-1].center
-    if goal_tolerance is None and S:
+    if goal_tolerance is None and segs:
         goal_tolerance = segs[-1].eps
-    goal = None if goal is None else np.asarray(goal, float)
-    gamma_slope = 0.0 if gamma_slope is None else float(gamma_slope)
-    if not (math.isfinite(gamma_slope) and gamma_slope >= 0):
-        raise InputError("gamma_slope", f"must be a finite non-negative number, got {gamma_slope}")
+    goal_arr = None if goal is None else np.asarray(goal, float)
+    slope = _valid_gamma_slope(gamma_slope)
 
-    # -- switches finite, equal to the domains traversed, string continuous ---------------
-    # a segment that ends on its outer sphere and is followed by another one was recovered
-    # (Drake, bounded law): the planner replanned and the domain indices restart; each such
-    # recovery is a transition of the string and starts a new generation of indices.
-    switches = sum(1 for s in segs if s.exit == INNER)
-    recovered = sum(1 for s in segs[:-1] if s.exit == OUTER)
-    gen, keys, increasing = 0, [], True
-    for j, s in enumerate(segs):
-        if j and segs[j - 1].exit == OUTER:
-            gen += 1
-        elif j and s.domain <= segs[j - 1].domain:
-            increasing = False
-        keys.append((gen, s.domain))
-    traversed = len(set(keys))
-    dim = len(segs[0].x_entry) if S else 1
-    Xin = np.array([sg.x_entry for sg in segs], float).reshape(S, dim)
-    Xout = np.array([sg.x_exit for sg in segs], float).reshape(S, dim)
-    Cs = np.array([sg.center for sg in segs], float).reshape(S, dim)
-    times = [v for s in segs for v in (s.t_entry, s.t_exit)]
-    finite_times = all(math.isfinite(t) for t in times)
-    gap_t = max((abs(b.t_entry - a.t_exit) for a, b in zip(segs, segs[1:])), default=0.0)
-    gap_x = float(np.sqrt(np.max(np.sum((Xin[1:] - Xout[:-1]) ** 2, axis=1)))) if S > 1 else 0.0
-    continuous = gap_t <= 1e-12 * max(1.0, abs(segs[-1].t_exit)) and gap_x <= 1e-9 if S else True
-    checks["switches_finite"] = Check(
-        holds=bool(
-            S > 0
-            and finite_times
-            and switches + recovered == traversed
-            and increasing
-            and continuous
-        ),
-        value=switches,
-        info={
-            "domains_traversed": traversed,
-            "recovered_outer_exits": recovered,
-            "indices_increasing": increasing,
-            "finite_times": finite_times,
-            "continuous": bool(continuous),
-            "largest_time_gap": gap_t,
-            "largest_state_gap": gap_x,
-        },
-    )
-
-    # -- inner exits on the sphere -------------------------------------------------------------
-    outer = sum(1 for s in segs if s.exit == OUTER)
-    timeouts = sum(1 for s in segs if s.exit == TIMEOUT)
-    is_inner = np.array([sg.exit == INNER for sg in segs], bool)
-    dev = _switch_deviation(Xout, Cs, np.array([sg.eps for sg in segs]), sampled)
-    max_dev = float(np.max(dev[is_inner])) if np.any(is_inner) else 0.0
-    other = S - switches - outer - timeouts  # e.g. a collision that ended a sampled run
-    # an outer exit followed by a replan (a recovery) is the receding horizon's answer to it, not a
-    # failure of (7) (docs/exit_status.md, "Recoveries"); an outer exit that ends the run fails
-    checks["inner_exits"] = Check(
-        holds=bool(
-            S > 0
-            and outer == recovered
-            and timeouts == 0
-            and switches + recovered == S
-            and max_dev <= sphere_tol
-        ),
-        value=switches,
-        info={
-            "outer_exits": outer,
-            "recovered_outer_exits": recovered,
-            "timeouts": timeouts,
-            "other_exits": other,
-            ("max_switch_excess" if sampled else "max_switch_deviation"): max_dev,
-        },
-    )
-
-    # -- dwell times ----------------------------------------------------------------------------
-    dwells = np.array([s.dwell for s in segs], float)
-    min_dwell = float(np.min(dwells)) if S else math.nan
-    ok_dwell = bool(S > 0 and np.all(np.isfinite(dwells)) and np.all(dwells > 0))
-    checks["dwell_positive"] = Check(
-        holds=ok_dwell,
-        value=min_dwell,
-        info={"shortest_segment": int(np.argmin(dwells)) if S else None},
-    )
-
-    # -- V decrease at the switch states ----------------------------------------------------
+    checks: dict[str, Check] = {
+        "switches_finite": _check_switches_finite(segs),
+        "inner_exits": _check_inner_exits(segs, sphere_tol, sampled),
+        "dwell_positive": _check_dwell_positive(segs),
+    }
     Vf = _value_function(V, scenario, k)
-    # per generation (a new one after each recovered outer exit): its run of inner exits
-    chains: list[list[Segment]] = []
-    cur: list[Segment] = []
-    for j, sg in enumerate(segs):
-        if j and segs[j - 1].exit == OUTER:
-            chains.append(cur)
-            cur = []
-        cur.append(sg)
-    chains.append(cur)
-    if Vf is None or goal is None or not S:
-        checks["v_decrease"] = Check(None, None, {"reason": "no V or goal given"})
-        checks["strictly_decreasing"] = Check(None, None, {"reason": "no V given"})
-    else:
-        margins, dvs, vals = [], [], []
-        for chain in chains:
-            inner = []
-            for sg in chain:
-                if sg.exit != INNER:
-                    break
-                inner.append(sg)
-            if not inner:
-                continue
-            states = np.array([chain[0].x_entry] + [sg.x_exit for sg in inner])
-            v = Vf(states)
-            wps = np.array([chain[0].x_entry] + [sg.center for sg in inner[:-1]])
-            gam = gamma_slope * np.linalg.norm(wps - goal, axis=1)
-            dv = np.diff(v)
-            margins.append(-gam - dv)
-            dvs.append(dv)
-            vals.append(v.tolist())
-        if margins:
-            m = np.concatenate(margins)
-            dv = np.concatenate(dvs)
-            j = int(np.argmin(m))
-            checks["v_decrease"] = Check(
-                holds=bool(np.all(m >= 0)),
-                value=float(m[j]),
-                info={
-                    "worst_switch": j + 1,
-                    "V": vals[0] if len(vals) == 1 else vals,
-                    "switches_checked": int(m.size),
-                },
-            )
-            checks["strictly_decreasing"] = Check(
-                holds=bool(np.all(dv < 0)),
-                value=float(np.max(dv)),
-                info={"largest_increment": float(np.max(dv))},
-            )
-        elif ms.termination == TIMEOUT:  # stuck in its first domain: a time-out, judged as one
-            why = {"reason": "the run timed out before its first switch"}
-            checks["v_decrease"] = Check(None, None, dict(why))
-            checks["strictly_decreasing"] = Check(None, None, dict(why))
-        else:
-            checks["v_decrease"] = Check(False, None, {"reason": "no switch happened"})
-            checks["strictly_decreasing"] = Check(False, None, {"reason": "no switch happened"})
-
-    # -- goal -------------------------------------------------------------------------------------
-    if S and goal is not None and goal_tolerance is not None:
-        dist = float(np.linalg.norm(segs[-1].x_exit - goal))
-        holds = bool(ms.termination == GOAL and dist <= float(goal_tolerance) + sphere_tol)
-        checks["reached_goal"] = Check(
-            holds, dist, {"termination": ms.termination, "goal_tolerance": float(goal_tolerance)}
-        )
-    else:
-        checks["reached_goal"] = Check(
-            False if not S else None, None, {"termination": ms.termination}
-        )
-
-    # -- clearance ---------------------------------------------------------------------------
-    measured = float(ms.min_clearance)
-    events = getattr(ms, "collision_free", None)
-    bound, bound_kind = math.nan, None
-    if scenario is not None and S:
-        C = Cs
-        rmax = np.array([s.r_max for s in segs], float)
-        use_R = ~np.isfinite(rmax)
-        r = np.where(use_R, [s.R for s in segs], rmax)
-        bound = float(np.min(scenario.clearance(C) - r))
-        bound_kind = "R_i" if np.any(use_R) else "r_max"
-    if sampled and bound_kind == "R_i":
-        bound, bound_kind = math.nan, None  # a sampled path may leave B(x_i, R_i)
-    collision_holds: bool | None
-    value: float | None
-    if math.isfinite(measured):
-        # a collision the simulator drew between grid points (events False) overrides
-        collision_holds, value, source = measured > 0 and events is not False, measured, "measured"
-    elif events is not None:
-        collision_holds, value, source = bool(events), None, "events"
-    elif math.isfinite(bound):
-        value, source = bound, f"bound ({bound_kind})"
-        collision_holds = (bound >= 0 and outer == 0) if bound_kind == "R_i" else bound > 0
-    else:
-        collision_holds, value, source = None, None, "none"
-    checks["collision_free"] = Check(
-        None if collision_holds is None else bool(collision_holds),
-        value,
-        {"source": source, "measured": measured, "bound": bound},
+    checks["v_decrease"], checks["strictly_decreasing"] = _check_v_decrease(
+        segs, ms.termination, Vf, goal_arr, slope
     )
-
+    checks["reached_goal"] = _check_reached_goal(ms, goal_arr, goal_tolerance, sphere_tol)
+    checks["collision_free"] = _check_collision_free(ms, scenario, sampled)
     return RunVerdicts(
         checks=checks,
-        switches=switches,
-        segments=S,
+        switches=_count(segs, INNER),
+        segments=len(segs),
         termination=ms.termination,
         arrival_time=ms.arrival_time,
         energy=ms.energy,
