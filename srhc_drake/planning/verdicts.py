@@ -570,6 +570,191 @@ class BatchVerdicts:
         return [c for c, h in self.holds.items() if h[i] == 0]
 
 
+def _tri(ok: np.ndarray, evaluated: np.ndarray | None = None) -> np.ndarray:
+    """A verdict array over the paths: 1 where ``ok``, 0 elsewhere, −1 where not ``evaluated``."""
+    h = np.where(ok, 1, 0).astype(np.int8)
+    return h if evaluated is None else np.where(evaluated, h, -1).astype(np.int8)
+
+
+@dataclass(frozen=True)
+class _Segments:
+    """The per-segment arrays of a batch result that the checks share, (P, S) or (P, S, n).
+
+    ``valid``: segment index < ``n_segments``; ``has``: the path has a segment; ``last``: the
+    index of its last segment (0 for none); ``C``, ``E``, ``Rd``: centre, ε and R of each
+    segment's domain; ``ex``: its exit code (−1 past the end); ``inner``: a valid inner exit;
+    ``switches``, ``outer``: per path, the inner and outer exits.
+    """
+
+    P: int
+    Smax: int
+    nseg: np.ndarray
+    valid: np.ndarray
+    has: np.ndarray
+    last: np.ndarray
+    rows: np.ndarray
+    dom: np.ndarray
+    C: np.ndarray
+    E: np.ndarray
+    Rd: np.ndarray
+    ex: np.ndarray
+    t0: np.ndarray
+    t1: np.ndarray
+    X0: np.ndarray
+    X1: np.ndarray
+    inner: np.ndarray
+    switches: np.ndarray
+    outer: np.ndarray
+
+    @classmethod
+    def of(cls, result: Any) -> _Segments:
+        """The arrays of ``result`` (a :class:`srhc_drake.engine.api.BatchResult`)."""
+        P, Smax = result.seg_domain.shape
+        nseg = result.n_segments.astype(np.int64)
+        valid = result.valid()
+        dom = np.where(valid, result.seg_domain, 0)
+        ex = np.where(valid, result.seg_exit, -1)
+        inner = valid & (ex == 0)
+        return cls(
+            P=P,
+            Smax=Smax,
+            nseg=nseg,
+            valid=valid,
+            has=nseg > 0,
+            last=np.maximum(nseg - 1, 0),
+            rows=np.arange(P),
+            dom=dom,
+            C=result.centers[dom],
+            E=result.eps[dom],
+            Rd=result.R[dom],
+            ex=ex,
+            t0=result.seg_t_entry,
+            t1=result.seg_t_exit,
+            X0=result.seg_x_entry,
+            X1=result.seg_x_exit,
+            inner=inner,
+            switches=inner.sum(axis=1),
+            outer=np.sum(valid & (ex == 1), axis=1),
+        )
+
+
+def _batch_switches_finite(result: Any, a: _Segments) -> tuple[np.ndarray, np.ndarray]:
+    """``switches_finite`` per path: switches = segments (the indices increase strictly, so all
+    are distinct), the indices increasing, the times finite, the string continuous (time gap ≤
+    1e-12·max(1, |t_end|), state gap ≤ 1e-9); the value is the number of switches."""
+    d_next = np.diff(result.seg_domain, axis=1)
+    pair = a.valid[:, 1:]
+    increasing = np.all(~pair | (d_next > 0), axis=1)
+    traversed = a.nseg  # indices increase strictly: all distinct
+    t0, t1, X0, X1 = a.t0, a.t1, a.X0, a.X1
+    with np.errstate(invalid="ignore"):
+        fin = np.all(~a.valid | (np.isfinite(t0) & np.isfinite(t1)), axis=1)
+        gap_t = np.max(np.where(pair, np.abs(t0[:, 1:] - t1[:, :-1]), 0.0), axis=1, initial=0.0)
+        gap_x = np.max(
+            np.where(pair, np.sqrt(np.sum((X0[:, 1:] - X1[:, :-1]) ** 2, axis=2)), 0.0),
+            axis=1,
+            initial=0.0,
+        )
+    t_last = np.abs(t1[a.rows, a.last])
+    continuous = (gap_t <= 1e-12 * np.maximum(1.0, t_last)) & (gap_x <= 1e-9)
+    ok = a.has & fin & (a.switches == traversed) & increasing & continuous
+    return _tri(ok), a.switches.astype(float)
+
+
+def _batch_inner_exits(a: _Segments, sphere_tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """``inner_exits`` per path: every segment an inner exit (no outer exit, no time-out) with
+    the largest ``| ‖x − x_i‖ − ε_i |`` ≤ ``sphere_tol``; the value is the number of switches."""
+    touts = np.sum(a.valid & (a.ex == 2), axis=1)
+    dev = _switch_deviation(a.X1, a.C, a.E, False)
+    max_dev = np.max(np.where(a.inner, dev, 0.0), axis=1, initial=0.0)
+    ok = a.has & (a.outer == 0) & (touts == 0) & (a.switches == a.nseg) & (max_dev <= sphere_tol)
+    return _tri(ok), a.switches.astype(float)
+
+
+def _batch_dwell_positive(a: _Segments) -> tuple[np.ndarray, np.ndarray]:
+    """``dwell_positive`` per path: every dwell ``t_i − t_{i−1}`` finite and positive; the value
+    is the smallest (NaN for a path without segments)."""
+    with np.errstate(invalid="ignore"):
+        dw = a.t1 - a.t0
+        ok_dw = np.all(~a.valid | (np.isfinite(dw) & (dw > 0)), axis=1)
+    value = np.where(a.has, np.min(np.where(a.valid, dw, np.inf), axis=1), np.nan)
+    return _tri(a.has & ok_dw), value
+
+
+def _batch_v_decrease(
+    result: Any,
+    a: _Segments,
+    Vf: Callable[[np.ndarray], np.ndarray] | None,
+    G: np.ndarray,
+    gamma_slope: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``v_decrease`` and ``strictly_decreasing`` per path over the leading run of inner exits:
+    holds and value (the smallest margin ``−γ − ΔV``; the largest ``ΔV``) of each."""
+    P = a.P
+    if Vf is None or not np.any(a.has):
+        nan = np.full(P, np.nan)
+        return np.full(P, -1, np.int8), nan, np.full(P, -1, np.int8), nan
+    lead = np.cumprod(a.inner, axis=1).astype(bool)  # inner exits before the first other exit
+    nlead = lead.sum(axis=1)
+    v0 = Vf(a.X0[:, 0])  # (P,)
+    vx = np.full((P, a.Smax), np.nan)
+    vx[lead] = Vf(a.X1[lead])
+    Vt = np.concatenate([v0[:, None], vx], axis=1)  # V(x(t_0)), V(x(t_1)), ...
+    W = np.concatenate([a.X0[:, :1], a.C[:, :-1]], axis=1)  # x_0 (start), x_1, ... waypoints
+    gam = gamma_slope * np.sqrt(np.sum((W - G[:, None, :]) ** 2, axis=2))
+    dv = np.diff(Vt, axis=1)
+    m = -gam - dv
+    with np.errstate(invalid="ignore"):
+        worst = np.min(np.where(lead, m, np.inf), axis=1)
+        big = np.max(np.where(lead, dv, -np.inf), axis=1)
+    any_sw = nlead > 0
+    # a run that timed out before its first switch is a time-out, not a failure of (19)
+    judged = a.has & (any_sw | (result.termination != TERM_TIMEOUT))
+    return (
+        _tri(any_sw & (worst >= 0), judged),
+        np.where(any_sw, worst, np.nan),
+        _tri(any_sw & (big < 0), judged),
+        np.where(any_sw, big, np.nan),
+    )
+
+
+def _batch_reached_goal(
+    result: Any, a: _Segments, G: np.ndarray, tol: np.ndarray, sphere_tol: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``reached_goal`` per path: termination goal and ``‖x(t_end) − goal‖ ≤ tol + sphere_tol``;
+    the value is the distance."""
+    dist = np.sqrt(np.sum((a.X1[a.rows, a.last] - G) ** 2, axis=1))
+    ok = a.has & (result.termination == TERM_GOAL) & (dist <= tol + sphere_tol)
+    return _tri(ok), np.where(a.has, dist, np.nan)
+
+
+def _batch_collision_free(
+    result: Any, a: _Segments, scenario: Scenario | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """``collision_free`` per path: the measured ``min_clearance`` > 0, else the bound
+    ``min_i (clearance(x_i) − r_i)`` (> 0; ≥ 0 and no outer exit with the ``R_i`` fallback),
+    and no collision drawn (``result.collided``); the value is the number used."""
+    measured = np.asarray(result.min_clearance, float)
+    bound = np.full(a.P, np.nan)
+    use_R_any = np.zeros(a.P, bool)
+    if scenario is not None:
+        cc = scenario.clearance(result.centers)[a.dom]  # (P, S)
+        rmax = result.seg_r_max
+        use_R = a.valid & ~np.isfinite(rmax)
+        r = np.where(use_R, a.Rd, rmax)
+        bound = np.where(a.has, np.min(np.where(a.valid, cc - r, np.inf), axis=1), np.nan)
+        use_R_any = np.any(use_R, axis=1)
+    m_ok = np.isfinite(measured)
+    b_ok = np.isfinite(bound)
+    with np.errstate(invalid="ignore"):
+        b_hold = np.where(use_R_any, (bound >= 0) & (a.outer == 0), bound > 0)
+        h = np.where(m_ok, measured > 0, b_hold)
+    collided = getattr(result, "collided", None)  # the World path's drawn collisions
+    if collided is not None:
+        h = h & ~collided
+    return _tri(h, m_ok | b_ok), np.where(m_ok, measured, np.where(b_ok, bound, np.nan))
+
+
 def check_batch(
     result: Any,
     *,
@@ -587,133 +772,31 @@ def check_batch(
     path ``i`` (tests/test_runs.py compares the two path by path). The batch engine has no
     recovery (an outer exit ends the path), so every path is one generation of domain indices.
     """
-    if not (math.isfinite(sphere_tol) and sphere_tol >= 0):
-        raise InputError("sphere_tol", f"must be a finite non-negative number, got {sphere_tol}")
-    P, Smax = result.seg_domain.shape
-    nseg = result.n_segments.astype(np.int64)
-    valid = result.valid()
-    has = nseg > 0
-    last = np.maximum(nseg - 1, 0)
-    rows = np.arange(P)
-    dom = np.where(valid, result.seg_domain, 0)
-    C = result.centers[dom]  # (P, S, n)
-    E = result.eps[dom]
-    Rd = result.R[dom]
-    ex = np.where(valid, result.seg_exit, -1)
-    t0, t1 = result.seg_t_entry, result.seg_t_exit
-    X0, X1 = result.seg_x_entry, result.seg_x_exit
-
-    if scenario is not None:
-        goal = scenario.goal_array if goal is None else goal
-        goal_tolerance = scenario.goal_tolerance if goal_tolerance is None else goal_tolerance
-        gamma_slope = scenario.planner.gamma_slope if gamma_slope is None else gamma_slope
+    _valid_sphere_tol(sphere_tol)
+    a = _Segments.of(result)
+    goal, goal_tolerance, gamma_slope = _scenario_targets(
+        scenario, goal, goal_tolerance, gamma_slope
+    )
     G = (
-        np.broadcast_to(np.asarray(goal, float), (P, C.shape[2]))
+        np.broadcast_to(np.asarray(goal, float), (a.P, a.C.shape[2]))
         if goal is not None
-        else C[rows, last]
+        else a.C[a.rows, a.last]
     )
-    tol = np.full(P, float(goal_tolerance)) if goal_tolerance is not None else E[rows, last]
-    gamma_slope = 0.0 if gamma_slope is None else float(gamma_slope)
-    if not (math.isfinite(gamma_slope) and gamma_slope >= 0):
-        raise InputError("gamma_slope", f"must be a finite non-negative number, got {gamma_slope}")
+    tol = np.full(a.P, float(goal_tolerance)) if goal_tolerance is not None else a.E[a.rows, a.last]
+    slope = _valid_gamma_slope(gamma_slope)
     holds, values = {}, {}
-
-    def tri(ok, evaluated=None):
-        h = np.where(ok, 1, 0).astype(np.int8)
-        return h if evaluated is None else np.where(evaluated, h, -1).astype(np.int8)
-
-    # switches finite, equal to the domains traversed, indices increasing, continuous
-    inner = valid & (ex == 0)
-    switches = inner.sum(axis=1)
-    d_next = np.diff(result.seg_domain, axis=1)
-    pair = valid[:, 1:]
-    increasing = np.all(~pair | (d_next > 0), axis=1)
-    traversed = nseg  # indices increase strictly: all distinct
-    with np.errstate(invalid="ignore"):
-        fin = np.all(~valid | (np.isfinite(t0) & np.isfinite(t1)), axis=1)
-        gap_t = np.max(np.where(pair, np.abs(t0[:, 1:] - t1[:, :-1]), 0.0), axis=1, initial=0.0)
-        gap_x = np.max(
-            np.where(pair, np.sqrt(np.sum((X0[:, 1:] - X1[:, :-1]) ** 2, axis=2)), 0.0),
-            axis=1,
-            initial=0.0,
-        )
-    t_last = np.abs(t1[rows, last])
-    continuous = (gap_t <= 1e-12 * np.maximum(1.0, t_last)) & (gap_x <= 1e-9)
-    holds["switches_finite"] = tri(has & fin & (switches == traversed) & increasing & continuous)
-    values["switches_finite"] = switches.astype(float)
-
-    # inner exits on their sphere
-    outer = np.sum(valid & (ex == 1), axis=1)
-    touts = np.sum(valid & (ex == 2), axis=1)
-    dev = _switch_deviation(X1, C, E, False)
-    max_dev = np.max(np.where(inner, dev, 0.0), axis=1, initial=0.0)
-    holds["inner_exits"] = tri(
-        has & (outer == 0) & (touts == 0) & (switches == nseg) & (max_dev <= sphere_tol)
-    )
-    values["inner_exits"] = switches.astype(float)
-
-    # dwell times
-    with np.errstate(invalid="ignore"):
-        dw = t1 - t0
-        ok_dw = np.all(~valid | (np.isfinite(dw) & (dw > 0)), axis=1)
-    holds["dwell_positive"] = tri(has & ok_dw)
-    values["dwell_positive"] = np.where(has, np.min(np.where(valid, dw, np.inf), axis=1), np.nan)
-
-    # V decrease over the leading run of inner exits
+    holds["switches_finite"], values["switches_finite"] = _batch_switches_finite(result, a)
+    holds["inner_exits"], values["inner_exits"] = _batch_inner_exits(a, sphere_tol)
+    holds["dwell_positive"], values["dwell_positive"] = _batch_dwell_positive(a)
     Vf = _value_function(V, scenario, k)
-    if Vf is None or not np.any(has):
-        holds["v_decrease"] = np.full(P, -1, np.int8)
-        holds["strictly_decreasing"] = np.full(P, -1, np.int8)
-        values["v_decrease"] = values["strictly_decreasing"] = np.full(P, np.nan)
-    else:
-        lead = np.cumprod(inner, axis=1).astype(bool)  # inner exits before the first other exit
-        nlead = lead.sum(axis=1)
-        v0 = Vf(X0[:, 0])  # (P,)
-        vx = np.full((P, Smax), np.nan)
-        vx[lead] = Vf(X1[lead])
-        Vt = np.concatenate([v0[:, None], vx], axis=1)  # V(x(t_0)), V(x(t_1)), ...
-        W = np.concatenate([X0[:, :1], C[:, :-1]], axis=1)  # x_0 (start), x_1, ... waypoints
-        gam = gamma_slope * np.sqrt(np.sum((W - G[:, None, :]) ** 2, axis=2))
-        dv = np.diff(Vt, axis=1)
-        m = -gam - dv
-        with np.errstate(invalid="ignore"):
-            worst = np.min(np.where(lead, m, np.inf), axis=1)
-            big = np.max(np.where(lead, dv, -np.inf), axis=1)
-        any_sw = nlead > 0
-        # a run that timed out before its first switch is a time-out, not a failure of (19)
-        judged = has & (any_sw | (result.termination != TERM_TIMEOUT))
-        holds["v_decrease"] = tri(any_sw & (worst >= 0), judged)
-        holds["strictly_decreasing"] = tri(any_sw & (big < 0), judged)
-        values["v_decrease"] = np.where(any_sw, worst, np.nan)
-        values["strictly_decreasing"] = np.where(any_sw, big, np.nan)
-
-    # goal
-    dist = np.sqrt(np.sum((X1[rows, last] - G) ** 2, axis=1))
-    holds["reached_goal"] = tri(
-        has & (result.termination == TERM_GOAL) & (dist <= tol + sphere_tol)
+    (
+        holds["v_decrease"],
+        values["v_decrease"],
+        holds["strictly_decreasing"],
+        values["strictly_decreasing"],
+    ) = _batch_v_decrease(result, a, Vf, G, slope)
+    holds["reached_goal"], values["reached_goal"] = _batch_reached_goal(
+        result, a, G, tol, sphere_tol
     )
-    values["reached_goal"] = np.where(has, dist, np.nan)
-
-    # clearance
-    measured = np.asarray(result.min_clearance, float)
-    bound = np.full(P, np.nan)
-    use_R_any = np.zeros(P, bool)
-    if scenario is not None:
-        cc = scenario.clearance(result.centers)[dom]  # (P, S)
-        rmax = result.seg_r_max
-        use_R = valid & ~np.isfinite(rmax)
-        r = np.where(use_R, Rd, rmax)
-        bound = np.where(has, np.min(np.where(valid, cc - r, np.inf), axis=1), np.nan)
-        use_R_any = np.any(use_R, axis=1)
-    m_ok = np.isfinite(measured)
-    b_ok = np.isfinite(bound)
-    with np.errstate(invalid="ignore"):
-        b_hold = np.where(use_R_any, (bound >= 0) & (outer == 0), bound > 0)
-        h = np.where(m_ok, measured > 0, b_hold)
-    collided = getattr(result, "collided", None)  # the World path's drawn collisions
-    if collided is not None:
-        h = h & ~collided
-    holds["collision_free"] = tri(h, m_ok | b_ok)
-    values["collision_free"] = np.where(m_ok, measured, np.where(b_ok, bound, np.nan))
-    holds = {c: holds[c] for c in CHECKS}
-    return BatchVerdicts(holds=holds, values={c: values[c] for c in CHECKS})
+    holds["collision_free"], values["collision_free"] = _batch_collision_free(result, a, scenario)
+    return BatchVerdicts(holds={c: holds[c] for c in CHECKS}, values={c: values[c] for c in CHECKS})
