@@ -120,6 +120,109 @@ def _navigation(scenario, plan):
     return navigation_for_scenario(scenario)[0]
 
 
+def _draw_contours(
+    ax: Axes, scenario: Scenario, plan: DrawnPlan | None, levels: int, colorbar: bool
+) -> None:
+    """Level sets of ``V = φ`` (the plan's, else the scenario's navigation function) on a 241 × 241
+    grid over the workspace's bounding square, NaN off the free space, at ``levels`` quantiles
+    (2 % to 98 %) of its values, with a colour bar when ``colorbar``; the coordinates past the
+    first two are the goal's."""
+    wc = np.asarray(scenario.workspace.center, float)
+    wr = float(scenario.workspace.radius)
+    goal = np.asarray(scenario.goal, float)
+    nav = _navigation(scenario, plan)
+    m = 241
+    xs = np.linspace(wc[0] - wr, wc[0] + wr, m)
+    ys = np.linspace(wc[1] - wr, wc[1] + wr, m)
+    X, Y = np.meshgrid(xs, ys)
+    P = np.tile(goal, (m * m, 1))
+    P[:, 0] = X.ravel()
+    P[:, 1] = Y.ravel()
+    free = nav.world.clearance(P) > 0
+    V = np.where(free, nav.value(P), np.nan).reshape(m, m)
+    finite = V[np.isfinite(V)]
+    if not finite.size:
+        return
+    lv = np.unique(np.quantile(finite, np.linspace(0.02, 0.98, levels)))
+    if lv.size < 2:
+        return
+    from matplotlib.colors import Normalize
+
+    norm = Normalize(vmin=float(lv[0]), vmax=float(lv[-1]))
+    ax.contour(X, Y, V, levels=lv, cmap="viridis", norm=norm, linewidths=0.6, alpha=0.8)
+    if colorbar:
+        add_colorbar(ax, norm, "navigation function V (0 at the goal, 1 on obstacles)")
+
+
+def _draw_obstacles(
+    ax: Axes, scenario: Scenario, known: Sequence[bool] | np.ndarray | None
+) -> None:
+    """The obstacle discs: solid grey, or with a sensing mask ``known`` solid for the sensed ones
+    and pale hatched for the never sensed; one legend entry per group (tagged ``_srhc_group``)."""
+    from matplotlib.patches import Circle
+
+    seen: set[str] = set()
+    for j, o in enumerate(scenario.obstacles):
+        c = np.asarray(o.center, float)
+        unknown = known is not None and not bool(known[j])
+        if known is None:
+            group = "obstacle"
+        elif unknown:
+            group = "obstacle never sensed (unknown)"
+        else:
+            group = "obstacle sensed (known at the end)"
+        style = (
+            {"facecolor": "0.88", "edgecolor": "0.45", "hatch": "////", "lw": 0.8, "ls": "--"}
+            if unknown
+            else {"color": OBSTACLE_COLOR}
+        )
+        patch = Circle(
+            (c[0], c[1]),
+            float(o.radius),
+            zorder=3,
+            label=group if group not in seen else None,
+            **style,
+        )
+        patch._srhc_group = group  # type: ignore[attr-defined]  # a legend group (_on_screen)
+        seen.add(group)
+        ax.add_patch(patch)
+
+
+def _draw_plan(ax: Axes, plan: DrawnPlan) -> None:
+    """The plan in 2-D: the reference path (dotted), each domain's outer circle ``R_i`` (dashed)
+    and target circle ``ε_i`` (red; the last domain's is the goal ball, blue), the waypoints
+    past the start (red crosses)."""
+    path = np.asarray(plan.reference_path)
+    if path.size:
+        ax.plot(path[:, 0], path[:, 1], ":", color="k", lw=1.2, label="reference path")
+    for i, d in enumerate(plan.domains):
+        last = i == len(plan.domains) - 1
+        _circle(
+            ax,
+            d.center,
+            d.R,
+            color="k",
+            ls="--",
+            lw=0.7,
+            alpha=0.7,
+            label="outer circle R_i (not to be reached)" if i == 0 else None,
+        )
+        if last:
+            _circle(ax, d.center, d.eps, color=_GOAL_COLOR, lw=1.2, label="goal ball")
+        else:
+            _circle(
+                ax,
+                d.center,
+                d.eps,
+                color=_EPS_COLOR,
+                lw=1.0,
+                label="target circle ε_i (switch to the next domain)" if i == 0 else None,
+            )
+    W = np.asarray(plan.waypoints)
+    if len(W) > 1:
+        ax.plot(W[1:, 0], W[1:, 1], "x", color="r", ms=6, mew=1.5, label="waypoints", zorder=4)
+
+
 def draw_scene(
     ax: Axes,
     scenario: Scenario,
@@ -161,8 +264,6 @@ def draw_scene(
     """
     if _is3d(ax):
         return _draw_scene_3d(ax, scenario, plan)
-    from matplotlib.patches import Circle
-
     from srhc_drake.scenario.world_settings import has_world
 
     if shapes and has_world(scenario):
@@ -175,85 +276,14 @@ def draw_scene(
     wr = float(scenario.workspace.radius)
     goal = np.asarray(scenario.goal, float)
     if contours:
-        nav = _navigation(scenario, plan)
-        m = 241
-        xs = np.linspace(wc[0] - wr, wc[0] + wr, m)
-        ys = np.linspace(wc[1] - wr, wc[1] + wr, m)
-        X, Y = np.meshgrid(xs, ys)
-        P = np.tile(goal, (m * m, 1))
-        P[:, 0] = X.ravel()
-        P[:, 1] = Y.ravel()
-        free = nav.world.clearance(P) > 0
-        V = np.where(free, nav.value(P), np.nan).reshape(m, m)
-        finite = V[np.isfinite(V)]
-        if finite.size:
-            lv = np.unique(np.quantile(finite, np.linspace(0.02, 0.98, levels)))
-            if lv.size >= 2:
-                from matplotlib.colors import Normalize
-
-                norm = Normalize(vmin=float(lv[0]), vmax=float(lv[-1]))
-                ax.contour(X, Y, V, levels=lv, cmap="viridis", norm=norm, linewidths=0.6, alpha=0.8)
-                if colorbar:
-                    add_colorbar(ax, norm, "navigation function V (0 at the goal, 1 on obstacles)")
+        _draw_contours(ax, scenario, plan, levels, colorbar)
     if shapes:  # (a shape world's own outline is drawn by draw_world_scene)
         _circle(ax, wc, wr, color="k", lw=1.2, label="workspace boundary")
-    seen: set[str] = set()
-    for j, o in enumerate(scenario.obstacles):
-        c = np.asarray(o.center, float)
-        unknown = known is not None and not bool(known[j])
-        if known is None:
-            group = "obstacle"
-        elif unknown:
-            group = "obstacle never sensed (unknown)"
-        else:
-            group = "obstacle sensed (known at the end)"
-        style = (
-            {"facecolor": "0.88", "edgecolor": "0.45", "hatch": "////", "lw": 0.8, "ls": "--"}
-            if unknown
-            else {"color": OBSTACLE_COLOR}
-        )
-        patch = Circle(
-            (c[0], c[1]),
-            float(o.radius),
-            zorder=3,
-            label=group if group not in seen else None,
-            **style,
-        )
-        patch._srhc_group = group  # type: ignore[attr-defined]  # a legend group (_on_screen)
-        seen.add(group)
-        ax.add_patch(patch)
+    _draw_obstacles(ax, scenario, known)
     if drift and scenario.has_drift():
         _draw_drift(ax, scenario)
     if plan is not None:
-        path = np.asarray(plan.reference_path)
-        if path.size:
-            ax.plot(path[:, 0], path[:, 1], ":", color="k", lw=1.2, label="reference path")
-        for i, d in enumerate(plan.domains):
-            last = i == len(plan.domains) - 1
-            _circle(
-                ax,
-                d.center,
-                d.R,
-                color="k",
-                ls="--",
-                lw=0.7,
-                alpha=0.7,
-                label="outer circle R_i (not to be reached)" if i == 0 else None,
-            )
-            if last:
-                _circle(ax, d.center, d.eps, color=_GOAL_COLOR, lw=1.2, label="goal ball")
-            else:
-                _circle(
-                    ax,
-                    d.center,
-                    d.eps,
-                    color=_EPS_COLOR,
-                    lw=1.0,
-                    label="target circle ε_i (switch to the next domain)" if i == 0 else None,
-                )
-        W = np.asarray(plan.waypoints)
-        if len(W) > 1:
-            ax.plot(W[1:, 0], W[1:, 1], "x", color="r", ms=6, mew=1.5, label="waypoints", zorder=4)
+        _draw_plan(ax, plan)
     else:
         _circle(
             ax, goal, float(scenario.goal_tolerance), color=_GOAL_COLOR, lw=1.2, label="goal ball"
