@@ -204,6 +204,275 @@ def _value_function(V, scenario, k):
     return lambda x: np.asarray(f(np.atleast_2d(np.asarray(x, float))), float).reshape(-1)
 
 
+def _valid_sphere_tol(sphere_tol: float) -> None:
+    """Reject a ``sphere_tol`` that is not a finite non-negative number."""
+    if not (math.isfinite(sphere_tol) and sphere_tol >= 0):
+        raise InputError("sphere_tol", f"must be a finite non-negative number, got {sphere_tol}")
+
+
+def _valid_gamma_slope(gamma_slope: float | None) -> float:
+    """The slope of ``γ(r) = gamma_slope · r`` (0 when None); a finite non-negative number."""
+    gamma_slope = 0.0 if gamma_slope is None else float(gamma_slope)
+    if not (math.isfinite(gamma_slope) and gamma_slope >= 0):
+        raise InputError("gamma_slope", f"must be a finite non-negative number, got {gamma_slope}")
+    return gamma_slope
+
+
+def _scenario_targets(
+    scenario: Scenario | None,
+    goal: npt.ArrayLike | None,
+    goal_tolerance: float | None,
+    gamma_slope: float | None,
+) -> tuple[npt.ArrayLike | None, float | None, float | None]:
+    """``goal``, ``goal_tolerance`` and ``gamma_slope``, each taken from ``scenario`` (its goal,
+    goal tolerance and ``planner.gamma_slope``) where not given explicitly."""
+    if scenario is not None:
+        goal = scenario.goal_array if goal is None else goal
+        goal_tolerance = scenario.goal_tolerance if goal_tolerance is None else goal_tolerance
+        gamma_slope = scenario.planner.gamma_slope if gamma_slope is None else gamma_slope
+    return goal, goal_tolerance, gamma_slope
+
+
+def _stack(segs: list[Segment], attr: str) -> np.ndarray:
+    """The vectors ``attr`` (``x_entry``, ``x_exit``, ``center``) of the segments as an (S, n)
+    array (n = 1 for an empty string)."""
+    S = len(segs)
+    dim = len(segs[0].x_entry) if S else 1
+    return np.array([getattr(sg, attr) for sg in segs], float).reshape(S, dim)
+
+
+def _count(segs: list[Segment], kind: str) -> int:
+    """The number of segments that ended through ``kind`` (INNER, OUTER, TIMEOUT, ...)."""
+    return sum(1 for s in segs if s.exit == kind)
+
+
+def _recovered_outer_exits(segs: list[Segment]) -> int:
+    """The outer exits followed by another segment: recoveries (the planner replanned)."""
+    return sum(1 for s in segs[:-1] if s.exit == OUTER)
+
+
+def _check_switches_finite(segs: list[Segment]) -> Check:
+    """``switches_finite``: the switches (inner exits) plus the recoveries equal the domains
+    traversed (distinct (generation, index) pairs), the indices increase strictly within a
+    generation, the times are finite, and the string is continuous (``t_entry``/``x_entry`` of a
+    segment equal ``t_exit``/``x_exit`` of the previous one: time gap ≤ 1e-12·max(1, |t_end|),
+    state gap ≤ 1e-9)."""
+    # a segment that ends on its outer sphere and is followed by another one was recovered
+    # (Drake, bounded law): the planner replanned and the domain indices restart; each such
+    # recovery is a transition of the string and starts a new generation of indices.
+    S = len(segs)
+    switches = _count(segs, INNER)
+    recovered = _recovered_outer_exits(segs)
+    gen, keys, increasing = 0, [], True
+    for j, s in enumerate(segs):
+        if j and segs[j - 1].exit == OUTER:
+            gen += 1
+        elif j and s.domain <= segs[j - 1].domain:
+            increasing = False
+        keys.append((gen, s.domain))
+    traversed = len(set(keys))
+    Xin, Xout = _stack(segs, "x_entry"), _stack(segs, "x_exit")
+    times = [v for s in segs for v in (s.t_entry, s.t_exit)]
+    finite_times = all(math.isfinite(t) for t in times)
+    gap_t = max((abs(b.t_entry - a.t_exit) for a, b in zip(segs, segs[1:])), default=0.0)
+    gap_x = float(np.sqrt(np.max(np.sum((Xin[1:] - Xout[:-1]) ** 2, axis=1)))) if S > 1 else 0.0
+    continuous = gap_t <= 1e-12 * max(1.0, abs(segs[-1].t_exit)) and gap_x <= 1e-9 if S else True
+    return Check(
+        holds=bool(
+            S > 0
+            and finite_times
+            and switches + recovered == traversed
+            and increasing
+            and continuous
+        ),
+        value=switches,
+        info={
+            "domains_traversed": traversed,
+            "recovered_outer_exits": recovered,
+            "indices_increasing": increasing,
+            "finite_times": finite_times,
+            "continuous": bool(continuous),
+            "largest_time_gap": gap_t,
+            "largest_state_gap": gap_x,
+        },
+    )
+
+
+def _check_inner_exits(segs: list[Segment], sphere_tol: float, sampled: bool) -> Check:
+    """``inner_exits``: every segment ended on its inner sphere or was a recovered outer exit, no
+    time-out, and the largest switch deviation (:func:`_switch_deviation`) is ≤ ``sphere_tol``."""
+    S = len(segs)
+    switches = _count(segs, INNER)
+    recovered = _recovered_outer_exits(segs)
+    outer = _count(segs, OUTER)
+    timeouts = _count(segs, TIMEOUT)
+    is_inner = np.array([sg.exit == INNER for sg in segs], bool)
+    dev = _switch_deviation(
+        _stack(segs, "x_exit"), _stack(segs, "center"), np.array([sg.eps for sg in segs]), sampled
+    )
+    max_dev = float(np.max(dev[is_inner])) if np.any(is_inner) else 0.0
+    other = S - switches - outer - timeouts  # e.g. a collision that ended a sampled run
+    # an outer exit followed by a replan (a recovery) is the receding horizon's answer to it, not a
+    # failure of (7) (docs/exit_status.md, "Recoveries"); an outer exit that ends the run fails
+    return Check(
+        holds=bool(
+            S > 0
+            and outer == recovered
+            and timeouts == 0
+            and switches + recovered == S
+            and max_dev <= sphere_tol
+        ),
+        value=switches,
+        info={
+            "outer_exits": outer,
+            "recovered_outer_exits": recovered,
+            "timeouts": timeouts,
+            "other_exits": other,
+            ("max_switch_excess" if sampled else "max_switch_deviation"): max_dev,
+        },
+    )
+
+
+def _check_dwell_positive(segs: list[Segment]) -> Check:
+    """``dwell_positive``: every dwell ``τ_i = t_i − t_{i−1}`` finite and positive; the value is
+    the smallest."""
+    S = len(segs)
+    dwells = np.array([s.dwell for s in segs], float)
+    min_dwell = float(np.min(dwells)) if S else math.nan
+    ok_dwell = bool(S > 0 and np.all(np.isfinite(dwells)) and np.all(dwells > 0))
+    return Check(
+        holds=ok_dwell,
+        value=min_dwell,
+        info={"shortest_segment": int(np.argmin(dwells)) if S else None},
+    )
+
+
+def _generations(segs: list[Segment]) -> list[list[Segment]]:
+    """The segments split into generations: a new one after each recovered outer exit."""
+    chains: list[list[Segment]] = []
+    cur: list[Segment] = []
+    for j, sg in enumerate(segs):
+        if j and segs[j - 1].exit == OUTER:
+            chains.append(cur)
+            cur = []
+        cur.append(sg)
+    chains.append(cur)
+    return chains
+
+
+def _check_v_decrease(
+    segs: list[Segment],
+    termination: str,
+    Vf: Callable[[np.ndarray], np.ndarray] | None,
+    goal: np.ndarray | None,
+    gamma_slope: float,
+) -> tuple[Check, Check]:
+    """``v_decrease`` and ``strictly_decreasing`` (Proposition 1, (19)): over each generation's
+    leading run of inner exits, the margins ``−γ(‖x_{i−1} − goal‖) − (V(x(t_i)) − V(x(t_{i−1})))``
+    (``x_0`` the generation's first entry state) must be ≥ 0 and the increments ``ΔV`` < 0."""
+    if Vf is None or goal is None or not segs:
+        return (
+            Check(None, None, {"reason": "no V or goal given"}),
+            Check(None, None, {"reason": "no V given"}),
+        )
+    margins, dvs, vals = [], [], []
+    for chain in _generations(segs):
+        inner = []
+        for sg in chain:
+            if sg.exit != INNER:
+                break
+            inner.append(sg)
+        if not inner:
+            continue
+        states = np.array([chain[0].x_entry] + [sg.x_exit for sg in inner])
+        v = Vf(states)
+        wps = np.array([chain[0].x_entry] + [sg.center for sg in inner[:-1]])
+        gam = gamma_slope * np.linalg.norm(wps - goal, axis=1)
+        dv = np.diff(v)
+        margins.append(-gam - dv)
+        dvs.append(dv)
+        vals.append(v.tolist())
+    if margins:
+        m = np.concatenate(margins)
+        dv = np.concatenate(dvs)
+        j = int(np.argmin(m))
+        return (
+            Check(
+                holds=bool(np.all(m >= 0)),
+                value=float(m[j]),
+                info={
+                    "worst_switch": j + 1,
+                    "V": vals[0] if len(vals) == 1 else vals,
+                    "switches_checked": int(m.size),
+                },
+            ),
+            Check(
+                holds=bool(np.all(dv < 0)),
+                value=float(np.max(dv)),
+                info={"largest_increment": float(np.max(dv))},
+            ),
+        )
+    if termination == TIMEOUT:  # stuck in its first domain: a time-out, judged as one
+        why = {"reason": "the run timed out before its first switch"}
+        return Check(None, None, dict(why)), Check(None, None, dict(why))
+    return (
+        Check(False, None, {"reason": "no switch happened"}),
+        Check(False, None, {"reason": "no switch happened"}),
+    )
+
+
+def _check_reached_goal(
+    ms: MarkovString, goal: np.ndarray | None, goal_tolerance: float | None, sphere_tol: float
+) -> Check:
+    """``reached_goal``: termination ``goal`` and ``‖x(t_end) − goal‖ ≤ goal_tolerance +
+    sphere_tol``; the value is the distance."""
+    segs = ms.segments
+    if segs and goal is not None and goal_tolerance is not None:
+        dist = float(np.linalg.norm(segs[-1].x_exit - goal))
+        holds = bool(ms.termination == GOAL and dist <= float(goal_tolerance) + sphere_tol)
+        return Check(
+            holds, dist, {"termination": ms.termination, "goal_tolerance": float(goal_tolerance)}
+        )
+    return Check(False if not segs else None, None, {"termination": ms.termination})
+
+
+def _check_collision_free(ms: MarkovString, scenario: Scenario | None, sampled: bool) -> Check:
+    """``collision_free``: the measured ``min_clearance`` > 0 (and no drawn collision), else the
+    string's own event verdict, else the bound ``min_i (clearance(x_i) − r_i)`` (module
+    docstring); ``source`` says which was used."""
+    segs = ms.segments
+    measured = float(ms.min_clearance)
+    events = getattr(ms, "collision_free", None)
+    bound, bound_kind = math.nan, None
+    if scenario is not None and segs:
+        C = _stack(segs, "center")
+        rmax = np.array([s.r_max for s in segs], float)
+        use_R = ~np.isfinite(rmax)
+        r = np.where(use_R, [s.R for s in segs], rmax)
+        bound = float(np.min(scenario.clearance(C) - r))
+        bound_kind = "R_i" if np.any(use_R) else "r_max"
+    if sampled and bound_kind == "R_i":
+        bound, bound_kind = math.nan, None  # a sampled path may leave B(x_i, R_i)
+    collision_holds: bool | None
+    value: float | None
+    if math.isfinite(measured):
+        # a collision the simulator drew between grid points (events False) overrides
+        collision_holds, value, source = measured > 0 and events is not False, measured, "measured"
+    elif events is not None:
+        collision_holds, value, source = bool(events), None, "events"
+    elif math.isfinite(bound):
+        value, source = bound, f"bound ({bound_kind})"
+        outer = _count(segs, OUTER)
+        collision_holds = (bound >= 0 and outer == 0) if bound_kind == "R_i" else bound > 0
+    else:
+        collision_holds, value, source = None, None, "none"
+    return Check(
+        None if collision_holds is None else bool(collision_holds),
+        value,
+        {"source": source, "measured": measured, "bound": bound},
+    )
+
+
 def check_run(
     markov_string: MarkovString | dict,
     *,
@@ -230,210 +499,33 @@ def check_run(
     ms = MarkovString.from_dict(markov_string) if isinstance(markov_string, dict) else markov_string
     if not isinstance(ms, MarkovString):
         raise InputError("markov_string", "must be a MarkovString or its dict form")
-    if not (math.isfinite(sphere_tol) and sphere_tol >= 0):
-        raise InputError("sphere_tol", f"must be a finite non-negative number, got {sphere_tol}")
+    _valid_sphere_tol(sphere_tol)
     segs = ms.segments
-    S = len(segs)
-    checks: dict[str, Check] = {}
-
-    if scenario is not None:
-        goal = scenario.goal_array if goal is None else goal
-        goal_tolerance = scenario.goal_tolerance if goal_tolerance is None else goal_tolerance
-        gamma_slope = scenario.planner.gamma_slope if gamma_slope is None else gamma_slope
-    if goal is None and S:
+    goal, goal_tolerance, gamma_slope = _scenario_targets(
+        scenario, goal, goal_tolerance, gamma_slope
+    )
+    if goal is None and segs:
         goal = segs[-1].center
-    if goal_tolerance is None and S:
+    if goal_tolerance is None and segs:
         goal_tolerance = segs[-1].eps
-    goal = None if goal is None else np.asarray(goal, float)
-    gamma_slope = 0.0 if gamma_slope is None else float(gamma_slope)
-    if not (math.isfinite(gamma_slope) and gamma_slope >= 0):
-        raise InputError("gamma_slope", f"must be a finite non-negative number, got {gamma_slope}")
+    goal_arr = None if goal is None else np.asarray(goal, float)
+    slope = _valid_gamma_slope(gamma_slope)
 
-    # -- switches finite, equal to the domains traversed, string continuous ---------------
-    # a segment that ends on its outer sphere and is followed by another one was recovered
-    # (Drake, bounded law): the planner replanned and the domain indices restart; each such
-    # recovery is a transition of the string and starts a new generation of indices.
-    switches = sum(1 for s in segs if s.exit == INNER)
-    recovered = sum(1 for s in segs[:-1] if s.exit == OUTER)
-    gen, keys, increasing = 0, [], True
-    for j, s in enumerate(segs):
-        if j and segs[j - 1].exit == OUTER:
-            gen += 1
-        elif j and s.domain <= segs[j - 1].domain:
-            increasing = False
-        keys.append((gen, s.domain))
-    traversed = len(set(keys))
-    dim = len(segs[0].x_entry) if S else 1
-    Xin = np.array([sg.x_entry for sg in segs], float).reshape(S, dim)
-    Xout = np.array([sg.x_exit for sg in segs], float).reshape(S, dim)
-    Cs = np.array([sg.center for sg in segs], float).reshape(S, dim)
-    times = [v for s in segs for v in (s.t_entry, s.t_exit)]
-    finite_times = all(math.isfinite(t) for t in times)
-    gap_t = max((abs(b.t_entry - a.t_exit) for a, b in zip(segs, segs[1:])), default=0.0)
-    gap_x = float(np.sqrt(np.max(np.sum((Xin[1:] - Xout[:-1]) ** 2, axis=1)))) if S > 1 else 0.0
-    continuous = gap_t <= 1e-12 * max(1.0, abs(segs[-1].t_exit)) and gap_x <= 1e-9 if S else True
-    checks["switches_finite"] = Check(
-        holds=bool(
-            S > 0
-            and finite_times
-            and switches + recovered == traversed
-            and increasing
-            and continuous
-        ),
-        value=switches,
-        info={
-            "domains_traversed": traversed,
-            "recovered_outer_exits": recovered,
-            "indices_increasing": increasing,
-            "finite_times": finite_times,
-            "continuous": bool(continuous),
-            "largest_time_gap": gap_t,
-            "largest_state_gap": gap_x,
-        },
-    )
-
-    # -- inner exits on the sphere -------------------------------------------------------------
-    outer = sum(1 for s in segs if s.exit == OUTER)
-    timeouts = sum(1 for s in segs if s.exit == TIMEOUT)
-    is_inner = np.array([sg.exit == INNER for sg in segs], bool)
-    dev = _switch_deviation(Xout, Cs, np.array([sg.eps for sg in segs]), sampled)
-    max_dev = float(np.max(dev[is_inner])) if np.any(is_inner) else 0.0
-    other = S - switches - outer - timeouts  # e.g. a collision that ended a sampled run
-    # an outer exit followed by a replan (a recovery) is the receding horizon's answer to it, not a
-    # failure of (7) (docs/exit_status.md, "Recoveries"); an outer exit that ends the run fails
-    checks["inner_exits"] = Check(
-        holds=bool(
-            S > 0
-            and outer == recovered
-            and timeouts == 0
-            and switches + recovered == S
-            and max_dev <= sphere_tol
-        ),
-        value=switches,
-        info={
-            "outer_exits": outer,
-            "recovered_outer_exits": recovered,
-            "timeouts": timeouts,
-            "other_exits": other,
-            ("max_switch_excess" if sampled else "max_switch_deviation"): max_dev,
-        },
-    )
-
-    # -- dwell times ----------------------------------------------------------------------------
-    dwells = np.array([s.dwell for s in segs], float)
-    min_dwell = float(np.min(dwells)) if S else math.nan
-    ok_dwell = bool(S > 0 and np.all(np.isfinite(dwells)) and np.all(dwells > 0))
-    checks["dwell_positive"] = Check(
-        holds=ok_dwell,
-        value=min_dwell,
-        info={"shortest_segment": int(np.argmin(dwells)) if S else None},
-    )
-
-    # -- V decrease at the switch states ----------------------------------------------------
+    checks: dict[str, Check] = {
+        "switches_finite": _check_switches_finite(segs),
+        "inner_exits": _check_inner_exits(segs, sphere_tol, sampled),
+        "dwell_positive": _check_dwell_positive(segs),
+    }
     Vf = _value_function(V, scenario, k)
-    # per generation (a new one after each recovered outer exit): its run of inner exits
-    chains: list[list[Segment]] = []
-    cur: list[Segment] = []
-    for j, sg in enumerate(segs):
-        if j and segs[j - 1].exit == OUTER:
-            chains.append(cur)
-            cur = []
-        cur.append(sg)
-    chains.append(cur)
-    if Vf is None or goal is None or not S:
-        checks["v_decrease"] = Check(None, None, {"reason": "no V or goal given"})
-        checks["strictly_decreasing"] = Check(None, None, {"reason": "no V given"})
-    else:
-        margins, dvs, vals = [], [], []
-        for chain in chains:
-            inner = []
-            for sg in chain:
-                if sg.exit != INNER:
-                    break
-                inner.append(sg)
-            if not inner:
-                continue
-            states = np.array([chain[0].x_entry] + [sg.x_exit for sg in inner])
-            v = Vf(states)
-            wps = np.array([chain[0].x_entry] + [sg.center for sg in inner[:-1]])
-            gam = gamma_slope * np.linalg.norm(wps - goal, axis=1)
-            dv = np.diff(v)
-            margins.append(-gam - dv)
-            dvs.append(dv)
-            vals.append(v.tolist())
-        if margins:
-            m = np.concatenate(margins)
-            dv = np.concatenate(dvs)
-            j = int(np.argmin(m))
-            checks["v_decrease"] = Check(
-                holds=bool(np.all(m >= 0)),
-                value=float(m[j]),
-                info={
-                    "worst_switch": j + 1,
-                    "V": vals[0] if len(vals) == 1 else vals,
-                    "switches_checked": int(m.size),
-                },
-            )
-            checks["strictly_decreasing"] = Check(
-                holds=bool(np.all(dv < 0)),
-                value=float(np.max(dv)),
-                info={"largest_increment": float(np.max(dv))},
-            )
-        elif ms.termination == TIMEOUT:  # stuck in its first domain: a time-out, judged as one
-            why = {"reason": "the run timed out before its first switch"}
-            checks["v_decrease"] = Check(None, None, dict(why))
-            checks["strictly_decreasing"] = Check(None, None, dict(why))
-        else:
-            checks["v_decrease"] = Check(False, None, {"reason": "no switch happened"})
-            checks["strictly_decreasing"] = Check(False, None, {"reason": "no switch happened"})
-
-    # -- goal -------------------------------------------------------------------------------------
-    if S and goal is not None and goal_tolerance is not None:
-        dist = float(np.linalg.norm(segs[-1].x_exit - goal))
-        holds = bool(ms.termination == GOAL and dist <= float(goal_tolerance) + sphere_tol)
-        checks["reached_goal"] = Check(
-            holds, dist, {"termination": ms.termination, "goal_tolerance": float(goal_tolerance)}
-        )
-    else:
-        checks["reached_goal"] = Check(
-            False if not S else None, None, {"termination": ms.termination}
-        )
-
-    # -- clearance ---------------------------------------------------------------------------
-    measured = float(ms.min_clearance)
-    events = getattr(ms, "collision_free", None)
-    bound, bound_kind = math.nan, None
-    if scenario is not None and S:
-        C = Cs
-        rmax = np.array([s.r_max for s in segs], float)
-        use_R = ~np.isfinite(rmax)
-        r = np.where(use_R, [s.R for s in segs], rmax)
-        bound = float(np.min(scenario.clearance(C) - r))
-        bound_kind = "R_i" if np.any(use_R) else "r_max"
-    if sampled and bound_kind == "R_i":
-        bound, bound_kind = math.nan, None  # a sampled path may leave B(x_i, R_i)
-    collision_holds: bool | None
-    value: float | None
-    if math.isfinite(measured):
-        # a collision the simulator drew between grid points (events False) overrides
-        collision_holds, value, source = measured > 0 and events is not False, measured, "measured"
-    elif events is not None:
-        collision_holds, value, source = bool(events), None, "events"
-    elif math.isfinite(bound):
-        value, source = bound, f"bound ({bound_kind})"
-        collision_holds = (bound >= 0 and outer == 0) if bound_kind == "R_i" else bound > 0
-    else:
-        collision_holds, value, source = None, None, "none"
-    checks["collision_free"] = Check(
-        None if collision_holds is None else bool(collision_holds),
-        value,
-        {"source": source, "measured": measured, "bound": bound},
+    checks["v_decrease"], checks["strictly_decreasing"] = _check_v_decrease(
+        segs, ms.termination, Vf, goal_arr, slope
     )
-
+    checks["reached_goal"] = _check_reached_goal(ms, goal_arr, goal_tolerance, sphere_tol)
+    checks["collision_free"] = _check_collision_free(ms, scenario, sampled)
     return RunVerdicts(
         checks=checks,
-        switches=switches,
-        segments=S,
+        switches=_count(segs, INNER),
+        segments=len(segs),
         termination=ms.termination,
         arrival_time=ms.arrival_time,
         energy=ms.energy,
@@ -478,6 +570,191 @@ class BatchVerdicts:
         return [c for c, h in self.holds.items() if h[i] == 0]
 
 
+def _tri(ok: np.ndarray, evaluated: np.ndarray | None = None) -> np.ndarray:
+    """A verdict array over the paths: 1 where ``ok``, 0 elsewhere, −1 where not ``evaluated``."""
+    h = np.where(ok, 1, 0).astype(np.int8)
+    return h if evaluated is None else np.where(evaluated, h, -1).astype(np.int8)
+
+
+@dataclass(frozen=True)
+class _Segments:
+    """The per-segment arrays of a batch result that the checks share, (P, S) or (P, S, n).
+
+    ``valid``: segment index < ``n_segments``; ``has``: the path has a segment; ``last``: the
+    index of its last segment (0 for none); ``C``, ``E``, ``Rd``: centre, ε and R of each
+    segment's domain; ``ex``: its exit code (−1 past the end); ``inner``: a valid inner exit;
+    ``switches``, ``outer``: per path, the inner and outer exits.
+    """
+
+    P: int
+    Smax: int
+    nseg: np.ndarray
+    valid: np.ndarray
+    has: np.ndarray
+    last: np.ndarray
+    rows: np.ndarray
+    dom: np.ndarray
+    C: np.ndarray
+    E: np.ndarray
+    Rd: np.ndarray
+    ex: np.ndarray
+    t0: np.ndarray
+    t1: np.ndarray
+    X0: np.ndarray
+    X1: np.ndarray
+    inner: np.ndarray
+    switches: np.ndarray
+    outer: np.ndarray
+
+    @classmethod
+    def of(cls, result: Any) -> _Segments:
+        """The arrays of ``result`` (a :class:`srhc_drake.engine.api.BatchResult`)."""
+        P, Smax = result.seg_domain.shape
+        nseg = result.n_segments.astype(np.int64)
+        valid = result.valid()
+        dom = np.where(valid, result.seg_domain, 0)
+        ex = np.where(valid, result.seg_exit, -1)
+        inner = valid & (ex == 0)
+        return cls(
+            P=P,
+            Smax=Smax,
+            nseg=nseg,
+            valid=valid,
+            has=nseg > 0,
+            last=np.maximum(nseg - 1, 0),
+            rows=np.arange(P),
+            dom=dom,
+            C=result.centers[dom],
+            E=result.eps[dom],
+            Rd=result.R[dom],
+            ex=ex,
+            t0=result.seg_t_entry,
+            t1=result.seg_t_exit,
+            X0=result.seg_x_entry,
+            X1=result.seg_x_exit,
+            inner=inner,
+            switches=inner.sum(axis=1),
+            outer=np.sum(valid & (ex == 1), axis=1),
+        )
+
+
+def _batch_switches_finite(result: Any, a: _Segments) -> tuple[np.ndarray, np.ndarray]:
+    """``switches_finite`` per path: switches = segments (the indices increase strictly, so all
+    are distinct), the indices increasing, the times finite, the string continuous (time gap ≤
+    1e-12·max(1, |t_end|), state gap ≤ 1e-9); the value is the number of switches."""
+    d_next = np.diff(result.seg_domain, axis=1)
+    pair = a.valid[:, 1:]
+    increasing = np.all(~pair | (d_next > 0), axis=1)
+    traversed = a.nseg  # indices increase strictly: all distinct
+    t0, t1, X0, X1 = a.t0, a.t1, a.X0, a.X1
+    with np.errstate(invalid="ignore"):
+        fin = np.all(~a.valid | (np.isfinite(t0) & np.isfinite(t1)), axis=1)
+        gap_t = np.max(np.where(pair, np.abs(t0[:, 1:] - t1[:, :-1]), 0.0), axis=1, initial=0.0)
+        gap_x = np.max(
+            np.where(pair, np.sqrt(np.sum((X0[:, 1:] - X1[:, :-1]) ** 2, axis=2)), 0.0),
+            axis=1,
+            initial=0.0,
+        )
+    t_last = np.abs(t1[a.rows, a.last])
+    continuous = (gap_t <= 1e-12 * np.maximum(1.0, t_last)) & (gap_x <= 1e-9)
+    ok = a.has & fin & (a.switches == traversed) & increasing & continuous
+    return _tri(ok), a.switches.astype(float)
+
+
+def _batch_inner_exits(a: _Segments, sphere_tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """``inner_exits`` per path: every segment an inner exit (no outer exit, no time-out) with
+    the largest ``| ‖x − x_i‖ − ε_i |`` ≤ ``sphere_tol``; the value is the number of switches."""
+    touts = np.sum(a.valid & (a.ex == 2), axis=1)
+    dev = _switch_deviation(a.X1, a.C, a.E, False)
+    max_dev = np.max(np.where(a.inner, dev, 0.0), axis=1, initial=0.0)
+    ok = a.has & (a.outer == 0) & (touts == 0) & (a.switches == a.nseg) & (max_dev <= sphere_tol)
+    return _tri(ok), a.switches.astype(float)
+
+
+def _batch_dwell_positive(a: _Segments) -> tuple[np.ndarray, np.ndarray]:
+    """``dwell_positive`` per path: every dwell ``t_i − t_{i−1}`` finite and positive; the value
+    is the smallest (NaN for a path without segments)."""
+    with np.errstate(invalid="ignore"):
+        dw = a.t1 - a.t0
+        ok_dw = np.all(~a.valid | (np.isfinite(dw) & (dw > 0)), axis=1)
+    value = np.where(a.has, np.min(np.where(a.valid, dw, np.inf), axis=1), np.nan)
+    return _tri(a.has & ok_dw), value
+
+
+def _batch_v_decrease(
+    result: Any,
+    a: _Segments,
+    Vf: Callable[[np.ndarray], np.ndarray] | None,
+    G: np.ndarray,
+    gamma_slope: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``v_decrease`` and ``strictly_decreasing`` per path over the leading run of inner exits:
+    holds and value (the smallest margin ``−γ − ΔV``; the largest ``ΔV``) of each."""
+    P = a.P
+    if Vf is None or not np.any(a.has):
+        nan = np.full(P, np.nan)
+        return np.full(P, -1, np.int8), nan, np.full(P, -1, np.int8), nan
+    lead = np.cumprod(a.inner, axis=1).astype(bool)  # inner exits before the first other exit
+    nlead = lead.sum(axis=1)
+    v0 = Vf(a.X0[:, 0])  # (P,)
+    vx = np.full((P, a.Smax), np.nan)
+    vx[lead] = Vf(a.X1[lead])
+    Vt = np.concatenate([v0[:, None], vx], axis=1)  # V(x(t_0)), V(x(t_1)), ...
+    W = np.concatenate([a.X0[:, :1], a.C[:, :-1]], axis=1)  # x_0 (start), x_1, ... waypoints
+    gam = gamma_slope * np.sqrt(np.sum((W - G[:, None, :]) ** 2, axis=2))
+    dv = np.diff(Vt, axis=1)
+    m = -gam - dv
+    with np.errstate(invalid="ignore"):
+        worst = np.min(np.where(lead, m, np.inf), axis=1)
+        big = np.max(np.where(lead, dv, -np.inf), axis=1)
+    any_sw = nlead > 0
+    # a run that timed out before its first switch is a time-out, not a failure of (19)
+    judged = a.has & (any_sw | (result.termination != TERM_TIMEOUT))
+    return (
+        _tri(any_sw & (worst >= 0), judged),
+        np.where(any_sw, worst, np.nan),
+        _tri(any_sw & (big < 0), judged),
+        np.where(any_sw, big, np.nan),
+    )
+
+
+def _batch_reached_goal(
+    result: Any, a: _Segments, G: np.ndarray, tol: np.ndarray, sphere_tol: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``reached_goal`` per path: termination goal and ``‖x(t_end) − goal‖ ≤ tol + sphere_tol``;
+    the value is the distance."""
+    dist = np.sqrt(np.sum((a.X1[a.rows, a.last] - G) ** 2, axis=1))
+    ok = a.has & (result.termination == TERM_GOAL) & (dist <= tol + sphere_tol)
+    return _tri(ok), np.where(a.has, dist, np.nan)
+
+
+def _batch_collision_free(
+    result: Any, a: _Segments, scenario: Scenario | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """``collision_free`` per path: the measured ``min_clearance`` > 0, else the bound
+    ``min_i (clearance(x_i) − r_i)`` (> 0; ≥ 0 and no outer exit with the ``R_i`` fallback),
+    and no collision drawn (``result.collided``); the value is the number used."""
+    measured = np.asarray(result.min_clearance, float)
+    bound = np.full(a.P, np.nan)
+    use_R_any = np.zeros(a.P, bool)
+    if scenario is not None:
+        cc = scenario.clearance(result.centers)[a.dom]  # (P, S)
+        rmax = result.seg_r_max
+        use_R = a.valid & ~np.isfinite(rmax)
+        r = np.where(use_R, a.Rd, rmax)
+        bound = np.where(a.has, np.min(np.where(a.valid, cc - r, np.inf), axis=1), np.nan)
+        use_R_any = np.any(use_R, axis=1)
+    m_ok = np.isfinite(measured)
+    b_ok = np.isfinite(bound)
+    with np.errstate(invalid="ignore"):
+        b_hold = np.where(use_R_any, (bound >= 0) & (a.outer == 0), bound > 0)
+        h = np.where(m_ok, measured > 0, b_hold)
+    collided = getattr(result, "collided", None)  # the World path's drawn collisions
+    if collided is not None:
+        h = h & ~collided
+    return _tri(h, m_ok | b_ok), np.where(m_ok, measured, np.where(b_ok, bound, np.nan))
+
+
 def check_batch(
     result: Any,
     *,
@@ -495,133 +772,31 @@ def check_batch(
     path ``i`` (tests/test_runs.py compares the two path by path). The batch engine has no
     recovery (an outer exit ends the path), so every path is one generation of domain indices.
     """
-    if not (math.isfinite(sphere_tol) and sphere_tol >= 0):
-        raise InputError("sphere_tol", f"must be a finite non-negative number, got {sphere_tol}")
-    P, Smax = result.seg_domain.shape
-    nseg = result.n_segments.astype(np.int64)
-    valid = result.valid()
-    has = nseg > 0
-    last = np.maximum(nseg - 1, 0)
-    rows = np.arange(P)
-    dom = np.where(valid, result.seg_domain, 0)
-    C = result.centers[dom]  # (P, S, n)
-    E = result.eps[dom]
-    Rd = result.R[dom]
-    ex = np.where(valid, result.seg_exit, -1)
-    t0, t1 = result.seg_t_entry, result.seg_t_exit
-    X0, X1 = result.seg_x_entry, result.seg_x_exit
-
-    if scenario is not None:
-        goal = scenario.goal_array if goal is None else goal
-        goal_tolerance = scenario.goal_tolerance if goal_tolerance is None else goal_tolerance
-        gamma_slope = scenario.planner.gamma_slope if gamma_slope is None else gamma_slope
+    _valid_sphere_tol(sphere_tol)
+    a = _Segments.of(result)
+    goal, goal_tolerance, gamma_slope = _scenario_targets(
+        scenario, goal, goal_tolerance, gamma_slope
+    )
     G = (
-        np.broadcast_to(np.asarray(goal, float), (P, C.shape[2]))
+        np.broadcast_to(np.asarray(goal, float), (a.P, a.C.shape[2]))
         if goal is not None
-        else C[rows, last]
+        else a.C[a.rows, a.last]
     )
-    tol = np.full(P, float(goal_tolerance)) if goal_tolerance is not None else E[rows, last]
-    gamma_slope = 0.0 if gamma_slope is None else float(gamma_slope)
-    if not (math.isfinite(gamma_slope) and gamma_slope >= 0):
-        raise InputError("gamma_slope", f"must be a finite non-negative number, got {gamma_slope}")
+    tol = np.full(a.P, float(goal_tolerance)) if goal_tolerance is not None else a.E[a.rows, a.last]
+    slope = _valid_gamma_slope(gamma_slope)
     holds, values = {}, {}
-
-    def tri(ok, evaluated=None):
-        h = np.where(ok, 1, 0).astype(np.int8)
-        return h if evaluated is None else np.where(evaluated, h, -1).astype(np.int8)
-
-    # switches finite, equal to the domains traversed, indices increasing, continuous
-    inner = valid & (ex == 0)
-    switches = inner.sum(axis=1)
-    d_next = np.diff(result.seg_domain, axis=1)
-    pair = valid[:, 1:]
-    increasing = np.all(~pair | (d_next > 0), axis=1)
-    traversed = nseg  # indices increase strictly: all distinct
-    with np.errstate(invalid="ignore"):
-        fin = np.all(~valid | (np.isfinite(t0) & np.isfinite(t1)), axis=1)
-        gap_t = np.max(np.where(pair, np.abs(t0[:, 1:] - t1[:, :-1]), 0.0), axis=1, initial=0.0)
-        gap_x = np.max(
-            np.where(pair, np.sqrt(np.sum((X0[:, 1:] - X1[:, :-1]) ** 2, axis=2)), 0.0),
-            axis=1,
-            initial=0.0,
-        )
-    t_last = np.abs(t1[rows, last])
-    continuous = (gap_t <= 1e-12 * np.maximum(1.0, t_last)) & (gap_x <= 1e-9)
-    holds["switches_finite"] = tri(has & fin & (switches == traversed) & increasing & continuous)
-    values["switches_finite"] = switches.astype(float)
-
-    # inner exits on their sphere
-    outer = np.sum(valid & (ex == 1), axis=1)
-    touts = np.sum(valid & (ex == 2), axis=1)
-    dev = _switch_deviation(X1, C, E, False)
-    max_dev = np.max(np.where(inner, dev, 0.0), axis=1, initial=0.0)
-    holds["inner_exits"] = tri(
-        has & (outer == 0) & (touts == 0) & (switches == nseg) & (max_dev <= sphere_tol)
-    )
-    values["inner_exits"] = switches.astype(float)
-
-    # dwell times
-    with np.errstate(invalid="ignore"):
-        dw = t1 - t0
-        ok_dw = np.all(~valid | (np.isfinite(dw) & (dw > 0)), axis=1)
-    holds["dwell_positive"] = tri(has & ok_dw)
-    values["dwell_positive"] = np.where(has, np.min(np.where(valid, dw, np.inf), axis=1), np.nan)
-
-    # V decrease over the leading run of inner exits
+    holds["switches_finite"], values["switches_finite"] = _batch_switches_finite(result, a)
+    holds["inner_exits"], values["inner_exits"] = _batch_inner_exits(a, sphere_tol)
+    holds["dwell_positive"], values["dwell_positive"] = _batch_dwell_positive(a)
     Vf = _value_function(V, scenario, k)
-    if Vf is None or not np.any(has):
-        holds["v_decrease"] = np.full(P, -1, np.int8)
-        holds["strictly_decreasing"] = np.full(P, -1, np.int8)
-        values["v_decrease"] = values["strictly_decreasing"] = np.full(P, np.nan)
-    else:
-        lead = np.cumprod(inner, axis=1).astype(bool)  # inner exits before the first other exit
-        nlead = lead.sum(axis=1)
-        v0 = Vf(X0[:, 0])  # (P,)
-        vx = np.full((P, Smax), np.nan)
-        vx[lead] = Vf(X1[lead])
-        Vt = np.concatenate([v0[:, None], vx], axis=1)  # V(x(t_0)), V(x(t_1)), ...
-        W = np.concatenate([X0[:, :1], C[:, :-1]], axis=1)  # x_0 (start), x_1, ... waypoints
-        gam = gamma_slope * np.sqrt(np.sum((W - G[:, None, :]) ** 2, axis=2))
-        dv = np.diff(Vt, axis=1)
-        m = -gam - dv
-        with np.errstate(invalid="ignore"):
-            worst = np.min(np.where(lead, m, np.inf), axis=1)
-            big = np.max(np.where(lead, dv, -np.inf), axis=1)
-        any_sw = nlead > 0
-        # a run that timed out before its first switch is a time-out, not a failure of (19)
-        judged = has & (any_sw | (result.termination != TERM_TIMEOUT))
-        holds["v_decrease"] = tri(any_sw & (worst >= 0), judged)
-        holds["strictly_decreasing"] = tri(any_sw & (big < 0), judged)
-        values["v_decrease"] = np.where(any_sw, worst, np.nan)
-        values["strictly_decreasing"] = np.where(any_sw, big, np.nan)
-
-    # goal
-    dist = np.sqrt(np.sum((X1[rows, last] - G) ** 2, axis=1))
-    holds["reached_goal"] = tri(
-        has & (result.termination == TERM_GOAL) & (dist <= tol + sphere_tol)
+    (
+        holds["v_decrease"],
+        values["v_decrease"],
+        holds["strictly_decreasing"],
+        values["strictly_decreasing"],
+    ) = _batch_v_decrease(result, a, Vf, G, slope)
+    holds["reached_goal"], values["reached_goal"] = _batch_reached_goal(
+        result, a, G, tol, sphere_tol
     )
-    values["reached_goal"] = np.where(has, dist, np.nan)
-
-    # clearance
-    measured = np.asarray(result.min_clearance, float)
-    bound = np.full(P, np.nan)
-    use_R_any = np.zeros(P, bool)
-    if scenario is not None:
-        cc = scenario.clearance(result.centers)[dom]  # (P, S)
-        rmax = result.seg_r_max
-        use_R = valid & ~np.isfinite(rmax)
-        r = np.where(use_R, Rd, rmax)
-        bound = np.where(has, np.min(np.where(valid, cc - r, np.inf), axis=1), np.nan)
-        use_R_any = np.any(use_R, axis=1)
-    m_ok = np.isfinite(measured)
-    b_ok = np.isfinite(bound)
-    with np.errstate(invalid="ignore"):
-        b_hold = np.where(use_R_any, (bound >= 0) & (outer == 0), bound > 0)
-        h = np.where(m_ok, measured > 0, b_hold)
-    collided = getattr(result, "collided", None)  # the World path's drawn collisions
-    if collided is not None:
-        h = h & ~collided
-    holds["collision_free"] = tri(h, m_ok | b_ok)
-    values["collision_free"] = np.where(m_ok, measured, np.where(b_ok, bound, np.nan))
-    holds = {c: holds[c] for c in CHECKS}
-    return BatchVerdicts(holds=holds, values={c: values[c] for c in CHECKS})
+    holds["collision_free"], values["collision_free"] = _batch_collision_free(result, a, scenario)
+    return BatchVerdicts(holds={c: holds[c] for c in CHECKS}, values={c: values[c] for c in CHECKS})
