@@ -302,14 +302,10 @@ def test_a_planted_private_import_is_found(tmp_path):
 #: that is not a numba kernel (issue 22, acceptance)
 MAX_FUNCTION_LINES = 120
 
-#: functions over the limit, as ``module.function``; to be split next by the engineers editing
-#: them now. The test fails on any other long function, and on an entry here that is no longer
-#: long (so the list only shrinks).
-LONG_FUNCTIONS = [
-    "srhc_drake.planning.verdicts.check_batch",
-    "srhc_drake.planning.verdicts.check_run",
-    "srhc_drake.viz.scene_figures.draw_scene",
-]
+#: functions over the limit, as ``module.function`` (none: every one has been split). The test
+#: fails on any other long function, and on an entry here that is no longer long (so the list
+#: only shrinks).
+LONG_FUNCTIONS: list[str] = []
 
 _JIT = "srhc_drake.core.jit"
 
