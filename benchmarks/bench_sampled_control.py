@@ -14,8 +14,8 @@ Measures, on this machine:
   call into Python and the copies of the discrete state). Medians of ``repeats`` alternated
   blocks.
 * **compiled sample step** — ``sample_step`` (energy, decision, the design's command
-  ``sampled_design.sampled_control_point``) called from Python with the same arguments: the
-  compiled part of the update.
+  ``srhc_drake.sampled.commands.sampled_control_point``) called from Python with the same arguments:
+  the compiled part of the update.
 * **switch** — the cost of a sample that switches domains (horizon source, record, new law),
   per switch (rare: once per domain).
 * **paper_fig2 at 100 Hz** — the whole sampled diagram (noise, plant, controller, loggers):

@@ -16,7 +16,7 @@ from srhc_drake.core.errors import InputError
 from srhc_drake.engine.sampled import COLLISION, simulate_sampled
 from srhc_drake.engine.sampled_rare import sample_sampled_risk
 from srhc_drake.planning.domains import Domain
-from srhc_drake.sampled import design as sd
+from srhc_drake.sampled import commands
 from tests.scenes import SMALL_SCENE
 
 # one goal domain beside an obstacle 0.25 beyond its outer sphere; σ = 0.5 I, 10 Hz, 1 s
@@ -28,7 +28,7 @@ X0 = np.array([0.0, 0.85])
 
 
 def _law():
-    M = sd.penalty_for_input_bound(DOM.eps, DOM.R, 2, s=S, u_max=U_MAX)
+    M = commands.penalty_for_input_bound(DOM.eps, DOM.R, 2, s=S, u_max=U_MAX)
     return np.array([[*CENTER, DOM.eps, DOM.R, S * S, M, U_MAX, 1.5]])
 
 

@@ -17,6 +17,7 @@ from srhc_drake.exitlaw.closed_form import ExitLaw
 from srhc_drake.planning.domains import Domain
 from srhc_drake.planning.plan_sources import FixedPlanSource
 from srhc_drake.sampled import design as sd
+from srhc_drake.sampled import runtime
 from srhc_drake.scenario import scenario_from_yaml
 from srhc_drake.systems.sampled_controller import SampledExitTimeController
 
@@ -77,7 +78,7 @@ def test_sample_inside_the_eps_ball_switches(design):
     assert [s.exit for s in ms.segments] == [INNER]
     assert np.allclose(ms.segments[0].x_exit, [1.19, 0.0]) and ms.segments[0].t_exit == 0.0
     # the command held after the switch is the design's command of D_2 at the sample
-    assert np.array_equal(held(c, ctx), sd.command(design, 1, [1.19, 0.0]))
+    assert np.array_equal(held(c, ctx), runtime.command(design, 1, [1.19, 0.0]))
 
 
 def test_sample_outside_the_eps_ball_does_not_switch(design):
@@ -86,7 +87,7 @@ def test_sample_outside_the_eps_ball_does_not_switch(design):
     ctx = sample(c, x)
     assert c.horizon(ctx).active.index == 0 and c.mode(ctx)["switches"] == 0
     assert c.markov_string(ctx).segments == []
-    assert np.array_equal(held(c, ctx), sd.command(design, 0, x))
+    assert np.array_equal(held(c, ctx), runtime.command(design, 0, x))
 
 
 def test_sample_in_several_balls_advances_past_all_of_them():
@@ -131,7 +132,7 @@ def test_sample_in_the_recovery_shell_gets_the_recovery_command(design):
     assert m["status"] == "running" and c.horizon(ctx).active.index == 0  # same domain
     assert c.markov_string(ctx).segments == []  # the segment goes on
     u = held(c, ctx)
-    assert np.array_equal(u, sd.command(design, 0, x))
+    assert np.array_equal(u, runtime.command(design, 0, x))
     assert u[0] > 0 and abs(u[1]) < 1e-12 and np.linalg.norm(u) <= U_MAX  # toward the centre
     # a second sample in the shell is the same entry; back in the outer ball and out again is
     # a second one

@@ -8,6 +8,7 @@ import pytest
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.exitlaw import closed_form as ep
+from srhc_drake.sampled import commands, runtime
 from srhc_drake.sampled import design as sd
 from srhc_drake.scenario import scenario_from_yaml
 from tests.scenes import SMALL_SCENE
@@ -22,7 +23,7 @@ def design():
 # ------------------------------------------------------------------ saturation
 def test_saturate_projects_onto_the_ball_and_keeps_small_commands():
     u = np.array([[3.0, 4.0], [0.3, -0.4], [0.0, 0.0]])
-    out = sd.saturate(u, 2.0)
+    out = commands.saturate(u, 2.0)
     np.testing.assert_allclose(np.linalg.norm(out[0]), 2.0, rtol=1e-15)
     np.testing.assert_allclose(out[0] / np.linalg.norm(out[0]), [0.6, 0.8], rtol=1e-15)
     np.testing.assert_array_equal(out[1:], u[1:])
@@ -39,18 +40,18 @@ def test_saturation_is_needed_the_exact_law_exceeds_u_max_near_the_outer_sphere(
     X_all = d.center + np.linspace(0.01, d.R + 2 * design.shell, 800)[:, None] * np.array(
         [0.6, 0.8]
     )
-    norms = [np.linalg.norm(sd.command(design, 0, x)) for x in X_all]
+    norms = [np.linalg.norm(runtime.command(design, 0, x)) for x in X_all]
     assert max(norms) <= design.u_max * (1 + 1e-12)
     # the bound is attained (M chosen from u_max, not smaller): at the outer sphere ‖u‖ ≈ u_max
     assert max(norms) >= 0.999 * design.u_max
 
 
 def test_penalty_inverts_the_bounded_input_bound():
-    M = sd.penalty_for_input_bound(0.2, 1.5, 2, s=1.0, u_max=10.0)
+    M = commands.penalty_for_input_bound(0.2, 1.5, 2, s=1.0, u_max=10.0)
     assert ep.bounded_input_bound(0.2, 1.5, 2, s=1.0, M=M) <= 10.0
     assert ep.bounded_input_bound(0.2, 1.5, 2, s=1.0, M=M * (1 + 1e-6)) > 10.0
     with pytest.raises(InputError, match="u_max"):
-        sd.penalty_for_input_bound(0.2, 1.5, 2, s=1.0, u_max=-1.0)
+        commands.penalty_for_input_bound(0.2, 1.5, 2, s=1.0, u_max=-1.0)
 
 
 # ------------------------------------------------------------------ excursion bounds vs Monte Carlo
@@ -122,10 +123,10 @@ def test_switching_at_samples_advances_past_every_ball_reached(design):
     doms = design.plan.domains
     # a sample just outside the first ε-ball: no switch (failing case)
     x_out = doms[0].center + np.array([doms[0].eps * 1.001, 0.0])
-    assert sd.advance(design, 0, x_out) == 0
+    assert runtime.advance(design, 0, x_out) == 0
     # a sample inside it: switch to the next domain
     x_in = doms[0].center + np.array([doms[0].eps * 0.5, 0.0])
-    assert sd.advance(design, 0, x_in) >= 1
+    assert runtime.advance(design, 0, x_in) >= 1
     # nested ε-balls (a synthetic plan): one sample passes every ball it lies in, in one call
     from types import SimpleNamespace
 
@@ -138,10 +139,10 @@ def test_switching_at_samples_advances_past_every_ball_reached(design):
         Domain([3.0, 0.0], 2.0, 0.2),
     ]
     fake = dataclasses.replace(design, plan=SimpleNamespace(domains=nested, n=2))
-    assert sd.advance(fake, 0, np.array([0.3, 0.0])) == 3
-    assert sd.advance(fake, 0, np.array([-0.3, 0.3])) == 1  # in ball 0 only
-    assert not sd.reached_goal(fake, np.array([0.3, 0.0]))
-    assert sd.reached_goal(fake, np.array([3.1, 0.0]))
+    assert runtime.advance(fake, 0, np.array([0.3, 0.0])) == 3
+    assert runtime.advance(fake, 0, np.array([-0.3, 0.3])) == 1  # in ball 0 only
+    assert not runtime.reached_goal(fake, np.array([0.3, 0.0]))
+    assert runtime.reached_goal(fake, np.array([3.1, 0.0]))
 
 
 # ------------------------------------------------------------------ recovery
@@ -151,18 +152,18 @@ def test_recovery_rule_in_the_shell_and_lost_beyond(design):
     inside = d.center + 0.5 * d.R * e
     shell = d.center + (d.R + 0.5 * design.shell) * e
     lost = d.center + (d.R + 1.5 * design.shell) * e
-    rec = sd.recovery_domain(design, 1, shell)
+    rec = runtime.recovery_domain(design, 1, shell)
     assert rec is not None and rec.R == pytest.approx(d.R + design.shell) and rec.eps == d.eps
-    assert sd.recovery_domain(design, 1, lost) is None
+    assert runtime.recovery_domain(design, 1, lost) is None
     # in the shell the command is the strongest pull toward the centre within the bound
-    u = sd.command(design, 1, shell)
+    u = runtime.command(design, 1, shell)
     np.testing.assert_allclose(u, -design.u_max * e, rtol=1e-12)
     # inside, it is the bounded law itself
     u_in = ep.control(
         inside, d.center, d.eps, d.R, s=math.sqrt(design.s2), variant="bounded", M=design.M[1]
     )
-    np.testing.assert_allclose(sd.command(design, 1, inside), u_in, rtol=1e-12)
-    code = sd.sampled_control_point(lost, design.law_params[1], np.empty(2))
+    np.testing.assert_allclose(runtime.command(design, 1, inside), u_in, rtol=1e-12)
+    code = commands.sampled_control_point(lost, design.law_params[1], np.empty(2))
     assert code == 2
 
 
@@ -172,13 +173,13 @@ def test_shell_pulls_at_u_max_also_where_the_law_peaks_near_eps():
     obstacles grown by 0.2 m at u_max = 5: ε = 0.092, R = 0.383, ‖u_M(R)‖ = 3.5). The shell's
     command is still −u_max (x − c)/r."""
     c, eps, R, u_max = np.zeros(2), 0.092, 0.383, 5.0
-    M = sd.penalty_for_input_bound(eps, R, 2, s=1.0, u_max=u_max)
+    M = commands.penalty_for_input_bound(eps, R, 2, s=1.0, u_max=u_max)
     u_R = ep.control(np.array([R, 0.0]), c, eps, R, s=1.0, variant="bounded", M=M)
     assert np.linalg.norm(u_R) < 0.8 * u_max  # the law pulls weakly at its outer sphere
     X = np.array([[R * 1.1, 0.0], [0.0, -R * 1.5]])
     U = np.empty_like(X)
     for i in range(2):
-        assert sd.sampled_control_row(X, i, c, eps, R, 1.0, M, u_max, U) == 1
+        assert commands.sampled_control_row(X, i, c, eps, R, 1.0, M, u_max, U) == 1
     np.testing.assert_allclose(U, -u_max * X / np.linalg.norm(X, axis=1)[:, None], rtol=1e-12)
 
 

@@ -8,6 +8,7 @@ import pytest
 
 from srhc_drake.engine.sampled import COLLISION, GOAL, OUTER, simulate_design, simulate_sampled
 from srhc_drake.planning.domains import Domain
+from srhc_drake.sampled import commands
 from srhc_drake.sampled import design as sd
 from srhc_drake.scenario import scenario_from_yaml
 from tests.scenes import SMALL_SCENE
@@ -20,7 +21,7 @@ S, U_MAX, RATE, T = 0.5, 3.0, 10.0, 0.6
 
 
 def _law(R_shell):
-    M = sd.penalty_for_input_bound(DOM.eps, DOM.R, 2, s=S, u_max=U_MAX)
+    M = commands.penalty_for_input_bound(DOM.eps, DOM.R, 2, s=S, u_max=U_MAX)
     return np.array([[*CENTER, DOM.eps, DOM.R, S * S, M, U_MAX, R_shell]]), M
 
 
@@ -42,7 +43,7 @@ def _reference(x0, law, n_paths, fine, rng):
         goal |= alive & (r <= DOM.eps)
         alive &= ~goal
         for i in np.nonzero(alive)[0]:
-            sd.sampled_control_row(X, i, CENTER, DOM.eps, DOM.R, S * S, law[0, 5], U_MAX, U)
+            commands.sampled_control_row(X, i, CENTER, DOM.eps, DOM.R, S * S, law[0, 5], U_MAX, U)
         for _ in range(fine):
             X1 = X + U * h + S * math.sqrt(h) * rng.standard_normal(X.shape)
             d0 = np.linalg.norm(X - o, axis=1) - rho
@@ -96,7 +97,7 @@ def test_risk_bound_holds_where_it_is_not_vacuous():
     0.35 away: collisions well above zero, below the proven bound K·p_step (< 1) and below the
     mean ledger (the bound at each sample's own distance)."""
     u_max, gap, T_run = 1.0, 0.35, 0.6
-    M = sd.penalty_for_input_bound(DOM.eps, DOM.R, 2, s=S, u_max=u_max)
+    M = commands.penalty_for_input_bound(DOM.eps, DOM.R, 2, s=S, u_max=u_max)
     law = np.array([[*CENTER, DOM.eps, DOM.R, S * S, M, u_max, DOM.R]])
     obst = (np.array([[0.0, DOM.R + gap + 0.9]]), np.array([0.9]))
     N = 4000
@@ -172,7 +173,7 @@ def test_sampled_markov_strings_pass_the_per_run_checks(small):
         assert v.all_hold == bool(res.goal[i]), v.table()
     assert not check_run(res.markov_string(0), scenario=sc, V=V).inner_exits.holds
     # a run of the weak law next to an obstacle collides: its string says so
-    M = sd.penalty_for_input_bound(DOM.eps, DOM.R, 2, s=S, u_max=1.0)
+    M = commands.penalty_for_input_bound(DOM.eps, DOM.R, 2, s=S, u_max=1.0)
     law = np.array([[*CENTER, DOM.eps, DOM.R, S * S, M, 1.0, DOM.R]])
     obst = (np.array([[0.0, DOM.R + 0.35 + 0.9]]), np.array([0.9]))
     hit = simulate_sampled(

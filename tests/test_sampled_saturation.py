@@ -5,7 +5,7 @@ overflows; the command there must be the pull of size u_max toward the centre, n
 import numpy as np
 import pytest
 
-from srhc_drake.sampled.design import M_CAP, sampled_control_point
+from srhc_drake.sampled.commands import M_CAP, sampled_control_point
 
 
 @pytest.mark.parametrize("n", [2, 3])

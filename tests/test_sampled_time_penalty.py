@@ -13,6 +13,7 @@ import pytest
 from srhc_drake.core.errors import InputError
 from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.exitlaw.time_penalty import penalised_table
+from srhc_drake.sampled import commands, runtime
 from srhc_drake.sampled import design as sd
 from srhc_drake.sampled.penalised import M_CAP, command_interval, inward_penalty
 
@@ -49,7 +50,7 @@ def test_sampled_command_is_the_continuous_law_at_the_sample(n, q):
         ]:
             e = rng.normal(size=n)
             x = c + r * e / np.linalg.norm(e)
-            code = sd.sampled_control_point(x, row, u)
+            code = commands.sampled_control_point(x, row, u)
             assert code == 0
             ref = _law(x, c, eps, R, s2, M, q)
             # the law table's tolerance (1e-9 relative to κ + n/r, time_penalty.TABLE_TOLERANCE)
@@ -61,9 +62,9 @@ def test_beyond_the_outer_sphere_the_command_is_the_recovery_pull():
     c, eps, R, s2, q = np.zeros(2), 0.2, 1.0, 1.0, 3.0
     row = _row(c, eps, R, s2, M_CAP, q, w=0.3)
     u = np.empty(2)
-    assert sd.sampled_control_point(np.array([0.0, 1.1]), row, u) == 1
+    assert commands.sampled_control_point(np.array([0.0, 1.1]), row, u) == 1
     assert np.allclose(u, [0.0, -U_MAX], rtol=0, atol=1e-12)
-    assert sd.sampled_control_point(np.array([0.0, 1.5]), row, u) == 2  # lost
+    assert commands.sampled_control_point(np.array([0.0, 1.5]), row, u) == 2  # lost
     assert np.allclose(u, [0.0, -U_MAX], rtol=0, atol=1e-12)
 
 
@@ -73,8 +74,8 @@ def test_zero_table_row_is_the_q0_kernel_bit_for_bit():
     tab = np.zeros((1, 1))
     for i in range(X.shape[0]):
         U0, U1 = np.empty((1, 2)), np.empty((1, 2))
-        a = sd.sampled_control_row(X[i : i + 1], 0, c, eps, R, s2, M, U_MAX, U0)
-        b = sd.sampled_control_row_q(X[i : i + 1], 0, c, eps, R, s2, M, U_MAX, tab, 0, U1)
+        a = commands.sampled_control_row(X[i : i + 1], 0, c, eps, R, s2, M, U_MAX, U0)
+        b = commands.sampled_control_row_q(X[i : i + 1], 0, c, eps, R, s2, M, U_MAX, tab, 0, U1)
         assert a == b and np.array_equal(U0, U1)
 
 
@@ -123,7 +124,7 @@ def test_design_takes_the_scenarios_time_penalty(design_q, fig2q):
     for k, dom in enumerate(d.plan.domains):  # the design's command is the law at the sample
         x = dom.center + 0.5 * (dom.eps + dom.R) * np.array([0.6, 0.8])
         ref = _law(x, dom.center, dom.eps, dom.R, 1.0, d.M[k], 3.0)
-        assert np.allclose(sd.command(d, k, x), ref, rtol=1e-8, atol=1e-9)
+        assert np.allclose(runtime.command(d, k, x), ref, rtol=1e-8, atol=1e-9)
     u = d.unconditional
     assert u["B"] < 1e-3 and u["live"]
 
@@ -142,16 +143,16 @@ def test_drake_controller_commands_are_the_batch_engines(design_q, fig2q):
         i = 0
         for k in range(r.sample_t.size - 1):
             x = np.ascontiguousarray(r.sample_x[k])
-            if sd.reached_goal(d, x):
+            if runtime.reached_goal(d, x):
                 break
-            i = sd.advance(d, i, x)
+            i = runtime.advance(d, i, x)
             j = int(np.searchsorted(r.t, r.sample_t[k], side="right"))
             if j >= r.t.size or r.t[j] > r.sample_t[k + 1] + 1e-12:
                 continue
             U = np.empty((1, 2))
             dom = d.plan.domains[i]
             lp = d.law_params[i]
-            sd.sampled_control_row_q(
+            commands.sampled_control_row_q(
                 x.reshape(1, 2), 0, C[i], dom.eps, dom.R, lp[4], lp[5], lp[6], d.tables, i, U
             )
             assert np.array_equal(U[0], r.u[j]), (k, U[0], r.u[j])

@@ -9,7 +9,7 @@ import pytest
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.exitlaw import closed_form as ep
-from srhc_drake.sampled import design as sd
+from srhc_drake.sampled import commands
 from srhc_drake.sampled.radial_chain import domain_chain
 
 # one 2-D domain, s = 1, 20 Hz, u_max = 4: a sample reaches r_top = R + 0.35 (the "obstacle
@@ -19,7 +19,7 @@ EPS, R, N_DIM, S2, U_MAX, DT, TOP = 0.2, 1.0, 2, 1.0, 4.0, 0.05, 1.35
 
 def _mc(runs, periods, entry, seed):
     """(lost fraction, fraction not switched after each t) by the design's own command."""
-    M = sd.penalty_for_input_bound(EPS, R, N_DIM, s=1.0, u_max=U_MAX)
+    M = commands.penalty_for_input_bound(EPS, R, N_DIM, s=1.0, u_max=U_MAX)
     params = np.array([0.0, 0.0, EPS, R, S2, M, U_MAX, TOP])
     rng = np.random.default_rng(seed)
     x = np.zeros((runs, N_DIM))
@@ -32,7 +32,7 @@ def _mc(runs, periods, entry, seed):
     for t in range(periods):
         idx = np.flatnonzero(alive)
         for i in idx:
-            sd.sampled_control_point(x[i], params, u)
+            commands.sampled_control_point(x[i], params, u)
             x[i] += u * DT
         x[idx] += math.sqrt(S2 * DT) * rng.standard_normal((idx.size, N_DIM))
         r = np.linalg.norm(x[idx], axis=1)
@@ -116,6 +116,6 @@ def test_rho_interval_bounds_hold_the_engine_law():
                     continue
                 x = np.zeros(n)
                 x[0] = r
-                sd.sampled_control_point(x, params, u)
+                commands.sampled_control_point(x, params, u)
                 assert abs(r - np.linalg.norm(u) * DT) <= rho[j] + 1e-12
     assert ep.BOUNDED is not None

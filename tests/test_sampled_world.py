@@ -150,7 +150,7 @@ def test_world_design_time_penalty_runs_through_the_design_command():
     continuous engine (``time_penalty.control_row_q``), saturated at u_max, with the recovery
     pull −u_max (x − c)/r beyond R."""
     from srhc_drake.exitlaw.time_penalty import control_row_q
-    from srhc_drake.sampled.design import sampled_control_point
+    from srhc_drake.sampled.commands import sampled_control_point
     from srhc_drake.sampled.world_design import design_for_world
 
     w = World([Ball([2.0, 0.0], 0.5)], BallWorkspace([0.0, 0.0], 5.0))

@@ -33,10 +33,10 @@ periodic discrete update with the held command, over the affine plant with held 
 divides Δ) and the batch engine's sampled mode (``srhc_drake.engine.sampled.simulate_design``:
 exact Gaussian increments over each period, Brownian-bridge crossings between samples). Both
 decide at the samples with the same rules and the same compiled command
-(``sampled_design.sampled_control_point`` with an input bound, the design; the continuous law
-sampled as it is without one, the naive reference), over the same plan, so the arrival time (a
-sample time) and the number of switches must agree in distribution with no model of a bias: for
-b = 0 the Drake samples have exactly the law of the zero-order-hold SDE. The outer exits
+(``srhc_drake.sampled.commands.sampled_control_point`` with an input bound, the design; the
+continuous law sampled as it is without one, the naive reference), over the same plan, so the
+arrival time (a sample time) and the number of switches must agree in distribution with no model of
+a bias: for b = 0 the Drake samples have exactly the law of the zero-order-hold SDE. The outer exits
 (excursions of the samples into the recovery shell) are compared too.
 
 ``agreement_study(...)`` returns a JSON-ready dict; ``python -m srhc_drake.analysis.studies.agreement --out PATH``

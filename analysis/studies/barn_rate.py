@@ -18,10 +18,10 @@ point dx = u dt + σ dW, σ = s·I, ‖u‖ ≤ u_max; it is also the unicycle's
 (:mod:`srhc_drake.robots.unicycle`: p obeys this SDE exactly for any heading, ‖u‖ ≤ u_max is the
 speed bound of the vehicle), whose body lies in the disc of radius ℓ + r_b about p — the
 ``footprint``. The law: the time-penalised exact law (q = ``time_penalty``) saturated at u_max
-(the design's command, :func:`~srhc_drake.sampled.design.sampled_control_row_q`). Reported per world: collisions
-with their Clopper–Pearson 95 % interval, the proven per-run bound ``risk_bound`` (for runs whose
-samples are all covered) with the runs that had an uncovered or lost sample, success (the goal
-ball reached before 100 s, no collision), arrival and the challenge score.
+(the design's command, :func:`~srhc_drake.sampled.commands.sampled_control_row_q`). Reported per
+world: collisions with their Clopper–Pearson 95 % interval, the proven per-run bound ``risk_bound``
+(for runs whose samples are all covered) with the runs that had an uncovered or lost sample, success
+(the goal ball reached before 100 s, no collision), arrival and the challenge score.
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ The exact law's ‖u‖ diverges at the outer spheres, which a speed-limited veh
 
     M = min(controller.M, min_i penalty_for_input_bound(ε_i, R_i, u_b)),
 
-(:func:`capped_penalty`; :func:`srhc_drake.sampled.design.penalty_for_input_bound`, so sup ‖u‖ ≤
+(:func:`capped_penalty`; :func:`srhc_drake.sampled.commands.penalty_for_input_bound`, so sup ‖u‖ ≤
 u_b on every annulus of the plan and the wheels never saturate, Claim 3), in the batch and in
 the fixed-plan Drake runs alike; the point robot runs the same law with its own plan's M. A
 bound too small for a domain is refused (``InputError``). ``srhc run`` flies the same law with
@@ -80,7 +80,7 @@ __all__ = ["capped_penalty", "ground_robot_study", "vehicle_drake_runs", "plot_s
 def capped_penalty(scenario, domains, u_max: float) -> float:
     """The bounded law's one penalty M = min(controller.M, min_i M(u_max; ε_i, R_i)) over
     ``domains`` (module docstring), so that sup ‖u‖ ≤ ``u_max`` on every annulus."""
-    from srhc_drake.sampled.design import penalty_for_input_bound
+    from srhc_drake.sampled.commands import penalty_for_input_bound
 
     s = scenario.isotropic_scale()
     if s is None:

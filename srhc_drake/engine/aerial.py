@@ -557,7 +557,7 @@ class _PlanPool:
         min(M, penalty_for_input_bound(ε, R, u_cap)), as ``ExitTimeController(u_max=…)``."""
         if self.u_cap is None or self.variant != "bounded":
             return self.M
-        from srhc_drake.sampled.design import penalty_for_input_bound
+        from srhc_drake.sampled.commands import penalty_for_input_bound
 
         Mu = penalty_for_input_bound(d.eps, d.R, 3, s=self.sigma, u_max=self.u_cap)
         return min(float(self.M), Mu)

@@ -42,7 +42,7 @@ mean estimates a proven bound on P(collision) (docs/sampled_data.md §5), and th
 Σ ½ ‖u_k‖²/s² Δ (exact for a held command; for an anisotropic a, ½ uᵀa⁻¹u).
 
 Numba's cache follows every kernel source (:mod:`srhc_drake.core.jit`), so the inlined
-``sampled_design.sampled_control_row`` is never stale here.
+``srhc_drake.sampled.commands.sampled_control_row`` is never stale here.
 
 Random numbers: the per-path streams of :mod:`srhc_drake.core.rng` (a path depends only on (seed, path index)).
 """
@@ -78,6 +78,7 @@ from srhc_drake.core.rng import normal, seed_state, uniform
 from srhc_drake.engine.results import PathEnds
 from srhc_drake.engine.world_collision import piece_hit_bound, world_gaps3
 from srhc_drake.exitlaw import closed_form as ep
+from srhc_drake.sampled import commands as cmd
 from srhc_drake.sampled import design as sd
 
 if TYPE_CHECKING:
@@ -400,7 +401,7 @@ def _run_path(
         # ---- the command
         if mode == DESIGN:
             # the design's law, q-aware (an all-zero table row: the q = 0 law, bit for bit)
-            code = sd.sampled_control_row_q(
+            code = cmd.sampled_control_row_q(
                 Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], qtab, i, U
             )
             if code == 1:
@@ -421,7 +422,7 @@ def _run_path(
                 break
             ep.control_row(Xr, 0, C[i], E[i], R[i], s2, int(law[i, n + 3]), law[i, n + 4], U)
             if u_max_naive > 0.0:
-                sd.saturate_row(U, 0, u_max_naive)
+                cmd.saturate_row(U, 0, u_max_naive)
         uu = 0.0
         for q in range(n):
             uu += u[q] * u[q]

@@ -4,10 +4,10 @@ The chain
 ---------
 The same chain as the design mode of :mod:`srhc_drake.engine.sampled` (zero drift, σ = s·I, as the
 design requires): at each sample t_k = kΔ the switching rule, then the held command
-u_k = ``sampled_design.sampled_control_row`` (bounded law inside the outer ball, the pull u_max
-beyond it), the exact Gaussian period X_{k+1} = X_k + u_k Δ + s ΔW_k, and between the two samples
-the engine's Brownian-bridge collision test: the period is refined at bridge midpoints (drawn
-from the bridge law N((x_a + x_b)/2, s² h/4)) by the engine's own rule (:data:`P_REFINE`,
+u_k = ``srhc_drake.sampled.commands.sampled_control_row`` (bounded law inside the outer ball, the
+pull u_max beyond it), the exact Gaussian period X_{k+1} = X_k + u_k Δ + s ΔW_k, and between the two
+samples the engine's Brownian-bridge collision test: the period is refined at bridge midpoints
+(drawn from the bridge law N((x_a + x_b)/2, s² h/4)) by the engine's own rule (:data:`P_REFINE`,
 :data:`P_REFINE_SPHERES`, :data:`REFINE_DEPTH`) and on each leaf the obstacles and the workspace
 boundary are crossed independently with their half-plane probabilities P_j (the engine's
 ``ball_hit_event`` / ``ball_exit_event``). Given the skeleton (the samples and the midpoints) a period is
@@ -93,6 +93,7 @@ from srhc_drake.engine.sampled import (
     ball_hit_event,
     certain_hit,
 )
+from srhc_drake.sampled import commands as cmd
 from srhc_drake.sampled import design as sd
 
 if TYPE_CHECKING:
@@ -265,7 +266,7 @@ def _branch(
         first = False
         if k >= K:
             break
-        sd.sampled_control_row(
+        cmd.sampled_control_row(
             Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], U
         )
         _tilt(x, u, obs_c, obs_r, ws_c, ws_r, kappa, a_min, th)
@@ -408,7 +409,7 @@ def _rare_batch(
                 nb += 1
                 per += int(bo[2])
                 entered = False
-            sd.sampled_control_row(
+            cmd.sampled_control_row(
                 Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], U
             )
             for q in range(n):

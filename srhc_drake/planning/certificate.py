@@ -49,8 +49,8 @@ length (of ``V`` for (19)). The reading of each condition, as checked here:
       (``certify_domains(sampled=True)``; ``srhc plan --rate``):
       ``max_{B̄(x_i, ε_i)} V − min_{B̄(x_{i−1}, ε_{i−1})} V ≤ −γ(‖x_{i−1} − x_goal‖)``
       (``B̄(x_0, 0) = {x_0}``). A sampled-data controller switches at the first *sample* that lies
-      in the closed ball B̄(x_i, ε_i) of its active domain (``sampled_design.advance``), so its
-      switch states lie in those balls, not on N_i; (19s) is what makes
+      in the closed ball B̄(x_i, ε_i) of its active domain (``srhc_drake.sampled.runtime.advance``),
+      so its switch states lie in those balls, not on N_i; (19s) is what makes
       ``V(x(t_i)) − V(x(t_{i−1})) ≤ −γ(‖x_{i−1} − x_goal‖)`` true at consecutive sampled switches
       (docs/sampled_data.md §3). It implies (19) (the spheres lie in the balls) and, with γ > 0,
       that consecutive closed balls are disjoint (a common point y would give

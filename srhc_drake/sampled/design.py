@@ -6,11 +6,12 @@ bound into a :class:`SampledDesign` whose every number is derived in ``docs/samp
 
 * the law of each domain is the bounded law of Section VI (``exit_problem``, variant ``bounded``)
   with the penalty ``M_i`` chosen so that sup‖u_M‖ over the closed annulus equals ``u_max``
-  (:func:`penalty_for_input_bound` inverts ``exit_problem.bounded_input_bound``);
+  (:func:`srhc_drake.sampled.commands.penalty_for_input_bound` inverts
+  ``exit_problem.bounded_input_bound``);
 * beyond the outer sphere (a sample in the *recovery shell* R_i < ‖x − x_i‖ ≤ R_i + w) the command
   is the strongest pull back toward the domain's centre that the bound allows,
-  u = −u_max (x − x_i)/‖x − x_i‖ (:func:`recovery_domain`; not the law's value at r = R_i, which
-  is smaller where sup‖u_M‖ lies near ε, in small domains);
+  u = −u_max (x − x_i)/‖x − x_i‖ (:func:`srhc_drake.sampled.runtime.recovery_domain`; not the
+  law's value at r = R_i, which is smaller where sup‖u_M‖ lies near ε, in small domains);
 * every outer sphere keeps ``buffer + shell`` from every obstacle and ``buffer_workspace + shell``
   from the workspace boundary: the plan is made in the world whose obstacles are inflated and whose
   workspace is shrunk by those amounts (``plan.obstacles`` lists the inflated radii). A sample
@@ -35,16 +36,18 @@ Public API (stable; used by the Drake sampled-data controller and the batch engi
 
 ``SampledDesign``                      the frozen design (fields below)
 ``design_for_rate(scenario, rate_hz, u_max, *, plan=None, risk=1e-3, t_max=None, shell=None)``
-``saturate(u, u_max)``                 radial projection onto ‖u‖ ≤ u_max (the one home of it)
-``recovery_domain(design, index, x)``  the recovery annulus of domain ``index`` if x lies in it
-``advance(design, index, x)``          domain index after switching at a sample (past every ball)
-``command(design, index, x, out=None)`` the held command at a sample (law or recovery, saturated)
-``design.law_params``                  (D, n + 6) array for :func:`sampled_control_point` (numba)
-``period_risk``, ``sample_risk``, ``halfspace_passage``, ``ball_exit_bound``, ``penalty_for_input_bound``
-``shell_drift_rate``, ``visit_escape_bound``  the recovery shell's per-visit escape bound
+``design.law_params``                  (D, n + 6) array for ``sampled_control_point`` (numba)
+``sample_risk``                        :func:`period_risk` at a sample's actual distances
+``period_risk``, ``halfspace_passage``, ``ball_exit_bound`` (re-exported from
+:mod:`srhc_drake.sampled.bounds`)
+``shell_drift_rate``, ``visit_escape_bound``  the recovery shell's per-visit escape bound (the same)
 
-The numba kernels :func:`sampled_control_row` / :func:`sampled_control_point` are the single home
-of the sampled command; the Drake controller and the batch engine both call them.
+The held command lives in :mod:`srhc_drake.sampled.commands` (``saturate``,
+``penalty_for_input_bound``, ``M_CAP`` and the numba kernels ``sampled_control_row`` /
+``sampled_control_row_q`` / ``sampled_control_point``, the single home of the sampled command that
+the Drake controller and the batch engine both call); the per-sample rules a controller applies
+with a design (``advance``, ``reached_goal``, ``recovery_domain``, ``command``) in
+:mod:`srhc_drake.sampled.runtime`.
 """
 
 from __future__ import annotations
@@ -61,10 +64,8 @@ import numpy.typing as npt
 from srhc_drake.core import limits as L
 from srhc_drake.core.checks import positive
 from srhc_drake.core.errors import InputError, PlanningError
-from srhc_drake.core.geometry import boundary_gaps, law_row_radius, radial_row
-from srhc_drake.core.jit import kernel
+from srhc_drake.core.geometry import boundary_gaps
 from srhc_drake.exitlaw import closed_form as ep
-from srhc_drake.exitlaw.time_penalty import QT_KAPPA, penalised_w
 from srhc_drake.planning.certificate import goal_radius_needed
 from srhc_drake.sampled.bounds import (  # noqa: F401 (the design's public API re-exports them)
     ball_exit_bound,
@@ -77,10 +78,10 @@ from srhc_drake.sampled.bounds import (  # noqa: F401 (the design's public API r
     shell_drift_rate,
     visit_escape_bound,
 )
+from srhc_drake.sampled.commands import penalty_for_input_bound, sampled_control_point
 
 if TYPE_CHECKING:
     from srhc_drake.planning.certificate import PlanReport
-    from srhc_drake.planning.domains import Domain
     from srhc_drake.planning.navigation import NavigationFunction
     from srhc_drake.planning.plan import Plan
     from srhc_drake.planning.sensing import SensingPlan
@@ -91,24 +92,13 @@ __all__ = [
     "SampledDesign",
     "WORLD_DESIGN_REFUSED",
     "design_for_rate",
-    "saturate",
-    "recovery_domain",
-    "advance",
-    "command",
     "period_risk",
     "sample_risk",
     "halfspace_passage",
     "ball_exit_bound",
-    "penalty_for_input_bound",
     "shell_drift_rate",
     "visit_escape_bound",
-    "sampled_control_point",
-    "sampled_control_row",
-    "sampled_control_row_q",
 ]
-
-#: the largest penalty used (e^(−M) is then below the rounding of g_M)
-M_CAP = 700.0
 
 #: why :func:`design_for_rate` refuses a world scenario: its buffers grow balls and its risk
 #: bound counts them; a world of shapes has its own design (srhc_drake.sampled.world_design)
@@ -118,132 +108,7 @@ WORLD_DESIGN_REFUSED = (
 )
 
 
-# ------------------------------------------------------------------------------- kernels
-@kernel(inline=True)
-def saturate_row(U, i, u_max):
-    n = U.shape[1]
-    q = 0.0
-    for k in range(n):
-        q += U[i, k] * U[i, k]
-    if q > u_max * u_max:
-        f = u_max / math.sqrt(q)
-        for k in range(n):
-            U[i, k] *= f
-
-
-@kernel(inline=True)
-def sampled_control_row(X, i, c, eps, R, s2, M, u_max, U):
-    """Write the sampled-data command for x = X[i] in domain (c, ε, R) with penalty M into U[i];
-    return 0 inside the closed outer ball, 1 beyond it (r > R: the recovery pull).
-
-    r ≤ R:  u = u_M(x) = s² w(r) (x − c)  (the bounded law, ``exit_problem.radial_w``);
-    r > R:  u = −u_max (x − c)/r           (the strongest pull toward c the bound allows);
-    then ‖u‖ ≤ u_max by radial projection (only rounding can make it act: M is chosen so that
-    sup‖u_M‖ ≤ u_max), decided on the size |scale|·r first, so that a size that would overflow
-    when squared (M = :data:`M_CAP` at r = R) gives the pull u_max, not 0. r = 0 gives u = 0.
-
-    The shell's pull is u_max, not the law's value at the outer sphere ‖u_M(R)‖: the two agree
-    when sup‖u_M‖ is attained at R, but in a small domain the supremum lies near ε and
-    ‖u_M(R)‖ < u_max (on the inflated ``paper_fig2`` at u_max = 5 the first domain pulled at
-    3.5), while the shell w is sized for a path pulled back at u_max (s² ln(10²)/(2 u_max),
-    :func:`design_for_rate`).
-    """
-    r = law_row_radius(X, i, c, math.inf, True, U)
-    if r == 0.0:  # the centre: U[i] = 0
-        return 0
-    n = X.shape[1]
-    out = 0
-    if r <= R:
-        kappa = ep.law_offset(eps, R, n, ep.BOUNDED, M)
-        scale = s2 * ep.radial_w(r, R, n, ep.BOUNDED, kappa)
-    else:
-        scale = -u_max / r
-        out = 1
-    return _held_row(X, i, c, r, scale, out, u_max, U)
-
-
-@kernel(inline=True)
-def _held_row(X, i, c, r, scale, out, u_max, U):
-    """U[i] = scale (X[i] − c), saturated at u_max (the last step of both command kernels); a
-    NaN scale (a law table read outside its range) gives the recovery pull −u_max (x − c)/r."""
-    if scale != scale:
-        scale = -u_max / r
-    elif not abs(scale) * r <= 2.0 * u_max:
-        # saturate on the size |scale| r, not on its square: at M = M_CAP the law at r = R is
-        # s²|g'|/(g + κ) with g + κ ≈ 1e-304, whose square overflows (the projection then gave
-        # u = 0); a size beyond 2 u_max is only that, the pull of size u_max toward c
-        scale = math.copysign(u_max / r, scale)
-    radial_row(X, i, c, scale, U)
-    saturate_row(U, i, u_max)
-    return out
-
-
-@kernel(inline=True)
-def sampled_control_row_q(X, i, c, eps, R, s2, M, u_max, tab, k, U):
-    """:func:`sampled_control_row` with a time penalty (docs/sampled_data.md §10): row k of the
-    law tables ``tab`` (2-D, one :func:`srhc_drake.exitlaw.time_penalty.penalised_table` row per
-    domain, built with the domain's penalty M, so ``tab[k, QT_M]`` = M) holds the bounded law
-    ψ_M = ψ_in + e^(−M) ψ_out of (L − q)ψ = 0. Where ``tab[k, QT_KAPPA]`` = 0 (q = 0, an empty
-    row) this is :func:`sampled_control_row` itself, bit for bit.
-
-    * r ≤ R: u = s² w(r) (x − c), w = (1/r) d log ψ_M/dr
-      (:func:`~srhc_drake.exitlaw.time_penalty.penalised_w`, the continuous-time engine's kernel
-      of the same law);
-    * r > R: u = −u_max (x − c)/r (the recovery pull); then the saturation of :func:`_held_row`.
-    """
-    if tab[k, QT_KAPPA] == 0.0:
-        return sampled_control_row(X, i, c, eps, R, s2, M, u_max, U)
-    r = law_row_radius(X, i, c, math.inf, True, U)
-    if r == 0.0:
-        return 0
-    out = 0
-    if r <= R:
-        scale = s2 * penalised_w(r, eps, R, tab, k)
-    else:
-        scale = -u_max / r
-        out = 1
-    return _held_row(X, i, c, r, scale, out, u_max, U)
-
-
-@kernel
-def sampled_control_point(x, params, u_out):
-    """The command of :func:`sampled_control_row` for one point x (contiguous, length n) written
-    into ``u_out``; ``params`` = (c_1..c_n, ε, R, s², M, u_max, R + w) (one row of
-    :attr:`SampledDesign.law_params`), followed with a time penalty by a flag 1 and the domain's
-    law-table row (:func:`sampled_control_row_q`; one row of :attr:`SampledDesign.point_params`). Returns 0 (inside), 1 (recovery shell) or 2 (lost: beyond
-    the recovery ball; the recovery command is still written)."""
-    n = x.shape[0]
-    q = params[n:]
-    if q.shape[0] > 7 and q[6] > 0.0:  # time penalty: a flag 1 and the law-table row follow
-        tab = q[7:]
-        code = sampled_control_row_q(
-            x.reshape((1, n)), 0, params[:n], q[0], q[1], q[2], q[3], q[4],
-            tab.reshape((1, tab.size)), 0, u_out.reshape((1, n)),
-        )  # fmt: skip
-    else:
-        code = sampled_control_row(
-            x.reshape((1, n)), 0, params[:n], q[0], q[1], q[2], q[3], q[4], u_out.reshape((1, n))
-        )
-    if code == 1:
-        r2 = 0.0
-        for k in range(n):
-            r2 += (x[k] - params[k]) ** 2
-        if r2 > q[5] * q[5]:
-            return 2
-    return code
-
-
-# ------------------------------------------------------------------------------ public math
-def saturate(u: npt.ArrayLike, u_max: float) -> np.ndarray:
-    """u scaled onto the ball ‖u‖ ≤ u_max (radial projection, direction kept); u: (..., n)."""
-    u_max = positive("u_max", u_max)
-    u = np.asarray(u, dtype=float)
-    norm = np.linalg.norm(u, axis=-1, keepdims=True)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        f = np.where(norm > u_max, u_max / norm, 1.0)
-    return u * f
-
-
+# --------------------------------------------------------------------- the risk at a sample
 def sample_risk(design: SampledDesign, x: npt.ArrayLike) -> float:
     """:func:`period_risk` at the actual distances of the sample x in ``design``'s scenario."""
     x = np.ascontiguousarray(np.asarray(x, float).reshape(design.n))
@@ -251,32 +116,6 @@ def sample_risk(design: SampledDesign, x: npt.ArrayLike) -> float:
     return float(
         sample_risk_kernel(x, g[0], g[1], g[2], g[3], design.speed, design.s2, design.period)
     )
-
-
-def penalty_for_input_bound(eps: float, R: float, n: int, *, s: float, u_max: float) -> float:
-    """The penalty M with sup‖u_M‖ = u_max over the closed annulus (Section VI), by bisection on
-    ``exit_problem.bounded_input_bound``, which increases with M (‖u_M(r)‖ = s²|g'|/(g + 1/expm1(M))).
-
-    Returns the largest M on the bisection grid whose bound is ≤ u_max (so the bound holds), or
-    :data:`M_CAP` when even that penalty stays below u_max.
-    """
-    u_max = positive("u_max", u_max)
-    if ep.bounded_input_bound(eps, R, n, s=s, M=M_CAP) <= u_max:
-        return M_CAP
-    lo, hi = 0.0, M_CAP
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        if mid <= 0.0:
-            break
-        if ep.bounded_input_bound(eps, R, n, s=s, M=mid) <= u_max:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo < 1e-10 * max(1.0, hi):
-            break
-    if lo <= 0.0:
-        raise InputError("u_max", f"too small for the domain (ε = {eps:g}, R = {R:g})")
-    return lo
 
 
 # ------------------------------------------------------------------------------ the design
@@ -332,19 +171,20 @@ class SampledDesign:
 
     @property
     def tables(self) -> np.ndarray:
-        """The law tables the command kernels read (:func:`sampled_control_row_q`): with a time
-        penalty one :func:`~srhc_drake.exitlaw.time_penalty.penalised_table` row per domain
-        (built with its M_i), else one zero per domain (the q = 0 law of
-        :func:`sampled_control_row`)."""
+        """The law tables the command kernels read
+        (:func:`~srhc_drake.sampled.commands.sampled_control_row_q`): with a time penalty one
+        :func:`~srhc_drake.exitlaw.time_penalty.penalised_table` row per domain (built with its
+        M_i), else one zero per domain (the q = 0 law of
+        :func:`~srhc_drake.sampled.commands.sampled_control_row`)."""
         if self.law_tables is None:
             return np.zeros((len(self.plan.domains), 1))
         return self.law_tables
 
     @property
     def point_params(self) -> np.ndarray:
-        """Per domain the parameters of :func:`sampled_control_point`: the row of
-        :attr:`law_params`, followed with a time penalty by a flag 1 and the domain's law table
-        (the Drake sampled controller reads these)."""
+        """Per domain the parameters of :func:`~srhc_drake.sampled.commands.sampled_control_point`:
+        the row of :attr:`law_params`, followed with a time penalty by a flag 1 and the domain's
+        law table (the Drake sampled controller reads these)."""
         if self.law_tables is None:
             return self.law_params
         D = self.law_params.shape[0]
@@ -673,10 +513,10 @@ def step_risk(c: RateSetup, delta: float, delta_w: float) -> float:
 def domain_laws(
     plan: Plan | SensingPlan | WorldPlan, c: RateSetup, w: float, q: float = 0.0
 ) -> tuple[list[float], list[float], list[list[float]], list[float], np.ndarray | None]:
-    """Per domain: M_i (:func:`penalty_for_input_bound`, with a time penalty q > 0
-    :func:`srhc_drake.sampled.penalised.penalty_for_input_bound_q`), the continuous outer-exit
-    probability from the entry point, the row of ``law_params``, the shell rate λ_i, and the law
-    tables (q > 0, else None)."""
+    """Per domain: M_i (:func:`~srhc_drake.sampled.commands.penalty_for_input_bound`, with a time
+    penalty q > 0 :func:`srhc_drake.sampled.penalised.penalty_for_input_bound_q`), the continuous
+    outer-exit probability from the entry point, the row of ``law_params``, the shell rate λ_i,
+    and the law tables (q > 0, else None)."""
     from srhc_drake.exitlaw.time_penalty import penalised_tables
     from srhc_drake.sampled.penalised import time_penalty_M
 
@@ -749,12 +589,13 @@ def design_for_rate(
     the smallest with ball_exit_bound(δ) ≤ ½ risk/K (one term for all obstacles, whose number is
     not known; the step bound is ball_exit_bound(δ) + ball_exit_bound(δ_W)), and the room at the
     start counts only the obstacles sensed there (none within ρ: ρ) and none at the goal. M_i
-    from :func:`penalty_for_input_bound`. ``repair`` (a plan made here, without sensing): the
-    ε-balls smaller than one period's noise s√(nΔ) are enlarged where (15), (16), (5) and (19s)
-    allow (:func:`srhc_drake.sampled.liveness.enlarge_eps`, ``eps_repaired``), so that the
-    design does not stall (issue 24, docs/sampled_data.md §9). ``q``: the time penalty (default
-    ``scenario.controller.time_penalty``); q > 0 holds the bounded law of (L − q)ψ = 0 with M_i
-    from :func:`srhc_drake.sampled.penalised.penalty_for_input_bound_q` (docs/sampled_data.md §10).
+    from :func:`~srhc_drake.sampled.commands.penalty_for_input_bound`. ``repair`` (a plan made
+    here, without sensing): the ε-balls smaller than one period's noise s√(nΔ) are enlarged
+    where (15), (16), (5) and (19s) allow (:func:`srhc_drake.sampled.liveness.enlarge_eps`,
+    ``eps_repaired``), so that the design does not stall (issue 24, docs/sampled_data.md §9). ``q``:
+    the time penalty (default ``scenario.controller.time_penalty``); q > 0 holds the bounded law of
+    (L − q)ψ = 0 with M_i from :func:`srhc_drake.sampled.penalised.penalty_for_input_bound_q`
+    (docs/sampled_data.md §10).
     """
     from srhc_drake.exitlaw.time_penalty import check_time_penalty
     from srhc_drake.scenario.world_settings import has_world
@@ -886,72 +727,3 @@ def _check_plan_buffers(
                 f"domain {i + 1} keeps {min(go, gw) - d.R:.4g} from the obstacles/workspace; the "
                 f"design needs {pad_obs:.4g} (buffer + shell) — plan with design_for_rate(plan=None)",
             )
-
-
-# ------------------------------------------------------------------------- per-sample rules
-def _point(design: SampledDesign, x: npt.ArrayLike) -> np.ndarray:
-    x = np.ascontiguousarray(np.asarray(x, dtype=float).reshape(-1))
-    if x.shape != (design.n,) or not np.all(np.isfinite(x)):
-        raise InputError("x", f"must be a finite vector of length {design.n}")
-    return x
-
-
-def _index(design: SampledDesign, index: int) -> int:
-    D = len(design.plan.domains)
-    if isinstance(index, bool) or not isinstance(index, int | np.integer) or not 0 <= index < D:
-        raise InputError("index", f"must be a domain index in [0, {D}), got {index!r}")
-    return int(index)
-
-
-def advance(design: SampledDesign, index: int, x: npt.ArrayLike) -> int:
-    """The active domain after the sample x: while x lies in the closed ε-ball of the active domain
-    (and that is not the goal domain), move to the next one, so every ball already reached is
-    passed at this sample (zero-dwell segments). Returns the new index (D − 1 and x in the goal
-    ball means the goal is reached: check with ``reached_goal``)."""
-    index = _index(design, index)
-    x = _point(design, x)
-    doms = design.plan.domains
-    while index < len(doms) - 1 and np.linalg.norm(x - doms[index].center) <= doms[index].eps:
-        index += 1
-    return index
-
-
-def reached_goal(design: SampledDesign, x: npt.ArrayLike) -> bool:
-    """True when the sample x lies in the goal ball (the last domain's closed ε-ball)."""
-    d = design.plan.domains[-1]
-    return bool(np.linalg.norm(_point(design, x) - d.center) <= d.eps)
-
-
-def recovery_domain(design: SampledDesign, index: int, x: npt.ArrayLike) -> Domain | None:
-    """The recovery rule for a sample x outside the active domain's closed outer ball.
-
-    Returns the recovery annulus ``Domain(center_i, R_i + shell, eps_i)`` — same centre and
-    target, outer sphere moved out by the shell; it keeps ``design.buffer`` from every obstacle —
-    when x lies in its closed ball, else ``None`` (the sample is *lost*: outside its recovery
-    ball; the command stays the recovery command, and the studies count the run as lost; it is
-    still covered by the proof while it keeps the buffer from the obstacles). While
-    the sample is in the shell the command is the strongest pull toward the centre within u_max,
-    −u_max (x − x_i)/‖x − x_i‖ (:func:`command`); back inside
-    ‖x − x_i‖ ≤ R_i the domain's own law applies again (no replanning, the domain sequence of
-    the plan is kept).
-    """
-    from srhc_drake.planning.domains import Domain
-
-    index = _index(design, index)
-    x = _point(design, x)
-    d = design.plan.domains[index]
-    r = float(np.linalg.norm(x - d.center))
-    Rr = d.R + design.shell
-    return Domain(d.center, Rr, d.eps) if r <= Rr else None
-
-
-def command(
-    design: SampledDesign, index: int, x: npt.ArrayLike, out: np.ndarray | None = None
-) -> np.ndarray:
-    """The command held over the period that starts at sample x in domain ``index``
-    (:func:`sampled_control_point` with that domain's row of ``point_params``)."""
-    index = _index(design, index)
-    x = _point(design, x)
-    u = np.empty(design.n) if out is None else out
-    sampled_control_point(x, design.point_params[index], u)
-    return u

@@ -52,7 +52,7 @@ from srhc_drake.exitlaw.time_penalty import penalised_terms, penalty_rate, scale
 
 __all__ = ["time_penalty_M", "inward_penalty", "command_interval", "endpoint_logs", "M_CAP"]
 
-#: the largest penalty used (as ``design.M_CAP``)
+#: the largest penalty used (as ``srhc_drake.sampled.commands.M_CAP``)
 M_CAP = 700.0
 
 

@@ -26,7 +26,7 @@ the ball distances; every number is the one of docs/sampled_data.md:
   and the shell rate λ_i (``design.domain_laws``); with q > 0 the time-penalised exact law
   u = a ∇ log ψ, (L − q)ψ = 0 (docs/time_penalty.md, its law table ``time_penalty.penalised_tables``)
   saturated at u_max (the design's own command,
-  :func:`srhc_drake.sampled.design.sampled_control_row_q`, on law tables built with M = 0, the
+  :func:`srhc_drake.sampled.commands.sampled_control_row_q`, on law tables built with M = 0, the
   exact law; the tables are the design's ``law_tables``), M_i = 0 in ``law_params`` and λ_i of
   the pull u_max (``shell_drift_rate(R_i, u_max)``). The risk bounds above hold for *any* held command with ‖u‖ ≤ u_max, so they are unchanged; the law only sets
   how fast the runs arrive (the bounded law without a time penalty crosses a BARN world in

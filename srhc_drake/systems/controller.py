@@ -161,9 +161,9 @@ class ExitTimeController(LeafSystem):
     time_penalty : the running cost q ≥ 0 of the time-penalised law u = a ∇log ψ,
         (L − q)ψ = 0 (``exit_problem``, ``numerical_exit``; docs/time_penalty.md); 0: today's law.
     u_max : ``bounded`` only: an input bound; the penalty of each domain is then
-        M_i = min(M, M(u_max; ε_i, R_i)), ``sampled_design.penalty_for_input_bound``, so that
-        sup ‖u_i‖ ≤ u_max over every annulus (a vehicle whose actuators saturate beyond u_max,
-        docs/robots.md §1, Claim 3); None: M in every domain.
+        M_i = min(M, M(u_max; ε_i, R_i)), ``srhc_drake.sampled.commands.penalty_for_input_bound``,
+        so that sup ‖u_i‖ ≤ u_max over every annulus (a vehicle whose actuators saturate beyond
+        u_max, docs/robots.md §1, Claim 3); None: M in every domain.
     """
 
     def __init__(
@@ -326,7 +326,7 @@ class ExitTimeController(LeafSystem):
         """M of the domain's law: M, or with ``u_max`` min(M, M(u_max; ε, R))."""
         if self.u_max is None or not self.bounded:
             return self.M
-        from srhc_drake.sampled.design import penalty_for_input_bound
+        from srhc_drake.sampled.commands import penalty_for_input_bound
 
         assert self._s2 is not None  # bounded is a closed-form variant: a = s² I (__init__)
         Mu = penalty_for_input_bound(

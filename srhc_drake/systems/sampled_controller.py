@@ -18,11 +18,11 @@ With a sampled-data design (:mod:`srhc_drake.sampled.design`, ``design_for_rate`
 design's: the bounded law of Section VI with the domain's penalty M_i (sup‖u_M‖ ≤ u_max), and ‖u‖
 ≤ u_max; a sample beyond the outer sphere, in the recovery shell R_i < ‖x − x_i‖ ≤ R_i + w, gets
 the recovery command (the pull u_max toward x_i) and the run stays in
-D_i — the design's recovery rule (``sampled_design.recovery_domain``): each entry of the
+D_i — the design's recovery rule (``srhc_drake.sampled.runtime.recovery_domain``): each entry of the
 samples into the shell is counted as a recovery (the batch engine's ``recovery_episodes``); a
 sample beyond the recovery ball is *lost* (counted; the command is still the recovery command). All of
-it is ``sampled_design.sampled_control_point``, the single home of the sampled command, which the
-batch engine's sampled mode calls too.
+it is ``srhc_drake.sampled.commands.sampled_control_point``, the single home of the sampled command,
+which the batch engine's sampled mode calls too.
 
 Without a design the continuous-time law of :mod:`srhc_drake.exitlaw.closed_form` (``control_row`` on
 ``ExitLaw.params``, the code of the continuous controller) is sampled as it is — no bound, no
@@ -91,7 +91,7 @@ from srhc_drake.core.markov import (
 from srhc_drake.exitlaw.closed_form import ExitLaw, control_row
 from srhc_drake.planning.plan_sources import FixedPlanSource, Horizon, horizon_domain
 from srhc_drake.planning.switching import advance_horizon
-from srhc_drake.sampled.design import sampled_control_point
+from srhc_drake.sampled.commands import sampled_control_point
 
 if TYPE_CHECKING:
     from pydrake.systems.framework import Context
@@ -131,9 +131,9 @@ def hold_command(x, cmd, mode):
     (x beyond the recovery ball: lost; the recovery command is still written); with the naive
     law 0, or 2 where the law is undefined (‖x − x_i‖ ≥ R_i, cmd NaN).
 
-    ``DESIGN``: ``sampled_design.sampled_control_point`` (the bounded law with the domain's M,
-    the pull u_max toward the centre beyond the outer sphere). A sample in the shell after
-    one in the outer ball is an entry into the shell (a recovery: the recovery command is
+    ``DESIGN``: ``srhc_drake.sampled.commands.sampled_control_point`` (the bounded law with the
+    domain's M, the pull u_max toward the centre beyond the outer sphere). A sample in the shell
+    after one in the outer ball is an entry into the shell (a recovery: the recovery command is
     applied); lost samples are counted. ``NAIVE``: ``exit_problem.control_row`` on
     ``ExitLaw.params`` (the continuous-time law, unbounded). Samples whose command is at the
     bound (‖u‖ ≥ u_max (1 − 10⁻⁹)) are counted."""
@@ -232,7 +232,8 @@ class SampledExitTimeController(LeafSystem):
     ``design`` (a :class:`srhc_drake.sampled.design.SampledDesign`)
         the design for the rate: its plan (a fixed sequence of domains, the goal domain last),
         the bounded law with its M_i per domain, the recovery shell and ‖u‖ ≤ u_max, all through
-        ``sampled_design.sampled_control_point``; ``source`` defaults to the design's plan.
+        ``srhc_drake.sampled.commands.sampled_control_point``; ``source`` defaults to the
+        design's plan.
     ``variant`` (exact | paper | bounded with ``M``), no design
         the continuous-time law of :mod:`srhc_drake.exitlaw.closed_form` sampled as it is: no bound, no
         buffer, no recovery — a sample outside the active domain ends the run (termination
@@ -405,8 +406,9 @@ class SampledExitTimeController(LeafSystem):
     def law_params(self, domain: Domain) -> np.ndarray:
         """The law parameters of a domain as the compiled step reads them (n + 6 numbers): with a
         design its row of ``design.point_params`` (c, ε, R, s², M_i, u_max, R + w, and with a time
-        penalty a flag 1 and the domain's law table: ``sampled_design.sampled_control_row_q``); else
-        ``ExitLaw.params`` (c, ε, R, s², variant code, M) and a 0."""
+        penalty a flag 1 and the domain's law table:
+        ``srhc_drake.sampled.commands.sampled_control_row_q``); else ``ExitLaw.params`` (c, ε, R,
+        s², variant code, M) and a 0."""
         key = (np.asarray(domain.center, float).tobytes(), float(domain.eps), float(domain.R))
         p = self._params.get(key)
         if p is None:
