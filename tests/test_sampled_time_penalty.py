@@ -15,7 +15,8 @@ from srhc_drake.exitlaw import closed_form as ep
 from srhc_drake.exitlaw.time_penalty import penalised_table
 from srhc_drake.sampled import commands, runtime
 from srhc_drake.sampled import design as sd
-from srhc_drake.sampled.penalised import M_CAP, command_interval, inward_penalty
+from srhc_drake.sampled.commands import M_CAP
+from srhc_drake.sampled.penalised import command_interval, inward_penalty
 
 U_MAX = 10.0
 

@@ -35,7 +35,7 @@ s²(e^M |ψ′_in(R)| − ψ′_out(R)), and |ψ′_in(R)| ≈ κ e^(−κ(R −
 2.36 s, with continuous outer-exit probabilities up to 0.88. So the time-penalised design holds
 the *saturated* law: :func:`time_penalty_M` = :data:`M_CAP` (e^(−M) below every ψ_in that matters:
 the exact law of (L − q)ψ = 0, kept finite on r = R), its command radially projected onto
-‖u‖ ≤ u_max (``design._held_row``). The radial chain of the unconditional bound covers the
+‖u‖ ≤ u_max (``commands._held_row``). The radial chain of the unconditional bound covers the
 saturation (m clipped to [−u_max, u_max]); the continuous-time outer-exit probability that the
 design reports (``outer_exit``) is then that of the unsaturated law, for information.
 """
@@ -49,11 +49,9 @@ import numpy.typing as npt
 
 from srhc_drake.core.errors import InputError
 from srhc_drake.exitlaw.time_penalty import penalised_terms, penalty_rate, scaled_n
+from srhc_drake.sampled.commands import M_CAP
 
-__all__ = ["time_penalty_M", "inward_penalty", "command_interval", "endpoint_logs", "M_CAP"]
-
-#: the largest penalty used (as ``srhc_drake.sampled.commands.M_CAP``)
-M_CAP = 700.0
+__all__ = ["time_penalty_M", "inward_penalty", "command_interval", "endpoint_logs"]
 
 
 def endpoint_logs(
