@@ -26,6 +26,7 @@ from srhc_drake.core.errors import InputError
 __all__ = [
     "format_table",
     "parse_penalties",
+    "point_row",
     "tradeoff_figure",
     "tradeoff_point",
     "tradeoff_study",
@@ -93,10 +94,30 @@ def tradeoff_point(scenario, plan, q, *, variant="exact", runs, seed=0, chunk=50
         scenario, plan, variant=variant, q=q, runs=runs, seed=seed, chunk=chunk
     )
     goal = term == 0
-    n = int(term.size)
     collisions = int(np.sum(np.isfinite(clear) & (clear <= 0)))
     outer = int(np.sum(term == 1))
     timeouts = int(np.sum(term == 2))
+    row = point_row(q, variant, goal, t_end, energy, t_goal, collisions, outer, timeouts)
+    return {**row, "path_steps": steps, "wall_seconds": wall}
+
+
+def point_row(
+    q: float,
+    variant: str,
+    goal: np.ndarray,
+    t_end: np.ndarray,
+    energy: np.ndarray,
+    t_goal: float,
+    collisions: int,
+    outer: int,
+    timeouts: int,
+) -> dict:
+    """The numbers of one trade-off point from its runs (``goal`` a mask, ``t_end`` and
+    ``energy`` per run): arrival, energy and cost q·T + E over the runs at the goal (mean ± SE),
+    the fraction at the goal within ``t_goal`` and the collision and outer-exit counts with their
+    Clopper–Pearson 95 % intervals. The batch study and a user's vehicle (Drake runs) share it."""
+
+    n = int(goal.size)
     within = int(np.sum(goal & (t_end <= t_goal)))
     return {
         "q": float(q),
@@ -116,8 +137,6 @@ def tradeoff_point(scenario, plan, q, *, variant="exact", runs, seed=0, chunk=50
         "outer_exits_ci": clopper_pearson(outer, n),
         "timeouts": timeouts,
         "zero_collisions": collisions == 0,
-        "path_steps": steps,
-        "wall_seconds": wall,
     }
 
 

@@ -103,7 +103,7 @@ def _tradeoff_point(scenario, factory, q: float, *, variant: str, runs: int, see
     time penalty q (the row of :func:`srhc_drake.analysis.studies.tradeoff.tradeoff_point`)."""
     import dataclasses
 
-    from srhc_drake.analysis.statistics import clopper_pearson, summary
+    from srhc_drake.analysis.studies.tradeoff import point_row
     from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
 
     sc = dataclasses.replace(
@@ -115,30 +115,13 @@ def _tradeoff_point(scenario, factory, q: float, *, variant: str, runs: int, see
     goal = np.array([x["termination"] == "goal" for x in rec], bool)
     t_end = np.array([x["t_end"] for x in rec], float)
     energy = np.array([x["energy"] for x in rec], float)
-    n = len(rec)
     coll = int(r["collisions"])
     outer = int(sum(x["termination"] == "outer" for x in rec))
     timeouts = int(sum(x["termination"] == "timeout" for x in rec))
-    within = int(np.sum(goal & (t_end <= t_goal)))
+    row = point_row(q, variant, goal, t_end, energy, t_goal, coll, outer, timeouts)
     return {
-        "q": float(q),
-        "variant": variant,
-        "label": f"{variant}, q = {q:g}" if variant != "paper" else "paper law (18)",
-        "runs": n,
-        "goal": int(goal.sum()),
-        "arrival": summary(t_end[goal]),
-        "energy": summary(energy[goal]),
-        "cost": summary((q * t_end + energy)[goal]),
-        "t_goal": float(t_goal),
-        "at_goal_within_t_goal": within / n,
-        "at_goal_within_t_goal_ci": clopper_pearson(within, n),
-        "collisions": coll,
-        "collisions_ci": clopper_pearson(coll, n),
-        "outer_exits": outer,
-        "outer_exits_ci": clopper_pearson(outer, n),
+        **row,
         "recoveries": int(sum(x["recoveries"] for x in rec)),
-        "timeouts": timeouts,
-        "zero_collisions": coll == 0,
         "min_clearance": r["min_clearance"],
         "wall_seconds": r["seconds"],
     }
