@@ -1,7 +1,7 @@
 """Benchmark: path-steps per CPU second of the batch engine's World path on a BARN world.
 
 BARN world ``world`` (default 0; :mod:`srhc_drake.world.barn`) with its corridor plan
-(:func:`srhc_drake.analysis.studies.barn.corridor_plan`), the point robot σ = 0.1 I, the exact
+(:func:`srhc_drake.analysis.studies.barn_worlds.corridor_plan`), the point robot σ = 0.1 I, the exact
 law with the time penalty q = 50, ``paths`` runs of :func:`srhc_drake.engine.api.simulate_batch`
 with ``world=`` (the conservative collision verdict against the true discs, and the clearance
 through the world's spatial index) on one thread; for comparison the same runs on the ball path
@@ -26,7 +26,7 @@ import numpy as np
 def run(paths: int = 2000, repeats: int = 3, world: int = 0) -> dict:
     import numba
 
-    from srhc_drake.analysis.studies.barn import barn_world, corridor_plan
+    from srhc_drake.analysis.studies.barn_worlds import barn_world, corridor_plan
     from srhc_drake.engine.api import simulate_batch
     from srhc_drake.world.barn import BARN_GOAL, BARN_START
 

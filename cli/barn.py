@@ -74,12 +74,8 @@ def parse_worlds(text: str | None) -> list[int] | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from srhc_drake.analysis.studies.barn import (
-        BarnSettings,
-        barn_study,
-        markdown_table,
-        plot_barn,
-    )
+    from srhc_drake.analysis.studies.barn import barn_study, markdown_table, plot_barn
+    from srhc_drake.analysis.studies.barn_worlds import BarnSettings
     from srhc_drake.core.checks import integer
 
     integer("runs", args.runs)

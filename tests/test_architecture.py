@@ -77,12 +77,6 @@ def import_cycles(package: str) -> list[list[str]]:
 #: dispatches to (which import helpers back from it); to be split up by their owners. The test
 #: fails on any other cycle, and on an entry here that no longer is one (so the list only shrinks).
 KNOWN_CYCLES = [
-    # barn_study / markdown_table dispatch to barn_rate / barn_sensing, which use barn's helpers
-    [
-        "srhc_drake.analysis.studies.barn",
-        "srhc_drake.analysis.studies.barn_rate",
-        "srhc_drake.analysis.studies.barn_sensing",
-    ],
     # draw_scene dispatches to world_scene, which draws with scene_figures' draw_scene/colorbar
     ["srhc_drake.viz.scene_figures", "srhc_drake.viz.world_scene"],
 ]

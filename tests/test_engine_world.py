@@ -102,7 +102,7 @@ def test_footprint_shrinks_the_clearance():
 
 
 def test_barn_world_certified_plan_has_no_collision():
-    from srhc_drake.analysis.studies.barn import barn_world, corridor_plan
+    from srhc_drake.analysis.studies.barn_worlds import barn_world, corridor_plan
     from srhc_drake.world.barn import BARN_GOAL, BARN_START
 
     world = barn_world(0)

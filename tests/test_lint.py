@@ -191,18 +191,17 @@ ANALYSIS_TO_ANNOTATE: dict[str, set[str]] = {
         "digest_chunk",
         "open_chunks",
     },
-    "analysis/studies/barn.py": {
-        "barn_plan",
-        "barn_study",
+    "analysis/studies/barn.py": {"barn_plan", "barn_study"},
+    "analysis/studies/barn_drake.py": {"barn_drake_agreement", "barn_scenario"},
+    "analysis/studies/barn_rate.py": {"barn_rate_study"},
+    "analysis/studies/barn_sensing.py": {"barn_sensing_study", "sensing_plan"},
+    "analysis/studies/barn_worlds.py": {
         "barn_world",
         "challenge_score",
         "check_domains",
         "corridor_plan",
         "grid_path",
     },
-    "analysis/studies/barn_drake.py": {"barn_drake_agreement", "barn_scenario"},
-    "analysis/studies/barn_rate.py": {"barn_rate_study"},
-    "analysis/studies/barn_sensing.py": {"barn_sensing_study", "sensing_plan"},
     "analysis/studies/certification.py": {"point_study", "rate_certification", "vehicle_study"},
     "analysis/studies/chunk_store.py": {
         "ChunkStore.__init__",

@@ -109,7 +109,8 @@ def test_world_sensing_knows_a_box_by_its_nearest_point():
 
 
 def test_barn_rate_study_one_world():
-    from srhc_drake.analysis.studies.barn import BarnSettings, barn_study
+    from srhc_drake.analysis.studies.barn import barn_study
+    from srhc_drake.analysis.studies.barn_worlds import BarnSettings
 
     doc = barn_study([0], runs=100, settings=BarnSettings(footprint=0.15), rate=100.0, u_max=2.0)
     row = doc["rows"][0]
@@ -123,7 +124,8 @@ def test_barn_rate_study_one_world():
 
 
 def test_barn_sensing_study_one_world():
-    from srhc_drake.analysis.studies.barn import BarnSettings, barn_study
+    from srhc_drake.analysis.studies.barn import barn_study
+    from srhc_drake.analysis.studies.barn_worlds import BarnSettings
 
     doc = barn_study([0], runs=100, settings=BarnSettings(), sensing=2.0)
     row = doc["rows"][0]

@@ -30,7 +30,7 @@ def barn_scenario(n: int, st):
     (module docstring)."""
     import yaml
 
-    from srhc_drake.analysis.studies.barn import (
+    from srhc_drake.analysis.studies.barn_worlds import (
         BARN_WORKSPACE_CENTER,
         BARN_WORKSPACE_SIZE,
         TIME_LIMIT,
@@ -59,7 +59,8 @@ def barn_drake_agreement(ids, *, n_drake: int = 100, n_batch: int = 10000, seed:
                          settings=None, progress=None) -> dict:  # fmt: skip
     """Per world the Drake runs, their verdicts and their agreement with the batch runs."""
     from srhc_drake.analysis.studies.agreement import compare_samples
-    from srhc_drake.analysis.studies.barn import TIME_LIMIT, BarnSettings, barn_plan, barn_world
+    from srhc_drake.analysis.studies.barn import barn_plan
+    from srhc_drake.analysis.studies.barn_worlds import TIME_LIMIT, BarnSettings, barn_world
     from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
     from srhc_drake.engine.api import simulate_batch
     from srhc_drake.planning.verdicts import check_run

@@ -4,7 +4,7 @@ Per world N: for each rate of :data:`LADDER` up to the one asked (and that one),
 shell w and buffers δ (obstacles), δ_W (workspace boundary) of
 :func:`srhc_drake.sampled.world_design.rate_buffers` (risk limit ``risk`` per run, t_max = the
 challenge's 100 s), the corridor plan in the world padded by the footprint plus max(δ, δ_W) + w
-(:func:`srhc_drake.analysis.studies.barn.corridor_plan`) and its check
+(:func:`srhc_drake.analysis.studies.barn_worlds.corridor_plan`) and its check
 (:func:`~srhc_drake.sampled.world_design.design_for_world`: every recovery ball keeps δ from the
 obstacles inflated by the footprint and δ_W from the shrunk workspace, by the world's certified
 clearance). The lowest rate that plans is reported with the numbers that decided each rate
@@ -45,7 +45,7 @@ def _plan_at(n: int, world, st, rate: float, u_max: float, risk: float, t_max: f
     plan."""
     from dataclasses import replace
 
-    from srhc_drake.analysis.studies.barn import corridor_plan
+    from srhc_drake.analysis.studies.barn_worlds import corridor_plan
     from srhc_drake.sampled.world_design import design_for_world, rate_buffers
     from srhc_drake.world.barn import BARN_GOAL, BARN_START
 
@@ -84,7 +84,7 @@ def barn_rate_study(
     progress=None,
 ) -> dict:  # fmt: skip
     """Rows and summary of the BARN worlds ``ids`` at ``rate`` (module docstring)."""
-    from srhc_drake.analysis.studies.barn import (
+    from srhc_drake.analysis.studies.barn_worlds import (
         SUCCESS_RADIUS,
         TIME_LIMIT,
         barn_world,

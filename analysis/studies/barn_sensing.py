@@ -40,7 +40,7 @@ MAX_WINDOWS = 400
 
 def _window(known, sen, prev, eprev, goal, st):
     """The domains of one window from the ε-ball (prev, eprev) (module docstring); [] if none."""
-    from srhc_drake.analysis.studies.barn import grid_path
+    from srhc_drake.analysis.studies.barn_worlds import grid_path
 
     fp = st.footprint
     h2 = st.resolution / 2
@@ -96,7 +96,7 @@ def _chain_known(known, sen, path, prev, eprev, goal, st, res):
 def sensing_plan(world, start, goal, st, radius: float) -> tuple[list, dict]:
     """(domains, info): the replayed sensing receding horizon of one world (module docstring);
     info has ``reached_goal``, ``windows``, ``known`` (shapes known at the end) and ``reason``."""
-    from srhc_drake.analysis.studies.barn import check_domains
+    from srhc_drake.analysis.studies.barn_worlds import check_domains
     from srhc_drake.planning.world_sensing import WorldSensing
 
     sen = WorldSensing(world, radius)
@@ -128,7 +128,7 @@ def barn_sensing_study(ids, *, runs: int, seed: int, settings, radius: float, ra
                        u_max=None, progress=None) -> dict:  # fmt: skip
     """Rows and summary of the BARN worlds ``ids`` with sensing radius ``radius`` (module
     docstring); continuous time only."""
-    from srhc_drake.analysis.studies.barn import (
+    from srhc_drake.analysis.studies.barn_worlds import (
         SUCCESS_RADIUS,
         TIME_LIMIT,
         barn_world,
