@@ -83,8 +83,6 @@ KNOWN_CYCLES = [
         "srhc_drake.analysis.studies.barn_rate",
         "srhc_drake.analysis.studies.barn_sensing",
     ],
-    # draw_scene dispatches to world_scene, which draws with scene_figures' draw_scene/colorbar
-    ["srhc_drake.viz.scene_figures", "srhc_drake.viz.world_scene"],
 ]
 
 

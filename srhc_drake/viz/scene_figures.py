@@ -21,39 +21,38 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
 
+from srhc_drake.viz.scene_parts import (
+    EPS_COLOR,
+    GOAL_COLOR,
+    OBSTACLE_COLOR,
+    DrawnPlan,
+    draw_ball_scene,
+    plot_circle,
+)
+
 if TYPE_CHECKING:
     from matplotlib.artist import Artist
     from matplotlib.axes import Axes
-    from matplotlib.colorbar import Colorbar
-    from matplotlib.colors import Normalize
     from matplotlib.figure import Figure
 
-    from srhc_drake.core.geometry import Domain
-    from srhc_drake.planning.navigation import NavigationFunction
     from srhc_drake.planning.plan import Plan
     from srhc_drake.sampled.design import SampledDesign
     from srhc_drake.scenario.model import Scenario
 
 __all__ = [
-    "add_colorbar",
     "draw_design",
     "draw_scene",
-    "add_legend_proxies",
     "finish_legend",
     "plot_path",
     "plot_plan",
     "scene_axes",
     "set_view",
 ]
-
-_EPS_COLOR = "tab:red"
-_GOAL_COLOR = "tab:blue"
-OBSTACLE_COLOR = "0.45"
 
 
 def _is3d(ax: object) -> bool:
@@ -81,11 +80,6 @@ def scene_axes(
     return fig, fig.add_subplot(*where)
 
 
-def _circle(ax, c, r, **kw):
-    t = np.linspace(0, 2 * np.pi, 181)
-    return ax.plot(c[0] + r * np.cos(t), c[1] + r * np.sin(t), **kw)
-
-
 def _sphere(ax, c, r, *, wire=False, **kw):
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 25), np.linspace(0, np.pi, 13))
     x = c[0] + r * np.cos(u) * np.sin(v)
@@ -94,133 +88,6 @@ def _sphere(ax, c, r, *, wire=False, **kw):
     if wire:
         return ax.plot_wireframe(x, y, z, rstride=2, cstride=3, **kw)
     return ax.plot_surface(x, y, z, shade=True, linewidth=0, **kw)
-
-
-class DrawnPlan(Protocol):
-    """What :func:`draw_scene` reads of a plan: a :class:`~srhc_drake.planning.plan.Plan`,
-    or the last generation of a sensing plan (:mod:`srhc_drake.viz.sensing_figures`)."""
-
-    @property
-    def domains(self) -> Sequence[Domain]: ...
-
-    @property
-    def waypoints(self) -> np.ndarray: ...
-
-    @property
-    def reference_path(self) -> np.ndarray: ...
-
-    def navigation_function(self) -> NavigationFunction: ...
-
-
-def _navigation(scenario, plan):
-    if plan is not None:
-        return plan.navigation_function()
-    from srhc_drake.planning.navigation import navigation_for_scenario
-
-    return navigation_for_scenario(scenario)[0]
-
-
-def _draw_contours(
-    ax: Axes, scenario: Scenario, plan: DrawnPlan | None, levels: int, colorbar: bool
-) -> None:
-    """Level sets of ``V = φ`` (the plan's, else the scenario's navigation function) on a 241 × 241
-    grid over the workspace's bounding square, NaN off the free space, at ``levels`` quantiles
-    (2 % to 98 %) of its values, with a colour bar when ``colorbar``; the coordinates past the
-    first two are the goal's."""
-    wc = np.asarray(scenario.workspace.center, float)
-    wr = float(scenario.workspace.radius)
-    goal = np.asarray(scenario.goal, float)
-    nav = _navigation(scenario, plan)
-    m = 241
-    xs = np.linspace(wc[0] - wr, wc[0] + wr, m)
-    ys = np.linspace(wc[1] - wr, wc[1] + wr, m)
-    X, Y = np.meshgrid(xs, ys)
-    P = np.tile(goal, (m * m, 1))
-    P[:, 0] = X.ravel()
-    P[:, 1] = Y.ravel()
-    free = nav.world.clearance(P) > 0
-    V = np.where(free, nav.value(P), np.nan).reshape(m, m)
-    finite = V[np.isfinite(V)]
-    if not finite.size:
-        return
-    lv = np.unique(np.quantile(finite, np.linspace(0.02, 0.98, levels)))
-    if lv.size < 2:
-        return
-    from matplotlib.colors import Normalize
-
-    norm = Normalize(vmin=float(lv[0]), vmax=float(lv[-1]))
-    ax.contour(X, Y, V, levels=lv, cmap="viridis", norm=norm, linewidths=0.6, alpha=0.8)
-    if colorbar:
-        add_colorbar(ax, norm, "navigation function V (0 at the goal, 1 on obstacles)")
-
-
-def _draw_obstacles(
-    ax: Axes, scenario: Scenario, known: Sequence[bool] | np.ndarray | None
-) -> None:
-    """The obstacle discs: solid grey, or with a sensing mask ``known`` solid for the sensed ones
-    and pale hatched for the never sensed; one legend entry per group (tagged ``_srhc_group``)."""
-    from matplotlib.patches import Circle
-
-    seen: set[str] = set()
-    for j, o in enumerate(scenario.obstacles):
-        c = np.asarray(o.center, float)
-        unknown = known is not None and not bool(known[j])
-        if known is None:
-            group = "obstacle"
-        elif unknown:
-            group = "obstacle never sensed (unknown)"
-        else:
-            group = "obstacle sensed (known at the end)"
-        style = (
-            {"facecolor": "0.88", "edgecolor": "0.45", "hatch": "////", "lw": 0.8, "ls": "--"}
-            if unknown
-            else {"color": OBSTACLE_COLOR}
-        )
-        patch = Circle(
-            (c[0], c[1]),
-            float(o.radius),
-            zorder=3,
-            label=group if group not in seen else None,
-            **style,
-        )
-        patch._srhc_group = group  # type: ignore[attr-defined]  # a legend group (_on_screen)
-        seen.add(group)
-        ax.add_patch(patch)
-
-
-def _draw_plan(ax: Axes, plan: DrawnPlan) -> None:
-    """The plan in 2-D: the reference path (dotted), each domain's outer circle ``R_i`` (dashed)
-    and target circle ``ε_i`` (red; the last domain's is the goal ball, blue), the waypoints
-    past the start (red crosses)."""
-    path = np.asarray(plan.reference_path)
-    if path.size:
-        ax.plot(path[:, 0], path[:, 1], ":", color="k", lw=1.2, label="reference path")
-    for i, d in enumerate(plan.domains):
-        last = i == len(plan.domains) - 1
-        _circle(
-            ax,
-            d.center,
-            d.R,
-            color="k",
-            ls="--",
-            lw=0.7,
-            alpha=0.7,
-            label="outer circle R_i (not to be reached)" if i == 0 else None,
-        )
-        if last:
-            _circle(ax, d.center, d.eps, color=_GOAL_COLOR, lw=1.2, label="goal ball")
-        else:
-            _circle(
-                ax,
-                d.center,
-                d.eps,
-                color=_EPS_COLOR,
-                lw=1.0,
-                label="target circle ε_i (switch to the next domain)" if i == 0 else None,
-            )
-    W = np.asarray(plan.waypoints)
-    if len(W) > 1:
-        ax.plot(W[1:, 0], W[1:, 1], "x", color="r", ms=6, mew=1.5, label="waypoints", zorder=4)
 
 
 def draw_scene(
@@ -254,7 +121,9 @@ def draw_scene(
     shapes
         A 2-D scenario with a shape or map ``world:`` is drawn with its true shapes and its
         plan's own V (:func:`srhc_drake.viz.world_scene.draw_world_scene`); False draws only the
-        ball scene (what that function adds the plan with).
+        ball scene without its workspace circle
+        (:func:`srhc_drake.viz.scene_parts.draw_ball_scene`, what that function adds the plan
+        with).
 
     The start drawn is always the scenario's (the run's true start), not a replan's.
 
@@ -272,45 +141,9 @@ def draw_scene(
         return draw_world_scene(ax, scenario, plan, contours=contours, levels=levels,
                                 colorbar=colorbar, known=known)  # fmt: skip
 
-    wc = np.asarray(scenario.workspace.center, float)
-    wr = float(scenario.workspace.radius)
-    goal = np.asarray(scenario.goal, float)
-    if contours:
-        _draw_contours(ax, scenario, plan, levels, colorbar)
-    if shapes:  # (a shape world's own outline is drawn by draw_world_scene)
-        _circle(ax, wc, wr, color="k", lw=1.2, label="workspace boundary")
-    _draw_obstacles(ax, scenario, known)
-    if drift and scenario.has_drift():
-        _draw_drift(ax, scenario)
-    if plan is not None:
-        _draw_plan(ax, plan)
-    else:
-        _circle(
-            ax, goal, float(scenario.goal_tolerance), color=_GOAL_COLOR, lw=1.2, label="goal ball"
-        )
-    start = np.asarray(scenario.start, float)
-    ax.plot(start[0], start[1], "o", color="b", ms=6, zorder=5, label="start")
-    ax.set_aspect("equal")
-    ax.set_xlim(wc[0] - wr * 1.02, wc[0] + wr * 1.02)
-    ax.set_ylim(wc[1] - wr * 1.02, wc[1] + wr * 1.02)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    return ax
-
-
-def add_colorbar(ax: Axes, norm: Normalize, label: str, cmap: str = "viridis") -> Colorbar:
-    """A continuous colour bar of ``norm`` beside ``ax``, exactly as tall as the axes box
-    (``make_axes_locatable``: the bar follows the drawn box of an equal-aspect axes) and with
-    evenly spaced ticks (the default locator on a linear bar, not the contour levels)."""
-    from matplotlib.cm import ScalarMappable
-    from mpl_toolkits.axes_grid1 import make_axes_locatable
-
-    cax = make_axes_locatable(ax).append_axes("right", size="4%", pad=0.08)
-    cb = ax.figure.colorbar(ScalarMappable(norm=norm, cmap=cmap), cax=cax)
-    cb.set_label(label, fontsize=8)
-    cb.ax.tick_params(labelsize=7)
-    cax._srhc_colorbar_of = ax
-    return cb
+    return draw_ball_scene(ax, scenario, plan, contours=contours, levels=levels,
+                           colorbar=colorbar, drift=drift, known=known,
+                           workspace=shapes)  # fmt: skip
 
 
 def draw_design(ax: Axes, scenario: Scenario, design: SampledDesign) -> None:
@@ -339,14 +172,14 @@ def draw_design(ax: Axes, scenario: Scenario, design: SampledDesign) -> None:
         )
         # the obstacle the design plans around (design.world: inflated by δ + w), where the
         # contours of its V stop (before, they stopped at an undrawn circle beyond the buffer)
-        _circle(
+        plot_circle(
             ax, c, float(o.radius) + d.buffer + d.shell, color="0.25", ls=":", lw=1.0,
             label=f"obstacle as planned: r_j + δ + w (+{d.buffer + d.shell:.3g})" if j == 0
             else None,
         )  # fmt: skip
     wc = np.asarray(scenario.workspace.center, float)
     wr = float(scenario.workspace.radius)
-    _circle(
+    plot_circle(
         ax,
         wc,
         wr - d.buffer_workspace,
@@ -356,7 +189,7 @@ def draw_design(ax: Axes, scenario: Scenario, design: SampledDesign) -> None:
         label=f"workspace buffer δ_W = {d.buffer_workspace:.3g}",
     )
     for i, dom in enumerate(d.plan.domains):
-        _circle(
+        plot_circle(
             ax,
             np.asarray(dom.center, float),
             float(dom.R) + d.shell,
@@ -365,37 +198,6 @@ def draw_design(ax: Axes, scenario: Scenario, design: SampledDesign) -> None:
             lw=0.8,
             label=f"recovery ball R_i + w (shell w = {d.shell:.3g})" if i == 0 else None,
         )
-
-
-def _draw_drift(ax: Axes, scenario: Scenario, n_arrows: int = 13) -> None:
-    """Arrows of b(x) on a grid over the free workspace, scaled so the longest is one cell."""
-    wc = np.asarray(scenario.workspace.center, float)
-    wr = float(scenario.workspace.radius)
-    g = np.linspace(-wr, wr, n_arrows)
-    X, Y = np.meshgrid(wc[0] + g, wc[1] + g)
-    P = np.stack([X.ravel(), Y.ravel()], axis=1)
-    keep = scenario.clearance(P) > 0
-    P = P[keep]
-    B = scenario.drift_function(P)
-    speed = np.linalg.norm(B, axis=1)
-    if not P.size or speed.max() <= 0:
-        return
-    cell = 2 * wr / (n_arrows - 1)
-    s = float(np.max(speed))
-    ax.quiver(
-        P[:, 0],
-        P[:, 1],
-        B[:, 0],
-        B[:, 1],
-        color="tab:cyan",
-        angles="xy",
-        scale_units="xy",
-        scale=s / (0.8 * cell),
-        width=0.003,
-        alpha=0.8,
-        zorder=2,
-        label=f"drift b(x) (wind; largest {s:.3g} m/s)",
-    )
 
 
 def _draw_scene_3d(ax, scenario, plan):
@@ -424,21 +226,19 @@ def _draw_scene_3d(ax, scenario, plan):
             last = i == len(plan.domains) - 1
             _sphere(ax, c, d.R, wire=True, color="0.3", lw=0.3, alpha=0.25)
             if not last:
-                _sphere(ax, c, d.eps, color=_EPS_COLOR, alpha=0.6)
+                _sphere(ax, c, d.eps, color=EPS_COLOR, alpha=0.6)
         handles.append(
             Line2D([], [], color="0.3", lw=0.6, label="outer sphere R_i (not to be reached)")
         )
         handles.append(
-            Patch(
-                color=_EPS_COLOR, alpha=0.6, label="target sphere ε_i (switch to the next domain)"
-            )
+            Patch(color=EPS_COLOR, alpha=0.6, label="target sphere ε_i (switch to the next domain)")
         )
         W = np.asarray(plan.waypoints)
         if len(W) > 1:
             ax.plot(W[1:, 0], W[1:, 1], W[1:, 2], "x", color="r", ms=5, mew=1.2)
             handles.append(Line2D([], [], ls="", marker="x", color="r", label="waypoints"))
-    _sphere(ax, goal, float(scenario.goal_tolerance), color=_GOAL_COLOR, alpha=0.7)
-    handles.append(Patch(color=_GOAL_COLOR, alpha=0.7, label="goal ball"))
+    _sphere(ax, goal, float(scenario.goal_tolerance), color=GOAL_COLOR, alpha=0.7)
+    handles.append(Patch(color=GOAL_COLOR, alpha=0.7, label="goal ball"))
     start = np.asarray(scenario.start, float)
     ax.plot([start[0]], [start[1]], [start[2]], "o", color="b", ms=5)
     handles.append(Line2D([], [], ls="", marker="o", color="b", label="start"))
@@ -514,12 +314,6 @@ def _on_screen_one(artist: Artist, ax: Axes) -> bool:
     (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
     inside = (P[:, 0] >= x0) & (P[:, 0] <= x1) & (P[:, 1] >= y0) & (P[:, 1] <= y1)
     return bool(np.any(inside))
-
-
-def add_legend_proxies(ax: Any, *handles: Artist) -> None:
-    """Keep ``handles`` on ``ax`` as legend entries that matplotlib cannot list itself (3-D
-    surfaces, the cells of a map image); :func:`finish_legend` adds them to the legend."""
-    ax._srhc_handles = [*getattr(ax, "_srhc_handles", []), *handles]
 
 
 def finish_legend(ax: Any, fontsize: float = 7) -> None:

@@ -4,7 +4,7 @@ ellipses, half-planes, an occupancy map; :func:`srhc_drake.viz.world_figures.dra
 workspace's own outline (a box, not the bounding ball the planner's spheres live in), the level
 sets of the plan's V (the geodesic value of :mod:`srhc_drake.planning.geodesic`, or φ) on the free
 cells of a grid over the world's extent, and the plan over them
-(:func:`srhc_drake.viz.scene_figures.draw_scene` without its ball obstacles).
+(:func:`srhc_drake.viz.scene_parts.draw_ball_scene` without its bounding-ball workspace).
 
 Before, :func:`~srhc_drake.viz.scene_figures.draw_scene` built the sphere-world navigation
 function of such a plan (``srhc plan office_2d --png`` failed with ``KeyError: 'center'``) and
@@ -18,11 +18,18 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from srhc_drake.viz.scene_parts import (
+    OBSTACLE_COLOR,
+    add_colorbar,
+    add_legend_proxies,
+    draw_ball_scene,
+)
+
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
     from srhc_drake.scenario.model import Scenario
-    from srhc_drake.viz.scene_figures import DrawnPlan
+    from srhc_drake.viz.scene_parts import DrawnPlan
 
 __all__ = ["GRID", "VOXELS", "draw_world_3d", "draw_world_scene"]
 
@@ -32,8 +39,6 @@ GRID = 121
 
 def _contours(ax, scenario, plan, world, view, levels: int, colorbar: bool) -> None:
     from matplotlib.colors import Normalize
-
-    from srhc_drake.viz.scene_figures import add_colorbar
 
     V_of = plan.value_function(scenario)
     xs = np.linspace(view[0][0], view[1][0], GRID)
@@ -74,7 +79,6 @@ def draw_world_scene(
     from matplotlib.patches import Patch
 
     from srhc_drake.scenario.world_settings import scenario_world
-    from srhc_drake.viz.scene_figures import OBSTACLE_COLOR, add_legend_proxies, draw_scene
     from srhc_drake.viz.world_figures import draw_world, world_view
 
     world = scenario_world(scenario)
@@ -83,7 +87,9 @@ def draw_world_scene(
         _contours(ax, scenario, plan, world, view, levels, colorbar)
     draw_world(ax, world, view=view, color=OBSTACLE_COLOR, zorder=3)
     # the plan, the start and the goal of the ball scene, without its bounding-ball workspace
-    draw_scene(ax, scenario, plan, contours=False, colorbar=False, known=known, shapes=False)
+    draw_ball_scene(
+        ax, scenario, plan, contours=False, colorbar=False, known=known, workspace=False
+    )
     handles = []
     grid = getattr(world, "map", None)
     if grid is not None:  # draw_world's image: occupied 0, unknown 0.6
@@ -116,7 +122,6 @@ def draw_world_3d(ax: Any, scenario: Scenario) -> list:
 
     from srhc_drake.core.errors import InputError
     from srhc_drake.scenario.world_settings import scenario_world
-    from srhc_drake.viz.scene_figures import OBSTACLE_COLOR
     from srhc_drake.world.clearance import World
 
     world = scenario_world(scenario)
