@@ -73,13 +73,10 @@ def import_cycles(package: str) -> list[list[str]]:
     return sorted(cycles)
 
 
-#: cycles that landed on main after the restructure, each between a dispatcher and the modules it
-#: dispatches to (which import helpers back from it); to be split up by their owners. The test
-#: fails on any other cycle, and on an entry here that no longer is one (so the list only shrinks).
-KNOWN_CYCLES = [
-    # draw_scene dispatches to world_scene, which draws with scene_figures' draw_scene/colorbar
-    ["srhc_drake.viz.scene_figures", "srhc_drake.viz.world_scene"],
-]
+#: import cycles allowed (none: the last two, between a dispatcher and the modules it dispatches
+#: to, were split up). The test fails on any cycle not listed here, and on an entry here that no
+#: longer is one (so the list only shrinks).
+KNOWN_CYCLES: list[list[str]] = []
 
 
 def test_no_import_cycle():
