@@ -5,7 +5,8 @@ of weight ``--q-v``, wind σ_w ``--wind-sigma``) in the world inflated by ``QUAD
 its guarantee is measured, not proven (docs/robots.md §2).
 
 :func:`make_robot` returns a :class:`Robot`: the world the controller plans in (the scenario
-itself for the point; for the unicycle ``scenario.inflated(ℓ + r_b)``, docs/robots.md §1), a fresh
+itself for the point; for the unicycle ``scenario.inflated(ℓ + r_b)``, docs/robots.md §1; in a
+world scenario the world padded by the margin, ``world.pad``, srhc_drake/world/padded.py), a fresh
 vehicle system for each diagram (``plant()``: None for the point, whose plant the builders make),
 its Meshcat drawing (``body``) and :meth:`Robot.report`, the vehicle's own figures for a run (the
 body's clearance in the original world, measured on the logged poses).
@@ -32,7 +33,7 @@ if TYPE_CHECKING:
 
     from srhc_drake.diagrams.builder import SimulationResult
     from srhc_drake.diagrams.sampled import SampledSimulationResult
-    from srhc_drake.robots.lagging import LagTolerantRecedingHorizon
+    from srhc_drake.robots.lagging import LagTolerantGeodesicHorizon, LagTolerantRecedingHorizon
     from srhc_drake.robots.quadrotor import QuadrotorVehicle
     from srhc_drake.robots.unicycle import UnicycleParams
     from srhc_drake.scenario.model import Scenario
@@ -47,7 +48,6 @@ __all__ = [
     "make_robot",
     "robot_from_args",
     "VehicleFactory",
-    "WORLD_VEHICLE_REFUSED",
     "robot_from_settings",
 ]
 
@@ -68,6 +68,11 @@ QUADROTOR_U_MAX = 4.0
 QUADROTOR_LAG_MARGIN = 0.2
 QUADROTOR_RECOVERY_ROOM = 0.1
 QUADROTOR_RECOVERY_FRACTION = 0.5
+#: the quadrotor's lag margin in a world scenario (its geodesic plan): the reference path needs a
+#: clearance of margin + h√3 (h the planner's grid step, ≈ 0.1 m over forest_room_3d), and the
+#: widest path of forest_room_3d padded by QUADROTOR_MARGIN keeps 0.256 m, so 0.2 m leaves no
+#: plan there; 0.08 m does (68 domains, measured)
+QUADROTOR_WORLD_LAG_MARGIN = 0.08
 
 #: why ``--robot unicycle --rate`` without a limit is refused (:meth:`Robot.input_bound`)
 UNICYCLE_NEEDS_BOUND = (
@@ -76,13 +81,6 @@ UNICYCLE_NEEDS_BOUND = (
     "unbounded exact law"
 )
 
-#: why a unicycle or quadrotor is refused in a world scenario: ``Scenario.inflated`` grows balls,
-#: and a world's shapes are not inflated by the footprint yet (the point robot plans there)
-WORLD_VEHICLE_REFUSED = (
-    "--robot {name} in a world scenario (shapes, scene file, map): the vehicle's footprint is "
-    "not inflated into such a world yet; run the point robot, or 'srhc barn --footprint R' for a "
-    "disc robot in the BARN worlds"
-)
 
 #: the speed-limited unicycle's recovery in ``srhc run`` (docs/robots.md, "Vehicles that lag"):
 #: under the capped bounded law (‖u‖ ≤ its speed bound) an outer exit near an obstacle can leave
@@ -167,20 +165,27 @@ class Robot:
             return self._wheels.speed_bound()
         return None
 
-    def plan_source(self, seed: int | None = None) -> LagTolerantRecedingHorizon | None:
+    def plan_source(
+        self, seed: int | None = None
+    ) -> LagTolerantRecedingHorizon | LagTolerantGeodesicHorizon | None:
         """The receding horizon of a continuous-time run (None: the builder's default): for the
         quadrotor a :class:`~srhc_drake.robots.lagging.LagTolerantRecedingHorizon` over the world with
-        clearance margin :data:`QUADROTOR_LAG_MARGIN`, recovering with the scenario's own margin
+        clearance margin :data:`QUADROTOR_LAG_MARGIN` (:data:`QUADROTOR_WORLD_LAG_MARGIN` in a
+        world scenario), recovering with the scenario's own margin
         and :data:`QUADROTOR_RECOVERY_ROOM`; for the unicycle with a finite speed bound one over
         the world itself, recovering with margin min(m, :data:`UNICYCLE_RECOVERY_FRACTION` c(x))
-        and :data:`UNICYCLE_RECOVERY_ROOM`."""
+        and :data:`UNICYCLE_RECOVERY_ROOM`. In a world scenario (shapes, scene file, map) the
+        same recoveries over its geodesic plan in the padded world
+        (:class:`~srhc_drake.robots.lagging.LagTolerantGeodesicHorizon`)."""
         import dataclasses
 
-        from srhc_drake.robots.lagging import LagTolerantRecedingHorizon
+        from srhc_drake.robots.lagging import LagTolerantGeodesicHorizon, LagTolerantRecedingHorizon
+        from srhc_drake.scenario.world_settings import has_world
 
         w = self.world
+        horizon = LagTolerantGeodesicHorizon if has_world(w) else LagTolerantRecedingHorizon
         if self.name == "unicycle" and math.isfinite(self._wheels.speed_bound()):
-            return LagTolerantRecedingHorizon(
+            return horizon(
                 w,
                 recovery_margin=w.planner.clearance_margin,
                 room=UNICYCLE_RECOVERY_ROOM,
@@ -189,11 +194,12 @@ class Robot:
             )
         if self.name != "quadrotor":
             return None
-        margin = max(w.planner.clearance_margin, QUADROTOR_LAG_MARGIN)
+        lag = QUADROTOR_WORLD_LAG_MARGIN if has_world(w) else QUADROTOR_LAG_MARGIN
+        margin = max(w.planner.clearance_margin, lag)
         planned = dataclasses.replace(
             w, planner=dataclasses.replace(w.planner, clearance_margin=margin)
         )
-        return LagTolerantRecedingHorizon(
+        return horizon(
             planned,
             recovery_margin=margin,
             room=QUADROTOR_RECOVERY_ROOM,
@@ -289,10 +295,6 @@ def make_robot(
         raise InputError("--robot", "the vehicle parameters need --robot unicycle or quadrotor")
     if name == "point":
         return Robot("point", scenario, scenario)
-    from srhc_drake.scenario.world_settings import has_world
-
-    if has_world(scenario):
-        raise InputError("--robot", WORLD_VEHICLE_REFUSED.format(name=name))
     if name == "quadrotor":
         from srhc_drake.robots.quadrotor import QuadrotorVehicle
 
@@ -306,7 +308,8 @@ def make_robot(
             q_v=10.0 if q_v is None else float(q_v),
             wind_sigma=1.0 if wind_sigma is None else float(wind_sigma),
         )
-        return Robot("quadrotor", scenario, scenario.inflated(QUADROTOR_MARGIN), quad)
+        world = _inflated_for_footprint(scenario, QUADROTOR_MARGIN, "--robot quadrotor")
+        return Robot("quadrotor", scenario, world, quad)
     if air:
         raise InputError("--robot", "--q-v and --wind-sigma are the quadrotor's")
     from srhc_drake.robots.unicycle import UnicycleParams

@@ -187,7 +187,11 @@ def _continuous(
 ) -> RunReport:
     rh = getattr(nav.planner.source, "rh", None)
     doc = outcome(result, scenario)
-    doc["verdicts"] = _verdicts(result, scenario, getattr(rh, "nav", None), sampled=False)
+    V = getattr(rh, "nav", None)
+    values = getattr(rh, "values", None)  # a geodesic horizon: one V per generation
+    if values and len(values) == 1 + int(getattr(result, "recoveries", -1)):
+        V = list(values)
+    doc["verdicts"] = _verdicts(result, scenario, V, sampled=False)
     doc["build_seconds"] = build_seconds
     if getattr(rh, "generations", None) is not None:  # sensing (docs/sensing.md)
         _sensing(doc, result, scenario, rh, sampled=False)

@@ -50,6 +50,7 @@ from srhc_drake.world.clearance import nearest_obstacle, shape_signed_distance
 if TYPE_CHECKING:
     from srhc_drake.world.clearance import World
     from srhc_drake.world.map_world import MapWorld
+    from srhc_drake.world.padded import PaddedWorld
 
 __all__ = ["WorldArrays", "world_arrays", "no_world_arrays", "Q_SKIP"]
 
@@ -64,7 +65,9 @@ WS_NONE, WS_FACES, WS_BALL = 0, 1, 2
 class WorldArrays:
     """The arrays of a world as the engine kernels take them (one by one, never in a tuple)."""
 
-    def __init__(self, world: World | MapWorld | None = None, footprint: float = 0.0):
+    def __init__(
+        self, world: World | MapWorld | PaddedWorld | None = None, footprint: float = 0.0
+    ):
         if world is None:
             self.kinds = np.zeros(0, dtype=np.int64)
             self.starts = np.zeros(0, dtype=np.int64)
@@ -85,6 +88,10 @@ class WorldArrays:
             self.logm = 0.0
             self.footprint = 0.0
             return
+        from srhc_drake.world.padded import PaddedWorld
+
+        if isinstance(world, PaddedWorld):  # a padded world: its base, inflated by the pad too
+            world, footprint = world.base, float(footprint) + world.pad
         w = _as_shape_world(world)
         self.kinds, self.starts, self.P = w._kinds, w._starts, w._P
         self.items = w._all
@@ -171,8 +178,11 @@ def _workspace_faces(ws):
     return np.ascontiguousarray(np.array(rows, dtype=float)), WS_FACES, ball
 
 
-def world_arrays(world: World | MapWorld | None, footprint: float = 0.0) -> WorldArrays:
-    """The engine arrays of ``world`` (a :class:`~srhc_drake.world.World` or a map world)."""
+def world_arrays(
+    world: World | MapWorld | PaddedWorld | None, footprint: float = 0.0
+) -> WorldArrays:
+    """The engine arrays of ``world`` (a :class:`~srhc_drake.world.World`, a map world, or one of
+    them padded: its base with the pad added to ``footprint``)."""
     return WorldArrays(world, footprint)
 
 

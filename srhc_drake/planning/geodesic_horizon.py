@@ -99,6 +99,8 @@ class GeodesicRecedingHorizon:
         self.first_index = 0
         self._first_plan = plan
         self._plan: Plan | None = None
+        #: the V of each generation, in order (the run's verdicts check (19) per generation)
+        self.values: list[GeodesicValue] = []
 
     # -- state --------------------------------------------------------------------------------
     def _current(self) -> Plan:
@@ -157,6 +159,7 @@ class GeodesicRecedingHorizon:
         if self._first_plan is None or not np.allclose(self._first_plan.start, x0, atol=1e-12):
             self._first_plan = self._plan_from(np.asarray(x0, float))
         self._plan = self._first_plan
+        self.values = [cast("GeodesicValue", self._plan.value)]
         return self._window(0)
 
     def replan(self, x: npt.ArrayLike, index: int | None) -> list[Domain]:
@@ -177,6 +180,7 @@ class GeodesicRecedingHorizon:
         restart at 0."""
         self.generation += 1
         self._plan = self._plan_from(np.asarray(x, float).reshape(int(self.scenario.n)))
+        self.values.append(cast("GeodesicValue", self._plan.value))
         return self._window(0)
 
     def finish(self) -> None:

@@ -36,10 +36,14 @@ def plan_geodesic(
     eps_fraction: float = 0.25,
     v_margin: float = 1e-5,
     field_: tuple[GeodesicField, World | MapWorld] | None = None,
+    first_inclusion_margin: float | None = None,
 ) -> Plan:
     """The full geodesic plan of ``scenario``: field, reference path, waypoints and domains
     (module docstring); a :class:`srhc_drake.planning.plan.Plan` with ``method =
-    "geodesic"`` and ``value`` its V."""
+    "geodesic"`` and ``value`` its V. ``first_inclusion_margin``: the inclusion margin of the
+    first domain around the (point) start instead of ``planner.inclusion_margin`` (still at most
+    half the start's clearance beyond the clearance margin): a vehicle's recovery keeps its exit
+    state that far inside (srhc_drake.robots.lagging)."""
     t0 = time.perf_counter()
     if field_ is None:
         fld, world = field_for_scenario(scenario)
@@ -66,6 +70,7 @@ def plan_geodesic(
         c_all=certified_clearance(world, path),
         eps_fraction=eps_fraction,
         v_margin=v_margin,
+        first_im=first_inclusion_margin,
     )
     waypoints, domains = _place_domains(walk, start)
     seconds = time.perf_counter() - t0
@@ -118,6 +123,7 @@ class _Walk:
     c_all: np.ndarray
     eps_fraction: float
     v_margin: float
+    first_im: float | None = None
 
 
 def _place_domains(w: _Walk, start: np.ndarray) -> tuple[list[np.ndarray], list[Domain]]:
@@ -165,7 +171,8 @@ def _next_domain(
     im = float(s.inclusion_margin)
     if eps_prev == 0.0:
         c0 = float(certified_clearance(w.world, xprev[None])[0]) - s.clearance_margin
-        im = min(im, 0.5 * max(c0, 0.0))
+        im0 = im if w.first_im is None else float(w.first_im)
+        im = min(im0, 0.5 * max(c0, 0.0))
     gam = float(s.gamma_slope) * float(np.linalg.norm(xprev - X_goal))
     fails = {"spacing": 0, "(15)": 0, "(19)": 0}
     for scale in (1.0, 0.5, 0.25):

@@ -67,7 +67,7 @@ every check was evaluated and holds.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -363,20 +363,26 @@ def _generations(segs: list[Segment]) -> list[list[Segment]]:
 def _check_v_decrease(
     segs: list[Segment],
     termination: str,
-    Vf: Callable[[np.ndarray], np.ndarray] | None,
+    Vf: Callable[[np.ndarray], np.ndarray] | Sequence[Callable[[np.ndarray], np.ndarray]] | None,
     goal: np.ndarray | None,
     gamma_slope: float,
 ) -> tuple[Check, Check]:
     """``v_decrease`` and ``strictly_decreasing`` (Proposition 1, (19)): over each generation's
     leading run of inner exits, the margins ``−γ(‖x_{i−1} − goal‖) − (V(x(t_i)) − V(x(t_{i−1})))``
-    (``x_0`` the generation's first entry state) must be ≥ 0 and the increments ``ΔV`` < 0."""
+    (``x_0`` the generation's first entry state) must be ≥ 0 and the increments ``ΔV`` < 0.
+    ``Vf`` a list: one V per generation (a geodesic recovery plans a new V), in order."""
     if Vf is None or goal is None or not segs:
         return (
             Check(None, None, {"reason": "no V or goal given"}),
             Check(None, None, {"reason": "no V given"}),
         )
     margins, dvs, vals = [], [], []
-    for chain in _generations(segs):
+    chains = _generations(segs)
+    Vs = list(Vf) if isinstance(Vf, list | tuple) else [Vf] * len(chains)
+    if len(Vs) != len(chains):
+        why = {"reason": f"{len(Vs)} generation V for {len(chains)} generations"}
+        return Check(None, None, dict(why)), Check(None, None, dict(why))
+    for Vg, chain in zip(Vs, chains):
         inner = []
         for sg in chain:
             if sg.exit != INNER:
@@ -385,7 +391,7 @@ def _check_v_decrease(
         if not inner:
             continue
         states = np.array([chain[0].x_entry] + [sg.x_exit for sg in inner])
-        v = Vf(states)
+        v = Vg(states)
         wps = np.array([chain[0].x_entry] + [sg.center for sg in inner[:-1]])
         gam = gamma_slope * np.linalg.norm(wps - goal, axis=1)
         dv = np.diff(v)
@@ -477,7 +483,10 @@ def check_run(
     markov_string: MarkovString | dict,
     *,
     scenario: Scenario | None = None,
-    V: NavigationFunction | Callable[[np.ndarray], np.ndarray] | None = None,
+    V: NavigationFunction
+    | Callable[[np.ndarray], np.ndarray]
+    | Sequence[Callable[[np.ndarray], np.ndarray]]
+    | None = None,
     k: float | None = None,
     gamma_slope: float | None = None,
     goal: npt.ArrayLike | None = None,
@@ -516,7 +525,10 @@ def check_run(
         "inner_exits": _check_inner_exits(segs, sphere_tol, sampled),
         "dwell_positive": _check_dwell_positive(segs),
     }
-    Vf = _value_function(V, scenario, k)
+    if isinstance(V, list | tuple):  # one V per generation (the geodesic recoveries' own)
+        Vf: Any = [_value_function(v, scenario, k) for v in V]
+    else:
+        Vf = _value_function(V, scenario, k)
     checks["v_decrease"], checks["strictly_decreasing"] = _check_v_decrease(
         segs, ms.termination, Vf, goal_arr, slope
     )

@@ -1,5 +1,7 @@
 """The world of a vehicle's reference point: the scene inflated by the vehicle's footprint margin
 (the unicycle's ℓ + r_b), refused with one line naming the flags when nothing is left of it.
+A world scenario (shapes, scene file, map) is padded by the margin (``world.pad``: its clearance
+less the margin, :mod:`srhc_drake.world.padded`).
 
 :meth:`srhc_drake.scenario.model.Scenario.inflated` grows every obstacle by the margin and shrinks
 the workspace by it; a margin at least the workspace radius, or one that covers the start or the
@@ -11,6 +13,8 @@ of the start and the goal in the scene (issue 25: ``--look-ahead 1e300``).
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from srhc_drake.core.errors import InputError
 
@@ -27,18 +31,10 @@ def inflated_for_footprint(
     try:
         return scenario.inflated(float(margin))
     except InputError as exc:
-        from srhc_drake.core.geometry import boundary_gaps
-
         gaps = []
         for name, x in (("start", scenario.start_array), ("goal", scenario.goal_array)):
-            g = boundary_gaps(
-                x,
-                scenario.obstacle_centers,
-                scenario.obstacle_radii,
-                scenario.workspace_center,
-                scenario.workspace.radius,
-            )
-            gaps.append(f"{name} {float(min(map(float, g))):.3g}")
+            g = float(np.asarray(scenario.clearance(x[None]), float).reshape(-1)[0])
+            gaps.append(f"{name} {g:.3g}")
         raise InputError(
             flags.split(" ")[0],
             f"the footprint margin {flags} = {float(margin):.3g} m leaves no valid world for the "

@@ -27,21 +27,28 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import numpy.typing as npt
 
-from srhc_drake.core.errors import InputError
+from srhc_drake.core.errors import InputError, PlanningError
+from srhc_drake.planning.geodesic_horizon import GeodesicRecedingHorizon
 from srhc_drake.planning.receding_horizon import RecedingHorizon
 
 if TYPE_CHECKING:
     from pydrake.systems.framework import Context
 
     from srhc_drake.core.geometry import Domain
+    from srhc_drake.planning.geodesic import GeodesicValue
     from srhc_drake.scenario.model import Scenario
 
-__all__ = ["LagTolerantRecedingHorizon", "VehicleLagError", "lag_diagnosis"]
+__all__ = [
+    "LagTolerantGeodesicHorizon",
+    "LagTolerantRecedingHorizon",
+    "VehicleLagError",
+    "lag_diagnosis",
+]
 
 #: the message of Drake's error control when the step falls below its minimum
 STEP_COLLAPSE = "Error control wants to select step smaller than minimum allowed"
@@ -153,3 +160,73 @@ class LagTolerantRecedingHorizon(RecedingHorizon):
             finally:
                 self.settings, self.inclusion_margin = keep, im
         super().finish()
+
+
+class LagTolerantGeodesicHorizon(GeodesicRecedingHorizon):
+    """The lag-tolerant recovery of :class:`LagTolerantRecedingHorizon` in a world scenario (its
+    geodesic plan, :class:`~srhc_drake.planning.geodesic_horizon.GeodesicRecedingHorizon`): the
+    plan's windows as there; a recovery from ``x`` is the geodesic plan from ``x`` with clearance
+    margin ``recovery_margin`` (or min(recovery_margin, f c(x)) with ``clearance_fraction`` f, c
+    the clearance of the scenario's world: the padded world of the vehicle's reference point)
+    whose first domain keeps ``x`` at least ``room`` inside (its inclusion margin, at most half
+    the clearance beyond that margin; halved down to ``planner.inclusion_margin`` where the
+    reference path leaves no first domain with that room). The recovery plan's later domains keep the same margin
+    (a geodesic plan is one V from its start to the goal)."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        recovery_margin: float,
+        room: float,
+        seed: int | None = None,
+        clearance_fraction: float | None = None,
+    ):
+        super().__init__(scenario, seed=seed)
+        if clearance_fraction is not None and not (0 < clearance_fraction < 1):
+            raise InputError("clearance_fraction", f"must be in (0, 1), got {clearance_fraction}")
+        for name, v in (("recovery_margin", recovery_margin), ("room", room)):
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(name, f"must be a finite non-negative number, got {v}")
+        self.clearance_fraction = clearance_fraction
+        self.recovery_margin = float(recovery_margin)
+        self.room = float(room)
+
+    def recovery_margin_at(self, x: npt.ArrayLike) -> float:
+        """``recovery_margin``, or min(recovery_margin, f c(x)) (class docstring)."""
+        m = self.recovery_margin
+        if self.clearance_fraction is not None:
+            c = float(np.asarray(self.scenario.clearance(np.asarray(x, float)[None])).ravel()[0])
+            m = min(m, self.clearance_fraction * max(c, 0.0))
+        return m
+
+    def recover(self, x: npt.ArrayLike) -> list[Domain]:
+        from srhc_drake.planning.geodesic_plan import plan_geodesic
+
+        sc = self.scenario
+        x = np.asarray(x, float).reshape(int(sc.n))
+        c = float(np.asarray(sc.clearance(x[None]), float).reshape(-1)[0])
+        if not c > 0:
+            raise PlanningError(
+                f"cannot recover from {np.round(x, 4).tolist()}: not in the free space of the "
+                f"vehicle's reference point (clearance {c:.3g})",
+                waypoint=0,
+                condition="(14)",
+            )
+        m = self.recovery_margin_at(x)
+        planner = dataclasses.replace(sc.planner, clearance_margin=m)
+        rec = sc.replace(start=[float(v) for v in x], planner=planner)
+        im0 = float(self.inclusion_margin)
+        im = max(im0, self.room)
+        while True:  # the room halved down to the plan's own margin where the path has none
+            try:
+                plan = plan_geodesic(rec, first_inclusion_margin=im)
+                break
+            except PlanningError:
+                if im <= im0:
+                    raise
+                im = max(im0, 0.5 * im) if im > 2 * im0 else im0
+        self.generation += 1
+        self._plan = plan
+        self.values.append(cast("GeodesicValue", plan.value))
+        return self._window(0)

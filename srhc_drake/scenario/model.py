@@ -352,6 +352,9 @@ class Scenario:
     def inflated(self, obstacle_pad: float, workspace_pad: float | None = None) -> "Scenario":
         """The world of a point that stands for a body: every obstacle radius grown by
         ``obstacle_pad`` and the workspace radius shrunk by ``workspace_pad`` (default the same).
+        A world scenario (``world`` entry) is padded by one radius: ``world.pad`` grows by
+        ``obstacle_pad`` (its clearance is then the world's less the pad, exactly:
+        :mod:`srhc_drake.world.padded`; ``workspace_pad`` must then be the same).
 
         A body contained in B(p, ρ) is in the free space of this scenario's world whenever p is
         in the free space of ``inflated(ρ)`` (clearance(p) ≥ 0 there ⇒ B(p, ρ) ∩ O = ∅ and
@@ -360,6 +363,15 @@ class Scenario:
         for name, v in (("obstacle_pad", obstacle_pad), ("workspace_pad", wpad)):
             if not (math.isfinite(v) and v >= 0):
                 raise InputError(name, f"must be a finite non-negative number, got {v}")
+        if has_world(self):  # the world grown by a ball: its clearance less the pad, exactly
+            if wpad != obstacle_pad:
+                raise InputError(
+                    "workspace_pad",
+                    "a world scenario is padded by one radius (world.pad: its obstacles grown "
+                    "and its workspace shrunk by the same r)",
+                )
+            w = dataclasses.replace(self.world, pad=float(self.world.pad) + float(obstacle_pad))
+            return dataclasses.replace(self, world=w).validate()
         obs = [
             Ball(center=list(o.center), radius=float(o.radius) + obstacle_pad)
             for o in self.obstacles

@@ -129,6 +129,8 @@ def _check_geometry(scenario: Scenario) -> None:
         from srhc_drake.scenario.world_settings import validate_world
 
         validate_world(scenario)  # the world, start and goal; sets the derived workspace ball
+    elif float(getattr(getattr(scenario, "world", None), "pad", 0.0) or 0.0) != 0.0:
+        raise InputError("world.pad", "pads a world entry (shapes, file, map, barn); none is given")
     wc = _vec("workspace.center", scenario.workspace.center, n)
     _positive("workspace.radius", scenario.workspace.radius)
     wr = scenario.workspace.radius

@@ -17,6 +17,10 @@ describes (:class:`WorldSettings`):
   ``planar_height`` (default 0.1 m), with the workspace box ``x ∈ [−4.5, 0], y ∈ [0, 15]``
   unless one is given.
 
+``pad: r`` (any of them, default 0): the world grown by a footprint of radius r, whose
+clearance is exactly the world's less r (:class:`srhc_drake.world.padded.PaddedWorld`; what
+:meth:`srhc_drake.scenario.model.Scenario.inflated` sets for a vehicle, docs/robots.md).
+
 ``file`` and ``barn`` may be combined with further ``obstacles`` and a ``workspace``; ``map``
 stands alone. Relative paths are resolved against the scenario file's folder when the scenario
 is loaded (:func:`resolve_paths`). In a world scenario the top-level ``obstacles`` must be empty;
@@ -44,6 +48,7 @@ if TYPE_CHECKING:
     from srhc_drake.scenario.model import Scenario
     from srhc_drake.world.clearance import World
     from srhc_drake.world.map_world import MapWorld
+    from srhc_drake.world.padded import PaddedWorld
 
 __all__ = [
     "BARN_WORKSPACE",
@@ -53,6 +58,7 @@ __all__ = [
     "resolve_paths",
     "scenario_world",
     "world_document",
+    "world_pad",
 ]
 
 #: the workspace box of a BARN scenario: the obstacle field's width, from y = 0 to beyond the goal
@@ -70,6 +76,9 @@ class WorldSettings:
     planar_height: float = math.nan
     map: str = ""
     barn: int = -1
+    #: r ≥ 0 [m]: the world grown by a footprint (obstacles ⊕ B̄(0, r), workspace shrunk by r),
+    #: the world of a vehicle's reference point (srhc_drake.world.padded; Scenario.inflated)
+    pad: float = 0.0
 
 
 def has_world(scenario: "Scenario") -> bool:
@@ -92,7 +101,18 @@ _CACHE: dict = {}
 
 
 def _key(scenario) -> tuple:
-    return (int(scenario.n), repr(dataclasses.asdict(scenario.world)))
+    """The cache key of the world without its pad (a padded world wraps the cached base)."""
+    doc = dataclasses.asdict(scenario.world)
+    doc.pop("pad", None)
+    return (int(scenario.n), repr(doc))
+
+
+def world_pad(scenario: "Scenario") -> float:
+    """The scenario's ``world.pad`` [m], checked: a finite radius ≥ 0."""
+    r = float(getattr(scenario.world, "pad", 0.0))
+    if not (math.isfinite(r) and r >= 0):
+        raise InputError("world.pad", f"must be a finite radius >= 0 (m), got {r}")
+    return r
 
 
 def _build(w: WorldSettings, n: int):
@@ -153,8 +173,9 @@ def _build(w: WorldSettings, n: int):
     return world
 
 
-def scenario_world(scenario: "Scenario") -> "World | MapWorld":
-    """The world of ``scenario`` (module docstring), cached per ``world`` entry; for a ball
+def scenario_world(scenario: "Scenario") -> "World | MapWorld | PaddedWorld":
+    """The world of ``scenario`` (module docstring), cached per ``world`` entry (grown by
+    ``world.pad`` when it is positive); for a ball
     scenario its balls and ball workspace as a :class:`srhc_drake.world.World`."""
     if not has_world(scenario):
         from srhc_drake.world.spec import world_from_scenario
@@ -168,10 +189,18 @@ def scenario_world(scenario: "Scenario") -> "World | MapWorld":
         if len(_CACHE) > 64:
             _CACHE.clear()
         _CACHE[key] = _build(scenario.world, int(scenario.n))
-    return _CACHE[key]
+    r = world_pad(scenario)
+    if r == 0.0:
+        return _CACHE[key]
+    pkey = key + (r,)
+    if pkey not in _CACHE:
+        from srhc_drake.world.padded import PaddedWorld
+
+        _CACHE[pkey] = PaddedWorld(_CACHE[key], r)
+    return _CACHE[pkey]
 
 
-def bounding_ball(world: "World | MapWorld") -> tuple[list[float], float]:
+def bounding_ball(world: "World | MapWorld | PaddedWorld") -> tuple[list[float], float]:
     """Centre and radius of the ball around the world's extent box."""
     lo, hi = world.extent()
     c = 0.5 * (np.asarray(lo) + np.asarray(hi))
@@ -193,6 +222,8 @@ def world_document(scenario: "Scenario") -> dict:
         doc["barn"] = int(w.barn)
     if not math.isnan(w.planar_height):
         doc["planar_height"] = float(w.planar_height)
+    if float(getattr(w, "pad", 0.0)) != 0.0:
+        doc["pad"] = float(w.pad)
     return doc
 
 
@@ -217,10 +248,12 @@ def validate_world(scenario: "Scenario") -> None:
             raise InputError(name, f"must have {n} finite numbers")
         c = float(np.asarray(world.clearance(p[None]))[0])
         if not c > 0:
+            r = world_pad(scenario)
+            grown = f"; the world is padded by world.pad = {r:.3g} m" if r else ""
             raise InputError(
                 name,
                 f"{p.tolist()} is not in the free space of the world (inside an obstacle, a wall "
-                f"or outside the workspace: clearance {c:.3g})",
+                f"or outside the workspace: clearance {c:.3g}{grown})",
             )
     centre, radius = bounding_ball(world)
     scenario.workspace = dataclasses.replace(scenario.workspace, center=centre, radius=radius)

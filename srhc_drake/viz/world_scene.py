@@ -125,6 +125,7 @@ def draw_world_3d(ax: Any, scenario: Scenario) -> list:
     from srhc_drake.world.clearance import World
 
     world = scenario_world(scenario)
+    world = getattr(world, "base", world)  # a padded world (a vehicle's): its true shapes
     if not isinstance(world, World):
         raise InputError("world", "a 3-D world is made of shapes (an occupancy map is 2-D)")
     lo, hi = (np.asarray(v, float) for v in world.extent())

@@ -7,7 +7,7 @@ world:
   file: ../data/scenes/forest_room.sdf
   workspace: {type: box, center: [4.0, 3.0, 1.5], size: [8.0, 6.0, 3.0]}
 start: [0.6, 0.6, 1.0]
-goal: [7.4, 5.4, 2.0]
+goal: [7.4, 5.4, 2.4]
 goal_tolerance: 0.1
 drift: {kind: zero}
 diffusion: {kind: scalar, scale: 0.2}

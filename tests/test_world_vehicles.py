@@ -1,0 +1,167 @@
+"""Vehicles in world scenarios (issue 23 item 6): the world padded by the footprint.
+
+``Scenario.inflated(r)`` of a world scenario sets ``world.pad`` = r; its clearance is the world's
+less r, exactly (the Minkowski sum of a closed set with a ball, srhc_drake/world/padded.py),
+and every user of the scenario's world (planner, certificate, verdicts, the batch engine's
+collision verdict, the recoveries) reads that padded world. The unicycle's body (a disc of r_b
+about the axle, inside B(p, ℓ + r_b)) then keeps a positive clearance to the true shapes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from srhc_drake.core.errors import InputError, PlanningError
+from srhc_drake.scenario import load_scenario
+from srhc_drake.scenario.world_settings import scenario_world
+
+
+@pytest.mark.parametrize("name, r", [("office_2d", 0.25), ("forest_room_3d", 0.25)])
+def test_padded_clearance_is_the_world_clearance_less_r_against_drake(name, r, tmp_path):
+    """c_r(x) = c(x) − r at random points: the padded world's obstacle part against Drake's
+    ComputeSignedDistanceToPoint over the true shapes less r, its workspace part the base's
+    less r, and the clearance their minimum."""
+    from tests.test_world_clearance import TOL, drake_signed_distances
+
+    sc = load_scenario(name)
+    inf = sc.inflated(r)
+    base, padded = scenario_world(sc), scenario_world(inf)
+    assert inf.world.pad == r and padded.pad == r and padded.base is base
+    lo, hi = base.extent()
+    X = np.random.default_rng(3).uniform(lo, hi, size=(120, sc.n))
+    from srhc_drake.world.shapes import Ellipsoid
+
+    # Drake has no 2-D ellipse (test_world_clearance checks ours by an independent method):
+    # its column is the base's; every other shape's is Drake's
+    drake = [
+        j for j, s in enumerate(base.obstacles) if not (isinstance(s, Ellipsoid) and sc.n == 2)
+    ]
+    per = base.signed_distances(X)
+    per[:, drake] = drake_signed_distances([base.obstacles[j] for j in drake], X, tmp_path)
+    ref = per.min(axis=1)
+    assert np.max(np.abs(padded.signed_distances(X) - (base.signed_distances(X) - r))) <= 1e-12
+    go, gw, idx = padded.clearance_parts(X)
+    assert np.max(np.abs(go - (ref - r))) <= TOL
+    bo, bw, bidx = base.clearance_parts(X)
+    assert np.max(np.abs(gw - (bw - r))) <= 1e-12 and np.array_equal(idx, bidx)
+    c = padded.clearance(X)
+    assert np.max(np.abs(c - (np.minimum(ref, bw) - r))) <= TOL
+    assert np.any(c < 0) and np.any(c > 0)
+    assert np.all(padded.error_bound_at(X) >= base.error_bound_at(X))
+
+
+def test_pad_adds_and_validates():
+    sc = load_scenario("office_2d")
+    twice = sc.inflated(0.1).inflated(0.15)
+    assert twice.world.pad == pytest.approx(0.25)
+    with pytest.raises(InputError) as exc:
+        sc.inflated(0.1, 0.2)
+    assert exc.value.field == "workspace_pad"
+    with pytest.raises(InputError) as exc:
+        load_scenario("paper_fig2").replace(
+            world=dataclasses.replace(load_scenario("paper_fig2").world, pad=0.1)
+        )
+    assert exc.value.field == "world.pad"
+
+
+def test_engine_collision_verdict_reads_the_pad():
+    """The batch engine's World arrays of a padded world are its base's with the pad added to
+    the footprint."""
+    from srhc_drake.engine.world_collision import world_arrays
+
+    sc = load_scenario("office_2d")
+    wa = world_arrays(scenario_world(sc.inflated(0.25)), 0.05)
+    assert wa.world is scenario_world(sc) and wa.footprint == pytest.approx(0.3)
+
+
+def test_footprint_that_covers_the_start_is_one_line():
+    from srhc_drake.diagrams.robots import make_robot
+
+    with pytest.raises(InputError) as exc:
+        make_robot(load_scenario("office_2d"), "unicycle", body_radius=1.0)
+    assert exc.value.field == "--look-ahead" and "\n" not in str(exc.value)
+
+
+def test_footprint_that_closes_the_doors_gives_one_line(capsys):
+    """The default unicycle (ℓ + r_b = 0.45 m) in office_2d: its 0.9 m doors close (no path in
+    the padded world): ``srhc run`` says so in one line."""
+    from srhc_drake.cli.main import main
+
+    code = main(["run", "office_2d", "--robot", "unicycle", "--out", "/tmp/_never_vehworld"])
+    assert code != 0
+    err = [ln for ln in capsys.readouterr().err.strip().splitlines() if ln.strip()]
+    assert len(err) == 1 and "no path" in err[0], err
+
+
+def test_unicycle_in_office_keeps_its_body_clear():
+    """A short seeded Drake run of the speed-limited unicycle (ℓ = 0.1, r_b = 0.15, v_max 2) in
+    office_2d, planned in the world padded by 0.25 m: the body's clearance to the true shapes
+    stays positive, the look-ahead point's stays in the padded free space."""
+    from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
+    from srhc_drake.diagrams.robots import make_robot
+    from srhc_drake.robots.lagging import LagTolerantGeodesicHorizon
+
+    sc = load_scenario("office_2d")
+    robot = make_robot(sc, "unicycle", look_ahead=0.1, body_radius=0.15, v_max=2.0)
+    w = robot.world
+    assert w.world.pad == pytest.approx(0.25)
+    variant = robot.default_controller
+    rh = robot.plan_source(seed=0)
+    assert isinstance(rh, LagTolerantGeodesicHorizon)
+    nav = build_navigation_diagram(
+        w, controller=variant, plant=robot.plant(), u_max=robot.law_bound(variant), plan=rh
+    )
+    r = simulate(w, 0, nav=nav, t_max=12.0)
+    rep = robot.report(r)
+    assert r.markov.switches >= 3
+    assert rep["body_min_clearance"] > 0 and not rep["body_collided"]
+    assert float(np.min(w.clearance(r.x))) > 0
+
+
+def test_recovery_replans_in_the_padded_world():
+    """The lag-tolerant geodesic recovery from a state near a wall plans in the padded world: its
+    first domain's ball keeps the clearance margin from the padded obstacles."""
+    from srhc_drake.diagrams.robots import make_robot
+    from srhc_drake.planning.clearance_conditions import certified_clearance
+
+    sc = load_scenario("office_2d")
+    robot = make_robot(sc, "unicycle", look_ahead=0.1, body_radius=0.15, v_max=2.0)
+    rh = robot.plan_source(seed=0)
+    rh.start()
+    x = np.array([3.557, 4.861])  # 0.39 m from the wall x = 4 (0.14 m in the padded world)
+    doms = rh.recover(x)
+    world = scenario_world(robot.world)
+    c = certified_clearance(world, np.array([d.center for d in doms]))
+    assert np.all(np.array([d.R for d in doms]) <= c + 1e-12)
+    assert np.linalg.norm(x - doms[0].center) < doms[0].R
+    assert len(rh.values) == 2 and rh.generation == 1
+
+
+def test_quadrotor_in_forest_room_flies_clear():
+    """A short seeded Drake run of the quadrotor in forest_room_3d (padded by 0.25 m): its centre
+    of mass keeps more than the footprint from the true shapes."""
+    from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
+    from srhc_drake.diagrams.robots import QUADROTOR_MARGIN, make_robot
+
+    sc = load_scenario("forest_room_3d")
+    robot = make_robot(sc, "quadrotor")
+    w = robot.world
+    variant = robot.default_controller
+    nav = build_navigation_diagram(
+        w, controller=variant, plant=robot.plant(), u_max=robot.law_bound(variant),
+        plan=robot.plan_source(seed=0),
+    )  # fmt: skip
+    r = simulate(w, 0, nav=nav, t_max=3.0)
+    rep = robot.report(r)
+    assert rep["footprint_margin"] == QUADROTOR_MARGIN
+    assert rep["body_min_clearance"] > 0 and r.markov.switches >= 1
+
+
+def test_no_path_is_a_planning_error():
+    from srhc_drake.planning.plan_selection import plan_scenario
+
+    with pytest.raises(PlanningError, match="no path"):
+        plan_scenario(load_scenario("office_2d").inflated(0.45))
