@@ -1,8 +1,8 @@
 """Every way a world scenario (shapes, scene file, occupancy map, BARN) reaches a run plans with the
 geodesic planner, never with the navigation function's receding horizon (issue 23): the Drake
 diagram's default plan source (``srhc run``, ``srhc diagram``), its recovery, ``srhc montecarlo
---engine drake``; the modes that cannot (a vehicle's footprint, the ball design at a rate, the
-ball sensing planner) refuse with one line.
+--engine drake``; the modes that cannot (a footprint that covers the start, the ball design at a
+rate, the ball sensing planner) refuse with one line.
 
 Each domain handed to a run must keep ``R_i ≤ ĉ(x_i) − clearance_margin`` (ĉ the world's certified
 clearance, World.clearance less its error bound), and the domains are those of
@@ -149,9 +149,11 @@ def test_sampled_naive_run_follows_the_geodesic_plan():
 
 
 def _vehicle(sc):
+    """A footprint that leaves no free space at the start (the vehicles themselves are offered in
+    world scenarios, padded by the footprint: tests/test_world_vehicles.py)."""
     from srhc_drake.diagrams.robots import make_robot
 
-    return make_robot(sc, "unicycle")
+    return make_robot(sc, "unicycle", body_radius=1.0)
 
 
 def _ball_design(sc):
@@ -168,7 +170,7 @@ def _ball_sensing(sc):
 
 @pytest.mark.parametrize(
     "call, field",
-    [(_vehicle, "--robot"), (_ball_design, "u_max"), (_ball_sensing, "sensing.radius")],
+    [(_vehicle, "--look-ahead"), (_ball_design, "u_max"), (_ball_sensing, "sensing.radius")],
     ids=["vehicle", "ball-design-at-a-rate", "ball-sensing"],
 )
 def test_modes_without_world_support_refuse_in_one_line(call, field):

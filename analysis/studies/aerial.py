@@ -263,10 +263,12 @@ def aerial_study(scenario, *, q_vs=QS, winds=WINDS, runs=1000, seed=0, t_max=60.
     t0 = time.perf_counter()
     # srhc run's setup (docs/robots.md, "Vehicles that lag"): the plan with the 0.2 m margin and
     # the lag-tolerant recovery, the bounded law capped at ‖u‖ ≤ QUADROTOR_U_MAX
+    from srhc_drake.robots.lagging import LagTolerantRecedingHorizon
+
     robot = make_robot(scenario, "quadrotor")
     rh = robot.plan_source()
-    if rh is None:  # the quadrotor's setup always has its lag-tolerant receding horizon
-        raise RuntimeError("the quadrotor robot has no plan source")
+    if not isinstance(rh, LagTolerantRecedingHorizon):  # a ball world's lag-tolerant horizon
+        raise RuntimeError("the quadrotor's batch runs in a ball world (no lag-tolerant horizon)")
     sigma = float(world.sigma_matrix()[0, 0])
     pb = simulate_aerial_batch(world, runs, seed, vehicle="point", t_max=t_max, planner=rh,
                                u_max=QUADROTOR_U_MAX)  # fmt: skip

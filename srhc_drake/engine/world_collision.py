@@ -40,7 +40,7 @@ inside the free space, so the full test is rare.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -65,9 +65,7 @@ WS_NONE, WS_FACES, WS_BALL = 0, 1, 2
 class WorldArrays:
     """The arrays of a world as the engine kernels take them (one by one, never in a tuple)."""
 
-    def __init__(
-        self, world: World | MapWorld | PaddedWorld | None = None, footprint: float = 0.0
-    ):
+    def __init__(self, world: World | MapWorld | PaddedWorld | None = None, footprint: float = 0.0):
         if world is None:
             self.kinds = np.zeros(0, dtype=np.int64)
             self.starts = np.zeros(0, dtype=np.int64)
@@ -90,9 +88,10 @@ class WorldArrays:
             return
         from srhc_drake.world.padded import PaddedWorld
 
+        base: Any = world
         if isinstance(world, PaddedWorld):  # a padded world: its base, inflated by the pad too
-            world, footprint = world.base, float(footprint) + world.pad
-        w = _as_shape_world(world)
+            base, footprint = world.base, float(footprint) + world.pad
+        w = _as_shape_world(base)
         self.kinds, self.starts, self.P = w._kinds, w._starts, w._P
         self.items = w._all
         self.ws_kind, self.ws_P = int(w._ws_kind), w._ws_P

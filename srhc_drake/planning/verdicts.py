@@ -378,7 +378,7 @@ def _check_v_decrease(
         )
     margins, dvs, vals = [], [], []
     chains = _generations(segs)
-    Vs = list(Vf) if isinstance(Vf, list | tuple) else [Vf] * len(chains)
+    Vs: list[Any] = list(Vf) if isinstance(Vf, list | tuple) else [Vf] * len(chains)
     if len(Vs) != len(chains):
         why = {"reason": f"{len(Vs)} generation V for {len(chains)} generations"}
         return Check(None, None, dict(why)), Check(None, None, dict(why))

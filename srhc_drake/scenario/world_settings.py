@@ -37,7 +37,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -173,7 +173,7 @@ def _build(w: WorldSettings, n: int):
     return world
 
 
-def scenario_world(scenario: "Scenario") -> "World | MapWorld | PaddedWorld":
+def scenario_world(scenario: "Scenario") -> "World | MapWorld":
     """The world of ``scenario`` (module docstring), cached per ``world`` entry (grown by
     ``world.pad`` when it is positive); for a ball
     scenario its balls and ball workspace as a :class:`srhc_drake.world.World`."""
@@ -197,7 +197,9 @@ def scenario_world(scenario: "Scenario") -> "World | MapWorld | PaddedWorld":
         from srhc_drake.world.padded import PaddedWorld
 
         _CACHE[pkey] = PaddedWorld(_CACHE[key], r)
-    return _CACHE[pkey]
+    # the padded world has the clearance interface of the other two (typed as them: every
+    # reader of a scenario's world takes World | MapWorld and reads only that interface)
+    return cast("World | MapWorld", _CACHE[pkey])
 
 
 def bounding_ball(world: "World | MapWorld | PaddedWorld") -> tuple[list[float], float]:

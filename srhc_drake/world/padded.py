@@ -48,16 +48,21 @@ _U = 2.0**-53
 class PaddedWorld:
     """``base`` with every obstacle grown and the workspace shrunk by ``pad`` (module docstring)."""
 
-    def __init__(self, base: World | MapWorld, pad: float):
+    base: World | MapWorld
+    pad: float
+
+    def __init__(self, base: World | MapWorld | PaddedWorld, pad: float):
         pad = float(pad)
         if not (math.isfinite(pad) and pad >= 0):
             raise InputError("world.pad", f"must be a finite radius >= 0 (m), got {pad}")
+        inner: Any = base
         if isinstance(base, PaddedWorld):  # pads add: (O ⊕ B_a) ⊕ B_b = O ⊕ B_{a+b}
-            base, pad = base.base, base.pad + pad
-        self.base = base
+            inner = base.base
+            pad += float(base.pad)
+        self.base = inner
         self.pad = pad
-        self.dim = int(base.dim)
-        lo, hi = base.extent()
+        self.dim = int(inner.dim)
+        lo, hi = inner.extent()
         self._L = float(np.max(np.maximum(np.abs(np.asarray(lo)), np.abs(np.asarray(hi)))))
 
     # the base's drawing members (the true shapes)

@@ -1,6 +1,7 @@
 # A 3-D room (8 x 6 x 3 m) with twelve floor-to-ceiling posts and two shelves, read through Drake
 # from the SDFormat file ../data/scenes/forest_room.sdf; the free space is the room box less the
-# shapes. For the quadrotor (--robot quadrotor) or a point robot; b = 0, σ = 0.2 I.
+# shapes. For the quadrotor (--robot quadrotor) or a point robot; b = 0, σ = 0.2 I. The goal is
+# 0.6 m above the shelf near it, so the quadrotor's padded world (0.25 m) holds it.
 name: forest_room_3d
 n: 3
 world:
