@@ -85,21 +85,22 @@ def run(args: argparse.Namespace) -> int:
     st = BarnSettings(footprint=float(args.footprint))
     if args.time_penalty is not None:
         st.time_penalty = float(args.time_penalty)
+    if args.drake is not None:  # checked before the study: a bad flag costs no runs
+        if args.rate is not None or args.sensing is not None:
+            raise InputError("drake", "the Drake runs are of the continuous-time study")
+        integer("drake", args.drake, minimum=2)
+    worlds = parse_worlds(args.worlds)
     doc = barn_study(
-        parse_worlds(args.worlds), runs=args.runs, seed=args.seed, settings=st, rate=args.rate,
-        u_max=args.u_max, sensing=args.sensing,
+        worlds, runs=args.runs, seed=args.seed, settings=st, rate=args.rate, u_max=args.u_max,
+        sensing=args.sensing,
     )  # fmt: skip
     table = markdown_table(doc)
     if args.drake is not None:
         from srhc_drake.analysis.studies.barn_drake import barn_drake_agreement, drake_lines
 
-        if args.rate is not None or args.sensing is not None:
-            raise InputError("drake", "the Drake runs are of the continuous-time study")
-        integer("drake", args.drake, minimum=2)
         doc["drake"] = barn_drake_agreement(
-            parse_worlds(args.worlds), n_drake=args.drake, n_batch=args.runs, seed=args.seed,
-            settings=st,
-        )  # fmt: skip
+            worlds, n_drake=args.drake, n_batch=args.runs, seed=args.seed, settings=st
+        )
         table += "\n\n" + drake_lines(doc["drake"])
     print(table)
     if args.markdown:

@@ -192,7 +192,6 @@ ANALYSIS_TO_ANNOTATE: dict[str, set[str]] = {
         "open_chunks",
     },
     "analysis/studies/barn.py": {"barn_plan", "barn_study"},
-    "analysis/studies/barn_drake.py": {"barn_drake_agreement", "barn_scenario"},
     "analysis/studies/barn_rate.py": {"barn_rate_study"},
     "analysis/studies/barn_sensing.py": {"barn_sensing_study", "sensing_plan"},
     "analysis/studies/barn_worlds.py": {

@@ -179,3 +179,30 @@ def test_world_design_time_penalty_runs_through_the_design_command():
             assert code == (1 if r <= 0.6 + des.shell else 2)
             np.testing.assert_allclose(u, -u_max * x / r, rtol=1e-12)
     assert checked > 20
+
+
+def test_barn_drake_runs_every_shipped_world_when_none_is_named(monkeypatch):
+    """``srhc barn --drake N`` without ``--worlds`` passes ``None``: every shipped world (it
+    crashed with a TypeError after the whole batch study)."""
+    import srhc_drake.world.barn as barn
+    from srhc_drake.analysis.studies.barn_drake import barn_drake_agreement
+
+    monkeypatch.setattr(barn, "BARN_WORLD_IDS", (0,))
+    doc = barn_drake_agreement(None, n_drake=2, n_batch=100)
+    assert [r["world"] for r in doc["rows"]] == [0]
+    assert doc["summary"]["drake_runs"] == 2
+
+
+def test_a_bad_drake_flag_is_refused_before_the_study(monkeypatch, capsys):
+    """A bad ``--drake`` costs no runs: one line and exit 2 before the batch study starts."""
+    import srhc_drake.analysis.studies.barn as study
+    from srhc_drake.cli.main import main
+
+    def no_study(*args, **kwargs):
+        raise AssertionError("the study ran before the flag was checked")
+
+    monkeypatch.setattr(study, "barn_study", no_study)
+    assert main(["barn", "--worlds", "0", "--runs", "10", "--drake", "1"]) == 2
+    assert main(["barn", "--worlds", "0", "--runs", "10", "--drake", "5", "--sensing", "2"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all("drake" in line for line in err)

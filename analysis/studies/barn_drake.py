@@ -20,12 +20,19 @@ from __future__ import annotations
 import math
 import time
 
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from srhc_drake.analysis.studies.barn_worlds import BarnSettings
+    from srhc_drake.scenario import Scenario
 
 __all__ = ["barn_scenario", "barn_drake_agreement", "drake_lines"]
 
 
-def barn_scenario(n: int, st):
+def barn_scenario(n: int, st: BarnSettings) -> Scenario:
     """The :class:`~srhc_drake.scenario.model.Scenario` of the Drake runs of BARN world n
     (module docstring)."""
     import yaml
@@ -55,20 +62,28 @@ def barn_scenario(n: int, st):
     return scenario_from_yaml(yaml.safe_dump(doc))
 
 
-def barn_drake_agreement(ids, *, n_drake: int = 100, n_batch: int = 10000, seed: int = 0,
-                         settings=None, progress=None) -> dict:  # fmt: skip
-    """Per world the Drake runs, their verdicts and their agreement with the batch runs."""
+def barn_drake_agreement(
+    ids: Sequence[int] | None,
+    *,
+    n_drake: int = 100,
+    n_batch: int = 10000,
+    seed: int = 0,
+    settings: BarnSettings | None = None,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+) -> dict[str, Any]:
+    """Per world the Drake runs, their verdicts and their agreement with the batch runs
+    (``ids``: BARN world ids; ``None``: every shipped world)."""
     from srhc_drake.analysis.studies.agreement import compare_samples
     from srhc_drake.analysis.studies.barn import barn_plan
     from srhc_drake.analysis.studies.barn_worlds import TIME_LIMIT, BarnSettings, barn_world
     from srhc_drake.diagrams.builder import build_navigation_diagram, simulate
     from srhc_drake.engine.api import simulate_batch
     from srhc_drake.planning.verdicts import check_run
-    from srhc_drake.world.barn import BARN_GOAL, BARN_START
+    from srhc_drake.world.barn import BARN_GOAL, BARN_START, BARN_WORLD_IDS
 
     st = settings or BarnSettings()
     rows = []
-    for n in ids:
+    for n in BARN_WORLD_IDS if ids is None else ids:
         world = barn_world(n)
         doms, info, method = barn_plan(n, world, st)
         row = {"world": int(n), "plan_method": method, "certified": bool(info.get("certified"))}
