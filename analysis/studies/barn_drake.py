@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 import time
-
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
