@@ -123,7 +123,12 @@ def test_montecarlo_drake_engine_uses_the_geodesic_horizon(monkeypatch):
     from srhc_drake.diagrams import builder
 
     sc = load_scenario("office_2d")
-    sc = sc.replace(simulation=dataclasses.replace(sc.simulation, t_max=2.0))
+    # without the scenario's time penalty the bounded law leaves no outer sphere in 2 s, so the
+    # source still holds its first generation (the study's plan) at the end
+    sc = sc.replace(
+        simulation=dataclasses.replace(sc.simulation, t_max=2.0),
+        controller=dataclasses.replace(sc.controller, time_penalty=0.0),
+    )
     plan = plan_scenario(sc)
     seen = []
     real = builder.build_navigation_diagram
@@ -185,3 +190,20 @@ def test_cli_run_at_a_rate_with_a_bound_refuses_a_world(capsys):
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "srhc barn" in err[0]
+
+
+@pytest.mark.parametrize("name", ["office_2d", "two_rooms_map"])
+def test_montecarlo_of_a_shipped_world_scenario_reaches_the_goal(name, tmp_path):
+    """``srhc montecarlo`` of a shipped world scenario: its per-run verdicts check (19) with the
+    plan's geodesic V (they asked the box or map workspace for a ball's centre: KeyError), and
+    the scenario's law (σ = 0.1, time penalty q = 50) arrives well before t_max in every run
+    (without q every run timed out)."""
+    import json
+
+    from srhc_drake.cli.main import main
+
+    out = tmp_path / "mc.json"
+    assert main(["montecarlo", name, "--runs", "20", "--quiet", "--json", str(out)]) == 0
+    study = json.loads(out.read_text())["studies"]["exact"]
+    assert study["successes"] == 20 and study["collisions"] == 0 and study["timeouts"] == 0
+    assert study["verdicts"]["all_hold"] == 20

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from srhc_drake.planning.geodesic import GeodesicValue
     from srhc_drake.planning.navigation import NavigationFunction
     from srhc_drake.scenario import Scenario
 
@@ -39,7 +40,7 @@ class StudyContext:
     fan: int
     engine_options: dict
     tables: list | None = None
-    nav: NavigationFunction | None = None
+    nav: NavigationFunction | GeodesicValue | None = None
     cache: dict = field(default_factory=dict, repr=False)
 
     def __getstate__(self) -> dict[str, Any]:
@@ -53,11 +54,13 @@ class StudyContext:
             d["nav"] = None
         return d
 
-    def navigation(self) -> NavigationFunction | None:
-        """The plan's navigation function (for the verdicts; None without verdicts or a plan
-        that has none), built once."""
+    def navigation(self) -> NavigationFunction | GeodesicValue | None:
+        """The plan's V for the verdicts' check of (19), built once: its navigation function, or
+        for a geodesic plan (a world scenario) its geodesic cost-to-go
+        (:meth:`~srhc_drake.planning.plan.Plan.value_function`); None without verdicts or for a
+        plan that has none."""
         from srhc_drake.planning.plan import Plan
 
         if self.nav is None and self.verdicts and isinstance(self.plan, Plan):
-            self.nav = self.plan.navigation_function()
+            self.nav = self.plan.value_function(self.scenario)
         return self.nav

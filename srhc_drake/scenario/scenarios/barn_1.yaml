@@ -10,5 +10,5 @@ goal_tolerance: 0.1
 drift: {kind: zero}
 diffusion: {kind: scalar, scale: 0.1}
 planner: {spacing: 0.5, eps_max: 0.1, R_max: 1.0}
-controller: {variant: exact, M: 5.0}
+controller: {variant: exact, M: 5.0, time_penalty: 50.0}  # σ = 0.1: without q the exact law takes ~R²/σ² = 100 s per domain
 seed: 0
