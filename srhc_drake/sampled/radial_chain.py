@@ -10,23 +10,26 @@ Z ~ N(0, I_n). Its radius r' = ‖ρe + s√Δ Z‖ has the non-central chi law,
 
 which depends on r only through |ρ(r)| and increases with it (the non-central χ² is
 stochastically increasing in its non-centrality). So r_k is a Markov chain on [0, ∞): it is
-absorbed at r ≤ ε (the switch, rule 1), it is *lost* beyond R + w, and from a sample at r a
-collision within the period has probability at most
+absorbed at r ≤ ε (the switch, rule 1), it is *lost* beyond the grid's top r_top, and from a
+sample at r a collision within the period has probability at most
 
-    c(r) = J · halfspace_passage(δ + R + w − r)  +  ball_exit_bound(δ_W + R + w − r)
+    c(r) = Σ_j halfspace_passage(g_j − r_max, v=0) + ball_exit_bound(g_W − r_max, v=0),
+    r_max = max(r, |ρ(r)|)
 
-(with sensing J · halfspace is replaced by one ball_exit_bound(δ + R + w − r)), because the
-recovery ball B̄(c, R + w) keeps δ from every obstacle and δ_W from the workspace boundary, so a
-point at radius r keeps δ + R + w − r and δ_W + R + w − r (docs/sampled_data.md §4).
+(with sensing the obstacle terms are one ball_exit_bound(g_S − r_max, v=0)), g_j = ‖c − o_j‖ − ρ_j,
+g_W = R_W − ‖c − c_W‖: the deterministic part c + (r − m t)e, t ∈ [0, Δ], of the path stays
+within r_max of c, so only the noise must cover the rest (docs/sampled_data.md §8; each term is
+also at most the direction-free one, drift u_max toward the obstacle from radius r).
 
 **The value functions.** With W_t(r) the probability of a collision or a lost sample within t
 periods from r (before the switch), the Markov property gives W_{t+1}(r) ≤ min(1, c(r) + E_r
 W_t(r')), W_0 = 0. On a grid ε = r_0 < … < r_N = R + w (R a grid point) with cells
 C_j = (r_{j−1}, r_j], let H be nondecreasing in j with H(j) ≥ W_t on C_j; then for r ∈ C_j
 
-    c(r) + E_r[W_t(r')] ≤ c(r_j) + E_{ρ̄_j}[H̃(r')],   ρ̄_j ≥ sup_{r ∈ C_j} |ρ(r)|,
+    c(r) + E_r[W_t(r')] ≤ c_j + E_{ρ̄_j}[H̃(r')],   ρ̄_j ≥ sup_{r ∈ C_j} |ρ(r)|,
 
-H̃ = H on the cells, 0 below ε, 1 beyond R + w (nondecreasing, and r' is stochastically largest at
+c_j = c at r_max = max(r_j, ρ̄_j) (every gap term decreases in r_max),
+H̃ = H on the cells, 0 below ε, 1 beyond r_top (nondecreasing, and r' is stochastically largest at
 the largest |ρ|), and the running maximum over j keeps the new H nondecreasing. ρ̄_j comes from
 interval bounds of m on the cell: with g decreasing and |g'| decreasing in r,
 m ∈ [s²|g'(r_j)|/(g(r_{j−1}) + κ), s²|g'(r_{j−1})|/(g(r_j) + κ)] ∩ [0, u_max], κ = 1/expm1(M)
@@ -142,18 +145,30 @@ def _tails(rho, grid, s2dt, n):
     return np.clip(out, 0.0, 1.0)
 
 
-def _cost(top, gaps, ws_gap, sense_gap, n, s2, dt, u_max):
-    """c(r_j) per cell at its upper end r_j (where every gap is smallest): Σ_j
-    halfspace_passage(g_j − r_j) + ball_exit_bound(g_W − r_j) (+ ball_exit_bound(g_S − r_j) with
-    sensing), at most 1."""
+def _cost(grid, rho, gaps, ws_gap, sense_gap, n, s2, dt, u_max, radial=True):
+    """c_j ≥ P(collision within the period | a sample in C_j), per cell (docs/sampled_data.md §8).
+
+    The deterministic part of the path from a sample at r ∈ C_j stays within radius
+    r_max = max(r, |ρ(r)|) ≤ max(r_j, ρ̄_j) of c (the held command is radial), so obstacle j,
+    inside the half-space n_j·(y − c) ≥ g_j, needs the driftless passage
+    halfspace_passage(g_j − r_max, v = 0) and the workspace (and, with sensing, the sensed ball)
+    ball_exit_bound(g − r_max, v = 0); each term is also bounded by the old, direction-free term
+    at the cell's top (drift u_max toward the obstacle from radius r_j), and the smaller is
+    taken. At most 1. ``radial=False``: the direction-free term alone (the bound before issue 24,
+    kept for comparison)."""
     v = float(u_max)
+    top = grid[1:]
+    reach = np.maximum(top, rho) if radial else np.full(top.shape, np.inf)
     c = np.empty(top.size)
-    for k, r in enumerate(top):
-        p = sum(halfspace_passage(g - r, v, s2, dt) for g in gaps)
-        if ws_gap is not None:
-            p += ball_exit_bound(ws_gap - r, v, s2, dt, n)
-        if sense_gap is not None:
-            p += ball_exit_bound(sense_gap - r, v, s2, dt, n)
+    for k in range(top.size):
+        r, a = float(top[k]), float(reach[k])
+        p = sum(
+            min(halfspace_passage(g - a, 0.0, s2, dt), halfspace_passage(g - r, v, s2, dt))
+            for g in gaps
+        )
+        for g in (ws_gap, sense_gap):
+            if g is not None:
+                p += min(ball_exit_bound(g - a, 0.0, s2, dt, n), ball_exit_bound(g - r, v, s2, dt, n))
         c[k] = min(1.0, p)
     return c
 
@@ -208,7 +223,7 @@ def domain_chain(
     Q = _tails(rho, grid, s2 * dt, n)  # (N, N + 1)
     P = np.clip(Q[:, :-1] - Q[:, 1:], 0.0, 1.0)  # into cell m
     lost = Q[:, -1]
-    cost = _cost(grid[1:], gaps, workspace_gap, sensing_gap, n, s2, dt, u_max)
+    cost = _cost(grid, rho, gaps, workspace_gap, sensing_gap, n, s2, dt, u_max)
     j0 = int(np.searchsorted(grid, entry, side="left")) - 1  # cell holding entry
     j0 = min(max(j0, 0), N - 1)
 
