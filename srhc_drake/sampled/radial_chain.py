@@ -168,7 +168,9 @@ def _cost(grid, rho, gaps, ws_gap, sense_gap, n, s2, dt, u_max, radial=True):
         )
         for g in (ws_gap, sense_gap):
             if g is not None:
-                p += min(ball_exit_bound(g - a, 0.0, s2, dt, n), ball_exit_bound(g - r, v, s2, dt, n))
+                p += min(
+                    ball_exit_bound(g - a, 0.0, s2, dt, n), ball_exit_bound(g - r, v, s2, dt, n)
+                )
         c[k] = min(1.0, p)
     return c
 
