@@ -64,7 +64,7 @@ from srhc_drake.sampled.bounds import ball_exit_bound, halfspace_passage
 if TYPE_CHECKING:
     from srhc_drake.sampled.design import SampledDesign
 
-__all__ = ["DomainChain", "domain_chain", "run_bound", "ETA"]
+__all__ = ["DomainChain", "domain_chain", "run_bound", "default_cells", "default_step", "ETA"]
 
 #: floating-point allowance per period on the value functions (see the module docstring)
 ETA = 1e-12
@@ -73,6 +73,9 @@ ETA = 1e-12
 #: end (U is nonincreasing); it only loosens the bound where a domain has not converged by then
 #: (at 1 kHz on ``paper_fig2`` the iteration would otherwise run K = 2·10⁴ periods per domain)
 MAX_ITERATIONS = 6000
+#: the most k-step products of the fine-grid computation (``step`` > 1): a product costs N² per
+#: column whatever k is, so it may run up to max(MAX_ITERATIONS, MAX_STEPS·k) periods
+MAX_STEPS = 800
 
 
 @dataclass(frozen=True)
@@ -175,6 +178,97 @@ def _cost(grid, rho, gaps, ws_gap, sense_gap, n, s2, dt, u_max, radial=True):
     return c
 
 
+def _banded_ordered(rho, grid, s2dt, n, width=9.0):
+    """Q̃ ≥ Q, with rows stochastically ordered, from the band of a few s√Δ around ρ̂_j only
+    (docs/sampled_data.md §8, "Fine grids"). ρ̂ = running maximum of ρ̄ (still ≥ sup |ρ| on
+    C_j), band [ρ̂_j − 9σ, ρ̂_j + σ√(χ²_n upper 10⁻¹⁸ point)], σ = s√Δ. Outside it the mass is
+    moved up: Q̃_{j,m} = 1 below the band (the mass under it goes to the band's lowest cell) and
+    the floor T_j = max_{i≤j} Q_{i,hi_i} above it (the tail beyond the band goes to 1), also
+    inside the band (Q̃ = max(Q, T_j)). Then Q̃ ≥ Q, nonincreasing in m, nondecreasing in j."""
+    rho = np.maximum.accumulate(rho)
+    sd = math.sqrt(s2dt)
+    up = sd * math.sqrt(stats.chi2.isf(1e-18, n))
+    N = rho.size
+    lo = np.searchsorted(grid, rho - width * sd, side="right") - 1  # r_lo ≤ ρ̂ − 9σ (or 0)
+    lo = np.clip(lo, 0, N)
+    hi = np.clip(np.searchsorted(grid, rho + up, side="left"), 0, N)  # r_hi ≥ ρ̂ + up (or N)
+    hi = np.maximum(hi, lo)
+    counts = hi - lo + 1
+    rows = np.repeat(np.arange(N), counts)
+    cols = np.concatenate([np.arange(a, b + 1) for a, b in zip(lo, hi, strict=True)])
+    x = grid[cols] ** 2 / s2dt
+    nc = rho[rows] ** 2 / s2dt
+    q = np.empty(x.shape)
+    zero = nc < 1e-300
+    q[zero] = stats.chi2.sf(x[zero], n)
+    q[~zero] = stats.ncx2.sf(x[~zero], n, nc[~zero])
+    q = np.clip(q, 0.0, 1.0)
+    ends = np.cumsum(counts) - 1
+    T = np.maximum.accumulate(q[ends])
+    Qt = np.ones((N, N + 1))
+    Qt[rows, cols] = np.maximum(q, T[rows])
+    above = np.arange(N + 1)[None, :] > hi[:, None]
+    Qt = np.where(above, T[:, None], Qt)
+    # nonincreasing in m, then nondecreasing in j (both only raise Q̃ beyond rounding)
+    return np.maximum.accumulate(np.minimum.accumulate(Qt, axis=1), axis=0)
+
+
+def _power_iterate(P, base, j0, periods, stop, step, tol):
+    """The four sequences of :func:`domain_chain` advanced ``step`` = 2^k periods at a time:
+    with P mapping nondecreasing vectors to nondecreasing ones and ``base`` nondecreasing, the
+    per-period step H ↦ base + P H needs no running maximum, so ``step`` periods are
+    H ↦ b_k + P^k H, b_k = Σ_{i<k} P^i base (by squaring); after each k-step min(1, running
+    max) (both only raise H, and keep it nondecreasing). Floating point: nonnegative products
+    of length N err by at most γ_N = N·2⁻⁵³/(1 − N·2⁻⁵³) relative, so P^k and b_k by (k − 1)γ_N
+    and the k-step by kγ_N more (H ≤ 1, rows of P^k ≤ 1): 2kγ_N is added per k-step. Returns
+    (H, survival at every period as a staircase, periods iterated)."""
+    N = P.shape[0]
+    A, b = P.copy(), base.copy()
+    k = 1
+    while k < step:
+        b = b + A @ b
+        A = A @ A
+        k *= 2
+    u = N * 2.0**-53
+    fp = 2.0 * k * u / (1.0 - u)
+    H = np.zeros((N, 4))
+    H[:, 1] = H[:, 3] = 1.0
+    surv = [1.0]
+    t = 0
+    while t < stop:
+        H = np.minimum(1.0, np.maximum.accumulate(b + fp + A @ H, axis=0))
+        t += k
+        lo_r, hi_r, lo_l, hi_l = H[j0]
+        surv.extend([surv[-1]] * (k - 1) + [hi_l])  # U is nonincreasing: U_{t−k} bounds U_{t−k+i}
+        if hi_r - lo_r <= tol * lo_r and hi_l - lo_l <= tol * max(lo_l, 1e-300):
+            break
+    return H, np.asarray(surv[: max(t, 0) + 1]), t
+
+
+def _period_iterate(rho, grid, s2, dt, n, cost, j0, periods, stop, tol):
+    """The four sequences of :func:`domain_chain`, one matrix product per period: risk from 0
+    and from 1, lost only (c ≡ 0) from 0 and from 1. Returns (H, survival, periods iterated)."""
+    N = rho.size
+    Q = _tails(rho, grid, s2 * dt, n)  # (N, N + 1)
+    P = np.clip(Q[:, :-1] - Q[:, 1:], 0.0, 1.0)  # into cell m
+    lost = Q[:, -1]
+
+    base = np.stack([cost, cost, np.zeros(N), np.zeros(N)], axis=1) + lost[:, None] + ETA
+    H = np.zeros((N, 4))
+    H[:, 1] = H[:, 3] = 1.0
+    surv = np.empty(periods + 1)
+    surv[0] = 1.0
+    t = 0
+    while t < stop:
+        H = np.minimum(1.0, np.maximum.accumulate(base + P @ H, axis=0))
+        t += 1
+        lo_r, hi_r, lo_l, hi_l = H[j0]
+        surv[t] = hi_l
+        if hi_r - lo_r <= tol * lo_r and hi_l - lo_l <= tol * max(lo_l, 1e-300):
+            break
+    return H, surv[: t + 1], t
+
+
 def domain_chain(
     *,
     eps: float,
@@ -194,6 +288,7 @@ def domain_chain(
     tol: float = 1e-3,
     q: float = 0.0,
     max_iterations: int | None = None,
+    step: int = 1,
 ) -> DomainChain:
     """The bounds of the module docstring for one domain (centre c, ε, R, penalty M) entered at
     radius ``entry``, over at most ``periods`` periods (K), on about ``cells`` cells.
@@ -203,7 +298,9 @@ def domain_chain(
     a distance from c within which there is none (one ball-exit term covers them all). The grid
     runs from ε to r_top = min(every gap, R + ``reach``), beyond which the value is 1. The
     iteration stops early where the two sequences agree within ``tol`` relative (the upper one is
-    then stated, which is valid at every horizon)."""
+    then stated, which is valid at every horizon). ``step`` > 1 (a power of 2): the fine-grid
+    computation, banded ordered tails and ``step`` periods per product
+    (:func:`_banded_ordered`, :func:`_power_iterate`; the survival curve is then a staircase)."""
     if not (0 < eps < R and n >= 2 and s2 > 0 and dt > 0 and u_max > 0):
         raise InputError("domain", f"needs 0 < ε < R and n ≥ 2 (ε={eps}, R={R}, n={n})")
     gaps = [float(g) for g in np.atleast_1d(np.asarray(obstacle_gaps, float))]
@@ -222,33 +319,21 @@ def domain_chain(
     grid = np.concatenate([np.linspace(eps, R, n_in + 1), np.linspace(R, r_top, n_out + 1)[1:]])
     N = grid.size - 1
     rho = _rho_bound(grid, n_in, eps, R, n, s2, M, u_max, dt, q)
-    Q = _tails(rho, grid, s2 * dt, n)  # (N, N + 1)
-    P = np.clip(Q[:, :-1] - Q[:, 1:], 0.0, 1.0)  # into cell m
-    lost = Q[:, -1]
-    cost = _cost(grid, rho, gaps, workspace_gap, sensing_gap, n, s2, dt, u_max)
     j0 = int(np.searchsorted(grid, entry, side="left")) - 1  # cell holding entry
     j0 = min(max(j0, 0), N - 1)
-
-    # the four sequences side by side, one matrix product per period: risk from 0 and from 1,
-    # lost only (c ≡ 0) from 0 and from 1
-    base = np.stack([cost, cost, np.zeros(N), np.zeros(N)], axis=1) + lost[:, None] + ETA
-    H = np.zeros((N, 4))
-    H[:, 1] = H[:, 3] = 1.0
-    surv = np.empty(periods + 1)
-    surv[0] = 1.0
-    t = 0
     stop = periods if max_iterations is None else min(periods, int(max_iterations))
-    while t < stop:
-        H = np.minimum(1.0, np.maximum.accumulate(base + P @ H, axis=0))
-        t += 1
-        lo_r, hi_r, lo_l, hi_l = H[j0]
-        surv[t] = hi_l
-        if hi_r - lo_r <= tol * lo_r and hi_l - lo_l <= tol * max(lo_l, 1e-300):
-            break
+    cost = _cost(grid, rho, gaps, workspace_gap, sensing_gap, n, s2, dt, u_max)
+    if step > 1:
+        Q = _banded_ordered(rho, grid, s2 * dt, n)
+        P = np.clip(Q[:, :-1] - Q[:, 1:], 0.0, 1.0)
+        cost = np.maximum.accumulate(cost)
+        base = np.stack([cost, cost, np.zeros(N), np.zeros(N)], axis=1) + Q[:, -1:] + ETA
+        H, surv, t = _power_iterate(P, base, j0, periods, stop, int(step), tol)
+    else:
+        H, surv, t = _period_iterate(rho, grid, s2, dt, n, cost, j0, periods, stop, tol)
     lo_r, hi_r, lo_l, hi_l = H[:, 0], H[:, 1], H[:, 2], H[:, 3]
-    surv = surv[: t + 1]
-    risk = float(lo_r[j0] if t == periods else hi_r[j0])
-    lost_b = float(lo_l[j0] if t == periods else hi_l[j0])
+    risk = float(lo_r[j0] if t >= periods else hi_r[j0])
+    lost_b = float(lo_l[j0] if t >= periods else hi_l[j0])
     survival = surv
     return DomainChain(
         risk=min(1.0, risk),
@@ -328,15 +413,29 @@ def _sum_tail(parts, K: int) -> float:
 
 
 def default_cells(rate_hz: float) -> int:
-    """The grid of :func:`run_bound`: 240 cells up to 100 Hz, 480 for (100, 250] Hz (the cell
-    bias, up to one cell width per period, grows against the pull m(r)Δ as Δ falls: at 200 Hz
-    on ``paper_fig2`` the time-out bound is 1.4e-3 at 240 cells, 1.0e-5 at 480, 9 s), 240
-    above (no affordable grid makes the bound useful there: the cost grows with the square of
-    the cells times the periods; docs/sampled_data.md §8)."""
-    return 480 if 100.0 < float(rate_hz) <= 250.0 else 240
+    """The grid of :func:`run_bound`: 240 cells up to 100 Hz, 480 for (100, 250] Hz, 960 above
+    (the cell bias, up to one cell width per period, grows against the pull m(r)Δ as Δ falls;
+    above 100 Hz the fine-grid computation of :func:`default_step` keeps the cost down;
+    docs/sampled_data.md §8)."""
+    r = float(rate_hz)
+    return 240 if r <= 100.0 else (480 if r <= 250.0 else 960)
 
 
-def run_bound(design: SampledDesign, *, liveness: float = 1e-3, cells: int | None = None) -> dict:
+def default_step(rate_hz: float) -> int:
+    """Periods per product of :func:`run_bound`: 1 (the per-period iteration) up to 100 Hz,
+    else the power of 2 nearest rate/16 (16 at 200 Hz, 32 at 500 Hz, 64 at 1 kHz): the banded,
+    ordered tails and k-step products of :func:`_power_iterate`."""
+    r = float(rate_hz)
+    return 1 if r <= 100.0 else int(2 ** round(math.log2(r / 16.0)))
+
+
+def run_bound(
+    design: SampledDesign,
+    *,
+    liveness: float = 1e-3,
+    cells: int | None = None,
+    step: int | None = None,
+) -> dict:
     """The design's a-priori, unconditional statements (docs/sampled_data.md §8).
 
     ``B`` = Σ_i risk_i ≥ P(collision) (no coverage condition: a run that collides does so while
@@ -351,6 +450,7 @@ def run_bound(design: SampledDesign, *, liveness: float = 1e-3, cells: int | Non
     g = design.geometry
     n, K = design.n, design.periods
     cells = default_cells(design.rate_hz) if cells is None else int(cells)
+    step = default_step(design.rate_hz) if step is None else int(step)
     parts = []
     for dom, M, e in zip(design.plan.domains, design.M, _entry_radii(design), strict=True):
         if design.sensing:  # unknown obstacles: none within R + δ + w of the centre
@@ -376,7 +476,8 @@ def run_bound(design: SampledDesign, *, liveness: float = 1e-3, cells: int | Non
                 reach=3.0 * (design.buffer + design.shell),
                 cells=cells,
                 q=float(getattr(design, "time_penalty", 0.0)),
-                max_iterations=MAX_ITERATIONS,
+                max_iterations=max(MAX_ITERATIONS, MAX_STEPS * step if step > 1 else 0),
+                step=step,
             )
         )
     E = np.array([p.periods_bound for p in parts])
