@@ -129,3 +129,37 @@ def test_chain_risk_bounds_monte_carlo_collisions():
         assert p > 10 * se  # collisions are frequent: the test can fail
         assert p <= ch.risk + 3 * se, (facing, p, se, ch.risk)
     assert ch.risk <= 5 * p, (p, ch.risk)
+
+
+def test_banded_tails_dominate_and_are_ordered():
+    """Q̃ of the fine-grid computation: ≥ the full non-central χ tails of the running-max ρ̂
+    (mass only moved up), nonincreasing along a row, nondecreasing down a column (rows
+    stochastically ordered, so P maps nondecreasing vectors to nondecreasing ones)."""
+    from srhc_drake.sampled.radial_chain import _banded_ordered, _tails
+
+    eps, R, top, n, s2, dt, u_max = 0.2, 1.0, 1.6, 3, 1.0, 0.002, 10.0
+    grid = _grid(eps, R, top, 200, 100)
+    M = commands.penalty_for_input_bound(eps, R, n, s=1.0, u_max=u_max)
+    rho = _rho_bound(grid, 200, eps, R, n, s2, M, u_max, dt)
+    Qt = _banded_ordered(rho, grid, s2 * dt, n)
+    Q = _tails(np.maximum.accumulate(rho), grid, s2 * dt, n)
+    assert np.all(Qt >= Q - 1e-15)
+    assert np.all(np.diff(Qt, axis=1) <= 0) and np.all(np.diff(Qt, axis=0) >= 0)
+    assert np.max(Qt - Q) < 1e-15  # only the far tails moved
+
+
+def test_stepped_chain_bounds_monte_carlo_and_the_per_period_chain():
+    """step = 8 (k-step products, staircase survival) on the Monte Carlo case of
+    test_chain_risk_bounds_monte_carlo_collisions: still ≥ the facing-obstacle frequency, and
+    within 30 % of the per-period chain (the two differ by the band's far tails, the running
+    maxima and the staircase; neither is below the other in general)."""
+    eps, R, u_max, gap = 0.2, 1.0, 4.0, 1.35
+    runs, periods, entry = 3000, 120, 0.9
+    p, se, M = _mc_halfplane(runs, periods, entry, 12, eps, R, u_max, gap, gap, True)
+    kw = dict(eps=eps, R=R, n=2, s2=1.0, M=M, u_max=u_max, dt=0.05, entry=entry, periods=periods)
+    one = domain_chain(obstacle_gaps=[gap], cells=240, **kw)
+    eight = domain_chain(obstacle_gaps=[gap], cells=240, step=8, **kw)
+    assert p <= eight.risk + 3 * se, (p, se, eight.risk)
+    assert 0.7 * one.risk <= eight.risk <= 1.3 * one.risk
+    assert 0.7 * one.lost <= eight.lost <= 1.3 * one.lost
+    assert eight.survival.size == eight.iterations + 1
