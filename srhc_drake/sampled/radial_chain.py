@@ -218,9 +218,11 @@ def _power_iterate(P, base, j0, periods, stop, step, tol):
     with P mapping nondecreasing vectors to nondecreasing ones and ``base`` nondecreasing, the
     per-period step H ↦ base + P H needs no running maximum, so ``step`` periods are
     H ↦ b_k + P^k H, b_k = Σ_{i<k} P^i base (by squaring); after each k-step min(1, running
-    max) (both only raise H, and keep it nondecreasing). Floating point: nonnegative products
-    of length N err by at most γ_N = N·2⁻⁵³/(1 − N·2⁻⁵³) relative, so P^k and b_k by (k − 1)γ_N
-    and the k-step by kγ_N more (H ≤ 1, rows of P^k ≤ 1): 2kγ_N is added per k-step. Returns
+    max) (both only raise H, and keep it nondecreasing). Floating point: an error ≤ η/2 in every
+    Q̃ moves each of the k periods by at most η (the vectors it acts on lie in [0, 1] and are
+    nondecreasing, and P^i is substochastic), so kη (:data:`ETA`) is added per k-step; nonnegative
+    products of length N err by at most γ_N = N·2⁻⁵³/(1 − N·2⁻⁵³) relative, so P^k and b_k by
+    (k − 1)γ_N and the k-step by γ_N more (H ≤ 1, rows of P^k ≤ 1): 2kγ_N is added too. Returns
     (H, survival at every period as a staircase, periods iterated)."""
     N = P.shape[0]
     A, b = P.copy(), base.copy()
@@ -230,7 +232,7 @@ def _power_iterate(P, base, j0, periods, stop, step, tol):
         A = A @ A
         k *= 2
     u = N * 2.0**-53
-    fp = 2.0 * k * u / (1.0 - u)
+    fp = k * ETA + 2.0 * k * u / (1.0 - u)
     H = np.zeros((N, 4))
     H[:, 1] = H[:, 3] = 1.0
     surv = [1.0]
