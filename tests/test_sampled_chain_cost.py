@@ -163,3 +163,18 @@ def test_stepped_chain_bounds_monte_carlo_and_the_per_period_chain():
     assert 0.7 * one.risk <= eight.risk <= 1.3 * one.risk
     assert 0.7 * one.lost <= eight.lost <= 1.3 * one.lost
     assert eight.survival.size == eight.iterations + 1
+
+
+def test_sum_tail_on_the_coarse_lattice_equals_the_fine_one():
+    """Staircase curves on the multiples of k: the convolution on kℕ gives the fine one's tail."""
+    from srhc_drake.sampled.radial_chain import _Curve, _sum_tail
+
+    k, rng = 8, np.random.default_rng(3)
+    parts = []
+    for size in (10, 25, 7):
+        coarse = np.concatenate([[1.0], np.sort(rng.uniform(0, 1, size))[::-1]])
+        parts.append(_Curve(np.concatenate([[1.0], np.repeat(coarse[:-1], k)[1:], coarse[-1:]])))
+    assert all(p.survival.size % k == 1 for p in parts)
+    for K in (40, 123, 300):
+        fine, coarse = _sum_tail(parts, K), _sum_tail(parts, K, step=k)
+        assert abs(fine - coarse) <= 1e-10, (K, fine, coarse)

@@ -358,6 +358,13 @@ def _entry_radii(design) -> list[float]:
     return out
 
 
+@dataclass(frozen=True)
+class _Curve:
+    """A survival curve alone (what :func:`_sum_tail` reads of a :class:`DomainChain`)."""
+
+    survival: np.ndarray
+
+
 def _split_periods(parts, K: int) -> np.ndarray:
     """T_i with Σ T_i ≤ K that makes Σ_i U_i(T_i) small: the Lagrangian split
     T_i(λ) = argmin_t U_i(t) + λ t (the points of the lower convex hull of each curve), with the
@@ -392,7 +399,7 @@ def _split_periods(parts, K: int) -> np.ndarray:
     return T
 
 
-def _sum_tail(parts, K: int) -> float:
+def _sum_tail(parts, K: int, step: int = 1) -> float:
     """P(Y_1 + … + Y_D > K) for independent Y_i with P(Y_i > t) = U_i(t) (the survival curves;
     beyond a curve's end its last value is mass at +∞), by convolving the laws on 0..K.
 
@@ -402,7 +409,12 @@ def _sum_tail(parts, K: int) -> float:
     sampled chain), so (τ_i) is stochastically dominated by independent Y_i with those tails and
     Σ τ_i by Σ Y_i. Tighter than the union over a split of K (:func:`_split_periods`), which
     asks every domain to finish in its own share. The convolution is direct (``np.convolve``)
-    and its rounding is covered by ``1e-12`` per domain."""
+    and its rounding is covered by ``1e-12`` per domain. ``step`` = k > 1: every curve is a
+    staircase on the multiples of k (:func:`_power_iterate`), so every Y_i is a multiple of k and
+    P(ΣY_i > K) = P(Σ Y_i/k > ⌊K/k⌋): the same convolution on the lattice kℕ (k² cheaper)."""
+    if step > 1:
+        parts = [_Curve(np.asarray(p.survival, float)[::step]) for p in parts]
+        K = K // step
     acc = np.zeros(K + 1)
     acc[0] = 1.0
     for p in parts:
@@ -485,7 +497,7 @@ def run_bound(
     E = np.array([p.periods_bound for p in parts])
     T = _split_periods(parts, K)
     timeout_union = float(min(1.0, sum(p.timeout(t) for p, t in zip(parts, T, strict=True))))
-    timeout = min(timeout_union, _sum_tail(parts, K))
+    timeout = min(timeout_union, _sum_tail(parts, K, step))
     B = float(min(1.0, sum(p.risk for p in parts)))
     return {
         "B": B,
