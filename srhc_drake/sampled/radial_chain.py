@@ -427,12 +427,12 @@ def _sum_tail(parts, K: int, step: int = 1) -> float:
 
 
 def default_cells(rate_hz: float) -> int:
-    """The grid of :func:`run_bound`: 240 cells up to 100 Hz, 480 for (100, 250] Hz, 960 above
+    """The grid of :func:`run_bound`: 240 cells up to 100 Hz, 480 for (100, 250] Hz, 1440 above
     (the cell bias, up to one cell width per period, grows against the pull m(r)Δ as Δ falls;
     above 100 Hz the fine-grid computation of :func:`default_step` keeps the cost down;
     docs/sampled_data.md §8)."""
     r = float(rate_hz)
-    return 240 if r <= 100.0 else (480 if r <= 250.0 else 960)
+    return 240 if r <= 100.0 else (480 if r <= 250.0 else 1440)
 
 
 def default_step(rate_hz: float) -> int:
