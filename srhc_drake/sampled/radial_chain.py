@@ -46,6 +46,13 @@ With a time penalty q > 0 the law is that of ψ_M of (L − q)ψ = 0, saturated,
 on a cell comes from :func:`srhc_drake.sampled.penalised.command_interval`. With c ≡ 0 the second sequence U_t bounds P(no switch
 after t periods, or lost): the **liveness** curve, whose sum over t bounds the expected number of
 periods to the switch (lost runs counted as never switching).
+
+**Fine grids** (``step`` > 1, above 100 Hz in :func:`run_bound`): the cell bias (up to one cell
+width per period against the pull mΔ) needs more cells as the rate grows; with ρ̂ = running max
+of ρ̄, tails evaluated only in a band of a few s√Δ around ρ̂_j and the mass beyond it moved up
+(:func:`_banded_ordered`), the rows are stochastically ordered, the step is linear on
+nondecreasing vectors, and k = 2^p periods are one product with P^k (:func:`_power_iterate`,
+docs/sampled_data.md §8 "Fine grids").
 """
 
 from __future__ import annotations
@@ -86,7 +93,8 @@ class DomainChain:
     c ≡ 0 (P(lost) alone). survival: U_t, t = 0..len − 1 (U_0 = 1): P(no switch after t periods,
     or lost) ≤ U_t; beyond its end the last value holds. periods_bound: Σ_t U_t, a bound on the
     expected number of periods to the switch (lost counting as never switching, truncated at
-    the periods iterated). iterations: the periods iterated. cells: N.
+    the periods iterated). iterations: the periods iterated (a multiple of ``step``, possibly past
+    K; the survival curve is then a staircase on the multiples of ``step``). cells: N.
     """
 
     risk: float
