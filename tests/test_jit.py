@@ -189,7 +189,6 @@ def test_propagate_kernels_run_nothing_on_threads():
         "geometry._clearance_rows",
         "kernels._run_path",
         "sampled._run_path",
-        "sampled._events",
     } <= set(kernels)
     off = numba.core.cpu_options.ParallelOptions(dict(jit.PROPAGATE_ONLY))
     assert all(k.targetoptions["parallel"] == off for k in kernels.values())

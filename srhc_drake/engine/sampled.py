@@ -62,6 +62,7 @@ from numba import prange
 
 from srhc_drake.core.checks import integer, positive
 from srhc_drake.core.errors import InputError
+from srhc_drake.core.floats import exp_or_zero
 from srhc_drake.core.geometry import dist as _dist
 from srhc_drake.core.geometry import segment_nearest
 from srhc_drake.core.jit import kernel
@@ -141,7 +142,7 @@ def ball_hit_event(x, x1, o, rho, a, iso, s2, h):
                     * (x[m] + ts * (x1[m] - x[m]) - o[m])
                 )
         var /= q2
-    return math.exp(-2.0 * d0 * d1 / (var * h)), d0 / (d0 + d1)
+    return exp_or_zero(-2.0 * d0 * d1 / (var * h)), d0 / (d0 + d1)
 
 
 @kernel(inline=True)
@@ -169,7 +170,7 @@ def ball_exit_event(x, x1, c, R, a, iso, s2, h):
             for m in range(n):
                 var += (x[k] - c[k]) * a[k, m] * (x[m] - c[m])
         var /= r0 * r0
-    return math.exp(-2.0 * y0 * y1 / (var * h)), y0 / (y0 + y1)
+    return exp_or_zero(-2.0 * y0 * y1 / (var * h)), y0 / (y0 + y1)
 
 
 #: bridge refinement: a piece whose crossing probability (not certain) exceeds P_REFINE is
@@ -188,128 +189,6 @@ def certain_hit(x, o, rho):
 
 
 @kernel(propagate=True)
-def _events(x, x1, h, st, ci, ei, Ri, obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig, sa, sb, sh, st0,
-            sdp, zb, ev, use_world, xr, cref, s2w, wk, wst, wP, wsk, wsP, werr, wfaces, wsmode,
-            wball, wlogm, wfp):  # fmt: skip
-    """Events of the Brownian bridge from x to x1 over h: ev = (time of the first collision (inf if
-    none), its object (obstacle j, −1 workspace), outer sphere (ci, Ri) crossed, ε-ball (ci, ei)
-    touched, time of the first touch).
-
-    Depth-first over pieces in time order: a piece whose largest uncertain collision probability
-    exceeds :data:`P_REFINE` (or outer-sphere/ε-ball crossing probability
-    :data:`P_REFINE_SPHERES`) is split at its midpoint, drawn exactly from the bridge law
-    N((x_a + x_b)/2, (h/4) a), down to :data:`REFINE_DEPTH` levels; on the other pieces each
-    crossing is drawn with its half-plane probability (module docstring). Splitting keeps the law
-    of the path and shrinks the curvature error of the tangent planes (a factor ~2 per level).
-
-    ``use_world``: the collisions are those of the World (``world_collision.piece_hit_bound``
-    against the true shapes inflated by the footprint, with the skip test through the sample xr
-    of footprint-reduced clearance ``cref``, s2w the largest eigenvalue of a); its bound enters
-    the refinement like an obstacle's and a drawn hit ends the piece (object −3, time: the
-    piece's end)."""
-    n = x.shape[0]
-    m = sig.shape[1]
-    ev[0] = math.inf
-    ev[1] = -2.0
-    ev[2] = 0.0
-    ev[3] = 0.0
-    ev[4] = math.nan
-    for q in range(n):
-        sa[0, q] = x[q]
-        sb[0, q] = x1[q]
-    sh[0] = h
-    st0[0] = 0.0
-    sdp[0] = 0
-    top = 1
-    J = obs_c.shape[0]
-    while top > 0:
-        top -= 1
-        xa = sa[top]
-        xb = sb[top]
-        hp = sh[top]
-        tp = st0[top]
-        dp = sdp[top]
-        pmax = 0.0
-        for j in range(J):
-            P, th = ball_hit_event(xa, xb, obs_c[j], obs_r[j], a, iso, s2, hp)
-            if not (certain_hit(xa, obs_c[j], obs_r[j]) or certain_hit(xb, obs_c[j], obs_r[j])):
-                pmax = max(pmax, P)
-        if ws_r > 0.0:
-            P, th = ball_exit_event(xa, xb, ws_c, ws_r, a, iso, s2, hp)
-            if P < 1.0:
-                pmax = max(pmax, P)
-        pw = 0.0
-        if use_world:
-            pw = piece_hit_bound(
-                xa, xb, s2w * hp, xr, cref, wk, wst, wP, wsk, wsP, werr, wfaces, wsmode, wball,
-                wlogm, wfp,
-            )  # fmt: skip
-            if pw < 1.0:
-                pmax = max(pmax, pw)
-        inside = _dist(xa, ci) < Ri
-        psph = 0.0
-        if inside:
-            P, th = ball_exit_event(xa, xb, ci, Ri, a, iso, s2, hp)
-            if P < 1.0:
-                psph = max(psph, P)
-        P, th = ball_hit_event(xa, xb, ci, ei, a, iso, s2, hp)
-        if not (certain_hit(xa, ci, ei) or certain_hit(xb, ci, ei)):
-            psph = max(psph, P)
-        if (pmax > P_REFINE or psph > P_REFINE_SPHERES) and dp < REFINE_DEPTH:
-            # split at a bridge midpoint xm: the right piece (xm, xb) goes to slot `top`, the
-            # left one (xa, xm) to `top + 1`, which is popped first
-            sq = math.sqrt(0.25 * hp)
-            for p in range(m):
-                zb[p] = normal(st)
-            for q in range(n):
-                w = 0.0
-                for p in range(m):
-                    w += sig[q, p] * zb[p]
-                sb[top + 1, q] = 0.5 * (xa[q] + xb[q]) + w * sq
-            for q in range(n):
-                sa[top + 1, q] = sa[top, q]
-                sa[top, q] = sb[top + 1, q]
-            sh[top] = 0.5 * hp
-            sh[top + 1] = 0.5 * hp
-            st0[top] = tp + 0.5 * hp
-            st0[top + 1] = tp
-            sdp[top] = dp + 1
-            sdp[top + 1] = dp + 1
-            top += 2
-            continue
-        # a leaf: draw the crossings
-        th_c = 2.0
-        for j in range(J):
-            P, th = ball_hit_event(xa, xb, obs_c[j], obs_r[j], a, iso, s2, hp)
-            if P >= 1.0 or (P > 0.0 and uniform(st) < P):
-                if th < th_c:
-                    th_c = th
-                    ev[1] = j
-        if ws_r > 0.0:
-            P, th = ball_exit_event(xa, xb, ws_c, ws_r, a, iso, s2, hp)
-            if P >= 1.0 or (P > 0.0 and uniform(st) < P):
-                if th < th_c:
-                    th_c = th
-                    ev[1] = -1.0
-        if use_world and (pw >= 1.0 or (pw > 0.0 and uniform(st) < pw)):
-            if th_c > 1.0:
-                th_c = 1.0
-                ev[1] = -3.0
-        if inside:
-            P, th = ball_exit_event(xa, xb, ci, Ri, a, iso, s2, hp)
-            if P >= 1.0 or (P > 0.0 and uniform(st) < P):
-                ev[2] = 1.0
-        P, th = ball_hit_event(xa, xb, ci, ei, a, iso, s2, hp)
-        if P >= 1.0 or (P > 0.0 and uniform(st) < P):
-            if ev[3] == 0.0:
-                ev[4] = tp + th * hp
-            ev[3] = 1.0
-        if th_c <= 1.0:
-            ev[0] = tp + th_c * hp
-            return
-
-
-@kernel(propagate=True)
 def _run_path(
     path, seed, mode, x0, C, E, R, law, shell, s2, iso, sig, a, ainv, A, bc, has_drift, dt, sub,
     t_max, obs_c, obs_r, ws_c, ws_r, u_max_naive, cover_obs, cover_ws, lam,
@@ -320,9 +199,30 @@ def _run_path(
 ):  # fmt: skip
     """One path (module docstring); writes row ``path − first`` of the outputs (caller indexes).
 
-    This kernel and :func:`_events` are compiled with ``propagate=True`` (:mod:`srhc_drake.core.jit`),
-    which removes the ``NRT_incref``/``decref`` pairs of their inlined helpers' array arguments
-    (two thirds of the increfs of a design-mode batch)."""
+    This kernel is compiled with ``propagate=True`` (:mod:`srhc_drake.core.jit`), which removes
+    the ``NRT_incref``/``decref`` pairs of its inlined helpers' array arguments.
+
+    **Events** of the Brownian bridge from x to x1 over a piece of length h (written out in the
+    period loop): ev = (time of the first collision (inf if none), its object (obstacle j,
+    −1 workspace, −3 World), outer sphere (C_i, R_i) crossed, ε-ball (C_i, ε_i) touched, time of
+    the first touch). Depth-first over pieces in time order: a piece whose largest uncertain collision
+    probability exceeds :data:`P_REFINE` (or outer-sphere/ε-ball crossing probability
+    :data:`P_REFINE_SPHERES`) is split at its midpoint, drawn exactly from the bridge law
+    N((x_a + x_b)/2, (h/4) a), down to :data:`REFINE_DEPTH` levels; on the other pieces each
+    crossing is drawn with its half-plane probability (module docstring). Splitting keeps the law
+    of the path and shrinks the curvature error of the tangent planes (a factor ~2 per level).
+    With a World the collisions are those of ``world_collision.piece_hit_bound`` (the true shapes
+    inflated by the footprint, the skip test through the last sample xr of footprint-reduced
+    clearance ``cref``, s2w the largest eigenvalue of a); its bound enters the refinement like an
+    obstacle's and a drawn hit ends the piece (object −3, time: the piece's end).
+
+    Speed (benchmarks/bench_sampled_world.py): the events were a kernel of their own, whose call
+    increfed and decrefed each of its ~25 array arguments once per period (a third of the time of
+    a BARN run); a call with more than 30 arguments cannot be inlined (CPython passes them as
+    ``*args``), so they are written out here. The active centre C_i and the pieces' end points
+    (pa, pb) are arrays of their own, copied, not views (a view costs a reference-count pair per
+    use), and the outer-sphere and ε-ball probabilities of a piece are computed once, for the
+    refinement test and the leaf's draw."""
     n = x0.shape[0]
     D = C.shape[0]
     m = sig.shape[1]
@@ -372,11 +272,18 @@ def _run_path(
     cref = 0.0
     go = math.inf
     gw = math.inf
+    # the active centre C[i] and the pieces' end points of _events, held in arrays of their own
+    # (a view C[i] per use costs an atomic reference-count pair)
+    ci = np.empty(n)
+    for q in range(n):
+        ci[q] = C[0, q]
+    pa = np.empty(n)
+    pb = np.empty(n)
     while True:
         # ---- the sample at t_k: switching, goal
         done = False
         while True:
-            r = _dist(x, C[i])
+            r = _dist(x, ci)
             if r <= E[i]:
                 if i == D - 1:
                     done = True
@@ -390,6 +297,8 @@ def _run_path(
                 e_entry = en
                 ns += 1
                 i += 1
+                for q in range(n):
+                    ci[q] = C[i, q]
                 continue
             break
         if done:
@@ -402,7 +311,7 @@ def _run_path(
         if mode == DESIGN:
             # the design's law, q-aware (an all-zero table row: the q = 0 law, bit for bit)
             code = cmd.sampled_control_row_q(
-                Xr, 0, C[i], E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], qtab, i, U
+                Xr, 0, ci, E[i], R[i], law[i, n + 2], law[i, n + 3], law[i, n + 4], qtab, i, U
             )
             if code == 1:
                 nrs += 1
@@ -420,7 +329,7 @@ def _run_path(
                 result = OUTER
                 tend = t
                 break
-            ep.control_row(Xr, 0, C[i], E[i], R[i], s2, int(law[i, n + 3]), law[i, n + 4], U)
+            ep.control_row(Xr, 0, ci, E[i], R[i], s2, int(law[i, n + 3]), law[i, n + 4], U)
             if u_max_naive > 0.0:
                 cmd.saturate_row(U, 0, u_max_naive)
         uu = 0.0
@@ -484,10 +393,110 @@ def _run_path(
                 for p in range(m):
                     w += sig[q, p] * z[p]
                 x1[q] = x[q] + (bv[q] + u[q]) * h + w * sq
-            # events of the continuous path over the piece (bridge tests, refined near the spheres)
-            _events(x, x1, h, st, C[i], E[i], R[i], obs_c, obs_r, ws_c, ws_r, a, iso, s2, sig,
-                    sa, sb, sh, st0, sdp, zb, ev, use_world, xr, cref, s2w, wk, wst, wP, wsk, wsP,
-                    werr, wfaces, wsmode, wball, wlogm, wfp)  # fmt: skip
+            # ---- events of the continuous path over the piece (the docstring's "Events"):
+            # bridge tests, refined near the spheres
+            ei = E[i]
+            Ri = R[i]
+            ev[0] = math.inf
+            ev[1] = -2.0
+            ev[2] = 0.0
+            ev[3] = 0.0
+            ev[4] = math.nan
+            for q in range(n):
+                sa[0, q] = x[q]
+                sb[0, q] = x1[q]
+            sh[0] = h
+            st0[0] = 0.0
+            sdp[0] = 0
+            top = 1
+            J = obs_c.shape[0]
+            while top > 0:
+                top -= 1
+                for q in range(n):
+                    pa[q] = sa[top, q]
+                    pb[q] = sb[top, q]
+                hp = sh[top]
+                tp = st0[top]
+                dp = sdp[top]
+                pmax = 0.0
+                for j in range(J):
+                    P, th = ball_hit_event(pa, pb, obs_c[j], obs_r[j], a, iso, s2, hp)
+                    if not (
+                        certain_hit(pa, obs_c[j], obs_r[j]) or certain_hit(pb, obs_c[j], obs_r[j])
+                    ):
+                        pmax = max(pmax, P)
+                if ws_r > 0.0:
+                    P, th = ball_exit_event(pa, pb, ws_c, ws_r, a, iso, s2, hp)
+                    if P < 1.0:
+                        pmax = max(pmax, P)
+                pw = 0.0
+                if use_world:
+                    pw = piece_hit_bound(
+                        pa, pb, s2w * hp, xr, cref, wk, wst, wP, wsk, wsP, werr, wfaces, wsmode,
+                        wball, wlogm, wfp,
+                    )  # fmt: skip
+                    if pw < 1.0:
+                        pmax = max(pmax, pw)
+                inside = _dist(pa, ci) < Ri
+                psph = 0.0
+                p_out = 0.0
+                if inside:
+                    p_out, th = ball_exit_event(pa, pb, ci, Ri, a, iso, s2, hp)
+                    if p_out < 1.0:
+                        psph = max(psph, p_out)
+                p_eps, th_eps = ball_hit_event(pa, pb, ci, ei, a, iso, s2, hp)
+                if not (certain_hit(pa, ci, ei) or certain_hit(pb, ci, ei)):
+                    psph = max(psph, p_eps)
+                if (pmax > P_REFINE or psph > P_REFINE_SPHERES) and dp < REFINE_DEPTH:
+                    # split at a bridge midpoint xm: the right piece (xm, pb) goes to slot
+                    # `top`, the left one (pa, xm) to `top + 1`, which is popped first
+                    sqm = math.sqrt(0.25 * hp)
+                    for p in range(m):
+                        zb[p] = normal(st)
+                    for q in range(n):
+                        w = 0.0
+                        for p in range(m):
+                            w += sig[q, p] * zb[p]
+                        sb[top + 1, q] = 0.5 * (pa[q] + pb[q]) + w * sqm
+                    for q in range(n):
+                        sa[top + 1, q] = sa[top, q]
+                        sa[top, q] = sb[top + 1, q]
+                    sh[top] = 0.5 * hp
+                    sh[top + 1] = 0.5 * hp
+                    st0[top] = tp + 0.5 * hp
+                    st0[top + 1] = tp
+                    sdp[top] = dp + 1
+                    sdp[top + 1] = dp + 1
+                    top += 2
+                    continue
+                # a leaf: draw the crossings
+                th_c = 2.0
+                for j in range(J):
+                    P, th = ball_hit_event(pa, pb, obs_c[j], obs_r[j], a, iso, s2, hp)
+                    if P >= 1.0 or (P > 0.0 and uniform(st) < P):
+                        if th < th_c:
+                            th_c = th
+                            ev[1] = j
+                if ws_r > 0.0:
+                    P, th = ball_exit_event(pa, pb, ws_c, ws_r, a, iso, s2, hp)
+                    if P >= 1.0 or (P > 0.0 and uniform(st) < P):
+                        if th < th_c:
+                            th_c = th
+                            ev[1] = -1.0
+                if use_world and (pw >= 1.0 or (pw > 0.0 and uniform(st) < pw)):
+                    if th_c > 1.0:
+                        th_c = 1.0
+                        ev[1] = -3.0
+                if inside:
+                    if p_out >= 1.0 or (p_out > 0.0 and uniform(st) < p_out):
+                        ev[2] = 1.0
+                if p_eps >= 1.0 or (p_eps > 0.0 and uniform(st) < p_eps):
+                    if ev[3] == 0.0:
+                        ev[4] = tp + th_eps * hp
+                    ev[3] = 1.0
+                if th_c <= 1.0:
+                    ev[0] = tp + th_c * hp
+                    break
             if ev[2] != 0.0:
                 if not crossed:
                     first_cross = i

@@ -23,6 +23,7 @@ import numpy.typing as npt
 
 from srhc_drake.core.checks import finite
 from srhc_drake.core.errors import InputError
+from srhc_drake.core.floats import exp_or_zero
 from srhc_drake.core.geometry import law_row_radius, radial_row
 from srhc_drake.core.jit import kernel
 from srhc_drake.core.variants import BOUNDED
@@ -402,9 +403,9 @@ def penalised_w(r, eps, R, tab, k):
     a_in = pp * shd - kap * chd
     a_out = kap * che + qp * she
     if lam <= 0.0:
-        y = math.exp(lam)
+        y = exp_or_zero(lam)
         return (a_in + y * a_out) / ((shd + y * she) * r)
-    z = math.exp(-lam)
+    z = exp_or_zero(-lam)
     return (z * a_in + a_out) / ((z * shd + she) * r)
 
 

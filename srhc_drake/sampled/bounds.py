@@ -23,6 +23,7 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
+from srhc_drake.core.floats import exp_or_zero
 from srhc_drake.core.jit import kernel
 
 __all__ = [
@@ -61,7 +62,7 @@ def halfspace_passage_kernel(D, v, s2, dt):
     sd = math.sqrt(s2 * dt)
     a = _log_upper_normal((D - v * dt) / sd)
     b = 2.0 * v * D / s2 + _log_upper_normal((D + v * dt) / sd)
-    p = math.exp(a) + math.exp(b)
+    p = exp_or_zero(a) + exp_or_zero(b)
     return min(1.0, p)
 
 
@@ -76,7 +77,7 @@ def ball_exit_kernel(d, v, s2, dt, n):
     z2 = a * a / (s2 * dt)
     if z2 <= n:
         return 1.0
-    return min(1.0, math.exp(0.5 * n * (1.0 + math.log(z2 / n)) - 0.5 * z2))
+    return min(1.0, exp_or_zero(0.5 * n * (1.0 + math.log(z2 / n)) - 0.5 * z2))
 
 
 @kernel
