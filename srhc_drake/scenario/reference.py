@@ -299,6 +299,15 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         "x ∈ [−4.5, 0], y ∈ [0, 15] unless `world.workspace` is given; −1: none.",
         bounds="a shipped id (srhc_drake.world.barn.BARN_WORLD_IDS), or −1",
     ),
+    "world.pad": FieldDoc(
+        "m",
+        "The world grown by a footprint of radius r: every obstacle ⊕ the closed ball of radius "
+        "r, the workspace shrunk by r, so the clearance is exactly the world's less r "
+        "(srhc_drake.world.padded). The world of a vehicle's reference point (`--robot "
+        "unicycle|quadrotor` sets it, `Scenario.inflated`).",
+        minimum=0,
+        bounds="a world entry beside it",
+    ),
     "sensing": FieldDoc("", "What the robot knows of the obstacles (docs/sensing.md)."),
     "sensing.radius": FieldDoc(
         "m",
