@@ -86,8 +86,8 @@ def test_repair_stops_the_stall_of_sphere_world_3d():
 
     sc = load_scenario("sphere_world_3d")
     out = {}
-    for repair in (False, True):
-        d = design_for_rate(sc, 100.0, 10.0, t_max=20.0, seed=0, repair=repair)
+    for repair in (False, True):  # the energy-optimal law (q = 0), not the scene's rate q
+        d = design_for_rate(sc, 100.0, 10.0, t_max=20.0, seed=0, repair=repair, q=0.0)
         res = simulate_design(sc, d, 300, 1)
         out[repair] = float(np.mean(res.termination == TIMEOUT))
         if repair:
@@ -97,3 +97,81 @@ def test_repair_stops_the_stall_of_sphere_world_3d():
             assert out[True] <= bound + 3 * se  # the stated bound holds
     assert out[False] > 0.9
     assert out[True] < 0.15
+
+
+def test_sphere_world_3d_default_design_at_100_hz_is_live():
+    """The shipped scene at 100 Hz, u_max 10, t_max 20 s (the CLI's defaults): its default design
+    holds the time-penalised law of ``controller.rate_time_penalty`` = 5 and is live, B stated;
+    the energy-optimal design (q = 0, the default before) is not (docs/sampled_data.md §9:
+    P(time-out) ≤ 0.987 stated, 701 of 1000 runs timed out). 200 runs of the live design, seed 1:
+    no time-out, no collision (10⁴ runs measured 0 and 0)."""
+    from srhc_drake.engine.sampled import TIMEOUT, simulate_design
+
+    sc = load_scenario("sphere_world_3d")
+    d = design_for_rate(sc, 100.0, 10.0, t_max=20.0)
+    assert d.time_penalty == 5.0
+    un = d.unconditional
+    assert un["live"] and un["timeout"] <= 1e-3
+    assert 0 < un["B"] < 1e-6
+    res = simulate_design(sc, d, 200, 1)
+    assert res.collision.sum() == 0 and int(np.sum(res.termination == TIMEOUT)) == 0
+
+
+def test_rate_time_penalty_is_the_q_at_a_rate_only():
+    """``controller.rate_time_penalty`` is q at a rate (settings, design), continuous time keeps
+    ``time_penalty``, and a q given (``--time-penalty``) is q everywhere, 0 included."""
+    from srhc_drake.scenario.settings import ControlSettings
+
+    sc = load_scenario("sphere_world_3d")
+    assert sc.controller.time_penalty == 0.0 and sc.controller.rate_time_penalty == 5.0
+    assert sc.controller.sampled_time_penalty == 5.0
+    cont = ControlSettings.resolve(sc)
+    assert cont.time_penalty == 0.0 and cont.apply(sc) is sc
+    at_rate = ControlSettings.resolve(sc, rate=100.0)
+    assert at_rate.time_penalty == 5.0
+    assert at_rate.apply(sc).controller.time_penalty == 5.0
+    given = ControlSettings.resolve(sc, rate=100.0, time_penalty=0.0)
+    assert given.time_penalty == 0.0
+    assert given.apply(sc).controller.sampled_time_penalty == 0.0
+    assert sc.with_time_penalty(2.0).controller.sampled_time_penalty == 2.0
+    assert load_scenario("paper_fig2").controller.sampled_time_penalty == 0.0
+
+
+@pytest.mark.parametrize(
+    "controller",
+    [
+        "{variant: exact, M: 2.0, rate_time_penalty: -1.0}",
+        "{variant: exact, M: 2.0, rate_time_penalty: .nan}",
+        "{variant: paper, M: 2.0, rate_time_penalty: 1.0}",
+    ],
+)
+def test_bad_rate_time_penalty_names_its_field(tmp_path, controller):
+    from srhc_drake.core.errors import InputError
+    from tests.scenes import SMALL_SCENE
+
+    p = tmp_path / "s.yaml"
+    p.write_text(
+        SMALL_SCENE.replace("controller: {variant: exact, M: 2.0}", f"controller: {controller}")
+    )
+    with pytest.raises(InputError) as e:
+        load_scenario(p)
+    assert e.value.field == "controller.rate_time_penalty"
+
+
+@pytest.mark.parametrize("live", [True, False])
+def test_a_rate_study_of_a_design_that_is_not_live_is_not_certified(live):
+    """``srhc montecarlo --rate``: no collision, no time-out and the certificate holding are not
+    enough; a design whose stated time-out bound is above the target fails the verdict."""
+    from srhc_drake.analysis.studies.certification import RateStudyResult
+
+    un = {"live": live, "timeout": 2e-4 if live else 0.5, "liveness_target": 1e-3, "B": 1e-6}
+    doc = {
+        "sampled": {"runs": 100, "collisions": 0, "timeouts": 0, "verdicts": {"fails": {}}},
+        "certificate": {"holds": True},
+        "design": {"unconditional": un},
+    }
+    v = RateStudyResult(doc=doc).verdict
+    assert v.holds is live
+    if not live:
+        assert any("not live" in r and "not certified" in r for r in v.reasons)
+        assert v.exit_status == 1

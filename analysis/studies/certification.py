@@ -364,7 +364,7 @@ class RateStudyResult(StudyResult):
             collisions=s["collisions"],
             timeouts=s.get("timeouts", 0),
             certificate=bool(self.doc["certificate"]["holds"]),
-        ) + _verdict_fails("design", v)
+        ) + _verdict_fails("design", v) + _not_live("design", self.doc["design"])
 
     columns: dict | None = None
 
@@ -373,6 +373,21 @@ class RateStudyResult(StudyResult):
         ``seed`` (:func:`srhc_drake.analysis.studies.run_table.sampled_columns`); empty when the
         study kept none."""
         return {} if self.columns is None else self.columns
+
+
+def _not_live(label: str, design: dict) -> Verdict:
+    """A design that cannot prove its progress is never certified (docs/sampled_data.md §8):
+    a reason when its a-priori time-out bound (``unconditional.timeout``) is above the
+    liveness target, whatever the runs measured."""
+    un = design.get("unconditional") or {}
+    if not un or un.get("live", True):
+        return Verdict()
+    return Verdict(
+        (
+            f"{label}: not live (P(time-out) ≤ {un['timeout']:.3g}, above the target "
+            f"{un['liveness_target']:g}): not certified",
+        )
+    )
 
 
 def _verdict_fails(label: str, v: dict) -> Verdict:

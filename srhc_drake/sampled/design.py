@@ -593,7 +593,8 @@ def design_for_rate(
     here, without sensing): the ε-balls smaller than one period's noise s√(nΔ) are enlarged
     where (15), (16), (5) and (19s) allow (:func:`srhc_drake.sampled.liveness.enlarge_eps`,
     ``eps_repaired``), so that the design does not stall (issue 24, docs/sampled_data.md §9). ``q``:
-    the time penalty (default ``scenario.controller.time_penalty``); q > 0 holds the bounded law of
+    the time penalty (default ``scenario.controller.sampled_time_penalty``:
+    ``rate_time_penalty`` when > 0, else ``time_penalty``); q > 0 holds the bounded law of
     (L − q)ψ = 0 with M_i from :func:`srhc_drake.sampled.penalised.penalty_for_input_bound_q`
     (docs/sampled_data.md §10).
     """
@@ -602,9 +603,10 @@ def design_for_rate(
 
     if has_world(scenario):  # its buffers pad balls; a world's shapes: sampled.world_design
         raise InputError("u_max", WORLD_DESIGN_REFUSED)
-    q = check_time_penalty(
-        getattr(scenario.controller, "time_penalty", 0.0) if q is None else q, "time_penalty"
-    )
+    if q is None:  # the scene's q at a rate: controller.rate_time_penalty, else time_penalty
+        ctrl = scenario.controller
+        q = getattr(ctrl, "sampled_time_penalty", getattr(ctrl, "time_penalty", 0.0))
+    q = check_time_penalty(q, "time_penalty")
     c = _rate_setup(scenario, rate_hz, u_max, t_max)
     risk = positive("risk", risk)
     if risk >= L.MAX_RISK:

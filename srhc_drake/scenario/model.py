@@ -150,7 +150,11 @@ class ControllerSettings:
     execution: ``rate_hz`` the control rate of a sampled-data controller (zero-order hold; 0 =
     continuous time) and ``u_max`` its input bound ‖u‖ ≤ u_max (0 = none). ``time_penalty`` is the
     running cost q ≥ 0 per second of the time-penalised law (docs/time_penalty.md): the law
-    minimises E[∫ (q + ½ uᵀa⁻¹u) dt] (0: energy alone, the paper's exit-time law)."""
+    minimises E[∫ (q + ½ uᵀa⁻¹u) dt] (0: energy alone, the paper's exit-time law).
+    ``rate_time_penalty`` > 0 is the q of the sampled-data design at a control rate instead
+    (:attr:`sampled_time_penalty`; continuous time keeps ``time_penalty``): a scene whose
+    energy-optimal sampled design is not live at the design's horizon names the q that makes it
+    live (docs/sampled_data.md §9)."""
 
     variant: str = "exact"
     M: float = 5.0
@@ -159,6 +163,13 @@ class ControllerSettings:
     rate_hz: float = 0.0
     u_max: float = 0.0
     time_penalty: float = 0.0
+    rate_time_penalty: float = 0.0
+
+    @property
+    def sampled_time_penalty(self) -> float:
+        """The time penalty q of a sampled-data design: ``rate_time_penalty`` when > 0, else
+        ``time_penalty``."""
+        return float(self.rate_time_penalty if self.rate_time_penalty > 0 else self.time_penalty)
 
 
 @dataclass
@@ -374,8 +385,9 @@ class Scenario:
         return dataclasses.replace(self, **changes).validate()
 
     def with_time_penalty(self, q: float, field: str = "controller.time_penalty") -> "Scenario":
-        """A validated copy whose controller has the time penalty q ≥ 0 (InputError naming
-        ``field``, e.g. a command-line flag, otherwise)."""
+        """A validated copy whose controller has the time penalty q ≥ 0, in continuous time and
+        at a rate (``rate_time_penalty`` cleared); InputError naming ``field``, e.g. a
+        command-line flag, otherwise."""
         try:
             q = float(q)
         except (TypeError, ValueError):
@@ -386,4 +398,5 @@ class Scenario:
 
         L.check_float(field, q, 0.0, L.MAX_TIME_PENALTY, "the law table's 2κ(R − ε) cells")
         check_time_penalty_law(self.controller.variant, q, field)
-        return self.replace(controller=dataclasses.replace(self.controller, time_penalty=q))
+        ctrl = dataclasses.replace(self.controller, time_penalty=q, rate_time_penalty=0.0)
+        return self.replace(controller=ctrl)

@@ -259,6 +259,14 @@ FIELD_DOCS: dict[str, FieldDoc] = {
         minimum=0,
         bounds="not with the `paper` variant",
     ),
+    "controller.rate_time_penalty": FieldDoc(
+        "1/s",
+        "Running cost q of the sampled-data design at a control rate, when positive (continuous "
+        "time keeps `time_penalty`; `--time-penalty` sets both): the q a scene needs for a live "
+        "design at a rate (docs/sampled_data.md §9); 0 uses `time_penalty`.",
+        minimum=0,
+        bounds="not with the `paper` variant",
+    ),
     "world": FieldDoc(
         "",
         "A world of any shape instead of the ball `workspace` and `obstacles` "

@@ -11,7 +11,8 @@ set of defaults:
 ``u_max``         the value given, else ``controller.u_max`` when > 0, else ``None`` (no bound);
                   :attr:`ControlSettings.design_u_max` is the bound a sampled-data *design*
                   uses: ``u_max``, else :data:`DESIGN_U_MAX` (10)
-``time_penalty``  the value given, else ``controller.time_penalty``
+``time_penalty``  the value given, else at a rate ``controller.rate_time_penalty`` when > 0,
+                  else ``controller.time_penalty``
 ``t_max``         the value given, else ``None`` (:attr:`ControlSettings.design_t_max`: else
                   :data:`DESIGN_T_MAX`, 20 s, the sampled-data bound's horizon)
 ``risk``          the value given, else :data:`DESIGN_RISK` (10⁻³), in (0, 1)
@@ -145,6 +146,8 @@ class ControlSettings:
         if u_v is None and ctrl is not None and float(ctrl.u_max or 0) > 0:
             u_v = float(ctrl.u_max)
         q_v = _number("time_penalty", time_penalty, zero=True)
+        if q_v is None and rate_v is not None and hasattr(ctrl, "sampled_time_penalty"):
+            q_v = float(ctrl.sampled_time_penalty)  # at a rate: controller.rate_time_penalty
         if q_v is None:
             q_v = float(getattr(ctrl, "time_penalty", 0.0) or 0.0)
         t_v = _number("t_max", t_max)
@@ -222,10 +225,15 @@ class ControlSettings:
                 raise InputError(flag(n), why)
 
     def apply(self, scenario: Scenario) -> Scenario:
-        """``scenario`` with this time penalty (validated against its law)."""
-        if "time_penalty" not in self.given:
-            return scenario
-        return scenario.with_time_penalty(self.time_penalty, "--time-penalty")
+        """``scenario`` with this time penalty (validated against its law): the one given, or
+        at a rate ``controller.rate_time_penalty`` when positive (then the scene's q in continuous
+        time too, so that a rate study's continuous-time reference runs the same law)."""
+        if "time_penalty" in self.given:
+            return scenario.with_time_penalty(self.time_penalty, "--time-penalty")
+        rq = float(getattr(scenario.controller, "rate_time_penalty", 0.0) or 0.0)
+        if self.sampled and rq > 0:
+            return scenario.with_time_penalty(rq, "controller.rate_time_penalty")
+        return scenario
 
     def replace(self, **changes: Any) -> ControlSettings:
         return dataclasses.replace(self, **changes)

@@ -248,13 +248,14 @@ def _check_controller(scenario: Scenario) -> None:
         L.check_rate("controller.rate_hz", c.rate_hz)
     if c.u_max > 0:
         L.check_float("controller.u_max", c.u_max, L.MIN_INPUT_BOUND, L.MAX_INPUT_BOUND)
-    q = float(c.time_penalty)
-    if not (math.isfinite(q) and q >= 0):
-        raise InputError("controller.time_penalty", f"must be 0 (none) or positive, got {q}")
-    L.check_float(
-        "controller.time_penalty", q, 0.0, L.MAX_TIME_PENALTY, "the law table's 2κ(R − ε) cells"
-    )
-    check_time_penalty_law(c.variant, q, "controller.time_penalty")
+    for name in ("time_penalty", "rate_time_penalty"):
+        q = float(getattr(c, name))
+        if not (math.isfinite(q) and q >= 0):
+            raise InputError(f"controller.{name}", f"must be 0 (none) or positive, got {q}")
+        L.check_float(
+            f"controller.{name}", q, 0.0, L.MAX_TIME_PENALTY, "the law table's 2κ(R − ε) cells"
+        )
+        check_time_penalty_law(c.variant, q, f"controller.{name}")
     for name in ("grid_r", "grid_theta"):
         if getattr(c, name) < 8:
             raise InputError(f"controller.{name}", "numerical grid needs at least 8 points")

@@ -14,5 +14,7 @@ goal_tolerance: 0.2
 drift: {kind: zero}
 diffusion: {kind: scalar, scale: 0.7}
 planner: {k_rule: fewest_domains, spacing: 1.0}
-controller: {variant: exact, M: 5.0}
+# At a control rate the design runs the time-penalised law, q = 5 (docs/sampled_data.md §9):
+# with q = 0 it is not live at the design's 20 s horizon (24 domains, σ = 0.7).
+controller: {variant: exact, M: 5.0, rate_time_penalty: 5.0}
 seed: 3
