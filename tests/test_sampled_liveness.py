@@ -160,8 +160,9 @@ def test_bad_rate_time_penalty_names_its_field(tmp_path, controller):
 
 @pytest.mark.parametrize("live", [True, False])
 def test_a_rate_study_of_a_design_that_is_not_live_is_not_certified(live):
-    """``srhc montecarlo --rate``: no collision, no time-out and the certificate holding are not
-    enough; a design whose stated time-out bound is above the target fails the verdict."""
+    """``srhc montecarlo --rate`` and ``srhc sensing`` at a rate: no collision, no time-out and the
+    certificate holding are not enough; a design whose stated time-out bound is above the target
+    fails the verdict."""
     from srhc_drake.analysis.studies.certification import RateStudyResult
 
     un = {"live": live, "timeout": 2e-4 if live else 0.5, "liveness_target": 1e-3, "B": 1e-6}
@@ -170,8 +171,19 @@ def test_a_rate_study_of_a_design_that_is_not_live_is_not_certified(live):
         "certificate": {"holds": True},
         "design": {"unconditional": un},
     }
-    v = RateStudyResult(doc=doc).verdict
-    assert v.holds is live
-    if not live:
-        assert any("not live" in r and "not certified" in r for r in v.reasons)
-        assert v.exit_status == 1
+    from srhc_drake.analysis.studies.sensing_result import SensingStudyResult
+
+    batch = {"runs": 100, "collisions": 0, "timeouts": 0, "outer_exits": 3}
+    sensing = {
+        "sensing_plan": {"reached_goal": True, "certified": True},
+        "sensing_batch": batch,
+        "design": {"unconditional": un},
+    }  # ``srhc sensing`` at a rate
+    for v in (
+        RateStudyResult(doc=doc).verdict,
+        SensingStudyResult(doc=sensing, sampled=True).verdict,
+    ):
+        assert v.holds is live
+        if not live:
+            assert any("not live" in r and "not certified" in r for r in v.reasons)
+            assert v.exit_status == 1

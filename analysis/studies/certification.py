@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from srhc_drake.analysis.studies.verdict import StudyResult, Verdict, judge
+from srhc_drake.analysis.studies.verdict import StudyResult, Verdict, judge, not_live
 from srhc_drake.core import variants as _variants
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
@@ -358,13 +358,17 @@ class RateStudyResult(StudyResult):
     def verdict(self) -> Verdict:
         s = self.doc["sampled"]
         v = s["verdicts"]
-        return judge(
-            "design",
-            runs=s["runs"],
-            collisions=s["collisions"],
-            timeouts=s.get("timeouts", 0),
-            certificate=bool(self.doc["certificate"]["holds"]),
-        ) + _verdict_fails("design", v) + _not_live("design", self.doc["design"])
+        return (
+            judge(
+                "design",
+                runs=s["runs"],
+                collisions=s["collisions"],
+                timeouts=s.get("timeouts", 0),
+                certificate=bool(self.doc["certificate"]["holds"]),
+            )
+            + _verdict_fails("design", v)
+            + not_live("design", self.doc["design"])
+        )
 
     columns: dict | None = None
 
@@ -373,21 +377,6 @@ class RateStudyResult(StudyResult):
         ``seed`` (:func:`srhc_drake.analysis.studies.run_table.sampled_columns`); empty when the
         study kept none."""
         return {} if self.columns is None else self.columns
-
-
-def _not_live(label: str, design: dict) -> Verdict:
-    """A design that cannot prove its progress is never certified (docs/sampled_data.md §8):
-    a reason when its a-priori time-out bound (``unconditional.timeout``) is above the
-    liveness target, whatever the runs measured."""
-    un = design.get("unconditional") or {}
-    if not un or un.get("live", True):
-        return Verdict()
-    return Verdict(
-        (
-            f"{label}: not live (P(time-out) ≤ {un['timeout']:.3g}, above the target "
-            f"{un['liveness_target']:g}): not certified",
-        )
-    )
 
 
 def _verdict_fails(label: str, v: dict) -> Verdict:

@@ -5,13 +5,14 @@ sensing — :func:`srhc_drake.analysis.studies.sensing.sensing_study` in continu
 :mod:`srhc_drake.analysis.studies.verdict` on the sensing plan's runs (the batch and the Drake
 runs; the full-knowledge plan beside them is a reference): its certificate holds, and no run
 collides or times out; in continuous time no run leaves through an outer sphere (at a rate an
-outer crossing is a recovery)."""
+outer crossing is a recovery, and the design must be live: its a-priori time-out bound at most
+the target, docs/sampled_data.md §8)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from srhc_drake.analysis.studies.verdict import StudyResult, Verdict, judge
+from srhc_drake.analysis.studies.verdict import StudyResult, Verdict, judge, not_live
 
 __all__ = ["SensingStudyResult", "sensing_certification"]
 
@@ -48,6 +49,8 @@ class SensingStudyResult(StudyResult):
                 outer_exits_fail=not self.sampled
                 and not (key == "drake" and d.get("drake_outer_exits_are_recoveries", False)),
             )
+        if self.sampled:  # at a rate: the design must be live (docs/sampled_data.md §8)
+            v += not_live("sampled design", d.get("design") or {})
         return v
 
     def to_json(self) -> dict:

@@ -13,7 +13,9 @@ robot beside a vehicle):
 * outer exits, where the study counts them as failures (the continuous-time unbounded laws,
   whose plan (7) promises inner exits; the bounded law, a sampled-data design and a vehicle with
   recoveries count them as recoveries, not failures);
-* its certificate (the plan's conditions, a design's (19s)) fails.
+* its certificate (the plan's conditions, a design's (19s)) fails;
+* a sampled-data design is not live: its a-priori bound on P(time-out) is above the target
+  (:func:`not_live`, docs/sampled_data.md §8), whatever the runs measured.
 
 Otherwise it holds (exit status 0). The reasons are kept (:attr:`Verdict.reasons`), one short
 phrase each, and printed on the study's last line.
@@ -25,7 +27,7 @@ from dataclasses import dataclass, field
 
 from srhc_drake.core.errors import STATUS_CERTIFICATION_FAILED, STATUS_OK
 
-__all__ = ["Report", "StudyResult", "Verdict", "judge"]
+__all__ = ["Report", "StudyResult", "Verdict", "judge", "not_live"]
 
 
 @dataclass(frozen=True)
@@ -87,6 +89,22 @@ def judge(
     if verdict_failures:
         why.append(f"{label}: per-run verdicts fail in {verdict_failures} of {runs} runs")
     return Verdict(tuple(why))
+
+
+def not_live(label: str, design: dict) -> Verdict:
+    """A design that cannot prove its progress is never certified (docs/sampled_data.md §8): a
+    reason when the a-priori time-out bound of ``design`` (a sampled design's ``to_dict()``,
+    ``unconditional.timeout``) is above its liveness target, whatever the runs measured; none
+    without that bound."""
+    un = design.get("unconditional") or {}
+    if not un or un.get("live", True):
+        return Verdict()
+    return Verdict(
+        (
+            f"{label}: not live (P(time-out) ≤ {un['timeout']:.3g}, above the target "
+            f"{un['liveness_target']:g}): not certified",
+        )
+    )
 
 
 @dataclass
