@@ -146,8 +146,8 @@ class ControlSettings:
         if u_v is None and ctrl is not None and float(ctrl.u_max or 0) > 0:
             u_v = float(ctrl.u_max)
         q_v = _number("time_penalty", time_penalty, zero=True)
-        if q_v is None and rate_v is not None and hasattr(ctrl, "sampled_time_penalty"):
-            q_v = float(ctrl.sampled_time_penalty)  # at a rate: controller.rate_time_penalty
+        if q_v is None and rate_v is not None:  # at a rate: controller.rate_time_penalty
+            q_v = float(getattr(ctrl, "sampled_time_penalty", 0.0) or 0.0) or None
         if q_v is None:
             q_v = float(getattr(ctrl, "time_penalty", 0.0) or 0.0)
         t_v = _number("t_max", t_max)
