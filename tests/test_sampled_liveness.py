@@ -115,6 +115,10 @@ def test_sphere_world_3d_default_design_at_100_hz_is_live():
     assert 0 < un["B"] < 1e-6
     res = simulate_design(sc, d, 200, 1)
     assert res.collision.sum() == 0 and int(np.sum(res.termination == TIMEOUT)) == 0
+    from srhc_drake.analysis.checks.plan_check import design_lines
+
+    line = next(x for x in design_lines(d) if x.startswith("unconditional"))
+    assert "time penalty q = 5" in line and "NOT LIVE" not in line  # what srhc plan prints
 
 
 def test_rate_time_penalty_is_the_q_at_a_rate_only():

@@ -89,8 +89,9 @@ def design_lines(design: SampledDesign) -> list[str]:
         + " (docs/sampled_data.md §5)"
     )
     ub = d.unconditional
+    qs = f", time penalty q = {d.time_penalty:g} (§10)" if d.time_penalty else ""
     lines.append(
-        f"unconditional (a priori, no coverage condition, §8): P(collision) ≤ B = {ub['B']:.3g} "
+        f"unconditional (a priori, no coverage condition, §8{qs}): P(collision) ≤ B = {ub['B']:.3g} "
         f"(lost samples {ub['lost']:.3g}); liveness: P(time-out before {d.t_max:g} s) ≤ "
         f"{ub['timeout']:.3g}, mean arrival ≤ {ub['mean_arrival_bound']:.3g} s"
         + ("" if ub["live"] else f" — NOT LIVE (target {ub['liveness_target']:g}): not certified")
