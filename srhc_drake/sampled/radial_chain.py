@@ -10,23 +10,26 @@ Z ~ N(0, I_n). Its radius r' = ‖ρe + s√Δ Z‖ has the non-central chi law,
 
 which depends on r only through |ρ(r)| and increases with it (the non-central χ² is
 stochastically increasing in its non-centrality). So r_k is a Markov chain on [0, ∞): it is
-absorbed at r ≤ ε (the switch, rule 1), it is *lost* beyond R + w, and from a sample at r a
-collision within the period has probability at most
+absorbed at r ≤ ε (the switch, rule 1), it is *lost* beyond the grid's top r_top, and from a
+sample at r a collision within the period has probability at most
 
-    c(r) = J · halfspace_passage(δ + R + w − r)  +  ball_exit_bound(δ_W + R + w − r)
+    c(r) = Σ_j halfspace_passage(g_j − r_max, v=0) + ball_exit_bound(g_W − r_max, v=0),
+    r_max = max(r, |ρ(r)|)
 
-(with sensing J · halfspace is replaced by one ball_exit_bound(δ + R + w − r)), because the
-recovery ball B̄(c, R + w) keeps δ from every obstacle and δ_W from the workspace boundary, so a
-point at radius r keeps δ + R + w − r and δ_W + R + w − r (docs/sampled_data.md §4).
+(with sensing the obstacle terms are one ball_exit_bound(g_S − r_max, v=0)), g_j = ‖c − o_j‖ − ρ_j,
+g_W = R_W − ‖c − c_W‖: the deterministic part c + (r − m t)e, t ∈ [0, Δ], of the path stays
+within r_max of c, so only the noise must cover the rest (docs/sampled_data.md §8; each term is
+also at most the direction-free one, drift u_max toward the obstacle from radius r).
 
 **The value functions.** With W_t(r) the probability of a collision or a lost sample within t
 periods from r (before the switch), the Markov property gives W_{t+1}(r) ≤ min(1, c(r) + E_r
 W_t(r')), W_0 = 0. On a grid ε = r_0 < … < r_N = R + w (R a grid point) with cells
 C_j = (r_{j−1}, r_j], let H be nondecreasing in j with H(j) ≥ W_t on C_j; then for r ∈ C_j
 
-    c(r) + E_r[W_t(r')] ≤ c(r_j) + E_{ρ̄_j}[H̃(r')],   ρ̄_j ≥ sup_{r ∈ C_j} |ρ(r)|,
+    c(r) + E_r[W_t(r')] ≤ c_j + E_{ρ̄_j}[H̃(r')],   ρ̄_j ≥ sup_{r ∈ C_j} |ρ(r)|,
 
-H̃ = H on the cells, 0 below ε, 1 beyond R + w (nondecreasing, and r' is stochastically largest at
+c_j = c at r_max = max(r_j, ρ̄_j) (every gap term decreases in r_max),
+H̃ = H on the cells, 0 below ε, 1 beyond r_top (nondecreasing, and r' is stochastically largest at
 the largest |ρ|), and the running maximum over j keeps the new H nondecreasing. ρ̄_j comes from
 interval bounds of m on the cell: with g decreasing and |g'| decreasing in r,
 m ∈ [s²|g'(r_j)|/(g(r_{j−1}) + κ), s²|g'(r_{j−1})|/(g(r_j) + κ)] ∩ [0, u_max], κ = 1/expm1(M)
@@ -43,6 +46,13 @@ With a time penalty q > 0 the law is that of ψ_M of (L − q)ψ = 0, saturated,
 on a cell comes from :func:`srhc_drake.sampled.penalised.command_interval`. With c ≡ 0 the second sequence U_t bounds P(no switch
 after t periods, or lost): the **liveness** curve, whose sum over t bounds the expected number of
 periods to the switch (lost runs counted as never switching).
+
+**Fine grids** (``step`` > 1, above 100 Hz in :func:`run_bound`): the cell bias (up to one cell
+width per period against the pull mΔ) needs more cells as the rate grows; with ρ̂ = running max
+of ρ̄, tails evaluated only in a band of a few s√Δ around ρ̂_j and the mass beyond it moved up
+(:func:`_banded_ordered`), the rows are stochastically ordered, the step is linear on
+nondecreasing vectors, and k = 2^p periods are one product with P^k (:func:`_power_iterate`,
+docs/sampled_data.md §8 "Fine grids").
 """
 
 from __future__ import annotations
@@ -61,7 +71,7 @@ from srhc_drake.sampled.bounds import ball_exit_bound, halfspace_passage
 if TYPE_CHECKING:
     from srhc_drake.sampled.design import SampledDesign
 
-__all__ = ["DomainChain", "domain_chain", "run_bound", "ETA"]
+__all__ = ["DomainChain", "domain_chain", "run_bound", "default_cells", "default_step", "ETA"]
 
 #: floating-point allowance per period on the value functions (see the module docstring)
 ETA = 1e-12
@@ -70,6 +80,9 @@ ETA = 1e-12
 #: end (U is nonincreasing); it only loosens the bound where a domain has not converged by then
 #: (at 1 kHz on ``paper_fig2`` the iteration would otherwise run K = 2·10⁴ periods per domain)
 MAX_ITERATIONS = 6000
+#: the most k-step products of the fine-grid computation (``step`` > 1): a product costs N² per
+#: column whatever k is, so it may run up to max(MAX_ITERATIONS, MAX_STEPS·k) periods
+MAX_STEPS = 800
 
 
 @dataclass(frozen=True)
@@ -80,7 +93,8 @@ class DomainChain:
     c ≡ 0 (P(lost) alone). survival: U_t, t = 0..len − 1 (U_0 = 1): P(no switch after t periods,
     or lost) ≤ U_t; beyond its end the last value holds. periods_bound: Σ_t U_t, a bound on the
     expected number of periods to the switch (lost counting as never switching, truncated at
-    the periods iterated). iterations: the periods iterated. cells: N.
+    the periods iterated). iterations: the periods iterated (a multiple of ``step``, possibly past
+    K; the survival curve is then a staircase on the multiples of ``step``). cells: N.
     """
 
     risk: float
@@ -142,20 +156,127 @@ def _tails(rho, grid, s2dt, n):
     return np.clip(out, 0.0, 1.0)
 
 
-def _cost(top, gaps, ws_gap, sense_gap, n, s2, dt, u_max):
-    """c(r_j) per cell at its upper end r_j (where every gap is smallest): Σ_j
-    halfspace_passage(g_j − r_j) + ball_exit_bound(g_W − r_j) (+ ball_exit_bound(g_S − r_j) with
-    sensing), at most 1."""
+def _cost(grid, rho, gaps, ws_gap, sense_gap, n, s2, dt, u_max, radial=True):
+    """c_j ≥ P(collision within the period | a sample in C_j), per cell (docs/sampled_data.md §8).
+
+    The deterministic part of the path from a sample at r ∈ C_j stays within radius
+    r_max = max(r, |ρ(r)|) ≤ max(r_j, ρ̄_j) of c (the held command is radial), so obstacle j,
+    inside the half-space n_j·(y − c) ≥ g_j, needs the driftless passage
+    halfspace_passage(g_j − r_max, v = 0) and the workspace (and, with sensing, the sensed ball)
+    ball_exit_bound(g − r_max, v = 0); each term is also bounded by the old, direction-free term
+    at the cell's top (drift u_max toward the obstacle from radius r_j), and the smaller is
+    taken. At most 1. ``radial=False``: the direction-free term alone (the bound before issue 24,
+    kept for comparison)."""
     v = float(u_max)
+    top = grid[1:]
+    reach = np.maximum(top, rho) if radial else np.full(top.shape, np.inf)
     c = np.empty(top.size)
-    for k, r in enumerate(top):
-        p = sum(halfspace_passage(g - r, v, s2, dt) for g in gaps)
-        if ws_gap is not None:
-            p += ball_exit_bound(ws_gap - r, v, s2, dt, n)
-        if sense_gap is not None:
-            p += ball_exit_bound(sense_gap - r, v, s2, dt, n)
+    for k in range(top.size):
+        r, a = float(top[k]), float(reach[k])
+        p = sum(
+            min(halfspace_passage(g - a, 0.0, s2, dt), halfspace_passage(g - r, v, s2, dt))
+            for g in gaps
+        )
+        for g in (ws_gap, sense_gap):
+            if g is not None:
+                p += min(
+                    ball_exit_bound(g - a, 0.0, s2, dt, n), ball_exit_bound(g - r, v, s2, dt, n)
+                )
         c[k] = min(1.0, p)
     return c
+
+
+def _banded_ordered(rho, grid, s2dt, n, width=9.0):
+    """Q̃ ≥ Q, with rows stochastically ordered, from the band of a few s√Δ around ρ̂_j only
+    (docs/sampled_data.md §8, "Fine grids"). ρ̂ = running maximum of ρ̄ (still ≥ sup |ρ| on
+    C_j), band [ρ̂_j − 9σ, ρ̂_j + σ√(χ²_n upper 10⁻¹⁸ point)], σ = s√Δ. Outside it the mass is
+    moved up: Q̃_{j,m} = 1 below the band (the mass under it goes to the band's lowest cell) and
+    the floor T_j = max_{i≤j} Q_{i,hi_i} above it (the tail beyond the band goes to 1), also
+    inside the band (Q̃ = max(Q, T_j)). Then Q̃ ≥ Q, nonincreasing in m, nondecreasing in j."""
+    rho = np.maximum.accumulate(rho)
+    sd = math.sqrt(s2dt)
+    up = sd * math.sqrt(stats.chi2.isf(1e-18, n))
+    N = rho.size
+    lo = np.searchsorted(grid, rho - width * sd, side="right") - 1  # r_lo ≤ ρ̂ − 9σ (or 0)
+    lo = np.clip(lo, 0, N)
+    hi = np.clip(np.searchsorted(grid, rho + up, side="left"), 0, N)  # r_hi ≥ ρ̂ + up (or N)
+    hi = np.maximum(hi, lo)
+    counts = hi - lo + 1
+    rows = np.repeat(np.arange(N), counts)
+    cols = np.concatenate([np.arange(a, b + 1) for a, b in zip(lo, hi, strict=True)])
+    x = grid[cols] ** 2 / s2dt
+    nc = rho[rows] ** 2 / s2dt
+    q = np.empty(x.shape)
+    zero = nc < 1e-300
+    q[zero] = stats.chi2.sf(x[zero], n)
+    q[~zero] = stats.ncx2.sf(x[~zero], n, nc[~zero])
+    q = np.clip(q, 0.0, 1.0)
+    ends = np.cumsum(counts) - 1
+    T = np.maximum.accumulate(q[ends])
+    Qt = np.ones((N, N + 1))
+    Qt[rows, cols] = np.maximum(q, T[rows])
+    above = np.arange(N + 1)[None, :] > hi[:, None]
+    Qt = np.where(above, T[:, None], Qt)
+    # nonincreasing in m, then nondecreasing in j (both only raise Q̃ beyond rounding)
+    return np.maximum.accumulate(np.minimum.accumulate(Qt, axis=1), axis=0)
+
+
+def _power_iterate(P, base, j0, periods, stop, step, tol):
+    """The four sequences of :func:`domain_chain` advanced ``step`` = 2^k periods at a time:
+    with P mapping nondecreasing vectors to nondecreasing ones and ``base`` nondecreasing, the
+    per-period step H ↦ base + P H needs no running maximum, so ``step`` periods are
+    H ↦ b_k + P^k H, b_k = Σ_{i<k} P^i base (by squaring); after each k-step min(1, running
+    max) (both only raise H, and keep it nondecreasing). Floating point: an error ≤ η/2 in every
+    Q̃ moves each of the k periods by at most η (the vectors it acts on lie in [0, 1] and are
+    nondecreasing, and P^i is substochastic), so kη (:data:`ETA`) is added per k-step; nonnegative
+    products of length N err by at most γ_N = N·2⁻⁵³/(1 − N·2⁻⁵³) relative, so P^k and b_k by
+    (k − 1)γ_N and the k-step by γ_N more (H ≤ 1, rows of P^k ≤ 1): 2kγ_N is added too. Returns
+    (H, survival at every period as a staircase, periods iterated)."""
+    N = P.shape[0]
+    A, b = P.copy(), base.copy()
+    k = 1
+    while k < step:
+        b = b + A @ b
+        A = A @ A
+        k *= 2
+    u = N * 2.0**-53
+    fp = k * ETA + 2.0 * k * u / (1.0 - u)
+    H = np.zeros((N, 4))
+    H[:, 1] = H[:, 3] = 1.0
+    surv = [1.0]
+    t = 0
+    while t < stop:
+        H = np.minimum(1.0, np.maximum.accumulate(b + fp + A @ H, axis=0))
+        t += k
+        lo_r, hi_r, lo_l, hi_l = H[j0]
+        surv.extend([surv[-1]] * (k - 1) + [hi_l])  # U is nonincreasing: U_{t−k} bounds U_{t−k+i}
+        if hi_r - lo_r <= tol * lo_r and hi_l - lo_l <= tol * max(lo_l, 1e-300):
+            break
+    return H, np.asarray(surv[: max(t, 0) + 1]), t
+
+
+def _period_iterate(rho, grid, s2, dt, n, cost, j0, periods, stop, tol):
+    """The four sequences of :func:`domain_chain`, one matrix product per period: risk from 0
+    and from 1, lost only (c ≡ 0) from 0 and from 1. Returns (H, survival, periods iterated)."""
+    N = rho.size
+    Q = _tails(rho, grid, s2 * dt, n)  # (N, N + 1)
+    P = np.clip(Q[:, :-1] - Q[:, 1:], 0.0, 1.0)  # into cell m
+    lost = Q[:, -1]
+
+    base = np.stack([cost, cost, np.zeros(N), np.zeros(N)], axis=1) + lost[:, None] + ETA
+    H = np.zeros((N, 4))
+    H[:, 1] = H[:, 3] = 1.0
+    surv = np.empty(periods + 1)
+    surv[0] = 1.0
+    t = 0
+    while t < stop:
+        H = np.minimum(1.0, np.maximum.accumulate(base + P @ H, axis=0))
+        t += 1
+        lo_r, hi_r, lo_l, hi_l = H[j0]
+        surv[t] = hi_l
+        if hi_r - lo_r <= tol * lo_r and hi_l - lo_l <= tol * max(lo_l, 1e-300):
+            break
+    return H, surv[: t + 1], t
 
 
 def domain_chain(
@@ -177,6 +298,7 @@ def domain_chain(
     tol: float = 1e-3,
     q: float = 0.0,
     max_iterations: int | None = None,
+    step: int = 1,
 ) -> DomainChain:
     """The bounds of the module docstring for one domain (centre c, ε, R, penalty M) entered at
     radius ``entry``, over at most ``periods`` periods (K), on about ``cells`` cells.
@@ -186,7 +308,9 @@ def domain_chain(
     a distance from c within which there is none (one ball-exit term covers them all). The grid
     runs from ε to r_top = min(every gap, R + ``reach``), beyond which the value is 1. The
     iteration stops early where the two sequences agree within ``tol`` relative (the upper one is
-    then stated, which is valid at every horizon)."""
+    then stated, which is valid at every horizon). ``step`` > 1 (a power of 2): the fine-grid
+    computation, banded ordered tails and ``step`` periods per product
+    (:func:`_banded_ordered`, :func:`_power_iterate`; the survival curve is then a staircase)."""
     if not (0 < eps < R and n >= 2 and s2 > 0 and dt > 0 and u_max > 0):
         raise InputError("domain", f"needs 0 < ε < R and n ≥ 2 (ε={eps}, R={R}, n={n})")
     gaps = [float(g) for g in np.atleast_1d(np.asarray(obstacle_gaps, float))]
@@ -205,33 +329,21 @@ def domain_chain(
     grid = np.concatenate([np.linspace(eps, R, n_in + 1), np.linspace(R, r_top, n_out + 1)[1:]])
     N = grid.size - 1
     rho = _rho_bound(grid, n_in, eps, R, n, s2, M, u_max, dt, q)
-    Q = _tails(rho, grid, s2 * dt, n)  # (N, N + 1)
-    P = np.clip(Q[:, :-1] - Q[:, 1:], 0.0, 1.0)  # into cell m
-    lost = Q[:, -1]
-    cost = _cost(grid[1:], gaps, workspace_gap, sensing_gap, n, s2, dt, u_max)
     j0 = int(np.searchsorted(grid, entry, side="left")) - 1  # cell holding entry
     j0 = min(max(j0, 0), N - 1)
-
-    # the four sequences side by side, one matrix product per period: risk from 0 and from 1,
-    # lost only (c ≡ 0) from 0 and from 1
-    base = np.stack([cost, cost, np.zeros(N), np.zeros(N)], axis=1) + lost[:, None] + ETA
-    H = np.zeros((N, 4))
-    H[:, 1] = H[:, 3] = 1.0
-    surv = np.empty(periods + 1)
-    surv[0] = 1.0
-    t = 0
     stop = periods if max_iterations is None else min(periods, int(max_iterations))
-    while t < stop:
-        H = np.minimum(1.0, np.maximum.accumulate(base + P @ H, axis=0))
-        t += 1
-        lo_r, hi_r, lo_l, hi_l = H[j0]
-        surv[t] = hi_l
-        if hi_r - lo_r <= tol * lo_r and hi_l - lo_l <= tol * max(lo_l, 1e-300):
-            break
+    cost = _cost(grid, rho, gaps, workspace_gap, sensing_gap, n, s2, dt, u_max)
+    if step > 1:
+        Q = _banded_ordered(rho, grid, s2 * dt, n)
+        P = np.clip(Q[:, :-1] - Q[:, 1:], 0.0, 1.0)
+        cost = np.maximum.accumulate(cost)
+        base = np.stack([cost, cost, np.zeros(N), np.zeros(N)], axis=1) + Q[:, -1:] + ETA
+        H, surv, t = _power_iterate(P, base, j0, periods, stop, int(step), tol)
+    else:
+        H, surv, t = _period_iterate(rho, grid, s2, dt, n, cost, j0, periods, stop, tol)
     lo_r, hi_r, lo_l, hi_l = H[:, 0], H[:, 1], H[:, 2], H[:, 3]
-    surv = surv[: t + 1]
-    risk = float(lo_r[j0] if t == periods else hi_r[j0])
-    lost_b = float(lo_l[j0] if t == periods else hi_l[j0])
+    risk = float(lo_r[j0] if t >= periods else hi_r[j0])
+    lost_b = float(lo_l[j0] if t >= periods else hi_l[j0])
     survival = surv
     return DomainChain(
         risk=min(1.0, risk),
@@ -252,6 +364,13 @@ def _entry_radii(design) -> list[float]:
     for a, b in zip(doms[:-1], doms[1:], strict=True):
         out.append(float(np.linalg.norm(a.center - b.center) + a.eps))
     return out
+
+
+@dataclass(frozen=True)
+class _Curve:
+    """A survival curve alone (what :func:`_sum_tail` reads of a :class:`DomainChain`)."""
+
+    survival: np.ndarray
 
 
 def _split_periods(parts, K: int) -> np.ndarray:
@@ -288,7 +407,7 @@ def _split_periods(parts, K: int) -> np.ndarray:
     return T
 
 
-def _sum_tail(parts, K: int) -> float:
+def _sum_tail(parts, K: int, step: int = 1) -> float:
     """P(Y_1 + … + Y_D > K) for independent Y_i with P(Y_i > t) = U_i(t) (the survival curves;
     beyond a curve's end its last value is mass at +∞), by convolving the laws on 0..K.
 
@@ -298,7 +417,12 @@ def _sum_tail(parts, K: int) -> float:
     sampled chain), so (τ_i) is stochastically dominated by independent Y_i with those tails and
     Σ τ_i by Σ Y_i. Tighter than the union over a split of K (:func:`_split_periods`), which
     asks every domain to finish in its own share. The convolution is direct (``np.convolve``)
-    and its rounding is covered by ``1e-12`` per domain."""
+    and its rounding is covered by ``1e-12`` per domain. ``step`` = k > 1: every curve is a
+    staircase on the multiples of k (:func:`_power_iterate`), so every Y_i is a multiple of k and
+    P(ΣY_i > K) = P(Σ Y_i/k > ⌊K/k⌋): the same convolution on the lattice kℕ (k² cheaper)."""
+    if step > 1:
+        parts = [_Curve(np.asarray(p.survival, float)[::step]) for p in parts]
+        K = K // step
     acc = np.zeros(K + 1)
     acc[0] = 1.0
     for p in parts:
@@ -311,15 +435,29 @@ def _sum_tail(parts, K: int) -> float:
 
 
 def default_cells(rate_hz: float) -> int:
-    """The grid of :func:`run_bound`: 240 cells up to 100 Hz, 480 for (100, 250] Hz (the cell
-    bias, up to one cell width per period, grows against the pull m(r)Δ as Δ falls: at 200 Hz
-    on ``paper_fig2`` the time-out bound is 1.4e-3 at 240 cells, 1.0e-5 at 480, 9 s), 240
-    above (no affordable grid makes the bound useful there: the cost grows with the square of
-    the cells times the periods; docs/sampled_data.md §8)."""
-    return 480 if 100.0 < float(rate_hz) <= 250.0 else 240
+    """The grid of :func:`run_bound`: 240 cells up to 100 Hz, 480 for (100, 250] Hz, 1440 above
+    (the cell bias, up to one cell width per period, grows against the pull m(r)Δ as Δ falls;
+    above 100 Hz the fine-grid computation of :func:`default_step` keeps the cost down;
+    docs/sampled_data.md §8)."""
+    r = float(rate_hz)
+    return 240 if r <= 100.0 else (480 if r <= 250.0 else 1440)
 
 
-def run_bound(design: SampledDesign, *, liveness: float = 1e-3, cells: int | None = None) -> dict:
+def default_step(rate_hz: float) -> int:
+    """Periods per product of :func:`run_bound`: 1 (the per-period iteration) up to 100 Hz,
+    else the power of 2 nearest rate/16 (16 at 200 Hz, 32 at 500 Hz, 64 at 1 kHz): the banded,
+    ordered tails and k-step products of :func:`_power_iterate`."""
+    r = float(rate_hz)
+    return 1 if r <= 100.0 else int(2 ** round(math.log2(r / 16.0)))
+
+
+def run_bound(
+    design: SampledDesign,
+    *,
+    liveness: float = 1e-3,
+    cells: int | None = None,
+    step: int | None = None,
+) -> dict:
     """The design's a-priori, unconditional statements (docs/sampled_data.md §8).
 
     ``B`` = Σ_i risk_i ≥ P(collision) (no coverage condition: a run that collides does so while
@@ -334,6 +472,7 @@ def run_bound(design: SampledDesign, *, liveness: float = 1e-3, cells: int | Non
     g = design.geometry
     n, K = design.n, design.periods
     cells = default_cells(design.rate_hz) if cells is None else int(cells)
+    step = default_step(design.rate_hz) if step is None else int(step)
     parts = []
     for dom, M, e in zip(design.plan.domains, design.M, _entry_radii(design), strict=True):
         if design.sensing:  # unknown obstacles: none within R + δ + w of the centre
@@ -359,13 +498,14 @@ def run_bound(design: SampledDesign, *, liveness: float = 1e-3, cells: int | Non
                 reach=3.0 * (design.buffer + design.shell),
                 cells=cells,
                 q=float(getattr(design, "time_penalty", 0.0)),
-                max_iterations=MAX_ITERATIONS,
+                max_iterations=max(MAX_ITERATIONS, MAX_STEPS * step if step > 1 else 0),
+                step=step,
             )
         )
     E = np.array([p.periods_bound for p in parts])
     T = _split_periods(parts, K)
     timeout_union = float(min(1.0, sum(p.timeout(t) for p, t in zip(parts, T, strict=True))))
-    timeout = min(timeout_union, _sum_tail(parts, K))
+    timeout = min(timeout_union, _sum_tail(parts, K, step))
     B = float(min(1.0, sum(p.risk for p in parts)))
     return {
         "B": B,
