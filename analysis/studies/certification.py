@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from srhc_drake.analysis.studies.verdict import StudyResult, Verdict, judge
+from srhc_drake.analysis.studies.verdict import StudyResult, Verdict, judge, not_live
 from srhc_drake.core import variants as _variants
 from srhc_drake.core.checks import integer
 from srhc_drake.core.errors import InputError
@@ -358,13 +358,17 @@ class RateStudyResult(StudyResult):
     def verdict(self) -> Verdict:
         s = self.doc["sampled"]
         v = s["verdicts"]
-        return judge(
-            "design",
-            runs=s["runs"],
-            collisions=s["collisions"],
-            timeouts=s.get("timeouts", 0),
-            certificate=bool(self.doc["certificate"]["holds"]),
-        ) + _verdict_fails("design", v)
+        return (
+            judge(
+                "design",
+                runs=s["runs"],
+                collisions=s["collisions"],
+                timeouts=s.get("timeouts", 0),
+                certificate=bool(self.doc["certificate"]["holds"]),
+            )
+            + _verdict_fails("design", v)
+            + not_live("design", self.doc["design"])
+        )
 
     columns: dict | None = None
 
