@@ -73,6 +73,14 @@ QUADROTOR_RECOVERY_FRACTION = 0.5
 #: widest path of forest_room_3d padded by QUADROTOR_MARGIN keeps 0.256 m, so 0.2 m leaves no
 #: plan there; 0.08 m does (68 domains, measured)
 QUADROTOR_WORLD_LAG_MARGIN = 0.08
+#: the quadrotor's velocity-loop weight q_v in a world scenario (``--q-v`` still sets it): the
+#: steered point trails its command by about v/λ (λ the loop's bandwidth,
+#: ``VelocityLQR.bandwidth``), which must fit in the lag margin at the speed limit:
+#: V_COMMAND_MAX/λ ≤ QUADROTOR_WORLD_LAG_MARGIN. q_v = 10 (the ball worlds') has λ = 8.2 1/s,
+#: 2/8.2 = 0.24 m; q_v = 100 has λ = 25.8 1/s, 0.078 m. Measured (forest_room_3d, seed 0): with
+#: q_v = 10 the recoveries cascade at outward speeds ≈ 1 m/s into the margin layer until the
+#: geodesic recovery finds no path (≈ 46 recoveries); with q_v = 100 the run reaches the goal
+QUADROTOR_WORLD_Q_V = 100.0
 
 #: why ``--robot unicycle --rate`` without a limit is refused (:meth:`Robot.input_bound`)
 UNICYCLE_NEEDS_BOUND = (
@@ -304,8 +312,11 @@ def make_robot(
             )
         if scenario.n != 3:
             raise InputError("--robot", "the quadrotor flies in a 3-D scenario (n = 3)")
+        from srhc_drake.scenario.world_settings import has_world
+
+        q_v_default = QUADROTOR_WORLD_Q_V if has_world(scenario) else 10.0
         quad = QuadrotorVehicle(
-            q_v=10.0 if q_v is None else float(q_v),
+            q_v=q_v_default if q_v is None else float(q_v),
             wind_sigma=1.0 if wind_sigma is None else float(wind_sigma),
         )
         world = _inflated_for_footprint(scenario, QUADROTOR_MARGIN, "--robot quadrotor")

@@ -165,3 +165,57 @@ def test_no_path_is_a_planning_error():
 
     with pytest.raises(PlanningError, match="no path"):
         plan_scenario(load_scenario("office_2d").inflated(0.45))
+
+
+def test_time_penalised_bounded_law_keeps_inward_within_the_bound():
+    """With a time penalty (office_2d: q = 50, s = 0.1) the bounded law at the scenario's M = 5
+    drives *out* of the domain near R (the outer exit is cheaper than the time to the inner
+    sphere); the penalty of ``bounded_penalty_for_input_bound`` keeps it inward everywhere with
+    sup ‖u‖ ≤ u_max, and it is what the controller uses with ``u_max`` and q > 0."""
+    from srhc_drake.core.variants import BOUNDED
+    from srhc_drake.exitlaw.closed_form import (
+        bounded_input_bound,
+        bounded_penalty_for_input_bound,
+    )
+    from srhc_drake.exitlaw.time_penalty import penalised_radial
+    from srhc_drake.core.geometry import Domain
+    from srhc_drake.systems.controller import ExitTimeController
+
+    eps, R, s, q, u_max = 0.1, 1.0, 0.1, 50.0, 2.0
+    r = np.linspace(eps, R, 200)
+    out5 = s**2 * penalised_radial(r, eps, R, 2, s**2, q, BOUNDED, 5.0)[1]
+    assert out5[-1] > 0.5  # outwards at R with M = 5
+    M = bounded_penalty_for_input_bound(eps, R, 2, s=s, u_max=u_max, q=q)
+    assert M > 5.0
+    u = s**2 * penalised_radial(r, eps, R, 2, s**2, q, BOUNDED, M)[1]
+    assert np.all(u < 0)  # inwards everywhere
+    assert bounded_input_bound(eps, R, 2, s=s, M=M, q=q) <= u_max
+    assert bounded_input_bound(eps, R, 2, s=s, M=1.01 * M, q=q) > u_max  # the largest
+    ctrl = ExitTimeController(
+        2, s**2 * np.eye(2), variant="bounded", M=5.0, time_penalty=q, u_max=u_max
+    )
+    law = ctrl.law(Domain(center=np.zeros(2), eps=eps, R=R, index=0))
+    for rad in (0.3, 0.9, 0.999):  # the controller's command: inwards, within the bound
+        u = np.empty(2)
+        law(np.array([rad, 0.0]), u)
+        assert u[0] < 0 and np.linalg.norm(u) <= u_max * (1 + 1e-9)
+
+
+def test_world_quadrotor_loop_trails_within_the_lag_margin():
+    """In a world scenario the quadrotor's velocity loop (q_v = QUADROTOR_WORLD_Q_V) trails its
+    command by V_COMMAND_MAX/λ within the world lag margin; the ball worlds' q_v = 10 does not
+    (and stays the ball worlds' default)."""
+    from srhc_drake.diagrams.robots import (
+        QUADROTOR_WORLD_LAG_MARGIN,
+        QUADROTOR_WORLD_Q_V,
+        make_robot,
+    )
+    from srhc_drake.robots.quadrotor import V_COMMAND_MAX, VelocityLQR, WindQuadrotorPlant
+
+    plant = WindQuadrotorPlant(s0=np.zeros(12))
+    lam = VelocityLQR(plant, q_v=QUADROTOR_WORLD_Q_V).bandwidth()
+    assert V_COMMAND_MAX / lam <= QUADROTOR_WORLD_LAG_MARGIN
+    assert V_COMMAND_MAX / VelocityLQR(plant, q_v=10.0).bandwidth() > QUADROTOR_WORLD_LAG_MARGIN
+    assert make_robot(load_scenario("forest_room_3d"), "quadrotor").params.q_v == QUADROTOR_WORLD_Q_V
+    assert make_robot(load_scenario("sphere_world_3d"), "quadrotor").params.q_v == 10.0
+    assert make_robot(load_scenario("forest_room_3d"), "quadrotor", q_v=10.0).params.q_v == 10.0

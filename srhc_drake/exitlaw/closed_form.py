@@ -76,6 +76,7 @@ from srhc_drake.exitlaw.time_penalty import (
 __all__ = [
     "bounded_input_bound",
     "bounded_outer_exit_probability",
+    "bounded_penalty_for_input_bound",
     "check_dimension",
     "check_noise",
     "check_radii",
@@ -663,6 +664,59 @@ def bounded_input_bound(
 
     res = minimize_scalar(lambda r: -norm_u(r), bounds=(eps, R), method="bounded")
     return float(max(norm_u(eps), norm_u(R), -res.fun))
+
+
+def bounded_penalty_for_input_bound(
+    eps: float, R: float, n: int, *, s: float, u_max: float, q: float = 0.0, M_max: float = 700.0
+) -> float:
+    """The largest penalty M ≤ ``M_max`` of the bounded law whose input bound
+    :func:`bounded_input_bound` (with time penalty ``q``) is ≤ ``u_max`` (Section VI;
+    docs/time_penalty.md).
+
+    With q > 0 the law u_M = s² ψ′_M/ψ_M points *outwards* near R while M is below the time cost
+    of reaching the inner sphere (≈ q (R − ε)/(s √(2q))): exiting through the outer sphere
+    (cost M) is then cheaper (measured: ε = 0.1, R = 1, s = 0.1, q = 50, M = 5: u > 0 for
+    r > 0.5). As M grows the outward speed at R falls through 0 and the law's pull at R then grows
+    without bound, so the radial u_M(R) decreases with M: the bisection on u_M(R) ≥ −u_max finds
+    the largest M whose pull at the outer sphere stays within u_max, and the full bound
+    (:func:`bounded_input_bound`, its sup over the annulus) is checked at the result (halving M
+    until it holds). With q = 0 the sup is ``bounded_input_bound``'s bisection itself.
+    """
+    eps, R = check_radii(eps, R)
+    q = check_time_penalty(q)
+    s2 = finite("s", s) ** 2
+    u_max = finite("u_max", u_max)
+    if not u_max > 0:
+        raise InputError("u_max", f"must be positive, got {u_max}")
+
+    if q > 0:
+
+        def ok(M: float) -> bool:
+            ur = s2 * float(penalised_radial(np.array([R]), eps, R, n, s2, q, BOUNDED, M)[1][0])
+            return ur >= -u_max
+
+    else:
+
+        def ok(M: float) -> bool:
+            return bounded_input_bound(eps, R, n, s=math.sqrt(s2), M=M) <= u_max
+
+    if ok(M_max):
+        lo = M_max
+    else:
+        lo, hi = 0.0, M_max
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if ok(mid):
+                lo = mid
+            else:
+                hi = mid
+            if hi - lo < 1e-6 * max(1.0, hi):
+                break
+    for _ in range(60):  # the sup over the annulus, not only at R
+        if lo > 0 and bounded_input_bound(eps, R, n, s=math.sqrt(s2), M=lo, q=q) <= u_max:
+            return lo
+        lo *= 0.5
+    raise InputError("u_max", f"too small for the domain (ε = {eps:g}, R = {R:g})")
 
 
 def mission_failure_probability(per_domain: Iterable[float]) -> float:

@@ -163,7 +163,8 @@ class ExitTimeController(LeafSystem):
     u_max : ``bounded`` only: an input bound; the penalty of each domain is then
         M_i = min(M, M(u_max; ε_i, R_i)), ``srhc_drake.sampled.commands.penalty_for_input_bound``,
         so that sup ‖u_i‖ ≤ u_max over every annulus (a vehicle whose actuators saturate beyond
-        u_max, docs/robots.md §1, Claim 3); None: M in every domain.
+        u_max, docs/robots.md §1, Claim 3); with a time penalty the largest M within the bound
+        (:meth:`_penalty`); None: M in every domain.
     """
 
     def __init__(
@@ -323,9 +324,20 @@ class ExitTimeController(LeafSystem):
         return law
 
     def _penalty(self, domain: Domain) -> float | None:
-        """M of the domain's law: M, or with ``u_max`` min(M, M(u_max; ε, R))."""
+        """M of the domain's law: M, or with ``u_max`` min(M, M(u_max; ε, R)); with ``u_max`` and
+        a time penalty q > 0 the largest M whose time-penalised law keeps ‖u‖ ≤ u_max
+        (``exitlaw.closed_form.bounded_penalty_for_input_bound``): below the time cost of the
+        inner sphere a smaller M (the scenario's) makes the law drive *out* of the domain."""
         if self.u_max is None or not self.bounded:
             return self.M
+        if self.time_penalty > 0:
+            from srhc_drake.exitlaw.closed_form import bounded_penalty_for_input_bound
+
+            assert self._s2 is not None
+            return bounded_penalty_for_input_bound(
+                domain.eps, domain.R, self.n, s=math.sqrt(self._s2), u_max=self.u_max,
+                q=self.time_penalty,
+            )  # fmt: skip
         from srhc_drake.sampled.commands import penalty_for_input_bound
 
         assert self._s2 is not None  # bounded is a closed-form variant: a = s² I (__init__)
