@@ -81,6 +81,12 @@ QUADROTOR_WORLD_LAG_MARGIN = 0.08
 #: q_v = 10 the recoveries cascade at outward speeds ≈ 1 m/s into the margin layer until the
 #: geodesic recovery finds no path (≈ 46 recoveries); with q_v = 100 the run reaches the goal
 QUADROTOR_WORLD_Q_V = 100.0
+#: the quadrotor's speed limit in a world scenario [m/s] (its ``v_command_max``; V_COMMAND_MAX = 2
+#: in the ball worlds): the steered point must stop within the lag margin. Simulated stop of the
+#: q_v = 100 loop (tilt limit V_ERROR_MAX) from speed v under a zero command: 0.059 m at 0.5 m/s,
+#: 0.075 m at 0.6, 0.094 m at 0.7, 0.17 m at 1, 0.54 m at 2 (the q_v = 10 loop: 0.27 m at 1,
+#: 0.89 m at 2); 0.6 m/s keeps it within QUADROTOR_WORLD_LAG_MARGIN
+QUADROTOR_WORLD_V_MAX = 0.6
 
 #: why ``--robot unicycle --rate`` without a limit is refused (:meth:`Robot.input_bound`)
 UNICYCLE_NEEDS_BOUND = (
@@ -288,7 +294,9 @@ def make_robot(
     wind_sigma: float | None = None,
 ) -> Robot:
     """The robot ``name`` (``point`` | ``unicycle``) in ``scenario``; the unicycle's parameters
-    default to :class:`~srhc_drake.robots.unicycle.UnicycleParams`' (no limits)."""
+    default to :class:`~srhc_drake.robots.unicycle.UnicycleParams`' (no limits); the quadrotor's
+    q_v to 10, and in a world scenario to :data:`QUADROTOR_WORLD_Q_V` with the speed limit
+    :data:`QUADROTOR_WORLD_V_MAX` (docs/robots.md, "Vehicles in world scenarios")."""
     if ":" in str(name):
         if any(v is not None for v in (look_ahead, body_radius, v_max, omega_max, q_v, wind_sigma)):
             raise InputError("--robot", "a user's vehicle takes no unicycle/quadrotor parameters")
@@ -314,10 +322,12 @@ def make_robot(
             raise InputError("--robot", "the quadrotor flies in a 3-D scenario (n = 3)")
         from srhc_drake.scenario.world_settings import has_world
 
-        q_v_default = QUADROTOR_WORLD_Q_V if has_world(scenario) else 10.0
+        in_world = has_world(scenario)
+        q_v_default = QUADROTOR_WORLD_Q_V if in_world else 10.0
         quad = QuadrotorVehicle(
             q_v=q_v_default if q_v is None else float(q_v),
             wind_sigma=1.0 if wind_sigma is None else float(wind_sigma),
+            **({"v_command_max": QUADROTOR_WORLD_V_MAX} if in_world else {}),
         )
         world = _inflated_for_footprint(scenario, QUADROTOR_MARGIN, "--robot quadrotor")
         return Robot("quadrotor", scenario, world, quad)

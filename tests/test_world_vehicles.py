@@ -172,13 +172,13 @@ def test_time_penalised_bounded_law_keeps_inward_within_the_bound():
     drives *out* of the domain near R (the outer exit is cheaper than the time to the inner
     sphere); the penalty of ``bounded_penalty_for_input_bound`` keeps it inward everywhere with
     sup ‖u‖ ≤ u_max, and it is what the controller uses with ``u_max`` and q > 0."""
+    from srhc_drake.core.geometry import Domain
     from srhc_drake.core.variants import BOUNDED
     from srhc_drake.exitlaw.closed_form import (
         bounded_input_bound,
         bounded_penalty_for_input_bound,
     )
     from srhc_drake.exitlaw.time_penalty import penalised_radial
-    from srhc_drake.core.geometry import Domain
     from srhc_drake.systems.controller import ExitTimeController
 
     eps, R, s, q, u_max = 0.1, 1.0, 0.1, 50.0, 2.0
@@ -216,6 +216,43 @@ def test_world_quadrotor_loop_trails_within_the_lag_margin():
     lam = VelocityLQR(plant, q_v=QUADROTOR_WORLD_Q_V).bandwidth()
     assert V_COMMAND_MAX / lam <= QUADROTOR_WORLD_LAG_MARGIN
     assert V_COMMAND_MAX / VelocityLQR(plant, q_v=10.0).bandwidth() > QUADROTOR_WORLD_LAG_MARGIN
-    assert make_robot(load_scenario("forest_room_3d"), "quadrotor").params.q_v == QUADROTOR_WORLD_Q_V
+    assert (
+        make_robot(load_scenario("forest_room_3d"), "quadrotor").params.q_v == QUADROTOR_WORLD_Q_V
+    )
     assert make_robot(load_scenario("sphere_world_3d"), "quadrotor").params.q_v == 10.0
     assert make_robot(load_scenario("forest_room_3d"), "quadrotor", q_v=10.0).params.q_v == 10.0
+
+
+def test_world_quadrotor_stops_within_the_lag_margin():
+    """At the world speed limit QUADROTOR_WORLD_V_MAX the q_v = QUADROTOR_WORLD_Q_V loop (tilt
+    limit V_ERROR_MAX) stops within the lag margin under a zero command (the plant's own
+    derivatives, explicit Euler at 0.5 ms); from the ball worlds' limit V_COMMAND_MAX it does not.
+    The ball worlds keep V_COMMAND_MAX."""
+    from srhc_drake.diagrams.robots import (
+        QUADROTOR_WORLD_LAG_MARGIN,
+        QUADROTOR_WORLD_Q_V,
+        QUADROTOR_WORLD_V_MAX,
+        make_robot,
+    )
+    from srhc_drake.robots.quadrotor import V_COMMAND_MAX, VelocityLQR, WindQuadrotorPlant
+    from srhc_drake.robots.quadrotor_kernels import quadrotor_derivatives
+
+    plant = WindQuadrotorPlant(s0=np.zeros(12))
+    loop = VelocityLQR(plant, q_v=QUADROTOR_WORLD_Q_V)
+
+    def stop(v0: float) -> float:
+        s, ds, dt, far = np.zeros(12), np.empty(12), 5e-4, 0.0
+        s[6] = v0
+        for _ in range(4000):
+            quadrotor_derivatives(s, loop.command(s, np.zeros(3)), np.zeros(3), plant.params, ds)
+            s = s + dt * ds
+            far = max(far, s[0])
+        return far
+
+    assert stop(QUADROTOR_WORLD_V_MAX) <= QUADROTOR_WORLD_LAG_MARGIN
+    assert stop(V_COMMAND_MAX) > 3 * QUADROTOR_WORLD_LAG_MARGIN
+    forest = make_robot(load_scenario("forest_room_3d"), "quadrotor").params
+    assert forest.v_command_max == QUADROTOR_WORLD_V_MAX
+    assert make_robot(load_scenario("sphere_world_3d"), "quadrotor").params.v_command_max == (
+        V_COMMAND_MAX
+    )

@@ -712,7 +712,7 @@ def bounded_penalty_for_input_bound(
                 hi = mid
             if hi - lo < 1e-6 * max(1.0, hi):
                 break
-    for _ in range(60):  # the sup over the annulus, not only at R
+    for _ in range(20):  # the sup over the annulus, not only at R
         if lo > 0 and bounded_input_bound(eps, R, n, s=math.sqrt(s2), M=lo, q=q) <= u_max:
             return lo
         lo *= 0.5

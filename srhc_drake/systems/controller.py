@@ -327,17 +327,21 @@ class ExitTimeController(LeafSystem):
         """M of the domain's law: M, or with ``u_max`` min(M, M(u_max; ε, R)); with ``u_max`` and
         a time penalty q > 0 the largest M whose time-penalised law keeps ‖u‖ ≤ u_max
         (``exitlaw.closed_form.bounded_penalty_for_input_bound``): below the time cost of the
-        inner sphere a smaller M (the scenario's) makes the law drive *out* of the domain."""
+        inner sphere a smaller M (the scenario's) makes the law drive *out* of the domain; where
+        no M keeps it within u_max (a tiny ε, whose pull alone exceeds it) the cap of q = 0."""
         if self.u_max is None or not self.bounded:
             return self.M
         if self.time_penalty > 0:
             from srhc_drake.exitlaw.closed_form import bounded_penalty_for_input_bound
 
             assert self._s2 is not None
-            return bounded_penalty_for_input_bound(
-                domain.eps, domain.R, self.n, s=math.sqrt(self._s2), u_max=self.u_max,
-                q=self.time_penalty,
-            )  # fmt: skip
+            try:
+                return bounded_penalty_for_input_bound(
+                    domain.eps, domain.R, self.n, s=math.sqrt(self._s2), u_max=self.u_max,
+                    q=self.time_penalty,
+                )  # fmt: skip
+            except InputError:  # the pull at a tiny inner sphere alone exceeds u_max: q = 0's cap
+                pass
         from srhc_drake.sampled.commands import penalty_for_input_bound
 
         assert self._s2 is not None  # bounded is a closed-form variant: a = s² I (__init__)
