@@ -234,11 +234,16 @@ def test_world_quadrotor_stops_within_the_lag_margin():
         QUADROTOR_WORLD_V_MAX,
         make_robot,
     )
-    from srhc_drake.robots.quadrotor import V_COMMAND_MAX, VelocityLQR, WindQuadrotorPlant
+    from srhc_drake.robots.quadrotor import (
+        V_COMMAND_MAX,
+        V_ERROR_MAX,
+        VelocityLQR,
+        WindQuadrotorPlant,
+    )
     from srhc_drake.robots.quadrotor_kernels import quadrotor_derivatives
 
     plant = WindQuadrotorPlant(s0=np.zeros(12))
-    loop = VelocityLQR(plant, q_v=QUADROTOR_WORLD_Q_V)
+    loop = VelocityLQR(plant, q_v=QUADROTOR_WORLD_Q_V, v_error_max=V_ERROR_MAX)
 
     def stop(v0: float) -> float:
         s, ds, dt, far = np.zeros(12), np.empty(12), 5e-4, 0.0
