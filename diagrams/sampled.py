@@ -140,10 +140,11 @@ def build_sampled_diagram(
         raise InputError("rate_hz", "a sampled diagram needs a control rate")
     u_max = _scenario_setting(scenario, "u_max", u_max)
     if u_max is not None and design is None:
-        from srhc_drake.sampled.design import design_for_rate
+        from srhc_drake.sampled.world_design import design_at_rate
 
-        # the design reads a Plan's (or SensingPlan's) domains, k and beta_scale
-        design = design_for_rate(
+        # the design reads a Plan's (or SensingPlan's) domains, k and beta_scale (a world
+        # scenario: the World design, planned geodesically in the world padded by its buffers)
+        design = design_at_rate(
             scenario, rate_hz, u_max, plan=cast("Plan | SensingPlan | None", plan)
         )
     if design is not None:

@@ -89,6 +89,9 @@ def design_lines(design: SampledDesign) -> list[str]:
         + " (docs/sampled_data.md §5)"
     )
     ub = d.unconditional
+    if not ub.get("computed", True):
+        lines.append(f"unconditional (a priori, §8): {ub['reason']}")
+        return lines
     lines.append(
         f"unconditional (a priori, no coverage condition, §8): P(collision) ≤ B = {ub['B']:.3g} "
         f"(lost samples {ub['lost']:.3g}); liveness: P(time-out before {d.t_max:g} s) ≤ "
@@ -182,10 +185,10 @@ def check_plan(
 
     design = None
     if settings.rate_hz is not None:
-        from srhc_drake.sampled.design import design_for_rate
+        from srhc_drake.sampled.world_design import design_at_rate
 
-        design = design_for_rate(scenario, settings.rate_hz, settings.design_u_max,
-                                 t_max=settings.design_t_max, risk=settings.risk, seed=seed)  # fmt: skip
+        design = design_at_rate(scenario, settings.rate_hz, settings.design_u_max,
+                                t_max=settings.design_t_max, risk=settings.risk, seed=seed)  # fmt: skip
         lines += design_lines(design)
         dcert = design.certificate(scenario)
         lines.append(
@@ -200,7 +203,7 @@ def check_plan(
             for c in summary_design
             if not summary_design[c]["holds"]
         ]
-        if not design.unconditional["live"]:
+        if not design.unconditional.get("live", True):  # a World design has no radial chain
             reasons.append("the design is not live")
     return PlanResult(
         doc=doc, lines=lines, reasons=tuple(reasons), scenario=scenario, plan=plan, design=design

@@ -260,11 +260,12 @@ def rate_study(scenario, rate_hz: float, u_max: float, *, runs: int, seed: int =
     :class:`~srhc_drake.engine.sampled.SampledBatchResult` of each), for the per-run table."""
     from srhc_drake.engine.sampled import simulate_design
     from srhc_drake.planning.plan_selection import plan_scenario
-    from srhc_drake.sampled.design import design_for_rate
+    from srhc_drake.sampled.world_design import design_at_rate
 
     t0 = time.perf_counter()
     plan = plan_scenario(scenario) if plan is None else plan
-    design = design_for_rate(scenario, rate_hz, u_max, t_max=t_max, risk=risk)
+    # a world scenario: the World design, its runs checked against the true shapes
+    design = design_at_rate(scenario, rate_hz, u_max, t_max=t_max, risk=risk)
     res = simulate_design(scenario, design, runs, seed)
     cert = design.certificate(scenario)
     if records is not None:

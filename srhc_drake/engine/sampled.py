@@ -998,12 +998,20 @@ def simulate_naive(
 
 def _scenario_options(scenario: Scenario, rate_hz: float, t_max: float) -> dict[str, Any]:
     """The options of :func:`simulate_sampled` that the scenario fixes (σ, drift, obstacles,
-    workspace) with the rate and the time limit."""
-    return dict(
+    workspace) with the rate and the time limit. A world scenario (shapes, scene file, map):
+    ``world`` = its true world (``scenario_world``, grown by its own ``world.pad``), so the
+    collisions are those of the true shapes, never of its (empty) derived ball world."""
+    from srhc_drake.scenario.world_settings import has_world, scenario_world
+
+    opts: dict[str, Any] = dict(
         rate_hz=rate_hz,
         sigma=scenario.sigma_matrix(),
         drift=(scenario.drift_matrix(), scenario.drift_offset()) if scenario.has_drift() else None,
         t_max=t_max,
-        obstacles=(scenario.obstacle_centers, scenario.obstacle_radii),
-        workspace=(scenario.workspace_center, scenario.workspace.radius),
     )
+    if has_world(scenario):
+        opts["world"] = scenario_world(scenario)
+    else:
+        opts["obstacles"] = (scenario.obstacle_centers, scenario.obstacle_radii)
+        opts["workspace"] = (scenario.workspace_center, scenario.workspace.radius)
+    return opts

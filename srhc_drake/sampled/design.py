@@ -87,10 +87,13 @@ if TYPE_CHECKING:
     from srhc_drake.planning.sensing import SensingPlan
     from srhc_drake.sampled.world_design import WorldPlan
     from srhc_drake.scenario.model import Scenario
+    from srhc_drake.world.clearance import World
+    from srhc_drake.world.map_world import MapWorld
 
 __all__ = [
     "SampledDesign",
     "WORLD_DESIGN_REFUSED",
+    "WORLD_UNCONDITIONAL_NOT_COMPUTED",
     "design_for_rate",
     "period_risk",
     "sample_risk",
@@ -100,11 +103,18 @@ __all__ = [
     "visit_escape_bound",
 ]
 
+#: why a World design has no unconditional bound B (``SampledDesign.unconditional``)
+WORLD_UNCONDITIONAL_NOT_COMPUTED = (
+    "not computed for a world of shapes (the radial chain reads ball distances); the proven "
+    "bound is risk_bound, given every sample covered"
+)
+
 #: why :func:`design_for_rate` refuses a world scenario: its buffers grow balls and its risk
 #: bound counts them; a world of shapes has its own design (srhc_drake.sampled.world_design)
 WORLD_DESIGN_REFUSED = (
-    "a sampled-data design in a world scenario (shapes, scene file, map) is made by 'srhc barn "
-    "--rate HZ --u-max U' (srhc_drake.sampled.world_design); this design pads ball worlds only"
+    "a sampled-data design in a world scenario (shapes, scene file, map) is made by "
+    "srhc_drake.sampled.world_design.design_at_rate (what 'srhc plan/run/montecarlo --rate' call); "
+    "design_for_rate pads ball worlds only"
 )
 
 
@@ -168,6 +178,11 @@ class SampledDesign:
     eps_repaired: tuple = ()
     time_penalty: float = 0.0
     law_tables: np.ndarray | None = dataclasses.field(repr=False, compare=False, default=None)
+    #: a World design (srhc_drake.sampled.world_design): the true world its collisions are
+    #: checked against (no ball ``geometry``); None for a ball design
+    world_shapes: World | MapWorld | None = dataclasses.field(
+        repr=False, compare=False, default=None
+    )
 
     @property
     def tables(self) -> np.ndarray:
@@ -243,7 +258,12 @@ class SampledDesign:
 
     def world(self, scenario: Scenario) -> Scenario:
         """The world the design plans in: ``scenario`` with every obstacle inflated by
-        buffer + shell and the workspace shrunk by buffer_workspace + shell."""
+        buffer + shell and the workspace shrunk by buffer_workspace + shell (a World design:
+        the world padded by one radius, the larger of the two, ``Scenario.inflated``)."""
+        if self.world_shapes is not None:
+            return scenario.inflated(
+                max(self.buffer, self.buffer_workspace) + self.shell
+            )
         return scenario.inflated(self.buffer + self.shell, self.buffer_workspace + self.shell)
 
     def value_function(self, scenario: Scenario) -> NavigationFunction:
@@ -271,9 +291,13 @@ class SampledDesign:
     def unconditional(self) -> dict:
         """The a-priori unconditional bound B ≥ P(collision), its parts, the lost-sample bound
         and the liveness bound on P(time-out) (:func:`srhc_drake.sampled.radial_chain.run_bound`,
-        docs/sampled_data.md §8); computed once, on first use."""
+        docs/sampled_data.md §8); computed once, on first use. A World design
+        (``world_shapes``): ``{"computed": False, "reason": ...}`` (the radial chain reads the
+        ball distances of ``geometry``, which a world of shapes has not)."""
         from srhc_drake.sampled.radial_chain import run_bound
 
+        if self.world_shapes is not None or not self.geometry:
+            return {"computed": False, "reason": WORLD_UNCONDITIONAL_NOT_COMPUTED}
         return run_bound(self)
 
     def to_dict(self) -> dict:

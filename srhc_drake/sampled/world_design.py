@@ -16,7 +16,8 @@ the ball distances; every number is the one of docs/sampled_data.md:
 
       R_i + w + δ   + ρ_f ≤ gap_O(x_i) − ε_c,     R_i + w + δ_W + ρ_f ≤ gap_W(x_i) − ε_c,
 
-  (ρ_f the footprint radius, ε_c the clearance's error bound), so a sample anywhere in the
+  (ρ_f the footprint radius, ε_c the clearance's error bound; a map world, whose clearance
+  to the occupied, unknown and outside cells is one number, takes it for both gaps), so a sample anywhere in the
   recovery ball B̄(x_i, R_i + w) keeps δ from every obstacle inflated by the footprint and δ_W
   from the workspace boundary shrunk by it: the per-period bound ``step_risk`` =
   period_risk(J × δ, δ_W) and ``risk_bound`` = min(1, K · step_risk) hold as in the ball scenes
@@ -34,10 +35,19 @@ the ball distances; every number is the one of docs/sampled_data.md:
 
 :func:`rate_buffers` gives (w, δ, δ_W) of a rate alone, so a planner can pad the world before it
 plans; :func:`design_for_world` builds the :class:`~srhc_drake.sampled.design.SampledDesign`.
+:func:`design_at_rate` is the design of a *scenario* at a rate (what ``srhc plan / run /
+montecarlo --rate HZ --u-max U`` call): a world scenario (shapes, scene file, map) is padded by
+p = max(δ + w, δ_W + w) (``Scenario.inflated(p)``: its clearance is the world's less p, on top
+of the scenario's own ``world.pad`` footprint), planned there with the geodesic planner
+(``plan_selection.plan_scenario``: R_i + margin ≤ ĉ(x_i) − p) and then :func:`design_for_world`
+with the scenario's σ = s·I, t_max, risk and time penalty; the design's ``plan`` is that Plan and
+its ``world_shapes`` the true world, which the batch engine checks the collisions against. A
+ball scenario gets :func:`srhc_drake.sampled.design.design_for_rate`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -53,12 +63,15 @@ from srhc_drake.sampled import design as sd
 if TYPE_CHECKING:
     from srhc_drake.core.geometry import Domain
     from srhc_drake.planning.plan import Plan
+    from srhc_drake.planning.sensing import SensingPlan
+    from srhc_drake.scenario.model import Scenario
     from srhc_drake.world.clearance import World
 
 __all__ = [
     "WorldPlan",
     "rate_buffers",
     "design_for_world",
+    "design_at_rate",
     "world_design_dict",
 ]
 
@@ -153,7 +166,10 @@ def design_for_world(
         raise InputError("domains", "the plan has no domain")
     C = np.array([d.center for d in doms], float)
     Rr = np.array([d.R for d in doms], float)
-    go, gw, _ = world.clearance_parts(C)
+    if hasattr(world, "clearance_parts"):
+        go, gw, _ = world.clearance_parts(C)
+    else:  # a map world: one clearance to the occupied, unknown and outside cells, kept by both
+        go = gw = np.asarray(world.clearance(C), float)
     err = float(world.error_bound_at(C).max())
     need_o = Rr + w + delta + fp
     need_w = Rr + w + delta_w + fp
@@ -233,3 +249,64 @@ def world_design_dict(design: sd.SampledDesign) -> dict:
         "shell_rate": list(design.shell_rate),
         "time_penalty": design.time_penalty,
     }
+
+
+def design_at_rate(
+    scenario: Scenario,
+    rate_hz: float,
+    u_max: float,
+    *,
+    plan: Plan | SensingPlan | None = None,
+    risk: float = 1e-3,
+    t_max: float | None = None,
+    shell: float | None = None,
+    seed: int | None = None,
+    q: float | None = None,
+) -> sd.SampledDesign:
+    """The sampled-data design of ``scenario`` at ``rate_hz`` with ‖u‖ ≤ ``u_max``: a ball
+    scenario's :func:`srhc_drake.sampled.design.design_for_rate`; a world scenario's World design
+    (module docstring): the scenario padded by p = max(δ + w, δ_W + w), planned there (or ``plan``,
+    checked), :func:`design_for_world` against the true world (``world_shapes``). t_max defaults
+    to ``scenario.simulation.t_max``, ``q`` to ``scenario.controller.time_penalty``. InputError for
+    what the World design does not model (sensing, a drift, an anisotropic σ); PlanningError when
+    the padded world does not plan or a domain does not keep the buffers."""
+    from srhc_drake.scenario.world_settings import has_world, scenario_world
+
+    if not has_world(scenario):
+        return sd.design_for_rate(
+            scenario, rate_hz, u_max, plan=plan, risk=risk, t_max=t_max, shell=shell, seed=seed,
+            q=q,
+        )  # fmt: skip
+    from srhc_drake.exitlaw.time_penalty import check_time_penalty
+    from srhc_drake.planning.plan_selection import plan_scenario
+
+    if scenario.sensing.radius > 0:
+        raise InputError("sensing.radius", "a World design at a rate has no sensing")
+    if scenario.has_drift():
+        raise InputError("drift", "a World design at a rate has zero drift")
+    sig = np.asarray(scenario.sigma_matrix(), float)
+    a = sig @ sig.T
+    s2 = float(a[0, 0])
+    if not np.allclose(a, s2 * np.eye(a.shape[0]), rtol=1e-12, atol=1e-14):
+        raise InputError("sigma", "a World design at a rate needs σ = s·I")
+    s = math.sqrt(s2)
+    T = float(scenario.simulation.t_max if t_max is None else t_max)
+    q = check_time_penalty(
+        getattr(scenario.controller, "time_penalty", 0.0) if q is None else q, "time_penalty"
+    )
+    world = cast("World", scenario_world(scenario))
+    b = rate_buffers(
+        world, rate_hz=rate_hz, u_max=u_max, s=s, t_max=T, risk=risk, shell=shell
+    )  # fmt: skip
+    pad = max(b["pad_obstacles"], b["pad_workspace"])
+    if plan is None:
+        what = f"at {b['rate_hz']:g} Hz the world padded by max(w + δ, w + δ_W) = {pad:.3g}"
+        try:
+            plan = plan_scenario(scenario.inflated(pad), seed=seed)
+        except (InputError, PlanningError) as exc:
+            raise PlanningError(f"{what} does not plan: {exc}", condition="(14)") from None
+    des = design_for_world(
+        world, plan.domains, scenario.start_array, rate_hz=rate_hz, u_max=u_max, s=s, t_max=T,
+        risk=risk, shell=shell, name=str(scenario.name), time_penalty=q,
+    )  # fmt: skip
+    return dataclasses.replace(des, plan=plan, world_shapes=world)
