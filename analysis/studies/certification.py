@@ -420,7 +420,9 @@ def rate_certification(scenario, settings, o: MonteCarloOptions) -> RateStudyRes
                  f"{ce['arrival_time']['se']:.3f} s, energy {ce['energy']['mean']:.3f}")  # fmt: skip
     lines += list(risk_lines(s["risk_statement"]))
     un = d.get("unconditional")
-    if un:  # the a-priori bound of the radial chain (docs/sampled_data.md §8)
+    if un and not un.get("computed", True):  # a World design: no radial chain
+        lines.append(f"unconditional (a priori): {un['reason']}")
+    elif un:  # the a-priori bound of the radial chain (docs/sampled_data.md §8)
         q = float(d.get("time_penalty", 0.0))
         qs = f", time penalty q = {q:g}" if q else ""
         lines.append(

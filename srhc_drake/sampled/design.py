@@ -322,7 +322,8 @@ class SampledDesign:
             "risk_bound": self.risk_bound,
             "periods": self.periods,
             "t_max": self.t_max,
-            "outer_exit_continuous": list(self.outer_exit),
+            # None where not computed (a World design's time-penalised law: NaN)
+            "outer_exit_continuous": [p if math.isfinite(p) else None for p in self.outer_exit],
             "shell_rate": list(self.shell_rate),
             "visit_escape": [visit_escape_bound(lam, self.shell) for lam in self.shell_rate],
             "risk_target": self.risk_target,
