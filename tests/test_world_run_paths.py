@@ -2,7 +2,8 @@
 geodesic planner, never with the navigation function's receding horizon (issue 23): the Drake
 diagram's default plan source (``srhc run``, ``srhc diagram``), its recovery, ``srhc montecarlo
 --engine drake``; the modes that cannot (a footprint that covers the start, the ball design at a
-rate, the ball sensing planner) refuse with one line.
+rate (``design_for_rate``; the CLI's ``--rate --u-max`` paths build the World design,
+``world_design.design_at_rate``), the ball sensing planner) refuse with one line.
 
 Each domain handed to a run must keep ``R_i ≤ ĉ(x_i) − clearance_margin`` (ĉ the world's certified
 clearance, World.clearance less its error bound), and the domains are those of
@@ -162,6 +163,7 @@ def _vehicle(sc):
 
 
 def _ball_design(sc):
+    """The ball design itself (it pads balls); the CLI paths call world_design.design_at_rate."""
     from srhc_drake.sampled.design import design_for_rate
 
     return design_for_rate(sc, 100.0, 1.0)
@@ -185,13 +187,64 @@ def test_modes_without_world_support_refuse_in_one_line(call, field):
     assert exc.value.field == field and "\n" not in str(exc.value)
 
 
-def test_cli_run_at_a_rate_with_a_bound_refuses_a_world(capsys):
-    from srhc_drake.cli.main import main
+def test_ball_design_refusal_names_the_world_design():
+    """``design_for_rate`` itself still pads balls only; its one line names the World design."""
+    from srhc_drake.sampled.design import WORLD_DESIGN_REFUSED
 
-    code = main(["run", "office_2d", "--rate", "50", "--u-max", "1", "--out", "/tmp/_never"])
-    assert code == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "srhc barn" in err[0]
+    with pytest.raises(InputError, match="design_at_rate") as exc:
+        _ball_design(load_scenario("office_2d"))
+    assert str(exc.value).endswith(WORLD_DESIGN_REFUSED)
+
+
+@pytest.fixture(scope="module")
+def office_design():
+    from srhc_drake.sampled.world_design import design_at_rate
+
+    sc = load_scenario("office_2d")
+    return sc, design_at_rate(sc, 100.0, 2.0)
+
+
+def test_world_design_at_a_rate_keeps_the_buffers(office_design):
+    """``srhc plan/run/montecarlo office_2d --rate 100 --u-max 2``: the design plans
+    geodesically in the world padded by max(δ + w, δ_W + w), and every recovery ball
+    B̄(x_i, R_i + w) keeps δ from the obstacles and δ_W from the workspace boundary, checked
+    against World.clearance directly (less its error bound); the proven bound meets the target,
+    the law is the scenario's (q = 50), and the radial chain's B says it is not computed."""
+    sc, d = office_design
+    world = scenario_world(sc)
+    assert d.world_shapes is world and d.plan.method == "geodesic"
+    C = np.array([x.center for x in d.plan.domains], float)
+    R = np.array([x.R for x in d.plan.domains], float)
+    c = world.clearance(C) - world.error_bound_at(C)
+    assert np.all(R + d.shell + max(d.buffer, d.buffer_workspace) <= c + 1e-12)
+    np.testing.assert_allclose(d.plan.domains[-1].center, sc.goal_array, atol=1e-12)
+    assert d.feasible and d.risk_bound <= 1e-3 * (1 + 1e-9)
+    assert d.time_penalty == sc.controller.time_penalty > 0 and d.law_tables is not None
+    assert d.unconditional["computed"] is False and "B" not in d.unconditional
+    assert d.to_dict()["unconditional"]["computed"] is False
+
+
+def test_montecarlo_at_a_rate_in_a_world_checks_the_true_shapes(office_design, monkeypatch):
+    """A small batch of the design (the batch engine with the true world): 0 collisions against
+    the true shapes, every run at the goal, every sample covered; the engine got the world, not
+    the scenario's empty derived ball world. The same runs without the world (no obstacles)
+    are what the engine must never be handed."""
+    from srhc_drake.engine import sampled as es
+
+    sc, d = office_design
+    seen = []
+    real = es.simulate_sampled
+
+    def spy(*a, **kw):
+        seen.append(kw)
+        return real(*a, **kw)
+
+    monkeypatch.setattr(es, "simulate_sampled", spy)
+    res = es.simulate_design(sc, d, 40, 7)
+    assert seen[0]["world"] is scenario_world(sc) and "obstacles" not in seen[0]
+    assert int(res.collision.sum()) == 0 and int(res.goal.sum()) == 40
+    assert int(res.uncovered.sum()) == 0
+    assert float(np.min(res.min_clearance)) > 0
 
 
 @pytest.mark.parametrize("name", ["office_2d", "two_rooms_map"])
