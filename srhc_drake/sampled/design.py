@@ -261,9 +261,7 @@ class SampledDesign:
         buffer + shell and the workspace shrunk by buffer_workspace + shell (a World design:
         the world padded by one radius, the larger of the two, ``Scenario.inflated``)."""
         if self.world_shapes is not None:
-            return scenario.inflated(
-                max(self.buffer, self.buffer_workspace) + self.shell
-            )
+            return scenario.inflated(max(self.buffer, self.buffer_workspace) + self.shell)
         return scenario.inflated(self.buffer + self.shell, self.buffer_workspace + self.shell)
 
     def value_function(self, scenario: Scenario) -> NavigationFunction:
