@@ -262,3 +262,26 @@ def test_montecarlo_of_a_shipped_world_scenario_reaches_the_goal(name, tmp_path)
     study = json.loads(out.read_text())["studies"]["exact"]
     assert study["successes"] == 20 and study["collisions"] == 0 and study["timeouts"] == 0
     assert study["verdicts"]["all_hold"] == 20
+
+
+def test_cli_run_and_montecarlo_at_a_rate_in_a_map_world(tmp_path):
+    """``srhc run two_rooms_map --rate 100 --u-max 2`` (the Drake sampled controller over the
+    World design) reaches the goal with positive clearance to the true map; ``srhc montecarlo``
+    at the same rate (batch engine, true map): 0 collisions, every run at the goal, the proven
+    bound meets 10⁻³ and B is reported as not computed."""
+    import json
+
+    from srhc_drake.cli.main import main
+
+    rep = tmp_path / "run.json"
+    args = ["run", "two_rooms_map", "--rate", "100", "--u-max", "2", "--out", str(tmp_path)]
+    assert main([*args, "--json", str(rep)]) == 0
+    r = json.loads(rep.read_text())
+    assert r["reached_goal"] and not r["collided"] and r["min_clearance"] > 0
+    assert r["risk_bound"] <= 1e-3 * (1 + 1e-9)
+    out = tmp_path / "mc.json"
+    mc = ["montecarlo", "two_rooms_map", "--rate", "100", "--u-max", "2", "--runs", "20"]
+    assert main([*mc, "--quiet", "--json", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert d["collisions"] == 0 and d["sampled"]["goal"]["count"] == 20
+    assert d["design"]["unconditional"]["computed"] is False
