@@ -131,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return STATUS_BAD_INPUT
-    interrupts = Interrupts.install()
+    previous = _sigterm_interrupts()
     try:
         check_outputs(args)
         return int(args._run(args) or 0)
@@ -163,11 +163,10 @@ def main(argv: list[str] | None = None) -> int:
         )
         return STATUS_BAD_INPUT
     except KeyboardInterrupt:
-        interrupts.disarm()
         print(f"srhc {args.command}: interrupted", file=sys.stderr)
         return STATUS_INTERRUPTED
     finally:
-        interrupts.restore()
+        _restore_sigterm(previous)
 
 
 def _subparser(parser, name):
@@ -198,72 +197,36 @@ def check_outputs(args: argparse.Namespace) -> None:
             check_output(value, "--" + attr.replace("_", "-"), kind=kind, suffixes=suffixes)
 
 
-#: seconds between re-deliveries of an interrupt that has not yet ended the command: a
-#: KeyboardInterrupt raised while Python runs inside a C callback (numba compiling a kernel calls
-#: llvmlite's object-cache hook through ctypes) is printed and dropped by ctypes, and the command
-#: would run on to its end; the interrupt is raised again until it lands
-REINTERRUPT_SECONDS = 0.5
+def _sigterm_interrupts():
+    """SIGTERM and SIGHUP (a closed terminal, issue 25) are answered like Ctrl-C (exit status 3,
+    the one line "interrupted", a durable study keeps its chunks). Returns the previous handlers."""
+    import signal
+    import threading
 
+    if threading.current_thread() is not threading.main_thread():
+        return None
 
-class Interrupts:
-    """SIGINT, SIGTERM and SIGHUP (a closed terminal, issue 25) end a command like Ctrl-C (exit
-    status 3, the one line "interrupted", a durable study keeps its chunks): each raises
-    KeyboardInterrupt, and from the first one on a SIGALRM timer raises it again every
-    :data:`REINTERRUPT_SECONDS` until :meth:`disarm` (the interrupt was caught) or
-    :meth:`restore` (the command ended)."""
-
-    def __init__(self) -> None:
-        self.previous: dict = {}
-        self.armed = False
-
-    @classmethod
-    def install(cls) -> Interrupts:
-        """Install the handlers (main thread only; elsewhere nothing is changed)."""
-        import signal
-        import threading
-
-        self = cls()
-        if threading.current_thread() is not threading.main_thread():
-            return self
-        for name in ("SIGINT", "SIGTERM", "SIGHUP"):
-            sig = getattr(signal, name, None)
-            if sig is None:
-                continue
-            try:
-                self.previous[sig] = signal.signal(sig, self._interrupt)
-            except (ValueError, OSError):
-                pass
-        return self
-
-    def _interrupt(self, signum, frame) -> None:
-        import signal
-
-        if not self.armed and hasattr(signal, "setitimer"):
-            self.armed = True
-            self.previous.setdefault(signal.SIGALRM, signal.signal(signal.SIGALRM, self._again))
-            signal.setitimer(signal.ITIMER_REAL, REINTERRUPT_SECONDS, REINTERRUPT_SECONDS)
+    def handler(signum, frame):
         raise KeyboardInterrupt
 
-    def _again(self, signum, frame) -> None:
-        if self.armed:
-            raise KeyboardInterrupt
+    previous = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        sig = getattr(signal, name, None)
+        if sig is None:
+            continue
+        try:
+            previous[sig] = signal.signal(sig, handler)
+        except (ValueError, OSError):
+            pass
+    return previous or None
 
-    def disarm(self) -> None:
-        """Stop the re-deliveries (the interrupt has been caught)."""
-        if self.armed:
-            import signal
 
-            self.armed = False
-            signal.setitimer(signal.ITIMER_REAL, 0.0)
-
-    def restore(self) -> None:
-        """Disarm and put the previous handlers back."""
+def _restore_sigterm(previous) -> None:
+    if previous:
         import signal
 
-        self.disarm()
-        for sig, h in self.previous.items():
+        for sig, h in previous.items():
             signal.signal(sig, h)
-        self.previous = {}
 
 
 if __name__ == "__main__":

@@ -97,11 +97,11 @@ def test_signal_stops_a_long_sampled_study_within_seconds(sig, tmp_path):
 
 ENGINE_SCRIPT = """
 import sys
-from srhc_drake.cli.main import Interrupts
+from srhc_drake.cli.main import _sigterm_interrupts
 from srhc_drake.engine.api import make_domain
 from srhc_drake.engine.sampled import simulate_sampled
 
-Interrupts.install()
+_sigterm_interrupts()
 dom = [make_domain([0.0, 0.0], 100.0, 0.01)]
 kw = dict(rate_hz=1e5, mode="naive", variant="exact", u_max=1e-6, s=1.0, t_max=20.0)
 simulate_sampled(dom, [1.0, 0.0], n_paths=2, **kw)  # compiled (or loaded) before the clock
@@ -145,36 +145,3 @@ def test_signal_reaches_python_between_kernel_calls(sig, tmp_path):
     err = p.stderr.read()
     assert rc == 3, err
     assert waited < 15.0, waited
-
-
-@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
-def test_an_interrupt_dropped_inside_a_c_callback_is_raised_again():
-    """A KeyboardInterrupt raised while Python runs inside a C callback is printed and dropped by
-    ctypes (numba compiling a kernel calls llvmlite's object-cache hook that way; a study
-    signalled then ran on to its end, exit 0). The CLI's handler raises it again until it lands:
-    here within a second of the callback's return (before: never)."""
-    import ctypes
-
-    from srhc_drake.cli.main import REINTERRUPT_SECONDS, Interrupts
-
-    def inside_c():
-        os.kill(os.getpid(), signal.SIGTERM)
-        time.sleep(0.2)  # the handler runs here, inside the callback: its raise is dropped
-
-    callback = ctypes.CFUNCTYPE(None)(inside_c)
-    interrupts = Interrupts.install()
-    caught_after = None
-    try:
-        callback()
-        t0 = time.monotonic()
-        try:
-            while time.monotonic() - t0 < 5.0:
-                time.sleep(0.01)
-        except KeyboardInterrupt:
-            caught_after = time.monotonic() - t0
-            interrupts.disarm()
-        time.sleep(3 * REINTERRUPT_SECONDS)  # disarmed: no further interrupt
-    finally:
-        interrupts.restore()
-    assert caught_after is not None and caught_after < 2 * REINTERRUPT_SECONDS + 0.5
-    assert signal.getsignal(signal.SIGTERM) is not interrupts._interrupt
